@@ -1,0 +1,42 @@
+"""The ``kbtool`` command: one sub-command per job."""
+
+from __future__ import annotations
+
+import typer
+
+from kbtool import __version__
+from kbtool.cli.schema import schema_command
+from kbtool.cli.validate import validate_command
+
+app = typer.Typer(
+    name="kbtool",
+    help="Robot world knowledge written once, used everywhere: validate it, recognise objects "
+    "with it, plan whole-body motions with it.",
+    no_args_is_help=True,
+    add_completion=False,
+    pretty_exceptions_enable=False,
+)
+
+
+def _version(value: bool) -> None:
+    if value:
+        typer.echo(f"kbtool {__version__}")
+        raise typer.Exit(0)
+
+
+@app.callback()
+def _main(
+    version: bool = typer.Option(
+        False, "--version", callback=_version, is_eager=True, help="Print the version and exit."
+    ),
+) -> None:
+    """Robot world knowledge written once, used everywhere."""
+
+
+app.command("validate")(validate_command)
+app.command("schema")(schema_command)
+
+
+def main() -> None:
+    """Console-script entry point."""
+    app()

@@ -1,0 +1,83 @@
+"""Rendering results for people (text) or scripts (JSON), and mapping errors to exit codes."""
+
+from __future__ import annotations
+
+import functools
+import json
+import os
+import sys
+from collections.abc import Callable
+from enum import StrEnum
+from pathlib import Path
+from typing import Any, TypeVar
+
+import typer
+
+from kbtool.errors import KbError
+
+F = TypeVar("F", bound=Callable[..., Any])
+
+#: Exit code of an unexpected failure (a bug in kbtool, not bad input).
+INTERNAL_ERROR = 70
+
+
+class Format(StrEnum):
+    """Output format of a command."""
+
+    text = "text"
+    json = "json"
+
+
+def echo_json(data: Any) -> None:
+    """Print ``data`` as indented JSON on stdout."""
+    typer.echo(json.dumps(data, indent=2, sort_keys=False, default=str))
+
+
+def error_line(err: KbError) -> str:
+    """The one-line stderr message of an error."""
+    return f"kbtool: error: {err.format()}"
+
+
+def handle_errors(fn: F) -> F:
+    """Run a command, turning :class:`KbError` into a stderr message and its exit code.
+
+    Any other exception is a bug: it is reported in one line with exit code 70;
+    set ``KBTOOL_DEBUG=1`` to see the traceback.
+    """
+
+    @functools.wraps(fn)
+    def wrapper(*args: Any, **kwargs: Any) -> Any:
+        try:
+            return fn(*args, **kwargs)
+        except typer.Exit:
+            raise
+        except KbError as e:
+            typer.echo(error_line(e), err=True)
+            raise typer.Exit(e.exit_code) from None
+        except KeyboardInterrupt:
+            typer.echo("kbtool: interrupted", err=True)
+            raise typer.Exit(130) from None
+        except Exception as e:
+            if os.environ.get("KBTOOL_DEBUG"):
+                raise
+            typer.echo(
+                f"kbtool: internal error: {type(e).__name__}: {e}; "
+                "rerun with KBTOOL_DEBUG=1 for the traceback and report it",
+                err=True,
+            )
+            raise typer.Exit(INTERNAL_ERROR) from None
+
+    return wrapper  # type: ignore[return-value]
+
+
+def shown_path(path: Path) -> str:
+    """A path relative to the working directory when it lies below it."""
+    try:
+        return str(path.resolve().relative_to(Path.cwd().resolve()))
+    except ValueError:
+        return str(path)
+
+
+def is_tty() -> bool:
+    """Whether stdout is a terminal (for colour and progress bars)."""
+    return sys.stdout.isatty()

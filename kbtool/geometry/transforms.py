@@ -1,0 +1,181 @@
+"""Rotations and homogeneous transforms, vectorised over leading axes.
+
+Conventions (REP-103): right-handed frames, SI units.  Roll-pitch-yaw follows
+URDF, ``R = Rz(yaw) @ Ry(pitch) @ Rx(roll)``.  Quaternions are ``[x, y, z, w]``
+(ROS order).  A transform ``T_a_b`` maps points in frame ``b`` to frame ``a``.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+
+def rpy_to_matrix(rpy: np.ndarray) -> np.ndarray:
+    """Roll-pitch-yaw to rotation matrices.
+
+    Args:
+        rpy: (..., 3) float64 [rad].
+
+    Returns:
+        (..., 3, 3) float64 rotation matrices.
+    """
+    rpy = np.asarray(rpy, dtype=np.float64)
+    r, p, y = rpy[..., 0], rpy[..., 1], rpy[..., 2]
+    cr, sr, cp, sp, cy, sy = np.cos(r), np.sin(r), np.cos(p), np.sin(p), np.cos(y), np.sin(y)
+    out = np.empty(rpy.shape[:-1] + (3, 3))
+    out[..., 0, 0] = cy * cp
+    out[..., 0, 1] = cy * sp * sr - sy * cr
+    out[..., 0, 2] = cy * sp * cr + sy * sr
+    out[..., 1, 0] = sy * cp
+    out[..., 1, 1] = sy * sp * sr + cy * cr
+    out[..., 1, 2] = sy * sp * cr - cy * sr
+    out[..., 2, 0] = -sp
+    out[..., 2, 1] = cp * sr
+    out[..., 2, 2] = cp * cr
+    return out
+
+
+def matrix_to_rpy(R: np.ndarray) -> np.ndarray:
+    """Rotation matrices to roll-pitch-yaw (URDF convention).
+
+    Args:
+        R: (..., 3, 3) rotation matrices.
+
+    Returns:
+        (..., 3) float64 [rad], pitch in [-pi/2, pi/2].
+    """
+    R = np.asarray(R, dtype=np.float64)
+    pitch = np.arcsin(np.clip(-R[..., 2, 0], -1.0, 1.0))
+    roll = np.arctan2(R[..., 2, 1], R[..., 2, 2])
+    yaw = np.arctan2(R[..., 1, 0], R[..., 0, 0])
+    gimbal = np.abs(R[..., 2, 0]) > 1.0 - 1e-9
+    if np.any(gimbal):
+        roll = np.where(gimbal, 0.0, roll)
+        yaw = np.where(gimbal, np.arctan2(-R[..., 0, 1], R[..., 1, 1]), yaw)
+    return np.stack([roll, pitch, yaw], axis=-1)
+
+
+def quat_to_matrix(q: np.ndarray) -> np.ndarray:
+    """Unit quaternions ``[x, y, z, w]`` to rotation matrices.
+
+    Args:
+        q: (..., 4) quaternions; they are normalised first.
+
+    Returns:
+        (..., 3, 3) float64 rotation matrices.
+    """
+    q = np.asarray(q, dtype=np.float64)
+    q = q / np.linalg.norm(q, axis=-1, keepdims=True)
+    x, y, z, w = q[..., 0], q[..., 1], q[..., 2], q[..., 3]
+    out = np.empty(q.shape[:-1] + (3, 3))
+    out[..., 0, 0] = 1 - 2 * (y * y + z * z)
+    out[..., 0, 1] = 2 * (x * y - z * w)
+    out[..., 0, 2] = 2 * (x * z + y * w)
+    out[..., 1, 0] = 2 * (x * y + z * w)
+    out[..., 1, 1] = 1 - 2 * (x * x + z * z)
+    out[..., 1, 2] = 2 * (y * z - x * w)
+    out[..., 2, 0] = 2 * (x * z - y * w)
+    out[..., 2, 1] = 2 * (y * z + x * w)
+    out[..., 2, 2] = 1 - 2 * (x * x + y * y)
+    return out
+
+
+def matrix_to_quat(R: np.ndarray) -> np.ndarray:
+    """Rotation matrices to unit quaternions ``[x, y, z, w]`` with ``w >= 0``.
+
+    Args:
+        R: (..., 3, 3) rotation matrices.
+
+    Returns:
+        (..., 4) float64 quaternions.
+    """
+    R = np.asarray(R, dtype=np.float64)
+    m = R.reshape(-1, 3, 3)
+    q = np.empty((m.shape[0], 4))
+    tr = np.trace(m, axis1=1, axis2=2)
+    # Shepperd's method, choosing the numerically largest component per matrix.
+    cand = np.stack([tr, m[:, 0, 0], m[:, 1, 1], m[:, 2, 2]], axis=1)
+    k = np.argmax(cand, axis=1)
+    for i in range(m.shape[0]):
+        a = m[i]
+        if k[i] == 0:
+            s = 2.0 * np.sqrt(max(1.0 + tr[i], 1e-300))
+            q[i] = [
+                (a[2, 1] - a[1, 2]) / s,
+                (a[0, 2] - a[2, 0]) / s,
+                (a[1, 0] - a[0, 1]) / s,
+                s / 4,
+            ]
+        elif k[i] == 1:
+            s = 2.0 * np.sqrt(max(1.0 + a[0, 0] - a[1, 1] - a[2, 2], 1e-300))
+            q[i] = [
+                s / 4,
+                (a[0, 1] + a[1, 0]) / s,
+                (a[0, 2] + a[2, 0]) / s,
+                (a[2, 1] - a[1, 2]) / s,
+            ]
+        elif k[i] == 2:
+            s = 2.0 * np.sqrt(max(1.0 + a[1, 1] - a[0, 0] - a[2, 2], 1e-300))
+            q[i] = [
+                (a[0, 1] + a[1, 0]) / s,
+                s / 4,
+                (a[1, 2] + a[2, 1]) / s,
+                (a[0, 2] - a[2, 0]) / s,
+            ]
+        else:
+            s = 2.0 * np.sqrt(max(1.0 + a[2, 2] - a[0, 0] - a[1, 1], 1e-300))
+            q[i] = [
+                (a[0, 2] + a[2, 0]) / s,
+                (a[1, 2] + a[2, 1]) / s,
+                s / 4,
+                (a[1, 0] - a[0, 1]) / s,
+            ]
+    q /= np.linalg.norm(q, axis=1, keepdims=True)
+    q[q[:, 3] < 0] *= -1.0
+    return q.reshape(R.shape[:-2] + (4,))
+
+
+def make_transform(R: np.ndarray | None = None, t: np.ndarray | None = None) -> np.ndarray:
+    """Build homogeneous transforms from rotations and translations.
+
+    Args:
+        R: (..., 3, 3) rotations (identity when ``None``).
+        t: (..., 3) translations [m] (zero when ``None``).
+
+    Returns:
+        (..., 4, 4) float64 transforms.
+    """
+    R = np.eye(3) if R is None else np.asarray(R, dtype=np.float64)
+    t = np.zeros(3) if t is None else np.asarray(t, dtype=np.float64)
+    lead = np.broadcast_shapes(R.shape[:-2], t.shape[:-1])
+    T = np.zeros(lead + (4, 4))
+    T[..., :3, :3] = R
+    T[..., :3, 3] = t
+    T[..., 3, 3] = 1.0
+    return T
+
+
+def invert_transform(T: np.ndarray) -> np.ndarray:
+    """Invert rigid transforms exactly (``R^T``, ``-R^T t``).
+
+    Args:
+        T: (..., 4, 4) rigid transforms.
+
+    Returns:
+        (..., 4, 4) inverses.
+    """
+    T = np.asarray(T, dtype=np.float64)
+    R = np.swapaxes(T[..., :3, :3], -1, -2)
+    t = -np.einsum("...ij,...j->...i", R, T[..., :3, 3])
+    return make_transform(R, t)
+
+
+def rotation_angle(R: np.ndarray) -> np.ndarray:
+    """Angle of rotation matrices [rad], in ``[0, pi]``.
+
+    Args:
+        R: (..., 3, 3) rotations.
+    """
+    R = np.asarray(R, dtype=np.float64)
+    c = (np.trace(R, axis1=-2, axis2=-1) - 1.0) / 2.0
+    return np.arccos(np.clip(c, -1.0, 1.0))

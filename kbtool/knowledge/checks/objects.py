@@ -1,0 +1,385 @@
+"""Checks of object knowledge: shape files, links, handles, histograms, edges and spots."""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import trimesh
+
+from kbtool.errors import KbError, UnsafeInputError
+from kbtool.knowledge.checks.common import (
+    check_histogram,
+    check_known,
+    check_unique_names,
+)
+from kbtool.knowledge.checks.footprint import footprint_contains, footprint_of
+from kbtool.knowledge.context import Context
+from kbtool.knowledge.schema.object import ObjectKnowledge
+from kbtool.knowledge.schema.shape import MeshShape, UrdfShape
+from kbtool.knowledge.schema.state import HistogramFile
+from kbtool.knowledge.shapes import (
+    ObjectGeometry,
+    mesh_shape,
+    primitive_mesh,
+    single_link,
+    urdf_geometry,
+)
+from kbtool.knowledge.source import SourceDoc
+from kbtool.knowledge.urdf import UrdfInfo, parse_urdf
+
+
+def load_urdf(ctx: Context, path: Path) -> UrdfInfo | None:
+    """Parse a URDF once per run, reporting its problems at its own lines."""
+    key = ("urdf", path)
+    if key in ctx.cache:
+        return ctx.cache[key]
+    info = None
+    try:
+        info = parse_urdf(path, ctx.limits)
+    except UnsafeInputError as e:
+        ctx.add_error("unsafe-xml", e)
+    except KbError as e:
+        ctx.add_error("too-large" if "cap" in e.problem else "urdf-syntax", e)
+    if info is not None:
+        for p in info.problems:
+            ctx.add("urdf", info.path, (), f"{p.key}: {p.problem}", p.hint, line=p.line, column=1)
+    ctx.cache[key] = info
+    return info
+
+
+def urdf_mesh_resolver(ctx: Context, info: UrdfInfo):  # noqa: ANN201 - returns a callable
+    """A function mapping a URDF's ``<mesh filename>`` to a checked path in the root."""
+    from kbtool.knowledge.paths import resolve_reference
+
+    def resolve(filename: str) -> Path:
+        return resolve_reference(filename, info.path, ctx.root, allow_outside=ctx.allow_outside)
+
+    return resolve
+
+
+def check_urdf_meshes(ctx: Context, info: UrdfInfo) -> bool:
+    """Report URDF mesh references that escape the root or are missing; True if all are fine."""
+    ok = True
+    resolve = urdf_mesh_resolver(ctx, info)
+    for ref in info.meshes:
+        try:
+            target = resolve(ref.filename)
+        except KbError as e:
+            ctx.add(
+                "path-escape",
+                info.path,
+                (),
+                f"link {ref.link}: {e.problem}",
+                e.hint,
+                line=ref.line,
+                column=1,
+            )
+            ok = False
+            continue
+        if not target.is_file():
+            ctx.add(
+                "missing-file",
+                info.path,
+                (),
+                f"link {ref.link}: mesh '{ref.filename}' does not exist",
+                "fix the filename (relative to the URDF)",
+                line=ref.line,
+                column=1,
+            )
+            ok = False
+    return ok
+
+
+def object_geometry(
+    ctx: Context,
+    doc: SourceDoc,
+    obj: ObjectKnowledge,
+    configuration: dict[str, float] | None = None,
+) -> ObjectGeometry | None:
+    """Build an object's geometry, reporting load problems at the ``shape`` field."""
+    key = ("geometry", doc.path) if not configuration else None
+    if key is not None and key in ctx.cache:
+        return ctx.cache[key]
+    geom = _build_geometry(ctx, doc, obj, configuration)
+    if key is not None:
+        ctx.cache[key] = geom
+    return geom
+
+
+def _build_geometry(
+    ctx: Context, doc: SourceDoc, obj: ObjectKnowledge, configuration: dict[str, float] | None
+) -> ObjectGeometry | None:
+    shape = obj.shape
+    loc: tuple[Any, ...] = ("shape", "file")
+    if isinstance(shape, MeshShape):
+        path = ctx.reference(doc, loc, shape.file, "mesh")
+        if path is None:
+            return None
+        try:
+            mesh = mesh_shape(shape, path, ctx.limits)
+        except KbError as e:
+            ctx.add(
+                "too-large" if "cap" in e.problem else "mesh-load",
+                doc,
+                loc,
+                f"{e.problem} ({path.name})",
+                e.hint,
+            )
+            return None
+        geom = single_link(mesh)
+    elif isinstance(shape, UrdfShape):
+        path = ctx.reference(doc, loc, shape.file, "URDF")
+        info = load_urdf(ctx, path) if path is not None else None
+        if info is None:
+            if path is not None:
+                ctx.add(
+                    "urdf-load",
+                    doc,
+                    loc,
+                    f"URDF '{shape.file}' cannot be used",
+                    "see the diagnostics reported in the URDF itself",
+                )
+            return None
+        for joint in shape.configuration:
+            check_known(
+                ctx,
+                doc,
+                ("shape", "configuration", joint),
+                joint,
+                info.joints,
+                "joint",
+                "unknown-joint",
+            )
+        if info.problems or not check_urdf_meshes(ctx, info):
+            return None
+        try:
+            geom = urdf_geometry(
+                shape, info, urdf_mesh_resolver(ctx, info), configuration, ctx.limits
+            )
+        except KbError as e:
+            ctx.add("mesh-load", doc, loc, e.problem, e.hint)
+            return None
+        except Exception as e:  # yourdfpy raises bare exceptions on odd URDFs
+            ctx.add(
+                "urdf-load",
+                doc,
+                loc,
+                f"URDF cannot be built: {type(e).__name__}: {e}",
+                "check joints and origins in the URDF",
+            )
+            return None
+    else:
+        geom = single_link(primitive_mesh(shape))
+    if len(geom.mesh.faces) == 0:
+        ctx.add(
+            "mesh-empty",
+            doc,
+            ("shape",),
+            "the shape has no triangles",
+            "check that the mesh file holds geometry, and its scale",
+        )
+        return None
+    if obj.visual.shape.enabled and not geom.mesh.is_watertight:
+        ctx.add(
+            "not-watertight",
+            doc,
+            ("shape",),
+            "the mesh is not watertight, but the shape cue needs a closed volume",
+            "close the holes (e.g. trimesh.repair.fill_holes) or set visual.shape.enabled: false",
+        )
+    return geom
+
+
+def link_names(ctx: Context, doc: SourceDoc, obj: ObjectKnowledge) -> set[str] | None:
+    """The links of an object, or None when they cannot be known (its URDF is broken)."""
+    if isinstance(obj.shape, UrdfShape):
+        path = ctx.cache.get(("ref", doc.path))
+        if path is None:
+            from kbtool.knowledge.paths import resolve_reference
+
+            try:
+                path = resolve_reference(
+                    obj.shape.file, doc.path, ctx.root, allow_outside=ctx.allow_outside
+                )
+            except KbError:
+                return None
+        info = ctx.cache.get(("urdf", path))
+        return set(info.links) if info is not None else None
+    return {"base"}
+
+
+def check_object(ctx: Context, doc: SourceDoc, obj: ObjectKnowledge) -> ObjectGeometry | None:
+    """Run every object check once per file; returns the geometry when it could be built."""
+    key = ("object-checked", doc.path)
+    if key in ctx.cache:
+        return ctx.cache[("geometry", doc.path)]
+    ctx.cache[key] = True
+    for field, items, what in (
+        (("handles",), obj.handles, "handle"),
+        (("spots",), obj.spots, "spot"),
+        (("supports",), obj.supports, "support surface"),
+        (("visual", "color", "conditions"), obj.visual.color.conditions, "lighting condition"),
+    ):
+        check_unique_names(ctx, doc, field, items, what)
+    if obj.manipulate is not None:
+        check_unique_names(ctx, doc, ("manipulate", "motions"), obj.manipulate.motions, "motion")
+    geom = object_geometry(ctx, doc, obj)
+    links = link_names(ctx, doc, obj)
+    _check_links(ctx, doc, obj, links)
+    _check_handles(ctx, doc, obj, geom, links)
+    _check_color(ctx, doc, obj)
+    if geom is not None:
+        _check_edges(ctx, doc, obj, geom)
+        _check_own_spots(ctx, doc, obj, geom)
+    if not (obj.visual.shape.enabled or obj.visual.color.enabled or obj.visual.edges.enabled):
+        ctx.warn(
+            "no-cue",
+            doc,
+            ("visual",),
+            "every visual cue is disabled",
+            "the object cannot be recognised; enable shape, color or edges",
+        )
+    return geom
+
+
+def _check_links(
+    ctx: Context, doc: SourceDoc, obj: ObjectKnowledge, links: set[str] | None
+) -> None:
+    if links is None:
+        return
+    for i, s in enumerate(obj.supports):
+        check_known(ctx, doc, ("supports", i, "link"), s.link, links, "link", "unknown-link")
+    if obj.manipulate is not None:
+        check_known(
+            ctx, doc, ("manipulate", "link"), obj.manipulate.link, links, "link", "unknown-link"
+        )
+        names = {h.name for h in obj.handles}
+        for i, m in enumerate(obj.manipulate.motions):
+            for j, h in enumerate(m.handles):
+                check_known(
+                    ctx,
+                    doc,
+                    ("manipulate", "motions", i, "handles", j),
+                    h,
+                    names,
+                    "handle",
+                    "unknown-handle",
+                )
+            if m.keyframes and not m.keyframes[0].pose.is_identity(1e-6):
+                ctx.warn(
+                    "motion-start",
+                    doc,
+                    ("manipulate", "motions", i, "keyframes", 0),
+                    "the first keyframe is not the identity",
+                    "keyframes are relative to the motion's start; begin with xyz [0,0,0]",
+                )
+
+
+def _check_handles(
+    ctx: Context,
+    doc: SourceDoc,
+    obj: ObjectKnowledge,
+    geom: ObjectGeometry | None,
+    links: set[str] | None,
+) -> None:
+    for i, h in enumerate(obj.handles):
+        if links is not None and not check_known(
+            ctx, doc, ("handles", i, "link"), h.link, links, "link", "unknown-link"
+        ):
+            continue
+        if geom is None or h.link not in geom.link_poses:
+            continue
+        p = (geom.link_poses[h.link] @ h.pose.matrix())[:3, 3]
+        lo, hi = geom.bounds()
+        margin = ctx.tol.handle_margin + ctx.tol.handle_margin_rel * float(np.linalg.norm(hi - lo))
+        outside = float(np.max(np.maximum(lo - p, 0.0) + np.maximum(p - hi, 0.0)))
+        if outside > margin:
+            ctx.warn(
+                "handle-far",
+                doc,
+                ("handles", i, "pose"),
+                f"handle '{h.name}' is {outside:.3f} m outside the object's bounds",
+                "handle poses are in the link frame [m]; check units and the link",
+            )
+
+
+def _check_color(ctx: Context, doc: SourceDoc, obj: ObjectKnowledge) -> None:
+    cue = obj.visual.color
+    base = ("visual", "color", "conditions")
+    if cue.enabled and not cue.conditions:
+        ctx.add(
+            "no-histogram",
+            doc,
+            ("visual", "color"),
+            "the colour cue is enabled but has no histogram",
+            f"run kbtool learn-histogram {obj.name} ..., or set enabled: false",
+        )
+    for i, cond in enumerate(cue.conditions):
+        if cond.values is not None:
+            check_histogram(ctx, doc, base + (i, "values"), cue, cond.values)
+            continue
+        assert cond.file is not None
+        path = ctx.reference(doc, base + (i, "file"), cond.file, "histogram file")
+        if path is None:
+            continue
+        hdoc, hist = ctx.model(path, expect="histogram")
+        if hist is None or hdoc is None:
+            continue
+        assert isinstance(hist, HistogramFile)
+        layout = ("bins", "ranges", "achromatic")
+        if any(getattr(hist, f) != getattr(cue, f) for f in layout):
+            ctx.add(
+                "histogram-shape",
+                doc,
+                base + (i, "file"),
+                f"'{cond.file}' was learned with other bins, ranges or achromatic settings "
+                "than this object's colour cue",
+                "relearn it with the object's bins, or copy its settings here",
+            )
+        check_histogram(ctx, hdoc, ("values",), hist, hist.values)
+        if hist.object != obj.name:
+            ctx.warn(
+                "histogram-object",
+                hdoc,
+                ("object",),
+                f"histogram was learned for '{hist.object}', used by '{obj.name}'",
+            )
+
+
+def _check_edges(ctx: Context, doc: SourceDoc, obj: ObjectKnowledge, geom: ObjectGeometry) -> None:
+    segs = obj.visual.edges.segments
+    if segs == "auto" or not segs:
+        return
+    mesh = geom.mesh
+    for i, s in enumerate(segs):
+        a, b = np.asarray(s[:3]), np.asarray(s[3:])
+        pts = a + np.linspace(0.0, 1.0, 9)[:, None] * (b - a)
+        _, dist, _ = trimesh.proximity.closest_point(mesh, pts)
+        worst = float(np.max(dist))
+        if worst > ctx.tol.edge_on_surface:
+            ctx.add(
+                "edge-off-surface",
+                doc,
+                ("visual", "edges", "segments", i),
+                f"edge lies up to {worst:.4f} m off the mesh surface "
+                f"(tolerance {ctx.tol.edge_on_surface} m)",
+                "edges are [x1, y1, z1, x2, y2, z2] in the object frame [m]; or use segments: auto",
+            )
+
+
+def _check_own_spots(
+    ctx: Context, doc: SourceDoc, obj: ObjectKnowledge, geom: ObjectGeometry
+) -> None:
+    hull = footprint_of(geom.mesh.vertices)
+    for i, spot in enumerate(obj.spots):
+        depth = footprint_contains(hull, np.asarray(spot.xy))
+        if depth > ctx.tol.spot_footprint_margin:
+            ctx.add(
+                "spot-in-footprint",
+                doc,
+                ("spots", i, "xy"),
+                f"spot '{spot.name}' is {depth:.3f} m inside the object's own footprint",
+                "the robot cannot stand there; move the spot out of the object",
+            )

@@ -1,0 +1,126 @@
+"""Checks of a robot profile: its URDF, the frames and joints it names, and calibrations."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+from lxml import etree
+
+from kbtool.errors import KbError, MissingExtraError
+from kbtool.knowledge.checks.common import check_known, check_unique_names
+from kbtool.knowledge.checks.objects import load_urdf
+from kbtool.knowledge.context import Context
+from kbtool.knowledge.robot_files import robot_files
+from kbtool.knowledge.schema.robot import RobotProfile
+from kbtool.knowledge.source import SourceDoc
+
+
+def check_robot(ctx: Context, doc: SourceDoc, profile: RobotProfile) -> None:
+    """Check a robot profile against its URDF."""
+    check_unique_names(ctx, doc, ("hands",), profile.hands, "hand")
+    check_unique_names(ctx, doc, ("feet",), profile.feet, "foot")
+    check_unique_names(ctx, doc, ("cameras",), profile.cameras, "camera")
+    for i, cam in enumerate(profile.cameras):
+        path = ctx.reference(doc, ("cameras", i, "calibration"), cam.calibration, "calibration")
+        if path is not None:
+            check_calibration(ctx, path)
+    loc = ("urdf",) if profile.urdf is not None else ("example_robot_data",)
+    try:
+        files = robot_files(profile, doc.path, ctx.root, ctx.allow_outside)
+    except MissingExtraError as e:
+        ctx.warn(
+            "missing-extra",
+            doc,
+            loc,
+            f"{e.problem}; frames of this profile are not checked",
+            e.hint,
+        )
+        return
+    except KbError as e:
+        code = "path-escape" if "root" in e.problem or "absolute" in e.problem else "missing-file"
+        ctx.add(code, doc, loc, e.problem, e.hint)
+        return
+    info = load_urdf(ctx, files.urdf)
+    if info is None:
+        ctx.add(
+            "urdf-load",
+            doc,
+            loc,
+            "the robot's URDF cannot be used",
+            "see the diagnostics reported in the URDF itself",
+        )
+        return
+    frames = info.frames()
+    check_known(ctx, doc, ("base_link",), profile.base_link, info.links, "link", "unknown-frame")
+    if profile.head_frame is not None:
+        check_known(ctx, doc, ("head_frame",), profile.head_frame, frames, "frame", "unknown-frame")
+    for group, items in (
+        ("hands", profile.hands),
+        ("feet", profile.feet),
+        ("cameras", profile.cameras),
+    ):
+        for i, item in enumerate(items):
+            check_known(ctx, doc, (group, i, "frame"), item.frame, frames, "frame", "unknown-frame")
+    movable = {n for n, j in info.joints.items() if j.type not in ("fixed", "")}
+    for i, hand in enumerate(profile.hands):
+        if hand.gripper is not None:
+            check_known(
+                ctx,
+                doc,
+                ("hands", i, "gripper", "joint"),
+                hand.gripper.joint,
+                movable,
+                "joint",
+                "unknown-joint",
+            )
+    for i, name in enumerate(profile.locked_joints):
+        check_known(ctx, doc, ("locked_joints", i), name, movable, "joint", "unknown-joint")
+    for name in profile.reference_posture.joints:
+        check_known(
+            ctx, doc, ("reference_posture", "joints", name), name, movable, "joint", "unknown-joint"
+        )
+    state = profile.reference_posture.srdf_state
+    if state is not None:
+        if files.srdf is None:
+            ctx.add(
+                "missing-file",
+                doc,
+                ("reference_posture", "srdf_state"),
+                "srdf_state is set but the profile names no SRDF",
+                "add example_robot_data.srdf",
+            )
+        elif state not in srdf_group_states(files.srdf):
+            ctx.add(
+                "unknown-name",
+                doc,
+                ("reference_posture", "srdf_state"),
+                f"the SRDF has no group state '{state}'",
+                f"known: {', '.join(sorted(srdf_group_states(files.srdf))) or '(none)'}",
+            )
+
+
+def srdf_group_states(path: Path) -> dict[str, dict[str, list[float]]]:
+    """The ``<group_state>`` entries of an SRDF: name -> joint -> values."""
+    parser = etree.XMLParser(resolve_entities=False, no_network=True, load_dtd=False)
+    root = etree.parse(str(path), parser=parser).getroot()
+    out: dict[str, dict[str, list[float]]] = {}
+    for gs in root.iter("group_state"):
+        joints = {}
+        for j in gs.iter("joint"):
+            joints[j.get("name", "")] = [float(v) for v in j.get("value", "").split()]
+        out[gs.get("name", "")] = joints
+    return out
+
+
+def check_calibration(ctx: Context, path: Path) -> None:
+    """Check a camera calibration file once per run."""
+    key = ("calibration", path)
+    if key in ctx.cache:
+        return
+    ctx.cache[key] = True
+    from kbtool.vision.calibration import read_calibration
+
+    try:
+        read_calibration(path, ctx.limits)
+    except KbError as e:
+        ctx.add_error("calibration", e)

@@ -1,0 +1,92 @@
+"""Locating a robot profile's model files: its own URDF, or one from example-robot-data.
+
+example-robot-data version 6 ships only files, under
+``cmeel.prefix/share/example-robot-data/robots/`` in site-packages; its Python
+loader is a separate package, so kbtool finds the files itself.
+"""
+
+from __future__ import annotations
+
+import sys
+from dataclasses import dataclass, field
+from pathlib import Path
+
+from kbtool.errors import InputFileError, MissingExtraError
+from kbtool.knowledge.paths import resolve_reference
+from kbtool.knowledge.schema.robot import RobotProfile
+
+ERD_SUBDIR = Path("cmeel.prefix") / "share" / "example-robot-data"
+
+
+def example_robot_data_root() -> Path:
+    """The ``share/example-robot-data`` folder of the installed package.
+
+    Raises:
+        MissingExtraError: the package is not installed.
+    """
+    for entry in sys.path:
+        candidate = Path(entry or ".") / ERD_SUBDIR
+        if (candidate / "robots").is_dir():
+            return candidate
+    raise MissingExtraError(
+        "example-robot-data is not installed",
+        hint="pip install 'kbtool[robots]' (or pip install example-robot-data)",
+    )
+
+
+@dataclass(frozen=True)
+class RobotFiles:
+    """The files of a robot model.
+
+    Attributes:
+        urdf: the URDF.
+        srdf: the SRDF, if any.
+        packages: ROS package name -> folder, for ``package://`` mesh URIs.
+    """
+
+    urdf: Path
+    srdf: Path | None = None
+    packages: dict[str, Path] = field(default_factory=dict)
+
+    def resolve_uri(self, uri: str) -> Path:
+        """Map a ``package://`` or relative mesh URI of the URDF to a file path."""
+        if uri.startswith("package://"):
+            pkg, _, rest = uri[len("package://") :].partition("/")
+            base = self.packages.get(pkg)
+            if base is None:
+                raise InputFileError(f"unknown ROS package '{pkg}' in '{uri}'", path=self.urdf)
+            return base / rest
+        if uri.startswith("file://"):
+            return Path(uri[len("file://") :])
+        return self.urdf.parent / uri
+
+
+def robot_files(
+    profile: RobotProfile, profile_path: Path, root: Path, allow_outside: bool = False
+) -> RobotFiles:
+    """The model files a profile names.
+
+    Raises:
+        PathEscapeError: the profile's own URDF is outside the root.
+        MissingExtraError: the profile needs example-robot-data, which is missing.
+        InputFileError: a named file does not exist.
+    """
+    if profile.urdf is not None:
+        urdf = resolve_reference(profile.urdf, profile_path, root, allow_outside=allow_outside)
+        if not urdf.is_file():
+            raise InputFileError(f"URDF '{profile.urdf}' does not exist", path=urdf)
+        return RobotFiles(urdf=urdf, packages={})
+    erd = profile.example_robot_data
+    assert erd is not None
+    base = example_robot_data_root()
+    urdf = base / "robots" / erd.urdf
+    if not urdf.is_file():
+        raise InputFileError(
+            f"example-robot-data has no '{erd.urdf}'",
+            path=urdf,
+            hint="list the package's robots/ folder for the right path",
+        )
+    srdf = base / "robots" / erd.srdf if erd.srdf else None
+    if srdf is not None and not srdf.is_file():
+        raise InputFileError(f"example-robot-data has no '{erd.srdf}'", path=srdf)
+    return RobotFiles(urdf=urdf, srdf=srdf, packages={"example-robot-data": base})

@@ -1,0 +1,33 @@
+"""Pydantic models of every knowledge file kind, and the table from ``kind`` to model."""
+
+from kbtool.knowledge.schema.base import Pose, Spot, SupportSurface
+from kbtool.knowledge.schema.environment import Environment, Instance, ParentRef
+from kbtool.knowledge.schema.object import Handle, Manipulate, Motion, ObjectKnowledge
+from kbtool.knowledge.schema.robot import RobotProfile
+from kbtool.knowledge.schema.state import HistogramFile, WorldState
+
+#: File kind (the ``kind:`` key) -> model.  Sorted; a test keeps it so.
+KINDS = {
+    "environment": Environment,
+    "histogram": HistogramFile,
+    "object": ObjectKnowledge,
+    "robot": RobotProfile,
+    "world_state": WorldState,
+}
+
+__all__ = [
+    "KINDS",
+    "Environment",
+    "Handle",
+    "HistogramFile",
+    "Instance",
+    "Manipulate",
+    "Motion",
+    "ObjectKnowledge",
+    "ParentRef",
+    "Pose",
+    "RobotProfile",
+    "Spot",
+    "SupportSurface",
+    "WorldState",
+]

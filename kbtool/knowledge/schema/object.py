@@ -1,0 +1,177 @@
+"""Object knowledge: one file describes one kind of object exactly once.
+
+It holds the shape and mobility, the manipulation knowledge (spots, handles,
+the manipulate frame and its key-frame motions) and the visual-cue knowledge.
+"""
+
+from __future__ import annotations
+
+from typing import Annotated, Literal
+
+from pydantic import Field, model_validator
+
+from kbtool.knowledge.schema.base import (
+    Finite,
+    Name,
+    NonNegative,
+    Pose,
+    Spot,
+    StrictModel,
+    SupportSurface,
+    UnitVec3,
+    identity_pose,
+)
+from kbtool.knowledge.schema.shape import Shape
+from kbtool.knowledge.schema.visual import RecognitionSettings, VisualCues
+
+Mobility = Literal["movable", "fixed"]
+Hand = Literal["left", "right", "either"]
+
+
+class RigidGrasp(StrictModel):
+    """The hand must match the handle frame exactly."""
+
+    type: Literal["rigid"] = "rigid"
+
+
+class FreeAxisGrasp(StrictModel):
+    """Any rotation about ``axis`` (handle frame) is allowed: a cup grasped anywhere round."""
+
+    type: Literal["free_axis"]
+    axis: UnitVec3 = Field(default_factory=lambda: [0.0, 0.0, 1.0])
+
+
+class AngleRangeGrasp(StrictModel):
+    """Rotations about ``axis`` within ``[min, max]`` [rad] of the handle frame are allowed."""
+
+    type: Literal["angle_range"]
+    axis: UnitVec3 = Field(default_factory=lambda: [0.0, 0.0, 1.0])
+    min: Finite = Field(ge=-6.2832, le=6.2832)
+    max: Finite = Field(ge=-6.2832, le=6.2832)
+
+    @model_validator(mode="after")
+    def _ordered(self) -> AngleRangeGrasp:
+        if self.min > self.max:
+            raise ValueError(f"min ({self.min}) is greater than max ({self.max}); swap them")
+        return self
+
+
+GraspConstraint = Annotated[
+    RigidGrasp | FreeAxisGrasp | AngleRangeGrasp, Field(discriminator="type")
+]
+
+
+class Approach(StrictModel):
+    """How the hand comes to and leaves the handle.
+
+    ``direction`` is the hand's direction of travel during the final approach,
+    in the handle frame; the pre-grasp pose is the grasp pose moved back by
+    ``pregrasp`` along it.  After release the hand moves ``retreat`` along
+    ``retreat_direction`` (by default the opposite of ``direction``).
+    """
+
+    direction: UnitVec3 = Field(default_factory=lambda: [1.0, 0.0, 0.0])
+    pregrasp: NonNegative = Field(default=0.08, le=1.0, description="[m]")
+    retreat: NonNegative = Field(default=0.08, le=1.0, description="[m]")
+    retreat_direction: UnitVec3 | None = None
+
+
+class Handle(StrictModel):
+    """A named grasp frame on a link.
+
+    At the grasp, the robot hand's grasp frame (see the robot profile) coincides
+    with the handle frame, up to the freedom the constraint allows.
+    """
+
+    name: Name
+    link: str = Field(default="base", description="Link the handle is fixed to.")
+    pose: Pose = Field(default_factory=identity_pose, description="Handle frame in the link frame.")
+    hand: Hand = "either"
+    constraint: GraspConstraint = Field(default_factory=RigidGrasp)
+    approach: Approach = Field(default_factory=Approach)
+    description: str = ""
+
+
+class Keyframe(StrictModel):
+    """A pose of the manipulate frame relative to its pose at the motion's start, at time ``t``."""
+
+    t: NonNegative = Field(description="Time from the motion's start [s].")
+    pose: Pose
+
+
+class Motion(StrictModel):
+    """A named key-frame motion of the manipulate frame (pouring, sweeping, turning a lever)."""
+
+    name: Name
+    description: str = ""
+    handles: list[str] = Field(
+        default_factory=list,
+        description="Handles held during the motion; empty means the object's first handle.",
+    )
+    keyframes: list[Keyframe] = Field(min_length=1)
+
+    @model_validator(mode="after")
+    def _increasing_time(self) -> Motion:
+        times = [k.t for k in self.keyframes]
+        if any(b <= a for a, b in zip(times, times[1:], strict=False)):
+            raise ValueError(f"keyframe times must increase strictly, got {times}")
+        return self
+
+
+class Manipulate(StrictModel):
+    """The manipulate frame (e.g. a bottle's mouth) and the motions written relative to it."""
+
+    link: str = "base"
+    pose: Pose = Field(
+        default_factory=identity_pose, description="Manipulate frame in the link frame."
+    )
+    motions: list[Motion] = Field(default_factory=list)
+
+
+class Appearance(StrictModel):
+    """How the object looks when kbtool renders it."""
+
+    color: list[Annotated[float, Field(ge=0.0, le=1.0)]] = Field(
+        default_factory=lambda: [0.7, 0.7, 0.7],
+        min_length=3,
+        max_length=3,
+        description="Base colour, linear RGB in [0, 1].",
+    )
+    texture: str | None = Field(
+        default=None, description="Optional image file wrapped on the shape."
+    )
+
+
+class ObjectKnowledge(StrictModel):
+    """Everything kbtool knows about one kind of object."""
+
+    kind: Literal["object"] = Field(description="File kind; always 'object'.")
+    name: Name
+    description: str = ""
+    bop_id: int | None = Field(default=None, ge=1, description="BOP obj_id of this object.")
+    mobility: Mobility = Field(description="Default for instances: movable or fixed.")
+    shape: Shape
+    appearance: Appearance = Field(default_factory=Appearance)
+    handles: list[Handle] = Field(default_factory=list)
+    spots: list[Spot] = Field(default_factory=list, description="Spots in the object frame.")
+    supports: list[SupportSurface] = Field(default_factory=list)
+    manipulate: Manipulate | None = None
+    visual: VisualCues = Field(default_factory=VisualCues)
+    recognition: RecognitionSettings = Field(default_factory=RecognitionSettings)
+
+
+__all__ = [
+    "AngleRangeGrasp",
+    "Appearance",
+    "Approach",
+    "FreeAxisGrasp",
+    "GraspConstraint",
+    "Hand",
+    "Handle",
+    "Keyframe",
+    "Manipulate",
+    "Mobility",
+    "Motion",
+    "ObjectKnowledge",
+    "RigidGrasp",
+]

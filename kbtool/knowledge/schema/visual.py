@@ -1,0 +1,221 @@
+"""Visual-cue knowledge and recognition settings of an object.
+
+The three cues of Okada et al. (IROS 2007), each with its weight ``sigma``:
+the 3D shape (feature points against visible faces), an HSV colour histogram
+over the projected bounding box, and visible straight edges.
+"""
+
+from __future__ import annotations
+
+from typing import Annotated, Literal
+
+from pydantic import Field, model_validator
+
+from kbtool.knowledge.schema.base import (
+    Finite,
+    Name,
+    NonNegative,
+    Positive,
+    RelPath,
+    StrictModel,
+    UnitVec3,
+    Vec3,
+)
+
+
+class ShapeCue(StrictModel):
+    """3D feature points scored by their distance to the model's visible faces."""
+
+    enabled: bool = True
+    sigma: Positive = Field(default=0.01, description="Distance scale of the likelihood [m].")
+    gate: Positive = Field(
+        default=0.03,
+        description="Points farther than this from every visible face are ignored [m].",
+    )
+
+
+class HistogramBins(StrictModel):
+    """Bin counts per HSV channel (OpenCV ranges: H 0-180, S and V 0-256)."""
+
+    h: int = Field(default=16, ge=1, le=180)
+    s: int = Field(default=4, ge=1, le=256)
+    v: int = Field(default=4, ge=1, le=256)
+
+
+Range = Annotated[list[NonNegative], Field(min_length=2, max_length=2)]
+
+
+class HsvRanges(StrictModel):
+    """Value range ``[low, high)`` covered by the bins of each channel (OpenCV 8-bit HSV)."""
+
+    h: Range = Field(default_factory=lambda: [0.0, 180.0])
+    s: Range = Field(default_factory=lambda: [0.0, 256.0])
+    v: Range = Field(default_factory=lambda: [0.0, 256.0])
+
+    @model_validator(mode="after")
+    def _ordered(self) -> HsvRanges:
+        for ch in ("h", "s", "v"):
+            lo, hi = getattr(self, ch)
+            if not lo < hi:
+                raise ValueError(f"range {ch} must be [low, high) with low < high")
+        return self
+
+
+class Achromatic(StrictModel):
+    """Separate bins for pixels whose hue means nothing.
+
+    A pixel with ``V < v_min`` goes to the *black* bin; otherwise a pixel with
+    ``S < s_min`` goes to the *white* (grey) bin.  Both bins are appended after
+    the ``h*s*v`` chromatic bins, in that order: chromatic, white, black.
+    """
+
+    enabled: bool = True
+    s_min: int = Field(
+        default=40, ge=0, le=255, description="Saturation below which hue is ignored."
+    )
+    v_min: int = Field(default=40, ge=0, le=255, description="Value below which a pixel is black.")
+
+
+class HistogramLayout(StrictModel):
+    """How a histogram's values are laid out; shared by inline and learned histograms."""
+
+    bins: HistogramBins = Field(default_factory=HistogramBins)
+    ranges: HsvRanges = Field(default_factory=HsvRanges)
+    achromatic: Achromatic = Field(default_factory=Achromatic)
+
+    def size(self) -> int:
+        """Number of values: ``h*s*v`` chromatic bins plus 2 achromatic ones if enabled."""
+        n = self.bins.h * self.bins.s * self.bins.v
+        return n + (2 if self.achromatic.enabled else 0)
+
+
+class ColorCondition(StrictModel):
+    """The reference histogram under one named lighting condition.
+
+    Give the normalised ``values`` inline (flattened H-major, then S, then V,
+    then white and black) or a ``file`` written by ``kbtool learn-histogram``.
+    """
+
+    name: Name
+    values: list[NonNegative] | None = None
+    file: RelPath | None = None
+    description: str = ""
+
+    @model_validator(mode="after")
+    def _one_source(self) -> ColorCondition:
+        if (self.values is None) == (self.file is None):
+            raise ValueError("give exactly one of 'values' or 'file'")
+        return self
+
+
+class ColorCue(HistogramLayout):
+    """HSV colour histogram compared with the Bhattacharyya distance."""
+
+    enabled: bool = True
+    sigma: Positive = Field(default=0.15, description="Scale of the Bhattacharyya distance.")
+    conditions: list[ColorCondition] = Field(
+        default_factory=list, description="One reference histogram per lighting condition."
+    )
+
+
+Segment = Annotated[
+    list[Finite],
+    Field(
+        min_length=6, max_length=6, description="[x1, y1, z1, x2, y2, z2] in the object frame [m]."
+    ),
+]
+
+
+class EdgeCue(StrictModel):
+    """Visible straight edges, compared with straight lines extracted from Canny edges.
+
+    ``segments: auto`` extracts them from the mesh's sharp feature edges, whose
+    dihedral angle exceeds ``feature_angle``.
+    """
+
+    enabled: bool = True
+    sigma: Positive = Field(default=6.0, description="Scale of the edge distance [px].")
+    segments: Literal["auto"] | list[Segment] = "auto"
+    feature_angle: Positive = Field(
+        default=0.52, le=3.1416, description="Minimum dihedral angle of an auto edge [rad]."
+    )
+    sample_px: Positive = Field(
+        default=12.0, description="Projected model edges are cut into pieces of this length [px]."
+    )
+    d_thr: NonNegative = Field(default=1.5, description="Distances under this count as zero [px].")
+    a_thr: NonNegative = Field(default=0.05, description="Angles under this count as zero [rad].")
+    max_dist: Positive = Field(default=40.0, description="Distance cap of one match [px].")
+
+
+class VisualCues(StrictModel):
+    """The visual-cue knowledge of an object: shape, colour and edges."""
+
+    shape: ShapeCue = Field(default_factory=ShapeCue)
+    color: ColorCue = Field(default_factory=lambda: ColorCue(enabled=False))
+    edges: EdgeCue = Field(default_factory=lambda: EdgeCue(enabled=False))
+
+
+class Symmetry(StrictModel):
+    """Rotational symmetry of the shape, used by recognition and pose evaluation.
+
+    ``continuous``: any rotation about ``axis`` through ``offset`` leaves the shape
+    unchanged (a plain cup body).  ``discrete``: rotations by multiples of
+    ``2 pi / order`` do (a square box, order 4).
+    """
+
+    type: Literal["none", "continuous", "discrete"] = "none"
+    axis: UnitVec3 = Field(default_factory=lambda: [0.0, 0.0, 1.0])
+    offset: Vec3 = Field(
+        default_factory=lambda: [0.0, 0.0, 0.0], description="A point on the axis [m]."
+    )
+    order: int = Field(default=2, ge=2, le=360)
+
+
+class Confidence(StrictModel):
+    """When a recognition result counts: posterior spread small and top weight large enough."""
+
+    max_std_position: Positive = Field(default=0.02, description="Per-axis posterior std [m].")
+    max_std_rotation: Positive = Field(default=0.2, description="Per-axis posterior std [rad].")
+    min_top_weight: NonNegative = Field(
+        default=0.0, le=1.0, description="Minimum normalised weight of the best particle."
+    )
+
+
+class Spread(StrictModel):
+    """Initial spread of the particles around the prior pose."""
+
+    position: Positive = Field(default=0.05, description="[m]")
+    rotation: Positive = Field(default=0.3, description="[rad]")
+
+
+class RecognitionSettings(StrictModel):
+    """How the particle filter searches for this object.
+
+    ``xy``: position on the support surface (the paper's cup experiment);
+    ``xy_yaw``: plus heading; ``6dof``: full position and rotation.
+    """
+
+    state: Literal["xy", "xy_yaw", "6dof"] = "xy"
+    symmetry: Symmetry = Field(default_factory=Symmetry)
+    particles: int = Field(default=500, ge=10, le=100_000)
+    iterations: int = Field(default=15, ge=1, le=1000)
+    spread: Spread = Field(default_factory=Spread)
+    confidence: Confidence = Field(default_factory=Confidence)
+
+
+__all__ = [
+    "Achromatic",
+    "ColorCondition",
+    "ColorCue",
+    "Confidence",
+    "EdgeCue",
+    "HistogramBins",
+    "HistogramLayout",
+    "HsvRanges",
+    "RecognitionSettings",
+    "Segment",
+    "ShapeCue",
+    "Spread",
+    "Symmetry",
+    "VisualCues",
+]

@@ -1,0 +1,206 @@
+"""Reading YAML with source locations, duplicate-key detection and size caps.
+
+PyYAML's safe loader composes the node tree (it never builds arbitrary Python
+objects); this module walks that tree itself to build plain data and a map
+from each data path, such as ``("handles", 0, "link")``, to the line and column
+of its key and value.  Duplicate keys, which PyYAML would silently keep, are
+recorded instead of lost.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import yaml
+
+from kbtool.errors import FileTooLargeError, InputFileError
+from kbtool.knowledge.limits import DEFAULT_LIMITS, Limits
+
+_Loader = getattr(yaml, "CSafeLoader", yaml.SafeLoader)
+
+DataPath = tuple[str | int, ...]
+
+
+@dataclass(frozen=True)
+class Mark:
+    """A 1-based line and column in a file."""
+
+    line: int
+    column: int
+
+
+@dataclass(frozen=True)
+class DuplicateKey:
+    """A mapping key given twice: where it is repeated and where it first stood."""
+
+    path: DataPath
+    mark: Mark
+    first: Mark
+
+
+@dataclass
+class SourceDoc:
+    """A YAML document as data, with the location of every key and value.
+
+    Attributes:
+        path: the file.
+        data: the document as plain Python data (dict, list, str, int, float, bool, None).
+        values: data path -> mark of the value.
+        keys: data path -> mark of the mapping key (absent for list items).
+        duplicates: repeated keys, in file order.
+        text: the file's text.
+    """
+
+    path: Path
+    data: Any
+    values: dict[DataPath, Mark] = field(default_factory=dict)
+    keys: dict[DataPath, Mark] = field(default_factory=dict)
+    duplicates: list[DuplicateKey] = field(default_factory=list)
+    text: str = ""
+
+    def resolve(self, loc: tuple[Any, ...]) -> DataPath:
+        """The longest prefix of a (pydantic) location that exists in the data.
+
+        Components that are not in the data, such as a discriminated union's tag
+        name, are skipped.
+        """
+        cur: DataPath = ()
+        for part in loc:
+            nxt = cur + (part,)
+            if nxt in self.values:
+                cur = nxt
+        return cur
+
+    def mark(self, loc: tuple[Any, ...], key: bool = False) -> Mark:
+        """Where ``loc`` is written: its key's mark if ``key`` and one exists, else its value's."""
+        path = self.resolve(loc)
+        if key and path in self.keys:
+            return self.keys[path]
+        return self.values.get(path, Mark(1, 1))
+
+    def get(self, path: DataPath, default: Any = None) -> Any:
+        """The data at ``path``, or ``default``."""
+        cur = self.data
+        for part in path:
+            try:
+                cur = cur[part]
+            except (KeyError, IndexError, TypeError):
+                return default
+        return cur
+
+
+def format_path(path: tuple[Any, ...]) -> str:
+    """``("handles", 0, "link")`` -> ``handles[0].link``."""
+    out = ""
+    for part in path:
+        if isinstance(part, int):
+            out += f"[{part}]"
+        else:
+            out += ("." if out else "") + str(part)
+    return out
+
+
+class YamlSyntaxError(InputFileError):
+    """The file is not valid YAML (truncated, bad indentation, tabs, ...)."""
+
+
+def _mark(node: yaml.Node) -> Mark:
+    return Mark(node.start_mark.line + 1, node.start_mark.column + 1)
+
+
+class _Builder:
+    def __init__(self, loader: Any, doc: SourceDoc, max_nodes: int) -> None:
+        self.loader = loader
+        self.doc = doc
+        self.budget = max_nodes
+
+    def build(self, node: yaml.Node, path: DataPath) -> Any:
+        self.budget -= 1
+        if self.budget < 0:
+            raise InputFileError(
+                "too many YAML nodes (alias expansion?)",
+                path=self.doc.path,
+                hint="split the file or remove recursive anchors",
+            )
+        self.doc.values[path] = _mark(node)
+        if isinstance(node, yaml.MappingNode):
+            self.loader.flatten_mapping(node)
+            out: dict[Any, Any] = {}
+            for knode, vnode in node.value:
+                # Keys are taken as written: YAML 1.1 would turn `on:` or `no:` into booleans.
+                if isinstance(knode, yaml.ScalarNode):
+                    key: Any = knode.value
+                else:
+                    key = str(self.loader.construct_object(knode, deep=True))
+                kpath = path + (key,)
+                if key in out:
+                    self.doc.duplicates.append(
+                        DuplicateKey(kpath, _mark(knode), self.doc.keys.get(kpath, Mark(1, 1)))
+                    )
+                    continue
+                self.doc.keys[kpath] = _mark(knode)
+                out[key] = self.build(vnode, kpath)
+            return out
+        if isinstance(node, yaml.SequenceNode):
+            return [self.build(child, path + (i,)) for i, child in enumerate(node.value)]
+        return self.loader.construct_object(node, deep=True)
+
+
+def read_yaml(path: Path, limits: Limits = DEFAULT_LIMITS) -> SourceDoc:
+    """Read one YAML document with the safe loader, keeping every location.
+
+    Args:
+        path: the file.
+        limits: size caps.
+
+    Returns:
+        The document; an empty file gives ``data=None``.
+
+    Raises:
+        InputFileError: the file is missing or unreadable.
+        FileTooLargeError: the file is over ``limits.max_yaml_bytes``.
+        YamlSyntaxError: the text is not YAML; line and column point at the fault.
+    """
+    try:
+        size = path.stat().st_size
+    except OSError as e:
+        raise InputFileError(f"cannot read file: {e.strerror}", path=path) from e
+    if size > limits.max_yaml_bytes:
+        raise FileTooLargeError(
+            f"file is {size} bytes, over the {limits.max_yaml_bytes}-byte cap for YAML",
+            path=path,
+            hint="knowledge files should be small; move bulk data to a sidecar file",
+        )
+    try:
+        text = path.read_text(encoding="utf-8")
+    except UnicodeDecodeError as e:
+        raise InputFileError("file is not UTF-8 text", path=path, hint="save it as UTF-8") from e
+    except OSError as e:
+        raise InputFileError(f"cannot read file: {e.strerror}", path=path) from e
+    doc = SourceDoc(path=path, data=None, text=text)
+    loader = _Loader(text)
+    try:
+        node = loader.get_single_node()
+        if node is not None:
+            doc.data = _Builder(loader, doc, limits.max_yaml_nodes).build(node, ())
+    except yaml.MarkedYAMLError as e:
+        mark = e.problem_mark or e.context_mark
+        line = mark.line + 1 if mark else None
+        col = mark.column + 1 if mark else None
+        problem = f"invalid YAML: {e.problem or e.context}"
+        if e.context and e.problem:
+            problem = f"invalid YAML: {e.problem} ({e.context})"
+        raise YamlSyntaxError(
+            problem,
+            path=path,
+            line=line,
+            column=col,
+            hint="check indentation, quotes and brackets here; the file may be truncated",
+        ) from e
+    except yaml.YAMLError as e:
+        raise YamlSyntaxError(f"invalid YAML: {e}", path=path) from e
+    finally:
+        loader.dispose()
+    return doc

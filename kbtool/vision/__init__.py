@@ -1,0 +1,1 @@
+"""Vision: camera calibration, image sets, the three visual cues and the particle filter."""

@@ -1,0 +1,68 @@
+# yaml-language-server: $schema=../../../schemas/object.schema.json
+#
+# The cup of the paper's experiments (Okada et al. 2007, Fig. 5): modelled as a
+# plain cylinder, recognised on the counter top in the xy plane from 3D
+# feature points plus its colour histogram.
+kind: object
+name: cup
+description: A red cup, 8 cm across and 10 cm tall.
+bop_id: 1
+mobility: movable
+
+# The object frame sits on the surface the cup rests on, at the centre of its
+# base, +z up; so the cylinder's centre is half its height above it.
+shape:
+  type: cylinder
+  radius: 0.04
+  length: 0.10
+  origin: {xyz: [0.0, 0.0, 0.05]}
+
+appearance:
+  color: [0.75, 0.12, 0.10]
+
+handles:
+  # Grasp the body half-way up from any side: the handle frame's z axis is the
+  # cup's axis and the grasp may turn freely about it.  The hand approaches
+  # along the handle frame's +x, ending 2 cm short of the axis (wall contact).
+  - name: body
+    link: base
+    pose: {xyz: [0.0, 0.0, 0.05]}
+    hand: either
+    constraint: {type: free_axis, axis: [0.0, 0.0, 1.0]}
+    approach: {direction: [1.0, 0.0, 0.0], pregrasp: 0.10, retreat: 0.08}
+
+# The manipulate frame is the rim centre: a "wash" moves it under the water.
+manipulate:
+  link: base
+  pose: {xyz: [0.0, 0.0, 0.10]}
+  motions:
+    - name: wash
+      description: Swirl the cup under the water flow, then tip it to empty it.
+      keyframes:
+        - {t: 0.0, pose: {xyz: [0.0, 0.0, 0.0]}}
+        - {t: 1.0, pose: {xyz: [0.02, 0.0, 0.0]}}
+        - {t: 2.0, pose: {xyz: [-0.02, 0.0, 0.0]}}
+        - {t: 3.0, pose: {xyz: [0.0, 0.0, 0.03], rpy: [0.9, 0.0, 0.0]}}
+        - {t: 4.0, pose: {xyz: [0.0, 0.0, 0.0]}}
+
+visual:
+  # 3D feature points must lie within 1 cm of the visible faces.
+  shape: {enabled: true, sigma: 0.01, gate: 0.03}
+  color:
+    enabled: true
+    sigma: 0.15
+    bins: {h: 16, s: 4, v: 4}
+    # White/black pixels (low saturation or value) go to their own two bins.
+    achromatic: {enabled: true, s_min: 40, v_min: 40}
+    conditions:
+      - {name: normal, file: ../histograms/cup.normal.yaml}
+  # A plain cylinder has no straight edges worth matching.
+  edges: {enabled: false}
+
+recognition:
+  state: xy            # the paper's experiment: position on the counter top
+  symmetry: {type: continuous, axis: [0.0, 0.0, 1.0]}
+  particles: 500
+  iterations: 15
+  spread: {position: 0.10, rotation: 0.3}
+  confidence: {max_std_position: 0.015, max_std_rotation: 0.3, min_top_weight: 0.005}

@@ -1,0 +1,49 @@
+# yaml-language-server: $schema=../../../schemas/object.schema.json
+#
+# The water outlet: an articulated URDF with a lever that opens the water.
+kind: object
+name: water_outlet
+description: Single-lever mixer tap; lift the lever to open.
+mobility: fixed
+
+shape:
+  type: urdf
+  file: ../urdf/water_outlet.urdf
+  configuration: {lever_joint: 0.0}
+
+appearance:
+  color: [0.80, 0.80, 0.85]
+
+handles:
+  # Pinch the lever's grip from the front; the hand's z axis along the lever's y.
+  - name: lever_grip
+    link: lever
+    pose: {xyz: [-0.10, 0.0, 0.006], rpy: [1.5707963267948966, 0.0, 0.0]}
+    hand: right
+    constraint: {type: rigid}
+    approach: {direction: [1.0, 0.0, 0.0], pregrasp: 0.06, retreat: 0.06}
+
+# The manipulate frame is the lever pivot: "open" turns it 0.5 rad about y.
+manipulate:
+  link: column
+  pose: {xyz: [0.0, 0.0, 0.25]}
+  motions:
+    - name: open
+      description: Lift the lever to open the water.
+      handles: [lever_grip]
+      keyframes:
+        - {t: 0.0, pose: {xyz: [0.0, 0.0, 0.0]}}
+        - {t: 1.0, pose: {xyz: [0.0, 0.0, 0.0], rpy: [0.0, 0.25, 0.0]}}
+        - {t: 2.0, pose: {xyz: [0.0, 0.0, 0.0], rpy: [0.0, 0.5, 0.0]}}
+    - name: close
+      description: Push the lever back down.
+      handles: [lever_grip]
+      keyframes:
+        - {t: 0.0, pose: {xyz: [0.0, 0.0, 0.0]}}
+        - {t: 1.5, pose: {xyz: [0.0, 0.0, 0.0], rpy: [0.0, -0.5, 0.0]}}
+
+# Found from 3D feature points on its column and spout.
+visual:
+  shape: {enabled: true, sigma: 0.01, gate: 0.03}
+  color: {enabled: false}
+  edges: {enabled: false}

@@ -1,0 +1,39 @@
+# yaml-language-server: $schema=../schemas/robot.schema.json
+#
+# PAL Robotics' Talos, from the example-robot-data package.  Install it with
+#   pip install 'kbtool[robots]'
+# Nothing in kbtool's code knows about Talos: this profile is all it takes.
+kind: robot
+name: talos
+description: PAL Robotics Talos (1.75 m, 32 actuated joints in talos_reduced), via example-robot-data.
+example_robot_data:
+  name: talos
+  urdf: talos_data/robots/talos_reduced.urdf
+  srdf: talos_data/srdf/talos.srdf
+base_link: base_link
+head_frame: head_2_link
+
+hands:
+  # Talos's gripper base link: its -z axis points out of the palm.
+  - name: left
+    frame: gripper_left_base_link
+    grasp_offset: {xyz: [0.0, 0.0, -0.12], rpy: [0.0, 1.5707963267948966, 0.0]}
+    gripper: {joint: gripper_left_joint, open: -0.6, closed: 0.0}
+  - name: right
+    frame: gripper_right_base_link
+    grasp_offset: {xyz: [0.0, 0.0, -0.12], rpy: [0.0, 1.5707963267948966, 0.0]}
+    gripper: {joint: gripper_right_joint, open: -0.6, closed: 0.0}
+
+feet:
+  - {name: left, frame: left_sole_link, size: [0.20, 0.12]}
+  - {name: right, frame: right_sole_link, size: [0.20, 0.12]}
+
+cameras:
+  # Talos has one RGB-D head camera (an Orbbec Astra).
+  - {name: rgb, frame: rgbd_rgb_optical_frame, calibration: talos/cameras/rgbd_rgb.yaml}
+
+reference_posture:
+  name: half_sitting
+  srdf_state: half_sitting
+
+locked_joints: [gripper_left_joint, gripper_right_joint]
