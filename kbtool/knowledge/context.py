@@ -65,6 +65,20 @@ _CODES = {
 }
 
 
+def error_code(err: KbError) -> str:
+    """The diagnostic code of an error met while reading a file."""
+    from kbtool.errors import FileTooLargeError, UnsafeInputError
+    from kbtool.knowledge.source import YamlSyntaxError
+
+    if isinstance(err, FileTooLargeError):
+        return "too-large"
+    if isinstance(err, UnsafeInputError):
+        return "unsafe-input"
+    if isinstance(err, YamlSyntaxError):
+        return "yaml-syntax"
+    return "unreadable"
+
+
 @dataclass
 class Context:
     """One validation run.
@@ -146,7 +160,7 @@ class Context:
         elif doc is not None:
             self.add(code, doc, loc, err.problem, err.hint)
 
-    def add_validation(self, doc: SourceDoc, err: ValidationError) -> None:
+    def add_validation(self, doc: SourceDoc, err: ValidationError, kind: str = "") -> None:
         """Report every error of a pydantic validation, each at its own place."""
         for e in err.errors():
             loc = tuple(e["loc"])
@@ -158,7 +172,8 @@ class Context:
             shown = path
             if etype == "missing" and loc:
                 shown = path + (loc[-1],)
-                hint = "add it"
+                msg = f"missing required key '{loc[-1]}'"
+                hint = "add it (see the schema for its form)"
             elif etype == "extra_forbidden":
                 name = str(loc[-1]) if loc else ""
                 close = difflib.get_close_matches(name, _FIELD_NAMES, n=1)
@@ -169,12 +184,14 @@ class Context:
             elif etype in ("union_tag_invalid", "union_tag_not_found"):
                 ctx = e.get("ctx") or {}
                 hint = f"use one of {ctx.get('expected_tags', '')}".strip()
-            elif "quaternion" in msg or "rpy or quat" in msg:
-                code = "invalid-rotation"
-            elif "axis has zero length" in msg:
-                code = "invalid-rotation"
+            elif etype == "value_error" and "; " in msg:
+                msg, hint = msg.split("; ", 1)
+                if "quaternion" in msg or "rpy and quat" in msg or "axis has zero" in msg:
+                    code = "invalid-rotation"
             if not hint and etype in ("float_parsing", "float_type", "int_parsing"):
                 hint = "write a plain number in SI units"
+            if not hint:
+                hint = f"see the schema, schemas/{kind}.schema.json" if kind else "see the schema"
             mark = doc.mark(path, key=etype == "extra_forbidden")
             self.report.add(
                 Diagnostic(
@@ -200,10 +217,7 @@ class Context:
         try:
             doc = read_yaml(path, self.limits)
         except KbError as e:
-            code = "yaml-syntax" if "YAML" in type(e).__name__ else "unreadable"
-            if "cap" in e.problem:
-                code = "too-large"
-            self.add_error(code, e)
+            self.add_error(error_code(e), e)
             self.docs[path] = None
             return None
         for dup in doc.duplicates:
@@ -267,7 +281,7 @@ class Context:
             try:
                 model = KINDS[data["kind"]].model_validate(data)
             except ValidationError as e:
-                self.add_validation(doc, e)
+                self.add_validation(doc, e, data["kind"])
         self.models[path] = model
         return doc, model
 

@@ -15,10 +15,33 @@ from typing import Any
 
 import yaml
 
-from kbtool.errors import FileTooLargeError, InputFileError
+from kbtool.errors import FileTooLargeError, InputFileError, UnsafeInputError
 from kbtool.knowledge.limits import DEFAULT_LIMITS, Limits
 
-_Loader = getattr(yaml, "CSafeLoader", yaml.SafeLoader)
+_BaseLoader = getattr(yaml, "CSafeLoader", yaml.SafeLoader)
+
+
+class _Loader(_BaseLoader):  # type: ignore[misc, valid-type]
+    """The safe loader with its implicit-tag resolution memoised.
+
+    Knowledge files repeat the same scalars ("0.0", "base", "true") many times;
+    resolving each once makes reading hundreds of files several times faster.
+    Path-dependent resolvers, which would make the cache wrong, are not used.
+    """
+
+    _resolved: dict[tuple[Any, str, Any], str] = {}
+
+    def resolve(self, kind: Any, value: Any, implicit: Any) -> str:
+        if kind is not yaml.ScalarNode:
+            return super().resolve(kind, value, implicit)
+        key = (kind, value, implicit)
+        tag = self._resolved.get(key)
+        if tag is None:
+            tag = super().resolve(kind, value, implicit)
+            if len(self._resolved) < 100_000:
+                self._resolved[key] = tag
+        return tag
+
 
 DataPath = tuple[str | int, ...]
 
@@ -106,6 +129,15 @@ class YamlSyntaxError(InputFileError):
     """The file is not valid YAML (truncated, bad indentation, tabs, ...)."""
 
 
+_PLAIN_TAGS = frozenset(
+    f"tag:yaml.org,2002:{t}"
+    for t in ("str", "int", "float", "bool", "null", "seq", "map", "timestamp", "merge")
+)
+
+
+_STR, _INT, _FLOAT = (f"tag:yaml.org,2002:{t}" for t in ("str", "int", "float"))
+
+
 def _mark(node: yaml.Node) -> Mark:
     return Mark(node.start_mark.line + 1, node.start_mark.column + 1)
 
@@ -117,6 +149,15 @@ class _Builder:
         self.budget = max_nodes
 
     def build(self, node: yaml.Node, path: DataPath) -> Any:
+        if node.tag not in _PLAIN_TAGS:
+            m = _mark(node)
+            raise UnsafeInputError(
+                f"YAML tag '{node.tag}' is not allowed",
+                path=self.doc.path,
+                line=m.line,
+                column=m.column,
+                hint="knowledge files are plain YAML: remove the '!!' or '!' tag",
+            )
         self.budget -= 1
         if self.budget < 0:
             raise InputFileError(
@@ -145,6 +186,16 @@ class _Builder:
             return out
         if isinstance(node, yaml.SequenceNode):
             return [self.build(child, path + (i,)) for i, child in enumerate(node.value)]
+        return self._scalar(node)
+
+    def _scalar(self, node: yaml.Node) -> Any:
+        tag = node.tag
+        if tag == _STR:
+            return node.value
+        if tag == _FLOAT:
+            return self.loader.construct_yaml_float(node)
+        if tag == _INT:
+            return self.loader.construct_yaml_int(node)
         return self.loader.construct_object(node, deep=True)
 
 
@@ -162,6 +213,7 @@ def read_yaml(path: Path, limits: Limits = DEFAULT_LIMITS) -> SourceDoc:
         InputFileError: the file is missing or unreadable.
         FileTooLargeError: the file is over ``limits.max_yaml_bytes``.
         YamlSyntaxError: the text is not YAML; line and column point at the fault.
+        UnsafeInputError: the text uses a tag such as ``!!python/object``.
     """
     try:
         size = path.stat().st_size

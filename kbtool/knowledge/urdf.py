@@ -29,6 +29,7 @@ class UrdfProblem:
     key: str
     problem: str
     hint: str = ""
+    column: int = 1
 
 
 @dataclass(frozen=True)
@@ -49,6 +50,7 @@ class MeshRef:
     filename: str
     line: int
     link: str
+    column: int = 1
 
 
 @dataclass
@@ -74,6 +76,18 @@ class UrdfInfo:
     root_link: str = ""
     _element: Any = None
     _model: Any = None
+    _lines: list[str] = field(default_factory=list)
+
+    def column(self, el: Any) -> int:
+        """1-based column of an element's start tag on its source line."""
+        line = el.sourceline or 0
+        if not 0 < line <= len(self._lines):
+            return 1
+        return self._lines[line - 1].find("<" + str(el.tag)) + 1 or 1
+
+    def problem(self, el: Any, key: str, problem: str, hint: str = "") -> None:
+        """Record a structural problem at an element."""
+        self.problems.append(UrdfProblem(el.sourceline or 0, key, problem, hint, self.column(el)))
 
     def frames(self) -> set[str]:
         """Names usable as frames: links and joints (as pinocchio sees them)."""
@@ -183,9 +197,9 @@ def parse_urdf(path: Path, limits: Limits = DEFAULT_LIMITS) -> UrdfInfo:
             line=root.sourceline,
             hint="a URDF's root element is <robot name=...>",
         )
-    info = UrdfInfo(path=path, name=root.get("name", ""), _element=root)
+    info = UrdfInfo(path=path, name=root.get("name", ""), _element=root, _lines=text.splitlines())
     if not info.name:
-        info.problems.append(UrdfProblem(root.sourceline, "robot", "<robot> has no name attribute"))
+        info.problem(root, "robot", "<robot> has no name attribute", "add name=...")
     _index(info, root)
     return info
 
@@ -194,23 +208,21 @@ def _index(info: UrdfInfo, root: Any) -> None:
     for el in root.findall("link"):
         name = el.get("name")
         if not name:
-            info.problems.append(UrdfProblem(el.sourceline, "link", "<link> has no name attribute"))
+            info.problem(el, "link", "<link> has no name attribute", "add name=...")
             continue
         if name in info.links:
-            info.problems.append(
-                UrdfProblem(
-                    el.sourceline,
-                    f"link {name}",
-                    f"duplicate link name '{name}'",
-                    f"first defined at line {info.links[name]}",
-                )
+            info.problem(
+                el,
+                f"link {name}",
+                f"duplicate link name '{name}'",
+                f"first defined at line {info.links[name]}",
             )
             continue
         info.links[name] = el.sourceline
         for mesh in el.iter("mesh"):
             fname = mesh.get("filename")
             if fname:
-                info.meshes.append(MeshRef(fname, mesh.sourceline, name))
+                info.meshes.append(MeshRef(fname, mesh.sourceline, name, info.column(mesh)))
     children: set[str] = set()
     for el in root.findall("joint"):
         name = el.get("name", "")
@@ -218,42 +230,31 @@ def _index(info: UrdfInfo, root: Any) -> None:
         child = el.find("child")
         pname = parent.get("link", "") if parent is not None else ""
         cname = child.get("link", "") if child is not None else ""
-        joint = UrdfJoint(name, el.get("type", ""), pname, cname, el.sourceline)
         if not name:
-            info.problems.append(
-                UrdfProblem(el.sourceline, "joint", "<joint> has no name attribute")
-            )
+            info.problem(el, "joint", "<joint> has no name attribute", "add name=...")
             continue
         if name in info.joints:
-            info.problems.append(
-                UrdfProblem(el.sourceline, f"joint {name}", f"duplicate joint name '{name}'")
-            )
+            info.problem(el, f"joint {name}", f"duplicate joint name '{name}'")
             continue
-        info.joints[name] = joint
-        for role, link in (("parent", pname), ("child", cname)):
+        info.joints[name] = UrdfJoint(name, el.get("type", ""), pname, cname, el.sourceline)
+        for role, link, sub in (("parent", pname, parent), ("child", cname, child)):
             if link not in info.links:
-                info.problems.append(
-                    UrdfProblem(
-                        el.sourceline,
-                        f"joint {name}.{role}",
-                        f"unknown link '{link}'",
-                        "define the link or fix the name",
-                    )
+                info.problem(
+                    sub if sub is not None else el,
+                    f"joint {name}.{role}",
+                    f"unknown link '{link}'",
+                    "define the link or fix the name",
                 )
         if cname in children:
-            info.problems.append(
-                UrdfProblem(el.sourceline, f"joint {name}.child", f"link '{cname}' has two parents")
-            )
+            info.problem(el, f"joint {name}.child", f"link '{cname}' has two parents")
         children.add(cname)
     roots = [link for link in info.links if link not in children]
     if len(roots) == 1:
         info.root_link = roots[0]
     elif info.links:
-        info.problems.append(
-            UrdfProblem(
-                root.sourceline,
-                "robot",
-                f"the links form {len(roots)} trees, not one (roots: {', '.join(roots)})",
-                "connect every link to the root with a joint",
-            )
+        info.problem(
+            root,
+            "robot",
+            f"the links form {len(roots)} trees, not one (roots: {', '.join(roots)})",
+            "connect every link to the root with a joint",
         )

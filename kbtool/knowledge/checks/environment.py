@@ -155,11 +155,14 @@ def _check_spots(
     geoms: dict[str, ObjectGeometry],
     poses: dict[str, np.ndarray],
 ) -> None:
-    hulls = {}
+    names, hulls, boxes = [], [], []
     for name, geom in geoms.items():
         if name in poses:
             v = geom.mesh.vertices @ poses[name][:3, :3].T + poses[name][:3, 3]
-            hulls[name] = footprint_of(v)
+            names.append(name)
+            hulls.append(footprint_of(v))
+            boxes.append(np.concatenate([v[:, :2].min(axis=0), v[:, :2].max(axis=0)]))
+    box_arr = np.asarray(boxes, dtype=np.float64).reshape(-1, 4)
     spots: list[tuple[SourceDoc | Path, tuple[Any, ...], str, np.ndarray, str | None]] = []
     for i, s in enumerate(env.spots):
         spots.append((doc, ("spots", i, "xy"), s.name, np.asarray(s.xy), None))
@@ -172,7 +175,12 @@ def _check_spots(
             idx = [x.name for x in env.instances].index(inst_name)
             spots.append((doc, ("instances", idx, "name"), f"{inst_name}.{s.name}", xy, inst_name))
     for where, loc, name, xy, owner in spots:
-        for inst_name, hull in hulls.items():
+        # Only the footprints whose bounding box holds the spot need the exact test.
+        near = np.flatnonzero(
+            np.all(box_arr[:, :2] <= xy, axis=1) & np.all(xy <= box_arr[:, 2:], axis=1)
+        )
+        for k in near:
+            inst_name, hull = names[k], hulls[k]
             if inst_name == owner:
                 continue
             depth = footprint_contains(hull, xy)

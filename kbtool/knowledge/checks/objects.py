@@ -8,7 +8,7 @@ from typing import Any
 import numpy as np
 import trimesh
 
-from kbtool.errors import KbError, UnsafeInputError
+from kbtool.errors import FileTooLargeError, KbError, UnsafeInputError
 from kbtool.knowledge.checks.common import (
     check_histogram,
     check_known,
@@ -39,12 +39,16 @@ def load_urdf(ctx: Context, path: Path) -> UrdfInfo | None:
     try:
         info = parse_urdf(path, ctx.limits)
     except UnsafeInputError as e:
-        ctx.add_error("unsafe-xml", e)
+        ctx.add_error("unsafe-input", e)
+    except FileTooLargeError as e:
+        ctx.add_error("too-large", e)
     except KbError as e:
-        ctx.add_error("too-large" if "cap" in e.problem else "urdf-syntax", e)
+        ctx.add_error("urdf-syntax", e)
     if info is not None:
         for p in info.problems:
-            ctx.add("urdf", info.path, (), f"{p.key}: {p.problem}", p.hint, line=p.line, column=1)
+            ctx.add(
+                "urdf", info.path, (), f"{p.key}: {p.problem}", p.hint, line=p.line, column=p.column
+            )
     ctx.cache[key] = info
     return info
 
@@ -74,7 +78,7 @@ def check_urdf_meshes(ctx: Context, info: UrdfInfo) -> bool:
                 f"link {ref.link}: {e.problem}",
                 e.hint,
                 line=ref.line,
-                column=1,
+                column=ref.column,
             )
             ok = False
             continue
@@ -86,7 +90,7 @@ def check_urdf_meshes(ctx: Context, info: UrdfInfo) -> bool:
                 f"link {ref.link}: mesh '{ref.filename}' does not exist",
                 "fix the filename (relative to the URDF)",
                 line=ref.line,
-                column=1,
+                column=ref.column,
             )
             ok = False
     return ok

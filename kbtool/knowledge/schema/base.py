@@ -84,7 +84,7 @@ class Pose(StrictModel):
     @model_validator(mode="after")
     def _one_rotation(self) -> Pose:
         if self.rpy is not None and self.quat is not None:
-            raise ValueError("give either rpy or quat, not both")
+            raise ValueError("both rpy and quat are given; keep one of them")
         return self
 
     def rotation(self) -> np.ndarray:

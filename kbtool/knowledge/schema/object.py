@@ -114,7 +114,9 @@ class Motion(StrictModel):
     def _increasing_time(self) -> Motion:
         times = [k.t for k in self.keyframes]
         if any(b <= a for a, b in zip(times, times[1:], strict=False)):
-            raise ValueError(f"keyframe times must increase strictly, got {times}")
+            raise ValueError(
+                f"keyframe times must increase strictly, got {times}; sort the keyframes by t"
+            )
         return self
 
 

@@ -100,7 +100,9 @@ class RobotProfile(StrictModel):
     @model_validator(mode="after")
     def _one_model(self) -> RobotProfile:
         if (self.urdf is None) == (self.example_robot_data is None):
-            raise ValueError("give exactly one of 'urdf' or 'example_robot_data'")
+            raise ValueError(
+                "needs exactly one of 'urdf' or 'example_robot_data'; keep one of them"
+            )
         return self
 
 

@@ -57,7 +57,7 @@ class HsvRanges(StrictModel):
         for ch in ("h", "s", "v"):
             lo, hi = getattr(self, ch)
             if not lo < hi:
-                raise ValueError(f"range {ch} must be [low, high) with low < high")
+                raise ValueError(f"range {ch} must have low < high; swap the bounds")
         return self
 
 
@@ -104,7 +104,9 @@ class ColorCondition(StrictModel):
     @model_validator(mode="after")
     def _one_source(self) -> ColorCondition:
         if (self.values is None) == (self.file is None):
-            raise ValueError("give exactly one of 'values' or 'file'")
+            raise ValueError(
+                "needs exactly one of 'values' or 'file'; give inline values or a learned file"
+            )
         return self
 
 

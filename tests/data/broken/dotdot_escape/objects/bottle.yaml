@@ -1,0 +1,6 @@
+kind: object
+name: bottle
+mobility: movable
+shape:
+  type: mesh
+  file: ../../../../../etc/passwd

@@ -1,0 +1,11 @@
+kind: object
+name: cup
+mobility: movable
+shape: {type: sphere, radius: 0.05}
+visual:
+  color:
+    enabled: true
+    bins: {h: 2, s: 1, v: 1}
+    achromatic: {enabled: false}
+    conditions:
+      - {name: normal, file: cup.normal.yaml}

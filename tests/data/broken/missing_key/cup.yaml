@@ -1,0 +1,5 @@
+kind: object
+name: cup
+mobility: movable
+handles:
+  - name: body

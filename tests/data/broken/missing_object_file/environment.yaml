@@ -1,0 +1,5 @@
+kind: environment
+name: kitchen
+instances:
+  - name: cup
+    object: objects/mug.yaml

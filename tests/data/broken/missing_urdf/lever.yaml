@@ -1,0 +1,4 @@
+kind: object
+name: lever
+mobility: fixed
+shape: {type: urdf, file: lever.urdf}

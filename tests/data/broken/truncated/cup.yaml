@@ -1,0 +1,4 @@
+kind: object
+name: cup
+mobility: movable
+shape: {type: cylinder, radius: 0.04,

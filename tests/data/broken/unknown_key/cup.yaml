@@ -1,0 +1,8 @@
+kind: object
+name: cup
+mobility: movable
+shape:
+  type: cylinder
+  radius: 0.04
+  length: 0.1
+  colour: red

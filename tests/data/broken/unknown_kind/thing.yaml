@@ -1,0 +1,2 @@
+kind: objekt
+name: cup

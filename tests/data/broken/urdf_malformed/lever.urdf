@@ -1,0 +1,5 @@
+<?xml version="1.0"?>
+<robot name="lever">
+  <link name="base">
+    <visual><geometry><box size="0.1 0.1 0.1"/></geometry></visual>
+</robot>

@@ -1,0 +1,5 @@
+kind: object
+name: lever
+mobility: fixed
+shape: {type: urdf, file: lever.urdf}
+visual: {shape: {enabled: false}}

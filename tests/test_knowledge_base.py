@@ -1,0 +1,81 @@
+"""kbtool.knowledge.knowledge_base: loading a validated knowledge base."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from kbtool.errors import KnowledgeError, LookupKbError, UsageError
+from kbtool.knowledge.knowledge_base import load_knowledge
+from kbtool.knowledge.schema import Pose
+from kbtool.knowledge.schema.state import InstanceState
+from kbtool.knowledge.world_state import update_world_state
+
+from .conftest import KITCHEN
+
+
+def test_load_bundled_kitchen():
+    kb = load_knowledge(KITCHEN)
+    assert kb.environment.name == "kitchen"
+    assert set(kb.instances) == {"bar_counter", "kitchen_counter", "cup", "tea_bottle", "kettle",
+                                 "water_outlet", "water_flow"}
+    assert kb.instance("cup").mobility == "movable"
+    assert kb.instance("kitchen_counter").mobility == "fixed"
+    np.testing.assert_allclose(kb.instance("cup").T_world_object[:3, 3], [0.90, 0.72, 0.90])
+
+
+def test_parent_chain_with_links():
+    kb = load_knowledge(KITCHEN)
+    counter = kb.instance("kitchen_counter").T_world_object
+    outlet = kb.instance("water_outlet").T_world_object
+    np.testing.assert_allclose(outlet[:3, 3], counter[:3, 3] + [0.24, 0.30, 0.85])
+    flow = kb.instance("water_flow").T_world_object
+    np.testing.assert_allclose(flow[:3, 3], outlet[:3, 3] + [-0.24, 0.0, 0.2175])
+
+
+def test_spots_and_supports():
+    kb = load_knowledge(KITCHEN)
+    assert kb.spot("home") == (0.0, 0.0, 0.0)
+    x, y, yaw = kb.spot("bar_counter/front")
+    assert (round(x, 6), round(y, 6), yaw) == (0.5, 0.8, 0.0)
+    T, size = kb.support("bar_counter/top")
+    np.testing.assert_allclose(T[:3, 3], [1.05, 0.8, 0.9])
+    np.testing.assert_allclose(size, [0.5, 1.0])
+    with pytest.raises(LookupKbError, match="no spot"):
+        kb.spot("sink")
+    with pytest.raises(LookupKbError) as e:
+        kb.instance("cupp")
+    assert "did you mean 'cup'" in e.value.hint
+
+
+def test_world_state_overrides_movable_poses(kitchen_copy):
+    path = kitchen_copy / "state" / "world_state.yaml"
+    update_world_state(path, "kitchen", {
+        "cup": InstanceState(pose=Pose(xyz=[0.95, 0.65, 0.9]), source="recognize"),
+    })
+    kb = load_knowledge(kitchen_copy)
+    entry = kb.instance("cup")
+    assert entry.from_world_state
+    np.testing.assert_allclose(entry.T_world_object[:3, 3], [0.95, 0.65, 0.9])
+    assert not kb.instance("tea_bottle").from_world_state
+
+
+def test_invalid_knowledge_is_refused(kitchen_copy):
+    (kitchen_copy / "meshes" / "kettle.ply").unlink()
+    with pytest.raises(KnowledgeError) as e:
+        load_knowledge(kitchen_copy)
+    assert e.value.diagnostics and "kettle" in e.value.problem
+
+
+def test_needs_exactly_one_environment(tmp_path):
+    (tmp_path / "cup.yaml").write_text(
+        "kind: object\nname: cup\nmobility: movable\nshape: {type: sphere, radius: 0.05}\n")
+    with pytest.raises(UsageError, match="found 0 environments"):
+        load_knowledge(tmp_path)
+
+
+def test_geometry_at_configuration():
+    kb = load_knowledge(KITCHEN)
+    closed = kb.geometry("water_outlet")
+    opened = kb.geometry("water_outlet", {"lever_joint": 0.6})
+    assert opened.bounds()[1, 2] > closed.bounds()[1, 2]

@@ -1,0 +1,112 @@
+"""Invariants of the bundled robots: the humanoid URDF, its generator and the profiles."""
+
+from __future__ import annotations
+
+import importlib.util
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+
+from kbtool.knowledge.knowledge_base import load_knowledge  # noqa: F401  (import check)
+from kbtool.knowledge.schema import RobotProfile
+from kbtool.knowledge.source import read_yaml
+from kbtool.knowledge.validate import validate
+
+from .conftest import ROBOTS, erd_available
+
+URDF = ROBOTS / "kbhumanoid" / "kbhumanoid.urdf"
+
+
+def _generator():
+    spec = importlib.util.spec_from_file_location("gen", ROBOTS / "kbhumanoid" / "generate_urdf.py")
+    mod = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(mod)
+    return mod
+
+
+def test_urdf_is_not_stale():
+    assert URDF.read_text() == _generator().urdf(), "run python robots/kbhumanoid/generate_urdf.py"
+
+
+def test_generator_check_flag():
+    out = subprocess.run([sys.executable, str(ROBOTS / "kbhumanoid" / "generate_urdf.py"), "--check"],
+                         capture_output=True, text=True)
+    assert out.returncode == 0, out.stdout
+
+
+@pytest.fixture(scope="module")
+def humanoid():
+    import pinocchio as pin
+
+    model = pin.buildModelFromUrdf(str(URDF), pin.JointModelFreeFlyer())
+    profile = RobotProfile.model_validate(read_yaml(ROBOTS / "kbhumanoid.yaml").data)
+    return pin, model, profile
+
+
+def test_humanoid_is_hrp2_class(humanoid):
+    pin, model, _ = humanoid
+    assert model.nv - 6 == 32  # 30 DoF + 2 grippers
+    mass = sum(inertia.mass for inertia in model.inertias)
+    assert 50 < mass < 70
+    for i in range(1, model.njoints):
+        assert model.inertias[i].mass >= 0
+    lo, hi = model.lowerPositionLimit[7:], model.upperPositionLimit[7:]
+    assert np.all(lo < hi) and np.all(model.velocityLimit[6:] > 0)
+
+
+def test_half_sitting_puts_the_soles_on_the_floor(humanoid):
+    pin, model, profile = humanoid
+    q = pin.neutral(model)
+    q[2] = profile.reference_posture.base_height
+    for name, value in profile.reference_posture.joints.items():
+        j = model.getJointId(name)
+        q[model.joints[j].idx_q] = value
+    data = model.createData()
+    pin.framesForwardKinematics(model, data, q)
+    for foot in profile.feet:
+        T = data.oMf[model.getFrameId(foot.frame)]
+        assert abs(T.translation[2]) < 1e-4
+        np.testing.assert_allclose(T.rotation, np.eye(3), atol=1e-9)
+    assert np.all(q[7:] >= model.lowerPositionLimit[7:]) and np.all(q[7:] <= model.upperPositionLimit[7:])
+
+
+def test_stereo_cameras_7cm_apart_and_optical(humanoid):
+    pin, model, profile = humanoid
+    data = model.createData()
+    pin.framesForwardKinematics(model, data, pin.neutral(model))
+    left, right = (data.oMf[model.getFrameId(c.frame)] for c in profile.cameras)
+    assert np.linalg.norm(left.translation - right.translation) == pytest.approx(0.07)
+    # optical: z forward (+x of the robot), x right (-y), y down (-z)
+    np.testing.assert_allclose(left.rotation[:, 2], [1, 0, 0], atol=1e-9)
+    np.testing.assert_allclose(left.rotation[:, 0], [0, -1, 0], atol=1e-9)
+
+
+def test_bundled_profiles_validate():
+    report = validate(ROBOTS)
+    assert report.diagnostics == [] or (
+        not erd_available() and {d.code for d in report.diagnostics} == {"missing-extra"}
+    )
+
+
+@pytest.mark.robots
+@pytest.mark.skipif(not erd_available(), reason="needs the robots extra (example-robot-data)")
+def test_talos_profile_against_example_robot_data():
+    report = validate(ROBOTS / "talos.yaml", root=ROBOTS)
+    assert report.diagnostics == [], [d.format() for d in report.diagnostics]
+    from kbtool.knowledge.checks.robot import srdf_group_states
+    from kbtool.knowledge.robot_files import robot_files
+
+    profile = RobotProfile.model_validate(read_yaml(ROBOTS / "talos.yaml").data)
+    files = robot_files(profile, ROBOTS / "talos.yaml", ROBOTS)
+    assert files.urdf.name == "talos_reduced.urdf"
+    states = srdf_group_states(files.srdf)
+    assert states["half_sitting"]["leg_left_4_joint"] == [0.859395]
+    import pinocchio as pin
+
+    model = pin.buildModelFromUrdf(str(files.urdf), pin.JointModelFreeFlyer())
+    for frame in [h.frame for h in profile.hands] + [f.frame for f in profile.feet]:
+        assert model.existFrame(frame)
+    mesh = files.resolve_uri("package://example-robot-data/robots/talos_data/meshes/torso/torso_2.STL")
+    assert mesh.is_file()

@@ -1,0 +1,61 @@
+"""kbtool.knowledge.world_state: atomic, merging updates of the world state."""
+
+from __future__ import annotations
+
+import os
+
+import pytest
+
+from kbtool.errors import KnowledgeError, WriteError
+from kbtool.knowledge.schema import Pose
+from kbtool.knowledge.schema.state import InstanceState, RobotState
+from kbtool.knowledge.world_state import read_world_state, update_world_state
+
+
+def test_update_merges_and_keeps_backup(tmp_path):
+    path = tmp_path / "state" / "world_state.yaml"
+    assert read_world_state(path) is None
+    update_world_state(path, "kitchen", {"cup": InstanceState(pose=Pose(xyz=[1, 0, 0]))})
+    update_world_state(path, "kitchen", {"bottle": InstanceState(pose=Pose(xyz=[2, 0, 0]))},
+                       robot=RobotState(base=Pose(xyz=[0, 0, 0.6])))
+    state = read_world_state(path)
+    assert set(state.instances) == {"cup", "bottle"}
+    assert state.robot.base.xyz == [0, 0, 0.6]
+    backup = read_world_state(path.with_name("world_state.yaml.bak"))
+    assert set(backup.instances) == {"cup"}
+    assert not [p for p in path.parent.iterdir() if p.name.endswith(".tmp")]
+
+
+def test_invalid_existing_state_is_left_untouched(tmp_path):
+    path = tmp_path / "world_state.yaml"
+    path.write_text("kind: world_state\nenvironment: kitchen\ninstances: {cup: {pose: 3}}\n")
+    before = path.read_bytes()
+    with pytest.raises(KnowledgeError) as e:
+        update_world_state(path, "kitchen", {"x": InstanceState(pose=Pose())})
+    assert e.value.line == 3
+    assert path.read_bytes() == before
+
+
+@pytest.mark.skipif(os.geteuid() == 0, reason="root can write read-only folders")
+def test_unwritable_folder(tmp_path):
+    folder = tmp_path / "ro"
+    folder.mkdir()
+    folder.chmod(0o500)
+    with pytest.raises(WriteError):
+        update_world_state(folder / "w.yaml", "kitchen", {})
+
+
+def test_crash_during_write_loses_nothing(tmp_path, monkeypatch):
+    path = tmp_path / "world_state.yaml"
+    update_world_state(path, "kitchen", {"cup": InstanceState(pose=Pose(xyz=[1, 0, 0]))})
+    before = path.read_bytes()
+
+    def boom(*a, **k):
+        raise OSError(28, "No space left on device")
+
+    monkeypatch.setattr(os, "replace", boom)
+    with pytest.raises(WriteError, match="No space left"):
+        update_world_state(path, "kitchen", {"cup": InstanceState(pose=Pose(xyz=[9, 9, 9]))})
+    monkeypatch.undo()
+    assert path.read_bytes() == before
+    assert not [p for p in tmp_path.iterdir() if p.name.endswith(".tmp")]
