@@ -22,7 +22,7 @@ def test_read_bundled_stereo_pair():
     left = read_calibration(CAMS / "left.yaml")
     right = read_calibration(CAMS / "right.yaml")
     assert (left.width, left.height) == (640, 480)
-    assert left.K[0, 0] == 600.0 and left.baseline == 0.0
+    assert left.K[0, 0] == 450.0 and left.baseline == 0.0
     assert right.baseline == pytest.approx(0.07)
 
 

@@ -5,6 +5,8 @@ from __future__ import annotations
 import typer
 
 from kbtool import __version__
+from kbtool.cli.evaluate import evaluate_command
+from kbtool.cli.render import render_command
 from kbtool.cli.schema import schema_command
 from kbtool.cli.validate import validate_command
 
@@ -35,6 +37,8 @@ def _main(
 
 app.command("validate")(validate_command)
 app.command("schema")(schema_command)
+app.command("render")(render_command)
+app.command("evaluate")(evaluate_command)
 
 
 def main() -> None:

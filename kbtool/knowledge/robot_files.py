@@ -90,3 +90,96 @@ def robot_files(
     if srdf is not None and not srdf.is_file():
         raise InputFileError(f"example-robot-data has no '{erd.srdf}'", path=srdf)
     return RobotFiles(urdf=urdf, srdf=srdf, packages={"example-robot-data": base})
+
+
+@dataclass(frozen=True)
+class LoadedRobot:
+    """A validated robot profile with its files.
+
+    Attributes:
+        profile: the profile.
+        path: the profile file.
+        files: its model files.
+    """
+
+    profile: RobotProfile
+    path: Path
+    files: RobotFiles
+
+    def calibration_path(self, camera: str) -> Path:
+        """The calibration file of a camera named in the profile."""
+        cams = {c.name: c for c in self.profile.cameras}
+        if camera not in cams:
+            from kbtool.errors import LookupKbError
+
+            raise LookupKbError(
+                f"robot '{self.profile.name}' has no camera '{camera}'",
+                path=self.path,
+                hint=f"cameras: {', '.join(cams) or '(none)'}",
+            )
+        return (self.path.parent / cams[camera].calibration).resolve()
+
+    def base_height(self) -> float:
+        """Height of the base above the floor in the reference posture [m]."""
+        posture = self.profile.reference_posture
+        if posture.base_height is not None:
+            return float(posture.base_height)
+        if posture.srdf_state and self.files.srdf is not None:
+            from kbtool.knowledge.checks.robot import srdf_group_states
+
+            root = srdf_group_states(self.files.srdf)[posture.srdf_state].get("root_joint")
+            if root and len(root) >= 3:
+                return float(root[2])
+        raise InputFileError(
+            "the reference posture gives no base height",
+            path=self.path,
+            key="reference_posture.base_height",
+            hint="add reference_posture.base_height [m]",
+        )
+
+    def reference_joints(self) -> dict[str, float]:
+        """Joint positions of the reference posture (explicit values over the SRDF's)."""
+        posture = self.profile.reference_posture
+        out: dict[str, float] = {}
+        if posture.srdf_state and self.files.srdf is not None:
+            from kbtool.knowledge.checks.robot import srdf_group_states
+
+            for name, values in srdf_group_states(self.files.srdf)[posture.srdf_state].items():
+                if name != "root_joint" and len(values) == 1:
+                    out[name] = values[0]
+        out.update(posture.joints)
+        return out
+
+
+def load_robot(path: Path, allow_outside: bool = False) -> LoadedRobot:
+    """Validate and load a robot profile.
+
+    Raises:
+        KnowledgeError: the profile has errors (all of them in ``diagnostics``).
+        MissingExtraError: it needs example-robot-data, which is not installed.
+    """
+    from kbtool.errors import KnowledgeError
+    from kbtool.knowledge.validate import run_checks
+
+    path = Path(path).resolve()
+    ctx = run_checks(path, root=path.parent, allow_outside=allow_outside)
+    missing = [d for d in ctx.report.warnings if d.code == "missing-extra"]
+    if missing:
+        raise MissingExtraError(missing[0].problem.split(";")[0], path=path, hint=missing[0].hint)
+    if ctx.report.errors:
+        first = ctx.report.sorted()[0]
+        raise KnowledgeError(
+            f"robot profile is invalid: {first.format()}",
+            path=path,
+            diagnostics=ctx.report.diagnostics,
+            hint="run kbtool validate on it for the full list",
+        )
+    profile = ctx.models[path]
+    if not isinstance(profile, RobotProfile):
+        raise KnowledgeError(
+            "this file is not a robot profile",
+            path=path,
+            key="kind",
+            hint="robot profiles have kind: robot",
+        )
+    return LoadedRobot(profile, path, robot_files(profile, path, path.parent, allow_outside))

@@ -6,6 +6,7 @@
 kind: object
 name: bar_counter
 description: A bar counter, 50 cm deep, 100 cm wide and 90 cm tall.
+bop_id: 3
 mobility: fixed
 
 # Object frame on the floor under the centre; the robot works from the -x side.

@@ -5,6 +5,7 @@
 kind: object
 name: kettle
 description: A stainless kettle, 19 cm across and 20 cm tall.
+bop_id: 5
 mobility: movable
 
 shape:

@@ -5,6 +5,7 @@
 kind: object
 name: kitchen_counter
 description: Kitchen counter, 65 cm deep, 160 cm wide, 85 cm tall, with a sink basin.
+bop_id: 4
 mobility: fixed
 
 shape:

@@ -5,6 +5,7 @@
 kind: object
 name: water_flow
 description: The stream of water below the spout.
+bop_id: 7
 mobility: movable
 
 shape:

@@ -4,6 +4,7 @@
 kind: object
 name: water_outlet
 description: Single-lever mixer tap; lift the lever to open.
+bop_id: 6
 mobility: fixed
 
 shape:

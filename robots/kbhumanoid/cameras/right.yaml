@@ -5,7 +5,7 @@ camera_name: kbhumanoid_right
 camera_matrix:
   rows: 3
   cols: 3
-  data: [600.0, 0.0, 319.5, 0.0, 600.0, 239.5, 0.0, 0.0, 1.0]
+  data: [450.0, 0.0, 319.5, 0.0, 450.0, 239.5, 0.0, 0.0, 1.0]
 distortion_model: plumb_bob
 distortion_coefficients:
   rows: 1
@@ -18,4 +18,4 @@ rectification_matrix:
 projection_matrix:
   rows: 3
   cols: 4
-  data: [600.0, 0.0, 319.5, -42.0, 0.0, 600.0, 239.5, 0.0, 0.0, 0.0, 1.0, 0.0]
+  data: [450.0, 0.0, 319.5, -31.5, 0.0, 450.0, 239.5, 0.0, 0.0, 0.0, 1.0, 0.0]

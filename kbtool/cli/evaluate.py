@@ -1,0 +1,85 @@
+"""``kbtool evaluate``: score pose estimates against an image set's ground truth."""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Annotated
+
+import typer
+
+from kbtool.cli.output import Format, echo_json, handle_errors, shown_path
+from kbtool.errors import UsageError
+
+
+def _fmt(v: float | None, scale: float = 1.0, digits: int = 2) -> str:
+    return "-" if v is None else f"{v * scale:.{digits}f}"
+
+
+@handle_errors
+def evaluate_command(
+    results: Annotated[Path, typer.Argument(help="kbtool results JSON or BOP results CSV.")],
+    ground_truth: Annotated[
+        Path, typer.Option("--ground-truth", "-g", help="Image set with scene_gt.json.")
+    ],
+    kb_path: Annotated[Path, typer.Option("--kb", help="Knowledge the set was made from.")] = Path(
+        "knowledge/kitchen"
+    ),
+    te: Annotated[float, typer.Option(help="Translation threshold [m].")] = 0.02,
+    re: Annotated[float, typer.Option(help="Rotation threshold [deg].")] = 10.0,
+    add_threshold: Annotated[
+        float, typer.Option("--add", help="ADD(-S) threshold, fraction of the diameter.")
+    ] = 0.10,
+    objects: Annotated[str | None, typer.Option(help="Comma-separated objects to score.")] = None,
+    bop_csv: Annotated[
+        Path | None, typer.Option(help="Also write the estimates as a BOP results CSV.")
+    ] = None,
+    fmt: Annotated[Format, typer.Option("--format", "-f")] = Format.text,
+) -> None:
+    """Translation and rotation errors (symmetry-aware), ADD(-S) and success rates."""
+    from kbtool.evaluation.evaluate import Thresholds, evaluate
+    from kbtool.evaluation.results_io import read_results, write_bop_csv
+    from kbtool.knowledge.knowledge_base import load_knowledge
+    from kbtool.vision.image_sets import open_image_set
+
+    estimates = read_results(results)
+    image_set = open_image_set(ground_truth)
+    if image_set.gt is None:
+        raise UsageError(
+            f"image set '{ground_truth}' has no scene_gt.json",
+            path=ground_truth,
+            hint="evaluate against a set with ground truth, e.g. one from kbtool render",
+        )
+    kb = load_knowledge(kb_path)
+    report = evaluate(
+        estimates,
+        image_set.gt,
+        kb,
+        Thresholds(te, re, add_threshold),
+        objects.split(",") if objects else None,
+    )
+    if bop_csv is not None:
+        write_bop_csv(bop_csv, estimates)
+    if fmt is Format.json:
+        echo_json(report.to_dict())
+        return
+    head = (
+        f"{'object':<16}{'gt':>5}{'found':>7}{'te med [cm]':>13}{'re med [deg]':>14}"
+        f"{'ADD(-S) [%D]':>14}{'ok te/re':>10}{'ok ADD':>9}"
+    )
+    typer.echo(head)
+    for s in [*report.per_object, report.overall]:
+        typer.echo(
+            f"{s.name:<16}{s.n_gt:>5}{s.n_found:>7}{_fmt(s.te_median, 100):>13}"
+            f"{_fmt(s.re_median_deg):>14}{_fmt(s.add_mean, 100, 1):>14}"
+            f"{s.success_rate:>10.1%}{s.add_success_rate:>9.1%}"
+        )
+    typer.echo("(%D: percent of the object's diameter)")
+    th = report.thresholds
+    typer.echo(
+        f"thresholds: te < {th.te * 100:g} cm and re < {th.re_deg:g} deg; "
+        f"ADD(-S) < {th.add:.0%} of the diameter"
+    )
+    if report.mean_time is not None:
+        typer.echo(f"mean time per image: {report.mean_time:.3f} s")
+    if bop_csv is not None:
+        typer.echo(f"wrote {shown_path(bop_csv)}")

@@ -1,0 +1,156 @@
+"""``kbtool render``: synthetic image sets with ground truth from the knowledge base."""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Annotated
+
+import typer
+
+from kbtool.cli.output import Format, echo_json, handle_errors, shown_path
+from kbtool.cli.progress import progress_bar
+from kbtool.errors import UsageError
+
+
+def parse_floats(text: str, n: int, option: str) -> tuple[float, ...]:
+    """``"1,2,3"`` -> (1.0, 2.0, 3.0), with a usage error naming the option."""
+    try:
+        values = tuple(float(v) for v in text.split(","))
+    except ValueError:
+        values = ()
+    if len(values) != n:
+        raise UsageError(f"{option} takes {n} comma-separated numbers, got '{text}'", key=option)
+    return values
+
+
+def parse_pose(text: str) -> tuple[str, list[float]]:
+    """``NAME=x,y,z[,yaw]`` -> (NAME, [x, y, z, yaw])."""
+    name, sep, rest = text.partition("=")
+    if not sep:
+        raise UsageError(f"--pose takes NAME=x,y,z[,yaw], got '{text}'", key="--pose")
+    try:
+        values = [float(v) for v in rest.split(",")]
+    except ValueError:
+        values = []
+    if len(values) not in (3, 4):
+        raise UsageError(f"--pose takes NAME=x,y,z[,yaw], got '{text}'", key="--pose")
+    return name, values + [0.0] * (4 - len(values))
+
+
+@handle_errors
+def render_command(
+    out: Annotated[Path, typer.Option("--out", "-o", help="Folder of the new image set.")],
+    kb_path: Annotated[Path, typer.Option("--kb", help="Knowledge folder.")] = Path(
+        "knowledge/kitchen"
+    ),
+    robot_path: Annotated[
+        Path, typer.Option("--robot", help="Robot profile whose head cameras see the scene.")
+    ] = Path("robots/kbhumanoid.yaml"),
+    layout: Annotated[
+        str, typer.Option(help="stereo (with depth), rgbd (BOP scene) or mono.")
+    ] = "stereo",
+    frames: Annotated[int, typer.Option(min=1, max=10000)] = 10,
+    seed: Annotated[int, typer.Option(help="Seed of every random choice.")] = 0,
+    spot: Annotated[
+        str | None, typer.Option(help="Where the robot stands (spot or instance/spot).")
+    ] = None,
+    look_at: Annotated[
+        str | None, typer.Option(help="Comma-separated instances to look at.")
+    ] = None,
+    randomize: Annotated[
+        bool, typer.Option(help="Place movable objects at random on their surfaces.")
+    ] = False,
+    distractors: Annotated[
+        int, typer.Option(min=0, max=50, help="Random extra objects per frame.")
+    ] = 0,
+    hide: Annotated[
+        str | None, typer.Option(help="Comma-separated instances to leave out.")
+    ] = None,
+    pose: Annotated[
+        list[str] | None, typer.Option(help="NAME=x,y,z[,yaw]: place an instance (world frame).")
+    ] = None,
+    light_dir: Annotated[
+        str, typer.Option(help="x,y,z towards the light (world).")
+    ] = "-0.4,0.3,1.0",
+    light_intensity: Annotated[float, typer.Option(min=0.0)] = 0.85,
+    ambient: Annotated[float, typer.Option(min=0.0)] = 0.35,
+    light_color: Annotated[
+        str, typer.Option(help="r,g,b tint of the light, e.g. 1,0.8,0.55 for warm.")
+    ] = "1,1,1",
+    shadows: Annotated[bool, typer.Option(help="Cast shadows.")] = True,
+    noise: Annotated[float, typer.Option(min=0.0, help="Pixel noise std [8-bit levels].")] = 2.0,
+    blur: Annotated[float, typer.Option(min=0.0, help="Gaussian blur std [px].")] = 0.6,
+    brightness: Annotated[float, typer.Option(min=0.0, help="Sensor gain.")] = 1.0,
+    depth_noise: Annotated[float, typer.Option(min=0.0, help="Depth noise std [m].")] = 0.0,
+    texture: Annotated[
+        float, typer.Option(min=0.0, max=1.0, help="Surface texture amplitude.")
+    ] = 0.35,
+    histogram_colors: Annotated[
+        bool, typer.Option(help="Draw surface colours from each object's histogram.")
+    ] = False,
+    image_format: Annotated[str, typer.Option(help="png or jpg for colour images.")] = "png",
+    overwrite: Annotated[bool, typer.Option(help="Replace an existing output folder.")] = False,
+    fmt: Annotated[
+        Format, typer.Option("--format", "-f", help="text or json report.")
+    ] = Format.text,
+) -> None:
+    """Render a synthetic image set with BOP ground truth, from the knowledge base.
+
+    The robot stands at a spot and looks at the target with its head cameras;
+    every frame jitters the head a little. The set is written as a whole or not at all.
+    """
+    from kbtool.geometry.transforms import make_transform, rpy_to_matrix
+    from kbtool.knowledge.knowledge_base import load_knowledge
+    from kbtool.knowledge.robot_files import load_robot
+    from kbtool.render.render_set import RenderOptions, render_image_set
+    from kbtool.render.shading import Lighting, Sensor, Texture
+
+    if layout not in ("stereo", "rgbd", "mono"):
+        raise UsageError(f"--layout must be stereo, rgbd or mono, not '{layout}'", key="--layout")
+    if image_format not in ("png", "jpg"):
+        raise UsageError(f"--image-format must be png or jpg, not '{image_format}'")
+    poses = {}
+    for p in pose or []:
+        name, (x, y, z, yaw) = parse_pose(p)
+        poses[name] = make_transform(rpy_to_matrix([0, 0, yaw]), [x, y, z])
+    options = RenderOptions(
+        layout=layout,
+        frames=frames,
+        seed=seed,
+        spot=spot,
+        look_at=look_at.split(",") if look_at else None,
+        randomize=randomize,
+        distractors=distractors,
+        hide=hide.split(",") if hide else [],
+        poses=poses,
+        histogram_colors=histogram_colors,
+        image_format=image_format,  # type: ignore[arg-type]
+        lighting=Lighting(
+            parse_floats(light_dir, 3, "--light-dir"),
+            light_intensity,
+            ambient,
+            parse_floats(light_color, 3, "--light-color"),
+            shadows,
+        ),
+        sensor=Sensor(noise, blur, brightness, depth_noise),
+        texture=Texture(amplitude=texture),
+    )
+    kb = load_knowledge(kb_path)
+    robot = load_robot(robot_path)
+    with progress_bar("rendering", frames) as update:
+        report = render_image_set(kb, robot, options, out, overwrite=overwrite, progress=update)
+    if fmt is Format.json:
+        echo_json(
+            {
+                "out": str(report.out),
+                "frames": report.frames,
+                "seconds": report.seconds,
+                "seconds_per_frame": report.seconds_per_frame,
+                "layout": layout,
+            }
+        )
+    else:
+        typer.echo(
+            f"wrote {report.frames} {layout} frames to {shown_path(report.out)} "
+            f"in {report.seconds:.1f} s ({report.seconds_per_frame:.2f} s per frame)"
+        )

@@ -1,0 +1,1 @@
+"""Synthetic image sets from the knowledge base: ray-cast colour, depth and stereo with truth."""

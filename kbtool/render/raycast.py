@@ -1,0 +1,134 @@
+"""Ray casting one camera view of a render scene: colour, depth and per-pixel owner.
+
+Rays through every pixel (distortion included) are cast with trimesh's
+intersector (Embree through embreex); the first hit gives the depth, the
+triangle's owner and its normal; a second cast towards the light gives shadows.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+import trimesh
+
+from kbtool.render.scene import RenderScene
+from kbtool.render.shading import Lighting, Sensor, Texture, albedo, lambert, to_srgb8
+from kbtool.vision.camera import PinholeCamera
+
+#: Sky/background colour (linear RGB) where a ray hits nothing.
+BACKGROUND = (0.18, 0.2, 0.24)
+
+
+@dataclass
+class View:
+    """One rendered image.
+
+    Attributes:
+        bgr: (H, W, 3) uint8 colour image.
+        depth: (H, W) float32 z in the camera frame [m]; 0 where nothing was hit.
+        owner: (H, W) int32 index of the renderable seen at each pixel, -1 for none.
+    """
+
+    bgr: np.ndarray
+    depth: np.ndarray
+    owner: np.ndarray
+
+
+def _hits(
+    intersector, mesh: trimesh.Trimesh, origins: np.ndarray, dirs: np.ndarray
+) -> tuple[np.ndarray, np.ndarray]:
+    """First-hit triangle (-1 for none) and distance along each ray."""
+    tri = np.asarray(intersector.intersects_first(origins, dirs), dtype=np.int64)
+    t = np.full(len(dirs), np.inf)
+    hit = tri >= 0
+    if np.any(hit):
+        n = mesh.face_normals[tri[hit]]
+        v0 = mesh.triangles[tri[hit], 0]
+        denom = np.einsum("ij,ij->i", dirs[hit], n)
+        denom = np.where(np.abs(denom) < 1e-12, 1e-12, denom)
+        t[hit] = np.einsum("ij,ij->i", v0 - origins[hit], n) / denom
+    return tri, t
+
+
+def render_view(
+    scene: RenderScene,
+    camera: PinholeCamera,
+    T_world_cam: np.ndarray,
+    lighting: Lighting,
+    sensor: Sensor,
+    texture: Texture,
+    rng: np.random.Generator,
+) -> View:
+    """Render one view.
+
+    Args:
+        scene: what to render.
+        camera: the camera (its distortion is honoured).
+        T_world_cam: (4, 4) optical frame in the world.
+        lighting: the lights.
+        sensor: noise, blur and gain.
+        texture: the procedural texture.
+        rng: randomness for sensor noise.
+    """
+    H, W = camera.height, camera.width
+    d_cam = camera.pixel_rays().reshape(-1, 3)
+    R, o = T_world_cam[:3, :3], T_world_cam[:3, 3]
+    dirs = d_cam @ R.T
+    origins = np.broadcast_to(o, dirs.shape).copy()
+    tri, t = _hits(scene.intersector, scene.mesh, origins, dirs)
+    hit = tri >= 0
+    owner = np.full(len(dirs), -1, dtype=np.int32)
+    owner[hit] = scene.face_owner[tri[hit]]
+    depth = np.zeros(len(dirs), dtype=np.float32)
+    depth[hit] = (t[hit] * d_cam[hit, 2]).astype(np.float32)
+    linear = np.broadcast_to(np.asarray(BACKGROUND), (len(dirs), 3)).copy()
+    if np.any(hit):
+        pts = origins[hit] + dirs[hit] * t[hit, None]
+        normals = scene.mesh.face_normals[tri[hit]]
+        lit = np.ones(len(pts), dtype=bool)
+        light = np.asarray(lighting.direction, dtype=np.float64)
+        light /= np.linalg.norm(light)
+        if lighting.shadows:
+            start = pts + normals * 1e-4 * np.sign(normals @ light)[:, None] + light * 1e-4
+            lit = ~np.asarray(
+                scene.intersector.intersects_any(start, np.broadcast_to(light, start.shape).copy()),
+                dtype=bool,
+            )
+        gain = lambert(normals, dirs[hit], lighting, lit)
+        linear[hit] = albedo(scene, owner[hit], pts, texture) * gain
+    bgr = to_srgb8(linear.reshape(H, W, 3), sensor, rng)
+    depth = depth.reshape(H, W)
+    if sensor.depth_noise > 0:
+        noisy = depth + rng.normal(0.0, sensor.depth_noise, size=depth.shape).astype(np.float32)
+        depth = np.where(depth > 0, np.maximum(noisy, 1e-3), 0).astype(np.float32)
+    return View(bgr, depth, owner.reshape(H, W))
+
+
+def silhouette(
+    scene: RenderScene, index: int, camera: PinholeCamera, T_world_cam: np.ndarray
+) -> np.ndarray:
+    """The unoccluded mask of one renderable: (H, W) bool."""
+    from trimesh.ray.ray_triangle import RayMeshIntersector as Slow
+
+    item = scene.items[index]
+    T_cam_world = np.linalg.inv(T_world_cam)
+    uv, z, _ = camera.project_from(T_cam_world, np.asarray(item.mesh.vertices))
+    mask = np.zeros((camera.height, camera.width), dtype=bool)
+    front = z > 1e-3
+    if not np.any(front):
+        return mask
+    lo = np.clip(np.floor(uv[front].min(axis=0)) - 2, 0, [camera.width - 1, camera.height - 1])
+    hi = np.clip(np.ceil(uv[front].max(axis=0)) + 2, 0, [camera.width - 1, camera.height - 1])
+    x0, y0, x1, y1 = int(lo[0]), int(lo[1]), int(hi[0]), int(hi[1])
+    rays = camera.pixel_rays()[y0 : y1 + 1, x0 : x1 + 1].reshape(-1, 3) @ T_world_cam[:3, :3].T
+    origins = np.broadcast_to(T_world_cam[:3, 3], rays.shape).copy()
+    try:
+        from trimesh.ray.ray_pyembree import RayMeshIntersector
+
+        inter = RayMeshIntersector(item.mesh)
+    except ImportError:  # pragma: no cover
+        inter = Slow(item.mesh)
+    any_hit = np.asarray(inter.intersects_any(origins, rays), dtype=bool)
+    mask[y0 : y1 + 1, x0 : x1 + 1] = any_hit.reshape(y1 - y0 + 1, x1 - x0 + 1)
+    return mask

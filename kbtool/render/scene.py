@@ -1,0 +1,130 @@
+"""The scene to render: every instance's world-frame mesh, colour and id, plus a floor.
+
+One concatenated mesh is ray cast; ``face_owner`` maps each triangle to the
+renderable it belongs to, so a hit gives the object, its colour and its frame.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+import trimesh
+
+from kbtool.knowledge.knowledge_base import KnowledgeBase
+
+#: Half-size of the floor square [m] and its colour (linear RGB).
+FLOOR_HALF = 6.0
+FLOOR_COLOR = (0.55, 0.55, 0.52)
+
+
+@dataclass
+class Renderable:
+    """One thing in the scene.
+
+    Attributes:
+        name: instance name ('floor', or 'distractor_N').
+        mesh: world-frame mesh [m].
+        color: (3,) linear RGB albedo in [0, 1].
+        T_world_object: (4, 4) the object frame (texture coordinates follow it).
+        obj_id: BOP object id, 0 when none (floor, distractors, objects without bop_id).
+        histogram: optional (h, s, v) bins and values to draw texture colours from.
+    """
+
+    name: str
+    mesh: trimesh.Trimesh
+    color: np.ndarray
+    T_world_object: np.ndarray
+    obj_id: int = 0
+    histogram: tuple[tuple[int, int, int], np.ndarray] | None = None
+    T_object_world: np.ndarray = field(init=False)
+
+    def __post_init__(self) -> None:
+        self.T_object_world = np.linalg.inv(self.T_world_object)
+
+
+@dataclass
+class RenderScene:
+    """Renderables merged into one mesh for ray casting.
+
+    Attributes:
+        items: the renderables; index 0 is the floor.
+        mesh: all of them concatenated, world frame.
+        face_owner: (F,) index into ``items`` of each triangle.
+    """
+
+    items: list[Renderable]
+    mesh: trimesh.Trimesh
+    face_owner: np.ndarray
+    _intersector: object = None
+
+    @property
+    def intersector(self):  # noqa: ANN201 - trimesh's ray intersector
+        """Trimesh's ray intersector (Embree when embreex is installed)."""
+        if self._intersector is None:
+            try:
+                from trimesh.ray.ray_pyembree import RayMeshIntersector
+            except ImportError:  # pragma: no cover - embreex missing on this platform
+                from trimesh.ray.ray_triangle import RayMeshIntersector
+            self._intersector = RayMeshIntersector(self.mesh)
+        return self._intersector
+
+    def index(self, name: str) -> int:
+        """Index of a renderable by name."""
+        return next(i for i, it in enumerate(self.items) if it.name == name)
+
+
+def floor() -> Renderable:
+    """A large floor square at z = 0."""
+    h = FLOOR_HALF
+    mesh = trimesh.Trimesh(
+        vertices=[[-h, -h, 0], [h, -h, 0], [h, h, 0], [-h, h, 0]],
+        faces=[[0, 1, 2], [0, 2, 3]],
+        process=False,
+    )
+    return Renderable("floor", mesh, np.asarray(FLOOR_COLOR), np.eye(4))
+
+
+def build_scene(
+    kb: KnowledgeBase,
+    poses: dict[str, np.ndarray] | None = None,
+    extra: list[Renderable] | None = None,
+    histogram_colors: bool = False,
+) -> RenderScene:
+    """The render scene of a knowledge base.
+
+    Args:
+        kb: the knowledge base.
+        poses: instance name -> (4, 4) world pose; when given, only these
+            instances are rendered.
+        extra: more renderables (distractors).
+        histogram_colors: texture objects with colours drawn from their first
+            colour histogram instead of their plain colour.
+    """
+    from kbtool.vision.histogram_io import condition_values
+
+    items = [floor()]
+    for name, entry in kb.instances.items():
+        if poses is not None and name not in poses:
+            continue
+        T = entry.T_world_object if poses is None else poses[name]
+        geom = kb.geometry(name)
+        mesh = geom.mesh.copy()
+        mesh.apply_transform(T)
+        k = entry.knowledge
+        hist = None
+        cue = k.visual.color
+        if histogram_colors and cue.conditions:
+            values = condition_values(entry.path, cue.conditions[0])
+            hist = ((cue.bins.h, cue.bins.s, cue.bins.v), values)
+        items.append(
+            Renderable(
+                name, mesh, np.asarray(k.appearance.color, dtype=float), T, k.bop_id or 0, hist
+            )
+        )
+    items += extra or []
+    mesh = trimesh.util.concatenate([it.mesh for it in items])
+    owner = np.concatenate(
+        [np.full(len(it.mesh.faces), i, dtype=np.int32) for i, it in enumerate(items)]
+    )
+    return RenderScene(items, mesh, owner)
