@@ -31,3 +31,35 @@ def erd_available() -> bool:
     except MissingExtraError:
         return False
     return True
+
+
+SAMPLE = REPO / "examples" / "kitchen_sample"
+
+
+@pytest.fixture(scope="session")
+def kitchen_kb():
+    """The bundled kitchen, loaded once."""
+    from kbtool.knowledge.knowledge_base import load_knowledge
+
+    return load_knowledge(KITCHEN)
+
+
+@pytest.fixture(scope="session")
+def humanoid():
+    """The bundled humanoid profile, loaded once."""
+    from kbtool.knowledge.robot_files import load_robot
+
+    return load_robot(ROBOTS / "kbhumanoid.yaml")
+
+
+@pytest.fixture(scope="session")
+def rendered_sets(tmp_path_factory, kitchen_kb, humanoid):
+    """A small stereo set and a small RGB-D set rendered once per session."""
+    from kbtool.render.render_set import RenderOptions, render_image_set
+
+    root = tmp_path_factory.mktemp("sets")
+    out = {}
+    for layout in ("stereo", "rgbd"):
+        opts = RenderOptions(layout=layout, frames=2, seed=11, randomize=True, distractors=1)
+        out[layout] = render_image_set(kitchen_kb, humanoid, opts, root / layout).out
+    return out

@@ -105,12 +105,18 @@ def render_view(
     return View(bgr, depth, owner.reshape(H, W))
 
 
+#: Sub-pixel sample offsets of the silhouette (a pixel counts if any sample hits).
+_SUBPIXEL = np.array([[-0.3, -0.3], [0.3, -0.3], [-0.3, 0.3], [0.3, 0.3], [0.0, 0.0]])
+
+
 def silhouette(
     scene: RenderScene, index: int, camera: PinholeCamera, T_world_cam: np.ndarray
 ) -> np.ndarray:
-    """The unoccluded mask of one renderable: (H, W) bool."""
-    from trimesh.ray.ray_triangle import RayMeshIntersector as Slow
+    """The unoccluded silhouette of one renderable: (H, W) bool.
 
+    A pixel belongs to it when any of five samples spread over the pixel hits
+    the object, so every point of the object projects into a mask pixel.
+    """
     item = scene.items[index]
     T_cam_world = np.linalg.inv(T_world_cam)
     uv, z, _ = camera.project_from(T_cam_world, np.asarray(item.mesh.vertices))
@@ -118,17 +124,20 @@ def silhouette(
     front = z > 1e-3
     if not np.any(front):
         return mask
-    lo = np.clip(np.floor(uv[front].min(axis=0)) - 2, 0, [camera.width - 1, camera.height - 1])
-    hi = np.clip(np.ceil(uv[front].max(axis=0)) + 2, 0, [camera.width - 1, camera.height - 1])
-    x0, y0, x1, y1 = int(lo[0]), int(lo[1]), int(hi[0]), int(hi[1])
-    rays = camera.pixel_rays()[y0 : y1 + 1, x0 : x1 + 1].reshape(-1, 3) @ T_world_cam[:3, :3].T
+    top = [camera.width - 1, camera.height - 1]
+    lo = np.clip(np.floor(uv[front].min(axis=0)) - 2, 0, top).astype(int)
+    hi = np.clip(np.ceil(uv[front].max(axis=0)) + 2, 0, top).astype(int)
+    u, v = np.meshgrid(np.arange(lo[0], hi[0] + 1), np.arange(lo[1], hi[1] + 1))
+    centres = np.stack([u, v], axis=-1).reshape(-1, 2).astype(np.float64)
+    samples = (centres[:, None, :] + _SUBPIXEL[None]).reshape(-1, 2)
+    rays = camera.rays_at(samples) @ T_world_cam[:3, :3].T
     origins = np.broadcast_to(T_world_cam[:3, 3], rays.shape).copy()
     try:
         from trimesh.ray.ray_pyembree import RayMeshIntersector
-
-        inter = RayMeshIntersector(item.mesh)
-    except ImportError:  # pragma: no cover
-        inter = Slow(item.mesh)
-    any_hit = np.asarray(inter.intersects_any(origins, rays), dtype=bool)
-    mask[y0 : y1 + 1, x0 : x1 + 1] = any_hit.reshape(y1 - y0 + 1, x1 - x0 + 1)
+    except ImportError:  # pragma: no cover - embreex missing on this platform
+        from trimesh.ray.ray_triangle import RayMeshIntersector
+    hits = np.asarray(RayMeshIntersector(item.mesh).intersects_any(origins, rays), dtype=bool)
+    mask[lo[1] : hi[1] + 1, lo[0] : hi[0] + 1] = (
+        hits.reshape(len(centres), -1).any(axis=1).reshape(u.shape)
+    )
     return mask

@@ -94,7 +94,8 @@ class PinholeCamera:
         Returns:
             uv: (..., N, 2) float64 pixel coordinates [px].
             depth: (..., N) float64 z in the camera frame [m].
-            visible: (..., N) bool, in front of the camera and inside the image.
+            visible: (..., N) bool, in front of the camera and inside the image
+                (pixel centres at integers: the image spans [-0.5, W - 0.5)).
         """
         points = np.asarray(points, dtype=np.float64)
         z = points[..., 2]
@@ -105,7 +106,14 @@ class PinholeCamera:
         u = K[0, 0] * xy[..., 0] + K[0, 1] * xy[..., 1] + K[0, 2]
         v = K[1, 1] * xy[..., 1] + K[1, 2]
         uv = np.stack([u, v], axis=-1)
-        visible = (z > NEAR) & (u >= 0) & (u < self.width) & (v >= 0) & (v < self.height)
+        # pixel centres are at integer coordinates, so the image spans [-0.5, W - 0.5)
+        visible = (
+            (z > NEAR)
+            & (u >= -0.5)
+            & (u < self.width - 0.5)
+            & (v >= -0.5)
+            & (v < self.height - 0.5)
+        )
         return uv, z, visible
 
     def project_from(
@@ -138,25 +146,41 @@ class PinholeCamera:
         u, v = np.meshgrid(
             np.arange(self.width, dtype=np.float64), np.arange(self.height, dtype=np.float64)
         )
+        d = self.rays_at(np.stack([u, v], axis=-1).reshape(-1, 2))
+        d = d.reshape(self.height, self.width, 3)
+        d.flags.writeable = False
+        return d
+
+    def rays_at(self, uv: np.ndarray) -> np.ndarray:
+        """Unit ray directions through arbitrary pixel positions.
+
+        Args:
+            uv: (N, 2) pixel coordinates [px] (pixel centres at integers).
+
+        Returns:
+            (N, 3) float64 unit vectors in the camera frame, distortion undone.
+        """
+        uv = np.asarray(uv, dtype=np.float64).reshape(-1, 2)
         if self.distorted:
             import cv2
 
-            pix = np.stack([u, v], axis=-1).reshape(-1, 1, 2)
+            pix = uv.reshape(-1, 1, 2)
             if self.distortion_model == "equidistant":
-                und = cv2.fisheye.undistortPoints(pix, self.K, self.D[:4])
+                xy = cv2.fisheye.undistortPoints(pix, self.K, self.D[:4]).reshape(-1, 2)
             else:
                 crit = (cv2.TERM_CRITERIA_COUNT | cv2.TERM_CRITERIA_EPS, 50, 1e-12)
-                und = cv2.undistortPoints(pix, self.K, self.D, None, None, None, crit)
-            xy = und.reshape(self.height, self.width, 2)
+                xy = cv2.undistortPoints(pix, self.K, self.D, None, None, None, crit).reshape(-1, 2)
         else:
             Kinv = np.linalg.inv(self.K)
             xy = np.stack(
-                [Kinv[0, 0] * u + Kinv[0, 1] * v + Kinv[0, 2], Kinv[1, 1] * v + Kinv[1, 2]], axis=-1
+                [
+                    Kinv[0, 0] * uv[:, 0] + Kinv[0, 1] * uv[:, 1] + Kinv[0, 2],
+                    Kinv[1, 1] * uv[:, 1] + Kinv[1, 2],
+                ],
+                axis=-1,
             )
-        d = np.concatenate([xy, np.ones(xy.shape[:2] + (1,))], axis=-1)
-        d /= np.linalg.norm(d, axis=-1, keepdims=True)
-        d.flags.writeable = False
-        return d
+        d = np.concatenate([xy, np.ones((len(xy), 1))], axis=1)
+        return d / np.linalg.norm(d, axis=1, keepdims=True)
 
     def backproject(self, uv: np.ndarray, depth: np.ndarray) -> np.ndarray:
         """Pixels with depth to 3D points (distortion-free cameras).
