@@ -91,3 +91,31 @@ def test_defaults(kitchen_kb):
     assert sorted(default_targets(kitchen_kb)) == ["cup", "tea_bottle"]
     target = kitchen_kb.instance("cup").T_world_object[:3, 3]
     assert nearest_spot(kitchen_kb, target) == "bar_counter/front"
+
+
+def test_texture_image_is_projected(tmp_path, humanoid):
+    import shutil
+
+    from kbtool.knowledge.knowledge_base import load_knowledge
+    from kbtool.knowledge.validate import validate
+    from kbtool.vision.images import read_color, write_color
+
+    from .conftest import KITCHEN
+
+    kb_dir = tmp_path / "kitchen"
+    shutil.copytree(KITCHEN, kb_dir, ignore=shutil.ignore_patterns("state"))
+    obj = kb_dir / "objects" / "bar_counter.yaml"
+    obj.write_text(obj.read_text().replace(
+        "  color: [0.55, 0.38, 0.22]",
+        "  color: [0.55, 0.38, 0.22]\n  texture: ../tiles.png\n  texture_size: [0.2, 0.2]"))
+    report = validate(kb_dir)
+    assert [d.code for d in report.errors] == ["missing-file"]
+    tiles = np.zeros((64, 64, 3), np.uint8)
+    tiles[..., 0] = 230  # blue in BGR
+    write_color(kb_dir / "tiles.png", tiles)
+    kb = load_knowledge(kb_dir)
+    out = render_image_set(kb, humanoid, RenderOptions(layout="mono", frames=1, hide=["cup", "tea_bottle"]),
+                           tmp_path / "set").out
+    img = read_color(out / "images" / "000000.png", 10**7)
+    centre = img[240, 320].astype(int)
+    assert centre[0] > centre[2] + 40  # the counter top is blue now, not brown

@@ -96,7 +96,7 @@ def render_view(
                 dtype=bool,
             )
         gain = lambert(normals, dirs[hit], lighting, lit)
-        linear[hit] = albedo(scene, owner[hit], pts, texture) * gain
+        linear[hit] = albedo(scene, owner[hit], pts, texture, normals) * gain
     bgr = to_srgb8(linear.reshape(H, W, 3), sensor, rng)
     depth = depth.reshape(H, W)
     if sensor.depth_noise > 0:

@@ -29,6 +29,8 @@ class Renderable:
         T_world_object: (4, 4) the object frame (texture coordinates follow it).
         obj_id: BOP object id, 0 when none (floor, distractors, objects without bop_id).
         histogram: optional (h, s, v) bins and values to draw texture colours from.
+        texture: optional (H, W, 3) linear RGB image projected on the surface.
+        texture_size: the surface size [m] one copy of ``texture`` covers.
     """
 
     name: str
@@ -37,6 +39,8 @@ class Renderable:
     T_world_object: np.ndarray
     obj_id: int = 0
     histogram: tuple[tuple[int, int, int], np.ndarray] | None = None
+    texture: np.ndarray | None = None
+    texture_size: tuple[float, float] = (0.1, 0.1)
     T_object_world: np.ndarray = field(init=False)
 
     def __post_init__(self) -> None:
@@ -117,11 +121,15 @@ def build_scene(
         if histogram_colors and cue.conditions:
             values = condition_values(entry.path, cue.conditions[0])
             hist = ((cue.bins.h, cue.bins.s, cue.bins.v), values)
-        items.append(
-            Renderable(
-                name, mesh, np.asarray(k.appearance.color, dtype=float), T, k.bop_id or 0, hist
-            )
-        )
+        image = None
+        if k.appearance.texture is not None:
+            from kbtool.vision.images import read_color
+
+            bgr = read_color((entry.path.parent / k.appearance.texture).resolve(), 50_000_000)
+            image = np.power(bgr[..., ::-1].astype(np.float64) / 255.0, 2.2)
+        color = np.asarray(k.appearance.color, dtype=float)
+        size = (k.appearance.texture_size[0], k.appearance.texture_size[1])
+        items.append(Renderable(name, mesh, color, T, k.bop_id or 0, hist, image, size))
     items += extra or []
     mesh = trimesh.util.concatenate([it.mesh for it in items])
     owner = np.concatenate(

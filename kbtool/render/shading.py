@@ -166,8 +166,33 @@ def histogram_albedo(
     return np.power(np.clip(rgb, 0, 1), 2.2)
 
 
+def image_albedo(
+    points_obj: np.ndarray, normals_obj: np.ndarray, image: np.ndarray, size: tuple[float, float]
+) -> np.ndarray:
+    """Albedo sampled from a texture image by triplanar projection (repeating).
+
+    Args:
+        points_obj: (N, 3) object-frame points [m].
+        normals_obj: (N, 3) object-frame normals; the dominant axis picks the plane.
+        image: (H, W, 3) linear RGB texture.
+        size: surface size [m] of one copy of the image (width, height).
+    """
+    axis = np.argmax(np.abs(normals_obj), axis=1)
+    planes = np.array([[1, 2], [0, 2], [0, 1]])[axis]
+    a = np.take_along_axis(points_obj, planes[:, :1], axis=1)[:, 0]
+    b = np.take_along_axis(points_obj, planes[:, 1:], axis=1)[:, 0]
+    h, w = image.shape[:2]
+    u = np.floor((a / size[0]) % 1.0 * w).astype(int) % w
+    v = np.floor((1.0 - (b / size[1]) % 1.0) * h).astype(int) % h
+    return image[v, u]
+
+
 def albedo(
-    scene: RenderScene, owner: np.ndarray, points: np.ndarray, texture: Texture
+    scene: RenderScene,
+    owner: np.ndarray,
+    points: np.ndarray,
+    texture: Texture,
+    normals: np.ndarray | None = None,
 ) -> np.ndarray:
     """Linear RGB albedo of hit points.
 
@@ -176,6 +201,7 @@ def albedo(
         owner: (N,) renderable index of each hit.
         points: (N, 3) world hit points [m].
         texture: the procedural texture.
+        normals: (N, 3) world normals (needed for texture images).
 
     Returns:
         (N, 3) float64 in [0, 1].
@@ -185,7 +211,10 @@ def albedo(
         sel = owner == i
         item = scene.items[i]
         p_obj = points[sel] @ item.T_object_world[:3, :3].T + item.T_object_world[:3, 3]
-        if item.histogram is not None:
+        if item.texture is not None and normals is not None:
+            n_obj = normals[sel] @ item.T_object_world[:3, :3].T
+            base = image_albedo(p_obj, n_obj, item.texture, item.texture_size)
+        elif item.histogram is not None:
             base = histogram_albedo(
                 p_obj, item.histogram[0], item.histogram[1], texture.cell * 1.5, texture.seed + i
             )

@@ -234,6 +234,8 @@ def check_object(ctx: Context, doc: SourceDoc, obj: ObjectKnowledge) -> ObjectGe
     _check_links(ctx, doc, obj, links)
     _check_handles(ctx, doc, obj, geom, links)
     _check_color(ctx, doc, obj)
+    if obj.appearance.texture is not None:
+        ctx.reference(doc, ("appearance", "texture"), obj.appearance.texture, "texture image")
     if geom is not None:
         _check_edges(ctx, doc, obj, geom)
         _check_own_spots(ctx, doc, obj, geom)

@@ -15,6 +15,8 @@ from kbtool.knowledge.schema.base import (
     Name,
     NonNegative,
     Pose,
+    Positive,
+    RelPath,
     Spot,
     StrictModel,
     SupportSurface,
@@ -139,8 +141,15 @@ class Appearance(StrictModel):
         max_length=3,
         description="Base colour, linear RGB in [0, 1].",
     )
-    texture: str | None = Field(
-        default=None, description="Optional image file wrapped on the shape."
+    texture: RelPath | None = Field(
+        default=None,
+        description="Image (PNG or JPEG) projected on the surface, triplanar in the object frame.",
+    )
+    texture_size: list[Positive] = Field(
+        default_factory=lambda: [0.1, 0.1],
+        min_length=2,
+        max_length=2,
+        description="Size on the surface [m] that one copy of the texture image covers.",
     )
 
 
