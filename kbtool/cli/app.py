@@ -6,6 +6,8 @@ import typer
 
 from kbtool import __version__
 from kbtool.cli.evaluate import evaluate_command
+from kbtool.cli.learn_histogram import learn_histogram_command
+from kbtool.cli.recognize import recognize_command
 from kbtool.cli.render import render_command
 from kbtool.cli.schema import schema_command
 from kbtool.cli.validate import validate_command
@@ -36,9 +38,11 @@ def _main(
 
 
 app.command("validate")(validate_command)
+app.command("recognize")(recognize_command)
 app.command("schema")(schema_command)
 app.command("render")(render_command)
 app.command("evaluate")(evaluate_command)
+app.command("learn-histogram")(learn_histogram_command)
 
 
 def main() -> None:

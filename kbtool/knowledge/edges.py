@@ -32,7 +32,9 @@ def feature_edges(mesh: trimesh.Trimesh, feature_angle: float) -> np.ndarray:
     return np.unique(out, axis=0).astype(np.int64)
 
 
-def merge_collinear(vertices: np.ndarray, edges: np.ndarray, angle_tol: float = 0.01) -> np.ndarray:
+def merge_collinear(  # noqa: ANN201 - an array, or (array, seeds)
+    vertices: np.ndarray, edges: np.ndarray, angle_tol: float = 0.01, return_seeds: bool = False
+):
     """Merge chains of collinear edges into single segments.
 
     Args:
@@ -40,12 +42,13 @@ def merge_collinear(vertices: np.ndarray, edges: np.ndarray, angle_tol: float = 
         edges: (E, 2) vertex indices.
         angle_tol: two edges meeting at a vertex of degree 2 merge if their
             directions differ by less than this [rad].
+        return_seeds: also return, per segment, the index of an edge it was built from.
 
     Returns:
-        (S, 6) float64 segments ``[x1, y1, z1, x2, y2, z2]`` [m].
+        (S, 6) float64 segments ``[x1, y1, z1, x2, y2, z2]`` [m] (and (S,) seed indices).
     """
     if len(edges) == 0:
-        return np.zeros((0, 6))
+        return (np.zeros((0, 6)), np.zeros(0, dtype=int)) if return_seeds else np.zeros((0, 6))
     incident: dict[int, list[int]] = {}
     for i, (a, b) in enumerate(edges):
         incident.setdefault(int(a), []).append(i)
@@ -65,6 +68,7 @@ def merge_collinear(vertices: np.ndarray, edges: np.ndarray, angle_tol: float = 
 
     used = np.zeros(len(edges), dtype=bool)
     segments = []
+    seeds = []
     for start in range(len(edges)):
         if used[start]:
             continue
@@ -82,7 +86,39 @@ def merge_collinear(vertices: np.ndarray, edges: np.ndarray, angle_tol: float = 
                 e = nxt
             ends.append(cur)
         segments.append(np.concatenate([vertices[ends[0]], vertices[ends[1]]]))
-    return np.asarray(segments, dtype=np.float64)
+        seeds.append(start)
+    out = np.asarray(segments, dtype=np.float64)
+    return (out, np.asarray(seeds, dtype=int)) if return_seeds else out
+
+
+def auto_edges_with_normals(
+    mesh: trimesh.Trimesh, feature_angle: float
+) -> tuple[np.ndarray, np.ndarray]:
+    """Visible straight edges and the normals of the two faces beside each.
+
+    Args:
+        mesh: the object's mesh in the object frame.
+        feature_angle: minimum dihedral angle of a feature edge [rad].
+
+    Returns:
+        (S, 6) segments [m] and (S, 2, 3) face normals (equal for boundary edges).
+    """
+    m = mesh.copy()
+    m.merge_vertices()
+    edges = feature_edges(m, feature_angle)
+    if len(edges) == 0:
+        return np.zeros((0, 6)), np.zeros((0, 2, 3))
+    faces_of: dict[tuple[int, int], list[int]] = {}
+    for f, (a, b, c) in enumerate(m.faces):
+        for u, v in ((a, b), (b, c), (c, a)):
+            faces_of.setdefault((min(u, v), max(u, v)), []).append(f)
+    normals = np.empty((len(edges), 2, 3))
+    for k, (u, v) in enumerate(edges):
+        fs = faces_of[(int(u), int(v))]
+        normals[k, 0] = m.face_normals[fs[0]]
+        normals[k, 1] = m.face_normals[fs[-1]]
+    segments, seeds = merge_collinear(np.asarray(m.vertices), edges, return_seeds=True)
+    return segments, normals[seeds]
 
 
 def auto_edges(mesh: trimesh.Trimesh, feature_angle: float) -> np.ndarray:

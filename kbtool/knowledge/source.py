@@ -74,6 +74,8 @@ class SourceDoc:
         keys: data path -> mark of the mapping key (absent for list items).
         duplicates: repeated keys, in file order.
         text: the file's text.
+        ends: data path -> mark just after the value.
+        flow: paths of mappings and sequences written in flow style (``{...}``, ``[...]``).
     """
 
     path: Path
@@ -82,6 +84,8 @@ class SourceDoc:
     keys: dict[DataPath, Mark] = field(default_factory=dict)
     duplicates: list[DuplicateKey] = field(default_factory=list)
     text: str = ""
+    ends: dict[DataPath, Mark] = field(default_factory=dict)
+    flow: set[DataPath] = field(default_factory=set)
 
     def resolve(self, loc: tuple[Any, ...]) -> DataPath:
         """The longest prefix of a (pydantic) location that exists in the data.
@@ -166,6 +170,9 @@ class _Builder:
                 hint="split the file or remove recursive anchors",
             )
         self.doc.values[path] = _mark(node)
+        self.doc.ends[path] = Mark(node.end_mark.line + 1, node.end_mark.column + 1)
+        if getattr(node, "flow_style", False):
+            self.doc.flow.add(path)
         if isinstance(node, yaml.MappingNode):
             self.loader.flatten_mapping(node)
             out: dict[Any, Any] = {}

@@ -141,3 +141,13 @@ def silhouette(
         hits.reshape(len(centres), -1).any(axis=1).reshape(u.shape)
     )
     return mask
+
+
+def depth_map(scene: RenderScene, camera: PinholeCamera, T_world_cam: np.ndarray) -> np.ndarray:
+    """Depth of the scene from a camera, without shading: (H, W) float32 [m], 0 = nothing."""
+    d_cam = camera.pixel_rays().reshape(-1, 3)
+    dirs = d_cam @ T_world_cam[:3, :3].T
+    origins = np.broadcast_to(T_world_cam[:3, 3], dirs.shape).copy()
+    tri, t = _hits(scene.intersector, scene.mesh, origins, dirs)
+    depth = np.where(tri >= 0, t * d_cam[:, 2], 0.0).astype(np.float32)
+    return depth.reshape(camera.height, camera.width)

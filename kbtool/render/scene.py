@@ -52,7 +52,7 @@ class RenderScene:
     """Renderables merged into one mesh for ray casting.
 
     Attributes:
-        items: the renderables; index 0 is the floor.
+        items: the renderables (the floor first, when there is one).
         mesh: all of them concatenated, world frame.
         face_owner: (F,) index into ``items`` of each triangle.
     """
@@ -78,7 +78,7 @@ class RenderScene:
         return next(i for i, it in enumerate(self.items) if it.name == name)
 
 
-def floor() -> Renderable:
+def _floor() -> Renderable:
     """A large floor square at z = 0."""
     h = FLOOR_HALF
     mesh = trimesh.Trimesh(
@@ -94,6 +94,7 @@ def build_scene(
     poses: dict[str, np.ndarray] | None = None,
     extra: list[Renderable] | None = None,
     histogram_colors: bool = False,
+    floor: bool = True,
 ) -> RenderScene:
     """The render scene of a knowledge base.
 
@@ -104,10 +105,11 @@ def build_scene(
         extra: more renderables (distractors).
         histogram_colors: texture objects with colours drawn from their first
             colour histogram instead of their plain colour.
+        floor: add the floor (item 0).
     """
     from kbtool.vision.histogram_io import condition_values
 
-    items = [floor()]
+    items = [_floor()] if floor else []
     for name, entry in kb.instances.items():
         if poses is not None and name not in poses:
             continue

@@ -115,6 +115,12 @@ class ColorCue(HistogramLayout):
 
     enabled: bool = True
     sigma: Positive = Field(default=0.15, description="Scale of the Bhattacharyya distance.")
+    box_scale: Positive = Field(
+        default=0.7,
+        le=1.0,
+        description="The projected bounding box is shrunk about its centre by this factor "
+        "(1 is the paper's whole box; smaller boxes hold less background).",
+    )
     conditions: list[ColorCondition] = Field(
         default_factory=list, description="One reference histogram per lighting condition."
     )
@@ -145,8 +151,12 @@ class EdgeCue(StrictModel):
         default=12.0, description="Projected model edges are cut into pieces of this length [px]."
     )
     d_thr: NonNegative = Field(default=1.5, description="Distances under this count as zero [px].")
-    a_thr: NonNegative = Field(default=0.05, description="Angles under this count as zero [rad].")
-    max_dist: Positive = Field(default=40.0, description="Distance cap of one match [px].")
+    a_thr: NonNegative = Field(
+        default=0.5,
+        le=1.0,
+        description="Alignments |cos(angle)| under this count as zero (fully misaligned).",
+    )
+    max_dist: Positive = Field(default=30.0, description="Distance cap of one match [px].")
 
 
 class VisualCues(StrictModel):

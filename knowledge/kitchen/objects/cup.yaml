@@ -47,7 +47,7 @@ manipulate:
 
 visual:
   # 3D feature points must lie within 1 cm of the visible faces.
-  shape: {enabled: true, sigma: 0.01, gate: 0.03}
+  shape: {enabled: true, sigma: 0.004, gate: 0.03}
   color:
     enabled: true
     sigma: 0.15
@@ -56,6 +56,7 @@ visual:
     achromatic: {enabled: true, s_min: 40, v_min: 40}
     conditions:
       - {name: normal, file: ../histograms/cup.normal.yaml}
+      - {name: dim_warm, file: ../histograms/cup.dim_warm.yaml}
   # A plain cylinder has no straight edges worth matching.
   edges: {enabled: false}
 

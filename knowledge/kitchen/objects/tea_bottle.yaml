@@ -41,7 +41,7 @@ manipulate:
         - {t: 4.5, pose: {xyz: [0.0, 0.0, 0.0]}}
 
 visual:
-  shape: {enabled: true, sigma: 0.01, gate: 0.03}
+  shape: {enabled: true, sigma: 0.004, gate: 0.03}
   color:
     enabled: true
     sigma: 0.15
@@ -49,6 +49,7 @@ visual:
     achromatic: {enabled: true, s_min: 40, v_min: 40}
     conditions:
       - {name: normal, file: ../histograms/tea_bottle.normal.yaml}
+      - {name: dim_warm, file: ../histograms/tea_bottle.dim_warm.yaml}
   edges: {enabled: false}
 
 recognition:

@@ -1,0 +1,177 @@
+"""``kbtool recognize``: multi-cue particle-filter recognition on an image set."""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Annotated
+
+import typer
+
+from kbtool.cli.output import Format, echo_json, handle_errors, shown_path
+from kbtool.cli.progress import progress_bar
+from kbtool.errors import UsageError
+
+
+def parse_cues(text: str | None) -> dict[str, bool]:
+    """``"shape,color"`` -> the named cues on, the others off."""
+    if text is None:
+        return {}
+    names = [c.strip() for c in text.split(",") if c.strip()]
+    bad = [c for c in names if c not in ("shape", "color", "edges")]
+    if bad:
+        raise UsageError(f"unknown cue '{bad[0]}'", key="--cues", hint="cues: shape, color, edges")
+    return {c: c in names for c in ("shape", "color", "edges")}
+
+
+def parse_sigmas(items: list[str] | None) -> dict[str, float]:
+    """``["shape=0.005"]`` -> {"shape": 0.005}."""
+    out = {}
+    for item in items or []:
+        cue, sep, value = item.partition("=")
+        try:
+            v = float(value)
+        except ValueError:
+            v = -1.0
+        if not sep or cue not in ("shape", "color", "edges") or v <= 0:
+            raise UsageError(f"--sigma takes CUE=VALUE with a positive value, got '{item}'")
+        out[cue] = v
+    return out
+
+
+@handle_errors
+def recognize_command(
+    images: Annotated[Path, typer.Argument(help="Image set (stereo, RGB-D or plain folder).")],
+    kb_path: Annotated[Path, typer.Option("--kb", help="Knowledge folder.")] = Path(
+        "knowledge/kitchen"
+    ),
+    objects: Annotated[
+        str | None, typer.Option(help="Comma-separated instances (default: every movable one).")
+    ] = None,
+    self_localize: Annotated[
+        bool, typer.Option(help="Localise the camera and robot against fixed objects.")
+    ] = False,
+    localize_with: Annotated[
+        str | None,
+        typer.Option(
+            help="Fixed instances to localise against (default: those with the edge cue)."
+        ),
+    ] = None,
+    cues: Annotated[
+        str | None, typer.Option(help="Cues to use, e.g. shape,color (default: the knowledge's).")
+    ] = None,
+    sigma: Annotated[
+        list[str] | None, typer.Option(help="CUE=VALUE: override a cue's sigma.")
+    ] = None,
+    particles: Annotated[int | None, typer.Option(min=10, max=100000)] = None,
+    iterations: Annotated[int | None, typer.Option(min=1, max=1000)] = None,
+    init: Annotated[str, typer.Option(help="auto, uniform or prior.")] = "auto",
+    robot_path: Annotated[
+        Path | None,
+        typer.Option("--robot", help="Robot profile (base pose, frames without camera poses)."),
+    ] = None,
+    spot: Annotated[
+        str | None, typer.Option(help="Where the robot stands, for frames without camera poses.")
+    ] = None,
+    seed: Annotated[int, typer.Option()] = 0,
+    update: Annotated[bool, typer.Option(help="Write confident poses to the world state.")] = False,
+    out: Annotated[
+        Path | None, typer.Option("--out", "-o", help="Folder for results, overlays and plots.")
+    ] = None,
+    no_pictures: Annotated[
+        bool, typer.Option("--no-pictures", help="Skip overlays and plots.")
+    ] = False,
+    fmt: Annotated[Format, typer.Option("--format", "-f")] = Format.text,
+) -> None:
+    """Recognise knowledge objects in an image set with a multi-cue particle filter.
+
+    Exit codes: 0 all frames read, 1 some frames unreadable (the others are
+    still processed), 2 usage.
+    """
+    from kbtool.knowledge.knowledge_base import load_knowledge
+    from kbtool.knowledge.robot_files import load_robot
+    from kbtool.vision.cue_models import CueOverrides
+    from kbtool.vision.image_sets import open_image_set
+    from kbtool.vision.recognition import RecognitionOptions
+    from kbtool.vision.recognize_set import recognize_set
+
+    if init not in ("auto", "uniform", "prior"):
+        raise UsageError(f"--init must be auto, uniform or prior, not '{init}'")
+    kb = load_knowledge(kb_path)
+    image_set = open_image_set(images)
+    targets = objects.split(",") if objects else None
+    localize: list[str] = []
+    if self_localize or localize_with:
+        localize = (
+            localize_with.split(",")
+            if localize_with
+            else [
+                n
+                for n, e in kb.instances.items()
+                if e.mobility == "fixed" and e.knowledge.visual.edges.enabled
+            ]
+        )
+        if not localize:
+            raise UsageError(
+                "no fixed object with the edge cue to localise against",
+                hint="name one with --localize-with",
+            )
+        if targets is None and not objects:
+            targets = []
+    robot = load_robot(robot_path) if robot_path is not None else None
+    options = RecognitionOptions(
+        objects=targets,
+        localize=localize,
+        overrides=CueOverrides(parse_cues(cues), parse_sigmas(sigma)),
+        particles=particles,
+        iterations=iterations,
+        init=init,
+        seed=seed,
+        robot=robot,
+        spot=spot,
+    )
+    with progress_bar("recognising", len(image_set)) as bar:
+        report = recognize_set(
+            kb, image_set, options, out=out, overlays=not no_pictures, update=update, progress=bar
+        )
+    if fmt is Format.json:
+        echo_json(report.to_dict(kb, image_set) | {"updated": report.updated})
+    else:
+        _summary(report)
+        if out is not None:
+            typer.echo(f"wrote {len(report.outputs)} files to {shown_path(out)}")
+        if report.updated:
+            typer.echo(f"updated the world state: {', '.join(report.updated)}")
+    for e in report.errors:
+        typer.echo(f"kbtool: error: frame {e.im_id}: {e.error.format()}", err=True)
+    if report.errors:
+        typer.echo(
+            f"kbtool: {len(report.errors)} of {len(image_set)} frames could not be read", err=True
+        )
+        raise typer.Exit(1)
+
+
+def _summary(report) -> None:  # noqa: ANN001
+    from collections import defaultdict
+
+    rows: dict[str, list] = defaultdict(list)
+    for r in report.frames:
+        for o in r.objects:
+            rows[o.instance].append(o)
+    typer.echo(
+        f"{'object':<16}{'frames':>7}{'recognised':>12}{'mean std [mm]':>15}"
+        f"{'top weight':>12}{'time [s]':>10}"
+    )
+    for name, objs in rows.items():
+        ok = sum(o.recognized for o in objs)
+        std = sum(float(max(o.std[:2])) for o in objs) / len(objs) * 1000
+        tw = sum(o.top_weight for o in objs) / len(objs)
+        t = sum(o.seconds for o in objs) / len(objs)
+        typer.echo(f"{name:<16}{len(objs):>7}{ok:>12}{std:>15.1f}{tw:>12.4f}{t:>10.2f}")
+    for r in report.frames:
+        for loc in r.localization:
+            if loc.error_position is not None:
+                typer.echo(
+                    f"frame {r.im_id}: camera localised against {loc.instance}: "
+                    f"{loc.error_position * 100:.1f} cm, "
+                    f"{loc.error_rotation * 57.2958:.1f} deg from the set's pose"
+                )

@@ -1,0 +1,134 @@
+"""An object's visual-cue knowledge turned into ready-to-score models, built once per object."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from kbtool.errors import KnowledgeError
+from kbtool.knowledge.edges import auto_edges_with_normals
+from kbtool.knowledge.knowledge_base import KnowledgeBase
+from kbtool.knowledge.schema.visual import ColorCue, EdgeCue, ShapeCue
+from kbtool.vision.color_cue import ColorModel
+from kbtool.vision.histogram_io import condition_values
+from kbtool.vision.shape_cue import DistanceField
+
+CUES = ("shape", "color", "edges")
+
+
+@dataclass
+class CueOverrides:
+    """Command-line overrides of the knowledge's cue settings.
+
+    Attributes:
+        enabled: cue name -> on/off (unset cues keep the knowledge's choice).
+        sigma: cue name -> sigma.
+    """
+
+    enabled: dict[str, bool] = field(default_factory=dict)
+    sigma: dict[str, float] = field(default_factory=dict)
+
+
+@dataclass
+class ObjectModels:
+    """Everything needed to score particles of one object.
+
+    Attributes:
+        instance: instance name.
+        shape: shape cue settings, or None when off.
+        field: its distance field.
+        color: colour cue settings, or None when off.
+        color_model: its references.
+        edges: edge cue settings, or None when off.
+        segments: (S, 6) visible edges, object frame [m].
+        segment_normals: (S, 2, 3) face normals beside each edge, or None (explicit edges).
+        box: (K, 3) points whose projection bounds the object: its convex hull's
+            vertices (at most 64), object frame [m].
+        radius: bounding-sphere radius [m].
+    """
+
+    instance: str
+    shape: ShapeCue | None
+    field: DistanceField | None
+    color: ColorCue | None
+    color_model: ColorModel | None
+    edges: EdgeCue | None
+    segments: np.ndarray | None
+    segment_normals: np.ndarray | None
+    box: np.ndarray
+    radius: float
+
+    @property
+    def enabled(self) -> list[str]:
+        """Names of the cues in use."""
+        return [
+            c
+            for c, m in (("shape", self.shape), ("color", self.color), ("edges", self.edges))
+            if m is not None
+        ]
+
+
+def _apply(cue, name: str, ov: CueOverrides):  # noqa: ANN001, ANN202
+    on = ov.enabled.get(name, cue.enabled)
+    if not on:
+        return None
+    if name in ov.sigma:
+        cue = cue.model_copy(update={"sigma": ov.sigma[name]})
+    return cue
+
+
+def build_models(
+    kb: KnowledgeBase, instance: str, overrides: CueOverrides | None = None
+) -> ObjectModels:
+    """Build the cue models of one instance.
+
+    Raises:
+        KnowledgeError: the object has no usable cue (all off, or the colour cue
+            without a histogram), naming the object file.
+    """
+    ov = overrides or CueOverrides()
+    entry = kb.instance(instance)
+    vis = entry.knowledge.visual
+    mesh = kb.geometry(instance).mesh
+    shape = _apply(vis.shape, "shape", ov)
+    color = _apply(vis.color, "color", ov)
+    edges = _apply(vis.edges, "edges", ov)
+    if color is not None and not color.conditions:
+        raise KnowledgeError(
+            f"'{entry.knowledge.name}' has the colour cue on but no histogram",
+            path=entry.path,
+            key="visual.color.conditions",
+            hint=f"run kbtool learn-histogram {entry.knowledge.name} ...",
+        )
+    if shape is None and color is None and edges is None:
+        raise KnowledgeError(
+            f"'{entry.knowledge.name}' has no usable visual cue",
+            path=entry.path,
+            key="visual",
+            hint="enable shape, color or edges in its knowledge, or with --cues",
+        )
+    field_ = DistanceField.build(mesh, shape.gate + 0.01) if shape is not None else None
+    cmodel = None
+    if color is not None:
+        refs = np.stack([condition_values(entry.path, c) for c in color.conditions])
+        cmodel = ColorModel(color, refs, [c.name for c in color.conditions], color.sigma)
+    segs, normals = None, None
+    if edges is not None:
+        if edges.segments == "auto":
+            segs, normals = auto_edges_with_normals(mesh, edges.feature_angle)
+        else:
+            segs = np.asarray(edges.segments, dtype=np.float64)
+        if len(segs) == 0:
+            raise KnowledgeError(
+                f"'{entry.knowledge.name}' has the edge cue on but no edges",
+                path=entry.path,
+                key="visual.edges",
+                hint="lower feature_angle, list segments, or disable the cue",
+            )
+    lo, hi = mesh.bounds
+    box = np.array(
+        [[x, y, z] for x in (lo[0], hi[0]) for y in (lo[1], hi[1]) for z in (lo[2], hi[2])]
+    )
+    radius = float(np.max(np.linalg.norm(np.asarray(mesh.vertices), axis=1)))
+    return ObjectModels(instance, shape, field_, color, cmodel, edges, segs, normals, box, radius)

@@ -1,0 +1,152 @@
+"""One frame made ready for scoring: features, the camera pose and per-object look-up tables."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from kbtool.vision.camera import PinholeCamera
+from kbtool.vision.color_cue import (
+    IntegralHistogram,
+    bin_image,
+    color_log_likelihood,
+    projected_boxes,
+)
+from kbtool.vision.cue_models import ObjectModels
+from kbtool.vision.edge_cue import EdgeModel, SegmentMap, edge_log_likelihood, project_pieces
+from kbtool.vision.features import FrameFeatures
+from kbtool.vision.shape_cue import shape_log_likelihood
+
+
+@dataclass
+class FrameContext:
+    """What the cues look up in one frame.
+
+    Attributes:
+        features: the frame's features.
+        camera: the colour camera.
+        T_world_cam: (4, 4) camera pose used for scoring (the prior for self-localisation).
+        occluder_depth: (H, W) depth of known objects [m] (0 = none), or None.
+        segment_map: nearest-segment look-up of the straight edges.
+    """
+
+    features: FrameFeatures
+    camera: PinholeCamera
+    T_world_cam: np.ndarray
+    occluder_depth: np.ndarray | None = None
+    segment_map: SegmentMap | None = None
+    _integrals: dict = field(default_factory=dict)
+    _bins: dict = field(default_factory=dict)
+    _pieces: dict = field(default_factory=dict)
+
+    @property
+    def T_cam_world(self) -> np.ndarray:
+        """(4, 4) world -> camera."""
+        return np.linalg.inv(self.T_world_cam)
+
+    def points_world(self) -> np.ndarray:
+        """(P, 3) feature points in the world frame [m]."""
+        pts = self.features.points
+        return pts @ self.T_world_cam[:3, :3].T + self.T_world_cam[:3, 3]
+
+    def segments(self) -> SegmentMap:
+        """The nearest-segment map, built on first use."""
+        if self.segment_map is None:
+            self.segment_map = SegmentMap.build(
+                self.features.segments, self.camera.width, self.camera.height
+            )
+        return self.segment_map
+
+    def integral(self, models: ObjectModels, near_depth: float | None) -> IntegralHistogram:
+        """Integral histogram of an object's used bins (nearer known objects masked out)."""
+        assert models.color is not None and models.color_model is not None
+        layout = models.color
+        key_layout = (
+            layout.bins.h,
+            layout.bins.s,
+            layout.bins.v,
+            tuple(layout.ranges.h),
+            tuple(layout.ranges.s),
+            tuple(layout.ranges.v),
+            layout.achromatic.enabled,
+            layout.achromatic.s_min,
+            layout.achromatic.v_min,
+        )
+        if key_layout not in self._bins:
+            self._bins[key_layout] = bin_image(self.features.hsv, layout)
+        key = (models.instance, key_layout)
+        if key not in self._integrals:
+            mask = None
+            if self.occluder_depth is not None and near_depth is not None:
+                d = self.occluder_depth
+                mask = ~((d > 0) & (d < near_depth - 0.05))
+            self._integrals[key] = IntegralHistogram.build(
+                self._bins[key_layout], models.color_model.used_bins, 2, mask
+            )
+        return self._integrals[key]
+
+    def pieces(self, models: ObjectModels, depth: float) -> EdgeModel:
+        """The object's edges cut into pieces about ``sample_px`` long at ``depth``."""
+        assert models.edges is not None and models.segments is not None
+        key = models.instance
+        if key not in self._pieces:
+            length = models.edges.sample_px * depth / self.camera.K[0, 0]
+            self._pieces[key] = EdgeModel.from_segments(
+                models.segments, models.segment_normals, length
+            )
+        return self._pieces[key]
+
+
+def cue_log_likelihoods(
+    T_world_obj: np.ndarray,
+    models: ObjectModels,
+    ctx: FrameContext,
+    prior_depth: float,
+    points_world: np.ndarray | None = None,
+) -> dict[str, np.ndarray]:
+    """Every enabled cue's log-likelihood of every particle.
+
+    Args:
+        T_world_obj: (N, 4, 4) particle poses.
+        models: the object's cue models.
+        ctx: the frame.
+        prior_depth: typical distance of the object from the camera [m].
+        points_world: (P, 3) feature points to use (default: all of the frame's).
+
+    Returns:
+        cue name -> (N,) log-likelihoods.
+    """
+    out: dict[str, np.ndarray] = {}
+    T_cw = ctx.T_cam_world
+    T_cam_obj = np.einsum("ij,njk->nik", T_cw, T_world_obj)
+    if models.shape is not None:
+        pts = ctx.points_world() if points_world is None else points_world
+        ll, _ = shape_log_likelihood(
+            T_world_obj,
+            pts,
+            ctx.T_world_cam[:3, 3],
+            models.field,
+            models.shape.sigma,
+            models.shape.gate,
+        )
+        out["shape"] = ll
+    if models.color is not None:
+        corners = (
+            np.einsum("nij,kj->nki", T_cam_obj[:, :3, :3], models.box) + T_cam_obj[:, None, :3, 3]
+        )
+        uv, z, _ = ctx.camera.project(corners)
+        boxes = projected_boxes(uv, z, ctx.camera.width, ctx.camera.height, models.color.box_scale)
+        ll, _ = color_log_likelihood(
+            boxes, models.color_model, ctx.integral(models, prior_depth - models.radius)
+        )
+        out["color"] = ll
+    if models.edges is not None:
+        e = models.edges
+        p0, p1, use = project_pieces(
+            ctx.pieces(models, prior_depth), T_cam_obj, ctx.camera, ctx.occluder_depth
+        )
+        out["edges"] = edge_log_likelihood(
+            p0, p1, use, ctx.segments(), e.sigma, e.d_thr, e.a_thr, e.max_dist
+        )
+    return out

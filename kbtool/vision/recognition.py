@@ -1,0 +1,415 @@
+"""``recognize``: multi-cue particle-filter recognition and self-localisation from knowledge.
+
+For every frame: features are extracted once; known objects (fixed ones, and
+movable ones not being searched for) are ray cast into an occlusion depth map;
+then one particle filter per object runs measure / resample / update until it
+converges.  Particles carry over from frame to frame.  A fixed object
+localises the camera instead: the filter estimates where the object *appears*
+to be, and the difference from where the knowledge says it is corrects the
+camera's (and the robot's) pose.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from kbtool.errors import UsageError
+from kbtool.geometry.transforms import make_transform, rotation_angle, rpy_to_matrix
+from kbtool.knowledge.knowledge_base import KnowledgeBase
+from kbtool.knowledge.robot_files import LoadedRobot
+from kbtool.vision.cue_models import CueOverrides, ObjectModels, build_models
+from kbtool.vision.features import FeatureParams, extract_features
+from kbtool.vision.frame_context import FrameContext, cue_log_likelihoods
+from kbtool.vision.image_sets import Frame
+from kbtool.vision.particle_filter import (
+    FilterSettings,
+    Particles,
+    StateSpace,
+    init_gaussian,
+    init_uniform,
+    run_filter,
+)
+
+#: Feature points this close in depth to a known object's surface belong to it [m].
+EXPLAINED = 0.012
+
+
+@dataclass
+class RecognitionOptions:
+    """How to recognise.
+
+    Attributes:
+        objects: instances to recognise (default: every movable instance with a cue).
+        localize: fixed instances to localise the camera against (empty: none).
+        overrides: cue overrides (on/off, sigma).
+        particles: particle count override.
+        iterations: iteration cap override.
+        init: ``auto`` (world-state pose with a spread, else uniform on the support
+            surface), ``uniform`` or ``prior``.
+        priors: instance -> (4, 4) prior world pose overriding the knowledge's.
+        seed: seed of the filter.
+        features: feature extraction settings.
+        robot: robot profile, for the base pose and frames without camera poses.
+        spot: where the robot stands, for frames without camera poses.
+        camera_prior_error: (dx [m], dy [m], dyaw [rad]) applied to the set's camera
+            poses before self-localisation (to rehearse odometry error).
+    """
+
+    objects: list[str] | None = None
+    localize: list[str] = field(default_factory=list)
+    overrides: CueOverrides = field(default_factory=CueOverrides)
+    particles: int | None = None
+    iterations: int | None = None
+    init: str = "auto"
+    priors: dict[str, np.ndarray] = field(default_factory=dict)
+    seed: int = 0
+    features: FeatureParams = field(default_factory=FeatureParams)
+    robot: LoadedRobot | None = None
+    spot: str | None = None
+    camera_prior_error: tuple[float, float, float] = (0.0, 0.0, 0.0)
+
+
+@dataclass
+class ObjectResult:
+    """One object in one frame.
+
+    Attributes:
+        instance: instance name.
+        object: object name.
+        obj_id: BOP object id (None if the knowledge gives none).
+        recognized: confident by the knowledge's thresholds.
+        reason: why it is not recognised ('' when it is).
+        T_world_object: (4, 4) estimated pose [m].
+        T_cam_object: (4, 4) the same in the camera frame.
+        std: posterior standard deviations per state axis.
+        top_weight: largest normalised particle weight.
+        score: exp of the best particle's summed log-likelihood.
+        likelihoods: cue -> likelihood at the best particle.
+        iterations: filter iterations run.
+        seconds: time spent on this object.
+    """
+
+    instance: str
+    object: str
+    obj_id: int | None
+    recognized: bool
+    reason: str
+    T_world_object: np.ndarray
+    T_cam_object: np.ndarray
+    std: np.ndarray
+    top_weight: float
+    score: float
+    likelihoods: dict[str, float]
+    iterations: int
+    seconds: float
+
+
+@dataclass
+class Localization:
+    """Self-localisation against one fixed object.
+
+    Attributes:
+        instance: the fixed instance used.
+        recognized: confident by its thresholds.
+        T_world_cam: (4, 4) corrected camera pose.
+        T_world_base: (4, 4) robot base pose (with a robot profile), else None.
+        error_position: distance to the set's camera pose [m], when it has one.
+        error_rotation: rotation to the set's camera pose [rad], when it has one.
+    """
+
+    instance: str
+    recognized: bool
+    T_world_cam: np.ndarray
+    T_world_base: np.ndarray | None = None
+    error_position: float | None = None
+    error_rotation: float | None = None
+
+
+@dataclass
+class FrameResult:
+    """Everything found in one frame."""
+
+    im_id: int
+    objects: list[ObjectResult] = field(default_factory=list)
+    localization: list[Localization] = field(default_factory=list)
+    seconds: float = 0.0
+    feature_seconds: float = 0.0
+    particles: dict[str, Particles] = field(default_factory=dict)
+    context: FrameContext | None = None
+
+
+def _plane_for(kb: KnowledgeBase, instance: str) -> tuple[np.ndarray, np.ndarray | None]:
+    """The support plane (4, 4) an instance moves on, and the surface size (or None)."""
+    entry = kb.instance(instance)
+    if entry.instance.rests_on:
+        T, size = kb.support(entry.instance.rests_on)
+        return T, size
+    T = np.eye(4)
+    T[:3, 3] = entry.T_world_object[:3, 3]
+    return T, None
+
+
+class Recognizer:
+    """Recognises objects frame after frame, keeping each object's particles.
+
+    Args:
+        kb: the knowledge base.
+        options: recognition options.
+
+    Raises:
+        UsageError: an unknown instance, or nothing to recognise.
+        KnowledgeError: an object without a usable cue.
+    """
+
+    def __init__(self, kb: KnowledgeBase, options: RecognitionOptions) -> None:
+        self.kb = kb
+        self.options = options
+        self.rng = np.random.default_rng(options.seed)
+        names = options.objects
+        if names is None:
+            names = [n for n, e in kb.instances.items() if e.mobility == "movable"]
+        for n in [*names, *options.localize]:
+            kb.instance(n)
+        if not names and not options.localize:
+            raise UsageError("nothing to recognise", hint="name objects with --objects")
+        self.targets = list(names)
+        self.models: dict[str, ObjectModels] = {}
+        for n in [*self.targets, *options.localize]:
+            self.models[n] = build_models(kb, n, options.overrides)
+        for n in options.localize:
+            if kb.instance(n).mobility != "fixed":
+                raise UsageError(
+                    f"'{n}' is movable; self-localisation needs a fixed object",
+                    hint="localise against a fixed instance such as a counter",
+                )
+        self.particles: dict[str, Particles] = {}
+        self._occluder_scene = None
+
+    # -- helpers -------------------------------------------------------------------
+
+    def _settings(self, instance: str) -> FilterSettings:
+        rec = self.kb.instance(instance).knowledge.recognition
+        return FilterSettings(
+            iterations=self.options.iterations or rec.iterations,
+            pos_sigma=rec.spread.position / 2,
+            rot_sigma=rec.spread.rotation / 2,
+            max_std_position=rec.confidence.max_std_position,
+            max_std_rotation=rec.confidence.max_std_rotation,
+            mode_radius=max(3 * rec.confidence.max_std_position, 0.02),
+        )
+
+    def _space(self, instance: str, fixed: bool) -> tuple[StateSpace, np.ndarray | None]:
+        rec = self.kb.instance(instance).knowledge.recognition
+        if fixed:  # the robot moves on the floor: the object appears shifted in x, y, yaw
+            T = np.eye(4)
+            T[:3, 3] = self.kb.instance(instance).T_world_object[:3, 3]
+            T[2, 3] = 0.0
+            return StateSpace("xy_yaw", T), None
+        plane, size = _plane_for(self.kb, instance)
+        return StateSpace(rec.state, plane), size
+
+    def _init(self, instance: str, space: StateSpace, size: np.ndarray | None) -> Particles:
+        entry = self.kb.instance(instance)
+        rec = entry.knowledge.recognition
+        n = self.options.particles or rec.particles
+        prior = self.options.priors.get(instance, entry.T_world_object)
+        mode = self.options.init
+        if mode == "auto":
+            mode = (
+                "prior"
+                if (entry.from_world_state or size is None or instance in self.options.priors)
+                else "uniform"
+            )
+        if mode == "uniform" and size is not None and space.kind != "6dof":
+            return init_uniform(prior, space, size, n, self.rng, margin=0.02)
+        return init_gaussian(prior, space, n, rec.spread.position, rec.spread.rotation, self.rng)
+
+    def _camera_pose(self, frame: Frame) -> np.ndarray:
+        if frame.T_world_cam is not None:
+            return frame.T_world_cam
+        robot, spot = self.options.robot, self.options.spot
+        if robot is None or spot is None:
+            raise UsageError(
+                f"frame {frame.im_id} has no camera pose",
+                hint="use a set whose scene_camera.json has cam_R_w2c/cam_t_w2c, "
+                "or pass --robot and --spot",
+            )
+        from kbtool.render.viewpoints import base_pose, head_camera_offsets
+
+        T_base_cam = next(iter(head_camera_offsets(robot).values()))
+        return base_pose(self.kb.spot(spot), robot.base_height()) @ T_base_cam
+
+    def _occluders(self, exclude: set[str], camera, T_world_cam: np.ndarray) -> np.ndarray | None:  # noqa: ANN001
+        from kbtool.render.raycast import depth_map
+        from kbtool.render.scene import build_scene
+
+        known = {n: e.T_world_object for n, e in self.kb.instances.items() if n not in exclude}
+        if not known:
+            return None
+        if self._occluder_scene is None or set(self._occluder_scene[0]) != set(known):
+            self._occluder_scene = (known, build_scene(self.kb, known))
+        scene = self._occluder_scene[1]
+        return depth_map(scene, camera, T_world_cam)
+
+    # -- one frame -----------------------------------------------------------------
+
+    def process(self, frame: Frame) -> FrameResult:
+        """Recognise the targets (and localise) in one frame."""
+        t_frame = time.perf_counter()
+        T_world_cam = self._camera_pose(frame)
+        if self.options.localize and any(self.options.camera_prior_error):
+            dx, dy, dyaw = self.options.camera_prior_error
+            T_world_cam = make_transform(rpy_to_matrix([0, 0, dyaw]), [dx, dy, 0]) @ T_world_cam
+        use_points = any(m.shape is not None for m in self.models.values())
+        features = extract_features(frame, self.options.features, use_points=use_points)
+        feature_seconds = time.perf_counter() - t_frame
+        searched = set(self.targets) | set(self.options.localize)
+        occ = self._occluders(searched, frame.camera, T_world_cam)
+        if occ is not None and len(features.points):
+            # points on known objects are explained already: they are not the targets'
+            uv = np.rint(features.corners).astype(int)
+            uv[:, 0] = np.clip(uv[:, 0], 0, frame.camera.width - 1)
+            uv[:, 1] = np.clip(uv[:, 1], 0, frame.camera.height - 1)
+            known = occ[uv[:, 1], uv[:, 0]]
+            explained = (known > 0) & (np.abs(features.points[:, 2] - known) < EXPLAINED)
+            features.points, features.corners = (
+                features.points[~explained],
+                features.corners[~explained],
+            )
+        ctx = FrameContext(features, frame.camera, T_world_cam, occ)
+        result = FrameResult(frame.im_id, feature_seconds=feature_seconds, context=ctx)
+        for name in self.options.localize:
+            obj, loc = self._localize(name, ctx, frame)
+            result.objects.append(obj)
+            result.localization.append(loc)
+            if loc.recognized:
+                ctx = FrameContext(features, frame.camera, loc.T_world_cam, occ)
+                result.context = ctx
+        for name in self.targets:
+            result.objects.append(self._recognize(name, ctx, fixed=False))
+        result.particles = {k: v.copy() for k, v in self.particles.items()}
+        result.seconds = time.perf_counter() - t_frame
+        return result
+
+    def _run(self, name: str, ctx: FrameContext, fixed: bool) -> tuple[Particles, object, dict]:
+        space, size = self._space(name, fixed)
+        models = self.models[name]
+        prior = self.kb.instance(name).T_world_object
+        depth = float(np.linalg.norm(prior[:3, 3] - ctx.T_world_cam[:3, 3]))
+        pts = ctx.points_world()
+        if len(pts) and models.shape is not None:
+            # only points that can be near the object matter
+            centre = space.plane[:3, 3] if size is not None else prior[:3, 3]
+            reach = (
+                (float(np.linalg.norm(size)) / 2 if size is not None else 0.3)
+                + models.radius
+                + models.shape.gate
+            )
+            pts = pts[np.linalg.norm(pts - centre, axis=1) < reach]
+
+        def loglik(T: np.ndarray) -> np.ndarray:
+            lls = cue_log_likelihoods(T, models, ctx, depth, pts)
+            return np.sum(list(lls.values()), axis=0)
+
+        p = self.particles.get(name)
+        settings = self._settings(name)
+        if p is None:
+            p = self._init(name, space, size)
+        else:  # carry over, re-spread a little and re-inject fresh particles
+            p = p.copy()
+            p.log_weights[:] = 0.0
+            fresh = self._init(name, space, size)
+            k = max(1, p.n // 10)
+            idx = self.rng.choice(p.n, k, replace=False)
+            p.positions[idx], p.quats[idx] = fresh.positions[idx], fresh.quats[idx]
+        p, est = run_filter(p, space, loglik, settings, self.rng)
+        self.particles[name] = p
+        best_T = p.matrices()[est.best : est.best + 1]
+        cues = {
+            k: float(np.exp(v[0]))
+            for k, v in cue_log_likelihoods(best_T, models, ctx, depth, pts).items()
+        }
+        return p, est, cues
+
+    def _result(
+        self,
+        name: str,
+        ctx: FrameContext,
+        est,
+        cues: dict,
+        t0: float,  # noqa: ANN001
+        T_world: np.ndarray,
+    ) -> ObjectResult:
+        entry = self.kb.instance(name)
+        conf = entry.knowledge.recognition.confidence
+        kind = entry.knowledge.recognition.state
+        n_pos = 2 if kind in ("xy", "xy_yaw") else 3
+        pos_ok = bool(np.all(est.std[:n_pos] <= conf.max_std_position))
+        rot_ok = (
+            bool(np.all(est.std[n_pos:] <= conf.max_std_rotation)) if len(est.std) > n_pos else True
+        )
+        weight_ok = est.top_weight >= conf.min_top_weight
+        reasons = []
+        if not pos_ok:
+            reasons.append(
+                f"position std {np.max(est.std[:n_pos]):.3f} m > {conf.max_std_position} m"
+            )
+        if not rot_ok:
+            reasons.append(
+                f"rotation std {np.max(est.std[n_pos:]):.3f} rad > {conf.max_std_rotation} rad"
+            )
+        if not weight_ok:
+            reasons.append(f"top weight {est.top_weight:.4f} < {conf.min_top_weight}")
+        score = float(np.prod(list(cues.values()))) if cues else 0.0
+        return ObjectResult(
+            name,
+            entry.knowledge.name,
+            entry.knowledge.bop_id,
+            not reasons,
+            "; ".join(reasons),
+            T_world,
+            ctx.T_cam_world @ T_world,
+            est.std,
+            est.top_weight,
+            score,
+            cues,
+            est.iterations,
+            time.perf_counter() - t0,
+        )
+
+    def _recognize(self, name: str, ctx: FrameContext, fixed: bool) -> ObjectResult:
+        t0 = time.perf_counter()
+        _, est, cues = self._run(name, ctx, fixed)
+        return self._result(name, ctx, est, cues, t0, est.T_world_object)
+
+    def _localize(
+        self, name: str, ctx: FrameContext, frame: Frame
+    ) -> tuple[ObjectResult, Localization]:
+        t0 = time.perf_counter()
+        _, est, cues = self._run(name, ctx, fixed=True)
+        known = self.kb.instance(name).T_world_object
+        correction = known @ np.linalg.inv(est.T_world_object)
+        T_world_cam = correction @ ctx.T_world_cam
+        obj = self._result(name, ctx, est, cues, t0, known)
+        obj.T_cam_object = np.linalg.inv(T_world_cam) @ known
+        loc = Localization(name, obj.recognized, T_world_cam)
+        robot = self.options.robot
+        if robot is not None:
+            from kbtool.render.viewpoints import head_camera_offsets
+
+            T_base_cam = next(iter(head_camera_offsets(robot).values()))
+            loc.T_world_base = T_world_cam @ np.linalg.inv(T_base_cam)
+        if frame.T_world_cam is not None:
+            loc.error_position = float(
+                np.linalg.norm(T_world_cam[:3, 3] - frame.T_world_cam[:3, 3])
+            )
+            loc.error_rotation = float(
+                rotation_angle(T_world_cam[:3, :3].T @ frame.T_world_cam[:3, :3])
+            )
+        return obj, loc
+
+
+__all__ = ["FrameResult", "Localization", "ObjectResult", "RecognitionOptions", "Recognizer"]

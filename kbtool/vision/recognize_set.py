@@ -1,0 +1,151 @@
+"""Recognition over a whole image set: frames, per-file errors, outputs and the world state."""
+
+from __future__ import annotations
+
+import json
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from kbtool.atomic_write import write_text_atomic
+from kbtool.evaluation.results_io import write_bop_csv
+from kbtool.knowledge.knowledge_base import KnowledgeBase
+from kbtool.knowledge.schema import Pose
+from kbtool.knowledge.schema.state import InstanceState, RobotState
+from kbtool.knowledge.world_state import now_iso, update_world_state
+from kbtool.vision.image_sets import Frame, FrameError, ImageSet
+from kbtool.vision.recognition import FrameResult, RecognitionOptions, Recognizer
+from kbtool.vision.recognition_output import estimates, frame_json, likelihood_plot, overlay
+
+
+@dataclass
+class SetReport:
+    """The outcome of recognising a set.
+
+    Attributes:
+        frames: per-frame results, in order.
+        errors: frames that could not be read.
+        outputs: files written.
+        updated: instances (and 'robot') written to the world state.
+    """
+
+    frames: list[FrameResult] = field(default_factory=list)
+    errors: list[FrameError] = field(default_factory=list)
+    outputs: list[Path] = field(default_factory=list)
+    updated: list[str] = field(default_factory=list)
+
+    def to_dict(self, kb: KnowledgeBase, image_set: ImageSet) -> dict:
+        """The results JSON (kbtool's format, read by ``kbtool evaluate``)."""
+        return {
+            "tool": "kbtool recognize",
+            "knowledge": str(kb.root),
+            "set": str(image_set.root),
+            "frames": [frame_json(r) for r in self.frames],
+            "errors": [
+                {"im_id": e.im_id, "path": str(e.path), "problem": e.error.format()}
+                for e in self.errors
+            ],
+        }
+
+
+def recognize_set(
+    kb: KnowledgeBase,
+    image_set: ImageSet,
+    options: RecognitionOptions,
+    *,
+    out: Path | None = None,
+    overlays: bool = True,
+    update: bool = False,
+    progress: Callable[[int, int], None] | None = None,
+) -> SetReport:
+    """Recognise objects in every frame of a set.
+
+    Args:
+        kb: the knowledge base.
+        image_set: the frames.
+        options: recognition options.
+        out: folder for results.json, results_bop.csv, overlays and plots (None: no files).
+        overlays: write the overlay and likelihood PNGs.
+        update: write confidently recognised poses (and the robot pose) to the world state.
+        progress: called with (frames done, frames total).
+
+    Returns:
+        The report; unreadable frames are in ``errors`` and the others still processed.
+    """
+    rec = Recognizer(kb, options)
+    report = SetReport()
+    total = len(image_set)
+    meshes = {n: kb.geometry(n).mesh for n in rec.models}
+    for k, item in enumerate(image_set):
+        if isinstance(item, FrameError):
+            report.errors.append(item)
+        else:
+            result = rec.process(item)
+            report.frames.append(result)
+            if out is not None and overlays:
+                _write_pictures(out, item, result, rec, meshes, report)
+        if progress is not None:
+            progress(k + 1, total)
+    if out is not None:
+        path = out / "results.json"
+        write_text_atomic(path, json.dumps(report.to_dict(kb, image_set), indent=1) + "\n")
+        report.outputs.append(path)
+        csv = out / "results_bop.csv"
+        write_bop_csv(csv, estimates(report.frames))
+        report.outputs.append(csv)
+    if update:
+        report.updated = _update_world_state(kb, report.frames)
+    return report
+
+
+def _write_pictures(
+    out: Path, frame: Frame, result: FrameResult, rec: Recognizer, meshes: dict, report: SetReport
+) -> None:
+    from kbtool.vision.images import write_color
+
+    panel = overlay(frame, result, rec.models, meshes)
+    p = out / "overlays" / f"{frame.im_id:06d}.png"
+    write_color(p, panel)
+    report.outputs.append(p)
+    depths = (
+        {
+            o.instance: float(
+                np.linalg.norm(o.T_world_object[:3, 3] - result.context.T_world_cam[:3, 3])
+            )
+            for o in result.objects
+        }
+        if result.context is not None
+        else {}
+    )
+    q = out / "plots" / f"{frame.im_id:06d}_likelihoods.png"
+    likelihood_plot(q, result, rec.models, depths)
+    report.outputs.append(q)
+
+
+def _update_world_state(kb: KnowledgeBase, frames: list[FrameResult]) -> list[str]:
+    """Write the last confident pose of each object (and of the robot) to the world state."""
+    latest: dict[str, InstanceState] = {}
+    robot = None
+    stamp = now_iso()
+    for r in frames:
+        for o in r.objects:
+            if o.recognized and kb.instance(o.instance).mobility == "movable":
+                latest[o.instance] = InstanceState(
+                    pose=Pose.from_matrix(o.T_world_object),
+                    source="recognize",
+                    stamp=stamp,
+                    std=[float(x) for x in o.std],
+                    top_weight=o.top_weight,
+                )
+        for loc in r.localization:
+            if loc.recognized and loc.T_world_base is not None:
+                robot = RobotState(
+                    base=Pose.from_matrix(loc.T_world_base), source="recognize", stamp=stamp
+                )
+    if not latest and robot is None:
+        return []
+    assert kb.world_state_path is not None
+    update_world_state(kb.world_state_path, kb.environment.name, latest, robot)
+    return sorted(latest) + (["robot"] if robot is not None else [])

@@ -1,0 +1,183 @@
+"""The 3D feature-point cue: distances of measured points to the model's visible faces.
+
+Likelihood (Okada et al. 2007, sign fixed):
+``p = exp(-mean_{p in P} D(p, F_visible)^2 / (2 sigma^2))``, where ``P`` holds the
+points within ``gate`` of a visible face.  A mean over the gated points alone
+rewards a pose that explains five points perfectly as much as one that
+explains fifty, so kbtool adds a support term, ``support * |P| / M`` in log
+space for ``M`` measured points near the search region (set ``support=0`` for the
+paper's cue exactly).
+
+A measured point counts for a particle when the model face nearest to it faces
+the camera along the point's line of sight (a point can only be an observation
+of a visible face) and lies within the gate.  Distances come from a field
+precomputed once per object on a grid in the object frame: each cell holds the
+distance to the nearest surface point and that point's face normal, so a
+particle costs one lookup per point.  :func:`shape_log_likelihood_reference` is
+the brute-force point-to-face search it is tested against.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+import trimesh
+
+from kbtool.vision.poses import to_object_frames
+
+#: Fewest gated points for a particle to be scored on them.
+MIN_POINTS = 5
+
+#: Weight of the support term: the share of the measured points a pose explains.
+SUPPORT = 2.0
+
+
+@dataclass
+class DistanceField:
+    """Nearest-surface distance and normal on a regular grid in the object frame.
+
+    Attributes:
+        origin: (3,) the first cell centre [m].
+        step: cell size [m].
+        dist: (X, Y, Z) float32 distances [m].
+        normal: (X, Y, Z, 3) float32 unit normals of the nearest surface point.
+    """
+
+    origin: np.ndarray
+    step: float
+    dist: np.ndarray
+    normal: np.ndarray
+
+    @classmethod
+    def build(
+        cls,
+        mesh: trimesh.Trimesh,
+        margin: float,
+        step: float = 0.002,
+        max_cells: int = 2_000_000,
+        seed: int = 0,
+    ) -> DistanceField:
+        """Tabulate, for every cell, the nearest of dense surface samples.
+
+        Args:
+            mesh: the object's mesh, object frame [m].
+            margin: how far beyond the mesh bounds the grid reaches [m] (the gate).
+            step: wanted cell size [m]; coarsened so the grid has at most ``max_cells``.
+            max_cells: cap on the number of cells.
+            seed: seed of the surface sampling.
+        """
+        from scipy.ndimage import distance_transform_edt
+
+        lo, hi = mesh.bounds[0] - margin, mesh.bounds[1] + margin
+        extent = hi - lo
+        step = max(step, float((np.prod(extent) / max_cells) ** (1 / 3)))
+        shape = tuple(int(v) for v in np.maximum(np.ceil(extent / step).astype(int) + 1, 2))
+        # samples about step/3 apart: every surface cell holds at least one
+        n_samples = int(np.clip(mesh.area / (step / 3) ** 2, 5_000, 2_000_000))
+        pts, face = trimesh.sample.sample_surface(mesh, n_samples, seed=seed)
+        cell = np.clip(np.rint((pts - lo) / step).astype(np.int64), 0, np.asarray(shape) - 1)
+        occupied = np.zeros(shape, dtype=bool)
+        occupied[cell[:, 0], cell[:, 1], cell[:, 2]] = True
+        sample_at = np.zeros(shape + (3,), dtype=np.float64)
+        sample_at[cell[:, 0], cell[:, 1], cell[:, 2]] = pts
+        normal_at = np.zeros(shape + (3,), dtype=np.float32)
+        normal_at[cell[:, 0], cell[:, 1], cell[:, 2]] = mesh.face_normals[face]
+        # nearest surface cell of every cell (exact Euclidean transform), then the exact
+        # distance to the surface sample stored in that cell
+        _, (ix, iy, iz) = distance_transform_edt(~occupied, return_indices=True)
+        centres = lo + step * np.stack(np.indices(shape), axis=-1)
+        dist = np.linalg.norm(centres - sample_at[ix, iy, iz], axis=-1)
+        return cls(lo.astype(np.float64), step, dist.astype(np.float32), normal_at[ix, iy, iz])
+
+    def lookup(self, p: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Distance [m] (inf outside the grid) and normal at points (..., 3)."""
+        idx = np.rint((p - self.origin) / self.step).astype(np.int64)
+        shape = np.asarray(self.dist.shape)
+        inside = np.all((idx >= 0) & (idx < shape), axis=-1)
+        idx = np.where(inside[..., None], idx, 0)
+        d = self.dist[idx[..., 0], idx[..., 1], idx[..., 2]].astype(np.float64)
+        n = self.normal[idx[..., 0], idx[..., 1], idx[..., 2]]
+        return np.where(inside, d, np.inf), n
+
+
+def shape_log_likelihood(
+    T_world_obj: np.ndarray,
+    points_world: np.ndarray,
+    cam_world: np.ndarray,
+    field: DistanceField,
+    sigma: float,
+    gate: float,
+    support: float = SUPPORT,
+) -> tuple[np.ndarray, np.ndarray]:
+    """Log-likelihoods of particles from the 3D feature points.
+
+    Args:
+        T_world_obj: (N, 4, 4) particle poses.
+        points_world: (M, 3) feature points, world frame [m].
+        cam_world: (3,) camera centre, world frame [m].
+        field: the object's distance field.
+        sigma: distance scale [m].
+        gate: points farther than this from every visible face are ignored [m].
+        support: weight of the support term (``support * |P| / M``).
+
+    Returns:
+        (N,) log-likelihoods, and (N,) number of gated points.
+    """
+    worst = -gate * gate / (2 * sigma * sigma)
+    if len(points_world) == 0:
+        return np.full(len(T_world_obj), worst), np.zeros(len(T_world_obj), dtype=int)
+    p = to_object_frames(T_world_obj, points_world)
+    d, n = field.lookup(p)
+    cam = to_object_frames(T_world_obj, cam_world[None])[:, 0, :]
+    facing = np.einsum("nmi,nmi->nm", n, p - cam[:, None, :]) < 0
+    use = (d < gate) & facing
+    count = use.sum(axis=1)
+    msd = np.where(use, d * d, 0.0).sum(axis=1) / np.maximum(count, 1)
+    ll = -msd / (2 * sigma * sigma) + support * count / len(points_world)
+    return np.where(count >= MIN_POINTS, ll, worst), count
+
+
+def _point_triangle_distance(p: np.ndarray, tri: np.ndarray) -> np.ndarray:
+    """Distances from points (M, 3) to triangles (F, 3, 3): (M, F), exact."""
+    closest = trimesh.triangles.closest_point(
+        np.repeat(tri, len(p), axis=0), np.tile(p, (len(tri), 1))
+    )
+    return np.linalg.norm(closest - np.tile(p, (len(tri), 1)), axis=1).reshape(len(tri), len(p)).T
+
+
+def shape_log_likelihood_reference(
+    T_world_obj: np.ndarray,
+    points_world: np.ndarray,
+    cam_world: np.ndarray,
+    mesh: trimesh.Trimesh,
+    sigma: float,
+    gate: float,
+    support: float = SUPPORT,
+) -> np.ndarray:
+    """The plain way: per particle, exact distances from every point to every face.
+
+    A point counts when its nearest face faces the camera along the point's
+    line of sight (it could be an observation of that visible face) and lies
+    within the gate.
+    """
+    out = np.empty(len(T_world_obj))
+    worst = -gate * gate / (2 * sigma * sigma)
+    for i, T in enumerate(T_world_obj):
+        if len(points_world) == 0:
+            out[i] = worst
+            continue
+        tri = np.einsum("ij,fkj->fki", T[:3, :3], mesh.triangles) + T[:3, 3]
+        normals = mesh.face_normals @ T[:3, :3].T
+        dist = _point_triangle_distance(points_world, tri)
+        nearest = np.argmin(dist, axis=1)
+        d = dist[np.arange(len(points_world)), nearest]
+        facing = np.einsum("mi,mi->m", normals[nearest], points_world - cam_world) < 0
+        use = (d < gate) & facing
+        n = int(use.sum())
+        out[i] = (
+            -np.mean(d[use] ** 2) / (2 * sigma * sigma) + support * n / len(points_world)
+            if n >= MIN_POINTS
+            else worst
+        )
+    return out
