@@ -201,7 +201,7 @@ def color_log_likelihood_reference(
         x0, y0, x1, y1 = np.rint(box / stride).astype(int)
         x0, x1 = np.clip([x0, x1], 0, W)
         y0, y1 = np.clip([y0, y1], 0, H)
-        patch = sub[y0:y1, x0:x1]
+        patch = np.ascontiguousarray(sub[y0:y1, x0:x1])  # calcHist misreads strided views
         if patch.size * stride * stride < min_pixels:
             out[i] = worst
             continue

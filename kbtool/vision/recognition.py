@@ -86,7 +86,8 @@ class ObjectResult:
         T_cam_object: (4, 4) the same in the camera frame.
         std: posterior standard deviations per state axis.
         top_weight: largest normalised particle weight.
-        score: exp of the best particle's summed log-likelihood.
+        score: the best particle's likelihood p(z|x) (product of the cue likelihoods),
+            its weight before normalisation; checked against ``min_top_weight``.
         likelihoods: cue -> likelihood at the best particle.
         iterations: filter iterations run.
         seconds: time spent on this object.
@@ -351,7 +352,8 @@ class Recognizer:
         rot_ok = (
             bool(np.all(est.std[n_pos:] <= conf.max_std_rotation)) if len(est.std) > n_pos else True
         )
-        weight_ok = est.top_weight >= conf.min_top_weight
+        score = float(np.prod(list(cues.values()))) if cues else 0.0
+        weight_ok = score >= conf.min_top_weight
         reasons = []
         if not pos_ok:
             reasons.append(
@@ -362,8 +364,7 @@ class Recognizer:
                 f"rotation std {np.max(est.std[n_pos:]):.3f} rad > {conf.max_std_rotation} rad"
             )
         if not weight_ok:
-            reasons.append(f"top weight {est.top_weight:.4f} < {conf.min_top_weight}")
-        score = float(np.prod(list(cues.values()))) if cues else 0.0
+            reasons.append(f"best particle's likelihood {score:.2e} < {conf.min_top_weight}")
         return ObjectResult(
             name,
             entry.knowledge.name,

@@ -189,7 +189,10 @@ class Confidence(StrictModel):
     max_std_position: Positive = Field(default=0.02, description="Per-axis posterior std [m].")
     max_std_rotation: Positive = Field(default=0.2, description="Per-axis posterior std [rad].")
     min_top_weight: NonNegative = Field(
-        default=0.0, le=1.0, description="Minimum normalised weight of the best particle."
+        default=0.0,
+        le=1.0,
+        description="Minimum weight of the best particle before normalisation: its likelihood "
+        "p(z|x), the product of the cue likelihoods, in [0, 1] (the paper's 'height').",
     )
 
 

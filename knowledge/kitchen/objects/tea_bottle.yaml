@@ -44,7 +44,7 @@ visual:
   shape: {enabled: true, sigma: 0.004, gate: 0.03}
   color:
     enabled: true
-    sigma: 0.15
+    sigma: 0.25
     bins: {h: 16, s: 4, v: 4}
     achromatic: {enabled: true, s_min: 40, v_min: 40}
     conditions:
@@ -58,4 +58,4 @@ recognition:
   particles: 500
   iterations: 15
   spread: {position: 0.10, rotation: 0.3}
-  confidence: {max_std_position: 0.015, max_std_rotation: 0.3, min_top_weight: 0.005}
+  confidence: {max_std_position: 0.015, max_std_rotation: 0.3, min_top_weight: 0.001}

@@ -1,0 +1,72 @@
+"""kbtool.vision.color_cue: bins, Bhattacharyya, and integral histograms against cv2.calcHist."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from kbtool.knowledge.schema.visual import ColorCue
+from kbtool.vision.color_cue import (
+    ColorModel,
+    IntegralHistogram,
+    bhattacharyya,
+    bin_image,
+    color_log_likelihood,
+    color_log_likelihood_reference,
+    histogram,
+    projected_boxes,
+)
+
+
+def hsv_image(rng):
+    hsv = np.zeros((120, 160, 3), np.uint8)
+    hsv[..., 0] = rng.integers(0, 180, hsv.shape[:2])
+    hsv[..., 1] = rng.integers(0, 256, hsv.shape[:2])
+    hsv[..., 2] = rng.integers(0, 256, hsv.shape[:2])
+    return hsv
+
+
+def test_achromatic_bins():
+    cue = ColorCue(bins={"h": 4, "s": 2, "v": 2})
+    hsv = np.array([[[10, 200, 200], [10, 10, 200], [10, 200, 10]]], np.uint8)
+    b = bin_image(hsv, cue)
+    assert b[0, 0] < 16 and b[0, 1] == 16 and b[0, 2] == 17  # chromatic, white, black
+
+
+def test_bhattacharyya():
+    h = np.array([0.5, 0.5, 0.0])
+    assert bhattacharyya(h, h) == 0.0
+    assert bhattacharyya(h, np.array([0.0, 0.0, 1.0])) == 1.0
+
+
+def test_integral_matches_calchist_per_box():
+    rng = np.random.default_rng(0)
+    cue = ColorCue(bins={"h": 8, "s": 2, "v": 2})
+    bins = bin_image(hsv_image(rng), cue)
+    refs = np.stack([histogram(bins[:40, :40], cue.size()), histogram(bins[60:, 80:], cue.size())])
+    model = ColorModel(cue, refs, ["a", "b"], 0.2)
+    integral = IntegralHistogram.build(bins, model.used_bins, stride=2)
+    x0 = rng.integers(0, 140, 300)
+    y0 = rng.integers(0, 100, 300)
+    boxes = np.c_[x0, y0, x0 + rng.integers(4, 60, 300), y0 + rng.integers(4, 60, 300)]
+    boxes = (boxes // 2) * 2
+    fast, best = color_log_likelihood(boxes, model, integral, min_pixels=10)
+    ref = color_log_likelihood_reference(boxes, model, bins, stride=2, min_pixels=10)
+    np.testing.assert_allclose(fast, ref, rtol=1e-6, atol=1e-9)
+    assert set(best) <= {0, 1}
+
+
+def test_masked_pixels_do_not_count():
+    bins = np.zeros((10, 10), np.int32)
+    mask = np.ones((10, 10), bool)
+    mask[:, 5:] = False
+    ih = IntegralHistogram.build(bins, np.array([0]), stride=1, mask=mask)
+    counts, total = ih.counts(np.array([[0, 0, 10, 10]]))
+    assert counts[0, 0] == 50 and total[0] == 50
+
+
+def test_projected_boxes_shrink_and_clip():
+    uv = np.array([[[10, 10], [30, 50]], [[-20, -20], [700, 700]]], float)
+    boxes = projected_boxes(uv, np.ones((2, 2)), 640, 480, scale=0.5)
+    np.testing.assert_allclose(boxes[0], [15.25, 20.25, 25.75, 40.75])
+    np.testing.assert_allclose(boxes[1], [160.25, 160.25, 520.75, 480.0])
+    assert np.all(projected_boxes(uv, -np.ones((2, 2)), 640, 480) == 0)
