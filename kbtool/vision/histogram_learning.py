@@ -40,12 +40,26 @@ class LearnedHistogram:
         background: (B,) normalised histogram of the other pixels.
         separability: Bhattacharyya distance between the two.
         pixels: object pixels per sample.
+        object_counts: (B,) object pixel counts per bin.
+        background_counts: (B,) other pixel counts per bin.
     """
 
     values: np.ndarray
     background: np.ndarray
     separability: float
     pixels: list[int]
+    object_counts: np.ndarray | None = None
+    background_counts: np.ndarray | None = None
+
+    def object_probability(self) -> np.ndarray:
+        """Per bin, the share of its pixels that were the object's: (B,) in [0, 1].
+
+        This is Swain and Ballard's ratio histogram, the back-projection that
+        shows where the object's colours stand out from their surroundings.
+        """
+        assert self.object_counts is not None and self.background_counts is not None
+        total = self.object_counts + self.background_counts
+        return np.where(total > 0, self.object_counts / np.maximum(total, 1), 0.0)
 
 
 def _hsv(bgr: np.ndarray) -> np.ndarray:
@@ -86,19 +100,20 @@ def learn(samples: list[Sample], layout: HistogramLayout) -> LearnedHistogram:
     values = obj / obj.sum()
     background = bg / bg.sum() if bg.sum() > 0 else bg
     sep = float(bhattacharyya(values[None], background[None])[0]) if bg.sum() > 0 else 1.0
-    return LearnedHistogram(values, background, sep, pixels)
+    return LearnedHistogram(values, background, sep, pixels, obj, bg)
 
 
 def back_projection(bgr: np.ndarray, values: np.ndarray, layout: HistogramLayout) -> np.ndarray:
-    """Per-pixel similarity to a histogram: (H, W) float64 in [0, 1] (sqrt of the bin mass).
+    """Per-pixel similarity to a histogram: (H, W) float64 in [0, 1].
 
     Args:
         bgr: the image.
-        values: (B,) normalised histogram.
+        values: (B,) per-bin similarity: a histogram (scaled to its peak), or
+            :meth:`LearnedHistogram.object_probability` for the ratio back-projection.
         layout: its layout.
     """
     bins = bin_image(_hsv(bgr), layout)
-    sim = np.sqrt(values / max(values.max(), 1e-12))
+    sim = values / max(float(values.max()), 1e-12)
     return sim[bins]
 
 

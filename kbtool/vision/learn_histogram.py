@@ -143,7 +143,7 @@ def learn_histogram(
 def histogram_plot(
     path: Path, report: LearnReport, samples: list[Sample], layout: HistogramLayout
 ) -> None:
-    """Save a PNG: the histogram as bars, and each sample's back-projection."""
+    """Save a PNG: the histogram as bars, and each sample's back-projection (ratio histogram)."""
     import matplotlib
 
     matplotlib.use("Agg")
@@ -160,7 +160,7 @@ def histogram_plot(
     axes[0].set_title(f"{report.object} / {report.condition} (red) vs background (grey)")
     axes[0].set_xlabel("bin (H-major, then S, V; white, black last)")
     for k in range(n):
-        bp = back_projection(samples[k].bgr, v, layout)
+        bp = back_projection(samples[k].bgr, report.learned.object_probability(), layout)
         axes[k + 1].imshow(bp, cmap="gray", vmin=0, vmax=1)
         axes[k + 1].contour(samples[k].mask, levels=[0.5], colors="r", linewidths=0.8)
         axes[k + 1].set_title(Path(samples[k].name).name or f"sample {k}")

@@ -4,9 +4,11 @@ Likelihood (Okada et al. 2007, sign fixed):
 ``p = exp(-mean_{p in P} D(p, F_visible)^2 / (2 sigma^2))``, where ``P`` holds the
 points within ``gate`` of a visible face.  A mean over the gated points alone
 rewards a pose that explains five points perfectly as much as one that
-explains fifty, so kbtool adds a support term, ``support * |P| / M`` in log
-space for ``M`` measured points near the search region (set ``support=0`` for the
-paper's cue exactly).
+explains fifty, so kbtool adds a support term, ``support * (|P| / M - 1)`` in
+log space for ``M`` measured points near the search region: a pose that
+explains no point is then weakly disfavoured instead of ruled out, which keeps
+dimly lit, sparsely textured objects findable.  ``support=0`` gives the paper's
+cue exactly (a pose with fewer than ``MIN_POINTS`` gated points scores the worst).
 
 A measured point counts for a particle when the model face nearest to it faces
 the camera along the point's line of sight (a point can only be an observation
@@ -119,7 +121,7 @@ def shape_log_likelihood(
         field: the object's distance field.
         sigma: distance scale [m].
         gate: points farther than this from every visible face are ignored [m].
-        support: weight of the support term (``support * |P| / M``).
+        support: weight of the support term (``support * (|P| / M - 1)``).
 
     Returns:
         (N,) log-likelihoods, and (N,) number of gated points.
@@ -134,7 +136,9 @@ def shape_log_likelihood(
     use = (d < gate) & facing
     count = use.sum(axis=1)
     msd = np.where(use, d * d, 0.0).sum(axis=1) / np.maximum(count, 1)
-    ll = -msd / (2 * sigma * sigma) + support * count / len(points_world)
+    ll = -msd / (2 * sigma * sigma) + support * (count / len(points_world) - 1.0)
+    if support > 0:  # no points near a pose is weak evidence against it, not a verdict
+        return ll, count
     return np.where(count >= MIN_POINTS, ll, worst), count
 
 
@@ -175,9 +179,7 @@ def shape_log_likelihood_reference(
         facing = np.einsum("mi,mi->m", normals[nearest], points_world - cam_world) < 0
         use = (d < gate) & facing
         n = int(use.sum())
-        out[i] = (
-            -np.mean(d[use] ** 2) / (2 * sigma * sigma) + support * n / len(points_world)
-            if n >= MIN_POINTS
-            else worst
-        )
+        msd = float(np.mean(d[use] ** 2)) if n else 0.0
+        ll = -msd / (2 * sigma * sigma) + support * (n / len(points_world) - 1.0)
+        out[i] = ll if (support > 0 or n >= MIN_POINTS) else worst
     return out

@@ -41,7 +41,7 @@ manipulate:
         - {t: 4.5, pose: {xyz: [0.0, 0.0, 0.0]}}
 
 visual:
-  shape: {enabled: true, sigma: 0.004, gate: 0.03}
+  shape: {enabled: true, sigma: 0.006, gate: 0.03}
   color:
     enabled: true
     sigma: 0.25
@@ -55,7 +55,7 @@ visual:
 recognition:
   state: xy
   symmetry: {type: continuous, axis: [0.0, 0.0, 1.0]}
-  particles: 500
+  particles: 1000
   iterations: 15
   spread: {position: 0.10, rotation: 0.3}
   confidence: {max_std_position: 0.015, max_std_rotation: 0.3, min_top_weight: 0.001}

@@ -1,0 +1,104 @@
+"""kbtool learn-histogram through CliRunner: writes, round-trips, and refuses bad input."""
+
+from __future__ import annotations
+
+import hashlib
+import json
+
+import numpy as np
+import pytest
+from typer.testing import CliRunner
+
+from kbtool.cli.app import app
+from kbtool.knowledge.validate import validate
+from kbtool.vision.images import write_color, write_mask
+
+from .conftest import SAMPLE
+
+runner = CliRunner()
+
+
+def tree_digest(folder):
+    h = hashlib.sha256()
+    for p in sorted(folder.rglob("*")):
+        if p.is_file():
+            h.update(str(p.relative_to(folder)).encode())
+            h.update(p.read_bytes())
+    return h.hexdigest()
+
+
+def test_pose_from_set_round_trips_and_keeps_comments(kitchen_copy, tmp_path):
+    obj = kitchen_copy / "objects" / "cup.yaml"
+    before = obj.read_text()
+    plot = tmp_path / "cup.png"
+    r = runner.invoke(app, ["learn-histogram", "cup", "--kb", str(kitchen_copy), "--pose-from",
+                            str(SAMPLE), "--condition", "spotlight", "--plot", str(plot),
+                            "--format", "json"])
+    assert r.exit_code == 0, r.output
+    data = json.loads(r.stdout)
+    assert data["object_edited"] and data["separability"] > 0.5
+    assert set(data["distances"]) == {"normal", "dim_warm"}
+    after = obj.read_text()
+    # one line more, everything else (comments included) unchanged
+    assert after.splitlines() == [*before.splitlines()[:before.splitlines().index(
+        "      - {name: dim_warm, file: ../histograms/cup.dim_warm.yaml}") + 1],
+        "      - {name: spotlight, file: ../histograms/cup.spotlight.yaml}",
+        *before.splitlines()[before.splitlines().index(
+            "      - {name: dim_warm, file: ../histograms/cup.dim_warm.yaml}") + 1:]]
+    assert "# The cup of the paper's experiments" in after
+    report = validate(kitchen_copy)
+    assert report.diagnostics == [], [d.format() for d in report.diagnostics]
+    assert (kitchen_copy / "histograms" / "cup.spotlight.yaml").is_file()
+    assert plot.is_file()
+    # learning the same condition again rewrites the sidecar only
+    r = runner.invoke(app, ["learn-histogram", "cup", "--kb", str(kitchen_copy), "--pose-from",
+                            str(SAMPLE), "--condition", "spotlight"])
+    assert r.exit_code == 0 and obj.read_text() == after
+
+
+def test_masks_and_roi(kitchen_copy, tmp_path):
+    img = np.zeros((60, 80, 3), np.uint8)
+    img[10:40, 20:50] = (30, 30, 200)
+    write_color(tmp_path / "a.png", img)
+    mask = np.zeros((60, 80), bool)
+    mask[10:40, 20:50] = True
+    write_mask(tmp_path / "a_mask.png", mask)
+    r = runner.invoke(app, ["learn-histogram", "tea_bottle", "--kb", str(kitchen_copy),
+                            str(tmp_path / "a.png"), "--mask", str(tmp_path / "a_mask.png"),
+                            "--condition", "red_test"])
+    assert r.exit_code == 0, r.output
+    r = runner.invoke(app, ["learn-histogram", "tea_bottle", "--kb", str(kitchen_copy),
+                            str(tmp_path / "a.png"), "--roi", "20,10,30,30", "--condition",
+                            "red_test"])
+    assert r.exit_code == 0, r.output
+    assert validate(kitchen_copy).ok
+
+
+@pytest.mark.parametrize("case", ["mask_size", "empty_mask", "unreadable", "unknown_object",
+                                  "roi_outside", "two_sources"])
+def test_bad_input_leaves_the_knowledge_unchanged(kitchen_copy, tmp_path, case):
+    img = np.zeros((60, 80, 3), np.uint8)
+    write_color(tmp_path / "a.png", img)
+    write_mask(tmp_path / "small.png", np.ones((30, 40), bool))
+    write_mask(tmp_path / "empty.png", np.zeros((60, 80), bool))
+    (tmp_path / "broken.png").write_bytes(b"\x89PNG\r\n\x1a\nnot really")
+    base = ["learn-histogram", "cup", "--kb", str(kitchen_copy)]
+    args = {
+        "mask_size": [*base, str(tmp_path / "a.png"), "--mask", str(tmp_path / "small.png")],
+        "empty_mask": [*base, str(tmp_path / "a.png"), "--mask", str(tmp_path / "empty.png")],
+        "unreadable": [*base, str(tmp_path / "broken.png"), "--roi", "0,0,10,10"],
+        "unknown_object": ["learn-histogram", "mugg", "--kb", str(kitchen_copy),
+                           str(tmp_path / "a.png"), "--roi", "0,0,10,10"],
+        "roi_outside": [*base, str(tmp_path / "a.png"), "--roi", "70,50,20,20"],
+        "two_sources": [*base, str(tmp_path / "a.png"), "--roi", "0,0,5,5", "--mask",
+                        str(tmp_path / "small.png")],
+    }[case]
+    digest = tree_digest(kitchen_copy)
+    r = runner.invoke(app, args)
+    assert r.exit_code in (1, 2), r.output
+    assert "kbtool: error:" in r.stderr and "Traceback" not in r.output
+    expect = {"mask_size": "mask is 40x30 but the image is 80x60", "empty_mask": "empty",
+              "unreadable": "broken.png", "unknown_object": "unknown object 'mugg'",
+              "roi_outside": "not inside the 80x60 image", "two_sources": "exactly one"}[case]
+    assert expect in r.stderr
+    assert tree_digest(kitchen_copy) == digest
