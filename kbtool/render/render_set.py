@@ -19,7 +19,7 @@ from kbtool.render.raycast import render_view, silhouette
 from kbtool.render.scene import build_scene
 from kbtool.render.set_writer import DEPTH_SCALE, SetWriter
 from kbtool.render.shading import Lighting, Sensor, Texture
-from kbtool.render.viewpoints import stereo_views
+from kbtool.render.viewpoints import look_at, stereo_views
 from kbtool.vision.bop_format import CameraInfo, GtPose
 from kbtool.vision.calibration import read_calibration
 from kbtool.vision.camera import PinholeCamera
@@ -191,6 +191,10 @@ def render_image_set(
             taken: list = []
             if options.randomize:
                 frame_poses.update(random_placements(kb, rng, taken=taken))
+                # the head follows the objects to where they were put
+                moved = np.mean([frame_poses[n][:3, 3] for n in targets], axis=0)
+                T_wl = T_wl.copy()
+                T_wl[:3, :3] = look_at(T_wl[:3, 3], moved)[:3, :3]
             extra = []
             if options.distractors:
                 surfaces = sorted(

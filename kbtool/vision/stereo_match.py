@@ -42,7 +42,7 @@ class StereoParams:
     min_score: float = 0.85
     uniqueness: float = 0.05
     lr_tolerance: float = 1.0
-    min_texture: float = 4.0
+    min_texture: float = 2.0
 
 
 def _parabola(r: np.ndarray, k: int) -> float:
