@@ -97,7 +97,9 @@ class PinholeCamera:
             visible: (..., N) bool, in front of the camera and inside the image
                 (pixel centres at integers: the image spans [-0.5, W - 0.5)).
         """
-        points = np.asarray(points, dtype=np.float64)
+        points = np.asarray(points)
+        if points.dtype not in (np.float32, np.float64):
+            points = points.astype(np.float64)
         z = points[..., 2]
         safe = np.where(z > NEAR, z, 1.0)
         xy = points[..., :2] / safe[..., None]

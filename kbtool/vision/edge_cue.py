@@ -47,9 +47,20 @@ class EdgeModel:
     ) -> EdgeModel:
         """Cut segments (S, 6) into pieces about ``length`` [m] long."""
         pieces, piece_normals, always = [], [], []
-        for k, s in enumerate(np.asarray(segments, dtype=np.float64)):
-            a, b = s[:3], s[3:]
-            n = max(1, int(np.ceil(np.linalg.norm(b - a) / max(length, 1e-6))))
+        carried = 0.0  # length of short segments skipped since the last piece
+        for k, seg in enumerate(np.asarray(segments, dtype=np.float64)):
+            a, b = seg[:3], seg[3:]
+            seg_len = float(np.linalg.norm(b - a))
+            if seg_len < length:
+                # a chain of short segments (a tessellated rim) gives one piece per
+                # `length` of chain, not one per segment
+                carried += seg_len
+                if carried < length:
+                    continue
+                carried = 0.0
+                n = 1
+            else:
+                n = int(np.ceil(seg_len / max(length, 1e-6)))
             t = np.linspace(0.0, 1.0, n + 1)
             ends = a + t[:, None] * (b - a)
             pieces.append(np.stack([ends[:-1], ends[1:]], axis=1))
@@ -72,6 +83,13 @@ class SegmentMap:
 
     segments: np.ndarray
     nearest: np.ndarray
+
+    @property
+    def segments32(self) -> np.ndarray:
+        """The segments as float32 (the fast path computes in single precision)."""
+        if getattr(self, "_s32", None) is None:
+            self._s32 = self.segments.astype(np.float32)
+        return self._s32
 
     @classmethod
     def build(cls, segments: np.ndarray, width: int, height: int) -> SegmentMap:
@@ -96,8 +114,7 @@ class SegmentMap:
 def _point_segment_distance(p: np.ndarray, a: np.ndarray, b: np.ndarray) -> np.ndarray:
     ab = b - a
     t = np.clip(
-        np.einsum("...i,...i->...", p - a, ab)
-        / np.maximum(np.einsum("...i,...i->...", ab, ab), 1e-12),
+        ((p - a) * ab).sum(axis=-1) / np.maximum((ab * ab).sum(axis=-1), 1e-12),
         0.0,
         1.0,
     )
@@ -114,7 +131,7 @@ def _values(
     d = np.where(d < d_thr, 0.0, d)
     u1 = p1 - p0
     u2 = b - a
-    cos = np.abs(np.einsum("...i,...i->...", u1, u2)) / np.maximum(
+    cos = np.abs((u1 * u2).sum(axis=-1)) / np.maximum(
         np.linalg.norm(u1, axis=-1) * np.linalg.norm(u2, axis=-1), 1e-12
     )
     align = np.where(cos >= a_thr, cos, 0.0)
@@ -138,12 +155,17 @@ def project_pieces(
     Returns:
         p0, p1: (N, Q, 2) projected end points [px]; use: (N, Q) bool visible pieces.
     """
-    R, t = T_cam_obj[:, :3, :3], T_cam_obj[:, :3, 3]
-    ends = np.einsum("nij,qkj->nqki", R, model.pieces) + t[:, None, None, :]
+    # single precision: sub-pixel accuracy is ample and it halves the memory traffic
+    R = T_cam_obj[:, :3, :3].astype(np.float32)
+    t = T_cam_obj[:, :3, 3].astype(np.float32)
+    Rt = np.transpose(R, (0, 2, 1))
+    q = model.pieces.shape[0]
+    pieces = model.pieces.astype(np.float32).reshape(1, -1, 3)
+    ends = (np.matmul(pieces, Rt) + t[:, None, :]).reshape(-1, q, 2, 3)
     uv, z, vis = camera.project(ends)
-    normals = np.einsum("nij,qkj->nqki", R, model.normals)
-    mid = ends.mean(axis=2)
-    facing = np.einsum("nqki,nqi->nqk", normals, mid) < 0
+    normals = np.matmul(model.normals.astype(np.float32).reshape(1, -1, 3), Rt).reshape(-1, q, 2, 3)
+    mid = 0.5 * (ends[:, :, 0, :] + ends[:, :, 1, :])
+    facing = (normals * mid[:, :, None, :]).sum(axis=-1) < 0
     use = vis.all(axis=2) & (facing.any(axis=2) | model.always_visible[None, :])
     if occluder_depth is not None:
         muv = uv.mean(axis=2)
@@ -189,10 +211,12 @@ def edge_log_likelihood(
     if len(seg_map.segments) == 0 or p0.shape[1] == 0:
         return np.full(p0.shape[0], worst)
     H, W = seg_map.nearest.shape
+    p0 = p0.astype(np.float32)
+    p1 = p1.astype(np.float32)
     mid = 0.5 * (p0 + p1)
-    xi = np.clip(np.rint(mid[..., 0]).astype(int), 0, W - 1)
-    yi = np.clip(np.rint(mid[..., 1]).astype(int), 0, H - 1)
-    seg = seg_map.segments[seg_map.nearest[yi, xi]]
+    xi = np.clip(mid[..., 0] + 0.5, 0, W - 1).astype(np.int32)
+    yi = np.clip(mid[..., 1] + 0.5, 0, H - 1).astype(np.int32)
+    seg = seg_map.segments32[seg_map.nearest[yi, xi]]
     values = _values(p0, p1, seg, d_thr, a_thr, max_dist)
     D = d_edge(values, use)
     ll = -D * D / (2 * sigma * sigma)

@@ -119,7 +119,7 @@ def cue_log_likelihoods(
     """
     out: dict[str, np.ndarray] = {}
     T_cw = ctx.T_cam_world
-    T_cam_obj = np.einsum("ij,njk->nik", T_cw, T_world_obj)
+    T_cam_obj = np.matmul(T_cw[None], T_world_obj)
     if models.shape is not None:
         pts = ctx.points_world() if points_world is None else points_world
         ll, _ = shape_log_likelihood(
@@ -133,7 +133,8 @@ def cue_log_likelihoods(
         out["shape"] = ll
     if models.color is not None:
         corners = (
-            np.einsum("nij,kj->nki", T_cam_obj[:, :3, :3], models.box) + T_cam_obj[:, None, :3, 3]
+            np.matmul(models.box[None], np.transpose(T_cam_obj[:, :3, :3], (0, 2, 1)))
+            + T_cam_obj[:, None, :3, 3]
         )
         uv, z, _ = ctx.camera.project(corners)
         boxes = projected_boxes(uv, z, ctx.camera.width, ctx.camera.height, models.color.box_scale)

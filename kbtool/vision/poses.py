@@ -28,4 +28,5 @@ def to_object_frames(T_world_obj: np.ndarray, points_world: np.ndarray) -> np.nd
     """
     R = T_world_obj[:, :3, :3]
     t = T_world_obj[:, :3, 3]
-    return np.einsum("nji,nmj->nmi", R, points_world[None, :, :] - t[:, None, :])
+    # (p - t) R for every particle: a batched matrix product (much faster than einsum)
+    return np.matmul(points_world[None, :, :] - t[:, None, :], R)

@@ -94,12 +94,14 @@ class DistanceField:
 
     def lookup(self, p: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Distance [m] (inf outside the grid) and normal at points (..., 3)."""
-        idx = np.rint((p - self.origin) / self.step).astype(np.int64)
-        shape = np.asarray(self.dist.shape)
-        inside = np.all((idx >= 0) & (idx < shape), axis=-1)
-        idx = np.where(inside[..., None], idx, 0)
-        d = self.dist[idx[..., 0], idx[..., 1], idx[..., 2]].astype(np.float64)
-        n = self.normal[idx[..., 0], idx[..., 1], idx[..., 2]]
+        shape = self.dist.shape
+        q = (p - self.origin) * (1.0 / self.step) + 0.5
+        inside = np.all((q >= 0) & (q < shape), axis=-1)
+        idx = q.astype(np.int64)  # floor for the in-grid (non-negative) cells
+        lin = (idx[..., 0] * shape[1] + idx[..., 1]) * shape[2] + idx[..., 2]
+        lin = np.where(inside, lin, 0)
+        d = self.dist.reshape(-1)[lin].astype(np.float64)
+        n = self.normal.reshape(-1, 3)[lin]
         return np.where(inside, d, np.inf), n
 
 
@@ -132,7 +134,7 @@ def shape_log_likelihood(
     p = to_object_frames(T_world_obj, points_world)
     d, n = field.lookup(p)
     cam = to_object_frames(T_world_obj, cam_world[None])[:, 0, :]
-    facing = np.einsum("nmi,nmi->nm", n, p - cam[:, None, :]) < 0
+    facing = (n * (p - cam[:, None, :])).sum(axis=-1) < 0
     use = (d < gate) & facing
     count = use.sum(axis=1)
     msd = np.where(use, d * d, 0.0).sum(axis=1) / np.maximum(count, 1)
