@@ -30,11 +30,16 @@ def setup():
 def test_field_matches_brute_force():
     mesh, cam, pts, T = setup()
     field = DistanceField.build(mesh, 0.04)
-    fast, count = shape_log_likelihood(T, pts, cam, field, 0.01, 0.03)
-    ref = shape_log_likelihood_reference(T, pts, cam, mesh, 0.01, 0.03)
+    # the paper's term alone (support 0): distances agree within the field's resolution
+    fast, count = shape_log_likelihood(T, pts, cam, field, 0.01, 0.03, support=0.0)
+    ref = shape_log_likelihood_reference(T, pts, cam, mesh, 0.01, 0.03, support=0.0)
     assert np.max(np.abs(fast - ref)) < 0.3
     assert np.corrcoef(fast, ref)[0, 1] > 0.99
     assert count.shape == (len(T),)
+    # with the support term, a point flipping across the gate moves the score a little
+    fast, _ = shape_log_likelihood(T, pts, cam, field, 0.01, 0.03)
+    ref = shape_log_likelihood_reference(T, pts, cam, mesh, 0.01, 0.03)
+    assert np.median(np.abs(fast - ref)) < 0.1 and np.corrcoef(fast, ref)[0, 1] > 0.99
 
 
 def test_truth_scores_best():

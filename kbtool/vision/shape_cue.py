@@ -4,9 +4,11 @@ Likelihood (Okada et al. 2007, sign fixed):
 ``p = exp(-mean_{p in P} D(p, F_visible)^2 / (2 sigma^2))``, where ``P`` holds the
 points within ``gate`` of a visible face.  A mean over the gated points alone
 rewards a pose that explains five points perfectly as much as one that
-explains fifty, so kbtool adds a support term, ``support * (|P| / M - 1)`` in
-log space for ``M`` measured points near the search region: a pose that
-explains no point is then weakly disfavoured instead of ruled out, which keeps
+explains fifty, and a pose near the truth (whose points lie a little off its
+faces) below one that explains nothing.  kbtool therefore adds a support term,
+``support * (log(1 + |P|) - log(1 + M))`` in log space for ``M`` measured
+points near the search region: poses that explain many points are preferred,
+and a pose that explains none is disfavoured rather than ruled out, which keeps
 dimly lit, sparsely textured objects findable.  ``support=0`` gives the paper's
 cue exactly (a pose with fewer than ``MIN_POINTS`` gated points scores the worst).
 
@@ -31,8 +33,8 @@ from kbtool.vision.poses import to_object_frames
 #: Fewest gated points for a particle to be scored on them.
 MIN_POINTS = 5
 
-#: Weight of the support term: the share of the measured points a pose explains.
-SUPPORT = 2.0
+#: Weight of the support term: how many of the measured points a pose explains.
+SUPPORT = 3.0
 
 
 @dataclass
@@ -123,7 +125,7 @@ def shape_log_likelihood(
         field: the object's distance field.
         sigma: distance scale [m].
         gate: points farther than this from every visible face are ignored [m].
-        support: weight of the support term (``support * (|P| / M - 1)``).
+        support: weight of the support term (``support * (log(1 + |P|) - log(1 + M))``).
 
     Returns:
         (N,) log-likelihoods, and (N,) number of gated points.
@@ -138,7 +140,7 @@ def shape_log_likelihood(
     use = (d < gate) & facing
     count = use.sum(axis=1)
     msd = np.where(use, d * d, 0.0).sum(axis=1) / np.maximum(count, 1)
-    ll = -msd / (2 * sigma * sigma) + support * (count / len(points_world) - 1.0)
+    ll = -msd / (2 * sigma * sigma) + support * (np.log1p(count) - np.log1p(len(points_world)))
     if support > 0:  # no points near a pose is weak evidence against it, not a verdict
         return ll, count
     return np.where(count >= MIN_POINTS, ll, worst), count
@@ -182,6 +184,6 @@ def shape_log_likelihood_reference(
         use = (d < gate) & facing
         n = int(use.sum())
         msd = float(np.mean(d[use] ** 2)) if n else 0.0
-        ll = -msd / (2 * sigma * sigma) + support * (n / len(points_world) - 1.0)
+        ll = -msd / (2 * sigma * sigma) + support * (np.log1p(n) - np.log1p(len(points_world)))
         out[i] = ll if (support > 0 or n >= MIN_POINTS) else worst
     return out

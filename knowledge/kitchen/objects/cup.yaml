@@ -50,7 +50,7 @@ visual:
   shape: {enabled: true, sigma: 0.006, gate: 0.03}
   color:
     enabled: true
-    sigma: 0.25
+    sigma: 0.18
     bins: {h: 16, s: 4, v: 4}
     # White/black pixels (low saturation or value) go to their own two bins.
     achromatic: {enabled: true, s_min: 40, v_min: 40}

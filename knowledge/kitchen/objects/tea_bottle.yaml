@@ -44,7 +44,7 @@ visual:
   shape: {enabled: true, sigma: 0.006, gate: 0.03}
   color:
     enabled: true
-    sigma: 0.25
+    sigma: 0.18
     bins: {h: 16, s: 4, v: 4}
     achromatic: {enabled: true, s_min: 40, v_min: 40}
     conditions:
