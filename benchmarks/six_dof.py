@@ -48,7 +48,10 @@ def main(argv: list[str] | None = None) -> int:
         shutil.copytree(REPO / "knowledge" / "kitchen", kb_dir,
                         ignore=shutil.ignore_patterns("state"))
         p = kb_dir / "objects" / "tea_bottle.yaml"
-        p.write_text(re.sub(r"state: xy\b", "state: 6dof", p.read_text()))
+        # full 6-DoF from a world-state prior: the spread says how far off the prior may be
+        text = re.sub(r"state: xy\b", "state: 6dof", p.read_text())
+        text = re.sub(r"spread: \{[^}]*\}", "spread: {position: 0.04, rotation: 0.35}", text)
+        p.write_text(text)
         kb = load_knowledge(kb_dir)
         robot = load_robot(REPO / "robots" / "kbhumanoid.yaml")
         lying = make_transform(rpy_to_matrix([np.pi / 2, 0.0, 0.4]), [0.95, 1.0, 0.9 + 0.036])

@@ -4,32 +4,32 @@
 kind: histogram
 object: cup
 condition: dim_warm
-bins: {h: 16, s: 4, v: 4}
+bins: {h: 16, s: 4, v: 1}
 ranges:
   h: [0.0, 180.0]
   s: [0.0, 256.0]
   v: [0.0, 256.0]
 achromatic: {enabled: true, s_min: 40, v_min: 40}
-separability: 0.9683
+separability: 0.969
 provenance:
   tool: kbtool learn-histogram
-  date: '2026-12-13T04:04:34Z'
+  date: '2026-12-13T04:44:12Z'
   images:
-  - {path: /tmp/tmp.JBmZiBTLex/dim/images/000000.png, sha256: 829aefede75735f16814a976eacb74d6787a09a602a8babd7943721f5b09a76e,
-    pixels: 6914}
-  - {path: /tmp/tmp.JBmZiBTLex/dim/images/000001.png, sha256: 53ae83b7bd1a9ca41fe5505d7ae8d768332b0ac40f2e9ce8724ad6427f8a945a,
-    pixels: 6016}
-  - {path: /tmp/tmp.JBmZiBTLex/dim/images/000002.png, sha256: 988811e19eb5074a505b86b2319f3cc6cdf307583e78df086ef4f7374ac84ede,
-    pixels: 11497}
-  - {path: /tmp/tmp.JBmZiBTLex/dim/images/000003.png, sha256: cb7087cd17b943f8aa02392c81b20bc035458d8248a441e1790433db36f427e5,
-    pixels: 4131}
-  - {path: /tmp/tmp.JBmZiBTLex/dim/images/000004.png, sha256: 9aa3ab985376c7f34e73c45c246320b74923668548ae0bbbb43b1f317c857715,
-    pixels: 4889}
-  - {path: /tmp/tmp.JBmZiBTLex/dim/images/000005.png, sha256: 26f886cc25911b4c94e3f5fb8bf3ec866f98d95644626b61c89742395b32ed08,
-    pixels: 6006}
-  - {path: /tmp/tmp.JBmZiBTLex/dim/images/000006.png, sha256: 3b5bf1362b4b49dd44fb6afcf526079a1bb180ef238ab67f9da3cde2cb968023,
-    pixels: 3374}
-  - {path: /tmp/tmp.JBmZiBTLex/dim/images/000007.png, sha256: 0a369dc4d5db788a3f24f92f62476b6a8ba231aad85c6ff6739c4eabb5d6cf71,
-    pixels: 8249}
-  region: pose-from /tmp/tmp.JBmZiBTLex/dim
-values: [0, 0, 0, 0, 0, 0, 0, 0, 0, 0.27136, 0.725096, 0.000059, 0, 0.002584, 0.000861, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0.00002, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0.00002, 0, 0, 0, 0, 0, 0, 0, 0]
+  - {path: /tmp/tmp.k8rUdWyNqE/dim/images/000000.png, sha256: 4560b0170addbfdc3faec1278437c0d1c6338c3872209bd02d398e84b02f3ddf,
+    pixels: 5784}
+  - {path: /tmp/tmp.k8rUdWyNqE/dim/images/000001.png, sha256: faadb017d8bf9a3e75389d1f683d391d7bea3bfaa430a0f98e7b86c995801155,
+    pixels: 4514}
+  - {path: /tmp/tmp.k8rUdWyNqE/dim/images/000002.png, sha256: 4fe507eccc75e6f187a0868ce5af98edc9ad0718635fc4addff5e0ba59a3f0b5,
+    pixels: 10017}
+  - {path: /tmp/tmp.k8rUdWyNqE/dim/images/000003.png, sha256: 5107e2cd468e5169ec41132284e89afd2162cdf33f76e54479e4811106c358f3,
+    pixels: 4322}
+  - {path: /tmp/tmp.k8rUdWyNqE/dim/images/000004.png, sha256: 1758016b5f98db226661d00058a25b1881c5d5cd83ddb1beebf7eef02141a80f,
+    pixels: 4394}
+  - {path: /tmp/tmp.k8rUdWyNqE/dim/images/000005.png, sha256: 9ca323e0b6e728d824d4f7260d4ddaa3b0dac0010c85c3d45518bafa07e41e47,
+    pixels: 5632}
+  - {path: /tmp/tmp.k8rUdWyNqE/dim/images/000006.png, sha256: f5add4132c5f48840ce409f2e59fa37e360cd5c3c3c989add7daca5cf707cdf7,
+    pixels: 5274}
+  - {path: /tmp/tmp.k8rUdWyNqE/dim/images/000007.png, sha256: 68e0bc65c3ea4864fc774a02e14cf9293ced40ed14fd265870cb60dbc7746ce9,
+    pixels: 8721}
+  region: pose-from /tmp/tmp.k8rUdWyNqE/dim
+values: [0, 0, 0.996198, 0.003761, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0.000041, 0, 0, 0]

@@ -4,30 +4,32 @@
 kind: histogram
 object: cup
 condition: normal
-bins: {h: 16, s: 4, v: 4}
+bins: {h: 16, s: 4, v: 1}
 ranges:
   h: [0.0, 180.0]
   s: [0.0, 256.0]
   v: [0.0, 256.0]
 achromatic: {enabled: true, s_min: 40, v_min: 40}
-separability: 0.9655
+separability: 0.9678
 provenance:
   tool: kbtool learn-histogram
-  date: '2026-12-13T04:04:31Z'
+  date: '2026-12-13T04:44:10Z'
   images:
-  - {path: /tmp/tmp.JBmZiBTLex/normal/images/000000.png, sha256: c1d5a9aab6273912726994bd9301de5113c0e0a21872b2332bbeb146b96eee8f,
-    pixels: 2379}
-  - {path: /tmp/tmp.JBmZiBTLex/normal/images/000001.png, sha256: de5cb4435123b7b84445c44b5dbaba81619433161746c5cc38ab28e935c069f8,
-    pixels: 10813}
-  - {path: /tmp/tmp.JBmZiBTLex/normal/images/000003.png, sha256: 6f50af572b25c8b6c97945211d1e6664b198b12770188edd0580396dbda209fb,
-    pixels: 8893}
-  - {path: /tmp/tmp.JBmZiBTLex/normal/images/000004.png, sha256: 970f6f18abee47799f31eeecb450315b1f05ffee5178982de67488abc5a83550,
-    pixels: 1976}
-  - {path: /tmp/tmp.JBmZiBTLex/normal/images/000005.png, sha256: 60d6c2b3f7efd789875df52b0e4b127cd013f4065d0221e45134111b0664fb11,
-    pixels: 5247}
-  - {path: /tmp/tmp.JBmZiBTLex/normal/images/000006.png, sha256: d2de040f4657841076dc8274d3d13daad60e947a8ae3af1805a147e8079865b0,
-    pixels: 8666}
-  - {path: /tmp/tmp.JBmZiBTLex/normal/images/000007.png, sha256: ce81ebac28d82958c7116073d8ba274fb8e99dd9f1ff994817cd2744acbdd8e1,
-    pixels: 5339}
-  region: pose-from /tmp/tmp.JBmZiBTLex/normal
-values: [0, 0, 0, 0, 0, 0, 0.002009, 0.001385, 0, 0.003809, 0.515388, 0.473692, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0.000023, 0, 0, 0.000046, 0.003417, 0.000231, 0, 0, 0, 0, 0, 0]
+  - {path: /tmp/tmp.k8rUdWyNqE/normal/images/000000.png, sha256: 9173eaa3688763b88ee4eed847c12afe30f0d2ba3afc20a5bf136e7197371c34,
+    pixels: 1886}
+  - {path: /tmp/tmp.k8rUdWyNqE/normal/images/000001.png, sha256: e43c522845e0b74eba7620cac903d2b5a759b60840a6d97ea248da6e9bfd2f64,
+    pixels: 9053}
+  - {path: /tmp/tmp.k8rUdWyNqE/normal/images/000002.png, sha256: c56b167f3394ec773567b99e1e125e545de603fe4cd794f1845781e6ab65e7ff,
+    pixels: 3915}
+  - {path: /tmp/tmp.k8rUdWyNqE/normal/images/000003.png, sha256: e8de0a1438667e019be7b65646c63bd2c4a78c62062e0dfc4c8d845148ca8b55,
+    pixels: 10258}
+  - {path: /tmp/tmp.k8rUdWyNqE/normal/images/000004.png, sha256: 286ae897bd82d1d7fd33ed800557ab618d0bff18373269c33d1adf959a39143a,
+    pixels: 2330}
+  - {path: /tmp/tmp.k8rUdWyNqE/normal/images/000005.png, sha256: 859c4d46d451e270c3f467d0cfd7dd2c47aff14638129985cb1aeb0765f3d177,
+    pixels: 4381}
+  - {path: /tmp/tmp.k8rUdWyNqE/normal/images/000006.png, sha256: fd351cf65a1ccbc09abfd041463a5cd7c42dabd351844644a90b4209d8d53002,
+    pixels: 7043}
+  - {path: /tmp/tmp.k8rUdWyNqE/normal/images/000007.png, sha256: 3ca25b09f992047fd6c253b8bbdaba97ded31c3b9e58586ff2ab07dcc273e3ff,
+    pixels: 5308}
+  region: pose-from /tmp/tmp.k8rUdWyNqE/normal
+values: [0, 0.004211, 0.991918, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0.000045, 0.003826, 0, 0, 0]

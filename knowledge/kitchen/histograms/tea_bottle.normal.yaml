@@ -4,32 +4,32 @@
 kind: histogram
 object: tea_bottle
 condition: normal
-bins: {h: 16, s: 4, v: 4}
+bins: {h: 16, s: 4, v: 1}
 ranges:
   h: [0.0, 180.0]
   s: [0.0, 256.0]
   v: [0.0, 256.0]
 achromatic: {enabled: true, s_min: 40, v_min: 40}
-separability: 0.7976
+separability: 0.9745
 provenance:
   tool: kbtool learn-histogram
-  date: '2026-12-13T04:04:36Z'
+  date: '2026-12-13T04:44:15Z'
   images:
-  - {path: /tmp/tmp.JBmZiBTLex/normal/images/000000.png, sha256: c1d5a9aab6273912726994bd9301de5113c0e0a21872b2332bbeb146b96eee8f,
-    pixels: 13197}
-  - {path: /tmp/tmp.JBmZiBTLex/normal/images/000001.png, sha256: de5cb4435123b7b84445c44b5dbaba81619433161746c5cc38ab28e935c069f8,
-    pixels: 9884}
-  - {path: /tmp/tmp.JBmZiBTLex/normal/images/000002.png, sha256: 2afc3db96768fd1b371645783479f7b3305b92bd2353abc5f3e8d3c08e5c76d3,
-    pixels: 12016}
-  - {path: /tmp/tmp.JBmZiBTLex/normal/images/000003.png, sha256: 6f50af572b25c8b6c97945211d1e6664b198b12770188edd0580396dbda209fb,
-    pixels: 10645}
-  - {path: /tmp/tmp.JBmZiBTLex/normal/images/000004.png, sha256: 970f6f18abee47799f31eeecb450315b1f05ffee5178982de67488abc5a83550,
-    pixels: 13621}
-  - {path: /tmp/tmp.JBmZiBTLex/normal/images/000005.png, sha256: 60d6c2b3f7efd789875df52b0e4b127cd013f4065d0221e45134111b0664fb11,
-    pixels: 10212}
-  - {path: /tmp/tmp.JBmZiBTLex/normal/images/000006.png, sha256: d2de040f4657841076dc8274d3d13daad60e947a8ae3af1805a147e8079865b0,
-    pixels: 6992}
-  - {path: /tmp/tmp.JBmZiBTLex/normal/images/000007.png, sha256: ce81ebac28d82958c7116073d8ba274fb8e99dd9f1ff994817cd2744acbdd8e1,
-    pixels: 8609}
-  region: pose-from /tmp/tmp.JBmZiBTLex/normal
-values: [0, 0, 0, 0.000035, 0, 0.000035, 0.000059, 0.000294, 0, 0.000282, 0.025935, 0.012715, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0.016648, 0.103726, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0.001104, 0.005964, 0.000059, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0.00007, 0, 0, 0.105018, 0.631527, 0.078308, 0, 0.000059, 0.000094, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0.005718, 0.011682, 0.00034, 0, 0.000117, 0.000023, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0.000176, 0, 0, 0, 0, 0, 0.000012, 0]
+  - {path: /tmp/tmp.k8rUdWyNqE/normal/images/000000.png, sha256: 9173eaa3688763b88ee4eed847c12afe30f0d2ba3afc20a5bf136e7197371c34,
+    pixels: 14111}
+  - {path: /tmp/tmp.k8rUdWyNqE/normal/images/000001.png, sha256: e43c522845e0b74eba7620cac903d2b5a759b60840a6d97ea248da6e9bfd2f64,
+    pixels: 11525}
+  - {path: /tmp/tmp.k8rUdWyNqE/normal/images/000002.png, sha256: c56b167f3394ec773567b99e1e125e545de603fe4cd794f1845781e6ab65e7ff,
+    pixels: 9193}
+  - {path: /tmp/tmp.k8rUdWyNqE/normal/images/000003.png, sha256: e8de0a1438667e019be7b65646c63bd2c4a78c62062e0dfc4c8d845148ca8b55,
+    pixels: 8529}
+  - {path: /tmp/tmp.k8rUdWyNqE/normal/images/000004.png, sha256: 286ae897bd82d1d7fd33ed800557ab618d0bff18373269c33d1adf959a39143a,
+    pixels: 7358}
+  - {path: /tmp/tmp.k8rUdWyNqE/normal/images/000005.png, sha256: 859c4d46d451e270c3f467d0cfd7dd2c47aff14638129985cb1aeb0765f3d177,
+    pixels: 8164}
+  - {path: /tmp/tmp.k8rUdWyNqE/normal/images/000006.png, sha256: fd351cf65a1ccbc09abfd041463a5cd7c42dabd351844644a90b4209d8d53002,
+    pixels: 8300}
+  - {path: /tmp/tmp.k8rUdWyNqE/normal/images/000007.png, sha256: 3ca25b09f992047fd6c253b8bbdaba97ded31c3b9e58586ff2ab07dcc273e3ff,
+    pixels: 7337}
+  region: pose-from /tmp/tmp.k8rUdWyNqE/normal
+values: [0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0.008441, 0, 0, 0.000107, 0.970048, 0.000174, 0, 0, 0.021029, 0.000201, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0]

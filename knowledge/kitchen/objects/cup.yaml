@@ -51,7 +51,9 @@ visual:
   color:
     enabled: true
     sigma: 0.18
-    bins: {h: 16, s: 4, v: 4}
+    # Hue and saturation carry the colour; a single value bin keeps the cue
+    # robust to brighter or darker light (HSV's point, as the paper notes).
+    bins: {h: 16, s: 4, v: 1}
     # White/black pixels (low saturation or value) go to their own two bins.
     achromatic: {enabled: true, s_min: 40, v_min: 40}
     conditions:
