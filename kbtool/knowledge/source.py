@@ -14,8 +14,9 @@ from pathlib import Path
 from typing import Any
 
 import yaml
+from pydantic import ValidationError
 
-from kbtool.errors import FileTooLargeError, InputFileError, UnsafeInputError
+from kbtool.errors import FileTooLargeError, InputFileError, KnowledgeError, UnsafeInputError
 from kbtool.knowledge.limits import DEFAULT_LIMITS, Limits
 
 _BaseLoader = getattr(yaml, "CSafeLoader", yaml.SafeLoader)
@@ -263,3 +264,24 @@ def read_yaml(path: Path, limits: Limits = DEFAULT_LIMITS) -> SourceDoc:
     finally:
         loader.dispose()
     return doc
+
+
+def located_error(doc: SourceDoc, err: ValidationError, hint: str) -> KnowledgeError:
+    """A :class:`~kbtool.errors.KnowledgeError` for a pydantic ``ValidationError`` of ``doc``.
+
+    It points at the first error's file, line, column and key, and keeps every
+    error in ``diagnostics``.
+    """
+    first = err.errors()[0]
+    loc = doc.resolve(tuple(first["loc"]))
+    mark = doc.mark(loc)
+    shown = loc + ((first["loc"][-1],) if first["type"] == "missing" else ())
+    return KnowledgeError(
+        str(first["msg"]).removeprefix("Value error, "),
+        path=doc.path,
+        line=mark.line,
+        column=mark.column,
+        key=format_path(shown),
+        diagnostics=err.errors(),
+        hint=hint,
+    )

@@ -15,9 +15,8 @@ import yaml
 from pydantic import ValidationError
 
 from kbtool.atomic_write import write_text_atomic
-from kbtool.errors import KnowledgeError
 from kbtool.knowledge.schema.state import InstanceState, RobotState, WorldState
-from kbtool.knowledge.source import format_path, read_yaml
+from kbtool.knowledge.source import located_error, read_yaml
 
 BACKUP_SUFFIX = ".bak"
 
@@ -40,18 +39,7 @@ def read_world_state(path: Path) -> WorldState | None:
     try:
         return WorldState.model_validate(doc.data)
     except ValidationError as e:
-        first = e.errors()[0]
-        loc = doc.resolve(tuple(first["loc"]))
-        mark = doc.mark(loc)
-        raise KnowledgeError(
-            str(first["msg"]),
-            path=path,
-            line=mark.line,
-            column=mark.column,
-            key=format_path(loc),
-            diagnostics=e.errors(),
-            hint="delete the file to start again from the nominal poses",
-        ) from e
+        raise located_error(doc, e, "delete the file to start again from the nominal poses") from e
 
 
 def world_state_text(state: WorldState) -> str:

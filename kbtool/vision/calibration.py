@@ -23,7 +23,7 @@ from kbtool.atomic_write import write_text_atomic
 from kbtool.errors import InputFileError, KnowledgeError
 from kbtool.knowledge.limits import DEFAULT_LIMITS, Limits
 from kbtool.knowledge.schema.base import Finite, StrictModel
-from kbtool.knowledge.source import format_path, read_yaml
+from kbtool.knowledge.source import located_error, read_yaml
 
 
 class MatrixYaml(StrictModel):
@@ -143,18 +143,10 @@ def read_calibration(path: Path, limits: Limits = DEFAULT_LIMITS) -> CameraCalib
     try:
         info = CameraInfoFile.model_validate(doc.data)
     except ValidationError as e:
-        first = e.errors()[0]
-        loc = doc.resolve(tuple(first["loc"]))
-        mark = doc.mark(loc)
-        shown = loc + ((first["loc"][-1],) if first["type"] == "missing" else ())
-        raise KnowledgeError(
-            str(first["msg"]).removeprefix("Value error, "),
-            path=path,
-            line=mark.line,
-            column=mark.column,
-            key=format_path(shown),
-            diagnostics=e.errors(),
-            hint="a ROS camera_info YAML has image_width, image_height, camera_name, "
+        raise located_error(
+            doc,
+            e,
+            "a ROS camera_info YAML has image_width, image_height, camera_name, "
             "camera_matrix, distortion_model, distortion_coefficients, rectification_matrix "
             "and projection_matrix",
         ) from e
