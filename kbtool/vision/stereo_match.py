@@ -39,7 +39,7 @@ class StereoParams:
     patch: int = 7
     d_min: int = 0
     d_max: int = 128
-    min_score: float = 0.85
+    min_score: float = 0.8
     uniqueness: float = 0.05
     lr_tolerance: float = 1.0
     min_texture: float = 2.0
