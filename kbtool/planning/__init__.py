@@ -1,0 +1,1 @@
+"""Planning: the robot model from its profile and whole-body IK (the planner comes next)."""

@@ -1,0 +1,208 @@
+"""Whole-body inverse kinematics with pink: hands to targets, feet held, CoM over the feet.
+
+Each solve integrates pink's differential IK (QP solved by daqp through
+qpsolvers) from a start posture until the hands reach their targets:
+
+- the feet are hard equality constraints at their current poses;
+- the CoM's floor projection stays inside the support polygon by a margin
+  (:class:`~kbtool.planning.support_polygon.SupportPolygonBarrier`);
+- joint position and velocity limits hold;
+- a posture task toward the reference posture keeps the motion natural.
+
+A hand target is the pose of the hand's *grasp frame* (the hand frame times its
+grasp offset).  A free axis, given in the grasp frame, is left unconstrained:
+the orientation cost about it is zero.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from kbtool.geometry.transforms import rotation_angle
+from kbtool.planning.robot_model import RobotModel, grasp_frame
+from kbtool.planning.support_polygon import (
+    SupportPolygonBarrier,
+    com_margin,
+    foot_corners,
+    support_polygon,
+)
+
+#: Orientation cost about a free grasp axis: small, not zero, so the QP stays well posed.
+FREE_AXIS_COST = 1e-3
+
+
+@dataclass
+class HandTarget:
+    """Where a hand's grasp frame must go.
+
+    Attributes:
+        hand: ``left`` or ``right`` (a hand of the profile).
+        T_world_grasp: (4, 4) target of the grasp frame.
+        free_axis: (3,) unit axis in the grasp frame about which rotation is
+            free, or None for a rigid grasp.
+    """
+
+    hand: str
+    T_world_grasp: np.ndarray
+    free_axis: np.ndarray | None = None
+
+
+@dataclass
+class IkSettings:
+    """Solver settings.
+
+    Attributes:
+        dt: integration step of the differential IK [s].
+        max_iterations: most steps.
+        position_tolerance: hand position error to stop at [m].
+        rotation_tolerance: hand rotation error to stop at [rad].
+        com_margin: required CoM margin inside the support polygon [m].
+        posture_cost: weight of the posture task.
+        solver: QP solver name (qpsolvers).
+    """
+
+    dt: float = 0.05
+    max_iterations: int = 300
+    position_tolerance: float = 5e-4
+    rotation_tolerance: float = np.radians(0.5)
+    com_margin: float = 0.015
+    posture_cost: float = 1e-3
+    solver: str = "daqp"
+
+
+@dataclass
+class IkResult:
+    """The outcome of one solve.
+
+    Attributes:
+        q: (nq,) reduced-model configuration reached.
+        converged: every hand within tolerance.
+        position_errors: hand -> position error [m].
+        rotation_errors: hand -> rotation error, free axis exempt [rad].
+        com_margin: CoM margin inside the support polygon [m].
+        iterations: steps taken.
+    """
+
+    q: np.ndarray
+    converged: bool
+    position_errors: dict[str, float] = field(default_factory=dict)
+    rotation_errors: dict[str, float] = field(default_factory=dict)
+    com_margin: float = 0.0
+    iterations: int = 0
+
+
+def grasp_error(
+    T_grasp: np.ndarray, T_target: np.ndarray, free_axis: np.ndarray | None
+) -> tuple[float, float]:
+    """Position [m] and rotation [rad] error of a grasp frame, the free axis exempt."""
+    pos = float(np.linalg.norm(T_grasp[:3, 3] - T_target[:3, 3]))
+    if free_axis is None:
+        return pos, float(rotation_angle(T_target[:3, :3].T @ T_grasp[:3, :3]))
+    a_t = T_target[:3, :3] @ free_axis
+    a_g = T_grasp[:3, :3] @ free_axis
+    return pos, float(np.arccos(np.clip(a_t @ a_g, -1.0, 1.0)))
+
+
+def grasp_frames(rm: RobotModel, q: np.ndarray) -> dict[str, np.ndarray]:
+    """World pose of every hand's grasp frame at ``q``."""
+    import pinocchio as pin
+
+    data = rm.model.createData()
+    pin.framesForwardKinematics(rm.model, data, q)
+    return {
+        h.name: data.oMf[rm.model.getFrameId(grasp_frame(h.name))].homogeneous
+        for h in rm.robot.profile.hands
+    }
+
+
+def solve(
+    rm: RobotModel, q0: np.ndarray, targets: list[HandTarget], settings: IkSettings | None = None
+) -> IkResult:
+    """Move the hands to their targets from ``q0``, feet fixed where they are at ``q0``.
+
+    Args:
+        rm: the robot model.
+        q0: (nq,) start configuration (reduced model).
+        targets: hand targets.
+        settings: solver settings.
+
+    Returns:
+        The result; ``converged`` is False when a target was not reached.
+    """
+    import pink
+    import pinocchio as pin
+    from pink.limits import ConfigurationLimit, VelocityLimit
+    from pink.tasks import FrameTask, PostureTask
+
+    st = settings or IkSettings()
+    model = rm.model
+    data = model.createData()
+    config = pink.Configuration(model, data, q0.copy())
+    profile = rm.robot.profile
+    feet = []
+    corners = []
+    for foot in profile.feet:
+        task = FrameTask(foot.frame, position_cost=1.0, orientation_cost=1.0)
+        T = config.get_transform_frame_to_world(foot.frame)
+        task.set_target(T)
+        feet.append(task)
+        corners.append(foot_corners(T.homogeneous, tuple(foot.size), foot.offset.matrix()))
+    planes = support_polygon(np.concatenate(corners))
+    hand_tasks = []
+    for tgt in targets:
+        cost = np.ones(3)
+        if tgt.free_axis is not None:  # the axis is in the grasp frame's own coordinates
+            cost[int(np.argmax(np.abs(np.asarray(tgt.free_axis, dtype=float))))] = FREE_AXIS_COST
+        task = FrameTask(grasp_frame(tgt.hand), position_cost=1.0, orientation_cost=cost)
+        T = tgt.T_world_grasp
+        task.set_target(pin.SE3(T[:3, :3], T[:3, 3]))
+        hand_tasks.append((tgt, task))
+    posture = PostureTask(cost=st.posture_cost)
+    posture.set_target(rm.q_ref)
+    limits = [ConfigurationLimit(model), VelocityLimit(model)]
+    barrier = SupportPolygonBarrier(planes, st.com_margin, gain=0.3)
+
+    def margin_at(qq: np.ndarray) -> float:
+        pin.centerOfMass(model, data, qq)
+        return com_margin(planes, data.com[0][:2])
+
+    q = q0.copy()
+    result = IkResult(q, False)
+    for it in range(1, st.max_iterations + 1):
+        errs = _errors(rm, q, targets)
+        if all(p <= st.position_tolerance and r <= st.rotation_tolerance for p, r in errs.values()):
+            result.converged = True
+            result.iterations = it - 1
+            break
+        v = pink.solve_ik(
+            config,
+            [t for _, t in hand_tasks] + [posture],
+            st.dt,
+            solver=st.solver,
+            constraints=feet,
+            limits=limits,
+            barriers=[barrier],
+            safety_break=False,
+        )
+        # the barrier is first order: backtrack a step that would still leave the margin
+        step = 1.0
+        q_new = pin.integrate(model, q, v * st.dt)
+        while margin_at(q_new) < st.com_margin and margin_at(q_new) < margin_at(q) and step > 1e-3:
+            step /= 2
+            q_new = pin.integrate(model, q, v * st.dt * step)
+        q = q_new
+        config.update(q)
+        result.iterations = it
+    errs = _errors(rm, q, targets)
+    result.q = q
+    result.position_errors = {h: e[0] for h, e in errs.items()}
+    result.rotation_errors = {h: e[1] for h, e in errs.items()}
+    result.com_margin = margin_at(q)
+    return result
+
+
+def _errors(rm: RobotModel, q: np.ndarray, targets: list[HandTarget]) -> dict[str, tuple]:
+    frames = grasp_frames(rm, q)
+    return {t.hand: grasp_error(frames[t.hand], t.T_world_grasp, t.free_axis) for t in targets}
