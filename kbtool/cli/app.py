@@ -7,6 +7,7 @@ import typer
 from kbtool import __version__
 from kbtool.cli.evaluate import evaluate_command
 from kbtool.cli.learn_histogram import learn_histogram_command
+from kbtool.cli.plan import plan_command
 from kbtool.cli.recognize import recognize_command
 from kbtool.cli.render import render_command
 from kbtool.cli.schema import schema_command
@@ -43,6 +44,7 @@ app.command("schema")(schema_command)
 app.command("render")(render_command)
 app.command("evaluate")(evaluate_command)
 app.command("learn-histogram")(learn_histogram_command)
+app.command("plan")(plan_command)
 
 
 def main() -> None:

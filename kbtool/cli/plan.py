@@ -1,0 +1,69 @@
+"""``kbtool plan``: whole-body manipulation postures from knowledge."""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Annotated
+
+import typer
+
+from kbtool.cli.output import Format, echo_json, handle_errors, shown_path
+
+
+@handle_errors
+def plan_command(
+    object_name: Annotated[str, typer.Argument(metavar="OBJECT", help="Instance to manipulate.")],
+    motion: Annotated[str, typer.Argument(help="A motion of its manipulate frame, e.g. pour.")],
+    robot_path: Annotated[Path, typer.Option("--robot", help="Robot profile.")] = Path(
+        "robots/kbhumanoid.yaml"
+    ),
+    kb_path: Annotated[Path, typer.Option("--kb", help="Knowledge folder.")] = Path(
+        "knowledge/kitchen"
+    ),
+    spot: Annotated[
+        str | None,
+        typer.Option(help="Where to stand (default: the nearest spot facing the object)."),
+    ] = None,
+    hand: Annotated[
+        str | None, typer.Option(help="left or right (default: the handle's, or the nearer).")
+    ] = None,
+    rate: Annotated[float, typer.Option(min=1.0, max=1000.0, help="Trajectory rate [Hz].")] = 20.0,
+    out: Annotated[
+        Path | None, typer.Option("--out", "-o", help="Folder for plan.json and trajectory.csv.")
+    ] = None,
+    fmt: Annotated[Format, typer.Option("--format", "-f")] = Format.text,
+) -> None:
+    """Plan stand, reach, grasp, manipulate and retreat: one whole-body posture per key frame.
+
+    Exit codes: 0 planned, 1 a key posture cannot be reached (the message names
+    it, the reason and the residual hand error), 2 usage.
+    """
+    from kbtool.knowledge.knowledge_base import load_knowledge
+    from kbtool.knowledge.robot_files import load_robot
+    from kbtool.planning.plan_output import plan_json, write_plan
+    from kbtool.planning.planner import plan
+    from kbtool.planning.robot_model import load_robot_model
+
+    kb = load_knowledge(kb_path)
+    rm = load_robot_model(load_robot(robot_path))
+    result = plan(kb, rm, object_name, motion, spot=spot, hand=hand)
+    if out is not None:
+        files = write_plan(rm, result, out, rate)
+    if fmt is Format.json:
+        data = plan_json(rm, result, rate)
+        data.pop("trajectory")
+        echo_json(data)
+        return
+    typer.echo(
+        f"{result.robot} at {result.spot}, {result.hand} hand, '{motion}' of "
+        f"{result.instance}: {len(result.keys)} key postures"
+    )
+    typer.echo(
+        f"{'key posture':<18}{'t [s]':>7}{'hand err [mm]':>15}{'[deg]':>8}{'CoM margin [cm]':>17}"
+    )
+    for k in result.keys:
+        pe = max(k.position_error.values(), default=0.0) * 1000
+        re = max(k.rotation_error.values(), default=0.0) * 57.29578
+        typer.echo(f"{k.label:<18}{k.t:>7.1f}{pe:>15.2f}{re:>8.2f}{k.com_margin * 100:>17.1f}")
+    if out is not None:
+        typer.echo("wrote " + ", ".join(shown_path(p) for p in files))

@@ -1,0 +1,102 @@
+"""A plan on disk: JSON (key postures with their checks, and the trajectory) and a joint CSV."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from kbtool.atomic_write import write_text_atomic
+from kbtool.planning.planner import Plan
+from kbtool.planning.robot_model import RobotModel
+
+
+def interpolate(rm: RobotModel, plan: Plan, rate: float) -> tuple[np.ndarray, np.ndarray]:
+    """The trajectory between the key postures at ``rate`` [Hz].
+
+    Returns:
+        times (T,) [s] and configurations (T, nq_full) (the free flyer
+        interpolated on SE(3) by pinocchio).
+    """
+    import pinocchio as pin
+
+    times, qs = [], []
+    for a, b in zip(plan.keys, plan.keys[1:], strict=False):
+        n = max(1, int(np.ceil((b.t - a.t) * rate)))
+        for i in range(n):
+            u = i / n
+            times.append(a.t + u * (b.t - a.t))
+            qs.append(pin.interpolate(rm.full, a.q, b.q, u))
+    times.append(plan.keys[-1].t)
+    qs.append(plan.keys[-1].q)
+    return np.asarray(times), np.asarray(qs)
+
+
+def within_limits(rm: RobotModel, q: np.ndarray, tol: float = 1e-6) -> bool:
+    """Whether every joint of a full configuration is within its limits."""
+    lo, hi = rm.full.lowerPositionLimit[7:], rm.full.upperPositionLimit[7:]
+    return bool(np.all(q[7:] >= lo - tol) and np.all(q[7:] <= hi + tol))
+
+
+def plan_json(rm: RobotModel, plan: Plan, rate: float) -> dict[str, Any]:
+    """The plan as JSON-ready data."""
+    times, qs = interpolate(rm, plan, rate)
+    keys = []
+    for k in plan.keys:
+        keys.append(
+            {
+                "label": k.label,
+                "t": k.t,
+                "base": {"xyz": [float(v) for v in k.q[:3]], "quat": [float(v) for v in k.q[3:7]]},
+                "joints": dict(zip(plan.joint_names, (float(v) for v in k.q[7:]), strict=True)),
+                "checks": {
+                    "hand_error_m": k.position_error,
+                    "hand_error_deg": {
+                        h: float(np.degrees(v)) for h, v in k.rotation_error.items()
+                    },
+                    "com_margin_m": k.com_margin,
+                    "within_joint_limits": within_limits(rm, k.q),
+                },
+            }
+        )
+    return {
+        "tool": "kbtool plan",
+        "robot": plan.robot,
+        "instance": plan.instance,
+        "motion": plan.motion,
+        "hand": plan.hand,
+        "spot": plan.spot,
+        "joint_names": plan.joint_names,
+        "keyframes": keys,
+        "trajectory": {
+            "rate_hz": rate,
+            "times": [float(t) for t in times],
+            "q": [[float(v) for v in q] for q in qs],
+        },
+    }
+
+
+def write_plan(rm: RobotModel, plan: Plan, out: Path, rate: float) -> list[Path]:
+    """Write ``plan.json`` and ``trajectory.csv`` into ``out`` (atomically); returns them."""
+    data = plan_json(rm, plan, rate)
+    js = out / "plan.json"
+    write_text_atomic(js, json.dumps(data, indent=1) + "\n")
+    header = [
+        "time",
+        "base_x",
+        "base_y",
+        "base_z",
+        "base_qx",
+        "base_qy",
+        "base_qz",
+        "base_qw",
+        *plan.joint_names,
+    ]
+    rows = [",".join(header)]
+    for t, q in zip(data["trajectory"]["times"], data["trajectory"]["q"], strict=True):
+        rows.append(",".join([f"{t:.4f}", *(f"{v:.6f}" for v in q)]))
+    csv = out / "trajectory.csv"
+    write_text_atomic(csv, "\n".join(rows) + "\n")
+    return [js, csv]

@@ -1,0 +1,260 @@
+"""``plan``: whole-body manipulation from knowledge (stand, reach, grasp, manipulate, retreat).
+
+"A robot standing at a spot controls its whole-body joint angles while holding
+the target object" (Okada et al. 2007): the planner turns the key frames of an
+object's manipulate frame into hand targets, ``T_world_obj(t) T_obj_handle``,
+and solves one whole-body posture per key frame with the IK of
+:mod:`kbtool.planning.ik`.  Every key posture is checked by forward kinematics.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from kbtool.errors import KbError, LookupKbError
+from kbtool.geometry.transforms import make_transform, rpy_to_matrix
+from kbtool.knowledge.checks.common import unknown_name_hint
+from kbtool.knowledge.knowledge_base import KnowledgeBase
+from kbtool.planning.ik import HandTarget, IkSettings, grasp_frames, solve
+from kbtool.planning.robot_model import RobotModel
+
+
+class PlanningError(KbError):
+    """A key posture cannot be reached.
+
+    Attributes:
+        keyframe: the key posture's label.
+        reason: ``out of reach``, ``joint limit``, ``balance`` or ``collision``.
+        residual: the hand's position error [m] when it stopped.
+    """
+
+    def __init__(self, problem: str, *, keyframe: str, reason: str, residual: float, **kw) -> None:  # noqa: ANN003
+        self.keyframe = keyframe
+        self.reason = reason
+        self.residual = residual
+        super().__init__(problem, **kw)
+
+
+@dataclass
+class KeyPosture:
+    """One solved key posture.
+
+    Attributes:
+        label: phase and key frame, e.g. ``manipulate[2]``.
+        t: time of the key posture in the plan [s].
+        q: (nq_full,) full configuration (free flyer first).
+        targets: hand -> (4, 4) grasp-frame target.
+        position_error: hand -> [m].
+        rotation_error: hand -> [rad] (free axis exempt).
+        com_margin: CoM margin inside the support polygon [m].
+    """
+
+    label: str
+    t: float
+    q: np.ndarray
+    targets: dict[str, np.ndarray] = field(default_factory=dict)
+    position_error: dict[str, float] = field(default_factory=dict)
+    rotation_error: dict[str, float] = field(default_factory=dict)
+    com_margin: float = 0.0
+
+
+@dataclass
+class Plan:
+    """A whole-body plan.
+
+    Attributes:
+        robot: robot name.
+        instance: the manipulated instance.
+        motion: the motion's name.
+        hand: the hand used.
+        spot: where the robot stands.
+        joint_names: names of the full model's actuated joints, in ``q[7:]`` order.
+        keys: the key postures in order.
+        free_axis: (3,) the grasp's free axis in the grasp frame, or None.
+    """
+
+    robot: str
+    instance: str
+    motion: str
+    hand: str
+    spot: str
+    joint_names: list[str]
+    keys: list[KeyPosture] = field(default_factory=list)
+    free_axis: np.ndarray | None = None
+
+
+def _choose_spot(kb: KnowledgeBase, instance: str, T_obj: np.ndarray) -> str:
+    from kbtool.render.render_set import nearest_spot
+
+    return nearest_spot(kb, T_obj[:3, 3])
+
+
+def stand_configuration(rm: RobotModel, spot: tuple[float, float, float]) -> np.ndarray:
+    """The reference posture with the feet's midpoint on the spot, facing its yaw."""
+    import pinocchio as pin
+
+    q = rm.q_ref.copy()
+    data = rm.model.createData()
+    pin.framesForwardKinematics(rm.model, data, q)
+    mid = np.mean(
+        [data.oMf[rm.model.getFrameId(f.frame)].translation for f in rm.robot.profile.feet], axis=0
+    )
+    offset = mid[:2] - q[:2]  # feet midpoint relative to the base, base yaw 0
+    x, y, yaw = spot
+    c, s = np.cos(yaw), np.sin(yaw)
+    q[0] = x - (c * offset[0] - s * offset[1])
+    q[1] = y - (s * offset[0] + c * offset[1])
+    q[3:7] = [0.0, 0.0, np.sin(yaw / 2), np.cos(yaw / 2)]
+    return q
+
+
+def _handle_frame(
+    kb: KnowledgeBase,
+    instance: str,
+    handle,
+    T_world_obj: np.ndarray,  # noqa: ANN001
+    shoulder: np.ndarray,
+) -> tuple[np.ndarray, np.ndarray | None]:
+    geom = kb.geometry(instance)
+    T = T_world_obj @ geom.link_poses[handle.link] @ handle.pose.matrix()
+    c = handle.constraint
+    if c.type == "rigid":
+        return T, None
+    # turn about the free axis so the approach points away from the shoulder
+    axis = np.asarray(c.axis, dtype=float)
+    approach = np.asarray(handle.approach.direction, dtype=float)
+    want = T[:3, 3] - shoulder
+    best, best_cos = T, -np.inf
+    lo, hi = (-np.pi, np.pi) if c.type == "free_axis" else (c.min, c.max)
+    from kbtool.evaluation.metrics import axis_rotation
+
+    for theta in np.linspace(lo, hi, 73):
+        R = T[:3, :3] @ axis_rotation(axis, theta)
+        d = R @ approach
+        cos = d[:2] @ want[:2] / max(np.linalg.norm(d[:2]) * np.linalg.norm(want[:2]), 1e-9)
+        if cos > best_cos:
+            best, best_cos = make_transform(R, T[:3, 3]), cos
+    return best, (axis if c.type == "free_axis" else None)
+
+
+def plan(
+    kb: KnowledgeBase,
+    rm: RobotModel,
+    instance: str,
+    motion: str,
+    spot: str | None = None,
+    hand: str | None = None,
+    settings: IkSettings | None = None,
+) -> Plan:
+    """Plan stand, reach, grasp, manipulate and retreat for one motion of an object.
+
+    Raises:
+        LookupKbError: unknown instance, motion, handle or spot.
+        PlanningError: a key posture cannot be reached; names it and the reason.
+    """
+    entry = kb.instance(instance)
+    k = entry.knowledge
+    motions = {m.name: m for m in (k.manipulate.motions if k.manipulate else [])}
+    if motion not in motions:
+        raise LookupKbError(
+            f"'{k.name}' has no motion '{motion}'",
+            path=entry.path,
+            key="manipulate.motions",
+            hint=unknown_name_hint(motion, motions),
+        )
+    m = motions[motion]
+    handles = {h.name: h for h in k.handles}
+    if not handles:
+        raise LookupKbError(f"'{k.name}' has no handle to hold", path=entry.path, key="handles")
+    handle = handles[m.handles[0]] if m.handles else k.handles[0]
+    T_obj0 = entry.T_world_object
+    spot_name = spot or _choose_spot(kb, instance, T_obj0)
+    q = stand_configuration(rm, kb.spot(spot_name))
+    st = settings or IkSettings()
+    frames = grasp_frames(rm, q)
+    T_base = make_transform(rpy_to_matrix([0, 0, kb.spot(spot_name)[2]]), q[:3])
+    local = np.linalg.inv(T_base) @ T_obj0
+    use = hand or (
+        handle.hand if handle.hand != "either" else ("left" if local[1, 3] > 0 else "right")
+    )
+    shoulder = frames[use][:3, 3] + np.array([0, 0, 0.3])
+    T_grasp, free = _handle_frame(kb, instance, handle, T_obj0, shoulder)
+    approach = T_grasp[:3, :3] @ np.asarray(handle.approach.direction, dtype=float)
+    result = Plan(
+        rm.robot.profile.name,
+        instance,
+        motion,
+        use,
+        spot_name,
+        [rm.full.names[j] for j in range(2, rm.full.njoints)],
+        free_axis=free,
+    )
+    gripper = next(h.gripper for h in rm.robot.profile.hands if h.name == use)
+
+    def key(label: str, t: float, T: np.ndarray, q0: np.ndarray, closed: bool) -> np.ndarray:
+        r = solve(rm, q0, [HandTarget(use, T, free)], st)
+        pe, re = r.position_errors[use], r.rotation_errors[use]
+        if not r.converged:
+            reason = (
+                "balance"
+                if r.com_margin < st.com_margin - 1e-4
+                else ("joint limit" if _at_limit(rm, r.q) else "out of reach")
+            )
+            raise PlanningError(
+                f"key posture {label} of '{motion}' cannot be reached ({reason}): the hand stops "
+                f"{pe * 100:.1f} cm and {np.degrees(re):.1f} deg from its target",
+                keyframe=label,
+                reason=reason,
+                residual=pe,
+                hint="move the spot closer, or check the handle and the motion",
+            )
+        ov = {}
+        if gripper is not None:
+            ov[gripper.joint] = gripper.closed if closed else gripper.open
+        result.keys.append(
+            KeyPosture(
+                label,
+                t,
+                rm.full_configuration(r.q, ov),
+                {use: T},
+                {use: pe},
+                {use: re},
+                r.com_margin,
+            )
+        )
+        return r.q
+
+    stood = solve(rm, q, [], st)  # no target: just the stance's checks
+    result.keys.append(
+        KeyPosture("stand", 0.0, rm.full_configuration(q), {}, {}, {}, stood.com_margin)
+    )
+    pre = make_transform(T_grasp[:3, :3], T_grasp[:3, 3] - approach * handle.approach.pregrasp)
+    q = key("reach:pregrasp", 1.0, pre, q, False)
+    q = key("reach:grasp", 2.0, T_grasp, q, False)
+    q = key("grasp", 2.5, T_grasp, q, True)
+    T_obj_handle = np.linalg.inv(T_obj0) @ T_grasp
+    geom = kb.geometry(instance)
+    T_obj_manip = geom.link_poses[k.manipulate.link] @ k.manipulate.pose.matrix()
+    T_manip0 = T_obj0 @ T_obj_manip
+    t0 = 2.5
+    for i, kf in enumerate(m.keyframes):
+        T_obj = T_manip0 @ kf.pose.matrix() @ np.linalg.inv(T_obj_manip)
+        q = key(f"manipulate[{i}]", t0 + 0.5 + kf.t, T_obj @ T_obj_handle, q, True)
+    t_end = t0 + 0.5 + m.keyframes[-1].t
+    last = result.keys[-1].targets[use]
+    back_dir = (
+        T_grasp[:3, :3] @ np.asarray(handle.approach.retreat_direction, dtype=float)
+        if handle.approach.retreat_direction is not None
+        else -approach
+    )
+    retreat = make_transform(last[:3, :3], last[:3, 3] + back_dir * handle.approach.retreat)
+    key("release", t_end + 0.5, last, q, False)
+    key("retreat", t_end + 1.5, retreat, q, False)
+    return result
+
+
+def _at_limit(rm: RobotModel, q: np.ndarray, tol: float = 1e-3) -> bool:
+    lo, hi = rm.model.lowerPositionLimit[7:], rm.model.upperPositionLimit[7:]
+    return bool(np.any(q[7:] <= lo + tol) or np.any(q[7:] >= hi - tol))

@@ -1,0 +1,70 @@
+"""kbtool.planning.planner: the bundled pour, checked by forward kinematics, and failures."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from kbtool.knowledge.robot_files import load_robot
+from kbtool.planning.ik import grasp_error
+from kbtool.planning.plan_output import interpolate, plan_json, within_limits, write_plan
+from kbtool.planning.planner import PlanningError, plan
+from kbtool.planning.robot_model import load_robot_model
+
+from .conftest import ROBOTS, erd_available
+
+
+def _check_by_fk(rm, p):
+    import pinocchio as pin
+
+    data = rm.full.createData()
+    h = next(h for h in rm.robot.profile.hands if h.name == p.hand)
+    for k in p.keys:
+        pin.framesForwardKinematics(rm.full, data, k.q)
+        assert within_limits(rm, k.q), k.label
+        if not k.targets:
+            continue
+        T = data.oMf[rm.full.getFrameId(h.frame)].homogeneous @ h.grasp_offset.matrix()
+        pos, rot = grasp_error(T, k.targets[p.hand], p.free_axis)  # the free axis is exempt
+        assert pos < 1e-3, (k.label, pos)
+        assert np.degrees(rot) < 1.0, (k.label, rot)
+        assert k.com_margin >= 0.01, (k.label, k.com_margin)
+
+
+def test_pour_with_kbhumanoid(kitchen_kb, humanoid, tmp_path):
+    rm = load_robot_model(humanoid)
+    p = plan(kitchen_kb, rm, "tea_bottle", "pour")
+    assert p.hand == "left" and p.spot == "bar_counter/front"
+    assert [k.label for k in p.keys][:4] == ["stand", "reach:pregrasp", "reach:grasp", "grasp"]
+    assert len([k for k in p.keys if k.label.startswith("manipulate")]) == 5
+    _check_by_fk(rm, p)
+    times, qs = interpolate(rm, p, 20.0)
+    assert np.all(np.diff(times) >= 0) and qs.shape[1] == rm.full.nq
+    files = write_plan(rm, p, tmp_path, 20.0)
+    assert [f.name for f in files] == ["plan.json", "trajectory.csv"]
+    data = plan_json(rm, p, 20.0)
+    assert data["keyframes"][1]["checks"]["within_joint_limits"]
+
+
+@pytest.mark.robots
+@pytest.mark.skipif(not erd_available(), reason="needs the robots extra")
+def test_pour_with_talos(kitchen_kb):
+    rm = load_robot_model(load_robot(ROBOTS / "talos.yaml"))
+    p = plan(kitchen_kb, rm, "tea_bottle", "pour")
+    _check_by_fk(rm, p)
+
+
+def test_target_out_of_reach_names_the_key_posture(kitchen_kb, humanoid):
+    rm = load_robot_model(humanoid)
+    with pytest.raises(PlanningError) as e:
+        plan(kitchen_kb, rm, "tea_bottle", "pour", spot="home")
+    err = e.value
+    assert err.keyframe == "reach:pregrasp" and err.reason in ("out of reach", "joint limit")
+    assert err.residual > 0.05 and "cm" in err.problem
+
+
+def test_unknown_motion(kitchen_kb, humanoid):
+    from kbtool.errors import LookupKbError
+
+    with pytest.raises(LookupKbError, match="no motion 'juggle'"):
+        plan(kitchen_kb, load_robot_model(humanoid), "tea_bottle", "juggle")
