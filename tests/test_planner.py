@@ -68,3 +68,23 @@ def test_unknown_motion(kitchen_kb, humanoid):
 
     with pytest.raises(LookupKbError, match="no motion 'juggle'"):
         plan(kitchen_kb, load_robot_model(humanoid), "tea_bottle", "juggle")
+
+
+def test_motion_through_the_counter_collides(kitchen_copy, humanoid):
+    from kbtool.knowledge.knowledge_base import load_knowledge
+
+    cup = kitchen_copy / "objects" / "cup.yaml"
+    cup.write_text(cup.read_text().replace(
+        "    - name: wash\n",
+        "    - name: plunge\n      keyframes:\n        - {t: 0.0, pose: {xyz: [0.0, 0.0, 0.0]}}\n"
+        "        - {t: 1.0, pose: {xyz: [0.0, 0.0, -0.12]}}\n    - name: wash\n"))
+    kb = load_knowledge(kitchen_copy)
+    with pytest.raises(PlanningError) as e:
+        plan(kb, load_robot_model(humanoid), "cup", "plunge")
+    assert e.value.reason == "collision" and e.value.keyframe == "manipulate[1]"
+    assert "bar_counter" in e.value.problem
+
+
+def test_every_key_posture_is_clear(kitchen_kb, humanoid):
+    p = plan(kitchen_kb, load_robot_model(humanoid), "tea_bottle", "pour")
+    assert all(k.clearance > 0 for k in p.keys)

@@ -42,11 +42,13 @@ class HandTarget:
         T_world_grasp: (4, 4) target of the grasp frame.
         free_axis: (3,) unit axis in the grasp frame about which rotation is
             free, or None for a rigid grasp.
+        soft: a weak wish (keep an idle hand out of the way), not checked.
     """
 
     hand: str
     T_world_grasp: np.ndarray
     free_axis: np.ndarray | None = None
+    soft: bool = False
 
 
 @dataclass
@@ -155,7 +157,10 @@ def solve(
         cost = np.ones(3)
         if tgt.free_axis is not None:  # the axis is in the grasp frame's own coordinates
             cost[int(np.argmax(np.abs(np.asarray(tgt.free_axis, dtype=float))))] = FREE_AXIS_COST
-        task = FrameTask(grasp_frame(tgt.hand), position_cost=1.0, orientation_cost=cost)
+        if tgt.soft:
+            task = FrameTask(grasp_frame(tgt.hand), position_cost=0.05, orientation_cost=0.0)
+        else:
+            task = FrameTask(grasp_frame(tgt.hand), position_cost=1.0, orientation_cost=cost)
         T = tgt.T_world_grasp
         task.set_target(pin.SE3(T[:3, :3], T[:3, 3]))
         hand_tasks.append((tgt, task))
@@ -205,4 +210,8 @@ def solve(
 
 def _errors(rm: RobotModel, q: np.ndarray, targets: list[HandTarget]) -> dict[str, tuple]:
     frames = grasp_frames(rm, q)
-    return {t.hand: grasp_error(frames[t.hand], t.T_world_grasp, t.free_axis) for t in targets}
+    return {
+        t.hand: grasp_error(frames[t.hand], t.T_world_grasp, t.free_axis)
+        for t in targets
+        if not t.soft
+    }

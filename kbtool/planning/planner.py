@@ -17,6 +17,7 @@ from kbtool.errors import KbError, LookupKbError
 from kbtool.geometry.transforms import make_transform, rpy_to_matrix
 from kbtool.knowledge.checks.common import unknown_name_hint
 from kbtool.knowledge.knowledge_base import KnowledgeBase
+from kbtool.planning.collision import CollisionChecker
 from kbtool.planning.ik import HandTarget, IkSettings, grasp_frames, solve
 from kbtool.planning.robot_model import RobotModel
 
@@ -49,6 +50,7 @@ class KeyPosture:
         position_error: hand -> [m].
         rotation_error: hand -> [rad] (free axis exempt).
         com_margin: CoM margin inside the support polygon [m].
+        clearance: smallest robot-to-fixed-object distance [m].
     """
 
     label: str
@@ -58,6 +60,7 @@ class KeyPosture:
     position_error: dict[str, float] = field(default_factory=dict)
     rotation_error: dict[str, float] = field(default_factory=dict)
     com_margin: float = 0.0
+    clearance: float = float("inf")
 
 
 @dataclass
@@ -193,8 +196,15 @@ def plan(
     )
     gripper = next(h.gripper for h in rm.robot.profile.hands if h.name == use)
 
+    idle = [
+        HandTarget(h.name, frames[h.name], soft=True)
+        for h in rm.robot.profile.hands
+        if h.name != use
+    ]  # the other hand stays where it hangs, out of the way
+    checker = CollisionChecker(rm, kb, ignore={instance})
+
     def key(label: str, t: float, T: np.ndarray, q0: np.ndarray, closed: bool) -> np.ndarray:
-        r = solve(rm, q0, [HandTarget(use, T, free)], st)
+        r = solve(rm, q0, [HandTarget(use, T, free), *idle], st)
         pe, re = r.position_errors[use], r.rotation_errors[use]
         if not r.converged:
             reason = (
@@ -213,22 +223,31 @@ def plan(
         ov = {}
         if gripper is not None:
             ov[gripper.joint] = gripper.closed if closed else gripper.open
+        q_full = rm.full_configuration(r.q, ov)
+        clear = checker.clearance(q_full)
+        if clear.distance <= 0:
+            where = "is inside" if clear.distance < 0 else "touches"
+            raise PlanningError(
+                f"key posture {label} of '{motion}' collides: {clear.robot_part} {where} "
+                f"{clear.obstacle} (the hand is {pe * 100:.1f} cm from its target)",
+                keyframe=label,
+                reason="collision",
+                residual=pe,
+                hint="choose another spot, or change the motion so it clears the obstacle",
+            )
         result.keys.append(
             KeyPosture(
-                label,
-                t,
-                rm.full_configuration(r.q, ov),
-                {use: T},
-                {use: pe},
-                {use: re},
-                r.com_margin,
+                label, t, q_full, {use: T}, {use: pe}, {use: re}, r.com_margin, clear.distance
             )
         )
         return r.q
 
     stood = solve(rm, q, [], st)  # no target: just the stance's checks
+    q_stand = rm.full_configuration(q)
     result.keys.append(
-        KeyPosture("stand", 0.0, rm.full_configuration(q), {}, {}, {}, stood.com_margin)
+        KeyPosture(
+            "stand", 0.0, q_stand, {}, {}, {}, stood.com_margin, checker.clearance(q_stand).distance
+        )
     )
     pre = make_transform(T_grasp[:3, :3], T_grasp[:3, 3] - approach * handle.approach.pregrasp)
     q = key("reach:pregrasp", 1.0, pre, q, False)
