@@ -12,7 +12,7 @@ runner = CliRunner()
 
 
 def test_plan_pour_writes_json_and_csv(tmp_path):
-    r = runner.invoke(app, ["plan", "tea_bottle", "pour", "--out", str(tmp_path)])
+    r = runner.invoke(app, ["plan", "tea_bottle", "pour", "--out", str(tmp_path), "--no-pictures"])
     assert r.exit_code == 0, r.output
     assert "manipulate[4]" in r.stdout
     data = json.loads((tmp_path / "plan.json").read_text())
@@ -29,3 +29,46 @@ def test_unreachable_exits_1_with_the_reason():
 def test_json_format():
     r = runner.invoke(app, ["plan", "tea_bottle", "pour", "--format", "json"])
     assert r.exit_code == 0 and json.loads(r.stdout)["spot"] == "bar_counter/front"
+
+
+def test_with_vision_recovers_a_wrong_prior(kitchen_copy, tmp_path):
+    from kbtool.knowledge.schema import Pose
+    from kbtool.knowledge.schema.state import InstanceState
+    from kbtool.knowledge.world_state import update_world_state
+
+    from .conftest import SAMPLE
+
+    # the robot believes the cup is 7 cm away from where it is
+    update_world_state(kitchen_copy / "state" / "world_state.yaml", "kitchen",
+                       {"cup": InstanceState(pose=Pose(xyz=[0.90, 0.72, 0.9]))})
+    r = runner.invoke(app, ["plan", "cup", "wash", "--kb", str(kitchen_copy), "--with-vision",
+                            str(SAMPLE), "--update", "--out", str(tmp_path), "--no-pictures"])
+    assert r.exit_code == 0, r.output
+    assert "recognised cup in frame 9" in r.stdout
+    import yaml
+
+    state = yaml.safe_load((kitchen_copy / "state" / "world_state.yaml").read_text())
+    x, y, _ = state["instances"]["cup"]["pose"]["xyz"]
+    assert abs(x - 0.95) < 0.02 and abs(y - 0.66) < 0.02  # the truth of the sample set
+
+
+def test_with_vision_refuses_a_hidden_object(kitchen_kb, humanoid, tmp_path):
+    from kbtool.render.render_set import RenderOptions, render_image_set
+
+    out = render_image_set(kitchen_kb, humanoid, RenderOptions(frames=1, seed=4, hide=["cup"],
+                                                                look_at=["cup", "tea_bottle"]),
+                           tmp_path / "hidden").out
+    r = runner.invoke(app, ["plan", "cup", "wash", "--with-vision", str(out)])
+    assert r.exit_code == 1 and "was not recognised confidently" in r.stderr
+
+
+def test_snapshots_and_glb(tmp_path):
+    import trimesh
+
+    r = runner.invoke(app, ["plan", "tea_bottle", "pour", "--out", str(tmp_path)])
+    assert r.exit_code == 0, r.output
+    pngs = sorted((tmp_path / "snapshots").glob("*.png"))
+    glbs = sorted((tmp_path / "scenes").glob("*.glb"))
+    assert len(pngs) == len(glbs) == 11
+    scene = trimesh.load(glbs[5])
+    assert len(scene.geometry) > 20  # the environment and the robot's links

@@ -54,6 +54,8 @@ def handle_errors(fn: F) -> F:
         except KbError as e:
             typer.echo(error_line(e), err=True)
             raise typer.Exit(e.exit_code) from None
+        except BrokenPipeError:  # the reader went away (e.g. `| head`): nothing to report
+            raise typer.Exit(0) from None
         except KeyboardInterrupt:
             typer.echo("kbtool: interrupted", err=True)
             raise typer.Exit(130) from None

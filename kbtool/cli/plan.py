@@ -27,10 +27,24 @@ def plan_command(
     hand: Annotated[
         str | None, typer.Option(help="left or right (default: the handle's, or the nearer).")
     ] = None,
+    with_vision: Annotated[
+        Path | None, typer.Option(help="Recognise the object in this image set first.")
+    ] = None,
+    update: Annotated[
+        bool, typer.Option(help="With --with-vision: write the recognised pose to the world state.")
+    ] = False,
     rate: Annotated[float, typer.Option(min=1.0, max=1000.0, help="Trajectory rate [Hz].")] = 20.0,
     out: Annotated[
-        Path | None, typer.Option("--out", "-o", help="Folder for plan.json and trajectory.csv.")
+        Path | None,
+        typer.Option(
+            "--out",
+            "-o",
+            help="Folder for plan.json, trajectory.csv, snapshots and GLB scenes.",
+        ),
     ] = None,
+    pictures: Annotated[
+        bool, typer.Option(help="With --out: PNG snapshots and GLB scenes of the key postures.")
+    ] = True,
     fmt: Annotated[Format, typer.Option("--format", "-f")] = Format.text,
 ) -> None:
     """Plan stand, reach, grasp, manipulate and retreat: one whole-body posture per key frame.
@@ -38,6 +52,8 @@ def plan_command(
     Exit codes: 0 planned, 1 a key posture cannot be reached (the message names
     it, the reason and the residual hand error), 2 usage.
     """
+    import numpy as np
+
     from kbtool.knowledge.knowledge_base import load_knowledge
     from kbtool.knowledge.robot_files import load_robot
     from kbtool.planning.plan_output import plan_json, write_plan
@@ -46,9 +62,29 @@ def plan_command(
 
     kb = load_knowledge(kb_path)
     rm = load_robot_model(load_robot(robot_path))
-    result = plan(kb, rm, object_name, motion, spot=spot, hand=hand)
+    if with_vision is not None:
+        from kbtool.planning.with_vision import plan_with_vision
+
+        vp = plan_with_vision(
+            kb, rm, object_name, motion, with_vision, spot=spot, hand=hand, update=update
+        )
+        result = vp.plan
+        moved = float(np.linalg.norm(vp.recognised[:3, 3] - vp.prior[:3, 3]))
+        typer.echo(
+            f"recognised {object_name} in frame {vp.frame}, {moved * 100:.1f} cm from "
+            "its prior pose",
+            err=fmt is Format.json,
+        )
+    else:
+        result = plan(kb, rm, object_name, motion, spot=spot, hand=hand)
     if out is not None:
         files = write_plan(rm, result, out, rate)
+        if pictures:
+            from kbtool.cli.progress import progress_bar
+            from kbtool.planning.snapshots import write_pictures
+
+            with progress_bar("snapshots", len(result.keys)):
+                files += write_pictures(kb, rm, result, out)
     if fmt is Format.json:
         data = plan_json(rm, result, rate)
         data.pop("trajectory")
@@ -66,4 +102,7 @@ def plan_command(
         re = max(k.rotation_error.values(), default=0.0) * 57.29578
         typer.echo(f"{k.label:<18}{k.t:>7.1f}{pe:>15.2f}{re:>8.2f}{k.com_margin * 100:>17.1f}")
     if out is not None:
-        typer.echo("wrote " + ", ".join(shown_path(p) for p in files))
+        typer.echo(
+            f"wrote {len(files)} files to {shown_path(out)} (plan.json, trajectory.csv"
+            + (", snapshots/, scenes/)" if pictures else ")")
+        )

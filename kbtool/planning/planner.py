@@ -51,6 +51,7 @@ class KeyPosture:
         rotation_error: hand -> [rad] (free axis exempt).
         com_margin: CoM margin inside the support polygon [m].
         clearance: smallest robot-to-fixed-object distance [m].
+        T_world_object: (4, 4) where the manipulated object is in this posture.
     """
 
     label: str
@@ -61,6 +62,7 @@ class KeyPosture:
     rotation_error: dict[str, float] = field(default_factory=dict)
     com_margin: float = 0.0
     clearance: float = float("inf")
+    T_world_object: np.ndarray | None = None
 
 
 @dataclass
@@ -203,7 +205,14 @@ def plan(
     ]  # the other hand stays where it hangs, out of the way
     checker = CollisionChecker(rm, kb, ignore={instance})
 
-    def key(label: str, t: float, T: np.ndarray, q0: np.ndarray, closed: bool) -> np.ndarray:
+    def key(
+        label: str,
+        t: float,
+        T: np.ndarray,
+        q0: np.ndarray,
+        closed: bool,
+        T_obj: np.ndarray | None = None,
+    ) -> np.ndarray:
         r = solve(rm, q0, [HandTarget(use, T, free), *idle], st)
         pe, re = r.position_errors[use], r.rotation_errors[use]
         if not r.converged:
@@ -237,7 +246,15 @@ def plan(
             )
         result.keys.append(
             KeyPosture(
-                label, t, q_full, {use: T}, {use: pe}, {use: re}, r.com_margin, clear.distance
+                label,
+                t,
+                q_full,
+                {use: T},
+                {use: pe},
+                {use: re},
+                r.com_margin,
+                clear.distance,
+                T_obj0 if T_obj is None else T_obj,
             )
         )
         return r.q
@@ -260,7 +277,7 @@ def plan(
     t0 = 2.5
     for i, kf in enumerate(m.keyframes):
         T_obj = T_manip0 @ kf.pose.matrix() @ np.linalg.inv(T_obj_manip)
-        q = key(f"manipulate[{i}]", t0 + 0.5 + kf.t, T_obj @ T_obj_handle, q, True)
+        q = key(f"manipulate[{i}]", t0 + 0.5 + kf.t, T_obj @ T_obj_handle, q, True, T_obj)
     t_end = t0 + 0.5 + m.keyframes[-1].t
     last = result.keys[-1].targets[use]
     back_dir = (
@@ -269,8 +286,9 @@ def plan(
         else -approach
     )
     retreat = make_transform(last[:3, :3], last[:3, 3] + back_dir * handle.approach.retreat)
-    key("release", t_end + 0.5, last, q, False)
-    key("retreat", t_end + 1.5, retreat, q, False)
+    T_obj_end = result.keys[-1].T_world_object
+    key("release", t_end + 0.5, last, q, False, T_obj_end)
+    key("retreat", t_end + 1.5, retreat, q, False, T_obj_end)
     return result
 
 

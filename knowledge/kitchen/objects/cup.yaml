@@ -68,4 +68,4 @@ recognition:
   particles: 1000
   iterations: 15
   spread: {position: 0.10, rotation: 0.3}
-  confidence: {max_std_position: 0.015, max_std_rotation: 0.3, min_top_weight: 0.001}
+  confidence: {max_std_position: 0.015, max_std_rotation: 0.3, min_top_weight: 0.0001}

@@ -1,0 +1,120 @@
+"""Pictures of a plan: PNG snapshots of the key postures and a glTF (GLB) scene per posture.
+
+The robot's link geometry (collision, else visual, from its URDF) is placed by
+forward kinematics and rendered together with the environment by kbtool's own
+ray caster; the same meshes go into one GLB per key posture for any glTF viewer.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import trimesh
+
+from kbtool.knowledge.knowledge_base import KnowledgeBase
+from kbtool.planning.planner import KeyPosture, Plan
+from kbtool.planning.robot_model import RobotModel
+
+ROBOT_COLOR = np.array([0.75, 0.78, 0.85])
+
+
+def robot_meshes(rm: RobotModel) -> dict[str, trimesh.Trimesh]:
+    """Each URDF link's geometry in its own frame."""
+    from kbtool.knowledge.shapes import urdf_link_meshes
+    from kbtool.knowledge.urdf import parse_urdf
+
+    info = parse_urdf(rm.robot.files.urdf)
+    return urdf_link_meshes(info, rm.robot.files.resolve_uri)
+
+
+def placed_robot(
+    rm: RobotModel, meshes: dict[str, trimesh.Trimesh], q_full: np.ndarray
+) -> list[trimesh.Trimesh]:
+    """The robot's link meshes placed in the world at a full configuration."""
+    import pinocchio as pin
+
+    data = rm.full.createData()
+    pin.framesForwardKinematics(rm.full, data, q_full)
+    out = []
+    for name, mesh in meshes.items():
+        if len(mesh.faces) == 0 or not rm.full.existFrame(name):
+            continue
+        m = mesh.copy()
+        m.apply_transform(data.oMf[rm.full.getFrameId(name)].homogeneous)
+        out.append(m)
+    return out
+
+
+def _scene(kb: KnowledgeBase, plan: Plan, key: KeyPosture, robot: list[trimesh.Trimesh]):  # noqa: ANN202
+    from kbtool.render.scene import Renderable, build_scene
+
+    poses = {n: e.T_world_object for n, e in kb.instances.items()}
+    if key.T_world_object is not None:
+        poses[plan.instance] = key.T_world_object
+    extra = [Renderable(f"robot_{i}", m, ROBOT_COLOR, np.eye(4)) for i, m in enumerate(robot)]
+    return build_scene(kb, poses, extra)
+
+
+def snapshot_camera(rm: RobotModel, q_full: np.ndarray):  # noqa: ANN201
+    """An observer's camera three quarters in front of the robot, looking at its chest."""
+    from kbtool.render.viewpoints import look_at
+    from kbtool.vision.camera import PinholeCamera
+
+    base = q_full[:3]
+    yaw = 2 * np.arctan2(q_full[5], q_full[6])
+    fwd = np.array([np.cos(yaw), np.sin(yaw), 0.0])
+    side = np.array([-np.sin(yaw), np.cos(yaw), 0.0])
+    eye = base + 1.1 * fwd - 1.6 * side + np.array([0, 0, 0.9])
+    target = base + 0.3 * fwd + np.array([0, 0, 0.15])
+    K = np.array([[420.0, 0, 319.5], [0, 420.0, 239.5], [0, 0, 1]])
+    return PinholeCamera(K, 640, 480), look_at(eye, target)
+
+
+def write_pictures(
+    kb: KnowledgeBase, rm: RobotModel, plan: Plan, out: Path, labels: list[str] | None = None
+) -> list[Path]:
+    """Write ``snapshots/<label>.png`` and ``scenes/<label>.glb`` for the key postures."""
+    from kbtool.render.raycast import render_view
+    from kbtool.render.shading import Lighting, Sensor, Texture
+    from kbtool.vision.images import write_color
+
+    meshes = robot_meshes(rm)
+    rng = np.random.default_rng(0)
+    written = []
+    for key in plan.keys:
+        if labels is not None and key.label not in labels:
+            continue
+        robot = placed_robot(rm, meshes, key.q)
+        scene = _scene(kb, plan, key, robot)
+        camera, T = snapshot_camera(rm, plan.keys[0].q)
+        view = render_view(
+            scene, camera, T, Lighting(), Sensor(noise=0.0, blur=0.0), Texture(amplitude=0.15), rng
+        )
+        import cv2
+
+        img = view.bgr.copy()
+        cv2.putText(
+            img,
+            f"{plan.robot}: {plan.motion} / {key.label}  t={key.t:.1f}s",
+            (10, 24),
+            cv2.FONT_HERSHEY_SIMPLEX,
+            0.6,
+            (20, 20, 20),
+            2,
+            cv2.LINE_AA,
+        )
+        safe = key.label.replace(":", "_").replace("[", "_").replace("]", "")
+        png = out / "snapshots" / f"{safe}.png"
+        write_color(png, img)
+        glb = out / "scenes" / f"{safe}.glb"
+        glb.parent.mkdir(parents=True, exist_ok=True)
+        tm = trimesh.Scene()
+        for k, item in enumerate(scene.items):
+            m = item.mesh.copy()
+            rgba = np.append(np.clip(np.power(item.color, 1 / 2.2), 0, 1), 1.0)
+            m.visual.face_colors = (rgba * 255).astype(np.uint8)
+            tm.add_geometry(m, node_name=f"{item.name}_{k}")
+        glb.write_bytes(tm.export(file_type="glb"))
+        written += [png, glb]
+    return written
