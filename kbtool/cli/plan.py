@@ -8,12 +8,23 @@ from typing import Annotated
 import typer
 
 from kbtool.cli.output import Format, echo_json, handle_errors, shown_path
+from kbtool.errors import UsageError
 
 
 @handle_errors
 def plan_command(
-    object_name: Annotated[str, typer.Argument(metavar="OBJECT", help="Instance to manipulate.")],
-    motion: Annotated[str, typer.Argument(help="A motion of its manipulate frame, e.g. pour.")],
+    object_name: Annotated[
+        str | None, typer.Argument(metavar="OBJECT", help="Instance to manipulate.")
+    ] = None,
+    motion: Annotated[
+        str | None, typer.Argument(help="A motion of its manipulate frame, e.g. pour.")
+    ] = None,
+    scenario: Annotated[
+        Path | None, typer.Option(help="Run a scenario file's steps instead.")
+    ] = None,
+    images: Annotated[
+        Path | None, typer.Option(help="With --scenario: the image set for steps with_vision.")
+    ] = None,
     robot_path: Annotated[Path, typer.Option("--robot", help="Robot profile.")] = Path(
         "robots/kbhumanoid.yaml"
     ),
@@ -62,6 +73,13 @@ def plan_command(
 
     kb = load_knowledge(kb_path)
     rm = load_robot_model(load_robot(robot_path))
+    if scenario is not None:
+        _run_scenario(kb, rm, scenario, images, out, rate, pictures, fmt)
+        return
+    if object_name is None or motion is None:
+        raise UsageError(
+            "give OBJECT and MOTION, or --scenario FILE", hint="e.g. kbtool plan tea_bottle pour"
+        )
     if with_vision is not None:
         from kbtool.planning.with_vision import plan_with_vision
 
@@ -106,3 +124,51 @@ def plan_command(
             f"wrote {len(files)} files to {shown_path(out)} (plan.json, trajectory.csv"
             + (", snapshots/, scenes/)" if pictures else ")")
         )
+
+
+def _run_scenario(
+    kb,
+    rm,
+    path: Path,
+    images: Path | None,
+    out: Path | None,
+    rate: float,  # noqa: ANN001
+    pictures: bool,
+    fmt: Format,
+) -> None:
+    from kbtool.cli.progress import progress_bar
+    from kbtool.planning.plan_output import write_plan
+    from kbtool.planning.scenario import read_scenario, run_scenario
+
+    sc = read_scenario(path)
+    with progress_bar("planning steps", len(sc.steps)) as bar:
+        report = run_scenario(kb, rm, sc, images, progress=bar)
+    rows = []
+    for i, step in enumerate(report.steps):
+        if step.plan is not None and out is not None:
+            folder = out / f"{i + 1:02d}_{step.name}"
+            write_plan(rm, step.plan, folder, rate)
+            if pictures:
+                from kbtool.planning.snapshots import write_pictures
+
+                write_pictures(kb, rm, step.plan, folder)
+        rows.append(
+            {
+                "step": step.name,
+                "ok": step.plan is not None,
+                "key_postures": len(step.plan.keys) if step.plan else 0,
+                "error": step.error.format() if step.error else None,
+            }
+        )
+    if fmt is Format.json:
+        echo_json({"scenario": report.scenario, "ok": report.ok, "steps": rows})
+    else:
+        typer.echo(
+            f"scenario {report.scenario}: {sum(r['ok'] for r in rows)} of "
+            f"{len(sc.steps)} steps planned"
+        )
+        for r in rows:
+            status = f"{r['key_postures']} key postures" if r["ok"] else f"failed: {r['error']}"
+            typer.echo(f"  {r['step']:<14} {status}")
+    if not report.ok:
+        raise typer.Exit(1)

@@ -9,11 +9,18 @@ from kbtool.knowledge.checks.common import check_histogram
 from kbtool.knowledge.checks.environment import check_environment
 from kbtool.knowledge.checks.objects import check_object
 from kbtool.knowledge.checks.robot import check_calibration, check_robot
+from kbtool.knowledge.checks.scenario import check_scenario
 from kbtool.knowledge.context import Context
 from kbtool.knowledge.diagnostics import Report
 from kbtool.knowledge.limits import DEFAULT_LIMITS, DEFAULT_TOLERANCES, Limits, Tolerances
 from kbtool.knowledge.paths import find_root
-from kbtool.knowledge.schema import Environment, HistogramFile, ObjectKnowledge, RobotProfile
+from kbtool.knowledge.schema import (
+    Environment,
+    HistogramFile,
+    ObjectKnowledge,
+    RobotProfile,
+    Scenario,
+)
 from kbtool.vision.calibration import is_opencv_storage
 
 YAML_SUFFIXES = (".yaml", ".yml")
@@ -85,6 +92,8 @@ def check_file(ctx: Context, path: Path) -> None:
         check_robot(ctx, doc, model)
     elif isinstance(model, HistogramFile):
         check_histogram(ctx, doc, ("values",), model, model.values)
+    elif isinstance(model, Scenario):
+        check_scenario(ctx, doc, model)
 
 
 def run_checks(
@@ -108,7 +117,8 @@ def run_checks(
             path=path,
             hint="point at a knowledge folder such as knowledge/kitchen",
         )
-    for f in files:
+    # scenarios last: their checks look the environment's objects up
+    for f in sorted(files, key=lambda p: "scenarios" in p.parts):
         check_file(ctx, f)
     return ctx
 

@@ -4,6 +4,7 @@ from kbtool.knowledge.schema.base import Pose, Spot, SupportSurface
 from kbtool.knowledge.schema.environment import Environment, Instance, ParentRef
 from kbtool.knowledge.schema.object import Handle, Manipulate, Motion, ObjectKnowledge
 from kbtool.knowledge.schema.robot import RobotProfile
+from kbtool.knowledge.schema.scenario import Scenario
 from kbtool.knowledge.schema.state import HistogramFile, WorldState
 
 #: File kind (the ``kind:`` key) -> model.  Sorted; a test keeps it so.
@@ -12,6 +13,7 @@ KINDS = {
     "histogram": HistogramFile,
     "object": ObjectKnowledge,
     "robot": RobotProfile,
+    "scenario": Scenario,
     "world_state": WorldState,
 }
 
@@ -27,6 +29,7 @@ __all__ = [
     "ParentRef",
     "Pose",
     "RobotProfile",
+    "Scenario",
     "Spot",
     "SupportSurface",
     "WorldState",

@@ -1,0 +1,55 @@
+"""Checks of a scenario: its steps name instances and motions of its environment."""
+
+from __future__ import annotations
+
+from kbtool.knowledge.checks.common import check_known
+from kbtool.knowledge.context import Context
+from kbtool.knowledge.schema import Environment, ObjectKnowledge
+from kbtool.knowledge.schema.scenario import Scenario
+from kbtool.knowledge.source import SourceDoc
+
+
+def check_scenario(ctx: Context, doc: SourceDoc, scenario: Scenario) -> None:
+    """Check the steps against the scenario's environment, when it is in this run."""
+    from kbtool.knowledge.paths import resolve_reference
+
+    envs = [
+        (p, m)
+        for p, m in ctx.models.items()
+        if isinstance(m, Environment) and m.name == scenario.environment
+    ]
+    if not envs:
+        ctx.warn(
+            "unknown-environment",
+            doc,
+            ("environment",),
+            f"environment '{scenario.environment}' is not among the files checked",
+            "validate the knowledge folder that holds it to check the steps",
+        )
+        return
+    env_path, env = envs[0]
+    objects: dict[str, ObjectKnowledge] = {}
+    for inst in env.instances:
+        try:
+            path = resolve_reference(inst.object, env_path, ctx.root, allow_outside=True)
+        except Exception:  # reported by the environment's own checks
+            continue
+        model = ctx.models.get(path)
+        if isinstance(model, ObjectKnowledge):
+            objects[inst.name] = model
+    for i, step in enumerate(scenario.steps):
+        if not check_known(
+            ctx, doc, ("steps", i, "object"), step.object, objects, "instance", "unknown-instance"
+        ):
+            continue
+        k = objects[step.object]
+        motions = [m.name for m in (k.manipulate.motions if k.manipulate else [])]
+        check_known(
+            ctx,
+            doc,
+            ("steps", i, "motion"),
+            step.motion,
+            motions,
+            f"motion of '{k.name}'",
+            "unknown-name",
+        )

@@ -1,0 +1,102 @@
+"""``plan --scenario``: run a scenario's steps one after the other."""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from pathlib import Path
+
+from pydantic import ValidationError
+
+from kbtool.errors import KbError, UsageError
+from kbtool.knowledge.knowledge_base import KnowledgeBase
+from kbtool.knowledge.schema.scenario import Scenario
+from kbtool.knowledge.source import located_error, read_yaml
+from kbtool.planning.planner import Plan, plan
+from kbtool.planning.robot_model import RobotModel
+
+
+@dataclass
+class StepResult:
+    """One step's outcome: its plan, or the error that stopped it."""
+
+    name: str
+    plan: Plan | None = None
+    error: KbError | None = None
+
+
+@dataclass
+class ScenarioReport:
+    """Every step's outcome, in order."""
+
+    scenario: str
+    steps: list[StepResult] = field(default_factory=list)
+
+    @property
+    def ok(self) -> bool:
+        """Whether every step was planned."""
+        return all(s.plan is not None for s in self.steps)
+
+
+def read_scenario(path: Path) -> Scenario:
+    """Read and check a scenario file.
+
+    Raises:
+        KnowledgeError: the file is not a valid scenario (with line and key).
+    """
+    doc = read_yaml(path)
+    try:
+        return Scenario.model_validate(doc.data)
+    except ValidationError as e:
+        raise located_error(doc, e, "see schemas/scenario.schema.json") from e
+
+
+def run_scenario(
+    kb: KnowledgeBase,
+    rm: RobotModel,
+    scenario: Scenario,
+    images: Path | None = None,
+    progress: Callable[[int, int], None] | None = None,
+) -> ScenarioReport:
+    """Plan every step; each starts from the object poses the previous steps left.
+
+    A step that fails is recorded and the scenario stops there.
+
+    Raises:
+        UsageError: the scenario is for another environment, or a step needs
+            images and none were given.
+    """
+    if scenario.environment != kb.environment.name:
+        raise UsageError(
+            f"scenario '{scenario.name}' is for environment "
+            f"'{scenario.environment}', not '{kb.environment.name}'",
+            hint="give the knowledge the scenario was written for (--kb)",
+        )
+    if images is None and any(s.with_vision for s in scenario.steps):
+        raise UsageError(
+            "the scenario has steps with_vision but no --images were given",
+            hint="pass --images SET",
+        )
+    report = ScenarioReport(scenario.name)
+    for i, step in enumerate(scenario.steps):
+        try:
+            if step.with_vision:
+                from kbtool.planning.with_vision import plan_with_vision
+
+                assert images is not None
+                p = plan_with_vision(
+                    kb, rm, step.object, step.motion, images, spot=step.spot, hand=step.hand
+                ).plan
+            else:
+                p = plan(kb, rm, step.object, step.motion, spot=step.spot, hand=step.hand)
+        except KbError as e:
+            report.steps.append(StepResult(step.name, error=e))
+            break
+        report.steps.append(StepResult(step.name, plan=p))
+        last = p.keys[-1].T_world_object
+        entry = kb.instance(step.object)
+        if last is not None and entry.mobility == "movable":
+            entry.T_world_object = last  # the object stays where the motion left it
+        if progress is not None:
+            progress(i + 1, len(scenario.steps))
+    return report
