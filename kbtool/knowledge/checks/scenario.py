@@ -37,11 +37,13 @@ def check_scenario(ctx: Context, doc: SourceDoc, scenario: Scenario) -> None:
         model = ctx.models.get(path)
         if isinstance(model, ObjectKnowledge):
             objects[inst.name] = model
+    names = {inst.name for inst in env.instances}
     for i, step in enumerate(scenario.steps):
-        if not check_known(
-            ctx, doc, ("steps", i, "object"), step.object, objects, "instance", "unknown-instance"
-        ):
-            continue
+        known = check_known(
+            ctx, doc, ("steps", i, "object"), step.object, names, "instance", "unknown-instance"
+        )
+        if not known or step.object not in objects:
+            continue  # an invalid object file is reported by its own checks
         k = objects[step.object]
         motions = [m.name for m in (k.manipulate.motions if k.manipulate else [])]
         check_known(
