@@ -21,6 +21,9 @@ from kbtool.planning.collision import CollisionChecker
 from kbtool.planning.ik import HandTarget, IkSettings, grasp_frames, solve
 from kbtool.planning.robot_model import RobotModel
 
+#: A CoM this close to its required margin when the IK stops means balance stopped it [m].
+BALANCE_BAND = 2e-3
+
 
 class PlanningError(KbError):
     """A key posture cannot be reached.
@@ -216,9 +219,10 @@ def plan(
         r = solve(rm, q0, [HandTarget(use, T, free), *idle], st)
         pe, re = r.position_errors[use], r.rotation_errors[use]
         if not r.converged:
+            # the CoM held at its margin means balance was what stopped the hand
             reason = (
                 "balance"
-                if r.com_margin < st.com_margin - 1e-4
+                if r.com_margin < st.com_margin + BALANCE_BAND
                 else ("joint limit" if _at_limit(rm, r.q) else "out of reach")
             )
             raise PlanningError(
