@@ -59,7 +59,7 @@ def test_target_out_of_reach_names_the_key_posture(kitchen_kb, humanoid):
     with pytest.raises(PlanningError) as e:
         plan(kitchen_kb, rm, "tea_bottle", "pour", spot="home")
     err = e.value
-    assert err.keyframe == "reach:pregrasp" and err.reason in ("out of reach", "joint limit")
+    assert err.keyframe == "reach:pregrasp" and err.reason == "out of reach"
     assert err.residual > 0.05 and "cm" in err.problem
 
 

@@ -219,12 +219,14 @@ def plan(
         r = solve(rm, q0, [HandTarget(use, T, free), *idle], st)
         pe, re = r.position_errors[use], r.rotation_errors[use]
         if not r.converged:
-            # the CoM held at its margin means balance was what stopped the hand
-            reason = (
-                "balance"
-                if r.com_margin < st.com_margin + BALANCE_BAND
-                else ("joint limit" if _at_limit(rm, r.q) else "out of reach")
-            )
+            # beyond the arm's length it is reach; otherwise a CoM held at its margin
+            # means balance stopped the hand, and a joint at its limit the limit
+            if _beyond_arm(rm, r.q, use, T):
+                reason = "out of reach"
+            elif r.com_margin < st.com_margin + BALANCE_BAND:
+                reason = "balance"
+            else:
+                reason = "joint limit" if _at_limit(rm, r.q) else "out of reach"
             raise PlanningError(
                 f"key posture {label} of '{motion}' cannot be reached ({reason}): the hand stops "
                 f"{pe * 100:.1f} cm and {np.degrees(re):.1f} deg from its target",
@@ -299,3 +301,31 @@ def plan(
 def _at_limit(rm: RobotModel, q: np.ndarray, tol: float = 1e-3) -> bool:
     lo, hi = rm.model.lowerPositionLimit[7:], rm.model.upperPositionLimit[7:]
     return bool(np.any(q[7:] <= lo + tol) or np.any(q[7:] >= hi - tol))
+
+
+def _beyond_arm(rm: RobotModel, q: np.ndarray, hand: str, T_target: np.ndarray) -> bool:
+    """Whether the target lies farther from the shoulder than the arm can stretch."""
+    import pinocchio as pin
+
+    from kbtool.planning.robot_model import grasp_frame
+
+    model = rm.model
+    data = model.createData()
+    pin.framesForwardKinematics(model, data, q)
+    chains = {}
+    for h in rm.robot.profile.hands:
+        j = model.frames[model.getFrameId(grasp_frame(h.name))].parentJoint
+        chain = []
+        while j > 0:
+            chain.append(j)
+            j = model.parents[j]
+        chains[h.name] = chain
+    others = set().union(*(set(c) for n, c in chains.items() if n != hand)) or {1}
+    arm = [j for j in chains[hand] if j not in others]  # from the wrist up to the shoulder
+    if not arm:
+        return False
+    points = [data.oMf[model.getFrameId(grasp_frame(hand))].translation]
+    points += [data.oMi[j].translation for j in arm]
+    length = sum(float(np.linalg.norm(a - b)) for a, b in zip(points, points[1:], strict=False))
+    shoulder = data.oMi[arm[-1]].translation
+    return float(np.linalg.norm(T_target[:3, 3] - shoulder)) > length
