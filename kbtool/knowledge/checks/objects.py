@@ -199,16 +199,14 @@ def _build_geometry(
 def link_names(ctx: Context, doc: SourceDoc, obj: ObjectKnowledge) -> set[str] | None:
     """The links of an object, or None when they cannot be known (its URDF is broken)."""
     if isinstance(obj.shape, UrdfShape):
-        path = ctx.cache.get(("ref", doc.path))
-        if path is None:
-            from kbtool.knowledge.paths import resolve_reference
+        from kbtool.knowledge.paths import resolve_reference
 
-            try:
-                path = resolve_reference(
-                    obj.shape.file, doc.path, ctx.root, allow_outside=ctx.allow_outside
-                )
-            except KbError:
-                return None
+        try:
+            path = resolve_reference(
+                obj.shape.file, doc.path, ctx.root, allow_outside=ctx.allow_outside
+            )
+        except KbError:
+            return None
         info = ctx.cache.get(("urdf", path))
         return set(info.links) if info is not None else None
     return {"base"}
