@@ -74,3 +74,10 @@ def test_urdf_geometry_follows_configuration():
     opened = urdf_geometry(shape, info, lambda f: KITCHEN / "urdf" / f, {"lever_joint": 0.7})
     assert set(closed.links) == set(info.links)
     assert opened.bounds()[1, 2] > closed.bounds()[1, 2] + 0.03  # the lever tip rises
+
+
+def test_glb_meshes_load(tmp_path):
+    p = tmp_path / "box.glb"
+    p.write_bytes(trimesh.Scene(trimesh.creation.box(extents=[0.1, 0.2, 0.3])).export(file_type="glb"))
+    m = load_mesh_file(p)
+    np.testing.assert_allclose(sorted(m.extents), [0.1, 0.2, 0.3], atol=1e-6)
