@@ -12,16 +12,14 @@ camera's (and the robot's) pose.
 from __future__ import annotations
 
 import time
-from dataclasses import dataclass, field
 
 import numpy as np
 
 from kbtool.errors import UsageError
 from kbtool.geometry.transforms import make_transform, rotation_angle, rpy_to_matrix
 from kbtool.knowledge.knowledge_base import KnowledgeBase
-from kbtool.knowledge.robot_files import LoadedRobot
-from kbtool.vision.cue_models import CueOverrides, ObjectModels, build_models
-from kbtool.vision.features import FeatureParams, extract_features
+from kbtool.vision.cue_models import ObjectModels, build_models
+from kbtool.vision.features import extract_features
 from kbtool.vision.frame_context import FrameContext, cue_log_likelihoods
 from kbtool.vision.image_sets import Frame
 from kbtool.vision.particle_filter import (
@@ -32,114 +30,13 @@ from kbtool.vision.particle_filter import (
     init_uniform,
     run_filter,
 )
-
-#: Feature points this close in depth to a known object's surface belong to it [m].
-EXPLAINED = 0.012
-
-
-@dataclass
-class RecognitionOptions:
-    """How to recognise.
-
-    Attributes:
-        objects: instances to recognise (default: every movable instance with a cue).
-        localize: fixed instances to localise the camera against (empty: none).
-        overrides: cue overrides (on/off, sigma).
-        particles: particle count override.
-        iterations: iteration cap override.
-        init: ``auto`` (world-state pose with a spread, else uniform on the support
-            surface), ``uniform`` or ``prior``.
-        priors: instance -> (4, 4) prior world pose overriding the knowledge's.
-        seed: seed of the filter.
-        features: feature extraction settings.
-        robot: robot profile, for the base pose and frames without camera poses.
-        spot: where the robot stands, for frames without camera poses.
-        camera_prior_error: (dx [m], dy [m], dyaw [rad]) applied to the set's camera
-            poses before self-localisation (to rehearse odometry error).
-    """
-
-    objects: list[str] | None = None
-    localize: list[str] = field(default_factory=list)
-    overrides: CueOverrides = field(default_factory=CueOverrides)
-    particles: int | None = None
-    iterations: int | None = None
-    init: str = "auto"
-    priors: dict[str, np.ndarray] = field(default_factory=dict)
-    seed: int = 0
-    features: FeatureParams = field(default_factory=FeatureParams)
-    robot: LoadedRobot | None = None
-    spot: str | None = None
-    camera_prior_error: tuple[float, float, float] = (0.0, 0.0, 0.0)
-
-
-@dataclass
-class ObjectResult:
-    """One object in one frame.
-
-    Attributes:
-        instance: instance name.
-        object: object name.
-        obj_id: BOP object id (None if the knowledge gives none).
-        recognized: confident by the knowledge's thresholds.
-        reason: why it is not recognised ('' when it is).
-        T_world_object: (4, 4) estimated pose [m].
-        T_cam_object: (4, 4) the same in the camera frame.
-        std: posterior standard deviations per state axis.
-        top_weight: largest normalised particle weight.
-        score: the best particle's likelihood p(z|x) (product of the cue likelihoods),
-            its weight before normalisation; checked against ``min_top_weight``.
-        likelihoods: cue -> likelihood at the best particle.
-        iterations: filter iterations run.
-        seconds: time spent on this object.
-    """
-
-    instance: str
-    object: str
-    obj_id: int | None
-    recognized: bool
-    reason: str
-    T_world_object: np.ndarray
-    T_cam_object: np.ndarray
-    std: np.ndarray
-    top_weight: float
-    score: float
-    likelihoods: dict[str, float]
-    iterations: int
-    seconds: float
-
-
-@dataclass
-class Localization:
-    """Self-localisation against one fixed object.
-
-    Attributes:
-        instance: the fixed instance used.
-        recognized: confident by its thresholds.
-        T_world_cam: (4, 4) corrected camera pose.
-        T_world_base: (4, 4) robot base pose (with a robot profile), else None.
-        error_position: distance to the set's camera pose [m], when it has one.
-        error_rotation: rotation to the set's camera pose [rad], when it has one.
-    """
-
-    instance: str
-    recognized: bool
-    T_world_cam: np.ndarray
-    T_world_base: np.ndarray | None = None
-    error_position: float | None = None
-    error_rotation: float | None = None
-
-
-@dataclass
-class FrameResult:
-    """Everything found in one frame."""
-
-    im_id: int
-    objects: list[ObjectResult] = field(default_factory=list)
-    localization: list[Localization] = field(default_factory=list)
-    seconds: float = 0.0
-    feature_seconds: float = 0.0
-    particles: dict[str, Particles] = field(default_factory=dict)
-    context: FrameContext | None = None
+from kbtool.vision.recognition_types import (
+    EXPLAINED,
+    FrameResult,
+    Localization,
+    ObjectResult,
+    RecognitionOptions,
+)
 
 
 def _plane_for(kb: KnowledgeBase, instance: str) -> tuple[np.ndarray, np.ndarray | None]:
