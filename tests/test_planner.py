@@ -88,3 +88,18 @@ def test_motion_through_the_counter_collides(kitchen_copy, humanoid):
 def test_every_key_posture_is_clear(kitchen_kb, humanoid):
     p = plan(kitchen_kb, load_robot_model(humanoid), "tea_bottle", "pour")
     assert all(k.clearance > 0 for k in p.keys)
+
+
+def test_pour_holding_the_cup_with_the_other_hand(kitchen_kb, humanoid):
+    rm = load_robot_model(humanoid)
+    p = plan(kitchen_kb, rm, "tea_bottle", "pour", hold="cup")
+    labels = [k.label for k in p.keys]
+    assert labels[1:4] == ["hold:pregrasp", "hold:grasp", "hold:close"]
+    both = [k for k in p.keys if set(k.position_error) == {"left", "right"}]
+    assert len(both) == 10  # every key posture after the cup is in hand
+    for k in p.keys[1:]:
+        assert max(k.position_error.values()) < 1e-3 and k.com_margin >= 0.01
+        assert k.clearance > 0
+    # the cup's hand stays on the cup while the bottle pours
+    cup_targets = {tuple(np.round(k.targets["right"][:3, 3], 6)) for k in both}
+    assert len(cup_targets) == 1

@@ -38,6 +38,10 @@ def plan_command(
     hand: Annotated[
         str | None, typer.Option(help="left or right (default: the handle's, or the nearer).")
     ] = None,
+    hold: Annotated[
+        str | None,
+        typer.Option(help="Instance the other hand holds throughout (e.g. the cup while pouring)."),
+    ] = None,
     with_vision: Annotated[
         Path | None, typer.Option(help="Recognise the object in this image set first.")
     ] = None,
@@ -84,7 +88,15 @@ def plan_command(
         from kbtool.planning.with_vision import plan_with_vision
 
         vp = plan_with_vision(
-            kb, rm, object_name, motion, with_vision, spot=spot, hand=hand, update=update
+            kb,
+            rm,
+            object_name,
+            motion,
+            with_vision,
+            spot=spot,
+            hand=hand,
+            update=update,
+            hold=hold,
         )
         result = vp.plan
         moved = float(np.linalg.norm(vp.recognised[:3, 3] - vp.prior[:3, 3]))
@@ -94,7 +106,7 @@ def plan_command(
             err=fmt is Format.json,
         )
     else:
-        result = plan(kb, rm, object_name, motion, spot=spot, hand=hand)
+        result = plan(kb, rm, object_name, motion, spot=spot, hand=hand, hold=hold)
     if out is not None:
         files = write_plan(rm, result, out, rate)
         if pictures:

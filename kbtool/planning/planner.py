@@ -155,8 +155,12 @@ def plan(
     spot: str | None = None,
     hand: str | None = None,
     settings: IkSettings | None = None,
+    hold: str | None = None,
 ) -> Plan:
     """Plan stand, reach, grasp, manipulate and retreat for one motion of an object.
+
+    With ``hold``, the other hand first grasps that instance where it stands and
+    keeps it there for the whole motion (the paper's cup held while pouring).
 
     Raises:
         LookupKbError: unknown instance, motion, handle or spot.
@@ -201,12 +205,32 @@ def plan(
     )
     gripper = next(h.gripper for h in rm.robot.profile.hands if h.name == use)
 
+    other = next((h.name for h in rm.robot.profile.hands if h.name != use), None)
+    holding: list[HandTarget] = []
+    hold_target = None
+    if hold is not None:
+        if other is None:
+            raise LookupKbError(
+                f"robot '{rm.robot.profile.name}' has one hand: it cannot hold '{hold}' too",
+                path=rm.robot.path,
+                key="hands",
+            )
+        h_entry = kb.instance(hold)
+        if not h_entry.knowledge.handles:
+            raise LookupKbError(f"'{hold}' has no handle to hold", path=h_entry.path, key="handles")
+        h_handle = h_entry.knowledge.handles[0]
+        T_hold, free_hold = _handle_frame(
+            kb, hold, h_handle, h_entry.T_world_object, frames[other][:3, 3] + np.array([0, 0, 0.3])
+        )
+        hold_target = HandTarget(other, T_hold, free_hold)
+        hold_approach = T_hold[:3, :3] @ np.asarray(h_handle.approach.direction, dtype=float)
     idle = [
         HandTarget(h.name, frames[h.name], soft=True)
         for h in rm.robot.profile.hands
-        if h.name != use
+        if h.name != use and (hold is None or h.name != other)
     ]  # the other hand stays where it hangs, out of the way
-    checker = CollisionChecker(rm, kb, ignore={instance})
+    checker = CollisionChecker(rm, kb, ignore={instance} | ({hold} if hold else set()))
+    other_gripper = next((h.gripper for h in rm.robot.profile.hands if h.name == other), None)
 
     def key(
         label: str,
@@ -216,7 +240,7 @@ def plan(
         closed: bool,
         T_obj: np.ndarray | None = None,
     ) -> np.ndarray:
-        r = solve(rm, q0, [HandTarget(use, T, free), *idle], st)
+        r = solve(rm, q0, [HandTarget(use, T, free), *idle, *holding], st)
         pe, re = r.position_errors[use], r.rotation_errors[use]
         if not r.converged:
             # beyond the arm's length it is reach; otherwise a CoM held at its margin
@@ -238,6 +262,8 @@ def plan(
         ov = {}
         if gripper is not None:
             ov[gripper.joint] = gripper.closed if closed else gripper.open
+        if holding and other_gripper is not None:
+            ov[other_gripper.joint] = other_gripper.closed
         q_full = rm.full_configuration(r.q, ov)
         clear = checker.clearance(q_full)
         if clear.distance <= 0:
@@ -250,14 +276,19 @@ def plan(
                 residual=pe,
                 hint="choose another spot, or change the motion so it clears the obstacle",
             )
+        targets, pos, rot = {use: T}, {use: pe}, {use: re}
+        for ht in holding:
+            targets[ht.hand] = ht.T_world_grasp
+            pos[ht.hand] = r.position_errors[ht.hand]
+            rot[ht.hand] = r.rotation_errors[ht.hand]
         result.keys.append(
             KeyPosture(
                 label,
-                t,
+                t + t_shift,
                 q_full,
-                {use: T},
-                {use: pe},
-                {use: re},
+                targets,
+                pos,
+                rot,
                 r.com_margin,
                 clear.distance,
                 T_obj0 if T_obj is None else T_obj,
@@ -272,6 +303,23 @@ def plan(
             "stand", 0.0, q_stand, {}, {}, {}, stood.com_margin, checker.clearance(q_stand).distance
         )
     )
+    t_shift = 0.0
+    if hold_target is not None:
+        q = _hold_phases(
+            rm,
+            result,
+            q,
+            hold_target,
+            hold_approach,
+            h_handle.approach.pregrasp,
+            frames[use],
+            use,
+            st,
+            checker,
+            other_gripper,
+        )
+        holding.append(hold_target)
+        t_shift = 2.5
     pre = make_transform(T_grasp[:3, :3], T_grasp[:3, 3] - approach * handle.approach.pregrasp)
     q = key("reach:pregrasp", 1.0, pre, q, False)
     q = key("reach:grasp", 2.0, T_grasp, q, False)
@@ -296,6 +344,66 @@ def plan(
     key("release", t_end + 0.5, last, q, False, T_obj_end)
     key("retreat", t_end + 1.5, retreat, q, False, T_obj_end)
     return result
+
+
+def _hold_phases(
+    rm: RobotModel,
+    result: Plan,
+    q: np.ndarray,
+    target: HandTarget,
+    approach: np.ndarray,
+    pregrasp: float,
+    T_hanging: np.ndarray,
+    busy: str,
+    st: IkSettings,
+    checker: CollisionChecker,
+    gripper,
+) -> np.ndarray:  # noqa: ANN001
+    """The other hand reaches and grasps the held object; the first hand keeps hanging."""
+    T = target.T_world_grasp
+    pre = make_transform(T[:3, :3], T[:3, 3] - approach * pregrasp)
+    keep = HandTarget(busy, T_hanging, soft=True)
+    for label, t, goal, closed in (
+        ("hold:pregrasp", 1.0, pre, False),
+        ("hold:grasp", 2.0, T, False),
+        ("hold:close", 2.5, T, True),
+    ):
+        r = solve(rm, q, [HandTarget(target.hand, goal, target.free_axis), keep], st)
+        pe = r.position_errors[target.hand]
+        if not r.converged:
+            raise PlanningError(
+                f"key posture {label} cannot be reached: the {target.hand} hand stops "
+                f"{pe * 100:.1f} cm from the held object's handle",
+                keyframe=label,
+                reason="out of reach",
+                residual=pe,
+                hint="stand closer to both objects, or hold the other one with the other hand",
+            )
+        ov = {gripper.joint: gripper.closed if closed else gripper.open} if gripper else {}
+        q_full = rm.full_configuration(r.q, ov)
+        clear = checker.clearance(q_full)
+        if clear.distance <= 0:
+            raise PlanningError(
+                f"key posture {label} collides: {clear.robot_part} and {clear.obstacle}",
+                keyframe=label,
+                reason="collision",
+                residual=pe,
+                hint="choose another spot",
+            )
+        result.keys.append(
+            KeyPosture(
+                label,
+                t,
+                q_full,
+                {target.hand: goal},
+                {target.hand: pe},
+                {target.hand: r.rotation_errors[target.hand]},
+                r.com_margin,
+                clear.distance,
+            )
+        )
+        q = r.q
+    return q
 
 
 def _at_limit(rm: RobotModel, q: np.ndarray, tol: float = 1e-3) -> bool:

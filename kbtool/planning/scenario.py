@@ -85,10 +85,19 @@ def run_scenario(
 
                 assert images is not None
                 p = plan_with_vision(
-                    kb, rm, step.object, step.motion, images, spot=step.spot, hand=step.hand
+                    kb,
+                    rm,
+                    step.object,
+                    step.motion,
+                    images,
+                    spot=step.spot,
+                    hand=step.hand,
+                    hold=step.hold,
                 ).plan
             else:
-                p = plan(kb, rm, step.object, step.motion, spot=step.spot, hand=step.hand)
+                p = plan(
+                    kb, rm, step.object, step.motion, spot=step.spot, hand=step.hand, hold=step.hold
+                )
         except KbError as e:
             report.steps.append(StepResult(step.name, error=e))
             break

@@ -63,6 +63,7 @@ def plan_with_vision(
     settings: IkSettings | None = None,
     update: bool = False,
     seed: int = 0,
+    hold: str | None = None,
 ) -> VisionPlan:
     """Recognise ``instance`` in the image set, then plan ``motion`` from the recognised pose.
 
@@ -116,5 +117,5 @@ def plan_with_vision(
                 )
             },
         )
-    p = plan(kb, rm, instance, motion, spot=spot, hand=hand, settings=settings)
+    p = plan(kb, rm, instance, motion, spot=spot, hand=hand, settings=settings, hold=hold)
     return VisionPlan(p, prior, result.T_world_object, im_id)

@@ -19,6 +19,7 @@ class ScenarioStep(StrictModel):
         spot: where to stand (default: the nearest spot facing the object).
         hand: which hand (default: the handle's, or the nearer one).
         with_vision: recognise the object in the scenario's images first.
+        hold: an instance the other hand holds throughout the step.
     """
 
     name: Name
@@ -27,6 +28,7 @@ class ScenarioStep(StrictModel):
     spot: str | None = None
     hand: Literal["left", "right"] | None = None
     with_vision: bool = False
+    hold: Name | None = None
     description: str = ""
 
 

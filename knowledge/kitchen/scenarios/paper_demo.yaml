@@ -6,14 +6,15 @@
 # to `kbtool plan --scenario ... --images SET`.
 kind: scenario
 name: paper_demo
-description: Pour tea from the bottle, open the water, wash the cup, close the water.
+description: Hold the cup and pour tea from the bottle, open the water, wash the cup, close the water.
 environment: kitchen
 steps:
   - name: pour_tea
     object: tea_bottle
     motion: pour
     with_vision: true
-    description: Grasp the plastic bottle and pour tea; the cup stands beside it.
+    hold: cup
+    description: Grasp the cup and the plastic bottle, and pour tea into the cup.
   - name: open_water
     object: water_outlet
     motion: open
