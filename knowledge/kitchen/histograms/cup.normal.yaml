@@ -9,27 +9,27 @@ ranges:
   h: [0.0, 180.0]
   s: [0.0, 256.0]
   v: [0.0, 256.0]
-achromatic: {enabled: true, s_min: 40, v_min: 40}
+achromatic: {enabled: true, s_min: 40, v_min: 20}
 separability: 0.9678
 provenance:
   tool: kbtool learn-histogram
-  date: '2026-12-13T04:44:10Z'
+  date: '2026-12-13T05:19:36Z'
   images:
-  - {path: /tmp/tmp.k8rUdWyNqE/normal/images/000000.png, sha256: 9173eaa3688763b88ee4eed847c12afe30f0d2ba3afc20a5bf136e7197371c34,
+  - {path: /tmp/tmp.POxV3ijmjK/normal/images/000000.png, sha256: 9173eaa3688763b88ee4eed847c12afe30f0d2ba3afc20a5bf136e7197371c34,
     pixels: 1886}
-  - {path: /tmp/tmp.k8rUdWyNqE/normal/images/000001.png, sha256: e43c522845e0b74eba7620cac903d2b5a759b60840a6d97ea248da6e9bfd2f64,
+  - {path: /tmp/tmp.POxV3ijmjK/normal/images/000001.png, sha256: e43c522845e0b74eba7620cac903d2b5a759b60840a6d97ea248da6e9bfd2f64,
     pixels: 9053}
-  - {path: /tmp/tmp.k8rUdWyNqE/normal/images/000002.png, sha256: c56b167f3394ec773567b99e1e125e545de603fe4cd794f1845781e6ab65e7ff,
+  - {path: /tmp/tmp.POxV3ijmjK/normal/images/000002.png, sha256: c56b167f3394ec773567b99e1e125e545de603fe4cd794f1845781e6ab65e7ff,
     pixels: 3915}
-  - {path: /tmp/tmp.k8rUdWyNqE/normal/images/000003.png, sha256: e8de0a1438667e019be7b65646c63bd2c4a78c62062e0dfc4c8d845148ca8b55,
+  - {path: /tmp/tmp.POxV3ijmjK/normal/images/000003.png, sha256: e8de0a1438667e019be7b65646c63bd2c4a78c62062e0dfc4c8d845148ca8b55,
     pixels: 10258}
-  - {path: /tmp/tmp.k8rUdWyNqE/normal/images/000004.png, sha256: 286ae897bd82d1d7fd33ed800557ab618d0bff18373269c33d1adf959a39143a,
+  - {path: /tmp/tmp.POxV3ijmjK/normal/images/000004.png, sha256: 286ae897bd82d1d7fd33ed800557ab618d0bff18373269c33d1adf959a39143a,
     pixels: 2330}
-  - {path: /tmp/tmp.k8rUdWyNqE/normal/images/000005.png, sha256: 859c4d46d451e270c3f467d0cfd7dd2c47aff14638129985cb1aeb0765f3d177,
+  - {path: /tmp/tmp.POxV3ijmjK/normal/images/000005.png, sha256: 859c4d46d451e270c3f467d0cfd7dd2c47aff14638129985cb1aeb0765f3d177,
     pixels: 4381}
-  - {path: /tmp/tmp.k8rUdWyNqE/normal/images/000006.png, sha256: fd351cf65a1ccbc09abfd041463a5cd7c42dabd351844644a90b4209d8d53002,
+  - {path: /tmp/tmp.POxV3ijmjK/normal/images/000006.png, sha256: fd351cf65a1ccbc09abfd041463a5cd7c42dabd351844644a90b4209d8d53002,
     pixels: 7043}
-  - {path: /tmp/tmp.k8rUdWyNqE/normal/images/000007.png, sha256: 3ca25b09f992047fd6c253b8bbdaba97ded31c3b9e58586ff2ab07dcc273e3ff,
+  - {path: /tmp/tmp.POxV3ijmjK/normal/images/000007.png, sha256: 3ca25b09f992047fd6c253b8bbdaba97ded31c3b9e58586ff2ab07dcc273e3ff,
     pixels: 5308}
-  region: pose-from /tmp/tmp.k8rUdWyNqE/normal
+  region: pose-from /tmp/tmp.POxV3ijmjK/normal
 values: [0, 0.004211, 0.991918, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0.000045, 0.003826, 0, 0, 0]

@@ -55,7 +55,7 @@ visual:
     # robust to brighter or darker light (HSV's point, as the paper notes).
     bins: {h: 16, s: 4, v: 1}
     # White/black pixels (low saturation or value) go to their own two bins.
-    achromatic: {enabled: true, s_min: 40, v_min: 40}
+    achromatic: {enabled: true, s_min: 40, v_min: 20}
     conditions:
       - {name: normal, file: ../histograms/cup.normal.yaml}
       - {name: dim_warm, file: ../histograms/cup.dim_warm.yaml}

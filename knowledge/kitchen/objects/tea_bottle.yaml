@@ -48,7 +48,7 @@ visual:
     # Hue and saturation carry the colour; a single value bin keeps the cue
     # robust to brighter or darker light (HSV's point, as the paper notes).
     bins: {h: 16, s: 4, v: 1}
-    achromatic: {enabled: true, s_min: 40, v_min: 40}
+    achromatic: {enabled: true, s_min: 40, v_min: 20}
     conditions:
       - {name: normal, file: ../histograms/tea_bottle.normal.yaml}
       - {name: dim_warm, file: ../histograms/tea_bottle.dim_warm.yaml}
