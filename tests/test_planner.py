@@ -44,6 +44,7 @@ def test_pour_with_kbhumanoid(kitchen_kb, humanoid, tmp_path):
     assert [f.name for f in files] == ["plan.json", "trajectory.csv"]
     data = plan_json(rm, p, 20.0)
     assert data["keyframes"][1]["checks"]["within_joint_limits"]
+    assert 0 < data["trajectory"]["max_velocity_ratio"] <= 1.0  # joint speeds within limits
 
 
 @pytest.mark.robots

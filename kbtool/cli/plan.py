@@ -131,6 +131,10 @@ def plan_command(
         pe = max(k.position_error.values(), default=0.0) * 1000
         re = max(k.rotation_error.values(), default=0.0) * 57.29578
         typer.echo(f"{k.label:<18}{k.t:>7.1f}{pe:>15.2f}{re:>8.2f}{k.com_margin * 100:>17.1f}")
+    from kbtool.planning.plan_output import interpolate, velocity_ratio
+
+    ratio = velocity_ratio(rm, *interpolate(rm, result, rate))
+    typer.echo(f"fastest joint along the trajectory: {ratio:.0%} of its velocity limit")
     if out is not None:
         typer.echo(
             f"wrote {len(files)} files to {shown_path(out)} (plan.json, trajectory.csv"

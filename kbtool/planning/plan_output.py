@@ -34,6 +34,20 @@ def interpolate(rm: RobotModel, plan: Plan, rate: float) -> tuple[np.ndarray, np
     return np.asarray(times), np.asarray(qs)
 
 
+def velocity_ratio(rm: RobotModel, times: np.ndarray, qs: np.ndarray) -> float:
+    """Largest joint speed along a trajectory as a fraction of its limit (<= 1 is fine)."""
+    import pinocchio as pin
+
+    worst = 0.0
+    limits = np.maximum(rm.full.velocityLimit[6:], 1e-9)
+    for t0, t1, a, b in zip(times, times[1:], qs, qs[1:], strict=False):
+        if t1 <= t0:
+            continue
+        v = pin.difference(rm.full, a, b)[6:] / (t1 - t0)
+        worst = max(worst, float(np.max(np.abs(v) / limits)))
+    return worst
+
+
 def within_limits(rm: RobotModel, q: np.ndarray, tol: float = 1e-6) -> bool:
     """Whether every joint of a full configuration is within its limits."""
     lo, hi = rm.full.lowerPositionLimit[7:], rm.full.upperPositionLimit[7:]
@@ -72,6 +86,7 @@ def plan_json(rm: RobotModel, plan: Plan, rate: float) -> dict[str, Any]:
         "keyframes": keys,
         "trajectory": {
             "rate_hz": rate,
+            "max_velocity_ratio": velocity_ratio(rm, times, qs),
             "times": [float(t) for t in times],
             "q": [[float(v) for v in q] for q in qs],
         },
