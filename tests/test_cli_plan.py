@@ -72,3 +72,18 @@ def test_snapshots_and_glb(tmp_path):
     assert len(pngs) == len(glbs) == 11
     scene = trimesh.load(glbs[5])
     assert len(scene.geometry) > 20  # the environment and the robot's links
+
+
+def test_off_balance_exits_1_and_writes_nothing(tmp_path):
+    out = tmp_path / "plan"
+    r = runner.invoke(
+        app, ["plan", "tea_bottle", "pour", "--com-margin", "0.2", "--out", str(out)]
+    )
+    assert r.exit_code == 1
+    assert "key posture stand is off balance" in r.stderr and "20.0 cm required" in r.stderr
+    assert "Traceback" not in r.output and not out.exists()
+
+
+def test_com_margin_out_of_range_is_usage():
+    r = runner.invoke(app, ["plan", "tea_bottle", "pour", "--com-margin", "-1"])
+    assert r.exit_code == 2

@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from kbtool.geometry.transforms import make_transform, rpy_to_matrix
-from kbtool.planning.ik import HandTarget, grasp_frames, solve
+from kbtool.planning.ik import HandTarget, IkSettings, grasp_frames, solve
 from kbtool.planning.robot_model import load_robot_model
 
 
@@ -51,3 +51,11 @@ def test_unreachable_target_does_not_converge(rm):
     r = solve(rm, rm.q_ref, [HandTarget("right", make_transform(None, [2.0, -0.2, 1.0]))])
     assert not r.converged and r.position_errors["right"] > 0.5
     assert r.com_margin >= 0.01 - 1e-3  # balance is kept even when the hand cannot reach
+
+
+def test_conflicting_com_margin_is_reported_infeasible(rm):
+    """A margin the stance cannot keep leaves pink's QP without a solution; no exception."""
+    target = HandTarget("right", make_transform(None, [0.45, -0.15, 0.95]))
+    r = solve(rm, rm.q_ref, [target], IkSettings(com_margin=0.3))
+    assert r.infeasible and not r.converged
+    assert not solve(rm, rm.q_ref, [target]).infeasible

@@ -104,3 +104,4 @@ def test_pour_holding_the_cup_with_the_other_hand(kitchen_kb, humanoid):
     # the cup's hand stays on the cup while the bottle pours
     cup_targets = {tuple(np.round(k.targets["right"][:3, 3], 6)) for k in both}
     assert len(cup_targets) == 1
+

@@ -49,6 +49,10 @@ def plan_command(
         bool, typer.Option(help="With --with-vision: write the recognised pose to the world state.")
     ] = False,
     rate: Annotated[float, typer.Option(min=1.0, max=1000.0, help="Trajectory rate [Hz].")] = 20.0,
+    com_margin: Annotated[
+        float,
+        typer.Option(min=0.0, max=0.5, help="Required CoM margin inside the support polygon [m]."),
+    ] = 0.015,
     out: Annotated[
         Path | None,
         typer.Option(
@@ -64,13 +68,15 @@ def plan_command(
 ) -> None:
     """Plan stand, reach, grasp, manipulate and retreat: one whole-body posture per key frame.
 
-    Exit codes: 0 planned, 1 a key posture cannot be reached (the message names
-    it, the reason and the residual hand error), 2 usage.
+    Exit codes: 0 planned, 1 a key posture cannot be reached or is refused
+    (the message names it and the reason: out of reach, joint limit, balance or
+    collision, including self-collision), 2 usage.
     """
     import numpy as np
 
     from kbtool.knowledge.knowledge_base import load_knowledge
     from kbtool.knowledge.robot_files import load_robot
+    from kbtool.planning.ik import IkSettings
     from kbtool.planning.plan_output import plan_json, write_plan
     from kbtool.planning.planner import plan
     from kbtool.planning.robot_model import load_robot_model
@@ -97,6 +103,7 @@ def plan_command(
             hand=hand,
             update=update,
             hold=hold,
+            settings=IkSettings(com_margin=com_margin),
         )
         result = vp.plan
         moved = float(np.linalg.norm(vp.recognised[:3, 3] - vp.prior[:3, 3]))
@@ -106,7 +113,16 @@ def plan_command(
             err=fmt is Format.json,
         )
     else:
-        result = plan(kb, rm, object_name, motion, spot=spot, hand=hand, hold=hold)
+        result = plan(
+            kb,
+            rm,
+            object_name,
+            motion,
+            spot=spot,
+            hand=hand,
+            hold=hold,
+            settings=IkSettings(com_margin=com_margin),
+        )
     if out is not None:
         files = write_plan(rm, result, out, rate)
         if pictures:

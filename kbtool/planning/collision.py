@@ -4,6 +4,11 @@ The robot's collision geometry comes from its URDF through pinocchio's
 geometry model; the obstacles are the knowledge shapes of the fixed instances
 as coal BVH models.  A BVH only has a surface, so a robot part whose centre
 lies inside an obstacle's volume counts as a collision too.
+
+Self-collision is checked between the robot's own parts, except the pairs
+that cannot or must touch: parts at most :data:`SELF_SKIP_HOPS` joints apart, and pairs
+closer than :data:`SELF_CONTACT_AT_REFERENCE` in the reference posture (they
+are in contact by design, e.g. a hip inside the pelvis).
 """
 
 from __future__ import annotations
@@ -15,6 +20,27 @@ import numpy as np
 from kbtool.knowledge.knowledge_base import KnowledgeBase
 from kbtool.planning.robot_model import RobotModel
 
+SELF_CONTACT_AT_REFERENCE = 0.005
+"""Robot part pairs closer than this in the reference posture are not checked [m]."""
+
+SELF_SKIP_HOPS = 2
+"""Parts whose joints are this few joints apart are not checked (a wrist's links)."""
+
+
+def _hops(model: object, a: int, b: int) -> int:
+    """Number of joints between joints ``a`` and ``b`` along the kinematic tree."""
+    up = {}
+    j, n = a, 0
+    while True:
+        up[j] = n
+        if j == 0:
+            break
+        j, n = model.parents[j], n + 1  # type: ignore[attr-defined]
+    j, n = b, 0
+    while j not in up:
+        j, n = model.parents[j], n + 1  # type: ignore[attr-defined]
+    return up[j] + n
+
 
 @dataclass(frozen=True)
 class Clearance:
@@ -23,12 +49,15 @@ class Clearance:
     Attributes:
         distance: smallest distance [m]; negative when a part is inside an obstacle.
         robot_part: the robot's collision geometry.
-        obstacle: the environment instance.
+        obstacle: the environment instance, or the other robot part when
+            ``self_collision``.
+        self_collision: the robot touches itself.
     """
 
     distance: float
     robot_part: str
     obstacle: str
+    self_collision: bool = False
 
 
 class CollisionChecker:
@@ -51,8 +80,9 @@ class CollisionChecker:
             pin.COLLISION,
             package_dirs=[str(p.parent) for p in rm.robot.files.packages.values()],
         )
-        self.gdata = self.geom.createData()
         self.data = rm.full.createData()
+        self.self_pairs = self._self_collision_pairs()
+        self.gdata = self.geom.createData()
         self.obstacles = []
         for name, entry in kb.instances.items():
             if entry.mobility != "fixed" or name in (ignore or set()):
@@ -67,11 +97,55 @@ class CollisionChecker:
             self.obstacles.append((name, bvh, mesh))
         self._coal = coal
 
+    def _self_collision_pairs(self) -> list[tuple[int, int]]:
+        """Register the robot part pairs to check and return them as geometry indices."""
+        import pinocchio as pin
+
+        model, geom = self.rm.full, self.geom
+        geom.removeAllCollisionPairs()
+        geom.addAllCollisionPairs()
+        gdata = geom.createData()
+        pin.computeDistances(model, self.data, geom, gdata, self.rm.q_ref_full)
+        keep = []
+        for k, cp in enumerate(geom.collisionPairs):
+            ja = geom.geometryObjects[cp.first].parentJoint
+            jb = geom.geometryObjects[cp.second].parentJoint
+            if _hops(model, ja, jb) <= SELF_SKIP_HOPS:
+                continue
+            if gdata.distanceResults[k].min_distance < SELF_CONTACT_AT_REFERENCE:
+                continue
+            keep.append((cp.first, cp.second))
+        geom.removeAllCollisionPairs()
+        for a, b in keep:
+            geom.addCollisionPair(pin.CollisionPair(a, b))
+        return keep
+
+    def self_collision(self, q_full: np.ndarray) -> Clearance | None:
+        """The first pair of robot parts in contact at a full configuration, if any."""
+        import pinocchio as pin
+
+        if not self.self_pairs:
+            return None
+        if not pin.computeCollisions(self.rm.full, self.data, self.geom, self.gdata, q_full, True):
+            return None
+        for k, res in enumerate(self.gdata.collisionResults):
+            if res.isCollision():
+                a, b = self.self_pairs[k]
+                names = self.geom.geometryObjects
+                return Clearance(0.0, names[a].name, names[b].name, self_collision=True)
+        return None  # pragma: no cover - computeCollisions said there was one
+
     def clearance(self, q_full: np.ndarray) -> Clearance:
-        """The closest robot-obstacle pair at a full configuration."""
+        """The closest robot-obstacle pair at a full configuration.
+
+        A self-collision is reported first, with distance 0.
+        """
         import pinocchio as pin
 
         coal = self._coal
+        touching = self.self_collision(q_full)
+        if touching is not None:
+            return touching
         pin.forwardKinematics(self.rm.full, self.data, q_full)
         pin.updateGeometryPlacements(self.rm.full, self.data, self.geom, self.gdata)
         best = Clearance(np.inf, "", "")

@@ -85,6 +85,7 @@ class IkResult:
         rotation_errors: hand -> rotation error, free axis exempt [rad].
         com_margin: CoM margin inside the support polygon [m].
         iterations: steps taken.
+        infeasible: the QP had no solution (the feet, limits and CoM barrier conflict).
     """
 
     q: np.ndarray
@@ -93,6 +94,7 @@ class IkResult:
     rotation_errors: dict[str, float] = field(default_factory=dict)
     com_margin: float = 0.0
     iterations: int = 0
+    infeasible: bool = False
 
 
 def grasp_error(
@@ -135,6 +137,7 @@ def solve(
     """
     import pink
     import pinocchio as pin
+    from pink.exceptions import NoSolutionFound
     from pink.limits import ConfigurationLimit, VelocityLimit
     from pink.tasks import FrameTask, PostureTask
 
@@ -181,16 +184,20 @@ def solve(
             result.converged = True
             result.iterations = it - 1
             break
-        v = pink.solve_ik(
-            config,
-            [t for _, t in hand_tasks] + [posture],
-            st.dt,
-            solver=st.solver,
-            constraints=feet,
-            limits=limits,
-            barriers=[barrier],
-            safety_break=False,
-        )
+        try:
+            v = pink.solve_ik(
+                config,
+                [t for _, t in hand_tasks] + [posture],
+                st.dt,
+                solver=st.solver,
+                constraints=feet,
+                limits=limits,
+                barriers=[barrier],
+                safety_break=False,
+            )
+        except NoSolutionFound:  # the constraints cannot all hold from here
+            result.infeasible = True
+            break
         # the barrier is first order: backtrack a step that would still leave the margin
         step = 1.0
         q_new = pin.integrate(model, q, v * st.dt)

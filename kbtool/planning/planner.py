@@ -13,32 +13,20 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from kbtool.errors import KbError, LookupKbError
+from kbtool.errors import LookupKbError
 from kbtool.geometry.transforms import make_transform, rpy_to_matrix
 from kbtool.knowledge.checks.common import unknown_name_hint
 from kbtool.knowledge.knowledge_base import KnowledgeBase
 from kbtool.planning.collision import CollisionChecker
+from kbtool.planning.feasibility import (
+    BALANCE_BAND,
+    PlanningError,
+    at_joint_limit,
+    beyond_arm,
+    check_balance,
+)
 from kbtool.planning.ik import HandTarget, IkSettings, grasp_frames, solve
 from kbtool.planning.robot_model import RobotModel
-
-#: A CoM this close to its required margin when the IK stops means balance stopped it [m].
-BALANCE_BAND = 2e-3
-
-
-class PlanningError(KbError):
-    """A key posture cannot be reached.
-
-    Attributes:
-        keyframe: the key posture's label.
-        reason: ``out of reach``, ``joint limit``, ``balance`` or ``collision``.
-        residual: the hand's position error [m] when it stopped.
-    """
-
-    def __init__(self, problem: str, *, keyframe: str, reason: str, residual: float, **kw) -> None:  # noqa: ANN003
-        self.keyframe = keyframe
-        self.reason = reason
-        self.residual = residual
-        super().__init__(problem, **kw)
 
 
 @dataclass
@@ -245,12 +233,14 @@ def plan(
         if not r.converged:
             # beyond the arm's length it is reach; otherwise a CoM held at its margin
             # means balance stopped the hand, and a joint at its limit the limit
-            if _beyond_arm(rm, r.q, use, T):
+            if beyond_arm(rm, r.q, use, T, whole_body=True):
                 reason = "out of reach"
-            elif r.com_margin < st.com_margin + BALANCE_BAND:
+            elif r.infeasible or r.com_margin < st.com_margin + BALANCE_BAND:
                 reason = "balance"
+            elif beyond_arm(rm, r.q, use, T):
+                reason = "out of reach"
             else:
-                reason = "joint limit" if _at_limit(rm, r.q) else "out of reach"
+                reason = "joint limit" if at_joint_limit(rm, r.q) else "out of reach"
             raise PlanningError(
                 f"key posture {label} of '{motion}' cannot be reached ({reason}): the hand stops "
                 f"{pe * 100:.1f} cm and {np.degrees(re):.1f} deg from its target",
@@ -259,6 +249,7 @@ def plan(
                 residual=pe,
                 hint="move the spot closer, or check the handle and the motion",
             )
+        check_balance(label, r.com_margin, st)
         ov = {}
         if gripper is not None:
             ov[gripper.joint] = gripper.closed if closed else gripper.open
@@ -268,13 +259,15 @@ def plan(
         clear = checker.clearance(q_full)
         if clear.distance <= 0:
             where = "is inside" if clear.distance < 0 else "touches"
+            what = "the robot collides with itself" if clear.self_collision else "collides"
             raise PlanningError(
-                f"key posture {label} of '{motion}' collides: {clear.robot_part} {where} "
+                f"key posture {label} of '{motion}' {what}: {clear.robot_part} {where} "
                 f"{clear.obstacle} (the hand is {pe * 100:.1f} cm from its target)",
                 keyframe=label,
                 reason="collision",
                 residual=pe,
-                hint="choose another spot, or change the motion so it clears the obstacle",
+                hint="choose another spot, or change the motion so it clears the obstacle"
+                + (" and the robot's body" if clear.self_collision else ""),
             )
         targets, pos, rot = {use: T}, {use: pe}, {use: re}
         for ht in holding:
@@ -297,6 +290,7 @@ def plan(
         return r.q
 
     stood = solve(rm, q, [], st)  # no target: just the stance's checks
+    check_balance("stand", stood.com_margin, st)
     q_stand = rm.full_configuration(q)
     result.keys.append(
         KeyPosture(
@@ -379,12 +373,14 @@ def _hold_phases(
                 residual=pe,
                 hint="stand closer to both objects, or hold the other one with the other hand",
             )
+        check_balance(label, r.com_margin, st)
         ov = {gripper.joint: gripper.closed if closed else gripper.open} if gripper else {}
         q_full = rm.full_configuration(r.q, ov)
         clear = checker.clearance(q_full)
         if clear.distance <= 0:
             raise PlanningError(
-                f"key posture {label} collides: {clear.robot_part} and {clear.obstacle}",
+                f"key posture {label} collides: {clear.robot_part} and {clear.obstacle}"
+                + (" (the robot touches itself)" if clear.self_collision else ""),
                 keyframe=label,
                 reason="collision",
                 residual=pe,
@@ -404,36 +400,3 @@ def _hold_phases(
         )
         q = r.q
     return q
-
-
-def _at_limit(rm: RobotModel, q: np.ndarray, tol: float = 1e-3) -> bool:
-    lo, hi = rm.model.lowerPositionLimit[7:], rm.model.upperPositionLimit[7:]
-    return bool(np.any(q[7:] <= lo + tol) or np.any(q[7:] >= hi - tol))
-
-
-def _beyond_arm(rm: RobotModel, q: np.ndarray, hand: str, T_target: np.ndarray) -> bool:
-    """Whether the target lies farther from the shoulder than the arm can stretch."""
-    import pinocchio as pin
-
-    from kbtool.planning.robot_model import grasp_frame
-
-    model = rm.model
-    data = model.createData()
-    pin.framesForwardKinematics(model, data, q)
-    chains = {}
-    for h in rm.robot.profile.hands:
-        j = model.frames[model.getFrameId(grasp_frame(h.name))].parentJoint
-        chain = []
-        while j > 0:
-            chain.append(j)
-            j = model.parents[j]
-        chains[h.name] = chain
-    others = set().union(*(set(c) for n, c in chains.items() if n != hand)) or {1}
-    arm = [j for j in chains[hand] if j not in others]  # from the wrist up to the shoulder
-    if not arm:
-        return False
-    points = [data.oMf[model.getFrameId(grasp_frame(hand))].translation]
-    points += [data.oMi[j].translation for j in arm]
-    length = sum(float(np.linalg.norm(a - b)) for a, b in zip(points, points[1:], strict=False))
-    shoulder = data.oMi[arm[-1]].translation
-    return float(np.linalg.norm(T_target[:3, 3] - shoulder)) > length

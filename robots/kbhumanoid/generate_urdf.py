@@ -291,7 +291,7 @@ def urdf() -> str:
             3.0,
         )
     )
-    parts.append(link("chest_pitch_link", 13.0, (0.20, 0.30, 0.34), (0, 0, 0.19)))
+    parts.append(link("chest_pitch_link", 13.0, (0.20, 0.26, 0.26), (0, 0, 0.15)))
     parts.append(
         joint(
             "neck_yaw",

@@ -92,9 +92,9 @@
   </link>
   <joint name="chest_pitch" type="revolute"><parent link="chest_yaw_link"/><child link="chest_pitch_link"/><origin xyz="0 0 0" rpy="0 0 0"/><axis xyz="0 1 0"/><limit lower="-0.1" upper="1" effort="300" velocity="3"/></joint>
   <link name="chest_pitch_link">
-    <inertial><origin xyz="0 0 0.19" rpy="0 0 0"/><mass value="13"/><inertia ixx="0.222733" ixy="0" ixz="0" iyy="0.168567" iyz="0" izz="0.140833"/></inertial>
-    <visual><origin xyz="0 0 0.19" rpy="0 0 0"/><geometry><box size="0.2 0.3 0.34"/></geometry><material name="grey"/></visual>
-    <collision><origin xyz="0 0 0.19" rpy="0 0 0"/><geometry><box size="0.2 0.3 0.34"/></geometry></collision>
+    <inertial><origin xyz="0 0 0.15" rpy="0 0 0"/><mass value="13"/><inertia ixx="0.146467" ixy="0" ixz="0" iyy="0.116567" iyz="0" izz="0.116567"/></inertial>
+    <visual><origin xyz="0 0 0.15" rpy="0 0 0"/><geometry><box size="0.2 0.26 0.26"/></geometry><material name="grey"/></visual>
+    <collision><origin xyz="0 0 0.15" rpy="0 0 0"/><geometry><box size="0.2 0.26 0.26"/></geometry></collision>
   </link>
   <joint name="neck_yaw" type="revolute"><parent link="chest_pitch_link"/><child link="neck_yaw_link"/><origin xyz="0 0 0.38" rpy="0 0 0"/><axis xyz="0 0 1"/><limit lower="-0.8" upper="0.8" effort="20" velocity="4"/></joint>
   <link name="neck_yaw_link">

@@ -1,0 +1,104 @@
+"""Robot-environment and robot self-collision checks."""
+
+from __future__ import annotations
+
+import pytest
+
+from kbtool.knowledge.robot_files import load_robot
+from kbtool.planning.collision import SELF_SKIP_HOPS, CollisionChecker, _hops
+from kbtool.planning.robot_model import load_robot_model
+
+from .conftest import ROBOTS, erd_available
+
+
+def _set(rm, q, name, value):
+    q[rm.full.joints[rm.full.getJointId(name)].idx_q] = value
+
+
+@pytest.fixture(scope="module")
+def checker(kitchen_kb, humanoid):
+    return CollisionChecker(load_robot_model(humanoid), kitchen_kb)
+
+
+def test_reference_posture_is_clear(checker):
+    c = checker.clearance(checker.rm.q_ref_full)
+    assert not c.self_collision and c.distance > 0.1
+
+
+def test_arm_rolled_into_the_chest_collides_with_itself(checker):
+    q = checker.rm.q_ref_full.copy()
+    _set(checker.rm, q, "l_shoulder_roll", -0.5)  # the left arm swings into the body
+    c = checker.clearance(q)
+    assert c.self_collision and c.distance == 0.0
+    parts = {c.robot_part, c.obstacle}
+    assert any(n.startswith(("l_shoulder", "l_elbow", "l_wrist")) for n in parts)
+    assert parts & {"chest_pitch_link_0", "base_link_0"}
+
+
+def test_arm_rolled_outwards_is_clear(checker):
+    q = checker.rm.q_ref_full.copy()
+    _set(checker.rm, q, "l_shoulder_roll", 0.5)
+    assert checker.self_collision(q) is None
+
+
+def test_checked_pairs_skip_neighbours_and_reference_contacts(checker):
+    import pinocchio as pin
+
+    model, geom = checker.rm.full, checker.geom
+    assert len(checker.self_pairs) > 100
+    data, gdata = model.createData(), geom.createData()
+    pin.computeDistances(model, data, geom, gdata, checker.rm.q_ref_full)
+    for k, (a, b) in enumerate(checker.self_pairs):
+        ja, jb = geom.geometryObjects[a].parentJoint, geom.geometryObjects[b].parentJoint
+        assert _hops(model, ja, jb) > SELF_SKIP_HOPS
+        assert gdata.distanceResults[k].min_distance >= 0.005
+
+
+def test_hops_along_the_tree(checker):
+    model = checker.rm.full
+    j = model.getJointId
+    assert _hops(model, j("l_elbow"), j("l_elbow")) == 0
+    assert _hops(model, j("l_elbow"), j("l_shoulder_yaw")) == 1
+    assert _hops(model, j("l_wrist_yaw"), j("l_wrist_roll")) == 2
+    # across the chest: l_shoulder_pitch -> chest_pitch <- r_shoulder_pitch
+    assert _hops(model, j("l_shoulder_pitch"), j("r_shoulder_pitch")) == 2
+
+
+def test_random_postures_agree_with_pinocchio_on_every_pair(checker):
+    """The filtered check finds a collision whenever a checked pair is in contact."""
+    import pinocchio as pin
+
+    rm, geom = checker.rm, checker.geom
+    data, gdata = rm.full.createData(), geom.createData()
+    hits = 0
+    pin.seed(0)
+    for _ in range(60):
+        q = pin.randomConfiguration(rm.full)
+        q[:7] = rm.q_ref_full[:7]
+        pin.computeCollisions(rm.full, data, geom, gdata, q, False)
+        any_pair = any(r.isCollision() for r in gdata.collisionResults)
+        assert (checker.self_collision(q) is not None) == any_pair
+        hits += any_pair
+    assert hits > 5  # random joint values often fold the robot into itself
+
+
+def test_tipping_the_cup_towards_the_chest_is_refused(kitchen_copy, humanoid):
+    from kbtool.knowledge.knowledge_base import load_knowledge
+    from kbtool.planning.planner import PlanningError, plan
+
+    cup = kitchen_copy / "objects" / "cup.yaml"
+    text = cup.read_text()
+    assert "rpy: [-0.9, 0.0, 0.0]" in text
+    cup.write_text(text.replace("rpy: [-0.9, 0.0, 0.0]", "rpy: [0.9, 0.0, 0.0]"))
+    with pytest.raises(PlanningError) as e:
+        plan(load_knowledge(kitchen_copy), load_robot_model(humanoid), "cup", "wash")
+    assert e.value.reason == "collision" and "collides with itself" in e.value.problem
+    assert "chest_pitch_link" in e.value.problem
+
+
+@pytest.mark.robots
+@pytest.mark.skipif(not erd_available(), reason="needs the robots extra")
+def test_talos_reference_posture_has_no_self_collision(kitchen_kb):
+    c = CollisionChecker(load_robot_model(load_robot(ROBOTS / "talos.yaml")), kitchen_kb)
+    assert len(c.self_pairs) > 500
+    assert c.self_collision(c.rm.q_ref_full) is None
