@@ -55,12 +55,29 @@ def test_pour_with_talos(kitchen_kb):
     _check_by_fk(rm, p)
 
 
-def test_target_out_of_reach_names_the_key_posture(kitchen_kb, humanoid):
+def test_target_2m_away_is_out_of_reach(kitchen_copy, humanoid):
+    from kbtool.knowledge.knowledge_base import load_knowledge
+
+    env = kitchen_copy / "environment.yaml"
+    env.write_text(env.read_text().replace(
+        "  - {name: home, xy: [0.0, 0.0], yaw: 0.0}\n",
+        "  - {name: home, xy: [0.0, 0.0], yaw: 0.0}\n  - {name: far, xy: [-1.0, 0.3], yaw: 0.0}\n"))
+    kb = load_knowledge(kitchen_copy)
+    with pytest.raises(PlanningError) as e:
+        plan(kb, load_robot_model(humanoid), "tea_bottle", "pour", spot="far")
+    err = e.value
+    assert err.keyframe == "reach:pregrasp" and err.reason == "out of reach"
+    assert err.residual > 0.5 and "cm" in err.problem  # the bottle is 2.1 m from the spot
+
+
+def test_leaning_to_a_target_beyond_the_arm_stops_at_the_com_margin(kitchen_kb, humanoid):
+    """From home the bottle is 1.1 m from the pelvis: only leaning could reach it,
+    and the CoM barrier stops the lean, so balance is the reason."""
     rm = load_robot_model(humanoid)
     with pytest.raises(PlanningError) as e:
         plan(kitchen_kb, rm, "tea_bottle", "pour", spot="home")
     err = e.value
-    assert err.keyframe == "reach:pregrasp" and err.reason == "out of reach"
+    assert err.keyframe == "reach:pregrasp" and err.reason == "balance"
     assert err.residual > 0.05 and "cm" in err.problem
 
 

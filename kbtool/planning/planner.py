@@ -247,7 +247,10 @@ def plan(
                 keyframe=label,
                 reason=reason,
                 residual=pe,
-                hint="move the spot closer, or check the handle and the motion",
+                hint={
+                    "balance": "stand closer (--spot) or lower the required --com-margin",
+                    "joint limit": "choose another spot or hand, or soften the motion",
+                }.get(reason, "move the spot closer, or check the handle and the motion"),
             )
         check_balance(label, r.com_margin, st)
         ov = {}
