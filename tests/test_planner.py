@@ -53,6 +53,9 @@ def test_pour_with_talos(kitchen_kb):
     rm = load_robot_model(load_robot(ROBOTS / "talos.yaml"))
     p = plan(kitchen_kb, rm, "tea_bottle", "pour")
     _check_by_fk(rm, p)
+    # Talos' arm joints are slower than the motion's nominal times: the plan is slowed
+    assert plan_json(rm, p, 20.0)["trajectory"]["max_velocity_ratio"] <= 0.9 + 1e-9
+    assert p.keys[-1].t > 8.5
 
 
 def test_target_2m_away_is_out_of_reach(kitchen_copy, humanoid):

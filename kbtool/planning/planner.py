@@ -27,6 +27,10 @@ from kbtool.planning.feasibility import (
 )
 from kbtool.planning.ik import HandTarget, IkSettings, grasp_frames, solve
 from kbtool.planning.robot_model import RobotModel
+from kbtool.planning.timing import retimed
+
+#: Segments are slowed so no joint exceeds this fraction of its velocity limit.
+RETIME_SPEED = 0.9
 
 
 @dataclass
@@ -340,6 +344,10 @@ def plan(
     T_obj_end = result.keys[-1].T_world_object
     key("release", t_end + 0.5, last, q, False, T_obj_end)
     key("retreat", t_end + 1.5, retreat, q, False, T_obj_end)
+    keys_t, keys_q = np.array([k.t for k in result.keys]), np.array([k.q for k in result.keys])
+    new_t = retimed(rm, keys_t, keys_q, speed=RETIME_SPEED)
+    for k, t_new in zip(result.keys, new_t, strict=True):
+        k.t = float(t_new)  # slowed where a joint would pass its velocity limit
     return result
 
 
