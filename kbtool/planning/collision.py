@@ -14,6 +14,7 @@ are in contact by design, e.g. a hip inside the pelvis).
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 
@@ -60,6 +61,52 @@ class Clearance:
     self_collision: bool = False
 
 
+@dataclass(frozen=True)
+class RobotCollisionModel:
+    """A robot's collision geometry with the self-collision pairs to check.
+
+    Attributes:
+        geom: pinocchio GeometryModel of the URDF's collision shapes, with
+            only the checked pairs registered.
+        self_pairs: the checked pairs as geometry indices, in registration order.
+    """
+
+    geom: Any
+    self_pairs: list[tuple[int, int]]
+
+
+def robot_collision_model(rm: RobotModel) -> RobotCollisionModel:
+    """Build a robot's collision geometry and choose its self-collision pairs.
+
+    Use ``rm.collision_model``, which builds this once per robot model.
+    """
+    import pinocchio as pin
+
+    geom = pin.buildGeomFromUrdf(
+        rm.full,
+        str(rm.robot.files.urdf),
+        pin.COLLISION,
+        package_dirs=[str(p.parent) for p in rm.robot.files.packages.values()],
+    )
+    model = rm.full
+    geom.addAllCollisionPairs()
+    gdata = geom.createData()
+    pin.computeDistances(model, model.createData(), geom, gdata, rm.q_ref_full)
+    keep = []
+    for k, cp in enumerate(geom.collisionPairs):
+        ja = geom.geometryObjects[cp.first].parentJoint
+        jb = geom.geometryObjects[cp.second].parentJoint
+        if _hops(model, ja, jb) <= SELF_SKIP_HOPS:
+            continue
+        if gdata.distanceResults[k].min_distance < SELF_CONTACT_AT_REFERENCE:
+            continue
+        keep.append((cp.first, cp.second))
+    geom.removeAllCollisionPairs()
+    for a, b in keep:
+        geom.addCollisionPair(pin.CollisionPair(a, b))
+    return RobotCollisionModel(geom, keep)
+
+
 class CollisionChecker:
     """Distances from robot configurations to the fixed objects of a knowledge base.
 
@@ -71,17 +118,12 @@ class CollisionChecker:
 
     def __init__(self, rm: RobotModel, kb: KnowledgeBase, ignore: set[str] | None = None) -> None:
         import coal
-        import pinocchio as pin
 
         self.rm = rm
-        self.geom = pin.buildGeomFromUrdf(
-            rm.full,
-            str(rm.robot.files.urdf),
-            pin.COLLISION,
-            package_dirs=[str(p.parent) for p in rm.robot.files.packages.values()],
-        )
+        robot = rm.collision_model
+        self.geom = robot.geom
+        self.self_pairs = robot.self_pairs
         self.data = rm.full.createData()
-        self.self_pairs = self._self_collision_pairs()
         self.gdata = self.geom.createData()
         self.obstacles = []
         for name, entry in kb.instances.items():
@@ -97,36 +139,18 @@ class CollisionChecker:
             self.obstacles.append((name, bvh, mesh))
         self._coal = coal
 
-    def _self_collision_pairs(self) -> list[tuple[int, int]]:
-        """Register the robot part pairs to check and return them as geometry indices."""
+    def _place(self, q_full: np.ndarray) -> None:
+        """Forward kinematics and the collision shapes' world placements at ``q_full``."""
         import pinocchio as pin
 
-        model, geom = self.rm.full, self.geom
-        geom.removeAllCollisionPairs()
-        geom.addAllCollisionPairs()
-        gdata = geom.createData()
-        pin.computeDistances(model, self.data, geom, gdata, self.rm.q_ref_full)
-        keep = []
-        for k, cp in enumerate(geom.collisionPairs):
-            ja = geom.geometryObjects[cp.first].parentJoint
-            jb = geom.geometryObjects[cp.second].parentJoint
-            if _hops(model, ja, jb) <= SELF_SKIP_HOPS:
-                continue
-            if gdata.distanceResults[k].min_distance < SELF_CONTACT_AT_REFERENCE:
-                continue
-            keep.append((cp.first, cp.second))
-        geom.removeAllCollisionPairs()
-        for a, b in keep:
-            geom.addCollisionPair(pin.CollisionPair(a, b))
-        return keep
+        pin.forwardKinematics(self.rm.full, self.data, q_full)
+        pin.updateGeometryPlacements(self.rm.full, self.data, self.geom, self.gdata)
 
-    def self_collision(self, q_full: np.ndarray) -> Clearance | None:
-        """The first pair of robot parts in contact at a full configuration, if any."""
+    def _self_contact(self) -> Clearance | None:
+        """The first checked pair in contact at the current placements, if any."""
         import pinocchio as pin
 
-        if not self.self_pairs:
-            return None
-        if not pin.computeCollisions(self.rm.full, self.data, self.geom, self.gdata, q_full, True):
+        if not self.self_pairs or not pin.computeCollisions(self.geom, self.gdata, True):
             return None
         for k, res in enumerate(self.gdata.collisionResults):
             if res.isCollision():
@@ -135,19 +159,21 @@ class CollisionChecker:
                 return Clearance(0.0, names[a].name, names[b].name, self_collision=True)
         return None  # pragma: no cover - computeCollisions said there was one
 
+    def self_collision(self, q_full: np.ndarray) -> Clearance | None:
+        """The first pair of robot parts in contact at a full configuration, if any."""
+        self._place(q_full)
+        return self._self_contact()
+
     def clearance(self, q_full: np.ndarray) -> Clearance:
         """The closest robot-obstacle pair at a full configuration.
 
         A self-collision is reported first, with distance 0.
         """
-        import pinocchio as pin
-
         coal = self._coal
-        touching = self.self_collision(q_full)
+        self._place(q_full)
+        touching = self._self_contact()
         if touching is not None:
             return touching
-        pin.forwardKinematics(self.rm.full, self.data, q_full)
-        pin.updateGeometryPlacements(self.rm.full, self.data, self.geom, self.gdata)
         best = Clearance(np.inf, "", "")
         identity = coal.Transform3s()
         centres = np.array([self.gdata.oMg[i].translation for i in range(self.geom.ngeoms)])

@@ -8,6 +8,7 @@ be mapped back to the full model for output.
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from functools import cached_property
 from typing import Any
 
 import numpy as np
@@ -35,6 +36,17 @@ class RobotModel:
     q_ref_full: np.ndarray
     q_ref: np.ndarray
     locked: dict[str, float] = field(default_factory=dict)
+
+    @cached_property
+    def collision_model(self) -> Any:
+        """The robot's collision geometry and self-collision pairs, built on first use.
+
+        A :class:`~kbtool.planning.collision.RobotCollisionModel`; choosing the
+        pairs measures every pair in the reference posture, so it is done once.
+        """
+        from kbtool.planning.collision import robot_collision_model
+
+        return robot_collision_model(self)
 
     def data(self) -> Any:
         """A fresh pinocchio data for the reduced model."""
