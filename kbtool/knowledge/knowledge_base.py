@@ -11,8 +11,8 @@ from pathlib import Path
 
 import numpy as np
 
-from kbtool.errors import KnowledgeError, LookupKbError, UsageError
-from kbtool.knowledge.checks.common import unknown_name_hint
+from kbtool.errors import KnowledgeError, UsageError
+from kbtool.knowledge.checks.common import lookup_named
 from kbtool.knowledge.checks.objects import object_geometry
 from kbtool.knowledge.context import Context
 from kbtool.knowledge.limits import DEFAULT_LIMITS, Limits
@@ -74,14 +74,13 @@ class KnowledgeBase:
         Raises:
             LookupKbError: no such instance; the hint suggests the closest name.
         """
-        if name not in self.instances:
-            raise LookupKbError(
-                f"no instance '{name}' in environment '{self.environment.name}'",
-                path=self.path,
-                key="instances",
-                hint=unknown_name_hint(name, self.instances),
-            )
-        return self.instances[name]
+        return lookup_named(
+            self.instances,
+            name,
+            f"no instance '{name}' in environment '{self.environment.name}'",
+            path=self.path,
+            key="instances",
+        )
 
     def geometry(self, name: str, configuration: dict[str, float] | None = None) -> ObjectGeometry:
         """The geometry of an instance in its object frame, at a joint configuration."""
@@ -104,31 +103,27 @@ class KnowledgeBase:
         if "/" in name:
             inst_name, spot_name = name.split("/", 1)
             entry = self.instance(inst_name)
-            spots = {s.name: s for s in entry.knowledge.spots}
-            if spot_name not in spots:
-                raise LookupKbError(
-                    f"'{inst_name}' has no spot '{spot_name}'",
-                    path=entry.path,
-                    key="spots",
-                    hint=unknown_name_hint(spot_name, spots),
-                )
-            s = spots[spot_name]
+            s = lookup_named(
+                {s.name: s for s in entry.knowledge.spots},
+                spot_name,
+                f"'{inst_name}' has no spot '{spot_name}'",
+                path=entry.path,
+                key="spots",
+            )
             T = entry.T_world_object
             xy = T[:2, :2] @ np.asarray(s.xy) + T[:2, 3]
             yaw = s.yaw + float(np.arctan2(T[1, 0], T[0, 0]))
             return float(xy[0]), float(xy[1]), float(np.arctan2(np.sin(yaw), np.cos(yaw)))
         spots = {s.name: s for s in self.environment.spots}
-        if name not in spots:
-            every = list(spots) + [
-                f"{i}/{s.name}" for i, e in self.instances.items() for s in e.knowledge.spots
-            ]
-            raise LookupKbError(
-                f"no spot '{name}'",
-                path=self.path,
-                key="spots",
-                hint=unknown_name_hint(name, every),
-            )
-        s = spots[name]
+        s = lookup_named(
+            spots,
+            name,
+            f"no spot '{name}'",
+            path=self.path,
+            key="spots",
+            known=list(spots)
+            + [f"{i}/{s.name}" for i, e in self.instances.items() for s in e.knowledge.spots],
+        )
         return float(s.xy[0]), float(s.xy[1]), float(s.yaw)
 
     def support(self, ref: str) -> tuple[np.ndarray, np.ndarray]:
@@ -137,13 +132,9 @@ class KnowledgeBase:
         entry = self.instance(inst_name)
         surfaces: dict[str, SupportSurface] = {s.name: s for s in entry.knowledge.supports}
         surfaces.update({s.name: s for s in entry.instance.supports})
-        if surface not in surfaces:
-            raise LookupKbError(
-                f"'{inst_name}' has no support surface '{surface}'",
-                path=entry.path,
-                hint=unknown_name_hint(surface, surfaces),
-            )
-        s = surfaces[surface]
+        s = lookup_named(
+            surfaces, surface, f"'{inst_name}' has no support surface '{surface}'", path=entry.path
+        )
         T_link = self.geometry(inst_name).link_poses[s.link]
         return entry.T_world_object @ T_link @ s.pose.matrix(), np.asarray(s.size, dtype=float)
 

@@ -15,7 +15,7 @@ import numpy as np
 
 from kbtool.errors import LookupKbError
 from kbtool.geometry.transforms import make_transform, rpy_to_matrix
-from kbtool.knowledge.checks.common import unknown_name_hint
+from kbtool.knowledge.checks.common import lookup_named
 from kbtool.knowledge.knowledge_base import KnowledgeBase
 from kbtool.planning.collision import CollisionChecker
 from kbtool.planning.feasibility import (
@@ -160,15 +160,13 @@ def plan(
     """
     entry = kb.instance(instance)
     k = entry.knowledge
-    motions = {m.name: m for m in (k.manipulate.motions if k.manipulate else [])}
-    if motion not in motions:
-        raise LookupKbError(
-            f"'{k.name}' has no motion '{motion}'",
-            path=entry.path,
-            key="manipulate.motions",
-            hint=unknown_name_hint(motion, motions),
-        )
-    m = motions[motion]
+    m = lookup_named(
+        {m.name: m for m in (k.manipulate.motions if k.manipulate else [])},
+        motion,
+        f"'{k.name}' has no motion '{motion}'",
+        path=entry.path,
+        key="manipulate.motions",
+    )
     handles = {h.name: h for h in k.handles}
     if not handles:
         raise LookupKbError(f"'{k.name}' has no handle to hold", path=entry.path, key="handles")

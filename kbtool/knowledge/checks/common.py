@@ -3,11 +3,13 @@
 from __future__ import annotations
 
 import difflib
-from collections.abc import Iterable
-from typing import Any
+from collections.abc import Iterable, Mapping
+from pathlib import Path
+from typing import Any, TypeVar
 
 import numpy as np
 
+from kbtool.errors import LookupKbError
 from kbtool.knowledge.context import Context
 from kbtool.knowledge.schema.visual import HistogramLayout
 from kbtool.knowledge.source import SourceDoc
@@ -41,6 +43,38 @@ def unknown_name_hint(name: str, known: Iterable[str]) -> str:
     if len(known) <= 12:
         return f"known: {', '.join(known) or '(none)'}"
     return f"{len(known)} names are known; check the spelling"
+
+
+T = TypeVar("T")
+
+
+def lookup_named(
+    named: Mapping[str, T],
+    name: str,
+    problem: str,
+    *,
+    path: Path | None,
+    key: str | None = None,
+    known: Iterable[str] | None = None,
+) -> T:
+    """``named[name]``, or a :class:`LookupKbError` whose hint suggests the closest name.
+
+    Args:
+        named: the items by name.
+        name: the one wanted.
+        problem: the error message when it is missing.
+        path: the file the names come from.
+        key: the key in that file that lists them.
+        known: the names to suggest from (default: ``named``'s).
+    """
+    if name in named:
+        return named[name]
+    raise LookupKbError(
+        problem,
+        path=path,
+        key=key,
+        hint=unknown_name_hint(name, named if known is None else known),
+    )
 
 
 def check_known(
