@@ -117,11 +117,20 @@ def test_pour_holding_the_cup_with_the_other_hand(kitchen_kb, humanoid):
     labels = [k.label for k in p.keys]
     assert labels[1:4] == ["hold:pregrasp", "hold:grasp", "hold:close"]
     both = [k for k in p.keys if set(k.position_error) == {"left", "right"}]
-    assert len(both) == 10  # every key posture after the cup is in hand
+    assert len(both) == 12  # every key posture after the cup is in hand
     for k in p.keys[1:]:
         assert max(k.position_error.values()) < 1e-3 and k.com_margin >= 0.01
         assert k.clearance > 0
-    # the cup's hand stays on the cup while the bottle pours
-    cup_targets = {tuple(np.round(k.targets["right"][:3, 3], 6)) for k in both}
+    # the cup's hand stays on the cup while the bottle pours...
+    cup_targets = {tuple(np.round(k.targets["right"][:3, 3], 6)) for k in both[:-1]}
     assert len(cup_targets) == 1
+    # ...and both are put down: the bottle's hand lets go, then the cup's
+    assert labels[-4:] == ["release", "retreat", "hold:release", "hold:retreat"]
+    gripper = next(h.gripper for h in rm.robot.profile.hands if h.name == "right")
+    j = rm.full.joints[rm.full.getJointId(gripper.joint)].idx_q
+    assert [k.q[j] for k in p.keys[-3:]] == pytest.approx(
+        [gripper.closed, gripper.open, gripper.open]
+    )
+    back = p.keys[-1].targets["right"][:3, 3] - p.keys[-2].targets["right"][:3, 3]
+    assert np.linalg.norm(back) == pytest.approx(0.08, abs=1e-6)  # the cup's retreat
 

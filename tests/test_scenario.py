@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import numpy as np
 import pytest
 from typer.testing import CliRunner
 
@@ -21,11 +22,50 @@ def test_paper_demo_plans_every_step(kitchen_kb, humanoid):
     kb = load_knowledge(KITCHEN)  # the run moves objects: use a fresh copy
     report = run_scenario(kb, load_robot_model(humanoid), read_scenario(DEMO), SAMPLE)
     assert report.ok, [s.error for s in report.steps]
-    assert [s.name for s in report.steps] == ["pour_tea", "open_water", "wash_cup", "close_water"]
+    assert [s.name for s in report.steps] == [
+        "pour_tea", "carry_cup_to_sink", "open_water", "wash_cup", "close_water"]
     for step in report.steps:
         for k in step.plan.keys[1:]:
             assert max(k.position_error.values()) < 1e-3 and k.com_margin >= 0.01
             assert k.clearance > 0
+    steps = {s.name: s.plan for s in report.steps}
+    # 3) both put down: the cup's hand lets go last
+    assert [k.label for k in steps["pour_tea"].keys[-2:]] == ["hold:release", "hold:retreat"]
+    # 4) the cup is carried from the bar counter to the kitchen counter
+    carry = steps["carry_cup_to_sink"]
+    assert (carry.spot, carry.end_spot) == ("bar_counter/front", "kitchen_counter/sink_front")
+    # 5) washed under the water flow, then put back on the work top, where it stays
+    wash = steps["wash_cup"]
+    flow = kb.instance("water_flow").T_world_object[:3, 3]
+    under = next(k for k in wash.keys if k.label == "manipulate[0]").T_world_object[:3, 3]
+    assert np.allclose(under, flow - [0, 0, 0.2])
+    top, size = kb.support("kitchen_counter/top")
+    cup = kb.instance("cup").T_world_object
+    assert np.allclose(cup[:3, 3], top[:3, 3] + [-0.10, 0.30, 0])
+
+
+def test_scenario_names_are_checked_by_validate(kitchen_copy):
+    (kitchen_copy / "scenarios" / "bad.yaml").write_text(
+        "kind: scenario\nname: bad\nenvironment: kitchen\nsteps:\n"
+        "  - name: a\n    object: cup\n    motion: wassh\n"
+        "  - name: b\n    object: cup\n    hold: kettel\n"
+        "    place: {surface: bar_counter/tpo, spot: bar_counter/frnt}\n"
+        "  - name: c\n    object: cup\n    motion: wash\n"
+        "    bring: {relative_to: water_flwo, pose: {xyz: [0, 0, 0]}}\n"
+    )
+    r = CliRunner().invoke(app, ["validate", str(kitchen_copy)])
+    assert r.exit_code == 1
+    for where, hint in [("bad.yaml:7:13", "'wash'"), ("bad.yaml:10:11", "'kettle'"),
+                        ("bad.yaml:11:22", "'bar_counter/top'"),
+                        ("bad.yaml:11:45", "'bar_counter/front'"),
+                        ("bad.yaml:15:26", "'water_flow'")]:
+        line = next((ln for ln in r.output.splitlines() if where in ln), None)
+        assert line is not None and hint in line, (where, r.output)
+    bad = kitchen_copy / "scenarios" / "bad.yaml"
+    bad.write_text("kind: scenario\nname: bad\nenvironment: kitchen\n"
+                   "steps: [{name: a, object: cup}]\n")
+    with pytest.raises(KnowledgeError, match="give a 'motion', a 'place'"):
+        read_scenario(bad)
 
 
 def test_scenario_errors(kitchen_kb, humanoid, tmp_path):

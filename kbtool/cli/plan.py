@@ -201,6 +201,6 @@ def _run_scenario(
         )
         for r in rows:
             status = f"{r['key_postures']} key postures" if r["ok"] else f"failed: {r['error']}"
-            typer.echo(f"  {r['step']:<14} {status}")
+            typer.echo(f"  {r['step']:<20} {status}")
     if not report.ok:
         raise typer.Exit(1)

@@ -122,15 +122,23 @@ def grasp_frames(rm: RobotModel, q: np.ndarray) -> dict[str, np.ndarray]:
 
 
 def solve(
-    rm: RobotModel, q0: np.ndarray, targets: list[HandTarget], settings: IkSettings | None = None
+    rm: RobotModel,
+    q0: np.ndarray,
+    targets: list[HandTarget],
+    settings: IkSettings | None = None,
+    feet: list[np.ndarray] | None = None,
 ) -> IkResult:
-    """Move the hands to their targets from ``q0``, feet fixed where they are at ``q0``.
+    """Move the hands to their targets from ``q0``, feet fixed.
 
     Args:
         rm: the robot model.
         q0: (nq,) start configuration (reduced model).
         targets: hand targets.
         settings: solver settings.
+        feet: (4, 4) world pose of each foot frame of the profile, in order, to
+            hold the feet at (default: where they are at ``q0``).  Holding them
+            at the stance's poses keeps the small integration drift of one
+            solve from adding up over a plan.
 
     Returns:
         The result; ``converged`` is False when a target was not reached.
@@ -146,13 +154,16 @@ def solve(
     data = model.createData()
     config = pink.Configuration(model, data, q0.copy())
     profile = rm.robot.profile
-    feet = []
+    foot_tasks = []
     corners = []
-    for foot in profile.feet:
+    for i, foot in enumerate(profile.feet):
         task = FrameTask(foot.frame, position_cost=1.0, orientation_cost=1.0)
-        T = config.get_transform_frame_to_world(foot.frame)
+        if feet is None:
+            T = config.get_transform_frame_to_world(foot.frame)
+        else:
+            T = pin.SE3(feet[i][:3, :3], feet[i][:3, 3])
         task.set_target(T)
-        feet.append(task)
+        foot_tasks.append(task)
         corners.append(foot_corners(T.homogeneous, tuple(foot.size), foot.offset.matrix()))
     planes = support_polygon(np.concatenate(corners))
     hand_tasks = []
@@ -190,7 +201,7 @@ def solve(
                 [t for _, t in hand_tasks] + [posture],
                 st.dt,
                 solver=st.solver,
-                constraints=feet,
+                constraints=foot_tasks,
                 limits=limits,
                 barriers=[barrier],
                 safety_break=False,

@@ -9,7 +9,7 @@ from typing import Any
 import numpy as np
 
 from kbtool.atomic_write import write_text_atomic
-from kbtool.planning.planner import Plan
+from kbtool.planning.plan_types import Plan
 from kbtool.planning.robot_model import RobotModel
 
 
@@ -71,6 +71,7 @@ def plan_json(rm: RobotModel, plan: Plan, rate: float) -> dict[str, Any]:
                         h: float(np.degrees(v)) for h, v in k.rotation_error.items()
                     },
                     "com_margin_m": k.com_margin,
+                    "clearance_m": k.clearance if np.isfinite(k.clearance) else None,
                     "within_joint_limits": within_limits(rm, k.q),
                 },
             }
@@ -82,6 +83,8 @@ def plan_json(rm: RobotModel, plan: Plan, rate: float) -> dict[str, Any]:
         "motion": plan.motion,
         "hand": plan.hand,
         "spot": plan.spot,
+        "end_spot": plan.end_spot or plan.spot,
+        "held": plan.held,
         "joint_names": plan.joint_names,
         "keyframes": keys,
         "trajectory": {

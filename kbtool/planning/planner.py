@@ -1,91 +1,47 @@
-"""``plan``: whole-body manipulation from knowledge (stand, reach, grasp, manipulate, retreat).
+"""``plan``: whole-body manipulation from knowledge.
 
 "A robot standing at a spot controls its whole-body joint angles while holding
 the target object" (Okada et al. 2007): the planner turns the key frames of an
 object's manipulate frame into hand targets, ``T_world_obj(t) T_obj_handle``,
 and solves one whole-body posture per key frame with the IK of
 :mod:`kbtool.planning.ik`.  Every key posture is checked by forward kinematics.
+
+The phases: stand at a spot; reach the pre-grasp and the grasp; close the
+gripper; optionally lift the object and carry it somewhere (walking to another
+spot if needed, see :mod:`kbtool.planning.transport`); follow the motion's key
+frames; optionally carry the object to where it is put down; release; retreat.
+With a held object, the other hand grasps it first and lets go last.
 """
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
-
 import numpy as np
 
-from kbtool.errors import LookupKbError
+from kbtool.errors import LookupKbError, UsageError
 from kbtool.geometry.transforms import make_transform, rpy_to_matrix
 from kbtool.knowledge.checks.common import lookup_named
 from kbtool.knowledge.knowledge_base import KnowledgeBase
 from kbtool.planning.collision import CollisionChecker
-from kbtool.planning.feasibility import (
-    BALANCE_BAND,
-    PlanningError,
-    at_joint_limit,
-    beyond_arm,
-    check_balance,
-)
+from kbtool.planning.feasibility import PlanningError, check_balance
 from kbtool.planning.ik import HandTarget, IkSettings, grasp_frames, solve
+from kbtool.planning.key_solver import KeySolver, foot_poses
+from kbtool.planning.plan_types import KeyPosture, Plan
 from kbtool.planning.robot_model import RobotModel
 from kbtool.planning.timing import retimed
+from kbtool.planning.transport import (
+    Destination,
+    check_walk,
+    lifted,
+    moved_configuration,
+    walk_duration,
+    walk_transform,
+)
 
 #: Segments are slowed so no joint exceeds this fraction of its velocity limit.
 RETIME_SPEED = 0.9
 
 
-@dataclass
-class KeyPosture:
-    """One solved key posture.
-
-    Attributes:
-        label: phase and key frame, e.g. ``manipulate[2]``.
-        t: time of the key posture in the plan [s].
-        q: (nq_full,) full configuration (free flyer first).
-        targets: hand -> (4, 4) grasp-frame target.
-        position_error: hand -> [m].
-        rotation_error: hand -> [rad] (free axis exempt).
-        com_margin: CoM margin inside the support polygon [m].
-        clearance: smallest robot-to-fixed-object distance [m].
-        T_world_object: (4, 4) where the manipulated object is in this posture.
-    """
-
-    label: str
-    t: float
-    q: np.ndarray
-    targets: dict[str, np.ndarray] = field(default_factory=dict)
-    position_error: dict[str, float] = field(default_factory=dict)
-    rotation_error: dict[str, float] = field(default_factory=dict)
-    com_margin: float = 0.0
-    clearance: float = float("inf")
-    T_world_object: np.ndarray | None = None
-
-
-@dataclass
-class Plan:
-    """A whole-body plan.
-
-    Attributes:
-        robot: robot name.
-        instance: the manipulated instance.
-        motion: the motion's name.
-        hand: the hand used.
-        spot: where the robot stands.
-        joint_names: names of the full model's actuated joints, in ``q[7:]`` order.
-        keys: the key postures in order.
-        free_axis: (3,) the grasp's free axis in the grasp frame, or None.
-    """
-
-    robot: str
-    instance: str
-    motion: str
-    hand: str
-    spot: str
-    joint_names: list[str]
-    keys: list[KeyPosture] = field(default_factory=list)
-    free_axis: np.ndarray | None = None
-
-
-def _choose_spot(kb: KnowledgeBase, instance: str, T_obj: np.ndarray) -> str:
+def _choose_spot(kb: KnowledgeBase, T_obj: np.ndarray) -> str:
     from kbtool.render.render_set import nearest_spot
 
     return nearest_spot(kb, T_obj[:3, 3])
@@ -143,36 +99,56 @@ def plan(
     kb: KnowledgeBase,
     rm: RobotModel,
     instance: str,
-    motion: str,
+    motion: str | None,
     spot: str | None = None,
     hand: str | None = None,
     settings: IkSettings | None = None,
     hold: str | None = None,
+    bring: Destination | None = None,
+    place: Destination | None = None,
 ) -> Plan:
-    """Plan stand, reach, grasp, manipulate and retreat for one motion of an object.
+    """Plan stand, reach, grasp, [carry,] manipulate, [put down,] release and retreat.
 
-    With ``hold``, the other hand first grasps that instance where it stands and
-    keeps it there for the whole motion (the paper's cup held while pouring).
+    Args:
+        kb: the knowledge base (object poses as they are now).
+        rm: the robot model.
+        instance: the instance to manipulate.
+        motion: one of its motions, or None to just carry it to ``place``.
+        spot: where to stand first (default: the nearest spot facing the object).
+        hand: ``left`` or ``right`` (default: the handle's, or the nearer).
+        settings: IK settings.
+        hold: an instance the other hand grasps where it stands, keeps there
+            for the whole plan and lets go of at the end (the paper's cup held
+            while pouring, then both put down).
+        bring: carry the object here before the motion (its key frames are
+            relative to this pose).
+        place: put the object down here after the motion.
 
     Raises:
         LookupKbError: unknown instance, motion, handle or spot.
+        UsageError: no motion and nowhere to put the object, or a walk while
+            the other hand holds something in place.
         PlanningError: a key posture cannot be reached; names it and the reason.
     """
     entry = kb.instance(instance)
     k = entry.knowledge
-    m = lookup_named(
-        {m.name: m for m in (k.manipulate.motions if k.manipulate else [])},
-        motion,
-        f"'{k.name}' has no motion '{motion}'",
-        path=entry.path,
-        key="manipulate.motions",
-    )
+    m = None
+    if motion is not None:
+        m = lookup_named(
+            {m.name: m for m in (k.manipulate.motions if k.manipulate else [])},
+            motion,
+            f"'{k.name}' has no motion '{motion}'",
+            path=entry.path,
+            key="manipulate.motions",
+        )
+    elif place is None:
+        raise UsageError("nothing to plan: give a motion, or a place to carry the object to")
     handles = {h.name: h for h in k.handles}
     if not handles:
         raise LookupKbError(f"'{k.name}' has no handle to hold", path=entry.path, key="handles")
-    handle = handles[m.handles[0]] if m.handles else k.handles[0]
+    handle = handles[m.handles[0]] if m is not None and m.handles else k.handles[0]
     T_obj0 = entry.T_world_object
-    spot_name = spot or _choose_spot(kb, instance, T_obj0)
+    spot_name = spot or _choose_spot(kb, T_obj0)
     q = stand_configuration(rm, kb.spot(spot_name))
     st = settings or IkSettings()
     frames = grasp_frames(rm, q)
@@ -187,16 +163,16 @@ def plan(
     result = Plan(
         rm.robot.profile.name,
         instance,
-        motion,
+        motion or "place",
         use,
         spot_name,
         [rm.full.names[j] for j in range(2, rm.full.njoints)],
         free_axis=free,
+        end_spot=spot_name,
+        held=hold,
     )
-    gripper = next(h.gripper for h in rm.robot.profile.hands if h.name == use)
-
-    other = next((h.name for h in rm.robot.profile.hands if h.name != use), None)
-    holding: list[HandTarget] = []
+    hands = {h.name: h for h in rm.robot.profile.hands}
+    other = next((n for n in hands if n != use), None)
     hold_target = None
     if hold is not None:
         if other is None:
@@ -214,198 +190,144 @@ def plan(
         )
         hold_target = HandTarget(other, T_hold, free_hold)
         hold_approach = T_hold[:3, :3] @ np.asarray(h_handle.approach.direction, dtype=float)
-    idle = [
-        HandTarget(h.name, frames[h.name], soft=True)
-        for h in rm.robot.profile.hands
-        if h.name != use and (hold is None or h.name != other)
-    ]  # the other hand stays where it hangs, out of the way
-    checker = CollisionChecker(rm, kb, ignore={instance} | ({hold} if hold else set()))
-    other_gripper = next((h.gripper for h in rm.robot.profile.hands if h.name == other), None)
-
-    def key(
-        label: str,
-        t: float,
-        T: np.ndarray,
-        q0: np.ndarray,
-        closed: bool,
-        T_obj: np.ndarray | None = None,
-    ) -> np.ndarray:
-        r = solve(rm, q0, [HandTarget(use, T, free), *idle, *holding], st)
-        pe, re = r.position_errors[use], r.rotation_errors[use]
-        if not r.converged:
-            # beyond the arm's length it is reach; otherwise a CoM held at its margin
-            # means balance stopped the hand, and a joint at its limit the limit
-            if beyond_arm(rm, r.q, use, T, whole_body=True):
-                reason = "out of reach"
-            elif r.infeasible or r.com_margin < st.com_margin + BALANCE_BAND:
-                reason = "balance"
-            elif beyond_arm(rm, r.q, use, T):
-                reason = "out of reach"
-            else:
-                reason = "joint limit" if at_joint_limit(rm, r.q) else "out of reach"
-            raise PlanningError(
-                f"key posture {label} of '{motion}' cannot be reached ({reason}): the hand stops "
-                f"{pe * 100:.1f} cm and {np.degrees(re):.1f} deg from its target",
-                keyframe=label,
-                reason=reason,
-                residual=pe,
-                hint={
-                    "balance": "stand closer (--spot) or lower the required --com-margin",
-                    "joint limit": "choose another spot or hand, or soften the motion",
-                }.get(reason, "move the spot closer, or check the handle and the motion"),
-            )
-        check_balance(label, r.com_margin, st)
-        ov = {}
-        if gripper is not None:
-            ov[gripper.joint] = gripper.closed if closed else gripper.open
-        if holding and other_gripper is not None:
-            ov[other_gripper.joint] = other_gripper.closed
-        q_full = rm.full_configuration(r.q, ov)
-        clear = checker.clearance(q_full)
-        if clear.distance <= 0:
-            where = "is inside" if clear.distance < 0 else "touches"
-            what = "the robot collides with itself" if clear.self_collision else "collides"
-            raise PlanningError(
-                f"key posture {label} of '{motion}' {what}: {clear.robot_part} {where} "
-                f"{clear.obstacle} (the hand is {pe * 100:.1f} cm from its target)",
-                keyframe=label,
-                reason="collision",
-                residual=pe,
-                hint="choose another spot, or change the motion so it clears the obstacle"
-                + (" and the robot's body" if clear.self_collision else ""),
-            )
-        targets, pos, rot = {use: T}, {use: pe}, {use: re}
-        for ht in holding:
-            targets[ht.hand] = ht.T_world_grasp
-            pos[ht.hand] = r.position_errors[ht.hand]
-            rot[ht.hand] = r.rotation_errors[ht.hand]
-        result.keys.append(
-            KeyPosture(
-                label,
-                t + t_shift,
-                q_full,
-                targets,
-                pos,
-                rot,
-                r.com_margin,
-                clear.distance,
-                T_obj0 if T_obj is None else T_obj,
-            )
-        )
-        return r.q
-
+    solver = KeySolver(
+        rm,
+        CollisionChecker(rm, kb, ignore={instance} | ({hold} if hold else set())),
+        st,
+        result,
+        f"'{motion}'" if motion else f"the carry of '{instance}'",
+        use,
+        free,
+        hands[use].gripper,
+        other_gripper=hands[other].gripper if other else None,
+        idle=[  # a free hand stays where it hangs, out of the way
+            HandTarget(n, frames[n], soft=True) for n in hands if n != use and hold is None
+        ],
+        feet=foot_poses(rm, q),
+    )
     stood = solve(rm, q, [], st)  # no target: just the stance's checks
     check_balance("stand", stood.com_margin, st)
     q_stand = rm.full_configuration(q)
     result.keys.append(
         KeyPosture(
-            "stand", 0.0, q_stand, {}, {}, {}, stood.com_margin, checker.clearance(q_stand).distance
+            "stand",
+            0.0,
+            q_stand,
+            {},
+            {},
+            {},
+            stood.com_margin,
+            solver.checker.clearance(q_stand).distance,
+            T_obj0,
         )
     )
-    t_shift = 0.0
     if hold_target is not None:
-        q = _hold_phases(
-            rm,
-            result,
-            q,
-            hold_target,
-            hold_approach,
-            h_handle.approach.pregrasp,
-            frames[use],
-            use,
-            st,
-            checker,
-            other_gripper,
+        q = solver.hold_phases(
+            q, hold_target, hold_approach, h_handle.approach.pregrasp, frames[use]
         )
-        holding.append(hold_target)
-        t_shift = 2.5
+        solver.holding.append(hold_target)
+        solver.t_shift = 2.5
     pre = make_transform(T_grasp[:3, :3], T_grasp[:3, 3] - approach * handle.approach.pregrasp)
-    q = key("reach:pregrasp", 1.0, pre, q, False)
-    q = key("reach:grasp", 2.0, T_grasp, q, False)
-    q = key("grasp", 2.5, T_grasp, q, True)
+    q = solver.key("reach:pregrasp", 1.0, pre, q, False, T_obj0)
+    q = solver.key("reach:grasp", 2.0, T_grasp, q, False, T_obj0)
+    q = solver.key("grasp", 2.5, T_grasp, q, True, T_obj0)
     T_obj_handle = np.linalg.inv(T_obj0) @ T_grasp
-    geom = kb.geometry(instance)
-    T_obj_manip = geom.link_poses[k.manipulate.link] @ k.manipulate.pose.matrix()
-    T_manip0 = T_obj0 @ T_obj_manip
-    t0 = 2.5
-    for i, kf in enumerate(m.keyframes):
-        T_obj = T_manip0 @ kf.pose.matrix() @ np.linalg.inv(T_obj_manip)
-        q = key(f"manipulate[{i}]", t0 + 0.5 + kf.t, T_obj @ T_obj_handle, q, True, T_obj)
-    t_end = t0 + 0.5 + m.keyframes[-1].t
+    carry = _Carry(kb, rm, solver, T_obj_handle, q, T_obj0, 2.5, spot_name)
+    if bring is not None:
+        carry.to(bring, "bring", put_down=False)
+    q, T_obj, t = carry.q, carry.T_obj, carry.t
+    if m is not None:
+        assert k.manipulate is not None
+        geom = kb.geometry(instance)
+        T_obj_manip = geom.link_poses[k.manipulate.link] @ k.manipulate.pose.matrix()
+        T_manip0 = T_obj @ T_obj_manip
+        t0 = t
+        for i, kf in enumerate(m.keyframes):
+            T_obj = T_manip0 @ kf.pose.matrix() @ np.linalg.inv(T_obj_manip)
+            q = solver.key(
+                f"manipulate[{i}]", t0 + 0.5 + kf.t, T_obj @ T_obj_handle, q, True, T_obj
+            )
+        t = t0 + 0.5 + m.keyframes[-1].t
+        carry.q, carry.T_obj, carry.t = q, T_obj, t
+    if place is not None:
+        carry.to(place, "place", put_down=True)
+    q, T_obj, t = carry.q, carry.T_obj, carry.t
+    result.end_spot = carry.spot
     last = result.keys[-1].targets[use]
-    back_dir = (
+    R_grasp_now = last[:3, :3] @ T_grasp[:3, :3].T  # how the grasp frame turned since the grasp
+    back_dir = R_grasp_now @ (
         T_grasp[:3, :3] @ np.asarray(handle.approach.retreat_direction, dtype=float)
         if handle.approach.retreat_direction is not None
         else -approach
     )
     retreat = make_transform(last[:3, :3], last[:3, 3] + back_dir * handle.approach.retreat)
-    T_obj_end = result.keys[-1].T_world_object
-    key("release", t_end + 0.5, last, q, False, T_obj_end)
-    key("retreat", t_end + 1.5, retreat, q, False, T_obj_end)
+    q = solver.key("release", t + 0.5, last, q, False, T_obj)
+    q = solver.key("retreat", t + 1.5, retreat, q, False, T_obj)
+    if hold_target is not None:  # put both down: the other hand lets go last
+        q = solver.key("hold:release", t + 2.0, retreat, q, False, T_obj, other_closed=False)
+        T_h = hold_target.T_world_grasp
+        h_back = make_transform(T_h[:3, :3], T_h[:3, 3] - hold_approach * h_handle.approach.retreat)
+        solver.holding = [HandTarget(other, h_back, hold_target.free_axis)]
+        solver.key("hold:retreat", t + 3.0, retreat, q, False, T_obj, other_closed=False)
     keys_t, keys_q = np.array([k.t for k in result.keys]), np.array([k.q for k in result.keys])
     new_t = retimed(rm, keys_t, keys_q, speed=RETIME_SPEED)
-    for k, t_new in zip(result.keys, new_t, strict=True):
-        k.t = float(t_new)  # slowed where a joint would pass its velocity limit
+    for key, t_new in zip(result.keys, new_t, strict=True):
+        key.t = float(t_new)  # slowed where a joint would pass its velocity limit
     return result
 
 
-def _hold_phases(
-    rm: RobotModel,
-    result: Plan,
-    q: np.ndarray,
-    target: HandTarget,
-    approach: np.ndarray,
-    pregrasp: float,
-    T_hanging: np.ndarray,
-    busy: str,
-    st: IkSettings,
-    checker: CollisionChecker,
-    gripper,
-) -> np.ndarray:  # noqa: ANN001
-    """The other hand reaches and grasps the held object; the first hand keeps hanging."""
-    T = target.T_world_grasp
-    pre = make_transform(T[:3, :3], T[:3, 3] - approach * pregrasp)
-    keep = HandTarget(busy, T_hanging, soft=True)
-    for label, t, goal, closed in (
-        ("hold:pregrasp", 1.0, pre, False),
-        ("hold:grasp", 2.0, T, False),
-        ("hold:close", 2.5, T, True),
-    ):
-        r = solve(rm, q, [HandTarget(target.hand, goal, target.free_axis), keep], st)
-        pe = r.position_errors[target.hand]
-        if not r.converged:
-            raise PlanningError(
-                f"key posture {label} cannot be reached: the {target.hand} hand stops "
-                f"{pe * 100:.1f} cm from the held object's handle",
-                keyframe=label,
-                reason="out of reach",
-                residual=pe,
-                hint="stand closer to both objects, or hold the other one with the other hand",
-            )
-        check_balance(label, r.com_margin, st)
-        ov = {gripper.joint: gripper.closed if closed else gripper.open} if gripper else {}
-        q_full = rm.full_configuration(r.q, ov)
-        clear = checker.clearance(q_full)
-        if clear.distance <= 0:
-            raise PlanningError(
-                f"key posture {label} collides: {clear.robot_part} and {clear.obstacle}"
-                + (" (the robot touches itself)" if clear.self_collision else ""),
-                keyframe=label,
-                reason="collision",
-                residual=pe,
-                hint="choose another spot",
-            )
-        result.keys.append(
-            KeyPosture(
-                label,
-                t,
-                q_full,
-                {target.hand: goal},
-                {target.hand: pe},
-                {target.hand: r.rotation_errors[target.hand]},
-                r.com_margin,
-                clear.distance,
-            )
-        )
-        q = r.q
-    return q
+class _Carry:
+    """The carried object's journey: lift, walk to another spot if needed, move or put down."""
+
+    def __init__(
+        self,
+        kb: KnowledgeBase,
+        rm: RobotModel,
+        solver: KeySolver,
+        T_obj_handle: np.ndarray,
+        q: np.ndarray,
+        T_obj: np.ndarray,
+        t: float,
+        spot: str,
+    ) -> None:
+        self.kb, self.rm, self.solver, self.T_obj_handle = kb, rm, solver, T_obj_handle
+        self.q, self.T_obj, self.t, self.spot = q, T_obj, t, spot
+
+    def _key(self, label: str, dt: float, T_obj: np.ndarray) -> None:
+        self.t += dt
+        self.q = self.solver.key(label, self.t, T_obj @ self.T_obj_handle, self.q, True, T_obj)
+        self.T_obj = T_obj
+
+    def to(self, dest: Destination, label: str, put_down: bool) -> None:
+        """Carry the object to ``dest``: lift, walk if needed, then set it there."""
+        kb, solver = self.kb, self.solver
+        self._key(f"{label}:lift", 0.5, lifted(self.T_obj))
+        target_spot = dest.spot or _choose_spot(kb, dest.T_world_object)
+        if target_spot != self.spot:
+            if solver.holding:
+                raise UsageError(
+                    f"cannot walk from '{self.spot}' to '{target_spot}' while the other hand "
+                    "holds an object where it stands",
+                    hint="put the held object down first (a step of its own), or place "
+                    "within reach of the spot",
+                )
+            a, b = kb.spot(self.spot), kb.spot(target_spot)
+            M = walk_transform(a, b)
+            q_from = solver.plan.keys[-1].q
+            q_to = moved_configuration(q_from, M)
+            walk = f"{label}:walk"
+            check_walk(self.rm, solver.checker, q_from, q_to, walk)
+            solver.idle = [HandTarget(h.hand, M @ h.T_world_grasp, soft=True) for h in solver.idle]
+            solver.feet = [M @ T for T in solver.feet] if solver.feet else None
+            self.q = moved_configuration(self.q, M)
+            self._key(walk, walk_duration(a, b), M @ self.T_obj)
+            self.spot = target_spot
+        T = dest.T_world_object
+        if put_down:
+            self._key(f"{label}:above", 1.0, lifted(T))
+            self._key(f"{label}:down", 0.5, T)
+        else:
+            self._key(label, 1.0, T)
+
+
+__all__ = ["KeyPosture", "Plan", "PlanningError", "plan", "stand_configuration"]

@@ -14,6 +14,7 @@ from kbtool.knowledge.schema.scenario import Scenario
 from kbtool.knowledge.source import located_error, read_yaml
 from kbtool.planning.planner import Plan, plan
 from kbtool.planning.robot_model import RobotModel
+from kbtool.planning.transport import destination
 
 
 @dataclass
@@ -80,6 +81,10 @@ def run_scenario(
     report = ScenarioReport(scenario.name)
     for i, step in enumerate(scenario.steps):
         try:
+            carry = {
+                "bring": destination(kb, step.bring) if step.bring else None,
+                "place": destination(kb, step.place) if step.place else None,
+            }
             if step.with_vision:
                 from kbtool.planning.with_vision import plan_with_vision
 
@@ -93,10 +98,18 @@ def run_scenario(
                     spot=step.spot,
                     hand=step.hand,
                     hold=step.hold,
+                    **carry,
                 ).plan
             else:
                 p = plan(
-                    kb, rm, step.object, step.motion, spot=step.spot, hand=step.hand, hold=step.hold
+                    kb,
+                    rm,
+                    step.object,
+                    step.motion,
+                    spot=step.spot,
+                    hand=step.hand,
+                    hold=step.hold,
+                    **carry,
                 )
         except KbError as e:
             report.steps.append(StepResult(step.name, error=e))

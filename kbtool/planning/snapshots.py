@@ -13,7 +13,7 @@ import numpy as np
 import trimesh
 
 from kbtool.knowledge.knowledge_base import KnowledgeBase
-from kbtool.planning.planner import KeyPosture, Plan
+from kbtool.planning.plan_types import KeyPosture, Plan
 from kbtool.planning.robot_model import RobotModel
 
 ROBOT_COLOR = np.array([0.75, 0.78, 0.85])
@@ -82,12 +82,15 @@ def write_pictures(
     meshes = robot_meshes(rm)
     rng = np.random.default_rng(0)
     written = []
+    view_from = plan.keys[0].q  # a steady view per spot: it follows the robot's walks
     for key in plan.keys:
+        if key.label.endswith(":walk"):
+            view_from = key.q
         if labels is not None and key.label not in labels:
             continue
         robot = placed_robot(rm, meshes, key.q)
         scene = _scene(kb, plan, key, robot)
-        camera, T = snapshot_camera(rm, plan.keys[0].q)
+        camera, T = snapshot_camera(rm, view_from)
         view = render_view(
             scene, camera, T, Lighting(), Sensor(noise=0.0, blur=0.0), Texture(amplitude=0.15), rng
         )

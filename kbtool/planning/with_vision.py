@@ -18,6 +18,7 @@ from kbtool.knowledge.knowledge_base import KnowledgeBase
 from kbtool.planning.ik import IkSettings
 from kbtool.planning.planner import Plan, plan
 from kbtool.planning.robot_model import RobotModel
+from kbtool.planning.transport import Destination
 
 
 class LowConfidenceError(KbError):
@@ -55,7 +56,7 @@ def plan_with_vision(
     kb: KnowledgeBase,
     rm: RobotModel,
     instance: str,
-    motion: str,
+    motion: str | None,
     images: Path,
     *,
     spot: str | None = None,
@@ -64,6 +65,8 @@ def plan_with_vision(
     update: bool = False,
     seed: int = 0,
     hold: str | None = None,
+    bring: Destination | None = None,
+    place: Destination | None = None,
 ) -> VisionPlan:
     """Recognise ``instance`` in the image set, then plan ``motion`` from the recognised pose.
 
@@ -117,5 +120,16 @@ def plan_with_vision(
                 )
             },
         )
-    p = plan(kb, rm, instance, motion, spot=spot, hand=hand, settings=settings, hold=hold)
+    p = plan(
+        kb,
+        rm,
+        instance,
+        motion,
+        spot=spot,
+        hand=hand,
+        settings=settings,
+        hold=hold,
+        bring=bring,
+        place=place,
+    )
     return VisionPlan(p, prior, result.T_world_object, im_id)

@@ -36,6 +36,12 @@ MIN_POINTS = 5
 #: Weight of the support term: how many of the measured points a pose explains.
 SUPPORT = 3.0
 
+#: A face counts as facing a point's line of sight while the cosine between its
+#: normal and the ray is below this: a little past grazing, so points measured
+#: at the silhouette (where the normal is square to the ray and noise flips its
+#: sign) are not dropped, which would bias the pose away from the camera.
+FACING_COS = 0.3
+
 
 @dataclass
 class DistanceField:
@@ -136,7 +142,9 @@ def shape_log_likelihood(
     p = to_object_frames(T_world_obj, points_world)
     d, n = field.lookup(p)
     cam = to_object_frames(T_world_obj, cam_world[None])[:, 0, :]
-    facing = (n * (p - cam[:, None, :])).sum(axis=-1) < 0
+    # the ray's length is the same in every particle's frame: computed once
+    reach = FACING_COS * np.linalg.norm(points_world - cam_world, axis=1)
+    facing = (n * (p - cam[:, None, :])).sum(axis=-1) < reach
     use = (d < gate) & facing
     count = use.sum(axis=1)
     msd = np.where(use, d * d, 0.0).sum(axis=1) / np.maximum(count, 1)
@@ -180,7 +188,9 @@ def shape_log_likelihood_reference(
         dist = _point_triangle_distance(points_world, tri)
         nearest = np.argmin(dist, axis=1)
         d = dist[np.arange(len(points_world)), nearest]
-        facing = np.einsum("mi,mi->m", normals[nearest], points_world - cam_world) < 0
+        ray = points_world - cam_world
+        cos = np.einsum("mi,mi->m", normals[nearest], ray) / np.linalg.norm(ray, axis=1)
+        facing = cos < FACING_COS
         use = (d < gate) & facing
         n = int(use.sum())
         msd = float(np.mean(d[use] ** 2)) if n else 0.0

@@ -38,11 +38,48 @@ def check_scenario(ctx: Context, doc: SourceDoc, scenario: Scenario) -> None:
         if isinstance(model, ObjectKnowledge):
             objects[inst.name] = model
     names = {inst.name for inst in env.instances}
+    spots = {s.name for s in env.spots} | {
+        f"{n}/{s.name}" for n, k in objects.items() for s in k.spots
+    }
+    supports = {f"{n}/{s.name}" for n, k in objects.items() for s in k.supports} | {
+        f"{inst.name}/{s.name}" for inst in env.instances for s in inst.supports
+    }
     for i, step in enumerate(scenario.steps):
+        if step.spot is not None:
+            check_known(ctx, doc, ("steps", i, "spot"), step.spot, spots, "spot")
+        if step.hold is not None:
+            check_known(
+                ctx, doc, ("steps", i, "hold"), step.hold, names, "instance", "unknown-instance"
+            )
+        for field in ("bring", "place"):
+            where = getattr(step, field)
+            if where is None:
+                continue
+            if where.surface is not None:
+                check_known(
+                    ctx,
+                    doc,
+                    ("steps", i, field, "surface"),
+                    where.surface,
+                    supports,
+                    "support surface",
+                )
+            if where.relative_to is not None:
+                check_known(
+                    ctx,
+                    doc,
+                    ("steps", i, field, "relative_to"),
+                    where.relative_to,
+                    names,
+                    "instance",
+                    "unknown-instance",
+                )
+            if where.spot is not None:
+                check_known(ctx, doc, ("steps", i, field, "spot"), where.spot, spots, "spot")
         known = check_known(
             ctx, doc, ("steps", i, "object"), step.object, names, "instance", "unknown-instance"
         )
-        if not known or step.object not in objects:
+        if not known or step.object not in objects or step.motion is None:
             continue  # an invalid object file is reported by its own checks
         k = objects[step.object]
         motions = [m.name for m in (k.manipulate.motions if k.manipulate else [])]

@@ -1,20 +1,39 @@
 # yaml-language-server: $schema=../../../schemas/scenario.schema.json
 #
-# The demonstration of Okada et al. (IROS 2007, section V), as far as kbtool
-# plans it today: every step uses only knowledge (spots, handles, motions), and
-# the steps marked with_vision first recognise their object in the images given
-# to `kbtool plan --scenario ... --images SET`.
+# The demonstration of Okada et al. (IROS 2007, section V-A):
+#   1) grasp the cup and the plastic bottle, 2) pour the tea from the bottle
+#   into the cup, 3) put both down, 4) grasp the cup and carry it to the sink,
+#   5) open the water outlet and wash the cup.
+# Every step uses only knowledge: spots, handles, support surfaces and motions.
+# The steps marked with_vision first recognise their object in the images
+# given to `kbtool plan --scenario ... --images SET`.  Each step starts from
+# the object poses the previous steps left.
 kind: scenario
 name: paper_demo
-description: Hold the cup and pour tea from the bottle, open the water, wash the cup, close the water.
+description: Pour tea into the cup, put both down, carry the cup to the sink, wash it.
 environment: kitchen
 steps:
+  # 1-3: the left hand holds the cup where it stands while the right pours;
+  # at the end the right hand puts the bottle down, then the left lets go.
   - name: pour_tea
     object: tea_bottle
     motion: pour
     with_vision: true
     hold: cup
-    description: Grasp the cup and the plastic bottle, and pour tea into the cup.
+    description: Grasp the cup and the plastic bottle, pour tea into the cup, put both down.
+
+  # 4: pick the cup up at the bar counter, walk to the sink and put it on the
+  # work top beside the basin.
+  - name: carry_cup_to_sink
+    object: cup
+    with_vision: true
+    place:
+      surface: kitchen_counter/top
+      xy: [-0.10, 0.30]
+      spot: kitchen_counter/sink_front
+    description: Grasp the cup and carry it to the sink.
+
+  # 5: open the water, hold the cup under the stream and wash it, put it back.
   - name: open_water
     object: water_outlet
     motion: open
@@ -22,8 +41,15 @@ steps:
   - name: wash_cup
     object: cup
     motion: wash
-    with_vision: true
-    description: Grasp the cup and wash it.
+    spot: kitchen_counter/sink_front
+    bring:
+      relative_to: water_flow
+      pose: {xyz: [0.0, 0.0, -0.20]}   # the cup's rim 10 cm under the spout
+    place:
+      surface: kitchen_counter/top
+      xy: [-0.10, 0.30]
+      spot: kitchen_counter/sink_front
+    description: Hold the cup under the water flow, wash it, put it back on the work top.
   - name: close_water
     object: water_outlet
     motion: close

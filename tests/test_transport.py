@@ -1,0 +1,163 @@
+"""kbtool.planning.transport: destinations, walks between spots, and carrying plans."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from kbtool.errors import LookupKbError, UsageError
+from kbtool.knowledge.schema.scenario import Placement
+from kbtool.planning.feasibility import PlanningError
+from kbtool.planning.ik import grasp_error
+from kbtool.planning.plan_output import interpolate, within_limits
+from kbtool.planning.planner import plan
+from kbtool.planning.robot_model import load_robot_model
+from kbtool.planning.transport import (
+    WALK_SPEED,
+    destination,
+    moved_configuration,
+    walk_duration,
+    walk_transform,
+)
+
+TOP = Placement(surface="kitchen_counter/top", xy=[-0.10, 0.30], spot="kitchen_counter/sink_front")
+
+
+def _feet(rm, q_full):
+    import pinocchio as pin
+
+    data = rm.full.createData()
+    pin.framesForwardKinematics(rm.full, data, q_full)
+    return np.array([data.oMf[rm.full.getFrameId(f.frame)].translation
+                     for f in rm.robot.profile.feet])
+
+
+def _check_by_fk(rm, p):
+    import pinocchio as pin
+
+    data = rm.full.createData()
+    h = next(h for h in rm.robot.profile.hands if h.name == p.hand)
+    for k in p.keys:
+        assert within_limits(rm, k.q), k.label
+        assert k.com_margin >= 0.01, (k.label, k.com_margin)
+        assert k.clearance > 0, k.label
+        if not k.targets:
+            continue
+        pin.framesForwardKinematics(rm.full, data, k.q)
+        T = data.oMf[rm.full.getFrameId(h.frame)].homogeneous @ h.grasp_offset.matrix()
+        pos, rot = grasp_error(T, k.targets[p.hand], p.free_axis)
+        assert pos < 1e-3 and np.degrees(rot) < 1.0, (k.label, pos, rot)
+
+
+def test_destination_on_a_surface_and_relative_to_an_instance(kitchen_kb):
+    d = destination(kitchen_kb, TOP)
+    T_top, _ = kitchen_kb.support("kitchen_counter/top")
+    assert np.allclose(d.T_world_object[:3, 3], T_top[:3, :3] @ [-0.1, 0.3, 0] + T_top[:3, 3])
+    assert d.spot == "kitchen_counter/sink_front" and "kitchen_counter/top" in d.label
+    turned = destination(kitchen_kb, Placement(surface="bar_counter/top", yaw=np.pi / 2))
+    assert np.allclose(turned.T_world_object[:3, 0], [0, 1, 0], atol=1e-12)
+    under = destination(kitchen_kb, Placement(relative_to="water_flow",
+                                              pose={"xyz": [0.0, 0.0, -0.2]}))
+    flow = kitchen_kb.instance("water_flow").T_world_object
+    assert np.allclose(under.T_world_object[:3, 3], flow[:3, 3] - [0, 0, 0.2])
+
+
+def test_destination_errors(kitchen_kb):
+    with pytest.raises(UsageError, match="off the support surface") as e:
+        destination(kitchen_kb, Placement(surface="bar_counter/top", xy=[0.4, 0.0]))
+    assert e.value.key == "xy" and "0.25" in e.value.expected
+    with pytest.raises(LookupKbError, match="no support surface 'shelf'"):
+        destination(kitchen_kb, Placement(surface="bar_counter/shelf"))
+    with pytest.raises(LookupKbError):
+        destination(kitchen_kb, Placement(surface="bar_counter/top", spot="nowhere"))
+    with pytest.raises(ValueError, match="exactly one of"):
+        Placement(surface="bar_counter/top", relative_to="cup", pose={"xyz": [0, 0, 0]})
+    with pytest.raises(ValueError, match="needs a 'pose'"):
+        Placement(relative_to="cup")
+
+
+def test_walk_moves_the_whole_posture_rigidly(kitchen_kb, humanoid):
+    from kbtool.planning.planner import stand_configuration
+
+    rm = load_robot_model(humanoid)
+    a, b = kitchen_kb.spot("bar_counter/front"), (0.3, -0.4, 0.7)
+    qa, qb = stand_configuration(rm, a), stand_configuration(rm, b)
+    moved = moved_configuration(rm.full_configuration(qa), walk_transform(a, b))
+    assert np.allclose(_feet(rm, moved), _feet(rm, rm.full_configuration(qb)), atol=1e-9)
+    assert np.allclose(moved[7:], rm.full_configuration(qa)[7:])  # the joints do not move
+    dist = np.hypot(b[0] - a[0], b[1] - a[1])
+    assert walk_duration(a, b) == pytest.approx(dist / WALK_SPEED)
+    assert walk_duration(a, (a[0], a[1], a[2] + 1.0)) == pytest.approx(2.0)  # turning on the spot
+
+
+def test_carry_the_cup_to_the_sink(kitchen_kb, humanoid):
+    rm = load_robot_model(humanoid)
+    dest = destination(kitchen_kb, TOP)
+    p = plan(kitchen_kb, rm, "cup", None, place=dest)
+    labels = [k.label for k in p.keys]
+    assert labels == ["stand", "reach:pregrasp", "reach:grasp", "grasp", "place:lift",
+                      "place:walk", "place:above", "place:down", "release", "retreat"]
+    assert (p.spot, p.end_spot, p.motion) == ("bar_counter/front", "kitchen_counter/sink_front",
+                                              "place")
+    _check_by_fk(rm, p)
+    assert np.allclose(p.keys[-1].T_world_object, dest.T_world_object)
+    # lifted 5 cm before walking, set down exactly on the surface
+    byl = {k.label: k for k in p.keys}
+    assert byl["place:lift"].T_world_object[2, 3] == pytest.approx(0.90 + 0.05)
+    # the feet stand on the second spot after the walk
+    from kbtool.planning.planner import stand_configuration
+
+    there = rm.full_configuration(stand_configuration(rm, kitchen_kb.spot(TOP.spot)))
+    for k in p.keys[p.keys.index(byl["place:walk"]):]:  # held there within 0.2 mm
+        assert np.abs(_feet(rm, k.q) - _feet(rm, there)).max() < 2e-4, k.label
+    # the walk takes as long as walking 1.4 m at the walking speed
+    walk = byl["place:walk"].t - byl["place:lift"].t
+    assert walk >= 1.4 / WALK_SPEED - 1e-9
+    times, qs = interpolate(rm, p, 20.0)
+    mid = qs[np.argmin(np.abs(times - (byl["place:lift"].t + walk / 2)))]
+    assert mid[1] == pytest.approx(0.1, abs=0.1)  # half way between y = 0.8 and y = -0.6
+
+
+def test_bring_then_wash_then_put_back(kitchen_kb, humanoid):
+    from kbtool.knowledge.knowledge_base import load_knowledge
+    from kbtool.knowledge.schema.base import Pose
+
+    kb = load_knowledge(kitchen_kb.root)
+    rm = load_robot_model(humanoid)
+    kb.instance("cup").T_world_object = destination(kb, TOP).T_world_object
+    under = destination(kb, Placement(relative_to="water_flow", pose=Pose(xyz=[0, 0, -0.2])))
+    p = plan(kb, rm, "cup", "wash", spot="kitchen_counter/sink_front", bring=under,
+             place=destination(kb, TOP))
+    labels = [k.label for k in p.keys]
+    assert labels[4:7] == ["bring:lift", "bring", "manipulate[0]"]
+    assert "place:walk" not in labels  # the same spot: no walk
+    _check_by_fk(rm, p)
+    byl = {k.label: k for k in p.keys}
+    # the wash's key frames are relative to where the cup was brought
+    assert np.allclose(byl["manipulate[0]"].T_world_object, under.T_world_object)
+    assert np.allclose(byl["manipulate[1]"].T_world_object[:3, 3],
+                       under.T_world_object[:3, 3] + [0.02, 0, 0])
+
+
+def test_walk_through_the_counter_is_a_collision(kitchen_copy, humanoid):
+    from kbtool.knowledge.knowledge_base import load_knowledge
+
+    env = kitchen_copy / "environment.yaml"
+    env.write_text(env.read_text().replace(
+        "  - {name: home, xy: [0.0, 0.0], yaw: 0.0}\n",
+        "  - {name: home, xy: [0.0, 0.0], yaw: 0.0}\n"
+        "  - {name: behind, xy: [1.6, 0.8], yaw: 3.14159}\n"))
+    kb = load_knowledge(kitchen_copy)
+    dest = destination(kb, Placement(surface="bar_counter/top", xy=[0.15, 0.0], spot="behind"))
+    with pytest.raises(PlanningError) as e:
+        plan(kb, load_robot_model(humanoid), "cup", None, place=dest)
+    assert e.value.reason == "collision" and e.value.keyframe == "place:walk"
+    assert "bar_counter" in e.value.problem and "m along the" in e.value.problem
+
+
+def test_no_walk_while_holding_in_place(kitchen_kb, humanoid):
+    with pytest.raises(UsageError, match="cannot walk"):
+        plan(kitchen_kb, load_robot_model(humanoid), "tea_bottle", None, hold="cup",
+             place=destination(kitchen_kb, TOP))
+    with pytest.raises(UsageError, match="nothing to plan"):
+        plan(kitchen_kb, load_robot_model(humanoid), "cup", None)
