@@ -65,6 +65,9 @@ class KeySolver:
     t_shift: float = 0.0
     feet: list[np.ndarray] | None = None
 
+    def _solve(self, q0: np.ndarray, targets: list[HandTarget]):  # noqa: ANN202
+        return solve(self.rm, q0, targets, self.settings, self.feet)
+
     def key(
         self,
         label: str,
@@ -94,9 +97,7 @@ class KeySolver:
                 over or collides.
         """
         rm, st, use = self.rm, self.settings, self.hand
-        r = solve(
-            rm, q0, [HandTarget(use, T, self.free_axis), *self.idle, *self.holding], st, self.feet
-        )
+        r = self._solve(q0, [HandTarget(use, T, self.free_axis), *self.idle, *self.holding])
         pe, re = r.position_errors[use], r.rotation_errors[use]
         if not r.converged:
             # beyond the arm's length it is reach; otherwise a CoM held at its margin
@@ -190,7 +191,7 @@ class KeySolver:
             ("hold:grasp", 2.0, T, False),
             ("hold:close", 2.5, T, True),
         ):
-            r = solve(rm, q, [HandTarget(target.hand, goal, target.free_axis), keep], st, self.feet)
+            r = self._solve(q, [HandTarget(target.hand, goal, target.free_axis), keep])
             pe = r.position_errors[target.hand]
             if not r.converged:
                 raise PlanningError(
