@@ -63,3 +63,30 @@ def test_no_points_scores_the_worst():
     field = DistanceField.build(mesh, 0.04)
     ll, c = shape_log_likelihood(T, np.zeros((0, 3)), cam, field, 0.01, 0.03)
     assert np.all(ll == -0.03**2 / (2 * 0.01**2)) and np.all(c == 0)
+
+
+def _seen_cylinder_points(cam, rng):
+    """Points a stereo camera measures on the cup: 1.5 mm outside its wall, on the
+    faces it sees and a little past the silhouette (where matching spills over)."""
+    theta = rng.uniform(0, 2 * np.pi, 400)
+    z = rng.uniform(0.005, 0.095, 400)
+    normal = np.c_[np.cos(theta), np.sin(theta), np.zeros(400)]
+    pts = 0.0415 * normal + np.c_[np.zeros((400, 2)), z]
+    ray = pts - cam
+    return pts[np.einsum("ij,ij->i", normal, ray) / np.linalg.norm(ray, axis=1) < 0.15]
+
+
+def test_the_true_pose_scores_best_along_the_line_of_sight():
+    """Points at the silhouette count at the true pose (faces a little past grazing
+    are facing), so the best pose along the line of sight is the true one."""
+    mesh, _, _, _ = setup()
+    field = DistanceField.build(mesh, 0.04)
+    cam = np.array([-0.9, 0.0, 0.6])
+    pts = _seen_cylinder_points(cam, np.random.default_rng(3))
+    offsets = np.linspace(-0.02, 0.02, 41)
+    T = np.repeat(np.eye(4)[None], len(offsets), axis=0)
+    T[:, 0, 3] = offsets  # along the floor direction from the camera to the cup
+    ll, count = shape_log_likelihood(T, pts, cam, field, 0.006, 0.03)
+    ref = shape_log_likelihood_reference(T, pts, cam, mesh, 0.006, 0.03)
+    assert abs(offsets[np.argmax(ll)]) <= 0.003 and abs(offsets[np.argmax(ref)]) <= 0.003
+    assert count[20] >= 0.95 * len(pts)  # at the truth nearly every point counts
