@@ -89,7 +89,8 @@ def test_tipping_the_cup_towards_the_chest_is_refused(kitchen_copy, humanoid):
     cup = kitchen_copy / "objects" / "cup.yaml"
     text = cup.read_text()
     assert "rpy: [-0.9, 0.0, 0.0]" in text
-    cup.write_text(text.replace("rpy: [-0.9, 0.0, 0.0]", "rpy: [0.9, 0.0, 0.0]"))
+    text = text.replace("rpy: [-0.9, 0.0, 0.0]", "rpy: [0.9, 0.0, 0.0]")
+    cup.write_text(text.replace("    - name: wash\n", "    - name: wash\n      handles: [body]\n"))
     with pytest.raises(PlanningError) as e:
         plan(load_knowledge(kitchen_copy), load_robot_model(humanoid), "cup", "wash")
     assert e.value.reason == "collision" and "collides with itself" in e.value.problem

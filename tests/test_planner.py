@@ -22,7 +22,7 @@ def _check_by_fk(rm, p):
     for k in p.keys:
         pin.framesForwardKinematics(rm.full, data, k.q)
         assert within_limits(rm, k.q), k.label
-        if not k.targets:
+        if p.hand not in k.targets:
             continue
         T = data.oMf[rm.full.getFrameId(h.frame)].homogeneous @ h.grasp_offset.matrix()
         pos, rot = grasp_error(T, k.targets[p.hand], p.free_axis)  # the free axis is exempt
@@ -134,3 +134,41 @@ def test_pour_holding_the_cup_with_the_other_hand(kitchen_kb, humanoid):
     back = p.keys[-1].targets["right"][:3, 3] - p.keys[-2].targets["right"][:3, 3]
     assert np.linalg.norm(back) == pytest.approx(0.08, abs=1e-6)  # the cup's retreat
 
+
+
+def test_the_first_handle_that_plans_is_taken(kitchen_copy, humanoid):
+    """The cup's body handle, moved into the counter, cannot be grasped: the rim is."""
+    from kbtool.knowledge.knowledge_base import load_knowledge
+
+    cup = kitchen_copy / "objects" / "cup.yaml"
+    text = cup.read_text()
+    assert "    pose: {xyz: [0.0, 0.0, 0.05]}\n    hand: either" in text
+    cup.write_text(text.replace("    pose: {xyz: [0.0, 0.0, 0.05]}\n    hand: either",
+                                "    pose: {xyz: [0.0, 0.0, -0.3]}\n    hand: either"))
+    rm = load_robot_model(humanoid)
+    p = plan(load_knowledge(kitchen_copy), rm, "cup", "wash")
+    assert p.handle == "rim" and plan_json(rm, p, 20.0)["handle"] == "rim"
+    _check_by_fk(rm, p)
+    # a motion that names its handles is held to them; every failure is reported
+    cup.write_text(cup.read_text().replace("    - name: wash\n",
+                                           "    - name: wash\n      handles: [body]\n"))
+    with pytest.raises(PlanningError) as e:
+        plan(load_knowledge(kitchen_copy), rm, "cup", "wash")
+    assert "other handles" not in (e.value.hint or "")
+    rimless = cup.read_text().replace("pose: {xyz: [0.0, 0.0, 0.10], rpy:",
+                                      "pose: {xyz: [0.0, 0.0, -0.25], rpy:")
+    cup.write_text(rimless.replace("      handles: [body]\n", ""))
+    with pytest.raises(PlanningError) as e:
+        plan(load_knowledge(kitchen_copy), rm, "cup", "wash")
+    assert "The other handles fail too ('rim': " in e.value.hint
+
+
+@pytest.mark.robots
+@pytest.mark.skipif(not erd_available(), reason="needs the robots extra")
+def test_talos_holds_the_cup_by_its_rim_while_pouring(kitchen_kb):
+    rm = load_robot_model(load_robot(ROBOTS / "talos.yaml"))
+    p = plan(kitchen_kb, rm, "tea_bottle", "pour", hold="cup")
+    _check_by_fk(rm, p)
+    for k in p.keys[4:]:  # both hands on their targets once the cup is held
+        assert max(k.position_error.values()) < 1e-3, k.label
+    assert all(k.clearance > 0 for k in p.keys)

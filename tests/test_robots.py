@@ -110,3 +110,28 @@ def test_talos_profile_against_example_robot_data():
         assert model.existFrame(frame)
     mesh = files.resolve_uri("package://example-robot-data/robots/talos_data/meshes/torso/torso_2.STL")
     assert mesh.is_file()
+
+
+def test_posture_weights(tmp_path):
+    import shutil
+
+    from kbtool.knowledge.robot_files import load_robot
+    from kbtool.planning.ik import posture_costs
+    from kbtool.planning.robot_model import load_robot_model
+
+    rm = load_robot_model(load_robot(ROBOTS / "kbhumanoid.yaml"))
+    rm.robot.profile.posture_weights.update({"*_knee": 4.0, "l_*": 2.0})
+    cost = posture_costs(rm, 1e-3)
+    by_name = {rm.model.names[j]: cost[rm.model.joints[j].idx_v - 6]
+               for j in range(2, rm.model.njoints)}
+    assert by_name["r_knee"] == pytest.approx(4e-3)
+    assert by_name["l_knee"] == pytest.approx(2e-3)  # the last matching pattern wins
+    assert by_name["r_elbow"] == pytest.approx(1e-3)
+    # a pattern that matches no joint is an error at its line
+    shutil.copytree(ROBOTS / "kbhumanoid", tmp_path / "kbhumanoid")
+    text = (ROBOTS / "kbhumanoid.yaml").read_text()
+    (tmp_path / "kbhumanoid.yaml").write_text(text + 'posture_weights: {"leg_*": 3.0}\n')
+    report = validate(tmp_path / "kbhumanoid.yaml", root=tmp_path)
+    [d] = report.diagnostics
+    assert d.code == "unknown-joint" and "'leg_*' matches no joint" in d.problem
+    assert d.line == text.count("\n") + 1

@@ -13,12 +13,15 @@ from kbtool.planning.plan_output import interpolate, within_limits
 from kbtool.planning.planner import plan
 from kbtool.planning.robot_model import load_robot_model
 from kbtool.planning.transport import (
+    STEP_BACK,
     WALK_SPEED,
     destination,
     moved_configuration,
     walk_duration,
     walk_transform,
 )
+
+from .conftest import ROBOTS, erd_available
 
 TOP = Placement(surface="kitchen_counter/top", xy=[-0.10, 0.30], spot="kitchen_counter/sink_front")
 
@@ -96,7 +99,8 @@ def test_carry_the_cup_to_the_sink(kitchen_kb, humanoid):
     p = plan(kitchen_kb, rm, "cup", None, place=dest)
     labels = [k.label for k in p.keys]
     assert labels == ["stand", "reach:pregrasp", "reach:grasp", "grasp", "place:lift",
-                      "place:walk", "place:above", "place:down", "release", "retreat"]
+                      "place:step_back", "place:walk", "place:step_in", "place:above",
+                      "place:down", "release", "retreat"]
     assert (p.spot, p.end_spot, p.motion) == ("bar_counter/front", "kitchen_counter/sink_front",
                                               "place")
     _check_by_fk(rm, p)
@@ -108,13 +112,14 @@ def test_carry_the_cup_to_the_sink(kitchen_kb, humanoid):
     from kbtool.planning.planner import stand_configuration
 
     there = rm.full_configuration(stand_configuration(rm, kitchen_kb.spot(TOP.spot)))
-    for k in p.keys[p.keys.index(byl["place:walk"]):]:  # held there within 0.2 mm
+    for k in p.keys[p.keys.index(byl["place:step_in"]):]:  # held there within 0.2 mm
         assert np.abs(_feet(rm, k.q) - _feet(rm, there)).max() < 2e-4, k.label
-    # the walk takes as long as walking 1.4 m at the walking speed
-    walk = byl["place:walk"].t - byl["place:lift"].t
-    assert walk >= 1.4 / WALK_SPEED - 1e-9
+    # a step back, 1.4 m along the counters, a step in, at the walking speed
+    assert byl["place:step_in"].t - byl["place:lift"].t >= (1.4 + 2 * STEP_BACK) / WALK_SPEED
+    start, end = byl["place:step_back"], byl["place:walk"]
+    assert start.q[0] == pytest.approx(byl["place:lift"].q[0] - STEP_BACK)
     times, qs = interpolate(rm, p, 20.0)
-    mid = qs[np.argmin(np.abs(times - (byl["place:lift"].t + walk / 2)))]
+    mid = qs[np.argmin(np.abs(times - (start.t + end.t) / 2))]
     assert mid[1] == pytest.approx(0.1, abs=0.1)  # half way between y = 0.8 and y = -0.6
 
 
@@ -151,7 +156,7 @@ def test_walk_through_the_counter_is_a_collision(kitchen_copy, humanoid):
     dest = destination(kb, Placement(surface="bar_counter/top", xy=[0.15, 0.0], spot="behind"))
     with pytest.raises(PlanningError) as e:
         plan(kb, load_robot_model(humanoid), "cup", None, place=dest)
-    assert e.value.reason == "collision" and e.value.keyframe == "place:walk"
+    assert e.value.reason == "collision" and e.value.keyframe == "place:walk"  # after the turn
     assert "bar_counter" in e.value.problem and "m along the" in e.value.problem
 
 
@@ -161,3 +166,14 @@ def test_no_walk_while_holding_in_place(kitchen_kb, humanoid):
              place=destination(kitchen_kb, TOP))
     with pytest.raises(UsageError, match="nothing to plan"):
         plan(kitchen_kb, load_robot_model(humanoid), "cup", None)
+
+
+@pytest.mark.robots
+@pytest.mark.skipif(not erd_available(), reason="needs the robots extra")
+def test_talos_carries_the_cup_to_the_sink(kitchen_kb):
+    from kbtool.knowledge.robot_files import load_robot
+
+    rm = load_robot_model(load_robot(ROBOTS / "talos.yaml"))
+    p = plan(kitchen_kb, rm, "cup", None, place=destination(kitchen_kb, TOP))
+    assert p.handle == "rim" and p.end_spot == "kitchen_counter/sink_front"
+    _check_by_fk(rm, p)

@@ -109,6 +109,26 @@ def grasp_error(
     return pos, float(np.arccos(np.clip(a_t @ a_g, -1.0, 1.0)))
 
 
+def posture_costs(rm: RobotModel, cost: float) -> np.ndarray:
+    """(nv - 6,) posture-task cost per joint: ``cost`` times the profile's ``posture_weights``.
+
+    A joint matched by several patterns takes the factor of the last one.
+    """
+    import fnmatch
+
+    model = rm.model
+    out = np.full(model.nv - 6, cost)
+    weights = rm.robot.profile.posture_weights
+    for j in range(2, model.njoints):  # after the universe and the free flyer
+        factor = 1.0
+        for pattern, w in weights.items():
+            if fnmatch.fnmatchcase(model.names[j], pattern):
+                factor = w
+        idx = model.joints[j].idx_v - 6
+        out[idx : idx + model.joints[j].nv] = cost * factor
+    return out
+
+
 def grasp_frames(rm: RobotModel, q: np.ndarray) -> dict[str, np.ndarray]:
     """World pose of every hand's grasp frame at ``q``."""
     import pinocchio as pin
@@ -178,7 +198,7 @@ def solve(
         T = tgt.T_world_grasp
         task.set_target(pin.SE3(T[:3, :3], T[:3, 3]))
         hand_tasks.append((tgt, task))
-    posture = PostureTask(cost=st.posture_cost)
+    posture = PostureTask(cost=posture_costs(rm, st.posture_cost))
     posture.set_target(rm.q_ref)
     limits = [ConfigurationLimit(model), VelocityLimit(model)]
     barrier = SupportPolygonBarrier(planes, st.com_margin, gain=0.3)

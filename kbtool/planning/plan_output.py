@@ -85,6 +85,7 @@ def plan_json(rm: RobotModel, plan: Plan, rate: float) -> dict[str, Any]:
         "spot": plan.spot,
         "end_spot": plan.end_spot or plan.spot,
         "held": plan.held,
+        "handle": plan.handle,
         "joint_names": plan.joint_names,
         "keyframes": keys,
         "trajectory": {

@@ -49,6 +49,7 @@ class Plan:
         free_axis: (3,) the grasp's free axis in the grasp frame, or None.
         end_spot: where the robot stands at the end (differs from ``spot`` after a walk).
         held: the instance the other hand holds, or None.
+        handle: the object's handle the plan grasps.
     """
 
     robot: str
@@ -61,6 +62,7 @@ class Plan:
     free_axis: np.ndarray | None = None
     end_spot: str | None = None
     held: str | None = None
+    handle: str = ""
 
 
 __all__ = ["KeyPosture", "Plan"]

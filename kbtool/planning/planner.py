@@ -30,6 +30,7 @@ from kbtool.planning.robot_model import RobotModel
 from kbtool.planning.timing import retimed
 from kbtool.planning.transport import (
     Destination,
+    backed_off,
     check_walk,
     lifted,
     moved_configuration,
@@ -132,6 +133,74 @@ def plan(
     """
     entry = kb.instance(instance)
     k = entry.knowledge
+    names = [h.name for h in k.handles]
+    if motion is not None:
+        m = lookup_named(
+            {m.name: m for m in (k.manipulate.motions if k.manipulate else [])},
+            motion,
+            f"'{k.name}' has no motion '{motion}'",
+            path=entry.path,
+            key="manipulate.motions",
+        )
+        names = m.handles or names
+    if not names:
+        raise LookupKbError(f"'{k.name}' has no handle to hold", path=entry.path, key="handles")
+    held: list[str | None] = [None]
+    if hold is not None:
+        h_entry = kb.instance(hold)
+        held = [h.name for h in h_entry.knowledge.handles]
+        if not held:
+            raise LookupKbError(f"'{hold}' has no handle to hold", path=h_entry.path, key="handles")
+        if len(rm.robot.profile.hands) < 2:
+            raise LookupKbError(
+                f"robot '{rm.robot.profile.name}' has one hand: it cannot hold '{hold}' too",
+                path=rm.robot.path,
+                key="hands",
+            )
+    failures: list[tuple[str, PlanningError]] = []
+    for name in names:  # the handles in the knowledge's order: the first that works
+        for held_name in held:
+            try:
+                return _plan_once(
+                    kb,
+                    rm,
+                    instance,
+                    motion,
+                    spot,
+                    hand,
+                    settings,
+                    hold,
+                    bring,
+                    place,
+                    name,
+                    held_name,
+                )
+            except PlanningError as e:
+                failures.append((name if held_name is None else f"{name} + {held_name}", e))
+    first = failures[0][1]
+    if len(failures) > 1:
+        others = "; ".join(f"'{n}': {e.reason} at {e.keyframe}" for n, e in failures[1:])
+        first.hint = f"{first.hint}. The other handles fail too ({others})"
+    raise first
+
+
+def _plan_once(
+    kb: KnowledgeBase,
+    rm: RobotModel,
+    instance: str,
+    motion: str | None,
+    spot: str | None,
+    hand: str | None,
+    settings: IkSettings | None,
+    hold: str | None,
+    bring: Destination | None,
+    place: Destination | None,
+    handle_name: str,
+    hold_handle_name: str | None,
+) -> Plan:
+    """:func:`plan` with the object's (and the held object's) handle chosen."""
+    entry = kb.instance(instance)
+    k = entry.knowledge
     m = None
     if motion is not None:
         m = lookup_named(
@@ -143,10 +212,7 @@ def plan(
         )
     elif place is None:
         raise UsageError("nothing to plan: give a motion, or a place to carry the object to")
-    handles = {h.name: h for h in k.handles}
-    if not handles:
-        raise LookupKbError(f"'{k.name}' has no handle to hold", path=entry.path, key="handles")
-    handle = handles[m.handles[0]] if m is not None and m.handles else k.handles[0]
+    handle = {h.name: h for h in k.handles}[handle_name]
     T_obj0 = entry.T_world_object
     spot_name = spot or _choose_spot(kb, T_obj0)
     q = stand_configuration(rm, kb.spot(spot_name))
@@ -170,21 +236,15 @@ def plan(
         free_axis=free,
         end_spot=spot_name,
         held=hold,
+        handle=handle.name,
     )
     hands = {h.name: h for h in rm.robot.profile.hands}
     other = next((n for n in hands if n != use), None)
     hold_target = None
     if hold is not None:
-        if other is None:
-            raise LookupKbError(
-                f"robot '{rm.robot.profile.name}' has one hand: it cannot hold '{hold}' too",
-                path=rm.robot.path,
-                key="hands",
-            )
+        assert other is not None
         h_entry = kb.instance(hold)
-        if not h_entry.knowledge.handles:
-            raise LookupKbError(f"'{hold}' has no handle to hold", path=h_entry.path, key="handles")
-        h_handle = h_entry.knowledge.handles[0]
+        h_handle = {h.name: h for h in h_entry.knowledge.handles}[hold_handle_name]
         T_hold, free_hold = _handle_frame(
             kb, hold, h_handle, h_entry.T_world_object, frames[other][:3, 3] + np.array([0, 0, 0.3])
         )
@@ -298,6 +358,19 @@ class _Carry:
         self.q = self.solver.key(label, self.t, T_obj @ self.T_obj_handle, self.q, True, T_obj)
         self.T_obj = T_obj
 
+    def _walk(
+        self, label: str, start: tuple[float, float, float], end: tuple[float, float, float]
+    ) -> None:
+        """Move the whole posture and the object rigidly from one floor pose to another."""
+        solver = self.solver
+        M = walk_transform(start, end)
+        q_from = solver.plan.keys[-1].q
+        check_walk(self.rm, solver.checker, q_from, moved_configuration(q_from, M), label)
+        solver.idle = [HandTarget(h.hand, M @ h.T_world_grasp, soft=True) for h in solver.idle]
+        solver.feet = [M @ T for T in solver.feet] if solver.feet else None
+        self.q = moved_configuration(self.q, M)
+        self._key(label, walk_duration(start, end), M @ self.T_obj)
+
     def to(self, dest: Destination, label: str, put_down: bool) -> None:
         """Carry the object to ``dest``: lift, walk if needed, then set it there."""
         kb, solver = self.kb, self.solver
@@ -312,15 +385,16 @@ class _Carry:
                     "within reach of the spot",
                 )
             a, b = kb.spot(self.spot), kb.spot(target_spot)
-            M = walk_transform(a, b)
-            q_from = solver.plan.keys[-1].q
-            q_to = moved_configuration(q_from, M)
-            walk = f"{label}:walk"
-            check_walk(self.rm, solver.checker, q_from, q_to, walk)
-            solver.idle = [HandTarget(h.hand, M @ h.T_world_grasp, soft=True) for h in solver.idle]
-            solver.feet = [M @ T for T in solver.feet] if solver.feet else None
-            self.q = moved_configuration(self.q, M)
-            self._key(walk, walk_duration(a, b), M @ self.T_obj)
+            # step back from the furniture, turn, walk straight, step in: rigid moves
+            back_a, back_b = backed_off(a), backed_off(b)
+            legs = [("step_back", back_a)]
+            if abs(np.sin((b[2] - a[2]) / 2)) > 1e-6:
+                legs.append(("turn", (back_a[0], back_a[1], b[2])))
+            legs += [("walk", back_b), ("step_in", b)]
+            here = a
+            for name, there in legs:
+                self._walk(f"{label}:{name}", here, there)
+                here = there
             self.spot = target_spot
         T = dest.T_world_object
         if put_down:

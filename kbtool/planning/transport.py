@@ -5,9 +5,12 @@ A destination is an object pose in the world, either on a support surface
 relative to another instance (``relative_to: water_flow``, at ``pose`` in its
 frame), with the spot to stand at.  When that spot is not the one the robot
 stands at, the robot walks: its whole posture, the carried object with it,
-moves rigidly from one spot to the other.  The walk is a base transfer, not a
-gait: the trajectory slides the base along the straight line (on SE(3))
-between the spots, and every few centimetres of it is checked for collisions.
+moves rigidly from one spot to the other, in legs: a step back from the spot
+(:data:`STEP_BACK`), a turn on the spot to the other spot's heading if it
+differs, the straight walk to the same distance in front of the other spot,
+and a step in.  The walk is a base transfer, not a gait: the trajectory slides
+the base along each leg (on SE(3)), and every few centimetres of it is checked
+for collisions.
 """
 
 from __future__ import annotations
@@ -35,6 +38,10 @@ TURN_SPEED = 0.5
 
 #: The walk is checked for collisions at least every this far [m].
 WALK_CHECK_STEP = 0.05
+
+#: Before walking the robot steps this far back from the spot, and it walks to
+#: the same distance in front of the next spot before stepping in [m].
+STEP_BACK = 0.25
 
 
 @dataclass
@@ -101,6 +108,12 @@ def walk_transform(
     return spot_transform(end) @ np.linalg.inv(spot_transform(start))
 
 
+def backed_off(spot: tuple[float, float, float], distance: float = STEP_BACK) -> tuple:
+    """The floor pose ``distance`` [m] behind a spot ``(x, y, yaw)``, facing the same way."""
+    x, y, yaw = spot
+    return (x - distance * np.cos(yaw), y - distance * np.sin(yaw), yaw)
+
+
 def walk_duration(start: tuple[float, float, float], end: tuple[float, float, float]) -> float:
     """How long the base transfer takes [s]: walking and turning at their speeds."""
     dist = float(np.hypot(end[0] - start[0], end[1] - start[1]))
@@ -164,7 +177,9 @@ def check_walk(
 
 __all__ = [
     "LIFT",
+    "STEP_BACK",
     "Destination",
+    "backed_off",
     "check_walk",
     "destination",
     "lifted",

@@ -2,12 +2,13 @@
 
 from __future__ import annotations
 
+import fnmatch
 from pathlib import Path
 
 from lxml import etree
 
 from kbtool.errors import KbError, MissingExtraError
-from kbtool.knowledge.checks.common import check_known, check_unique_names
+from kbtool.knowledge.checks.common import check_known, check_unique_names, unknown_name_hint
 from kbtool.knowledge.checks.objects import load_urdf
 from kbtool.knowledge.context import Context
 from kbtool.knowledge.robot_files import robot_files
@@ -75,6 +76,15 @@ def check_robot(ctx: Context, doc: SourceDoc, profile: RobotProfile) -> None:
             )
     for i, name in enumerate(profile.locked_joints):
         check_known(ctx, doc, ("locked_joints", i), name, movable, "joint", "unknown-joint")
+    for pattern in profile.posture_weights:
+        if not fnmatch.filter(movable, pattern):
+            ctx.add(
+                "unknown-joint",
+                doc,
+                ("posture_weights", pattern),
+                f"the pattern '{pattern}' matches no joint of the URDF",
+                unknown_name_hint(pattern, movable),
+            )
     for name in profile.reference_posture.joints:
         check_known(
             ctx, doc, ("reference_posture", "joints", name), name, movable, "joint", "unknown-joint"

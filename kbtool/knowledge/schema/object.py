@@ -108,7 +108,10 @@ class Motion(StrictModel):
     description: str = ""
     handles: list[str] = Field(
         default_factory=list,
-        description="Handles held during the motion; empty means the object's first handle.",
+        description=(
+            "Handles the motion can be done with, tried in this order; empty means "
+            "any of the object's handles, in their order."
+        ),
     )
     keyframes: list[Keyframe] = Field(min_length=1)
 

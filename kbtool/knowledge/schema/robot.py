@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from typing import Literal
+from typing import Annotated, Literal
 
 from pydantic import Field, model_validator
 
@@ -93,6 +93,14 @@ class RobotProfile(StrictModel):
     cameras: list[CameraProfile] = Field(default_factory=list)
     head_frame: str | None = Field(default=None, description="Frame the cameras are mounted on.")
     reference_posture: Posture = Field(default_factory=Posture)
+    posture_weights: dict[str, Annotated[float, Field(gt=0.0, le=1000.0)]] = Field(
+        default_factory=dict,
+        description=(
+            "How much more (or less) the IK's posture task weighs on some joints: "
+            "shell-style joint-name pattern -> factor, e.g. {'leg_*': 3.0}. A joint "
+            "matched by several patterns takes the last one's factor."
+        ),
+    )
     locked_joints: list[str] = Field(
         default_factory=list, description="Joints the planner must not move (fingers, mimics)."
     )

@@ -30,6 +30,14 @@ handles:
     hand: either
     constraint: {type: free_axis, axis: [0.0, 0.0, 1.0]}
     approach: {direction: [1.0, 0.0, 0.0], pregrasp: 0.10, retreat: 0.08}
+  # Or from above, the fingers either side of the rim: the handle frame's x axis
+  # points down the cup's axis, which is also the free axis.
+  - name: rim
+    link: base
+    pose: {xyz: [0.0, 0.0, 0.10], rpy: [0.0, 1.5707963267948966, 0.0]}
+    hand: either
+    constraint: {type: free_axis, axis: [1.0, 0.0, 0.0]}
+    approach: {direction: [1.0, 0.0, 0.0], pregrasp: 0.10, retreat: 0.08}
 
 # The manipulate frame is the rim centre: a "wash" moves it under the water.
 manipulate:
