@@ -135,14 +135,9 @@ def plan(
     k = entry.knowledge
     names = [h.name for h in k.handles]
     if motion is not None:
-        m = lookup_named(
-            {m.name: m for m in (k.manipulate.motions if k.manipulate else [])},
-            motion,
-            f"'{k.name}' has no motion '{motion}'",
-            path=entry.path,
-            key="manipulate.motions",
-        )
-        names = m.handles or names
+        names = _find_motion(entry, motion).handles or names
+    elif place is None:
+        raise UsageError("nothing to plan: give a motion, or a place to carry the object to")
     if not names:
         raise LookupKbError(f"'{k.name}' has no handle to hold", path=entry.path, key="handles")
     held: list[str | None] = [None]
@@ -184,6 +179,18 @@ def plan(
     raise first
 
 
+def _find_motion(entry, name: str):  # noqa: ANN001, ANN202
+    """The motion ``name`` of an instance's object."""
+    k = entry.knowledge
+    return lookup_named(
+        {m.name: m for m in (k.manipulate.motions if k.manipulate else [])},
+        name,
+        f"'{k.name}' has no motion '{name}'",
+        path=entry.path,
+        key="manipulate.motions",
+    )
+
+
 def _plan_once(
     kb: KnowledgeBase,
     rm: RobotModel,
@@ -201,17 +208,7 @@ def _plan_once(
     """:func:`plan` with the object's (and the held object's) handle chosen."""
     entry = kb.instance(instance)
     k = entry.knowledge
-    m = None
-    if motion is not None:
-        m = lookup_named(
-            {m.name: m for m in (k.manipulate.motions if k.manipulate else [])},
-            motion,
-            f"'{k.name}' has no motion '{motion}'",
-            path=entry.path,
-            key="manipulate.motions",
-        )
-    elif place is None:
-        raise UsageError("nothing to plan: give a motion, or a place to carry the object to")
+    m = _find_motion(entry, motion) if motion is not None else None
     handle = {h.name: h for h in k.handles}[handle_name]
     T_obj0 = entry.T_world_object
     spot_name = spot or _choose_spot(kb, T_obj0)
