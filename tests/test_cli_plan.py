@@ -87,3 +87,33 @@ def test_off_balance_exits_1_and_writes_nothing(tmp_path):
 def test_com_margin_out_of_range_is_usage():
     r = runner.invoke(app, ["plan", "tea_bottle", "pour", "--com-margin", "-1"])
     assert r.exit_code == 2
+
+
+def test_carry_with_place_and_bring(tmp_path):
+    r = runner.invoke(app, ["plan", "cup", "--place", "kitchen_counter/top:-0.1,0.3",
+                            "--place-spot", "kitchen_counter/sink_front", "--format", "json",
+                            "--out", str(tmp_path), "--no-pictures"])
+    assert r.exit_code == 0, r.output
+    data = json.loads(r.stdout)
+    assert (data["spot"], data["end_spot"]) == ("bar_counter/front", "kitchen_counter/sink_front")
+    assert data["motion"] == "place" and data["handle"] == "body"
+    labels = [k["label"] for k in data["keyframes"]]
+    assert "place:walk" in labels and labels[-1] == "retreat"
+    assert all(k["checks"]["clearance_m"] > 0 for k in data["keyframes"])
+    r = runner.invoke(app, ["plan", "cup", "wash", "--bring", "cup:0.05,0,0.1"])
+    assert r.exit_code == 0, r.output
+    assert "bring:lift" in r.stdout and "'body'" in r.stdout
+
+
+def test_bad_place_and_bring_are_usage_errors():
+    for args, message in [
+        (["--place", "kitchen_counter/top:1,2,3,4"], "expected SURFACE[:X,Y[,YAW]]"),
+        (["wash", "--bring", "water_flow:0,0"], "expected INSTANCE:X,Y,Z"),
+        (["wash", "--bring", "Bad Name:0,0,0"], "should match pattern"),
+        (["--place", "kitchen_counter/top:2,0"], "off the support surface"),
+    ]:
+        r = runner.invoke(app, ["plan", "cup", *args])
+        assert r.exit_code == 2, (args, r.output)
+        assert message in r.stderr and "Traceback" not in r.output
+    r = runner.invoke(app, ["plan", "cup"])
+    assert r.exit_code == 2 and "give OBJECT and MOTION (or --place)" in r.stderr

@@ -88,4 +88,4 @@ def test_cli_scenario(tmp_path):
     assert r.exit_code == 0, r.output
     assert (tmp_path / "01_pour_tea" / "plan.json").is_file()
     r = CliRunner().invoke(app, ["plan"])
-    assert r.exit_code == 2 and "OBJECT and MOTION, or --scenario" in r.stderr
+    assert r.exit_code == 2 and "OBJECT and MOTION (or --place), or --scenario" in r.stderr

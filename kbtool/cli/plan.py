@@ -42,6 +42,26 @@ def plan_command(
         str | None,
         typer.Option(help="Instance the other hand holds throughout (e.g. the cup while pouring)."),
     ] = None,
+    bring: Annotated[
+        str | None,
+        typer.Option(
+            metavar="INSTANCE:X,Y,Z",
+            help="Carry the object to this position in an instance's frame [m] before the "
+            "motion, e.g. water_flow:0,0,-0.2.",
+        ),
+    ] = None,
+    place: Annotated[
+        str | None,
+        typer.Option(
+            metavar="SURFACE[:X,Y[,YAW]]",
+            help="Put the object down here after the motion (MOTION may then be left out), "
+            "e.g. kitchen_counter/top:-0.1,0.3.",
+        ),
+    ] = None,
+    place_spot: Annotated[
+        str | None,
+        typer.Option(help="Where to stand to put it down (default: the nearest spot)."),
+    ] = None,
     with_vision: Annotated[
         Path | None, typer.Option(help="Recognise the object in this image set first.")
     ] = None,
@@ -86,10 +106,17 @@ def plan_command(
     if scenario is not None:
         _run_scenario(kb, rm, scenario, images, out, rate, pictures, fmt)
         return
-    if object_name is None or motion is None:
+    if object_name is None or (motion is None and place is None):
         raise UsageError(
-            "give OBJECT and MOTION, or --scenario FILE", hint="e.g. kbtool plan tea_bottle pour"
+            "give OBJECT and MOTION (or --place), or --scenario FILE",
+            hint="e.g. kbtool plan tea_bottle pour",
         )
+    from kbtool.planning.transport import destination
+
+    carry = {
+        "bring": destination(kb, _placement("--bring", bring, None)) if bring else None,
+        "place": destination(kb, _placement("--place", place, place_spot)) if place else None,
+    }
     if with_vision is not None:
         from kbtool.planning.with_vision import plan_with_vision
 
@@ -104,6 +131,7 @@ def plan_command(
             update=update,
             hold=hold,
             settings=IkSettings(com_margin=com_margin),
+            **carry,
         )
         result = vp.plan
         moved = float(np.linalg.norm(vp.recognised[:3, 3] - vp.prior[:3, 3]))
@@ -122,6 +150,7 @@ def plan_command(
             hand=hand,
             hold=hold,
             settings=IkSettings(com_margin=com_margin),
+            **carry,
         )
     if out is not None:
         files = write_plan(rm, result, out, rate)
@@ -136,8 +165,14 @@ def plan_command(
         data.pop("trajectory")
         echo_json(data)
         return
+    where = (
+        result.spot
+        if result.end_spot in (None, result.spot)
+        else (f"{result.spot} -> {result.end_spot}")
+    )
+    what = f"'{motion}' of" if motion else "carrying"
     typer.echo(
-        f"{result.robot} at {result.spot}, {result.hand} hand, '{motion}' of "
+        f"{result.robot} at {where}, {result.hand} hand on '{result.handle}', {what} "
         f"{result.instance}: {len(result.keys)} key postures"
     )
     typer.echo(
@@ -156,6 +191,34 @@ def plan_command(
             f"wrote {len(files)} files to {shown_path(out)} (plan.json, trajectory.csv"
             + (", snapshots/, scenes/)" if pictures else ")")
         )
+
+
+def _placement(option: str, text: str, spot: str | None):  # noqa: ANN202
+    """``--bring INSTANCE:X,Y,Z`` or ``--place SURFACE[:X,Y[,YAW]]`` as a Placement."""
+    from pydantic import ValidationError
+
+    from kbtool.knowledge.schema.scenario import Placement
+
+    ref, _, numbers = text.partition(":")
+    try:
+        values = [float(v) for v in numbers.split(",")] if numbers else []
+    except ValueError:
+        values = None
+    bring = option == "--bring"
+    if values is None or (len(values) != 3 if bring else len(values) not in (0, 2, 3)):
+        raise UsageError(
+            f"{option} '{text}': expected "
+            + ("INSTANCE:X,Y,Z [m]" if bring else "SURFACE[:X,Y[,YAW]] ([m], [rad])"),
+            hint="e.g. " + ("water_flow:0,0,-0.2" if bring else "kitchen_counter/top:-0.1,0.3"),
+        )
+    try:
+        if bring:
+            return Placement(relative_to=ref, pose={"xyz": values}, spot=spot)
+        xy, yaw = (values[:2] or [0.0, 0.0]), (values[2] if len(values) == 3 else 0.0)
+        return Placement(surface=ref, xy=xy, yaw=yaw, spot=spot)
+    except ValidationError as e:
+        first = e.errors()[0]
+        raise UsageError(f"{option} '{text}': {first['msg']}", hint="see kbtool plan --help") from e
 
 
 def _run_scenario(
