@@ -6,6 +6,8 @@ import pytest
 
 from kbtool.knowledge.robot_files import load_robot
 from kbtool.planning.collision import SELF_SKIP_HOPS, CollisionChecker, _hops
+from kbtool.planning.collision_barrier import MIN_DISTANCE
+from kbtool.planning.ik import IkSettings
 from kbtool.planning.robot_model import load_robot_model
 
 from .conftest import ROBOTS, erd_available
@@ -82,7 +84,7 @@ def test_random_postures_agree_with_pinocchio_on_every_pair(checker):
     assert hits > 5  # random joint values often fold the robot into itself
 
 
-def test_tipping_the_cup_towards_the_chest_is_refused(kitchen_copy, humanoid):
+def test_tipping_the_cup_towards_the_chest(kitchen_copy, humanoid):
     from kbtool.knowledge.knowledge_base import load_knowledge
     from kbtool.planning.planner import PlanningError, plan
 
@@ -91,10 +93,16 @@ def test_tipping_the_cup_towards_the_chest_is_refused(kitchen_copy, humanoid):
     assert "rpy: [-0.9, 0.0, 0.0]" in text
     text = text.replace("rpy: [-0.9, 0.0, 0.0]", "rpy: [0.9, 0.0, 0.0]")
     cup.write_text(text.replace("    - name: wash\n", "    - name: wash\n      handles: [body]\n"))
+    rm = load_robot_model(humanoid)
     with pytest.raises(PlanningError) as e:
-        plan(load_knowledge(kitchen_copy), load_robot_model(humanoid), "cup", "wash")
+        plan(load_knowledge(kitchen_copy), rm, "cup", "wash",
+             settings=IkSettings(avoid_collisions=False))
     assert e.value.reason == "collision" and "collides with itself" in e.value.problem
     assert "chest_pitch_link" in e.value.problem
+    # solved again with the collision barrier, the arm finds a way round the chest
+    p = plan(load_knowledge(kitchen_copy), rm, "cup", "wash")
+    tip = next(k for k in p.keys if k.label == "manipulate[3]")
+    assert tip.clearance >= MIN_DISTANCE - 1e-3 and max(tip.position_error.values()) < 1e-3
 
 
 @pytest.mark.robots

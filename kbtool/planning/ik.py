@@ -63,6 +63,8 @@ class IkSettings:
         com_margin: required CoM margin inside the support polygon [m].
         posture_cost: weight of the posture task.
         solver: QP solver name (qpsolvers).
+        avoid_collisions: a key posture that collides is solved again with
+            the collision-avoidance barrier (:mod:`kbtool.planning.collision_barrier`).
     """
 
     dt: float = 0.05
@@ -72,6 +74,7 @@ class IkSettings:
     com_margin: float = 0.015
     posture_cost: float = 1e-3
     solver: str = "daqp"
+    avoid_collisions: bool = True
 
 
 @dataclass
@@ -147,6 +150,7 @@ def solve(
     targets: list[HandTarget],
     settings: IkSettings | None = None,
     feet: list[np.ndarray] | None = None,
+    barriers: list | None = None,
 ) -> IkResult:
     """Move the hands to their targets from ``q0``, feet fixed.
 
@@ -159,6 +163,7 @@ def solve(
             hold the feet at (default: where they are at ``q0``).  Holding them
             at the stance's poses keeps the small integration drift of one
             solve from adding up over a plan.
+        barriers: more pink barriers to respect (collision avoidance).
 
     Returns:
         The result; ``converged`` is False when a target was not reached.
@@ -223,7 +228,7 @@ def solve(
                 solver=st.solver,
                 constraints=foot_tasks,
                 limits=limits,
-                barriers=[barrier],
+                barriers=[barrier, *(barriers or [])],
                 safety_break=False,
             )
         except NoSolutionFound:  # the constraints cannot all hold from here

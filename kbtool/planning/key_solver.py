@@ -65,8 +65,17 @@ class KeySolver:
     t_shift: float = 0.0
     feet: list[np.ndarray] | None = None
 
-    def _solve(self, q0: np.ndarray, targets: list[HandTarget]):  # noqa: ANN202
-        return solve(self.rm, q0, targets, self.settings, self.feet)
+    _barrier: object | None = None
+
+    def _solve(self, q0: np.ndarray, targets: list[HandTarget], avoid: bool = False):  # noqa: ANN202
+        barriers = None
+        if avoid:
+            if self._barrier is None:
+                from kbtool.planning.collision_barrier import CollisionBarrier
+
+                self._barrier = CollisionBarrier(self.rm, self.checker)
+            barriers = [self._barrier]
+        return solve(self.rm, q0, targets, self.settings, self.feet, barriers)
 
     def key(
         self,
@@ -79,6 +88,10 @@ class KeySolver:
         other_closed: bool | None = None,
     ) -> np.ndarray:
         """Move the hand's grasp frame to ``T`` from ``q0`` and record the checked posture.
+
+        A posture that collides is solved again with the collision-avoidance
+        barrier (:mod:`kbtool.planning.collision_barrier`) when the settings
+        allow it; the first solve's error stands if that fails too.
 
         Args:
             label: key posture name, e.g. ``manipulate[2]``.
@@ -96,8 +109,30 @@ class KeySolver:
             PlanningError: the target cannot be reached, or the posture falls
                 over or collides.
         """
+        try:
+            return self._key(label, t, T, q0, closed, T_obj, other_closed, avoid=False)
+        except PlanningError as e:
+            if e.reason != "collision" or not self.settings.avoid_collisions:
+                raise
+            try:
+                return self._key(label, t, T, q0, closed, T_obj, other_closed, avoid=True)
+            except PlanningError:
+                raise e from None
+
+    def _key(
+        self,
+        label: str,
+        t: float,
+        T: np.ndarray,
+        q0: np.ndarray,
+        closed: bool,
+        T_obj: np.ndarray | None,
+        other_closed: bool | None,
+        avoid: bool,
+    ) -> np.ndarray:
+        """One attempt at :meth:`key`, with or without collision avoidance."""
         rm, st, use = self.rm, self.settings, self.hand
-        r = self._solve(q0, [HandTarget(use, T, self.free_axis), *self.idle, *self.holding])
+        r = self._solve(q0, [HandTarget(use, T, self.free_axis), *self.idle, *self.holding], avoid)
         pe, re = r.position_errors[use], r.rotation_errors[use]
         if not r.converged:
             # beyond the arm's length it is reach; otherwise a CoM held at its margin
