@@ -111,3 +111,29 @@ def test_talos_reference_posture_has_no_self_collision(kitchen_kb):
     c = CollisionChecker(load_robot_model(load_robot(ROBOTS / "talos.yaml")), kitchen_kb)
     assert len(c.self_pairs) > 500
     assert c.self_collision(c.rm.q_ref_full) is None
+
+
+def test_carried_object_clearance(checker, kitchen_kb):
+    mesh = kitchen_kb.geometry("cup").mesh
+    T = kitchen_kb.instance("cup").T_world_object.copy()  # on the bar counter's top
+    T[2, 3] += 0.01
+    clear = checker.object_clearance("cup", mesh, T)
+    assert clear.obstacle == "bar_counter" and clear.distance == pytest.approx(0.01, abs=1e-4)
+    T[2, 3] -= 0.2  # sunk into the counter
+    assert checker.object_clearance("cup", mesh, T).distance < 0
+
+
+def test_a_motion_that_drags_the_cup_through_the_counter_is_refused(kitchen_copy, humanoid):
+    from kbtool.knowledge.knowledge_base import load_knowledge
+    from kbtool.planning.planner import PlanningError, plan
+
+    cup = kitchen_copy / "objects" / "cup.yaml"
+    text = cup.read_text()
+    assert "{t: 1.0, pose: {xyz: [0.02, 0.0, 0.03]}}" in text
+    cup.write_text(text.replace("{t: 1.0, pose: {xyz: [0.02, 0.0, 0.03]}}",
+                                "{t: 1.0, pose: {xyz: [0.02, 0.0, -0.03]}}"))
+    with pytest.raises(PlanningError) as e:
+        plan(load_knowledge(kitchen_copy), load_robot_model(humanoid), "cup", "wash")
+    assert e.value.reason == "collision" and e.value.keyframe == "manipulate[1]"
+    assert "the carried cup is inside bar_counter" in e.value.problem or \
+        "the carried cup touches bar_counter" in e.value.problem

@@ -141,7 +141,7 @@ def test_bring_then_wash_then_put_back(kitchen_kb, humanoid):
     # the wash's key frames are relative to where the cup was brought
     assert np.allclose(byl["manipulate[0]"].T_world_object, under.T_world_object)
     assert np.allclose(byl["manipulate[1]"].T_world_object[:3, 3],
-                       under.T_world_object[:3, 3] + [0.02, 0, 0])
+                       under.T_world_object[:3, 3] + [0.02, 0, 0.03])
 
 
 def test_walk_through_the_counter_is_a_collision(kitchen_copy, humanoid):

@@ -107,6 +107,18 @@ def robot_collision_model(rm: RobotModel) -> RobotCollisionModel:
     return RobotCollisionModel(geom, keep)
 
 
+def _bvh(mesh):  # noqa: ANN001, ANN202
+    """A coal BVH of a trimesh mesh, in the mesh's own frame."""
+    import coal
+
+    bvh = coal.BVHModelOBBRSS()
+    bvh.beginModel(len(mesh.faces), len(mesh.vertices))
+    for t in np.asarray(mesh.triangles):
+        bvh.addTriangle(t[0], t[1], t[2])
+    bvh.endModel()
+    return bvh
+
+
 class CollisionChecker:
     """Distances from robot configurations to the fixed objects of a knowledge base.
 
@@ -131,13 +143,38 @@ class CollisionChecker:
                 continue
             mesh = kb.geometry(name).mesh.copy()
             mesh.apply_transform(entry.T_world_object)
-            bvh = coal.BVHModelOBBRSS()
-            bvh.beginModel(len(mesh.faces), len(mesh.vertices))
-            for t in np.asarray(mesh.triangles):
-                bvh.addTriangle(t[0], t[1], t[2])
-            bvh.endModel()
-            self.obstacles.append((name, bvh, mesh))
+            self.obstacles.append((name, _bvh(mesh), mesh))
         self._coal = coal
+        self._carried: dict[int, Any] = {}
+
+    def object_clearance(self, name: str, mesh, T_world_obj: np.ndarray) -> Clearance:  # noqa: ANN001
+        """The closest obstacle to a carried object.
+
+        Args:
+            name: the object's instance name (for messages).
+            mesh: its mesh, object frame [m].
+            T_world_obj: (4, 4) its pose.
+
+        Returns:
+            The clearance; ``robot_part`` is the object's name, and the distance
+            is -1 when the object's centre is inside an obstacle.
+        """
+        coal = self._coal
+        key = id(mesh)
+        if key not in self._carried:
+            self._carried[key] = _bvh(mesh)
+        bvh = self._carried[key]
+        pose = coal.Transform3s(T_world_obj[:3, :3], T_world_obj[:3, 3])
+        centre = T_world_obj[:3, :3] @ mesh.centroid + T_world_obj[:3, 3]
+        best = Clearance(np.inf, name, "")
+        for obstacle, o_bvh, o_mesh in self.obstacles:
+            if o_mesh.is_watertight and o_mesh.contains(centre[None])[0]:
+                return Clearance(-1.0, name, obstacle)
+            res = coal.DistanceResult()
+            d = coal.distance(bvh, pose, o_bvh, coal.Transform3s(), coal.DistanceRequest(), res)
+            if d < best.distance:
+                best = Clearance(float(d), name, obstacle)
+        return best
 
     def _place(self, q_full: np.ndarray) -> None:
         """Forward kinematics and the collision shapes' world placements at ``q_full``."""

@@ -47,6 +47,9 @@ class KeySolver:
         holding: hard targets of the other hand while it holds something.
         other_gripper: the other hand's gripper (or None).
         idle: soft targets keeping a free hand out of the way.
+        carried: the manipulated object's name and mesh (object frame), checked
+            against the fixed objects wherever it is off its resting poses.
+        resting: (4, 4) poses where the object rests on a surface (touching it is fine).
         t_shift: added to every key time [s].
         feet: (4, 4) world poses the feet are held at (None: where they are at each start).
     """
@@ -62,10 +65,13 @@ class KeySolver:
     holding: list[HandTarget] = field(default_factory=list)
     other_gripper: object | None = None
     idle: list[HandTarget] = field(default_factory=list)
+    carried: tuple[str, object] | None = None
+    resting: list[np.ndarray] = field(default_factory=list)
     t_shift: float = 0.0
     feet: list[np.ndarray] | None = None
 
     _barrier: object | None = None
+    _object_clearance: float = float("inf")
 
     def _solve(self, q0: np.ndarray, targets: list[HandTarget], avoid: bool = False):  # noqa: ANN202
         barriers = None
@@ -109,6 +115,7 @@ class KeySolver:
             PlanningError: the target cannot be reached, or the posture falls
                 over or collides.
         """
+        self._object_clearance = self._check_carried(label, T_obj)
         try:
             return self._key(label, t, T, q0, closed, T_obj, other_closed, avoid=False)
         except PlanningError as e:
@@ -118,6 +125,29 @@ class KeySolver:
                 return self._key(label, t, T, q0, closed, T_obj, other_closed, avoid=True)
             except PlanningError:
                 raise e from None
+
+    def _check_carried(self, label: str, T_obj: np.ndarray | None) -> float:
+        """Refuse a key posture whose carried object (off its resting poses) hits an obstacle.
+
+        Returns:
+            The object's clearance [m] (inf when it rests or nothing is carried).
+        """
+        if self.carried is None or T_obj is None:
+            return float("inf")
+        if any(np.allclose(T_obj, R, atol=1e-6) for R in self.resting):
+            return float("inf")
+        name, mesh = self.carried
+        clear = self.checker.object_clearance(name, mesh, T_obj)
+        if clear.distance <= 0:
+            where = "is inside" if clear.distance < 0 else "touches"
+            raise PlanningError(
+                f"key posture {label} of {self.what}: the carried {name} {where} {clear.obstacle}",
+                keyframe=label,
+                reason="collision",
+                residual=0.0,
+                hint=f"change the motion or the destination so the {name} clears {clear.obstacle}",
+            )
+        return clear.distance
 
     def _key(
         self,
@@ -190,7 +220,7 @@ class KeySolver:
                 pos,
                 rot,
                 r.com_margin,
-                clear.distance,
+                min(clear.distance, self._object_clearance),
                 T_obj,
             )
         )

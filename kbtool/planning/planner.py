@@ -261,6 +261,8 @@ def _plan_once(
             HandTarget(n, frames[n], soft=True) for n in hands if n != use and hold is None
         ],
         feet=foot_poses(rm, q),
+        carried=(instance, kb.geometry(instance).mesh) if entry.mobility == "movable" else None,
+        resting=[T_obj0],
     )
     stood = solve(rm, q, [], st)  # no target: just the stance's checks
     check_balance("stand", stood.com_margin, st)
@@ -362,7 +364,14 @@ class _Carry:
         solver = self.solver
         M = walk_transform(start, end)
         q_from = solver.plan.keys[-1].q
-        check_walk(self.rm, solver.checker, q_from, moved_configuration(q_from, M), label)
+        check_walk(
+            self.rm,
+            solver.checker,
+            q_from,
+            moved_configuration(q_from, M),
+            label,
+            (*solver.carried, self.T_obj) if solver.carried else None,
+        )
         solver.idle = [HandTarget(h.hand, M @ h.T_world_grasp, soft=True) for h in solver.idle]
         solver.feet = [M @ T for T in solver.feet] if solver.feet else None
         self.q = moved_configuration(self.q, M)
@@ -395,6 +404,7 @@ class _Carry:
             self.spot = target_spot
         T = dest.T_world_object
         if put_down:
+            self.solver.resting.append(T)  # set down on its surface: touching it is fine
             self._key(f"{label}:above", 1.0, lifted(T))
             self._key(f"{label}:down", 0.5, T)
         else:

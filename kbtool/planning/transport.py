@@ -137,6 +137,7 @@ def check_walk(
     q_start: np.ndarray,
     q_end: np.ndarray,
     label: str,
+    carried: tuple | None = None,
 ) -> float:
     """Check the base transfer between two full configurations for collisions.
 
@@ -146,6 +147,8 @@ def check_walk(
         q_start: (nq_full,) the posture leaving the first spot.
         q_end: (nq_full,) the same posture arriving at the second.
         label: the walk's key-posture label, for messages.
+        carried: ``(name, mesh, T_world_obj)`` of an object carried along (its
+            pose at ``q_start``), checked too; or None.
 
     Returns:
         The smallest clearance along the walk [m].
@@ -158,9 +161,17 @@ def check_walk(
     dist = float(np.linalg.norm(q_end[:2] - q_start[:2]))
     n = max(2, int(np.ceil(dist / WALK_CHECK_STEP)))
     worst = np.inf
+    base0_inv = np.linalg.inv(pin.XYZQUATToSE3(q_start[:7]).homogeneous)
     for i in range(1, n):
         u = i / n
-        clear = checker.clearance(pin.interpolate(rm.full, q_start, q_end, u))
+        q = pin.interpolate(rm.full, q_start, q_end, u)
+        clear = checker.clearance(q)
+        if carried is not None and clear.distance > 0:
+            name, mesh, T_obj = carried
+            moved = pin.XYZQUATToSE3(q[:7]).homogeneous @ base0_inv @ T_obj
+            held = checker.object_clearance(name, mesh, moved)
+            if held.distance <= 0:
+                clear = held
         if clear.distance <= 0:
             raise PlanningError(
                 f"the walk {label} passes through {clear.obstacle} "

@@ -45,12 +45,12 @@ manipulate:
   pose: {xyz: [0.0, 0.0, 0.10]}
   motions:
     - name: wash
-      description: Swirl the cup under the water flow, then tip it to empty it.
+      description: Lift the cup, swirl it under the water flow, tip it to empty it, set it back.
       keyframes:
         - {t: 0.0, pose: {xyz: [0.0, 0.0, 0.0]}}
-        - {t: 1.0, pose: {xyz: [0.02, 0.0, 0.0]}}
-        - {t: 2.0, pose: {xyz: [-0.02, 0.0, 0.0]}}
-        - {t: 3.0, pose: {xyz: [0.0, 0.0, 0.03], rpy: [-0.9, 0.0, 0.0]}}
+        - {t: 1.0, pose: {xyz: [0.02, 0.0, 0.03]}}
+        - {t: 2.0, pose: {xyz: [-0.02, 0.0, 0.03]}}
+        - {t: 3.0, pose: {xyz: [0.0, 0.0, 0.06], rpy: [-0.9, 0.0, 0.0]}}
         - {t: 4.0, pose: {xyz: [0.0, 0.0, 0.0]}}
 
 visual:
