@@ -67,3 +67,23 @@ def test_unknown_object_and_movable_localisation(kitchen_kb):
         Recognizer(kitchen_kb, RecognitionOptions(objects=["mug"]))
     with pytest.raises(UsageError, match="fixed object"):
         Recognizer(kitchen_kb, RecognitionOptions(objects=[], localize=["cup"]))
+
+
+@pytest.mark.slow
+def test_self_localisation_from_edges_corrects_a_wrong_camera_pose(kitchen_kb, humanoid, tmp_path):
+    """The paper's Fig. 6: the kitchen counter, fixed, localises the camera."""
+    from kbtool.render.render_set import RenderOptions, render_image_set
+
+    out = render_image_set(kitchen_kb, humanoid, RenderOptions(
+        frames=2, seed=7, spot="home", look_at=["kitchen_counter"]), tmp_path / "selfloc").out
+    edges_only = CueOverrides(enabled={"shape": False, "color": False, "edges": True})
+    for f, error in zip(open_image_set(out), [(0.05, -0.03, 0.035), (-0.04, 0.05, -0.03)],
+                        strict=True):
+        rec = Recognizer(kitchen_kb, RecognitionOptions(
+            objects=[], localize=["kitchen_counter"], overrides=edges_only, seed=1,
+            camera_prior_error=error))
+        r = rec.process(f)
+        loc = r.localization[0]
+        assert loc.recognized and r.objects[0].likelihoods.keys() == {"edges"}
+        assert loc.error_position < 0.02 and np.degrees(loc.error_rotation) < 2.0
+        assert loc.error_position < 0.5 * np.hypot(error[0], error[1])  # corrected

@@ -1,0 +1,83 @@
+"""Experiment: self-localisation against the kitchen counter from straight edges alone.
+
+Renders a stereo set looking at the kitchen counter from the robot's home spot
+(1.3 m from the counter's front, the paper's Fig. 6 view of the sink), then,
+frame by frame, gives the recogniser a camera pose that is wrong by a random
+offset (up to ``--max-offset`` in x and y and ``--max-yaw`` in yaw) and lets it
+localise the camera against the counter with the edge cue only.  Reports the
+camera's position and rotation errors against the rendered truth, and the
+prior's, so the correction is visible.  The issue's target: median at most
+2 cm and 2 deg.
+
+    python benchmarks/self_localization.py [--frames 8] [--seed 7]
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+import numpy as np
+
+REPO = Path(__file__).resolve().parents[1]
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--frames", type=int, default=8)
+    parser.add_argument("--seed", type=int, default=7)
+    parser.add_argument("--spot", default="home", help="where the robot looks from")
+    parser.add_argument("--max-offset", type=float, default=0.06, help="[m] per axis")
+    parser.add_argument("--max-yaw", type=float, default=3.0, help="[deg]")
+    args = parser.parse_args(argv)
+    from kbtool.knowledge.knowledge_base import load_knowledge
+    from kbtool.knowledge.robot_files import load_robot
+    from kbtool.render.render_set import RenderOptions, render_image_set
+    from kbtool.vision.cue_models import CueOverrides
+    from kbtool.vision.image_sets import Frame, open_image_set
+    from kbtool.vision.recognition import RecognitionOptions, Recognizer
+
+    t0 = time.perf_counter()
+    kb = load_knowledge(REPO / "knowledge" / "kitchen")
+    robot = load_robot(REPO / "robots" / "kbhumanoid.yaml")
+    rng = np.random.default_rng(args.seed)
+    pos, rot, prior_pos = [], [], []
+    edges_only = CueOverrides(enabled={"shape": False, "color": False, "edges": True})
+    with tempfile.TemporaryDirectory() as tmp:
+        set_dir = render_image_set(kb, robot, RenderOptions(
+            frames=args.frames, seed=args.seed, spot=args.spot,
+            look_at=["kitchen_counter"]), Path(tmp) / "selfloc").out
+        for f in open_image_set(set_dir):
+            if not isinstance(f, Frame):
+                continue
+            dx, dy = rng.uniform(-args.max_offset, args.max_offset, 2)
+            dyaw = np.radians(rng.uniform(-args.max_yaw, args.max_yaw))
+            rec = Recognizer(kb, RecognitionOptions(
+                objects=[], localize=["kitchen_counter"], overrides=edges_only,
+                seed=int(rng.integers(1 << 30)), camera_prior_error=(dx, dy, dyaw)))
+            loc = rec.process(f).localization[0]
+            pos.append(loc.error_position)
+            rot.append(np.degrees(loc.error_rotation))
+            prior_pos.append(float(np.hypot(dx, dy)))
+    med_p, med_r = float(np.median(pos)), float(np.median(rot))
+    result = {
+        "experiment": "self_localization", "spot": args.spot, "frames": len(pos),
+        "cues": ["edges"],
+        "prior_error_median_m": round(float(np.median(prior_pos)), 4),
+        "position_error_median_m": round(med_p, 4),
+        "rotation_error_median_deg": round(med_r, 2),
+        "position_error_max_m": round(float(np.max(pos)), 4),
+        "rotation_error_max_deg": round(float(np.max(rot)), 2),
+        "seconds": round(time.perf_counter() - t0, 1),
+        "pass": med_p <= 0.02 and med_r <= 2.0,
+    }
+    print(json.dumps(result, indent=2))
+    return 0 if result["pass"] else 1
+
+
+if __name__ == "__main__":
+    sys.exit(main())
