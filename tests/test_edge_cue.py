@@ -3,8 +3,10 @@
 from __future__ import annotations
 
 import numpy as np
+import pytest
 
 from kbtool.vision.edge_cue import (
+    SUPPORT,
     EdgeModel,
     SegmentMap,
     d_edge,
@@ -35,9 +37,34 @@ def test_perfect_match_scores_zero_distance():
     p0 = np.stack([xs, np.full(9, 10.0)], -1)[None]
     p1 = p0 + [10.0, 0.0]
     use = np.ones((1, 9), bool)
-    assert edge_log_likelihood(p0, p1, use, seg_map, 6.0, 1.5, 0.5, 30.0)[0] == 0.0
-    shifted = edge_log_likelihood(p0 + [0, 5], p1 + [0, 5], use, seg_map, 6.0, 1.5, 0.5, 30.0)
+    # the paper's term alone (support 0): a perfect match is D_edge = 0
+    assert edge_log_likelihood(p0, p1, use, seg_map, 6.0, 1.5, 0.5, 30.0, support=0.0)[0] == 0.0
+    shifted = edge_log_likelihood(p0 + [0, 5], p1 + [0, 5], use, seg_map, 6.0, 1.5, 0.5, 30.0,
+                                  support=0.0)
     assert shifted[0] < -1.0
+    # with the support term, each matching piece adds to the score
+    full = edge_log_likelihood(p0, p1, use, seg_map, 6.0, 1.5, 0.5, 30.0)
+    assert full[0] == pytest.approx(SUPPORT * np.log1p(9))
+
+
+def test_fewer_pieces_in_view_do_not_score_better():
+    """Half the pieces missing their edge by 5 px, or the same half pushed out of
+    view: the paper's D_edge prefers the second, the support term the first."""
+    segs = np.array([[10.0, 10.0, 300.0, 10.0]])
+    seg_map = SegmentMap.build(segs, 320, 320)
+    xs = np.linspace(20, 280, 12)
+    p0 = np.stack([xs, np.full(12, 10.0)], -1)[None]
+    p1 = p0 + [10.0, 0.0]
+    off = p0.copy(), p1.copy()
+    off[0][0, 6:, 1] += 5
+    off[1][0, 6:, 1] += 5
+    all_in, half_in = np.ones((1, 12), bool), np.r_[np.ones(6), np.zeros(6)].astype(bool)[None]
+    missing = edge_log_likelihood(*off, all_in, seg_map, 6.0, 1.5, 0.5, 30.0)
+    out_of_view = edge_log_likelihood(*off, half_in, seg_map, 6.0, 1.5, 0.5, 30.0)
+    assert missing[0] < out_of_view[0]  # both match 6 pieces; the misses cost
+    partly = edge_log_likelihood(p0, p1, half_in, seg_map, 6.0, 1.5, 0.5, 30.0)
+    whole = edge_log_likelihood(p0, p1, all_in, seg_map, 6.0, 1.5, 0.5, 30.0)
+    assert whole[0] > partly[0]  # all 12 pieces matched beats 6
 
 
 def test_d_edge_is_the_mean_of_non_zero_values():

@@ -9,6 +9,13 @@ way, ``2 - a`` doubles the penalty of a misaligned match, which is what the
 formula is for.  ``D_edge`` is the mean of the non-zero values, and the
 likelihood is ``exp(-D_edge^2 / (2 sigma^2))`` (the paper's sign slip fixed).
 
+The mean of the non-zero values says how badly the unmatched pieces miss, not
+how many pieces match: a pose that pushes most of the model out of view (or
+that slides along long straight edges until fewer, luckier pieces remain)
+scores as well as the truth.  kbtool therefore adds a support term, as for
+the 3D points, ``support * log(1 + M)`` in log space for the ``M`` visible
+pieces that match (value zero); ``support=0`` gives the paper's cue exactly.
+
 The nearest image segment of every pixel is tabulated once per frame with a
 labelled distance transform, so a piece costs one look-up;
 :func:`edge_log_likelihood_reference` searches every segment for every piece.
@@ -24,6 +31,9 @@ from kbtool.vision.camera import PinholeCamera
 
 #: Fewest visible pieces for a particle to be scored on them.
 MIN_PIECES = 6
+
+#: Weight of the support term: how many visible pieces match a segment.
+SUPPORT = 3.0
 
 
 @dataclass
@@ -191,6 +201,7 @@ def edge_log_likelihood(
     d_thr: float,
     a_thr: float,
     max_dist: float,
+    support: float = SUPPORT,
 ) -> np.ndarray:
     """Log-likelihoods of particles from their projected pieces.
 
@@ -203,6 +214,7 @@ def edge_log_likelihood(
         d_thr: distances under this count as zero [px].
         a_thr: alignments (|cos|) under this count as zero.
         max_dist: distance cap of one piece [px].
+        support: weight of the support term (``support * log(1 + matched pieces)``).
 
     Returns:
         (N,) log-likelihoods.
@@ -219,7 +231,8 @@ def edge_log_likelihood(
     seg = seg_map.segments32[seg_map.nearest[yi, xi]]
     values = _values(p0, p1, seg, d_thr, a_thr, max_dist)
     D = d_edge(values, use)
-    ll = -D * D / (2 * sigma * sigma)
+    matched = (use & (values == 0)).sum(axis=1)
+    ll = -D * D / (2 * sigma * sigma) + support * np.log1p(matched)
     return np.where(use.sum(axis=1) >= MIN_PIECES, ll, worst)
 
 
@@ -232,6 +245,7 @@ def edge_log_likelihood_reference(
     d_thr: float,
     a_thr: float,
     max_dist: float,
+    support: float = SUPPORT,
 ) -> np.ndarray:
     """The plain way: for each particle and piece, search every segment for the nearest."""
     worst = -((2.0 * max_dist) ** 2) / (2 * sigma * sigma)
@@ -248,5 +262,5 @@ def edge_log_likelihood_reference(
             vals.append(float(_values(p0[n, q], p1[n, q], s, d_thr, a_thr, max_dist)))
         v = np.asarray(vals)
         D = v.sum() / max(int((v > 0).sum()), 1)
-        out[n] = -D * D / (2 * sigma * sigma)
+        out[n] = -D * D / (2 * sigma * sigma) + support * np.log1p(int((v == 0).sum()))
     return out
