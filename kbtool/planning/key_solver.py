@@ -251,12 +251,9 @@ class KeySolver:
         pre = _moved_back(T, approach, pregrasp)
         keep = HandTarget(self.hand, T_hanging, soft=True)
         gripper = self.other_gripper
-        for label, t, goal, closed in (
-            ("hold:pregrasp", 1.0, pre, False),
-            ("hold:grasp", 2.0, T, False),
-            ("hold:close", 2.5, T, True),
-        ):
-            r = self._solve(q, [HandTarget(target.hand, goal, target.free_axis), keep])
+
+        def attempt(label: str, goal: np.ndarray, closed: bool, avoid: bool):  # noqa: ANN202
+            r = self._solve(q, [HandTarget(target.hand, goal, target.free_axis), keep], avoid)
             pe = r.position_errors[target.hand]
             if not r.converged:
                 raise PlanningError(
@@ -280,6 +277,22 @@ class KeySolver:
                     residual=pe,
                     hint="choose another spot",
                 )
+            return r, pe, q_full, clear
+
+        for label, t, goal, closed in (
+            ("hold:pregrasp", 1.0, pre, False),
+            ("hold:grasp", 2.0, T, False),
+            ("hold:close", 2.5, T, True),
+        ):
+            try:
+                r, pe, q_full, clear = attempt(label, goal, closed, avoid=False)
+            except PlanningError as e:  # a collision: once more, avoiding collisions
+                if e.reason != "collision" or not st.avoid_collisions:
+                    raise
+                try:
+                    r, pe, q_full, clear = attempt(label, goal, closed, avoid=True)
+                except PlanningError:
+                    raise e from None
             self.plan.keys.append(
                 KeyPosture(
                     label,
