@@ -70,8 +70,8 @@ class KeySolver:
     t_shift: float = 0.0
     feet: list[np.ndarray] | None = None
 
-    _barrier: object | None = None
-    _object_clearance: float = float("inf")
+    _barrier: object | None = field(default=None, init=False, repr=False)
+    _object_clearance: float = field(default=float("inf"), init=False, repr=False)
 
     def _solve(self, q0: np.ndarray, targets: list[HandTarget], avoid: bool = False):  # noqa: ANN202
         barriers = None
