@@ -35,14 +35,12 @@ cameras:
 reference_posture:
   name: half_sitting
   srdf_state: half_sitting
-  # The SRDF's half-sitting with the arms held a little away from the body and
-  # the elbows bent more: hanging as in the SRDF, the forearms brush the pelvis
-  # as soon as the torso leans.
+  # The SRDF's half-sitting with the arms held a little away from the body:
+  # hanging as in the SRDF, the forearms brush the pelvis as soon as the torso
+  # leans.
   joints:
     arm_left_2_joint: 0.35
     arm_right_2_joint: -0.35
-    arm_left_4_joint: -0.9
-    arm_right_4_joint: -0.9
 
 # Talos' thighs are 1.2 cm apart in half-sitting: a stiffer posture task on the
 # legs keeps them from swinging together while the upper body reaches.

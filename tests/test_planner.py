@@ -6,29 +6,12 @@ import numpy as np
 import pytest
 
 from kbtool.knowledge.robot_files import load_robot
-from kbtool.planning.ik import grasp_error
-from kbtool.planning.plan_output import interpolate, plan_json, within_limits, write_plan
+from kbtool.planning.plan_output import interpolate, plan_json, write_plan
 from kbtool.planning.planner import PlanningError, plan
 from kbtool.planning.robot_model import load_robot_model
 
 from .conftest import ROBOTS, erd_available
-
-
-def _check_by_fk(rm, p):
-    import pinocchio as pin
-
-    data = rm.full.createData()
-    h = next(h for h in rm.robot.profile.hands if h.name == p.hand)
-    for k in p.keys:
-        pin.framesForwardKinematics(rm.full, data, k.q)
-        assert within_limits(rm, k.q), k.label
-        if p.hand not in k.targets:
-            continue
-        T = data.oMf[rm.full.getFrameId(h.frame)].homogeneous @ h.grasp_offset.matrix()
-        pos, rot = grasp_error(T, k.targets[p.hand], p.free_axis)  # the free axis is exempt
-        assert pos < 1e-3, (k.label, pos)
-        assert np.degrees(rot) < 1.0, (k.label, rot)
-        assert k.com_margin >= 0.01, (k.label, k.com_margin)
+from .fk_checks import check_plan_by_fk
 
 
 def test_pour_with_kbhumanoid(kitchen_kb, humanoid, tmp_path):
@@ -37,7 +20,7 @@ def test_pour_with_kbhumanoid(kitchen_kb, humanoid, tmp_path):
     assert p.hand == "left" and p.spot == "bar_counter/front"
     assert [k.label for k in p.keys][:4] == ["stand", "reach:pregrasp", "reach:grasp", "grasp"]
     assert len([k for k in p.keys if k.label.startswith("manipulate")]) == 5
-    _check_by_fk(rm, p)
+    check_plan_by_fk(rm, p)
     times, qs = interpolate(rm, p, 20.0)
     assert np.all(np.diff(times) >= 0) and qs.shape[1] == rm.full.nq
     files = write_plan(rm, p, tmp_path, 20.0)
@@ -52,7 +35,7 @@ def test_pour_with_kbhumanoid(kitchen_kb, humanoid, tmp_path):
 def test_pour_with_talos(kitchen_kb):
     rm = load_robot_model(load_robot(ROBOTS / "talos.yaml"))
     p = plan(kitchen_kb, rm, "tea_bottle", "pour")
-    _check_by_fk(rm, p)
+    check_plan_by_fk(rm, p)
     # Talos' arm joints are slower than the motion's nominal times: the plan is slowed
     assert plan_json(rm, p, 20.0)["trajectory"]["max_velocity_ratio"] <= 0.9 + 1e-9
     assert p.keys[-1].t > 8.5
@@ -148,7 +131,7 @@ def test_the_first_handle_that_plans_is_taken(kitchen_copy, humanoid):
     rm = load_robot_model(humanoid)
     p = plan(load_knowledge(kitchen_copy), rm, "cup", "wash")
     assert p.handle == "rim" and plan_json(rm, p, 20.0)["handle"] == "rim"
-    _check_by_fk(rm, p)
+    check_plan_by_fk(rm, p)
     # a motion that names its handles is held to them; every failure is reported
     cup.write_text(cup.read_text().replace("    - name: wash\n",
                                            "    - name: wash\n      handles: [body]\n"))
@@ -168,7 +151,22 @@ def test_the_first_handle_that_plans_is_taken(kitchen_copy, humanoid):
 def test_talos_holds_the_cup_by_its_rim_while_pouring(kitchen_kb):
     rm = load_robot_model(load_robot(ROBOTS / "talos.yaml"))
     p = plan(kitchen_kb, rm, "tea_bottle", "pour", hold="cup")
-    _check_by_fk(rm, p)
+    check_plan_by_fk(rm, p)
     for k in p.keys[4:]:  # both hands on their targets once the cup is held
         assert max(k.position_error.values()) < 1e-3, k.label
     assert all(k.clearance > 0 for k in p.keys)
+
+
+def test_a_stance_against_the_counter_is_refused(humanoid):
+    from kbtool.knowledge.knowledge_base import load_knowledge
+    from kbtool.knowledge.schema.base import Spot
+
+    from .conftest import KITCHEN
+
+    kb = load_knowledge(KITCHEN)
+    kb.environment.spots.append(Spot(name="pressed", xy=[0.72, 0.8], yaw=0.0))
+    with pytest.raises(PlanningError) as e:
+        plan(kb, load_robot_model(humanoid), "tea_bottle", "pour", spot="pressed")
+    assert e.value.keyframe == "stand" and e.value.reason == "collision"
+    assert "reference posture at 'pressed' touches" in e.value.problem
+    assert "bar_counter" in e.value.problem

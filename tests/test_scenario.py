@@ -11,7 +11,8 @@ from kbtool.errors import KnowledgeError, UsageError
 from kbtool.planning.robot_model import load_robot_model
 from kbtool.planning.scenario import read_scenario, run_scenario
 
-from .conftest import KITCHEN, SAMPLE
+from .conftest import KITCHEN, ROBOTS, SAMPLE, erd_available
+from .fk_checks import check_plan_by_fk
 
 DEMO = KITCHEN / "scenarios" / "paper_demo.yaml"
 
@@ -24,10 +25,9 @@ def test_paper_demo_plans_every_step(kitchen_kb, humanoid):
     assert report.ok, [s.error for s in report.steps]
     assert [s.name for s in report.steps] == [
         "pour_tea", "carry_cup_to_sink", "open_water", "wash_cup", "close_water"]
+    rm = load_robot_model(humanoid)
     for step in report.steps:
-        for k in step.plan.keys[1:]:
-            assert max(k.position_error.values()) < 1e-3 and k.com_margin >= 0.01
-            assert k.clearance > 0
+        check_plan_by_fk(rm, step.plan)
     steps = {s.name: s.plan for s in report.steps}
     # 3) both put down: the cup's hand lets go last
     assert [k.label for k in steps["pour_tea"].keys[-2:]] == ["hold:release", "hold:retreat"]
@@ -89,3 +89,23 @@ def test_cli_scenario(tmp_path):
     assert (tmp_path / "01_pour_tea" / "plan.json").is_file()
     r = CliRunner().invoke(app, ["plan"])
     assert r.exit_code == 2 and "OBJECT and MOTION (or --place), or --scenario" in r.stderr
+
+
+@pytest.mark.robots
+@pytest.mark.slow
+@pytest.mark.skipif(not erd_available(), reason="needs the robots extra")
+def test_paper_demo_with_talos():
+    """Talos plans the pour holding the cup, the carry to the sink and the water;
+    the wash at the sink is out of its reach (see the README)."""
+    from kbtool.knowledge.knowledge_base import load_knowledge
+    from kbtool.knowledge.robot_files import load_robot
+
+    rm = load_robot_model(load_robot(ROBOTS / "talos.yaml"))
+    report = run_scenario(load_knowledge(KITCHEN), rm, read_scenario(DEMO), SAMPLE)
+    planned = [s for s in report.steps if s.plan is not None]
+    assert [s.name for s in planned] == ["pour_tea", "carry_cup_to_sink", "open_water"]
+    for step in planned:
+        check_plan_by_fk(rm, step.plan)
+    assert (planned[0].plan.held_handle, planned[1].plan.handle) == ("rim", "rim")
+    failed = report.steps[-1]
+    assert failed.name == "wash_cup" and failed.error.reason == "collision"

@@ -8,8 +8,7 @@ import pytest
 from kbtool.errors import LookupKbError, UsageError
 from kbtool.knowledge.schema.scenario import Placement
 from kbtool.planning.feasibility import PlanningError
-from kbtool.planning.ik import grasp_error
-from kbtool.planning.plan_output import interpolate, within_limits
+from kbtool.planning.plan_output import interpolate
 from kbtool.planning.planner import plan
 from kbtool.planning.robot_model import load_robot_model
 from kbtool.planning.transport import (
@@ -22,6 +21,7 @@ from kbtool.planning.transport import (
 )
 
 from .conftest import ROBOTS, erd_available
+from .fk_checks import check_plan_by_fk
 
 TOP = Placement(surface="kitchen_counter/top", xy=[-0.10, 0.30], spot="kitchen_counter/sink_front")
 
@@ -33,23 +33,6 @@ def _feet(rm, q_full):
     pin.framesForwardKinematics(rm.full, data, q_full)
     return np.array([data.oMf[rm.full.getFrameId(f.frame)].translation
                      for f in rm.robot.profile.feet])
-
-
-def _check_by_fk(rm, p):
-    import pinocchio as pin
-
-    data = rm.full.createData()
-    h = next(h for h in rm.robot.profile.hands if h.name == p.hand)
-    for k in p.keys:
-        assert within_limits(rm, k.q), k.label
-        assert k.com_margin >= 0.01, (k.label, k.com_margin)
-        assert k.clearance > 0, k.label
-        if not k.targets:
-            continue
-        pin.framesForwardKinematics(rm.full, data, k.q)
-        T = data.oMf[rm.full.getFrameId(h.frame)].homogeneous @ h.grasp_offset.matrix()
-        pos, rot = grasp_error(T, k.targets[p.hand], p.free_axis)
-        assert pos < 1e-3 and np.degrees(rot) < 1.0, (k.label, pos, rot)
 
 
 def test_destination_on_a_surface_and_relative_to_an_instance(kitchen_kb):
@@ -103,7 +86,7 @@ def test_carry_the_cup_to_the_sink(kitchen_kb, humanoid):
                       "place:down", "release", "retreat"]
     assert (p.spot, p.end_spot, p.motion) == ("bar_counter/front", "kitchen_counter/sink_front",
                                               "place")
-    _check_by_fk(rm, p)
+    check_plan_by_fk(rm, p)
     assert np.allclose(p.keys[-1].T_world_object, dest.T_world_object)
     # lifted 5 cm before walking, set down exactly on the surface
     byl = {k.label: k for k in p.keys}
@@ -136,7 +119,7 @@ def test_bring_then_wash_then_put_back(kitchen_kb, humanoid):
     labels = [k.label for k in p.keys]
     assert labels[4:7] == ["bring:lift", "bring", "manipulate[0]"]
     assert "place:walk" not in labels  # the same spot: no walk
-    _check_by_fk(rm, p)
+    check_plan_by_fk(rm, p)
     byl = {k.label: k for k in p.keys}
     # the wash's key frames are relative to where the cup was brought
     assert np.allclose(byl["manipulate[0]"].T_world_object, under.T_world_object)
@@ -176,4 +159,4 @@ def test_talos_carries_the_cup_to_the_sink(kitchen_kb):
     rm = load_robot_model(load_robot(ROBOTS / "talos.yaml"))
     p = plan(kitchen_kb, rm, "cup", None, place=destination(kitchen_kb, TOP))
     assert p.handle == "rim" and p.end_spot == "kitchen_counter/sink_front"
-    _check_by_fk(rm, p)
+    check_plan_by_fk(rm, p)

@@ -86,6 +86,7 @@ def plan_json(rm: RobotModel, plan: Plan, rate: float) -> dict[str, Any]:
         "end_spot": plan.end_spot or plan.spot,
         "held": plan.held,
         "handle": plan.handle,
+        "held_handle": plan.held_handle,
         "joint_names": plan.joint_names,
         "keyframes": keys,
         "trajectory": {

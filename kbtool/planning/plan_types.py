@@ -50,6 +50,8 @@ class Plan:
         end_spot: where the robot stands at the end (differs from ``spot`` after a walk).
         held: the instance the other hand holds, or None.
         handle: the object's handle the plan grasps.
+        held_handle: the held object's handle, or None.
+        held_free_axis: (3,) the held object's grasp free axis (grasp frame), or None.
     """
 
     robot: str
@@ -63,6 +65,8 @@ class Plan:
     end_spot: str | None = None
     held: str | None = None
     handle: str = ""
+    held_handle: str | None = None
+    held_free_axis: np.ndarray | None = None
 
 
 __all__ = ["KeyPosture", "Plan"]

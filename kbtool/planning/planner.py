@@ -246,6 +246,7 @@ def _plan_once(
             kb, hold, h_handle, h_entry.T_world_object, frames[other][:3, 3] + np.array([0, 0, 0.3])
         )
         hold_target = HandTarget(other, T_hold, free_hold)
+        result.held_free_axis, result.held_handle = free_hold, h_handle.name
         hold_approach = T_hold[:3, :3] @ np.asarray(h_handle.approach.direction, dtype=float)
     solver = KeySolver(
         rm,
@@ -267,17 +268,20 @@ def _plan_once(
     stood = solve(rm, q, [], st)  # no target: just the stance's checks
     check_balance("stand", stood.com_margin, st)
     q_stand = rm.full_configuration(q)
+    stand_clear = solver.checker.clearance(q_stand)
+    if stand_clear.distance <= 0:
+        raise PlanningError(
+            f"the robot's reference posture at '{spot_name}' touches: {stand_clear.robot_part} "
+            f"and {stand_clear.obstacle}",
+            keyframe="stand",
+            reason="collision",
+            residual=0.0,
+            hint="choose a spot farther from the furniture (--spot), or a reference posture "
+            "that keeps the arms clear of it",
+        )
     result.keys.append(
         KeyPosture(
-            "stand",
-            0.0,
-            q_stand,
-            {},
-            {},
-            {},
-            stood.com_margin,
-            solver.checker.clearance(q_stand).distance,
-            T_obj0,
+            "stand", 0.0, q_stand, {}, {}, {}, stood.com_margin, stand_clear.distance, T_obj0
         )
     )
     if hold_target is not None:
