@@ -125,8 +125,8 @@ def test_the_first_handle_that_plans_is_taken(kitchen_copy, humanoid):
 
     cup = kitchen_copy / "objects" / "cup.yaml"
     text = cup.read_text()
-    assert "    pose: {xyz: [0.0, 0.0, 0.05]}\n    hand: either" in text
-    cup.write_text(text.replace("    pose: {xyz: [0.0, 0.0, 0.05]}\n    hand: either",
+    assert "    pose: {xyz: [0.0, 0.0, 0.07]}\n    hand: either" in text
+    cup.write_text(text.replace("    pose: {xyz: [0.0, 0.0, 0.07]}\n    hand: either",
                                 "    pose: {xyz: [0.0, 0.0, -0.3]}\n    hand: either"))
     rm = load_robot_model(humanoid)
     p = plan(load_knowledge(kitchen_copy), rm, "cup", "wash")

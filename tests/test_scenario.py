@@ -95,17 +95,17 @@ def test_cli_scenario(tmp_path):
 @pytest.mark.slow
 @pytest.mark.skipif(not erd_available(), reason="needs the robots extra")
 def test_paper_demo_with_talos():
-    """Talos plans the pour holding the cup, the carry to the sink and the water;
-    the wash at the sink is out of its reach (see the README)."""
+    """The same scenario with Talos, from its profile alone: every step plans."""
     from kbtool.knowledge.knowledge_base import load_knowledge
     from kbtool.knowledge.robot_files import load_robot
 
     rm = load_robot_model(load_robot(ROBOTS / "talos.yaml"))
-    report = run_scenario(load_knowledge(KITCHEN), rm, read_scenario(DEMO), SAMPLE)
-    planned = [s for s in report.steps if s.plan is not None]
-    assert [s.name for s in planned] == ["pour_tea", "carry_cup_to_sink", "open_water"]
-    for step in planned:
+    kb = load_knowledge(KITCHEN)
+    report = run_scenario(kb, rm, read_scenario(DEMO), SAMPLE)
+    assert report.ok, [s.error for s in report.steps]
+    for step in report.steps:
         check_plan_by_fk(rm, step.plan)
-    assert (planned[0].plan.held_handle, planned[1].plan.handle) == ("rim", "rim")
-    failed = report.steps[-1]
-    assert failed.name == "wash_cup" and failed.error.reason == "collision"
+    steps = {s.name: s.plan for s in report.steps}
+    assert steps["carry_cup_to_sink"].end_spot == "kitchen_counter/sink_front"
+    top, _ = kb.support("kitchen_counter/top")
+    assert np.allclose(kb.instance("cup").T_world_object[:3, 3], top[:3, 3] + [-0.10, 0.30, 0])

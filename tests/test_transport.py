@@ -158,5 +158,5 @@ def test_talos_carries_the_cup_to_the_sink(kitchen_kb):
 
     rm = load_robot_model(load_robot(ROBOTS / "talos.yaml"))
     p = plan(kitchen_kb, rm, "cup", None, place=destination(kitchen_kb, TOP))
-    assert p.handle == "rim" and p.end_spot == "kitchen_counter/sink_front"
+    assert p.end_spot == "kitchen_counter/sink_front"
     check_plan_by_fk(rm, p)

@@ -52,6 +52,8 @@ class KeySolver:
         resting: (4, 4) poses where the object rests on a surface (touching it is fine).
         t_shift: added to every key time [s].
         feet: (4, 4) world poses the feet are held at (None: where they are at each start).
+        q_restart: (nq,) the stance at the current spot: a posture stuck at a joint
+            limit is solved again from it.
     """
 
     rm: RobotModel
@@ -69,6 +71,7 @@ class KeySolver:
     resting: list[np.ndarray] = field(default_factory=list)
     t_shift: float = 0.0
     feet: list[np.ndarray] | None = None
+    q_restart: np.ndarray | None = None
 
     _barrier: object | None = field(default=None, init=False, repr=False)
     _object_clearance: float = field(default=float("inf"), init=False, repr=False)
@@ -119,12 +122,18 @@ class KeySolver:
         try:
             return self._key(label, t, T, q0, closed, T_obj, other_closed, avoid=False)
         except PlanningError as e:
-            if e.reason != "collision" or not self.settings.avoid_collisions:
-                raise
-            try:
-                return self._key(label, t, T, q0, closed, T_obj, other_closed, avoid=True)
-            except PlanningError:
-                raise e from None
+            retries = []
+            if e.reason == "collision" and self.settings.avoid_collisions:
+                retries.append((q0, True))
+            if e.reason == "joint limit" and self.q_restart is not None:
+                # stuck at a limit on the way from the last posture: start afresh
+                retries += [(self.q_restart, False), (self.q_restart, True)]
+            for start, avoid in retries:
+                try:
+                    return self._key(label, t, T, start, closed, T_obj, other_closed, avoid=avoid)
+                except PlanningError:
+                    continue
+            raise
 
     def _check_carried(self, label: str, T_obj: np.ndarray | None) -> float:
         """Refuse a key posture whose carried object (off its resting poses) hits an obstacle.

@@ -262,6 +262,7 @@ def _plan_once(
             HandTarget(n, frames[n], soft=True) for n in hands if n != use and hold is None
         ],
         feet=foot_poses(rm, q),
+        q_restart=q.copy(),
         carried=(instance, kb.geometry(instance).mesh) if entry.mobility == "movable" else None,
         resting=[T_obj0],
     )
@@ -378,6 +379,8 @@ class _Carry:
         )
         solver.idle = [HandTarget(h.hand, M @ h.T_world_grasp, soft=True) for h in solver.idle]
         solver.feet = [M @ T for T in solver.feet] if solver.feet else None
+        if solver.q_restart is not None:
+            solver.q_restart = moved_configuration(solver.q_restart, M)
         self.q = moved_configuration(self.q, M)
         self._key(label, walk_duration(start, end), M @ self.T_obj)
 

@@ -21,12 +21,14 @@ appearance:
   color: [0.75, 0.12, 0.10]
 
 handles:
-  # Grasp the body half-way up from any side: the handle frame's z axis is the
-  # cup's axis and the grasp may turn freely about it.  The hand approaches
-  # along the handle frame's +x, ending 2 cm short of the axis (wall contact).
+  # Grasp the body from any side, high up (3 cm under the rim) so that a hand
+  # with a deep palm (Talos's reaches 5.7 cm below its grasp point) clears the
+  # surface the cup stands on: the handle frame's z axis is the cup's axis and
+  # the grasp may turn freely about it.  The hand approaches along the handle
+  # frame's +x.
   - name: body
     link: base
-    pose: {xyz: [0.0, 0.0, 0.05]}
+    pose: {xyz: [0.0, 0.0, 0.07]}
     hand: either
     constraint: {type: free_axis, axis: [0.0, 0.0, 1.0]}
     approach: {direction: [1.0, 0.0, 0.0], pregrasp: 0.10, retreat: 0.08}
