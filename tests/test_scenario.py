@@ -52,13 +52,16 @@ def test_scenario_names_are_checked_by_validate(kitchen_copy):
         "    place: {surface: bar_counter/tpo, spot: bar_counter/frnt}\n"
         "  - name: c\n    object: cup\n    motion: wash\n"
         "    bring: {relative_to: water_flwo, pose: {xyz: [0, 0, 0]}}\n"
+        "  - name: d\n    object: cup\n"
+        "    place: {surface: bar_counter/top, xy: [0.3, 0.0]}\n"
     )
     r = CliRunner().invoke(app, ["validate", str(kitchen_copy)])
     assert r.exit_code == 1
     for where, hint in [("bad.yaml:7:13", "'wash'"), ("bad.yaml:10:11", "'kettle'"),
                         ("bad.yaml:11:22", "'bar_counter/top'"),
                         ("bad.yaml:11:45", "'bar_counter/front'"),
-                        ("bad.yaml:15:26", "'water_flow'")]:
+                        ("bad.yaml:15:26", "'water_flow'"),
+                        ("bad.yaml:18:43", "|x| <= 0.25")]:
         line = next((ln for ln in r.output.splitlines() if where in ln), None)
         assert line is not None and hint in line, (where, r.output)
     bad = kitchen_copy / "scenarios" / "bad.yaml"

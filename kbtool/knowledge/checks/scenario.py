@@ -41,8 +41,8 @@ def check_scenario(ctx: Context, doc: SourceDoc, scenario: Scenario) -> None:
     spots = {s.name for s in env.spots} | {
         f"{n}/{s.name}" for n, k in objects.items() for s in k.spots
     }
-    supports = {f"{n}/{s.name}" for n, k in objects.items() for s in k.supports} | {
-        f"{inst.name}/{s.name}" for inst in env.instances for s in inst.supports
+    supports = {f"{n}/{s.name}": s.size for n, k in objects.items() for s in k.supports} | {
+        f"{inst.name}/{s.name}": s.size for inst in env.instances for s in inst.supports
     }
     for i, step in enumerate(scenario.steps):
         if step.spot is not None:
@@ -55,15 +55,19 @@ def check_scenario(ctx: Context, doc: SourceDoc, scenario: Scenario) -> None:
             where = getattr(step, field)
             if where is None:
                 continue
-            if where.surface is not None:
-                check_known(
-                    ctx,
-                    doc,
-                    ("steps", i, field, "surface"),
-                    where.surface,
-                    supports,
-                    "support surface",
-                )
+            if where.surface is not None and check_known(
+                ctx, doc, ("steps", i, field, "surface"), where.surface, supports, "support surface"
+            ):
+                size = supports[where.surface]
+                if abs(where.xy[0]) > size[0] / 2 or abs(where.xy[1]) > size[1] / 2:
+                    ctx.add(
+                        "off-surface",
+                        doc,
+                        ("steps", i, field, "xy"),
+                        f"xy {list(where.xy)} is off the support surface '{where.surface}' "
+                        f"({size[0]} x {size[1]} m, centred on its frame)",
+                        f"keep |x| <= {size[0] / 2} and |y| <= {size[1] / 2}",
+                    )
             if where.relative_to is not None:
                 check_known(
                     ctx,
