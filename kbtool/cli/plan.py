@@ -40,7 +40,10 @@ def plan_command(
     ] = None,
     hold: Annotated[
         str | None,
-        typer.Option(help="Instance the other hand holds throughout (e.g. the cup while pouring)."),
+        typer.Option(
+            help="Instance the other hand holds where it stands, then lets go (the cup while "
+            "pouring)."
+        ),
     ] = None,
     bring: Annotated[
         str | None,
@@ -86,7 +89,7 @@ def plan_command(
     ] = True,
     fmt: Annotated[Format, typer.Option("--format", "-f")] = Format.text,
 ) -> None:
-    """Plan stand, reach, grasp, manipulate and retreat: one whole-body posture per key frame.
+    """Plan stand, reach, grasp, carry, manipulate, put down and retreat: whole-body key postures.
 
     Exit codes: 0 planned, 1 a key posture cannot be reached or is refused
     (the message names it and the reason: out of reach, joint limit, balance or
