@@ -145,13 +145,13 @@ class CollisionChecker:
             mesh.apply_transform(entry.T_world_object)
             self.obstacles.append((name, _bvh(mesh), mesh))
         self._coal = coal
-        self._carried: dict[int, Any] = {}
+        self._carried: dict[str, Any] = {}  # instance name -> BVH of its mesh
 
     def object_clearance(self, name: str, mesh, T_world_obj: np.ndarray) -> Clearance:  # noqa: ANN001
         """The closest obstacle to a carried object.
 
         Args:
-            name: the object's instance name (for messages).
+            name: the object's instance name (for messages; its BVH is kept under it).
             mesh: its mesh, object frame [m].
             T_world_obj: (4, 4) its pose.
 
@@ -160,10 +160,9 @@ class CollisionChecker:
             is -1 when the object's centre is inside an obstacle.
         """
         coal = self._coal
-        key = id(mesh)
-        if key not in self._carried:
-            self._carried[key] = _bvh(mesh)
-        bvh = self._carried[key]
+        if name not in self._carried:
+            self._carried[name] = _bvh(mesh)
+        bvh = self._carried[name]
         pose = coal.Transform3s(T_world_obj[:3, :3], T_world_obj[:3, 3])
         centre = T_world_obj[:3, :3] @ mesh.centroid + T_world_obj[:3, 3]
         best = Clearance(np.inf, name, "")

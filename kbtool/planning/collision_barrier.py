@@ -89,7 +89,8 @@ class CollisionBarrier(Barrier):
         for obj in geom.geometryObjects:
             shape = obj.geometry
             if hasattr(shape, "buildConvexRepresentation"):
-                shape.buildConvexRepresentation(False)
+                if shape.convex is None:  # built once per robot model's geometry
+                    shape.buildConvexRepresentation(False)
                 shape = shape.convex
             self._shapes.append(shape)
         self._pairs = np.asarray(checker.self_pairs, dtype=int).reshape(-1, 2)

@@ -24,6 +24,7 @@ from kbtool.planning.feasibility import (
 from kbtool.planning.ik import HandTarget, IkSettings, solve
 from kbtool.planning.plan_types import KeyPosture, Plan
 from kbtool.planning.robot_model import RobotModel
+from kbtool.planning.transport import moved_along
 
 _HINTS = {
     "balance": "stand closer (--spot) or lower the required --com-margin",
@@ -74,7 +75,6 @@ class KeySolver:
     q_restart: np.ndarray | None = None
 
     _barrier: object | None = field(default=None, init=False, repr=False)
-    _object_clearance: float = field(default=float("inf"), init=False, repr=False)
 
     def _solve(self, q0: np.ndarray, targets: list[HandTarget], avoid: bool = False):  # noqa: ANN202
         barriers = None
@@ -118,9 +118,24 @@ class KeySolver:
             PlanningError: the target cannot be reached, or the posture falls
                 over or collides.
         """
-        self._object_clearance = self._check_carried(label, T_obj)
+        object_clearance = self._check_carried(label, T_obj)
+        return self._retried(
+            q0,
+            lambda start, avoid: self._key(
+                label, t, T, start, closed, T_obj, other_closed, avoid, object_clearance
+            ),
+        )
+
+    def _retried(self, q0: np.ndarray, attempt):  # noqa: ANN001, ANN202
+        """``attempt(q0, avoid=False)``, then the retries its failure calls for.
+
+        A collision is solved again from ``q0`` with the collision barrier (when
+        the settings allow it); a posture stuck at a joint limit is solved again
+        from the stance, without and with the barrier.  The first error stands
+        when every retry fails too.
+        """
         try:
-            return self._key(label, t, T, q0, closed, T_obj, other_closed, avoid=False)
+            return attempt(q0, False)
         except PlanningError as e:
             retries = []
             if e.reason == "collision" and self.settings.avoid_collisions:
@@ -130,7 +145,7 @@ class KeySolver:
                 retries += [(self.q_restart, False), (self.q_restart, True)]
             for start, avoid in retries:
                 try:
-                    return self._key(label, t, T, start, closed, T_obj, other_closed, avoid=avoid)
+                    return attempt(start, avoid)
                 except PlanningError:
                     continue
             raise
@@ -168,6 +183,7 @@ class KeySolver:
         T_obj: np.ndarray | None,
         other_closed: bool | None,
         avoid: bool,
+        object_clearance: float,
     ) -> np.ndarray:
         """One attempt at :meth:`key`, with or without collision avoidance."""
         rm, st, use = self.rm, self.settings, self.hand
@@ -229,7 +245,7 @@ class KeySolver:
                 pos,
                 rot,
                 r.com_margin,
-                min(clear.distance, self._object_clearance),
+                min(clear.distance, object_clearance),
                 T_obj,
             )
         )
@@ -257,12 +273,12 @@ class KeySolver:
         """
         rm, st = self.rm, self.settings
         T = target.T_world_grasp
-        pre = _moved_back(T, approach, pregrasp)
+        pre = moved_along(T, -approach, pregrasp)
         keep = HandTarget(self.hand, T_hanging, soft=True)
         gripper = self.other_gripper
 
-        def attempt(label: str, goal: np.ndarray, closed: bool, avoid: bool):  # noqa: ANN202
-            r = self._solve(q, [HandTarget(target.hand, goal, target.free_axis), keep], avoid)
+        def attempt(label: str, goal: np.ndarray, closed: bool, start: np.ndarray, avoid: bool):  # noqa: ANN202
+            r = self._solve(start, [HandTarget(target.hand, goal, target.free_axis), keep], avoid)
             pe = r.position_errors[target.hand]
             if not r.converged:
                 raise PlanningError(
@@ -293,15 +309,12 @@ class KeySolver:
             ("hold:grasp", 2.0, T, False),
             ("hold:close", 2.5, T, True),
         ):
-            try:
-                r, pe, q_full, clear = attempt(label, goal, closed, avoid=False)
-            except PlanningError as e:  # a collision: once more, avoiding collisions
-                if e.reason != "collision" or not st.avoid_collisions:
-                    raise
-                try:
-                    r, pe, q_full, clear = attempt(label, goal, closed, avoid=True)
-                except PlanningError:
-                    raise e from None
+            r, pe, q_full, clear = self._retried(
+                q,
+                lambda start, avoid, label=label, goal=goal, closed=closed: attempt(
+                    label, goal, closed, start, avoid
+                ),
+            )
             self.plan.keys.append(
                 KeyPosture(
                     label,
@@ -325,12 +338,6 @@ def foot_poses(rm: RobotModel, q: np.ndarray) -> list[np.ndarray]:
     data = rm.model.createData()
     pin.framesForwardKinematics(rm.model, data, q)
     return [data.oMf[rm.model.getFrameId(f.frame)].homogeneous for f in rm.robot.profile.feet]
-
-
-def _moved_back(T: np.ndarray, direction: np.ndarray, distance: float) -> np.ndarray:
-    out = T.copy()
-    out[:3, 3] = T[:3, 3] - direction * distance
-    return out
 
 
 __all__ = ["KeySolver", "foot_poses"]

@@ -33,6 +33,7 @@ from kbtool.planning.transport import (
     backed_off,
     check_walk,
     lifted,
+    moved_along,
     moved_configuration,
     walk_duration,
     walk_transform,
@@ -152,6 +153,7 @@ def plan(
                 path=rm.robot.path,
                 key="hands",
             )
+    checker = CollisionChecker(rm, kb, ignore={instance} | ({hold} if hold else set()))
     failures: list[tuple[str, PlanningError]] = []
     for name in names:  # the handles in the knowledge's order: the first that works
         for held_name in held:
@@ -169,6 +171,7 @@ def plan(
                     place,
                     name,
                     held_name,
+                    checker,
                 )
             except PlanningError as e:
                 failures.append((name if held_name is None else f"{name} + {held_name}", e))
@@ -204,6 +207,7 @@ def _plan_once(
     place: Destination | None,
     handle_name: str,
     hold_handle_name: str | None,
+    checker: CollisionChecker,
 ) -> Plan:
     """:func:`plan` with the object's (and the held object's) handle chosen."""
     entry = kb.instance(instance)
@@ -250,7 +254,7 @@ def _plan_once(
         hold_approach = T_hold[:3, :3] @ np.asarray(h_handle.approach.direction, dtype=float)
     solver = KeySolver(
         rm,
-        CollisionChecker(rm, kb, ignore={instance} | ({hold} if hold else set())),
+        checker,
         st,
         result,
         f"'{motion}'" if motion else f"the carry of '{instance}'",
@@ -291,7 +295,7 @@ def _plan_once(
         )
         solver.holding.append(hold_target)
         solver.t_shift = 2.5
-    pre = make_transform(T_grasp[:3, :3], T_grasp[:3, 3] - approach * handle.approach.pregrasp)
+    pre = moved_along(T_grasp, -approach, handle.approach.pregrasp)
     q = solver.key("reach:pregrasp", 1.0, pre, q, False, T_obj0)
     q = solver.key("reach:grasp", 2.0, T_grasp, q, False, T_obj0)
     q = solver.key("grasp", 2.5, T_grasp, q, True, T_obj0)
@@ -324,13 +328,13 @@ def _plan_once(
         if handle.approach.retreat_direction is not None
         else -approach
     )
-    retreat = make_transform(last[:3, :3], last[:3, 3] + back_dir * handle.approach.retreat)
+    retreat = moved_along(last, back_dir, handle.approach.retreat)
     q = solver.key("release", t + 0.5, last, q, False, T_obj)
     q = solver.key("retreat", t + 1.5, retreat, q, False, T_obj)
     if hold_target is not None:  # put both down: the other hand lets go last
         q = solver.key("hold:release", t + 2.0, retreat, q, False, T_obj, other_closed=False)
         T_h = hold_target.T_world_grasp
-        h_back = make_transform(T_h[:3, :3], T_h[:3, 3] - hold_approach * h_handle.approach.retreat)
+        h_back = moved_along(T_h, -hold_approach, h_handle.approach.retreat)
         solver.holding = [HandTarget(other, h_back, hold_target.free_axis)]
         solver.key("hold:retreat", t + 3.0, retreat, q, False, T_obj, other_closed=False)
     keys_t, keys_q = np.array([k.t for k in result.keys]), np.array([k.q for k in result.keys])

@@ -88,11 +88,16 @@ def destination(kb: KnowledgeBase, placement: Placement) -> Destination:
     return Destination(T, placement.spot, label)
 
 
+def moved_along(T: np.ndarray, direction: np.ndarray, distance: float) -> np.ndarray:
+    """The pose ``T`` (4, 4) translated by ``distance`` [m] along a world ``direction`` (3,)."""
+    out = T.copy()
+    out[:3, 3] = T[:3, 3] + np.asarray(direction, dtype=float) * distance
+    return out
+
+
 def lifted(T: np.ndarray, height: float = LIFT) -> np.ndarray:
     """``T`` raised by ``height`` along the world's z [m]."""
-    out = T.copy()
-    out[2, 3] += height
-    return out
+    return moved_along(T, np.array([0.0, 0.0, 1.0]), height)
 
 
 def spot_transform(spot: tuple[float, float, float]) -> np.ndarray:
@@ -194,6 +199,7 @@ __all__ = [
     "check_walk",
     "destination",
     "lifted",
+    "moved_along",
     "moved_configuration",
     "walk_duration",
     "walk_transform",
