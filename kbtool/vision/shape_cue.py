@@ -140,30 +140,23 @@ def shape_log_likelihood(
     if len(points_world) == 0:
         return np.full(len(T_world_obj), worst), np.zeros(len(T_world_obj), dtype=int)
     n_part, n_pts = len(T_world_obj), len(points_world)
-    # grid coordinates of every point in every particle's frame; most pairs fall
-    # outside the object's grid, so only the ones inside are looked up
-    scale = 1.0 / field.step
-    q = to_object_frames(T_world_obj, points_world)
-    q -= field.origin
-    q *= scale
-    q += 0.5
-    shape = field.dist.shape
-    inside = (q[..., 0] >= 0) & (q[..., 0] < shape[0])
-    inside &= (q[..., 1] >= 0) & (q[..., 1] < shape[1])
-    inside &= (q[..., 2] >= 0) & (q[..., 2] < shape[2])
+    # most point-particle pairs fall outside the object's grid: a box test picks
+    # the ones inside, and only those are looked up in the field
+    p = to_object_frames(T_world_obj, points_world)
+    lo = field.origin - 0.5 * field.step
+    hi = lo + field.step * np.asarray(field.dist.shape)
+    inside = (p[..., 0] >= lo[0]) & (p[..., 0] < hi[0])
+    inside &= (p[..., 1] >= lo[1]) & (p[..., 1] < hi[1])
+    inside &= (p[..., 2] >= lo[2]) & (p[..., 2] < hi[2])
     i_part, i_pt = np.nonzero(inside)
-    qi = q[i_part, i_pt]
-    cell = qi.astype(np.int64)  # floor: the coordinates are non-negative
-    lin = (cell[:, 0] * shape[1] + cell[:, 1]) * shape[2] + cell[:, 2]
-    d = field.dist.reshape(-1)[lin].astype(np.float64)
+    p_obj = p[i_part, i_pt]
+    d, nrm = field.lookup(p_obj)
     near = d < gate
-    i_part, i_pt, lin, d, qi = i_part[near], i_pt[near], lin[near], d[near], qi[near]
+    i_part, i_pt, d, nrm, p_obj = i_part[near], i_pt[near], d[near], nrm[near], p_obj[near]
     # facing test on the near pairs: the normal against the ray from the camera
-    p_obj = (qi - 0.5) / scale + field.origin  # back to the object frame [m]
     cam = to_object_frames(T_world_obj, cam_world[None])[:, 0, :]
     # the ray's length is the same in every particle's frame: computed once
     reach = FACING_COS * np.linalg.norm(points_world - cam_world, axis=1)
-    nrm = field.normal.reshape(-1, 3)[lin]
     facing = np.einsum("ij,ij->i", nrm, p_obj - cam[i_part]) < reach[i_pt]
     i_part, d = i_part[facing], d[facing]
     count = np.bincount(i_part, minlength=n_part)
