@@ -7,9 +7,13 @@ loader is a separate package, so kbtool finds the files itself.
 
 from __future__ import annotations
 
+import fnmatch
 import sys
+from collections.abc import Iterable
 from dataclasses import dataclass, field
 from pathlib import Path
+
+import numpy as np
 
 from kbtool.errors import InputFileError, MissingExtraError
 from kbtool.knowledge.paths import resolve_reference
@@ -75,7 +79,14 @@ def robot_files(
         urdf = resolve_reference(profile.urdf, profile_path, root, allow_outside=allow_outside)
         if not urdf.is_file():
             raise InputFileError(f"URDF '{profile.urdf}' does not exist", path=urdf)
-        return RobotFiles(urdf=urdf, packages={})
+        own_srdf = None
+        if profile.srdf is not None:
+            own_srdf = resolve_reference(
+                profile.srdf, profile_path, root, allow_outside=allow_outside
+            )
+            if not own_srdf.is_file():
+                raise InputFileError(f"SRDF '{profile.srdf}' does not exist", path=own_srdf)
+        return RobotFiles(urdf=urdf, srdf=own_srdf, packages={})
     erd = profile.example_robot_data
     assert erd is not None
     base = example_robot_data_root()
@@ -90,6 +101,12 @@ def robot_files(
     if srdf is not None and not srdf.is_file():
         raise InputFileError(f"example-robot-data has no '{erd.srdf}'", path=srdf)
     return RobotFiles(urdf=urdf, srdf=srdf, packages={"example-robot-data": base})
+
+
+def expand_patterns(patterns: Iterable[str], names: Iterable[str]) -> list[str]:
+    """Every name matched by a shell-style pattern (or equal to it), in ``names``' order."""
+    pats = list(patterns)
+    return [n for n in names if any(fnmatch.fnmatchcase(n, p) for p in pats)]
 
 
 @dataclass(frozen=True)
@@ -120,7 +137,22 @@ class LoadedRobot:
         return (self.path.parent / cams[camera].calibration).resolve()
 
     def base_height(self) -> float:
-        """Height of the base above the floor in the reference posture [m]."""
+        """Height of the base above the floor in the reference posture [m].
+
+        The posture's ``base_height``, else the SRDF state's ``root_joint``
+        height, else the height that puts the soles on the floor.
+        """
+        given = self.given_base_height()
+        if given is not None:
+            return given
+        from kbtool.knowledge.robot_kinematics import sole_heights
+        from kbtool.knowledge.urdf import parse_urdf
+
+        heights = sole_heights(self.profile, parse_urdf(self.files.urdf), self.reference_joints())
+        return -float(np.mean(list(heights.values())))
+
+    def given_base_height(self) -> float | None:
+        """The base height the profile or its SRDF state gives [m], or None."""
         posture = self.profile.reference_posture
         if posture.base_height is not None:
             return float(posture.base_height)
@@ -130,12 +162,11 @@ class LoadedRobot:
             root = srdf_group_states(self.files.srdf)[posture.srdf_state].get("root_joint")
             if root and len(root) >= 3:
                 return float(root[2])
-        raise InputFileError(
-            "the reference posture gives no base height",
-            path=self.path,
-            key="reference_posture.base_height",
-            hint="add reference_posture.base_height [m]",
-        )
+        return None
+
+    def locked_joints(self, movable: Iterable[str]) -> list[str]:
+        """The joints ``locked_joints`` names among ``movable``, patterns expanded, in order."""
+        return expand_patterns(self.profile.locked_joints, movable)
 
     def reference_joints(self) -> dict[str, float]:
         """Joint positions of the reference posture (explicit values over the SRDF's)."""

@@ -15,8 +15,9 @@ from typing import Any
 import numpy as np
 import trimesh
 
-from kbtool.errors import InputFileError
+from kbtool.errors import InputFileError, MissingExtraError
 from kbtool.knowledge.limits import DEFAULT_LIMITS, Limits
+from kbtool.knowledge.mesh_formats import MESH_FORMATS, missing_format_extra
 from kbtool.knowledge.paths import check_size
 from kbtool.knowledge.schema.shape import (
     BoxShape,
@@ -26,9 +27,6 @@ from kbtool.knowledge.schema.shape import (
     UrdfShape,
 )
 from kbtool.knowledge.urdf import UrdfInfo
-
-#: Mesh file endings kbtool loads, and trimesh's name for each.
-MESH_FORMATS = {".stl": "stl", ".obj": "obj", ".ply": "ply", ".glb": "glb"}
 
 #: Number of sides of a cylinder's triangulation.
 CYLINDER_SECTIONS = 48
@@ -60,6 +58,7 @@ def load_mesh_file(path: Path, limits: Limits = DEFAULT_LIMITS) -> trimesh.Trime
 
     Raises:
         InputFileError: missing, too large, of an unsupported format, or unreadable.
+        MissingExtraError: the format needs a package that is not installed.
     """
     fmt = MESH_FORMATS.get(path.suffix.lower())
     if fmt is None:
@@ -67,6 +66,11 @@ def load_mesh_file(path: Path, limits: Limits = DEFAULT_LIMITS) -> trimesh.Trime
             f"unsupported mesh format '{path.suffix}'",
             path=path,
             hint=f"use one of {', '.join(sorted(MESH_FORMATS))}",
+        )
+    extra = missing_format_extra(path.suffix)
+    if extra:
+        raise MissingExtraError(
+            f"reading '{path.suffix}' meshes needs a package", path=path, hint=extra
         )
     check_size(path, limits.max_mesh_bytes, "mesh")
     try:

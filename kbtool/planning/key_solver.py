@@ -14,6 +14,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from kbtool.planning.collision import CollisionChecker
+from kbtool.planning.collision_hints import profile_fix_hint
 from kbtool.planning.feasibility import (
     BALANCE_BAND,
     PlanningError,
@@ -229,7 +230,8 @@ class KeySolver:
                 reason="collision",
                 residual=pe,
                 hint="choose another spot, or change the motion so it clears the obstacle"
-                + (" and the robot's body" if clear.self_collision else ""),
+                + (" and the robot's body, " if clear.self_collision else ", ")
+                + profile_fix_hint(rm, clear.robot_part, clear.self_collision, clear.obstacle),
             )
         targets, pos, rot = {use: T}, {use: pe}, {use: re}
         for ht in self.holding:
@@ -300,7 +302,8 @@ class KeySolver:
                     keyframe=label,
                     reason="collision",
                     residual=pe,
-                    hint="choose another spot",
+                    hint="choose another spot, "
+                    + profile_fix_hint(rm, clear.robot_part, clear.self_collision, clear.obstacle),
                 )
             return r, pe, q_full, clear
 

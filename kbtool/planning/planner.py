@@ -22,6 +22,7 @@ from kbtool.geometry.transforms import make_transform, rpy_to_matrix
 from kbtool.knowledge.checks.common import lookup_named
 from kbtool.knowledge.knowledge_base import KnowledgeBase
 from kbtool.planning.collision import CollisionChecker
+from kbtool.planning.collision_hints import profile_fix_hint
 from kbtool.planning.feasibility import PlanningError, check_balance
 from kbtool.planning.ik import HandTarget, IkSettings, grasp_frames, solve
 from kbtool.planning.key_solver import KeySolver, foot_poses
@@ -281,8 +282,10 @@ def _plan_once(
             keyframe="stand",
             reason="collision",
             residual=0.0,
-            hint="choose a spot farther from the furniture (--spot), or a reference posture "
-            "that keeps the arms clear of it",
+            hint="choose a spot farther from the furniture (--spot), "
+            + profile_fix_hint(
+                rm, stand_clear.robot_part, stand_clear.self_collision, stand_clear.obstacle
+            ),
         )
     result.keys.append(
         KeyPosture(

@@ -14,7 +14,7 @@ from typing import Any
 import numpy as np
 
 from kbtool.errors import KnowledgeError
-from kbtool.knowledge.robot_files import LoadedRobot
+from kbtool.knowledge.robot_files import LoadedRobot, expand_patterns
 
 
 @dataclass
@@ -79,6 +79,19 @@ def grasp_frame(hand: str) -> str:
     return f"kbtool_grasp_{hand}"
 
 
+def _apply_velocity_limits(full: Any, robot: LoadedRobot) -> None:
+    """Set the profile's ``velocity_limits`` on the model (the last matching pattern wins)."""
+    import fnmatch
+
+    limits = full.velocityLimit.copy()
+    for j in range(2, full.njoints):
+        for pattern, value in robot.profile.velocity_limits.items():
+            if fnmatch.fnmatchcase(full.names[j], pattern):
+                iv = full.joints[j].idx_v
+                limits[iv : iv + full.joints[j].nv] = value
+    full.velocityLimit = limits
+
+
 def load_robot_model(robot: LoadedRobot) -> RobotModel:
     """Build the pinocchio models of a robot profile.
 
@@ -103,16 +116,19 @@ def load_robot_model(robot: LoadedRobot) -> RobotModel:
         j = full.getJointId(name)
         if full.joints[j].nq == 1:
             q[full.joints[j].idx_q] = value
+    _apply_velocity_limits(full, robot)
     locked_ids = []
     locked = {}
-    for name in robot.profile.locked_joints:
-        if not full.existJointName(name):
+    names = [full.names[j] for j in range(2, full.njoints)]
+    for i, pattern in enumerate(robot.profile.locked_joints):
+        if not expand_patterns([pattern], names):
             raise KnowledgeError(
-                f"locked joint '{name}' is not in the URDF",
+                f"locked joint '{pattern}' matches no joint of the URDF",
                 path=robot.path,
-                key="locked_joints",
-                hint="fix the name",
+                key=f"locked_joints[{i}]",
+                hint="fix the name or pattern (kbtool validate lists the closest names)",
             )
+    for name in robot.locked_joints(names):
         j = full.getJointId(name)
         locked_ids.append(j)
         locked[name] = float(q[full.joints[j].idx_q])

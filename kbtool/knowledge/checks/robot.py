@@ -10,14 +10,20 @@ from lxml import etree
 from kbtool.errors import KbError, MissingExtraError
 from kbtool.knowledge.checks.common import check_known, check_unique_names, unknown_name_hint
 from kbtool.knowledge.checks.objects import load_urdf
+from kbtool.knowledge.checks.robot_urdf import (
+    check_meshes,
+    check_reference_posture,
+    check_velocity_limits,
+)
 from kbtool.knowledge.context import Context
-from kbtool.knowledge.robot_files import robot_files
+from kbtool.knowledge.robot_files import LoadedRobot, expand_patterns, robot_files
 from kbtool.knowledge.schema.robot import RobotProfile
 from kbtool.knowledge.source import SourceDoc
 
 
 def check_robot(ctx: Context, doc: SourceDoc, profile: RobotProfile) -> None:
     """Check a robot profile against its URDF."""
+    errors_before = len(ctx.report.errors)
     check_unique_names(ctx, doc, ("hands",), profile.hands, "hand")
     check_unique_names(ctx, doc, ("feet",), profile.feet, "foot")
     check_unique_names(ctx, doc, ("cameras",), profile.cameras, "camera")
@@ -75,7 +81,16 @@ def check_robot(ctx: Context, doc: SourceDoc, profile: RobotProfile) -> None:
                 "unknown-joint",
             )
     for i, name in enumerate(profile.locked_joints):
-        check_known(ctx, doc, ("locked_joints", i), name, movable, "joint", "unknown-joint")
+        if not any(c in name for c in "*?["):
+            check_known(ctx, doc, ("locked_joints", i), name, movable, "joint", "unknown-joint")
+        elif not expand_patterns([name], movable):
+            ctx.add(
+                "unknown-joint",
+                doc,
+                ("locked_joints", i),
+                f"the pattern '{name}' matches no movable joint of the URDF",
+                unknown_name_hint(name.strip("*?"), movable),
+            )
     for pattern in profile.posture_weights:
         if not fnmatch.filter(movable, pattern):
             ctx.add(
@@ -97,7 +112,7 @@ def check_robot(ctx: Context, doc: SourceDoc, profile: RobotProfile) -> None:
                 doc,
                 ("reference_posture", "srdf_state"),
                 "srdf_state is set but the profile names no SRDF",
-                "add example_robot_data.srdf",
+                "add srdf: (next to urdf:) or example_robot_data.srdf",
             )
         elif state not in srdf_group_states(files.srdf):
             ctx.add(
@@ -107,6 +122,13 @@ def check_robot(ctx: Context, doc: SourceDoc, profile: RobotProfile) -> None:
                 f"the SRDF has no group state '{state}'",
                 f"known: {', '.join(sorted(srdf_group_states(files.srdf))) or '(none)'}",
             )
+    check_velocity_limits(ctx, doc, profile, info)
+    check_meshes(ctx, info, files)
+    if len(ctx.report.errors) == errors_before:  # the names are right: check the posture
+        robot = LoadedRobot(profile, doc.path, files)
+        check_reference_posture(
+            ctx, doc, profile, info, robot.reference_joints(), robot.given_base_height()
+        )
 
 
 def srdf_group_states(path: Path) -> dict[str, dict[str, list[float]]]:

@@ -50,22 +50,42 @@ class HandProfile(StrictModel):
 
 
 class FootProfile(StrictModel):
-    """A foot: its sole frame (origin on the sole, +z up) and the sole rectangle."""
+    """A foot: its frame and the sole rectangle, ``offset`` from it.
+
+    The sole frame is ``frame`` times ``offset``: its origin is the centre of
+    the sole rectangle, on the sole, +x forward, +z up.  A foot frame that is
+    the ankle rather than the sole needs an ``offset`` with the ankle height
+    as ``-z``.
+    """
 
     name: Literal["left", "right"]
-    frame: str = Field(description="URDF link or frame on the sole.")
+    frame: str = Field(description="URDF link or frame of the foot.")
     size: PositiveVec2 = Field(description="Sole length (x) and width (y) [m].")
     offset: Pose = Field(
-        default_factory=identity_pose, description="Centre of the sole rectangle in `frame`."
+        default_factory=identity_pose,
+        description="Centre of the sole rectangle, on the sole, in `frame` (z too).",
     )
 
 
 class CameraProfile(StrictModel):
-    """A head camera: its optical frame (z forward, x right, y down) and calibration."""
+    """A head camera: its optical frame (z forward, x right, y down) and calibration.
+
+    ``frame`` must be an optical frame (REP-103: z forward, x right, y down);
+    a body-convention camera frame (x forward, z up) needs ``optical_offset``,
+    usually ``{rpy: [-1.5708, 0, -1.5708]}``.
+    """
 
     name: Name
-    frame: str = Field(description="URDF link or frame of the camera's optical frame.")
+    frame: str = Field(description="URDF link or frame of the camera.")
     calibration: RelPath = Field(description="ROS camera_info or OpenCV FileStorage YAML.")
+    optical_offset: Pose | None = Field(
+        default=None,
+        description="The optical frame in `frame`, when `frame` is not an optical frame.",
+    )
+
+    def optical_in_frame(self) -> Pose:
+        """The optical frame in ``frame`` (identity when ``frame`` is the optical frame)."""
+        return self.optical_offset if self.optical_offset is not None else identity_pose()
 
 
 class Posture(StrictModel):
@@ -75,7 +95,35 @@ class Posture(StrictModel):
     joints: dict[str, Finite] = Field(default_factory=dict, description="[rad] or [m].")
     srdf_state: str | None = Field(default=None, description="Group state read from the SRDF.")
     base_height: Finite | None = Field(
-        default=None, description="Height of the base above the floor in this posture [m]."
+        default=None,
+        description=(
+            "Height of the base above the floor in this posture [m]; default: the SRDF "
+            "state's root_joint, else the height that puts the soles on the floor."
+        ),
+    )
+
+
+class Walking(StrictModel):
+    """How the robot steps between spots: footstep limits and timing.
+
+    Steps are planned on the floor, each foot's step measured from where the
+    other foot stands.
+    """
+
+    step_length: Annotated[float, Field(gt=0.0, le=1.0)] = Field(
+        default=0.15, description="Longest step forward or back [m]."
+    )
+    step_width: Annotated[float, Field(gt=0.0, le=1.0)] = Field(
+        default=0.05, description="Most a step moves sideways beyond the stance width [m]."
+    )
+    step_turn: Annotated[float, Field(gt=0.0, le=1.6)] = Field(
+        default=0.3, description="Most a step turns the foot [rad]."
+    )
+    step_height: Annotated[float, Field(gt=0.0, le=0.3)] = Field(
+        default=0.03, description="How high the swing foot is lifted [m]."
+    )
+    step_time: Annotated[float, Field(gt=0.0, le=10.0)] = Field(
+        default=1.2, description="Duration of one step: shift, swing, land [s]."
     )
 
 
@@ -86,6 +134,9 @@ class RobotProfile(StrictModel):
     name: Name
     description: str = ""
     urdf: RelPath | None = Field(default=None, description="The URDF, relative to this file.")
+    srdf: RelPath | None = Field(
+        default=None, description="The SRDF of an own URDF, relative to this file."
+    )
     example_robot_data: ExampleRobotDataModel | None = None
     base_link: str = Field(description="The floating base link (root of the URDF tree).")
     hands: list[HandProfile] = Field(min_length=1)
@@ -101,15 +152,33 @@ class RobotProfile(StrictModel):
             "matched by several patterns takes the last one's factor."
         ),
     )
-    locked_joints: list[str] = Field(
-        default_factory=list, description="Joints the planner must not move (fingers, mimics)."
+    velocity_limits: dict[str, Annotated[float, Field(gt=0.0, le=1000.0)]] = Field(
+        default_factory=dict,
+        description=(
+            "Joint velocity limits over the URDF's [rad/s] or [m/s]: shell-style "
+            "joint-name pattern -> limit, e.g. {'?Hand': 1.0} for grippers the URDF "
+            "gives velocity='0'. A joint matched by several patterns takes the last one's."
+        ),
     )
+    locked_joints: list[str] = Field(
+        default_factory=list,
+        description=(
+            "Joints the planner must not move (fingers, mimics): names or shell-style "
+            "patterns, e.g. 'LFinger*'."
+        ),
+    )
+    walking: Walking = Field(default_factory=Walking)
 
     @model_validator(mode="after")
     def _one_model(self) -> RobotProfile:
         if (self.urdf is None) == (self.example_robot_data is None):
             raise ValueError(
                 "needs exactly one of 'urdf' or 'example_robot_data'; keep one of them"
+            )
+        if self.srdf is not None and self.urdf is None:
+            raise ValueError(
+                "'srdf' goes with an own 'urdf'; with example_robot_data, "
+                "use example_robot_data.srdf"
             )
         return self
 
@@ -122,4 +191,5 @@ __all__ = [
     "HandProfile",
     "Posture",
     "RobotProfile",
+    "Walking",
 ]
