@@ -37,24 +37,18 @@ def base_pose(spot: tuple[float, float, float], height: float) -> np.ndarray:
 
 
 def head_camera_offsets(robot: LoadedRobot) -> dict[str, np.ndarray]:
-    """Each profile camera's pose in the base frame at the reference posture.
+    """Each profile camera's optical frame in the base frame at the reference posture.
+
+    The camera's ``optical_offset`` is applied.
 
     Returns:
         camera name -> (4, 4) ``T_base_cam``.
     """
+    from kbtool.knowledge.robot_kinematics import camera_poses
     from kbtool.knowledge.urdf import parse_urdf
 
     info = parse_urdf(robot.files.urdf)
-    links = info.link_transforms(robot.reference_joints())
-    base = links[robot.profile.base_link]
-    out = {}
-    for cam in robot.profile.cameras:
-        if cam.frame in links:
-            out[cam.name] = np.linalg.inv(base) @ links[cam.frame]
-        else:  # a joint name used as frame: its child link
-            child = info.joints[cam.frame].child
-            out[cam.name] = np.linalg.inv(base) @ links[child]
-    return out
+    return camera_poses(robot.profile, info, robot.reference_joints())
 
 
 def stereo_views(
