@@ -37,8 +37,8 @@ def visible_enough(set_dir: Path, min_fraction: float = 0.75) -> dict[int, set[s
 def success_rate(kb_dir: Path, set_dir: Path, objects: list[str], cues: dict[str, bool],
                  seed: int = 0) -> dict[str, float]:
     from kbtool.knowledge.knowledge_base import load_knowledge
+    from kbtool.sensors.image_sets import Frame, open_image_set
     from kbtool.vision.cue_models import CueOverrides
-    from kbtool.vision.image_sets import Frame, open_image_set
     from kbtool.vision.recognition import RecognitionOptions, Recognizer
 
     kb = load_knowledge(kb_dir)
@@ -70,8 +70,8 @@ def main(argv: list[str] | None = None) -> int:
     args = parser.parse_args(argv)
     from kbtool.knowledge.knowledge_base import load_knowledge
     from kbtool.knowledge.robot_files import load_robot
-    from kbtool.render.render_set import RenderOptions, render_image_set
-    from kbtool.render.shading import Lighting
+    from kbtool.scene.shading import Lighting
+    from kbtool.tasks.render_set import RenderOptions, render_image_set
 
     cues = {c: c in args.cues.split(",") for c in ("shape", "color", "edges")}
     t0 = time.perf_counter()

@@ -42,12 +42,12 @@ def main(argv: list[str] | None = None) -> int:
 
     cv2.setNumThreads(1)
     from kbtool.knowledge.knowledge_base import load_knowledge
+    from kbtool.sensors.image_sets import open_image_set
     from kbtool.vision.color_cue import color_log_likelihood_reference, projected_boxes
     from kbtool.vision.cue_models import CueOverrides, build_models
     from kbtool.vision.edge_cue import edge_log_likelihood_reference, project_pieces
     from kbtool.vision.features import extract_features
     from kbtool.vision.frame_context import FrameContext, cue_log_likelihoods
-    from kbtool.vision.image_sets import open_image_set
     from kbtool.vision.particle_filter import (
         StateSpace,
         diffuse,

@@ -27,14 +27,15 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--target", type=float, default=1.0)
     args = parser.parse_args(argv)
     from kbtool.knowledge.knowledge_base import load_knowledge
+    from kbtool.knowledge.render_scene import build_scene
     from kbtool.knowledge.robot_files import load_robot
-    from kbtool.render.raycast import render_view
-    from kbtool.render.render_set import default_targets, nearest_spot
-    from kbtool.render.scene import build_scene
-    from kbtool.render.shading import Lighting, Sensor, Texture
-    from kbtool.render.viewpoints import stereo_views
-    from kbtool.vision.calibration import read_calibration
-    from kbtool.vision.camera import PinholeCamera
+    from kbtool.knowledge.spots import nearest_spot
+    from kbtool.knowledge.viewpoints import stereo_views
+    from kbtool.scene.raycast import render_view
+    from kbtool.scene.shading import Lighting, Sensor, Texture
+    from kbtool.sensors.calibration import read_calibration
+    from kbtool.sensors.camera import PinholeCamera
+    from kbtool.tasks.render_set import default_targets
 
     kb = load_knowledge(REPO / "knowledge" / "kitchen")
     robot = load_robot(REPO / "robots" / "kbhumanoid.yaml")

@@ -30,7 +30,7 @@ from lighting_conditions import success_rate  # noqa: E402
 
 def perturb_set(src: Path, dst: Path, kind: str, rng: np.random.Generator) -> None:
     """A copy of a stereo set with every colour image perturbed."""
-    from kbtool.vision.images import read_color, read_mask, write_color
+    from kbtool.sensors.images import read_color, read_mask, write_color
 
     shutil.copytree(src, dst)
     gt = json.loads((src / "scene_gt.json").read_text())
@@ -68,7 +68,7 @@ def main(argv: list[str] | None = None) -> int:
     args = parser.parse_args(argv)
     from kbtool.knowledge.knowledge_base import load_knowledge
     from kbtool.knowledge.robot_files import load_robot
-    from kbtool.render.render_set import RenderOptions, render_image_set
+    from kbtool.tasks.render_set import RenderOptions, render_image_set
 
     t0 = time.perf_counter()
     kb_dir = REPO / "knowledge" / "kitchen"

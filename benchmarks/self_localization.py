@@ -36,9 +36,9 @@ def main(argv: list[str] | None = None) -> int:
     args = parser.parse_args(argv)
     from kbtool.knowledge.knowledge_base import load_knowledge
     from kbtool.knowledge.robot_files import load_robot
-    from kbtool.render.render_set import RenderOptions, render_image_set
+    from kbtool.sensors.image_sets import Frame, open_image_set
+    from kbtool.tasks.render_set import RenderOptions, render_image_set
     from kbtool.vision.cue_models import CueOverrides
-    from kbtool.vision.image_sets import Frame, open_image_set
     from kbtool.vision.recognition import RecognitionOptions, Recognizer
 
     t0 = time.perf_counter()

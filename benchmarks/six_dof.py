@@ -36,10 +36,10 @@ def main(argv: list[str] | None = None) -> int:
     from kbtool.knowledge.schema import Pose
     from kbtool.knowledge.schema.state import InstanceState
     from kbtool.knowledge.world_state import update_world_state
-    from kbtool.render.render_set import RenderOptions, render_image_set
-    from kbtool.vision.image_sets import open_image_set
+    from kbtool.sensors.image_sets import open_image_set
+    from kbtool.tasks.recognize_set import recognize_set
+    from kbtool.tasks.render_set import RenderOptions, render_image_set
     from kbtool.vision.recognition import RecognitionOptions
-    from kbtool.vision.recognize_set import recognize_set
 
     t0 = time.perf_counter()
     with tempfile.TemporaryDirectory() as tmp:
@@ -64,7 +64,7 @@ def main(argv: list[str] | None = None) -> int:
         kb = load_knowledge(kb_dir)
         report = recognize_set(kb, open_image_set(set_dir), RecognitionOptions(
             objects=["tea_bottle"], seed=args.seed))
-        from kbtool.vision.recognition_output import estimates
+        from kbtool.reports.recognition_output import estimates
 
         ev = evaluate(estimates(report.frames), open_image_set(set_dir).gt, kb,
                       objects=["tea_bottle"])

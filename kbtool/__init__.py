@@ -7,8 +7,7 @@ particle-filter recogniser and a whole-body motion planner, after Okada et al.,
 Robot System", IROS 2007.
 """
 
-__version__ = "0.1.0"
-
-from kbtool.errors import KbError  # noqa: E402
+from kbtool._version import __version__
+from kbtool.errors import KbError
 
 __all__ = ["KbError", "__version__"]

@@ -98,7 +98,7 @@ class InputFileError(KbError):
 
 
 class FileTooLargeError(InputFileError):
-    """A file is over the size cap set in :class:`kbtool.knowledge.limits.Limits`."""
+    """A file is over the size cap set in :class:`kbtool.io.limits.Limits`."""
 
 
 class PathEscapeError(InputFileError):

@@ -55,7 +55,7 @@ def humanoid():
 @pytest.fixture(scope="session")
 def rendered_sets(tmp_path_factory, kitchen_kb, humanoid):
     """A small stereo set and a small RGB-D set rendered once per session."""
-    from kbtool.render.render_set import RenderOptions, render_image_set
+    from kbtool.tasks.render_set import RenderOptions, render_image_set
 
     root = tmp_path_factory.mktemp("sets")
     out = {}

@@ -1,4 +1,4 @@
-"""kbtool.vision.calibration: ROS camera_info and OpenCV FileStorage calibrations."""
+"""kbtool.sensors.calibration: ROS camera_info and OpenCV FileStorage calibrations."""
 
 from __future__ import annotations
 
@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from kbtool.errors import InputFileError, KnowledgeError
-from kbtool.vision.calibration import (
+from kbtool.sensors.calibration import (
     CameraCalibration,
     calibration_yaml,
     read_calibration,

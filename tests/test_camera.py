@@ -1,4 +1,4 @@
-"""kbtool.vision.camera: vectorised projection checked against cv2.projectPoints."""
+"""kbtool.sensors.camera: vectorised projection checked against cv2.projectPoints."""
 
 from __future__ import annotations
 
@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from kbtool.geometry.transforms import make_transform, rpy_to_matrix
-from kbtool.vision.camera import PinholeCamera, project_points_reference
+from kbtool.sensors.camera import PinholeCamera, project_points_reference
 
 K = np.array([[600.0, 0, 320], [0, 610, 240], [0, 0, 1]])
 MODELS = [

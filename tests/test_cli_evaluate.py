@@ -7,7 +7,7 @@ import json
 from typer.testing import CliRunner
 
 from kbtool.cli.app import app
-from kbtool.vision.bop_format import read_scene_gt
+from kbtool.sensors.bop import read_scene_gt
 
 from .conftest import KITCHEN, SAMPLE
 

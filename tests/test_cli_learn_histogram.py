@@ -11,7 +11,7 @@ from typer.testing import CliRunner
 
 from kbtool.cli.app import app
 from kbtool.knowledge.validate import validate
-from kbtool.vision.images import write_color, write_mask
+from kbtool.sensors.images import write_color, write_mask
 
 from .conftest import SAMPLE
 

@@ -53,7 +53,7 @@ def test_with_vision_recovers_a_wrong_prior(kitchen_copy, tmp_path):
 
 
 def test_with_vision_refuses_a_hidden_object(kitchen_kb, humanoid, tmp_path):
-    from kbtool.render.render_set import RenderOptions, render_image_set
+    from kbtool.tasks.render_set import RenderOptions, render_image_set
 
     out = render_image_set(kitchen_kb, humanoid, RenderOptions(frames=1, seed=4, hide=["cup"],
                                                                 look_at=["cup", "tea_bottle"]),

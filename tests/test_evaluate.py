@@ -1,4 +1,4 @@
-"""kbtool.evaluation.evaluate and results_io: scoring and the BOP CSV."""
+"""kbtool.evaluation.evaluate and the BOP results I/O: scoring and the BOP CSV."""
 
 from __future__ import annotations
 
@@ -7,14 +7,14 @@ import pytest
 
 from kbtool.errors import InputFileError, UsageError
 from kbtool.evaluation.evaluate import Thresholds, evaluate
-from kbtool.evaluation.results_io import (
+from kbtool.geometry.transforms import rpy_to_matrix
+from kbtool.sensors.bop import (
     Estimate,
+    GtPose,
     read_bop_csv,
     read_results,
     write_bop_csv,
 )
-from kbtool.geometry.transforms import rpy_to_matrix
-from kbtool.vision.bop_format import GtPose
 
 
 def gt_and_estimates():

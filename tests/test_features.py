@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from kbtool.sensors.image_sets import open_image_set
 from kbtool.vision.features import (
     FeatureParams,
     detect_corners,
@@ -12,7 +13,6 @@ from kbtool.vision.features import (
     split_contour,
     split_contour_reference,
 )
-from kbtool.vision.image_sets import open_image_set
 
 from .conftest import SAMPLE
 

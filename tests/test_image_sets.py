@@ -1,4 +1,4 @@
-"""kbtool.vision.image_sets: the layouts, lazy reading and per-frame errors."""
+"""kbtool.sensors.image_sets: the layouts, lazy reading and per-frame errors."""
 
 from __future__ import annotations
 
@@ -8,11 +8,11 @@ import numpy as np
 import pytest
 
 from kbtool.errors import FileTooLargeError, InputFileError, KnowledgeError
-from kbtool.knowledge.limits import Limits
-from kbtool.vision.bop_format import read_scene_gt
-from kbtool.vision.calibration import read_calibration
-from kbtool.vision.image_sets import Frame, FrameError, open_image_set
-from kbtool.vision.images import write_color
+from kbtool.io.limits import Limits
+from kbtool.sensors.bop import read_scene_gt
+from kbtool.sensors.calibration import read_calibration
+from kbtool.sensors.image_sets import Frame, FrameError, open_image_set
+from kbtool.sensors.images import write_color
 
 from .conftest import ROBOTS, SAMPLE
 

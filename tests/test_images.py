@@ -1,4 +1,4 @@
-"""kbtool.vision.images: header-first pixel cap and strict decoding."""
+"""kbtool.sensors.images: header-first pixel cap and strict decoding."""
 
 from __future__ import annotations
 
@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from kbtool.errors import FileTooLargeError
-from kbtool.vision.images import ImageReadError, read_color, read_depth, write_color, write_depth
+from kbtool.sensors.images import ImageReadError, read_color, read_depth, write_color, write_depth
 
 
 def test_color_round_trip(tmp_path):

@@ -1,16 +1,15 @@
-"""kbtool.vision.learn_histogram: learning from poses agrees with learning from exact masks."""
+"""kbtool.tasks.learn_histogram: learning from poses agrees with learning from exact masks."""
 
 from __future__ import annotations
 
-import numpy as np
 import pytest
 
 from kbtool.errors import LookupKbError
+from kbtool.sensors.image_sets import Frame, open_image_set
+from kbtool.sensors.images import read_mask
+from kbtool.tasks.learn_histogram import resolve_object
 from kbtool.vision.color_cue import bhattacharyya
 from kbtool.vision.histogram_learning import Sample, learn, samples_from_set
-from kbtool.vision.image_sets import Frame, open_image_set
-from kbtool.vision.images import read_mask
-from kbtool.vision.learn_histogram import resolve_object
 
 from .conftest import SAMPLE
 

@@ -10,13 +10,12 @@ from kbtool.evaluation.metrics import (
     add,
     adds,
     adds_reference,
-    axis_rotation,
     best_symmetry,
     diameter,
     model_points,
     pose_errors,
 )
-from kbtool.geometry.transforms import make_transform, rpy_to_matrix
+from kbtool.geometry.transforms import axis_rotation, make_transform, rpy_to_matrix
 from kbtool.knowledge.schema.visual import Symmetry
 
 NONE = Symmetry()

@@ -6,8 +6,8 @@ import numpy as np
 import pytest
 
 from kbtool.errors import KnowledgeError, UsageError
+from kbtool.sensors.image_sets import open_image_set
 from kbtool.vision.cue_models import CueOverrides
-from kbtool.vision.image_sets import open_image_set
 from kbtool.vision.recognition import RecognitionOptions, Recognizer
 
 from .conftest import SAMPLE
@@ -42,7 +42,7 @@ def test_wrong_prior_is_recovered(kitchen_kb, frames):
 
 
 def test_hidden_cup_is_not_recognised(kitchen_kb, frames, tmp_path, humanoid):
-    from kbtool.render.render_set import RenderOptions, render_image_set
+    from kbtool.tasks.render_set import RenderOptions, render_image_set
 
     out = render_image_set(kitchen_kb, humanoid, RenderOptions(frames=1, seed=5, hide=["cup"],
                                                                 look_at=["cup", "tea_bottle"]),
@@ -72,7 +72,7 @@ def test_unknown_object_and_movable_localisation(kitchen_kb):
 @pytest.mark.slow
 def test_self_localisation_from_edges_corrects_a_wrong_camera_pose(kitchen_kb, humanoid, tmp_path):
     """The paper's Fig. 6: the kitchen counter, fixed, localises the camera."""
-    from kbtool.render.render_set import RenderOptions, render_image_set
+    from kbtool.tasks.render_set import RenderOptions, render_image_set
 
     out = render_image_set(kitchen_kb, humanoid, RenderOptions(
         frames=2, seed=7, spot="home", look_at=["kitchen_counter"]), tmp_path / "selfloc").out

@@ -8,9 +8,10 @@ import numpy as np
 import pytest
 
 from kbtool.errors import UsageError
-from kbtool.render.render_set import RenderOptions, default_targets, nearest_spot, render_image_set
-from kbtool.vision.image_sets import open_image_set
-from kbtool.vision.images import read_mask
+from kbtool.knowledge.spots import nearest_spot
+from kbtool.sensors.image_sets import open_image_set
+from kbtool.sensors.images import read_mask
+from kbtool.tasks.render_set import RenderOptions, default_targets, render_image_set
 
 
 @pytest.mark.parametrize("layout", ["stereo", "rgbd"])
@@ -98,7 +99,7 @@ def test_texture_image_is_projected(tmp_path, humanoid):
 
     from kbtool.knowledge.knowledge_base import load_knowledge
     from kbtool.knowledge.validate import validate
-    from kbtool.vision.images import read_color, write_color
+    from kbtool.sensors.images import read_color, write_color
 
     from .conftest import KITCHEN
 

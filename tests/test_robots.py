@@ -9,9 +9,9 @@ import sys
 import numpy as np
 import pytest
 
+from kbtool.io.yaml_source import read_yaml
 from kbtool.knowledge.knowledge_base import load_knowledge  # noqa: F401  (import check)
 from kbtool.knowledge.schema import RobotProfile
-from kbtool.knowledge.source import read_yaml
 from kbtool.knowledge.validate import validate
 
 from .conftest import ROBOTS, erd_available

@@ -1,4 +1,4 @@
-"""kbtool.planning.scenario: the bundled paper demo, and bad scenarios."""
+"""kbtool.tasks.scenario: the bundled paper demo, and bad scenarios."""
 
 from __future__ import annotations
 
@@ -9,7 +9,7 @@ from typer.testing import CliRunner
 from kbtool.cli.app import app
 from kbtool.errors import KnowledgeError, UsageError
 from kbtool.planning.robot_model import load_robot_model
-from kbtool.planning.scenario import read_scenario, run_scenario
+from kbtool.tasks.scenario import read_scenario, run_scenario
 
 from .conftest import KITCHEN, ROBOTS, SAMPLE, erd_available
 from .fk_checks import check_plan_by_fk

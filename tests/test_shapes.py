@@ -7,7 +7,7 @@ import pytest
 import trimesh
 
 from kbtool.errors import FileTooLargeError, InputFileError
-from kbtool.knowledge.limits import Limits
+from kbtool.io.limits import Limits
 from kbtool.knowledge.schema.shape import BoxShape, CylinderShape, MeshShape, SphereShape, UrdfShape
 from kbtool.knowledge.shapes import (
     load_mesh_file,

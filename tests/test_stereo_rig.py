@@ -1,4 +1,4 @@
-"""kbtool.vision.stereo_rig: baselines from P, rectification, disparity to depth."""
+"""kbtool.sensors.stereo_rig: baselines from P, rectification, disparity to depth."""
 
 from __future__ import annotations
 
@@ -6,8 +6,8 @@ import numpy as np
 import pytest
 
 from kbtool.errors import KnowledgeError
-from kbtool.vision.calibration import CameraCalibration, read_calibration
-from kbtool.vision.stereo_rig import StereoRig
+from kbtool.sensors.calibration import CameraCalibration, read_calibration
+from kbtool.sensors.stereo_rig import StereoRig
 
 from .conftest import ROBOTS
 

@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from kbtool.errors import FileTooLargeError, InputFileError, UnsafeInputError
-from kbtool.knowledge.limits import Limits
+from kbtool.io.limits import Limits
 from kbtool.knowledge.urdf import parse_urdf
 
 from .conftest import KITCHEN, ROBOTS

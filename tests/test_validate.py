@@ -9,8 +9,8 @@ from pathlib import Path
 import pytest
 
 from kbtool.errors import UsageError
+from kbtool.io.limits import Limits
 from kbtool.knowledge.diagnostics import Severity
-from kbtool.knowledge.limits import Limits
 from kbtool.knowledge.validate import validate
 
 from .conftest import DATA, KITCHEN, ROBOTS

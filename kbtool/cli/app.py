@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import typer
 
-from kbtool import __version__
+from kbtool._version import __version__
 from kbtool.cli.evaluate import evaluate_command
 from kbtool.cli.learn_histogram import learn_histogram_command
 from kbtool.cli.plan import plan_command

@@ -37,9 +37,9 @@ def evaluate_command(
 ) -> None:
     """Translation and rotation errors (symmetry-aware), ADD(-S) and success rates."""
     from kbtool.evaluation.evaluate import Thresholds, evaluate
-    from kbtool.evaluation.results_io import read_results, write_bop_csv
     from kbtool.knowledge.knowledge_base import load_knowledge
-    from kbtool.vision.image_sets import open_image_set
+    from kbtool.sensors.bop import read_results, write_bop_csv
+    from kbtool.sensors.image_sets import open_image_set
 
     estimates = read_results(results)
     image_set = open_image_set(ground_truth)

@@ -45,14 +45,14 @@ def learn_histogram_command(
     The histogram goes to a sidecar file next to the object's knowledge; the
     object file only gains one line, so its comments survive. Writes are atomic.
     """
+    from kbtool.io.limits import DEFAULT_LIMITS
     from kbtool.knowledge.knowledge_base import load_knowledge
-    from kbtool.knowledge.limits import DEFAULT_LIMITS
+    from kbtool.tasks.learn_histogram import histogram_plot, learn_histogram, resolve_object
     from kbtool.vision.histogram_learning import (
         samples_from_masks,
         samples_from_roi,
         samples_from_set,
     )
-    from kbtool.vision.learn_histogram import histogram_plot, learn_histogram, resolve_object
 
     sources = sum(x is not None and x != [] for x in (mask, roi, pose_from))
     if sources != 1:
@@ -70,7 +70,7 @@ def learn_histogram_command(
     instance = resolve_object(kb, object_name)
     cap = DEFAULT_LIMITS.max_image_pixels
     if pose_from is not None:
-        from kbtool.vision.image_sets import open_image_set
+        from kbtool.sensors.image_sets import open_image_set
 
         samples = samples_from_set(open_image_set(pose_from), kb, instance)
         region = f"pose-from {pose_from}"

@@ -121,7 +121,7 @@ def plan_command(
         "place": destination(kb, _placement("--place", place, place_spot)) if place else None,
     }
     if with_vision is not None:
-        from kbtool.planning.with_vision import plan_with_vision
+        from kbtool.tasks.plan import plan_with_vision
 
         vp = plan_with_vision(
             kb,
@@ -159,7 +159,7 @@ def plan_command(
         files = write_plan(rm, result, out, rate)
         if pictures:
             from kbtool.cli.progress import progress_bar
-            from kbtool.planning.snapshots import write_pictures
+            from kbtool.reports.snapshots import write_pictures
 
             with progress_bar("snapshots", len(result.keys)):
                 files += write_pictures(kb, rm, result, out)
@@ -236,7 +236,7 @@ def _run_scenario(
 ) -> None:
     from kbtool.cli.progress import progress_bar
     from kbtool.planning.plan_output import write_plan
-    from kbtool.planning.scenario import read_scenario, run_scenario
+    from kbtool.tasks.scenario import read_scenario, run_scenario
 
     sc = read_scenario(path)
     with progress_bar("planning steps", len(sc.steps)) as bar:
@@ -247,7 +247,7 @@ def _run_scenario(
             folder = out / f"{i + 1:02d}_{step.name}"
             write_plan(rm, step.plan, folder, rate)
             if pictures:
-                from kbtool.planning.snapshots import write_pictures
+                from kbtool.reports.snapshots import write_pictures
 
                 write_pictures(kb, rm, step.plan, folder)
         rows.append(

@@ -89,10 +89,10 @@ def recognize_command(
     """
     from kbtool.knowledge.knowledge_base import load_knowledge
     from kbtool.knowledge.robot_files import load_robot
+    from kbtool.sensors.image_sets import open_image_set
+    from kbtool.tasks.recognize_set import recognize_set
     from kbtool.vision.cue_models import CueOverrides
-    from kbtool.vision.image_sets import open_image_set
     from kbtool.vision.recognition import RecognitionOptions
-    from kbtool.vision.recognize_set import recognize_set
 
     if init not in ("auto", "uniform", "prior"):
         raise UsageError(f"--init must be auto, uniform or prior, not '{init}'")

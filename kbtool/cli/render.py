@@ -102,8 +102,8 @@ def render_command(
     from kbtool.geometry.transforms import make_transform, rpy_to_matrix
     from kbtool.knowledge.knowledge_base import load_knowledge
     from kbtool.knowledge.robot_files import load_robot
-    from kbtool.render.render_set import RenderOptions, render_image_set
-    from kbtool.render.shading import Lighting, Sensor, Texture
+    from kbtool.scene.shading import Lighting, Sensor, Texture
+    from kbtool.tasks.render_set import RenderOptions, render_image_set
 
     if layout not in ("stereo", "rgbd", "mono"):
         raise UsageError(f"--layout must be stereo, rgbd or mono, not '{layout}'", key="--layout")

@@ -9,10 +9,9 @@ import numpy as np
 
 from kbtool.errors import UsageError
 from kbtool.evaluation.metrics import add, adds, diameter, model_points, pose_errors
-from kbtool.evaluation.results_io import Estimate
 from kbtool.geometry.transforms import make_transform
 from kbtool.knowledge.knowledge_base import KnowledgeBase
-from kbtool.vision.bop_format import GtPose
+from kbtool.sensors.bop import Estimate, GtPose
 
 
 @dataclass(frozen=True)

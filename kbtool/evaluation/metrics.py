@@ -10,16 +10,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from kbtool.geometry.transforms import make_transform, rotation_angle
+from kbtool.geometry.transforms import axis_rotation, make_transform, rotation_angle
 from kbtool.knowledge.schema.visual import Symmetry
-
-
-def axis_rotation(axis: np.ndarray, theta: float) -> np.ndarray:
-    """(3, 3) rotation by ``theta`` [rad] about a unit ``axis``."""
-    a = np.asarray(axis, dtype=np.float64)
-    a = a / np.linalg.norm(a)
-    K = np.array([[0, -a[2], a[1]], [a[2], 0, -a[0]], [-a[1], a[0], 0]])
-    return np.eye(3) + np.sin(theta) * K + (1 - np.cos(theta)) * (K @ K)
 
 
 def symmetry_about(axis: np.ndarray, offset: np.ndarray, theta: float) -> np.ndarray:

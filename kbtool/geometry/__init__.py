@@ -1,6 +1,7 @@
 """Rigid-body geometry on numpy arrays: rotations and homogeneous transforms."""
 
 from kbtool.geometry.transforms import (
+    axis_rotation,
     invert_transform,
     make_transform,
     matrix_to_quat,
@@ -11,6 +12,7 @@ from kbtool.geometry.transforms import (
 )
 
 __all__ = [
+    "axis_rotation",
     "invert_transform",
     "make_transform",
     "matrix_to_quat",

@@ -179,3 +179,11 @@ def rotation_angle(R: np.ndarray) -> np.ndarray:
     R = np.asarray(R, dtype=np.float64)
     c = (np.trace(R, axis1=-2, axis2=-1) - 1.0) / 2.0
     return np.arccos(np.clip(c, -1.0, 1.0))
+
+
+def axis_rotation(axis: np.ndarray, theta: float) -> np.ndarray:
+    """(3, 3) rotation by ``theta`` [rad] about a unit ``axis``."""
+    a = np.asarray(axis, dtype=np.float64)
+    a = a / np.linalg.norm(a)
+    K = np.array([[0, -a[2], a[1]], [a[2], 0, -a[0]], [-a[1], a[0], 0]])
+    return np.eye(3) + np.sin(theta) * K + (1 - np.cos(theta)) * (K @ K)

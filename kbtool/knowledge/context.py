@@ -13,12 +13,12 @@ from typing import Any
 
 from pydantic import BaseModel, ValidationError
 
-from kbtool.errors import KbError
+from kbtool.errors import FileTooLargeError, KbError, UnsafeInputError
+from kbtool.io.limits import DEFAULT_LIMITS, DEFAULT_TOLERANCES, Limits, Tolerances
+from kbtool.io.yaml_source import SourceDoc, YamlSyntaxError, format_path, read_yaml
 from kbtool.knowledge.diagnostics import Diagnostic, Report, Severity
-from kbtool.knowledge.limits import DEFAULT_LIMITS, DEFAULT_TOLERANCES, Limits, Tolerances
 from kbtool.knowledge.paths import resolve_reference
 from kbtool.knowledge.schema import KINDS
-from kbtool.knowledge.source import SourceDoc, format_path, read_yaml
 
 
 def _all_field_names() -> set[str]:
@@ -67,9 +67,6 @@ _CODES = {
 
 def error_code(err: KbError) -> str:
     """The diagnostic code of an error met while reading a file."""
-    from kbtool.errors import FileTooLargeError, UnsafeInputError
-    from kbtool.knowledge.source import YamlSyntaxError
-
     if isinstance(err, FileTooLargeError):
         return "too-large"
     if isinstance(err, UnsafeInputError):

@@ -8,6 +8,7 @@ and the edited object is validated before anything is written.
 
 from __future__ import annotations
 
+import os
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -15,12 +16,12 @@ import numpy as np
 import yaml
 from pydantic import ValidationError
 
-from kbtool.atomic_write import write_text_atomic
 from kbtool.errors import KnowledgeError, UsageError
+from kbtool.io.atomic_write import write_text_atomic
+from kbtool.io.yaml_source import read_yaml
 from kbtool.knowledge.schema.object import ObjectKnowledge
 from kbtool.knowledge.schema.state import HistogramFile, Provenance
 from kbtool.knowledge.schema.visual import HistogramLayout
-from kbtool.knowledge.source import read_yaml
 
 SCHEMA_MODELINE = "# yaml-language-server: $schema={}\n"
 
@@ -63,8 +64,6 @@ def _schema_path(sidecar: Path, root: Path) -> str | None:
     for parent in [root, *root.parents]:
         candidate = parent / "schemas" / "histogram.schema.json"
         if candidate.is_file():
-            import os
-
             return os.path.relpath(candidate, sidecar.parent)
     return None
 
@@ -129,8 +128,6 @@ def store_condition(
         sidecar = object_path.parent.parent / "histograms" / f"{obj.name}.{condition}.yaml"
         if not sidecar.parent.is_dir():
             sidecar = object_path.parent / f"{obj.name}.{condition}.yaml"
-        import os
-
         rel = os.path.relpath(sidecar, object_path.parent)
         new_text = _insert_condition(doc, object_path, condition, rel)
         try:

@@ -12,16 +12,18 @@ from pathlib import Path
 import numpy as np
 
 from kbtool.errors import KnowledgeError, UsageError
+from kbtool.io.limits import DEFAULT_LIMITS, Limits
+from kbtool.io.yaml_source import SourceDoc
 from kbtool.knowledge.checks.common import lookup_named
 from kbtool.knowledge.checks.objects import object_geometry
 from kbtool.knowledge.context import Context
-from kbtool.knowledge.limits import DEFAULT_LIMITS, Limits
+from kbtool.knowledge.paths import resolve_reference
 from kbtool.knowledge.scene import world_poses
 from kbtool.knowledge.schema import Environment, Instance, ObjectKnowledge, WorldState
 from kbtool.knowledge.schema.base import SupportSurface
 from kbtool.knowledge.shapes import ObjectGeometry
-from kbtool.knowledge.source import SourceDoc
 from kbtool.knowledge.validate import run_checks
+from kbtool.knowledge.world_state import read_world_state
 
 
 @dataclass
@@ -172,8 +174,6 @@ def load_knowledge(
         )
     env_path, env = envs[0]
     assert isinstance(env, Environment)
-    from kbtool.knowledge.paths import resolve_reference
-    from kbtool.knowledge.world_state import read_world_state
 
     ws_path = resolve_reference(env.world_state, env_path, ctx.root, allow_outside=allow_outside)
     state = read_world_state(ws_path)

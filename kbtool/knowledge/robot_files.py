@@ -11,7 +11,7 @@ import sys
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from kbtool.errors import InputFileError, MissingExtraError
+from kbtool.errors import InputFileError, KnowledgeError, LookupKbError, MissingExtraError
 from kbtool.knowledge.paths import resolve_reference
 from kbtool.knowledge.schema.robot import RobotProfile
 
@@ -110,8 +110,6 @@ class LoadedRobot:
         """The calibration file of a camera named in the profile."""
         cams = {c.name: c for c in self.profile.cameras}
         if camera not in cams:
-            from kbtool.errors import LookupKbError
-
             raise LookupKbError(
                 f"robot '{self.profile.name}' has no camera '{camera}'",
                 path=self.path,
@@ -158,7 +156,6 @@ def load_robot(path: Path, allow_outside: bool = False) -> LoadedRobot:
         KnowledgeError: the profile has errors (all of them in ``diagnostics``).
         MissingExtraError: it needs example-robot-data, which is not installed.
     """
-    from kbtool.errors import KnowledgeError
     from kbtool.knowledge.validate import run_checks
 
     path = Path(path).resolve()

@@ -14,8 +14,9 @@ from typing import Any
 
 from pydantic import BaseModel
 
+from kbtool.io.atomic_write import write_text_atomic
 from kbtool.knowledge.schema import KINDS
-from kbtool.vision.calibration import CameraInfoFile
+from kbtool.sensors.calibration import CameraInfoFile
 
 DRAFT_07 = "http://json-schema.org/draft-07/schema#"
 
@@ -47,8 +48,6 @@ def schema_text(name: str) -> str:
 
 def write_schemas(folder: Path) -> list[Path]:
     """Write every schema into ``folder``; returns the files written."""
-    from kbtool.atomic_write import write_text_atomic
-
     written = []
     for name in SCHEMA_MODELS:
         path = folder / schema_filename(name)

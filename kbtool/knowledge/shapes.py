@@ -16,7 +16,7 @@ import numpy as np
 import trimesh
 
 from kbtool.errors import InputFileError
-from kbtool.knowledge.limits import DEFAULT_LIMITS, Limits
+from kbtool.io.limits import DEFAULT_LIMITS, Limits
 from kbtool.knowledge.paths import check_size
 from kbtool.knowledge.schema.shape import (
     BoxShape,

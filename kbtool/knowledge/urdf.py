@@ -17,7 +17,7 @@ import numpy as np
 from lxml import etree
 
 from kbtool.errors import InputFileError, UnsafeInputError
-from kbtool.knowledge.limits import DEFAULT_LIMITS, Limits
+from kbtool.io.limits import DEFAULT_LIMITS, Limits
 from kbtool.knowledge.paths import check_size
 
 

@@ -5,6 +5,7 @@ from __future__ import annotations
 from pathlib import Path
 
 from kbtool.errors import UsageError
+from kbtool.io.limits import DEFAULT_LIMITS, DEFAULT_TOLERANCES, Limits, Tolerances
 from kbtool.knowledge.checks.common import check_histogram
 from kbtool.knowledge.checks.environment import check_environment
 from kbtool.knowledge.checks.objects import check_object
@@ -12,7 +13,6 @@ from kbtool.knowledge.checks.robot import check_calibration, check_robot
 from kbtool.knowledge.checks.scenario import check_scenario
 from kbtool.knowledge.context import Context
 from kbtool.knowledge.diagnostics import Report
-from kbtool.knowledge.limits import DEFAULT_LIMITS, DEFAULT_TOLERANCES, Limits, Tolerances
 from kbtool.knowledge.paths import find_root
 from kbtool.knowledge.schema import (
     Environment,
@@ -21,7 +21,7 @@ from kbtool.knowledge.schema import (
     RobotProfile,
     Scenario,
 )
-from kbtool.vision.calibration import is_opencv_storage
+from kbtool.sensors.calibration import is_opencv_storage
 
 YAML_SUFFIXES = (".yaml", ".yml")
 

@@ -14,9 +14,9 @@ from pathlib import Path
 import yaml
 from pydantic import ValidationError
 
-from kbtool.atomic_write import write_text_atomic
+from kbtool.io.atomic_write import write_text_atomic
+from kbtool.io.yaml_source import located_error, read_yaml
 from kbtool.knowledge.schema.state import InstanceState, RobotState, WorldState
-from kbtool.knowledge.source import located_error, read_yaml
 
 BACKUP_SUFFIX = ".bak"
 

@@ -1,1 +1,5 @@
-"""Planning: the robot model from its profile and whole-body IK (the planner comes next)."""
+"""Whole-body planning: the robot model, IK with collision barriers, feasibility, the planner.
+
+Plans from a knowledge base and a robot; planning with vision and scenarios are
+jobs in :mod:`kbtool.tasks`.
+"""

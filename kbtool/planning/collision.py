@@ -14,12 +14,14 @@ are in contact by design, e.g. a hip inside the pelvis).
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
 from kbtool.knowledge.knowledge_base import KnowledgeBase
-from kbtool.planning.robot_model import RobotModel
+
+if TYPE_CHECKING:  # robot_model builds its collision model here; only the type comes back
+    from kbtool.planning.robot_model import RobotModel
 
 SELF_CONTACT_AT_REFERENCE = 0.005
 """Robot part pairs closer than this in the reference posture are not checked [m]."""

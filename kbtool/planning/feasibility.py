@@ -6,7 +6,7 @@ import numpy as np
 
 from kbtool.errors import KbError
 from kbtool.planning.ik import IkSettings
-from kbtool.planning.robot_model import RobotModel
+from kbtool.planning.robot_model import RobotModel, grasp_frame
 
 #: A CoM this close to its required margin when the IK stops means balance stopped it [m].
 BALANCE_BAND = 2e-3
@@ -62,8 +62,6 @@ def beyond_arm(
     no balance margin would bring it within reach.
     """
     import pinocchio as pin
-
-    from kbtool.planning.robot_model import grasp_frame
 
     model = rm.model
     data = model.createData()

@@ -16,6 +16,7 @@ the orientation cost about it is zero.
 
 from __future__ import annotations
 
+import fnmatch
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -117,8 +118,6 @@ def posture_costs(rm: RobotModel, cost: float) -> np.ndarray:
 
     A joint matched by several patterns takes the factor of the last one.
     """
-    import fnmatch
-
     model = rm.model
     out = np.full(model.nv - 6, cost)
     weights = rm.robot.profile.posture_weights

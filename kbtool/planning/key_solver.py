@@ -14,6 +14,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from kbtool.planning.collision import CollisionChecker
+from kbtool.planning.collision_barrier import CollisionBarrier
 from kbtool.planning.feasibility import (
     BALANCE_BAND,
     PlanningError,
@@ -80,8 +81,6 @@ class KeySolver:
         barriers = None
         if avoid:
             if self._barrier is None:
-                from kbtool.planning.collision_barrier import CollisionBarrier
-
                 self._barrier = CollisionBarrier(self.rm, self.checker)
             barriers = [self._barrier]
         return solve(self.rm, q0, targets, self.settings, self.feet, barriers)

@@ -18,9 +18,10 @@ from __future__ import annotations
 import numpy as np
 
 from kbtool.errors import LookupKbError, UsageError
-from kbtool.geometry.transforms import make_transform, rpy_to_matrix
+from kbtool.geometry.transforms import axis_rotation, make_transform, rpy_to_matrix
 from kbtool.knowledge.checks.common import lookup_named
 from kbtool.knowledge.knowledge_base import KnowledgeBase
+from kbtool.knowledge.spots import nearest_spot
 from kbtool.planning.collision import CollisionChecker
 from kbtool.planning.feasibility import PlanningError, check_balance
 from kbtool.planning.ik import HandTarget, IkSettings, grasp_frames, solve
@@ -44,8 +45,6 @@ RETIME_SPEED = 0.9
 
 
 def _choose_spot(kb: KnowledgeBase, T_obj: np.ndarray) -> str:
-    from kbtool.render.render_set import nearest_spot
-
     return nearest_spot(kb, T_obj[:3, 3])
 
 
@@ -86,7 +85,6 @@ def _handle_frame(
     want = T[:3, 3] - shoulder
     best, best_cos = T, -np.inf
     lo, hi = (-np.pi, np.pi) if c.type == "free_axis" else (c.min, c.max)
-    from kbtool.evaluation.metrics import axis_rotation
 
     for theta in np.linspace(lo, hi, 73):
         R = T[:3, :3] @ axis_rotation(axis, theta)

@@ -15,6 +15,7 @@ import numpy as np
 
 from kbtool.errors import KnowledgeError
 from kbtool.knowledge.robot_files import LoadedRobot
+from kbtool.planning.collision import robot_collision_model
 
 
 @dataclass
@@ -44,8 +45,6 @@ class RobotModel:
         A :class:`~kbtool.planning.collision.RobotCollisionModel`; choosing the
         pairs measures every pair in the reference posture, so it is done once.
         """
-        from kbtool.planning.collision import robot_collision_model
-
         return robot_collision_model(self)
 
     def data(self) -> Any:

@@ -7,7 +7,7 @@ import trimesh
 
 from kbtool.geometry.transforms import make_transform, rpy_to_matrix
 from kbtool.knowledge.knowledge_base import KnowledgeBase
-from kbtool.render.scene import Renderable
+from kbtool.scene.renderables import Renderable
 
 
 def _radius(kb: KnowledgeBase, name: str) -> float:

@@ -17,9 +17,9 @@ from typing import Any
 import numpy as np
 
 from kbtool.errors import UsageError, WriteError
-from kbtool.vision.bop_format import CameraInfo, GtPose, write_scene_camera, write_scene_gt
-from kbtool.vision.calibration import CameraCalibration, write_calibration
-from kbtool.vision.images import write_color, write_depth, write_mask
+from kbtool.sensors.bop import CameraInfo, GtPose, write_scene_camera, write_scene_gt
+from kbtool.sensors.calibration import CameraCalibration, write_calibration
+from kbtool.sensors.images import write_color, write_depth, write_mask
 
 #: Depth images store millimetres divided by this (BOP's depth_scale): 0.1 mm steps.
 DEPTH_SCALE = 0.1

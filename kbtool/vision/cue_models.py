@@ -8,10 +8,10 @@ import numpy as np
 
 from kbtool.errors import KnowledgeError
 from kbtool.knowledge.edges import auto_edges_with_normals
+from kbtool.knowledge.histogram_io import condition_values
 from kbtool.knowledge.knowledge_base import KnowledgeBase
 from kbtool.knowledge.schema.visual import ColorCue, EdgeCue, ShapeCue
 from kbtool.vision.color_cue import ColorModel
-from kbtool.vision.histogram_io import condition_values
 from kbtool.vision.shape_cue import DistanceField
 
 CUES = ("shape", "color", "edges")

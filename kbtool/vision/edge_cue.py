@@ -27,7 +27,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from kbtool.vision.camera import PinholeCamera
+from kbtool.sensors.camera import PinholeCamera
 
 #: Fewest visible pieces for a particle to be scored on them.
 MIN_PIECES = 6

@@ -18,7 +18,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from kbtool.vision.image_sets import Frame
+from kbtool.sensors.image_sets import Frame
 from kbtool.vision.stereo_match import StereoParams, match_points
 
 

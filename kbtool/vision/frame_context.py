@@ -6,7 +6,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from kbtool.vision.camera import PinholeCamera
+from kbtool.sensors.camera import PinholeCamera
 from kbtool.vision.color_cue import (
     IntegralHistogram,
     bin_image,

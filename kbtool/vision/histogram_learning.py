@@ -11,8 +11,12 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from kbtool.errors import InputFileError
+from kbtool.errors import InputFileError, UsageError
+from kbtool.knowledge.render_scene import build_scene
 from kbtool.knowledge.schema.visual import HistogramLayout
+from kbtool.scene.raycast import depth_map
+from kbtool.sensors.image_sets import Frame
+from kbtool.sensors.images import read_color, read_mask
 from kbtool.vision.color_cue import bhattacharyya, bin_image
 
 
@@ -151,9 +155,6 @@ def samples_from_masks(images: list, masks: list, max_pixels: int) -> list[Sampl
         UsageError: the counts differ.
         ImageReadError: an image or mask cannot be read.
     """
-    from kbtool.errors import UsageError
-    from kbtool.vision.images import read_color, read_mask
-
     if len(masks) != len(images):
         raise UsageError(
             f"{len(images)} images but {len(masks)} masks",
@@ -167,8 +168,6 @@ def samples_from_masks(images: list, masks: list, max_pixels: int) -> list[Sampl
 
 def samples_from_roi(images: list, roi: tuple[int, int, int, int], max_pixels: int) -> list[Sample]:  # noqa: ANN001
     """Samples from image files and one rectangle ``(x, y, w, h)`` for all of them."""
-    from kbtool.vision.images import read_color
-
     out = []
     for i in images:
         bgr = read_color(i, max_pixels)
@@ -190,11 +189,6 @@ def samples_from_set(image_set, kb, instance: str) -> list[Sample]:  # noqa: ANN
     Raises:
         UsageError: no frame gives both an image and a pose of the object.
     """
-    from kbtool.errors import UsageError
-    from kbtool.render.raycast import depth_map
-    from kbtool.render.scene import build_scene
-    from kbtool.vision.image_sets import Frame
-
     entry = kb.instance(instance)
     out = []
     for frame in image_set:

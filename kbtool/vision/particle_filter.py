@@ -15,7 +15,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from kbtool.geometry.so3 import quat_exp, quat_log, quat_mean, quat_multiply
-from kbtool.geometry.transforms import matrix_to_quat
+from kbtool.geometry.transforms import matrix_to_quat, quat_to_matrix
 from kbtool.vision.poses import pose_matrices
 
 
@@ -189,7 +189,6 @@ def summarize(p: Particles, space: StateSpace, mode_radius: float, iterations: i
     wn /= wn.sum()
     T = np.eye(4)
     T[:3, 3] = wn @ p.positions
-    from kbtool.geometry.transforms import quat_to_matrix
 
     T[:3, :3] = quat_to_matrix(quat_mean(p.quats[near], wn[near]))
     if space.kind == "xy":

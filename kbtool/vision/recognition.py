@@ -18,10 +18,13 @@ import numpy as np
 from kbtool.errors import UsageError
 from kbtool.geometry.transforms import make_transform, rotation_angle, rpy_to_matrix
 from kbtool.knowledge.knowledge_base import KnowledgeBase
+from kbtool.knowledge.render_scene import build_scene
+from kbtool.knowledge.viewpoints import base_pose, head_camera_offsets
+from kbtool.scene.raycast import depth_map
+from kbtool.sensors.image_sets import Frame
 from kbtool.vision.cue_models import ObjectModels, build_models
 from kbtool.vision.features import extract_features
 from kbtool.vision.frame_context import FrameContext, cue_log_likelihoods
-from kbtool.vision.image_sets import Frame
 from kbtool.vision.particle_filter import (
     FilterSettings,
     Particles,
@@ -135,14 +138,11 @@ class Recognizer:
                 hint="use a set whose scene_camera.json has cam_R_w2c/cam_t_w2c, "
                 "or pass --robot and --spot",
             )
-        from kbtool.render.viewpoints import base_pose, head_camera_offsets
 
         T_base_cam = next(iter(head_camera_offsets(robot).values()))
         return base_pose(self.kb.spot(spot), robot.base_height()) @ T_base_cam
 
     def _occluders(self, exclude: set[str], camera, T_world_cam: np.ndarray) -> np.ndarray | None:  # noqa: ANN001
-        from kbtool.render.raycast import depth_map
-        from kbtool.render.scene import build_scene
 
         known = {n: e.T_world_object for n, e in self.kb.instances.items() if n not in exclude}
         if not known:
@@ -296,8 +296,6 @@ class Recognizer:
         loc = Localization(name, obj.recognized, T_world_cam)
         robot = self.options.robot
         if robot is not None:
-            from kbtool.render.viewpoints import head_camera_offsets
-
             T_base_cam = next(iter(head_camera_offsets(robot).values()))
             loc.T_world_base = T_world_cam @ np.linalg.inv(T_base_cam)
         if frame.T_world_cam is not None:

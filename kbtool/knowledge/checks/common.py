@@ -10,9 +10,9 @@ from typing import Any, TypeVar
 import numpy as np
 
 from kbtool.errors import LookupKbError
+from kbtool.io.yaml_source import SourceDoc
 from kbtool.knowledge.context import Context
 from kbtool.knowledge.schema.visual import HistogramLayout
-from kbtool.knowledge.source import SourceDoc
 
 
 def check_unique_names(

@@ -7,6 +7,7 @@ from typing import Any
 
 import numpy as np
 
+from kbtool.io.yaml_source import SourceDoc
 from kbtool.knowledge.checks.common import check_known, check_unique_names
 from kbtool.knowledge.checks.footprint import footprint_contains, footprint_of
 from kbtool.knowledge.checks.objects import check_object, link_names
@@ -16,7 +17,6 @@ from kbtool.knowledge.schema.environment import Environment
 from kbtool.knowledge.schema.object import ObjectKnowledge
 from kbtool.knowledge.schema.state import WorldState
 from kbtool.knowledge.shapes import ObjectGeometry
-from kbtool.knowledge.source import SourceDoc
 
 
 def check_environment(ctx: Context, doc: SourceDoc, env: Environment) -> None:

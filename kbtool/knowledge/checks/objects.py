@@ -9,6 +9,7 @@ import numpy as np
 import trimesh
 
 from kbtool.errors import FileTooLargeError, KbError, UnsafeInputError
+from kbtool.io.yaml_source import SourceDoc
 from kbtool.knowledge.checks.common import (
     check_histogram,
     check_known,
@@ -16,6 +17,7 @@ from kbtool.knowledge.checks.common import (
 )
 from kbtool.knowledge.checks.footprint import footprint_contains, footprint_of
 from kbtool.knowledge.context import Context
+from kbtool.knowledge.paths import resolve_reference
 from kbtool.knowledge.schema.object import ObjectKnowledge
 from kbtool.knowledge.schema.shape import MeshShape, UrdfShape
 from kbtool.knowledge.schema.state import HistogramFile
@@ -26,7 +28,6 @@ from kbtool.knowledge.shapes import (
     single_link,
     urdf_geometry,
 )
-from kbtool.knowledge.source import SourceDoc
 from kbtool.knowledge.urdf import UrdfInfo, parse_urdf
 
 
@@ -55,7 +56,6 @@ def load_urdf(ctx: Context, path: Path) -> UrdfInfo | None:
 
 def urdf_mesh_resolver(ctx: Context, info: UrdfInfo):  # noqa: ANN201 - returns a callable
     """A function mapping a URDF's ``<mesh filename>`` to a checked path in the root."""
-    from kbtool.knowledge.paths import resolve_reference
 
     def resolve(filename: str) -> Path:
         return resolve_reference(filename, info.path, ctx.root, allow_outside=ctx.allow_outside)
@@ -199,8 +199,6 @@ def _build_geometry(
 def link_names(ctx: Context, doc: SourceDoc, obj: ObjectKnowledge) -> set[str] | None:
     """The links of an object, or None when they cannot be known (its URDF is broken)."""
     if isinstance(obj.shape, UrdfShape):
-        from kbtool.knowledge.paths import resolve_reference
-
         try:
             path = resolve_reference(
                 obj.shape.file, doc.path, ctx.root, allow_outside=ctx.allow_outside

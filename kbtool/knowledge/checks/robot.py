@@ -8,12 +8,13 @@ from pathlib import Path
 from lxml import etree
 
 from kbtool.errors import KbError, MissingExtraError
+from kbtool.io.yaml_source import SourceDoc
 from kbtool.knowledge.checks.common import check_known, check_unique_names, unknown_name_hint
 from kbtool.knowledge.checks.objects import load_urdf
 from kbtool.knowledge.context import Context
 from kbtool.knowledge.robot_files import robot_files
 from kbtool.knowledge.schema.robot import RobotProfile
-from kbtool.knowledge.source import SourceDoc
+from kbtool.sensors.calibration import read_calibration
 
 
 def check_robot(ctx: Context, doc: SourceDoc, profile: RobotProfile) -> None:
@@ -128,7 +129,6 @@ def check_calibration(ctx: Context, path: Path) -> None:
     if key in ctx.cache:
         return
     ctx.cache[key] = True
-    from kbtool.vision.calibration import read_calibration
 
     try:
         read_calibration(path, ctx.limits)

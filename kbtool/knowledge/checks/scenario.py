@@ -2,17 +2,16 @@
 
 from __future__ import annotations
 
+from kbtool.io.yaml_source import SourceDoc
 from kbtool.knowledge.checks.common import check_known
 from kbtool.knowledge.context import Context
+from kbtool.knowledge.paths import resolve_reference
 from kbtool.knowledge.schema import Environment, ObjectKnowledge
 from kbtool.knowledge.schema.scenario import Scenario
-from kbtool.knowledge.source import SourceDoc
 
 
 def check_scenario(ctx: Context, doc: SourceDoc, scenario: Scenario) -> None:
     """Check the steps against the scenario's environment, when it is in this run."""
-    from kbtool.knowledge.paths import resolve_reference
-
     envs = [
         (p, m)
         for p, m in ctx.models.items()

@@ -10,9 +10,16 @@ import math
 from typing import Annotated
 
 import numpy as np
-from pydantic import AfterValidator, BaseModel, ConfigDict, Field, field_validator, model_validator
+from pydantic import AfterValidator, Field, field_validator, model_validator
 
-from kbtool.geometry.transforms import make_transform, quat_to_matrix, rpy_to_matrix
+from kbtool.geometry.transforms import (
+    make_transform,
+    matrix_to_quat,
+    matrix_to_rpy,
+    quat_to_matrix,
+    rpy_to_matrix,
+)
+from kbtool.io.strict_model import Finite, StrictModel
 
 Name = Annotated[
     str,
@@ -23,7 +30,6 @@ Name = Annotated[
         description="Identifier: letters, digits, '_' and '-', starting with a letter or '_'.",
     ),
 ]
-Finite = Annotated[float, Field(allow_inf_nan=False)]
 Positive = Annotated[float, Field(gt=0, allow_inf_nan=False)]
 NonNegative = Annotated[float, Field(ge=0, allow_inf_nan=False)]
 Vec2 = Annotated[list[Finite], Field(min_length=2, max_length=2)]
@@ -48,12 +54,6 @@ def _unit_axis(v: list[float]) -> list[float]:
 
 
 UnitVec3 = Annotated[Vec3, AfterValidator(_unit_axis)]
-
-
-class StrictModel(BaseModel):
-    """Base of every knowledge model: unknown keys are errors, values are checked on assignment."""
-
-    model_config = ConfigDict(extra="forbid", validate_assignment=True, frozen=False)
 
 
 class Pose(StrictModel):
@@ -106,8 +106,6 @@ class Pose(StrictModel):
     @classmethod
     def from_matrix(cls, T: np.ndarray, use_quat: bool = False) -> Pose:
         """Build a pose from a (4, 4) transform, written as rpy (default) or quat."""
-        from kbtool.geometry.transforms import matrix_to_quat, matrix_to_rpy
-
         T = np.asarray(T, dtype=np.float64)
         xyz = [float(v) for v in T[:3, 3]]
         if use_quat:

@@ -1,4 +1,4 @@
-"""kbtool.vision.bop_format: scene_camera.json and scene_gt.json in metres, BOP in millimetres."""
+"""kbtool.sensors.bop: scene_camera.json and scene_gt.json in metres, BOP in millimetres."""
 
 from __future__ import annotations
 
@@ -9,7 +9,7 @@ import pytest
 
 from kbtool.errors import InputFileError, KnowledgeError
 from kbtool.geometry.transforms import make_transform, rpy_to_matrix
-from kbtool.vision.bop_format import (
+from kbtool.sensors.bop import (
     CameraInfo,
     GtPose,
     read_scene_camera,

@@ -14,7 +14,7 @@ from functools import cached_property
 
 import numpy as np
 
-from kbtool.vision.calibration import CameraCalibration
+from kbtool.sensors.calibration import CameraCalibration
 
 #: Points nearer than this to the camera plane are not visible [m].
 NEAR = 1e-3

@@ -7,10 +7,12 @@ from typing import Any
 
 import numpy as np
 
-from kbtool.evaluation.results_io import Estimate
+from kbtool.knowledge.edges import auto_edges
+from kbtool.sensors.bop import Estimate
+from kbtool.sensors.image_sets import Frame
 from kbtool.vision.cue_models import ObjectModels
 from kbtool.vision.frame_context import cue_log_likelihoods
-from kbtool.vision.image_sets import Frame
+from kbtool.vision.histogram_learning import back_projection
 from kbtool.vision.recognition import FrameResult
 
 
@@ -85,7 +87,6 @@ def estimates(results: list[FrameResult]) -> list[Estimate]:
 def _model_edges(models: ObjectModels, mesh) -> np.ndarray:  # noqa: ANN001
     if models.segments is not None:
         return models.segments
-    from kbtool.knowledge.edges import auto_edges
 
     return auto_edges(mesh, 0.3)
 
@@ -159,7 +160,6 @@ def overlay(
     for s in np.rint(ctx.features.segments).astype(int):
         cv2.line(edges, (s[0], s[1]), (s[2], s[3]), (0, 0, 255), 1)
     sim = np.zeros(frame.bgr.shape[:2])
-    from kbtool.vision.histogram_learning import back_projection
 
     for o in result.objects:
         m = models[o.instance]

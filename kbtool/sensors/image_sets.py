@@ -21,12 +21,12 @@ from typing import Literal
 import numpy as np
 
 from kbtool.errors import InputFileError, KbError, KnowledgeError
-from kbtool.knowledge.limits import DEFAULT_LIMITS, Limits
-from kbtool.vision.bop_format import CameraInfo, GtPose, read_scene_camera, read_scene_gt
-from kbtool.vision.calibration import read_calibration
-from kbtool.vision.camera import PinholeCamera
-from kbtool.vision.images import IMAGE_SUFFIXES, read_color, read_depth
-from kbtool.vision.stereo_rig import StereoRig
+from kbtool.io.limits import DEFAULT_LIMITS, Limits
+from kbtool.sensors.bop import CameraInfo, GtPose, read_scene_camera, read_scene_gt
+from kbtool.sensors.calibration import read_calibration
+from kbtool.sensors.camera import PinholeCamera
+from kbtool.sensors.images import IMAGE_SUFFIXES, read_color, read_depth
+from kbtool.sensors.stereo_rig import StereoRig
 
 Layout = Literal["rgbd", "stereo", "mono"]
 

@@ -9,12 +9,13 @@ from pathlib import Path
 from pydantic import ValidationError
 
 from kbtool.errors import KbError, UsageError
+from kbtool.io.yaml_source import located_error, read_yaml
 from kbtool.knowledge.knowledge_base import KnowledgeBase
 from kbtool.knowledge.schema.scenario import Scenario
-from kbtool.knowledge.source import located_error, read_yaml
 from kbtool.planning.planner import Plan, plan
 from kbtool.planning.robot_model import RobotModel
 from kbtool.planning.transport import destination
+from kbtool.tasks.plan import plan_with_vision
 
 
 @dataclass
@@ -86,8 +87,6 @@ def run_scenario(
                 "place": destination(kb, step.place) if step.place else None,
             }
             if step.with_vision:
-                from kbtool.planning.with_vision import plan_with_vision
-
                 assert images is not None
                 p = plan_with_vision(
                     kb,

@@ -1,7 +1,9 @@
-"""The scene to render: every instance's world-frame mesh, colour and id, plus a floor.
+"""The scene to ray cast: world-frame meshes with colour and id, plus a floor.
 
-One concatenated mesh is ray cast; ``face_owner`` maps each triangle to the
-renderable it belongs to, so a hit gives the object, its colour and its frame.
+This module knows meshes, not knowledge files (:mod:`kbtool.knowledge.render_scene`
+builds a scene from a knowledge base).  One concatenated mesh is ray cast;
+``face_owner`` maps each triangle to the renderable it belongs to, so a hit
+gives the object, its colour and its frame.
 """
 
 from __future__ import annotations
@@ -10,8 +12,6 @@ from dataclasses import dataclass, field
 
 import numpy as np
 import trimesh
-
-from kbtool.knowledge.knowledge_base import KnowledgeBase
 
 #: Half-size of the floor square [m] and its colour (linear RGB).
 FLOOR_HALF = 6.0
@@ -78,7 +78,7 @@ class RenderScene:
         return next(i for i, it in enumerate(self.items) if it.name == name)
 
 
-def _floor() -> Renderable:
+def floor_renderable() -> Renderable:
     """A large floor square at z = 0."""
     h = FLOOR_HALF
     mesh = trimesh.Trimesh(
@@ -89,50 +89,8 @@ def _floor() -> Renderable:
     return Renderable("floor", mesh, np.asarray(FLOOR_COLOR), np.eye(4))
 
 
-def build_scene(
-    kb: KnowledgeBase,
-    poses: dict[str, np.ndarray] | None = None,
-    extra: list[Renderable] | None = None,
-    histogram_colors: bool = False,
-    floor: bool = True,
-) -> RenderScene:
-    """The render scene of a knowledge base.
-
-    Args:
-        kb: the knowledge base.
-        poses: instance name -> (4, 4) world pose; when given, only these
-            instances are rendered.
-        extra: more renderables (distractors).
-        histogram_colors: texture objects with colours drawn from their first
-            colour histogram instead of their plain colour.
-        floor: add the floor (item 0).
-    """
-    from kbtool.vision.histogram_io import condition_values
-
-    items = [_floor()] if floor else []
-    for name, entry in kb.instances.items():
-        if poses is not None and name not in poses:
-            continue
-        T = entry.T_world_object if poses is None else poses[name]
-        geom = kb.geometry(name)
-        mesh = geom.mesh.copy()
-        mesh.apply_transform(T)
-        k = entry.knowledge
-        hist = None
-        cue = k.visual.color
-        if histogram_colors and cue.conditions:
-            values = condition_values(entry.path, cue.conditions[0])
-            hist = ((cue.bins.h, cue.bins.s, cue.bins.v), values)
-        image = None
-        if k.appearance.texture is not None:
-            from kbtool.vision.images import read_color
-
-            bgr = read_color((entry.path.parent / k.appearance.texture).resolve(), 50_000_000)
-            image = np.power(bgr[..., ::-1].astype(np.float64) / 255.0, 2.2)
-        color = np.asarray(k.appearance.color, dtype=float)
-        size = (k.appearance.texture_size[0], k.appearance.texture_size[1])
-        items.append(Renderable(name, mesh, color, T, k.bop_id or 0, hist, image, size))
-    items += extra or []
+def merge(items: list[Renderable]) -> RenderScene:
+    """The renderables concatenated into one ray-cast scene (``face_owner`` per triangle)."""
     mesh = trimesh.util.concatenate([it.mesh for it in items])
     owner = np.concatenate(
         [np.full(len(it.mesh.faces), i, dtype=np.int32) for i, it in enumerate(items)]

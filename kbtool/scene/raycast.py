@@ -12,9 +12,9 @@ from dataclasses import dataclass
 import numpy as np
 import trimesh
 
-from kbtool.render.scene import RenderScene
-from kbtool.render.shading import Lighting, Sensor, Texture, albedo, lambert, to_srgb8
-from kbtool.vision.camera import PinholeCamera
+from kbtool.scene.renderables import RenderScene
+from kbtool.scene.shading import Lighting, Sensor, Texture, albedo, lambert, to_srgb8
+from kbtool.sensors.camera import PinholeCamera
 
 #: Sky/background colour (linear RGB) where a ray hits nothing.
 BACKGROUND = (0.18, 0.2, 0.24)

@@ -6,6 +6,7 @@ import numpy as np
 
 from kbtool.geometry.transforms import make_transform, rpy_to_matrix
 from kbtool.knowledge.robot_files import LoadedRobot
+from kbtool.knowledge.urdf import parse_urdf
 
 
 def look_at(eye: np.ndarray, target: np.ndarray, up: np.ndarray | None = None) -> np.ndarray:
@@ -42,8 +43,6 @@ def head_camera_offsets(robot: LoadedRobot) -> dict[str, np.ndarray]:
     Returns:
         camera name -> (4, 4) ``T_base_cam``.
     """
-    from kbtool.knowledge.urdf import parse_urdf
-
     info = parse_urdf(robot.files.urdf)
     links = info.link_transforms(robot.reference_joints())
     base = links[robot.profile.base_link]

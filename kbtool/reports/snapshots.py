@@ -13,17 +13,23 @@ import numpy as np
 import trimesh
 
 from kbtool.knowledge.knowledge_base import KnowledgeBase
+from kbtool.knowledge.render_scene import build_scene
+from kbtool.knowledge.shapes import urdf_link_meshes
+from kbtool.knowledge.urdf import parse_urdf
+from kbtool.knowledge.viewpoints import look_at
 from kbtool.planning.plan_types import KeyPosture, Plan
 from kbtool.planning.robot_model import RobotModel
+from kbtool.scene.raycast import render_view
+from kbtool.scene.renderables import Renderable
+from kbtool.scene.shading import Lighting, Sensor, Texture
+from kbtool.sensors.camera import PinholeCamera
+from kbtool.sensors.images import write_color
 
 ROBOT_COLOR = np.array([0.75, 0.78, 0.85])
 
 
 def robot_meshes(rm: RobotModel) -> dict[str, trimesh.Trimesh]:
     """Each URDF link's geometry in its own frame."""
-    from kbtool.knowledge.shapes import urdf_link_meshes
-    from kbtool.knowledge.urdf import parse_urdf
-
     info = parse_urdf(rm.robot.files.urdf)
     return urdf_link_meshes(info, rm.robot.files.resolve_uri)
 
@@ -47,7 +53,6 @@ def placed_robot(
 
 
 def _scene(kb: KnowledgeBase, plan: Plan, key: KeyPosture, robot: list[trimesh.Trimesh]):  # noqa: ANN202
-    from kbtool.render.scene import Renderable, build_scene
 
     poses = {n: e.T_world_object for n, e in kb.instances.items()}
     if key.T_world_object is not None:
@@ -58,9 +63,6 @@ def _scene(kb: KnowledgeBase, plan: Plan, key: KeyPosture, robot: list[trimesh.T
 
 def snapshot_camera(rm: RobotModel, q_full: np.ndarray):  # noqa: ANN201
     """An observer's camera three quarters in front of the robot, looking at its chest."""
-    from kbtool.render.viewpoints import look_at
-    from kbtool.vision.camera import PinholeCamera
-
     base = q_full[:3]
     yaw = 2 * np.arctan2(q_full[5], q_full[6])
     fwd = np.array([np.cos(yaw), np.sin(yaw), 0.0])
@@ -75,10 +77,6 @@ def write_pictures(
     kb: KnowledgeBase, rm: RobotModel, plan: Plan, out: Path, labels: list[str] | None = None
 ) -> list[Path]:
     """Write ``snapshots/<label>.png`` and ``scenes/<label>.glb`` for the key postures."""
-    from kbtool.render.raycast import render_view
-    from kbtool.render.shading import Lighting, Sensor, Texture
-    from kbtool.vision.images import write_color
-
     meshes = robot_meshes(rm)
     rng = np.random.default_rng(0)
     written = []

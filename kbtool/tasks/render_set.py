@@ -11,19 +11,20 @@ from typing import Literal
 
 import numpy as np
 
-from kbtool.errors import LookupKbError, UsageError
+from kbtool.errors import UsageError
 from kbtool.knowledge.knowledge_base import KnowledgeBase
+from kbtool.knowledge.render_scene import build_scene
 from kbtool.knowledge.robot_files import LoadedRobot
+from kbtool.knowledge.spots import nearest_spot
+from kbtool.knowledge.viewpoints import look_at, stereo_views
 from kbtool.render.placement import distractors, random_placements
-from kbtool.render.raycast import render_view, silhouette
-from kbtool.render.scene import build_scene
 from kbtool.render.set_writer import DEPTH_SCALE, SetWriter
-from kbtool.render.shading import Lighting, Sensor, Texture
-from kbtool.render.viewpoints import look_at, stereo_views
-from kbtool.vision.bop_format import CameraInfo, GtPose
-from kbtool.vision.calibration import read_calibration
-from kbtool.vision.camera import PinholeCamera
-from kbtool.vision.stereo_rig import StereoRig
+from kbtool.scene.raycast import render_view, silhouette
+from kbtool.scene.shading import Lighting, Sensor, Texture
+from kbtool.sensors.bop import CameraInfo, GtPose
+from kbtool.sensors.calibration import read_calibration
+from kbtool.sensors.camera import PinholeCamera
+from kbtool.sensors.stereo_rig import StereoRig
 
 
 @dataclass
@@ -98,26 +99,6 @@ def default_targets(kb: KnowledgeBase) -> list[str]:
         )[:1]
     surface = Counter(s for _, s in on).most_common(1)[0][0]
     return [n for n, s in on if s == surface]
-
-
-def nearest_spot(kb: KnowledgeBase, target: np.ndarray) -> str:
-    """The spot closest to ``target`` among those facing it."""
-    names = [s.name for s in kb.environment.spots]
-    names += [f"{i}/{s.name}" for i, e in kb.instances.items() for s in e.knowledge.spots]
-    best, best_d = None, np.inf
-    for name in names:
-        x, y, yaw = kb.spot(name)
-        to = target[:2] - [x, y]
-        d = float(np.linalg.norm(to))
-        if d > 0 and np.dot(to / d, [np.cos(yaw), np.sin(yaw)]) > 0.5 and d < best_d:
-            best, best_d = name, d
-    if best is None:
-        raise LookupKbError(
-            "no spot faces the target",
-            path=kb.path,
-            hint="add a spot in front of it, or pass --spot",
-        )
-    return best
 
 
 def render_image_set(

@@ -8,9 +8,9 @@ import numpy as np
 from pydantic import ValidationError
 
 from kbtool.errors import KnowledgeError
+from kbtool.io.yaml_source import read_yaml
 from kbtool.knowledge.schema.state import HistogramFile
 from kbtool.knowledge.schema.visual import ColorCondition
-from kbtool.knowledge.source import read_yaml
 
 
 def condition_values(object_path: Path, condition: ColorCondition) -> np.ndarray:

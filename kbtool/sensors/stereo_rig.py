@@ -12,8 +12,8 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from kbtool.errors import KnowledgeError
-from kbtool.vision.calibration import CameraCalibration
-from kbtool.vision.camera import PinholeCamera
+from kbtool.sensors.calibration import CameraCalibration
+from kbtool.sensors.camera import PinholeCamera
 
 
 @dataclass

@@ -11,13 +11,13 @@ import numpy as np
 
 from kbtool.errors import LookupKbError
 from kbtool.knowledge.checks.common import unknown_name_hint
+from kbtool.knowledge.histogram_io import condition_values
 from kbtool.knowledge.histogram_store import store_condition
 from kbtool.knowledge.knowledge_base import KnowledgeBase
 from kbtool.knowledge.schema.state import Provenance, SourceImage
 from kbtool.knowledge.schema.visual import HistogramBins, HistogramLayout
 from kbtool.vision.color_cue import bhattacharyya
-from kbtool.vision.histogram_io import condition_values
-from kbtool.vision.histogram_learning import LearnedHistogram, Sample, learn
+from kbtool.vision.histogram_learning import LearnedHistogram, Sample, back_projection, learn
 
 #: Below this object-vs-background distance the object is hard to tell apart.
 SEPARABILITY_WARNING = 0.3
@@ -148,8 +148,6 @@ def histogram_plot(
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
-
-    from kbtool.vision.histogram_learning import back_projection
 
     n = min(len(samples), 6)
     fig, axes = plt.subplots(1, n + 1, figsize=(4 * (n + 1), 3.6))

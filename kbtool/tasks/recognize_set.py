@@ -9,15 +9,16 @@ from pathlib import Path
 
 import numpy as np
 
-from kbtool.atomic_write import write_text_atomic
-from kbtool.evaluation.results_io import write_bop_csv
+from kbtool.io.atomic_write import write_text_atomic
 from kbtool.knowledge.knowledge_base import KnowledgeBase
 from kbtool.knowledge.schema import Pose
 from kbtool.knowledge.schema.state import InstanceState, RobotState
 from kbtool.knowledge.world_state import now_iso, update_world_state
-from kbtool.vision.image_sets import Frame, FrameError, ImageSet
+from kbtool.reports.recognition_output import estimates, frame_json, likelihood_plot, overlay
+from kbtool.sensors.bop import write_bop_csv
+from kbtool.sensors.image_sets import Frame, FrameError, ImageSet
+from kbtool.sensors.images import write_color
 from kbtool.vision.recognition import FrameResult, RecognitionOptions, Recognizer
-from kbtool.vision.recognition_output import estimates, frame_json, likelihood_plot, overlay
 
 
 @dataclass
@@ -103,8 +104,6 @@ def recognize_set(
 def _write_pictures(
     out: Path, frame: Frame, result: FrameResult, rec: Recognizer, meshes: dict, report: SetReport
 ) -> None:
-    from kbtool.vision.images import write_color
-
     panel = overlay(frame, result, rec.models, meshes)
     p = out / "overlays" / f"{frame.im_id:06d}.png"
     write_color(p, panel)

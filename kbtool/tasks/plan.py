@@ -15,10 +15,15 @@ import numpy as np
 
 from kbtool.errors import KbError
 from kbtool.knowledge.knowledge_base import KnowledgeBase
+from kbtool.knowledge.schema import Pose
+from kbtool.knowledge.schema.state import InstanceState
+from kbtool.knowledge.world_state import now_iso, update_world_state
 from kbtool.planning.ik import IkSettings
 from kbtool.planning.planner import Plan, plan
 from kbtool.planning.robot_model import RobotModel
 from kbtool.planning.transport import Destination
+from kbtool.sensors.image_sets import Frame, open_image_set
+from kbtool.vision.recognition import RecognitionOptions, Recognizer
 
 
 class LowConfidenceError(KbError):
@@ -77,9 +82,6 @@ def plan_with_vision(
         LowConfidenceError: the object was not recognised confidently.
         PlanningError: a key posture cannot be reached.
     """
-    from kbtool.vision.image_sets import Frame, open_image_set
-    from kbtool.vision.recognition import RecognitionOptions, Recognizer
-
     image_set = open_image_set(images)
     rec = Recognizer(kb, RecognitionOptions(objects=[instance], seed=seed))
     last = None
@@ -102,10 +104,6 @@ def plan_with_vision(
     prior = entry.T_world_object.copy()
     entry.T_world_object = result.T_world_object
     if update:
-        from kbtool.knowledge.schema import Pose
-        from kbtool.knowledge.schema.state import InstanceState
-        from kbtool.knowledge.world_state import now_iso, update_world_state
-
         assert kb.world_state_path is not None
         update_world_state(
             kb.world_state_path,

@@ -1,8 +1,8 @@
-"""kbtool.atomic_write: replace files atomically, optionally keeping a backup."""
+"""kbtool.io.atomic_write: replace files atomically, optionally keeping a backup."""
 
 from __future__ import annotations
 
-from kbtool.atomic_write import write_text_atomic
+from kbtool.io.atomic_write import write_text_atomic
 
 
 def test_write_and_backup(tmp_path):

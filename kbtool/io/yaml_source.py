@@ -17,7 +17,7 @@ import yaml
 from pydantic import ValidationError
 
 from kbtool.errors import FileTooLargeError, InputFileError, KnowledgeError, UnsafeInputError
-from kbtool.knowledge.limits import DEFAULT_LIMITS, Limits
+from kbtool.io.limits import DEFAULT_LIMITS, Limits
 
 _BaseLoader = getattr(yaml, "CSafeLoader", yaml.SafeLoader)
 

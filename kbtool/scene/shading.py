@@ -12,7 +12,7 @@ from functools import lru_cache
 
 import numpy as np
 
-from kbtool.render.scene import RenderScene
+from kbtool.scene.renderables import RenderScene
 
 _PRIMES = np.array([73856093, 19349663, 83492791], dtype=np.uint64)
 

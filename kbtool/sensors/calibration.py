@@ -19,11 +19,11 @@ from typing import Literal
 import numpy as np
 from pydantic import Field, ValidationError, model_validator
 
-from kbtool.atomic_write import write_text_atomic
 from kbtool.errors import InputFileError, KnowledgeError
-from kbtool.knowledge.limits import DEFAULT_LIMITS, Limits
-from kbtool.knowledge.schema.base import Finite, StrictModel
-from kbtool.knowledge.source import located_error, read_yaml
+from kbtool.io.atomic_write import write_text_atomic
+from kbtool.io.limits import DEFAULT_LIMITS, Limits
+from kbtool.io.strict_model import Finite, StrictModel
+from kbtool.io.yaml_source import located_error, read_yaml
 
 
 class MatrixYaml(StrictModel):

@@ -1,4 +1,4 @@
-"""kbtool.knowledge.source: YAML with locations, duplicate keys, tags and caps."""
+"""kbtool.io.yaml_source: YAML with locations, duplicate keys, tags and caps."""
 
 from __future__ import annotations
 
@@ -7,8 +7,8 @@ from pathlib import Path
 import pytest
 
 from kbtool.errors import FileTooLargeError, InputFileError, UnsafeInputError
-from kbtool.knowledge.limits import Limits
-from kbtool.knowledge.source import Mark, YamlSyntaxError, format_path, read_yaml
+from kbtool.io.limits import Limits
+from kbtool.io.yaml_source import Mark, YamlSyntaxError, format_path, read_yaml
 
 
 def write(tmp_path: Path, text: str) -> Path:
