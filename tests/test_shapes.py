@@ -7,7 +7,7 @@ import pytest
 import trimesh
 
 from kbtool.errors import FileTooLargeError, InputFileError
-from kbtool.knowledge.limits import Limits
+from kbtool.io.limits import Limits
 from kbtool.knowledge.schema.shape import BoxShape, CylinderShape, MeshShape, SphereShape, UrdfShape
 from kbtool.knowledge.shapes import (
     load_mesh_file,
@@ -47,7 +47,7 @@ def test_bundled_meshes_load_watertight(name):
 
 
 def test_mesh_errors(tmp_path):
-    bad = tmp_path / "x.dae"
+    bad = tmp_path / "x.3ds"
     bad.write_text("")
     with pytest.raises(InputFileError, match="unsupported mesh format"):
         load_mesh_file(bad)

@@ -15,9 +15,11 @@ from pathlib import Path
 
 import numpy as np
 
-from kbtool.errors import InputFileError, MissingExtraError
+from kbtool.errors import InputFileError, KnowledgeError, LookupKbError, MissingExtraError
 from kbtool.knowledge.paths import resolve_reference
+from kbtool.knowledge.robot_kinematics import sole_heights
 from kbtool.knowledge.schema.robot import RobotProfile
+from kbtool.knowledge.urdf import parse_urdf
 
 ERD_SUBDIR = Path("cmeel.prefix") / "share" / "example-robot-data"
 
@@ -127,8 +129,6 @@ class LoadedRobot:
         """The calibration file of a camera named in the profile."""
         cams = {c.name: c for c in self.profile.cameras}
         if camera not in cams:
-            from kbtool.errors import LookupKbError
-
             raise LookupKbError(
                 f"robot '{self.profile.name}' has no camera '{camera}'",
                 path=self.path,
@@ -145,9 +145,6 @@ class LoadedRobot:
         given = self.given_base_height()
         if given is not None:
             return given
-        from kbtool.knowledge.robot_kinematics import sole_heights
-        from kbtool.knowledge.urdf import parse_urdf
-
         heights = sole_heights(self.profile, parse_urdf(self.files.urdf), self.reference_joints())
         return -float(np.mean(list(heights.values())))
 
@@ -189,7 +186,6 @@ def load_robot(path: Path, allow_outside: bool = False) -> LoadedRobot:
         KnowledgeError: the profile has errors (all of them in ``diagnostics``).
         MissingExtraError: it needs example-robot-data, which is not installed.
     """
-    from kbtool.errors import KnowledgeError
     from kbtool.knowledge.validate import run_checks
 
     path = Path(path).resolve()

@@ -16,7 +16,7 @@ import numpy as np
 import trimesh
 
 from kbtool.errors import InputFileError, MissingExtraError
-from kbtool.knowledge.limits import DEFAULT_LIMITS, Limits
+from kbtool.io.limits import DEFAULT_LIMITS, Limits
 from kbtool.knowledge.mesh_formats import MESH_FORMATS, missing_format_extra
 from kbtool.knowledge.paths import check_size
 from kbtool.knowledge.schema.shape import (

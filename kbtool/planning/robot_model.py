@@ -7,6 +7,7 @@ be mapped back to the full model for output.
 
 from __future__ import annotations
 
+import fnmatch
 from dataclasses import dataclass, field
 from functools import cached_property
 from typing import Any
@@ -15,6 +16,7 @@ import numpy as np
 
 from kbtool.errors import KnowledgeError
 from kbtool.knowledge.robot_files import LoadedRobot, expand_patterns
+from kbtool.planning.collision import robot_collision_model
 
 
 @dataclass
@@ -44,8 +46,6 @@ class RobotModel:
         A :class:`~kbtool.planning.collision.RobotCollisionModel`; choosing the
         pairs measures every pair in the reference posture, so it is done once.
         """
-        from kbtool.planning.collision import robot_collision_model
-
         return robot_collision_model(self)
 
     def data(self) -> Any:
@@ -81,8 +81,6 @@ def grasp_frame(hand: str) -> str:
 
 def _apply_velocity_limits(full: Any, robot: LoadedRobot) -> None:
     """Set the profile's ``velocity_limits`` on the model (the last matching pattern wins)."""
-    import fnmatch
-
     limits = full.velocityLimit.copy()
     for j in range(2, full.njoints):
         for pattern, value in robot.profile.velocity_limits.items():

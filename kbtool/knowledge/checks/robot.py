@@ -8,6 +8,7 @@ from pathlib import Path
 from lxml import etree
 
 from kbtool.errors import KbError, MissingExtraError
+from kbtool.io.yaml_source import SourceDoc
 from kbtool.knowledge.checks.common import check_known, check_unique_names, unknown_name_hint
 from kbtool.knowledge.checks.objects import load_urdf
 from kbtool.knowledge.checks.robot_urdf import (
@@ -18,7 +19,7 @@ from kbtool.knowledge.checks.robot_urdf import (
 from kbtool.knowledge.context import Context
 from kbtool.knowledge.robot_files import LoadedRobot, expand_patterns, robot_files
 from kbtool.knowledge.schema.robot import RobotProfile
-from kbtool.knowledge.source import SourceDoc
+from kbtool.sensors.calibration import read_calibration
 
 
 def check_robot(ctx: Context, doc: SourceDoc, profile: RobotProfile) -> None:
@@ -150,7 +151,6 @@ def check_calibration(ctx: Context, path: Path) -> None:
     if key in ctx.cache:
         return
     ctx.cache[key] = True
-    from kbtool.vision.calibration import read_calibration
 
     try:
         read_calibration(path, ctx.limits)

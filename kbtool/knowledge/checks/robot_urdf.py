@@ -16,13 +16,14 @@ from pathlib import Path
 import numpy as np
 
 from kbtool.errors import KbError
+from kbtool.io.yaml_source import SourceDoc
 from kbtool.knowledge.checks.common import unknown_name_hint
 from kbtool.knowledge.context import Context
 from kbtool.knowledge.diagnostics import Severity
 from kbtool.knowledge.mesh_formats import MESH_FORMATS, missing_format_extra
 from kbtool.knowledge.robot_files import RobotFiles, expand_patterns
+from kbtool.knowledge.robot_kinematics import camera_poses, optical_axes_problem, sole_poses
 from kbtool.knowledge.schema.robot import RobotProfile
-from kbtool.knowledge.source import SourceDoc
 from kbtool.knowledge.urdf import UrdfInfo
 
 #: Soles further than this above or below the floor in the reference posture are an error [m].
@@ -146,12 +147,6 @@ def check_reference_posture(
         base_height: the base height the profile (or its SRDF) gives, or None
             when it is derived from the soles.
     """
-    from kbtool.knowledge.robot_kinematics import (
-        camera_poses,
-        optical_axes_problem,
-        sole_poses,
-    )
-
     try:
         soles = sole_poses(profile, info, joints)
         cams = camera_poses(profile, info, joints)

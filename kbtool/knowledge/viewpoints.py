@@ -6,6 +6,8 @@ import numpy as np
 
 from kbtool.geometry.transforms import make_transform, rpy_to_matrix
 from kbtool.knowledge.robot_files import LoadedRobot
+from kbtool.knowledge.robot_kinematics import camera_poses
+from kbtool.knowledge.urdf import parse_urdf
 
 
 def look_at(eye: np.ndarray, target: np.ndarray, up: np.ndarray | None = None) -> np.ndarray:
@@ -44,9 +46,6 @@ def head_camera_offsets(robot: LoadedRobot) -> dict[str, np.ndarray]:
     Returns:
         camera name -> (4, 4) ``T_base_cam``.
     """
-    from kbtool.knowledge.robot_kinematics import camera_poses
-    from kbtool.knowledge.urdf import parse_urdf
-
     info = parse_urdf(robot.files.urdf)
     return camera_poses(robot.profile, info, robot.reference_joints())
 
