@@ -1,17 +1,17 @@
-"""kbtool.planning.collision_barrier: the watched pairs and their Jacobians, against plain ways."""
+"""kbtool.planning.barriers.collision_barrier: watched pairs and Jacobians, against plain ways."""
 
 from __future__ import annotations
 
 import numpy as np
 import pytest
 
-from kbtool.planning.collision import CollisionChecker
-from kbtool.planning.collision_barrier import (
+from kbtool.planning.barriers.collision_barrier import (
     WATCH_DISTANCE,
     CollisionBarrier,
     box_gaps,
     pair_distances,
 )
+from kbtool.planning.collision import CollisionChecker
 from kbtool.planning.planner import stand_configuration
 from kbtool.planning.robot_model import load_robot_model
 

@@ -5,7 +5,7 @@ qpsolvers) from a start posture until the hands reach their targets:
 
 - the feet are hard equality constraints at their current poses;
 - the CoM's floor projection stays inside the support polygon by a margin
-  (:class:`~kbtool.planning.support_polygon.SupportPolygonBarrier`);
+  (:class:`~kbtool.planning.barriers.SupportPolygonBarrier`);
 - joint position and velocity limits hold;
 - a posture task toward the reference posture keeps the motion natural.
 
@@ -21,9 +21,9 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from kbtool.geometry.transforms import rotation_angle
+from kbtool.planning.barriers.support_polygon_barrier import SupportPolygonBarrier
 from kbtool.planning.robot_model import RobotModel, grasp_frame
 from kbtool.planning.support_polygon import (
-    SupportPolygonBarrier,
     com_margin,
     foot_corners,
     support_polygon,
@@ -33,7 +33,7 @@ from kbtool.planning.support_polygon import (
 FREE_AXIS_COST = 1e-3
 
 
-@dataclass
+@dataclass(frozen=True)
 class HandTarget:
     """Where a hand's grasp frame must go.
 
@@ -64,7 +64,7 @@ class IkSettings:
         posture_cost: weight of the posture task.
         solver: QP solver name (qpsolvers).
         avoid_collisions: a key posture that collides is solved again with
-            the collision-avoidance barrier (:mod:`kbtool.planning.collision_barrier`).
+            the collision-avoidance barrier (:mod:`kbtool.planning.barriers.collision_barrier`).
     """
 
     dt: float = 0.05

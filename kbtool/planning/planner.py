@@ -11,90 +11,110 @@ gripper; optionally lift the object and carry it somewhere (walking to another
 spot if needed, see :mod:`kbtool.planning.transport`); follow the motion's key
 frames; optionally carry the object to where it is put down; release; retreat.
 With a held object, the other hand grasps it first and lets go last.
+
+The phases are data (:mod:`kbtool.planning.phases`, timed by a
+:class:`~kbtool.planning.phases.PhaseTiming`); each key target is solved and
+checked by :meth:`~kbtool.planning.key_solver.KeySolver.solve_key`, which owns
+the retry policy.
 """
 
 from __future__ import annotations
+
+from dataclasses import dataclass
 
 import numpy as np
 
 from kbtool.errors import LookupKbError, UsageError
 from kbtool.geometry.transforms import make_transform, rpy_to_matrix
 from kbtool.knowledge.checks.common import lookup_named
-from kbtool.knowledge.knowledge_base import KnowledgeBase
+from kbtool.knowledge.knowledge_base import InstanceEntry, KnowledgeBase
+from kbtool.knowledge.schema.object import Handle, Motion
 from kbtool.planning.collision import CollisionChecker
 from kbtool.planning.feasibility import PlanningError, check_balance
 from kbtool.planning.ik import HandTarget, IkSettings, grasp_frames, solve
-from kbtool.planning.key_solver import KeySolver, foot_poses
+from kbtool.planning.key_solver import CarriedObject, KeySolver
+from kbtool.planning.phases import (
+    PhaseTiming,
+    TaskHands,
+    grasp_keys,
+    hold_keys,
+    hold_release_keys,
+    motion_keys,
+    release_keys,
+    rests,
+)
+from kbtool.planning.plan_builder import PlanBuilder, choose_spot
 from kbtool.planning.plan_types import KeyPosture, Plan
 from kbtool.planning.robot_model import RobotModel
+from kbtool.planning.stance import Stance, stance_at, stand_configuration
 from kbtool.planning.timing import retimed
-from kbtool.planning.transport import (
-    Destination,
-    backed_off,
-    check_walk,
-    lifted,
-    moved_along,
-    moved_configuration,
-    walk_duration,
-    walk_transform,
-)
+from kbtool.planning.transport import Destination
 
 #: Segments are slowed so no joint exceeds this fraction of its velocity limit.
 RETIME_SPEED = 0.9
 
-
-def _choose_spot(kb: KnowledgeBase, T_obj: np.ndarray) -> str:
-    from kbtool.render.render_set import nearest_spot
-
-    return nearest_spot(kb, T_obj[:3, 3])
+#: The approach is chosen this far above the hand's hanging grasp frame, as a shoulder [m].
+SHOULDER_RISE = 0.3
 
 
-def stand_configuration(rm: RobotModel, spot: tuple[float, float, float]) -> np.ndarray:
-    """The reference posture with the feet's midpoint on the spot, facing its yaw."""
-    import pinocchio as pin
+@dataclass(frozen=True)
+class PlanGoal:
+    """What to plan (see :func:`plan` for each field)."""
 
-    q = rm.q_ref.copy()
-    data = rm.model.createData()
-    pin.framesForwardKinematics(rm.model, data, q)
-    mid = np.mean(
-        [data.oMf[rm.model.getFrameId(f.frame)].translation for f in rm.robot.profile.feet], axis=0
-    )
-    offset = mid[:2] - q[:2]  # feet midpoint relative to the base, base yaw 0
-    x, y, yaw = spot
-    c, s = np.cos(yaw), np.sin(yaw)
-    q[0] = x - (c * offset[0] - s * offset[1])
-    q[1] = y - (s * offset[0] + c * offset[1])
-    q[3:7] = [0.0, 0.0, np.sin(yaw / 2), np.cos(yaw / 2)]
-    return q
+    instance: str
+    motion: str | None
+    spot: str | None = None
+    hand: str | None = None
+    hold: str | None = None
+    bring: Destination | None = None
+    place: Destination | None = None
 
 
-def _handle_frame(
-    kb: KnowledgeBase,
-    instance: str,
-    handle,
-    T_world_obj: np.ndarray,  # noqa: ANN001
-    shoulder: np.ndarray,
-) -> tuple[np.ndarray, np.ndarray | None]:
+@dataclass(frozen=True)
+class Grip:
+    """A handle turned into a grasp target.
+
+    Attributes:
+        handle: the handle.
+        T_grasp: (4, 4) the grasp-frame target, world frame.
+        free_axis: (3,) the free axis in the grasp frame, or None.
+        approach: (3,) the approach direction, world frame.
+    """
+
+    handle: Handle
+    T_grasp: np.ndarray
+    free_axis: np.ndarray | None
+    approach: np.ndarray
+
+
+def grip(
+    kb: KnowledgeBase, instance: str, handle: Handle, T_world_obj: np.ndarray, shoulder: np.ndarray
+) -> Grip:
+    """The grasp target of ``handle`` on an instance at ``T_world_obj`` (4, 4).
+
+    A grasp free about an axis (or within a range) is turned so the approach
+    points away from the ``shoulder`` (3,, world frame).
+    """
+    from kbtool.evaluation.metrics import axis_rotation
+
     geom = kb.geometry(instance)
     T = T_world_obj @ geom.link_poses[handle.link] @ handle.pose.matrix()
     c = handle.constraint
-    if c.type == "rigid":
-        return T, None
-    # turn about the free axis so the approach points away from the shoulder
-    axis = np.asarray(c.axis, dtype=float)
     approach = np.asarray(handle.approach.direction, dtype=float)
+    if c.type == "rigid":
+        return Grip(handle, T, None, T[:3, :3] @ approach)
+    axis = np.asarray(c.axis, dtype=float)
     want = T[:3, 3] - shoulder
     best, best_cos = T, -np.inf
     lo, hi = (-np.pi, np.pi) if c.type == "free_axis" else (c.min, c.max)
-    from kbtool.evaluation.metrics import axis_rotation
-
     for theta in np.linspace(lo, hi, 73):
         R = T[:3, :3] @ axis_rotation(axis, theta)
         d = R @ approach
         cos = d[:2] @ want[:2] / max(np.linalg.norm(d[:2]) * np.linalg.norm(want[:2]), 1e-9)
         if cos > best_cos:
             best, best_cos = make_transform(R, T[:3, 3]), cos
-    return best, (axis if c.type == "free_axis" else None)
+    free = axis if c.type == "free_axis" else None
+    return Grip(handle, best, free, best[:3, :3] @ approach)
 
 
 def plan(
@@ -108,6 +128,7 @@ def plan(
     hold: str | None = None,
     bring: Destination | None = None,
     place: Destination | None = None,
+    timing: PhaseTiming | None = None,
 ) -> Plan:
     """Plan stand, reach, grasp, [carry,] manipulate, [put down,] release and retreat.
 
@@ -125,6 +146,7 @@ def plan(
         bring: carry the object here before the motion (its key frames are
             relative to this pose).
         place: put the object down here after the motion.
+        timing: phase durations (default :class:`~kbtool.planning.phases.PhaseTiming`).
 
     Raises:
         LookupKbError: unknown instance, motion, handle or spot.
@@ -132,11 +154,12 @@ def plan(
             the other hand holds something in place.
         PlanningError: a key posture cannot be reached; names it and the reason.
     """
+    goal = PlanGoal(instance, motion, spot, hand, hold, bring, place)
     entry = kb.instance(instance)
     k = entry.knowledge
     names = [h.name for h in k.handles]
     if motion is not None:
-        names = _find_motion(entry, motion).handles or names
+        names = find_motion(entry, motion).handles or names
     elif place is None:
         raise UsageError("nothing to plan: give a motion, or a place to carry the object to")
     if not names:
@@ -154,25 +177,12 @@ def plan(
                 key="hands",
             )
     checker = CollisionChecker(rm, kb, ignore={instance} | ({hold} if hold else set()))
+    st, tm = settings or IkSettings(), timing or PhaseTiming()
     failures: list[tuple[str, PlanningError]] = []
     for name in names:  # the handles in the knowledge's order: the first that works
         for held_name in held:
             try:
-                return _plan_once(
-                    kb,
-                    rm,
-                    instance,
-                    motion,
-                    spot,
-                    hand,
-                    settings,
-                    hold,
-                    bring,
-                    place,
-                    name,
-                    held_name,
-                    checker,
-                )
+                return _plan_once(kb, rm, goal, (name, held_name), _Tools(checker, st, tm))
             except PlanningError as e:
                 failures.append((name if held_name is None else f"{name} + {held_name}", e))
     first = failures[0][1]
@@ -182,8 +192,12 @@ def plan(
     raise first
 
 
-def _find_motion(entry, name: str):  # noqa: ANN001, ANN202
-    """The motion ``name`` of an instance's object."""
+def find_motion(entry: InstanceEntry, name: str) -> Motion:
+    """The motion ``name`` of an instance's object.
+
+    Raises:
+        LookupKbError: the object has no such motion (the hint names the closest).
+    """
     k = entry.knowledge
     return lookup_named(
         {m.name: m for m in (k.manipulate.motions if k.manipulate else [])},
@@ -194,149 +208,122 @@ def _find_motion(entry, name: str):  # noqa: ANN001, ANN202
     )
 
 
+@dataclass(frozen=True)
+class _Tools:
+    """What every attempt of one plan shares."""
+
+    checker: CollisionChecker
+    settings: IkSettings
+    timing: PhaseTiming
+
+
+def _handle(entry: InstanceEntry, name: str) -> Handle:
+    return {h.name: h for h in entry.knowledge.handles}[name]
+
+
+def _task_hand(
+    rm: RobotModel, goal: PlanGoal, handle: Handle, stance: Stance, T_obj: np.ndarray
+) -> str:
+    """The hand given, else the handle's, else the one on the object's side of the robot."""
+    if goal.hand is not None:
+        return goal.hand
+    if handle.hand != "either":
+        return handle.hand
+    yaw = 2 * np.arctan2(stance.q[5], stance.q[6])
+    T_base = make_transform(rpy_to_matrix(np.array([0.0, 0.0, float(yaw)])), stance.q[:3])
+    local = np.linalg.inv(T_base) @ T_obj
+    return "left" if local[1, 3] > 0 else "right"
+
+
 def _plan_once(
     kb: KnowledgeBase,
     rm: RobotModel,
-    instance: str,
-    motion: str | None,
-    spot: str | None,
-    hand: str | None,
-    settings: IkSettings | None,
-    hold: str | None,
-    bring: Destination | None,
-    place: Destination | None,
-    handle_name: str,
-    hold_handle_name: str | None,
-    checker: CollisionChecker,
+    goal: PlanGoal,
+    handles: tuple[str, str | None],
+    tools: _Tools,
 ) -> Plan:
     """:func:`plan` with the object's (and the held object's) handle chosen."""
-    entry = kb.instance(instance)
-    k = entry.knowledge
-    m = _find_motion(entry, motion) if motion is not None else None
-    handle = {h.name: h for h in k.handles}[handle_name]
+    entry = kb.instance(goal.instance)
     T_obj0 = entry.T_world_object
-    spot_name = spot or _choose_spot(kb, T_obj0)
-    q = stand_configuration(rm, kb.spot(spot_name))
-    st = settings or IkSettings()
-    frames = grasp_frames(rm, q)
-    T_base = make_transform(rpy_to_matrix([0, 0, kb.spot(spot_name)[2]]), q[:3])
-    local = np.linalg.inv(T_base) @ T_obj0
-    use = hand or (
-        handle.hand if handle.hand != "either" else ("left" if local[1, 3] > 0 else "right")
+    spot_name = goal.spot or choose_spot(kb, T_obj0)
+    bare = stance_at(rm, spot_name, kb.spot(spot_name))
+    frames = grasp_frames(rm, bare.q)
+    handle = _handle(entry, handles[0])
+    use = _task_hand(rm, goal, handle, bare, T_obj0)
+    up = np.array([0.0, 0.0, SHOULDER_RISE])
+    g = grip(kb, goal.instance, handle, T_obj0, frames[use][:3, 3] + up)
+    hand_names = [h.name for h in rm.robot.profile.hands]
+    other = next((n for n in hand_names if n != use), None)
+    idle = (
+        ()
+        if goal.hold
+        else tuple(HandTarget(n, frames[n], soft=True) for n in hand_names if n != use)
     )
-    shoulder = frames[use][:3, 3] + np.array([0, 0, 0.3])
-    T_grasp, free = _handle_frame(kb, instance, handle, T_obj0, shoulder)
-    approach = T_grasp[:3, :3] @ np.asarray(handle.approach.direction, dtype=float)
+    stance = Stance(spot_name, bare.q, bare.feet, idle)
     result = Plan(
         rm.robot.profile.name,
-        instance,
-        motion or "place",
+        goal.instance,
+        goal.motion or "place",
         use,
         spot_name,
         [rm.full.names[j] for j in range(2, rm.full.njoints)],
-        free_axis=free,
+        free_axis=g.free_axis,
         end_spot=spot_name,
-        held=hold,
+        held=goal.hold,
         handle=handle.name,
     )
-    hands = {h.name: h for h in rm.robot.profile.hands}
-    other = next((n for n in hands if n != use), None)
-    hold_target = None
-    if hold is not None:
-        assert other is not None
-        h_entry = kb.instance(hold)
-        h_handle = {h.name: h for h in h_entry.knowledge.handles}[hold_handle_name]
-        T_hold, free_hold = _handle_frame(
-            kb, hold, h_handle, h_entry.T_world_object, frames[other][:3, 3] + np.array([0, 0, 0.3])
-        )
-        hold_target = HandTarget(other, T_hold, free_hold)
-        result.held_free_axis, result.held_handle = free_hold, h_handle.name
-        hold_approach = T_hold[:3, :3] @ np.asarray(h_handle.approach.direction, dtype=float)
     solver = KeySolver(
         rm,
-        checker,
-        st,
-        result,
-        f"'{motion}'" if motion else f"the carry of '{instance}'",
-        use,
-        free,
-        hands[use].gripper,
-        other_gripper=hands[other].gripper if other else None,
-        idle=[  # a free hand stays where it hangs, out of the way
-            HandTarget(n, frames[n], soft=True) for n in hands if n != use and hold is None
-        ],
-        feet=foot_poses(rm, q),
-        q_restart=q.copy(),
-        carried=(instance, kb.geometry(instance).mesh) if entry.mobility == "movable" else None,
-        resting=[T_obj0],
+        tools.checker,
+        tools.settings,
+        f"'{goal.motion}'" if goal.motion else f"the carry of '{goal.instance}'",
+        {h.name: h.gripper for h in rm.robot.profile.hands if h.gripper is not None},
+        CarriedObject(goal.instance, kb.geometry(goal.instance).mesh)
+        if entry.mobility == "movable"
+        else None,
     )
-    stood = solve(rm, q, [], st)  # no target: just the stance's checks
-    check_balance("stand", stood.com_margin, st)
-    q_stand = rm.full_configuration(q)
-    stand_clear = solver.checker.clearance(q_stand)
-    if stand_clear.distance <= 0:
-        raise PlanningError(
-            f"the robot's reference posture at '{spot_name}' touches: {stand_clear.robot_part} "
-            f"and {stand_clear.obstacle}",
-            keyframe="stand",
-            reason="collision",
-            residual=0.0,
-            hint="choose a spot farther from the furniture (--spot), or a reference posture "
-            "that keeps the arms clear of it",
+    result.keys.append(_stand_key(rm, tools, stance, T_obj0))
+    b = PlanBuilder(solver, result, stance, stance.q.copy(), 0.0, T_obj0, [T_obj0], tools.timing)
+    hands = TaskHands(use, g.free_axis, other)
+    held_grip: Grip | None = None
+    if goal.hold is not None and handles[1] is not None and other is not None:
+        h_entry = kb.instance(goal.hold)
+        held_grip = grip(
+            kb,
+            goal.hold,
+            _handle(h_entry, handles[1]),
+            h_entry.T_world_object,
+            frames[other][:3, 3] + up,
         )
-    result.keys.append(
-        KeyPosture(
-            "stand", 0.0, q_stand, {}, {}, {}, stood.com_margin, stand_clear.distance, T_obj0
-        )
-    )
-    if hold_target is not None:
-        q = solver.hold_phases(
-            q, hold_target, hold_approach, h_handle.approach.pregrasp, frames[use]
-        )
-        solver.holding.append(hold_target)
-        solver.t_shift = 2.5
-    pre = moved_along(T_grasp, -approach, handle.approach.pregrasp)
-    q = solver.key("reach:pregrasp", 1.0, pre, q, False, T_obj0)
-    q = solver.key("reach:grasp", 2.0, T_grasp, q, False, T_obj0)
-    q = solver.key("grasp", 2.5, T_grasp, q, True, T_obj0)
-    T_obj_handle = np.linalg.inv(T_obj0) @ T_grasp
-    carry = _Carry(kb, rm, solver, T_obj_handle, q, T_obj0, 2.5, spot_name)
-    if bring is not None:
-        carry.to(bring, "bring", put_down=False)
-    q, T_obj, t = carry.q, carry.T_obj, carry.t
-    if m is not None:
-        assert k.manipulate is not None
-        geom = kb.geometry(instance)
-        T_obj_manip = geom.link_poses[k.manipulate.link] @ k.manipulate.pose.matrix()
-        T_manip0 = T_obj @ T_obj_manip
-        t0 = t
-        for i, kf in enumerate(m.keyframes):
-            T_obj = T_manip0 @ kf.pose.matrix() @ np.linalg.inv(T_obj_manip)
-            q = solver.key(
-                f"manipulate[{i}]", t0 + 0.5 + kf.t, T_obj @ T_obj_handle, q, True, T_obj
+        held_target = HandTarget(other, held_grip.T_grasp, held_grip.free_axis)
+        result.held_free_axis, result.held_handle = held_grip.free_axis, held_grip.handle.name
+        hanging = HandTarget(use, frames[use], soft=True)
+        b.run(
+            hold_keys(
+                tools.timing,
+                b.t,
+                held_target,
+                held_grip.approach,
+                held_grip.handle.approach.pregrasp,
+                hanging,
             )
-        t = t0 + 0.5 + m.keyframes[-1].t
-        carry.q, carry.T_obj, carry.t = q, T_obj, t
-    if place is not None:
-        carry.to(place, "place", put_down=True)
-    q, T_obj, t = carry.q, carry.T_obj, carry.t
-    result.end_spot = carry.spot
-    last = result.keys[-1].targets[use]
-    R_grasp_now = last[:3, :3] @ T_grasp[:3, :3].T  # how the grasp frame turned since the grasp
-    back_dir = R_grasp_now @ (
-        T_grasp[:3, :3] @ np.asarray(handle.approach.retreat_direction, dtype=float)
-        if handle.approach.retreat_direction is not None
-        else -approach
+        )
+        hands = TaskHands(use, g.free_axis, other, (held_target,))
+    b.run(
+        grasp_keys(
+            tools.timing, b.t, hands, g.T_grasp, g.approach, handle.approach.pregrasp, T_obj0
+        )
     )
-    retreat = moved_along(last, back_dir, handle.approach.retreat)
-    q = solver.key("release", t + 0.5, last, q, False, T_obj)
-    q = solver.key("retreat", t + 1.5, retreat, q, False, T_obj)
-    if hold_target is not None:  # put both down: the other hand lets go last
-        q = solver.key("hold:release", t + 2.0, retreat, q, False, T_obj, other_closed=False)
-        T_h = hold_target.T_world_grasp
-        h_back = moved_along(T_h, -hold_approach, h_handle.approach.retreat)
-        solver.holding = [HandTarget(other, h_back, hold_target.free_axis)]
-        solver.key("hold:retreat", t + 3.0, retreat, q, False, T_obj, other_closed=False)
+    T_obj_handle = np.linalg.inv(T_obj0) @ g.T_grasp
+    if goal.bring is not None:
+        b.carry_to(kb, hands, T_obj_handle, goal.bring, "bring", put_down=False)
+    if goal.motion is not None:
+        poses = motion_poses(kb, goal.instance, find_motion(entry, goal.motion), b.T_obj)
+        b.run(motion_keys(tools.timing, b.t, hands, T_obj_handle, poses, b.resting))
+    if goal.place is not None:
+        b.carry_to(kb, hands, T_obj_handle, goal.place, "place", put_down=True)
+    result.end_spot = b.stance.spot
+    _release(b, hands, g, held_grip)
     keys_t, keys_q = np.array([k.t for k in result.keys]), np.array([k.q for k in result.keys])
     new_t = retimed(rm, keys_t, keys_q, speed=RETIME_SPEED)
     for key, t_new in zip(result.keys, new_t, strict=True):
@@ -344,82 +331,75 @@ def _plan_once(
     return result
 
 
-class _Carry:
-    """The carried object's journey: lift, walk to another spot if needed, move or put down."""
+def _stand_key(rm: RobotModel, tools: _Tools, stance: Stance, T_obj: np.ndarray) -> KeyPosture:
+    """The first key posture: the reference posture at the spot, checked.
 
-    def __init__(
-        self,
-        kb: KnowledgeBase,
-        rm: RobotModel,
-        solver: KeySolver,
-        T_obj_handle: np.ndarray,
-        q: np.ndarray,
-        T_obj: np.ndarray,
-        t: float,
-        spot: str,
-    ) -> None:
-        self.kb, self.rm, self.solver, self.T_obj_handle = kb, rm, solver, T_obj_handle
-        self.q, self.T_obj, self.t, self.spot = q, T_obj, t, spot
-
-    def _key(self, label: str, dt: float, T_obj: np.ndarray) -> None:
-        self.t += dt
-        self.q = self.solver.key(label, self.t, T_obj @ self.T_obj_handle, self.q, True, T_obj)
-        self.T_obj = T_obj
-
-    def _walk(
-        self, label: str, start: tuple[float, float, float], end: tuple[float, float, float]
-    ) -> None:
-        """Move the whole posture and the object rigidly from one floor pose to another."""
-        solver = self.solver
-        M = walk_transform(start, end)
-        q_from = solver.plan.keys[-1].q
-        check_walk(
-            self.rm,
-            solver.checker,
-            q_from,
-            moved_configuration(q_from, M),
-            label,
-            (*solver.carried, self.T_obj) if solver.carried else None,
+    Raises:
+        PlanningError: it is off balance, or it touches the furniture.
+    """
+    stood = solve(rm, stance.q, [], tools.settings)  # no target: just the stance's checks
+    check_balance("stand", stood.com_margin, tools.settings)
+    q_stand = rm.full_configuration(stance.q)
+    clear = tools.checker.clearance(q_stand)
+    if clear.distance <= 0:
+        raise PlanningError(
+            f"the robot's reference posture at '{stance.spot}' touches: {clear.robot_part} "
+            f"and {clear.obstacle}",
+            keyframe="stand",
+            reason="collision",
+            residual=0.0,
+            hint="choose a spot farther from the furniture (--spot), or a reference posture "
+            "that keeps the arms clear of it",
         )
-        solver.idle = [HandTarget(h.hand, M @ h.T_world_grasp, soft=True) for h in solver.idle]
-        solver.feet = [M @ T for T in solver.feet] if solver.feet else None
-        if solver.q_restart is not None:
-            solver.q_restart = moved_configuration(solver.q_restart, M)
-        self.q = moved_configuration(self.q, M)
-        self._key(label, walk_duration(start, end), M @ self.T_obj)
-
-    def to(self, dest: Destination, label: str, put_down: bool) -> None:
-        """Carry the object to ``dest``: lift, walk if needed, then set it there."""
-        kb, solver = self.kb, self.solver
-        self._key(f"{label}:lift", 0.5, lifted(self.T_obj))
-        target_spot = dest.spot or _choose_spot(kb, dest.T_world_object)
-        if target_spot != self.spot:
-            if solver.holding:
-                raise UsageError(
-                    f"cannot walk from '{self.spot}' to '{target_spot}' while the other hand "
-                    "holds an object where it stands",
-                    hint="put the held object down first (a step of its own), or place "
-                    "within reach of the spot",
-                )
-            a, b = kb.spot(self.spot), kb.spot(target_spot)
-            # step back from the furniture, turn, walk straight, step in: rigid moves
-            back_a, back_b = backed_off(a), backed_off(b)
-            legs = [("step_back", back_a)]
-            if abs(np.sin((b[2] - a[2]) / 2)) > 1e-6:
-                legs.append(("turn", (back_a[0], back_a[1], b[2])))
-            legs += [("walk", back_b), ("step_in", b)]
-            here = a
-            for name, there in legs:
-                self._walk(f"{label}:{name}", here, there)
-                here = there
-            self.spot = target_spot
-        T = dest.T_world_object
-        if put_down:
-            self.solver.resting.append(T)  # set down on its surface: touching it is fine
-            self._key(f"{label}:above", 1.0, lifted(T))
-            self._key(f"{label}:down", 0.5, T)
-        else:
-            self._key(label, 1.0, T)
+    return KeyPosture("stand", 0.0, q_stand, {}, {}, {}, stood.com_margin, clear.distance, T_obj)
 
 
-__all__ = ["KeyPosture", "Plan", "PlanningError", "plan", "stand_configuration"]
+def motion_poses(
+    kb: KnowledgeBase, instance: str, motion: Motion, T_obj: np.ndarray
+) -> list[tuple[float, np.ndarray]]:
+    """``(t [s], T_world_obj (4, 4))`` at each key frame of a motion starting at ``T_obj``.
+
+    The key frames move the manipulate frame relative to its pose at the start.
+    """
+    k = kb.instance(instance).knowledge
+    assert k.manipulate is not None
+    T_obj_manip = kb.geometry(instance).link_poses[k.manipulate.link] @ k.manipulate.pose.matrix()
+    T_manip0 = T_obj @ T_obj_manip
+    inv = np.linalg.inv(T_obj_manip)
+    return [(kf.t, T_manip0 @ kf.pose.matrix() @ inv) for kf in motion.keyframes]
+
+
+def _release(b: PlanBuilder, hands: TaskHands, g: Grip, held: Grip | None) -> None:
+    """Open the hand and retreat; with a held object, the other hand lets go last."""
+    last = b.plan.keys[-1].targets[hands.use]
+    R_grasp_now = last[:3, :3] @ g.T_grasp[:3, :3].T  # how the grasp frame turned since the grasp
+    a = g.handle.approach
+    back = R_grasp_now @ (
+        g.T_grasp[:3, :3] @ np.asarray(a.retreat_direction, dtype=float)
+        if a.retreat_direction is not None
+        else -g.approach
+    )
+    resting = rests(b.T_obj, b.resting)
+    b.run(release_keys(b.timing, b.t, hands, last, back, a.retreat, b.T_obj, resting))
+    if held is None or hands.other is None:
+        return
+    from kbtool.planning.transport import moved_along
+
+    h_back = moved_along(held.T_grasp, -held.approach, held.handle.approach.retreat)
+    retreat = b.plan.keys[-1].targets[hands.use]
+    back_target = HandTarget(hands.other, h_back, held.free_axis)
+    b.run(hold_release_keys(b.timing, b.t, hands, retreat, back_target, b.T_obj, resting))
+
+
+__all__ = [
+    "Grip",
+    "KeyPosture",
+    "Plan",
+    "PlanGoal",
+    "PlanningError",
+    "find_motion",
+    "grip",
+    "motion_poses",
+    "plan",
+    "stand_configuration",
+]

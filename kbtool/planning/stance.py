@@ -1,0 +1,99 @@
+"""Where the robot stands: a frozen :class:`Stance` (spot, posture, feet, idle hands).
+
+A stance is what every key posture at one spot shares: the reference posture
+with the feet's midpoint on the spot (the posture a stuck solve restarts from),
+the world poses the feet are held at, and soft targets that keep a free hand
+where it hangs.  A walk makes a new stance (:meth:`Stance.moved`); nothing
+rewrites one.  It holds no solver and no plan.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from kbtool.planning.ik import HandTarget, grasp_frames
+from kbtool.planning.robot_model import RobotModel
+
+
+def _frozen(a: np.ndarray) -> np.ndarray:
+    out = np.array(a, dtype=float)
+    out.setflags(write=False)
+    return out
+
+
+@dataclass(frozen=True)
+class Stance:
+    """The robot standing at one spot.
+
+    Attributes:
+        spot: the spot's name.
+        q: (nq,) reduced reference posture standing there (read-only).
+        feet: (4, 4) world pose of each foot frame of the profile, in order (read-only).
+        idle: soft targets keeping the free hands where they hang, world frame.
+    """
+
+    spot: str
+    q: np.ndarray
+    feet: tuple[np.ndarray, ...]
+    idle: tuple[HandTarget, ...] = ()
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "q", _frozen(self.q))
+        object.__setattr__(self, "feet", tuple(_frozen(T) for T in self.feet))
+
+    def moved(self, M: np.ndarray, spot: str | None = None) -> Stance:
+        """The same stance carried rigidly by ``M`` (4, 4, world frame), at ``spot``."""
+        from kbtool.planning.transport import moved_configuration
+
+        return Stance(
+            spot or self.spot,
+            moved_configuration(self.q, M),
+            tuple(M @ T for T in self.feet),
+            tuple(HandTarget(h.hand, M @ h.T_world_grasp, h.free_axis, h.soft) for h in self.idle),
+        )
+
+
+def stand_configuration(rm: RobotModel, spot: tuple[float, float, float]) -> np.ndarray:
+    """(nq,) the reference posture with the feet's midpoint on ``spot``.
+
+    ``spot`` is ``(x [m], y [m], yaw [rad])`` on the floor, world frame.
+    """
+    import pinocchio as pin
+
+    q = rm.q_ref.copy()
+    data = rm.model.createData()
+    pin.framesForwardKinematics(rm.model, data, q)
+    mid = np.mean(
+        [data.oMf[rm.model.getFrameId(f.frame)].translation for f in rm.robot.profile.feet], axis=0
+    )
+    offset = mid[:2] - q[:2]  # feet midpoint relative to the base, base yaw 0
+    x, y, yaw = spot
+    c, s = np.cos(yaw), np.sin(yaw)
+    q[0] = x - (c * offset[0] - s * offset[1])
+    q[1] = y - (s * offset[0] + c * offset[1])
+    q[3:7] = [0.0, 0.0, np.sin(yaw / 2), np.cos(yaw / 2)]
+    return q
+
+
+def foot_poses(rm: RobotModel, q: np.ndarray) -> list[np.ndarray]:
+    """(4, 4) world pose of each foot frame of the profile at the reduced configuration ``q``."""
+    import pinocchio as pin
+
+    data = rm.model.createData()
+    pin.framesForwardKinematics(rm.model, data, q)
+    return [data.oMf[rm.model.getFrameId(f.frame)].homogeneous for f in rm.robot.profile.feet]
+
+
+def stance_at(
+    rm: RobotModel, name: str, spot: tuple[float, float, float], idle_hands: tuple[str, ...] = ()
+) -> Stance:
+    """The stance at a spot; the hands in ``idle_hands`` keep hanging where they are."""
+    q = stand_configuration(rm, spot)
+    frames = grasp_frames(rm, q)
+    idle = tuple(HandTarget(h, frames[h], soft=True) for h in idle_hands)
+    return Stance(name, q, tuple(foot_poses(rm, q)), idle)
+
+
+__all__ = ["Stance", "foot_poses", "stance_at", "stand_configuration"]
