@@ -18,23 +18,52 @@ import numpy as np
 from kbtool.errors import UsageError
 from kbtool.knowledge.knowledge_base import KnowledgeBase
 from kbtool.knowledge.spots import nearest_spot
+from kbtool.planning.ik import grasp_frames
 from kbtool.planning.key_solver import KeySolver
 from kbtool.planning.phases import KeyTarget, PhaseTiming, TaskHands, arrival_keys, lift_key
-from kbtool.planning.plan_types import Plan
+from kbtool.planning.plan_types import DenseSegment, Plan, PlannedStep
+from kbtool.planning.robot_model import RobotModel
 from kbtool.planning.stance import Stance
+from kbtool.planning.stepping import walk_steps
 from kbtool.planning.transport import (
     Destination,
     backed_off,
-    check_walk,
-    moved_configuration,
-    walk_duration,
+    check_walk_samples,
     walk_transform,
 )
+
+
+def walk_legs(
+    a: tuple[float, float, float],
+    b: tuple[float, float, float],
+    back_a: tuple[float, float, float],
+    back_b: tuple[float, float, float],
+) -> list[tuple[str, tuple[float, float, float]]]:
+    """The legs of a walk from spot ``a`` to ``b`` (floor poses ``(x, y, yaw)``): name, end.
+
+    Step back from ``a`` to ``back_a``; turn to face the way to ``back_b``
+    (when that is more than a step's length away, so the robot walks forward
+    rather than sideways), walk there and turn to ``b``'s heading; step in.
+    """
+    dx, dy = back_b[0] - back_a[0], back_b[1] - back_a[1]
+    heading = float(np.arctan2(dy, dx)) if np.hypot(dx, dy) > STEP_ASIDE else b[2]
+    legs: list[tuple[str, tuple[float, float, float]]] = [("step_back", back_a)]
+    if abs(np.sin((heading - a[2]) / 2)) > 1e-6:
+        legs.append(("turn", (back_a[0], back_a[1], heading)))
+    legs.append(("walk", (back_b[0], back_b[1], heading)))
+    if abs(np.sin((b[2] - heading) / 2)) > 1e-6:
+        legs.append(("turn_back", back_b))
+    legs.append(("step_in", b))
+    return legs
 
 
 def choose_spot(kb: KnowledgeBase, T_obj: np.ndarray) -> str:
     """The spot nearest to an object pose (4, 4), facing it."""
     return nearest_spot(kb, T_obj[:3, 3])
+
+
+#: Walks longer than this are walked facing the way, not sideways [m].
+STEP_ASIDE = 0.3
 
 
 @dataclass
@@ -96,12 +125,9 @@ class PlanBuilder:
                     "within reach of the spot",
                 )
             a, b = kb.spot(self.stance.spot), kb.spot(target_spot)
-            # step back from the furniture, turn, walk straight, step in: rigid moves
+            # step back from the furniture, turn, walk straight, step in: footsteps
             back_a, back_b = backed_off(a), backed_off(b)
-            legs = [("step_back", back_a)]
-            if abs(np.sin((b[2] - a[2]) / 2)) > 1e-6:
-                legs.append(("turn", (back_a[0], back_a[1], b[2])))
-            legs += [("walk", back_b), ("step_in", b)]
+            legs = walk_legs(a, b, back_a, back_b)
             here = a
             for name, there in legs:
                 self._walk(hands, T_obj_handle, f"{label}:{name}", here, there)
@@ -120,24 +146,51 @@ class PlanBuilder:
         start: tuple[float, float, float],
         end: tuple[float, float, float],
     ) -> None:
-        """Move the whole posture and the object rigidly from one floor pose to another."""
+        """Step from one floor pose to another, the object carried in the hand.
+
+        The walk is a footstep sequence solved sample by sample
+        (:func:`~kbtool.planning.stepping.walk_steps`); every sample is
+        checked for collisions, the carried object too, and the walk ends in
+        a checked key posture.
+        """
         solver = self.solver
-        M = walk_transform(start, end)
-        q_from = self.plan.keys[-1].q
+        rm = solver.rm
+        walk = walk_steps(rm, self.q, list(self.stance.feet), start, end, solver.settings)
+        q_prev = self.plan.keys[-1].q
+        qs = np.array([_keep_locked(rm, q, q_prev) for q in walk.qs])
         carried = solver.carried
-        check_walk(
-            solver.rm,
+        T_objs = None
+        if carried is not None:
+            T_inv = np.linalg.inv(T_obj_handle)
+            T_objs = [grasp_frames(rm, q)[hands.use] @ T_inv for q in walk.qs]
+        check_walk_samples(
             solver.checker,
-            q_from,
-            moved_configuration(q_from, M),
+            qs,
             label,
-            (carried.name, carried.mesh, self.T_obj) if carried else None,
+            (carried.name, carried.mesh) if carried else None,
+            T_objs,
         )
-        self.stance = self.stance.moved(M)
-        self.q = moved_configuration(self.q, M)
+        M = walk_transform(start, end)
+        self.stance = self.stance.moved(M)  # the feet land where the stance carried by M has them
+        self.q = walk.qs[-1]
         T = M @ self.T_obj
-        t = self.t + walk_duration(start, end)
+        t0, t = self.t, self.t + walk.duration
         self.run([hands.key(label, t, T @ T_obj_handle, True, T, False)])
+        qs[-1] = self.plan.keys[-1].q
+        self.plan.dense.append(DenseSegment(t0 + walk.times, qs, walk.com_margins))
+        names = [f.name for f in rm.robot.profile.feet]
+        for st in walk.steps:
+            self.plan.footsteps.append(
+                PlannedStep(
+                    label, names[st.step.foot], st.step.T_world_foot, t0 + st.t_lift, t0 + st.t_land
+                )
+            )
 
 
-__all__ = ["PlanBuilder", "choose_spot"]
+def _keep_locked(rm: RobotModel, q: np.ndarray, q_full_ref: np.ndarray) -> np.ndarray:
+    """(nq_full,) the full configuration of ``q`` (nq,), locked joints as in ``q_full_ref``."""
+    out = rm.full_configuration(q)
+    for name in rm.locked:
+        i = rm.full.joints[rm.full.getJointId(name)].idx_q
+        out[i] = q_full_ref[i]
+    return out

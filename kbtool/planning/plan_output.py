@@ -9,29 +9,66 @@ from typing import Any
 import numpy as np
 
 from kbtool.io.atomic_write import write_text_atomic
-from kbtool.planning.plan_types import Plan
+from kbtool.planning.plan_types import DenseSegment, Plan
 from kbtool.planning.robot_model import RobotModel
 
 
 def interpolate(rm: RobotModel, plan: Plan, rate: float) -> tuple[np.ndarray, np.ndarray]:
     """The trajectory between the key postures at ``rate`` [Hz].
 
+    Between two key postures the configurations are interpolated (the free
+    flyer on SE(3) by pinocchio); where the plan has samples solved one by one
+    (a stepped walk, :class:`~kbtool.planning.plan_types.DenseSegment`), the
+    trajectory is interpolated between those samples instead.
+
     Returns:
-        times (T,) [s] and configurations (T, nq_full) (the free flyer
-        interpolated on SE(3) by pinocchio).
+        times (T,) [s] and configurations (T, nq_full).
     """
     import pinocchio as pin
 
     times, qs = [], []
     for a, b in zip(plan.keys, plan.keys[1:], strict=False):
         n = max(1, int(np.ceil((b.t - a.t) * rate)))
+        seg = _segment_between(plan, a.t, b.t)
         for i in range(n):
-            u = i / n
-            times.append(a.t + u * (b.t - a.t))
-            qs.append(pin.interpolate(rm.full, a.q, b.q, u))
+            t = a.t + i / n * (b.t - a.t)
+            times.append(t)
+            if seg is None:
+                qs.append(pin.interpolate(rm.full, a.q, b.q, i / n))
+                continue
+            j = int(np.clip(np.searchsorted(seg.times, t, side="right") - 1, 0, len(seg.times) - 2))
+            t0, t1 = seg.times[j], seg.times[j + 1]
+            u = 0.0 if t1 <= t0 else float(np.clip((t - t0) / (t1 - t0), 0.0, 1.0))
+            qs.append(pin.interpolate(rm.full, seg.qs[j], seg.qs[j + 1], u))
     times.append(plan.keys[-1].t)
     qs.append(plan.keys[-1].q)
     return np.asarray(times), np.asarray(qs)
+
+
+def _segment_between(plan: Plan, t0: float, t1: float) -> DenseSegment | None:
+    """The dense segment that spans the key times ``t0`` to ``t1`` [s], if any."""
+    for seg in plan.dense:
+        if len(seg.times) >= 2 and abs(seg.times[0] - t0) < 1e-6 and abs(seg.times[-1] - t1) < 1e-6:
+            return seg
+    return None
+
+
+def footsteps_json(plan: Plan) -> list[dict[str, Any]]:
+    """The plan's footsteps: walk, foot, landing pose (x, y, yaw) and times."""
+    out = []
+    for st in plan.footsteps:
+        T = st.T_world_foot
+        out.append(
+            {
+                "walk": st.walk,
+                "foot": st.foot,
+                "xyz": [float(v) for v in T[:3, 3]],
+                "yaw": float(np.arctan2(T[1, 0], T[0, 0])),
+                "t_lift": st.t_lift,
+                "t_land": st.t_land,
+            }
+        )
+    return out
 
 
 def velocity_ratio(rm: RobotModel, times: np.ndarray, qs: np.ndarray) -> float:
@@ -89,6 +126,11 @@ def plan_json(rm: RobotModel, plan: Plan, rate: float) -> dict[str, Any]:
         "held_handle": plan.held_handle,
         "joint_names": plan.joint_names,
         "keyframes": keys,
+        "footsteps": footsteps_json(plan),
+        "walk_min_com_margin_m": min(
+            (float(np.min(seg.com_margins)) for seg in plan.dense if len(seg.com_margins)),
+            default=None,
+        ),
         "trajectory": {
             "rate_hz": rate,
             "max_velocity_ratio": velocity_ratio(rm, times, qs),

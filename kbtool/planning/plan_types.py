@@ -35,6 +35,40 @@ class KeyPosture:
 
 
 @dataclass
+class PlannedStep:
+    """One footstep of a walk in a plan.
+
+    Attributes:
+        walk: the walk's key-posture label, e.g. ``place:walk``.
+        foot: the moving foot's name (``left`` or ``right``).
+        T_world_foot: (4, 4) where its foot frame lands, world frame [m].
+        t_lift: when it leaves the floor [s].
+        t_land: when it lands [s].
+    """
+
+    walk: str
+    foot: str
+    T_world_foot: np.ndarray
+    t_lift: float
+    t_land: float
+
+
+@dataclass
+class DenseSegment:
+    """Trajectory samples between two key postures, solved one by one (a stepped walk).
+
+    Attributes:
+        times: (S,) sample times [s], from the earlier key's time to the later one's.
+        qs: (S, nq_full) full configurations.
+        com_margins: (S,) CoM margin inside the support polygon of the feet on the floor [m].
+    """
+
+    times: np.ndarray
+    qs: np.ndarray
+    com_margins: np.ndarray
+
+
+@dataclass
 class Plan:
     """A whole-body plan.
 
@@ -52,6 +86,9 @@ class Plan:
         handle: the object's handle the plan grasps.
         held_handle: the held object's handle, or None.
         held_free_axis: (3,) the held object's grasp free axis (grasp frame), or None.
+        footsteps: the footsteps of the plan's walks, in order.
+        dense: trajectory samples between key postures where they were solved
+            sample by sample (walks), in order.
     """
 
     robot: str
@@ -67,6 +104,23 @@ class Plan:
     handle: str = ""
     held_handle: str | None = None
     held_free_axis: np.ndarray | None = None
+    footsteps: list[PlannedStep] = field(default_factory=list)
+    dense: list[DenseSegment] = field(default_factory=list)
+
+    def retime(self, new_times: np.ndarray) -> None:
+        """Give the key postures new times (K,) [s]; walks and footsteps stretch with them."""
+        old = np.array([k.t for k in self.keys])
+        new = np.asarray(new_times, dtype=float)
+
+        def remap(t: np.ndarray | float) -> np.ndarray:
+            return np.interp(t, old, new)
+
+        for seg in self.dense:
+            seg.times = remap(seg.times)
+        for st in self.footsteps:
+            st.t_lift, st.t_land = float(remap(st.t_lift)), float(remap(st.t_land))
+        for key, t in zip(self.keys, new, strict=True):
+            key.t = float(t)
 
 
-__all__ = ["KeyPosture", "Plan"]
+__all__ = ["DenseSegment", "KeyPosture", "Plan", "PlannedStep"]

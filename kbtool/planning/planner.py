@@ -324,9 +324,8 @@ def _plan_once(
     result.end_spot = b.stance.spot
     _release(b, hands, g, held_grip)
     keys_t, keys_q = np.array([k.t for k in result.keys]), np.array([k.q for k in result.keys])
-    new_t = retimed(rm, keys_t, keys_q, speed=RETIME_SPEED)
-    for key, t_new in zip(result.keys, new_t, strict=True):
-        key.t = float(t_new)  # slowed where a joint would pass its velocity limit
+    # slowed where a joint would pass its velocity limit
+    result.retime(retimed(rm, keys_t, keys_q, speed=RETIME_SPEED))
     return result
 
 

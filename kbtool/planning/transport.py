@@ -144,7 +144,7 @@ def check_walk(
     label: str,
     carried: tuple | None = None,
 ) -> float:
-    """Check the base transfer between two full configurations for collisions.
+    """Check a rigid base transfer between two full configurations for collisions.
 
     Args:
         rm: the robot model.
@@ -165,22 +165,54 @@ def check_walk(
 
     dist = float(np.linalg.norm(q_end[:2] - q_start[:2]))
     n = max(2, int(np.ceil(dist / WALK_CHECK_STEP)))
-    worst = np.inf
     base0_inv = np.linalg.inv(pin.XYZQUATToSE3(q_start[:7]).homogeneous)
-    for i in range(1, n):
-        u = i / n
-        q = pin.interpolate(rm.full, q_start, q_end, u)
+    qs = [pin.interpolate(rm.full, q_start, q_end, i / n) for i in range(1, n)]
+    objs = None
+    if carried is not None:
+        objs = [pin.XYZQUATToSE3(q[:7]).homogeneous @ base0_inv @ carried[2] for q in qs]
+    return check_walk_samples(
+        checker, qs, label, carried[:2] if carried else None, objs, q_start[:2]
+    )
+
+
+def check_walk_samples(
+    checker: CollisionChecker,
+    qs: list[np.ndarray] | np.ndarray,
+    label: str,
+    carried: tuple | None = None,
+    T_objs: list[np.ndarray] | None = None,
+    xy_start: np.ndarray | None = None,
+) -> float:
+    """Check the samples of a walk for collisions, with the object carried along.
+
+    Args:
+        checker: the collision checker.
+        qs: (S, nq_full) the walk's configurations.
+        label: the walk's key-posture label, for messages.
+        carried: ``(name, mesh)`` of an object carried along, or None.
+        T_objs: (S,) of (4, 4) its world pose at each sample.
+        xy_start: (2,) where the base started, to say how far along a collision is.
+
+    Returns:
+        The smallest clearance along the walk [m].
+
+    Raises:
+        PlanningError: reason ``collision``: the walk passes through an obstacle.
+    """
+    worst = np.inf
+    start = qs[0][:2] if xy_start is None else xy_start
+    total = float(np.linalg.norm(qs[-1][:2] - start))
+    for i, q in enumerate(qs):
         clear = checker.clearance(q)
-        if carried is not None and clear.distance > 0:
-            name, mesh, T_obj = carried
-            moved = pin.XYZQUATToSE3(q[:7]).homogeneous @ base0_inv @ T_obj
-            held = checker.object_clearance(name, mesh, moved)
+        if carried is not None and T_objs is not None and clear.distance > 0:
+            held = checker.object_clearance(carried[0], carried[1], T_objs[i])
             if held.distance <= 0:
                 clear = held
         if clear.distance <= 0:
+            along = float(np.linalg.norm(q[:2] - start))
             raise PlanningError(
                 f"the walk {label} passes through {clear.obstacle} "
-                f"({clear.robot_part}, {u * dist:.2f} m along the {dist:.2f} m walk)",
+                f"({clear.robot_part}, {along:.2f} m along the {total:.2f} m walk)",
                 keyframe=label,
                 reason="collision",
                 residual=0.0,
@@ -197,6 +229,7 @@ __all__ = [
     "Destination",
     "backed_off",
     "check_walk",
+    "check_walk_samples",
     "destination",
     "lifted",
     "moved_along",

@@ -1,0 +1,361 @@
+"""Walking by steps: a footstep sequence turned into a quasi-static whole-body trajectory.
+
+Each step of :func:`~kbtool.planning.footsteps.plan_footsteps` has three
+phases (fractions of the profile's ``walking.step_time``):
+
+- *shift* (double support): the centre of mass moves over the stance foot's
+  sole centre;
+- *swing* (single support): the other foot lifts by ``walking.step_height``,
+  moves to its landing pose and sets down, the CoM held over the stance foot;
+- *settle*: both feet down, the CoM still over the stance foot.
+
+After the last step the CoM returns between the feet.  The motion is slow
+enough to be quasi-static (the CoM's floor projection is the ZMP).  Every
+sample is solved by whole-body IK with pink from the previous one: the feet
+on the floor are hard equality constraints at their poses (so a support sole
+never slides), the swing foot a hard constraint along its path, the CoM a
+task, and the base keeps its height and turns with the walk's centre.  Only
+the legs move: the upper body is locked as the walk found it, so a carried
+object rides along.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+
+from kbtool.knowledge.schema.robot import Walking
+from kbtool.planning.footsteps import Footstep, Pose2, floor_transform, plan_footsteps
+from kbtool.planning.ik import IkSettings
+from kbtool.planning.robot_model import RobotModel
+from kbtool.planning.support_polygon import com_margin, foot_corners, support_polygon
+
+#: Phase fractions of one step: shift the CoM, swing the foot, settle.
+SHIFT, SWING = 0.35, 0.5
+
+#: In single support the CoM waits this far inside the stance sole's inner edge [m].
+SWAY_MARGIN = 0.03
+
+#: Trajectory sample spacing of a walk [s].
+SAMPLE_DT = 0.04
+
+#: Samples are slowed so no joint passes this fraction of its velocity limit.
+SPEED = 0.9
+
+#: Posture cost of the legs during a walk: it keeps the knees bent as in the reference posture.
+LEG_POSTURE_COST = 0.05
+
+#: Most IK iterations per sample.
+ITERATIONS = 6
+
+#: The feet are held this close to their poses at every sample (position and rotation) [m, rad].
+FOOT_TOLERANCE = 1e-5
+
+#: The CoM's floor projection is aimed this close to its target per sample [m].
+COM_TOLERANCE = 1e-3
+
+
+@dataclass(frozen=True)
+class StepTiming:
+    """When one step's foot leaves and lands, from the walk's start [s].
+
+    Attributes:
+        step: the footstep.
+        t_lift: the swing foot leaves the floor.
+        t_land: it lands.
+    """
+
+    step: Footstep
+    t_lift: float
+    t_land: float
+
+
+@dataclass
+class Walk:
+    """A stepped walk.
+
+    Attributes:
+        steps: the footsteps with their times.
+        times: (S,) sample times from the walk's start [s].
+        qs: (S, nq) reduced configurations.
+        support: for each sample, the indices of the feet on the floor.
+        com_margins: (S,) CoM margin inside the support polygon of the feet on the floor [m].
+        feet: (4, 4) world pose of each foot frame at the end.
+    """
+
+    steps: list[StepTiming]
+    times: np.ndarray
+    qs: np.ndarray
+    support: list[tuple[int, ...]] = field(default_factory=list)
+    com_margins: np.ndarray = field(default_factory=lambda: np.zeros(0))
+    feet: list[np.ndarray] = field(default_factory=list)
+
+    @property
+    def duration(self) -> float:
+        """Length of the walk [s]."""
+        return float(self.times[-1])
+
+
+def _smooth(u: float) -> float:
+    u = min(max(u, 0.0), 1.0)
+    return u * u * (3.0 - 2.0 * u)
+
+
+def _sole_centre(rm: RobotModel, foot: int, T_foot: np.ndarray) -> np.ndarray:
+    return (T_foot @ rm.robot.profile.feet[foot].offset.matrix())[:2, 3]
+
+
+def _over_stance(
+    rm: RobotModel, stance: int, T_stance: np.ndarray, T_other: np.ndarray
+) -> np.ndarray:
+    """(2,) where the CoM waits in single support: over the stance sole, on its inner side.
+
+    It stays :data:`SWAY_MARGIN` inside the sole's inner edge (towards the other
+    foot), so the body sways no further than it must; a narrow sole gets its centre.
+    """
+    centre = _sole_centre(rm, stance, T_stance)
+    inward = T_other[:2, 3] - T_stance[:2, 3]
+    side = T_stance[:2, 1] * np.sign(inward @ T_stance[:2, 1])  # the sole's y axis, inwards
+    half_width = rm.robot.profile.feet[stance].size[1] / 2
+    return centre + side * max(0.0, half_width - SWAY_MARGIN)
+
+
+def _polygon(rm: RobotModel, feet: dict[int, np.ndarray]) -> np.ndarray:
+    prof = rm.robot.profile.feet
+    corners = [
+        foot_corners(T, tuple(prof[i].size), prof[i].offset.matrix()) for i, T in feet.items()
+    ]
+    return support_polygon(np.concatenate(corners))
+
+
+def _swing_pose(T_a: np.ndarray, T_b: np.ndarray, u: float, height: float) -> np.ndarray:
+    """The swing foot between lift-off ``T_a`` and landing ``T_b`` (4, 4) at phase ``u``."""
+    import pinocchio as pin
+
+    s = _smooth((u - 0.2) / 0.6)  # lift straight up first, set straight down last
+    M = pin.SE3(T_a[:3, :3], T_a[:3, 3]).inverse() * pin.SE3(T_b[:3, :3], T_b[:3, 3])
+    T = T_a @ pin.exp6(s * pin.log6(M)).homogeneous
+    T = T.copy()
+    T[2, 3] += height * np.sin(np.pi * min(max(u, 0.0), 1.0))
+    return T
+
+
+def walk_steps(
+    rm: RobotModel,
+    q0: np.ndarray,
+    feet0: list[np.ndarray],
+    start: Pose2,
+    end: Pose2,
+    settings: IkSettings | None = None,
+    walking: Walking | None = None,
+) -> Walk:
+    """Step from floor pose ``start`` to ``end`` (``(x, y, yaw)`` [m, rad], world frame).
+
+    Args:
+        rm: the robot model.
+        q0: (nq,) reduced configuration standing at ``start`` (hands as they are).
+        feet0: (4, 4) world pose of each foot frame at ``q0``.
+        start: the centre floor pose the robot stands at.
+        end: the one it walks to.
+        settings: IK settings (solver and posture cost).
+        walking: step limits and timing (default: the profile's).
+
+    Returns:
+        The walk.  Only the legs and the base move: the upper body keeps its
+        joint positions, so an object held in a hand is carried along with
+        the base, which keeps its height and turns with the walk's centre.
+    """
+    import pink
+    import pinocchio as pin
+    from pink.limits import ConfigurationLimit
+    from pink.tasks import ComTask, FrameTask, PostureTask
+
+    st = settings or IkSettings()
+    wk = walking or rm.robot.profile.walking
+    prof = rm.robot.profile
+    model = rm.model
+    sides = [1.0 if f.name == "left" else -1.0 for f in prof.feet]
+    steps = plan_footsteps(start, end, list(feet0), sides, wk)
+    T_start_inv = np.linalg.inv(floor_transform(start))
+
+    legs = _leg_joints(rm)
+    wm, to_walk, from_walk = _legs_model(rm, q0, legs)  # the upper body rides on the base
+    qw = to_walk(q0)
+    config = pink.Configuration(wm, wm.createData(), qw.copy())
+    base = FrameTask(prof.base_link, position_cost=0.0, orientation_cost=10.0)
+    T_base0 = config.get_transform_frame_to_world(prof.base_link).homogeneous
+    com = ComTask(cost=[20.0, 20.0, 0.0])
+    posture = PostureTask(cost=LEG_POSTURE_COST)
+    posture.set_target(to_walk(rm.q_ref))  # legs bent as in the reference posture
+    limits = [ConfigurationLimit(wm)]
+    foot_tasks = [FrameTask(f.frame, position_cost=1.0, orientation_cost=1.0) for f in prof.feet]
+    model = wm
+    q0 = qw
+
+    where = [np.array(T) for T in feet0]
+    com_z = float(pin.centerOfMass(model, config.data, q0)[2])
+    com_xy = np.array(pin.centerOfMass(model, config.data, q0)[:2])
+    timings: list[StepTiming] = []
+    # per phase: t0, t1, moving foot, its lift-off and landing poses, the body centre from, to
+    plan: list[tuple[float, float, int | None, Any, Any, Pose2, Pose2]] = []
+    cs = [start] + [s.centre for s in steps]  # the centre each step lands on
+    t = 0.0
+    for k, step in enumerate(steps):
+        mid_from, mid_to = _mean_pose(cs[max(k - 1, 0)], cs[k]), _mean_pose(cs[k], cs[k + 1])
+        plan.append(
+            (t, t + wk.step_time, step.foot, where[step.foot], step.T_world_foot, mid_from, mid_to)
+        )
+        timings.append(
+            StepTiming(step, t + SHIFT * wk.step_time, t + (SHIFT + SWING) * wk.step_time)
+        )
+        where[step.foot] = step.T_world_foot
+        t += wk.step_time
+    plan.append((t, t + SHIFT * wk.step_time, None, None, None, end, end))  # CoM back between feet
+    t_total = t + SHIFT * wk.step_time
+
+    where = [np.array(T) for T in feet0]
+    times, qs, support, margins = [], [], [], []
+    q = q0.copy()
+    com_from = com_target = com_xy
+    n = int(np.ceil(t_total / SAMPLE_DT))
+    seg = 0
+    for i in range(n + 1):
+        ts = min(i * SAMPLE_DT, t_total)
+        while seg < len(plan) - 1 and ts > plan[seg][1] + 1e-9:
+            t0, t1, foot, _, T_land, *_ = plan[seg]
+            if foot is not None and T_land is not None:
+                where[foot] = T_land
+            com_from = com_target
+            seg += 1
+        t0, t1, foot, T_lift, T_land, c_from, c_to = plan[seg]
+        u = (ts - t0) / (t1 - t0)
+        stance_feet = {j: where[j] for j in range(len(where)) if j != foot}
+        swing_T = None
+        on_floor = dict(enumerate(where))
+        if foot is not None and T_lift is not None and T_land is not None:
+            us = (u - SHIFT) / SWING
+            if 0.0 < us < 1.0:
+                swing_T = _swing_pose(T_lift, T_land, us, wk.step_height)
+                on_floor = stance_feet
+            elif us >= 1.0:
+                on_floor = {**stance_feet, foot: T_land}
+            stance_i = next(iter(stance_feet))
+            goal = _over_stance(rm, stance_i, where[stance_i], where[foot])
+            com_target = com_from + _smooth(u / SHIFT) * (goal - com_from)
+        else:
+            goal = np.mean([_sole_centre(rm, j, T) for j, T in on_floor.items()], axis=0)
+            com_target = com_from + _smooth(u) * (goal - com_from)
+        centre = _interp_pose(c_from, c_to, _smooth(u))
+        M = floor_transform(centre) @ T_start_inv
+        com.set_target(np.array([com_target[0], com_target[1], com_z]))
+        base.set_target(pin.SE3(M @ T_base0))
+        constraints = []
+        for j, task in enumerate(foot_tasks):
+            T = on_floor.get(j, swing_T if j == foot else None)
+            if T is None:
+                continue
+            task.set_target(pin.SE3(T[:3, :3], T[:3, 3]))
+            constraints.append(task)
+        for _ in range(ITERATIONS):
+            v = pink.solve_ik(
+                config,
+                [com, base, posture],
+                st.dt,
+                solver=st.solver,
+                constraints=constraints,
+                limits=limits,
+                safety_break=False,
+            )
+            q = pin.integrate(model, q, v * st.dt)
+            config.update(q)
+            c_now = pin.centerOfMass(model, config.data, q)[:2]
+            foot_err = max(float(np.linalg.norm(c.compute_error(config))) for c in constraints)
+            if np.linalg.norm(c_now - com_target) < COM_TOLERANCE and foot_err < FOOT_TOLERANCE:
+                break
+        c_now = np.array(pin.centerOfMass(model, config.data, q)[:2])
+        times.append(ts)
+        qs.append(from_walk(q))
+        support.append(tuple(sorted(on_floor)))
+        margins.append(com_margin(_polygon(rm, on_floor), c_now))
+    qs_a = np.asarray(qs)
+    old_t = np.asarray(times)
+    new_t = _slowed(rm, old_t, qs_a)
+    timings = [
+        StepTiming(tm.step, *(float(np.interp(t, old_t, new_t)) for t in (tm.t_lift, tm.t_land)))
+        for tm in timings
+    ]
+    return Walk(timings, new_t, qs_a, support, np.asarray(margins), where)
+
+
+def _slowed(rm: RobotModel, times: np.ndarray, qs: np.ndarray, speed: float = SPEED) -> np.ndarray:
+    """(S,) sample times stretched where a joint would pass ``speed`` of its velocity limit.
+
+    Slower only makes a quasi-static walk more so.
+    """
+    import pinocchio as pin
+
+    limits = np.maximum(rm.model.velocityLimit[6:], 1e-9) * speed
+    dts = [
+        max(t1 - t0, float(np.max(np.abs(pin.difference(rm.model, a, b)[6:]) / limits)))
+        for t0, t1, a, b in zip(times, times[1:], qs, qs[1:], strict=False)
+    ]
+    return np.concatenate([[float(times[0])], float(times[0]) + np.cumsum(dts)])
+
+
+def _leg_joints(rm: RobotModel) -> set[int]:
+    """Joint ids of the reduced model between the base and a foot."""
+    model = rm.model
+    legs: set[int] = set()
+    for f in rm.robot.profile.feet:
+        j = model.frames[model.getFrameId(f.frame)].parentJoint
+        while j > 1:
+            legs.add(j)
+            j = model.parents[j]
+    return legs
+
+
+def _legs_model(rm: RobotModel, q0: np.ndarray, legs: set[int]) -> tuple[Any, Any, Any]:
+    """The model a walk moves: the free flyer and the legs, the rest locked as at ``q0``.
+
+    Returns:
+        The pinocchio model, and maps from a configuration of ``rm.model`` (nq,)
+        to one of it and back.
+    """
+    import pinocchio as pin
+
+    model = rm.model
+    upper = [j for j in range(2, model.njoints) if j not in legs]
+    wm = pin.buildReducedModel(model, upper, q0) if upper else model
+    pairs = []  # (index in wm's q, index in model's q, size)
+    for j in range(1, wm.njoints):
+        jm = model.getJointId(wm.names[j])
+        pairs.append((wm.joints[j].idx_q, model.joints[jm].idx_q, wm.joints[j].nq))
+
+    def to_walk(q: np.ndarray) -> np.ndarray:
+        out = pin.neutral(wm)
+        for a, b, n in pairs:
+            out[a : a + n] = q[b : b + n]
+        return out
+
+    def from_walk(qw: np.ndarray) -> np.ndarray:
+        out = q0.copy()
+        for a, b, n in pairs:
+            out[b : b + n] = qw[a : a + n]
+        return out
+
+    return wm, to_walk, from_walk
+
+
+def _mean_pose(a: Pose2, b: Pose2) -> Pose2:
+    d = float(np.arctan2(np.sin(b[2] - a[2]), np.cos(b[2] - a[2])))
+    return ((a[0] + b[0]) / 2, (a[1] + b[1]) / 2, a[2] + d / 2)
+
+
+def _interp_pose(a: Pose2, b: Pose2, u: float) -> Pose2:
+    d = float(np.arctan2(np.sin(b[2] - a[2]), np.cos(b[2] - a[2])))
+    return (a[0] + u * (b[0] - a[0]), a[1] + u * (b[1] - a[1]), a[2] + u * d)
+
+
+__all__ = ["SAMPLE_DT", "StepTiming", "Walk", "walk_steps"]
