@@ -23,7 +23,8 @@ def read_trajectory(out: Path) -> tuple[list[str], np.ndarray, np.ndarray]:
 
 
 def check_walks_by_fk(rm, out: Path, slip_tol: float = 1e-3) -> dict:
-    """Every trajectory sample of a plan's walks: each sole on the floor holds still
+    """Every trajectory sample of a plan's walks (from the key posture before each
+    walk's to its own): each sole on the floor holds still
     (within ``slip_tol`` of where it stood or landed) and the CoM's floor projection
     lies inside the support polygon of the soles on the floor.
 
@@ -45,10 +46,13 @@ def check_walks_by_fk(rm, out: Path, slip_tol: float = 1e-3) -> dict:
     data = rm.full.createData()
     anchor: dict[int, np.ndarray] = {}
     worst_slip, worst_margin, single, where = 0.0, np.inf, 0, (0.0, "")
-    t_walk0 = min(s["t_lift"] for s in steps) - 1.0
-    t_walk1 = max(s["t_land"] for s in steps) + 1.0
+    # each walk runs from the key posture before its own (e.g. place:lift) to its own
+    times_of = [(k["label"], k["t"]) for k in plan["keyframes"]]
+    walks = {s["walk"] for s in steps}
+    windows = [(times_of[i - 1][1], t) for i, (label, t) in enumerate(times_of) if label in walks]
     for t, q in zip(times, qs, strict=True):
-        if not t_walk0 <= t <= t_walk1:
+        if not any(a <= t <= b for a, b in windows):
+            anchor.clear()
             continue
         pin.framesForwardKinematics(rm.full, data, q)
         pin.centerOfMass(rm.full, data, q)

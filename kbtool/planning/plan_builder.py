@@ -18,10 +18,11 @@ import numpy as np
 from kbtool.errors import UsageError
 from kbtool.knowledge.knowledge_base import KnowledgeBase
 from kbtool.knowledge.spots import nearest_spot
+from kbtool.planning.feasibility import PlanningError
 from kbtool.planning.ik import grasp_frames
 from kbtool.planning.key_solver import KeySolver
 from kbtool.planning.phases import KeyTarget, PhaseTiming, TaskHands, arrival_keys, lift_key
-from kbtool.planning.plan_types import DenseSegment, Plan, PlannedStep
+from kbtool.planning.plan_types import DenseSegment, KeyPosture, Plan, PlannedStep
 from kbtool.planning.robot_model import RobotModel
 from kbtool.planning.stance import Stance
 from kbtool.planning.stepping import walk_steps
@@ -61,6 +62,9 @@ def choose_spot(kb: KnowledgeBase, T_obj: np.ndarray) -> str:
     """The spot nearest to an object pose (4, 4), facing it."""
     return nearest_spot(kb, T_obj[:3, 3])
 
+
+#: A walk whose soles stray further than this from their footsteps is refused [m].
+SOLE_TOLERANCE = 5e-4
 
 #: Walks longer than this are walked facing the way, not sideways [m].
 STEP_ASIDE = 0.3
@@ -156,6 +160,16 @@ class PlanBuilder:
         solver = self.solver
         rm = solver.rm
         walk = walk_steps(rm, self.q, list(self.stance.feet), start, end, solver.settings)
+        if walk.sole_error > SOLE_TOLERANCE:
+            raise PlanningError(
+                f"the walk {label} cannot keep the soles on their footsteps: a foot strays "
+                f"{walk.sole_error * 1000:.1f} mm",
+                keyframe=label,
+                reason="balance",
+                residual=walk.sole_error,
+                hint="shorten the steps (walking.step_length, step_width, step_turn in the "
+                "robot profile) or carry the object closer to the body",
+            )
         q_prev = self.plan.keys[-1].q
         qs = np.array([_keep_locked(rm, q, q_prev) for q in walk.qs])
         carried = solver.carried
@@ -163,7 +177,7 @@ class PlanBuilder:
         if carried is not None:
             T_inv = np.linalg.inv(T_obj_handle)
             T_objs = [grasp_frames(rm, q)[hands.use] @ T_inv for q in walk.qs]
-        check_walk_samples(
+        clearance = check_walk_samples(
             solver.checker,
             qs,
             label,
@@ -172,11 +186,24 @@ class PlanBuilder:
         )
         M = walk_transform(start, end)
         self.stance = self.stance.moved(M)  # the feet land where the stance carried by M has them
-        self.q = walk.qs[-1]
-        T = M @ self.T_obj
         t0, t = self.t, self.t + walk.duration
-        self.run([hands.key(label, t, T @ T_obj_handle, True, T, False)])
-        qs[-1] = self.plan.keys[-1].q
+        # the walk's last sample is its key posture: the hand (and object) are where it took them
+        T_hand = grasp_frames(rm, walk.qs[-1])[hands.use]
+        self.T_obj = T_hand @ np.linalg.inv(T_obj_handle)
+        self.plan.keys.append(
+            KeyPosture(
+                label,
+                t,
+                qs[-1],
+                {hands.use: T_hand},
+                {hands.use: 0.0},
+                {hands.use: 0.0},
+                float(walk.com_margins[-1]),
+                clearance,
+                self.T_obj,
+            )
+        )
+        self.q, self.t = walk.qs[-1], t
         self.plan.dense.append(DenseSegment(t0 + walk.times, qs, walk.com_margins))
         names = [f.name for f in rm.robot.profile.feet]
         for st in walk.steps:

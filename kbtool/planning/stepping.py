@@ -47,8 +47,11 @@ SPEED = 0.9
 #: Posture cost of the legs during a walk: it keeps the knees bent as in the reference posture.
 LEG_POSTURE_COST = 0.05
 
-#: Most IK iterations per sample.
+#: IK iterations per sample while the CoM still moves to its target.
 ITERATIONS = 6
+
+#: Most IK iterations per sample: the soles are held more firmly than the CoM is aimed.
+MAX_ITERATIONS = 30
 
 #: The feet are held this close to their poses at every sample (position and rotation) [m, rad].
 FOOT_TOLERANCE = 1e-5
@@ -83,6 +86,8 @@ class Walk:
         support: for each sample, the indices of the feet on the floor.
         com_margins: (S,) CoM margin inside the support polygon of the feet on the floor [m].
         feet: (4, 4) world pose of each foot frame at the end.
+        sole_error: the largest error of a foot held on the floor or along its
+            swing path, over all samples (position [m] and rotation [rad]).
     """
 
     steps: list[StepTiming]
@@ -91,6 +96,7 @@ class Walk:
     support: list[tuple[int, ...]] = field(default_factory=list)
     com_margins: np.ndarray = field(default_factory=lambda: np.zeros(0))
     feet: list[np.ndarray] = field(default_factory=list)
+    sole_error: float = 0.0
 
     @property
     def duration(self) -> float:
@@ -217,12 +223,13 @@ def walk_steps(
 
     where = [np.array(T) for T in feet0]
     times, qs, support, margins = [], [], [], []
+    worst_foot = 0.0
     q = q0.copy()
     com_from = com_target = com_xy
-    n = int(np.ceil(t_total / SAMPLE_DT))
+    breaks = sorted({0.0, t_total, *(b for tm in timings for b in (tm.t_lift, tm.t_land))})
+    breaks += [p[0] for p in plan if p[0] not in breaks]
     seg = 0
-    for i in range(n + 1):
-        ts = min(i * SAMPLE_DT, t_total)
+    for ts in _sample_times(sorted(breaks)):
         while seg < len(plan) - 1 and ts > plan[seg][1] + 1e-9:
             t0, t1, foot, _, T_land, *_ = plan[seg]
             if foot is not None and T_land is not None:
@@ -258,7 +265,7 @@ def walk_steps(
                 continue
             task.set_target(pin.SE3(T[:3, :3], T[:3, 3]))
             constraints.append(task)
-        for _ in range(ITERATIONS):
+        for it in range(MAX_ITERATIONS):
             v = pink.solve_ik(
                 config,
                 [com, base, posture],
@@ -272,8 +279,10 @@ def walk_steps(
             config.update(q)
             c_now = pin.centerOfMass(model, config.data, q)[:2]
             foot_err = max(float(np.linalg.norm(c.compute_error(config))) for c in constraints)
-            if np.linalg.norm(c_now - com_target) < COM_TOLERANCE and foot_err < FOOT_TOLERANCE:
+            com_ok = np.linalg.norm(c_now - com_target) < COM_TOLERANCE or it >= ITERATIONS
+            if com_ok and foot_err < FOOT_TOLERANCE:
                 break
+        worst_foot = max(worst_foot, foot_err)
         c_now = np.array(pin.centerOfMass(model, config.data, q)[:2])
         times.append(ts)
         qs.append(from_walk(q))
@@ -286,7 +295,16 @@ def walk_steps(
         StepTiming(tm.step, *(float(np.interp(t, old_t, new_t)) for t in (tm.t_lift, tm.t_land)))
         for tm in timings
     ]
-    return Walk(timings, new_t, qs_a, support, np.asarray(margins), where)
+    return Walk(timings, new_t, qs_a, support, np.asarray(margins), where, worst_foot)
+
+
+def _sample_times(breaks: list[float]) -> list[float]:
+    """Sample times about :data:`SAMPLE_DT` apart that include every phase boundary [s]."""
+    out = [breaks[0]]
+    for a, b in zip(breaks, breaks[1:], strict=False):
+        n = max(1, int(np.ceil((b - a) / SAMPLE_DT - 1e-9)))
+        out += [a + (b - a) * k / n for k in range(1, n + 1)]
+    return out
 
 
 def _slowed(rm: RobotModel, times: np.ndarray, qs: np.ndarray, speed: float = SPEED) -> np.ndarray:
