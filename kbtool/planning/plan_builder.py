@@ -39,15 +39,19 @@ def walk_legs(
     b: tuple[float, float, float],
     back_a: tuple[float, float, float],
     back_b: tuple[float, float, float],
+    face_the_way: bool = True,
 ) -> list[tuple[str, tuple[float, float, float]]]:
     """The legs of a walk from spot ``a`` to ``b`` (floor poses ``(x, y, yaw)``): name, end.
 
     Step back from ``a`` to ``back_a``; turn to face the way to ``back_b``
     (when that is more than a step's length away, so the robot walks forward
     rather than sideways), walk there and turn to ``b``'s heading; step in.
+    With ``face_the_way`` False the robot turns to ``b``'s heading at once and
+    walks sideways if it must (where turning would touch the furniture).
     """
     dx, dy = back_b[0] - back_a[0], back_b[1] - back_a[1]
-    heading = float(np.arctan2(dy, dx)) if np.hypot(dx, dy) > STEP_ASIDE else b[2]
+    far = np.hypot(dx, dy) > STEP_ASIDE
+    heading = float(np.arctan2(dy, dx)) if far and face_the_way else b[2]
     legs: list[tuple[str, tuple[float, float, float]]] = [("step_back", back_a)]
     if abs(np.sin((heading - a[2]) / 2)) > 1e-6:
         legs.append(("turn", (back_a[0], back_a[1], heading)))
@@ -131,16 +135,50 @@ class PlanBuilder:
             a, b = kb.spot(self.stance.spot), kb.spot(target_spot)
             # step back from the furniture, turn, walk straight, step in: footsteps
             back_a, back_b = backed_off(a), backed_off(b)
-            legs = walk_legs(a, b, back_a, back_b)
-            here = a
-            for name, there in legs:
-                self._walk(hands, T_obj_handle, f"{label}:{name}", here, there)
-                here = there
+            saved = self._saved()
+            try:  # facing the way
+                self._walk_legs(hands, T_obj_handle, label, a, walk_legs(a, b, back_a, back_b))
+            except PlanningError as e:
+                if e.reason != "collision":
+                    raise
+                self._restore(saved)  # turning touches something: walk sideways
+                sideways = walk_legs(a, b, back_a, back_b, face_the_way=False)
+                self._walk_legs(hands, T_obj_handle, label, a, sideways)
             self.stance = Stance(target_spot, self.stance.q, self.stance.feet, self.stance.idle)
         T = dest.T_world_object
         if put_down:
             self.resting.append(T)  # set down on its surface: touching it is fine
         self.run(arrival_keys(self.timing, self.t, hands, T_obj_handle, T, label, put_down))
+
+    def _walk_legs(
+        self,
+        hands: TaskHands,
+        T_obj_handle: np.ndarray,
+        label: str,
+        start: tuple[float, float, float],
+        legs: list[tuple[str, tuple[float, float, float]]],
+    ) -> None:
+        here = start
+        for name, there in legs:
+            self._walk(hands, T_obj_handle, f"{label}:{name}", here, there)
+            here = there
+
+    def _saved(self) -> tuple:
+        """What a walk changes, to undo a walk that fails."""
+        p = self.plan
+        return (
+            len(p.keys),
+            len(p.dense),
+            len(p.footsteps),
+            self.stance,
+            self.q,
+            self.t,
+            self.T_obj,
+        )
+
+    def _restore(self, saved: tuple) -> None:
+        n_keys, n_dense, n_steps, self.stance, self.q, self.t, self.T_obj = saved
+        del self.plan.keys[n_keys:], self.plan.dense[n_dense:], self.plan.footsteps[n_steps:]
 
     def _walk(
         self,

@@ -114,7 +114,7 @@ class Walking(StrictModel):
         default=0.15, description="Longest step forward or back [m]."
     )
     step_width: Annotated[float, Field(gt=0.0, le=1.0)] = Field(
-        default=0.05, description="Most a step moves sideways beyond the stance width [m]."
+        default=0.10, description="Most a step moves sideways beyond the stance width [m]."
     )
     step_turn: Annotated[float, Field(gt=0.0, le=1.6)] = Field(
         default=0.3, description="Most a step turns the foot [rad]."
