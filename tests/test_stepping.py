@@ -1,0 +1,90 @@
+"""Stepped walks: every sample keeps the support soles fixed and the CoM over the support."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from kbtool.knowledge.robot_files import load_robot
+from kbtool.planning.robot_model import load_robot_model
+from kbtool.planning.stance import stand_configuration
+from kbtool.planning.stepping import walk_steps
+from kbtool.planning.support_polygon import com_margin, foot_corners, support_polygon
+
+from .conftest import ROBOTS, erd_available
+
+
+def _walk(profile: str, end: tuple[float, float, float]):
+    import pinocchio as pin
+
+    rm = load_robot_model(load_robot(ROBOTS / profile))
+    q0 = stand_configuration(rm, (0.0, 0.0, 0.0))
+    data = rm.model.createData()
+    pin.framesForwardKinematics(rm.model, data, q0)
+    feet0 = [data.oMf[rm.model.getFrameId(f.frame)].homogeneous for f in rm.robot.profile.feet]
+    return rm, feet0, walk_steps(rm, q0, feet0, (0.0, 0.0, 0.0), end)
+
+
+def _check_by_fk(rm, feet0, walk) -> None:
+    """Independently of the walk's own bookkeeping: each foot is down except between its
+    lift and landing, a foot that is down stays within 1 mm of where it stood or landed,
+    and the CoM's floor projection is inside the polygon of the feet that are down."""
+    import pinocchio as pin
+
+    prof = rm.robot.profile.feet
+    where = [T[:3, 3].copy() for T in feet0]
+    data = rm.model.createData()
+    singles = 0
+    for t, q in zip(walk.times, walk.qs, strict=True):
+        pin.framesForwardKinematics(rm.model, data, q)
+        pin.centerOfMass(rm.model, data, q)
+        poses = [data.oMf[rm.model.getFrameId(f.frame)].homogeneous for f in prof]
+        up = set()
+        for st in walk.steps:
+            if st.t_lift < t < st.t_land:
+                up.add(st.step.foot)
+            elif t >= st.t_land:
+                where[st.step.foot] = st.step.T_world_foot[:3, 3]
+        down = [i for i in range(len(prof)) if i not in up]
+        singles += len(down) == 1
+        for i in down:
+            assert np.linalg.norm(poses[i][:3, 3] - where[i]) <= 1e-3, (t, prof[i].name)
+        corners = [
+            foot_corners(poses[i], tuple(prof[i].size), prof[i].offset.matrix()) for i in down
+        ]
+        assert com_margin(support_polygon(np.concatenate(corners)), data.com[0][:2]) > 0, t
+    assert singles > 0  # the walk really stands on one foot at times
+
+
+def test_kbhumanoid_steps_forward_with_fixed_soles_and_the_com_over_the_support():
+    rm, feet0, walk = _walk("kbhumanoid.yaml", (0.4, 0.0, 0.0))
+    feet = [st.step.foot for st in walk.steps]
+    assert all(a != b for a, b in zip(feet, feet[1:]))
+    _check_by_fk(rm, feet0, walk)
+    assert walk.sole_error < 5e-4
+    assert np.all(np.diff(walk.times) > 0)
+
+
+def test_kbhumanoid_turns_on_the_spot():
+    rm, feet0, walk = _walk("kbhumanoid.yaml", (0.0, 0.0, np.pi / 2))
+    _check_by_fk(rm, feet0, walk)
+    yaw = [np.arctan2(T[1, 0], T[0, 0]) for T in walk.feet]
+    np.testing.assert_allclose(yaw, np.pi / 2, atol=1e-9)
+
+
+def test_the_walk_keeps_to_the_joint_velocity_limits():
+    import pinocchio as pin
+
+    rm, _, walk = _walk("kbhumanoid.yaml", (-0.25, 0.0, 0.0))
+    lim = rm.model.velocityLimit[6:]
+    for t0, t1, a, b in zip(walk.times, walk.times[1:], walk.qs, walk.qs[1:], strict=False):
+        v = pin.difference(rm.model, a, b)[6:] / (t1 - t0)
+        assert np.all(np.abs(v) <= lim * 0.9 + 1e-9)
+
+
+@pytest.mark.robots
+@pytest.mark.slow
+@pytest.mark.skipif(not erd_available(), reason="needs the robots extra")
+def test_talos_steps_back_with_fixed_soles_and_the_com_over_the_support():
+    rm, feet0, walk = _walk("talos.yaml", (-0.25, 0.0, 0.0))
+    _check_by_fk(rm, feet0, walk)
