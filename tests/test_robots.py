@@ -135,3 +135,35 @@ def test_posture_weights(tmp_path):
     [d] = report.diagnostics
     assert d.code == "unknown-joint" and "'leg_*' matches no joint" in d.problem
     assert d.line == text.count("\n") + 1
+
+
+NEW_HUMANOIDS = ["romeo.yaml", "g1.yaml"]
+
+
+@pytest.mark.robots
+@pytest.mark.skipif(not erd_available(), reason="needs the robots extra")
+@pytest.mark.parametrize("profile", NEW_HUMANOIDS)
+def test_the_other_humanoids_validate_clean(profile):
+    report = validate(ROBOTS / profile)
+    assert not report.diagnostics, "\n".join(d.format() for d in report.diagnostics)
+
+
+@pytest.mark.robots
+@pytest.mark.slow
+@pytest.mark.skipif(not erd_available(), reason="needs the robots extra")
+@pytest.mark.parametrize("profile", NEW_HUMANOIDS)
+@pytest.mark.parametrize(("instance", "motion"), [("tea_bottle", "pour"), ("cup", "wash")])
+def test_the_other_humanoids_pour_and_wash_from_their_profiles_only(
+    kitchen_kb, profile, instance, motion
+):
+    from kbtool.knowledge.robot_files import load_robot
+    from kbtool.planning.plan_output import plan_json
+    from kbtool.planning.planner import plan
+    from kbtool.planning.robot_model import load_robot_model
+
+    from .fk_checks import check_plan_by_fk
+
+    rm = load_robot_model(load_robot(ROBOTS / profile))
+    p = plan(kitchen_kb, rm, instance, motion)
+    check_plan_by_fk(rm, p)
+    assert plan_json(rm, p, 20.0)["trajectory"]["max_velocity_ratio"] <= 0.9 + 1e-9
