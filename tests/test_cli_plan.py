@@ -16,7 +16,7 @@ def test_plan_pour_writes_json_and_csv(tmp_path):
     assert r.exit_code == 0, r.output
     assert "manipulate[4]" in r.stdout
     data = json.loads((tmp_path / "plan.json").read_text())
-    assert data["hand"] == "left" and len(data["keyframes"]) == 11
+    assert data["hand"] == "left" and len(data["keyframes"]) == 14  # lift, bring, return added
     assert (tmp_path / "trajectory.csv").read_text().startswith("time,base_x")
 
 
@@ -69,7 +69,7 @@ def test_snapshots_and_glb(tmp_path):
     assert r.exit_code == 0, r.output
     pngs = sorted((tmp_path / "snapshots").glob("*.png"))
     glbs = sorted((tmp_path / "scenes").glob("*.glb"))
-    assert len(pngs) == len(glbs) == 11
+    assert len(pngs) == len(glbs) == 14
     scene = trimesh.load(glbs[5])
     assert len(scene.geometry) > 20  # the environment and the robot's links
 

@@ -100,7 +100,7 @@ def test_pour_holding_the_cup_with_the_other_hand(kitchen_kb, humanoid):
     labels = [k.label for k in p.keys]
     assert labels[1:4] == ["hold:pregrasp", "hold:grasp", "hold:close"]
     both = [k for k in p.keys if set(k.position_error) == {"left", "right"}]
-    assert len(both) == 12  # every key posture after the cup is in hand
+    assert both == p.keys[4:]  # every key posture after the cup is in hand
     for k in p.keys[1:]:
         assert max(k.position_error.values()) < 1e-3 and k.com_margin >= 0.01
         assert k.clearance > 0

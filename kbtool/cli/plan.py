@@ -45,6 +45,13 @@ def plan_command(
             "pouring)."
         ),
     ] = None,
+    target: Annotated[
+        str | None,
+        typer.Option(
+            help="Instance the motion acts on, e.g. the cup a pour goes into (default: the "
+            "nearest instance with the motion's target role)."
+        ),
+    ] = None,
     bring: Annotated[
         str | None,
         typer.Option(
@@ -133,16 +140,17 @@ def plan_command(
             hand=hand,
             update=update,
             hold=hold,
+            target=target,
             settings=IkSettings(com_margin=com_margin),
             **carry,
         )
         result = vp.plan
-        moved = float(np.linalg.norm(vp.recognised[:3, 3] - vp.prior[:3, 3]))
-        typer.echo(
-            f"recognised {object_name} in frame {vp.frame}, {moved * 100:.1f} cm from "
-            "its prior pose",
-            err=fmt is Format.json,
-        )
+        for name, (prior, seen) in vp.poses.items():
+            moved = float(np.linalg.norm(seen[:3, 3] - prior[:3, 3]))
+            typer.echo(
+                f"recognised {name} in frame {vp.frame}, {moved * 100:.1f} cm from its prior pose",
+                err=fmt is Format.json,
+            )
     else:
         result = plan(
             kb,
@@ -152,6 +160,7 @@ def plan_command(
             spot=spot,
             hand=hand,
             hold=hold,
+            target=target,
             settings=IkSettings(com_margin=com_margin),
             **carry,
         )

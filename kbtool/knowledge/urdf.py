@@ -34,13 +34,15 @@ class UrdfProblem:
 
 @dataclass(frozen=True)
 class UrdfJoint:
-    """A joint as written: its type, parent and child links, and line."""
+    """A joint as written: its type, parent and child links, line and position limits."""
 
     name: str
     type: str
     parent: str
     child: str
     line: int
+    lower: float | None = None
+    upper: float | None = None
 
 
 @dataclass(frozen=True)
@@ -143,6 +145,21 @@ def _doctype_line(text: str) -> int:
     return text.count("\n", 0, m.start()) + 1 if m else 1
 
 
+def _limits(joint: Any) -> tuple[float | None, float | None]:
+    """A revolute or prismatic joint's ``<limit lower upper>`` [rad] or [m] (None if not given)."""
+    if joint.get("type", "") not in ("revolute", "prismatic"):
+        return None, None
+    limit = joint.find("limit")
+    out: list[float | None] = []
+    for attr in ("lower", "upper"):
+        try:
+            v = float(limit.get(attr)) if limit is not None and limit.get(attr) else None
+        except ValueError:
+            v = None
+        out.append(v if v is not None and np.isfinite(v) else None)
+    return out[0], out[1]
+
+
 def parse_urdf(path: Path, limits: Limits = DEFAULT_LIMITS) -> UrdfInfo:
     """Parse a URDF safely and index its links, joints and meshes.
 
@@ -236,7 +253,10 @@ def _index(info: UrdfInfo, root: Any) -> None:
         if name in info.joints:
             info.problem(el, f"joint {name}", f"duplicate joint name '{name}'")
             continue
-        info.joints[name] = UrdfJoint(name, el.get("type", ""), pname, cname, el.sourceline)
+        lower, upper = _limits(el)
+        info.joints[name] = UrdfJoint(
+            name, el.get("type", ""), pname, cname, el.sourceline, lower, upper
+        )
         for role, link, sub in (("parent", pname, parent), ("child", cname, child)):
             if link not in info.links:
                 info.problem(

@@ -13,6 +13,7 @@ are in contact by design, e.g. a hip inside the pelvis).
 
 from __future__ import annotations
 
+from collections.abc import Mapping
 from dataclasses import dataclass
 from typing import Any
 
@@ -126,9 +127,17 @@ class CollisionChecker:
         rm: the robot model.
         kb: the knowledge base.
         ignore: instances not to treat as obstacles.
+        configurations: instance -> joint values of articulated obstacles now
+            (default: their configurations).
     """
 
-    def __init__(self, rm: RobotModel, kb: KnowledgeBase, ignore: set[str] | None = None) -> None:
+    def __init__(
+        self,
+        rm: RobotModel,
+        kb: KnowledgeBase,
+        ignore: set[str] | None = None,
+        configurations: Mapping[str, Mapping[str, float]] | None = None,
+    ) -> None:
         import coal
 
         self.rm = rm
@@ -141,7 +150,8 @@ class CollisionChecker:
         for name, entry in kb.instances.items():
             if entry.mobility != "fixed" or name in (ignore or set()):
                 continue
-            mesh = kb.geometry(name).mesh.copy()
+            cfg = (configurations or {}).get(name)
+            mesh = kb.geometry(name, dict(cfg) if cfg else None).mesh.copy()
             mesh.apply_transform(entry.T_world_object)
             self.obstacles.append((name, _bvh(mesh), mesh))
         self._coal = coal

@@ -210,21 +210,19 @@ def motion_keys(
     timing: PhaseTiming,
     t0: float,
     hands: TaskHands,
-    T_obj_handle: np.ndarray,
-    poses: Sequence[tuple[float, np.ndarray]],
+    poses: Sequence[tuple[float, np.ndarray, np.ndarray]],
     resting: Sequence[np.ndarray],
 ) -> list[KeyTarget]:
-    """The motion's key frames: ``(t [s] from the motion's start, T_world_obj (4, 4))`` each."""
+    """The motion's key frames: ``(t [s] from the motion's start, T_world_obj, T_world_grasp)``.
+
+    ``T_world_obj`` (4, 4) is where the object is, ``T_world_grasp`` (4, 4)
+    where the task hand's grasp frame goes.
+    """
     return [
         hands.key(
-            f"manipulate[{i}]",
-            t0 + timing.motion_lead + t,
-            T @ T_obj_handle,
-            True,
-            T,
-            rests(T, resting),
+            f"manipulate[{i}]", t0 + timing.motion_lead + t, T_hand, True, T, rests(T, resting)
         )
-        for i, (t, T) in enumerate(poses)
+        for i, (t, T, T_hand) in enumerate(poses)
     ]
 
 

@@ -87,6 +87,8 @@ def plan_json(rm: RobotModel, plan: Plan, rate: float) -> dict[str, Any]:
         "held": plan.held,
         "handle": plan.handle,
         "held_handle": plan.held_handle,
+        "target": plan.target,
+        "object_joints": plan.object_joints,
         "joint_names": plan.joint_names,
         "keyframes": keys,
         "trajectory": {

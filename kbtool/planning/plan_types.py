@@ -52,6 +52,9 @@ class Plan:
         handle: the object's handle the plan grasps.
         held_handle: the held object's handle, or None.
         held_free_axis: (3,) the held object's grasp free axis (grasp frame), or None.
+        target: the instance the motion acts on (a pour's container), or None.
+        object_joints: the manipulated object's joint values at the end [rad] or [m]
+            (empty for a rigid object).
     """
 
     robot: str
@@ -67,6 +70,8 @@ class Plan:
     handle: str = ""
     held_handle: str | None = None
     held_free_axis: np.ndarray | None = None
+    target: str | None = None
+    object_joints: dict[str, float] = field(default_factory=dict)
 
 
 __all__ = ["KeyPosture", "Plan"]

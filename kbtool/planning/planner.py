@@ -20,7 +20,8 @@ the retry policy.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from collections.abc import Mapping
+from dataclasses import dataclass, field
 
 import numpy as np
 
@@ -33,12 +34,15 @@ from kbtool.planning.collision import CollisionChecker
 from kbtool.planning.feasibility import PlanningError, check_balance
 from kbtool.planning.ik import HandTarget, IkSettings, grasp_frames, solve
 from kbtool.planning.key_solver import CarriedObject, KeySolver
+from kbtool.planning.motion_targets import motion_poses, resolve_target
 from kbtool.planning.phases import (
     PhaseTiming,
     TaskHands,
+    arrival_keys,
     grasp_keys,
     hold_keys,
     hold_release_keys,
+    lift_key,
     motion_keys,
     release_keys,
     rests,
@@ -68,6 +72,8 @@ class PlanGoal:
     hold: str | None = None
     bring: Destination | None = None
     place: Destination | None = None
+    target: str | None = None
+    joints: Mapping[str, float] = field(default_factory=dict)
 
 
 @dataclass(frozen=True)
@@ -88,16 +94,22 @@ class Grip:
 
 
 def grip(
-    kb: KnowledgeBase, instance: str, handle: Handle, T_world_obj: np.ndarray, shoulder: np.ndarray
+    kb: KnowledgeBase,
+    instance: str,
+    handle: Handle,
+    T_world_obj: np.ndarray,
+    shoulder: np.ndarray,
+    joints: Mapping[str, float] | None = None,
 ) -> Grip:
     """The grasp target of ``handle`` on an instance at ``T_world_obj`` (4, 4).
 
     A grasp free about an axis (or within a range) is turned so the approach
-    points away from the ``shoulder`` (3,, world frame).
+    points away from the ``shoulder`` (3,, world frame).  An articulated
+    object's links are placed at ``joints`` (default: its configuration).
     """
     from kbtool.evaluation.metrics import axis_rotation
 
-    geom = kb.geometry(instance)
+    geom = kb.geometry(instance, dict(joints) if joints else None)
     T = T_world_obj @ geom.link_poses[handle.link] @ handle.pose.matrix()
     c = handle.constraint
     approach = np.asarray(handle.approach.direction, dtype=float)
@@ -129,6 +141,8 @@ def plan(
     bring: Destination | None = None,
     place: Destination | None = None,
     timing: PhaseTiming | None = None,
+    target: str | None = None,
+    articulation: Mapping[str, Mapping[str, float]] | None = None,
 ) -> Plan:
     """Plan stand, reach, grasp, [carry,] manipulate, [put down,] release and retreat.
 
@@ -147,19 +161,31 @@ def plan(
             relative to this pose).
         place: put the object down here after the motion.
         timing: phase durations (default :class:`~kbtool.planning.phases.PhaseTiming`).
+        target: the instance a target motion acts on (a pour's container; default:
+            the nearest instance with the motion's target role).  The object is
+            lifted and carried to it, the key frames in its frame are followed,
+            and the object is put back where it was (unless ``place`` says otherwise).
+        articulation: instance -> its joint values now, for articulated objects
+            a previous motion moved (default: their configurations).
 
     Raises:
         LookupKbError: unknown instance, motion, handle or spot.
-        UsageError: no motion and nowhere to put the object, or a walk while
-            the other hand holds something in place.
+        UsageError: no motion and nowhere to put the object, a walk while
+            the other hand holds something in place, or a target for a motion
+            without one (or none for a motion that needs one).
         PlanningError: a key posture cannot be reached; names it and the reason.
     """
-    goal = PlanGoal(instance, motion, spot, hand, hold, bring, place)
     entry = kb.instance(instance)
     k = entry.knowledge
     names = [h.name for h in k.handles]
+    joints = dict(entry.instance.configuration)
+    joints.update((articulation or {}).get(instance, {}))
     if motion is not None:
-        names = find_motion(entry, motion).handles or names
+        m = find_motion(entry, motion)
+        names = m.handles or names
+        target = resolve_target(kb, instance, m, target)
+    elif target is not None:
+        raise UsageError("a target goes with a motion", hint="give the motion, e.g. pour")
     elif place is None:
         raise UsageError("nothing to plan: give a motion, or a place to carry the object to")
     if not names:
@@ -176,7 +202,9 @@ def plan(
                 path=rm.robot.path,
                 key="hands",
             )
-    checker = CollisionChecker(rm, kb, ignore={instance} | ({hold} if hold else set()))
+    goal = PlanGoal(instance, motion, spot, hand, hold, bring, place, target, joints)
+    ignore = {instance} | ({hold} if hold else set())
+    checker = CollisionChecker(rm, kb, ignore, articulation)
     st, tm = settings or IkSettings(), timing or PhaseTiming()
     failures: list[tuple[str, PlanningError]] = []
     for name in names:  # the handles in the knowledge's order: the first that works
@@ -251,7 +279,7 @@ def _plan_once(
     handle = _handle(entry, handles[0])
     use = _task_hand(rm, goal, handle, bare, T_obj0)
     up = np.array([0.0, 0.0, SHOULDER_RISE])
-    g = grip(kb, goal.instance, handle, T_obj0, frames[use][:3, 3] + up)
+    g = grip(kb, goal.instance, handle, T_obj0, frames[use][:3, 3] + up, goal.joints)
     hand_names = [h.name for h in rm.robot.profile.hands]
     other = next((n for n in hand_names if n != use), None)
     idle = (
@@ -271,6 +299,8 @@ def _plan_once(
         end_spot=spot_name,
         held=goal.hold,
         handle=handle.name,
+        target=goal.target,
+        object_joints=dict(goal.joints),
     )
     solver = KeySolver(
         rm,
@@ -318,8 +348,17 @@ def _plan_once(
     if goal.bring is not None:
         b.carry_to(kb, hands, T_obj_handle, goal.bring, "bring", put_down=False)
     if goal.motion is not None:
-        poses = motion_poses(kb, goal.instance, find_motion(entry, goal.motion), b.T_obj)
-        b.run(motion_keys(tools.timing, b.t, hands, T_obj_handle, poses, b.resting))
+        m = find_motion(entry, goal.motion)
+        if goal.target is not None:  # carry it to the target first: lift it off its surface
+            b.run([lift_key(tools.timing, b.t, hands, T_obj_handle, b.T_obj, "bring")])
+        poses = motion_poses(
+            kb, goal.instance, m, b.T_obj, T_obj_handle, handle.link, goal.joints, goal.target
+        )
+        triples = [(p.t, p.T_obj, p.T_hand) for p in poses]
+        b.run(motion_keys(tools.timing, b.t, hands, triples, b.resting))
+        result.object_joints = dict(poses[-1].joints)
+        if goal.target is not None and goal.place is None:  # and put it back where it was
+            b.run(arrival_keys(tools.timing, b.t, hands, T_obj_handle, T_obj0, "return", True))
     if goal.place is not None:
         b.carry_to(kb, hands, T_obj_handle, goal.place, "place", put_down=True)
     result.end_spot = b.stance.spot
@@ -354,21 +393,6 @@ def _stand_key(rm: RobotModel, tools: _Tools, stance: Stance, T_obj: np.ndarray)
     return KeyPosture("stand", 0.0, q_stand, {}, {}, {}, stood.com_margin, clear.distance, T_obj)
 
 
-def motion_poses(
-    kb: KnowledgeBase, instance: str, motion: Motion, T_obj: np.ndarray
-) -> list[tuple[float, np.ndarray]]:
-    """``(t [s], T_world_obj (4, 4))`` at each key frame of a motion starting at ``T_obj``.
-
-    The key frames move the manipulate frame relative to its pose at the start.
-    """
-    k = kb.instance(instance).knowledge
-    assert k.manipulate is not None
-    T_obj_manip = kb.geometry(instance).link_poses[k.manipulate.link] @ k.manipulate.pose.matrix()
-    T_manip0 = T_obj @ T_obj_manip
-    inv = np.linalg.inv(T_obj_manip)
-    return [(kf.t, T_manip0 @ kf.pose.matrix() @ inv) for kf in motion.keyframes]
-
-
 def _release(b: PlanBuilder, hands: TaskHands, g: Grip, held: Grip | None) -> None:
     """Open the hand and retreat; with a held object, the other hand lets go last."""
     last = b.plan.keys[-1].targets[hands.use]
@@ -399,7 +423,6 @@ __all__ = [
     "PlanningError",
     "find_motion",
     "grip",
-    "motion_poses",
     "plan",
     "stand_configuration",
 ]

@@ -59,7 +59,7 @@ def run_scenario(
     images: Path | None = None,
     progress: Callable[[int, int], None] | None = None,
 ) -> ScenarioReport:
-    """Plan every step; each starts from the object poses the previous steps left.
+    """Plan every step; each starts from the object poses and joints the previous steps left.
 
     A step that fails is recorded and the scenario stops there.
 
@@ -79,12 +79,11 @@ def run_scenario(
             hint="pass --images SET",
         )
     report = ScenarioReport(scenario.name)
+    joints: dict[str, dict[str, float]] = {}  # articulated objects' joints, as the steps leave them
     for i, step in enumerate(scenario.steps):
         try:
-            carry = {
-                "bring": destination(kb, step.bring) if step.bring else None,
-                "place": destination(kb, step.place) if step.place else None,
-            }
+            bring = destination(kb, step.bring) if step.bring else None
+            place = destination(kb, step.place) if step.place else None
             if step.with_vision:
                 from kbtool.planning.with_vision import plan_with_vision
 
@@ -98,7 +97,10 @@ def run_scenario(
                     spot=step.spot,
                     hand=step.hand,
                     hold=step.hold,
-                    **carry,
+                    target=step.target,
+                    articulation=joints,
+                    bring=bring,
+                    place=place,
                 ).plan
             else:
                 p = plan(
@@ -109,7 +111,10 @@ def run_scenario(
                     spot=step.spot,
                     hand=step.hand,
                     hold=step.hold,
-                    **carry,
+                    target=step.target,
+                    articulation=joints,
+                    bring=bring,
+                    place=place,
                 )
         except KbError as e:
             report.steps.append(StepResult(step.name, error=e))
@@ -119,6 +124,8 @@ def run_scenario(
         entry = kb.instance(step.object)
         if last is not None and entry.mobility == "movable":
             entry.T_world_object = last  # the object stays where the motion left it
+        if p.object_joints:
+            joints[step.object] = dict(p.object_joints)  # and its joints where they were left
         if progress is not None:
             progress(i + 1, len(scenario.steps))
     return report

@@ -1,13 +1,15 @@
-"""``plan_with_vision``: recognise the object first, then plan from where it really is.
+"""``plan_with_vision``: recognise the objects first, then plan from where they really are.
 
 The same arguments as :func:`kbtool.planning.planner.plan` plus the images: the
-object is recognised with its own visual-cue knowledge; a result that is not
-confident stops with the reason; a confident one replaces the object's pose
-(in memory, and in the world state when asked) before planning.
+object, the motion's target (a pour's cup) and the held object are each
+recognised with their own visual-cue knowledge; a result that is not confident
+for any of them stops with the reason; confident ones replace their poses (in
+memory, and in the world state when asked) before planning.
 """
 
 from __future__ import annotations
 
+from collections.abc import Mapping
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -16,7 +18,8 @@ import numpy as np
 from kbtool.errors import KbError
 from kbtool.knowledge.knowledge_base import KnowledgeBase
 from kbtool.planning.ik import IkSettings
-from kbtool.planning.planner import Plan, plan
+from kbtool.planning.motion_targets import resolve_target
+from kbtool.planning.planner import Plan, find_motion, plan
 from kbtool.planning.robot_model import RobotModel
 from kbtool.planning.transport import Destination
 
@@ -44,12 +47,15 @@ class VisionPlan:
         prior: (4, 4) the object's pose before recognition.
         recognised: (4, 4) the pose recognition found.
         frame: the image id used.
+        poses: every recognised instance (the object first) -> ``(prior, recognised)``,
+            (4, 4) each, world frame.
     """
 
     plan: Plan
     prior: np.ndarray
     recognised: np.ndarray
     frame: int
+    poses: dict[str, tuple[np.ndarray, np.ndarray]]
 
 
 def plan_with_vision(
@@ -67,40 +73,54 @@ def plan_with_vision(
     hold: str | None = None,
     bring: Destination | None = None,
     place: Destination | None = None,
+    target: str | None = None,
+    articulation: Mapping[str, Mapping[str, float]] | None = None,
 ) -> VisionPlan:
-    """Recognise ``instance`` in the image set, then plan ``motion`` from the recognised pose.
+    """Recognise ``instance`` (and the target and held object), then plan from their poses.
 
     Every frame of the set is processed (particles carry over); the last
-    readable frame decides.
+    readable frame decides.  The motion's target is resolved first (the one
+    given, or the nearest with its role), so the default target is recognised too.
 
     Raises:
-        LowConfidenceError: the object was not recognised confidently.
+        LowConfidenceError: the object, the target or the held object was not
+            recognised confidently.
         PlanningError: a key posture cannot be reached.
     """
     from kbtool.vision.image_sets import Frame, open_image_set
     from kbtool.vision.recognition import RecognitionOptions, Recognizer
 
+    if motion is not None:
+        target = resolve_target(kb, instance, find_motion(kb.instance(instance), motion), target)
+    names = list(dict.fromkeys(n for n in (instance, target, hold) if n is not None))
     image_set = open_image_set(images)
-    rec = Recognizer(kb, RecognitionOptions(objects=[instance], seed=seed))
+    rec = Recognizer(kb, RecognitionOptions(objects=names, seed=seed))
     last = None
     for frame in image_set:
         if isinstance(frame, Frame):
-            last = (frame.im_id, rec.process(frame).objects[0])
+            last = (frame.im_id, rec.process(frame).objects)
     if last is None:
         raise LowConfidenceError(
             f"no readable frame in '{images}'", instance=instance, reason="no image", path=images
         )
-    im_id, result = last
-    if not result.recognized:
-        raise LowConfidenceError(
-            f"'{instance}' was not recognised confidently in frame {im_id}: {result.reason}",
-            instance=instance,
-            reason=result.reason,
-            hint="the object may be hidden or out of view; look again from another spot",
-        )
-    entry = kb.instance(instance)
-    prior = entry.T_world_object.copy()
-    entry.T_world_object = result.T_world_object
+    im_id, results = last
+    seen = {r.instance: r for r in results}
+    for name in names:
+        r = seen[name]
+        if not r.recognized:
+            raise LowConfidenceError(
+                f"'{name}' was not recognised confidently in frame {im_id}: {r.reason}",
+                instance=name,
+                reason=r.reason,
+                hint="the object may be hidden or out of view; look again from another spot",
+            )
+    poses = {}
+    for name in names:
+        entry = kb.instance(name)
+        poses[name] = (entry.T_world_object.copy(), seen[name].T_world_object)
+        entry.T_world_object = seen[name].T_world_object
+    result = seen[instance]
+    prior = poses[instance][0]
     if update:
         from kbtool.knowledge.schema import Pose
         from kbtool.knowledge.schema.state import InstanceState
@@ -111,13 +131,14 @@ def plan_with_vision(
             kb.world_state_path,
             kb.environment.name,
             {
-                instance: InstanceState(
-                    pose=Pose.from_matrix(result.T_world_object),
+                name: InstanceState(
+                    pose=Pose.from_matrix(seen[name].T_world_object),
                     source="recognize",
                     stamp=now_iso(),
-                    std=[float(x) for x in result.std],
-                    top_weight=result.top_weight,
+                    std=[float(x) for x in seen[name].std],
+                    top_weight=seen[name].top_weight,
                 )
+                for name in names
             },
         )
     p = plan(
@@ -131,5 +152,7 @@ def plan_with_vision(
         hold=hold,
         bring=bring,
         place=place,
+        target=target,
+        articulation=articulation,
     )
-    return VisionPlan(p, prior, result.T_world_object, im_id)
+    return VisionPlan(p, prior, result.T_world_object, im_id, poses)

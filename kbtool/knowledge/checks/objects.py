@@ -196,18 +196,26 @@ def _build_geometry(
     return geom
 
 
+def _urdf_info(ctx: Context, doc: SourceDoc, obj: ObjectKnowledge) -> UrdfInfo | None:
+    """The parsed URDF of an object with a URDF shape (None otherwise, or when broken)."""
+    if not isinstance(obj.shape, UrdfShape):
+        return None
+    from kbtool.knowledge.paths import resolve_reference
+
+    try:
+        path = resolve_reference(
+            obj.shape.file, doc.path, ctx.root, allow_outside=ctx.allow_outside
+        )
+    except KbError:
+        return None
+    info: UrdfInfo | None = ctx.cache.get(("urdf", path))
+    return info
+
+
 def link_names(ctx: Context, doc: SourceDoc, obj: ObjectKnowledge) -> set[str] | None:
     """The links of an object, or None when they cannot be known (its URDF is broken)."""
     if isinstance(obj.shape, UrdfShape):
-        from kbtool.knowledge.paths import resolve_reference
-
-        try:
-            path = resolve_reference(
-                obj.shape.file, doc.path, ctx.root, allow_outside=ctx.allow_outside
-            )
-        except KbError:
-            return None
-        info = ctx.cache.get(("urdf", path))
+        info = _urdf_info(ctx, doc, obj)
         return set(info.links) if info is not None else None
     return {"base"}
 
@@ -220,6 +228,7 @@ def check_object(ctx: Context, doc: SourceDoc, obj: ObjectKnowledge) -> ObjectGe
     ctx.cache[key] = True
     for field, items, what in (
         (("handles",), obj.handles, "handle"),
+        (("frames",), obj.frames, "frame"),
         (("spots",), obj.spots, "spot"),
         (("supports",), obj.supports, "support surface"),
         (("visual", "color", "conditions"), obj.visual.color.conditions, "lighting condition"),
@@ -230,6 +239,7 @@ def check_object(ctx: Context, doc: SourceDoc, obj: ObjectKnowledge) -> ObjectGe
     geom = object_geometry(ctx, doc, obj)
     links = link_names(ctx, doc, obj)
     _check_links(ctx, doc, obj, links)
+    _check_motion_joints(ctx, doc, obj)
     _check_handles(ctx, doc, obj, geom, links)
     _check_color(ctx, doc, obj)
     if obj.appearance.texture is not None:
@@ -255,6 +265,8 @@ def _check_links(
         return
     for i, s in enumerate(obj.supports):
         check_known(ctx, doc, ("supports", i, "link"), s.link, links, "link", "unknown-link")
+    for i, f in enumerate(obj.frames):
+        check_known(ctx, doc, ("frames", i, "link"), f.link, links, "link", "unknown-link")
     if obj.manipulate is not None:
         check_known(
             ctx, doc, ("manipulate", "link"), obj.manipulate.link, links, "link", "unknown-link"
@@ -271,13 +283,55 @@ def _check_links(
                     "handle",
                     "unknown-handle",
                 )
-            if m.keyframes and not m.keyframes[0].pose.is_identity(1e-6):
+            first = m.keyframes[0]
+            if first.frame == "start" and not first.joints and not first.pose.is_identity(1e-6):
                 ctx.warn(
                     "motion-start",
                     doc,
                     ("manipulate", "motions", i, "keyframes", 0),
                     "the first keyframe is not the identity",
                     "keyframes are relative to the motion's start; begin with xyz [0,0,0]",
+                )
+
+
+def _check_motion_joints(ctx: Context, doc: SourceDoc, obj: ObjectKnowledge) -> None:
+    """Key frames that set joints name joints of the object's URDF, within their limits."""
+    if obj.manipulate is None:
+        return
+    moving = [
+        (i, j, kf) for i, m in enumerate(obj.manipulate.motions) for j, kf in enumerate(m.keyframes)
+    ]
+    if not any(kf.joints for _, _, kf in moving):
+        return
+    info = _urdf_info(ctx, doc, obj)
+    if info is None and not isinstance(obj.shape, UrdfShape):
+        i, j, _ = next(x for x in moving if x[2].joints)
+        ctx.add(
+            "unknown-name",
+            doc,
+            ("manipulate", "motions", i, "keyframes", j, "joints"),
+            "key frame joints need an articulated object (a URDF shape)",
+            "move the object with 'pose', or give it a URDF shape",
+        )
+        return
+    if info is None:
+        return  # the broken URDF is reported by its own checks
+    movable = {n: jt for n, jt in info.joints.items() if jt.type in ("revolute", "prismatic")}
+    for i, j, kf in moving:
+        for name, value in kf.joints.items():
+            key = ("manipulate", "motions", i, "keyframes", j, "joints", name)
+            if not check_known(ctx, doc, key, name, set(movable), "joint", "unknown-name"):
+                continue
+            jt = movable[name]
+            lo = jt.lower if jt.lower is not None else -np.inf
+            hi = jt.upper if jt.upper is not None else np.inf
+            if not lo <= value <= hi:
+                ctx.add(
+                    "joint-limit",
+                    doc,
+                    key,
+                    f"{name} = {value} is outside its URDF limits [{jt.lower}, {jt.upper}]",
+                    f"keep the key frame within its range ({info.path.name} line {jt.line})",
                 )
 
 

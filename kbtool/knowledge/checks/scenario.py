@@ -83,6 +83,10 @@ def check_scenario(ctx: Context, doc: SourceDoc, scenario: Scenario) -> None:
         known = check_known(
             ctx, doc, ("steps", i, "object"), step.object, names, "instance", "unknown-instance"
         )
+        if step.target is not None:
+            check_known(
+                ctx, doc, ("steps", i, "target"), step.target, names, "instance", "unknown-instance"
+            )
         if not known or step.object not in objects or step.motion is None:
             continue  # an invalid object file is reported by its own checks
         k = objects[step.object]
@@ -96,3 +100,28 @@ def check_scenario(ctx: Context, doc: SourceDoc, scenario: Scenario) -> None:
             f"motion of '{k.name}'",
             "unknown-name",
         )
+        motion = next(
+            (m for m in (k.manipulate.motions if k.manipulate else []) if m.name == step.motion),
+            None,
+        )
+        if motion is None:
+            continue
+        if motion.target is None and step.target is not None:
+            ctx.add(
+                "unknown-name",
+                doc,
+                ("steps", i, "target"),
+                f"motion '{step.motion}' of '{k.name}' has no target",
+                "leave out 'target', or give the motion a target: {role: ..., frame: ...}",
+            )
+        if motion.target is not None and step.target in objects:
+            frames = {f.name for f in objects[step.target].frames}
+            check_known(
+                ctx,
+                doc,
+                ("steps", i, "target"),
+                motion.target.frame,
+                frames,
+                f"frame of '{step.target}' (the '{step.motion}' target's frame)",
+                "unknown-name",
+            )

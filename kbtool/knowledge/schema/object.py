@@ -95,10 +95,58 @@ class Handle(StrictModel):
 
 
 class Keyframe(StrictModel):
-    """A pose of the manipulate frame relative to its pose at the motion's start, at time ``t``."""
+    """Where the manipulate frame is at time ``t``, or the object's joints are.
+
+    ``pose`` is relative to the manipulate frame's pose at the motion's start
+    (``frame: start``) or in the motion's target frame (``frame: target``, see
+    :class:`MotionTarget`).  ``joints`` gives joint values of the object's own
+    articulation (a URDF shape): the handle moves with its link, and a key frame
+    without ``joints`` keeps them where they are.
+    """
 
     t: NonNegative = Field(description="Time from the motion's start [s].")
-    pose: Pose
+    pose: Pose = Field(default_factory=identity_pose)
+    frame: Literal["start", "target"] = Field(
+        default="start",
+        description="What 'pose' is relative to: the motion's start, or its target's frame.",
+    )
+    joints: dict[str, Finite] = Field(
+        default_factory=dict,
+        description="Joint values of the object's articulation at this key frame [rad] or [m].",
+    )
+
+    @model_validator(mode="after")
+    def _pose_or_joints(self) -> Keyframe:
+        if self.joints and (self.frame != "start" or not self.pose.is_identity(1e-9)):
+            raise ValueError(
+                "a key frame with 'joints' moves the object's joints, not the object: "
+                "leave out 'pose' and 'frame'"
+            )
+        return self
+
+
+class MotionTarget(StrictModel):
+    """What a motion acts on, e.g. a pour into a ``container``.
+
+    The target is another instance (``--target``, a scenario step's ``target:``,
+    or by default the nearest instance whose object lists ``role`` in its
+    ``roles``).  Key frames with ``frame: target`` are in the target frame: the
+    target's named frame ``frame`` (its ``frames:``), turned about its z axis so
+    that its x axis points towards where the manipulate frame is when the
+    motion starts.
+    """
+
+    role: Name = Field(description="What the target is to the motion, e.g. container.")
+    frame: Name = Field(description="The target object's named frame, e.g. mouth.")
+
+
+class NamedFrame(StrictModel):
+    """A named frame on a link, an attention point: a cup's mouth, a bottle's spout."""
+
+    name: Name
+    link: str = "base"
+    pose: Pose = Field(default_factory=identity_pose, description="The frame in the link frame.")
+    description: str = ""
 
 
 class Motion(StrictModel):
@@ -113,6 +161,9 @@ class Motion(StrictModel):
             "any of the object's handles, in their order."
         ),
     )
+    target: MotionTarget | None = Field(
+        default=None, description="What the motion acts on; key frames may be in its frame."
+    )
     keyframes: list[Keyframe] = Field(min_length=1)
 
     @model_validator(mode="after")
@@ -121,6 +172,11 @@ class Motion(StrictModel):
         if any(b <= a for a, b in zip(times, times[1:], strict=False)):
             raise ValueError(
                 f"keyframe times must increase strictly, got {times}; sort the keyframes by t"
+            )
+        if self.target is None and any(k.frame == "target" for k in self.keyframes):
+            raise ValueError(
+                "a key frame has 'frame: target' but the motion has no 'target'; "
+                "add target: {role: ..., frame: ...}"
             )
         return self
 
@@ -167,6 +223,13 @@ class ObjectKnowledge(StrictModel):
     shape: Shape
     appearance: Appearance = Field(default_factory=Appearance)
     handles: list[Handle] = Field(default_factory=list)
+    frames: list[NamedFrame] = Field(
+        default_factory=list, description="Named frames (attention points), e.g. a cup's mouth."
+    )
+    roles: list[Name] = Field(
+        default_factory=list,
+        description="What the object can be to another's motion, e.g. container (a pour's target).",
+    )
     spots: list[Spot] = Field(default_factory=list, description="Spots in the object frame.")
     supports: list[SupportSurface] = Field(default_factory=list)
     manipulate: Manipulate | None = None
@@ -186,6 +249,8 @@ __all__ = [
     "Manipulate",
     "Mobility",
     "Motion",
+    "MotionTarget",
+    "NamedFrame",
     "ObjectKnowledge",
     "RigidGrasp",
 ]

@@ -57,6 +57,8 @@ class ScenarioStep(StrictModel):
         with_vision: recognise the object in the scenario's images first.
         hold: an instance the other hand holds where it stands throughout the
             step, and lets go of at the end.
+        target: the instance the motion acts on (a pour's container); default:
+            the nearest instance with the motion's target role.
     """
 
     name: Name
@@ -68,6 +70,7 @@ class ScenarioStep(StrictModel):
     hand: Literal["left", "right"] | None = None
     with_vision: bool = False
     hold: Name | None = None
+    target: Name | None = None
     description: str = ""
 
     @model_validator(mode="after")

@@ -41,6 +41,14 @@ handles:
     constraint: {type: free_axis, axis: [1.0, 0.0, 0.0]}
     approach: {direction: [1.0, 0.0, 0.0], pregrasp: 0.10, retreat: 0.08}
 
+# Named frames: the opening a pour aims at (rim centre, +z up out of the cup).
+# As a container the cup can be a pour's target (tea_bottle pour).
+frames:
+  - name: mouth
+    pose: {xyz: [0.0, 0.0, 0.10]}
+    description: The centre of the rim; +z up out of the cup along its axis.
+roles: [container]
+
 # The manipulate frame is the rim centre: a "wash" moves it under the water.
 manipulate:
   link: base

@@ -24,21 +24,37 @@ handles:
     constraint: {type: free_axis, axis: [0.0, 0.0, 1.0]}
     approach: {direction: [1.0, 0.0, 0.0], pregrasp: 0.10, retreat: 0.08}
 
-# The manipulate frame is the bottle's mouth.  "pour" keeps the mouth nearly
-# in place while tilting the bottle about the mouth's x axis, then rights it.
+# Named frames: the mouth the tea leaves by (the attention point a pour aims).
+frames:
+  - name: mouth
+    pose: {xyz: [0.0, 0.0, 0.205]}
+    description: The bottle's opening, +z out of it along the bottle's axis.
+
+# The manipulate frame is the bottle's mouth.  "pour" is target-relative: its
+# target is a container (default: the nearest; `plan ... --target cup`).  The
+# key frames marked `frame: target` are in the container's `mouth` frame turned
+# so its x axis points back towards the bottle: the planner lifts the bottle,
+# brings it upright beside and above the opening, tips it about the target
+# frame's y axis until its mouth is over the opening (1.2 rad, 69 deg; the
+# body then reaches back towards +x, away from the cup), holds it there, rights
+# it, and puts the bottle back where it stood.
 manipulate:
   link: base
   pose: {xyz: [0.0, 0.0, 0.205]}
   motions:
     - name: pour
-      description: Tilt the bottle 100 degrees over the cup, hold, and bring it back.
+      description: Bring the bottle to the container, tilt it 69 degrees over the opening, hold, right it.
       handles: [body]
+      target: {role: container, frame: mouth}
       keyframes:
-        - {t: 0.0, pose: {xyz: [0.0, 0.0, 0.0]}}
-        - {t: 1.0, pose: {xyz: [0.0, 0.0, 0.03], rpy: [0.6, 0.0, 0.0]}}
-        - {t: 2.0, pose: {xyz: [0.0, 0.0, 0.03], rpy: [1.2, 0.0, 0.0]}}
-        - {t: 3.5, pose: {xyz: [0.0, 0.0, 0.03], rpy: [1.2, 0.0, 0.0]}}
-        - {t: 4.5, pose: {xyz: [0.0, 0.0, 0.0]}}
+        # upright, 12 cm back from the opening's centre and 14 cm above it:
+        # its base clears the container's rim and the surface under it
+        - {t: 1.0, frame: target, pose: {xyz: [0.12, 0.0, 0.14]}}
+        - {t: 2.0, frame: target, pose: {xyz: [0.03, 0.0, 0.09], rpy: [0.0, -0.6, 0.0]}}
+        # the mouth 6 cm over the opening's centre, tilted 1.2 rad
+        - {t: 3.0, frame: target, pose: {xyz: [0.0, 0.0, 0.06], rpy: [0.0, -1.2, 0.0]}}
+        - {t: 4.5, frame: target, pose: {xyz: [0.0, 0.0, 0.06], rpy: [0.0, -1.2, 0.0]}}
+        - {t: 5.5, frame: target, pose: {xyz: [0.12, 0.0, 0.14]}}
 
 visual:
   shape: {enabled: true, sigma: 0.006, gate: 0.03}

@@ -24,7 +24,9 @@ handles:
     constraint: {type: rigid}
     approach: {direction: [1.0, 0.0, 0.0], pregrasp: 0.06, retreat: 0.06}
 
-# The manipulate frame is the lever pivot: "open" turns it 0.5 rad about y.
+# The manipulate frame is the lever pivot.  Both motions drive the lever's
+# own joint (URDF range [0, 0.7] rad): "open" lifts it to 0.5 rad, "close"
+# pushes it back to 0 from wherever it is; the hand follows the lever's grip.
 manipulate:
   link: column
   pose: {xyz: [0.0, 0.0, 0.25]}
@@ -33,15 +35,15 @@ manipulate:
       description: Lift the lever to open the water.
       handles: [lever_grip]
       keyframes:
-        - {t: 0.0, pose: {xyz: [0.0, 0.0, 0.0]}}
-        - {t: 1.0, pose: {xyz: [0.0, 0.0, 0.0], rpy: [0.0, 0.25, 0.0]}}
-        - {t: 2.0, pose: {xyz: [0.0, 0.0, 0.0], rpy: [0.0, 0.5, 0.0]}}
+        - {t: 0.0}
+        - {t: 1.0, joints: {lever_joint: 0.25}}
+        - {t: 2.0, joints: {lever_joint: 0.5}}
     - name: close
       description: Push the lever back down.
       handles: [lever_grip]
       keyframes:
-        - {t: 0.0, pose: {xyz: [0.0, 0.0, 0.0]}}
-        - {t: 1.5, pose: {xyz: [0.0, 0.0, 0.0], rpy: [0.0, -0.5, 0.0]}}
+        - {t: 0.0}
+        - {t: 1.5, joints: {lever_joint: 0.0}}
 
 # Found from 3D feature points on its column and spout.
 visual:

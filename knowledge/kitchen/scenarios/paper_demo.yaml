@@ -13,11 +13,14 @@ name: paper_demo
 description: Pour tea into the cup, put both down, carry the cup to the sink, wash it.
 environment: kitchen
 steps:
-  # 1-3: the left hand holds the cup where it stands while the right pours;
-  # at the end the right hand puts the bottle down, then the left lets go.
+  # 1-3: one hand holds the cup where it stands while the other brings the
+  # bottle to it and pours into its mouth (the motion's target); at the end the
+  # bottle is put back and let go, then the cup.  With vision both the bottle
+  # and the cup are recognised first.
   - name: pour_tea
     object: tea_bottle
     motion: pour
+    target: cup
     with_vision: true
     hold: cup
     description: Grasp the cup and the plastic bottle, pour tea into the cup, put both down.
