@@ -18,6 +18,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from kbtool.knowledge.schema.robot import Gripper
+from kbtool.planning.barriers.collision_barrier import CollisionBarrier
 from kbtool.planning.collision import CollisionChecker
 from kbtool.planning.feasibility import (
     BALANCE_BAND,
@@ -34,8 +35,6 @@ from kbtool.planning.stance import Stance
 
 if TYPE_CHECKING:
     import trimesh
-
-    from kbtool.planning.barriers.collision_barrier import CollisionBarrier
 
 _HINTS = {
     "balance": "stand closer (--spot) or lower the required --com-margin",
@@ -79,8 +78,6 @@ class KeySolver:
 
     @cached_property
     def _barrier(self) -> CollisionBarrier:
-        from kbtool.planning.barriers.collision_barrier import CollisionBarrier
-
         return CollisionBarrier(self.rm, self.checker)
 
     def solve_key(

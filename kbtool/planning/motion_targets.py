@@ -20,7 +20,10 @@ import numpy as np
 from kbtool.errors import LookupKbError, UsageError
 from kbtool.knowledge.checks.common import lookup_named
 from kbtool.knowledge.knowledge_base import KnowledgeBase
+from kbtool.knowledge.paths import resolve_reference
 from kbtool.knowledge.schema.object import Motion
+from kbtool.knowledge.schema.shape import UrdfShape
+from kbtool.knowledge.urdf import parse_urdf
 from kbtool.planning.feasibility import PlanningError
 
 
@@ -152,10 +155,6 @@ def motion_poses(
 
 def joint_limits(kb: KnowledgeBase, instance: str) -> dict[str, tuple[float, float]]:
     """``joint -> (lower, upper)`` of an articulated instance's URDF (empty for other shapes)."""
-    from kbtool.knowledge.paths import resolve_reference
-    from kbtool.knowledge.schema.shape import UrdfShape
-    from kbtool.knowledge.urdf import parse_urdf
-
     entry = kb.instance(instance)
     shape = entry.knowledge.shape
     if not isinstance(shape, UrdfShape):

@@ -17,6 +17,7 @@ import numpy as np
 
 from kbtool.errors import UsageError
 from kbtool.knowledge.knowledge_base import KnowledgeBase
+from kbtool.knowledge.spots import nearest_spot
 from kbtool.planning.key_solver import KeySolver
 from kbtool.planning.phases import KeyTarget, PhaseTiming, TaskHands, arrival_keys, lift_key
 from kbtool.planning.plan_types import Plan
@@ -33,8 +34,6 @@ from kbtool.planning.transport import (
 
 def choose_spot(kb: KnowledgeBase, T_obj: np.ndarray) -> str:
     """The spot nearest to an object pose (4, 4), facing it."""
-    from kbtool.render.render_set import nearest_spot
-
     return nearest_spot(kb, T_obj[:3, 3])
 
 

@@ -26,7 +26,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from kbtool.errors import LookupKbError, UsageError
-from kbtool.geometry.transforms import make_transform, rpy_to_matrix
+from kbtool.geometry.transforms import axis_rotation, make_transform, rpy_to_matrix
 from kbtool.knowledge.checks.common import lookup_named
 from kbtool.knowledge.knowledge_base import InstanceEntry, KnowledgeBase
 from kbtool.knowledge.schema.object import Handle, Motion
@@ -52,7 +52,7 @@ from kbtool.planning.plan_types import KeyPosture, Plan
 from kbtool.planning.robot_model import RobotModel
 from kbtool.planning.stance import Stance, stance_at, stand_configuration
 from kbtool.planning.timing import retimed
-from kbtool.planning.transport import Destination
+from kbtool.planning.transport import Destination, moved_along
 
 #: Segments are slowed so no joint exceeds this fraction of its velocity limit.
 RETIME_SPEED = 0.9
@@ -107,8 +107,6 @@ def grip(
     points away from the ``shoulder`` (3,, world frame).  An articulated
     object's links are placed at ``joints`` (default: its configuration).
     """
-    from kbtool.evaluation.metrics import axis_rotation
-
     geom = kb.geometry(instance, dict(joints) if joints else None)
     T = T_world_obj @ geom.link_poses[handle.link] @ handle.pose.matrix()
     c = handle.constraint
@@ -407,8 +405,6 @@ def _release(b: PlanBuilder, hands: TaskHands, g: Grip, held: Grip | None) -> No
     b.run(release_keys(b.timing, b.t, hands, last, back, a.retreat, b.T_obj, resting))
     if held is None or hands.other is None:
         return
-    from kbtool.planning.transport import moved_along
-
     h_back = moved_along(held.T_grasp, -held.approach, held.handle.approach.retreat)
     retreat = b.plan.keys[-1].targets[hands.use]
     back_target = HandTarget(hands.other, h_back, held.free_axis)

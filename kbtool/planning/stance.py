@@ -15,6 +15,7 @@ import numpy as np
 
 from kbtool.planning.ik import HandTarget, grasp_frames
 from kbtool.planning.robot_model import RobotModel
+from kbtool.planning.transport import moved_configuration
 
 
 def _frozen(a: np.ndarray) -> np.ndarray:
@@ -45,8 +46,6 @@ class Stance:
 
     def moved(self, M: np.ndarray, spot: str | None = None) -> Stance:
         """The same stance carried rigidly by ``M`` (4, 4, world frame), at ``spot``."""
-        from kbtool.planning.transport import moved_configuration
-
         return Stance(
             spot or self.spot,
             moved_configuration(self.q, M),

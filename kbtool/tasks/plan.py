@@ -17,11 +17,16 @@ import numpy as np
 
 from kbtool.errors import KbError
 from kbtool.knowledge.knowledge_base import KnowledgeBase
+from kbtool.knowledge.schema import Pose
+from kbtool.knowledge.schema.state import InstanceState
+from kbtool.knowledge.world_state import now_iso, update_world_state
 from kbtool.planning.ik import IkSettings
 from kbtool.planning.motion_targets import resolve_target
 from kbtool.planning.planner import Plan, find_motion, plan
 from kbtool.planning.robot_model import RobotModel
 from kbtool.planning.transport import Destination
+from kbtool.sensors.image_sets import Frame, open_image_set
+from kbtool.vision.recognition import RecognitionOptions, Recognizer
 
 
 class LowConfidenceError(KbError):
@@ -87,9 +92,6 @@ def plan_with_vision(
             recognised confidently.
         PlanningError: a key posture cannot be reached.
     """
-    from kbtool.vision.image_sets import Frame, open_image_set
-    from kbtool.vision.recognition import RecognitionOptions, Recognizer
-
     if motion is not None:
         target = resolve_target(kb, instance, find_motion(kb.instance(instance), motion), target)
     names = list(dict.fromkeys(n for n in (instance, target, hold) if n is not None))
@@ -122,10 +124,6 @@ def plan_with_vision(
     result = seen[instance]
     prior = poses[instance][0]
     if update:
-        from kbtool.knowledge.schema import Pose
-        from kbtool.knowledge.schema.state import InstanceState
-        from kbtool.knowledge.world_state import now_iso, update_world_state
-
         assert kb.world_state_path is not None
         update_world_state(
             kb.world_state_path,
