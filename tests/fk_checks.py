@@ -71,3 +71,44 @@ def pour_geometry(rm, data, T_bottle0, T_bottle_mouth, T_cup, T_cup_mouth):
         off.append(float(np.linalg.norm(d - (d @ axis) * axis)))
         above.append(float(d @ axis))
     return np.array(tilt), np.array(off), np.array(above)
+
+
+def read_trajectory_csv(path):
+    """``(times (T,), q (T, nq_full), joint names)`` from a ``trajectory.csv``."""
+    lines = path.read_text().splitlines()
+    header = lines[0].split(",")
+    rows = np.array([[float(v) for v in line.split(",")] for line in lines[1:]])
+    return rows[:, 0], rows[:, 1:], header[8:]
+
+
+def sole_drift(rm, times, qs, key_times):
+    """Soles by FK at every sample of a trajectory, against the key postures they stand between.
+
+    Between two key times whose soles are within 1 mm of each other (standing),
+    every sample's soles are compared with those at the first; between the
+    others (a walk's base transfer) only the soles' height above the floor is.
+
+    Returns:
+        (largest sole displacement while standing [m], largest sole height off the floor [m]).
+    """
+    import pinocchio as pin
+
+    data = rm.full.createData()
+    fids = [rm.full.getFrameId(f.frame) for f in rm.robot.profile.feet]
+
+    def soles(q):
+        pin.framesForwardKinematics(rm.full, data, q)
+        return np.array([data.oMf[f].translation for f in fids])
+
+    at = {float(t): soles(q) for t, q in zip(times, qs, strict=True)}
+    floor = soles(qs[0])[:, 2]
+    key_soles = [at[min(at, key=lambda s: abs(s - k))] for k in key_times]
+    standing, height = 0.0, 0.0
+    for (t0, t1), S0, S1 in zip(zip(key_times, key_times[1:]), key_soles, key_soles[1:]):
+        walk = np.abs(S1 - S0).max() > 1e-3
+        for t, S in at.items():
+            if t0 - 1e-9 <= t <= t1 + 1e-9:
+                height = max(height, float(np.abs(S[:, 2] - floor).max()))
+                if not walk:
+                    standing = max(standing, float(np.linalg.norm(S - S0, axis=1).max()))
+    return standing, height

@@ -12,17 +12,56 @@ from kbtool.planning.robot_model import load_robot_model
 from kbtool.tasks.scenario import read_scenario, run_scenario
 
 from .conftest import KITCHEN, ROBOTS, SAMPLE, erd_available
-from .fk_checks import check_plan_by_fk
+from .fk_checks import check_plan_by_fk, read_trajectory_csv, sole_drift
 
 DEMO = KITCHEN / "scenarios" / "paper_demo.yaml"
 
 
-def test_paper_demo_plans_every_step(kitchen_kb, humanoid):
+def true_poses(image_set):
+    """instance -> (4, 4) world pose the images were rendered with (``render_info.json``)."""
+    import json
+
+    info = json.loads((image_set / "render_info.json").read_text())
+    return {n: np.asarray(T) for n, T in info["options"]["poses"].items()}
+
+
+def check_demo_physics(kb0, rm, report, tmp_path):
+    """The paper demo's issue-11 checks, by FK on each step's output files.
+
+    The pour goes into the cup where the images show it (both recognised), the
+    lever is closed from where it was opened, and every trajectory sample of
+    every step keeps the soles within 1 mm (standing; a walk's base transfer
+    keeps them on the floor).
+    """
+    from kbtool.planning.plan_output import write_plan
+
+    from .test_motion_targets import check_pour_into_cup
+
+    steps = {s.name: s.plan for s in report.steps}
+    pour = steps["pour_tea"]
+    assert pour.target == "cup" and pour.held == "cup"
+    truth = true_poses(SAMPLE)  # where the sample's renderer put them: not what vision said
+    check_pour_into_cup(kb0, rm, pour, T_bottle0=truth["tea_bottle"], T_cup=truth["cup"])
+    assert steps["open_water"].object_joints == {"lever_joint": pytest.approx(0.5)}
+    assert steps["close_water"].object_joints == {"lever_joint": pytest.approx(0.0)}
+    opened = next(k for k in steps["open_water"].keys if k.label == "manipulate[2]")
+    grasped = next(k for k in steps["close_water"].keys if k.label == "grasp")
+    np.testing.assert_allclose(grasped.targets["right"], opened.targets["right"], atol=1e-9)
+    for step in report.steps:
+        folder = tmp_path / step.name
+        write_plan(rm, step.plan, folder, 20.0)
+        times, qs, _ = read_trajectory_csv(folder / "trajectory.csv")
+        standing, height = sole_drift(rm, times, qs, [k.t for k in step.plan.keys])
+        assert standing <= 1e-3 and height <= 1e-3, (step.name, standing, height)
+
+
+def test_paper_demo_plans_every_step(kitchen_kb, humanoid, tmp_path):
     from kbtool.knowledge.knowledge_base import load_knowledge
 
     kb = load_knowledge(KITCHEN)  # the run moves objects: use a fresh copy
     report = run_scenario(kb, load_robot_model(humanoid), read_scenario(DEMO), SAMPLE)
     assert report.ok, [s.error for s in report.steps]
+    check_demo_physics(kitchen_kb, load_robot_model(humanoid), report, tmp_path)
     assert [s.name for s in report.steps] == [
         "pour_tea", "carry_cup_to_sink", "open_water", "wash_cup", "close_water"]
     rm = load_robot_model(humanoid)
@@ -97,7 +136,7 @@ def test_cli_scenario(tmp_path):
 @pytest.mark.robots
 @pytest.mark.slow
 @pytest.mark.skipif(not erd_available(), reason="needs the robots extra")
-def test_paper_demo_with_talos():
+def test_paper_demo_with_talos(kitchen_kb, tmp_path):
     """The same scenario with Talos, from its profile alone: every step plans."""
     from kbtool.knowledge.knowledge_base import load_knowledge
     from kbtool.knowledge.robot_files import load_robot
@@ -108,6 +147,7 @@ def test_paper_demo_with_talos():
     assert report.ok, [s.error for s in report.steps]
     for step in report.steps:
         check_plan_by_fk(rm, step.plan)
+    check_demo_physics(kitchen_kb, rm, report, tmp_path)
     steps = {s.name: s.plan for s in report.steps}
     assert steps["carry_cup_to_sink"].end_spot == "kitchen_counter/sink_front"
     top, _ = kb.support("kitchen_counter/top")

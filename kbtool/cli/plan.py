@@ -141,6 +141,7 @@ def plan_command(
             update=update,
             hold=hold,
             target=target,
+            rate=rate,
             settings=IkSettings(com_margin=com_margin),
             **carry,
         )
@@ -161,6 +162,7 @@ def plan_command(
             hand=hand,
             hold=hold,
             target=target,
+            rate=rate,
             settings=IkSettings(com_margin=com_margin),
             **carry,
         )
@@ -194,9 +196,9 @@ def plan_command(
         pe = max(k.position_error.values(), default=0.0) * 1000
         re = max(k.rotation_error.values(), default=0.0) * 57.29578
         typer.echo(f"{k.label:<18}{k.t:>7.1f}{pe:>15.2f}{re:>8.2f}{k.com_margin * 100:>17.1f}")
-    from kbtool.planning.plan_output import interpolate, velocity_ratio
+    from kbtool.planning.plan_output import trajectory_samples, velocity_ratio
 
-    ratio = velocity_ratio(rm, *interpolate(rm, result, rate))
+    ratio = velocity_ratio(rm, *trajectory_samples(rm, result, rate))
     typer.echo(f"fastest joint along the trajectory: {ratio:.0%} of its velocity limit")
     if out is not None:
         typer.echo(
@@ -249,7 +251,7 @@ def _run_scenario(
 
     sc = read_scenario(path)
     with progress_bar("planning steps", len(sc.steps)) as bar:
-        report = run_scenario(kb, rm, sc, images, progress=bar)
+        report = run_scenario(kb, rm, sc, images, progress=bar, rate=rate)
     rows = []
     for i, step in enumerate(report.steps):
         if step.plan is not None and out is not None:

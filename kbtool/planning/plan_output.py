@@ -13,8 +13,20 @@ from kbtool.planning.plan_types import Plan
 from kbtool.planning.robot_model import RobotModel
 
 
+def trajectory_samples(rm: RobotModel, plan: Plan, rate: float) -> tuple[np.ndarray, np.ndarray]:
+    """The plan's trajectory: its dense one (see :mod:`kbtool.planning.trajectory`) if made.
+
+    Returns:
+        times (T,) [s] and full configurations (T, nq_full); without a dense
+        trajectory, the joint-space interpolation of :func:`interpolate` at ``rate`` [Hz].
+    """
+    if plan.trajectory is not None:
+        return plan.trajectory.times, plan.trajectory.q
+    return interpolate(rm, plan, rate)
+
+
 def interpolate(rm: RobotModel, plan: Plan, rate: float) -> tuple[np.ndarray, np.ndarray]:
-    """The trajectory between the key postures at ``rate`` [Hz].
+    """The joint-space interpolation between the key postures at ``rate`` [Hz] (the reference).
 
     Returns:
         times (T,) [s] and configurations (T, nq_full) (the free flyer
@@ -55,8 +67,9 @@ def within_limits(rm: RobotModel, q: np.ndarray, tol: float = 1e-6) -> bool:
 
 
 def plan_json(rm: RobotModel, plan: Plan, rate: float) -> dict[str, Any]:
-    """The plan as JSON-ready data."""
-    times, qs = interpolate(rm, plan, rate)
+    """The plan as JSON-ready data (the trajectory at its own rate when it is dense)."""
+    times, qs = trajectory_samples(rm, plan, rate)
+    tr = plan.trajectory
     keys = []
     for k in plan.keys:
         keys.append(
@@ -92,7 +105,10 @@ def plan_json(rm: RobotModel, plan: Plan, rate: float) -> dict[str, Any]:
         "joint_names": plan.joint_names,
         "keyframes": keys,
         "trajectory": {
-            "rate_hz": rate,
+            "rate_hz": tr.rate if tr is not None else rate,
+            "dense": tr is not None,
+            "max_foot_error_m": tr.foot_error if tr is not None else None,
+            "min_com_margin_m": tr.com_margin if tr is not None else None,
             "max_velocity_ratio": velocity_ratio(rm, times, qs),
             "times": [float(t) for t in times],
             "q": [[float(v) for v in q] for q in qs],

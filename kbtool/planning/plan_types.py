@@ -3,8 +3,12 @@
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from typing import TYPE_CHECKING
 
 import numpy as np
+
+if TYPE_CHECKING:
+    from kbtool.planning.trajectory import Trajectory
 
 
 @dataclass
@@ -55,6 +59,9 @@ class Plan:
         target: the instance the motion acts on (a pour's container), or None.
         object_joints: the manipulated object's joint values at the end [rad] or [m]
             (empty for a rigid object).
+        trajectory: the whole-body trajectory between the key postures, every
+            sample solved with the feet held (a
+            :class:`~kbtool.planning.trajectory.Trajectory`), or None before it is made.
     """
 
     robot: str
@@ -72,6 +79,7 @@ class Plan:
     held_free_axis: np.ndarray | None = None
     target: str | None = None
     object_joints: dict[str, float] = field(default_factory=dict)
+    trajectory: Trajectory | None = None
 
 
 __all__ = ["KeyPosture", "Plan"]

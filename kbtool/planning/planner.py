@@ -52,6 +52,7 @@ from kbtool.planning.plan_types import KeyPosture, Plan
 from kbtool.planning.robot_model import RobotModel
 from kbtool.planning.stance import Stance, stance_at, stand_configuration
 from kbtool.planning.timing import retimed
+from kbtool.planning.trajectory import RATE, dense_trajectory
 from kbtool.planning.transport import Destination, moved_along
 
 #: Segments are slowed so no joint exceeds this fraction of its velocity limit.
@@ -141,6 +142,7 @@ def plan(
     timing: PhaseTiming | None = None,
     target: str | None = None,
     articulation: Mapping[str, Mapping[str, float]] | None = None,
+    rate: float = RATE,
 ) -> Plan:
     """Plan stand, reach, grasp, [carry,] manipulate, [put down,] release and retreat.
 
@@ -165,13 +167,16 @@ def plan(
             and the object is put back where it was (unless ``place`` says otherwise).
         articulation: instance -> its joint values now, for articulated objects
             a previous motion moved (default: their configurations).
+        rate: samples per second of the plan's dense trajectory [Hz]
+            (:mod:`kbtool.planning.trajectory`).
 
     Raises:
         LookupKbError: unknown instance, motion, handle or spot.
         UsageError: no motion and nowhere to put the object, a walk while
             the other hand holds something in place, or a target for a motion
             without one (or none for a motion that needs one).
-        PlanningError: a key posture cannot be reached; names it and the reason.
+        PlanningError: a key posture cannot be reached, or a trajectory sample
+            between two is refused; names it and the reason.
     """
     entry = kb.instance(instance)
     k = entry.knowledge
@@ -208,7 +213,7 @@ def plan(
     for name in names:  # the handles in the knowledge's order: the first that works
         for held_name in held:
             try:
-                return _plan_once(kb, rm, goal, (name, held_name), _Tools(checker, st, tm))
+                return _plan_once(kb, rm, goal, (name, held_name), _Tools(checker, st, tm, rate))
             except PlanningError as e:
                 failures.append((name if held_name is None else f"{name} + {held_name}", e))
     first = failures[0][1]
@@ -241,6 +246,7 @@ class _Tools:
     checker: CollisionChecker
     settings: IkSettings
     timing: PhaseTiming
+    rate: float
 
 
 def _handle(entry: InstanceEntry, name: str) -> Handle:
@@ -365,6 +371,9 @@ def _plan_once(
     new_t = retimed(rm, keys_t, keys_q, speed=RETIME_SPEED)
     for key, t_new in zip(result.keys, new_t, strict=True):
         key.t = float(t_new)  # slowed where a joint would pass its velocity limit
+    result.trajectory = dense_trajectory(
+        rm, result, tools.checker, tools.settings, tools.rate, solver.carried
+    )
     return result
 
 

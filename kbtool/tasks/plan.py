@@ -24,6 +24,7 @@ from kbtool.planning.ik import IkSettings
 from kbtool.planning.motion_targets import resolve_target
 from kbtool.planning.planner import Plan, find_motion, plan
 from kbtool.planning.robot_model import RobotModel
+from kbtool.planning.trajectory import RATE
 from kbtool.planning.transport import Destination
 from kbtool.sensors.image_sets import Frame, open_image_set
 from kbtool.vision.recognition import RecognitionOptions, Recognizer
@@ -78,6 +79,7 @@ def plan_with_vision(
     hold: str | None = None,
     bring: Destination | None = None,
     place: Destination | None = None,
+    rate: float = RATE,
     target: str | None = None,
     articulation: Mapping[str, Mapping[str, float]] | None = None,
 ) -> VisionPlan:
@@ -150,6 +152,7 @@ def plan_with_vision(
         hold=hold,
         bring=bring,
         place=place,
+        rate=rate,
         target=target,
         articulation=articulation,
     )

@@ -14,6 +14,7 @@ from kbtool.knowledge.knowledge_base import KnowledgeBase
 from kbtool.knowledge.schema.scenario import Scenario
 from kbtool.planning.planner import Plan, plan
 from kbtool.planning.robot_model import RobotModel
+from kbtool.planning.trajectory import RATE
 from kbtool.planning.transport import destination
 from kbtool.tasks.plan import plan_with_vision
 
@@ -59,10 +60,12 @@ def run_scenario(
     scenario: Scenario,
     images: Path | None = None,
     progress: Callable[[int, int], None] | None = None,
+    rate: float = RATE,
 ) -> ScenarioReport:
     """Plan every step; each starts from the object poses and joints the previous steps left.
 
-    A step that fails is recorded and the scenario stops there.
+    A step that fails is recorded and the scenario stops there.  Each plan's
+    dense trajectory is sampled at ``rate`` [Hz].
 
     Raises:
         UsageError: the scenario is for another environment, or a step needs
@@ -100,6 +103,7 @@ def run_scenario(
                     articulation=joints,
                     bring=bring,
                     place=place,
+                    rate=rate,
                 ).plan
             else:
                 p = plan(
@@ -114,6 +118,7 @@ def run_scenario(
                     articulation=joints,
                     bring=bring,
                     place=place,
+                    rate=rate,
                 )
         except KbError as e:
             report.steps.append(StepResult(step.name, error=e))

@@ -1,0 +1,370 @@
+"""The trajectory between key postures: every sample a whole-body posture with the feet held.
+
+Between two key postures that stand on the same feet, the hands' grasp
+frames are interpolated in task space (position linearly, orientation along
+the shortest rotation, from where forward kinematics puts them in each key
+posture) and every sample is solved by a few steps of differential IK from the
+previous sample, with the feet as hard equality constraints at the stance's
+poses, the CoM barrier of the support polygon and joint limits active.  So the
+soles stay put and the CoM margin holds at every sample, not only at the keys.
+Locked joints (grippers) move linearly between their key values.
+
+Every sample is checked for collisions: robot against itself and the fixed
+objects (the watched pairs of the collision barrier, on convex hulls, and the
+exact meshes when a hull touches), and the carried object while it moves.  A
+segment that collides is tracked again with the collision barrier, then
+with the moving hands detouring higher (:data:`DETOURS`); if it still collides
+the first colliding time is reported.
+
+A walk between spots (the feet move) is the base transfer of
+:mod:`kbtool.planning.transport`, interpolated rigidly; it was checked there.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from kbtool.planning.barriers.collision_barrier import CollisionBarrier
+from kbtool.planning.barriers.support_polygon_barrier import SupportPolygonBarrier
+from kbtool.planning.collision import CollisionChecker
+from kbtool.planning.feasibility import BALANCE_BAND, PlanningError
+from kbtool.planning.ik import IkSettings, grasp_frames, posture_costs
+from kbtool.planning.key_solver import CarriedObject
+from kbtool.planning.plan_types import KeyPosture, Plan
+from kbtool.planning.robot_model import RobotModel, grasp_frame
+from kbtool.planning.stance import foot_poses
+from kbtool.planning.support_polygon import com_margin, foot_corners, support_polygon
+
+#: Default trajectory rate [Hz].
+RATE = 20.0
+
+#: Most IK steps per trajectory sample.
+STEPS_PER_SAMPLE = 8
+
+#: A sample's hands are close enough to their interpolated poses within these [m], [rad].
+SAMPLE_POSITION_TOLERANCE = 1e-3
+SAMPLE_ROTATION_TOLERANCE = np.radians(1.0)
+
+#: Weight of the posture task pulling each sample towards the joint-space
+#: interpolation of its key postures (so a segment ends where the next starts).
+GUIDE_COST = 1e-2
+
+#: A sample's soles are corrected until they are this close to their stance poses [m].
+SAMPLE_FOOT_TOLERANCE = 1e-4
+
+#: A segment that still collides with the collision barrier on is tried again
+#: with the moving hands raised by this much half-way, a detour over the obstacle [m].
+DETOURS = (0.08, 0.16)
+
+#: Two key postures stand on the same feet when their soles are this close [m].
+SAME_FEET = 1e-3
+
+
+@dataclass(frozen=True)
+class Trajectory:
+    """A whole-body trajectory sampled at a fixed rate.
+
+    Attributes:
+        times: (T,) sample times [s].
+        q: (T, nq_full) full configurations (free flyer first).
+        rate: samples per second [Hz].
+        foot_error: largest sole displacement from its stance pose over the
+            samples that stand still [m].
+        com_margin: smallest CoM margin inside the support polygon over the samples [m].
+        clearance: smallest clearance found over the samples [m] (hulls; inf when nothing
+            came within the watch distance).
+    """
+
+    times: np.ndarray
+    q: np.ndarray
+    rate: float
+    foot_error: float
+    com_margin: float
+    clearance: float
+
+
+def reduced_configuration(rm: RobotModel, q_full: np.ndarray) -> np.ndarray:
+    """(nq,) the reduced configuration of a full one (the locked joints dropped)."""
+    parts = [q_full[:7]]
+    for j in range(2, rm.model.njoints):
+        jf = rm.full.getJointId(rm.model.names[j])
+        i, n = rm.full.joints[jf].idx_q, rm.model.joints[j].nq
+        parts.append(q_full[i : i + n])
+    return np.concatenate(parts)
+
+
+def _with_reduced(rm: RobotModel, q_full: np.ndarray, q: np.ndarray) -> np.ndarray:
+    """``q_full`` with the reduced model's joints taken from ``q``."""
+    out = q_full.copy()
+    out[:7] = q[:7]
+    for j in range(2, rm.model.njoints):
+        jf = rm.full.getJointId(rm.model.names[j])
+        i, n = rm.full.joints[jf].idx_q, rm.model.joints[j].nq
+        k = rm.model.joints[j].idx_q
+        out[i : i + n] = q[k : k + n]
+    return out
+
+
+def interpolate_pose(A: np.ndarray, B: np.ndarray, u: float) -> np.ndarray:
+    """(4, 4) the pose ``u`` in [0, 1] of the way from ``A`` to ``B`` (straight line, slerp)."""
+    import pinocchio as pin
+
+    out = np.eye(4)
+    out[:3, 3] = (1 - u) * A[:3, 3] + u * B[:3, 3]
+    out[:3, :3] = A[:3, :3] @ pin.exp3(u * pin.log3(A[:3, :3].T @ B[:3, :3]))
+    return out
+
+
+class _Tracker:
+    """Differential IK that follows hand poses sample by sample with the feet held."""
+
+    def __init__(self, rm: RobotModel, settings: IkSettings, feet: list[np.ndarray]) -> None:
+        import pink
+        import pinocchio as pin
+        from pink.limits import ConfigurationLimit, VelocityLimit
+        from pink.tasks import FrameTask, PostureTask
+
+        self.rm, self.settings, self._pin, self._pink = rm, settings, pin, pink
+        model = rm.model
+        self.data = model.createData()
+        self.config = pink.Configuration(model, self.data, rm.q_ref.copy())
+        self.feet = []
+        self.foot_targets = [np.asarray(T, dtype=float) for T in feet]
+        corners = []
+        for foot, T in zip(rm.robot.profile.feet, feet, strict=True):
+            task = FrameTask(foot.frame, position_cost=1.0, orientation_cost=1.0)
+            task.set_target(pin.SE3(T[:3, :3], T[:3, 3]))
+            self.feet.append(task)
+            corners.append(foot_corners(T, tuple(foot.size), foot.offset.matrix()))
+        self.planes = support_polygon(np.concatenate(corners))
+        self.hands = {
+            h.name: FrameTask(grasp_frame(h.name), position_cost=1.0, orientation_cost=1.0)
+            for h in rm.robot.profile.hands
+        }
+        self.posture = PostureTask(cost=posture_costs(rm, GUIDE_COST))
+        self.limits = [ConfigurationLimit(model), VelocityLimit(model)]
+        self.com_barrier = SupportPolygonBarrier(self.planes, settings.com_margin, gain=0.3)
+
+    def margin(self, q: np.ndarray) -> float:
+        self._pin.centerOfMass(self.rm.model, self.data, q)
+        return com_margin(self.planes, self.data.com[0][:2])
+
+    def follow(
+        self,
+        q: np.ndarray,
+        targets: dict[str, np.ndarray],
+        guide: np.ndarray,
+        collision: CollisionBarrier | None,
+    ) -> np.ndarray:
+        """(nq,) from ``q``, a few IK steps towards the hands' ``targets`` (4, 4 each).
+
+        ``guide`` (nq,) is the posture the redundancy is pulled towards.
+        """
+        from pink.exceptions import NoSolutionFound
+
+        pin, st = self._pin, self.settings
+        self.posture.set_target(guide)
+        for name, T in targets.items():
+            self.hands[name].set_target(pin.SE3(T[:3, :3], T[:3, 3]))
+        barriers = [self.com_barrier] + ([collision] if collision is not None else [])
+        for _ in range(STEPS_PER_SAMPLE):
+            self.config.update(q)
+            frames = grasp_frames(self.rm, q)
+            feet_off = max(
+                float(
+                    np.linalg.norm(
+                        self.config.get_transform_frame_to_world(f.frame).translation - T[:3, 3]
+                    )
+                )
+                for f, T in zip(self.rm.robot.profile.feet, self.foot_targets, strict=True)
+            )
+            if feet_off <= SAMPLE_FOOT_TOLERANCE and all(
+                np.linalg.norm(frames[n][:3, 3] - T[:3, 3]) <= SAMPLE_POSITION_TOLERANCE
+                and np.linalg.norm(pin.log3(frames[n][:3, :3].T @ T[:3, :3]))
+                <= SAMPLE_ROTATION_TOLERANCE
+                for n, T in targets.items()
+            ):
+                break
+            try:
+                v = self._pink.solve_ik(
+                    self.config,
+                    [self.hands[n] for n in targets] + [self.posture],
+                    st.dt,
+                    solver=st.solver,
+                    constraints=self.feet,
+                    limits=self.limits,
+                    barriers=barriers,
+                    safety_break=False,
+                )
+            except NoSolutionFound:
+                break
+            q = pin.integrate(self.rm.model, q, v * st.dt)
+        return q
+
+
+def dense_trajectory(
+    rm: RobotModel,
+    plan: Plan,
+    checker: CollisionChecker,
+    settings: IkSettings,
+    rate: float = RATE,
+    carried: CarriedObject | None = None,
+) -> Trajectory:
+    """The plan's trajectory at ``rate`` [Hz], every sample solved and checked.
+
+    Raises:
+        PlanningError: reason ``collision`` (with the first colliding time) or
+            ``balance``: a sample between two key postures is refused.
+    """
+    import pinocchio as pin
+
+    barrier = CollisionBarrier(rm, checker)
+    times: list[float] = []
+    qs: list[np.ndarray] = []
+    worst = {"foot": 0.0, "com": np.inf, "clear": np.inf}
+    for a, b in zip(plan.keys, plan.keys[1:], strict=False):
+        n = max(1, int(np.ceil((b.t - a.t) * rate)))
+        us = [i / n for i in range(n)]
+        feet_a, feet_b = (
+            foot_poses(rm, reduced_configuration(rm, a.q)),
+            foot_poses(rm, reduced_configuration(rm, b.q)),
+        )
+        walking = any(
+            np.linalg.norm(A[:3, 3] - B[:3, 3]) > SAME_FEET
+            for A, B in zip(feet_a, feet_b, strict=True)
+        )
+        if walking:  # a base transfer: rigid, checked by transport.check_walk
+            seg = [pin.interpolate(rm.full, a.q, b.q, u) for u in us]
+        else:
+            seg = _segment(rm, a, b, us, feet_a, settings, checker, barrier, carried, worst)
+        times += [a.t + u * (b.t - a.t) for u in us]
+        qs += seg
+    times.append(plan.keys[-1].t)
+    qs.append(plan.keys[-1].q)
+    return Trajectory(
+        np.asarray(times), np.asarray(qs), rate, worst["foot"], worst["com"], worst["clear"]
+    )
+
+
+def _segment(
+    rm: RobotModel,
+    a: KeyPosture,
+    b: KeyPosture,
+    us: list[float],
+    feet: list[np.ndarray],
+    settings: IkSettings,
+    checker: CollisionChecker,
+    barrier: CollisionBarrier,
+    carried: CarriedObject | None,
+    worst: dict[str, float],
+) -> list[np.ndarray]:
+    """The samples ``us`` of one standing segment, tracked and checked (see the module doc)."""
+    failure: PlanningError | None = None
+    attempts = [(False, 0.0)]
+    if settings.avoid_collisions:
+        attempts += [(True, 0.0)] + [(True, h) for h in DETOURS]
+    for avoid, rise in attempts:
+        try:
+            return _track(
+                rm, a, b, us, feet, settings, checker, barrier, carried, worst, avoid, rise
+            )
+        except PlanningError as e:
+            if e.reason != "collision":
+                raise
+            failure = failure or e
+    assert failure is not None
+    raise failure
+
+
+def _track(
+    rm: RobotModel,
+    a: KeyPosture,
+    b: KeyPosture,
+    us: list[float],
+    feet: list[np.ndarray],
+    settings: IkSettings,
+    checker: CollisionChecker,
+    barrier: CollisionBarrier,
+    carried: CarriedObject | None,
+    worst: dict[str, float],
+    avoid: bool,
+    rise: float,
+) -> list[np.ndarray]:
+    import pinocchio as pin
+
+    tracker = _Tracker(rm, settings, feet)
+    qa, qb = reduced_configuration(rm, a.q), reduced_configuration(rm, b.q)
+    Fa, Fb = grasp_frames(rm, qa), grasp_frames(rm, qb)
+    moving = (
+        carried is not None
+        and a.T_world_object is not None
+        and b.T_world_object is not None
+        and not np.allclose(a.T_world_object, b.T_world_object, atol=1e-9)
+    )
+    holder = next(iter(b.targets), None) if moving else None
+    out = [a.q]
+    q = qa
+    label = f"{a.label} -> {b.label}"
+    for u in us[1:]:
+        targets = {h: interpolate_pose(Fa[h], Fb[h], u) for h in Fa}
+        if rise > 0:  # a detour: the moving hands pass higher in the middle
+            for h, T in targets.items():
+                if np.linalg.norm(Fa[h][:3, 3] - Fb[h][:3, 3]) > SAME_FEET:
+                    T[2, 3] += rise * 4 * u * (1 - u)
+        q_lin = pin.interpolate(rm.full, a.q, b.q, u)
+        q = tracker.follow(q, targets, reduced_configuration(rm, q_lin), barrier if avoid else None)
+        q_full = _with_reduced(rm, q_lin, q)
+        t = a.t + u * (b.t - a.t)
+        margin = tracker.margin(q)
+        if margin < settings.com_margin - BALANCE_BAND:
+            raise PlanningError(
+                f"the trajectory {label} is off balance at t = {t:.2f} s: the centre of mass "
+                f"is {margin * 100:.1f} cm inside the support polygon",
+                keyframe=label,
+                reason="balance",
+                residual=0.0,
+                hint="lower the required CoM margin, or add a key frame between them",
+            )
+        found = barrier.closest_pairs(q)
+        clear = float(found[0][0]) if found else np.inf
+        if clear <= 0:  # the hulls touch: the exact meshes decide
+            exact = checker.clearance(q_full)
+            if exact.distance <= 0:
+                raise PlanningError(
+                    f"the trajectory {label} collides at t = {t:.2f} s: {exact.robot_part} "
+                    f"touches {exact.obstacle}",
+                    keyframe=label,
+                    reason="collision",
+                    residual=0.0,
+                    hint="choose another spot, or add a key frame that goes round the obstacle",
+                )
+            clear = exact.distance
+        if moving and holder is not None and carried is not None:
+            assert a.T_world_object is not None
+            F = grasp_frames(rm, q)[holder]
+            T_obj = F @ np.linalg.inv(Fa[holder]) @ a.T_world_object
+            held = checker.object_clearance(carried.name, carried.mesh, T_obj)
+            if held.distance <= 0:
+                raise PlanningError(
+                    f"the trajectory {label} collides at t = {t:.2f} s: the carried "
+                    f"{carried.name} touches {held.obstacle}",
+                    keyframe=label,
+                    reason="collision",
+                    residual=0.0,
+                    hint=f"change the motion so the {carried.name} clears {held.obstacle}",
+                )
+            clear = min(clear, held.distance)
+        errs = [
+            float(np.linalg.norm(A[:3, 3] - B[:3, 3]))
+            for A, B in zip(foot_poses(rm, q), feet, strict=True)
+        ]
+        worst["foot"] = max(worst["foot"], *errs)
+        worst["com"] = min(worst["com"], margin)
+        worst["clear"] = min(worst["clear"], clear)
+        out.append(q_full)
+    return out
+
+
+__all__ = ["RATE", "Trajectory", "dense_trajectory", "interpolate_pose", "reduced_configuration"]

@@ -1,0 +1,89 @@
+"""kbtool.planning.trajectory: every sample a posture with the soles held, checked by FK."""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pytest
+
+from kbtool.knowledge.robot_files import load_robot
+from kbtool.planning.plan_output import interpolate, write_plan
+from kbtool.planning.planner import plan
+from kbtool.planning.robot_model import load_robot_model
+from kbtool.planning.trajectory import interpolate_pose, reduced_configuration
+
+from .conftest import ROBOTS, erd_available
+from .fk_checks import read_trajectory_csv, sole_drift
+
+PLANS = [  # the bundled plans: the README's and the scenario's single motions
+    ("tea_bottle", "pour", {}),
+    ("tea_bottle", "pour", {"hold": "cup"}),
+    ("cup", "wash", {}),
+    ("water_outlet", "open", {}),
+    ("water_outlet", "close", {}),
+]
+
+
+def _check_soles(rm, p, tmp_path):
+    write_plan(rm, p, tmp_path, 20.0)
+    times, qs, names = read_trajectory_csv(tmp_path / "trajectory.csv")
+    assert names == p.joint_names and qs.shape[1] == rm.full.nq
+    assert np.all(np.diff(times) > 0)
+    standing, height = sole_drift(rm, times, qs, [k.t for k in p.keys])
+    assert standing <= 1e-3, standing
+    assert height <= 1e-3, height
+    data = json.loads((tmp_path / "plan.json").read_text())["trajectory"]
+    assert data["dense"] and data["min_com_margin_m"] >= 0.015 - 2e-3
+    return standing
+
+
+@pytest.mark.parametrize(
+    ("instance", "motion", "kw"), PLANS, ids=[f"{i}-{m}-{len(k)}" for i, m, k in PLANS]
+)
+def test_soles_hold_at_every_sample_kbhumanoid(
+    kitchen_kb, humanoid, tmp_path, instance, motion, kw
+):
+    rm = load_robot_model(humanoid)
+    p = plan(kitchen_kb, rm, instance, motion, **kw)
+    _check_soles(rm, p, tmp_path)
+
+
+def test_joint_interpolation_would_slide_the_feet(kitchen_kb, humanoid, tmp_path):
+    """The reference the dense trajectory replaces: joints interpolated, soles not held."""
+    rm = load_robot_model(humanoid)
+    p = plan(kitchen_kb, rm, "tea_bottle", "pour")
+    dense = _check_soles(rm, p, tmp_path)
+    times, qs = interpolate(rm, p, 20.0)
+    loose, _ = sole_drift(rm, times, qs, [k.t for k in p.keys])
+    assert loose > 2 * dense and loose > 1e-3  # measured: several millimetres
+
+
+@pytest.mark.robots
+@pytest.mark.skipif(not erd_available(), reason="needs the robots extra")
+@pytest.mark.parametrize(
+    ("instance", "motion", "kw"), PLANS, ids=[f"{i}-{m}-{len(k)}" for i, m, k in PLANS]
+)
+def test_soles_hold_at_every_sample_talos(kitchen_kb, tmp_path, instance, motion, kw):
+    rm = load_robot_model(load_robot(ROBOTS / "talos.yaml"))
+    p = plan(kitchen_kb, rm, instance, motion, **kw)
+    _check_soles(rm, p, tmp_path)
+
+
+def test_interpolate_pose_ends_and_middle():
+    from kbtool.geometry.transforms import make_transform, rpy_to_matrix
+
+    A = make_transform(rpy_to_matrix(np.array([0.0, 0.0, 0.0])), np.array([0.0, 0.0, 0.0]))
+    B = make_transform(rpy_to_matrix(np.array([0.0, 0.0, 1.0])), np.array([1.0, 2.0, 0.0]))
+    np.testing.assert_allclose(interpolate_pose(A, B, 0.0), A, atol=1e-12)
+    np.testing.assert_allclose(interpolate_pose(A, B, 1.0), B, atol=1e-12)
+    M = interpolate_pose(A, B, 0.5)
+    np.testing.assert_allclose(M[:3, 3], [0.5, 1.0, 0.0])
+    np.testing.assert_allclose(M[:3, :3], rpy_to_matrix(np.array([0.0, 0.0, 0.5])), atol=1e-12)
+
+
+def test_reduced_configuration_inverts_full_configuration(humanoid):
+    rm = load_robot_model(humanoid)
+    q = rm.q_ref.copy()
+    q[7:] += np.random.default_rng(0).uniform(-0.1, 0.1, len(q) - 7)
+    np.testing.assert_allclose(reduced_configuration(rm, rm.full_configuration(q)), q)
