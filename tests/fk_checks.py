@@ -28,3 +28,87 @@ def check_plan_by_fk(rm, p):
             axis = axes[name] if name == p.hand else p.held_free_axis
             pos, rot = grasp_error(T, target, axis)
             assert pos < 1e-3 and np.degrees(rot) < 1.0, (k.label, name, pos, np.degrees(rot))
+
+
+def pour_geometry(rm, data, T_bottle0, T_bottle_mouth, T_cup, T_cup_mouth):
+    """The pour as forward kinematics sees it in a plan's output (``plan.json`` data).
+
+    The bottle is taken rigidly in the hand at the ``grasp`` key posture, where it
+    stands at ``T_bottle0``; at every trajectory sample after that its mouth
+    (``T_bottle_mouth`` in the bottle frame) is compared with the cup's axis and
+    rim (``T_cup_mouth`` in the cup frame at ``T_cup``).  Nothing of the
+    planner's own report is used.
+
+    Returns:
+        (S,) tilt of the bottle's axis from vertical [deg], (S,) horizontal
+        distance of its mouth from the cup's axis [m], (S,) height of its mouth
+        above the rim [m], for the samples after the grasp.
+    """
+    import pinocchio as pin
+
+    hand = next(h for h in rm.robot.profile.hands if h.name == data["hand"])
+    fid = rm.full.getFrameId(hand.frame)
+    fdata = rm.full.createData()
+
+    def hand_pose(q):
+        pin.framesForwardKinematics(rm.full, fdata, np.asarray(q))
+        return fdata.oMf[fid].homogeneous
+
+    grasp = next(k for k in data["keyframes"] if k["label"] == "grasp")
+    q_grasp = np.array(grasp["base"]["xyz"] + grasp["base"]["quat"] + list(grasp["joints"].values()))
+    T_hand_bottle = np.linalg.inv(hand_pose(q_grasp)) @ T_bottle0
+    rim = T_cup @ T_cup_mouth
+    times = np.asarray(data["trajectory"]["times"])
+    tilt, off, above = [], [], []
+    for t, q in zip(times, data["trajectory"]["q"], strict=True):
+        if t < grasp["t"]:
+            continue
+        T_b = hand_pose(q) @ T_hand_bottle
+        mouth = (T_b @ T_bottle_mouth)[:3, 3]
+        tilt.append(np.degrees(np.arccos(np.clip(T_b[2, 2], -1, 1))))
+        d = mouth - rim[:3, 3]
+        axis = rim[:3, 2]
+        off.append(float(np.linalg.norm(d - (d @ axis) * axis)))
+        above.append(float(d @ axis))
+    return np.array(tilt), np.array(off), np.array(above)
+
+
+def read_trajectory_csv(path):
+    """``(times (T,), q (T, nq_full), joint names)`` from a ``trajectory.csv``."""
+    lines = path.read_text().splitlines()
+    header = lines[0].split(",")
+    rows = np.array([[float(v) for v in line.split(",")] for line in lines[1:]])
+    return rows[:, 0], rows[:, 1:], header[8:]
+
+
+def sole_drift(rm, times, qs, key_times):
+    """Soles by FK at every sample of a trajectory, against the key postures they stand between.
+
+    Between two key times whose soles are within 1 mm of each other (standing),
+    every sample's soles are compared with those at the first; between the
+    others (a walk's base transfer) only the soles' height above the floor is.
+
+    Returns:
+        (largest sole displacement while standing [m], largest sole height off the floor [m]).
+    """
+    import pinocchio as pin
+
+    data = rm.full.createData()
+    fids = [rm.full.getFrameId(f.frame) for f in rm.robot.profile.feet]
+
+    def soles(q):
+        pin.framesForwardKinematics(rm.full, data, q)
+        return np.array([data.oMf[f].translation for f in fids])
+
+    at = {float(t): soles(q) for t, q in zip(times, qs, strict=True)}
+    floor = soles(qs[0])[:, 2]
+    key_soles = [at[min(at, key=lambda s: abs(s - k))] for k in key_times]
+    standing, height = 0.0, 0.0
+    for (t0, t1), S0, S1 in zip(zip(key_times, key_times[1:]), key_soles, key_soles[1:]):
+        walk = np.abs(S1 - S0).max() > 1e-3
+        for t, S in at.items():
+            if t0 - 1e-9 <= t <= t1 + 1e-9:
+                height = max(height, float(np.abs(S[:, 2] - floor).max()))
+                if not walk:
+                    standing = max(standing, float(np.linalg.norm(S - S0, axis=1).max()))
+    return standing, height

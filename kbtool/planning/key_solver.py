@@ -37,8 +37,6 @@ from kbtool.planning.stance import Stance
 if TYPE_CHECKING:
     import trimesh
 
-    from kbtool.planning.barriers.collision_barrier import CollisionBarrier
-
 _HINTS = {
     "balance": "stand closer (--spot) or lower the required --com-margin",
     "joint limit": "choose another spot or hand, or soften the motion",

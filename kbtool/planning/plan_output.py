@@ -9,12 +9,24 @@ from typing import Any
 import numpy as np
 
 from kbtool.io.atomic_write import write_text_atomic
-from kbtool.planning.plan_types import DenseSegment, Plan
+from kbtool.planning.plan_types import Plan
 from kbtool.planning.robot_model import RobotModel
 
 
+def trajectory_samples(rm: RobotModel, plan: Plan, rate: float) -> tuple[np.ndarray, np.ndarray]:
+    """The plan's trajectory: its dense one (see :mod:`kbtool.planning.trajectory`) if made.
+
+    Returns:
+        times (T,) [s] and full configurations (T, nq_full); without a dense
+        trajectory, the joint-space interpolation of :func:`interpolate` at ``rate`` [Hz].
+    """
+    if plan.trajectory is not None:
+        return plan.trajectory.times, plan.trajectory.q
+    return interpolate(rm, plan, rate)
+
+
 def interpolate(rm: RobotModel, plan: Plan, rate: float) -> tuple[np.ndarray, np.ndarray]:
-    """The trajectory between the key postures at ``rate`` [Hz].
+    """The joint-space interpolation between the key postures at ``rate`` [Hz] (the reference).
 
     Between two key postures the configurations are interpolated (the free
     flyer on SE(3) by pinocchio); where the plan has samples solved one by one
@@ -29,28 +41,16 @@ def interpolate(rm: RobotModel, plan: Plan, rate: float) -> tuple[np.ndarray, np
     times, qs = [], []
     for a, b in zip(plan.keys, plan.keys[1:], strict=False):
         n = max(1, int(np.ceil((b.t - a.t) * rate)))
-        seg = _segment_between(plan, a.t, b.t)
+        seg = plan.dense_between(a.t, b.t)
         for i in range(n):
             t = a.t + i / n * (b.t - a.t)
             times.append(t)
-            if seg is None:
-                qs.append(pin.interpolate(rm.full, a.q, b.q, i / n))
-                continue
-            j = int(np.clip(np.searchsorted(seg.times, t, side="right") - 1, 0, len(seg.times) - 2))
-            t0, t1 = seg.times[j], seg.times[j + 1]
-            u = 0.0 if t1 <= t0 else float(np.clip((t - t0) / (t1 - t0), 0.0, 1.0))
-            qs.append(pin.interpolate(rm.full, seg.qs[j], seg.qs[j + 1], u))
+            qs.append(
+                pin.interpolate(rm.full, a.q, b.q, i / n) if seg is None else seg.at(rm.full, t)
+            )
     times.append(plan.keys[-1].t)
     qs.append(plan.keys[-1].q)
     return np.asarray(times), np.asarray(qs)
-
-
-def _segment_between(plan: Plan, t0: float, t1: float) -> DenseSegment | None:
-    """The dense segment that spans the key times ``t0`` to ``t1`` [s], if any."""
-    for seg in plan.dense:
-        if len(seg.times) >= 2 and abs(seg.times[0] - t0) < 1e-6 and abs(seg.times[-1] - t1) < 1e-6:
-            return seg
-    return None
 
 
 def footsteps_json(plan: Plan) -> list[dict[str, Any]]:
@@ -92,8 +92,9 @@ def within_limits(rm: RobotModel, q: np.ndarray, tol: float = 1e-6) -> bool:
 
 
 def plan_json(rm: RobotModel, plan: Plan, rate: float) -> dict[str, Any]:
-    """The plan as JSON-ready data."""
-    times, qs = interpolate(rm, plan, rate)
+    """The plan as JSON-ready data (the trajectory at its own rate when it is dense)."""
+    times, qs = trajectory_samples(rm, plan, rate)
+    tr = plan.trajectory
     keys = []
     for k in plan.keys:
         keys.append(
@@ -124,6 +125,8 @@ def plan_json(rm: RobotModel, plan: Plan, rate: float) -> dict[str, Any]:
         "held": plan.held,
         "handle": plan.handle,
         "held_handle": plan.held_handle,
+        "target": plan.target,
+        "object_joints": plan.object_joints,
         "joint_names": plan.joint_names,
         "keyframes": keys,
         "footsteps": footsteps_json(plan),
@@ -132,7 +135,10 @@ def plan_json(rm: RobotModel, plan: Plan, rate: float) -> dict[str, Any]:
             default=None,
         ),
         "trajectory": {
-            "rate_hz": rate,
+            "rate_hz": tr.rate if tr is not None else rate,
+            "dense": tr is not None,
+            "max_foot_error_m": tr.foot_error if tr is not None else None,
+            "min_com_margin_m": tr.com_margin if tr is not None else None,
             "max_velocity_ratio": velocity_ratio(rm, times, qs),
             "times": [float(t) for t in times],
             "q": [[float(v) for v in q] for q in qs],

@@ -3,8 +3,12 @@
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
+
+if TYPE_CHECKING:
+    from kbtool.planning.trajectory import Trajectory
 
 
 @dataclass
@@ -67,6 +71,15 @@ class DenseSegment:
     qs: np.ndarray
     com_margins: np.ndarray
 
+    def at(self, full_model: Any, t: float) -> np.ndarray:
+        """(nq_full,) the configuration at time ``t`` [s], between the two samples around it."""
+        import pinocchio as pin
+
+        j = int(np.clip(np.searchsorted(self.times, t, side="right") - 1, 0, len(self.times) - 2))
+        t0, t1 = self.times[j], self.times[j + 1]
+        u = 0.0 if t1 <= t0 else float(np.clip((t - t0) / (t1 - t0), 0.0, 1.0))
+        return pin.interpolate(full_model, self.qs[j], self.qs[j + 1], u)
+
 
 @dataclass
 class Plan:
@@ -89,6 +102,12 @@ class Plan:
         footsteps: the footsteps of the plan's walks, in order.
         dense: trajectory samples between key postures where they were solved
             sample by sample (walks), in order.
+        target: the instance the motion acts on (a pour's container), or None.
+        object_joints: the manipulated object's joint values at the end [rad] or [m]
+            (empty for a rigid object).
+        trajectory: the whole-body trajectory between the key postures, every
+            sample solved with the feet held (a
+            :class:`~kbtool.planning.trajectory.Trajectory`), or None before it is made.
     """
 
     robot: str
@@ -104,6 +123,9 @@ class Plan:
     handle: str = ""
     held_handle: str | None = None
     held_free_axis: np.ndarray | None = None
+    target: str | None = None
+    object_joints: dict[str, float] = field(default_factory=dict)
+    trajectory: Trajectory | None = None
     footsteps: list[PlannedStep] = field(default_factory=list)
     dense: list[DenseSegment] = field(default_factory=list)
 
@@ -121,6 +143,17 @@ class Plan:
             st.t_lift, st.t_land = float(remap(st.t_lift)), float(remap(st.t_land))
         for key, t in zip(self.keys, new, strict=True):
             key.t = float(t)
+
+    def dense_between(self, t0: float, t1: float) -> DenseSegment | None:
+        """The walk's solved samples that span the key times ``t0`` to ``t1`` [s], if any."""
+        for seg in self.dense:
+            if (
+                len(seg.times) >= 2
+                and abs(seg.times[0] - t0) < 1e-6
+                and abs(seg.times[-1] - t1) < 1e-6
+            ):
+                return seg
+        return None
 
 
 __all__ = ["DenseSegment", "KeyPosture", "Plan", "PlannedStep"]

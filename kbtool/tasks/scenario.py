@@ -14,6 +14,7 @@ from kbtool.knowledge.knowledge_base import KnowledgeBase
 from kbtool.knowledge.schema.scenario import Scenario
 from kbtool.planning.planner import Plan, plan
 from kbtool.planning.robot_model import RobotModel
+from kbtool.planning.trajectory import RATE
 from kbtool.planning.transport import destination
 from kbtool.tasks.plan import plan_with_vision
 
@@ -59,10 +60,12 @@ def run_scenario(
     scenario: Scenario,
     images: Path | None = None,
     progress: Callable[[int, int], None] | None = None,
+    rate: float = RATE,
 ) -> ScenarioReport:
-    """Plan every step; each starts from the object poses the previous steps left.
+    """Plan every step; each starts from the object poses and joints the previous steps left.
 
-    A step that fails is recorded and the scenario stops there.
+    A step that fails is recorded and the scenario stops there.  Each plan's
+    dense trajectory is sampled at ``rate`` [Hz].
 
     Raises:
         UsageError: the scenario is for another environment, or a step needs
@@ -80,12 +83,11 @@ def run_scenario(
             hint="pass --images SET",
         )
     report = ScenarioReport(scenario.name)
+    joints: dict[str, dict[str, float]] = {}  # articulated objects' joints, as the steps leave them
     for i, step in enumerate(scenario.steps):
         try:
-            carry = {
-                "bring": destination(kb, step.bring) if step.bring else None,
-                "place": destination(kb, step.place) if step.place else None,
-            }
+            bring = destination(kb, step.bring) if step.bring else None
+            place = destination(kb, step.place) if step.place else None
             if step.with_vision:
                 assert images is not None
                 p = plan_with_vision(
@@ -97,7 +99,11 @@ def run_scenario(
                     spot=step.spot,
                     hand=step.hand,
                     hold=step.hold,
-                    **carry,
+                    target=step.target,
+                    articulation=joints,
+                    bring=bring,
+                    place=place,
+                    rate=rate,
                 ).plan
             else:
                 p = plan(
@@ -108,7 +114,11 @@ def run_scenario(
                     spot=step.spot,
                     hand=step.hand,
                     hold=step.hold,
-                    **carry,
+                    target=step.target,
+                    articulation=joints,
+                    bring=bring,
+                    place=place,
+                    rate=rate,
                 )
         except KbError as e:
             report.steps.append(StepResult(step.name, error=e))
@@ -118,6 +128,8 @@ def run_scenario(
         entry = kb.instance(step.object)
         if last is not None and entry.mobility == "movable":
             entry.T_world_object = last  # the object stays where the motion left it
+        if p.object_joints:
+            joints[step.object] = dict(p.object_joints)  # and its joints where they were left
         if progress is not None:
             progress(i + 1, len(scenario.steps))
     return report
