@@ -24,6 +24,9 @@ cameras:
 reference_posture:
   name: half_sitting
   srdf_state: half_sitting
+# Stiffer shoulders: reaching the cup at the bar counter, the elbow otherwise
+# drops onto it (the collision hint named the shoulder joints).
+posture_weights: {"?Shoulder*": 3.0}
 # The URDF gives the hands and fingers velocity="0"; the grasp moves the hands.
 velocity_limits: {"?Hand": 1.0}
 # Fingers and thumbs follow the hand joints (mimic) and the planner leaves them alone.

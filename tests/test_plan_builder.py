@@ -1,0 +1,57 @@
+"""The planner's walks: carrying the cup to the sink is a footstep sequence, checked by FK."""
+
+from __future__ import annotations
+
+import json
+
+import pytest
+
+from kbtool.knowledge.schema.scenario import Placement
+from kbtool.planning.plan_builder import walk_legs
+from kbtool.planning.plan_output import write_plan
+from kbtool.planning.planner import plan
+from kbtool.planning.robot_model import load_robot_model
+from kbtool.planning.transport import backed_off, destination
+
+from .walk_checks import check_walks_by_fk
+
+
+def test_a_long_walk_faces_the_way_and_a_short_one_does_not():
+    a, b = (0.5, 0.8, 0.0), (0.5, -0.6, 0.0)
+    legs = walk_legs(a, b, backed_off(a), backed_off(b))
+    assert [n for n, _ in legs] == ["step_back", "turn", "walk", "turn_back", "step_in"]
+    assert legs[1][1][2] == pytest.approx(-1.5707963, abs=1e-6)  # facing -y, the way to b
+    sideways = walk_legs(a, b, backed_off(a), backed_off(b), face_the_way=False)
+    assert [n for n, _ in sideways] == ["step_back", "walk", "step_in"]
+    near = (0.5, 0.6, 0.0)
+    assert [n for n, _ in walk_legs(a, near, backed_off(a), backed_off(near))] == [
+        "step_back",
+        "walk",
+        "step_in",
+    ]
+
+
+@pytest.mark.slow
+def test_carrying_the_cup_to_the_sink_walks_in_footsteps(kitchen_kb, humanoid, tmp_path):
+    """The paper demo's carry_cup_to_sink: footsteps alternate within the profile's limits,
+    and trajectory.csv keeps each support sole within 1 mm and the CoM over the support."""
+    rm = load_robot_model(humanoid)
+    dest = destination(
+        kitchen_kb,
+        Placement(
+            surface="kitchen_counter/top", xy=[-0.10, 0.30], spot="kitchen_counter/sink_front"
+        ),
+    )
+    p = plan(kitchen_kb, rm, "cup", None, place=dest)
+    assert p.end_spot == "kitchen_counter/sink_front"
+    write_plan(rm, p, tmp_path, 20.0)
+    data = json.loads((tmp_path / "plan.json").read_text())
+    steps = data["footsteps"]
+    assert len(steps) > 6
+    for walk in {s["walk"] for s in steps}:
+        feet = [s["foot"] for s in steps if s["walk"] == walk]
+        if walk.endswith("walk"):  # walking forward: the feet alternate
+            assert all(x != y for x, y in zip(feet, feet[1:], strict=False)), walk
+    figures = check_walks_by_fk(rm, tmp_path)
+    assert figures["single_support_samples"] > 0
+    assert data["trajectory"]["max_velocity_ratio"] <= 0.9 + 1e-6
