@@ -1,4 +1,9 @@
 # yaml-language-server: $schema=../schemas/robot.schema.json
+#
+# Unitree G1 (29 joints, three-finger hands), from the example-robot-data
+# package (pip install 'kbtool[robots]').  Written from the README and
+# `kbtool validate` alone; nothing in kbtool's code knows about G1.  The URDF
+# has no SRDF and no sole frames.
 kind: robot
 name: g1
 description: Unitree G1 (1.32 m, 29 joints + two 7-joint hands), via example-robot-data.
@@ -8,6 +13,10 @@ example_robot_data:
 base_link: pelvis
 head_frame: torso_link
 hands:
+  # The palm links have +x along the fingers; the middle and index fingers
+  # close round +z towards the palm side (-y on the left hand, +y on the
+  # right): the grasp frame sits 7 cm out and 3 cm to that side.  The middle
+  # finger's base joint stands for the gripper; the other finger joints are locked.
   - name: left
     frame: left_hand_palm_link
     grasp_offset: {xyz: [0.07, -0.03, 0.0], rpy: [0.0, 0.0, 0.0]}
@@ -17,13 +26,19 @@ hands:
     grasp_offset: {xyz: [0.07, 0.03, 0.0], rpy: [0.0, 0.0, 0.0]}
     gripper: {joint: right_hand_middle_0_joint, open: 0.0, closed: 0.8}
 feet:
+  # The ankle-roll links are 3.5 cm above the sole (the URDF's contact spheres
+  # at z = -0.03, radius 5 mm, x from -0.05 to 0.12, y +-0.03).
   - {name: left, frame: left_ankle_roll_link, size: [0.18, 0.07], offset: {xyz: [0.035, 0.0, -0.035]}}
   - {name: right, frame: right_ankle_roll_link, size: [0.18, 0.07], offset: {xyz: [0.035, 0.0, -0.035]}}
 cameras:
-  # The RealSense D435 link is x forward, z up (tilted down): its optical frame is turned.
+  # The RealSense D435 link is x forward, z up (tilted down): its optical frame is
+  # turned.  G1's calibration is not in example-robot-data; kbhumanoid's stands in.
   - {name: rgb, frame: d435_link, calibration: kbhumanoid/cameras/left.yaml,
      optical_offset: {xyz: [0, 0, 0], rpy: [-1.5707963267948966, 0.0, -1.5707963267948966]}}
 reference_posture:
+  # Knees bent; the arms held out and the elbows bent so the hands clear the
+  # bar counter and the hips (validate and plan's collision hints named these
+  # joints).  No base_height: kbtool puts the soles on the floor.
   name: half_sitting
   joints:
     left_hip_pitch_joint: -0.3
@@ -36,4 +51,5 @@ reference_posture:
     right_shoulder_roll_joint: -0.4
     left_elbow_joint: 1.3
     right_elbow_joint: 1.3
+# The fingers: the planner never moves them (the grasp closes the middle finger).
 locked_joints: ["*_hand_*"]

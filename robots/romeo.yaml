@@ -1,4 +1,8 @@
 # yaml-language-server: $schema=../schemas/robot.schema.json
+#
+# SoftBank Robotics' Romeo, from the example-robot-data package
+# (pip install 'kbtool[robots]').  Written from the README and `kbtool validate`
+# alone; nothing in kbtool's code knows about Romeo.
 kind: robot
 name: romeo
 description: SoftBank Robotics (Aldebaran) Romeo, 1.46 m, via example-robot-data.
@@ -9,6 +13,9 @@ example_robot_data:
 base_link: base_link
 head_frame: HeadRollLink
 hands:
+  # The URDF's l_gripper/r_gripper frames sit between the fingers with +x out
+  # of the palm and +z along the axis the fingers close round: they are grasp
+  # frames already, so no grasp_offset.
   - name: left
     frame: l_gripper
     gripper: {joint: LHand, open: 0.0, closed: 0.8}
@@ -16,12 +23,17 @@ hands:
     frame: r_gripper
     gripper: {joint: RHand, open: 0.0, closed: 0.8}
 feet:
+  # l_sole/r_sole lie on the soles (+z up).
   - {name: left, frame: l_sole, size: [0.20, 0.10]}
   - {name: right, frame: r_sole, size: [0.20, 0.10]}
 cameras:
+  # CameraLeft_frame is x forward, z up (body convention): turned to its optical frame.
+  # Romeo's own calibration is not in example-robot-data; kbhumanoid's stands in.
   - {name: left, frame: CameraLeft_frame, calibration: kbhumanoid/cameras/left.yaml,
      optical_offset: {xyz: [0, 0, 0], rpy: [-1.5707963267948966, 0.0, -1.5707963267948966]}}
 reference_posture:
+  # The SRDF's half-sitting; it gives no root height, so kbtool puts the soles
+  # on the floor (a guessed base_height: 0.9 left them 58 mm above it).
   name: half_sitting
   srdf_state: half_sitting
 # Stiffer shoulders: reaching the cup at the bar counter, the elbow otherwise

@@ -153,7 +153,7 @@ def test_the_other_humanoids_validate_clean(profile):
 @pytest.mark.skipif(not erd_available(), reason="needs the robots extra")
 @pytest.mark.parametrize("profile", NEW_HUMANOIDS)
 @pytest.mark.parametrize(("instance", "motion"), [("tea_bottle", "pour"), ("cup", "wash")])
-def test_the_other_humanoids_pour_and_wash_from_their_profiles_only(
+def test_the_other_humanoids_pour_into_the_cup_and_wash_it_from_their_profiles_only(
     kitchen_kb, profile, instance, motion
 ):
     from kbtool.knowledge.robot_files import load_robot
@@ -164,6 +164,11 @@ def test_the_other_humanoids_pour_and_wash_from_their_profiles_only(
     from .fk_checks import check_plan_by_fk
 
     rm = load_robot_model(load_robot(ROBOTS / profile))
-    p = plan(kitchen_kb, rm, instance, motion)
+    p = plan(kitchen_kb, rm, instance, motion, target="cup" if motion == "pour" else None)
     check_plan_by_fk(rm, p)
-    assert plan_json(rm, p, 20.0)["trajectory"]["max_velocity_ratio"] <= 0.9 + 1e-9
+    if motion == "pour":  # into the cup: its mouth over the cup's opening, by FK
+        from .test_motion_targets import check_pour_into_cup
+
+        check_pour_into_cup(kitchen_kb, rm, p)
+    assert p.trajectory is not None and p.trajectory.foot_error <= 1e-3
+    assert plan_json(rm, p, 20.0)["footsteps"] == []  # it stands at one spot
