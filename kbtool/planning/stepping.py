@@ -129,9 +129,11 @@ def _over_stance(
 
 
 def _polygon(rm: RobotModel, feet: dict[int, np.ndarray]) -> np.ndarray:
+    """(E, 3) the support polygon of the feet on the floor (foot index -> (4, 4) pose)."""
     prof = rm.robot.profile.feet
     corners = [
-        foot_corners(T, tuple(prof[i].size), prof[i].offset.matrix()) for i, T in feet.items()
+        foot_corners(T, (prof[i].size[0], prof[i].size[1]), prof[i].offset.matrix())
+        for i, T in feet.items()
     ]
     return support_polygon(np.concatenate(corners))
 
