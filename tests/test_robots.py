@@ -170,5 +170,5 @@ def test_the_other_humanoids_pour_into_the_cup_and_wash_it_from_their_profiles_o
         from .test_motion_targets import check_pour_into_cup
 
         check_pour_into_cup(kitchen_kb, rm, p)
-    assert p.trajectory is not None  # its soles between key postures: see the report
+    assert p.trajectory is not None and len(p.trajectory.times) > len(p.keys)
     assert plan_json(rm, p, 20.0)["footsteps"] == []  # it stands at one spot
