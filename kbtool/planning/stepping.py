@@ -192,7 +192,7 @@ def walk_steps(
     wm, to_walk, from_walk = _legs_model(rm, q0, legs)  # the upper body rides on the base
     qw = to_walk(q0)
     config = pink.Configuration(wm, wm.createData(), qw.copy())
-    base = FrameTask(prof.base_link, position_cost=0.0, orientation_cost=1.0)
+    base = FrameTask(prof.base_link, position_cost=0.0, orientation_cost=10.0)
     T_base0 = config.get_transform_frame_to_world(prof.base_link).homogeneous
     com = ComTask(cost=[20.0, 20.0, 0.0])
     posture = PostureTask(cost=LEG_POSTURE_COST)
