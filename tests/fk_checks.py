@@ -85,11 +85,13 @@ def sole_drift(rm, times, qs, key_times):
     """Soles by FK at every sample of a trajectory, against the key postures they stand between.
 
     Between two key times whose soles are within 1 mm of each other (standing),
-    every sample's soles are compared with those at the first; between the
-    others (a walk's base transfer) only the soles' height above the floor is.
+    every sample's soles are compared with those at the first, and their height
+    with the floor's; the others are walks, whose steps lift the feet (see
+    ``tests/walk_checks.py`` for their soles).
 
     Returns:
-        (largest sole displacement while standing [m], largest sole height off the floor [m]).
+        (largest sole displacement while standing [m], largest sole height off the
+        floor while standing [m]).
     """
     import pinocchio as pin
 
@@ -107,8 +109,7 @@ def sole_drift(rm, times, qs, key_times):
     for (t0, t1), S0, S1 in zip(zip(key_times, key_times[1:]), key_soles, key_soles[1:]):
         walk = np.abs(S1 - S0).max() > 1e-3
         for t, S in at.items():
-            if t0 - 1e-9 <= t <= t1 + 1e-9:
+            if t0 - 1e-9 <= t <= t1 + 1e-9 and not walk:
                 height = max(height, float(np.abs(S[:, 2] - floor).max()))
-                if not walk:
-                    standing = max(standing, float(np.linalg.norm(S - S0, axis=1).max()))
+                standing = max(standing, float(np.linalg.norm(S - S0, axis=1).max()))
     return standing, height

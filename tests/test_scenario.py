@@ -13,6 +13,7 @@ from kbtool.tasks.scenario import read_scenario, run_scenario
 
 from .conftest import KITCHEN, ROBOTS, SAMPLE, erd_available
 from .fk_checks import check_plan_by_fk, read_trajectory_csv, sole_drift
+from .walk_checks import check_walks_by_fk
 
 DEMO = KITCHEN / "scenarios" / "paper_demo.yaml"
 
@@ -53,6 +54,8 @@ def check_demo_physics(kb0, rm, report, tmp_path):
         times, qs, _ = read_trajectory_csv(folder / "trajectory.csv")
         standing, height = sole_drift(rm, times, qs, [k.t for k in step.plan.keys])
         assert standing <= 1e-3 and height <= 1e-3, (step.name, standing, height)
+        if step.plan.footsteps:  # a walk: its support soles and CoM, by FK
+            check_walks_by_fk(rm, folder)
 
 
 def test_paper_demo_plans_every_step(kitchen_kb, humanoid, tmp_path):

@@ -82,7 +82,8 @@ def test_carry_the_cup_to_the_sink(kitchen_kb, humanoid):
     p = plan(kitchen_kb, rm, "cup", None, place=dest)
     labels = [k.label for k in p.keys]
     assert labels == ["stand", "reach:pregrasp", "reach:grasp", "grasp", "place:lift",
-                      "place:step_back", "place:walk", "place:step_in", "place:above",
+                      "place:step_back", "place:turn", "place:walk", "place:turn_back",
+                      "place:step_in", "place:above",
                       "place:down", "release", "retreat"]
     assert (p.spot, p.end_spot, p.motion) == ("bar_counter/front", "kitchen_counter/sink_front",
                                               "place")
@@ -99,8 +100,9 @@ def test_carry_the_cup_to_the_sink(kitchen_kb, humanoid):
         assert np.abs(_feet(rm, k.q) - _feet(rm, there)).max() < 2e-4, k.label
     # a step back, 1.4 m along the counters, a step in, at the walking speed
     assert byl["place:step_in"].t - byl["place:lift"].t >= (1.4 + 2 * STEP_BACK) / WALK_SPEED
-    start, end = byl["place:step_back"], byl["place:walk"]
-    assert start.q[0] == pytest.approx(byl["place:lift"].q[0] - STEP_BACK)
+    back = _feet(rm, byl["place:step_back"].q) - _feet(rm, byl["place:lift"].q)
+    np.testing.assert_allclose(back[..., 0], -STEP_BACK, atol=2e-4)  # both feet stepped back
+    start, end = byl["place:turn"], byl["place:walk"]  # facing the way, then walking
     times, qs = interpolate(rm, p, 20.0)
     mid = qs[np.argmin(np.abs(times - (start.t + end.t) / 2))]
     assert mid[1] == pytest.approx(0.1, abs=0.1)  # half way between y = 0.8 and y = -0.6
