@@ -1,11 +1,14 @@
-"""Benchmark: whole-body IK per key frame and the whole pour plan with its checks.
+"""Benchmark: whole-body IK per key frame, the dense trajectory, and the whole pour plan.
 
 Targets (kbhumanoid, 30 DoF): median IK solve per key frame <= 20 ms, the whole
-pour plan (IK, FK checks and collision distances) <= 3 s.  The reference, in
-the same process, solves the same key frames with a plain damped-least-squares
-loop on the hand alone (pinocchio Jacobians, no QP, no feet, no balance).
+pour into the cup (key postures, IK, FK checks, collision distances and the
+dense trajectory with every sample solved and checked) <= 3 s on one core.
+References, in the same process: the same key frames solved with a plain
+damped-least-squares loop on the hand alone (pinocchio Jacobians, no QP, no
+feet, no balance), and the joint-space interpolation the dense trajectory
+replaces (no IK, no checks) at the same rate.
 
-    python benchmarks/planning_speed.py [--repeat 5]
+    python benchmarks/planning_speed.py [--repeat 5] [--robot robots/talos.yaml]
 """
 
 from __future__ import annotations
@@ -42,17 +45,21 @@ def dls_reference(rm, q0, T_target, frame, iters=200, damping=1e-3):  # noqa: AN
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--repeat", type=int, default=5)
+    parser.add_argument("--robot", type=Path, default=REPO / "robots" / "kbhumanoid.yaml")
     args = parser.parse_args(argv)
+    import kbtool.planning.key_solver as key_solver_mod
     import kbtool.planning.planner as planner_mod
     from kbtool.knowledge.knowledge_base import load_knowledge
     from kbtool.knowledge.robot_files import load_robot
+    from kbtool.planning.plan_output import interpolate
     from kbtool.planning.planner import plan
     from kbtool.planning.robot_model import grasp_frame, load_robot_model
 
     kb = load_knowledge(REPO / "knowledge" / "kitchen")
-    rm = load_robot_model(load_robot(REPO / "robots" / "kbhumanoid.yaml"))
+    rm = load_robot_model(load_robot(args.robot))
     solve_times: list[float] = []
-    real_solve = planner_mod.solve
+    dense_times: list[float] = []
+    real_solve, real_dense = key_solver_mod.solve, planner_mod.dense_trajectory
 
     def timed(*a, **k):  # noqa: ANN002, ANN003, ANN202
         t0 = time.perf_counter()
@@ -60,27 +67,53 @@ def main(argv: list[str] | None = None) -> int:
         solve_times.append(time.perf_counter() - t0)
         return r
 
-    planner_mod.solve = timed
-    plan(kb, rm, "tea_bottle", "pour")  # warm-up
+    def timed_dense(*a, **k):  # noqa: ANN002, ANN003, ANN202
+        t0 = time.perf_counter()
+        r = real_dense(*a, **k)
+        dense_times.append(time.perf_counter() - t0)
+        return r
+
+    key_solver_mod.solve, planner_mod.dense_trajectory = timed, timed_dense
+    plan(kb, rm, "tea_bottle", "pour", target="cup")  # warm-up
     solve_times.clear()
+    dense_times.clear()
     plan_times = []
     for _ in range(args.repeat):
         t0 = time.perf_counter()
-        p = plan(kb, rm, "tea_bottle", "pour")
+        p = plan(kb, rm, "tea_bottle", "pour", target="cup")
         plan_times.append(time.perf_counter() - t0)
-    planner_mod.solve = real_solve
+    key_solver_mod.solve, planner_mod.dense_trajectory = real_solve, real_dense
+    interp = []
+    for _ in range(args.repeat):
+        t0 = time.perf_counter()
+        interpolate(rm, p, p.trajectory.rate)
+        interp.append(time.perf_counter() - t0)
+    samples = len(p.trajectory.times)
+    dense, interp_med = float(np.median(dense_times)), float(np.median(interp))
     ref = []
     for k in p.keys[1:]:
         t0 = time.perf_counter()
         dls_reference(rm, rm.q_ref, k.targets[p.hand], grasp_frame(p.hand))
         ref.append(time.perf_counter() - t0)
     med, ref_med = float(np.median(solve_times)), float(np.median(ref))
-    result = {"benchmark": "planning_speed", "robot": "kbhumanoid", "dof": rm.model.nv - 6,
-              "key_postures": len(p.keys), "ik_median_s": round(med, 4), "ik_target_s": 0.02,
-              "pour_plan_s": round(float(np.median(plan_times)), 3), "plan_target_s": 3.0,
-              "reference_dls_median_s": round(ref_med, 4),
-              "ratio_vs_reference": round(med / ref_med, 2),
-              "pass": med <= 0.02 and float(np.median(plan_times)) <= 3.0}
+    result = {
+        "benchmark": "planning_speed",
+        "robot": rm.robot.profile.name,
+        "dof": rm.model.nv - 6,
+        "key_postures": len(p.keys),
+        "ik_median_s": round(med, 4),
+        "ik_target_s": 0.02,
+        "reference_dls_median_s": round(ref_med, 4),
+        "ratio_vs_reference": round(med / ref_med, 2),
+        "dense_trajectory_s": round(dense, 3),
+        "trajectory_samples": samples,
+        "dense_ms_per_sample": round(1000 * dense / samples, 2),
+        "reference_joint_interpolation_s": round(interp_med, 4),
+        "dense_ratio_vs_interpolation": round(dense / interp_med, 1),
+        "pour_plan_s": round(float(np.median(plan_times)), 3),
+        "plan_target_s": 3.0,
+        "pass": med <= 0.02 and float(np.median(plan_times)) <= 3.0,
+    }
     print(json.dumps(result, indent=2))
     return 0 if result["pass"] else 1
 

@@ -18,6 +18,7 @@ from __future__ import annotations
 
 import fnmatch
 from dataclasses import dataclass, field
+from typing import Any
 
 import numpy as np
 
@@ -131,11 +132,14 @@ def posture_costs(rm: RobotModel, cost: float) -> np.ndarray:
     return out
 
 
-def grasp_frames(rm: RobotModel, q: np.ndarray) -> dict[str, np.ndarray]:
-    """World pose of every hand's grasp frame at ``q``."""
+def grasp_frames(rm: RobotModel, q: np.ndarray, data: Any = None) -> dict[str, np.ndarray]:
+    """World pose (4, 4) of every hand's grasp frame at the reduced configuration ``q``.
+
+    ``data`` is a pinocchio data of the reduced model to reuse (a fresh one by default).
+    """
     import pinocchio as pin
 
-    data = rm.model.createData()
+    data = rm.model.createData() if data is None else data
     pin.framesForwardKinematics(rm.model, data, q)
     return {
         h.name: data.oMf[rm.model.getFrameId(grasp_frame(h.name))].homogeneous
@@ -176,6 +180,7 @@ def solve(
     st = settings or IkSettings()
     model = rm.model
     data = model.createData()
+    edata = model.createData()  # for the hands' errors, apart from the IK's own
     config = pink.Configuration(model, data, q0.copy())
     profile = rm.robot.profile
     foot_tasks = []
@@ -188,7 +193,9 @@ def solve(
             T = pin.SE3(feet[i][:3, :3], feet[i][:3, 3])
         task.set_target(T)
         foot_tasks.append(task)
-        corners.append(foot_corners(T.homogeneous, tuple(foot.size), foot.offset.matrix()))
+        corners.append(
+            foot_corners(T.homogeneous, (foot.size[0], foot.size[1]), foot.offset.matrix())
+        )
     planes = support_polygon(np.concatenate(corners))
     hand_tasks = []
     for tgt in targets:
@@ -214,7 +221,7 @@ def solve(
     q = q0.copy()
     result = IkResult(q, False)
     for it in range(1, st.max_iterations + 1):
-        errs = _errors(rm, q, targets)
+        errs = _errors(rm, q, targets, edata)
         if all(p <= st.position_tolerance and r <= st.rotation_tolerance for p, r in errs.values()):
             result.converged = True
             result.iterations = it - 1
@@ -242,7 +249,7 @@ def solve(
         q = q_new
         config.update(q)
         result.iterations = it
-    errs = _errors(rm, q, targets)
+    errs = _errors(rm, q, targets, edata)
     result.q = q
     result.position_errors = {h: e[0] for h, e in errs.items()}
     result.rotation_errors = {h: e[1] for h, e in errs.items()}
@@ -250,8 +257,10 @@ def solve(
     return result
 
 
-def _errors(rm: RobotModel, q: np.ndarray, targets: list[HandTarget]) -> dict[str, tuple]:
-    frames = grasp_frames(rm, q)
+def _errors(
+    rm: RobotModel, q: np.ndarray, targets: list[HandTarget], data: Any
+) -> dict[str, tuple]:
+    frames = grasp_frames(rm, q, data)
     return {
         t.hand: grasp_error(frames[t.hand], t.T_world_grasp, t.free_axis)
         for t in targets

@@ -371,8 +371,8 @@ def _plan_once(
     new_t = retimed(rm, keys_t, keys_q, speed=RETIME_SPEED)
     for key, t_new in zip(result.keys, new_t, strict=True):
         key.t = float(t_new)  # slowed where a joint would pass its velocity limit
-    result.trajectory = dense_trajectory(
-        rm, result, tools.checker, tools.settings, tools.rate, solver.carried
+    result.trajectory = dense_trajectory(  # and stretched where its samples are too fast
+        rm, result, tools.checker, tools.settings, tools.rate, solver.carried, RETIME_SPEED
     )
     return result
 

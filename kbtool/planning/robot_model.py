@@ -47,6 +47,16 @@ class RobotModel:
         """
         return robot_collision_model(self)
 
+    @cached_property
+    def reduced_index(self) -> np.ndarray:
+        """(nq,) where each entry of a reduced configuration sits in the full one."""
+        idx = list(range(7))
+        for j in range(2, self.model.njoints):
+            jf = self.full.getJointId(self.model.names[j])
+            i = self.full.joints[jf].idx_q
+            idx += range(i, i + self.model.joints[j].nq)
+        return np.asarray(idx)
+
     def data(self) -> Any:
         """A fresh pinocchio data for the reduced model."""
         return self.model.createData()
@@ -56,13 +66,7 @@ class RobotModel:
     ) -> np.ndarray:
         """The full configuration of a reduced one (locked joints at their values)."""
         qf = self.q_ref_full.copy()
-        for j in range(1, self.model.njoints):
-            name = self.model.names[j]
-            jf = self.full.getJointId(name)
-            nq = self.model.joints[j].nq
-            qf[self.full.joints[jf].idx_q : self.full.joints[jf].idx_q + nq] = q[
-                self.model.joints[j].idx_q : self.model.joints[j].idx_q + nq
-            ]
+        qf[self.reduced_index] = q
         for name, value in (overrides or {}).items():
             jf = self.full.getJointId(name)
             qf[self.full.joints[jf].idx_q] = value

@@ -23,6 +23,7 @@ A walk between spots (the feet move) is the base transfer of
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 
@@ -87,24 +88,7 @@ class Trajectory:
 
 def reduced_configuration(rm: RobotModel, q_full: np.ndarray) -> np.ndarray:
     """(nq,) the reduced configuration of a full one (the locked joints dropped)."""
-    parts = [q_full[:7]]
-    for j in range(2, rm.model.njoints):
-        jf = rm.full.getJointId(rm.model.names[j])
-        i, n = rm.full.joints[jf].idx_q, rm.model.joints[j].nq
-        parts.append(q_full[i : i + n])
-    return np.concatenate(parts)
-
-
-def _with_reduced(rm: RobotModel, q_full: np.ndarray, q: np.ndarray) -> np.ndarray:
-    """``q_full`` with the reduced model's joints taken from ``q``."""
-    out = q_full.copy()
-    out[:7] = q[:7]
-    for j in range(2, rm.model.njoints):
-        jf = rm.full.getJointId(rm.model.names[j])
-        i, n = rm.full.joints[jf].idx_q, rm.model.joints[j].nq
-        k = rm.model.joints[j].idx_q
-        out[i : i + n] = q[k : k + n]
-    return out
+    return np.asarray(q_full)[rm.reduced_index]
 
 
 def interpolate_pose(A: np.ndarray, B: np.ndarray, u: float) -> np.ndarray:
@@ -127,6 +111,7 @@ class _Tracker:
         from pink.tasks import FrameTask, PostureTask
 
         self.rm, self.settings, self._pin, self._pink = rm, settings, pin, pink
+        self.index = rm.reduced_index
         model = rm.model
         self.data = model.createData()
         self.config = pink.Configuration(model, self.data, rm.q_ref.copy())
@@ -137,15 +122,22 @@ class _Tracker:
             task = FrameTask(foot.frame, position_cost=1.0, orientation_cost=1.0)
             task.set_target(pin.SE3(T[:3, :3], T[:3, 3]))
             self.feet.append(task)
-            corners.append(foot_corners(T, tuple(foot.size), foot.offset.matrix()))
+            corners.append(foot_corners(T, (foot.size[0], foot.size[1]), foot.offset.matrix()))
         self.planes = support_polygon(np.concatenate(corners))
-        self.hands = {
+        self.hands: dict[str, Any] = {
             h.name: FrameTask(grasp_frame(h.name), position_cost=1.0, orientation_cost=1.0)
             for h in rm.robot.profile.hands
         }
         self.posture = PostureTask(cost=posture_costs(rm, GUIDE_COST))
         self.limits = [ConfigurationLimit(model), VelocityLimit(model)]
         self.com_barrier = SupportPolygonBarrier(self.planes, settings.com_margin, gain=0.3)
+
+    def frames(self, q: np.ndarray) -> tuple[dict[str, np.ndarray], list[np.ndarray]]:
+        """(4, 4) world poses at ``q``: each hand's grasp frame, and each foot frame."""
+        self.config.update(q)
+        get = self.config.get_transform_frame_to_world
+        hands = {n: get(grasp_frame(n)).homogeneous for n in self.hands}
+        return hands, [get(f.frame).homogeneous for f in self.rm.robot.profile.feet]
 
     def margin(self, q: np.ndarray) -> float:
         self._pin.centerOfMass(self.rm.model, self.data, q)
@@ -170,15 +162,10 @@ class _Tracker:
             self.hands[name].set_target(pin.SE3(T[:3, :3], T[:3, 3]))
         barriers = [self.com_barrier] + ([collision] if collision is not None else [])
         for _ in range(STEPS_PER_SAMPLE):
-            self.config.update(q)
-            frames = grasp_frames(self.rm, q)
+            frames, feet = self.frames(q)
             feet_off = max(
-                float(
-                    np.linalg.norm(
-                        self.config.get_transform_frame_to_world(f.frame).translation - T[:3, 3]
-                    )
-                )
-                for f, T in zip(self.rm.robot.profile.feet, self.foot_targets, strict=True)
+                float(np.linalg.norm(F[:3, 3] - T[:3, 3]))
+                for F, T in zip(feet, self.foot_targets, strict=True)
             )
             if feet_off <= SAMPLE_FOOT_TOLERANCE and all(
                 np.linalg.norm(frames[n][:3, 3] - T[:3, 3]) <= SAMPLE_POSITION_TOLERANCE
@@ -204,6 +191,26 @@ class _Tracker:
         return q
 
 
+@dataclass(frozen=True)
+class _Checks:
+    """What every segment of one trajectory is solved and checked with."""
+
+    rm: RobotModel
+    settings: IkSettings
+    checker: CollisionChecker
+    barrier: CollisionBarrier
+    carried: CarriedObject | None
+
+
+@dataclass
+class _Worst:
+    """The worst values met so far over the samples."""
+
+    foot: float = 0.0
+    com: float = float("inf")
+    clear: float = float("inf")
+
+
 def dense_trajectory(
     rm: RobotModel,
     plan: Plan,
@@ -211,8 +218,13 @@ def dense_trajectory(
     settings: IkSettings,
     rate: float = RATE,
     carried: CarriedObject | None = None,
+    speed: float = 1.0,
 ) -> Trajectory:
     """The plan's trajectory at ``rate`` [Hz], every sample solved and checked.
+
+    A segment whose samples would move a joint faster than ``speed`` times its
+    velocity limit is stretched (and solved again); the key postures' times in
+    ``plan`` are moved accordingly.
 
     Raises:
         PlanningError: reason ``collision`` (with the first colliding time) or
@@ -220,56 +232,67 @@ def dense_trajectory(
     """
     import pinocchio as pin
 
-    barrier = CollisionBarrier(rm, checker)
+    checks = _Checks(rm, settings, checker, CollisionBarrier(rm, checker), carried)
+    worst = _Worst()
+    limits = np.maximum(rm.full.velocityLimit[6:], 1e-9) * speed
     times: list[float] = []
     qs: list[np.ndarray] = []
-    worst = {"foot": 0.0, "com": np.inf, "clear": np.inf}
+    t0 = plan.keys[0].t
+    new_times = [t0]
     for a, b in zip(plan.keys, plan.keys[1:], strict=False):
-        n = max(1, int(np.ceil((b.t - a.t) * rate)))
-        us = [i / n for i in range(n)]
-        feet_a, feet_b = (
-            foot_poses(rm, reduced_configuration(rm, a.q)),
-            foot_poses(rm, reduced_configuration(rm, b.q)),
-        )
+        duration = b.t - a.t
+        feet_a = foot_poses(rm, reduced_configuration(rm, a.q))
+        feet_b = foot_poses(rm, reduced_configuration(rm, b.q))
         walking = any(
             np.linalg.norm(A[:3, 3] - B[:3, 3]) > SAME_FEET
             for A, B in zip(feet_a, feet_b, strict=True)
         )
-        if walking:  # a base transfer: rigid, checked by transport.check_walk
-            seg = [pin.interpolate(rm.full, a.q, b.q, u) for u in us]
-        else:
-            seg = _segment(rm, a, b, us, feet_a, settings, checker, barrier, carried, worst)
-        times += [a.t + u * (b.t - a.t) for u in us]
+        for _ in range(3):  # stretched until no joint is too fast
+            n = max(1, int(np.ceil(duration * rate)))
+            us = [i / n for i in range(n)]
+            if walking:  # a base transfer: rigid, checked by transport.check_walk
+                seg = [pin.interpolate(rm.full, a.q, b.q, u) for u in us]
+            else:
+                seg = _segment(checks, a, b, us, feet_a, (t0, duration), worst)
+            ends = [*seg[1:], b.q]
+            dq = np.array(
+                [pin.difference(rm.full, x, y)[6:] for x, y in zip(seg, ends, strict=True)]
+            )
+            ratio = float(np.max(np.abs(dq) / limits)) * n / max(duration, 1e-9)
+            if ratio <= 1.0 + 1e-6 or walking:
+                break
+            duration *= ratio * 1.02
+        times += [t0 + u * duration for u in us]
         qs += seg
-    times.append(plan.keys[-1].t)
+        t0 += duration
+        new_times.append(t0)
+    times.append(t0)
     qs.append(plan.keys[-1].q)
-    return Trajectory(
-        np.asarray(times), np.asarray(qs), rate, worst["foot"], worst["com"], worst["clear"]
-    )
+    for key, t in zip(plan.keys, new_times, strict=True):
+        key.t = float(t)
+    return Trajectory(np.asarray(times), np.asarray(qs), rate, worst.foot, worst.com, worst.clear)
 
 
 def _segment(
-    rm: RobotModel,
+    checks: _Checks,
     a: KeyPosture,
     b: KeyPosture,
     us: list[float],
     feet: list[np.ndarray],
-    settings: IkSettings,
-    checker: CollisionChecker,
-    barrier: CollisionBarrier,
-    carried: CarriedObject | None,
-    worst: dict[str, float],
+    clock: tuple[float, float],
+    worst: _Worst,
 ) -> list[np.ndarray]:
-    """The samples ``us`` of one standing segment, tracked and checked (see the module doc)."""
+    """The samples ``us`` of one standing segment, tracked and checked (see the module doc).
+
+    ``clock`` is the segment's start time and duration [s], for messages.
+    """
     failure: PlanningError | None = None
     attempts = [(False, 0.0)]
-    if settings.avoid_collisions:
+    if checks.settings.avoid_collisions:
         attempts += [(True, 0.0)] + [(True, h) for h in DETOURS]
     for avoid, rise in attempts:
         try:
-            return _track(
-                rm, a, b, us, feet, settings, checker, barrier, carried, worst, avoid, rise
-            )
+            return _track(checks, a, b, us, feet, clock, worst, (avoid, rise))
         except PlanningError as e:
             if e.reason != "collision":
                 raise
@@ -279,21 +302,20 @@ def _segment(
 
 
 def _track(
-    rm: RobotModel,
+    checks: _Checks,
     a: KeyPosture,
     b: KeyPosture,
     us: list[float],
     feet: list[np.ndarray],
-    settings: IkSettings,
-    checker: CollisionChecker,
-    barrier: CollisionBarrier,
-    carried: CarriedObject | None,
-    worst: dict[str, float],
-    avoid: bool,
-    rise: float,
+    clock: tuple[float, float],
+    worst: _Worst,
+    how: tuple[bool, float],
 ) -> list[np.ndarray]:
+    """One attempt at a segment: ``how`` is (collision barrier on, detour height [m])."""
     import pinocchio as pin
 
+    rm, settings, checker, carried = checks.rm, checks.settings, checks.checker, checks.carried
+    avoid, rise = how
     tracker = _Tracker(rm, settings, feet)
     qa, qb = reduced_configuration(rm, a.q), reduced_configuration(rm, b.q)
     Fa, Fb = grasp_frames(rm, qa), grasp_frames(rm, qb)
@@ -307,6 +329,7 @@ def _track(
     out = [a.q]
     q = qa
     label = f"{a.label} -> {b.label}"
+    found_worst = _Worst()
     for u in us[1:]:
         targets = {h: interpolate_pose(Fa[h], Fb[h], u) for h in Fa}
         if rise > 0:  # a detour: the moving hands pass higher in the middle
@@ -314,9 +337,11 @@ def _track(
                 if np.linalg.norm(Fa[h][:3, 3] - Fb[h][:3, 3]) > SAME_FEET:
                     T[2, 3] += rise * 4 * u * (1 - u)
         q_lin = pin.interpolate(rm.full, a.q, b.q, u)
-        q = tracker.follow(q, targets, reduced_configuration(rm, q_lin), barrier if avoid else None)
-        q_full = _with_reduced(rm, q_lin, q)
-        t = a.t + u * (b.t - a.t)
+        q = tracker.follow(q, targets, q_lin[tracker.index], checks.barrier if avoid else None)
+        q_full = q_lin.copy()
+        q_full[tracker.index] = q  # the locked joints (grippers) as interpolated
+        hands_now, feet_now = tracker.frames(q)
+        t = clock[0] + u * clock[1]
         margin = tracker.margin(q)
         if margin < settings.com_margin - BALANCE_BAND:
             raise PlanningError(
@@ -327,7 +352,7 @@ def _track(
                 residual=0.0,
                 hint="lower the required CoM margin, or add a key frame between them",
             )
-        found = barrier.closest_pairs(q)
+        found = checks.barrier.closest_pairs(q)
         clear = float(found[0][0]) if found else np.inf
         if clear <= 0:  # the hulls touch: the exact meshes decide
             exact = checker.clearance(q_full)
@@ -343,8 +368,7 @@ def _track(
             clear = exact.distance
         if moving and holder is not None and carried is not None:
             assert a.T_world_object is not None
-            F = grasp_frames(rm, q)[holder]
-            T_obj = F @ np.linalg.inv(Fa[holder]) @ a.T_world_object
+            T_obj = hands_now[holder] @ np.linalg.inv(Fa[holder]) @ a.T_world_object
             held = checker.object_clearance(carried.name, carried.mesh, T_obj)
             if held.distance <= 0:
                 raise PlanningError(
@@ -357,13 +381,15 @@ def _track(
                 )
             clear = min(clear, held.distance)
         errs = [
-            float(np.linalg.norm(A[:3, 3] - B[:3, 3]))
-            for A, B in zip(foot_poses(rm, q), feet, strict=True)
+            float(np.linalg.norm(A[:3, 3] - B[:3, 3])) for A, B in zip(feet_now, feet, strict=True)
         ]
-        worst["foot"] = max(worst["foot"], *errs)
-        worst["com"] = min(worst["com"], margin)
-        worst["clear"] = min(worst["clear"], clear)
+        found_worst.foot = max(found_worst.foot, *errs)
+        found_worst.com = min(found_worst.com, margin)
+        found_worst.clear = min(found_worst.clear, clear)
         out.append(q_full)
+    worst.foot = max(worst.foot, found_worst.foot)
+    worst.com = min(worst.com, found_worst.com)
+    worst.clear = min(worst.clear, found_worst.clear)
     return out
 
 

@@ -77,7 +77,9 @@ def destination(kb: KnowledgeBase, placement: Placement) -> Destination:
                 expected=f"|x| <= {size[0] / 2}, |y| <= {size[1] / 2}",
                 hint="give a position on the surface, in the surface's frame",
             )
-        T = T_surface @ make_transform(rpy_to_matrix([0.0, 0.0, placement.yaw]), [x, y, 0.0])
+        T = T_surface @ make_transform(
+            rpy_to_matrix(np.array([0.0, 0.0, placement.yaw])), np.array([x, y, 0.0])
+        )
         label = f"on {placement.surface}"
     else:
         assert placement.relative_to is not None and placement.pose is not None
@@ -103,7 +105,7 @@ def lifted(T: np.ndarray, height: float = LIFT) -> np.ndarray:
 def spot_transform(spot: tuple[float, float, float]) -> np.ndarray:
     """(4, 4) a floor spot ``(x, y, yaw)`` as a transform."""
     x, y, yaw = spot
-    return make_transform(rpy_to_matrix([0.0, 0.0, yaw]), [x, y, 0.0])
+    return make_transform(rpy_to_matrix(np.array([0.0, 0.0, yaw])), np.array([x, y, 0.0]))
 
 
 def walk_transform(
