@@ -64,7 +64,7 @@ def main(argv: list[str] | None = None) -> int:
         kb = load_knowledge(kb_dir)
         report = recognize_set(kb, open_image_set(set_dir), RecognitionOptions(
             objects=["tea_bottle"], seed=args.seed))
-        from kbtool.reports.recognition_output import estimates
+        from kbtool.vision.results import estimates
 
         ev = evaluate(estimates(report.frames), open_image_set(set_dir).gt, kb,
                       objects=["tea_bottle"])

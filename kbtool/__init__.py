@@ -5,9 +5,106 @@ knowledge, visual-cue knowledge); the same knowledge drives a multi-cue
 particle-filter recogniser and a whole-body motion planner, after Okada et al.,
 "Multi-cue 3D Object Recognition in Knowledge-based Vision-guided Humanoid
 Robot System", IROS 2007.
+
+The public API is imported lazily on first use, so ``import kbtool`` (and
+``kbtool --help``) stays fast::
+
+    import kbtool
+
+    kb = kbtool.load_knowledge("knowledge/kitchen")
+    report = kbtool.validate("knowledge/kitchen")
 """
+
+from __future__ import annotations
+
+import importlib
+from typing import TYPE_CHECKING, Any
 
 from kbtool._version import __version__
 from kbtool.errors import KbError
 
-__all__ = ["KbError", "__version__"]
+if TYPE_CHECKING:
+    from kbtool.evaluation.evaluate import Thresholds
+    from kbtool.knowledge.knowledge_base import KnowledgeBase, load_knowledge
+    from kbtool.knowledge.robot_files import LoadedRobot, load_robot
+    from kbtool.knowledge.validate import validate
+    from kbtool.planning.robot_model import RobotModel, load_robot_model
+    from kbtool.sensors.bop import read_results
+    from kbtool.sensors.image_sets import open_image_set
+    from kbtool.tasks.evaluate import evaluate
+    from kbtool.tasks.learn_histogram import SampleSource, learn_from, learn_histogram
+    from kbtool.tasks.plan import PlanResult, plan
+    from kbtool.tasks.plan_request import PlanRequest
+    from kbtool.tasks.recognize_set import recognize_set
+    from kbtool.tasks.render_set import RenderOptions, render_image_set
+    from kbtool.tasks.scenario import read_scenario, run_scenario
+    from kbtool.vision.recognition import RecognitionOptions
+
+#: Public name -> the module that defines it.
+_LAZY: dict[str, str] = {
+    "KnowledgeBase": "kbtool.knowledge.knowledge_base",
+    "LoadedRobot": "kbtool.knowledge.robot_files",
+    "PlanRequest": "kbtool.tasks.plan_request",
+    "PlanResult": "kbtool.tasks.plan",
+    "RecognitionOptions": "kbtool.vision.recognition",
+    "RenderOptions": "kbtool.tasks.render_set",
+    "RobotModel": "kbtool.planning.robot_model",
+    "SampleSource": "kbtool.tasks.learn_histogram",
+    "Thresholds": "kbtool.evaluation.evaluate",
+    "evaluate": "kbtool.tasks.evaluate",
+    "learn_from": "kbtool.tasks.learn_histogram",
+    "learn_histogram": "kbtool.tasks.learn_histogram",
+    "load_knowledge": "kbtool.knowledge.knowledge_base",
+    "load_robot": "kbtool.knowledge.robot_files",
+    "load_robot_model": "kbtool.planning.robot_model",
+    "open_image_set": "kbtool.sensors.image_sets",
+    "plan": "kbtool.tasks.plan",
+    "read_results": "kbtool.sensors.bop",
+    "read_scenario": "kbtool.tasks.scenario",
+    "recognize_set": "kbtool.tasks.recognize_set",
+    "render_image_set": "kbtool.tasks.render_set",
+    "run_scenario": "kbtool.tasks.scenario",
+    "validate": "kbtool.knowledge.validate",
+}
+
+__all__ = [
+    "KbError",
+    "KnowledgeBase",
+    "LoadedRobot",
+    "PlanRequest",
+    "PlanResult",
+    "RecognitionOptions",
+    "RenderOptions",
+    "RobotModel",
+    "SampleSource",
+    "Thresholds",
+    "__version__",
+    "evaluate",
+    "learn_from",
+    "learn_histogram",
+    "load_knowledge",
+    "load_robot",
+    "load_robot_model",
+    "open_image_set",
+    "plan",
+    "read_results",
+    "read_scenario",
+    "recognize_set",
+    "render_image_set",
+    "run_scenario",
+    "validate",
+]
+
+
+def __getattr__(name: str) -> Any:
+    """Import a public name's module on first use."""
+    module = _LAZY.get(name)
+    if module is None:
+        raise AttributeError(f"module 'kbtool' has no attribute '{name}'")
+    value = getattr(importlib.import_module(module), name)
+    globals()[name] = value
+    return value
+
+
+def __dir__() -> list[str]:
+    return __all__

@@ -7,8 +7,8 @@ from typing import Annotated
 
 import typer
 
+from kbtool.cli.options import DEFAULT_KB, given_or_default
 from kbtool.cli.output import Format, echo_json, handle_errors, shown_path
-from kbtool.errors import UsageError
 
 
 def _fmt(v: float | None, scale: float = 1.0, digits: int = 2) -> str:
@@ -21,9 +21,10 @@ def evaluate_command(
     ground_truth: Annotated[
         Path, typer.Option("--ground-truth", "-g", help="Image set with scene_gt.json.")
     ],
-    kb_path: Annotated[Path, typer.Option("--kb", help="Knowledge the set was made from.")] = Path(
-        "knowledge/kitchen"
-    ),
+    kb_path: Annotated[
+        Path,
+        typer.Option("--kb", help="Knowledge the set was made from (default relative to here)."),
+    ] = DEFAULT_KB,
     te: Annotated[float, typer.Option(help="Translation threshold [m].")] = 0.02,
     re: Annotated[float, typer.Option(help="Rotation threshold [deg].")] = 10.0,
     add_threshold: Annotated[
@@ -36,29 +37,19 @@ def evaluate_command(
     fmt: Annotated[Format, typer.Option("--format", "-f")] = Format.text,
 ) -> None:
     """Translation and rotation errors (symmetry-aware), ADD(-S) and success rates."""
-    from kbtool.evaluation.evaluate import Thresholds, evaluate
+    from kbtool.evaluation.evaluate import Thresholds
     from kbtool.knowledge.knowledge_base import load_knowledge
-    from kbtool.sensors.bop import read_results, write_bop_csv
-    from kbtool.sensors.image_sets import open_image_set
+    from kbtool.tasks.evaluate import evaluate
 
-    estimates = read_results(results)
-    image_set = open_image_set(ground_truth)
-    if image_set.gt is None:
-        raise UsageError(
-            f"image set '{ground_truth}' has no scene_gt.json",
-            path=ground_truth,
-            hint="evaluate against a set with ground truth, e.g. one from kbtool render",
-        )
-    kb = load_knowledge(kb_path)
+    kb = load_knowledge(given_or_default(kb_path, DEFAULT_KB, "--kb"))
     report = evaluate(
-        estimates,
-        image_set.gt,
         kb,
+        results,
+        ground_truth,
         Thresholds(te, re, add_threshold),
         objects.split(",") if objects else None,
+        bop_csv,
     )
-    if bop_csv is not None:
-        write_bop_csv(bop_csv, estimates)
     if fmt is Format.json:
         echo_json(report.to_dict())
         return

@@ -3,12 +3,21 @@
 from __future__ import annotations
 
 from pathlib import Path
-from typing import Annotated
+from typing import TYPE_CHECKING, Annotated, cast
 
 import typer
 
+from kbtool.cli.options import DEFAULT_KB, DEFAULT_ROBOT, KbOption, RobotOption, given_or_default
 from kbtool.cli.output import Format, echo_json, handle_errors, shown_path
+from kbtool.cli.progress import progress_bar
 from kbtool.errors import UsageError
+from kbtool.tasks.plan_request import DEFAULT_COM_MARGIN, DEFAULT_RATE, PlanRequest
+
+if TYPE_CHECKING:
+    from kbtool.knowledge.knowledge_base import KnowledgeBase
+    from kbtool.knowledge.schema.scenario import Placement
+    from kbtool.planning.robot_model import RobotModel
+    from kbtool.tasks.plan_request import Hand
 
 
 @handle_errors
@@ -25,12 +34,8 @@ def plan_command(
     images: Annotated[
         Path | None, typer.Option(help="With --scenario: the image set for steps with_vision.")
     ] = None,
-    robot_path: Annotated[Path, typer.Option("--robot", help="Robot profile.")] = Path(
-        "robots/kbhumanoid.yaml"
-    ),
-    kb_path: Annotated[Path, typer.Option("--kb", help="Knowledge folder.")] = Path(
-        "knowledge/kitchen"
-    ),
+    robot_path: RobotOption = DEFAULT_ROBOT,
+    kb_path: KbOption = DEFAULT_KB,
     spot: Annotated[
         str | None,
         typer.Option(help="Where to stand (default: the nearest spot facing the object)."),
@@ -71,11 +76,13 @@ def plan_command(
     update: Annotated[
         bool, typer.Option(help="With --with-vision: write the recognised pose to the world state.")
     ] = False,
-    rate: Annotated[float, typer.Option(min=1.0, max=1000.0, help="Trajectory rate [Hz].")] = 20.0,
+    rate: Annotated[
+        float, typer.Option(min=1.0, max=1000.0, help="Trajectory rate [Hz].")
+    ] = DEFAULT_RATE,
     com_margin: Annotated[
         float,
         typer.Option(min=0.0, max=0.5, help="Required CoM margin inside the support polygon [m]."),
-    ] = 0.015,
+    ] = DEFAULT_COM_MARGIN,
     out: Annotated[
         Path | None,
         typer.Option(
@@ -95,17 +102,14 @@ def plan_command(
     (the message names it and the reason: out of reach, joint limit, balance or
     collision, including self-collision), 2 usage.
     """
-    import numpy as np
-
     from kbtool.knowledge.knowledge_base import load_knowledge
     from kbtool.knowledge.robot_files import load_robot
-    from kbtool.planning.ik import IkSettings
-    from kbtool.planning.plan_output import plan_json, write_plan
-    from kbtool.planning.planner import plan
+    from kbtool.planning.plan_output import interpolate, plan_json, velocity_ratio
     from kbtool.planning.robot_model import load_robot_model
+    from kbtool.tasks.plan import plan
 
-    kb = load_knowledge(kb_path)
-    rm = load_robot_model(load_robot(robot_path))
+    kb = load_knowledge(given_or_default(kb_path, DEFAULT_KB, "--kb"))
+    rm = load_robot_model(load_robot(given_or_default(robot_path, DEFAULT_ROBOT, "--robot")))
     if scenario is not None:
         _run_scenario(kb, rm, scenario, images, out, rate, pictures, fmt)
         return
@@ -114,55 +118,27 @@ def plan_command(
             "give OBJECT and MOTION (or --place), or --scenario FILE",
             hint="e.g. kbtool plan tea_bottle pour",
         )
-    from kbtool.planning.transport import destination
-
-    carry = {
-        "bring": destination(kb, _placement("--bring", bring, None)) if bring else None,
-        "place": destination(kb, _placement("--place", place, place_spot)) if place else None,
-    }
-    if with_vision is not None:
-        from kbtool.tasks.plan import plan_with_vision
-
-        vp = plan_with_vision(
-            kb,
-            rm,
-            object_name,
-            motion,
-            with_vision,
-            spot=spot,
-            hand=hand,
-            update=update,
-            hold=hold,
-            settings=IkSettings(com_margin=com_margin),
-            **carry,
-        )
-        result = vp.plan
-        moved = float(np.linalg.norm(vp.recognised[:3, 3] - vp.prior[:3, 3]))
+    request = PlanRequest(
+        object_name,
+        motion,
+        spot=spot,
+        hand=cast("Hand | None", hand),  # PlanRequest checks it
+        hold=hold,
+        bring=_placement("--bring", bring, None) if bring else None,
+        place=_placement("--place", place, place_spot) if place else None,
+        images=with_vision,
+        update=update,
+        com_margin=com_margin,
+    )
+    with progress_bar("planning, then snapshots", 1) as bar:
+        done = plan(kb, rm, request, out=out, rate=rate, pictures=pictures, progress=bar)
+    result, files = done.plan, done.files
+    if done.recognised is not None:
         typer.echo(
-            f"recognised {object_name} in frame {vp.frame}, {moved * 100:.1f} cm from "
-            "its prior pose",
+            f"recognised {object_name} in frame {done.recognised.frame}, "
+            f"{done.recognised.moved * 100:.1f} cm from its prior pose",
             err=fmt is Format.json,
         )
-    else:
-        result = plan(
-            kb,
-            rm,
-            object_name,
-            motion,
-            spot=spot,
-            hand=hand,
-            hold=hold,
-            settings=IkSettings(com_margin=com_margin),
-            **carry,
-        )
-    if out is not None:
-        files = write_plan(rm, result, out, rate)
-        if pictures:
-            from kbtool.cli.progress import progress_bar
-            from kbtool.reports.snapshots import write_pictures
-
-            with progress_bar("snapshots", len(result.keys)):
-                files += write_pictures(kb, rm, result, out)
     if fmt is Format.json:
         data = plan_json(rm, result, rate)
         data.pop("trajectory")
@@ -185,8 +161,6 @@ def plan_command(
         pe = max(k.position_error.values(), default=0.0) * 1000
         re = max(k.rotation_error.values(), default=0.0) * 57.29578
         typer.echo(f"{k.label:<18}{k.t:>7.1f}{pe:>15.2f}{re:>8.2f}{k.com_margin * 100:>17.1f}")
-    from kbtool.planning.plan_output import interpolate, velocity_ratio
-
     ratio = velocity_ratio(rm, *interpolate(rm, result, rate))
     typer.echo(f"fastest joint along the trajectory: {ratio:.0%} of its velocity limit")
     if out is not None:
@@ -196,13 +170,15 @@ def plan_command(
         )
 
 
-def _placement(option: str, text: str, spot: str | None):  # noqa: ANN202
+def _placement(option: str, text: str, spot: str | None) -> Placement:
     """``--bring INSTANCE:X,Y,Z`` or ``--place SURFACE[:X,Y[,YAW]]`` as a Placement."""
     from pydantic import ValidationError
 
+    from kbtool.knowledge.schema.base import Pose
     from kbtool.knowledge.schema.scenario import Placement
 
     ref, _, numbers = text.partition(":")
+    values: list[float] | None
     try:
         values = [float(v) for v in numbers.split(",")] if numbers else []
     except ValueError:
@@ -216,7 +192,7 @@ def _placement(option: str, text: str, spot: str | None):  # noqa: ANN202
         )
     try:
         if bring:
-            return Placement(relative_to=ref, pose={"xyz": values}, spot=spot)
+            return Placement(relative_to=ref, pose=Pose(xyz=values), spot=spot)
         xy, yaw = (values[:2] or [0.0, 0.0]), (values[2] if len(values) == 3 else 0.0)
         return Placement(surface=ref, xy=xy, yaw=yaw, spot=spot)
     except ValidationError as e:
@@ -225,46 +201,36 @@ def _placement(option: str, text: str, spot: str | None):  # noqa: ANN202
 
 
 def _run_scenario(
-    kb,
-    rm,
+    kb: KnowledgeBase,
+    rm: RobotModel,
     path: Path,
     images: Path | None,
     out: Path | None,
-    rate: float,  # noqa: ANN001
+    rate: float,
     pictures: bool,
     fmt: Format,
 ) -> None:
-    from kbtool.cli.progress import progress_bar
-    from kbtool.planning.plan_output import write_plan
-    from kbtool.tasks.scenario import read_scenario, run_scenario
+    from kbtool.tasks.scenario import read_scenario, run_scenario, write_scenario_files
 
     sc = read_scenario(path)
     with progress_bar("planning steps", len(sc.steps)) as bar:
         report = run_scenario(kb, rm, sc, images, progress=bar)
-    rows = []
-    for i, step in enumerate(report.steps):
-        if step.plan is not None and out is not None:
-            folder = out / f"{i + 1:02d}_{step.name}"
-            write_plan(rm, step.plan, folder, rate)
-            if pictures:
-                from kbtool.reports.snapshots import write_pictures
-
-                write_pictures(kb, rm, step.plan, folder)
-        rows.append(
-            {
-                "step": step.name,
-                "ok": step.plan is not None,
-                "key_postures": len(step.plan.keys) if step.plan else 0,
-                "error": step.error.format() if step.error else None,
-            }
-        )
+    if out is not None:
+        write_scenario_files(kb, rm, report, out, rate, pictures)
+    rows = [
+        {
+            "step": step.name,
+            "ok": step.plan is not None,
+            "key_postures": len(step.plan.keys) if step.plan else 0,
+            "error": step.error.format() if step.error else None,
+        }
+        for step in report.steps
+    ]
     if fmt is Format.json:
         echo_json({"scenario": report.scenario, "ok": report.ok, "steps": rows})
     else:
-        typer.echo(
-            f"scenario {report.scenario}: {sum(r['ok'] for r in rows)} of "
-            f"{len(sc.steps)} steps planned"
-        )
+        planned = sum(1 for r in rows if r["ok"])
+        typer.echo(f"scenario {report.scenario}: {planned} of {len(sc.steps)} steps planned")
         for r in rows:
             status = f"{r['key_postures']} key postures" if r["ok"] else f"failed: {r['error']}"
             typer.echo(f"  {r['step']:<20} {status}")

@@ -2,14 +2,20 @@
 
 from __future__ import annotations
 
+from collections import defaultdict
 from pathlib import Path
-from typing import Annotated
+from typing import TYPE_CHECKING, Annotated, cast
 
 import typer
 
+from kbtool.cli.options import DEFAULT_KB, KbOption, given_or_default
 from kbtool.cli.output import Format, echo_json, handle_errors, shown_path
 from kbtool.cli.progress import progress_bar
 from kbtool.errors import UsageError
+
+if TYPE_CHECKING:
+    from kbtool.tasks.recognize_set import SetReport
+    from kbtool.vision.recognition_types import InitMode, ObjectResult
 
 
 def parse_cues(text: str | None) -> dict[str, bool]:
@@ -41,9 +47,7 @@ def parse_sigmas(items: list[str] | None) -> dict[str, float]:
 @handle_errors
 def recognize_command(
     images: Annotated[Path, typer.Argument(help="Image set (stereo, RGB-D or plain folder).")],
-    kb_path: Annotated[Path, typer.Option("--kb", help="Knowledge folder.")] = Path(
-        "knowledge/kitchen"
-    ),
+    kb_path: KbOption = DEFAULT_KB,
     objects: Annotated[
         str | None, typer.Option(help="Comma-separated instances (default: every movable one).")
     ] = None,
@@ -90,41 +94,25 @@ def recognize_command(
     from kbtool.knowledge.knowledge_base import load_knowledge
     from kbtool.knowledge.robot_files import load_robot
     from kbtool.sensors.image_sets import open_image_set
-    from kbtool.tasks.recognize_set import recognize_set
+    from kbtool.tasks.recognize_set import default_landmarks, recognize_set
     from kbtool.vision.cue_models import CueOverrides
     from kbtool.vision.recognition import RecognitionOptions
 
-    if init not in ("auto", "uniform", "prior"):
-        raise UsageError(f"--init must be auto, uniform or prior, not '{init}'")
-    kb = load_knowledge(kb_path)
+    kb = load_knowledge(given_or_default(kb_path, DEFAULT_KB, "--kb"))
     image_set = open_image_set(images)
-    targets = objects.split(",") if objects else None
     localize: list[str] = []
-    if self_localize or localize_with:
-        localize = (
-            localize_with.split(",")
-            if localize_with
-            else [
-                n
-                for n, e in kb.instances.items()
-                if e.mobility == "fixed" and e.knowledge.visual.edges.enabled
-            ]
-        )
-        if not localize:
-            raise UsageError(
-                "no fixed object with the edge cue to localise against",
-                hint="name one with --localize-with",
-            )
-        if targets is None and not objects:
-            targets = []
+    if localize_with:
+        localize = localize_with.split(",")
+    elif self_localize:
+        localize = default_landmarks(kb)
     robot = load_robot(robot_path) if robot_path is not None else None
     options = RecognitionOptions(
-        objects=targets,
+        objects=objects.split(",") if objects else None,
         localize=localize,
         overrides=CueOverrides(parse_cues(cues), parse_sigmas(sigma)),
         particles=particles,
         iterations=iterations,
-        init=init,
+        init=cast("InitMode", init),  # RecognitionOptions checks it
         seed=seed,
         robot=robot,
         spot=spot,
@@ -150,10 +138,8 @@ def recognize_command(
         raise typer.Exit(1)
 
 
-def _summary(report) -> None:  # noqa: ANN001
-    from collections import defaultdict
-
-    rows: dict[str, list] = defaultdict(list)
+def _summary(report: SetReport) -> None:
+    rows: dict[str, list[ObjectResult]] = defaultdict(list)
     for r in report.frames:
         for o in r.objects:
             rows[o.instance].append(o)
@@ -169,7 +155,7 @@ def _summary(report) -> None:  # noqa: ANN001
         typer.echo(f"{name:<16}{len(objs):>7}{ok:>12}{std:>15.1f}{tw:>12.4f}{t:>10.2f}")
     for r in report.frames:
         for loc in r.localization:
-            if loc.error_position is not None:
+            if loc.error_position is not None and loc.error_rotation is not None:
                 typer.echo(
                     f"frame {r.im_id}: camera localised against {loc.instance}: "
                     f"{loc.error_position * 100:.1f} cm, "

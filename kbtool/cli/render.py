@@ -3,13 +3,19 @@
 from __future__ import annotations
 
 from pathlib import Path
-from typing import Annotated
+from typing import TYPE_CHECKING, Annotated, cast
 
 import typer
 
+from kbtool.cli.options import DEFAULT_KB, DEFAULT_ROBOT, KbOption, RobotOption, given_or_default
 from kbtool.cli.output import Format, echo_json, handle_errors, shown_path
 from kbtool.cli.progress import progress_bar
 from kbtool.errors import UsageError
+
+if TYPE_CHECKING:
+    import numpy as np
+
+    from kbtool.tasks.render_set import ImageFormat, Layout
 
 
 def parse_floats(text: str, n: int, option: str) -> tuple[float, ...]:
@@ -21,6 +27,12 @@ def parse_floats(text: str, n: int, option: str) -> tuple[float, ...]:
     if len(values) != n:
         raise UsageError(f"{option} takes {n} comma-separated numbers, got '{text}'", key=option)
     return values
+
+
+def parse_vec3(text: str, option: str) -> tuple[float, float, float]:
+    """``"1,2,3"`` -> (1.0, 2.0, 3.0), with a usage error naming the option."""
+    x, y, z = parse_floats(text, 3, option)
+    return x, y, z
 
 
 def parse_pose(text: str) -> tuple[str, list[float]]:
@@ -40,12 +52,8 @@ def parse_pose(text: str) -> tuple[str, list[float]]:
 @handle_errors
 def render_command(
     out: Annotated[Path, typer.Option("--out", "-o", help="Folder of the new image set.")],
-    kb_path: Annotated[Path, typer.Option("--kb", help="Knowledge folder.")] = Path(
-        "knowledge/kitchen"
-    ),
-    robot_path: Annotated[
-        Path, typer.Option("--robot", help="Robot profile whose head cameras see the scene.")
-    ] = Path("robots/kbhumanoid.yaml"),
+    kb_path: KbOption = DEFAULT_KB,
+    robot_path: RobotOption = DEFAULT_ROBOT,
     layout: Annotated[
         str, typer.Option(help="stereo (with depth), rgbd (BOP scene) or mono.")
     ] = "stereo",
@@ -105,16 +113,12 @@ def render_command(
     from kbtool.scene.shading import Lighting, Sensor, Texture
     from kbtool.tasks.render_set import RenderOptions, render_image_set
 
-    if layout not in ("stereo", "rgbd", "mono"):
-        raise UsageError(f"--layout must be stereo, rgbd or mono, not '{layout}'", key="--layout")
-    if image_format not in ("png", "jpg"):
-        raise UsageError(f"--image-format must be png or jpg, not '{image_format}'")
-    poses = {}
+    poses: dict[str, np.ndarray] = {}
     for p in pose or []:
         name, (x, y, z, yaw) = parse_pose(p)
         poses[name] = make_transform(rpy_to_matrix([0, 0, yaw]), [x, y, z])
-    options = RenderOptions(
-        layout=layout,
+    options = RenderOptions(  # it checks the choices (layout, image_format)
+        layout=cast("Layout", layout),
         frames=frames,
         seed=seed,
         spot=spot,
@@ -124,19 +128,19 @@ def render_command(
         hide=hide.split(",") if hide else [],
         poses=poses,
         histogram_colors=histogram_colors,
-        image_format=image_format,  # type: ignore[arg-type]
+        image_format=cast("ImageFormat", image_format),
         lighting=Lighting(
-            parse_floats(light_dir, 3, "--light-dir"),
+            parse_vec3(light_dir, "--light-dir"),
             light_intensity,
             ambient,
-            parse_floats(light_color, 3, "--light-color"),
+            parse_vec3(light_color, "--light-color"),
             shadows,
         ),
         sensor=Sensor(noise, blur, brightness, depth_noise),
         texture=Texture(amplitude=texture),
     )
-    kb = load_knowledge(kb_path)
-    robot = load_robot(robot_path)
+    kb = load_knowledge(given_or_default(kb_path, DEFAULT_KB, "--kb"))
+    robot = load_robot(given_or_default(robot_path, DEFAULT_ROBOT, "--robot"))
     with progress_bar("rendering", frames) as update:
         report = render_image_set(kb, robot, options, out, overwrite=overwrite, progress=update)
     if fmt is Format.json:

@@ -8,9 +8,10 @@ URDF, ``R = Rz(yaw) @ Ry(pitch) @ Rx(roll)``.  Quaternions are ``[x, y, z, w]``
 from __future__ import annotations
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 
-def rpy_to_matrix(rpy: np.ndarray) -> np.ndarray:
+def rpy_to_matrix(rpy: ArrayLike) -> np.ndarray:
     """Roll-pitch-yaw to rotation matrices.
 
     Args:
@@ -35,7 +36,7 @@ def rpy_to_matrix(rpy: np.ndarray) -> np.ndarray:
     return out
 
 
-def matrix_to_rpy(R: np.ndarray) -> np.ndarray:
+def matrix_to_rpy(R: ArrayLike) -> np.ndarray:
     """Rotation matrices to roll-pitch-yaw (URDF convention).
 
     Args:
@@ -55,7 +56,7 @@ def matrix_to_rpy(R: np.ndarray) -> np.ndarray:
     return np.stack([roll, pitch, yaw], axis=-1)
 
 
-def quat_to_matrix(q: np.ndarray) -> np.ndarray:
+def quat_to_matrix(q: ArrayLike) -> np.ndarray:
     """Unit quaternions ``[x, y, z, w]`` to rotation matrices.
 
     Args:
@@ -64,10 +65,10 @@ def quat_to_matrix(q: np.ndarray) -> np.ndarray:
     Returns:
         (..., 3, 3) float64 rotation matrices.
     """
-    q = np.asarray(q, dtype=np.float64)
-    q = q / np.linalg.norm(q, axis=-1, keepdims=True)
-    x, y, z, w = q[..., 0], q[..., 1], q[..., 2], q[..., 3]
-    out = np.empty(q.shape[:-1] + (3, 3))
+    qa = np.asarray(q, dtype=np.float64)
+    qa = qa / np.linalg.norm(qa, axis=-1, keepdims=True)
+    x, y, z, w = qa[..., 0], qa[..., 1], qa[..., 2], qa[..., 3]
+    out = np.empty(qa.shape[:-1] + (3, 3))
     out[..., 0, 0] = 1 - 2 * (y * y + z * z)
     out[..., 0, 1] = 2 * (x * y - z * w)
     out[..., 0, 2] = 2 * (x * z + y * w)
@@ -80,7 +81,7 @@ def quat_to_matrix(q: np.ndarray) -> np.ndarray:
     return out
 
 
-def matrix_to_quat(R: np.ndarray) -> np.ndarray:
+def matrix_to_quat(R: ArrayLike) -> np.ndarray:
     """Rotation matrices to unit quaternions ``[x, y, z, w]`` with ``w >= 0``.
 
     Args:
@@ -135,7 +136,7 @@ def matrix_to_quat(R: np.ndarray) -> np.ndarray:
     return q.reshape(R.shape[:-2] + (4,))
 
 
-def make_transform(R: np.ndarray | None = None, t: np.ndarray | None = None) -> np.ndarray:
+def make_transform(R: ArrayLike | None = None, t: ArrayLike | None = None) -> np.ndarray:
     """Build homogeneous transforms from rotations and translations.
 
     Args:
@@ -155,7 +156,7 @@ def make_transform(R: np.ndarray | None = None, t: np.ndarray | None = None) -> 
     return T
 
 
-def invert_transform(T: np.ndarray) -> np.ndarray:
+def invert_transform(T: ArrayLike) -> np.ndarray:
     """Invert rigid transforms exactly (``R^T``, ``-R^T t``).
 
     Args:
@@ -170,7 +171,7 @@ def invert_transform(T: np.ndarray) -> np.ndarray:
     return make_transform(R, t)
 
 
-def rotation_angle(R: np.ndarray) -> np.ndarray:
+def rotation_angle(R: ArrayLike) -> np.ndarray:
     """Angle of rotation matrices [rad], in ``[0, pi]``.
 
     Args:
@@ -181,7 +182,7 @@ def rotation_angle(R: np.ndarray) -> np.ndarray:
     return np.arccos(np.clip(c, -1.0, 1.0))
 
 
-def axis_rotation(axis: np.ndarray, theta: float) -> np.ndarray:
+def axis_rotation(axis: ArrayLike, theta: float) -> np.ndarray:
     """(3, 3) rotation by ``theta`` [rad] about a unit ``axis``."""
     a = np.asarray(axis, dtype=np.float64)
     a = a / np.linalg.norm(a)

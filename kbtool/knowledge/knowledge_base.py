@@ -195,7 +195,9 @@ def load_knowledge(
     if state is not None:
         overrides = {n: s.pose.matrix() for n, s in state.instances.items()}
     geoms = {n: ctx.cache.get(("geometry", p)) for n, (p, _) in objects.items()}
-    poses = world_poses(env, lambda n: geoms[n].link_poses if geoms.get(n) else None, overrides)
+    poses = world_poses(
+        env, lambda n: g.link_poses if (g := geoms.get(n)) is not None else None, overrides
+    )
     for inst in env.instances:
         opath, model = objects[inst.name]
         kb.instances[inst.name] = InstanceEntry(

@@ -26,6 +26,7 @@ from kbtool.knowledge.schema.shape import (
     UrdfShape,
 )
 from kbtool.knowledge.urdf import UrdfInfo
+from kbtool.scene.renderables import concatenate
 
 #: Mesh file endings kbtool loads, and trimesh's name for each.
 MESH_FORMATS = {".stl": "stl", ".obj": "obj", ".ply": "ply", ".glb": "glb"}
@@ -146,7 +147,7 @@ def urdf_link_meshes(
             if elem.origin is not None:
                 mesh.apply_transform(np.asarray(elem.origin))
             parts.append(mesh)
-        out[link.name] = trimesh.util.concatenate(parts) if parts else trimesh.Trimesh()
+        out[link.name] = concatenate(parts)
     return out
 
 
@@ -158,7 +159,7 @@ def assemble(links: dict[str, trimesh.Trimesh], poses: dict[str, np.ndarray]) ->
             m = mesh.copy()
             m.apply_transform(poses[name])
             placed.append(m)
-    merged = trimesh.util.concatenate(placed) if placed else trimesh.Trimesh()
+    merged = concatenate(placed)
     return ObjectGeometry(links=links, link_poses=poses, mesh=merged)
 
 

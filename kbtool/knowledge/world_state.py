@@ -8,14 +8,17 @@ write is atomic and keeps the previous state as ``<file>.bak``.
 from __future__ import annotations
 
 import datetime as _dt
-from collections.abc import Mapping
+from collections.abc import Mapping, Sequence
 from pathlib import Path
+from typing import Protocol
 
+import numpy as np
 import yaml
 from pydantic import ValidationError
 
 from kbtool.io.atomic_write import write_text_atomic
 from kbtool.io.yaml_source import located_error, read_yaml
+from kbtool.knowledge.schema.base import Pose
 from kbtool.knowledge.schema.state import InstanceState, RobotState, WorldState
 
 BACKUP_SUFFIX = ".bak"
@@ -91,3 +94,62 @@ def update_world_state(
     )
     write_text_atomic(path, world_state_text(new), backup_suffix=BACKUP_SUFFIX)
     return new
+
+
+class Sighting(Protocol):
+    """What recognition found of one object (a recognition result has these attributes)."""
+
+    @property
+    def T_world_object(self) -> np.ndarray:
+        """(4, 4) the recognised pose, world frame [m]."""
+
+    @property
+    def std(self) -> np.ndarray | Sequence[float]:
+        """Posterior standard deviation per state axis."""
+
+    @property
+    def top_weight(self) -> float:
+        """Largest normalised particle weight."""
+
+
+def record(
+    path: Path,
+    environment: str,
+    objects: Mapping[str, Sighting] | None = None,
+    T_world_base: np.ndarray | None = None,
+    *,
+    source: str = "recognize",
+) -> WorldState:
+    """Record recognised poses (and the localised robot base) in the world state, stamped now.
+
+    The one place that turns recognition results into world-state entries;
+    :func:`update_world_state` merges and writes them.
+
+    Args:
+        path: the world state file (created if missing).
+        environment: the environment's name.
+        objects: instance name -> what recognition found.
+        T_world_base: (4, 4) the robot base pose [m], if it was localised.
+        source: who found the poses.
+
+    Raises:
+        KnowledgeError: the existing file is invalid (it is left untouched).
+        WriteError: the file cannot be written (it is left untouched).
+    """
+    stamp = now_iso()
+    instances = {
+        name: InstanceState(
+            pose=Pose.from_matrix(s.T_world_object),
+            source=source,
+            stamp=stamp,
+            std=[float(x) for x in s.std],
+            top_weight=float(s.top_weight),
+        )
+        for name, s in (objects or {}).items()
+    }
+    robot = (
+        None
+        if T_world_base is None
+        else RobotState(base=Pose.from_matrix(T_world_base), source=source, stamp=stamp)
+    )
+    return update_world_state(path, environment, instances, robot)

@@ -20,6 +20,8 @@ is unchanged; :func:`pair_distances` is the plain all-pairs reference.
 
 from __future__ import annotations
 
+from typing import Any
+
 import numpy as np
 from pink.barriers import Barrier
 
@@ -124,9 +126,9 @@ class CollisionBarrier(Barrier):
         pin.updateGeometryPlacements(rm.full, self._fdata, geom, gdata)
         c, h = self._world_boxes()
         request = coal.DistanceRequest()
-        found = []
+        found: list[tuple[float, int, int | None, object, object]] = []
 
-        def tf(i: int):  # noqa: ANN202
+        def tf(i: int) -> Any:
             M = gdata.oMg[i]
             return coal.Transform3s(M.rotation, M.translation)
 
@@ -140,8 +142,8 @@ class CollisionBarrier(Barrier):
         identity = coal.Transform3s()
         for bvh, oc, oh in self._obstacles:
             near = box_gaps(c, h, oc[None], oh[None]) < WATCH_DISTANCE
-            for i in np.flatnonzero(near):
-                i = int(i)
+            for k in np.flatnonzero(near):
+                i = int(k)
                 res = coal.DistanceResult()
                 d = coal.distance(self._shapes[i], tf(i), bvh, identity, request, res)
                 found.append((d, i, None, res.getNearestPoint1(), res.getNearestPoint2()))

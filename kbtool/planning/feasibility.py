@@ -66,7 +66,7 @@ def beyond_arm(
     model = rm.model
     data = model.createData()
     pin.framesForwardKinematics(model, data, q)
-    chains = {}
+    chains: dict[str, list[int]] = {}
     for h in rm.robot.profile.hands:
         j = model.frames[model.getFrameId(grasp_frame(h.name))].parentJoint
         chain = []

@@ -188,7 +188,8 @@ def solve(
             T = pin.SE3(feet[i][:3, :3], feet[i][:3, 3])
         task.set_target(T)
         foot_tasks.append(task)
-        corners.append(foot_corners(T.homogeneous, tuple(foot.size), foot.offset.matrix()))
+        size = (foot.size[0], foot.size[1])
+        corners.append(foot_corners(T.homogeneous, size, foot.offset.matrix()))
     planes = support_polygon(np.concatenate(corners))
     hand_tasks = []
     for tgt in targets:

@@ -13,6 +13,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from kbtool.knowledge.schema.robot import Gripper
 from kbtool.planning.collision import CollisionChecker
 from kbtool.planning.collision_barrier import CollisionBarrier
 from kbtool.planning.feasibility import (
@@ -65,9 +66,9 @@ class KeySolver:
     what: str
     hand: str
     free_axis: np.ndarray | None = None
-    gripper: object | None = None
+    gripper: Gripper | None = None
     holding: list[HandTarget] = field(default_factory=list)
-    other_gripper: object | None = None
+    other_gripper: Gripper | None = None
     idle: list[HandTarget] = field(default_factory=list)
     carried: tuple[str, object] | None = None
     resting: list[np.ndarray] = field(default_factory=list)

@@ -21,6 +21,7 @@ from kbtool.errors import LookupKbError, UsageError
 from kbtool.geometry.transforms import axis_rotation, make_transform, rpy_to_matrix
 from kbtool.knowledge.checks.common import lookup_named
 from kbtool.knowledge.knowledge_base import KnowledgeBase
+from kbtool.knowledge.schema.robot import HandProfile
 from kbtool.knowledge.spots import nearest_spot
 from kbtool.planning.collision import CollisionChecker
 from kbtool.planning.feasibility import PlanningError, check_balance
@@ -237,11 +238,11 @@ def _plan_once(
         held=hold,
         handle=handle.name,
     )
-    hands = {h.name: h for h in rm.robot.profile.hands}
+    hands: dict[str, HandProfile] = {h.name: h for h in rm.robot.profile.hands}
     other = next((n for n in hands if n != use), None)
     hold_target = None
     if hold is not None:
-        assert other is not None
+        assert other is not None and hold_handle_name is not None
         h_entry = kb.instance(hold)
         h_handle = {h.name: h for h in h_entry.knowledge.handles}[hold_handle_name]
         T_hold, free_hold = _handle_frame(
@@ -333,7 +334,7 @@ def _plan_once(
         q = solver.key("hold:release", t + 2.0, retreat, q, False, T_obj, other_closed=False)
         T_h = hold_target.T_world_grasp
         h_back = moved_along(T_h, -hold_approach, h_handle.approach.retreat)
-        solver.holding = [HandTarget(other, h_back, hold_target.free_axis)]
+        solver.holding = [HandTarget(hold_target.hand, h_back, hold_target.free_axis)]
         solver.key("hold:retreat", t + 3.0, retreat, q, False, T_obj, other_closed=False)
     keys_t, keys_q = np.array([k.t for k in result.keys]), np.array([k.q for k in result.keys])
     new_t = retimed(rm, keys_t, keys_q, speed=RETIME_SPEED)

@@ -7,6 +7,7 @@ ray caster; the same meshes go into one GLB per key posture for any glTF viewer.
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from pathlib import Path
 
 import numpy as np
@@ -74,14 +75,22 @@ def snapshot_camera(rm: RobotModel, q_full: np.ndarray):  # noqa: ANN201
 
 
 def write_pictures(
-    kb: KnowledgeBase, rm: RobotModel, plan: Plan, out: Path, labels: list[str] | None = None
+    kb: KnowledgeBase,
+    rm: RobotModel,
+    plan: Plan,
+    out: Path,
+    labels: list[str] | None = None,
+    progress: Callable[[int, int], None] | None = None,
 ) -> list[Path]:
-    """Write ``snapshots/<label>.png`` and ``scenes/<label>.glb`` for the key postures."""
+    """Write ``snapshots/<label>.png`` and ``scenes/<label>.glb`` for the key postures.
+
+    ``progress`` is called with (key postures done, key postures total).
+    """
     meshes = robot_meshes(rm)
     rng = np.random.default_rng(0)
     written = []
     view_from = plan.keys[0].q  # a steady view per spot: it follows the robot's walks
-    for key in plan.keys:
+    for done, key in enumerate(plan.keys, start=1):
         if key.label.endswith(":walk"):
             view_from = key.q
         if labels is not None and key.label not in labels:
@@ -118,4 +127,6 @@ def write_pictures(
             tm.add_geometry(m, node_name=f"{item.name}_{k}")
         glb.write_bytes(tm.export(file_type="glb"))
         written += [png, glb]
+        if progress is not None:
+            progress(done, len(plan.keys))
     return written

@@ -12,7 +12,7 @@ from dataclasses import dataclass
 import numpy as np
 import trimesh
 
-from kbtool.scene.renderables import RenderScene
+from kbtool.scene.renderables import RenderScene, ray_intersector
 from kbtool.scene.shading import Lighting, Sensor, Texture, albedo, lambert, to_srgb8
 from kbtool.sensors.camera import PinholeCamera
 
@@ -98,11 +98,11 @@ def render_view(
         gain = lambert(normals, dirs[hit], lighting, lit)
         linear[hit] = albedo(scene, owner[hit], pts, texture, normals) * gain
     bgr = to_srgb8(linear.reshape(H, W, 3), sensor, rng)
-    depth = depth.reshape(H, W)
+    image = depth.reshape(H, W)
     if sensor.depth_noise > 0:
-        noisy = depth + rng.normal(0.0, sensor.depth_noise, size=depth.shape).astype(np.float32)
-        depth = np.where(depth > 0, np.maximum(noisy, 1e-3), 0).astype(np.float32)
-    return View(bgr, depth, owner.reshape(H, W))
+        noisy = image + rng.normal(0.0, sensor.depth_noise, size=image.shape).astype(np.float32)
+        image = np.where(image > 0, np.maximum(noisy, 1e-3), 0).astype(np.float32)
+    return View(bgr, image, owner.reshape(H, W))
 
 
 #: Sub-pixel sample offsets of the silhouette (a pixel counts if any sample hits).
@@ -132,11 +132,7 @@ def silhouette(
     samples = (centres[:, None, :] + _SUBPIXEL[None]).reshape(-1, 2)
     rays = camera.rays_at(samples) @ T_world_cam[:3, :3].T
     origins = np.broadcast_to(T_world_cam[:3, 3], rays.shape).copy()
-    try:
-        from trimesh.ray.ray_pyembree import RayMeshIntersector
-    except ImportError:  # pragma: no cover - embreex missing on this platform
-        from trimesh.ray.ray_triangle import RayMeshIntersector
-    hits = np.asarray(RayMeshIntersector(item.mesh).intersects_any(origins, rays), dtype=bool)
+    hits = np.asarray(ray_intersector(item.mesh).intersects_any(origins, rays), dtype=bool)
     mask[lo[1] : hi[1] + 1, lo[0] : hi[0] + 1] = (
         hits.reshape(len(centres), -1).any(axis=1).reshape(u.shape)
     )

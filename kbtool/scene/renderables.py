@@ -9,6 +9,7 @@ gives the object, its colour and its frame.
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from typing import Any, cast
 
 import numpy as np
 import trimesh
@@ -60,17 +61,13 @@ class RenderScene:
     items: list[Renderable]
     mesh: trimesh.Trimesh
     face_owner: np.ndarray
-    _intersector: object = None
+    _intersector: Any = None
 
     @property
-    def intersector(self):  # noqa: ANN201 - trimesh's ray intersector
+    def intersector(self) -> Any:
         """Trimesh's ray intersector (Embree when embreex is installed)."""
         if self._intersector is None:
-            try:
-                from trimesh.ray.ray_pyembree import RayMeshIntersector
-            except ImportError:  # pragma: no cover - embreex missing on this platform
-                from trimesh.ray.ray_triangle import RayMeshIntersector
-            self._intersector = RayMeshIntersector(self.mesh)
+            self._intersector = ray_intersector(self.mesh)
         return self._intersector
 
     def index(self, name: str) -> int:
@@ -89,9 +86,26 @@ def floor_renderable() -> Renderable:
     return Renderable("floor", mesh, np.asarray(FLOOR_COLOR), np.eye(4))
 
 
+def ray_intersector(mesh: trimesh.Trimesh) -> Any:
+    """Trimesh's ray intersector of a mesh: Embree when embreex is installed, else plain numpy."""
+    try:
+        from trimesh.ray import ray_pyembree
+
+        return ray_pyembree.RayMeshIntersector(mesh)
+    except ImportError:  # pragma: no cover - embreex missing on this platform
+        from trimesh.ray import ray_triangle
+
+        return ray_triangle.RayMeshIntersector(mesh)
+
+
+def concatenate(meshes: list[trimesh.Trimesh]) -> trimesh.Trimesh:
+    """The meshes as one mesh (an empty one for none)."""
+    return cast(trimesh.Trimesh, trimesh.util.concatenate(meshes)) if meshes else trimesh.Trimesh()
+
+
 def merge(items: list[Renderable]) -> RenderScene:
     """The renderables concatenated into one ray-cast scene (``face_owner`` per triangle)."""
-    mesh = trimesh.util.concatenate([it.mesh for it in items])
+    mesh = concatenate([it.mesh for it in items])
     owner = np.concatenate(
         [np.full(len(it.mesh.faces), i, dtype=np.int32) for i, it in enumerate(items)]
     )

@@ -250,7 +250,7 @@ def to_srgb8(linear: np.ndarray, sensor: Sensor, rng: np.random.Generator) -> np
     """Linear RGB image (H, W, 3) to a noisy, blurred 8-bit BGR image."""
     import cv2
 
-    srgb = np.power(np.clip(linear * sensor.brightness, 0.0, 1.0), 1 / 2.2) * 255.0
+    srgb: np.ndarray = np.power(np.clip(linear * sensor.brightness, 0.0, 1.0), 1 / 2.2) * 255.0
     if sensor.blur > 0:
         srgb = cv2.GaussianBlur(srgb, (0, 0), sensor.blur)
     if sensor.noise > 0:

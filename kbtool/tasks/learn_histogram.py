@@ -7,20 +7,99 @@ import hashlib
 from dataclasses import dataclass, field
 from pathlib import Path
 
-import numpy as np
-
-from kbtool.errors import LookupKbError
+from kbtool.errors import LookupKbError, UsageError
+from kbtool.io.limits import DEFAULT_LIMITS, Limits
 from kbtool.knowledge.checks.common import unknown_name_hint
 from kbtool.knowledge.histogram_io import condition_values
 from kbtool.knowledge.histogram_store import store_condition
 from kbtool.knowledge.knowledge_base import KnowledgeBase
 from kbtool.knowledge.schema.state import Provenance, SourceImage
 from kbtool.knowledge.schema.visual import HistogramBins, HistogramLayout
+from kbtool.reports.plots import histogram_plot
+from kbtool.sensors.image_sets import open_image_set
 from kbtool.vision.color_cue import bhattacharyya
-from kbtool.vision.histogram_learning import LearnedHistogram, Sample, back_projection, learn
+from kbtool.vision.histogram_learning import (
+    LearnedHistogram,
+    Sample,
+    learn,
+    samples_from_masks,
+    samples_from_roi,
+    samples_from_set,
+)
 
 #: Below this object-vs-background distance the object is hard to tell apart.
 SEPARABILITY_WARNING = 0.3
+
+DEFAULT_CONDITION = "normal"
+"""The lighting condition learned when none is named."""
+
+
+@dataclass(frozen=True)
+class SampleSource:
+    """Where the object's pixels come from: exactly one of ``masks``, ``roi`` or ``pose_from``.
+
+    Attributes:
+        images: the sample images (with ``masks`` or ``roi``).
+        masks: one mask image per sample image (non-zero = object).
+        roi: ``(x, y, w, h)`` rectangle of the object in every image [px].
+        pose_from: an image set; the object's model is projected at its
+            ground-truth (or world-state) pose.
+    """
+
+    images: tuple[Path, ...] = ()
+    masks: tuple[Path, ...] = ()
+    roi: tuple[int, int, int, int] | None = None
+    pose_from: Path | None = None
+
+    def __post_init__(self) -> None:
+        given = sum((bool(self.masks), self.roi is not None, self.pose_from is not None))
+        if given != 1:
+            raise UsageError(
+                "give exactly one of --mask, --roi or --pose-from",
+                hint="masks per image, one rectangle, or an image set with poses",
+            )
+        if self.pose_from is None and not self.images:
+            raise UsageError("no sample images given", hint="list the images after OBJECT")
+
+
+def collect_samples(
+    kb: KnowledgeBase, instance: str, source: SampleSource, limits: Limits = DEFAULT_LIMITS
+) -> tuple[list[Sample], str]:
+    """The samples of a source, and how their pixels were chosen (for the provenance)."""
+    cap = limits.max_image_pixels
+    if source.pose_from is not None:
+        samples = samples_from_set(open_image_set(source.pose_from), kb, instance)
+        return samples, f"pose-from {source.pose_from}"
+    if source.masks:
+        return samples_from_masks(list(source.images), list(source.masks), cap), "mask"
+    assert source.roi is not None
+    roi_text = ",".join(str(v) for v in source.roi)
+    return samples_from_roi(list(source.images), source.roi, cap), f"roi {roi_text}"
+
+
+def learn_from(
+    kb: KnowledgeBase,
+    name: str,
+    source: SampleSource,
+    condition: str = DEFAULT_CONDITION,
+    bins: tuple[int, int, int] | None = None,
+    plot: Path | None = None,
+) -> LearnReport:
+    """Collect the samples of a source, learn and store the histogram, optionally plot it.
+
+    Raises:
+        LookupKbError: unknown object.
+        InputFileError: unreadable images or masks, or an empty region.
+        UsageError: bins that disagree with the object's other conditions.
+    """
+    instance = resolve_object(kb, name)
+    samples, region = collect_samples(kb, instance, source)
+    report = learn_histogram(kb, instance, samples, condition, region, bins)
+    if plot is not None:
+        cue = kb.instance(instance).knowledge.visual.color
+        title = f"{report.object} / {report.condition}"
+        histogram_plot(plot, report.learned, title, samples, cue)
+    return report
 
 
 @dataclass
@@ -36,6 +115,7 @@ class LearnReport:
         learned: the histogram and its separability.
         distances: other condition -> Bhattacharyya distance to the new one.
         warnings: human-readable warnings (poor separability).
+        samples: how many sample images were learned from.
     """
 
     instance: str
@@ -46,6 +126,7 @@ class LearnReport:
     learned: LearnedHistogram
     distances: dict[str, float] = field(default_factory=dict)
     warnings: list[str] = field(default_factory=list)
+    samples: int = 0
 
 
 def resolve_object(kb: KnowledgeBase, name: str) -> str:
@@ -137,33 +218,5 @@ def learn_histogram(
         learned,
         distances,
         warnings,
+        len(samples),
     )
-
-
-def histogram_plot(
-    path: Path, report: LearnReport, samples: list[Sample], layout: HistogramLayout
-) -> None:
-    """Save a PNG: the histogram as bars, and each sample's back-projection (ratio histogram)."""
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    n = min(len(samples), 6)
-    fig, axes = plt.subplots(1, n + 1, figsize=(4 * (n + 1), 3.6))
-    axes = np.atleast_1d(axes)
-    v = report.learned.values
-    axes[0].bar(np.arange(len(v)), v, width=1.0, color="tab:red")
-    axes[0].bar(np.arange(len(v)), -report.learned.background, width=1.0, color="tab:gray")
-    axes[0].set_title(f"{report.object} / {report.condition} (red) vs background (grey)")
-    axes[0].set_xlabel("bin (H-major, then S, V; white, black last)")
-    for k in range(n):
-        bp = back_projection(samples[k].bgr, report.learned.object_probability(), layout)
-        axes[k + 1].imshow(bp, cmap="gray", vmin=0, vmax=1)
-        axes[k + 1].contour(samples[k].mask, levels=[0.5], colors="r", linewidths=0.8)
-        axes[k + 1].set_title(Path(samples[k].name).name or f"sample {k}")
-        axes[k + 1].axis("off")
-    fig.tight_layout()
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(path, dpi=80)
-    plt.close(fig)

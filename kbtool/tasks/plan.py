@@ -1,29 +1,38 @@
-"""``plan_with_vision``: recognise the object first, then plan from where it really is.
+"""``plan``: one plan request, with or without recognising the object first, and its files.
 
-The same arguments as :func:`kbtool.planning.planner.plan` plus the images: the
-object is recognised with its own visual-cue knowledge; a result that is not
-confident stops with the reason; a confident one replaces the object's pose
-(in memory, and in the world state when asked) before planning.
+:class:`PlanRequest` says what to plan; :func:`plan` is the one place that
+decides between planning from the knowledge's pose and recognising the object
+first (``images``): the object is recognised with its own visual-cue
+knowledge, a result that is not confident stops with the reason, and a
+confident one replaces the object's pose (in memory, and in the world state
+when asked) before planning.  The CLI and scenarios both go through it.
 """
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+import logging
+from collections.abc import Callable
+from dataclasses import dataclass, field
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
 from kbtool.errors import KbError
 from kbtool.knowledge.knowledge_base import KnowledgeBase
-from kbtool.knowledge.schema import Pose
-from kbtool.knowledge.schema.state import InstanceState
-from kbtool.knowledge.world_state import now_iso, update_world_state
+from kbtool.knowledge.world_state import record
+from kbtool.planning import planner
 from kbtool.planning.ik import IkSettings
-from kbtool.planning.planner import Plan, plan
+from kbtool.planning.plan_output import write_plan
+from kbtool.planning.plan_types import Plan
 from kbtool.planning.robot_model import RobotModel
-from kbtool.planning.transport import Destination
+from kbtool.planning.transport import destination
+from kbtool.reports.snapshots import write_pictures
 from kbtool.sensors.image_sets import Frame, open_image_set
+from kbtool.tasks.plan_request import DEFAULT_RATE, PlanRequest
 from kbtool.vision.recognition import RecognitionOptions, Recognizer
+
+log = logging.getLogger(__name__)
 
 
 class LowConfidenceError(KbError):
@@ -34,53 +43,51 @@ class LowConfidenceError(KbError):
         reason: why the recognition was not confident.
     """
 
-    def __init__(self, problem: str, *, instance: str, reason: str, **kw) -> None:  # noqa: ANN003
+    def __init__(self, problem: str, *, instance: str, reason: str, **kw: Any) -> None:
         self.instance = instance
         self.reason = reason
         super().__init__(problem, **kw)
 
 
-@dataclass
-class VisionPlan:
-    """A plan made after recognition.
+@dataclass(frozen=True)
+class Recognised:
+    """Where vision found the object before planning.
 
     Attributes:
-        plan: the plan.
-        prior: (4, 4) the object's pose before recognition.
-        recognised: (4, 4) the pose recognition found.
-        frame: the image id used.
+        prior: (4, 4) the object's pose before recognition [m].
+        T_world_object: (4, 4) the pose recognition found [m].
+        frame: the image id that decided.
     """
 
-    plan: Plan
     prior: np.ndarray
-    recognised: np.ndarray
+    T_world_object: np.ndarray
     frame: int
 
+    @property
+    def moved(self) -> float:
+        """How far recognition moved the object from its prior [m]."""
+        return float(np.linalg.norm(self.T_world_object[:3, 3] - self.prior[:3, 3]))
 
-def plan_with_vision(
-    kb: KnowledgeBase,
-    rm: RobotModel,
-    instance: str,
-    motion: str | None,
-    images: Path,
-    *,
-    spot: str | None = None,
-    hand: str | None = None,
-    settings: IkSettings | None = None,
-    update: bool = False,
-    seed: int = 0,
-    hold: str | None = None,
-    bring: Destination | None = None,
-    place: Destination | None = None,
-) -> VisionPlan:
-    """Recognise ``instance`` in the image set, then plan ``motion`` from the recognised pose.
 
-    Every frame of the set is processed (particles carry over); the last
-    readable frame decides.
+@dataclass
+class PlanResult:
+    """A plan, how vision placed the object (when it was asked to), and the files written."""
+
+    plan: Plan
+    recognised: Recognised | None = None
+    files: list[Path] = field(default_factory=list)
+
+
+def recognise_before_planning(
+    kb: KnowledgeBase, instance: str, images: Path, *, update: bool = False, seed: int = 0
+) -> Recognised:
+    """Recognise ``instance`` in every frame of a set; the last readable frame decides.
+
+    The recognised pose replaces the instance's pose in ``kb`` (and, with
+    ``update``, in the world state).
 
     Raises:
-        LowConfidenceError: the object was not recognised confidently.
-        PlanningError: a key posture cannot be reached.
+        LowConfidenceError: no readable frame, or the object was not recognised confidently.
     """
     image_set = open_image_set(images)
     rec = Recognizer(kb, RecognitionOptions(objects=[instance], seed=seed))
@@ -105,29 +112,70 @@ def plan_with_vision(
     entry.T_world_object = result.T_world_object
     if update:
         assert kb.world_state_path is not None
-        update_world_state(
-            kb.world_state_path,
-            kb.environment.name,
-            {
-                instance: InstanceState(
-                    pose=Pose.from_matrix(result.T_world_object),
-                    source="recognize",
-                    stamp=now_iso(),
-                    std=[float(x) for x in result.std],
-                    top_weight=result.top_weight,
-                )
-            },
+        record(kb.world_state_path, kb.environment.name, {instance: result})
+    found = Recognised(prior, result.T_world_object, im_id)
+    log.info("recognised %s in frame %d, %.3f m from its prior", instance, im_id, found.moved)
+    return found
+
+
+def plan(
+    kb: KnowledgeBase,
+    rm: RobotModel,
+    request: PlanRequest,
+    *,
+    out: Path | None = None,
+    rate: float = DEFAULT_RATE,
+    pictures: bool = True,
+    progress: Callable[[int, int], None] | None = None,
+) -> PlanResult:
+    """Plan a request: recognise the object first when it names images, then plan, then write.
+
+    Args:
+        kb: the knowledge base (object poses as they are now).
+        rm: the robot model.
+        request: what to plan.
+        out: folder for plan.json and trajectory.csv (None: no files).
+        rate: trajectory rate of the files [Hz].
+        pictures: with ``out``: PNG snapshots and GLB scenes of the key postures.
+        progress: called with (snapshots written, snapshots total).
+
+    Raises:
+        LowConfidenceError: with images, the object was not recognised confidently.
+        PlanningError: a key posture cannot be reached.
+        LookupKbError: unknown instance, motion, handle or spot.
+    """
+    found = None
+    if request.images is not None:
+        found = recognise_before_planning(
+            kb, request.instance, request.images, update=request.update, seed=request.seed
         )
-    p = plan(
+    result = planner.plan(
         kb,
         rm,
-        instance,
-        motion,
-        spot=spot,
-        hand=hand,
-        settings=settings,
-        hold=hold,
-        bring=bring,
-        place=place,
+        request.instance,
+        request.motion,
+        spot=request.spot,
+        hand=request.hand,
+        settings=IkSettings(com_margin=request.com_margin),
+        hold=request.hold,
+        bring=destination(kb, request.bring) if request.bring else None,
+        place=destination(kb, request.place) if request.place else None,
     )
-    return VisionPlan(p, prior, result.T_world_object, im_id)
+    files = write_plan_files(kb, rm, result, out, rate, pictures, progress) if out else []
+    return PlanResult(result, found, files)
+
+
+def write_plan_files(
+    kb: KnowledgeBase,
+    rm: RobotModel,
+    result: Plan,
+    out: Path,
+    rate: float = DEFAULT_RATE,
+    pictures: bool = True,
+    progress: Callable[[int, int], None] | None = None,
+) -> list[Path]:
+    """Write plan.json, trajectory.csv and (with ``pictures``) snapshots and scenes into ``out``."""
+    files = write_plan(rm, result, out, rate)
+    if pictures:
+        files += write_pictures(kb, rm, result, out, progress=progress)
+    return files

@@ -9,16 +9,18 @@ from pathlib import Path
 
 import numpy as np
 
+from kbtool.errors import UsageError
 from kbtool.io.atomic_write import write_text_atomic
 from kbtool.knowledge.knowledge_base import KnowledgeBase
-from kbtool.knowledge.schema import Pose
-from kbtool.knowledge.schema.state import InstanceState, RobotState
-from kbtool.knowledge.world_state import now_iso, update_world_state
-from kbtool.reports.recognition_output import estimates, frame_json, likelihood_plot, overlay
+from kbtool.knowledge.world_state import record
+from kbtool.reports.overlays import overlay
+from kbtool.reports.plots import likelihood_plot
 from kbtool.sensors.bop import write_bop_csv
 from kbtool.sensors.image_sets import Frame, FrameError, ImageSet
 from kbtool.sensors.images import write_color
 from kbtool.vision.recognition import FrameResult, RecognitionOptions, Recognizer
+from kbtool.vision.recognition_types import ObjectResult
+from kbtool.vision.results import estimates, frame_json
 
 
 @dataclass
@@ -49,6 +51,25 @@ class SetReport:
                 for e in self.errors
             ],
         }
+
+
+def default_landmarks(kb: KnowledgeBase) -> list[str]:
+    """The fixed instances to localise the camera against by default: those with the edge cue.
+
+    Raises:
+        UsageError: no fixed instance has the edge cue.
+    """
+    names = [
+        n
+        for n, e in kb.instances.items()
+        if e.mobility == "fixed" and e.knowledge.visual.edges.enabled
+    ]
+    if not names:
+        raise UsageError(
+            "no fixed object with the edge cue to localise against",
+            hint="name one with --localize-with",
+        )
+    return names
 
 
 def recognize_set(
@@ -125,26 +146,17 @@ def _write_pictures(
 
 def _update_world_state(kb: KnowledgeBase, frames: list[FrameResult]) -> list[str]:
     """Write the last confident pose of each object (and of the robot) to the world state."""
-    latest: dict[str, InstanceState] = {}
-    robot = None
-    stamp = now_iso()
+    latest: dict[str, ObjectResult] = {}
+    base = None
     for r in frames:
         for o in r.objects:
             if o.recognized and kb.instance(o.instance).mobility == "movable":
-                latest[o.instance] = InstanceState(
-                    pose=Pose.from_matrix(o.T_world_object),
-                    source="recognize",
-                    stamp=stamp,
-                    std=[float(x) for x in o.std],
-                    top_weight=o.top_weight,
-                )
+                latest[o.instance] = o
         for loc in r.localization:
             if loc.recognized and loc.T_world_base is not None:
-                robot = RobotState(
-                    base=Pose.from_matrix(loc.T_world_base), source="recognize", stamp=stamp
-                )
-    if not latest and robot is None:
+                base = loc.T_world_base
+    if not latest and base is None:
         return []
     assert kb.world_state_path is not None
-    update_world_state(kb.world_state_path, kb.environment.name, latest, robot)
-    return sorted(latest) + (["robot"] if robot is not None else [])
+    record(kb.world_state_path, kb.environment.name, latest, base)
+    return sorted(latest) + (["robot"] if base is not None else [])

@@ -7,7 +7,7 @@ from collections import Counter
 from collections.abc import Callable
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
-from typing import Literal
+from typing import Literal, get_args
 
 import numpy as np
 
@@ -25,6 +25,11 @@ from kbtool.sensors.bop import CameraInfo, GtPose
 from kbtool.sensors.calibration import read_calibration
 from kbtool.sensors.camera import PinholeCamera
 from kbtool.sensors.stereo_rig import StereoRig
+
+Layout = Literal["stereo", "rgbd", "mono"]
+"""Image-set layouts ``render`` writes: stereo (with depth), rgbd (BOP) or mono."""
+ImageFormat = Literal["png", "jpg"]
+"""Colour image formats ``render`` writes."""
 
 
 @dataclass
@@ -50,7 +55,7 @@ class RenderOptions:
         target_jitter: std of the gaze target per frame [m].
     """
 
-    layout: Literal["stereo", "rgbd", "mono"] = "stereo"
+    layout: Layout = "stereo"
     frames: int = 10
     seed: int = 0
     spot: str | None = None
@@ -60,13 +65,21 @@ class RenderOptions:
     hide: list[str] = field(default_factory=list)
     poses: dict[str, np.ndarray] = field(default_factory=dict)
     histogram_colors: bool = False
-    image_format: Literal["png", "jpg"] = "png"
+    image_format: ImageFormat = "png"
     depth: bool = True
     eye_jitter: float = 0.02
     target_jitter: float = 0.03
     lighting: Lighting = field(default_factory=Lighting)
     sensor: Sensor = field(default_factory=Sensor)
     texture: Texture = field(default_factory=Texture)
+
+    def __post_init__(self) -> None:
+        for key, value, allowed in (
+            ("layout", self.layout, get_args(Layout)),
+            ("image_format", self.image_format, get_args(ImageFormat)),
+        ):
+            if value not in allowed:
+                raise UsageError(f"{key} must be {' or '.join(allowed)}, not '{value}'", key=key)
 
 
 @dataclass
@@ -178,13 +191,8 @@ def render_image_set(
                 T_wl[:3, :3] = look_at(T_wl[:3, 3], moved)[:3, :3]
             extra = []
             if options.distractors:
-                surfaces = sorted(
-                    {
-                        kb.instance(n).instance.rests_on
-                        for n in targets
-                        if kb.instance(n).instance.rests_on
-                    }
-                )
+                rests_on = (kb.instance(n).instance.rests_on for n in targets)
+                surfaces = sorted({s for s in rests_on if s})
                 extra = distractors(kb, rng, options.distractors, surfaces, taken)
             shown = {n: T for n, T in frame_poses.items() if n not in options.hide}
             scene = build_scene(kb, shown, extra, options.histogram_colors)

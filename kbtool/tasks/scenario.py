@@ -1,4 +1,4 @@
-"""``plan --scenario``: run a scenario's steps one after the other."""
+"""Scenarios: read a scenario file and plan its steps one after the other."""
 
 from __future__ import annotations
 
@@ -12,10 +12,9 @@ from kbtool.errors import KbError, UsageError
 from kbtool.io.yaml_source import located_error, read_yaml
 from kbtool.knowledge.knowledge_base import KnowledgeBase
 from kbtool.knowledge.schema.scenario import Scenario
-from kbtool.planning.planner import Plan, plan
+from kbtool.planning.plan_types import Plan
 from kbtool.planning.robot_model import RobotModel
-from kbtool.planning.transport import destination
-from kbtool.tasks.plan import plan_with_vision
+from kbtool.tasks.plan import DEFAULT_RATE, PlanRequest, plan, write_plan_files
 
 
 @dataclass
@@ -82,34 +81,17 @@ def run_scenario(
     report = ScenarioReport(scenario.name)
     for i, step in enumerate(scenario.steps):
         try:
-            carry = {
-                "bring": destination(kb, step.bring) if step.bring else None,
-                "place": destination(kb, step.place) if step.place else None,
-            }
-            if step.with_vision:
-                assert images is not None
-                p = plan_with_vision(
-                    kb,
-                    rm,
-                    step.object,
-                    step.motion,
-                    images,
-                    spot=step.spot,
-                    hand=step.hand,
-                    hold=step.hold,
-                    **carry,
-                ).plan
-            else:
-                p = plan(
-                    kb,
-                    rm,
-                    step.object,
-                    step.motion,
-                    spot=step.spot,
-                    hand=step.hand,
-                    hold=step.hold,
-                    **carry,
-                )
+            request = PlanRequest(
+                step.object,
+                step.motion,
+                spot=step.spot,
+                hand=step.hand,
+                hold=step.hold,
+                bring=step.bring,
+                place=step.place,
+                images=images if step.with_vision else None,
+            )
+            p = plan(kb, rm, request).plan
         except KbError as e:
             report.steps.append(StepResult(step.name, error=e))
             break
@@ -121,3 +103,20 @@ def run_scenario(
         if progress is not None:
             progress(i + 1, len(scenario.steps))
     return report
+
+
+def write_scenario_files(
+    kb: KnowledgeBase,
+    rm: RobotModel,
+    report: ScenarioReport,
+    out: Path,
+    rate: float = DEFAULT_RATE,
+    pictures: bool = True,
+) -> list[Path]:
+    """Write each planned step into its own folder ``out/NN_<step>`` (as ``plan`` writes one)."""
+    files: list[Path] = []
+    for i, step in enumerate(report.steps):
+        if step.plan is not None:
+            folder = out / f"{i + 1:02d}_{step.name}"
+            files += write_plan_files(kb, rm, step.plan, folder, rate, pictures)
+    return files

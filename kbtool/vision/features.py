@@ -144,7 +144,7 @@ def detect_corners(gray: np.ndarray, params: FeatureParams) -> np.ndarray:
     """
     import cv2
 
-    eig = cv2.cornerMinEigenVal(gray, 5, 3)
+    eig = cv2.cornerMinEigenVal(gray, 5, ksize=3)
     k = 2 * params.corner_distance + 1
     peaks = (eig >= cv2.dilate(eig, np.ones((k, k), np.uint8))) & (eig > 1e-4)
     ys, xs = np.nonzero(peaks)

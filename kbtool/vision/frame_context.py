@@ -121,6 +121,7 @@ def cue_log_likelihoods(
     T_cw = ctx.T_cam_world
     T_cam_obj = np.matmul(T_cw[None], T_world_obj)
     if models.shape is not None:
+        assert models.field is not None  # built with the shape cue
         pts = ctx.points_world() if points_world is None else points_world
         ll, _ = shape_log_likelihood(
             T_world_obj,
@@ -132,6 +133,7 @@ def cue_log_likelihoods(
         )
         out["shape"] = ll
     if models.color is not None:
+        assert models.color_model is not None  # built with the colour cue
         corners = (
             np.matmul(models.box[None], np.transpose(T_cam_obj[:, :3, :3], (0, 2, 1)))
             + T_cam_obj[:, None, :3, 3]

@@ -205,7 +205,7 @@ def samples_from_set(image_set, kb, instance: str) -> list[Sample]:  # noqa: ANN
             T_wc = np.eye(4)
         if pose is None and T_wc is not None:
             pose = np.linalg.inv(T_wc) @ entry.T_world_object
-        if pose is None:
+        if pose is None or T_wc is None:
             continue
         T_world_obj = T_wc @ pose
         d_obj = depth_map(build_scene(kb, {instance: T_world_obj}, floor=False), frame.camera, T_wc)

@@ -21,11 +21,14 @@ from kbtool.knowledge.knowledge_base import KnowledgeBase
 from kbtool.knowledge.render_scene import build_scene
 from kbtool.knowledge.viewpoints import base_pose, head_camera_offsets
 from kbtool.scene.raycast import depth_map
+from kbtool.scene.renderables import RenderScene
+from kbtool.sensors.camera import PinholeCamera
 from kbtool.sensors.image_sets import Frame
 from kbtool.vision.cue_models import ObjectModels, build_models
 from kbtool.vision.features import extract_features
 from kbtool.vision.frame_context import FrameContext, cue_log_likelihoods
 from kbtool.vision.particle_filter import (
+    Estimate,
     FilterSettings,
     Particles,
     StateSpace,
@@ -70,8 +73,9 @@ class Recognizer:
         self.options = options
         self.rng = np.random.default_rng(options.seed)
         names = options.objects
-        if names is None:
-            names = [n for n, e in kb.instances.items() if e.mobility == "movable"]
+        if names is None:  # every movable object, unless the camera is being localised
+            movable = [n for n, e in kb.instances.items() if e.mobility == "movable"]
+            names = [] if options.localize else movable
         for n in [*names, *options.localize]:
             kb.instance(n)
         if not names and not options.localize:
@@ -87,7 +91,7 @@ class Recognizer:
                     hint="localise against a fixed instance such as a counter",
                 )
         self.particles: dict[str, Particles] = {}
-        self._occluder_scene = None
+        self._occluder_scene: tuple[dict[str, np.ndarray], RenderScene] | None = None
 
     # -- helpers -------------------------------------------------------------------
 
@@ -142,7 +146,9 @@ class Recognizer:
         T_base_cam = next(iter(head_camera_offsets(robot).values()))
         return base_pose(self.kb.spot(spot), robot.base_height()) @ T_base_cam
 
-    def _occluders(self, exclude: set[str], camera, T_world_cam: np.ndarray) -> np.ndarray | None:  # noqa: ANN001
+    def _occluders(
+        self, exclude: set[str], camera: PinholeCamera, T_world_cam: np.ndarray
+    ) -> np.ndarray | None:
 
         known = {n: e.T_world_object for n, e in self.kb.instances.items() if n not in exclude}
         if not known:
@@ -192,7 +198,9 @@ class Recognizer:
         result.seconds = time.perf_counter() - t_frame
         return result
 
-    def _run(self, name: str, ctx: FrameContext, fixed: bool) -> tuple[Particles, object, dict]:
+    def _run(
+        self, name: str, ctx: FrameContext, fixed: bool
+    ) -> tuple[Particles, Estimate, dict[str, float]]:
         space, size = self._space(name, fixed)
         models = self.models[name]
         prior = self.kb.instance(name).T_world_object

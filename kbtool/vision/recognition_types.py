@@ -3,14 +3,20 @@
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from typing import Literal, get_args
 
 import numpy as np
 
+from kbtool.errors import UsageError
 from kbtool.knowledge.robot_files import LoadedRobot
 from kbtool.vision.cue_models import CueOverrides
 from kbtool.vision.features import FeatureParams
 from kbtool.vision.frame_context import FrameContext
 from kbtool.vision.particle_filter import Particles
+
+InitMode = Literal["auto", "uniform", "prior"]
+"""How the particles start: see :attr:`RecognitionOptions.init`."""
+INIT_MODES: tuple[str, ...] = get_args(InitMode)
 
 #: Feature points this close in depth to a known object's surface belong to it [m].
 EXPLAINED = 0.012
@@ -21,7 +27,8 @@ class RecognitionOptions:
     """How to recognise.
 
     Attributes:
-        objects: instances to recognise (default: every movable instance with a cue).
+        objects: instances to recognise (default: every movable instance, or none
+            when localising).
         localize: fixed instances to localise the camera against (empty: none).
         overrides: cue overrides (on/off, sigma).
         particles: particle count override.
@@ -42,13 +49,21 @@ class RecognitionOptions:
     overrides: CueOverrides = field(default_factory=CueOverrides)
     particles: int | None = None
     iterations: int | None = None
-    init: str = "auto"
+    init: InitMode = "auto"
     priors: dict[str, np.ndarray] = field(default_factory=dict)
     seed: int = 0
     features: FeatureParams = field(default_factory=FeatureParams)
     robot: LoadedRobot | None = None
     spot: str | None = None
     camera_prior_error: tuple[float, float, float] = (0.0, 0.0, 0.0)
+
+    def __post_init__(self) -> None:
+        if self.init not in INIT_MODES:
+            raise UsageError(
+                f"init must be {', '.join(INIT_MODES)}, not '{self.init}'",
+                key="init",
+                hint="auto: the world state's pose, else uniform on the support surface",
+            )
 
 
 @dataclass

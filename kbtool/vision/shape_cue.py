@@ -96,7 +96,7 @@ class DistanceField:
         # nearest surface cell of every cell (exact Euclidean transform), then the exact
         # distance to the surface sample stored in that cell
         _, (ix, iy, iz) = distance_transform_edt(~occupied, return_indices=True)
-        centres = lo + step * np.stack(np.indices(shape), axis=-1)
+        centres = lo + step * np.moveaxis(np.indices(shape), 0, -1)
         dist = np.linalg.norm(centres - sample_at[ix, iy, iz], axis=-1)
         return cls(lo.astype(np.float64), step, dist.astype(np.float32), normal_at[ix, iy, iz])
 

@@ -56,13 +56,14 @@ def check_robot(ctx: Context, doc: SourceDoc, profile: RobotProfile) -> None:
     check_known(ctx, doc, ("base_link",), profile.base_link, info.links, "link", "unknown-frame")
     if profile.head_frame is not None:
         check_known(ctx, doc, ("head_frame",), profile.head_frame, frames, "frame", "unknown-frame")
-    for group, items in (
-        ("hands", profile.hands),
-        ("feet", profile.feet),
-        ("cameras", profile.cameras),
-    ):
-        for i, item in enumerate(items):
-            check_known(ctx, doc, (group, i, "frame"), item.frame, frames, "frame", "unknown-frame")
+    framed: dict[str, list[str]] = {
+        "hands": [h.frame for h in profile.hands],
+        "feet": [f.frame for f in profile.feet],
+        "cameras": [c.frame for c in profile.cameras],
+    }
+    for group, names in framed.items():
+        for i, frame in enumerate(names):
+            check_known(ctx, doc, (group, i, "frame"), frame, frames, "frame", "unknown-frame")
     movable = {n for n, j in info.joints.items() if j.type not in ("fixed", "")}
     for i, hand in enumerate(profile.hands):
         if hand.gripper is not None:

@@ -1,90 +1,19 @@
-"""What ``recognize`` writes: the results JSON, the BOP CSV, overlays and likelihood plots."""
+"""Recognition overlays: the paper's 2x2 panel of estimates, edges, colour and features."""
 
 from __future__ import annotations
 
-from pathlib import Path
 from typing import Any
 
 import numpy as np
 
 from kbtool.knowledge.edges import auto_edges
-from kbtool.sensors.bop import Estimate
 from kbtool.sensors.image_sets import Frame
 from kbtool.vision.cue_models import ObjectModels
-from kbtool.vision.frame_context import cue_log_likelihoods
 from kbtool.vision.histogram_learning import back_projection
 from kbtool.vision.recognition import FrameResult
 
 
-def _mat(T: np.ndarray) -> list[list[float]]:
-    return [[float(x) for x in row] for row in np.asarray(T)]
-
-
-def frame_json(r: FrameResult) -> dict[str, Any]:
-    """One frame's results as JSON-ready data."""
-    objs = []
-    for o in r.objects:
-        objs.append(
-            {
-                "instance": o.instance,
-                "object": o.object,
-                "obj_id": o.obj_id,
-                "recognized": o.recognized,
-                "reason": o.reason,
-                "score": o.score,
-                "top_weight": o.top_weight,
-                "std": [float(x) for x in o.std],
-                "likelihoods": o.likelihoods,
-                "iterations": o.iterations,
-                "seconds": o.seconds,
-                "T_world_object": _mat(o.T_world_object),
-                "R_m2c": [float(x) for x in o.T_cam_object[:3, :3].ravel()],
-                "t_m2c": [float(x) for x in o.T_cam_object[:3, 3]],
-            }
-        )
-    locs = []
-    for loc in r.localization:
-        locs.append(
-            {
-                "instance": loc.instance,
-                "recognized": loc.recognized,
-                "T_world_cam": _mat(loc.T_world_cam),
-                "T_world_base": _mat(loc.T_world_base) if loc.T_world_base is not None else None,
-                "error_position": loc.error_position,
-                "error_rotation": loc.error_rotation,
-            }
-        )
-    return {
-        "im_id": r.im_id,
-        "time": r.seconds,
-        "feature_time": r.feature_seconds,
-        "objects": objs,
-        "localization": locs,
-    }
-
-
-def estimates(results: list[FrameResult]) -> list[Estimate]:
-    """The BOP estimates of recognised objects with an object id."""
-    out = []
-    for r in results:
-        for o in r.objects:
-            if o.obj_id is None:
-                continue
-            out.append(
-                Estimate(
-                    r.im_id,
-                    o.obj_id,
-                    o.score if o.recognized else 0.0,
-                    o.T_cam_object[:3, :3],
-                    o.T_cam_object[:3, 3],
-                    r.seconds,
-                    o.instance,
-                )
-            )
-    return out
-
-
-def _model_edges(models: ObjectModels, mesh) -> np.ndarray:  # noqa: ANN001
+def _model_edges(models: ObjectModels, mesh: Any) -> np.ndarray:
     if models.segments is not None:
         return models.segments
 
@@ -163,7 +92,7 @@ def overlay(
 
     for o in result.objects:
         m = models[o.instance]
-        if m.color_model is not None:
+        if m.color_model is not None and m.color is not None:
             sim = np.maximum(
                 sim, back_projection(frame.bgr, m.color_model.references.max(axis=0), m.color)
             )
@@ -182,47 +111,3 @@ def overlay(
             panel, title, (8, 20), cv2.FONT_HERSHEY_SIMPLEX, 0.55, (255, 255, 255), 1, cv2.LINE_AA
         )
     return np.vstack([np.hstack([img, edges]), np.hstack([sim_img, pts])])
-
-
-def likelihood_plot(
-    path: Path, result: FrameResult, models: dict[str, ObjectModels], prior_depths: dict[str, float]
-) -> None:
-    """Save a PNG with each particle's likelihood per cue, over its position (paper Fig. 5)."""
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    ctx = result.context
-    assert ctx is not None
-    objs = [o for o in result.objects if o.instance in result.particles]
-    cues = sorted({c for o in objs for c in models[o.instance].enabled})
-    if not objs or not cues:
-        return
-    fig, axes = plt.subplots(
-        len(objs), len(cues), figsize=(4.2 * len(cues), 3.4 * len(objs)), squeeze=False
-    )
-    for i, o in enumerate(objs):
-        p = result.particles[o.instance]
-        lls = cue_log_likelihoods(
-            p.matrices(), models[o.instance], ctx, prior_depths.get(o.instance, 1.0)
-        )
-        for j, cue in enumerate(cues):
-            ax = axes[i][j]
-            if cue not in lls:
-                ax.axis("off")
-                continue
-            lik = np.exp(lls[cue] - lls[cue].max())
-            sc = ax.scatter(
-                p.positions[:, 0], p.positions[:, 1], c=lik, s=6, cmap="viridis", vmin=0, vmax=1
-            )
-            ax.plot(*o.T_world_object[:2, 3], "r+", ms=12)
-            ax.set_title(f"{o.instance}: {cue} likelihood")
-            ax.set_xlabel("world x [m]")
-            ax.set_ylabel("world y [m]")
-            ax.set_aspect("equal")
-            fig.colorbar(sc, ax=ax, shrink=0.8)
-    fig.tight_layout()
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(path, dpi=80)
-    plt.close(fig)

@@ -1,0 +1,78 @@
+"""Recognition results as data: one frame as JSON-ready records, all frames as BOP estimates."""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+
+from kbtool.sensors.bop import Estimate
+from kbtool.vision.recognition import FrameResult
+
+
+def _mat(T: np.ndarray) -> list[list[float]]:
+    return [[float(x) for x in row] for row in np.asarray(T)]
+
+
+def frame_json(r: FrameResult) -> dict[str, Any]:
+    """One frame's results as JSON-ready data."""
+    objs = []
+    for o in r.objects:
+        objs.append(
+            {
+                "instance": o.instance,
+                "object": o.object,
+                "obj_id": o.obj_id,
+                "recognized": o.recognized,
+                "reason": o.reason,
+                "score": o.score,
+                "top_weight": o.top_weight,
+                "std": [float(x) for x in o.std],
+                "likelihoods": o.likelihoods,
+                "iterations": o.iterations,
+                "seconds": o.seconds,
+                "T_world_object": _mat(o.T_world_object),
+                "R_m2c": [float(x) for x in o.T_cam_object[:3, :3].ravel()],
+                "t_m2c": [float(x) for x in o.T_cam_object[:3, 3]],
+            }
+        )
+    locs = []
+    for loc in r.localization:
+        locs.append(
+            {
+                "instance": loc.instance,
+                "recognized": loc.recognized,
+                "T_world_cam": _mat(loc.T_world_cam),
+                "T_world_base": _mat(loc.T_world_base) if loc.T_world_base is not None else None,
+                "error_position": loc.error_position,
+                "error_rotation": loc.error_rotation,
+            }
+        )
+    return {
+        "im_id": r.im_id,
+        "time": r.seconds,
+        "feature_time": r.feature_seconds,
+        "objects": objs,
+        "localization": locs,
+    }
+
+
+def estimates(results: list[FrameResult]) -> list[Estimate]:
+    """The BOP estimates of recognised objects with an object id."""
+    out = []
+    for r in results:
+        for o in r.objects:
+            if o.obj_id is None:
+                continue
+            out.append(
+                Estimate(
+                    r.im_id,
+                    o.obj_id,
+                    o.score if o.recognized else 0.0,
+                    o.T_cam_object[:3, :3],
+                    o.T_cam_object[:3, 3],
+                    r.seconds,
+                    o.instance,
+                )
+            )
+    return out
