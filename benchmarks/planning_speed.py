@@ -21,7 +21,7 @@ import numpy as np
 REPO = Path(__file__).resolve().parents[1]
 
 
-def dls_reference(rm, q0, T_target, frame, iters=200, damping=1e-3):  # noqa: ANN001, ANN201
+def dls_reference(rm, q0, T_target, frame, iters=200, damping=1e-3):
     import pinocchio as pin
 
     model, data = rm.model, rm.model.createData()
@@ -54,7 +54,7 @@ def main(argv: list[str] | None = None) -> int:
     solve_times: list[float] = []
     real_solve = planner_mod.solve
 
-    def timed(*a, **k):  # noqa: ANN002, ANN003, ANN202
+    def timed(*a, **k):
         t0 = time.perf_counter()
         r = real_solve(*a, **k)
         solve_times.append(time.perf_counter() - t0)

@@ -9,6 +9,7 @@ so a cup turned about its own axis has exactly zero rotation error.
 from __future__ import annotations
 
 import numpy as np
+import trimesh
 
 from kbtool.geometry.transforms import axis_rotation, make_transform, rotation_angle
 from kbtool.knowledge.schema.visual import Symmetry
@@ -91,7 +92,7 @@ def adds_reference(points: np.ndarray, T_est: np.ndarray, T_gt: np.ndarray) -> f
     return float(np.mean(d.min(axis=1)))
 
 
-def model_points(mesh, n: int = 1000, seed: int = 0) -> np.ndarray:  # noqa: ANN001
+def model_points(mesh: trimesh.Trimesh, n: int = 1000, seed: int = 0) -> np.ndarray:
     """``n`` points sampled on a mesh's surface, area-weighted, seeded: (n, 3) [m]."""
     rng = np.random.default_rng(seed)
     tris = np.asarray(mesh.triangles)
@@ -104,7 +105,7 @@ def model_points(mesh, n: int = 1000, seed: int = 0) -> np.ndarray:  # noqa: ANN
     return t[:, 0] + u[:, None] * (t[:, 1] - t[:, 0]) + v[:, None] * (t[:, 2] - t[:, 0])
 
 
-def diameter(mesh) -> float:  # noqa: ANN001
+def diameter(mesh: trimesh.Trimesh) -> float:
     """Largest distance between two points of the mesh [m]."""
     from scipy.spatial import ConvexHull
     from scipy.spatial.distance import pdist

@@ -32,7 +32,7 @@ def feature_edges(mesh: trimesh.Trimesh, feature_angle: float) -> np.ndarray:
     return np.unique(out, axis=0).astype(np.int64)
 
 
-def merge_collinear(  # noqa: ANN201 - an array, or (array, seeds)
+def merge_collinear(
     vertices: np.ndarray, edges: np.ndarray, angle_tol: float = 0.01, return_seeds: bool = False
 ):
     """Merge chains of collinear edges into single segments.

@@ -155,7 +155,7 @@ def store_condition(
     return StoredCondition(sidecar, new_text is not None)
 
 
-def _insert_condition(doc, path: Path, condition: str, rel: str) -> str:  # noqa: ANN001
+def _insert_condition(doc, path: Path, condition: str, rel: str) -> str:
     lines = doc.text.splitlines(keepends=True)
     entry = f"{{name: {condition}, file: {rel}}}"
     conds = ("visual", "color", "conditions")

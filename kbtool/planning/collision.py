@@ -109,7 +109,7 @@ def robot_collision_model(rm: RobotModel) -> RobotCollisionModel:
     return RobotCollisionModel(geom, keep)
 
 
-def _bvh(mesh):  # noqa: ANN001, ANN202
+def _bvh(mesh):
     """A coal BVH of a trimesh mesh, in the mesh's own frame."""
     import coal
 
@@ -149,7 +149,7 @@ class CollisionChecker:
         self._coal = coal
         self._carried: dict[str, Any] = {}  # instance name -> BVH of its mesh
 
-    def object_clearance(self, name: str, mesh, T_world_obj: np.ndarray) -> Clearance:  # noqa: ANN001
+    def object_clearance(self, name: str, mesh, T_world_obj: np.ndarray) -> Clearance:
         """The closest obstacle to a carried object.
 
         Args:

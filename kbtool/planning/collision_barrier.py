@@ -38,7 +38,7 @@ MIN_DISTANCE = 0.005
 MAX_PAIRS = 8
 
 
-def _local_boxes(geom) -> tuple[np.ndarray, np.ndarray]:  # noqa: ANN001
+def _local_boxes(geom) -> tuple[np.ndarray, np.ndarray]:
     """(G, 3) centres and (G, 3) half extents of every shape's box, in its own frame [m]."""
     centres, halves = [], []
     for obj in geom.geometryObjects:
@@ -174,7 +174,7 @@ class CollisionBarrier(Barrier):
         self._cache = (q.copy(), h, J)
         return h, J
 
-    def _point_jacobian(self, data, i: int | None, p) -> np.ndarray:  # noqa: ANN001
+    def _point_jacobian(self, data, i: int | None, p) -> np.ndarray:
         """(3, nv) Jacobian of the world point ``p`` fixed to shape ``i`` (None: the world)."""
         nv = self.rm.model.nv
         if i is None or self._parent[i] == 0:
@@ -186,11 +186,11 @@ class CollisionBarrier(Barrier):
         skew = np.array([[0.0, -r[2], r[1]], [r[2], 0.0, -r[0]], [-r[1], r[0], 0.0]])
         return Jj[:3] - skew @ Jj[3:]
 
-    def compute_barrier(self, configuration) -> np.ndarray:  # noqa: ANN001
+    def compute_barrier(self, configuration) -> np.ndarray:
         """h(q): each watched pair's distance less :data:`MIN_DISTANCE` [m]."""
         return self._evaluate(configuration.q)[0]
 
-    def compute_jacobian(self, configuration) -> np.ndarray:  # noqa: ANN001
+    def compute_jacobian(self, configuration) -> np.ndarray:
         """dh/dq of the watched pairs, (MAX_PAIRS, nv)."""
         return self._evaluate(configuration.q)[1]
 
@@ -205,7 +205,7 @@ def pair_distances(checker: CollisionChecker, q_full: np.ndarray) -> list[float]
     pin.forwardKinematics(rm.full, data, q_full)
     pin.updateGeometryPlacements(rm.full, data, geom, gdata)
 
-    def tf(i: int):  # noqa: ANN202
+    def tf(i: int):
         return coal.Transform3s(gdata.oMg[i].rotation, gdata.oMg[i].translation)
 
     out = []

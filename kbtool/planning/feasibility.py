@@ -39,7 +39,7 @@ class PlanningError(KbError):
         residual: the hand's position error [m] when it stopped.
     """
 
-    def __init__(self, problem: str, *, keyframe: str, reason: str, residual: float, **kw) -> None:  # noqa: ANN003
+    def __init__(self, problem: str, *, keyframe: str, reason: str, residual: float, **kw) -> None:
         self.keyframe = keyframe
         self.reason = reason
         self.residual = residual

@@ -78,7 +78,7 @@ class KeySolver:
 
     _barrier: object | None = field(default=None, init=False, repr=False)
 
-    def _solve(self, q0: np.ndarray, targets: list[HandTarget], avoid: bool = False):  # noqa: ANN202
+    def _solve(self, q0: np.ndarray, targets: list[HandTarget], avoid: bool = False):
         barriers = None
         if avoid:
             if self._barrier is None:
@@ -126,7 +126,7 @@ class KeySolver:
             ),
         )
 
-    def _retried(self, q0: np.ndarray, attempt):  # noqa: ANN001, ANN202
+    def _retried(self, q0: np.ndarray, attempt):
         """``attempt(q0, avoid=False)``, then the retries its failure calls for.
 
         A collision is solved again from ``q0`` with the collision barrier (when
@@ -277,7 +277,7 @@ class KeySolver:
         keep = HandTarget(self.hand, T_hanging, soft=True)
         gripper = self.other_gripper
 
-        def attempt(label: str, goal: np.ndarray, closed: bool, start: np.ndarray, avoid: bool):  # noqa: ANN202
+        def attempt(label: str, goal: np.ndarray, closed: bool, start: np.ndarray, avoid: bool):
             r = self._solve(start, [HandTarget(target.hand, goal, target.free_axis), keep], avoid)
             pe = r.position_errors[target.hand]
             if not r.converged:

@@ -72,7 +72,7 @@ def _handle_frame(
     kb: KnowledgeBase,
     instance: str,
     handle,
-    T_world_obj: np.ndarray,  # noqa: ANN001
+    T_world_obj: np.ndarray,
     shoulder: np.ndarray,
 ) -> tuple[np.ndarray, np.ndarray | None]:
     geom = kb.geometry(instance)
@@ -181,7 +181,7 @@ def plan(
     raise first
 
 
-def _find_motion(entry, name: str):  # noqa: ANN001, ANN202
+def _find_motion(entry, name: str):
     """The motion ``name`` of an instance's object."""
     k = entry.knowledge
     return lookup_named(

@@ -55,14 +55,14 @@ class SupportPolygonBarrier(Barrier):
             dim=len(self.planes), gain=gain, safe_displacement_gain=safe_displacement_gain
         )
 
-    def compute_barrier(self, configuration) -> np.ndarray:  # noqa: ANN001
+    def compute_barrier(self, configuration) -> np.ndarray:
         """h(q): the CoM's distance inside each edge, less the margin [m]."""
         import pinocchio as pin
 
         com = pin.centerOfMass(configuration.model, configuration.data, configuration.q)
         return -(self.planes[:, :2] @ com[:2] + self.planes[:, 2]) - self.margin
 
-    def compute_jacobian(self, configuration) -> np.ndarray:  # noqa: ANN001
+    def compute_jacobian(self, configuration) -> np.ndarray:
         """dh/dq from the CoM Jacobian."""
         import pinocchio as pin
 

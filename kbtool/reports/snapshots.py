@@ -21,7 +21,7 @@ from kbtool.knowledge.viewpoints import look_at
 from kbtool.planning.plan_types import KeyPosture, Plan
 from kbtool.planning.robot_model import RobotModel
 from kbtool.scene.raycast import render_view
-from kbtool.scene.renderables import Renderable
+from kbtool.scene.renderables import Renderable, RenderScene
 from kbtool.scene.shading import Lighting, Sensor, Texture
 from kbtool.sensors.camera import PinholeCamera
 from kbtool.sensors.images import write_color
@@ -53,7 +53,9 @@ def placed_robot(
     return out
 
 
-def _scene(kb: KnowledgeBase, plan: Plan, key: KeyPosture, robot: list[trimesh.Trimesh]):  # noqa: ANN202
+def _scene(
+    kb: KnowledgeBase, plan: Plan, key: KeyPosture, robot: list[trimesh.Trimesh]
+) -> RenderScene:
 
     poses = {n: e.T_world_object for n, e in kb.instances.items()}
     if key.T_world_object is not None:
@@ -62,7 +64,7 @@ def _scene(kb: KnowledgeBase, plan: Plan, key: KeyPosture, robot: list[trimesh.T
     return build_scene(kb, poses, extra)
 
 
-def snapshot_camera(rm: RobotModel, q_full: np.ndarray):  # noqa: ANN201
+def snapshot_camera(rm: RobotModel, q_full: np.ndarray) -> tuple[PinholeCamera, np.ndarray]:
     """An observer's camera three quarters in front of the robot, looking at its chest."""
     base = q_full[:3]
     yaw = 2 * np.arctan2(q_full[5], q_full[6])
@@ -123,7 +125,7 @@ def write_pictures(
         for k, item in enumerate(scene.items):
             m = item.mesh.copy()
             rgba = np.append(np.clip(np.power(item.color, 1 / 2.2), 0, 1), 1.0)
-            m.visual.face_colors = (rgba * 255).astype(np.uint8)
+            m.visual = trimesh.visual.ColorVisuals(m, face_colors=(rgba * 255).astype(np.uint8))
             tm.add_geometry(m, node_name=f"{item.name}_{k}")
         glb.write_bytes(tm.export(file_type="glb"))
         written += [png, glb]

@@ -23,7 +23,7 @@ import numpy as np
 from kbtool.errors import InputFileError, KbError, KnowledgeError
 from kbtool.io.limits import DEFAULT_LIMITS, Limits
 from kbtool.sensors.bop import CameraInfo, GtPose, read_scene_camera, read_scene_gt
-from kbtool.sensors.calibration import read_calibration
+from kbtool.sensors.calibration import CameraCalibration, read_calibration
 from kbtool.sensors.camera import PinholeCamera
 from kbtool.sensors.images import IMAGE_SUFFIXES, read_color, read_depth
 from kbtool.sensors.stereo_rig import StereoRig
@@ -89,7 +89,7 @@ def _numbered(folder: Path) -> dict[int, Path]:
     return out
 
 
-def _calibration(root: Path, name: str, limits: Limits):  # noqa: ANN202
+def _calibration(root: Path, name: str, limits: Limits) -> CameraCalibration:
     path = root / name
     if not path.is_file():
         raise KnowledgeError(

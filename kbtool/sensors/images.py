@@ -7,10 +7,14 @@ OpenCV-style arrays: colour as BGR ``uint8``, 16-bit depth as ``uint16``.
 from __future__ import annotations
 
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
 
 from kbtool.errors import FileTooLargeError, InputFileError
+
+if TYPE_CHECKING:
+    from PIL.Image import Image as PILImage
 
 IMAGE_SUFFIXES = (".png", ".jpg", ".jpeg", ".bmp", ".tif", ".tiff")
 
@@ -19,7 +23,7 @@ class ImageReadError(InputFileError):
     """An image is missing, truncated, unreadable or over the pixel cap."""
 
 
-def _open(path: Path, max_pixels: int):  # noqa: ANN202 - returns a PIL image
+def _open(path: Path, max_pixels: int) -> PILImage:
     from PIL import Image
 
     if not path.is_file():

@@ -69,7 +69,7 @@ class ObjectModels:
         ]
 
 
-def _apply(cue, name: str, ov: CueOverrides):  # noqa: ANN001, ANN202
+def _apply(cue, name: str, ov: CueOverrides):
     on = ov.enabled.get(name, cue.enabled)
     if not on:
         return None

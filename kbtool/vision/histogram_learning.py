@@ -8,14 +8,16 @@ out as the knowledge's colour cue says (chromatic bins, then white and black).
 from __future__ import annotations
 
 from dataclasses import dataclass
+from pathlib import Path
 
 import numpy as np
 
 from kbtool.errors import InputFileError, UsageError
+from kbtool.knowledge.knowledge_base import KnowledgeBase
 from kbtool.knowledge.render_scene import build_scene
 from kbtool.knowledge.schema.visual import HistogramLayout
 from kbtool.scene.raycast import depth_map
-from kbtool.sensors.image_sets import Frame
+from kbtool.sensors.image_sets import Frame, ImageSet
 from kbtool.sensors.images import read_color, read_mask
 from kbtool.vision.color_cue import bhattacharyya, bin_image
 
@@ -148,7 +150,7 @@ def rectangle_mask(shape: tuple[int, int], roi: tuple[int, int, int, int]) -> np
     return m
 
 
-def samples_from_masks(images: list, masks: list, max_pixels: int) -> list[Sample]:  # noqa: ANN001
+def samples_from_masks(images: list[Path], masks: list[Path], max_pixels: int) -> list[Sample]:
     """Samples from image files and mask files, one mask per image.
 
     Raises:
@@ -166,7 +168,9 @@ def samples_from_masks(images: list, masks: list, max_pixels: int) -> list[Sampl
     ]
 
 
-def samples_from_roi(images: list, roi: tuple[int, int, int, int], max_pixels: int) -> list[Sample]:  # noqa: ANN001
+def samples_from_roi(
+    images: list[Path], roi: tuple[int, int, int, int], max_pixels: int
+) -> list[Sample]:
     """Samples from image files and one rectangle ``(x, y, w, h)`` for all of them."""
     out = []
     for i in images:
@@ -179,7 +183,7 @@ def samples_from_roi(images: list, roi: tuple[int, int, int, int], max_pixels: i
     return out
 
 
-def samples_from_set(image_set, kb, instance: str) -> list[Sample]:  # noqa: ANN001
+def samples_from_set(image_set: ImageSet, kb: KnowledgeBase, instance: str) -> list[Sample]:
     """Samples from an image set, the object's pixels found by projecting its model.
 
     The pose is the set's ground truth for the instance (or its object id), or

@@ -246,7 +246,7 @@ class Recognizer:
         ctx: FrameContext,
         est,
         cues: dict,
-        t0: float,  # noqa: ANN001
+        t0: float,
         T_world: np.ndarray,
     ) -> ObjectResult:
         entry = self.kb.instance(name)

@@ -54,7 +54,7 @@ def load_urdf(ctx: Context, path: Path) -> UrdfInfo | None:
     return info
 
 
-def urdf_mesh_resolver(ctx: Context, info: UrdfInfo):  # noqa: ANN201 - returns a callable
+def urdf_mesh_resolver(ctx: Context, info: UrdfInfo):
     """A function mapping a URDF's ``<mesh filename>`` to a checked path in the root."""
 
     def resolve(filename: str) -> Path:
