@@ -7,6 +7,7 @@ import pytest
 
 from kbtool.geometry.transforms import make_transform
 from kbtool.planning.feasibility import (
+    BALANCE_BAND,
     PlanningError,
     at_joint_limit,
     beyond_arm,
@@ -23,7 +24,11 @@ def rm(humanoid):
 
 
 def test_check_balance_accepts_the_margin_within_its_band():
-    check_balance("k", 0.0145, IkSettings(com_margin=0.015))
+    st = IkSettings(com_margin=0.015)
+    assert check_balance("k", 0.0145, st) is None  # inside the band below the margin: accepted
+    assert check_balance("k", st.com_margin - BALANCE_BAND, st) is None  # the band's edge
+    with pytest.raises(PlanningError):
+        check_balance("k", st.com_margin - BALANCE_BAND - 1e-6, st)  # just past it
 
 
 def test_check_balance_refuses_below_the_margin():

@@ -6,8 +6,6 @@ import shutil
 import subprocess
 import sys
 
-import pytest
-
 from .conftest import REPO
 
 
@@ -17,10 +15,12 @@ def _ruff(*args: str) -> subprocess.CompletedProcess:
     return subprocess.run([*cmd, *args], cwd=REPO, capture_output=True, text=True)
 
 
-@pytest.mark.skipif(shutil.which("ruff") is None and sys.modules.get("ruff") is None
-                    and subprocess.run([sys.executable, "-m", "ruff", "--version"],
-                                       capture_output=True).returncode != 0,
-                    reason="ruff is in the test extra")
+def test_ruff_is_installed():
+    """ruff is in the test extra; without it the lint test below would prove nothing."""
+    version = _ruff("--version")
+    assert version.returncode == 0, "install the test extra: pip install -e '.[test]'"
+
+
 def test_ruff_check_and_format():
     check = _ruff("check", "kbtool", "robots", "knowledge", "benchmarks")
     assert check.returncode == 0, check.stdout + check.stderr

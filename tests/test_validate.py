@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import re
-import time
 from pathlib import Path
 
 import pytest
@@ -204,14 +203,11 @@ def test_mutation_urdf_with_external_entity(kitchen_copy: Path):
     assert d.path == urdf.resolve() and d.line == _line_of(urdf, "<!DOCTYPE")
 
 
-def test_validation_of_500_objects_is_fast(tmp_path: Path):
-    """A smoke version of benchmarks/validate_500.py (the benchmark reports the figure)."""
+def test_validation_of_500_objects(tmp_path: Path):
+    """A smoke version of benchmarks/validate_500.py (the benchmark reports the time)."""
     from benchmarks.validate_500 import make_knowledge
 
     folder = make_knowledge(tmp_path, 500)
-    t0 = time.perf_counter()
     report = validate(folder)
-    elapsed = time.perf_counter() - t0
     assert report.ok, report.errors[:3]
     assert len(report.files) == 501
-    assert elapsed < 20.0  # generous: the benchmark checks the 2 s target
