@@ -25,3 +25,17 @@ def test_bracketed_units_survive_in_help(name):
 def test_some_command_documents_a_unit():
     helps = [p.help or "" for c in COMMAND.commands.values() for p in c.params if hasattr(p, "help")]  # type: ignore[attr-defined]
     assert any("[m]" in h for h in helps)
+
+
+def test_verbose_turns_on_kbtools_own_logging(tmp_path):
+    import logging
+
+    logger = logging.getLogger("kbtool")
+    before = (logger.level, list(logger.handlers))
+    try:
+        r = runner.invoke(app, ["-vv", "schema", "--out", str(tmp_path)])
+        assert r.exit_code == 0, r.output
+        assert logger.level == logging.DEBUG and len(logger.handlers) == len(before[1]) + 1
+    finally:
+        logger.setLevel(before[0])
+        logger.handlers[:] = before[1]

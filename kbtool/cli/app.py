@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import logging
+
 import typer
 
 from kbtool._version import __version__
@@ -35,8 +37,18 @@ def _main(
     version: bool = typer.Option(
         False, "--version", callback=_version, is_eager=True, help="Print the version and exit."
     ),
+    verbose: int = typer.Option(
+        0, "--verbose", "-v", count=True, help="Log progress to stderr (-vv: per frame)."
+    ),
 ) -> None:
     """Robot world knowledge written once, used everywhere."""
+    if verbose:
+        level = logging.INFO if verbose == 1 else logging.DEBUG
+        handler = logging.StreamHandler()  # stderr
+        handler.setFormatter(logging.Formatter("kbtool: %(name)s: %(message)s"))
+        logger = logging.getLogger("kbtool")
+        logger.addHandler(handler)
+        logger.setLevel(level)
 
 
 app.command("validate")(validate_command)

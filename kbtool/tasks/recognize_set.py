@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import logging
 from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -21,6 +22,8 @@ from kbtool.sensors.images import write_color
 from kbtool.vision.recognition import FrameResult, RecognitionOptions, Recognizer
 from kbtool.vision.recognition_types import ObjectResult
 from kbtool.vision.results import estimates, frame_json
+
+log = logging.getLogger(__name__)
 
 
 @dataclass
@@ -106,6 +109,8 @@ def recognize_set(
         else:
             result = rec.process(item)
             report.frames.append(result)
+            found = [o.instance for o in result.objects if o.recognized]
+            log.debug("frame %d: recognised %s", item.im_id, ", ".join(found) or "nothing")
             if out is not None and overlays:
                 _write_pictures(out, item, result, rec, meshes, report)
         if progress is not None:
@@ -119,6 +124,7 @@ def recognize_set(
         report.outputs.append(csv)
     if update:
         report.updated = _update_world_state(kb, report.frames)
+        log.info("world state updated: %s", ", ".join(report.updated) or "nothing confident")
     return report
 
 

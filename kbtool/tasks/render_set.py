@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import logging
 import time
 from collections import Counter
 from collections.abc import Callable
@@ -25,6 +26,8 @@ from kbtool.sensors.bop import CameraInfo, GtPose
 from kbtool.sensors.calibration import read_calibration
 from kbtool.sensors.camera import PinholeCamera
 from kbtool.sensors.stereo_rig import StereoRig
+
+log = logging.getLogger(__name__)
 
 Layout = Literal["stereo", "rgbd", "mono"]
 """Image-set layouts ``render`` writes: stereo (with depth), rgbd (BOP) or mono."""
@@ -243,6 +246,7 @@ def render_image_set(
         writer.abort()
         raise
     total = time.perf_counter() - t_start
+    log.info("rendered %d %s frames to %s in %.1f s", len(views), options.layout, out, total)
     return RenderReport(out, len(views), total, render_time / max(len(views), 1))
 
 

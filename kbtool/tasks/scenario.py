@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import logging
 from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -15,6 +16,8 @@ from kbtool.knowledge.schema.scenario import Scenario
 from kbtool.planning.plan_types import Plan
 from kbtool.planning.robot_model import RobotModel
 from kbtool.tasks.plan import DEFAULT_RATE, PlanRequest, plan, write_plan_files
+
+log = logging.getLogger(__name__)
 
 
 @dataclass
@@ -94,8 +97,10 @@ def run_scenario(
             p = plan(kb, rm, request).plan
         except KbError as e:
             report.steps.append(StepResult(step.name, error=e))
+            log.info("step %s failed: %s", step.name, e.format())
             break
         report.steps.append(StepResult(step.name, plan=p))
+        log.info("step %s planned: %d key postures", step.name, len(p.keys))
         last = p.keys[-1].T_world_object
         entry = kb.instance(step.object)
         if last is not None and entry.mobility == "movable":
