@@ -59,3 +59,30 @@ def test_crash_during_write_loses_nothing(tmp_path, monkeypatch):
     monkeypatch.undo()
     assert path.read_bytes() == before
     assert not [p for p in tmp_path.iterdir() if p.name.endswith(".tmp")]
+
+
+def test_record_turns_recognition_results_into_stamped_entries(tmp_path):
+    from dataclasses import dataclass
+
+    import numpy as np
+
+    from kbtool.geometry.transforms import make_transform
+    from kbtool.knowledge.world_state import record
+
+    @dataclass
+    class Found:
+        T_world_object: np.ndarray
+        std: np.ndarray
+        top_weight: float
+
+    path = tmp_path / "world_state.yaml"
+    cup = Found(make_transform(None, [0.9, 0.6, 0.9]), np.array([0.002, 0.003, 0.01]), 0.04)
+    state = record(path, "kitchen", {"cup": cup}, make_transform(None, [0.1, 0.0, 0.6]))
+    again = read_world_state(path)
+    assert again == state
+    entry = again.instances["cup"]
+    assert entry.source == "recognize" and entry.stamp == again.robot.stamp
+    assert entry.pose.xyz == pytest.approx([0.9, 0.6, 0.9]) and entry.top_weight == 0.04
+    assert entry.std == pytest.approx([0.002, 0.003, 0.01])
+    assert again.robot.base.xyz == pytest.approx([0.1, 0.0, 0.6])
+    assert record(path, "kitchen").instances.keys() == {"cup"}  # nothing new: kept

@@ -20,6 +20,7 @@ from kbtool.knowledge.urdf import parse_urdf
 from kbtool.knowledge.viewpoints import look_at
 from kbtool.planning.plan_types import KeyPosture, Plan
 from kbtool.planning.robot_model import RobotModel
+from kbtool.reports.scenes import write_glb
 from kbtool.scene.raycast import render_view
 from kbtool.scene.renderables import Renderable, RenderScene
 from kbtool.scene.shading import Lighting, Sensor, Texture
@@ -120,14 +121,7 @@ def write_pictures(
         png = out / "snapshots" / f"{safe}.png"
         write_color(png, img)
         glb = out / "scenes" / f"{safe}.glb"
-        glb.parent.mkdir(parents=True, exist_ok=True)
-        tm = trimesh.Scene()
-        for k, item in enumerate(scene.items):
-            m = item.mesh.copy()
-            rgba = np.append(np.clip(np.power(item.color, 1 / 2.2), 0, 1), 1.0)
-            m.visual = trimesh.visual.ColorVisuals(m, face_colors=(rgba * 255).astype(np.uint8))
-            tm.add_geometry(m, node_name=f"{item.name}_{k}")
-        glb.write_bytes(tm.export(file_type="glb"))
+        write_glb(glb, scene)
         written += [png, glb]
         if progress is not None:
             progress(done, len(plan.keys))
