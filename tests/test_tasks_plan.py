@@ -9,7 +9,8 @@ import pytest
 from kbtool.geometry.transforms import make_transform, rpy_to_matrix
 from kbtool.knowledge.knowledge_base import load_knowledge
 from kbtool.planning.robot_model import load_robot_model
-from kbtool.tasks.plan import LowConfidenceError, plan_with_vision
+from kbtool.tasks.plan import LowConfidenceError, plan
+from kbtool.tasks.plan_request import PlanRequest
 from kbtool.tasks.render_set import RenderOptions, render_image_set
 
 from .conftest import KITCHEN, SAMPLE
@@ -38,10 +39,12 @@ def test_moving_the_cup_10_cm_in_the_images_moves_the_pour(humanoid, tmp_path):
         tmp_path / "shifted",
     ).out
     rm = load_robot_model(humanoid)
-    here = plan_with_vision(load_knowledge(KITCHEN), rm, "tea_bottle", "pour", SAMPLE, target="cup")
-    there = plan_with_vision(load_knowledge(KITCHEN), rm, "tea_bottle", "pour", out, target="cup")
-    assert set(there.poses) == {"tea_bottle", "cup"}
-    seen = there.poses["cup"][1][:3, 3]
+    here = plan(load_knowledge(KITCHEN), rm, PlanRequest("tea_bottle", "pour", images=SAMPLE))
+    there = plan(
+        load_knowledge(KITCHEN), rm, PlanRequest("tea_bottle", "pour", images=out, target="cup")
+    )
+    assert set(here.seen) == set(there.seen) == {"tea_bottle", "cup"}  # the default target too
+    seen = there.seen["cup"].T_world_object[:3, 3]
     assert np.linalg.norm(seen[:2] - shifted["cup"][:2, 3]) < 0.02  # recognised where it is
     kb = load_knowledge(KITCHEN)
     _mouth_at_full_tilt(kb, rm, here.plan, truth)  # over the real cup, each time
@@ -60,8 +63,9 @@ def test_an_unseen_target_refuses_the_pour(kitchen_kb, humanoid, tmp_path):
         tmp_path / "hidden",
     ).out
     with pytest.raises(LowConfidenceError) as e:
-        plan_with_vision(
-            load_knowledge(KITCHEN), load_robot_model(humanoid), "tea_bottle", "pour", out,
-            target="cup",
+        plan(
+            load_knowledge(KITCHEN),
+            load_robot_model(humanoid),
+            PlanRequest("tea_bottle", "pour", images=out, target="cup"),
         )
     assert e.value.instance == "cup" and "was not recognised confidently" in e.value.problem

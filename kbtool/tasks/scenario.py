@@ -1,7 +1,8 @@
-"""``plan --scenario``: run a scenario's steps one after the other."""
+"""Scenarios: read a scenario file and plan its steps one after the other."""
 
 from __future__ import annotations
 
+import logging
 from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -12,11 +13,11 @@ from kbtool.errors import KbError, UsageError
 from kbtool.io.yaml_source import located_error, read_yaml
 from kbtool.knowledge.knowledge_base import KnowledgeBase
 from kbtool.knowledge.schema.scenario import Scenario
-from kbtool.planning.planner import Plan, plan
+from kbtool.planning.plan_types import Plan
 from kbtool.planning.robot_model import RobotModel
-from kbtool.planning.trajectory import RATE
-from kbtool.planning.transport import destination
-from kbtool.tasks.plan import plan_with_vision
+from kbtool.tasks.plan import DEFAULT_RATE, PlanRequest, plan, write_plan_files
+
+log = logging.getLogger(__name__)
 
 
 @dataclass
@@ -60,7 +61,7 @@ def run_scenario(
     scenario: Scenario,
     images: Path | None = None,
     progress: Callable[[int, int], None] | None = None,
-    rate: float = RATE,
+    rate: float = DEFAULT_RATE,
 ) -> ScenarioReport:
     """Plan every step; each starts from the object poses and joints the previous steps left.
 
@@ -86,44 +87,24 @@ def run_scenario(
     joints: dict[str, dict[str, float]] = {}  # articulated objects' joints, as the steps leave them
     for i, step in enumerate(scenario.steps):
         try:
-            bring = destination(kb, step.bring) if step.bring else None
-            place = destination(kb, step.place) if step.place else None
-            if step.with_vision:
-                assert images is not None
-                p = plan_with_vision(
-                    kb,
-                    rm,
-                    step.object,
-                    step.motion,
-                    images,
-                    spot=step.spot,
-                    hand=step.hand,
-                    hold=step.hold,
-                    target=step.target,
-                    articulation=joints,
-                    bring=bring,
-                    place=place,
-                    rate=rate,
-                ).plan
-            else:
-                p = plan(
-                    kb,
-                    rm,
-                    step.object,
-                    step.motion,
-                    spot=step.spot,
-                    hand=step.hand,
-                    hold=step.hold,
-                    target=step.target,
-                    articulation=joints,
-                    bring=bring,
-                    place=place,
-                    rate=rate,
-                )
+            request = PlanRequest(
+                step.object,
+                step.motion,
+                spot=step.spot,
+                hand=step.hand,
+                hold=step.hold,
+                bring=step.bring,
+                place=step.place,
+                images=images if step.with_vision else None,
+                target=step.target,
+            )
+            p = plan(kb, rm, request, rate=rate, articulation=joints).plan
         except KbError as e:
             report.steps.append(StepResult(step.name, error=e))
+            log.info("step %s failed: %s", step.name, e.format())
             break
         report.steps.append(StepResult(step.name, plan=p))
+        log.info("step %s planned: %d key postures", step.name, len(p.keys))
         last = p.keys[-1].T_world_object
         entry = kb.instance(step.object)
         if last is not None and entry.mobility == "movable":
@@ -133,3 +114,20 @@ def run_scenario(
         if progress is not None:
             progress(i + 1, len(scenario.steps))
     return report
+
+
+def write_scenario_files(
+    kb: KnowledgeBase,
+    rm: RobotModel,
+    report: ScenarioReport,
+    out: Path,
+    rate: float = DEFAULT_RATE,
+    pictures: bool = True,
+) -> list[Path]:
+    """Write each planned step into its own folder ``out/NN_<step>`` (as ``plan`` writes one)."""
+    files: list[Path] = []
+    for i, step in enumerate(report.steps):
+        if step.plan is not None:
+            folder = out / f"{i + 1:02d}_{step.name}"
+            files += write_plan_files(kb, rm, step.plan, folder, rate, pictures)
+    return files
