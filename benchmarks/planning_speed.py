@@ -67,7 +67,7 @@ def main(argv: list[str] | None = None) -> int:
         solve_times.append(time.perf_counter() - t0)
         return r
 
-    def timed_dense(*a, **k):  # noqa: ANN002, ANN003, ANN202
+    def timed_dense(*a, **k):
         t0 = time.perf_counter()
         r = real_dense(*a, **k)
         dense_times.append(time.perf_counter() - t0)

@@ -26,12 +26,13 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from kbtool.errors import LookupKbError, UsageError
-from kbtool.geometry.transforms import axis_rotation, make_transform, rpy_to_matrix
+from kbtool.geometry.transforms import make_transform, rpy_to_matrix
 from kbtool.knowledge.checks.common import lookup_named
 from kbtool.knowledge.knowledge_base import InstanceEntry, KnowledgeBase
 from kbtool.knowledge.schema.object import Handle, Motion
 from kbtool.planning.collision import CollisionChecker
 from kbtool.planning.feasibility import PlanningError, check_balance
+from kbtool.planning.grip import Grip, grip
 from kbtool.planning.ik import HandTarget, IkSettings, grasp_frames, solve
 from kbtool.planning.key_solver import CarriedObject, KeySolver
 from kbtool.planning.motion_targets import motion_poses, resolve_target
@@ -75,57 +76,6 @@ class PlanGoal:
     place: Destination | None = None
     target: str | None = None
     joints: Mapping[str, float] = field(default_factory=dict)
-
-
-@dataclass(frozen=True)
-class Grip:
-    """A handle turned into a grasp target.
-
-    Attributes:
-        handle: the handle.
-        T_grasp: (4, 4) the grasp-frame target, world frame.
-        free_axis: (3,) the free axis in the grasp frame, or None.
-        approach: (3,) the approach direction, world frame.
-    """
-
-    handle: Handle
-    T_grasp: np.ndarray
-    free_axis: np.ndarray | None
-    approach: np.ndarray
-
-
-def grip(
-    kb: KnowledgeBase,
-    instance: str,
-    handle: Handle,
-    T_world_obj: np.ndarray,
-    shoulder: np.ndarray,
-    joints: Mapping[str, float] | None = None,
-) -> Grip:
-    """The grasp target of ``handle`` on an instance at ``T_world_obj`` (4, 4).
-
-    A grasp free about an axis (or within a range) is turned so the approach
-    points away from the ``shoulder`` (3,, world frame).  An articulated
-    object's links are placed at ``joints`` (default: its configuration).
-    """
-    geom = kb.geometry(instance, dict(joints) if joints else None)
-    T = T_world_obj @ geom.link_poses[handle.link] @ handle.pose.matrix()
-    c = handle.constraint
-    approach = np.asarray(handle.approach.direction, dtype=float)
-    if c.type == "rigid":
-        return Grip(handle, T, None, T[:3, :3] @ approach)
-    axis = np.asarray(c.axis, dtype=float)
-    want = T[:3, 3] - shoulder
-    best, best_cos = T, -np.inf
-    lo, hi = (-np.pi, np.pi) if c.type == "free_axis" else (c.min, c.max)
-    for theta in np.linspace(lo, hi, 73):
-        R = T[:3, :3] @ axis_rotation(axis, theta)
-        d = R @ approach
-        cos = d[:2] @ want[:2] / max(np.linalg.norm(d[:2]) * np.linalg.norm(want[:2]), 1e-9)
-        if cos > best_cos:
-            best, best_cos = make_transform(R, T[:3, 3]), cos
-    free = axis if c.type == "free_axis" else None
-    return Grip(handle, best, free, best[:3, :3] @ approach)
 
 
 def plan(
