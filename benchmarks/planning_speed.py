@@ -2,7 +2,9 @@
 
 Targets (kbhumanoid, 30 DoF): median IK solve per key frame <= 20 ms, the whole
 pour into the cup (key postures, IK, FK checks, collision distances and the
-dense trajectory with every sample solved and checked) <= 3 s on one core.
+dense trajectory with every sample solved and checked) <= 3 s on one core
+(``pour_plan_cpu_s``: process CPU time, which a loaded machine does not inflate
+as it does the wall-clock figures).
 References, in the same process: the same key frames solved with a plain
 damped-least-squares loop on the hand alone (pinocchio Jacobians, no QP, no
 feet, no balance), and the joint-space interpolation the dense trajectory
@@ -77,11 +79,12 @@ def main(argv: list[str] | None = None) -> int:
     plan(kb, rm, "tea_bottle", "pour", target="cup")  # warm-up
     solve_times.clear()
     dense_times.clear()
-    plan_times = []
+    plan_times, plan_cpu = [], []
     for _ in range(args.repeat):
-        t0 = time.perf_counter()
+        t0, c0 = time.perf_counter(), time.process_time()
         p = plan(kb, rm, "tea_bottle", "pour", target="cup")
         plan_times.append(time.perf_counter() - t0)
+        plan_cpu.append(time.process_time() - c0)
     key_solver_mod.solve, planner_mod.dense_trajectory = real_solve, real_dense
     interp = []
     for _ in range(args.repeat):
@@ -111,8 +114,9 @@ def main(argv: list[str] | None = None) -> int:
         "reference_joint_interpolation_s": round(interp_med, 4),
         "dense_ratio_vs_interpolation": round(dense / interp_med, 1),
         "pour_plan_s": round(float(np.median(plan_times)), 3),
+        "pour_plan_cpu_s": round(float(np.median(plan_cpu)), 3),
         "plan_target_s": 3.0,
-        "pass": med <= 0.02 and float(np.median(plan_times)) <= 3.0,
+        "pass": med <= 0.02 and float(np.median(plan_cpu)) <= 3.0,
     }
     print(json.dumps(result, indent=2))
     return 0 if result["pass"] else 1
