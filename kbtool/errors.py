@@ -23,10 +23,13 @@ class KbError(Exception):
         key: the dotted field name concerned (``handles[0].link``), if any.
         expected: what would have been valid, if it can be said briefly.
         hint: how to fix it.
+        code: a stable, short identifier of the problem (``not-a-regular-file``);
+            the class's ``default_code`` when none was given.
         exit_code: the process exit code the CLI uses for this error.
     """
 
     exit_code: int = 1
+    default_code: str = "error"
 
     def __init__(
         self,
@@ -38,8 +41,11 @@ class KbError(Exception):
         key: str | None = None,
         expected: Any = None,
         hint: str = "",
+        code: str | None = None,
     ) -> None:
         self.problem = problem
+        self._explicit_code = code is not None
+        self.code = code if code is not None else self.default_code
         self.path = Path(path) if path is not None else None
         self.line = line
         self.column = column
@@ -47,6 +53,9 @@ class KbError(Exception):
         self.expected = expected
         self.hint = hint
         super().__init__(self.format())
+
+    def __str__(self) -> str:
+        return self.format()
 
     def location(self) -> str:
         """``path:line:column`` with the unknown parts left out."""
@@ -71,12 +80,15 @@ class KbError(Exception):
         text = ": ".join(parts)
         if self.hint:
             text += f"; hint: {self.hint}"
+        if self._explicit_code:
+            text += f" [{self.code}]"
         return text
 
     def to_dict(self) -> dict[str, Any]:
         """JSON-ready view of the structured fields."""
         return {
             "error": type(self).__name__,
+            "code": self.code,
             "problem": self.problem,
             "path": str(self.path) if self.path else None,
             "line": self.line,
@@ -90,23 +102,32 @@ class KbError(Exception):
 class UsageError(KbError):
     """The command or function was called with arguments that cannot work."""
 
+    default_code = "usage"
     exit_code = 2
 
 
 class InputFileError(KbError):
     """A file could not be read: missing, unreadable, too large or malformed."""
 
+    default_code = "input-file"
+
 
 class FileTooLargeError(InputFileError):
-    """A file is over the size cap set in :class:`kbtool.knowledge.limits.Limits`."""
+    """A file is over the size cap set in :class:`kbtool.io.limits.Limits`."""
+
+    default_code = "too-large"
 
 
 class PathEscapeError(InputFileError):
     """A referenced path is absolute or escapes the knowledge root."""
 
+    default_code = "path-escape"
+
 
 class UnsafeInputError(InputFileError):
     """An input uses a feature refused for safety (XML entities, external DTDs)."""
+
+    default_code = "unsafe-input"
 
 
 class KnowledgeError(KbError):
@@ -116,6 +137,8 @@ class KnowledgeError(KbError):
         diagnostics: every problem found, when the error stands for a whole report.
     """
 
+    default_code = "knowledge"
+
     def __init__(self, problem: str, *, diagnostics: list[Any] | None = None, **kw: Any) -> None:
         self.diagnostics = list(diagnostics or [])
         super().__init__(problem, **kw)
@@ -124,15 +147,20 @@ class KnowledgeError(KbError):
 class LookupKbError(KbError):
     """A name (object, instance, motion, handle, frame) is not in the knowledge."""
 
+    default_code = "unknown-name"
+
 
 class MissingExtraError(KbError):
     """An optional dependency is not installed; the hint names the extra."""
 
+    default_code = "missing-extra"
     exit_code = 3
 
 
 class WriteError(KbError):
     """An output could not be written; nothing was half-written."""
+
+    default_code = "write-failed"
 
 
 __all__ = [

@@ -14,8 +14,8 @@ from pathlib import Path
 
 import numpy as np
 
-from kbtool.atomic_write import write_text_atomic
 from kbtool.errors import InputFileError
+from kbtool.io.atomic_write import write_text_atomic
 from kbtool.vision.bop_format import MM, read_json
 
 

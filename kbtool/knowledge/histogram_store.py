@@ -15,8 +15,8 @@ import numpy as np
 import yaml
 from pydantic import ValidationError
 
-from kbtool.atomic_write import write_text_atomic
 from kbtool.errors import KnowledgeError, UsageError
+from kbtool.io.atomic_write import write_text_atomic
 from kbtool.knowledge.schema.object import ObjectKnowledge
 from kbtool.knowledge.schema.state import HistogramFile, Provenance
 from kbtool.knowledge.schema.visual import HistogramLayout

@@ -1,31 +1,15 @@
-"""Size caps and geometric tolerances, in one place.
+"""Geometric tolerances of the knowledge checks, and the size caps re-exported.
 
-Tests may pass their own :class:`Limits` or :class:`Tolerances`; nothing here
-is read from the environment.
+The caps (:class:`Limits`) live in :mod:`kbtool.io.limits`, at the bottom of the
+package, so that every reader can use them.  Tests may pass their own
+:class:`Limits` or :class:`Tolerances`; nothing here is read from the environment.
 """
 
 from __future__ import annotations
 
 from dataclasses import dataclass
 
-
-@dataclass(frozen=True)
-class Limits:
-    """Caps on what kbtool agrees to read.
-
-    Attributes:
-        max_yaml_bytes: a knowledge YAML file larger than this is refused.
-        max_urdf_bytes: a URDF larger than this is refused.
-        max_mesh_bytes: a mesh file larger than this is refused.
-        max_yaml_nodes: YAML nodes per file (guards against alias bombs).
-        max_image_pixels: images with more pixels are refused before decoding.
-    """
-
-    max_yaml_bytes: int = 4 * 1024 * 1024
-    max_urdf_bytes: int = 8 * 1024 * 1024
-    max_mesh_bytes: int = 128 * 1024 * 1024
-    max_yaml_nodes: int = 200_000
-    max_image_pixels: int = 50_000_000
+from kbtool.io.limits import DEFAULT_LIMITS, Limits
 
 
 @dataclass(frozen=True)
@@ -48,5 +32,6 @@ class Tolerances:
     spot_footprint_margin: float = 0.0
 
 
-DEFAULT_LIMITS = Limits()
 DEFAULT_TOLERANCES = Tolerances()
+
+__all__ = ["DEFAULT_LIMITS", "DEFAULT_TOLERANCES", "Limits", "Tolerances"]

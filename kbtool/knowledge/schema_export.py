@@ -47,7 +47,7 @@ def schema_text(name: str) -> str:
 
 def write_schemas(folder: Path) -> list[Path]:
     """Write every schema into ``folder``; returns the files written."""
-    from kbtool.atomic_write import write_text_atomic
+    from kbtool.io.atomic_write import write_text_atomic
 
     written = []
     for name in SCHEMA_MODELS:

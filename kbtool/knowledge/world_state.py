@@ -14,7 +14,7 @@ from pathlib import Path
 import yaml
 from pydantic import ValidationError
 
-from kbtool.atomic_write import write_text_atomic
+from kbtool.io.atomic_write import write_text_atomic
 from kbtool.knowledge.schema.state import InstanceState, RobotState, WorldState
 from kbtool.knowledge.source import located_error, read_yaml
 

@@ -8,7 +8,7 @@ from typing import Any
 
 import numpy as np
 
-from kbtool.atomic_write import write_text_atomic
+from kbtool.io.atomic_write import write_text_atomic
 from kbtool.planning.plan_types import Plan
 from kbtool.planning.robot_model import RobotModel
 

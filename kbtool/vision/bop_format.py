@@ -16,9 +16,9 @@ from typing import Any
 import numpy as np
 from pydantic import BaseModel, ConfigDict, Field, ValidationError
 
-from kbtool.atomic_write import write_text_atomic
 from kbtool.errors import InputFileError, KnowledgeError
 from kbtool.geometry.transforms import make_transform
+from kbtool.io.atomic_write import write_text_atomic
 
 MM = 1000.0
 

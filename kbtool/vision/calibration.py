@@ -19,8 +19,8 @@ from typing import Literal
 import numpy as np
 from pydantic import Field, ValidationError, model_validator
 
-from kbtool.atomic_write import write_text_atomic
 from kbtool.errors import InputFileError, KnowledgeError
+from kbtool.io.atomic_write import write_text_atomic
 from kbtool.knowledge.limits import DEFAULT_LIMITS, Limits
 from kbtool.knowledge.schema.base import Finite, StrictModel
 from kbtool.knowledge.source import located_error, read_yaml

@@ -9,8 +9,8 @@ from pathlib import Path
 
 import numpy as np
 
-from kbtool.atomic_write import write_text_atomic
 from kbtool.evaluation.results_io import write_bop_csv
+from kbtool.io.atomic_write import write_text_atomic
 from kbtool.knowledge.knowledge_base import KnowledgeBase
 from kbtool.knowledge.schema import Pose
 from kbtool.knowledge.schema.state import InstanceState, RobotState

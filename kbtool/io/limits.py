@@ -1,0 +1,47 @@
+"""Caps on what kbtool agrees to read, in one place.
+
+Every reader takes a :class:`Limits` (default :data:`DEFAULT_LIMITS`); tests pass
+their own.  Nothing here is read from the environment.  The README section
+"Safety of inputs" lists these caps; keep the two in step.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+
+@dataclass(frozen=True)
+class Limits:
+    """Caps on what kbtool agrees to read.
+
+    Attributes:
+        max_yaml_bytes: a knowledge YAML file larger than this is refused.
+        max_urdf_bytes: a URDF larger than this is refused.
+        max_mesh_bytes: a mesh file larger than this is refused.
+        max_yaml_nodes: YAML nodes per file (guards against alias bombs).
+        max_image_pixels: images with more pixels are refused before decoding.
+        max_calibration_bytes: a camera calibration file (camera_info YAML,
+            OpenCV FileStorage) larger than this is refused.
+        max_json_bytes: a JSON input (``scene_camera.json``, ``scene_gt.json``,
+            results) larger than this is refused.
+        max_json_depth: arrays and objects nested deeper than this are refused.
+        max_csv_bytes: a BOP results CSV larger than this is refused.
+        max_csv_field: characters in one CSV field.
+        max_number_chars: characters of one number in JSON or CSV (a 5,000-digit
+            integer is refused, not parsed).
+    """
+
+    max_yaml_bytes: int = 4 * 1024 * 1024
+    max_urdf_bytes: int = 8 * 1024 * 1024
+    max_mesh_bytes: int = 128 * 1024 * 1024
+    max_yaml_nodes: int = 200_000
+    max_image_pixels: int = 50_000_000
+    max_calibration_bytes: int = 1024 * 1024
+    max_json_bytes: int = 32 * 1024 * 1024
+    max_json_depth: int = 32
+    max_csv_bytes: int = 32 * 1024 * 1024
+    max_csv_field: int = 4096
+    max_number_chars: int = 64
+
+
+DEFAULT_LIMITS = Limits()
