@@ -59,3 +59,38 @@ def test_crash_during_write_loses_nothing(tmp_path, monkeypatch):
     monkeypatch.undo()
     assert path.read_bytes() == before
     assert not [p for p in tmp_path.iterdir() if p.name.endswith(".tmp")]
+
+
+_WRITER = """
+import sys, time
+from pathlib import Path
+from kbtool.knowledge.schema import Pose
+from kbtool.knowledge.schema.state import InstanceState
+from kbtool.knowledge.world_state import update_world_state
+path, tag, go = Path(sys.argv[1]), sys.argv[2], Path(sys.argv[3])
+while not go.exists():
+    time.sleep(0.005)
+for i in range(15):
+    update_world_state(path, "kitchen", {f"{tag}{i}": InstanceState(pose=Pose(xyz=[i, 0, 0]))})
+"""
+
+
+def test_issue12_item5_concurrent_updates_keep_every_pose(tmp_path):
+    """Two processes read-merge-write the same world state: no pose is lost."""
+    import subprocess
+    import sys
+
+    path = tmp_path / "world_state.yaml"
+    go = tmp_path / "go"
+    procs = [
+        subprocess.Popen([sys.executable, "-c", _WRITER, str(path), tag, str(go)],
+                         stderr=subprocess.PIPE, text=True)
+        for tag in ("a", "b")
+    ]
+    go.touch()
+    for p in procs:
+        _, err = p.communicate(timeout=120)
+        assert p.returncode == 0, err
+    names = set(read_world_state(path).instances)
+    assert names == {f"{t}{i}" for t in "ab" for i in range(15)}
+    assert not [p for p in tmp_path.iterdir() if p.name.endswith(".tmp")]

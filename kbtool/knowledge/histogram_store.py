@@ -17,6 +17,7 @@ from pydantic import ValidationError
 
 from kbtool.errors import KnowledgeError, UsageError
 from kbtool.io.atomic_write import write_text_atomic
+from kbtool.io.file_lock import file_lock
 from kbtool.knowledge.schema.object import ObjectKnowledge
 from kbtool.knowledge.schema.state import HistogramFile, Provenance
 from kbtool.knowledge.schema.visual import HistogramLayout
@@ -95,6 +96,21 @@ def store_condition(
         KnowledgeError: the object file is invalid, or would be after the edit.
         WriteError: nothing could be written (nothing was).
     """
+    with file_lock(object_path):  # read, edit and write the object file as one step
+        return _store_condition(
+            object_path, condition, layout, values, provenance, separability, root
+        )
+
+
+def _store_condition(
+    object_path: Path,
+    condition: str,
+    layout: HistogramLayout,
+    values: np.ndarray,
+    provenance: Provenance,
+    separability: float | None,
+    root: Path,
+) -> StoredCondition:
     doc = read_yaml(object_path)
     try:
         obj = ObjectKnowledge.model_validate(doc.data)

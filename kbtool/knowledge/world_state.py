@@ -15,6 +15,7 @@ import yaml
 from pydantic import ValidationError
 
 from kbtool.io.atomic_write import write_text_atomic
+from kbtool.io.file_lock import file_lock
 from kbtool.knowledge.schema.state import InstanceState, RobotState, WorldState
 from kbtool.knowledge.source import located_error, read_yaml
 
@@ -65,7 +66,9 @@ def update_world_state(
     """Merge new poses into the world state file and write it atomically.
 
     Instances not named keep their previous entries; the previous file is kept
-    as ``<file>.bak``.
+    as ``<file>.bak``.  The read, merge and write happen under an exclusive
+    lock on the file (:func:`kbtool.io.file_lock.file_lock`), so two processes
+    updating different instances at once both keep their poses.
 
     Args:
         path: the world state file (created if missing).
@@ -78,16 +81,18 @@ def update_world_state(
 
     Raises:
         KnowledgeError: the existing file is invalid (it is left untouched).
-        WriteError: the file cannot be written (it is left untouched).
+        WriteError: the file cannot be written, or another process kept it
+            locked (it is left untouched).
     """
-    state = read_world_state(path) or WorldState(kind="world_state", environment=environment)
-    merged = dict(state.instances)
-    merged.update(instances or {})
-    new = WorldState(
-        kind="world_state",
-        environment=environment,
-        instances=merged,
-        robot=robot if robot is not None else state.robot,
-    )
-    write_text_atomic(path, world_state_text(new), backup_suffix=BACKUP_SUFFIX)
+    with file_lock(path):
+        state = read_world_state(path) or WorldState(kind="world_state", environment=environment)
+        merged = dict(state.instances)
+        merged.update(instances or {})
+        new = WorldState(
+            kind="world_state",
+            environment=environment,
+            instances=merged,
+            robot=robot if robot is not None else state.robot,
+        )
+        write_text_atomic(path, world_state_text(new), backup_suffix=BACKUP_SUFFIX)
     return new
