@@ -97,3 +97,61 @@ def test_classic_yaml_1_0_filestorage(tmp_path):
     p.write_text(OPENCV_3_TEXT)
     cal = read_calibration(p)
     assert cal.name == "old_cam" and cal.K[0, 0] == 520.5 and cal.D[0] == 0.01
+
+
+def _camera_info(fx=450.0, fy=450.0, R="[1, 0, 0, 0, 1, 0, 0, 0, 1]"):
+    return (
+        "image_width: 640\nimage_height: 480\ncamera_name: c\n"
+        f"camera_matrix: {{rows: 3, cols: 3, data: [{fx}, 0, 320, 0, {fy}, 240, 0, 0, 1]}}\n"
+        "distortion_model: plumb_bob\n"
+        "distortion_coefficients: {rows: 1, cols: 5, data: [0, 0, 0, 0, 0]}\n"
+        f"rectification_matrix: {{rows: 3, cols: 3, data: {R}}}\n"
+        f"projection_matrix: {{rows: 3, cols: 4, data: [{fx}, 0, 320, 0, 0, {fy}, 240, 0, 0, 0, 1, 0]}}\n"
+    )
+
+
+@pytest.mark.parametrize(
+    "text,key,code",
+    [
+        (_camera_info(fx=0.0), "camera_matrix", "singular-calibration"),
+        (_camera_info(fx=-450.0, fy=-450.0), "camera_matrix", "negative-focal-length"),
+        (_camera_info(R="[0, 0, 0, 0, 0, 0, 0, 0, 0]"), "rectification_matrix",
+         "singular-calibration"),
+    ],
+)
+def test_issue12_item9_singular_calibration_yaml(tmp_path, text, key, code):
+    p = tmp_path / "c.yaml"
+    p.write_text(text)
+    with pytest.raises(KnowledgeError) as e:
+        read_calibration(p)
+    assert (e.value.key, e.value.code, e.value.path) == (key, code, p)
+
+
+def test_issue12_item9_singular_opencv_storage(tmp_path):
+    p = tmp_path / "c.yaml"
+    p.write_text("%YAML:1.0\nimage_width: 640\nimage_height: 480\n"
+                 "camera_matrix: !!opencv-matrix\n  rows: 3\n  cols: 3\n  dt: d\n"
+                 "  data: [0, 0, 0, 0, 0, 0, 0, 0, 0]\n")
+    with pytest.raises(KnowledgeError) as e:
+        read_calibration(p)
+    assert e.value.code == "singular-calibration" and e.value.path == p
+
+
+def test_issue12_item16_fifo_folder_and_huge_calibration(tmp_path):
+    import os
+
+    fifo = tmp_path / "fifo.yaml"
+    os.mkfifo(fifo)
+    with pytest.raises(InputFileError, match="FIFO") as e:
+        read_calibration(fifo)
+    assert e.value.code == "not-a-regular-file"
+    (tmp_path / "dir.yaml").mkdir()
+    with pytest.raises(InputFileError, match="is a folder") as e:
+        read_calibration(tmp_path / "dir.yaml")
+    big = tmp_path / "big.yaml"
+    with big.open("wb") as fh:
+        fh.seek(3 * 1024**3)
+        fh.write(b"\n")
+    with pytest.raises(InputFileError) as e:
+        read_calibration(big)
+    assert e.value.code == "too-large"

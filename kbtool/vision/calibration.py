@@ -19,11 +19,12 @@ from typing import Literal
 import numpy as np
 from pydantic import Field, ValidationError, model_validator
 
-from kbtool.errors import InputFileError, KnowledgeError
 from kbtool.io.atomic_write import write_text_atomic
-from kbtool.knowledge.limits import DEFAULT_LIMITS, Limits
+from kbtool.io.bounded_read import decode_utf8, read_bytes_bounded
+from kbtool.io.limits import DEFAULT_LIMITS, Limits
 from kbtool.knowledge.schema.base import Finite, StrictModel
 from kbtool.knowledge.source import located_error, read_yaml
+from kbtool.sensors.calibration_checks import check_calibration_arrays
 
 
 class MatrixYaml(StrictModel):
@@ -116,29 +117,35 @@ class CameraCalibration:
         return hash((self.name, self.width, self.height))
 
 
-def is_opencv_storage(path: Path) -> bool:
-    """Whether a file is OpenCV FileStorage YAML (starts with ``%YAML:1.0``)."""
-    with path.open("rb") as fh:
-        head = fh.read(16)
-    return head.lstrip().startswith(b"%YAML:1") or b"opencv-matrix" in path.read_bytes()[:4096]
+def is_opencv_storage(path: Path, head: bytes | None = None) -> bool:
+    """Whether a file is OpenCV FileStorage YAML (``%YAML:1.0`` or ``!!opencv-matrix`` early on).
+
+    Args:
+        path: the file.
+        head: its first bytes, if already read (at least 4096 of them).
+    """
+    if head is None:
+        with path.open("rb") as fh:
+            head = fh.read(4096)
+    return head.lstrip().startswith(b"%YAML:1") or b"opencv-matrix" in head[:4096]
 
 
 def read_calibration(path: Path, limits: Limits = DEFAULT_LIMITS) -> CameraCalibration:
     """Read a camera calibration in ROS camera_info or OpenCV FileStorage form.
 
+    The file is checked (a regular file, at most ``limits.max_calibration_bytes``)
+    before anything is parsed, and the result is checked to be a usable
+    pinhole camera (:func:`kbtool.sensors.calibration_checks.check_calibration_arrays`).
+
     Raises:
-        InputFileError: missing, unreadable or not YAML.
-        KnowledgeError: keys missing or matrices of the wrong size; the error's
-            line, column and key point at the fault, ``diagnostics`` lists all.
+        InputFileError: missing, a folder/FIFO/device, unreadable, too large, not YAML.
+        KnowledgeError: keys missing, matrices of the wrong size, non-finite
+            numbers or a singular camera; the error's line, column, key and
+            code point at the fault, ``diagnostics`` lists all.
     """
-    if not path.is_file():
-        raise InputFileError(
-            f"calibration file '{path.name}' does not exist",
-            path=path,
-            hint="give the camera_info YAML written by camera_calibration",
-        )
-    if is_opencv_storage(path):
-        return _read_opencv(path)
+    data = read_bytes_bounded(path, limits.max_calibration_bytes, what="calibration file")
+    if is_opencv_storage(path, data[:4096]):
+        return _read_opencv(path, decode_utf8(data, path, "calibration file"))
     doc = read_yaml(path, limits)
     try:
         info = CameraInfoFile.model_validate(doc.data)
@@ -150,63 +157,29 @@ def read_calibration(path: Path, limits: Limits = DEFAULT_LIMITS) -> CameraCalib
             "camera_matrix, distortion_model, distortion_coefficients, rectification_matrix "
             "and projection_matrix",
         ) from e
+    K, D, R, P = check_calibration_arrays(
+        info.image_width,
+        info.image_height,
+        info.camera_matrix.array(),
+        info.distortion_coefficients.array().ravel(),
+        info.rectification_matrix.array(),
+        info.projection_matrix.array(),
+        path=path,
+    )
     return CameraCalibration(
-        name=info.camera_name,
-        width=info.image_width,
-        height=info.image_height,
-        K=info.camera_matrix.array(),
-        D=info.distortion_coefficients.array().ravel(),
-        R=info.rectification_matrix.array(),
-        P=info.projection_matrix.array(),
-        distortion_model=info.distortion_model,
+        info.camera_name, info.image_width, info.image_height, K, D, R, P, info.distortion_model
     )
 
 
-def _read_opencv(path: Path) -> CameraCalibration:
-    import cv2
+def _read_opencv(path: Path, text: str) -> CameraCalibration:
+    from kbtool.sensors.opencv_storage import read_opencv_calibration
 
-    fs = cv2.FileStorage(str(path), cv2.FILE_STORAGE_READ)
-    try:
-        if not fs.isOpened():
-            raise InputFileError("OpenCV cannot open this FileStorage file", path=path)
-
-        def mat(key: str) -> np.ndarray | None:
-            node = fs.getNode(key)
-            if node.empty():
-                return None
-            m = node.mat()
-            return None if m is None else np.asarray(m, dtype=np.float64)
-
-        def number(key: str) -> float | None:
-            node = fs.getNode(key)
-            return None if node.empty() else float(node.real())
-
-        K = mat("camera_matrix")
-        if K is None:
-            K = mat("K")
-        width, height = number("image_width"), number("image_height")
-        if K is None or K.shape != (3, 3) or width is None or height is None:
-            raise KnowledgeError(
-                "OpenCV calibration needs camera_matrix (3x3), image_width and image_height",
-                path=path,
-                key="camera_matrix",
-                hint="write them with cv2.FileStorage",
-            )
-        D = mat("distortion_coefficients")
-        if D is None:
-            D = mat("D")
-        R = mat("rectification_matrix")
-        P = mat("projection_matrix")
-        name_node = fs.getNode("camera_name")
-        name = "" if name_node.empty() else name_node.string()
-        model_node = fs.getNode("distortion_model")
-        model = "plumb_bob" if model_node.empty() else model_node.string()
-    finally:
-        fs.release()
+    name, width, height, K, D, R, P, model = read_opencv_calibration(text, path)
     D = np.zeros(5) if D is None else D.ravel()
     R = np.eye(3) if R is None else R
     P = np.hstack([K, np.zeros((3, 1))]) if P is None else P
-    return CameraCalibration(name, int(width), int(height), K, D, R, P, model)
+    K, D, R, P = check_calibration_arrays(width, height, K, D, R, P, path=path)
+    return CameraCalibration(name, width, height, K, D, R, P, model)
 
 
 def _fmt(values: np.ndarray) -> str:
