@@ -55,3 +55,67 @@ def test_errors(tmp_path):
     with pytest.raises(KnowledgeError) as e:
         read_scene_gt(p)
     assert "cam_R_m2c" in e.value.key
+
+
+def _cam(**kw):
+    e = {"cam_K": [500, 0, 320, 0, 500, 240, 0, 0, 1], "depth_scale": 1.0}
+    e.update(kw)
+    return e
+
+
+def test_issue12_item8_nan_camera_pose_is_refused(tmp_path):
+    import pytest
+
+    from kbtool.errors import InputFileError
+    from kbtool.vision.bop_format import read_scene_camera
+
+    p = tmp_path / "scene_camera.json"
+    p.write_text('{"0": {"cam_K": [500, 0, 320, 0, 500, 240, 0, 0, 1], '
+                 '"cam_R_w2c": [1, 0, 0, 0, 1, 0, 0, 0, 1], "cam_t_w2c": [NaN, 0, 0]}}')
+    with pytest.raises(InputFileError) as e:
+        read_scene_camera(p)
+    assert e.value.code == "not-finite" and e.value.path == p
+
+
+def test_issue12_item9_scene_camera_bad_bytes_depth_and_numbers(tmp_path):
+    import json
+
+    import pytest
+
+    from kbtool.errors import InputFileError, KnowledgeError
+    from kbtool.vision.bop_format import read_scene_camera, read_scene_gt
+
+    p = tmp_path / "scene_camera.json"
+    p.write_bytes(b'{"0": {"cam_K": [1, 0, 0, 0, 1, 0, 0, 0, 1], "x": "\xff"}}')
+    with pytest.raises(InputFileError) as e:
+        read_scene_camera(p)
+    assert (e.value.code, e.value.line) == ("encoding", 1)
+    p.write_text('{"0": ' + "[" * 5000 + "]" * 5000 + "}")
+    with pytest.raises(InputFileError) as e:
+        read_scene_camera(p)
+    assert e.value.code == "too-deep"
+    p.write_text('{"0": {"cam_K": [' + "1" * 5001 + ", 0, 0, 0, 1, 0, 0, 0, 1]}}")
+    with pytest.raises(InputFileError) as e:
+        read_scene_camera(p)
+    assert e.value.code == "too-long"
+    p.write_text('{"' + "1" * 5001 + '": {}}')
+    with pytest.raises(KnowledgeError) as e:
+        read_scene_camera(p)
+    assert e.value.code == "too-long"
+    for bad, code, key in [
+        (_cam(cam_K=[0] * 9), "singular-calibration", "0.cam_K"),
+        (_cam(cam_K=[-5, 0, 3, 0, -5, 2, 0, 0, 1]), "negative-focal-length", "0.cam_K"),
+        (_cam(depth_scale="x"), "bad-entry", "0.depth_scale"),
+        (_cam(cam_R_w2c=[1, 0, 0, 0, 1, 0, 0, 0, 1]), "missing-key", "0.cam_t_w2c"),
+        ([1, 2], "bad-entry", "0"),
+    ]:
+        p.write_text(json.dumps({"0": bad}))
+        with pytest.raises(KnowledgeError) as e:
+            read_scene_camera(p)
+        assert (e.value.code, e.value.key, e.value.path) == (code, key, p)
+    g = tmp_path / "scene_gt.json"
+    g.write_text(json.dumps({"0": [{"obj_id": 1, "cam_R_m2c": [1, 0, 0, 0, 1, 0, 0, 0, 1],
+                                    "cam_t_m2c": [0, 0]}]}))
+    with pytest.raises(KnowledgeError) as e:
+        read_scene_gt(g)
+    assert (e.value.code, e.value.key) == ("bad-entry", "0[0].cam_t_m2c")

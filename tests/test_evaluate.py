@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from kbtool.errors import InputFileError, UsageError
+from kbtool.errors import LookupKbError, InputFileError, UsageError
 from kbtool.evaluation.evaluate import Thresholds, evaluate
 from kbtool.evaluation.results_io import (
     Estimate,
@@ -49,10 +49,19 @@ def test_thresholds_and_object_filter(kitchen_kb):
     assert [s.name for s in r.per_object] == ["tea_bottle"] and r.overall.success_rate == 1.0
 
 
-def test_unknown_object_id(kitchen_kb):
+def test_issue12_item14_unknown_obj_ids_and_instances_are_located(kitchen_kb, tmp_path):
+    where = tmp_path / "scene_gt.json"
     gt = {0: [GtPose(99, np.eye(3), np.zeros(3))]}
-    with pytest.raises(UsageError, match="obj_id 99"):
-        evaluate([], gt, kitchen_kb)
+    with pytest.raises(LookupKbError, match="obj_id 99") as e:
+        evaluate([], gt, kitchen_kb, gt_path=where)
+    assert (e.value.path, e.value.key, e.value.code) == (where, "0[0].obj_id", "unknown-obj-id")
+    cup_id = kitchen_kb.instance("cup").knowledge.bop_id
+    gt = {3: [GtPose(cup_id, np.eye(3), np.zeros(3), "cup"),
+              GtPose(cup_id, np.eye(3), np.zeros(3), "cupp")]}
+    with pytest.raises(LookupKbError) as e:
+        evaluate([], gt, kitchen_kb, gt_path=where)
+    assert (e.value.path, e.value.key, e.value.code) == (where, "3[1].instance", "unknown-instance")
+    assert "did you mean 'cup'" in e.value.hint
 
 
 def test_bop_csv_round_trip(tmp_path):

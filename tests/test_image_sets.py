@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import os
 import shutil
 
 import numpy as np
@@ -82,8 +83,53 @@ def test_size_mismatch_with_calibration(tmp_path):
     s = open_image_set(root)
     assert s.layout == "mono" and s.im_ids == [0, 1]
     items = list(s)
-    assert isinstance(items[0], FrameError) and "calibration says 640x480" in items[0].error.problem
+    assert isinstance(items[0], FrameError) and "640x480 was expected" in items[0].error.problem
+    assert items[0].error.code == "size-mismatch"
     assert isinstance(items[1], Frame)
+
+
+def test_issue12_item15_header_mismatch_is_refused_before_decoding(tmp_path):
+    """A 4000x3000 PNG whose pixel data is cut off: refused from its header, not decoded."""
+    root = tmp_path / "mono"
+    (root / "images").mkdir(parents=True)
+    shutil.copy(ROBOTS / "kbhumanoid" / "cameras" / "left.yaml", root / "camera.yaml")
+    write_color(root / "images" / "0.png",
+                np.random.default_rng(0).integers(0, 255, (3000, 4000, 3), dtype=np.uint8))
+    data = (root / "images" / "0.png").read_bytes()
+    (root / "images" / "0.png").write_bytes(data[:4096])  # header intact, pixels gone
+    (item,) = list(open_image_set(root))
+    assert isinstance(item, FrameError)
+    assert item.error.code == "size-mismatch" and "4000x3000" in item.error.problem
+
+
+def test_issue12_item16_folder_as_scene_camera_and_image(tmp_path):
+    root = tmp_path / "rgbd"
+    (root / "rgb").mkdir(parents=True)
+    (root / "scene_camera.json").mkdir()
+    with pytest.raises(InputFileError) as e:
+        open_image_set(root)
+    assert e.value.code == "not-a-file" and "is a folder" in e.value.problem
+    (root / "scene_camera.json").rmdir()
+    os.mkfifo(root / "scene_camera.json")
+    with pytest.raises(InputFileError) as e:
+        open_image_set(root)
+    assert e.value.code == "not-a-regular-file" and "FIFO" in e.value.problem
+
+
+def test_issue12_item10_8bit_and_float_depth_are_refused(tmp_path):
+    from PIL import Image
+
+    from kbtool.vision.images import read_depth
+
+    Image.fromarray(np.full((4, 5), 200, np.uint8)).save(tmp_path / "d8.png")
+    Image.fromarray(np.full((4, 5), 0.8, np.float32)).save(tmp_path / "df.tiff")
+    for name, kind in (("d8.png", "8-bit"), ("df.tiff", "floating-point")):
+        with pytest.raises(InputFileError) as e:
+            read_depth(tmp_path / name, 10**6)
+        assert e.value.code == "depth-units" and kind in e.value.problem
+    Image.fromarray(np.full((4, 5), 70000, np.int32)).save(tmp_path / "d32.tiff")
+    with pytest.raises(InputFileError, match="outside 0..65535"):
+        read_depth(tmp_path / "d32.tiff", 10**6)
 
 
 def test_not_a_set(tmp_path):

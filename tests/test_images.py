@@ -20,7 +20,7 @@ def test_depth_round_trip(tmp_path):
     write_depth(tmp_path / "d.png", d)
     np.testing.assert_array_equal(read_depth(tmp_path / "d.png", 10**6), d)
     write_color(tmp_path / "c.png", np.zeros((20, 30, 3), np.uint8))
-    with pytest.raises(ImageReadError, match="channels"):
+    with pytest.raises(ImageReadError, match="3-channel"):
         read_depth(tmp_path / "c.png", 10**6)
 
 
@@ -48,3 +48,18 @@ def test_missing_and_garbage(tmp_path):
     (tmp_path / "g.png").write_bytes(b"not an image")
     with pytest.raises(ImageReadError, match="cannot read"):
         read_color(tmp_path / "g.png", 10)
+
+
+def test_issue12_item16_fifo_dev_zero_and_folder_as_image(tmp_path):
+    import os
+    from pathlib import Path
+
+    os.mkfifo(tmp_path / "f.png")
+    (tmp_path / "d.png").mkdir()
+    for path, code, words in [(tmp_path / "f.png", "not-a-regular-file", "FIFO"),
+                              (Path("/dev/zero"), "not-a-regular-file", "character device"),
+                              (tmp_path / "d.png", "not-a-file", "folder"),
+                              (tmp_path / "none.png", "missing-file", "does not exist")]:
+        with pytest.raises(ImageReadError) as e:
+            read_color(path, 10**6)
+        assert e.value.code == code and words in e.value.problem

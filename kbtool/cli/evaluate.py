@@ -56,6 +56,7 @@ def evaluate_command(
         kb,
         Thresholds(te, re, add_threshold),
         objects.split(",") if objects else None,
+        gt_path=image_set.root / "scene_gt.json",
     )
     if bop_csv is not None:
         write_bop_csv(bop_csv, estimates)

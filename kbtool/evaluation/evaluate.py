@@ -3,11 +3,12 @@
 from __future__ import annotations
 
 from dataclasses import asdict, dataclass, field
+from pathlib import Path
 from typing import Any
 
 import numpy as np
 
-from kbtool.errors import UsageError
+from kbtool.errors import LookupKbError
 from kbtool.evaluation.metrics import add, adds, diameter, model_points, pose_errors
 from kbtool.evaluation.results_io import Estimate
 from kbtool.geometry.transforms import make_transform
@@ -118,12 +119,53 @@ class _ObjectInfo:
         self.diameter = diameter(mesh)
 
 
+def _gt_instance(
+    g: GtPose, kb: KnowledgeBase, by_id: dict[int, str], path: Path | None, key: str
+) -> str:
+    """The knowledge instance a ground-truth pose is of."""
+    from kbtool.knowledge.checks.common import unknown_name_hint
+
+    if g.instance is not None:
+        if g.instance not in kb.instances:
+            raise LookupKbError(
+                f"ground-truth instance '{g.instance}' is not in the knowledge",
+                path=path,
+                key=f"{key}.instance",
+                code="unknown-instance",
+                hint=unknown_name_hint(g.instance, set(kb.instances))
+                + "; or give the knowledge the set was made from (--kb)",
+            )
+        entry = kb.instance(g.instance)
+        if entry.knowledge.bop_id is not None and entry.knowledge.bop_id != g.obj_id:
+            raise LookupKbError(
+                f"ground-truth obj_id {g.obj_id} disagrees with instance '{g.instance}' "
+                f"(bop_id {entry.knowledge.bop_id})",
+                path=path,
+                key=f"{key}.obj_id",
+                code="unknown-obj-id",
+                hint="give the knowledge the set was made from (--kb)",
+            )
+        return g.instance
+    inst = by_id.get(g.obj_id)
+    if inst is None:
+        known = ", ".join(str(i) for i in sorted(by_id)) or "none"
+        raise LookupKbError(
+            f"ground-truth obj_id {g.obj_id} is not a bop_id in the knowledge (bop_ids: {known})",
+            path=path,
+            key=f"{key}.obj_id",
+            code="unknown-obj-id",
+            hint="give the knowledge the set was made from (--kb)",
+        )
+    return inst
+
+
 def evaluate(
     estimates: list[Estimate],
     gt: dict[int, list[GtPose]],
     kb: KnowledgeBase,
     thresholds: Thresholds | None = None,
     objects: list[str] | None = None,
+    gt_path: Path | None = None,
 ) -> EvaluationReport:
     """Score estimates against ground truth.
 
@@ -137,9 +179,12 @@ def evaluate(
         kb: the knowledge base that defines the objects (``bop_id``).
         thresholds: success thresholds.
         objects: object names to score (default: every object in the ground truth).
+        gt_path: the ``scene_gt.json`` the ground truth was read from (for errors).
 
     Raises:
-        UsageError: a ground-truth object id is not in the knowledge.
+        LookupKbError: a ground-truth instance name or object id is not in the
+            knowledge (``unknown-instance``, ``unknown-obj-id``); the error
+            names ``gt_path`` and the entry's key.
     """
     th = thresholds or Thresholds()
     by_id: dict[int, str] = {}
@@ -150,13 +195,8 @@ def evaluate(
     matches: list[Match] = []
     used: set[int] = set()
     for im_id in sorted(gt):
-        for g in gt[im_id]:
-            inst = g.instance if g.instance in kb.instances else by_id.get(g.obj_id)
-            if inst is None:
-                raise UsageError(
-                    f"ground-truth obj_id {g.obj_id} is not a bop_id in the knowledge",
-                    hint="give the knowledge the set was made from (--kb)",
-                )
+        for n, g in enumerate(gt[im_id]):
+            inst = _gt_instance(g, kb, by_id, gt_path, f"{im_id}[{n}]")
             if objects is not None and kb.instance(inst).knowledge.name not in objects:
                 continue
             info = infos.setdefault(inst, _ObjectInfo(kb, inst))

@@ -11,12 +11,18 @@ import csv
 import io
 from dataclasses import dataclass
 from pathlib import Path
+from typing import Any
 
 import numpy as np
+from pydantic import BaseModel, ConfigDict, Field, ValidationError
 
-from kbtool.errors import InputFileError
+from kbtool.errors import InputFileError, KbError
 from kbtool.io.atomic_write import write_text_atomic
-from kbtool.vision.bop_format import MM, read_json
+from kbtool.io.bounded_read import read_text_bounded
+from kbtool.io.finite import parse_int, parse_number
+from kbtool.io.json_file import read_json
+from kbtool.io.limits import DEFAULT_LIMITS, Limits
+from kbtool.vision.bop_format import MM
 
 
 @dataclass(frozen=True)
@@ -44,87 +50,190 @@ class Estimate:
     scene_id: int = 0
 
 
-def read_bop_csv(path: Path) -> list[Estimate]:
+BOP_HEADER = ["scene_id", "im_id", "obj_id", "score", "R", "t", "time"]
+
+
+def _row_error(path: Path, line: int, problem: str, code: str, key: str | None = None) -> KbError:
+    return InputFileError(
+        f"bad results row: {problem}",
+        path=path,
+        line=line,
+        key=key,
+        code=code,
+        hint="a row is scene_id,im_id,obj_id,score,R,t,time; R has 9 numbers, t has 3 (mm)",
+    )
+
+
+def _numbers(text: str, n: int, path: Path, line: int, key: str) -> np.ndarray:
+    parts = text.split()
+    if len(parts) != n:
+        raise _row_error(path, line, f"{key} has {len(parts)} numbers, not {n}", "bad-shape", key)
+    return np.array(
+        [parse_number(x, what=key, path=path, line=line, key=key) for x in parts], dtype=np.float64
+    )
+
+
+def _rotation_checked(R: np.ndarray, path: Path, line: int | None, key: str) -> np.ndarray:
+    if not np.allclose(R @ R.T, np.eye(3), atol=1e-3) or np.linalg.det(R) < 0:
+        raise InputFileError(
+            f"{key} is not a rotation matrix",
+            path=path,
+            line=line,
+            key=key,
+            code="not-a-rotation",
+            hint="R is a row-major orthonormal 3x3 matrix with determinant +1",
+        )
+    return R
+
+
+def read_bop_csv(path: Path, limits: Limits = DEFAULT_LIMITS) -> list[Estimate]:
     """Read a BOP results CSV.
 
     Raises:
-        InputFileError: missing, or a row of the wrong form (the error names the line).
+        InputFileError: missing, not a regular file, not UTF-8, or a row of the
+            wrong form: wrong field count, a field over ``limits.max_csv_field``
+            characters, a non-finite or endless number, R or t of the wrong
+            length, R not a rotation (each error names the line and a code).
+        FileTooLargeError: over ``limits.max_csv_bytes`` (nothing is read).
     """
+    text = read_text_bounded(path, limits.max_csv_bytes, what="results CSV")
+    reader = csv.reader(io.StringIO(text))
     try:
-        text = path.read_text(encoding="utf-8")
-    except OSError as e:
-        raise InputFileError(f"cannot read results: {e.strerror}", path=path) from e
-    rows = list(csv.reader(io.StringIO(text)))
-    if not rows or [c.strip() for c in rows[0]] != [
-        "scene_id",
-        "im_id",
-        "obj_id",
-        "score",
-        "R",
-        "t",
-        "time",
-    ]:
+        header = next(reader, [])
+    except csv.Error as e:
+        raise _row_error(path, reader.line_num, str(e), "csv-syntax") from e
+    if [c.strip() for c in header] != BOP_HEADER:
         raise InputFileError(
             "not a BOP results CSV",
             path=path,
             line=1,
+            code="bad-header",
             hint="the header must be scene_id,im_id,obj_id,score,R,t,time",
         )
     out = []
-    for n, row in enumerate(rows[1:], start=2):
+    while True:
+        try:
+            row = next(reader)
+        except StopIteration:
+            break
+        except csv.Error as e:
+            raise _row_error(path, reader.line_num, str(e), "csv-syntax") from e
+        n = reader.line_num
         if not row:
             continue
-        try:
-            scene, im, obj, score, R, t, tm = row
-            Rm = np.array([float(x) for x in R.split()]).reshape(3, 3)
-            tv = np.array([float(x) for x in t.split()]) / MM
-            out.append(
-                Estimate(int(im), int(obj), float(score), Rm, tv, float(tm), scene_id=int(scene))
+        if len(row) != len(BOP_HEADER):
+            raise _row_error(path, n, f"{len(row)} fields, not {len(BOP_HEADER)}", "bad-shape")
+        for name, field in zip(BOP_HEADER, row, strict=True):
+            if len(field) > limits.max_csv_field:
+                raise _row_error(
+                    path, n, f"{name} is {len(field)} characters long", "too-long", name
+                )
+        scene, im, obj, score, R, t, tm = row
+        where: dict[str, Any] = {"path": path, "line": n}
+        Rm = _rotation_checked(_numbers(R, 9, path, n, "R").reshape(3, 3), path, n, "R")
+        out.append(
+            Estimate(
+                parse_int(im, what="im_id", key="im_id", **where),
+                parse_int(obj, what="obj_id", key="obj_id", **where),
+                parse_number(score, what="score", key="score", **where),
+                Rm,
+                _numbers(t, 3, path, n, "t") / MM,
+                parse_number(tm, what="time", key="time", **where),
+                scene_id=parse_int(scene, what="scene_id", key="scene_id", **where),
             )
-        except (ValueError, TypeError) as e:
-            raise InputFileError(
-                f"bad results row: {e}", path=path, line=n, hint="R has 9 numbers, t has 3 (mm)"
-            ) from e
+        )
     return out
 
 
-def read_kbtool_results(path: Path) -> list[Estimate]:
+class _ObjectEntry(BaseModel):
+    model_config = ConfigDict(extra="allow", allow_inf_nan=False)
+
+    obj_id: int | None = None
+    instance: str | None = None
+    score: float = 1.0
+    R_m2c: list[float] | None = Field(default=None, min_length=9, max_length=9)
+    t_m2c: list[float] | None = Field(default=None, min_length=3, max_length=3)
+
+
+class _FrameEntry(BaseModel):
+    model_config = ConfigDict(extra="allow", allow_inf_nan=False)
+
+    im_id: int
+    time: float = -1.0
+    objects: list[_ObjectEntry] = Field(default_factory=list)
+
+
+class _ResultsFile(BaseModel):
+    model_config = ConfigDict(extra="allow", allow_inf_nan=False)
+
+    frames: list[_FrameEntry]
+
+
+def read_kbtool_results(path: Path, limits: Limits = DEFAULT_LIMITS) -> list[Estimate]:
     """Read kbtool's own result JSON (``kbtool recognize`` writes it).
 
     Raises:
-        InputFileError: missing, not JSON, or not of the expected form.
+        InputFileError: missing, not JSON (located), or not of the expected
+            form: the error's key names the field (``frames[2].objects[0].t_m2c``).
     """
-    data = read_json(path)
+    data = read_json(path, limits, what="results JSON")
     if not isinstance(data, dict) or "frames" not in data:
         raise InputFileError(
             "not a kbtool results file (no 'frames')",
             path=path,
+            code="missing-key",
             hint="give kbtool recognize's results.json or a BOP CSV",
         )
+    try:
+        results = _ResultsFile.model_validate(data)
+    except ValidationError as e:
+        first = e.errors()[0]
+        key = "".join(f"[{x}]" if isinstance(x, int) else f".{x}" for x in first["loc"])
+        raise InputFileError(
+            f"not a kbtool results file: {first['msg']}",
+            path=path,
+            key=key.lstrip(".") or None,
+            code="bad-entry",
+            hint="give kbtool recognize's results.json or a BOP CSV",
+        ) from e
     out = []
-    for f in data["frames"]:
-        for o in f.get("objects", []):
-            if o.get("obj_id") is None or o.get("R_m2c") is None:
+    for i, f in enumerate(results.frames):
+        for j, o in enumerate(f.objects):
+            if o.obj_id is None or o.R_m2c is None:
                 continue
+            key = f"frames[{i}].objects[{j}]"
+            if o.t_m2c is None:
+                raise InputFileError(
+                    "an estimate with R_m2c has no t_m2c",
+                    path=path,
+                    key=f"{key}.t_m2c",
+                    code="missing-key",
+                    hint="give t_m2c, three numbers in metres",
+                )
+            R = np.asarray(o.R_m2c, dtype=float).reshape(3, 3)
             out.append(
                 Estimate(
-                    int(f["im_id"]),
-                    int(o["obj_id"]),
-                    float(o.get("score", 1.0)),
-                    np.asarray(o["R_m2c"], dtype=float).reshape(3, 3),
-                    np.asarray(o["t_m2c"], dtype=float),
-                    float(f.get("time", -1.0)),
-                    o.get("instance"),
+                    f.im_id,
+                    o.obj_id,
+                    o.score,
+                    _rotation_checked(R, path, None, f"{key}.R_m2c"),
+                    np.asarray(o.t_m2c, dtype=float),
+                    f.time,
+                    o.instance,
                 )
             )
     return out
 
 
-def read_results(path: Path) -> list[Estimate]:
-    """Read estimates from a BOP CSV (``.csv``) or kbtool JSON (anything else)."""
-    if not path.is_file():
-        raise InputFileError(f"results file '{path}' does not exist", path=path)
-    return read_bop_csv(path) if path.suffix.lower() == ".csv" else read_kbtool_results(path)
+def read_results(path: Path, limits: Limits = DEFAULT_LIMITS) -> list[Estimate]:
+    """Read estimates from a BOP CSV (``.csv``) or kbtool JSON (anything else).
+
+    Raises:
+        InputFileError: see :func:`read_bop_csv` and :func:`read_kbtool_results`.
+    """
+    if path.suffix.lower() == ".csv":
+        return read_bop_csv(path, limits)
+    return read_kbtool_results(path, limits)
 
 
 def bop_csv_text(estimates: list[Estimate]) -> str:

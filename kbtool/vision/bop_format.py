@@ -8,7 +8,6 @@ name); BOP tools ignore it.
 
 from __future__ import annotations
 
-import json
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -16,9 +15,13 @@ from typing import Any
 import numpy as np
 from pydantic import BaseModel, ConfigDict, Field, ValidationError
 
-from kbtool.errors import InputFileError, KnowledgeError
+from kbtool.errors import KnowledgeError
 from kbtool.geometry.transforms import make_transform
 from kbtool.io.atomic_write import write_text_atomic
+from kbtool.io.finite import parse_int
+from kbtool.io.json_file import dumps_json, read_json
+from kbtool.io.limits import DEFAULT_LIMITS, Limits
+from kbtool.sensors.calibration_checks import check_intrinsics
 
 MM = 1000.0
 
@@ -61,7 +64,7 @@ class CameraInfo:
 
 
 class _BopModel(BaseModel):
-    model_config = ConfigDict(extra="allow")
+    model_config = ConfigDict(extra="allow", allow_inf_nan=False, strict=False)
 
 
 class _CamEntry(_BopModel):
@@ -78,28 +81,6 @@ class _GtEntry(_BopModel):
     instance: str | None = None
 
 
-def read_json(path: Path) -> Any:
-    """Parse a JSON file; syntax errors carry the file's line and column.
-
-    Raises:
-        InputFileError: missing or not JSON.
-    """
-    try:
-        text = path.read_text(encoding="utf-8")
-    except OSError as e:
-        raise InputFileError(f"cannot read '{path.name}': {e.strerror}", path=path) from e
-    try:
-        return json.loads(text)
-    except json.JSONDecodeError as e:
-        raise InputFileError(
-            f"invalid JSON: {e.msg}",
-            path=path,
-            line=e.lineno,
-            column=e.colno,
-            hint="the file may be truncated",
-        ) from e
-
-
 def _rotation(values: list[float], path: Path, key: str) -> np.ndarray:
     R = np.asarray(values, dtype=np.float64).reshape(3, 3)
     if not np.allclose(R @ R.T, np.eye(3), atol=1e-4) or np.linalg.det(R) < 0:
@@ -107,9 +88,25 @@ def _rotation(values: list[float], path: Path, key: str) -> np.ndarray:
             "not a rotation matrix",
             path=path,
             key=key,
+            code="not-a-rotation",
             hint="BOP rotations are row-major orthonormal 3x3 lists",
         )
     return R
+
+
+def _validate(model: type[BaseModel], value: Any, path: Path, prefix: str) -> Any:
+    try:
+        return model.model_validate(value)
+    except ValidationError as e:
+        first = e.errors()[0]
+        where = ".".join(str(x) for x in first["loc"])
+        raise KnowledgeError(
+            f"{first['msg']}",
+            path=path,
+            key=f"{prefix}.{where}" if where else prefix,
+            code="bad-entry",
+            hint="see the BOP format documentation in the README",
+        ) from e
 
 
 def _entries(path: Path, model: type[BaseModel], data: Any, many: bool) -> dict[int, Any]:
@@ -117,63 +114,64 @@ def _entries(path: Path, model: type[BaseModel], data: Any, many: bool) -> dict[
         raise KnowledgeError(
             "expected an object keyed by image id",
             path=path,
+            code="bad-type",
             hint="BOP files map im_id strings to entries",
         )
     out: dict[int, Any] = {}
     for key, value in data.items():
-        try:
-            im_id = int(key)
-        except ValueError:
+        im_id = parse_int(key, what="image id", path=path, key=key[:40], error=KnowledgeError)
+        if not many:
+            out[im_id] = _validate(model, value, path, str(key))
+            continue
+        if not isinstance(value, list):
             raise KnowledgeError(
-                f"image id '{key}' is not an integer", path=path, key=str(key)
-            ) from None
-        try:
-            if many:
-                if not isinstance(value, list):
-                    raise KnowledgeError("expected a list of poses", path=path, key=str(key))
-                out[im_id] = [model.model_validate(v) for v in value]
-            else:
-                out[im_id] = model.model_validate(value)
-        except ValidationError as e:
-            first = e.errors()[0]
-            where = ".".join(str(x) for x in first["loc"])
-            raise KnowledgeError(
-                f"{first['msg']}",
-                path=path,
-                key=f"{key}.{where}",
-                hint="see the BOP format documentation in the README",
-            ) from e
+                "expected a list of poses", path=path, key=str(key), code="bad-type"
+            )
+        out[im_id] = [_validate(model, v, path, f"{key}[{k}]") for k, v in enumerate(value)]
     return out
 
 
-def read_scene_camera(path: Path) -> dict[int, CameraInfo]:
+def read_scene_camera(path: Path, limits: Limits = DEFAULT_LIMITS) -> dict[int, CameraInfo]:
     """``scene_camera.json``: image id -> camera.
 
     Raises:
-        InputFileError: missing or not JSON.
-        KnowledgeError: entries of the wrong form.
+        InputFileError: missing, not a regular file, too large, not UTF-8, not
+            JSON, nested too deeply or with NaN/infinite/endless numbers.
+        KnowledgeError: entries of the wrong form, a singular or negative
+            ``cam_K``, a camera pose that is not a rotation.
     """
     out = {}
-    for im_id, e in _entries(path, _CamEntry, read_json(path), many=False).items():
+    data = read_json(path, limits, what="scene_camera.json")
+    for im_id, e in _entries(path, _CamEntry, data, many=False).items():
         T = None
+        if (e.cam_R_w2c is None) != (e.cam_t_w2c is None):
+            raise KnowledgeError(
+                "cam_R_w2c and cam_t_w2c come together",
+                path=path,
+                key=f"{im_id}.{'cam_t_w2c' if e.cam_t_w2c is None else 'cam_R_w2c'}",
+                code="missing-key",
+                hint="give both or neither",
+            )
         if e.cam_R_w2c is not None and e.cam_t_w2c is not None:
             R = _rotation(e.cam_R_w2c, path, f"{im_id}.cam_R_w2c")
             T = make_transform(R, np.asarray(e.cam_t_w2c) / MM)
+        K = np.asarray(e.cam_K, dtype=np.float64).reshape(3, 3)
         out[im_id] = CameraInfo(
-            np.asarray(e.cam_K, dtype=np.float64).reshape(3, 3), e.depth_scale, T
+            check_intrinsics(K, path=path, key=f"{im_id}.cam_K"), e.depth_scale, T
         )
     return out
 
 
-def read_scene_gt(path: Path) -> dict[int, list[GtPose]]:
+def read_scene_gt(path: Path, limits: Limits = DEFAULT_LIMITS) -> dict[int, list[GtPose]]:
     """``scene_gt.json``: image id -> poses (metres).
 
     Raises:
-        InputFileError: missing or not JSON.
-        KnowledgeError: entries of the wrong form.
+        InputFileError: as :func:`read_scene_camera`.
+        KnowledgeError: entries of the wrong form, rotations that are not rotations.
     """
     out = {}
-    for im_id, entries in _entries(path, _GtEntry, read_json(path), many=True).items():
+    data = read_json(path, limits, what="scene_gt.json")
+    for im_id, entries in _entries(path, _GtEntry, data, many=True).items():
         out[im_id] = [
             GtPose(
                 e.obj_id,
@@ -202,7 +200,7 @@ def scene_camera_json(cams: dict[int, CameraInfo]) -> str:
             entry["cam_R_w2c"] = _flat(c.T_cam_world[:3, :3])
             entry["cam_t_w2c"] = _flat(c.T_cam_world[:3, 3] * MM)
         data[str(im_id)] = entry
-    return json.dumps(data, indent=1) + "\n"
+    return dumps_json(data, indent=1)
 
 
 def scene_gt_json(gt: dict[int, list[GtPose]]) -> str:
@@ -220,7 +218,7 @@ def scene_gt_json(gt: dict[int, list[GtPose]]) -> str:
                 row["instance"] = g.instance
             rows.append(row)
         data[str(im_id)] = rows
-    return json.dumps(data, indent=1) + "\n"
+    return dumps_json(data, indent=1)
 
 
 def write_scene_camera(path: Path, cams: dict[int, CameraInfo]) -> None:

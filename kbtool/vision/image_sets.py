@@ -13,6 +13,7 @@ iterated; a bad frame becomes a :class:`FrameError` and the others go on.
 
 from __future__ import annotations
 
+import os
 from collections.abc import Iterator
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -25,7 +26,7 @@ from kbtool.knowledge.limits import DEFAULT_LIMITS, Limits
 from kbtool.vision.bop_format import CameraInfo, GtPose, read_scene_camera, read_scene_gt
 from kbtool.vision.calibration import read_calibration
 from kbtool.vision.camera import PinholeCamera
-from kbtool.vision.images import IMAGE_SUFFIXES, read_color, read_depth
+from kbtool.vision.images import IMAGE_SUFFIXES, image_size, read_color, read_depth
 from kbtool.vision.stereo_rig import StereoRig
 
 Layout = Literal["rgbd", "stereo", "mono"]
@@ -141,11 +142,8 @@ class ImageSet:
         return PinholeCamera(info.K, w, h)
 
     def _size(self, im_id: int) -> tuple[int, int]:
-        from PIL import Image
-
         entry = next(e for e in self.entries if e.im_id == im_id)
-        with Image.open(entry.color) as im:
-            return im.size
+        return image_size(entry.color, self.limits.max_image_pixels)
 
     def load(self, entry: _Entry) -> Frame:
         """Decode one frame.
@@ -156,15 +154,9 @@ class ImageSet:
             InputFileError: an image's size disagrees with the calibration.
         """
         cap = self.limits.max_image_pixels
-        bgr = read_color(entry.color, cap)
         camera = self.camera_of(entry.im_id)
-        if bgr.shape[:2] != (camera.height, camera.width):
-            raise InputFileError(
-                f"image is {bgr.shape[1]}x{bgr.shape[0]}, but the calibration says "
-                f"{camera.width}x{camera.height}",
-                path=entry.color,
-                hint="the set and its calibration do not match",
-            )
+        # the size is compared from the header, before any pixel is decoded
+        bgr = read_color(entry.color, cap, (camera.width, camera.height))
         frame = Frame(
             entry.im_id,
             bgr,
@@ -174,18 +166,10 @@ class ImageSet:
             gt=list((self.gt or {}).get(entry.im_id, [])),
         )
         if entry.right is not None:
-            frame.right_bgr = read_color(entry.right, cap)
-            if frame.right_bgr.shape != bgr.shape:
-                raise InputFileError(
-                    "right image differs in size from the left one", path=entry.right
-                )
+            frame.right_bgr = read_color(entry.right, cap, (camera.width, camera.height))
         info = self.cameras.get(entry.im_id)
         if entry.depth is not None:
-            raw = read_depth(entry.depth, cap)
-            if raw.shape != bgr.shape[:2]:
-                raise InputFileError(
-                    "depth image differs in size from the colour image", path=entry.depth
-                )
+            raw = read_depth(entry.depth, cap, (camera.width, camera.height))
             scale = info.depth_scale if info is not None and info.depth_scale else 1.0
             frame.depth = raw.astype(np.float32) * np.float32(scale / 1000.0)
         if info is not None and info.T_cam_world is not None:
@@ -231,12 +215,17 @@ def open_image_set(path: Path, limits: Limits = DEFAULT_LIMITS) -> ImageSet:
     if not root.is_dir():
         raise InputFileError(f"image set '{root}' is not a folder", path=root)
     layout = detect_layout(root)
+    # lexists: a folder, FIFO or dangling link by that name is reported for what it is
     cams = (
-        read_scene_camera(root / "scene_camera.json")
-        if (root / "scene_camera.json").is_file()
+        read_scene_camera(root / "scene_camera.json", limits)
+        if os.path.lexists(root / "scene_camera.json")
         else {}
     )
-    gt = read_scene_gt(root / "scene_gt.json") if (root / "scene_gt.json").is_file() else None
+    gt = (
+        read_scene_gt(root / "scene_gt.json", limits)
+        if os.path.lexists(root / "scene_gt.json")
+        else None
+    )
     if layout == "rgbd":
         if not cams:
             raise KnowledgeError(
