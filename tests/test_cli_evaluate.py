@@ -56,3 +56,58 @@ def test_bad_inputs(tmp_path):
     res = _results(tmp_path, 0.0)
     r = runner.invoke(app, ["evaluate", str(res), "-g", str(tmp_path / "set")])
     assert r.exit_code == 1 and "not an image set" in r.stderr
+
+
+_HEAD = "scene_id,im_id,obj_id,score,R,t,time\n"
+_R = "1 0 0 0 1 0 0 0 1"
+MALFORMED = {
+    "csv_t_of_two": ("r.csv", _HEAD + f"0,0,1,1,{_R},1 2,-1\n".encode().decode(), "bad-shape"),
+    "csv_nan": ("r.csv", _HEAD + f"0,0,1,nan,{_R},1 2 3,-1\n", "not-finite"),
+    "csv_bad_bytes": ("r.csv", b"scene_id,im_id\xff\n", "encoding"),
+    "csv_huge_field": ("r.csv", _HEAD + "0,0,1,1," + "1 " * 100_000 + ",1 2 3,-1\n", "csv-syntax"),
+    "json_wrong_type": ("r.json", '{"frames": "many"}', "bad-entry"),
+    "json_missing_frames": ("r.json", '{"results": []}', "missing-key"),
+    "json_nan": ("r.json", '{"frames": [{"im_id": NaN}]}', "not-finite"),
+    "json_truncated": ("r.json", '{"frames": [', "json-syntax"),
+    "json_folder": ("r.json", None, "not-a-file"),
+}
+
+
+def test_issue12_item9_malformed_results_give_json_diagnostics(tmp_path):
+    for case, (name, content, code) in MALFORMED.items():
+        p = tmp_path / case / name
+        p.parent.mkdir()
+        if content is None:
+            p.mkdir()
+        elif isinstance(content, bytes):
+            p.write_bytes(content)
+        else:
+            p.write_text(content)
+        r = runner.invoke(app, ["evaluate", str(p), "-g", str(SAMPLE), "--kb", str(KITCHEN),
+                                "--format", "json"])
+        assert r.exit_code == 1, (case, r.output)
+        err = json.loads(r.stdout)["error"]
+        assert err["code"] == code and err["path"] == str(p) and err["hint"], (case, err)
+        assert f"[{code}]" in r.stderr
+
+
+def test_issue12_item9_nan_threshold_exits_2(tmp_path):
+    r = runner.invoke(app, ["evaluate", str(_results(tmp_path, 0)), "-g", str(SAMPLE), "--kb",
+                            str(KITCHEN), "--te", "nan"])
+    assert r.exit_code == 2 and "finite" in r.output
+
+
+def test_issue12_item14_unknown_instance_in_scene_gt(tmp_path):
+    import shutil
+
+    s = tmp_path / "set"
+    shutil.copytree(SAMPLE, s)
+    gt = json.loads((s / "scene_gt.json").read_text())
+    gt["0"][0]["instance"] = "cupp"
+    (s / "scene_gt.json").write_text(json.dumps(gt))
+    r = runner.invoke(app, ["evaluate", str(_results(tmp_path, 0)), "-g", str(s), "--kb",
+                            str(KITCHEN), "--format", "json"])
+    assert r.exit_code == 1, r.output
+    err = json.loads(r.stdout)["error"]
+    assert err["code"] == "unknown-instance" and err["path"] == str(s / "scene_gt.json")
+    assert err["key"] == "0[0].instance"

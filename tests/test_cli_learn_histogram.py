@@ -102,3 +102,49 @@ def test_bad_input_leaves_the_knowledge_unchanged(kitchen_copy, tmp_path, case):
               "roi_outside": "not inside the 80x60 image", "two_sources": "exactly one"}[case]
     assert expect in r.stderr
     assert tree_digest(kitchen_copy) == digest
+
+
+def test_issue12_item12_pose_from_a_set_whose_truth_lacks_the_object(kitchen_copy, tmp_path):
+    """The ground truth has no cup: refused, and nothing written (not the nominal pose)."""
+    import shutil
+
+    s = tmp_path / "set"
+    shutil.copytree(SAMPLE, s)
+    gt = json.loads((s / "scene_gt.json").read_text())
+    cup_id = 1
+    gt = {k: [g for g in v if g.get("instance") != "cup" and g["obj_id"] != cup_id]
+          for k, v in gt.items()}
+    (s / "scene_gt.json").write_text(json.dumps(gt))
+    before = tree_digest(kitchen_copy)
+    r = runner.invoke(app, ["learn-histogram", "cup", "--kb", str(kitchen_copy), "--pose-from",
+                            str(s), "--condition", "spotlight", "--format", "json"])
+    assert r.exit_code == 2, r.output
+    err = json.loads(r.stdout)["error"]
+    assert err["code"] == "not-in-ground-truth" and err["path"].endswith("scene_gt.json")
+    assert tree_digest(kitchen_copy) == before
+
+
+@pytest.mark.parametrize("args,key", [
+    (["--roi", "1,2,nan,inf"], "--roi"),
+    (["--roi", "1,2,3"], "--roi"),
+    (["--roi", "1.5,2,3,4"], "--roi"),
+    (["--roi", "1,2,0,4"], "--roi"),
+    (["--roi", "1,2," + "9" * 5000 + ",4"], "--roi"),
+    (["--roi", "1,2,3,4", "--condition", "../../etc/x"], "--condition"),
+    (["--roi", "1,2,3,4", "--condition", ""], "--condition"),
+    (["--roi", "1,2,3,4", "--condition", "a b"], "--condition"),
+    (["--roi", "1,2,3,4", "--condition", "x" * 65], "--condition"),
+    (["--roi", "1,2,3,4", "--condition", "nul\x01"], "--condition"),
+    (["--roi", "1,2,3,4", "--bins", "16,nan,1"], "--bins"),
+])
+def test_issue12_item9_odd_roi_bins_and_condition_are_located(kitchen_copy, tmp_path, args, key):
+    img = tmp_path / "a.png"
+    write_color(img, np.zeros((20, 20, 3), np.uint8))
+    before = tree_digest(kitchen_copy)
+    r = runner.invoke(app, ["learn-histogram", "cup", str(img), "--kb", str(kitchen_copy),
+                            *args, "--format", "json"])
+    assert r.exit_code == 2, r.output
+    err = json.loads(r.stdout)["error"]
+    assert err["key"] == key and err["code"] and err["hint"] is not None
+    assert "Traceback" not in r.output and "kbtool: error:" in r.stderr
+    assert tree_digest(kitchen_copy) == before

@@ -86,3 +86,50 @@ def test_usage_errors(small_set):
     assert r.exit_code == 2 and "unknown cue 'smell'" in r.stderr
     r = runner.invoke(app, ["recognize", str(small_set), "--sigma", "shape=-1"])
     assert r.exit_code == 2
+
+
+@pytest.mark.parametrize("value", ["shape=nan", "shape=inf", "shape=-1", "shape=1e999",
+                                   "shape", "colour=1", "shape=" + "1" * 5000])
+def test_issue12_item9_bad_sigma_is_a_usage_error(small_set, value):
+    r = runner.invoke(app, ["recognize", str(small_set), "--objects", "cup", "--sigma", value,
+                            "--format", "json"])
+    assert r.exit_code == 2, r.output
+    err = json.loads(r.stdout)["error"]
+    assert err["key"] == "--sigma" and err["code"] and "Traceback" not in r.output
+
+
+def test_issue12_item9_full_disk_with_pictures_on(small_set, tmp_path, monkeypatch):
+    import kbtool.vision.images as images
+
+    def full(*a, **k):
+        raise OSError(28, "No space left on device")
+
+    monkeypatch.setattr(images, "write_color", full)
+    out = tmp_path / "out"
+    out.mkdir()
+    (out / "mine.txt").write_text("keep")
+    r = runner.invoke(app, ["recognize", str(small_set), "--objects", "cup", "--out", str(out),
+                            "--iterations", "2", "--particles", "50", "--format", "json"])
+    assert r.exit_code == 1, r.output
+    err = json.loads(r.stdout)["error"]
+    assert err["code"] == "write-failed" and "No space left" in err["problem"]
+    assert [p.name for p in out.iterdir()] == ["mine.txt"]
+    assert [p.name for p in tmp_path.iterdir() if p.name.startswith(".")] == []
+
+
+def test_issue12_item9_read_only_out(small_set, tmp_path, monkeypatch):
+    import errno
+    import os
+
+    real_mkdtemp = __import__("tempfile").mkdtemp
+
+    def read_only(*a, **k):
+        raise OSError(errno.EROFS, os.strerror(errno.EROFS))
+
+    monkeypatch.setattr("tempfile.mkdtemp", read_only)
+    r = runner.invoke(app, ["recognize", str(small_set), "--objects", "cup", "--out",
+                            str(tmp_path / "out"), "--iterations", "2", "--particles", "50"])
+    monkeypatch.setattr("tempfile.mkdtemp", real_mkdtemp)
+    assert r.exit_code == 1, r.output
+    assert "Read-only file system" in r.stderr and "[write-failed]" in r.stderr
+    assert not (tmp_path / "out").exists()

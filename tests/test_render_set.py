@@ -119,3 +119,91 @@ def test_texture_image_is_projected(tmp_path, humanoid):
     img = read_color(out / "images" / "000000.png", 10**7)
     centre = img[240, 320].astype(int)
     assert centre[0] > centre[2] + 40  # the counter top is blue now, not brown
+
+
+_RENDER = """
+import sys
+from pathlib import Path
+from kbtool.knowledge.knowledge_base import load_knowledge
+from kbtool.knowledge.robot_files import load_robot
+from kbtool.render.render_set import RenderOptions, render_image_set
+
+kb = load_knowledge(Path(sys.argv[1]))
+robot = load_robot(Path(sys.argv[2]))
+
+def progress(done, total):
+    print("frame", done, flush=True)
+
+render_image_set(kb, robot, RenderOptions(layout="mono", frames=50), Path(sys.argv[3]),
+                 progress=progress)
+"""
+
+
+def _start_render(tmp_path):
+    import subprocess
+    import sys
+
+    from .conftest import KITCHEN, ROBOTS
+
+    p = subprocess.Popen(
+        [sys.executable, "-c", _RENDER, str(KITCHEN), str(ROBOTS / "kbhumanoid.yaml"),
+         str(tmp_path / "set")], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    assert p.stdout.readline().startswith("frame"), p.stderr.read()
+    assert [x.name for x in tmp_path.iterdir() if x.name.startswith(".set.")]  # the hidden set
+    return p
+
+
+@pytest.mark.parametrize("sig", ["SIGTERM", "SIGINT"])
+def test_issue12_item13_signal_during_render_leaves_no_partial_set(tmp_path, sig):
+    import signal
+
+    p = _start_render(tmp_path)
+    p.send_signal(getattr(signal, sig))
+    p.communicate(timeout=60)
+    assert p.returncode != 0
+    assert list(tmp_path.iterdir()) == []
+
+
+def test_issue12_item13_sigkill_leftovers_are_cleaned_by_the_next_render(
+    tmp_path, kitchen_kb, humanoid
+):
+    p = _start_render(tmp_path)
+    p.kill()
+    p.wait(timeout=60)
+    assert [x.name for x in tmp_path.iterdir()][0].startswith(".set.")
+    render_image_set(kitchen_kb, humanoid, RenderOptions(layout="mono", frames=1),
+                     tmp_path / "next")
+    assert [x.name for x in tmp_path.iterdir()] == ["next"]
+
+
+def test_issue12_item9_full_disk_is_a_clear_error_and_no_half_set(
+    tmp_path, kitchen_kb, humanoid, monkeypatch
+):
+    import kbtool.render.set_writer as sw
+    from kbtool.errors import WriteError
+
+    def full(*a, **k):
+        raise OSError(28, "No space left on device")
+
+    monkeypatch.setattr(sw, "write_mask", full)
+    with pytest.raises(WriteError) as e:
+        render_image_set(kitchen_kb, humanoid, RenderOptions(layout="mono", frames=1),
+                         tmp_path / "set")
+    assert e.value.code == "write-failed" and "No space left" in e.value.problem
+    assert list(tmp_path.iterdir()) == []
+
+
+@pytest.mark.parametrize("kw,key", [
+    ({"direction": (0.0, 0.0, 0.0)}, "--light-dir"),
+    ({"direction": (float("nan"), 0.0, 1.0)}, "--light-dir"),
+    ({"intensity": 0.0, "ambient": 0.0}, "--light-intensity"),
+    ({"color": (0.0, 0.0, 0.0)}, "--light-intensity"),
+    ({"color": (1.0, -1.0, 1.0)}, "--light-color"),
+    ({"ambient": float("inf")}, "--ambient"),
+])
+def test_issue12_item10_degenerate_render_light_is_refused(kw, key):
+    from kbtool.render.shading import Lighting
+
+    with pytest.raises(UsageError) as e:
+        Lighting(**kw)
+    assert e.value.key == key and e.value.code in ("degenerate-light", "not-finite")

@@ -7,6 +7,7 @@ from typing import Annotated
 
 import typer
 
+from kbtool.cli.numbers import finite_option
 from kbtool.cli.output import Format, echo_json, handle_errors, shown_path
 from kbtool.errors import UsageError
 
@@ -24,10 +25,17 @@ def evaluate_command(
     kb_path: Annotated[Path, typer.Option("--kb", help="Knowledge the set was made from.")] = Path(
         "knowledge/kitchen"
     ),
-    te: Annotated[float, typer.Option(help="Translation threshold [m].")] = 0.02,
-    re: Annotated[float, typer.Option(help="Rotation threshold [deg].")] = 10.0,
+    te: Annotated[
+        float, typer.Option(callback=finite_option, help="Translation threshold [m].")
+    ] = 0.02,
+    re: Annotated[
+        float, typer.Option(callback=finite_option, help="Rotation threshold [deg].")
+    ] = 10.0,
     add_threshold: Annotated[
-        float, typer.Option("--add", help="ADD(-S) threshold, fraction of the diameter.")
+        float,
+        typer.Option(
+            "--add", callback=finite_option, help="ADD(-S) threshold, fraction of the diameter."
+        ),
     ] = 0.10,
     objects: Annotated[str | None, typer.Option(help="Comma-separated objects to score.")] = None,
     bop_csv: Annotated[

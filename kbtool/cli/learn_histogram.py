@@ -7,8 +7,8 @@ from typing import Annotated
 
 import typer
 
+from kbtool.cli.numbers import check_name, parse_bins, parse_roi
 from kbtool.cli.output import Format, echo_json, handle_errors, shown_path
-from kbtool.cli.render import parse_floats
 from kbtool.errors import UsageError
 
 
@@ -60,12 +60,8 @@ def learn_histogram_command(
             "give exactly one of --mask, --roi or --pose-from",
             hint="masks per image, one rectangle, or an image set with poses",
         )
-    bin_counts = None
-    if bins is not None:
-        values = parse_floats(bins, 3, "--bins")
-        if any(v < 1 or v != int(v) for v in values):
-            raise UsageError(f"--bins takes three positive whole numbers, got '{bins}'")
-        bin_counts = tuple(int(v) for v in values)
+    check_name(condition, "--condition")
+    bin_counts = parse_bins(bins) if bins is not None else None
     kb = load_knowledge(kb_path)
     instance = resolve_object(kb, object_name)
     cap = DEFAULT_LIMITS.max_image_pixels
@@ -81,8 +77,7 @@ def learn_histogram_command(
         region = "mask"
     else:
         assert roi is not None
-        x, y, w, h = (int(v) for v in parse_floats(roi, 4, "--roi"))
-        samples = samples_from_roi(list(images), (x, y, w, h), cap)
+        samples = samples_from_roi(list(images), parse_roi(roi), cap)
         region = f"roi {roi}"
     report = learn_histogram(kb, instance, samples, condition, region, bin_counts)
     if plot is not None:

@@ -14,6 +14,7 @@ from typing import Any, TypeVar
 import typer
 
 from kbtool.errors import KbError
+from kbtool.io.json_file import dumps_json
 
 F = TypeVar("F", bound=Callable[..., Any])
 
@@ -29,8 +30,16 @@ class Format(StrEnum):
 
 
 def echo_json(data: Any) -> None:
-    """Print ``data`` as indented JSON on stdout."""
-    typer.echo(json.dumps(data, indent=2, sort_keys=False, default=str))
+    """Print ``data`` as indented JSON on stdout (never a bare NaN: that is a WriteError)."""
+    typer.echo(dumps_json(data, indent=2, default=str), nl=False)
+
+
+def _json_requested(kwargs: dict[str, Any]) -> bool:
+    return kwargs.get("fmt") == Format.json
+
+
+def _echo_error_json(error: dict[str, Any], exit_code: int) -> None:
+    typer.echo(json.dumps({"ok": False, "exit_code": exit_code, "error": error}, indent=2))
 
 
 def error_line(err: KbError) -> str:
@@ -42,7 +51,9 @@ def handle_errors(fn: F) -> F:
     """Run a command, turning :class:`KbError` into a stderr message and its exit code.
 
     Any other exception is a bug: it is reported in one line with exit code 70;
-    set ``KBTOOL_DEBUG=1`` to see the traceback.
+    set ``KBTOOL_DEBUG=1`` to see the traceback.  With ``--format json`` the
+    error is also printed on stdout as JSON (``{"ok": false, "error": {...}}``),
+    so stdout is always valid JSON.
     """
 
     @functools.wraps(fn)
@@ -52,6 +63,8 @@ def handle_errors(fn: F) -> F:
         except typer.Exit:
             raise
         except KbError as e:
+            if _json_requested(kwargs):
+                _echo_error_json(e.to_dict(), e.exit_code)
             typer.echo(error_line(e), err=True)
             raise typer.Exit(e.exit_code) from None
         except BrokenPipeError:  # the reader went away (e.g. `| head`): nothing to report
@@ -62,6 +75,15 @@ def handle_errors(fn: F) -> F:
         except Exception as e:
             if os.environ.get("KBTOOL_DEBUG"):
                 raise
+            if _json_requested(kwargs):
+                _echo_error_json(
+                    {
+                        "error": "internal",
+                        "code": "internal",
+                        "problem": f"{type(e).__name__}: {e}",
+                    },
+                    INTERNAL_ERROR,
+                )
             typer.echo(
                 f"kbtool: internal error: {type(e).__name__}: {e}; "
                 "rerun with KBTOOL_DEBUG=1 for the traceback and report it",

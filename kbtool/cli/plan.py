@@ -7,6 +7,7 @@ from typing import Annotated
 
 import typer
 
+from kbtool.cli.numbers import parse_floats
 from kbtool.cli.output import Format, echo_json, handle_errors, shown_path
 from kbtool.errors import UsageError
 
@@ -204,8 +205,10 @@ def _placement(option: str, text: str, spot: str | None):  # noqa: ANN202
 
     ref, _, numbers = text.partition(":")
     try:
-        values = [float(v) for v in numbers.split(",")] if numbers else []
-    except ValueError:
+        values: list[float] | None = (
+            list(parse_floats(numbers, len(numbers.split(",")), option)) if numbers else []
+        )
+    except UsageError:
         values = None
     bring = option == "--bring"
     if values is None or (len(values) != 3 if bring else len(values) not in (0, 2, 3)):

@@ -7,6 +7,7 @@ from typing import Annotated
 
 import typer
 
+from kbtool.cli.numbers import parse_sigmas
 from kbtool.cli.output import Format, echo_json, handle_errors, shown_path
 from kbtool.cli.progress import progress_bar
 from kbtool.errors import UsageError
@@ -21,21 +22,6 @@ def parse_cues(text: str | None) -> dict[str, bool]:
     if bad:
         raise UsageError(f"unknown cue '{bad[0]}'", key="--cues", hint="cues: shape, color, edges")
     return {c: c in names for c in ("shape", "color", "edges")}
-
-
-def parse_sigmas(items: list[str] | None) -> dict[str, float]:
-    """``["shape=0.005"]`` -> {"shape": 0.005}."""
-    out = {}
-    for item in items or []:
-        cue, sep, value = item.partition("=")
-        try:
-            v = float(value)
-        except ValueError:
-            v = -1.0
-        if not sep or cue not in ("shape", "color", "edges") or v <= 0:
-            raise UsageError(f"--sigma takes CUE=VALUE with a positive value, got '{item}'")
-        out[cue] = v
-    return out
 
 
 @handle_errors

@@ -7,34 +7,10 @@ from typing import Annotated
 
 import typer
 
+from kbtool.cli.numbers import finite_option, parse_floats, parse_pose
 from kbtool.cli.output import Format, echo_json, handle_errors, shown_path
 from kbtool.cli.progress import progress_bar
 from kbtool.errors import UsageError
-
-
-def parse_floats(text: str, n: int, option: str) -> tuple[float, ...]:
-    """``"1,2,3"`` -> (1.0, 2.0, 3.0), with a usage error naming the option."""
-    try:
-        values = tuple(float(v) for v in text.split(","))
-    except ValueError:
-        values = ()
-    if len(values) != n:
-        raise UsageError(f"{option} takes {n} comma-separated numbers, got '{text}'", key=option)
-    return values
-
-
-def parse_pose(text: str) -> tuple[str, list[float]]:
-    """``NAME=x,y,z[,yaw]`` -> (NAME, [x, y, z, yaw])."""
-    name, sep, rest = text.partition("=")
-    if not sep:
-        raise UsageError(f"--pose takes NAME=x,y,z[,yaw], got '{text}'", key="--pose")
-    try:
-        values = [float(v) for v in rest.split(",")]
-    except ValueError:
-        values = []
-    if len(values) not in (3, 4):
-        raise UsageError(f"--pose takes NAME=x,y,z[,yaw], got '{text}'", key="--pose")
-    return name, values + [0.0] * (4 - len(values))
 
 
 @handle_errors
@@ -72,18 +48,27 @@ def render_command(
     light_dir: Annotated[
         str, typer.Option(help="x,y,z towards the light (world).")
     ] = "-0.4,0.3,1.0",
-    light_intensity: Annotated[float, typer.Option(min=0.0)] = 0.85,
-    ambient: Annotated[float, typer.Option(min=0.0)] = 0.35,
+    light_intensity: Annotated[float, typer.Option(min=0.0, callback=finite_option)] = 0.85,
+    ambient: Annotated[float, typer.Option(min=0.0, callback=finite_option)] = 0.35,
     light_color: Annotated[
         str, typer.Option(help="r,g,b tint of the light, e.g. 1,0.8,0.55 for warm.")
     ] = "1,1,1",
     shadows: Annotated[bool, typer.Option(help="Cast shadows.")] = True,
-    noise: Annotated[float, typer.Option(min=0.0, help="Pixel noise std [8-bit levels].")] = 2.0,
-    blur: Annotated[float, typer.Option(min=0.0, help="Gaussian blur std [px].")] = 0.6,
-    brightness: Annotated[float, typer.Option(min=0.0, help="Sensor gain.")] = 1.0,
-    depth_noise: Annotated[float, typer.Option(min=0.0, help="Depth noise std [m].")] = 0.0,
+    noise: Annotated[
+        float, typer.Option(min=0.0, callback=finite_option, help="Pixel noise std [8-bit levels].")
+    ] = 2.0,
+    blur: Annotated[
+        float, typer.Option(min=0.0, callback=finite_option, help="Gaussian blur std [px].")
+    ] = 0.6,
+    brightness: Annotated[
+        float, typer.Option(min=0.0, callback=finite_option, help="Sensor gain.")
+    ] = 1.0,
+    depth_noise: Annotated[
+        float, typer.Option(min=0.0, callback=finite_option, help="Depth noise std [m].")
+    ] = 0.0,
     texture: Annotated[
-        float, typer.Option(min=0.0, max=1.0, help="Surface texture amplitude.")
+        float,
+        typer.Option(min=0.0, max=1.0, callback=finite_option, help="Surface texture amplitude."),
     ] = 0.35,
     histogram_colors: Annotated[
         bool, typer.Option(help="Draw surface colours from each object's histogram.")

@@ -58,10 +58,10 @@ def _pid_alive(pid: int) -> bool:
 
 
 def clean_orphans(folder: Path) -> list[Path]:
-    """Remove temporary files left in ``folder`` by kbtool processes that died.
+    """Remove temporary files and folders left in ``folder`` by kbtool processes that died.
 
-    Only files named ``.<name>.<pid>.<random>.tmp`` whose process no longer
-    exists are removed.
+    Only entries named ``.<name>.<pid>.<random>.tmp`` whose process no longer
+    exists are removed (a folder with everything in it).
 
     Returns:
         The files removed.
@@ -81,9 +81,11 @@ def clean_orphans(folder: Path) -> list[Path]:
         if int(parts[1]) == os.getpid() or _pid_alive(int(parts[1])):
             continue
         try:
-            if entry.is_file(follow_symlinks=False):
+            if entry.is_dir(follow_symlinks=False):
+                shutil.rmtree(entry.path)
+            else:
                 os.unlink(entry.path)
-                removed.append(Path(entry.path))
+            removed.append(Path(entry.path))
         except OSError:
             continue
     return removed
@@ -99,9 +101,29 @@ def _clean_once(folder: Path) -> None:
 
 
 def _mkstemp(path: Path) -> tuple[int, str]:
-    return tempfile.mkstemp(
-        dir=path.parent, prefix=f".{path.name}.{os.getpid()}.", suffix=TMP_SUFFIX
-    )
+    return tempfile.mkstemp(dir=path.parent, prefix=temp_prefix(path), suffix=TMP_SUFFIX)
+
+
+def temp_prefix(path: Path) -> str:
+    """The name prefix of this process's temporary files for ``path``: ``.<name>.<pid>.``."""
+    return f".{path.name}.{os.getpid()}."
+
+
+def make_temp_dir(path: Path) -> Path:
+    """A new, empty hidden folder next to ``path`` that :func:`clean_orphans` recognises.
+
+    Orphans of dead processes in that folder are removed first.  The folder
+    gets the mode ``mkdir`` would give it (0777 less the umask), so that a
+    set renamed into place from it is not private by accident.
+
+    Raises:
+        OSError: the parent folder cannot be created or written.
+    """
+    path.parent.mkdir(parents=True, exist_ok=True)
+    clean_orphans(path.parent)
+    tmp = Path(tempfile.mkdtemp(prefix=temp_prefix(path), suffix=TMP_SUFFIX, dir=path.parent))
+    os.chmod(tmp, 0o777 & ~current_umask())  # mkdtemp makes 0700; a folder is made 0777 - umask
+    return tmp
 
 
 def _target_mode(path: Path) -> int:
@@ -168,6 +190,7 @@ def write_text_atomic(path: Path, text: str, *, backup_suffix: str | None = None
 __all__ = [
     "clean_orphans",
     "current_umask",
+    "make_temp_dir",
     "new_file_mode",
     "write_bytes_atomic",
     "write_text_atomic",

@@ -2,13 +2,13 @@
 
 from __future__ import annotations
 
-import json
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
 from kbtool.io.atomic_write import write_text_atomic
+from kbtool.io.json_file import dumps_json
 from kbtool.planning.plan_types import Plan
 from kbtool.planning.robot_model import RobotModel
 
@@ -102,7 +102,7 @@ def write_plan(rm: RobotModel, plan: Plan, out: Path, rate: float) -> list[Path]
     """Write ``plan.json`` and ``trajectory.csv`` into ``out`` (atomically); returns them."""
     data = plan_json(rm, plan, rate)
     js = out / "plan.json"
-    write_text_atomic(js, json.dumps(data, indent=1) + "\n")
+    write_text_atomic(js, dumps_json(data, indent=1, path=js))
     header = [
         "time",
         "base_x",

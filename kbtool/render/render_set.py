@@ -12,6 +12,7 @@ from typing import Literal
 import numpy as np
 
 from kbtool.errors import LookupKbError, UsageError
+from kbtool.io.staged_output import write_error
 from kbtool.knowledge.knowledge_base import KnowledgeBase
 from kbtool.knowledge.robot_files import LoadedRobot
 from kbtool.render.placement import distractors, random_placements
@@ -250,6 +251,9 @@ def render_image_set(
             "options": _options_json(options),
         }
         writer.finish(meta)
+    except OSError as e:  # a full or read-only disk: a clear error, no half-written set
+        writer.abort()
+        raise write_error(e, out) from e
     except BaseException:
         writer.abort()
         raise

@@ -1,22 +1,23 @@
 """Writing a rendered image set in one of the layouts kbtool reads, atomically as a whole.
 
 The set is written into a temporary folder next to the destination and renamed
-into place at the end, so an interrupted render leaves no half-written set.
+into place at the end (:class:`kbtool.io.staged_output.StagedOutput`), so an
+interrupted render (an error, a full disk, SIGTERM, Ctrl-C) leaves no
+half-written set, and the folder of one killed with SIGKILL is removed by the
+next render beside it.
 """
 
 from __future__ import annotations
 
-import json
-import os
-import shutil
-import tempfile
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
-from kbtool.errors import UsageError, WriteError
+from kbtool.errors import UsageError
+from kbtool.io.json_file import dumps_json
+from kbtool.io.staged_output import StagedOutput
 from kbtool.vision.bop_format import CameraInfo, GtPose, write_scene_camera, write_scene_gt
 from kbtool.vision.calibration import CameraCalibration, write_calibration
 from kbtool.vision.images import write_color, write_depth, write_mask
@@ -44,19 +45,23 @@ class SetWriter:
     gt: dict[int, list[GtPose]] = field(default_factory=dict)
     gt_info: dict[str, list[dict[str, Any]]] = field(default_factory=dict)
     tmp: Path = field(init=False)
+    _stage: StagedOutput = field(init=False, repr=False)
 
     def __post_init__(self) -> None:
+        """Create the temporary folder.
+
+        Raises:
+            UsageError: ``out`` exists and ``overwrite`` is off.
+            WriteError: the folder cannot be created.
+        """
         if self.out.exists() and not self.overwrite:
             raise UsageError(
                 f"'{self.out}' already exists",
                 path=self.out,
                 hint="choose another --out, or pass --overwrite",
             )
-        try:
-            self.out.parent.mkdir(parents=True, exist_ok=True)
-            self.tmp = Path(tempfile.mkdtemp(prefix=f".{self.out.name}.", dir=self.out.parent))
-        except OSError as e:
-            raise WriteError(f"cannot create the output folder: {e.strerror}", path=self.out) from e
+        self._stage = StagedOutput(self.out, replace=True)
+        self.tmp = self._stage.open()
 
     @property
     def color_dir(self) -> str:
@@ -110,26 +115,23 @@ class SetWriter:
         self.gt_info[str(im_id)] = rows
 
     def finish(self, info: dict[str, Any]) -> Path:
-        """Write the BOP files and move the set into place."""
-        write_scene_camera(self.tmp / "scene_camera.json", self.cameras)
-        write_scene_gt(self.tmp / "scene_gt.json", self.gt)
-        (self.tmp / "scene_gt_info.json").write_text(json.dumps(self.gt_info, indent=1) + "\n")
-        (self.tmp / "render_info.json").write_text(json.dumps(info, indent=2) + "\n")
+        """Write the BOP files and move the set into place.
+
+        Raises:
+            WriteError: a file or the move failed (nothing is left behind).
+        """
         try:
-            if self.out.exists():
-                old = self.out.with_name(f".{self.out.name}.old")
-                os.replace(self.out, old)
-                os.replace(self.tmp, self.out)
-                shutil.rmtree(old, ignore_errors=True)
-            else:
-                os.replace(self.tmp, self.out)
-        except OSError as e:
-            raise WriteError(f"cannot move the set into place: {e.strerror}", path=self.out) from e
-        return self.out
+            write_scene_camera(self.tmp / "scene_camera.json", self.cameras)
+            write_scene_gt(self.tmp / "scene_gt.json", self.gt)
+            (self.tmp / "scene_gt_info.json").write_text(dumps_json(self.gt_info, indent=1))
+            (self.tmp / "render_info.json").write_text(dumps_json(info, indent=2))
+            return self._stage.commit()
+        finally:
+            self._stage.close()
 
     def abort(self) -> None:
         """Remove the temporary folder."""
-        shutil.rmtree(self.tmp, ignore_errors=True)
+        self._stage.close()
 
 
 def _bbox(mask: np.ndarray) -> list[int]:

@@ -12,6 +12,8 @@ from functools import lru_cache
 
 import numpy as np
 
+from kbtool.errors import UsageError
+from kbtool.io.finite import finite_array, finite_float
 from kbtool.render.scene import RenderScene
 
 _PRIMES = np.array([73856093, 19349663, 83492791], dtype=np.uint64)
@@ -34,6 +36,47 @@ class Lighting:
     ambient: float = 0.35
     color: tuple[float, float, float] = (1.0, 1.0, 1.0)
     shadows: bool = True
+
+    def __post_init__(self) -> None:
+        """Refuse a light that cannot shade: non-finite, a zero direction, negative or all dark.
+
+        Raises:
+            UsageError: ``light-dir``, ``light-intensity``, ``ambient`` or
+                ``light-color`` is degenerate (code ``degenerate-light``).
+        """
+        d = finite_array(
+            self.direction, what="light direction", shape=(3,), key="--light-dir", error=UsageError
+        )
+        if np.linalg.norm(d) < 1e-9:
+            raise _dark(
+                "the light direction is the zero vector",
+                "--light-dir",
+                "give a direction towards the light, e.g. -0.4,0.3,1",
+            )
+        c = finite_array(
+            self.color, what="light colour", shape=(3,), key="--light-color", error=UsageError
+        )
+        i = finite_float(
+            self.intensity, what="light intensity", key="--light-intensity", error=UsageError
+        )
+        a = finite_float(self.ambient, what="ambient light", key="--ambient", error=UsageError)
+        if i < 0 or a < 0 or np.any(c < 0):
+            raise _dark(
+                "light intensity, ambient and colour cannot be negative",
+                "--light-color",
+                "use values >= 0",
+            )
+        if i + a <= 0 or not np.any(c > 0):
+            raise _dark(
+                "the light is off (no intensity, no ambient or a black colour): every "
+                "image would be black",
+                "--light-intensity",
+                "give a positive --light-intensity or --ambient and a non-black colour",
+            )
+
+
+def _dark(problem: str, key: str, hint: str) -> UsageError:
+    return UsageError(problem, key=key, code="degenerate-light", hint=hint)
 
 
 @dataclass(frozen=True)

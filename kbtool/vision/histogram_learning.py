@@ -183,12 +183,16 @@ def samples_from_roi(images: list, roi: tuple[int, int, int, int], max_pixels: i
 def samples_from_set(image_set, kb, instance: str) -> list[Sample]:  # noqa: ANN001
     """Samples from an image set, the object's pixels found by projecting its model.
 
-    The pose is the set's ground truth for the instance (or its object id), or
-    else the instance's current world pose seen from the frame's camera pose.
+    The pose is the set's ground truth for the instance (or its object id).
+    Only a set with no ``scene_gt.json`` at all falls back to the instance's
+    current world pose seen from the frame's camera pose; a set whose ground
+    truth lacks the object is refused, never learned from the nominal pose.
     Occlusion by the other objects of the knowledge is taken into account.
 
     Raises:
-        UsageError: no frame gives both an image and a pose of the object.
+        UsageError: the set's ground truth has no pose of the object
+            (``not-in-ground-truth``), or no frame gives both an image and a
+            pose of the object.
     """
     from kbtool.errors import UsageError
     from kbtool.render.raycast import depth_map
@@ -196,6 +200,19 @@ def samples_from_set(image_set, kb, instance: str) -> list[Sample]:  # noqa: ANN
     from kbtool.vision.image_sets import Frame
 
     entry = kb.instance(instance)
+    bop_id = entry.knowledge.bop_id
+    if image_set.gt is not None and not any(
+        g.instance == instance or (g.instance is None and g.obj_id == bop_id)
+        for poses in image_set.gt.values()
+        for g in poses
+    ):
+        raise UsageError(
+            f"the ground truth of '{image_set.root}' has no pose of '{instance}' "
+            f"(instance name or obj_id {bop_id})",
+            path=image_set.root / "scene_gt.json",
+            code="not-in-ground-truth",
+            hint="learn from a set that shows the object, or from --mask / --roi",
+        )
     out = []
     for frame in image_set:
         if not isinstance(frame, Frame):
@@ -203,15 +220,13 @@ def samples_from_set(image_set, kb, instance: str) -> list[Sample]:  # noqa: ANN
         T_wc = frame.T_world_cam
         pose = None
         for g in frame.gt:
-            if g.instance == instance or (
-                g.instance is None and g.obj_id == entry.knowledge.bop_id
-            ):
+            if g.instance == instance or (g.instance is None and g.obj_id == bop_id):
                 pose = g.T_m2c
         if pose is not None and T_wc is None:
             T_wc = np.eye(4)
-        if pose is None and T_wc is not None:
+        if pose is None and T_wc is not None and image_set.gt is None:
             pose = np.linalg.inv(T_wc) @ entry.T_world_object
-        if pose is None:
+        if pose is None or T_wc is None:
             continue
         T_world_obj = T_wc @ pose
         d_obj = depth_map(build_scene(kb, {instance: T_world_obj}, floor=False), frame.camera, T_wc)
@@ -225,6 +240,8 @@ def samples_from_set(image_set, kb, instance: str) -> list[Sample]:  # noqa: ANN
     if not out:
         raise UsageError(
             f"no frame of '{image_set.root}' shows '{instance}' at a known pose",
+            path=image_set.root,
+            code="no-known-pose",
             hint="the set needs scene_gt.json or per-frame camera poses",
         )
     return out

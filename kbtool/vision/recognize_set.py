@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import json
 from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -11,6 +10,8 @@ import numpy as np
 
 from kbtool.evaluation.results_io import write_bop_csv
 from kbtool.io.atomic_write import write_text_atomic
+from kbtool.io.json_file import dumps_json
+from kbtool.io.staged_output import StagedOutput, write_error
 from kbtool.knowledge.knowledge_base import KnowledgeBase
 from kbtool.knowledge.schema import Pose
 from kbtool.knowledge.schema.state import InstanceState, RobotState
@@ -73,28 +74,45 @@ def recognize_set(
 
     Returns:
         The report; unreadable frames are in ``errors`` and the others still processed.
+
+    Raises:
+        WriteError: ``out`` cannot be written (read-only, full disk); nothing
+            was written into it.
     """
     rec = Recognizer(kb, options)
     report = SetReport()
     total = len(image_set)
     meshes = {n: kb.geometry(n).mesh for n in rec.models}
-    for k, item in enumerate(image_set):
-        if isinstance(item, FrameError):
-            report.errors.append(item)
-        else:
-            result = rec.process(item)
-            report.frames.append(result)
-            if out is not None and overlays:
-                _write_pictures(out, item, result, rec, meshes, report)
-        if progress is not None:
-            progress(k + 1, total)
-    if out is not None:
-        path = out / "results.json"
-        write_text_atomic(path, json.dumps(report.to_dict(kb, image_set), indent=1) + "\n")
-        report.outputs.append(path)
-        csv = out / "results_bop.csv"
-        write_bop_csv(csv, estimates(report.frames))
-        report.outputs.append(csv)
+    # every output goes to a hidden folder first: a full or read-only disk, an
+    # error or SIGTERM leaves --out as it was
+    stage = StagedOutput(out) if out is not None else None
+    dest = stage.open() if stage is not None else None
+    try:
+        for k, item in enumerate(image_set):
+            if isinstance(item, FrameError):
+                report.errors.append(item)
+            else:
+                result = rec.process(item)
+                report.frames.append(result)
+                if dest is not None and overlays:
+                    _write_pictures(dest, item, result, rec, meshes, report)
+            if progress is not None:
+                progress(k + 1, total)
+        if stage is not None and dest is not None and out is not None:
+            path = dest / "results.json"
+            write_text_atomic(path, dumps_json(report.to_dict(kb, image_set), indent=1))
+            report.outputs.append(path)
+            csv = dest / "results_bop.csv"
+            write_bop_csv(csv, estimates(report.frames))
+            report.outputs.append(csv)
+            stage.commit()
+            report.outputs = [out / p.relative_to(dest) for p in report.outputs]
+    except OSError as e:
+        assert out is not None
+        raise write_error(e, out) from e
+    finally:
+        if stage is not None:
+            stage.close()
     if update:
         report.updated = _update_world_state(kb, report.frames)
     return report
