@@ -99,12 +99,12 @@ def test_issue12_item9_bad_sigma_is_a_usage_error(small_set, value):
 
 
 def test_issue12_item9_full_disk_with_pictures_on(small_set, tmp_path, monkeypatch):
-    import kbtool.vision.images as images
+    import kbtool.tasks.recognize_set as recognize_set
 
     def full(*a, **k):
         raise OSError(28, "No space left on device")
 
-    monkeypatch.setattr(images, "write_color", full)
+    monkeypatch.setattr(recognize_set, "write_color", full)
     out = tmp_path / "out"
     out.mkdir()
     (out / "mine.txt").write_text("keep")

@@ -1,4 +1,4 @@
-"""kbtool.vision.image_sets: the layouts, lazy reading and per-frame errors."""
+"""kbtool.sensors.image_sets: the layouts, lazy reading and per-frame errors."""
 
 from __future__ import annotations
 
@@ -9,11 +9,11 @@ import numpy as np
 import pytest
 
 from kbtool.errors import FileTooLargeError, InputFileError, KnowledgeError
-from kbtool.knowledge.limits import Limits
-from kbtool.vision.bop_format import read_scene_gt
-from kbtool.vision.calibration import read_calibration
-from kbtool.vision.image_sets import Frame, FrameError, open_image_set
-from kbtool.vision.images import write_color
+from kbtool.io.limits import Limits
+from kbtool.sensors.bop import read_scene_gt
+from kbtool.sensors.calibration import read_calibration
+from kbtool.sensors.image_sets import Frame, FrameError, open_image_set
+from kbtool.sensors.images import write_color
 
 from .conftest import ROBOTS, SAMPLE
 
@@ -119,7 +119,7 @@ def test_issue12_item16_folder_as_scene_camera_and_image(tmp_path):
 def test_issue12_item10_8bit_and_float_depth_are_refused(tmp_path):
     from PIL import Image
 
-    from kbtool.vision.images import read_depth
+    from kbtool.sensors.images import read_depth
 
     Image.fromarray(np.full((4, 5), 200, np.uint8)).save(tmp_path / "d8.png")
     Image.fromarray(np.full((4, 5), 0.8, np.float32)).save(tmp_path / "df.tiff")

@@ -8,9 +8,10 @@ import numpy as np
 import pytest
 
 from kbtool.errors import UsageError
-from kbtool.render.render_set import RenderOptions, default_targets, nearest_spot, render_image_set
-from kbtool.vision.image_sets import open_image_set
-from kbtool.vision.images import read_mask
+from kbtool.knowledge.spots import nearest_spot
+from kbtool.sensors.image_sets import open_image_set
+from kbtool.sensors.images import read_mask
+from kbtool.tasks.render_set import RenderOptions, default_targets, render_image_set
 
 
 @pytest.mark.parametrize("layout", ["stereo", "rgbd"])
@@ -98,7 +99,7 @@ def test_texture_image_is_projected(tmp_path, humanoid):
 
     from kbtool.knowledge.knowledge_base import load_knowledge
     from kbtool.knowledge.validate import validate
-    from kbtool.vision.images import read_color, write_color
+    from kbtool.sensors.images import read_color, write_color
 
     from .conftest import KITCHEN
 
@@ -126,7 +127,7 @@ import sys
 from pathlib import Path
 from kbtool.knowledge.knowledge_base import load_knowledge
 from kbtool.knowledge.robot_files import load_robot
-from kbtool.render.render_set import RenderOptions, render_image_set
+from kbtool.tasks.render_set import RenderOptions, render_image_set
 
 kb = load_knowledge(Path(sys.argv[1]))
 robot = load_robot(Path(sys.argv[2]))
@@ -202,7 +203,7 @@ def test_issue12_item9_full_disk_is_a_clear_error_and_no_half_set(
     ({"ambient": float("inf")}, "--ambient"),
 ])
 def test_issue12_item10_degenerate_render_light_is_refused(kw, key):
-    from kbtool.render.shading import Lighting
+    from kbtool.scene.shading import Lighting
 
     with pytest.raises(UsageError) as e:
         Lighting(**kw)

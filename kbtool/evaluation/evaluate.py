@@ -10,10 +10,10 @@ import numpy as np
 
 from kbtool.errors import LookupKbError
 from kbtool.evaluation.metrics import add, adds, diameter, model_points, pose_errors
-from kbtool.evaluation.results_io import Estimate
 from kbtool.geometry.transforms import make_transform
+from kbtool.knowledge.checks.common import unknown_name_hint
 from kbtool.knowledge.knowledge_base import KnowledgeBase
-from kbtool.vision.bop_format import GtPose
+from kbtool.sensors.bop import Estimate, GtPose
 
 
 @dataclass(frozen=True)
@@ -123,8 +123,6 @@ def _gt_instance(
     g: GtPose, kb: KnowledgeBase, by_id: dict[int, str], path: Path | None, key: str
 ) -> str:
     """The knowledge instance a ground-truth pose is of."""
-    from kbtool.knowledge.checks.common import unknown_name_hint
-
     if g.instance is not None:
         if g.instance not in kb.instances:
             raise LookupKbError(

@@ -1,4 +1,4 @@
-"""kbtool.evaluation.results_io: malformed results are located diagnostics, never crashes."""
+"""kbtool.sensors.bop_results: malformed results are located diagnostics, never crashes."""
 
 from __future__ import annotations
 
@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 from kbtool.errors import FileTooLargeError, InputFileError
-from kbtool.evaluation.results_io import read_bop_csv, read_kbtool_results, read_results
+from kbtool.sensors.bop import read_bop_csv, read_kbtool_results, read_results
 from kbtool.io.limits import Limits
 
 HEAD = "scene_id,im_id,obj_id,score,R,t,time\n"

@@ -14,7 +14,7 @@ import numpy as np
 
 from kbtool.errors import UsageError
 from kbtool.io.finite import finite_array, finite_float
-from kbtool.render.scene import RenderScene
+from kbtool.scene.renderables import RenderScene
 
 _PRIMES = np.array([73856093, 19349663, 83492791], dtype=np.uint64)
 
@@ -293,7 +293,7 @@ def to_srgb8(linear: np.ndarray, sensor: Sensor, rng: np.random.Generator) -> np
     """Linear RGB image (H, W, 3) to a noisy, blurred 8-bit BGR image."""
     import cv2
 
-    srgb = np.power(np.clip(linear * sensor.brightness, 0.0, 1.0), 1 / 2.2) * 255.0
+    srgb: np.ndarray = np.power(np.clip(linear * sensor.brightness, 0.0, 1.0), 1 / 2.2) * 255.0
     if sensor.blur > 0:
         srgb = cv2.GaussianBlur(srgb, (0, 0), sensor.blur)
     if sensor.noise > 0:

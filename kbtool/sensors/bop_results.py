@@ -1,4 +1,4 @@
-"""Pose estimates on disk: kbtool's result JSON and the BOP results CSV.
+"""Pose estimates on disk: kbtool's result JSON and the BOP results CSV (re-exported by bop).
 
 BOP CSV rows are ``scene_id,im_id,obj_id,score,R,t,time`` with ``R`` nine
 space-separated numbers (row-major), ``t`` three in millimetres and ``time``
@@ -22,7 +22,9 @@ from kbtool.io.bounded_read import read_text_bounded
 from kbtool.io.finite import parse_int, parse_number
 from kbtool.io.json_file import read_json
 from kbtool.io.limits import DEFAULT_LIMITS, Limits
-from kbtool.vision.bop_format import MM
+
+#: Millimetres per metre: BOP writes translations in millimetres.
+MM = 1000.0
 
 
 @dataclass(frozen=True)

@@ -1,9 +1,13 @@
-"""The BOP dataset format for poses: ``scene_camera.json`` and ``scene_gt.json``.
+"""The BOP dataset format: ``scene_camera.json``, ``scene_gt.json`` and pose results.
 
-BOP writes translations in millimetres and rotations as row-major 3x3 lists;
-kbtool converts to metres on reading and back on writing.  ``scene_gt.json``
-entries may carry kbtool's extra key ``instance`` (the environment's instance
-name); BOP tools ignore it.
+Ground truth and cameras: BOP writes translations in millimetres and rotations
+as row-major 3x3 lists; kbtool converts to metres on reading and back on
+writing.  ``scene_gt.json`` entries may carry kbtool's extra key ``instance``
+(the environment's instance name); BOP tools ignore it.
+
+Pose estimates (kbtool's result JSON and the BOP results CSV) are read and
+written by :mod:`kbtool.sensors.bop_results` and re-exported here, so this
+module is the one place to import BOP I/O from.
 """
 
 from __future__ import annotations
@@ -21,9 +25,16 @@ from kbtool.io.atomic_write import write_text_atomic
 from kbtool.io.finite import parse_int
 from kbtool.io.json_file import dumps_json, read_json
 from kbtool.io.limits import DEFAULT_LIMITS, Limits
+from kbtool.sensors.bop_results import (
+    MM,
+    Estimate,
+    bop_csv_text,
+    read_bop_csv,
+    read_kbtool_results,
+    read_results,
+    write_bop_csv,
+)
 from kbtool.sensors.calibration_checks import check_intrinsics
-
-MM = 1000.0
 
 
 @dataclass(frozen=True)
@@ -229,3 +240,22 @@ def write_scene_camera(path: Path, cams: dict[int, CameraInfo]) -> None:
 def write_scene_gt(path: Path, gt: dict[int, list[GtPose]]) -> None:
     """Write ``scene_gt.json`` atomically."""
     write_text_atomic(path, scene_gt_json(gt))
+
+
+__all__ = [
+    "MM",
+    "CameraInfo",
+    "Estimate",
+    "GtPose",
+    "bop_csv_text",
+    "read_bop_csv",
+    "read_kbtool_results",
+    "read_results",
+    "read_scene_camera",
+    "read_scene_gt",
+    "scene_camera_json",
+    "scene_gt_json",
+    "write_bop_csv",
+    "write_scene_camera",
+    "write_scene_gt",
+]

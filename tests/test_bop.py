@@ -1,4 +1,4 @@
-"""kbtool.vision.bop_format: scene_camera.json and scene_gt.json in metres, BOP in millimetres."""
+"""kbtool.sensors.bop: scene_camera.json and scene_gt.json in metres, BOP in millimetres."""
 
 from __future__ import annotations
 
@@ -9,7 +9,7 @@ import pytest
 
 from kbtool.errors import InputFileError, KnowledgeError
 from kbtool.geometry.transforms import make_transform, rpy_to_matrix
-from kbtool.vision.bop_format import (
+from kbtool.sensors.bop import (
     CameraInfo,
     GtPose,
     read_scene_camera,
@@ -67,7 +67,7 @@ def test_issue12_item8_nan_camera_pose_is_refused(tmp_path):
     import pytest
 
     from kbtool.errors import InputFileError
-    from kbtool.vision.bop_format import read_scene_camera
+    from kbtool.sensors.bop import read_scene_camera
 
     p = tmp_path / "scene_camera.json"
     p.write_text('{"0": {"cam_K": [500, 0, 320, 0, 500, 240, 0, 0, 1], '
@@ -83,7 +83,7 @@ def test_issue12_item9_scene_camera_bad_bytes_depth_and_numbers(tmp_path):
     import pytest
 
     from kbtool.errors import InputFileError, KnowledgeError
-    from kbtool.vision.bop_format import read_scene_camera, read_scene_gt
+    from kbtool.sensors.bop import read_scene_camera, read_scene_gt
 
     p = tmp_path / "scene_camera.json"
     p.write_bytes(b'{"0": {"cam_K": [1, 0, 0, 0, 1, 0, 0, 0, 1], "x": "\xff"}}')
