@@ -94,7 +94,9 @@ class _GtEntry(_BopModel):
 
 def _rotation(values: list[float], path: Path, key: str) -> np.ndarray:
     R = np.asarray(values, dtype=np.float64).reshape(3, 3)
-    if not np.allclose(R @ R.T, np.eye(3), atol=1e-4) or np.linalg.det(R) < 0:
+    with np.errstate(all="ignore"):  # huge entries overflow: not a rotation either way
+        ok = np.allclose(R @ R.T, np.eye(3), atol=1e-4) and np.linalg.det(R) > 0
+    if not ok:
         raise KnowledgeError(
             "not a rotation matrix",
             path=path,

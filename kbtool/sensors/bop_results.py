@@ -76,7 +76,9 @@ def _numbers(text: str, n: int, path: Path, line: int, key: str) -> np.ndarray:
 
 
 def _rotation_checked(R: np.ndarray, path: Path, line: int | None, key: str) -> np.ndarray:
-    if not np.allclose(R @ R.T, np.eye(3), atol=1e-3) or np.linalg.det(R) < 0:
+    with np.errstate(all="ignore"):  # huge entries overflow: not a rotation either way
+        ok = np.allclose(R @ R.T, np.eye(3), atol=1e-3) and np.linalg.det(R) > 0
+    if not ok:
         raise InputFileError(
             f"{key} is not a rotation matrix",
             path=path,

@@ -87,7 +87,9 @@ def check_rotation(
             "singular-calibration",
             "an unrectified camera has the identity here",
         )
-    if not np.allclose(R @ R.T, np.eye(3), atol=1e-4) or np.linalg.det(R) < 0:
+    with np.errstate(all="ignore"):  # huge entries overflow: not a rotation either way
+        ok = np.allclose(R @ R.T, np.eye(3), atol=1e-4) and np.linalg.det(R) > 0
+    if not ok:
         raise _fail(
             f"{key} is not a rotation matrix",
             path,
