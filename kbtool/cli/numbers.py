@@ -2,7 +2,7 @@
 
 Every option that carries numbers in text (``--roi 1,2,3,4``, ``--sigma
 shape=0.005``, ``--light-dir``, ``--pose``) is parsed here through
-:func:`kbtool.io.finite.parse_number`, so ``nan``, ``inf``, ``1e999`` and a
+:func:`kbtool.io.number_text.parse_number`, so ``nan``, ``inf``, ``1e999`` and a
 5,000-digit number are a :class:`~kbtool.errors.UsageError` naming the option
 (exit 2), never accepted and never a traceback.  :func:`finite_option` is the
 typer callback for plain float options (click accepts ``nan`` for them).
@@ -16,7 +16,7 @@ import re
 import typer
 
 from kbtool.errors import UsageError
-from kbtool.io.finite import parse_number
+from kbtool.io.number_text import parse_number
 
 #: A condition or other file-name-forming name: the knowledge's Name rule.
 NAME_PATTERN = re.compile(r"^[A-Za-z_][A-Za-z0-9_\-]{0,63}$")
@@ -41,6 +41,16 @@ def parse_floats(text: str, n: int, option: str) -> tuple[float, ...]:
     return tuple(
         parse_number(p, what=f"{option} value", key=option, error=UsageError) for p in parts
     )
+
+
+def parse_vec3(text: str, option: str) -> tuple[float, float, float]:
+    """``"1,2,3"`` -> (1.0, 2.0, 3.0), every value finite.
+
+    Raises:
+        UsageError: not three comma-separated finite numbers (key ``option``).
+    """
+    x, y, z = parse_floats(text, 3, option)
+    return x, y, z
 
 
 def parse_roi(text: str) -> tuple[int, int, int, int]:
@@ -152,4 +162,5 @@ __all__ = [
     "parse_pose",
     "parse_roi",
     "parse_sigmas",
+    "parse_vec3",
 ]
