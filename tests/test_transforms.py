@@ -83,3 +83,20 @@ def test_invert_transform():
 def test_rotation_angle():
     assert np.isclose(rotation_angle(_rz(0.7)), 0.7)
     assert np.isclose(rotation_angle(np.eye(3)), 0.0)
+
+
+def test_non_rotations_matches_the_one_at_a_time_reference():
+    from kbtool.geometry.transforms import _non_rotations_reference, non_rotations
+
+    rng = np.random.default_rng(3)
+    R = np.stack([rpy_to_matrix(rng.uniform(-3, 3, 3)) for _ in range(40)])
+    R[3] *= 2.0
+    R[7] = np.diag([1.0, 1.0, -1.0])
+    R[11, 0, 0] = np.nan
+    R[13] = 1e308
+    R[17] = 0.0
+    R[19] += 1e-6  # within the tolerance
+    fast, slow = non_rotations(R), _non_rotations_reference(R)
+    np.testing.assert_array_equal(fast, slow)
+    assert fast.tolist() == [3, 7, 11, 13, 17]
+    assert non_rotations(np.zeros((0, 3, 3))).tolist() == []

@@ -188,3 +188,35 @@ def axis_rotation(axis: ArrayLike, theta: float) -> np.ndarray:
     a = a / np.linalg.norm(a)
     K = np.array([[0, -a[2], a[1]], [a[2], 0, -a[0]], [-a[1], a[0], 0]])
     return np.eye(3) + np.sin(theta) * K + (1 - np.cos(theta)) * (K @ K)
+
+
+def non_rotations(R: ArrayLike, atol: float = 1e-4) -> np.ndarray:
+    """Indices of the matrices that are not rotations, for many at once.
+
+    A rotation is orthonormal (``R R^T = I`` to ``atol``, as ``np.allclose``) with
+    determinant +1; NaN, infinite or overflowing entries are never a rotation.
+
+    Args:
+        R: (N, 3, 3) matrices (or anything reshaping to it).
+        atol: tolerance on ``R R^T - I``.
+
+    Returns:
+        (M,) int64 indices into the N matrices, ascending.
+    """
+    R = np.asarray(R, dtype=np.float64).reshape(-1, 3, 3)
+    eye = np.eye(3)
+    with np.errstate(all="ignore"):  # huge entries overflow: not a rotation either way
+        gram = np.einsum("nij,nkj->nik", R, R)
+        close = np.abs(gram - eye) <= atol + 1e-5 * eye
+        ok = close.all(axis=(1, 2)) & (np.linalg.det(R) > 0)
+    return np.flatnonzero(~ok)
+
+
+def _non_rotations_reference(R: ArrayLike, atol: float = 1e-4) -> np.ndarray:
+    """One matrix at a time with ``np.allclose`` and ``np.linalg.det``."""
+    out = []
+    for k, M in enumerate(np.asarray(R, dtype=np.float64).reshape(-1, 3, 3)):
+        with np.errstate(all="ignore"):
+            if not (np.allclose(M @ M.T, np.eye(3), atol=atol) and np.linalg.det(M) > 0):
+                out.append(k)
+    return np.asarray(out, dtype=np.int64)

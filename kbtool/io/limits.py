@@ -38,9 +38,9 @@ class Limits:
     max_yaml_nodes: int = 200_000
     max_image_pixels: int = 50_000_000
     max_calibration_bytes: int = 1024 * 1024
-    max_json_bytes: int = 32 * 1024 * 1024
+    max_json_bytes: int = 8 * 1024 * 1024
     max_json_depth: int = 32
-    max_csv_bytes: int = 32 * 1024 * 1024
+    max_csv_bytes: int = 8 * 1024 * 1024
     max_csv_field: int = 4096
     max_number_chars: int = 64
 

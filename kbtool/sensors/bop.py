@@ -20,7 +20,7 @@ import numpy as np
 from pydantic import BaseModel, ConfigDict, Field, ValidationError
 
 from kbtool.errors import KnowledgeError
-from kbtool.geometry.transforms import make_transform
+from kbtool.geometry.transforms import make_transform, non_rotations
 from kbtool.io.atomic_write import write_text_atomic
 from kbtool.io.finite import parse_int
 from kbtool.io.json_file import dumps_json, read_json
@@ -92,21 +92,6 @@ class _GtEntry(_BopModel):
     instance: str | None = None
 
 
-def _rotation(values: list[float], path: Path, key: str) -> np.ndarray:
-    R = np.asarray(values, dtype=np.float64).reshape(3, 3)
-    with np.errstate(all="ignore"):  # huge entries overflow: not a rotation either way
-        ok = np.allclose(R @ R.T, np.eye(3), atol=1e-4) and np.linalg.det(R) > 0
-    if not ok:
-        raise KnowledgeError(
-            "not a rotation matrix",
-            path=path,
-            key=key,
-            code="not-a-rotation",
-            hint="BOP rotations are row-major orthonormal 3x3 lists",
-        )
-    return R
-
-
 def _validate(model: type[BaseModel], value: Any, path: Path, prefix: str) -> Any:
     try:
         return model.model_validate(value)
@@ -153,10 +138,10 @@ def read_scene_camera(path: Path, limits: Limits = DEFAULT_LIMITS) -> dict[int, 
         KnowledgeError: entries of the wrong form, a singular or negative
             ``cam_K``, a camera pose that is not a rotation.
     """
-    out = {}
     data = read_json(path, limits, what="scene_camera.json")
-    for im_id, e in _entries(path, _CamEntry, data, many=False).items():
-        T = None
+    entries = _entries(path, _CamEntry, data, many=False)
+    ids = list(entries)
+    for im_id, e in entries.items():
         if (e.cam_R_w2c is None) != (e.cam_t_w2c is None):
             raise KnowledgeError(
                 "cam_R_w2c and cam_t_w2c come together",
@@ -165,14 +150,41 @@ def read_scene_camera(path: Path, limits: Limits = DEFAULT_LIMITS) -> dict[int, 
                 code="missing-key",
                 hint="give both or neither",
             )
-        if e.cam_R_w2c is not None and e.cam_t_w2c is not None:
-            R = _rotation(e.cam_R_w2c, path, f"{im_id}.cam_R_w2c")
-            T = make_transform(R, np.asarray(e.cam_t_w2c) / MM)
-        K = np.asarray(e.cam_K, dtype=np.float64).reshape(3, 3)
-        out[im_id] = CameraInfo(
-            check_intrinsics(K, path=path, key=f"{im_id}.cam_K"), e.depth_scale, T
-        )
+    Ks = np.asarray([entries[i].cam_K for i in ids], dtype=np.float64).reshape(-1, 3, 3)
+    # screen every K at once; the first bad one is re-checked alone for its exact error
+    for k in _bad_intrinsics(Ks)[:1]:
+        check_intrinsics(Ks[k], path=path, key=f"{ids[k]}.cam_K")
+    posed = [i for i in ids if entries[i].cam_R_w2c is not None]
+    Rs = np.asarray([entries[i].cam_R_w2c for i in posed], dtype=np.float64).reshape(-1, 3, 3)
+    _check_rotations(Rs, path, [f"{i}.cam_R_w2c" for i in posed])
+    R_of = dict(zip(posed, Rs, strict=True))
+    out = {}
+    for k, im_id in enumerate(ids):
+        e = entries[im_id]
+        T = None
+        if im_id in R_of:
+            T = make_transform(R_of[im_id], np.asarray(e.cam_t_w2c) / MM)
+        out[im_id] = CameraInfo(Ks[k], e.depth_scale, T)
     return out
+
+
+def _bad_intrinsics(K: np.ndarray) -> np.ndarray:
+    """Indices of (N, 3, 3) intrinsic matrices :func:`check_intrinsics` would refuse."""
+    ok = (K[:, 0, 0] > 0) & (K[:, 1, 1] > 0) & (K[:, 1, 0] == 0)
+    ok &= np.isclose(K[:, 2], [0.0, 0.0, 1.0]).all(axis=1)
+    return np.flatnonzero(~ok)
+
+
+def _check_rotations(R: np.ndarray, path: Path, keys: list[str]) -> None:
+    bad = non_rotations(R)
+    if len(bad):
+        raise KnowledgeError(
+            "not a rotation matrix",
+            path=path,
+            key=keys[int(bad[0])],
+            code="not-a-rotation",
+            hint="BOP rotations are row-major orthonormal 3x3 lists",
+        )
 
 
 def read_scene_gt(path: Path, limits: Limits = DEFAULT_LIMITS) -> dict[int, list[GtPose]]:
@@ -182,18 +194,15 @@ def read_scene_gt(path: Path, limits: Limits = DEFAULT_LIMITS) -> dict[int, list
         InputFileError: as :func:`read_scene_camera`.
         KnowledgeError: entries of the wrong form, rotations that are not rotations.
     """
-    out = {}
     data = read_json(path, limits, what="scene_gt.json")
-    for im_id, entries in _entries(path, _GtEntry, data, many=True).items():
-        out[im_id] = [
-            GtPose(
-                e.obj_id,
-                _rotation(e.cam_R_m2c, path, f"{im_id}.cam_R_m2c"),
-                np.asarray(e.cam_t_m2c, dtype=np.float64) / MM,
-                e.instance,
-            )
-            for e in entries
-        ]
+    entries = _entries(path, _GtEntry, data, many=True)
+    flat = [(im_id, k, e) for im_id, es in entries.items() for k, e in enumerate(es)]
+    Rs = np.asarray([e.cam_R_m2c for _, _, e in flat], dtype=np.float64).reshape(-1, 3, 3)
+    _check_rotations(Rs, path, [f"{im_id}[{k}].cam_R_m2c" for im_id, k, _ in flat])
+    ts = np.asarray([e.cam_t_m2c for _, _, e in flat], dtype=np.float64).reshape(-1, 3) / MM
+    out: dict[int, list[GtPose]] = {im_id: [] for im_id in entries}
+    for (im_id, _, e), R, t in zip(flat, Rs, ts, strict=True):
+        out[im_id].append(GtPose(e.obj_id, R, t, e.instance))
     return out
 
 

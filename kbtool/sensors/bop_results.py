@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import csv
 import io
+import math
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -17,6 +18,7 @@ import numpy as np
 from pydantic import BaseModel, ConfigDict, Field, ValidationError
 
 from kbtool.errors import InputFileError, KbError
+from kbtool.geometry.transforms import non_rotations
 from kbtool.io.atomic_write import write_text_atomic
 from kbtool.io.bounded_read import read_text_bounded
 from kbtool.io.finite import parse_int, parse_number
@@ -75,19 +77,45 @@ def _numbers(text: str, n: int, path: Path, line: int, key: str) -> np.ndarray:
     )
 
 
-def _rotation_checked(R: np.ndarray, path: Path, line: int | None, key: str) -> np.ndarray:
-    with np.errstate(all="ignore"):  # huge entries overflow: not a rotation either way
-        ok = np.allclose(R @ R.T, np.eye(3), atol=1e-3) and np.linalg.det(R) > 0
-    if not ok:
+def _check_rotations(R: np.ndarray, path: Path, lines: list[int] | None, keys: list[str]) -> None:
+    """Refuse the first of (N, 3, 3) matrices that is not a rotation (to 1e-3)."""
+    bad = non_rotations(R, atol=1e-3)
+    if len(bad):
+        k = int(bad[0])
         raise InputFileError(
-            f"{key} is not a rotation matrix",
+            f"{keys[k]} is not a rotation matrix",
             path=path,
-            line=line,
-            key=key,
+            line=lines[k] if lines is not None else None,
+            key=keys[k],
             code="not-a-rotation",
             hint="R is a row-major orthonormal 3x3 matrix with determinant +1",
         )
-    return R
+
+
+def _row_values(row: list[str], path: Path, n: int, max_chars: int) -> list[float]:
+    """The 17 numbers of a row (ids, score, R, t, time), or the located error of its fault."""
+    scene, im, obj, score, R, t, tm = row
+    try:
+        if max(len(scene), len(im), len(obj)) > max_chars:
+            raise ValueError
+        ints = [float(int(x)) for x in (scene, im, obj)]
+        Rv, tv = R.split(), t.split()
+        if len(Rv) != 9 or len(tv) != 3:
+            raise ValueError
+        vals = [*ints, float(score), *map(float, Rv), *map(float, tv), float(tm)]
+        if all(map(math.isfinite, vals)):
+            return vals
+    except (ValueError, OverflowError):
+        pass
+    # the slow, field-by-field path names the field and the problem
+    where: dict[str, Any] = {"path": path, "line": n, "max_chars": max_chars}
+    for name, text in (("scene_id", scene), ("im_id", im), ("obj_id", obj)):
+        parse_int(text, what=name, key=name, **where)
+    parse_number(score, what="score", key="score", **where)
+    _numbers(R, 9, path, n, "R")
+    _numbers(t, 3, path, n, "t")
+    parse_number(tm, what="time", key="time", **where)
+    raise _row_error(path, n, "unreadable numbers", "not-a-number")  # pragma: no cover
 
 
 def read_bop_csv(path: Path, limits: Limits = DEFAULT_LIMITS) -> list[Estimate]:
@@ -114,7 +142,8 @@ def read_bop_csv(path: Path, limits: Limits = DEFAULT_LIMITS) -> list[Estimate]:
             code="bad-header",
             hint="the header must be scene_id,im_id,obj_id,score,R,t,time",
         )
-    out = []
+    lines: list[int] = []
+    values: list[list[float]] = []
     while True:
         try:
             row = next(reader)
@@ -132,21 +161,16 @@ def read_bop_csv(path: Path, limits: Limits = DEFAULT_LIMITS) -> list[Estimate]:
                 raise _row_error(
                     path, n, f"{name} is {len(field)} characters long", "too-long", name
                 )
-        scene, im, obj, score, R, t, tm = row
-        where: dict[str, Any] = {"path": path, "line": n}
-        Rm = _rotation_checked(_numbers(R, 9, path, n, "R").reshape(3, 3), path, n, "R")
-        out.append(
-            Estimate(
-                parse_int(im, what="im_id", key="im_id", **where),
-                parse_int(obj, what="obj_id", key="obj_id", **where),
-                parse_number(score, what="score", key="score", **where),
-                Rm,
-                _numbers(t, 3, path, n, "t") / MM,
-                parse_number(tm, what="time", key="time", **where),
-                scene_id=parse_int(scene, what="scene_id", key="scene_id", **where),
-            )
-        )
-    return out
+        values.append(_row_values(row, path, n, limits.max_number_chars))
+        lines.append(n)
+    v = np.asarray(values, dtype=np.float64).reshape(-1, 17)
+    Rs = v[:, 4:13].reshape(-1, 3, 3)
+    _check_rotations(Rs, path, lines, ["R"] * len(lines))
+    ts = v[:, 13:16] / MM
+    return [
+        Estimate(int(r[1]), int(r[2]), float(r[3]), R, t, float(r[16]), scene_id=int(r[0]))
+        for r, R, t in zip(values, Rs, ts, strict=True)
+    ]
 
 
 class _ObjectEntry(BaseModel):
@@ -200,33 +224,26 @@ def read_kbtool_results(path: Path, limits: Limits = DEFAULT_LIMITS) -> list[Est
             code="bad-entry",
             hint="give kbtool recognize's results.json or a BOP CSV",
         ) from e
-    out = []
+    found = []
     for i, f in enumerate(results.frames):
         for j, o in enumerate(f.objects):
             if o.obj_id is None or o.R_m2c is None:
                 continue
-            key = f"frames[{i}].objects[{j}]"
             if o.t_m2c is None:
                 raise InputFileError(
                     "an estimate with R_m2c has no t_m2c",
                     path=path,
-                    key=f"{key}.t_m2c",
+                    key=f"frames[{i}].objects[{j}].t_m2c",
                     code="missing-key",
                     hint="give t_m2c, three numbers in metres",
                 )
-            R = np.asarray(o.R_m2c, dtype=float).reshape(3, 3)
-            out.append(
-                Estimate(
-                    f.im_id,
-                    o.obj_id,
-                    o.score,
-                    _rotation_checked(R, path, None, f"{key}.R_m2c"),
-                    np.asarray(o.t_m2c, dtype=float),
-                    f.time,
-                    o.instance,
-                )
-            )
-    return out
+            found.append((i, j, f, o, int(o.obj_id)))
+    Rs = np.asarray([x[3].R_m2c for x in found], dtype=np.float64).reshape(-1, 3, 3)
+    _check_rotations(Rs, path, None, [f"frames[{i}].objects[{j}].R_m2c" for i, j, *_ in found])
+    return [
+        Estimate(f.im_id, obj_id, o.score, R, np.asarray(o.t_m2c, dtype=float), f.time, o.instance)
+        for (_, _, f, o, obj_id), R in zip(found, Rs, strict=True)
+    ]
 
 
 def read_results(path: Path, limits: Limits = DEFAULT_LIMITS) -> list[Estimate]:
