@@ -181,9 +181,7 @@ def _placement(option: str, text: str, spot: str | None) -> Placement:
     ref, _, numbers = text.partition(":")
     values: list[float] | None
     try:
-        values: list[float] | None = (
-            list(parse_floats(numbers, len(numbers.split(",")), option)) if numbers else []
-        )
+        values = list(parse_floats(numbers, len(numbers.split(",")), option)) if numbers else []
     except UsageError:
         values = None
     bring = option == "--bring"
