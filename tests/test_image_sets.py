@@ -138,3 +138,21 @@ def test_not_a_set(tmp_path):
     (tmp_path / "rgb").mkdir()
     with pytest.raises(KnowledgeError, match="scene_camera.json"):
         open_image_set(tmp_path)
+
+
+def test_issue12_item16_folder_or_fifo_named_like_a_frame_or_calibration(tmp_path):
+    root = tmp_path / "mono"
+    (root / "images").mkdir(parents=True)
+    shutil.copy(ROBOTS / "kbhumanoid" / "cameras" / "left.yaml", root / "camera.yaml")
+    write_color(root / "images" / "000000.png", np.zeros((480, 640, 3), np.uint8))
+    (root / "images" / "000001.png").mkdir()
+    os.mkfifo(root / "images" / "000002.png")
+    items = list(open_image_set(root))
+    assert isinstance(items[0], Frame)
+    assert [(i.im_id, i.error.code) for i in items[1:]] == [(1, "not-a-file"),
+                                                           (2, "not-a-regular-file")]
+    (root / "camera.yaml").unlink()
+    (root / "camera.yaml").mkdir()
+    with pytest.raises(InputFileError) as e:
+        open_image_set(root)
+    assert e.value.code == "not-a-file" and "calibration file" in e.value.problem

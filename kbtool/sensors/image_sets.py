@@ -77,7 +77,9 @@ class _Entry:
 
 
 def _images(folder: Path) -> list[Path]:
-    return sorted(p for p in folder.iterdir() if p.suffix.lower() in IMAGE_SUFFIXES and p.is_file())
+    # every entry named like an image is a frame: a folder or FIFO called 000001.png
+    # becomes a frame error that says what it is, instead of a silently missing frame
+    return sorted(p for p in folder.iterdir() if p.suffix.lower() in IMAGE_SUFFIXES)
 
 
 def _numbered(folder: Path) -> dict[int, Path]:
@@ -92,7 +94,7 @@ def _numbered(folder: Path) -> dict[int, Path]:
 
 def _calibration(root: Path, name: str, limits: Limits) -> CameraCalibration:
     path = root / name
-    if not path.is_file():
+    if not os.path.lexists(path):  # a folder or FIFO by that name: read_calibration says so
         raise KnowledgeError(
             f"missing calibration '{name}' in image set {root}",
             path=path,
