@@ -69,14 +69,21 @@ def error_code(err: KbError) -> str:
     """The diagnostic code of an error met while reading a file."""
     from kbtool.errors import FileTooLargeError, UnsafeInputError
     from kbtool.knowledge.source import YamlSyntaxError
+    from kbtool.knowledge.yaml_budget import YamlBudgetError
 
-    if isinstance(err, FileTooLargeError):
+    if isinstance(err, FileTooLargeError | YamlBudgetError):
         return "too-large"
     if isinstance(err, UnsafeInputError):
         return "unsafe-input"
     if isinstance(err, YamlSyntaxError):
         return "yaml-syntax"
     return "unreadable"
+
+
+def _short(value: Any) -> str:
+    """A value quoted for a message, cut to 40 characters."""
+    text = repr(value) if not isinstance(value, str) else f"'{value}'"
+    return text if len(text) <= 40 else text[:37] + "..."
 
 
 @dataclass
@@ -261,12 +268,12 @@ class Context:
                 line=1,
                 column=1,
             )
-        elif data["kind"] not in KINDS:
+        elif not isinstance(data["kind"], str) or data["kind"] not in KINDS:
             self.add(
                 "unknown-type",
                 doc,
                 ("kind",),
-                f"unknown kind '{data['kind']}'",
+                f"unknown kind {_short(data['kind'])}",
                 f"use one of {', '.join(KINDS)}",
             )
         elif expect is not None and data["kind"] != expect:

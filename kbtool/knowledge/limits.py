@@ -17,7 +17,14 @@ class Limits:
         max_yaml_bytes: a knowledge YAML file larger than this is refused.
         max_urdf_bytes: a URDF larger than this is refused.
         max_mesh_bytes: a mesh file larger than this is refused.
-        max_yaml_nodes: YAML nodes per file (guards against alias bombs).
+        max_yaml_nodes: YAML nodes per file, keys and alias expansions included
+            (guards against alias bombs).
+        max_yaml_depth: nesting depth of YAML mappings and sequences.
+        max_urdf_links: links per URDF.
+        max_urdf_joints: joints per URDF.
+        max_urdf_geometries: collision and visual elements per URDF.
+        max_mesh_faces: triangles per mesh file (read from the header first).
+        max_mesh_vertices: vertices per mesh file (read from the header first).
         max_image_pixels: images with more pixels are refused before decoding.
     """
 
@@ -25,6 +32,12 @@ class Limits:
     max_urdf_bytes: int = 8 * 1024 * 1024
     max_mesh_bytes: int = 128 * 1024 * 1024
     max_yaml_nodes: int = 200_000
+    max_yaml_depth: int = 64
+    max_urdf_links: int = 1000
+    max_urdf_joints: int = 1000
+    max_urdf_geometries: int = 5000
+    max_mesh_faces: int = 2_000_000
+    max_mesh_vertices: int = 2_000_000
     max_image_pixels: int = 50_000_000
 
 

@@ -9,6 +9,7 @@ recorded instead of lost.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -18,6 +19,8 @@ from pydantic import ValidationError
 
 from kbtool.errors import FileTooLargeError, InputFileError, KnowledgeError, UnsafeInputError
 from kbtool.knowledge.limits import DEFAULT_LIMITS, Limits
+from kbtool.knowledge.paths import read_bounded
+from kbtool.knowledge.yaml_budget import check_events
 
 _BaseLoader = getattr(yaml, "CSafeLoader", yaml.SafeLoader)
 
@@ -147,68 +150,168 @@ def _mark(node: yaml.Node) -> Mark:
     return Mark(node.start_mark.line + 1, node.start_mark.column + 1)
 
 
+_MERGE = "tag:yaml.org,2002:merge"
+
+#: Longest integer or float literal accepted (Python refuses ints over 4300 digits).
+MAX_NUMBER_CHARS = 100
+
+
+def _located(cls: type[InputFileError], problem: str, path: Path, node: Any, hint: str) -> Any:
+    m = _mark(node)
+    return cls(problem, path=path, line=m.line, column=m.column, hint=hint)
+
+
 class _Builder:
+    """Builds plain data from the node tree, spending one unit of budget per node visited.
+
+    Aliases are expanded, so a node reached through ``n`` aliases costs ``n``
+    units: alias bombs (also in keys and merge keys) run out of budget early.
+    """
+
     def __init__(self, loader: Any, doc: SourceDoc, max_nodes: int) -> None:
         self.loader = loader
         self.doc = doc
+        self.max_nodes = max_nodes
         self.budget = max_nodes
 
-    def build(self, node: yaml.Node, path: DataPath) -> Any:
+    def spend(self, node: yaml.Node) -> None:
         if node.tag not in _PLAIN_TAGS:
-            m = _mark(node)
-            raise UnsafeInputError(
+            raise _located(
+                UnsafeInputError,
                 f"YAML tag '{node.tag}' is not allowed",
-                path=self.doc.path,
-                line=m.line,
-                column=m.column,
-                hint="knowledge files are plain YAML: remove the '!!' or '!' tag",
+                self.doc.path,
+                node,
+                "knowledge files are plain YAML: remove the '!!' or '!' tag",
             )
         self.budget -= 1
         if self.budget < 0:
-            raise InputFileError(
-                "too many YAML nodes (alias expansion?)",
-                path=self.doc.path,
-                hint="split the file or remove recursive anchors",
+            raise _located(
+                InputFileError,
+                f"too many YAML nodes (alias expansion?): over {self.max_nodes}",
+                self.doc.path,
+                node,
+                "split the file or remove recursive anchors",
             )
-        self.doc.values[path] = _mark(node)
-        self.doc.ends[path] = Mark(node.end_mark.line + 1, node.end_mark.column + 1)
-        if getattr(node, "flow_style", False):
-            self.doc.flow.add(path)
+
+    def build(self, node: yaml.Node, path: DataPath, record: bool = True) -> Any:
+        self.spend(node)
+        if record:
+            self.doc.values[path] = _mark(node)
+            self.doc.ends[path] = Mark(node.end_mark.line + 1, node.end_mark.column + 1)
+            if getattr(node, "flow_style", False):
+                self.doc.flow.add(path)
         if isinstance(node, yaml.MappingNode):
-            self.loader.flatten_mapping(node)
-            out: dict[Any, Any] = {}
-            for knode, vnode in node.value:
-                # Keys are taken as written: YAML 1.1 would turn `on:` or `no:` into booleans.
-                if isinstance(knode, yaml.ScalarNode):
-                    key: Any = knode.value
-                else:
-                    key = str(self.loader.construct_object(knode, deep=True))
-                kpath = path + (key,)
-                if key in out:
-                    self.doc.duplicates.append(
-                        DuplicateKey(kpath, _mark(knode), self.doc.keys.get(kpath, Mark(1, 1)))
-                    )
-                    continue
-                self.doc.keys[kpath] = _mark(knode)
-                out[key] = self.build(vnode, kpath)
-            return out
+            return self._mapping(node, path)
         if isinstance(node, yaml.SequenceNode):
             return [self.build(child, path + (i,)) for i, child in enumerate(node.value)]
         return self._scalar(node)
+
+    def _key(self, knode: yaml.Node) -> str:
+        self.spend(knode)
+        if not isinstance(knode, yaml.ScalarNode):
+            raise _located(
+                YamlSyntaxError,
+                "a mapping key must be a plain name, not a list or mapping",
+                self.doc.path,
+                knode,
+                "write the key as a plain word (remove the '?' complex key)",
+            )
+        # Keys are taken as written: YAML 1.1 would turn `on:` or `no:` into booleans.
+        return str(knode.value)
+
+    def _mapping(self, node: yaml.MappingNode, path: DataPath) -> dict[str, Any]:
+        merged: dict[str, Any] = {}
+        own: dict[str, Any] = {}
+        for knode, vnode in node.value:
+            if knode.tag == _MERGE:
+                self.spend(knode)
+                self._merge(vnode, path, merged)
+                continue
+            key = self._key(knode)
+            kpath = path + (key,)
+            if key in own:
+                self.doc.duplicates.append(
+                    DuplicateKey(kpath, _mark(knode), self.doc.keys.get(kpath, Mark(1, 1)))
+                )
+                continue
+            self.doc.keys[kpath] = _mark(knode)
+            own[key] = self.build(vnode, kpath)
+        # YAML merge keys: the mapping's own keys override merged ones.
+        merged.update(own)
+        return merged
+
+    def _merge(self, vnode: yaml.Node, path: DataPath, into: dict[str, Any]) -> None:
+        """Merge ``<<: *base`` (or a list of them) into ``into``; earlier mappings win."""
+        subs = vnode.value if isinstance(vnode, yaml.SequenceNode) else [vnode]
+        if isinstance(vnode, yaml.SequenceNode):
+            self.spend(vnode)
+        for sub in subs:
+            if not isinstance(sub, yaml.MappingNode):
+                raise _located(
+                    YamlSyntaxError,
+                    "a merge key '<<' needs a mapping or a list of mappings",
+                    self.doc.path,
+                    sub,
+                    "write '<<: *anchor' where the anchor names a mapping",
+                )
+            marks = self.doc.values.get(path), self.doc.ends.get(path)
+            data = self.build(sub, path, record=False)
+            for key, value in data.items():
+                into.setdefault(key, value)
+            if marks[0] is not None and marks[1] is not None:
+                self.doc.values[path], self.doc.ends[path] = marks
 
     def _scalar(self, node: yaml.Node) -> Any:
         tag = node.tag
         if tag == _STR:
             return node.value
+        if tag in (_INT, _FLOAT) and len(node.value) > MAX_NUMBER_CHARS:
+            raise _located(
+                InputFileError,
+                f"number with {len(node.value)} characters, over {MAX_NUMBER_CHARS}",
+                self.doc.path,
+                node,
+                "write a plain number of reasonable size in SI units",
+            )
         if tag == _FLOAT:
-            return self.loader.construct_yaml_float(node)
+            value = self.loader.construct_yaml_float(node)
+            if not math.isfinite(value):
+                raise _located(
+                    InputFileError,
+                    f"'{node.value}' is not a finite number",
+                    self.doc.path,
+                    node,
+                    "knowledge values are finite numbers; remove .nan or .inf",
+                )
+            return value
         if tag == _INT:
             return self.loader.construct_yaml_int(node)
         return self.loader.construct_object(node, deep=True)
 
 
+def _decode(path: Path, data: bytes) -> str:
+    """UTF-8 text, or an error at the line and column of the first bad byte."""
+    try:
+        return data.decode("utf-8")
+    except UnicodeDecodeError as e:
+        line = data.count(b"\n", 0, e.start) + 1
+        column = e.start - (data.rfind(b"\n", 0, e.start) + 1) + 1
+        raise InputFileError(
+            f"file is not UTF-8 text: byte 0x{data[e.start]:02x} cannot be decoded",
+            path=path,
+            line=line,
+            column=column,
+            hint="save it as UTF-8",
+        ) from e
+
+
 def read_yaml(path: Path, limits: Limits = DEFAULT_LIMITS) -> SourceDoc:
     """Read one YAML document with the safe loader, keeping every location.
+
+    The size is checked on the open file before reading (a FIFO or device is
+    refused), then at most the cap is read; events (keys and aliases included)
+    and nesting depth are counted before the node tree is built, and alias
+    expansion is budgeted while it is.
 
     Args:
         path: the file.
@@ -218,33 +321,37 @@ def read_yaml(path: Path, limits: Limits = DEFAULT_LIMITS) -> SourceDoc:
         The document; an empty file gives ``data=None``.
 
     Raises:
-        InputFileError: the file is missing or unreadable.
+        InputFileError: the file is missing, not a regular file, unreadable, not
+            UTF-8 (at the bad byte), too deep or too big once expanded.
         FileTooLargeError: the file is over ``limits.max_yaml_bytes``.
         YamlSyntaxError: the text is not YAML; line and column point at the fault.
         UnsafeInputError: the text uses a tag such as ``!!python/object``.
     """
     try:
-        size = path.stat().st_size
-    except OSError as e:
-        raise InputFileError(f"cannot read file: {e.strerror}", path=path) from e
-    if size > limits.max_yaml_bytes:
+        raw = read_bounded(path, limits.max_yaml_bytes, "YAML file")
+    except FileTooLargeError as e:
         raise FileTooLargeError(
-            f"file is {size} bytes, over the {limits.max_yaml_bytes}-byte cap for YAML",
+            f"{e.problem.removeprefix('YAML file ')} for YAML",
             path=path,
             hint="knowledge files should be small; move bulk data to a sidecar file",
-        )
-    try:
-        text = path.read_text(encoding="utf-8")
-    except UnicodeDecodeError as e:
-        raise InputFileError("file is not UTF-8 text", path=path, hint="save it as UTF-8") from e
-    except OSError as e:
-        raise InputFileError(f"cannot read file: {e.strerror}", path=path) from e
+        ) from e
+    except InputFileError as e:
+        raise InputFileError(f"cannot read file: {e.problem}", path=path, hint=e.hint) from e
+    text = _decode(path, raw)
     doc = SourceDoc(path=path, data=None, text=text)
-    loader = _Loader(text)
     try:
-        node = loader.get_single_node()
-        if node is not None:
-            doc.data = _Builder(loader, doc, limits.max_yaml_nodes).build(node, ())
+        scan = _Loader(text)
+        try:
+            check_events(scan, path, limits.max_yaml_nodes, limits.max_yaml_depth)
+        finally:
+            scan.dispose()
+        loader = _Loader(text)
+        try:
+            node = loader.get_single_node()
+            if node is not None:
+                doc.data = _Builder(loader, doc, limits.max_yaml_nodes).build(node, ())
+        finally:
+            loader.dispose()
     except yaml.MarkedYAMLError as e:
         mark = e.problem_mark or e.context_mark
         line = mark.line + 1 if mark else None
@@ -261,8 +368,6 @@ def read_yaml(path: Path, limits: Limits = DEFAULT_LIMITS) -> SourceDoc:
         ) from e
     except yaml.YAMLError as e:
         raise YamlSyntaxError(f"invalid YAML: {e}", path=path) from e
-    finally:
-        loader.dispose()
     return doc
 
 
