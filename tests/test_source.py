@@ -76,7 +76,7 @@ def test_alias_bomb_is_bounded(tmp_path):
 
 
 def test_missing_and_non_utf8(tmp_path):
-    with pytest.raises(InputFileError, match="cannot read"):
+    with pytest.raises(InputFileError, match="does not exist"):
         read_yaml(tmp_path / "nope.yaml")
     p = tmp_path / "bin.yaml"
     p.write_bytes(b"a: \xff\xfe\n")

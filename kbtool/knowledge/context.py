@@ -13,7 +13,9 @@ from typing import Any
 
 from pydantic import BaseModel, ValidationError
 
-from kbtool.errors import KbError
+from kbtool.errors import KbError, PathEscapeError
+from kbtool.io.bounded_read import check_regular_file
+from kbtool.io.confine import confine
 from kbtool.knowledge.diagnostics import Diagnostic, Report, Severity
 from kbtool.knowledge.limits import DEFAULT_LIMITS, DEFAULT_TOLERANCES, Limits, Tolerances
 from kbtool.knowledge.paths import resolve_reference
@@ -67,16 +69,16 @@ _CODES = {
 
 def error_code(err: KbError) -> str:
     """The diagnostic code of an error met while reading a file."""
-    from kbtool.errors import FileTooLargeError, UnsafeInputError
+    from kbtool.errors import FileTooLargeError
     from kbtool.knowledge.source import YamlSyntaxError
     from kbtool.knowledge.yaml_budget import YamlBudgetError
 
     if isinstance(err, FileTooLargeError | YamlBudgetError):
         return "too-large"
-    if isinstance(err, UnsafeInputError):
-        return "unsafe-input"
     if isinstance(err, YamlSyntaxError):
         return "yaml-syntax"
+    if err.code not in ("error", "input-file"):
+        return err.code
     return "unreadable"
 
 
@@ -215,9 +217,34 @@ class Context:
 
     # -- reading -------------------------------------------------------------------
 
+    def confined(self, path: Path) -> Path | None:
+        """``path`` resolved inside the root, or None after reporting why it is not.
+
+        A file that resolves outside the root (a symbolic link leading out) is
+        reported once and never opened, so nothing of it is echoed.
+        """
+        shown = path.absolute()
+        try:
+            return confine(path, Path("/") if self.allow_outside else self.root)
+        except KbError as e:
+            if shown not in self.docs:
+                self.report.files.append(shown)
+                if isinstance(e, PathEscapeError):
+                    e = PathEscapeError(
+                        f"'{shown.name}' is a symbolic link leading outside the knowledge root",
+                        path=shown,
+                        hint="copy the file into the knowledge folder, or pass --allow-outside",
+                    )
+                self.add_error(error_code(e), e)
+                self.docs[shown] = None
+            return None
+
     def read(self, path: Path) -> SourceDoc | None:
         """Parse a YAML file once; syntax errors and duplicate keys are reported."""
-        path = path.resolve()
+        real = self.confined(path)
+        if real is None:
+            return None
+        path = real
         if path in self.docs:
             return self.docs[path]
         self.report.files.append(path)
@@ -299,15 +326,22 @@ class Context:
         try:
             target = resolve_reference(ref, doc.path, self.root, allow_outside=self.allow_outside)
         except KbError as e:
-            self.add("path-escape", doc, loc, e.problem, e.hint)
+            code = e.code if e.code not in ("error", "input-file") else "path-escape"
+            self.add(code, doc, loc, e.problem, e.hint)
             return None
-        if must_exist and not target.is_file():
-            self.add(
-                "missing-file",
-                doc,
-                loc,
-                f"{what} '{ref}' does not exist",
-                f"looked for {target}; fix the path (relative to this file)",
-            )
-            return None
+        if must_exist:
+            try:
+                check_regular_file(target, what)
+            except KbError as e:
+                if e.code == "missing-file":
+                    self.add(
+                        "missing-file",
+                        doc,
+                        loc,
+                        f"{what} '{ref}' does not exist",
+                        f"looked for {target}; fix the path (relative to this file)",
+                    )
+                else:
+                    self.add(e.code, doc, loc, e.problem, e.hint)
+                return None
         return target

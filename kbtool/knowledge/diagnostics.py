@@ -40,14 +40,18 @@ class Diagnostic:
     hint: str = ""
 
     def format(self, relative_to: Path | None = None) -> str:
-        """``file:line:column: severity: key: problem; hint: ... [code]``."""
+        """``file:line:column: severity: key: problem; hint: ... [code]``.
+
+        A whole-file problem (line 0) is shown as ``file: severity: ...``.
+        """
         path = self.path
         if relative_to is not None:
             try:
                 path = self.path.resolve().relative_to(relative_to.resolve())
             except ValueError:
                 pass
-        text = f"{path}:{self.line}:{self.column}: {self.severity.value}: "
+        where = f"{path}:{self.line}:{self.column}" if self.line else f"{path}"
+        text = f"{where}: {self.severity.value}: "
         if self.key:
             text += f"{self.key}: "
         text += self.problem

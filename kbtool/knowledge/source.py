@@ -17,9 +17,9 @@ from typing import Any
 import yaml
 from pydantic import ValidationError
 
-from kbtool.errors import FileTooLargeError, InputFileError, KnowledgeError, UnsafeInputError
+from kbtool.errors import InputFileError, KnowledgeError, UnsafeInputError
+from kbtool.io.bounded_read import read_text_bounded
 from kbtool.knowledge.limits import DEFAULT_LIMITS, Limits
-from kbtool.knowledge.paths import read_bounded
 from kbtool.knowledge.yaml_budget import check_events
 
 _BaseLoader = getattr(yaml, "CSafeLoader", yaml.SafeLoader)
@@ -289,22 +289,6 @@ class _Builder:
         return self.loader.construct_object(node, deep=True)
 
 
-def _decode(path: Path, data: bytes) -> str:
-    """UTF-8 text, or an error at the line and column of the first bad byte."""
-    try:
-        return data.decode("utf-8")
-    except UnicodeDecodeError as e:
-        line = data.count(b"\n", 0, e.start) + 1
-        column = e.start - (data.rfind(b"\n", 0, e.start) + 1) + 1
-        raise InputFileError(
-            f"file is not UTF-8 text: byte 0x{data[e.start]:02x} cannot be decoded",
-            path=path,
-            line=line,
-            column=column,
-            hint="save it as UTF-8",
-        ) from e
-
-
 def read_yaml(path: Path, limits: Limits = DEFAULT_LIMITS) -> SourceDoc:
     """Read one YAML document with the safe loader, keeping every location.
 
@@ -327,17 +311,7 @@ def read_yaml(path: Path, limits: Limits = DEFAULT_LIMITS) -> SourceDoc:
         YamlSyntaxError: the text is not YAML; line and column point at the fault.
         UnsafeInputError: the text uses a tag such as ``!!python/object``.
     """
-    try:
-        raw = read_bounded(path, limits.max_yaml_bytes, "YAML file")
-    except FileTooLargeError as e:
-        raise FileTooLargeError(
-            f"{e.problem.removeprefix('YAML file ')} for YAML",
-            path=path,
-            hint="knowledge files should be small; move bulk data to a sidecar file",
-        ) from e
-    except InputFileError as e:
-        raise InputFileError(f"cannot read file: {e.problem}", path=path, hint=e.hint) from e
-    text = _decode(path, raw)
+    text = read_text_bounded(path, limits.max_yaml_bytes, what="YAML file")
     doc = SourceDoc(path=path, data=None, text=text)
     try:
         scan = _Loader(text)

@@ -71,7 +71,10 @@ def make_context(
 
 def check_file(ctx: Context, path: Path) -> None:
     """Check one YAML file by its kind (calibration files have none)."""
-    path = path.resolve()
+    real = ctx.confined(path)
+    if real is None:
+        return
+    path = real
     if is_opencv_storage(path):
         check_calibration(ctx, path)
         return
