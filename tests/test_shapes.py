@@ -59,7 +59,8 @@ def test_mesh_errors(tmp_path):
     garbage.write_text("ply\nformat ascii 1.0\nelement vertex 3\nproperty float x\nend_header\n1 2\n")
     with pytest.raises(InputFileError, match="cannot be loaded"):
         load_mesh_file(garbage)
-    assert len(load_mesh_file(_write(tmp_path / "z.stl", b"\x00" * 10)).faces) == 0
+    with pytest.raises(InputFileError, match="header"):
+        load_mesh_file(_write(tmp_path / "z.stl", b"\x00" * 10))
 
 
 def _write(path, data):

@@ -15,9 +15,8 @@ from typing import Any
 import numpy as np
 import trimesh
 
-from kbtool.errors import InputFileError
 from kbtool.knowledge.limits import DEFAULT_LIMITS, Limits
-from kbtool.knowledge.paths import check_size
+from kbtool.knowledge.mesh_files import load_mesh_file
 from kbtool.knowledge.schema.shape import (
     BoxShape,
     CylinderShape,
@@ -26,9 +25,6 @@ from kbtool.knowledge.schema.shape import (
     UrdfShape,
 )
 from kbtool.knowledge.urdf import UrdfInfo
-
-#: Mesh file endings kbtool loads, and trimesh's name for each.
-MESH_FORMATS = {".stl": "stl", ".obj": "obj", ".ply": "ply", ".glb": "glb"}
 
 #: Number of sides of a cylinder's triangulation.
 CYLINDER_SECTIONS = 48
@@ -53,34 +49,6 @@ class ObjectGeometry:
         if len(self.mesh.vertices) == 0:
             return np.zeros((2, 3))
         return np.asarray(self.mesh.bounds)
-
-
-def load_mesh_file(path: Path, limits: Limits = DEFAULT_LIMITS) -> trimesh.Trimesh:
-    """Load one mesh file as a single triangle mesh.
-
-    Raises:
-        InputFileError: missing, too large, of an unsupported format, or unreadable.
-    """
-    fmt = MESH_FORMATS.get(path.suffix.lower())
-    if fmt is None:
-        raise InputFileError(
-            f"unsupported mesh format '{path.suffix}'",
-            path=path,
-            hint=f"use one of {', '.join(sorted(MESH_FORMATS))}",
-        )
-    check_size(path, limits.max_mesh_bytes, "mesh")
-    try:
-        with path.open("rb") as fh:
-            loaded = trimesh.load(fh, file_type=fmt, force="mesh", process=True)
-    except Exception as e:  # trimesh raises many types for bad files
-        raise InputFileError(
-            f"mesh cannot be loaded: {type(e).__name__}: {e}",
-            path=path,
-            hint="re-export the mesh from your modelling tool",
-        ) from e
-    if not isinstance(loaded, trimesh.Trimesh):
-        raise InputFileError("mesh file holds no triangles", path=path)
-    return loaded
 
 
 def primitive_mesh(shape: BoxShape | CylinderShape | SphereShape) -> trimesh.Trimesh:
@@ -135,9 +103,8 @@ def urdf_link_meshes(
         resolve: maps a ``<mesh filename>`` to a checked file path.
         limits: size caps.
     """
-    model = info.model()
     out: dict[str, trimesh.Trimesh] = {}
-    for link in model.robot.links:
+    for link in info.robot().links:
         parts = []
         for elem in link.collisions or link.visuals:
             if elem.geometry is None:

@@ -12,8 +12,8 @@ from pathlib import Path
 from lxml import etree
 
 from kbtool.errors import InputFileError
-from kbtool.knowledge.limits import DEFAULT_LIMITS, Limits
-from kbtool.knowledge.urdf import parse_xml_root
+from kbtool.io.limits import DEFAULT_LIMITS, Limits
+from kbtool.knowledge.urdf_xml import read_xml
 
 GroupStates = dict[str, dict[str, list[float]]]
 
@@ -30,7 +30,7 @@ def srdf_group_states(path: Path, limits: Limits = DEFAULT_LIMITS) -> GroupState
             a finite number (located at its line).
         UnsafeInputError: the file declares XML entities or an external DTD.
     """
-    root = parse_xml_root(path, limits, what="SRDF")
+    root, _ = read_xml(path, limits, "SRDF")
     out: GroupStates = {}
     for gs in root.iter("group_state"):
         joints: dict[str, list[float]] = {}

@@ -1,24 +1,45 @@
-"""Safe URDF reading with source lines, and kinematics through yourdfpy.
+"""Safe URDF reading with source lines, structural checks and linear forward kinematics.
 
-lxml parses the file with entity resolution, DTD loading and network access
-off; a DOCTYPE that declares entities or names an external DTD is refused.
-Every link, joint and mesh reference keeps its ``sourceline`` so problems can
-be reported at the URDF's own line, which yourdfpy alone cannot do.
+The XML is read by :mod:`kbtool.knowledge.urdf_xml` (bounded, no entities or
+DTDs).  Every link, joint and mesh reference keeps its ``sourceline`` so that
+problems are reported at the URDF's own line, which yourdfpy alone cannot do.
+Link, joint and geometry counts are capped before anything is built, every
+number in an origin, axis, limit or geometry must be finite, and every graph
+walk (roots, cycles, forward kinematics) is linear in the number of links.
+yourdfpy is used only to parse links' collision and visual geometry.
 """
 
 from __future__ import annotations
 
-import re
+import math
+from collections import deque
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
 import numpy as np
-from lxml import etree
 
-from kbtool.errors import InputFileError, UnsafeInputError
-from kbtool.knowledge.limits import DEFAULT_LIMITS, Limits
-from kbtool.knowledge.paths import check_size
+from kbtool.errors import InputFileError
+from kbtool.geometry.transforms import rpy_to_matrix
+from kbtool.io.limits import DEFAULT_LIMITS, Limits
+from kbtool.knowledge.urdf_xml import read_xml
+
+#: Numeric attributes checked on each element: tag -> attribute -> count (0: any).
+NUMERIC_ATTRIBUTES: dict[str, dict[str, int]] = {
+    "origin": {"xyz": 3, "rpy": 3},
+    "axis": {"xyz": 3},
+    "limit": {"lower": 1, "upper": 1, "effort": 1, "velocity": 1},
+    "box": {"size": 3},
+    "cylinder": {"radius": 1, "length": 1},
+    "sphere": {"radius": 1},
+    "mesh": {"scale": 0},
+    "mass": {"value": 1},
+    "inertia": {a: 1 for a in ("ixx", "ixy", "ixz", "iyy", "iyz", "izz")},
+    "mimic": {"multiplier": 1, "offset": 1},
+    "dynamics": {"damping": 1, "friction": 1},
+}
+
+_MOVING = ("revolute", "continuous", "prismatic")
 
 
 @dataclass(frozen=True)
@@ -34,13 +55,22 @@ class UrdfProblem:
 
 @dataclass(frozen=True)
 class UrdfJoint:
-    """A joint as written: its type, parent and child links, and line."""
+    """A joint as written: its type, links, line, and kinematics.
+
+    Attributes:
+        origin: (4, 4) ``T_parent_joint`` [m].
+        axis: (3,) the joint axis in the joint frame (unit length for revolute joints).
+        mimic: ``(joint, multiplier, offset)`` when the joint mimics another.
+    """
 
     name: str
     type: str
     parent: str
     child: str
     line: int
+    origin: np.ndarray = field(default_factory=lambda: np.eye(4), compare=False)
+    axis: np.ndarray = field(default_factory=lambda: np.array([1.0, 0, 0]), compare=False)
+    mimic: tuple[str, float, float] | None = None
 
 
 @dataclass(frozen=True)
@@ -75,7 +105,7 @@ class UrdfInfo:
     problems: list[UrdfProblem] = field(default_factory=list)
     root_link: str = ""
     _element: Any = None
-    _model: Any = None
+    _robot: Any = None
     _lines: list[str] = field(default_factory=list)
 
     def column(self, el: Any) -> int:
@@ -93,54 +123,89 @@ class UrdfInfo:
         """Names usable as frames: links and joints (as pinocchio sees them)."""
         return set(self.links) | set(self.joints)
 
-    def model(self, filename_handler: Any = None) -> Any:
-        """The yourdfpy model (no meshes loaded), built once from the safe parse."""
-        if self._model is None:
+    def robot(self) -> Any:
+        """yourdfpy's parse of the links and joints (geometry elements), built once.
+
+        Raises:
+            InputFileError: yourdfpy cannot parse an element.
+        """
+        if self._robot is None:
             import yourdfpy
 
-            robot = yourdfpy.URDF._parse_robot(self._element)
-            self._model = yourdfpy.URDF(
-                robot=robot,
-                build_scene_graph=True,
-                load_meshes=False,
-                filename_handler=filename_handler,
-            )
-        return self._model
+            try:
+                self._robot = yourdfpy.URDF._parse_robot(self._element)
+            except Exception as e:  # yourdfpy raises bare exceptions on odd elements
+                raise InputFileError(
+                    f"URDF cannot be parsed: {type(e).__name__}: {e}",
+                    path=self.path,
+                    code="urdf-load",
+                    hint="check the links' geometry and origins",
+                ) from e
+        return self._robot
 
     def link_transforms(
         self, configuration: dict[str, float] | None = None
     ) -> dict[str, np.ndarray]:
         """Each link's pose in the root link frame, at a joint configuration.
 
+        One walk from the root (linear in the number of links).  Revolute and
+        continuous joints rotate about their unit axis, prismatic joints slide
+        along it; fixed, floating and planar joints stay at their origin, as in
+        yourdfpy.  A mimic joint follows ``multiplier * q + offset``.
+
         Args:
             configuration: joint name -> position [rad or m]; unlisted joints at zero.
 
         Returns:
-            link name -> (4, 4) float64 transform ``T_root_link``.
+            link name -> (4, 4) float64 transform ``T_root_link``, for every link
+            reachable from the root.
         """
-        model = self.model()
-        cfg = np.zeros(len(model.actuated_joint_names))
-        for i, name in enumerate(model.actuated_joint_names):
-            cfg[i] = (configuration or {}).get(name, 0.0)
-        if len(cfg):
-            model.update_cfg(cfg)
-        return {link: np.asarray(model.get_transform(link, self.root_link)) for link in self.links}
+        cfg = configuration or {}
+        children: dict[str, list[UrdfJoint]] = {}
+        for j in self.joints.values():
+            children.setdefault(j.parent, []).append(j)
+        out = {self.root_link: np.eye(4)} if self.root_link else {}
+        queue = deque(out)
+        while queue:
+            link = queue.popleft()
+            for j in children.get(link, []):
+                if j.child in out:
+                    continue
+                out[j.child] = out[link] @ joint_motion(j, self._position(j, cfg))
+                queue.append(j.child)
+        return out
+
+    def _position(self, j: UrdfJoint, cfg: dict[str, float]) -> float:
+        if j.mimic is None:
+            return float(cfg.get(j.name, 0.0))
+        other = self.joints.get(j.mimic[0])
+        actuated = other is not None and other.mimic is None and other.type != "fixed"
+        q = float(cfg.get(j.mimic[0], 0.0)) if actuated else 0.0
+        return j.mimic[1] * q + j.mimic[2]
 
 
-def _secure_parser() -> etree.XMLParser:
-    return etree.XMLParser(
-        resolve_entities=False,
-        no_network=True,
-        load_dtd=False,
-        dtd_validation=False,
-        huge_tree=False,
-        remove_comments=True,
+def joint_motion(j: UrdfJoint, q: float) -> np.ndarray:
+    """(4, 4) ``T_parent_child`` of a joint at position ``q`` [rad or m]."""
+    T = j.origin.copy()
+    if j.type == "prismatic":
+        T[:3, 3] += j.origin[:3, :3] @ (q * j.axis)
+    elif j.type in ("revolute", "continuous"):
+        T[:3, :3] = j.origin[:3, :3] @ axis_angle(j.axis, q)
+    return T
+
+
+def axis_angle(axis: np.ndarray, angle: float) -> np.ndarray:
+    """(3, 3) rotation by ``angle`` [rad] about ``axis`` (normalised here)."""
+    x, y, z = axis / np.linalg.norm(axis)
+    c, s = math.cos(angle), math.sin(angle)
+    C = 1.0 - c
+    return np.array(
+        [
+            [c + x * x * C, x * y * C - z * s, x * z * C + y * s],
+            [y * x * C + z * s, c + y * y * C, y * z * C - x * s],
+            [z * x * C - y * s, z * y * C + x * s, c + z * z * C],
+        ]
     )
-
-
-def _doctype_line(text: str) -> int:
-    m = re.search(r"<!DOCTYPE", text)
-    return text.count("\n", 0, m.start()) + 1 if m else 1
 
 
 def parse_urdf(path: Path, limits: Limits = DEFAULT_LIMITS) -> UrdfInfo:
@@ -148,48 +213,18 @@ def parse_urdf(path: Path, limits: Limits = DEFAULT_LIMITS) -> UrdfInfo:
 
     Args:
         path: the URDF file.
-        limits: size caps.
+        limits: size and count caps.
 
     Returns:
-        The parsed URDF; structural problems are in ``problems``, not raised.
+        The parsed URDF; structural problems (unknown links, cycles, several
+        trees, non-finite numbers) are in ``problems``, not raised.
 
     Raises:
-        InputFileError: the file is missing, too large or not well-formed XML.
+        InputFileError: the file is missing, too large, not well-formed XML, or
+            has more links, joints or geometry elements than the caps allow.
         UnsafeInputError: the file declares entities or an external DTD.
     """
-    check_size(path, limits.max_urdf_bytes, "URDF")
-    data = path.read_bytes()
-    text = data.decode("utf-8", errors="replace")
-    if re.search(r"<!ENTITY|<!DOCTYPE[^>\[]*\b(SYSTEM|PUBLIC)\b", text):
-        raise UnsafeInputError(
-            "URDF declares XML entities or an external DTD, which kbtool refuses to resolve",
-            path=path,
-            line=_doctype_line(text),
-            column=1,
-            hint="remove the <!DOCTYPE ...> declaration; URDF needs none",
-        )
-    try:
-        tree = etree.ElementTree(etree.fromstring(data, parser=_secure_parser()))
-    except etree.XMLSyntaxError as e:
-        line, col = e.position if e.position else (e.lineno, 0)
-        raise InputFileError(
-            f"URDF is not well-formed XML: {e.msg}",
-            path=path,
-            line=line,
-            column=col or None,
-            hint="fix the XML near this place",
-        ) from e
-    docinfo = tree.docinfo
-    dtd = docinfo.internalDTD
-    if (dtd is not None and list(dtd.iterentities())) or docinfo.system_url:
-        raise UnsafeInputError(
-            "URDF declares XML entities or an external DTD, which kbtool refuses to resolve",
-            path=path,
-            line=_doctype_line(text),
-            column=1,
-            hint="remove the <!DOCTYPE ...> declaration; URDF needs none",
-        )
-    root = tree.getroot()
+    root, data = read_xml(path, limits, "URDF")
     if root.tag != "robot":
         raise InputFileError(
             f"root element is <{root.tag}>, not <robot>",
@@ -197,14 +232,59 @@ def parse_urdf(path: Path, limits: Limits = DEFAULT_LIMITS) -> UrdfInfo:
             line=root.sourceline,
             hint="a URDF's root element is <robot name=...>",
         )
+    _check_counts(path, root, limits)
+    text = data.decode("utf-8", errors="replace")
     info = UrdfInfo(path=path, name=root.get("name", ""), _element=root, _lines=text.splitlines())
     if not info.name:
         info.problem(root, "robot", "<robot> has no name attribute", "add name=...")
-    _index(info, root)
+    _check_numbers(info, root)
+    _index_links(info, root)
+    _index_joints(info, root)
+    _check_tree(info, root)
     return info
 
 
-def _index(info: UrdfInfo, root: Any) -> None:
+def _check_counts(path: Path, root: Any, limits: Limits) -> None:
+    for what, found, cap in (
+        ("links", root.findall("link"), limits.max_urdf_links),
+        ("joints", root.findall("joint"), limits.max_urdf_joints),
+        ("collision and visual elements", root.findall("link/*"), limits.max_urdf_geometries),
+    ):
+        if len(found) > cap:
+            raise InputFileError(
+                f"URDF has {len(found)} {what}, over the cap of {cap}",
+                path=path,
+                line=found[cap].sourceline,
+                code="too-large",
+                hint="simplify the model, or raise the cap in Limits",
+            )
+
+
+def _floats(text: str) -> list[float] | None:
+    try:
+        return [float(v) for v in text.split()]
+    except ValueError:
+        return None
+
+
+def _check_numbers(info: UrdfInfo, root: Any) -> None:
+    for el in root.iter(*NUMERIC_ATTRIBUTES):
+        for attr, count in NUMERIC_ATTRIBUTES[str(el.tag)].items():
+            text = el.get(attr)
+            if text is None:
+                continue
+            values = _floats(text)
+            key = f"<{el.tag}> {attr}"
+            if values is None or (count and len(values) != count) or not values:
+                n = f"{count} numbers" if count > 1 else "a number"
+                info.problem(el, key, f"'{text[:40]}' is not {n}", "write plain numbers (SI units)")
+            elif not all(math.isfinite(v) for v in values):
+                info.problem(
+                    el, key, f"'{text[:40]}' is not finite", "NaN and infinity are not allowed"
+                )
+
+
+def _index_links(info: UrdfInfo, root: Any) -> None:
     for el in root.findall("link"):
         name = el.get("name")
         if not name:
@@ -223,6 +303,31 @@ def _index(info: UrdfInfo, root: Any) -> None:
             fname = mesh.get("filename")
             if fname:
                 info.meshes.append(MeshRef(fname, mesh.sourceline, name, info.column(mesh)))
+
+
+def _vector(el: Any, attr: str, default: list[float]) -> np.ndarray:
+    values = _floats(el.get(attr, "")) if el is not None and el.get(attr) else None
+    if values is None or len(values) != 3 or not all(math.isfinite(v) for v in values):
+        return np.array(default, dtype=np.float64)
+    return np.array(values, dtype=np.float64)
+
+
+def _joint_kinematics(el: Any) -> tuple[np.ndarray, np.ndarray, tuple[str, float, float] | None]:
+    origin = el.find("origin")
+    T = np.eye(4)
+    T[:3, :3] = rpy_to_matrix(_vector(origin, "rpy", [0.0, 0.0, 0.0]))
+    T[:3, 3] = _vector(origin, "xyz", [0.0, 0.0, 0.0])
+    axis = _vector(el.find("axis"), "xyz", [1.0, 0.0, 0.0])
+    mimic = None
+    m = el.find("mimic")
+    if m is not None:
+        mult = _floats(m.get("multiplier", "1")) or [1.0]
+        off = _floats(m.get("offset", "0")) or [0.0]
+        mimic = (m.get("joint", ""), mult[0], off[0])
+    return T, axis, mimic
+
+
+def _index_joints(info: UrdfInfo, root: Any) -> None:
     children: set[str] = set()
     for el in root.findall("joint"):
         name = el.get("name", "")
@@ -236,7 +341,14 @@ def _index(info: UrdfInfo, root: Any) -> None:
         if name in info.joints:
             info.problem(el, f"joint {name}", f"duplicate joint name '{name}'")
             continue
-        info.joints[name] = UrdfJoint(name, el.get("type", ""), pname, cname, el.sourceline)
+        origin, axis, mimic = _joint_kinematics(el)
+        jtype = el.get("type", "")
+        if jtype in _MOVING and not np.linalg.norm(axis) > 1e-12:
+            info.problem(el.find("axis"), f"joint {name}.axis", "the joint axis has zero length")
+            axis = np.array([1.0, 0.0, 0.0])
+        info.joints[name] = UrdfJoint(
+            name, jtype, pname, cname, el.sourceline, origin, axis, mimic
+        )
         for role, link, sub in (("parent", pname, parent), ("child", cname, child)):
             if link not in info.links:
                 info.problem(
@@ -248,13 +360,44 @@ def _index(info: UrdfInfo, root: Any) -> None:
         if cname in children:
             info.problem(el, f"joint {name}.child", f"link '{cname}' has two parents")
         children.add(cname)
-    roots = [link for link in info.links if link not in children]
+
+
+def _check_tree(info: UrdfInfo, root: Any) -> None:
+    """Report joint cycles (at the first joint's line) and forests; linear in size."""
+    up: dict[str, UrdfJoint] = {}
+    for j in info.joints.values():
+        if j.child in info.links and j.parent in info.links:
+            up.setdefault(j.child, j)
+    state: dict[str, int] = {}  # 1: on the current walk, 2: done
+    in_cycle: set[str] = set()
+    for start in info.links:
+        walk: list[str] = []
+        cur: str | None = start
+        while cur is not None and cur not in state:
+            state[cur] = 1
+            walk.append(cur)
+            cur = up[cur].parent if cur in up else None
+        if cur is not None and state.get(cur) == 1:
+            cycle = walk[walk.index(cur) :]
+            in_cycle.update(cycle)
+            joints = sorted((up[link] for link in cycle), key=lambda j: j.line)
+            first = joints[0]
+            el = next(e for e in root.findall("joint") if e.get("name") == first.name)
+            info.problem(
+                el,
+                f"joint {first.name}",
+                "the joints form a cycle: " + " -> ".join(j.name for j in joints),
+                "a URDF is a tree; remove one joint of the cycle",
+            )
+        for link in walk:
+            state[link] = 2
+    roots = [link for link in info.links if link not in up and link not in in_cycle]
     if len(roots) == 1:
         info.root_link = roots[0]
-    elif info.links:
+    elif info.links and not (in_cycle and len(roots) <= 1):
         info.problem(
             root,
             "robot",
-            f"the links form {len(roots)} trees, not one (roots: {', '.join(roots)})",
+            f"the links form {len(roots)} trees, not one (roots: {', '.join(roots[:10])})",
             "connect every link to the root with a joint",
         )

@@ -125,9 +125,9 @@ def _build_geometry(
             mesh = mesh_shape(shape, path, ctx.limits)
         except KbError as e:
             ctx.add(
-                "too-large" if "cap" in e.problem else "mesh-load",
+                e.code if e.code not in ("error", "input-file") else "mesh-load",
                 doc,
-                loc,
+                ("shape",) if e.code == "mesh-empty" else loc,
                 f"{e.problem} ({path.name})",
                 e.hint,
             )
@@ -163,7 +163,9 @@ def _build_geometry(
                 shape, info, urdf_mesh_resolver(ctx, info), configuration, ctx.limits
             )
         except KbError as e:
-            ctx.add("mesh-load", doc, loc, e.problem, e.hint)
+            code = e.code if e.code not in ("error", "input-file") else "mesh-load"
+            name = f" ({e.path.name})" if e.path is not None and e.path != path else ""
+            ctx.add(code, doc, loc, e.problem + name, e.hint)
             return None
         except Exception as e:  # yourdfpy raises bare exceptions on odd URDFs
             ctx.add(
