@@ -17,8 +17,15 @@ from .conftest import KITCHEN
 def test_load_bundled_kitchen():
     kb = load_knowledge(KITCHEN)
     assert kb.environment.name == "kitchen"
-    assert set(kb.instances) == {"bar_counter", "kitchen_counter", "cup", "tea_bottle", "kettle",
-                                 "water_outlet", "water_flow"}
+    assert set(kb.instances) == {
+        "bar_counter",
+        "kitchen_counter",
+        "cup",
+        "tea_bottle",
+        "kettle",
+        "water_outlet",
+        "water_flow",
+    }
     assert kb.instance("cup").mobility == "movable"
     assert kb.instance("kitchen_counter").mobility == "fixed"
     np.testing.assert_allclose(kb.instance("cup").T_world_object[:3, 3], [0.90, 0.72, 0.90])
@@ -50,9 +57,13 @@ def test_spots_and_supports():
 
 def test_world_state_overrides_movable_poses(kitchen_copy):
     path = kitchen_copy / "state" / "world_state.yaml"
-    update_world_state(path, "kitchen", {
-        "cup": InstanceState(pose=Pose(xyz=[0.95, 0.65, 0.9]), source="recognize"),
-    })
+    update_world_state(
+        path,
+        "kitchen",
+        {
+            "cup": InstanceState(pose=Pose(xyz=[0.95, 0.65, 0.9]), source="recognize"),
+        },
+    )
     kb = load_knowledge(kitchen_copy)
     entry = kb.instance("cup")
     assert entry.from_world_state
@@ -69,7 +80,8 @@ def test_invalid_knowledge_is_refused(kitchen_copy):
 
 def test_needs_exactly_one_environment(tmp_path):
     (tmp_path / "cup.yaml").write_text(
-        "kind: object\nname: cup\nmobility: movable\nshape: {type: sphere, radius: 0.05}\n")
+        "kind: object\nname: cup\nmobility: movable\nshape: {type: sphere, radius: 0.05}\n"
+    )
     with pytest.raises(UsageError, match="found 0 environments"):
         load_knowledge(tmp_path)
 
@@ -79,3 +91,46 @@ def test_geometry_at_configuration():
     closed = kb.geometry("water_outlet")
     opened = kb.geometry("water_outlet", {"lever_joint": 0.6})
     assert opened.bounds()[1, 2] > closed.bounds()[1, 2]
+
+
+def test_loaded_knowledge_base_is_immutable():
+    """Issue 13: load_knowledge returns a frozen value; poses change only through with_pose."""
+    import dataclasses
+
+    kb = load_knowledge(KITCHEN)
+    cup = kb.instance("cup")
+    with pytest.raises(dataclasses.FrozenInstanceError):
+        cup.T_world_object = np.eye(4)  # type: ignore[misc]
+    with pytest.raises(dataclasses.FrozenInstanceError):
+        kb.world_state = None  # type: ignore[misc]
+    with pytest.raises(TypeError):
+        kb.instances["cup"] = cup  # type: ignore[index]
+    with pytest.raises(ValueError, match="read-only"):
+        cup.T_world_object[0, 3] = 5.0
+    with pytest.raises(ValueError, match="read-only"):
+        kb.geometry("water_outlet").link_poses["lever"][0, 3] = 1.0
+    with pytest.raises(TypeError):
+        kb.geometries["cup"] = kb.geometry("kettle")  # type: ignore[index]
+    assert not hasattr(kb, "_ctx")
+
+
+def test_with_pose_returns_a_new_knowledge_base():
+    kb = load_knowledge(KITCHEN)
+    T = np.eye(4)
+    T[:3, 3] = [1.0, 2.0, 0.9]
+    moved = kb.with_pose("cup", T)
+    np.testing.assert_allclose(moved.instance("cup").T_world_object, T)
+    np.testing.assert_allclose(kb.instance("cup").T_world_object[:3, 3], [0.90, 0.72, 0.90])
+    assert moved.geometry("cup") is kb.geometry("cup")
+    poses = moved.poses
+    assert set(poses) == set(kb.instances)
+    np.testing.assert_allclose(poses["cup"], T)
+    with pytest.raises(AttributeError):
+        poses._poses = {}  # type: ignore[misc]
+    again = poses.with_pose("kettle", T)
+    assert not np.allclose(poses["kettle"], T) and np.allclose(again["kettle"], T)
+    np.testing.assert_allclose(kb.with_poses(again).instance("kettle").T_world_object, T)
+    with pytest.raises(LookupKbError):
+        kb.with_pose("cupp", T)
+    with pytest.raises(UsageError):
+        kb.with_pose("cup", np.full((4, 4), np.nan))

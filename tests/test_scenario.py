@@ -20,7 +20,7 @@ DEMO = KITCHEN / "scenarios" / "paper_demo.yaml"
 def test_paper_demo_plans_every_step(kitchen_kb, humanoid):
     from kbtool.knowledge.knowledge_base import load_knowledge
 
-    kb = load_knowledge(KITCHEN)  # the run moves objects: use a fresh copy
+    kb = load_knowledge(KITCHEN)
     report = run_scenario(kb, load_robot_model(humanoid), read_scenario(DEMO), SAMPLE)
     assert report.ok, [s.error for s in report.steps]
     assert [s.name for s in report.steps] == [
@@ -40,8 +40,11 @@ def test_paper_demo_plans_every_step(kitchen_kb, humanoid):
     under = next(k for k in wash.keys if k.label == "manipulate[0]").T_world_object[:3, 3]
     assert np.allclose(under, flow - [0, 0, 0.2])
     top, size = kb.support("kitchen_counter/top")
-    cup = kb.instance("cup").T_world_object
+    assert report.poses is not None
+    cup = report.poses["cup"]
     assert np.allclose(cup[:3, 3], top[:3, 3] + [-0.10, 0.30, 0])
+    # the knowledge base passed in is a value: the run did not move its cup
+    assert not np.allclose(kb.instance("cup").T_world_object, cup)
 
 
 def test_scenario_names_are_checked_by_validate(kitchen_copy):
@@ -111,4 +114,5 @@ def test_paper_demo_with_talos():
     steps = {s.name: s.plan for s in report.steps}
     assert steps["carry_cup_to_sink"].end_spot == "kitchen_counter/sink_front"
     top, _ = kb.support("kitchen_counter/top")
-    assert np.allclose(kb.instance("cup").T_world_object[:3, 3], top[:3, 3] + [-0.10, 0.30, 0])
+    assert report.poses is not None
+    assert np.allclose(report.poses["cup"][:3, 3], top[:3, 3] + [-0.10, 0.30, 0])

@@ -112,7 +112,7 @@ def test_bring_then_wash_then_put_back(kitchen_kb, humanoid):
 
     kb = load_knowledge(kitchen_kb.root)
     rm = load_robot_model(humanoid)
-    kb.instance("cup").T_world_object = destination(kb, TOP).T_world_object
+    kb = kb.with_pose("cup", destination(kb, TOP).T_world_object)
     under = destination(kb, Placement(relative_to="water_flow", pose=Pose(xyz=[0, 0, -0.2])))
     p = plan(kb, rm, "cup", "wash", spot="kitchen_counter/sink_front", bring=under,
              place=destination(kb, TOP))

@@ -35,11 +35,14 @@ def test_humanoid_urdf_indexes_every_joint():
     assert {"l_sole", "r_sole", "left_camera_optical_frame"} <= info.frames()
 
 
-@pytest.mark.parametrize("doctype", [
-    '<!DOCTYPE robot [<!ENTITY x SYSTEM "file:///etc/passwd">]>',
-    '<!DOCTYPE robot [<!ENTITY x "hello">]>',
-    '<!DOCTYPE robot SYSTEM "http://example.invalid/robot.dtd">',
-])
+@pytest.mark.parametrize(
+    "doctype",
+    [
+        '<!DOCTYPE robot [<!ENTITY x SYSTEM "file:///etc/passwd">]>',
+        '<!DOCTYPE robot [<!ENTITY x "hello">]>',
+        '<!DOCTYPE robot SYSTEM "http://example.invalid/robot.dtd">',
+    ],
+)
 def test_entities_and_external_dtds_are_refused(tmp_path, doctype):
     p = tmp_path / "r.urdf"
     p.write_text(f'<?xml version="1.0"?>\n{doctype}\n<robot name="r"><link name="a"/></robot>\n')
@@ -159,13 +162,16 @@ def test_urdf_pure_cycle_has_no_root(tmp_path):
     assert info.link_transforms() == {}
 
 
-@pytest.mark.parametrize("element", [
-    '<origin xyz="nan 0 0"/>',
-    '<origin xyz="0 0 0" rpy="0 inf 0"/>',
-    '<limit lower="-1" upper="nan" effort="1" velocity="1"/>',
-    '<axis xyz="0 0 0"/>',
-    '<origin xyz="1 2"/>',
-])
+@pytest.mark.parametrize(
+    "element",
+    [
+        '<origin xyz="nan 0 0"/>',
+        '<origin xyz="0 0 0" rpy="0 inf 0"/>',
+        '<limit lower="-1" upper="nan" effort="1" velocity="1"/>',
+        '<axis xyz="0 0 0"/>',
+        '<origin xyz="1 2"/>',
+    ],
+)
 def test_urdf_nan_origins_and_limits_are_problems(tmp_path, element):
     """Issue 12 items 9/10: NaN/inf in URDF origins and limits were accepted or crashed."""
     p = tmp_path / "r.urdf"
@@ -193,4 +199,6 @@ def test_link_transforms_match_yourdfpy():
         ref.update_cfg(q)
         got = info.link_transforms(dict(zip(names, q, strict=True)))
         for link in info.links:
-            np.testing.assert_allclose(got[link], ref.get_transform(link, info.root_link), atol=1e-9)
+            np.testing.assert_allclose(
+                got[link], ref.get_transform(link, info.root_link), atol=1e-9
+            )

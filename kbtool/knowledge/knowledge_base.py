@@ -1,32 +1,40 @@
-"""The loaded knowledge base: an environment, its objects and their world poses.
+"""The loaded knowledge base: an environment, its objects, their geometry and world poses.
 
-:func:`load_knowledge` validates first and refuses invalid knowledge, so every
-consumer (recognition, planning, rendering) works on checked data.
+:func:`load_knowledge` validates first and refuses invalid knowledge, then
+returns a frozen :class:`KnowledgeBase`: every instance's geometry is built
+(by the pure builder :func:`~kbtool.knowledge.object_geometry.build_object_geometry`),
+poses are read-only arrays, and no validation context is kept.  A changed pose
+is a new value: :meth:`KnowledgeBase.with_pose` (or :meth:`with_poses` with a
+:class:`~kbtool.knowledge.world_poses.WorldPoses`) returns a new knowledge base.
 """
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+import dataclasses
+from collections.abc import Mapping
+from dataclasses import dataclass
 from pathlib import Path
+from types import MappingProxyType
 
 import numpy as np
 
 from kbtool.errors import KnowledgeError, UsageError
 from kbtool.knowledge.checks.common import lookup_named
-from kbtool.knowledge.checks.objects import object_geometry
-from kbtool.knowledge.context import Context
 from kbtool.knowledge.limits import DEFAULT_LIMITS, Limits
+from kbtool.knowledge.object_geometry import build_object_geometry
+from kbtool.knowledge.paths import resolve_reference
 from kbtool.knowledge.scene import world_poses
 from kbtool.knowledge.schema import Environment, Instance, ObjectKnowledge, WorldState
 from kbtool.knowledge.schema.base import SupportSurface
 from kbtool.knowledge.shapes import ObjectGeometry
-from kbtool.knowledge.source import SourceDoc
 from kbtool.knowledge.validate import run_checks
+from kbtool.knowledge.world_poses import WorldPoses, frozen_pose
+from kbtool.knowledge.world_state import read_world_state
 
 
-@dataclass
+@dataclass(frozen=True)
 class InstanceEntry:
-    """One placed object with its knowledge and current world pose.
+    """One placed object with its knowledge and world pose (immutable).
 
     Attributes:
         name: instance name.
@@ -34,7 +42,7 @@ class InstanceEntry:
         knowledge: the object's knowledge.
         path: the object file.
         mobility: movable or fixed (the instance's override, else the object's).
-        T_world_object: (4, 4) current pose in the world [m].
+        T_world_object: (4, 4) read-only pose in the world [m].
         from_world_state: whether the pose came from the world state.
     """
 
@@ -47,26 +55,31 @@ class InstanceEntry:
     from_world_state: bool = False
 
 
-@dataclass
+@dataclass(frozen=True)
 class KnowledgeBase:
-    """A validated environment and everything it places.
+    """A validated environment and everything it places; immutable.
 
     Attributes:
         root: the knowledge root.
         path: the environment file.
         environment: its model.
-        instances: instance name -> entry, in file order.
-        world_state: the current world state (None if none was written yet).
+        instances: instance name -> entry, in file order (read-only mapping).
+        world_state: the world state read at load time (None if none was written yet).
         world_state_path: where the world state lives.
+        geometries: instance name -> geometry at the instance's configuration.
+        allow_outside: whether files outside the root were accepted.
+        limits: the caps the files were read with.
     """
 
     root: Path
     path: Path
     environment: Environment
-    instances: dict[str, InstanceEntry] = field(default_factory=dict)
-    world_state: WorldState | None = None
-    world_state_path: Path | None = None
-    _ctx: Context | None = None
+    instances: Mapping[str, InstanceEntry]
+    world_state: WorldState | None
+    world_state_path: Path | None
+    geometries: Mapping[str, ObjectGeometry] = dataclasses.field(repr=False)
+    allow_outside: bool = False
+    limits: Limits = DEFAULT_LIMITS
 
     def instance(self, name: str) -> InstanceEntry:
         """The instance called ``name``.
@@ -82,18 +95,48 @@ class KnowledgeBase:
             key="instances",
         )
 
+    @property
+    def poses(self) -> WorldPoses:
+        """Every instance's world pose, as one immutable value."""
+        return WorldPoses({n: e.T_world_object for n, e in self.instances.items()})
+
+    def with_pose(self, name: str, T_world_object: np.ndarray) -> KnowledgeBase:
+        """A new knowledge base with instance ``name`` at ``T_world_object`` (4, 4) [m].
+
+        Raises:
+            LookupKbError: no such instance.
+            UsageError: the pose is not a finite (4, 4) transform.
+        """
+        return self.with_poses({name: T_world_object})
+
+    def with_poses(self, poses: Mapping[str, np.ndarray]) -> KnowledgeBase:
+        """A new knowledge base with the instances named in ``poses`` moved there."""
+        entries = dict(self.instances)
+        for name, T in poses.items():
+            entry = self.instance(name)
+            entries[name] = dataclasses.replace(entry, T_world_object=frozen_pose(T, name))
+        return dataclasses.replace(self, instances=MappingProxyType(entries))
+
     def geometry(self, name: str, configuration: dict[str, float] | None = None) -> ObjectGeometry:
-        """The geometry of an instance in its object frame, at a joint configuration."""
+        """The geometry of an instance in its object frame, at a joint configuration.
+
+        Raises:
+            LookupKbError: no such instance.
+            KbError: the geometry at another configuration cannot be built.
+        """
         entry = self.instance(name)
-        assert self._ctx is not None
-        doc = self._ctx.docs[entry.path]
-        assert isinstance(doc, SourceDoc)
+        if not configuration:
+            return self.geometries[name]
         cfg = dict(entry.instance.configuration)
-        cfg.update(configuration or {})
-        geom = object_geometry(self._ctx, doc, entry.knowledge, cfg or None)
-        if geom is None:
-            raise KnowledgeError(f"geometry of '{name}' cannot be built", path=entry.path)
-        return geom
+        cfg.update(configuration)
+        return build_object_geometry(
+            entry.knowledge,
+            entry.path,
+            self.root,
+            allow_outside=self.allow_outside,
+            limits=self.limits,
+            configuration=cfg,
+        )
 
     def spot(self, name: str) -> tuple[float, float, float]:
         """A spot's floor pose ``(x [m], y [m], yaw [rad])`` in the world.
@@ -149,6 +192,9 @@ def load_knowledge(
         allow_outside: accept files outside the knowledge root.
         limits: size caps.
 
+    Returns:
+        The frozen knowledge base, geometry built, poses read-only.
+
     Raises:
         UsageError: no environment, or several, under ``path``.
         KnowledgeError: the knowledge has errors; ``diagnostics`` lists them all.
@@ -172,39 +218,56 @@ def load_knowledge(
         )
     env_path, env = envs[0]
     assert isinstance(env, Environment)
-    from kbtool.knowledge.paths import resolve_reference
-    from kbtool.knowledge.world_state import read_world_state
-
-    ws_path = resolve_reference(env.world_state, env_path, ctx.root, allow_outside=allow_outside)
+    root = ctx.root
+    ws_path = resolve_reference(env.world_state, env_path, root, allow_outside=allow_outside)
     state = read_world_state(ws_path)
-    kb = KnowledgeBase(
-        root=ctx.root,
-        path=env_path,
-        environment=env,
-        world_state=state,
-        world_state_path=ws_path,
-        _ctx=ctx,
-    )
     objects: dict[str, tuple[Path, ObjectKnowledge]] = {}
     for inst in env.instances:
-        opath = resolve_reference(inst.object, env_path, ctx.root, allow_outside=allow_outside)
+        opath = resolve_reference(inst.object, env_path, root, allow_outside=allow_outside)
         model = ctx.models[opath]
         assert isinstance(model, ObjectKnowledge)
         objects[inst.name] = (opath, model)
+    # validation already built each object at its default configuration: reuse it
+    built = {p: g for (kind, p), g in ctx.cache.items() if kind == "geometry" and g is not None}
+    del ctx
+    geoms: dict[str, ObjectGeometry] = {}
+    for inst in env.instances:
+        opath, model = objects[inst.name]
+        if not inst.configuration and opath in built:
+            geoms[inst.name] = built[opath]
+            continue
+        geoms[inst.name] = build_object_geometry(
+            model,
+            opath,
+            root,
+            allow_outside=allow_outside,
+            limits=limits,
+            configuration=dict(inst.configuration) or None,
+        )
     overrides = {}
     if state is not None:
         overrides = {n: s.pose.matrix() for n, s in state.instances.items()}
-    geoms = {n: ctx.cache.get(("geometry", p)) for n, (p, _) in objects.items()}
-    poses = world_poses(env, lambda n: geoms[n].link_poses if geoms.get(n) else None, overrides)
+    poses = world_poses(env, lambda n: geoms[n].link_poses if n in geoms else None, overrides)
+    entries = {}
     for inst in env.instances:
         opath, model = objects[inst.name]
-        kb.instances[inst.name] = InstanceEntry(
+        entries[inst.name] = InstanceEntry(
             name=inst.name,
             instance=inst,
             knowledge=model,
             path=opath,
             mobility=inst.mobility or model.mobility,
-            T_world_object=poses[inst.name],
+            T_world_object=frozen_pose(poses[inst.name], inst.name),
             from_world_state=inst.name in overrides,
         )
-    return kb
+    return KnowledgeBase(
+        root=root,
+        path=env_path,
+        environment=env,
+        instances=MappingProxyType(entries),
+        world_state=state,
+        world_state_path=ws_path,
+        geometries=MappingProxyType(geoms),
+        allow_outside=allow_outside,
+        limits=limits,
+    )

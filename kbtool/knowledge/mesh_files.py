@@ -55,8 +55,10 @@ def _ply_counts(data: bytes) -> Counts:
 
 def _obj_counts(data: bytes) -> Counts:
     def lines(tag: bytes) -> int:
-        return data.count(b"\n" + tag + b" ") + data.count(b"\n" + tag + b"\t") + int(
-            data.startswith(tag + b" ")
+        return (
+            data.count(b"\n" + tag + b" ")
+            + data.count(b"\n" + tag + b"\t")
+            + int(data.startswith(tag + b" "))
         )
 
     return lines(b"f"), lines(b"v")

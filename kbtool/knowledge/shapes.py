@@ -126,12 +126,20 @@ def assemble(links: dict[str, trimesh.Trimesh], poses: dict[str, np.ndarray]) ->
             m.apply_transform(poses[name])
             placed.append(m)
     merged = trimesh.util.concatenate(placed) if placed else trimesh.Trimesh()
-    return ObjectGeometry(links=links, link_poses=poses, mesh=merged)
+    return ObjectGeometry(links=links, link_poses=_read_only(poses), mesh=merged)
+
+
+def _read_only(poses: dict[str, np.ndarray]) -> dict[str, np.ndarray]:
+    for T in poses.values():
+        T.flags.writeable = False
+    return poses
 
 
 def single_link(mesh: trimesh.Trimesh) -> ObjectGeometry:
     """The geometry of a one-link object (primitive or mesh): its link is ``base``."""
-    return ObjectGeometry(links={"base": mesh}, link_poses={"base": np.eye(4)}, mesh=mesh)
+    return ObjectGeometry(
+        links={"base": mesh}, link_poses=_read_only({"base": np.eye(4)}), mesh=mesh
+    )
 
 
 def urdf_geometry(

@@ -124,7 +124,7 @@ class UrdfInfo:
         return set(self.links) | set(self.joints)
 
     def robot(self) -> Any:
-        """yourdfpy's parse of the links and joints (geometry elements), built once.
+        """Yourdfpy's parse of the links and joints (geometry elements), built once.
 
         Raises:
             InputFileError: yourdfpy cannot parse an element.
@@ -346,9 +346,7 @@ def _index_joints(info: UrdfInfo, root: Any) -> None:
         if jtype in _MOVING and not np.linalg.norm(axis) > 1e-12:
             info.problem(el.find("axis"), f"joint {name}.axis", "the joint axis has zero length")
             axis = np.array([1.0, 0.0, 0.0])
-        info.joints[name] = UrdfJoint(
-            name, jtype, pname, cname, el.sourceline, origin, axis, mimic
-        )
+        info.joints[name] = UrdfJoint(name, jtype, pname, cname, el.sourceline, origin, axis, mimic)
         for role, link, sub in (("parent", pname, parent), ("child", cname, child)):
             if link not in info.links:
                 info.problem(

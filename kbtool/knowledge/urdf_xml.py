@@ -47,9 +47,9 @@ def _unsafe(path: Path, data: bytes, what: str) -> UnsafeInputError:
     )
 
 
-def read_xml(path: Path, limits: Limits = DEFAULT_LIMITS, what: str = "URDF") -> tuple[
-    etree._Element, bytes
-]:
+def read_xml(
+    path: Path, limits: Limits = DEFAULT_LIMITS, what: str = "URDF"
+) -> tuple[etree._Element, bytes]:
     """The root element of a robot XML file, and the file's bytes.
 
     Args:

@@ -11,6 +11,7 @@ from pydantic import ValidationError
 from kbtool.errors import KbError, UsageError
 from kbtool.knowledge.knowledge_base import KnowledgeBase
 from kbtool.knowledge.schema.scenario import Scenario
+from kbtool.knowledge.world_poses import WorldPoses
 from kbtool.knowledge.source import located_error, read_yaml
 from kbtool.planning.planner import Plan, plan
 from kbtool.planning.robot_model import RobotModel
@@ -28,10 +29,16 @@ class StepResult:
 
 @dataclass
 class ScenarioReport:
-    """Every step's outcome, in order."""
+    """Every step's outcome, in order, and the object poses the steps left.
+
+    Attributes:
+        poses: every instance's world pose after the last planned step (the
+            knowledge base passed in is immutable and keeps its own).
+    """
 
     scenario: str
     steps: list[StepResult] = field(default_factory=list)
+    poses: WorldPoses | None = None
 
     @property
     def ok(self) -> bool:
@@ -89,7 +96,7 @@ def run_scenario(
                 from kbtool.planning.with_vision import plan_with_vision
 
                 assert images is not None
-                p = plan_with_vision(
+                vp = plan_with_vision(
                     kb,
                     rm,
                     step.object,
@@ -99,7 +106,9 @@ def run_scenario(
                     hand=step.hand,
                     hold=step.hold,
                     **carry,
-                ).plan
+                )
+                p = vp.plan
+                kb = kb.with_pose(step.object, vp.recognised)
             else:
                 p = plan(
                     kb,
@@ -116,9 +125,9 @@ def run_scenario(
             break
         report.steps.append(StepResult(step.name, plan=p))
         last = p.keys[-1].T_world_object
-        entry = kb.instance(step.object)
-        if last is not None and entry.mobility == "movable":
-            entry.T_world_object = last  # the object stays where the motion left it
+        if last is not None and kb.instance(step.object).mobility == "movable":
+            kb = kb.with_pose(step.object, last)  # the object stays where the motion left it
         if progress is not None:
             progress(i + 1, len(scenario.steps))
+    report.poses = kb.poses
     return report

@@ -2,8 +2,9 @@
 
 The same arguments as :func:`kbtool.planning.planner.plan` plus the images: the
 object is recognised with its own visual-cue knowledge; a result that is not
-confident stops with the reason; a confident one replaces the object's pose
-(in memory, and in the world state when asked) before planning.
+confident stops with the reason; a confident one gives a knowledge base with the
+object at the recognised pose (a new value, see ``KnowledgeBase.with_pose``; and
+the world state file when asked) to plan on.
 """
 
 from __future__ import annotations
@@ -98,9 +99,8 @@ def plan_with_vision(
             reason=result.reason,
             hint="the object may be hidden or out of view; look again from another spot",
         )
-    entry = kb.instance(instance)
-    prior = entry.T_world_object.copy()
-    entry.T_world_object = result.T_world_object
+    prior = kb.instance(instance).T_world_object
+    kb = kb.with_pose(instance, result.T_world_object)  # a new value; the caller's kb is unchanged
     if update:
         from kbtool.knowledge.schema import Pose
         from kbtool.knowledge.schema.state import InstanceState

@@ -16,16 +16,11 @@ from kbtool.knowledge.checks.common import (
 )
 from kbtool.knowledge.checks.footprint import footprint_contains, footprint_of
 from kbtool.knowledge.context import Context
+from kbtool.knowledge.object_geometry import build_object_geometry, urdf_mesh_files
 from kbtool.knowledge.schema.object import ObjectKnowledge
 from kbtool.knowledge.schema.shape import MeshShape, UrdfShape
 from kbtool.knowledge.schema.state import HistogramFile
-from kbtool.knowledge.shapes import (
-    ObjectGeometry,
-    mesh_shape,
-    primitive_mesh,
-    single_link,
-    urdf_geometry,
-)
+from kbtool.knowledge.shapes import ObjectGeometry
 from kbtool.knowledge.source import SourceDoc
 from kbtool.knowledge.urdf import UrdfInfo, parse_urdf
 
@@ -53,47 +48,12 @@ def load_urdf(ctx: Context, path: Path) -> UrdfInfo | None:
     return info
 
 
-def urdf_mesh_resolver(ctx: Context, info: UrdfInfo):  # noqa: ANN201 - returns a callable
-    """A function mapping a URDF's ``<mesh filename>`` to a checked path in the root."""
-    from kbtool.knowledge.paths import resolve_reference
-
-    def resolve(filename: str) -> Path:
-        return resolve_reference(filename, info.path, ctx.root, allow_outside=ctx.allow_outside)
-
-    return resolve
-
-
 def check_urdf_meshes(ctx: Context, info: UrdfInfo) -> bool:
     """Report URDF mesh references that escape the root or are missing; True if all are fine."""
-    ok = True
-    resolve = urdf_mesh_resolver(ctx, info)
-    for ref in info.meshes:
-        try:
-            target = resolve(ref.filename)
-        except KbError as e:
-            ctx.add(
-                "path-escape",
-                info.path,
-                (),
-                f"link {ref.link}: {e.problem}",
-                e.hint,
-                line=ref.line,
-                column=ref.column,
-            )
-            ok = False
-            continue
-        if not target.is_file():
-            ctx.add(
-                "missing-file",
-                info.path,
-                (),
-                f"link {ref.link}: mesh '{ref.filename}' does not exist",
-                "fix the filename (relative to the URDF)",
-                line=ref.line,
-                column=ref.column,
-            )
-            ok = False
-    return ok
+    bad = urdf_mesh_files(info, ctx.root, allow_outside=ctx.allow_outside)
+    for e in bad:
+        ctx.add_error(e.code, e)
+    return not bad
 
 
 def object_geometry(
@@ -102,7 +62,7 @@ def object_geometry(
     obj: ObjectKnowledge,
     configuration: dict[str, float] | None = None,
 ) -> ObjectGeometry | None:
-    """Build an object's geometry, reporting load problems at the ``shape`` field."""
+    """Build an object's geometry with the pure builder, reporting its errors as diagnostics."""
     key = ("geometry", doc.path) if not configuration else None
     if key is not None and key in ctx.cache:
         return ctx.cache[key]
@@ -112,39 +72,37 @@ def object_geometry(
     return geom
 
 
+def _report(ctx: Context, doc: SourceDoc, e: KbError, name: str = "") -> None:
+    """A builder error at the object's ``shape`` field (or at its own file and line)."""
+    if e.line is not None and e.path is not None and e.path != doc.path:
+        ctx.add_error(e.code, e)
+        return
+    loc: tuple[Any, ...] = tuple(e.key.split(".")) if e.key else ("shape",)
+    code = e.code if e.code not in ("error", "input-file", "knowledge") else "mesh-load"
+    ctx.add(code, doc, ("shape",) if code == "mesh-empty" else loc, e.problem + name, e.hint)
+
+
 def _build_geometry(
     ctx: Context, doc: SourceDoc, obj: ObjectKnowledge, configuration: dict[str, float] | None
 ) -> ObjectGeometry | None:
     shape = obj.shape
     loc: tuple[Any, ...] = ("shape", "file")
-    if isinstance(shape, MeshShape):
-        path = ctx.reference(doc, loc, shape.file, "mesh")
+    info = None
+    if isinstance(shape, MeshShape | UrdfShape):
+        what = "mesh" if isinstance(shape, MeshShape) else "URDF"
+        path = ctx.reference(doc, loc, shape.file, what)
         if path is None:
             return None
-        try:
-            mesh = mesh_shape(shape, path, ctx.limits)
-        except KbError as e:
-            ctx.add(
-                e.code if e.code not in ("error", "input-file") else "mesh-load",
-                doc,
-                ("shape",) if e.code == "mesh-empty" else loc,
-                f"{e.problem} ({path.name})",
-                e.hint,
-            )
-            return None
-        geom = single_link(mesh)
-    elif isinstance(shape, UrdfShape):
-        path = ctx.reference(doc, loc, shape.file, "URDF")
-        info = load_urdf(ctx, path) if path is not None else None
+    if isinstance(shape, UrdfShape):
+        info = load_urdf(ctx, path)
         if info is None:
-            if path is not None:
-                ctx.add(
-                    "urdf-load",
-                    doc,
-                    loc,
-                    f"URDF '{shape.file}' cannot be used",
-                    "see the diagnostics reported in the URDF itself",
-                )
+            ctx.add(
+                "urdf-load",
+                doc,
+                loc,
+                f"URDF '{shape.file}' cannot be used",
+                "see the diagnostics reported in the URDF itself",
+            )
             return None
         for joint in shape.configuration:
             check_known(
@@ -158,33 +116,27 @@ def _build_geometry(
             )
         if info.problems or not check_urdf_meshes(ctx, info):
             return None
-        try:
-            geom = urdf_geometry(
-                shape, info, urdf_mesh_resolver(ctx, info), configuration, ctx.limits
-            )
-        except KbError as e:
-            code = e.code if e.code not in ("error", "input-file") else "mesh-load"
-            name = f" ({e.path.name})" if e.path is not None and e.path != path else ""
-            ctx.add(code, doc, loc, e.problem + name, e.hint)
-            return None
-        except Exception as e:  # yourdfpy raises bare exceptions on odd URDFs
-            ctx.add(
-                "urdf-load",
-                doc,
-                loc,
-                f"URDF cannot be built: {type(e).__name__}: {e}",
-                "check joints and origins in the URDF",
-            )
-            return None
-    else:
-        geom = single_link(primitive_mesh(shape))
-    if len(geom.mesh.faces) == 0:
+    try:
+        geom = build_object_geometry(
+            obj,
+            doc.path,
+            ctx.root,
+            allow_outside=ctx.allow_outside,
+            limits=ctx.limits,
+            configuration=configuration,
+            urdf=info,
+        )
+    except KbError as e:
+        shown = e.path.name if e.path is not None else ""
+        _report(ctx, doc, e, f" ({shown})" if shown and e.code != "mesh-empty" else "")
+        return None
+    except Exception as e:  # yourdfpy raises bare exceptions on odd URDFs
         ctx.add(
-            "mesh-empty",
+            "urdf-load",
             doc,
-            ("shape",),
-            "the shape has no triangles",
-            "check that the mesh file holds geometry, and its scale",
+            loc,
+            f"URDF cannot be built: {type(e).__name__}: {e}",
+            "check joints and origins in the URDF",
         )
         return None
     if obj.visual.shape.enabled and not geom.mesh.is_watertight:
