@@ -215,3 +215,104 @@ def test_validation_of_500_objects_is_fast(tmp_path: Path):
     assert report.ok, report.errors[:3]
     assert len(report.files) == 501
     assert elapsed < 20.0  # generous: the benchmark checks the 2 s target
+
+
+# -- issue 12: hostile and broken knowledge folders ------------------------------------
+
+
+def test_symlink_outside_root_is_not_followed(kitchen_copy, tmp_path):
+    """Item 7: symlinks in the knowledge folder were followed outside the root, content echoed."""
+    outside = tmp_path / "outside.yaml"
+    outside.write_text("kind: object\nsecret_outside_key: 1\n")
+    (kitchen_copy / "objects" / "passwd.yaml").symlink_to("/etc/passwd")
+    (kitchen_copy / "objects" / "leak.yaml").symlink_to(outside)
+    (kitchen_copy / "outdir").symlink_to(tmp_path, target_is_directory=True)
+    report = validate(kitchen_copy)
+    text = "\n".join(d.format() for d in report.diagnostics)
+    assert "secret_outside_key" not in text and "root:" not in text
+    escapes = {d.path.name for d in report.errors if d.code == "path-escape"}
+    assert {"passwd.yaml", "leak.yaml"} <= escapes
+    assert report.exit_code() == 1
+
+
+@pytest.mark.parametrize(("ref", "code", "text"), [
+    ("loop.yaml", "symlink", "loops"),
+    ("x" * 300 + ".yaml", "bad-path", "too long"),
+    ("a\0b.yaml", "bad-path", "NUL byte"),
+    ("pipe.yaml", "not-a-regular-file", "FIFO"),
+    ("objects", "not-a-file", "folder"),
+])
+def test_bad_references_are_diagnostics(kitchen_copy, ref, code, text):
+    """Items 9/16: symlink loops, 300-char names, NUL bytes exited 70; a FIFO 'did not exist'."""
+    import os
+
+    (kitchen_copy / "loop.yaml").symlink_to("loop.yaml")
+    os.mkfifo(kitchen_copy / "pipe.yaml")
+    env = kitchen_copy / "environment.yaml"
+    quoted = ref.replace("\0", "\\0")
+    env.write_text(env.read_text().replace("object: objects/kettle.yaml", f'object: "{quoted}"'))
+    d = _only_error(validate(kitchen_copy), code)
+    assert text in d.problem and d.path == env.resolve()
+    assert d.line == _line_of(env, "object: \"")
+
+
+def test_dev_zero_is_named_for_what_it_is(kitchen_copy):
+    env = kitchen_copy / "environment.yaml"
+    env.write_text(env.read_text().replace("object: objects/kettle.yaml", "object: /dev/zero"))
+    d = _only_error(validate(kitchen_copy, allow_outside=True), "not-a-regular-file")
+    assert "character device" in d.problem
+
+
+def test_world_state_moving_a_fixed_instance_is_an_error(kitchen_copy):
+    """Item 10: a world-state entry that moved a fixed instance was applied silently."""
+    state = kitchen_copy / "state" / "world_state.yaml"
+    state.parent.mkdir()
+    state.write_text(
+        "kind: world_state\nenvironment: kitchen\ninstances:\n"
+        "  kitchen_counter:\n    pose: {xyz: [5, 5, 0]}\n"
+        "  cup:\n    pose: {xyz: [0.9, 0.7, 0.9]}\n"
+    )
+    d = _only_error(validate(kitchen_copy), "world-state-fixed")
+    assert "kitchen_counter" in d.problem and (d.line, d.column) == (4, 3)
+
+
+def test_edge_cue_without_edges_fails_validate(kitchen_copy):
+    """Item 10: an edge cue with no edges passed validate, but recognize refused it."""
+    cup = kitchen_copy / "objects" / "cup.yaml"
+    on = "edges: {enabled: true, feature_angle: 3.0}"  # nothing of the cylinder is that sharp
+    cup.write_text(cup.read_text().replace("edges: {enabled: false}", on))
+    d = _only_error(validate(kitchen_copy), "no-edges")
+    assert d.key == "visual.edges" and d.line == _line_of(cup, on)
+    cup.write_text(cup.read_text().replace(on, "edges: {enabled: true, segments: []}"))
+    assert "segments is empty" in _only_error(validate(kitchen_copy), "no-edges").problem
+
+
+def test_urdf_cycle_is_reported_at_the_urdf_line(kitchen_copy):
+    """Item 16: a URDF joint cycle was 'Iteration limit exceeded' on the object file."""
+    urdf = kitchen_copy / "urdf" / "water_outlet.urdf"
+    text = urdf.read_text()
+    ring = (
+        '  <link name="r0"/>\n  <link name="r1"/>\n'
+        '  <joint name="ring_a" type="fixed"><parent link="r0"/><child link="r1"/></joint>\n'
+        '  <joint name="ring_b" type="fixed"><parent link="r1"/><child link="r0"/></joint>\n'
+    )
+    urdf.write_text(text.replace("</robot>", ring + "</robot>"))
+    report = validate(kitchen_copy)
+    (d,) = [d for d in report.errors if d.path == urdf.resolve()]
+    assert "cycle: ring_a -> ring_b" in d.problem and d.line == _line_of(urdf, 'name="ring_a"')
+    assert "Iteration limit" not in "\n".join(x.format() for x in report.diagnostics)
+
+
+def test_urdf_mesh_without_triangles_is_refused(kitchen_copy):
+    """Item 10: a URDF mesh file with no triangles gave a link silently without geometry."""
+    urdf = kitchen_copy / "urdf" / "water_outlet.urdf"
+    (kitchen_copy / "urdf" / "points.ply").write_text(
+        "ply\nformat ascii 1.0\nelement vertex 3\nproperty float x\nproperty float y\n"
+        "property float z\nend_header\n0 0 0\n1 0 0\n0 1 0\n"
+    )
+    text = urdf.read_text()
+    first = text.index("<geometry>", text.index("<collision>"))  # collision geometry is used
+    end = text.index("</geometry>", first)
+    urdf.write_text(text[:first] + '<geometry><mesh filename="points.ply"/>' + text[end:])
+    d = _only_error(validate(kitchen_copy), "mesh-empty")
+    assert "no triangles" in d.problem

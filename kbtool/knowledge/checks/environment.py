@@ -139,11 +139,25 @@ def _check_world_state(
             "delete the file to start from the environment's nominal poses",
         )
     out = {}
+    mobility = {
+        i.name: i.mobility or objects[i.name].mobility for i in env.instances if i.name in objects
+    }
     for name, st in state.instances.items():
-        if check_known(
+        if not check_known(
             ctx, sdoc, ("instances", name), name, objects, "instance", "unknown-instance"
         ):
-            out[name] = st.pose.matrix()
+            continue
+        if mobility.get(name) == "fixed":
+            ctx.add(
+                "world-state-fixed",
+                sdoc,
+                ("instances", name),
+                f"the world state moves '{name}', which is fixed",
+                "only movable instances have a world-state pose; remove this entry",
+                at_key=True,
+            )
+            continue
+        out[name] = st.pose.matrix()
     return out
 
 

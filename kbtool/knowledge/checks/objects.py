@@ -16,6 +16,7 @@ from kbtool.knowledge.checks.common import (
 )
 from kbtool.knowledge.checks.footprint import footprint_contains, footprint_of
 from kbtool.knowledge.context import Context
+from kbtool.knowledge.edges import auto_edges_with_normals
 from kbtool.knowledge.object_geometry import build_object_geometry, urdf_mesh_files
 from kbtool.knowledge.schema.object import ObjectKnowledge
 from kbtool.knowledge.schema.shape import MeshShape, UrdfShape
@@ -307,7 +308,19 @@ def _check_color(ctx: Context, doc: SourceDoc, obj: ObjectKnowledge) -> None:
 
 
 def _check_edges(ctx: Context, doc: SourceDoc, obj: ObjectKnowledge, geom: ObjectGeometry) -> None:
-    segs = obj.visual.edges.segments
+    cue = obj.visual.edges
+    segs = cue.segments
+    if cue.enabled and (not segs or segs == "auto"):
+        found = len(auto_edges_with_normals(geom.mesh, cue.feature_angle)[0]) if segs else 0
+        if found == 0:
+            ctx.add(
+                "no-edges",
+                doc,
+                ("visual", "edges"),
+                "the edge cue is enabled but the object has no edges "
+                + ("sharper than feature_angle" if segs else "(segments is empty)"),
+                "lower feature_angle, list segments, or set enabled: false",
+            )
     if segs == "auto" or not segs:
         return
     mesh = geom.mesh
