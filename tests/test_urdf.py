@@ -111,7 +111,7 @@ def test_urdf_300_link_chain_is_linear(tmp_path):
     assert len(T) == 300
     # every joint adds 0.1 m along its parent's z after a 0.1 rad roll: compare with a plain loop
     ref = np.eye(4)
-    for i in range(299):
+    for _ in range(299):
         step = np.eye(4)
         step[:3, 3] = [0, 0, 0.1]
         c, s = np.cos(0.1), np.sin(0.1)

@@ -11,8 +11,8 @@ from pydantic import ValidationError
 from kbtool.errors import KbError, UsageError
 from kbtool.knowledge.knowledge_base import KnowledgeBase
 from kbtool.knowledge.schema.scenario import Scenario
-from kbtool.knowledge.world_poses import WorldPoses
 from kbtool.knowledge.source import located_error, read_yaml
+from kbtool.knowledge.world_poses import WorldPoses
 from kbtool.planning.planner import Plan, plan
 from kbtool.planning.robot_model import RobotModel
 from kbtool.planning.transport import destination
