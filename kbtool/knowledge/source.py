@@ -254,12 +254,9 @@ class _Builder:
                     sub,
                     "write '<<: *anchor' where the anchor names a mapping",
                 )
-            marks = self.doc.values.get(path), self.doc.ends.get(path)
-            data = self.build(sub, path, record=False)
-            for key, value in data.items():
+            # the merged values keep the marks of where the anchor wrote them
+            for key, value in self.build(sub, path, record=False).items():
                 into.setdefault(key, value)
-            if marks[0] is not None and marks[1] is not None:
-                self.doc.values[path], self.doc.ends[path] = marks
 
     def _scalar(self, node: yaml.Node) -> Any:
         tag = node.tag

@@ -89,12 +89,12 @@ def _build_geometry(
     shape = obj.shape
     loc: tuple[Any, ...] = ("shape", "file")
     info = None
-    if isinstance(shape, MeshShape | UrdfShape):
-        what = "mesh" if isinstance(shape, MeshShape) else "URDF"
-        path = ctx.reference(doc, loc, shape.file, what)
+    if isinstance(shape, MeshShape) and ctx.reference(doc, loc, shape.file, "mesh") is None:
+        return None
+    if isinstance(shape, UrdfShape):
+        path = ctx.reference(doc, loc, shape.file, "URDF")
         if path is None:
             return None
-    if isinstance(shape, UrdfShape):
         info = load_urdf(ctx, path)
         if info is None:
             ctx.add(
