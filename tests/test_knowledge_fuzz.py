@@ -17,9 +17,9 @@ from hypothesis import strategies as st
 
 from kbtool.errors import KbError
 from kbtool.io.limits import Limits
+from kbtool.io.yaml_source import read_yaml
 from kbtool.knowledge.mesh_files import load_mesh_file
 from kbtool.knowledge.shapes import urdf_link_meshes
-from kbtool.knowledge.source import read_yaml
 from kbtool.knowledge.urdf import parse_urdf
 from kbtool.knowledge.validate import validate
 

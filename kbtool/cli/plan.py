@@ -7,6 +7,7 @@ from typing import Annotated
 
 import typer
 
+from kbtool.cli.numbers import parse_floats
 from kbtool.cli.output import Format, echo_json, handle_errors, shown_path
 from kbtool.errors import UsageError
 
@@ -121,7 +122,7 @@ def plan_command(
         "place": destination(kb, _placement("--place", place, place_spot)) if place else None,
     }
     if with_vision is not None:
-        from kbtool.planning.with_vision import plan_with_vision
+        from kbtool.tasks.plan import plan_with_vision
 
         vp = plan_with_vision(
             kb,
@@ -159,7 +160,7 @@ def plan_command(
         files = write_plan(rm, result, out, rate)
         if pictures:
             from kbtool.cli.progress import progress_bar
-            from kbtool.planning.snapshots import write_pictures
+            from kbtool.reports.snapshots import write_pictures
 
             with progress_bar("snapshots", len(result.keys)):
                 files += write_pictures(kb, rm, result, out)
@@ -204,8 +205,10 @@ def _placement(option: str, text: str, spot: str | None):  # noqa: ANN202
 
     ref, _, numbers = text.partition(":")
     try:
-        values = [float(v) for v in numbers.split(",")] if numbers else []
-    except ValueError:
+        values: list[float] | None = (
+            list(parse_floats(numbers, len(numbers.split(",")), option)) if numbers else []
+        )
+    except UsageError:
         values = None
     bring = option == "--bring"
     if values is None or (len(values) != 3 if bring else len(values) not in (0, 2, 3)):
@@ -236,7 +239,7 @@ def _run_scenario(
 ) -> None:
     from kbtool.cli.progress import progress_bar
     from kbtool.planning.plan_output import write_plan
-    from kbtool.planning.scenario import read_scenario, run_scenario
+    from kbtool.tasks.scenario import read_scenario, run_scenario
 
     sc = read_scenario(path)
     with progress_bar("planning steps", len(sc.steps)) as bar:
@@ -247,7 +250,7 @@ def _run_scenario(
             folder = out / f"{i + 1:02d}_{step.name}"
             write_plan(rm, step.plan, folder, rate)
             if pictures:
-                from kbtool.planning.snapshots import write_pictures
+                from kbtool.reports.snapshots import write_pictures
 
                 write_pictures(kb, rm, step.plan, folder)
         rows.append(

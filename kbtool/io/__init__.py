@@ -6,9 +6,13 @@
 - :mod:`~kbtool.io.json_file`: JSON read with size, depth and number caps; written without NaN.
 - :mod:`~kbtool.io.file_lock`: an exclusive lock around read–merge–write.
 - :mod:`~kbtool.io.atomic_write`: temporary file + rename, modes kept, orphans cleaned.
-- :mod:`~kbtool.io.limits`: the caps.
+- :mod:`~kbtool.io.staged_output`: outputs moved into place at the end, or removed.
+- :mod:`~kbtool.io.yaml_source`: YAML with source locations, duplicate keys and caps.
+- :mod:`~kbtool.io.strict_model`: the strict pydantic base model and finite floats.
+- :mod:`~kbtool.io.limits`: the caps (and the knowledge checks' tolerances).
 
-It imports nothing from kbtool but :mod:`kbtool.errors`.
+Nothing here knows robots, objects or images; every other package may import
+it.  It imports nothing from kbtool but :mod:`kbtool.errors`.
 """
 
 from kbtool.io.atomic_write import clean_orphans, write_bytes_atomic, write_text_atomic

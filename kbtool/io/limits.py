@@ -1,7 +1,8 @@
-"""Caps on what kbtool agrees to read, in one place.
+"""Size caps and geometric tolerances, in one place.
 
-Every reader takes a :class:`Limits` (default :data:`DEFAULT_LIMITS`); tests pass
-their own.  Nothing here is read from the environment.  The README section
+Every reader takes a :class:`Limits` (default :data:`DEFAULT_LIMITS`); the
+knowledge checks take :class:`Tolerances`; tests pass their own.  Nothing here
+is read from the environment.  The README section
 "Safety of inputs" lists these caps; keep the two in step.
 """
 
@@ -57,4 +58,25 @@ class Limits:
     max_mesh_vertices: int = 1_000_000
 
 
+@dataclass(frozen=True)
+class Tolerances:
+    """Geometric and numeric tolerances of the knowledge checks.
+
+    Attributes:
+        histogram_sum: |sum - 1| allowed for a normalised histogram.
+        edge_on_surface: distance [m] an explicit edge may lie off the mesh surface.
+        handle_margin: how far [m] beyond the object's bounds a handle may lie
+            before it is reported (plus ``handle_margin_rel`` times the diagonal).
+        handle_margin_rel: the relative part of that margin.
+        spot_footprint_margin: a spot closer than this [m] inside a footprint is reported.
+    """
+
+    histogram_sum: float = 1e-3
+    edge_on_surface: float = 0.005
+    handle_margin: float = 0.05
+    handle_margin_rel: float = 0.25
+    spot_footprint_margin: float = 0.0
+
+
 DEFAULT_LIMITS = Limits()
+DEFAULT_TOLERANCES = Tolerances()

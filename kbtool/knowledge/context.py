@@ -13,14 +13,15 @@ from typing import Any
 
 from pydantic import BaseModel, ValidationError
 
-from kbtool.errors import KbError, PathEscapeError
+from kbtool.errors import FileTooLargeError, KbError, PathEscapeError
 from kbtool.io.bounded_read import check_regular_file
 from kbtool.io.confine import confine
+from kbtool.io.limits import DEFAULT_LIMITS, DEFAULT_TOLERANCES, Limits, Tolerances
+from kbtool.io.yaml_budget import YamlBudgetError
+from kbtool.io.yaml_source import SourceDoc, YamlSyntaxError, format_path, read_yaml
 from kbtool.knowledge.diagnostics import Diagnostic, Report, Severity
-from kbtool.knowledge.limits import DEFAULT_LIMITS, DEFAULT_TOLERANCES, Limits, Tolerances
 from kbtool.knowledge.paths import resolve_reference
 from kbtool.knowledge.schema import KINDS
-from kbtool.knowledge.source import SourceDoc, format_path, read_yaml
 
 
 def _all_field_names() -> set[str]:
@@ -69,10 +70,6 @@ _CODES = {
 
 def error_code(err: KbError) -> str:
     """The diagnostic code of an error met while reading a file."""
-    from kbtool.errors import FileTooLargeError
-    from kbtool.knowledge.source import YamlSyntaxError
-    from kbtool.knowledge.yaml_budget import YamlBudgetError
-
     if isinstance(err, FileTooLargeError | YamlBudgetError):
         return "too-large"
     if isinstance(err, YamlSyntaxError):

@@ -19,8 +19,8 @@ from types import MappingProxyType
 import numpy as np
 
 from kbtool.errors import KnowledgeError, UsageError
+from kbtool.io.limits import DEFAULT_LIMITS, Limits
 from kbtool.knowledge.checks.common import lookup_named
-from kbtool.knowledge.limits import DEFAULT_LIMITS, Limits
 from kbtool.knowledge.object_geometry import build_object_geometry
 from kbtool.knowledge.paths import resolve_reference
 from kbtool.knowledge.scene import world_poses

@@ -15,7 +15,7 @@ from typing import Any
 import numpy as np
 import trimesh
 
-from kbtool.knowledge.limits import DEFAULT_LIMITS, Limits
+from kbtool.io.limits import DEFAULT_LIMITS, Limits
 from kbtool.knowledge.mesh_files import load_mesh_file
 from kbtool.knowledge.schema.shape import (
     BoxShape,

@@ -16,8 +16,8 @@ from pydantic import ValidationError
 
 from kbtool.io.atomic_write import write_text_atomic
 from kbtool.io.file_lock import file_lock
+from kbtool.io.yaml_source import located_error, read_yaml
 from kbtool.knowledge.schema.state import InstanceState, RobotState, WorldState
-from kbtool.knowledge.source import located_error, read_yaml
 
 BACKUP_SUFFIX = ".bak"
 

@@ -9,6 +9,7 @@ import numpy as np
 import trimesh
 
 from kbtool.errors import FileTooLargeError, KbError, UnsafeInputError
+from kbtool.io.yaml_source import SourceDoc
 from kbtool.knowledge.checks.common import (
     check_histogram,
     check_known,
@@ -18,11 +19,11 @@ from kbtool.knowledge.checks.footprint import footprint_contains, footprint_of
 from kbtool.knowledge.context import Context
 from kbtool.knowledge.edges import auto_edges_with_normals
 from kbtool.knowledge.object_geometry import build_object_geometry, urdf_mesh_files
+from kbtool.knowledge.paths import resolve_reference
 from kbtool.knowledge.schema.object import ObjectKnowledge
 from kbtool.knowledge.schema.shape import MeshShape, UrdfShape
 from kbtool.knowledge.schema.state import HistogramFile
 from kbtool.knowledge.shapes import ObjectGeometry
-from kbtool.knowledge.source import SourceDoc
 from kbtool.knowledge.urdf import UrdfInfo, parse_urdf
 
 
@@ -154,8 +155,6 @@ def _build_geometry(
 def link_names(ctx: Context, doc: SourceDoc, obj: ObjectKnowledge) -> set[str] | None:
     """The links of an object, or None when they cannot be known (its URDF is broken)."""
     if isinstance(obj.shape, UrdfShape):
-        from kbtool.knowledge.paths import resolve_reference
-
         try:
             path = resolve_reference(
                 obj.shape.file, doc.path, ctx.root, allow_outside=ctx.allow_outside

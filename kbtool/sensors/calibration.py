@@ -22,9 +22,10 @@ from pydantic import Field, ValidationError, model_validator
 from kbtool.io.atomic_write import write_text_atomic
 from kbtool.io.bounded_read import decode_utf8, read_bytes_bounded
 from kbtool.io.limits import DEFAULT_LIMITS, Limits
-from kbtool.knowledge.schema.base import Finite, StrictModel
-from kbtool.knowledge.source import located_error, read_yaml
+from kbtool.io.strict_model import Finite, StrictModel
+from kbtool.io.yaml_source import located_error, read_yaml
 from kbtool.sensors.calibration_checks import check_calibration_arrays
+from kbtool.sensors.opencv_storage import read_opencv_calibration
 
 
 class MatrixYaml(StrictModel):
@@ -172,8 +173,6 @@ def read_calibration(path: Path, limits: Limits = DEFAULT_LIMITS) -> CameraCalib
 
 
 def _read_opencv(path: Path, text: str) -> CameraCalibration:
-    from kbtool.sensors.opencv_storage import read_opencv_calibration
-
     name, width, height, K, D, R, P, model = read_opencv_calibration(text, path)
     D = np.zeros(5) if D is None else D.ravel()
     R = np.eye(3) if R is None else R

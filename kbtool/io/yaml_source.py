@@ -19,8 +19,8 @@ from pydantic import ValidationError
 
 from kbtool.errors import InputFileError, KnowledgeError, UnsafeInputError
 from kbtool.io.bounded_read import read_text_bounded
-from kbtool.knowledge.limits import DEFAULT_LIMITS, Limits
-from kbtool.knowledge.yaml_budget import check_events
+from kbtool.io.limits import DEFAULT_LIMITS, Limits
+from kbtool.io.yaml_budget import check_events
 
 _BaseLoader = getattr(yaml, "CSafeLoader", yaml.SafeLoader)
 
