@@ -69,7 +69,7 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--keep", type=Path, default=None, help="also copy the dim set here")
     args = parser.parse_args(argv)
     from kbtool.knowledge.knowledge_base import load_knowledge
-    from kbtool.knowledge.robot_files import load_robot
+    from kbtool.knowledge.robot_loading import load_robot
     from kbtool.scene.shading import Lighting
     from kbtool.tasks.render_set import RenderOptions, render_image_set
 

@@ -28,7 +28,7 @@ def main(argv: list[str] | None = None) -> int:
     args = parser.parse_args(argv)
     from kbtool.knowledge.knowledge_base import load_knowledge
     from kbtool.knowledge.render_scene import build_scene
-    from kbtool.knowledge.robot_files import load_robot
+    from kbtool.knowledge.robot_loading import load_robot
     from kbtool.knowledge.spots import nearest_spot
     from kbtool.knowledge.viewpoints import stereo_views
     from kbtool.scene.raycast import render_view

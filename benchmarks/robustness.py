@@ -67,7 +67,7 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--seed", type=int, default=31)
     args = parser.parse_args(argv)
     from kbtool.knowledge.knowledge_base import load_knowledge
-    from kbtool.knowledge.robot_files import load_robot
+    from kbtool.knowledge.robot_loading import load_robot
     from kbtool.tasks.render_set import RenderOptions, render_image_set
 
     t0 = time.perf_counter()

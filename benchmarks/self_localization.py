@@ -35,7 +35,7 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--max-yaw", type=float, default=3.0, help="[deg]")
     args = parser.parse_args(argv)
     from kbtool.knowledge.knowledge_base import load_knowledge
-    from kbtool.knowledge.robot_files import load_robot
+    from kbtool.knowledge.robot_loading import load_robot
     from kbtool.sensors.image_sets import Frame, open_image_set
     from kbtool.tasks.render_set import RenderOptions, render_image_set
     from kbtool.vision.cue_models import CueOverrides

@@ -32,7 +32,7 @@ def main(argv: list[str] | None = None) -> int:
     from kbtool.evaluation.evaluate import evaluate
     from kbtool.geometry.transforms import make_transform, rpy_to_matrix
     from kbtool.knowledge.knowledge_base import load_knowledge
-    from kbtool.knowledge.robot_files import load_robot
+    from kbtool.knowledge.robot_loading import load_robot
     from kbtool.knowledge.schema import Pose
     from kbtool.knowledge.schema.state import InstanceState
     from kbtool.knowledge.world_state import update_world_state

@@ -47,7 +47,7 @@ def kitchen_kb():
 @pytest.fixture(scope="session")
 def humanoid():
     """The bundled humanoid profile, loaded once."""
-    from kbtool.knowledge.robot_files import load_robot
+    from kbtool.knowledge.robot_loading import load_robot
 
     return load_robot(ROBOTS / "kbhumanoid.yaml")
 

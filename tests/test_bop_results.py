@@ -8,8 +8,8 @@ import numpy as np
 import pytest
 
 from kbtool.errors import FileTooLargeError, InputFileError
-from kbtool.sensors.bop import read_bop_csv, read_kbtool_results, read_results
 from kbtool.io.limits import Limits
+from kbtool.sensors.bop import read_bop_csv, read_kbtool_results, read_results
 
 HEAD = "scene_id,im_id,obj_id,score,R,t,time\n"
 R = "1 0 0 0 1 0 0 0 1"
@@ -27,13 +27,13 @@ def test_good_csv(tmp_path):
 CSV_CASES = {
     "t_of_two_numbers": (f"0,3,1,0.9,{R},10 20,0.5\n", "bad-shape", "t"),
     "nan_score": (f"0,3,1,nan,{R},10 20 30,0.5\n", "not-finite", "score"),
-    "nan_in_R": (f"0,3,1,0.9,1 0 0 0 nan 0 0 0 1,10 20 30,0.5\n", "not-finite", "R"),
+    "nan_in_R": ("0,3,1,0.9,1 0 0 0 nan 0 0 0 1,10 20 30,0.5\n", "not-finite", "R"),
     "inf_t": (f"0,3,1,0.9,{R},10 1e999 30,0.5\n", "not-finite", "t"),
     "huge_field": (f"0,3,1,0.9,{R},10 20 30,{'1' * 200_000}\n", "csv-syntax", None),
     "long_field": (f"0,3,1,0.9,{R},10 20 30,{'1' * 5000}\n", "too-long", "time"),
     "endless_integer": (f"0,{'9' * 5001},1,0.9,{R},10 20 30,0.5\n", "too-long", "im_id"),
     "few_fields": ("0,3,1\n", "bad-shape", None),
-    "not_a_rotation": (f"0,3,1,0.9,2 0 0 0 1 0 0 0 1,10 20 30,0.5\n", "not-a-rotation", "R"),
+    "not_a_rotation": ("0,3,1,0.9,2 0 0 0 1 0 0 0 1,10 20 30,0.5\n", "not-a-rotation", "R"),
 }
 
 

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import pytest
 
-from kbtool.knowledge.robot_files import load_robot
+from kbtool.knowledge.robot_loading import load_robot
 from kbtool.planning.collision import SELF_SKIP_HOPS, CollisionChecker, _hops
 from kbtool.planning.collision_barrier import MIN_DISTANCE
 from kbtool.planning.ik import IkSettings

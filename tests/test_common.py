@@ -7,7 +7,7 @@ from pathlib import Path
 import pytest
 
 from kbtool.errors import LookupKbError
-from kbtool.knowledge.checks.common import lookup_named, unknown_name_hint
+from kbtool.knowledge.names import lookup_named, unknown_name_hint
 
 
 def test_hint_suggests_the_closest_name():

@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from kbtool.errors import LookupKbError, InputFileError, UsageError
+from kbtool.errors import InputFileError, LookupKbError
 from kbtool.evaluation.evaluate import Thresholds, evaluate
 from kbtool.geometry.transforms import rpy_to_matrix
 from kbtool.sensors.bop import (

@@ -134,3 +134,31 @@ def test_with_pose_returns_a_new_knowledge_base():
         kb.with_pose("cupp", T)
     with pytest.raises(UsageError):
         kb.with_pose("cup", np.full((4, 4), np.nan))
+
+
+def test_builders_never_import_checks_and_checks_never_import_loaders():
+    """Issue 13: loading is not validating; no circle between the loaders and validate."""
+    import ast
+    from pathlib import Path
+
+    pkg = Path(__file__).resolve().parents[1] / "kbtool" / "knowledge"
+    builders = ["object_geometry", "urdf", "urdf_xml", "srdf", "shapes", "mesh_files",
+                "robot_files", "names", "world_poses", "paths", "scene", "world_state"]
+    validation = ("kbtool.knowledge.checks", "kbtool.knowledge.context", "kbtool.knowledge.validate")
+    loaders = ("kbtool.knowledge.knowledge_base", "kbtool.knowledge.robot_loading")
+
+    def imports(path: Path) -> set[str]:
+        out = set()
+        for node in ast.walk(ast.parse(path.read_text())):
+            if isinstance(node, ast.ImportFrom) and node.module:
+                out.add(node.module)
+            elif isinstance(node, ast.Import):
+                out.update(a.name for a in node.names)
+        return out
+
+    for name in builders:
+        bad = {m for m in imports(pkg / f"{name}.py") if m.startswith(validation + loaders)}
+        assert not bad, f"{name} imports {bad}"
+    for path in [*(pkg / "checks").glob("*.py"), pkg / "context.py", pkg / "validate.py"]:
+        bad = {m for m in imports(path) if m.startswith(loaders)}
+        assert not bad, f"{path.name} imports {bad}"

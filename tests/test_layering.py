@@ -68,13 +68,8 @@ HEAVY = frozenset(
 )
 
 #: Function-local kbtool imports still waiting for their fix (module, imported module).
-#: The loaders' use of the checks goes when the knowledge builders are split from the checks.
-KNOWN_LOCAL: frozenset[tuple[str, str]] = frozenset(
-    {
-        ("kbtool.knowledge.robot_files", "kbtool.knowledge.checks.robot"),
-        ("kbtool.knowledge.robot_files", "kbtool.knowledge.validate"),
-    }
-)
+#: (The loaders' use of the checks went with the split into pure builders and checks.)
+KNOWN_LOCAL: frozenset[tuple[str, str]] = frozenset()
 
 
 @dataclass(frozen=True)

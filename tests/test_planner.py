@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from kbtool.knowledge.robot_files import load_robot
+from kbtool.knowledge.robot_loading import load_robot
 from kbtool.planning.plan_output import interpolate, plan_json, write_plan
 from kbtool.planning.planner import PlanningError, plan
 from kbtool.planning.robot_model import load_robot_model

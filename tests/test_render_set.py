@@ -126,7 +126,7 @@ _RENDER = """
 import sys
 from pathlib import Path
 from kbtool.knowledge.knowledge_base import load_knowledge
-from kbtool.knowledge.robot_files import load_robot
+from kbtool.knowledge.robot_loading import load_robot
 from kbtool.tasks.render_set import RenderOptions, render_image_set
 
 kb = load_knowledge(Path(sys.argv[1]))

@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from kbtool.knowledge.robot_files import load_robot
+from kbtool.knowledge.robot_loading import load_robot
 from kbtool.planning.robot_model import load_robot_model
 
 from .conftest import ROBOTS, erd_available

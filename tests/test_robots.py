@@ -95,8 +95,8 @@ def test_bundled_profiles_validate():
 def test_talos_profile_against_example_robot_data():
     report = validate(ROBOTS / "talos.yaml", root=ROBOTS)
     assert report.diagnostics == [], [d.format() for d in report.diagnostics]
-    from kbtool.knowledge.checks.robot import srdf_group_states
     from kbtool.knowledge.robot_files import robot_files
+    from kbtool.knowledge.srdf import srdf_group_states
 
     profile = RobotProfile.model_validate(read_yaml(ROBOTS / "talos.yaml").data)
     files = robot_files(profile, ROBOTS / "talos.yaml", ROBOTS)
@@ -115,7 +115,7 @@ def test_talos_profile_against_example_robot_data():
 def test_posture_weights(tmp_path):
     import shutil
 
-    from kbtool.knowledge.robot_files import load_robot
+    from kbtool.knowledge.robot_loading import load_robot
     from kbtool.planning.ik import posture_costs
     from kbtool.planning.robot_model import load_robot_model
 

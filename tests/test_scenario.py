@@ -103,7 +103,7 @@ def test_cli_scenario(tmp_path):
 def test_paper_demo_with_talos():
     """The same scenario with Talos, from its profile alone: every step plans."""
     from kbtool.knowledge.knowledge_base import load_knowledge
-    from kbtool.knowledge.robot_files import load_robot
+    from kbtool.knowledge.robot_loading import load_robot
 
     rm = load_robot_model(load_robot(ROBOTS / "talos.yaml"))
     kb = load_knowledge(KITCHEN)

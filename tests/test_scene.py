@@ -4,8 +4,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from kbtool.knowledge.schema import Environment
 from kbtool.knowledge.scene import find_parent_cycles, world_poses
+from kbtool.knowledge.schema import Environment
 
 
 def env(instances):

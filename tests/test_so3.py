@@ -4,7 +4,14 @@ from __future__ import annotations
 
 import numpy as np
 
-from kbtool.geometry.so3 import perturb, quat_conjugate, quat_exp, quat_log, quat_mean, quat_multiply
+from kbtool.geometry.so3 import (
+    perturb,
+    quat_conjugate,
+    quat_exp,
+    quat_log,
+    quat_mean,
+    quat_multiply,
+)
 from kbtool.geometry.transforms import quat_to_matrix
 
 

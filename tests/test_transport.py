@@ -154,7 +154,7 @@ def test_no_walk_while_holding_in_place(kitchen_kb, humanoid):
 @pytest.mark.robots
 @pytest.mark.skipif(not erd_available(), reason="needs the robots extra")
 def test_talos_carries_the_cup_to_the_sink(kitchen_kb):
-    from kbtool.knowledge.robot_files import load_robot
+    from kbtool.knowledge.robot_loading import load_robot
 
     rm = load_robot_model(load_robot(ROBOTS / "talos.yaml"))
     p = plan(kitchen_kb, rm, "cup", None, place=destination(kitchen_kb, TOP))

@@ -99,7 +99,7 @@ def plan_command(
     import numpy as np
 
     from kbtool.knowledge.knowledge_base import load_knowledge
-    from kbtool.knowledge.robot_files import load_robot
+    from kbtool.knowledge.robot_loading import load_robot
     from kbtool.planning.ik import IkSettings
     from kbtool.planning.plan_output import plan_json, write_plan
     from kbtool.planning.planner import plan

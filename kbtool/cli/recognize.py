@@ -74,7 +74,7 @@ def recognize_command(
     still processed), 2 usage.
     """
     from kbtool.knowledge.knowledge_base import load_knowledge
-    from kbtool.knowledge.robot_files import load_robot
+    from kbtool.knowledge.robot_loading import load_robot
     from kbtool.sensors.image_sets import open_image_set
     from kbtool.tasks.recognize_set import recognize_set
     from kbtool.vision.cue_models import CueOverrides

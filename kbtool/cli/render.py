@@ -86,7 +86,7 @@ def render_command(
     """
     from kbtool.geometry.transforms import make_transform, rpy_to_matrix
     from kbtool.knowledge.knowledge_base import load_knowledge
-    from kbtool.knowledge.robot_files import load_robot
+    from kbtool.knowledge.robot_loading import load_robot
     from kbtool.scene.shading import Lighting, Sensor, Texture
     from kbtool.tasks.render_set import RenderOptions, render_image_set
 

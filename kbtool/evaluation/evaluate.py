@@ -11,8 +11,8 @@ import numpy as np
 from kbtool.errors import LookupKbError
 from kbtool.evaluation.metrics import add, adds, diameter, model_points, pose_errors
 from kbtool.geometry.transforms import make_transform
-from kbtool.knowledge.checks.common import unknown_name_hint
 from kbtool.knowledge.knowledge_base import KnowledgeBase
+from kbtool.knowledge.names import unknown_name_hint
 from kbtool.sensors.bop import Estimate, GtPose
 
 

@@ -20,7 +20,7 @@ import numpy as np
 
 from kbtool.errors import KnowledgeError, UsageError
 from kbtool.io.limits import DEFAULT_LIMITS, Limits
-from kbtool.knowledge.checks.common import lookup_named
+from kbtool.knowledge.names import lookup_named
 from kbtool.knowledge.object_geometry import build_object_geometry
 from kbtool.knowledge.paths import resolve_reference
 from kbtool.knowledge.scene import world_poses

@@ -11,9 +11,10 @@ import sys
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from kbtool.errors import InputFileError, KnowledgeError, LookupKbError, MissingExtraError
+from kbtool.errors import InputFileError, LookupKbError, MissingExtraError
 from kbtool.knowledge.paths import resolve_reference
 from kbtool.knowledge.schema.robot import RobotProfile
+from kbtool.knowledge.srdf import srdf_group_states
 
 ERD_SUBDIR = Path("cmeel.prefix") / "share" / "example-robot-data"
 
@@ -123,8 +124,6 @@ class LoadedRobot:
         if posture.base_height is not None:
             return float(posture.base_height)
         if posture.srdf_state and self.files.srdf is not None:
-            from kbtool.knowledge.checks.robot import srdf_group_states
-
             root = srdf_group_states(self.files.srdf)[posture.srdf_state].get("root_joint")
             if root and len(root) >= 3:
                 return float(root[2])
@@ -140,43 +139,8 @@ class LoadedRobot:
         posture = self.profile.reference_posture
         out: dict[str, float] = {}
         if posture.srdf_state and self.files.srdf is not None:
-            from kbtool.knowledge.checks.robot import srdf_group_states
-
             for name, values in srdf_group_states(self.files.srdf)[posture.srdf_state].items():
                 if name != "root_joint" and len(values) == 1:
                     out[name] = values[0]
         out.update(posture.joints)
         return out
-
-
-def load_robot(path: Path, allow_outside: bool = False) -> LoadedRobot:
-    """Validate and load a robot profile.
-
-    Raises:
-        KnowledgeError: the profile has errors (all of them in ``diagnostics``).
-        MissingExtraError: it needs example-robot-data, which is not installed.
-    """
-    from kbtool.knowledge.validate import run_checks
-
-    path = Path(path).resolve()
-    ctx = run_checks(path, root=path.parent, allow_outside=allow_outside)
-    missing = [d for d in ctx.report.warnings if d.code == "missing-extra"]
-    if missing:
-        raise MissingExtraError(missing[0].problem.split(";")[0], path=path, hint=missing[0].hint)
-    if ctx.report.errors:
-        first = ctx.report.sorted()[0]
-        raise KnowledgeError(
-            f"robot profile is invalid: {first.format()}",
-            path=path,
-            diagnostics=ctx.report.diagnostics,
-            hint="run kbtool validate on it for the full list",
-        )
-    profile = ctx.models[path]
-    if not isinstance(profile, RobotProfile):
-        raise KnowledgeError(
-            "this file is not a robot profile",
-            path=path,
-            key="kind",
-            hint="robot profiles have kind: robot",
-        )
-    return LoadedRobot(profile, path, robot_files(profile, path, path.parent, allow_outside))

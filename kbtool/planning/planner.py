@@ -19,8 +19,8 @@ import numpy as np
 
 from kbtool.errors import LookupKbError, UsageError
 from kbtool.geometry.transforms import axis_rotation, make_transform, rpy_to_matrix
-from kbtool.knowledge.checks.common import lookup_named
 from kbtool.knowledge.knowledge_base import KnowledgeBase
+from kbtool.knowledge.names import lookup_named
 from kbtool.knowledge.spots import nearest_spot
 from kbtool.planning.collision import CollisionChecker
 from kbtool.planning.feasibility import PlanningError, check_balance

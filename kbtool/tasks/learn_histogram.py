@@ -10,10 +10,10 @@ from pathlib import Path
 import numpy as np
 
 from kbtool.errors import LookupKbError
-from kbtool.knowledge.checks.common import unknown_name_hint
 from kbtool.knowledge.histogram_io import condition_values
 from kbtool.knowledge.histogram_store import store_condition
 from kbtool.knowledge.knowledge_base import KnowledgeBase
+from kbtool.knowledge.names import unknown_name_hint
 from kbtool.knowledge.schema.state import Provenance, SourceImage
 from kbtool.knowledge.schema.visual import HistogramBins, HistogramLayout
 from kbtool.vision.color_cue import bhattacharyya

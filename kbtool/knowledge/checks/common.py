@@ -2,16 +2,14 @@
 
 from __future__ import annotations
 
-import difflib
-from collections.abc import Iterable, Mapping
-from pathlib import Path
-from typing import Any, TypeVar
+from collections.abc import Iterable
+from typing import Any
 
 import numpy as np
 
-from kbtool.errors import LookupKbError
 from kbtool.io.yaml_source import SourceDoc
 from kbtool.knowledge.context import Context
+from kbtool.knowledge.names import unknown_name_hint
 from kbtool.knowledge.schema.visual import HistogramLayout
 
 
@@ -32,49 +30,6 @@ def check_unique_names(
             )
         else:
             seen[item.name] = i
-
-
-def unknown_name_hint(name: str, known: Iterable[str]) -> str:
-    """'did you mean X?' or the list of known names."""
-    known = sorted(known)
-    close = difflib.get_close_matches(name, known, n=1)
-    if close:
-        return f"did you mean '{close[0]}'?"
-    if len(known) <= 12:
-        return f"known: {', '.join(known) or '(none)'}"
-    return f"{len(known)} names are known; check the spelling"
-
-
-T = TypeVar("T")
-
-
-def lookup_named(
-    named: Mapping[str, T],
-    name: str,
-    problem: str,
-    *,
-    path: Path | None,
-    key: str | None = None,
-    known: Iterable[str] | None = None,
-) -> T:
-    """``named[name]``, or a :class:`LookupKbError` whose hint suggests the closest name.
-
-    Args:
-        named: the items by name.
-        name: the one wanted.
-        problem: the error message when it is missing.
-        path: the file the names come from.
-        key: the key in that file that lists them.
-        known: the names to suggest from (default: ``named``'s).
-    """
-    if name in named:
-        return named[name]
-    raise LookupKbError(
-        problem,
-        path=path,
-        key=key,
-        hint=unknown_name_hint(name, named if known is None else known),
-    )
 
 
 def check_known(

@@ -5,15 +5,15 @@ from __future__ import annotations
 import fnmatch
 from pathlib import Path
 
-from lxml import etree
-
 from kbtool.errors import KbError, MissingExtraError
 from kbtool.io.yaml_source import SourceDoc
-from kbtool.knowledge.checks.common import check_known, check_unique_names, unknown_name_hint
+from kbtool.knowledge.checks.common import check_known, check_unique_names
 from kbtool.knowledge.checks.objects import load_urdf
 from kbtool.knowledge.context import Context
+from kbtool.knowledge.names import unknown_name_hint
 from kbtool.knowledge.robot_files import robot_files
 from kbtool.knowledge.schema.robot import RobotProfile
+from kbtool.knowledge.srdf import srdf_group_states
 from kbtool.sensors.calibration import read_calibration
 
 
@@ -100,27 +100,25 @@ def check_robot(ctx: Context, doc: SourceDoc, profile: RobotProfile) -> None:
                 "srdf_state is set but the profile names no SRDF",
                 "add example_robot_data.srdf",
             )
-        elif state not in srdf_group_states(files.srdf):
-            ctx.add(
-                "unknown-name",
-                doc,
-                ("reference_posture", "srdf_state"),
-                f"the SRDF has no group state '{state}'",
-                f"known: {', '.join(sorted(srdf_group_states(files.srdf))) or '(none)'}",
-            )
+        else:
+            _check_srdf_state(ctx, doc, files.srdf, state)
 
 
-def srdf_group_states(path: Path) -> dict[str, dict[str, list[float]]]:
-    """The ``<group_state>`` entries of an SRDF: name -> joint -> values."""
-    parser = etree.XMLParser(resolve_entities=False, no_network=True, load_dtd=False)
-    root = etree.parse(str(path), parser=parser).getroot()
-    out: dict[str, dict[str, list[float]]] = {}
-    for gs in root.iter("group_state"):
-        joints = {}
-        for j in gs.iter("joint"):
-            joints[j.get("name", "")] = [float(v) for v in j.get("value", "").split()]
-        out[gs.get("name", "")] = joints
-    return out
+def _check_srdf_state(ctx: Context, doc: SourceDoc, srdf: Path, state: str) -> None:
+    loc = ("reference_posture", "srdf_state")
+    try:
+        states = srdf_group_states(srdf, ctx.limits)
+    except KbError as e:
+        ctx.add_error(e.code if e.code != "input-file" else "srdf", e, doc, loc)
+        return
+    if state not in states:
+        ctx.add(
+            "unknown-name",
+            doc,
+            loc,
+            f"the SRDF has no group state '{state}'",
+            f"known: {', '.join(sorted(states)) or '(none)'}",
+        )
 
 
 def check_calibration(ctx: Context, path: Path) -> None:
