@@ -6,8 +6,8 @@ import os
 
 import pytest
 
-from kbtool.errors import FileTooLargeError, InputFileError, PathEscapeError
-from kbtool.knowledge.paths import check_size, find_root, resolve_reference
+from kbtool.errors import InputFileError, PathEscapeError
+from kbtool.knowledge.paths import find_root, resolve_reference
 
 
 def test_relative_reference_inside_root(tmp_path):
@@ -53,11 +53,10 @@ def test_find_root(tmp_path):
     assert find_root(lone) == tmp_path.resolve()
 
 
-def test_check_size(tmp_path):
-    p = tmp_path / "m.stl"
-    p.write_bytes(b"x" * 100)
-    assert check_size(p, 100, "mesh") == 100
-    with pytest.raises(FileTooLargeError):
-        check_size(p, 99, "mesh")
-    with pytest.raises(InputFileError, match="does not exist"):
-        check_size(tmp_path / "nope.stl", 10, "mesh")
+def test_symlink_loop_and_bad_names_are_errors(tmp_path):
+    (tmp_path / "loop.yaml").symlink_to("loop.yaml")
+    ref = tmp_path / "env.yaml"
+    for name, code in (("loop.yaml", "symlink"), ("y" * 300, "bad-path"), ("a\0b", "bad-path")):
+        with pytest.raises(InputFileError) as e:
+            resolve_reference(name, ref, tmp_path)
+        assert e.value.code == code

@@ -9,7 +9,7 @@ from __future__ import annotations
 
 from pathlib import Path, PurePosixPath, PureWindowsPath
 
-from kbtool.errors import FileTooLargeError, InputFileError, PathEscapeError
+from kbtool.errors import PathEscapeError
 from kbtool.io.confine import confine
 
 #: Files whose presence marks a knowledge root when validating a single file.
@@ -75,25 +75,3 @@ def resolve_reference(
             f"'{ref}' resolves outside the knowledge root {root}",
             hint="keep referenced files inside the knowledge folder, or pass --allow-outside",
         ) from None
-
-
-def check_size(path: Path, cap: int, what: str) -> int:
-    """The size of ``path`` in bytes, refusing files over ``cap``.
-
-    Raises:
-        InputFileError: the file is missing or unreadable.
-        FileTooLargeError: it is larger than ``cap``.
-    """
-    try:
-        size = path.stat().st_size
-    except FileNotFoundError as e:
-        raise InputFileError(f"{what} '{path.name}' does not exist", path=path) from e
-    except OSError as e:
-        raise InputFileError(f"cannot read {what}: {e.strerror}", path=path) from e
-    if size > cap:
-        raise FileTooLargeError(
-            f"{what} is {size} bytes, over the {cap}-byte cap",
-            path=path,
-            hint="simplify or decimate it, or raise the cap in Limits",
-        )
-    return size

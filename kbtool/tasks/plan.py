@@ -103,7 +103,7 @@ def plan_with_vision(
         )
     prior = kb.instance(instance).T_world_object
     kb = kb.with_pose(instance, result.T_world_object)  # a new value; the caller's kb is unchanged
-    if update:
+    if update and kb.instance(instance).mobility == "movable":  # fixed ones have no state
         assert kb.world_state_path is not None
         update_world_state(
             kb.world_state_path,
