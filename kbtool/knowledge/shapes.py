@@ -113,8 +113,15 @@ def urdf_link_meshes(
             if elem.origin is not None:
                 mesh.apply_transform(np.asarray(elem.origin))
             parts.append(mesh)
-        out[link.name] = trimesh.util.concatenate(parts) if parts else trimesh.Trimesh()
+        out[link.name] = _concatenate(parts)
     return out
+
+
+def _concatenate(meshes: list[trimesh.Trimesh]) -> trimesh.Trimesh:
+    """One mesh of all ``meshes`` (an empty one for none)."""
+    merged = trimesh.util.concatenate(meshes) if meshes else trimesh.Trimesh()
+    assert isinstance(merged, trimesh.Trimesh)
+    return merged
 
 
 def assemble(links: dict[str, trimesh.Trimesh], poses: dict[str, np.ndarray]) -> ObjectGeometry:
@@ -125,8 +132,7 @@ def assemble(links: dict[str, trimesh.Trimesh], poses: dict[str, np.ndarray]) ->
             m = mesh.copy()
             m.apply_transform(poses[name])
             placed.append(m)
-    merged = trimesh.util.concatenate(placed) if placed else trimesh.Trimesh()
-    return ObjectGeometry(links=links, link_poses=_read_only(poses), mesh=merged)
+    return ObjectGeometry(links=links, link_poses=_read_only(poses), mesh=_concatenate(placed))
 
 
 def _read_only(poses: dict[str, np.ndarray]) -> dict[str, np.ndarray]:
