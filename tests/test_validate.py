@@ -316,3 +316,12 @@ def test_urdf_mesh_without_triangles_is_refused(kitchen_copy):
     urdf.write_text(text[:first] + '<geometry><mesh filename="points.ply"/>' + text[end:])
     d = _only_error(validate(kitchen_copy), "mesh-empty")
     assert "no triangles" in d.problem
+
+
+@pytest.mark.parametrize("kind", ["[object]", "{a: 1}", "7", "null"])
+def test_kind_that_is_not_a_name_is_a_diagnostic(tmp_path, kind):
+    """Item 9: 'kind: [object]' exited 70 (an unhashable list looked up in the kinds)."""
+    p = tmp_path / "o.yaml"
+    p.write_text(f"kind: {kind}\nname: x\n")
+    d = _only_error(validate(p), "unknown-type")
+    assert (d.line, d.column) == (1, 7) and "unknown kind" in d.problem

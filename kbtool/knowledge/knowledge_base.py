@@ -32,7 +32,7 @@ from kbtool.knowledge.world_poses import WorldPoses, frozen_pose
 from kbtool.knowledge.world_state import read_world_state
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, eq=False)
 class InstanceEntry:
     """One placed object with its knowledge and world pose (immutable).
 
@@ -55,9 +55,11 @@ class InstanceEntry:
     from_world_state: bool = False
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, eq=False)
 class KnowledgeBase:
     """A validated environment and everything it places; immutable.
+
+    Compared and hashed by identity (its arrays have no single truth value).
 
     Attributes:
         root: the knowledge root.
