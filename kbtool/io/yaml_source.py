@@ -12,7 +12,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any
+from typing import Any, NamedTuple
 
 import yaml
 from pydantic import ValidationError
@@ -50,9 +50,8 @@ class _Loader(_BaseLoader):  # type: ignore[misc, valid-type]
 DataPath = tuple[str | int, ...]
 
 
-@dataclass(frozen=True)
-class Mark:
-    """A 1-based line and column in a file."""
+class Mark(NamedTuple):
+    """A 1-based line and column in a file (a named tuple: cheap, as every node has two)."""
 
     line: int
     column: int
@@ -173,6 +172,7 @@ class _Builder:
         self.doc = doc
         self.max_nodes = max_nodes
         self.budget = max_nodes
+        self.seen: dict[int, tuple[Mark, Mark, bool]] = {}  # the tree is alive meanwhile
 
     def spend(self, node: yaml.Node) -> None:
         if node.tag not in _PLAIN_TAGS:
@@ -193,12 +193,21 @@ class _Builder:
                 "split the file or remove recursive anchors",
             )
 
+    def marks(self, node: yaml.Node) -> tuple[Mark, Mark, bool]:
+        """A node's start and end marks and flow style, made once per node (aliases repeat it)."""
+        got = self.seen.get(id(node))
+        if got is None:
+            end = Mark(node.end_mark.line + 1, node.end_mark.column + 1)
+            got = self.seen[id(node)] = (_mark(node), end, bool(getattr(node, "flow_style", 0)))
+        return got
+
     def build(self, node: yaml.Node, path: DataPath, record: bool = True) -> Any:
         self.spend(node)
         if record:
-            self.doc.values[path] = _mark(node)
-            self.doc.ends[path] = Mark(node.end_mark.line + 1, node.end_mark.column + 1)
-            if getattr(node, "flow_style", False):
+            start, end, flow = self.marks(node)
+            self.doc.values[path] = start
+            self.doc.ends[path] = end
+            if flow:
                 self.doc.flow.add(path)
         if isinstance(node, yaml.MappingNode):
             return self._mapping(node, path)
