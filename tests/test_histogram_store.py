@@ -44,3 +44,22 @@ def test_issue12_item5_concurrent_histogram_writes_keep_every_condition(kitchen_
     for t in "ab":
         for i in range(4):
             assert (kitchen_copy / "histograms" / f"cup.{t}{i}.yaml").is_file()
+
+
+def test_issue12_item9_odd_condition_names_are_refused_before_any_write(kitchen_copy):
+    import numpy as np
+    import pytest
+
+    from kbtool.errors import UsageError
+    from kbtool.knowledge.histogram_store import store_condition
+    from kbtool.knowledge.schema.state import Provenance
+    from kbtool.knowledge.schema.visual import HistogramLayout
+
+    cup = kitchen_copy / "objects" / "cup.yaml"
+    before = sorted(p.name for p in kitchen_copy.rglob("*"))
+    for bad in ("../../evil", "", "a b", "x" * 65, "nul\x00", "-lead"):
+        with pytest.raises(UsageError) as e:
+            store_condition(cup, bad, HistogramLayout(), np.ones(10) / 10,
+                            Provenance(date="2026-01-01T00:00:00Z"), None, kitchen_copy)
+        assert e.value.code == "bad-name" and e.value.path == cup
+    assert sorted(p.name for p in kitchen_copy.rglob("*")) == before

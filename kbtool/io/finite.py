@@ -1,10 +1,8 @@
 """Finite-number checks: NaN and infinity never enter kbtool silently, nor leave it.
 
 Readers call :func:`finite_array` / :func:`finite_float` on every float they
-read; :func:`parse_number` and :func:`parse_int` parse one number from text
-(CSV fields, CLI arguments) with a length cap, so ``nan``, ``inf``, ``1e999``
-and a 5,000-digit integer are refused with a located error instead of being
-accepted or crashing.
+read.  :func:`parse_number` and :func:`parse_int` (one number from text, with a
+length cap) live in :mod:`kbtool.io.number_text` and are re-exported here.
 
 Every function takes the same keyword arguments saying where the value was
 read: ``path``, ``key``, ``line``, ``column`` (all optional) and ``error``, the
@@ -20,15 +18,7 @@ from typing import Any
 import numpy as np
 
 from kbtool.errors import InputFileError, KbError
-
-#: Characters allowed in one number's text by default.
-MAX_NUMBER_CHARS = 64
-
-
-def _fail(
-    error: type[KbError], problem: str, code: str, hint: str, where: dict[str, Any]
-) -> KbError:
-    return error(problem, code=code, hint=hint, **where)
+from kbtool.io.number_text import MAX_NUMBER_CHARS, fail, parse_int, parse_number
 
 
 def finite_array(
@@ -58,11 +48,11 @@ def finite_array(
     try:
         arr = np.array(values, dtype=np.float64)
     except (TypeError, ValueError, OverflowError) as e:
-        raise _fail(
+        raise fail(
             error, f"{what} must be numbers", "not-a-number", "write plain numbers", where
         ) from e
     if shape is not None and arr.shape != shape:
-        raise _fail(
+        raise fail(
             error,
             f"{what} has shape {arr.shape}, expected {shape}",
             "bad-shape",
@@ -72,7 +62,7 @@ def finite_array(
     finite = np.isfinite(arr)
     if not finite.all():
         bad = int(np.flatnonzero(~finite)[0])
-        raise _fail(
+        raise fail(
             error,
             f"{what} is not finite ({arr.ravel()[bad]!r} at index {bad})",
             "not-finite",
@@ -97,7 +87,7 @@ def finite_float(
         KbError: (``error``) not a number (``not-a-number``) or not finite (``not-finite``).
     """
     if isinstance(value, bool) or not isinstance(value, (int, float, np.integer, np.floating)):
-        raise _fail(
+        raise fail(
             error,
             f"{what} must be a number, not {type(value).__name__}",
             "not-a-number",
@@ -107,9 +97,9 @@ def finite_float(
     try:
         out = float(value)
     except OverflowError as e:
-        raise _fail(error, f"{what} is too large", "not-finite", "", where) from e
+        raise fail(error, f"{what} is too large", "not-finite", "", where) from e
     if not math.isfinite(out):
-        raise _fail(
+        raise fail(
             error,
             f"{what} is not finite ({out!r})",
             "not-finite",
@@ -117,89 +107,6 @@ def finite_float(
             where,
         )
     return out
-
-
-def _check_length(
-    s: str, what: str, max_chars: int, error: type[KbError], where: dict[str, Any]
-) -> None:
-    if len(s) > max_chars:
-        raise _fail(
-            error,
-            f"{what} is {len(s)} characters long, over the {max_chars}-character cap",
-            "too-long",
-            "write the number plainly",
-            where,
-        )
-
-
-def parse_number(
-    text: str,
-    *,
-    what: str = "number",
-    max_chars: int = MAX_NUMBER_CHARS,
-    error: type[KbError] = InputFileError,
-    **where: Any,
-) -> float:
-    """Parse one finite float from text (surrounding blanks ignored).
-
-    Args:
-        text: the text.
-        what: what it is, for the message.
-        max_chars: longer text is refused before parsing (``too-long``).
-        error: the :class:`KbError` subclass to raise.
-        **where: ``path``, ``key``, ``line``, ``column`` of the text.
-
-    Raises:
-        KbError: (``error``) too long, not a number (``not-a-number``) or
-            NaN/infinite, ``1e999`` included (``not-finite``).
-    """
-    s = text.strip()
-    _check_length(s, what, max_chars, error, where)
-    try:
-        value = float(s)
-    except ValueError as e:
-        raise _fail(
-            error, f"{what} '{s[:20]}' is not a number", "not-a-number", "write a number", where
-        ) from e
-    if not math.isfinite(value):
-        raise _fail(
-            error,
-            f"{what} '{s}' is not finite",
-            "not-finite",
-            "NaN and infinity are not allowed",
-            where,
-        )
-    return value
-
-
-def parse_int(
-    text: str,
-    *,
-    what: str = "integer",
-    max_chars: int = MAX_NUMBER_CHARS,
-    error: type[KbError] = InputFileError,
-    **where: Any,
-) -> int:
-    """Parse one integer from text (surrounding blanks ignored), length-capped.
-
-    Args:
-        text: the text.
-        what: what it is, for the message.
-        max_chars: longer text is refused before parsing (``too-long``).
-        error: the :class:`KbError` subclass to raise.
-        **where: ``path``, ``key``, ``line``, ``column`` of the text.
-
-    Raises:
-        KbError: (``error``) too long (``too-long``) or not an integer (``not-a-number``).
-    """
-    s = text.strip()
-    _check_length(s, what, max_chars, error, where)
-    try:
-        return int(s)
-    except ValueError as e:
-        raise _fail(
-            error, f"{what} '{s[:20]}' is not an integer", "not-a-number", "write an integer", where
-        ) from e
 
 
 __all__ = ["MAX_NUMBER_CHARS", "finite_array", "finite_float", "parse_int", "parse_number"]

@@ -9,6 +9,7 @@ and the edited object is validated before anything is written.
 from __future__ import annotations
 
 import os
+import re
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -23,6 +24,9 @@ from kbtool.io.yaml_source import read_yaml
 from kbtool.knowledge.schema.object import ObjectKnowledge
 from kbtool.knowledge.schema.state import HistogramFile, Provenance
 from kbtool.knowledge.schema.visual import HistogramLayout
+
+#: A condition name (the knowledge's Name rule): it forms the sidecar's file name.
+CONDITION_NAME = re.compile(r"^[A-Za-z_][A-Za-z0-9_\-]{0,63}$")
 
 SCHEMA_MODELINE = "# yaml-language-server: $schema={}\n"
 
@@ -90,11 +94,20 @@ def store_condition(
         root: the knowledge root (for the schema modeline).
 
     Raises:
-        UsageError: the condition is written inline, or the object's colour cue
+        UsageError: the condition is not a plain name (``bad-name``), is written
+            inline, or the object's colour cue
             is in flow style (it cannot be edited without rewriting it).
         KnowledgeError: the object file is invalid, or would be after the edit.
         WriteError: nothing could be written (nothing was).
     """
+    if not CONDITION_NAME.match(condition):  # it becomes part of the sidecar's file name
+        raise UsageError(
+            f"condition '{condition[:40]}' is not a plain name",
+            path=object_path,
+            key="condition",
+            code="bad-name",
+            hint="use 1-64 letters, digits, '_' or '-', starting with a letter or '_'",
+        )
     with file_lock(object_path):  # read, edit and write the object file as one step
         return _store_condition(
             object_path, condition, layout, values, provenance, separability, root

@@ -25,6 +25,7 @@ from kbtool.knowledge.schema.shape import (
     UrdfShape,
 )
 from kbtool.knowledge.urdf import UrdfInfo
+from kbtool.scene.renderables import concatenate
 
 #: Number of sides of a cylinder's triangulation.
 CYLINDER_SECTIONS = 48
@@ -113,15 +114,8 @@ def urdf_link_meshes(
             if elem.origin is not None:
                 mesh.apply_transform(np.asarray(elem.origin))
             parts.append(mesh)
-        out[link.name] = _concatenate(parts)
+        out[link.name] = concatenate(parts)
     return out
-
-
-def _concatenate(meshes: list[trimesh.Trimesh]) -> trimesh.Trimesh:
-    """One mesh of all ``meshes`` (an empty one for none)."""
-    merged = trimesh.util.concatenate(meshes) if meshes else trimesh.Trimesh()
-    assert isinstance(merged, trimesh.Trimesh)
-    return merged
 
 
 def assemble(links: dict[str, trimesh.Trimesh], poses: dict[str, np.ndarray]) -> ObjectGeometry:
@@ -132,7 +126,7 @@ def assemble(links: dict[str, trimesh.Trimesh], poses: dict[str, np.ndarray]) ->
             m = mesh.copy()
             m.apply_transform(poses[name])
             placed.append(m)
-    return ObjectGeometry(links=links, link_poses=_read_only(poses), mesh=_concatenate(placed))
+    return ObjectGeometry(links=links, link_poses=_read_only(poses), mesh=concatenate(placed))
 
 
 def _read_only(poses: dict[str, np.ndarray]) -> dict[str, np.ndarray]:
