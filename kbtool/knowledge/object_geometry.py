@@ -9,6 +9,7 @@ so the object checks turn it into a diagnostic and the loader simply raises it.
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from pathlib import Path
 
 from kbtool.errors import InputFileError, KbError, KnowledgeError
@@ -148,7 +149,7 @@ def build_object_geometry(
     return geom
 
 
-def _resolver(info: UrdfInfo, root: Path, allow_outside: bool):  # noqa: ANN202 - a callable
+def _resolver(info: UrdfInfo, root: Path, allow_outside: bool) -> Callable[[str], Path]:
     def resolve(filename: str) -> Path:
         return resolve_reference(filename, info.path, root, allow_outside=allow_outside)
 
