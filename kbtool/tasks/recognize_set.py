@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import logging
 from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -22,6 +23,8 @@ from kbtool.sensors.images import write_color
 from kbtool.vision.recognition import FrameResult, RecognitionOptions, Recognizer
 from kbtool.vision.recognition_types import ObjectResult
 from kbtool.vision.results import estimates, frame_json
+
+log = logging.getLogger(__name__)
 
 
 @dataclass
@@ -116,6 +119,8 @@ def recognize_set(
             else:
                 result = rec.process(item)
                 report.frames.append(result)
+                found = [o.instance for o in result.objects if o.recognized]
+                log.debug("frame %d: recognised %s", item.im_id, ", ".join(found) or "nothing")
                 if dest is not None and overlays:
                     _write_pictures(dest, item, result, rec, meshes, report)
             if progress is not None:
@@ -137,6 +142,7 @@ def recognize_set(
             stage.close()
     if update:
         report.updated = _update_world_state(kb, report.frames)
+        log.info("world state updated: %s", ", ".join(report.updated) or "nothing confident")
     return report
 
 

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import logging
 from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -16,6 +17,8 @@ from kbtool.knowledge.world_poses import WorldPoses
 from kbtool.planning.plan_types import Plan
 from kbtool.planning.robot_model import RobotModel
 from kbtool.tasks.plan import DEFAULT_RATE, PlanRequest, plan, write_plan_files
+
+log = logging.getLogger(__name__)
 
 
 @dataclass
@@ -104,8 +107,10 @@ def run_scenario(
                 kb = kb.with_pose(step.object, done.recognised.T_world_object)
         except KbError as e:
             report.steps.append(StepResult(step.name, error=e))
+            log.info("step %s failed: %s", step.name, e.format())
             break
         report.steps.append(StepResult(step.name, plan=p))
+        log.info("step %s planned: %d key postures", step.name, len(p.keys))
         last = p.keys[-1].T_world_object
         if last is not None and kb.instance(step.object).mobility == "movable":
             kb = kb.with_pose(step.object, last)  # the object stays where the motion left it
