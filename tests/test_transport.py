@@ -112,7 +112,7 @@ def test_bring_then_wash_then_put_back(kitchen_kb, humanoid):
 
     kb = load_knowledge(kitchen_kb.root)
     rm = load_robot_model(humanoid)
-    kb.instance("cup").T_world_object = destination(kb, TOP).T_world_object
+    kb = kb.with_pose("cup", destination(kb, TOP).T_world_object)
     under = destination(kb, Placement(relative_to="water_flow", pose=Pose(xyz=[0, 0, -0.2])))
     p = plan(kb, rm, "cup", "wash", spot="kitchen_counter/sink_front", bring=under,
              place=destination(kb, TOP))
@@ -154,7 +154,7 @@ def test_no_walk_while_holding_in_place(kitchen_kb, humanoid):
 @pytest.mark.robots
 @pytest.mark.skipif(not erd_available(), reason="needs the robots extra")
 def test_talos_carries_the_cup_to_the_sink(kitchen_kb):
-    from kbtool.knowledge.robot_files import load_robot
+    from kbtool.knowledge.robot_loading import load_robot
 
     rm = load_robot_model(load_robot(ROBOTS / "talos.yaml"))
     p = plan(kitchen_kb, rm, "cup", None, place=destination(kitchen_kb, TOP))

@@ -104,7 +104,7 @@ def plan_command(
     collision, including self-collision), 2 usage.
     """
     from kbtool.knowledge.knowledge_base import load_knowledge
-    from kbtool.knowledge.robot_files import load_robot
+    from kbtool.knowledge.robot_loading import load_robot
     from kbtool.planning.plan_output import interpolate, plan_json, velocity_ratio
     from kbtool.planning.robot_model import load_robot_model
     from kbtool.tasks.plan import plan

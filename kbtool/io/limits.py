@@ -19,7 +19,8 @@ class Limits:
         max_yaml_bytes: a knowledge YAML file larger than this is refused.
         max_urdf_bytes: a URDF larger than this is refused.
         max_mesh_bytes: a mesh file larger than this is refused.
-        max_yaml_nodes: YAML nodes per file (guards against alias bombs).
+        max_yaml_nodes: YAML nodes per file, keys and alias expansions included
+            (guards against alias bombs).
         max_image_pixels: images with more pixels are refused before decoding.
         max_calibration_bytes: a camera calibration file (camera_info YAML,
             OpenCV FileStorage) larger than this is refused.
@@ -30,6 +31,12 @@ class Limits:
         max_csv_field: characters in one CSV field.
         max_number_chars: characters of one number in JSON or CSV (a 5,000-digit
             integer is refused, not parsed).
+        max_yaml_depth: nesting depth of YAML mappings and sequences.
+        max_urdf_links: links per URDF (or SRDF).
+        max_urdf_joints: joints per URDF.
+        max_urdf_geometries: collision and visual elements per URDF.
+        max_mesh_faces: triangles per mesh file (read from the header first).
+        max_mesh_vertices: vertices per mesh file (read from the header first).
     """
 
     max_yaml_bytes: int = 4 * 1024 * 1024
@@ -43,6 +50,12 @@ class Limits:
     max_csv_bytes: int = 8 * 1024 * 1024
     max_csv_field: int = 4096
     max_number_chars: int = 64
+    max_yaml_depth: int = 64
+    max_urdf_links: int = 1000
+    max_urdf_joints: int = 1000
+    max_urdf_geometries: int = 5000
+    max_mesh_faces: int = 1_000_000
+    max_mesh_vertices: int = 1_000_000
 
 
 @dataclass(frozen=True)
