@@ -9,7 +9,8 @@ from __future__ import annotations
 
 from pathlib import Path, PurePosixPath, PureWindowsPath
 
-from kbtool.errors import FileTooLargeError, InputFileError, PathEscapeError
+from kbtool.errors import PathEscapeError
+from kbtool.io.confine import confine
 
 #: Files whose presence marks a knowledge root when validating a single file.
 ROOT_MARKERS = ("environment.yaml",)
@@ -53,6 +54,8 @@ def resolve_reference(
 
     Raises:
         PathEscapeError: ``ref`` is absolute, or resolves outside ``root``.
+        InputFileError: a symbolic-link loop, a name too long or a NUL byte
+            (``code`` says which); nothing outside the root is read or echoed.
     """
     if ref.startswith(("package://", "file://", "http://", "https://")):
         raise PathEscapeError(
@@ -65,35 +68,10 @@ def resolve_reference(
             f"absolute path '{ref}' is not allowed",
             hint="write a path relative to this file, or pass --allow-outside",
         )
-    target = (referrer.parent / ref).resolve()
-    if not allow_outside:
-        try:
-            target.relative_to(root.resolve())
-        except ValueError:
-            raise PathEscapeError(
-                f"'{ref}' resolves outside the knowledge root {root}",
-                hint="keep referenced files inside the knowledge folder, or pass --allow-outside",
-            ) from None
-    return target
-
-
-def check_size(path: Path, cap: int, what: str) -> int:
-    """The size of ``path`` in bytes, refusing files over ``cap``.
-
-    Raises:
-        InputFileError: the file is missing or unreadable.
-        FileTooLargeError: it is larger than ``cap``.
-    """
     try:
-        size = path.stat().st_size
-    except FileNotFoundError as e:
-        raise InputFileError(f"{what} '{path.name}' does not exist", path=path) from e
-    except OSError as e:
-        raise InputFileError(f"cannot read {what}: {e.strerror}", path=path) from e
-    if size > cap:
-        raise FileTooLargeError(
-            f"{what} is {size} bytes, over the {cap}-byte cap",
-            path=path,
-            hint="simplify or decimate it, or raise the cap in Limits",
-        )
-    return size
+        return confine(referrer.parent / ref, Path("/") if allow_outside else root)
+    except PathEscapeError:
+        raise PathEscapeError(
+            f"'{ref}' resolves outside the knowledge root {root}",
+            hint="keep referenced files inside the knowledge folder, or pass --allow-outside",
+        ) from None

@@ -18,8 +18,8 @@ from dataclasses import dataclass
 import numpy as np
 
 from kbtool.errors import LookupKbError, UsageError
-from kbtool.knowledge.checks.common import lookup_named
 from kbtool.knowledge.knowledge_base import KnowledgeBase
+from kbtool.knowledge.names import lookup_named
 from kbtool.knowledge.paths import resolve_reference
 from kbtool.knowledge.schema.object import Motion
 from kbtool.knowledge.schema.shape import UrdfShape

@@ -5,17 +5,13 @@ as row-major 3x3 lists; kbtool converts to metres on reading and back on
 writing.  ``scene_gt.json`` entries may carry kbtool's extra key ``instance``
 (the environment's instance name); BOP tools ignore it.
 
-Pose estimates: kbtool's result JSON and the BOP results CSV.  BOP CSV rows
-are ``scene_id,im_id,obj_id,score,R,t,time`` with ``R`` nine space-separated
-numbers (row-major), ``t`` three in millimetres and ``time`` in seconds (-1
-when unknown).
+Pose estimates (kbtool's result JSON and the BOP results CSV) are read and
+written by :mod:`kbtool.sensors.bop_results` and re-exported here, so this
+module is the one place to import BOP I/O from.
 """
 
 from __future__ import annotations
 
-import csv
-import io
-import json
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -23,11 +19,22 @@ from typing import Any
 import numpy as np
 from pydantic import BaseModel, ConfigDict, Field, ValidationError
 
-from kbtool.errors import InputFileError, KnowledgeError
-from kbtool.geometry.transforms import make_transform
+from kbtool.errors import KnowledgeError
+from kbtool.geometry.transforms import make_transform, non_rotations
 from kbtool.io.atomic_write import write_text_atomic
-
-MM = 1000.0
+from kbtool.io.finite import parse_int
+from kbtool.io.json_file import dumps_json, read_json
+from kbtool.io.limits import DEFAULT_LIMITS, Limits
+from kbtool.sensors.bop_results import (
+    MM,
+    Estimate,
+    bop_csv_text,
+    read_bop_csv,
+    read_kbtool_results,
+    read_results,
+    write_bop_csv,
+)
+from kbtool.sensors.calibration_checks import check_intrinsics
 
 
 @dataclass(frozen=True)
@@ -68,7 +75,7 @@ class CameraInfo:
 
 
 class _BopModel(BaseModel):
-    model_config = ConfigDict(extra="allow")
+    model_config = ConfigDict(extra="allow", allow_inf_nan=False, strict=False)
 
 
 class _CamEntry(_BopModel):
@@ -85,38 +92,19 @@ class _GtEntry(_BopModel):
     instance: str | None = None
 
 
-def read_json(path: Path) -> Any:
-    """Parse a JSON file; syntax errors carry the file's line and column.
-
-    Raises:
-        InputFileError: missing or not JSON.
-    """
+def _validate(model: type[BaseModel], value: Any, path: Path, prefix: str) -> Any:
     try:
-        text = path.read_text(encoding="utf-8")
-    except OSError as e:
-        raise InputFileError(f"cannot read '{path.name}': {e.strerror}", path=path) from e
-    try:
-        return json.loads(text)
-    except json.JSONDecodeError as e:
-        raise InputFileError(
-            f"invalid JSON: {e.msg}",
-            path=path,
-            line=e.lineno,
-            column=e.colno,
-            hint="the file may be truncated",
-        ) from e
-
-
-def _rotation(values: list[float], path: Path, key: str) -> np.ndarray:
-    R = np.asarray(values, dtype=np.float64).reshape(3, 3)
-    if not np.allclose(R @ R.T, np.eye(3), atol=1e-4) or np.linalg.det(R) < 0:
+        return model.model_validate(value)
+    except ValidationError as e:
+        first = e.errors()[0]
+        where = ".".join(str(x) for x in first["loc"])
         raise KnowledgeError(
-            "not a rotation matrix",
+            f"{first['msg']}",
             path=path,
-            key=key,
-            hint="BOP rotations are row-major orthonormal 3x3 lists",
-        )
-    return R
+            key=f"{prefix}.{where}" if where else prefix,
+            code="bad-entry",
+            hint="see the BOP format documentation in the README",
+        ) from e
 
 
 def _entries(path: Path, model: type[BaseModel], data: Any, many: bool) -> dict[int, Any]:
@@ -124,72 +112,97 @@ def _entries(path: Path, model: type[BaseModel], data: Any, many: bool) -> dict[
         raise KnowledgeError(
             "expected an object keyed by image id",
             path=path,
+            code="bad-type",
             hint="BOP files map im_id strings to entries",
         )
     out: dict[int, Any] = {}
     for key, value in data.items():
-        try:
-            im_id = int(key)
-        except ValueError:
+        im_id = parse_int(key, what="image id", path=path, key=key[:40], error=KnowledgeError)
+        if not many:
+            out[im_id] = _validate(model, value, path, str(key))
+            continue
+        if not isinstance(value, list):
             raise KnowledgeError(
-                f"image id '{key}' is not an integer", path=path, key=str(key)
-            ) from None
-        try:
-            if many:
-                if not isinstance(value, list):
-                    raise KnowledgeError("expected a list of poses", path=path, key=str(key))
-                out[im_id] = [model.model_validate(v) for v in value]
-            else:
-                out[im_id] = model.model_validate(value)
-        except ValidationError as e:
-            first = e.errors()[0]
-            where = ".".join(str(x) for x in first["loc"])
-            raise KnowledgeError(
-                f"{first['msg']}",
-                path=path,
-                key=f"{key}.{where}",
-                hint="see the BOP format documentation in the README",
-            ) from e
+                "expected a list of poses", path=path, key=str(key), code="bad-type"
+            )
+        out[im_id] = [_validate(model, v, path, f"{key}[{k}]") for k, v in enumerate(value)]
     return out
 
 
-def read_scene_camera(path: Path) -> dict[int, CameraInfo]:
+def read_scene_camera(path: Path, limits: Limits = DEFAULT_LIMITS) -> dict[int, CameraInfo]:
     """``scene_camera.json``: image id -> camera.
 
     Raises:
-        InputFileError: missing or not JSON.
-        KnowledgeError: entries of the wrong form.
+        InputFileError: missing, not a regular file, too large, not UTF-8, not
+            JSON, nested too deeply or with NaN/infinite/endless numbers.
+        KnowledgeError: entries of the wrong form, a singular or negative
+            ``cam_K``, a camera pose that is not a rotation.
     """
+    data = read_json(path, limits, what="scene_camera.json")
+    entries = _entries(path, _CamEntry, data, many=False)
+    ids = list(entries)
+    for im_id, e in entries.items():
+        if (e.cam_R_w2c is None) != (e.cam_t_w2c is None):
+            raise KnowledgeError(
+                "cam_R_w2c and cam_t_w2c come together",
+                path=path,
+                key=f"{im_id}.{'cam_t_w2c' if e.cam_t_w2c is None else 'cam_R_w2c'}",
+                code="missing-key",
+                hint="give both or neither",
+            )
+    Ks = np.asarray([entries[i].cam_K for i in ids], dtype=np.float64).reshape(-1, 3, 3)
+    # screen every K at once; the first bad one is re-checked alone for its exact error
+    for k in _bad_intrinsics(Ks)[:1]:
+        check_intrinsics(Ks[k], path=path, key=f"{ids[k]}.cam_K")
+    posed = [i for i in ids if entries[i].cam_R_w2c is not None]
+    Rs = np.asarray([entries[i].cam_R_w2c for i in posed], dtype=np.float64).reshape(-1, 3, 3)
+    _check_rotations(Rs, path, [f"{i}.cam_R_w2c" for i in posed])
+    R_of = dict(zip(posed, Rs, strict=True))
     out = {}
-    for im_id, e in _entries(path, _CamEntry, read_json(path), many=False).items():
+    for k, im_id in enumerate(ids):
+        e = entries[im_id]
         T = None
-        if e.cam_R_w2c is not None and e.cam_t_w2c is not None:
-            R = _rotation(e.cam_R_w2c, path, f"{im_id}.cam_R_w2c")
-            T = make_transform(R, np.asarray(e.cam_t_w2c) / MM)
-        out[im_id] = CameraInfo(
-            np.asarray(e.cam_K, dtype=np.float64).reshape(3, 3), e.depth_scale, T
-        )
+        if im_id in R_of:
+            T = make_transform(R_of[im_id], np.asarray(e.cam_t_w2c) / MM)
+        out[im_id] = CameraInfo(Ks[k], e.depth_scale, T)
     return out
 
 
-def read_scene_gt(path: Path) -> dict[int, list[GtPose]]:
+def _bad_intrinsics(K: np.ndarray) -> np.ndarray:
+    """Indices of (N, 3, 3) intrinsic matrices :func:`check_intrinsics` would refuse."""
+    ok = (K[:, 0, 0] > 0) & (K[:, 1, 1] > 0) & (K[:, 1, 0] == 0)
+    ok &= np.isclose(K[:, 2], [0.0, 0.0, 1.0]).all(axis=1)
+    return np.flatnonzero(~ok)
+
+
+def _check_rotations(R: np.ndarray, path: Path, keys: list[str]) -> None:
+    bad = non_rotations(R)
+    if len(bad):
+        raise KnowledgeError(
+            "not a rotation matrix",
+            path=path,
+            key=keys[int(bad[0])],
+            code="not-a-rotation",
+            hint="BOP rotations are row-major orthonormal 3x3 lists",
+        )
+
+
+def read_scene_gt(path: Path, limits: Limits = DEFAULT_LIMITS) -> dict[int, list[GtPose]]:
     """``scene_gt.json``: image id -> poses (metres).
 
     Raises:
-        InputFileError: missing or not JSON.
-        KnowledgeError: entries of the wrong form.
+        InputFileError: as :func:`read_scene_camera`.
+        KnowledgeError: entries of the wrong form, rotations that are not rotations.
     """
-    out = {}
-    for im_id, entries in _entries(path, _GtEntry, read_json(path), many=True).items():
-        out[im_id] = [
-            GtPose(
-                e.obj_id,
-                _rotation(e.cam_R_m2c, path, f"{im_id}.cam_R_m2c"),
-                np.asarray(e.cam_t_m2c, dtype=np.float64) / MM,
-                e.instance,
-            )
-            for e in entries
-        ]
+    data = read_json(path, limits, what="scene_gt.json")
+    entries = _entries(path, _GtEntry, data, many=True)
+    flat = [(im_id, k, e) for im_id, es in entries.items() for k, e in enumerate(es)]
+    Rs = np.asarray([e.cam_R_m2c for _, _, e in flat], dtype=np.float64).reshape(-1, 3, 3)
+    _check_rotations(Rs, path, [f"{im_id}[{k}].cam_R_m2c" for im_id, k, _ in flat])
+    ts = np.asarray([e.cam_t_m2c for _, _, e in flat], dtype=np.float64).reshape(-1, 3) / MM
+    out: dict[int, list[GtPose]] = {im_id: [] for im_id in entries}
+    for (im_id, _, e), R, t in zip(flat, Rs, ts, strict=True):
+        out[im_id].append(GtPose(e.obj_id, R, t, e.instance))
     return out
 
 
@@ -209,7 +222,7 @@ def scene_camera_json(cams: dict[int, CameraInfo]) -> str:
             entry["cam_R_w2c"] = _flat(c.T_cam_world[:3, :3])
             entry["cam_t_w2c"] = _flat(c.T_cam_world[:3, 3] * MM)
         data[str(im_id)] = entry
-    return json.dumps(data, indent=1) + "\n"
+    return dumps_json(data, indent=1)
 
 
 def scene_gt_json(gt: dict[int, list[GtPose]]) -> str:
@@ -227,7 +240,7 @@ def scene_gt_json(gt: dict[int, list[GtPose]]) -> str:
                 row["instance"] = g.instance
             rows.append(row)
         data[str(im_id)] = rows
-    return json.dumps(data, indent=1) + "\n"
+    return dumps_json(data, indent=1)
 
 
 def write_scene_camera(path: Path, cams: dict[int, CameraInfo]) -> None:
@@ -240,124 +253,20 @@ def write_scene_gt(path: Path, gt: dict[int, list[GtPose]]) -> None:
     write_text_atomic(path, scene_gt_json(gt))
 
 
-@dataclass(frozen=True)
-class Estimate:
-    """One pose estimate.
-
-    Attributes:
-        im_id: image id.
-        obj_id: BOP object id.
-        score: confidence (higher is better).
-        R_m2c: (3, 3) rotation, model -> camera.
-        t_m2c: (3,) translation [m].
-        time: seconds spent on the image (-1 if unknown).
-        instance: instance name, if the producer knew it.
-        scene_id: BOP scene id.
-    """
-
-    im_id: int
-    obj_id: int
-    score: float
-    R_m2c: np.ndarray
-    t_m2c: np.ndarray
-    time: float = -1.0
-    instance: str | None = None
-    scene_id: int = 0
-
-
-def read_bop_csv(path: Path) -> list[Estimate]:
-    """Read a BOP results CSV.
-
-    Raises:
-        InputFileError: missing, or a row of the wrong form (the error names the line).
-    """
-    try:
-        text = path.read_text(encoding="utf-8")
-    except OSError as e:
-        raise InputFileError(f"cannot read results: {e.strerror}", path=path) from e
-    rows = list(csv.reader(io.StringIO(text)))
-    if not rows or [c.strip() for c in rows[0]] != [
-        "scene_id",
-        "im_id",
-        "obj_id",
-        "score",
-        "R",
-        "t",
-        "time",
-    ]:
-        raise InputFileError(
-            "not a BOP results CSV",
-            path=path,
-            line=1,
-            hint="the header must be scene_id,im_id,obj_id,score,R,t,time",
-        )
-    out = []
-    for n, row in enumerate(rows[1:], start=2):
-        if not row:
-            continue
-        try:
-            scene, im, obj, score, R, t, tm = row
-            Rm = np.array([float(x) for x in R.split()]).reshape(3, 3)
-            tv = np.array([float(x) for x in t.split()]) / MM
-            out.append(
-                Estimate(int(im), int(obj), float(score), Rm, tv, float(tm), scene_id=int(scene))
-            )
-        except (ValueError, TypeError) as e:
-            raise InputFileError(
-                f"bad results row: {e}", path=path, line=n, hint="R has 9 numbers, t has 3 (mm)"
-            ) from e
-    return out
-
-
-def read_kbtool_results(path: Path) -> list[Estimate]:
-    """Read kbtool's own result JSON (``kbtool recognize`` writes it).
-
-    Raises:
-        InputFileError: missing, not JSON, or not of the expected form.
-    """
-    data = read_json(path)
-    if not isinstance(data, dict) or "frames" not in data:
-        raise InputFileError(
-            "not a kbtool results file (no 'frames')",
-            path=path,
-            hint="give kbtool recognize's results.json or a BOP CSV",
-        )
-    out = []
-    for f in data["frames"]:
-        for o in f.get("objects", []):
-            if o.get("obj_id") is None or o.get("R_m2c") is None:
-                continue
-            out.append(
-                Estimate(
-                    int(f["im_id"]),
-                    int(o["obj_id"]),
-                    float(o.get("score", 1.0)),
-                    np.asarray(o["R_m2c"], dtype=float).reshape(3, 3),
-                    np.asarray(o["t_m2c"], dtype=float),
-                    float(f.get("time", -1.0)),
-                    o.get("instance"),
-                )
-            )
-    return out
-
-
-def read_results(path: Path) -> list[Estimate]:
-    """Read estimates from a BOP CSV (``.csv``) or kbtool JSON (anything else)."""
-    if not path.is_file():
-        raise InputFileError(f"results file '{path}' does not exist", path=path)
-    return read_bop_csv(path) if path.suffix.lower() == ".csv" else read_kbtool_results(path)
-
-
-def bop_csv_text(estimates: list[Estimate]) -> str:
-    """The BOP results CSV of some estimates."""
-    lines = ["scene_id,im_id,obj_id,score,R,t,time"]
-    for e in estimates:
-        R = " ".join(repr(float(x)) for x in e.R_m2c.ravel())
-        t = " ".join(repr(float(x)) for x in e.t_m2c * MM)
-        lines.append(f"{e.scene_id},{e.im_id},{e.obj_id},{e.score!r},{R},{t},{e.time!r}")
-    return "\n".join(lines) + "\n"
-
-
-def write_bop_csv(path: Path, estimates: list[Estimate]) -> None:
-    """Write a BOP results CSV atomically."""
-    write_text_atomic(path, bop_csv_text(estimates))
+__all__ = [
+    "MM",
+    "CameraInfo",
+    "Estimate",
+    "GtPose",
+    "bop_csv_text",
+    "read_bop_csv",
+    "read_kbtool_results",
+    "read_results",
+    "read_scene_camera",
+    "read_scene_gt",
+    "scene_camera_json",
+    "scene_gt_json",
+    "write_bop_csv",
+    "write_scene_camera",
+    "write_scene_gt",
+]

@@ -42,7 +42,14 @@ def evaluate(
             path=ground_truth,
             hint="evaluate against a set with ground truth, e.g. one from kbtool render",
         )
-    report = scoring.evaluate(estimates, image_set.gt, kb, thresholds or Thresholds(), objects)
+    report = scoring.evaluate(
+        estimates,
+        image_set.gt,
+        kb,
+        thresholds or Thresholds(),
+        objects,
+        gt_path=image_set.root / "scene_gt.json",
+    )
     if bop_csv is not None:
         write_bop_csv(bop_csv, estimates)
     return report

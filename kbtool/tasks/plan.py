@@ -99,8 +99,9 @@ def recognise_before_planning(
 ) -> dict[str, Recognised]:
     """Recognise ``instance`` (and the instances in ``also``) in every frame of a set.
 
-    The last readable frame decides.  The recognised poses replace the
-    instances' poses in ``kb`` (and, with ``update``, in the world state).
+    The last readable frame decides.  ``kb`` is not changed (it is immutable):
+    the caller plans on ``kb.with_pose(name, found[name].T_world_object)``.  With
+    ``update``, the movable instances' poses are written to the world state.
 
     Returns:
         instance -> where it was found, ``instance`` first.
@@ -131,14 +132,13 @@ def recognise_before_planning(
             )
     found = {}
     for name in names:
-        entry = kb.instance(name)
-        prior = entry.T_world_object.copy()
-        entry.T_world_object = by_name[name].T_world_object
+        prior = kb.instance(name).T_world_object
         found[name] = Recognised(prior, by_name[name].T_world_object, im_id)
         log.info("recognised %s in frame %d, %.3f m from its prior", name, im_id, found[name].moved)
-    if update:
+    movable = [n for n in names if kb.instance(n).mobility == "movable"]  # fixed: no state
+    if update and movable:
         assert kb.world_state_path is not None
-        record(kb.world_state_path, kb.environment.name, {n: by_name[n] for n in names})
+        record(kb.world_state_path, kb.environment.name, {n: by_name[n] for n in movable})
     return found
 
 
@@ -187,6 +187,8 @@ def plan(
             seed=request.seed,
             also=also,
         )
+        for name, where in seen.items():
+            kb = kb.with_pose(name, where.T_world_object)  # a new value each
     result = planner.plan(
         kb,
         rm,

@@ -13,6 +13,7 @@ from typing import Literal, get_args
 import numpy as np
 
 from kbtool.errors import UsageError
+from kbtool.io.staged_output import write_error
 from kbtool.knowledge.knowledge_base import KnowledgeBase
 from kbtool.knowledge.render_scene import build_scene
 from kbtool.knowledge.robot_files import LoadedRobot
@@ -242,6 +243,9 @@ def render_image_set(
             "options": _options_json(options),
         }
         writer.finish(meta)
+    except OSError as e:  # a full or read-only disk: a clear error, no half-written set
+        writer.abort()
+        raise write_error(e, out) from e
     except BaseException:
         writer.abort()
         raise
