@@ -32,7 +32,7 @@ def main(argv: list[str] | None = None) -> int:
     from kbtool.evaluation.evaluate import evaluate
     from kbtool.geometry.transforms import make_transform, rpy_to_matrix
     from kbtool.knowledge.knowledge_base import load_knowledge
-    from kbtool.knowledge.robot_files import load_robot
+    from kbtool.knowledge.robot_loading import load_robot
     from kbtool.knowledge.schema import Pose
     from kbtool.knowledge.schema.state import InstanceState
     from kbtool.knowledge.world_state import update_world_state
@@ -64,7 +64,7 @@ def main(argv: list[str] | None = None) -> int:
         kb = load_knowledge(kb_dir)
         report = recognize_set(kb, open_image_set(set_dir), RecognitionOptions(
             objects=["tea_bottle"], seed=args.seed))
-        from kbtool.reports.recognition_output import estimates
+        from kbtool.vision.results import estimates
 
         ev = evaluate(estimates(report.frames), open_image_set(set_dir).gt, kb,
                       objects=["tea_bottle"])

@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from kbtool.errors import LookupKbError, UsageError
-from kbtool.knowledge.robot_files import load_robot
+from kbtool.knowledge.robot_loading import load_robot
 from kbtool.planning.feasibility import PlanningError
 from kbtool.planning.motion_targets import resolve_target, target_frame
 from kbtool.planning.plan_output import plan_json

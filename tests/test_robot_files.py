@@ -66,7 +66,7 @@ def test_relative_urdf_mesh_paths_resolve_against_the_urdf_from_any_folder(tmp_p
     import trimesh
     import yaml
 
-    from kbtool.knowledge.robot_files import load_robot
+    from kbtool.knowledge.robot_loading import load_robot
     from kbtool.knowledge.validate import validate
     from kbtool.planning.robot_model import load_robot_model
     from kbtool.reports.snapshots import robot_meshes

@@ -9,7 +9,7 @@ from pathlib import Path
 import pytest
 import yaml
 
-from kbtool.knowledge.robot_files import load_robot
+from kbtool.knowledge.robot_loading import load_robot
 from kbtool.knowledge.validate import validate
 
 from .conftest import ROBOTS

@@ -7,7 +7,7 @@ import json
 import numpy as np
 import pytest
 
-from kbtool.knowledge.robot_files import load_robot
+from kbtool.knowledge.robot_loading import load_robot
 from kbtool.planning.plan_output import interpolate, write_plan
 from kbtool.planning.planner import plan
 from kbtool.planning.robot_model import load_robot_model

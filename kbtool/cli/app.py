@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import logging
+
 import typer
 
 from kbtool._version import __version__
@@ -20,6 +22,7 @@ app = typer.Typer(
     no_args_is_help=True,
     add_completion=False,
     pretty_exceptions_enable=False,
+    rich_markup_mode=None,  # help texts are plain: units such as [m] and [Hz] stay visible
 )
 
 
@@ -34,8 +37,18 @@ def _main(
     version: bool = typer.Option(
         False, "--version", callback=_version, is_eager=True, help="Print the version and exit."
     ),
+    verbose: int = typer.Option(
+        0, "--verbose", "-v", count=True, help="Log progress to stderr (-vv: per frame)."
+    ),
 ) -> None:
     """Robot world knowledge written once, used everywhere."""
+    if verbose:
+        level = logging.INFO if verbose == 1 else logging.DEBUG
+        handler = logging.StreamHandler()  # stderr
+        handler.setFormatter(logging.Formatter("kbtool: %(name)s: %(message)s"))
+        logger = logging.getLogger("kbtool")
+        logger.addHandler(handler)
+        logger.setLevel(level)
 
 
 app.command("validate")(validate_command)

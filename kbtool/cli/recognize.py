@@ -2,14 +2,21 @@
 
 from __future__ import annotations
 
+from collections import defaultdict
 from pathlib import Path
-from typing import Annotated
+from typing import TYPE_CHECKING, Annotated, cast
 
 import typer
 
+from kbtool.cli.numbers import parse_sigmas
+from kbtool.cli.options import DEFAULT_KB, KbOption, given_or_default
 from kbtool.cli.output import Format, echo_json, handle_errors, shown_path
 from kbtool.cli.progress import progress_bar
 from kbtool.errors import UsageError
+
+if TYPE_CHECKING:
+    from kbtool.tasks.recognize_set import SetReport
+    from kbtool.vision.recognition_types import InitMode, ObjectResult
 
 
 def parse_cues(text: str | None) -> dict[str, bool]:
@@ -23,27 +30,10 @@ def parse_cues(text: str | None) -> dict[str, bool]:
     return {c: c in names for c in ("shape", "color", "edges")}
 
 
-def parse_sigmas(items: list[str] | None) -> dict[str, float]:
-    """``["shape=0.005"]`` -> {"shape": 0.005}."""
-    out = {}
-    for item in items or []:
-        cue, sep, value = item.partition("=")
-        try:
-            v = float(value)
-        except ValueError:
-            v = -1.0
-        if not sep or cue not in ("shape", "color", "edges") or v <= 0:
-            raise UsageError(f"--sigma takes CUE=VALUE with a positive value, got '{item}'")
-        out[cue] = v
-    return out
-
-
 @handle_errors
 def recognize_command(
     images: Annotated[Path, typer.Argument(help="Image set (stereo, RGB-D or plain folder).")],
-    kb_path: Annotated[Path, typer.Option("--kb", help="Knowledge folder.")] = Path(
-        "knowledge/kitchen"
-    ),
+    kb_path: KbOption = DEFAULT_KB,
     objects: Annotated[
         str | None, typer.Option(help="Comma-separated instances (default: every movable one).")
     ] = None,
@@ -88,43 +78,27 @@ def recognize_command(
     still processed), 2 usage.
     """
     from kbtool.knowledge.knowledge_base import load_knowledge
-    from kbtool.knowledge.robot_files import load_robot
+    from kbtool.knowledge.robot_loading import load_robot
     from kbtool.sensors.image_sets import open_image_set
-    from kbtool.tasks.recognize_set import recognize_set
+    from kbtool.tasks.recognize_set import default_landmarks, recognize_set
     from kbtool.vision.cue_models import CueOverrides
     from kbtool.vision.recognition import RecognitionOptions
 
-    if init not in ("auto", "uniform", "prior"):
-        raise UsageError(f"--init must be auto, uniform or prior, not '{init}'")
-    kb = load_knowledge(kb_path)
+    kb = load_knowledge(given_or_default(kb_path, DEFAULT_KB, "--kb"))
     image_set = open_image_set(images)
-    targets = objects.split(",") if objects else None
     localize: list[str] = []
-    if self_localize or localize_with:
-        localize = (
-            localize_with.split(",")
-            if localize_with
-            else [
-                n
-                for n, e in kb.instances.items()
-                if e.mobility == "fixed" and e.knowledge.visual.edges.enabled
-            ]
-        )
-        if not localize:
-            raise UsageError(
-                "no fixed object with the edge cue to localise against",
-                hint="name one with --localize-with",
-            )
-        if targets is None and not objects:
-            targets = []
+    if localize_with:
+        localize = localize_with.split(",")
+    elif self_localize:
+        localize = default_landmarks(kb)
     robot = load_robot(robot_path) if robot_path is not None else None
     options = RecognitionOptions(
-        objects=targets,
+        objects=objects.split(",") if objects else None,
         localize=localize,
         overrides=CueOverrides(parse_cues(cues), parse_sigmas(sigma)),
         particles=particles,
         iterations=iterations,
-        init=init,
+        init=cast("InitMode", init),  # RecognitionOptions checks it
         seed=seed,
         robot=robot,
         spot=spot,
@@ -150,10 +124,8 @@ def recognize_command(
         raise typer.Exit(1)
 
 
-def _summary(report) -> None:  # noqa: ANN001
-    from collections import defaultdict
-
-    rows: dict[str, list] = defaultdict(list)
+def _summary(report: SetReport) -> None:
+    rows: dict[str, list[ObjectResult]] = defaultdict(list)
     for r in report.frames:
         for o in r.objects:
             rows[o.instance].append(o)
@@ -169,7 +141,7 @@ def _summary(report) -> None:  # noqa: ANN001
         typer.echo(f"{name:<16}{len(objs):>7}{ok:>12}{std:>15.1f}{tw:>12.4f}{t:>10.2f}")
     for r in report.frames:
         for loc in r.localization:
-            if loc.error_position is not None:
+            if loc.error_position is not None and loc.error_rotation is not None:
                 typer.echo(
                     f"frame {r.im_id}: camera localised against {loc.instance}: "
                     f"{loc.error_position * 100:.1f} cm, "

@@ -1,33 +1,40 @@
-"""``plan_with_vision``: recognise the objects first, then plan from where they really are.
+"""``plan``: one plan request, with or without recognising the objects first, and its files.
 
-The same arguments as :func:`kbtool.planning.planner.plan` plus the images: the
-object, the motion's target (a pour's cup) and the held object are each
-recognised with their own visual-cue knowledge; a result that is not confident
-for any of them stops with the reason; confident ones replace their poses (in
-memory, and in the world state when asked) before planning.
+:class:`PlanRequest` says what to plan; :func:`plan` is the one place that
+decides between planning from the knowledge's poses and recognising first
+(``images``): the object, the motion's target (a pour's cup) and the held
+object are each recognised with their own visual-cue knowledge; a result that
+is not confident for any of them stops with the reason, and confident ones
+replace their poses (in memory, and in the world state when asked) before
+planning.  The CLI and scenarios both go through it.
 """
 
 from __future__ import annotations
 
-from collections.abc import Mapping
-from dataclasses import dataclass
+import logging
+from collections.abc import Callable, Mapping, Sequence
+from dataclasses import dataclass, field
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
 from kbtool.errors import KbError
 from kbtool.knowledge.knowledge_base import KnowledgeBase
-from kbtool.knowledge.schema import Pose
-from kbtool.knowledge.schema.state import InstanceState
-from kbtool.knowledge.world_state import now_iso, update_world_state
+from kbtool.knowledge.world_state import record
+from kbtool.planning import planner
 from kbtool.planning.ik import IkSettings
 from kbtool.planning.motion_targets import resolve_target
-from kbtool.planning.planner import Plan, find_motion, plan
+from kbtool.planning.plan_output import write_plan
+from kbtool.planning.plan_types import Plan
 from kbtool.planning.robot_model import RobotModel
-from kbtool.planning.trajectory import RATE
-from kbtool.planning.transport import Destination
+from kbtool.planning.transport import destination
+from kbtool.reports.snapshots import write_pictures
 from kbtool.sensors.image_sets import Frame, open_image_set
+from kbtool.tasks.plan_request import DEFAULT_RATE, PlanRequest
 from kbtool.vision.recognition import RecognitionOptions, Recognizer
+
+log = logging.getLogger(__name__)
 
 
 class LowConfidenceError(KbError):
@@ -38,65 +45,71 @@ class LowConfidenceError(KbError):
         reason: why the recognition was not confident.
     """
 
-    def __init__(self, problem: str, *, instance: str, reason: str, **kw) -> None:  # noqa: ANN003
+    def __init__(self, problem: str, *, instance: str, reason: str, **kw: Any) -> None:
         self.instance = instance
         self.reason = reason
         super().__init__(problem, **kw)
 
 
+@dataclass(frozen=True)
+class Recognised:
+    """Where vision found the object before planning.
+
+    Attributes:
+        prior: (4, 4) the object's pose before recognition [m].
+        T_world_object: (4, 4) the pose recognition found [m].
+        frame: the image id that decided.
+    """
+
+    prior: np.ndarray
+    T_world_object: np.ndarray
+    frame: int
+
+    @property
+    def moved(self) -> float:
+        """How far recognition moved the object from its prior [m]."""
+        return float(np.linalg.norm(self.T_world_object[:3, 3] - self.prior[:3, 3]))
+
+
 @dataclass
-class VisionPlan:
-    """A plan made after recognition.
+class PlanResult:
+    """A plan, how vision placed the objects (when it was asked to), and the files written.
 
     Attributes:
         plan: the plan.
-        prior: (4, 4) the object's pose before recognition.
-        recognised: (4, 4) the pose recognition found.
-        frame: the image id used.
-        poses: every recognised instance (the object first) -> ``(prior, recognised)``,
-            (4, 4) each, world frame.
+        recognised: where vision found the manipulated object, or None.
+        files: the files written.
+        seen: every recognised instance (the object, the target, the held one).
     """
 
     plan: Plan
-    prior: np.ndarray
-    recognised: np.ndarray
-    frame: int
-    poses: dict[str, tuple[np.ndarray, np.ndarray]]
+    recognised: Recognised | None = None
+    files: list[Path] = field(default_factory=list)
+    seen: dict[str, Recognised] = field(default_factory=dict)
 
 
-def plan_with_vision(
+def recognise_before_planning(
     kb: KnowledgeBase,
-    rm: RobotModel,
     instance: str,
-    motion: str | None,
     images: Path,
     *,
-    spot: str | None = None,
-    hand: str | None = None,
-    settings: IkSettings | None = None,
     update: bool = False,
     seed: int = 0,
-    hold: str | None = None,
-    bring: Destination | None = None,
-    place: Destination | None = None,
-    rate: float = RATE,
-    target: str | None = None,
-    articulation: Mapping[str, Mapping[str, float]] | None = None,
-) -> VisionPlan:
-    """Recognise ``instance`` (and the target and held object), then plan from their poses.
+    also: Sequence[str] = (),
+) -> dict[str, Recognised]:
+    """Recognise ``instance`` (and the instances in ``also``) in every frame of a set.
 
-    Every frame of the set is processed (particles carry over); the last
-    readable frame decides.  The motion's target is resolved first (the one
-    given, or the nearest with its role), so the default target is recognised too.
+    The last readable frame decides.  ``kb`` is not changed (it is immutable):
+    the caller plans on ``kb.with_pose(name, found[name].T_world_object)``.  With
+    ``update``, the movable instances' poses are written to the world state.
+
+    Returns:
+        instance -> where it was found, ``instance`` first.
 
     Raises:
-        LowConfidenceError: the object, the target or the held object was not
-            recognised confidently.
-        PlanningError: a key posture cannot be reached.
+        LowConfidenceError: no readable frame, or one of them was not recognised confidently.
     """
-    if motion is not None:
-        target = resolve_target(kb, instance, find_motion(kb.instance(instance), motion), target)
-    names = list(dict.fromkeys(n for n in (instance, target, hold) if n is not None))
+    names = list(dict.fromkeys([instance, *also]))
     image_set = open_image_set(images)
     rec = Recognizer(kb, RecognitionOptions(objects=names, seed=seed))
     last = None
@@ -108,52 +121,104 @@ def plan_with_vision(
             f"no readable frame in '{images}'", instance=instance, reason="no image", path=images
         )
     im_id, results = last
-    seen = {r.instance: r for r in results}
+    by_name = {r.instance: r for r in results}
     for name in names:
-        r = seen[name]
-        if not r.recognized:
+        if not by_name[name].recognized:
             raise LowConfidenceError(
-                f"'{name}' was not recognised confidently in frame {im_id}: {r.reason}",
+                f"'{name}' was not recognised confidently in frame {im_id}: {by_name[name].reason}",
                 instance=name,
-                reason=r.reason,
+                reason=by_name[name].reason,
                 hint="the object may be hidden or out of view; look again from another spot",
             )
-    poses = {}
+    found = {}
     for name in names:
-        entry = kb.instance(name)
-        poses[name] = (entry.T_world_object.copy(), seen[name].T_world_object)
-        entry.T_world_object = seen[name].T_world_object
-    result = seen[instance]
-    prior = poses[instance][0]
-    if update:
+        prior = kb.instance(name).T_world_object
+        found[name] = Recognised(prior, by_name[name].T_world_object, im_id)
+        log.info("recognised %s in frame %d, %.3f m from its prior", name, im_id, found[name].moved)
+    movable = [n for n in names if kb.instance(n).mobility == "movable"]  # fixed: no state
+    if update and movable:
         assert kb.world_state_path is not None
-        update_world_state(
-            kb.world_state_path,
-            kb.environment.name,
-            {
-                name: InstanceState(
-                    pose=Pose.from_matrix(seen[name].T_world_object),
-                    source="recognize",
-                    stamp=now_iso(),
-                    std=[float(x) for x in seen[name].std],
-                    top_weight=seen[name].top_weight,
-                )
-                for name in names
-            },
+        record(kb.world_state_path, kb.environment.name, {n: by_name[n] for n in movable})
+    return found
+
+
+def plan(
+    kb: KnowledgeBase,
+    rm: RobotModel,
+    request: PlanRequest,
+    *,
+    out: Path | None = None,
+    rate: float = DEFAULT_RATE,
+    pictures: bool = True,
+    progress: Callable[[int, int], None] | None = None,
+    articulation: Mapping[str, Mapping[str, float]] | None = None,
+) -> PlanResult:
+    """Plan a request: recognise the objects first when it names images, then plan, then write.
+
+    Args:
+        kb: the knowledge base (object poses as they are now).
+        rm: the robot model.
+        request: what to plan.
+        out: folder for plan.json and trajectory.csv (None: no files).
+        rate: rate of the plan's dense trajectory and of the files [Hz].
+        pictures: with ``out``: PNG snapshots and GLB scenes of the key postures.
+        progress: called with (snapshots written, snapshots total).
+        articulation: instance -> its joint values now, for articulated objects a
+            previous step moved (default: their configurations).
+
+    Raises:
+        LowConfidenceError: with images, the object, the target or the held
+            object was not recognised confidently.
+        PlanningError: a key posture cannot be reached.
+        LookupKbError: unknown instance, motion, handle or spot.
+    """
+    target = request.target
+    if request.motion is not None:  # the default target is recognised too
+        motion = planner.find_motion(kb.instance(request.instance), request.motion)
+        target = resolve_target(kb, request.instance, motion, target)
+    seen: dict[str, Recognised] = {}
+    if request.images is not None:
+        also = [n for n in (target, request.hold) if n is not None]
+        seen = recognise_before_planning(
+            kb,
+            request.instance,
+            request.images,
+            update=request.update,
+            seed=request.seed,
+            also=also,
         )
-    p = plan(
+        for name, where in seen.items():
+            kb = kb.with_pose(name, where.T_world_object)  # a new value each
+    result = planner.plan(
         kb,
         rm,
-        instance,
-        motion,
-        spot=spot,
-        hand=hand,
-        settings=settings,
-        hold=hold,
-        bring=bring,
-        place=place,
-        rate=rate,
+        request.instance,
+        request.motion,
+        spot=request.spot,
+        hand=request.hand,
+        settings=IkSettings(com_margin=request.com_margin),
+        hold=request.hold,
+        bring=destination(kb, request.bring) if request.bring else None,
+        place=destination(kb, request.place) if request.place else None,
         target=target,
         articulation=articulation,
+        rate=rate,
     )
-    return VisionPlan(p, prior, result.T_world_object, im_id, poses)
+    files = write_plan_files(kb, rm, result, out, rate, pictures, progress) if out else []
+    return PlanResult(result, seen.get(request.instance), files, seen)
+
+
+def write_plan_files(
+    kb: KnowledgeBase,
+    rm: RobotModel,
+    result: Plan,
+    out: Path,
+    rate: float = DEFAULT_RATE,
+    pictures: bool = True,
+    progress: Callable[[int, int], None] | None = None,
+) -> list[Path]:
+    """Write plan.json, trajectory.csv and (with ``pictures``) snapshots and scenes into ``out``."""
+    files = write_plan(rm, result, out, rate)
+    if pictures:
+        files += write_pictures(kb, rm, result, out, progress=progress)
+    return files

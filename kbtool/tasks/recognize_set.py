@@ -2,23 +2,29 @@
 
 from __future__ import annotations
 
-import json
+import logging
 from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
 
+from kbtool.errors import UsageError
 from kbtool.io.atomic_write import write_text_atomic
+from kbtool.io.json_file import dumps_json
+from kbtool.io.staged_output import StagedOutput, write_error
 from kbtool.knowledge.knowledge_base import KnowledgeBase
-from kbtool.knowledge.schema import Pose
-from kbtool.knowledge.schema.state import InstanceState, RobotState
-from kbtool.knowledge.world_state import now_iso, update_world_state
-from kbtool.reports.recognition_output import estimates, frame_json, likelihood_plot, overlay
+from kbtool.knowledge.world_state import record
+from kbtool.reports.overlays import overlay
+from kbtool.reports.plots import likelihood_plot
 from kbtool.sensors.bop import write_bop_csv
 from kbtool.sensors.image_sets import Frame, FrameError, ImageSet
 from kbtool.sensors.images import write_color
 from kbtool.vision.recognition import FrameResult, RecognitionOptions, Recognizer
+from kbtool.vision.recognition_types import ObjectResult
+from kbtool.vision.results import estimates, frame_json
+
+log = logging.getLogger(__name__)
 
 
 @dataclass
@@ -51,6 +57,25 @@ class SetReport:
         }
 
 
+def default_landmarks(kb: KnowledgeBase) -> list[str]:
+    """The fixed instances to localise the camera against by default: those with the edge cue.
+
+    Raises:
+        UsageError: no fixed instance has the edge cue.
+    """
+    names = [
+        n
+        for n, e in kb.instances.items()
+        if e.mobility == "fixed" and e.knowledge.visual.edges.enabled
+    ]
+    if not names:
+        raise UsageError(
+            "no fixed object with the edge cue to localise against",
+            hint="name one with --localize-with",
+        )
+    return names
+
+
 def recognize_set(
     kb: KnowledgeBase,
     image_set: ImageSet,
@@ -74,30 +99,50 @@ def recognize_set(
 
     Returns:
         The report; unreadable frames are in ``errors`` and the others still processed.
+
+    Raises:
+        WriteError: ``out`` cannot be written (read-only, full disk); nothing
+            was written into it.
     """
     rec = Recognizer(kb, options)
     report = SetReport()
     total = len(image_set)
     meshes = {n: kb.geometry(n).mesh for n in rec.models}
-    for k, item in enumerate(image_set):
-        if isinstance(item, FrameError):
-            report.errors.append(item)
-        else:
-            result = rec.process(item)
-            report.frames.append(result)
-            if out is not None and overlays:
-                _write_pictures(out, item, result, rec, meshes, report)
-        if progress is not None:
-            progress(k + 1, total)
-    if out is not None:
-        path = out / "results.json"
-        write_text_atomic(path, json.dumps(report.to_dict(kb, image_set), indent=1) + "\n")
-        report.outputs.append(path)
-        csv = out / "results_bop.csv"
-        write_bop_csv(csv, estimates(report.frames))
-        report.outputs.append(csv)
+    # every output goes to a hidden folder first: a full or read-only disk, an
+    # error or SIGTERM leaves --out as it was
+    stage = StagedOutput(out) if out is not None else None
+    dest = stage.open() if stage is not None else None
+    try:
+        for k, item in enumerate(image_set):
+            if isinstance(item, FrameError):
+                report.errors.append(item)
+            else:
+                result = rec.process(item)
+                report.frames.append(result)
+                found = [o.instance for o in result.objects if o.recognized]
+                log.debug("frame %d: recognised %s", item.im_id, ", ".join(found) or "nothing")
+                if dest is not None and overlays:
+                    _write_pictures(dest, item, result, rec, meshes, report)
+            if progress is not None:
+                progress(k + 1, total)
+        if stage is not None and dest is not None and out is not None:
+            path = dest / "results.json"
+            write_text_atomic(path, dumps_json(report.to_dict(kb, image_set), indent=1))
+            report.outputs.append(path)
+            csv = dest / "results_bop.csv"
+            write_bop_csv(csv, estimates(report.frames))
+            report.outputs.append(csv)
+            stage.commit()
+            report.outputs = [out / p.relative_to(dest) for p in report.outputs]
+    except OSError as e:
+        assert out is not None
+        raise write_error(e, out) from e
+    finally:
+        if stage is not None:
+            stage.close()
     if update:
         report.updated = _update_world_state(kb, report.frames)
+        log.info("world state updated: %s", ", ".join(report.updated) or "nothing confident")
     return report
 
 
@@ -125,26 +170,17 @@ def _write_pictures(
 
 def _update_world_state(kb: KnowledgeBase, frames: list[FrameResult]) -> list[str]:
     """Write the last confident pose of each object (and of the robot) to the world state."""
-    latest: dict[str, InstanceState] = {}
-    robot = None
-    stamp = now_iso()
+    latest: dict[str, ObjectResult] = {}
+    base = None
     for r in frames:
         for o in r.objects:
             if o.recognized and kb.instance(o.instance).mobility == "movable":
-                latest[o.instance] = InstanceState(
-                    pose=Pose.from_matrix(o.T_world_object),
-                    source="recognize",
-                    stamp=stamp,
-                    std=[float(x) for x in o.std],
-                    top_weight=o.top_weight,
-                )
+                latest[o.instance] = o
         for loc in r.localization:
             if loc.recognized and loc.T_world_base is not None:
-                robot = RobotState(
-                    base=Pose.from_matrix(loc.T_world_base), source="recognize", stamp=stamp
-                )
-    if not latest and robot is None:
+                base = loc.T_world_base
+    if not latest and base is None:
         return []
     assert kb.world_state_path is not None
-    update_world_state(kb.world_state_path, kb.environment.name, latest, robot)
-    return sorted(latest) + (["robot"] if robot is not None else [])
+    record(kb.world_state_path, kb.environment.name, latest, base)
+    return sorted(latest) + (["robot"] if base is not None else [])

@@ -2,16 +2,18 @@
 
 from __future__ import annotations
 
+import logging
 import time
 from collections import Counter
 from collections.abc import Callable
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
-from typing import Literal
+from typing import Literal, get_args
 
 import numpy as np
 
 from kbtool.errors import UsageError
+from kbtool.io.staged_output import write_error
 from kbtool.knowledge.knowledge_base import KnowledgeBase
 from kbtool.knowledge.render_scene import build_scene
 from kbtool.knowledge.robot_files import LoadedRobot
@@ -25,6 +27,13 @@ from kbtool.sensors.bop import CameraInfo, GtPose
 from kbtool.sensors.calibration import read_calibration
 from kbtool.sensors.camera import PinholeCamera
 from kbtool.sensors.stereo_rig import StereoRig
+
+log = logging.getLogger(__name__)
+
+Layout = Literal["stereo", "rgbd", "mono"]
+"""Image-set layouts ``render`` writes: stereo (with depth), rgbd (BOP) or mono."""
+ImageFormat = Literal["png", "jpg"]
+"""Colour image formats ``render`` writes."""
 
 
 @dataclass
@@ -50,7 +59,7 @@ class RenderOptions:
         target_jitter: std of the gaze target per frame [m].
     """
 
-    layout: Literal["stereo", "rgbd", "mono"] = "stereo"
+    layout: Layout = "stereo"
     frames: int = 10
     seed: int = 0
     spot: str | None = None
@@ -60,13 +69,21 @@ class RenderOptions:
     hide: list[str] = field(default_factory=list)
     poses: dict[str, np.ndarray] = field(default_factory=dict)
     histogram_colors: bool = False
-    image_format: Literal["png", "jpg"] = "png"
+    image_format: ImageFormat = "png"
     depth: bool = True
     eye_jitter: float = 0.02
     target_jitter: float = 0.03
     lighting: Lighting = field(default_factory=Lighting)
     sensor: Sensor = field(default_factory=Sensor)
     texture: Texture = field(default_factory=Texture)
+
+    def __post_init__(self) -> None:
+        for key, value, allowed in (
+            ("layout", self.layout, get_args(Layout)),
+            ("image_format", self.image_format, get_args(ImageFormat)),
+        ):
+            if value not in allowed:
+                raise UsageError(f"{key} must be {' or '.join(allowed)}, not '{value}'", key=key)
 
 
 @dataclass
@@ -178,13 +195,8 @@ def render_image_set(
                 T_wl[:3, :3] = look_at(T_wl[:3, 3], moved)[:3, :3]
             extra = []
             if options.distractors:
-                surfaces = sorted(
-                    {
-                        kb.instance(n).instance.rests_on
-                        for n in targets
-                        if kb.instance(n).instance.rests_on
-                    }
-                )
+                rests_on = (kb.instance(n).instance.rests_on for n in targets)
+                surfaces = sorted({s for s in rests_on if s})
                 extra = distractors(kb, rng, options.distractors, surfaces, taken)
             shown = {n: T for n, T in frame_poses.items() if n not in options.hide}
             scene = build_scene(kb, shown, extra, options.histogram_colors)
@@ -231,10 +243,14 @@ def render_image_set(
             "options": _options_json(options),
         }
         writer.finish(meta)
+    except OSError as e:  # a full or read-only disk: a clear error, no half-written set
+        writer.abort()
+        raise write_error(e, out) from e
     except BaseException:
         writer.abort()
         raise
     total = time.perf_counter() - t_start
+    log.info("rendered %d %s frames to %s in %.1f s", len(views), options.layout, out, total)
     return RenderReport(out, len(views), total, render_time / max(len(views), 1))
 
 

@@ -5,11 +5,9 @@ from __future__ import annotations
 import fnmatch
 from pathlib import Path
 
-from lxml import etree
-
 from kbtool.errors import KbError, MissingExtraError
 from kbtool.io.yaml_source import SourceDoc
-from kbtool.knowledge.checks.common import check_known, check_unique_names, unknown_name_hint
+from kbtool.knowledge.checks.common import check_known, check_unique_names
 from kbtool.knowledge.checks.objects import load_urdf
 from kbtool.knowledge.checks.robot_urdf import (
     check_meshes,
@@ -17,8 +15,10 @@ from kbtool.knowledge.checks.robot_urdf import (
     check_velocity_limits,
 )
 from kbtool.knowledge.context import Context
+from kbtool.knowledge.names import unknown_name_hint
 from kbtool.knowledge.robot_files import LoadedRobot, expand_patterns, robot_files
 from kbtool.knowledge.schema.robot import RobotProfile
+from kbtool.knowledge.srdf import srdf_group_states
 from kbtool.sensors.calibration import read_calibration
 
 
@@ -62,13 +62,14 @@ def check_robot(ctx: Context, doc: SourceDoc, profile: RobotProfile) -> None:
     check_known(ctx, doc, ("base_link",), profile.base_link, info.links, "link", "unknown-frame")
     if profile.head_frame is not None:
         check_known(ctx, doc, ("head_frame",), profile.head_frame, frames, "frame", "unknown-frame")
-    for group, items in (
-        ("hands", profile.hands),
-        ("feet", profile.feet),
-        ("cameras", profile.cameras),
-    ):
-        for i, item in enumerate(items):
-            check_known(ctx, doc, (group, i, "frame"), item.frame, frames, "frame", "unknown-frame")
+    framed: dict[str, list[str]] = {
+        "hands": [h.frame for h in profile.hands],
+        "feet": [f.frame for f in profile.feet],
+        "cameras": [c.frame for c in profile.cameras],
+    }
+    for group, names in framed.items():
+        for i, frame in enumerate(names):
+            check_known(ctx, doc, (group, i, "frame"), frame, frames, "frame", "unknown-frame")
     movable = {n for n, j in info.joints.items() if j.type not in ("fixed", "")}
     for i, hand in enumerate(profile.hands):
         if hand.gripper is not None:
@@ -115,14 +116,8 @@ def check_robot(ctx: Context, doc: SourceDoc, profile: RobotProfile) -> None:
                 "srdf_state is set but the profile names no SRDF",
                 "add srdf: (next to urdf:) or example_robot_data.srdf",
             )
-        elif state not in srdf_group_states(files.srdf):
-            ctx.add(
-                "unknown-name",
-                doc,
-                ("reference_posture", "srdf_state"),
-                f"the SRDF has no group state '{state}'",
-                f"known: {', '.join(sorted(srdf_group_states(files.srdf))) or '(none)'}",
-            )
+        else:
+            _check_srdf_state(ctx, doc, files.srdf, state)
     check_velocity_limits(ctx, doc, profile, info)
     check_meshes(ctx, info, files)
     if len(ctx.report.errors) == errors_before:  # the names are right: check the posture
@@ -132,17 +127,21 @@ def check_robot(ctx: Context, doc: SourceDoc, profile: RobotProfile) -> None:
         )
 
 
-def srdf_group_states(path: Path) -> dict[str, dict[str, list[float]]]:
-    """The ``<group_state>`` entries of an SRDF: name -> joint -> values."""
-    parser = etree.XMLParser(resolve_entities=False, no_network=True, load_dtd=False)
-    root = etree.parse(str(path), parser=parser).getroot()
-    out: dict[str, dict[str, list[float]]] = {}
-    for gs in root.iter("group_state"):
-        joints = {}
-        for j in gs.iter("joint"):
-            joints[j.get("name", "")] = [float(v) for v in j.get("value", "").split()]
-        out[gs.get("name", "")] = joints
-    return out
+def _check_srdf_state(ctx: Context, doc: SourceDoc, srdf: Path, state: str) -> None:
+    loc = ("reference_posture", "srdf_state")
+    try:
+        states = srdf_group_states(srdf, ctx.limits)
+    except KbError as e:
+        ctx.add_error(e.code if e.code != "input-file" else "srdf", e, doc, loc)
+        return
+    if state not in states:
+        ctx.add(
+            "unknown-name",
+            doc,
+            loc,
+            f"the SRDF has no group state '{state}'",
+            f"known: {', '.join(sorted(states)) or '(none)'}",
+        )
 
 
 def check_calibration(ctx: Context, path: Path) -> None:

@@ -17,10 +17,10 @@ import numpy as np
 
 from kbtool.errors import KbError
 from kbtool.io.yaml_source import SourceDoc
-from kbtool.knowledge.checks.common import unknown_name_hint
 from kbtool.knowledge.context import Context
 from kbtool.knowledge.diagnostics import Severity
 from kbtool.knowledge.mesh_formats import MESH_FORMATS, missing_format_extra
+from kbtool.knowledge.names import unknown_name_hint
 from kbtool.knowledge.robot_files import RobotFiles, expand_patterns
 from kbtool.knowledge.robot_kinematics import camera_poses, optical_axes_problem, sole_poses
 from kbtool.knowledge.schema.robot import RobotProfile
@@ -39,11 +39,10 @@ def velocity_limits(info: UrdfInfo, profile: RobotProfile) -> dict[str, float]:
     A joint without a ``<limit>`` gets 0 (unknown).
     """
     out: dict[str, float] = {}
-    for joint in info.model().robot.joints:
-        if joint.type in ("fixed", "floating", "planar"):
+    for joint in info.joints.values():
+        if joint.type in ("fixed", "floating", "planar", ""):
             continue
-        limit = joint.limit
-        out[joint.name] = float(limit.velocity) if limit and limit.velocity is not None else 0.0
+        out[joint.name] = joint.velocity if joint.velocity is not None else 0.0
         for pattern, value in profile.velocity_limits.items():
             if fnmatch.fnmatchcase(joint.name, pattern):
                 out[joint.name] = float(value)
