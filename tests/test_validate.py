@@ -56,7 +56,7 @@ EXPECTED = [
     ("dotdot_escape", "objects/bottle.yaml", 6, 9, "path-escape", "outside the knowledge root"),
 ]
 
-WARNINGS = {"handle-far"}
+WARNINGS = {"handle-far", "not-watertight"}  # an open mesh: a warning (issue 10)
 
 
 def test_fixture_table_covers_at_least_15_fixtures():

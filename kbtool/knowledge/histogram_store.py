@@ -179,7 +179,10 @@ def _insert_condition(doc, path: Path, condition: str, rel: str) -> str:  # noqa
     elif color in doc.values and isinstance(doc.get(color), dict):
         key_col = doc.keys[color].column - 1
         end = doc.ends[color]
-        end_line = end.line - 1 if end.column == 1 else end.line
+        # the block ends where the next key starts: before that line when only
+        # indentation precedes the end mark (a sibling such as 'edges:' follows)
+        before = lines[end.line - 1][: end.column - 1] if end.line - 1 < len(lines) else ""
+        end_line = end.line - 1 if before.strip() == "" else end.line
         if conds in doc.keys:  # "conditions: []" or empty
             raise UsageError(
                 "visual.color.conditions is empty",

@@ -186,12 +186,17 @@ def _build_geometry(
         )
         return None
     if obj.visual.shape.enabled and not geom.mesh.is_watertight:
-        ctx.add(
+        # the shape cue scores points against surface samples, which an open mesh
+        # (a scanned or hand-made model with holes) has too; only inside/outside
+        # tests (collision containment) need a closed volume
+        ctx.warn(
             "not-watertight",
             doc,
             ("shape",),
-            "the mesh is not watertight, but the shape cue needs a closed volume",
-            "close the holes (e.g. trimesh.repair.fill_holes) or set visual.shape.enabled: false",
+            "the mesh is not watertight: the shape cue uses its surface as it is, and "
+            "collision checks cannot tell its inside",
+            "close the holes (e.g. trimesh.repair.fill_holes) if the planner must treat it "
+            "as a solid",
         )
     return geom
 

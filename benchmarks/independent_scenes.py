@@ -1,0 +1,205 @@
+"""Benchmark: recognition on scenes kbtool did not make (MuJoCo renders, a real mug mesh).
+
+Scenes come from :mod:`independent.mujoco_scenes`: MuJoCo draws a speckled
+table with pybullet_data's handled mug (zlib licence), a green bottle of the
+mug's radius (the silhouette distractor) and a red box of the mug's colour (the
+colour distractor, unknown to kbtool), under normal and dim warm light, from
+random camera poses; every frame is drawn on its own.  Each frame is written
+both as an RGB-D set (noisy depth) and as a stereo set (6 cm baseline).
+
+The knowledge is ``benchmarks/independent/knowledge`` (copied to a temporary
+folder); its colour histograms are learned anew from separate training frames
+(other seeds, both lights) through the engine's own object masks.  Then the mug
+and the bottle are recognised with the knowledge's own cues (shape + colour,
+state ``xy``, uniform start over the table top), frames independent.
+
+Figures per (RGB-D | stereo) x (normal | dim): the rate of frames with the mug
+within 2 cm (xy), the rate recognised *and* within 2 cm, and the number marked
+recognised while more than 2 cm off (confident but wrong).  With
+``--localize``, the camera prior is also moved 3-5 cm and 2-3 degrees and the
+table's edges correct it; the worst errors and the frames flagged are reported.
+
+    MUJOCO_GL=egl python benchmarks/independent_scenes.py [--frames 30] [--localize]
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import shutil
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+import numpy as np
+
+HERE = Path(__file__).resolve().parent
+sys.path.insert(0, str(HERE / "independent"))
+
+import mujoco_scenes as ms  # noqa: E402
+
+OBJ_IDS = {"mug": 11, "bottle": 12}
+MIN_VISIBLE = 0.6  # the mug must be at least this visible (engine masks)
+
+
+def _in_view(scene: ms.Scene, name: str, margin: float = 30) -> bool:
+    K = ms.intrinsics()
+    p = np.linalg.inv(scene.T_world_cam) @ scene.poses[name] @ [0, 0, 0.05, 1]
+    if p[2] < 0.1:
+        return False
+    u, v = (K @ p[:3])[:2] / p[2]
+    return margin < u < ms.W - margin and margin < v < ms.H - margin
+
+
+def render_frames(light: str, n: int, seed: int):  # noqa: ANN201
+    """n accepted scenes under a light: (scene, left, right, depth, masks) each."""
+    rng = np.random.default_rng(seed)
+    r = ms.Renderer(light)
+    out = []
+    try:
+        while len(out) < n:
+            scene = ms.draw_scene(rng)
+            if not (_in_view(scene, "mug") and _in_view(scene, "bottle")):
+                continue
+            left, right, depth, masks, frac = r.render(scene, rng)
+            if frac["mug"] < MIN_VISIBLE or masks["mug"].sum() < 300:
+                continue
+            out.append((scene, left, right, depth, masks))
+    finally:
+        r.close()
+    return out
+
+
+def learn_histograms(kb_dir: Path, seed: int, n_train: int) -> dict[str, float]:
+    """Learn each object's histogram per light from training frames; its separability."""
+    from kbtool.knowledge.histogram_store import store_condition
+    from kbtool.knowledge.schema.state import Provenance
+    from kbtool.knowledge.schema.visual import HistogramBins, HistogramLayout
+    from kbtool.vision.histogram_learning import Sample, learn
+
+    layout = HistogramLayout(bins=HistogramBins(h=16, s=4, v=1))
+    layout.achromatic.s_min, layout.achromatic.v_min = 40, 20
+    sep = {}
+    for k, light in enumerate(ms.LIGHTS):
+        frames = render_frames(light, n_train, seed + 100 * k)
+        for name in OBJ_IDS:
+            samples = [Sample(f[1], f[4][name], f"train-{light}-{i}") for i, f in enumerate(frames)]
+            learned = learn(samples, layout)
+            prov = Provenance(date="2026-01-01T00:00:00Z", region="mask (MuJoCo segmentation)")
+            store_condition(kb_dir / "objects" / f"{name}.yaml", light, layout, learned.values,
+                            prov, round(learned.separability, 4), kb_dir)
+            sep[f"{name}.{light}"] = round(float(learned.separability), 3)
+    return sep
+
+
+def write_sets(frames, root: Path) -> dict[str, Path]:  # noqa: ANN001
+    """The frames as an RGB-D set and a stereo set, with camera poses and ground truth."""
+    from kbtool.render.set_writer import DEPTH_SCALE, SetWriter
+    from kbtool.vision.bop_format import CameraInfo, GtPose
+    from kbtool.vision.calibration import CameraCalibration
+
+    K = ms.intrinsics()
+    P = np.hstack([K, np.zeros((3, 1))])
+    left = CameraCalibration("left", ms.W, ms.H, K, np.zeros(5), np.eye(3), P)
+    Pr = P.copy()
+    Pr[0, 3] = -K[0, 0] * ms.BASELINE
+    right = CameraCalibration("right", ms.W, ms.H, K, np.zeros(5), np.eye(3), Pr)
+    sets = {}
+    for layout in ("rgbd", "stereo"):
+        w = SetWriter(root / layout, layout)
+        w.calibrations(left, right if layout == "stereo" else None)
+        for im_id, (scene, lbgr, rbgr, depth, masks) in enumerate(frames):
+            T_cw = np.linalg.inv(scene.T_world_cam)
+            gt = []
+            for name, oid in OBJ_IDS.items():
+                T = T_cw @ scene.poses[name]
+                gt.append(GtPose(oid, T[:3, :3], T[:3, 3], name))
+            w.frame(im_id, lbgr, rbgr if layout == "stereo" else None,
+                    depth if layout == "rgbd" else None,
+                    CameraInfo(K, DEPTH_SCALE if layout == "rgbd" else None, T_cw), gt,
+                    [(masks[n], masks[n]) for n in OBJ_IDS])
+        sets[layout] = w.finish({"renderer": "mujoco", "layout": layout})
+    return sets
+
+
+def evaluate_set(kb_dir: Path, set_dir: Path, seed: int, options: dict) -> dict:
+    """Recognise the mug and the bottle in every frame of a set; the figures."""
+    from kbtool.knowledge.knowledge_base import load_knowledge
+    from kbtool.vision.image_sets import Frame, open_image_set
+    from kbtool.vision.recognition import RecognitionOptions, Recognizer
+
+    kb = load_knowledge(kb_dir)
+    rec = Recognizer(kb, RecognitionOptions(objects=list(OBJ_IDS), seed=seed, **options))
+    rows: dict[str, list] = {n: [] for n in OBJ_IDS}
+    seconds, feature_seconds = [], []
+    for f in open_image_set(set_dir):
+        if not isinstance(f, Frame):
+            continue
+        rec.particles.clear()  # independent frames
+        gt = {g.instance: f.T_world_cam @ g.T_m2c for g in f.gt}
+        result = rec.process(f)
+        seconds.append(result.seconds)
+        feature_seconds.append(result.feature_seconds)
+        for o in result.objects:
+            err = float(np.linalg.norm(o.T_world_object[:2, 3] - gt[o.instance][:2, 3]))
+            rows[o.instance].append((err, o.recognized, o.reason))
+    out = {}
+    for name, r in rows.items():
+        err = np.array([e for e, _, _ in r])
+        ok = np.array([c for _, c, _ in r])
+        out[name] = {
+            "frames": len(r),
+            "within_2cm": round(float(np.mean(err < 0.02)), 3),
+            "recognized_within_2cm": round(float(np.mean(ok & (err < 0.02))), 3),
+            "confident_but_wrong": int(np.sum(ok & (err >= 0.02))),
+            "not_confident_but_right": int(np.sum(~ok & (err < 0.02))),
+            "median_error_m": round(float(np.median(err)), 4),
+            "worst_confident_error_m": round(float(err[ok].max()), 3) if ok.any() else None,
+        }
+    out["seconds_per_frame"] = round(float(np.median(seconds)), 3)
+    out["feature_seconds"] = round(float(np.median(feature_seconds)), 3)
+    return out
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--frames", type=int, default=30)
+    parser.add_argument("--train", type=int, default=6, help="training frames per light")
+    parser.add_argument("--seed", type=int, default=2026)
+    parser.add_argument("--keep", type=Path, default=None, help="copy the sets and knowledge here")
+    parser.add_argument("--reuse", type=Path, default=None,
+                        help="recognise the sets and knowledge kept by an earlier --keep")
+    args = parser.parse_args(argv)
+    if args.reuse is not None:
+        figures = {f"{layout}/{light}": evaluate_set(args.reuse / "knowledge",
+                                                     args.reuse / light / layout, args.seed, {})
+                   for light in ms.LIGHTS for layout in ("rgbd", "stereo")}
+        print(json.dumps({"experiment": "independent_scenes", "reused": str(args.reuse),
+                          "figures": figures}, indent=1))
+        return 0
+    t0 = time.perf_counter()
+    result: dict = {"experiment": "independent_scenes", "frames": args.frames,
+                    "seed": args.seed, "renderer": "mujoco " + __import__("mujoco").__version__}
+    with tempfile.TemporaryDirectory() as tmp:
+        tmp = Path(tmp)
+        kb_dir = tmp / "knowledge"
+        shutil.copytree(HERE / "independent" / "knowledge", kb_dir,
+                        ignore=shutil.ignore_patterns("state"))
+        result["separability"] = learn_histograms(kb_dir, args.seed + 50_000, args.train)
+        figures = {}
+        for k, light in enumerate(ms.LIGHTS):
+            frames = render_frames(light, args.frames, args.seed + 1000 * k)
+            sets = write_sets(frames, tmp / light)
+            for layout, set_dir in sets.items():
+                figures[f"{layout}/{light}"] = evaluate_set(kb_dir, set_dir, args.seed, {})
+        result["figures"] = figures
+        if args.keep is not None:
+            shutil.copytree(tmp, args.keep, dirs_exist_ok=True)
+    result["seconds"] = round(time.perf_counter() - t0, 1)
+    print(json.dumps(result, indent=1))
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
