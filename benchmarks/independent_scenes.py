@@ -170,11 +170,12 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--keep", type=Path, default=None, help="copy the sets and knowledge here")
     parser.add_argument("--reuse", type=Path, default=None,
                         help="recognise the sets and knowledge kept by an earlier --keep")
+    parser.add_argument("--layouts", default="rgbd,stereo", help="with --reuse: which sets")
     args = parser.parse_args(argv)
     if args.reuse is not None:
         figures = {f"{layout}/{light}": evaluate_set(args.reuse / "knowledge",
                                                      args.reuse / light / layout, args.seed, {})
-                   for light in ms.LIGHTS for layout in ("rgbd", "stereo")}
+                   for light in ms.LIGHTS for layout in args.layouts.split(",")}
         print(json.dumps({"experiment": "independent_scenes", "reused": str(args.reuse),
                           "figures": figures}, indent=1))
         return 0

@@ -70,3 +70,56 @@ def test_projected_boxes_shrink_and_clip():
     np.testing.assert_allclose(boxes[0], [15.25, 20.25, 25.75, 40.75])
     np.testing.assert_allclose(boxes[1], [160.25, 160.25, 520.75, 480.0])
     assert np.all(projected_boxes(uv, -np.ones((2, 2)), 640, 480) == 0)
+
+
+def _cup_samples():
+    import trimesh
+
+    mesh = trimesh.creation.cylinder(radius=0.04, height=0.1)
+    pts, face = trimesh.sample.sample_surface_even(mesh, 200, seed=0)
+    return np.asarray(pts), np.asarray(mesh.face_normals)[face]
+
+
+def test_silhouette_bins_match_the_one_at_a_time_reference():
+    from kbtool.geometry.transforms import make_transform, rpy_to_matrix
+    from kbtool.vision.color_cue import silhouette_bins, silhouette_bins_reference
+
+    rng = np.random.default_rng(3)
+    pts, nrm = _cup_samples()
+    K = np.array([[150.0, 0, 80], [0, 150, 60], [0, 0, 1]])
+    bins = rng.integers(0, 10, (120, 160)).astype(np.int32)
+    occ = np.zeros((120, 160))
+    occ[:, :40] = 0.3  # a known object in front of the left quarter
+    T = np.stack([make_transform(rpy_to_matrix(rng.normal(0, 1, 3)),
+                                 [rng.normal(0, 0.1), rng.normal(0, 0.1), rng.uniform(0.4, 0.8)])
+                  for _ in range(12)])
+    fast = silhouette_bins(T, pts, nrm, K, bins, occ)
+    np.testing.assert_array_equal(fast, silhouette_bins_reference(T, pts, nrm, K, bins, occ))
+    # about half the samples of a convex object face the camera
+    visible = (fast >= 0).mean()
+    assert 0.2 < visible < 0.6
+
+
+def test_silhouette_window_prefers_the_true_pose_over_a_shifted_one():
+    from kbtool.geometry.transforms import make_transform
+    from kbtool.vision.color_cue import silhouette_bins, silhouette_log_likelihood
+
+    pts, nrm = _cup_samples()
+    K = np.array([[300.0, 0, 80], [0, 300, 60], [0, 0, 1]])
+    T0 = make_transform(np.eye(3), [0.0, 0.0, 0.6])
+    # paint the object's own pixels bin 1 on a bin-0 background
+    seen = silhouette_bins(T0[None], pts, nrm, K, np.ones((120, 160), np.int32), None)
+    assert (seen >= 0).sum() > 20  # the cap facing the camera
+    img = np.zeros((120, 160), np.int32)
+    uv = (K @ (pts + T0[:3, 3]).T).T
+    u, v = np.rint(uv[:, 0] / uv[:, 2]).astype(int), np.rint(uv[:, 1] / uv[:, 2]).astype(int)
+    for du in range(-3, 4):
+        for dv in range(-3, 4):
+            img[np.clip(v + dv, 0, 119), np.clip(u + du, 0, 159)] = 1
+    cue = ColorCue(bins={"h": 2, "s": 1, "v": 1}, achromatic={"enabled": False})
+    model = ColorModel(cue, np.array([[0.0, 1.0]]), ["only"], 0.2)
+    shifted = T0.copy()
+    shifted[0, 3] += 0.03
+    ll, _ = silhouette_log_likelihood(
+        silhouette_bins(np.stack([T0, shifted]), pts, nrm, K, img, None), model)
+    assert ll[0] == 0.0 and ll[1] < -1.0

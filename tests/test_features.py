@@ -67,3 +67,26 @@ def test_mono_frames_have_no_points():
     frame.right_bgr = None
     frame.depth = None
     assert len(extract_features(frame).points) == 0
+
+
+def test_voxel_downsample_matches_the_loop():
+    from kbtool.vision.features import voxel_downsample, voxel_downsample_reference
+
+    pts = np.random.default_rng(0).uniform(-0.1, 0.1, (500, 3))
+    fast = voxel_downsample(pts, 0.02)
+    np.testing.assert_array_equal(fast, voxel_downsample_reference(pts, 0.02))
+    assert 0 < len(fast) < len(pts)
+    assert len(voxel_downsample(pts, 0.0)) == len(pts)
+
+
+def test_dense_depth_points_lie_on_the_plane_they_sample():
+    from kbtool.vision.camera import PinholeCamera
+    from kbtool.vision.features import dense_depth_points
+
+    cam = PinholeCamera(np.array([[100.0, 0, 31.5], [0, 100, 23.5], [0, 0, 1]]), 64, 48)
+    depth = np.full((48, 64), 0.8, np.float32)
+    depth[:10] = 0  # no depth there
+    pts, uv = dense_depth_points(depth, cam.pixel_rays(), 4)
+    assert len(pts) == 16 * 10  # rows 2, 6, ... 46 minus the two without depth
+    np.testing.assert_allclose(pts[:, 2], 0.8, atol=1e-6)
+    np.testing.assert_allclose(pts[:, 0], (uv[:, 0] - 31.5) * 0.8 / 100, atol=1e-6)

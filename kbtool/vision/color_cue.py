@@ -1,4 +1,4 @@
-"""The colour cue: an HSV histogram over the projected bounding box, against the reference.
+"""The colour cue: an HSV histogram over the particle's image window, against the reference.
 
 Likelihood (Okada et al. 2007): ``p = exp(-B^2 / (2 sigma^2))`` with the
 Bhattacharyya distance ``B = sqrt(1 - sum_b sqrt(h1_b h2_b))``.  Pixels whose
@@ -9,6 +9,22 @@ Per frame, an integral histogram is built for just the bins the references
 use (the others add nothing to the Bhattacharyya sum), on a grid of ``stride``
 pixels; a particle then costs four look-ups per bin.
 :func:`color_log_likelihood_reference` is the plain ``cv2.calcHist`` per box.
+
+The window (``visual.color.window``):
+
+- ``box`` — the paper's: the bounding box of the projected model (shrunk by
+  ``box_scale``).  For an object that is not round in the image (a mug with
+  its handle) the box holds background on the handle's side, and the best box
+  shifts sideways, about 2 cm for a mug.
+- ``silhouette`` — kbtool's (the default): the histogram of the pixels under
+  ``SILHOUETTE_SAMPLES`` points spread evenly over the model's surface, those
+  whose face turns towards the camera and which no known object hides
+  (:func:`silhouette_bins`).  This is the projected silhouette, sampled; it
+  holds no background at the true pose.  Not reliable when the knowledge's
+  model differs from the real object's outline (a cylinder for a mug: the
+  handle's pixels are then missed, not counted as background), and, for a
+  state without yaw (``xy``), the handle's samples sit at the knowledge's yaw.
+  :func:`silhouette_bins_reference` projects one particle at a time.
 """
 
 from __future__ import annotations
@@ -210,3 +226,103 @@ def color_log_likelihood_reference(
         B = bhattacharyya(h[None, :], model.references)
         out[i] = -float(np.min(B) ** 2) / (2 * model.sigma**2)
     return out
+
+
+#: Surface samples per object for the ``silhouette`` window.
+SILHOUETTE_SAMPLES = 300
+
+#: Fewest usable samples for a silhouette window to be scored.
+MIN_SAMPLES = 15
+
+
+def silhouette_bins(
+    T_cam_obj: np.ndarray,
+    samples: np.ndarray,
+    normals: np.ndarray,
+    K: np.ndarray,
+    bin_img: np.ndarray,
+    occluder_depth: np.ndarray | None,
+) -> np.ndarray:
+    """The histogram bin under every visible surface sample of every particle.
+
+    Args:
+        T_cam_obj: (N, 4, 4) particle poses in the camera frame.
+        samples: (S, 3) surface points, object frame [m].
+        normals: (S, 3) their outward face normals, object frame.
+        K: (3, 3) camera intrinsics [px] (distortion is ignored: it moves a
+            sample by well under a pixel near the image centre).
+        bin_img: (H, W) int32 bin of every pixel.
+        occluder_depth: (H, W) depth of known objects [m] (0 = none), or None.
+
+    Returns:
+        (N, S) int32 bin, or -1 where the sample faces away from the camera,
+        falls outside the image, or lies behind a known object.
+    """
+    R, t = T_cam_obj[:, :3, :3], T_cam_obj[:, :3, 3]
+    p = np.matmul(samples[None], np.transpose(R, (0, 2, 1))) + t[:, None, :]  # (N, S, 3)
+    n = np.matmul(normals[None], np.transpose(R, (0, 2, 1)))
+    z = p[..., 2]
+    ok = (np.einsum("nsi,nsi->ns", n, p) < 0) & (z > 1e-3)
+    zs = np.where(ok, z, 1.0)
+    u = np.rint(K[0, 0] * p[..., 0] / zs + K[0, 1] * p[..., 1] / zs + K[0, 2]).astype(np.int64)
+    v = np.rint(K[1, 1] * p[..., 1] / zs + K[1, 2]).astype(np.int64)
+    H, W = bin_img.shape
+    ok &= (u >= 0) & (u < W) & (v >= 0) & (v < H)
+    u, v = np.where(ok, u, 0), np.where(ok, v, 0)
+    if occluder_depth is not None:
+        d = occluder_depth[v, u]
+        ok &= ~((d > 0) & (d < z - 0.01))
+    return np.where(ok, bin_img[v, u], -1).astype(np.int32)
+
+
+def silhouette_bins_reference(
+    T_cam_obj: np.ndarray,
+    samples: np.ndarray,
+    normals: np.ndarray,
+    K: np.ndarray,
+    bin_img: np.ndarray,
+    occluder_depth: np.ndarray | None,
+) -> np.ndarray:
+    """The same, one particle and one sample at a time."""
+    H, W = bin_img.shape
+    out = np.full((len(T_cam_obj), len(samples)), -1, dtype=np.int32)
+    for i, T in enumerate(T_cam_obj):
+        for j, (s, nrm) in enumerate(zip(samples, normals, strict=True)):
+            p = T[:3, :3] @ s + T[:3, 3]
+            if p[2] <= 1e-3 or (T[:3, :3] @ nrm) @ p >= 0:
+                continue
+            uvw = K @ (p / p[2])
+            u, v = int(np.rint(uvw[0])), int(np.rint(uvw[1]))
+            if not (0 <= u < W and 0 <= v < H):
+                continue
+            if occluder_depth is not None and 0 < occluder_depth[v, u] < p[2] - 0.01:
+                continue
+            out[i, j] = bin_img[v, u]
+    return out
+
+
+def silhouette_log_likelihood(
+    bins: np.ndarray, model: ColorModel, min_samples: int = MIN_SAMPLES
+) -> tuple[np.ndarray, np.ndarray]:
+    """Log-likelihoods of particles from the bins under their visible samples.
+
+    Args:
+        bins: (N, S) from :func:`silhouette_bins` (-1 = not usable).
+        model: the object's colour model.
+        min_samples: particles with fewer usable samples score the worst.
+
+    Returns:
+        (N,) log-likelihoods and (N,) index of the best-matching condition.
+    """
+    n, n_bins = len(bins), model.layout.size()
+    ok = bins >= 0
+    rows = np.broadcast_to(np.arange(n)[:, None], bins.shape)[ok]
+    h = np.bincount(rows * n_bins + bins[ok], minlength=n * n_bins).reshape(n, n_bins)
+    total = ok.sum(axis=1)
+    h = h / np.maximum(total, 1)[:, None]
+    bc = np.sqrt(h[:, None, :] * model.references[None, :, :]).sum(axis=2)  # (N, C)
+    B2 = np.clip(1.0 - bc, 0.0, 1.0)
+    best = np.argmin(B2, axis=1)
+    ll = -B2[np.arange(n), best] / (2 * model.sigma**2)
+    worst = -1.0 / (2 * model.sigma**2)
+    return np.where(total >= min_samples, ll, worst), best

@@ -46,6 +46,9 @@ class ObjectModels:
         box: (K, 3) points whose projection bounds the object: its convex hull's
             vertices (at most 64), object frame [m].
         radius: bounding-sphere radius [m].
+        color_samples: (S, 3) surface points for the silhouette colour window,
+            object frame [m] (empty when the colour cue is off).
+        color_normals: (S, 3) their face normals.
     """
 
     instance: str
@@ -58,6 +61,8 @@ class ObjectModels:
     segment_normals: np.ndarray | None
     box: np.ndarray
     radius: float
+    color_samples: np.ndarray = field(default_factory=lambda: np.zeros((0, 3)))
+    color_normals: np.ndarray = field(default_factory=lambda: np.zeros((0, 3)))
 
     @property
     def enabled(self) -> list[str]:
@@ -131,4 +136,26 @@ def build_models(
         [[x, y, z] for x in (lo[0], hi[0]) for y in (lo[1], hi[1]) for z in (lo[2], hi[2])]
     )
     radius = float(np.max(np.linalg.norm(np.asarray(mesh.vertices), axis=1)))
-    return ObjectModels(instance, shape, field_, color, cmodel, edges, segs, normals, box, radius)
+    samples, sample_normals = np.zeros((0, 3)), np.zeros((0, 3))
+    if color is not None and color.window == "silhouette":
+        import trimesh
+
+        from kbtool.vision.color_cue import SILHOUETTE_SAMPLES
+
+        # evenly spread (blue-noise) samples: a seeded draw, the same every run
+        samples, face = trimesh.sample.sample_surface_even(mesh, SILHOUETTE_SAMPLES, seed=0)
+        sample_normals = np.asarray(mesh.face_normals)[face]
+    return ObjectModels(
+        instance,
+        shape,
+        field_,
+        color,
+        cmodel,
+        edges,
+        segs,
+        normals,
+        box,
+        radius,
+        np.asarray(samples, dtype=np.float64),
+        np.asarray(sample_normals, dtype=np.float64),
+    )

@@ -4,8 +4,14 @@ Everything a cue needs from an image is extracted once per frame here, so the
 particle filter's inner loop only looks things up.
 
 - 3D feature points: KLT / Shi-Tomasi corners (``cv2.goodFeaturesToTrack``)
-  given depth by stereo correlation (:mod:`kbtool.vision.stereo_match`) or read
-  from a registered depth image.
+  given depth by stereo correlation (:mod:`kbtool.vision.stereo_match`); or,
+  with a registered depth image, the depth itself sampled every
+  ``depth_stride`` pixels (kbtool's addition to the paper, which used stereo
+  corners only: corners are few on textureless objects, 2-11 on a plain mug,
+  while the dense depth covers every surface it sees).  ``depth_stride: 0``
+  gives the corners-with-depth of before.  Dense samples are thinned to one per
+  ``voxel`` cube by :func:`voxel_downsample` after the points explained by
+  known objects are removed (in :mod:`kbtool.vision.recognition`).
 - Straight edges: Canny, contours, then the paper's recursive split (join the
   end points, find the farthest point, split there if it lies beyond a
   threshold: Ramer-Douglas-Peucker, ``cv2.approxPolyDP``).
@@ -37,6 +43,10 @@ class FeatureParams:
         split_px: a contour is split where it strays farther than this from the
             chord between its ends [px].
         min_line_px: shortest straight segment kept [px].
+        depth_stride: with a depth image, sample it every this many pixels as 3D
+            points (0: Shi-Tomasi corners with depth instead).
+        voxel: dense depth points are thinned to one per cube of this size [m]
+            (0: no thinning).
     """
 
     max_corners: int = 900
@@ -48,6 +58,8 @@ class FeatureParams:
     canny_high: int = 120
     split_px: float = 1.5
     min_line_px: float = 12.0
+    depth_stride: int = 4
+    voxel: float = 0.005
 
 
 @dataclass
@@ -61,6 +73,7 @@ class FrameFeatures:
         edges: (H, W) uint8 Canny edge map (0 or 255).
         segments: (L, 4) float64 straight segments ``[x1, y1, x2, y2]`` [px].
         timings: seconds spent per step.
+        dense: the points are dense depth samples (not corners).
     """
 
     points: np.ndarray
@@ -69,6 +82,7 @@ class FrameFeatures:
     edges: np.ndarray
     segments: np.ndarray
     timings: dict[str, float] = field(default_factory=dict)
+    dense: bool = False
 
 
 def split_contour(contour: np.ndarray, eps: float) -> np.ndarray:
@@ -194,12 +208,69 @@ def _stereo_points(
     return pts, uv
 
 
+def voxel_downsample(points: np.ndarray, size: float) -> np.ndarray:
+    """Indices of one point per occupied voxel (the first in input order).
+
+    Args:
+        points: (P, 3) points [m].
+        size: voxel edge [m]; ``<= 0`` keeps every point.
+
+    Returns:
+        (K,) int indices into ``points``, ascending.
+    """
+    if size <= 0 or len(points) == 0:
+        return np.arange(len(points))
+    keys = np.floor(points / size).astype(np.int64)
+    _, first = np.unique(keys, axis=0, return_index=True)
+    return np.sort(first)
+
+
+def voxel_downsample_reference(points: np.ndarray, size: float) -> np.ndarray:
+    """The same thinning written as a loop over the points with a set of seen voxels."""
+    if size <= 0:
+        return np.arange(len(points))
+    seen: set[tuple[int, ...]] = set()
+    keep = []
+    for i, p in enumerate(points):
+        key = tuple(int(v) for v in np.floor(p / size))
+        if key not in seen:
+            seen.add(key)
+            keep.append(i)
+    return np.asarray(keep, dtype=np.int64)
+
+
+def dense_depth_points(
+    depth: np.ndarray, camera_rays: np.ndarray, stride: int
+) -> tuple[np.ndarray, np.ndarray]:
+    """Every ``stride``-th pixel of a depth image with a depth, as 3D points.
+
+    Args:
+        depth: (H, W) depth along the optical axis [m] (0 = none).
+        camera_rays: (H, W, 3) per-pixel ray directions (any length, z > 0), camera frame.
+        stride: sampling step [px].
+
+    Returns:
+        (P, 3) points in the camera frame [m] and (P, 2) their pixels ``(u, v)``.
+    """
+    off = stride // 2
+    z = depth[off::stride, off::stride].astype(np.float64)
+    rays = camera_rays[off::stride, off::stride]
+    vs, us = np.nonzero(np.isfinite(z) & (z > 0))
+    r = rays[vs, us]
+    pts = r * (z[vs, us] / r[:, 2])[:, None]
+    uv = np.stack([us * stride + off, vs * stride + off], axis=1).astype(np.float64)
+    return pts, uv
+
+
 def _depth_points(
     frame: Frame, gray: np.ndarray, params: FeatureParams
 ) -> tuple[np.ndarray, np.ndarray]:
     import cv2
 
     assert frame.depth is not None
+    if params.depth_stride > 0:
+        rays = frame.camera.pixel_rays()
+        return dense_depth_points(frame.depth, rays, params.depth_stride)
     corners = cv2.goodFeaturesToTrack(
         gray, params.max_corners, params.corner_quality, params.corner_distance, blockSize=5
     )
@@ -247,4 +318,8 @@ def extract_features(
     edges = cv2.Canny(blurred, params.canny_low, params.canny_high)
     segments = line_segments(edges, params.split_px, params.min_line_px)
     t["edges"] = time.perf_counter() - t0
-    return FrameFeatures(points, corners, hsv, edges, segments, t)
+    stereo = frame.right_bgr is not None and frame.stereo is not None
+    dense = bool(use_points and not stereo and frame.depth is not None)
+    return FrameFeatures(
+        points, corners, hsv, edges, segments, t, dense=dense and params.depth_stride > 0
+    )

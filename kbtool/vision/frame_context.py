@@ -12,6 +12,8 @@ from kbtool.vision.color_cue import (
     bin_image,
     color_log_likelihood,
     projected_boxes,
+    silhouette_bins,
+    silhouette_log_likelihood,
 )
 from kbtool.vision.cue_models import ObjectModels
 from kbtool.vision.edge_cue import EdgeModel, SegmentMap, edge_log_likelihood, project_pieces
@@ -58,9 +60,9 @@ class FrameContext:
             )
         return self.segment_map
 
-    def integral(self, models: ObjectModels, near_depth: float | None) -> IntegralHistogram:
-        """Integral histogram of an object's used bins (nearer known objects masked out)."""
-        assert models.color is not None and models.color_model is not None
+    def bin_image(self, models: ObjectModels) -> np.ndarray:
+        """(H, W) int32 histogram bin of every pixel for an object's layout (cached)."""
+        assert models.color is not None
         layout = models.color
         key_layout = (
             layout.bins.h,
@@ -75,14 +77,20 @@ class FrameContext:
         )
         if key_layout not in self._bins:
             self._bins[key_layout] = bin_image(self.features.hsv, layout)
-        key = (models.instance, key_layout)
+        return self._bins[key_layout]
+
+    def integral(self, models: ObjectModels, near_depth: float | None) -> IntegralHistogram:
+        """Integral histogram of an object's used bins (nearer known objects masked out)."""
+        assert models.color is not None and models.color_model is not None
+        bins = self.bin_image(models)
+        key = models.instance
         if key not in self._integrals:
             mask = None
             if self.occluder_depth is not None and near_depth is not None:
                 d = self.occluder_depth
                 mask = ~((d > 0) & (d < near_depth - 0.05))
             self._integrals[key] = IntegralHistogram.build(
-                self._bins[key_layout], models.color_model.used_bins, 2, mask
+                bins, models.color_model.used_bins, 2, mask
             )
         return self._integrals[key]
 
@@ -131,7 +139,18 @@ def cue_log_likelihoods(
             models.shape.gate,
         )
         out["shape"] = ll
-    if models.color is not None:
+    if models.color is not None and models.color.window == "silhouette":
+        assert models.color_model is not None
+        sil = silhouette_bins(
+            T_cam_obj,
+            models.color_samples,
+            models.color_normals,
+            ctx.camera.K,
+            ctx.bin_image(models),
+            ctx.occluder_depth,
+        )
+        out["color"], _ = silhouette_log_likelihood(sil, models.color_model)
+    elif models.color is not None:
         corners = (
             np.matmul(models.box[None], np.transpose(T_cam_obj[:, :3, :3], (0, 2, 1)))
             + T_cam_obj[:, None, :3, 3]

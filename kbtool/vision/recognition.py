@@ -19,7 +19,7 @@ from kbtool.errors import UsageError
 from kbtool.geometry.transforms import make_transform, rotation_angle, rpy_to_matrix
 from kbtool.knowledge.knowledge_base import KnowledgeBase
 from kbtool.vision.cue_models import ObjectModels, build_models
-from kbtool.vision.features import extract_features
+from kbtool.vision.features import extract_features, voxel_downsample
 from kbtool.vision.frame_context import FrameContext, cue_log_likelihoods
 from kbtool.vision.image_sets import Frame
 from kbtool.vision.particle_filter import (
@@ -177,6 +177,9 @@ class Recognizer:
                 features.points[~explained],
                 features.corners[~explained],
             )
+        if features.dense and len(features.points):
+            keep = voxel_downsample(features.points, self.options.features.voxel)
+            features.points, features.corners = features.points[keep], features.corners[keep]
         ctx = FrameContext(features, frame.camera, T_world_cam, occ)
         result = FrameResult(frame.im_id, feature_seconds=feature_seconds, context=ctx)
         for name in self.options.localize:

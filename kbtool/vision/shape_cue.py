@@ -140,16 +140,10 @@ def shape_log_likelihood(
     if len(points_world) == 0:
         return np.full(len(T_world_obj), worst), np.zeros(len(T_world_obj), dtype=int)
     n_part, n_pts = len(T_world_obj), len(points_world)
-    # most point-particle pairs fall outside the object's grid: a box test picks
-    # the ones inside, and only those are looked up in the field
-    p = to_object_frames(T_world_obj, points_world)
-    lo = field.origin - 0.5 * field.step
-    hi = lo + field.step * np.asarray(field.dist.shape)
-    inside = (p[..., 0] >= lo[0]) & (p[..., 0] < hi[0])
-    inside &= (p[..., 1] >= lo[1]) & (p[..., 1] < hi[1])
-    inside &= (p[..., 2] >= lo[2]) & (p[..., 2] < hi[2])
-    i_part, i_pt = np.nonzero(inside)
-    p_obj = p[i_part, i_pt]
+    # most point-particle pairs fall outside the object's grid: a k-d tree over
+    # the points finds those within the grid's bounding sphere of each particle,
+    # a box test keeps the ones inside, and only those are looked up in the field
+    i_part, i_pt, p_obj = _pairs_in_grid(T_world_obj, points_world, field)
     d, nrm = field.lookup(p_obj)
     near = d < gate
     i_part, i_pt, d, nrm, p_obj = i_part[near], i_pt[near], d[near], nrm[near], p_obj[near]
@@ -165,6 +159,32 @@ def shape_log_likelihood(
     if support > 0:  # no points near a pose is weak evidence against it, not a verdict
         return ll, count
     return np.where(count >= MIN_POINTS, ll, worst), count
+
+
+def _pairs_in_grid(
+    T_world_obj: np.ndarray, points_world: np.ndarray, field: DistanceField
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Point-particle pairs whose point lies in the particle's grid box.
+
+    Returns:
+        (K,) particle indices, (K,) point indices and (K, 3) the points in the
+        particle's object frame [m].
+    """
+    from scipy.spatial import cKDTree
+
+    lo = field.origin - 0.5 * field.step
+    hi = lo + field.step * np.asarray(field.dist.shape)
+    centre, radius = (lo + hi) / 2, float(np.linalg.norm(hi - lo) / 2)
+    R, t = T_world_obj[:, :3, :3], T_world_obj[:, :3, 3]
+    centres = np.einsum("nij,j->ni", R, centre) + t
+    near = cKDTree(points_world).sparse_distance_matrix(
+        cKDTree(centres), radius, output_type="coo_matrix"
+    )
+    i_pt, i_part = near.row.astype(np.int64), near.col.astype(np.int64)
+    # (p - t) R: the point in the particle's object frame
+    p = np.einsum("kj,kji->ki", points_world[i_pt] - t[i_part], R[i_part])
+    inside = np.all((p >= lo) & (p < hi), axis=1)
+    return i_part[inside], i_pt[inside], p[inside]
 
 
 def _point_triangle_distance(p: np.ndarray, tri: np.ndarray) -> np.ndarray:

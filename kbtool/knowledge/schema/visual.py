@@ -2,7 +2,8 @@
 
 The three cues of Okada et al. (IROS 2007), each with its weight ``sigma``:
 the 3D shape (feature points against visible faces), an HSV colour histogram
-over the projected bounding box, and visible straight edges.
+over the projected model (its sampled silhouette, or the paper's bounding
+box), and visible straight edges.
 """
 
 from __future__ import annotations
@@ -120,6 +121,11 @@ class ColorCue(HistogramLayout):
         le=1.0,
         description="The projected bounding box is shrunk about its centre by this factor "
         "(1 is the paper's whole box; smaller boxes hold less background).",
+    )
+    window: Literal["silhouette", "box"] = Field(
+        default="silhouette",
+        description="Pixels compared: 'silhouette' (the model's visible surface, sampled; "
+        "kbtool's) or 'box' (the paper's projected bounding box, shrunk by box_scale).",
     )
     conditions: list[ColorCondition] = Field(
         default_factory=list, description="One reference histogram per lighting condition."
