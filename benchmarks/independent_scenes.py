@@ -96,8 +96,8 @@ def learn_histograms(kb_dir: Path, seed: int, n_train: int) -> dict[str, float]:
 def write_sets(frames, root: Path) -> dict[str, Path]:  # noqa: ANN001
     """The frames as an RGB-D set and a stereo set, with camera poses and ground truth."""
     from kbtool.render.set_writer import DEPTH_SCALE, SetWriter
-    from kbtool.vision.bop_format import CameraInfo, GtPose
-    from kbtool.vision.calibration import CameraCalibration
+    from kbtool.sensors.bop import CameraInfo, GtPose
+    from kbtool.sensors.calibration import CameraCalibration
 
     K = ms.intrinsics()
     P = np.hstack([K, np.zeros((3, 1))])
@@ -126,7 +126,7 @@ def write_sets(frames, root: Path) -> dict[str, Path]:  # noqa: ANN001
 def evaluate_set(kb_dir: Path, set_dir: Path, seed: int, options: dict) -> dict:
     """Recognise the mug and the bottle in every frame of a set; the figures."""
     from kbtool.knowledge.knowledge_base import load_knowledge
-    from kbtool.vision.image_sets import Frame, open_image_set
+    from kbtool.sensors.image_sets import Frame, open_image_set
     from kbtool.vision.recognition import RecognitionOptions, Recognizer
 
     kb = load_knowledge(kb_dir)

@@ -80,7 +80,7 @@ def test_voxel_downsample_matches_the_loop():
 
 
 def test_dense_depth_points_lie_on_the_plane_they_sample():
-    from kbtool.vision.camera import PinholeCamera
+    from kbtool.sensors.camera import PinholeCamera
     from kbtool.vision.features import dense_depth_points
 
     cam = PinholeCamera(np.array([[100.0, 0, 31.5], [0, 100, 23.5], [0, 0, 1]]), 64, 48)

@@ -11,7 +11,7 @@ from kbtool.knowledge.edges import auto_edges_with_normals
 from kbtool.knowledge.histogram_io import condition_values
 from kbtool.knowledge.knowledge_base import KnowledgeBase
 from kbtool.knowledge.schema.visual import ColorCue, EdgeCue, ShapeCue
-from kbtool.vision.color_cue import ColorModel
+from kbtool.vision.color_cue import SILHOUETTE_SAMPLES, ColorModel
 from kbtool.vision.shape_cue import DistanceField
 
 CUES = ("shape", "color", "edges")
@@ -139,8 +139,6 @@ def build_models(
     samples, sample_normals = np.zeros((0, 3)), np.zeros((0, 3))
     if color is not None and color.window == "silhouette":
         import trimesh
-
-        from kbtool.vision.color_cue import SILHOUETTE_SAMPLES
 
         # evenly spread (blue-noise) samples: a seeded draw, the same every run
         samples, face = trimesh.sample.sample_surface_even(mesh, SILHOUETTE_SAMPLES, seed=0)
