@@ -90,3 +90,31 @@ def test_the_true_pose_scores_best_along_the_line_of_sight():
     ref = shape_log_likelihood_reference(T, pts, cam, mesh, 0.006, 0.03)
     assert abs(offsets[np.argmax(ll)]) <= 0.003 and abs(offsets[np.argmax(ref)]) <= 0.003
     assert count[20] >= 0.95 * len(pts)  # at the truth nearly every point counts
+
+
+def test_depth_coverage_is_full_at_the_true_pose_and_low_beside_it():
+    import trimesh
+
+    from kbtool.geometry.transforms import make_transform
+    from kbtool.vision.shape_cue import coverage_log_likelihood
+
+    mesh = trimesh.creation.cylinder(radius=0.04, height=0.1)
+    pts, face = trimesh.sample.sample_surface_even(mesh, 300, seed=0)
+    nrm = mesh.face_normals[face]
+    K = np.array([[300.0, 0, 80], [0, 300, 60], [0, 0, 1]])
+    T_true = make_transform(np.array([[1.0, 0, 0], [0, 0, -1], [0, 1, 0]]), [0.0, 0.0, 0.6])
+    # the depth image of the cylinder itself: ray cast with trimesh
+    v, u = np.mgrid[0:120, 0:160]
+    rays = np.stack([(u - 80) / 300.0, (v - 60) / 300.0, np.ones_like(u, float)], -1).reshape(-1, 3)
+    m = mesh.copy()
+    m.apply_transform(T_true)
+    loc, idx, _ = m.ray.intersects_location(np.zeros_like(rays), rays, multiple_hits=False)
+    depth = np.zeros(120 * 160)
+    depth[idx] = loc[:, 2]
+    depth = depth.reshape(120, 160)
+    beside = T_true.copy()
+    beside[0, 3] += 0.1  # clear of the cylinder
+    ll, frac = coverage_log_likelihood(np.stack([T_true, beside]), np.asarray(pts), nrm, K,
+                                       depth, None, sigma=0.006)
+    assert frac[0] > 0.9 and frac[1] < 0.2
+    assert ll[0] > ll[1] + 3.0

@@ -57,7 +57,12 @@ def recognize_command(
         ),
     ] = None,
     cues: Annotated[
-        str | None, typer.Option(help="Cues to use, e.g. shape,color (default: the knowledge's).")
+        str | None,
+        typer.Option(
+            help="Cues to use, e.g. shape,color: only narrows what each object's knowledge "
+            "enables (a cue the knowledge turns off stays off), and leaves the "
+            "self-localisation objects' cues alone (default: the knowledge's)."
+        ),
     ] = None,
     sigma: Annotated[
         list[str] | None, typer.Option(help="CUE=VALUE: override a cue's sigma.")
@@ -72,6 +77,14 @@ def recognize_command(
     spot: Annotated[
         str | None, typer.Option(help="Where the robot stands, for frames without camera poses.")
     ] = None,
+    frames: Annotated[
+        str,
+        typer.Option(
+            help="independent (every frame starts afresh: separate shots), sequence "
+            "(particles carry over: video) or auto (independent: image folders and BOP "
+            "sets carry no timestamps)."
+        ),
+    ] = "auto",
     seed: Annotated[int, typer.Option()] = 0,
     update: Annotated[bool, typer.Option(help="Write confident poses to the world state.")] = False,
     out: Annotated[
@@ -96,6 +109,10 @@ def recognize_command(
 
     if init not in ("auto", "uniform", "prior"):
         raise UsageError(f"--init must be auto, uniform or prior, not '{init}'")
+    if frames not in ("auto", "independent", "sequence"):
+        raise UsageError(
+            f"--frames must be auto, independent or sequence, not '{frames}'", key="--frames"
+        )
     kb = load_knowledge(kb_path)
     image_set = open_image_set(images)
     targets = objects.split(",") if objects else None
@@ -128,6 +145,7 @@ def recognize_command(
         seed=seed,
         robot=robot,
         spot=spot,
+        frames="independent" if frames == "auto" else frames,
     )
     with progress_bar("recognising", len(image_set)) as bar:
         report = recognize_set(

@@ -34,6 +34,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from kbtool.knowledge.schema.visual import HistogramLayout
+from kbtool.vision.surface_samples import project_samples
 
 
 def bin_image(hsv: np.ndarray, layout: HistogramLayout) -> np.ndarray:
@@ -249,8 +250,7 @@ def silhouette_bins(
         T_cam_obj: (N, 4, 4) particle poses in the camera frame.
         samples: (S, 3) surface points, object frame [m].
         normals: (S, 3) their outward face normals, object frame.
-        K: (3, 3) camera intrinsics [px] (distortion is ignored: it moves a
-            sample by well under a pixel near the image centre).
+        K: (3, 3) camera intrinsics [px] (distortion ignored).
         bin_img: (H, W) int32 bin of every pixel.
         occluder_depth: (H, W) depth of known objects [m] (0 = none), or None.
 
@@ -258,17 +258,7 @@ def silhouette_bins(
         (N, S) int32 bin, or -1 where the sample faces away from the camera,
         falls outside the image, or lies behind a known object.
     """
-    R, t = T_cam_obj[:, :3, :3], T_cam_obj[:, :3, 3]
-    p = np.matmul(samples[None], np.transpose(R, (0, 2, 1))) + t[:, None, :]  # (N, S, 3)
-    n = np.matmul(normals[None], np.transpose(R, (0, 2, 1)))
-    z = p[..., 2]
-    ok = (np.einsum("nsi,nsi->ns", n, p) < 0) & (z > 1e-3)
-    zs = np.where(ok, z, 1.0)
-    u = np.rint(K[0, 0] * p[..., 0] / zs + K[0, 1] * p[..., 1] / zs + K[0, 2]).astype(np.int64)
-    v = np.rint(K[1, 1] * p[..., 1] / zs + K[1, 2]).astype(np.int64)
-    H, W = bin_img.shape
-    ok &= (u >= 0) & (u < W) & (v >= 0) & (v < H)
-    u, v = np.where(ok, u, 0), np.where(ok, v, 0)
+    u, v, z, ok = project_samples(T_cam_obj, samples, normals, K, bin_img.shape)
     if occluder_depth is not None:
         d = occluder_depth[v, u]
         ok &= ~((d > 0) & (d < z - 0.01))

@@ -2,7 +2,8 @@
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass
+from dataclasses import field as dc_field
 
 import numpy as np
 
@@ -22,12 +23,13 @@ class CueOverrides:
     """Command-line overrides of the knowledge's cue settings.
 
     Attributes:
-        enabled: cue name -> on/off (unset cues keep the knowledge's choice).
+        enabled: cue name -> on/off; ``False`` turns a cue off, ``True`` keeps the
+            knowledge's choice (an override never turns on a cue the knowledge disables).
         sigma: cue name -> sigma.
     """
 
-    enabled: dict[str, bool] = field(default_factory=dict)
-    sigma: dict[str, float] = field(default_factory=dict)
+    enabled: dict[str, bool] = dc_field(default_factory=dict)
+    sigma: dict[str, float] = dc_field(default_factory=dict)
 
 
 @dataclass
@@ -46,9 +48,9 @@ class ObjectModels:
         box: (K, 3) points whose projection bounds the object: its convex hull's
             vertices (at most 64), object frame [m].
         radius: bounding-sphere radius [m].
-        color_samples: (S, 3) surface points for the silhouette colour window,
-            object frame [m] (empty when the colour cue is off).
-        color_normals: (S, 3) their face normals.
+        surface_samples: (S, 3) points spread evenly over the surface, for the
+            silhouette colour window and the dense-depth coverage, object frame [m].
+        surface_normals: (S, 3) their face normals.
     """
 
     instance: str
@@ -61,8 +63,8 @@ class ObjectModels:
     segment_normals: np.ndarray | None
     box: np.ndarray
     radius: float
-    color_samples: np.ndarray = field(default_factory=lambda: np.zeros((0, 3)))
-    color_normals: np.ndarray = field(default_factory=lambda: np.zeros((0, 3)))
+    surface_samples: np.ndarray = dc_field(default_factory=lambda: np.zeros((0, 3)))
+    surface_normals: np.ndarray = dc_field(default_factory=lambda: np.zeros((0, 3)))
 
     @property
     def enabled(self) -> list[str]:
@@ -75,7 +77,8 @@ class ObjectModels:
 
 
 def _apply(cue, name: str, ov: CueOverrides):  # noqa: ANN001, ANN202
-    on = ov.enabled.get(name, cue.enabled)
+    # overrides only narrow: a cue the knowledge disables stays off
+    on = cue.enabled and ov.enabled.get(name, True)
     if not on:
         return None
     if name in ov.sigma:
@@ -137,7 +140,7 @@ def build_models(
     )
     radius = float(np.max(np.linalg.norm(np.asarray(mesh.vertices), axis=1)))
     samples, sample_normals = np.zeros((0, 3)), np.zeros((0, 3))
-    if color is not None and color.window == "silhouette":
+    if shape is not None or (color is not None and color.window == "silhouette"):
         import trimesh
 
         # evenly spread (blue-noise) samples: a seeded draw, the same every run

@@ -11,7 +11,13 @@ particle filter's inner loop only looks things up.
   while the dense depth covers every surface it sees).  ``depth_stride: 0``
   gives the corners-with-depth of before.  Dense samples are thinned to one per
   ``voxel`` cube by :func:`voxel_downsample` after the points explained by
-  known objects are removed (in :mod:`kbtool.vision.recognition`).
+  known objects are removed (in :mod:`kbtool.vision.recognition`).  A stereo
+  pair gets the same dense treatment from OpenCV's semi-global matcher
+  (``cv2.StereoSGBM``, ``stereo_dense: true``, the default): its disparity
+  becomes a depth image registered to the raw left image
+  (:func:`sgbm_depth`).  SGBM leaves holes on textureless surfaces and
+  smears depth across object outlines by a few pixels; ``stereo_dense: false``
+  gives the sparse corners matched by correlation, as the paper did.
 - Straight edges: Canny, contours, then the paper's recursive split (join the
   end points, find the farthest point, split there if it lies beyond a
   threshold: Ramer-Douglas-Peucker, ``cv2.approxPolyDP``).
@@ -47,6 +53,8 @@ class FeatureParams:
             points (0: Shi-Tomasi corners with depth instead).
         voxel: dense depth points are thinned to one per cube of this size [m]
             (0: no thinning).
+        stereo_dense: stereo pairs give a dense SGBM depth image (else sparse corners).
+        stereo_min_depth: nearest depth the SGBM disparity range covers [m].
     """
 
     max_corners: int = 900
@@ -60,6 +68,8 @@ class FeatureParams:
     min_line_px: float = 12.0
     depth_stride: int = 4
     voxel: float = 0.005
+    stereo_dense: bool = True
+    stereo_min_depth: float = 0.3
 
 
 @dataclass
@@ -74,6 +84,7 @@ class FrameFeatures:
         segments: (L, 4) float64 straight segments ``[x1, y1, x2, y2]`` [px].
         timings: seconds spent per step.
         dense: the points are dense depth samples (not corners).
+        depth: (H, W) the depth image they came from [m], when dense.
     """
 
     points: np.ndarray
@@ -83,6 +94,7 @@ class FrameFeatures:
     segments: np.ndarray
     timings: dict[str, float] = field(default_factory=dict)
     dense: bool = False
+    depth: np.ndarray | None = None
 
 
 def split_contour(contour: np.ndarray, eps: float) -> np.ndarray:
@@ -158,7 +170,7 @@ def detect_corners(gray: np.ndarray, params: FeatureParams) -> np.ndarray:
     """
     import cv2
 
-    eig = cv2.cornerMinEigenVal(gray, 5, 3)
+    eig = np.asarray(cv2.cornerMinEigenVal(gray, 5, ksize=3))
     k = 2 * params.corner_distance + 1
     peaks = (eig >= cv2.dilate(eig, np.ones((k, k), np.uint8))) & (eig > 1e-4)
     ys, xs = np.nonzero(peaks)
@@ -262,6 +274,58 @@ def dense_depth_points(
     return pts, uv
 
 
+def sgbm_depth(frame: Frame, gray: np.ndarray, params: FeatureParams) -> np.ndarray:
+    """A dense depth image of a stereo pair, registered to the raw left image.
+
+    SGBM runs on the rectified pair; its points are turned back into the raw
+    left camera frame and splatted into a depth image (the nearest point wins
+    a pixel).
+
+    Returns:
+        (H, W) float32 depth [m] of the raw left image, 0 where unknown.
+    """
+    import cv2
+
+    rig = frame.stereo
+    assert rig is not None and frame.right_bgr is not None
+    right = cv2.cvtColor(frame.right_bgr, cv2.COLOR_BGR2GRAY)
+    lr, rr = rig.rectify(gray, right)
+    f = float(rig.left.P[0, 0])
+    n_disp = int(np.clip(np.ceil(f * rig.baseline / params.stereo_min_depth / 16) * 16, 16, 256))
+    block = 5
+    sgbm = cv2.StereoSGBM_create(  # type: ignore[attr-defined]
+        minDisparity=0,
+        numDisparities=n_disp,
+        blockSize=block,
+        P1=8 * block * block,
+        P2=32 * block * block,
+        disp12MaxDiff=1,
+        uniquenessRatio=10,
+        speckleWindowSize=100,
+        speckleRange=2,
+    )
+    disp = sgbm.compute(lr, rr).astype(np.float32) / 16.0
+    H, W = gray.shape
+    depth = np.zeros((H, W), np.float32)
+    vs, us = np.nonzero(disp > 0.5)
+    if len(us) == 0:
+        return depth
+    P = rig.left.P
+    z = f * rig.baseline / disp[vs, us]
+    if rig.is_identity:
+        depth[vs, us] = z
+        return depth
+    x = (us - P[0, 2]) * z / P[0, 0]
+    y = (vs - P[1, 2]) * z / P[1, 1]
+    pts = np.stack([x, y, z], axis=1) @ rig.left.R  # rectified -> raw left camera frame
+    uv, zc, _ = frame.camera.project(pts)
+    u, v = np.rint(uv[:, 0]).astype(int), np.rint(uv[:, 1]).astype(int)
+    ok = (u >= 0) & (u < W) & (v >= 0) & (v < H) & (zc > 0)
+    order = np.argsort(-zc[ok])  # far first: the nearest point is written last
+    depth[v[ok][order], u[ok][order]] = zc[ok][order]
+    return depth
+
+
 def _depth_points(
     frame: Frame, gray: np.ndarray, params: FeatureParams
 ) -> tuple[np.ndarray, np.ndarray]:
@@ -305,7 +369,12 @@ def extract_features(
     t0 = time.perf_counter()
     gray = cv2.cvtColor(frame.bgr, cv2.COLOR_BGR2GRAY)
     points, corners = np.zeros((0, 3)), np.zeros((0, 2))
-    if use_points and frame.right_bgr is not None and frame.stereo is not None:
+    stereo = frame.right_bgr is not None and frame.stereo is not None
+    depth = frame.depth
+    if use_points and stereo and params.stereo_dense and params.depth_stride > 0:
+        depth = sgbm_depth(frame, gray, params)
+        points, corners = dense_depth_points(depth, frame.camera.pixel_rays(), params.depth_stride)
+    elif use_points and stereo:
         points, corners = _stereo_points(frame, gray, params)
     elif use_points and frame.depth is not None:
         points, corners = _depth_points(frame, gray, params)
@@ -318,8 +387,8 @@ def extract_features(
     edges = cv2.Canny(blurred, params.canny_low, params.canny_high)
     segments = line_segments(edges, params.split_px, params.min_line_px)
     t["edges"] = time.perf_counter() - t0
-    stereo = frame.right_bgr is not None and frame.stereo is not None
-    dense = bool(use_points and not stereo and frame.depth is not None)
+    dense = bool(use_points and params.depth_stride > 0)
+    dense &= (stereo and params.stereo_dense) or (not stereo and frame.depth is not None)
     return FrameFeatures(
-        points, corners, hsv, edges, segments, t, dense=dense and params.depth_stride > 0
+        points, corners, hsv, edges, segments, t, dense=dense, depth=depth if dense else None
     )

@@ -18,7 +18,7 @@ from kbtool.vision.color_cue import (
 from kbtool.vision.cue_models import ObjectModels
 from kbtool.vision.edge_cue import EdgeModel, SegmentMap, edge_log_likelihood, project_pieces
 from kbtool.vision.features import FrameFeatures
-from kbtool.vision.shape_cue import shape_log_likelihood
+from kbtool.vision.shape_cue import SUPPORT, coverage_log_likelihood, shape_log_likelihood
 
 
 @dataclass
@@ -130,6 +130,8 @@ def cue_log_likelihoods(
     T_cam_obj = np.matmul(T_cw[None], T_world_obj)
     if models.shape is not None:
         pts = ctx.points_world() if points_world is None else points_world
+        dense = ctx.features.depth is not None and len(models.surface_samples) > 0
+        assert models.field is not None
         ll, _ = shape_log_likelihood(
             T_world_obj,
             pts,
@@ -137,14 +139,27 @@ def cue_log_likelihoods(
             models.field,
             models.shape.sigma,
             models.shape.gate,
+            support=0.0 if dense else SUPPORT,
         )
+        if dense:
+            assert ctx.features.depth is not None
+            cov, _ = coverage_log_likelihood(
+                T_cam_obj,
+                models.surface_samples,
+                models.surface_normals,
+                ctx.camera.K,
+                ctx.features.depth,
+                ctx.occluder_depth,
+                models.shape.sigma,
+            )
+            ll = ll + cov
         out["shape"] = ll
     if models.color is not None and models.color.window == "silhouette":
         assert models.color_model is not None
         sil = silhouette_bins(
             T_cam_obj,
-            models.color_samples,
-            models.color_normals,
+            models.surface_samples,
+            models.surface_normals,
             ctx.camera.K,
             ctx.bin_image(models),
             ctx.occluder_depth,
@@ -156,6 +171,7 @@ def cue_log_likelihoods(
             + T_cam_obj[:, None, :3, 3]
         )
         uv, z, _ = ctx.camera.project(corners)
+        assert models.color_model is not None
         boxes = projected_boxes(uv, z, ctx.camera.width, ctx.camera.height, models.color.box_scale)
         ll, _ = color_log_likelihood(
             boxes, models.color_model, ctx.integral(models, prior_depth - models.radius)

@@ -164,6 +164,10 @@ class Estimate:
         top_weight: the largest normalised weight.
         best: index of the best particle.
         iterations: iterations run.
+        mode_mass: total weight within ``mode_radius`` of the best particle.
+        initial_positions: (N, 3) the particles of the first measurement [m] ...
+        initial_quats: (N, 4) ... their orientations ...
+        initial_log_likelihood: (N,) ... and their log-likelihoods (for the second-mode check).
     """
 
     T_world_object: np.ndarray
@@ -171,6 +175,10 @@ class Estimate:
     top_weight: float
     best: int
     iterations: int
+    mode_mass: float = 1.0
+    initial_positions: np.ndarray | None = None
+    initial_quats: np.ndarray | None = None
+    initial_log_likelihood: np.ndarray | None = None
 
 
 def summarize(p: Particles, space: StateSpace, mode_radius: float, iterations: int) -> Estimate:
@@ -197,7 +205,7 @@ def summarize(p: Particles, space: StateSpace, mode_radius: float, iterations: i
         std = np.concatenate([pos_std[:2], [np.sqrt(w @ ((rot @ P[:, 2]) ** 2))]])
     else:
         std = np.concatenate([pos_std, rot_std])
-    return Estimate(T, std, float(w[best]), best, iterations)
+    return Estimate(T, std, float(w[best]), best, iterations, float(np.sum(w * near)))
 
 
 @dataclass
@@ -255,10 +263,15 @@ def run_filter(
     """
     pos_s, rot_s = settings.pos_sigma, settings.rot_sigma
     est = None
+    first = None
     for it in range(1, settings.iterations + 1):
         # w_t = w_{t-1} p(z | x_t): weights carry over until a resampling resets them
-        p.log_weights = p.log_weights + log_likelihood(p.matrices())
+        ll = log_likelihood(p.matrices())
+        if first is None:
+            first = (p.positions.copy(), p.quats.copy(), ll.copy())
+        p.log_weights = p.log_weights + ll
         est = summarize(p, space, settings.mode_radius, it)
+        est.initial_positions, est.initial_quats, est.initial_log_likelihood = first
         pos_ok = np.all(
             est.std[: min(space.dims, 3) if space.kind == "6dof" else 2]
             <= settings.max_std_position

@@ -12,6 +12,8 @@ camera's (and the robot's) pose.
 from __future__ import annotations
 
 import time
+from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 
@@ -22,10 +24,12 @@ from kbtool.knowledge.render_scene import build_scene
 from kbtool.knowledge.viewpoints import base_pose, head_camera_offsets
 from kbtool.scene.raycast import depth_map
 from kbtool.sensors.image_sets import Frame
+from kbtool.vision.confidence import SecondMode, confidence_reasons, second_mode, separation
 from kbtool.vision.cue_models import ObjectModels, build_models
 from kbtool.vision.features import extract_features, voxel_downsample
 from kbtool.vision.frame_context import FrameContext, cue_log_likelihoods
 from kbtool.vision.particle_filter import (
+    Estimate,
     FilterSettings,
     Particles,
     StateSpace,
@@ -53,6 +57,21 @@ def _plane_for(kb: KnowledgeBase, instance: str) -> tuple[np.ndarray, np.ndarray
     return T, None
 
 
+@dataclass
+class Check:
+    """What the confidence checks need beyond the estimate.
+
+    Attributes:
+        best_log_likelihood: summed log-likelihood of the estimate's best particle.
+        second: the best hypothesis away from the estimate, if any.
+        second_cues: cue -> likelihood there.
+    """
+
+    best_log_likelihood: float
+    second: SecondMode | None
+    second_cues: dict[str, float] | None
+
+
 class Recognizer:
     """Recognises objects frame after frame, keeping each object's particles.
 
@@ -78,8 +97,10 @@ class Recognizer:
             raise UsageError("nothing to recognise", hint="name objects with --objects")
         self.targets = list(names)
         self.models: dict[str, ObjectModels] = {}
-        for n in [*self.targets, *options.localize]:
+        for n in self.targets:
             self.models[n] = build_models(kb, n, options.overrides)
+        for n in options.localize:  # --cues narrows the targets' cues, not the localiser's
+            self.models[n] = build_models(kb, n)
         for n in options.localize:
             if kb.instance(n).mobility != "fixed":
                 raise UsageError(
@@ -87,7 +108,7 @@ class Recognizer:
                     hint="localise against a fixed instance such as a counter",
                 )
         self.particles: dict[str, Particles] = {}
-        self._occluder_scene = None
+        self._occluder_scene: tuple[dict[str, np.ndarray], Any] | None = None
 
     # -- helpers -------------------------------------------------------------------
 
@@ -124,8 +145,20 @@ class Recognizer:
                 if (entry.from_world_state or size is None or instance in self.options.priors)
                 else "uniform"
             )
-        if mode == "uniform" and size is not None and space.kind != "6dof":
-            return init_uniform(prior, space, size, n, self.rng, margin=0.02)
+        if entry.mobility == "fixed":  # localisation: around the camera prior
+            mode = "prior"
+        if mode == "uniform" and size is None:
+            raise UsageError(
+                f"--init uniform needs a support surface for '{instance}'",
+                hint="give the instance rests_on: INSTANCE/SURFACE, or use --init prior",
+            )
+        if mode == "uniform":
+            assert size is not None
+            p = init_uniform(prior, space, size, n, self.rng, margin=0.02)
+            if space.kind == "6dof":  # uniform over the surface x SO(3)
+                q = self.rng.normal(size=(n, 4))
+                p.quats = q / np.linalg.norm(q, axis=1, keepdims=True)
+            return p
         return init_gaussian(prior, space, n, rec.spread.position, rec.spread.rotation, self.rng)
 
     def _camera_pose(self, frame: Frame) -> np.ndarray:
@@ -160,7 +193,10 @@ class Recognizer:
         T_world_cam = self._camera_pose(frame)
         if self.options.localize and any(self.options.camera_prior_error):
             dx, dy, dyaw = self.options.camera_prior_error
-            T_world_cam = make_transform(rpy_to_matrix([0, 0, dyaw]), [dx, dy, 0]) @ T_world_cam
+            T_world_cam = (
+                make_transform(rpy_to_matrix(np.array([0.0, 0.0, dyaw])), np.array([dx, dy, 0.0]))
+                @ T_world_cam
+            )
         use_points = any(m.shape is not None for m in self.models.values())
         features = extract_features(frame, self.options.features, use_points=use_points)
         feature_seconds = time.perf_counter() - t_frame
@@ -195,7 +231,9 @@ class Recognizer:
         result.seconds = time.perf_counter() - t_frame
         return result
 
-    def _run(self, name: str, ctx: FrameContext, fixed: bool) -> tuple[Particles, object, dict]:
+    def _run(
+        self, name: str, ctx: FrameContext, fixed: bool
+    ) -> tuple[Particles, Estimate, dict[str, float], Check]:
         space, size = self._space(name, fixed)
         models = self.models[name]
         prior = self.kb.instance(name).T_world_object
@@ -215,7 +253,7 @@ class Recognizer:
             lls = cue_log_likelihoods(T, models, ctx, depth, pts)
             return np.sum(list(lls.values()), axis=0)
 
-        p = self.particles.get(name)
+        p = self.particles.get(name) if self.options.frames == "sequence" else None
         settings = self._settings(name)
         if p is None:
             p = self._init(name, space, size)
@@ -227,44 +265,44 @@ class Recognizer:
             idx = self.rng.choice(p.n, k, replace=False)
             p.positions[idx], p.quats[idx] = fresh.positions[idx], fresh.quats[idx]
         p, est = run_filter(p, space, loglik, settings, self.rng)
+
+        def cues_at(T: np.ndarray) -> dict[str, float]:
+            lls = cue_log_likelihoods(T[None], models, ctx, depth, pts)
+            return {k: float(np.exp(v[0])) for k, v in lls.items()}
+
+        best_T = p.matrices()[est.best]
+        best_ll = float(loglik(best_T[None])[0])
+        other: SecondMode | None = second_mode(
+            est, space, loglik, settings, separation(models.radius), self.rng
+        )
+        if other is not None and other.log_likelihood > best_ll:
+            # the main filter settled on a lesser mode: the other one is the estimate
+            p, est, best_ll = other.particles, other.estimate, other.log_likelihood
+            best_T = p.matrices()[est.best]
+            other = second_mode(est, space, loglik, settings, separation(models.radius), self.rng)
         self.particles[name] = p
-        best_T = p.matrices()[est.best : est.best + 1]
-        cues = {
-            k: float(np.exp(v[0]))
-            for k, v in cue_log_likelihoods(best_T, models, ctx, depth, pts).items()
-        }
-        return p, est, cues
+        check = Check(best_ll, other, None)
+        if other is not None:
+            check.second_cues = cues_at(other.particles.matrices()[other.estimate.best])
+        return p, est, cues_at(best_T), check
 
     def _result(
         self,
         name: str,
         ctx: FrameContext,
-        est,
+        est,  # noqa: ANN001
         cues: dict,
-        t0: float,  # noqa: ANN001
+        check: Check,
+        t0: float,
         T_world: np.ndarray,
     ) -> ObjectResult:
         entry = self.kb.instance(name)
         conf = entry.knowledge.recognition.confidence
-        kind = entry.knowledge.recognition.state
-        n_pos = 2 if kind in ("xy", "xy_yaw") else 3
-        pos_ok = bool(np.all(est.std[:n_pos] <= conf.max_std_position))
-        rot_ok = (
-            bool(np.all(est.std[n_pos:] <= conf.max_std_rotation)) if len(est.std) > n_pos else True
+        n_pos = 2 if len(est.std) in (2, 3) else 3  # xy, xy_yaw: 2 positions; 6dof: 3
+        reasons = confidence_reasons(
+            est, n_pos, cues, conf, check.second, check.second_cues, check.best_log_likelihood
         )
         score = float(np.prod(list(cues.values()))) if cues else 0.0
-        weight_ok = score >= conf.min_top_weight
-        reasons = []
-        if not pos_ok:
-            reasons.append(
-                f"position std {np.max(est.std[:n_pos]):.3f} m > {conf.max_std_position} m"
-            )
-        if not rot_ok:
-            reasons.append(
-                f"rotation std {np.max(est.std[n_pos:]):.3f} rad > {conf.max_std_rotation} rad"
-            )
-        if not weight_ok:
-            reasons.append(f"best particle's likelihood {score:.2e} < {conf.min_top_weight}")
         return ObjectResult(
             name,
             entry.knowledge.name,
@@ -283,18 +321,18 @@ class Recognizer:
 
     def _recognize(self, name: str, ctx: FrameContext, fixed: bool) -> ObjectResult:
         t0 = time.perf_counter()
-        _, est, cues = self._run(name, ctx, fixed)
-        return self._result(name, ctx, est, cues, t0, est.T_world_object)
+        _, est, cues, check = self._run(name, ctx, fixed)
+        return self._result(name, ctx, est, cues, check, t0, est.T_world_object)
 
     def _localize(
         self, name: str, ctx: FrameContext, frame: Frame
     ) -> tuple[ObjectResult, Localization]:
         t0 = time.perf_counter()
-        _, est, cues = self._run(name, ctx, fixed=True)
+        _, est, cues, check = self._run(name, ctx, fixed=True)
         known = self.kb.instance(name).T_world_object
         correction = known @ np.linalg.inv(est.T_world_object)
         T_world_cam = correction @ ctx.T_world_cam
-        obj = self._result(name, ctx, est, cues, t0, known)
+        obj = self._result(name, ctx, est, cues, check, t0, known)
         obj.T_cam_object = np.linalg.inv(T_world_cam) @ known
         loc = Localization(name, obj.recognized, T_world_cam)
         robot = self.options.robot

@@ -35,6 +35,8 @@ class RecognitionOptions:
         spot: where the robot stands, for frames without camera poses.
         camera_prior_error: (dx [m], dy [m], dyaw [rad]) applied to the set's camera
             poses before self-localisation (to rehearse odometry error).
+        frames: ``independent`` (every frame starts afresh: separate shots) or
+            ``sequence`` (particles carry over from frame to frame: video).
     """
 
     objects: list[str] | None = None
@@ -49,6 +51,7 @@ class RecognitionOptions:
     robot: LoadedRobot | None = None
     spot: str | None = None
     camera_prior_error: tuple[float, float, float] = (0.0, 0.0, 0.0)
+    frames: str = "sequence"
 
 
 @dataclass

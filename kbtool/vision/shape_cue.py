@@ -19,6 +19,21 @@ precomputed once per object on a grid in the object frame: each cell holds the
 distance to the nearest surface point and that point's face normal, so a
 particle costs one lookup per point.  :func:`shape_log_likelihood_reference` is
 the brute-force point-to-face search it is tested against.
+
+**Dense depth** (kbtool's addition, RGB-D frames): a depth image covers every
+surface, so counting explained points favours whatever object shows the most
+surface (a box over a mug).  With dense depth the count support term is
+replaced by a *coverage* term, ``support * log(COVERAGE_FLOOR + c)``, where
+``c`` is the fraction of the model's camera-facing surface samples whose
+pixel holds a measured depth within ``COVERAGE_TOL * sigma`` of the sample's
+depth (samples behind known objects, or without depth, are left out).  The
+true pose covers nearly all its samples; a pose inside a bigger object, or on
+empty table, covers few.  Not reliable where the knowledge's model differs
+from the object's outline (a handle at the wrong yaw for an ``xy`` state
+costs its share of the samples everywhere, which does not change the ranking),
+or when an unknown object hides most of the target (hidden samples count as
+not covered).  :func:`coverage_log_likelihood` is tested against
+:func:`kbtool.vision.surface_samples.project_samples_reference`.
 """
 
 from __future__ import annotations
@@ -29,6 +44,7 @@ import numpy as np
 import trimesh
 
 from kbtool.vision.poses import to_object_frames
+from kbtool.vision.surface_samples import project_samples
 
 #: Fewest gated points for a particle to be scored on them.
 MIN_POINTS = 5
@@ -41,6 +57,14 @@ SUPPORT = 3.0
 #: at the silhouette (where the normal is square to the ray and noise flips its
 #: sign) are not dropped, which would bias the pose away from the camera.
 FACING_COS = 0.3
+
+
+#: Depth coverage: a sample is covered within this many ``sigma`` of the measured depth.
+COVERAGE_TOL = 1.5
+
+#: Depth coverage: added to the covered fraction inside the log (no coverage is
+#: strong evidence against a pose, not a verdict).
+COVERAGE_FLOOR = 0.02
 
 
 @dataclass
@@ -96,7 +120,7 @@ class DistanceField:
         # nearest surface cell of every cell (exact Euclidean transform), then the exact
         # distance to the surface sample stored in that cell
         _, (ix, iy, iz) = distance_transform_edt(~occupied, return_indices=True)
-        centres = lo + step * np.stack(np.indices(shape), axis=-1)
+        centres = lo + step * np.moveaxis(np.indices(shape), 0, -1)
         dist = np.linalg.norm(centres - sample_at[ix, iy, iz], axis=-1)
         return cls(lo.astype(np.float64), step, dist.astype(np.float32), normal_at[ix, iy, iz])
 
@@ -230,3 +254,39 @@ def shape_log_likelihood_reference(
         ll = -msd / (2 * sigma * sigma) + support * (np.log1p(n) - np.log1p(len(points_world)))
         out[i] = ll if (support > 0 or n >= MIN_POINTS) else worst
     return out
+
+
+def coverage_log_likelihood(
+    T_cam_obj: np.ndarray,
+    samples: np.ndarray,
+    normals: np.ndarray,
+    K: np.ndarray,
+    depth: np.ndarray,
+    occluder_depth: np.ndarray | None,
+    sigma: float,
+    support: float = SUPPORT,
+) -> tuple[np.ndarray, np.ndarray]:
+    """The dense-depth coverage term of particles.
+
+    Args:
+        T_cam_obj: (N, 4, 4) particle poses in the camera frame.
+        samples: (S, 3) surface samples, object frame [m].
+        normals: (S, 3) their face normals.
+        K: (3, 3) intrinsics of the depth-registered camera [px].
+        depth: (H, W) measured depth [m] (0 = none).
+        occluder_depth: (H, W) depth of known objects [m] (0 = none), or None.
+        sigma: the shape cue's distance scale [m].
+        support: weight of the term.
+
+    Returns:
+        (N,) log-likelihood terms and (N,) covered fractions.
+    """
+    u, v, z, ok = project_samples(T_cam_obj, samples, normals, K, depth.shape)
+    d = depth[v, u].astype(np.float64)
+    ok &= d > 0
+    if occluder_depth is not None:
+        o = occluder_depth[v, u]
+        ok &= ~((o > 0) & (o < z - 0.01))
+    covered = ok & (np.abs(d - z) < COVERAGE_TOL * sigma)
+    frac = covered.sum(axis=1) / np.maximum(ok.sum(axis=1), 1)
+    return support * np.log(COVERAGE_FLOOR + frac), frac

@@ -190,7 +190,13 @@ class Symmetry(StrictModel):
 
 
 class Confidence(StrictModel):
-    """When a recognition result counts: posterior spread small and top weight large enough."""
+    """When a recognition result counts.
+
+    All of: the posterior spread is small, the best particle's likelihood is
+    large enough, most of the weight sits near the best particle, and no second
+    hypothesis far from the estimate scores nearly as well, overall or on any
+    one cue (kbtool's additions to the paper's spread and height).
+    """
 
     max_std_position: Positive = Field(default=0.02, description="Per-axis posterior std [m].")
     max_std_rotation: Positive = Field(default=0.2, description="Per-axis posterior std [rad].")
@@ -199,6 +205,19 @@ class Confidence(StrictModel):
         le=1.0,
         description="Minimum weight of the best particle before normalisation: its likelihood "
         "p(z|x), the product of the cue likelihoods, in [0, 1] (the paper's 'height').",
+    )
+    min_mode_mass: NonNegative = Field(
+        default=0.5,
+        le=1.0,
+        description="Least share of the posterior weight within the mode radius of the best "
+        "particle.",
+    )
+    max_second_ratio: Positive = Field(
+        default=0.1,
+        le=1.0,
+        description="A second hypothesis away from the estimate whose likelihood is more than "
+        "this fraction of the estimate's (overall, or on any single cue) makes the result "
+        "not confident.",
     )
 
 

@@ -1,0 +1,158 @@
+"""When a recognition result counts: the confidence checks and the second-mode search.
+
+The paper judges a result by the particles' spread and the best particle's
+likelihood ("height").  A filter that has collapsed onto a wrong object passes
+both: its spread is tight and the wrong object looks like the right one to
+some cue.  kbtool adds (``recognition.confidence`` in the knowledge):
+
+- **mode mass**: at least ``min_mode_mass`` of the posterior weight lies within
+  the mode radius of the best particle;
+- **second mode**: the best hypothesis of the filter's *first* measurement
+  that lies away from the estimate (more than ``separation``: twice the
+  object's radius, at least 5 cm) is refined by a short filter of its own
+  (:func:`second_mode`).  If it ends up better than the estimate, it becomes
+  the estimate (the main filter had settled on a lesser mode).  The result is
+  not confident when the other hypothesis' likelihood is more than
+  ``max_second_ratio`` of the estimate's;
+- **cue agreement**: nor when any single cue finds the other hypothesis more
+  than ``1 / max_second_ratio`` times likelier than the estimate;
+- the spread and height checks of before.
+
+Not reliable when the first measurement never sampled the competing object
+(a prior far too narrow for the scene, or a tiny object among 1000 particles
+over a wide surface), or when both hypotheses sit within ``separation``
+(two touching objects): then only the spread and mode mass speak.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass, replace
+
+import numpy as np
+
+from kbtool.knowledge.schema.visual import Confidence
+from kbtool.vision.particle_filter import (
+    Estimate,
+    FilterSettings,
+    Particles,
+    StateSpace,
+    init_gaussian,
+    run_filter,
+)
+from kbtool.vision.poses import pose_matrices
+
+#: Particles and iterations of the second-mode search.
+SECOND_PARTICLES = 200
+SECOND_ITERATIONS = 6
+
+
+@dataclass
+class SecondMode:
+    """The best hypothesis found away from the estimate.
+
+    Attributes:
+        T_world_object: (4, 4) its pose [m].
+        log_likelihood: its best particle's summed log-likelihood.
+        particles: the search's particles.
+        estimate: the search's estimate.
+    """
+
+    T_world_object: np.ndarray
+    log_likelihood: float
+    particles: Particles
+    estimate: Estimate
+
+
+def separation(radius: float) -> float:
+    """How far [m] a second hypothesis must lie from the estimate to count as another."""
+    return max(2.0 * radius, 0.05)
+
+
+def second_mode(
+    est: Estimate,
+    space: StateSpace,
+    log_likelihood: Callable[[np.ndarray], np.ndarray],
+    settings: FilterSettings,
+    sep: float,
+    rng: np.random.Generator,
+) -> SecondMode | None:
+    """Refine the best first-measurement hypothesis lying ``sep`` or more from the estimate.
+
+    Returns:
+        The refined hypothesis, or None when there is none (every initial
+        particle was near the estimate, or the search drifted back to it).
+    """
+    if est.initial_positions is None or est.initial_log_likelihood is None:
+        return None
+    assert est.initial_quats is not None
+    centre = est.T_world_object[:3, 3]
+    far = np.linalg.norm(est.initial_positions - centre, axis=1) > sep
+    if not far.any():
+        return None
+    k = int(np.flatnonzero(far)[np.argmax(est.initial_log_likelihood[far])])
+    T0 = pose_matrices(est.initial_positions[k : k + 1], est.initial_quats[k : k + 1])[0]
+    spread = min(settings.pos_sigma, sep / 4)
+    p = init_gaussian(T0, space, SECOND_PARTICLES, spread, settings.rot_sigma, rng)
+    local = replace(
+        settings,
+        iterations=SECOND_ITERATIONS,
+        min_iterations=SECOND_ITERATIONS,
+        pos_sigma=spread / 2,
+    )
+    p, e = run_filter(p, space, log_likelihood, local, rng)
+    if np.linalg.norm(e.T_world_object[:3, 3] - centre) < sep:
+        return None
+    best = p.matrices()[e.best : e.best + 1]
+    return SecondMode(e.T_world_object, float(log_likelihood(best)[0]), p, e)
+
+
+def confidence_reasons(
+    est: Estimate,
+    n_position: int,
+    cues: dict[str, float],
+    conf: Confidence,
+    second: SecondMode | None = None,
+    second_cues: dict[str, float] | None = None,
+    best_log_likelihood: float | None = None,
+) -> list[str]:
+    """Why a result is not confident (empty: it is).
+
+    Args:
+        est: the filter's estimate.
+        n_position: how many of ``est.std``'s axes are positions.
+        cues: cue -> likelihood at the estimate's best particle.
+        conf: the object's confidence knowledge.
+        second: the second-mode search's result, if any.
+        second_cues: cue -> likelihood at the second hypothesis.
+        best_log_likelihood: summed log-likelihood of the estimate's best particle.
+    """
+    reasons = []
+    std = est.std
+    if np.any(std[:n_position] > conf.max_std_position):
+        reasons.append(f"position std {np.max(std[:n_position]):.3f} m > {conf.max_std_position} m")
+    if len(std) > n_position and np.any(std[n_position:] > conf.max_std_rotation):
+        reasons.append(
+            f"rotation std {np.max(std[n_position:]):.3f} rad > {conf.max_std_rotation} rad"
+        )
+    score = float(np.prod(list(cues.values()))) if cues else 0.0
+    if score < conf.min_top_weight:
+        reasons.append(f"best particle's likelihood {score:.2e} < {conf.min_top_weight}")
+    if est.mode_mass < conf.min_mode_mass:
+        reasons.append(
+            f"only {est.mode_mass:.2f} of the weight near the best particle "
+            f"(< {conf.min_mode_mass})"
+        )
+    if second is not None and best_log_likelihood is not None:
+        ratio = float(np.exp(min(second.log_likelihood - best_log_likelihood, 50.0)))
+        where = np.round(second.T_world_object[:3, 3], 3).tolist()
+        if ratio > conf.max_second_ratio:
+            reasons.append(
+                f"a second hypothesis at {where} scores {ratio:.2f} of the estimate "
+                f"(> {conf.max_second_ratio})"
+            )
+        for cue, value in (second_cues or {}).items():
+            mine = cues.get(cue, 0.0)
+            if value > 0 and (mine <= 0 or value / mine > 1.0 / conf.max_second_ratio):
+                reasons.append(f"the {cue} cue prefers the hypothesis at {where}")
+    return reasons

@@ -1,0 +1,59 @@
+"""kbtool.vision.confidence: the second-mode search and the reasons a result is not confident."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from kbtool.knowledge.schema.visual import Confidence
+from kbtool.vision.confidence import confidence_reasons, second_mode
+from kbtool.vision.particle_filter import FilterSettings, StateSpace, init_uniform, run_filter
+
+
+def bimodal(a: np.ndarray, b: np.ndarray, gap: float):
+    """Two Gaussian bumps 1 cm wide on the plane, the second ``gap`` nats lower."""
+
+    def ll(T: np.ndarray) -> np.ndarray:
+        p = T[:, :2, 3]
+        da = np.sum((p - a) ** 2, axis=1) / (2 * 0.01**2)
+        db = np.sum((p - b) ** 2, axis=1) / (2 * 0.01**2) + gap
+        return np.maximum(-da, -db)
+
+    return ll
+
+
+def _run(gap: float, seed: int = 0):
+    rng = np.random.default_rng(seed)
+    space = StateSpace("xy")
+    a, b = np.array([0.1, 0.1]), np.array([-0.2, -0.1])
+    ll = bimodal(a, b, gap)
+    p = init_uniform(np.eye(4), space, np.array([0.8, 0.6]), 1000, rng)
+    settings = FilterSettings(pos_sigma=0.02, max_std_position=0.01, mode_radius=0.03)
+    p, est = run_filter(p, space, ll, settings, rng)
+    other = second_mode(est, space, ll, settings, 0.05, rng)
+    best = float(ll(p.matrices()[est.best][None])[0])
+    return est, other, best, a, b
+
+
+def test_a_nearly_as_good_second_mode_is_found_and_flagged():
+    est, other, best, a, b = _run(gap=0.5)
+    assert other is not None
+    found = {tuple(np.round(est.T_world_object[:2, 3], 1)), tuple(np.round(other.T_world_object[:2, 3], 1))}
+    assert found == {tuple(np.round(a, 1)), tuple(np.round(b, 1))}
+    reasons = confidence_reasons(est, 2, {"shape": 1.0}, Confidence(), other, None, best)
+    assert any("second hypothesis" in r for r in reasons)
+
+
+def test_a_far_weaker_second_mode_leaves_the_result_confident():
+    est, other, best, a, _ = _run(gap=8.0)
+    assert np.linalg.norm(est.T_world_object[:2, 3] - a) < 0.01
+    reasons = confidence_reasons(est, 2, {"shape": 1.0}, Confidence(), other, None, best)
+    assert reasons == []
+
+
+def test_a_cue_that_prefers_the_other_hypothesis_is_named():
+    est, other, best, *_ = _run(gap=8.0)
+    assert other is not None
+    reasons = confidence_reasons(est, 2, {"shape": 0.9, "color": 0.01}, Confidence(), other,
+                                 {"shape": 0.001, "color": 0.5}, best)
+    assert reasons == ["the color cue prefers the hypothesis at "
+                       f"{np.round(other.T_world_object[:3, 3], 3).tolist()}"]
