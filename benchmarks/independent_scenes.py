@@ -162,6 +162,38 @@ def evaluate_set(kb_dir: Path, set_dir: Path, seed: int, options: dict) -> dict:
     return out
 
 
+def evaluate_localization(kb_dir: Path, set_dir: Path, seed: int) -> dict:
+    """Self-localisation against the table from a camera prior 3-5 cm and 2-3 deg off."""
+    from kbtool.knowledge.knowledge_base import load_knowledge
+    from kbtool.sensors.image_sets import Frame, open_image_set
+    from kbtool.vision.recognition import RecognitionOptions, Recognizer
+
+    kb = load_knowledge(kb_dir)
+    rng = np.random.default_rng(seed)
+    rows = []
+    for f in open_image_set(set_dir):
+        if not isinstance(f, Frame):
+            continue
+        d = rng.normal(size=3)
+        a = rng.normal(size=3)
+        error = (*(d / np.linalg.norm(d) * rng.uniform(0.03, 0.05)),
+                 *(a / np.linalg.norm(a) * np.radians(rng.uniform(2.0, 3.0))))
+        rec = Recognizer(kb, RecognitionOptions(objects=[], localize=["table"],
+                                                seed=int(rng.integers(1 << 30)),
+                                                camera_prior_error=error))
+        loc = rec.process(f).localization[0]
+        rows.append((loc.error_position, np.degrees(loc.error_rotation), loc.recognized))
+    pos = np.array([r[0] for r in rows])
+    rot = np.array([r[1] for r in rows])
+    ok = np.array([r[2] for r in rows])
+    bad = (pos > 0.02) | (rot > 1.0)
+    return {"frames": len(rows), "median_error_m": round(float(np.median(pos)), 4),
+            "worst_error_m": round(float(pos.max()), 4),
+            "worst_error_deg": round(float(rot.max()), 2),
+            "confident": int(ok.sum()), "confident_but_off": int(np.sum(ok & bad)),
+            "off_flagged": int(np.sum(~ok & bad))}
+
+
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--frames", type=int, default=30)
@@ -171,7 +203,16 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--reuse", type=Path, default=None,
                         help="recognise the sets and knowledge kept by an earlier --keep")
     parser.add_argument("--layouts", default="rgbd,stereo", help="with --reuse: which sets")
+    parser.add_argument("--localize", action="store_true",
+                        help="only self-localisation against the table (RGB-D sets)")
     args = parser.parse_args(argv)
+    if args.reuse is not None and args.localize:
+        figures = {light: evaluate_localization(args.reuse / "knowledge",
+                                                args.reuse / light / "rgbd", args.seed)
+                   for light in ms.LIGHTS}
+        print(json.dumps({"experiment": "independent_scenes/localize", "reused": str(args.reuse),
+                          "figures": figures}, indent=1))
+        return 0
     if args.reuse is not None:
         figures = {f"{layout}/{light}": evaluate_set(args.reuse / "knowledge",
                                                      args.reuse / light / layout, args.seed, {})

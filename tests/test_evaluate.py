@@ -82,3 +82,23 @@ def test_bad_results(tmp_path):
         read_results(j)
     with pytest.raises(InputFileError, match="does not exist"):
         read_results(tmp_path / "none.json")
+
+
+def test_yaw_of_an_xy_object_is_not_scored():
+    """The independent benchmark's handled mug (state xy, no symmetry): yaw is not estimated."""
+    from pathlib import Path
+
+    from kbtool.knowledge.knowledge_base import load_knowledge
+
+    kb = load_knowledge(Path(__file__).resolve().parents[1] / "benchmarks" / "independent"
+                        / "knowledge")
+    R = rpy_to_matrix([0.6, 0.0, 0.3])
+    t = np.array([0.0, 0.05, 0.7])
+    gt = {0: [GtPose(11, R, t, "mug")]}
+    turned = R @ rpy_to_matrix([0, 0, 1.0])  # the handle elsewhere, same place
+    report = evaluate([Estimate(0, 11, 1.0, turned, t, 0.1)], gt, kb)
+    m = report.matches[0]
+    assert m.success and m.re_deg < 1e-6 and m.metric == "ADD (yaw free)"
+    assert m.add_fraction < 1e-9
+    tipped = R @ rpy_to_matrix([0.3, 0, 0])  # tipped over: that is scored
+    assert not evaluate([Estimate(0, 11, 1.0, tipped, t, 0.1)], gt, kb).matches[0].success

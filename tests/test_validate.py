@@ -215,3 +215,20 @@ def test_validation_of_500_objects_is_fast(tmp_path: Path):
     assert report.ok, report.errors[:3]
     assert len(report.files) == 501
     assert elapsed < 20.0  # generous: the benchmark checks the 2 s target
+
+
+def test_visual_none_is_an_occluder_only_object_without_a_no_cue_warning(kitchen_copy):
+    from kbtool.knowledge.knowledge_base import load_knowledge
+    from kbtool.vision.recognition import RecognitionOptions, Recognizer
+
+    kettle = kitchen_copy / "objects" / "kettle.yaml"
+    text = kettle.read_text()
+    start = text.index("visual:")
+    end = text.index("\n\n", start)
+    kettle.write_text(text[:start] + "visual: none" + text[end:])
+    report = validate(kitchen_copy)
+    assert not report.errors and "no-cue" not in {d.code for d in report.diagnostics}
+    kb = load_knowledge(kitchen_copy)
+    assert kb.instance("kettle").knowledge.visual.occluder_only
+    # never searched for by default, but still a known object that occludes
+    assert "kettle" not in Recognizer(kb, RecognitionOptions()).targets

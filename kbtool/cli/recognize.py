@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import math
 from pathlib import Path
 from typing import Annotated
 
@@ -85,6 +86,13 @@ def recognize_command(
             "sets carry no timestamps)."
         ),
     ] = "auto",
+    camera_prior_offset: Annotated[
+        str | None,
+        typer.Option(
+            help="dx,dy,dz,droll,dpitch,dyaw [m, deg]: start self-localisation from the "
+            "set's camera poses made this wrong (the report gives the correction and the error)."
+        ),
+    ] = None,
     seed: Annotated[int, typer.Option()] = 0,
     update: Annotated[bool, typer.Option(help="Write confident poses to the world state.")] = False,
     out: Annotated[
@@ -134,6 +142,23 @@ def recognize_command(
             )
         if targets is None and not objects:
             targets = []
+    prior_error: tuple[float, ...] = (0.0, 0.0, 0.0)
+    if camera_prior_offset is not None:
+        try:
+            vals = [float(v) for v in camera_prior_offset.split(",")]
+        except ValueError:
+            vals = []
+        if len(vals) != 6 or not all(math.isfinite(v) for v in vals):
+            raise UsageError(
+                f"--camera-prior-offset takes six numbers, got '{camera_prior_offset}'",
+                key="--camera-prior-offset",
+                hint="dx,dy,dz in metres then droll,dpitch,dyaw in degrees",
+            )
+        prior_error = (*vals[:3], *(math.radians(v) for v in vals[3:]))
+        if not localize:
+            raise UsageError(
+                "--camera-prior-offset needs self-localisation", hint="add --self-localize"
+            )
     robot = load_robot(robot_path) if robot_path is not None else None
     options = RecognitionOptions(
         objects=targets,
@@ -146,6 +171,7 @@ def recognize_command(
         robot=robot,
         spot=spot,
         frames="independent" if frames == "auto" else frames,
+        camera_prior_error=prior_error,
     )
     with progress_bar("recognising", len(image_set)) as bar:
         report = recognize_set(
@@ -191,5 +217,8 @@ def _summary(report) -> None:  # noqa: ANN001
                 typer.echo(
                     f"frame {r.im_id}: camera localised against {loc.instance}: "
                     f"{loc.error_position * 100:.1f} cm, "
-                    f"{loc.error_rotation * 57.2958:.1f} deg from the set's pose"
+                    f"{loc.error_rotation * 57.2958:.1f} deg from the set's pose "
+                    f"(corrected by {loc.correction_position * 100:.1f} cm, "
+                    f"{loc.correction_rotation * 57.2958:.1f} deg; "
+                    f"{'confident' if loc.recognized else 'not confident'})"
                 )

@@ -8,9 +8,10 @@ from typing import Any
 import numpy as np
 
 from kbtool.errors import UsageError
-from kbtool.evaluation.metrics import add, adds, diameter, model_points, pose_errors
+from kbtool.evaluation.metrics import add, adds, best_symmetry, diameter, model_points, pose_errors
 from kbtool.geometry.transforms import make_transform
 from kbtool.knowledge.knowledge_base import KnowledgeBase
+from kbtool.knowledge.schema.visual import Symmetry
 from kbtool.sensors.bop import Estimate, GtPose
 
 
@@ -111,7 +112,13 @@ class _ObjectInfo:
     def __init__(self, kb: KnowledgeBase, instance: str) -> None:
         entry = kb.instance(instance)
         self.name = entry.knowledge.name
-        self.symmetry = entry.knowledge.recognition.symmetry
+        rec = entry.knowledge.recognition
+        self.symmetry = rec.symmetry
+        # an xy object's yaw is not estimated: its rotation about the support
+        # normal (the object's z) is not scored, as for a symmetry axis
+        self.yaw_free = rec.state == "xy" and rec.symmetry.type == "none"
+        if self.yaw_free:
+            self.symmetry = Symmetry(type="continuous", axis=[0.0, 0.0, 1.0])
         mesh = kb.geometry(instance).mesh
         self.points = model_points(mesh, 1000, seed=0)
         self.diameter = diameter(mesh)
@@ -173,10 +180,14 @@ def evaluate(
                 used.add(k)
                 T_est, T_gt = make_transform(e.R_m2c, e.t_m2c), g.T_m2c
                 te, re = pose_errors(T_est, T_gt, info.symmetry)
-                symmetric = info.symmetry.type != "none"
-                dist = (adds if symmetric else add)(info.points, T_est, T_gt)
+                symmetric = info.symmetry.type != "none" and not info.yaw_free
+                if info.yaw_free:  # ADD against the truth turned to the estimate's yaw
+                    T_yaw = T_gt @ best_symmetry(T_est, T_gt, info.symmetry)
+                    dist = add(info.points, T_est, T_yaw)
+                else:
+                    dist = (adds if symmetric else add)(info.points, T_est, T_gt)
                 m.te, m.re_deg = te, float(np.degrees(re))
-                m.metric = "ADD-S" if symmetric else "ADD"
+                m.metric = "ADD-S" if symmetric else ("ADD (yaw free)" if info.yaw_free else "ADD")
                 m.add_fraction = dist / info.diameter if info.diameter > 0 else None
                 m.success = te < th.te and m.re_deg < th.re_deg
                 m.add_success = m.add_fraction is not None and m.add_fraction < th.add

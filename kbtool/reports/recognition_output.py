@@ -52,6 +52,8 @@ def frame_json(r: FrameResult) -> dict[str, Any]:
                 "T_world_base": _mat(loc.T_world_base) if loc.T_world_base is not None else None,
                 "error_position": loc.error_position,
                 "error_rotation": loc.error_rotation,
+                "correction_position": loc.correction_position,
+                "correction_rotation": loc.correction_rotation,
             }
         )
     return {

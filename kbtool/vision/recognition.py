@@ -72,6 +72,33 @@ class Check:
     second_cues: dict[str, float] | None
 
 
+def offset_camera(T_world_cam: np.ndarray, error: tuple[float, ...]) -> np.ndarray:
+    """A camera pose made wrong on purpose (to rehearse a bad prior).
+
+    Args:
+        T_world_cam: (4, 4) the camera pose.
+        error: ``(dx, dy, dyaw)``: a base move on the floor, turning about the
+            world's z axis through its origin [m, rad]; or ``(dx, dy, dz, droll,
+            dpitch, dyaw)``: the camera centre moved in the world frame and the
+            camera turned about its centre by world roll-pitch-yaw [m, rad].
+    """
+    e = [float(v) for v in error]
+    if len(e) == 3:
+        dx, dy, dyaw = e
+        R = rpy_to_matrix(np.array([0.0, 0.0, dyaw]))
+        return make_transform(R, np.array([dx, dy, 0.0])) @ T_world_cam
+    if len(e) != 6:
+        raise UsageError(
+            f"a camera prior offset has 3 or 6 values, not {len(e)}",
+            key="--camera-prior-offset",
+            hint="dx,dy,dz,droll,dpitch,dyaw",
+        )
+    T = T_world_cam.copy()
+    T[:3, :3] = rpy_to_matrix(np.array(e[3:])) @ T_world_cam[:3, :3]
+    T[:3, 3] = T_world_cam[:3, 3] + np.array(e[:3])
+    return T
+
+
 class Recognizer:
     """Recognises objects frame after frame, keeping each object's particles.
 
@@ -90,7 +117,11 @@ class Recognizer:
         self.rng = np.random.default_rng(options.seed)
         names = options.objects
         if names is None:
-            names = [n for n, e in kb.instances.items() if e.mobility == "movable"]
+            names = [
+                n
+                for n, e in kb.instances.items()
+                if e.mobility == "movable" and not e.knowledge.visual.occluder_only
+            ]
         for n in [*names, *options.localize]:
             kb.instance(n)
         if not names and not options.localize:
@@ -125,9 +156,12 @@ class Recognizer:
 
     def _space(self, instance: str, fixed: bool) -> tuple[StateSpace, np.ndarray | None]:
         rec = self.kb.instance(instance).knowledge.recognition
-        if fixed:  # the robot moves on the floor: the object appears shifted in x, y, yaw
+        if fixed:
             T = np.eye(4)
             T[:3, 3] = self.kb.instance(instance).T_world_object[:3, 3]
+            if rec.state == "6dof":  # every camera axis may be off: the object appears moved
+                return StateSpace("6dof", T), None
+            # the robot moves on the floor: the object appears shifted in x, y, yaw
             T[2, 3] = 0.0
             return StateSpace("xy_yaw", T), None
         plane, size = _plane_for(self.kb, instance)
@@ -192,11 +226,7 @@ class Recognizer:
         t_frame = time.perf_counter()
         T_world_cam = self._camera_pose(frame)
         if self.options.localize and any(self.options.camera_prior_error):
-            dx, dy, dyaw = self.options.camera_prior_error
-            T_world_cam = (
-                make_transform(rpy_to_matrix(np.array([0.0, 0.0, dyaw])), np.array([dx, dy, 0.0]))
-                @ T_world_cam
-            )
+            T_world_cam = offset_camera(T_world_cam, self.options.camera_prior_error)
         use_points = any(m.shape is not None for m in self.models.values())
         features = extract_features(frame, self.options.features, use_points=use_points)
         feature_seconds = time.perf_counter() - t_frame
@@ -335,6 +365,10 @@ class Recognizer:
         obj = self._result(name, ctx, est, cues, check, t0, known)
         obj.T_cam_object = np.linalg.inv(T_world_cam) @ known
         loc = Localization(name, obj.recognized, T_world_cam)
+        loc.correction_position = float(np.linalg.norm(T_world_cam[:3, 3] - ctx.T_world_cam[:3, 3]))
+        loc.correction_rotation = float(
+            rotation_angle(T_world_cam[:3, :3].T @ ctx.T_world_cam[:3, :3])
+        )
         robot = self.options.robot
         if robot is not None:
             T_base_cam = next(iter(head_camera_offsets(robot).values()))

@@ -33,8 +33,9 @@ class RecognitionOptions:
         features: feature extraction settings.
         robot: robot profile, for the base pose and frames without camera poses.
         spot: where the robot stands, for frames without camera poses.
-        camera_prior_error: (dx [m], dy [m], dyaw [rad]) applied to the set's camera
-            poses before self-localisation (to rehearse odometry error).
+        camera_prior_error: ``(dx, dy, dyaw)`` or ``(dx, dy, dz, droll, dpitch,
+            dyaw)`` [m, rad] applied to the set's camera poses before
+            self-localisation (to rehearse a wrong prior; see ``offset_camera``).
         frames: ``independent`` (every frame starts afresh: separate shots) or
             ``sequence`` (particles carry over from frame to frame: video).
     """
@@ -50,7 +51,7 @@ class RecognitionOptions:
     features: FeatureParams = field(default_factory=FeatureParams)
     robot: LoadedRobot | None = None
     spot: str | None = None
-    camera_prior_error: tuple[float, float, float] = (0.0, 0.0, 0.0)
+    camera_prior_error: tuple[float, ...] = (0.0, 0.0, 0.0)
     frames: str = "sequence"
 
 
@@ -101,6 +102,8 @@ class Localization:
         T_world_base: (4, 4) robot base pose (with a robot profile), else None.
         error_position: distance to the set's camera pose [m], when it has one.
         error_rotation: rotation to the set's camera pose [rad], when it has one.
+        correction_position: how far the camera was moved from its prior [m].
+        correction_rotation: how far it was turned [rad].
     """
 
     instance: str
@@ -109,6 +112,8 @@ class Localization:
     T_world_base: np.ndarray | None = None
     error_position: float | None = None
     error_rotation: float | None = None
+    correction_position: float = 0.0
+    correction_rotation: float = 0.0
 
 
 @dataclass

@@ -240,7 +240,9 @@ def check_object(ctx: Context, doc: SourceDoc, obj: ObjectKnowledge) -> ObjectGe
     if geom is not None:
         _check_edges(ctx, doc, obj, geom)
         _check_own_spots(ctx, doc, obj, geom)
-    if not (obj.visual.shape.enabled or obj.visual.color.enabled or obj.visual.edges.enabled):
+    if not obj.visual.occluder_only and not (
+        obj.visual.shape.enabled or obj.visual.color.enabled or obj.visual.edges.enabled
+    ):
         ctx.warn(
             "no-cue",
             doc,

@@ -166,11 +166,33 @@ class EdgeCue(StrictModel):
 
 
 class VisualCues(StrictModel):
-    """The visual-cue knowledge of an object: shape, colour and edges."""
+    """The visual-cue knowledge of an object: shape, colour and edges.
 
+    ``visual: none`` in an object file means an *occluder only*: no cue is
+    enabled, the object is never searched for, but where the knowledge places
+    it, it still explains the 3D points on it and hides what lies behind it
+    (and no ``no-cue`` warning is given).
+    """
+
+    occluder_only: bool = Field(
+        default=False, description="Set by 'visual: none': explains points and occludes, no cue."
+    )
     shape: ShapeCue = Field(default_factory=ShapeCue)
     color: ColorCue = Field(default_factory=lambda: ColorCue(enabled=False))
     edges: EdgeCue = Field(default_factory=lambda: EdgeCue(enabled=False))
+
+    @model_validator(mode="before")
+    @classmethod
+    def _none(cls, data: object) -> object:
+        if data == "none":
+            return {"occluder_only": True, "shape": {"enabled": False}}
+        return data
+
+    @model_validator(mode="after")
+    def _occluder_has_no_cue(self) -> VisualCues:
+        if self.occluder_only and (self.shape.enabled or self.color.enabled or self.edges.enabled):
+            raise ValueError("an occluder-only object ('visual: none') enables no cue")
+        return self
 
 
 class Symmetry(StrictModel):

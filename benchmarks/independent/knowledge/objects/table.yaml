@@ -31,7 +31,10 @@ visual:
     feature_angle: 0.52
 
 recognition:
-  state: xy_yaw
+  # Fixed: self-localisation corrects the whole camera pose (x, y, z, roll,
+  # pitch, yaw) within the spread of a prior a few centimetres and degrees off.
+  state: 6dof
   particles: 800
   iterations: 20
+  spread: {position: 0.05, rotation: 0.05}
   confidence: {max_std_position: 0.02, max_std_rotation: 0.05}
