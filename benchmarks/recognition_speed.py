@@ -58,8 +58,15 @@ def main(argv: list[str] | None = None) -> int:
 
     kb = load_knowledge(REPO / "knowledge" / "kitchen")
     frame = next(iter(open_image_set(REPO / "examples" / "kitchen_sample")))
-    models = build_models(kb, "cup", CueOverrides(enabled={"shape": True, "color": True,
-                                                            "edges": True}))
+    # three cues: the cup's knowledge leaves its edges off (and --cues only narrows),
+    # so the edge cue is added here by hand
+    from kbtool.knowledge.edges import auto_edges_with_normals
+    from kbtool.knowledge.schema.visual import EdgeCue
+
+    models = build_models(kb, "cup", CueOverrides())
+    models.edges = EdgeCue()
+    models.segments, models.segment_normals = auto_edges_with_normals(
+        kb.geometry("cup").mesh, models.edges.feature_angle)
     extract_features(frame)  # warm-up
     feat_times, prep_times = [], []
     for _ in range(args.repeat):
@@ -98,11 +105,21 @@ def main(argv: list[str] | None = None) -> int:
     T_cam_obj = np.einsum("ij,njk->nik", ctx.T_cam_world, T)
     corners = np.einsum("nij,kj->nki", T_cam_obj[:, :3, :3], models.box) + T_cam_obj[:, None, :3, 3]
     uv, z, _ = frame.camera.project(corners)
-    boxes = projected_boxes(uv, z, frame.camera.width, frame.camera.height, models.color.box_scale)
-    from kbtool.vision.color_cue import bin_image
+    from kbtool.vision.color_cue import (
+        bin_image,
+        silhouette_bins_reference,
+        silhouette_log_likelihood,
+    )
 
-    color_log_likelihood_reference(boxes, models.color_model,
-                                   bin_image(feats.hsv, models.color), stride=1)
+    if models.color.window == "box":
+        boxes = projected_boxes(uv, z, frame.camera.width, frame.camera.height,
+                                models.color.box_scale)
+        color_log_likelihood_reference(boxes, models.color_model,
+                                       bin_image(feats.hsv, models.color), stride=1)
+    else:
+        silhouette_log_likelihood(silhouette_bins_reference(
+            T_cam_obj, models.surface_samples, models.surface_normals, frame.camera.K,
+            bin_image(feats.hsv, models.color), None), models.color_model)
     p0, p1, use = project_pieces(ctx.pieces(models, depth), T_cam_obj, frame.camera)
     e = models.edges
     edge_log_likelihood_reference(p0, p1, use, feats.segments, e.sigma, e.d_thr, e.a_thr,

@@ -86,3 +86,20 @@ def test_usage_errors(small_set):
     assert r.exit_code == 2 and "unknown cue 'smell'" in r.stderr
     r = runner.invoke(app, ["recognize", str(small_set), "--sigma", "shape=-1"])
     assert r.exit_code == 2
+
+
+@pytest.mark.parametrize(("args", "text"), [
+    (["--frames", "video"], "--frames must be auto, independent or sequence"),
+    (["--self-localize", "--camera-prior-offset", "0.03,0.02"], "takes six numbers"),
+    (["--self-localize", "--camera-prior-offset", "0,0,0,0,0,nan"], "takes six numbers"),
+    (["--camera-prior-offset", "0.03,0,0,0,0,2"], "needs self-localisation"),
+])
+def test_frames_and_camera_prior_offset_are_checked(small_set, kitchen_copy, args, text):
+    r = runner.invoke(app, ["recognize", str(small_set), "--kb", str(kitchen_copy), *args])
+    assert r.exit_code == 2, r.output
+    assert text in r.output
+
+
+def test_help_says_cues_only_narrow():
+    r = runner.invoke(app, ["recognize", "--help"], env={"COLUMNS": "200"})
+    assert "only narrows" in r.stdout and "--frames" in r.stdout

@@ -87,3 +87,15 @@ def test_self_localisation_from_edges_corrects_a_wrong_camera_pose(kitchen_kb, h
         assert loc.recognized and r.objects[0].likelihoods.keys() == {"edges"}
         assert loc.error_position < 0.02 and np.degrees(loc.error_rotation) < 2.0
         assert loc.error_position < 0.5 * np.hypot(error[0], error[1])  # corrected
+
+
+def test_offset_camera_moves_the_centre_and_turns_about_it():
+    from kbtool.geometry.transforms import make_transform, rotation_angle, rpy_to_matrix
+    from kbtool.vision.recognition import offset_camera
+
+    T = make_transform(rpy_to_matrix(np.array([-1.9, 0.1, 0.4])), np.array([0.2, -0.1, 1.3]))
+    W = offset_camera(T, (0.03, -0.01, 0.02, 0.0, np.radians(2.0), 0.0))
+    np.testing.assert_allclose(W[:3, 3] - T[:3, 3], [0.03, -0.01, 0.02])
+    assert np.degrees(rotation_angle(W[:3, :3].T @ T[:3, :3])) == pytest.approx(2.0)
+    with pytest.raises(UsageError, match="3 or 6 values"):
+        offset_camera(T, (0.1, 0.2))
