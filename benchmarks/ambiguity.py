@@ -34,12 +34,16 @@ def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--frames", type=int, default=30)
     parser.add_argument("--seed", type=int, default=2007)
+    parser.add_argument("--sparse-stereo", action="store_true",
+                        help="stereo corners matched by correlation instead of dense SGBM depth")
+    parser.add_argument("--cue-sets", default=",".join(CUE_SETS), help="which rows to run")
     args = parser.parse_args(argv)
     from kbtool.knowledge.knowledge_base import load_knowledge
     from kbtool.knowledge.robot_files import load_robot
     from kbtool.sensors.image_sets import Frame, open_image_set
     from kbtool.tasks.render_set import RenderOptions, render_image_set
     from kbtool.vision.cue_models import CueOverrides
+    from kbtool.vision.features import FeatureParams
     from kbtool.vision.recognition import RecognitionOptions, Recognizer
 
     t0 = time.perf_counter()
@@ -53,9 +57,12 @@ def main(argv: list[str] | None = None) -> int:
         seen = visible_enough(set_dir)
         frames = [f for f in open_image_set(set_dir) if isinstance(f, Frame)]
         for name, cues in CUE_SETS.items():
+            if name not in args.cue_sets.split(","):
+                continue
             on = {c: c in cues for c in ("shape", "color", "edges")}
-            rec = Recognizer(kb, RecognitionOptions(objects=["cup"], seed=1,
-                                                    overrides=CueOverrides(enabled=on)))
+            rec = Recognizer(kb, RecognitionOptions(
+                objects=["cup"], seed=1, overrides=CueOverrides(enabled=on),
+                features=FeatureParams(stereo_dense=not args.sparse_stereo)))
             n = confused = found = 0
             for f in frames:
                 if not {"cup", "tea_bottle"} <= seen[f.im_id]:

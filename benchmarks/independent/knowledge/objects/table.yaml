@@ -22,7 +22,9 @@ supports:
     size: [1.0, 0.7]
 
 visual:
-  shape: {enabled: false}
+  # Its top and sides in the depth image pin down height, roll and pitch; its
+  # straight top edges pin down x, y and yaw.
+  shape: {enabled: true, sigma: 0.01, gate: 0.03}
   color: {enabled: false}
   edges:
     enabled: true
