@@ -278,6 +278,12 @@ class Recognizer:
                 + models.shape.gate
             )
             pts = pts[np.linalg.norm(pts - centre, axis=1) < reach]
+            if size is not None and not fixed:
+                # the support surface explains its own points: an object resting on
+                # it shows none at or below it (a stereo table top is noisy enough
+                # to escape the occlusion map's EXPLAINED test)
+                height = (pts - space.plane[:3, 3]) @ space.plane[:3, 2]
+                pts = pts[height > EXPLAINED]
 
         def loglik(T: np.ndarray) -> np.ndarray:
             lls = cue_log_likelihoods(T, models, ctx, depth, pts)
