@@ -52,7 +52,7 @@ def _in_view(scene: ms.Scene, name: str, margin: float = 30) -> bool:
     return margin < u < ms.W - margin and margin < v < ms.H - margin
 
 
-def render_frames(light: str, n: int, seed: int):  # noqa: ANN201
+def render_frames(light: str, n: int, seed: int):
     """n accepted scenes under a light: (scene, left, right, depth, masks) each."""
     rng = np.random.default_rng(seed)
     r = ms.Renderer(light)
@@ -93,7 +93,7 @@ def learn_histograms(kb_dir: Path, seed: int, n_train: int) -> dict[str, float]:
     return sep
 
 
-def write_sets(frames, root: Path) -> dict[str, Path]:  # noqa: ANN001
+def write_sets(frames, root: Path) -> dict[str, Path]:
     """The frames as an RGB-D set and a stereo set, with camera poses and ground truth."""
     from kbtool.render.set_writer import DEPTH_SCALE, SetWriter
     from kbtool.sensors.bop import CameraInfo, GtPose

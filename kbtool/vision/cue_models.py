@@ -76,7 +76,7 @@ class ObjectModels:
         ]
 
 
-def _apply(cue, name: str, ov: CueOverrides):  # noqa: ANN001, ANN202
+def _apply(cue, name: str, ov: CueOverrides):
     # overrides only narrow: a cue the knowledge disables stays off
     on = cue.enabled and ov.enabled.get(name, True)
     if not on:

@@ -129,9 +129,9 @@ def cue_log_likelihoods(
     T_cw = ctx.T_cam_world
     T_cam_obj = np.matmul(T_cw[None], T_world_obj)
     if models.shape is not None:
+        assert models.field is not None  # built with the shape cue
         pts = ctx.points_world() if points_world is None else points_world
         dense = ctx.features.depth is not None and len(models.surface_samples) > 0
-        assert models.field is not None
         ll, _ = shape_log_likelihood(
             T_world_obj,
             pts,

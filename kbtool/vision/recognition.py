@@ -13,7 +13,6 @@ from __future__ import annotations
 
 import time
 from dataclasses import dataclass
-from typing import Any
 
 import numpy as np
 
@@ -23,6 +22,8 @@ from kbtool.knowledge.knowledge_base import KnowledgeBase
 from kbtool.knowledge.render_scene import build_scene
 from kbtool.knowledge.viewpoints import base_pose, head_camera_offsets
 from kbtool.scene.raycast import depth_map
+from kbtool.scene.renderables import RenderScene
+from kbtool.sensors.camera import PinholeCamera
 from kbtool.sensors.image_sets import Frame
 from kbtool.vision.confidence import SecondMode, confidence_reasons, second_mode, separation
 from kbtool.vision.cue_models import ObjectModels, build_models
@@ -116,12 +117,13 @@ class Recognizer:
         self.options = options
         self.rng = np.random.default_rng(options.seed)
         names = options.objects
-        if names is None:
-            names = [
+        if names is None:  # every movable object, unless the camera is being localised
+            movable = [
                 n
                 for n, e in kb.instances.items()
                 if e.mobility == "movable" and not e.knowledge.visual.occluder_only
             ]
+            names = [] if options.localize else movable
         for n in [*names, *options.localize]:
             kb.instance(n)
         if not names and not options.localize:
@@ -139,7 +141,7 @@ class Recognizer:
                     hint="localise against a fixed instance such as a counter",
                 )
         self.particles: dict[str, Particles] = {}
-        self._occluder_scene: tuple[dict[str, np.ndarray], Any] | None = None
+        self._occluder_scene: tuple[dict[str, np.ndarray], RenderScene] | None = None
 
     # -- helpers -------------------------------------------------------------------
 
@@ -209,7 +211,9 @@ class Recognizer:
         T_base_cam = next(iter(head_camera_offsets(robot).values()))
         return base_pose(self.kb.spot(spot), robot.base_height()) @ T_base_cam
 
-    def _occluders(self, exclude: set[str], camera, T_world_cam: np.ndarray) -> np.ndarray | None:  # noqa: ANN001
+    def _occluders(
+        self, exclude: set[str], camera: PinholeCamera, T_world_cam: np.ndarray
+    ) -> np.ndarray | None:
 
         known = {n: e.T_world_object for n, e in self.kb.instances.items() if n not in exclude}
         if not known:
@@ -326,7 +330,7 @@ class Recognizer:
         self,
         name: str,
         ctx: FrameContext,
-        est,  # noqa: ANN001
+        est,
         cues: dict,
         check: Check,
         t0: float,
