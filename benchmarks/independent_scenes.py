@@ -124,12 +124,17 @@ def write_sets(frames, root: Path) -> dict[str, Path]:
 
 
 def evaluate_set(kb_dir: Path, set_dir: Path, seed: int, options: dict) -> dict:
-    """Recognise the mug and the bottle in every frame of a set; the figures."""
+    """Recognise the mug and the bottle in every frame of a set; the figures.
+
+    Stereo sets use dense SGBM depth (as ``kbtool recognize --stereo-depth dense``).
+    """
     from kbtool.knowledge.knowledge_base import load_knowledge
     from kbtool.sensors.image_sets import Frame, open_image_set
+    from kbtool.vision.features import FeatureParams
     from kbtool.vision.recognition import RecognitionOptions, Recognizer
 
     kb = load_knowledge(kb_dir)
+    options = {"features": FeatureParams(stereo_dense=True), **options}
     rec = Recognizer(kb, RecognitionOptions(objects=list(OBJ_IDS), seed=seed, **options))
     rows: dict[str, list] = {n: [] for n in OBJ_IDS}
     seconds, feature_seconds = [], []

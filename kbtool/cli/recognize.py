@@ -90,6 +90,13 @@ def recognize_command(
             "sets carry no timestamps)."
         ),
     ] = "auto",
+    stereo_depth: Annotated[
+        str,
+        typer.Option(
+            help="sparse (corners matched by correlation, the paper's) or dense (OpenCV "
+            "StereoSGBM depth, scored with the dense-depth coverage term) for stereo sets."
+        ),
+    ] = "sparse",
     camera_prior_offset: Annotated[
         str | None,
         typer.Option(
@@ -117,11 +124,16 @@ def recognize_command(
     from kbtool.sensors.image_sets import open_image_set
     from kbtool.tasks.recognize_set import default_landmarks, recognize_set
     from kbtool.vision.cue_models import CueOverrides
+    from kbtool.vision.features import FeatureParams
     from kbtool.vision.recognition import RecognitionOptions
 
     if frames not in ("auto", "independent", "sequence"):
         raise UsageError(
             f"--frames must be auto, independent or sequence, not '{frames}'", key="--frames"
+        )
+    if stereo_depth not in ("sparse", "dense"):
+        raise UsageError(
+            f"--stereo-depth must be sparse or dense, not '{stereo_depth}'", key="--stereo-depth"
         )
     kb = load_knowledge(given_or_default(kb_path, DEFAULT_KB, "--kb"))
     image_set = open_image_set(images)
@@ -160,6 +172,7 @@ def recognize_command(
         spot=spot,
         frames="independent" if frames == "auto" else frames,
         camera_prior_error=prior_error,
+        features=FeatureParams(stereo_dense=stereo_depth == "dense"),
     )
     with progress_bar("recognising", len(image_set)) as bar:
         report = recognize_set(

@@ -12,12 +12,13 @@ particle filter's inner loop only looks things up.
   gives the corners-with-depth of before.  Dense samples are thinned to one per
   ``voxel`` cube by :func:`voxel_downsample` after the points explained by
   known objects are removed (in :mod:`kbtool.vision.recognition`).  A stereo
-  pair gets the same dense treatment from OpenCV's semi-global matcher
-  (``cv2.StereoSGBM``, ``stereo_dense: true``, the default): its disparity
-  becomes a depth image registered to the raw left image
-  (:func:`sgbm_depth`).  SGBM leaves holes on textureless surfaces and
-  smears depth across object outlines by a few pixels; ``stereo_dense: false``
-  gives the sparse corners matched by correlation, as the paper did.
+  pair can get the same dense treatment from OpenCV's semi-global matcher
+  (``cv2.StereoSGBM``, ``stereo_dense=True``; ``kbtool recognize --stereo-depth
+  dense``): its disparity becomes a depth image registered to the raw left
+  image (:func:`sgbm_depth`).  The default stays the paper's sparse corners
+  matched by correlation: on kbtool's own renders of the textureless kitchen
+  cup SGBM leaves holes and smears depth across the outline by a few pixels,
+  and the ambiguity experiment's cup rate fell from 96.6 % to 93.1 % with it.
 - Straight edges: Canny, contours, then the paper's recursive split (join the
   end points, find the farthest point, split there if it lies beyond a
   threshold: Ramer-Douglas-Peucker, ``cv2.approxPolyDP``).
@@ -53,7 +54,7 @@ class FeatureParams:
             points (0: Shi-Tomasi corners with depth instead).
         voxel: dense depth points are thinned to one per cube of this size [m]
             (0: no thinning).
-        stereo_dense: stereo pairs give a dense SGBM depth image (else sparse corners).
+        stereo_dense: stereo pairs give a dense SGBM depth image (default: sparse corners).
         stereo_min_depth: nearest depth the SGBM disparity range covers [m].
     """
 
@@ -68,7 +69,7 @@ class FeatureParams:
     min_line_px: float = 12.0
     depth_stride: int = 4
     voxel: float = 0.005
-    stereo_dense: bool = True
+    stereo_dense: bool = False
     stereo_min_depth: float = 0.3
 
 
