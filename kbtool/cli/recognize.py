@@ -9,6 +9,7 @@ from typing import TYPE_CHECKING, Annotated, cast
 
 import typer
 
+from kbtool.cli.numbers import parse_sigmas
 from kbtool.cli.options import DEFAULT_KB, KbOption, given_or_default
 from kbtool.cli.output import Format, echo_json, handle_errors, shown_path
 from kbtool.cli.progress import progress_bar
@@ -28,21 +29,6 @@ def parse_cues(text: str | None) -> dict[str, bool]:
     if bad:
         raise UsageError(f"unknown cue '{bad[0]}'", key="--cues", hint="cues: shape, color, edges")
     return {c: c in names for c in ("shape", "color", "edges")}
-
-
-def parse_sigmas(items: list[str] | None) -> dict[str, float]:
-    """``["shape=0.005"]`` -> {"shape": 0.005}."""
-    out = {}
-    for item in items or []:
-        cue, sep, value = item.partition("=")
-        try:
-            v = float(value)
-        except ValueError:
-            v = -1.0
-        if not sep or cue not in ("shape", "color", "edges") or v <= 0:
-            raise UsageError(f"--sigma takes CUE=VALUE with a positive value, got '{item}'")
-        out[cue] = v
-    return out
 
 
 @handle_errors
@@ -120,7 +106,7 @@ def recognize_command(
     still processed), 2 usage.
     """
     from kbtool.knowledge.knowledge_base import load_knowledge
-    from kbtool.knowledge.robot_files import load_robot
+    from kbtool.knowledge.robot_loading import load_robot
     from kbtool.sensors.image_sets import open_image_set
     from kbtool.tasks.recognize_set import default_landmarks, recognize_set
     from kbtool.vision.cue_models import CueOverrides
