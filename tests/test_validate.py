@@ -55,7 +55,7 @@ EXPECTED = [
     ("dotdot_escape", "objects/bottle.yaml", 6, 9, "path-escape", "outside the knowledge root"),
 ]
 
-WARNINGS = {"handle-far"}
+WARNINGS = {"handle-far", "not-watertight"}  # an open mesh: a warning (issue 10)
 
 
 def test_fixture_table_covers_at_least_15_fixtures():
@@ -211,6 +211,23 @@ def test_validation_of_500_objects(tmp_path: Path):
     report = validate(folder)
     assert report.ok, report.errors[:3]
     assert len(report.files) == 501
+
+
+def test_visual_none_is_an_occluder_only_object_without_a_no_cue_warning(kitchen_copy):
+    from kbtool.knowledge.knowledge_base import load_knowledge
+    from kbtool.vision.recognition import RecognitionOptions, Recognizer
+
+    kettle = kitchen_copy / "objects" / "kettle.yaml"
+    text = kettle.read_text()
+    start = text.index("visual:")
+    end = text.index("\n\n", start)
+    kettle.write_text(text[:start] + "visual: none" + text[end:])
+    report = validate(kitchen_copy)
+    assert not report.errors and "no-cue" not in {d.code for d in report.diagnostics}
+    kb = load_knowledge(kitchen_copy)
+    assert kb.instance("kettle").knowledge.visual.occluder_only
+    # never searched for by default, but still a known object that occludes
+    assert "kettle" not in Recognizer(kb, RecognitionOptions()).targets
 
 
 # -- issue 12: hostile and broken knowledge folders ------------------------------------

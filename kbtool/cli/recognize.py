@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import math
 from collections import defaultdict
 from pathlib import Path
 from typing import TYPE_CHECKING, Annotated, cast
@@ -47,7 +48,12 @@ def recognize_command(
         ),
     ] = None,
     cues: Annotated[
-        str | None, typer.Option(help="Cues to use, e.g. shape,color (default: the knowledge's).")
+        str | None,
+        typer.Option(
+            help="Cues to use, e.g. shape,color: only narrows what each object's knowledge "
+            "enables (a cue the knowledge turns off stays off), and leaves the "
+            "self-localisation objects' cues alone (default: the knowledge's)."
+        ),
     ] = None,
     sigma: Annotated[
         list[str] | None, typer.Option(help="CUE=VALUE: override a cue's sigma.")
@@ -61,6 +67,28 @@ def recognize_command(
     ] = None,
     spot: Annotated[
         str | None, typer.Option(help="Where the robot stands, for frames without camera poses.")
+    ] = None,
+    frames: Annotated[
+        str,
+        typer.Option(
+            help="independent (every frame starts afresh: separate shots), sequence "
+            "(particles carry over: video) or auto (independent: image folders and BOP "
+            "sets carry no timestamps)."
+        ),
+    ] = "auto",
+    stereo_depth: Annotated[
+        str,
+        typer.Option(
+            help="sparse (corners matched by correlation, the paper's) or dense (OpenCV "
+            "StereoSGBM depth, scored with the dense-depth coverage term) for stereo sets."
+        ),
+    ] = "sparse",
+    camera_prior_offset: Annotated[
+        str | None,
+        typer.Option(
+            help="dx,dy,dz,droll,dpitch,dyaw [m, deg]: start self-localisation from the "
+            "set's camera poses made this wrong (the report gives the correction and the error)."
+        ),
     ] = None,
     seed: Annotated[int, typer.Option()] = 0,
     update: Annotated[bool, typer.Option(help="Write confident poses to the world state.")] = False,
@@ -82,8 +110,17 @@ def recognize_command(
     from kbtool.sensors.image_sets import open_image_set
     from kbtool.tasks.recognize_set import default_landmarks, recognize_set
     from kbtool.vision.cue_models import CueOverrides
+    from kbtool.vision.features import FeatureParams
     from kbtool.vision.recognition import RecognitionOptions
 
+    if frames not in ("auto", "independent", "sequence"):
+        raise UsageError(
+            f"--frames must be auto, independent or sequence, not '{frames}'", key="--frames"
+        )
+    if stereo_depth not in ("sparse", "dense"):
+        raise UsageError(
+            f"--stereo-depth must be sparse or dense, not '{stereo_depth}'", key="--stereo-depth"
+        )
     kb = load_knowledge(given_or_default(kb_path, DEFAULT_KB, "--kb"))
     image_set = open_image_set(images)
     localize: list[str] = []
@@ -91,6 +128,23 @@ def recognize_command(
         localize = localize_with.split(",")
     elif self_localize:
         localize = default_landmarks(kb)
+    prior_error: tuple[float, ...] = (0.0, 0.0, 0.0)
+    if camera_prior_offset is not None:
+        try:
+            vals = [float(v) for v in camera_prior_offset.split(",")]
+        except ValueError:
+            vals = []
+        if len(vals) != 6 or not all(math.isfinite(v) for v in vals):
+            raise UsageError(
+                f"--camera-prior-offset takes six numbers, got '{camera_prior_offset}'",
+                key="--camera-prior-offset",
+                hint="dx,dy,dz in metres then droll,dpitch,dyaw in degrees",
+            )
+        prior_error = (*vals[:3], *(math.radians(v) for v in vals[3:]))
+        if not localize:
+            raise UsageError(
+                "--camera-prior-offset needs self-localisation", hint="add --self-localize"
+            )
     robot = load_robot(robot_path) if robot_path is not None else None
     options = RecognitionOptions(
         objects=objects.split(",") if objects else None,
@@ -102,6 +156,9 @@ def recognize_command(
         seed=seed,
         robot=robot,
         spot=spot,
+        frames="independent" if frames == "auto" else frames,
+        camera_prior_error=prior_error,
+        features=FeatureParams(stereo_dense=stereo_depth == "dense"),
     )
     with progress_bar("recognising", len(image_set)) as bar:
         report = recognize_set(
@@ -145,5 +202,8 @@ def _summary(report: SetReport) -> None:
                 typer.echo(
                     f"frame {r.im_id}: camera localised against {loc.instance}: "
                     f"{loc.error_position * 100:.1f} cm, "
-                    f"{loc.error_rotation * 57.2958:.1f} deg from the set's pose"
+                    f"{loc.error_rotation * 57.2958:.1f} deg from the set's pose "
+                    f"(corrected by {loc.correction_position * 100:.1f} cm, "
+                    f"{loc.correction_rotation * 57.2958:.1f} deg; "
+                    f"{'confident' if loc.recognized else 'not confident'})"
                 )

@@ -2,7 +2,8 @@
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass
+from dataclasses import field as dc_field
 
 import numpy as np
 
@@ -11,7 +12,7 @@ from kbtool.knowledge.edges import auto_edges_with_normals
 from kbtool.knowledge.histogram_io import condition_values
 from kbtool.knowledge.knowledge_base import KnowledgeBase
 from kbtool.knowledge.schema.visual import ColorCue, EdgeCue, ShapeCue
-from kbtool.vision.color_cue import ColorModel
+from kbtool.vision.color_cue import SILHOUETTE_SAMPLES, ColorModel
 from kbtool.vision.shape_cue import DistanceField
 
 CUES = ("shape", "color", "edges")
@@ -22,12 +23,13 @@ class CueOverrides:
     """Command-line overrides of the knowledge's cue settings.
 
     Attributes:
-        enabled: cue name -> on/off (unset cues keep the knowledge's choice).
+        enabled: cue name -> on/off; ``False`` turns a cue off, ``True`` keeps the
+            knowledge's choice (an override never turns on a cue the knowledge disables).
         sigma: cue name -> sigma.
     """
 
-    enabled: dict[str, bool] = field(default_factory=dict)
-    sigma: dict[str, float] = field(default_factory=dict)
+    enabled: dict[str, bool] = dc_field(default_factory=dict)
+    sigma: dict[str, float] = dc_field(default_factory=dict)
 
 
 @dataclass
@@ -46,6 +48,9 @@ class ObjectModels:
         box: (K, 3) points whose projection bounds the object: its convex hull's
             vertices (at most 64), object frame [m].
         radius: bounding-sphere radius [m].
+        surface_samples: (S, 3) points spread evenly over the surface, for the
+            silhouette colour window and the dense-depth coverage, object frame [m].
+        surface_normals: (S, 3) their face normals.
     """
 
     instance: str
@@ -58,6 +63,8 @@ class ObjectModels:
     segment_normals: np.ndarray | None
     box: np.ndarray
     radius: float
+    surface_samples: np.ndarray = dc_field(default_factory=lambda: np.zeros((0, 3)))
+    surface_normals: np.ndarray = dc_field(default_factory=lambda: np.zeros((0, 3)))
 
     @property
     def enabled(self) -> list[str]:
@@ -70,7 +77,8 @@ class ObjectModels:
 
 
 def _apply(cue, name: str, ov: CueOverrides):
-    on = ov.enabled.get(name, cue.enabled)
+    # overrides only narrow: a cue the knowledge disables stays off
+    on = cue.enabled and ov.enabled.get(name, True)
     if not on:
         return None
     if name in ov.sigma:
@@ -131,4 +139,24 @@ def build_models(
         [[x, y, z] for x in (lo[0], hi[0]) for y in (lo[1], hi[1]) for z in (lo[2], hi[2])]
     )
     radius = float(np.max(np.linalg.norm(np.asarray(mesh.vertices), axis=1)))
-    return ObjectModels(instance, shape, field_, color, cmodel, edges, segs, normals, box, radius)
+    samples, sample_normals = np.zeros((0, 3)), np.zeros((0, 3))
+    if shape is not None or (color is not None and color.window == "silhouette"):
+        import trimesh
+
+        # evenly spread (blue-noise) samples: a seeded draw, the same every run
+        samples, face = trimesh.sample.sample_surface_even(mesh, SILHOUETTE_SAMPLES, seed=0)
+        sample_normals = np.asarray(mesh.face_normals)[face]
+    return ObjectModels(
+        instance,
+        shape,
+        field_,
+        color,
+        cmodel,
+        edges,
+        segs,
+        normals,
+        box,
+        radius,
+        np.asarray(samples, dtype=np.float64),
+        np.asarray(sample_normals, dtype=np.float64),
+    )

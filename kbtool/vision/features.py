@@ -4,8 +4,21 @@ Everything a cue needs from an image is extracted once per frame here, so the
 particle filter's inner loop only looks things up.
 
 - 3D feature points: KLT / Shi-Tomasi corners (``cv2.goodFeaturesToTrack``)
-  given depth by stereo correlation (:mod:`kbtool.vision.stereo_match`) or read
-  from a registered depth image.
+  given depth by stereo correlation (:mod:`kbtool.vision.stereo_match`); or,
+  with a registered depth image, the depth itself sampled every
+  ``depth_stride`` pixels (kbtool's addition to the paper, which used stereo
+  corners only: corners are few on textureless objects, 2-11 on a plain mug,
+  while the dense depth covers every surface it sees).  ``depth_stride: 0``
+  gives the corners-with-depth of before.  Dense samples are thinned to one per
+  ``voxel`` cube by :func:`voxel_downsample` after the points explained by
+  known objects are removed (in :mod:`kbtool.vision.recognition`).  A stereo
+  pair can get the same dense treatment from OpenCV's semi-global matcher
+  (``cv2.StereoSGBM``, ``stereo_dense=True``; ``kbtool recognize --stereo-depth
+  dense``): its disparity becomes a depth image registered to the raw left
+  image (:func:`sgbm_depth`).  The default stays the paper's sparse corners
+  matched by correlation: on kbtool's own renders of the textureless kitchen
+  cup SGBM leaves holes and smears depth across the outline by a few pixels,
+  and the ambiguity experiment's cup rate fell from 96.6 % to 93.1 % with it.
 - Straight edges: Canny, contours, then the paper's recursive split (join the
   end points, find the farthest point, split there if it lies beyond a
   threshold: Ramer-Douglas-Peucker, ``cv2.approxPolyDP``).
@@ -37,6 +50,12 @@ class FeatureParams:
         split_px: a contour is split where it strays farther than this from the
             chord between its ends [px].
         min_line_px: shortest straight segment kept [px].
+        depth_stride: with a depth image, sample it every this many pixels as 3D
+            points (0: Shi-Tomasi corners with depth instead).
+        voxel: dense depth points are thinned to one per cube of this size [m]
+            (0: no thinning).
+        stereo_dense: stereo pairs give a dense SGBM depth image (default: sparse corners).
+        stereo_min_depth: nearest depth the SGBM disparity range covers [m].
     """
 
     max_corners: int = 900
@@ -48,6 +67,10 @@ class FeatureParams:
     canny_high: int = 120
     split_px: float = 1.5
     min_line_px: float = 12.0
+    depth_stride: int = 4
+    voxel: float = 0.005
+    stereo_dense: bool = False
+    stereo_min_depth: float = 0.3
 
 
 @dataclass
@@ -61,6 +84,8 @@ class FrameFeatures:
         edges: (H, W) uint8 Canny edge map (0 or 255).
         segments: (L, 4) float64 straight segments ``[x1, y1, x2, y2]`` [px].
         timings: seconds spent per step.
+        dense: the points are dense depth samples (not corners).
+        depth: (H, W) the depth image they came from [m], when dense.
     """
 
     points: np.ndarray
@@ -69,6 +94,8 @@ class FrameFeatures:
     edges: np.ndarray
     segments: np.ndarray
     timings: dict[str, float] = field(default_factory=dict)
+    dense: bool = False
+    depth: np.ndarray | None = None
 
 
 def split_contour(contour: np.ndarray, eps: float) -> np.ndarray:
@@ -194,12 +221,121 @@ def _stereo_points(
     return pts, uv
 
 
+def voxel_downsample(points: np.ndarray, size: float) -> np.ndarray:
+    """Indices of one point per occupied voxel (the first in input order).
+
+    Args:
+        points: (P, 3) points [m].
+        size: voxel edge [m]; ``<= 0`` keeps every point.
+
+    Returns:
+        (K,) int indices into ``points``, ascending.
+    """
+    if size <= 0 or len(points) == 0:
+        return np.arange(len(points))
+    keys = np.floor(points / size).astype(np.int64)
+    _, first = np.unique(keys, axis=0, return_index=True)
+    return np.sort(first)
+
+
+def voxel_downsample_reference(points: np.ndarray, size: float) -> np.ndarray:
+    """The same thinning written as a loop over the points with a set of seen voxels."""
+    if size <= 0:
+        return np.arange(len(points))
+    seen: set[tuple[int, ...]] = set()
+    keep = []
+    for i, p in enumerate(points):
+        key = tuple(int(v) for v in np.floor(p / size))
+        if key not in seen:
+            seen.add(key)
+            keep.append(i)
+    return np.asarray(keep, dtype=np.int64)
+
+
+def dense_depth_points(
+    depth: np.ndarray, camera_rays: np.ndarray, stride: int
+) -> tuple[np.ndarray, np.ndarray]:
+    """Every ``stride``-th pixel of a depth image with a depth, as 3D points.
+
+    Args:
+        depth: (H, W) depth along the optical axis [m] (0 = none).
+        camera_rays: (H, W, 3) per-pixel ray directions (any length, z > 0), camera frame.
+        stride: sampling step [px].
+
+    Returns:
+        (P, 3) points in the camera frame [m] and (P, 2) their pixels ``(u, v)``.
+    """
+    off = stride // 2
+    z = depth[off::stride, off::stride].astype(np.float64)
+    rays = camera_rays[off::stride, off::stride]
+    vs, us = np.nonzero(np.isfinite(z) & (z > 0))
+    r = rays[vs, us]
+    pts = r * (z[vs, us] / r[:, 2])[:, None]
+    uv = np.stack([us * stride + off, vs * stride + off], axis=1).astype(np.float64)
+    return pts, uv
+
+
+def sgbm_depth(frame: Frame, gray: np.ndarray, params: FeatureParams) -> np.ndarray:
+    """A dense depth image of a stereo pair, registered to the raw left image.
+
+    SGBM runs on the rectified pair; its points are turned back into the raw
+    left camera frame and splatted into a depth image (the nearest point wins
+    a pixel).
+
+    Returns:
+        (H, W) float32 depth [m] of the raw left image, 0 where unknown.
+    """
+    import cv2
+
+    rig = frame.stereo
+    assert rig is not None and frame.right_bgr is not None
+    right = cv2.cvtColor(frame.right_bgr, cv2.COLOR_BGR2GRAY)
+    lr, rr = rig.rectify(gray, right)
+    f = float(rig.left.P[0, 0])
+    n_disp = int(np.clip(np.ceil(f * rig.baseline / params.stereo_min_depth / 16) * 16, 16, 256))
+    block = 5
+    sgbm = cv2.StereoSGBM_create(  # type: ignore[attr-defined]
+        minDisparity=0,
+        numDisparities=n_disp,
+        blockSize=block,
+        P1=8 * block * block,
+        P2=32 * block * block,
+        disp12MaxDiff=1,
+        uniquenessRatio=10,
+        speckleWindowSize=100,
+        speckleRange=2,
+    )
+    disp = sgbm.compute(lr, rr).astype(np.float32) / 16.0
+    H, W = gray.shape
+    depth = np.zeros((H, W), np.float32)
+    vs, us = np.nonzero(disp > 0.5)
+    if len(us) == 0:
+        return depth
+    P = rig.left.P
+    z = f * rig.baseline / disp[vs, us]
+    if rig.is_identity:
+        depth[vs, us] = z
+        return depth
+    x = (us - P[0, 2]) * z / P[0, 0]
+    y = (vs - P[1, 2]) * z / P[1, 1]
+    pts = np.stack([x, y, z], axis=1) @ rig.left.R  # rectified -> raw left camera frame
+    uv, zc, _ = frame.camera.project(pts)
+    u, v = np.rint(uv[:, 0]).astype(int), np.rint(uv[:, 1]).astype(int)
+    ok = (u >= 0) & (u < W) & (v >= 0) & (v < H) & (zc > 0)
+    order = np.argsort(-zc[ok])  # far first: the nearest point is written last
+    depth[v[ok][order], u[ok][order]] = zc[ok][order]
+    return depth
+
+
 def _depth_points(
     frame: Frame, gray: np.ndarray, params: FeatureParams
 ) -> tuple[np.ndarray, np.ndarray]:
     import cv2
 
     assert frame.depth is not None
+    if params.depth_stride > 0:
+        rays = frame.camera.pixel_rays()
+        return dense_depth_points(frame.depth, rays, params.depth_stride)
     corners = cv2.goodFeaturesToTrack(
         gray, params.max_corners, params.corner_quality, params.corner_distance, blockSize=5
     )
@@ -234,7 +370,12 @@ def extract_features(
     t0 = time.perf_counter()
     gray = cv2.cvtColor(frame.bgr, cv2.COLOR_BGR2GRAY)
     points, corners = np.zeros((0, 3)), np.zeros((0, 2))
-    if use_points and frame.right_bgr is not None and frame.stereo is not None:
+    stereo = frame.right_bgr is not None and frame.stereo is not None
+    depth = frame.depth
+    if use_points and stereo and params.stereo_dense and params.depth_stride > 0:
+        depth = sgbm_depth(frame, gray, params)
+        points, corners = dense_depth_points(depth, frame.camera.pixel_rays(), params.depth_stride)
+    elif use_points and stereo:
         points, corners = _stereo_points(frame, gray, params)
     elif use_points and frame.depth is not None:
         points, corners = _depth_points(frame, gray, params)
@@ -247,4 +388,8 @@ def extract_features(
     edges = cv2.Canny(blurred, params.canny_low, params.canny_high)
     segments = line_segments(edges, params.split_px, params.min_line_px)
     t["edges"] = time.perf_counter() - t0
-    return FrameFeatures(points, corners, hsv, edges, segments, t)
+    dense = bool(use_points and params.depth_stride > 0)
+    dense &= (stereo and params.stereo_dense) or (not stereo and frame.depth is not None)
+    return FrameFeatures(
+        points, corners, hsv, edges, segments, t, dense=dense, depth=depth if dense else None
+    )

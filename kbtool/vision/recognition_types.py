@@ -40,8 +40,11 @@ class RecognitionOptions:
         features: feature extraction settings.
         robot: robot profile, for the base pose and frames without camera poses.
         spot: where the robot stands, for frames without camera poses.
-        camera_prior_error: (dx [m], dy [m], dyaw [rad]) applied to the set's camera
-            poses before self-localisation (to rehearse odometry error).
+        camera_prior_error: ``(dx, dy, dyaw)`` or ``(dx, dy, dz, droll, dpitch,
+            dyaw)`` [m, rad] applied to the set's camera poses before
+            self-localisation (to rehearse a wrong prior; see ``offset_camera``).
+        frames: ``independent`` (every frame starts afresh: separate shots) or
+            ``sequence`` (particles carry over from frame to frame: video).
     """
 
     objects: list[str] | None = None
@@ -55,7 +58,8 @@ class RecognitionOptions:
     features: FeatureParams = field(default_factory=FeatureParams)
     robot: LoadedRobot | None = None
     spot: str | None = None
-    camera_prior_error: tuple[float, float, float] = (0.0, 0.0, 0.0)
+    camera_prior_error: tuple[float, ...] = (0.0, 0.0, 0.0)
+    frames: str = "sequence"
 
     def __post_init__(self) -> None:
         if self.init not in INIT_MODES:
@@ -63,6 +67,12 @@ class RecognitionOptions:
                 f"init must be {', '.join(INIT_MODES)}, not '{self.init}'",
                 key="init",
                 hint="auto: the world state's pose, else uniform on the support surface",
+            )
+        if self.frames not in ("independent", "sequence"):
+            raise UsageError(
+                f"frames must be independent or sequence, not '{self.frames}'",
+                key="frames",
+                hint="independent: separate shots; sequence: video",
             )
 
 
@@ -113,6 +123,8 @@ class Localization:
         T_world_base: (4, 4) robot base pose (with a robot profile), else None.
         error_position: distance to the set's camera pose [m], when it has one.
         error_rotation: rotation to the set's camera pose [rad], when it has one.
+        correction_position: how far the camera was moved from its prior [m].
+        correction_rotation: how far it was turned [rad].
     """
 
     instance: str
@@ -121,6 +133,8 @@ class Localization:
     T_world_base: np.ndarray | None = None
     error_position: float | None = None
     error_rotation: float | None = None
+    correction_position: float = 0.0
+    correction_rotation: float = 0.0
 
 
 @dataclass

@@ -19,6 +19,21 @@ precomputed once per object on a grid in the object frame: each cell holds the
 distance to the nearest surface point and that point's face normal, so a
 particle costs one lookup per point.  :func:`shape_log_likelihood_reference` is
 the brute-force point-to-face search it is tested against.
+
+**Dense depth** (kbtool's addition, RGB-D frames): a depth image covers every
+surface, so counting explained points favours whatever object shows the most
+surface (a box over a mug).  With dense depth the count support term is
+replaced by a *coverage* term, ``support * log(COVERAGE_FLOOR + c)``, where
+``c`` is the fraction of the model's camera-facing surface samples whose
+pixel holds a measured depth within ``COVERAGE_TOL * sigma`` of the sample's
+depth (samples behind known objects, or without depth, are left out).  The
+true pose covers nearly all its samples; a pose inside a bigger object, or on
+empty table, covers few.  Not reliable where the knowledge's model differs
+from the object's outline (a handle at the wrong yaw for an ``xy`` state
+costs its share of the samples everywhere, which does not change the ranking),
+or when an unknown object hides most of the target (hidden samples count as
+not covered).  :func:`coverage_log_likelihood` is tested against
+:func:`kbtool.vision.surface_samples.project_samples_reference`.
 """
 
 from __future__ import annotations
@@ -29,6 +44,7 @@ import numpy as np
 import trimesh
 
 from kbtool.vision.poses import to_object_frames
+from kbtool.vision.surface_samples import project_samples
 
 #: Fewest gated points for a particle to be scored on them.
 MIN_POINTS = 5
@@ -41,6 +57,14 @@ SUPPORT = 3.0
 #: at the silhouette (where the normal is square to the ray and noise flips its
 #: sign) are not dropped, which would bias the pose away from the camera.
 FACING_COS = 0.3
+
+
+#: Depth coverage: a sample is covered within this many ``sigma`` of the measured depth.
+COVERAGE_TOL = 1.5
+
+#: Depth coverage: added to the covered fraction inside the log (no coverage is
+#: strong evidence against a pose, not a verdict).
+COVERAGE_FLOOR = 0.02
 
 
 @dataclass
@@ -140,16 +164,10 @@ def shape_log_likelihood(
     if len(points_world) == 0:
         return np.full(len(T_world_obj), worst), np.zeros(len(T_world_obj), dtype=int)
     n_part, n_pts = len(T_world_obj), len(points_world)
-    # most point-particle pairs fall outside the object's grid: a box test picks
-    # the ones inside, and only those are looked up in the field
-    p = to_object_frames(T_world_obj, points_world)
-    lo = field.origin - 0.5 * field.step
-    hi = lo + field.step * np.asarray(field.dist.shape)
-    inside = (p[..., 0] >= lo[0]) & (p[..., 0] < hi[0])
-    inside &= (p[..., 1] >= lo[1]) & (p[..., 1] < hi[1])
-    inside &= (p[..., 2] >= lo[2]) & (p[..., 2] < hi[2])
-    i_part, i_pt = np.nonzero(inside)
-    p_obj = p[i_part, i_pt]
+    # most point-particle pairs fall outside the object's grid: a k-d tree over
+    # the points finds those within the grid's bounding sphere of each particle,
+    # a box test keeps the ones inside, and only those are looked up in the field
+    i_part, i_pt, p_obj = _pairs_in_grid(T_world_obj, points_world, field)
     d, nrm = field.lookup(p_obj)
     near = d < gate
     i_part, i_pt, d, nrm, p_obj = i_part[near], i_pt[near], d[near], nrm[near], p_obj[near]
@@ -165,6 +183,32 @@ def shape_log_likelihood(
     if support > 0:  # no points near a pose is weak evidence against it, not a verdict
         return ll, count
     return np.where(count >= MIN_POINTS, ll, worst), count
+
+
+def _pairs_in_grid(
+    T_world_obj: np.ndarray, points_world: np.ndarray, field: DistanceField
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Point-particle pairs whose point lies in the particle's grid box.
+
+    Returns:
+        (K,) particle indices, (K,) point indices and (K, 3) the points in the
+        particle's object frame [m].
+    """
+    from scipy.spatial import cKDTree
+
+    lo = field.origin - 0.5 * field.step
+    hi = lo + field.step * np.asarray(field.dist.shape)
+    centre, radius = (lo + hi) / 2, float(np.linalg.norm(hi - lo) / 2)
+    R, t = T_world_obj[:, :3, :3], T_world_obj[:, :3, 3]
+    centres = np.einsum("nij,j->ni", R, centre) + t
+    near = cKDTree(points_world).sparse_distance_matrix(
+        cKDTree(centres), radius, output_type="coo_matrix"
+    )
+    i_pt, i_part = near.row.astype(np.int64), near.col.astype(np.int64)
+    # (p - t) R: the point in the particle's object frame
+    p = np.einsum("kj,kji->ki", points_world[i_pt] - t[i_part], R[i_part])
+    inside = np.all((p >= lo) & (p < hi), axis=1)
+    return i_part[inside], i_pt[inside], p[inside]
 
 
 def _point_triangle_distance(p: np.ndarray, tri: np.ndarray) -> np.ndarray:
@@ -210,3 +254,39 @@ def shape_log_likelihood_reference(
         ll = -msd / (2 * sigma * sigma) + support * (np.log1p(n) - np.log1p(len(points_world)))
         out[i] = ll if (support > 0 or n >= MIN_POINTS) else worst
     return out
+
+
+def coverage_log_likelihood(
+    T_cam_obj: np.ndarray,
+    samples: np.ndarray,
+    normals: np.ndarray,
+    K: np.ndarray,
+    depth: np.ndarray,
+    occluder_depth: np.ndarray | None,
+    sigma: float,
+    support: float = SUPPORT,
+) -> tuple[np.ndarray, np.ndarray]:
+    """The dense-depth coverage term of particles.
+
+    Args:
+        T_cam_obj: (N, 4, 4) particle poses in the camera frame.
+        samples: (S, 3) surface samples, object frame [m].
+        normals: (S, 3) their face normals.
+        K: (3, 3) intrinsics of the depth-registered camera [px].
+        depth: (H, W) measured depth [m] (0 = none).
+        occluder_depth: (H, W) depth of known objects [m] (0 = none), or None.
+        sigma: the shape cue's distance scale [m].
+        support: weight of the term.
+
+    Returns:
+        (N,) log-likelihood terms and (N,) covered fractions.
+    """
+    u, v, z, ok = project_samples(T_cam_obj, samples, normals, K, depth.shape)
+    d = depth[v, u].astype(np.float64)
+    ok &= d > 0
+    if occluder_depth is not None:
+        o = occluder_depth[v, u]
+        ok &= ~((o > 0) & (o < z - 0.01))
+    covered = ok & (np.abs(d - z) < COVERAGE_TOL * sigma)
+    frac = covered.sum(axis=1) / np.maximum(ok.sum(axis=1), 1)
+    return support * np.log(COVERAGE_FLOOR + frac), frac

@@ -2,7 +2,8 @@
 
 The three cues of Okada et al. (IROS 2007), each with its weight ``sigma``:
 the 3D shape (feature points against visible faces), an HSV colour histogram
-over the projected bounding box, and visible straight edges.
+over the projected model (its sampled silhouette, or the paper's bounding
+box), and visible straight edges.
 """
 
 from __future__ import annotations
@@ -121,6 +122,11 @@ class ColorCue(HistogramLayout):
         description="The projected bounding box is shrunk about its centre by this factor "
         "(1 is the paper's whole box; smaller boxes hold less background).",
     )
+    window: Literal["silhouette", "box"] = Field(
+        default="silhouette",
+        description="Pixels compared: 'silhouette' (the model's visible surface, sampled; "
+        "kbtool's) or 'box' (the paper's projected bounding box, shrunk by box_scale).",
+    )
     conditions: list[ColorCondition] = Field(
         default_factory=list, description="One reference histogram per lighting condition."
     )
@@ -160,11 +166,33 @@ class EdgeCue(StrictModel):
 
 
 class VisualCues(StrictModel):
-    """The visual-cue knowledge of an object: shape, colour and edges."""
+    """The visual-cue knowledge of an object: shape, colour and edges.
 
+    ``visual: none`` in an object file means an *occluder only*: no cue is
+    enabled, the object is never searched for, but where the knowledge places
+    it, it still explains the 3D points on it and hides what lies behind it
+    (and no ``no-cue`` warning is given).
+    """
+
+    occluder_only: bool = Field(
+        default=False, description="Set by 'visual: none': explains points and occludes, no cue."
+    )
     shape: ShapeCue = Field(default_factory=ShapeCue)
     color: ColorCue = Field(default_factory=lambda: ColorCue(enabled=False))
     edges: EdgeCue = Field(default_factory=lambda: EdgeCue(enabled=False))
+
+    @model_validator(mode="before")
+    @classmethod
+    def _none(cls, data: object) -> object:
+        if data == "none":
+            return {"occluder_only": True, "shape": {"enabled": False}}
+        return data
+
+    @model_validator(mode="after")
+    def _occluder_has_no_cue(self) -> VisualCues:
+        if self.occluder_only and (self.shape.enabled or self.color.enabled or self.edges.enabled):
+            raise ValueError("an occluder-only object ('visual: none') enables no cue")
+        return self
 
 
 class Symmetry(StrictModel):
@@ -184,7 +212,13 @@ class Symmetry(StrictModel):
 
 
 class Confidence(StrictModel):
-    """When a recognition result counts: posterior spread small and top weight large enough."""
+    """When a recognition result counts.
+
+    All of: the posterior spread is small, the best particle's likelihood is
+    large enough, most of the weight sits near the best particle, and no second
+    hypothesis far from the estimate scores nearly as well, overall or on any
+    one cue (kbtool's additions to the paper's spread and height).
+    """
 
     max_std_position: Positive = Field(default=0.02, description="Per-axis posterior std [m].")
     max_std_rotation: Positive = Field(default=0.2, description="Per-axis posterior std [rad].")
@@ -193,6 +227,19 @@ class Confidence(StrictModel):
         le=1.0,
         description="Minimum weight of the best particle before normalisation: its likelihood "
         "p(z|x), the product of the cue likelihoods, in [0, 1] (the paper's 'height').",
+    )
+    min_mode_mass: NonNegative = Field(
+        default=0.5,
+        le=1.0,
+        description="Least share of the posterior weight within the mode radius of the best "
+        "particle.",
+    )
+    max_second_ratio: Positive = Field(
+        default=0.1,
+        le=1.0,
+        description="A second hypothesis away from the estimate whose likelihood is more than "
+        "this fraction of the estimate's (overall, or on any single cue) makes the result "
+        "not confident.",
     )
 
 
