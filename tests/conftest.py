@@ -63,3 +63,14 @@ def rendered_sets(tmp_path_factory, kitchen_kb, humanoid):
         opts = RenderOptions(layout=layout, frames=2, seed=11, randomize=True, distractors=1)
         out[layout] = render_image_set(kitchen_kb, humanoid, opts, root / layout).out
     return out
+
+
+@pytest.fixture
+def explicit_slow(request):
+    """The 10,000-case fuzz variants take minutes each: they run when asked for with ``-m slow``.
+
+    The default run (CI's) fuzzes every reader with 1,000 examples; ``pytest -m slow -k fuzz``
+    runs the 10,000-example variants.
+    """
+    if "slow" not in (request.config.getoption("markexpr") or ""):
+        pytest.skip("10,000-case fuzzing runs with -m slow")

@@ -45,11 +45,6 @@ SLOW = settings(FAST, max_examples=10_000, derandomize=False,
                                        HealthCheck.function_scoped_fixture])
 
 
-@pytest.fixture
-def explicit_slow(request):
-    """The 10,000-case variants take minutes each: they run when asked for with ``-m slow``."""
-    if "slow" not in (request.config.getoption("markexpr") or ""):
-        pytest.skip("10,000-case fuzzing runs with -m slow")
 
 _TMP = Path(tempfile.mkdtemp(prefix="kbtool-fuzz-"))
 

@@ -160,6 +160,6 @@ def test_knowledge_reader_fuzz(reader):
 
 @pytest.mark.slow
 @pytest.mark.parametrize("reader", sorted(CASES))
-def test_knowledge_reader_fuzz_10000(reader):
-    """10,000 examples per reader."""
+def test_knowledge_reader_fuzz_10000(reader, explicit_slow):
+    """10,000 examples per reader (``pytest -m slow -k fuzz``)."""
     _run(reader, 10_000)

@@ -202,3 +202,16 @@ def test_link_transforms_match_yourdfpy():
             np.testing.assert_allclose(
                 got[link], ref.get_transform(link, info.root_link), atol=1e-9
             )
+
+
+def test_urdf_mesh_without_filename_is_a_problem(tmp_path):
+    """Found by the 10,000-example fuzz run: ``<mesh />`` used to reach the loader as None."""
+    p = tmp_path / "r.urdf"
+    p.write_text(
+        '<robot name="r"><link name="a"><visual><geometry><mesh /></geometry></visual></link>'
+        "</robot>"
+    )
+    info = parse_urdf(p, Limits())
+    assert [(q.key, q.problem) for q in info.problems] == [
+        ("link a", "<mesh> has no filename attribute")
+    ]

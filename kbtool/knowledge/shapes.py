@@ -15,6 +15,7 @@ from typing import Any
 import numpy as np
 import trimesh
 
+from kbtool.errors import KnowledgeError
 from kbtool.io.limits import DEFAULT_LIMITS, Limits
 from kbtool.knowledge.mesh_files import load_mesh_file
 from kbtool.knowledge.schema.shape import (
@@ -87,6 +88,12 @@ def _urdf_geometry_mesh(
     if geom.sphere is not None:
         return trimesh.creation.icosphere(subdivisions=3, radius=geom.sphere.radius)
     if geom.mesh is not None:
+        if not geom.mesh.filename:
+            raise KnowledgeError(
+                "<mesh> has no filename attribute",
+                code="mesh-no-filename",
+                hint='add filename="meshes/part.stl" (relative to the URDF)',
+            )
         mesh = load_mesh_file(resolve(geom.mesh.filename), limits)
         if geom.mesh.scale is not None:
             mesh.apply_scale(np.broadcast_to(np.asarray(geom.mesh.scale, dtype=float), (3,)))

@@ -303,6 +303,13 @@ def _index_links(info: UrdfInfo, root: Any) -> None:
             fname = mesh.get("filename")
             if fname:
                 info.meshes.append(MeshRef(fname, mesh.sourceline, name, info.column(mesh)))
+            else:
+                info.problem(
+                    mesh,
+                    f"link {name}",
+                    "<mesh> has no filename attribute",
+                    'add filename="meshes/part.stl" (relative to the URDF) or use a primitive',
+                )
 
 
 def _vector(el: Any, attr: str, default: list[float]) -> np.ndarray:
