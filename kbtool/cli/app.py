@@ -12,6 +12,7 @@ from kbtool.cli.recognize import recognize_command
 from kbtool.cli.render import render_command
 from kbtool.cli.schema import schema_command
 from kbtool.cli.validate import validate_command
+from kbtool.cli.view import view_command
 
 app = typer.Typer(
     name="kbtool",
@@ -45,6 +46,7 @@ app.command("render")(render_command)
 app.command("evaluate")(evaluate_command)
 app.command("learn-histogram")(learn_histogram_command)
 app.command("plan")(plan_command)
+app.command("view")(view_command)
 
 
 def main() -> None:

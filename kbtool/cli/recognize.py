@@ -80,6 +80,12 @@ def recognize_command(
     no_pictures: Annotated[
         bool, typer.Option("--no-pictures", help="Skip overlays and plots.")
     ] = False,
+    dump_particles: Annotated[
+        bool,
+        typer.Option(
+            "--dump-particles", help="Also write particles/<im_id>.npz (for kbtool view)."
+        ),
+    ] = False,
     fmt: Annotated[Format, typer.Option("--format", "-f")] = Format.text,
 ) -> None:
     """Recognise knowledge objects in an image set with a multi-cue particle filter.
@@ -131,7 +137,14 @@ def recognize_command(
     )
     with progress_bar("recognising", len(image_set)) as bar:
         report = recognize_set(
-            kb, image_set, options, out=out, overlays=not no_pictures, update=update, progress=bar
+            kb,
+            image_set,
+            options,
+            out=out,
+            overlays=not no_pictures,
+            update=update,
+            progress=bar,
+            dump_particles=dump_particles,
         )
     if fmt is Format.json:
         echo_json(report.to_dict(kb, image_set) | {"updated": report.updated})

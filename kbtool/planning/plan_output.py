@@ -76,6 +76,8 @@ def plan_json(rm: RobotModel, plan: Plan, rate: float) -> dict[str, Any]:
                 },
             }
         )
+        if k.T_world_object is not None:  # where the manipulated object is (the viewer moves it)
+            keys[-1]["T_world_object"] = [[float(v) for v in row] for row in k.T_world_object]
     return {
         "tool": "kbtool plan",
         "robot": plan.robot,

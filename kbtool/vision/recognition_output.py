@@ -52,13 +52,45 @@ def frame_json(r: FrameResult) -> dict[str, Any]:
                 "error_rotation": loc.error_rotation,
             }
         )
-    return {
+    out: dict[str, Any] = {
         "im_id": r.im_id,
         "time": r.seconds,
         "feature_time": r.feature_seconds,
         "objects": objs,
         "localization": locs,
     }
+    if r.context is not None:  # the camera the frame was scored with (the 3D viewer draws it)
+        cam = r.context.camera
+        out["camera"] = {
+            "T_world_cam": _mat(r.context.T_world_cam),
+            "K": _mat(cam.K),
+            "width": int(cam.width),
+            "height": int(cam.height),
+        }
+    return out
+
+
+def write_particle_dump(path: Path, r: FrameResult) -> None:
+    """Save a frame's final particles and 3D feature points as an ``.npz`` (for the viewer).
+
+    Arrays: ``<instance>/positions`` (N, 3) world [m], ``<instance>/quats`` (N, 4)
+    xyzw, ``<instance>/weights`` (N,) normalised, and ``feature_points`` (P, 3)
+    world [m].
+    """
+    import io
+
+    from kbtool.atomic_write import write_bytes_atomic
+
+    arrays: dict[str, np.ndarray] = {}
+    for name, p in r.particles.items():
+        arrays[f"{name}/positions"] = np.asarray(p.positions, dtype=np.float32)
+        arrays[f"{name}/quats"] = np.asarray(p.quats, dtype=np.float32)
+        arrays[f"{name}/weights"] = np.asarray(p.weights(), dtype=np.float32)
+    if r.context is not None:
+        arrays["feature_points"] = np.asarray(r.context.points_world(), dtype=np.float32)
+    buf = io.BytesIO()
+    np.savez_compressed(buf, **arrays)  # type: ignore[arg-type]
+    write_bytes_atomic(path, buf.getvalue())
 
 
 def estimates(results: list[FrameResult]) -> list[Estimate]:

@@ -17,7 +17,13 @@ from kbtool.knowledge.schema.state import InstanceState, RobotState
 from kbtool.knowledge.world_state import now_iso, update_world_state
 from kbtool.vision.image_sets import Frame, FrameError, ImageSet
 from kbtool.vision.recognition import FrameResult, RecognitionOptions, Recognizer
-from kbtool.vision.recognition_output import estimates, frame_json, likelihood_plot, overlay
+from kbtool.vision.recognition_output import (
+    estimates,
+    frame_json,
+    likelihood_plot,
+    overlay,
+    write_particle_dump,
+)
 
 
 @dataclass
@@ -59,6 +65,7 @@ def recognize_set(
     overlays: bool = True,
     update: bool = False,
     progress: Callable[[int, int], None] | None = None,
+    dump_particles: bool = False,
 ) -> SetReport:
     """Recognise objects in every frame of a set.
 
@@ -70,6 +77,8 @@ def recognize_set(
         overlays: write the overlay and likelihood PNGs.
         update: write confidently recognised poses (and the robot pose) to the world state.
         progress: called with (frames done, frames total).
+        dump_particles: also write ``particles/<im_id>.npz`` (final particles and
+            3D feature points, see :func:`write_particle_dump`) for ``kbtool view``.
 
     Returns:
         The report; unreadable frames are in ``errors`` and the others still processed.
@@ -86,6 +95,10 @@ def recognize_set(
             report.frames.append(result)
             if out is not None and overlays:
                 _write_pictures(out, item, result, rec, meshes, report)
+            if out is not None and dump_particles:
+                dump = out / "particles" / f"{item.im_id:06d}.npz"
+                write_particle_dump(dump, result)
+                report.outputs.append(dump)
         if progress is not None:
             progress(k + 1, total)
     if out is not None:

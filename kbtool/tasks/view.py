@@ -1,0 +1,170 @@
+"""The ``view`` job: the knowledge, a plan and recognition results in the 3D web viewer.
+
+:func:`build_view_scene` reads everything and returns the viewer scene;
+:func:`run_view` serves it (until stopped) or writes the static page.
+"""
+
+from __future__ import annotations
+
+import threading
+from collections.abc import Callable
+from pathlib import Path
+
+from pydantic import BaseModel, ConfigDict, Field
+
+from kbtool.errors import UsageError
+from kbtool.viewer.primitives import ViewerScene
+
+
+class ViewRequest(BaseModel):
+    """What to show.
+
+    Attributes:
+        kb: knowledge folder (or environment file).
+        plan: a ``kbtool plan --out`` folder.
+        results: a ``kbtool recognize --out`` folder.
+        images: the image set the results came from (camera images in the frustums).
+        robot: the plan's robot profile (default: ``robots/<plan robot>.yaml``).
+        host: interface the server binds.
+        port: its port (0: any free one).
+        export: write this static HTML page instead of serving.
+    """
+
+    model_config = ConfigDict(extra="forbid", frozen=True)
+
+    kb: Path = Path("knowledge/kitchen")
+    plan: Path | None = None
+    results: Path | None = None
+    images: Path | None = None
+    robot: Path | None = None
+    host: str = "127.0.0.1"
+    port: int = Field(default=8080, ge=0, le=65535)
+    export: Path | None = None
+
+
+class ViewResult(BaseModel):
+    """What the job did.
+
+    Attributes:
+        primitives: number of primitives drawn.
+        samples: trajectory samples animated (0 without a plan).
+        frames: recognition frames shown.
+        exported: the page written, or None.
+        url: the server's address, or None.
+    """
+
+    model_config = ConfigDict(extra="forbid")
+
+    primitives: int
+    samples: int
+    frames: int
+    exported: Path | None = None
+    url: str | None = None
+
+
+def _robot_profile(request: ViewRequest, robot_name: str) -> Path:
+    if request.robot is not None:
+        return request.robot
+    guess = Path("robots") / f"{robot_name}.yaml"
+    if not guess.is_file():
+        raise UsageError(
+            f"no robot profile for the plan's robot '{robot_name}'",
+            key="--robot",
+            hint=f"pass --robot PROFILE (looked for {guess})",
+        )
+    return guess
+
+
+def _images(request: ViewRequest, im_ids: set[int]) -> dict:
+    """im_id -> (BGR image, camera) from the image set, for the frames in the results."""
+    from kbtool.viewer.recognition_scene import FrameCamera
+    from kbtool.vision.image_sets import FrameError, open_image_set
+
+    assert request.images is not None
+    out = {}
+    for item in open_image_set(request.images):
+        if isinstance(item, FrameError) or item.im_id not in im_ids:
+            continue
+        cam = None
+        if item.T_world_cam is not None:
+            c = item.camera
+            cam = FrameCamera(item.T_world_cam, c.K, c.width, c.height)
+        out[item.im_id] = (item.bgr, cam)
+    return out
+
+
+def build_view_scene(request: ViewRequest) -> ViewerScene:
+    """The viewer scene of a request.
+
+    Raises:
+        KnowledgeError: the knowledge is invalid.
+        InputFileError: a plan or results file is missing or malformed (located).
+        UsageError: no robot profile for the plan.
+    """
+    from kbtool.knowledge.knowledge_base import load_knowledge
+    from kbtool.viewer.environment_scene import environment_primitives
+
+    kb = load_knowledge(request.kb)
+    scene = ViewerScene()
+    carried: frozenset[str] = frozenset()
+    plan = None
+    if request.plan is not None:
+        from kbtool.viewer.plan_files import read_plan
+
+        plan = read_plan(request.plan)
+        if plan.instance in kb.instances:
+            carried = frozenset({plan.instance})
+    scene.add(*environment_primitives(kb, skip_meshes=carried))
+    if plan is not None:
+        from kbtool.knowledge.robot_files import load_robot
+        from kbtool.planning.robot_model import load_robot_model
+        from kbtool.viewer.plan_scene import plan_scene
+
+        rm = load_robot_model(load_robot(_robot_profile(request, plan.robot)))
+        plan_scene(kb, rm, plan, scene)
+    if request.results is not None:
+        from kbtool.viewer.recognition_scene import read_results_folder, recognition_scene
+
+        frames = read_results_folder(request.results)
+        images = _images(request, {f.im_id for f in frames}) if request.images else None
+        recognition_scene(kb, frames, scene, images)
+    elif request.images is not None:
+        raise UsageError("--images needs --results", key="--images")
+    return scene
+
+
+def run_view(
+    request: ViewRequest,
+    *,
+    ready: Callable[[str], None] | None = None,
+    stop: threading.Event | None = None,
+) -> ViewResult:
+    """Build the scene, then write the page (``export``) or serve until ``stop`` is set.
+
+    Args:
+        request: what to show.
+        ready: called with the URL once the server listens.
+        stop: set it to stop serving (None: until KeyboardInterrupt).
+    """
+    from kbtool.viewer.server import export_html, serve
+
+    scene = build_view_scene(request)
+    result = ViewResult(
+        primitives=len(scene.primitives),
+        samples=0 if scene.times is None else len(scene.times),
+        frames=len(scene.frames),
+    )
+    if request.export is not None:
+        export_html(scene, request.export)
+        result.exported = request.export
+        return result
+    urls: list[str] = []
+
+    def _ready(url: str) -> None:
+        urls.append(url)
+        if ready is not None:
+            ready(url)
+
+    serve(scene, request.host, request.port, stop=stop, ready=_ready)
+    result.url = urls[0] if urls else None
+    return result

@@ -1,0 +1,195 @@
+"""Reading a ``kbtool plan --out`` folder (plan.json + trajectory.csv) for the viewer.
+
+Every problem is a located :class:`~kbtool.errors.InputFileError` (file, line,
+column of the offending cell); non-finite numbers are refused.  Files are read
+with a size cap.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from kbtool.errors import InputFileError
+from kbtool.knowledge.paths import check_size
+
+#: Largest plan.json / trajectory.csv kbtool reads [bytes].
+MAX_PLAN_BYTES = 64_000_000
+
+#: The CSV's first columns: time and the free-flyer base.
+BASE_COLUMNS = ["time", "base_x", "base_y", "base_z", "base_qx", "base_qy", "base_qz", "base_qw"]
+
+
+@dataclass(frozen=True)
+class KeyInfo:
+    """One key posture of a plan.
+
+    Attributes:
+        label: e.g. ``reach:grasp``.
+        t: its time [s].
+        T_world_object: (4, 4) the manipulated object there, or None if the plan does not say.
+    """
+
+    label: str
+    t: float
+    T_world_object: np.ndarray | None = None
+
+
+@dataclass(frozen=True)
+class PlanFiles:
+    """A plan as written by ``kbtool plan``.
+
+    Attributes:
+        folder: the ``--out`` folder.
+        robot: robot name.
+        instance: the manipulated instance.
+        motion: the motion.
+        hand: the hand used (``left`` / ``right``).
+        joint_names: the CSV's joint columns, in ``q[7:]`` order.
+        keys: key postures, in time order.
+        times: (T,) [s], increasing.
+        q: (T, 7 + J) full configurations: base xyz [m], quaternion xyzw, joints [rad].
+    """
+
+    folder: Path
+    robot: str
+    instance: str
+    motion: str
+    hand: str
+    joint_names: list[str]
+    keys: list[KeyInfo] = field(default_factory=list)
+    times: np.ndarray = field(default_factory=lambda: np.zeros(0))
+    q: np.ndarray = field(default_factory=lambda: np.zeros((0, 7)))
+
+
+def _read_text(path: Path) -> str:
+    if not path.is_file():
+        raise InputFileError(
+            "file not found", path=path, hint="give the --out folder of kbtool plan"
+        )
+    check_size(path, MAX_PLAN_BYTES, "plan file")
+    try:
+        return path.read_text(encoding="utf-8")
+    except (OSError, UnicodeDecodeError) as e:
+        raise InputFileError(f"cannot read: {e}", path=path) from e
+
+
+def _matrix(value: object, path: Path, key: str) -> np.ndarray:
+    try:
+        T = np.asarray(value, dtype=float)
+    except (TypeError, ValueError) as e:
+        raise InputFileError("not a 4x4 matrix", path=path, key=key) from e
+    if T.shape != (4, 4) or not np.all(np.isfinite(T)):
+        raise InputFileError("not a finite 4x4 matrix", path=path, key=key, expected="4x4")
+    return T
+
+
+def read_plan_json(path: Path) -> dict:
+    """The plan.json data, checked for the fields the viewer uses."""
+    try:
+        data = json.loads(_read_text(path), parse_constant=_no_constant)
+    except json.JSONDecodeError as e:
+        raise InputFileError(f"not JSON: {e.msg}", path=path, line=e.lineno, column=e.colno) from e
+    except ValueError as e:
+        raise InputFileError(str(e), path=path, hint="numbers must be finite") from e
+    if not isinstance(data, dict) or data.get("tool") != "kbtool plan":
+        raise InputFileError(
+            "not a kbtool plan file", path=path, key="tool", expected="kbtool plan"
+        )
+    for k in ("robot", "instance", "motion", "hand"):
+        if not isinstance(data.get(k), str):
+            raise InputFileError("missing or not a string", path=path, key=k)
+    if not isinstance(data.get("keyframes"), list):
+        raise InputFileError("missing or not a list", path=path, key="keyframes")
+    return data
+
+
+def _no_constant(name: str) -> float:
+    raise ValueError(f"{name} is not a finite number")
+
+
+def read_trajectory(path: Path) -> tuple[list[str], np.ndarray, np.ndarray]:
+    """``(joint_names, times (T,) [s], q (T, 7 + J))`` from trajectory.csv.
+
+    Raises:
+        InputFileError: wrong header, a short row, a cell that is not a finite
+            number (line and column given) or times that go back.
+    """
+    lines = _read_text(path).splitlines()
+    if not lines:
+        raise InputFileError("empty trajectory", path=path, line=1)
+    header = [h.strip() for h in lines[0].split(",")]
+    if header[: len(BASE_COLUMNS)] != BASE_COLUMNS:
+        raise InputFileError(
+            "unexpected header", path=path, line=1, expected=",".join(BASE_COLUMNS) + ",<joints>"
+        )
+    rows: list[list[float]] = []
+    for n, line in enumerate(lines[1:], start=2):
+        if not line.strip():
+            continue
+        cells = line.split(",")
+        if len(cells) != len(header):
+            raise InputFileError(
+                f"{len(cells)} cells, the header has {len(header)}", path=path, line=n
+            )
+        row = []
+        col = 1
+        for name, c in zip(header, cells, strict=True):
+            try:
+                v = float(c)
+            except ValueError:
+                v = math.nan
+            if not math.isfinite(v):
+                raise InputFileError(
+                    f"'{c.strip()}' is not a finite number", path=path, line=n, column=col, key=name
+                )
+            row.append(v)
+            col += len(c) + 1
+        rows.append(row)
+    if not rows:
+        raise InputFileError("no samples", path=path, line=2)
+    a = np.asarray(rows)
+    if np.any(np.diff(a[:, 0]) < 0):
+        bad = int(np.argmax(np.diff(a[:, 0]) < 0)) + 3
+        raise InputFileError("time goes back", path=path, line=bad, column=1, key="time")
+    return header[len(BASE_COLUMNS) :], a[:, 0], a[:, 1:]
+
+
+def read_plan(folder: Path) -> PlanFiles:
+    """Read a plan folder.
+
+    Raises:
+        InputFileError: a file is missing, unreadable or malformed (located).
+    """
+    folder = Path(folder)
+    js = folder / "plan.json"
+    data = read_plan_json(js)
+    names, times, q = read_trajectory(folder / "trajectory.csv")
+    if isinstance(data.get("joint_names"), list) and data["joint_names"] != names:
+        raise InputFileError(
+            "trajectory.csv's joints differ from plan.json's joint_names",
+            path=folder / "trajectory.csv",
+            line=1,
+            hint="both must come from the same kbtool plan run",
+        )
+    keys = []
+    for i, k in enumerate(data["keyframes"]):
+        key = f"keyframes[{i}]"
+        if not isinstance(k, dict) or not isinstance(k.get("label"), str):
+            raise InputFileError("a key posture needs a label", path=js, key=key)
+        t = k.get("t")
+        if not isinstance(t, int | float) or not math.isfinite(t):
+            raise InputFileError("t is not a finite number", path=js, key=f"{key}.t")
+        T = k.get("T_world_object")
+        keys.append(
+            KeyInfo(
+                k["label"], float(t), None if T is None else _matrix(T, js, f"{key}.T_world_object")
+            )
+        )
+    return PlanFiles(
+        folder, data["robot"], data["instance"], data["motion"], data["hand"], names, keys, times, q
+    )

@@ -1,0 +1,191 @@
+"""kbtool.viewer.server in a real browser: headless Debian Chromium over Selenium.
+
+The live server and the static export are opened, the scene is waited for,
+screenshots are taken and what is drawn is checked against the known viewer
+camera: the cup's red appears where the cup projects, the robot moves when the
+time slider is moved in the page, the static page draws the same picture, and
+neither page requests anything but the local server (or file/data/blob URLs).
+"""
+
+from __future__ import annotations
+
+import os
+import threading
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+from typer.testing import CliRunner
+
+from kbtool.viewer.environment_scene import environment_primitives, transform_points
+from kbtool.viewer.primitives import ViewerScene
+from kbtool.viewer.server import VIEW_FOV, export_html, start_server
+from tests.browser import (
+    canvas_rect,
+    open_page,
+    project,
+    red_mask,
+    requested_urls,
+    screenshot,
+    start_chromium,
+    wait_for,
+)
+
+pytestmark = pytest.mark.browser
+
+REPO = Path(__file__).resolve().parents[1]
+SCREENSHOT = REPO / "docs" / "view.png"
+
+
+@pytest.fixture(scope="module")
+def driver():
+    d = start_chromium()
+    yield d
+    d.quit()
+
+
+@pytest.fixture(scope="module")
+def cup_view(kitchen_kb):
+    """The environment seen from near the cup, the cup off the image centre."""
+    geom = kitchen_kb.geometry("cup")
+    centre = transform_points(kitchen_kb.instance("cup").T_world_object, geom.bounds().mean(0))
+    eye = centre + np.array([0.55, -0.75, 0.45])
+    target = centre + np.array([0.1, 0.3, -0.1])
+    scene = ViewerScene()
+    scene.add(*environment_primitives(kitchen_kb))
+    scene.look_at = (eye, target)
+    return scene, centre, eye, target
+
+
+def _red_centroid(img: np.ndarray) -> np.ndarray:
+    ys, xs = np.nonzero(red_mask(img))
+    return np.array([xs.mean(), ys.mean()])
+
+
+def _check_cup(driver, img, centre, eye, target) -> np.ndarray:
+    from PIL import Image
+
+    Image.fromarray(img).save(Path(os.environ.get("KBTOOL_SHOT_DIR", "/tmp")) / "kbtool_cup.png")
+    expected = project(centre[None], eye, target, VIEW_FOV, canvas_rect(driver))[0]
+    got = _red_centroid(img)
+    rect = canvas_rect(driver)
+    # the projection is not the image centre, so this checks the camera model too
+    assert np.linalg.norm(expected - [rect[0] + rect[2] / 2, rect[1] + rect[3] / 2]) > 60
+    assert np.linalg.norm(got - expected) < 25, (got, expected)
+    ys, xs = np.nonzero(red_mask(img))
+    far = np.hypot(xs - expected[0], ys - expected[1]) > 120
+    assert far.mean() < 0.02  # the red is the cup's, not scattered over the picture
+    return got
+
+
+def _local_only(urls: list[str], allowed: tuple[str, ...]) -> None:
+    assert urls, "no request was logged"
+    bad = [u for u in urls if not u.startswith(allowed)]
+    assert not bad, f"non-local requests: {bad[:5]}"
+
+
+def test_live_server_draws_the_cup_where_it_projects(driver, cup_view, tmp_path):
+    scene, centre, eye, target = cup_view
+    server, _ = start_server(scene, "127.0.0.1", 0)
+    try:
+        port = server.get_port()
+        requested_urls(driver)  # drop earlier entries
+        open_page(driver, f"http://127.0.0.1:{port}/")
+        img = wait_for(driver, lambda im: red_mask(im).sum() > 150)
+        time.sleep(0.5)  # a second frame: the camera settles
+        img = screenshot(driver)
+        got = _check_cup(driver, img, centre, eye, target)
+        _local_only(
+            requested_urls(driver),
+            (f"http://127.0.0.1:{port}", f"ws://127.0.0.1:{port}", "data:", "blob:"),
+        )
+    finally:
+        server.stop()
+    pytest.live_cup_centroid = got  # type: ignore[attr-defined]
+
+
+def test_static_export_renders_the_same_scene_from_file(driver, cup_view, tmp_path):
+    scene, centre, eye, target = cup_view
+    page = tmp_path / "page.html"
+    html = export_html(scene, page)
+    assert "__VISER_EMBED_DATA__" in html and page.read_text() == html
+    requested_urls(driver)
+    open_page(driver, page.as_uri())
+    img = wait_for(driver, lambda im: red_mask(im).sum() > 150)
+    time.sleep(0.5)
+    img = screenshot(driver)
+    got = _check_cup(driver, img, centre, eye, target)
+    live = getattr(pytest, "live_cup_centroid", None)
+    if live is not None:  # the same picture as the live server (the page bars differ a little)
+        assert np.linalg.norm(got - live) < 25
+    _local_only(requested_urls(driver), ("file://", "data:", "blob:"))
+
+
+@pytest.fixture(scope="module")
+def cup_plan(tmp_path_factory):
+    """A real plan: kbhumanoid washes the cup (``kbtool plan cup wash``)."""
+    from kbtool.cli.app import app
+
+    out = tmp_path_factory.mktemp("plan")
+    r = CliRunner().invoke(app, ["plan", "cup", "wash", "--out", str(out), "--no-pictures"])
+    assert r.exit_code == 0, r.output
+    return out
+
+
+def _changed(a: np.ndarray, b: np.ndarray) -> float:
+    return float(np.mean(np.abs(a.astype(int) - b.astype(int)).max(axis=-1) > 40))
+
+
+def test_time_slider_moves_the_robot(driver, cup_plan):
+    from kbtool.tasks.view import ViewRequest, run_view
+
+    urls: list[str] = []
+    stop = threading.Event()
+    req = ViewRequest(plan=cup_plan, port=0)
+    th = threading.Thread(target=run_view, args=(req,), kwargs={"ready": urls.append, "stop": stop})
+    th.start()
+    try:
+        deadline = time.monotonic() + 60
+        while not urls and th.is_alive() and time.monotonic() < deadline:
+            time.sleep(0.1)
+        assert urls, "the viewer did not start"
+        open_page(driver, urls[0])
+        wait_for(driver, lambda im: red_mask(im).sum() > 20)  # the carried cup is drawn
+        time.sleep(1.0)
+        before = screenshot(driver)
+        time.sleep(0.5)
+        again = screenshot(driver)
+        assert _changed(before, again) < 0.002  # nothing moves by itself
+        from selenium.webdriver.common.by import By
+        from selenium.webdriver.common.keys import Keys
+
+        slider = driver.find_elements(By.CSS_SELECTOR, "[role='slider']")[0]
+        slider.click()
+        slider.send_keys(Keys.END)
+        t_max = float(slider.get_attribute("aria-valuemax"))
+        deadline = time.monotonic() + 30
+        while float(slider.get_attribute("aria-valuenow")) != t_max:
+            assert time.monotonic() < deadline, "the slider did not move"
+            time.sleep(0.1)
+        after = wait_for(driver, lambda im: _changed(before, im) > 0.01, timeout=30)
+        time.sleep(0.5)
+        after = screenshot(driver)
+        assert _changed(before, after) > 0.01  # the robot (and the cup) moved
+        # back to the start: the first picture again
+        slider.send_keys(Keys.HOME)
+        back = wait_for(driver, lambda im: _changed(before, im) < 0.01, timeout=30)
+        assert _changed(before, back) < 0.01
+        slider.send_keys(Keys.END)
+        wait_for(driver, lambda im: _changed(before, im) > 0.01, timeout=30)
+        time.sleep(0.5)
+        final = screenshot(driver)
+    finally:
+        stop.set()
+        th.join(timeout=30)
+    from PIL import Image
+
+    if os.environ.get("KBTOOL_UPDATE_SCREENSHOT") == "1":
+        SCREENSHOT.parent.mkdir(exist_ok=True)
+        Image.fromarray(final).save(SCREENSHOT)
+    assert final.shape[0] > 100
