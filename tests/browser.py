@@ -108,7 +108,8 @@ def canvas_rect(driver: Any) -> tuple[float, float, float, float]:
     """(left, top, width, height) of the largest canvas, CSS px."""
     r = driver.execute_script(
         "const c = Array.from(document.querySelectorAll('canvas'))"
-        ".map(c => c.getBoundingClientRect()).sort((a, b) => b.width*b.height - a.width*a.height)[0];"
+        ".map(c => c.getBoundingClientRect())"
+        ".sort((a, b) => b.width * b.height - a.width * a.height)[0];"
         "return [c.left, c.top, c.width, c.height];"
     )
     return float(r[0]), float(r[1]), float(r[2]), float(r[3])
@@ -122,9 +123,7 @@ def screenshot(driver: Any) -> np.ndarray:
     return np.asarray(Image.open(io.BytesIO(png)).convert("RGB"))
 
 
-def wait_for(
-    driver: Any, ok: Callable[[np.ndarray], bool], timeout: float = 40.0
-) -> np.ndarray:
+def wait_for(driver: Any, ok: Callable[[np.ndarray], bool], timeout: float = 40.0) -> np.ndarray:
     """Screenshots until ``ok(image)`` holds; returns that image (AssertionError on timeout)."""
     deadline = time.monotonic() + timeout
     img = screenshot(driver)

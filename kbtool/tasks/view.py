@@ -13,7 +13,16 @@ from pathlib import Path
 from pydantic import BaseModel, ConfigDict, Field
 
 from kbtool.errors import UsageError
+from kbtool.knowledge.knowledge_base import load_knowledge
+from kbtool.knowledge.robot_files import load_robot
+from kbtool.planning.robot_model import load_robot_model
+from kbtool.sensors.image_sets import FrameError, open_image_set
+from kbtool.viewer.environment_scene import environment_primitives
+from kbtool.viewer.plan_files import read_plan
+from kbtool.viewer.plan_scene import plan_scene
 from kbtool.viewer.primitives import ViewerScene
+from kbtool.viewer.recognition_scene import FrameCamera, read_results_folder, recognition_scene
+from kbtool.viewer.server import export_html, serve
 
 
 class ViewRequest(BaseModel):
@@ -77,9 +86,6 @@ def _robot_profile(request: ViewRequest, robot_name: str) -> Path:
 
 def _images(request: ViewRequest, im_ids: set[int]) -> dict:
     """im_id -> (BGR image, camera) from the image set, for the frames in the results."""
-    from kbtool.viewer.recognition_scene import FrameCamera
-    from kbtool.vision.image_sets import FrameError, open_image_set
-
     assert request.images is not None
     out = {}
     for item in open_image_set(request.images):
@@ -101,30 +107,19 @@ def build_view_scene(request: ViewRequest) -> ViewerScene:
         InputFileError: a plan or results file is missing or malformed (located).
         UsageError: no robot profile for the plan.
     """
-    from kbtool.knowledge.knowledge_base import load_knowledge
-    from kbtool.viewer.environment_scene import environment_primitives
-
     kb = load_knowledge(request.kb)
     scene = ViewerScene()
     carried: frozenset[str] = frozenset()
     plan = None
     if request.plan is not None:
-        from kbtool.viewer.plan_files import read_plan
-
         plan = read_plan(request.plan)
         if plan.instance in kb.instances:
             carried = frozenset({plan.instance})
     scene.add(*environment_primitives(kb, skip_meshes=carried))
     if plan is not None:
-        from kbtool.knowledge.robot_files import load_robot
-        from kbtool.planning.robot_model import load_robot_model
-        from kbtool.viewer.plan_scene import plan_scene
-
         rm = load_robot_model(load_robot(_robot_profile(request, plan.robot)))
         plan_scene(kb, rm, plan, scene)
     if request.results is not None:
-        from kbtool.viewer.recognition_scene import read_results_folder, recognition_scene
-
         frames = read_results_folder(request.results)
         images = _images(request, {f.im_id for f in frames}) if request.images else None
         recognition_scene(kb, frames, scene, images)
@@ -146,8 +141,6 @@ def run_view(
         ready: called with the URL once the server listens.
         stop: set it to stop serving (None: until KeyboardInterrupt).
     """
-    from kbtool.viewer.server import export_html, serve
-
     scene = build_view_scene(request)
     result = ViewResult(
         primitives=len(scene.primitives),

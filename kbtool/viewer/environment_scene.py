@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from kbtool.knowledge.edges import auto_edges
 from kbtool.knowledge.knowledge_base import KnowledgeBase
 from kbtool.knowledge.schema.object import Handle
 from kbtool.viewer.primitives import Arrows, Label, Mesh, Primitive, Rgb, Segments
@@ -136,8 +137,6 @@ def support_primitives(kb: KnowledgeBase) -> list[Primitive]:
 
 def edge_segments(kb: KnowledgeBase, instance: str) -> np.ndarray:
     """(S, 2, 3) the instance's model edges (written or auto-extracted) in the world [m]."""
-    from kbtool.knowledge.edges import auto_edges
-
     entry = kb.instance(instance)
     cue = entry.knowledge.visual.edges
     if cue.segments == "auto":

@@ -16,7 +16,10 @@ import numpy as np
 from kbtool.errors import InputFileError
 from kbtool.knowledge.knowledge_base import KnowledgeBase
 from kbtool.knowledge.schema.robot import HandProfile
+from kbtool.knowledge.shapes import urdf_link_meshes
+from kbtool.knowledge.urdf import parse_urdf
 from kbtool.planning.robot_model import RobotModel
+from kbtool.planning.support_polygon import foot_corners
 from kbtool.viewer.environment_scene import instance_mesh, srgb
 from kbtool.viewer.plan_files import PlanFiles
 from kbtool.viewer.primitives import Label, Mesh, Primitive, Rgb, Segments, ViewerScene
@@ -94,8 +97,6 @@ def _translation_track(p: np.ndarray) -> np.ndarray:
 def support_polygons(rm: RobotModel, q: np.ndarray) -> list[np.ndarray]:
     """Per configuration, the (K, 2) hull of the sole rectangles on the floor [m], CCW."""
     from scipy.spatial import ConvexHull
-
-    from kbtool.planning.support_polygon import foot_corners
 
     feet = rm.robot.profile.feet
     tracks = link_tracks(rm, [f.frame for f in feet], q)
@@ -190,14 +191,12 @@ def plan_scene(kb: KnowledgeBase, rm: RobotModel, plan: PlanFiles, scene: Viewer
     Raises:
         InputFileError: the plan does not fit the robot.
     """
-    from kbtool.planning.snapshots import robot_meshes
-
     check_against_model(plan, rm)
     idx = sample_indices(len(plan.times))
     times, q = plan.times[idx], plan.q[idx]
     scene.times = times
     scene.keys = [(k.label, k.t) for k in plan.keys]
-    meshes = robot_meshes(rm)
+    meshes = urdf_link_meshes(parse_urdf(rm.robot.files.urdf), rm.robot.files.resolve_uri)
     hands: dict[str, HandProfile] = {h.name: h for h in rm.robot.profile.hands}
     hand = hands.get(plan.hand)
     frames = list(meshes) + ([hand.frame] if hand is not None else [])

@@ -19,6 +19,7 @@ import numpy as np
 from kbtool.errors import InputFileError
 from kbtool.knowledge.knowledge_base import KnowledgeBase
 from kbtool.knowledge.paths import check_size
+from kbtool.sensors.bop import read_json
 from kbtool.viewer.environment_scene import srgb, transform_points
 from kbtool.viewer.primitives import Frustum, Label, Mesh, Points, ViewerScene
 
@@ -121,8 +122,6 @@ def read_results_folder(folder: Path) -> list[FrameEstimates]:
     Raises:
         InputFileError: results.json missing or malformed (key named), or a dump bad.
     """
-    from kbtool.vision.bop_format import read_json
-
     path = Path(folder) / "results.json"
     if not path.is_file():
         raise InputFileError(

@@ -20,6 +20,7 @@ from typing import Any
 
 import numpy as np
 
+from kbtool.io.atomic_write import write_text_atomic
 from kbtool.viewer.primitives import (
     Arrows,
     Frustum,
@@ -306,7 +307,5 @@ def export_html(scene: ViewerScene, path: Path | None = None) -> str:
     finally:
         _stop(server)
     if path is not None:
-        from kbtool.atomic_write import write_text_atomic
-
         write_text_atomic(path, html)
     return html
