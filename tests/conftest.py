@@ -63,3 +63,30 @@ def rendered_sets(tmp_path_factory, kitchen_kb, humanoid):
         opts = RenderOptions(layout=layout, frames=2, seed=11, randomize=True, distractors=1)
         out[layout] = render_image_set(kitchen_kb, humanoid, opts, root / layout).out
     return out
+
+
+@pytest.fixture(scope="session")
+def cup_wash_plan(tmp_path_factory):
+    """``kbtool plan cup wash --out DIR`` run once (kbhumanoid at the bar counter)."""
+    from typer.testing import CliRunner
+
+    from kbtool.cli.app import app
+
+    out = tmp_path_factory.mktemp("cup_wash_plan")
+    r = CliRunner().invoke(app, ["plan", "cup", "wash", "--out", str(out), "--no-pictures"])
+    assert r.exit_code == 0, r.output
+    return out
+
+
+@pytest.fixture(scope="session")
+def cup_results(tmp_path_factory):
+    """``kbtool recognize`` of the cup in the kitchen sample with ``--dump-particles``."""
+    from typer.testing import CliRunner
+
+    from kbtool.cli.app import app
+
+    out = tmp_path_factory.mktemp("cup_results")
+    args = ["recognize", str(SAMPLE), "--objects", "cup", "--particles", "300", "--out", str(out)]
+    r = CliRunner().invoke(app, [*args, "--no-pictures", "--dump-particles"])
+    assert r.exit_code == 0, r.output
+    return out

@@ -16,7 +16,6 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from typer.testing import CliRunner
 
 from kbtool.viewer.environment_scene import environment_primitives, transform_points
 from kbtool.viewer.primitives import ViewerScene
@@ -122,27 +121,16 @@ def test_static_export_renders_the_same_scene_from_file(driver, cup_view, tmp_pa
     _local_only(requested_urls(driver), ("file://", "data:", "blob:"))
 
 
-@pytest.fixture(scope="module")
-def cup_plan(tmp_path_factory):
-    """A real plan: kbhumanoid washes the cup (``kbtool plan cup wash``)."""
-    from kbtool.cli.app import app
-
-    out = tmp_path_factory.mktemp("plan")
-    r = CliRunner().invoke(app, ["plan", "cup", "wash", "--out", str(out), "--no-pictures"])
-    assert r.exit_code == 0, r.output
-    return out
-
-
 def _changed(a: np.ndarray, b: np.ndarray) -> float:
     return float(np.mean(np.abs(a.astype(int) - b.astype(int)).max(axis=-1) > 40))
 
 
-def test_time_slider_moves_the_robot(driver, cup_plan):
+def test_time_slider_moves_the_robot(driver, cup_wash_plan):
     from kbtool.tasks.view import ViewRequest, run_view
 
     urls: list[str] = []
     stop = threading.Event()
-    req = ViewRequest(plan=cup_plan, port=0)
+    req = ViewRequest(plan=cup_wash_plan, port=0)
     th = threading.Thread(target=run_view, args=(req,), kwargs={"ready": urls.append, "stop": stop})
     th.start()
     try:
@@ -176,9 +164,13 @@ def test_time_slider_moves_the_robot(driver, cup_plan):
         slider.send_keys(Keys.HOME)
         back = wait_for(driver, lambda im: _changed(before, im) < 0.01, timeout=30)
         assert _changed(before, back) < 0.01
-        slider.send_keys(Keys.END)
+        slider.send_keys(Keys.ARROW_RIGHT * 100)  # 100 steps of 0.05 s: manipulate[2], mid-wash
+        deadline = time.monotonic() + 30
+        while float(slider.get_attribute("aria-valuenow")) < 4.99:
+            assert time.monotonic() < deadline, "the slider did not step"
+            time.sleep(0.1)
         wait_for(driver, lambda im: _changed(before, im) > 0.01, timeout=30)
-        time.sleep(0.5)
+        time.sleep(1.0)
         final = screenshot(driver)
     finally:
         stop.set()

@@ -21,7 +21,7 @@ from kbtool.knowledge.urdf import parse_urdf
 from kbtool.planning.robot_model import RobotModel
 from kbtool.planning.support_polygon import foot_corners
 from kbtool.viewer.environment_scene import instance_mesh, srgb
-from kbtool.viewer.plan_files import PlanFiles
+from kbtool.viewer.plan_files import KeyInfo, PlanFiles
 from kbtool.viewer.primitives import Label, Mesh, Primitive, Rgb, Segments, ViewerScene
 
 ROBOT_COLOR = srgb([0.55, 0.58, 0.66])
@@ -41,6 +41,20 @@ def sample_indices(n: int, cap: int = MAX_SAMPLES) -> np.ndarray:
     if n <= cap:
         return np.arange(n)
     return np.unique(np.rint(np.linspace(0, n - 1, cap)).astype(int))
+
+
+def snap_to_keys(times: np.ndarray, key_times: list[float], tol: float = 1e-3) -> np.ndarray:
+    """Sample times (T,) [s] with those within ``tol`` of a key time set to it.
+
+    trajectory.csv rounds times to 0.1 ms, so a key posture's sample may sit
+    just after the key's time; snapping puts every key on its own sample.
+    """
+    out = np.array(times, dtype=float)
+    for t in key_times:
+        i = int(np.argmin(np.abs(out - t)))
+        if abs(out[i] - t) < tol:
+            out[i] = t
+    return out
 
 
 def check_against_model(plan: PlanFiles, rm: RobotModel) -> None:
@@ -143,19 +157,32 @@ def polygon_primitives(times: np.ndarray, polygons: list[np.ndarray]) -> list[Pr
     return out
 
 
+def blend_poses(A: np.ndarray, B: np.ndarray, u: float) -> np.ndarray:
+    """(4, 4) pose a fraction ``u`` in [0, 1] from ``A`` to ``B`` (slerp, straight line)."""
+    from scipy.spatial.transform import Rotation, Slerp
+
+    rots = Rotation.from_matrix(np.stack([A[:3, :3], B[:3, :3]]))
+    out = np.eye(4)
+    out[:3, :3] = Slerp([0.0, 1.0], rots)(u).as_matrix()
+    out[:3, 3] = (1 - u) * A[:3, 3] + u * B[:3, 3]
+    return out
+
+
 def object_track(
     plan: PlanFiles, times: np.ndarray, T_hand: np.ndarray, T_rest: np.ndarray
 ) -> np.ndarray:
     """(T, 4, 4) the manipulated object's pose over ``times``.
 
-    Between two key postures whose object poses differ, the object moves rigidly
-    with the hand (its pose relative to the hand taken at the first key); where
-    they agree it stays put.  Without object poses in the plan it stays at
-    ``T_rest``.
+    Between two key postures whose object poses differ, the object moves with
+    the hand: its pose in the hand frame goes from what it is at the first key
+    to what it is at the second (for a rigid grasp the two agree; a free-axis
+    grasp may turn the hand about the axis between keys), so it is exactly at
+    the plan's pose at every key.  Where the poses agree it stays put.  Without
+    object poses in the plan it stays at ``T_rest``.
 
     Args:
         plan: the plan.
-        times: (T,) sample times [s].
+        times: (T,) sample times [s], including the key times.
         T_hand: (T, 4, 4) the grasping hand's frame at the samples.
         T_rest: (4, 4) the object's pose before the plan.
     """
@@ -163,24 +190,29 @@ def object_track(
     keys = [k for k in plan.keys if k.T_world_object is not None]
     if not keys:
         return out
+    key_times = [k.t for k in keys]
     for i, t in enumerate(times):
-        j = max(0, int(np.searchsorted([k.t for k in keys], t, side="right")) - 1)
+        j = max(0, int(np.searchsorted(key_times, t, side="right")) - 1)
         a = keys[j]
         assert a.T_world_object is not None
-        b = keys[j + 1] if j + 1 < len(keys) else None
         if t < a.t:
             continue
-        moved = b is not None and (
-            b.T_world_object is not None
-            and float(np.max(np.abs(b.T_world_object - a.T_world_object))) > MOVED_TOL
-        )
-        if not moved:
+        b = keys[j + 1] if j + 1 < len(keys) else None
+        if b is None or b.T_world_object is None or b.t <= a.t or not moved(a, b):
             out[i] = a.T_world_object
             continue
         ia = int(np.argmin(np.abs(times - a.t)))
-        T_hand_object = np.linalg.inv(T_hand[ia]) @ a.T_world_object
-        out[i] = T_hand[i] @ T_hand_object
+        ib = int(np.argmin(np.abs(times - b.t)))
+        in_hand_a = np.linalg.inv(T_hand[ia]) @ a.T_world_object
+        in_hand_b = np.linalg.inv(T_hand[ib]) @ b.T_world_object
+        out[i] = T_hand[i] @ blend_poses(in_hand_a, in_hand_b, (t - a.t) / (b.t - a.t))
     return out
+
+
+def moved(a: KeyInfo, b: KeyInfo) -> bool:
+    """Whether the object pose changes between two key postures (by more than MOVED_TOL)."""
+    assert a.T_world_object is not None and b.T_world_object is not None
+    return float(np.max(np.abs(b.T_world_object - a.T_world_object))) > MOVED_TOL
 
 
 def plan_scene(kb: KnowledgeBase, rm: RobotModel, plan: PlanFiles, scene: ViewerScene) -> None:
@@ -193,7 +225,7 @@ def plan_scene(kb: KnowledgeBase, rm: RobotModel, plan: PlanFiles, scene: Viewer
     """
     check_against_model(plan, rm)
     idx = sample_indices(len(plan.times))
-    times, q = plan.times[idx], plan.q[idx]
+    times, q = snap_to_keys(plan.times[idx], [k.t for k in plan.keys]), plan.q[idx]
     scene.times = times
     scene.keys = [(k.label, k.t) for k in plan.keys]
     meshes = urdf_link_meshes(parse_urdf(rm.robot.files.urdf), rm.robot.files.resolve_uri)
@@ -256,7 +288,7 @@ def plan_scene(kb: KnowledgeBase, rm: RobotModel, plan: PlanFiles, scene: Viewer
         for p in polygon_primitives(times, support_polygons(rm, q)):
             scene.add(p)
     base = q[0, :3]
-    scene.look_at = (base + np.array([1.2, -2.4, 1.6]), base + np.array([0.3, 0.0, 0.7]))
+    scene.look_at = (base + np.array([0.9, -2.1, 1.2]), base + np.array([0.4, 0.0, 0.7]))
 
 
 def _sphere(radius: float) -> tuple[Any, Any]:

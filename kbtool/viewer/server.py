@@ -20,6 +20,7 @@ from typing import Any
 
 import numpy as np
 
+from kbtool.errors import MissingExtraError
 from kbtool.io.atomic_write import write_text_atomic
 from kbtool.viewer.primitives import (
     Arrows,
@@ -51,9 +52,20 @@ def _quiet() -> Iterator[None]:
         log.debug("viser: %s", buf.getvalue().strip())
 
 
-def _new_server(host: str, port: int) -> Any:
-    import viser
+def _viser() -> Any:
+    """The viser module, or a MissingExtraError naming the ``viewer`` extra."""
+    try:
+        import viser
+        import viser.transforms
+    except ImportError as e:
+        raise MissingExtraError(
+            f"kbtool view needs viser ({e})", hint="pip install 'kbtool[viewer]'"
+        ) from e
+    return viser
 
+
+def _new_server(host: str, port: int) -> Any:
+    viser = _viser()
     with _quiet():
         return viser.ViserServer(host=host, port=port, verbose=False)
 
@@ -64,9 +76,7 @@ def _stop(server: Any) -> None:
 
 
 def _wxyz(R: np.ndarray) -> np.ndarray:
-    import viser.transforms as vtf
-
-    return np.asarray(vtf.SO3.from_matrix(np.asarray(R, dtype=float)).wxyz)
+    return np.asarray(_viser().transforms.SO3.from_matrix(np.asarray(R, dtype=float)).wxyz)
 
 
 def _rgb(c: tuple[int, int, int]) -> tuple[int, int, int]:
