@@ -19,7 +19,7 @@ import pytest
 
 from kbtool.viewer.environment_scene import environment_primitives, transform_points
 from kbtool.viewer.primitives import ViewerScene
-from kbtool.viewer.server import VIEW_FOV, export_html, start_server
+from kbtool.viewer.server import export_html, start_server
 from tests.browser import (
     canvas_rect,
     open_page,
@@ -66,7 +66,7 @@ def _check_cup(driver, img, centre, eye, target) -> np.ndarray:
     from PIL import Image
 
     Image.fromarray(img).save(Path(os.environ.get("KBTOOL_SHOT_DIR", "/tmp")) / "kbtool_cup.png")
-    expected = project(centre[None], eye, target, VIEW_FOV, canvas_rect(driver))[0]
+    expected = project(centre[None], eye, target, ViewerScene().fov, canvas_rect(driver))[0]
     got = _red_centroid(img)
     rect = canvas_rect(driver)
     # the projection is not the image centre, so this checks the camera model too
@@ -181,3 +181,67 @@ def test_time_slider_moves_the_robot(driver, cup_wash_plan):
         SCREENSHOT.parent.mkdir(exist_ok=True)
         Image.fromarray(final).save(SCREENSHOT)
     assert final.shape[0] > 100
+
+
+def _ncc(a: np.ndarray, b: np.ndarray) -> float:
+    """Normalised cross-correlation of the high-pass parts (texture, edges) of two images."""
+    import cv2
+
+    a = a - cv2.GaussianBlur(a, (0, 0), 6)
+    b = b - cv2.GaussianBlur(b, (0, 0), 6)
+    a = a - a.mean()
+    b = b - b.mean()
+    return float((a * b).sum() / np.sqrt((a * a).sum() * (b * b).sum()))
+
+
+def test_frustum_shows_the_frame_image_and_the_frame_slider_switches(
+    driver, kitchen_kb, cup_results
+):
+    """Seen from the frame's own camera with its field of view, the frustum's image fills
+    the view exactly as the camera saw it; frame 1 selected, frame 0's frustum goes."""
+    import cv2
+    from selenium.webdriver.common.by import By
+    from selenium.webdriver.common.keys import Keys
+
+    from kbtool.sensors.image_sets import FrameError, open_image_set
+    from kbtool.viewer.recognition_scene import read_results_folder, recognition_scene
+    from tests.conftest import SAMPLE
+
+    frames = read_results_folder(cup_results)[:2]
+    sample = {f.im_id: f for f in open_image_set(SAMPLE) if not isinstance(f, FrameError)}
+    images = {fr.im_id: (sample[fr.im_id].bgr, None) for fr in frames}
+    scene = ViewerScene()  # the image hides whatever lies behind it: no environment needed
+    recognition_scene(kitchen_kb, frames, scene, images)
+    cam = frames[0].camera
+    T = cam.T_world_cam
+    scene.look_at = (T[:3, 3], T[:3, 3] + T[:3, 2])
+    scene.fov = cam.fov
+    server, _ = start_server(scene, "127.0.0.1", 0)
+    try:
+        open_page(driver, f"http://127.0.0.1:{server.get_port()}/")
+        left, top, w, h = canvas_rect(driver)
+        width = h * cam.width / cam.height  # the image fills the height
+        x0 = int(round(left + (w - width) / 2))
+        want = cv2.resize(
+            cv2.cvtColor(sample[frames[0].im_id].bgr, cv2.COLOR_BGR2GRAY), (int(width), int(h))
+        ).astype(float)
+
+        def crop(img: np.ndarray) -> np.ndarray:
+            g = cv2.cvtColor(img, cv2.COLOR_RGB2GRAY).astype(float)
+            return g[int(top) : int(top) + want.shape[0], x0 : x0 + want.shape[1]]
+
+        def looks_right(img: np.ndarray) -> bool:
+            return _ncc(crop(img)[:, : want.shape[1] // 2], want[:, : want.shape[1] // 2]) > 0.4
+
+        img = wait_for(driver, looks_right)
+        half = want.shape[1] // 2  # the left half: the control panel covers the top right
+        assert _ncc(crop(img)[:, :half], want[:, :half]) > 0.4
+        assert _ncc(crop(img)[:, :half], want[:, ::-1][:, :half]) < 0.2  # not mirrored
+        assert _ncc(crop(img)[:, 10 : half + 10], want[:, :half]) < 0.2  # aligned to pixels
+        slider = driver.find_elements(By.CSS_SELECTOR, "[role='slider']")[0]
+        slider.click()
+        slider.send_keys(Keys.END)  # frame 1: frame 0's frustum and image are hidden
+        after = wait_for(driver, lambda im: not looks_right(im), timeout=30)
+        assert _ncc(crop(after)[:, :half], want[:, :half]) < 0.2
+    finally:
+        server.stop()

@@ -145,7 +145,8 @@ class ViewerScene:
         times: (T,) [s] the time axis of every ``track`` (None: a still scene).
         frames: recognition frame ids, in order (index = ``Primitive.frame``).
         keys: ``(label, t [s])`` of the plan's key postures.
-        look_at: ``(eye, target)`` (3,) each [m]: a good initial camera.
+        look_at: ``(eye, target)`` (3,) each [m]: a good initial camera (world +z up).
+        fov: its vertical field of view [rad].
     """
 
     primitives: list[Primitive] = field(default_factory=list)
@@ -153,6 +154,7 @@ class ViewerScene:
     frames: list[int] = field(default_factory=list)
     keys: list[tuple[str, float]] = field(default_factory=list)
     look_at: tuple[np.ndarray, np.ndarray] = (np.array([3.0, -2.5, 2.5]), np.zeros(3))
+    fov: float = float(np.radians(50.0))
 
     def add(self, *prims: Primitive) -> None:
         """Append primitives (names must stay unique)."""

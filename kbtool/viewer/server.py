@@ -35,9 +35,6 @@ from kbtool.viewer.primitives import (
 
 log = logging.getLogger(__name__)
 
-#: Vertical field of view of the viewer's initial camera [rad].
-VIEW_FOV = float(np.radians(50.0))
-
 #: Frames per second of playback and of the exported recording.
 PLAYBACK_FPS = 20.0
 
@@ -190,7 +187,7 @@ def configure_view(server: Any, scene: ViewerScene) -> None:
         "/lights/sky", sky_color=(255, 255, 255), ground_color=(120, 110, 100), intensity=1.2
     )
     eye, target = scene.look_at
-    server.initial_camera.fov = VIEW_FOV
+    server.initial_camera.fov = scene.fov
     server.initial_camera.position = tuple(float(v) for v in eye)
     server.initial_camera.look_at = tuple(float(v) for v in target)
     server.scene.add_grid("/floor", width=6.0, height=6.0, cell_size=0.25, section_size=1.0)
