@@ -31,8 +31,6 @@ from tests.browser import (
     wait_for,
 )
 
-pytestmark = pytest.mark.browser
-
 REPO = Path(__file__).resolve().parents[1]
 SCREENSHOT = REPO / "docs" / "view.png"
 
@@ -84,6 +82,7 @@ def _local_only(urls: list[str], allowed: tuple[str, ...]) -> None:
     assert not bad, f"non-local requests: {bad[:5]}"
 
 
+@pytest.mark.browser
 def test_live_server_draws_the_cup_where_it_projects(driver, cup_view, tmp_path):
     scene, centre, eye, target = cup_view
     server, _ = start_server(scene, "127.0.0.1", 0)
@@ -104,6 +103,7 @@ def test_live_server_draws_the_cup_where_it_projects(driver, cup_view, tmp_path)
     pytest.live_cup_centroid = got  # type: ignore[attr-defined]
 
 
+@pytest.mark.browser
 def test_static_export_renders_the_same_scene_from_file(driver, cup_view, tmp_path):
     scene, centre, eye, target = cup_view
     page = tmp_path / "page.html"
@@ -125,6 +125,7 @@ def _changed(a: np.ndarray, b: np.ndarray) -> float:
     return float(np.mean(np.abs(a.astype(int) - b.astype(int)).max(axis=-1) > 40))
 
 
+@pytest.mark.browser
 def test_time_slider_moves_the_robot(driver, cup_wash_plan):
     from kbtool.tasks.view import ViewRequest, run_view
 
@@ -194,6 +195,7 @@ def _ncc(a: np.ndarray, b: np.ndarray) -> float:
     return float((a * b).sum() / np.sqrt((a * a).sum() * (b * b).sum()))
 
 
+@pytest.mark.browser
 def test_frustum_shows_the_frame_image_and_the_frame_slider_switches(
     driver, kitchen_kb, cup_results
 ):
@@ -245,3 +247,97 @@ def test_frustum_shows_the_frame_image_and_the_frame_slider_switches(
         assert _ncc(crop(after)[:, :half], want[:, :half]) < 0.2
     finally:
         server.stop()
+
+
+class _Handle:
+    def __init__(self) -> None:
+        self.visible = True
+        self.position = np.zeros(3)
+        self.wxyz = np.array([1.0, 0, 0, 0])
+        self.value: float | bool = 0.0
+
+
+class _FakeScene:
+    """Records what viser would be asked to draw."""
+
+    def __init__(self) -> None:
+        self.calls: list[tuple[str, str]] = []
+
+    def __getattr__(self, method: str):
+        def add(name: str, *args, **kwargs) -> _Handle:
+            self.calls.append((method, name))
+            return _Handle()
+
+        return add
+
+
+class _FakeServer:
+    def __init__(self) -> None:
+        self.scene = _FakeScene()
+
+
+def test_scene_nodes_move_tracks_and_toggle_visibility():
+    from kbtool.viewer.primitives import Arrows, Frustum, Label, Mesh, Points, Segments
+    from kbtool.viewer.server import SceneNodes
+
+    track = np.tile(np.eye(4), (3, 1, 1))
+    track[:, 1, 3] = [0.0, 0.5, 1.0]
+    scene = ViewerScene(times=np.array([0.0, 1.0, 2.0]), frames=[7, 8])
+    seg = np.zeros((1, 2, 3))
+    seg[0, 1] = [0.1, 0, 0]
+    scene.add(
+        Mesh("/m", np.zeros((3, 3), np.float32), np.array([[0, 1, 2]], np.uint32), track=track),
+        Label("/early", "a", interval=(0.0, 1.0)),
+        Points("/f1", np.zeros((2, 3)), np.zeros((2, 3), np.uint8), frame=1),
+        Segments("/s", seg),
+        Arrows("/a", seg),
+        Frustum("/c", frame=0),
+    )
+    server = _FakeServer()
+    nodes = SceneNodes(server, scene)
+    kinds = [c[0] for c in server.scene.calls]
+    assert kinds == [
+        "add_mesh_simple",
+        "add_label",
+        "add_point_cloud",
+        "add_line_segments",
+        "add_arrows",
+        "add_camera_frustum",
+    ]
+    h = nodes.handles
+    assert nodes.frame == 0 and not h["/f1"].visible and h["/c"].visible and h["/early"].visible
+    nodes.show(1.5, 1)
+    np.testing.assert_allclose(h["/m"].position, [0, 0.5, 0])
+    assert not h["/early"].visible and h["/f1"].visible and not h["/c"].visible
+    nodes.show(5.0, 1)
+    np.testing.assert_allclose(h["/m"].position, [0, 1.0, 0])
+
+
+def test_play_advances_and_wraps():
+    from kbtool.viewer.server import advance
+
+    scene = ViewerScene(times=np.array([0.0, 1.0, 2.0]))
+    server = _FakeServer()
+    slider, play = _Handle(), _Handle()
+    server._kbtool_controls = {"slider": slider, "play": play}  # type: ignore[attr-defined]
+    play.value = False
+    advance(server, scene, 0.5)
+    assert slider.value == 0.0  # paused
+    play.value = True
+    advance(server, scene, 0.5)
+    advance(server, scene, 1.0)
+    assert slider.value == 1.5
+    advance(server, scene, 1.0)
+    assert slider.value == 0.0  # past the end: back to the start
+
+
+def test_without_viser_the_error_names_the_extra(monkeypatch):
+    import sys
+
+    from kbtool.errors import MissingExtraError
+    from kbtool.viewer.server import export_html
+
+    monkeypatch.setitem(sys.modules, "viser", None)
+    with pytest.raises(MissingExtraError, match="viser") as e:
+        export_html(ViewerScene())
+    assert "kbtool[viewer]" in e.value.hint
