@@ -24,7 +24,7 @@ CHROMIUM_CANDIDATES = ("/usr/bin/chromium", "/usr/bin/chromium-browser")
 DRIVER_CANDIDATES = ("/usr/bin/chromedriver",)
 
 #: Browser window size [px]; the canvas is a little smaller (the page's bars).
-WINDOW = (800, 600)
+WINDOW = (640, 480)
 
 FLAGS = [
     "--headless=new",
@@ -94,7 +94,8 @@ def start_chromium() -> Any:
 def open_page(driver: Any, url: str) -> None:
     """Load ``url``, wait for the viewer's canvas and hide the toasts (software-WebGL notice)."""
     driver.get(url)
-    deadline = time.monotonic() + 30
+    driver._kbtool_paused = False
+    deadline = time.monotonic() + 60
     while time.monotonic() < deadline:
         if driver.execute_script("return document.querySelectorAll('canvas').length") > 0:
             break
@@ -102,6 +103,26 @@ def open_page(driver: Any, url: str) -> None:
     else:
         raise AssertionError(f"no canvas at {url}")
     driver.execute_script(HIDE_NOTIFICATIONS)
+
+
+def pause_playback_at(driver: Any, t: float) -> None:
+    """In a static page: pause the recording's playback and seek to ``t`` [s].
+
+    Uses the playback bar of viser's client: its first action button (play/pause)
+    and its time field.  A paused page renders only on change, so screenshots
+    stay fast in software WebGL.
+    """
+    from selenium.webdriver.common.by import By
+    from selenium.webdriver.common.keys import Keys
+
+    field = driver.find_element(By.CSS_SELECTOR, "input.mantine-NumberInput-input")
+    if not getattr(driver, "_kbtool_paused", False):
+        buttons = driver.find_elements(By.CSS_SELECTOR, "button.mantine-ActionIcon-root")
+        left = min(buttons, key=lambda b: b.rect["x"])
+        left.click()
+        driver._kbtool_paused = True
+    field.send_keys(Keys.CONTROL, "a")
+    field.send_keys(f"{t:.2f}", Keys.ENTER)
 
 
 def canvas_rect(driver: Any) -> tuple[float, float, float, float]:
@@ -118,12 +139,19 @@ def canvas_rect(driver: Any) -> tuple[float, float, float, float]:
 def screenshot(driver: Any) -> np.ndarray:
     """(H, W, 3) uint8 RGB of the window."""
     from PIL import Image
+    from selenium.common.exceptions import TimeoutException
 
-    png = driver.get_screenshot_as_png()
+    for attempt in range(3):  # a renderer busy in software GL on a loaded machine can miss 10 s
+        try:
+            png = driver.get_screenshot_as_png()
+            break
+        except TimeoutException:
+            if attempt == 2:
+                raise
     return np.asarray(Image.open(io.BytesIO(png)).convert("RGB"))
 
 
-def wait_for(driver: Any, ok: Callable[[np.ndarray], bool], timeout: float = 40.0) -> np.ndarray:
+def wait_for(driver: Any, ok: Callable[[np.ndarray], bool], timeout: float = 60.0) -> np.ndarray:
     """Screenshots until ``ok(image)`` holds; returns that image (AssertionError on timeout)."""
     deadline = time.monotonic() + timeout
     img = screenshot(driver)

@@ -23,6 +23,7 @@ from kbtool.viewer.server import export_html, start_server
 from tests.browser import (
     canvas_rect,
     open_page,
+    pause_playback_at,
     project,
     red_mask,
     requested_urls,
@@ -33,6 +34,9 @@ from tests.browser import (
 
 REPO = Path(__file__).resolve().parents[1]
 SCREENSHOT = REPO / "docs" / "view.png"
+
+#: What one browser test saw, for the next to compare with.
+_SEEN: dict[str, np.ndarray] = {}
 
 
 @pytest.fixture(scope="module")
@@ -100,24 +104,57 @@ def test_live_server_draws_the_cup_where_it_projects(driver, cup_view, tmp_path)
         )
     finally:
         server.stop()
-    pytest.live_cup_centroid = got  # type: ignore[attr-defined]
+    _SEEN["live"] = got
+
+
+def _blue_centroid(img: np.ndarray) -> np.ndarray | None:
+    c = img.astype(int)
+    ys, xs = np.nonzero((c[..., 2] > 150) & (c[..., 0] < 90) & (c[..., 1] < 110))
+    return np.array([xs.mean(), ys.mean()]) if len(xs) > 30 else None
 
 
 @pytest.mark.browser
 def test_static_export_renders_the_same_scene_from_file(driver, cup_view, tmp_path):
-    scene, centre, eye, target = cup_view
+    """The page from file:// draws the cup where the live server does, and plays its recording."""
+    import trimesh
+
+    from kbtool.viewer.primitives import Mesh
+
+    still, centre, eye, target = cup_view
+    box = trimesh.creation.box(extents=[0.06, 0.06, 0.06])
+    times = np.linspace(0.0, 2.0, 21)
+    track = np.tile(np.eye(4), (21, 1, 1))
+    track[:, :3, 3] = target + [0.0, 0.0, 0.2] + np.outer(times, [0.0, 0.15, 0.0])
+    scene = ViewerScene(list(still.primitives), times=times, look_at=still.look_at)
+    mover = Mesh(
+        "/test/box",
+        np.asarray(box.vertices, np.float32),
+        np.asarray(box.faces, np.uint32),
+        (30, 60, 230),
+        track=track,
+    )
+    scene.add(mover)
     page = tmp_path / "page.html"
     html = export_html(scene, page)
     assert "__VISER_EMBED_DATA__" in html and page.read_text() == html
     requested_urls(driver)
     open_page(driver, page.as_uri())
-    img = wait_for(driver, lambda im: red_mask(im).sum() > 150)
+    pause_playback_at(driver, 0.0)  # a still page is cheap to screenshot in software GL
+    img = wait_for(driver, lambda im: red_mask(im).sum() > 150 and _blue_centroid(im) is not None)
     time.sleep(0.5)
     img = screenshot(driver)
     got = _check_cup(driver, img, centre, eye, target)
-    live = getattr(pytest, "live_cup_centroid", None)
-    if live is not None:  # the same picture as the live server (the page bars differ a little)
-        assert np.linalg.norm(got - live) < 25
+    if "live" in _SEEN:  # the same picture as the live server (the page bars differ a little)
+        assert np.linalg.norm(got - _SEEN["live"]) < 25
+    first = _blue_centroid(img)
+    assert first is not None
+    pause_playback_at(driver, 2.0)  # the recording's end: the box has moved 0.3 m
+    later = wait_for(
+        driver,
+        lambda im: (b := _blue_centroid(im)) is not None and np.linalg.norm(b - first) > 10,
+        timeout=60,
+    )
+    assert np.linalg.norm(_red_centroid(later) - got) < 3  # the cup stays, the box moves
     _local_only(requested_urls(driver), ("file://", "data:", "blob:"))
 
 
@@ -153,29 +190,29 @@ def test_time_slider_moves_the_robot(driver, cup_wash_plan):
         slider.click()
         slider.send_keys(Keys.END)
         t_max = float(slider.get_attribute("aria-valuemax"))
-        deadline = time.monotonic() + 30
+        deadline = time.monotonic() + 60
         while float(slider.get_attribute("aria-valuenow")) != t_max:
             assert time.monotonic() < deadline, "the slider did not move"
             time.sleep(0.1)
-        after = wait_for(driver, lambda im: _changed(before, im) > 0.01, timeout=30)
+        after = wait_for(driver, lambda im: _changed(before, im) > 0.01)
         time.sleep(0.5)
         after = screenshot(driver)
         assert _changed(before, after) > 0.01  # the robot (and the cup) moved
         # back to the start: the first picture again
         slider.send_keys(Keys.HOME)
-        back = wait_for(driver, lambda im: _changed(before, im) < 0.01, timeout=30)
+        back = wait_for(driver, lambda im: _changed(before, im) < 0.01, timeout=60)
         assert _changed(before, back) < 0.01
         slider.send_keys(Keys.ARROW_RIGHT * 100)  # 100 steps of 0.05 s: manipulate[2], mid-wash
-        deadline = time.monotonic() + 30
+        deadline = time.monotonic() + 60
         while float(slider.get_attribute("aria-valuenow")) < 4.99:
             assert time.monotonic() < deadline, "the slider did not step"
             time.sleep(0.1)
-        wait_for(driver, lambda im: _changed(before, im) > 0.01, timeout=30)
+        wait_for(driver, lambda im: _changed(before, im) > 0.01, timeout=60)
         time.sleep(1.0)
         final = screenshot(driver)
     finally:
         stop.set()
-        th.join(timeout=30)
+        th.join(timeout=60)
     from PIL import Image
 
     if os.environ.get("KBTOOL_UPDATE_SCREENSHOT") == "1":
@@ -243,7 +280,7 @@ def test_frustum_shows_the_frame_image_and_the_frame_slider_switches(
         slider = driver.find_elements(By.CSS_SELECTOR, "[role='slider']")[0]
         slider.click()
         slider.send_keys(Keys.END)  # frame 1: frame 0's frustum and image are hidden
-        after = wait_for(driver, lambda im: not looks_right(im), timeout=30)
+        after = wait_for(driver, lambda im: not looks_right(im), timeout=60)
         assert _ncc(crop(after)[:, :half], want[:, :half]) < 0.2
     finally:
         server.stop()
