@@ -20,6 +20,8 @@ is unchanged; :func:`pair_distances` is the plain all-pairs reference.
 
 from __future__ import annotations
 
+from typing import Any
+
 import numpy as np
 from pink.barriers import Barrier
 
@@ -36,7 +38,7 @@ MIN_DISTANCE = 0.005
 MAX_PAIRS = 8
 
 
-def _local_boxes(geom) -> tuple[np.ndarray, np.ndarray]:  # noqa: ANN001
+def _local_boxes(geom) -> tuple[np.ndarray, np.ndarray]:
     """(G, 3) centres and (G, 3) half extents of every shape's box, in its own frame [m]."""
     centres, halves = [], []
     for obj in geom.geometryObjects:
@@ -124,9 +126,9 @@ class CollisionBarrier(Barrier):
         pin.updateGeometryPlacements(rm.full, self._fdata, geom, gdata)
         c, h = self._world_boxes()
         request = coal.DistanceRequest()
-        found = []
+        found: list[tuple[float, int, int | None, object, object]] = []
 
-        def tf(i: int):  # noqa: ANN202
+        def tf(i: int) -> Any:
             M = gdata.oMg[i]
             return coal.Transform3s(M.rotation, M.translation)
 
@@ -140,8 +142,8 @@ class CollisionBarrier(Barrier):
         identity = coal.Transform3s()
         for bvh, oc, oh in self._obstacles:
             near = box_gaps(c, h, oc[None], oh[None]) < WATCH_DISTANCE
-            for i in np.flatnonzero(near):
-                i = int(i)
+            for k in np.flatnonzero(near):
+                i = int(k)
                 res = coal.DistanceResult()
                 d = coal.distance(self._shapes[i], tf(i), bvh, identity, request, res)
                 found.append((d, i, None, res.getNearestPoint1(), res.getNearestPoint2()))
@@ -172,7 +174,7 @@ class CollisionBarrier(Barrier):
         self._cache = (q.copy(), h, J)
         return h, J
 
-    def _point_jacobian(self, data, i: int | None, p) -> np.ndarray:  # noqa: ANN001
+    def _point_jacobian(self, data, i: int | None, p) -> np.ndarray:
         """(3, nv) Jacobian of the world point ``p`` fixed to shape ``i`` (None: the world)."""
         nv = self.rm.model.nv
         if i is None or self._parent[i] == 0:
@@ -184,11 +186,11 @@ class CollisionBarrier(Barrier):
         skew = np.array([[0.0, -r[2], r[1]], [r[2], 0.0, -r[0]], [-r[1], r[0], 0.0]])
         return Jj[:3] - skew @ Jj[3:]
 
-    def compute_barrier(self, configuration) -> np.ndarray:  # noqa: ANN001
+    def compute_barrier(self, configuration) -> np.ndarray:
         """h(q): each watched pair's distance less :data:`MIN_DISTANCE` [m]."""
         return self._evaluate(configuration.q)[0]
 
-    def compute_jacobian(self, configuration) -> np.ndarray:  # noqa: ANN001
+    def compute_jacobian(self, configuration) -> np.ndarray:
         """dh/dq of the watched pairs, (MAX_PAIRS, nv)."""
         return self._evaluate(configuration.q)[1]
 
@@ -203,7 +205,7 @@ def pair_distances(checker: CollisionChecker, q_full: np.ndarray) -> list[float]
     pin.forwardKinematics(rm.full, data, q_full)
     pin.updateGeometryPlacements(rm.full, data, geom, gdata)
 
-    def tf(i: int):  # noqa: ANN202
+    def tf(i: int):
         return coal.Transform3s(gdata.oMg[i].rotation, gdata.oMg[i].translation)
 
     out = []

@@ -39,7 +39,7 @@ class PlanningError(KbError):
         residual: the hand's position error [m] when it stopped.
     """
 
-    def __init__(self, problem: str, *, keyframe: str, reason: str, residual: float, **kw) -> None:  # noqa: ANN003
+    def __init__(self, problem: str, *, keyframe: str, reason: str, residual: float, **kw) -> None:
         self.keyframe = keyframe
         self.reason = reason
         self.residual = residual
@@ -66,7 +66,7 @@ def beyond_arm(
     model = rm.model
     data = model.createData()
     pin.framesForwardKinematics(model, data, q)
-    chains = {}
+    chains: dict[str, list[int]] = {}
     for h in rm.robot.profile.hands:
         j = model.frames[model.getFrameId(grasp_frame(h.name))].parentJoint
         chain = []
