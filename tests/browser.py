@@ -94,7 +94,6 @@ def start_chromium() -> Any:
 def open_page(driver: Any, url: str) -> None:
     """Load ``url``, wait for the viewer's canvas and hide the toasts (software-WebGL notice)."""
     driver.get(url)
-    driver._kbtool_paused = False
     deadline = time.monotonic() + 60
     while time.monotonic() < deadline:
         if driver.execute_script("return document.querySelectorAll('canvas').length") > 0:
@@ -103,26 +102,6 @@ def open_page(driver: Any, url: str) -> None:
     else:
         raise AssertionError(f"no canvas at {url}")
     driver.execute_script(HIDE_NOTIFICATIONS)
-
-
-def pause_playback_at(driver: Any, t: float) -> None:
-    """In a static page: pause the recording's playback and seek to ``t`` [s].
-
-    Uses the playback bar of viser's client: its first action button (play/pause)
-    and its time field.  A paused page renders only on change, so screenshots
-    stay fast in software WebGL.
-    """
-    from selenium.webdriver.common.by import By
-    from selenium.webdriver.common.keys import Keys
-
-    field = driver.find_element(By.CSS_SELECTOR, "input.mantine-NumberInput-input")
-    if not getattr(driver, "_kbtool_paused", False):
-        buttons = driver.find_elements(By.CSS_SELECTOR, "button.mantine-ActionIcon-root")
-        left = min(buttons, key=lambda b: b.rect["x"])
-        left.click()
-        driver._kbtool_paused = True
-    field.send_keys(Keys.CONTROL, "a")
-    field.send_keys(f"{t:.2f}", Keys.ENTER)
 
 
 def canvas_rect(driver: Any) -> tuple[float, float, float, float]:

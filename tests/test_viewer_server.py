@@ -23,7 +23,6 @@ from kbtool.viewer.server import export_html, start_server
 from tests.browser import (
     canvas_rect,
     open_page,
-    pause_playback_at,
     project,
     red_mask,
     requested_urls,
@@ -107,55 +106,59 @@ def test_live_server_draws_the_cup_where_it_projects(driver, cup_view, tmp_path)
     _SEEN["live"] = got
 
 
-def _blue_centroid(img: np.ndarray) -> np.ndarray | None:
-    c = img.astype(int)
-    ys, xs = np.nonzero((c[..., 2] > 150) & (c[..., 0] < 90) & (c[..., 1] < 110))
-    return np.array([xs.mean(), ys.mean()]) if len(xs) > 30 else None
-
-
 @pytest.mark.browser
 def test_static_export_renders_the_same_scene_from_file(driver, cup_view, tmp_path):
-    """The page from file:// draws the cup where the live server does, and plays its recording."""
-    import trimesh
-
-    from kbtool.viewer.primitives import Mesh
-
-    still, centre, eye, target = cup_view
-    box = trimesh.creation.box(extents=[0.06, 0.06, 0.06])
-    times = np.linspace(0.0, 2.0, 21)
-    track = np.tile(np.eye(4), (21, 1, 1))
-    track[:, :3, 3] = target + [0.0, 0.0, 0.2] + np.outer(times, [0.0, 0.15, 0.0])
-    scene = ViewerScene(list(still.primitives), times=times, look_at=still.look_at)
-    mover = Mesh(
-        "/test/box",
-        np.asarray(box.vertices, np.float32),
-        np.asarray(box.faces, np.uint32),
-        (30, 60, 230),
-        track=track,
-    )
-    scene.add(mover)
+    """The page from file:// draws the cup where the live server does, asking no network."""
+    scene, centre, eye, target = cup_view
     page = tmp_path / "page.html"
     html = export_html(scene, page)
     assert "__VISER_EMBED_DATA__" in html and page.read_text() == html
     requested_urls(driver)
     open_page(driver, page.as_uri())
-    pause_playback_at(driver, 0.0)  # a still page is cheap to screenshot in software GL
-    img = wait_for(driver, lambda im: red_mask(im).sum() > 150 and _blue_centroid(im) is not None)
+    img = wait_for(driver, lambda im: red_mask(im).sum() > 150)
     time.sleep(0.5)
     img = screenshot(driver)
     got = _check_cup(driver, img, centre, eye, target)
     if "live" in _SEEN:  # the same picture as the live server (the page bars differ a little)
         assert np.linalg.norm(got - _SEEN["live"]) < 25
-    first = _blue_centroid(img)
-    assert first is not None
-    pause_playback_at(driver, 2.0)  # the recording's end: the box has moved 0.3 m
-    later = wait_for(
-        driver,
-        lambda im: (b := _blue_centroid(im)) is not None and np.linalg.norm(b - first) > 10,
-        timeout=60,
-    )
-    assert np.linalg.norm(_red_centroid(later) - got) < 3  # the cup stays, the box moves
     _local_only(requested_urls(driver), ("file://", "data:", "blob:"))
+
+
+def _recording(html: str) -> dict:
+    """The scene recording embedded in an exported page (viser's .viser payload)."""
+    import base64
+    import re
+
+    import msgspec
+    import zstandard
+
+    raw = base64.b64decode(re.search(r'__VISER_EMBED_DATA__="([^"]+)"', html).group(1))
+    inner = zstandard.ZstdDecompressor().decompressobj().decompress(raw[8:])
+    assert len(inner) == int.from_bytes(raw[:8], "little")
+    n = int.from_bytes(inner[:8], "little")
+    return msgspec.msgpack.decode(inner[8 : 8 + n])
+
+
+def test_exported_plan_page_plays_the_trajectory(cup_wash_plan):
+    """The static page's recording moves the carried cup along the scene's track, in time."""
+    from kbtool.tasks.view import ViewRequest, build_view_scene
+
+    scene = build_view_scene(ViewRequest(plan=cup_wash_plan))
+    rec = _recording(export_html(scene))
+    assert rec["durationSeconds"] == pytest.approx(float(scene.times[-1]), abs=0.1)
+    cup = scene.find("/plan/carried/cup")
+    moves = [
+        (t, np.asarray(m["position"]))
+        for t, m in rec["messages"]
+        if m["type"] == "SetPositionMessage" and m.get("name") == cup.name
+    ]
+    assert len(moves) > 20
+    for t, p in moves:
+        np.testing.assert_allclose(p, scene.pose_at(cup, t + 1e-6)[:3, 3], atol=1e-4)
+    span = np.ptp(np.stack([p for _, p in moves]), axis=0)
+    assert np.linalg.norm(span) > 0.05  # the wash lifts and moves the cup
+    shown = [m for _, m in rec["messages"] if m["type"] == "SetSceneNodeVisibilityMessage"]
+    assert any(m["name"].startswith("/plan/keys/") for m in shown)  # key labels come and go
 
 
 def _changed(a: np.ndarray, b: np.ndarray) -> float:
@@ -351,20 +354,20 @@ def test_scene_nodes_move_tracks_and_toggle_visibility():
 
 
 def test_play_advances_and_wraps():
-    from kbtool.viewer.server import advance
+    from kbtool.viewer.server import Playback, SceneNodes, advance
 
-    scene = ViewerScene(times=np.array([0.0, 1.0, 2.0]))
-    server = _FakeServer()
+    nodes = SceneNodes(_FakeServer(), ViewerScene(times=np.array([0.0, 1.0, 2.0])))
+    advance(nodes, 0.5)  # no controls yet: nothing to do
     slider, play = _Handle(), _Handle()
-    server._kbtool_controls = {"slider": slider, "play": play}  # type: ignore[attr-defined]
+    nodes.playback = Playback(slider, play)
     play.value = False
-    advance(server, scene, 0.5)
+    advance(nodes, 0.5)
     assert slider.value == 0.0  # paused
     play.value = True
-    advance(server, scene, 0.5)
-    advance(server, scene, 1.0)
+    advance(nodes, 0.5)
+    advance(nodes, 1.0)
     assert slider.value == 1.5
-    advance(server, scene, 1.0)
+    advance(nodes, 1.0)
     assert slider.value == 0.0  # past the end: back to the start
 
 

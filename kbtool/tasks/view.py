@@ -10,6 +10,7 @@ import threading
 from collections.abc import Callable
 from pathlib import Path
 
+import numpy as np
 from pydantic import BaseModel, ConfigDict, Field
 
 from kbtool.errors import UsageError
@@ -84,7 +85,9 @@ def _robot_profile(request: ViewRequest, robot_name: str) -> Path:
     return guess
 
 
-def _images(request: ViewRequest, im_ids: set[int]) -> dict:
+def _images(
+    request: ViewRequest, im_ids: set[int]
+) -> dict[int, tuple[np.ndarray, FrameCamera | None]]:
     """im_id -> (BGR image, camera) from the image set, for the frames in the results."""
     assert request.images is not None
     out = {}

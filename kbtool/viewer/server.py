@@ -15,6 +15,7 @@ import io
 import logging
 import threading
 from collections.abc import Iterator
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
@@ -135,6 +136,19 @@ def add_primitive(server: Any, p: Primitive) -> Any:
     raise TypeError(f"unknown primitive {type(p).__name__}")
 
 
+@dataclass
+class Playback:
+    """The GUI controls that play a scene's time axis.
+
+    Attributes:
+        slider: the time slider's handle (``.value`` [s]).
+        play: the play checkbox's handle (``.value``).
+    """
+
+    slider: Any
+    play: Any
+
+
 class SceneNodes:
     """The viser nodes of a scene, movable to a time and a recognition frame.
 
@@ -143,10 +157,12 @@ class SceneNodes:
         handles: primitive name -> viser handle.
         t: the time shown [s].
         frame: the recognition frame index shown (None: no frames).
+        playback: the time slider and play box, once the controls are added.
     """
 
     def __init__(self, server: Any, scene: ViewerScene) -> None:
         self.scene = scene
+        self.playback: Playback | None = None
         self.handles: dict[str, Any] = {}
         for p in scene.primitives:
             self.handles[p.name] = add_primitive(server, p)
@@ -207,13 +223,12 @@ def start_server(scene: ViewerScene, host: str = "127.0.0.1", port: int = 8080) 
 
 def _add_controls(server: Any, scene: ViewerScene, nodes: SceneNodes) -> None:
     gui = server.gui
-    state: dict[str, Any] = {}
     if scene.times is not None and len(scene.times) > 1:
         t0, t1 = float(scene.times[0]), float(scene.times[-1])
         step = float(np.min(np.diff(scene.times))) if len(scene.times) > 1 else 0.05
         slider = gui.add_slider("time [s]", min=t0, max=t1, step=max(step, 1e-3), initial_value=t0)
         play = gui.add_checkbox("play", initial_value=False)
-        state["slider"], state["play"] = slider, play
+        nodes.playback = Playback(slider, play)
 
         @slider.on_update
         def _(_: Any) -> None:
@@ -235,17 +250,17 @@ def _add_controls(server: Any, scene: ViewerScene, nodes: SceneNodes) -> None:
         def _(_: Any) -> None:
             nodes.show(nodes.t, int(fr.value))
 
-    server._kbtool_controls = state  # kept alive with the server
 
+def advance(nodes: SceneNodes, dt: float) -> None:
+    """One playback step: move the time slider on by ``dt`` [s] if ``play`` is ticked.
 
-def advance(server: Any, scene: ViewerScene, dt: float) -> None:
-    """One playback step: move the time slider on by ``dt`` [s] if ``play`` is ticked."""
-    state = getattr(server, "_kbtool_controls", {})
-    slider, play = state.get("slider"), state.get("play")
-    if slider is None or play is None or not play.value or scene.times is None:
+    Past the end it starts again; moving the slider moves the scene (its callback).
+    """
+    times, pb = nodes.scene.times, nodes.playback
+    if pb is None or times is None or not pb.play.value:
         return
-    t = float(slider.value) + dt
-    slider.value = float(scene.times[0]) if t > float(scene.times[-1]) else t
+    t = float(pb.slider.value) + dt
+    pb.slider.value = float(times[0]) if t > float(times[-1]) else t
 
 
 def serve(
@@ -264,7 +279,7 @@ def serve(
         stop: set it to stop the server.
         ready: called with the bound URL once the server listens.
     """
-    server, _ = start_server(scene, host, port)
+    server, nodes = start_server(scene, host, port)
     url = f"http://{host}:{server.get_port()}"
     log.info("kbtool view at %s", url)
     if ready is not None:
@@ -272,7 +287,7 @@ def serve(
     stop = stop or threading.Event()
     try:
         while not stop.wait(1.0 / PLAYBACK_FPS):
-            advance(server, scene, 1.0 / PLAYBACK_FPS)
+            advance(nodes, 1.0 / PLAYBACK_FPS)
     except KeyboardInterrupt:
         pass
     finally:
