@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import io
 import json
+import logging
 from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -22,6 +23,8 @@ from kbtool.sensors.images import write_color
 from kbtool.vision.recognition import FrameResult, RecognitionOptions, Recognizer
 from kbtool.vision.recognition_types import ObjectResult
 from kbtool.vision.results import estimates, frame_json, particle_arrays
+
+log = logging.getLogger(__name__)
 
 
 @dataclass
@@ -111,6 +114,8 @@ def recognize_set(
         else:
             result = rec.process(item)
             report.frames.append(result)
+            found = [o.instance for o in result.objects if o.recognized]
+            log.debug("frame %d: recognised %s", item.im_id, ", ".join(found) or "nothing")
             if out is not None and overlays:
                 _write_pictures(out, item, result, rec, meshes, report)
             if out is not None and dump_particles:
@@ -126,6 +131,7 @@ def recognize_set(
         report.outputs.append(csv)
     if update:
         report.updated = _update_world_state(kb, report.frames)
+        log.info("world state updated: %s", ", ".join(report.updated) or "nothing confident")
     return report
 
 
