@@ -47,3 +47,15 @@ def test_missing_folder_and_bad_port(tmp_path):
     assert r.exit_code == 1 and "results.json" in r.stderr
     r = runner.invoke(app, ["view", "--port", "99999"])
     assert r.exit_code == 2
+
+
+def test_cli_defaults_are_the_requests():
+    import inspect
+
+    from kbtool.cli.view import view_command
+    from kbtool.tasks.view import ViewRequest
+
+    cli = {n: p.default for n, p in inspect.signature(view_command).parameters.items()}
+    req = ViewRequest()
+    assert (cli["kb_path"], cli["host"], cli["port"]) == (req.kb, req.host, req.port)
+    assert cli["plan"] is req.plan is None and cli["export"] is req.export is None
