@@ -26,7 +26,8 @@ from kbtool.errors import KbError
 if TYPE_CHECKING:
     from kbtool.evaluation.evaluate import Thresholds
     from kbtool.knowledge.knowledge_base import KnowledgeBase, load_knowledge
-    from kbtool.knowledge.robot_files import LoadedRobot, load_robot
+    from kbtool.knowledge.robot_files import LoadedRobot
+    from kbtool.knowledge.robot_loading import load_robot
     from kbtool.knowledge.validate import validate
     from kbtool.planning.robot_model import RobotModel, load_robot_model
     from kbtool.sensors.bop import read_results
@@ -55,7 +56,7 @@ _LAZY: dict[str, str] = {
     "learn_from": "kbtool.tasks.learn_histogram",
     "learn_histogram": "kbtool.tasks.learn_histogram",
     "load_knowledge": "kbtool.knowledge.knowledge_base",
-    "load_robot": "kbtool.knowledge.robot_files",
+    "load_robot": "kbtool.knowledge.robot_loading",
     "load_robot_model": "kbtool.planning.robot_model",
     "open_image_set": "kbtool.sensors.image_sets",
     "plan": "kbtool.tasks.plan",

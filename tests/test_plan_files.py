@@ -93,7 +93,7 @@ def test_plan_json_problems(plan_copy):
         read_plan(plan_copy)
     assert e.value.key == "keyframes[3].T_world_object"
     (plan_copy / "plan.json").unlink()
-    with pytest.raises(InputFileError, match="not found"):
+    with pytest.raises(InputFileError, match="does not exist"):
         read_plan(plan_copy)
 
 

@@ -165,7 +165,7 @@ def test_talos_from_its_real_meshes_carries_the_bottle(kitchen_kb, tmp_path):
     from typer.testing import CliRunner
 
     from kbtool.cli.app import app
-    from kbtool.knowledge.robot_files import load_robot
+    from kbtool.knowledge.robot_loading import load_robot
 
     args = ["plan", "tea_bottle", "pour", "--robot", str(ROBOTS / "talos.yaml")]
     r = CliRunner().invoke(app, [*args, "--out", str(tmp_path), "--no-pictures"])

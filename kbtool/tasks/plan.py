@@ -4,8 +4,9 @@
 decides between planning from the knowledge's pose and recognising the object
 first (``images``): the object is recognised with its own visual-cue
 knowledge, a result that is not confident stops with the reason, and a
-confident one replaces the object's pose (in memory, and in the world state
-when asked) before planning.  The CLI and scenarios both go through it.
+confident one gives a knowledge base with the object at the recognised pose
+(a new value, ``KnowledgeBase.with_pose``; and the world state file when
+asked) to plan on.  The CLI and scenarios both go through it.
 """
 
 from __future__ import annotations
@@ -83,8 +84,9 @@ def recognise_before_planning(
 ) -> Recognised:
     """Recognise ``instance`` in every frame of a set; the last readable frame decides.
 
-    The recognised pose replaces the instance's pose in ``kb`` (and, with
-    ``update``, in the world state).
+    ``kb`` is not changed (it is immutable): the caller plans on
+    ``kb.with_pose(instance, found.T_world_object)``.  With ``update``, a movable
+    instance's pose is written to the world state.
 
     Raises:
         LowConfidenceError: no readable frame, or the object was not recognised confidently.
@@ -107,10 +109,8 @@ def recognise_before_planning(
             reason=result.reason,
             hint="the object may be hidden or out of view; look again from another spot",
         )
-    entry = kb.instance(instance)
-    prior = entry.T_world_object.copy()
-    entry.T_world_object = result.T_world_object
-    if update:
+    prior = kb.instance(instance).T_world_object
+    if update and kb.instance(instance).mobility == "movable":  # fixed ones have no state
         assert kb.world_state_path is not None
         record(kb.world_state_path, kb.environment.name, {instance: result})
     found = Recognised(prior, result.T_world_object, im_id)
@@ -149,6 +149,7 @@ def plan(
         found = recognise_before_planning(
             kb, request.instance, request.images, update=request.update, seed=request.seed
         )
+        kb = kb.with_pose(request.instance, found.T_world_object)  # a new value
     result = planner.plan(
         kb,
         rm,

@@ -13,6 +13,7 @@ from kbtool.errors import KbError, UsageError
 from kbtool.io.yaml_source import located_error, read_yaml
 from kbtool.knowledge.knowledge_base import KnowledgeBase
 from kbtool.knowledge.schema.scenario import Scenario
+from kbtool.knowledge.world_poses import WorldPoses
 from kbtool.planning.plan_types import Plan
 from kbtool.planning.robot_model import RobotModel
 from kbtool.tasks.plan import DEFAULT_RATE, PlanRequest, plan, write_plan_files
@@ -31,10 +32,16 @@ class StepResult:
 
 @dataclass
 class ScenarioReport:
-    """Every step's outcome, in order."""
+    """Every step's outcome, in order, and the object poses the steps left.
+
+    Attributes:
+        poses: every instance's world pose after the last planned step (the
+            knowledge base passed in is immutable and keeps its own).
+    """
 
     scenario: str
     steps: list[StepResult] = field(default_factory=list)
+    poses: WorldPoses | None = None
 
     @property
     def ok(self) -> bool:
@@ -94,7 +101,10 @@ def run_scenario(
                 place=step.place,
                 images=images if step.with_vision else None,
             )
-            p = plan(kb, rm, request).plan
+            done = plan(kb, rm, request)
+            p = done.plan
+            if done.recognised is not None:
+                kb = kb.with_pose(step.object, done.recognised.T_world_object)
         except KbError as e:
             report.steps.append(StepResult(step.name, error=e))
             log.info("step %s failed: %s", step.name, e.format())
@@ -102,11 +112,11 @@ def run_scenario(
         report.steps.append(StepResult(step.name, plan=p))
         log.info("step %s planned: %d key postures", step.name, len(p.keys))
         last = p.keys[-1].T_world_object
-        entry = kb.instance(step.object)
-        if last is not None and entry.mobility == "movable":
-            entry.T_world_object = last  # the object stays where the motion left it
+        if last is not None and kb.instance(step.object).mobility == "movable":
+            kb = kb.with_pose(step.object, last)  # the object stays where the motion left it
         if progress is not None:
             progress(i + 1, len(scenario.steps))
+    report.poses = kb.poses
     return report
 
 

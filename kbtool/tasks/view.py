@@ -15,7 +15,7 @@ from pydantic import BaseModel, ConfigDict, Field
 
 from kbtool.errors import UsageError
 from kbtool.knowledge.knowledge_base import load_knowledge
-from kbtool.knowledge.robot_files import load_robot
+from kbtool.knowledge.robot_loading import load_robot
 from kbtool.planning.robot_model import load_robot_model
 from kbtool.sensors.image_sets import FrameError, open_image_set
 from kbtool.viewer.environment_scene import environment_primitives

@@ -15,7 +15,7 @@ from pathlib import Path
 import numpy as np
 
 from kbtool.errors import InputFileError
-from kbtool.knowledge.paths import check_size
+from kbtool.io.bounded_read import read_text_bounded
 
 #: Largest plan.json / trajectory.csv kbtool reads [bytes].
 MAX_PLAN_BYTES = 64_000_000
@@ -67,15 +67,7 @@ class PlanFiles:
 
 
 def _read_text(path: Path) -> str:
-    if not path.is_file():
-        raise InputFileError(
-            "file not found", path=path, hint="give the --out folder of kbtool plan"
-        )
-    check_size(path, MAX_PLAN_BYTES, "plan file")
-    try:
-        return path.read_text(encoding="utf-8")
-    except (OSError, UnicodeDecodeError) as e:
-        raise InputFileError(f"cannot read: {e}", path=path) from e
+    return read_text_bounded(path, MAX_PLAN_BYTES, what="plan file")
 
 
 def _matrix(value: object, path: Path, key: str) -> np.ndarray:

@@ -9,17 +9,19 @@ those files; world frame [m].
 
 from __future__ import annotations
 
+import io
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
 from kbtool.errors import InputFileError
+from kbtool.io.bounded_read import read_bytes_bounded
+from kbtool.io.json_file import read_json
+from kbtool.io.limits import DEFAULT_LIMITS
 from kbtool.knowledge.knowledge_base import KnowledgeBase
-from kbtool.knowledge.paths import check_size
-from kbtool.sensors.bop import read_json
 from kbtool.viewer.environment_scene import srgb, transform_points
 from kbtool.viewer.primitives import Frustum, Label, Mesh, Points, ViewerScene
 
@@ -91,9 +93,9 @@ def read_particle_dump(path: Path) -> tuple[dict[str, tuple[np.ndarray, np.ndarr
     Raises:
         InputFileError: unreadable, or arrays of the wrong shape or not finite.
     """
-    check_size(path, MAX_RESULTS_BYTES, "particle dump")
+    data = read_bytes_bounded(path, MAX_RESULTS_BYTES, what="particle dump")
     try:
-        with np.load(path, allow_pickle=False) as z:
+        with np.load(io.BytesIO(data), allow_pickle=False) as z:
             arrays = {k: np.asarray(z[k]) for k in z.files}
     except (OSError, ValueError, EOFError) as e:
         raise InputFileError(f"cannot read the particle dump: {e}", path=path) from e
@@ -127,8 +129,8 @@ def read_results_folder(folder: Path) -> list[FrameEstimates]:
         raise InputFileError(
             "no results.json", path=path, hint="give the --out folder of kbtool recognize"
         )
-    check_size(path, MAX_RESULTS_BYTES, "results file")
-    data = read_json(path)
+    limits = replace(DEFAULT_LIMITS, max_json_bytes=MAX_RESULTS_BYTES)
+    data = read_json(path, limits, what="results file")
     if not isinstance(data, dict) or not isinstance(data.get("frames"), list):
         raise InputFileError("not a kbtool results file (no 'frames')", path=path, key="frames")
     out = []
