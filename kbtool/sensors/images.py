@@ -14,12 +14,15 @@ from __future__ import annotations
 from collections.abc import Iterator
 from contextlib import contextmanager
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
 from kbtool.errors import FileTooLargeError, InputFileError
 from kbtool.io.bounded_read import open_regular
+
+if TYPE_CHECKING:
+    from PIL.Image import Image as PILImage
 
 IMAGE_SUFFIXES = (".png", ".jpg", ".jpeg", ".bmp", ".tif", ".tiff")
 
@@ -29,7 +32,7 @@ class ImageReadError(InputFileError):
 
 
 @contextmanager
-def _opened(path: Path, max_pixels: int, size: tuple[int, int] | None = None) -> Iterator[Any]:
+def _opened(path: Path, max_pixels: int, size: tuple[int, int] | None = None) -> Iterator[PILImage]:
     """The PIL image of ``path``, header read and checked, nothing decoded yet."""
     from PIL import Image
 
@@ -74,7 +77,8 @@ def image_size(path: Path, max_pixels: int) -> tuple[int, int]:
         FileTooLargeError: over the pixel cap.
     """
     with _opened(path, max_pixels) as im:
-        return tuple(im.size)
+        w, h = im.size
+        return w, h
 
 
 def read_color(path: Path, max_pixels: int, size: tuple[int, int] | None = None) -> np.ndarray:
