@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import io
 import logging
 from collections.abc import Callable
 from dataclasses import dataclass, field
@@ -10,7 +11,7 @@ from pathlib import Path
 import numpy as np
 
 from kbtool.errors import UsageError
-from kbtool.io.atomic_write import write_text_atomic
+from kbtool.io.atomic_write import write_bytes_atomic, write_text_atomic
 from kbtool.io.json_file import dumps_json
 from kbtool.io.staged_output import StagedOutput, write_error
 from kbtool.knowledge.knowledge_base import KnowledgeBase
@@ -22,7 +23,7 @@ from kbtool.sensors.image_sets import Frame, FrameError, ImageSet
 from kbtool.sensors.images import write_color
 from kbtool.vision.recognition import FrameResult, RecognitionOptions, Recognizer
 from kbtool.vision.recognition_types import ObjectResult
-from kbtool.vision.results import estimates, frame_json
+from kbtool.vision.results import estimates, frame_json, particle_arrays
 
 log = logging.getLogger(__name__)
 
@@ -85,6 +86,7 @@ def recognize_set(
     overlays: bool = True,
     update: bool = False,
     progress: Callable[[int, int], None] | None = None,
+    dump_particles: bool = False,
 ) -> SetReport:
     """Recognise objects in every frame of a set.
 
@@ -96,6 +98,9 @@ def recognize_set(
         overlays: write the overlay and likelihood PNGs.
         update: write confidently recognised poses (and the robot pose) to the world state.
         progress: called with (frames done, frames total).
+        dump_particles: also write ``particles/<im_id>.npz`` (final particles and
+            3D feature points, see :func:`~kbtool.vision.results.particle_arrays`)
+            for ``kbtool view``.
 
     Returns:
         The report; unreadable frames are in ``errors`` and the others still processed.
@@ -123,6 +128,8 @@ def recognize_set(
                 log.debug("frame %d: recognised %s", item.im_id, ", ".join(found) or "nothing")
                 if dest is not None and overlays:
                     _write_pictures(dest, item, result, rec, meshes, report)
+                if dest is not None and dump_particles:
+                    report.outputs.append(_write_particle_dump(dest, result))
             if progress is not None:
                 progress(k + 1, total)
         if stage is not None and dest is not None and out is not None:
@@ -144,6 +151,14 @@ def recognize_set(
         report.updated = _update_world_state(kb, report.frames)
         log.info("world state updated: %s", ", ".join(report.updated) or "nothing confident")
     return report
+
+
+def _write_particle_dump(out: Path, result: FrameResult) -> Path:
+    buf = io.BytesIO()
+    np.savez_compressed(buf, **particle_arrays(result))  # type: ignore[arg-type]
+    path = out / "particles" / f"{result.im_id:06d}.npz"
+    write_bytes_atomic(path, buf.getvalue())
+    return path
 
 
 def _write_pictures(
