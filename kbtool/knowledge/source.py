@@ -9,6 +9,7 @@ recorded instead of lost.
 
 from __future__ import annotations
 
+import re
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -239,6 +240,8 @@ def read_yaml(path: Path, limits: Limits = DEFAULT_LIMITS) -> SourceDoc:
         raise InputFileError("file is not UTF-8 text", path=path, hint="save it as UTF-8") from e
     except OSError as e:
         raise InputFileError(f"cannot read file: {e.strerror}", path=path) from e
+    # ``rostopic echo`` / ``ros2 topic echo`` end a message with a bare ``---``
+    text = re.sub(r"\n---[ \t]*\n?\Z", "\n", text)
     doc = SourceDoc(path=path, data=None, text=text)
     loader = _Loader(text)
     try:

@@ -140,6 +140,10 @@ def read_calibration(path: Path, limits: Limits = DEFAULT_LIMITS) -> CameraCalib
     if is_opencv_storage(path):
         return _read_opencv(path)
     doc = read_yaml(path, limits)
+    from kbtool.sensors.camera_info_msg import calibration_from_msg, is_camera_info_msg
+
+    if is_camera_info_msg(doc.data):
+        return calibration_from_msg(doc.data, path, doc)
     try:
         info = CameraInfoFile.model_validate(doc.data)
     except ValidationError as e:

@@ -259,10 +259,19 @@ def open_image_set(path: Path, limits: Limits = DEFAULT_LIMITS) -> ImageSet:
             )
         return ImageSet(root, layout, entries, None, None, cams, gt, limits)
     if layout == "stereo":
-        rig = StereoRig(
-            _calibration(root, "left.yaml", limits), _calibration(root, "right.yaml", limits)
-        )
+        from kbtool.sensors.stereo_calibration import read_stereo_calibration
+
         lefts = _numbered(root / "left")
+
+        def size() -> tuple[int, int]:
+            from PIL import Image
+
+            if not lefts:
+                raise InputFileError("the stereo set has no left images", path=root / "left")
+            with Image.open(next(iter(lefts.values()))) as im:
+                return im.size
+
+        rig = read_stereo_calibration(root, size, limits)
         rights = _numbered(root / "right") if (root / "right").is_dir() else {}
         depths = _numbered(root / "depth") if (root / "depth").is_dir() else {}
         entries = [

@@ -1,0 +1,1 @@
+"""Sensors: cameras, calibration files, image sets, BOP datasets and ROS bags."""

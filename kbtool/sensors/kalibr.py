@@ -1,0 +1,163 @@
+"""Kalibr's ``camchain.yaml``: the cameras of a multi-camera calibration.
+
+Each ``camN`` entry has ``camera_model`` (kbtool reads ``pinhole``),
+``intrinsics`` ``[fu, fv, pu, pv]`` [px], ``distortion_model`` (``radtan`` is
+OpenCV's ``plumb_bob`` with k1 k2 p1 p2; ``equidistant`` is OpenCV's fisheye
+k1..k4), ``distortion_coeffs``, ``resolution`` ``[width, height]`` and, from
+``cam1`` on, ``T_cn_cnm1``: the 4x4 transform taking points of the previous
+camera to this one [m].  kbtool uses ``cam0`` and ``cam1`` as the left and right
+cameras of a stereo rig, rectified with ``cv2.stereoRectify`` (or its fisheye
+form).
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from kbtool.errors import KnowledgeError
+from kbtool.knowledge.limits import DEFAULT_LIMITS, Limits
+from kbtool.knowledge.source import read_yaml
+from kbtool.vision.calibration import CameraCalibration
+from kbtool.vision.stereo_rig import StereoRig
+
+_MODELS = {"radtan": "plumb_bob", "equidistant": "equidistant"}
+_HINT = (
+    "Kalibr's camchain.yaml has cam0 and cam1, each with camera_model: pinhole, intrinsics "
+    "[fu, fv, pu, pv], distortion_model (radtan or equidistant), distortion_coeffs and "
+    "resolution; cam1 has T_cn_cnm1"
+)
+
+
+def _numbers(path: Path, doc: Any, cam: str, key: str, n: int | None, shape=None) -> np.ndarray:  # noqa: ANN001
+    entry = doc.data[cam]
+    where = f"{cam}.{key}"
+    if key not in entry:
+        raise KnowledgeError(f"missing '{key}'", path=path, key=where, hint=_HINT)
+    line = doc.mark((cam, key)).line
+    try:
+        a = np.asarray(entry[key], dtype=np.float64)
+    except (TypeError, ValueError):
+        raise KnowledgeError(
+            f"'{key}' is not numbers", path=path, line=line, key=where, hint=_HINT
+        ) from None
+    if (n is not None and a.size != n) or (shape is not None and a.shape != shape):
+        want = shape if shape is not None else n
+        raise KnowledgeError(
+            f"'{key}' has shape {a.shape}, expected {want}", path=path, line=line, key=where
+        )
+    if not np.all(np.isfinite(a)):
+        raise KnowledgeError(f"'{key}' has a non-finite value", path=path, line=line, key=where)
+    return a
+
+
+def _camera(path: Path, doc: Any, cam: str) -> tuple[np.ndarray, np.ndarray, str, tuple[int, int]]:
+    if not isinstance(doc.data.get(cam), dict):
+        raise KnowledgeError(f"missing '{cam}'", path=path, key=cam, hint=_HINT)
+    entry = doc.data[cam]
+    model = entry.get("camera_model", "pinhole")
+    if model != "pinhole":
+        raise KnowledgeError(
+            f"camera model '{model}' is not supported",
+            path=path,
+            line=doc.mark((cam, "camera_model")).line,
+            key=f"{cam}.camera_model",
+            hint="kbtool reads pinhole cameras (with radtan or equidistant distortion)",
+        )
+    dist = entry.get("distortion_model", "radtan")
+    if dist not in _MODELS:
+        raise KnowledgeError(
+            f"distortion model '{dist}' is not supported",
+            path=path,
+            line=doc.mark((cam, "distortion_model")).line,
+            key=f"{cam}.distortion_model",
+            hint="use radtan or equidistant",
+        )
+    fu, fv, pu, pv = _numbers(path, doc, cam, "intrinsics", 4)
+    D = _numbers(path, doc, cam, "distortion_coeffs", 4)
+    w, h = (int(v) for v in _numbers(path, doc, cam, "resolution", 2))
+    K = np.array([[fu, 0.0, pu], [0.0, fv, pv], [0.0, 0.0, 1.0]])
+    return K, D, _MODELS[dist], (w, h)
+
+
+def read_camchain(path: Path, limits: Limits = DEFAULT_LIMITS) -> StereoRig:
+    """The stereo rig of ``cam0`` and ``cam1`` in a Kalibr camchain.
+
+    Raises:
+        InputFileError: missing or not YAML.
+        KnowledgeError: a camera or key is missing or malformed (the key names
+            it, e.g. ``cam1.T_cn_cnm1``), or the cameras differ in resolution.
+    """
+    import cv2
+
+    doc = read_yaml(path, limits)
+    if not isinstance(doc.data, dict):
+        raise KnowledgeError("expected a mapping of cameras", path=path, key="cam0", hint=_HINT)
+    K1, D1, m1, size = _camera(path, doc, "cam0")
+    K2, D2, m2, size2 = _camera(path, doc, "cam1")
+    if size != size2 or m1 != m2:
+        raise KnowledgeError(
+            "cam0 and cam1 differ in resolution or distortion model",
+            path=path,
+            key="cam1.resolution",
+            hint="kbtool's stereo rig needs two like cameras",
+        )
+    T = _numbers(path, doc, "cam1", "T_cn_cnm1", None, shape=(4, 4))
+    R, t = T[:3, :3], np.ascontiguousarray(T[:3, 3])
+    if not np.allclose(R @ R.T, np.eye(3), atol=1e-4) or np.linalg.det(R) < 0:
+        raise KnowledgeError(
+            "'T_cn_cnm1' is not a rigid transform", path=path, key="cam1.T_cn_cnm1"
+        )
+    u, _, vt = np.linalg.svd(R)  # Kalibr prints ~1e-5: snap to the nearest rotation
+    R = u @ vt
+    if m1 == "equidistant":
+        R1, R2, P1, P2, _ = cv2.fisheye.stereoRectify(
+            K1, D1, K2, D2, size, R, t.reshape(3, 1), cv2.fisheye.CALIB_ZERO_DISPARITY, balance=0.0
+        )
+    else:
+        R1, R2, P1, P2, *_ = cv2.stereoRectify(
+            K1, D1, K2, D2, size, R, t.reshape(3, 1), flags=cv2.CALIB_ZERO_DISPARITY, alpha=0
+        )
+    w, h = size
+    left = CameraCalibration("cam0", w, h, K1, D1, R1, P1, m1)
+    right = CameraCalibration("cam1", w, h, K2, D2, R2, P2, m2)
+    try:
+        return StereoRig(left, right)
+    except KnowledgeError as e:
+        raise KnowledgeError(
+            e.problem,
+            path=path,
+            key="cam1.T_cn_cnm1",
+            hint="cam1 must be to the right of cam0 (t_x < 0 in T_cn_cnm1)",
+        ) from e
+
+
+def camchain_yaml(rig: StereoRig) -> str:
+    """A camchain.yaml of a rig (``T_cn_cnm1`` recovered from the rectification)."""
+    from kbtool.sensors.opencv_stereo import rig_extrinsics
+
+    R, t = rig_extrinsics(rig)
+    T = np.eye(4)
+    T[:3, :3], T[:3, 3] = R, t
+    names = {v: k for k, v in _MODELS.items()}
+
+    def cam(c: CameraCalibration, extra: str) -> str:
+        K = c.K
+        fu_fv_pu_pv = ", ".join(repr(float(v)) for v in (K[0, 0], K[1, 1], K[0, 2], K[1, 2]))
+        return (
+            "  camera_model: pinhole\n"
+            f"  intrinsics: [{fu_fv_pu_pv}]\n"
+            f"  distortion_model: {names[c.distortion_model]}\n"
+            f"  distortion_coeffs: [{', '.join(repr(float(v)) for v in c.D[:4])}]\n"
+            f"  resolution: [{c.width}, {c.height}]\n" + extra
+        )
+
+    rows = "\n".join("  - [" + ", ".join(repr(float(v)) for v in r) + "]" for r in T)
+    return (
+        "cam0:\n"
+        + cam(rig.left, "  rostopic: /cam0/image_raw\n")
+        + "cam1:\n"
+        + cam(rig.right, f"  T_cn_cnm1:\n{rows}\n  rostopic: /cam1/image_raw\n")
+    )
