@@ -40,7 +40,13 @@ def parse_sigmas(items: list[str] | None) -> dict[str, float]:
 
 @handle_errors
 def recognize_command(
-    images: Annotated[Path, typer.Argument(help="Image set (stereo, RGB-D or plain folder).")],
+    images: Annotated[
+        Path,
+        typer.Argument(
+            help="Image set (stereo, RGB-D or plain folder), BOP dataset root, or ROS bag "
+            "(.bag, ROS 2 folder, .db3, .mcap)."
+        ),
+    ],
     kb_path: Annotated[Path, typer.Option("--kb", help="Knowledge folder.")] = Path(
         "knowledge/kitchen"
     ),
@@ -81,6 +87,44 @@ def recognize_command(
         bool, typer.Option("--no-pictures", help="Skip overlays and plots.")
     ] = False,
     fmt: Annotated[Format, typer.Option("--format", "-f")] = Format.text,
+    left: Annotated[str | None, typer.Option(help="Bag: colour (left) image topic.")] = None,
+    right: Annotated[str | None, typer.Option(help="Bag: right image topic.")] = None,
+    depth: Annotated[str | None, typer.Option(help="Bag: registered depth topic.")] = None,
+    camera_info: Annotated[
+        str | None, typer.Option(help="Bag: CameraInfo topic, or a calibration file.")
+    ] = None,
+    right_camera_info: Annotated[
+        str | None, typer.Option(help="Bag: the right camera's CameraInfo topic.")
+    ] = None,
+    sync_tolerance: Annotated[
+        float, typer.Option(min=0.0, help="Bag: largest stamp difference joined [s].")
+    ] = 0.01,
+    every: Annotated[int, typer.Option(min=1, help="Bag: every N-th frame.")] = 1,
+    start: Annotated[float | None, typer.Option(help="Bag: from this time [s].")] = None,
+    end: Annotated[float | None, typer.Option(help="Bag: up to this time [s].")] = None,
+    world_frame: Annotated[str, typer.Option(help="Bag: the TF frame of the world.")] = "world",
+    split: Annotated[str | None, typer.Option(help="BOP dataset: the split (test).")] = None,
+    scenes: Annotated[
+        str | None, typer.Option(help="BOP dataset: scene ids, e.g. 48,49 or 48-50.")
+    ] = None,
+    workers: Annotated[
+        int | None, typer.Option(min=1, help="Run on a local Dask cluster of N processes.")
+    ] = None,
+    scheduler: Annotated[
+        str | None, typer.Option(help="Run on the Dask cluster at tcp://HOST:PORT.")
+    ] = None,
+    min_disparity: Annotated[
+        int | None, typer.Option(min=0, help="Smallest stereo disparity searched [px].")
+    ] = None,
+    max_disparity: Annotated[
+        int | None, typer.Option(min=1, help="Largest stereo disparity searched [px].")
+    ] = None,
+    no_cache: Annotated[
+        bool, typer.Option("--no-cache", help="Rebuild distance fields and edge tables.")
+    ] = False,
+    no_timings: Annotated[
+        bool, typer.Option("--no-timings", help="Write 0 for timings (comparable outputs).")
+    ] = False,
 ) -> None:
     """Recognise knowledge objects in an image set with a multi-cue particle filter.
 
@@ -89,15 +133,31 @@ def recognize_command(
     """
     from kbtool.knowledge.knowledge_base import load_knowledge
     from kbtool.knowledge.robot_files import load_robot
+    from kbtool.tasks.open_input import open_input
     from kbtool.vision.cue_models import CueOverrides
-    from kbtool.vision.image_sets import open_image_set
     from kbtool.vision.recognition import RecognitionOptions
     from kbtool.vision.recognize_set import recognize_set
 
     if init not in ("auto", "uniform", "prior"):
         raise UsageError(f"--init must be auto, uniform or prior, not '{init}'")
     kb = load_knowledge(kb_path)
-    image_set = open_image_set(images)
+    image_set = open_input(
+        images,
+        _input_options(
+            left,
+            right,
+            depth,
+            camera_info,
+            right_camera_info,
+            sync_tolerance,
+            every,
+            start,
+            end,
+            world_frame,
+            split,
+            scenes,
+        ),
+    )
     targets = objects.split(",") if objects else None
     localize: list[str] = []
     if self_localize or localize_with:
@@ -128,10 +188,24 @@ def recognize_command(
         seed=seed,
         robot=robot,
         spot=spot,
+        disparity=(min_disparity, max_disparity),
     )
+    if no_cache:
+        from kbtool.vision.model_cache import disable_cache
+
+        disable_cache()
     with progress_bar("recognising", len(image_set)) as bar:
         report = recognize_set(
-            kb, image_set, options, out=out, overlays=not no_pictures, update=update, progress=bar
+            kb,
+            image_set,
+            options,
+            out=out,
+            overlays=not no_pictures,
+            update=update,
+            progress=bar,
+            workers=workers,
+            scheduler=scheduler,
+            timings=not no_timings,
         )
     if fmt is Format.json:
         echo_json(report.to_dict(kb, image_set) | {"updated": report.updated})
@@ -148,6 +222,55 @@ def recognize_command(
             f"kbtool: {len(report.errors)} of {len(image_set)} frames could not be read", err=True
         )
         raise typer.Exit(1)
+
+
+def _input_options(  # noqa: PLR0913 - one argument per CLI option
+    left: str | None,
+    right: str | None,
+    depth: str | None,
+    camera_info: str | None,
+    right_camera_info: str | None,
+    sync_tolerance: float,
+    every: int,
+    start: float | None,
+    end: float | None,
+    world_frame: str,
+    split: str | None,
+    scenes: str | None,
+):  # noqa: ANN202 - InputOptions, imported lazily
+    """The bag and BOP options, noting which were set (they fit only their input)."""
+    from kbtool.sensors.bop_dataset import parse_scenes
+    from kbtool.sensors.rosbag import BagOptions
+    from kbtool.sensors.rosbag_topics import BagTopics
+    from kbtool.tasks.open_input import InputOptions
+
+    info_file = None
+    if camera_info is not None and not camera_info.startswith("/"):
+        info_file, camera_info = Path(camera_info), None
+    bag = BagOptions(
+        BagTopics(left, right, depth, camera_info, right_camera_info),
+        tolerance=sync_tolerance,
+        every=every,
+        start=start,
+        end=end,
+        world_frame=world_frame,
+        camera_info_file=info_file,
+    )
+    bag_set = [
+        f"--{n.replace('_', '-')}"
+        for n, v in (
+            ("left", left),
+            ("right", right),
+            ("depth", depth),
+            ("camera_info", camera_info),
+            ("right_camera_info", right_camera_info),
+            ("start", start),
+            ("end", end),
+        )
+        if v is not None
+    ] + (["--every"] if every != 1 else [])
+    bop_set = [n for n, v in (("--split", split), ("--scenes", scenes)) if v is not None]
+    return InputOptions(bag, split or "test", parse_scenes(scenes), tuple(bag_set), tuple(bop_set))
 
 
 def _summary(report) -> None:  # noqa: ANN001

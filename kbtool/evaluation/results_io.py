@@ -115,6 +115,7 @@ def read_kbtool_results(path: Path) -> list[Estimate]:
                     np.asarray(o["t_m2c"], dtype=float),
                     float(f.get("time", -1.0)),
                     o.get("instance"),
+                    int(f.get("scene_id", 0)),
                 )
             )
     return out

@@ -143,18 +143,21 @@ def msg_yaml(cal: CameraCalibration, ros2: bool = False, frame_id: str | None = 
 def calibration_from_rosbags(msg: Any) -> CameraCalibration:
     """A calibration from a ``sensor_msgs/msg/CameraInfo`` deserialised by ``rosbags``.
 
+    ROS 2 messages spell the matrices ``k d r p``, ROS 1 ones ``K D R P``.
+
     Raises:
         KnowledgeError: the message is not a usable calibration.
     """
+
+    def field(name: str) -> list[float]:
+        return [float(v) for v in getattr(msg, name, getattr(msg, name.upper(), []))]
+
     return calibration_from_msg(
         {
             "header": {"frame_id": msg.header.frame_id},
             "width": int(msg.width),
             "height": int(msg.height),
             "distortion_model": msg.distortion_model or "plumb_bob",
-            "k": list(msg.k),
-            "d": list(msg.d),
-            "r": list(msg.r),
-            "p": list(msg.p),
         }
+        | {k: field(k) for k in "kdrp"}
     )

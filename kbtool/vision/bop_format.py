@@ -146,15 +146,23 @@ def _entries(path: Path, model: type[BaseModel], data: Any, many: bool) -> dict[
     return out
 
 
-def read_scene_camera(path: Path) -> dict[int, CameraInfo]:
+def read_scene_camera(path: Path, defaults: dict[str, Any] | None = None) -> dict[int, CameraInfo]:
     """``scene_camera.json``: image id -> camera.
+
+    Args:
+        path: the file.
+        defaults: ``cam_K`` / ``depth_scale`` for entries that lack them (a BOP
+            dataset's ``camera.json``).
 
     Raises:
         InputFileError: missing or not JSON.
         KnowledgeError: entries of the wrong form.
     """
+    data = read_json(path)
+    if defaults and isinstance(data, dict):
+        data = {k: defaults | v if isinstance(v, dict) else v for k, v in data.items()}
     out = {}
-    for im_id, e in _entries(path, _CamEntry, read_json(path), many=False).items():
+    for im_id, e in _entries(path, _CamEntry, data, many=False).items():
         T = None
         if e.cam_R_w2c is not None and e.cam_t_w2c is not None:
             R = _rotation(e.cam_R_w2c, path, f"{im_id}.cam_R_w2c")

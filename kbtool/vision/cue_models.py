@@ -78,6 +78,32 @@ def _apply(cue, name: str, ov: CueOverrides):  # noqa: ANN001, ANN202
     return cue
 
 
+def _distance_field(mesh, margin: float) -> DistanceField:  # noqa: ANN001
+    """The object's distance field, from the on-disk cache when it was built before."""
+    from kbtool.vision.model_cache import cached
+
+    def build() -> dict[str, np.ndarray]:
+        f = DistanceField.build(mesh, margin)
+        return {"origin": f.origin, "step": np.float64(f.step), "dist": f.dist, "normal": f.normal}
+
+    t = cached(
+        "distance_field", mesh, {"margin": margin}, ("origin", "step", "dist", "normal"), build
+    )
+    return DistanceField(t["origin"], float(t["step"]), t["dist"], t["normal"])
+
+
+def _edges(mesh, feature_angle: float) -> tuple[np.ndarray, np.ndarray]:  # noqa: ANN001
+    """The mesh's straight feature edges and their face normals, cached on disk."""
+    from kbtool.vision.model_cache import cached
+
+    def build() -> dict[str, np.ndarray]:
+        segs, normals = auto_edges_with_normals(mesh, feature_angle)
+        return {"segments": segs, "normals": normals}
+
+    t = cached("edges", mesh, {"feature_angle": feature_angle}, ("segments", "normals"), build)
+    return t["segments"], t["normals"]
+
+
 def build_models(
     kb: KnowledgeBase, instance: str, overrides: CueOverrides | None = None
 ) -> ObjectModels:
@@ -108,7 +134,7 @@ def build_models(
             key="visual",
             hint="enable shape, color or edges in its knowledge, or with --cues",
         )
-    field_ = DistanceField.build(mesh, shape.gate + 0.01) if shape is not None else None
+    field_ = _distance_field(mesh, shape.gate + 0.01) if shape is not None else None
     cmodel = None
     if color is not None:
         refs = np.stack([condition_values(entry.path, c) for c in color.conditions])
@@ -116,7 +142,7 @@ def build_models(
     segs, normals = None, None
     if edges is not None:
         if edges.segments == "auto":
-            segs, normals = auto_edges_with_normals(mesh, edges.feature_angle)
+            segs, normals = _edges(mesh, edges.feature_angle)
         else:
             segs = np.asarray(edges.segments, dtype=np.float64)
         if len(segs) == 0:

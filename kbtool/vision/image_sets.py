@@ -29,6 +29,18 @@ from kbtool.vision.images import IMAGE_SUFFIXES, read_color, read_depth
 from kbtool.vision.stereo_rig import StereoRig
 
 Layout = Literal["rgbd", "stereo", "mono"]
+FrameMode = Literal["independent", "sequence"]
+
+#: How frames of each layout relate by default: ``independent`` shots (each frame is
+#: searched afresh, with its own seed) or a ``sequence`` (particles carry over).
+#: Folder sets and BOP datasets hold shots; a bag is a recording.
+LAYOUT_FRAMES: dict[str, FrameMode] = {
+    "bag": "sequence",
+    "bop": "independent",
+    "mono": "independent",
+    "rgbd": "independent",
+    "stereo": "independent",
+}
 
 
 @dataclass
@@ -45,6 +57,7 @@ class Frame:
         T_world_cam: (4, 4) camera pose in the world, when the set records it.
         gt: ground-truth poses in this image.
         path: the colour image file.
+        stamp: the capture time [s] (ROS header stamp), when the set records it.
     """
 
     im_id: int
@@ -56,6 +69,7 @@ class Frame:
     T_world_cam: np.ndarray | None = None
     gt: list[GtPose] = field(default_factory=list)
     path: Path | None = None
+    stamp: float | None = None
 
 
 @dataclass(frozen=True)
@@ -126,6 +140,11 @@ class ImageSet:
 
     def __len__(self) -> int:
         return len(self.entries)
+
+    @property
+    def default_frames(self) -> FrameMode:
+        """Whether this layout's frames are independent shots or a sequence."""
+        return LAYOUT_FRAMES[self.layout]
 
     @property
     def im_ids(self) -> list[int]:
@@ -220,8 +239,13 @@ def detect_layout(root: Path) -> Layout:
     )
 
 
-def open_image_set(path: Path, limits: Limits = DEFAULT_LIMITS) -> ImageSet:
+def open_image_set(
+    path: Path, limits: Limits = DEFAULT_LIMITS, camera_defaults: dict | None = None
+) -> ImageSet:
     """Open an image set without decoding any image.
+
+    ``camera_defaults`` fills ``cam_K``/``depth_scale`` missing from ``scene_camera.json``
+    (a BOP dataset's ``camera.json``).
 
     Raises:
         InputFileError: not an image set, or a JSON file is unreadable.
@@ -232,7 +256,7 @@ def open_image_set(path: Path, limits: Limits = DEFAULT_LIMITS) -> ImageSet:
         raise InputFileError(f"image set '{root}' is not a folder", path=root)
     layout = detect_layout(root)
     cams = (
-        read_scene_camera(root / "scene_camera.json")
+        read_scene_camera(root / "scene_camera.json", camera_defaults)
         if (root / "scene_camera.json").is_file()
         else {}
     )

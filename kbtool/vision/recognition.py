@@ -19,6 +19,7 @@ from kbtool.errors import UsageError
 from kbtool.geometry.transforms import make_transform, rotation_angle, rpy_to_matrix
 from kbtool.knowledge.knowledge_base import KnowledgeBase
 from kbtool.vision.cue_models import ObjectModels, build_models
+from kbtool.vision.disparity_range import with_disparity_range
 from kbtool.vision.features import extract_features
 from kbtool.vision.frame_context import FrameContext, cue_log_likelihoods
 from kbtool.vision.image_sets import Frame
@@ -64,7 +65,8 @@ class Recognizer:
 
     def __init__(self, kb: KnowledgeBase, options: RecognitionOptions) -> None:
         self.kb = kb
-        self.options = options
+        self.options = with_disparity_range(kb, options)
+        options = self.options
         self.rng = np.random.default_rng(options.seed)
         names = options.objects
         if names is None:
@@ -129,11 +131,12 @@ class Recognizer:
         if frame.T_world_cam is not None:
             return frame.T_world_cam
         robot, spot = self.options.robot, self.options.spot
+        if robot is None and spot is None:
+            return np.eye(4)  # no pose and no robot: the camera frame is the world frame
         if robot is None or spot is None:
             raise UsageError(
-                f"frame {frame.im_id} has no camera pose",
-                hint="use a set whose scene_camera.json has cam_R_w2c/cam_t_w2c, "
-                "or pass --robot and --spot",
+                f"frame {frame.im_id} has no camera pose: --robot and --spot go together",
+                hint="pass both, or neither (then the camera frame is the world frame)",
             )
         from kbtool.render.viewpoints import base_pose, head_camera_offsets
 
@@ -151,6 +154,11 @@ class Recognizer:
             self._occluder_scene = (known, build_scene(self.kb, known))
         scene = self._occluder_scene[1]
         return depth_map(scene, camera, T_world_cam)
+
+    def reset(self, seed: int | list[int]) -> None:
+        """Forget every object's particles and reseed: the next frame is searched afresh."""
+        self.particles.clear()
+        self.rng = np.random.default_rng(seed)
 
     # -- one frame -----------------------------------------------------------------
 
@@ -178,7 +186,9 @@ class Recognizer:
                 features.corners[~explained],
             )
         ctx = FrameContext(features, frame.camera, T_world_cam, occ)
-        result = FrameResult(frame.im_id, feature_seconds=feature_seconds, context=ctx)
+        result = FrameResult(
+            frame.im_id, feature_seconds=feature_seconds, context=ctx, stamp=frame.stamp
+        )
         for name in self.options.localize:
             obj, loc = self._localize(name, ctx, frame)
             result.objects.append(obj)

@@ -52,8 +52,12 @@ def frame_json(r: FrameResult) -> dict[str, Any]:
                 "error_rotation": loc.error_rotation,
             }
         )
-    return {
-        "im_id": r.im_id,
+    out: dict[str, Any] = {"im_id": r.im_id}
+    if r.scene_id is not None:
+        out["scene_id"] = r.scene_id
+    if r.stamp is not None:
+        out["stamp"] = r.stamp
+    return out | {
         "time": r.seconds,
         "feature_time": r.feature_seconds,
         "objects": objs,
@@ -77,6 +81,7 @@ def estimates(results: list[FrameResult]) -> list[Estimate]:
                     o.T_cam_object[:3, 3],
                     r.seconds,
                     o.instance,
+                    r.scene_id or 0,
                 )
             )
     return out

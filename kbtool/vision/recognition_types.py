@@ -35,6 +35,8 @@ class RecognitionOptions:
         spot: where the robot stands, for frames without camera poses.
         camera_prior_error: (dx [m], dy [m], dyaw [rad]) applied to the set's camera
             poses before self-localisation (to rehearse odometry error).
+        disparity: (min, max) stereo search range [px] overriding the knowledge's
+            (None: the union of the searched objects' ``recognition.disparity``, else 0-128).
     """
 
     objects: list[str] | None = None
@@ -49,6 +51,7 @@ class RecognitionOptions:
     robot: LoadedRobot | None = None
     spot: str | None = None
     camera_prior_error: tuple[float, float, float] = (0.0, 0.0, 0.0)
+    disparity: tuple[int | None, int | None] = (None, None)
 
 
 @dataclass
@@ -119,3 +122,5 @@ class FrameResult:
     feature_seconds: float = 0.0
     particles: dict[str, Particles] = field(default_factory=dict)
     context: FrameContext | None = None
+    stamp: float | None = None
+    scene_id: int | None = None

@@ -59,6 +59,10 @@ def recognize_set(
     overlays: bool = True,
     update: bool = False,
     progress: Callable[[int, int], None] | None = None,
+    frames: str | None = None,
+    workers: int | None = None,
+    scheduler: str | None = None,
+    timings: bool = True,
 ) -> SetReport:
     """Recognise objects in every frame of a set.
 
@@ -70,24 +74,38 @@ def recognize_set(
         overlays: write the overlay and likelihood PNGs.
         update: write confidently recognised poses (and the robot pose) to the world state.
         progress: called with (frames done, frames total).
+        frames: ``independent`` or ``sequence`` (default: the set's layout's).
+        workers: run on a local Dask cluster of this many processes.
+        scheduler: run on the Dask cluster at this address (``tcp://HOST:PORT``).
+        timings: keep measured seconds (False: 0, so runs compare byte for byte).
 
     Returns:
         The report; unreadable frames are in ``errors`` and the others still processed.
     """
-    rec = Recognizer(kb, options)
+    from kbtool.tasks.recognize_batch import (
+        RecognitionJob,
+        _recognizer,
+        plan_chunks,
+        run_dask,
+        run_serial,
+    )
+
     report = SetReport()
-    total = len(image_set)
-    meshes = {n: kb.geometry(n).mesh for n in rec.models}
-    for k, item in enumerate(image_set):
-        if isinstance(item, FrameError):
-            report.errors.append(item)
-        else:
-            result = rec.process(item)
-            report.frames.append(result)
-            if out is not None and overlays:
-                _write_pictures(out, item, result, rec, meshes, report)
-        if progress is not None:
-            progress(k + 1, total)
+    sets = list(image_set.scenes()) if hasattr(image_set, "scenes") else [(None, image_set)]
+    chunks = plan_chunks(sets, frames or image_set.default_frames)
+    job = RecognitionJob(kb.root, options, out, overlays, timings)
+    if workers is None and scheduler is None:
+        _recognizer(job, kb)  # raises here on unknown instances, before any frame
+        items = run_serial(job, chunks, kb, progress)
+    else:
+        Recognizer(kb, options)  # the same checks before anything is sent out
+        items = run_dask(job, chunks, workers=workers, scheduler=scheduler, progress=progress)
+    for item in items:
+        (report.errors if isinstance(item, FrameError) else report.frames).append(item)
+    if out is not None and overlays:
+        report.outputs.extend(
+            sorted(p for d in ("overlays", "plots") for p in out.rglob(f"{d}/*.png"))
+        )
     if out is not None:
         path = out / "results.json"
         write_text_atomic(path, json.dumps(report.to_dict(kb, image_set), indent=1) + "\n")

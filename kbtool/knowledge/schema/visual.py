@@ -203,6 +203,22 @@ class Spread(StrictModel):
     rotation: Positive = Field(default=0.3, description="[rad]")
 
 
+class DisparityRange(StrictModel):
+    """The stereo search range for this object: near objects need a larger ``max``.
+
+    A frame is searched over the union of the ranges of the objects looked for.
+    """
+
+    min: int = Field(default=0, ge=0, le=4096, description="Smallest disparity [px].")
+    max: int = Field(default=128, ge=1, le=4096, description="Largest disparity [px].")
+
+    @model_validator(mode="after")
+    def _order(self) -> DisparityRange:
+        if self.min >= self.max:
+            raise ValueError(f"disparity min ({self.min}) must be below max ({self.max})")
+        return self
+
+
 class RecognitionSettings(StrictModel):
     """How the particle filter searches for this object.
 
@@ -216,6 +232,9 @@ class RecognitionSettings(StrictModel):
     iterations: int = Field(default=15, ge=1, le=1000)
     spread: Spread = Field(default_factory=Spread)
     confidence: Confidence = Field(default_factory=Confidence)
+    disparity: DisparityRange | None = Field(
+        default=None, description="Stereo search range [px] (default 0-128)."
+    )
 
 
 __all__ = [
@@ -223,6 +242,7 @@ __all__ = [
     "ColorCondition",
     "ColorCue",
     "Confidence",
+    "DisparityRange",
     "EdgeCue",
     "HistogramBins",
     "HistogramLayout",

@@ -1,0 +1,378 @@
+"""ROS bags as image sets: ROS 1 ``.bag`` and ROS 2 (folder, ``.db3``, ``.mcap``) via ``rosbags``.
+
+Topics (``sensor_msgs/Image`` or ``CompressedImage``, ``sensor_msgs/CameraInfo``)
+are given or detected.  The colour (left) topic drives the frames: each of its
+messages is a frame, joined to the right and depth messages whose header stamps
+are nearest to it, within ``tolerance`` [s]; a frame without a partner is
+skipped and counted.  Frame ids are the index of the colour message in the bag,
+so ``--every``/``--start``/``--end`` keep the ids of the full bag.  The camera
+pose comes from ``/tf`` and ``/tf_static`` at the frame's stamp when the world
+frame is an ancestor of the camera's frame; otherwise it is left unknown.
+Nothing is decoded before a frame is loaded; :meth:`BagSet.load` opens the bag
+itself, so a frame can be loaded in another process.
+"""
+
+from __future__ import annotations
+
+import logging
+from collections.abc import Iterator
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from kbtool.errors import InputFileError, KbError, UsageError
+from kbtool.knowledge.limits import DEFAULT_LIMITS, Limits
+from kbtool.sensors.rosbag_topics import BagTopics, choose_topics
+from kbtool.sensors.tf_tree import TfTree, transform_from_msg
+from kbtool.vision.calibration import CameraCalibration
+from kbtool.vision.camera import PinholeCamera
+from kbtool.vision.image_sets import Frame, FrameError
+from kbtool.vision.stereo_rig import StereoRig
+
+log = logging.getLogger(__name__)
+
+ROS2_SUFFIXES = (".db3", ".mcap")
+
+
+@dataclass(frozen=True)
+class BagOptions:
+    """How to read a bag.
+
+    Attributes:
+        topics: the topics to use (None entries are detected).
+        tolerance: largest stamp difference of joined messages and of the TF used [s].
+        every: keep every N-th colour frame.
+        start: skip frames stamped earlier than this, from the bag's first message [s].
+        end: skip frames stamped later than this, from the bag's first message [s].
+        world_frame: the TF frame the knowledge's world is.
+        camera_info_file: a calibration file used instead of a CameraInfo topic.
+    """
+
+    topics: BagTopics = field(default_factory=BagTopics)
+    tolerance: float = 0.01
+    every: int = 1
+    start: float | None = None
+    end: float | None = None
+    world_frame: str = "world"
+    camera_info_file: Path | None = None
+
+
+@dataclass(frozen=True)
+class BagEntry:
+    """One frame: its id, header stamp [s] and the bag times [ns] of its messages."""
+
+    im_id: int
+    stamp: float
+    color: int
+    right: int | None = None
+    depth: int | None = None
+
+
+def bag_paths(path: Path) -> list[Path]:
+    """What ``AnyReader`` opens for a bag path (a ROS 2 file means its folder).
+
+    Raises:
+        InputFileError: not a bag.
+    """
+    p = Path(path)
+    if p.is_file() and p.suffix == ".bag":
+        return [p]
+    if p.is_file() and p.suffix in ROS2_SUFFIXES:
+        if (p.parent / "metadata.yaml").is_file():
+            return [p.parent]
+        raise InputFileError(
+            "a ROS 2 storage file without its metadata.yaml",
+            path=p,
+            hint="give the bag folder that ros2 bag record wrote (with metadata.yaml)",
+        )
+    if p.is_dir() and (p / "metadata.yaml").is_file():
+        return [p]
+    raise InputFileError(
+        f"'{p}' is not a ROS bag", path=p, hint="give a .bag file or a ROS 2 bag folder"
+    )
+
+
+def is_bag(path: Path) -> bool:
+    """Whether a path is a ROS 1 or ROS 2 bag."""
+    try:
+        bag_paths(path)
+    except InputFileError:
+        return False
+    return True
+
+
+def _reader(path: Path):  # noqa: ANN202 - rosbags' AnyReader
+    from rosbags.highlevel import AnyReader
+    from rosbags.typesys import Stores, get_typestore
+
+    try:
+        return AnyReader(bag_paths(path), default_typestore=get_typestore(Stores.ROS2_HUMBLE))
+    except KbError:
+        raise
+    except Exception as e:  # rosbags raises its own error classes per format
+        raise InputFileError(f"cannot open the bag: {e}", path=path) from e
+
+
+def _stamp(msg: Any) -> float:
+    s = msg.header.stamp
+    return float(s.sec) + float(s.nanosec) * 1e-9
+
+
+def _nearest(stamps: np.ndarray, t: float, tol: float) -> int | None:
+    if len(stamps) == 0:
+        return None
+    k = int(np.searchsorted(stamps, t))
+    best = min((i for i in (k - 1, k) if 0 <= i < len(stamps)), key=lambda i: abs(stamps[i] - t))
+    return best if abs(stamps[best] - t) <= tol else None
+
+
+@dataclass
+class BagSet:
+    """A bag read as an image set (same interface as :class:`~kbtool.vision.image_sets.ImageSet`).
+
+    Attributes:
+        root: the bag path.
+        layout: ``bag``.
+        entries: the frames.
+        topics: the topics used.
+        camera: the colour camera.
+        stereo: the stereo rig, when a right topic is used.
+        options: the reading options.
+        skipped: colour frames dropped for want of a partner within the tolerance.
+        tf: the transform tree, or None when the world frame is not in it.
+        camera_frame: the TF frame of the colour camera.
+        limits: caps applied when decoding.
+    """
+
+    root: Path
+    entries: list[BagEntry]
+    topics: BagTopics
+    camera: PinholeCamera
+    stereo: StereoRig | None
+    options: BagOptions
+    skipped: int = 0
+    tf: TfTree | None = None
+    camera_frame: str = ""
+    limits: Limits = DEFAULT_LIMITS
+    layout: str = "bag"
+    gt: dict | None = None
+
+    def __len__(self) -> int:
+        return len(self.entries)
+
+    @property
+    def im_ids(self) -> list[int]:
+        """Frame ids in order."""
+        return [e.im_id for e in self.entries]
+
+    @property
+    def default_frames(self) -> str:
+        """A bag is a recording: particles carry over from frame to frame."""
+        from kbtool.vision.image_sets import LAYOUT_FRAMES
+
+        return LAYOUT_FRAMES["bag"]
+
+    def _keys(self, entry: BagEntry) -> list[tuple[str, int]]:
+        """(topic, bag time) of the entry's messages."""
+        t = self.topics
+        return [
+            (topic, time)
+            for topic, time in (
+                (t.left, entry.color),
+                (t.right, entry.right),
+                (t.depth, entry.depth),
+            )
+            if topic is not None and time is not None
+        ]
+
+    def _frame(self, entry: BagEntry, msgs: dict[tuple[str, int], Any]) -> Frame:
+        from kbtool.sensors.ros_images import decode_color, decode_depth
+
+        left, right, depth = self.topics.left, self.topics.right, self.topics.depth
+        bgr = decode_color(msgs[(str(left), entry.color)], left or "")
+        if bgr.shape[:2] != (self.camera.height, self.camera.width):
+            raise InputFileError(
+                f"image is {bgr.shape[1]}x{bgr.shape[0]}, but the camera info says "
+                f"{self.camera.width}x{self.camera.height}",
+                path=self.root,
+                key=self.topics.left,
+            )
+        frame = Frame(entry.im_id, bgr, self.camera, stereo=self.stereo, path=self.root)
+        frame.stamp = entry.stamp
+        if entry.right is not None:
+            frame.right_bgr = decode_color(msgs[(str(right), entry.right)], right or "")
+            if frame.right_bgr.shape != bgr.shape:
+                raise InputFileError(
+                    "right image differs in size from the left one",
+                    path=self.root,
+                    key=self.topics.right,
+                )
+        if entry.depth is not None:
+            frame.depth = decode_depth(msgs[(str(depth), entry.depth)], depth or "")
+            if frame.depth.shape != bgr.shape[:2]:
+                raise InputFileError(
+                    "depth image differs in size from the colour image (not registered?)",
+                    path=self.root,
+                    key=self.topics.depth,
+                    hint="record the depth registered to the colour camera",
+                )
+        if self.tf is not None:
+            frame.T_world_cam = self.tf.lookup(
+                self.options.world_frame, self.camera_frame, entry.stamp
+            )
+        return frame
+
+    def _messages(self, entries: list[BagEntry]) -> Iterator[tuple[BagEntry, dict]]:
+        """Each entry with its deserialised messages, reading the bag once in order."""
+        wanted = {k for e in entries for k in self._keys(e)}
+        topics = {topic for topic, _ in wanted}
+        pending = list(entries)
+        got: dict[tuple[str, int], Any] = {}
+        with _reader(self.root) as reader:
+            conns = [c for c in reader.connections if c.topic in topics]
+            lo, hi = min(t for _, t in wanted), max(t for _, t in wanted) + 1
+            for conn, t, raw in reader.messages(connections=conns, start=lo, stop=hi):
+                if (conn.topic, t) in wanted:
+                    got[(conn.topic, t)] = reader.deserialize(raw, conn.msgtype)
+                while pending and all(k in got for k in self._keys(pending[0])):
+                    e = pending.pop(0)
+                    yield e, got
+                    for k in self._keys(e):
+                        got.pop(k, None)
+        for e in pending:
+            yield e, got
+
+    def load(self, entry: BagEntry) -> Frame:
+        """Decode one frame (opens the bag).
+
+        Raises:
+            InputFileError: a message is missing, truncated or of an unknown encoding.
+        """
+        for e, msgs in self._messages([entry]):
+            return self._checked(e, msgs)
+        raise InputFileError(f"frame {entry.im_id} is not in the bag", path=self.root)
+
+    def _checked(self, entry: BagEntry, msgs: dict) -> Frame:
+        if any(k not in msgs for k in self._keys(entry)):
+            raise InputFileError(
+                f"a message of frame {entry.im_id} is missing from the bag", path=self.root
+            )
+        return self._frame(entry, msgs)
+
+    def __iter__(self) -> Iterator[Frame | FrameError]:
+        if not self.entries:
+            return
+        for entry, msgs in self._messages(self.entries):
+            try:
+                yield self._checked(entry, msgs)
+            except KbError as e:
+                yield FrameError(entry.im_id, self.root, e)
+
+
+def _calibration(reader: Any, topic: str | None, path: Path) -> tuple[CameraCalibration, str]:
+    from kbtool.sensors.camera_info_msg import calibration_from_rosbags
+
+    conns = [c for c in reader.connections if c.topic == topic]
+    for conn, _, raw in reader.messages(connections=conns):
+        msg = reader.deserialize(raw, conn.msgtype)
+        try:
+            return calibration_from_rosbags(msg), msg.header.frame_id
+        except KbError as e:
+            raise type(e)(e.problem, path=path, key=topic, hint=e.hint) from e
+    raise UsageError(
+        f"no camera info for the images in the bag (topic {topic})",
+        key="--camera-info",
+        hint="name the CameraInfo topic with --camera-info, or give a calibration file",
+    )
+
+
+def open_bag(
+    path: Path, options: BagOptions = BagOptions(), limits: Limits = DEFAULT_LIMITS
+) -> BagSet:
+    """Index a bag: choose topics, join the frames by stamp, read camera info and TF.
+
+    Raises:
+        InputFileError: not a bag, or unreadable.
+        UsageError: topics missing or ambiguous (the error lists the candidates).
+        KnowledgeError: a CameraInfo message or file is not a usable calibration.
+    """
+    from kbtool.vision.calibration import read_calibration
+
+    root = Path(path)
+    with _reader(root) as reader:
+        types = {c.topic: c.msgtype for c in reader.connections}
+        topics = choose_topics(types, options.topics)
+        stamps: dict[str, list[tuple[float, int]]] = {}
+        image_topics = [t for t in (topics.left, topics.right, topics.depth) if t]
+        tf = TfTree(tolerance=max(options.tolerance, 0.05))
+        tf_topics = [t for t in ("/tf", "/tf_static") if t in types]
+        conns = [c for c in reader.connections if c.topic in image_topics + tf_topics]
+        frame_ids: dict[str, str] = {}
+        for conn, t, raw in reader.messages(connections=conns):
+            msg = reader.deserialize(raw, conn.msgtype)
+            if conn.topic in tf_topics:
+                for tr in msg.transforms:
+                    tf.add(
+                        tr.header.frame_id,
+                        tr.child_frame_id,
+                        _stamp(tr),
+                        transform_from_msg(tr.transform),
+                        static=conn.topic == "/tf_static",
+                    )
+                continue
+            stamps.setdefault(conn.topic, []).append((_stamp(msg), t))
+            frame_ids.setdefault(conn.topic, msg.header.frame_id)
+        if options.camera_info_file is not None:
+            left = read_calibration(options.camera_info_file, limits)
+            cam_frame = frame_ids.get(topics.left or "", "")
+        else:
+            left, cam_frame = _calibration(reader, topics.camera_info, root)
+        rig = None
+        if topics.right:
+            right, _ = _calibration(reader, topics.right_camera_info, root)
+            rig = StereoRig(left, right)
+        t0 = reader.start_time * 1e-9
+    cam_frame = cam_frame or frame_ids.get(topics.left or "", "")
+    entries, skipped = _join(stamps, topics, options, t0)
+    if skipped:
+        log.warning("%d colour frames had no partner within %.3f s", skipped, options.tolerance)
+    world = options.world_frame.lstrip("/")
+    use_tf = tf if (world in tf.frames() and cam_frame.lstrip("/") in tf.frames()) else None
+    camera = PinholeCamera.from_calibration(left)
+    return BagSet(root, entries, topics, camera, rig, options, skipped, use_tf, cam_frame, limits)
+
+
+def _join(
+    stamps: dict[str, list[tuple[float, int]]], topics: BagTopics, options: BagOptions, t0: float
+) -> tuple[list[BagEntry], int]:
+    if options.every < 1:
+        raise UsageError("--every must be at least 1", key="--every")
+    colors = sorted(stamps.get(topics.left or "", []), key=lambda x: x[1])
+    others = {}
+    for name in ("right", "depth"):
+        topic = getattr(topics, name)
+        rows = sorted(stamps.get(topic, []) if topic else [])
+        others[name] = (np.array([s for s, _ in rows]), [t for _, t in rows])
+    entries, skipped = [], 0
+    for im_id, (stamp, t) in enumerate(colors):
+        if im_id % options.every:
+            continue
+        rel = stamp - t0
+        if (options.start is not None and rel < options.start) or (
+            options.end is not None and rel > options.end
+        ):
+            continue
+        parts: dict[str, int | None] = {}
+        for name, (ss, ts) in others.items():
+            if getattr(topics, name) is None:
+                parts[name] = None
+                continue
+            k = _nearest(ss, stamp, options.tolerance)
+            parts[name] = None if k is None else ts[k]
+        if any(getattr(topics, n) and parts[n] is None for n in others):
+            skipped += 1
+            continue
+        entries.append(BagEntry(im_id, stamp, t, parts["right"], parts["depth"]))
+    return entries, skipped

@@ -1,0 +1,214 @@
+"""Recognition over many frames as units of work, run in order or on a Dask cluster.
+
+A batch is cut into *chunks*: in ``independent`` mode one frame each (the
+recogniser forgets its particles and is reseeded from ``(seed, scene_id, im_id)``
+before every frame), in ``sequence`` mode one whole sequence (a set, or a scene
+of a BOP dataset; reseeded from ``(seed, scene_id)`` at its start, particles
+carried over inside it).  A chunk's results depend only on the chunk, so running
+the chunks one after another here or as Dask tasks on any number of workers
+gives the same numbers, and results are put back in chunk order.
+
+On a cluster every worker process builds the knowledge base and recogniser once
+(cached by the job's token) and reads frames from the set itself, so workers
+need kbtool installed and read access to the knowledge and the images (and
+write access to the output folder for overlays).
+"""
+
+from __future__ import annotations
+
+import logging
+import uuid
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass, field, replace
+from pathlib import Path
+from typing import Any
+
+from kbtool.errors import KbError, UsageError
+
+log = logging.getLogger(__name__)
+
+#: Per-process cache of recognisers, keyed by the job token.
+_RECOGNIZERS: dict[str, Any] = {}
+
+
+def frame_seed(seed: int, scene_id: int | None, im_id: int | None) -> list[int]:
+    """The seed of one frame (or, with ``im_id=None``, one sequence): SeedSequence entropy."""
+    parts = [int(seed), -1 if scene_id is None else int(scene_id)]
+    if im_id is not None:
+        parts.append(int(im_id))
+    return [p & 0xFFFFFFFF for p in parts]
+
+
+@dataclass(frozen=True)
+class RecognitionJob:
+    """What every chunk of a batch shares.
+
+    Attributes:
+        kb_root: the knowledge folder (loaded once per worker process).
+        options: recognition options.
+        out: folder for overlays and plots (None: none).
+        overlays: write the overlay and likelihood PNGs.
+        timings: keep the measured seconds (False writes 0, for byte-comparable output).
+        token: identifies the job in the workers' recogniser cache.
+    """
+
+    kb_root: Path
+    options: Any
+    out: Path | None = None
+    overlays: bool = True
+    timings: bool = True
+    token: str = field(default_factory=lambda: uuid.uuid4().hex)
+
+
+@dataclass(frozen=True)
+class Chunk:
+    """One unit of work: frames of one set, in order."""
+
+    image_set: Any
+    entries: tuple[Any, ...]
+    mode: str
+    scene_id: int | None = None
+
+
+def plan_chunks(sets: Sequence[tuple[int | None, Any]], mode: str) -> list[Chunk]:
+    """Cut (scene id, image set) pairs into chunks.
+
+    Raises:
+        UsageError: ``mode`` is neither ``independent`` nor ``sequence``.
+    """
+    if mode not in ("independent", "sequence"):
+        raise UsageError(f"--frames must be independent or sequence, not '{mode}'")
+    out = []
+    for scene_id, s in sets:
+        if mode == "sequence":
+            out.append(Chunk(s, tuple(s.entries), mode, scene_id))
+        else:
+            out.extend(Chunk(s, (e,), mode, scene_id) for e in s.entries)
+    return [c for c in out if c.entries]
+
+
+def _recognizer(job: RecognitionJob, kb: Any = None) -> Any:
+    rec = _RECOGNIZERS.get(job.token)
+    if rec is None:
+        from kbtool.knowledge.knowledge_base import load_knowledge
+        from kbtool.vision.recognition import Recognizer
+
+        _RECOGNIZERS.clear()  # one job per process at a time
+        rec = Recognizer(kb if kb is not None else load_knowledge(job.kb_root), job.options)
+        _RECOGNIZERS[job.token] = rec
+    return rec
+
+
+def _light(result: Any, job: RecognitionJob, scene_id: int | None) -> Any:
+    """The result without images and particles (what is kept and sent back)."""
+    objects = [o if job.timings else replace(o, seconds=0.0) for o in result.objects]
+    return replace(
+        result,
+        particles={},
+        context=None,
+        objects=objects,
+        scene_id=scene_id,
+        seconds=result.seconds if job.timings else 0.0,
+        feature_seconds=result.feature_seconds if job.timings else 0.0,
+    )
+
+
+def run_chunk(job: RecognitionJob, chunk: Chunk, kb: Any = None) -> list[Any]:
+    """Recognise one chunk; returns FrameResults (light) and FrameErrors in frame order."""
+    from kbtool.vision.image_sets import FrameError
+
+    rec = _recognizer(job, kb)
+    seed = rec.options.seed
+    if chunk.mode == "sequence":
+        rec.reset(seed if chunk.scene_id is None else frame_seed(seed, chunk.scene_id, None))
+    out: list[Any] = []
+    frames = (
+        chunk.image_set
+        if chunk.mode == "sequence" and len(chunk.entries) == len(chunk.image_set)
+        else None
+    )
+    items = (
+        iter(frames) if frames is not None else (_load(chunk.image_set, e) for e in chunk.entries)
+    )
+    for item in items:
+        if isinstance(item, FrameError):
+            out.append(item)
+            continue
+        if chunk.mode == "independent":
+            rec.reset(frame_seed(seed, chunk.scene_id, item.im_id))
+        result = rec.process(item)
+        if job.out is not None and job.overlays:
+            _pictures(job, chunk.scene_id, item, result, rec)
+        out.append(_light(result, job, chunk.scene_id))
+    return out
+
+
+def _load(image_set: Any, entry: Any) -> Any:
+    from kbtool.vision.image_sets import FrameError
+
+    try:
+        return image_set.load(entry)
+    except KbError as e:
+        return FrameError(entry.im_id, e.path or Path(str(image_set.root)), e)
+
+
+def _pictures(job: RecognitionJob, scene_id: int | None, frame: Any, result: Any, rec: Any) -> None:
+    from kbtool.vision.recognize_set import SetReport, _write_pictures
+
+    assert job.out is not None
+    out = job.out if scene_id is None else job.out / f"scene_{scene_id:06d}"
+    meshes = {n: rec.kb.geometry(n).mesh for n in rec.models}
+    _write_pictures(out, frame, result, rec, meshes, SetReport())
+
+
+def run_serial(
+    job: RecognitionJob,
+    chunks: list[Chunk],
+    kb: Any = None,
+    progress: Callable[[int, int], None] | None = None,
+) -> list[Any]:
+    """Run the chunks here, one after another."""
+    total = sum(len(c.entries) for c in chunks)
+    done, out = 0, []
+    for c in chunks:
+        out.extend(run_chunk(job, c, kb))
+        done += len(c.entries)
+        if progress is not None:
+            progress(done, total)
+    return out
+
+
+def run_dask(
+    job: RecognitionJob,
+    chunks: list[Chunk],
+    *,
+    workers: int | None = None,
+    scheduler: str | None = None,
+    progress: Callable[[int, int], None] | None = None,
+) -> list[Any]:
+    """Run the chunks as Dask tasks, results in chunk order.
+
+    The cluster is a new local one of ``workers`` processes (one thread each,
+    loopback only) or the one at ``scheduler``.
+
+    Raises:
+        MissingExtraError: dask[distributed] is not installed.
+        UsageError: the scheduler cannot be reached.
+    """
+    from kbtool.tasks.dask_cluster import client_for
+
+    total = sum(len(c.entries) for c in chunks)
+    with client_for(workers, scheduler) as client:
+        futures = client.map(run_chunk, [job] * len(chunks), chunks, pure=False)
+        index = {f.key: k for k, f in enumerate(futures)}
+        results: list[list[Any] | None] = [None] * len(chunks)
+        from distributed import as_completed
+
+        done = 0
+        for fut in as_completed(futures):
+            k = index[fut.key]
+            results[k] = fut.result()
+            done += len(chunks[k].entries)
+            if progress is not None:
+                progress(done, total)
+    return [r for chunk in results for r in (chunk or [])]

@@ -1,0 +1,178 @@
+"""Write small ROS 1 and ROS 2 bags from the bundled sample with rosbags' own writers."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+
+from kbtool.geometry.transforms import make_transform, matrix_to_quat, rpy_to_matrix
+from kbtool.sensors.ros_images import image_fields
+from kbtool.vision.image_sets import open_image_set
+
+#: A fixed camera mount on the robot base, to make the TF tree a real chain.
+T_BASE_CAM = make_transform(rpy_to_matrix([-1.9, 0.1, -1.6]), [0.05, 0.0, 1.4])
+
+T0 = 1_700_000_000  # header stamps start here [s]
+PERIOD = 0.1  # frame period [s]
+
+
+def write_sample_bag(
+    path: Path,
+    sample: Path,
+    *,
+    ros1: bool,
+    frames: int = 3,
+    storage: str = "sqlite3",
+    compressed: bool = False,
+    depth_encoding: str = "32FC1",
+    right_offset: float = 0.002,
+    tf: bool = True,
+) -> Path:
+    """A bag of the sample's first frames: left, right, depth, camera infos, /tf, /tf_static.
+
+    The right and depth messages are stamped ``right_offset`` later than the left one
+    (a real rig's jitter).  Depth is 32FC1 [m] (the folder set's exact values) or 16UC1 [mm].
+    """
+    from rosbags.typesys import Stores, get_typestore
+
+    ts = get_typestore(Stores.ROS1_NOETIC if ros1 else Stores.ROS2_HUMBLE)
+    if "tf2_msgs/msg/TFMessage" not in ts.types:  # rosbags' Noetic store lacks tf2_msgs
+        from rosbags.typesys import get_types_from_msg
+
+        ts.register(
+            get_types_from_msg(
+                "geometry_msgs/TransformStamped[] transforms", "tf2_msgs/msg/TFMessage"
+            )
+        )
+    T = ts.types
+    s = open_image_set(sample)
+    assert s.stereo is not None
+
+    def stamp(t: float):  # noqa: ANN202
+        sec = int(np.floor(t))
+        return T["builtin_interfaces/msg/Time"](sec=sec, nanosec=int(round((t - sec) * 1e9)))
+
+    def header(t: float, frame: str):  # noqa: ANN202
+        H = T["std_msgs/msg/Header"]
+        return (
+            H(seq=0, stamp=stamp(t), frame_id=frame) if ros1 else H(stamp=stamp(t), frame_id=frame)
+        )
+
+    def info(cal, t: float, frame: str):  # noqa: ANN001, ANN202
+        roi = T["sensor_msgs/msg/RegionOfInterest"](
+            x_offset=0, y_offset=0, height=0, width=0, do_rectify=False
+        )
+        mats = {"d": cal.D, "k": cal.K.ravel(), "r": cal.R.ravel(), "p": cal.P.ravel()}
+        mats = {
+            (k.upper() if ros1 else k): np.asarray(v, dtype=np.float64) for k, v in mats.items()
+        }
+        return T["sensor_msgs/msg/CameraInfo"](
+            header=header(t, frame),
+            height=cal.height,
+            width=cal.width,
+            distortion_model=cal.distortion_model,
+            binning_x=0,
+            binning_y=0,
+            roi=roi,
+            **mats,
+        )
+
+    def image(a: np.ndarray, enc: str, t: float, frame: str):  # noqa: ANN202
+        return T["sensor_msgs/msg/Image"](header=header(t, frame), **image_fields(a, enc))
+
+    def jpeg(p: Path, t: float, frame: str):  # noqa: ANN202
+        data = np.frombuffer(p.read_bytes(), dtype=np.uint8)
+        return T["sensor_msgs/msg/CompressedImage"](
+            header=header(t, frame), format="jpeg", data=data
+        )
+
+    def tf_msg(parent: str, child: str, M: np.ndarray, t: float):  # noqa: ANN202
+        q = matrix_to_quat(M[:3, :3])
+        tr = T["geometry_msgs/msg/Transform"](
+            translation=T["geometry_msgs/msg/Vector3"](x=M[0, 3], y=M[1, 3], z=M[2, 3]),
+            rotation=T["geometry_msgs/msg/Quaternion"](x=q[0], y=q[1], z=q[2], w=q[3]),
+        )
+        st = T["geometry_msgs/msg/TransformStamped"](
+            header=header(t, parent), child_frame_id=child, transform=tr
+        )
+        return T["tf2_msgs/msg/TFMessage"](transforms=[st])
+
+    img_type = "sensor_msgs/msg/CompressedImage" if compressed else "sensor_msgs/msg/Image"
+    specs = {
+        "/stereo/left/image_raw": img_type,
+        "/stereo/right/image_raw": img_type,
+        "/stereo/left/camera_info": "sensor_msgs/msg/CameraInfo",
+        "/stereo/right/camera_info": "sensor_msgs/msg/CameraInfo",
+        "/camera/depth/image_rect": "sensor_msgs/msg/Image",
+    }
+    if tf:
+        specs |= {"/tf": "tf2_msgs/msg/TFMessage", "/tf_static": "tf2_msgs/msg/TFMessage"}
+    rows: list[tuple[float, str, object]] = []
+    if tf:
+        rows.append((T0, "/tf_static", tf_msg("base_link", "left_optical", T_BASE_CAM, T0)))
+    for k, entry in enumerate(s.entries[:frames]):
+        t = T0 + k * PERIOD
+        f = s.load(entry)
+        rows.append((t, "/stereo/left/camera_info", info(s.stereo.left, t, "left_optical")))
+        rows.append(
+            (
+                t + right_offset,
+                "/stereo/right/camera_info",
+                info(s.stereo.right, t, "right_optical"),
+            )
+        )
+        if compressed:
+            rows.append((t, "/stereo/left/image_raw", jpeg(entry.color, t, "left_optical")))
+            rows.append(
+                (
+                    t + right_offset,
+                    "/stereo/right/image_raw",
+                    jpeg(entry.right, t + right_offset, "right_optical"),
+                )
+            )
+        else:
+            rows.append((t, "/stereo/left/image_raw", image(f.bgr, "bgr8", t, "left_optical")))
+            rows.append(
+                (
+                    t + right_offset,
+                    "/stereo/right/image_raw",
+                    image(f.right_bgr, "bgr8", t + right_offset, "right_optical"),
+                )
+            )
+        assert f.depth is not None
+        d = f.depth if depth_encoding == "32FC1" else np.rint(f.depth * 1000).astype(np.uint16)
+        rows.append(
+            (
+                t + right_offset,
+                "/camera/depth/image_rect",
+                image(
+                    d.astype(np.float32) if depth_encoding == "32FC1" else d,
+                    depth_encoding,
+                    t + right_offset,
+                    "left_optical",
+                ),
+            )
+        )
+        if tf:
+            assert f.T_world_cam is not None
+            T_world_base = f.T_world_cam @ np.linalg.inv(T_BASE_CAM)
+            rows.append((t, "/tf", tf_msg("world", "base_link", T_world_base, t)))
+    rows.sort(key=lambda r: r[0])
+    if ros1:
+        from rosbags.rosbag1 import Writer as Writer1
+
+        with Writer1(path) as w:
+            conns = {tp: w.add_connection(tp, ty, typestore=ts) for tp, ty in specs.items()}
+            for t, tp, msg in rows:
+                w.write(conns[tp], int(round(t * 1e9)), ts.serialize_ros1(msg, specs[tp]))
+        return path
+    from rosbags.rosbag2 import StoragePlugin
+    from rosbags.rosbag2 import Writer as Writer2
+
+    plugin = StoragePlugin.MCAP if storage == "mcap" else StoragePlugin.SQLITE3
+    with Writer2(path, version=9, storage_plugin=plugin) as w:
+        conns = {tp: w.add_connection(tp, ty, typestore=ts) for tp, ty in specs.items()}
+        for t, tp, msg in rows:
+            w.write(conns[tp], int(round(t * 1e9)), ts.serialize_cdr(msg, specs[tp]))
+    return path
