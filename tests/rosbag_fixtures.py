@@ -8,7 +8,7 @@ import numpy as np
 
 from kbtool.geometry.transforms import make_transform, matrix_to_quat, rpy_to_matrix
 from kbtool.sensors.ros_images import image_fields
-from kbtool.vision.image_sets import open_image_set
+from kbtool.sensors.image_sets import open_image_set
 
 #: A fixed camera mount on the robot base, to make the TF tree a real chain.
 T_BASE_CAM = make_transform(rpy_to_matrix([-1.9, 0.1, -1.6]), [0.05, 0.0, 1.4])

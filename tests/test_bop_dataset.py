@@ -15,7 +15,7 @@ from kbtool.sensors.bop_dataset import (
     read_camera_json,
     read_models_info,
 )
-from kbtool.vision.image_sets import open_image_set
+from kbtool.sensors.image_sets import open_image_set
 
 from .bop_fixtures import make_bop_dataset
 from .conftest import SAMPLE

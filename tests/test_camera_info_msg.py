@@ -9,7 +9,7 @@ from hypothesis import strategies as st
 
 from kbtool.errors import KbError, KnowledgeError
 from kbtool.sensors.camera_info_msg import calibration_from_msg, msg_yaml
-from kbtool.vision.calibration import read_calibration
+from kbtool.sensors.calibration_files import read_camera_calibration as read_calibration
 
 from .conftest import SAMPLE
 

@@ -11,7 +11,7 @@ import pytest
 from kbtool.errors import InputFileError, UsageError
 from kbtool.sensors.rosbag import BagOptions, bag_paths, open_bag
 from kbtool.sensors.rosbag_topics import BagTopics
-from kbtool.vision.image_sets import FrameError, open_image_set
+from kbtool.sensors.image_sets import FrameError, open_image_set
 
 from .conftest import SAMPLE
 from .rosbag_fixtures import PERIOD, T0, write_sample_bag
@@ -109,7 +109,7 @@ def test_camera_info_file_instead_of_topic(bags):
 
 def test_recognition_equals_the_folder_set(bags, kitchen_kb):
     from kbtool.vision.recognition import RecognitionOptions
-    from kbtool.vision.recognize_set import recognize_set
+    from kbtool.tasks.recognize_set import recognize_set
 
     opts = RecognitionOptions(objects=["cup"], particles=120, iterations=4, seed=3)
     ref = open_image_set(SAMPLE)

@@ -12,7 +12,7 @@ from kbtool.sensors.camera_info_msg import msg_yaml
 from kbtool.sensors.kalibr import camchain_yaml
 from kbtool.sensors.opencv_stereo import write_opencv_stereo
 from kbtool.sensors.stereo_calibration import FORMATS, read_stereo_calibration
-from kbtool.vision.image_sets import open_image_set
+from kbtool.sensors.image_sets import open_image_set
 
 from .conftest import SAMPLE
 

@@ -134,9 +134,9 @@ def recognize_command(
     from kbtool.knowledge.knowledge_base import load_knowledge
     from kbtool.knowledge.robot_files import load_robot
     from kbtool.tasks.open_input import open_input
+    from kbtool.tasks.recognize_set import recognize_set
     from kbtool.vision.cue_models import CueOverrides
     from kbtool.vision.recognition import RecognitionOptions
-    from kbtool.vision.recognize_set import recognize_set
 
     if init not in ("auto", "uniform", "prior"):
         raise UsageError(f"--init must be auto, uniform or prior, not '{init}'")

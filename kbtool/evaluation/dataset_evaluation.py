@@ -17,10 +17,10 @@ import numpy as np
 from kbtool.errors import UsageError
 from kbtool.evaluation.bop_recall import Candidate, mspd, mssd, recall, symmetry_transforms
 from kbtool.evaluation.evaluate import EvaluationReport, Thresholds, _stats, evaluate
-from kbtool.evaluation.metrics import diameter, model_points
-from kbtool.evaluation.results_io import Estimate
+from kbtool.evaluation.metrics import diameter, model_points, symmetry_about
 from kbtool.geometry.transforms import make_transform
 from kbtool.knowledge.knowledge_base import KnowledgeBase
+from kbtool.sensors.bop import Estimate
 
 #: Model points used for MSSD/MSPD (BOP uses the model's vertices; a sample keeps it fast).
 N_POINTS = 1000
@@ -91,8 +91,6 @@ def _models(dataset: Any, kb: KnowledgeBase, obj_ids: set[int]) -> dict[int, _Mo
             )
             disc = np.zeros((0, 4, 4))
             if sym is not None and sym.type == "discrete":
-                from kbtool.evaluation.metrics import symmetry_about
-
                 disc = np.stack(
                     [
                         symmetry_about(

@@ -10,10 +10,10 @@ Layout (as the BOP toolkit writes and reads it)::
       models/obj_000001.ply       model in millimetres (optional here)
       test/000048/                one scene: rgb/, depth/, scene_camera.json, scene_gt.json
 
-Each scene is read as an RGB-D set (:mod:`kbtool.vision.image_sets`), with
+Each scene is read as an RGB-D set (:mod:`kbtool.sensors.image_sets`), with
 ``camera.json`` filling the ``cam_K`` and ``depth_scale`` its entries lack.  A
 scene without ``cam_R_w2c`` has no camera pose: the camera frame is the world
-frame.  This module reads; :mod:`kbtool.vision.bop_format` holds the per-scene
+frame.  This module reads; :mod:`kbtool.sensors.bop` holds the per-scene
 JSON files.
 """
 
@@ -27,9 +27,9 @@ from typing import Any
 import numpy as np
 
 from kbtool.errors import InputFileError, KnowledgeError, UsageError
-from kbtool.knowledge.limits import DEFAULT_LIMITS, Limits
-from kbtool.vision.bop_format import MM, read_json
-from kbtool.vision.image_sets import FrameMode, ImageSet, open_image_set
+from kbtool.io.limits import DEFAULT_LIMITS, Limits
+from kbtool.sensors.bop import MM, read_json
+from kbtool.sensors.image_sets import LAYOUT_FRAMES, FrameMode, ImageSet, open_image_set
 
 _HINT = "see the BOP format: https://github.com/thodan/bop_toolkit/blob/master/docs/bop_datasets_format.md"
 
@@ -147,8 +147,6 @@ class BopDataset:
     @property
     def default_frames(self) -> FrameMode:
         """BOP images are independent shots."""
-        from kbtool.vision.image_sets import LAYOUT_FRAMES
-
         return LAYOUT_FRAMES["bop"]
 
     @property

@@ -3,10 +3,10 @@
 ROS 1 spells the matrices ``K`` (3x3), ``D``, ``R`` (3x3) and ``P`` (3x4), flat and
 row-major; ROS 2 spells them ``k``, ``d``, ``r`` and ``p``.  Both carry ``height``,
 ``width`` and ``distortion_model``, and a ``header`` kbtool ignores.  This module
-reads such a dump into a :class:`~kbtool.vision.calibration.CameraCalibration`,
+reads such a dump into a :class:`~kbtool.sensors.calibration.CameraCalibration`,
 converts a message read from a bag, and writes dumps back (for tests and tools).
 It does not read the ``camera_calibration`` YAML (``camera_matrix`` etc.): that is
-:mod:`kbtool.vision.calibration`.
+:mod:`kbtool.sensors.calibration`.
 """
 
 from __future__ import annotations
@@ -17,7 +17,7 @@ from typing import Any
 import numpy as np
 
 from kbtool.errors import KnowledgeError
-from kbtool.vision.calibration import CameraCalibration
+from kbtool.sensors.calibration import CameraCalibration
 
 #: message field -> (ROS 1 key, ROS 2 key, number of values or None for any).
 _FIELDS = {
@@ -52,7 +52,7 @@ def calibration_from_msg(
     Args:
         data: the message's fields.
         path: the file it came from, for errors.
-        marks: a :class:`~kbtool.knowledge.source.SourceDoc` for line numbers, if any.
+        marks: a :class:`~kbtool.io.yaml_source.SourceDoc` for line numbers, if any.
 
     Raises:
         KnowledgeError: a field is missing, of the wrong length or not finite; the

@@ -18,10 +18,11 @@ from typing import Any
 import numpy as np
 
 from kbtool.errors import KnowledgeError
-from kbtool.knowledge.limits import DEFAULT_LIMITS, Limits
-from kbtool.knowledge.source import read_yaml
-from kbtool.vision.calibration import CameraCalibration
-from kbtool.vision.stereo_rig import StereoRig
+from kbtool.io.limits import DEFAULT_LIMITS, Limits
+from kbtool.io.yaml_source import read_yaml
+from kbtool.sensors.calibration import CameraCalibration
+from kbtool.sensors.opencv_stereo import rig_extrinsics
+from kbtool.sensors.stereo_rig import StereoRig
 
 _MODELS = {"radtan": "plumb_bob", "equidistant": "equidistant"}
 _HINT = (
@@ -136,8 +137,6 @@ def read_camchain(path: Path, limits: Limits = DEFAULT_LIMITS) -> StereoRig:
 
 def camchain_yaml(rig: StereoRig) -> str:
     """A camchain.yaml of a rig (``T_cn_cnm1`` recovered from the rectification)."""
-    from kbtool.sensors.opencv_stereo import rig_extrinsics
-
     R, t = rig_extrinsics(rig)
     T = np.eye(4)
     T[:3, :3], T[:3, 3] = R, t

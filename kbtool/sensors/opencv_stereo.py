@@ -21,8 +21,8 @@ from pathlib import Path
 import numpy as np
 
 from kbtool.errors import InputFileError, KnowledgeError
-from kbtool.vision.calibration import CameraCalibration
-from kbtool.vision.stereo_rig import StereoRig
+from kbtool.sensors.calibration import CameraCalibration
+from kbtool.sensors.stereo_rig import StereoRig
 
 INTRINSICS = "intrinsics.yml"
 EXTRINSICS = "extrinsics.yml"

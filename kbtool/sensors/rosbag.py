@@ -23,13 +23,16 @@ from typing import Any
 import numpy as np
 
 from kbtool.errors import InputFileError, KbError, UsageError
-from kbtool.knowledge.limits import DEFAULT_LIMITS, Limits
+from kbtool.io.limits import DEFAULT_LIMITS, Limits
+from kbtool.sensors.calibration import CameraCalibration
+from kbtool.sensors.calibration_files import read_camera_calibration as read_calibration
+from kbtool.sensors.camera import PinholeCamera
+from kbtool.sensors.camera_info_msg import calibration_from_rosbags
+from kbtool.sensors.image_sets import LAYOUT_FRAMES, Frame, FrameError
+from kbtool.sensors.ros_images import decode_color, decode_depth
 from kbtool.sensors.rosbag_topics import BagTopics, choose_topics
+from kbtool.sensors.stereo_rig import StereoRig
 from kbtool.sensors.tf_tree import TfTree, transform_from_msg
-from kbtool.vision.calibration import CameraCalibration
-from kbtool.vision.camera import PinholeCamera
-from kbtool.vision.image_sets import Frame, FrameError
-from kbtool.vision.stereo_rig import StereoRig
 
 log = logging.getLogger(__name__)
 
@@ -130,7 +133,7 @@ def _nearest(stamps: np.ndarray, t: float, tol: float) -> int | None:
 
 @dataclass
 class BagSet:
-    """A bag read as an image set (same interface as :class:`~kbtool.vision.image_sets.ImageSet`).
+    """A bag read as an image set (same interface as :class:`~kbtool.sensors.image_sets.ImageSet`).
 
     Attributes:
         root: the bag path.
@@ -170,8 +173,6 @@ class BagSet:
     @property
     def default_frames(self) -> str:
         """A bag is a recording: particles carry over from frame to frame."""
-        from kbtool.vision.image_sets import LAYOUT_FRAMES
-
         return LAYOUT_FRAMES["bag"]
 
     def _keys(self, entry: BagEntry) -> list[tuple[str, int]]:
@@ -188,7 +189,6 @@ class BagSet:
         ]
 
     def _frame(self, entry: BagEntry, msgs: dict[tuple[str, int], Any]) -> Frame:
-        from kbtool.sensors.ros_images import decode_color, decode_depth
 
         left, right, depth = self.topics.left, self.topics.right, self.topics.depth
         bgr = decode_color(msgs[(str(left), entry.color)], left or "")
@@ -272,7 +272,6 @@ class BagSet:
 
 
 def _calibration(reader: Any, topic: str | None, path: Path) -> tuple[CameraCalibration, str]:
-    from kbtool.sensors.camera_info_msg import calibration_from_rosbags
 
     conns = [c for c in reader.connections if c.topic == topic]
     for conn, _, raw in reader.messages(connections=conns):
@@ -298,8 +297,6 @@ def open_bag(
         UsageError: topics missing or ambiguous (the error lists the candidates).
         KnowledgeError: a CameraInfo message or file is not a usable calibration.
     """
-    from kbtool.vision.calibration import read_calibration
-
     root = Path(path)
     with _reader(root) as reader:
         types = {c.topic: c.msgtype for c in reader.connections}

@@ -20,15 +20,17 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from kbtool.errors import KnowledgeError
-from kbtool.knowledge.limits import DEFAULT_LIMITS, Limits
-from kbtool.vision.stereo_rig import StereoRig
+from kbtool.io.limits import DEFAULT_LIMITS, Limits
+from kbtool.sensors.calibration_files import read_camera_calibration as read_calibration
+from kbtool.sensors.kalibr import read_camchain
+from kbtool.sensors.opencv_stereo import EXTRINSICS, INTRINSICS, read_opencv_stereo
+from kbtool.sensors.stereo_rig import StereoRig
 
 #: Reads a rig: (folder, image size (w, h) or None, limits) -> rig.
 Reader = Callable[[Path, Callable[[], tuple[int, int]], Limits], StereoRig]
 
 
 def _ros(root: Path, size: Callable[[], tuple[int, int]], limits: Limits) -> StereoRig:
-    from kbtool.vision.calibration import read_calibration
 
     return StereoRig(
         read_calibration(root / "left.yaml", limits), read_calibration(root / "right.yaml", limits)
@@ -36,13 +38,11 @@ def _ros(root: Path, size: Callable[[], tuple[int, int]], limits: Limits) -> Ste
 
 
 def _opencv(root: Path, size: Callable[[], tuple[int, int]], limits: Limits) -> StereoRig:
-    from kbtool.sensors.opencv_stereo import EXTRINSICS, INTRINSICS, read_opencv_stereo
 
     return read_opencv_stereo(root / INTRINSICS, root / EXTRINSICS, size())
 
 
 def _kalibr(root: Path, size: Callable[[], tuple[int, int]], limits: Limits) -> StereoRig:
-    from kbtool.sensors.kalibr import read_camchain
 
     return read_camchain(root / "camchain.yaml", limits)
 

@@ -6,7 +6,7 @@ input                                  read by
 ``.bag`` file, ROS 2 bag folder or     :func:`kbtool.sensors.rosbag.open_bag`
 its ``.db3`` / ``.mcap`` file
 folder of split folders of scenes      :func:`kbtool.sensors.bop_dataset.open_bop_dataset`
-folder with ``rgb/``, ``left/`` or     :func:`kbtool.vision.image_sets.open_image_set`
+folder with ``rgb/``, ``left/`` or     :func:`kbtool.sensors.image_sets.open_image_set`
 images
 =====================================  ==========================================
 """
@@ -18,7 +18,10 @@ from pathlib import Path
 from typing import Any
 
 from kbtool.errors import UsageError
-from kbtool.knowledge.limits import DEFAULT_LIMITS, Limits
+from kbtool.io.limits import DEFAULT_LIMITS, Limits
+from kbtool.sensors.bop_dataset import is_bop_dataset, open_bop_dataset
+from kbtool.sensors.image_sets import open_image_set
+from kbtool.sensors.rosbag import BagOptions, is_bag, open_bag
 
 
 @dataclass(frozen=True)
@@ -47,9 +50,6 @@ def open_input(path: Path, options: InputOptions, limits: Limits = DEFAULT_LIMIT
         UsageError: an option that this kind of input does not take.
         InputFileError, KnowledgeError: as the reader raises them.
     """
-    from kbtool.sensors.bop_dataset import is_bop_dataset, open_bop_dataset
-    from kbtool.sensors.rosbag import BagOptions, is_bag, open_bag
-
     if is_bag(path):
         _refuse(options.bop_only, "a ROS bag")
         return open_bag(path, options.bag or BagOptions(), limits)
@@ -57,7 +57,6 @@ def open_input(path: Path, options: InputOptions, limits: Limits = DEFAULT_LIMIT
     if is_bop_dataset(path):
         return open_bop_dataset(path, options.split, options.scenes, limits)
     _refuse(options.bop_only, "an image set (not a BOP dataset root)")
-    from kbtool.vision.image_sets import open_image_set
 
     return open_image_set(path, limits)
 

@@ -23,7 +23,15 @@ from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import Any
 
+import numpy as np
+
 from kbtool.errors import KbError, UsageError
+from kbtool.knowledge.knowledge_base import load_knowledge
+from kbtool.reports.recognition_output import likelihood_plot, overlay
+from kbtool.sensors.image_sets import FrameError
+from kbtool.sensors.images import write_color
+from kbtool.tasks.dask_cluster import client_for
+from kbtool.vision.recognition import Recognizer
 
 log = logging.getLogger(__name__)
 
@@ -90,9 +98,6 @@ def plan_chunks(sets: Sequence[tuple[int | None, Any]], mode: str) -> list[Chunk
 def _recognizer(job: RecognitionJob, kb: Any = None) -> Any:
     rec = _RECOGNIZERS.get(job.token)
     if rec is None:
-        from kbtool.knowledge.knowledge_base import load_knowledge
-        from kbtool.vision.recognition import Recognizer
-
         _RECOGNIZERS.clear()  # one job per process at a time
         rec = Recognizer(kb if kb is not None else load_knowledge(job.kb_root), job.options)
         _RECOGNIZERS[job.token] = rec
@@ -115,8 +120,6 @@ def _light(result: Any, job: RecognitionJob, scene_id: int | None) -> Any:
 
 def run_chunk(job: RecognitionJob, chunk: Chunk, kb: Any = None) -> list[Any]:
     """Recognise one chunk; returns FrameResults (light) and FrameErrors in frame order."""
-    from kbtool.vision.image_sets import FrameError
-
     rec = _recognizer(job, kb)
     seed = rec.options.seed
     if chunk.mode == "sequence":
@@ -144,7 +147,6 @@ def run_chunk(job: RecognitionJob, chunk: Chunk, kb: Any = None) -> list[Any]:
 
 
 def _load(image_set: Any, entry: Any) -> Any:
-    from kbtool.vision.image_sets import FrameError
 
     try:
         return image_set.load(entry)
@@ -153,12 +155,25 @@ def _load(image_set: Any, entry: Any) -> Any:
 
 
 def _pictures(job: RecognitionJob, scene_id: int | None, frame: Any, result: Any, rec: Any) -> None:
-    from kbtool.vision.recognize_set import SetReport, _write_pictures
 
     assert job.out is not None
     out = job.out if scene_id is None else job.out / f"scene_{scene_id:06d}"
     meshes = {n: rec.kb.geometry(n).mesh for n in rec.models}
-    _write_pictures(out, frame, result, rec, meshes, SetReport())
+    write_color(
+        out / "overlays" / f"{frame.im_id:06d}.png", overlay(frame, result, rec.models, meshes)
+    )
+    ctx = result.context
+    depths = (
+        {
+            o.instance: float(np.linalg.norm(o.T_world_object[:3, 3] - ctx.T_world_cam[:3, 3]))
+            for o in result.objects
+        }
+        if ctx is not None
+        else {}
+    )
+    likelihood_plot(
+        out / "plots" / f"{frame.im_id:06d}_likelihoods.png", result, rec.models, depths
+    )
 
 
 def run_serial(
@@ -195,8 +210,6 @@ def run_dask(
         MissingExtraError: dask[distributed] is not installed.
         UsageError: the scheduler cannot be reached.
     """
-    from kbtool.tasks.dask_cluster import client_for
-
     total = sum(len(c.entries) for c in chunks)
     with client_for(workers, scheduler) as client:
         futures = client.map(run_chunk, [job] * len(chunks), chunks, pure=False)

@@ -8,10 +8,11 @@ import numpy as np
 
 from kbtool.errors import KnowledgeError
 from kbtool.knowledge.edges import auto_edges_with_normals
+from kbtool.knowledge.histogram_io import condition_values
 from kbtool.knowledge.knowledge_base import KnowledgeBase
 from kbtool.knowledge.schema.visual import ColorCue, EdgeCue, ShapeCue
 from kbtool.vision.color_cue import ColorModel
-from kbtool.vision.histogram_io import condition_values
+from kbtool.vision.model_cache import cached
 from kbtool.vision.shape_cue import DistanceField
 
 CUES = ("shape", "color", "edges")
@@ -80,7 +81,6 @@ def _apply(cue, name: str, ov: CueOverrides):  # noqa: ANN001, ANN202
 
 def _distance_field(mesh, margin: float) -> DistanceField:  # noqa: ANN001
     """The object's distance field, from the on-disk cache when it was built before."""
-    from kbtool.vision.model_cache import cached
 
     def build() -> dict[str, np.ndarray]:
         f = DistanceField.build(mesh, margin)
@@ -94,7 +94,6 @@ def _distance_field(mesh, margin: float) -> DistanceField:  # noqa: ANN001
 
 def _edges(mesh, feature_angle: float) -> tuple[np.ndarray, np.ndarray]:  # noqa: ANN001
     """The mesh's straight feature edges and their face normals, cached on disk."""
-    from kbtool.vision.model_cache import cached
 
     def build() -> dict[str, np.ndarray]:
         segs, normals = auto_edges_with_normals(mesh, feature_angle)

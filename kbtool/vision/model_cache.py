@@ -23,6 +23,9 @@ from typing import Any
 
 import numpy as np
 
+from kbtool.errors import WriteError
+from kbtool.io.atomic_write import write_bytes_atomic
+
 log = logging.getLogger(__name__)
 
 #: Bump when a cached table's construction changes.
@@ -98,8 +101,6 @@ def cached(
     table = build()
     buf = io.BytesIO()
     np.savez(buf, **{n: np.asarray(table[n]) for n in names})
-    from kbtool.atomic_write import write_bytes_atomic
-    from kbtool.errors import WriteError
 
     try:
         write_bytes_atomic(path, buf.getvalue())

@@ -7,17 +7,22 @@ from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
 
-import numpy as np
-
-from kbtool.atomic_write import write_text_atomic
-from kbtool.evaluation.results_io import write_bop_csv
+from kbtool.io.atomic_write import write_text_atomic
 from kbtool.knowledge.knowledge_base import KnowledgeBase
 from kbtool.knowledge.schema import Pose
 from kbtool.knowledge.schema.state import InstanceState, RobotState
 from kbtool.knowledge.world_state import now_iso, update_world_state
-from kbtool.vision.image_sets import Frame, FrameError, ImageSet
+from kbtool.reports.recognition_output import estimates, frame_json
+from kbtool.sensors.bop import write_bop_csv
+from kbtool.sensors.image_sets import FrameError, ImageSet
+from kbtool.tasks.recognize_batch import (
+    RecognitionJob,
+    _recognizer,
+    plan_chunks,
+    run_dask,
+    run_serial,
+)
 from kbtool.vision.recognition import FrameResult, RecognitionOptions, Recognizer
-from kbtool.vision.recognition_output import estimates, frame_json, likelihood_plot, overlay
 
 
 @dataclass
@@ -82,14 +87,6 @@ def recognize_set(
     Returns:
         The report; unreadable frames are in ``errors`` and the others still processed.
     """
-    from kbtool.tasks.recognize_batch import (
-        RecognitionJob,
-        _recognizer,
-        plan_chunks,
-        run_dask,
-        run_serial,
-    )
-
     report = SetReport()
     sets = list(image_set.scenes()) if hasattr(image_set, "scenes") else [(None, image_set)]
     chunks = plan_chunks(sets, frames or image_set.default_frames)
@@ -116,30 +113,6 @@ def recognize_set(
     if update:
         report.updated = _update_world_state(kb, report.frames)
     return report
-
-
-def _write_pictures(
-    out: Path, frame: Frame, result: FrameResult, rec: Recognizer, meshes: dict, report: SetReport
-) -> None:
-    from kbtool.vision.images import write_color
-
-    panel = overlay(frame, result, rec.models, meshes)
-    p = out / "overlays" / f"{frame.im_id:06d}.png"
-    write_color(p, panel)
-    report.outputs.append(p)
-    depths = (
-        {
-            o.instance: float(
-                np.linalg.norm(o.T_world_object[:3, 3] - result.context.T_world_cam[:3, 3])
-            )
-            for o in result.objects
-        }
-        if result.context is not None
-        else {}
-    )
-    q = out / "plots" / f"{frame.im_id:06d}_likelihoods.png"
-    likelihood_plot(q, result, rec.models, depths)
-    report.outputs.append(q)
 
 
 def _update_world_state(kb: KnowledgeBase, frames: list[FrameResult]) -> list[str]:

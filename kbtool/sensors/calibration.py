@@ -19,11 +19,11 @@ from typing import Literal
 import numpy as np
 from pydantic import Field, ValidationError, model_validator
 
-from kbtool.atomic_write import write_text_atomic
 from kbtool.errors import InputFileError, KnowledgeError
-from kbtool.knowledge.limits import DEFAULT_LIMITS, Limits
-from kbtool.knowledge.schema.base import Finite, StrictModel
-from kbtool.knowledge.source import located_error, read_yaml
+from kbtool.io.atomic_write import write_text_atomic
+from kbtool.io.limits import DEFAULT_LIMITS, Limits
+from kbtool.io.strict_model import Finite, StrictModel
+from kbtool.io.yaml_source import located_error, read_yaml
 
 
 class MatrixYaml(StrictModel):
@@ -140,10 +140,6 @@ def read_calibration(path: Path, limits: Limits = DEFAULT_LIMITS) -> CameraCalib
     if is_opencv_storage(path):
         return _read_opencv(path)
     doc = read_yaml(path, limits)
-    from kbtool.sensors.camera_info_msg import calibration_from_msg, is_camera_info_msg
-
-    if is_camera_info_msg(doc.data):
-        return calibration_from_msg(doc.data, path, doc)
     try:
         info = CameraInfoFile.model_validate(doc.data)
     except ValidationError as e:
