@@ -13,6 +13,20 @@ KITCHEN = REPO / "knowledge" / "kitchen"
 ROBOTS = REPO / "robots"
 
 
+@pytest.fixture(autouse=True, scope="session")
+def _private_cache(tmp_path_factory):
+    """Distance-field and edge-table caches go to a scratch folder, not the user's cache."""
+    import os
+
+    old = os.environ.get("XDG_CACHE_HOME")
+    os.environ["XDG_CACHE_HOME"] = str(tmp_path_factory.mktemp("xdg_cache"))
+    yield
+    if old is None:
+        os.environ.pop("XDG_CACHE_HOME", None)
+    else:
+        os.environ["XDG_CACHE_HOME"] = old
+
+
 @pytest.fixture
 def kitchen_copy(tmp_path: Path) -> Path:
     """A writable copy of knowledge/kitchen (the root is the copy itself)."""

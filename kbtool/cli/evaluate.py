@@ -34,8 +34,23 @@ def evaluate_command(
         Path | None, typer.Option(help="Also write the estimates as a BOP results CSV.")
     ] = None,
     fmt: Annotated[Format, typer.Option("--format", "-f")] = Format.text,
+    split: Annotated[str, typer.Option(help="BOP dataset: the split.")] = "test",
+    scenes: Annotated[
+        str | None, typer.Option(help="BOP dataset: scene ids, e.g. 48,49 (default: all).")
+    ] = None,
 ) -> None:
-    """Translation and rotation errors (symmetry-aware), ADD(-S) and success rates."""
+    """Translation and rotation errors (symmetry-aware), ADD(-S) and success rates.
+
+    Against a BOP dataset root: per scene and in total, with the BOP Challenge's
+    MSSD and MSPD recalls (AR_MSSD, AR_MSPD) beside.
+    """
+    from kbtool.sensors.bop_dataset import is_bop_dataset
+
+    if is_bop_dataset(ground_truth):
+        _evaluate_dataset(
+            results, ground_truth, kb_path, te, re, add_threshold, objects, split, scenes, fmt
+        )
+        return
     from kbtool.evaluation.evaluate import Thresholds, evaluate
     from kbtool.knowledge.knowledge_base import load_knowledge
     from kbtool.sensors.bop import read_results, write_bop_csv
@@ -83,3 +98,50 @@ def evaluate_command(
         typer.echo(f"mean time per image: {report.mean_time:.3f} s")
     if bop_csv is not None:
         typer.echo(f"wrote {shown_path(bop_csv)}")
+
+
+def _evaluate_dataset(  # noqa: PLR0913 - the command's options
+    results: Path,
+    root: Path,
+    kb_path: Path,
+    te: float,
+    re: float,
+    add_threshold: float,
+    objects: str | None,
+    split: str,
+    scenes: str | None,
+    fmt: Format,
+) -> None:
+    from kbtool.evaluation.dataset_evaluation import evaluate_dataset
+    from kbtool.evaluation.evaluate import Thresholds
+    from kbtool.knowledge.knowledge_base import load_knowledge
+    from kbtool.sensors.bop import read_results
+    from kbtool.sensors.bop_dataset import open_bop_dataset, parse_scenes
+
+    dataset = open_bop_dataset(root, split, parse_scenes(scenes))
+    report = evaluate_dataset(
+        read_results(results),
+        dataset,
+        load_knowledge(kb_path),
+        Thresholds(te, re, add_threshold),
+        objects.split(",") if objects else None,
+    )
+    if fmt is Format.json:
+        echo_json(report.to_dict())
+        return
+    typer.echo(
+        f"{'scene':<8}{'gt':>5}{'found':>7}{'te med [cm]':>13}{'ADD(-S) [%D]':>14}"
+        f"{'ok te/re':>10}{'ok ADD':>9}{'AR_MSSD':>9}{'AR_MSPD':>9}"
+    )
+    rows = [(str(s), r.overall, b) for s, (r, b) in sorted(report.per_scene.items())]
+    rows.append(("total", report.total.overall, report.total_recall))
+    for name, st, bop in rows:
+        typer.echo(
+            f"{name:<8}{st.n_gt:>5}{st.n_found:>7}{_fmt(st.te_median, 100):>13}"
+            f"{_fmt(st.add_mean, 100, 1):>14}{st.success_rate:>10.1%}{st.add_success_rate:>9.1%}"
+            f"{bop['AR_MSSD']:>9.3f}{bop['AR_MSPD']:>9.3f}"
+        )
+    typer.echo(
+        "AR_MSSD / AR_MSPD: BOP recall averaged over thresholds 5-50 % of the diameter / "
+        "5-50 px x width/640 (every ground-truth instance counted, no visibility filter)"
+    )

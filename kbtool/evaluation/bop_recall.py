@@ -52,7 +52,7 @@ def symmetry_transforms(
         (S, 4, 4) model-frame transforms, the identity first.
     """
     disc = [np.eye(4), *np.asarray(discrete, dtype=np.float64).reshape(-1, 4, 4)]
-    cont = []
+    cont: list[np.ndarray] = []
     for axis, offset in continuous:
         n = int(np.ceil(np.pi / max_sym_disc_step))
         cont.extend(symmetry_about(axis, offset, 2 * np.pi * i / n) for i in range(n))

@@ -133,7 +133,8 @@ def evaluate_dataset(
         ests = [e for e in estimates if e.scene_id == scene_id]
         report = evaluate(ests, s.gt, kb, thresholds, objects)
         all_matches.extend(report.matches)
-        scene_cands, scene_n = [], {}
+        scene_cands: list[Candidate] = []
+        scene_n: dict[tuple[int, int, int], int] = {}
         for im_id, gts in s.gt.items():
             for g in gts:
                 if g.obj_id in models:

@@ -100,7 +100,8 @@ def cached(
         return hit
     table = build()
     buf = io.BytesIO()
-    np.savez(buf, **{n: np.asarray(table[n]) for n in names})
+    arrays: dict[str, Any] = {n: np.asarray(table[n]) for n in names}
+    np.savez(buf, **arrays)
 
     try:
         write_bytes_atomic(path, buf.getvalue())
