@@ -26,8 +26,11 @@ sys.path.insert(0, str(Path(__file__).parent))
 
 from lighting_conditions import visible_enough  # noqa: E402
 
-CUE_SETS = {"points": ("shape",), "points+colour": ("shape", "color"),
-            "points+colour+edges": ("shape", "color", "edges")}
+CUE_SETS = {
+    "points": ("shape",),
+    "points+colour": ("shape", "color"),
+    "points+colour+edges": ("shape", "color", "edges"),
+}
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -47,15 +50,25 @@ def main(argv: list[str] | None = None) -> int:
     robot = load_robot(REPO / "robots" / "kbhumanoid.yaml")
     out = {}
     with tempfile.TemporaryDirectory() as tmp:
-        set_dir = render_image_set(kb, robot, RenderOptions(
-            frames=args.frames, seed=args.seed, randomize=True, look_at=["cup", "tea_bottle"],
-            target_jitter=0.02), Path(tmp) / "ambiguity").out
+        set_dir = render_image_set(
+            kb,
+            robot,
+            RenderOptions(
+                frames=args.frames,
+                seed=args.seed,
+                randomize=True,
+                look_at=["cup", "tea_bottle"],
+                target_jitter=0.02,
+            ),
+            Path(tmp) / "ambiguity",
+        ).out
         seen = visible_enough(set_dir)
         frames = [f for f in open_image_set(set_dir) if isinstance(f, Frame)]
         for name, cues in CUE_SETS.items():
             on = {c: c in cues for c in ("shape", "color", "edges")}
-            rec = Recognizer(kb, RecognitionOptions(objects=["cup"], seed=1,
-                                                    overrides=CueOverrides(enabled=on)))
+            rec = Recognizer(
+                kb, RecognitionOptions(objects=["cup"], seed=1, overrides=CueOverrides(enabled=on))
+            )
             n = confused = found = 0
             for f in frames:
                 if not {"cup", "tea_bottle"} <= seen[f.im_id]:
@@ -66,10 +79,16 @@ def main(argv: list[str] | None = None) -> int:
                 n += 1
                 found += int(np.linalg.norm(est - gt["cup"][:2, 3]) < 0.02)
                 confused += int(np.linalg.norm(est - gt["tea_bottle"][:2, 3]) < 0.04)
-            out[name] = {"frames": n, "cup_within_2cm": round(found / n, 3),
-                         "bottle_taken_for_cup": round(confused / n, 3)}
-    result = {"experiment": "ambiguity", "results": out,
-              "seconds": round(time.perf_counter() - t0, 1)}
+            out[name] = {
+                "frames": n,
+                "cup_within_2cm": round(found / n, 3),
+                "bottle_taken_for_cup": round(confused / n, 3),
+            }
+    result = {
+        "experiment": "ambiguity",
+        "results": out,
+        "seconds": round(time.perf_counter() - t0, 1),
+    }
     print(json.dumps(result, indent=2))
     return 0
 

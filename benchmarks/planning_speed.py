@@ -75,12 +75,19 @@ def main(argv: list[str] | None = None) -> int:
         dls_reference(rm, rm.q_ref, k.targets[p.hand], grasp_frame(p.hand))
         ref.append(time.perf_counter() - t0)
     med, ref_med = float(np.median(solve_times)), float(np.median(ref))
-    result = {"benchmark": "planning_speed", "robot": "kbhumanoid", "dof": rm.model.nv - 6,
-              "key_postures": len(p.keys), "ik_median_s": round(med, 4), "ik_target_s": 0.02,
-              "pour_plan_s": round(float(np.median(plan_times)), 3), "plan_target_s": 3.0,
-              "reference_dls_median_s": round(ref_med, 4),
-              "ratio_vs_reference": round(med / ref_med, 2),
-              "pass": med <= 0.02 and float(np.median(plan_times)) <= 3.0}
+    result = {
+        "benchmark": "planning_speed",
+        "robot": "kbhumanoid",
+        "dof": rm.model.nv - 6,
+        "key_postures": len(p.keys),
+        "ik_median_s": round(med, 4),
+        "ik_target_s": 0.02,
+        "pour_plan_s": round(float(np.median(plan_times)), 3),
+        "plan_target_s": 3.0,
+        "reference_dls_median_s": round(ref_med, 4),
+        "ratio_vs_reference": round(med / ref_med, 2),
+        "pass": med <= 0.02 and float(np.median(plan_times)) <= 3.0,
+    }
     print(json.dumps(result, indent=2))
     return 0 if result["pass"] else 1
 

@@ -58,8 +58,9 @@ def main(argv: list[str] | None = None) -> int:
 
     kb = load_knowledge(REPO / "knowledge" / "kitchen")
     frame = next(iter(open_image_set(REPO / "examples" / "kitchen_sample")))
-    models = build_models(kb, "cup", CueOverrides(enabled={"shape": True, "color": True,
-                                                            "edges": True}))
+    models = build_models(
+        kb, "cup", CueOverrides(enabled={"shape": True, "color": True, "edges": True})
+    )
     extract_features(frame)  # warm-up
     feat_times, prep_times = [], []
     for _ in range(args.repeat):
@@ -93,29 +94,42 @@ def main(argv: list[str] | None = None) -> int:
     k = args.reference_particles
     T = p.matrices()[:k]
     t0 = time.perf_counter()
-    shape_log_likelihood_reference(T, pts, frame.T_world_cam[:3, 3], kb.geometry("cup").mesh,
-                                   models.shape.sigma, models.shape.gate)
+    shape_log_likelihood_reference(
+        T,
+        pts,
+        frame.T_world_cam[:3, 3],
+        kb.geometry("cup").mesh,
+        models.shape.sigma,
+        models.shape.gate,
+    )
     T_cam_obj = np.einsum("ij,njk->nik", ctx.T_cam_world, T)
     corners = np.einsum("nij,kj->nki", T_cam_obj[:, :3, :3], models.box) + T_cam_obj[:, None, :3, 3]
     uv, z, _ = frame.camera.project(corners)
     boxes = projected_boxes(uv, z, frame.camera.width, frame.camera.height, models.color.box_scale)
     from kbtool.vision.color_cue import bin_image
 
-    color_log_likelihood_reference(boxes, models.color_model,
-                                   bin_image(feats.hsv, models.color), stride=1)
+    color_log_likelihood_reference(
+        boxes, models.color_model, bin_image(feats.hsv, models.color), stride=1
+    )
     p0, p1, use = project_pieces(ctx.pieces(models, depth), T_cam_obj, frame.camera)
     e = models.edges
-    edge_log_likelihood_reference(p0, p1, use, feats.segments, e.sigma, e.d_thr, e.a_thr,
-                                  e.max_dist)
+    edge_log_likelihood_reference(
+        p0, p1, use, feats.segments, e.sigma, e.d_thr, e.a_thr, e.max_dist
+    )
     ref_iter = (time.perf_counter() - t0) * args.particles / k
     it, ft = float(np.median(iter_times)), float(np.median(feat_times))
     peak_mb = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0
     result = {
-        "benchmark": "recognition_speed", "image": f"{frame.camera.width}x{frame.camera.height}",
-        "particles": args.particles, "cues": models.enabled, "points": len(pts),
+        "benchmark": "recognition_speed",
+        "image": f"{frame.camera.width}x{frame.camera.height}",
+        "particles": args.particles,
+        "cues": models.enabled,
+        "points": len(pts),
         "edge_pieces": int(ctx.pieces(models, depth).pieces.shape[0]),
-        "iteration_s": round(it, 4), "iteration_target_s": 0.05,
-        "feature_extraction_s": round(ft, 4), "feature_target_s": 0.06,
+        "iteration_s": round(it, 4),
+        "iteration_target_s": 0.05,
+        "feature_extraction_s": round(ft, 4),
+        "feature_target_s": 0.06,
         "feature_steps_s": {k2: round(v, 4) for k2, v in feats.timings.items()},
         "cue_tables_s": round(float(np.median(prep_times)), 4),
         "reference_iteration_s": round(ref_iter, 3),

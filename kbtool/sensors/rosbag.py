@@ -22,7 +22,7 @@ from typing import Any
 
 import numpy as np
 
-from kbtool.errors import InputFileError, KbError, UsageError
+from kbtool.errors import InputFileError, KbError, MissingExtraError, UsageError
 from kbtool.io.limits import DEFAULT_LIMITS, Limits
 from kbtool.sensors.calibration import CameraCalibration
 from kbtool.sensors.calibration_files import read_camera_calibration as read_calibration
@@ -107,8 +107,13 @@ def is_bag(path: Path) -> bool:
 
 
 def _reader(path: Path):  # noqa: ANN202 - rosbags' AnyReader
-    from rosbags.highlevel import AnyReader
-    from rosbags.typesys import Stores, get_typestore
+    try:
+        from rosbags.highlevel import AnyReader
+        from rosbags.typesys import Stores, get_typestore
+    except ImportError as e:
+        raise MissingExtraError(
+            "reading ROS bags needs the rosbags package", hint="pip install 'kbtool[ros]'"
+        ) from e
 
     try:
         return AnyReader(bag_paths(path), default_typestore=get_typestore(Stores.ROS2_HUMBLE))

@@ -193,6 +193,13 @@ def run_serial(
     return out
 
 
+def _run_remote(
+    job: RecognitionJob, image_set: Any, entries: tuple, mode: str, scene_id: int | None
+) -> list[Any]:
+    """A worker's task: one chunk of a set the worker already holds."""
+    return run_chunk(job, Chunk(image_set, entries, mode, scene_id))
+
+
 def run_dask(
     job: RecognitionJob,
     chunks: list[Chunk],
@@ -212,7 +219,22 @@ def run_dask(
     """
     total = sum(len(c.entries) for c in chunks)
     with client_for(workers, scheduler) as client:
-        futures = client.map(run_chunk, [job] * len(chunks), chunks, pure=False)
+        # the job and each set go to every worker once, not with every task
+        job_f = client.scatter(job, broadcast=True, hash=False)
+        sets = {id(c.image_set): c.image_set for c in chunks}
+        set_f = {k: client.scatter(s, broadcast=True, hash=False) for k, s in sets.items()}
+        futures = [
+            client.submit(
+                _run_remote,
+                job_f,
+                set_f[id(c.image_set)],
+                c.entries,
+                c.mode,
+                c.scene_id,
+                pure=False,
+            )
+            for c in chunks
+        ]
         index = {f.key: k for k, f in enumerate(futures)}
         results: list[list[Any] | None] = [None] * len(chunks)
         from distributed import as_completed
