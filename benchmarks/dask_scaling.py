@@ -43,6 +43,7 @@ def main(argv: list[str] | None = None) -> int:
     cv2.setNumThreads(1)
     from kbtool.knowledge.knowledge_base import load_knowledge
     from kbtool.sensors.image_sets import open_image_set
+    from kbtool.tasks.dask_cluster import THREAD_VARIABLES, one_thread
     from kbtool.tasks.recognize_batch import RecognitionJob, plan_chunks, run_dask, run_serial
     from kbtool.vision.recognition import RecognitionOptions
 
@@ -70,8 +71,13 @@ def main(argv: list[str] | None = None) -> int:
             host="127.0.0.1",
             dashboard_address=None,
             silence_logs=40,
+            env=dict.fromkeys(THREAD_VARIABLES, "1"),
         )
         try:
+            from distributed import Client
+
+            with Client(cluster) as c:
+                c.run(one_thread)
             wjob = RecognitionJob(kb.root, opts, None, False, False)
             times = []
             for _ in range(2):

@@ -1,7 +1,8 @@
 """A Dask distributed client: a new local cluster or an existing scheduler.
 
 ``workers=N`` starts a ``LocalCluster`` of N worker processes with one thread
-each, listening on loopback only, and closes it afterwards.  ``scheduler``
+each (OpenCV, OpenMP and BLAS pools of one too), listening on loopback only, and
+closes it afterwards.  ``scheduler``
 connects to a running cluster started with ``dask scheduler`` and
 ``dask worker tcp://HOST:8786`` (see the README).
 """
@@ -13,6 +14,16 @@ from contextlib import contextmanager
 from typing import Any
 
 from kbtool.errors import MissingExtraError, UsageError
+
+#: Thread-pool sizes set to 1 in local workers: one worker is one core.
+THREAD_VARIABLES = ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS")
+
+
+def one_thread() -> None:
+    """Make OpenCV use one thread in this (worker) process."""
+    import cv2
+
+    cv2.setNumThreads(1)
 
 
 @contextmanager
@@ -56,9 +67,11 @@ def client_for(workers: int | None, scheduler: str | None) -> Iterator[Any]:
         host="127.0.0.1",
         dashboard_address=None,
         silence_logs=40,
+        env=dict.fromkeys(THREAD_VARIABLES, "1"),
     )
     try:
         with Client(cluster) as client:
+            client.run(one_thread)
             yield client
     finally:
         cluster.close()
