@@ -97,11 +97,15 @@ def recognize_command(
         str | None, typer.Option(help="Bag: the right camera's CameraInfo topic.")
     ] = None,
     sync_tolerance: Annotated[
-        float, typer.Option(min=0.0, help="Bag: largest stamp difference joined [s].")
+        float, typer.Option(min=0.0, help="Bag: largest stamp difference joined (s).")
     ] = 0.01,
     every: Annotated[int, typer.Option(min=1, help="Bag: every N-th frame.")] = 1,
-    start: Annotated[float | None, typer.Option(help="Bag: from this time [s].")] = None,
-    end: Annotated[float | None, typer.Option(help="Bag: up to this time [s].")] = None,
+    start: Annotated[
+        float | None, typer.Option(help="Bag: from this time (s after the first message).")
+    ] = None,
+    end: Annotated[
+        float | None, typer.Option(help="Bag: up to this time (s after the first message).")
+    ] = None,
     world_frame: Annotated[str, typer.Option(help="Bag: the TF frame of the world.")] = "world",
     split: Annotated[str | None, typer.Option(help="BOP dataset: the split (test).")] = None,
     scenes: Annotated[
@@ -114,10 +118,10 @@ def recognize_command(
         str | None, typer.Option(help="Run on the Dask cluster at tcp://HOST:PORT.")
     ] = None,
     min_disparity: Annotated[
-        int | None, typer.Option(min=0, help="Smallest stereo disparity searched [px].")
+        int | None, typer.Option(min=0, help="Smallest stereo disparity searched (px).")
     ] = None,
     max_disparity: Annotated[
-        int | None, typer.Option(min=1, help="Largest stereo disparity searched [px].")
+        int | None, typer.Option(min=1, help="Largest stereo disparity searched (px).")
     ] = None,
     no_cache: Annotated[
         bool, typer.Option("--no-cache", help="Rebuild distance fields and edge tables.")
