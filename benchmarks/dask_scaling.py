@@ -56,7 +56,7 @@ def main(argv: list[str] | None = None) -> int:
     n = sum(len(c.entries) for c in chunks)
 
     def frames_json(items: list) -> str:
-        from kbtool.reports.recognition_output import frame_json
+        from kbtool.vision.results import frame_json
 
         return json.dumps([frame_json(r) for r in items])
 

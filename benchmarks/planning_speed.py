@@ -21,7 +21,7 @@ import numpy as np
 REPO = Path(__file__).resolve().parents[1]
 
 
-def dls_reference(rm, q0, T_target, frame, iters=200, damping=1e-3):  # noqa: ANN001, ANN201
+def dls_reference(rm, q0, T_target, frame, iters=200, damping=1e-3):
     import pinocchio as pin
 
     model, data = rm.model, rm.model.createData()
@@ -54,7 +54,7 @@ def main(argv: list[str] | None = None) -> int:
     solve_times: list[float] = []
     real_solve = planner_mod.solve
 
-    def timed(*a, **k):  # noqa: ANN002, ANN003, ANN202
+    def timed(*a, **k):
         t0 = time.perf_counter()
         r = real_solve(*a, **k)
         solve_times.append(time.perf_counter() - t0)
@@ -75,19 +75,12 @@ def main(argv: list[str] | None = None) -> int:
         dls_reference(rm, rm.q_ref, k.targets[p.hand], grasp_frame(p.hand))
         ref.append(time.perf_counter() - t0)
     med, ref_med = float(np.median(solve_times)), float(np.median(ref))
-    result = {
-        "benchmark": "planning_speed",
-        "robot": "kbhumanoid",
-        "dof": rm.model.nv - 6,
-        "key_postures": len(p.keys),
-        "ik_median_s": round(med, 4),
-        "ik_target_s": 0.02,
-        "pour_plan_s": round(float(np.median(plan_times)), 3),
-        "plan_target_s": 3.0,
-        "reference_dls_median_s": round(ref_med, 4),
-        "ratio_vs_reference": round(med / ref_med, 2),
-        "pass": med <= 0.02 and float(np.median(plan_times)) <= 3.0,
-    }
+    result = {"benchmark": "planning_speed", "robot": "kbhumanoid", "dof": rm.model.nv - 6,
+              "key_postures": len(p.keys), "ik_median_s": round(med, 4), "ik_target_s": 0.02,
+              "pour_plan_s": round(float(np.median(plan_times)), 3), "plan_target_s": 3.0,
+              "reference_dls_median_s": round(ref_med, 4),
+              "ratio_vs_reference": round(med / ref_med, 2),
+              "pass": med <= 0.02 and float(np.median(plan_times)) <= 3.0}
     print(json.dumps(result, indent=2))
     return 0 if result["pass"] else 1
 

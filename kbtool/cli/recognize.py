@@ -2,14 +2,20 @@
 
 from __future__ import annotations
 
+from collections import defaultdict
 from pathlib import Path
-from typing import Annotated
+from typing import TYPE_CHECKING, Annotated, cast
 
 import typer
 
+from kbtool.cli.options import DEFAULT_KB, KbOption, given_or_default
 from kbtool.cli.output import Format, echo_json, handle_errors, shown_path
 from kbtool.cli.progress import progress_bar
 from kbtool.errors import UsageError
+
+if TYPE_CHECKING:
+    from kbtool.tasks.recognize_set import SetReport
+    from kbtool.vision.recognition_types import InitMode, ObjectResult
 
 
 def parse_cues(text: str | None) -> dict[str, bool]:
@@ -47,9 +53,7 @@ def recognize_command(
             "(.bag, ROS 2 folder, .db3, .mcap)."
         ),
     ],
-    kb_path: Annotated[Path, typer.Option("--kb", help="Knowledge folder.")] = Path(
-        "knowledge/kitchen"
-    ),
+    kb_path: KbOption = DEFAULT_KB,
     objects: Annotated[
         str | None, typer.Option(help="Comma-separated instances (default: every movable one).")
     ] = None,
@@ -138,13 +142,11 @@ def recognize_command(
     from kbtool.knowledge.knowledge_base import load_knowledge
     from kbtool.knowledge.robot_files import load_robot
     from kbtool.tasks.open_input import open_input
-    from kbtool.tasks.recognize_set import recognize_set
+    from kbtool.tasks.recognize_set import default_landmarks, recognize_set
     from kbtool.vision.cue_models import CueOverrides
     from kbtool.vision.recognition import RecognitionOptions
 
-    if init not in ("auto", "uniform", "prior"):
-        raise UsageError(f"--init must be auto, uniform or prior, not '{init}'")
-    kb = load_knowledge(kb_path)
+    kb = load_knowledge(given_or_default(kb_path, DEFAULT_KB, "--kb"))
     image_set = open_input(
         images,
         _input_options(
@@ -162,33 +164,19 @@ def recognize_command(
             scenes,
         ),
     )
-    targets = objects.split(",") if objects else None
     localize: list[str] = []
-    if self_localize or localize_with:
-        localize = (
-            localize_with.split(",")
-            if localize_with
-            else [
-                n
-                for n, e in kb.instances.items()
-                if e.mobility == "fixed" and e.knowledge.visual.edges.enabled
-            ]
-        )
-        if not localize:
-            raise UsageError(
-                "no fixed object with the edge cue to localise against",
-                hint="name one with --localize-with",
-            )
-        if targets is None and not objects:
-            targets = []
+    if localize_with:
+        localize = localize_with.split(",")
+    elif self_localize:
+        localize = default_landmarks(kb)
     robot = load_robot(robot_path) if robot_path is not None else None
     options = RecognitionOptions(
-        objects=targets,
+        objects=objects.split(",") if objects else None,
         localize=localize,
         overrides=CueOverrides(parse_cues(cues), parse_sigmas(sigma)),
         particles=particles,
         iterations=iterations,
-        init=init,
+        init=cast("InitMode", init),  # RecognitionOptions checks it
         seed=seed,
         robot=robot,
         spot=spot,
@@ -228,7 +216,7 @@ def recognize_command(
         raise typer.Exit(1)
 
 
-def _input_options(  # noqa: PLR0913 - one argument per CLI option
+def _input_options(
     left: str | None,
     right: str | None,
     depth: str | None,
@@ -241,7 +229,7 @@ def _input_options(  # noqa: PLR0913 - one argument per CLI option
     world_frame: str,
     split: str | None,
     scenes: str | None,
-):  # noqa: ANN202 - InputOptions, imported lazily
+):
     """The bag and BOP options, noting which were set (they fit only their input)."""
     from kbtool.sensors.bop_dataset import parse_scenes
     from kbtool.sensors.rosbag import BagOptions
@@ -277,10 +265,8 @@ def _input_options(  # noqa: PLR0913 - one argument per CLI option
     return InputOptions(bag, split or "test", parse_scenes(scenes), tuple(bag_set), tuple(bop_set))
 
 
-def _summary(report) -> None:  # noqa: ANN001
-    from collections import defaultdict
-
-    rows: dict[str, list] = defaultdict(list)
+def _summary(report: SetReport) -> None:
+    rows: dict[str, list[ObjectResult]] = defaultdict(list)
     for r in report.frames:
         for o in r.objects:
             rows[o.instance].append(o)
@@ -296,7 +282,7 @@ def _summary(report) -> None:  # noqa: ANN001
         typer.echo(f"{name:<16}{len(objs):>7}{ok:>12}{std:>15.1f}{tw:>12.4f}{t:>10.2f}")
     for r in report.frames:
         for loc in r.localization:
-            if loc.error_position is not None:
+            if loc.error_position is not None and loc.error_rotation is not None:
                 typer.echo(
                     f"frame {r.im_id}: camera localised against {loc.instance}: "
                     f"{loc.error_position * 100:.1f} cm, "

@@ -10,7 +10,7 @@ when it has them, else from the knowledge (the object's mesh and symmetry).
 from __future__ import annotations
 
 from dataclasses import asdict, dataclass, field
-from typing import Any
+from typing import Any, cast
 
 import numpy as np
 
@@ -70,7 +70,7 @@ def _models(dataset: Any, kb: KnowledgeBase, obj_ids: set[int]) -> dict[int, _Mo
         path = dataset.model_path(obj_id)
         inst = by_id.get(obj_id)
         if path is not None:
-            mesh = trimesh.load(path, force="mesh")
+            mesh = cast("trimesh.Trimesh", trimesh.load(path, force="mesh"))
             mesh.apply_scale(0.001)  # BOP models are in millimetres
         elif inst is not None:
             mesh = kb.geometry(inst).mesh

@@ -32,7 +32,7 @@ _HINT = (
 )
 
 
-def _numbers(path: Path, doc: Any, cam: str, key: str, n: int | None, shape=None) -> np.ndarray:  # noqa: ANN001
+def _numbers(path: Path, doc: Any, cam: str, key: str, n: int | None, shape=None) -> np.ndarray:
     entry = doc.data[cam]
     where = f"{cam}.{key}"
     if key not in entry:

@@ -106,7 +106,7 @@ def is_bag(path: Path) -> bool:
     return True
 
 
-def _reader(path: Path):  # noqa: ANN202 - rosbags' AnyReader
+def _reader(path: Path):
     try:
         from rosbags.highlevel import AnyReader
         from rosbags.typesys import Stores, get_typestore

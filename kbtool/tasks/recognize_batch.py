@@ -27,7 +27,8 @@ import numpy as np
 
 from kbtool.errors import KbError, UsageError
 from kbtool.knowledge.knowledge_base import load_knowledge
-from kbtool.reports.recognition_output import likelihood_plot, overlay
+from kbtool.reports.overlays import overlay
+from kbtool.reports.plots import likelihood_plot
 from kbtool.sensors.image_sets import FrameError
 from kbtool.sensors.images import write_color
 from kbtool.tasks.dask_cluster import client_for

@@ -70,7 +70,7 @@ class ObjectModels:
         ]
 
 
-def _apply(cue, name: str, ov: CueOverrides):  # noqa: ANN001, ANN202
+def _apply(cue, name: str, ov: CueOverrides):
     on = ov.enabled.get(name, cue.enabled)
     if not on:
         return None
@@ -79,12 +79,12 @@ def _apply(cue, name: str, ov: CueOverrides):  # noqa: ANN001, ANN202
     return cue
 
 
-def _distance_field(mesh, margin: float) -> DistanceField:  # noqa: ANN001
+def _distance_field(mesh, margin: float) -> DistanceField:
     """The object's distance field, from the on-disk cache when it was built before."""
 
     def build() -> dict[str, np.ndarray]:
         f = DistanceField.build(mesh, margin)
-        return {"origin": f.origin, "step": np.float64(f.step), "dist": f.dist, "normal": f.normal}
+        return {"origin": f.origin, "step": np.asarray(f.step), "dist": f.dist, "normal": f.normal}
 
     t = cached(
         "distance_field", mesh, {"margin": margin}, ("origin", "step", "dist", "normal"), build
@@ -92,7 +92,7 @@ def _distance_field(mesh, margin: float) -> DistanceField:  # noqa: ANN001
     return DistanceField(t["origin"], float(t["step"]), t["dist"], t["normal"])
 
 
-def _edges(mesh, feature_angle: float) -> tuple[np.ndarray, np.ndarray]:  # noqa: ANN001
+def _edges(mesh, feature_angle: float) -> tuple[np.ndarray, np.ndarray]:
     """The mesh's straight feature edges and their face normals, cached on disk."""
 
     def build() -> dict[str, np.ndarray]:
