@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import logging
 from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -23,6 +24,8 @@ from kbtool.tasks.recognize_batch import (
 from kbtool.vision.recognition import FrameResult, RecognitionOptions, Recognizer
 from kbtool.vision.recognition_types import ObjectResult
 from kbtool.vision.results import estimates, frame_json
+
+log = logging.getLogger(__name__)
 
 
 @dataclass
@@ -117,7 +120,12 @@ def recognize_set(
         Recognizer(kb, options)  # the same checks before anything is sent out
         items = run_dask(job, chunks, workers=workers, scheduler=scheduler, progress=progress)
     for item in items:
-        (report.errors if isinstance(item, FrameError) else report.frames).append(item)
+        if isinstance(item, FrameError):
+            report.errors.append(item)
+            continue
+        report.frames.append(item)
+        found = [o.instance for o in item.objects if o.recognized]
+        log.debug("frame %d: recognised %s", item.im_id, ", ".join(found) or "nothing")
     if out is not None and overlays:
         report.outputs.extend(
             sorted(p for d in ("overlays", "plots") for p in out.rglob(f"{d}/*.png"))
@@ -131,6 +139,7 @@ def recognize_set(
         report.outputs.append(csv)
     if update:
         report.updated = _update_world_state(kb, report.frames)
+        log.info("world state updated: %s", ", ".join(report.updated) or "nothing confident")
     return report
 
 
