@@ -11,7 +11,9 @@ bottle, the knowledge's particles and iterations), this times:
 The 2-worker speed-up is the ratio of the steady-state frames/s (target >= 1.7x
 on 2 cores).  OpenCV, OpenMP and BLAS threads are limited to one per process so
 that one worker really is one core.  The machine's load average is printed: on
-a shared machine the figures are lower than on an idle one.  Results of every
+a shared machine the figures are lower than on an idle one.  CPU seconds per
+frame (this process for the serial run, the sum over workers for Dask) show
+the overhead independently of the load.  Results of every
 run are checked to equal the serial run byte for byte (timings zeroed).
 
     python benchmarks/dask_scaling.py [--frames 10] [--objects cup,tea_bottle]
@@ -60,10 +62,15 @@ def main(argv: list[str] | None = None) -> int:
 
         return json.dumps([frame_json(r) for r in items])
 
-    t = time.perf_counter()
+    t, c = time.perf_counter(), time.process_time()
     ref = frames_json(run_serial(job, chunks, kb))
-    serial = time.perf_counter() - t
-    out = {"frames": n, "serial_s": serial, "serial_fps": n / serial}
+    serial, serial_cpu = time.perf_counter() - t, time.process_time() - c
+    out = {
+        "frames": n,
+        "serial_s": serial,
+        "serial_fps": n / serial,
+        "serial_cpu_s_per_frame": serial_cpu / n,
+    }
     for workers in (1, 2):
         cluster = LocalCluster(
             n_workers=workers,
@@ -79,11 +86,15 @@ def main(argv: list[str] | None = None) -> int:
             with Client(cluster) as c:
                 c.run(one_thread)
             wjob = RecognitionJob(kb.root, opts, None, False, False)
-            times = []
+            times, cpu = [], 0.0
             for _ in range(2):
+                with Client(cluster) as c:
+                    before = sum(c.run(time.process_time).values())
                 t = time.perf_counter()
                 got = frames_json(run_dask(wjob, chunks, scheduler=cluster.scheduler_address))
                 times.append(time.perf_counter() - t)
+                with Client(cluster) as c:
+                    cpu = sum(c.run(time.process_time).values()) - before
                 assert got == ref, "a Dask run differs from the serial run"
         finally:
             cluster.close()
@@ -91,6 +102,7 @@ def main(argv: list[str] | None = None) -> int:
             "first_s": times[0],
             "steady_s": times[1],
             "steady_fps": n / times[1],
+            "steady_worker_cpu_s_per_frame": cpu / n,
         }
     speedup = out["workers_2"]["steady_fps"] / out["workers_1"]["steady_fps"]
     out["speedup_2_vs_1"] = speedup
@@ -102,7 +114,10 @@ def main(argv: list[str] | None = None) -> int:
         f"{n} frames: serial {out['serial_fps']:.2f} frames/s; 1 worker "
         f"{out['workers_1']['steady_fps']:.2f}; 2 workers {out['workers_2']['steady_fps']:.2f} "
         f"frames/s -> {speedup:.2f}x (target >= 1.7x); load average "
-        f"{out['load_average'][0]:.1f} on {out['cpus']} cores (shared machine)"
+        f"{out['load_average'][0]:.1f} on {out['cpus']} cores (shared machine); CPU per frame: "
+        f"serial {out['serial_cpu_s_per_frame']:.2f} s, workers "
+        f"{out['workers_1']['steady_worker_cpu_s_per_frame']:.2f} s (1) / "
+        f"{out['workers_2']['steady_worker_cpu_s_per_frame']:.2f} s (2)"
     )
     return 0
 
