@@ -7,11 +7,13 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
 
-from kbtool.errors import InputFileError, UsageError
+from kbtool.errors import InputFileError, KbError, UsageError
+from kbtool.sensors.image_sets import FrameError, open_image_set
 from kbtool.sensors.rosbag import BagOptions, bag_paths, open_bag
 from kbtool.sensors.rosbag_topics import BagTopics
-from kbtool.sensors.image_sets import FrameError, open_image_set
 
 from .conftest import SAMPLE
 from .rosbag_fixtures import PERIOD, T0, write_sample_bag
@@ -108,8 +110,8 @@ def test_camera_info_file_instead_of_topic(bags):
 
 
 def test_recognition_equals_the_folder_set(bags, kitchen_kb):
-    from kbtool.vision.recognition import RecognitionOptions
     from kbtool.tasks.recognize_set import recognize_set
+    from kbtool.vision.recognition import RecognitionOptions
 
     opts = RecognitionOptions(objects=["cup"], particles=120, iterations=4, seed=3)
     ref = open_image_set(SAMPLE)
@@ -126,3 +128,25 @@ def test_recognition_equals_the_folder_set(bags, kitchen_kb):
             )
         frames = got.to_dict(kitchen_kb, s)["frames"]
         assert json.loads(json.dumps(frames))[1]["stamp"] == pytest.approx(T0 + PERIOD)
+
+
+@settings(
+    max_examples=25, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture]
+)
+@given(st.binary(max_size=300))
+def test_arbitrary_bytes_are_refused_cleanly(tmp_path, data):
+    p = tmp_path / "junk.bag"
+    p.write_bytes(b"#ROSBAG V2.0\n" + data if data[:1] == b"\0" else data)
+    with pytest.raises(KbError):
+        open_bag(p)
+
+
+def test_truncated_bag_is_refused(bags, tmp_path):
+    data = bags["ros1"].read_bytes()
+    p = tmp_path / "cut.bag"
+    p.write_bytes(data[: len(data) // 3])
+    with pytest.raises(KbError):
+        s = open_bag(p)
+        for f in s:
+            if isinstance(f, FrameError):
+                raise f.error

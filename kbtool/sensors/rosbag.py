@@ -16,6 +16,7 @@ from __future__ import annotations
 
 import logging
 from collections.abc import Iterator
+from contextlib import contextmanager
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -106,7 +107,14 @@ def is_bag(path: Path) -> bool:
     return True
 
 
-def _reader(path: Path):
+@contextmanager
+def _reader(path: Path) -> Iterator[Any]:
+    """An open ``rosbags`` AnyReader; its errors (damaged, truncated bags) become InputFileError.
+
+    Raises:
+        MissingExtraError: rosbags is not installed.
+        InputFileError: the bag cannot be opened or read.
+    """
     try:
         from rosbags.highlevel import AnyReader
         from rosbags.typesys import Stores, get_typestore
@@ -115,12 +123,24 @@ def _reader(path: Path):
             "reading ROS bags needs the rosbags package", hint="pip install 'kbtool[ros]'"
         ) from e
 
+    paths = bag_paths(path)
     try:
-        return AnyReader(bag_paths(path), default_typestore=get_typestore(Stores.ROS2_HUMBLE))
+        reader = AnyReader(paths, default_typestore=get_typestore(Stores.ROS2_HUMBLE))
+        reader.open()
+    except Exception as e:  # rosbags raises its own error classes per format
+        raise InputFileError(
+            f"cannot open the bag: {e}", path=path, hint="the bag may be damaged or truncated"
+        ) from e
+    try:
+        yield reader
     except KbError:
         raise
-    except Exception as e:  # rosbags raises its own error classes per format
-        raise InputFileError(f"cannot open the bag: {e}", path=path) from e
+    except Exception as e:  # a damaged chunk or message met while reading
+        raise InputFileError(
+            f"cannot read the bag: {e}", path=path, hint="the bag may be damaged or truncated"
+        ) from e
+    finally:
+        reader.close()
 
 
 def _stamp(msg: Any) -> float:
