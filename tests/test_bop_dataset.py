@@ -6,8 +6,10 @@ import json
 
 import numpy as np
 import pytest
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
 
-from kbtool.errors import KnowledgeError, UsageError
+from kbtool.errors import KbError, KnowledgeError, UsageError
 from kbtool.sensors.bop_dataset import (
     is_bop_dataset,
     open_bop_dataset,
@@ -82,3 +84,26 @@ def test_models_info_units_and_refusals(tmp_path):
     with pytest.raises(KnowledgeError) as e:
         read_models_info(p)
     assert e.value.key == "3.diameter"
+
+
+_json = st.recursive(
+    st.none() | st.booleans() | st.floats() | st.integers(-5, 500) | st.text(max_size=4),
+    lambda c: st.lists(c, max_size=5) | st.dictionaries(st.text(max_size=3), c, max_size=4),
+    max_leaves=20,
+)
+
+
+@settings(
+    max_examples=60, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture]
+)
+@given(st.dictionaries(st.sampled_from(["1", "x", "2"]), _json, max_size=3), _json)
+def test_arbitrary_json_is_refused_cleanly(tmp_path, info, cam):
+    p = tmp_path / "models_info.json"
+    p.write_text(json.dumps(info))
+    q = tmp_path / "camera.json"
+    q.write_text(json.dumps(cam))
+    for fn, path in ((read_models_info, p), (read_camera_json, q)):
+        try:
+            fn(path)
+        except KbError:
+            pass
