@@ -7,10 +7,9 @@ from typing import Annotated
 
 import typer
 
+from kbtool.cli.numbers import check_name, parse_bins, parse_roi
 from kbtool.cli.options import DEFAULT_KB, KbOption, given_or_default
 from kbtool.cli.output import Format, echo_json, handle_errors, shown_path
-from kbtool.cli.render import parse_floats
-from kbtool.errors import UsageError
 
 # kbtool.tasks.learn_histogram.DEFAULT_CONDITION, repeated so that `kbtool --help` stays light.
 DEFAULT_CONDITION = "normal"
@@ -50,16 +49,9 @@ def learn_histogram_command(
     from kbtool.knowledge.knowledge_base import load_knowledge
     from kbtool.tasks.learn_histogram import SampleSource, learn_from
 
-    bin_counts = None
-    if bins is not None:
-        values = parse_floats(bins, 3, "--bins")
-        if any(v < 1 or v != int(v) for v in values):
-            raise UsageError(f"--bins takes three positive whole numbers, got '{bins}'")
-        bin_counts = (int(values[0]), int(values[1]), int(values[2]))
-    roi_box = None
-    if roi is not None:
-        box = [int(v) for v in parse_floats(roi, 4, "--roi")]
-        roi_box = (box[0], box[1], box[2], box[3])
+    check_name(condition, "--condition")
+    bin_counts = parse_bins(bins) if bins is not None else None
+    roi_box = parse_roi(roi) if roi is not None else None
     source = SampleSource(tuple(images or ()), tuple(mask or ()), roi_box, pose_from)
     kb = load_knowledge(given_or_default(kb_path, DEFAULT_KB, "--kb"))
     report = learn_from(kb, object_name, source, condition, bin_counts, plot)

@@ -7,6 +7,7 @@ from typing import TYPE_CHECKING, Annotated, cast
 
 import typer
 
+from kbtool.cli.numbers import parse_floats
 from kbtool.cli.options import DEFAULT_KB, DEFAULT_ROBOT, KbOption, RobotOption, given_or_default
 from kbtool.cli.output import Format, echo_json, handle_errors, shown_path
 from kbtool.cli.progress import progress_bar
@@ -103,7 +104,7 @@ def plan_command(
     collision, including self-collision), 2 usage.
     """
     from kbtool.knowledge.knowledge_base import load_knowledge
-    from kbtool.knowledge.robot_files import load_robot
+    from kbtool.knowledge.robot_loading import load_robot
     from kbtool.planning.plan_output import interpolate, plan_json, velocity_ratio
     from kbtool.planning.robot_model import load_robot_model
     from kbtool.tasks.plan import plan
@@ -180,8 +181,8 @@ def _placement(option: str, text: str, spot: str | None) -> Placement:
     ref, _, numbers = text.partition(":")
     values: list[float] | None
     try:
-        values = [float(v) for v in numbers.split(",")] if numbers else []
-    except ValueError:
+        values = list(parse_floats(numbers, len(numbers.split(",")), option)) if numbers else []
+    except UsageError:
         values = None
     bring = option == "--bring"
     if values is None or (len(values) != 3 if bring else len(values) not in (0, 2, 3)):

@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import json
 import logging
 from collections.abc import Callable
 from dataclasses import dataclass, field
@@ -10,6 +9,8 @@ from pathlib import Path
 
 from kbtool.errors import UsageError
 from kbtool.io.atomic_write import write_text_atomic
+from kbtool.io.json_file import dumps_json
+from kbtool.io.staged_output import StagedOutput, write_error
 from kbtool.knowledge.knowledge_base import KnowledgeBase
 from kbtool.knowledge.world_state import record
 from kbtool.sensors.bop import write_bop_csv
@@ -108,35 +109,52 @@ def recognize_set(
 
     Returns:
         The report; unreadable frames are in ``errors`` and the others still processed.
+
+    Raises:
+        WriteError: ``out`` cannot be written (read-only, full disk); nothing
+            was written into it.
     """
     report = SetReport()
     sets = list(image_set.scenes()) if hasattr(image_set, "scenes") else [(None, image_set)]
     chunks = plan_chunks(sets, frames or image_set.default_frames)
-    job = RecognitionJob(kb.root, options, out, overlays, timings)
-    if workers is None and scheduler is None:
-        _recognizer(job, kb)  # raises here on unknown instances, before any frame
-        items = run_serial(job, chunks, kb, progress)
-    else:
-        Recognizer(kb, options)  # the same checks before anything is sent out
-        items = run_dask(job, chunks, workers=workers, scheduler=scheduler, progress=progress)
-    for item in items:
-        if isinstance(item, FrameError):
-            report.errors.append(item)
-            continue
-        report.frames.append(item)
-        found = [o.instance for o in item.objects if o.recognized]
-        log.debug("frame %d: recognised %s", item.im_id, ", ".join(found) or "nothing")
-    if out is not None and overlays:
-        report.outputs.extend(
-            sorted(p for d in ("overlays", "plots") for p in out.rglob(f"{d}/*.png"))
-        )
-    if out is not None:
-        path = out / "results.json"
-        write_text_atomic(path, json.dumps(report.to_dict(kb, image_set), indent=1) + "\n")
-        report.outputs.append(path)
-        csv = out / "results_bop.csv"
-        write_bop_csv(csv, estimates(report.frames))
-        report.outputs.append(csv)
+    # every output goes to a hidden folder first: a full or read-only disk, an
+    # error or SIGTERM leaves --out as it was
+    stage = StagedOutput(out) if out is not None else None
+    dest = stage.open() if stage is not None else None
+    try:
+        job = RecognitionJob(kb.root, options, dest, overlays, timings)
+        if workers is None and scheduler is None:
+            _recognizer(job, kb)  # raises here on unknown instances, before any frame
+            items = run_serial(job, chunks, kb, progress)
+        else:
+            Recognizer(kb, options)  # the same checks before anything is sent out
+            items = run_dask(job, chunks, workers=workers, scheduler=scheduler, progress=progress)
+        for item in items:
+            if isinstance(item, FrameError):
+                report.errors.append(item)
+                continue
+            report.frames.append(item)
+            found = [o.instance for o in item.objects if o.recognized]
+            log.debug("frame %d: recognised %s", item.im_id, ", ".join(found) or "nothing")
+        if dest is not None and overlays:
+            report.outputs.extend(
+                sorted(p for d in ("overlays", "plots") for p in dest.rglob(f"{d}/*.png"))
+            )
+        if stage is not None and dest is not None and out is not None:
+            path = dest / "results.json"
+            write_text_atomic(path, dumps_json(report.to_dict(kb, image_set), indent=1))
+            report.outputs.append(path)
+            csv = dest / "results_bop.csv"
+            write_bop_csv(csv, estimates(report.frames))
+            report.outputs.append(csv)
+            stage.commit()
+            report.outputs = [out / p.relative_to(dest) for p in report.outputs]
+    except OSError as e:
+        assert out is not None
+        raise write_error(e, out) from e
+    finally:
+        if stage is not None:
+            stage.close()
     if update:
         report.updated = _update_world_state(kb, report.frames)
         log.info("world state updated: %s", ", ".join(report.updated) or "nothing confident")
