@@ -11,7 +11,6 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from kbtool.errors import InputFileError
 from kbtool.io.limits import DEFAULT_LIMITS, Limits
 from kbtool.io.yaml_source import read_yaml
 from kbtool.sensors.calibration import CameraCalibration, is_opencv_storage, read_calibration
@@ -25,12 +24,8 @@ def read_camera_calibration(path: Path, limits: Limits = DEFAULT_LIMITS) -> Came
         InputFileError: missing, unreadable or not YAML.
         KnowledgeError: a key is missing or malformed; the error names it.
     """
-    if not path.is_file():
-        raise InputFileError(
-            f"calibration file '{path.name}' does not exist",
-            path=path,
-            hint="give a ROS camera_info YAML, a CameraInfo message dump or an OpenCV file",
-        )
+    if not path.is_file():  # missing, a folder, a FIFO: read_calibration says which
+        return read_calibration(path, limits)
     if not is_opencv_storage(path):
         doc = read_yaml(path, limits)
         if is_camera_info_msg(doc.data):
