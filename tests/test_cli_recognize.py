@@ -116,12 +116,12 @@ def test_issue12_item9_bad_sigma_is_a_usage_error(small_set, value):
 
 
 def test_issue12_item9_full_disk_with_pictures_on(small_set, tmp_path, monkeypatch):
-    import kbtool.tasks.recognize_set as recognize_set
+    import kbtool.tasks.recognize_batch as recognize_batch  # writes the pictures
 
     def full(*a, **k):
         raise OSError(28, "No space left on device")
 
-    monkeypatch.setattr(recognize_set, "write_color", full)
+    monkeypatch.setattr(recognize_batch, "write_color", full)
     out = tmp_path / "out"
     out.mkdir()
     (out / "mine.txt").write_text("keep")

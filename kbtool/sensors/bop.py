@@ -129,8 +129,16 @@ def _entries(path: Path, model: type[BaseModel], data: Any, many: bool) -> dict[
     return out
 
 
-def read_scene_camera(path: Path, limits: Limits = DEFAULT_LIMITS) -> dict[int, CameraInfo]:
+def read_scene_camera(
+    path: Path, limits: Limits = DEFAULT_LIMITS, defaults: dict[str, Any] | None = None
+) -> dict[int, CameraInfo]:
     """``scene_camera.json``: image id -> camera.
+
+    Args:
+        path: the file.
+        limits: size caps.
+        defaults: ``cam_K`` / ``depth_scale`` for entries that lack them (a BOP
+            dataset's ``camera.json``).
 
     Raises:
         InputFileError: missing, not a regular file, too large, not UTF-8, not
@@ -139,6 +147,8 @@ def read_scene_camera(path: Path, limits: Limits = DEFAULT_LIMITS) -> dict[int, 
             ``cam_K``, a camera pose that is not a rotation.
     """
     data = read_json(path, limits, what="scene_camera.json")
+    if defaults and isinstance(data, dict):
+        data = {k: defaults | v if isinstance(v, dict) else v for k, v in data.items()}
     entries = _entries(path, _CamEntry, data, many=False)
     ids = list(entries)
     for im_id, e in entries.items():

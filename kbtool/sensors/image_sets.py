@@ -24,12 +24,26 @@ import numpy as np
 from kbtool.errors import InputFileError, KbError, KnowledgeError
 from kbtool.io.limits import DEFAULT_LIMITS, Limits
 from kbtool.sensors.bop import CameraInfo, GtPose, read_scene_camera, read_scene_gt
-from kbtool.sensors.calibration import CameraCalibration, read_calibration
+from kbtool.sensors.calibration import CameraCalibration
+from kbtool.sensors.calibration_files import read_camera_calibration as read_calibration
 from kbtool.sensors.camera import PinholeCamera
 from kbtool.sensors.images import IMAGE_SUFFIXES, image_size, read_color, read_depth
+from kbtool.sensors.stereo_calibration import read_stereo_calibration
 from kbtool.sensors.stereo_rig import StereoRig
 
 Layout = Literal["rgbd", "stereo", "mono"]
+FrameMode = Literal["independent", "sequence"]
+
+#: How frames of each layout relate by default: ``independent`` shots (each frame is
+#: searched afresh, with its own seed) or a ``sequence`` (particles carry over).
+#: Folder sets and BOP datasets hold shots; a bag is a recording.
+LAYOUT_FRAMES: dict[str, FrameMode] = {
+    "bag": "sequence",
+    "bop": "independent",
+    "mono": "independent",
+    "rgbd": "independent",
+    "stereo": "independent",
+}
 
 
 @dataclass
@@ -46,6 +60,7 @@ class Frame:
         T_world_cam: (4, 4) camera pose in the world, when the set records it.
         gt: ground-truth poses in this image.
         path: the colour image file.
+        stamp: the capture time [s] (ROS header stamp), when the set records it.
     """
 
     im_id: int
@@ -57,6 +72,7 @@ class Frame:
     T_world_cam: np.ndarray | None = None
     gt: list[GtPose] = field(default_factory=list)
     path: Path | None = None
+    stamp: float | None = None
 
 
 @dataclass(frozen=True)
@@ -129,6 +145,11 @@ class ImageSet:
 
     def __len__(self) -> int:
         return len(self.entries)
+
+    @property
+    def default_frames(self) -> FrameMode:
+        """Whether this layout's frames are independent shots or a sequence."""
+        return LAYOUT_FRAMES[self.layout]
 
     @property
     def im_ids(self) -> list[int]:
@@ -206,8 +227,13 @@ def detect_layout(root: Path) -> Layout:
     )
 
 
-def open_image_set(path: Path, limits: Limits = DEFAULT_LIMITS) -> ImageSet:
+def open_image_set(
+    path: Path, limits: Limits = DEFAULT_LIMITS, camera_defaults: dict | None = None
+) -> ImageSet:
     """Open an image set without decoding any image.
+
+    ``camera_defaults`` fills ``cam_K``/``depth_scale`` missing from ``scene_camera.json``
+    (a BOP dataset's ``camera.json``).
 
     Raises:
         InputFileError: not an image set, or a JSON file is unreadable.
@@ -219,7 +245,7 @@ def open_image_set(path: Path, limits: Limits = DEFAULT_LIMITS) -> ImageSet:
     layout = detect_layout(root)
     # lexists: a folder, FIFO or dangling link by that name is reported for what it is
     cams = (
-        read_scene_camera(root / "scene_camera.json", limits)
+        read_scene_camera(root / "scene_camera.json", limits, camera_defaults)
         if os.path.lexists(root / "scene_camera.json")
         else {}
     )
@@ -250,10 +276,14 @@ def open_image_set(path: Path, limits: Limits = DEFAULT_LIMITS) -> ImageSet:
             )
         return ImageSet(root, layout, entries, None, None, cams, gt, limits)
     if layout == "stereo":
-        rig = StereoRig(
-            _calibration(root, "left.yaml", limits), _calibration(root, "right.yaml", limits)
-        )
         lefts = _numbered(root / "left")
+
+        def size() -> tuple[int, int]:
+            if not lefts:
+                raise InputFileError("the stereo set has no left images", path=root / "left")
+            return image_size(next(iter(lefts.values())), limits.max_image_pixels)
+
+        rig = read_stereo_calibration(root, size, limits)
         rights = _numbered(root / "right") if (root / "right").is_dir() else {}
         depths = _numbered(root / "depth") if (root / "depth").is_dir() else {}
         entries = [

@@ -9,6 +9,7 @@ import numpy as np
 
 from kbtool.errors import UsageError
 from kbtool.knowledge.robot_files import LoadedRobot
+from kbtool.sensors.camera import PinholeCamera
 from kbtool.vision.cue_models import CueOverrides
 from kbtool.vision.features import FeatureParams
 from kbtool.vision.frame_context import FrameContext
@@ -43,8 +44,13 @@ class RecognitionOptions:
         camera_prior_error: ``(dx, dy, dyaw)`` or ``(dx, dy, dz, droll, dpitch,
             dyaw)`` [m, rad] applied to the set's camera poses before
             self-localisation (to rehearse a wrong prior; see ``offset_camera``).
-        frames: ``independent`` (every frame starts afresh: separate shots) or
-            ``sequence`` (particles carry over from frame to frame: video).
+        frames: ``independent`` (every frame starts afresh: separate shots),
+            ``sequence`` (particles carry over from frame to frame: video), or None:
+            ``recognize_set`` takes the image set's layout's default (bags are
+            sequences; folder sets and BOP datasets independent shots), and a
+            ``Recognizer`` used directly carries particles over.
+        disparity: (min, max) stereo search range [px] overriding the knowledge's
+            (None: the union of the searched objects' ``recognition.disparity``, else 0-128).
     """
 
     objects: list[str] | None = None
@@ -59,7 +65,8 @@ class RecognitionOptions:
     robot: LoadedRobot | None = None
     spot: str | None = None
     camera_prior_error: tuple[float, ...] = (0.0, 0.0, 0.0)
-    frames: str = "sequence"
+    frames: str | None = None
+    disparity: tuple[int | None, int | None] = (None, None)
 
     def __post_init__(self) -> None:
         if self.init not in INIT_MODES:
@@ -148,3 +155,8 @@ class FrameResult:
     feature_seconds: float = 0.0
     particles: dict[str, Particles] = field(default_factory=dict)
     context: FrameContext | None = None
+    stamp: float | None = None
+    scene_id: int | None = None
+    #: (4, 4) the camera pose the frame was scored with (after self-localisation) [m].
+    T_world_cam: np.ndarray | None = None
+    camera: PinholeCamera | None = None

@@ -50,17 +50,22 @@ def frame_json(r: FrameResult) -> dict[str, Any]:
                 "correction_rotation": loc.correction_rotation,
             }
         )
-    out: dict[str, Any] = {
-        "im_id": r.im_id,
+    out: dict[str, Any] = {"im_id": r.im_id}
+    if r.scene_id is not None:
+        out["scene_id"] = r.scene_id
+    if r.stamp is not None:
+        out["stamp"] = r.stamp
+    out |= {
         "time": r.seconds,
         "feature_time": r.feature_seconds,
         "objects": objs,
         "localization": locs,
     }
-    if r.context is not None:  # the camera the frame was scored with (the 3D viewer draws it)
-        cam = r.context.camera
+    if r.T_world_cam is not None and r.camera is not None:
+        # the camera the frame was scored with (the 3D viewer draws it)
+        cam = r.camera
         out["camera"] = {
-            "T_world_cam": _mat(r.context.T_world_cam),
+            "T_world_cam": _mat(r.T_world_cam),
             "K": _mat(cam.K),
             "width": int(cam.width),
             "height": int(cam.height),
@@ -101,6 +106,7 @@ def estimates(results: list[FrameResult]) -> list[Estimate]:
                     o.T_cam_object[:3, 3],
                     r.seconds,
                     o.instance,
+                    r.scene_id or 0,
                 )
             )
     return out
