@@ -20,6 +20,7 @@ nav:
       - render: api/render.md
       - evaluation: api/evaluation.md
       - reports: api/reports.md
+      - viewer: api/viewer.md
       - geometry: api/geometry.md
       - io and errors: api/io.md
 plugins:

@@ -88,6 +88,23 @@ def test_usage_errors(small_set):
     assert r.exit_code == 2
 
 
+@pytest.mark.parametrize(("args", "text"), [
+    (["--frames", "video"], "--frames must be auto, independent or sequence"),
+    (["--self-localize", "--camera-prior-offset", "0.03,0.02"], "takes six numbers"),
+    (["--self-localize", "--camera-prior-offset", "0,0,0,0,0,nan"], "takes six numbers"),
+    (["--camera-prior-offset", "0.03,0,0,0,0,2"], "needs self-localisation"),
+])
+def test_frames_and_camera_prior_offset_are_checked(small_set, kitchen_copy, args, text):
+    r = runner.invoke(app, ["recognize", str(small_set), "--kb", str(kitchen_copy), *args])
+    assert r.exit_code == 2, r.output
+    assert text in r.output
+
+
+def test_help_says_cues_only_narrow():
+    r = runner.invoke(app, ["recognize", "--help"], env={"COLUMNS": "200"})
+    assert "only narrows" in r.stdout and "--frames" in r.stdout
+
+
 @pytest.mark.parametrize("value", ["shape=nan", "shape=inf", "shape=-1", "shape=1e999",
                                    "shape", "colour=1", "shape=" + "1" * 5000])
 def test_issue12_item9_bad_sigma_is_a_usage_error(small_set, value):
@@ -99,12 +116,12 @@ def test_issue12_item9_bad_sigma_is_a_usage_error(small_set, value):
 
 
 def test_issue12_item9_full_disk_with_pictures_on(small_set, tmp_path, monkeypatch):
-    import kbtool.tasks.recognize_set as recognize_set
+    import kbtool.tasks.recognize_batch as recognize_batch  # writes the pictures
 
     def full(*a, **k):
         raise OSError(28, "No space left on device")
 
-    monkeypatch.setattr(recognize_set, "write_color", full)
+    monkeypatch.setattr(recognize_batch, "write_color", full)
     out = tmp_path / "out"
     out.mkdir()
     (out / "mine.txt").write_text("keep")

@@ -59,6 +59,8 @@ HEAVY = frozenset(
         "pink",
         "pinocchio",
         "qpsolvers",
+        "dask",
+        "distributed",
         "rosbags",
         "scipy",
         "trimesh",

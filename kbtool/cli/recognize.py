@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import math
 from collections import defaultdict
 from pathlib import Path
 from typing import TYPE_CHECKING, Annotated, cast
@@ -32,7 +33,13 @@ def parse_cues(text: str | None) -> dict[str, bool]:
 
 @handle_errors
 def recognize_command(
-    images: Annotated[Path, typer.Argument(help="Image set (stereo, RGB-D or plain folder).")],
+    images: Annotated[
+        Path,
+        typer.Argument(
+            help="Image set (stereo, RGB-D or plain folder), BOP dataset root, or ROS bag "
+            "(.bag, ROS 2 folder, .db3, .mcap)."
+        ),
+    ],
     kb_path: KbOption = DEFAULT_KB,
     objects: Annotated[
         str | None, typer.Option(help="Comma-separated instances (default: every movable one).")
@@ -47,7 +54,12 @@ def recognize_command(
         ),
     ] = None,
     cues: Annotated[
-        str | None, typer.Option(help="Cues to use, e.g. shape,color (default: the knowledge's).")
+        str | None,
+        typer.Option(
+            help="Cues to use, e.g. shape,color: only narrows what each object's knowledge "
+            "enables (a cue the knowledge turns off stays off), and leaves the "
+            "self-localisation objects' cues alone (default: the knowledge's)."
+        ),
     ] = None,
     sigma: Annotated[
         list[str] | None, typer.Option(help="CUE=VALUE: override a cue's sigma.")
@@ -62,6 +74,28 @@ def recognize_command(
     spot: Annotated[
         str | None, typer.Option(help="Where the robot stands, for frames without camera poses.")
     ] = None,
+    frames: Annotated[
+        str,
+        typer.Option(
+            help="independent (every frame starts afresh: separate shots), sequence "
+            "(particles carry over: video) or auto (independent: image folders and BOP "
+            "sets carry no timestamps)."
+        ),
+    ] = "auto",
+    stereo_depth: Annotated[
+        str,
+        typer.Option(
+            help="sparse (corners matched by correlation, the paper's) or dense (OpenCV "
+            "StereoSGBM depth, scored with the dense-depth coverage term) for stereo sets."
+        ),
+    ] = "sparse",
+    camera_prior_offset: Annotated[
+        str | None,
+        typer.Option(
+            help="dx,dy,dz,droll,dpitch,dyaw [m, deg]: start self-localisation from the "
+            "set's camera poses made this wrong (the report gives the correction and the error)."
+        ),
+    ] = None,
     seed: Annotated[int, typer.Option()] = 0,
     update: Annotated[bool, typer.Option(help="Write confident poses to the world state.")] = False,
     out: Annotated[
@@ -70,7 +104,55 @@ def recognize_command(
     no_pictures: Annotated[
         bool, typer.Option("--no-pictures", help="Skip overlays and plots.")
     ] = False,
+    dump_particles: Annotated[
+        bool,
+        typer.Option(
+            "--dump-particles", help="Also write particles/<im_id>.npz (for kbtool view)."
+        ),
+    ] = False,
     fmt: Annotated[Format, typer.Option("--format", "-f")] = Format.text,
+    left: Annotated[str | None, typer.Option(help="Bag: colour (left) image topic.")] = None,
+    right: Annotated[str | None, typer.Option(help="Bag: right image topic.")] = None,
+    depth: Annotated[str | None, typer.Option(help="Bag: registered depth topic.")] = None,
+    camera_info: Annotated[
+        str | None, typer.Option(help="Bag: CameraInfo topic, or a calibration file.")
+    ] = None,
+    right_camera_info: Annotated[
+        str | None, typer.Option(help="Bag: the right camera's CameraInfo topic.")
+    ] = None,
+    sync_tolerance: Annotated[
+        float, typer.Option(min=0.0, help="Bag: largest stamp difference joined (s).")
+    ] = 0.01,
+    every: Annotated[int, typer.Option(min=1, help="Bag: every N-th frame.")] = 1,
+    start: Annotated[
+        float | None, typer.Option(help="Bag: from this time (s after the first message).")
+    ] = None,
+    end: Annotated[
+        float | None, typer.Option(help="Bag: up to this time (s after the first message).")
+    ] = None,
+    world_frame: Annotated[str, typer.Option(help="Bag: the TF frame of the world.")] = "world",
+    split: Annotated[str | None, typer.Option(help="BOP dataset: the split (test).")] = None,
+    scenes: Annotated[
+        str | None, typer.Option(help="BOP dataset: scene ids, e.g. 48,49 or 48-50.")
+    ] = None,
+    workers: Annotated[
+        int | None, typer.Option(min=1, help="Run on a local Dask cluster of N processes.")
+    ] = None,
+    scheduler: Annotated[
+        str | None, typer.Option(help="Run on the Dask cluster at tcp://HOST:PORT.")
+    ] = None,
+    min_disparity: Annotated[
+        int | None, typer.Option(min=0, help="Smallest stereo disparity searched (px).")
+    ] = None,
+    max_disparity: Annotated[
+        int | None, typer.Option(min=1, help="Largest stereo disparity searched (px).")
+    ] = None,
+    no_cache: Annotated[
+        bool, typer.Option("--no-cache", help="Rebuild distance fields and edge tables.")
+    ] = False,
+    no_timings: Annotated[
+        bool, typer.Option("--no-timings", help="Write 0 for timings (comparable outputs).")
+    ] = False,
 ) -> None:
     """Recognise knowledge objects in an image set with a multi-cue particle filter.
 
@@ -79,18 +161,60 @@ def recognize_command(
     """
     from kbtool.knowledge.knowledge_base import load_knowledge
     from kbtool.knowledge.robot_loading import load_robot
-    from kbtool.sensors.image_sets import open_image_set
+    from kbtool.tasks.open_input import open_input
     from kbtool.tasks.recognize_set import default_landmarks, recognize_set
     from kbtool.vision.cue_models import CueOverrides
+    from kbtool.vision.features import FeatureParams
     from kbtool.vision.recognition import RecognitionOptions
 
+    if frames not in ("auto", "independent", "sequence"):
+        raise UsageError(
+            f"--frames must be auto, independent or sequence, not '{frames}'", key="--frames"
+        )
+    if stereo_depth not in ("sparse", "dense"):
+        raise UsageError(
+            f"--stereo-depth must be sparse or dense, not '{stereo_depth}'", key="--stereo-depth"
+        )
     kb = load_knowledge(given_or_default(kb_path, DEFAULT_KB, "--kb"))
-    image_set = open_image_set(images)
+    image_set = open_input(
+        images,
+        _input_options(
+            left,
+            right,
+            depth,
+            camera_info,
+            right_camera_info,
+            sync_tolerance,
+            every,
+            start,
+            end,
+            world_frame,
+            split,
+            scenes,
+        ),
+    )
     localize: list[str] = []
     if localize_with:
         localize = localize_with.split(",")
     elif self_localize:
         localize = default_landmarks(kb)
+    prior_error: tuple[float, ...] = (0.0, 0.0, 0.0)
+    if camera_prior_offset is not None:
+        try:
+            vals = [float(v) for v in camera_prior_offset.split(",")]
+        except ValueError:
+            vals = []
+        if len(vals) != 6 or not all(math.isfinite(v) for v in vals):
+            raise UsageError(
+                f"--camera-prior-offset takes six numbers, got '{camera_prior_offset}'",
+                key="--camera-prior-offset",
+                hint="dx,dy,dz in metres then droll,dpitch,dyaw in degrees",
+            )
+        prior_error = (*vals[:3], *(math.radians(v) for v in vals[3:]))
+        if not localize:
+            raise UsageError(
+                "--camera-prior-offset needs self-localisation", hint="add --self-localize"
+            )
     robot = load_robot(robot_path) if robot_path is not None else None
     options = RecognitionOptions(
         objects=objects.split(",") if objects else None,
@@ -102,10 +226,28 @@ def recognize_command(
         seed=seed,
         robot=robot,
         spot=spot,
+        camera_prior_error=prior_error,
+        features=FeatureParams(stereo_dense=stereo_depth == "dense"),
+        disparity=(min_disparity, max_disparity),
     )
+    if no_cache:
+        from kbtool.vision.model_cache import disable_cache
+
+        disable_cache()
     with progress_bar("recognising", len(image_set)) as bar:
         report = recognize_set(
-            kb, image_set, options, out=out, overlays=not no_pictures, update=update, progress=bar
+            kb,
+            image_set,
+            options,
+            out=out,
+            overlays=not no_pictures,
+            update=update,
+            progress=bar,
+            dump_particles=dump_particles,
+            frames=None if frames == "auto" else frames,
+            workers=workers,
+            scheduler=scheduler,
+            timings=not no_timings,
         )
     if fmt is Format.json:
         echo_json(report.to_dict(kb, image_set) | {"updated": report.updated})
@@ -122,6 +264,55 @@ def recognize_command(
             f"kbtool: {len(report.errors)} of {len(image_set)} frames could not be read", err=True
         )
         raise typer.Exit(1)
+
+
+def _input_options(
+    left: str | None,
+    right: str | None,
+    depth: str | None,
+    camera_info: str | None,
+    right_camera_info: str | None,
+    sync_tolerance: float,
+    every: int,
+    start: float | None,
+    end: float | None,
+    world_frame: str,
+    split: str | None,
+    scenes: str | None,
+):
+    """The bag and BOP options, noting which were set (they fit only their input)."""
+    from kbtool.sensors.bop_dataset import parse_scenes
+    from kbtool.sensors.rosbag import BagOptions
+    from kbtool.sensors.rosbag_topics import BagTopics
+    from kbtool.tasks.open_input import InputOptions
+
+    info_file = None
+    if camera_info is not None and not camera_info.startswith("/"):
+        info_file, camera_info = Path(camera_info), None
+    bag = BagOptions(
+        BagTopics(left, right, depth, camera_info, right_camera_info),
+        tolerance=sync_tolerance,
+        every=every,
+        start=start,
+        end=end,
+        world_frame=world_frame,
+        camera_info_file=info_file,
+    )
+    bag_set = [
+        f"--{n.replace('_', '-')}"
+        for n, v in (
+            ("left", left),
+            ("right", right),
+            ("depth", depth),
+            ("camera_info", camera_info),
+            ("right_camera_info", right_camera_info),
+            ("start", start),
+            ("end", end),
+        )
+        if v is not None
+    ] + (["--every"] if every != 1 else [])
+    bop_set = [n for n, v in (("--split", split), ("--scenes", scenes)) if v is not None]
+    return InputOptions(bag, split or "test", parse_scenes(scenes), tuple(bag_set), tuple(bop_set))
 
 
 def _summary(report: SetReport) -> None:
@@ -145,5 +336,8 @@ def _summary(report: SetReport) -> None:
                 typer.echo(
                     f"frame {r.im_id}: camera localised against {loc.instance}: "
                     f"{loc.error_position * 100:.1f} cm, "
-                    f"{loc.error_rotation * 57.2958:.1f} deg from the set's pose"
+                    f"{loc.error_rotation * 57.2958:.1f} deg from the set's pose "
+                    f"(corrected by {loc.correction_position * 100:.1f} cm, "
+                    f"{loc.correction_rotation * 57.2958:.1f} deg; "
+                    f"{'confident' if loc.recognized else 'not confident'})"
                 )

@@ -10,6 +10,7 @@ recorded instead of lost.
 from __future__ import annotations
 
 import math
+import re
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, NamedTuple
@@ -318,6 +319,8 @@ def read_yaml(path: Path, limits: Limits = DEFAULT_LIMITS) -> SourceDoc:
         UnsafeInputError: the text uses a tag such as ``!!python/object``.
     """
     text = read_text_bounded(path, limits.max_yaml_bytes, what="YAML file")
+    # ``rostopic echo`` / ``ros2 topic echo`` end a message with a bare ``---``
+    text = re.sub(r"\n---[ \t]*\n?\Z", "\n", text)
     doc = SourceDoc(path=path, data=None, text=text)
     try:
         scan = _Loader(text)

@@ -187,6 +187,7 @@ class _FrameEntry(BaseModel):
     model_config = ConfigDict(extra="allow", allow_inf_nan=False)
 
     im_id: int
+    scene_id: int = 0
     time: float = -1.0
     objects: list[_ObjectEntry] = Field(default_factory=list)
 
@@ -241,7 +242,16 @@ def read_kbtool_results(path: Path, limits: Limits = DEFAULT_LIMITS) -> list[Est
     Rs = np.asarray([x[3].R_m2c for x in found], dtype=np.float64).reshape(-1, 3, 3)
     _check_rotations(Rs, path, None, [f"frames[{i}].objects[{j}].R_m2c" for i, j, *_ in found])
     return [
-        Estimate(f.im_id, obj_id, o.score, R, np.asarray(o.t_m2c, dtype=float), f.time, o.instance)
+        Estimate(
+            f.im_id,
+            obj_id,
+            o.score,
+            R,
+            np.asarray(o.t_m2c, dtype=float),
+            f.time,
+            o.instance,
+            f.scene_id,
+        )
         for (_, _, f, o, obj_id), R in zip(found, Rs, strict=True)
     ]
 

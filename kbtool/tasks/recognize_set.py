@@ -4,10 +4,8 @@ from __future__ import annotations
 
 import logging
 from collections.abc import Callable
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from pathlib import Path
-
-import numpy as np
 
 from kbtool.errors import UsageError
 from kbtool.io.atomic_write import write_text_atomic
@@ -15,11 +13,15 @@ from kbtool.io.json_file import dumps_json
 from kbtool.io.staged_output import StagedOutput, write_error
 from kbtool.knowledge.knowledge_base import KnowledgeBase
 from kbtool.knowledge.world_state import record
-from kbtool.reports.overlays import overlay
-from kbtool.reports.plots import likelihood_plot
 from kbtool.sensors.bop import write_bop_csv
-from kbtool.sensors.image_sets import Frame, FrameError, ImageSet
-from kbtool.sensors.images import write_color
+from kbtool.sensors.image_sets import FrameError, ImageSet
+from kbtool.tasks.recognize_batch import (
+    RecognitionJob,
+    _recognizer,
+    plan_chunks,
+    run_dask,
+    run_serial,
+)
 from kbtool.vision.recognition import FrameResult, RecognitionOptions, Recognizer
 from kbtool.vision.recognition_types import ObjectResult
 from kbtool.vision.results import estimates, frame_json
@@ -85,6 +87,11 @@ def recognize_set(
     overlays: bool = True,
     update: bool = False,
     progress: Callable[[int, int], None] | None = None,
+    dump_particles: bool = False,
+    frames: str | None = None,
+    workers: int | None = None,
+    scheduler: str | None = None,
+    timings: bool = True,
 ) -> SetReport:
     """Recognise objects in every frame of a set.
 
@@ -96,6 +103,14 @@ def recognize_set(
         overlays: write the overlay and likelihood PNGs.
         update: write confidently recognised poses (and the robot pose) to the world state.
         progress: called with (frames done, frames total).
+        dump_particles: also write ``particles/<im_id>.npz`` (final particles and
+            3D feature points, see :func:`~kbtool.vision.results.particle_arrays`)
+            for ``kbtool view``.
+        frames: ``independent`` or ``sequence`` (default: ``options.frames``, else
+            the set's layout's).
+        workers: run on a local Dask cluster of this many processes.
+        scheduler: run on the Dask cluster at this address (``tcp://HOST:PORT``).
+        timings: keep measured seconds (False: 0, so runs compare byte for byte).
 
     Returns:
         The report; unreadable frames are in ``errors`` and the others still processed.
@@ -104,27 +119,36 @@ def recognize_set(
         WriteError: ``out`` cannot be written (read-only, full disk); nothing
             was written into it.
     """
-    rec = Recognizer(kb, options)
     report = SetReport()
-    total = len(image_set)
-    meshes = {n: kb.geometry(n).mesh for n in rec.models}
+    sets = list(image_set.scenes()) if hasattr(image_set, "scenes") else [(None, image_set)]
+    mode = frames or options.frames or image_set.default_frames
+    options = replace(options, frames=mode)
+    chunks = plan_chunks(sets, mode)
     # every output goes to a hidden folder first: a full or read-only disk, an
     # error or SIGTERM leaves --out as it was
     stage = StagedOutput(out) if out is not None else None
     dest = stage.open() if stage is not None else None
     try:
-        for k, item in enumerate(image_set):
+        job = RecognitionJob(kb.root, options, dest, overlays, timings, dump_particles)
+        if workers is None and scheduler is None:
+            _recognizer(job, kb)  # raises here on unknown instances, before any frame
+            items = run_serial(job, chunks, kb, progress)
+        else:
+            Recognizer(kb, options)  # the same checks before anything is sent out
+            items = run_dask(job, chunks, workers=workers, scheduler=scheduler, progress=progress)
+        for item in items:
             if isinstance(item, FrameError):
                 report.errors.append(item)
-            else:
-                result = rec.process(item)
-                report.frames.append(result)
-                found = [o.instance for o in result.objects if o.recognized]
-                log.debug("frame %d: recognised %s", item.im_id, ", ".join(found) or "nothing")
-                if dest is not None and overlays:
-                    _write_pictures(dest, item, result, rec, meshes, report)
-            if progress is not None:
-                progress(k + 1, total)
+                continue
+            report.frames.append(item)
+            found = [o.instance for o in item.objects if o.recognized]
+            log.debug("frame %d: recognised %s", item.im_id, ", ".join(found) or "nothing")
+        if dest is not None and overlays:
+            report.outputs.extend(
+                sorted(p for d in ("overlays", "plots") for p in dest.rglob(f"{d}/*.png"))
+            )
+        if dest is not None and dump_particles:
+            report.outputs.extend(sorted(dest.rglob("particles/*.npz")))
         if stage is not None and dest is not None and out is not None:
             path = dest / "results.json"
             write_text_atomic(path, dumps_json(report.to_dict(kb, image_set), indent=1))
@@ -144,28 +168,6 @@ def recognize_set(
         report.updated = _update_world_state(kb, report.frames)
         log.info("world state updated: %s", ", ".join(report.updated) or "nothing confident")
     return report
-
-
-def _write_pictures(
-    out: Path, frame: Frame, result: FrameResult, rec: Recognizer, meshes: dict, report: SetReport
-) -> None:
-    panel = overlay(frame, result, rec.models, meshes)
-    p = out / "overlays" / f"{frame.im_id:06d}.png"
-    write_color(p, panel)
-    report.outputs.append(p)
-    depths = (
-        {
-            o.instance: float(
-                np.linalg.norm(o.T_world_object[:3, 3] - result.context.T_world_cam[:3, 3])
-            )
-            for o in result.objects
-        }
-        if result.context is not None
-        else {}
-    )
-    q = out / "plots" / f"{frame.im_id:06d}_likelihoods.png"
-    likelihood_plot(q, result, rec.models, depths)
-    report.outputs.append(q)
 
 
 def _update_world_state(kb: KnowledgeBase, frames: list[FrameResult]) -> list[str]:

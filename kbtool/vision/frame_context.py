@@ -12,11 +12,13 @@ from kbtool.vision.color_cue import (
     bin_image,
     color_log_likelihood,
     projected_boxes,
+    silhouette_bins,
+    silhouette_log_likelihood,
 )
 from kbtool.vision.cue_models import ObjectModels
 from kbtool.vision.edge_cue import EdgeModel, SegmentMap, edge_log_likelihood, project_pieces
 from kbtool.vision.features import FrameFeatures
-from kbtool.vision.shape_cue import shape_log_likelihood
+from kbtool.vision.shape_cue import SUPPORT, coverage_log_likelihood, shape_log_likelihood
 
 
 @dataclass
@@ -58,9 +60,9 @@ class FrameContext:
             )
         return self.segment_map
 
-    def integral(self, models: ObjectModels, near_depth: float | None) -> IntegralHistogram:
-        """Integral histogram of an object's used bins (nearer known objects masked out)."""
-        assert models.color is not None and models.color_model is not None
+    def bin_image(self, models: ObjectModels) -> np.ndarray:
+        """(H, W) int32 histogram bin of every pixel for an object's layout (cached)."""
+        assert models.color is not None
         layout = models.color
         key_layout = (
             layout.bins.h,
@@ -75,14 +77,20 @@ class FrameContext:
         )
         if key_layout not in self._bins:
             self._bins[key_layout] = bin_image(self.features.hsv, layout)
-        key = (models.instance, key_layout)
+        return self._bins[key_layout]
+
+    def integral(self, models: ObjectModels, near_depth: float | None) -> IntegralHistogram:
+        """Integral histogram of an object's used bins (nearer known objects masked out)."""
+        assert models.color is not None and models.color_model is not None
+        bins = self.bin_image(models)
+        key = models.instance
         if key not in self._integrals:
             mask = None
             if self.occluder_depth is not None and near_depth is not None:
                 d = self.occluder_depth
                 mask = ~((d > 0) & (d < near_depth - 0.05))
             self._integrals[key] = IntegralHistogram.build(
-                self._bins[key_layout], models.color_model.used_bins, 2, mask
+                bins, models.color_model.used_bins, 2, mask
             )
         return self._integrals[key]
 
@@ -123,6 +131,7 @@ def cue_log_likelihoods(
     if models.shape is not None:
         assert models.field is not None  # built with the shape cue
         pts = ctx.points_world() if points_world is None else points_world
+        dense = ctx.features.depth is not None and len(models.surface_samples) > 0
         ll, _ = shape_log_likelihood(
             T_world_obj,
             pts,
@@ -130,15 +139,39 @@ def cue_log_likelihoods(
             models.field,
             models.shape.sigma,
             models.shape.gate,
+            support=0.0 if dense else SUPPORT,
         )
+        if dense:
+            assert ctx.features.depth is not None
+            cov, _ = coverage_log_likelihood(
+                T_cam_obj,
+                models.surface_samples,
+                models.surface_normals,
+                ctx.camera.K,
+                ctx.features.depth,
+                ctx.occluder_depth,
+                models.shape.sigma,
+            )
+            ll = ll + cov
         out["shape"] = ll
-    if models.color is not None:
-        assert models.color_model is not None  # built with the colour cue
+    if models.color is not None and models.color.window == "silhouette":
+        assert models.color_model is not None
+        sil = silhouette_bins(
+            T_cam_obj,
+            models.surface_samples,
+            models.surface_normals,
+            ctx.camera.K,
+            ctx.bin_image(models),
+            ctx.occluder_depth,
+        )
+        out["color"], _ = silhouette_log_likelihood(sil, models.color_model)
+    elif models.color is not None:
         corners = (
             np.matmul(models.box[None], np.transpose(T_cam_obj[:, :3, :3], (0, 2, 1)))
             + T_cam_obj[:, None, :3, 3]
         )
         uv, z, _ = ctx.camera.project(corners)
+        assert models.color_model is not None
         boxes = projected_boxes(uv, z, ctx.camera.width, ctx.camera.height, models.color.box_scale)
         ll, _ = color_log_likelihood(
             boxes, models.color_model, ctx.integral(models, prior_depth - models.radius)

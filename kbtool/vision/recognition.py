@@ -12,6 +12,7 @@ camera's (and the robot's) pose.
 from __future__ import annotations
 
 import time
+from dataclasses import dataclass
 
 import numpy as np
 
@@ -24,8 +25,10 @@ from kbtool.scene.raycast import depth_map
 from kbtool.scene.renderables import RenderScene
 from kbtool.sensors.camera import PinholeCamera
 from kbtool.sensors.image_sets import Frame
+from kbtool.vision.confidence import SecondMode, confidence_reasons, second_mode, separation
 from kbtool.vision.cue_models import ObjectModels, build_models
-from kbtool.vision.features import extract_features
+from kbtool.vision.disparity_range import with_disparity_range
+from kbtool.vision.features import extract_features, voxel_downsample
 from kbtool.vision.frame_context import FrameContext, cue_log_likelihoods
 from kbtool.vision.particle_filter import (
     Estimate,
@@ -56,6 +59,48 @@ def _plane_for(kb: KnowledgeBase, instance: str) -> tuple[np.ndarray, np.ndarray
     return T, None
 
 
+@dataclass
+class Check:
+    """What the confidence checks need beyond the estimate.
+
+    Attributes:
+        best_log_likelihood: summed log-likelihood of the estimate's best particle.
+        second: the best hypothesis away from the estimate, if any.
+        second_cues: cue -> likelihood there.
+    """
+
+    best_log_likelihood: float
+    second: SecondMode | None
+    second_cues: dict[str, float] | None
+
+
+def offset_camera(T_world_cam: np.ndarray, error: tuple[float, ...]) -> np.ndarray:
+    """A camera pose made wrong on purpose (to rehearse a bad prior).
+
+    Args:
+        T_world_cam: (4, 4) the camera pose.
+        error: ``(dx, dy, dyaw)``: a base move on the floor, turning about the
+            world's z axis through its origin [m, rad]; or ``(dx, dy, dz, droll,
+            dpitch, dyaw)``: the camera centre moved in the world frame and the
+            camera turned about its centre by world roll-pitch-yaw [m, rad].
+    """
+    e = [float(v) for v in error]
+    if len(e) == 3:
+        dx, dy, dyaw = e
+        R = rpy_to_matrix(np.array([0.0, 0.0, dyaw]))
+        return make_transform(R, np.array([dx, dy, 0.0])) @ T_world_cam
+    if len(e) != 6:
+        raise UsageError(
+            f"a camera prior offset has 3 or 6 values, not {len(e)}",
+            key="--camera-prior-offset",
+            hint="dx,dy,dz,droll,dpitch,dyaw",
+        )
+    T = T_world_cam.copy()
+    T[:3, :3] = rpy_to_matrix(np.array(e[3:])) @ T_world_cam[:3, :3]
+    T[:3, 3] = T_world_cam[:3, 3] + np.array(e[:3])
+    return T
+
+
 class Recognizer:
     """Recognises objects frame after frame, keeping each object's particles.
 
@@ -70,11 +115,16 @@ class Recognizer:
 
     def __init__(self, kb: KnowledgeBase, options: RecognitionOptions) -> None:
         self.kb = kb
-        self.options = options
+        self.options = with_disparity_range(kb, options)
+        options = self.options
         self.rng = np.random.default_rng(options.seed)
         names = options.objects
         if names is None:  # every movable object, unless the camera is being localised
-            movable = [n for n, e in kb.instances.items() if e.mobility == "movable"]
+            movable = [
+                n
+                for n, e in kb.instances.items()
+                if e.mobility == "movable" and not e.knowledge.visual.occluder_only
+            ]
             names = [] if options.localize else movable
         for n in [*names, *options.localize]:
             kb.instance(n)
@@ -82,8 +132,10 @@ class Recognizer:
             raise UsageError("nothing to recognise", hint="name objects with --objects")
         self.targets = list(names)
         self.models: dict[str, ObjectModels] = {}
-        for n in [*self.targets, *options.localize]:
+        for n in self.targets:
             self.models[n] = build_models(kb, n, options.overrides)
+        for n in options.localize:  # --cues narrows the targets' cues, not the localiser's
+            self.models[n] = build_models(kb, n)
         for n in options.localize:
             if kb.instance(n).mobility != "fixed":
                 raise UsageError(
@@ -108,9 +160,12 @@ class Recognizer:
 
     def _space(self, instance: str, fixed: bool) -> tuple[StateSpace, np.ndarray | None]:
         rec = self.kb.instance(instance).knowledge.recognition
-        if fixed:  # the robot moves on the floor: the object appears shifted in x, y, yaw
+        if fixed:
             T = np.eye(4)
             T[:3, 3] = self.kb.instance(instance).T_world_object[:3, 3]
+            if rec.state == "6dof":  # every camera axis may be off: the object appears moved
+                return StateSpace("6dof", T), None
+            # the robot moves on the floor: the object appears shifted in x, y, yaw
             T[2, 3] = 0.0
             return StateSpace("xy_yaw", T), None
         plane, size = _plane_for(self.kb, instance)
@@ -128,19 +183,32 @@ class Recognizer:
                 if (entry.from_world_state or size is None or instance in self.options.priors)
                 else "uniform"
             )
-        if mode == "uniform" and size is not None and space.kind != "6dof":
-            return init_uniform(prior, space, size, n, self.rng, margin=0.02)
+        if entry.mobility == "fixed":  # localisation: around the camera prior
+            mode = "prior"
+        if mode == "uniform" and size is None:
+            raise UsageError(
+                f"--init uniform needs a support surface for '{instance}'",
+                hint="give the instance rests_on: INSTANCE/SURFACE, or use --init prior",
+            )
+        if mode == "uniform":
+            assert size is not None
+            p = init_uniform(prior, space, size, n, self.rng, margin=0.02)
+            if space.kind == "6dof":  # uniform over the surface x SO(3)
+                q = self.rng.normal(size=(n, 4))
+                p.quats = q / np.linalg.norm(q, axis=1, keepdims=True)
+            return p
         return init_gaussian(prior, space, n, rec.spread.position, rec.spread.rotation, self.rng)
 
     def _camera_pose(self, frame: Frame) -> np.ndarray:
         if frame.T_world_cam is not None:
             return frame.T_world_cam
         robot, spot = self.options.robot, self.options.spot
+        if robot is None and spot is None:
+            return np.eye(4)  # no pose and no robot: the camera frame is the world frame
         if robot is None or spot is None:
             raise UsageError(
-                f"frame {frame.im_id} has no camera pose",
-                hint="use a set whose scene_camera.json has cam_R_w2c/cam_t_w2c, "
-                "or pass --robot and --spot",
+                f"frame {frame.im_id} has no camera pose: --robot and --spot go together",
+                hint="pass both, or neither (then the camera frame is the world frame)",
             )
 
         T_base_cam = next(iter(head_camera_offsets(robot).values()))
@@ -158,6 +226,11 @@ class Recognizer:
         scene = self._occluder_scene[1]
         return depth_map(scene, camera, T_world_cam)
 
+    def reset(self, seed: int | list[int]) -> None:
+        """Forget every object's particles and reseed: the next frame is searched afresh."""
+        self.particles.clear()
+        self.rng = np.random.default_rng(seed)
+
     # -- one frame -----------------------------------------------------------------
 
     def process(self, frame: Frame) -> FrameResult:
@@ -165,8 +238,7 @@ class Recognizer:
         t_frame = time.perf_counter()
         T_world_cam = self._camera_pose(frame)
         if self.options.localize and any(self.options.camera_prior_error):
-            dx, dy, dyaw = self.options.camera_prior_error
-            T_world_cam = make_transform(rpy_to_matrix([0, 0, dyaw]), [dx, dy, 0]) @ T_world_cam
+            T_world_cam = offset_camera(T_world_cam, self.options.camera_prior_error)
         use_points = any(m.shape is not None for m in self.models.values())
         features = extract_features(frame, self.options.features, use_points=use_points)
         feature_seconds = time.perf_counter() - t_frame
@@ -183,8 +255,13 @@ class Recognizer:
                 features.points[~explained],
                 features.corners[~explained],
             )
+        if features.dense and len(features.points):
+            keep = voxel_downsample(features.points, self.options.features.voxel)
+            features.points, features.corners = features.points[keep], features.corners[keep]
         ctx = FrameContext(features, frame.camera, T_world_cam, occ)
-        result = FrameResult(frame.im_id, feature_seconds=feature_seconds, context=ctx)
+        result = FrameResult(
+            frame.im_id, feature_seconds=feature_seconds, context=ctx, stamp=frame.stamp
+        )
         for name in self.options.localize:
             obj, loc = self._localize(name, ctx, frame)
             result.objects.append(obj)
@@ -195,12 +272,13 @@ class Recognizer:
         for name in self.targets:
             result.objects.append(self._recognize(name, ctx, fixed=False))
         result.particles = {k: v.copy() for k, v in self.particles.items()}
+        result.T_world_cam, result.camera = ctx.T_world_cam, frame.camera
         result.seconds = time.perf_counter() - t_frame
         return result
 
     def _run(
         self, name: str, ctx: FrameContext, fixed: bool
-    ) -> tuple[Particles, Estimate, dict[str, float]]:
+    ) -> tuple[Particles, Estimate, dict[str, float], Check]:
         space, size = self._space(name, fixed)
         models = self.models[name]
         prior = self.kb.instance(name).T_world_object
@@ -215,12 +293,18 @@ class Recognizer:
                 + models.shape.gate
             )
             pts = pts[np.linalg.norm(pts - centre, axis=1) < reach]
+            if size is not None and not fixed:
+                # the support surface explains its own points: an object resting on
+                # it shows none at or below it (a stereo table top is noisy enough
+                # to escape the occlusion map's EXPLAINED test)
+                height = (pts - space.plane[:3, 3]) @ space.plane[:3, 2]
+                pts = pts[height > EXPLAINED]
 
         def loglik(T: np.ndarray) -> np.ndarray:
             lls = cue_log_likelihoods(T, models, ctx, depth, pts)
             return np.sum(list(lls.values()), axis=0)
 
-        p = self.particles.get(name)
+        p = self.particles.get(name) if self.options.frames == "sequence" else None
         settings = self._settings(name)
         if p is None:
             p = self._init(name, space, size)
@@ -232,13 +316,26 @@ class Recognizer:
             idx = self.rng.choice(p.n, k, replace=False)
             p.positions[idx], p.quats[idx] = fresh.positions[idx], fresh.quats[idx]
         p, est = run_filter(p, space, loglik, settings, self.rng)
+
+        def cues_at(T: np.ndarray) -> dict[str, float]:
+            lls = cue_log_likelihoods(T[None], models, ctx, depth, pts)
+            return {k: float(np.exp(v[0])) for k, v in lls.items()}
+
+        best_T = p.matrices()[est.best]
+        best_ll = float(loglik(best_T[None])[0])
+        other: SecondMode | None = second_mode(
+            est, space, loglik, settings, separation(models.radius), self.rng
+        )
+        if other is not None and other.log_likelihood > best_ll:
+            # the main filter settled on a lesser mode: the other one is the estimate
+            p, est, best_ll = other.particles, other.estimate, other.log_likelihood
+            best_T = p.matrices()[est.best]
+            other = second_mode(est, space, loglik, settings, separation(models.radius), self.rng)
         self.particles[name] = p
-        best_T = p.matrices()[est.best : est.best + 1]
-        cues = {
-            k: float(np.exp(v[0]))
-            for k, v in cue_log_likelihoods(best_T, models, ctx, depth, pts).items()
-        }
-        return p, est, cues
+        check = Check(best_ll, other, None)
+        if other is not None:
+            check.second_cues = cues_at(other.particles.matrices()[other.estimate.best])
+        return p, est, cues_at(best_T), check
 
     def _result(
         self,
@@ -246,30 +343,17 @@ class Recognizer:
         ctx: FrameContext,
         est,
         cues: dict,
+        check: Check,
         t0: float,
         T_world: np.ndarray,
     ) -> ObjectResult:
         entry = self.kb.instance(name)
         conf = entry.knowledge.recognition.confidence
-        kind = entry.knowledge.recognition.state
-        n_pos = 2 if kind in ("xy", "xy_yaw") else 3
-        pos_ok = bool(np.all(est.std[:n_pos] <= conf.max_std_position))
-        rot_ok = (
-            bool(np.all(est.std[n_pos:] <= conf.max_std_rotation)) if len(est.std) > n_pos else True
+        n_pos = 2 if len(est.std) in (2, 3) else 3  # xy, xy_yaw: 2 positions; 6dof: 3
+        reasons = confidence_reasons(
+            est, n_pos, cues, conf, check.second, check.second_cues, check.best_log_likelihood
         )
         score = float(np.prod(list(cues.values()))) if cues else 0.0
-        weight_ok = score >= conf.min_top_weight
-        reasons = []
-        if not pos_ok:
-            reasons.append(
-                f"position std {np.max(est.std[:n_pos]):.3f} m > {conf.max_std_position} m"
-            )
-        if not rot_ok:
-            reasons.append(
-                f"rotation std {np.max(est.std[n_pos:]):.3f} rad > {conf.max_std_rotation} rad"
-            )
-        if not weight_ok:
-            reasons.append(f"best particle's likelihood {score:.2e} < {conf.min_top_weight}")
         return ObjectResult(
             name,
             entry.knowledge.name,
@@ -288,20 +372,24 @@ class Recognizer:
 
     def _recognize(self, name: str, ctx: FrameContext, fixed: bool) -> ObjectResult:
         t0 = time.perf_counter()
-        _, est, cues = self._run(name, ctx, fixed)
-        return self._result(name, ctx, est, cues, t0, est.T_world_object)
+        _, est, cues, check = self._run(name, ctx, fixed)
+        return self._result(name, ctx, est, cues, check, t0, est.T_world_object)
 
     def _localize(
         self, name: str, ctx: FrameContext, frame: Frame
     ) -> tuple[ObjectResult, Localization]:
         t0 = time.perf_counter()
-        _, est, cues = self._run(name, ctx, fixed=True)
+        _, est, cues, check = self._run(name, ctx, fixed=True)
         known = self.kb.instance(name).T_world_object
         correction = known @ np.linalg.inv(est.T_world_object)
         T_world_cam = correction @ ctx.T_world_cam
-        obj = self._result(name, ctx, est, cues, t0, known)
+        obj = self._result(name, ctx, est, cues, check, t0, known)
         obj.T_cam_object = np.linalg.inv(T_world_cam) @ known
         loc = Localization(name, obj.recognized, T_world_cam)
+        loc.correction_position = float(np.linalg.norm(T_world_cam[:3, 3] - ctx.T_world_cam[:3, 3]))
+        loc.correction_rotation = float(
+            rotation_angle(T_world_cam[:3, :3].T @ ctx.T_world_cam[:3, :3])
+        )
         robot = self.options.robot
         if robot is not None:
             T_base_cam = next(iter(head_camera_offsets(robot).values()))

@@ -9,6 +9,7 @@ import numpy as np
 
 from kbtool.errors import UsageError
 from kbtool.knowledge.robot_files import LoadedRobot
+from kbtool.sensors.camera import PinholeCamera
 from kbtool.vision.cue_models import CueOverrides
 from kbtool.vision.features import FeatureParams
 from kbtool.vision.frame_context import FrameContext
@@ -40,8 +41,16 @@ class RecognitionOptions:
         features: feature extraction settings.
         robot: robot profile, for the base pose and frames without camera poses.
         spot: where the robot stands, for frames without camera poses.
-        camera_prior_error: (dx [m], dy [m], dyaw [rad]) applied to the set's camera
-            poses before self-localisation (to rehearse odometry error).
+        camera_prior_error: ``(dx, dy, dyaw)`` or ``(dx, dy, dz, droll, dpitch,
+            dyaw)`` [m, rad] applied to the set's camera poses before
+            self-localisation (to rehearse a wrong prior; see ``offset_camera``).
+        frames: ``independent`` (every frame starts afresh: separate shots),
+            ``sequence`` (particles carry over from frame to frame: video), or None:
+            ``recognize_set`` takes the image set's layout's default (bags are
+            sequences; folder sets and BOP datasets independent shots), and a
+            ``Recognizer`` used directly carries particles over.
+        disparity: (min, max) stereo search range [px] overriding the knowledge's
+            (None: the union of the searched objects' ``recognition.disparity``, else 0-128).
     """
 
     objects: list[str] | None = None
@@ -55,7 +64,9 @@ class RecognitionOptions:
     features: FeatureParams = field(default_factory=FeatureParams)
     robot: LoadedRobot | None = None
     spot: str | None = None
-    camera_prior_error: tuple[float, float, float] = (0.0, 0.0, 0.0)
+    camera_prior_error: tuple[float, ...] = (0.0, 0.0, 0.0)
+    frames: str | None = None
+    disparity: tuple[int | None, int | None] = (None, None)
 
     def __post_init__(self) -> None:
         if self.init not in INIT_MODES:
@@ -63,6 +74,12 @@ class RecognitionOptions:
                 f"init must be {', '.join(INIT_MODES)}, not '{self.init}'",
                 key="init",
                 hint="auto: the world state's pose, else uniform on the support surface",
+            )
+        if self.frames not in ("independent", "sequence"):
+            raise UsageError(
+                f"frames must be independent or sequence, not '{self.frames}'",
+                key="frames",
+                hint="independent: separate shots; sequence: video",
             )
 
 
@@ -113,6 +130,8 @@ class Localization:
         T_world_base: (4, 4) robot base pose (with a robot profile), else None.
         error_position: distance to the set's camera pose [m], when it has one.
         error_rotation: rotation to the set's camera pose [rad], when it has one.
+        correction_position: how far the camera was moved from its prior [m].
+        correction_rotation: how far it was turned [rad].
     """
 
     instance: str
@@ -121,6 +140,8 @@ class Localization:
     T_world_base: np.ndarray | None = None
     error_position: float | None = None
     error_rotation: float | None = None
+    correction_position: float = 0.0
+    correction_rotation: float = 0.0
 
 
 @dataclass
@@ -134,3 +155,8 @@ class FrameResult:
     feature_seconds: float = 0.0
     particles: dict[str, Particles] = field(default_factory=dict)
     context: FrameContext | None = None
+    stamp: float | None = None
+    scene_id: int | None = None
+    #: (4, 4) the camera pose the frame was scored with (after self-localisation) [m].
+    T_world_cam: np.ndarray | None = None
+    camera: PinholeCamera | None = None

@@ -46,15 +46,48 @@ def frame_json(r: FrameResult) -> dict[str, Any]:
                 "T_world_base": _mat(loc.T_world_base) if loc.T_world_base is not None else None,
                 "error_position": loc.error_position,
                 "error_rotation": loc.error_rotation,
+                "correction_position": loc.correction_position,
+                "correction_rotation": loc.correction_rotation,
             }
         )
-    return {
-        "im_id": r.im_id,
+    out: dict[str, Any] = {"im_id": r.im_id}
+    if r.scene_id is not None:
+        out["scene_id"] = r.scene_id
+    if r.stamp is not None:
+        out["stamp"] = r.stamp
+    out |= {
         "time": r.seconds,
         "feature_time": r.feature_seconds,
         "objects": objs,
         "localization": locs,
     }
+    if r.T_world_cam is not None and r.camera is not None:
+        # the camera the frame was scored with (the 3D viewer draws it)
+        cam = r.camera
+        out["camera"] = {
+            "T_world_cam": _mat(r.T_world_cam),
+            "K": _mat(cam.K),
+            "width": int(cam.width),
+            "height": int(cam.height),
+        }
+    return out
+
+
+def particle_arrays(r: FrameResult) -> dict[str, np.ndarray]:
+    """A frame's final particles and 3D feature points, as arrays to save (``kbtool view``).
+
+    Keys: ``<instance>/positions`` (N, 3) float32 world [m], ``<instance>/quats``
+    (N, 4) xyzw, ``<instance>/weights`` (N,) normalised, and ``feature_points``
+    (P, 3) world [m].
+    """
+    arrays: dict[str, np.ndarray] = {}
+    for name, p in r.particles.items():
+        arrays[f"{name}/positions"] = np.asarray(p.positions, dtype=np.float32)
+        arrays[f"{name}/quats"] = np.asarray(p.quats, dtype=np.float32)
+        arrays[f"{name}/weights"] = np.asarray(p.weights(), dtype=np.float32)
+    if r.context is not None:
+        arrays["feature_points"] = np.asarray(r.context.points_world(), dtype=np.float32)
+    return arrays
 
 
 def estimates(results: list[FrameResult]) -> list[Estimate]:
@@ -73,6 +106,7 @@ def estimates(results: list[FrameResult]) -> list[Estimate]:
                     o.T_cam_object[:3, 3],
                     r.seconds,
                     o.instance,
+                    r.scene_id or 0,
                 )
             )
     return out

@@ -1,0 +1,268 @@
+"""Recognition over many frames as units of work, run in order or on a Dask cluster.
+
+A batch is cut into *chunks*: in ``independent`` mode one frame each (the
+recogniser forgets its particles and is reseeded from ``(seed, scene_id, im_id)``
+before every frame), in ``sequence`` mode one whole sequence (a set, or a scene
+of a BOP dataset; reseeded from ``(seed, scene_id)`` at its start, particles
+carried over inside it).  A chunk's results depend only on the chunk, so running
+the chunks one after another here or as Dask tasks on any number of workers
+gives the same numbers, and results are put back in chunk order.
+
+On a cluster every worker process builds the knowledge base and recogniser once
+(cached by the job's token) and reads frames from the set itself, so workers
+need kbtool installed and read access to the knowledge and the images (and
+write access to the output folder for overlays).
+"""
+
+from __future__ import annotations
+
+import io
+import logging
+import uuid
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass, field, replace
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from kbtool.errors import KbError, UsageError
+from kbtool.io.atomic_write import write_bytes_atomic
+from kbtool.knowledge.knowledge_base import load_knowledge
+from kbtool.reports.overlays import overlay
+from kbtool.reports.plots import likelihood_plot
+from kbtool.sensors.image_sets import FrameError
+from kbtool.sensors.images import write_color
+from kbtool.tasks.dask_cluster import client_for
+from kbtool.vision.recognition import Recognizer
+from kbtool.vision.results import particle_arrays
+
+log = logging.getLogger(__name__)
+
+#: Per-process cache of recognisers, keyed by the job token.
+_RECOGNIZERS: dict[str, Any] = {}
+
+
+def frame_seed(seed: int, scene_id: int | None, im_id: int | None) -> list[int]:
+    """The seed of one frame (or, with ``im_id=None``, one sequence): SeedSequence entropy."""
+    parts = [int(seed), -1 if scene_id is None else int(scene_id)]
+    if im_id is not None:
+        parts.append(int(im_id))
+    return [p & 0xFFFFFFFF for p in parts]
+
+
+@dataclass(frozen=True)
+class RecognitionJob:
+    """What every chunk of a batch shares.
+
+    Attributes:
+        kb_root: the knowledge folder (loaded once per worker process).
+        options: recognition options.
+        out: folder for overlays and plots (None: none).
+        overlays: write the overlay and likelihood PNGs.
+        timings: keep the measured seconds (False writes 0, for byte-comparable output).
+        dump_particles: write ``particles/<im_id>.npz`` per frame (for ``kbtool view``).
+        token: identifies the job in the workers' recogniser cache.
+    """
+
+    kb_root: Path
+    options: Any
+    out: Path | None = None
+    overlays: bool = True
+    timings: bool = True
+    dump_particles: bool = False
+    token: str = field(default_factory=lambda: uuid.uuid4().hex)
+
+
+@dataclass(frozen=True)
+class Chunk:
+    """One unit of work: frames of one set, in order."""
+
+    image_set: Any
+    entries: tuple[Any, ...]
+    mode: str
+    scene_id: int | None = None
+
+
+def plan_chunks(sets: Sequence[tuple[int | None, Any]], mode: str) -> list[Chunk]:
+    """Cut (scene id, image set) pairs into chunks.
+
+    Raises:
+        UsageError: ``mode`` is neither ``independent`` nor ``sequence``.
+    """
+    if mode not in ("independent", "sequence"):
+        raise UsageError(f"--frames must be independent or sequence, not '{mode}'")
+    out = []
+    for scene_id, s in sets:
+        if mode == "sequence":
+            out.append(Chunk(s, tuple(s.entries), mode, scene_id))
+        else:
+            out.extend(Chunk(s, (e,), mode, scene_id) for e in s.entries)
+    return [c for c in out if c.entries]
+
+
+def _recognizer(job: RecognitionJob, kb: Any = None) -> Any:
+    rec = _RECOGNIZERS.get(job.token)
+    if rec is None:
+        _RECOGNIZERS.clear()  # one job per process at a time
+        rec = Recognizer(kb if kb is not None else load_knowledge(job.kb_root), job.options)
+        _RECOGNIZERS[job.token] = rec
+    return rec
+
+
+def _light(result: Any, job: RecognitionJob, scene_id: int | None) -> Any:
+    """The result without images and particles (what is kept and sent back)."""
+    objects = [o if job.timings else replace(o, seconds=0.0) for o in result.objects]
+    return replace(
+        result,
+        particles={},
+        context=None,
+        objects=objects,
+        scene_id=scene_id,
+        seconds=result.seconds if job.timings else 0.0,
+        feature_seconds=result.feature_seconds if job.timings else 0.0,
+    )
+
+
+def run_chunk(job: RecognitionJob, chunk: Chunk, kb: Any = None) -> list[Any]:
+    """Recognise one chunk; returns FrameResults (light) and FrameErrors in frame order."""
+    rec = _recognizer(job, kb)
+    seed = rec.options.seed
+    if chunk.mode == "sequence":
+        rec.reset(seed if chunk.scene_id is None else frame_seed(seed, chunk.scene_id, None))
+    out: list[Any] = []
+    frames = (
+        chunk.image_set
+        if chunk.mode == "sequence" and len(chunk.entries) == len(chunk.image_set)
+        else None
+    )
+    items = (
+        iter(frames) if frames is not None else (_load(chunk.image_set, e) for e in chunk.entries)
+    )
+    for item in items:
+        if isinstance(item, FrameError):
+            out.append(item)
+            continue
+        if chunk.mode == "independent":
+            rec.reset(frame_seed(seed, chunk.scene_id, item.im_id))
+        result = rec.process(item)
+        if job.out is not None and job.overlays:
+            _pictures(job, chunk.scene_id, item, result, rec)
+        if job.out is not None and job.dump_particles:
+            _particle_dump(_scene_out(job.out, chunk.scene_id), result)
+        out.append(_light(result, job, chunk.scene_id))
+    return out
+
+
+def _load(image_set: Any, entry: Any) -> Any:
+
+    try:
+        return image_set.load(entry)
+    except KbError as e:
+        return FrameError(entry.im_id, e.path or Path(str(image_set.root)), e)
+
+
+def _pictures(job: RecognitionJob, scene_id: int | None, frame: Any, result: Any, rec: Any) -> None:
+
+    assert job.out is not None
+    out = _scene_out(job.out, scene_id)
+    meshes = {n: rec.kb.geometry(n).mesh for n in rec.models}
+    write_color(
+        out / "overlays" / f"{frame.im_id:06d}.png", overlay(frame, result, rec.models, meshes)
+    )
+    ctx = result.context
+    depths = (
+        {
+            o.instance: float(np.linalg.norm(o.T_world_object[:3, 3] - ctx.T_world_cam[:3, 3]))
+            for o in result.objects
+        }
+        if ctx is not None
+        else {}
+    )
+    likelihood_plot(
+        out / "plots" / f"{frame.im_id:06d}_likelihoods.png", result, rec.models, depths
+    )
+
+
+def _scene_out(out: Path, scene_id: int | None) -> Path:
+    return out if scene_id is None else out / f"scene_{scene_id:06d}"
+
+
+def _particle_dump(out: Path, result: Any) -> None:
+    """``particles/<im_id>.npz``: the frame's final particles and 3D feature points."""
+    buf = io.BytesIO()
+    np.savez_compressed(buf, **particle_arrays(result))  # type: ignore[arg-type]
+    write_bytes_atomic(out / "particles" / f"{result.im_id:06d}.npz", buf.getvalue())
+
+
+def run_serial(
+    job: RecognitionJob,
+    chunks: list[Chunk],
+    kb: Any = None,
+    progress: Callable[[int, int], None] | None = None,
+) -> list[Any]:
+    """Run the chunks here, one after another."""
+    total = sum(len(c.entries) for c in chunks)
+    done, out = 0, []
+    for c in chunks:
+        out.extend(run_chunk(job, c, kb))
+        done += len(c.entries)
+        if progress is not None:
+            progress(done, total)
+    return out
+
+
+def _run_remote(
+    job: RecognitionJob, image_set: Any, entries: tuple, mode: str, scene_id: int | None
+) -> list[Any]:
+    """A worker's task: one chunk of a set the worker already holds."""
+    return run_chunk(job, Chunk(image_set, entries, mode, scene_id))
+
+
+def run_dask(
+    job: RecognitionJob,
+    chunks: list[Chunk],
+    *,
+    workers: int | None = None,
+    scheduler: str | None = None,
+    progress: Callable[[int, int], None] | None = None,
+) -> list[Any]:
+    """Run the chunks as Dask tasks, results in chunk order.
+
+    The cluster is a new local one of ``workers`` processes (one thread each,
+    loopback only) or the one at ``scheduler``.
+
+    Raises:
+        MissingExtraError: dask[distributed] is not installed.
+        UsageError: the scheduler cannot be reached.
+    """
+    total = sum(len(c.entries) for c in chunks)
+    with client_for(workers, scheduler) as client:
+        # the job and each set go to every worker once, not with every task
+        job_f = client.scatter(job, broadcast=True, hash=False)
+        sets = {id(c.image_set): c.image_set for c in chunks}
+        set_f = {k: client.scatter(s, broadcast=True, hash=False) for k, s in sets.items()}
+        futures = [
+            client.submit(
+                _run_remote,
+                job_f,
+                set_f[id(c.image_set)],
+                c.entries,
+                c.mode,
+                c.scene_id,
+                pure=False,
+            )
+            for c in chunks
+        ]
+        index = {f.key: k for k, f in enumerate(futures)}
+        results: list[list[Any] | None] = [None] * len(chunks)
+        from distributed import as_completed
+
+        done = 0
+        for fut in as_completed(futures):
+            k = index[fut.key]
+            results[k] = fut.result()
+            done += len(chunks[k].entries)
+            if progress is not None:
+                progress(done, total)
+    return [r for chunk in results for r in (chunk or [])]
