@@ -214,29 +214,22 @@ def axis_angle(axis: np.ndarray, angle: float) -> np.ndarray:
     )
 
 
-def _limits(joint: Any) -> tuple[float | None, float | None]:
-    """A revolute or prismatic joint's ``<limit lower upper>`` [rad] or [m] (None if not given)."""
-    if joint.get("type", "") not in ("revolute", "prismatic"):
-        return None, None
+def _limits(joint: Any) -> tuple[float | None, float | None, float | None]:
+    """A joint's ``<limit lower upper velocity>`` [rad] [m] [rad/s] [m/s] (None if not given).
+
+    The position limits only for revolute and prismatic joints.
+    """
     limit = joint.find("limit")
     out: list[float | None] = []
-    for attr in ("lower", "upper"):
+    for attr in ("lower", "upper", "velocity"):
         try:
             v = float(limit.get(attr)) if limit is not None and limit.get(attr) else None
         except ValueError:
             v = None
         out.append(v if v is not None and np.isfinite(v) else None)
-    return out[0], out[1]
-
-
-def _velocity_limit(joint: Any) -> float | None:
-    """A joint's ``<limit velocity>`` [rad/s] or [m/s] (None if not given or not finite)."""
-    limit = joint.find("limit")
-    try:
-        v = float(limit.get("velocity")) if limit is not None and limit.get("velocity") else None
-    except ValueError:
-        return None
-    return v if v is not None and np.isfinite(v) else None
+    if joint.get("type", "") not in ("revolute", "prismatic"):
+        out[:2] = [None, None]
+    return out[0], out[1], out[2]
 
 
 def parse_urdf(path: Path, limits: Limits = DEFAULT_LIMITS) -> UrdfInfo:
@@ -384,19 +377,8 @@ def _index_joints(info: UrdfInfo, root: Any) -> None:
         if jtype in _MOVING and not np.linalg.norm(axis) > 1e-12:
             info.problem(el.find("axis"), f"joint {name}.axis", "the joint axis has zero length")
             axis = np.array([1.0, 0.0, 0.0])
-        lower, upper = _limits(el)
         info.joints[name] = UrdfJoint(
-            name,
-            jtype,
-            pname,
-            cname,
-            el.sourceline,
-            origin,
-            axis,
-            mimic,
-            lower,
-            upper,
-            _velocity_limit(el),
+            name, jtype, pname, cname, el.sourceline, origin, axis, mimic, *_limits(el)
         )
         for role, link, sub in (("parent", pname, parent), ("child", cname, child)):
             if link not in info.links:
