@@ -304,7 +304,7 @@ class Recognizer:
             lls = cue_log_likelihoods(T, models, ctx, depth, pts)
             return np.sum(list(lls.values()), axis=0)
 
-        p = self.particles.get(name) if self.options.frames == "sequence" else None
+        p = self.particles.get(name) if self.options.frames != "independent" else None
         settings = self._settings(name)
         if p is None:
             p = self._init(name, space, size)

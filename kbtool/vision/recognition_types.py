@@ -75,9 +75,9 @@ class RecognitionOptions:
                 key="init",
                 hint="auto: the world state's pose, else uniform on the support surface",
             )
-        if self.frames not in ("independent", "sequence"):
+        if self.frames not in (None, "independent", "sequence"):
             raise UsageError(
-                f"frames must be independent or sequence, not '{self.frames}'",
+                f"frames must be independent, sequence or None, not '{self.frames}'",
                 key="frames",
                 hint="independent: separate shots; sequence: video",
             )
