@@ -67,12 +67,22 @@ def plan_command(
             "e.g. kitchen_counter/top:-0.1,0.3.",
         ),
     ] = None,
+    target: Annotated[
+        str | None,
+        typer.Option(
+            help="Instance the motion acts on, e.g. the cup a pour goes into (default: the "
+            "nearest instance with the motion's target role)."
+        ),
+    ] = None,
     place_spot: Annotated[
         str | None,
         typer.Option(help="Where to stand to put it down (default: the nearest spot)."),
     ] = None,
     with_vision: Annotated[
-        Path | None, typer.Option(help="Recognise the object in this image set first.")
+        Path | None,
+        typer.Option(
+            help="Recognise the object (and the target and held object) in this image set first."
+        ),
     ] = None,
     update: Annotated[
         bool, typer.Option(help="With --with-vision: write the recognised pose to the world state.")
@@ -105,7 +115,7 @@ def plan_command(
     """
     from kbtool.knowledge.knowledge_base import load_knowledge
     from kbtool.knowledge.robot_loading import load_robot
-    from kbtool.planning.plan_output import interpolate, plan_json, velocity_ratio
+    from kbtool.planning.plan_output import plan_json, trajectory_samples, velocity_ratio
     from kbtool.planning.robot_model import load_robot_model
     from kbtool.tasks.plan import plan
 
@@ -130,14 +140,15 @@ def plan_command(
         images=with_vision,
         update=update,
         com_margin=com_margin,
+        target=target,
     )
     with progress_bar("planning, then snapshots", 1) as bar:
         done = plan(kb, rm, request, out=out, rate=rate, pictures=pictures, progress=bar)
     result, files = done.plan, done.files
-    if done.recognised is not None:
+    for name, seen in done.seen.items():
         typer.echo(
-            f"recognised {object_name} in frame {done.recognised.frame}, "
-            f"{done.recognised.moved * 100:.1f} cm from its prior pose",
+            f"recognised {name} in frame {seen.frame}, "
+            f"{seen.moved * 100:.1f} cm from its prior pose",
             err=fmt is Format.json,
         )
     if fmt is Format.json:
@@ -162,7 +173,7 @@ def plan_command(
         pe = max(k.position_error.values(), default=0.0) * 1000
         re = max(k.rotation_error.values(), default=0.0) * 57.29578
         typer.echo(f"{k.label:<18}{k.t:>7.1f}{pe:>15.2f}{re:>8.2f}{k.com_margin * 100:>17.1f}")
-    ratio = velocity_ratio(rm, *interpolate(rm, result, rate))
+    ratio = velocity_ratio(rm, *trajectory_samples(rm, result, rate))
     typer.echo(f"fastest joint along the trajectory: {ratio:.0%} of its velocity limit")
     if out is not None:
         typer.echo(
@@ -215,7 +226,7 @@ def _run_scenario(
 
     sc = read_scenario(path)
     with progress_bar("planning steps", len(sc.steps)) as bar:
-        report = run_scenario(kb, rm, sc, images, progress=bar)
+        report = run_scenario(kb, rm, sc, images, progress=bar, rate=rate)
     if out is not None:
         write_scenario_files(kb, rm, report, out, rate, pictures)
     rows = [

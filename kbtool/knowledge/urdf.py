@@ -61,6 +61,8 @@ class UrdfJoint:
         origin: (4, 4) ``T_parent_joint`` [m].
         axis: (3,) the joint axis in the joint frame (unit length for revolute joints).
         mimic: ``(joint, multiplier, offset)`` when the joint mimics another.
+        lower: a revolute or prismatic joint's lower position limit [rad] or [m], or None.
+        upper: its upper position limit, or None.
     """
 
     name: str
@@ -71,6 +73,8 @@ class UrdfJoint:
     origin: np.ndarray = field(default_factory=lambda: np.eye(4), compare=False)
     axis: np.ndarray = field(default_factory=lambda: np.array([1.0, 0, 0]), compare=False)
     mimic: tuple[str, float, float] | None = None
+    lower: float | None = None
+    upper: float | None = None
 
 
 @dataclass(frozen=True)
@@ -206,6 +210,21 @@ def axis_angle(axis: np.ndarray, angle: float) -> np.ndarray:
             [z * x * C - y * s, z * y * C + x * s, c + z * z * C],
         ]
     )
+
+
+def _limits(joint: Any) -> tuple[float | None, float | None]:
+    """A revolute or prismatic joint's ``<limit lower upper>`` [rad] or [m] (None if not given)."""
+    if joint.get("type", "") not in ("revolute", "prismatic"):
+        return None, None
+    limit = joint.find("limit")
+    out: list[float | None] = []
+    for attr in ("lower", "upper"):
+        try:
+            v = float(limit.get(attr)) if limit is not None and limit.get(attr) else None
+        except ValueError:
+            v = None
+        out.append(v if v is not None and np.isfinite(v) else None)
+    return out[0], out[1]
 
 
 def parse_urdf(path: Path, limits: Limits = DEFAULT_LIMITS) -> UrdfInfo:
@@ -353,7 +372,10 @@ def _index_joints(info: UrdfInfo, root: Any) -> None:
         if jtype in _MOVING and not np.linalg.norm(axis) > 1e-12:
             info.problem(el.find("axis"), f"joint {name}.axis", "the joint axis has zero length")
             axis = np.array([1.0, 0.0, 0.0])
-        info.joints[name] = UrdfJoint(name, jtype, pname, cname, el.sourceline, origin, axis, mimic)
+        lower, upper = _limits(el)
+        info.joints[name] = UrdfJoint(
+            name, jtype, pname, cname, el.sourceline, origin, axis, mimic, lower, upper
+        )
         for role, link, sub in (("parent", pname, parent), ("child", cname, child)):
             if link not in info.links:
                 info.problem(

@@ -3,8 +3,12 @@
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from typing import TYPE_CHECKING
 
 import numpy as np
+
+if TYPE_CHECKING:
+    from kbtool.planning.trajectory import Trajectory
 
 
 @dataclass
@@ -52,6 +56,12 @@ class Plan:
         handle: the object's handle the plan grasps.
         held_handle: the held object's handle, or None.
         held_free_axis: (3,) the held object's grasp free axis (grasp frame), or None.
+        target: the instance the motion acts on (a pour's container), or None.
+        object_joints: the manipulated object's joint values at the end [rad] or [m]
+            (empty for a rigid object).
+        trajectory: the whole-body trajectory between the key postures, every
+            sample solved with the feet held (a
+            :class:`~kbtool.planning.trajectory.Trajectory`), or None before it is made.
     """
 
     robot: str
@@ -67,6 +77,9 @@ class Plan:
     handle: str = ""
     held_handle: str | None = None
     held_free_axis: np.ndarray | None = None
+    target: str | None = None
+    object_joints: dict[str, float] = field(default_factory=dict)
+    trajectory: Trajectory | None = None
 
 
 __all__ = ["KeyPosture", "Plan"]

@@ -1,18 +1,18 @@
-"""``plan``: one plan request, with or without recognising the object first, and its files.
+"""``plan``: one plan request, with or without recognising the objects first, and its files.
 
 :class:`PlanRequest` says what to plan; :func:`plan` is the one place that
-decides between planning from the knowledge's pose and recognising the object
-first (``images``): the object is recognised with its own visual-cue
-knowledge, a result that is not confident stops with the reason, and a
-confident one gives a knowledge base with the object at the recognised pose
-(a new value, ``KnowledgeBase.with_pose``; and the world state file when
-asked) to plan on.  The CLI and scenarios both go through it.
+decides between planning from the knowledge's poses and recognising first
+(``images``): the object, the motion's target (a pour's cup) and the held
+object are each recognised with their own visual-cue knowledge; a result that
+is not confident for any of them stops with the reason, and confident ones
+replace their poses (in memory, and in the world state when asked) before
+planning.  The CLI and scenarios both go through it.
 """
 
 from __future__ import annotations
 
 import logging
-from collections.abc import Callable
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -24,6 +24,7 @@ from kbtool.knowledge.knowledge_base import KnowledgeBase
 from kbtool.knowledge.world_state import record
 from kbtool.planning import planner
 from kbtool.planning.ik import IkSettings
+from kbtool.planning.motion_targets import resolve_target
 from kbtool.planning.plan_output import write_plan
 from kbtool.planning.plan_types import Plan
 from kbtool.planning.robot_model import RobotModel
@@ -72,49 +73,72 @@ class Recognised:
 
 @dataclass
 class PlanResult:
-    """A plan, how vision placed the object (when it was asked to), and the files written."""
+    """A plan, how vision placed the objects (when it was asked to), and the files written.
+
+    Attributes:
+        plan: the plan.
+        recognised: where vision found the manipulated object, or None.
+        files: the files written.
+        seen: every recognised instance (the object, the target, the held one).
+    """
 
     plan: Plan
     recognised: Recognised | None = None
     files: list[Path] = field(default_factory=list)
+    seen: dict[str, Recognised] = field(default_factory=dict)
 
 
 def recognise_before_planning(
-    kb: KnowledgeBase, instance: str, images: Path, *, update: bool = False, seed: int = 0
-) -> Recognised:
-    """Recognise ``instance`` in every frame of a set; the last readable frame decides.
+    kb: KnowledgeBase,
+    instance: str,
+    images: Path,
+    *,
+    update: bool = False,
+    seed: int = 0,
+    also: Sequence[str] = (),
+) -> dict[str, Recognised]:
+    """Recognise ``instance`` (and the instances in ``also``) in every frame of a set.
 
-    ``kb`` is not changed (it is immutable): the caller plans on
-    ``kb.with_pose(instance, found.T_world_object)``.  With ``update``, a movable
-    instance's pose is written to the world state.
+    The last readable frame decides.  ``kb`` is not changed (it is immutable):
+    the caller plans on ``kb.with_pose(name, found[name].T_world_object)``.  With
+    ``update``, the movable instances' poses are written to the world state.
+
+    Returns:
+        instance -> where it was found, ``instance`` first.
 
     Raises:
-        LowConfidenceError: no readable frame, or the object was not recognised confidently.
+        LowConfidenceError: no readable frame, or one of them was not recognised confidently.
     """
+    names = list(dict.fromkeys([instance, *also]))
     image_set = open_image_set(images)
-    rec = Recognizer(kb, RecognitionOptions(objects=[instance], seed=seed))
+    rec = Recognizer(kb, RecognitionOptions(objects=names, seed=seed))
     last = None
     for frame in image_set:
         if isinstance(frame, Frame):
-            last = (frame.im_id, rec.process(frame).objects[0])
+            last = (frame.im_id, rec.process(frame).objects)
     if last is None:
         raise LowConfidenceError(
             f"no readable frame in '{images}'", instance=instance, reason="no image", path=images
         )
-    im_id, result = last
-    if not result.recognized:
-        raise LowConfidenceError(
-            f"'{instance}' was not recognised confidently in frame {im_id}: {result.reason}",
-            instance=instance,
-            reason=result.reason,
-            hint="the object may be hidden or out of view; look again from another spot",
-        )
-    prior = kb.instance(instance).T_world_object
-    if update and kb.instance(instance).mobility == "movable":  # fixed ones have no state
+    im_id, results = last
+    by_name = {r.instance: r for r in results}
+    for name in names:
+        if not by_name[name].recognized:
+            raise LowConfidenceError(
+                f"'{name}' was not recognised confidently in frame {im_id}: {by_name[name].reason}",
+                instance=name,
+                reason=by_name[name].reason,
+                hint="the object may be hidden or out of view; look again from another spot",
+            )
+    found = {}
+    for name in names:
+        prior = kb.instance(name).T_world_object
+        found[name] = Recognised(prior, by_name[name].T_world_object, im_id)
+        log.info("recognised %s in frame %d, %.3f m from its prior", name, im_id, found[name].moved)
+    movable = [n for n in names if kb.instance(n).mobility == "movable"]  # fixed: no state
+    if update and movable:
         assert kb.world_state_path is not None
-        record(kb.world_state_path, kb.environment.name, {instance: result})
-    found = Recognised(prior, result.T_world_object, im_id)
-    log.info("recognised %s in frame %d, %.3f m from its prior", instance, im_id, found.moved)
+        record(kb.world_state_path, kb.environment.name, {n: by_name[n] for n in movable})
     return found
 
 
@@ -127,29 +151,44 @@ def plan(
     rate: float = DEFAULT_RATE,
     pictures: bool = True,
     progress: Callable[[int, int], None] | None = None,
+    articulation: Mapping[str, Mapping[str, float]] | None = None,
 ) -> PlanResult:
-    """Plan a request: recognise the object first when it names images, then plan, then write.
+    """Plan a request: recognise the objects first when it names images, then plan, then write.
 
     Args:
         kb: the knowledge base (object poses as they are now).
         rm: the robot model.
         request: what to plan.
         out: folder for plan.json and trajectory.csv (None: no files).
-        rate: trajectory rate of the files [Hz].
+        rate: rate of the plan's dense trajectory and of the files [Hz].
         pictures: with ``out``: PNG snapshots and GLB scenes of the key postures.
         progress: called with (snapshots written, snapshots total).
+        articulation: instance -> its joint values now, for articulated objects a
+            previous step moved (default: their configurations).
 
     Raises:
-        LowConfidenceError: with images, the object was not recognised confidently.
+        LowConfidenceError: with images, the object, the target or the held
+            object was not recognised confidently.
         PlanningError: a key posture cannot be reached.
         LookupKbError: unknown instance, motion, handle or spot.
     """
-    found = None
+    target = request.target
+    if request.motion is not None:  # the default target is recognised too
+        motion = planner.find_motion(kb.instance(request.instance), request.motion)
+        target = resolve_target(kb, request.instance, motion, target)
+    seen: dict[str, Recognised] = {}
     if request.images is not None:
-        found = recognise_before_planning(
-            kb, request.instance, request.images, update=request.update, seed=request.seed
+        also = [n for n in (target, request.hold) if n is not None]
+        seen = recognise_before_planning(
+            kb,
+            request.instance,
+            request.images,
+            update=request.update,
+            seed=request.seed,
+            also=also,
         )
-        kb = kb.with_pose(request.instance, found.T_world_object)  # a new value
+        for name, where in seen.items():
+            kb = kb.with_pose(name, where.T_world_object)  # a new value each
     result = planner.plan(
         kb,
         rm,
@@ -161,9 +200,12 @@ def plan(
         hold=request.hold,
         bring=destination(kb, request.bring) if request.bring else None,
         place=destination(kb, request.place) if request.place else None,
+        target=target,
+        articulation=articulation,
+        rate=rate,
     )
     files = write_plan_files(kb, rm, result, out, rate, pictures, progress) if out else []
-    return PlanResult(result, found, files)
+    return PlanResult(result, seen.get(request.instance), files, seen)
 
 
 def write_plan_files(

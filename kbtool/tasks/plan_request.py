@@ -35,11 +35,13 @@ class PlanRequest:
         hold: an instance the other hand holds where it stands, then lets go.
         bring: carry the object here before the motion.
         place: put the object down here after the motion.
-        images: recognise the object in this image set first (None: plan from
-            the knowledge's pose).
+        images: recognise the object (and the target and the held object) in
+            this image set first (None: plan from the knowledge's poses).
         update: with ``images``: write the recognised pose to the world state.
         com_margin: required CoM margin inside the support polygon [m].
         seed: seed of the recognition.
+        target: the instance the motion acts on, e.g. the cup a pour goes into
+            (default: the nearest instance with the motion's target role).
     """
 
     instance: str
@@ -53,6 +55,7 @@ class PlanRequest:
     update: bool = False
     com_margin: float = DEFAULT_COM_MARGIN
     seed: int = 0
+    target: str | None = None
 
     def __post_init__(self) -> None:
         if self.motion is None and self.place is None:

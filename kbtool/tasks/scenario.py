@@ -68,10 +68,12 @@ def run_scenario(
     scenario: Scenario,
     images: Path | None = None,
     progress: Callable[[int, int], None] | None = None,
+    rate: float = DEFAULT_RATE,
 ) -> ScenarioReport:
-    """Plan every step; each starts from the object poses the previous steps left.
+    """Plan every step; each starts from the object poses and joints the previous steps left.
 
-    A step that fails is recorded and the scenario stops there.
+    A step that fails is recorded and the scenario stops there.  Each plan's
+    dense trajectory is sampled at ``rate`` [Hz].
 
     Raises:
         UsageError: the scenario is for another environment, or a step needs
@@ -89,6 +91,7 @@ def run_scenario(
             hint="pass --images SET",
         )
     report = ScenarioReport(scenario.name)
+    joints: dict[str, dict[str, float]] = {}  # articulated objects' joints, as the steps leave them
     for i, step in enumerate(scenario.steps):
         try:
             request = PlanRequest(
@@ -100,11 +103,12 @@ def run_scenario(
                 bring=step.bring,
                 place=step.place,
                 images=images if step.with_vision else None,
+                target=step.target,
             )
-            done = plan(kb, rm, request)
+            done = plan(kb, rm, request, rate=rate, articulation=joints)
             p = done.plan
-            if done.recognised is not None:
-                kb = kb.with_pose(step.object, done.recognised.T_world_object)
+            for name, seen in done.seen.items():  # the object, its target, the held one
+                kb = kb.with_pose(name, seen.T_world_object)
         except KbError as e:
             report.steps.append(StepResult(step.name, error=e))
             log.info("step %s failed: %s", step.name, e.format())
@@ -114,6 +118,8 @@ def run_scenario(
         last = p.keys[-1].T_world_object
         if last is not None and kb.instance(step.object).mobility == "movable":
             kb = kb.with_pose(step.object, last)  # the object stays where the motion left it
+        if p.object_joints:
+            joints[step.object] = dict(p.object_joints)  # and its joints where they were left
         if progress is not None:
             progress(i + 1, len(scenario.steps))
     report.poses = kb.poses

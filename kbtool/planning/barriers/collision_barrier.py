@@ -20,8 +20,6 @@ is unchanged; :func:`pair_distances` is the plain all-pairs reference.
 
 from __future__ import annotations
 
-from typing import Any
-
 import numpy as np
 from pink.barriers import Barrier
 
@@ -128,7 +126,7 @@ class CollisionBarrier(Barrier):
         request = coal.DistanceRequest()
         found: list[tuple[float, int, int | None, object, object]] = []
 
-        def tf(i: int) -> Any:
+        def tf(i: int) -> object:
             M = gdata.oMg[i]
             return coal.Transform3s(M.rotation, M.translation)
 
@@ -142,8 +140,8 @@ class CollisionBarrier(Barrier):
         identity = coal.Transform3s()
         for bvh, oc, oh in self._obstacles:
             near = box_gaps(c, h, oc[None], oh[None]) < WATCH_DISTANCE
-            for k in np.flatnonzero(near):
-                i = int(k)
+            for i_near in np.flatnonzero(near):
+                i = int(i_near)
                 res = coal.DistanceResult()
                 d = coal.distance(self._shapes[i], tf(i), bvh, identity, request, res)
                 found.append((d, i, None, res.getNearestPoint1(), res.getNearestPoint2()))
