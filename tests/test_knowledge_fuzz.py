@@ -39,7 +39,8 @@ YAML_TOKENS = st.sampled_from(
      "&a ", "*a", "<<: *a\n", "<<: [*a, *a]\n", "? ", ": ", "- ", "[", "]", "{", "}", ",", "\n",
      "  ", "\t", "!!python/tuple [1, 2]", "!!python/object/apply:os.system ['true']", "!x ",
      "'", '"', "#", "%YAML 1.1\n", "---\n", "...\n", "|\n", ">\n", "\ufeff", "\x00", "\xe9",
-     "instances:\n  - {name: a, object: ../../etc/passwd}\n", "on: 1\n", "a: &a {b: 1}\n"]
+     "instances:\n  - {name: a, object: ../../etc/passwd}\n", "on: 1\n", "a: &a {b: 1}\n",
+     "a: &a [*a]\n", "&a {b: *a}"]
 )
 
 

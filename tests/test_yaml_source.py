@@ -222,3 +222,20 @@ def test_yaml_fifo_is_named_not_missing(tmp_path):
         read_yaml(p)
     with pytest.raises(InputFileError, match="folder"):
         read_yaml(tmp_path)
+
+
+@pytest.mark.parametrize("text", ["kind: object\nshape: &a [*a]\n", "a: &a {b: {c: *a}}\n"])
+def test_yaml_self_referencing_alias_is_a_located_diagnostic(tmp_path, text):
+    """An alias inside its own anchor's collection built a tree that contains itself.
+
+    Every walk over it then recursed without end (RecursionError, exit 70); found by
+    the knowledge fuzz test.
+    """
+    with pytest.raises(InputFileError, match="contains itself") as e:
+        read_yaml(write(tmp_path, text))
+    assert e.value.line is not None and e.value.line >= 1
+
+
+def test_yaml_alias_after_its_anchor_closes_is_fine(tmp_path):
+    data = read_yaml(write(tmp_path, "base: &b {x: 1}\nuse: [*b, *b]\n")).data
+    assert data == {"base": {"x": 1}, "use": [{"x": 1}, {"x": 1}]}

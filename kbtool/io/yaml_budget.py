@@ -1,4 +1,4 @@
-"""A first pass over a YAML text's events: bounded count and nesting depth.
+"""A first pass over a YAML text's events: bounded count and nesting depth, no self-reference.
 
 The safe loader composes a node tree recursively, and kbtool's builder walks
 it recursively; a text nested hundreds of levels deep would exhaust the stack,
@@ -42,6 +42,9 @@ def check_events(loader: Any, path: Path, max_nodes: int, max_depth: int) -> Non
     """
     depth = 0
     nodes = 0
+    # the anchors of the collections open around the current event: an alias to
+    # one of them would make the tree contain itself (``a: &x [*x]``)
+    open_anchors: list[str | None] = []
     while True:
         event = loader.get_event()
         if event is None or isinstance(event, yaml.StreamEndEvent):
@@ -50,7 +53,16 @@ def check_events(loader: Any, path: Path, max_nodes: int, max_depth: int) -> Non
             nodes += 1
             if nodes > max_nodes:
                 raise _error(path, event, f"more than {max_nodes} YAML nodes", "split the file")
+        if isinstance(event, yaml.AliasEvent) and event.anchor in open_anchors:
+            raise _error(
+                path,
+                event,
+                f"alias *{event.anchor} refers to the collection it stands in "
+                "(a structure that contains itself)",
+                f"refer to &{event.anchor} only after its collection has ended",
+            )
         if isinstance(event, _OPEN):
+            open_anchors.append(event.anchor)
             depth += 1
             if depth > max_depth:
                 raise _error(
@@ -60,6 +72,7 @@ def check_events(loader: Any, path: Path, max_nodes: int, max_depth: int) -> Non
                     "knowledge files are shallow; flatten this structure",
                 )
         elif isinstance(event, _CLOSE):
+            open_anchors.pop()
             depth -= 1
 
 
