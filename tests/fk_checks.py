@@ -55,7 +55,9 @@ def pour_geometry(rm, data, T_bottle0, T_bottle_mouth, T_cup, T_cup_mouth):
         return fdata.oMf[fid].homogeneous
 
     grasp = next(k for k in data["keyframes"] if k["label"] == "grasp")
-    q_grasp = np.array(grasp["base"]["xyz"] + grasp["base"]["quat"] + list(grasp["joints"].values()))
+    q_grasp = np.array(
+        grasp["base"]["xyz"] + grasp["base"]["quat"] + list(grasp["joints"].values())
+    )
     T_hand_bottle = np.linalg.inv(hand_pose(q_grasp)) @ T_bottle0
     rim = T_cup @ T_cup_mouth
     times = np.asarray(data["trajectory"]["times"])
@@ -106,7 +108,9 @@ def sole_drift(rm, times, qs, key_times):
     floor = soles(qs[0])[:, 2]
     key_soles = [at[min(at, key=lambda s: abs(s - k))] for k in key_times]
     standing, height = 0.0, 0.0
-    for (t0, t1), S0, S1 in zip(zip(key_times, key_times[1:]), key_soles, key_soles[1:]):
+    for (t0, t1), S0, S1 in zip(
+        zip(key_times, key_times[1:], strict=False), key_soles, key_soles[1:], strict=False
+    ):
         walk = np.abs(S1 - S0).max() > 1e-3
         for t, S in at.items():
             if t0 - 1e-9 <= t <= t1 + 1e-9 and not walk:

@@ -42,7 +42,7 @@ def _check(start, end, limits=LIMITS):
 def test_forward_walk_alternates_feet_within_the_step_length():
     steps = _check((0.0, 0.0, 0.0), (0.5, 0.0, 0.0))
     feet = [s.foot for s in steps]
-    assert all(a != b for a, b in zip(feet, feet[1:]))  # left, right, left, ...
+    assert all(a != b for a, b in zip(feet, feet[1:], strict=False))  # left, right, left, ...
     assert len(steps) == 5  # 0.5 m in 4 increments of 0.125 m, then the closing step
     fwd = [step_relative_to_stance(*p)[0] for p in stance_pairs(steps, _feet((0, 0, 0)))]
     assert max(fwd) == pytest.approx(0.125)

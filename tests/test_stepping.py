@@ -59,7 +59,7 @@ def _check_by_fk(rm, feet0, walk) -> None:
 def test_kbhumanoid_steps_forward_with_fixed_soles_and_the_com_over_the_support():
     rm, feet0, walk = _walk("kbhumanoid.yaml", (0.4, 0.0, 0.0))
     feet = [st.step.foot for st in walk.steps]
-    assert all(a != b for a, b in zip(feet, feet[1:]))
+    assert all(a != b for a, b in zip(feet, feet[1:], strict=False))
     _check_by_fk(rm, feet0, walk)
     assert walk.sole_error < 5e-4
     assert np.all(np.diff(walk.times) > 0)
