@@ -283,7 +283,11 @@ def test_frustum_shows_the_frame_image_and_the_frame_slider_switches(
         slider = driver.find_elements(By.CSS_SELECTOR, "[role='slider']")[0]
         slider.click()
         slider.send_keys(Keys.END)  # frame 1: frame 0's frustum and image are hidden
-        after = wait_for(driver, lambda im: not looks_right(im), timeout=60)
+        # wait for what is asserted: a picture caught mid-redraw can sit between the two
+        # thresholds (frame 1's own image, from a nearby camera, correlates a little)
+        after = wait_for(
+            driver, lambda im: _ncc(crop(im)[:, :half], want[:, :half]) < 0.2, timeout=60
+        )
         assert _ncc(crop(after)[:, :half], want[:, :half]) < 0.2
     finally:
         server.stop()
