@@ -117,3 +117,52 @@ def sole_drift(rm, times, qs, key_times):
                 height = max(height, float(np.abs(S[:, 2] - floor).max()))
                 standing = max(standing, float(np.linalg.norm(S - S0, axis=1).max()))
     return standing, height
+
+
+def hold_drift(rm, data, hand=None, start="grasp", end="release"):
+    """How far a held object moves in the hand over a plan's trajectory, by FK.
+
+    From the key posture ``start`` to ``end`` (``data`` is ``plan.json``) the
+    object's pose at each trajectory sample is its key-frame motion: the key
+    postures' ``T_world_object`` interpolated at the sample's time (position
+    linearly, orientation along the shortest rotation).  The transform from the
+    hand's grasp frame (FK on the sample's joint angles) to that pose is
+    compared with the one at ``start``.
+
+    Returns:
+        (largest position change [m], largest rotation change [deg]) of the
+        hand-to-object transform over the hold.
+    """
+    import pinocchio as pin
+
+    hand = hand or data["hand"]
+    h = next(h for h in rm.robot.profile.hands if h.name == hand)
+    fid = rm.full.getFrameId(h.frame)
+    fdata = rm.full.createData()
+    offset = h.grasp_offset.matrix()
+    keys = data["keyframes"]
+    t0 = next(k["t"] for k in keys if k["label"] == start)
+    t1 = next(k["t"] for k in keys if k["label"] == end)
+    posed = [(k["t"], np.asarray(k["T_world_object"])) for k in keys if "T_world_object" in k]
+    key_t = np.array([t for t, _ in posed])
+
+    def object_at(t):
+        j = int(np.clip(np.searchsorted(key_t, t, side="right") - 1, 0, len(posed) - 2))
+        (ta, A), (tb, B) = posed[j], posed[j + 1]
+        u = 0.0 if tb <= ta else float(np.clip((t - ta) / (tb - ta), 0.0, 1.0))
+        out = np.eye(4)
+        out[:3, 3] = (1 - u) * A[:3, 3] + u * B[:3, 3]
+        out[:3, :3] = A[:3, :3] @ pin.exp3(u * pin.log3(A[:3, :3].T @ B[:3, :3]))
+        return out
+
+    ref, pos, rot = None, 0.0, 0.0
+    for t, q in zip(data["trajectory"]["times"], data["trajectory"]["q"], strict=True):
+        if not t0 - 1e-9 <= t <= t1 + 1e-9:
+            continue
+        pin.framesForwardKinematics(rm.full, fdata, np.asarray(q))
+        X = np.linalg.inv(fdata.oMf[fid].homogeneous @ offset) @ object_at(t)
+        if ref is None:
+            ref = X
+        pos = max(pos, float(np.linalg.norm(X[:3, 3] - ref[:3, 3])))
+        rot = max(rot, float(np.degrees(np.linalg.norm(pin.log3(ref[:3, :3].T @ X[:3, :3])))))
+    return pos, rot

@@ -32,3 +32,53 @@ def test_a_rigid_grip_is_the_handle_frame(kitchen_kb):
     moved = grip(kitchen_kb, "water_outlet", lever, entry.T_world_object, np.zeros(3),
                  {"lever_joint": 0.5})
     assert np.linalg.norm(moved.T_grasp[:3, 3] - g.T_grasp[:3, 3]) > 0.04
+
+
+def test_twist_angle_of_a_turn_about_the_axis_and_a_swing():
+    from kbtool.geometry.transforms import axis_rotation
+    from kbtool.planning.grip import twist_angle
+
+    axis = np.array([0.0, 0.0, 1.0])
+    for angle in (-2.0, -0.3, 0.0, 0.7, 3.0):
+        R = axis_rotation(axis, angle)
+        assert abs(twist_angle(R, axis) - angle) < 1e-9
+        swing = axis_rotation([1.0, 0.0, 0.0], 0.4)  # tilts the axis: no twist about it
+        assert abs(twist_angle(swing @ R, axis) - angle) < 0.1
+
+
+def test_turned_grip_is_rigid_and_turns_the_approach(kitchen_kb):
+    from kbtool.geometry.transforms import axis_rotation
+    from kbtool.planning.grip import reached_angle, turned_grip
+
+    entry = kitchen_kb.instance("cup")
+    body = next(h for h in entry.knowledge.handles if h.name == "body")
+    g = grip(kitchen_kb, "cup", body, entry.T_world_object, np.array([0.0, 0.5, 1.2]))
+    t = turned_grip(g, 0.5)
+    assert t.free_axis is None
+    np.testing.assert_allclose(t.T_grasp[:3, 3], g.T_grasp[:3, 3])
+    turn = axis_rotation(g.free_axis, 0.5)
+    np.testing.assert_allclose(t.T_grasp[:3, :3], g.T_grasp[:3, :3] @ turn)
+    np.testing.assert_allclose(
+        t.T_grasp[:3, :3].T @ t.approach, g.T_grasp[:3, :3].T @ g.approach, atol=1e-12
+    )
+    assert abs(reached_angle(g, t.T_grasp) - 0.5) < 1e-9
+    assert turned_grip(t, 1.0) is t  # a rigid grip stays as it is
+
+
+def test_hold_angles_keep_the_approach_away_from_the_shoulder(kitchen_kb):
+    from kbtool.geometry.transforms import axis_rotation, make_transform
+    from kbtool.planning.grip import ANGLE_STEP, hold_angles
+
+    entry = kitchen_kb.instance("cup")
+    body = next(h for h in entry.knowledge.handles if h.name == "body")
+    T0 = entry.T_world_object
+    shoulder = T0[:3, 3] + np.array([-0.5, 0.0, 0.3])
+    g = grip(kitchen_kb, "cup", body, T0, shoulder)
+    # not moved: the grip's own angle (the approach already points away) is best
+    assert abs(hold_angles(g, T0, [T0], shoulder)[0]) < 1e-9
+    # the object turned 90 deg about its axis later: the best angle splits the difference
+    turned = T0 @ make_transform(axis_rotation([0, 0, 1], np.pi / 2), np.zeros(3))
+    ranked = hold_angles(g, T0, [T0, turned], shoulder)
+    assert abs(abs(ranked[0]) - np.pi / 4) < np.radians(5.1)
+    gaps = [abs(np.angle(np.exp(1j * (a - b)))) for a in ranked for b in ranked if a != b]
+    assert min(gaps) >= ANGLE_STEP - 1e-9

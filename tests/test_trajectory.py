@@ -56,7 +56,7 @@ def test_joint_interpolation_would_slide_the_feet(kitchen_kb, humanoid, tmp_path
     dense = _check_soles(rm, p, tmp_path)
     times, qs = interpolate(rm, p, 20.0)
     loose, _ = sole_drift(rm, times, qs, [k.t for k in p.keys])
-    assert loose > 2 * dense and loose > 1e-3  # measured: several millimetres
+    assert loose > 5 * dense  # measured: 0.9 mm against 0.08 mm (the keys hold 0.1 mm)
 
 
 @pytest.mark.robots

@@ -1,13 +1,16 @@
 """A handle turned into a grasp target: where the hand's grasp frame goes, and from where.
 
 A free grasp axis (or an angle range) is turned so the approach comes from
-the robot's side; the result is a frozen :class:`Grip`.  Nothing is solved here.
+the robot's side; the result is a frozen :class:`Grip`.  Once the hand has
+reached the handle, :func:`turned_grip` fixes the angle about the free axis to the
+one the hand took: from then on the object is rigid in the hand.  Nothing is
+solved here.
 """
 
 from __future__ import annotations
 
 from collections.abc import Mapping
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 
@@ -67,4 +70,77 @@ def grip(
     return Grip(handle, best, free, best[:3, :3] @ approach)
 
 
-__all__ = ["Grip", "grip"]
+def twist_angle(R: np.ndarray, axis: np.ndarray) -> float:
+    """The angle [rad] of a rotation (3, 3) about a unit ``axis`` (3,) (its twist part).
+
+    ``R`` is written as a twist about ``axis`` followed by a swing that tilts
+    the axis; the twist's angle is returned, in (-pi, pi].
+    """
+    a = np.asarray(axis, dtype=float) / np.linalg.norm(axis)
+    v = np.cross(a, [1.0, 0.0, 0.0] if abs(a[0]) < 0.9 else [0.0, 1.0, 0.0])
+    v /= np.linalg.norm(v)
+    w = R @ v
+    w = w - (w @ a) * a  # the turned perpendicular, projected back onto the plane
+    return float(np.arctan2(a @ np.cross(v, w), v @ w))
+
+
+def turned_grip(g: Grip, angle: float) -> Grip:
+    """A rigid grip: ``g`` turned by ``angle`` [rad] about its free axis and held there.
+
+    The grasp frame's position is unchanged; the approach turns with it.  A grip
+    without a free axis is returned unchanged.
+    """
+    if g.free_axis is None:
+        return g
+    R = g.T_grasp[:3, :3]
+    R_held = R @ axis_rotation(g.free_axis, angle)
+    T = make_transform(R_held, g.T_grasp[:3, 3])
+    return replace(g, T_grasp=T, free_axis=None, approach=R_held @ R.T @ g.approach)
+
+
+#: Angles about a free axis tried by :func:`hold_angles` are at least this far apart [rad].
+ANGLE_STEP = np.radians(10.0)
+
+
+def hold_angles(
+    g: Grip, T_obj0: np.ndarray, T_objs: list[np.ndarray], shoulder: np.ndarray
+) -> list[float]:
+    """Angles [rad] about ``g``'s free axis to hold the object at over a hold, best first.
+
+    :func:`grip` turns the grasp so the approach points away from the shoulder
+    at the grasp; held rigidly, the hand turns with the object, so an angle is
+    as good as its approach points away from the ``shoulder`` (3,, world frame)
+    in the *worst* of the object's poses ``T_objs`` ((4, 4) each, world frame;
+    the grasp is ``g.T_grasp`` with the object at ``T_obj0``).  The angles are
+    5 degrees apart, those within :data:`ANGLE_STEP` of a better one left out;
+    ties go to the smaller turn.
+    """
+    assert g.free_axis is not None
+    X = np.linalg.inv(T_obj0) @ g.T_grasp  # the grasp in the object frame
+    local = g.T_grasp[:3, :3].T @ g.approach
+    R_objs = np.array([T[:3, :3] for T in T_objs])
+    points = R_objs @ X[:3, 3] + np.array([T[:3, 3] for T in T_objs])
+    away = points - shoulder
+    away /= np.maximum(np.linalg.norm(away, axis=1, keepdims=True), 1e-9)
+    thetas = np.linspace(-np.pi, np.pi, 73)[:-1]
+    worst = np.array(
+        [
+            np.min(np.sum((R_objs @ (X[:3, :3] @ axis_rotation(g.free_axis, t) @ local)) * away, 1))
+            for t in thetas
+        ]
+    )
+    order = np.lexsort((np.abs(thetas), -np.round(worst, 9)))
+    out: list[float] = []
+    for t in thetas[order]:
+        if all(abs(np.angle(np.exp(1j * (t - o)))) >= ANGLE_STEP - 1e-9 for o in out):
+            out.append(float(t))
+    return out
+
+
+def reached_angle(g: Grip, T_reached: np.ndarray) -> float:
+    """The angle [rad] about ``g``'s free axis of a grasp frame (4, 4) that reached the handle."""
+    assert g.free_axis is not None
+    return twist_angle(g.T_grasp[:3, :3].T @ T_reached[:3, :3], g.free_axis)
+
+
+__all__ = ["Grip", "grip", "hold_angles", "reached_angle", "turned_grip", "twist_angle"]

@@ -34,6 +34,11 @@ from kbtool.planning.support_polygon import (
 #: Orientation cost about a free grasp axis: small, not zero, so the QP stays well posed.
 FREE_AXIS_COST = 1e-3
 
+#: A solve goes on until every sole is this close to where it is held [m]: the
+#: feet are linearised equality constraints, so a large last step leaves them a
+#: little off; this keeps every key posture far inside the 1 mm the plan promises.
+FOOT_TOLERANCE = 1e-4
+
 
 @dataclass(frozen=True)
 class HandTarget:
@@ -89,6 +94,7 @@ class IkResult:
         position_errors: hand -> position error [m].
         rotation_errors: hand -> rotation error, free axis exempt [rad].
         com_margin: CoM margin inside the support polygon [m].
+        foot_error: largest sole displacement from where the feet are held [m].
         iterations: steps taken.
         infeasible: the QP had no solution (the feet, limits and CoM barrier conflict).
     """
@@ -98,6 +104,7 @@ class IkResult:
     position_errors: dict[str, float] = field(default_factory=dict)
     rotation_errors: dict[str, float] = field(default_factory=dict)
     com_margin: float = 0.0
+    foot_error: float = 0.0
     iterations: int = 0
     infeasible: bool = False
 
@@ -197,6 +204,10 @@ def solve(
             foot_corners(T.homogeneous, (foot.size[0], foot.size[1]), foot.offset.matrix())
         )
     planes = support_polygon(np.concatenate(corners))
+    held_feet = [
+        (model.getFrameId(f.frame), np.array(t.transform_target_to_world.translation))
+        for f, t in zip(profile.feet, foot_tasks, strict=True)
+    ]
     hand_tasks = []
     for tgt in targets:
         cost = np.ones(3)
@@ -222,7 +233,9 @@ def solve(
     result = IkResult(q, False)
     for it in range(1, st.max_iterations + 1):
         errs = _errors(rm, q, targets, edata)
-        if all(p <= st.position_tolerance and r <= st.rotation_tolerance for p, r in errs.values()):
+        if _foot_error(edata, held_feet) <= FOOT_TOLERANCE and all(
+            p <= st.position_tolerance and r <= st.rotation_tolerance for p, r in errs.values()
+        ):
             result.converged = True
             result.iterations = it - 1
             break
@@ -254,7 +267,13 @@ def solve(
     result.position_errors = {h: e[0] for h, e in errs.items()}
     result.rotation_errors = {h: e[1] for h, e in errs.items()}
     result.com_margin = margin_at(q)
+    result.foot_error = _foot_error(edata, held_feet)
     return result
+
+
+def _foot_error(data: Any, held: list[tuple[int, np.ndarray]]) -> float:
+    """Largest distance [m] of a foot frame (placed in ``data``) from where it is held."""
+    return max((float(np.linalg.norm(data.oMf[f].translation - p)) for f, p in held), default=0.0)
 
 
 def _errors(

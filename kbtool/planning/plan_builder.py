@@ -135,13 +135,13 @@ class PlanBuilder:
             a, b = kb.spot(self.stance.spot), kb.spot(target_spot)
             # step back from the furniture, turn, walk straight, step in: footsteps
             back_a, back_b = backed_off(a), backed_off(b)
-            saved = self._saved()
+            saved = self.snapshot()
             try:  # facing the way
                 self._walk_legs(hands, T_obj_handle, label, a, walk_legs(a, b, back_a, back_b))
             except PlanningError as e:
                 if e.reason != "collision":
                     raise
-                self._restore(saved)  # turning touches something: walk sideways
+                self.restore(saved)  # turning touches something: walk sideways
                 sideways = walk_legs(a, b, back_a, back_b, face_the_way=False)
                 self._walk_legs(hands, T_obj_handle, label, a, sideways)
             self.stance = Stance(target_spot, self.stance.q, self.stance.feet, self.stance.idle)
@@ -163,8 +163,8 @@ class PlanBuilder:
             self._walk(hands, T_obj_handle, f"{label}:{name}", here, there)
             here = there
 
-    def _saved(self) -> tuple:
-        """What a walk changes, to undo a walk that fails."""
+    def snapshot(self) -> tuple:
+        """What solving more key postures changes, to undo an attempt that fails."""
         p = self.plan
         return (
             len(p.keys),
@@ -174,10 +174,13 @@ class PlanBuilder:
             self.q,
             self.t,
             self.T_obj,
+            list(self.resting),
         )
 
-    def _restore(self, saved: tuple) -> None:
-        n_keys, n_dense, n_steps, self.stance, self.q, self.t, self.T_obj = saved
+    def restore(self, saved: tuple) -> None:
+        """Go back to a :meth:`snapshot`."""
+        n_keys, n_dense, n_steps, self.stance, self.q, self.t, self.T_obj, resting = saved
+        self.resting = list(resting)
         del self.plan.keys[n_keys:], self.plan.dense[n_dense:], self.plan.footsteps[n_steps:]
 
     def _walk(

@@ -21,7 +21,7 @@ the retry policy.
 from __future__ import annotations
 
 from collections.abc import Mapping
-from dataclasses import dataclass, field
+from dataclasses import dataclass, replace
 
 import numpy as np
 
@@ -33,50 +33,30 @@ from kbtool.knowledge.schema.object import Handle, Motion
 from kbtool.planning.collision import CollisionChecker
 from kbtool.planning.collision_hints import profile_fix_hint
 from kbtool.planning.feasibility import PlanningError, check_balance
-from kbtool.planning.grip import Grip, grip
+from kbtool.planning.grip import Grip, grip, reached_angle, turned_grip
+from kbtool.planning.hold import Hold, grasp_and_hold
 from kbtool.planning.ik import HandTarget, IkSettings, grasp_frames, solve
 from kbtool.planning.key_solver import CarriedObject, KeySolver
-from kbtool.planning.motion_targets import motion_poses, resolve_target
+from kbtool.planning.motion_targets import resolve_target
 from kbtool.planning.phases import (
     PhaseTiming,
     TaskHands,
-    arrival_keys,
-    grasp_keys,
     hold_keys,
-    hold_release_keys,
-    lift_key,
-    motion_keys,
-    release_keys,
-    rests,
 )
 from kbtool.planning.plan_builder import PlanBuilder, choose_spot
+from kbtool.planning.plan_goal import PlanGoal
 from kbtool.planning.plan_types import KeyPosture, Plan
 from kbtool.planning.robot_model import RobotModel
 from kbtool.planning.stance import Stance, stance_at, stand_configuration
 from kbtool.planning.timing import retimed
 from kbtool.planning.trajectory import RATE, dense_trajectory
-from kbtool.planning.transport import Destination, moved_along
+from kbtool.planning.transport import Destination
 
 #: Segments are slowed so no joint exceeds this fraction of its velocity limit.
 RETIME_SPEED = 0.9
 
 #: The approach is chosen this far above the hand's hanging grasp frame, as a shoulder [m].
 SHOULDER_RISE = 0.3
-
-
-@dataclass(frozen=True)
-class PlanGoal:
-    """What to plan (see :func:`plan` for each field)."""
-
-    instance: str
-    motion: str | None
-    spot: str | None = None
-    hand: str | None = None
-    hold: str | None = None
-    bring: Destination | None = None
-    place: Destination | None = None
-    target: str | None = None
-    joints: Mapping[str, float] = field(default_factory=dict)
 
 
 def plan(
@@ -283,41 +263,23 @@ def _plan_once(
         held_target = HandTarget(other, held_grip.T_grasp, held_grip.free_axis)
         result.held_free_axis, result.held_handle = held_grip.free_axis, held_grip.handle.name
         hanging = HandTarget(use, frames[use], soft=True)
-        b.run(
-            hold_keys(
-                tools.timing,
-                b.t,
-                held_target,
-                held_grip.approach,
-                held_grip.handle.approach.pregrasp,
-                hanging,
-            )
+        *reach, close = hold_keys(
+            tools.timing,
+            b.t,
+            held_target,
+            held_grip.approach,
+            held_grip.handle.approach.pregrasp,
+            hanging,
         )
+        b.run(reach)
+        # the hand closes where it reached the handle: the held object is rigid in it
+        held_grip = turned_grip(held_grip, reached_angle(held_grip, grasp_frames(rm, b.q)[other]))
+        held_target = HandTarget(other, held_grip.T_grasp)
+        b.run([replace(close, hands=(held_target,))])
         hands = TaskHands(use, g.free_axis, other, (held_target,))
-    b.run(
-        grasp_keys(
-            tools.timing, b.t, hands, g.T_grasp, g.approach, handle.approach.pregrasp, T_obj0
-        )
-    )
-    T_obj_handle = np.linalg.inv(T_obj0) @ g.T_grasp
-    if goal.bring is not None:
-        b.carry_to(kb, hands, T_obj_handle, goal.bring, "bring", put_down=False)
-    if goal.motion is not None:
-        m = find_motion(entry, goal.motion)
-        if goal.target is not None:  # carry it to the target first: lift it off its surface
-            b.run([lift_key(tools.timing, b.t, hands, T_obj_handle, b.T_obj, "bring")])
-        poses = motion_poses(
-            kb, goal.instance, m, b.T_obj, T_obj_handle, handle.link, goal.joints, goal.target
-        )
-        triples = [(p.t, p.T_obj, p.T_hand) for p in poses]
-        b.run(motion_keys(tools.timing, b.t, hands, triples, b.resting))
-        result.object_joints = dict(poses[-1].joints)
-        if goal.target is not None and goal.place is None:  # and put it back where it was
-            b.run(arrival_keys(tools.timing, b.t, hands, T_obj_handle, T_obj0, "return", True))
-    if goal.place is not None:
-        b.carry_to(kb, hands, T_obj_handle, goal.place, "place", put_down=True)
-    result.end_spot = b.stance.spot
-    _release(b, hands, g, held_grip)
+    motion = find_motion(entry, goal.motion) if goal.motion is not None else None
+    shoulder = frames[use][:3, 3] + up
+    grasp_and_hold(b, Hold(kb, goal, motion, T_obj0, shoulder, g.free_axis, held_grip), hands, g)
     keys_t, keys_q = np.array([k.t for k in result.keys]), np.array([k.q for k in result.keys])
     # slowed where a joint would pass its velocity limit (walks and footsteps with the keys)
     result.retime(retimed(rm, keys_t, keys_q, speed=RETIME_SPEED))
@@ -348,26 +310,6 @@ def _stand_key(rm: RobotModel, tools: _Tools, stance: Stance, T_obj: np.ndarray)
             + profile_fix_hint(rm, clear.robot_part, clear.self_collision, clear.obstacle),
         )
     return KeyPosture("stand", 0.0, q_stand, {}, {}, {}, stood.com_margin, clear.distance, T_obj)
-
-
-def _release(b: PlanBuilder, hands: TaskHands, g: Grip, held: Grip | None) -> None:
-    """Open the hand and retreat; with a held object, the other hand lets go last."""
-    last = b.plan.keys[-1].targets[hands.use]
-    R_grasp_now = last[:3, :3] @ g.T_grasp[:3, :3].T  # how the grasp frame turned since the grasp
-    a = g.handle.approach
-    back = R_grasp_now @ (
-        g.T_grasp[:3, :3] @ np.asarray(a.retreat_direction, dtype=float)
-        if a.retreat_direction is not None
-        else -g.approach
-    )
-    resting = rests(b.T_obj, b.resting)
-    b.run(release_keys(b.timing, b.t, hands, last, back, a.retreat, b.T_obj, resting))
-    if held is None or hands.other is None:
-        return
-    h_back = moved_along(held.T_grasp, -held.approach, held.handle.approach.retreat)
-    retreat = b.plan.keys[-1].targets[hands.use]
-    back_target = HandTarget(hands.other, h_back, held.free_axis)
-    b.run(hold_release_keys(b.timing, b.t, hands, retreat, back_target, b.T_obj, resting))
 
 
 __all__ = [

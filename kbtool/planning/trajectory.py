@@ -329,12 +329,24 @@ def _track(
         and not np.allclose(a.T_world_object, b.T_world_object, atol=1e-9)
     )
     holder = next(iter(b.targets), None) if moving else None
+    in_hand = None  # the moving object in the holder's grasp frame at a and b
+    if holder is not None:
+        assert a.T_world_object is not None and b.T_world_object is not None
+        in_hand = (
+            np.linalg.inv(Fa[holder]) @ a.T_world_object,
+            np.linalg.inv(Fb[holder]) @ b.T_world_object,
+        )
     out = [a.q]
     q = qa
     label = f"{a.label} -> {b.label}"
     found_worst = _Worst()
     for u in us[1:]:
         targets = {h: interpolate_pose(Fa[h], Fb[h], u) for h in Fa}
+        if in_hand is not None and holder is not None:  # the object's key-frame motion
+            assert a.T_world_object is not None and b.T_world_object is not None
+            T_obj_u = interpolate_pose(a.T_world_object, b.T_world_object, u)
+            X = interpolate_pose(in_hand[0], in_hand[1], u)  # constant for a rigid grasp
+            targets[holder] = T_obj_u @ np.linalg.inv(X)
         if rise > 0:  # a detour: the moving hands pass higher in the middle
             for h, T in targets.items():
                 if np.linalg.norm(Fa[h][:3, 3] - Fb[h][:3, 3]) > SAME_FEET:
@@ -371,7 +383,8 @@ def _track(
             clear = exact.distance
         if moving and holder is not None and carried is not None:
             assert a.T_world_object is not None
-            T_obj = hands_now[holder] @ np.linalg.inv(Fa[holder]) @ a.T_world_object
+            assert in_hand is not None  # where the hand really has the object
+            T_obj = hands_now[holder] @ interpolate_pose(in_hand[0], in_hand[1], u)
             held = checker.object_clearance(carried.name, carried.mesh, T_obj)
             if held.distance <= 0:
                 raise PlanningError(
