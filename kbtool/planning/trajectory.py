@@ -249,6 +249,7 @@ def dense_trajectory(
             for A, B in zip(feet_a, feet_b, strict=True)
         )
         steps = plan.dense_between(a.t, b.t) if walking else None
+        tried = [0]  # a stretched segment starts with the attempt that worked before
         for _ in range(3):  # stretched until no joint is too fast
             n = max(1, int(np.ceil(duration * rate)))
             us = [i / n for i in range(n)]
@@ -257,7 +258,7 @@ def dense_trajectory(
             elif walking:  # a base transfer: rigid, checked by transport.check_walk
                 seg = [pin.interpolate(rm.full, a.q, b.q, u) for u in us]
             else:
-                seg = _segment(checks, a, b, us, feet_a, (t0, duration), worst)
+                seg = _segment(checks, a, b, us, feet_a, (t0, duration), worst, tried)
             ends = [*seg[1:], b.q]
             dq = np.array(
                 [pin.difference(rm.full, x, y)[6:] for x, y in zip(seg, ends, strict=True)]
@@ -284,18 +285,23 @@ def _segment(
     feet: list[np.ndarray],
     clock: tuple[float, float],
     worst: _Worst,
+    tried: list[int],
 ) -> list[np.ndarray]:
     """The samples ``us`` of one standing segment, tracked and checked (see the module doc).
 
     ``clock`` is the segment's start time and duration [s], for messages.
+    ``tried`` holds the index of the first attempt to make; it is set to the
+    one that works (the attempts before it collided at the segment's last length).
     """
     failure: PlanningError | None = None
     attempts = [(False, 0.0)]
     if checks.settings.avoid_collisions:
         attempts += [(True, 0.0)] + [(True, h) for h in DETOURS]
-    for avoid, rise in attempts:
+    for i in range(tried[0], len(attempts)):
         try:
-            return _track(checks, a, b, us, feet, clock, worst, (avoid, rise))
+            out = _track(checks, a, b, us, feet, clock, worst, attempts[i])
+            tried[0] = i
+            return out
         except PlanningError as e:
             if e.reason != "collision":
                 raise
