@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import functools
 import json
+import math
 import os
 import sys
 from collections.abc import Callable
@@ -38,8 +39,24 @@ def _json_requested(kwargs: dict[str, Any]) -> bool:
     return kwargs.get("fmt") == Format.json
 
 
+def _json_safe(value: Any) -> Any:
+    """``value`` with non-finite floats as strings (``"nan"``, ``"inf"``) and other
+    non-JSON leaves as their ``str``: the error path must never raise."""
+    if isinstance(value, float) and not math.isfinite(value):
+        return str(value)
+    if isinstance(value, dict):
+        return {str(k): _json_safe(v) for k, v in value.items()}
+    if isinstance(value, list | tuple):
+        return [_json_safe(v) for v in value]
+    if value is None or isinstance(value, str | int | float | bool):
+        return value
+    return str(value)
+
+
 def _echo_error_json(error: dict[str, Any], exit_code: int) -> None:
-    typer.echo(json.dumps({"ok": False, "exit_code": exit_code, "error": error}, indent=2))
+    """Print an error as strict JSON on stdout (no bare NaN, whatever the error holds)."""
+    payload = _json_safe({"ok": False, "exit_code": exit_code, "error": error})
+    typer.echo(json.dumps(payload, indent=2, allow_nan=False))
 
 
 def error_line(err: KbError) -> str:
