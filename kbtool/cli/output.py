@@ -40,8 +40,11 @@ def _json_requested(kwargs: dict[str, Any]) -> bool:
 
 
 def _json_safe(value: Any) -> Any:
-    """``value`` with non-finite floats as strings (``"nan"``, ``"inf"``) and other
-    non-JSON leaves as their ``str``: the error path must never raise."""
+    """``value`` made strictly JSON-safe, for the error path, which must never raise.
+
+    Non-finite floats become strings (``"nan"``, ``"inf"``); other non-JSON
+    leaves become their ``str``.
+    """
     if isinstance(value, float) and not math.isfinite(value):
         return str(value)
     if isinstance(value, dict):
