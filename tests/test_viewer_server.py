@@ -385,3 +385,36 @@ def test_without_viser_the_error_names_the_extra(monkeypatch):
     with pytest.raises(MissingExtraError, match="viser") as e:
         export_html(ViewerScene())
     assert "kbtool[viewer]" in e.value.hint
+
+
+def test_key_index_is_the_last_key_at_or_before_the_time():
+    from kbtool.viewer.server import key_index
+
+    keys = [("stand", 0.0), ("grasp", 1.0), ("lift", 2.5)]
+    assert [key_index(keys, t) for t in (-1.0, 0.0, 0.99, 1.0 - 1e-9, 1.7, 2.5, 9.0)] == [
+        0,
+        0,
+        0,
+        1,
+        1,
+        2,
+        2,
+    ]
+
+
+def test_key_posture_dropdown_follows_the_slider_and_jumps_it():
+    pytest.importorskip("viser")
+    scene = ViewerScene(times=np.linspace(0.0, 3.0, 31))
+    scene.keys = [("stand", 0.0), ("grasp", 1.0), ("lift", 2.5)]
+    server, nodes = start_server(scene, "127.0.0.1", 0)
+    try:
+        pb = nodes.playback
+        labels = ["stand (0.0 s)", "grasp (1.0 s)", "lift (2.5 s)"]
+        pb.slider.value = 1.7  # moving the slider moves the dropdown, not the other way
+        assert pb.key.value == labels[1] and pb.slider.value == pytest.approx(1.7)
+        pb.slider.value = 2.9
+        assert pb.key.value == labels[2]
+        pb.key.value = labels[0]  # choosing a key jumps the slider to it
+        assert pb.slider.value == pytest.approx(0.0) and nodes.t == pytest.approx(0.0)
+    finally:
+        server.stop()

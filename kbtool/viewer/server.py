@@ -143,10 +143,27 @@ class Playback:
     Attributes:
         slider: the time slider's handle (``.value`` [s]).
         play: the play checkbox's handle (``.value``).
+        key: the key-posture dropdown's handle, when the scene has key postures.
     """
 
     slider: Any
     play: Any
+    key: Any = None
+
+
+def key_index(keys: list[tuple[str, float]], t: float, tol: float = 1e-6) -> int:
+    """Index of the key posture a time [s] is at or after (the first key before any).
+
+    Args:
+        keys: ``(label, time [s])`` of each key posture, in time order.
+        t: the time shown [s].
+        tol: a time this close before a key counts as at it [s].
+    """
+    i = 0
+    for j, (_, tk) in enumerate(keys):
+        if tk <= t + tol:
+            i = j
+    return i
 
 
 class SceneNodes:
@@ -230,17 +247,27 @@ def _add_controls(server: Any, scene: ViewerScene, nodes: SceneNodes) -> None:
         play = gui.add_checkbox("play", initial_value=False)
         nodes.playback = Playback(slider, play)
 
-        @slider.on_update
-        def _(_: Any) -> None:
-            nodes.show(float(slider.value), nodes.frame)
-
+        labels = [f"{lab} ({t:.1f} s)" for lab, t in scene.keys]
+        key = None
         if scene.keys:
-            labels = [f"{lab} ({t:.1f} s)" for lab, t in scene.keys]
             key = gui.add_dropdown("key posture", options=labels, initial_value=labels[0])
+            nodes.playback.key = key
 
             @key.on_update
             def _(_: Any) -> None:
-                slider.value = scene.keys[labels.index(key.value)][1]
+                # Jump only when the choice differs from where the slider already is,
+                # so the dropdown following the slider (below) does not snap it back.
+                i = labels.index(key.value)
+                if key_index(scene.keys, float(slider.value)) != i:
+                    slider.value = scene.keys[i][1]
+
+        @slider.on_update
+        def _(_: Any) -> None:
+            nodes.show(float(slider.value), nodes.frame)
+            if key is not None:
+                label = labels[key_index(scene.keys, float(slider.value))]
+                if key.value != label:
+                    key.value = label
 
     if len(scene.frames) > 1:
         fr = gui.add_slider("frame", min=0, max=len(scene.frames) - 1, step=1, initial_value=0)
