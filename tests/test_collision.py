@@ -137,3 +137,28 @@ def test_a_motion_that_drags_the_cup_through_the_counter_is_refused(kitchen_copy
     assert e.value.reason == "collision" and e.value.keyframe == "manipulate[1]"
     assert "the carried cup is inside bar_counter" in e.value.problem or \
         "the carried cup touches bar_counter" in e.value.problem
+
+
+def test_culled_clearance_matches_every_pair(kitchen_kb, humanoid):
+    """The box broad phase skips only pairs that cannot be the closest: same answer."""
+    import numpy as np
+
+    from kbtool.planning.plan_builder import choose_spot
+    from kbtool.planning.stance import stance_at
+
+    rm = load_robot_model(humanoid)
+    checker = CollisionChecker(rm, kitchen_kb)
+    rng = np.random.default_rng(3)
+    spot = choose_spot(kitchen_kb, kitchen_kb.instance("tea_bottle").T_world_object)
+    base = rm.full_configuration(stance_at(rm, spot, kitchen_kb.spot(spot)).q)
+    lo, hi = rm.full.lowerPositionLimit[7:], rm.full.upperPositionLimit[7:]
+    seen = set()
+    for _ in range(25):
+        q = base.copy()
+        q[7:] = np.clip(q[7:] + rng.uniform(-0.6, 0.6, len(q) - 7), lo, hi)
+        q[0] += rng.uniform(-0.3, 0.3)
+        fast, plain = checker.clearance(q), checker.clearance_reference(q)
+        assert fast.distance == pytest.approx(plain.distance, abs=1e-9)
+        assert (fast.robot_part, fast.obstacle) == (plain.robot_part, plain.obstacle)
+        seen.add(np.sign(plain.distance))
+    assert len(seen) >= 2  # both clear and touching postures were compared

@@ -77,3 +77,16 @@ def test_unused_slots_are_inactive(setup):
     h, J = barrier._evaluate(q)
     n = len(barrier.closest_pairs(q))
     assert np.all(h[n:] == 1.0) and np.all(J[n:] == 0.0)
+
+
+def test_a_limit_keeps_the_closest_pairs(setup):
+    """With a limit the box broad phase stops early; the closest pairs are the same."""
+    rm, checker, qs = setup
+    barrier = CollisionBarrier(rm, checker)
+    for q in qs:
+        every = barrier.closest_pairs(q)
+        for limit in (1, 3, 8):
+            few = barrier.closest_pairs(q, limit)
+            n = min(limit, len(every))
+            assert [round(f[0], 9) for f in few[:n]] == [round(f[0], 9) for f in every[:n]]
+            assert len(few) <= len(every)

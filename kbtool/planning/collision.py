@@ -110,6 +110,18 @@ def robot_collision_model(rm: RobotModel) -> RobotCollisionModel:
     return RobotCollisionModel(geom, keep)
 
 
+def local_boxes(geom: Any) -> tuple[np.ndarray, np.ndarray]:
+    """(G, 3) centres and (G, 3) half extents of every shape's box, in its own frame [m]."""
+    centres, halves = [], []
+    for obj in geom.geometryObjects:
+        obj.geometry.computeLocalAABB()
+        box = obj.geometry.aabb_local
+        lo, hi = np.asarray(box.min_), np.asarray(box.max_)
+        centres.append((lo + hi) / 2)
+        halves.append((hi - lo) / 2)
+    return np.asarray(centres), np.asarray(halves)
+
+
 def _bvh(mesh):
     """A coal BVH of a trimesh mesh, in the mesh's own frame."""
     import coal
@@ -158,6 +170,8 @@ class CollisionChecker:
             self.obstacles.append((name, _bvh(mesh), mesh))
         self._coal = coal
         self._carried: dict[str, Any] = {}  # instance name -> BVH of its mesh
+        #: (G, 3) centres and half extents of the robot shapes' boxes, own frames [m]
+        self.box_centres, self.box_halves = local_boxes(self.geom)
 
     def object_clearance(self, name: str, mesh, T_world_obj: np.ndarray) -> Clearance:
         """The closest obstacle to a carried object.
@@ -215,8 +229,55 @@ class CollisionChecker:
     def clearance(self, q_full: np.ndarray) -> Clearance:
         """The closest robot-obstacle pair at a full configuration.
 
-        A self-collision is reported first, with distance 0.
+        A self-collision is reported first, with distance 0.  Pairs are measured
+        nearest bounding boxes first, and a pair whose boxes are farther apart
+        than the closest distance found so far is not measured (the gap between
+        two boxes is a lower bound of the distance between what they hold); see
+        :meth:`clearance_reference` for the plain loop over every pair.
         """
+        coal = self._coal
+        self._place(q_full)
+        touching = self._self_contact()
+        if touching is not None:
+            return touching
+        n = self.geom.ngeoms
+        R = np.array([self.gdata.oMg[i].rotation for i in range(n)])
+        centres = np.array([self.gdata.oMg[i].translation for i in range(n)])
+        c = np.einsum("nij,nj->ni", R, self.box_centres) + centres
+        h = np.einsum("nij,nj->ni", np.abs(R), self.box_halves)
+        best = Clearance(np.inf, "", "")
+        identity = coal.Transform3s()
+        names = self.geom.geometryObjects
+        for name, bvh, mesh in self.obstacles:
+            lo, hi = mesh.bounds
+            boxed = np.all((centres >= lo) & (centres <= hi), axis=1)
+            if mesh.is_watertight and boxed.any():  # a part's centre inside the volume
+                idx = np.flatnonzero(boxed)
+                inside = mesh.contains(centres[idx])
+                if inside.any():
+                    return Clearance(-1.0, names[int(idx[np.argmax(inside)])].name, name)
+            gaps = np.linalg.norm(
+                np.maximum(np.abs(c - (lo + hi) / 2) - h - (hi - lo) / 2, 0.0), axis=1
+            )
+            for i in np.argsort(gaps, kind="stable"):
+                if 0 < best.distance <= gaps[i]:  # boxes that touch are always measured
+                    break
+                M = self.gdata.oMg[int(i)]
+                res = coal.DistanceResult()
+                d = coal.distance(
+                    names[int(i)].geometry,
+                    coal.Transform3s(M.rotation, M.translation),
+                    bvh,
+                    identity,
+                    coal.DistanceRequest(),
+                    res,
+                )
+                if d < best.distance:
+                    best = Clearance(float(d), names[int(i)].name, name)
+        return best
+
+    def clearance_reference(self, q_full: np.ndarray) -> Clearance:
+        """:meth:`clearance` the plain way: every robot part against every obstacle."""
         coal = self._coal
         self._place(q_full)
         touching = self._self_contact()

@@ -204,6 +204,14 @@ class _Checks:
 
 
 @dataclass
+class _Solved:
+    """What the last solve of a segment found: the attempt that worked and its path."""
+
+    attempt: int = 0
+    path: tuple[np.ndarray, np.ndarray] | None = None
+
+
+@dataclass
 class _Worst:
     """The worst values met so far over the samples."""
 
@@ -249,7 +257,7 @@ def dense_trajectory(
             for A, B in zip(feet_a, feet_b, strict=True)
         )
         steps = plan.dense_between(a.t, b.t) if walking else None
-        tried = [0]  # a stretched segment starts with the attempt that worked before
+        last = _Solved()  # a stretched segment starts from the one solved before
         for _ in range(3):  # stretched until no joint is too fast
             n = max(1, int(np.ceil(duration * rate)))
             us = [i / n for i in range(n)]
@@ -258,7 +266,7 @@ def dense_trajectory(
             elif walking:  # a base transfer: rigid, checked by transport.check_walk
                 seg = [pin.interpolate(rm.full, a.q, b.q, u) for u in us]
             else:
-                seg = _segment(checks, a, b, us, feet_a, (t0, duration), worst, tried)
+                seg = _segment(checks, a, b, us, feet_a, (t0, duration), worst, last)
             ends = [*seg[1:], b.q]
             dq = np.array(
                 [pin.difference(rm.full, x, y)[6:] for x, y in zip(seg, ends, strict=True)]
@@ -285,22 +293,24 @@ def _segment(
     feet: list[np.ndarray],
     clock: tuple[float, float],
     worst: _Worst,
-    tried: list[int],
+    last: _Solved,
 ) -> list[np.ndarray]:
     """The samples ``us`` of one standing segment, tracked and checked (see the module doc).
 
     ``clock`` is the segment's start time and duration [s], for messages.
-    ``tried`` holds the index of the first attempt to make; it is set to the
-    one that works (the attempts before it collided at the segment's last length).
+    ``last`` is what a previous solve of the segment (at another length) found:
+    the attempts before the one that worked are not made again, and each sample
+    starts from that solve's path where it passes (a sample there that is
+    already on its targets, feet and hands, is only checked).  It is updated.
     """
     failure: PlanningError | None = None
     attempts = [(False, 0.0)]
     if checks.settings.avoid_collisions:
         attempts += [(True, 0.0)] + [(True, h) for h in DETOURS]
-    for i in range(tried[0], len(attempts)):
+    for i in range(last.attempt, len(attempts)):
         try:
-            out = _track(checks, a, b, us, feet, clock, worst, attempts[i])
-            tried[0] = i
+            out = _track(checks, a, b, us, feet, clock, worst, attempts[i], last.path)
+            last.attempt, last.path = i, (np.asarray(us), np.asarray(out))
             return out
         except PlanningError as e:
             if e.reason != "collision":
@@ -319,8 +329,13 @@ def _track(
     clock: tuple[float, float],
     worst: _Worst,
     how: tuple[bool, float],
+    path: tuple[np.ndarray, np.ndarray] | None = None,
 ) -> list[np.ndarray]:
-    """One attempt at a segment: ``how`` is (collision barrier on, detour height [m])."""
+    """One attempt at a segment: ``how`` is (collision barrier on, detour height [m]).
+
+    ``path`` is ``(us (S,), full configurations (S, nq_full))`` of a solve of
+    the same segment to start each sample from (default: the previous sample).
+    """
     import pinocchio as pin
 
     rm, settings, checker, carried = checks.rm, checks.settings, checks.checker, checks.carried
@@ -358,6 +373,12 @@ def _track(
                 if np.linalg.norm(Fa[h][:3, 3] - Fb[h][:3, 3]) > SAME_FEET:
                     T[2, 3] += rise * 4 * u * (1 - u)
         q_lin = pin.interpolate(rm.full, a.q, b.q, u)
+        if path is not None:  # from the earlier solve's path, between its samples around u
+            j = int(np.clip(np.searchsorted(path[0], u, side="right") - 1, 0, len(path[0]) - 1))
+            u0 = path[0][j]
+            u1, q1 = (path[0][j + 1], path[1][j + 1]) if j + 1 < len(path[0]) else (1.0, b.q)
+            w = 0.0 if u1 <= u0 else (u - u0) / (u1 - u0)
+            q = pin.interpolate(rm.full, path[1][j], q1, w)[tracker.index]
         q = tracker.follow(q, targets, q_lin[tracker.index], checks.barrier if avoid else None)
         q_full = q_lin.copy()
         q_full[tracker.index] = q  # the locked joints (grippers) as interpolated
@@ -373,7 +394,7 @@ def _track(
                 residual=0.0,
                 hint="lower the required CoM margin, or add a key frame between them",
             )
-        found = checks.barrier.closest_pairs(q)
+        found = checks.barrier.closest_pairs(q, limit=1)
         clear = float(found[0][0]) if found else np.inf
         if clear <= 0:  # the hulls touch: the exact meshes decide
             exact = checker.clearance(q_full)

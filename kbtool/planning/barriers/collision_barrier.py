@@ -20,6 +20,8 @@ is unchanged; :func:`pair_distances` is the plain all-pairs reference.
 
 from __future__ import annotations
 
+import bisect
+
 import numpy as np
 from pink.barriers import Barrier
 
@@ -34,18 +36,6 @@ MIN_DISTANCE = 0.005
 
 #: The closest this many watched pairs are constrained at each step.
 MAX_PAIRS = 8
-
-
-def _local_boxes(geom) -> tuple[np.ndarray, np.ndarray]:
-    """(G, 3) centres and (G, 3) half extents of every shape's box, in its own frame [m]."""
-    centres, halves = [], []
-    for obj in geom.geometryObjects:
-        obj.geometry.computeLocalAABB()
-        box = obj.geometry.aabb_local
-        lo, hi = np.asarray(box.min_), np.asarray(box.max_)
-        centres.append((lo + hi) / 2)
-        halves.append((hi - lo) / 2)
-    return np.asarray(centres), np.asarray(halves)
 
 
 def box_gaps(c_a: np.ndarray, h_a: np.ndarray, c_b: np.ndarray, h_b: np.ndarray) -> np.ndarray:
@@ -74,6 +64,7 @@ class CollisionBarrier(Barrier):
         self._pin = pin
         self._gdata = geom.createData()
         self._fdata = rm.full.createData()
+        self._jdata = rm.model.createData()  # for the Jacobians, reused at every evaluation
         names = set(rm.model.names)
         parent = []  # each shape moves with the nearest joint of the reduced model at or above it
         for obj in geom.geometryObjects:
@@ -82,7 +73,7 @@ class CollisionBarrier(Barrier):
                 j = rm.full.parents[j]
             parent.append(rm.model.getJointId(rm.full.names[j]) if j > 0 else 0)
         self._parent = np.asarray(parent)
-        self._box_c, self._box_h = _local_boxes(geom)
+        self._box_c, self._box_h = checker.box_centres, checker.box_halves
         # meshes as their convex hulls: GJK on a hull is some 100x faster than a
         # BVH walk, and keeping hulls apart keeps the meshes inside them apart
         self._shapes = []
@@ -110,8 +101,16 @@ class CollisionBarrier(Barrier):
         halves = np.einsum("nij,nj->ni", np.abs(R), self._box_h)
         return centres, halves
 
-    def closest_pairs(self, q: np.ndarray) -> list[tuple[float, int, int | None, object, object]]:
+    def closest_pairs(
+        self, q: np.ndarray, limit: int | None = None
+    ) -> list[tuple[float, int, int | None, object, object]]:
         """The watched pairs at the reduced configuration ``q``, closest first.
+
+        Pairs are measured nearest bounding boxes first.  With a ``limit``, the
+        measuring stops once ``limit`` pairs are measured and the next pair's
+        boxes are farther apart than the ``limit``-th closest distance so far
+        (a box gap is a lower bound of the distance): the first ``limit``
+        entries are the same as without it, the rest are left out.
 
         Returns:
             ``(distance [m], shape a, shape b or None for an obstacle, p_a, p_b)``
@@ -125,26 +124,51 @@ class CollisionBarrier(Barrier):
         c, h = self._world_boxes()
         request = coal.DistanceRequest()
         found: list[tuple[float, int, int | None, object, object]] = []
+        tfs: dict[int, object] = {}
 
         def tf(i: int) -> object:
-            M = gdata.oMg[i]
-            return coal.Transform3s(M.rotation, M.translation)
+            if i not in tfs:
+                M = gdata.oMg[i]
+                tfs[i] = coal.Transform3s(M.rotation, M.translation)
+            return tfs[i]
 
+        # candidates (gap, shape a, shape b, or -1 - obstacle index), nearest boxes first
+        gaps: list[np.ndarray] = []
+        firsts: list[np.ndarray] = []
+        seconds: list[np.ndarray] = []
         if len(self._pairs):
             a, b = self._pairs[:, 0], self._pairs[:, 1]
-            for k in np.flatnonzero(box_gaps(c[a], h[a], c[b], h[b]) < WATCH_DISTANCE):
-                ia, ib = int(a[k]), int(b[k])
-                res = coal.DistanceResult()
-                d = coal.distance(self._shapes[ia], tf(ia), self._shapes[ib], tf(ib), request, res)
-                found.append((d, ia, ib, res.getNearestPoint1(), res.getNearestPoint2()))
+            g = box_gaps(c[a], h[a], c[b], h[b])
+            close = g < WATCH_DISTANCE
+            gaps.append(g[close])
+            firsts.append(a[close])
+            seconds.append(b[close])
+        for k, (_, oc, oh) in enumerate(self._obstacles):
+            g = box_gaps(c, h, oc[None], oh[None])
+            near = np.flatnonzero(g < WATCH_DISTANCE)
+            gaps.append(g[near])
+            firsts.append(near)
+            seconds.append(np.full(len(near), -1 - k))
+        gap = np.concatenate(gaps) if gaps else np.zeros(0)
+        first = np.concatenate(firsts) if firsts else np.zeros(0, dtype=int)
+        second = np.concatenate(seconds) if seconds else np.zeros(0, dtype=int)
+        best: list[float] = []  # the measured distances, sorted
         identity = coal.Transform3s()
-        for bvh, oc, oh in self._obstacles:
-            near = box_gaps(c, h, oc[None], oh[None]) < WATCH_DISTANCE
-            for i_near in np.flatnonzero(near):
-                i = int(i_near)
-                res = coal.DistanceResult()
-                d = coal.distance(self._shapes[i], tf(i), bvh, identity, request, res)
-                found.append((d, i, None, res.getNearestPoint1(), res.getNearestPoint2()))
+        for j in np.argsort(gap, kind="stable"):
+            # (a penetration depth is below any gap: boxes that touch are always measured)
+            if limit is not None and len(best) >= limit and 0 < best[limit - 1] <= gap[j]:
+                break
+            ia, ib = int(first[j]), int(second[j])
+            res = coal.DistanceResult()
+            if ib >= 0:
+                d = coal.distance(self._shapes[ia], tf(ia), self._shapes[ib], tf(ib), request, res)
+            else:
+                bvh = self._obstacles[-1 - ib][0]
+                d = coal.distance(self._shapes[ia], tf(ia), bvh, identity, request, res)
+            found.append(
+                (d, ia, ib if ib >= 0 else None, res.getNearestPoint1(), res.getNearestPoint2())
+            )
+            bisect.insort(best, float(d))
         self.watched = len(found)
         found.sort(key=lambda f: f[0])
         return found
@@ -153,11 +177,11 @@ class CollisionBarrier(Barrier):
         if self._cache is not None and np.array_equal(self._cache[0], q):
             return self._cache[1], self._cache[2]
         pin, rm = self._pin, self.rm
-        found = self.closest_pairs(q)
+        found = self.closest_pairs(q, MAX_PAIRS)
         h = np.ones(MAX_PAIRS)
         J = np.zeros((MAX_PAIRS, rm.model.nv))
         if found:
-            data = rm.model.createData()
+            data = self._jdata
             pin.computeJointJacobians(rm.model, data, q)
             for k, (d, ia, ib, pa, pb) in enumerate(found[:MAX_PAIRS]):
                 gap = np.asarray(pb) - np.asarray(pa)
