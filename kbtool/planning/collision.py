@@ -235,7 +235,6 @@ class CollisionChecker:
         two boxes is a lower bound of the distance between what they hold); see
         :meth:`clearance_reference` for the plain loop over every pair.
         """
-        coal = self._coal
         self._place(q_full)
         touching = self._self_contact()
         if touching is not None:
@@ -246,7 +245,6 @@ class CollisionChecker:
         c = np.einsum("nij,nj->ni", R, self.box_centres) + centres
         h = np.einsum("nij,nj->ni", np.abs(R), self.box_halves)
         best = Clearance(np.inf, "", "")
-        identity = coal.Transform3s()
         names = self.geom.geometryObjects
         for name, bvh, mesh in self.obstacles:
             lo, hi = mesh.bounds
@@ -262,45 +260,36 @@ class CollisionChecker:
             for i in np.argsort(gaps, kind="stable"):
                 if 0 < best.distance <= gaps[i]:  # boxes that touch are always measured
                     break
-                M = self.gdata.oMg[int(i)]
-                res = coal.DistanceResult()
-                d = coal.distance(
-                    names[int(i)].geometry,
-                    coal.Transform3s(M.rotation, M.translation),
-                    bvh,
-                    identity,
-                    coal.DistanceRequest(),
-                    res,
-                )
+                d = self._part_distance(int(i), bvh)
                 if d < best.distance:
                     best = Clearance(float(d), names[int(i)].name, name)
         return best
 
+    def _part_distance(self, i: int, bvh: Any) -> float:
+        """Distance [m] from robot shape ``i`` (as placed now) to an obstacle's BVH."""
+        coal = self._coal
+        M = self.gdata.oMg[i]
+        res = coal.DistanceResult()
+        pose = coal.Transform3s(M.rotation, M.translation)
+        shape = self.geom.geometryObjects[i].geometry
+        return float(
+            coal.distance(shape, pose, bvh, coal.Transform3s(), coal.DistanceRequest(), res)
+        )
+
     def clearance_reference(self, q_full: np.ndarray) -> Clearance:
         """:meth:`clearance` the plain way: every robot part against every obstacle."""
-        coal = self._coal
         self._place(q_full)
         touching = self._self_contact()
         if touching is not None:
             return touching
         best = Clearance(np.inf, "", "")
-        identity = coal.Transform3s()
         centres = np.array([self.gdata.oMg[i].translation for i in range(self.geom.ngeoms)])
         for name, bvh, mesh in self.obstacles:
             inside = mesh.contains(centres) if mesh.is_watertight else np.zeros(len(centres), bool)
             for i, obj in enumerate(self.geom.geometryObjects):
                 if inside[i]:
                     return Clearance(-1.0, obj.name, name)
-                M = self.gdata.oMg[i]
-                res = coal.DistanceResult()
-                d = coal.distance(
-                    obj.geometry,
-                    coal.Transform3s(M.rotation, M.translation),
-                    bvh,
-                    identity,
-                    coal.DistanceRequest(),
-                    res,
-                )
+                d = self._part_distance(i, bvh)
                 if d < best.distance:
                     best = Clearance(float(d), obj.name, name)
         return best
