@@ -24,37 +24,25 @@ trajectory takes its samples.
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Any
 
 import numpy as np
 
 from kbtool.planning.barriers.collision_barrier import CollisionBarrier
-from kbtool.planning.barriers.support_polygon_barrier import SupportPolygonBarrier
 from kbtool.planning.collision import CollisionChecker
 from kbtool.planning.feasibility import BALANCE_BAND, PlanningError
-from kbtool.planning.ik import IkSettings, grasp_frames, posture_costs
+from kbtool.planning.ik import IkSettings, grasp_frames
 from kbtool.planning.key_solver import CarriedObject
 from kbtool.planning.plan_types import KeyPosture, Plan
-from kbtool.planning.robot_model import RobotModel, grasp_frame
+from kbtool.planning.robot_model import RobotModel
 from kbtool.planning.stance import foot_poses
-from kbtool.planning.support_polygon import com_margin, foot_corners, support_polygon
+from kbtool.planning.tracker import Tracker
 
 #: Default trajectory rate [Hz].
 RATE = 20.0
 
-#: Most IK steps per trajectory sample.
-STEPS_PER_SAMPLE = 8
-
-#: A sample's hands are close enough to their interpolated poses within these [m], [rad].
-SAMPLE_POSITION_TOLERANCE = 1e-3
-SAMPLE_ROTATION_TOLERANCE = np.radians(1.0)
-
-#: Weight of the posture task pulling each sample towards the joint-space
-#: interpolation of its key postures (so a segment ends where the next starts).
-GUIDE_COST = 1e-2
-
-#: A sample's soles are corrected until they are this close to their stance poses [m].
-SAMPLE_FOOT_TOLERANCE = 1e-4
+#: A sample whose soles are still farther than this from their stance poses is refused [m]
+#: (half the 1 mm a plan promises).
+SAMPLE_FOOT_LIMIT = 5e-4
 
 #: A segment that still collides with the collision barrier on is tried again
 #: with the moving hands raised by this much half-way, a detour over the obstacle [m].
@@ -62,6 +50,11 @@ DETOURS = (0.08, 0.16)
 
 #: Two key postures stand on the same feet when their soles are this close [m].
 SAME_FEET = 1e-3
+
+#: A segment is stretched for speed to at most this many times its planned
+#: duration: a joint that jumps between two samples (the IK path switching
+#: branches) is not smoothed by more samples, only made costlier to solve.
+MAX_STRETCH = 4.0
 
 
 @dataclass(frozen=True)
@@ -102,96 +95,6 @@ def interpolate_pose(A: np.ndarray, B: np.ndarray, u: float) -> np.ndarray:
     return out
 
 
-class _Tracker:
-    """Differential IK that follows hand poses sample by sample with the feet held."""
-
-    def __init__(self, rm: RobotModel, settings: IkSettings, feet: list[np.ndarray]) -> None:
-        import pink
-        import pinocchio as pin
-        from pink.limits import ConfigurationLimit, VelocityLimit
-        from pink.tasks import FrameTask, PostureTask
-
-        self.rm, self.settings, self._pin, self._pink = rm, settings, pin, pink
-        self.index = rm.reduced_index
-        model = rm.model
-        self.data = model.createData()
-        self.config = pink.Configuration(model, self.data, rm.q_ref.copy())
-        self.feet = []
-        self.foot_targets = [np.asarray(T, dtype=float) for T in feet]
-        corners = []
-        for foot, T in zip(rm.robot.profile.feet, feet, strict=True):
-            task = FrameTask(foot.frame, position_cost=1.0, orientation_cost=1.0)
-            task.set_target(pin.SE3(T[:3, :3], T[:3, 3]))
-            self.feet.append(task)
-            corners.append(foot_corners(T, (foot.size[0], foot.size[1]), foot.offset.matrix()))
-        self.planes = support_polygon(np.concatenate(corners))
-        self.hands: dict[str, Any] = {
-            h.name: FrameTask(grasp_frame(h.name), position_cost=1.0, orientation_cost=1.0)
-            for h in rm.robot.profile.hands
-        }
-        self.posture = PostureTask(cost=posture_costs(rm, GUIDE_COST))
-        self.limits = [ConfigurationLimit(model), VelocityLimit(model)]
-        self.com_barrier = SupportPolygonBarrier(self.planes, settings.com_margin, gain=0.3)
-
-    def frames(self, q: np.ndarray) -> tuple[dict[str, np.ndarray], list[np.ndarray]]:
-        """(4, 4) world poses at ``q``: each hand's grasp frame, and each foot frame."""
-        self.config.update(q)
-        get = self.config.get_transform_frame_to_world
-        hands = {n: get(grasp_frame(n)).homogeneous for n in self.hands}
-        return hands, [get(f.frame).homogeneous for f in self.rm.robot.profile.feet]
-
-    def margin(self, q: np.ndarray) -> float:
-        self._pin.centerOfMass(self.rm.model, self.data, q)
-        return com_margin(self.planes, self.data.com[0][:2])
-
-    def follow(
-        self,
-        q: np.ndarray,
-        targets: dict[str, np.ndarray],
-        guide: np.ndarray,
-        collision: CollisionBarrier | None,
-    ) -> np.ndarray:
-        """(nq,) from ``q``, a few IK steps towards the hands' ``targets`` (4, 4 each).
-
-        ``guide`` (nq,) is the posture the redundancy is pulled towards.
-        """
-        from pink.exceptions import NoSolutionFound
-
-        pin, st = self._pin, self.settings
-        self.posture.set_target(guide)
-        for name, T in targets.items():
-            self.hands[name].set_target(pin.SE3(T[:3, :3], T[:3, 3]))
-        barriers = [self.com_barrier] + ([collision] if collision is not None else [])
-        for _ in range(STEPS_PER_SAMPLE):
-            frames, feet = self.frames(q)
-            feet_off = max(
-                float(np.linalg.norm(F[:3, 3] - T[:3, 3]))
-                for F, T in zip(feet, self.foot_targets, strict=True)
-            )
-            if feet_off <= SAMPLE_FOOT_TOLERANCE and all(
-                np.linalg.norm(frames[n][:3, 3] - T[:3, 3]) <= SAMPLE_POSITION_TOLERANCE
-                and np.linalg.norm(pin.log3(frames[n][:3, :3].T @ T[:3, :3]))
-                <= SAMPLE_ROTATION_TOLERANCE
-                for n, T in targets.items()
-            ):
-                break
-            try:
-                v = self._pink.solve_ik(
-                    self.config,
-                    [self.hands[n] for n in targets] + [self.posture],
-                    st.dt,
-                    solver=st.solver,
-                    constraints=self.feet,
-                    limits=self.limits,
-                    barriers=barriers,
-                    safety_break=False,
-                )
-            except NoSolutionFound:
-                break
-            q = pin.integrate(self.rm.model, q, v * st.dt)
-        return q
-
-
 @dataclass(frozen=True)
 class _Checks:
     """What every segment of one trajectory is solved and checked with."""
@@ -205,10 +108,9 @@ class _Checks:
 
 @dataclass
 class _Solved:
-    """What the last solve of a segment found: the attempt that worked and its path."""
+    """What the last solve of a segment found: the attempt that worked."""
 
     attempt: int = 0
-    path: tuple[np.ndarray, np.ndarray] | None = None
 
 
 @dataclass
@@ -274,7 +176,9 @@ def dense_trajectory(
             ratio = float(np.max(np.abs(dq) / limits)) * n / max(duration, 1e-9)
             if ratio <= 1.0 + 1e-6 or walking:
                 break
-            duration *= ratio * 1.02
+            if duration >= MAX_STRETCH * (b.t - a.t) - 1e-9:
+                break  # the plan's max_velocity_ratio reports what is left
+            duration = min(duration * ratio * 1.02, MAX_STRETCH * (b.t - a.t))
         times += [t0 + u * duration for u in us]
         qs += seg
         t0 += duration
@@ -299,9 +203,7 @@ def _segment(
 
     ``clock`` is the segment's start time and duration [s], for messages.
     ``last`` is what a previous solve of the segment (at another length) found:
-    the attempts before the one that worked are not made again, and each sample
-    starts from that solve's path where it passes (a sample there that is
-    already on its targets, feet and hands, is only checked).  It is updated.
+    the attempts before the one that worked are not made again.  It is updated.
     """
     failure: PlanningError | None = None
     attempts = [(False, 0.0)]
@@ -309,8 +211,8 @@ def _segment(
         attempts += [(True, 0.0)] + [(True, h) for h in DETOURS]
     for i in range(last.attempt, len(attempts)):
         try:
-            out = _track(checks, a, b, us, feet, clock, worst, attempts[i], last.path)
-            last.attempt, last.path = i, (np.asarray(us), np.asarray(out))
+            out = _track(checks, a, b, us, feet, clock, worst, attempts[i])
+            last.attempt = i
             return out
         except PlanningError as e:
             if e.reason != "collision":
@@ -329,18 +231,13 @@ def _track(
     clock: tuple[float, float],
     worst: _Worst,
     how: tuple[bool, float],
-    path: tuple[np.ndarray, np.ndarray] | None = None,
 ) -> list[np.ndarray]:
-    """One attempt at a segment: ``how`` is (collision barrier on, detour height [m]).
-
-    ``path`` is ``(us (S,), full configurations (S, nq_full))`` of a solve of
-    the same segment to start each sample from (default: the previous sample).
-    """
+    """One attempt at a segment: ``how`` is (collision barrier on, detour height [m])."""
     import pinocchio as pin
 
     rm, settings, checker, carried = checks.rm, checks.settings, checks.checker, checks.carried
     avoid, rise = how
-    tracker = _Tracker(rm, settings, feet)
+    tracker = Tracker(rm, settings, feet)
     qa, qb = reduced_configuration(rm, a.q), reduced_configuration(rm, b.q)
     Fa, Fb = grasp_frames(rm, qa), grasp_frames(rm, qb)
     moving = (
@@ -373,12 +270,6 @@ def _track(
                 if np.linalg.norm(Fa[h][:3, 3] - Fb[h][:3, 3]) > SAME_FEET:
                     T[2, 3] += rise * 4 * u * (1 - u)
         q_lin = pin.interpolate(rm.full, a.q, b.q, u)
-        if path is not None:  # from the earlier solve's path, between its samples around u
-            j = int(np.clip(np.searchsorted(path[0], u, side="right") - 1, 0, len(path[0]) - 1))
-            u0 = path[0][j]
-            u1, q1 = (path[0][j + 1], path[1][j + 1]) if j + 1 < len(path[0]) else (1.0, b.q)
-            w = 0.0 if u1 <= u0 else (u - u0) / (u1 - u0)
-            q = pin.interpolate(rm.full, path[1][j], q1, w)[tracker.index]
         q = tracker.follow(q, targets, q_lin[tracker.index], checks.barrier if avoid else None)
         q_full = q_lin.copy()
         q_full[tracker.index] = q  # the locked joints (grippers) as interpolated
@@ -426,6 +317,15 @@ def _track(
         errs = [
             float(np.linalg.norm(A[:3, 3] - B[:3, 3])) for A, B in zip(feet_now, feet, strict=True)
         ]
+        if max(errs) > SAMPLE_FOOT_LIMIT:
+            raise PlanningError(
+                f"the trajectory {label} cannot hold the soles at t = {t:.2f} s: a foot "
+                f"slides {max(errs) * 1000:.1f} mm",
+                keyframe=label,
+                reason="balance",
+                residual=max(errs),
+                hint="add a key frame between them, or choose another spot",
+            )
         found_worst.foot = max(found_worst.foot, *errs)
         found_worst.com = min(found_worst.com, margin)
         found_worst.clear = min(found_worst.clear, clear)
