@@ -7,7 +7,12 @@ posture) and every sample is solved by a few steps of differential IK from the
 previous sample, with the feet as hard equality constraints at the stance's
 poses, the CoM barrier of the support polygon and joint limits active.  So the
 soles stay put and the CoM margin holds at every sample, not only at the keys.
-Locked joints (grippers) move linearly between their key values.
+Locked joints (grippers) move linearly between their key values.  A hand that
+carries the object follows the object's key-frame motion instead (its pose
+interpolated between the key postures, the grasp rigid in the hand:
+:mod:`kbtool.planning.hold`).  The IK of one sample is
+:class:`~kbtool.planning.tracker.Tracker`; a sample whose soles it cannot bring
+within :data:`SAMPLE_FOOT_LIMIT` is refused.
 
 Every sample is checked for collisions: robot against itself and the fixed
 objects (the watched pairs of the collision barrier, on convex hulls, and the
@@ -54,7 +59,7 @@ SAME_FEET = 1e-3
 #: A segment is stretched for speed to at most this many times its planned
 #: duration: a joint that jumps between two samples (the IK path switching
 #: branches) is not smoothed by more samples, only made costlier to solve.
-MAX_STRETCH = 4.0
+MAX_STRETCH = 8.0
 
 
 @dataclass(frozen=True)
