@@ -11,8 +11,8 @@ Locked joints (grippers) move linearly between their key values.  A hand that
 carries the object follows the object's key-frame motion instead (its pose
 interpolated between the key postures, the grasp rigid in the hand:
 :mod:`kbtool.planning.hold`).  The IK of one sample is
-:class:`~kbtool.planning.tracker.Tracker`; a sample whose soles it cannot bring
-within :data:`SAMPLE_FOOT_LIMIT` is refused.
+:class:`~kbtool.planning.tracker.Tracker`; an attempt with a sample whose soles
+it cannot bring within :data:`SAMPLE_FOOT_LIMIT` gives way to the next.
 
 Every sample is checked for collisions: robot against itself and the fixed
 objects (the watched pairs of the collision barrier, on convex hulls, and the
@@ -45,8 +45,10 @@ from kbtool.planning.tracker import Tracker
 #: Default trajectory rate [Hz].
 RATE = 20.0
 
-#: A sample whose soles are still farther than this from their stance poses is refused [m]
-#: (half the 1 mm a plan promises).
+#: An attempt at a segment with a sample whose soles stay farther than this from their
+#: stance poses gives way to the next attempt (half the 1 mm a plan promises); when
+#: every attempt that clears the obstacles does, the first is kept and its sole error
+#: reported (``max_foot_error_m``) [m].
 SAMPLE_FOOT_LIMIT = 5e-4
 
 #: A segment that still collides with the collision barrier on is tried again
@@ -109,6 +111,10 @@ class _Checks:
     checker: CollisionChecker
     barrier: CollisionBarrier
     carried: CarriedObject | None
+
+
+class _SoleSlide(Exception):
+    """A sample's soles stayed farther than :data:`SAMPLE_FOOT_LIMIT` from their poses."""
 
 
 @dataclass
@@ -214,9 +220,21 @@ def _segment(
     attempts = [(False, 0.0)]
     if checks.settings.avoid_collisions:
         attempts += [(True, 0.0)] + [(True, h) for h in DETOURS]
+    slid: list[int] = []
     for i in range(last.attempt, len(attempts)):
         try:
             out = _track(checks, a, b, us, feet, clock, worst, attempts[i])
+            last.attempt = i
+            return out
+        except _SoleSlide:
+            slid.append(i)
+        except PlanningError as e:
+            if e.reason != "collision":
+                raise
+            failure = failure or e
+    for i in slid:  # each attempt that did not collide let a foot slide: the first clear one
+        try:
+            out = _track(checks, a, b, us, feet, clock, worst, attempts[i], strict=False)
             last.attempt = i
             return out
         except PlanningError as e:
@@ -236,8 +254,15 @@ def _track(
     clock: tuple[float, float],
     worst: _Worst,
     how: tuple[bool, float],
+    strict: bool = True,
 ) -> list[np.ndarray]:
-    """One attempt at a segment: ``how`` is (collision barrier on, detour height [m])."""
+    """One attempt at a segment: ``how`` is (collision barrier on, detour height [m]).
+
+    Raises:
+        _SoleSlide: ``strict`` and a sample's soles stay off by more than
+            :data:`SAMPLE_FOOT_LIMIT`.
+        PlanningError: a sample collides or is off balance.
+    """
     import pinocchio as pin
 
     rm, settings, checker, carried = checks.rm, checks.settings, checks.checker, checks.carried
@@ -322,15 +347,8 @@ def _track(
         errs = [
             float(np.linalg.norm(A[:3, 3] - B[:3, 3])) for A, B in zip(feet_now, feet, strict=True)
         ]
-        if max(errs) > SAMPLE_FOOT_LIMIT:
-            raise PlanningError(
-                f"the trajectory {label} cannot hold the soles at t = {t:.2f} s: a foot "
-                f"slides {max(errs) * 1000:.1f} mm",
-                keyframe=label,
-                reason="balance",
-                residual=max(errs),
-                hint="add a key frame between them, or choose another spot",
-            )
+        if strict and max(errs) > SAMPLE_FOOT_LIMIT:
+            raise _SoleSlide(max(errs))  # the next attempt may hold them
         found_worst.foot = max(found_worst.foot, *errs)
         found_worst.com = min(found_worst.com, margin)
         found_worst.clear = min(found_worst.clear, clear)
