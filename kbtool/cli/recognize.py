@@ -66,7 +66,15 @@ def recognize_command(
     ] = None,
     particles: Annotated[int | None, typer.Option(min=10, max=100000)] = None,
     iterations: Annotated[int | None, typer.Option(min=1, max=1000)] = None,
-    init: Annotated[str, typer.Option(help="auto, uniform or prior.")] = "auto",
+    init: Annotated[
+        str,
+        typer.Option(
+            help=(
+                "auto, uniform, prior, or global (6dof objects in RGB-D frames: "
+                "Open3D FPFH + RANSAC hypotheses, needs pip install 'kbtool[global]')."
+            )
+        ),
+    ] = "auto",
     robot_path: Annotated[
         Path | None,
         typer.Option("--robot", help="Robot profile (base pose, frames without camera poses)."),

@@ -30,6 +30,7 @@ from kbtool.vision.cue_models import ObjectModels, build_models
 from kbtool.vision.disparity_range import with_disparity_range
 from kbtool.vision.features import extract_features, voxel_downsample
 from kbtool.vision.frame_context import FrameContext, cue_log_likelihoods
+from kbtool.vision.global_start import GlobalStartParams, global_particles, surface_points
 from kbtool.vision.particle_filter import (
     Estimate,
     FilterSettings,
@@ -142,7 +143,16 @@ class Recognizer:
                     f"'{n}' is movable; self-localisation needs a fixed object",
                     hint="localise against a fixed instance such as a counter",
                 )
+        if options.init == "global":
+            flat = [n for n in self.targets if kb.instance(n).knowledge.recognition.state != "6dof"]
+            if flat:
+                raise UsageError(
+                    f"--init global is for 6dof objects; {', '.join(flat)} is not",
+                    key="--init",
+                    hint="use --init auto, prior or uniform, or give the object state: 6dof",
+                )
         self.particles: dict[str, Particles] = {}
+        self._model_points: dict[str, np.ndarray] = {}
         self._occluder_scene: tuple[dict[str, np.ndarray], RenderScene] | None = None
 
     # -- helpers -------------------------------------------------------------------
@@ -198,6 +208,18 @@ class Recognizer:
                 p.quats = q / np.linalg.norm(q, axis=1, keepdims=True)
             return p
         return init_gaussian(prior, space, n, rec.spread.position, rec.spread.rotation, self.rng)
+
+    def _global_init(self, name: str, ctx: FrameContext, pts: np.ndarray) -> Particles:
+        """Particles around global hypotheses from the frame's dense depth points."""
+        if name not in self._model_points:
+            self._model_points[name] = surface_points(self.kb.geometry(name).mesh)
+        rec = self.kb.instance(name).knowledge.recognition
+        n = self.options.particles or rec.particles
+        pos, rot = min(rec.spread.position / 2, 0.01), min(rec.spread.rotation / 2, 0.1)
+        params = GlobalStartParams(voxel=max(self.options.features.voxel, 0.003))
+        model = self._model_points[name]
+        dense = ctx.features.dense
+        return global_particles(model, pts, n, pos, rot, params, self.rng, dense=dense)
 
     def _camera_pose(self, frame: Frame) -> np.ndarray:
         if frame.T_world_cam is not None:
@@ -306,7 +328,9 @@ class Recognizer:
 
         p = self.particles.get(name) if self.options.frames != "independent" else None
         settings = self._settings(name)
-        if p is None:
+        if p is None and self.options.init == "global" and not fixed:
+            p = self._global_init(name, ctx, pts)
+        elif p is None:
             p = self._init(name, space, size)
         else:  # carry over, re-spread a little and re-inject fresh particles
             p = p.copy()

@@ -15,7 +15,7 @@ from kbtool.vision.features import FeatureParams
 from kbtool.vision.frame_context import FrameContext
 from kbtool.vision.particle_filter import Particles
 
-InitMode = Literal["auto", "uniform", "prior"]
+InitMode = Literal["auto", "uniform", "prior", "global"]
 """How the particles start: see :attr:`RecognitionOptions.init`."""
 INIT_MODES: tuple[str, ...] = get_args(InitMode)
 
@@ -35,7 +35,10 @@ class RecognitionOptions:
         particles: particle count override.
         iterations: iteration cap override.
         init: ``auto`` (world-state pose with a spread, else uniform on the support
-            surface), ``uniform`` or ``prior``.
+            surface), ``uniform``, ``prior``, or ``global`` (``6dof`` objects in
+            frames with dense depth only: hypotheses from Open3D's FPFH + RANSAC over
+            the depth points, see :mod:`kbtool.vision.global_start`; needs the
+            ``global`` extra).  Self-localisation always starts from the camera prior.
         priors: instance -> (4, 4) prior world pose overriding the knowledge's.
         seed: seed of the filter.
         features: feature extraction settings.

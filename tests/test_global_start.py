@@ -1,0 +1,119 @@
+"""The global 6-DoF start: hypotheses from FPFH + RANSAC, scoring, and the particles it seeds."""
+
+from __future__ import annotations
+
+import sys
+
+import numpy as np
+import pytest
+
+from kbtool.errors import MissingExtraError, UsageError
+from kbtool.geometry.transforms import make_transform, rotation_angle, rpy_to_matrix
+from kbtool.vision.global_start import (
+    GlobalStartParams,
+    Hypothesis,
+    global_hypotheses,
+    global_particles,
+    particles_around,
+    score_poses,
+    score_poses_reference,
+    surface_points,
+)
+
+from .cloud_fixtures import T_TRUE, l_shape, scene
+
+
+def _errors(T: np.ndarray) -> tuple[float, float]:
+    dt = float(np.linalg.norm(T[:3, 3] - T_TRUE[:3, 3]))
+    return dt, float(np.degrees(rotation_angle(T[:3, :3].T @ T_TRUE[:3, :3])))
+
+
+def test_recovers_a_known_pose_among_clutter():
+    pytest.importorskip("open3d")
+    mesh = l_shape()
+    hyps = global_hypotheses(
+        surface_points(mesh),
+        scene(mesh),
+        GlobalStartParams(voxel=0.004, runs=2, iterations=10_000),
+        np.random.default_rng(1),
+    )
+    assert 1 <= len(hyps) <= 3
+    assert [h.fitness for h in hyps] == sorted((h.fitness for h in hyps), reverse=True)
+    dt, dr = _errors(hyps[0].T_scene_model)
+    assert dt < 0.004 and dr < 3.0
+    assert hyps[0].fitness > 0.5
+
+
+def test_seeded_particles_sit_on_the_hypothesis():
+    pytest.importorskip("open3d")
+    mesh = l_shape()
+    p = global_particles(
+        surface_points(mesh), scene(mesh), 200, 0.002, 0.02,
+        GlobalStartParams(voxel=0.004, runs=2, iterations=10_000), np.random.default_rng(2),
+    )  # fmt: skip
+    assert p.n == 200
+    near = np.linalg.norm(p.positions - T_TRUE[:3, 3], axis=1) < 0.01
+    assert near.mean() > 0.5
+
+
+def test_too_sparse_a_cloud_is_refused():
+    pytest.importorskip("open3d")
+    mesh = l_shape()
+    with pytest.raises(UsageError, match="fewer than"):
+        global_hypotheses(
+            surface_points(mesh), np.zeros((5, 3)), GlobalStartParams(), np.random.default_rng(0)
+        )
+
+
+def test_non_finite_points_are_refused():
+    pytest.importorskip("open3d")
+    bad = np.full((100, 3), np.nan)
+    with pytest.raises(UsageError, match="finite"):
+        global_hypotheses(bad, bad, GlobalStartParams(), np.random.default_rng(0))
+
+
+def test_missing_open3d_names_the_extra(monkeypatch):
+    monkeypatch.setitem(sys.modules, "open3d", None)  # import open3d -> ImportError
+    with pytest.raises(MissingExtraError) as e:
+        global_hypotheses(np.zeros((100, 3)), np.zeros((100, 3)), GlobalStartParams(),
+                          np.random.default_rng(0))  # fmt: skip
+    assert "kbtool[global]" in e.value.hint
+
+
+def test_without_dense_depth_the_start_is_refused():
+    with pytest.raises(UsageError, match="dense depth"):
+        global_particles(np.zeros((10, 3)), np.zeros((10, 3)), 10, 0.01, 0.1,
+                         GlobalStartParams(), np.random.default_rng(0), dense=False)  # fmt: skip
+
+
+@pytest.mark.parametrize("field,value", [("voxel", 0.0), ("voxel", float("nan")), ("runs", 0)])
+def test_bad_settings_are_refused(field, value):
+    with pytest.raises(UsageError, match=field):
+        GlobalStartParams(**{field: value})
+
+
+def test_fast_scoring_matches_the_plain_one():
+    rng = np.random.default_rng(3)
+    model = rng.uniform(-0.05, 0.05, (150, 3))
+    scan = np.concatenate([model @ T_TRUE[:3, :3].T + T_TRUE[:3, 3], rng.uniform(-1, 1, (300, 3))])
+    poses = np.stack(
+        [T_TRUE]
+        + [T_TRUE @ make_transform(rpy_to_matrix(rng.normal(0, 0.05, 3)), rng.normal(0, 0.003, 3))
+           for _ in range(6)]
+    )  # fmt: skip
+    fast = score_poses(poses, model, scan, 0.004)
+    np.testing.assert_allclose(fast, score_poses_reference(poses, model, scan, 0.004))
+    assert fast[0] == 1.0 and fast.min() < 1.0
+
+
+def test_particles_are_shared_by_fitness():
+    a = make_transform(None, [0.0, 0.0, 0.0])
+    b = make_transform(rpy_to_matrix([0, 0, np.pi]), [1.0, 0.0, 0.0])
+    hyps = [Hypothesis(a, 0.6, 0.001), Hypothesis(b, 0.2, 0.001)]
+    T_world_scene = make_transform(None, [0.0, 0.0, 2.0])
+    p = particles_around(hyps, T_world_scene, 400, 0.001, 0.01, np.random.default_rng(4))
+    at_b = np.linalg.norm(p.positions - [1.0, 0.0, 2.0], axis=1) < 0.01
+    at_a = np.linalg.norm(p.positions - [0.0, 0.0, 2.0], axis=1) < 0.01
+    assert at_a.sum() == 300 and at_b.sum() == 100
+    with pytest.raises(UsageError):
+        particles_around([], T_world_scene, 10, 0.0, 0.0, np.random.default_rng(0))
