@@ -7,19 +7,22 @@ by a procedure independent of what the benchmark tests (kbtool's global start
 1. Both clouds thinned to 3 mm (the method under test: 5 mm); FPFH over
    15 mm; Open3D RANSAC on feature matches, with the mutual filter on odd
    seeds and off on even ones, 500,000 iterations (under test: 20,000),
-   from ``--seeds`` seeds (12).
-2. Every RANSAC answer, and 4 random perturbations of it (up to 20 deg and
-   2 cm), is refined by coarse-to-fine point-to-plane ICP (6, 3, 1.5 mm)
-   against the full-resolution scan: ICP from many starts.
-3. The refined poses are clustered (within 2 mm and 1 deg).  The reference is
-   the cluster whose best member explains the most of the model
-   (fitness at 1.5 mm); it is accepted only if its inlier RMSE is under
-   1.2 mm, its fitness at least 0.25 (a full model seen from one side explains
-   at most about half), and at least a quarter of all starts landed in it.
-   Its pose is the cluster's best member.
-4. A picture of the scan (grey) and the model at the reference pose (red),
-   seen from the scanner, is written beside the JSON for a person to check;
-   ``confirmed_by_eye`` in the JSON records that check.
+   from ``--seeds`` seeds (16).
+2. Every RANSAC answer is refined by coarse-to-fine point-to-plane ICP
+   (6, 3, 1.5 mm) against the full-resolution scan and model.
+3. The refined poses are clustered (within 2 mm and 1 deg).  The candidate is
+   the cluster whose best member explains the most of the model (fitness: the
+   share of model vertices within 1.5 mm of the scan).
+4. ICP from many starts: 24 starts perturbed from the candidate (up to 20 deg
+   and 2 cm) are refined the same way; the share that returns to it (within
+   2 mm and 1 deg) measures its basin.
+5. Accepted only if: inlier RMSE under 1.2 mm; fitness at least 0.25 (a full
+   model seen from one side explains at most about half); at least half of
+   the perturbed starts return; and its fitness is at least 1.3 times that of
+   the best cluster lying more than 10 % of the diameter away (ADD).
+6. A picture of the scan with the points the model explains (red), and the
+   model's scanner-facing vertices (blue), is written beside the JSON for a
+   person to check; ``confirmed_by_eye`` in the JSON records that check.
 
 This is a consensus registration, not a surveyed ground truth: a reference
 can be wrong in the same way for every start (a symmetric object, a model
@@ -40,11 +43,12 @@ from pathlib import Path
 import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
-from benchmarks.range_scan_data import (  # noqa: E402
+from benchmarks.range_scan_data import (
     DATA,
     MODEL,
     REFERENCE,
     SCANS,
+    add,
     diameter,
     load_model,
     load_scan,
@@ -52,10 +56,11 @@ from benchmarks.range_scan_data import (  # noqa: E402
 
 VOXEL = 0.003
 RANSAC_ITERATIONS = 500_000
-PERTURBATIONS = 4
+PERTURBATIONS = 24
+MIN_RETURN = 0.5
+MIN_MARGIN = 1.3
 MAX_RMSE = 0.0012
 MIN_FITNESS = 0.25
-MIN_SHARE = 0.25
 
 
 def _cloud(o3d, pts: np.ndarray, voxel: float | None):
@@ -128,37 +133,45 @@ def reference_for(scan: str, mesh, seeds: int) -> dict:
             ],
             reg.RANSACConvergenceCriteria(RANSAC_ITERATIONS, 0.9999),
         )
-        T0 = np.asarray(r.transformation)
-        for k in range(PERTURBATIONS + 1):
-            start = T0 if k == 0 else _perturb(rng, T0)
-            results.append((seed, *_icp(o3d, src_full, dst_full, start)))
+        results.append(_icp(o3d, src_full, dst_full, np.asarray(r.transformation)))
+
+    def same(A, B):
+        return (
+            np.linalg.norm(A[:3, 3] - B[:3, 3]) < 0.002
+            and np.degrees(rotation_angle(A[:3, :3].T @ B[:3, :3])) < 1.0
+        )
+
     clusters: list[list[int]] = []
-    for i, (_, T, _, _) in enumerate(results):
+    for i, (T, _, _) in enumerate(results):
         for c in clusters:
-            Tc = results[c[0]][1]
-            if (
-                np.linalg.norm(T[:3, 3] - Tc[:3, 3]) < 0.002
-                and np.degrees(rotation_angle(T[:3, :3].T @ Tc[:3, :3])) < 1.0
-            ):
+            if same(T, results[c[0]][0]):
                 c.append(i)
                 break
         else:
             clusters.append([i])
-    best = max(clusters, key=lambda c: max(results[i][2] for i in c))
-    top = max(best, key=lambda i: results[i][2])
-    _, T, fit, rmse = results[top]
-    share = len(best) / len(results)
-    ok = rmse < MAX_RMSE and fit >= MIN_FITNESS and share >= MIN_SHARE
+    best = max(range(len(results)), key=lambda i: results[i][1])
+    T, fit, rmse = results[best]
+    back = [
+        same(_icp(o3d, src_full, dst_full, _perturb(rng, T))[0], T) for _ in range(PERTURBATIONS)
+    ]
+    diam = diameter(model_pts)
+    others = [f for (Ti, f, _) in results if add(Ti, T, model_pts) > 0.1 * diam]
+    rival = max(others, default=0.0)
+    margin = fit / rival if rival > 0 else float("inf")
+    share = float(np.mean(back))
+    ok = rmse < MAX_RMSE and fit >= MIN_FITNESS and share >= MIN_RETURN and margin >= MIN_MARGIN
     return {
         "scan": scan,
         "contains_model": bool(ok),
         "T_scan_model": np.round(T, 7).tolist(),
         "fitness_at_1.5mm": round(fit, 4),
         "inlier_rmse_m": round(rmse, 6),
-        "starts": len(results),
-        "starts_in_cluster": len(best),
-        "seeds_in_cluster": len({results[i][0] for i in best}),
+        "ransac_seeds": seeds,
+        "seeds_in_cluster": len(next(c for c in clusters if best in c)),
         "clusters": len(clusters),
+        "perturbed_starts_returning": round(share, 3),
+        "best_rival_fitness": round(rival, 4),
+        "fitness_margin_over_rival": round(margin, 2) if np.isfinite(margin) else None,
     }
 
 
@@ -193,7 +206,7 @@ def picture(scan: str, mesh, T: np.ndarray, out: Path) -> None:
 
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--seeds", type=int, default=12)
+    parser.add_argument("--seeds", type=int, default=16)
     args = parser.parse_args(argv)
     t0 = time.perf_counter()
     mesh, origin = load_model()
@@ -210,7 +223,8 @@ def main(argv: list[str] | None = None) -> int:
         "thresholds": {
             "max_inlier_rmse_m": MAX_RMSE,
             "min_fitness": MIN_FITNESS,
-            "min_share_of_starts": MIN_SHARE,
+            "min_share_returning": MIN_RETURN,
+            "min_margin_over_rival": MIN_MARGIN,
         },
         "confirmed_by_eye": {},
         "scans": [],

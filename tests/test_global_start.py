@@ -2,13 +2,18 @@
 
 from __future__ import annotations
 
+import re
 import sys
+from pathlib import Path
 
 import numpy as np
 import pytest
 
 from kbtool.errors import MissingExtraError, UsageError
 from kbtool.geometry.transforms import make_transform, rotation_angle, rpy_to_matrix
+from kbtool.knowledge.knowledge_base import load_knowledge
+from kbtool.sensors.image_sets import Frame, open_image_set
+from kbtool.tasks.render_set import RenderOptions, render_image_set
 from kbtool.vision.global_start import (
     GlobalStartParams,
     Hypothesis,
@@ -19,6 +24,7 @@ from kbtool.vision.global_start import (
     score_poses_reference,
     surface_points,
 )
+from kbtool.vision.recognition import RecognitionOptions, Recognizer
 
 from .cloud_fixtures import T_TRUE, l_shape, scene
 
@@ -117,3 +123,51 @@ def test_particles_are_shared_by_fitness():
     assert at_a.sum() == 300 and at_b.sum() == 100
     with pytest.raises(UsageError):
         particles_around([], T_world_scene, 10, 0.0, 0.0, np.random.default_rng(0))
+
+
+# -- the recogniser's --init global -----------------------------------------------------
+
+
+def _six_dof(kitchen: Path, name: str) -> None:
+    p = kitchen / "objects" / f"{name}.yaml"
+    p.write_text(re.sub(r"state: \w+", "state: 6dof", p.read_text(), count=1))
+
+
+def test_init_global_is_refused_for_objects_that_are_not_6dof(kitchen_kb):
+    with pytest.raises(UsageError, match="6dof") as e:
+        Recognizer(kitchen_kb, RecognitionOptions(objects=["cup"], init="global"))
+    assert e.value.key == "--init"
+
+
+def test_init_global_is_refused_without_dense_depth(kitchen_copy, rendered_sets):
+    _six_dof(kitchen_copy, "cup")
+    kb = load_knowledge(kitchen_copy)
+    frame = next(f for f in open_image_set(rendered_sets["stereo"]) if isinstance(f, Frame))
+    rec = Recognizer(kb, RecognitionOptions(objects=["cup"], init="global", particles=50))
+    with pytest.raises(UsageError, match="dense depth"):
+        rec.process(frame)
+
+
+@pytest.mark.slow
+def test_init_global_finds_a_turned_kettle_in_rgbd(kitchen_copy, humanoid, tmp_path):
+    """End to end: a 6-DoF kettle turned 2 rad from its world-state prior, one RGB-D frame.
+
+    The kettle's body is round and its handle may face away, so rotation about its
+    axis is judged by ADD-S (closest-point distance), as BOP does for such objects.
+    """
+    pytest.importorskip("open3d")
+    _six_dof(kitchen_copy, "kettle")
+    kb = load_knowledge(kitchen_copy)
+    T = kb.instance("kettle").T_world_object @ make_transform(rpy_to_matrix([0, 0, 2.0]))
+    render = RenderOptions(layout="rgbd", frames=1, seed=3, poses={"kettle": T}, look_at=["kettle"])
+    out = render_image_set(kb, humanoid, render, tmp_path / "set").out
+    frame = next(f for f in open_image_set(out) if isinstance(f, Frame))
+    opts = RecognitionOptions(objects=["kettle"], init="global", seed=0, particles=200)
+    obj = Recognizer(kb, opts).process(frame).objects[0]
+    assert np.linalg.norm(obj.T_world_object[:3, 3] - T[:3, 3]) < 0.02
+    from scipy.spatial import cKDTree
+
+    pts = surface_points(kb.geometry("kettle").mesh, 2000)
+    est = pts @ obj.T_world_object[:3, :3].T + obj.T_world_object[:3, 3]
+    true = pts @ T[:3, :3].T + T[:3, 3]
+    assert float(np.mean(cKDTree(true).query(est)[0])) < 0.01  # ADD-S [m]

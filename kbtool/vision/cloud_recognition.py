@@ -8,9 +8,11 @@ the paper's ``exp(-mean D^2 / 2 sigma^2)`` with kbtool's support term), and the
 result is judged by its posterior spread, the weight near the best particle
 and the fraction of the model's points the scan explains.
 
-The prior only bounds the search region (points farther than the model's
-radius plus ``position_spread`` from the prior position are dropped); its
-rotation is not used.  This is not ``kbtool recognize``'s image pipeline: there
+The filter chooses among the hypotheses and says how sure it is; a last
+point-to-plane ICP polishes its estimate (``polish``).  The prior only bounds
+the search region (points farther than the model's radius plus
+``position_spread`` from the prior position are dropped); its rotation is not
+used.  This is not ``kbtool recognize``'s image pipeline: there
 is no camera image, no colour or edge cue and no occlusion map.
 """
 
@@ -27,6 +29,7 @@ from kbtool.vision.global_start import (
     Hypothesis,
     global_hypotheses,
     particles_around,
+    polish,
     score_poses,
     surface_points,
 )
@@ -54,6 +57,9 @@ class CloudOptions:
         min_fitness: ... and this fraction of the model's points explained.
         viewpoint: (3,) where the scanner stood, scene frame [m] (the shape cue
             counts only points on faces turned towards it).
+        polish: refine the filter's estimate by a last point-to-plane ICP (the
+            paper's mean-squared-distance cue resolves a pose to about ``sigma``;
+            ICP to a fraction of it).
     """
 
     start: GlobalStartParams = field(default_factory=GlobalStartParams)
@@ -69,6 +75,7 @@ class CloudOptions:
     min_mode_mass: float = 0.5
     min_fitness: float = 0.2
     viewpoint: tuple[float, float, float] = (0.0, 0.0, 0.0)
+    polish: bool = True
 
 
 @dataclass
@@ -100,14 +107,14 @@ class CloudResult:
     """The answer for one scan.
 
     Attributes:
-        T_scene_model: (4, 4) the estimated pose [m].
+        T_scene_model: (4, 4) the estimated pose [m] (polished, when asked).
         recognized: confident by the options' thresholds.
         reason: why not ('' when confident).
         fitness: fraction of model points within ``2 * sigma`` of a scan point.
         std: (6,) posterior std (x, y, z [m], rotation axes [rad]).
         mode_mass: weight within the mode radius of the best particle.
         hypotheses: the global start's hypotheses.
-        estimate: the filter's estimate.
+        estimate: the filter's estimate (before the polish).
     """
 
     T_scene_model: np.ndarray
@@ -178,6 +185,8 @@ def recognize_cloud(
     )
     p, est = run_filter(p, StateSpace("6dof"), loglik, settings, rng)
     T = est.T_world_object
+    if options.polish:
+        T = polish(model.points, pts, T, options.start)
     thin_model = _thin(model.points, options.start.voxel)
     fitness = float(score_poses(T[None], thin_model, pts, 2 * options.sigma)[0])
     reasons = []

@@ -92,7 +92,8 @@ class Hypothesis:
     inlier_rmse: float
 
 
-def _open3d() -> Any:
+def load_open3d() -> Any:
+    """The open3d module (imported on first use), or a MissingExtraError naming the extra."""
     try:
         import open3d as o3d
     except ImportError as e:
@@ -104,8 +105,10 @@ def _open3d() -> Any:
     return o3d
 
 
-def _prepare(o3d: Any, points: np.ndarray, p: GlobalStartParams, what: str) -> tuple[Any, Any]:
-    """Thin, fit normals and describe one cloud: (point cloud, FPFH features)."""
+def _prepare(
+    o3d: Any, points: np.ndarray, p: GlobalStartParams, what: str, features: bool = True
+) -> tuple[Any, Any]:
+    """Thin, fit normals and describe one cloud: (point cloud, FPFH features or None)."""
     pts = np.asarray(points, dtype=np.float64)
     if pts.ndim != 2 or pts.shape[1] != 3 or not np.isfinite(pts).all():
         raise UsageError(f"the {what} must be finite (N, 3) points", key=what)
@@ -120,6 +123,8 @@ def _prepare(o3d: Any, points: np.ndarray, p: GlobalStartParams, what: str) -> t
         )
     search = o3d.geometry.KDTreeSearchParamHybrid
     cloud.estimate_normals(search(radius=p.normal_radius * p.voxel, max_nn=30))
+    if not features:
+        return cloud, None
     fpfh = o3d.pipelines.registration.compute_fpfh_feature(
         cloud, search(radius=p.feature_radius * p.voxel, max_nn=100)
     )
@@ -157,7 +162,7 @@ def global_hypotheses(
         MissingExtraError: Open3D is not installed.
         UsageError: a cloud is not finite (N, 3), or too sparse at ``voxel``.
     """
-    o3d = _open3d()
+    o3d = load_open3d()
     reg = o3d.pipelines.registration
     src, f_src = _prepare(o3d, model_points, params, "model cloud")
     dst, f_dst = _prepare(o3d, scene_points, params, "scene cloud")
@@ -191,6 +196,34 @@ def global_hypotheses(
         if len(kept) < params.hypotheses and _distinct(h.T_scene_model, kept, params):
             kept.append(h)
     return kept
+
+
+def polish(
+    model_points: np.ndarray,
+    scene_points: np.ndarray,
+    T_scene_model: np.ndarray,
+    params: GlobalStartParams,
+) -> np.ndarray:
+    """A pose refined by point-to-plane ICP (Open3D) at the search's inlier distance.
+
+    Args:
+        model_points: (M, 3) model points, model frame [m].
+        scene_points: (S, 3) scene points [m].
+        T_scene_model: (4, 4) the starting pose [m].
+        params: the voxel and ``match_distance`` set the inlier distance.
+
+    Returns:
+        (4, 4) the refined pose.
+    """
+    o3d = load_open3d()
+    reg = o3d.pipelines.registration
+    src, _ = _prepare(o3d, model_points, params, "model cloud", features=False)
+    dst, _ = _prepare(o3d, scene_points, params, "scene cloud", features=False)
+    dist = params.match_distance * params.voxel
+    icp = reg.registration_icp(
+        src, dst, dist, T_scene_model, reg.TransformationEstimationPointToPlane()
+    )
+    return np.asarray(icp.transformation, dtype=np.float64).copy()
 
 
 def score_poses(
@@ -308,10 +341,12 @@ def global_particles(
 __all__ = [
     "GlobalStartParams",
     "global_particles",
+    "load_open3d",
     "surface_points",
     "Hypothesis",
     "global_hypotheses",
     "particles_around",
+    "polish",
     "score_poses",
     "score_poses_reference",
 ]
