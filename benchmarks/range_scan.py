@@ -7,7 +7,8 @@ scan that the reference file says contains the model, and for each of
 5 cm from the reference position in a random direction; kbtool's library path
 for scans (:func:`kbtool.vision.cloud_recognition.recognize_cloud`: the
 global start, Open3D FPFH + RANSAC, then the particle filter with the shape
-cue) estimates the pose.  Reported per seed: ADD as a percentage of the
+cue, then a last ICP polish) estimates the pose; the ADD of the global start's
+best hypothesis alone and of the prior are reported beside it.  Reported per seed: ADD as a percentage of the
 model's diameter, wall and CPU seconds for the frame (model preparation and
 the one-off Open3D import excluded, reported apart), the confidence flag and
 reason.  Speed is also given as a ratio to a fixed numpy workload timed in the

@@ -63,11 +63,11 @@ class CloudOptions:
     """
 
     start: GlobalStartParams = field(default_factory=GlobalStartParams)
-    particles: int = 300
+    particles: int = 200
     iterations: int = 10
     sigma: float = 0.003
     gate: float = 0.01
-    score_voxel: float = 0.006
+    score_voxel: float = 0.008
     pos_sigma: float = 0.004
     rot_sigma: float = 0.05
     max_std_position: float = 0.01

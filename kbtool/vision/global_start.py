@@ -60,7 +60,7 @@ class GlobalStartParams:
     feature_radius: float = 5.0
     match_distance: float = 1.5
     iterations: int = 20_000
-    runs: int = 4
+    runs: int = 3
     hypotheses: int = 3
     distinct_position: float = 0.02
     distinct_rotation: float = 0.35
