@@ -8,15 +8,17 @@ scan that the reference file says contains the model, and for each of
 for scans (:func:`kbtool.vision.cloud_recognition.recognize_cloud`: the
 global start, Open3D FPFH + RANSAC, then the particle filter with the shape
 cue, then a last ICP polish) estimates the pose; the ADD of the global start's
-best hypothesis alone and of the prior are reported beside it.  Reported per seed: ADD as a percentage of the
-model's diameter, wall and CPU seconds for the frame (model preparation and
-the one-off Open3D import excluded, reported apart), the confidence flag and
-reason.  Speed is also given as a ratio to a fixed numpy workload timed in the
-same process (the brute-force inlier count), since the machine is shared.
+best hypothesis alone and of the prior are reported beside it.  Reported per
+seed: ADD as a percentage of the model's diameter, wall and CPU seconds for
+the frame (model preparation and the one-off Open3D import excluded, reported
+apart), the confidence flag and reason.  Speed is also given as a ratio to a
+fixed numpy workload timed in the same process (the brute-force inlier
+count), since the machine is shared.
 
 The reference poses are a consensus registration
 (``benchmarks/range_scan_reference.py``), not surveyed ground truth.  The
-figures are reported as measured; nothing here is tuned to them.
+figures are reported as measured; the speed defaults were cut once after a
+first run (README, "Global 6-DoF start"), nothing was tuned for accuracy.
 
     python benchmarks/range_scan.py [--seeds 10] [--offset 0.05]
 """
