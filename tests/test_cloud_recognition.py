@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from dataclasses import replace
+
 import numpy as np
 import pytest
 
@@ -51,3 +53,15 @@ def test_a_non_finite_scan_is_refused(model):
     with pytest.raises(UsageError, match="finite"):
         recognize_cloud(model, np.full((10, 3), np.inf), None, 0.05, OPTIONS,
                         np.random.default_rng(0))  # fmt: skip
+
+
+def test_two_copies_are_an_ambiguity_not_an_answer(model):
+    pytest.importorskip("open3d")
+    one = scene(model.mesh)
+    shift = np.array([0.0, 0.25, 0.0])
+    copy = model.points @ T_TRUE[:3, :3].T + T_TRUE[:3, 3] + shift
+    options = replace(OPTIONS, start=replace(OPTIONS.start, runs=6))
+    r = recognize_cloud(model, np.concatenate([one, copy]), None, 0.0, options,
+                        np.random.default_rng(5))  # fmt: skip
+    assert len(r.hypotheses) >= 2
+    assert not r.recognized and "second hypothesis" in r.reason

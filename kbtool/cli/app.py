@@ -11,6 +11,7 @@ from kbtool.cli.evaluate import evaluate_command
 from kbtool.cli.learn_histogram import learn_histogram_command
 from kbtool.cli.plan import plan_command
 from kbtool.cli.recognize import recognize_command
+from kbtool.cli.recognize_scan import recognize_scan_command
 from kbtool.cli.render import render_command
 from kbtool.cli.schema import schema_command
 from kbtool.cli.validate import validate_command
@@ -54,6 +55,7 @@ def _main(
 
 app.command("validate")(validate_command)
 app.command("recognize")(recognize_command)
+app.command("recognize-scan")(recognize_scan_command)
 app.command("schema")(schema_command)
 app.command("render")(render_command)
 app.command("evaluate")(evaluate_command)

@@ -27,6 +27,7 @@ from kbtool.errors import UsageError
 from kbtool.vision.global_start import (
     GlobalStartParams,
     Hypothesis,
+    distinct,
     global_hypotheses,
     particles_around,
     polish,
@@ -54,7 +55,11 @@ class CloudOptions:
         max_std_position: confident only with a position std under this [m] ...
         max_std_rotation: ... a rotation std under this [rad] ...
         min_mode_mass: ... this much weight near the best particle ...
-        min_fitness: ... and this fraction of the model's points explained.
+        min_fitness: ... and this fraction of the model's points explained ...
+        max_second_ratio: ... and no global hypothesis away from the estimate
+            explaining more than this share of what the estimate explains (at
+            the global start's inlier distance): two poses that fit about equally
+            well are an ambiguity, not an answer.
         viewpoint: (3,) where the scanner stood, scene frame [m] (the shape cue
             counts only points on faces turned towards it).
         polish: refine the filter's estimate by a last point-to-plane ICP (the
@@ -74,6 +79,7 @@ class CloudOptions:
     max_std_rotation: float = 0.1
     min_mode_mass: float = 0.5
     min_fitness: float = 0.2
+    max_second_ratio: float = 0.8
     viewpoint: tuple[float, float, float] = (0.0, 0.0, 0.0)
     polish: bool = True
 
@@ -132,6 +138,12 @@ def _thin(points: np.ndarray, voxel: float) -> np.ndarray:
     keys = np.floor(points / voxel).astype(np.int64)
     _, first = np.unique(keys, axis=0, return_index=True)
     return points[np.sort(first)]
+
+
+def _rival(T: np.ndarray, hyps: list[Hypothesis], p: GlobalStartParams) -> Hypothesis | None:
+    """The best hypothesis that is not the estimate (farther or more turned than distinct)."""
+    away = [h for h in hyps if distinct(T, [h], p)]
+    return max(away, key=lambda h: h.fitness, default=None)
 
 
 def recognize_cloud(
@@ -200,6 +212,16 @@ def recognize_cloud(
         reasons.append(f"only {est.mode_mass:.2f} of the weight near the best particle")
     if fitness < options.min_fitness:
         reasons.append(f"the scan explains {fitness:.2f} of the model (< {options.min_fitness})")
+    rival = _rival(T, hyps, options.start)
+    if rival is not None:
+        tol = options.start.match_distance * options.start.voxel
+        own = float(score_poses(T[None], thin_model, pts, tol)[0])
+        if rival.fitness > options.max_second_ratio * own:
+            where = np.round(rival.T_scene_model[:3, 3], 3).tolist()
+            reasons.append(
+                f"a second hypothesis at {where} explains {rival.fitness:.2f} of the model "
+                f"against the estimate's {own:.2f} (> {options.max_second_ratio} of it)"
+            )
     return CloudResult(
         T, not reasons, "; ".join(reasons), fitness, est.std, est.mode_mass, hyps, est
     )

@@ -102,6 +102,8 @@ def load_open3d() -> Any:
             key="init",
             hint="pip install 'kbtool[global]'  (or use --init prior / uniform)",
         ) from e
+    # Open3D's warnings go to the process's stdout (which may be a JSON report): errors only
+    o3d.utility.set_verbosity_level(o3d.utility.VerbosityLevel.Error)
     return o3d
 
 
@@ -131,7 +133,8 @@ def _prepare(
     return cloud, fpfh
 
 
-def _distinct(T: np.ndarray, kept: list[Hypothesis], p: GlobalStartParams) -> bool:
+def distinct(T: np.ndarray, kept: list[Hypothesis], p: GlobalStartParams) -> bool:
+    """Whether pose ``T`` (4, 4) lies farther or is turned more than ``distinct_*`` from all."""
     for h in kept:
         dt = np.linalg.norm(T[:3, 3] - h.T_scene_model[:3, 3])
         dr = float(rotation_angle(T[:3, :3].T @ h.T_scene_model[:3, :3]))
@@ -193,7 +196,7 @@ def global_hypotheses(
     found.sort(key=lambda h: -h.fitness)
     kept: list[Hypothesis] = []
     for h in found:
-        if len(kept) < params.hypotheses and _distinct(h.T_scene_model, kept, params):
+        if len(kept) < params.hypotheses and distinct(h.T_scene_model, kept, params):
             kept.append(h)
     return kept
 

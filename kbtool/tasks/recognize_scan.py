@@ -1,0 +1,129 @@
+"""``recognize_scan``: find one model mesh in a range scan (a PLY point cloud), 6-DoF.
+
+The job behind ``kbtool recognize-scan``: read the scan and the model (bounded
+readers, units scaled to metres), run :func:`kbtool.vision.cloud_recognition.
+recognize_cloud` (global start, particle filter, ICP polish) and report the pose
+in the model file's own frame.  It writes nothing; the CLI prints the report.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from kbtool.errors import UsageError
+from kbtool.io.limits import DEFAULT_LIMITS, Limits
+from kbtool.knowledge.mesh_files import load_mesh_file
+from kbtool.sensors.point_cloud import read_point_cloud
+from kbtool.vision.cloud_recognition import CloudModel, CloudOptions, recognize_cloud
+
+
+@dataclass(frozen=True)
+class ScanRequest:
+    """What to look for, where.
+
+    Attributes:
+        scan: the ``.ply`` scan.
+        model: the model mesh file (``.ply``, ``.stl``, ``.obj``, ...).
+        scale: factor from the scan's units to metres (0.001 for millimetres).
+        model_scale: the same for the model (None: ``scale``).
+        near: (3,) roughly where the model is, scan frame [m] (None: anywhere).
+        spread: how far ``near`` may be off [m].
+        seed: seed of the search.
+        options: recognition settings.
+    """
+
+    scan: Path
+    model: Path
+    scale: float = 1.0
+    model_scale: float | None = None
+    near: tuple[float, ...] | None = None
+    spread: float = 0.05
+    seed: int = 0
+    options: CloudOptions = field(default_factory=CloudOptions)
+
+
+@dataclass
+class ScanReport:
+    """The answer.
+
+    Attributes:
+        T_scan_model: (4, 4) the model file's frame in the scan's frame [m].
+        recognized: confident.
+        reason: why not ('' when confident).
+        fitness: share of the model's points the scan explains.
+        hypotheses: the global start's hypotheses, (4, 4) in the model file's frame,
+            with their fitness.
+        seconds: wall time of the search [s] (reading excluded).
+        cpu_seconds: CPU time of the search [s].
+    """
+
+    T_scan_model: np.ndarray
+    recognized: bool
+    reason: str
+    fitness: float
+    hypotheses: list[tuple[np.ndarray, float]]
+    seconds: float
+    cpu_seconds: float
+
+    def to_dict(self) -> dict[str, Any]:
+        """JSON-ready view."""
+        return {
+            "T_scan_model": np.round(self.T_scan_model, 7).tolist(),
+            "recognized": self.recognized,
+            "reason": self.reason,
+            "fitness": round(self.fitness, 4),
+            "hypotheses": [
+                {"T_scan_model": np.round(T, 7).tolist(), "fitness": round(f, 4)}
+                for T, f in self.hypotheses
+            ],
+            "seconds": round(self.seconds, 3),
+            "cpu_seconds": round(self.cpu_seconds, 3),
+        }
+
+
+def recognize_scan(request: ScanRequest, limits: Limits = DEFAULT_LIMITS) -> ScanReport:
+    """Read the scan and the model and find the model's pose.
+
+    Raises:
+        InputFileError, FileTooLargeError: an unreadable scan or model.
+        UsageError: a bad scale, spread or ``near``, or too few points.
+        MissingExtraError: Open3D is not installed.
+    """
+    if not (np.isfinite(request.spread) and request.spread >= 0):
+        raise UsageError(f"spread must be >= 0, not {request.spread}", key="--spread")
+    if request.near is not None and (len(request.near) != 3 or not np.isfinite(request.near).all()):
+        raise UsageError("--near must be three finite numbers", key="--near")
+    scan = read_point_cloud(request.scan, request.scale, limits).points
+    mesh = load_mesh_file(request.model, limits)
+    model_scale = request.scale if request.model_scale is None else request.model_scale
+    if not (np.isfinite(model_scale) and model_scale > 0):
+        raise UsageError(f"model scale must be positive, not {model_scale}", key="--model-scale")
+    mesh.apply_scale(model_scale)
+    origin = np.asarray(mesh.vertices).mean(axis=0)
+    mesh.apply_translation(-origin)  # search about the model's middle ...
+    to_file = np.eye(4)
+    to_file[:3, 3] = -origin  # ... and report in the file's frame
+    model = CloudModel.build(mesh, request.options.gate)
+    near = None if request.near is None else np.asarray(request.near, dtype=np.float64)
+    t, c = time.perf_counter(), time.process_time()
+    r = recognize_cloud(
+        model, scan, near, request.spread, request.options, np.random.default_rng(request.seed)
+    )
+    wall, cpu = time.perf_counter() - t, time.process_time() - c
+    return ScanReport(
+        r.T_scene_model @ to_file,
+        r.recognized,
+        r.reason,
+        r.fitness,
+        [(h.T_scene_model @ to_file, h.fitness) for h in r.hypotheses],
+        wall,
+        cpu,
+    )
+
+
+__all__ = ["ScanReport", "ScanRequest", "recognize_scan"]
