@@ -11,9 +11,10 @@ cue, then a last ICP polish) estimates the pose; the ADD of the global start's
 best hypothesis alone and of the prior are reported beside it.  Reported per
 seed: ADD as a percentage of the model's diameter, wall and CPU seconds for
 the frame (model preparation and the one-off Open3D import excluded, reported
-apart), the confidence flag and reason.  Speed is also given as a ratio to a
-fixed numpy workload timed in the same process (the brute-force inlier
-count), since the machine is shared.
+apart), the confidence flag and reason.  Scans without an accepted reference
+are not scored; kbtool's verdict on them (searching the whole scan) is
+listed.  Speed is also given as a ratio to a fixed numpy workload timed in
+the same process (the brute-force inlier count), since the machine is shared.
 
 The reference poses are a consensus registration
 (``benchmarks/range_scan_reference.py``), not surveyed ground truth.  The
@@ -63,6 +64,9 @@ def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--seeds", type=int, default=10)
     parser.add_argument("--offset", type=float, default=0.05, help="prior position error [m]")
+    parser.add_argument(
+        "--unscored-seeds", type=int, default=3, help="runs on scans without a reference"
+    )
     args = parser.parse_args(argv)
     from kbtool.vision.cloud_recognition import CloudModel, CloudOptions, recognize_cloud
     from kbtool.vision.global_start import load_open3d
@@ -92,10 +96,19 @@ def main(argv: list[str] | None = None) -> int:
     }
     for entry in ref["scans"]:
         if not entry["contains_model"]:
+            # not scored (no reference): only what kbtool says, searching the whole scan
+            scan = load_scan(entry["scan"])
+            verdicts = []
+            for seed in range(args.unscored_seeds):
+                r = recognize_cloud(model, scan, None, 0.0, options, np.random.default_rng(seed))
+                verdicts.append({"seed": seed, "recognized": r.recognized, "reason": r.reason})
             out["scans"].append(
                 {
                     "scan": entry["scan"],
-                    "skipped": "the reference procedure found no accepted pose of the model in it",
+                    "not_scored": "the reference procedure found no accepted pose of the model",
+                    "recognized": sum(v["recognized"] for v in verdicts),
+                    "seeds": args.unscored_seeds,
+                    "verdicts": verdicts,
                 }
             )
             continue
