@@ -171,3 +171,16 @@ def test_init_global_finds_a_turned_kettle_in_rgbd(kitchen_copy, humanoid, tmp_p
     est = pts @ obj.T_world_object[:3, :3].T + obj.T_world_object[:3, 3]
     true = pts @ T[:3, :3].T + T[:3, 3]
     assert float(np.mean(cKDTree(true).query(est)[0])) < 0.01  # ADD-S [m]
+
+
+def test_the_same_seed_gives_the_same_hypotheses():
+    pytest.importorskip("open3d")
+    mesh = l_shape()
+    params = GlobalStartParams(voxel=0.004, runs=2, iterations=10_000)
+    a, b = (
+        global_hypotheses(surface_points(mesh), scene(mesh), params, np.random.default_rng(7))
+        for _ in range(2)
+    )
+    assert len(a) == len(b)
+    for x, y in zip(a, b, strict=True):
+        np.testing.assert_allclose(x.T_scene_model, y.T_scene_model, atol=1e-9)

@@ -147,7 +147,8 @@ class Recognizer:
             flat = [n for n in self.targets if kb.instance(n).knowledge.recognition.state != "6dof"]
             if flat:
                 raise UsageError(
-                    f"--init global is for 6dof objects; {', '.join(flat)} is not",
+                    f"--init global is for 6dof objects; {', '.join(flat)} "
+                    + ("is not" if len(flat) == 1 else "are not"),
                     key="--init",
                     hint="use --init auto, prior or uniform, or give the object state: 6dof",
                 )
