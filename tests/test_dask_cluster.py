@@ -24,3 +24,26 @@ def test_unreachable_scheduler_is_a_usage_error():
     ):
         pass
     assert "dask scheduler" in e.value.hint
+
+
+def _worker_settings() -> tuple:
+    import os
+
+    import cv2
+    import dask
+
+    return (
+        os.environ.get("MALLOC_TRIM_THRESHOLD_"),
+        dask.config.get("distributed.worker.profile.enabled"),
+        os.environ.get("OMP_NUM_THREADS"),
+        cv2.getNumThreads(),
+    )
+
+
+@pytest.mark.slow
+def test_local_workers_run_without_malloc_trim_or_profiler():
+    # distributed's MALLOC_TRIM_THRESHOLD_ made every large array a page-faulting mmap
+    # (0.48 s system time per sample frame) and its profiler took ~10 % more user time
+    with client_for(1, None) as client:
+        got = client.run(_worker_settings)
+    assert list(got.values()) == [(None, False, "1", 1)]

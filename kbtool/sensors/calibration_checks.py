@@ -7,10 +7,17 @@ left 3x3 a valid intrinsic matrix, and a sane number of distortion
 coefficients.  A singular calibration (zero focal length, all-zero ``K``,
 ``R`` or ``P``) would otherwise divide by zero deep inside recognition; a
 negative focal length would mirror the image silently.
+
+Every format's reader calls it (ROS camera_info YAML, OpenCV FileStorage,
+CameraInfo message dumps, Kalibr camchains, OpenCV ``stereo_calib`` pairs),
+passing :class:`Where` entries so that a refusal names the file, line and key
+as that format spells them (``K`` or ``k``, ``cam0.intrinsics``, ``M1``).
 """
 
 from __future__ import annotations
 
+from collections.abc import Mapping
+from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
@@ -25,12 +32,52 @@ DISTORTION_LENGTHS = (0, 4, 5, 8, 12, 14)
 MAX_SIDE = 100_000
 
 
-def _fail(problem: str, path: Path | None, key: str, code: str, hint: str) -> KnowledgeError:
-    return KnowledgeError(problem, path=path, key=key, code=code, hint=hint)
+#: The parts of a calibration, as ROS camera_info YAML names them.
+PARTS = (
+    "image_width",
+    "image_height",
+    "camera_matrix",
+    "distortion_coefficients",
+    "rectification_matrix",
+    "projection_matrix",
+)
+
+
+@dataclass(frozen=True)
+class Where:
+    """Where one part of a calibration was read.
+
+    Attributes:
+        path: the file (None: not from a file).
+        key: the key as the file spells it (``K``, ``cam0.intrinsics``, ``M1``).
+        line: 1-based line of the key, if known.
+    """
+
+    path: Path | None
+    key: str
+    line: int | None = None
+
+
+def _fail(
+    problem: str, where: Where, code: str, hint: str, expected: str | None = None
+) -> KnowledgeError:
+    return KnowledgeError(
+        problem,
+        path=where.path,
+        line=where.line,
+        key=where.key,
+        code=code,
+        hint=hint,
+        expected=expected,
+    )
 
 
 def check_intrinsics(
-    K: np.ndarray, *, path: Path | None = None, key: str = "camera_matrix"
+    K: np.ndarray,
+    *,
+    path: Path | None = None,
+    key: str = "camera_matrix",
+    line: int | None = None,
 ) -> np.ndarray:
     """Check a (3, 3) intrinsic matrix; return it as float64.
 
@@ -40,37 +87,42 @@ def check_intrinsics(
             ``negative-focal-length``), or a last row other than [0, 0, 1]
             (``bad-intrinsics``).
     """
-    K = finite_array(K, what=key, shape=(3, 3), path=path, key=key, error=KnowledgeError)
+    w = Where(path, key, line)
+    K = finite_array(K, what=key, shape=(3, 3), path=path, key=key, line=line, error=KnowledgeError)
     fx, fy = K[0, 0], K[1, 1]
     if fx == 0 or fy == 0:
         raise _fail(
             f"{key} has a zero focal length (fx={fx:g}, fy={fy:g}): the camera is singular",
-            path,
-            key,
+            w,
             "singular-calibration",
             "the calibration failed or the file is a placeholder; calibrate the camera again",
+            "fx > 0 and fy > 0 [px]",
         )
     if fx < 0 or fy < 0:
         raise _fail(
             f"{key} has a negative focal length (fx={fx:g}, fy={fy:g})",
-            path,
-            key,
+            w,
             "negative-focal-length",
             "focal lengths are positive in pixels; a mirrored image is not supported",
+            "fx > 0 and fy > 0 [px]",
         )
     if not np.allclose(K[2], [0.0, 0.0, 1.0]) or K[1, 0] != 0:
         raise _fail(
             f"{key} is not an intrinsic matrix (its last row is {K[2].tolist()})",
-            path,
-            key,
+            w,
             "bad-intrinsics",
             "K is [[fx, s, cx], [0, fy, cy], [0, 0, 1]]",
+            "[[fx, s, cx], [0, fy, cy], [0, 0, 1]]",
         )
     return K
 
 
 def check_rotation(
-    R: np.ndarray, *, path: Path | None = None, key: str = "rectification_matrix"
+    R: np.ndarray,
+    *,
+    path: Path | None = None,
+    key: str = "rectification_matrix",
+    line: int | None = None,
 ) -> np.ndarray:
     """Check a (3, 3) rotation (orthonormal, determinant +1, to 1e-4); return it.
 
@@ -78,24 +130,25 @@ def check_rotation(
         KnowledgeError: not finite, wrong shape, or not a rotation
             (``singular-calibration`` for an all-zero matrix, else ``not-a-rotation``).
     """
-    R = finite_array(R, what=key, shape=(3, 3), path=path, key=key, error=KnowledgeError)
+    w = Where(path, key, line)
+    R = finite_array(R, what=key, shape=(3, 3), path=path, key=key, line=line, error=KnowledgeError)
     if not np.any(R):
         raise _fail(
             f"{key} is all zeros",
-            path,
-            key,
+            w,
             "singular-calibration",
             "an unrectified camera has the identity here",
+            "a rotation matrix",
         )
     with np.errstate(all="ignore"):  # huge entries overflow: not a rotation either way
         ok = np.allclose(R @ R.T, np.eye(3), atol=1e-4) and np.linalg.det(R) > 0
     if not ok:
         raise _fail(
             f"{key} is not a rotation matrix",
-            path,
-            key,
+            w,
             "not-a-rotation",
             "it must be orthonormal with determinant +1",
+            "R @ R.T = I and det(R) = +1",
         )
     return R
 
@@ -109,6 +162,7 @@ def check_calibration_arrays(
     P: np.ndarray,
     *,
     path: Path | None = None,
+    where: Mapping[str, Where] | None = None,
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
     """Check all parts of a calibration; return ``(K, D, R, P)`` as float64 arrays.
 
@@ -120,54 +174,55 @@ def check_calibration_arrays(
         R: (3, 3) rectification rotation.
         P: (3, 4) projection matrix [px].
         path: the calibration file, for errors.
+        where: part name (one of :data:`PARTS`) -> where the file holds it, for
+            formats that spell or place it differently; a part not given is
+            reported as ``path`` and its ROS name.
 
     Raises:
-        KnowledgeError: the first problem found, with its key and a code.
+        KnowledgeError: the first problem found, with its file, line, key, code,
+            what was expected and a hint.
     """
+    loc = {name: Where(path, name) for name in PARTS} | dict(where or {})
     for name, v in (("image_width", width), ("image_height", height)):
         if isinstance(v, bool) or not isinstance(v, (int, np.integer)) or not 0 < v <= MAX_SIDE:
             raise _fail(
-                f"{name} must be an integer in 1..{MAX_SIDE}, not {v!r}",
-                path,
-                name,
+                f"{loc[name].key} must be an integer in 1..{MAX_SIDE}, not {v!r}",
+                loc[name],
                 "bad-image-size",
                 "give the calibrated image's size in pixels",
+                f"an integer in 1..{MAX_SIDE} [px]",
             )
-    K = check_intrinsics(K, path=path)
+    k = loc["camera_matrix"]
+    K = check_intrinsics(K, path=k.path, key=k.key, line=k.line)
+    d = loc["distortion_coefficients"]
     D = finite_array(
-        D,
-        what="distortion_coefficients",
-        path=path,
-        key="distortion_coefficients",
-        error=KnowledgeError,
+        D, what=d.key, path=d.path, key=d.key, line=d.line, error=KnowledgeError
     ).ravel()
     if D.size not in DISTORTION_LENGTHS:
+        lengths = ", ".join(map(str, DISTORTION_LENGTHS[1:]))
         raise _fail(
-            f"distortion_coefficients has {D.size} values",
-            path,
-            "distortion_coefficients",
+            f"{d.key} has {D.size} values",
+            d,
             "bad-distortion",
-            f"OpenCV uses {', '.join(map(str, DISTORTION_LENGTHS[1:]))}",
+            f"OpenCV uses {lengths}",
+            f"0, {lengths} coefficients",
         )
-    R = check_rotation(R, path=path)
+    r = loc["rectification_matrix"]
+    R = check_rotation(R, path=r.path, key=r.key, line=r.line)
+    p = loc["projection_matrix"]
     P = finite_array(
-        P,
-        what="projection_matrix",
-        shape=(3, 4),
-        path=path,
-        key="projection_matrix",
-        error=KnowledgeError,
+        P, what=p.key, shape=(3, 4), path=p.path, key=p.key, line=p.line, error=KnowledgeError
     )
     if not np.any(P):
         raise _fail(
-            "projection_matrix is all zeros",
-            path,
-            "projection_matrix",
+            f"{p.key} is all zeros",
+            p,
             "singular-calibration",
             "for a mono camera P is [K | 0]",
+            "[[fx', 0, cx', Tx], [0, fy', cy', 0], [0, 0, 1, 0]]",
         )
-    check_intrinsics(P[:, :3], path=path, key="projection_matrix")
+    check_intrinsics(P[:, :3], path=p.path, key=p.key, line=p.line)
     return K, D, R, P
 
 
-__all__ = ["check_calibration_arrays", "check_intrinsics", "check_rotation"]
+__all__ = ["PARTS", "Where", "check_calibration_arrays", "check_intrinsics", "check_rotation"]

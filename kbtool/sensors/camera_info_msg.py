@@ -18,6 +18,7 @@ import numpy as np
 
 from kbtool.errors import KnowledgeError
 from kbtool.sensors.calibration import CameraCalibration
+from kbtool.sensors.calibration_checks import Where, check_calibration_arrays
 
 #: message field -> (ROS 1 key, ROS 2 key, number of values or None for any).
 _FIELDS = {
@@ -55,8 +56,10 @@ def calibration_from_msg(
         marks: a :class:`~kbtool.io.yaml_source.SourceDoc` for line numbers, if any.
 
     Raises:
-        KnowledgeError: a field is missing, of the wrong length or not finite; the
-            error's key names it (``K`` or ``k`` as the file spells it).
+        KnowledgeError: a field is missing, of the wrong length or not finite, or
+            the camera is singular (zero or negative focal length, ``R`` not a
+            rotation; :func:`~kbtool.sensors.calibration_checks.check_calibration_arrays`);
+            the error's key names the field as the file spells it (``K`` or ``k``).
     """
     ros2 = "k" in data or "p" in data
     hint = (
@@ -96,9 +99,28 @@ def calibration_from_msg(
             f"use one of {', '.join(MODELS)}",
             line_of("distortion_model"),
         )
-    K, P = arrays["K"].reshape(3, 3), arrays["P"].reshape(3, 4)
-    if K[0, 0] <= 0 or K[1, 1] <= 0:
-        _fail(path, "k" if ros2 else "K", "focal lengths must be positive", hint, line_of("K"))
+    where = {
+        "image_width": Where(path, "width", line_of("width")),
+        "image_height": Where(path, "height", line_of("height")),
+    }
+    for part, name in (
+        ("camera_matrix", "K"),
+        ("distortion_coefficients", "D"),
+        ("rectification_matrix", "R"),
+        ("projection_matrix", "P"),
+    ):
+        key = name.lower() if ros2 else name
+        where[part] = Where(path, key, line_of(key))
+    K, D, R, P = check_calibration_arrays(
+        data["width"],
+        data["height"],
+        arrays["K"].reshape(3, 3),
+        arrays["D"],
+        arrays["R"].reshape(3, 3),
+        arrays["P"].reshape(3, 4),
+        path=path,
+        where=where,
+    )
     name = ""
     header = data.get("header")
     if isinstance(header, dict) and isinstance(header.get("frame_id"), str):
@@ -108,8 +130,8 @@ def calibration_from_msg(
         int(data["width"]),
         int(data["height"]),
         K,
-        arrays["D"],
-        arrays["R"].reshape(3, 3),
+        D,
+        R,
         P,
         str(model),
     )

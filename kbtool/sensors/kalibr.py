@@ -21,6 +21,7 @@ from kbtool.errors import KnowledgeError
 from kbtool.io.limits import DEFAULT_LIMITS, Limits
 from kbtool.io.yaml_source import read_yaml
 from kbtool.sensors.calibration import CameraCalibration
+from kbtool.sensors.calibration_checks import Where, check_calibration_arrays
 from kbtool.sensors.opencv_stereo import rig_extrinsics
 from kbtool.sensors.stereo_rig import StereoRig
 
@@ -78,9 +79,24 @@ def _camera(path: Path, doc: Any, cam: str) -> tuple[np.ndarray, np.ndarray, str
         )
     fu, fv, pu, pv = _numbers(path, doc, cam, "intrinsics", 4)
     D = _numbers(path, doc, cam, "distortion_coeffs", 4)
-    w, h = (int(v) for v in _numbers(path, doc, cam, "resolution", 2))
+    res = _numbers(path, doc, cam, "resolution", 2)
+    w, h = (int(v) if v == int(v) else float(v) for v in res)  # 752.5 is refused below
     K = np.array([[fu, 0.0, pu], [0.0, fv, pv], [0.0, 0.0, 1.0]])
-    return K, D, _MODELS[dist], (w, h)
+
+    def at(key: str) -> Where:
+        return Where(path, f"{cam}.{key}", doc.mark((cam, key)).line)
+
+    where = {
+        "image_width": at("resolution"),
+        "image_height": at("resolution"),
+        "camera_matrix": at("intrinsics"),
+        "distortion_coefficients": at("distortion_coeffs"),
+    }
+    # before cv2.stereoRectify, which would divide by a zero focal length
+    check_calibration_arrays(
+        w, h, K, D, np.eye(3), np.hstack([K, np.zeros((3, 1))]), path=path, where=where
+    )
+    return K, D, _MODELS[dist], (int(w), int(h))
 
 
 def read_camchain(path: Path, limits: Limits = DEFAULT_LIMITS) -> StereoRig:
@@ -107,9 +123,24 @@ def read_camchain(path: Path, limits: Limits = DEFAULT_LIMITS) -> StereoRig:
         )
     T = _numbers(path, doc, "cam1", "T_cn_cnm1", None, shape=(4, 4))
     R, t = T[:3, :3], np.ascontiguousarray(T[:3, 3])
+    line = doc.mark(("cam1", "T_cn_cnm1")).line
     if not np.allclose(R @ R.T, np.eye(3), atol=1e-4) or np.linalg.det(R) < 0:
         raise KnowledgeError(
-            "'T_cn_cnm1' is not a rigid transform", path=path, key="cam1.T_cn_cnm1"
+            "'T_cn_cnm1' is not a rigid transform",
+            path=path,
+            line=line,
+            key="cam1.T_cn_cnm1",
+            expected="a 4x4 transform with an orthonormal rotation (det +1)",
+            hint=_HINT,
+        )
+    if not np.linalg.norm(t) > 1e-6:
+        raise KnowledgeError(
+            "'T_cn_cnm1' has a zero translation: the cameras are at one place, no baseline",
+            path=path,
+            line=line,
+            key="cam1.T_cn_cnm1",
+            expected="a baseline of more than 1e-6 m",
+            hint="cam1's translation is the stereo baseline in metres",
         )
     u, _, vt = np.linalg.svd(R)  # Kalibr prints ~1e-5: snap to the nearest rotation
     R = u @ vt
@@ -122,15 +153,21 @@ def read_camchain(path: Path, limits: Limits = DEFAULT_LIMITS) -> StereoRig:
             K1, D1, K2, D2, size, R, t.reshape(3, 1), flags=cv2.CALIB_ZERO_DISPARITY, alpha=0
         )
     w, h = size
-    left = CameraCalibration("cam0", w, h, K1, D1, R1, P1, m1)
-    right = CameraCalibration("cam1", w, h, K2, D2, R2, P2, m2)
+    extr = Where(path, "cam1.T_cn_cnm1", line)
+    rect = {"rectification_matrix": extr, "projection_matrix": extr}
+    cams = []
+    for name, K, D, Rr, Pr, m in (("cam0", K1, D1, R1, P1, m1), ("cam1", K2, D2, R2, P2, m2)):
+        K, D, Rr, Pr = check_calibration_arrays(w, h, K, D, Rr, Pr, path=path, where=rect)
+        cams.append(CameraCalibration(name, w, h, K, D, Rr, Pr, m))
     try:
-        return StereoRig(left, right)
+        return StereoRig(cams[0], cams[1])
     except KnowledgeError as e:
         raise KnowledgeError(
             e.problem,
             path=path,
+            line=line,
             key="cam1.T_cn_cnm1",
+            expected=e.expected,
             hint="cam1 must be to the right of cam0 (t_x < 0 in T_cn_cnm1)",
         ) from e
 

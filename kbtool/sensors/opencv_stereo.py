@@ -22,6 +22,7 @@ import numpy as np
 
 from kbtool.errors import InputFileError, KnowledgeError
 from kbtool.sensors.calibration import CameraCalibration
+from kbtool.sensors.calibration_checks import Where, check_calibration_arrays, check_rotation
 from kbtool.sensors.stereo_rig import StereoRig
 
 INTRINSICS = "intrinsics.yml"
@@ -96,23 +97,43 @@ def read_opencv_stereo(intrinsics: Path, extrinsics: Path, size: tuple[int, int]
 
     Raises:
         InputFileError: a file is missing or not FileStorage.
-        KnowledgeError: a matrix is missing, of the wrong shape or not finite
-            (the error's key names it), or the rig has no positive baseline.
+        KnowledgeError: a matrix is missing, of the wrong shape or not finite,
+            a camera is singular (zero or negative focal length, a rotation that
+            is not one), or the rig has no positive baseline; the error's file
+            and key name the matrix (``M1`` in ``intrinsics.yml``...).
     """
     intr = _read(intrinsics, ("M1", "D1", "M2", "D2"))
     ext = _read(extrinsics, ("R", "T", "R1", "R2", "P1", "P2"))
     w, h = size
-    left = CameraCalibration(
-        "left", w, h, intr["M1"], intr["D1"].ravel(), ext["R1"], ext["P1"], _model(intr["D1"])
-    )
-    right = CameraCalibration(
-        "right", w, h, intr["M2"], intr["D2"].ravel(), ext["R2"], ext["P2"], _model(intr["D2"])
-    )
+    cams = []
+    for n, name in (("1", "left"), ("2", "right")):
+        where = {
+            "camera_matrix": Where(intrinsics, f"M{n}"),
+            "distortion_coefficients": Where(intrinsics, f"D{n}"),
+            "rectification_matrix": Where(extrinsics, f"R{n}"),
+            "projection_matrix": Where(extrinsics, f"P{n}"),
+        }
+        K, D, R, P = check_calibration_arrays(
+            w, h, intr[f"M{n}"], intr[f"D{n}"].ravel(), ext[f"R{n}"], ext[f"P{n}"], where=where
+        )
+        cams.append(CameraCalibration(name, w, h, K, D, R, P, _model(D)))
+    left, right = cams
+    check_rotation(ext["R"], path=extrinsics, key="R")
     baseline = float(np.linalg.norm(ext["T"]))
+    if not baseline > 0:
+        raise KnowledgeError(
+            "'T' is zero: the cameras are at one place, no baseline",
+            path=extrinsics,
+            key="T",
+            expected="a non-zero translation (the baseline, in metres)",
+            hint="calibrate with the board's square size in metres",
+        )
     try:
         rig = StereoRig(left, right)
     except KnowledgeError as e:
-        raise KnowledgeError(e.problem, path=extrinsics, key="P2", hint=e.hint) from e
+        raise KnowledgeError(
+            e.problem, path=extrinsics, key="P2", expected=e.expected, hint=e.hint
+        ) from e
     if abs(rig.baseline - baseline) > 0.01 * baseline:
         raise KnowledgeError(
             f"P2 gives a baseline of {rig.baseline:.4f} but |T| is {baseline:.4f}",

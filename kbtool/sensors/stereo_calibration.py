@@ -32,9 +32,14 @@ Reader = Callable[[Path, Callable[[], tuple[int, int]], Limits], StereoRig]
 
 def _ros(root: Path, size: Callable[[], tuple[int, int]], limits: Limits) -> StereoRig:
 
-    return StereoRig(
-        read_calibration(root / "left.yaml", limits), read_calibration(root / "right.yaml", limits)
-    )
+    left = read_calibration(root / "left.yaml", limits)
+    right = read_calibration(root / "right.yaml", limits)
+    try:
+        return StereoRig(left, right)
+    except KnowledgeError as e:  # the pair is wrong: say so at the right camera's file
+        raise KnowledgeError(
+            e.problem, path=root / "right.yaml", key=e.key, expected=e.expected, hint=e.hint
+        ) from e
 
 
 def _opencv(root: Path, size: Callable[[], tuple[int, int]], limits: Limits) -> StereoRig:

@@ -40,6 +40,7 @@ class StereoRig:
             raise KnowledgeError(
                 f"the right camera's projection gives a baseline of {self.baseline:.4f} m",
                 key="projection_matrix",
+                expected="P[0, 3] = -fx * baseline < 0 in the right camera's P",
                 hint="the right camera's P[0,3] must be -fx * baseline (negative)",
             )
 

@@ -212,6 +212,11 @@ def run_serial(
     return out
 
 
+def _prepare(job: RecognitionJob) -> None:
+    """Import kbtool and build the job's recogniser in this worker (before any task)."""
+    _recognizer(job)
+
+
 def _run_remote(
     job: RecognitionJob, image_set: Any, entries: tuple, mode: str, scene_id: int | None
 ) -> list[Any]:
@@ -238,6 +243,10 @@ def run_dask(
     """
     total = sum(len(c.entries) for c in chunks)
     with client_for(workers, scheduler) as client:
+        # every worker loads the knowledge and builds its models once, all at the same
+        # time, rather than inside its first task (a worker that got no task in one run
+        # would otherwise pay for it in the next)
+        client.run(_prepare, job)
         # the job and each set go to every worker once, not with every task
         job_f = client.scatter(job, broadcast=True, hash=False)
         sets = {id(c.image_set): c.image_set for c in chunks}
