@@ -8,8 +8,8 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from kbtool.errors import KbError, KnowledgeError
-from kbtool.sensors.camera_info_msg import calibration_from_msg, msg_yaml
 from kbtool.sensors.calibration_files import read_camera_calibration as read_calibration
+from kbtool.sensors.camera_info_msg import calibration_from_msg, msg_yaml
 
 from .conftest import SAMPLE
 
@@ -145,3 +145,71 @@ def test_arbitrary_messages_fail_cleanly(data):
         calibration_from_msg(data)
     except KbError:
         pass
+
+
+@pytest.mark.parametrize(
+    ("old", "new", "ros2", "key", "code"),
+    [
+        ("K: [615.3,", "K: [0.0,", False, "K", "singular-calibration"),  # zero focal length
+        ("- 615.9\n", "- -615.9\n", True, "k", "negative-focal-length"),
+        (
+            "R: [1.0, 0.0, 0.0, 0.0, 1.0,",
+            "R: [0.0, 0.0, 0.0, 0.0, 0.0,",
+            False,
+            "R",
+            "not-a-rotation",
+        ),
+        ("r: [1.0,", "r: [-1.0,", True, "r", "not-a-rotation"),  # a reflection
+        ("P: [615.3,", "P: [0.0,", False, "P", "singular-calibration"),
+        (
+            "D: [0.1, -0.25, 0.001, 0.0, 0.0]",
+            "D: [0.1, -0.25, 0.001]",
+            False,
+            "D",
+            "bad-distortion",
+        ),
+        ("height: 480", "height: 0", False, "height", "knowledge"),
+    ],
+)
+def test_bad_calibrations_are_refused_with_file_line_key_expected_and_hint(
+    tmp_path, old, new, ros2, key, code
+):
+    text = ROS2_ECHO if ros2 else ROS1_ECHO
+    assert old in text
+    p = tmp_path / "camera_info.yaml"
+    p.write_text(text.replace(old, new, 1))
+    with pytest.raises(KnowledgeError) as e:
+        read_calibration(p)
+    err = e.value
+    assert (err.key, err.code) == (key, code), str(err)
+    assert err.path == p and err.line is not None and err.expected and err.hint
+
+
+def test_non_finite_distortion_is_refused():
+    msg = {"width": 640, "height": 480, "K": [500.0, 0, 320, 0, 500, 240, 0, 0, 1]}
+    msg |= {"D": [0.0, float("inf"), 0, 0, 0], "R": np.eye(3).ravel().tolist()}
+    msg |= {"P": [500.0, 0, 320, 0, 0, 500, 240, 0, 0, 0, 1, 0]}
+    with pytest.raises(KnowledgeError) as e:
+        calibration_from_msg(msg)
+    assert e.value.key == "D" and e.value.expected and e.value.hint
+
+
+_NUMBER = st.one_of(
+    st.floats(allow_nan=True, allow_infinity=True), st.sampled_from([0.0, -1.0, 1e300])
+)
+
+
+@settings(max_examples=60, deadline=None)
+@given(key=st.sampled_from(["K", "D", "R", "P"]), index=st.integers(0, 11), value=_NUMBER)
+def test_fuzzed_numbers_give_a_usable_camera_or_a_located_refusal(key, index, value):
+    import yaml
+
+    msg = yaml.safe_load(ROS1_ECHO.replace("---\n", ""))
+    msg[key][index % len(msg[key])] = value
+    try:
+        cal = calibration_from_msg(msg)
+    except KbError as e:
+        assert e.key == key and e.hint
+        return
+    assert cal.K[0, 0] > 0 and cal.K[1, 1] > 0 and cal.P[0, 0] > 0
+    assert all(np.isfinite(a).all() for a in (cal.K, cal.D, cal.R, cal.P))

@@ -5,8 +5,10 @@ from __future__ import annotations
 import numpy as np
 import pytest
 import yaml
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
-from kbtool.errors import KnowledgeError
+from kbtool.errors import KbError, KnowledgeError
 from kbtool.sensors.kalibr import camchain_yaml, read_camchain
 from kbtool.sensors.opencv_stereo import rig_extrinsics
 
@@ -94,3 +96,113 @@ def test_refusals_name_the_key(tmp_path, old, new, key):
     with pytest.raises(KnowledgeError) as e:
         read_camchain(_write(tmp_path, CAMCHAIN.replace(old, new, 1)))
     assert e.value.key == key and e.value.hint is not None
+
+
+T_ROWS = """  - [0.9999972564779, 0.0023150343, 0.0003131930, -0.1100738081]
+  - [-0.0023171710, 0.9998980486, 0.0140898358, 0.0003991822]
+  - [-0.0002805483, -0.0140905163, 0.9999006821, -0.0008539383]
+"""
+
+
+@pytest.mark.parametrize(
+    ("old", "new", "key", "code"),
+    [
+        ("intrinsics: [458.654,", "intrinsics: [0.0,", "cam0.intrinsics", "singular-calibration"),
+        (
+            "intrinsics: [458.654,",
+            "intrinsics: [-458.654,",
+            "cam0.intrinsics",
+            "negative-focal-length",
+        ),
+        (
+            "resolution: [752, 480]\n  rostopic: /cam0",
+            "resolution: [752.5, 480]\n  rostopic: /cam0",
+            "cam0.resolution",
+            "knowledge",
+        ),
+        (
+            "resolution: [752, 480]\n  rostopic: /cam0",
+            "resolution: [0, 480]\n  rostopic: /cam0",
+            "cam0.resolution",
+            "bad-image-size",
+        ),
+        (
+            T_ROWS,
+            "  - [0, 0, 0, -0.11]\n  - [0, 0, 0, 0]\n  - [0, 0, 0, 0]\n",
+            "cam1.T_cn_cnm1",
+            "knowledge",
+        ),  # singular rotation
+        (
+            T_ROWS,
+            "  - [1, 0, 0, 0]\n  - [0, 1, 0, 0]\n  - [0, 0, 1, 0]\n",
+            "cam1.T_cn_cnm1",
+            "knowledge",
+        ),  # zero baseline
+        (
+            T_ROWS,
+            "  - [1, 0, 0, 0.11]\n  - [0, 1, 0, 0]\n  - [0, 0, 1, 0]\n",
+            "cam1.T_cn_cnm1",
+            "knowledge",
+        ),  # cam1 on the left
+    ],
+)
+def test_bad_calibrations_are_refused_with_file_line_key_expected_and_hint(
+    tmp_path, old, new, key, code
+):
+    assert old in CAMCHAIN
+    p = _write(tmp_path, CAMCHAIN.replace(old, new, 1))
+    with pytest.raises(KnowledgeError) as e:
+        read_camchain(p)
+    err = e.value
+    assert (err.key, err.code) == (key, code), str(err)
+    assert err.path == p and err.line is not None and err.expected and err.hint
+
+
+@pytest.mark.parametrize(
+    ("old", "new", "line"),
+    [
+        ("intrinsics: [457.587,", "intrinsics: [.nan,", 19),
+        ("distortion_coeffs: [-0.28340811,", "distortion_coeffs: [.inf,", 4),
+    ],
+)
+def test_non_finite_numbers_are_refused_where_they_are_written(tmp_path, old, new, line):
+    p = _write(tmp_path, CAMCHAIN.replace(old, new, 1))
+    with pytest.raises(KbError, match="not a finite number") as e:
+        read_camchain(p)
+    assert e.value.path == p and e.value.line == line and e.value.hint
+
+
+_NUMBERS = st.lists(
+    st.one_of(st.floats(allow_nan=True, allow_infinity=True), st.sampled_from([0.0, -1.0])),
+    min_size=0,
+    max_size=5,
+)
+
+
+@settings(max_examples=60, deadline=None)
+@given(
+    cam=st.sampled_from(["cam0", "cam1"]),
+    key=st.sampled_from(["intrinsics", "distortion_coeffs", "resolution", "T_cn_cnm1"]),
+    values=_NUMBERS,
+)
+def test_fuzzed_camchains_give_a_usable_rig_or_a_located_refusal(
+    tmp_path_factory, cam, key, values
+):
+    doc = yaml.safe_load(CAMCHAIN)
+    if key == "T_cn_cnm1":
+        T = np.array(doc["cam1"][key], dtype=float)
+        T[: len(values[:3]), 3] = values[:3]
+        doc["cam1"][key] = T.tolist()
+    else:
+        doc[cam][key] = values
+    p = tmp_path_factory.mktemp("fuzz") / "camchain.yaml"
+    p.write_text(yaml.safe_dump(doc))
+    try:
+        rig = read_camchain(p)
+    except KbError as e:
+        assert e.path == p and (e.key or e.line is not None) and e.hint
+        return
+    for c in (rig.left, rig.right):
+        assert c.K[0, 0] > 0 and c.K[1, 1] > 0 and c.P[0, 0] > 0
+        assert all(np.isfinite(a).all() for a in (c.K, c.D, c.R, c.P))
+    assert rig.baseline > 0

@@ -3,16 +3,18 @@
 from __future__ import annotations
 
 import shutil
+from dataclasses import replace
 
 import numpy as np
 import pytest
 
 from kbtool.errors import KnowledgeError
+from kbtool.sensors.calibration import calibration_yaml
 from kbtool.sensors.camera_info_msg import msg_yaml
+from kbtool.sensors.image_sets import open_image_set
 from kbtool.sensors.kalibr import camchain_yaml
 from kbtool.sensors.opencv_stereo import write_opencv_stereo
 from kbtool.sensors.stereo_calibration import FORMATS, read_stereo_calibration
-from kbtool.sensors.image_sets import open_image_set
 
 from .conftest import SAMPLE
 
@@ -58,3 +60,19 @@ def test_no_calibration_is_refused(sample_copy):
 def test_format_table_names_files_once():
     files = [f for fmt in FORMATS for f in fmt.files]
     assert len(files) == len(set(files))
+
+
+@pytest.mark.parametrize("fmt", ["ros", "msg"])
+def test_a_pair_without_baseline_is_refused_at_the_right_camera(sample_copy, fmt):
+    rig = open_image_set(SAMPLE).stereo
+    P = rig.right.P.copy()
+    P[0, 3] = 0.0  # the right camera at the left one
+    right = replace(rig.right, P=P)
+    if fmt == "msg":
+        (sample_copy / "right.yaml").write_text(msg_yaml(right))
+    else:
+        (sample_copy / "right.yaml").write_text(calibration_yaml(right))
+    with pytest.raises(KnowledgeError) as e:
+        read_stereo_calibration(sample_copy, lambda: (640, 480))
+    assert e.value.path == sample_copy / "right.yaml"
+    assert e.value.key and e.value.expected and e.value.hint

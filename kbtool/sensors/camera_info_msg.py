@@ -41,8 +41,15 @@ def is_camera_info_msg(data: Any) -> bool:
     )
 
 
-def _fail(path: Path | None, key: str, problem: str, hint: str, line: int | None = None) -> None:
-    raise KnowledgeError(problem, path=path, key=key, line=line, hint=hint)
+def _fail(
+    path: Path | None,
+    key: str,
+    problem: str,
+    hint: str,
+    line: int | None = None,
+    expected: str | None = None,
+) -> None:
+    raise KnowledgeError(problem, path=path, key=key, line=line, hint=hint, expected=expected)
 
 
 def calibration_from_msg(
@@ -75,21 +82,38 @@ def calibration_from_msg(
     for name, (k1, k2, n) in _FIELDS.items():
         key = k2 if ros2 else k1
         if key not in data:
-            _fail(path, key, f"missing '{key}'", hint)
+            _fail(path, key, f"missing '{key}'", hint, expected=f"{n or 'N'} numbers")
         try:
             a = np.asarray(data[key], dtype=np.float64).ravel()
         except (TypeError, ValueError):
-            _fail(path, key, f"'{key}' is not a list of numbers", hint, line_of(key))
+            _fail(
+                path,
+                key,
+                f"'{key}' is not a list of numbers",
+                hint,
+                line_of(key),
+                f"{n or 'N'} numbers",
+            )
         if n is not None and a.size != n:
-            _fail(path, key, f"'{key}' has {a.size} values, expected {n}", hint, line_of(key))
+            _fail(
+                path,
+                key,
+                f"'{key}' has {a.size} values, expected {n}",
+                hint,
+                line_of(key),
+                f"{n} numbers",
+            )
         if not np.all(np.isfinite(a)):
-            _fail(path, key, f"'{key}' has a non-finite value", hint, line_of(key))
+            _fail(
+                path, key, f"'{key}' has a non-finite value", hint, line_of(key), "finite numbers"
+            )
         arrays[name] = a
     for key in ("width", "height"):
         v = data.get(key)
         if not isinstance(v, int) or isinstance(v, bool) or not 1 <= v <= 100_000:
             problem = f"missing '{key}'" if v is None else f"'{key}' must be a positive integer"
-            _fail(path, key, problem, hint, None if v is None else line_of(key))
+            line = None if v is None else line_of(key)
+            _fail(path, key, problem, hint, line, "an integer in 1..100000 [px]")
     model = data.get("distortion_model") or "plumb_bob"
     if model not in MODELS:
         _fail(

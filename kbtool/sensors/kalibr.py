@@ -37,7 +37,9 @@ def _numbers(path: Path, doc: Any, cam: str, key: str, n: int | None, shape=None
     entry = doc.data[cam]
     where = f"{cam}.{key}"
     if key not in entry:
-        raise KnowledgeError(f"missing '{key}'", path=path, key=where, hint=_HINT)
+        raise KnowledgeError(
+            f"missing '{key}'", path=path, key=where, expected=f"{n or shape} numbers", hint=_HINT
+        )
     line = doc.mark((cam, key)).line
     try:
         a = np.asarray(entry[key], dtype=np.float64)
@@ -48,10 +50,22 @@ def _numbers(path: Path, doc: Any, cam: str, key: str, n: int | None, shape=None
     if (n is not None and a.size != n) or (shape is not None and a.shape != shape):
         want = shape if shape is not None else n
         raise KnowledgeError(
-            f"'{key}' has shape {a.shape}, expected {want}", path=path, line=line, key=where
+            f"'{key}' has shape {a.shape}, expected {want}",
+            path=path,
+            line=line,
+            key=where,
+            expected=f"{want} numbers",
+            hint=_HINT,
         )
     if not np.all(np.isfinite(a)):
-        raise KnowledgeError(f"'{key}' has a non-finite value", path=path, line=line, key=where)
+        raise KnowledgeError(
+            f"'{key}' has a non-finite value",
+            path=path,
+            line=line,
+            key=where,
+            expected="finite numbers",
+            hint="NaN and infinity are not allowed; calibrate again",
+        )
     return a
 
 
@@ -80,7 +94,16 @@ def _camera(path: Path, doc: Any, cam: str) -> tuple[np.ndarray, np.ndarray, str
     fu, fv, pu, pv = _numbers(path, doc, cam, "intrinsics", 4)
     D = _numbers(path, doc, cam, "distortion_coeffs", 4)
     res = _numbers(path, doc, cam, "resolution", 2)
-    w, h = (int(v) if v == int(v) else float(v) for v in res)  # 752.5 is refused below
+    if np.any(res != np.round(res)) or np.any(np.abs(res) > 1e9):
+        raise KnowledgeError(
+            f"'resolution' must be two whole numbers, not {res.tolist()}",
+            path=path,
+            line=doc.mark((cam, "resolution")).line,
+            key=f"{cam}.resolution",
+            expected="[width, height] in pixels",
+            hint=_HINT,
+        )
+    w, h = (int(v) for v in res)
     K = np.array([[fu, 0.0, pu], [0.0, fv, pv], [0.0, 0.0, 1.0]])
 
     def at(key: str) -> Where:
@@ -96,7 +119,7 @@ def _camera(path: Path, doc: Any, cam: str) -> tuple[np.ndarray, np.ndarray, str
     check_calibration_arrays(
         w, h, K, D, np.eye(3), np.hstack([K, np.zeros((3, 1))]), path=path, where=where
     )
-    return K, D, _MODELS[dist], (int(w), int(h))
+    return K, D, _MODELS[dist], (w, h)
 
 
 def read_camchain(path: Path, limits: Limits = DEFAULT_LIMITS) -> StereoRig:
@@ -133,13 +156,15 @@ def read_camchain(path: Path, limits: Limits = DEFAULT_LIMITS) -> StereoRig:
             expected="a 4x4 transform with an orthonormal rotation (det +1)",
             hint=_HINT,
         )
-    if not np.linalg.norm(t) > 1e-6:
+    with np.errstate(over="ignore"):
+        baseline = float(np.linalg.norm(t))
+    if not 1e-6 < baseline < 1e6:
         raise KnowledgeError(
-            "'T_cn_cnm1' has a zero translation: the cameras are at one place, no baseline",
+            f"'T_cn_cnm1' has a translation of length {baseline:g}: no usable baseline",
             path=path,
             line=line,
             key="cam1.T_cn_cnm1",
-            expected="a baseline of more than 1e-6 m",
+            expected="a baseline between 1e-6 and 1e6 m",
             hint="cam1's translation is the stereo baseline in metres",
         )
     u, _, vt = np.linalg.svd(R)  # Kalibr prints ~1e-5: snap to the nearest rotation

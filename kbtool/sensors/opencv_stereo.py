@@ -63,7 +63,13 @@ def _read(path: Path, keys: tuple[str, ...]) -> dict[str, np.ndarray]:
             node = fs.getNode(key)
             m = None if node.empty() else node.mat()
             if m is None:
-                raise KnowledgeError(f"missing matrix '{key}'", path=path, key=key, hint=_HINT)
+                raise KnowledgeError(
+                    f"missing matrix '{key}'",
+                    path=path,
+                    key=key,
+                    expected=f"a {'x'.join(map(str, _SHAPES.get(key, ('N',))))} matrix",
+                    hint=_HINT,
+                )
             a = np.asarray(m, dtype=np.float64)
             shape = _SHAPES.get(key)
             if key == "T":
@@ -73,10 +79,17 @@ def _read(path: Path, keys: tuple[str, ...]) -> dict[str, np.ndarray]:
                     f"'{key}' is {a.shape[0]}x{a.shape[1]}, expected {shape[0]}x{shape[1]}",
                     path=path,
                     key=key,
+                    expected=f"a {shape[0]}x{shape[1]} matrix",
                     hint=_HINT,
                 )
             if not np.all(np.isfinite(a)):
-                raise KnowledgeError(f"'{key}' has a non-finite value", path=path, key=key)
+                raise KnowledgeError(
+                    f"'{key}' has a non-finite value",
+                    path=path,
+                    key=key,
+                    expected="finite numbers",
+                    hint="NaN and infinity are not allowed; calibrate again",
+                )
             out[key] = a
     finally:
         fs.release()
@@ -119,13 +132,14 @@ def read_opencv_stereo(intrinsics: Path, extrinsics: Path, size: tuple[int, int]
         cams.append(CameraCalibration(name, w, h, K, D, R, P, _model(D)))
     left, right = cams
     check_rotation(ext["R"], path=extrinsics, key="R")
-    baseline = float(np.linalg.norm(ext["T"]))
-    if not baseline > 0:
+    with np.errstate(over="ignore"):
+        baseline = float(np.linalg.norm(ext["T"]))
+    if not 0 < baseline < 1e6:
         raise KnowledgeError(
-            "'T' is zero: the cameras are at one place, no baseline",
+            f"'T' has a length of {baseline:g}: no usable baseline",
             path=extrinsics,
             key="T",
-            expected="a non-zero translation (the baseline, in metres)",
+            expected="a non-zero translation shorter than 1e6 (the baseline, in metres)",
             hint="calibrate with the board's square size in metres",
         )
     try:
