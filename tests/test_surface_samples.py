@@ -6,18 +6,29 @@ import numpy as np
 import trimesh
 
 from kbtool.geometry.transforms import make_transform, rpy_to_matrix
-from kbtool.vision.surface_samples import project_samples, project_samples_reference
+from kbtool.vision.surface_samples import (
+    project_samples,
+    project_samples_reference,
+    project_samples_uncached,
+)
+
+
+K = np.array([[200.0, 0, 60], [0, 200, 50], [0, 0, 1]])
+
+
+def _box_samples(n: int, seed: int, poses: int) -> tuple:
+    """Samples and normals of a small box, and random poses 0.3-0.6 m in front of the camera."""
+    rng = np.random.default_rng(seed)
+    mesh = trimesh.creation.box(extents=[0.1, 0.06, 0.04])
+    pts, face = trimesh.sample.sample_surface(mesh, n, seed=seed + 1)
+    T = np.stack([make_transform(rpy_to_matrix(rng.normal(0, 1, 3)),
+                                 [rng.normal(0, 0.05), rng.normal(0, 0.05), rng.uniform(0.3, 0.6)])
+                  for _ in range(poses)])
+    return pts, mesh.face_normals[face], T
 
 
 def test_projection_matches_the_reference():
-    rng = np.random.default_rng(0)
-    mesh = trimesh.creation.box(extents=[0.1, 0.06, 0.04])
-    pts, face = trimesh.sample.sample_surface(mesh, 150, seed=1)
-    nrm = mesh.face_normals[face]
-    K = np.array([[200.0, 0, 60], [0, 200, 50], [0, 0, 1]])
-    T = np.stack([make_transform(rpy_to_matrix(rng.normal(0, 1, 3)),
-                                 [rng.normal(0, 0.05), rng.normal(0, 0.05), rng.uniform(0.3, 0.6)])
-                  for _ in range(8)])
+    pts, nrm, T = _box_samples(150, 0, 8)
     fast = project_samples(T, pts, nrm, K, (100, 120))
     slow = project_samples_reference(T, pts, nrm, K, (100, 120))
     np.testing.assert_array_equal(fast[3], slow[3])
@@ -27,3 +38,19 @@ def test_projection_matches_the_reference():
     np.testing.assert_allclose(fast[2], slow[2])
     # a box seen from any side shows at most three of its faces: under 60 % of the samples
     assert 0.1 < ok.mean() < 0.6
+
+
+def test_the_second_call_with_the_same_arrays_reuses_the_projection():
+    pts, nrm, T = _box_samples(80, 1, 5)
+    first = project_samples(T, pts, nrm, K, (100, 120))
+    first[3][:] = False  # callers narrow the mask in place: the next one gets a fresh copy
+    again = project_samples(T, pts, nrm, K, (100, 120))
+    plain = project_samples_uncached(T, pts, nrm, K, (100, 120))
+    assert again[0] is first[0] and again[3] is not first[3]
+    for a, b in zip(again, plain, strict=True):
+        np.testing.assert_array_equal(a, b)
+    assert not again[0].flags.writeable and not again[2].flags.writeable
+    # a new pose array (even with equal values) is projected afresh
+    other = project_samples(T.copy(), pts, nrm, K, (100, 120))
+    assert other[0] is not first[0]
+    np.testing.assert_array_equal(other[0], plain[0])

@@ -5,14 +5,51 @@ depth coverage term (:mod:`kbtool.vision.shape_cue`) both look at the pixels
 under an object's visible surface; this module projects the samples once per
 call.  Distortion is ignored (pinhole ``K`` only): near the image centre of a
 calibrated camera it moves a sample by well under a pixel.
+
+With dense depth both cues score the same particles with the same samples in
+one likelihood evaluation, so :func:`project_samples` remembers its last call
+(by the identity of its arrays) and the second cue reuses the projection: about
+a third of an RGB-D evaluation's time.  :func:`project_samples_uncached` is the
+projection itself.
 """
 
 from __future__ import annotations
 
+from typing import Any
+
 import numpy as np
+
+#: The last call: ((arrays), shape, result), one tuple swapped in whole (see the module doc).
+_last: list[tuple[Any, ...]] = []
 
 
 def project_samples(
+    T_cam_obj: np.ndarray, samples: np.ndarray, normals: np.ndarray, K: np.ndarray, shape: tuple
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """:func:`project_samples_uncached`, reusing the last result for the very same arrays.
+
+    The same arrays means the same objects (``is``), not equal values, so a
+    new pose array is always projected afresh; an array changed in place
+    between two calls is not noticed, which no caller does.  ``u``, ``v`` and
+    ``z`` come back read-only, the mask as a fresh copy the caller may change.
+    """
+    args = (T_cam_obj, samples, normals, K)
+    last = _last[0] if _last else None
+    if (
+        last is not None
+        and all(a is b for a, b in zip(last[0], args, strict=True))
+        and last[1] == tuple(shape)
+    ):
+        u, v, z, ok = last[2]
+        return u, v, z, ok.copy()
+    u, v, z, ok = project_samples_uncached(T_cam_obj, samples, normals, K, shape)
+    for a in (u, v, z):
+        a.flags.writeable = False
+    _last[:] = [(args, tuple(shape), (u, v, z, ok))]
+    return u, v, z, ok.copy()
+
+
+def project_samples_uncached(
     T_cam_obj: np.ndarray, samples: np.ndarray, normals: np.ndarray, K: np.ndarray, shape: tuple
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
     """Pixels and depths of the samples that face the camera, for every particle.
