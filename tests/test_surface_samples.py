@@ -54,3 +54,17 @@ def test_the_second_call_with_the_same_arrays_reuses_the_projection():
     other = project_samples(T.copy(), pts, nrm, K, (100, 120))
     assert other[0] is not first[0]
     np.testing.assert_array_equal(other[0], plain[0])
+
+
+def test_each_thread_has_its_own_memory():
+    import threading
+
+    pts, nrm, T = _box_samples(40, 2, 3)
+    here = project_samples(T, pts, nrm, K, (100, 120))
+    there: list = []
+    worker = threading.Thread(target=lambda: there.append(project_samples(T, pts, nrm, K, (100, 120))))
+    worker.start()
+    worker.join()
+    assert there[0][0] is not here[0]  # projected afresh in the other thread
+    np.testing.assert_array_equal(there[0][0], here[0])
+    assert project_samples(T, pts, nrm, K, (100, 120))[0] is here[0]  # this thread's is kept

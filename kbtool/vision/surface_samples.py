@@ -15,12 +15,12 @@ projection itself.
 
 from __future__ import annotations
 
-from typing import Any
+import threading
 
 import numpy as np
 
-#: The last call: ((arrays), shape, result), one tuple swapped in whole (see the module doc).
-_last: list[tuple[Any, ...]] = []
+#: Per thread, ``last``: the last call's ((arrays), shape, result) (see the module doc).
+_memo = threading.local()
 
 
 def project_samples(
@@ -30,11 +30,12 @@ def project_samples(
 
     The same arrays means the same objects (``is``), not equal values, so a
     new pose array is always projected afresh; an array changed in place
-    between two calls is not noticed, which no caller does.  ``u``, ``v`` and
+    between two calls is not noticed, which no caller does.  Each thread has
+    its own memory (a Dask worker with several threads stays correct).  ``u``, ``v`` and
     ``z`` come back read-only, the mask as a fresh copy the caller may change.
     """
     args = (T_cam_obj, samples, normals, K)
-    last = _last[0] if _last else None
+    last = getattr(_memo, "last", None)
     if (
         last is not None
         and all(a is b for a, b in zip(last[0], args, strict=True))
@@ -45,7 +46,7 @@ def project_samples(
     u, v, z, ok = project_samples_uncached(T_cam_obj, samples, normals, K, shape)
     for a in (u, v, z):
         a.flags.writeable = False
-    _last[:] = [(args, tuple(shape), (u, v, z, ok))]
+    _memo.last = (args, tuple(shape), (u, v, z, ok))
     return u, v, z, ok.copy()
 
 
