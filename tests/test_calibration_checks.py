@@ -50,3 +50,22 @@ def test_check_intrinsics_shape():
     with pytest.raises(KnowledgeError) as e:
         check_intrinsics(np.eye(2))
     assert e.value.code == "bad-shape"
+
+
+def test_where_names_the_part_as_the_format_spells_it(tmp_path):
+    from kbtool.sensors.calibration_checks import Where
+
+    other = tmp_path / "extrinsics.yml"
+    where = {"camera_matrix": Where(tmp_path / "intrinsics.yml", "M1", 4),
+             "rectification_matrix": Where(other, "R1")}
+    with pytest.raises(KnowledgeError) as e:
+        check_calibration_arrays(640, 480, np.diag([0.0, 500, 1]), np.zeros(5), np.eye(3), P,
+                                 path=tmp_path / "x.yml", where=where)
+    assert (e.value.path, e.value.key, e.value.line) == (tmp_path / "intrinsics.yml", "M1", 4)
+    assert "M1" in e.value.problem and e.value.expected and e.value.hint
+    with pytest.raises(KnowledgeError) as e:
+        check_calibration_arrays(640, 480, K, np.zeros(5), np.zeros((3, 3)), P, where=where)
+    assert (e.value.path, e.value.key) == (other, "R1")
+    with pytest.raises(KnowledgeError) as e:  # parts not in `where` keep their ROS names
+        check_calibration_arrays(640, 480, K, np.zeros(3), np.eye(3), P, path=other, where=where)
+    assert (e.value.path, e.value.key) == (other, "distortion_coefficients")
