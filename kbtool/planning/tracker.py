@@ -22,9 +22,6 @@ from kbtool.planning.support_polygon import com_margin, foot_corners, support_po
 #: Most IK steps per trajectory sample.
 STEPS_PER_SAMPLE = 8
 
-#: Most IK steps per sample while its soles are still off their stance poses.
-FOOT_STEPS_PER_SAMPLE = 3 * STEPS_PER_SAMPLE
-
 #: A sample's hands are close enough to their interpolated poses within these [m], [rad].
 SAMPLE_POSITION_TOLERANCE = 1e-3
 SAMPLE_ROTATION_TOLERANCE = np.radians(1.0)
@@ -98,14 +95,12 @@ class Tracker:
         for name, T in targets.items():
             self.hands[name].set_target(pin.SE3(T[:3, :3], T[:3, 3]))
         barriers = [self.com_barrier] + ([collision] if collision is not None else [])
-        for step in range(FOOT_STEPS_PER_SAMPLE):
+        for _ in range(STEPS_PER_SAMPLE):
             frames, feet = self.frames(q)
             feet_off = max(
                 float(np.linalg.norm(F[:3, 3] - T[:3, 3]))
                 for F, T in zip(feet, self.foot_targets, strict=True)
             )
-            if step >= STEPS_PER_SAMPLE and feet_off <= SAMPLE_FOOT_TOLERANCE:
-                break  # past the hands' budget: the steps only bring the feet back
             if feet_off <= SAMPLE_FOOT_TOLERANCE and all(
                 np.linalg.norm(frames[n][:3, 3] - T[:3, 3]) <= SAMPLE_POSITION_TOLERANCE
                 and np.linalg.norm(pin.log3(frames[n][:3, :3].T @ T[:3, :3]))

@@ -11,8 +11,9 @@ Locked joints (grippers) move linearly between their key values.  A hand that
 carries the object follows the object's key-frame motion instead (its pose
 interpolated between the key postures, the grasp rigid in the hand:
 :mod:`kbtool.planning.hold`).  The IK of one sample is
-:class:`~kbtool.planning.tracker.Tracker`; an attempt with a sample whose soles
-it cannot bring within :data:`SAMPLE_FOOT_LIMIT` gives way to the next.
+:class:`~kbtool.planning.tracker.Tracker`; where it cannot bring a sample's soles
+within :data:`SAMPLE_FOOT_LIMIT`, the segment's later attempts are tried for one
+that does.
 
 Every sample is checked for collisions: robot against itself and the fixed
 objects (the watched pairs of the collision barrier, on convex hulls, and the
@@ -45,9 +46,9 @@ from kbtool.planning.tracker import Tracker
 #: Default trajectory rate [Hz].
 RATE = 20.0
 
-#: An attempt at a segment with a sample whose soles stay farther than this from their
-#: stance poses gives way to the next attempt (half the 1 mm a plan promises); when
-#: every attempt that clears the obstacles does, the first is kept and its sole error
+#: A segment whose first clear attempt has a sample with the soles farther than this
+#: from their stance poses tries the later attempts for one that holds them (half the
+#: 1 mm a plan promises); when none does, the first is kept and its sole error is
 #: reported (``max_foot_error_m``) [m].
 SAMPLE_FOOT_LIMIT = 5e-4
 
@@ -111,6 +112,21 @@ class _Checks:
     checker: CollisionChecker
     barrier: CollisionBarrier
     carried: CarriedObject | None
+
+
+def _slides(rm: RobotModel, qs: list[np.ndarray], feet: list[np.ndarray]) -> bool:
+    """Whether a sole at any full configuration of ``qs`` is off ``feet`` (4, 4 each).
+
+    Off means farther than :data:`SAMPLE_FOOT_LIMIT` [m].
+    """
+    for q in qs:
+        now = foot_poses(rm, reduced_configuration(rm, q))
+        if any(
+            np.linalg.norm(A[:3, 3] - B[:3, 3]) > SAMPLE_FOOT_LIMIT
+            for A, B in zip(now, feet, strict=True)
+        ):
+            return True
+    return False
 
 
 class _SoleSlide(Exception):
@@ -220,27 +236,29 @@ def _segment(
     attempts = [(False, 0.0)]
     if checks.settings.avoid_collisions:
         attempts += [(True, 0.0)] + [(True, h) for h in DETOURS]
-    slid: list[int] = []
     for i in range(last.attempt, len(attempts)):
+        found = _Worst()
         try:
-            out = _track(checks, a, b, us, feet, clock, worst, attempts[i])
-            last.attempt = i
-            return out
-        except _SoleSlide:
-            slid.append(i)
+            out = _track(checks, a, b, us, feet, clock, found, attempts[i], strict=False)
         except PlanningError as e:
             if e.reason != "collision":
                 raise
             failure = failure or e
-    for i in slid:  # each attempt that did not collide let a foot slide: the first clear one
-        try:
-            out = _track(checks, a, b, us, feet, clock, worst, attempts[i], strict=False)
-            last.attempt = i
-            return out
-        except PlanningError as e:
-            if e.reason != "collision":
-                raise
-            failure = failure or e
+            continue
+        last.attempt = i
+        if _slides(checks.rm, out, feet):  # a later attempt may hold the soles
+            for j in range(i + 1, len(attempts)):
+                better = _Worst()
+                try:
+                    out = _track(checks, a, b, us, feet, clock, better, attempts[j])
+                except (PlanningError, _SoleSlide):
+                    continue
+                found = better
+                break
+        worst.foot = max(worst.foot, found.foot)
+        worst.com = min(worst.com, found.com)
+        worst.clear = min(worst.clear, found.clear)
+        return out
     assert failure is not None
     raise failure
 
