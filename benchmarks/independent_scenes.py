@@ -176,6 +176,7 @@ def evaluate_localization(kb_dir: Path, set_dir: Path, seed: int) -> dict:
     kb = load_knowledge(kb_dir)
     rng = np.random.default_rng(seed)
     rows = []
+    cpu0, wall0 = time.process_time(), time.perf_counter()
     for f in open_image_set(set_dir):
         if not isinstance(f, Frame):
             continue
@@ -186,17 +187,54 @@ def evaluate_localization(kb_dir: Path, set_dir: Path, seed: int) -> dict:
         rec = Recognizer(kb, RecognitionOptions(objects=[], localize=["table"],
                                                 seed=int(rng.integers(1 << 30)),
                                                 camera_prior_error=error))
-        loc = rec.process(f).localization[0]
-        rows.append((loc.error_position, np.degrees(loc.error_rotation), loc.recognized))
-    pos = np.array([r[0] for r in rows])
-    rot = np.array([r[1] for r in rows])
-    ok = np.array([r[2] for r in rows])
+        r = rec.process(f)
+        loc, obj = r.localization[0], r.objects[0]
+        rows.append({"im_id": f.im_id, "error_m": round(float(loc.error_position), 4),
+                     "error_deg": round(float(np.degrees(loc.error_rotation)), 3),
+                     "prior_m": round(float(np.linalg.norm(error[:3])), 4),
+                     "prior_deg": round(float(np.degrees(np.linalg.norm(error[3:]))), 2),
+                     "confident": bool(loc.recognized), "reason": obj.reason})
+    pos = np.array([r["error_m"] for r in rows])
+    rot = np.array([r["error_deg"] for r in rows])
+    ok = np.array([r["confident"] for r in rows])
     bad = (pos > 0.02) | (rot > 1.0)
     return {"frames": len(rows), "median_error_m": round(float(np.median(pos)), 4),
+            "median_error_deg": round(float(np.median(rot)), 3),
             "worst_error_m": round(float(pos.max()), 4),
             "worst_error_deg": round(float(rot.max()), 2),
-            "confident": int(ok.sum()), "confident_but_off": int(np.sum(ok & bad)),
-            "off_flagged": int(np.sum(~ok & bad))}
+            "worst_confident_error_m": round(float(pos[ok].max()), 4) if ok.any() else None,
+            "worst_confident_error_deg": round(float(rot[ok].max()), 2) if ok.any() else None,
+            "confident": int(ok.sum()), "not_confident": int((~ok).sum()),
+            "confident_but_off": int(np.sum(ok & bad)), "off_flagged": int(np.sum(~ok & bad)),
+            "cpu_seconds_per_frame": round((time.process_time() - cpu0) / max(len(rows), 1), 2),
+            "wall_seconds_per_frame": round((time.perf_counter() - wall0) / max(len(rows), 1), 2),
+            "rows": rows}
+
+
+def _copy_knowledge(root: Path) -> Path:
+    """The benchmark's knowledge copied under ``root`` (without any world state)."""
+    kb_dir = root / "knowledge"
+    shutil.copytree(HERE / "independent" / "knowledge", kb_dir,
+                    ignore=shutil.ignore_patterns("state"))
+    return kb_dir
+
+
+def localize_only(args: argparse.Namespace) -> dict:
+    """Render RGB-D sets under both lights (no histograms, no object recognition); localise."""
+    result: dict = {"experiment": "independent_scenes/localize", "frames": args.frames,
+                    "seed": args.seed, "renderer": "mujoco " + __import__("mujoco").__version__}
+    with tempfile.TemporaryDirectory() as tmp:
+        root = Path(tmp)
+        kb_dir = _copy_knowledge(root)
+        figures = {}
+        for k, light in enumerate(ms.LIGHTS):
+            frames = render_frames(light, args.frames, args.seed + 1000 * k)
+            sets = write_sets(frames, root / light)
+            figures[light] = evaluate_localization(kb_dir, sets["rgbd"], args.seed)
+        result["figures"] = figures
+        if args.keep is not None:
+            shutil.copytree(root, args.keep, dirs_exist_ok=True)
+    return result
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -209,7 +247,8 @@ def main(argv: list[str] | None = None) -> int:
                         help="recognise the sets and knowledge kept by an earlier --keep")
     parser.add_argument("--layouts", default="rgbd,stereo", help="with --reuse: which sets")
     parser.add_argument("--localize", action="store_true",
-                        help="only self-localisation against the table (RGB-D sets)")
+                        help="only self-localisation against the table (RGB-D sets; renders "
+                        "without learning histograms unless --reuse)")
     args = parser.parse_args(argv)
     if args.reuse is not None and args.localize:
         figures = {light: evaluate_localization(args.reuse / "knowledge",
@@ -217,6 +256,9 @@ def main(argv: list[str] | None = None) -> int:
                    for light in ms.LIGHTS}
         print(json.dumps({"experiment": "independent_scenes/localize", "reused": str(args.reuse),
                           "figures": figures}, indent=1))
+        return 0
+    if args.localize:
+        print(json.dumps(localize_only(args), indent=1))
         return 0
     if args.reuse is not None:
         figures = {f"{layout}/{light}": evaluate_set(args.reuse / "knowledge",
@@ -230,9 +272,7 @@ def main(argv: list[str] | None = None) -> int:
                     "seed": args.seed, "renderer": "mujoco " + __import__("mujoco").__version__}
     with tempfile.TemporaryDirectory() as tmp:
         tmp = Path(tmp)
-        kb_dir = tmp / "knowledge"
-        shutil.copytree(HERE / "independent" / "knowledge", kb_dir,
-                        ignore=shutil.ignore_patterns("state"))
+        kb_dir = _copy_knowledge(tmp)
         result["separability"] = learn_histograms(kb_dir, args.seed + 50_000, args.train)
         figures = {}
         for k, light in enumerate(ms.LIGHTS):

@@ -332,12 +332,15 @@ def _summary(report: SetReport) -> None:
         typer.echo(f"{name:<16}{len(objs):>7}{ok:>12}{std:>15.1f}{tw:>12.4f}{t:>10.2f}")
     for r in report.frames:
         for loc in r.localization:
+            line = (
+                f"frame {r.im_id}: camera localised against {loc.instance}: corrected by "
+                f"{loc.correction_position * 100:.1f} cm, "
+                f"{loc.correction_rotation * 57.2958:.2f} deg"
+            )
             if loc.error_position is not None and loc.error_rotation is not None:
-                typer.echo(
-                    f"frame {r.im_id}: camera localised against {loc.instance}: "
-                    f"{loc.error_position * 100:.1f} cm, "
-                    f"{loc.error_rotation * 57.2958:.1f} deg from the set's pose "
-                    f"(corrected by {loc.correction_position * 100:.1f} cm, "
-                    f"{loc.correction_rotation * 57.2958:.1f} deg; "
-                    f"{'confident' if loc.recognized else 'not confident'})"
+                line += (
+                    f"; {loc.error_position * 100:.1f} cm, "
+                    f"{loc.error_rotation * 57.2958:.2f} deg from the set's pose"
                 )
+            verdict = "confident" if loc.recognized else f"not confident: {loc.reason}"
+            typer.echo(f"{line}; {verdict}")

@@ -12,12 +12,13 @@ camera's (and the robot's) pose.
 from __future__ import annotations
 
 import time
+from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
 
 from kbtool.errors import UsageError
-from kbtool.geometry.transforms import make_transform, rotation_angle, rpy_to_matrix
+from kbtool.geometry.transforms import rotation_angle
 from kbtool.knowledge.knowledge_base import KnowledgeBase
 from kbtool.knowledge.render_scene import build_scene
 from kbtool.knowledge.viewpoints import base_pose, head_camera_offsets
@@ -46,6 +47,7 @@ from kbtool.vision.recognition_types import (
     ObjectResult,
     RecognitionOptions,
 )
+from kbtool.vision.self_localization import localize_camera, offset_camera
 
 
 def _plane_for(kb: KnowledgeBase, instance: str) -> tuple[np.ndarray, np.ndarray | None]:
@@ -67,38 +69,15 @@ class Check:
         best_log_likelihood: summed log-likelihood of the estimate's best particle.
         second: the best hypothesis away from the estimate, if any.
         second_cues: cue -> likelihood there.
+        points: (P, 3) the measured points the object was scored on, world frame [m].
+        log_likelihood: (N, 4, 4) poses -> (N,) the summed cue log-likelihoods used.
     """
 
     best_log_likelihood: float
     second: SecondMode | None
     second_cues: dict[str, float] | None
-
-
-def offset_camera(T_world_cam: np.ndarray, error: tuple[float, ...]) -> np.ndarray:
-    """A camera pose made wrong on purpose (to rehearse a bad prior).
-
-    Args:
-        T_world_cam: (4, 4) the camera pose.
-        error: ``(dx, dy, dyaw)``: a base move on the floor, turning about the
-            world's z axis through its origin [m, rad]; or ``(dx, dy, dz, droll,
-            dpitch, dyaw)``: the camera centre moved in the world frame and the
-            camera turned about its centre by world roll-pitch-yaw [m, rad].
-    """
-    e = [float(v) for v in error]
-    if len(e) == 3:
-        dx, dy, dyaw = e
-        R = rpy_to_matrix(np.array([0.0, 0.0, dyaw]))
-        return make_transform(R, np.array([dx, dy, 0.0])) @ T_world_cam
-    if len(e) != 6:
-        raise UsageError(
-            f"a camera prior offset has 3 or 6 values, not {len(e)}",
-            key="--camera-prior-offset",
-            hint="dx,dy,dz,droll,dpitch,dyaw",
-        )
-    T = T_world_cam.copy()
-    T[:3, :3] = rpy_to_matrix(np.array(e[3:])) @ T_world_cam[:3, :3]
-    T[:3, 3] = T_world_cam[:3, 3] + np.array(e[:3])
-    return T
+    points: np.ndarray
+    log_likelihood: Callable[[np.ndarray], np.ndarray]
 
 
 class Recognizer:
@@ -332,7 +311,7 @@ class Recognizer:
             best_T = p.matrices()[est.best]
             other = second_mode(est, space, loglik, settings, separation(models.radius), self.rng)
         self.particles[name] = p
-        check = Check(best_ll, other, None)
+        check = Check(best_ll, other, None, pts, loglik)
         if other is not None:
             check.second_cues = cues_at(other.particles.matrices()[other.estimate.best])
         return p, est, cues_at(best_T), check
@@ -380,12 +359,31 @@ class Recognizer:
     ) -> tuple[ObjectResult, Localization]:
         t0 = time.perf_counter()
         _, est, cues, check = self._run(name, ctx, fixed=True)
-        known = self.kb.instance(name).T_world_object
-        correction = known @ np.linalg.inv(est.T_world_object)
-        T_world_cam = correction @ ctx.T_world_cam
+        entry = self.kb.instance(name)
+        known, rec = entry.T_world_object, entry.knowledge.recognition
+        starts = [est.T_world_object]
+        if check.second is not None:
+            starts.append(check.second.T_world_object)
+        corr = localize_camera(
+            self.models[name],
+            self.kb.geometry(name).mesh,
+            ctx,
+            known,
+            starts,
+            check.points,
+            check.log_likelihood,
+            self._space(name, fixed=True)[0].kind,
+            (rec.spread.position, rec.spread.rotation),
+            (rec.confidence.max_std_position, rec.confidence.max_std_rotation),
+        )
+        T_world_cam = corr.T_world_cam
         obj = self._result(name, ctx, est, cues, check, t0, known)
+        if corr.observability.reasons:
+            obj.recognized = False
+            obj.reason = "; ".join([r for r in [obj.reason] if r] + corr.observability.reasons)
         obj.T_cam_object = np.linalg.inv(T_world_cam) @ known
-        loc = Localization(name, obj.recognized, T_world_cam)
+        loc = Localization(name, obj.recognized, T_world_cam, reason=obj.reason)
+        loc.std = corr.observability.std
         loc.correction_position = float(np.linalg.norm(T_world_cam[:3, 3] - ctx.T_world_cam[:3, 3]))
         loc.correction_rotation = float(
             rotation_angle(T_world_cam[:3, :3].T @ ctx.T_world_cam[:3, :3])
@@ -404,4 +402,11 @@ class Recognizer:
         return obj, loc
 
 
-__all__ = ["FrameResult", "Localization", "ObjectResult", "RecognitionOptions", "Recognizer"]
+__all__ = [
+    "FrameResult",
+    "Localization",
+    "ObjectResult",
+    "RecognitionOptions",
+    "Recognizer",
+    "offset_camera",
+]

@@ -132,6 +132,10 @@ class Localization:
         error_rotation: rotation to the set's camera pose [rad], when it has one.
         correction_position: how far the camera was moved from its prior [m].
         correction_rotation: how far it was turned [rad].
+        reason: why it is not confident ('' when it is).
+        std: (6,) posterior standard deviations of the correction, translation
+            then rotation (world axes, about the camera centre) [m, rad]; zero for
+            axes the state space holds fixed.
     """
 
     instance: str
@@ -142,6 +146,8 @@ class Localization:
     error_rotation: float | None = None
     correction_position: float = 0.0
     correction_rotation: float = 0.0
+    reason: str = ""
+    std: np.ndarray = field(default_factory=lambda: np.zeros(6))
 
 
 @dataclass

@@ -48,6 +48,8 @@ def frame_json(r: FrameResult) -> dict[str, Any]:
                 "error_rotation": loc.error_rotation,
                 "correction_position": loc.correction_position,
                 "correction_rotation": loc.correction_rotation,
+                "reason": loc.reason,
+                "std": [float(x) for x in loc.std],
             }
         )
     out: dict[str, Any] = {"im_id": r.im_id}

@@ -1,0 +1,155 @@
+"""Self-localisation: the camera pose a fixed object's appearance implies, and how sure it is.
+
+The recogniser's particle filter estimates where a fixed object *appears* to
+be when the frame is scored with the camera prior; here that becomes a camera
+correction (:func:`localize_camera`):
+
+1. **several hypotheses**: the filter's estimate, its second mode (if any)
+   and the prior itself are each refined by Gauss-Newton on the depth points
+   and matched image edges with the camera prior as a Gaussian
+   (:mod:`kbtool.vision.pose_refinement`);
+2. **the best one** by the cue likelihood the filter uses plus the prior's
+   log-density (the maximum a posteriori hypothesis);
+3. **observability**: the information ``H`` of its measurements about the
+   6-DoF twist (:mod:`kbtool.vision.pose_information`); a direction it
+   hardly reaches (the slide along a straight edge; the position on a table
+   top seen only in depth) keeps the prior's spread and makes the result not
+   confident, with the direction in the reason.  Along such a direction the
+   refinement keeps the prior rather than the filter's drift.
+
+Not reliable when every hypothesis settled on a wrong alignment that is
+locally well constrained (an edge matched to its neighbour): the information
+is computed where the refinement ended, so it vouches for that alignment.
+The filter's own spread and second-mode checks still apply.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass
+
+import numpy as np
+import trimesh
+
+from kbtool.errors import UsageError
+from kbtool.geometry.transforms import make_transform, rpy_to_matrix
+from kbtool.vision.cue_models import ObjectModels
+from kbtool.vision.frame_context import FrameContext
+from kbtool.vision.pose_information import Observability, apparent_twist, observability
+from kbtool.vision.pose_refinement import Rows, refine, rows_at
+
+#: A direction is not pinned down when its posterior spread exceeds this share of
+#: the prior's (the measurements shrank its variance less than four-fold), even
+#: within the knowledge's ``max_std_*``.
+MAX_PRIOR_SHARE = 0.5
+
+
+def offset_camera(T_world_cam: np.ndarray, error: tuple[float, ...]) -> np.ndarray:
+    """A camera pose made wrong on purpose (to rehearse a bad prior).
+
+    Args:
+        T_world_cam: (4, 4) the camera pose.
+        error: ``(dx, dy, dyaw)``: a base move on the floor, turning about the
+            world's z axis through its origin [m, rad]; or ``(dx, dy, dz, droll,
+            dpitch, dyaw)``: the camera centre moved in the world frame and the
+            camera turned about its centre by world roll-pitch-yaw [m, rad].
+
+    Raises:
+        UsageError: not 3 or 6 values.
+    """
+    e = [float(v) for v in error]
+    if len(e) == 3:
+        dx, dy, dyaw = e
+        R = rpy_to_matrix(np.array([0.0, 0.0, dyaw]))
+        return make_transform(R, np.array([dx, dy, 0.0])) @ T_world_cam
+    if len(e) != 6:
+        raise UsageError(
+            f"a camera prior offset has 3 or 6 values, not {len(e)}",
+            key="--camera-prior-offset",
+            hint="dx,dy,dz,droll,dpitch,dyaw",
+        )
+    T = T_world_cam.copy()
+    T[:3, :3] = rpy_to_matrix(np.array(e[3:])) @ T_world_cam[:3, :3]
+    T[:3, 3] = T_world_cam[:3, 3] + np.array(e[:3])
+    return T
+
+
+@dataclass
+class Correction:
+    """A camera correction and how well the frame pins it down.
+
+    Attributes:
+        T_world_cam: (4, 4) the corrected camera pose [m].
+        T_seen: (4, 4) where the object appears from the camera prior, refined [m].
+        twist: (6,) the apparent move of the object the correction undoes,
+            about the camera centre [m, rad].
+        observability: the posterior's spread and weak directions.
+        hypotheses: how many starting poses were refined.
+    """
+
+    T_world_cam: np.ndarray
+    T_seen: np.ndarray
+    twist: np.ndarray
+    observability: Observability
+    hypotheses: int
+
+
+#: Twist axes each fixed-object state space can move: 6-DoF, or a base on the floor.
+STATE_AXES = {"6dof": [0, 1, 2, 3, 4, 5], "xy_yaw": [0, 1, 5]}
+
+
+def localize_camera(
+    models: ObjectModels,
+    mesh: trimesh.Trimesh,
+    ctx: FrameContext,
+    T_known: np.ndarray,
+    starts: list[np.ndarray],
+    points_world: np.ndarray,
+    log_likelihood: Callable[[np.ndarray], np.ndarray],
+    state: str,
+    prior_std: tuple[float, float],
+    max_std: tuple[float, float],
+) -> Correction:
+    """The camera pose from a fixed object's hypotheses, refined, ranked and checked.
+
+    Args:
+        models: the object's cue models.
+        mesh: its mesh, object frame [m].
+        ctx: the frame, scored with the camera prior.
+        T_known: (4, 4) the object's pose in the knowledge [m].
+        starts: (4, 4) poses where the object may appear (the filter's answers) [m].
+        points_world: (P, 3) measured points near the object, world frame [m].
+        log_likelihood: (N, 4, 4) poses -> (N,) the filter's summed cue log-likelihoods.
+        state: ``6dof`` or ``xy_yaw`` (a base on the floor: x, y and yaw only).
+        prior_std: the camera prior's (position [m], rotation [rad]) standard deviation.
+        max_std: the most (position [m], rotation [rad]) spread a confident result may keep.
+    """
+    c = ctx.T_world_cam[:3, 3]
+    axes = STATE_AXES[state]
+    depth = float(np.linalg.norm(T_known[:3, 3] - c))
+    info = np.array([prior_std[0] ** -2] * 3 + [prior_std[1] ** -2] * 3)
+    gates = (models.edges.max_dist, models.edges.sigma) if models.edges else (0.0, 0.0)
+
+    def rows(T: np.ndarray, gate: float) -> Rows:
+        return rows_at(models, mesh, ctx, T, points_world, depth, gate)
+
+    def prior_twist(T: np.ndarray) -> np.ndarray:
+        return apparent_twist(T_known, T, c)
+
+    best: tuple[float, np.ndarray, Rows] | None = None
+    for T0 in [*starts, T_known]:
+        T, m = refine(T0, rows, prior_twist, info, axes, c, gates)
+        d = prior_twist(T)[axes]
+        score = float(log_likelihood(T[None])[0]) - 0.5 * float(np.sum(info[axes] * d * d))
+        if best is None or score > best[0]:
+            best = (score, T, m)
+    assert best is not None
+    _, T, m = best
+    limits = (
+        min(max_std[0], MAX_PRIOR_SHARE * prior_std[0]),
+        min(max_std[1], MAX_PRIOR_SHARE * prior_std[1]),
+    )
+    obs = observability(m.information()[np.ix_(axes, axes)], axes, prior_std, limits)
+    # the object appears at T from the prior: the camera is where it sees it at T_known
+    T_world_cam = T_known @ np.linalg.inv(T) @ ctx.T_world_cam
+    return Correction(T_world_cam, T, prior_twist(T), obs, len(starts) + 1)

@@ -1,0 +1,126 @@
+"""kbtool.vision.self_localization: the camera correction, and a slide flagged not confident."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from kbtool.geometry.transforms import make_transform, rotation_angle, rpy_to_matrix
+from kbtool.vision.pose_information import apparent_twist, twist_matrix
+from kbtool.vision.self_localization import offset_camera
+
+BOX = """kind: object
+name: {name}
+description: A fixed box with straight edges, for self-localisation tests.
+mobility: fixed
+shape:
+  type: box
+  size: [{sx}, {sy}, {sz}]
+  origin: {{xyz: [0.0, 0.0, {hz}]}}
+appearance:
+  color: [0.62, 0.48, 0.33]
+visual:
+  shape: {{enabled: true, sigma: 0.01, gate: 0.03}}
+  color: {{enabled: false}}
+  edges: {{enabled: true, sigma: 6.0, segments: auto, feature_angle: 0.52}}
+recognition:
+  state: 6dof
+  particles: 400
+  iterations: 12
+  spread: {{position: 0.05, rotation: 0.05}}
+  confidence: {{max_std_position: 0.02, max_std_rotation: 0.05}}
+"""
+
+ENV = """kind: environment
+name: localisation_test
+description: One fixed box on the floor.
+spots:
+  - {{name: home, xy: [-1.0, 0.0], yaw: 0.0}}
+instances:
+  - name: block
+    object: objects/{name}.yaml
+    pose: {{xyz: [0.0, 0.0, 0.0]}}
+"""
+
+
+def _kb(tmp_path: Path, size: tuple[float, float, float]):
+    from kbtool.knowledge.knowledge_base import load_knowledge
+
+    root = tmp_path / "kb"
+    (root / "objects").mkdir(parents=True)
+    (root / "objects" / "block.yaml").write_text(
+        BOX.format(name="block", sx=size[0], sy=size[1], sz=size[2], hz=size[2] / 2)
+    )
+    (root / "environment.yaml").write_text(ENV.format(name="block"))
+    return load_knowledge(root)
+
+
+def _frame(kb, eye, target):
+    """One RGB-D frame of the knowledge's scene, rendered by kbtool, with its true pose."""
+    from kbtool.knowledge.render_scene import build_scene
+    from kbtool.knowledge.viewpoints import look_at
+    from kbtool.scene.raycast import render_view
+    from kbtool.scene.shading import Lighting, Sensor, Texture
+    from kbtool.sensors.camera import PinholeCamera
+    from kbtool.sensors.image_sets import Frame
+
+    cam = PinholeCamera(np.array([[300.0, 0, 159.5], [0, 300.0, 119.5], [0, 0, 1]]), 320, 240)
+    T = look_at(np.asarray(eye), np.asarray(target))
+    view = render_view(build_scene(kb), cam, T, Lighting(), Sensor(depth_noise=0.001),
+                       Texture(), np.random.default_rng(0))
+    return Frame(0, view.bgr, cam, depth=view.depth, T_world_cam=T)
+
+
+def _localize(kb, frame, error, seed=1):
+    from kbtool.vision.recognition import RecognitionOptions, Recognizer
+
+    rec = Recognizer(kb, RecognitionOptions(objects=[], localize=["block"], seed=seed,
+                                            camera_prior_error=error))
+    r = rec.process(frame)
+    return r.localization[0], r.objects[0]
+
+
+def test_twist_round_trip():
+    c = np.array([0.3, -0.2, 1.2])
+    T_known = make_transform(rpy_to_matrix([0.1, -0.2, 0.3]), [0.5, 0.1, 0.0])
+    D = make_transform(rpy_to_matrix([0.01, 0.02, -0.03]), [0.02, -0.01, 0.03])
+    delta = apparent_twist(T_known, D @ T_known, c)
+    np.testing.assert_allclose(twist_matrix(delta, c), D, atol=1e-12)
+
+
+def test_offset_camera_is_re_exported_by_recognition():
+    from kbtool.vision import recognition
+
+    assert recognition.offset_camera is offset_camera
+
+
+@pytest.mark.slow
+def test_a_box_in_full_view_localises_the_camera_confidently(tmp_path):
+    kb = _kb(tmp_path, (0.5, 0.4, 0.4))
+    frame = _frame(kb, [-0.7, -0.45, 1.05], [0.0, 0.0, 0.3])
+    error = (0.03, -0.02, 0.02, 0.0, np.radians(1.5), np.radians(-1.5))
+    loc, obj = _localize(kb, frame, error)
+    assert loc.recognized, obj.reason
+    assert loc.error_position is not None and loc.error_rotation is not None
+    assert loc.error_position < 0.01 and np.degrees(loc.error_rotation) < 0.5
+    assert loc.correction_position > 0.02  # the prior was corrected, not kept
+    assert np.all(loc.std < 0.01)
+
+
+@pytest.mark.slow
+def test_a_slide_along_one_long_edge_is_flagged(tmp_path):
+    """A 4 m bar seen from 0.7 m at its middle: nothing fixes the camera along the bar."""
+    kb = _kb(tmp_path, (0.4, 4.0, 0.4))
+    frame = _frame(kb, [-0.7, 0.0, 0.9], [0.0, 0.0, 0.35])
+    error = (0.0, 0.04, 0.0, 0.0, 0.0, 0.0)  # 4 cm along the bar
+    loc, obj = _localize(kb, frame, error)
+    assert not loc.recognized
+    assert "slide" in obj.reason and "[0.0, 1.0, 0.0]" in obj.reason.replace("-0.0", "0.0")
+    assert loc.std[1] > 0.02  # y: the prior's spread remains
+    assert loc.std[0] < 0.01 and loc.std[2] < 0.01  # x and z are measured
+    # the camera stays at its prior along the bar instead of wandering off
+    T_prior = offset_camera(frame.T_world_cam, error)
+    assert abs(loc.T_world_cam[1, 3] - T_prior[1, 3]) < 0.01
+    assert np.degrees(rotation_angle(loc.T_world_cam[:3, :3].T @ frame.T_world_cam[:3, :3])) < 1
