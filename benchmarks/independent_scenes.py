@@ -194,6 +194,7 @@ def evaluate_localization(kb_dir: Path, set_dir: Path, seed: int) -> dict:
                      "prior_m": round(float(np.linalg.norm(error[:3])), 4),
                      "prior_deg": round(float(np.degrees(np.linalg.norm(error[3:]))), 2),
                      "confident": bool(loc.recognized), "reason": obj.reason})
+        print(f"{set_dir.parent.name} frame {f.im_id}: {rows[-1]}", file=sys.stderr, flush=True)
     pos = np.array([r["error_m"] for r in rows])
     rot = np.array([r["error_deg"] for r in rows])
     ok = np.array([r["confident"] for r in rows])

@@ -6,7 +6,9 @@ frame by frame, gives the recogniser a camera pose that is wrong by a random
 offset (up to ``--max-offset`` in x and y and ``--max-yaw`` in yaw) and lets it
 localise the camera against the counter with the edge cue only.  Reports the
 camera's position and rotation errors against the rendered truth, and the
-prior's, so the correction is visible.  The issue's target: median at most
+prior's, so the correction is visible, and how many frames were confident
+(with ``--spot kitchen_counter/sink_front`` the camera sees little more than
+the counter's front edge: a slide along it must be flagged).  The issue's target: median at most
 2 cm and 2 deg.
 
     python benchmarks/self_localization.py [--frames 8] [--seed 7]
@@ -45,7 +47,7 @@ def main(argv: list[str] | None = None) -> int:
     kb = load_knowledge(REPO / "knowledge" / "kitchen")
     robot = load_robot(REPO / "robots" / "kbhumanoid.yaml")
     rng = np.random.default_rng(args.seed)
-    pos, rot, prior_pos = [], [], []
+    pos, rot, prior_pos, confident, reasons = [], [], [], [], []
     edges_only = CueOverrides(enabled={"shape": False, "color": False, "edges": True})
     with tempfile.TemporaryDirectory() as tmp:
         set_dir = render_image_set(kb, robot, RenderOptions(
@@ -63,6 +65,8 @@ def main(argv: list[str] | None = None) -> int:
             pos.append(loc.error_position)
             rot.append(np.degrees(loc.error_rotation))
             prior_pos.append(float(np.hypot(dx, dy)))
+            confident.append(loc.recognized)
+            reasons.append(loc.reason)
     med_p, med_r = float(np.median(pos)), float(np.median(rot))
     result = {
         "experiment": "self_localization", "spot": args.spot, "frames": len(pos),
@@ -72,6 +76,12 @@ def main(argv: list[str] | None = None) -> int:
         "rotation_error_median_deg": round(med_r, 2),
         "position_error_max_m": round(float(np.max(pos)), 4),
         "rotation_error_max_deg": round(float(np.max(rot)), 2),
+        "confident": int(np.sum(confident)),
+        "worst_confident_error_m": (
+            round(float(np.max(np.array(pos)[confident])), 4) if any(confident) else None),
+        "worst_confident_error_deg": (
+            round(float(np.max(np.array(rot)[confident])), 2) if any(confident) else None),
+        "reasons": sorted({r for r in reasons if r}),
         "seconds": round(time.perf_counter() - t0, 1),
         "pass": med_p <= 0.02 and med_r <= 2.0,
     }

@@ -150,3 +150,19 @@ def test_issue12_item9_read_only_out(small_set, tmp_path, monkeypatch):
     assert r.exit_code == 1, r.output
     assert "Read-only file system" in r.stderr and "[write-failed]" in r.stderr
     assert not (tmp_path / "out").exists()
+
+
+@pytest.mark.slow
+def test_self_localisation_reports_the_correction_its_spread_and_the_error(small_set, kitchen_copy,
+                                                                            tmp_path):
+    out = tmp_path / "out"
+    r = runner.invoke(app, ["recognize", str(small_set), "--kb", str(kitchen_copy),
+                            "--self-localize", "--camera-prior-offset", "0.03,-0.02,0,0,0,1",
+                            "--out", str(out), "--no-pictures"])
+    assert r.exit_code == 0, r.output
+    assert r.stdout.count("camera localised against kitchen_counter: corrected by") == 3
+    assert "from the set's pose" in r.stdout  # the sample set records its camera poses
+    loc = json.loads((out / "results.json").read_text())["frames"][0]["localization"][0]
+    assert len(loc["std"]) == 6 and isinstance(loc["reason"], str)
+    assert loc["error_position"] is not None and loc["correction_position"] > 0.0
+    assert (loc["reason"] == "") == loc["recognized"]

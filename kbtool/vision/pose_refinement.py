@@ -43,7 +43,7 @@ TUKEY = 4.685
 MIN_SCALE = 0.05
 
 #: Most Gauss-Newton iterations, and the step [m, rad] under which it stops.
-ITERATIONS = 12
+ITERATIONS = 15
 TOLERANCE = 1e-5
 
 
@@ -61,28 +61,31 @@ class Rows:
     r: np.ndarray
     n_depth: int
 
-    @property
-    def weights(self) -> np.ndarray:
+    def weights(self, floor: float = 0.0) -> np.ndarray:
         """(N,) Tukey biweights, each kind of measurement on its own robust scale.
 
         The scale is the residuals' median absolute deviation (as a standard
-        deviation), kept within ``[MIN_SCALE, 1]`` cue sigmas: measurements
-        that belong to something else (the floor beside a box's foot, a mug on
-        a table top) get weight zero instead of pulling the pose.
+        deviation), kept within ``[max(floor, MIN_SCALE), 1]`` cue sigmas:
+        measurements that belong to something else (the floor beside a box's
+        foot, a mug on a table top) get weight zero instead of pulling the
+        pose.  :func:`refine` lowers ``floor`` from 1 as it converges, so a
+        start a few centimetres off does not reject the very measurements
+        that would correct it.
         """
         w = np.zeros(len(self.r))
+        lo = max(floor, MIN_SCALE)
         for part in (slice(0, self.n_depth), slice(self.n_depth, len(self.r))):
             r = self.r[part]
             if len(r) == 0:
                 continue
-            scale = float(np.clip(1.4826 * np.median(np.abs(r - np.median(r))), MIN_SCALE, 1.0))
+            scale = float(np.clip(1.4826 * np.median(np.abs(r - np.median(r))), lo, 1.0))
             u = r / (TUKEY * scale)
             w[part] = np.where(np.abs(u) < 1.0, (1.0 - u * u) ** 2, 0.0)
         return w
 
     def information(self) -> np.ndarray:
-        """(6, 6) ``J^T W J``: the weighted information about the twist."""
-        return self.J.T @ (self.weights[:, None] * self.J)
+        """(6, 6) ``J^T W J``: the weighted information about the twist (converged weights)."""
+        return self.J.T @ (self.weights()[:, None] * self.J)
 
 
 def edge_matches(
@@ -226,25 +229,26 @@ def refine(
         prior_info: (6,) the prior's information per twist axis.
         axes: the free twist axes.
         centre: (3,) the twists' centre of rotation [m].
-        gates: (first, last) edge gate [px]; halved every iteration.
+        gates: (first, last) edge gate [px]; halved every iteration, as is the
+            robust scale's floor (from one cue sigma down to ``MIN_SCALE``).
 
     Returns:
         The refined pose and the measurements at it (at the last gate).
     """
     T = T_start.copy()
-    gate = gates[0]
+    gate, floor = gates[0], 1.0
     for _ in range(ITERATIONS):
         m = rows(T, gate)
         Js = m.J[:, axes]
-        w = m.weights
+        w = m.weights(floor)
         P = np.diag(prior_info[axes])
         A = Js.T @ (w[:, None] * Js) + P
         b = Js.T @ (w * m.r) + P @ prior_twist(T)[axes]
         step = np.zeros(6)
         step[axes] = -np.linalg.solve(A, b)
         T = twist_matrix(step, centre) @ T
-        done = gate <= gates[1] and float(np.max(np.abs(step))) < TOLERANCE
-        gate = max(gate / 2, gates[1])
+        done = gate <= gates[1] and floor <= MIN_SCALE and float(np.max(np.abs(step))) < TOLERANCE
+        gate, floor = max(gate / 2, gates[1]), max(floor / 2, MIN_SCALE)
         if done:
             break
     return T, rows(T, gates[1])
