@@ -18,6 +18,7 @@ import numpy as np
 
 from kbtool.errors import KnowledgeError
 from kbtool.sensors.calibration import CameraCalibration
+from kbtool.sensors.calibration_checks import Where, check_calibration_arrays
 
 #: message field -> (ROS 1 key, ROS 2 key, number of values or None for any).
 _FIELDS = {
@@ -40,8 +41,15 @@ def is_camera_info_msg(data: Any) -> bool:
     )
 
 
-def _fail(path: Path | None, key: str, problem: str, hint: str, line: int | None = None) -> None:
-    raise KnowledgeError(problem, path=path, key=key, line=line, hint=hint)
+def _fail(
+    path: Path | None,
+    key: str,
+    problem: str,
+    hint: str,
+    line: int | None = None,
+    expected: str | None = None,
+) -> None:
+    raise KnowledgeError(problem, path=path, key=key, line=line, hint=hint, expected=expected)
 
 
 def calibration_from_msg(
@@ -55,8 +63,10 @@ def calibration_from_msg(
         marks: a :class:`~kbtool.io.yaml_source.SourceDoc` for line numbers, if any.
 
     Raises:
-        KnowledgeError: a field is missing, of the wrong length or not finite; the
-            error's key names it (``K`` or ``k`` as the file spells it).
+        KnowledgeError: a field is missing, of the wrong length or not finite, or
+            the camera is singular (zero or negative focal length, ``R`` not a
+            rotation; :func:`~kbtool.sensors.calibration_checks.check_calibration_arrays`);
+            the error's key names the field as the file spells it (``K`` or ``k``).
     """
     ros2 = "k" in data or "p" in data
     hint = (
@@ -72,21 +82,38 @@ def calibration_from_msg(
     for name, (k1, k2, n) in _FIELDS.items():
         key = k2 if ros2 else k1
         if key not in data:
-            _fail(path, key, f"missing '{key}'", hint)
+            _fail(path, key, f"missing '{key}'", hint, expected=f"{n or 'N'} numbers")
         try:
             a = np.asarray(data[key], dtype=np.float64).ravel()
         except (TypeError, ValueError):
-            _fail(path, key, f"'{key}' is not a list of numbers", hint, line_of(key))
+            _fail(
+                path,
+                key,
+                f"'{key}' is not a list of numbers",
+                hint,
+                line_of(key),
+                f"{n or 'N'} numbers",
+            )
         if n is not None and a.size != n:
-            _fail(path, key, f"'{key}' has {a.size} values, expected {n}", hint, line_of(key))
+            _fail(
+                path,
+                key,
+                f"'{key}' has {a.size} values, expected {n}",
+                hint,
+                line_of(key),
+                f"{n} numbers",
+            )
         if not np.all(np.isfinite(a)):
-            _fail(path, key, f"'{key}' has a non-finite value", hint, line_of(key))
+            _fail(
+                path, key, f"'{key}' has a non-finite value", hint, line_of(key), "finite numbers"
+            )
         arrays[name] = a
     for key in ("width", "height"):
         v = data.get(key)
         if not isinstance(v, int) or isinstance(v, bool) or not 1 <= v <= 100_000:
             problem = f"missing '{key}'" if v is None else f"'{key}' must be a positive integer"
-            _fail(path, key, problem, hint, None if v is None else line_of(key))
+            line = None if v is None else line_of(key)
+            _fail(path, key, problem, hint, line, "an integer in 1..100000 [px]")
     model = data.get("distortion_model") or "plumb_bob"
     if model not in MODELS:
         _fail(
@@ -96,9 +123,28 @@ def calibration_from_msg(
             f"use one of {', '.join(MODELS)}",
             line_of("distortion_model"),
         )
-    K, P = arrays["K"].reshape(3, 3), arrays["P"].reshape(3, 4)
-    if K[0, 0] <= 0 or K[1, 1] <= 0:
-        _fail(path, "k" if ros2 else "K", "focal lengths must be positive", hint, line_of("K"))
+    where = {
+        "image_width": Where(path, "width", line_of("width")),
+        "image_height": Where(path, "height", line_of("height")),
+    }
+    for part, name in (
+        ("camera_matrix", "K"),
+        ("distortion_coefficients", "D"),
+        ("rectification_matrix", "R"),
+        ("projection_matrix", "P"),
+    ):
+        key = name.lower() if ros2 else name
+        where[part] = Where(path, key, line_of(key))
+    K, D, R, P = check_calibration_arrays(
+        data["width"],
+        data["height"],
+        arrays["K"].reshape(3, 3),
+        arrays["D"],
+        arrays["R"].reshape(3, 3),
+        arrays["P"].reshape(3, 4),
+        path=path,
+        where=where,
+    )
     name = ""
     header = data.get("header")
     if isinstance(header, dict) and isinstance(header.get("frame_id"), str):
@@ -108,8 +154,8 @@ def calibration_from_msg(
         int(data["width"]),
         int(data["height"]),
         K,
-        arrays["D"],
-        arrays["R"].reshape(3, 3),
+        D,
+        R,
         P,
         str(model),
     )

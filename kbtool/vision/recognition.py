@@ -18,7 +18,6 @@ from dataclasses import dataclass
 import numpy as np
 
 from kbtool.errors import UsageError
-from kbtool.geometry.transforms import rotation_angle
 from kbtool.knowledge.knowledge_base import KnowledgeBase
 from kbtool.knowledge.render_scene import build_scene
 from kbtool.knowledge.viewpoints import base_pose, head_camera_offsets
@@ -31,6 +30,7 @@ from kbtool.vision.cue_models import ObjectModels, build_models
 from kbtool.vision.disparity_range import with_disparity_range
 from kbtool.vision.features import extract_features, voxel_downsample
 from kbtool.vision.frame_context import FrameContext, cue_log_likelihoods
+from kbtool.vision.global_start import GlobalStartParams, global_particles, surface_points
 from kbtool.vision.particle_filter import (
     Estimate,
     FilterSettings,
@@ -47,7 +47,7 @@ from kbtool.vision.recognition_types import (
     ObjectResult,
     RecognitionOptions,
 )
-from kbtool.vision.self_localization import localize_camera, offset_camera
+from kbtool.vision.self_localization import localization, localize_camera, offset_camera
 
 
 def _plane_for(kb: KnowledgeBase, instance: str) -> tuple[np.ndarray, np.ndarray | None]:
@@ -121,7 +121,17 @@ class Recognizer:
                     f"'{n}' is movable; self-localisation needs a fixed object",
                     hint="localise against a fixed instance such as a counter",
                 )
+        if options.init == "global":
+            flat = [n for n in self.targets if kb.instance(n).knowledge.recognition.state != "6dof"]
+            if flat:
+                raise UsageError(
+                    f"--init global is for 6dof objects; {', '.join(flat)} "
+                    + ("is not" if len(flat) == 1 else "are not"),
+                    key="--init",
+                    hint="use --init auto, prior or uniform, or give the object state: 6dof",
+                )
         self.particles: dict[str, Particles] = {}
+        self._model_points: dict[str, np.ndarray] = {}
         self._occluder_scene: tuple[dict[str, np.ndarray], RenderScene] | None = None
 
     # -- helpers -------------------------------------------------------------------
@@ -177,6 +187,18 @@ class Recognizer:
                 p.quats = q / np.linalg.norm(q, axis=1, keepdims=True)
             return p
         return init_gaussian(prior, space, n, rec.spread.position, rec.spread.rotation, self.rng)
+
+    def _global_init(self, name: str, ctx: FrameContext, pts: np.ndarray) -> Particles:
+        """Particles around global hypotheses from the frame's dense depth points."""
+        if name not in self._model_points:
+            self._model_points[name] = surface_points(self.kb.geometry(name).mesh)
+        rec = self.kb.instance(name).knowledge.recognition
+        n = self.options.particles or rec.particles
+        pos, rot = min(rec.spread.position / 2, 0.01), min(rec.spread.rotation / 2, 0.1)
+        params = GlobalStartParams(voxel=max(self.options.features.voxel, 0.003))
+        model = self._model_points[name]
+        dense = ctx.features.dense
+        return global_particles(model, pts, n, pos, rot, params, self.rng, dense=dense)
 
     def _camera_pose(self, frame: Frame) -> np.ndarray:
         if frame.T_world_cam is not None:
@@ -285,7 +307,9 @@ class Recognizer:
 
         p = self.particles.get(name) if self.options.frames != "independent" else None
         settings = self._settings(name)
-        if p is None:
+        if p is None and self.options.init == "global" and not fixed:
+            p = self._global_init(name, ctx, pts)
+        elif p is None:
             p = self._init(name, space, size)
         else:  # carry over, re-spread a little and re-inject fresh particles
             p = p.copy()
@@ -376,29 +400,16 @@ class Recognizer:
             (rec.spread.position, rec.spread.rotation),
             (rec.confidence.max_std_position, rec.confidence.max_std_rotation),
         )
-        T_world_cam = corr.T_world_cam
         obj = self._result(name, ctx, est, cues, check, t0, known)
         if corr.observability.reasons:
             obj.recognized = False
             obj.reason = "; ".join([r for r in [obj.reason] if r] + corr.observability.reasons)
-        obj.T_cam_object = np.linalg.inv(T_world_cam) @ known
-        loc = Localization(name, obj.recognized, T_world_cam, reason=obj.reason)
-        loc.std = corr.observability.std
-        loc.correction_position = float(np.linalg.norm(T_world_cam[:3, 3] - ctx.T_world_cam[:3, 3]))
-        loc.correction_rotation = float(
-            rotation_angle(T_world_cam[:3, :3].T @ ctx.T_world_cam[:3, :3])
-        )
+        obj.T_cam_object = np.linalg.inv(corr.T_world_cam) @ known
         robot = self.options.robot
-        if robot is not None:
-            T_base_cam = next(iter(head_camera_offsets(robot).values()))
-            loc.T_world_base = T_world_cam @ np.linalg.inv(T_base_cam)
-        if frame.T_world_cam is not None:
-            loc.error_position = float(
-                np.linalg.norm(T_world_cam[:3, 3] - frame.T_world_cam[:3, 3])
-            )
-            loc.error_rotation = float(
-                rotation_angle(T_world_cam[:3, :3].T @ frame.T_world_cam[:3, :3])
-            )
+        T_base_cam = None if robot is None else next(iter(head_camera_offsets(robot).values()))
+        loc = localization(
+            name, obj.recognized, obj.reason, corr, ctx.T_world_cam, frame, T_base_cam
+        )
         return obj, loc
 
 

@@ -32,11 +32,13 @@ import numpy as np
 import trimesh
 
 from kbtool.errors import UsageError
-from kbtool.geometry.transforms import make_transform, rpy_to_matrix
+from kbtool.geometry.transforms import make_transform, rotation_angle, rpy_to_matrix
+from kbtool.sensors.image_sets import Frame
 from kbtool.vision.cue_models import ObjectModels
 from kbtool.vision.frame_context import FrameContext
 from kbtool.vision.pose_information import Observability, apparent_twist, observability
 from kbtool.vision.pose_refinement import Rows, refine, rows_at
+from kbtool.vision.recognition_types import Localization
 
 #: A direction is not pinned down when its posterior spread exceeds this share of
 #: the prior's (the measurements shrank its variance less than four-fold), even
@@ -153,3 +155,35 @@ def localize_camera(
     # the object appears at T from the prior: the camera is where it sees it at T_known
     T_world_cam = T_known @ np.linalg.inv(T) @ ctx.T_world_cam
     return Correction(T_world_cam, T, prior_twist(T), obs, len(starts) + 1)
+
+
+def localization(
+    instance: str,
+    recognized: bool,
+    reason: str,
+    corr: Correction,
+    T_prior: np.ndarray,
+    frame: Frame,
+    T_base_cam: np.ndarray | None,
+) -> Localization:
+    """The report of one self-localisation: the corrected pose, the correction and the error.
+
+    Args:
+        instance: the fixed instance localised against.
+        recognized: whether the result is confident.
+        reason: why not ('' when it is).
+        corr: the correction.
+        T_prior: (4, 4) the camera prior the frame was scored with [m].
+        frame: the frame (its camera pose, when the set has one, gives the error).
+        T_base_cam: (4, 4) the robot's base -> camera, for the base pose (None: no robot).
+    """
+    T = corr.T_world_cam
+    loc = Localization(instance, recognized, T, reason=reason, std=corr.observability.std)
+    loc.correction_position = float(np.linalg.norm(T[:3, 3] - T_prior[:3, 3]))
+    loc.correction_rotation = float(rotation_angle(T[:3, :3].T @ T_prior[:3, :3]))
+    if T_base_cam is not None:
+        loc.T_world_base = T @ np.linalg.inv(T_base_cam)
+    if frame.T_world_cam is not None:
+        loc.error_position = float(np.linalg.norm(T[:3, 3] - frame.T_world_cam[:3, 3]))
+        loc.error_rotation = float(rotation_angle(T[:3, :3].T @ frame.T_world_cam[:3, :3]))
+    return loc
