@@ -15,7 +15,10 @@ correction (:func:`localize_camera`):
    hardly reaches (the slide along a straight edge; the position on a table
    top seen only in depth) keeps the prior's spread and makes the result not
    confident, with the direction in the reason.  Along such a direction the
-   refinement keeps the prior rather than the filter's drift.
+   refinement keeps the prior rather than the filter's drift;
+4. **the prior's gate**: a correction farther from the prior than its 99 %
+   chi-square bound (a slide far along an edge that some other feature
+   seems to pin) is not confident either.
 
 Not reliable when every hypothesis settled on a wrong alignment that is
 locally well constrained (an edge matched to its neighbour): the information
@@ -96,6 +99,9 @@ class Correction:
     hypotheses: int
 
 
+#: A correction outside this share of the prior's mass is not confident (chi-square gate).
+PRIOR_GATE = 0.99
+
 #: Twist axes each fixed-object state space can move: 6-DoF, or a base on the floor.
 STATE_AXES = {"6dof": [0, 1, 2, 3, 4, 5], "xy_yaw": [0, 1, 5]}
 
@@ -152,6 +158,18 @@ def localize_camera(
         min(max_std[1], MAX_PRIOR_SHARE * prior_std[1]),
     )
     obs = observability(m.information()[np.ix_(axes, axes)], axes, prior_std, limits)
+    # the correction must be one the prior allows: its Mahalanobis distance under
+    # the prior against the chi-square quantile of the free axes
+    from scipy.stats import chi2
+
+    d = prior_twist(T)[axes]
+    mahal = float(np.sqrt(np.sum(info[axes] * d * d)))
+    gate = float(np.sqrt(chi2.ppf(PRIOR_GATE, len(axes))))
+    if mahal > gate:
+        obs.reasons.append(
+            f"the correction is {mahal:.1f} prior spreads (> {gate:.1f}, the prior's "
+            f"{PRIOR_GATE:.0%} bound): farther than the camera prior allows"
+        )
     # the object appears at T from the prior: the camera is where it sees it at T_known
     T_world_cam = T_known @ np.linalg.inv(T) @ ctx.T_world_cam
     return Correction(T_world_cam, T, prior_twist(T), obs, len(starts) + 1)
