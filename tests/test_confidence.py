@@ -57,3 +57,40 @@ def test_a_cue_that_prefers_the_other_hypothesis_is_named():
                                  {"shape": 0.001, "color": 0.5}, best)
     assert reasons == ["the color cue prefers the hypothesis at "
                        f"{np.round(other.T_world_object[:3, 3], 3).tolist()}"]
+
+
+def test_second_mode_seeds_match_the_plain_suppression():
+    from kbtool.vision.confidence import second_mode_seeds, second_mode_seeds_reference
+
+    rng = np.random.default_rng(7)
+    for _ in range(5):
+        pos = np.c_[rng.uniform(-0.4, 0.4, (300, 2)), np.zeros(300)]
+        ll = rng.normal(size=300)
+        ll[rng.integers(0, 300, 20)] = 0.5  # ties: the lower index wins in both
+        centre = np.array([0.1, 0.0, 0.0])
+        fast = second_mode_seeds(pos, ll, centre, 0.08, 4)
+        np.testing.assert_array_equal(fast, second_mode_seeds_reference(pos, ll, centre, 0.08, 4))
+        assert len(fast) == 4
+        assert np.all(np.linalg.norm(pos[fast] - centre, axis=1) > 0.08)
+        d = np.linalg.norm(pos[fast][:, None] - pos[fast][None], axis=2)
+        assert np.all(d[~np.eye(4, dtype=bool)] >= 0.08)
+
+
+def test_a_third_object_does_not_hide_the_second_mode():
+    """Three bumps: the estimate, a strong narrow one found first, a nearly as good one."""
+    rng = np.random.default_rng(1)
+    space = StateSpace("xy")
+    a, b, c = np.array([0.1, 0.1]), np.array([-0.2, -0.1]), np.array([0.25, -0.2])
+
+    def ll(T):
+        p = T[:, :2, 3]
+        bump = [np.sum((p - m) ** 2, axis=1) / (2 * 0.01**2) + g for m, g in ((a, 0), (b, 0.3), (c, 9))]
+        return -np.min(bump, axis=0)
+
+    p = init_uniform(np.eye(4), space, np.array([0.8, 0.6]), 1000, rng)
+    settings = FilterSettings(pos_sigma=0.02, max_std_position=0.01, mode_radius=0.03)
+    p, est = run_filter(p, space, ll, settings, rng)
+    other = second_mode(est, space, ll, settings, 0.05, rng)
+    assert other is not None
+    found = {tuple(np.round(est.T_world_object[:2, 3], 1)), tuple(np.round(other.T_world_object[:2, 3], 1))}
+    assert found == {tuple(np.round(a, 1)), tuple(np.round(b, 1))}

@@ -64,3 +64,17 @@ def test_schema_rejects_unknown_keys_like_the_models():
     assert not list(jsonschema.Draft7Validator(schema).iter_errors(bad))
     bad["shape"]["size"] = [1, 1]
     assert list(jsonschema.Draft7Validator(schema).iter_errors(bad))
+
+
+def test_schema_accepts_visual_none_like_the_models():
+    from kbtool.knowledge.schema.object import ObjectKnowledge
+
+    schema = json.loads((SCHEMAS / "object.schema.json").read_text())
+    doc = {"kind": "object", "name": "x", "mobility": "fixed",
+           "shape": {"type": "box", "size": [1, 1, 1]}, "visual": "none"}
+    assert not list(jsonschema.Draft7Validator(schema).iter_errors(doc))
+    assert ObjectKnowledge.model_validate(doc).visual.occluder_only
+    doc["visual"] = "nothing"
+    assert list(jsonschema.Draft7Validator(schema).iter_errors(doc))
+    doc["visual"] = {"shape": {"enabled": False}}
+    assert not list(jsonschema.Draft7Validator(schema).iter_errors(doc))

@@ -42,6 +42,31 @@ def test_field_matches_brute_force():
     assert np.median(np.abs(fast - ref)) < 0.1 and np.corrcoef(fast, ref)[0, 1] > 0.99
 
 
+def test_depth_noise_weighting_matches_brute_force():
+    mesh, cam, pts, T = setup()
+    field = DistanceField.build(mesh, 0.04)
+    for k in (0.0, 0.02, 0.05):  # sigma_z = k r^2: 0, ~10 mm and ~25 mm at 0.7 m
+        fast, _ = shape_log_likelihood(T, pts, cam, field, 0.01, 0.03, support=0.0,
+                                       depth_noise=k)
+        ref = shape_log_likelihood_reference(T, pts, cam, mesh, 0.01, 0.03, support=0.0,
+                                             depth_noise=k)
+        assert np.max(np.abs(fast - ref)) < 0.3 and np.corrcoef(fast, ref)[0, 1] > 0.99
+    # noisier points: the same distances cost less
+    quiet, _ = shape_log_likelihood(T, pts, cam, field, 0.01, 0.03, support=0.0)
+    noisy, _ = shape_log_likelihood(T, pts, cam, field, 0.01, 0.03, support=0.0, depth_noise=0.05)
+    assert np.all(noisy >= quiet - 1e-9) and np.any(noisy > quiet + 0.1)
+
+
+def test_point_weights_fall_with_the_square_of_the_range():
+    from kbtool.vision.shape_cue import point_weights
+
+    w = point_weights(np.array([0.5, 1.0, 2.0]), 0.006, 0.0)
+    np.testing.assert_allclose(w, 1.0)
+    k = 0.006  # sigma_z = sigma at 1 m
+    w = point_weights(np.array([0.0, 1.0, 2.0]), 0.006, k)
+    np.testing.assert_allclose(w, [1.0, 0.5, 1.0 / 17.0])
+
+
 def test_truth_scores_best():
     mesh, cam, pts, T = setup()
     field = DistanceField.build(mesh, 0.04)
@@ -118,3 +143,10 @@ def test_depth_coverage_is_full_at_the_true_pose_and_low_beside_it():
                                        depth, None, sigma=0.006)
     assert frac[0] > 0.9 and frac[1] < 0.2
     assert ll[0] > ll[1] + 3.0
+    # depth 1 cm too far: outside 1.5 sigma (9 mm) unless the depth noise widens it
+    far = np.where(depth > 0, depth + 0.01, 0.0)
+    _, frac = coverage_log_likelihood(T_true[None], np.asarray(pts), nrm, K, far, None, 0.006)
+    assert frac[0] < 0.2
+    _, frac = coverage_log_likelihood(T_true[None], np.asarray(pts), nrm, K, far, None, 0.006,
+                                      depth_noise=0.03)  # sigma_z = 11 mm at 0.6 m
+    assert frac[0] > 0.9

@@ -7,10 +7,11 @@ some cue.  kbtool adds (``recognition.confidence`` in the knowledge):
 
 - **mode mass**: at least ``min_mode_mass`` of the posterior weight lies within
   the mode radius of the best particle;
-- **second mode**: the best hypothesis of the filter's *first* measurement
-  that lies away from the estimate (more than ``separation``: twice the
-  object's radius, at least 5 cm) is refined by a short filter of its own
-  (:func:`second_mode`).  If it ends up better than the estimate, it becomes
+- **second mode**: the best ``SECOND_SEEDS`` hypotheses of the filter's
+  *first* measurement that lie away from the estimate and from each other
+  (more than ``separation``: twice the object's radius, at least 5 cm) are
+  each refined by a short filter of their own (:func:`second_mode`); the best
+  of them is the second mode.  If it ends up better than the estimate, it becomes
   the estimate (the main filter had settled on a lesser mode).  The result is
   not confident when the other hypothesis' likelihood is more than
   ``max_second_ratio`` of the estimate's;
@@ -46,6 +47,9 @@ from kbtool.vision.poses import pose_matrices
 SECOND_PARTICLES = 200
 SECOND_ITERATIONS = 6
 
+#: Hypotheses the second-mode search refines.
+SECOND_SEEDS = 3
+
 
 @dataclass
 class SecondMode:
@@ -69,6 +73,49 @@ def separation(radius: float) -> float:
     return max(2.0 * radius, 0.05)
 
 
+def second_mode_seeds(
+    positions: np.ndarray, log_likelihood: np.ndarray, centre: np.ndarray, sep: float, count: int
+) -> np.ndarray:
+    """The best initial hypotheses away from the estimate and from each other.
+
+    Greedy non-maximum suppression: in order of likelihood, a hypothesis is
+    taken when it lies ``sep`` or more from ``centre`` and from every one taken
+    before, until ``count`` are taken.
+
+    Args:
+        positions: (N, 3) initial particle positions [m].
+        log_likelihood: (N,) their log-likelihoods.
+        centre: (3,) the estimate's position [m].
+        sep: the separation [m].
+        count: most seeds returned.
+
+    Returns:
+        (K,) indices into ``positions``, best first, K <= count.
+    """
+    far = np.linalg.norm(positions - centre, axis=1) > sep
+    order = np.flatnonzero(far)[np.argsort(-log_likelihood[far], kind="stable")]
+    taken: list[int] = []
+    for k in order:
+        if len(taken) == count:
+            break
+        if all(np.linalg.norm(positions[k] - positions[j]) >= sep for j in taken):
+            taken.append(int(k))
+    return np.asarray(taken, dtype=np.int64)
+
+
+def second_mode_seeds_reference(
+    positions: np.ndarray, log_likelihood: np.ndarray, centre: np.ndarray, sep: float, count: int
+) -> np.ndarray:
+    """The same by repeated arg-max over the not yet suppressed hypotheses."""
+    alive = [i for i in range(len(positions)) if np.linalg.norm(positions[i] - centre) > sep]
+    taken: list[int] = []
+    while alive and len(taken) < count:
+        best = max(alive, key=lambda i: (log_likelihood[i], -i))
+        taken.append(best)
+        alive = [i for i in alive if np.linalg.norm(positions[i] - positions[best]) >= sep]
+    return np.asarray(taken, dtype=np.int64)
+
+
 def second_mode(
     est: Estimate,
     space: StateSpace,
@@ -76,35 +123,43 @@ def second_mode(
     settings: FilterSettings,
     sep: float,
     rng: np.random.Generator,
+    seeds: int = SECOND_SEEDS,
 ) -> SecondMode | None:
-    """Refine the best first-measurement hypothesis lying ``sep`` or more from the estimate.
+    """Refine the best first-measurement hypotheses lying ``sep`` or more from the estimate.
+
+    Up to ``seeds`` hypotheses (:func:`second_mode_seeds`: apart from the
+    estimate and from each other) are each refined by a short filter; the
+    best refined one that stays away from the estimate is returned.  One seed
+    alone can miss the competitor when a third object's hypothesis scored
+    higher on the first measurement.
 
     Returns:
         The refined hypothesis, or None when there is none (every initial
-        particle was near the estimate, or the search drifted back to it).
+        particle was near the estimate, or every search drifted back to it).
     """
     if est.initial_positions is None or est.initial_log_likelihood is None:
         return None
     assert est.initial_quats is not None
     centre = est.T_world_object[:3, 3]
-    far = np.linalg.norm(est.initial_positions - centre, axis=1) > sep
-    if not far.any():
-        return None
-    k = int(np.flatnonzero(far)[np.argmax(est.initial_log_likelihood[far])])
-    T0 = pose_matrices(est.initial_positions[k : k + 1], est.initial_quats[k : k + 1])[0]
+    picks = second_mode_seeds(est.initial_positions, est.initial_log_likelihood, centre, sep, seeds)
     spread = min(settings.pos_sigma, sep / 4)
-    p = init_gaussian(T0, space, SECOND_PARTICLES, spread, settings.rot_sigma, rng)
     local = replace(
         settings,
         iterations=SECOND_ITERATIONS,
         min_iterations=SECOND_ITERATIONS,
         pos_sigma=spread / 2,
     )
-    p, e = run_filter(p, space, log_likelihood, local, rng)
-    if np.linalg.norm(e.T_world_object[:3, 3] - centre) < sep:
-        return None
-    best = p.matrices()[e.best : e.best + 1]
-    return SecondMode(e.T_world_object, float(log_likelihood(best)[0]), p, e)
+    best: SecondMode | None = None
+    for k in picks:
+        T0 = pose_matrices(est.initial_positions[k : k + 1], est.initial_quats[k : k + 1])[0]
+        p = init_gaussian(T0, space, SECOND_PARTICLES, spread, settings.rot_sigma, rng)
+        p, e = run_filter(p, space, log_likelihood, local, rng)
+        if np.linalg.norm(e.T_world_object[:3, 3] - centre) < sep:
+            continue
+        ll = float(log_likelihood(p.matrices()[e.best : e.best + 1])[0])
+        if best is None or ll > best.log_likelihood:
+            best = SecondMode(e.T_world_object, ll, p, e)
+    return best
 
 
 def confidence_reasons(

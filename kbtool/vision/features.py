@@ -14,11 +14,10 @@ particle filter's inner loop only looks things up.
   known objects are removed (in :mod:`kbtool.vision.recognition`).  A stereo
   pair can get the same dense treatment from OpenCV's semi-global matcher
   (``cv2.StereoSGBM``, ``stereo_dense=True``; ``kbtool recognize --stereo-depth
-  dense``): its disparity becomes a depth image registered to the raw left
-  image (:func:`sgbm_depth`).  The default stays the paper's sparse corners
-  matched by correlation: on kbtool's own renders of the textureless kitchen
-  cup SGBM leaves holes and smears depth across the outline by a few pixels,
-  and the ambiguity experiment's cup rate fell from 96.6 % to 93.1 % with it.
+  dense``): its checked disparity becomes a depth image registered to the raw
+  left image (:func:`kbtool.vision.dense_stereo.sgbm_depth`).  The default
+  stays the paper's sparse corners matched by correlation (README, "Additions
+  for scenes kbtool did not make", has the figures behind that choice).
 - Straight edges: Canny, contours, then the paper's recursive split (join the
   end points, find the farthest point, split there if it lies beyond a
   threshold: Ramer-Douglas-Peucker, ``cv2.approxPolyDP``).
@@ -32,6 +31,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from kbtool.sensors.image_sets import Frame
+from kbtool.vision.dense_stereo import DenseStereoParams, depth_noise_coefficient, sgbm_depth
 from kbtool.vision.stereo_match import StereoParams, match_points
 
 
@@ -55,7 +55,7 @@ class FeatureParams:
         voxel: dense depth points are thinned to one per cube of this size [m]
             (0: no thinning).
         stereo_dense: stereo pairs give a dense SGBM depth image (default: sparse corners).
-        stereo_min_depth: nearest depth the SGBM disparity range covers [m].
+        dense_stereo: the dense matcher's settings (:mod:`kbtool.vision.dense_stereo`).
     """
 
     max_corners: int = 900
@@ -70,7 +70,7 @@ class FeatureParams:
     depth_stride: int = 4
     voxel: float = 0.005
     stereo_dense: bool = False
-    stereo_min_depth: float = 0.3
+    dense_stereo: DenseStereoParams = field(default_factory=DenseStereoParams)
 
 
 @dataclass
@@ -86,6 +86,8 @@ class FrameFeatures:
         timings: seconds spent per step.
         dense: the points are dense depth samples (not corners).
         depth: (H, W) the depth image they came from [m], when dense.
+        depth_noise: ``k`` of the points' depth error ``sigma_z = k z^2`` [1/m]
+            (stereo: from the disparity error; 0: negligible, as for RGB-D).
     """
 
     points: np.ndarray
@@ -96,6 +98,7 @@ class FrameFeatures:
     timings: dict[str, float] = field(default_factory=dict)
     dense: bool = False
     depth: np.ndarray | None = None
+    depth_noise: float = 0.0
 
 
 def split_contour(contour: np.ndarray, eps: float) -> np.ndarray:
@@ -275,58 +278,6 @@ def dense_depth_points(
     return pts, uv
 
 
-def sgbm_depth(frame: Frame, gray: np.ndarray, params: FeatureParams) -> np.ndarray:
-    """A dense depth image of a stereo pair, registered to the raw left image.
-
-    SGBM runs on the rectified pair; its points are turned back into the raw
-    left camera frame and splatted into a depth image (the nearest point wins
-    a pixel).
-
-    Returns:
-        (H, W) float32 depth [m] of the raw left image, 0 where unknown.
-    """
-    import cv2
-
-    rig = frame.stereo
-    assert rig is not None and frame.right_bgr is not None
-    right = cv2.cvtColor(frame.right_bgr, cv2.COLOR_BGR2GRAY)
-    lr, rr = rig.rectify(gray, right)
-    f = float(rig.left.P[0, 0])
-    n_disp = int(np.clip(np.ceil(f * rig.baseline / params.stereo_min_depth / 16) * 16, 16, 256))
-    block = 5
-    sgbm = cv2.StereoSGBM_create(  # type: ignore[attr-defined]
-        minDisparity=0,
-        numDisparities=n_disp,
-        blockSize=block,
-        P1=8 * block * block,
-        P2=32 * block * block,
-        disp12MaxDiff=1,
-        uniquenessRatio=10,
-        speckleWindowSize=100,
-        speckleRange=2,
-    )
-    disp = sgbm.compute(lr, rr).astype(np.float32) / 16.0
-    H, W = gray.shape
-    depth = np.zeros((H, W), np.float32)
-    vs, us = np.nonzero(disp > 0.5)
-    if len(us) == 0:
-        return depth
-    P = rig.left.P
-    z = f * rig.baseline / disp[vs, us]
-    if rig.is_identity:
-        depth[vs, us] = z
-        return depth
-    x = (us - P[0, 2]) * z / P[0, 0]
-    y = (vs - P[1, 2]) * z / P[1, 1]
-    pts = np.stack([x, y, z], axis=1) @ rig.left.R  # rectified -> raw left camera frame
-    uv, zc, _ = frame.camera.project(pts)
-    u, v = np.rint(uv[:, 0]).astype(int), np.rint(uv[:, 1]).astype(int)
-    ok = (u >= 0) & (u < W) & (v >= 0) & (v < H) & (zc > 0)
-    order = np.argsort(-zc[ok])  # far first: the nearest point is written last
-    depth[v[ok][order], u[ok][order]] = zc[ok][order]
-    return depth
-
-
 def _depth_points(
     frame: Frame, gray: np.ndarray, params: FeatureParams
 ) -> tuple[np.ndarray, np.ndarray]:
@@ -370,10 +321,17 @@ def extract_features(
     t0 = time.perf_counter()
     gray = cv2.cvtColor(frame.bgr, cv2.COLOR_BGR2GRAY)
     points, corners = np.zeros((0, 3)), np.zeros((0, 2))
+    noise = 0.0
     stereo = frame.right_bgr is not None and frame.stereo is not None
     depth = frame.depth
     if use_points and stereo and params.stereo_dense and params.depth_stride > 0:
-        depth = sgbm_depth(frame, gray, params)
+        depth = sgbm_depth(frame, gray, params.dense_stereo)
+        assert frame.stereo is not None
+        noise = depth_noise_coefficient(
+            float(frame.stereo.left.P[0, 0]),
+            frame.stereo.baseline,
+            params.dense_stereo.disparity_sigma,
+        )
         points, corners = dense_depth_points(depth, frame.camera.pixel_rays(), params.depth_stride)
     elif use_points and stereo:
         points, corners = _stereo_points(frame, gray, params)
@@ -391,5 +349,13 @@ def extract_features(
     dense = bool(use_points and params.depth_stride > 0)
     dense &= (stereo and params.stereo_dense) or (not stereo and frame.depth is not None)
     return FrameFeatures(
-        points, corners, hsv, edges, segments, t, dense=dense, depth=depth if dense else None
+        points,
+        corners,
+        hsv,
+        edges,
+        segments,
+        t,
+        dense=dense,
+        depth=depth if dense else None,
+        depth_noise=noise if dense else 0.0,
     )

@@ -140,6 +140,7 @@ def cue_log_likelihoods(
             models.shape.sigma,
             models.shape.gate,
             support=0.0 if dense else SUPPORT,
+            depth_noise=ctx.features.depth_noise,
         )
         if dense:
             assert ctx.features.depth is not None
@@ -151,6 +152,7 @@ def cue_log_likelihoods(
                 ctx.features.depth,
                 ctx.occluder_depth,
                 models.shape.sigma,
+                depth_noise=ctx.features.depth_noise,
             )
             ll = ll + cov
         out["shape"] = ll

@@ -145,6 +145,7 @@ def shape_log_likelihood(
     sigma: float,
     gate: float,
     support: float = SUPPORT,
+    depth_noise: float = 0.0,
 ) -> tuple[np.ndarray, np.ndarray]:
     """Log-likelihoods of particles from the 3D feature points.
 
@@ -156,6 +157,8 @@ def shape_log_likelihood(
         sigma: distance scale [m].
         gate: points farther than this from every visible face are ignored [m].
         support: weight of the support term (``support * (log(1 + |P|) - log(1 + M))``).
+        depth_noise: ``k`` of the points' depth error ``sigma_z = k r^2`` at range
+            ``r`` [1/m]; each squared distance is weighted by ``point_weights``.
 
     Returns:
         (N,) log-likelihoods, and (N,) number of gated points.
@@ -174,15 +177,37 @@ def shape_log_likelihood(
     # facing test on the near pairs: the normal against the ray from the camera
     cam = to_object_frames(T_world_obj, cam_world[None])[:, 0, :]
     # the ray's length is the same in every particle's frame: computed once
-    reach = FACING_COS * np.linalg.norm(points_world - cam_world, axis=1)
+    ranges = np.linalg.norm(points_world - cam_world, axis=1)
+    reach = FACING_COS * ranges
     facing = np.einsum("ij,ij->i", nrm, p_obj - cam[i_part]) < reach[i_pt]
-    i_part, d = i_part[facing], d[facing]
+    i_part, d, i_pt = i_part[facing], d[facing], i_pt[facing]
+    w = point_weights(ranges, sigma, depth_noise)[i_pt]
     count = np.bincount(i_part, minlength=n_part)
-    msd = np.bincount(i_part, weights=d * d, minlength=n_part) / np.maximum(count, 1)
+    msd = np.bincount(i_part, weights=w * d * d, minlength=n_part) / np.maximum(count, 1)
     ll = -msd / (2 * sigma * sigma) + support * (np.log1p(count) - np.log1p(n_pts))
     if support > 0:  # no points near a pose is weak evidence against it, not a verdict
         return ll, count
     return np.where(count >= MIN_POINTS, ll, worst), count
+
+
+def point_weights(ranges: np.ndarray, sigma: float, depth_noise: float) -> np.ndarray:
+    """Weights of points' squared distances for their depth noise.
+
+    A point at range ``r`` carries a depth error ``sigma_z = k r^2`` (stereo:
+    ``k = sigma_d / (f b)``) besides the cue's own ``sigma``; its squared
+    distance counts ``sigma^2 / (sigma^2 + sigma_z^2)`` as much, so a far,
+    noisy stereo point pulls less than a near one.  ``k = 0`` gives 1.
+
+    Args:
+        ranges: (M,) distances of the points from the camera [m].
+        sigma: the cue's distance scale [m].
+        depth_noise: ``k`` [1/m].
+
+    Returns:
+        (M,) weights in (0, 1].
+    """
+    sz = depth_noise * np.asarray(ranges, dtype=np.float64) ** 2
+    return sigma * sigma / (sigma * sigma + sz * sz)
 
 
 def _pairs_in_grid(
@@ -227,6 +252,7 @@ def shape_log_likelihood_reference(
     sigma: float,
     gate: float,
     support: float = SUPPORT,
+    depth_noise: float = 0.0,
 ) -> np.ndarray:
     """The plain way: per particle, exact distances from every point to every face.
 
@@ -250,7 +276,9 @@ def shape_log_likelihood_reference(
         facing = cos < FACING_COS
         use = (d < gate) & facing
         n = int(use.sum())
-        msd = float(np.mean(d[use] ** 2)) if n else 0.0
+        r = np.linalg.norm(ray, axis=1)[use]
+        w = sigma**2 / (sigma**2 + (depth_noise * r**2) ** 2)
+        msd = float(np.mean(w * d[use] ** 2)) if n else 0.0
         ll = -msd / (2 * sigma * sigma) + support * (np.log1p(n) - np.log1p(len(points_world)))
         out[i] = ll if (support > 0 or n >= MIN_POINTS) else worst
     return out
@@ -265,6 +293,7 @@ def coverage_log_likelihood(
     occluder_depth: np.ndarray | None,
     sigma: float,
     support: float = SUPPORT,
+    depth_noise: float = 0.0,
 ) -> tuple[np.ndarray, np.ndarray]:
     """The dense-depth coverage term of particles.
 
@@ -277,6 +306,8 @@ def coverage_log_likelihood(
         occluder_depth: (H, W) depth of known objects [m] (0 = none), or None.
         sigma: the shape cue's distance scale [m].
         support: weight of the term.
+        depth_noise: ``k`` of the measured depth's error ``k z^2`` [1/m]: a sample
+            is covered within ``COVERAGE_TOL * sqrt(sigma^2 + (k z^2)^2)``.
 
     Returns:
         (N,) log-likelihood terms and (N,) covered fractions.
@@ -287,6 +318,7 @@ def coverage_log_likelihood(
     if occluder_depth is not None:
         o = occluder_depth[v, u]
         ok &= ~((o > 0) & (o < z - 0.01))
-    covered = ok & (np.abs(d - z) < COVERAGE_TOL * sigma)
+    tol = COVERAGE_TOL * np.sqrt(sigma * sigma + (depth_noise * z * z) ** 2)
+    covered = ok & (np.abs(d - z) < tol)
     frac = covered.sum(axis=1) / np.maximum(ok.sum(axis=1), 1)
     return support * np.log(COVERAGE_FLOOR + frac), frac

@@ -8,7 +8,7 @@ box), and visible straight edges.
 
 from __future__ import annotations
 
-from typing import Annotated, Literal
+from typing import Annotated, Any, Literal
 
 from pydantic import Field, model_validator
 
@@ -187,6 +187,17 @@ class VisualCues(StrictModel):
         if data == "none":
             return {"occluder_only": True, "shape": {"enabled": False}}
         return data
+
+    @classmethod
+    def __get_pydantic_json_schema__(cls, core_schema: Any, handler: Any) -> dict[str, Any]:
+        """The object's schema, or the string ``none`` (an occluder only)."""
+        schema = handler(core_schema)
+        none = {
+            "const": "none",
+            "type": "string",
+            "description": "An occluder only: explains points and occludes, enables no cue.",
+        }
+        return {"anyOf": [handler.resolve_ref_schema(schema), none]}
 
     @model_validator(mode="after")
     def _occluder_has_no_cue(self) -> VisualCues:
