@@ -99,3 +99,12 @@ def test_offset_camera_moves_the_centre_and_turns_about_it():
     assert np.degrees(rotation_angle(W[:3, :3].T @ T[:3, :3])) == pytest.approx(2.0)
     with pytest.raises(UsageError, match="3 or 6 values"):
         offset_camera(T, (0.1, 0.2))
+
+
+def test_footprint_radius_is_the_reach_from_the_vertical_axis(kitchen_kb):
+    from kbtool.vision.cue_models import build_models
+
+    m = build_models(kitchen_kb, "cup")
+    v = np.asarray(kitchen_kb.geometry("cup").mesh.vertices)
+    assert m.footprint_radius == pytest.approx(float(np.max(np.hypot(v[:, 0], v[:, 1]))))
+    assert 0 < m.footprint_radius < m.radius  # the bounding sphere also counts the height

@@ -52,6 +52,8 @@ class ObjectModels:
         surface_samples: (S, 3) points spread evenly over the surface, for the
             silhouette colour window and the dense-depth coverage, object frame [m].
         surface_normals: (S, 3) their face normals.
+        footprint_radius: farthest reach from the object's z axis [m] (what two
+            objects standing on a surface must clear; 0: not computed).
     """
 
     instance: str
@@ -66,6 +68,7 @@ class ObjectModels:
     radius: float
     surface_samples: np.ndarray = dc_field(default_factory=lambda: np.zeros((0, 3)))
     surface_normals: np.ndarray = dc_field(default_factory=lambda: np.zeros((0, 3)))
+    footprint_radius: float = 0.0
 
     @property
     def enabled(self) -> list[str]:
@@ -184,4 +187,5 @@ def build_models(
         radius,
         np.asarray(samples, dtype=np.float64),
         np.asarray(sample_normals, dtype=np.float64),
+        float(np.max(np.linalg.norm(np.asarray(mesh.vertices)[:, :2], axis=1))),
     )

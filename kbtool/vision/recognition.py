@@ -323,14 +323,16 @@ class Recognizer:
 
         best_T = p.matrices()[est.best]
         best_ll = float(loglik(best_T[None])[0])
-        other: SecondMode | None = second_mode(
-            est, space, loglik, settings, separation(models.radius), self.rng
-        )
+        # on a surface, another hypothesis is another object once their footprints
+        # clear each other (the bounding sphere also counts the height)
+        planar = space.kind in ("xy", "xy_yaw") and models.footprint_radius > 0
+        sep = separation(models.footprint_radius if planar else models.radius)
+        other: SecondMode | None = second_mode(est, space, loglik, settings, sep, self.rng)
         if other is not None and other.log_likelihood > best_ll:
             # the main filter settled on a lesser mode: the other one is the estimate
             p, est, best_ll = other.particles, other.estimate, other.log_likelihood
             best_T = p.matrices()[est.best]
-            other = second_mode(est, space, loglik, settings, separation(models.radius), self.rng)
+            other = second_mode(est, space, loglik, settings, sep, self.rng)
         self.particles[name] = p
         check = Check(best_ll, other, None)
         if other is not None:
