@@ -7,7 +7,10 @@ Reports how often the cup's estimate lands on the bottle (confusion) and how
 often it is within 2 cm of the cup (success); objects less than 75% visible
 are not counted.
 
-    python benchmarks/ambiguity.py [--frames 30]
+The stereo points are kbtool's default (sparse corners) unless
+``--stereo-depth dense`` is given.
+
+    python benchmarks/ambiguity.py [--frames 30] [--stereo-depth sparse|dense]
 """
 
 from __future__ import annotations
@@ -34,8 +37,9 @@ def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--frames", type=int, default=30)
     parser.add_argument("--seed", type=int, default=2007)
-    parser.add_argument("--sparse-stereo", action="store_true",
-                        help="stereo corners matched by correlation instead of dense SGBM depth")
+    parser.add_argument("--stereo-depth", choices=("sparse", "dense"), default="sparse",
+                        help="stereo points: corners matched by correlation (kbtool's default) "
+                        "or dense SGBM depth (--stereo-depth dense)")
     parser.add_argument("--cue-sets", default=",".join(CUE_SETS), help="which rows to run")
     args = parser.parse_args(argv)
     from kbtool.knowledge.knowledge_base import load_knowledge
@@ -62,7 +66,7 @@ def main(argv: list[str] | None = None) -> int:
             on = {c: c in cues for c in ("shape", "color", "edges")}
             rec = Recognizer(kb, RecognitionOptions(
                 objects=["cup"], seed=1, overrides=CueOverrides(enabled=on),
-                features=FeatureParams(stereo_dense=not args.sparse_stereo)))
+                features=FeatureParams(stereo_dense=args.stereo_depth == "dense")))
             n = confused = found = 0
             for f in frames:
                 if not {"cup", "tea_bottle"} <= seen[f.im_id]:
@@ -75,7 +79,7 @@ def main(argv: list[str] | None = None) -> int:
                 confused += int(np.linalg.norm(est - gt["tea_bottle"][:2, 3]) < 0.04)
             out[name] = {"frames": n, "cup_within_2cm": round(found / n, 3),
                          "bottle_taken_for_cup": round(confused / n, 3)}
-    result = {"experiment": "ambiguity", "results": out,
+    result = {"experiment": "ambiguity", "stereo_depth": args.stereo_depth, "results": out,
               "seconds": round(time.perf_counter() - t0, 1)}
     print(json.dumps(result, indent=2))
     return 0
