@@ -172,3 +172,8 @@ def test_the_other_humanoids_pour_into_the_cup_and_wash_it_from_their_profiles_o
         check_pour_into_cup(kitchen_kb, rm, p)
     assert p.trajectory is not None and len(p.trajectory.times) > len(p.keys)
     assert plan_json(rm, p, 20.0)["footsteps"] == []  # it stands at one spot
+    from .fk_checks import sole_drift
+
+    # like kbhumanoid's and Talos's plans: the soles hold at every trajectory sample, by FK
+    standing, height = sole_drift(rm, p.trajectory.times, p.trajectory.q, [k.t for k in p.keys])
+    assert standing < 1e-3 and height < 1e-3, (standing, height)
