@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import numpy as np
-import pytest
 
 from kbtool.planning.ik import IkSettings, grasp_frames
 from kbtool.planning.robot_model import load_robot_model
@@ -31,15 +30,3 @@ def test_a_sample_already_on_its_targets_is_left_as_it_is(humanoid):
     T = grasp_frames(rm, rm.q_ref)["left"]
     q = tracker.follow(rm.q_ref, {"left": T}, rm.q_ref, None)
     np.testing.assert_array_equal(q, rm.q_ref)
-
-
-def test_bounded_step_keeps_the_direction_and_caps_the_largest_entry():
-    from kbtool.planning.tracker import bounded_step
-
-    dq = np.array([0.2, -0.05, 0.0, 0.1])
-    out = bounded_step(dq, 0.05)
-    assert np.max(np.abs(out)) == pytest.approx(0.05)
-    np.testing.assert_allclose(out / np.linalg.norm(out), dq / np.linalg.norm(dq))
-    small = np.array([0.01, -0.02])
-    assert bounded_step(small, 0.05) is small  # within the bound: unchanged
-    assert bounded_step(np.zeros(0), 0.05).shape == (0,)

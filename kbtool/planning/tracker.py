@@ -33,13 +33,6 @@ GUIDE_COST = 1e-2
 #: A sample's soles are corrected until they are this close to their stance poses [m].
 SAMPLE_FOOT_TOLERANCE = 1e-4
 
-#: Largest joint change of one IK step [rad] or [m], a trust region.  The feet are
-#: held by a linearised equality constraint, exact only for small steps: near a
-#: singular arm (hanging straight down, as G1 starts) an unbounded step swung the
-#: body and the soles slid by up to 9.7 cm before later steps brought them back.
-#: 0.05 was too tight (the hands lagged their targets, a held object drifted 1.6 mm).
-MAX_JOINT_STEP = 0.1
-
 
 class Tracker:
     """Differential IK that follows hand poses sample by sample with the feet held."""
@@ -128,14 +121,8 @@ class Tracker:
                 )
             except NoSolutionFound:
                 break
-            q = pin.integrate(self.rm.model, q, bounded_step(v * st.dt, MAX_JOINT_STEP))
+            q = pin.integrate(self.rm.model, q, v * st.dt)
         return q
 
 
-def bounded_step(dq: np.ndarray, limit: float) -> np.ndarray:
-    """(nv,) ``dq`` scaled down, direction kept, so no entry exceeds ``limit`` in size."""
-    largest = float(np.max(np.abs(dq))) if len(dq) else 0.0
-    return dq if largest <= limit else dq * (limit / largest)
-
-
-__all__ = ["MAX_JOINT_STEP", "STEPS_PER_SAMPLE", "Tracker", "bounded_step"]
+__all__ = ["STEPS_PER_SAMPLE", "Tracker"]
