@@ -34,8 +34,8 @@ def recognize_scan_command(
     """Find a model in a range scan: Open3D FPFH + RANSAC hypotheses, then the particle filter.
 
     Needs the 'global' extra (pip install 'kbtool[global]').  The pose is the model
-    file's frame in the scan's frame [m].  Exit codes: 0 recognised, 1 not confident,
-    2 usage error, 3 missing extra.
+    file's frame in the scan's frame [m].  Exit codes: 0 recognised, 1 not confident
+    or an unreadable scan or model, 2 usage error, 3 missing extra.
     """
     from kbtool.tasks.recognize_scan import ScanRequest, recognize_scan
 
