@@ -14,6 +14,7 @@ from kbtool.knowledge.knowledge_base import KnowledgeBase
 from kbtool.knowledge.schema.visual import ColorCue, EdgeCue, ShapeCue
 from kbtool.vision.color_cue import SILHOUETTE_SAMPLES, ColorModel
 from kbtool.vision.model_cache import cached
+from kbtool.vision.sample_visibility import SampleVisibility, samples_for_state
 from kbtool.vision.shape_cue import DistanceField
 
 CUES = ("shape", "color", "edges")
@@ -54,6 +55,8 @@ class ObjectModels:
         surface_normals: (S, 3) their face normals.
         footprint_radius: farthest reach from the object's z axis [m] (what two
             objects standing on a surface must clear; 0: not computed).
+        visibility: which samples the mesh itself hides, by viewing direction
+            (None: a convex mesh, every camera-facing sample is visible).
     """
 
     instance: str
@@ -69,6 +72,7 @@ class ObjectModels:
     surface_samples: np.ndarray = dc_field(default_factory=lambda: np.zeros((0, 3)))
     surface_normals: np.ndarray = dc_field(default_factory=lambda: np.zeros((0, 3)))
     footprint_radius: float = 0.0
+    visibility: SampleVisibility | None = None
 
     @property
     def enabled(self) -> list[str]:
@@ -174,6 +178,15 @@ def build_models(
         # evenly spread (blue-noise) samples: a seeded draw, the same every run
         samples, face = trimesh.sample.sample_surface_even(mesh, SILHOUETTE_SAMPLES, seed=0)
         sample_normals = np.asarray(mesh.face_normals)[face]
+        # a state without yaw scores only the parts that look the same at every heading
+        samples, sample_normals = samples_for_state(
+            mesh,
+            np.asarray(samples, dtype=np.float64),
+            np.asarray(sample_normals, dtype=np.float64),
+            entry.knowledge.recognition.state,
+            entry.knowledge.name,
+        )
+    visibility = SampleVisibility.build(mesh, np.asarray(samples, dtype=np.float64))
     return ObjectModels(
         instance,
         shape,
@@ -188,4 +201,5 @@ def build_models(
         np.asarray(samples, dtype=np.float64),
         np.asarray(sample_normals, dtype=np.float64),
         float(np.max(np.linalg.norm(np.asarray(mesh.vertices)[:, :2], axis=1))),
+        visibility,
     )

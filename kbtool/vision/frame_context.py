@@ -8,10 +8,13 @@ import numpy as np
 
 from kbtool.sensors.camera import PinholeCamera
 from kbtool.vision.color_cue import (
+    RING_WIDTH,
     IntegralHistogram,
     bin_image,
     color_log_likelihood,
     projected_boxes,
+    ring_boxes,
+    ring_log_likelihood,
     silhouette_bins,
     silhouette_log_likelihood,
 )
@@ -19,6 +22,7 @@ from kbtool.vision.cue_models import ObjectModels
 from kbtool.vision.edge_cue import EdgeModel, SegmentMap, edge_log_likelihood, project_pieces
 from kbtool.vision.features import FrameFeatures
 from kbtool.vision.shape_cue import SUPPORT, coverage_log_likelihood, shape_log_likelihood
+from kbtool.vision.surface_samples import project_samples
 
 
 @dataclass
@@ -128,6 +132,8 @@ def cue_log_likelihoods(
     out: dict[str, np.ndarray] = {}
     T_cw = ctx.T_cam_world
     T_cam_obj = np.matmul(T_cw[None], T_world_obj)
+    # the samples the model's own surface hides (a mug's far inner wall) are no evidence
+    visible = None if models.visibility is None else models.visibility.lookup(T_cam_obj)
     if models.shape is not None:
         assert models.field is not None  # built with the shape cue
         pts = ctx.points_world() if points_world is None else points_world
@@ -153,6 +159,7 @@ def cue_log_likelihoods(
                 ctx.occluder_depth,
                 models.shape.sigma,
                 depth_noise=ctx.features.depth_noise,
+                visible=visible,
             )
             ll = ll + cov
         out["shape"] = ll
@@ -165,8 +172,24 @@ def cue_log_likelihoods(
             ctx.camera.K,
             ctx.bin_image(models),
             ctx.occluder_depth,
+            visible,
         )
-        out["color"], _ = silhouette_log_likelihood(sil, models.color_model)
+        out["color"], condition = silhouette_log_likelihood(sil, models.color_model)
+        if RING_WIDTH > 0:  # the scene round the window must not look like the object
+            u, v, _, ok = project_samples(
+                T_cam_obj,
+                models.surface_samples,
+                models.surface_normals,
+                ctx.camera.K,
+                ctx.bin_image(models).shape,
+            )
+            if visible is not None:
+                ok &= visible
+            inner, outer = ring_boxes(u, v, ok, T_cam_obj[:, 2, 3], ctx.camera.K[0, 0], RING_WIDTH)
+            integral = ctx.integral(models, prior_depth - models.radius)
+            out["color"] = out["color"] + ring_log_likelihood(
+                inner, outer, condition, models.color_model, integral
+            )
     elif models.color is not None:
         corners = (
             np.matmul(models.box[None], np.transpose(T_cam_obj[:, :3, :3], (0, 2, 1)))

@@ -294,6 +294,7 @@ def coverage_log_likelihood(
     sigma: float,
     support: float = SUPPORT,
     depth_noise: float = 0.0,
+    visible: np.ndarray | None = None,
 ) -> tuple[np.ndarray, np.ndarray]:
     """The dense-depth coverage term of particles.
 
@@ -308,11 +309,15 @@ def coverage_log_likelihood(
         support: weight of the term.
         depth_noise: ``k`` of the measured depth's error ``k z^2`` [1/m]: a sample
             is covered within ``COVERAGE_TOL * sqrt(sigma^2 + (k z^2)^2)``.
+        visible: (N, S) bool, the samples the model itself leaves visible
+            (:class:`kbtool.vision.sample_visibility.SampleVisibility`), or None (all).
 
     Returns:
         (N,) log-likelihood terms and (N,) covered fractions.
     """
     u, v, z, ok = project_samples(T_cam_obj, samples, normals, K, depth.shape)
+    if visible is not None:
+        ok &= visible
     d = depth[v, u].astype(np.float64)
     ok &= d > 0
     if occluder_depth is not None:
