@@ -90,9 +90,15 @@ def test_silhouette_bins_match_the_one_at_a_time_reference():
     bins = rng.integers(0, 10, (120, 160)).astype(np.int32)
     occ = np.zeros((120, 160))
     occ[:, :40] = 0.3  # a known object in front of the left quarter
-    T = np.stack([make_transform(rpy_to_matrix(rng.normal(0, 1, 3)),
-                                 [rng.normal(0, 0.1), rng.normal(0, 0.1), rng.uniform(0.4, 0.8)])
-                  for _ in range(12)])
+    T = np.stack(
+        [
+            make_transform(
+                rpy_to_matrix(rng.normal(0, 1, 3)),
+                [rng.normal(0, 0.1), rng.normal(0, 0.1), rng.uniform(0.4, 0.8)],
+            )
+            for _ in range(12)
+        ]
+    )
     fast = silhouette_bins(T, pts, nrm, K, bins, occ)
     np.testing.assert_array_equal(fast, silhouette_bins_reference(T, pts, nrm, K, bins, occ))
     # about half the samples of a convex object face the camera
@@ -121,5 +127,63 @@ def test_silhouette_window_prefers_the_true_pose_over_a_shifted_one():
     shifted = T0.copy()
     shifted[0, 3] += 0.03
     ll, _ = silhouette_log_likelihood(
-        silhouette_bins(np.stack([T0, shifted]), pts, nrm, K, img, None), model)
+        silhouette_bins(np.stack([T0, shifted]), pts, nrm, K, img, None), model
+    )
     assert ll[0] == 0.0 and ll[1] < -1.0
+
+
+def ring_case(rng):
+    cue = ColorCue(bins={"h": 8, "s": 2, "v": 2})
+    hsv = hsv_image(rng)
+    hsv[20:80, 30:110, 0] = rng.integers(0, 30, (60, 80))  # a reddish region
+    hsv[20:80, 30:110, 1:] = 220
+    bins = bin_image(hsv, cue)
+    refs = np.stack([histogram(bins[30:50, 40:60], cue.size()), histogram(bins[:20], cue.size())])
+    return cue, bins, ColorModel(cue, refs, ["a", "b"], 0.2)
+
+
+def test_ring_matches_reference():
+    from kbtool.vision.color_cue import ring_log_likelihood, ring_log_likelihood_reference
+
+    rng = np.random.default_rng(3)
+    _, bins, model = ring_case(rng)
+    mask = np.ones(bins.shape, bool)
+    mask[:30, 100:] = False  # a known object nearer than the target
+    integral = IntegralHistogram.build(bins, model.used_bins, stride=2, mask=mask)
+    x0, y0 = rng.integers(-10, 140, 200), rng.integers(-10, 100, 200)
+    inner = np.c_[x0, y0, x0 + rng.integers(4, 50, 200), y0 + rng.integers(4, 50, 200)]
+    inner = ((inner // 2) * 2).astype(float)
+    m = 2 * rng.integers(1, 8, 200)[:, None]
+    outer = inner + np.c_[-m, -m, m, m]
+    cond = rng.integers(0, 2, 200)
+    fast = ring_log_likelihood(inner, outer, cond, model, integral, min_pixels=10)
+    ref = ring_log_likelihood_reference(inner, outer, cond, model, bins, mask, 2, min_pixels=10)
+    np.testing.assert_allclose(fast, ref, rtol=1e-6, atol=1e-9)
+    assert np.all(fast <= 0) and np.any(fast < 0)
+
+
+def test_ring_penalises_a_window_inside_a_bigger_object_of_its_colour():
+    from kbtool.vision.color_cue import ring_boxes, ring_log_likelihood
+
+    cue = ColorCue(bins={"h": 8, "s": 2, "v": 2}, achromatic={"enabled": False})
+    hsv = np.zeros((120, 160, 3), np.uint8)
+    hsv[..., 0], hsv[..., 1], hsv[..., 2] = 100, 200, 200  # blue-green scene
+    hsv[40:60, 20:40, 0] = 0  # the object: a red 20 px square
+    hsv[30:90, 90:150, 0] = 0  # a bigger red box
+    bins = bin_image(hsv, cue)
+    model = ColorModel(cue, histogram(bins[40:60, 20:40], cue.size())[None], ["red"], 0.2)
+    integral = IntegralHistogram.build(bins, model.used_bins, stride=2)
+    # window samples: the object's square, and the same square inside the bigger box
+    us, vs = np.meshgrid(np.arange(20, 40, 2), np.arange(40, 60, 2))
+    u = np.stack([us.ravel(), us.ravel() + 90])
+    v = np.stack([vs.ravel(), vs.ravel() + 20])
+    ok = np.ones(u.shape, bool)
+    inner, outer = ring_boxes(u, v, ok, np.array([1.0, 1.0]), 500.0, 0.016)
+    np.testing.assert_array_equal(inner[0], [20, 40, 39, 59])
+    np.testing.assert_allclose(outer[0] - inner[0], [-8, -8, 8, 8])
+    ll = ring_log_likelihood(inner, outer, np.zeros(2, int), model, integral)
+    assert ll[0] == 0.0 and ll[1] < -5.0
+    # a particle without usable samples has an empty window and adds nothing
+    inner, outer = ring_boxes(u, v, np.zeros(u.shape, bool), np.ones(2), 500.0, 0.016)
+    assert np.all(inner == 0) and np.all(outer == 0)
+    assert np.all(ring_log_likelihood(inner, outer, np.zeros(2, int), model, integral) == 0)
