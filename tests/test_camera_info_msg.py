@@ -118,7 +118,7 @@ def test_refusals_name_the_key(tmp_path, text, key):
 
 
 def test_nan_is_refused():
-    with pytest.raises(KnowledgeError, match="non-finite"):
+    with pytest.raises(KnowledgeError, match="not finite"):
         calibration_from_msg(
             {
                 "width": 4,

@@ -26,6 +26,18 @@ def test_finite_array_refuses_non_finite(bad):
     assert e.value.code == "not-finite" and "index 1" in e.value.problem and e.value.line == 3
 
 
+def test_finite_array_checks_size_and_carries_hint_and_expected():
+    assert finite_array([[1, 2], [3, 4]], size=4).shape == (2, 2)
+    with pytest.raises(InputFileError) as e:
+        finite_array([1, 2, 3], size=4, hint="calibrate again", path="c.yaml", line=7)
+    err = e.value
+    assert (err.code, err.expected, err.line) == ("bad-shape", "4 numbers", 7)
+    assert err.hint.endswith("calibrate again")
+    with pytest.raises(InputFileError) as e:
+        finite_array([math.nan], expected="a focal length [px]")
+    assert e.value.expected == "a focal length [px]" and "nan at index 0" in e.value.problem
+
+
 def test_finite_array_refuses_text():
     with pytest.raises(InputFileError) as e:
         finite_array(["a", 1])

@@ -120,8 +120,8 @@ def _set(r, c, v):
     [
         ("M1", _set(0, 0, 0.0), "singular-calibration"),  # zero focal length
         ("M2", _set(1, 1, -450.5), "negative-focal-length"),
-        ("M1", _set(0, 0, np.nan), "knowledge"),  # non-finite
-        ("D1", _set(0, 1, np.inf), "knowledge"),
+        ("M1", _set(0, 0, np.nan), "not-finite"),
+        ("D1", _set(0, 1, np.inf), "not-finite"),
         ("R1", lambda m: m * 0, "singular-calibration"),
         ("R2", lambda m: np.diag([1.0, 1.0, -1.0]), "not-a-rotation"),
         ("R", lambda m: m * 0, "singular-calibration"),

@@ -26,6 +26,8 @@ def finite_array(
     *,
     what: str = "value",
     shape: tuple[int, ...] | None = None,
+    size: int | None = None,
+    hint: str | None = None,
     error: type[KbError] = InputFileError,
     **where: Any,
 ) -> np.ndarray:
@@ -35,39 +37,52 @@ def finite_array(
         values: numbers, nested lists or an array.
         what: what they are, for the message ("camera matrix").
         shape: the required shape, if any.
+        size: the required number of entries (any shape), if any.
+        hint: how to fix the file, added to each refusal's own hint.
         error: the :class:`KbError` subclass to raise.
-        **where: ``path``, ``key``, ``line``, ``column`` of the values.
+        **where: ``path``, ``key``, ``line``, ``column`` (and ``expected``, which
+            otherwise says what the check wanted) of the values.
 
     Returns:
-        A new float64 array of ``shape``.
+        A new float64 array (of ``shape``, when given).
 
     Raises:
         KbError: (``error``) not numbers (``not-a-number``), wrong shape
             (``bad-shape``) or NaN/infinite (``not-finite``).
     """
+
+    def refuse(problem: str, code: str, own_hint: str, expected: str) -> KbError:
+        full_hint = f"{own_hint}; {hint}" if hint else own_hint
+        return fail(error, problem, code, full_hint, {"expected": expected, **where})
+
     try:
         arr = np.array(values, dtype=np.float64)
     except (TypeError, ValueError, OverflowError) as e:
-        raise fail(
-            error, f"{what} must be numbers", "not-a-number", "write plain numbers", where
+        raise refuse(
+            f"{what} must be numbers", "not-a-number", "write plain numbers", "numbers"
         ) from e
     if shape is not None and arr.shape != shape:
-        raise fail(
-            error,
+        raise refuse(
             f"{what} has shape {arr.shape}, expected {shape}",
             "bad-shape",
             f"give {math.prod(shape)} numbers",
-            where,
+            f"shape {shape}",
+        )
+    if size is not None and arr.size != size:
+        raise refuse(
+            f"{what} has {arr.size} values, expected {size}",
+            "bad-shape",
+            f"give {size} numbers",
+            f"{size} numbers",
         )
     finite = np.isfinite(arr)
     if not finite.all():
         bad = int(np.flatnonzero(~finite)[0])
-        raise fail(
-            error,
-            f"{what} is not finite ({arr.ravel()[bad]!r} at index {bad})",
+        raise refuse(
+            f"{what} is not finite ({float(arr.ravel()[bad])!r} at index {bad})",
             "not-finite",
             "NaN and infinity are not allowed",
-            where,
+            "finite numbers",
         )
     return arr
 

@@ -17,6 +17,7 @@ from typing import Any
 import numpy as np
 
 from kbtool.errors import KnowledgeError
+from kbtool.io.finite import finite_array
 from kbtool.sensors.calibration import CameraCalibration
 from kbtool.sensors.calibration_checks import Where, check_calibration_arrays
 
@@ -83,30 +84,16 @@ def calibration_from_msg(
         key = k2 if ros2 else k1
         if key not in data:
             _fail(path, key, f"missing '{key}'", hint, expected=f"{n or 'N'} numbers")
-        try:
-            a = np.asarray(data[key], dtype=np.float64).ravel()
-        except (TypeError, ValueError):
-            _fail(
-                path,
-                key,
-                f"'{key}' is not a list of numbers",
-                hint,
-                line_of(key),
-                f"{n or 'N'} numbers",
-            )
-        if n is not None and a.size != n:
-            _fail(
-                path,
-                key,
-                f"'{key}' has {a.size} values, expected {n}",
-                hint,
-                line_of(key),
-                f"{n} numbers",
-            )
-        if not np.all(np.isfinite(a)):
-            _fail(
-                path, key, f"'{key}' has a non-finite value", hint, line_of(key), "finite numbers"
-            )
+        a = finite_array(
+            data[key],
+            what=f"'{key}'",
+            size=n,
+            hint=hint,
+            error=KnowledgeError,
+            path=path,
+            line=line_of(key),
+            key=key,
+        ).ravel()
         arrays[name] = a
     for key in ("width", "height"):
         v = data.get(key)

@@ -18,6 +18,7 @@ from typing import Any
 import numpy as np
 
 from kbtool.errors import KnowledgeError
+from kbtool.io.finite import finite_array
 from kbtool.io.limits import DEFAULT_LIMITS, Limits
 from kbtool.io.yaml_source import read_yaml
 from kbtool.sensors.calibration import CameraCalibration
@@ -33,40 +34,26 @@ _HINT = (
 )
 
 
-def _numbers(path: Path, doc: Any, cam: str, key: str, n: int | None, shape=None) -> np.ndarray:
+def _numbers(
+    path: Path, doc: Any, cam: str, key: str, n: int | None, shape: tuple[int, ...] | None = None
+) -> np.ndarray:
     entry = doc.data[cam]
     where = f"{cam}.{key}"
     if key not in entry:
         raise KnowledgeError(
             f"missing '{key}'", path=path, key=where, expected=f"{n or shape} numbers", hint=_HINT
         )
-    line = doc.mark((cam, key)).line
-    try:
-        a = np.asarray(entry[key], dtype=np.float64)
-    except (TypeError, ValueError):
-        raise KnowledgeError(
-            f"'{key}' is not numbers", path=path, line=line, key=where, hint=_HINT
-        ) from None
-    if (n is not None and a.size != n) or (shape is not None and a.shape != shape):
-        want = shape if shape is not None else n
-        raise KnowledgeError(
-            f"'{key}' has shape {a.shape}, expected {want}",
-            path=path,
-            line=line,
-            key=where,
-            expected=f"{want} numbers",
-            hint=_HINT,
-        )
-    if not np.all(np.isfinite(a)):
-        raise KnowledgeError(
-            f"'{key}' has a non-finite value",
-            path=path,
-            line=line,
-            key=where,
-            expected="finite numbers",
-            hint="NaN and infinity are not allowed; calibrate again",
-        )
-    return a
+    return finite_array(
+        entry[key],
+        what=f"'{key}'",
+        shape=shape,
+        size=n,
+        hint=_HINT,
+        error=KnowledgeError,
+        path=path,
+        line=doc.mark((cam, key)).line,
+        key=where,
+    )
 
 
 def _camera(path: Path, doc: Any, cam: str) -> tuple[np.ndarray, np.ndarray, str, tuple[int, int]]:

@@ -21,6 +21,7 @@ from pathlib import Path
 import numpy as np
 
 from kbtool.errors import InputFileError, KnowledgeError
+from kbtool.io.finite import finite_array
 from kbtool.sensors.calibration import CameraCalibration
 from kbtool.sensors.calibration_checks import Where, check_calibration_arrays, check_rotation
 from kbtool.sensors.stereo_rig import StereoRig
@@ -70,7 +71,14 @@ def _read(path: Path, keys: tuple[str, ...]) -> dict[str, np.ndarray]:
                     expected=f"a {'x'.join(map(str, _SHAPES.get(key, ('N',))))} matrix",
                     hint=_HINT,
                 )
-            a = np.asarray(m, dtype=np.float64)
+            a = finite_array(
+                m,
+                what=f"'{key}'",
+                hint="calibrate again; " + _HINT,
+                error=KnowledgeError,
+                path=path,
+                key=key,
+            )
             shape = _SHAPES.get(key)
             if key == "T":
                 a = a.reshape(-1, 1) if a.size == 3 else a
@@ -81,14 +89,6 @@ def _read(path: Path, keys: tuple[str, ...]) -> dict[str, np.ndarray]:
                     key=key,
                     expected=f"a {shape[0]}x{shape[1]} matrix",
                     hint=_HINT,
-                )
-            if not np.all(np.isfinite(a)):
-                raise KnowledgeError(
-                    f"'{key}' has a non-finite value",
-                    path=path,
-                    key=key,
-                    expected="finite numbers",
-                    hint="NaN and infinity are not allowed; calibrate again",
                 )
             out[key] = a
     finally:
