@@ -333,7 +333,11 @@ class Recognizer:
         other: SecondMode | None = second_mode(est, space, loglik, settings, sep, self.rng)
         if other is not None and other.log_likelihood > best_ll:
             # the main filter settled on a lesser mode: the other one is the estimate
+            first = (est.initial_positions, est.initial_quats, est.initial_log_likelihood)
             p, est, best_ll = other.particles, other.estimate, other.log_likelihood
+            # its rivals are still sought among the main filter's first measurement over
+            # the whole region (the short search's own start lies all round it: none)
+            est.initial_positions, est.initial_quats, est.initial_log_likelihood = first
             best_T = p.matrices()[est.best]
             other = second_mode(est, space, loglik, settings, sep, self.rng)
         self.particles[name] = p
