@@ -51,12 +51,20 @@ def test_a_far_weaker_second_mode_leaves_the_result_confident():
 
 
 def test_a_cue_that_prefers_the_other_hypothesis_is_named():
-    est, other, best, *_ = _run(gap=8.0)
+    est, other, best, *_ = _run(gap=3.0)  # the other scores e^-3 = 0.05 of the estimate
     assert other is not None
     reasons = confidence_reasons(est, 2, {"shape": 0.9, "color": 0.01}, Confidence(), other,
                                  {"shape": 0.001, "color": 0.5}, best)
     assert reasons == ["the color cue prefers the hypothesis at "
                        f"{np.round(other.T_world_object[:3, 3], 3).tolist()}"]
+
+
+def test_a_hopeless_rival_does_not_veto_through_one_cue():
+    est, other, best, *_ = _run(gap=8.0)  # e^-8: under max_second_ratio**2 = 1 %
+    assert other is not None
+    reasons = confidence_reasons(est, 2, {"shape": 0.9, "color": 0.01}, Confidence(), other,
+                                 {"shape": 0.001, "color": 0.5}, best)
+    assert reasons == []
 
 
 def test_second_mode_seeds_match_the_plain_suppression():

@@ -18,8 +18,8 @@ some cue.  kbtool adds (``recognition.confidence`` in the knowledge):
 - **cue agreement**: nor when any single cue finds the other hypothesis more
   than ``1 / max_second_ratio`` times likelier than the estimate, as long as
   the other hypothesis is a contender overall (at least ``max_second_ratio**2``
-  of the estimate: a pose out of view, which the colour cue cannot see, may
-  suit the shape cue's few points better than the object does);
+  of the estimate: a spot of another colour altogether may suit the shape
+  cue's few sparse points better than the object does);
 - the spread and height checks of before.
 
 Not reliable when the first measurement never sampled the competing object
@@ -209,9 +209,9 @@ def confidence_reasons(
                 f"a second hypothesis at {where} scores {ratio:.2f} of the estimate "
                 f"(> {conf.max_second_ratio})"
             )
-        # a rival far below the threshold overall (under its square: 1 % by default,
-        # e.g. a pose out of view that the colour cannot see) is no contender, even
-        # where one cue alone likes it
+        # a rival far below the threshold overall (under its square: 1 % by default;
+        # e.g. a spot whose colour shares nothing with the object) is no contender,
+        # even where one cue alone likes it
         contender = ratio >= conf.max_second_ratio**2
         for cue, value in (second_cues or {}).items() if contender else ():
             mine = cues.get(cue, 0.0)
