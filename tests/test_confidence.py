@@ -102,3 +102,32 @@ def test_a_third_object_does_not_hide_the_second_mode():
     assert other is not None
     found = {tuple(np.round(est.T_world_object[:2, 3], 1)), tuple(np.round(other.T_world_object[:2, 3], 1))}
     assert found == {tuple(np.round(a, 1)), tuple(np.round(b, 1))}
+
+
+def test_an_adopted_second_mode_still_finds_the_estimate_it_replaced():
+    from kbtool.vision.confidence import adopt
+    from kbtool.vision.particle_filter import init_gaussian
+
+    rng = np.random.default_rng(4)
+    space = StateSpace("xy")
+    a, b = np.array([0.1, 0.1]), np.array([-0.2, -0.1])
+    ll = bimodal(a, b, gap=2.0)  # b is the lesser bump
+    settings = FilterSettings(pos_sigma=0.02, max_std_position=0.01, mode_radius=0.03)
+    # a main filter that measured the whole region first but settled on b
+    _, whole = run_filter(
+        init_uniform(np.eye(4), space, np.array([0.8, 0.6]), 1000, rng), space, ll, settings, rng
+    )
+    T_b = np.eye(4)
+    T_b[:2, 3] = b
+    _, main = run_filter(init_gaussian(T_b, space, 200, 0.005, 0.1, rng), space, ll, settings, rng)
+    main.initial_positions, main.initial_quats = whole.initial_positions, whole.initial_quats
+    main.initial_log_likelihood = whole.initial_log_likelihood
+    other = second_mode(main, space, ll, settings, 0.05, rng)
+    assert other is not None and np.linalg.norm(other.T_world_object[:2, 3] - a) < 0.01
+    # the short search's own start lies all round a: no rival there
+    assert second_mode(other.estimate, space, ll, settings, 0.05, rng) is None
+    adopted = adopt(other, main)
+    assert adopted is other.estimate
+    np.testing.assert_array_equal(adopted.initial_positions, whole.initial_positions)
+    rival = second_mode(adopted, space, ll, settings, 0.05, rng)
+    assert rival is not None and np.linalg.norm(rival.T_world_object[:2, 3] - b) < 0.01

@@ -165,6 +165,23 @@ def second_mode(
     return best
 
 
+def adopt(other: SecondMode, est: Estimate) -> Estimate:
+    """The second mode's estimate, to replace ``est`` (the main filter settled on a lesser mode).
+
+    Its first measurement becomes the main filter's: the rivals of the adopted
+    estimate are sought over the whole region the main filter measured, not
+    among the short search's own start, which lies all round it (there would be
+    none, and a wrong swap would stay confident).
+
+    Returns:
+        ``other.estimate``, changed in place.
+    """
+    e = other.estimate
+    e.initial_positions, e.initial_quats = est.initial_positions, est.initial_quats
+    e.initial_log_likelihood = est.initial_log_likelihood
+    return e
+
+
 def confidence_reasons(
     est: Estimate,
     n_position: int,

@@ -25,7 +25,13 @@ from kbtool.scene.raycast import depth_map
 from kbtool.scene.renderables import RenderScene
 from kbtool.sensors.camera import PinholeCamera
 from kbtool.sensors.image_sets import Frame
-from kbtool.vision.confidence import SecondMode, confidence_reasons, second_mode, separation
+from kbtool.vision.confidence import (
+    SecondMode,
+    adopt,
+    confidence_reasons,
+    second_mode,
+    separation,
+)
 from kbtool.vision.cue_models import ObjectModels, build_models
 from kbtool.vision.disparity_range import with_disparity_range
 from kbtool.vision.features import extract_features, voxel_downsample
@@ -333,11 +339,8 @@ class Recognizer:
         other: SecondMode | None = second_mode(est, space, loglik, settings, sep, self.rng)
         if other is not None and other.log_likelihood > best_ll:
             # the main filter settled on a lesser mode: the other one is the estimate
-            first = (est.initial_positions, est.initial_quats, est.initial_log_likelihood)
-            p, est, best_ll = other.particles, other.estimate, other.log_likelihood
-            # its rivals are still sought among the main filter's first measurement over
-            # the whole region (the short search's own start lies all round it: none)
-            est.initial_positions, est.initial_quats, est.initial_log_likelihood = first
+            # (its rivals still sought over the main filter's first measurement)
+            p, est, best_ll = other.particles, adopt(other, est), other.log_likelihood
             best_T = p.matrices()[est.best]
             other = second_mode(est, space, loglik, settings, sep, self.rng)
         self.particles[name] = p
