@@ -154,14 +154,14 @@ def test_the_other_humanoids_validate_clean(profile):
 @pytest.mark.parametrize("profile", NEW_HUMANOIDS)
 @pytest.mark.parametrize(("instance", "motion"), [("tea_bottle", "pour"), ("cup", "wash")])
 def test_the_other_humanoids_pour_into_the_cup_and_wash_it_from_their_profiles_only(
-    kitchen_kb, profile, instance, motion
+    kitchen_kb, tmp_path, profile, instance, motion
 ):
     from kbtool.knowledge.robot_loading import load_robot
-    from kbtool.planning.plan_output import plan_json
+    from kbtool.planning.plan_output import plan_json, write_plan
     from kbtool.planning.planner import plan
     from kbtool.planning.robot_model import load_robot_model
 
-    from .fk_checks import check_plan_by_fk
+    from .fk_checks import check_plan_by_fk, read_trajectory_csv, sole_drift
 
     rm = load_robot_model(load_robot(ROBOTS / profile))
     p = plan(kitchen_kb, rm, instance, motion, target="cup" if motion == "pour" else None)
@@ -172,12 +172,10 @@ def test_the_other_humanoids_pour_into_the_cup_and_wash_it_from_their_profiles_o
         check_pour_into_cup(kitchen_kb, rm, p)
     assert p.trajectory is not None and len(p.trajectory.times) > len(p.keys)
     assert plan_json(rm, p, 20.0)["footsteps"] == []  # it stands at one spot
-    from .fk_checks import sole_drift
-
-    # the soles by FK at every trajectory sample are what the plan reports (G1's reach
-    # from its hanging arms still slides them by centimetres: README, "Robot profiles")
-    standing, _ = sole_drift(rm, p.trajectory.times, p.trajectory.q, [k.t for k in p.keys])
-    assert standing == pytest.approx(p.trajectory.foot_error, abs=2e-4), (
-        standing,
-        p.trajectory.foot_error,
-    )
+    # like kbhumanoid's and Talos's plans: the soles by FK at every sample of
+    # trajectory.csv hold within 1 mm (G1's reach from its hanging arms slid them
+    # by 6-10 cm before the tracker's feet Newton steps: README, "Robot profiles")
+    write_plan(rm, p, tmp_path, 20.0)
+    times, qs, _ = read_trajectory_csv(tmp_path / "trajectory.csv")
+    standing, height = sole_drift(rm, times, qs, [k.t for k in p.keys])
+    assert standing < 1e-3 and height < 1e-3, (standing, height)

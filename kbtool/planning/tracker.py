@@ -5,6 +5,18 @@ One :class:`Tracker` per standing segment of a dense trajectory
 the previous one (or a given start) with the feet as hard equality constraints,
 the CoM barrier of the support polygon and joint limits active, and stops as
 soon as the feet and hands are within the sample tolerances below.
+
+The feet's equality is linearised: it holds to first order in the step, and a
+large step (an arm near a singularity, as G1's hanging arms are) leaves the
+soles off by its second-order term, up to centimetres.  So after a step that
+leaves them off by more than :data:`SAMPLE_FOOT_TOLERANCE`, the soles are put
+back by Newton steps on the feet alone (:meth:`Tracker.hold_feet`: the
+smallest joint change that zeroes the feet's linearised error, joint limits
+kept); each such step is as small as the error it corrects, so its own
+second-order term is negligible and a few converge.  The hands are not slowed:
+the next IK step starts from where the feet hold.
+:func:`feet_newton_step_reference` is the plain pseudo-inverse step the QP
+must equal when no joint limit binds.
 """
 
 from __future__ import annotations
@@ -30,8 +42,12 @@ SAMPLE_ROTATION_TOLERANCE = np.radians(1.0)
 #: interpolation of its key postures (so a segment ends where the next starts).
 GUIDE_COST = 1e-2
 
-#: A sample's soles are corrected until they are this close to their stance poses [m].
+#: A sample's soles are corrected until they are this close to their stance poses [m]
+#: (and turned by at most this many radians).
 SAMPLE_FOOT_TOLERANCE = 1e-4
+
+#: Most Newton steps on the feet alone after one IK step (:meth:`Tracker.hold_feet`).
+FEET_NEWTON_STEPS = 6
 
 
 class Tracker:
@@ -63,6 +79,7 @@ class Tracker:
         }
         self.posture = PostureTask(cost=posture_costs(rm, GUIDE_COST))
         self.limits = [ConfigurationLimit(model), VelocityLimit(model)]
+        self.joint_limits = [ConfigurationLimit(model)]  # the feet's Newton steps
         self.com_barrier = SupportPolygonBarrier(self.planes, settings.com_margin, gain=0.3)
 
     def frames(self, q: np.ndarray) -> tuple[dict[str, np.ndarray], list[np.ndarray]]:
@@ -71,6 +88,40 @@ class Tracker:
         get = self.config.get_transform_frame_to_world
         hands = {n: get(grasp_frame(n)).homogeneous for n in self.hands}
         return hands, [get(f.frame).homogeneous for f in self.rm.robot.profile.feet]
+
+    def feet_error(self, q: np.ndarray) -> float:
+        """Largest sole error at ``q``: position [m] or rotation [rad] off the stance poses."""
+        self.config.update(q)
+        return max(float(np.max(np.abs(task.compute_error(self.config)))) for task in self.feet)
+
+    def hold_feet(self, q: np.ndarray, steps: int = FEET_NEWTON_STEPS) -> np.ndarray:
+        """(nq,) ``q`` with the soles brought back onto their stance poses (see the module doc).
+
+        Newton steps on the feet alone, each the smallest joint change (in the
+        tangent space, free flyer included) that zeroes the feet's linearised error
+        within the joint limits, until the error is within
+        :data:`SAMPLE_FOOT_TOLERANCE` or :data:`FEET_NEWTON_STEPS` were taken.
+        """
+        from pink.exceptions import NoSolutionFound
+
+        for _ in range(steps):
+            if self.feet_error(q) <= SAMPLE_FOOT_TOLERANCE:  # updates the configuration
+                break
+            try:  # no task: the cost is the damping, |dq|^2
+                dq = self._pink.solve_ik(
+                    self.config,
+                    [],
+                    1.0,
+                    solver=self.settings.solver,
+                    damping=1.0,
+                    constraints=self.feet,
+                    limits=self.joint_limits,
+                    safety_break=False,
+                )
+            except NoSolutionFound:
+                break
+            q = self._pin.integrate(self.rm.model, q, dq)
+        return q
 
     def margin(self, q: np.ndarray) -> float:
         """The CoM margin inside the support polygon at ``q`` [m]."""
@@ -121,8 +172,40 @@ class Tracker:
                 )
             except NoSolutionFound:
                 break
-            q = pin.integrate(self.rm.model, q, v * st.dt)
+            q = self.hold_feet(pin.integrate(self.rm.model, q, v * st.dt))
         return q
 
 
-__all__ = ["STEPS_PER_SAMPLE", "Tracker"]
+def feet_newton_step_reference(rm: RobotModel, q: np.ndarray, feet: list[np.ndarray]) -> np.ndarray:
+    """(nv,) the plain reference of one Newton step on the feet, no joint limits.
+
+    ``q`` (nq,) is a reduced configuration, ``feet`` the stance poses (4, 4 each, world).
+    With each foot's error ``e = log(T_foot^-1 T_target)`` (a body twist, linear
+    first [m, rad]) and ``de/dq = -Jlog6(T_target^-1 T_foot) J_foot`` (``J_foot``
+    the body Jacobian), the step is the least-norm solution of ``de/dq dq = -e``
+    by the pseudo-inverse.
+    """
+    import pinocchio as pin
+
+    model = rm.model
+    data = model.createData()
+    pin.computeJointJacobians(model, data, q)
+    pin.updateFramePlacements(model, data)
+    rows, errors = [], []
+    for foot, T in zip(rm.robot.profile.feet, feet, strict=True):
+        fid = model.getFrameId(foot.frame)
+        target = pin.SE3(T[:3, :3], T[:3, 3])
+        now = data.oMf[fid]
+        J = pin.getFrameJacobian(model, data, fid, pin.ReferenceFrame.LOCAL)
+        rows.append(-pin.Jlog6(target.actInv(now)) @ J)
+        errors.append(pin.log(now.actInv(target)).vector)
+    return np.linalg.pinv(np.vstack(rows)) @ -np.concatenate(errors)
+
+
+__all__ = [
+    "FEET_NEWTON_STEPS",
+    "SAMPLE_FOOT_TOLERANCE",
+    "STEPS_PER_SAMPLE",
+    "Tracker",
+    "feet_newton_step_reference",
+]
