@@ -5,6 +5,8 @@ one robot: the largest sole displacement while standing and sole height off the
 floor over every ``trajectory.csv`` sample, and how far the grasped object
 moves in the hand from the grasp to the release (its key-frame motion against
 the hand's grasp frame by FK).  Uses the checks of ``tests/fk_checks.py``.
+A plan that does not plan on the robot is a row with its error (the other
+humanoids plan the pour and the wash, not the whole scenario: README).
 
     python benchmarks/plan_fk_figures.py [--robot robots/talos.yaml]
 """
@@ -35,6 +37,7 @@ def main(argv: list[str] | None = None) -> int:
     sys.path.insert(0, str(REPO))
     from kbtool.knowledge.knowledge_base import load_knowledge
     from kbtool.knowledge.robot_loading import load_robot
+    from kbtool.planning.feasibility import PlanningError
     from kbtool.planning.plan_output import plan_json, write_plan
     from kbtool.planning.planner import plan
     from kbtool.planning.robot_model import load_robot_model
@@ -44,7 +47,11 @@ def main(argv: list[str] | None = None) -> int:
     rm = load_robot_model(load_robot(args.robot))
     rows = []
     for instance, motion, kw in PLANS:
-        p = plan(kb, rm, instance, motion, **kw)
+        try:
+            p = plan(kb, rm, instance, motion, **kw)
+        except PlanningError as e:
+            rows.append({"plan": f"{instance} {motion} {kw}", "error": f"{e.keyframe}: {e.reason}"})
+            continue
         with tempfile.TemporaryDirectory() as d:
             write_plan(rm, p, Path(d), 20.0)
             times, qs, _ = read_trajectory_csv(Path(d) / "trajectory.csv")
