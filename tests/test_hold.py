@@ -26,6 +26,8 @@ def _check_rigid(kb, rm, instance, motion, kw):
     data = plan_json(rm, p, 20.0)
     pos, rot = hold_drift(rm, data)
     assert pos <= 1e-3 and rot <= 1.0, (pos, rot)
+    # no joint jumps while holding (the planner's speed is 0.9 of the limits)
+    assert data["trajectory"]["max_velocity_ratio"] <= 0.9 + 1e-6
     if kw.get("hold"):  # the held cup: the other hand stays put on it while it holds it
         other = next(h.name for h in rm.robot.profile.hands if h.name != p.hand)
         T = kb.instance(kw["hold"]).T_world_object.tolist()
@@ -44,6 +46,16 @@ def test_the_object_is_rigid_in_the_hand_kbhumanoid(kitchen_kb, humanoid, instan
 def test_the_object_is_rigid_in_the_hand_talos_pour(kitchen_kb):
     rm = load_robot_model(load_robot(ROBOTS / "talos.yaml"))
     _check_rigid(kitchen_kb, rm, "tea_bottle", "pour", {"target": "cup"})
+
+
+@pytest.mark.robots
+@pytest.mark.skipif(not erd_available(), reason="needs the robots extra")
+def test_the_cup_is_rigid_in_talos_hand_while_washed(kitchen_kb):
+    """Its arm at four joint limits, a key posture used to be solved afresh from the
+    reference posture on another branch: a 3 rad jump of arm_right_3 and _5 (31x the speed
+    limit) and the cup 4.6 mm off in the hand.  Now the hold tries another grasp angle."""
+    rm = load_robot_model(load_robot(ROBOTS / "talos.yaml"))
+    _check_rigid(kitchen_kb, rm, "cup", "wash", {})
 
 
 def test_hold_drift_sees_a_turning_hand(kitchen_kb, humanoid):

@@ -90,8 +90,12 @@ class KeySolver:
         solved again from ``q0`` with the collision-avoidance barrier
         (:mod:`kbtool.planning.barriers.collision_barrier`) when the settings
         allow it; a posture stuck at a joint limit is solved again from the
-        stance's posture, without and with the barrier.  The first error stands
-        when every retry fails too.
+        stance's posture, without and with the barrier, unless the hand carries
+        the object there: a posture solved afresh lands on another arm branch
+        (Talos's cup wash turned ``arm_right_3`` by 4.5 rad between two key
+        postures 4 cm apart), which no trajectory joins without a jump of the
+        arm and the object in it, so the hold tries its next grasp angle
+        instead.  The first error stands when every retry fails too.
 
         Args:
             target: what the posture must reach.
@@ -112,7 +116,8 @@ class KeySolver:
             retries = []
             if e.reason == "collision" and self.settings.avoid_collisions:
                 retries.append((q0, True))
-            if e.reason == "joint limit":  # stuck at a limit on the way from the last posture
+            carrying = target.T_obj is not None and not target.resting
+            if e.reason == "joint limit" and not carrying:  # stuck on the way from the last
                 retries += [(stance.q, False), (stance.q, True)]
             for start, avoid in retries:
                 try:
