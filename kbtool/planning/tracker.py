@@ -29,6 +29,7 @@ from kbtool.planning.barriers.collision_barrier import CollisionBarrier
 from kbtool.planning.barriers.support_polygon_barrier import SupportPolygonBarrier
 from kbtool.planning.ik import IkSettings, posture_costs
 from kbtool.planning.robot_model import RobotModel, grasp_frame
+from kbtool.planning.sample_budget import SampleBudget
 from kbtool.planning.support_polygon import com_margin, foot_corners, support_polygon
 
 #: Most IK steps per trajectory sample.
@@ -80,6 +81,7 @@ class Tracker:
         self.posture = PostureTask(cost=posture_costs(rm, GUIDE_COST))
         self.limits = [ConfigurationLimit(model), VelocityLimit(model)]
         self.joint_limits = [ConfigurationLimit(model)]  # the feet's Newton steps
+        self.budget = SampleBudget(model)  # a sample's joint changes, all its steps together
         self.com_barrier = SupportPolygonBarrier(self.planes, settings.com_margin, gain=0.3)
 
     def frames(self, q: np.ndarray) -> tuple[dict[str, np.ndarray], list[np.ndarray]]:
@@ -134,10 +136,14 @@ class Tracker:
         targets: dict[str, np.ndarray],
         guide: np.ndarray,
         collision: CollisionBarrier | None,
+        budget: np.ndarray | None = None,
     ) -> np.ndarray:
         """(nq,) from ``q``, a few IK steps towards the hands' ``targets`` (4, 4 each).
 
         ``guide`` (nq,) is the posture the redundancy is pulled towards.
+        ``budget`` (nv,) bounds each joint's change over the sample, all steps
+        together [rad] or [m] (:class:`~kbtool.planning.sample_budget.SampleBudget`;
+        ``inf`` for a free coordinate); None leaves only the per-step limits.
         """
         from pink.exceptions import NoSolutionFound
 
@@ -146,6 +152,10 @@ class Tracker:
         for name, T in targets.items():
             self.hands[name].set_target(pin.SE3(T[:3, :3], T[:3, 3]))
         barriers = [self.com_barrier] + ([collision] if collision is not None else [])
+        limits = self.limits
+        if budget is not None:
+            self.budget.set(q, budget)
+            limits = [*self.limits, self.budget]
         for _ in range(STEPS_PER_SAMPLE):
             frames, feet = self.frames(q)
             feet_off = max(
@@ -166,7 +176,7 @@ class Tracker:
                     st.dt,
                     solver=st.solver,
                     constraints=self.feet,
-                    limits=self.limits,
+                    limits=limits,
                     barriers=barriers,
                     safety_break=False,
                 )

@@ -29,7 +29,8 @@ trajectory takes its samples.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from contextlib import suppress
+from dataclasses import dataclass, replace
 
 import numpy as np
 
@@ -41,6 +42,7 @@ from kbtool.planning.key_solver import CarriedObject
 from kbtool.planning.plan_types import KeyPosture, Plan
 from kbtool.planning.robot_model import RobotModel
 from kbtool.planning.stance import foot_poses
+from kbtool.planning.timing import segment_durations
 from kbtool.planning.tracker import Tracker
 
 #: Default trajectory rate [Hz].
@@ -63,6 +65,10 @@ SAME_FEET = 1e-3
 #: duration: a joint that jumps between two samples (the IK path switching
 #: branches) is not smoothed by more samples, only made costlier to solve.
 MAX_STRETCH = 8.0
+
+#: A segment is solved at most this many times while it is stretched, then once
+#: more with each sample's joint changes held to the speed (see ``dense_trajectory``).
+STRETCH_ROUNDS = 3
 
 
 @dataclass(frozen=True)
@@ -112,6 +118,10 @@ class _Checks:
     checker: CollisionChecker
     barrier: CollisionBarrier
     carried: CarriedObject | None
+    #: each sample's joint changes are held within ``speed`` times their velocity
+    #: limits over its period (:class:`~kbtool.planning.sample_budget.SampleBudget`);
+    #: None: only the IK steps' own limits
+    speed: float | None = None
 
 
 def _slides(rm: RobotModel, qs: list[np.ndarray], feet: list[np.ndarray]) -> bool:
@@ -172,7 +182,6 @@ def dense_trajectory(
 
     checks = _Checks(rm, settings, checker, CollisionBarrier(rm, checker), carried)
     worst = _Worst()
-    limits = np.maximum(rm.full.velocityLimit[6:], 1e-9) * speed
     times: list[float] = []
     qs: list[np.ndarray] = []
     t0 = plan.keys[0].t
@@ -187,7 +196,7 @@ def dense_trajectory(
         )
         steps = plan.dense_between(a.t, b.t) if walking else None
         last = _Solved()  # a stretched segment starts from the one solved before
-        for _ in range(3):  # stretched until no joint is too fast
+        for stretch in range(STRETCH_ROUNDS):  # stretched until no joint is too fast
             n = max(1, int(np.ceil(duration * rate)))
             us = [i / n for i in range(n)]
             if steps is not None:  # a stepped walk: its samples, checked when solved
@@ -196,14 +205,26 @@ def dense_trajectory(
                 seg = [pin.interpolate(rm.full, a.q, b.q, u) for u in us]
             else:
                 seg = _segment(checks, a, b, us, feet_a, (t0, duration), worst, last)
-            ends = [*seg[1:], b.q]
-            dq = np.array(
-                [pin.difference(rm.full, x, y)[6:] for x, y in zip(seg, ends, strict=True)]
-            )
-            ratio = float(np.max(np.abs(dq) / limits)) * n / max(duration, 1e-9)
+            per_sample = n / max(duration, 1e-9)  # samples per second
+            ratio = float(segment_durations(rm, np.asarray([*seg, b.q]), speed).max()) * per_sample
             if ratio <= 1.0 + 1e-6 or walking:
                 break
-            if duration >= MAX_STRETCH * (b.t - a.t) - 1e-9:
+            capped = duration >= MAX_STRETCH * (b.t - a.t) - 1e-9
+            if capped or stretch == STRETCH_ROUNDS - 1:
+                # a jump stretching does not smooth (a hand the collision barrier held
+                # back catching up once free): solved again with each sample's joints
+                # held to the speed, so the catching up spreads over samples
+                with suppress(PlanningError):  # when that collides the plain solve stands
+                    slow = replace(checks, speed=speed)
+                    held = _segment(slow, a, b, us, feet_a, (t0, duration), worst, last)
+                    fast = segment_durations(rm, np.asarray([*held, b.q]), speed).max()
+                    if fast * per_sample < ratio:
+                        seg, ratio = held, fast * per_sample
+                if not capped and ratio > 1.0 + 1e-6:
+                    # what is left (the tracked end off the next key posture's redundancy):
+                    # the samples are spread over a longer duration, farther apart than
+                    # 1 / rate (each is solved and checked whatever its time)
+                    duration = min(duration * ratio * 1.02, MAX_STRETCH * (b.t - a.t))
                 break  # the plan's max_velocity_ratio reports what is left
             duration = min(duration * ratio * 1.02, MAX_STRETCH * (b.t - a.t))
         times += [t0 + u * duration for u in us]
@@ -302,6 +323,10 @@ def _track(
             np.linalg.inv(Fa[holder]) @ a.T_world_object,
             np.linalg.inv(Fb[holder]) @ b.T_world_object,
         )
+    budget = None  # each sample's joint changes: ``speed`` times their limits over its period
+    if checks.speed is not None:
+        budget = np.full(rm.model.nv, np.inf)  # the free flyer follows the feet
+        budget[6:] = rm.model.velocityLimit[6:] * checks.speed * clock[1] / len(us)
     out = [a.q]
     q = qa
     label = f"{a.label} -> {b.label}"
@@ -318,7 +343,9 @@ def _track(
                 if np.linalg.norm(Fa[h][:3, 3] - Fb[h][:3, 3]) > SAME_FEET:
                     T[2, 3] += rise * 4 * u * (1 - u)
         q_lin = pin.interpolate(rm.full, a.q, b.q, u)
-        q = tracker.follow(q, targets, q_lin[tracker.index], checks.barrier if avoid else None)
+        q = tracker.follow(
+            q, targets, q_lin[tracker.index], checks.barrier if avoid else None, budget
+        )
         q_full = q_lin.copy()
         q_full[tracker.index] = q  # the locked joints (grippers) as interpolated
         hands_now, feet_now = tracker.frames(q)
