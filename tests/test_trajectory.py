@@ -35,6 +35,9 @@ def _check_soles(rm, p, tmp_path):
     assert height <= 1e-3, height
     data = json.loads((tmp_path / "plan.json").read_text())["trajectory"]
     assert data["dense"] and data["min_com_margin_m"] >= 0.015 - 2e-3
+    # and within the planner's speed, 0.9 of the velocity limits (kbhumanoid's reach to
+    # the water outlet ran at 2.1x: a hand the collision barrier held back caught up)
+    assert data["max_velocity_ratio"] <= 0.9 + 1e-6, data["max_velocity_ratio"]
     return standing
 
 
