@@ -63,7 +63,7 @@ class Tracker:
         self.rm, self.settings, self._pin, self._pink = rm, settings, pin, pink
         self.index = rm.reduced_index
         model = rm.model
-        self.data = model.createData()
+        self.data, self._com_data = model.createData(), model.createData()
         self.config = pink.Configuration(model, self.data, rm.q_ref.copy())
         self.feet = []
         self.foot_targets = [np.asarray(T, dtype=float) for T in feet]
@@ -84,16 +84,21 @@ class Tracker:
         self.budget = SampleBudget(model)  # a sample's joint changes, all its steps together
         self.com_barrier = SupportPolygonBarrier(self.planes, settings.com_margin, gain=0.3)
 
+    def _at(self, q: np.ndarray) -> None:
+        """The pink configuration (its kinematics) at ``q``, updated only when it moved."""
+        if not np.array_equal(self.config.q, q):
+            self.config.update(q)
+
     def frames(self, q: np.ndarray) -> tuple[dict[str, np.ndarray], list[np.ndarray]]:
         """(4, 4) world poses at ``q``: each hand's grasp frame, and each foot frame."""
-        self.config.update(q)
+        self._at(q)
         get = self.config.get_transform_frame_to_world
         hands = {n: get(grasp_frame(n)).homogeneous for n in self.hands}
         return hands, [get(f.frame).homogeneous for f in self.rm.robot.profile.feet]
 
     def feet_error(self, q: np.ndarray) -> float:
         """Largest sole error at ``q``: position [m] or rotation [rad] off the stance poses."""
-        self.config.update(q)
+        self._at(q)
         return max(float(np.max(np.abs(task.compute_error(self.config)))) for task in self.feet)
 
     def hold_feet(self, q: np.ndarray, steps: int = FEET_NEWTON_STEPS) -> np.ndarray:
@@ -127,8 +132,8 @@ class Tracker:
 
     def margin(self, q: np.ndarray) -> float:
         """The CoM margin inside the support polygon at ``q`` [m]."""
-        self._pin.centerOfMass(self.rm.model, self.data, q)
-        return com_margin(self.planes, self.data.com[0][:2])
+        self._pin.centerOfMass(self.rm.model, self._com_data, q)  # not the IK's data
+        return com_margin(self.planes, self._com_data.com[0][:2])
 
     def follow(
         self,
