@@ -34,7 +34,7 @@ def check_demo_physics(kb0, rm, report, tmp_path):
     every step keeps the soles within 1 mm (standing; a walk's base transfer
     keeps them on the floor).
     """
-    from kbtool.planning.plan_output import write_plan
+    from kbtool.planning.plan_output import velocity_ratio, write_plan
 
     from .test_motion_targets import check_pour_into_cup
 
@@ -54,6 +54,10 @@ def check_demo_physics(kb0, rm, report, tmp_path):
         times, qs, _ = read_trajectory_csv(folder / "trajectory.csv")
         standing, height = sole_drift(rm, times, qs, [k.t for k in step.plan.keys])
         assert standing <= 1e-3 and height <= 1e-3, (step.name, standing, height)
+        # within the planner's speed, 0.9 of the velocity limits (Talos's steps ran at
+        # up to 7.5x where a sample jumped to the next key posture); 1 % for the
+        # file's times, written to 0.1 ms
+        assert velocity_ratio(rm, times, qs) <= 0.9 * 1.01, step.name
         if step.plan.footsteps:  # a walk: its support soles and CoM, by FK
             check_walks_by_fk(rm, folder)
 

@@ -42,7 +42,7 @@ from kbtool.planning.key_solver import CarriedObject
 from kbtool.planning.plan_types import KeyPosture, Plan
 from kbtool.planning.robot_model import RobotModel
 from kbtool.planning.stance import foot_poses
-from kbtool.planning.timing import segment_durations
+from kbtool.planning.timing import retimed, segment_durations
 from kbtool.planning.tracker import Tracker
 
 #: Default trajectory rate [Hz].
@@ -67,7 +67,8 @@ SAME_FEET = 1e-3
 MAX_STRETCH = 8.0
 
 #: A segment is solved at most this many times while it is stretched, then once
-#: more with each sample's joint changes held to the speed (see ``dense_trajectory``).
+#: more with each sample's joint changes held to the speed; what is still too fast
+#: is retimed interval by interval (see ``dense_trajectory``).
 STRETCH_ROUNDS = 3
 
 
@@ -220,16 +221,16 @@ def dense_trajectory(
                     fast = segment_durations(rm, np.asarray([*held, b.q]), speed).max()
                     if fast * per_sample < ratio:
                         seg, ratio = held, fast * per_sample
-                if not capped and ratio > 1.0 + 1e-6:
-                    # what is left (the tracked end off the next key posture's redundancy):
-                    # the samples are spread over a longer duration, farther apart than
-                    # 1 / rate (each is solved and checked whatever its time)
-                    duration = min(duration * ratio * 1.02, MAX_STRETCH * (b.t - a.t))
-                break  # the plan's max_velocity_ratio reports what is left
+                break
             duration = min(duration * ratio * 1.02, MAX_STRETCH * (b.t - a.t))
-        times += [t0 + u * duration for u in us]
+        seg_times = np.array([t0 + u * duration for u in us] + [t0 + duration])
+        if not walking:  # what is left (mostly the last sample to the next key posture,
+            # the tracked end off its redundancy) is given the time it needs at the speed:
+            # the path is the same, those samples are farther apart than 1 / rate
+            seg_times = retimed(rm, seg_times, np.asarray([*seg, b.q]), speed)
+        times += list(seg_times[:-1])
         qs += seg
-        t0 += duration
+        t0 = float(seg_times[-1])
         new_times.append(t0)
     times.append(t0)
     qs.append(plan.keys[-1].q)
