@@ -74,7 +74,7 @@ STRETCH_ROUNDS = 3
 
 @dataclass(frozen=True)
 class Trajectory:
-    """A whole-body trajectory sampled at a fixed rate.
+    """A whole-body trajectory sampled at a rate (longer intervals where a jump was retimed).
 
     Attributes:
         times: (T,) sample times [s].
@@ -172,8 +172,10 @@ def dense_trajectory(
     """The plan's trajectory at ``rate`` [Hz], every sample solved and checked.
 
     A segment whose samples would move a joint faster than ``speed`` times its
-    velocity limit is stretched (and solved again); the key postures' times in
-    ``plan`` are moved accordingly (a walk's solved samples and footsteps with them).
+    velocity limit is stretched (and solved again, the last time with each
+    sample's joint changes held to the speed); an interval still too fast is then
+    given the time it needs.  The key postures' times in ``plan`` are moved
+    accordingly (a walk's solved samples and footsteps with them).
 
     Raises:
         PlanningError: reason ``collision`` (with the first colliding time) or
