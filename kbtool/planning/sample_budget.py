@@ -6,8 +6,9 @@ takes several steps from the previous sample, each bounded by pink's
 farther than its velocity limit allows in one sample period: a hand held back by
 the collision barrier while it passes an obstacle caught up in one sample once
 free (kbhumanoid's reach to the water outlet ran at 2.1 times the limits; with
-IK steps bounded, Talos's reach past the bar counter did at 2.0).  :class:`SampleBudget` bounds the sum of the steps, so a
-hand that lags catches up at the joints' speed limits over the next samples.
+IK steps bounded, Talos's reach past the bar counter did at 2.0).
+:class:`SampleBudget` bounds the sum of the steps, so a hand that lags catches
+up at the joints' speed limits over the next samples.
 """
 
 from __future__ import annotations
