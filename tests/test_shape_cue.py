@@ -9,7 +9,10 @@ from kbtool.geometry.so3 import quat_exp
 from kbtool.vision.poses import pose_matrices
 from kbtool.vision.shape_cue import (
     DistanceField,
+    coverage_log_likelihood,
+    coverage_log_likelihood_reference,
     shape_log_likelihood,
+    shape_log_likelihood_field_reference,
     shape_log_likelihood_reference,
 )
 
@@ -150,3 +153,39 @@ def test_depth_coverage_is_full_at_the_true_pose_and_low_beside_it():
     _, frac = coverage_log_likelihood(T_true[None], np.asarray(pts), nrm, K, far, None, 0.006,
                                       depth_noise=0.03)  # sigma_z = 11 mm at 0.6 m
     assert frac[0] > 0.9
+
+
+def test_field_path_matches_one_particle_at_a_time():
+    """The batched pair search gives the very scores of a plain loop over the same field."""
+    mesh, cam, pts, T = setup()
+    field = DistanceField.build(mesh, 0.04)
+    rng = np.random.default_rng(5)
+    T[:, :3, 3] += rng.normal(0, 0.03, (len(T), 3))  # some particles lose most points
+    for support, k in ((0.0, 0.0), (3.0, 0.0), (3.0, 0.03)):
+        fast, count = shape_log_likelihood(T, pts, cam, field, 0.01, 0.03, support, k)
+        slow, n = shape_log_likelihood_field_reference(T, pts, cam, field, 0.01, 0.03, support, k)
+        np.testing.assert_array_equal(count, n)
+        np.testing.assert_allclose(fast, slow, rtol=1e-9, atol=1e-12)
+    assert np.min(count) < 10 < np.max(count)  # both kinds of particle were there
+
+
+def test_depth_coverage_matches_one_sample_at_a_time():
+    from kbtool.geometry.transforms import make_transform, rpy_to_matrix
+
+    mesh = trimesh.creation.cylinder(radius=0.04, height=0.1)
+    pts, face = trimesh.sample.sample_surface_even(mesh, 200, seed=0)
+    nrm = mesh.face_normals[face]
+    K = np.array([[300.0, 0, 80], [0, 300, 60], [0, 0, 1]])
+    rng = np.random.default_rng(2)
+    # poses in view, half out of the image, behind the camera
+    T = np.stack([make_transform(rpy_to_matrix(rng.normal(0, 1, 3)),
+                                 [rng.normal(0, 0.15), rng.normal(0, 0.1), rng.uniform(-0.2, 0.8)])
+                  for _ in range(40)])
+    depth = np.where(rng.random((120, 160)) < 0.8, rng.uniform(0.3, 0.8, (120, 160)), 0.0)
+    occ = np.where(rng.random((120, 160)) < 0.2, rng.uniform(0.2, 0.9, (120, 160)), 0.0)
+    for o, k in ((None, 0.0), (occ, 0.02)):
+        fast = coverage_log_likelihood(T, pts, nrm, K, depth, o, 0.05, depth_noise=k)
+        slow = coverage_log_likelihood_reference(T, pts, nrm, K, depth, o, 0.05, depth_noise=k)
+        np.testing.assert_allclose(fast[1], slow[1], rtol=0, atol=1e-12)
+        np.testing.assert_allclose(fast[0], slow[0], rtol=1e-12)
+    assert np.any(fast[1] > 0) and np.any(fast[1] == 0)

@@ -38,13 +38,12 @@ not covered).  :func:`coverage_log_likelihood` is tested against
 
 from __future__ import annotations
 
-from dataclasses import dataclass
-
 import numpy as np
 import trimesh
 
+from kbtool.vision.distance_field import DistanceField, grid_pairs
 from kbtool.vision.poses import to_object_frames
-from kbtool.vision.surface_samples import project_samples
+from kbtool.vision.surface_samples import project_samples, project_samples_reference
 
 #: Fewest gated points for a particle to be scored on them.
 MIN_POINTS = 5
@@ -65,76 +64,6 @@ COVERAGE_TOL = 1.5
 #: Depth coverage: added to the covered fraction inside the log (no coverage is
 #: strong evidence against a pose, not a verdict).
 COVERAGE_FLOOR = 0.02
-
-
-@dataclass
-class DistanceField:
-    """Nearest-surface distance and normal on a regular grid in the object frame.
-
-    Attributes:
-        origin: (3,) the first cell centre [m].
-        step: cell size [m].
-        dist: (X, Y, Z) float32 distances [m].
-        normal: (X, Y, Z, 3) float32 unit normals of the nearest surface point.
-    """
-
-    origin: np.ndarray
-    step: float
-    dist: np.ndarray
-    normal: np.ndarray
-
-    @classmethod
-    def build(
-        cls,
-        mesh: trimesh.Trimesh,
-        margin: float,
-        step: float = 0.002,
-        max_cells: int = 2_000_000,
-        seed: int = 0,
-    ) -> DistanceField:
-        """Tabulate, for every cell, the nearest of dense surface samples.
-
-        Args:
-            mesh: the object's mesh, object frame [m].
-            margin: how far beyond the mesh bounds the grid reaches [m] (the gate).
-            step: wanted cell size [m]; coarsened so the grid has at most ``max_cells``.
-            max_cells: cap on the number of cells.
-            seed: seed of the surface sampling.
-        """
-        from scipy.ndimage import distance_transform_edt
-
-        lo, hi = mesh.bounds[0] - margin, mesh.bounds[1] + margin
-        extent = hi - lo
-        step = max(step, float((np.prod(extent) / max_cells) ** (1 / 3)))
-        shape = tuple(int(v) for v in np.maximum(np.ceil(extent / step).astype(int) + 1, 2))
-        # samples about step/3 apart: every surface cell holds at least one
-        n_samples = int(np.clip(mesh.area / (step / 3) ** 2, 5_000, 2_000_000))
-        pts, face = trimesh.sample.sample_surface(mesh, n_samples, seed=seed)
-        cell = np.clip(np.rint((pts - lo) / step).astype(np.int64), 0, np.asarray(shape) - 1)
-        occupied = np.zeros(shape, dtype=bool)
-        occupied[cell[:, 0], cell[:, 1], cell[:, 2]] = True
-        sample_at = np.zeros(shape + (3,), dtype=np.float64)
-        sample_at[cell[:, 0], cell[:, 1], cell[:, 2]] = pts
-        normal_at = np.zeros(shape + (3,), dtype=np.float32)
-        normal_at[cell[:, 0], cell[:, 1], cell[:, 2]] = mesh.face_normals[face]
-        # nearest surface cell of every cell (exact Euclidean transform), then the exact
-        # distance to the surface sample stored in that cell
-        _, (ix, iy, iz) = distance_transform_edt(~occupied, return_indices=True)
-        centres = lo + step * np.moveaxis(np.indices(shape), 0, -1)
-        dist = np.linalg.norm(centres - sample_at[ix, iy, iz], axis=-1)
-        return cls(lo.astype(np.float64), step, dist.astype(np.float32), normal_at[ix, iy, iz])
-
-    def lookup(self, p: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """Distance [m] (inf outside the grid) and normal at points (..., 3)."""
-        shape = self.dist.shape
-        q = (p - self.origin) * (1.0 / self.step) + 0.5
-        inside = np.all((q >= 0) & (q < shape), axis=-1)
-        idx = q.astype(np.int64)  # floor for the in-grid (non-negative) cells
-        lin = (idx[..., 0] * shape[1] + idx[..., 1]) * shape[2] + idx[..., 2]
-        lin = np.where(inside, lin, 0)
-        d = self.dist.reshape(-1)[lin].astype(np.float64)
-        n = self.normal.reshape(-1, 3)[lin]
-        return np.where(inside, d, np.inf), n
 
 
 def shape_log_likelihood(
@@ -167,21 +96,25 @@ def shape_log_likelihood(
     if len(points_world) == 0:
         return np.full(len(T_world_obj), worst), np.zeros(len(T_world_obj), dtype=int)
     n_part, n_pts = len(T_world_obj), len(points_world)
-    # most point-particle pairs fall outside the object's grid: a k-d tree over
-    # the points finds those within the grid's bounding sphere of each particle,
-    # a box test keeps the ones inside, and only those are looked up in the field
-    i_part, i_pt, p_obj = _pairs_in_grid(T_world_obj, points_world, field)
-    d, nrm = field.lookup(p_obj)
-    near = d < gate
-    i_part, i_pt, d, nrm, p_obj = i_part[near], i_pt[near], d[near], nrm[near], p_obj[near]
-    # facing test on the near pairs: the normal against the ray from the camera
+    # only the pairs whose point falls in the particle's grid are looked up
+    i_part, i_pt, q = grid_pairs(T_world_obj, points_world, field)
+    shape = field.dist.shape
+    cell = q.astype(np.int64)  # floor: q >= 0 in the grid
+    lin = (cell[:, 0] * shape[1] + cell[:, 1]) * shape[2] + cell[:, 2]
+    d = field.dist.reshape(-1).take(lin)
+    # facing test: the normal against the ray from the camera, both in the
+    # particle's frame and in grid units (p - cam = step (q - q_cam))
     cam = to_object_frames(T_world_obj, cam_world[None])[:, 0, :]
+    q_cam = (cam - field.origin) * (1.0 / field.step) + 0.5
+    nrm = field.normal.reshape(-1, 3).take(lin, axis=0)
+    ray = q - q_cam.take(i_part, axis=0)
     # the ray's length is the same in every particle's frame: computed once
     ranges = np.linalg.norm(points_world - cam_world, axis=1)
-    reach = FACING_COS * ranges
-    facing = np.einsum("ij,ij->i", nrm, p_obj - cam[i_part]) < reach[i_pt]
-    i_part, d, i_pt = i_part[facing], d[facing], i_pt[facing]
-    w = point_weights(ranges, sigma, depth_noise)[i_pt]
+    reach = (FACING_COS / field.step) * ranges
+    facing = np.einsum("ij,ij->i", nrm, ray) < reach.take(i_pt)
+    use = np.flatnonzero((d < gate) & facing)
+    i_part, d = i_part.take(use), d.take(use).astype(np.float64)
+    w = point_weights(ranges, sigma, depth_noise).take(i_pt.take(use))
     count = np.bincount(i_part, minlength=n_part)
     msd = np.bincount(i_part, weights=w * d * d, minlength=n_part) / np.maximum(count, 1)
     ll = -msd / (2 * sigma * sigma) + support * (np.log1p(count) - np.log1p(n_pts))
@@ -210,30 +143,33 @@ def point_weights(ranges: np.ndarray, sigma: float, depth_noise: float) -> np.nd
     return sigma * sigma / (sigma * sigma + sz * sz)
 
 
-def _pairs_in_grid(
-    T_world_obj: np.ndarray, points_world: np.ndarray, field: DistanceField
-) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Point-particle pairs whose point lies in the particle's grid box.
-
-    Returns:
-        (K,) particle indices, (K,) point indices and (K, 3) the points in the
-        particle's object frame [m].
-    """
-    from scipy.spatial import cKDTree
-
-    lo = field.origin - 0.5 * field.step
-    hi = lo + field.step * np.asarray(field.dist.shape)
-    centre, radius = (lo + hi) / 2, float(np.linalg.norm(hi - lo) / 2)
-    R, t = T_world_obj[:, :3, :3], T_world_obj[:, :3, 3]
-    centres = np.einsum("nij,j->ni", R, centre) + t
-    near = cKDTree(points_world).sparse_distance_matrix(
-        cKDTree(centres), radius, output_type="coo_matrix"
-    )
-    i_pt, i_part = near.row.astype(np.int64), near.col.astype(np.int64)
-    # (p - t) R: the point in the particle's object frame
-    p = np.einsum("kj,kji->ki", points_world[i_pt] - t[i_part], R[i_part])
-    inside = np.all((p >= lo) & (p < hi), axis=1)
-    return i_part[inside], i_pt[inside], p[inside]
+def shape_log_likelihood_field_reference(
+    T_world_obj: np.ndarray,
+    points_world: np.ndarray,
+    cam_world: np.ndarray,
+    field: DistanceField,
+    sigma: float,
+    gate: float,
+    support: float = SUPPORT,
+    depth_noise: float = 0.0,
+) -> tuple[np.ndarray, np.ndarray]:
+    """:func:`shape_log_likelihood` one particle at a time: every point through the field."""
+    out, counts = np.empty(len(T_world_obj)), np.zeros(len(T_world_obj), dtype=int)
+    worst = -gate * gate / (2 * sigma * sigma)
+    ray = points_world - cam_world
+    r = np.linalg.norm(ray, axis=1)
+    for i, T in enumerate(T_world_obj):
+        p_obj = (points_world - T[:3, 3]) @ T[:3, :3]
+        d, nrm = field.lookup(p_obj)
+        # the normal, turned into the world, against the ray from the camera
+        use = (d < gate) & (np.einsum("mi,mi->m", nrm @ T[:3, :3].T, ray) < FACING_COS * r)
+        n = int(use.sum())
+        w = point_weights(r[use], sigma, depth_noise)
+        msd = float(np.sum(w * d[use] ** 2)) / max(n, 1)
+        ll = -msd / (2 * sigma * sigma) + support * (np.log1p(n) - np.log1p(len(points_world)))
+        out[i] = ll if (support > 0 or n >= MIN_POINTS) else worst
+        counts[i] = n
+    return out, counts
 
 
 def _point_triangle_distance(p: np.ndarray, tri: np.ndarray) -> np.ndarray:
@@ -313,12 +249,49 @@ def coverage_log_likelihood(
         (N,) log-likelihood terms and (N,) covered fractions.
     """
     u, v, z, ok = project_samples(T_cam_obj, samples, normals, K, depth.shape)
-    d = depth[v, u].astype(np.float64)
-    ok &= d > 0
+    # only the projected samples are looked at (none of a particle out of view)
+    at = np.flatnonzero(ok)
+    row = at // max(len(samples), 1)
+    pix = v.reshape(-1).take(at) * depth.shape[1] + u.reshape(-1).take(at)
+    d = depth.reshape(-1).take(pix).astype(np.float64)
+    zs = z.reshape(-1).take(at)
+    usable = d > 0
     if occluder_depth is not None:
-        o = occluder_depth[v, u]
-        ok &= ~((o > 0) & (o < z - 0.01))
-    tol = COVERAGE_TOL * np.sqrt(sigma * sigma + (depth_noise * z * z) ** 2)
-    covered = ok & (np.abs(d - z) < tol)
-    frac = covered.sum(axis=1) / np.maximum(ok.sum(axis=1), 1)
+        o = occluder_depth.reshape(-1).take(pix)
+        usable &= ~((o > 0) & (o < zs - 0.01))
+    tol = COVERAGE_TOL * np.sqrt(sigma * sigma + (depth_noise * zs * zs) ** 2)
+    covered = usable & (np.abs(d - zs) < tol)
+    n = len(T_cam_obj)
+    n_covered = np.bincount(row[covered], minlength=n)
+    frac = n_covered / np.maximum(np.bincount(row[usable], minlength=n), 1)
+    return support * np.log(COVERAGE_FLOOR + frac), frac
+
+
+def coverage_log_likelihood_reference(
+    T_cam_obj: np.ndarray,
+    samples: np.ndarray,
+    normals: np.ndarray,
+    K: np.ndarray,
+    depth: np.ndarray,
+    occluder_depth: np.ndarray | None,
+    sigma: float,
+    support: float = SUPPORT,
+    depth_noise: float = 0.0,
+) -> tuple[np.ndarray, np.ndarray]:
+    """:func:`coverage_log_likelihood` the plain way, one particle and one sample at a time."""
+    u, v, z, ok = project_samples_reference(T_cam_obj, samples, normals, K, depth.shape)
+    frac = np.zeros(len(T_cam_obj))
+    for i in range(len(T_cam_obj)):
+        usable = covered = 0
+        for j in range(len(samples)):
+            if not ok[i, j]:
+                continue
+            d, zz = float(depth[v[i, j], u[i, j]]), z[i, j]
+            o = 0.0 if occluder_depth is None else float(occluder_depth[v[i, j], u[i, j]])
+            if d <= 0 or 0 < o < zz - 0.01:
+                continue
+            usable += 1
+            tol = COVERAGE_TOL * np.sqrt(sigma**2 + (depth_noise * zz * zz) ** 2)
+            covered += abs(d - zz) < tol
+        frac[i] = covered / max(usable, 1)
     return support * np.log(COVERAGE_FLOOR + frac), frac

@@ -55,6 +55,13 @@ def project_samples_uncached(
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
     """Pixels and depths of the samples that face the camera, for every particle.
 
+    A particle whose samples' bounding sphere (about the object origin) lies
+    wholly outside the view frustum, widened by a pixel, has none in the
+    image and is not projected.  For the others each image coordinate is one
+    product with ``K R`` (``u = (K p)_0 / z``), and a sample faces the camera
+    when ``n . p = n . s + n . (R^T t) < 0``, ``n`` and ``s`` in the object
+    frame.
+
     Args:
         T_cam_obj: (N, 4, 4) particle poses in the camera frame.
         samples: (S, 3) surface points, object frame [m].
@@ -66,18 +73,60 @@ def project_samples_uncached(
         (N, S) int64 columns ``u``, rows ``v`` (0 where unusable), depths ``z`` [m],
         and a bool mask: the sample faces the camera and projects into the image.
     """
-    R, t = T_cam_obj[:, :3, :3], T_cam_obj[:, :3, 3]
-    Rt = np.transpose(R, (0, 2, 1))
-    p = np.matmul(samples[None], Rt) + t[:, None, :]  # (N, S, 3)
-    n = np.matmul(normals[None], Rt)
-    z = p[..., 2]
-    ok = (np.einsum("nsi,nsi->ns", n, p) < 0) & (z > 1e-3)
-    zs = np.where(ok, z, 1.0)
-    u = np.rint(K[0, 0] * p[..., 0] / zs + K[0, 1] * p[..., 1] / zs + K[0, 2]).astype(np.int64)
-    v = np.rint(K[1, 1] * p[..., 1] / zs + K[1, 2]).astype(np.int64)
     H, W = shape
-    ok &= (u >= 0) & (u < W) & (v >= 0) & (v < H)
-    return np.where(ok, u, 0), np.where(ok, v, 0), z, ok
+    n, s = len(T_cam_obj), len(samples)
+    R, t = T_cam_obj[:, :3, :3], T_cam_obj[:, :3, 3]
+    # einsum, not BLAS matmul: a threaded BLAS costs many times more CPU on these shapes
+    z = np.einsum("nj,sj->ns", R[:, 2, :], samples) + t[:, 2:3]
+    u, v = np.zeros((n, s), np.int64), np.zeros((n, s), np.int64)
+    ok = np.zeros((n, s), bool)
+    rows = np.flatnonzero(in_view(t, _sphere_radius(samples), K, shape))
+    if len(rows) == 0:
+        return u, v, z, ok
+    KR, Kt = np.matmul(K[None], R[rows]), t[rows] @ K.T
+    zr = z[rows]
+    facing = np.einsum("sj,sj->s", normals, samples)[None] + np.einsum(
+        "nj,sj->ns", np.einsum("nij,ni->nj", R[rows], t[rows]), normals
+    )
+    okr = (facing < 0) & (zr > 1e-3)
+    zs = np.where(okr, zr, 1.0)
+    ur = np.rint((np.einsum("nj,sj->ns", KR[:, 0, :], samples) + Kt[:, 0:1]) / zs).astype(np.int64)
+    vr = np.rint((np.einsum("nj,sj->ns", KR[:, 1, :], samples) + Kt[:, 1:2]) / zs).astype(np.int64)
+    okr &= (ur >= 0) & (ur < W) & (vr >= 0) & (vr < H)
+    u[rows], v[rows], ok[rows] = np.where(okr, ur, 0), np.where(okr, vr, 0), okr
+    return u, v, z, ok
+
+
+def _sphere_radius(samples: np.ndarray) -> float:
+    """Radius [m] of a sphere about the object origin holding every sample (a little over)."""
+    if len(samples) == 0:
+        return 0.0
+    return float(np.sqrt(np.max(np.einsum("sj,sj->s", samples, samples)))) * (1 + 1e-9) + 1e-9
+
+
+def in_view(centres: np.ndarray, radius: float, K: np.ndarray, shape: tuple) -> np.ndarray:
+    """Which spheres may show in the image: (N,) bool, False only when certainly not.
+
+    A sphere is out of view when it lies wholly behind ``z = 1e-3`` or wholly
+    outside one side plane of the frustum, the planes through the camera
+    centre and the image lines a pixel beyond the border (``u = -1``,
+    ``u = W``, ``v = -1``, ``v = H``).
+
+    Args:
+        centres: (N, 3) sphere centres, camera frame [m].
+        radius: their radius [m].
+        K: (3, 3) intrinsics [px].
+        shape: the image's (H, W).
+    """
+    H, W = shape
+    fx, skew, cx, fy, cy = K[0, 0], K[0, 1], K[0, 2], K[1, 1], K[1, 2]
+    # inside half-spaces n . p >= 0 of the widened image's side planes
+    planes = np.array(
+        [[fx, skew, cx + 1.0], [-fx, -skew, W - cx], [0.0, fy, cy + 1.0], [0.0, -fy, H - cy]]
+    )
+    planes /= np.linalg.norm(planes, axis=1, keepdims=True)
+    inside = np.all(centres @ planes.T >= -radius, axis=1)
+    return inside & (centres[:, 2] + radius > 1e-3)
 
 
 def project_samples_reference(
