@@ -8,7 +8,12 @@ import trimesh
 
 from kbtool.geometry.so3 import quat_exp
 from kbtool.vision import distance_field
-from kbtool.vision.distance_field import DistanceField, grid_pairs, grid_pairs_reference
+from kbtool.vision.distance_field import (
+    DistanceField,
+    grid_pair_blocks,
+    grid_pairs,
+    grid_pairs_reference,
+)
 from kbtool.vision.poses import pose_matrices
 
 
@@ -26,7 +31,7 @@ def _scene(n: int, seed: int) -> tuple[DistanceField, np.ndarray, np.ndarray]:
 
 def _as_set(pairs: tuple) -> dict:
     i_part, i_pt, q = pairs
-    return {(int(a), int(b)): row for a, b, row in zip(i_part, i_pt, q, strict=True)}
+    return {(int(a), int(b)): row for a, b, row in zip(i_part, i_pt, q.T, strict=True)}
 
 
 @pytest.mark.parametrize("block", [1, 7, 128])
@@ -47,6 +52,19 @@ def test_grid_pairs_of_one_particle_come_in_point_order():
         assert np.all(np.diff(i_pt[i_part == i]) > 0)
 
 
+def test_each_particle_lies_in_one_block(monkeypatch):
+    """The shape cue sums a particle's pairs block by block: they must not be split."""
+    field, pts, T = _scene(100, 4)
+    monkeypatch.setattr(distance_field, "PARTICLE_BLOCK", 16)
+    seen: set = set()
+    blocks = list(grid_pair_blocks(T, pts, field))
+    for i_part, _, _ in blocks:
+        here = set(np.unique(i_part).tolist())
+        assert not here & seen
+        seen |= here
+    assert len(blocks) > 3
+
+
 def test_the_pair_blocks_stay_within_the_memory_bound(monkeypatch):
     """Many points: a block holds fewer particles, and the pairs are the same."""
     field, pts, T = _scene(40, 2)
@@ -59,4 +77,4 @@ def test_no_points_and_far_points_give_no_pairs():
     field, pts, T = _scene(10, 3)
     for p in (np.zeros((0, 3)), pts + 5.0):
         i_part, i_pt, q = grid_pairs(T, p, field)
-        assert len(i_part) == len(i_pt) == 0 and q.shape == (0, 3)
+        assert len(i_part) == len(i_pt) == 0 and q.shape == (3, 0)

@@ -41,13 +41,15 @@ def _hits(
     """First-hit triangle (-1 for none) and distance along each ray."""
     tri = np.asarray(intersector.intersects_first(origins, dirs), dtype=np.int64)
     t = np.full(len(dirs), np.inf)
-    hit = tri >= 0
-    if np.any(hit):
-        n = mesh.face_normals[tri[hit]]
-        v0 = mesh.triangles[tri[hit], 0]
-        denom = np.einsum("ij,ij->i", dirs[hit], n)
+    hit = np.flatnonzero(tri >= 0)
+    if len(hit):
+        # take(), not fancy indexing of (F, 3, 3) triangles: several times faster
+        face = tri.take(hit)
+        n = np.asarray(mesh.face_normals).take(face, axis=0)
+        v0 = np.asarray(mesh.vertices).take(np.asarray(mesh.faces)[:, 0].take(face), axis=0)
+        denom = np.einsum("ij,ij->i", dirs.take(hit, axis=0), n)
         denom = np.where(np.abs(denom) < 1e-12, 1e-12, denom)
-        t[hit] = np.einsum("ij,ij->i", v0 - origins[hit], n) / denom
+        t[hit] = np.einsum("ij,ij->i", v0 - origins.take(hit, axis=0), n) / denom
     return tri, t
 
 

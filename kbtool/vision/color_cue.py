@@ -259,10 +259,11 @@ def silhouette_bins(
         falls outside the image, or lies behind a known object.
     """
     u, v, z, ok = project_samples(T_cam_obj, samples, normals, K, bin_img.shape)
+    pix = v * bin_img.shape[1] + u  # flat look-ups: several times faster than [v, u]
     if occluder_depth is not None:
-        d = occluder_depth[v, u]
+        d = occluder_depth.reshape(-1).take(pix)
         ok &= ~((d > 0) & (d < z - 0.01))
-    return np.where(ok, bin_img[v, u], -1).astype(np.int32)
+    return np.where(ok, bin_img.reshape(-1).take(pix), -1).astype(np.int32)
 
 
 def silhouette_bins_reference(

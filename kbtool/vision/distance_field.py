@@ -3,7 +3,7 @@
 :class:`DistanceField` tabulates, on a regular grid in the object frame, the
 distance to the nearest surface point and that point's face normal (built once
 per object, cached on disk by :mod:`kbtool.vision.model_cache`).
-:func:`grid_pairs` finds, for many particle poses at once, the measured points
+:func:`grid_pair_blocks` finds, for many particle poses at once, the measured points
 that fall in each particle's grid: the only pairs the shape cue
 (:mod:`kbtool.vision.shape_cue`) looks up.  :func:`grid_pairs_reference` is
 the same search one particle at a time.
@@ -11,7 +11,9 @@ the same search one particle at a time.
 
 from __future__ import annotations
 
+from collections.abc import Iterator
 from dataclasses import dataclass
+from functools import cached_property
 
 import numpy as np
 import trimesh
@@ -86,40 +88,49 @@ class DistanceField:
         n = self.normal.reshape(-1, 3)[lin]
         return np.where(inside, d, np.inf), n
 
+    @cached_property
+    def normals_by_axis(self) -> np.ndarray:
+        """(3, X * Y * Z) float32 the normals, one row per axis (cells in C order)."""
+        return np.ascontiguousarray(self.normal.reshape(-1, 3).T)
 
-#: Particles tested together by :func:`grid_pairs` (fewer when the points are
+
+#: Particles tested together by :func:`grid_pair_blocks` (fewer when the points are
 #: many: a block tests at most ``PAIR_BLOCK`` pairs, about 8 MB an array).
 PARTICLE_BLOCK = 128
 PAIR_BLOCK = 1 << 20
 
 
-def grid_pairs(
+def grid_pair_blocks(
     T_world_obj: np.ndarray, points_world: np.ndarray, field: DistanceField
-) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Point-particle pairs whose point lies in the particle's distance-field grid.
+) -> Iterator[tuple[np.ndarray, np.ndarray, np.ndarray]]:
+    """Point-particle pairs whose point lies in the particle's distance-field grid, by blocks.
 
     Particles are taken in blocks of neighbours (sorted along world x); a block
-    tests only the points inside the box around its particles' grids, each
-    pair by one product per axis straight into grid coordinates.  The pairs of
-    one particle come in increasing point order.
-    :func:`grid_pairs_reference` is the same, one particle at a time.
+    tests only the points inside the world box around its particles' grids,
+    each pair by one product per axis straight into grid coordinates.  Every
+    particle's pairs lie in one block, in increasing point order.  Blocks are
+    small enough for their arrays to stay in the processor's cache while the
+    caller works on them (about a third faster than one concatenated set).
+    :func:`grid_pairs_reference` is the same search, one particle at a time.
 
     Args:
         T_world_obj: (N, 4, 4) particle poses.
         points_world: (M, 3) points, world frame [m].
         field: the object's distance field.
 
-    Returns:
-        (K,) particle indices, (K,) point indices and (K, 3) the points' grid
+    Yields:
+        (K,) particle indices, (K,) point indices and (3, K) the points' grid
         coordinates ``(p_obj - origin) / step + 0.5``, each in ``[0, shape)``.
     """
     n, m = len(T_world_obj), len(points_world)
     shape = np.asarray(field.dist.shape)
     lo = field.origin - 0.5 * field.step
     centre = lo + 0.5 * field.step * shape
-    radius = float(np.linalg.norm(0.5 * field.step * shape))
     R, t = T_world_obj[:, :3, :3], T_world_obj[:, :3, 3]
     centres = np.einsum("nij,j->ni", R, centre) + t
+    # half extents of each particle's grid box, turned into the world: |R| h (a
+    # little over, so that rounding never drops a point)
+    reach = np.einsum("nij,j->ni", np.abs(R), 0.5 * field.step * shape) * (1 + 1e-9) + 1e-9
     # q_i = p . R[:, i] / step + (0.5 - origin_i / step - t . R[:, i] / step)
     A = np.empty((n, 3, 4))
     A[:, :, :3] = np.transpose(R, (0, 2, 1)) / field.step
@@ -128,13 +139,11 @@ def grid_pairs(
     aug[:3] = points_world.T
     order = np.argsort(centres[:, 0], kind="stable")
     block = max(1, min(PARTICLE_BLOCK, PAIR_BLOCK // max(m, 1)))
-    parts, pts, qs = [], [], []
     for a in range(0, n, block):
         idx = order[a : a + block]
-        c = centres[idx]
+        c, r = centres[idx], reach[idx]
         box = np.all(
-            (points_world >= c.min(axis=0) - radius) & (points_world <= c.max(axis=0) + radius),
-            axis=1,
+            (points_world >= (c - r).min(axis=0)) & (points_world <= (c + r).max(axis=0)), axis=1
         )
         sel = np.flatnonzero(box)
         if len(sel) == 0:
@@ -146,12 +155,18 @@ def grid_pairs(
         inside &= (q[2] >= 0) & (q[2] < shape[2])
         flat = np.flatnonzero(inside)
         row = flat // len(sel)
-        parts.append(idx.take(row))
-        pts.append(sel.take(flat - row * len(sel)))
-        qs.append(q.reshape(3, -1).take(flat, axis=1))
-    if not parts:
-        return np.zeros(0, np.int64), np.zeros(0, np.int64), np.zeros((0, 3))
-    return np.concatenate(parts), np.concatenate(pts), np.concatenate(qs, axis=1).T
+        yield idx.take(row), sel.take(flat - row * len(sel)), q.reshape(3, -1).take(flat, axis=1)
+
+
+def grid_pairs(
+    T_world_obj: np.ndarray, points_world: np.ndarray, field: DistanceField
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Every pair of :func:`grid_pair_blocks` at once: (K,), (K,) and (3, K)."""
+    blocks = list(grid_pair_blocks(T_world_obj, points_world, field))
+    if not blocks:
+        return np.zeros(0, np.int64), np.zeros(0, np.int64), np.zeros((3, 0))
+    parts, pts, qs = zip(*blocks, strict=True)
+    return np.concatenate(parts), np.concatenate(pts), np.concatenate(qs, axis=1)
 
 
 def grid_pairs_reference(
@@ -167,4 +182,4 @@ def grid_pairs_reference(
         parts.append(np.full(len(inside), i, dtype=np.int64))
         pts.append(inside)
         qs.append(q[inside])
-    return np.concatenate(parts), np.concatenate(pts), np.concatenate(qs).reshape(-1, 3)
+    return np.concatenate(parts), np.concatenate(pts), np.concatenate(qs).reshape(-1, 3).T

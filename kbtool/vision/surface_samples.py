@@ -76,8 +76,10 @@ def project_samples_uncached(
     H, W = shape
     n, s = len(T_cam_obj), len(samples)
     R, t = T_cam_obj[:, :3, :3], T_cam_obj[:, :3, 3]
-    # einsum, not BLAS matmul: a threaded BLAS costs many times more CPU on these shapes
-    z = np.einsum("nj,sj->ns", R[:, 2, :], samples) + t[:, 2:3]
+    # einsum, not BLAS matmul: a threaded BLAS costs many times more CPU on these
+    # shapes; and with (3, S) operands, which einsum runs several times faster
+    sT, nT = np.ascontiguousarray(samples.T), np.ascontiguousarray(normals.T)
+    z = np.einsum("nj,js->ns", R[:, 2, :], sT) + t[:, 2:3]
     u, v = np.zeros((n, s), np.int64), np.zeros((n, s), np.int64)
     ok = np.zeros((n, s), bool)
     rows = np.flatnonzero(in_view(t, _sphere_radius(samples), K, shape))
@@ -85,13 +87,13 @@ def project_samples_uncached(
         return u, v, z, ok
     KR, Kt = np.matmul(K[None], R[rows]), t[rows] @ K.T
     zr = z[rows]
-    facing = np.einsum("sj,sj->s", normals, samples)[None] + np.einsum(
-        "nj,sj->ns", np.einsum("nij,ni->nj", R[rows], t[rows]), normals
+    facing = np.einsum("js,js->s", nT, sT)[None] + np.einsum(
+        "nj,js->ns", np.einsum("nij,ni->nj", R[rows], t[rows]), nT
     )
     okr = (facing < 0) & (zr > 1e-3)
     zs = np.where(okr, zr, 1.0)
-    ur = np.rint((np.einsum("nj,sj->ns", KR[:, 0, :], samples) + Kt[:, 0:1]) / zs).astype(np.int64)
-    vr = np.rint((np.einsum("nj,sj->ns", KR[:, 1, :], samples) + Kt[:, 1:2]) / zs).astype(np.int64)
+    ur = np.rint((np.einsum("nj,js->ns", KR[:, 0, :], sT) + Kt[:, 0:1]) / zs).astype(np.int64)
+    vr = np.rint((np.einsum("nj,js->ns", KR[:, 1, :], sT) + Kt[:, 1:2]) / zs).astype(np.int64)
     okr &= (ur >= 0) & (ur < W) & (vr >= 0) & (vr < H)
     u[rows], v[rows], ok[rows] = np.where(okr, ur, 0), np.where(okr, vr, 0), okr
     return u, v, z, ok
