@@ -73,30 +73,53 @@ def project_samples_uncached(
         (N, S) int64 columns ``u``, rows ``v`` (0 where unusable), depths ``z`` [m],
         and a bool mask: the sample faces the camera and projects into the image.
     """
-    H, W = shape
     n, s = len(T_cam_obj), len(samples)
     R, t = T_cam_obj[:, :3, :3], T_cam_obj[:, :3, 3]
     # einsum, not BLAS matmul: a threaded BLAS costs many times more CPU on these
     # shapes; and with (3, S) operands, which einsum runs several times faster
     sT, nT = np.ascontiguousarray(samples.T), np.ascontiguousarray(normals.T)
     z = np.einsum("nj,js->ns", R[:, 2, :], sT) + t[:, 2:3]
-    u, v = np.zeros((n, s), np.int64), np.zeros((n, s), np.int64)
-    ok = np.zeros((n, s), bool)
     rows = np.flatnonzero(in_view(t, _sphere_radius(samples), K, shape))
-    if len(rows) == 0:
+    if len(rows) < n:  # only the particles in view are projected
+        u, v = np.zeros((n, s), np.int64), np.zeros((n, s), np.int64)
+        ok = np.zeros((n, s), bool)
+        if len(rows):
+            u[rows], v[rows], ok[rows] = _project(R[rows], t[rows], z[rows], sT, nT, K, shape)
         return u, v, z, ok
-    KR, Kt = np.matmul(K[None], R[rows]), t[rows] @ K.T
-    zr = z[rows]
-    facing = np.einsum("js,js->s", nT, sT)[None] + np.einsum(
-        "nj,js->ns", np.einsum("nij,ni->nj", R[rows], t[rows]), nT
-    )
-    okr = (facing < 0) & (zr > 1e-3)
-    zs = np.where(okr, zr, 1.0)
-    ur = np.rint((np.einsum("nj,js->ns", KR[:, 0, :], sT) + Kt[:, 0:1]) / zs).astype(np.int64)
-    vr = np.rint((np.einsum("nj,js->ns", KR[:, 1, :], sT) + Kt[:, 1:2]) / zs).astype(np.int64)
-    okr &= (ur >= 0) & (ur < W) & (vr >= 0) & (vr < H)
-    u[rows], v[rows], ok[rows] = np.where(okr, ur, 0), np.where(okr, vr, 0), okr
+    u, v, ok = _project(R, t, z, sT, nT, K, shape)
     return u, v, z, ok
+
+
+def _project(
+    R: np.ndarray,
+    t: np.ndarray,
+    z: np.ndarray,
+    sT: np.ndarray,
+    nT: np.ndarray,
+    K: np.ndarray,
+    shape: tuple,
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """``u``, ``v`` and the mask of :func:`project_samples_uncached`, every particle in view.
+
+    Takes (N, 3, 3) rotations, (N, 3) translations, (N, S) depths and (3, S)
+    samples and normals.
+    """
+    H, W = shape
+    facing = np.einsum("js,js->s", nT, sT)[None] + np.einsum(
+        "nj,js->ns", np.einsum("nij,ni->nj", R, t), nT
+    )
+    ok = (facing < 0) & (z > 1e-3)
+    inv_z = 1.0 / np.where(ok, z, 1.0)
+    KR, Kt = np.matmul(K[None], R), t @ K.T
+    uv = []
+    for i, size in ((0, W), (1, H)):
+        x = np.einsum("nj,js->ns", KR[:, i, :], sT)
+        x += Kt[:, i : i + 1]
+        x *= inv_z
+        c = np.rint(x, out=x).astype(np.int64)
+        ok &= (c >= 0) & (c < size)
+        uv.append(c)
+    return uv[0] * ok, uv[1] * ok, ok
 
 
 def _sphere_radius(samples: np.ndarray) -> float:
