@@ -123,3 +123,19 @@ def test_silhouette_window_prefers_the_true_pose_over_a_shifted_one():
     ll, _ = silhouette_log_likelihood(
         silhouette_bins(np.stack([T0, shifted]), pts, nrm, K, img, None), model)
     assert ll[0] == 0.0 and ll[1] < -1.0
+
+
+def test_silhouette_likelihood_matches_one_particle_at_a_time():
+    from kbtool.vision.color_cue import silhouette_log_likelihood, silhouette_log_likelihood_reference
+
+    rng = np.random.default_rng(8)
+    cue = ColorCue(bins={"h": 4, "s": 2, "v": 2}, achromatic={"enabled": True})
+    n_bins = cue.size()
+    refs = rng.random((3, n_bins)) * (rng.random(n_bins) < 0.4)  # some bins never used
+    model = ColorModel(cue, refs / refs.sum(axis=1, keepdims=True), ["a", "b", "c"], 0.2)
+    bins = rng.integers(0, n_bins, (50, 80)).astype(np.int32)
+    bins[rng.random(bins.shape) < 0.5] = -1
+    bins[:5, 10:] = -1  # too few usable samples: the worst score
+    fast, best = silhouette_log_likelihood(bins, model)
+    np.testing.assert_allclose(fast, silhouette_log_likelihood_reference(bins, model), rtol=1e-12)
+    assert np.all(fast[:5] == -1.0 / (2 * 0.2**2)) and best.shape == (50,)

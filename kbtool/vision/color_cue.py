@@ -306,14 +306,30 @@ def silhouette_log_likelihood(
         (N,) log-likelihoods and (N,) index of the best-matching condition.
     """
     n, n_bins = len(bins), model.layout.size()
-    ok = bins >= 0
-    rows = np.broadcast_to(np.arange(n)[:, None], bins.shape)[ok]
-    h = np.bincount(rows * n_bins + bins[ok], minlength=n * n_bins).reshape(n, n_bins)
-    total = ok.sum(axis=1)
-    h = h / np.maximum(total, 1)[:, None]
-    bc = np.sqrt(h[:, None, :] * model.references[None, :, :]).sum(axis=2)  # (N, C)
+    at = np.flatnonzero(bins.reshape(-1) >= 0)
+    rows = at // max(bins.shape[1], 1)
+    h = np.bincount(rows * n_bins + bins.reshape(-1).take(at), minlength=n * n_bins)
+    total = np.bincount(rows, minlength=n)
+    # only the bins with reference mass add to the Bhattacharyya sum
+    used = np.flatnonzero(np.any(model.references > 0, axis=0))
+    h = h.reshape(n, n_bins)[:, used] / np.maximum(total, 1)[:, None]
+    bc = np.sqrt(h[:, None, :] * model.references[None, :, used]).sum(axis=2)  # (N, C)
     B2 = np.clip(1.0 - bc, 0.0, 1.0)
     best = np.argmin(B2, axis=1)
     ll = -B2[np.arange(n), best] / (2 * model.sigma**2)
     worst = -1.0 / (2 * model.sigma**2)
     return np.where(total >= min_samples, ll, worst), best
+
+
+def silhouette_log_likelihood_reference(
+    bins: np.ndarray, model: ColorModel, min_samples: int = MIN_SAMPLES
+) -> np.ndarray:
+    """:func:`silhouette_log_likelihood` one particle at a time, over every bin."""
+    worst = -1.0 / (2 * model.sigma**2)
+    out = np.full(len(bins), worst)
+    for i, row in enumerate(bins):
+        seen = row[row >= 0]
+        if len(seen) >= min_samples:
+            B = bhattacharyya(histogram(seen, model.layout.size())[None], model.references)
+            out[i] = -float(np.min(B) ** 2) / (2 * model.sigma**2)
+    return out
