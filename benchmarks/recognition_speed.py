@@ -10,7 +10,9 @@ limited to one thread):
 2. ``frame``: features plus every movable object of the knowledge, 1000
    particles, at most 15 iterations, i.e. one :meth:`Recognizer.process`
    (occluder depth map, every filter, the second-mode and confidence checks;
-   target <= 1 s).
+   target <= 1 s).  Also the share of that frame's time each step takes
+   (features, occluder depth map, each cue, the second-mode search, the
+   filter's bookkeeping), from a profiled run of one frame.
 
 Each is the median over ``--frames`` sample frames (after a warm-up frame that
 builds the models), in wall and CPU seconds (``time.process_time``).  The
@@ -41,10 +43,11 @@ from dataclasses import replace
 from pathlib import Path
 from typing import Any
 
-import numpy as np
-
+# before numpy is imported: OpenBLAS reads these once, when it loads
 for _v in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS"):
     os.environ.setdefault(_v, "1")
+
+import numpy as np  # noqa: E402
 
 REPO = Path(__file__).resolve().parents[1]
 
@@ -177,6 +180,51 @@ def _iteration_figures(kb: Any, frame: Any, args: argparse.Namespace) -> dict[st
     }
 
 
+#: What the whole-frame breakdown reports: label -> (module file, function) whose
+#: cumulative time counts (the sample projection falls in whichever cue runs first).
+BREAKDOWN = {
+    "features": [("features.py", "extract_features")],
+    "occluder_depth_map": [("raycast.py", "depth_map")],
+    "shape_points": [("shape_cue.py", "shape_log_likelihood")],
+    "shape_depth_coverage": [("shape_cue.py", "coverage_log_likelihood")],
+    "colour": [
+        ("color_cue.py", "silhouette_bins"),
+        ("color_cue.py", "silhouette_log_likelihood"),
+        ("color_cue.py", "color_log_likelihood"),
+    ],
+    "edges": [("edge_cue.py", "project_pieces"), ("edge_cue.py", "edge_log_likelihood")],
+    "second_mode_search": [("confidence.py", "second_mode")],
+    "filter_bookkeeping": [
+        ("particle_filter.py", "summarize"),
+        ("particle_filter.py", "diffuse"),
+        ("particle_filter.py", "systematic_resample"),
+    ],
+}
+
+
+def _breakdown(rec: Any, frame: Any) -> dict[str, float]:
+    """Shares of one whole frame's time by step, from cProfile (which slows every step)."""
+    import cProfile
+    import pstats
+
+    rec.reset([0, frame.im_id])
+    prof = cProfile.Profile()
+    prof.enable()
+    rec.process(frame)
+    prof.disable()
+    stats = pstats.Stats(prof).stats  # type: ignore[attr-defined]
+    total = max(ct for (_, _, name), (_, _, _, ct, _) in stats.items() if name == "process")
+    out = {}
+    for label, funcs in BREAKDOWN.items():
+        t = sum(
+            v[3]
+            for (path, _, name), v in stats.items()
+            if any(path.endswith("/" + f) and name == n for f, n in funcs)
+        )
+        out[label] = round(t / total, 3)
+    return out
+
+
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--frames", type=int, default=5)
@@ -232,6 +280,7 @@ def main(argv: list[str] | None = None) -> int:
         steps.append({"features": r.feature_seconds} | {o.instance: o.seconds for o in r.objects})
     fr_wall, fr_cpu = statistics.median(walls), statistics.median(cpus)
     ref_after = _timed(lambda: reference_workload(frames[0].bgr), 5)
+    shares = _breakdown(rec, rgbd[1])
     ref_cpu = (ref_before[1] + ref_after[1]) / 2
     ref_wall = (ref_before[0] + ref_after[0]) / 2
     iteration = _iteration_figures(kb, stereo[0], args)
@@ -262,7 +311,12 @@ def main(argv: list[str] | None = None) -> int:
             "steps_s": {k: round(v, 4) for k, v in f_one.timings.items()},
         },
         "rgbd_frame": figure(fr_wall, fr_cpu)
-        | {"target_s": 1.0, "median_seconds_per_step": median_steps, "iterations_run": iters},
+        | {
+            "target_s": 1.0,
+            "median_seconds_per_step": median_steps,
+            "iterations_run": iters,
+            "share_of_frame_by_step_cprofile": shares,
+        },
         "stereo_features_sparse": figure(s_wall, s_cpu)
         | {
             "points": len(s_one.points),
