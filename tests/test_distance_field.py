@@ -10,9 +10,9 @@ from kbtool.geometry.so3 import quat_exp
 from kbtool.vision import distance_field
 from kbtool.vision.distance_field import (
     DistanceField,
-    grid_pair_blocks,
     grid_pairs,
     grid_pairs_reference,
+    point_blocks,
 )
 from kbtool.vision.poses import pose_matrices
 
@@ -34,11 +34,13 @@ def _as_set(pairs: tuple) -> dict:
     return {(int(a), int(b)): row for a, b, row in zip(i_part, i_pt, q.T, strict=True)}
 
 
-@pytest.mark.parametrize("block", [1, 7, 128])
-def test_grid_pairs_match_the_reference(monkeypatch, block):
+@pytest.mark.parametrize(("block", "gate"), [(1, None), (7, None), (128, None), (7, 0.01)])
+def test_grid_pairs_match_the_reference(monkeypatch, block, gate):
     field, pts, T = _scene(150, 0)
     monkeypatch.setattr(distance_field, "PARTICLE_BLOCK", block)
-    fast, slow = _as_set(grid_pairs(T, pts, field)), _as_set(grid_pairs_reference(T, pts, field))
+    cells = None if gate is None else field.near_cells(gate)
+    fast = _as_set(grid_pairs(T, pts, field, cells))
+    slow = _as_set(grid_pairs_reference(T, pts, field, cells))
     assert len(slow) > 1000 and fast.keys() == slow.keys()
     for k, q in slow.items():
         np.testing.assert_allclose(fast[k], q, rtol=0, atol=1e-9)
@@ -57,12 +59,12 @@ def test_each_particle_lies_in_one_block(monkeypatch):
     field, pts, T = _scene(100, 4)
     monkeypatch.setattr(distance_field, "PARTICLE_BLOCK", 16)
     seen: set = set()
-    blocks = list(grid_pair_blocks(T, pts, field))
-    for i_part, _, _ in blocks:
-        here = set(np.unique(i_part).tolist())
-        assert not here & seen
+    blocks = list(point_blocks(T, pts, field))
+    for idx, sel, q in blocks:
+        here = set(idx.tolist())
+        assert not here & seen and q.shape == (3, len(idx), len(sel))
         seen |= here
-    assert len(blocks) > 3
+    assert len(blocks) > 3 and seen <= set(range(len(T)))
 
 
 def test_the_pair_blocks_stay_within_the_memory_bound(monkeypatch):
@@ -78,3 +80,16 @@ def test_no_points_and_far_points_give_no_pairs():
     for p in (np.zeros((0, 3)), pts + 5.0):
         i_part, i_pt, q = grid_pairs(T, p, field)
         assert len(i_part) == len(i_pt) == 0 and q.shape == (3, 0)
+
+
+def test_near_cells_hold_every_cell_nearer_than_the_gate():
+    field, pts, T = _scene(5, 5)
+    lo, hi = field.near_cells(0.01)
+    near = np.argwhere(field.dist < 0.01)
+    assert np.all(near >= lo) and np.all(near < hi)
+    assert np.all(near.min(axis=0) == lo) and np.all(near.max(axis=0) == hi - 1)
+    assert np.all(hi - lo < field.dist.shape)  # tighter than the grid (margin 3 cm)
+    assert field.near_cells(0.01) is field.near_cells(0.01)
+    lo, hi = field.near_cells(0.0)  # nothing is nearer than 0: an empty range, no pairs
+    assert np.all(hi <= lo)
+    assert len(grid_pairs(T, pts, field, (lo, hi))[0]) == 0

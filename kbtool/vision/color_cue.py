@@ -308,11 +308,11 @@ def silhouette_log_likelihood(
     n, n_bins = len(bins), model.layout.size()
     at = np.flatnonzero(bins.reshape(-1) >= 0)
     rows = at // max(bins.shape[1], 1)
-    h = np.bincount(rows * n_bins + bins.reshape(-1).take(at), minlength=n * n_bins)
+    counts = np.bincount(rows * n_bins + bins.reshape(-1).take(at), minlength=n * n_bins)
     total = np.bincount(rows, minlength=n)
     # only the bins with reference mass add to the Bhattacharyya sum
     used = np.flatnonzero(np.any(model.references > 0, axis=0))
-    h = h.reshape(n, n_bins)[:, used] / np.maximum(total, 1)[:, None]
+    h = counts.reshape(n, n_bins)[:, used] / np.maximum(total, 1)[:, None]
     bc = np.sqrt(h[:, None, :] * model.references[None, :, used]).sum(axis=2)  # (N, C)
     B2 = np.clip(1.0 - bc, 0.0, 1.0)
     best = np.argmin(B2, axis=1)

@@ -3,16 +3,18 @@
 :class:`DistanceField` tabulates, on a regular grid in the object frame, the
 distance to the nearest surface point and that point's face normal (built once
 per object, cached on disk by :mod:`kbtool.vision.model_cache`).
-:func:`grid_pair_blocks` finds, for many particle poses at once, the measured points
-that fall in each particle's grid: the only pairs the shape cue
-(:mod:`kbtool.vision.shape_cue`) looks up.  :func:`grid_pairs_reference` is
-the same search one particle at a time.
+:func:`point_blocks` gathers, for many particle poses at once, the measured
+points that may fall in each particle's grid, in grid coordinates: the only
+pairs the shape cue (:mod:`kbtool.vision.shape_cue`) looks up.
+:func:`grid_pairs` picks the pairs inside, and :func:`grid_pairs_reference`
+is that search one particle at a time.
 """
 
 from __future__ import annotations
 
 from collections.abc import Iterator
 from dataclasses import dataclass
+from dataclasses import field as dc_field
 from functools import cached_property
 
 import numpy as np
@@ -34,6 +36,7 @@ class DistanceField:
     step: float
     dist: np.ndarray
     normal: np.ndarray
+    _near: dict = dc_field(default_factory=dict, init=False, repr=False, compare=False)
 
     @classmethod
     def build(
@@ -88,49 +91,74 @@ class DistanceField:
         n = self.normal.reshape(-1, 3)[lin]
         return np.where(inside, d, np.inf), n
 
+    def near_cells(self, gate: float) -> tuple[np.ndarray, np.ndarray]:
+        """The cell range ``[lo, hi)`` (each (3,) int) holding every cell nearer than ``gate``.
+
+        A point whose cell lies outside it is ``gate`` or more from the surface
+        (by the table), so the shape cue need not look at it.  Remembered per gate.
+        """
+        if gate not in self._near:
+            near = np.nonzero(self.dist < gate)
+            if len(near[0]) == 0:
+                self._near[gate] = (np.zeros(3, np.int64), np.zeros(3, np.int64))
+            else:
+                lo = np.array([a.min() for a in near])
+                self._near[gate] = (lo, np.array([a.max() for a in near]) + 1)
+        return self._near[gate]
+
     @cached_property
     def normals_by_axis(self) -> np.ndarray:
         """(3, X * Y * Z) float32 the normals, one row per axis (cells in C order)."""
         return np.ascontiguousarray(self.normal.reshape(-1, 3).T)
 
 
-#: Particles tested together by :func:`grid_pair_blocks` (fewer when the points are
-#: many: a block tests at most ``PAIR_BLOCK`` pairs, about 8 MB an array).
+#: Particles tested together by :func:`point_blocks` (fewer when the points are
+#: many: a block holds at most ``PAIR_BLOCK`` particle-point pairs, about 8 MB an array).
 PARTICLE_BLOCK = 128
 PAIR_BLOCK = 1 << 20
 
 
-def grid_pair_blocks(
-    T_world_obj: np.ndarray, points_world: np.ndarray, field: DistanceField
+def point_blocks(
+    T_world_obj: np.ndarray,
+    points_world: np.ndarray,
+    field: DistanceField,
+    cells: tuple[np.ndarray, np.ndarray] | None = None,
 ) -> Iterator[tuple[np.ndarray, np.ndarray, np.ndarray]]:
-    """Point-particle pairs whose point lies in the particle's distance-field grid, by blocks.
+    """Blocks of neighbouring particles, with the points that may fall in their grids.
 
     Particles are taken in blocks of neighbours (sorted along world x); a block
-    tests only the points inside the world box around its particles' grids,
-    each pair by one product per axis straight into grid coordinates.  Every
-    particle's pairs lie in one block, in increasing point order.  Blocks are
-    small enough for their arrays to stay in the processor's cache while the
-    caller works on them (about a third faster than one concatenated set).
-    :func:`grid_pairs_reference` is the same search, one particle at a time.
+    keeps only the points inside the world box around its particles' cell
+    ranges and turns each of them into each particle's grid coordinates by one
+    product per axis.  Blocks are small enough for their arrays to stay in the
+    processor's cache while the caller works on them.  :func:`grid_pairs`
+    picks the pairs inside the range; :func:`grid_pairs_reference` is that
+    search one particle at a time.
 
     Args:
         T_world_obj: (N, 4, 4) particle poses.
         points_world: (M, 3) points, world frame [m].
         field: the object's distance field.
+        cells: the cell range ``[lo, hi)`` looked at (default the whole grid),
+            e.g. :meth:`DistanceField.near_cells`.
 
     Yields:
-        (K,) particle indices, (K,) point indices and (3, K) the points' grid
-        coordinates ``(p_obj - origin) / step + 0.5``, each in ``[0, shape)``.
+        (B,) particle indices, (S,) point indices and (3, B, S) the points' grid
+        coordinates ``(p_obj - origin) / step + 0.5`` in each particle.  Each
+        particle is in one block, and every point within its cell range is
+        among its block's points.
     """
     n, m = len(T_world_obj), len(points_world)
-    shape = np.asarray(field.dist.shape)
-    lo = field.origin - 0.5 * field.step
-    centre = lo + 0.5 * field.step * shape
+    c_lo, c_hi = cells if cells is not None else (np.zeros(3), np.asarray(field.dist.shape))
+    if n == 0 or m == 0 or np.any(c_hi <= c_lo):
+        return
+    # the cell range as a box in the object frame: its centre and half extents [m]
+    centre = field.origin + field.step * ((c_lo + c_hi) / 2 - 0.5)
+    half = 0.5 * field.step * (c_hi - c_lo)
     R, t = T_world_obj[:, :3, :3], T_world_obj[:, :3, 3]
     centres = np.einsum("nij,j->ni", R, centre) + t
-    # half extents of each particle's grid box, turned into the world: |R| h (a
+    # half extents of each particle's box, turned into the world: |R| h (a
     # little over, so that rounding never drops a point)
-    reach = np.einsum("nij,j->ni", np.abs(R), 0.5 * field.step * shape) * (1 + 1e-9) + 1e-9
+    reach = np.einsum("nij,j->ni", np.abs(R), half) * (1 + 1e-9) + 1e-9
     # q_i = p . R[:, i] / step + (0.5 - origin_i / step - t . R[:, i] / step)
     A = np.empty((n, 3, 4))
     A[:, :, :3] = np.transpose(R, (0, 2, 1)) / field.step
@@ -138,7 +166,7 @@ def grid_pair_blocks(
     aug = np.ones((4, m))
     aug[:3] = points_world.T
     order = np.argsort(centres[:, 0], kind="stable")
-    block = max(1, min(PARTICLE_BLOCK, PAIR_BLOCK // max(m, 1)))
+    block = max(1, min(PARTICLE_BLOCK, PAIR_BLOCK // m))
     for a in range(0, n, block):
         idx = order[a : a + block]
         c, r = centres[idx], reach[idx]
@@ -146,40 +174,61 @@ def grid_pair_blocks(
             (points_world >= (c - r).min(axis=0)) & (points_world <= (c + r).max(axis=0)), axis=1
         )
         sel = np.flatnonzero(box)
-        if len(sel) == 0:
-            continue
-        # einsum, not BLAS: a threaded BLAS costs many times more CPU on these shapes
-        q = np.einsum("nik,km->inm", A[idx], aug[:, sel])  # (3, B, S)
-        inside = (q[0] >= 0) & (q[0] < shape[0])
-        inside &= (q[1] >= 0) & (q[1] < shape[1])
-        inside &= (q[2] >= 0) & (q[2] < shape[2])
-        flat = np.flatnonzero(inside)
-        row = flat // len(sel)
-        yield idx.take(row), sel.take(flat - row * len(sel)), q.reshape(3, -1).take(flat, axis=1)
+        if len(sel):
+            # einsum, not BLAS: a threaded BLAS costs many times more CPU on these shapes
+            yield idx, sel, np.einsum("nik,km->inm", A[idx], aug[:, sel])
+
+
+def in_cells(q: np.ndarray, cells: tuple[np.ndarray, np.ndarray]) -> np.ndarray:
+    """Which grid coordinates (3, ...) lie in the cell range ``[lo, hi)``: (...) bool."""
+    lo, hi = cells
+    inside = (q[0] >= lo[0]) & (q[0] < hi[0])
+    inside &= (q[1] >= lo[1]) & (q[1] < hi[1])
+    inside &= (q[2] >= lo[2]) & (q[2] < hi[2])
+    return inside
 
 
 def grid_pairs(
-    T_world_obj: np.ndarray, points_world: np.ndarray, field: DistanceField
+    T_world_obj: np.ndarray,
+    points_world: np.ndarray,
+    field: DistanceField,
+    cells: tuple[np.ndarray, np.ndarray] | None = None,
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Every pair of :func:`grid_pair_blocks` at once: (K,), (K,) and (3, K)."""
-    blocks = list(grid_pair_blocks(T_world_obj, points_world, field))
-    if not blocks:
+    """Point-particle pairs whose point lies in the particle's cell range (default: grid).
+
+    Returns:
+        (K,) particle indices, (K,) point indices and (3, K) grid coordinates;
+        a particle's pairs in increasing point order.
+    """
+    rng = cells if cells is not None else (np.zeros(3), np.asarray(field.dist.shape))
+    parts, pts, qs = [], [], []
+    for idx, sel, q in point_blocks(T_world_obj, points_world, field, rng):
+        flat = np.flatnonzero(in_cells(q, rng))
+        row = flat // len(sel)
+        parts.append(idx.take(row))
+        pts.append(sel.take(flat - row * len(sel)))
+        qs.append(q.reshape(3, -1).take(flat, axis=1))
+    if not parts:
         return np.zeros(0, np.int64), np.zeros(0, np.int64), np.zeros((3, 0))
-    parts, pts, qs = zip(*blocks, strict=True)
     return np.concatenate(parts), np.concatenate(pts), np.concatenate(qs, axis=1)
 
 
 def grid_pairs_reference(
-    T_world_obj: np.ndarray, points_world: np.ndarray, field: DistanceField
+    T_world_obj: np.ndarray,
+    points_world: np.ndarray,
+    field: DistanceField,
+    cells: tuple[np.ndarray, np.ndarray] | None = None,
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """:func:`grid_pairs` the plain way: every point into every particle's frame."""
-    shape = np.asarray(field.dist.shape)
+    lo, hi = cells if cells is not None else (np.zeros(3), np.asarray(field.dist.shape))
     parts, pts, qs = [], [], []
     for i, T in enumerate(T_world_obj):
         p_obj = (points_world - T[:3, 3]) @ T[:3, :3]
         q = (p_obj - field.origin) / field.step + 0.5
-        inside = np.flatnonzero(np.all((q >= 0) & (q < shape), axis=1))
+        inside = np.flatnonzero(np.all((q >= lo) & (q < hi), axis=1))
         parts.append(np.full(len(inside), i, dtype=np.int64))
         pts.append(inside)
         qs.append(q[inside])
+    if not parts:
+        return np.zeros(0, np.int64), np.zeros(0, np.int64), np.zeros((3, 0))
     return np.concatenate(parts), np.concatenate(pts), np.concatenate(qs).reshape(-1, 3).T

@@ -41,7 +41,7 @@ from __future__ import annotations
 import numpy as np
 import trimesh
 
-from kbtool.vision.distance_field import DistanceField, grid_pair_blocks
+from kbtool.vision.distance_field import DistanceField, in_cells, point_blocks
 from kbtool.vision.poses import to_object_frames
 from kbtool.vision.surface_samples import project_samples, project_samples_reference
 
@@ -96,29 +96,38 @@ def shape_log_likelihood(
     if len(points_world) == 0:
         return np.full(len(T_world_obj), worst), np.zeros(len(T_world_obj), dtype=int)
     n_part, n_pts = len(T_world_obj), len(points_world)
-    shape = field.dist.shape
+    _, Y, Z = field.dist.shape
     dist, normals = field.dist.reshape(-1), field.normals_by_axis
     # facing test: the normal against the ray from the camera, both in the
     # particle's frame and in grid units (p - cam = step (q - q_cam))
     cam = to_object_frames(T_world_obj, cam_world[None])[:, 0, :]
-    q_cam = ((cam - field.origin) * (1.0 / field.step) + 0.5).T
+    q_cam = (cam - field.origin) * (1.0 / field.step) + 0.5
     # the ray's length is the same in every particle's frame: computed once
     ranges = np.linalg.norm(points_world - cam_world, axis=1)
     reach = (FACING_COS / field.step) * ranges
     w_pt = point_weights(ranges, sigma, depth_noise) if depth_noise > 0 else None
     count, ssd = np.zeros(n_part, dtype=np.int64), np.zeros(n_part)
-    # only the pairs whose point falls in the particle's grid are looked up
-    for i_part, i_pt, q in grid_pair_blocks(T_world_obj, points_world, field):
-        cell = q.astype(np.int64)  # floor: q >= 0 in the grid
-        lin = (cell[0] * shape[1] + cell[1]) * shape[2] + cell[2]
+    # only cells nearer than the gate can count: points elsewhere are not looked up
+    cells = field.near_cells(gate)
+    for idx, sel, q in point_blocks(T_world_obj, points_world, field, cells):
+        # every (particle, point) of the block at once, as (B, S) arrays
+        use = in_cells(q, cells)
+        cell = q.astype(np.int64)  # floor: q >= 0 where used
+        lin = (cell[0] * Y + cell[1]) * Z + cell[2]
+        lin *= use  # a valid index everywhere
         d = dist.take(lin)
-        ray = q - q_cam.take(i_part, axis=1)
-        along = np.einsum("ij,ij->j", normals.take(lin, axis=1), ray)
-        use = np.flatnonzero((d < gate) & (along < reach.take(i_pt)))
-        part, du = i_part.take(use), d.take(use).astype(np.float64)
-        wd = du * du if w_pt is None else w_pt.take(i_pt.take(use)) * du * du
-        count += np.bincount(part, minlength=n_part)
-        ssd += np.bincount(part, weights=wd, minlength=n_part)
+        qc = q_cam[idx]
+        along = normals[0].take(lin) * (q[0] - qc[:, 0:1])
+        along += normals[1].take(lin) * (q[1] - qc[:, 1:2])
+        along += normals[2].take(lin) * (q[2] - qc[:, 2:3])
+        use &= (d < gate) & (along < reach.take(sel)[None, :])
+        d2 = d.astype(np.float64)
+        d2 *= d2
+        if w_pt is not None:
+            d2 *= w_pt.take(sel)[None, :]
+        d2 *= use
+        count[idx] = use.sum(axis=1)
+        ssd[idx] = d2.sum(axis=1)
     msd = ssd / np.maximum(count, 1)
     ll = -msd / (2 * sigma * sigma) + support * (np.log1p(count) - np.log1p(n_pts))
     if support > 0:  # no points near a pose is weak evidence against it, not a verdict
