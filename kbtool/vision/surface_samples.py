@@ -70,22 +70,24 @@ def project_samples_uncached(
         shape: the image's (H, W).
 
     Returns:
-        (N, S) int64 columns ``u``, rows ``v`` (0 where unusable), depths ``z`` [m],
-        and a bool mask: the sample faces the camera and projects into the image.
+        (N, S) int64 columns ``u``, rows ``v`` (0 where unusable), depths ``z``
+        [m] (0 for the particles out of view), and a bool mask: the sample
+        faces the camera and projects into the image.
     """
     n, s = len(T_cam_obj), len(samples)
     R, t = T_cam_obj[:, :3, :3], T_cam_obj[:, :3, 3]
     # einsum, not BLAS matmul: a threaded BLAS costs many times more CPU on these
     # shapes; and with (3, S) operands, which einsum runs several times faster
     sT, nT = np.ascontiguousarray(samples.T), np.ascontiguousarray(normals.T)
-    z = np.einsum("nj,js->ns", R[:, 2, :], sT) + t[:, 2:3]
     rows = np.flatnonzero(in_view(t, _sphere_radius(samples), K, shape))
     if len(rows) < n:  # only the particles in view are projected
         u, v = np.zeros((n, s), np.int64), np.zeros((n, s), np.int64)
-        ok = np.zeros((n, s), bool)
+        z, ok = np.zeros((n, s)), np.zeros((n, s), bool)
         if len(rows):
+            z[rows] = np.einsum("nj,js->ns", R[rows, 2, :], sT) + t[rows, 2:3]
             u[rows], v[rows], ok[rows] = _project(R[rows], t[rows], z[rows], sT, nT, K, shape)
         return u, v, z, ok
+    z = np.einsum("nj,js->ns", R[:, 2, :], sT) + t[:, 2:3]
     u, v, ok = _project(R, t, z, sT, nT, K, shape)
     return u, v, z, ok
 
