@@ -98,7 +98,7 @@ class DistanceField:
         (by the table), so the shape cue need not look at it.  Remembered per gate.
         """
         if gate not in self._near:
-            near = np.nonzero(self.dist < gate)
+            near = np.nonzero(self.dist < np.float64(gate))  # compared as the cue does
             if len(near[0]) == 0:
                 self._near[gate] = (np.zeros(3, np.int64), np.zeros(3, np.int64))
             else:

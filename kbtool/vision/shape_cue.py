@@ -120,11 +120,10 @@ def shape_log_likelihood(
         along = normals[0].take(lin) * (q[0] - qc[:, 0:1])
         along += normals[1].take(lin) * (q[1] - qc[:, 1:2])
         along += normals[2].take(lin) * (q[2] - qc[:, 2:3])
-        use &= (d < gate) & (along < reach.take(sel)[None, :])
-        d2 = d.astype(np.float64)
-        d2 *= d2
-        if w_pt is not None:
-            d2 *= w_pt.take(sel)[None, :]
+        # the float32 distances against the gate in float64, as the field's lookup does
+        use &= (d < np.float64(gate)) & (along < reach.take(sel)[None, :])
+        d = d.astype(np.float64)
+        d2 = d * d if w_pt is None else w_pt.take(sel)[None, :] * d * d
         d2 *= use
         count[idx] = use.sum(axis=1)
         ssd[idx] = d2.sum(axis=1)
