@@ -117,3 +117,16 @@ def test_in_view_rejects_only_spheres_that_show_nothing():
                           & (np.rint(v) < 100))
     # and it does reject: spheres well behind, or far beside, the camera
     assert not keep[centres[:, 2] < -radius].any() and 0.2 < keep.mean() < 0.8
+
+
+def test_particles_sharing_one_rotation_match_the_reference():
+    """State xy: every particle has the same rotation (the products are made once)."""
+    pts, nrm, T = _box_samples(100, 6, 40)
+    T[:, :3, :3] = T[0, :3, :3]
+    fast = project_samples_uncached(T, pts, nrm, K, (100, 120))
+    slow = project_samples_reference(T, pts, nrm, K, (100, 120))
+    np.testing.assert_array_equal(fast[3], slow[3])
+    for a, b in zip(fast[:2], slow[:2], strict=True):
+        np.testing.assert_array_equal(a[fast[3]], b[fast[3]])
+    np.testing.assert_allclose(fast[2], slow[2])
+    assert fast[3].any() and fast[2].flags.writeable

@@ -76,20 +76,31 @@ def project_samples_uncached(
     """
     n, s = len(T_cam_obj), len(samples)
     R, t = T_cam_obj[:, :3, :3], T_cam_obj[:, :3, 3]
-    # einsum, not BLAS matmul: a threaded BLAS costs many times more CPU on these
-    # shapes; and with (3, S) operands, which einsum runs several times faster
     sT, nT = np.ascontiguousarray(samples.T), np.ascontiguousarray(normals.T)
     rows = np.flatnonzero(in_view(t, _sphere_radius(samples), K, shape))
     if len(rows) < n:  # only the particles in view are projected
         u, v = np.zeros((n, s), np.int64), np.zeros((n, s), np.int64)
         z, ok = np.zeros((n, s)), np.zeros((n, s), bool)
         if len(rows):
-            z[rows] = np.einsum("nj,js->ns", R[rows, 2, :], sT) + t[rows, 2:3]
+            z[rows] = _rows_times(R[rows, 2, :], sT) + t[rows, 2:3]
             u[rows], v[rows], ok[rows] = _project(R[rows], t[rows], z[rows], sT, nT, K, shape)
         return u, v, z, ok
-    z = np.einsum("nj,js->ns", R[:, 2, :], sT) + t[:, 2:3]
+    z = _rows_times(R[:, 2, :], sT) + t[:, 2:3]
     u, v, ok = _project(R, t, z, sT, nT, K, shape)
     return u, v, z, ok
+
+
+def _rows_times(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """(N, 3) rows times (3, S): (N, S); one product when every row is the same.
+
+    Particles of a state without rotation (``xy``) share one: the products are
+    then those of one particle, broadcast.  einsum, not BLAS matmul: a threaded
+    BLAS costs many times more CPU on these shapes, and with (3, S) operands
+    einsum runs several times faster.
+    """
+    if len(a) > 1 and np.all(a == a[0]):
+        return np.broadcast_to(np.einsum("j,js->s", a[0], b), (len(a), b.shape[1]))
+    return np.einsum("nj,js->ns", a, b)
 
 
 def _project(
@@ -115,8 +126,7 @@ def _project(
     KR, Kt = np.matmul(K[None], R), t @ K.T
     uv = []
     for i, size in ((0, W), (1, H)):
-        x = np.einsum("nj,js->ns", KR[:, i, :], sT)
-        x += Kt[:, i : i + 1]
+        x = _rows_times(KR[:, i, :], sT) + Kt[:, i : i + 1]
         x *= inv_z
         c = np.rint(x, out=x).astype(np.int64)
         ok &= (c >= 0) & (c < size)
