@@ -144,7 +144,9 @@ def silhouette(
 def depth_map(scene: RenderScene, camera: PinholeCamera, T_world_cam: np.ndarray) -> np.ndarray:
     """Depth of the scene from a camera, without shading: (H, W) float32 [m], 0 = nothing."""
     d_cam = camera.pixel_rays().reshape(-1, 3)
-    dirs = d_cam @ T_world_cam[:3, :3].T
+    # einsum, not a BLAS product: threaded BLAS spent ~100 ms of CPU on these
+    # 307 200 x 3 rays on a shared machine, einsum ~6 ms (one thread: 2 ms)
+    dirs = np.einsum("ij,kj->ik", d_cam, T_world_cam[:3, :3])
     origins = np.broadcast_to(T_world_cam[:3, 3], dirs.shape).copy()
     tri, t = _hits(scene.intersector, scene.mesh, origins, dirs)
     depth = np.where(tri >= 0, t * d_cam[:, 2], 0.0).astype(np.float32)
