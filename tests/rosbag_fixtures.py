@@ -7,8 +7,8 @@ from pathlib import Path
 import numpy as np
 
 from kbtool.geometry.transforms import make_transform, matrix_to_quat, rpy_to_matrix
-from kbtool.sensors.ros_images import image_fields
 from kbtool.sensors.image_sets import open_image_set
+from kbtool.sensors.ros_images import image_fields
 
 #: A fixed camera mount on the robot base, to make the TF tree a real chain.
 T_BASE_CAM = make_transform(rpy_to_matrix([-1.9, 0.1, -1.6]), [0.05, 0.0, 1.4])
@@ -49,17 +49,17 @@ def write_sample_bag(
     s = open_image_set(sample)
     assert s.stereo is not None
 
-    def stamp(t: float):  # noqa: ANN202
+    def stamp(t: float):
         sec = int(np.floor(t))
         return T["builtin_interfaces/msg/Time"](sec=sec, nanosec=int(round((t - sec) * 1e9)))
 
-    def header(t: float, frame: str):  # noqa: ANN202
+    def header(t: float, frame: str):
         H = T["std_msgs/msg/Header"]
         return (
             H(seq=0, stamp=stamp(t), frame_id=frame) if ros1 else H(stamp=stamp(t), frame_id=frame)
         )
 
-    def info(cal, t: float, frame: str):  # noqa: ANN001, ANN202
+    def info(cal, t: float, frame: str):
         roi = T["sensor_msgs/msg/RegionOfInterest"](
             x_offset=0, y_offset=0, height=0, width=0, do_rectify=False
         )
@@ -78,16 +78,16 @@ def write_sample_bag(
             **mats,
         )
 
-    def image(a: np.ndarray, enc: str, t: float, frame: str):  # noqa: ANN202
+    def image(a: np.ndarray, enc: str, t: float, frame: str):
         return T["sensor_msgs/msg/Image"](header=header(t, frame), **image_fields(a, enc))
 
-    def jpeg(p: Path, t: float, frame: str):  # noqa: ANN202
+    def jpeg(p: Path, t: float, frame: str):
         data = np.frombuffer(p.read_bytes(), dtype=np.uint8)
         return T["sensor_msgs/msg/CompressedImage"](
             header=header(t, frame), format="jpeg", data=data
         )
 
-    def tf_msg(parent: str, child: str, M: np.ndarray, t: float):  # noqa: ANN202
+    def tf_msg(parent: str, child: str, M: np.ndarray, t: float):
         q = matrix_to_quat(M[:3, :3])
         tr = T["geometry_msgs/msg/Transform"](
             translation=T["geometry_msgs/msg/Vector3"](x=M[0, 3], y=M[1, 3], z=M[2, 3]),

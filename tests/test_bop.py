@@ -44,8 +44,11 @@ def test_errors(tmp_path):
     with pytest.raises(InputFileError) as e:
         read_scene_gt(p)
     assert e.value.line == 3
-    p.write_text(json.dumps({"0": [{"obj_id": 1, "cam_R_m2c": [2, 0, 0, 0, 1, 0, 0, 0, 1],
-                                    "cam_t_m2c": [0, 0, 0]}]}))
+    p.write_text(
+        json.dumps(
+            {"0": [{"obj_id": 1, "cam_R_m2c": [2, 0, 0, 0, 1, 0, 0, 0, 1], "cam_t_m2c": [0, 0, 0]}]}
+        )
+    )
     with pytest.raises(KnowledgeError, match="not a rotation"):
         read_scene_gt(p)
     p.write_text(json.dumps({"x": []}))
@@ -70,8 +73,10 @@ def test_issue12_item8_nan_camera_pose_is_refused(tmp_path):
     from kbtool.sensors.bop import read_scene_camera
 
     p = tmp_path / "scene_camera.json"
-    p.write_text('{"0": {"cam_K": [500, 0, 320, 0, 500, 240, 0, 0, 1], '
-                 '"cam_R_w2c": [1, 0, 0, 0, 1, 0, 0, 0, 1], "cam_t_w2c": [NaN, 0, 0]}}')
+    p.write_text(
+        '{"0": {"cam_K": [500, 0, 320, 0, 500, 240, 0, 0, 1], '
+        '"cam_R_w2c": [1, 0, 0, 0, 1, 0, 0, 0, 1], "cam_t_w2c": [NaN, 0, 0]}}'
+    )
     with pytest.raises(InputFileError) as e:
         read_scene_camera(p)
     assert e.value.code == "not-finite" and e.value.path == p
@@ -114,8 +119,11 @@ def test_issue12_item9_scene_camera_bad_bytes_depth_and_numbers(tmp_path):
             read_scene_camera(p)
         assert (e.value.code, e.value.key, e.value.path) == (code, key, p)
     g = tmp_path / "scene_gt.json"
-    g.write_text(json.dumps({"0": [{"obj_id": 1, "cam_R_m2c": [1, 0, 0, 0, 1, 0, 0, 0, 1],
-                                    "cam_t_m2c": [0, 0]}]}))
+    g.write_text(
+        json.dumps(
+            {"0": [{"obj_id": 1, "cam_R_m2c": [1, 0, 0, 0, 1, 0, 0, 0, 1], "cam_t_m2c": [0, 0]}]}
+        )
+    )
     with pytest.raises(KnowledgeError) as e:
         read_scene_gt(g)
     assert (e.value.code, e.value.key) == ("bad-entry", "0[0].cam_t_m2c")

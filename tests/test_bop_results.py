@@ -64,8 +64,13 @@ def test_csv_size_cap(tmp_path):
 
 
 def _obj(**kw):
-    o = {"obj_id": 1, "instance": "cup", "score": 0.5, "R_m2c": [1, 0, 0, 0, 1, 0, 0, 0, 1],
-         "t_m2c": [0, 0, 1]}
+    o = {
+        "obj_id": 1,
+        "instance": "cup",
+        "score": 0.5,
+        "R_m2c": [1, 0, 0, 0, 1, 0, 0, 0, 1],
+        "t_m2c": [0, 0, 1],
+    }
     o.update(kw)
     return {k: v for k, v in o.items() if v is not ...}
 
@@ -74,14 +79,26 @@ JSON_CASES = {
     "frames_not_a_list": ({"frames": {"a": 1}}, "bad-entry", "frames"),
     "im_id_text": ({"frames": [{"im_id": "x", "objects": []}]}, "bad-entry", "frames[0].im_id"),
     "missing_im_id": ({"frames": [{"objects": []}]}, "bad-entry", "frames[0].im_id"),
-    "R_of_four": ({"frames": [{"im_id": 0, "objects": [_obj(R_m2c=[1, 0, 0, 1])]}]}, "bad-entry",
-                  "frames[0].objects[0].R_m2c"),
-    "t_missing": ({"frames": [{"im_id": 0, "objects": [_obj(t_m2c=...)]}]}, "missing-key",
-                  "frames[0].objects[0].t_m2c"),
-    "score_text": ({"frames": [{"im_id": 0, "objects": [_obj(score="high")]}]}, "bad-entry",
-                   "frames[0].objects[0].score"),
-    "objects_not_list": ({"frames": [{"im_id": 0, "objects": 3}]}, "bad-entry",
-                         "frames[0].objects"),
+    "R_of_four": (
+        {"frames": [{"im_id": 0, "objects": [_obj(R_m2c=[1, 0, 0, 1])]}]},
+        "bad-entry",
+        "frames[0].objects[0].R_m2c",
+    ),
+    "t_missing": (
+        {"frames": [{"im_id": 0, "objects": [_obj(t_m2c=...)]}]},
+        "missing-key",
+        "frames[0].objects[0].t_m2c",
+    ),
+    "score_text": (
+        {"frames": [{"im_id": 0, "objects": [_obj(score="high")]}]},
+        "bad-entry",
+        "frames[0].objects[0].score",
+    ),
+    "objects_not_list": (
+        {"frames": [{"im_id": 0, "objects": 3}]},
+        "bad-entry",
+        "frames[0].objects",
+    ),
     "top_level_list": ([1, 2], "missing-key", None),
 }
 
@@ -98,8 +115,10 @@ def test_issue12_item9_malformed_results_json(tmp_path, case):
 
 def test_issue12_item8_nan_in_results_json_is_refused(tmp_path):
     p = tmp_path / "results.json"
-    p.write_text('{"frames": [{"im_id": 0, "objects": [{"obj_id": 1, "R_m2c": '
-                 '[1,0,0,0,1,0,0,0,1], "t_m2c": [NaN, 0, 1]}]}]}')
+    p.write_text(
+        '{"frames": [{"im_id": 0, "objects": [{"obj_id": 1, "R_m2c": '
+        '[1,0,0,0,1,0,0,0,1], "t_m2c": [NaN, 0, 1]}]}]}'
+    )
     with pytest.raises(InputFileError) as e:
         read_results(p)
     assert e.value.code == "not-finite"
@@ -107,7 +126,8 @@ def test_issue12_item8_nan_in_results_json_is_refused(tmp_path):
 
 def test_good_json(tmp_path):
     p = tmp_path / "results.json"
-    p.write_text(json.dumps({"frames": [{"im_id": 2, "time": 0.1,
-                                         "objects": [_obj(), _obj(obj_id=None)]}]}))
+    p.write_text(
+        json.dumps({"frames": [{"im_id": 2, "time": 0.1, "objects": [_obj(), _obj(obj_id=None)]}]})
+    )
     (e,) = read_kbtool_results(p)
     assert (e.im_id, e.obj_id, e.instance, e.time) == (2, 1, "cup", 0.1)

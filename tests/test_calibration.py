@@ -29,8 +29,16 @@ def test_read_bundled_stereo_pair():
 def test_round_trip_is_exact(tmp_path):
     rng = np.random.default_rng(1)
     K = np.array([[612.123456789, 0, 321.987654321], [0, 611.5, 240.25], [0, 0, 1]])
-    cal = CameraCalibration("cam/x", 1280, 720, K, rng.normal(size=5) * 1e-3, np.eye(3),
-                            np.hstack([K, [[-45.678901234], [0], [0]]]), "plumb_bob")
+    cal = CameraCalibration(
+        "cam/x",
+        1280,
+        720,
+        K,
+        rng.normal(size=5) * 1e-3,
+        np.eye(3),
+        np.hstack([K, [[-45.678901234], [0], [0]]]),
+        "plumb_bob",
+    )
     p = tmp_path / "c.yaml"
     write_calibration(cal, p)
     back = read_calibration(p)
@@ -106,7 +114,8 @@ def _camera_info(fx=450.0, fy=450.0, R="[1, 0, 0, 0, 1, 0, 0, 0, 1]"):
         "distortion_model: plumb_bob\n"
         "distortion_coefficients: {rows: 1, cols: 5, data: [0, 0, 0, 0, 0]}\n"
         f"rectification_matrix: {{rows: 3, cols: 3, data: {R}}}\n"
-        f"projection_matrix: {{rows: 3, cols: 4, data: [{fx}, 0, 320, 0, 0, {fy}, 240, 0, 0, 0, 1, 0]}}\n"
+        f"projection_matrix: {{rows: 3, cols: 4, "
+        f"data: [{fx}, 0, 320, 0, 0, {fy}, 240, 0, 0, 0, 1, 0]}}\n"
     )
 
 
@@ -115,8 +124,11 @@ def _camera_info(fx=450.0, fy=450.0, R="[1, 0, 0, 0, 1, 0, 0, 0, 1]"):
     [
         (_camera_info(fx=0.0), "camera_matrix", "singular-calibration"),
         (_camera_info(fx=-450.0, fy=-450.0), "camera_matrix", "negative-focal-length"),
-        (_camera_info(R="[0, 0, 0, 0, 0, 0, 0, 0, 0]"), "rectification_matrix",
-         "singular-calibration"),
+        (
+            _camera_info(R="[0, 0, 0, 0, 0, 0, 0, 0, 0]"),
+            "rectification_matrix",
+            "singular-calibration",
+        ),
     ],
 )
 def test_issue12_item9_singular_calibration_yaml(tmp_path, text, key, code):
@@ -129,9 +141,11 @@ def test_issue12_item9_singular_calibration_yaml(tmp_path, text, key, code):
 
 def test_issue12_item9_singular_opencv_storage(tmp_path):
     p = tmp_path / "c.yaml"
-    p.write_text("%YAML:1.0\nimage_width: 640\nimage_height: 480\n"
-                 "camera_matrix: !!opencv-matrix\n  rows: 3\n  cols: 3\n  dt: d\n"
-                 "  data: [0, 0, 0, 0, 0, 0, 0, 0, 0]\n")
+    p.write_text(
+        "%YAML:1.0\nimage_width: 640\nimage_height: 480\n"
+        "camera_matrix: !!opencv-matrix\n  rows: 3\n  cols: 3\n  dt: d\n"
+        "  data: [0, 0, 0, 0, 0, 0, 0, 0, 0]\n"
+    )
     with pytest.raises(KnowledgeError) as e:
         read_calibration(p)
     assert e.value.code == "singular-calibration" and e.value.path == p

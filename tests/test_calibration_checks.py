@@ -23,14 +23,20 @@ def test_a_good_calibration_passes():
         ({"K": np.zeros((3, 3))}, "camera_matrix", "singular-calibration"),
         ({"K": np.diag([0.0, 500, 1])}, "camera_matrix", "singular-calibration"),
         ({"K": np.diag([-500.0, 500, 1])}, "camera_matrix", "negative-focal-length"),
-        ({"K": np.array([[500, 0, 320], [0, 500, 240], [0, 0, 0.0]])}, "camera_matrix",
-         "bad-intrinsics"),
+        (
+            {"K": np.array([[500, 0, 320], [0, 500, 240], [0, 0, 0.0]])},
+            "camera_matrix",
+            "bad-intrinsics",
+        ),
         ({"K": np.where(np.eye(3) > 0, np.nan, 0.0)}, "camera_matrix", "not-finite"),
         ({"R": np.zeros((3, 3))}, "rectification_matrix", "singular-calibration"),
         ({"R": np.diag([1.0, 1, -1])}, "rectification_matrix", "not-a-rotation"),
         ({"P": np.zeros((3, 4))}, "projection_matrix", "singular-calibration"),
-        ({"P": np.hstack([np.diag([0.0, 0, 1]), np.ones((3, 1))])}, "projection_matrix",
-         "singular-calibration"),
+        (
+            {"P": np.hstack([np.diag([0.0, 0, 1]), np.ones((3, 1))])},
+            "projection_matrix",
+            "singular-calibration",
+        ),
         ({"D": np.array([np.inf, 0, 0, 0, 0])}, "distortion_coefficients", "not-finite"),
         ({"D": np.zeros(3)}, "distortion_coefficients", "bad-distortion"),
         ({"width": 0}, "image_width", "bad-image-size"),
@@ -56,11 +62,21 @@ def test_where_names_the_part_as_the_format_spells_it(tmp_path):
     from kbtool.sensors.calibration_checks import Where
 
     other = tmp_path / "extrinsics.yml"
-    where = {"camera_matrix": Where(tmp_path / "intrinsics.yml", "M1", 4),
-             "rectification_matrix": Where(other, "R1")}
+    where = {
+        "camera_matrix": Where(tmp_path / "intrinsics.yml", "M1", 4),
+        "rectification_matrix": Where(other, "R1"),
+    }
     with pytest.raises(KnowledgeError) as e:
-        check_calibration_arrays(640, 480, np.diag([0.0, 500, 1]), np.zeros(5), np.eye(3), P,
-                                 path=tmp_path / "x.yml", where=where)
+        check_calibration_arrays(
+            640,
+            480,
+            np.diag([0.0, 500, 1]),
+            np.zeros(5),
+            np.eye(3),
+            P,
+            path=tmp_path / "x.yml",
+            where=where,
+        )
     assert (e.value.path, e.value.key, e.value.line) == (tmp_path / "intrinsics.yml", "M1", 4)
     assert "M1" in e.value.problem and e.value.expected and e.value.hint
     with pytest.raises(KnowledgeError) as e:

@@ -21,7 +21,9 @@ MODELS = [
 def test_vectorised_projection_matches_opencv(model, D):
     rng = np.random.default_rng(0)
     cam = PinholeCamera(K, 640, 480, D, model)
-    T = make_transform(rpy_to_matrix(rng.uniform(-0.2, 0.2, (7, 3))), rng.uniform(-0.1, 0.1, (7, 3)))
+    T = make_transform(
+        rpy_to_matrix(rng.uniform(-0.2, 0.2, (7, 3))), rng.uniform(-0.1, 0.1, (7, 3))
+    )
     P = rng.uniform([-0.5, -0.4, 1.0], [0.5, 0.4, 3.0], (50, 3))
     uv, depth, vis = cam.project_from(T, P)
     assert uv.shape == (7, 50, 2) and depth.shape == (7, 50) and vis.shape == (7, 50)

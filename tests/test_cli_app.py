@@ -34,15 +34,18 @@ def test_error_mapping():
 
     r = runner.invoke(probe, ["kb"])
     assert r.exit_code == 3
-    assert r.stderr.strip() == ("kbtool: error: example-robot-data is not installed; "
-                                "hint: pip install x")
+    assert r.stderr.strip() == (
+        "kbtool: error: example-robot-data is not installed; hint: pip install x"
+    )
     r = runner.invoke(probe, ["other"])
     assert r.exit_code == INTERNAL_ERROR and "internal error: RuntimeError: boom" in r.stderr
     assert "Traceback" not in r.output
 
 
 def test_help_does_not_import_heavy_modules():
-    code = ("import sys; from kbtool.cli.app import app; "
-            "bad = [m for m in ('cv2', 'pinocchio', 'trimesh') if m in sys.modules]; print(bad)")
+    code = (
+        "import sys; from kbtool.cli.app import app; "
+        "bad = [m for m in ('cv2', 'pinocchio', 'trimesh') if m in sys.modules]; print(bad)"
+    )
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
     assert out.stdout.strip() == "[]"

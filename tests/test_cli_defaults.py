@@ -45,16 +45,30 @@ def test_plan_defaults():
 
 def test_render_defaults():
     cli, opts = _cli_defaults(render_command), _defaults(RenderOptions)
-    for name in ("layout", "frames", "seed", "randomize", "distractors", "histogram_colors",
-                 "image_format"):
+    for name in (
+        "layout",
+        "frames",
+        "seed",
+        "randomize",
+        "distractors",
+        "histogram_colors",
+        "image_format",
+    ):
         assert cli[name] == opts[name], name
     light, sensor = Lighting(), Sensor()
     assert tuple(float(v) for v in cli["light_dir"].split(",")) == light.direction
     assert tuple(float(v) for v in cli["light_color"].split(",")) == light.color
     assert (cli["light_intensity"], cli["ambient"], cli["shadows"]) == (
-        light.intensity, light.ambient, light.shadows)
+        light.intensity,
+        light.ambient,
+        light.shadows,
+    )
     assert (cli["noise"], cli["blur"], cli["brightness"], cli["depth_noise"]) == (
-        sensor.noise, sensor.blur, sensor.brightness, sensor.depth_noise)
+        sensor.noise,
+        sensor.blur,
+        sensor.brightness,
+        sensor.depth_noise,
+    )
     assert cli["texture"] == Texture().amplitude
 
 

@@ -16,10 +16,24 @@ runner = CliRunner()
 
 def _results(tmp_path, offset):
     gt = read_scene_gt(SAMPLE / "scene_gt.json")
-    frames = [{"im_id": i, "time": 0.25, "objects": [
-        {"obj_id": g.obj_id, "instance": g.instance, "score": 1.0,
-         "R_m2c": g.R_m2c.ravel().tolist(), "t_m2c": (g.t_m2c + [offset, 0, 0]).tolist()}
-        for g in poses if g.instance in ("cup", "tea_bottle")]} for i, poses in gt.items()]
+    frames = [
+        {
+            "im_id": i,
+            "time": 0.25,
+            "objects": [
+                {
+                    "obj_id": g.obj_id,
+                    "instance": g.instance,
+                    "score": 1.0,
+                    "R_m2c": g.R_m2c.ravel().tolist(),
+                    "t_m2c": (g.t_m2c + [offset, 0, 0]).tolist(),
+                }
+                for g in poses
+                if g.instance in ("cup", "tea_bottle")
+            ],
+        }
+        for i, poses in gt.items()
+    ]
     p = tmp_path / "results.json"
     p.write_text(json.dumps({"frames": frames}))
     return p
@@ -28,24 +42,78 @@ def _results(tmp_path, offset):
 def test_table_and_bop_csv(tmp_path):
     res = _results(tmp_path, 0.01)
     csv = tmp_path / "out.csv"
-    r = runner.invoke(app, ["evaluate", str(res), "-g", str(SAMPLE), "--kb", str(KITCHEN),
-                            "--objects", "cup,tea_bottle", "--bop-csv", str(csv)])
+    r = runner.invoke(
+        app,
+        [
+            "evaluate",
+            str(res),
+            "-g",
+            str(SAMPLE),
+            "--kb",
+            str(KITCHEN),
+            "--objects",
+            "cup,tea_bottle",
+            "--bop-csv",
+            str(csv),
+        ],
+    )
     assert r.exit_code == 0, r.output
     assert "cup" in r.stdout and "100.0%" in r.stdout and "mean time per image: 0.250 s" in r.stdout
     assert csv.read_text().startswith("scene_id,im_id,obj_id,score,R,t,time")
-    r2 = runner.invoke(app, ["evaluate", str(csv), "-g", str(SAMPLE), "--kb", str(KITCHEN),
-                             "--objects", "cup,tea_bottle", "--format", "json"])
+    r2 = runner.invoke(
+        app,
+        [
+            "evaluate",
+            str(csv),
+            "-g",
+            str(SAMPLE),
+            "--kb",
+            str(KITCHEN),
+            "--objects",
+            "cup,tea_bottle",
+            "--format",
+            "json",
+        ],
+    )
     data = json.loads(r2.stdout)
     assert abs(data["overall"]["te_median"] - 0.01) < 1e-9 and data["overall"]["n_gt"] == 20
 
 
 def test_threshold_option(tmp_path):
     res = _results(tmp_path, 0.03)
-    r = runner.invoke(app, ["evaluate", str(res), "-g", str(SAMPLE), "--kb", str(KITCHEN),
-                            "--objects", "cup", "--format", "json"])
+    r = runner.invoke(
+        app,
+        [
+            "evaluate",
+            str(res),
+            "-g",
+            str(SAMPLE),
+            "--kb",
+            str(KITCHEN),
+            "--objects",
+            "cup",
+            "--format",
+            "json",
+        ],
+    )
     assert json.loads(r.stdout)["overall"]["success_rate"] == 0.0
-    r = runner.invoke(app, ["evaluate", str(res), "-g", str(SAMPLE), "--kb", str(KITCHEN),
-                            "--objects", "cup", "--te", "0.05", "--format", "json"])
+    r = runner.invoke(
+        app,
+        [
+            "evaluate",
+            str(res),
+            "-g",
+            str(SAMPLE),
+            "--kb",
+            str(KITCHEN),
+            "--objects",
+            "cup",
+            "--te",
+            "0.05",
+            "--format",
+            "json",
+        ],
+    )
     assert json.loads(r.stdout)["overall"]["success_rate"] == 1.0
 
 
@@ -83,8 +151,9 @@ def test_issue12_item9_malformed_results_give_json_diagnostics(tmp_path):
             p.write_bytes(content)
         else:
             p.write_text(content)
-        r = runner.invoke(app, ["evaluate", str(p), "-g", str(SAMPLE), "--kb", str(KITCHEN),
-                                "--format", "json"])
+        r = runner.invoke(
+            app, ["evaluate", str(p), "-g", str(SAMPLE), "--kb", str(KITCHEN), "--format", "json"]
+        )
         assert r.exit_code == 1, (case, r.output)
         err = json.loads(r.stdout)["error"]
         assert err["code"] == code and err["path"] == str(p) and err["hint"], (case, err)
@@ -92,8 +161,19 @@ def test_issue12_item9_malformed_results_give_json_diagnostics(tmp_path):
 
 
 def test_issue12_item9_nan_threshold_exits_2(tmp_path):
-    r = runner.invoke(app, ["evaluate", str(_results(tmp_path, 0)), "-g", str(SAMPLE), "--kb",
-                            str(KITCHEN), "--te", "nan"])
+    r = runner.invoke(
+        app,
+        [
+            "evaluate",
+            str(_results(tmp_path, 0)),
+            "-g",
+            str(SAMPLE),
+            "--kb",
+            str(KITCHEN),
+            "--te",
+            "nan",
+        ],
+    )
     assert r.exit_code == 2 and "finite" in r.output
 
 
@@ -105,8 +185,19 @@ def test_issue12_item14_unknown_instance_in_scene_gt(tmp_path):
     gt = json.loads((s / "scene_gt.json").read_text())
     gt["0"][0]["instance"] = "cupp"
     (s / "scene_gt.json").write_text(json.dumps(gt))
-    r = runner.invoke(app, ["evaluate", str(_results(tmp_path, 0)), "-g", str(s), "--kb",
-                            str(KITCHEN), "--format", "json"])
+    r = runner.invoke(
+        app,
+        [
+            "evaluate",
+            str(_results(tmp_path, 0)),
+            "-g",
+            str(s),
+            "--kb",
+            str(KITCHEN),
+            "--format",
+            "json",
+        ],
+    )
     assert r.exit_code == 1, r.output
     err = json.loads(r.stdout)["error"]
     assert err["code"] == "unknown-instance" and err["path"] == str(s / "scene_gt.json")

@@ -17,13 +17,17 @@ COMMAND = typer.main.get_command(app)
 @pytest.mark.parametrize("name", sorted(COMMAND.commands))  # type: ignore[attr-defined]
 def test_bracketed_units_survive_in_help(name):
     cmd = COMMAND.commands[name]  # type: ignore[attr-defined]
-    brackets = {b for p in cmd.params for b in re.findall(r"\[[^\]]+\]", getattr(p, "help", "") or "")}
+    brackets = {
+        b for p in cmd.params for b in re.findall(r"\[[^\]]+\]", getattr(p, "help", "") or "")
+    }
     shown = " ".join(runner.invoke(app, [name, "--help"], terminal_width=200).output.split())
     assert all(b in shown for b in brackets), sorted(b for b in brackets if b not in shown)
 
 
 def test_some_command_documents_a_unit():
-    helps = [p.help or "" for c in COMMAND.commands.values() for p in c.params if hasattr(p, "help")]  # type: ignore[attr-defined]
+    helps = [
+        p.help or "" for c in COMMAND.commands.values() for p in c.params if hasattr(p, "help")
+    ]  # type: ignore[attr-defined]
     assert any("[m]" in h for h in helps)
 
 

@@ -31,28 +31,63 @@ def test_pose_from_set_round_trips_and_keeps_comments(kitchen_copy, tmp_path):
     obj = kitchen_copy / "objects" / "cup.yaml"
     before = obj.read_text()
     plot = tmp_path / "cup.png"
-    r = runner.invoke(app, ["learn-histogram", "cup", "--kb", str(kitchen_copy), "--pose-from",
-                            str(SAMPLE), "--condition", "spotlight", "--plot", str(plot),
-                            "--format", "json"])
+    r = runner.invoke(
+        app,
+        [
+            "learn-histogram",
+            "cup",
+            "--kb",
+            str(kitchen_copy),
+            "--pose-from",
+            str(SAMPLE),
+            "--condition",
+            "spotlight",
+            "--plot",
+            str(plot),
+            "--format",
+            "json",
+        ],
+    )
     assert r.exit_code == 0, r.output
     data = json.loads(r.stdout)
     assert data["object_edited"] and data["separability"] > 0.5
     assert set(data["distances"]) == {"normal", "dim_warm"}
     after = obj.read_text()
     # one line more, everything else (comments included) unchanged
-    assert after.splitlines() == [*before.splitlines()[:before.splitlines().index(
-        "      - {name: dim_warm, file: ../histograms/cup.dim_warm.yaml}") + 1],
+    assert after.splitlines() == [
+        *before.splitlines()[
+            : before.splitlines().index(
+                "      - {name: dim_warm, file: ../histograms/cup.dim_warm.yaml}"
+            )
+            + 1
+        ],
         "      - {name: spotlight, file: ../histograms/cup.spotlight.yaml}",
-        *before.splitlines()[before.splitlines().index(
-            "      - {name: dim_warm, file: ../histograms/cup.dim_warm.yaml}") + 1:]]
+        *before.splitlines()[
+            before.splitlines().index(
+                "      - {name: dim_warm, file: ../histograms/cup.dim_warm.yaml}"
+            )
+            + 1 :
+        ],
+    ]
     assert "# The cup of the paper's experiments" in after
     report = validate(kitchen_copy)
     assert report.diagnostics == [], [d.format() for d in report.diagnostics]
     assert (kitchen_copy / "histograms" / "cup.spotlight.yaml").is_file()
     assert plot.is_file()
     # learning the same condition again rewrites the sidecar only
-    r = runner.invoke(app, ["learn-histogram", "cup", "--kb", str(kitchen_copy), "--pose-from",
-                            str(SAMPLE), "--condition", "spotlight"])
+    r = runner.invoke(
+        app,
+        [
+            "learn-histogram",
+            "cup",
+            "--kb",
+            str(kitchen_copy),
+            "--pose-from",
+            str(SAMPLE),
+            "--condition",
+            "spotlight",
+        ],
+    )
     assert r.exit_code == 0 and obj.read_text() == after
 
 
@@ -63,19 +98,43 @@ def test_masks_and_roi(kitchen_copy, tmp_path):
     mask = np.zeros((60, 80), bool)
     mask[10:40, 20:50] = True
     write_mask(tmp_path / "a_mask.png", mask)
-    r = runner.invoke(app, ["learn-histogram", "tea_bottle", "--kb", str(kitchen_copy),
-                            str(tmp_path / "a.png"), "--mask", str(tmp_path / "a_mask.png"),
-                            "--condition", "red_test"])
+    r = runner.invoke(
+        app,
+        [
+            "learn-histogram",
+            "tea_bottle",
+            "--kb",
+            str(kitchen_copy),
+            str(tmp_path / "a.png"),
+            "--mask",
+            str(tmp_path / "a_mask.png"),
+            "--condition",
+            "red_test",
+        ],
+    )
     assert r.exit_code == 0, r.output
-    r = runner.invoke(app, ["learn-histogram", "tea_bottle", "--kb", str(kitchen_copy),
-                            str(tmp_path / "a.png"), "--roi", "20,10,30,30", "--condition",
-                            "red_test"])
+    r = runner.invoke(
+        app,
+        [
+            "learn-histogram",
+            "tea_bottle",
+            "--kb",
+            str(kitchen_copy),
+            str(tmp_path / "a.png"),
+            "--roi",
+            "20,10,30,30",
+            "--condition",
+            "red_test",
+        ],
+    )
     assert r.exit_code == 0, r.output
     assert validate(kitchen_copy).ok
 
 
-@pytest.mark.parametrize("case", ["mask_size", "empty_mask", "unreadable", "unknown_object",
-                                  "roi_outside", "two_sources"])
+@pytest.mark.parametrize(
+    "case",
+    ["mask_size", "empty_mask", "unreadable", "unknown_object", "roi_outside", "two_sources"],
+)
 def test_bad_input_leaves_the_knowledge_unchanged(kitchen_copy, tmp_path, case):
     img = np.zeros((60, 80, 3), np.uint8)
     write_color(tmp_path / "a.png", img)
@@ -87,19 +146,37 @@ def test_bad_input_leaves_the_knowledge_unchanged(kitchen_copy, tmp_path, case):
         "mask_size": [*base, str(tmp_path / "a.png"), "--mask", str(tmp_path / "small.png")],
         "empty_mask": [*base, str(tmp_path / "a.png"), "--mask", str(tmp_path / "empty.png")],
         "unreadable": [*base, str(tmp_path / "broken.png"), "--roi", "0,0,10,10"],
-        "unknown_object": ["learn-histogram", "mugg", "--kb", str(kitchen_copy),
-                           str(tmp_path / "a.png"), "--roi", "0,0,10,10"],
+        "unknown_object": [
+            "learn-histogram",
+            "mugg",
+            "--kb",
+            str(kitchen_copy),
+            str(tmp_path / "a.png"),
+            "--roi",
+            "0,0,10,10",
+        ],
         "roi_outside": [*base, str(tmp_path / "a.png"), "--roi", "70,50,20,20"],
-        "two_sources": [*base, str(tmp_path / "a.png"), "--roi", "0,0,5,5", "--mask",
-                        str(tmp_path / "small.png")],
+        "two_sources": [
+            *base,
+            str(tmp_path / "a.png"),
+            "--roi",
+            "0,0,5,5",
+            "--mask",
+            str(tmp_path / "small.png"),
+        ],
     }[case]
     digest = tree_digest(kitchen_copy)
     r = runner.invoke(app, args)
     assert r.exit_code in (1, 2), r.output
     assert "kbtool: error:" in r.stderr and "Traceback" not in r.output
-    expect = {"mask_size": "mask is 40x30 but the image is 80x60", "empty_mask": "empty",
-              "unreadable": "broken.png", "unknown_object": "unknown object 'mugg'",
-              "roi_outside": "not inside the 80x60 image", "two_sources": "exactly one"}[case]
+    expect = {
+        "mask_size": "mask is 40x30 but the image is 80x60",
+        "empty_mask": "empty",
+        "unreadable": "broken.png",
+        "unknown_object": "unknown object 'mugg'",
+        "roi_outside": "not inside the 80x60 image",
+        "two_sources": "exactly one",
+    }[case]
     assert expect in r.stderr
     assert tree_digest(kitchen_copy) == digest
 
@@ -112,37 +189,57 @@ def test_issue12_item12_pose_from_a_set_whose_truth_lacks_the_object(kitchen_cop
     shutil.copytree(SAMPLE, s)
     gt = json.loads((s / "scene_gt.json").read_text())
     cup_id = 1
-    gt = {k: [g for g in v if g.get("instance") != "cup" and g["obj_id"] != cup_id]
-          for k, v in gt.items()}
+    gt = {
+        k: [g for g in v if g.get("instance") != "cup" and g["obj_id"] != cup_id]
+        for k, v in gt.items()
+    }
     (s / "scene_gt.json").write_text(json.dumps(gt))
     before = tree_digest(kitchen_copy)
-    r = runner.invoke(app, ["learn-histogram", "cup", "--kb", str(kitchen_copy), "--pose-from",
-                            str(s), "--condition", "spotlight", "--format", "json"])
+    r = runner.invoke(
+        app,
+        [
+            "learn-histogram",
+            "cup",
+            "--kb",
+            str(kitchen_copy),
+            "--pose-from",
+            str(s),
+            "--condition",
+            "spotlight",
+            "--format",
+            "json",
+        ],
+    )
     assert r.exit_code == 2, r.output
     err = json.loads(r.stdout)["error"]
     assert err["code"] == "not-in-ground-truth" and err["path"].endswith("scene_gt.json")
     assert tree_digest(kitchen_copy) == before
 
 
-@pytest.mark.parametrize("args,key", [
-    (["--roi", "1,2,nan,inf"], "--roi"),
-    (["--roi", "1,2,3"], "--roi"),
-    (["--roi", "1.5,2,3,4"], "--roi"),
-    (["--roi", "1,2,0,4"], "--roi"),
-    (["--roi", "1,2," + "9" * 5000 + ",4"], "--roi"),
-    (["--roi", "1,2,3,4", "--condition", "../../etc/x"], "--condition"),
-    (["--roi", "1,2,3,4", "--condition", ""], "--condition"),
-    (["--roi", "1,2,3,4", "--condition", "a b"], "--condition"),
-    (["--roi", "1,2,3,4", "--condition", "x" * 65], "--condition"),
-    (["--roi", "1,2,3,4", "--condition", "nul\x01"], "--condition"),
-    (["--roi", "1,2,3,4", "--bins", "16,nan,1"], "--bins"),
-])
+@pytest.mark.parametrize(
+    "args,key",
+    [
+        (["--roi", "1,2,nan,inf"], "--roi"),
+        (["--roi", "1,2,3"], "--roi"),
+        (["--roi", "1.5,2,3,4"], "--roi"),
+        (["--roi", "1,2,0,4"], "--roi"),
+        (["--roi", "1,2," + "9" * 5000 + ",4"], "--roi"),
+        (["--roi", "1,2,3,4", "--condition", "../../etc/x"], "--condition"),
+        (["--roi", "1,2,3,4", "--condition", ""], "--condition"),
+        (["--roi", "1,2,3,4", "--condition", "a b"], "--condition"),
+        (["--roi", "1,2,3,4", "--condition", "x" * 65], "--condition"),
+        (["--roi", "1,2,3,4", "--condition", "nul\x01"], "--condition"),
+        (["--roi", "1,2,3,4", "--bins", "16,nan,1"], "--bins"),
+    ],
+)
 def test_issue12_item9_odd_roi_bins_and_condition_are_located(kitchen_copy, tmp_path, args, key):
     img = tmp_path / "a.png"
     write_color(img, np.zeros((20, 20, 3), np.uint8))
     before = tree_digest(kitchen_copy)
-    r = runner.invoke(app, ["learn-histogram", "cup", str(img), "--kb", str(kitchen_copy),
-                            *args, "--format", "json"])
+    r = runner.invoke(
+        app,
+        ["learn-histogram", "cup", str(img), "--kb", str(kitchen_copy), *args, "--format", "json"],
+    )
     assert r.exit_code == 2, r.output
     err = json.loads(r.stdout)["error"]
     assert err["key"] == key and err["code"] and err["hint"] is not None

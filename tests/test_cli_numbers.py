@@ -32,23 +32,30 @@ def test_good_values():
     assert finite_option(1.5) == 1.5 and finite_option(None) is None
 
 
-@pytest.mark.parametrize("call,key,code", [
-    (lambda: parse_roi("1,2,nan,inf"), "--roi", "not-finite"),
-    (lambda: parse_roi("1,2,3"), "--roi", "bad-option"),
-    (lambda: parse_roi("-1,2,3,4"), "--roi", "bad-option"),
-    (lambda: parse_bins("16,4,1.5"), "--bins", "bad-option"),
-    (lambda: parse_bins("16,4,1000"), "--bins", "bad-option"),
-    (lambda: parse_floats("1,x,3", 3, "--light-dir"), "--light-dir", "not-a-number"),
-    (lambda: parse_floats("1,1e999,3", 3, "--light-dir"), "--light-dir", "not-finite"),
-    (lambda: parse_floats("1," + "9" * 5000 + ",3", 3, "--light-dir"), "--light-dir", "too-long"),
-    (lambda: parse_pose("cup"), "--pose", "bad-option"),
-    (lambda: parse_pose("cup=1,2,nan"), "--pose", "not-finite"),
-    (lambda: parse_sigmas(["shape=nan"]), "--sigma", "not-finite"),
-    (lambda: parse_sigmas(["shape=0"]), "--sigma", "bad-option"),
-    (lambda: parse_sigmas(["colour=1"]), "--sigma", "bad-option"),
-    (lambda: check_name("../x", "--condition"), "--condition", "bad-name"),
-    (lambda: check_name("", "--condition"), "--condition", "bad-name"),
-])
+@pytest.mark.parametrize(
+    "call,key,code",
+    [
+        (lambda: parse_roi("1,2,nan,inf"), "--roi", "not-finite"),
+        (lambda: parse_roi("1,2,3"), "--roi", "bad-option"),
+        (lambda: parse_roi("-1,2,3,4"), "--roi", "bad-option"),
+        (lambda: parse_bins("16,4,1.5"), "--bins", "bad-option"),
+        (lambda: parse_bins("16,4,1000"), "--bins", "bad-option"),
+        (lambda: parse_floats("1,x,3", 3, "--light-dir"), "--light-dir", "not-a-number"),
+        (lambda: parse_floats("1,1e999,3", 3, "--light-dir"), "--light-dir", "not-finite"),
+        (
+            lambda: parse_floats("1," + "9" * 5000 + ",3", 3, "--light-dir"),
+            "--light-dir",
+            "too-long",
+        ),
+        (lambda: parse_pose("cup"), "--pose", "bad-option"),
+        (lambda: parse_pose("cup=1,2,nan"), "--pose", "not-finite"),
+        (lambda: parse_sigmas(["shape=nan"]), "--sigma", "not-finite"),
+        (lambda: parse_sigmas(["shape=0"]), "--sigma", "bad-option"),
+        (lambda: parse_sigmas(["colour=1"]), "--sigma", "bad-option"),
+        (lambda: check_name("../x", "--condition"), "--condition", "bad-name"),
+        (lambda: check_name("", "--condition"), "--condition", "bad-name"),
+    ],
+)
 def test_bad_values_are_usage_errors_naming_the_option(call, key, code):
     with pytest.raises(UsageError) as e:
         call()

@@ -39,10 +39,27 @@ def test_with_vision_recovers_a_wrong_prior(kitchen_copy, tmp_path):
     from .conftest import SAMPLE
 
     # the robot believes the cup is 7 cm away from where it is
-    update_world_state(kitchen_copy / "state" / "world_state.yaml", "kitchen",
-                       {"cup": InstanceState(pose=Pose(xyz=[0.90, 0.72, 0.9]))})
-    r = runner.invoke(app, ["plan", "cup", "wash", "--kb", str(kitchen_copy), "--with-vision",
-                            str(SAMPLE), "--update", "--out", str(tmp_path), "--no-pictures"])
+    update_world_state(
+        kitchen_copy / "state" / "world_state.yaml",
+        "kitchen",
+        {"cup": InstanceState(pose=Pose(xyz=[0.90, 0.72, 0.9]))},
+    )
+    r = runner.invoke(
+        app,
+        [
+            "plan",
+            "cup",
+            "wash",
+            "--kb",
+            str(kitchen_copy),
+            "--with-vision",
+            str(SAMPLE),
+            "--update",
+            "--out",
+            str(tmp_path),
+            "--no-pictures",
+        ],
+    )
     assert r.exit_code == 0, r.output
     assert "recognised cup in frame 9" in r.stdout
     import yaml
@@ -55,9 +72,12 @@ def test_with_vision_recovers_a_wrong_prior(kitchen_copy, tmp_path):
 def test_with_vision_refuses_a_hidden_object(kitchen_kb, humanoid, tmp_path):
     from kbtool.tasks.render_set import RenderOptions, render_image_set
 
-    out = render_image_set(kitchen_kb, humanoid, RenderOptions(frames=1, seed=4, hide=["cup"],
-                                                                look_at=["cup", "tea_bottle"]),
-                           tmp_path / "hidden").out
+    out = render_image_set(
+        kitchen_kb,
+        humanoid,
+        RenderOptions(frames=1, seed=4, hide=["cup"], look_at=["cup", "tea_bottle"]),
+        tmp_path / "hidden",
+    ).out
     r = runner.invoke(app, ["plan", "cup", "wash", "--with-vision", str(out)])
     assert r.exit_code == 1 and "was not recognised confidently" in r.stderr
 
@@ -76,9 +96,7 @@ def test_snapshots_and_glb(tmp_path):
 
 def test_off_balance_exits_1_and_writes_nothing(tmp_path):
     out = tmp_path / "plan"
-    r = runner.invoke(
-        app, ["plan", "tea_bottle", "pour", "--com-margin", "0.2", "--out", str(out)]
-    )
+    r = runner.invoke(app, ["plan", "tea_bottle", "pour", "--com-margin", "0.2", "--out", str(out)])
     assert r.exit_code == 1
     assert "key posture stand is off balance" in r.stderr and "20.0 cm required" in r.stderr
     assert "Traceback" not in r.output and not out.exists()
@@ -90,9 +108,22 @@ def test_com_margin_out_of_range_is_usage():
 
 
 def test_carry_with_place_and_bring(tmp_path):
-    r = runner.invoke(app, ["plan", "cup", "--place", "kitchen_counter/top:-0.1,0.3",
-                            "--place-spot", "kitchen_counter/sink_front", "--format", "json",
-                            "--out", str(tmp_path), "--no-pictures"])
+    r = runner.invoke(
+        app,
+        [
+            "plan",
+            "cup",
+            "--place",
+            "kitchen_counter/top:-0.1,0.3",
+            "--place-spot",
+            "kitchen_counter/sink_front",
+            "--format",
+            "json",
+            "--out",
+            str(tmp_path),
+            "--no-pictures",
+        ],
+    )
     assert r.exit_code == 0, r.output
     data = json.loads(r.stdout)
     assert (data["spot"], data["end_spot"]) == ("bar_counter/front", "kitchen_counter/sink_front")

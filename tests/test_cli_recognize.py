@@ -33,8 +33,20 @@ def small_set(tmp_path):
 def test_outputs_and_world_state(small_set, kitchen_copy, tmp_path):
     out = tmp_path / "out"
     before = {p: p.read_bytes() for p in kitchen_copy.rglob("*.yaml")}
-    r = runner.invoke(app, ["recognize", str(small_set), "--kb", str(kitchen_copy), "--objects",
-                            "cup,tea_bottle", "--out", str(out), "--update"])
+    r = runner.invoke(
+        app,
+        [
+            "recognize",
+            str(small_set),
+            "--kb",
+            str(kitchen_copy),
+            "--objects",
+            "cup,tea_bottle",
+            "--out",
+            str(out),
+            "--update",
+        ],
+    )
     assert r.exit_code == 0, r.output
     assert "cup" in r.stdout and "updated the world state" in r.stdout
     data = json.loads((out / "results.json").read_text())
@@ -47,8 +59,21 @@ def test_outputs_and_world_state(small_set, kitchen_copy, tmp_path):
     state = kitchen_copy / "state" / "world_state.yaml"
     assert "cup" in state.read_text()
     assert {p: p.read_bytes() for p in kitchen_copy.rglob("*.yaml") if p != state} == before
-    ev = runner.invoke(app, ["evaluate", str(out / "results.json"), "-g", str(small_set), "--kb",
-                             str(kitchen_copy), "--objects", "cup", "--format", "json"])
+    ev = runner.invoke(
+        app,
+        [
+            "evaluate",
+            str(out / "results.json"),
+            "-g",
+            str(small_set),
+            "--kb",
+            str(kitchen_copy),
+            "--objects",
+            "cup",
+            "--format",
+            "json",
+        ],
+    )
     assert json.loads(ev.stdout)["overall"]["n_gt"] == 3
     assert json.loads(ev.stdout)["overall"]["success_rate"] >= 2 / 3
 
@@ -56,8 +81,9 @@ def test_outputs_and_world_state(small_set, kitchen_copy, tmp_path):
 def test_bad_frame_is_reported_and_the_rest_processed(small_set, tmp_path):
     (small_set / "left" / "000001.jpg").write_bytes(b"\xff\xd8\xff garbage")
     out = tmp_path / "out"
-    r = runner.invoke(app, ["recognize", str(small_set), "--objects", "cup", "--out", str(out),
-                            "--no-pictures"])
+    r = runner.invoke(
+        app, ["recognize", str(small_set), "--objects", "cup", "--out", str(out), "--no-pictures"]
+    )
     assert r.exit_code == 1
     assert "000001.jpg" in r.stderr and "1 of 3 frames could not be read" in r.stderr
     data = json.loads((out / "results.json").read_text())
@@ -88,12 +114,15 @@ def test_usage_errors(small_set):
     assert r.exit_code == 2
 
 
-@pytest.mark.parametrize(("args", "text"), [
-    (["--frames", "video"], "--frames must be auto, independent or sequence"),
-    (["--self-localize", "--camera-prior-offset", "0.03,0.02"], "takes six numbers"),
-    (["--self-localize", "--camera-prior-offset", "0,0,0,0,0,nan"], "takes six numbers"),
-    (["--camera-prior-offset", "0.03,0,0,0,0,2"], "needs self-localisation"),
-])
+@pytest.mark.parametrize(
+    ("args", "text"),
+    [
+        (["--frames", "video"], "--frames must be auto, independent or sequence"),
+        (["--self-localize", "--camera-prior-offset", "0.03,0.02"], "takes six numbers"),
+        (["--self-localize", "--camera-prior-offset", "0,0,0,0,0,nan"], "takes six numbers"),
+        (["--camera-prior-offset", "0.03,0,0,0,0,2"], "needs self-localisation"),
+    ],
+)
 def test_frames_and_camera_prior_offset_are_checked(small_set, kitchen_copy, args, text):
     r = runner.invoke(app, ["recognize", str(small_set), "--kb", str(kitchen_copy), *args])
     assert r.exit_code == 2, r.output
@@ -105,11 +134,22 @@ def test_help_says_cues_only_narrow():
     assert "only narrows" in r.stdout and "--frames" in r.stdout
 
 
-@pytest.mark.parametrize("value", ["shape=nan", "shape=inf", "shape=-1", "shape=1e999",
-                                   "shape", "colour=1", "shape=" + "1" * 5000])
+@pytest.mark.parametrize(
+    "value",
+    [
+        "shape=nan",
+        "shape=inf",
+        "shape=-1",
+        "shape=1e999",
+        "shape",
+        "colour=1",
+        "shape=" + "1" * 5000,
+    ],
+)
 def test_issue12_item9_bad_sigma_is_a_usage_error(small_set, value):
-    r = runner.invoke(app, ["recognize", str(small_set), "--objects", "cup", "--sigma", value,
-                            "--format", "json"])
+    r = runner.invoke(
+        app, ["recognize", str(small_set), "--objects", "cup", "--sigma", value, "--format", "json"]
+    )
     assert r.exit_code == 2, r.output
     err = json.loads(r.stdout)["error"]
     assert err["key"] == "--sigma" and err["code"] and "Traceback" not in r.output
@@ -125,8 +165,23 @@ def test_issue12_item9_full_disk_with_pictures_on(small_set, tmp_path, monkeypat
     out = tmp_path / "out"
     out.mkdir()
     (out / "mine.txt").write_text("keep")
-    r = runner.invoke(app, ["recognize", str(small_set), "--objects", "cup", "--out", str(out),
-                            "--iterations", "2", "--particles", "50", "--format", "json"])
+    r = runner.invoke(
+        app,
+        [
+            "recognize",
+            str(small_set),
+            "--objects",
+            "cup",
+            "--out",
+            str(out),
+            "--iterations",
+            "2",
+            "--particles",
+            "50",
+            "--format",
+            "json",
+        ],
+    )
     assert r.exit_code == 1, r.output
     err = json.loads(r.stdout)["error"]
     assert err["code"] == "write-failed" and "No space left" in err["problem"]
@@ -144,8 +199,21 @@ def test_issue12_item9_read_only_out(small_set, tmp_path, monkeypatch):
         raise OSError(errno.EROFS, os.strerror(errno.EROFS))
 
     monkeypatch.setattr("tempfile.mkdtemp", read_only)
-    r = runner.invoke(app, ["recognize", str(small_set), "--objects", "cup", "--out",
-                            str(tmp_path / "out"), "--iterations", "2", "--particles", "50"])
+    r = runner.invoke(
+        app,
+        [
+            "recognize",
+            str(small_set),
+            "--objects",
+            "cup",
+            "--out",
+            str(tmp_path / "out"),
+            "--iterations",
+            "2",
+            "--particles",
+            "50",
+        ],
+    )
     monkeypatch.setattr("tempfile.mkdtemp", real_mkdtemp)
     assert r.exit_code == 1, r.output
     assert "Read-only file system" in r.stderr and "[write-failed]" in r.stderr
@@ -153,12 +221,25 @@ def test_issue12_item9_read_only_out(small_set, tmp_path, monkeypatch):
 
 
 @pytest.mark.slow
-def test_self_localisation_reports_the_correction_its_spread_and_the_error(small_set, kitchen_copy,
-                                                                            tmp_path):
+def test_self_localisation_reports_the_correction_its_spread_and_the_error(
+    small_set, kitchen_copy, tmp_path
+):
     out = tmp_path / "out"
-    r = runner.invoke(app, ["recognize", str(small_set), "--kb", str(kitchen_copy),
-                            "--self-localize", "--camera-prior-offset", "0.03,-0.02,0,0,0,1",
-                            "--out", str(out), "--no-pictures"])
+    r = runner.invoke(
+        app,
+        [
+            "recognize",
+            str(small_set),
+            "--kb",
+            str(kitchen_copy),
+            "--self-localize",
+            "--camera-prior-offset",
+            "0.03,-0.02,0,0,0,1",
+            "--out",
+            str(out),
+            "--no-pictures",
+        ],
+    )
     assert r.exit_code == 0, r.output
     assert r.stdout.count("camera localised against kitchen_counter: corrected by") == 3
     assert "from the set's pose" in r.stdout  # the sample set records its camera poses

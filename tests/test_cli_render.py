@@ -16,9 +16,24 @@ BASE = ["render", "--kb", str(KITCHEN), "--robot", str(ROBOTS / "kbhumanoid.yaml
 
 def test_render_mono_set_json_report(tmp_path):
     out = tmp_path / "set"
-    r = runner.invoke(app, [*BASE, "--out", str(out), "--layout", "mono", "--frames", "1",
-                            "--pose", "cup=0.95,0.66,0.9", "--light-color", "1,0.8,0.55",
-                            "--format", "json"])
+    r = runner.invoke(
+        app,
+        [
+            *BASE,
+            "--out",
+            str(out),
+            "--layout",
+            "mono",
+            "--frames",
+            "1",
+            "--pose",
+            "cup=0.95,0.66,0.9",
+            "--light-color",
+            "1,0.8,0.55",
+            "--format",
+            "json",
+        ],
+    )
     assert r.exit_code == 0, r.output
     data = json.loads(r.stdout)
     assert data["frames"] == 1 and (out / "images" / "000000.png").is_file()
@@ -28,8 +43,12 @@ def test_render_mono_set_json_report(tmp_path):
 
 
 def test_bad_options_exit_2(tmp_path):
-    for extra in (["--layout", "holo"], ["--light-dir", "1,2"], ["--pose", "cup=1,2"],
-                  ["--image-format", "gif"]):
+    for extra in (
+        ["--layout", "holo"],
+        ["--light-dir", "1,2"],
+        ["--pose", "cup=1,2"],
+        ["--image-format", "gif"],
+    ):
         r = runner.invoke(app, [*BASE, "--out", str(tmp_path / "x"), *extra])
         assert r.exit_code == 2, (extra, r.output)
         assert "kbtool: error:" in r.stderr and "Traceback" not in r.output

@@ -22,13 +22,18 @@ def test_bundled_knowledge_exits_0():
 def test_errors_exit_1_with_locations():
     result = runner.invoke(app, ["validate", str(DATA / "broken" / "missing_mesh")])
     assert result.exit_code == 1
-    assert "bottle.yaml:6:9: error: shape.file: mesh 'meshes/bottle.stl' does not exist" in result.stdout
+    assert (
+        "bottle.yaml:6:9: error: shape.file: mesh 'meshes/bottle.stl' does not exist"
+        in result.stdout
+    )
     assert "failed: 1 error" in result.stderr
     assert "Traceback" not in result.output
 
 
 def test_json_format():
-    result = runner.invoke(app, ["validate", str(DATA / "broken" / "parent_cycle"), "--format", "json"])
+    result = runner.invoke(
+        app, ["validate", str(DATA / "broken" / "parent_cycle"), "--format", "json"]
+    )
     assert result.exit_code == 1
     data = json.loads(result.stdout)
     assert data["errors"] == 1 and data["exit_code"] == 1
@@ -52,7 +57,8 @@ def test_usage_errors_exit_2():
 
 def test_allow_outside_flag(tmp_path):
     (tmp_path / "o.yaml").write_text(
-        "kind: object\nname: o\nmobility: fixed\nshape: {type: mesh, file: /etc/hostname.stl}\n")
+        "kind: object\nname: o\nmobility: fixed\nshape: {type: mesh, file: /etc/hostname.stl}\n"
+    )
     result = runner.invoke(app, ["validate", str(tmp_path)])
     assert result.exit_code == 1 and "absolute path" in result.stdout
     result = runner.invoke(app, ["validate", str(tmp_path), "--allow-outside"])

@@ -95,8 +95,13 @@ def test_tipping_the_cup_towards_the_chest(kitchen_copy, humanoid):
     cup.write_text(text.replace("    - name: wash\n", "    - name: wash\n      handles: [body]\n"))
     rm = load_robot_model(humanoid)
     with pytest.raises(PlanningError) as e:
-        plan(load_knowledge(kitchen_copy), rm, "cup", "wash",
-             settings=IkSettings(avoid_collisions=False))
+        plan(
+            load_knowledge(kitchen_copy),
+            rm,
+            "cup",
+            "wash",
+            settings=IkSettings(avoid_collisions=False),
+        )
     assert e.value.reason == "collision" and "collides with itself" in e.value.problem
     assert "chest_pitch_link" in e.value.problem
     # solved again with the collision barrier, the arm finds a way round the chest
@@ -130,13 +135,18 @@ def test_a_motion_that_drags_the_cup_through_the_counter_is_refused(kitchen_copy
     cup = kitchen_copy / "objects" / "cup.yaml"
     text = cup.read_text()
     assert "{t: 1.0, pose: {xyz: [0.02, 0.0, 0.03]}}" in text
-    cup.write_text(text.replace("{t: 1.0, pose: {xyz: [0.02, 0.0, 0.03]}}",
-                                "{t: 1.0, pose: {xyz: [0.02, 0.0, -0.03]}}"))
+    cup.write_text(
+        text.replace(
+            "{t: 1.0, pose: {xyz: [0.02, 0.0, 0.03]}}", "{t: 1.0, pose: {xyz: [0.02, 0.0, -0.03]}}"
+        )
+    )
     with pytest.raises(PlanningError) as e:
         plan(load_knowledge(kitchen_copy), load_robot_model(humanoid), "cup", "wash")
     assert e.value.reason == "collision" and e.value.keyframe == "manipulate[1]"
-    assert "the carried cup is inside bar_counter" in e.value.problem or \
-        "the carried cup touches bar_counter" in e.value.problem
+    assert (
+        "the carried cup is inside bar_counter" in e.value.problem
+        or "the carried cup touches bar_counter" in e.value.problem
+    )
 
 
 def test_culled_clearance_matches_every_pair(kitchen_kb, humanoid):

@@ -24,8 +24,10 @@ def setup(kitchen_kb, humanoid):
     checker = CollisionChecker(rm, kitchen_kb, ignore={"cup"})
     rng = np.random.default_rng(4)
     q0 = stand_configuration(rm, kitchen_kb.spot("bar_counter/front"))
-    qs = [pin.integrate(rm.model, q0, np.r_[np.zeros(6), rng.normal(0, 0.4, rm.model.nv - 6)])
-          for _ in range(6)]
+    qs = [
+        pin.integrate(rm.model, q0, np.r_[np.zeros(6), rng.normal(0, 0.4, rm.model.nv - 6)])
+        for _ in range(6)
+    ]
     return rm, checker, qs
 
 
@@ -33,7 +35,9 @@ def test_box_gaps_bound_the_distance():
     c_a, h_a = np.array([[0.0, 0, 0]]), np.array([[0.1, 0.1, 0.1]])
     assert box_gaps(c_a, h_a, np.array([[0.5, 0, 0]]), h_a)[0] == pytest.approx(0.3)
     assert box_gaps(c_a, h_a, np.array([[0.15, 0, 0]]), h_a)[0] == 0.0
-    assert box_gaps(c_a, h_a, np.array([[0.5, 0.5, 0]]), h_a)[0] == pytest.approx(np.hypot(0.3, 0.3))
+    assert box_gaps(c_a, h_a, np.array([[0.5, 0.5, 0]]), h_a)[0] == pytest.approx(
+        np.hypot(0.3, 0.3)
+    )
 
 
 def test_watched_pairs_hold_every_close_pair(setup):
@@ -42,8 +46,9 @@ def test_watched_pairs_hold_every_close_pair(setup):
     barrier = CollisionBarrier(rm, checker)
     for q in qs:
         watched = sorted(d for d, *_ in barrier.closest_pairs(q))
-        close = sorted(d for d in pair_distances(checker, rm.full_configuration(q))
-                       if d < WATCH_DISTANCE)
+        close = sorted(
+            d for d in pair_distances(checker, rm.full_configuration(q)) if d < WATCH_DISTANCE
+        )
         assert len(watched) >= len(close)
         assert np.allclose(watched[: len(close)], close, atol=1e-6)
 
@@ -62,8 +67,10 @@ def test_jacobian_matches_finite_differences(setup):
             if d < 0.01:  # nearest points jump near contact: only clear pairs
                 continue
             dq = rng.normal(0, 1e-4, rm.model.nv)
-            after = {(a2, b2): d2 for d2, a2, b2, _, _ in barrier.closest_pairs(
-                pin.integrate(rm.model, q, dq))}
+            after = {
+                (a2, b2): d2
+                for d2, a2, b2, _, _ in barrier.closest_pairs(pin.integrate(rm.model, q, dq))
+            }
             if (a, b) in after:
                 assert after[(a, b)] - d == pytest.approx(J[k] @ dq, abs=2e-6, rel=0.05)
                 checked += 1

@@ -10,7 +10,9 @@ from kbtool.knowledge.diagnostics import Diagnostic, Report, Severity
 def test_report():
     r = Report(root=Path("."))
     w = Diagnostic("handle-far", Severity.warning, Path("b.yaml"), 3, 1, "handles[0]", "far", "fix")
-    e = Diagnostic("missing-file", Severity.error, Path("a.yaml"), 9, 2, "shape.file", "gone", "fix")
+    e = Diagnostic(
+        "missing-file", Severity.error, Path("a.yaml"), 9, 2, "shape.file", "gone", "fix"
+    )
     r.add(w)
     r.add(e)
     r.add(e)

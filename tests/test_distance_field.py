@@ -22,8 +22,9 @@ def _scene(n: int, seed: int) -> tuple[DistanceField, np.ndarray, np.ndarray]:
     mesh = trimesh.creation.cylinder(radius=0.04, height=0.1, sections=32)
     field = DistanceField.build(mesh, 0.03, step=0.004)
     rng = np.random.default_rng(seed)
-    pts = np.r_[trimesh.sample.sample_surface(mesh, 200, seed=seed)[0],
-                rng.uniform(-0.3, 0.3, (300, 3))]
+    pts = np.r_[
+        trimesh.sample.sample_surface(mesh, 200, seed=seed)[0], rng.uniform(-0.3, 0.3, (300, 3))
+    ]
     pos = rng.normal(0, 0.08, (n, 3))
     q = quat_exp(rng.normal(0, 1.0, (n, 3)))
     return field, pts, pose_matrices(pos, q)
@@ -71,8 +72,10 @@ def test_the_pair_blocks_stay_within_the_memory_bound(monkeypatch):
     """Many points: a block holds fewer particles, and the pairs are the same."""
     field, pts, T = _scene(40, 2)
     monkeypatch.setattr(distance_field, "PAIR_BLOCK", 2000)  # 4 particles x 500 points
-    assert _as_set(grid_pairs(T, pts, field)).keys() == _as_set(
-        grid_pairs_reference(T, pts, field)).keys()
+    assert (
+        _as_set(grid_pairs(T, pts, field)).keys()
+        == _as_set(grid_pairs_reference(T, pts, field)).keys()
+    )
 
 
 def test_no_points_and_far_points_give_no_pairs():

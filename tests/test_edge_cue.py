@@ -39,8 +39,9 @@ def test_perfect_match_scores_zero_distance():
     use = np.ones((1, 9), bool)
     # the paper's term alone (support 0): a perfect match is D_edge = 0
     assert edge_log_likelihood(p0, p1, use, seg_map, 6.0, 1.5, 0.5, 30.0, support=0.0)[0] == 0.0
-    shifted = edge_log_likelihood(p0 + [0, 5], p1 + [0, 5], use, seg_map, 6.0, 1.5, 0.5, 30.0,
-                                  support=0.0)
+    shifted = edge_log_likelihood(
+        p0 + [0, 5], p1 + [0, 5], use, seg_map, 6.0, 1.5, 0.5, 30.0, support=0.0
+    )
     assert shifted[0] < -1.0
     # with the support term, each matching piece adds to the score
     full = edge_log_likelihood(p0, p1, use, seg_map, 6.0, 1.5, 0.5, 30.0)

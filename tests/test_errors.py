@@ -12,10 +12,18 @@ def test_every_error_derives_from_kberror():
 
 
 def test_format_and_fields():
-    e = KnowledgeError("unknown link 'rim'", path="objects/cup.yaml", line=14, column=7,
-                       key="handles[0].link", expected=["base"], hint="use one of the links")
-    assert str(e) == ("objects/cup.yaml:14:7: handles[0].link: unknown link 'rim'; "
-                      "hint: use one of the links")
+    e = KnowledgeError(
+        "unknown link 'rim'",
+        path="objects/cup.yaml",
+        line=14,
+        column=7,
+        key="handles[0].link",
+        expected=["base"],
+        hint="use one of the links",
+    )
+    assert str(e) == (
+        "objects/cup.yaml:14:7: handles[0].link: unknown link 'rim'; hint: use one of the links"
+    )
     d = e.to_dict()
     assert d["line"] == 14 and d["expected"] == ["base"] and d["error"] == "KnowledgeError"
     assert e.exit_code == 1 and UsageError("x").exit_code == 2

@@ -19,13 +19,19 @@ from kbtool.sensors.bop import (
 
 def gt_and_estimates():
     R = rpy_to_matrix([0.4, 0.1, -0.2])
-    gt = {0: [GtPose(1, R, np.array([0.1, 0, 0.6]), "cup"),
-              GtPose(2, R, np.array([-0.1, 0, 0.6]), "tea_bottle")],
-          1: [GtPose(1, R, np.array([0.1, 0, 0.6]), "cup")]}
+    gt = {
+        0: [
+            GtPose(1, R, np.array([0.1, 0, 0.6]), "cup"),
+            GtPose(2, R, np.array([-0.1, 0, 0.6]), "tea_bottle"),
+        ],
+        1: [GtPose(1, R, np.array([0.1, 0, 0.6]), "cup")],
+    }
     spin = R @ rpy_to_matrix([0, 0, 1.2])  # cup turned about its own axis: still right
-    ests = [Estimate(0, 1, 0.9, spin, np.array([0.1, 0.005, 0.6]), 0.4),
-            Estimate(0, 1, 0.1, R, np.array([0.3, 0, 0.6]), 0.4),  # lower score: ignored
-            Estimate(0, 2, 0.8, R, np.array([-0.1, 0.05, 0.6]), 0.4)]  # 5 cm off
+    ests = [
+        Estimate(0, 1, 0.9, spin, np.array([0.1, 0.005, 0.6]), 0.4),
+        Estimate(0, 1, 0.1, R, np.array([0.3, 0, 0.6]), 0.4),  # lower score: ignored
+        Estimate(0, 2, 0.8, R, np.array([-0.1, 0.05, 0.6]), 0.4),
+    ]  # 5 cm off
     return gt, ests
 
 
@@ -56,8 +62,12 @@ def test_issue12_item14_unknown_obj_ids_and_instances_are_located(kitchen_kb, tm
         evaluate([], gt, kitchen_kb, gt_path=where)
     assert (e.value.path, e.value.key, e.value.code) == (where, "0[0].obj_id", "unknown-obj-id")
     cup_id = kitchen_kb.instance("cup").knowledge.bop_id
-    gt = {3: [GtPose(cup_id, np.eye(3), np.zeros(3), "cup"),
-              GtPose(cup_id, np.eye(3), np.zeros(3), "cupp")]}
+    gt = {
+        3: [
+            GtPose(cup_id, np.eye(3), np.zeros(3), "cup"),
+            GtPose(cup_id, np.eye(3), np.zeros(3), "cupp"),
+        ]
+    }
     with pytest.raises(LookupKbError) as e:
         evaluate([], gt, kitchen_kb, gt_path=where)
     assert (e.value.path, e.value.key, e.value.code) == (where, "3[1].instance", "unknown-instance")
@@ -99,8 +109,9 @@ def test_yaw_of_an_xy_object_is_not_scored():
 
     from kbtool.knowledge.knowledge_base import load_knowledge
 
-    kb = load_knowledge(Path(__file__).resolve().parents[1] / "benchmarks" / "independent"
-                        / "knowledge")
+    kb = load_knowledge(
+        Path(__file__).resolve().parents[1] / "benchmarks" / "independent" / "knowledge"
+    )
     R = rpy_to_matrix([0.6, 0.0, 0.3])
     t = np.array([0.0, 0.05, 0.7])
     gt = {0: [GtPose(11, R, t, "mug")]}

@@ -29,7 +29,8 @@ def test_an_unknown_name_is_an_attribute_error():
 
 @pytest.mark.parametrize("module", ["kbtool", "kbtool.cli.app"])
 def test_importing_the_package_or_the_cli_does_not_import_numpy(module):
-    code = f"import sys, {module}; print(sorted(m for m in ('numpy', 'pinocchio', 'trimesh') if m in sys.modules))"
+    heavy = "('numpy', 'pinocchio', 'trimesh')"
+    code = f"import sys, {module}; print(sorted(m for m in {heavy} if m in sys.modules))"
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
     assert out.stdout.strip() == "[]"
 

@@ -20,7 +20,9 @@ from .conftest import SAMPLE
 def test_split_matches_the_written_out_recursion():
     # an L-shaped polyline with noise
     t = np.arange(60)
-    pts = np.concatenate([np.stack([t, np.zeros(60)], 1), np.stack([np.full(40, 59), np.arange(1, 41)], 1)])
+    pts = np.concatenate(
+        [np.stack([t, np.zeros(60)], 1), np.stack([np.full(40, 59), np.arange(1, 41)], 1)]
+    )
     pts = pts + np.random.default_rng(0).normal(0, 0.3, pts.shape)
     pts = np.rint(pts).astype(int)
     segs = split_contour(pts, 1.5)

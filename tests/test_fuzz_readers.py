@@ -37,21 +37,51 @@ from kbtool.errors import KbError, UsageError
 from kbtool.sensors.bop import read_results, read_scene_camera, read_scene_gt
 from kbtool.sensors.calibration import read_calibration
 
-FAST = settings(max_examples=1000, deadline=timedelta(seconds=5), derandomize=True,
-                suppress_health_check=[HealthCheck.too_slow, HealthCheck.data_too_large],
-                database=None)
-SLOW = settings(FAST, max_examples=10_000, derandomize=False,
-                suppress_health_check=[HealthCheck.too_slow, HealthCheck.data_too_large,
-                                       HealthCheck.function_scoped_fixture])
-
+FAST = settings(
+    max_examples=1000,
+    deadline=timedelta(seconds=5),
+    derandomize=True,
+    suppress_health_check=[HealthCheck.too_slow, HealthCheck.data_too_large],
+    database=None,
+)
+SLOW = settings(
+    FAST,
+    max_examples=10_000,
+    derandomize=False,
+    suppress_health_check=[
+        HealthCheck.too_slow,
+        HealthCheck.data_too_large,
+        HealthCheck.function_scoped_fixture,
+    ],
+)
 
 
 _TMP = Path(tempfile.mkdtemp(prefix="kbtool-fuzz-"))
 
 # --- random building blocks (driven by a hypothesis-chosen seed: cheap to generate) -----
 
-SPECIAL = [0, 0.0, -0.0, 1e308, -1e308, 5e-324, 450.0, 1.0, -1, 10**80, float("nan"),
-           float("inf"), float("-inf"), True, None, "", "x", "1.5", "nan", "9" * 5000]
+SPECIAL = [
+    0,
+    0.0,
+    -0.0,
+    1e308,
+    -1e308,
+    5e-324,
+    450.0,
+    1.0,
+    -1,
+    10**80,
+    float("nan"),
+    float("inf"),
+    float("-inf"),
+    True,
+    None,
+    "",
+    "x",
+    "1.5",
+    "nan",
+    "9" * 5000,
+]
 ALPHABET = "abc01 ._-/\\:,[]{}#&*!|>'\"\x00\x7f\u00e9\u4e2d\U0001f600"
 
 
@@ -167,8 +197,11 @@ CAMERA_INFO = {
     "distortion_model": "plumb_bob",
     "distortion_coefficients": {"rows": 1, "cols": 5, "data": [0.1, -0.2, 0, 0, 0]},
     "rectification_matrix": {"rows": 3, "cols": 3, "data": [1, 0, 0, 0, 1, 0, 0, 0, 1]},
-    "projection_matrix": {"rows": 3, "cols": 4, "data": [450, 0, 320, -31.5, 0, 450, 240, 0,
-                                                         0, 0, 1, 0]},
+    "projection_matrix": {
+        "rows": 3,
+        "cols": 4,
+        "data": [450, 0, 320, -31.5, 0, 450, 240, 0, 0, 0, 1, 0],
+    },
 }
 
 
@@ -180,9 +213,19 @@ def _yaml_text(data: dict) -> str:
 
 
 def _filestorage(r: random.Random) -> str:
-    keys = ["camera_matrix", "K", "distortion_coefficients", "D", "rectification_matrix",
-            "projection_matrix", "image_width", "image_height", "camera_name",
-            "distortion_model", "junk"]
+    keys = [
+        "camera_matrix",
+        "K",
+        "distortion_coefficients",
+        "D",
+        "rectification_matrix",
+        "projection_matrix",
+        "image_width",
+        "image_height",
+        "camera_name",
+        "distortion_model",
+        "junk",
+    ]
     lines = ["%YAML:1.0", "---"]
     for key in r.choices(keys, k=r.randrange(9)):
         kind = r.randrange(5)
@@ -190,8 +233,13 @@ def _filestorage(r: random.Random) -> str:
             rows = r.choice([3, 1, 4, 0, -1, 17, 10**6])
             cols = r.choice([3, 4, 5, 1, 0, 17, 10**6])
             data = [_number(r) for _ in range(r.choice([9, 12, 5, 0, r.randrange(20)]))]
-            lines += [f"{key}: !!opencv-matrix", f"   rows: {rows}", f"   cols: {cols}",
-                      f"   dt: {r.choice('dfiux')}", f"   data: [ {', '.join(map(str, data))} ]"]
+            lines += [
+                f"{key}: !!opencv-matrix",
+                f"   rows: {rows}",
+                f"   cols: {cols}",
+                f"   dt: {r.choice('dfiux')}",
+                f"   data: [ {', '.join(map(str, data))} ]",
+            ]
         elif kind == 1:
             lines.append(f"{key}: {_number(r)}")
         elif kind == 2:
@@ -243,10 +291,18 @@ def test_fuzz_calibration_reader_slow(explicit_slow, data):
 
 # --- scene_camera.json and scene_gt.json ------------------------------------------------
 
-CAM_ENTRY = {"cam_K": K, "depth_scale": 0.1, "cam_R_w2c": [1, 0, 0, 0, 1, 0, 0, 0, 1],
-             "cam_t_w2c": [0, 0, 1000]}
-GT_ENTRY = {"obj_id": 1, "instance": "cup", "cam_R_m2c": [1, 0, 0, 0, 1, 0, 0, 0, 1],
-            "cam_t_m2c": [10, 20, 800]}
+CAM_ENTRY = {
+    "cam_K": K,
+    "depth_scale": 0.1,
+    "cam_R_w2c": [1, 0, 0, 0, 1, 0, 0, 0, 1],
+    "cam_t_w2c": [0, 0, 1000],
+}
+GT_ENTRY = {
+    "obj_id": 1,
+    "instance": "cup",
+    "cam_R_m2c": [1, 0, 0, 0, 1, 0, 0, 0, 1],
+    "cam_t_m2c": [10, 20, 800],
+}
 
 
 def bop_scene_file(r: random.Random) -> tuple[str, bytes]:
@@ -300,6 +356,8 @@ def test_fuzz_scene_camera_and_scene_gt_readers_slow(explicit_slow, case):
 # --- BOP results CSV ------------------------------------------------------------------------
 
 HEADER = "scene_id,im_id,obj_id,score,R,t,time"
+
+
 def _field(r: random.Random) -> str:
     k = r.randrange(5)
     if k == 0:
@@ -352,8 +410,13 @@ def test_fuzz_bop_csv_reader_slow(explicit_slow, data):
 
 # --- kbtool results JSON --------------------------------------------------------------------
 
-OBJECT = {"obj_id": 1, "instance": "cup", "score": 0.9, "R_m2c": [1, 0, 0, 0, 1, 0, 0, 0, 1],
-          "t_m2c": [0.0, 0.1, 0.8]}
+OBJECT = {
+    "obj_id": 1,
+    "instance": "cup",
+    "score": 0.9,
+    "R_m2c": [1, 0, 0, 0, 1, 0, 0, 0, 1],
+    "t_m2c": [0.0, 0.1, 0.8],
+}
 
 
 def results_file(r: random.Random) -> bytes:
@@ -389,17 +452,32 @@ def test_fuzz_results_json_reader_slow(explicit_slow, data):
 
 # --- CLI numbers ----------------------------------------------------------------------------
 
+
 def cli_case(r: random.Random) -> tuple[str, str]:
     parser = r.choice(["floats", "roi", "bins", "pose", "sigma", "name"])
     k = r.randrange(4)
     if k == 0:
         text = _text(r, 30)
     elif k == 1:
-        text = ",".join(str(_number(r)) if r.random() < 0.8 else _text(r, 5)
-                        for _ in range(r.choice([3, 4, r.randrange(7)])))
+        text = ",".join(
+            str(_number(r)) if r.random() < 0.8 else _text(r, 5)
+            for _ in range(r.choice([3, 4, r.randrange(7)]))
+        )
     elif k == 2:
-        text = r.choice(["1,2,nan,inf", "shape=nan", "1e999,0,0", "9" * 5000, "../x", "a b",
-                         "16,4,1", "1,2,3,4", "cup", "shape=0.01"])
+        text = r.choice(
+            [
+                "1,2,nan,inf",
+                "shape=nan",
+                "1e999,0,0",
+                "9" * 5000,
+                "../x",
+                "a b",
+                "16,4,1",
+                "1,2,3,4",
+                "cup",
+                "shape=0.01",
+            ]
+        )
     else:
         text = str(_number(r))
     prefix = r.choice(["", "", "cup=", "shape=", "color="])

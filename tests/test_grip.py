@@ -29,8 +29,9 @@ def test_a_rigid_grip_is_the_handle_frame(kitchen_kb):
     np.testing.assert_allclose(g.T_grasp, expect, atol=1e-12)
     assert g.free_axis is None
     # at another lever angle the grasp follows the lever's link
-    moved = grip(kitchen_kb, "water_outlet", lever, entry.T_world_object, np.zeros(3),
-                 {"lever_joint": 0.5})
+    moved = grip(
+        kitchen_kb, "water_outlet", lever, entry.T_world_object, np.zeros(3), {"lever_joint": 0.5}
+    )
     assert np.linalg.norm(moved.T_grasp[:3, 3] - g.T_grasp[:3, 3]) > 0.04
 
 

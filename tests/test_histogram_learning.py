@@ -18,8 +18,20 @@ from kbtool.vision.histogram_learning import (
 skimage_data = pytest.importorskip("skimage.data")
 
 # The cup (rim, coffee and red body), outlined with twelve vertices [px].
-CUP = [(172, 110), (185, 55), (240, 25), (330, 22), (395, 50), (410, 110), (400, 200),
-       (365, 240), (300, 262), (240, 258), (200, 235), (182, 180)]
+CUP = [
+    (172, 110),
+    (185, 55),
+    (240, 25),
+    (330, 22),
+    (395, 50),
+    (410, 110),
+    (400, 200),
+    (365, 240),
+    (300, 262),
+    (240, 258),
+    (200, 235),
+    (182, 180),
+]
 
 
 @pytest.fixture(scope="module")
@@ -46,7 +58,9 @@ def test_achromatic_pixels_have_their_own_bins():
     img[:, 20:] = (30, 30, 200)  # saturated red (BGR)
     learned = learn([Sample(img, np.ones((10, 30), bool), "synthetic")], layout)
     n = layout.bins.h * layout.bins.s * layout.bins.v
-    assert learned.values[n] == pytest.approx(1 / 3) and learned.values[n + 1] == pytest.approx(1 / 3)
+    assert learned.values[n] == pytest.approx(1 / 3) and learned.values[n + 1] == pytest.approx(
+        1 / 3
+    )
     assert learned.values[:n].max() == pytest.approx(1 / 3)
 
 

@@ -31,8 +31,11 @@ def test_issue12_item5_concurrent_histogram_writes_keep_every_condition(kitchen_
     cup = kitchen_copy / "objects" / "cup.yaml"
     go = kitchen_copy / "go"
     procs = [
-        subprocess.Popen([sys.executable, "-c", _WRITER, str(cup), tag, str(go)],
-                         stderr=subprocess.PIPE, text=True)
+        subprocess.Popen(
+            [sys.executable, "-c", _WRITER, str(cup), tag, str(go)],
+            stderr=subprocess.PIPE,
+            text=True,
+        )
         for tag in ("a", "b")
     ]
     go.touch()
@@ -59,7 +62,14 @@ def test_issue12_item9_odd_condition_names_are_refused_before_any_write(kitchen_
     before = sorted(p.name for p in kitchen_copy.rglob("*"))
     for bad in ("../../evil", "", "a b", "x" * 65, "nul\x00", "-lead"):
         with pytest.raises(UsageError) as e:
-            store_condition(cup, bad, HistogramLayout(), np.ones(10) / 10,
-                            Provenance(date="2026-01-01T00:00:00Z"), None, kitchen_copy)
+            store_condition(
+                cup,
+                bad,
+                HistogramLayout(),
+                np.ones(10) / 10,
+                Provenance(date="2026-01-01T00:00:00Z"),
+                None,
+                kitchen_copy,
+            )
         assert e.value.code == "bad-name" and e.value.path == cup
     assert sorted(p.name for p in kitchen_copy.rglob("*")) == before

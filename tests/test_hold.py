@@ -68,7 +68,7 @@ def test_hold_drift_sees_a_turning_hand(kitchen_kb, humanoid):
     i0 = next(i for i, k in enumerate(keys) if k["label"] == "grasp")
     i1 = next(i for i, k in enumerate(keys) if k["label"] == "release")
     mid = (i0 + i1) // 2 + 1
-    for k in keys[mid:i1 + 1]:  # the object turned 10 deg about its own z from there on
+    for k in keys[mid : i1 + 1]:  # the object turned 10 deg about its own z from there on
         T = np.asarray(k["T_world_object"])
         T[:3, :3] = T[:3, :3] @ axis_rotation([0, 0, 1], np.radians(10.0))
         k["T_world_object"] = T.tolist()

@@ -24,8 +24,10 @@ def _sole_poses(rm, q):
 
 
 def test_reachable_targets_within_1mm_and_1deg(rm):
-    targets = [HandTarget("right", make_transform(None, [0.33, -0.15, 0.95]), np.array([0, 0, 1.0])),
-               HandTarget("left", make_transform(rpy_to_matrix([0, 0, 0.3]), [0.30, 0.2, 0.9]))]
+    targets = [
+        HandTarget("right", make_transform(None, [0.33, -0.15, 0.95]), np.array([0, 0, 1.0])),
+        HandTarget("left", make_transform(rpy_to_matrix([0, 0, 0.3]), [0.30, 0.2, 0.9])),
+    ]
     r = solve(rm, rm.q_ref, targets)
     assert r.converged
     assert max(r.position_errors.values()) < 1e-3

@@ -93,8 +93,10 @@ def test_issue12_item15_header_mismatch_is_refused_before_decoding(tmp_path):
     root = tmp_path / "mono"
     (root / "images").mkdir(parents=True)
     shutil.copy(ROBOTS / "kbhumanoid" / "cameras" / "left.yaml", root / "camera.yaml")
-    write_color(root / "images" / "0.png",
-                np.random.default_rng(0).integers(0, 255, (3000, 4000, 3), dtype=np.uint8))
+    write_color(
+        root / "images" / "0.png",
+        np.random.default_rng(0).integers(0, 255, (3000, 4000, 3), dtype=np.uint8),
+    )
     data = (root / "images" / "0.png").read_bytes()
     (root / "images" / "0.png").write_bytes(data[:4096])  # header intact, pixels gone
     (item,) = list(open_image_set(root))
@@ -149,8 +151,10 @@ def test_issue12_item16_folder_or_fifo_named_like_a_frame_or_calibration(tmp_pat
     os.mkfifo(root / "images" / "000002.png")
     items = list(open_image_set(root))
     assert isinstance(items[0], Frame)
-    assert [(i.im_id, i.error.code) for i in items[1:]] == [(1, "not-a-file"),
-                                                           (2, "not-a-regular-file")]
+    assert [(i.im_id, i.error.code) for i in items[1:]] == [
+        (1, "not-a-file"),
+        (2, "not-a-regular-file"),
+    ]
     (root / "camera.yaml").unlink()
     (root / "camera.yaml").mkdir()
     with pytest.raises(InputFileError) as e:

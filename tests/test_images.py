@@ -56,10 +56,12 @@ def test_issue12_item16_fifo_dev_zero_and_folder_as_image(tmp_path):
 
     os.mkfifo(tmp_path / "f.png")
     (tmp_path / "d.png").mkdir()
-    for path, code, words in [(tmp_path / "f.png", "not-a-regular-file", "FIFO"),
-                              (Path("/dev/zero"), "not-a-regular-file", "character device"),
-                              (tmp_path / "d.png", "not-a-file", "folder"),
-                              (tmp_path / "none.png", "missing-file", "does not exist")]:
+    for path, code, words in [
+        (tmp_path / "f.png", "not-a-regular-file", "FIFO"),
+        (Path("/dev/zero"), "not-a-regular-file", "character device"),
+        (tmp_path / "d.png", "not-a-file", "folder"),
+        (tmp_path / "none.png", "missing-file", "does not exist"),
+    ]:
         with pytest.raises(ImageReadError) as e:
             read_color(path, 10**6)
         assert e.value.code == code and words in e.value.problem

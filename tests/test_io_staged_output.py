@@ -27,8 +27,12 @@ def test_merge_into_an_existing_folder(tmp_path):
         (s.path("overlays") / "a.png").write_text("x")
         (s.path("results.json")).write_text("{}")
         assert not (out / "results.json").exists()
-    assert sorted(p.name for p in out.rglob("*")) == ["a.png", "keep.txt", "overlays",
-                                                       "results.json"]
+    assert sorted(p.name for p in out.rglob("*")) == [
+        "a.png",
+        "keep.txt",
+        "overlays",
+        "results.json",
+    ]
     assert _hidden(tmp_path) == []
 
 
@@ -77,8 +81,12 @@ with StagedOutput(Path(sys.argv[1]), replace=True) as s:
 @pytest.mark.parametrize("sig", [signal.SIGTERM, signal.SIGINT, signal.SIGHUP])
 def test_a_signal_removes_the_temporary_folder(tmp_path, sig):
     out = tmp_path / "set"
-    p = subprocess.Popen([sys.executable, "-c", _CHILD, str(out)], stdout=subprocess.PIPE,
-                         stderr=subprocess.PIPE, text=True)
+    p = subprocess.Popen(
+        [sys.executable, "-c", _CHILD, str(out)],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+    )
     assert p.stdout.readline().strip() == "ready"
     assert len(_hidden(tmp_path)) == 1
     p.send_signal(sig)
@@ -89,8 +97,9 @@ def test_a_signal_removes_the_temporary_folder(tmp_path, sig):
 
 def test_sigkill_leftovers_are_removed_by_the_next_run(tmp_path):
     out = tmp_path / "set"
-    p = subprocess.Popen([sys.executable, "-c", _CHILD, str(out)], stdout=subprocess.PIPE,
-                         text=True)
+    p = subprocess.Popen(
+        [sys.executable, "-c", _CHILD, str(out)], stdout=subprocess.PIPE, text=True
+    )
     assert p.stdout.readline().strip() == "ready"
     p.kill()
     p.wait(timeout=30)

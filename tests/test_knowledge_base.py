@@ -142,9 +142,25 @@ def test_builders_never_import_checks_and_checks_never_import_loaders():
     from pathlib import Path
 
     pkg = Path(__file__).resolve().parents[1] / "kbtool" / "knowledge"
-    builders = ["object_geometry", "urdf", "urdf_xml", "srdf", "shapes", "mesh_files",
-                "robot_files", "names", "world_poses", "paths", "scene", "world_state"]
-    validation = ("kbtool.knowledge.checks", "kbtool.knowledge.context", "kbtool.knowledge.validate")
+    builders = [
+        "object_geometry",
+        "urdf",
+        "urdf_xml",
+        "srdf",
+        "shapes",
+        "mesh_files",
+        "robot_files",
+        "names",
+        "world_poses",
+        "paths",
+        "scene",
+        "world_state",
+    ]
+    validation = (
+        "kbtool.knowledge.checks",
+        "kbtool.knowledge.context",
+        "kbtool.knowledge.validate",
+    )
     loaders = ("kbtool.knowledge.knowledge_base", "kbtool.knowledge.robot_loading")
 
     def imports(path: Path) -> set[str]:

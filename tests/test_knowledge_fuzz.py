@@ -29,18 +29,76 @@ LIMITS = Limits(max_yaml_nodes=2_000, max_mesh_faces=5_000, max_mesh_vertices=5_
 _DIR = Path(tempfile.mkdtemp(prefix="kbtool-fuzz-"))
 
 NUMBERS = st.sampled_from(
-    ["0", "1", "-1", "0.5", "1e3", "1.0e+999", ".nan", ".inf", "-.inf", "nan", "9" * 120, "0x1F",
-     "1_000", "2e-320", "", "abc", "1 2", "0 0 0", "1 2 3", "nan 0 0", "1 inf 0"]
+    [
+        "0",
+        "1",
+        "-1",
+        "0.5",
+        "1e3",
+        "1.0e+999",
+        ".nan",
+        ".inf",
+        "-.inf",
+        "nan",
+        "9" * 120,
+        "0x1F",
+        "1_000",
+        "2e-320",
+        "",
+        "abc",
+        "1 2",
+        "0 0 0",
+        "1 2 3",
+        "nan 0 0",
+        "1 inf 0",
+    ]
 )
 
 YAML_TOKENS = st.sampled_from(
-    ["kind: object\n", "kind: environment\n", "kind: [object]\n", "kind: robot\n", "name: x\n",
-     "mobility: movable\n", "shape: {type: box, size: [1, 1, 1]}\n", "shape: {type: mesh, file: ",
-     "&a ", "*a", "<<: *a\n", "<<: [*a, *a]\n", "? ", ": ", "- ", "[", "]", "{", "}", ",", "\n",
-     "  ", "\t", "!!python/tuple [1, 2]", "!!python/object/apply:os.system ['true']", "!x ",
-     "'", '"', "#", "%YAML 1.1\n", "---\n", "...\n", "|\n", ">\n", "\ufeff", "\x00", "\xe9",
-     "instances:\n  - {name: a, object: ../../etc/passwd}\n", "on: 1\n", "a: &a {b: 1}\n",
-     "a: &a [*a]\n", "&a {b: *a}"]
+    [
+        "kind: object\n",
+        "kind: environment\n",
+        "kind: [object]\n",
+        "kind: robot\n",
+        "name: x\n",
+        "mobility: movable\n",
+        "shape: {type: box, size: [1, 1, 1]}\n",
+        "shape: {type: mesh, file: ",
+        "&a ",
+        "*a",
+        "<<: *a\n",
+        "<<: [*a, *a]\n",
+        "? ",
+        ": ",
+        "- ",
+        "[",
+        "]",
+        "{",
+        "}",
+        ",",
+        "\n",
+        "  ",
+        "\t",
+        "!!python/tuple [1, 2]",
+        "!!python/object/apply:os.system ['true']",
+        "!x ",
+        "'",
+        '"',
+        "#",
+        "%YAML 1.1\n",
+        "---\n",
+        "...\n",
+        "|\n",
+        ">\n",
+        "\ufeff",
+        "\x00",
+        "\xe9",
+        "instances:\n  - {name: a, object: ../../etc/passwd}\n",
+        "on: 1\n",
+        "a: &a {b: 1}\n",
+        "a: &a [*a]\n",
+        "&a {b: *a}",
+    ]
 )
 
 
@@ -66,8 +124,22 @@ def check_yaml(text: str) -> None:
 
 
 _NAMES = st.sampled_from(["a", "b", "c", "", "a b", "&lt;"])
-_ATTRS = st.sampled_from(["xyz", "rpy", "size", "radius", "length", "scale", "lower", "upper",
-                          "value", "multiplier", "offset", "filename"])
+_ATTRS = st.sampled_from(
+    [
+        "xyz",
+        "rpy",
+        "size",
+        "radius",
+        "length",
+        "scale",
+        "lower",
+        "upper",
+        "value",
+        "multiplier",
+        "offset",
+        "filename",
+    ]
+)
 
 
 @st.composite
@@ -75,16 +147,28 @@ def _urdf(draw: st.DrawFn) -> bytes:
     parts = ['<robot name="r">']
     for _ in range(draw(st.integers(0, 5))):
         geom = draw(st.sampled_from(["box", "cylinder", "sphere", "mesh", "nothing"]))
-        attrs = " ".join(f'{draw(_ATTRS)}="{draw(NUMBERS)}"' for _ in range(draw(st.integers(0, 3))))
+        attrs = " ".join(
+            f'{draw(_ATTRS)}="{draw(NUMBERS)}"' for _ in range(draw(st.integers(0, 3)))
+        )
         origin = f'<origin xyz="{draw(NUMBERS)}" rpy="{draw(NUMBERS)}"/>'
         parts.append(
             f'<link name="{draw(_NAMES)}"><collision>{origin}<geometry><{geom} {attrs}/>'
             "</geometry></collision></link>"
         )
     for _ in range(draw(st.integers(0, 5))):
-        jtype = draw(st.sampled_from(["fixed", "revolute", "prismatic", "continuous", "floating", "x"]))
-        extra = draw(st.sampled_from(["", '<axis xyz="0 0 0"/>', '<mimic joint="j"/>',
-                                      '<limit lower="nan" upper="1" effort="1" velocity="1"/>']))
+        jtype = draw(
+            st.sampled_from(["fixed", "revolute", "prismatic", "continuous", "floating", "x"])
+        )
+        extra = draw(
+            st.sampled_from(
+                [
+                    "",
+                    '<axis xyz="0 0 0"/>',
+                    '<mimic joint="j"/>',
+                    '<limit lower="nan" upper="1" effort="1" velocity="1"/>',
+                ]
+            )
+        )
         parts.append(
             f'<joint name="{draw(_NAMES)}" type="{jtype}"><parent link="{draw(_NAMES)}"/>'
             f'<child link="{draw(_NAMES)}"/><origin xyz="{draw(NUMBERS)}"/>{extra}</joint>'
@@ -109,12 +193,40 @@ def check_urdf(data: bytes) -> None:
 
 
 _MESH_LINES = st.sampled_from(
-    ["solid x", "facet normal 0 0 1", "outer loop", "vertex 0 0 0", "vertex 1 0 0", "vertex nan 0 0",
-     "endloop", "endfacet", "endsolid", "v 0 0 0", "v 1 0 0", "v 0 1 0", "v nan 1 0", "f 1 2 3",
-     "f 1 1 1", "f 5 6 7", "f -1 -2 -3", "vn 0 0 1", "ply", "format ascii 1.0",
-     "format binary_little_endian 1.0", "element vertex 3", "element vertex 99999999",
-     "element face 1", "property float x", "property float y", "property float z",
-     "property list uchar int vertex_indices", "end_header", "0 0 0", "3 0 1 2", "1 2"]
+    [
+        "solid x",
+        "facet normal 0 0 1",
+        "outer loop",
+        "vertex 0 0 0",
+        "vertex 1 0 0",
+        "vertex nan 0 0",
+        "endloop",
+        "endfacet",
+        "endsolid",
+        "v 0 0 0",
+        "v 1 0 0",
+        "v 0 1 0",
+        "v nan 1 0",
+        "f 1 2 3",
+        "f 1 1 1",
+        "f 5 6 7",
+        "f -1 -2 -3",
+        "vn 0 0 1",
+        "ply",
+        "format ascii 1.0",
+        "format binary_little_endian 1.0",
+        "element vertex 3",
+        "element vertex 99999999",
+        "element face 1",
+        "property float x",
+        "property float y",
+        "property float z",
+        "property list uchar int vertex_indices",
+        "end_header",
+        "0 0 0",
+        "3 0 1 2",
+        "1 2",
+    ]
 )
 
 

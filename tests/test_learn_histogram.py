@@ -26,8 +26,11 @@ def test_pose_from_matches_exact_masks(kitchen_kb, instance):
         assert isinstance(f, Frame)
         for k, g in enumerate(f.gt):
             if g.instance == instance:
-                exact.append(Sample(f.bgr, read_mask(root / "mask_visib" / f"{f.im_id:06d}_{k:06d}.png",
-                                                     10**7)))
+                exact.append(
+                    Sample(
+                        f.bgr, read_mask(root / "mask_visib" / f"{f.im_id:06d}_{k:06d}.png", 10**7)
+                    )
+                )
     from_masks = learn(exact, layout)
     d = float(bhattacharyya(from_pose.values[None], from_masks.values[None])[0])
     assert d < 0.1, d

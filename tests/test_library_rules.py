@@ -21,7 +21,11 @@ def test_library_never_prints_and_only_cli_imports_typer():
             if isinstance(node, ast.Call) and getattr(node.func, "id", None) == "print":
                 assert in_cli, f"{path}:{node.lineno} prints"
             if isinstance(node, (ast.Import, ast.ImportFrom)):
-                names = [a.name for a in node.names] if isinstance(node, ast.Import) else [node.module or ""]
+                names = (
+                    [a.name for a in node.names]
+                    if isinstance(node, ast.Import)
+                    else [node.module or ""]
+                )
                 if any(n.split(".")[0] in ("typer", "rich") for n in names):
                     assert in_cli, f"{path}:{node.lineno} imports typer/rich outside kbtool.cli"
 

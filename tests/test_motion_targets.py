@@ -99,7 +99,9 @@ def test_close_grasps_the_lever_where_open_left_it(kitchen_kb, humanoid):
     opened = plan(kitchen_kb, rm, "water_outlet", "open")
     assert opened.object_joints == {"lever_joint": pytest.approx(0.5)}
     lever_open = next(k for k in opened.keys if k.label == "manipulate[2]").targets["right"]
-    closed = plan(kitchen_kb, rm, "water_outlet", "close", articulation={"water_outlet": opened.object_joints})
+    closed = plan(
+        kitchen_kb, rm, "water_outlet", "close", articulation={"water_outlet": opened.object_joints}
+    )
     assert closed.object_joints == {"lever_joint": pytest.approx(0.0)}
     at_grasp = next(k for k in closed.keys if k.label == "grasp").targets["right"]
     np.testing.assert_allclose(at_grasp, lever_open, atol=1e-9)
@@ -115,13 +117,21 @@ def test_a_motion_past_the_joint_limit_is_refused_and_flagged_by_validate(kitche
     from kbtool.knowledge.validate import validate
 
     f = kitchen_copy / "objects" / "water_outlet.yaml"
-    f.write_text(f.read_text().replace("{t: 1.5, joints: {lever_joint: 0.0}}",
-                                       "{t: 1.5, joints: {lever_joint: -0.5}}"))
+    f.write_text(
+        f.read_text().replace(
+            "{t: 1.5, joints: {lever_joint: 0.0}}", "{t: 1.5, joints: {lever_joint: -0.5}}"
+        )
+    )
     report = validate(kitchen_copy)
     d = next(d for d in report.diagnostics if d.code == "joint-limit")
     assert d.path.name == "water_outlet.yaml" and "outside its URDF limits [0.0, 0.7]" in d.problem
-    assert d.line == f.read_text().splitlines().index(
-        next(x for x in f.read_text().splitlines() if "-0.5" in x)) + 1
+    assert (
+        d.line
+        == f.read_text()
+        .splitlines()
+        .index(next(x for x in f.read_text().splitlines() if "-0.5" in x))
+        + 1
+    )
     from kbtool.errors import KnowledgeError
 
     with pytest.raises(KnowledgeError, match="joint-limit"):

@@ -10,14 +10,18 @@ from kbtool.sensors.opencv_storage import read_opencv_calibration
 
 
 def _mat(name, rows, cols, data):
-    return (f"{name}: !!opencv-matrix\n  rows: {rows}\n  cols: {cols}\n  dt: d\n"
-            f"  data: [{', '.join(map(str, data))}]\n")
+    return (
+        f"{name}: !!opencv-matrix\n  rows: {rows}\n  cols: {cols}\n  dt: d\n"
+        f"  data: [{', '.join(map(str, data))}]\n"
+    )
 
 
-GOOD = ("%YAML:1.0\n---\nimage_width: 640\nimage_height: 480\ncamera_name: left\n"
-        + _mat("camera_matrix", 3, 3, [500, 0, 320, 0, 500, 240, 0, 0, 1])
-        + "distortion_model: plumb_bob\n"
-        + _mat("distortion_coefficients", 1, 5, [0.1, 0, 0, 0, 0]))
+GOOD = (
+    "%YAML:1.0\n---\nimage_width: 640\nimage_height: 480\ncamera_name: left\n"
+    + _mat("camera_matrix", 3, 3, [500, 0, 320, 0, 500, 240, 0, 0, 1])
+    + "distortion_model: plumb_bob\n"
+    + _mat("distortion_coefficients", 1, 5, [0.1, 0, 0, 0, 0])
+)
 
 
 def test_reads_a_good_file(tmp_path):

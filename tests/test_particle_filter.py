@@ -52,10 +52,11 @@ def test_converges_on_a_toy_likelihood():
 
     def loglik(T):
         d = np.linalg.norm(T[:, :3, 3] - target, axis=1)
-        return -d**2 / (2 * 0.01**2)
+        return -(d**2) / (2 * 0.01**2)
 
-    p, est = run_filter(p, space, loglik, FilterSettings(iterations=20, pos_sigma=0.03,
-                                                         max_std_position=0.005), rng)
+    p, est = run_filter(
+        p, space, loglik, FilterSettings(iterations=20, pos_sigma=0.03, max_std_position=0.005), rng
+    )
     assert np.linalg.norm(est.T_world_object[:3, 3] - target) < 0.005
     assert np.all(est.std <= 0.01) and est.iterations <= 20
 
@@ -64,16 +65,21 @@ def test_6dof_rotation_estimate():
     rng = np.random.default_rng(4)
     R_true = rpy_to_matrix([0.4, -0.3, 1.2])
     space = StateSpace("6dof")
-    p = init_gaussian(make_transform(rpy_to_matrix([0.2, -0.1, 1.0]), [0, 0, 0]), space, 1500,
-                      0.005, 0.3, rng)
+    p = init_gaussian(
+        make_transform(rpy_to_matrix([0.2, -0.1, 1.0]), [0, 0, 0]), space, 1500, 0.005, 0.3, rng
+    )
 
     def loglik(T):
         c = (np.trace(np.einsum("ji,njk->nik", R_true, T[:, :3, :3]), axis1=1, axis2=2) - 1) / 2
         ang = np.arccos(np.clip(c, -1, 1))
-        return -ang**2 / (2 * 0.03**2) - np.sum(T[:, :3, 3] ** 2, axis=1) / (2 * 0.01**2)
+        return -(ang**2) / (2 * 0.03**2) - np.sum(T[:, :3, 3] ** 2, axis=1) / (2 * 0.01**2)
 
-    p, est = run_filter(p, space, loglik, FilterSettings(iterations=25, pos_sigma=0.005,
-                                                         rot_sigma=0.15, max_std_rotation=0.03),
-                        rng)
+    p, est = run_filter(
+        p,
+        space,
+        loglik,
+        FilterSettings(iterations=25, pos_sigma=0.005, rot_sigma=0.15, max_std_rotation=0.03),
+        rng,
+    )
     c = (np.trace(R_true.T @ est.T_world_object[:3, :3]) - 1) / 2
     assert np.degrees(np.arccos(np.clip(c, -1, 1))) < 4

@@ -16,8 +16,17 @@ def test_relative_reference_inside_root(tmp_path):
     assert resolve_reference("../meshes/cup.stl", ref, tmp_path) == tmp_path / "meshes" / "cup.stl"
 
 
-@pytest.mark.parametrize("bad", ["/etc/passwd", "../../etc/passwd", "../outside.stl",
-                                 "C:\\Windows\\win.ini", "package://x/y.stl", "file:///etc/passwd"])
+@pytest.mark.parametrize(
+    "bad",
+    [
+        "/etc/passwd",
+        "../../etc/passwd",
+        "../outside.stl",
+        "C:\\Windows\\win.ini",
+        "package://x/y.stl",
+        "file:///etc/passwd",
+    ],
+)
 def test_escapes_are_refused(tmp_path, bad):
     root = tmp_path / "kb"
     root.mkdir()
@@ -37,7 +46,10 @@ def test_symlink_out_of_the_root_is_refused(tmp_path):
 def test_allow_outside(tmp_path):
     root = tmp_path / "kb"
     root.mkdir()
-    assert resolve_reference("../x.stl", root / "o.yaml", root, allow_outside=True) == tmp_path / "x.stl"
+    assert (
+        resolve_reference("../x.stl", root / "o.yaml", root, allow_outside=True)
+        == tmp_path / "x.stl"
+    )
     assert resolve_reference("/etc/passwd", root / "o.yaml", root, allow_outside=True).is_absolute()
 
 

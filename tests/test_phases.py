@@ -37,14 +37,16 @@ def test_grasp_keys_are_timed_by_the_phase_timing():
 def test_the_other_hand_stays_closed_while_it_holds_and_lets_go_last():
     held = HandTarget("right", _T(0, -0.3, 1))
     hands = TaskHands("left", None, "right", (held,))
-    rel = release_keys(PhaseTiming(), 5.0, hands, _T(0, 0.2, 1), np.array([-1.0, 0, 0]), 0.08,
-                       _T(), True)
+    rel = release_keys(
+        PhaseTiming(), 5.0, hands, _T(0, 0.2, 1), np.array([-1.0, 0, 0]), 0.08, _T(), True
+    )
     assert [k.label for k in rel] == ["release", "retreat"] and rel[1].t == pytest.approx(6.5)
     assert rel[0].grippers == (("left", False), ("right", True))
     np.testing.assert_allclose(rel[1].hands[0].T_world_grasp[:3, 3], [-0.08, 0.2, 1])
     back = HandTarget("right", _T(0, -0.3, 0.9))
-    last = hold_release_keys(PhaseTiming(), 6.5, hands, rel[1].hands[0].T_world_grasp, back,
-                             _T(), True)
+    last = hold_release_keys(
+        PhaseTiming(), 6.5, hands, rel[1].hands[0].T_world_grasp, back, _T(), True
+    )
     assert [k.label for k in last] == ["hold:release", "hold:retreat"]
     assert all(k.grippers[1] == ("right", False) for k in last)
     assert last[1].hands[1] is back
@@ -52,15 +54,22 @@ def test_the_other_hand_stays_closed_while_it_holds_and_lets_go_last():
 
 def test_hold_keys_keep_the_task_hand_hanging_softly():
     hanging = HandTarget("left", _T(0, 0.3, 0.8), soft=True)
-    keys = hold_keys(PhaseTiming(), 0.0, HandTarget("right", _T(0.5, -0.2, 1)),
-                     np.array([1.0, 0, 0]), 0.1, hanging)
+    keys = hold_keys(
+        PhaseTiming(),
+        0.0,
+        HandTarget("right", _T(0.5, -0.2, 1)),
+        np.array([1.0, 0, 0]),
+        0.1,
+        hanging,
+    )
     assert [k.t for k in keys] == pytest.approx([1.0, 2.0, 2.5])
     assert all(k.soft == (hanging,) and k.hands[0].hand == "right" for k in keys)
 
 
 def test_putting_down_comes_from_above_and_rests_only_at_the_end():
-    keys = arrival_keys(PhaseTiming(), 0.0, TaskHands("left"), np.eye(4), _T(1, 1, 1), "place",
-                        put_down=True)
+    keys = arrival_keys(
+        PhaseTiming(), 0.0, TaskHands("left"), np.eye(4), _T(1, 1, 1), "place", put_down=True
+    )
     assert [k.label for k in keys] == ["place:above", "place:down"]
     assert keys[0].T_obj[2, 3] == pytest.approx(1.05) and not keys[0].resting and keys[1].resting
     assert rests(_T(1, 1, 1), [_T(1, 1, 1)]) and not rests(_T(1, 1, 1.01), [_T(1, 1, 1)])

@@ -45,9 +45,13 @@ def test_target_2m_away_is_out_of_reach(kitchen_copy, humanoid):
     from kbtool.knowledge.knowledge_base import load_knowledge
 
     env = kitchen_copy / "environment.yaml"
-    env.write_text(env.read_text().replace(
-        "  - {name: home, xy: [0.0, 0.0], yaw: 0.0}\n",
-        "  - {name: home, xy: [0.0, 0.0], yaw: 0.0}\n  - {name: far, xy: [-1.0, 0.3], yaw: 0.0}\n"))
+    env.write_text(
+        env.read_text().replace(
+            "  - {name: home, xy: [0.0, 0.0], yaw: 0.0}\n",
+            "  - {name: home, xy: [0.0, 0.0], yaw: 0.0}\n"
+            "  - {name: far, xy: [-1.0, 0.3], yaw: 0.0}\n",
+        )
+    )
     kb = load_knowledge(kitchen_copy)
     with pytest.raises(PlanningError) as e:
         plan(kb, load_robot_model(humanoid), "tea_bottle", "pour", spot="far")
@@ -78,10 +82,14 @@ def test_motion_through_the_counter_collides(kitchen_copy, humanoid):
     from kbtool.knowledge.knowledge_base import load_knowledge
 
     cup = kitchen_copy / "objects" / "cup.yaml"
-    cup.write_text(cup.read_text().replace(
-        "    - name: wash\n",
-        "    - name: plunge\n      keyframes:\n        - {t: 0.0, pose: {xyz: [0.0, 0.0, 0.0]}}\n"
-        "        - {t: 1.0, pose: {xyz: [0.0, 0.0, -0.12]}}\n    - name: wash\n"))
+    cup.write_text(
+        cup.read_text().replace(
+            "    - name: wash\n",
+            "    - name: plunge\n      keyframes:\n"
+            "        - {t: 0.0, pose: {xyz: [0.0, 0.0, 0.0]}}\n"
+            "        - {t: 1.0, pose: {xyz: [0.0, 0.0, -0.12]}}\n    - name: wash\n",
+        )
+    )
     kb = load_knowledge(kitchen_copy)
     with pytest.raises(PlanningError) as e:
         plan(kb, load_robot_model(humanoid), "cup", "plunge")
@@ -118,7 +126,6 @@ def test_pour_holding_the_cup_with_the_other_hand(kitchen_kb, humanoid):
     assert np.linalg.norm(back) == pytest.approx(0.08, abs=1e-6)  # the cup's retreat
 
 
-
 def test_the_first_handle_that_plans_is_taken(kitchen_copy, humanoid):
     """The cup's body handle, moved into the counter, cannot be grasped: the rim is."""
     from kbtool.knowledge.knowledge_base import load_knowledge
@@ -126,20 +133,26 @@ def test_the_first_handle_that_plans_is_taken(kitchen_copy, humanoid):
     cup = kitchen_copy / "objects" / "cup.yaml"
     text = cup.read_text()
     assert "    pose: {xyz: [0.0, 0.0, 0.07]}\n    hand: either" in text
-    cup.write_text(text.replace("    pose: {xyz: [0.0, 0.0, 0.07]}\n    hand: either",
-                                "    pose: {xyz: [0.0, 0.0, -0.3]}\n    hand: either"))
+    cup.write_text(
+        text.replace(
+            "    pose: {xyz: [0.0, 0.0, 0.07]}\n    hand: either",
+            "    pose: {xyz: [0.0, 0.0, -0.3]}\n    hand: either",
+        )
+    )
     rm = load_robot_model(humanoid)
     p = plan(load_knowledge(kitchen_copy), rm, "cup", "wash")
     assert p.handle == "rim" and plan_json(rm, p, 20.0)["handle"] == "rim"
     check_plan_by_fk(rm, p)
     # a motion that names its handles is held to them; every failure is reported
-    cup.write_text(cup.read_text().replace("    - name: wash\n",
-                                           "    - name: wash\n      handles: [body]\n"))
+    cup.write_text(
+        cup.read_text().replace("    - name: wash\n", "    - name: wash\n      handles: [body]\n")
+    )
     with pytest.raises(PlanningError) as e:
         plan(load_knowledge(kitchen_copy), rm, "cup", "wash")
     assert "other handles" not in (e.value.hint or "")
-    rimless = cup.read_text().replace("pose: {xyz: [0.0, 0.0, 0.10], rpy:",
-                                      "pose: {xyz: [0.0, 0.0, -0.25], rpy:")
+    rimless = cup.read_text().replace(
+        "pose: {xyz: [0.0, 0.0, 0.10], rpy:", "pose: {xyz: [0.0, 0.0, -0.25], rpy:"
+    )
     cup.write_text(rimless.replace("      handles: [body]\n", ""))
     with pytest.raises(PlanningError) as e:
         plan(load_knowledge(kitchen_copy), rm, "cup", "wash")

@@ -71,13 +71,20 @@ def test_two_crossing_planes_and_an_end_pin_everything():
     """Top, front face and a side face (a table corner): no weak direction."""
     rng = np.random.default_rng(6)
     top = np.column_stack([rng.uniform(-0.5, 0.5, (300, 2)), np.full(300, 0.75)])
-    front = np.column_stack([np.full(300, -0.5), rng.uniform(-0.35, 0.35, 300),
-                             rng.uniform(0.0, 0.75, 300)])
-    side = np.column_stack([rng.uniform(-0.5, 0.5, 300), np.full(300, -0.35),
-                            rng.uniform(0.0, 0.75, 300)])
+    front = np.column_stack(
+        [np.full(300, -0.5), rng.uniform(-0.35, 0.35, 300), rng.uniform(0.0, 0.75, 300)]
+    )
+    side = np.column_stack(
+        [rng.uniform(-0.5, 0.5, 300), np.full(300, -0.35), rng.uniform(0.0, 0.75, 300)]
+    )
     pts = np.concatenate([top, front, side])
-    normals = np.concatenate([np.tile([0, 0, 1.0], (300, 1)), np.tile([-1.0, 0, 0], (300, 1)),
-                              np.tile([0, -1.0, 0], (300, 1))])
+    normals = np.concatenate(
+        [
+            np.tile([0, 0, 1.0], (300, 1)),
+            np.tile([-1.0, 0, 0], (300, 1)),
+            np.tile([0, -1.0, 0], (300, 1)),
+        ]
+    )
     H = depth_information(pts, normals, np.array([-1.2, -0.8, 1.4]), 0.01)
     obs = observability(H, list(range(6)), (0.05, 0.05), (0.02, 0.02))
     assert obs.reasons == []

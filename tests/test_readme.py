@@ -1,4 +1,4 @@
-"""The README's examples run as written: the library script, and the quick start through `kbtool`."""
+"""The README's examples run as written: the library script, and the quick start (`kbtool`)."""
 
 from __future__ import annotations
 

@@ -1,4 +1,4 @@
-"""kbtool.viewer.recognition_scene: frames of ``kbtool recognize --dump-particles`` as primitives."""
+"""kbtool.viewer.recognition_scene: ``kbtool recognize --dump-particles`` frames as primitives."""
 
 from __future__ import annotations
 

@@ -83,8 +83,13 @@ def test_failure_leaves_nothing_behind(tmp_path, kitchen_kb, humanoid):
         raise RuntimeError("interrupted")
 
     with pytest.raises(RuntimeError):
-        render_image_set(kitchen_kb, humanoid, RenderOptions(layout="mono", frames=2),
-                         tmp_path / "y", progress=boom)
+        render_image_set(
+            kitchen_kb,
+            humanoid,
+            RenderOptions(layout="mono", frames=2),
+            tmp_path / "y",
+            progress=boom,
+        )
     assert list(tmp_path.iterdir()) == []
 
 
@@ -106,17 +111,24 @@ def test_texture_image_is_projected(tmp_path, humanoid):
     kb_dir = tmp_path / "kitchen"
     shutil.copytree(KITCHEN, kb_dir, ignore=shutil.ignore_patterns("state"))
     obj = kb_dir / "objects" / "bar_counter.yaml"
-    obj.write_text(obj.read_text().replace(
-        "  color: [0.55, 0.38, 0.22]",
-        "  color: [0.55, 0.38, 0.22]\n  texture: ../tiles.png\n  texture_size: [0.2, 0.2]"))
+    obj.write_text(
+        obj.read_text().replace(
+            "  color: [0.55, 0.38, 0.22]",
+            "  color: [0.55, 0.38, 0.22]\n  texture: ../tiles.png\n  texture_size: [0.2, 0.2]",
+        )
+    )
     report = validate(kb_dir)
     assert [d.code for d in report.errors] == ["missing-file"]
     tiles = np.zeros((64, 64, 3), np.uint8)
     tiles[..., 0] = 230  # blue in BGR
     write_color(kb_dir / "tiles.png", tiles)
     kb = load_knowledge(kb_dir)
-    out = render_image_set(kb, humanoid, RenderOptions(layout="mono", frames=1, hide=["cup", "tea_bottle"]),
-                           tmp_path / "set").out
+    out = render_image_set(
+        kb,
+        humanoid,
+        RenderOptions(layout="mono", frames=1, hide=["cup", "tea_bottle"]),
+        tmp_path / "set",
+    ).out
     img = read_color(out / "images" / "000000.png", 10**7)
     centre = img[240, 320].astype(int)
     assert centre[0] > centre[2] + 40  # the counter top is blue now, not brown
@@ -147,8 +159,18 @@ def _start_render(tmp_path):
     from .conftest import KITCHEN, ROBOTS
 
     p = subprocess.Popen(
-        [sys.executable, "-c", _RENDER, str(KITCHEN), str(ROBOTS / "kbhumanoid.yaml"),
-         str(tmp_path / "set")], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+        [
+            sys.executable,
+            "-c",
+            _RENDER,
+            str(KITCHEN),
+            str(ROBOTS / "kbhumanoid.yaml"),
+            str(tmp_path / "set"),
+        ],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+    )
     assert p.stdout.readline().startswith("frame"), p.stderr.read()
     assert [x.name for x in tmp_path.iterdir() if x.name.startswith(".set.")]  # the hidden set
     return p
@@ -172,8 +194,9 @@ def test_issue12_item13_sigkill_leftovers_are_cleaned_by_the_next_render(
     p.kill()
     p.wait(timeout=60)
     assert [x.name for x in tmp_path.iterdir()][0].startswith(".set.")
-    render_image_set(kitchen_kb, humanoid, RenderOptions(layout="mono", frames=1),
-                     tmp_path / "next")
+    render_image_set(
+        kitchen_kb, humanoid, RenderOptions(layout="mono", frames=1), tmp_path / "next"
+    )
     assert [x.name for x in tmp_path.iterdir()] == ["next"]
 
 
@@ -188,20 +211,24 @@ def test_issue12_item9_full_disk_is_a_clear_error_and_no_half_set(
 
     monkeypatch.setattr(sw, "write_mask", full)
     with pytest.raises(WriteError) as e:
-        render_image_set(kitchen_kb, humanoid, RenderOptions(layout="mono", frames=1),
-                         tmp_path / "set")
+        render_image_set(
+            kitchen_kb, humanoid, RenderOptions(layout="mono", frames=1), tmp_path / "set"
+        )
     assert e.value.code == "write-failed" and "No space left" in e.value.problem
     assert list(tmp_path.iterdir()) == []
 
 
-@pytest.mark.parametrize("kw,key", [
-    ({"direction": (0.0, 0.0, 0.0)}, "--light-dir"),
-    ({"direction": (float("nan"), 0.0, 1.0)}, "--light-dir"),
-    ({"intensity": 0.0, "ambient": 0.0}, "--light-intensity"),
-    ({"color": (0.0, 0.0, 0.0)}, "--light-intensity"),
-    ({"color": (1.0, -1.0, 1.0)}, "--light-color"),
-    ({"ambient": float("inf")}, "--ambient"),
-])
+@pytest.mark.parametrize(
+    "kw,key",
+    [
+        ({"direction": (0.0, 0.0, 0.0)}, "--light-dir"),
+        ({"direction": (float("nan"), 0.0, 1.0)}, "--light-dir"),
+        ({"intensity": 0.0, "ambient": 0.0}, "--light-intensity"),
+        ({"color": (0.0, 0.0, 0.0)}, "--light-intensity"),
+        ({"color": (1.0, -1.0, 1.0)}, "--light-color"),
+        ({"ambient": float("inf")}, "--ambient"),
+    ],
+)
 def test_issue12_item10_degenerate_render_light_is_refused(kw, key):
     from kbtool.scene.shading import Lighting
 

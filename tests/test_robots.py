@@ -31,8 +31,11 @@ def test_urdf_is_not_stale():
 
 
 def test_generator_check_flag():
-    out = subprocess.run([sys.executable, str(ROBOTS / "kbhumanoid" / "generate_urdf.py"), "--check"],
-                         capture_output=True, text=True)
+    out = subprocess.run(
+        [sys.executable, str(ROBOTS / "kbhumanoid" / "generate_urdf.py"), "--check"],
+        capture_output=True,
+        text=True,
+    )
     assert out.returncode == 0, out.stdout
 
 
@@ -69,7 +72,9 @@ def test_half_sitting_puts_the_soles_on_the_floor(humanoid):
         T = data.oMf[model.getFrameId(foot.frame)]
         assert abs(T.translation[2]) < 1e-4
         np.testing.assert_allclose(T.rotation, np.eye(3), atol=1e-9)
-    assert np.all(q[7:] >= model.lowerPositionLimit[7:]) and np.all(q[7:] <= model.upperPositionLimit[7:])
+    assert np.all(q[7:] >= model.lowerPositionLimit[7:]) and np.all(
+        q[7:] <= model.upperPositionLimit[7:]
+    )
 
 
 def test_stereo_cameras_7cm_apart_and_optical(humanoid):
@@ -108,7 +113,9 @@ def test_talos_profile_against_example_robot_data():
     model = pin.buildModelFromUrdf(str(files.urdf), pin.JointModelFreeFlyer())
     for frame in [h.frame for h in profile.hands] + [f.frame for f in profile.feet]:
         assert model.existFrame(frame)
-    mesh = files.resolve_uri("package://example-robot-data/robots/talos_data/meshes/torso/torso_2.STL")
+    mesh = files.resolve_uri(
+        "package://example-robot-data/robots/talos_data/meshes/torso/torso_2.STL"
+    )
     assert mesh.is_file()
 
 
@@ -122,8 +129,9 @@ def test_posture_weights(tmp_path):
     rm = load_robot_model(load_robot(ROBOTS / "kbhumanoid.yaml"))
     rm.robot.profile.posture_weights.update({"*_knee": 4.0, "l_*": 2.0})
     cost = posture_costs(rm, 1e-3)
-    by_name = {rm.model.names[j]: cost[rm.model.joints[j].idx_v - 6]
-               for j in range(2, rm.model.njoints)}
+    by_name = {
+        rm.model.names[j]: cost[rm.model.joints[j].idx_v - 6] for j in range(2, rm.model.njoints)
+    }
     assert by_name["r_knee"] == pytest.approx(4e-3)
     assert by_name["l_knee"] == pytest.approx(2e-3)  # the last matching pattern wins
     assert by_name["r_elbow"] == pytest.approx(1e-3)

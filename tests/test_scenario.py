@@ -70,7 +70,12 @@ def test_paper_demo_plans_every_step(kitchen_kb, humanoid, tmp_path):
     assert report.ok, [s.error for s in report.steps]
     check_demo_physics(kitchen_kb, load_robot_model(humanoid), report, tmp_path)
     assert [s.name for s in report.steps] == [
-        "pour_tea", "carry_cup_to_sink", "open_water", "wash_cup", "close_water"]
+        "pour_tea",
+        "carry_cup_to_sink",
+        "open_water",
+        "wash_cup",
+        "close_water",
+    ]
     rm = load_robot_model(humanoid)
     for step in report.steps:
         check_plan_by_fk(rm, step.plan)
@@ -106,16 +111,20 @@ def test_scenario_names_are_checked_by_validate(kitchen_copy):
     )
     r = CliRunner().invoke(app, ["validate", str(kitchen_copy)])
     assert r.exit_code == 1
-    for where, hint in [("bad.yaml:7:13", "'wash'"), ("bad.yaml:10:11", "'kettle'"),
-                        ("bad.yaml:11:22", "'bar_counter/top'"),
-                        ("bad.yaml:11:45", "'bar_counter/front'"),
-                        ("bad.yaml:15:26", "'water_flow'"),
-                        ("bad.yaml:18:43", "|x| <= 0.25")]:
+    for where, hint in [
+        ("bad.yaml:7:13", "'wash'"),
+        ("bad.yaml:10:11", "'kettle'"),
+        ("bad.yaml:11:22", "'bar_counter/top'"),
+        ("bad.yaml:11:45", "'bar_counter/front'"),
+        ("bad.yaml:15:26", "'water_flow'"),
+        ("bad.yaml:18:43", "|x| <= 0.25"),
+    ]:
         line = next((ln for ln in r.output.splitlines() if where in ln), None)
         assert line is not None and hint in line, (where, r.output)
     bad = kitchen_copy / "scenarios" / "bad.yaml"
-    bad.write_text("kind: scenario\nname: bad\nenvironment: kitchen\n"
-                   "steps: [{name: a, object: cup}]\n")
+    bad.write_text(
+        "kind: scenario\nname: bad\nenvironment: kitchen\nsteps: [{name: a, object: cup}]\n"
+    )
     with pytest.raises(KnowledgeError, match="give a 'motion', a 'place'"):
         read_scenario(bad)
 
@@ -128,15 +137,30 @@ def test_scenario_errors(kitchen_kb, humanoid, tmp_path):
     with pytest.raises(KnowledgeError) as e:
         read_scenario(bad)
     assert e.value.line == 4 and e.value.key == "steps"
-    bad.write_text("kind: scenario\nname: x\nenvironment: bathroom\n"
-                   "steps: [{name: a, object: cup, motion: wash}]\n")
+    bad.write_text(
+        "kind: scenario\nname: x\nenvironment: bathroom\n"
+        "steps: [{name: a, object: cup, motion: wash}]\n"
+    )
     with pytest.raises(UsageError, match="not 'kitchen'"):
         run_scenario(kitchen_kb, load_robot_model(humanoid), read_scenario(bad), None)
 
 
 def test_cli_scenario(tmp_path):
-    r = CliRunner().invoke(app, ["plan", "--scenario", str(DEMO), "--images", str(SAMPLE),
-                                 "--out", str(tmp_path), "--no-pictures", "--format", "json"])
+    r = CliRunner().invoke(
+        app,
+        [
+            "plan",
+            "--scenario",
+            str(DEMO),
+            "--images",
+            str(SAMPLE),
+            "--out",
+            str(tmp_path),
+            "--no-pictures",
+            "--format",
+            "json",
+        ],
+    )
     assert r.exit_code == 0, r.output
     assert (tmp_path / "01_pour_tea" / "plan.json").is_file()
     r = CliRunner().invoke(app, ["plan"])

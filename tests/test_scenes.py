@@ -1,4 +1,4 @@
-"""kbtool.reports.scenes: a render scene as GLB that trimesh reads back with its nodes and colours."""
+"""kbtool.reports.scenes: a render scene as GLB that trimesh reads back, nodes and colours."""
 
 from __future__ import annotations
 
@@ -12,8 +12,12 @@ from kbtool.scene.renderables import Renderable, merge
 
 
 def _scene():
-    box = Renderable("box", trimesh.creation.box((0.1, 0.2, 0.3)), np.array([1.0, 0.0, 0.0]), np.eye(4))
-    ball = Renderable("ball", trimesh.creation.icosphere(1, 0.05), np.array([0.0, 0.5, 0.0]), np.eye(4))
+    box = Renderable(
+        "box", trimesh.creation.box((0.1, 0.2, 0.3)), np.array([1.0, 0.0, 0.0]), np.eye(4)
+    )
+    ball = Renderable(
+        "ball", trimesh.creation.icosphere(1, 0.05), np.array([0.0, 0.5, 0.0]), np.eye(4)
+    )
     return merge([box, ball])
 
 

@@ -54,18 +54,22 @@ def test_pose_forms():
     np.testing.assert_allclose(p.matrix(), q.matrix(), atol=1e-12)
     back = Pose.from_matrix(p.matrix())
     np.testing.assert_allclose(back.matrix(), p.matrix(), atol=1e-12)
-    np.testing.assert_allclose(Pose.from_matrix(p.matrix(), use_quat=True).matrix(), p.matrix(),
-                               atol=1e-12)
+    np.testing.assert_allclose(
+        Pose.from_matrix(p.matrix(), use_quat=True).matrix(), p.matrix(), atol=1e-12
+    )
 
 
-@pytest.mark.parametrize("bad", [
-    {"quat": [0, 0, 0, 0]},
-    {"quat": [0, 0, 0.5, 0.5]},
-    {"rpy": [0, 0, 0], "quat": [0, 0, 0, 1]},
-    {"xyz": [0, 0]},
-    {"xyz": [0, 0, float("nan")]},
-    {"rpy": [0, 0, 0], "scale": 2},
-])
+@pytest.mark.parametrize(
+    "bad",
+    [
+        {"quat": [0, 0, 0, 0]},
+        {"quat": [0, 0, 0.5, 0.5]},
+        {"rpy": [0, 0, 0], "quat": [0, 0, 0, 1]},
+        {"xyz": [0, 0]},
+        {"xyz": [0, 0, float("nan")]},
+        {"rpy": [0, 0, 0], "scale": 2},
+    ],
+)
 def test_pose_rejects(bad):
     with pytest.raises(ValidationError):
         Pose.model_validate(bad)
@@ -73,7 +77,9 @@ def test_pose_rejects(bad):
 
 def test_motion_times_must_increase():
     with pytest.raises(ValidationError, match="increase strictly"):
-        Motion.model_validate({"name": "m", "keyframes": [{"t": 1, "pose": {}}, {"t": 1, "pose": {}}]})
+        Motion.model_validate(
+            {"name": "m", "keyframes": [{"t": 1, "pose": {}}, {"t": 1, "pose": {}}]}
+        )
 
 
 def test_histogram_layout_size():
@@ -83,7 +89,12 @@ def test_histogram_layout_size():
 
 def test_defaults_disable_color_and_edges():
     obj = ObjectKnowledge.model_validate(
-        {"kind": "object", "name": "x", "mobility": "fixed", "shape": {"type": "sphere", "radius": 1}}
+        {
+            "kind": "object",
+            "name": "x",
+            "mobility": "fixed",
+            "shape": {"type": "sphere", "radius": 1},
+        }
     )
     assert obj.visual.shape.enabled and not obj.visual.color.enabled
     assert not obj.visual.edges.enabled

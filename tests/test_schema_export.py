@@ -1,4 +1,4 @@
-"""kbtool.knowledge.schema_export: committed schemas are fresh, draft-07 valid, and match the files."""
+"""kbtool.knowledge.schema_export: committed schemas are fresh, draft-07 valid, match the files."""
 
 from __future__ import annotations
 
@@ -16,8 +16,11 @@ from .conftest import REPO
 SCHEMAS = REPO / "schemas"
 MODELINE = re.compile(r"^# yaml-language-server: \$schema=(\S+)$")
 BUNDLED = sorted(
-    p for folder in ("knowledge", "robots", "examples") if (REPO / folder).is_dir()
-    for p in (REPO / folder).rglob("*.y*ml") if "state" not in p.parts
+    p
+    for folder in ("knowledge", "robots", "examples")
+    if (REPO / folder).is_dir()
+    for p in (REPO / folder).rglob("*.y*ml")
+    if "state" not in p.parts
 )
 
 
@@ -57,8 +60,12 @@ def test_bundled_yaml_has_modeline_and_matches_its_schema(path):
 
 def test_schema_rejects_unknown_keys_like_the_models():
     schema = json.loads((SCHEMAS / "object.schema.json").read_text())
-    bad = {"kind": "object", "name": "x", "mobility": "fixed",
-           "shape": {"type": "box", "size": [1, 1, 1], "colour": "red"}}
+    bad = {
+        "kind": "object",
+        "name": "x",
+        "mobility": "fixed",
+        "shape": {"type": "box", "size": [1, 1, 1], "colour": "red"},
+    }
     assert list(jsonschema.Draft7Validator(schema).iter_errors(bad))
     bad["shape"].pop("colour")
     assert not list(jsonschema.Draft7Validator(schema).iter_errors(bad))
@@ -70,8 +77,13 @@ def test_schema_accepts_visual_none_like_the_models():
     from kbtool.knowledge.schema.object import ObjectKnowledge
 
     schema = json.loads((SCHEMAS / "object.schema.json").read_text())
-    doc = {"kind": "object", "name": "x", "mobility": "fixed",
-           "shape": {"type": "box", "size": [1, 1, 1]}, "visual": "none"}
+    doc = {
+        "kind": "object",
+        "name": "x",
+        "mobility": "fixed",
+        "shape": {"type": "box", "size": [1, 1, 1]},
+        "visual": "none",
+    }
     assert not list(jsonschema.Draft7Validator(schema).iter_errors(doc))
     assert ObjectKnowledge.model_validate(doc).visual.occluder_only
     doc["visual"] = "nothing"

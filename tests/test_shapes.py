@@ -21,8 +21,9 @@ from .conftest import KITCHEN
 
 
 def test_primitives_are_placed_by_origin():
-    cyl = primitive_mesh(CylinderShape(type="cylinder", radius=0.04, length=0.1,
-                                       origin={"xyz": [0, 0, 0.05]}))
+    cyl = primitive_mesh(
+        CylinderShape(type="cylinder", radius=0.04, length=0.1, origin={"xyz": [0, 0, 0.05]})
+    )
     np.testing.assert_allclose(cyl.bounds, [[-0.04, -0.04, 0.0], [0.04, 0.04, 0.1]], atol=1e-9)
     assert cyl.is_watertight
     box = primitive_mesh(BoxShape(type="box", size=[1, 2, 3]))
@@ -34,8 +35,9 @@ def test_primitives_are_placed_by_origin():
 def test_mesh_scale_and_origin(tmp_path):
     p = tmp_path / "b.stl"
     trimesh.creation.box(extents=[1, 1, 1]).export(p)
-    m = mesh_shape(MeshShape(type="mesh", file="b.stl", scale=[0.1, 0.2, 0.3],
-                             origin={"xyz": [0, 0, 1]}), p)
+    m = mesh_shape(
+        MeshShape(type="mesh", file="b.stl", scale=[0.1, 0.2, 0.3], origin={"xyz": [0, 0, 1]}), p
+    )
     np.testing.assert_allclose(m.extents, [0.1, 0.2, 0.3])
     np.testing.assert_allclose(m.bounds[0, 2], 1 - 0.15)
 
@@ -56,7 +58,9 @@ def test_mesh_errors(tmp_path):
     with pytest.raises(FileTooLargeError):
         load_mesh_file(p, Limits(max_mesh_bytes=10))
     garbage = tmp_path / "g.ply"
-    garbage.write_text("ply\nformat ascii 1.0\nelement vertex 3\nproperty float x\nend_header\n1 2\n")
+    garbage.write_text(
+        "ply\nformat ascii 1.0\nelement vertex 3\nproperty float x\nend_header\n1 2\n"
+    )
     with pytest.raises(InputFileError, match="cannot be loaded"):
         load_mesh_file(garbage)
     with pytest.raises(InputFileError, match="header"):
@@ -79,6 +83,8 @@ def test_urdf_geometry_follows_configuration():
 
 def test_glb_meshes_load(tmp_path):
     p = tmp_path / "box.glb"
-    p.write_bytes(trimesh.Scene(trimesh.creation.box(extents=[0.1, 0.2, 0.3])).export(file_type="glb"))
+    p.write_bytes(
+        trimesh.Scene(trimesh.creation.box(extents=[0.1, 0.2, 0.3])).export(file_type="glb")
+    )
     m = load_mesh_file(p)
     np.testing.assert_allclose(sorted(m.extents), [0.1, 0.2, 0.3], atol=1e-6)

@@ -21,8 +21,9 @@ def test_exp_log_round_trip_and_product():
     w = w / np.linalg.norm(w, axis=1, keepdims=True) * rng.uniform(0, 3, (50, 1))
     np.testing.assert_allclose(quat_log(quat_exp(w)), w, atol=1e-9)
     a, b = quat_exp(w[:25]), quat_exp(w[25:])
-    np.testing.assert_allclose(quat_to_matrix(quat_multiply(a, b)),
-                               quat_to_matrix(a) @ quat_to_matrix(b), atol=1e-12)
+    np.testing.assert_allclose(
+        quat_to_matrix(quat_multiply(a, b)), quat_to_matrix(a) @ quat_to_matrix(b), atol=1e-12
+    )
     ident = quat_multiply(a, quat_conjugate(a))
     np.testing.assert_allclose(ident, np.tile([0, 0, 0, 1.0], (25, 1)), atol=1e-12)
 

@@ -35,8 +35,9 @@ def test_real_stereo_points_are_accurate(motorcycle):
     kept, within = _accuracy(disp, corners, d)
     assert kept >= 500, kept
     assert within >= 0.90, within
-    ref_kept, ref_within = _accuracy(disp, corners, match_integer_reference(
-        gl, gr, corners, StereoParams(d_max=100)))
+    ref_kept, ref_within = _accuracy(
+        disp, corners, match_integer_reference(gl, gr, corners, StereoParams(d_max=100))
+    )
     assert ref_within < within - 0.05  # the plain integer search is clearly worse
 
 

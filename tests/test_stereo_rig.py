@@ -31,8 +31,15 @@ def test_rectification_with_distortion_and_rotation():
 
     K = np.array([[500.0, 0, 320], [0, 500, 240], [0, 0, 1]])
     D = np.array([0.05, -0.02, 0, 0, 0])
-    R1, R2, P1, P2, *_ = cv2.stereoRectify(K, D, K, D, (640, 480), cv2.Rodrigues(
-        np.array([0.0, 0.02, 0.0]))[0], np.array([[-0.1], [0.0], [0.0]]))
+    R1, R2, P1, P2, *_ = cv2.stereoRectify(
+        K,
+        D,
+        K,
+        D,
+        (640, 480),
+        cv2.Rodrigues(np.array([0.0, 0.02, 0.0]))[0],
+        np.array([[-0.1], [0.0], [0.0]]),
+    )
     left = CameraCalibration("l", 640, 480, K, D, R1, P1)
     right = CameraCalibration("r", 640, 480, K, D, R2, P2)
     r = StereoRig(left, right)

@@ -12,8 +12,10 @@ def test_two_feet_polygon_and_margin():
     left = foot_corners(make_transform(None, [0, 0.09, 0]), (0.2, 0.1))
     right = foot_corners(make_transform(None, [0, -0.09, 0]), (0.2, 0.1))
     planes = support_polygon(np.concatenate([left, right]))
-    assert com_margin(planes, np.array([0.0, 0.0])) == np.float64(0.1) or abs(
-        com_margin(planes, np.array([0.0, 0.0])) - 0.1) < 1e-12
+    assert (
+        com_margin(planes, np.array([0.0, 0.0])) == np.float64(0.1)
+        or abs(com_margin(planes, np.array([0.0, 0.0])) - 0.1) < 1e-12
+    )
     assert abs(com_margin(planes, np.array([0.05, 0.0])) - 0.05) < 1e-12
     assert com_margin(planes, np.array([0.2, 0.0])) < 0
 

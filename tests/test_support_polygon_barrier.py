@@ -17,8 +17,9 @@ def test_barrier_is_the_margin_less_the_required_one_and_its_jacobian_matches(hu
     data = rm.model.createData()
     pin.framesForwardKinematics(rm.model, data, rm.q_ref)
     corners = [
-        foot_corners(data.oMf[rm.model.getFrameId(f.frame)].homogeneous, tuple(f.size),
-                     f.offset.matrix())
+        foot_corners(
+            data.oMf[rm.model.getFrameId(f.frame)].homogeneous, tuple(f.size), f.offset.matrix()
+        )
         for f in rm.robot.profile.feet
     ]
     planes = support_polygon(np.concatenate(corners))

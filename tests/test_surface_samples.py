@@ -13,7 +13,6 @@ from kbtool.vision.surface_samples import (
     project_samples_uncached,
 )
 
-
 K = np.array([[200.0, 0, 60], [0, 200, 50], [0, 0, 1]])
 
 
@@ -22,9 +21,15 @@ def _box_samples(n: int, seed: int, poses: int) -> tuple:
     rng = np.random.default_rng(seed)
     mesh = trimesh.creation.box(extents=[0.1, 0.06, 0.04])
     pts, face = trimesh.sample.sample_surface(mesh, n, seed=seed + 1)
-    T = np.stack([make_transform(rpy_to_matrix(rng.normal(0, 1, 3)),
-                                 [rng.normal(0, 0.05), rng.normal(0, 0.05), rng.uniform(0.3, 0.6)])
-                  for _ in range(poses)])
+    T = np.stack(
+        [
+            make_transform(
+                rpy_to_matrix(rng.normal(0, 1, 3)),
+                [rng.normal(0, 0.05), rng.normal(0, 0.05), rng.uniform(0.3, 0.6)],
+            )
+            for _ in range(poses)
+        ]
+    )
     return pts, mesh.face_normals[face], T
 
 
@@ -63,7 +68,9 @@ def test_each_thread_has_its_own_memory():
     pts, nrm, T = _box_samples(40, 2, 3)
     here = project_samples(T, pts, nrm, K, (100, 120))
     there: list = []
-    worker = threading.Thread(target=lambda: there.append(project_samples(T, pts, nrm, K, (100, 120))))
+    worker = threading.Thread(
+        target=lambda: there.append(project_samples(T, pts, nrm, K, (100, 120)))
+    )
     worker.start()
     worker.join()
     assert there[0][0] is not here[0]  # projected afresh in the other thread
@@ -74,9 +81,15 @@ def test_each_thread_has_its_own_memory():
 def _scattered_poses(seed: int, n: int) -> np.ndarray:
     """Poses in front of, beside, above and behind the camera (skewed K below)."""
     rng = np.random.default_rng(seed)
-    return np.stack([make_transform(rpy_to_matrix(rng.normal(0, 1, 3)),
-                                    [rng.uniform(-0.3, 0.3), rng.uniform(-0.25, 0.25),
-                                     rng.uniform(-0.3, 0.9)]) for _ in range(n)])
+    return np.stack(
+        [
+            make_transform(
+                rpy_to_matrix(rng.normal(0, 1, 3)),
+                [rng.uniform(-0.3, 0.3), rng.uniform(-0.25, 0.25), rng.uniform(-0.3, 0.9)],
+            )
+            for _ in range(n)
+        ]
+    )
 
 
 def test_poses_out_of_view_match_the_reference():
@@ -113,8 +126,9 @@ def test_in_view_rejects_only_spheres_that_show_nothing():
         p = p[p[:, 2] > 1e-3]
         u = K[0, 0] * p[:, 0] / p[:, 2] + K[0, 2]
         v = K[1, 1] * p[:, 1] / p[:, 2] + K[1, 2]
-        assert not np.any((np.rint(u) >= 0) & (np.rint(u) < 120) & (np.rint(v) >= 0)
-                          & (np.rint(v) < 100))
+        assert not np.any(
+            (np.rint(u) >= 0) & (np.rint(u) < 120) & (np.rint(v) >= 0) & (np.rint(v) < 100)
+        )
     # and it does reject: spheres well behind, or far beside, the camera
     assert not keep[centres[:, 2] < -radius].any() and 0.2 < keep.mean() < 0.8
 

@@ -31,8 +31,9 @@ def _feet(rm, q_full):
 
     data = rm.full.createData()
     pin.framesForwardKinematics(rm.full, data, q_full)
-    return np.array([data.oMf[rm.full.getFrameId(f.frame)].translation
-                     for f in rm.robot.profile.feet])
+    return np.array(
+        [data.oMf[rm.full.getFrameId(f.frame)].translation for f in rm.robot.profile.feet]
+    )
 
 
 def test_destination_on_a_surface_and_relative_to_an_instance(kitchen_kb):
@@ -42,8 +43,9 @@ def test_destination_on_a_surface_and_relative_to_an_instance(kitchen_kb):
     assert d.spot == "kitchen_counter/sink_front" and "kitchen_counter/top" in d.label
     turned = destination(kitchen_kb, Placement(surface="bar_counter/top", yaw=np.pi / 2))
     assert np.allclose(turned.T_world_object[:3, 0], [0, 1, 0], atol=1e-12)
-    under = destination(kitchen_kb, Placement(relative_to="water_flow",
-                                              pose={"xyz": [0.0, 0.0, -0.2]}))
+    under = destination(
+        kitchen_kb, Placement(relative_to="water_flow", pose={"xyz": [0.0, 0.0, -0.2]})
+    )
     flow = kitchen_kb.instance("water_flow").T_world_object
     assert np.allclose(under.T_world_object[:3, 3], flow[:3, 3] - [0, 0, 0.2])
 
@@ -81,12 +83,27 @@ def test_carry_the_cup_to_the_sink(kitchen_kb, humanoid):
     dest = destination(kitchen_kb, TOP)
     p = plan(kitchen_kb, rm, "cup", None, place=dest)
     labels = [k.label for k in p.keys]
-    assert labels == ["stand", "reach:pregrasp", "reach:grasp", "grasp", "place:lift",
-                      "place:step_back", "place:turn", "place:walk", "place:turn_back",
-                      "place:step_in", "place:above",
-                      "place:down", "release", "retreat"]
-    assert (p.spot, p.end_spot, p.motion) == ("bar_counter/front", "kitchen_counter/sink_front",
-                                              "place")
+    assert labels == [
+        "stand",
+        "reach:pregrasp",
+        "reach:grasp",
+        "grasp",
+        "place:lift",
+        "place:step_back",
+        "place:turn",
+        "place:walk",
+        "place:turn_back",
+        "place:step_in",
+        "place:above",
+        "place:down",
+        "release",
+        "retreat",
+    ]
+    assert (p.spot, p.end_spot, p.motion) == (
+        "bar_counter/front",
+        "kitchen_counter/sink_front",
+        "place",
+    )
     check_plan_by_fk(rm, p)
     assert np.allclose(p.keys[-1].T_world_object, dest.T_world_object)
     # lifted 5 cm before walking, set down exactly on the surface
@@ -96,7 +113,7 @@ def test_carry_the_cup_to_the_sink(kitchen_kb, humanoid):
     from kbtool.planning.planner import stand_configuration
 
     there = rm.full_configuration(stand_configuration(rm, kitchen_kb.spot(TOP.spot)))
-    for k in p.keys[p.keys.index(byl["place:step_in"]):]:  # held there within 0.2 mm
+    for k in p.keys[p.keys.index(byl["place:step_in"]) :]:  # held there within 0.2 mm
         assert np.abs(_feet(rm, k.q) - _feet(rm, there)).max() < 2e-4, k.label
     # a step back, 1.4 m along the counters, a step in, at the walking speed
     assert byl["place:step_in"].t - byl["place:lift"].t >= (1.4 + 2 * STEP_BACK) / WALK_SPEED
@@ -116,8 +133,15 @@ def test_bring_then_wash_then_put_back(kitchen_kb, humanoid):
     rm = load_robot_model(humanoid)
     kb = kb.with_pose("cup", destination(kb, TOP).T_world_object)
     under = destination(kb, Placement(relative_to="water_flow", pose=Pose(xyz=[0, 0, -0.2])))
-    p = plan(kb, rm, "cup", "wash", spot="kitchen_counter/sink_front", bring=under,
-             place=destination(kb, TOP))
+    p = plan(
+        kb,
+        rm,
+        "cup",
+        "wash",
+        spot="kitchen_counter/sink_front",
+        bring=under,
+        place=destination(kb, TOP),
+    )
     labels = [k.label for k in p.keys]
     assert labels[4:7] == ["bring:lift", "bring", "manipulate[0]"]
     assert "place:walk" not in labels  # the same spot: no walk
@@ -125,18 +149,22 @@ def test_bring_then_wash_then_put_back(kitchen_kb, humanoid):
     byl = {k.label: k for k in p.keys}
     # the wash's key frames are relative to where the cup was brought
     assert np.allclose(byl["manipulate[0]"].T_world_object, under.T_world_object)
-    assert np.allclose(byl["manipulate[1]"].T_world_object[:3, 3],
-                       under.T_world_object[:3, 3] + [0.02, 0, 0.03])
+    assert np.allclose(
+        byl["manipulate[1]"].T_world_object[:3, 3], under.T_world_object[:3, 3] + [0.02, 0, 0.03]
+    )
 
 
 def test_walk_through_the_counter_is_a_collision(kitchen_copy, humanoid):
     from kbtool.knowledge.knowledge_base import load_knowledge
 
     env = kitchen_copy / "environment.yaml"
-    env.write_text(env.read_text().replace(
-        "  - {name: home, xy: [0.0, 0.0], yaw: 0.0}\n",
-        "  - {name: home, xy: [0.0, 0.0], yaw: 0.0}\n"
-        "  - {name: behind, xy: [1.6, 0.8], yaw: 3.14159}\n"))
+    env.write_text(
+        env.read_text().replace(
+            "  - {name: home, xy: [0.0, 0.0], yaw: 0.0}\n",
+            "  - {name: home, xy: [0.0, 0.0], yaw: 0.0}\n"
+            "  - {name: behind, xy: [1.6, 0.8], yaw: 3.14159}\n",
+        )
+    )
     kb = load_knowledge(kitchen_copy)
     dest = destination(kb, Placement(surface="bar_counter/top", xy=[0.15, 0.0], spot="behind"))
     with pytest.raises(PlanningError) as e:
@@ -147,8 +175,14 @@ def test_walk_through_the_counter_is_a_collision(kitchen_copy, humanoid):
 
 def test_no_walk_while_holding_in_place(kitchen_kb, humanoid):
     with pytest.raises(UsageError, match="cannot walk"):
-        plan(kitchen_kb, load_robot_model(humanoid), "tea_bottle", None, hold="cup",
-             place=destination(kitchen_kb, TOP))
+        plan(
+            kitchen_kb,
+            load_robot_model(humanoid),
+            "tea_bottle",
+            None,
+            hold="cup",
+            place=destination(kitchen_kb, TOP),
+        )
     with pytest.raises(UsageError, match="nothing to plan"):
         plan(kitchen_kb, load_robot_model(humanoid), "cup", None)
 

@@ -22,9 +22,23 @@ EXPECTED = [
     ("unknown_key", "cup.yaml", 8, 3, "unknown-key", "did you mean 'color'"),
     ("missing_key", "cup.yaml", 1, 1, "missing-key", "missing required key 'shape'"),
     ("unknown_kind", "thing.yaml", 1, 7, "unknown-type", "unknown kind 'objekt'"),
-    ("duplicate_key", "cup.yaml", 5, 1, "duplicate-key", "duplicate key 'mobility' (first at line 3)"),
+    (
+        "duplicate_key",
+        "cup.yaml",
+        5,
+        1,
+        "duplicate-key",
+        "duplicate key 'mobility' (first at line 3)",
+    ),
     ("missing_object_file", "environment.yaml", 5, 13, "missing-file", "objects/mug.yaml"),
-    ("missing_mesh", "bottle.yaml", 6, 9, "missing-file", "mesh 'meshes/bottle.stl' does not exist"),
+    (
+        "missing_mesh",
+        "bottle.yaml",
+        6,
+        9,
+        "missing-file",
+        "mesh 'meshes/bottle.stl' does not exist",
+    ),
     ("missing_urdf", "lever.yaml", 4, 27, "missing-file", "URDF 'lever.urdf' does not exist"),
     ("urdf_unknown_link", "lever.urdf", 6, 26, "urdf", "unknown link 'leverr'"),
     ("handle_unknown_link", "lever.yaml", 10, 11, "unknown-link", "did you mean 'lever'"),
@@ -64,8 +78,11 @@ def test_fixture_table_covers_at_least_15_fixtures():
     assert {row[0] for row in EXPECTED} | {"too_large"} == on_disk
 
 
-@pytest.mark.parametrize(("fixture", "file", "line", "column", "code", "text"), EXPECTED,
-                         ids=[f"{r[0]}-{r[4]}" for r in EXPECTED])
+@pytest.mark.parametrize(
+    ("fixture", "file", "line", "column", "code", "text"),
+    EXPECTED,
+    ids=[f"{r[0]}-{r[4]}" for r in EXPECTED],
+)
 def test_broken_fixture_reports_expected_location(fixture, file, line, column, code, text):
     folder = BROKEN / fixture
     report = validate(folder)
@@ -110,7 +127,8 @@ def test_allow_outside_lifts_the_root_rule(tmp_path: Path):
     kb = tmp_path / "kb"
     kb.mkdir()
     (kb / "box.yaml").write_text(
-        "kind: object\nname: box\nmobility: fixed\nshape: {type: mesh, file: ../shared_meshes/box.stl}\n"
+        "kind: object\nname: box\nmobility: fixed\n"
+        "shape: {type: mesh, file: ../shared_meshes/box.stl}\n"
     )
     assert [d.code for d in validate(kb).errors] == ["path-escape"]
     assert validate(kb, allow_outside=True).ok
@@ -136,10 +154,15 @@ def test_folder_without_yaml_is_a_usage_error(tmp_path: Path):
 
 def test_every_problem_is_reported_in_one_run(kitchen_copy: Path):
     cup = kitchen_copy / "objects" / "cup.yaml"
-    cup.write_text(cup.read_text().replace("radius: 0.04", "radius: -0.04").replace(
-        "link: base\n    pose", "link: rim\n    pose"))
+    cup.write_text(
+        cup.read_text()
+        .replace("radius: 0.04", "radius: -0.04")
+        .replace("link: base\n    pose", "link: rim\n    pose")
+    )
     bottle = kitchen_copy / "objects" / "tea_bottle.yaml"
-    bottle.write_text(bottle.read_text().replace("mobility: movable", "mobility: movable\nweight: 1"))
+    bottle.write_text(
+        bottle.read_text().replace("mobility: movable", "mobility: movable\nweight: 1")
+    )
     (kitchen_copy / "meshes" / "kettle.ply").unlink()
     codes = sorted(d.code for d in validate(kitchen_copy).errors)
     assert codes == ["missing-file", "non-positive", "unknown-key"]
@@ -173,7 +196,9 @@ def test_mutation_deleted_mesh(kitchen_copy: Path):
     (kitchen_copy / "meshes" / "kitchen_counter.stl").unlink()
     d = _only_error(validate(kitchen_copy), "missing-file")
     obj = kitchen_copy / "objects" / "kitchen_counter.yaml"
-    assert d.path == obj.resolve() and d.line == _line_of(obj, "file: ../meshes/kitchen_counter.stl")
+    assert d.path == obj.resolve() and d.line == _line_of(
+        obj, "file: ../meshes/kitchen_counter.stl"
+    )
 
 
 def test_mutation_mesh_path_to_etc_passwd(kitchen_copy: Path):
@@ -248,13 +273,16 @@ def test_symlink_outside_root_is_not_followed(kitchen_copy, tmp_path):
     assert report.exit_code() == 1
 
 
-@pytest.mark.parametrize(("ref", "code", "text"), [
-    ("loop.yaml", "symlink", "loops"),
-    ("x" * 300 + ".yaml", "bad-path", "too long"),
-    ("a\0b.yaml", "bad-path", "NUL byte"),
-    ("pipe.yaml", "not-a-regular-file", "FIFO"),
-    ("objects", "not-a-file", "folder"),
-])
+@pytest.mark.parametrize(
+    ("ref", "code", "text"),
+    [
+        ("loop.yaml", "symlink", "loops"),
+        ("x" * 300 + ".yaml", "bad-path", "too long"),
+        ("a\0b.yaml", "bad-path", "NUL byte"),
+        ("pipe.yaml", "not-a-regular-file", "FIFO"),
+        ("objects", "not-a-file", "folder"),
+    ],
+)
 def test_bad_references_are_diagnostics(kitchen_copy, ref, code, text):
     """Items 9/16: symlink loops, 300-char names, NUL bytes exited 70; a FIFO 'did not exist'."""
     import os
@@ -266,7 +294,7 @@ def test_bad_references_are_diagnostics(kitchen_copy, ref, code, text):
     env.write_text(env.read_text().replace("object: objects/kettle.yaml", f'object: "{quoted}"'))
     d = _only_error(validate(kitchen_copy), code)
     assert text in d.problem and d.path == env.resolve()
-    assert d.line == _line_of(env, "object: \"")
+    assert d.line == _line_of(env, 'object: "')
 
 
 def test_dev_zero_is_named_for_what_it_is(kitchen_copy):

@@ -16,8 +16,12 @@ def test_update_merges_and_keeps_backup(tmp_path):
     path = tmp_path / "state" / "world_state.yaml"
     assert read_world_state(path) is None
     update_world_state(path, "kitchen", {"cup": InstanceState(pose=Pose(xyz=[1, 0, 0]))})
-    update_world_state(path, "kitchen", {"bottle": InstanceState(pose=Pose(xyz=[2, 0, 0]))},
-                       robot=RobotState(base=Pose(xyz=[0, 0, 0.6])))
+    update_world_state(
+        path,
+        "kitchen",
+        {"bottle": InstanceState(pose=Pose(xyz=[2, 0, 0]))},
+        robot=RobotState(base=Pose(xyz=[0, 0, 0.6])),
+    )
     state = read_world_state(path)
     assert set(state.instances) == {"cup", "bottle"}
     assert state.robot.base.xyz == [0, 0, 0.6]
@@ -83,8 +87,11 @@ def test_issue12_item5_concurrent_updates_keep_every_pose(tmp_path):
     path = tmp_path / "world_state.yaml"
     go = tmp_path / "go"
     procs = [
-        subprocess.Popen([sys.executable, "-c", _WRITER, str(path), tag, str(go)],
-                         stderr=subprocess.PIPE, text=True)
+        subprocess.Popen(
+            [sys.executable, "-c", _WRITER, str(path), tag, str(go)],
+            stderr=subprocess.PIPE,
+            text=True,
+        )
         for tag in ("a", "b")
     ]
     go.touch()

@@ -129,7 +129,7 @@ def test_yaml_merge_key_bomb_bounded(tmp_path):
 
 @pytest.mark.parametrize("depth", [65, 500, 999, 5000])
 def test_yaml_nesting_depth_is_a_located_diagnostic(tmp_path, depth):
-    """Item 9: YAML nested 500-999 deep exited 70 with no file named; --format json printed nothing."""
+    """Item 9: YAML nested 500-999 deep exited 70, no file named; --format json printed nothing."""
     import json
 
     from typer.testing import CliRunner
@@ -167,7 +167,9 @@ def test_yaml_5001_digit_integer_is_a_diagnostic(tmp_path):
     with pytest.raises(InputFileError, match="5001 characters") as e:
         read_yaml(write(tmp_path, "kind: object\nn: " + "9" * 5001 + "\n"))
     assert (e.value.line, e.value.column) == (2, 4)
-    assert read_yaml(write(tmp_path, "n: 12345678901234567890\n")).data == {"n": 12345678901234567890}
+    assert read_yaml(write(tmp_path, "n: 12345678901234567890\n")).data == {
+        "n": 12345678901234567890
+    }
 
 
 @pytest.mark.parametrize("text", ["x: .nan\n", "x: -.inf\n", "x: 1.0e+999\n", "x: [1, .NaN]\n"])
