@@ -37,7 +37,10 @@ def _run(gap: float, seed: int = 0):
 def test_a_nearly_as_good_second_mode_is_found_and_flagged():
     est, other, best, a, b = _run(gap=0.5)
     assert other is not None
-    found = {tuple(np.round(est.T_world_object[:2, 3], 1)), tuple(np.round(other.T_world_object[:2, 3], 1))}
+    found = {
+        tuple(np.round(est.T_world_object[:2, 3], 1)),
+        tuple(np.round(other.T_world_object[:2, 3], 1)),
+    }
     assert found == {tuple(np.round(a, 1)), tuple(np.round(b, 1))}
     reasons = confidence_reasons(est, 2, {"shape": 1.0}, Confidence(), other, None, best)
     assert any("second hypothesis" in r for r in reasons)
@@ -53,17 +56,33 @@ def test_a_far_weaker_second_mode_leaves_the_result_confident():
 def test_a_cue_that_prefers_the_other_hypothesis_is_named():
     est, other, best, *_ = _run(gap=3.0)  # the other scores e^-3 = 0.05 of the estimate
     assert other is not None
-    reasons = confidence_reasons(est, 2, {"shape": 0.9, "color": 0.01}, Confidence(), other,
-                                 {"shape": 0.001, "color": 0.5}, best)
-    assert reasons == ["the color cue prefers the hypothesis at "
-                       f"{np.round(other.T_world_object[:3, 3], 3).tolist()}"]
+    reasons = confidence_reasons(
+        est,
+        2,
+        {"shape": 0.9, "color": 0.01},
+        Confidence(),
+        other,
+        {"shape": 0.001, "color": 0.5},
+        best,
+    )
+    assert reasons == [
+        "the color cue prefers the hypothesis at "
+        f"{np.round(other.T_world_object[:3, 3], 3).tolist()}"
+    ]
 
 
 def test_a_hopeless_rival_does_not_veto_through_one_cue():
     est, other, best, *_ = _run(gap=8.0)  # e^-8: under max_second_ratio**2 = 1 %
     assert other is not None
-    reasons = confidence_reasons(est, 2, {"shape": 0.9, "color": 0.01}, Confidence(), other,
-                                 {"shape": 0.001, "color": 0.5}, best)
+    reasons = confidence_reasons(
+        est,
+        2,
+        {"shape": 0.9, "color": 0.01},
+        Confidence(),
+        other,
+        {"shape": 0.001, "color": 0.5},
+        best,
+    )
     assert reasons == []
 
 
@@ -92,7 +111,9 @@ def test_a_third_object_does_not_hide_the_second_mode():
 
     def ll(T):
         p = T[:, :2, 3]
-        bump = [np.sum((p - m) ** 2, axis=1) / (2 * 0.01**2) + g for m, g in ((a, 0), (b, 0.3), (c, 9))]
+        bump = [
+            np.sum((p - m) ** 2, axis=1) / (2 * 0.01**2) + g for m, g in ((a, 0), (b, 0.3), (c, 9))
+        ]
         return -np.min(bump, axis=0)
 
     p = init_uniform(np.eye(4), space, np.array([0.8, 0.6]), 1000, rng)
@@ -100,7 +121,10 @@ def test_a_third_object_does_not_hide_the_second_mode():
     p, est = run_filter(p, space, ll, settings, rng)
     other = second_mode(est, space, ll, settings, 0.05, rng)
     assert other is not None
-    found = {tuple(np.round(est.T_world_object[:2, 3], 1)), tuple(np.round(other.T_world_object[:2, 3], 1))}
+    found = {
+        tuple(np.round(est.T_world_object[:2, 3], 1)),
+        tuple(np.round(other.T_world_object[:2, 3], 1)),
+    }
     assert found == {tuple(np.round(a, 1)), tuple(np.round(b, 1))}
 
 

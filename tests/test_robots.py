@@ -31,8 +31,11 @@ def test_urdf_is_not_stale():
 
 
 def test_generator_check_flag():
-    out = subprocess.run([sys.executable, str(ROBOTS / "kbhumanoid" / "generate_urdf.py"), "--check"],
-                         capture_output=True, text=True)
+    out = subprocess.run(
+        [sys.executable, str(ROBOTS / "kbhumanoid" / "generate_urdf.py"), "--check"],
+        capture_output=True,
+        text=True,
+    )
     assert out.returncode == 0, out.stdout
 
 
@@ -69,7 +72,9 @@ def test_half_sitting_puts_the_soles_on_the_floor(humanoid):
         T = data.oMf[model.getFrameId(foot.frame)]
         assert abs(T.translation[2]) < 1e-4
         np.testing.assert_allclose(T.rotation, np.eye(3), atol=1e-9)
-    assert np.all(q[7:] >= model.lowerPositionLimit[7:]) and np.all(q[7:] <= model.upperPositionLimit[7:])
+    assert np.all(q[7:] >= model.lowerPositionLimit[7:]) and np.all(
+        q[7:] <= model.upperPositionLimit[7:]
+    )
 
 
 def test_stereo_cameras_7cm_apart_and_optical(humanoid):
@@ -108,7 +113,9 @@ def test_talos_profile_against_example_robot_data():
     model = pin.buildModelFromUrdf(str(files.urdf), pin.JointModelFreeFlyer())
     for frame in [h.frame for h in profile.hands] + [f.frame for f in profile.feet]:
         assert model.existFrame(frame)
-    mesh = files.resolve_uri("package://example-robot-data/robots/talos_data/meshes/torso/torso_2.STL")
+    mesh = files.resolve_uri(
+        "package://example-robot-data/robots/talos_data/meshes/torso/torso_2.STL"
+    )
     assert mesh.is_file()
 
 
@@ -122,8 +129,9 @@ def test_posture_weights(tmp_path):
     rm = load_robot_model(load_robot(ROBOTS / "kbhumanoid.yaml"))
     rm.robot.profile.posture_weights.update({"*_knee": 4.0, "l_*": 2.0})
     cost = posture_costs(rm, 1e-3)
-    by_name = {rm.model.names[j]: cost[rm.model.joints[j].idx_v - 6]
-               for j in range(2, rm.model.njoints)}
+    by_name = {
+        rm.model.names[j]: cost[rm.model.joints[j].idx_v - 6] for j in range(2, rm.model.njoints)
+    }
     assert by_name["r_knee"] == pytest.approx(4e-3)
     assert by_name["l_knee"] == pytest.approx(2e-3)  # the last matching pattern wins
     assert by_name["r_elbow"] == pytest.approx(1e-3)
@@ -154,14 +162,14 @@ def test_the_other_humanoids_validate_clean(profile):
 @pytest.mark.parametrize("profile", NEW_HUMANOIDS)
 @pytest.mark.parametrize(("instance", "motion"), [("tea_bottle", "pour"), ("cup", "wash")])
 def test_the_other_humanoids_pour_into_the_cup_and_wash_it_from_their_profiles_only(
-    kitchen_kb, profile, instance, motion
+    kitchen_kb, tmp_path, profile, instance, motion
 ):
     from kbtool.knowledge.robot_loading import load_robot
-    from kbtool.planning.plan_output import plan_json
+    from kbtool.planning.plan_output import plan_json, write_plan
     from kbtool.planning.planner import plan
     from kbtool.planning.robot_model import load_robot_model
 
-    from .fk_checks import check_plan_by_fk
+    from .fk_checks import check_plan_by_fk, read_trajectory_csv, sole_drift
 
     rm = load_robot_model(load_robot(ROBOTS / profile))
     p = plan(kitchen_kb, rm, instance, motion, target="cup" if motion == "pour" else None)
@@ -172,12 +180,10 @@ def test_the_other_humanoids_pour_into_the_cup_and_wash_it_from_their_profiles_o
         check_pour_into_cup(kitchen_kb, rm, p)
     assert p.trajectory is not None and len(p.trajectory.times) > len(p.keys)
     assert plan_json(rm, p, 20.0)["footsteps"] == []  # it stands at one spot
-    from .fk_checks import sole_drift
-
-    # the soles by FK at every trajectory sample are what the plan reports (G1's reach
-    # from its hanging arms still slides them by centimetres: README, "Robot profiles")
-    standing, _ = sole_drift(rm, p.trajectory.times, p.trajectory.q, [k.t for k in p.keys])
-    assert standing == pytest.approx(p.trajectory.foot_error, abs=2e-4), (
-        standing,
-        p.trajectory.foot_error,
-    )
+    # like kbhumanoid's and Talos's plans: the soles by FK at every sample of
+    # trajectory.csv hold within 1 mm (G1's reach from its hanging arms slid them
+    # by 6-10 cm before the tracker's feet Newton steps: README, "Robot profiles")
+    write_plan(rm, p, tmp_path, 20.0)
+    times, qs, _ = read_trajectory_csv(tmp_path / "trajectory.csv")
+    standing, height = sole_drift(rm, times, qs, [k.t for k in p.keys])
+    assert standing < 1e-3 and height < 1e-3, (standing, height)

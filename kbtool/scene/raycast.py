@@ -41,13 +41,15 @@ def _hits(
     """First-hit triangle (-1 for none) and distance along each ray."""
     tri = np.asarray(intersector.intersects_first(origins, dirs), dtype=np.int64)
     t = np.full(len(dirs), np.inf)
-    hit = tri >= 0
-    if np.any(hit):
-        n = mesh.face_normals[tri[hit]]
-        v0 = mesh.triangles[tri[hit], 0]
-        denom = np.einsum("ij,ij->i", dirs[hit], n)
+    hit = np.flatnonzero(tri >= 0)
+    if len(hit):
+        # take(), not fancy indexing of (F, 3, 3) triangles: several times faster
+        face = tri.take(hit)
+        n = np.asarray(mesh.face_normals).take(face, axis=0)
+        v0 = np.asarray(mesh.vertices).take(np.asarray(mesh.faces)[:, 0].take(face), axis=0)
+        denom = np.einsum("ij,ij->i", dirs.take(hit, axis=0), n)
         denom = np.where(np.abs(denom) < 1e-12, 1e-12, denom)
-        t[hit] = np.einsum("ij,ij->i", v0 - origins[hit], n) / denom
+        t[hit] = np.einsum("ij,ij->i", v0 - origins.take(hit, axis=0), n) / denom
     return tri, t
 
 
@@ -142,7 +144,9 @@ def silhouette(
 def depth_map(scene: RenderScene, camera: PinholeCamera, T_world_cam: np.ndarray) -> np.ndarray:
     """Depth of the scene from a camera, without shading: (H, W) float32 [m], 0 = nothing."""
     d_cam = camera.pixel_rays().reshape(-1, 3)
-    dirs = d_cam @ T_world_cam[:3, :3].T
+    # einsum, not a BLAS product: threaded BLAS spent ~100 ms of CPU on these
+    # 307 200 x 3 rays on a shared machine, einsum ~6 ms (one thread: 2 ms)
+    dirs = np.einsum("ij,kj->ik", d_cam, T_world_cam[:3, :3])
     origins = np.broadcast_to(T_world_cam[:3, 3], dirs.shape).copy()
     tri, t = _hits(scene.intersector, scene.mesh, origins, dirs)
     depth = np.where(tri >= 0, t * d_cam[:, 2], 0.0).astype(np.float32)

@@ -264,10 +264,11 @@ def silhouette_bins(
     u, v, z, ok = project_samples(T_cam_obj, samples, normals, K, bin_img.shape)
     if visible is not None:
         ok &= visible
+    pix = v * bin_img.shape[1] + u  # flat look-ups: several times faster than [v, u]
     if occluder_depth is not None:
-        d = occluder_depth[v, u]
+        d = occluder_depth.reshape(-1).take(pix)
         ok &= ~((d > 0) & (d < z - 0.01))
-    return np.where(ok, bin_img[v, u], -1).astype(np.int32)
+    return np.where(ok, bin_img.reshape(-1).take(pix), -1).astype(np.int32)
 
 
 def silhouette_bins_reference(
@@ -310,12 +311,14 @@ def silhouette_log_likelihood(
         (N,) log-likelihoods and (N,) index of the best-matching condition.
     """
     n, n_bins = len(bins), model.layout.size()
-    ok = bins >= 0
-    rows = np.broadcast_to(np.arange(n)[:, None], bins.shape)[ok]
-    h = np.bincount(rows * n_bins + bins[ok], minlength=n * n_bins).reshape(n, n_bins)
-    total = ok.sum(axis=1)
-    h = h / np.maximum(total, 1)[:, None]
-    bc = np.sqrt(h[:, None, :] * model.references[None, :, :]).sum(axis=2)  # (N, C)
+    at = np.flatnonzero(bins.reshape(-1) >= 0)
+    rows = at // max(bins.shape[1], 1)
+    counts = np.bincount(rows * n_bins + bins.reshape(-1).take(at), minlength=n * n_bins)
+    total = np.bincount(rows, minlength=n)
+    # only the bins with reference mass add to the Bhattacharyya sum
+    used = np.flatnonzero(np.any(model.references > 0, axis=0))
+    h = counts.reshape(n, n_bins)[:, used] / np.maximum(total, 1)[:, None]
+    bc = np.sqrt(h[:, None, :] * model.references[None, :, used]).sum(axis=2)  # (N, C)
     B2 = np.clip(1.0 - bc, 0.0, 1.0)
     best = np.argmin(B2, axis=1)
     ll = -B2[np.arange(n), best] / (2 * model.sigma**2)
@@ -323,116 +326,15 @@ def silhouette_log_likelihood(
     return np.where(total >= min_samples, ll, worst), best
 
 
-#: Width of the ring around the silhouette window that is scored as background [m at
-#: the object's distance]; 0 turns the ring off.
-RING_WIDTH = 0.015
-
-
-def ring_boxes(
-    u: np.ndarray, v: np.ndarray, ok: np.ndarray, depth: np.ndarray, focal: float, width: float
-) -> tuple[np.ndarray, np.ndarray]:
-    """The box around each particle's visible samples, and that box widened by ``width``.
-
-    Args:
-        u: (N, S) sample columns [px].
-        v: (N, S) sample rows [px].
-        ok: (N, S) which samples are usable (facing, in the image, not hidden).
-        depth: (N,) the object's distance along the optical axis [m].
-        focal: focal length [px].
-        width: the ring's width at the object [m].
-
-    Returns:
-        (N, 4) inner and (N, 4) outer boxes ``[x0, y0, x1, y1)`` [px] (not clipped;
-        all zero for a particle without usable samples).
-    """
-    big = np.iinfo(np.int64).max
-    x0 = np.where(ok, u, big).min(axis=1)
-    y0 = np.where(ok, v, big).min(axis=1)
-    x1 = np.where(ok, u, -1).max(axis=1) + 1
-    y1 = np.where(ok, v, -1).max(axis=1) + 1
-    inner = np.stack([x0, y0, x1, y1], axis=1).astype(np.float64)
-    m = focal * width / np.maximum(depth, 1e-3)
-    outer = inner + np.stack([-m, -m, m, m], axis=1)
-    none = ~ok.any(axis=1)
-    inner[none], outer[none] = 0.0, 0.0
-    return inner, outer
-
-
-def ring_log_likelihood(
-    inner: np.ndarray,
-    outer: np.ndarray,
-    condition: np.ndarray,
-    model: ColorModel,
-    integral: IntegralHistogram,
-    min_pixels: int = 30,
+def silhouette_log_likelihood_reference(
+    bins: np.ndarray, model: ColorModel, min_samples: int = MIN_SAMPLES
 ) -> np.ndarray:
-    """The background ring's term: the ring round the window must not look like the object.
-
-    ``-max(0, BC_ring - BC_image) / (2 sigma^2)``, where ``BC`` is the
-    Bhattacharyya coefficient to the reference of the condition the window
-    matched best, for the ring between ``inner`` and ``outer`` and for the whole
-    image (the similarity a region of the scene has by chance).  A window put on
-    a bigger object of the same colour has that object all round it; the real
-    object has the scene round it.
-
-    Args:
-        inner: (N, 4) boxes ``[x0, y0, x1, y1)`` of the windows [px].
-        outer: (N, 4) the same widened by the ring [px].
-        condition: (N,) index of the condition each window matched best.
-        model: the object's colour model.
-        integral: the frame's integral histogram of ``model.used_bins``.
-        min_pixels: rings with fewer usable pixels add nothing.
-
-    Returns:
-        (N,) log-likelihood terms (<= 0).
-    """
-    ci, ti = integral.counts(inner)
-    co, to = integral.counts(outer)
-    H, W = integral.valid.shape[0] - 1, integral.valid.shape[1] - 1
-    s = integral.stride
-    call, tall = integral.counts(np.array([[0.0, 0.0, W * s, H * s]]))
-    refs = model.references[:, integral.bins]  # (C, K)
-    ring = (co - ci) / np.maximum(to - ti, 1)[:, None]
-    bc = np.sqrt(ring[:, None, :] * refs[None]).sum(axis=2)  # (N, C)
-    bc_image = np.sqrt(call / max(int(tall[0]), 1) * refs).sum(axis=1)  # (C,)
-    excess = bc[np.arange(len(bc)), condition] - bc_image[condition]
-    ll = -np.maximum(excess, 0.0) / (2 * model.sigma**2)
-    return np.where((to - ti) * s * s >= min_pixels, ll, 0.0)
-
-
-def ring_log_likelihood_reference(
-    inner: np.ndarray,
-    outer: np.ndarray,
-    condition: np.ndarray,
-    model: ColorModel,
-    bin_img: np.ndarray,
-    mask: np.ndarray | None = None,
-    stride: int = 2,
-    min_pixels: int = 30,
-) -> np.ndarray:
-    """The same with explicit pixel masks, one particle at a time (same pixel grid)."""
-    sub = bin_img[::stride, ::stride]
-    valid = np.ones(sub.shape, bool) if mask is None else mask[::stride, ::stride]
-    H, W = sub.shape
-    n_bins = model.layout.size()
-
-    def box_mask(b: np.ndarray) -> np.ndarray:
-        x0, y0, x1, y1 = np.rint(np.asarray(b, np.float64) / stride).astype(int)
-        m = np.zeros((H, W), bool)
-        m[np.clip(y0, 0, H) : np.clip(y1, 0, H), np.clip(x0, 0, W) : np.clip(x1, 0, W)] = True
-        return m
-
-    def coefficient(sel: np.ndarray, c: int) -> float:
-        h = np.bincount(sub[sel & valid], minlength=n_bins)[:n_bins].astype(np.float64)
-        h /= max(h.sum(), 1.0)
-        return float(np.sum(np.sqrt(h * model.references[c])))
-
-    out = np.zeros(len(inner))
-    for i in range(len(inner)):
-        ring = box_mask(outer[i]) & ~box_mask(inner[i])
-        if (ring & valid).sum() * stride * stride < min_pixels:
-            continue
-        c = int(condition[i])
-        excess = coefficient(ring, c) - coefficient(np.ones((H, W), bool), c)
-        out[i] = -max(excess, 0.0) / (2 * model.sigma**2)
+    """:func:`silhouette_log_likelihood` one particle at a time, over every bin."""
+    worst = -1.0 / (2 * model.sigma**2)
+    out = np.full(len(bins), worst)
+    for i, row in enumerate(bins):
+        seen = row[row >= 0]
+        if len(seen) >= min_samples:
+            B = bhattacharyya(histogram(seen, model.layout.size())[None], model.references)
+            out[i] = -float(np.min(B) ** 2) / (2 * model.sigma**2)
     return out

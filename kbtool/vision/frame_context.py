@@ -7,14 +7,12 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from kbtool.sensors.camera import PinholeCamera
+from kbtool.vision.background_ring import RING_WIDTH, ring_boxes, ring_log_likelihood
 from kbtool.vision.color_cue import (
-    RING_WIDTH,
     IntegralHistogram,
     bin_image,
     color_log_likelihood,
     projected_boxes,
-    ring_boxes,
-    ring_log_likelihood,
     silhouette_bins,
     silhouette_log_likelihood,
 )
