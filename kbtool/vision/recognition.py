@@ -47,7 +47,12 @@ from kbtool.vision.recognition_types import (
     ObjectResult,
     RecognitionOptions,
 )
-from kbtool.vision.self_localization import localization, localize_camera, offset_camera
+from kbtool.vision.self_localization import (
+    localization,
+    localize_camera,
+    offset_camera,
+    with_depth_edges,
+)
 
 
 def _plane_for(kb: KnowledgeBase, instance: str) -> tuple[np.ndarray, np.ndarray | None]:
@@ -384,6 +389,7 @@ class Recognizer:
         self, name: str, ctx: FrameContext, frame: Frame
     ) -> tuple[ObjectResult, Localization]:
         t0 = time.perf_counter()
+        ctx = with_depth_edges(ctx, self.options.features)  # outlines that need no light
         _, est, cues, check = self._run(name, ctx, fixed=True)
         entry = self.kb.instance(name)
         known, rec = entry.T_world_object, entry.knowledge.recognition

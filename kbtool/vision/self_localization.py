@@ -29,7 +29,7 @@ The filter's own spread and second-mode checks still apply.
 from __future__ import annotations
 
 from collections.abc import Callable
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 import trimesh
@@ -38,6 +38,8 @@ from kbtool.errors import UsageError
 from kbtool.geometry.transforms import make_transform, rotation_angle, rpy_to_matrix
 from kbtool.sensors.image_sets import Frame
 from kbtool.vision.cue_models import ObjectModels
+from kbtool.vision.depth_edges import depth_edge_segments
+from kbtool.vision.features import FeatureParams
 from kbtool.vision.frame_context import FrameContext
 from kbtool.vision.pose_information import Observability, apparent_twist, observability
 from kbtool.vision.pose_refinement import Rows, refine, rows_at
@@ -77,6 +79,30 @@ def offset_camera(T_world_cam: np.ndarray, error: tuple[float, ...]) -> np.ndarr
     T[:3, :3] = rpy_to_matrix(np.array(e[3:])) @ T_world_cam[:3, :3]
     T[:3, 3] = T_world_cam[:3, 3] + np.array(e[:3])
     return T
+
+
+def with_depth_edges(ctx: FrameContext, params: FeatureParams) -> FrameContext:
+    """The frame with its depth image's outlines added to the straight edges.
+
+    Self-localisation matches the fixed object's edges; in dim light the grey
+    image may show none of them while the depth image still does
+    (:mod:`kbtool.vision.depth_edges`).  Frames without a depth image are
+    returned as they are.
+
+    Args:
+        ctx: the frame.
+        params: the feature settings (the split threshold and shortest segment).
+    """
+    f = ctx.features
+    if f.depth is None:
+        return ctx
+    extra = depth_edge_segments(
+        f.depth, params.split_px, params.min_line_px, depth_noise=f.depth_noise
+    )
+    if len(extra) == 0:
+        return ctx
+    features = replace(f, segments=np.concatenate([f.segments.reshape(-1, 4), extra]))
+    return FrameContext(features, ctx.camera, ctx.T_world_cam, ctx.occluder_depth)
 
 
 @dataclass
