@@ -68,16 +68,24 @@ def _frame(kb, eye, target):
 
     cam = PinholeCamera(np.array([[300.0, 0, 159.5], [0, 300.0, 119.5], [0, 0, 1]]), 320, 240)
     T = look_at(np.asarray(eye), np.asarray(target))
-    view = render_view(build_scene(kb), cam, T, Lighting(), Sensor(depth_noise=0.001),
-                       Texture(), np.random.default_rng(0))
+    view = render_view(
+        build_scene(kb),
+        cam,
+        T,
+        Lighting(),
+        Sensor(depth_noise=0.001),
+        Texture(),
+        np.random.default_rng(0),
+    )
     return Frame(0, view.bgr, cam, depth=view.depth, T_world_cam=T)
 
 
 def _localize(kb, frame, error, seed=1):
     from kbtool.vision.recognition import RecognitionOptions, Recognizer
 
-    rec = Recognizer(kb, RecognitionOptions(objects=[], localize=["block"], seed=seed,
-                                            camera_prior_error=error))
+    rec = Recognizer(
+        kb, RecognitionOptions(objects=[], localize=["block"], seed=seed, camera_prior_error=error)
+    )
     r = rec.process(frame)
     return r.localization[0], r.objects[0]
 
@@ -124,3 +132,28 @@ def test_a_slide_along_one_long_edge_is_flagged(tmp_path):
     T_prior = offset_camera(frame.T_world_cam, error)
     assert abs(loc.T_world_cam[1, 3] - T_prior[1, 3]) < 0.01
     assert np.degrees(rotation_angle(loc.T_world_cam[:3, :3].T @ frame.T_world_cam[:3, :3])) < 1
+
+
+def _camera(dx: float, dyaw_deg: float) -> np.ndarray:
+    return make_transform(rpy_to_matrix([0.0, 0.0, np.radians(dyaw_deg)]), [dx, 0.0, 1.2])
+
+
+def test_a_distinct_alignment_nearly_as_likely_is_reported():
+    from kbtool.vision.self_localization import competing_alignments
+
+    cams = np.array([_camera(0.0, 0.0), _camera(0.07, 2.0)])  # 7 cm and 2 deg apart
+    reasons = competing_alignments(np.array([-20.0, -20.6]), cams, 0, 0.1, (0.02, 0.025))
+    assert len(reasons) == 1 and "7.0 cm" in reasons[0] and "0.55" in reasons[0]
+
+
+def test_the_same_answer_twice_or_a_much_worse_one_is_no_competitor():
+    from kbtool.vision.self_localization import competing_alignments
+
+    same = np.array([_camera(0.0, 0.0), _camera(0.005, 0.3)])  # within the confident spread
+    assert competing_alignments(np.array([-20.0, -20.1]), same, 0, 0.1, (0.02, 0.025)) == []
+    far = np.array([_camera(0.0, 0.0), _camera(0.19, 0.7)])  # 19 cm off, 16 log units worse
+    assert competing_alignments(np.array([7.0, -9.2]), far, 0, 0.1, (0.02, 0.025)) == []
+    # a rotation alone beyond the spread counts; a ratio under the bound does not
+    turned = np.array([_camera(0.0, 0.0), _camera(0.0, 3.0)])
+    assert competing_alignments(np.array([0.0, np.log(0.2)]), turned, 0, 0.1, (0.02, 0.025))
+    assert not competing_alignments(np.array([0.0, np.log(0.09)]), turned, 0, 0.1, (0.02, 0.025))

@@ -407,6 +407,7 @@ class Recognizer:
             self._space(name, fixed=True)[0].kind,
             (rec.spread.position, rec.spread.rotation),
             (rec.confidence.max_std_position, rec.confidence.max_std_rotation),
+            rec.confidence.max_second_ratio,
         )
         obj = self._result(name, ctx, est, cues, check, t0, known)
         if corr.observability.reasons:

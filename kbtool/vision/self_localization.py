@@ -18,12 +18,24 @@ correction (:func:`localize_camera`):
    refinement keeps the prior rather than the filter's drift;
 4. **the prior's gate**: a correction farther from the prior than its 99 %
    chi-square bound (a slide far along an edge that some other feature
-   seems to pin) is not confident either.
+   seems to pin) is not confident either;
+5. **competing alignments**: when another start refines to a camera farther
+   than the confident spread from the best with a posterior more than the
+   knowledge's ``max_second_ratio`` of the best's, the frame holds two
+   alignments and the pick is not confident (:func:`competing_alignments`).
+   The information of step 3 cannot see this: it is computed at the best
+   alignment, and a handful of clutter edges pinning an otherwise free slide
+   look like a well-constrained answer there.
 
-Not reliable when every hypothesis settled on a wrong alignment that is
-locally well constrained (an edge matched to its neighbour): the information
-is computed where the refinement ended, so it vouches for that alignment.
-The filter's own spread and second-mode checks still apply.
+The edges matched include the depth image's outlines
+(:func:`with_depth_edges`): in dim light the grey image may show none of
+the fixed object's edges while its depth still does.
+
+Not reliable when every hypothesis settled on the same wrong alignment that
+is locally well constrained (an edge matched to its neighbour): the
+information is computed where the refinement ended, so it vouches for that
+alignment, and with no start elsewhere nothing competes.  The filter's own
+spread and second-mode checks still apply.
 """
 
 from __future__ import annotations
@@ -143,6 +155,7 @@ def localize_camera(
     state: str,
     prior_std: tuple[float, float],
     max_std: tuple[float, float],
+    max_second_ratio: float,
 ) -> Correction:
     """The camera pose from a fixed object's hypotheses, refined, ranked and checked.
 
@@ -157,6 +170,9 @@ def localize_camera(
         state: ``6dof`` or ``xy_yaw`` (a base on the floor: x, y and yaw only).
         prior_std: the camera prior's (position [m], rotation [rad]) standard deviation.
         max_std: the most (position [m], rotation [rad]) spread a confident result may keep.
+        max_second_ratio: another refined hypothesis farther away than that spread
+            whose posterior is more than this share of the best's makes the result
+            not confident (:func:`competing_alignments`).
     """
     c = ctx.T_world_cam[:3, 3]
     axes = STATE_AXES[state]
@@ -170,20 +186,23 @@ def localize_camera(
     def prior_twist(T: np.ndarray) -> np.ndarray:
         return apparent_twist(T_known, T, c)
 
-    best: tuple[float, np.ndarray, Rows] | None = None
+    hyps: list[tuple[float, np.ndarray, Rows]] = []
     for T0 in [*starts, T_known]:
         T, m = refine(T0, rows, prior_twist, info, axes, c, gates)
         d = prior_twist(T)[axes]
         score = float(log_likelihood(T[None])[0]) - 0.5 * float(np.sum(info[axes] * d * d))
-        if best is None or score > best[0]:
-            best = (score, T, m)
-    assert best is not None
-    _, T, m = best
+        hyps.append((score, T, m))
+    k = int(np.argmax([h[0] for h in hyps]))
+    _, T, m = hyps[k]
     limits = (
         min(max_std[0], MAX_PRIOR_SHARE * prior_std[0]),
         min(max_std[1], MAX_PRIOR_SHARE * prior_std[1]),
     )
     obs = observability(m.information()[np.ix_(axes, axes)], axes, prior_std, limits)
+    cams = [T_known @ np.linalg.inv(h[1]) @ ctx.T_world_cam for h in hyps]
+    obs.reasons += competing_alignments(
+        np.array([h[0] for h in hyps]), np.array(cams), k, max_second_ratio, limits
+    )
     # the correction must be one the prior allows: its Mahalanobis distance under
     # the prior against the chi-square quantile of the free axes
     from scipy.stats import chi2
@@ -199,6 +218,52 @@ def localize_camera(
     # the object appears at T from the prior: the camera is where it sees it at T_known
     T_world_cam = T_known @ np.linalg.inv(T) @ ctx.T_world_cam
     return Correction(T_world_cam, T, prior_twist(T), obs, len(starts) + 1)
+
+
+def competing_alignments(
+    scores: np.ndarray,
+    cameras: np.ndarray,
+    best: int,
+    max_second_ratio: float,
+    limits: tuple[float, float],
+) -> list[str]:
+    """Why the best camera is not confident: other refined hypotheses nearly as good, elsewhere.
+
+    The starting poses (the filter's estimate, its second mode, the prior)
+    are refined independently.  When the measurements pin the camera down,
+    they all end where the best one does, or in a clearly worse local
+    optimum.  When two of them end apart and both fit, the frame holds two
+    alignments (the table's edge matched, or a slide pinned by clutter edges
+    at two places) and the best is a coin toss between them: the same rule
+    as the recogniser's second mode (:mod:`kbtool.vision.confidence`), with
+    the posterior ratio ``exp(score_j - score_best)`` against
+    ``max_second_ratio``.  Hypotheses closer than the confident spread
+    ``limits`` to the best are the same answer.
+
+    Args:
+        scores: (K,) each hypothesis' log posterior (cue log-likelihood plus
+            the prior's log-density).
+        cameras: (K, 4, 4) the camera pose each implies [m].
+        best: the index of the best hypothesis.
+        max_second_ratio: the largest posterior ratio a distinct hypothesis may have.
+        limits: (position [m], rotation [rad]) within which two cameras are one answer.
+    """
+    reasons = []
+    Tb = cameras[best]
+    for j in range(len(scores)):
+        ratio = float(np.exp(min(scores[j] - scores[best], 0.0)))
+        if j == best or ratio <= max_second_ratio:
+            continue
+        dp = float(np.linalg.norm(cameras[j][:3, 3] - Tb[:3, 3]))
+        dr = float(rotation_angle(cameras[j][:3, :3].T @ Tb[:3, :3]))
+        if dp > limits[0] or dr > limits[1]:
+            reasons.append(
+                f"another alignment {dp * 100:.1f} cm and {np.degrees(dr):.1f} deg away "
+                f"fits nearly as well (posterior ratio {ratio:.2f} > {max_second_ratio}): "
+                "the frame does not tell them apart"
+            )
+            break
+    return reasons
 
 
 def localization(
