@@ -157,3 +157,16 @@ def test_the_same_answer_twice_or_a_much_worse_one_is_no_competitor():
     turned = np.array([_camera(0.0, 0.0), _camera(0.0, 3.0)])
     assert competing_alignments(np.array([0.0, np.log(0.2)]), turned, 0, 0.1, (0.02, 0.025))
     assert not competing_alignments(np.array([0.0, np.log(0.09)]), turned, 0, 0.1, (0.02, 0.025))
+
+
+def test_the_filter_scores_an_even_share_of_the_points():
+    from kbtool.vision.self_localization import filter_points
+
+    rng = np.random.default_rng(5)
+    pts = rng.normal(size=(15_001, 3))
+    few = filter_points(pts, 2000)
+    assert 1800 < len(few) <= 2000
+    np.testing.assert_array_equal(few, pts[::8])  # every 8th: spread over the image order
+    # the shape cue's mean squared distance is estimated alike
+    assert np.mean(few[:, 2] ** 2) == pytest.approx(np.mean(pts[:, 2] ** 2), rel=0.1)
+    assert len(filter_points(pts[:500], 2000)) == 500  # fewer than the cap: all of them

@@ -48,6 +48,7 @@ from kbtool.vision.recognition_types import (
     RecognitionOptions,
 )
 from kbtool.vision.self_localization import (
+    filter_points,
     localization,
     localize_camera,
     offset_camera,
@@ -306,8 +307,10 @@ class Recognizer:
                 height = (pts - space.plane[:3, 3]) @ space.plane[:3, 2]
                 pts = pts[height > EXPLAINED]
 
+        scored = filter_points(pts) if fixed else pts  # the localiser refines on all
+
         def loglik(T: np.ndarray) -> np.ndarray:
-            lls = cue_log_likelihoods(T, models, ctx, depth, pts)
+            lls = cue_log_likelihoods(T, models, ctx, depth, scored)
             return np.sum(list(lls.values()), axis=0)
 
         p = self.particles.get(name) if self.options.frames != "independent" else None
@@ -326,7 +329,7 @@ class Recognizer:
         p, est = run_filter(p, space, loglik, settings, self.rng)
 
         def cues_at(T: np.ndarray) -> dict[str, float]:
-            lls = cue_log_likelihoods(T[None], models, ctx, depth, pts)
+            lls = cue_log_likelihoods(T[None], models, ctx, depth, scored)
             return {k: float(np.exp(v[0])) for k, v in lls.items()}
 
         best_T = p.matrices()[est.best]

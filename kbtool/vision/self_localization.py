@@ -93,6 +93,24 @@ def offset_camera(T_world_cam: np.ndarray, error: tuple[float, ...]) -> np.ndarr
     return T
 
 
+#: The localiser's particle filter scores at most this many of the measured points.
+FILTER_POINTS = 2000
+
+
+def filter_points(points: np.ndarray, most: int = FILTER_POINTS) -> np.ndarray:
+    """An even share (K, 3) of the measured points (P, 3) for the localiser's particle filter.
+
+    The filter only has to find the basin of the camera correction: its shape
+    cue is a *mean* squared distance, which every ``k``-th point estimates
+    as well as all of them (dense depth points come in image order, so the
+    share is spread over the image).  The refinement then uses every point.
+    Scoring 800 particles on all ~15 000 points of a table top took most of
+    a localisation's 17-20 s.
+    """
+    k = -(-len(points) // most) if most > 0 else 1
+    return points[:: max(k, 1)]
+
+
 def with_depth_edges(ctx: FrameContext, params: FeatureParams) -> FrameContext:
     """The frame with its depth image's outlines added to the straight edges.
 
