@@ -42,8 +42,9 @@ def test_refine_keeps_the_prior_where_nothing_is_measured():
     rows = _linear_rows([2, 3, 4], truth, T_known, c, np.random.default_rng(2))
     start = twist_matrix(np.array([0.2, 0.1, 0.0, 0.0, 0.0, 0.05]), c)  # slid 22 cm, turned
     info = np.full(6, 0.05**-2)
-    T, _ = refine(start, rows, lambda T: apparent_twist(T_known, T, c), info, list(range(6)), c,
-                  (30.0, 6.0))
+    T, _ = refine(
+        start, rows, lambda T: apparent_twist(T_known, T, c), info, list(range(6)), c, (30.0, 6.0)
+    )
     d = apparent_twist(T_known, T, c)
     np.testing.assert_allclose(d[[2, 3, 4]], truth[[2, 3, 4]], atol=5e-4)
     np.testing.assert_allclose(d[[0, 1, 5]], 0.0, atol=1e-6)
@@ -53,8 +54,15 @@ def test_refine_of_a_floor_state_moves_only_x_y_and_yaw():
     c = np.array([0.0, -1.0, 1.2])
     truth = np.array([0.02, -0.01, 0.03, 0.01, 0.01, 0.02])  # z, roll, pitch cannot be followed
     rows = _linear_rows(range(6), truth, np.eye(4), c, np.random.default_rng(3))
-    T, _ = refine(np.eye(4), rows, lambda T: apparent_twist(np.eye(4), T, c), np.full(6, 400.0),
-                  [0, 1, 5], c, (6.0, 6.0))
+    T, _ = refine(
+        np.eye(4),
+        rows,
+        lambda T: apparent_twist(np.eye(4), T, c),
+        np.full(6, 400.0),
+        [0, 1, 5],
+        c,
+        (6.0, 6.0),
+    )
     d = apparent_twist(np.eye(4), T, c)
     np.testing.assert_allclose(d[[0, 1, 5]], truth[[0, 1, 5]], atol=5e-4)
     np.testing.assert_allclose(d[[2, 3, 4]], 0.0, atol=1e-9)
@@ -69,12 +77,40 @@ def test_surface_matches_are_signed_and_face_the_camera(tmp_path):
     T = kb.instance("block").T_world_object
     rng = np.random.default_rng(1)
     top = np.column_stack([rng.uniform(-0.2, 0.2, (50, 2)), np.full(50, 0.402)])  # 2 mm above
-    back = np.column_stack([np.full(20, 0.26), rng.uniform(-0.1, 0.1, 20),
-                            rng.uniform(0.1, 0.3, 20)])
+    back = np.column_stack(
+        [np.full(20, 0.26), rng.uniform(-0.1, 0.1, 20), rng.uniform(0.1, 0.3, 20)]
+    )
     far = np.array([[0.0, 0.0, 0.6]])  # 20 cm above: beyond the gate
-    q, n, r = surface_matches(models, mesh, T, np.concatenate([top, back, far]),
-                              np.array([-1.0, 0.0, 1.2]))
+    q, n, r = surface_matches(
+        models, mesh, T, np.concatenate([top, back, far]), np.array([-1.0, 0.0, 1.2])
+    )
     assert len(r) == 50  # the back face looks away from the camera; the far point is gated out
     np.testing.assert_allclose(r, 0.002, atol=1e-9)
     np.testing.assert_allclose(n, np.tile([0.0, 0.0, 1.0], (50, 1)), atol=1e-9)
     assert q[:, 2] == pytest.approx(np.full(50, 0.4))
+
+
+def test_steps_stay_within_one_prior_spread_and_the_gate_narrows_once_settled():
+    """A start slid 22 cm: 5 cm (one prior spread) at a time, and the gate waits for it."""
+    c = np.array([-0.8, 0.0, 1.3])
+    truth = np.zeros(6)
+    inner = _linear_rows(range(6), truth, np.eye(4), c, np.random.default_rng(4))
+    visited: list[tuple[np.ndarray, float]] = []
+
+    def rows(T: np.ndarray, gate: float) -> Rows:
+        visited.append((T.copy(), gate))
+        return inner(T, gate)
+
+    info = np.full(6, 0.05**-2)
+    start = twist_matrix(np.array([0.2, 0.1, 0.0, 0.0, 0.0, 0.05]), c)
+    T, _ = refine(
+        start, rows, lambda T: apparent_twist(np.eye(4), T, c), info, list(range(6)), c, (30.0, 6.0)
+    )
+    np.testing.assert_allclose(apparent_twist(np.eye(4), T, c), truth, atol=1e-3)
+    poses = [v[0] for v in visited[:-1]]  # the last call re-measures the end pose
+    for a, b in zip(poses, poses[1:]):
+        d = apparent_twist(a, b, c)
+        assert np.sqrt(np.sum(info * d * d)) <= 1.0 + 1e-9
+    gates = [v[1] for v in visited]
+    assert gates[:3] == [30.0, 30.0, 30.0]  # still far off: the first width holds
+    assert all(g0 >= g1 for g0, g1 in zip(gates, gates[1:])) and gates[-1] == 6.0

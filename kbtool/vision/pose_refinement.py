@@ -11,8 +11,16 @@ the measurements are associated afresh each iteration:
   segment runs along them (``|cos| >= MATCH_ALIGNMENT``) within the gate;
   residual the end point's distance from the segment's line [px], scale the
   edge cue's ``sigma``.  The gate starts at the cue's ``max_dist`` and halves
-  every iteration down to ``sigma``, so a start a few centimetres off still
-  finds its edges and the end is not pulled by neighbours.
+  down to ``sigma``, so a start a few centimetres off still finds its edges
+  and the end is not pulled by neighbours.
+
+The gate and the robust scale's floor narrow only once the pose has settled
+at their width (a step under ``LEVEL_TOLERANCE``, or ``LEVEL_ITERATIONS``
+at one width): narrowed every iteration, a start 3 cm off had rejected the
+table's far edge before reaching it and stopped 1.4 cm off.  Each step is
+held within one prior spread (a trust region in the prior's metric): from
+a start a few centimetres off, part of the associations are wrong, and one
+linear step from them leapt 18 cm.
 
 Residuals are weighted by Tukey's biweight on a robust scale (see
 :attr:`Rows.weights`) and the camera prior enters as a Gaussian on the twist
@@ -43,8 +51,13 @@ TUKEY = 4.685
 MIN_SCALE = 0.05
 
 #: Most Gauss-Newton iterations, and the step [m, rad] under which it stops.
-ITERATIONS = 15
+ITERATIONS = 30
 TOLERANCE = 1e-5
+
+#: The gate and the robust scale's floor narrow when a step falls below this
+#: [m, rad] (the pose has settled at their width), or after this many iterations.
+LEVEL_TOLERANCE = 1e-3
+LEVEL_ITERATIONS = 4
 
 
 @dataclass
@@ -229,7 +242,7 @@ def refine(
         prior_info: (6,) the prior's information per twist axis.
         axes: the free twist axes.
         centre: (3,) the twists' centre of rotation [m].
-        gates: (first, last) edge gate [px]; halved every iteration, as is the
+        gates: (first, last) edge gate [px]; halved once the pose settles, as is the
             robust scale's floor (from one cue sigma down to ``MIN_SCALE``).
 
     Returns:
@@ -237,6 +250,7 @@ def refine(
     """
     T = T_start.copy()
     gate, floor = gates[0], 1.0
+    settled = 0  # iterations at the current gate and floor
     for _ in range(ITERATIONS):
         m = rows(T, gate)
         Js = m.J[:, axes]
@@ -246,9 +260,20 @@ def refine(
         b = Js.T @ (w * m.r) + P @ prior_twist(T)[axes]
         step = np.zeros(6)
         step[axes] = -np.linalg.solve(A, b)
+        # a trust region of one prior spread: the associations of a start a few
+        # centimetres off are partly wrong, and the linear step from them can
+        # leap far past the answer (18 cm from a 4 cm prior in a dim frame)
+        reach = float(np.sqrt(np.sum(prior_info[axes] * step[axes] ** 2)))
+        step *= min(1.0, 1.0 / max(reach, 1e-12))
         T = twist_matrix(step, centre) @ T
-        done = gate <= gates[1] and floor <= MIN_SCALE and float(np.max(np.abs(step))) < TOLERANCE
-        gate, floor = max(gate / 2, gates[1]), max(floor / 2, MIN_SCALE)
-        if done:
+        size = float(np.max(np.abs(step)))
+        last = gate <= gates[1] and floor <= MIN_SCALE
+        if last and size < TOLERANCE:
             break
+        settled += 1
+        if size < LEVEL_TOLERANCE or settled >= LEVEL_ITERATIONS:
+            # narrow only once the pose has settled at this width: a start a few
+            # centimetres off otherwise rejects an edge it has not reached yet
+            gate, floor = max(gate / 2, gates[1]), max(floor / 2, MIN_SCALE)
+            settled = 0
     return T, rows(T, gates[1])
