@@ -55,6 +55,13 @@ def project_samples_uncached(
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
     """Pixels and depths of the samples that face the camera, for every particle.
 
+    A particle whose samples' bounding sphere (about the object origin) lies
+    wholly outside the view frustum, widened by a pixel, has none in the
+    image and is not projected.  For the others each image coordinate is one
+    product with ``K R`` (``u = (K p)_0 / z``), and a sample faces the camera
+    when ``n . p = n . s + n . (R^T t) < 0``, ``n`` and ``s`` in the object
+    frame.
+
     Args:
         T_cam_obj: (N, 4, 4) particle poses in the camera frame.
         samples: (S, 3) surface points, object frame [m].
@@ -63,21 +70,100 @@ def project_samples_uncached(
         shape: the image's (H, W).
 
     Returns:
-        (N, S) int64 columns ``u``, rows ``v`` (0 where unusable), depths ``z`` [m],
-        and a bool mask: the sample faces the camera and projects into the image.
+        (N, S) int64 columns ``u``, rows ``v`` (0 where unusable), depths ``z``
+        [m] (0 for the particles out of view), and a bool mask: the sample
+        faces the camera and projects into the image.
     """
+    n, s = len(T_cam_obj), len(samples)
     R, t = T_cam_obj[:, :3, :3], T_cam_obj[:, :3, 3]
-    Rt = np.transpose(R, (0, 2, 1))
-    p = np.matmul(samples[None], Rt) + t[:, None, :]  # (N, S, 3)
-    n = np.matmul(normals[None], Rt)
-    z = p[..., 2]
-    ok = (np.einsum("nsi,nsi->ns", n, p) < 0) & (z > 1e-3)
-    zs = np.where(ok, z, 1.0)
-    u = np.rint(K[0, 0] * p[..., 0] / zs + K[0, 1] * p[..., 1] / zs + K[0, 2]).astype(np.int64)
-    v = np.rint(K[1, 1] * p[..., 1] / zs + K[1, 2]).astype(np.int64)
+    sT, nT = np.ascontiguousarray(samples.T), np.ascontiguousarray(normals.T)
+    rows = np.flatnonzero(in_view(t, _sphere_radius(samples), K, shape))
+    if len(rows) < n:  # only the particles in view are projected
+        u, v = np.zeros((n, s), np.int64), np.zeros((n, s), np.int64)
+        z, ok = np.zeros((n, s)), np.zeros((n, s), bool)
+        if len(rows):
+            z[rows] = _rows_times(R[rows, 2, :], sT) + t[rows, 2:3]
+            u[rows], v[rows], ok[rows] = _project(R[rows], t[rows], z[rows], sT, nT, K, shape)
+        return u, v, z, ok
+    z = _rows_times(R[:, 2, :], sT) + t[:, 2:3]
+    u, v, ok = _project(R, t, z, sT, nT, K, shape)
+    return u, v, z, ok
+
+
+def _rows_times(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """(N, 3) rows times (3, S): (N, S); one product when every row is the same.
+
+    Particles of a state without rotation (``xy``) share one: the products are
+    then those of one particle, broadcast.  einsum, not BLAS matmul: a threaded
+    BLAS costs many times more CPU on these shapes, and with (3, S) operands
+    einsum runs several times faster.
+    """
+    if len(a) > 1 and np.all(a == a[0]):
+        return np.broadcast_to(np.einsum("j,js->s", a[0], b), (len(a), b.shape[1]))
+    return np.einsum("nj,js->ns", a, b)
+
+
+def _project(
+    R: np.ndarray,
+    t: np.ndarray,
+    z: np.ndarray,
+    sT: np.ndarray,
+    nT: np.ndarray,
+    K: np.ndarray,
+    shape: tuple,
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """``u``, ``v`` and the mask of :func:`project_samples_uncached`, every particle in view.
+
+    Takes (N, 3, 3) rotations, (N, 3) translations, (N, S) depths and (3, S)
+    samples and normals.
+    """
     H, W = shape
-    ok &= (u >= 0) & (u < W) & (v >= 0) & (v < H)
-    return np.where(ok, u, 0), np.where(ok, v, 0), z, ok
+    facing = np.einsum("js,js->s", nT, sT)[None] + np.einsum(
+        "nj,js->ns", np.einsum("nij,ni->nj", R, t), nT
+    )
+    ok = (facing < 0) & (z > 1e-3)
+    inv_z = 1.0 / np.where(ok, z, 1.0)
+    KR, Kt = np.matmul(K[None], R), t @ K.T
+    uv = []
+    for i, size in ((0, W), (1, H)):
+        x = _rows_times(KR[:, i, :], sT) + Kt[:, i : i + 1]
+        x *= inv_z
+        c = np.rint(x, out=x).astype(np.int64)
+        ok &= (c >= 0) & (c < size)
+        uv.append(c)
+    return uv[0] * ok, uv[1] * ok, ok
+
+
+def _sphere_radius(samples: np.ndarray) -> float:
+    """Radius [m] of a sphere about the object origin holding every sample (a little over)."""
+    if len(samples) == 0:
+        return 0.0
+    return float(np.sqrt(np.max(np.einsum("sj,sj->s", samples, samples)))) * (1 + 1e-9) + 1e-9
+
+
+def in_view(centres: np.ndarray, radius: float, K: np.ndarray, shape: tuple) -> np.ndarray:
+    """Which spheres may show in the image: (N,) bool, False only when certainly not.
+
+    A sphere is out of view when it lies wholly behind ``z = 1e-3`` or wholly
+    outside one side plane of the frustum, the planes through the camera
+    centre and the image lines a pixel beyond the border (``u = -1``,
+    ``u = W``, ``v = -1``, ``v = H``).
+
+    Args:
+        centres: (N, 3) sphere centres, camera frame [m].
+        radius: their radius [m].
+        K: (3, 3) intrinsics [px].
+        shape: the image's (H, W).
+    """
+    H, W = shape
+    fx, skew, cx, fy, cy = K[0, 0], K[0, 1], K[0, 2], K[1, 1], K[1, 2]
+    # inside half-spaces n . p >= 0 of the widened image's side planes
+    planes = np.array(
+        [[fx, skew, cx + 1.0], [-fx, -skew, W - cx], [0.0, fy, cy + 1.0], [0.0, -fy, H - cy]]
+    )
+    planes /= np.linalg.norm(planes, axis=1, keepdims=True)
+    inside = np.all(centres @ planes.T >= -radius, axis=1)
+    return inside & (centres[:, 2] + radius > 1e-3)
 
 
 def project_samples_reference(
