@@ -198,8 +198,14 @@ def localize_camera(
     info = np.array([prior_std[0] ** -2] * 3 + [prior_std[1] ** -2] * 3)
     gates = (models.edges.max_dist, models.edges.sigma) if models.edges else (0.0, 0.0)
 
+    # while the edge gate is wider than its last width the pose is still on its
+    # way to the basin: an even share of the depth points steers it as well
+    # (see filter_points); the last width, and the information, use every point
+    coarse = filter_points(points_world)
+
     def rows(T: np.ndarray, gate: float) -> Rows:
-        return rows_at(models, mesh, ctx, T, points_world, depth, gate)
+        pts = points_world if gate <= gates[1] else coarse
+        return rows_at(models, mesh, ctx, T, pts, depth, gate)
 
     def prior_twist(T: np.ndarray) -> np.ndarray:
         return apparent_twist(T_known, T, c)
