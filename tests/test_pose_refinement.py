@@ -108,9 +108,10 @@ def test_steps_stay_within_one_prior_spread_and_the_gate_narrows_once_settled():
     )
     np.testing.assert_allclose(apparent_twist(np.eye(4), T, c), truth, atol=1e-3)
     poses = [v[0] for v in visited[:-1]]  # the last call re-measures the end pose
-    for a, b in zip(poses, poses[1:]):
+    for a, b in zip(poses[:-1], poses[1:], strict=True):
         d = apparent_twist(a, b, c)
         assert np.sqrt(np.sum(info * d * d)) <= 1.0 + 1e-9
     gates = [v[1] for v in visited]
     assert gates[:3] == [30.0, 30.0, 30.0]  # still far off: the first width holds
-    assert all(g0 >= g1 for g0, g1 in zip(gates, gates[1:])) and gates[-1] == 6.0
+    assert all(g0 >= g1 for g0, g1 in zip(gates[:-1], gates[1:], strict=True))
+    assert gates[-1] == 6.0
