@@ -53,7 +53,13 @@ from kbtool.vision.recognition_types import (
     ObjectResult,
     RecognitionOptions,
 )
-from kbtool.vision.self_localization import localization, localize_camera, offset_camera
+from kbtool.vision.self_localization import (
+    filter_points,
+    localization,
+    localize_camera,
+    offset_camera,
+    with_depth_edges,
+)
 
 
 def _plane_for(kb: KnowledgeBase, instance: str) -> tuple[np.ndarray, np.ndarray | None]:
@@ -307,8 +313,10 @@ class Recognizer:
                 height = (pts - space.plane[:3, 3]) @ space.plane[:3, 2]
                 pts = pts[height > EXPLAINED]
 
+        scored = filter_points(pts) if fixed else pts  # the localiser refines on all
+
         def loglik(T: np.ndarray) -> np.ndarray:
-            lls = cue_log_likelihoods(T, models, ctx, depth, pts)
+            lls = cue_log_likelihoods(T, models, ctx, depth, scored)
             return np.sum(list(lls.values()), axis=0)
 
         p = self.particles.get(name) if self.options.frames != "independent" else None
@@ -327,7 +335,7 @@ class Recognizer:
         p, est = run_filter(p, space, loglik, settings, self.rng)
 
         def cues_at(T: np.ndarray) -> dict[str, float]:
-            lls = cue_log_likelihoods(T[None], models, ctx, depth, pts)
+            lls = cue_log_likelihoods(T[None], models, ctx, depth, scored)
             return {k: float(np.exp(v[0])) for k, v in lls.items()}
 
         best_T = p.matrices()[est.best]
@@ -391,6 +399,7 @@ class Recognizer:
         self, name: str, ctx: FrameContext, frame: Frame
     ) -> tuple[ObjectResult, Localization]:
         t0 = time.perf_counter()
+        ctx = with_depth_edges(ctx, self.options.features)  # outlines that need no light
         _, est, cues, check = self._run(name, ctx, fixed=True)
         entry = self.kb.instance(name)
         known, rec = entry.T_world_object, entry.knowledge.recognition
@@ -408,6 +417,7 @@ class Recognizer:
             self._space(name, fixed=True)[0].kind,
             (rec.spread.position, rec.spread.rotation),
             (rec.confidence.max_std_position, rec.confidence.max_std_rotation),
+            rec.confidence.max_second_ratio,
         )
         obj = self._result(name, ctx, est, cues, check, t0, known)
         if corr.observability.reasons:
