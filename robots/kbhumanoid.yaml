@@ -46,10 +46,10 @@ reference_posture:
     r_knee: 0.8
     r_ankle_pitch: -0.4
     l_shoulder_pitch: 0.17
-    l_shoulder_roll: 0.17
+    l_shoulder_roll: 0.25   # out from the chest: at 0.17 the upper arm grazed it holding the cup
     l_elbow: -0.52
     r_shoulder_pitch: 0.17
-    r_shoulder_roll: -0.17
+    r_shoulder_roll: -0.25
     r_elbow: -0.52
     l_gripper: 0.6
     r_gripper: 0.6

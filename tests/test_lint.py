@@ -22,7 +22,7 @@ def test_ruff_is_installed():
 
 
 def test_ruff_check_and_format():
-    check = _ruff("check", "kbtool", "robots", "knowledge", "benchmarks")
+    check = _ruff("check", "kbtool", "robots", "knowledge", "benchmarks", "tests")
     assert check.returncode == 0, check.stdout + check.stderr
-    fmt = _ruff("format", "--check", "kbtool")
+    fmt = _ruff("format", "--check", "kbtool", "tests")
     assert fmt.returncode == 0, fmt.stdout + fmt.stderr

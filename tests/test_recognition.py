@@ -27,7 +27,9 @@ def test_cup_and_bottle_found_on_the_sample(kitchen_kb, frames):
         for o in r.objects:
             errors.append(np.linalg.norm(o.T_world_object[:2, 3] - gt[o.instance][:2, 3]))
             assert set(o.likelihoods) == {"shape", "color"}
-            np.testing.assert_allclose(o.T_cam_object, np.linalg.inv(f.T_world_cam) @ o.T_world_object)
+            np.testing.assert_allclose(
+                o.T_cam_object, np.linalg.inv(f.T_world_cam) @ o.T_world_object
+            )
     assert np.median(errors) < 0.02
 
 
@@ -44,9 +46,12 @@ def test_wrong_prior_is_recovered(kitchen_kb, frames):
 def test_hidden_cup_is_not_recognised(kitchen_kb, frames, tmp_path, humanoid):
     from kbtool.tasks.render_set import RenderOptions, render_image_set
 
-    out = render_image_set(kitchen_kb, humanoid, RenderOptions(frames=1, seed=5, hide=["cup"],
-                                                                look_at=["cup", "tea_bottle"]),
-                           tmp_path / "hidden").out
+    out = render_image_set(
+        kitchen_kb,
+        humanoid,
+        RenderOptions(frames=1, seed=5, hide=["cup"], look_at=["cup", "tea_bottle"]),
+        tmp_path / "hidden",
+    ).out
     f = next(iter(open_image_set(out)))
     o = Recognizer(kitchen_kb, RecognitionOptions(objects=["cup"], seed=2)).process(f).objects[0]
     assert not o.recognized and o.reason
@@ -54,9 +59,13 @@ def test_hidden_cup_is_not_recognised(kitchen_kb, frames, tmp_path, humanoid):
 
 def test_no_usable_cue_names_the_object(kitchen_kb):
     with pytest.raises(KnowledgeError) as e:
-        Recognizer(kitchen_kb, RecognitionOptions(
-            objects=["cup"], overrides=CueOverrides(enabled={"shape": False, "color": False,
-                                                            "edges": False})))
+        Recognizer(
+            kitchen_kb,
+            RecognitionOptions(
+                objects=["cup"],
+                overrides=CueOverrides(enabled={"shape": False, "color": False, "edges": False}),
+            ),
+        )
     assert "no usable visual cue" in e.value.problem and e.value.path.name == "cup.yaml"
 
 
@@ -74,14 +83,26 @@ def test_self_localisation_from_edges_corrects_a_wrong_camera_pose(kitchen_kb, h
     """The paper's Fig. 6: the kitchen counter, fixed, localises the camera."""
     from kbtool.tasks.render_set import RenderOptions, render_image_set
 
-    out = render_image_set(kitchen_kb, humanoid, RenderOptions(
-        frames=2, seed=7, spot="home", look_at=["kitchen_counter"]), tmp_path / "selfloc").out
+    out = render_image_set(
+        kitchen_kb,
+        humanoid,
+        RenderOptions(frames=2, seed=7, spot="home", look_at=["kitchen_counter"]),
+        tmp_path / "selfloc",
+    ).out
     edges_only = CueOverrides(enabled={"shape": False, "color": False, "edges": True})
-    for f, error in zip(open_image_set(out), [(0.05, -0.03, 0.035), (-0.04, 0.05, -0.03)],
-                        strict=True):
-        rec = Recognizer(kitchen_kb, RecognitionOptions(
-            objects=[], localize=["kitchen_counter"], overrides=edges_only, seed=1,
-            camera_prior_error=error))
+    for f, error in zip(
+        open_image_set(out), [(0.05, -0.03, 0.035), (-0.04, 0.05, -0.03)], strict=True
+    ):
+        rec = Recognizer(
+            kitchen_kb,
+            RecognitionOptions(
+                objects=[],
+                localize=["kitchen_counter"],
+                overrides=edges_only,
+                seed=1,
+                camera_prior_error=error,
+            ),
+        )
         r = rec.process(f)
         loc = r.localization[0]
         assert loc.recognized and r.objects[0].likelihoods.keys() == {"edges"}

@@ -49,10 +49,10 @@ def test_depth_noise_weighting_matches_brute_force():
     mesh, cam, pts, T = setup()
     field = DistanceField.build(mesh, 0.04)
     for k in (0.0, 0.02, 0.05):  # sigma_z = k r^2: 0, ~10 mm and ~25 mm at 0.7 m
-        fast, _ = shape_log_likelihood(T, pts, cam, field, 0.01, 0.03, support=0.0,
-                                       depth_noise=k)
-        ref = shape_log_likelihood_reference(T, pts, cam, mesh, 0.01, 0.03, support=0.0,
-                                             depth_noise=k)
+        fast, _ = shape_log_likelihood(T, pts, cam, field, 0.01, 0.03, support=0.0, depth_noise=k)
+        ref = shape_log_likelihood_reference(
+            T, pts, cam, mesh, 0.01, 0.03, support=0.0, depth_noise=k
+        )
         assert np.max(np.abs(fast - ref)) < 0.3 and np.corrcoef(fast, ref)[0, 1] > 0.99
     # noisier points: the same distances cost less
     quiet, _ = shape_log_likelihood(T, pts, cam, field, 0.01, 0.03, support=0.0)
@@ -90,7 +90,7 @@ def test_no_points_scores_the_worst():
     mesh, cam, _, T = setup()
     field = DistanceField.build(mesh, 0.04)
     ll, c = shape_log_likelihood(T, np.zeros((0, 3)), cam, field, 0.01, 0.03)
-    assert np.all(ll == -0.03**2 / (2 * 0.01**2)) and np.all(c == 0)
+    assert np.all(ll == -(0.03**2) / (2 * 0.01**2)) and np.all(c == 0)
 
 
 def _seen_cylinder_points(cam, rng):
@@ -142,16 +142,18 @@ def test_depth_coverage_is_full_at_the_true_pose_and_low_beside_it():
     depth = depth.reshape(120, 160)
     beside = T_true.copy()
     beside[0, 3] += 0.1  # clear of the cylinder
-    ll, frac = coverage_log_likelihood(np.stack([T_true, beside]), np.asarray(pts), nrm, K,
-                                       depth, None, sigma=0.006)
+    ll, frac = coverage_log_likelihood(
+        np.stack([T_true, beside]), np.asarray(pts), nrm, K, depth, None, sigma=0.006
+    )
     assert frac[0] > 0.9 and frac[1] < 0.2
     assert ll[0] > ll[1] + 3.0
     # depth 1 cm too far: outside 1.5 sigma (9 mm) unless the depth noise widens it
     far = np.where(depth > 0, depth + 0.01, 0.0)
     _, frac = coverage_log_likelihood(T_true[None], np.asarray(pts), nrm, K, far, None, 0.006)
     assert frac[0] < 0.2
-    _, frac = coverage_log_likelihood(T_true[None], np.asarray(pts), nrm, K, far, None, 0.006,
-                                      depth_noise=0.03)  # sigma_z = 11 mm at 0.6 m
+    _, frac = coverage_log_likelihood(
+        T_true[None], np.asarray(pts), nrm, K, far, None, 0.006, depth_noise=0.03
+    )  # sigma_z = 11 mm at 0.6 m
     assert frac[0] > 0.9
 
 
@@ -178,9 +180,15 @@ def test_depth_coverage_matches_one_sample_at_a_time():
     K = np.array([[300.0, 0, 80], [0, 300, 60], [0, 0, 1]])
     rng = np.random.default_rng(2)
     # poses in view, half out of the image, behind the camera
-    T = np.stack([make_transform(rpy_to_matrix(rng.normal(0, 1, 3)),
-                                 [rng.normal(0, 0.15), rng.normal(0, 0.1), rng.uniform(-0.2, 0.8)])
-                  for _ in range(40)])
+    T = np.stack(
+        [
+            make_transform(
+                rpy_to_matrix(rng.normal(0, 1, 3)),
+                [rng.normal(0, 0.15), rng.normal(0, 0.1), rng.uniform(-0.2, 0.8)],
+            )
+            for _ in range(40)
+        ]
+    )
     depth = np.where(rng.random((120, 160)) < 0.8, rng.uniform(0.3, 0.8, (120, 160)), 0.0)
     occ = np.where(rng.random((120, 160)) < 0.2, rng.uniform(0.2, 0.9, (120, 160)), 0.0)
     for o, k in ((None, 0.0), (occ, 0.02)):

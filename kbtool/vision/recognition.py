@@ -37,15 +37,8 @@ from kbtool.vision.disparity_range import with_disparity_range
 from kbtool.vision.features import extract_features, voxel_downsample
 from kbtool.vision.frame_context import FrameContext, cue_log_likelihoods
 from kbtool.vision.global_start import GlobalStartParams, global_particles, surface_points
-from kbtool.vision.particle_filter import (
-    Estimate,
-    FilterSettings,
-    Particles,
-    StateSpace,
-    init_gaussian,
-    init_uniform,
-    run_filter,
-)
+from kbtool.vision.particle_filter import Estimate, Particles, run_filter
+from kbtool.vision.particle_start import filter_settings, initial_particles, state_space
 from kbtool.vision.recognition_types import (
     EXPLAINED,
     FrameResult,
@@ -60,17 +53,6 @@ from kbtool.vision.self_localization import (
     offset_camera,
     with_depth_edges,
 )
-
-
-def _plane_for(kb: KnowledgeBase, instance: str) -> tuple[np.ndarray, np.ndarray | None]:
-    """The support plane (4, 4) an instance moves on, and the surface size (or None)."""
-    entry = kb.instance(instance)
-    if entry.instance.rests_on:
-        T, size = kb.support(entry.instance.rests_on)
-        return T, size
-    T = np.eye(4)
-    T[:3, 3] = entry.T_world_object[:3, 3]
-    return T, None
 
 
 @dataclass
@@ -147,58 +129,6 @@ class Recognizer:
         self._occluder_scene: tuple[dict[str, np.ndarray], RenderScene] | None = None
 
     # -- helpers -------------------------------------------------------------------
-
-    def _settings(self, instance: str) -> FilterSettings:
-        rec = self.kb.instance(instance).knowledge.recognition
-        return FilterSettings(
-            iterations=self.options.iterations or rec.iterations,
-            pos_sigma=rec.spread.position / 2,
-            rot_sigma=rec.spread.rotation / 2,
-            max_std_position=rec.confidence.max_std_position,
-            max_std_rotation=rec.confidence.max_std_rotation,
-            mode_radius=max(3 * rec.confidence.max_std_position, 0.02),
-        )
-
-    def _space(self, instance: str, fixed: bool) -> tuple[StateSpace, np.ndarray | None]:
-        rec = self.kb.instance(instance).knowledge.recognition
-        if fixed:
-            T = np.eye(4)
-            T[:3, 3] = self.kb.instance(instance).T_world_object[:3, 3]
-            if rec.state == "6dof":  # every camera axis may be off: the object appears moved
-                return StateSpace("6dof", T), None
-            # the robot moves on the floor: the object appears shifted in x, y, yaw
-            T[2, 3] = 0.0
-            return StateSpace("xy_yaw", T), None
-        plane, size = _plane_for(self.kb, instance)
-        return StateSpace(rec.state, plane), size
-
-    def _init(self, instance: str, space: StateSpace, size: np.ndarray | None) -> Particles:
-        entry = self.kb.instance(instance)
-        rec = entry.knowledge.recognition
-        n = self.options.particles or rec.particles
-        prior = self.options.priors.get(instance, entry.T_world_object)
-        mode = self.options.init
-        if mode == "auto":
-            mode = (
-                "prior"
-                if (entry.from_world_state or size is None or instance in self.options.priors)
-                else "uniform"
-            )
-        if entry.mobility == "fixed":  # localisation: around the camera prior
-            mode = "prior"
-        if mode == "uniform" and size is None:
-            raise UsageError(
-                f"--init uniform needs a support surface for '{instance}'",
-                hint="give the instance rests_on: INSTANCE/SURFACE, or use --init prior",
-            )
-        if mode == "uniform":
-            assert size is not None
-            p = init_uniform(prior, space, size, n, self.rng, margin=0.02)
-            if space.kind == "6dof":  # uniform over the surface x SO(3)
-                q = self.rng.normal(size=(n, 4))
-                p.quats = q / np.linalg.norm(q, axis=1, keepdims=True)
-            return p
-        return init_gaussian(prior, space, n, rec.spread.position, rec.spread.rotation, self.rng)
 
     def _global_init(self, name: str, ctx: FrameContext, pts: np.ndarray) -> Particles:
         """Particles around global hypotheses from the frame's dense depth points."""
@@ -292,7 +222,7 @@ class Recognizer:
     def _run(
         self, name: str, ctx: FrameContext, fixed: bool
     ) -> tuple[Particles, Estimate, dict[str, float], Check]:
-        space, size = self._space(name, fixed)
+        space, size = state_space(self.kb, name, fixed)
         models = self.models[name]
         prior = self.kb.instance(name).T_world_object
         depth = float(np.linalg.norm(prior[:3, 3] - ctx.T_world_cam[:3, 3]))
@@ -320,15 +250,15 @@ class Recognizer:
             return np.sum(list(lls.values()), axis=0)
 
         p = self.particles.get(name) if self.options.frames != "independent" else None
-        settings = self._settings(name)
+        settings = filter_settings(self.kb, name, self.options.iterations)
         if p is None and self.options.init == "global" and not fixed:
             p = self._global_init(name, ctx, pts)
         elif p is None:
-            p = self._init(name, space, size)
+            p = initial_particles(self.kb, name, space, size, self.options, self.rng)
         else:  # carry over, re-spread a little and re-inject fresh particles
             p = p.copy()
             p.log_weights[:] = 0.0
-            fresh = self._init(name, space, size)
+            fresh = initial_particles(self.kb, name, space, size, self.options, self.rng)
             k = max(1, p.n // 10)
             idx = self.rng.choice(p.n, k, replace=False)
             p.positions[idx], p.quats[idx] = fresh.positions[idx], fresh.quats[idx]
@@ -414,7 +344,7 @@ class Recognizer:
             starts,
             check.points,
             check.log_likelihood,
-            self._space(name, fixed=True)[0].kind,
+            state_space(self.kb, name, fixed=True)[0].kind,
             (rec.spread.position, rec.spread.rotation),
             (rec.confidence.max_std_position, rec.confidence.max_std_rotation),
             rec.confidence.max_second_ratio,

@@ -1,0 +1,131 @@
+"""Where an object's particle filter starts: its state space, settings and first particles.
+
+Pure functions of the knowledge, the recognition options and a seeded
+generator, used by :class:`~kbtool.vision.recognition.Recognizer`:
+
+- :func:`state_space`: a movable object moves on its support surface in the
+  knowledge's state (``xy``, ``xy_yaw``, ``6dof``); a fixed object used to
+  localise the camera *appears* moved, in x, y, yaw (the robot on the floor) or
+  in all six degrees of freedom when its knowledge says ``6dof``;
+- :func:`filter_settings`: the knowledge's spreads and confidence limits as
+  :class:`~kbtool.vision.particle_filter.FilterSettings`;
+- :func:`initial_particles`: around the prior (Gaussian with the knowledge's
+  spread), or uniform over the support surface (× SO(3) for ``6dof``).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from kbtool.errors import UsageError
+from kbtool.knowledge.knowledge_base import KnowledgeBase
+from kbtool.vision.particle_filter import (
+    FilterSettings,
+    Particles,
+    StateSpace,
+    init_gaussian,
+    init_uniform,
+)
+from kbtool.vision.recognition_types import RecognitionOptions
+
+
+def support_plane(kb: KnowledgeBase, instance: str) -> tuple[np.ndarray, np.ndarray | None]:
+    """The support plane (4, 4) an instance moves on, world frame, and the surface size (or None).
+
+    An instance that rests on nothing moves on a horizontal plane through its
+    knowledge pose, with no size.
+    """
+    entry = kb.instance(instance)
+    if entry.instance.rests_on:
+        T, size = kb.support(entry.instance.rests_on)
+        return T, size
+    T = np.eye(4)
+    T[:3, 3] = entry.T_world_object[:3, 3]
+    return T, None
+
+
+def filter_settings(
+    kb: KnowledgeBase, instance: str, iterations: int | None = None
+) -> FilterSettings:
+    """The filter settings of an instance from its knowledge (``iterations`` overrides)."""
+    rec = kb.instance(instance).knowledge.recognition
+    return FilterSettings(
+        iterations=iterations or rec.iterations,
+        pos_sigma=rec.spread.position / 2,
+        rot_sigma=rec.spread.rotation / 2,
+        max_std_position=rec.confidence.max_std_position,
+        max_std_rotation=rec.confidence.max_std_rotation,
+        mode_radius=max(3 * rec.confidence.max_std_position, 0.02),
+    )
+
+
+def state_space(
+    kb: KnowledgeBase, instance: str, fixed: bool
+) -> tuple[StateSpace, np.ndarray | None]:
+    """The state space an instance's filter searches, and its support surface's size (or None).
+
+    Args:
+        kb: the knowledge base.
+        instance: the instance.
+        fixed: the instance localises the camera (its apparent pose is searched).
+    """
+    rec = kb.instance(instance).knowledge.recognition
+    if fixed:
+        T = np.eye(4)
+        T[:3, 3] = kb.instance(instance).T_world_object[:3, 3]
+        if rec.state == "6dof":  # every camera axis may be off: the object appears moved
+            return StateSpace("6dof", T), None
+        # the robot moves on the floor: the object appears shifted in x, y, yaw
+        T[2, 3] = 0.0
+        return StateSpace("xy_yaw", T), None
+    plane, size = support_plane(kb, instance)
+    return StateSpace(rec.state, plane), size
+
+
+def initial_particles(
+    kb: KnowledgeBase,
+    instance: str,
+    space: StateSpace,
+    size: np.ndarray | None,
+    options: RecognitionOptions,
+    rng: np.random.Generator,
+) -> Particles:
+    """The first particles of an instance's filter.
+
+    ``options.init`` ``auto`` starts from the prior when the pose comes from the
+    world state, a ``--prior`` or when there is no support surface, else
+    uniformly over the surface; a fixed (localising) object always starts from
+    the camera prior.
+
+    Raises:
+        UsageError: ``uniform`` for an instance without a support surface.
+    """
+    entry = kb.instance(instance)
+    rec = entry.knowledge.recognition
+    n = options.particles or rec.particles
+    prior = options.priors.get(instance, entry.T_world_object)
+    mode = options.init
+    if mode == "auto":
+        mode = (
+            "prior"
+            if (entry.from_world_state or size is None or instance in options.priors)
+            else "uniform"
+        )
+    if entry.mobility == "fixed":  # localisation: around the camera prior
+        mode = "prior"
+    if mode == "uniform" and size is None:
+        raise UsageError(
+            f"--init uniform needs a support surface for '{instance}'",
+            hint="give the instance rests_on: INSTANCE/SURFACE, or use --init prior",
+        )
+    if mode == "uniform":
+        assert size is not None
+        p = init_uniform(prior, space, size, n, rng, margin=0.02)
+        if space.kind == "6dof":  # uniform over the surface x SO(3)
+            q = rng.normal(size=(n, 4))
+            p.quats = q / np.linalg.norm(q, axis=1, keepdims=True)
+        return p
+    return init_gaussian(prior, space, n, rec.spread.position, rec.spread.rotation, rng)
+
+
+__all__ = ["filter_settings", "initial_particles", "state_space", "support_plane"]

@@ -1,0 +1,58 @@
+"""kbtool.vision.particle_start: state spaces, settings and first particles from knowledge."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from kbtool.errors import UsageError
+from kbtool.vision.particle_start import (
+    filter_settings,
+    initial_particles,
+    state_space,
+    support_plane,
+)
+from kbtool.vision.recognition_types import RecognitionOptions
+
+
+def test_a_movable_object_moves_on_its_support_surface(kitchen_kb):
+    space, size = state_space(kitchen_kb, "cup", fixed=False)
+    plane, plane_size = support_plane(kitchen_kb, "cup")
+    assert space.kind == kitchen_kb.instance("cup").knowledge.recognition.state
+    np.testing.assert_allclose(space.plane, plane)
+    assert size is not None and plane_size is not None and np.all(size == plane_size)
+
+
+def test_a_fixed_object_appears_moved_on_the_floor(kitchen_kb):
+    space, size = state_space(kitchen_kb, "bar_counter", fixed=True)
+    assert space.kind == "xy_yaw" and size is None
+    assert space.plane[2, 3] == 0.0
+    np.testing.assert_allclose(
+        space.plane[:2, 3], kitchen_kb.instance("bar_counter").T_world_object[:2, 3]
+    )
+
+
+def test_settings_follow_the_knowledge_and_the_override(kitchen_kb):
+    rec = kitchen_kb.instance("cup").knowledge.recognition
+    s = filter_settings(kitchen_kb, "cup")
+    assert s.iterations == rec.iterations and s.pos_sigma == rec.spread.position / 2
+    assert filter_settings(kitchen_kb, "cup", iterations=3).iterations == 3
+
+
+def test_uniform_start_stays_on_the_surface_and_is_seeded(kitchen_kb):
+    space, size = state_space(kitchen_kb, "cup", fixed=False)
+    opts = RecognitionOptions(objects=["cup"], init="uniform", particles=200)
+    a = initial_particles(kitchen_kb, "cup", space, size, opts, np.random.default_rng(1))
+    b = initial_particles(kitchen_kb, "cup", space, size, opts, np.random.default_rng(1))
+    assert a.n == 200
+    np.testing.assert_array_equal(a.positions, b.positions)
+    local = (a.positions - space.plane[:3, 3]) @ space.plane[:3, :3]
+    assert np.all(np.abs(local[:, 0]) <= size[0] / 2 + 1e-9)
+    assert np.all(np.abs(local[:, 1]) <= size[1] / 2 + 1e-9)
+
+
+def test_uniform_start_without_a_surface_is_refused(kitchen_kb):
+    space, _ = state_space(kitchen_kb, "cup", fixed=False)
+    opts = RecognitionOptions(objects=["cup"], init="uniform")
+    with pytest.raises(UsageError, match="support surface"):
+        initial_particles(kitchen_kb, "cup", space, None, opts, np.random.default_rng(0))
