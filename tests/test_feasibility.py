@@ -63,8 +63,8 @@ def test_stance_that_cannot_keep_the_required_margin_is_off_balance(kitchen_kb, 
 
 
 def test_reach_stopped_by_the_com_barrier_is_balance(kitchen_kb, rm):
-    """The stance keeps 10.6 cm; reaching forward needs the CoM to move towards the toes
-    (with 0.5 mm to spare it cannot: the held grasp's angle reaches 10.5 cm)."""
+    """The stance keeps 10.63 cm; reaching forward needs the CoM to move towards the toes
+    (with 0.1 mm to spare it cannot)."""
     with pytest.raises(PlanningError) as e:
-        plan(kitchen_kb, rm, "tea_bottle", "pour", settings=IkSettings(com_margin=0.1055))
+        plan(kitchen_kb, rm, "tea_bottle", "pour", settings=IkSettings(com_margin=0.1062))
     assert e.value.keyframe.startswith("reach") and e.value.reason == "balance"

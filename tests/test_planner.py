@@ -60,15 +60,16 @@ def test_target_2m_away_is_out_of_reach(kitchen_copy, humanoid):
     assert err.residual > 0.5 and "cm" in err.problem  # the bottle is 2.1 m from the spot
 
 
-def test_leaning_to_a_target_beyond_the_arm_stops_at_the_com_margin(kitchen_kb, humanoid):
-    """From home the bottle is 1.1 m from the pelvis: only leaning could reach it,
-    and the CoM barrier stops the lean, so balance is the reason."""
+def test_a_target_beyond_the_leaning_body_is_out_of_reach(kitchen_kb, humanoid):
+    """From home the bottle is 1.1 m from the pelvis: the CoM barrier stops the lean
+    short of it, and the hand stays beyond the arm's reach even leaning, so the reason
+    is reach (move closer), not balance."""
     rm = load_robot_model(humanoid)
     with pytest.raises(PlanningError) as e:
         plan(kitchen_kb, rm, "tea_bottle", "pour", spot="home")
     err = e.value
-    assert err.keyframe == "reach:pregrasp" and err.reason == "balance"
-    assert err.residual > 0.05 and "cm" in err.problem
+    assert err.keyframe == "reach:pregrasp" and err.reason == "out of reach"
+    assert err.residual > 0.05 and "cm" in err.problem and "closer" in err.hint
 
 
 def test_unknown_motion(kitchen_kb, humanoid):
