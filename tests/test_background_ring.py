@@ -7,13 +7,7 @@ import numpy as np
 from kbtool.knowledge.schema.visual import ColorCue
 from kbtool.vision.color_cue import ColorModel, IntegralHistogram, bin_image, histogram
 
-
-def hsv_image(rng):
-    hsv = np.zeros((120, 160, 3), np.uint8)
-    hsv[..., 0] = rng.integers(0, 180, hsv.shape[:2])
-    hsv[..., 1] = rng.integers(0, 256, hsv.shape[:2])
-    hsv[..., 2] = rng.integers(0, 256, hsv.shape[:2])
-    return hsv
+from .test_color_cue import hsv_image
 
 
 def ring_case(rng):
