@@ -129,7 +129,12 @@ def test_yaml_merge_key_bomb_bounded(tmp_path):
 
 @pytest.mark.parametrize("depth", [65, 500, 999, 5000])
 def test_yaml_nesting_depth_is_a_located_diagnostic(tmp_path, depth):
-    """Item 9: YAML nested 500-999 deep exited 70, no file named; --format json printed nothing."""
+    """Deep nesting is a located InputFileError and one JSON diagnostic, never exit 70.
+
+    kbtool stops YAML nested over 64 levels; newer PyYAML stops a very deep flow collection
+    itself while scanning ahead, before kbtool sees its events. Either layer may stop the input:
+    what is asserted is kbtool's answer, a located error on the nested line.
+    """
     import json
 
     from typer.testing import CliRunner
@@ -137,9 +142,12 @@ def test_yaml_nesting_depth_is_a_located_diagnostic(tmp_path, depth):
     from kbtool.cli.app import app
 
     p = write(tmp_path, "kind: object\nv: " + "[" * depth + "]" * depth + "\n")
-    with pytest.raises(InputFileError, match="nested more than 64 levels") as e:
+    with pytest.raises(InputFileError, match="nest") as e:
         read_yaml(p)
-    assert (e.value.line, e.value.column) == (2, 4 + 63)  # the top mapping is level 1
+    assert e.value.path == p and e.value.line == 2
+    assert 4 + 63 <= e.value.column <= 4 + depth  # on a bracket past the cap (the top is level 1)
+    if depth <= 999:  # well below any parser's own limit, kbtool's cap is what stops it
+        assert "nested more than 64 levels" in str(e.value) and e.value.column == 4 + 63
     block = tmp_path / "block.yaml"
     levels = min(depth, 999)
     block.write_text("".join(" " * i + f"k{i}:\n" for i in range(levels)) + " " * levels + "v\n")
@@ -147,10 +155,11 @@ def test_yaml_nesting_depth_is_a_located_diagnostic(tmp_path, depth):
         read_yaml(block)
     assert e.value.line == 65
     result = CliRunner().invoke(app, ["validate", "--format", "json", str(p)])
-    assert result.exit_code == 1
+    assert result.exit_code == 1, result.output
     report = json.loads(result.stdout)
     (d,) = report["diagnostics"]
-    assert d["line"] == 2 and d["path"].endswith("f.yaml") and d["code"] == "too-large"
+    assert d["line"] == 2 and d["path"].endswith("f.yaml")
+    assert d["code"] in ("too-large", "yaml-syntax")
 
 
 def test_yaml_size_cap_checked_before_reading(tmp_path):
