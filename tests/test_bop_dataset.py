@@ -13,6 +13,7 @@ from kbtool.errors import KbError, KnowledgeError, UsageError
 from kbtool.sensors.bop_dataset import (
     is_bop_dataset,
     open_bop_dataset,
+    SceneSelection,
     parse_scenes,
     read_camera_json,
     read_models_info,
@@ -49,7 +50,8 @@ def test_opens_scenes_with_camera_json_defaults(dataset):
 
 def test_scene_choice(dataset):
     assert list(open_bop_dataset(dataset, scenes=[49]).scene_sets) == [49]
-    assert parse_scenes("48,49") == [48, 49] and parse_scenes("47-49") == [47, 48, 49]
+    assert parse_scenes("48,49") == SceneSelection(((48, 49),))
+    assert parse_scenes("47-49,51") == SceneSelection(((47, 49), (51, 51)))
     with pytest.raises(UsageError) as e:
         open_bop_dataset(dataset, scenes=[50])
     assert "48, 49" in e.value.hint

@@ -136,13 +136,13 @@ T_ROWS = """  - [0.9999972564779, 0.0023150343, 0.0003131930, -0.1100738081]
             T_ROWS,
             "  - [1, 0, 0, 0]\n  - [0, 1, 0, 0]\n  - [0, 0, 1, 0]\n",
             "cam1.T_cn_cnm1",
-            "knowledge",
+            "bad-baseline",
         ),  # zero baseline
         (
             T_ROWS,
             "  - [1, 0, 0, 0.11]\n  - [0, 1, 0, 0]\n  - [0, 0, 1, 0]\n",
             "cam1.T_cn_cnm1",
-            "knowledge",
+            "bad-baseline",
         ),  # cam1 on the left
     ],
 )

@@ -125,8 +125,8 @@ def _set(r, c, v):
         ("R1", lambda m: m * 0, "singular-calibration"),
         ("R2", lambda m: np.diag([1.0, 1.0, -1.0]), "not-a-rotation"),
         ("R", lambda m: m * 0, "singular-calibration"),
-        ("T", lambda m: m * 0, "knowledge"),  # zero baseline
-        ("P2", _set(0, 3, 0.0), "knowledge"),  # zero baseline in the projection
+        ("T", lambda m: m * 0, "bad-baseline"),  # zero baseline
+        ("P2", _set(0, 3, 0.0), "bad-baseline"),  # zero baseline in the projection
         ("P1", lambda m: m * 0, "singular-calibration"),
     ],
 )

@@ -29,11 +29,15 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from kbtool.errors import KnowledgeError
 from kbtool.evaluation.metrics import symmetry_about
+from kbtool.sensors.bop_models_info import MAX_SYM_DISC_STEP, MAX_SYMMETRY_TRANSFORMS
+
+#: Symmetry transforms compared at once by :func:`mssd` and :func:`mspd` (bounds memory).
+SYMMETRY_BLOCK = 256
 
 MSSD_THRESHOLDS = tuple(np.arange(0.05, 0.51, 0.05))
 MSPD_THRESHOLDS = tuple(np.arange(5.0, 51.0, 5.0))
-MAX_SYM_DISC_STEP = 0.01
 
 
 def symmetry_transforms(
@@ -50,8 +54,22 @@ def symmetry_transforms(
 
     Returns:
         (S, 4, 4) model-frame transforms, the identity first.
+
+    Raises:
+        KnowledgeError: the set would exceed ``MAX_SYMMETRY_TRANSFORMS``
+            (:func:`~kbtool.sensors.bop_models_info.read_models_info` refuses
+            such files first, with their location).
     """
     disc = [np.eye(4), *np.asarray(discrete, dtype=np.float64).reshape(-1, 4, 4)]
+    n_cont = len(continuous) * int(np.ceil(np.pi / max_sym_disc_step))
+    if len(disc) * max(1, n_cont) > MAX_SYMMETRY_TRANSFORMS:
+        raise KnowledgeError(
+            f"{len(disc) - 1} discrete x {len(continuous)} continuous symmetries make "
+            f"{len(disc) * max(1, n_cont)} symmetry transforms",
+            key="symmetries",
+            code="too-many-symmetries",
+            expected=f"at most {MAX_SYMMETRY_TRANSFORMS}",
+        )
     cont: list[np.ndarray] = []
     for axis, offset in continuous:
         n = int(np.ceil(np.pi / max_sym_disc_step))
@@ -75,8 +93,15 @@ def mssd(T_est: np.ndarray, T_gt: np.ndarray, points: np.ndarray, syms: np.ndarr
         syms: (S, 4, 4) symmetry transforms (:func:`symmetry_transforms`).
     """
     pe = _transform(T_est, points)
-    pg = _transform(T_gt @ syms, points)  # (S, N, 3)
-    return float(np.linalg.norm(pg - pe, axis=-1).max(axis=1).min())
+    return min(
+        float(np.linalg.norm(_transform(T_gt @ block, points) - pe, axis=-1).max(axis=1).min())
+        for block in _blocks(syms)
+    )
+
+
+def _blocks(syms: np.ndarray) -> list[np.ndarray]:
+    """``syms`` in blocks of :data:`SYMMETRY_BLOCK`, so (S, N, 3) is never held at once."""
+    return [syms[i : i + SYMMETRY_BLOCK] for i in range(0, len(syms), SYMMETRY_BLOCK)]
 
 
 def _project(K: np.ndarray, p: np.ndarray) -> np.ndarray:
@@ -89,8 +114,14 @@ def mspd(
 ) -> float:
     """Maximum symmetry-aware projection distance [px] with intrinsics K (3, 3)."""
     pe = _project(K, _transform(T_est, points))
-    pg = _project(K, _transform(T_gt @ syms, points))
-    return float(np.linalg.norm(pg - pe, axis=-1).max(axis=1).min())
+    return min(
+        float(
+            np.linalg.norm(_project(K, _transform(T_gt @ block, points)) - pe, axis=-1)
+            .max(axis=1)
+            .min()
+        )
+        for block in _blocks(syms)
+    )
 
 
 def mssd_reference(

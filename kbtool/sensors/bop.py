@@ -34,7 +34,14 @@ from kbtool.sensors.bop_results import (
     read_results,
     write_bop_csv,
 )
-from kbtool.sensors.calibration_checks import check_intrinsics
+from kbtool.sensors.calibration_checks import (
+    FOCAL_RANGE,
+    MAX_PRINCIPAL,
+    MAX_TRANSLATION,
+    Where,
+    check_depth_scale,
+    check_intrinsics,
+)
 
 
 @dataclass(frozen=True)
@@ -80,7 +87,7 @@ class _BopModel(BaseModel):
 
 class _CamEntry(_BopModel):
     cam_K: list[float] = Field(min_length=9, max_length=9)
-    depth_scale: float | None = Field(default=None, gt=0)
+    depth_scale: float | None = Field(default=None, gt=0)  # bounded in read_scene_camera
     cam_R_w2c: list[float] | None = Field(default=None, min_length=9, max_length=9)
     cam_t_w2c: list[float] | None = Field(default=None, min_length=3, max_length=3)
 
@@ -160,6 +167,9 @@ def read_scene_camera(
                 code="missing-key",
                 hint="give both or neither",
             )
+    for im_id, e in entries.items():
+        if e.depth_scale is not None:
+            check_depth_scale(e.depth_scale, Where(path, f"{im_id}.depth_scale"))
     Ks = np.asarray([entries[i].cam_K for i in ids], dtype=np.float64).reshape(-1, 3, 3)
     # screen every K at once; the first bad one is re-checked alone for its exact error
     for k in _bad_intrinsics(Ks)[:1]:
@@ -167,6 +177,8 @@ def read_scene_camera(
     posed = [i for i in ids if entries[i].cam_R_w2c is not None]
     Rs = np.asarray([entries[i].cam_R_w2c for i in posed], dtype=np.float64).reshape(-1, 3, 3)
     _check_rotations(Rs, path, [f"{i}.cam_R_w2c" for i in posed])
+    ts = np.asarray([entries[i].cam_t_w2c for i in posed], dtype=np.float64).reshape(-1, 3) / MM
+    _check_translations(ts, path, [f"{i}.cam_t_w2c" for i in posed])
     R_of = dict(zip(posed, Rs, strict=True))
     out = {}
     for k, im_id in enumerate(ids):
@@ -180,9 +192,27 @@ def read_scene_camera(
 
 def _bad_intrinsics(K: np.ndarray) -> np.ndarray:
     """Indices of (N, 3, 3) intrinsic matrices :func:`check_intrinsics` would refuse."""
-    ok = (K[:, 0, 0] > 0) & (K[:, 1, 1] > 0) & (K[:, 1, 0] == 0)
+    lo, hi = FOCAL_RANGE
+    f = K[:, [0, 1], [0, 1]]
+    ok = ((f >= lo) & (f <= hi)).all(axis=1) & (K[:, 1, 0] == 0)
+    ok &= np.abs(K[:, :2, :]).max(axis=(1, 2)) <= max(hi, MAX_PRINCIPAL)
     ok &= np.isclose(K[:, 2], [0.0, 0.0, 1.0]).all(axis=1)
     return np.flatnonzero(~ok)
+
+
+def _check_translations(t: np.ndarray, path: Path, keys: list[str]) -> None:
+    """Refuse (N, 3) translations [m] longer than ``MAX_TRANSLATION`` (first one located)."""
+    with np.errstate(over="ignore"):
+        bad = np.flatnonzero(np.abs(t).max(axis=1, initial=0.0) > MAX_TRANSLATION)
+    if len(bad):
+        raise KnowledgeError(
+            f"a translation of {t[int(bad[0])].tolist()} m is out of range",
+            path=path,
+            key=keys[int(bad[0])],
+            code="translation-out-of-range",
+            expected=f"|t| <= {MAX_TRANSLATION:g} m ({MAX_TRANSLATION * MM:g} mm per axis)",
+            hint="BOP translations are in millimetres",
+        )
 
 
 def _check_rotations(R: np.ndarray, path: Path, keys: list[str]) -> None:
@@ -210,6 +240,7 @@ def read_scene_gt(path: Path, limits: Limits = DEFAULT_LIMITS) -> dict[int, list
     Rs = np.asarray([e.cam_R_m2c for _, _, e in flat], dtype=np.float64).reshape(-1, 3, 3)
     _check_rotations(Rs, path, [f"{im_id}[{k}].cam_R_m2c" for im_id, k, _ in flat])
     ts = np.asarray([e.cam_t_m2c for _, _, e in flat], dtype=np.float64).reshape(-1, 3) / MM
+    _check_translations(ts, path, [f"{im_id}[{k}].cam_t_m2c" for im_id, k, _ in flat])
     out: dict[int, list[GtPose]] = {im_id: [] for im_id in entries}
     for (im_id, _, e), R, t in zip(flat, Rs, ts, strict=True):
         out[im_id].append(GtPose(e.obj_id, R, t, e.instance))

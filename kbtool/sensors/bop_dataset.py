@@ -19,7 +19,9 @@ JSON files.
 
 from __future__ import annotations
 
-from collections.abc import Iterator
+import math
+from bisect import bisect_right
+from collections.abc import Iterable, Iterator
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -28,27 +30,21 @@ import numpy as np
 
 from kbtool.errors import InputFileError, KnowledgeError, UsageError
 from kbtool.io.limits import DEFAULT_LIMITS, Limits
-from kbtool.sensors.bop import MM, read_json
+from kbtool.sensors.bop import read_json
+from kbtool.sensors.bop_models_info import ModelInfo, read_models_info
+from kbtool.sensors.calibration_checks import (
+    MAX_SIDE,
+    Where,
+    check_depth_scale,
+    check_intrinsics,
+    check_principal_point,
+)
 from kbtool.sensors.image_sets import LAYOUT_FRAMES, FrameMode, ImageSet, open_image_set
 
+#: Digits of one ``--scenes`` id (BOP writes six).
+MAX_SCENE_DIGITS = 12
+
 _HINT = "see the BOP format: https://github.com/thodan/bop_toolkit/blob/master/docs/bop_datasets_format.md"
-
-
-@dataclass(frozen=True)
-class ModelInfo:
-    """One object of ``models_info.json``.
-
-    Attributes:
-        obj_id: BOP object id.
-        diameter: largest distance between two model points [m].
-        symmetries_discrete: (N, 4, 4) model-frame symmetries [m] (identity not included).
-        symmetries_continuous: (axis (3,), offset (3,) [m]) pairs.
-    """
-
-    obj_id: int
-    diameter: float
-    symmetries_discrete: np.ndarray = field(default_factory=lambda: np.zeros((0, 4, 4)))
-    symmetries_continuous: tuple[tuple[np.ndarray, np.ndarray], ...] = ()
 
 
 def read_camera_json(path: Path) -> dict[str, Any]:
@@ -68,53 +64,28 @@ def read_camera_json(path: Path) -> dict[str, Any]:
             problem = f"missing '{k}'" if v is None else f"'{k}' is not a finite number"
             raise KnowledgeError(problem, path=path, key=k, hint=_HINT)
     fx, fy, cx, cy = (float(data[k]) for k in keys)
+    for k in ("width", "height"):
+        if data[k] != int(data[k]) or not 1 <= data[k] <= MAX_SIDE:
+            raise KnowledgeError(
+                f"'{k}' must be a whole number of pixels in 1..{MAX_SIDE}, not {data[k]!r}",
+                path=path,
+                key=k,
+                code="bad-image-size",
+                hint=_HINT,
+            )
+    K = np.array([[fx, 0.0, cx], [0.0, fy, cy], [0.0, 0.0, 1.0]])
+    check_intrinsics(K, path=path, key="fx, fy, cx, cy")
+    width, height = int(data["width"]), int(data["height"])
+    check_principal_point(K, width, height, Where(path, "cx, cy"))
     out: dict[str, Any] = {"cam_K": [fx, 0.0, cx, 0.0, fy, cy, 0.0, 0.0, 1.0]}
     if "depth_scale" in data:
-        out["depth_scale"] = float(data["depth_scale"])
-    out["width"], out["height"] = int(data["width"]), int(data["height"])
-    return out
-
-
-def read_models_info(path: Path) -> dict[int, ModelInfo]:
-    """``models_info.json``: object id -> diameter and symmetries (converted to metres).
-
-    Raises:
-        InputFileError: not JSON.
-        KnowledgeError: an entry of the wrong form; the key names it (``5.symmetries_discrete``).
-    """
-    data = read_json(path)
-    if not isinstance(data, dict):
-        raise KnowledgeError("expected an object keyed by obj_id", path=path, hint=_HINT)
-    out = {}
-    for key, e in data.items():
-        where = "obj_id"
-        try:
-            obj_id = int(key)
-            if not isinstance(e, dict):
-                raise TypeError("not an object")
-            where = "diameter"
-            diameter = float(e["diameter"]) / MM
-            where = "symmetries_discrete"
-            disc = np.asarray(e.get("symmetries_discrete", []), dtype=np.float64).reshape(-1, 4, 4)
-            disc[:, :3, 3] /= MM
-            where = "symmetries_continuous"
-            cont = tuple(
-                (
-                    np.asarray(s["axis"], dtype=np.float64).reshape(3),
-                    np.asarray(s["offset"], dtype=np.float64).reshape(3) / MM,
-                )
-                for s in e.get("symmetries_continuous", [])
-            )
-        except (KeyError, TypeError, ValueError) as err:
+        v = data["depth_scale"]
+        if not isinstance(v, int | float) or isinstance(v, bool) or not np.isfinite(v):
             raise KnowledgeError(
-                f"bad entry: {err}",
-                path=path,
-                key=f"{key}.{where}",
-                hint=_HINT,
-            ) from err
-        if not (np.isfinite(diameter) and diameter > 0) or not np.all(np.isfinite(disc)):
-            raise KnowledgeError("non-finite or non-positive value", path=path, key=key)
-        out[obj_id] = ModelInfo(obj_id, diameter, disc, cont)
+                "'depth_scale' is not a finite number", path=path, key="depth_scale"
+            )
+        out["depth_scale"] = check_depth_scale(float(v), Where(path, "depth_scale"))
+    out["width"], out["height"] = width, height
     return out
 
 
@@ -161,10 +132,23 @@ class BopDataset:
 
 
 def _scene_dirs(split_dir: Path) -> dict[int, Path]:
-    out = {}
+    """Scene id -> folder, for folders named in ASCII digits holding ``scene_camera.json``.
+
+    Raises:
+        InputFileError: two folders name the same scene (``48`` and ``000048``).
+    """
+    out: dict[int, Path] = {}
     for p in sorted(split_dir.iterdir()):
-        if p.is_dir() and p.name.isdigit() and (p / "scene_camera.json").is_file():
-            out[int(p.name)] = p
+        if p.name.isascii() and p.name.isdigit() and (p / "scene_camera.json").is_file():
+            s = int(p.name)
+            if s in out:
+                raise InputFileError(
+                    f"folders '{out[s].name}' and '{p.name}' are both scene {s}",
+                    path=p,
+                    code="duplicate-scene",
+                    hint="BOP scene folders are six-digit ids (000048); remove or rename one",
+                )
+            out[s] = p
     return out
 
 
@@ -176,31 +160,98 @@ def is_bop_dataset(root: Path) -> bool:
     return any(p.is_dir() and _scene_dirs(p) for p in root.iterdir() if not p.name.startswith("."))
 
 
-def parse_scenes(text: str | None) -> list[int] | None:
-    """``"48,49"`` or ``"48-50"`` -> scene ids (None: all).
+@dataclass(frozen=True)
+class SceneSelection:
+    """Scene ids chosen with ``--scenes``, kept as inclusive ranges (never expanded).
+
+    Attributes:
+        ranges: sorted, merged ``(first, last)`` pairs.
+    """
+
+    ranges: tuple[tuple[int, int], ...]
+
+    def __contains__(self, scene: object) -> bool:
+        if not isinstance(scene, int):
+            return False
+        k = bisect_right(self.ranges, (scene, math.inf)) - 1
+        return k >= 0 and self.ranges[k][0] <= scene <= self.ranges[k][1]
+
+    def count(self) -> int:
+        """How many ids are chosen."""
+        return sum(hi - lo + 1 for lo, hi in self.ranges)
+
+    def first_missing(self, found: Iterable[int]) -> int | None:
+        """The smallest chosen id not in ``found``, or None (costs O(found), not O(ranges))."""
+        have = sorted(s for s in set(found) if s in self)
+        k = 0
+        for lo, hi in self.ranges:
+            expect = lo
+            while k < len(have) and have[k] <= hi:
+                if have[k] != expect:
+                    return expect
+                expect += 1
+                k += 1
+            if expect <= hi:
+                return expect
+        return None
+
+    @classmethod
+    def of(cls, ids: Iterable[int]) -> SceneSelection:
+        """A selection of single ids."""
+        return cls(_merged([(i, i) for i in ids]))
+
+
+def _merged(pairs: list[tuple[int, int]]) -> tuple[tuple[int, int], ...]:
+    out: list[tuple[int, int]] = []
+    for lo, hi in sorted(pairs):
+        if out and lo <= out[-1][1] + 1:
+            out[-1] = (out[-1][0], max(out[-1][1], hi))
+        else:
+            out.append((lo, hi))
+    return tuple(out)
+
+
+def _scene_id(text: str, whole: str) -> int:
+    t = text.strip()
+    if not (t.isascii() and t.isdigit()) or len(t) > MAX_SCENE_DIGITS:
+        raise UsageError(
+            f"--scenes takes ids like 48,49 or 48-50, not '{whole[:80]}'",
+            key="--scenes",
+            expected=f"non-negative whole numbers of at most {MAX_SCENE_DIGITS} ASCII digits",
+        )
+    return int(t)
+
+
+def parse_scenes(text: str | None) -> SceneSelection | None:
+    """``"48,49"`` or ``"48-50"`` -> the chosen scenes (None: all), as ranges.
+
+    A range is kept as its two ends, so ``0-100000000000`` costs nothing.
 
     Raises:
-        UsageError: not a list of non-negative integers or ranges.
+        UsageError: not a list of non-negative integers or ranges, or a range
+            whose end is below its start (``50-48``).
     """
     if not text:
         return None
-    out: list[int] = []
-    try:
-        for part in text.split(","):
-            lo, sep, hi = part.strip().partition("-")
-            ids = range(int(lo), int(hi) + 1) if sep else [int(lo)]
-            out.extend(ids)
-    except ValueError:
-        raise UsageError(f"--scenes takes ids like 48,49 or 48-50, not '{text}'") from None
-    if any(i < 0 for i in out):
-        raise UsageError("scene ids are non-negative", key="--scenes")
-    return sorted(set(out))
+    pairs = []
+    for part in text.split(","):
+        lo_text, sep, hi_text = part.partition("-")
+        lo = _scene_id(lo_text, text)
+        hi = _scene_id(hi_text, text) if sep else lo
+        if hi < lo:
+            raise UsageError(
+                f"--scenes range '{part.strip()}' ends before it starts",
+                key="--scenes",
+                hint=f"write it as {hi}-{lo}",
+            )
+        pairs.append((lo, hi))
+    return SceneSelection(_merged(pairs))
 
 
 def open_bop_dataset(
     root: Path,
     split: str = "test",
-    scenes: list[int] | None = None,
+    scenes: SceneSelection | Iterable[int] | None = None,
     limits: Limits = DEFAULT_LIMITS,
 ) -> BopDataset:
     """Open some scenes of a BOP dataset split without decoding any image.
@@ -220,14 +271,16 @@ def open_bop_dataset(
             hint=f"splits: {', '.join(splits) or 'none'}",
         )
     found = _scene_dirs(split_dir)
-    wanted = scenes if scenes is not None else sorted(found)
-    missing = [s for s in wanted if s not in found]
-    if missing:
+    chosen = scenes if isinstance(scenes, SceneSelection | None) else SceneSelection.of(scenes)
+    missing = None if chosen is None else chosen.first_missing(found)
+    if missing is not None:
+        listed = ", ".join(str(s) for s in sorted(found)[:50])
         raise UsageError(
-            f"split '{split}' has no scene {missing[0]}",
+            f"split '{split}' has no scene {missing}",
             key="--scenes",
-            hint=f"scenes: {', '.join(str(s) for s in sorted(found))}",
+            hint=f"scenes: {listed}{', ...' if len(found) > 50 else ''}",
         )
+    wanted = sorted(s for s in found if chosen is None or s in chosen)
     cam = read_camera_json(root / "camera.json") if (root / "camera.json").is_file() else None
     defaults = {k: v for k, v in (cam or {}).items() if k in ("cam_K", "depth_scale")}
     sets = {}

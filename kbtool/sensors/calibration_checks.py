@@ -4,9 +4,13 @@ A calibration read from any format goes through :func:`check_calibration`:
 every number finite, image size positive, ``K`` upper-triangular with
 positive focal lengths and ``K[2] = [0, 0, 1]``, ``R`` a rotation, ``P``'s
 left 3x3 a valid intrinsic matrix, and a sane number of distortion
-coefficients.  A singular calibration (zero focal length, all-zero ``K``,
-``R`` or ``P``) would otherwise divide by zero deep inside recognition; a
-negative focal length would mirror the image silently.
+coefficients; focal lengths within :data:`FOCAL_RANGE`, the principal
+point near the image, baselines within :data:`BASELINE_RANGE` and depth
+scales within :data:`DEPTH_SCALE_RANGE` (an absurd but finite number, such
+as fx = 1e308, would overflow inside recognition).  A singular calibration
+(zero focal length, all-zero ``K``, ``R`` or ``P``) would otherwise divide
+by zero deep inside recognition; a negative focal length would mirror the
+image silently.
 
 Every format's reader calls it (ROS camera_info YAML, OpenCV FileStorage,
 CameraInfo message dumps, Kalibr camchains, OpenCV ``stereo_calib`` pairs),
@@ -30,6 +34,25 @@ DISTORTION_LENGTHS = (0, 4, 5, 8, 12, 14)
 
 #: Largest image side accepted [px].
 MAX_SIDE = 100_000
+
+#: Focal lengths accepted [px]: below 1 px an image of a few pixels spans ~180 deg,
+#: above 1e6 px a 100,000-px image spans under 6 deg (1e308 would overflow).
+FOCAL_RANGE = (1.0, 1e6)
+
+#: Largest |cx|, |cy| or skew accepted where the image size is unknown [px].
+MAX_PRINCIPAL = 1e7
+
+#: Stereo baselines accepted, every format alike [m].
+BASELINE_RANGE = (1e-6, 1e6)
+
+#: BOP ``depth_scale`` accepted (depth image unit -> millimetres).
+DEPTH_SCALE_RANGE = (1e-6, 1e6)
+
+#: Largest translation of a camera pose or a TF transform accepted [m].
+MAX_TRANSLATION = 1e6
+
+#: Smallest share of a rectified image that must come from inside the raw image.
+MIN_RECTIFIED_COVERAGE = 0.1
 
 
 #: The parts of a calibration, as ROS camera_info YAML names them.
@@ -105,6 +128,24 @@ def check_intrinsics(
             "negative-focal-length",
             "focal lengths are positive in pixels; a mirrored image is not supported",
             "fx > 0 and fy > 0 [px]",
+        )
+    lo, hi = FOCAL_RANGE
+    if not (lo <= fx <= hi and lo <= fy <= hi):
+        raise _fail(
+            f"{key} has a focal length out of range (fx={fx:g}, fy={fy:g})",
+            w,
+            "focal-out-of-range",
+            "focal lengths are in pixels; check the unit and the calibration",
+            f"{lo:g} <= fx, fy <= {hi:g} [px]",
+        )
+    if np.abs(K[:2, :3]).max(initial=0.0) > max(hi, MAX_PRINCIPAL):
+        raise _fail(
+            f"{key} has a principal point or skew out of range "
+            f"(cx={K[0, 2]:g}, cy={K[1, 2]:g}, s={K[0, 1]:g})",
+            w,
+            "principal-point-out-of-range",
+            "the principal point is in pixels, near the image centre",
+            f"|cx|, |cy|, |s| <= {MAX_PRINCIPAL:g} [px]",
         )
     if not np.allclose(K[2], [0.0, 0.0, 1.0]) or K[1, 0] != 0:
         raise _fail(
@@ -222,7 +263,97 @@ def check_calibration_arrays(
             "[[fx', 0, cx', Tx], [0, fy', cy', 0], [0, 0, 1, 0]]",
         )
     check_intrinsics(P[:, :3], path=p.path, key=p.key, line=p.line)
+    check_principal_point(K, width, height, k)
+    check_principal_point(P[:, :3], width, height, p)
+    if np.abs(P[:, 3]).max() > P[0, 0] * BASELINE_RANGE[1]:
+        raise _fail(
+            f"{p.key} has a translation column of {P[:, 3].tolist()}: no usable baseline",
+            p,
+            "bad-baseline",
+            "P[0, 3] is -fx * baseline, with the baseline in metres",
+            f"|P[:, 3]| <= fx * {BASELINE_RANGE[1]:g}",
+        )
     return K, D, R, P
 
 
-__all__ = ["PARTS", "Where", "check_calibration_arrays", "check_intrinsics", "check_rotation"]
+def check_principal_point(K: np.ndarray, width: int, height: int, where: Where) -> None:
+    """Refuse a principal point more than one image size outside the image.
+
+    Args:
+        K: (3, 3) intrinsics (or a projection's left 3x3) [px].
+        width: image width [px].
+        height: image height [px].
+        where: where ``K`` was read.
+
+    Raises:
+        KnowledgeError: ``principal-point-out-of-range``.
+    """
+    cx, cy = float(K[0, 2]), float(K[1, 2])
+    if not (-width <= cx <= 2 * width and -height <= cy <= 2 * height):
+        raise _fail(
+            f"{where.key} puts the principal point at ({cx:g}, {cy:g}) px, far outside the "
+            f"{width}x{height} image",
+            where,
+            "principal-point-out-of-range",
+            "cx and cy are in pixels, near the image centre; check the image size and the unit",
+            f"-{width} <= cx <= {2 * width}, -{height} <= cy <= {2 * height} [px]",
+        )
+
+
+def check_baseline(baseline: float, where: Where) -> float:
+    """Refuse a stereo baseline outside :data:`BASELINE_RANGE`; return it.
+
+    The one baseline policy of every stereo format (ROS camera_info pairs,
+    OpenCV ``stereo_calib``, Kalibr, CameraInfo topics).
+
+    Raises:
+        KnowledgeError: ``bad-baseline``.
+    """
+    lo, hi = BASELINE_RANGE
+    if not lo <= baseline <= hi:
+        raise _fail(
+            f"{where.key} gives a baseline of {baseline:g} m: no usable stereo depth",
+            where,
+            "bad-baseline",
+            "the baseline is the distance between the cameras in metres "
+            "(calibrate with the board's square size in metres); the right camera's "
+            "P[0, 3] is -fx * baseline",
+            f"a baseline between {lo:g} and {hi:g} m",
+        )
+    return baseline
+
+
+def check_depth_scale(scale: float, where: Where) -> float:
+    """Refuse a BOP ``depth_scale`` outside :data:`DEPTH_SCALE_RANGE`; return it.
+
+    Raises:
+        KnowledgeError: ``bad-depth-scale``.
+    """
+    lo, hi = DEPTH_SCALE_RANGE
+    if not lo <= scale <= hi:
+        raise _fail(
+            f"{where.key} is {scale:g}: depth would not be in a usable range",
+            where,
+            "bad-depth-scale",
+            "depth_scale multiplies the depth image to give millimetres (often 1 or 0.1)",
+            f"{lo:g} <= depth_scale <= {hi:g}",
+        )
+    return scale
+
+
+__all__ = [
+    "BASELINE_RANGE",
+    "DEPTH_SCALE_RANGE",
+    "FOCAL_RANGE",
+    "MAX_PRINCIPAL",
+    "MAX_TRANSLATION",
+    "MIN_RECTIFIED_COVERAGE",
+    "PARTS",
+    "Where",
+    "check_baseline",
+    "check_calibration_arrays",
+    "check_depth_scale",
+    "check_intrinsics",
+    "check_principal_point",
+    "check_rotation",
+]

@@ -22,7 +22,7 @@ from kbtool.io.finite import finite_array
 from kbtool.io.limits import DEFAULT_LIMITS, Limits
 from kbtool.io.yaml_source import read_yaml
 from kbtool.sensors.calibration import CameraCalibration
-from kbtool.sensors.calibration_checks import Where, check_calibration_arrays
+from kbtool.sensors.calibration_checks import Where, check_baseline, check_calibration_arrays
 from kbtool.sensors.opencv_stereo import rig_extrinsics
 from kbtool.sensors.stereo_rig import StereoRig
 
@@ -145,15 +145,7 @@ def read_camchain(path: Path, limits: Limits = DEFAULT_LIMITS) -> StereoRig:
         )
     with np.errstate(over="ignore"):
         baseline = float(np.linalg.norm(t))
-    if not 1e-6 < baseline < 1e6:
-        raise KnowledgeError(
-            f"'T_cn_cnm1' has a translation of length {baseline:g}: no usable baseline",
-            path=path,
-            line=line,
-            key="cam1.T_cn_cnm1",
-            expected="a baseline between 1e-6 and 1e6 m",
-            hint="cam1's translation is the stereo baseline in metres",
-        )
+    check_baseline(baseline, Where(path, "cam1.T_cn_cnm1", line))
     u, _, vt = np.linalg.svd(R)  # Kalibr prints ~1e-5: snap to the nearest rotation
     R = u @ vt
     if m1 == "equidistant":
@@ -179,8 +171,11 @@ def read_camchain(path: Path, limits: Limits = DEFAULT_LIMITS) -> StereoRig:
             path=path,
             line=line,
             key="cam1.T_cn_cnm1",
+            code=e.code,
             expected=e.expected,
-            hint="cam1 must be to the right of cam0 (t_x < 0 in T_cn_cnm1)",
+            hint=e.hint
+            if e.code == "bad-rectification"
+            else "cam1 must be to the right of cam0 (t_x < 0 in T_cn_cnm1)",
         ) from e
 
 

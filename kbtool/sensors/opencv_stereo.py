@@ -23,7 +23,12 @@ import numpy as np
 from kbtool.errors import InputFileError, KnowledgeError
 from kbtool.io.finite import finite_array
 from kbtool.sensors.calibration import CameraCalibration
-from kbtool.sensors.calibration_checks import Where, check_calibration_arrays, check_rotation
+from kbtool.sensors.calibration_checks import (
+    Where,
+    check_baseline,
+    check_calibration_arrays,
+    check_rotation,
+)
 from kbtool.sensors.stereo_rig import StereoRig
 
 INTRINSICS = "intrinsics.yml"
@@ -134,19 +139,12 @@ def read_opencv_stereo(intrinsics: Path, extrinsics: Path, size: tuple[int, int]
     check_rotation(ext["R"], path=extrinsics, key="R")
     with np.errstate(over="ignore"):
         baseline = float(np.linalg.norm(ext["T"]))
-    if not 0 < baseline < 1e6:
-        raise KnowledgeError(
-            f"'T' has a length of {baseline:g}: no usable baseline",
-            path=extrinsics,
-            key="T",
-            expected="a non-zero translation shorter than 1e6 (the baseline, in metres)",
-            hint="calibrate with the board's square size in metres",
-        )
+    check_baseline(baseline, Where(extrinsics, "T"))
     try:
         rig = StereoRig(left, right)
     except KnowledgeError as e:
         raise KnowledgeError(
-            e.problem, path=extrinsics, key="P2", expected=e.expected, hint=e.hint
+            e.problem, path=extrinsics, key="P2", code=e.code, expected=e.expected, hint=e.hint
         ) from e
     if abs(rig.baseline - baseline) > 0.01 * baseline:
         raise KnowledgeError(

@@ -38,7 +38,12 @@ def _ros(root: Path, size: Callable[[], tuple[int, int]], limits: Limits) -> Ste
         return StereoRig(left, right)
     except KnowledgeError as e:  # the pair is wrong: say so at the right camera's file
         raise KnowledgeError(
-            e.problem, path=root / "right.yaml", key=e.key, expected=e.expected, hint=e.hint
+            e.problem,
+            path=root / "right.yaml",
+            key=e.key,
+            code=e.code,
+            expected=e.expected,
+            hint=e.hint,
         ) from e
 
 

@@ -13,7 +13,31 @@ import numpy as np
 
 from kbtool.errors import KnowledgeError
 from kbtool.sensors.calibration import CameraCalibration
+from kbtool.sensors.calibration_checks import MIN_RECTIFIED_COVERAGE, Where, check_baseline
 from kbtool.sensors.camera import PinholeCamera
+
+#: Rectified pixels sampled per image side to measure :func:`rectified_coverage`.
+COVERAGE_GRID = 32
+
+
+def rectified_coverage(cal: CameraCalibration, grid: int = COVERAGE_GRID) -> float:
+    """Share of the rectified image whose pixels come from inside the raw image.
+
+    The rectification (``K``, ``D``, ``R``, ``P``) is sampled on a ``grid`` x
+    ``grid`` lattice of rectified pixels (``cv2.initUndistortRectifyMap`` with
+    ``P`` scaled to the lattice), so the cost does not grow with the image.
+
+    Returns:
+        The share in [0, 1].
+    """
+    import cv2
+
+    sx, sy = grid / cal.width, grid / cal.height
+    P = np.diag([sx, sy, 1.0]) @ cal.P[:, :3]
+    with np.errstate(all="ignore"):
+        mx, my = cv2.initUndistortRectifyMap(cal.K, cal.D, cal.R, P, (grid, grid), cv2.CV_32FC1)
+        inside = (mx >= 0) & (mx <= cal.width - 1) & (my >= 0) & (my <= cal.height - 1)
+    return float(np.mean(inside))
 
 
 @dataclass
@@ -40,9 +64,25 @@ class StereoRig:
             raise KnowledgeError(
                 f"the right camera's projection gives a baseline of {self.baseline:.4f} m",
                 key="projection_matrix",
+                code="bad-baseline",
                 expected="P[0, 3] = -fx * baseline < 0 in the right camera's P",
                 hint="the right camera's P[0,3] must be -fx * baseline (negative)",
             )
+        check_baseline(self.baseline, Where(None, "projection_matrix"))
+        for side, cal in (("left", self.left), ("right", self.right)):
+            share = rectified_coverage(cal)
+            if share < MIN_RECTIFIED_COVERAGE:
+                raise KnowledgeError(
+                    f"the {side} camera's rectification takes {share:.0%} of the rectified "
+                    "image from inside the raw image: the rectified image would be (almost) "
+                    "black",
+                    key="projection_matrix",
+                    code="bad-rectification",
+                    expected=f"at least {MIN_RECTIFIED_COVERAGE:.0%} of the rectified pixels "
+                    "inside the raw image",
+                    hint="R and P must come from stereo rectification of this camera "
+                    "(cv2.stereoRectify); check the principal points and the image size",
+                )
 
     @property
     def baseline(self) -> float:

@@ -19,7 +19,7 @@ from typing import Any
 
 from kbtool.errors import UsageError
 from kbtool.io.limits import DEFAULT_LIMITS, Limits
-from kbtool.sensors.bop_dataset import is_bop_dataset, open_bop_dataset
+from kbtool.sensors.bop_dataset import SceneSelection, is_bop_dataset, open_bop_dataset
 from kbtool.sensors.image_sets import open_image_set
 from kbtool.sensors.rosbag import BagOptions, is_bag, open_bag
 
@@ -38,7 +38,7 @@ class InputOptions:
 
     bag: Any = None
     split: str = "test"
-    scenes: list[int] | None = None
+    scenes: SceneSelection | None = None
     bag_only: tuple[str, ...] = field(default_factory=tuple)
     bop_only: tuple[str, ...] = field(default_factory=tuple)
 
