@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from pathlib import Path
 
 import numpy as np
@@ -28,11 +29,23 @@ def write_sample_bag(
     depth_encoding: str = "32FC1",
     right_offset: float = 0.002,
     tf: bool = True,
+    stereo: bool = True,
+    camera_info: bool = True,
+    depth_every: int = 1,
+    tf_override: dict[int, tuple[list[float], list[float]]] | None = None,
+    mutate: Callable[[str, int, bytes], bytes] | None = None,
+    left_data: dict[int, bytes] | None = None,
 ) -> Path:
     """A bag of the sample's first frames: left, right, depth, camera infos, /tf, /tf_static.
 
     The right and depth messages are stamped ``right_offset`` later than the left one
     (a real rig's jitter).  Depth is 32FC1 [m] (the folder set's exact values) or 16UC1 [mm].
+
+    Hostile variants: ``stereo=False`` leaves out the right camera, ``camera_info=False``
+    every CameraInfo topic; ``depth_every=2`` records depth for every other frame only;
+    ``tf_override[k] = (translation, quaternion xyzw)`` replaces frame k's /tf;
+    ``mutate(topic, k, raw)`` rewrites the k-th serialised message of a topic;
+    ``left_data[k]`` replaces frame k's compressed colour bytes (with ``compressed``).
     """
     from rosbags.typesys import Stores, get_typestore
 
@@ -81,16 +94,19 @@ def write_sample_bag(
     def image(a: np.ndarray, enc: str, t: float, frame: str):
         return T["sensor_msgs/msg/Image"](header=header(t, frame), **image_fields(a, enc))
 
-    def jpeg(p: Path, t: float, frame: str):
-        data = np.frombuffer(p.read_bytes(), dtype=np.uint8)
+    def jpeg(p: Path | bytes, t: float, frame: str):
+        raw = p if isinstance(p, bytes) else p.read_bytes()
+        data = np.frombuffer(raw, dtype=np.uint8)
         return T["sensor_msgs/msg/CompressedImage"](
             header=header(t, frame), format="jpeg", data=data
         )
 
-    def tf_msg(parent: str, child: str, M: np.ndarray, t: float):
-        q = matrix_to_quat(M[:3, :3])
+    def tf_msg(parent: str, child: str, M: np.ndarray, t: float, override=None):
+        q, p = matrix_to_quat(M[:3, :3]), M[:3, 3]
+        if override is not None:
+            p, q = (np.asarray(v, dtype=np.float64) for v in override)
         tr = T["geometry_msgs/msg/Transform"](
-            translation=T["geometry_msgs/msg/Vector3"](x=M[0, 3], y=M[1, 3], z=M[2, 3]),
+            translation=T["geometry_msgs/msg/Vector3"](x=p[0], y=p[1], z=p[2]),
             rotation=T["geometry_msgs/msg/Quaternion"](x=q[0], y=q[1], z=q[2], w=q[3]),
         )
         st = T["geometry_msgs/msg/TransformStamped"](
@@ -106,6 +122,10 @@ def write_sample_bag(
         "/stereo/right/camera_info": "sensor_msgs/msg/CameraInfo",
         "/camera/depth/image_rect": "sensor_msgs/msg/Image",
     }
+    if not stereo:
+        specs = {k: v for k, v in specs.items() if "right" not in k}
+    if not camera_info:
+        specs = {k: v for k, v in specs.items() if "camera_info" not in k}
     if tf:
         specs |= {"/tf": "tf2_msgs/msg/TFMessage", "/tf_static": "tf2_msgs/msg/TFMessage"}
     rows: list[tuple[float, str, object]] = []
@@ -123,7 +143,8 @@ def write_sample_bag(
             )
         )
         if compressed:
-            rows.append((t, "/stereo/left/image_raw", jpeg(entry.color, t, "left_optical")))
+            colour = (left_data or {}).get(k, entry.color)
+            rows.append((t, "/stereo/left/image_raw", jpeg(colour, t, "left_optical")))
             rows.append(
                 (
                     t + right_offset,
@@ -157,15 +178,22 @@ def write_sample_bag(
         if tf:
             assert f.T_world_cam is not None
             T_world_base = f.T_world_cam @ np.linalg.inv(T_BASE_CAM)
-            rows.append((t, "/tf", tf_msg("world", "base_link", T_world_base, t)))
+            over = (tf_override or {}).get(k)
+            rows.append((t, "/tf", tf_msg("world", "base_link", T_world_base, t, over)))
+    rows = [r for r in rows if r[1] in specs]
+    if depth_every > 1:
+        depth_rows = [r for r in rows if r[1] == "/camera/depth/image_rect"]
+        rows = [r for r in rows if r not in depth_rows[1::depth_every]]
     rows.sort(key=lambda r: r[0])
     if ros1:
         from rosbags.rosbag1 import Writer as Writer1
 
         with Writer1(path) as w:
             conns = {tp: w.add_connection(tp, ty, typestore=ts) for tp, ty in specs.items()}
-            for t, tp, msg in rows:
-                w.write(conns[tp], int(round(t * 1e9)), ts.serialize_ros1(msg, specs[tp]))
+            for t, tp, raw in _serialised(
+                rows, lambda m, ty: ts.serialize_ros1(m, ty), specs, mutate
+            ):
+                w.write(conns[tp], int(round(t * 1e9)), raw)
         return path
     from rosbags.rosbag2 import StoragePlugin
     from rosbags.rosbag2 import Writer as Writer2
@@ -173,6 +201,42 @@ def write_sample_bag(
     plugin = StoragePlugin.MCAP if storage == "mcap" else StoragePlugin.SQLITE3
     with Writer2(path, version=9, storage_plugin=plugin) as w:
         conns = {tp: w.add_connection(tp, ty, typestore=ts) for tp, ty in specs.items()}
-        for t, tp, msg in rows:
-            w.write(conns[tp], int(round(t * 1e9)), ts.serialize_cdr(msg, specs[tp]))
+        for t, tp, raw in _serialised(rows, lambda m, ty: ts.serialize_cdr(m, ty), specs, mutate):
+            w.write(conns[tp], int(round(t * 1e9)), raw)
     return path
+
+
+def _serialised(rows, serialise, specs, mutate):
+    """(time, topic, bytes) of each row, the k-th message of a topic rewritten by ``mutate``."""
+    seen: dict[str, int] = {}
+    for t, tp, msg in rows:
+        raw = bytes(serialise(msg, specs[tp]))
+        k = seen[tp] = seen.get(tp, -1) + 1
+        yield t, tp, (raw if mutate is None else mutate(tp, k, raw))
+
+
+def lie_about_data_length(raw: bytes, n: int) -> bytes:
+    """An Image message of ``n`` data bytes whose ``data`` length field claims 4 GB.
+
+    ``data`` is the message's last field: its uint32 length sits ``n + 4`` bytes from the end.
+    """
+    import struct
+
+    at = len(raw) - 4 - n
+    assert struct.unpack_from("<I", raw, at)[0] == n
+    return raw[:at] + struct.pack("<I", 0xFFFFFFFF) + raw[at + 4 :]
+
+
+def png_header_claiming(width: int, height: int) -> bytes:
+    """A small PNG whose IHDR claims ``width`` x ``height`` pixels (its pixel data is tiny)."""
+    import struct
+    import zlib
+
+    ihdr = struct.pack(">IIBBBBB", width, height, 8, 2, 0, 0, 0)
+
+    def chunk(kind: bytes, body: bytes) -> bytes:
+        crc = zlib.crc32(kind + body) & 0xFFFFFFFF
+        return struct.pack(">I", len(body)) + kind + body + struct.pack(">I", crc)
+
+    idat = zlib.compress(b"\0" * 1024)
+    return b"\x89PNG\r\n\x1a\n" + chunk(b"IHDR", ihdr) + chunk(b"IDAT", idat) + chunk(b"IEND", b"")

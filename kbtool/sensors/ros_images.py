@@ -4,17 +4,25 @@ Colour encodings: ``bgr8``, ``rgb8``, ``bgra8``, ``rgba8``, ``mono8`` (to BGR);
 depth encodings (REP 118): ``16UC1``/``mono16`` in millimetres and ``32FC1`` in
 metres (to float32 metres, 0 where unknown: NaN, inf and non-positive values).
 Compressed images are decoded with ``cv2.imdecode`` (``jpeg``/``png``), and
-``compressedDepth`` (image_transport's 16-bit PNG behind a 12-byte header).
+``compressedDepth`` (image_transport's 16-bit PNG behind a 12-byte header),
+after their size is read from the header (Pillow) and checked against the
+pixel cap folder images have; raw images are checked the same way from
+their ``width`` and ``height`` fields.
 Encoding of these messages (for tests and tools) is here too.
 """
 
 from __future__ import annotations
 
+import io
 from typing import Any
 
 import numpy as np
 
-from kbtool.errors import InputFileError
+from kbtool.errors import FileTooLargeError, InputFileError
+from kbtool.io.limits import DEFAULT_LIMITS
+
+#: The pixel cap of folder images (:attr:`~kbtool.io.limits.Limits.max_image_pixels`).
+MAX_PIXELS = DEFAULT_LIMITS.max_image_pixels
 
 _COLOR = {"bgr8": 3, "rgb8": 3, "bgra8": 4, "rgba8": 4, "mono8": 1}
 _DEPTH: dict[str, np.dtype] = {
@@ -31,8 +39,48 @@ def _bad(problem: str, topic: str, hint: str = "") -> InputFileError:
     return InputFileError(problem, key=topic, hint=hint)
 
 
-def _raw_array(msg: Any, topic: str, dtype: np.dtype, channels: int) -> np.ndarray:
+def _check_pixels(w: int, h: int, max_pixels: int, topic: str, what: str) -> None:
+    """Refuse an image over the pixel cap folder images have (before decoding it)."""
+    if w * h > max_pixels:
+        raise FileTooLargeError(
+            f"{what} is {w}x{h} = {w * h} pixels, over the {max_pixels}-pixel cap "
+            "(read from its header; nothing decoded)",
+            key=topic,
+            code="too-many-pixels",
+            hint="record smaller images, or raise Limits.max_image_pixels",
+        )
+
+
+def compressed_size(data: np.ndarray, topic: str) -> tuple[int, int]:
+    """``(width, height)`` [px] of a PNG or JPEG from its header only (Pillow, nothing decoded).
+
+    Raises:
+        InputFileError: not an image Pillow recognises.
+    """
+    from PIL import Image
+
+    try:
+        with Image.open(io.BytesIO(data.tobytes())) as im:
+            w, h = im.size
+    except Exception as e:  # Pillow raises several classes for unknown or cut headers
+        raise _bad(f"cannot read the compressed image's header: {e}", topic) from e
+    return int(w), int(h)
+
+
+def _decode_compressed(data: np.ndarray, topic: str, max_pixels: int, flags: int) -> Any:
+    import cv2
+
+    w, h = compressed_size(data, topic)
+    _check_pixels(w, h, max_pixels, topic, "the compressed image")
+    img = cv2.imdecode(data, flags)
+    if img is not None and img.shape[:2] != (h, w):
+        raise _bad(f"the compressed image decodes to a size other than its header's {w}x{h}", topic)
+    return img
+
+
+def _raw_array(msg: Any, topic: str, dtype: np.dtype, channels: int, max_pixels: int) -> np.ndarray:
     h, w, step = int(msg.height), int(msg.width), int(msg.step)
+    _check_pixels(w, h, max_pixels, topic, "the image")
     data = np.asarray(msg.data, dtype=np.uint8)
     row = w * channels * dtype.itemsize
     if h <= 0 or w <= 0 or step < row or data.size < step * h:
@@ -44,16 +92,23 @@ def _raw_array(msg: Any, topic: str, dtype: np.dtype, channels: int) -> np.ndarr
     )
 
 
-def decode_color(msg: Any, topic: str) -> np.ndarray:
+def decode_color(msg: Any, topic: str, max_pixels: int = MAX_PIXELS) -> np.ndarray:
     """(H, W, 3) uint8 BGR from an Image or CompressedImage message.
+
+    Args:
+        msg: the message.
+        topic: its topic, for errors.
+        max_pixels: refuse larger images, from the header, before decoding.
 
     Raises:
         InputFileError: unknown encoding or a truncated or undecodable image.
+        FileTooLargeError: over the pixel cap (``too-many-pixels``).
     """
     import cv2
 
     if hasattr(msg, "format"):
-        img = cv2.imdecode(np.asarray(msg.data, dtype=np.uint8), cv2.IMREAD_COLOR)
+        data = np.asarray(msg.data, dtype=np.uint8)
+        img = _decode_compressed(data, topic, max_pixels, cv2.IMREAD_COLOR)
         if img is None:
             raise _bad(f"cannot decode the compressed image ({msg.format})", topic)
         return img
@@ -64,7 +119,7 @@ def decode_color(msg: Any, topic: str) -> np.ndarray:
             topic,
             "use bgr8, rgb8, bgra8, rgba8 or mono8 images",
         )
-    a = _raw_array(msg, topic, np.dtype(np.uint8), _COLOR[enc])
+    a = _raw_array(msg, topic, np.dtype(np.uint8), _COLOR[enc], max_pixels)
     conv = {
         "rgb8": cv2.COLOR_RGB2BGR,
         "bgra8": cv2.COLOR_BGRA2BGR,
@@ -74,11 +129,17 @@ def decode_color(msg: Any, topic: str) -> np.ndarray:
     return np.ascontiguousarray(a if conv is None else cv2.cvtColor(a, conv))
 
 
-def decode_depth(msg: Any, topic: str) -> np.ndarray:
+def decode_depth(msg: Any, topic: str, max_pixels: int = MAX_PIXELS) -> np.ndarray:
     """(H, W) float32 depth [m], 0 where unknown, from an Image or CompressedImage message.
+
+    Args:
+        msg: the message.
+        topic: its topic, for errors.
+        max_pixels: refuse larger images, from the header, before decoding.
 
     Raises:
         InputFileError: unknown encoding or a truncated or undecodable image.
+        FileTooLargeError: over the pixel cap (``too-many-pixels``).
     """
     import cv2
 
@@ -93,7 +154,7 @@ def decode_depth(msg: Any, topic: str) -> np.ndarray:
                     "record 16UC1 depth or raw images",
                 )
             data = data[COMPRESSED_DEPTH_HEADER:]
-        img = cv2.imdecode(data, cv2.IMREAD_UNCHANGED)
+        img = _decode_compressed(data, topic, max_pixels, cv2.IMREAD_UNCHANGED)
         if img is None or img.ndim != 2:
             raise _bad(f"cannot decode the compressed depth image ({msg.format})", topic)
         raw = img
@@ -105,7 +166,7 @@ def decode_depth(msg: Any, topic: str) -> np.ndarray:
                 topic,
                 "depth images are 16UC1 [mm] or 32FC1 [m] (REP 118)",
             )
-        raw = _raw_array(msg, topic, _DEPTH[enc], 1)[..., 0]
+        raw = _raw_array(msg, topic, _DEPTH[enc], 1, max_pixels)[..., 0]
     if raw.dtype == np.uint16:
         return raw.astype(np.float32) * np.float32(0.001)
     depth = raw.astype(np.float32)

@@ -15,13 +15,12 @@ itself, so a frame can be loaded in another process.
 from __future__ import annotations
 
 import logging
+from collections import deque
 from collections.abc import Iterator
 from contextlib import contextmanager
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
-
-import numpy as np
 
 from kbtool.errors import InputFileError, KbError, MissingExtraError, UsageError
 from kbtool.io.limits import DEFAULT_LIMITS, Limits
@@ -31,9 +30,10 @@ from kbtool.sensors.camera import PinholeCamera
 from kbtool.sensors.camera_info_msg import calibration_from_rosbags
 from kbtool.sensors.image_sets import LAYOUT_FRAMES, Frame, FrameError
 from kbtool.sensors.ros_images import decode_color, decode_depth
+from kbtool.sensors.rosbag_index import BagEntry, deserialize, index_bag, join_frames, messages
 from kbtool.sensors.rosbag_topics import BagTopics, choose_topics
 from kbtool.sensors.stereo_rig import StereoRig
-from kbtool.sensors.tf_tree import TfTree, transform_from_msg
+from kbtool.sensors.tf_tree import TfTree
 
 log = logging.getLogger(__name__)
 
@@ -61,17 +61,6 @@ class BagOptions:
     end: float | None = None
     world_frame: str = "world"
     camera_info_file: Path | None = None
-
-
-@dataclass(frozen=True)
-class BagEntry:
-    """One frame: its id, header stamp [s] and the bag times [ns] of its messages."""
-
-    im_id: int
-    stamp: float
-    color: int
-    right: int | None = None
-    depth: int | None = None
 
 
 def bag_paths(path: Path) -> list[Path]:
@@ -143,19 +132,6 @@ def _reader(path: Path) -> Iterator[Any]:
         reader.close()
 
 
-def _stamp(msg: Any) -> float:
-    s = msg.header.stamp
-    return float(s.sec) + float(s.nanosec) * 1e-9
-
-
-def _nearest(stamps: np.ndarray, t: float, tol: float) -> int | None:
-    if len(stamps) == 0:
-        return None
-    k = int(np.searchsorted(stamps, t))
-    best = min((i for i in (k - 1, k) if 0 <= i < len(stamps)), key=lambda i: abs(stamps[i] - t))
-    return best if abs(stamps[best] - t) <= tol else None
-
-
 @dataclass
 class BagSet:
     """A bag read as an image set (same interface as :class:`~kbtool.sensors.image_sets.ImageSet`).
@@ -201,7 +177,9 @@ class BagSet:
         return LAYOUT_FRAMES["bag"]
 
     def _keys(self, entry: BagEntry) -> list[tuple[str, int]]:
-        """(topic, bag time) of the entry's messages."""
+        """(topic, bag time) of the entry's messages (none for a frame already in error)."""
+        if entry.error is not None:
+            return []
         t = self.topics
         return [
             (topic, time)
@@ -216,7 +194,8 @@ class BagSet:
     def _frame(self, entry: BagEntry, msgs: dict[tuple[str, int], Any]) -> Frame:
 
         left, right, depth = self.topics.left, self.topics.right, self.topics.depth
-        bgr = decode_color(msgs[(str(left), entry.color)], left or "")
+        cap = self.limits.max_image_pixels
+        bgr = decode_color(msgs[(str(left), entry.color)], left or "", cap)
         if bgr.shape[:2] != (self.camera.height, self.camera.width):
             raise InputFileError(
                 f"image is {bgr.shape[1]}x{bgr.shape[0]}, but the camera info says "
@@ -227,7 +206,7 @@ class BagSet:
         frame = Frame(entry.im_id, bgr, self.camera, stereo=self.stereo, path=self.root)
         frame.stamp = entry.stamp
         if entry.right is not None:
-            frame.right_bgr = decode_color(msgs[(str(right), entry.right)], right or "")
+            frame.right_bgr = decode_color(msgs[(str(right), entry.right)], right or "", cap)
             if frame.right_bgr.shape != bgr.shape:
                 raise InputFileError(
                     "right image differs in size from the left one",
@@ -235,7 +214,7 @@ class BagSet:
                     key=self.topics.right,
                 )
         if entry.depth is not None:
-            frame.depth = decode_depth(msgs[(str(depth), entry.depth)], depth or "")
+            frame.depth = decode_depth(msgs[(str(depth), entry.depth)], depth or "", cap)
             if frame.depth.shape != bgr.shape[:2]:
                 raise InputFileError(
                     "depth image differs in size from the colour image (not registered?)",
@@ -244,28 +223,41 @@ class BagSet:
                     hint="record the depth registered to the colour camera",
                 )
         if self.tf is not None:
+            refused = self.tf.refusal_at(self.camera_frame, entry.stamp)
+            if refused is not None:
+                raise refused
             frame.T_world_cam = self.tf.lookup(
                 self.options.world_frame, self.camera_frame, entry.stamp
             )
         return frame
 
     def _messages(self, entries: list[BagEntry]) -> Iterator[tuple[BagEntry, dict]]:
-        """Each entry with its deserialised messages, reading the bag once in order."""
-        wanted = {k for e in entries for k in self._keys(e)}
-        topics = {topic for topic, _ in wanted}
-        pending = list(entries)
+        """Each entry with its deserialised messages, reading the bag once in order.
+
+        A message is kept until the last entry that uses it is yielded (a depth
+        message may serve several colour frames); a message that cannot be
+        deserialised is kept as its error, for its frames to report.
+        """
+        users: dict[tuple[str, int], int] = {}
+        for e in entries:
+            for k in self._keys(e):
+                users[k] = users.get(k, 0) + 1
+        topics = {topic for topic, _ in users}
+        pending = deque(entries)
         got: dict[tuple[str, int], Any] = {}
         with _reader(self.root) as reader:
             conns = [c for c in reader.connections if c.topic in topics]
-            lo, hi = min(t for _, t in wanted), max(t for _, t in wanted) + 1
-            for conn, t, raw in reader.messages(connections=conns, start=lo, stop=hi):
-                if (conn.topic, t) in wanted:
-                    got[(conn.topic, t)] = reader.deserialize(raw, conn.msgtype)
+            lo, hi = min((t for _, t in users), default=0), max((t for _, t in users), default=0)
+            for conn, t, raw in messages(reader, conns, start=lo, stop=hi + 1):
+                if (conn.topic, t) in users:
+                    got[(conn.topic, t)] = deserialize(reader, conn, t, raw, self.root)
                 while pending and all(k in got for k in self._keys(pending[0])):
-                    e = pending.pop(0)
+                    e = pending.popleft()
                     yield e, got
                     for k in self._keys(e):
-                        got.pop(k, None)
+                        users[k] -= 1
+                        if not users[k]:
+                            got.pop(k, None)
         for e in pending:
             yield e, got
 
@@ -280,34 +272,69 @@ class BagSet:
         raise InputFileError(f"frame {entry.im_id} is not in the bag", path=self.root)
 
     def _checked(self, entry: BagEntry, msgs: dict) -> Frame:
+        if entry.error is not None:
+            raise entry.error
         if any(k not in msgs for k in self._keys(entry)):
             raise InputFileError(
                 f"a message of frame {entry.im_id} is missing from the bag", path=self.root
             )
+        for k in self._keys(entry):
+            if isinstance(msgs[k], KbError):
+                raise msgs[k]
         return self._frame(entry, msgs)
 
     def __iter__(self) -> Iterator[Frame | FrameError]:
-        if not self.entries:
-            return
-        for entry, msgs in self._messages(self.entries):
-            try:
-                yield self._checked(entry, msgs)
-            except KbError as e:
+        """Every frame in order; a frame that cannot be loaded is its :class:`FrameError`.
+
+        Should the bag itself fail part-way (a damaged chunk), the frames not
+        yet read each report that error.
+        """
+        done = 0
+        try:
+            for entry, msgs in self._messages(self.entries):
+                done += 1
+                try:
+                    yield self._checked(entry, msgs)
+                except KbError as e:
+                    yield FrameError(entry.im_id, self.root, e)
+        except KbError as e:
+            for entry in self.entries[done:]:
                 yield FrameError(entry.im_id, self.root, e)
 
 
-def _calibration(reader: Any, topic: str | None, path: Path) -> tuple[CameraCalibration, str]:
+def _calibration(
+    reader: Any, topic: str | None, path: Path, option: str, image: str
+) -> tuple[CameraCalibration, str]:
+    """The first usable CameraInfo message of ``topic`` (its damaged messages reported).
 
+    Raises:
+        UsageError: no CameraInfo topic, or it has no message.
+        KnowledgeError, InputFileError: its messages are not a usable calibration.
+    """
+    if topic is None:
+        raise UsageError(
+            f"the bag has no CameraInfo topic for {image}",
+            key=option,
+            hint="record the camera_info topic, or give a calibration file with "
+            "--camera-info FILE (ROS camera_info YAML)",
+        )
     conns = [c for c in reader.connections if c.topic == topic]
-    for conn, _, raw in reader.messages(connections=conns):
-        msg = reader.deserialize(raw, conn.msgtype)
+    first: KbError | None = None
+    for conn, t, raw in messages(reader, conns):
+        msg = deserialize(reader, conn, t, raw, path)
         try:
+            if isinstance(msg, KbError):
+                raise msg
             return calibration_from_rosbags(msg), msg.header.frame_id
         except KbError as e:
-            raise type(e)(e.problem, path=path, key=topic, hint=e.hint) from e
+            first = first or type(e)(
+                e.problem, path=path, key=topic, code=e.code, expected=e.expected, hint=e.hint
+            )
+    if first is not None:
+        raise first
     raise UsageError(
-        f"no camera info for the images in the bag (topic {topic})",
-        key="--camera-info",
+        f"no camera info for the images in the bag (topic {topic} has no message)",
+        key=option,
         hint="name the CameraInfo topic with --camera-info, or give a calibration file",
     )
 
@@ -317,84 +344,52 @@ def open_bag(
 ) -> BagSet:
     """Index a bag: choose topics, join the frames by stamp, read camera info and TF.
 
+    A damaged image message or an untrustworthy transform does not stop the
+    bag: the frames it belongs to report it (:class:`FrameError`), the others load.
+
     Raises:
         InputFileError: not a bag, or unreadable.
-        UsageError: topics missing or ambiguous (the error lists the candidates).
+        UsageError: topics missing or ambiguous (the error lists the candidates),
+            or no camera info for the images.
         KnowledgeError: a CameraInfo message or file is not a usable calibration.
     """
     root = Path(path)
     with _reader(root) as reader:
         types = {c.topic: c.msgtype for c in reader.connections}
         topics = choose_topics(types, options.topics)
-        stamps: dict[str, list[tuple[float, int]]] = {}
         image_topics = [t for t in (topics.left, topics.right, topics.depth) if t]
-        tf = TfTree(tolerance=max(options.tolerance, 0.05))
-        tf_topics = [t for t in ("/tf", "/tf_static") if t in types]
-        conns = [c for c in reader.connections if c.topic in image_topics + tf_topics]
-        frame_ids: dict[str, str] = {}
-        for conn, t, raw in reader.messages(connections=conns):
-            msg = reader.deserialize(raw, conn.msgtype)
-            if conn.topic in tf_topics:
-                for tr in msg.transforms:
-                    tf.add(
-                        tr.header.frame_id,
-                        tr.child_frame_id,
-                        _stamp(tr),
-                        transform_from_msg(tr.transform),
-                        static=conn.topic == "/tf_static",
-                    )
-                continue
-            stamps.setdefault(conn.topic, []).append((_stamp(msg), t))
-            frame_ids.setdefault(conn.topic, msg.header.frame_id)
+        index = index_bag(reader, image_topics, max(options.tolerance, 0.05), root)
         if options.camera_info_file is not None:
             left = read_calibration(options.camera_info_file, limits)
-            cam_frame = frame_ids.get(topics.left or "", "")
+            cam_frame = index.frame_ids.get(topics.left or "", "")
         else:
-            left, cam_frame = _calibration(reader, topics.camera_info, root)
+            left, cam_frame = _calibration(
+                reader, topics.camera_info, root, "--camera-info", str(topics.left)
+            )
         rig = None
         if topics.right:
-            right, _ = _calibration(reader, topics.right_camera_info, root)
-            rig = StereoRig(left, right)
+            right, _ = _calibration(
+                reader, topics.right_camera_info, root, "--right-camera-info", topics.right
+            )
+            try:
+                rig = StereoRig(left, right)
+            except KbError as e:
+                raise type(e)(
+                    e.problem,
+                    path=root,
+                    key=topics.right_camera_info,
+                    code=e.code,
+                    expected=e.expected,
+                    hint=e.hint,
+                ) from e
         t0 = reader.start_time * 1e-9
-    cam_frame = cam_frame or frame_ids.get(topics.left or "", "")
-    entries, skipped = _join(stamps, topics, options, t0)
+    cam_frame = cam_frame or index.frame_ids.get(topics.left or "", "")
+    span = (options.every, options.start, options.end)
+    entries, skipped = join_frames(index, topics, options.tolerance, span, t0)
     if skipped:
         log.warning("%d colour frames had no partner within %.3f s", skipped, options.tolerance)
+    tf = index.tf
     world = options.world_frame.lstrip("/")
     use_tf = tf if (world in tf.frames() and cam_frame.lstrip("/") in tf.frames()) else None
     camera = PinholeCamera.from_calibration(left)
     return BagSet(root, entries, topics, camera, rig, options, skipped, use_tf, cam_frame, limits)
-
-
-def _join(
-    stamps: dict[str, list[tuple[float, int]]], topics: BagTopics, options: BagOptions, t0: float
-) -> tuple[list[BagEntry], int]:
-    if options.every < 1:
-        raise UsageError("--every must be at least 1", key="--every")
-    colors = sorted(stamps.get(topics.left or "", []), key=lambda x: x[1])
-    others = {}
-    for name in ("right", "depth"):
-        topic = getattr(topics, name)
-        rows = sorted(stamps.get(topic, []) if topic else [])
-        others[name] = (np.array([s for s, _ in rows]), [t for _, t in rows])
-    entries, skipped = [], 0
-    for im_id, (stamp, t) in enumerate(colors):
-        if im_id % options.every:
-            continue
-        rel = stamp - t0
-        if (options.start is not None and rel < options.start) or (
-            options.end is not None and rel > options.end
-        ):
-            continue
-        parts: dict[str, int | None] = {}
-        for name, (ss, ts) in others.items():
-            if getattr(topics, name) is None:
-                parts[name] = None
-                continue
-            k = _nearest(ss, stamp, options.tolerance)
-            parts[name] = None if k is None else ts[k]
-        if any(getattr(topics, n) and parts[n] is None for n in others):
-            skipped += 1
-            continue
-        entries.append(BagEntry(im_id, stamp, t, parts["right"], parts["depth"]))
-    return entries, skipped

@@ -6,7 +6,10 @@ time; dynamic edges are interpolated between their two nearest samples (linear i
 translation, spherical-linear in rotation) and refused more than ``tolerance``
 outside their recorded span.  Lookups compose edges from a frame up to the root,
 so ``T_world_cam`` exists only when the world frame is an ancestor of the camera
-frame (or the camera frame itself).
+frame (or the camera frame itself).  A transform that cannot be trusted (not
+a unit quaternion, a translation not finite or out of range) is refused by
+:func:`transform_from_msg` and recorded with :meth:`TfTree.refuse`; a frame
+whose chain meets a refused transform near its stamp is reported, not posed.
 """
 
 from __future__ import annotations
@@ -16,7 +19,9 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from kbtool.errors import InputFileError, KbError
 from kbtool.geometry.transforms import make_transform, matrix_to_quat, quat_to_matrix
+from kbtool.sensors.calibration_checks import MAX_TRANSLATION
 
 
 @dataclass
@@ -38,6 +43,27 @@ def _slerp(q0: np.ndarray, q1: np.ndarray, a: float) -> np.ndarray:
     return (np.sin((1 - a) * th) * q0 + np.sin(a * th) * q1) / np.sin(th)
 
 
+@dataclass(frozen=True)
+class TfRefusal:
+    """A transform refused on reading: ``T_parent_child`` at ``stamp`` [s], and the error."""
+
+    parent: str
+    child: str
+    stamp: float
+    error: KbError
+    static: bool = False
+
+
+@dataclass
+class _Refused:
+    """Refused transforms of one child frame: the static one, and dynamic ones by stamp."""
+
+    parent: str
+    static: TfRefusal | None = None
+    stamps: list[float] = field(default_factory=list)
+    rows: list[TfRefusal] = field(default_factory=list)
+
+
 @dataclass
 class TfTree:
     """Frames and their parent transforms.
@@ -48,6 +74,43 @@ class TfTree:
 
     tolerance: float = 0.05
     edges: dict[str, _Edge] = field(default_factory=dict)
+    refused: dict[str, _Refused] = field(default_factory=dict)
+
+    def refuse(self, parent: str, child: str, stamp: float, error: KbError, static: bool) -> None:
+        """Record a transform refused on reading (its frames and stamp, and why)."""
+        r = TfRefusal(parent.lstrip("/"), child.lstrip("/"), stamp, error, static)
+        rows = self.refused.setdefault(r.child, _Refused(r.parent))
+        if static:
+            rows.static = rows.static or r
+            return
+        k = bisect_left(rows.stamps, stamp)
+        rows.stamps.insert(k, stamp)
+        rows.rows.insert(k, r)
+
+    def refusal_at(self, frame: str, t: float) -> KbError | None:
+        """The error of a refused transform on ``frame``'s chain near ``t`` [s], if any.
+
+        A refused transform counts when it is static, or stamped within
+        ``tolerance`` of ``t``, and its child frame is ``frame`` or an ancestor.
+        """
+        cur, seen = frame.lstrip("/"), set()
+        while cur not in seen:
+            seen.add(cur)
+            rows = self.refused.get(cur)
+            if rows is not None:
+                if rows.static is not None:
+                    return rows.static.error
+                k = bisect_left(rows.stamps, t - self.tolerance)
+                if k < len(rows.stamps) and rows.stamps[k] <= t + self.tolerance:
+                    return rows.rows[k].error
+            edge = self.edges.get(cur)
+            if edge is not None:
+                cur = edge.parent
+            elif rows is not None:
+                cur = rows.parent
+            else:
+                break
+        return None
 
     def add(self, parent: str, child: str, stamp: float, T: np.ndarray, static: bool) -> None:
         """Record ``T_parent_child`` (4, 4) [m] at ``stamp`` [s]."""
@@ -95,12 +158,50 @@ class TfTree:
         return T
 
     def frames(self) -> set[str]:
-        """Every frame named in the tree."""
-        return set(self.edges) | {e.parent for e in self.edges.values()}
+        """Every frame named in the tree (refused transforms' frames included)."""
+        named = set(self.edges) | {e.parent for e in self.edges.values()}
+        return named | set(self.refused) | {r.parent for r in self.refused.values()}
 
 
-def transform_from_msg(tr: object) -> np.ndarray:
-    """(4, 4) from a ``geometry_msgs/Transform`` (translation, rotation x y z w)."""
+#: |q|^2 may differ from 1 by this much; the quaternion is then normalised (tf2's tolerance).
+QUATERNION_NORM_TOLERANCE = 0.01
+
+
+def transform_from_msg(tr: object, topic: str = "/tf", child: str = "") -> np.ndarray:
+    """(4, 4) ``T_parent_child`` [m] from a ``geometry_msgs/Transform`` (x y z w rotation).
+
+    Refused as tf2 refuses them: a quaternion whose squared norm is more than
+    :data:`QUATERNION_NORM_TOLERANCE` from 1 (NaN, all-zero, denormal); also a
+    translation that is not finite or longer than ``MAX_TRANSLATION`` [m] per axis.
+
+    Args:
+        tr: the message.
+        topic: its topic, for the error.
+        child: the transform's child frame, for the error.
+
+    Raises:
+        InputFileError: ``bad-transform``, keyed by the topic.
+    """
     t, r = tr.translation, tr.rotation  # type: ignore[attr-defined]
     q = np.array([r.x, r.y, r.z, r.w], dtype=np.float64)
-    return make_transform(quat_to_matrix(q), np.array([t.x, t.y, t.z], dtype=np.float64))
+    p = np.array([t.x, t.y, t.z], dtype=np.float64)
+    with np.errstate(all="ignore"):
+        n2 = float(np.dot(q, q))
+    what = f"the transform of frame '{child}'" if child else "a transform"
+    if not (np.isfinite(n2) and abs(n2 - 1.0) <= QUATERNION_NORM_TOLERANCE):
+        raise InputFileError(
+            f"{what} has the rotation {q.tolist()} (x y z w), not a unit quaternion",
+            key=topic,
+            code="bad-transform",
+            expected=f"|q|^2 within {QUATERNION_NORM_TOLERANCE} of 1",
+            hint="the publisher sent an uninitialised or corrupt rotation",
+        )
+    if not (np.all(np.isfinite(p)) and np.abs(p).max() <= MAX_TRANSLATION):
+        raise InputFileError(
+            f"{what} has the translation {p.tolist()} m",
+            key=topic,
+            code="bad-transform",
+            expected=f"finite, at most {MAX_TRANSLATION:g} m per axis",
+            hint="the publisher sent an uninitialised or corrupt translation",
+        )
+    return make_transform(quat_to_matrix(q), p)
