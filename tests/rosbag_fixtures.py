@@ -35,6 +35,7 @@ def write_sample_bag(
     tf_override: dict[int, tuple[list[float], list[float]]] | None = None,
     mutate: Callable[[str, int, bytes], bytes] | None = None,
     left_data: dict[int, bytes] | None = None,
+    right_calibration=None,
 ) -> Path:
     """A bag of the sample's first frames: left, right, depth, camera infos, /tf, /tf_static.
 
@@ -45,7 +46,8 @@ def write_sample_bag(
     every CameraInfo topic; ``depth_every=2`` records depth for every other frame only;
     ``tf_override[k] = (translation, quaternion xyzw)`` replaces frame k's /tf;
     ``mutate(topic, k, raw)`` rewrites the k-th serialised message of a topic;
-    ``left_data[k]`` replaces frame k's compressed colour bytes (with ``compressed``).
+    ``left_data[k]`` replaces frame k's compressed colour bytes (with ``compressed``);
+    ``right_calibration`` replaces the right camera's CameraInfo.
     """
     from rosbags.typesys import Stores, get_typestore
 
@@ -139,7 +141,7 @@ def write_sample_bag(
             (
                 t + right_offset,
                 "/stereo/right/camera_info",
-                info(s.stereo.right, t, "right_optical"),
+                info(right_calibration or s.stereo.right, t, "right_optical"),
             )
         )
         if compressed:
@@ -240,3 +242,37 @@ def png_header_claiming(width: int, height: int) -> bytes:
 
     idat = zlib.compress(b"\0" * 1024)
     return b"\x89PNG\r\n\x1a\n" + chunk(b"IHDR", ihdr) + chunk(b"IDAT", idat) + chunk(b"IEND", b"")
+
+
+#: Marks a message's last bytes so that its record can be found in the bag file.
+MARK = b"\xde\xad\xbe\xef" * 4
+
+
+def mark_message(raw: bytes) -> bytes:
+    """The message with its last 16 bytes replaced by :data:`MARK`."""
+    return raw[:-16] + MARK
+
+
+def lie_about_record_length(path: Path, kind: str, value: int) -> None:
+    """Overwrite the record length of the marked message in a ROS 1 ``.bag`` or an ``.mcap``.
+
+    ROS 1: ``header_len, header, data_len, data``; mcap: ``opcode 0x05, u64 length,
+    channel u16, sequence u32, log time u64, publish time u64, data``.
+    """
+    import struct
+
+    b = bytearray(path.read_bytes())
+    end = b.index(MARK) + len(MARK)
+
+    def fits(n: int) -> bool:
+        if kind == "mcap":
+            return b[end - n - 31] == 5 and struct.unpack_from("<Q", b, end - n - 30)[0] == n + 22
+        return struct.unpack_from("<I", b, end - n - 4)[0] == n
+
+    first = next(n for n in range(16, end - 31) if fits(n))
+    if kind == "ros1":  # that was the Image's data field; the record's length comes next
+        first = next(n for n in range(first + 1, first + 256) if fits(n))
+    at = end - first - (30 if kind == "mcap" else 4)
+    fmt = "<Q" if kind == "mcap" else "<I"
+    b[at : at + struct.calcsize(fmt)] = struct.pack(fmt, value)
+    path.write_bytes(bytes(b))

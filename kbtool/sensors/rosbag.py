@@ -148,6 +148,7 @@ class BagSet:
         tf: the transform tree, or None when the world frame is not in it.
         camera_frame: the TF frame of the colour camera.
         limits: caps applied when decoding.
+        unreadable: records of the bag the reader could not read while indexing.
     """
 
     root: Path
@@ -162,6 +163,7 @@ class BagSet:
     limits: Limits = DEFAULT_LIMITS
     layout: str = "bag"
     gt: dict | None = None
+    unreadable: list[KbError] = field(default_factory=list)
 
     def __len__(self) -> int:
         return len(self.entries)
@@ -245,21 +247,30 @@ class BagSet:
         topics = {topic for topic, _ in users}
         pending = deque(entries)
         got: dict[tuple[str, int], Any] = {}
+        lost: list[KbError] = []  # records the reader could not read
+
+        def ready(e: BagEntry, now: int) -> bool:  # complete, or its messages' time is past
+            keys = self._keys(e)
+            return all(k in got for k in keys) or max((t for _, t in keys), default=-1) < now
+
+        def with_lost(e: BagEntry) -> dict:
+            return got | {k: lost[-1] for k in self._keys(e) if lost and k not in got}
+
         with _reader(self.root) as reader:
             conns = [c for c in reader.connections if c.topic in topics]
             lo, hi = min((t for _, t in users), default=0), max((t for _, t in users), default=0)
-            for conn, t, raw in messages(reader, conns, start=lo, stop=hi + 1):
+            for conn, t, raw in messages(reader, conns, lo, hi + 1, lost, self.root):
                 if (conn.topic, t) in users:
                     got[(conn.topic, t)] = deserialize(reader, conn, t, raw, self.root)
-                while pending and all(k in got for k in self._keys(pending[0])):
+                while pending and ready(pending[0], t):
                     e = pending.popleft()
-                    yield e, got
+                    yield e, with_lost(e)
                     for k in self._keys(e):
                         users[k] -= 1
                         if not users[k]:
                             got.pop(k, None)
         for e in pending:
-            yield e, got
+            yield e, with_lost(e)
 
     def load(self, entry: BagEntry) -> Frame:
         """Decode one frame (opens the bag).
@@ -320,7 +331,8 @@ def _calibration(
         )
     conns = [c for c in reader.connections if c.topic == topic]
     first: KbError | None = None
-    for conn, t, raw in messages(reader, conns):
+    lost: list[KbError] = []
+    for conn, t, raw in messages(reader, conns, errors=lost, path=path):
         msg = deserialize(reader, conn, t, raw, path)
         try:
             if isinstance(msg, KbError):
@@ -330,8 +342,8 @@ def _calibration(
             first = first or type(e)(
                 e.problem, path=path, key=topic, code=e.code, expected=e.expected, hint=e.hint
             )
-    if first is not None:
-        raise first
+    if first is not None or lost:
+        raise first or lost[0]
     raise UsageError(
         f"no camera info for the images in the bag (topic {topic} has no message)",
         key=option,
@@ -392,4 +404,18 @@ def open_bag(
     world = options.world_frame.lstrip("/")
     use_tf = tf if (world in tf.frames() and cam_frame.lstrip("/") in tf.frames()) else None
     camera = PinholeCamera.from_calibration(left)
-    return BagSet(root, entries, topics, camera, rig, options, skipped, use_tf, cam_frame, limits)
+    if index.unreadable:
+        log.warning("%d record(s) of the bag could not be read", len(index.unreadable))
+    return BagSet(
+        root,
+        entries,
+        topics,
+        camera,
+        rig,
+        options,
+        skipped,
+        use_tf,
+        cam_frame,
+        limits,
+        unreadable=index.unreadable,
+    )

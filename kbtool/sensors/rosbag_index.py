@@ -16,7 +16,7 @@ partner's error; a frame with no partner at all is skipped and counted.
 
 from __future__ import annotations
 
-from collections.abc import Iterable
+from collections.abc import Iterator
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -60,12 +60,14 @@ class BagIndex:
         bad: topic -> (bag time [ns], error) of each message that could not be read.
         frame_ids: image topic -> the header frame id of its first message.
         tf: the transforms of ``/tf`` and ``/tf_static`` (refused ones recorded in it).
+        unreadable: records the reader could not read (their topic unknown).
     """
 
     stamps: dict[str, list[tuple[float, int]]] = field(default_factory=dict)
     bad: dict[str, list[tuple[int, KbError]]] = field(default_factory=dict)
     frame_ids: dict[str, str] = field(default_factory=dict)
     tf: TfTree = field(default_factory=TfTree)
+    unreadable: list[KbError] = field(default_factory=list)
 
 
 def stamp_of(msg: Any) -> float:
@@ -108,7 +110,7 @@ def index_bag(reader: Any, image_topics: list[str], tolerance: float, path: Path
     tf_topics = [t for t in TF_TOPICS if t in types]
     index = BagIndex(tf=TfTree(tolerance=tolerance))
     conns = [c for c in reader.connections if c.topic in image_topics + tf_topics]
-    for conn, t, raw in messages(reader, conns):
+    for conn, t, raw in messages(reader, conns, errors=index.unreadable, path=path):
         msg = deserialize(reader, conn, t, raw, path)
         if not isinstance(msg, KbError):
             try:
@@ -137,11 +139,68 @@ def _add(index: BagIndex, topic: str, msg: Any, t: int, path: Path) -> None:
         index.tf.add(parent, child, stamp, T, static=static)
 
 
-def messages(reader: Any, conns: list[Any], **span: int) -> Iterable[tuple[Any, int, bytes]]:
-    """``reader.messages`` of these connections only (rosbags reads every topic for none)."""
+def messages(
+    reader: Any,
+    conns: list[Any],
+    start: int | None = None,
+    stop: int | None = None,
+    errors: list[KbError] | None = None,
+    path: Path | None = None,
+) -> Iterator[tuple[Any, int, bytes]]:
+    """``(connection, bag time [ns], raw bytes)`` of these connections, in time order.
+
+    rosbags reads every topic for an empty list of connections; here it means none.
+    A record the reader itself cannot read (a record length that lies, a damaged
+    chunk) stops rosbags' iteration; here it is recorded in ``errors`` and the
+    iteration resumes just after it: the first readable start time after the
+    last message read is searched for (doubling, then halving), so only
+    messages stamped in the same nanosecond as the bad record are lost.
+    """
     if not conns:
-        return iter(())
-    return reader.messages(connections=conns, **span)
+        return
+    lo = reader.start_time if start is None else start
+    hi = reader.end_time + 1 if stop is None else stop
+    while lo < hi:
+        it = iter(reader.messages(connections=conns, start=lo, stop=hi))
+        try:
+            for conn, t, raw in it:
+                yield conn, t, raw
+                lo = t + 1
+            return
+        except Exception as e:  # rosbags raises its own classes for damaged records
+            if errors is None:
+                raise
+            errors.append(
+                InputFileError(
+                    f"a record after bag time {lo * 1e-9:.9f} s cannot be read: {e}",
+                    path=path,
+                    code="bad-record",
+                    hint="the bag is damaged there (a record length may lie); "
+                    "the records after it are read",
+                )
+            )
+        lo = _resume_after(reader, conns, lo, hi)
+
+
+def _readable_from(reader: Any, conns: list[Any], start: int, stop: int) -> bool:
+    """Whether iteration from ``start`` reads its first message (or none) without failing."""
+    try:
+        next(iter(reader.messages(connections=conns, start=start, stop=stop)), None)
+    except Exception:  # the damaged record is still in the span
+        return False
+    return True
+
+
+def _resume_after(reader: Any, conns: list[Any], lo: int, hi: int) -> int:
+    """The smallest start time after ``lo`` whose first message reads, or ``hi``."""
+    step = 1
+    while lo + step < hi and not _readable_from(reader, conns, lo + step, hi):
+        step *= 2
+    bad, good = lo + step // 2, min(lo + step, hi)
+    while good - bad > 1:
+        mid = (bad + good) // 2
+        bad, good = (bad, mid) if _readable_from(reader, conns, mid, hi) else (mid, good)
+    return good
 
 
 def _nearest(stamps: np.ndarray, t: float, tol: float) -> int | None:
