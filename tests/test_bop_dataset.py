@@ -11,9 +11,9 @@ from hypothesis import strategies as st
 
 from kbtool.errors import KbError, KnowledgeError, UsageError
 from kbtool.sensors.bop_dataset import (
+    SceneSelection,
     is_bop_dataset,
     open_bop_dataset,
-    SceneSelection,
     parse_scenes,
     read_camera_json,
     read_models_info,

@@ -17,12 +17,11 @@ from __future__ import annotations
 import logging
 from collections import deque
 from collections.abc import Iterator
-from contextlib import contextmanager
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-from kbtool.errors import InputFileError, KbError, MissingExtraError, UsageError
+from kbtool.errors import InputFileError, KbError, UsageError
 from kbtool.io.limits import DEFAULT_LIMITS, Limits
 from kbtool.sensors.calibration import CameraCalibration
 from kbtool.sensors.calibration_files import read_camera_calibration as read_calibration
@@ -31,13 +30,12 @@ from kbtool.sensors.camera_info_msg import calibration_from_rosbags
 from kbtool.sensors.image_sets import LAYOUT_FRAMES, Frame, FrameError
 from kbtool.sensors.ros_images import decode_color, decode_depth
 from kbtool.sensors.rosbag_index import BagEntry, deserialize, index_bag, join_frames, messages
+from kbtool.sensors.rosbag_reader import ROS2_SUFFIXES, bag_paths, bag_reader, is_bag
 from kbtool.sensors.rosbag_topics import BagTopics, choose_topics
 from kbtool.sensors.stereo_rig import StereoRig
 from kbtool.sensors.tf_tree import TfTree
 
 log = logging.getLogger(__name__)
-
-ROS2_SUFFIXES = (".db3", ".mcap")
 
 
 @dataclass(frozen=True)
@@ -61,75 +59,6 @@ class BagOptions:
     end: float | None = None
     world_frame: str = "world"
     camera_info_file: Path | None = None
-
-
-def bag_paths(path: Path) -> list[Path]:
-    """What ``AnyReader`` opens for a bag path (a ROS 2 file means its folder).
-
-    Raises:
-        InputFileError: not a bag.
-    """
-    p = Path(path)
-    if p.is_file() and p.suffix == ".bag":
-        return [p]
-    if p.is_file() and p.suffix in ROS2_SUFFIXES:
-        if (p.parent / "metadata.yaml").is_file():
-            return [p.parent]
-        raise InputFileError(
-            "a ROS 2 storage file without its metadata.yaml",
-            path=p,
-            hint="give the bag folder that ros2 bag record wrote (with metadata.yaml)",
-        )
-    if p.is_dir() and (p / "metadata.yaml").is_file():
-        return [p]
-    raise InputFileError(
-        f"'{p}' is not a ROS bag", path=p, hint="give a .bag file or a ROS 2 bag folder"
-    )
-
-
-def is_bag(path: Path) -> bool:
-    """Whether a path is a ROS 1 or ROS 2 bag."""
-    try:
-        bag_paths(path)
-    except InputFileError:
-        return False
-    return True
-
-
-@contextmanager
-def _reader(path: Path) -> Iterator[Any]:
-    """An open ``rosbags`` AnyReader; its errors (damaged, truncated bags) become InputFileError.
-
-    Raises:
-        MissingExtraError: rosbags is not installed.
-        InputFileError: the bag cannot be opened or read.
-    """
-    try:
-        from rosbags.highlevel import AnyReader
-        from rosbags.typesys import Stores, get_typestore
-    except ImportError as e:
-        raise MissingExtraError(
-            "reading ROS bags needs the rosbags package", hint="pip install 'kbtool[ros]'"
-        ) from e
-
-    paths = bag_paths(path)
-    try:
-        reader = AnyReader(paths, default_typestore=get_typestore(Stores.ROS2_HUMBLE))
-        reader.open()
-    except Exception as e:  # rosbags raises its own error classes per format
-        raise InputFileError(
-            f"cannot open the bag: {e}", path=path, hint="the bag may be damaged or truncated"
-        ) from e
-    try:
-        yield reader
-    except KbError:
-        raise
-    except Exception as e:  # a damaged chunk or message met while reading
-        raise InputFileError(
-            f"cannot read the bag: {e}", path=path, hint="the bag may be damaged or truncated"
-        ) from e
-    finally:
-        reader.close()
 
 
 @dataclass
@@ -256,7 +185,7 @@ class BagSet:
         def with_lost(e: BagEntry) -> dict:
             return got | {k: lost[-1] for k in self._keys(e) if lost and k not in got}
 
-        with _reader(self.root) as reader:
+        with bag_reader(self.root) as reader:
             conns = [c for c in reader.connections if c.topic in topics]
             lo, hi = min((t for _, t in users), default=0), max((t for _, t in users), default=0)
             for conn, t, raw in messages(reader, conns, lo, hi + 1, lost, self.root):
@@ -366,7 +295,7 @@ def open_bag(
         KnowledgeError: a CameraInfo message or file is not a usable calibration.
     """
     root = Path(path)
-    with _reader(root) as reader:
+    with bag_reader(root) as reader:
         types = {c.topic: c.msgtype for c in reader.connections}
         topics = choose_topics(types, options.topics)
         image_topics = [t for t in (topics.left, topics.right, topics.depth) if t]
@@ -419,3 +348,6 @@ def open_bag(
         limits,
         unreadable=index.unreadable,
     )
+
+
+__all__ = ["ROS2_SUFFIXES", "BagEntry", "BagOptions", "BagSet", "bag_paths", "is_bag", "open_bag"]
