@@ -127,3 +127,41 @@ def test_issue12_item9_scene_camera_bad_bytes_depth_and_numbers(tmp_path):
     with pytest.raises(KnowledgeError) as e:
         read_scene_gt(g)
     assert (e.value.code, e.value.key) == ("bad-entry", "0[0].cam_t_m2c")
+
+
+@pytest.mark.parametrize(
+    "entry, key, code",
+    [
+        ({"depth_scale": 1e300}, "0.depth_scale", "bad-depth-scale"),
+        ({"cam_K": [1e308, 0, 320, 0, 500, 240, 0, 0, 1]}, "0.cam_K", "focal-out-of-range"),
+        ({"cam_K": [500, 0, 1e300, 0, 500, 240, 0, 0, 1]}, "0.cam_K", None),
+        (
+            {"cam_R_w2c": [1, 0, 0, 0, 1, 0, 0, 0, 1], "cam_t_w2c": [1e300, 0, 0]},
+            "0.cam_t_w2c",
+            "translation-out-of-range",
+        ),
+    ],
+)
+def test_scene_camera_absurd_finite_numbers_refused(tmp_path, entry, key, code):
+    import json
+    import warnings
+
+    p = tmp_path / "scene_camera.json"
+    p.write_text(json.dumps({"0": {"cam_K": [500, 0, 320, 0, 500, 240, 0, 0, 1]} | entry}))
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        with pytest.raises(KnowledgeError) as e:
+            read_scene_camera(p)
+    assert e.value.key == key and e.value.path == p
+    assert code is None or e.value.code == code
+
+
+def test_scene_gt_translation_1e300_refused(tmp_path):
+    import json
+
+    p = tmp_path / "scene_gt.json"
+    row = {"obj_id": 1, "cam_R_m2c": [1, 0, 0, 0, 1, 0, 0, 0, 1], "cam_t_m2c": [0, 0, 1e300]}
+    p.write_text(json.dumps({"3": [row]}))
+    with pytest.raises(KnowledgeError) as e:
+        read_scene_gt(p)
+    assert (e.value.key, e.value.code) == ("3[0].cam_t_m2c", "translation-out-of-range")

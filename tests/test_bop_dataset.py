@@ -9,7 +9,7 @@ import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from kbtool.errors import KbError, KnowledgeError, UsageError
+from kbtool.errors import InputFileError, KbError, KnowledgeError, UsageError
 from kbtool.sensors.bop_dataset import (
     SceneSelection,
     is_bop_dataset,
@@ -109,3 +109,174 @@ def test_arbitrary_json_is_refused_cleanly(tmp_path, info, cam):
             fn(path)
         except KbError:
             pass
+
+
+def test_scenes_huge_range_bounded_without_expanding(dataset):
+    import tracemalloc
+
+    tracemalloc.start()
+    sel = parse_scenes("0-100000000000,5")
+    assert sel is not None and sel.count() == 100000000001
+    assert 99_999_999_999 in sel and 100_000_000_001 not in sel
+    with pytest.raises(UsageError) as e:
+        open_bop_dataset(dataset, scenes=parse_scenes("0-100000000"))
+    _, peak = tracemalloc.get_traced_memory()
+    tracemalloc.stop()
+    assert peak < 20_000_000  # a list of 1e8 ids would be gigabytes
+    assert e.value.key == "--scenes" and "no scene 0" in e.value.problem
+    with pytest.raises(UsageError, match="no scene 50"):
+        open_bop_dataset(dataset, scenes=parse_scenes("48-100000000000"))
+    assert list(open_bop_dataset(dataset, scenes=parse_scenes("48-49")).scene_sets) == [48, 49]
+
+
+@pytest.mark.parametrize("text", ["50-48", "1,3-2"])
+def test_scenes_reversed_range_is_a_usage_error(text):
+    with pytest.raises(UsageError) as e:
+        parse_scenes(text)
+    assert e.value.key == "--scenes" and "ends before it starts" in e.value.problem
+
+
+@pytest.mark.parametrize("text", ["²", "٤٨", "4 8", "-1", "1e3", "0x10", "9" * 13, "1--2"])
+def test_scenes_option_takes_ascii_digits_only(text):
+    with pytest.raises(UsageError) as e:
+        parse_scenes(text)
+    assert e.value.key == "--scenes"
+
+
+def test_scene_folder_names_ascii_digits_only(dataset):
+    import shutil
+
+    split = dataset / "test"
+    for name in ("²", "٤٨", "４８"):  # str.isdigit() accepts these; int() of "²" fails
+        shutil.copytree(split / "000049", split / name)
+    ds = open_bop_dataset(dataset, "test")
+    assert sorted(ds.scene_sets) == [48, 49]  # "٤٨" does not shadow scene 48
+    assert ds.scene_sets[48].root == split / "000048"
+    shutil.copytree(split / "000049", split / "48")
+    with pytest.raises(InputFileError) as e:
+        open_bop_dataset(dataset, "test")
+    assert e.value.code == "duplicate-scene" and "000048" in e.value.problem
+
+
+def test_models_info_symmetry_product_capped_with_located_error(tmp_path):
+    import tracemalloc
+
+    p = tmp_path / "models_info.json"
+    rot = [1, 0, 0, 0, 0, -1, 0, 0, 0, 0, -1, 0, 0, 0, 0, 1]
+    cont = [{"axis": [0, 0, 1], "offset": [0, 0, 0]}] * 3
+    p.write_text(
+        json.dumps(
+            {
+                "1": {
+                    "diameter": 100,
+                    "symmetries_discrete": [rot] * 300,
+                    "symmetries_continuous": cont,
+                }
+            }
+        )
+    )
+    tracemalloc.start()
+    with pytest.raises(KnowledgeError) as e:
+        read_models_info(p)
+    _, peak = tracemalloc.get_traced_memory()
+    tracemalloc.stop()
+    assert peak < 20_000_000
+    assert (e.value.code, e.value.key, e.value.path) == (
+        "too-many-symmetries",
+        "1.symmetries_continuous",
+        p,
+    )
+    assert "284445" in e.value.problem
+    p.write_text(json.dumps({"1": {"diameter": 100, "symmetries_discrete": [rot] * 5000}}))
+    with pytest.raises(KnowledgeError) as e:
+        read_models_info(p)
+    assert (e.value.code, e.value.key) == ("too-many-symmetries", "1.symmetries_discrete")
+    # a real object's set (T-LESS: a few discrete, one continuous) is well under the cap
+    p.write_text(
+        json.dumps(
+            {
+                "1": {
+                    "diameter": 100,
+                    "symmetries_discrete": [rot] * 3,
+                    "symmetries_continuous": cont[:1],
+                }
+            }
+        )
+    )
+    assert len(read_models_info(p)[1].symmetries_discrete) == 3
+
+
+@pytest.mark.parametrize("axis", [[0, 0, 0], [1e-320, 0, 0]])
+def test_models_info_zero_axis_refused_with_file_and_key(tmp_path, axis):
+    p = tmp_path / "models_info.json"
+    cont = [{"axis": [0, 0, 1], "offset": [0, 0, 0]}, {"axis": axis, "offset": [0, 0, 0]}]
+    p.write_text(json.dumps({"7": {"diameter": 100, "symmetries_continuous": cont}}))
+    with pytest.raises(KnowledgeError) as e:
+        read_models_info(p)
+    assert (e.value.code, e.value.key, e.value.path) == (
+        "zero-axis",
+        "7.symmetries_continuous[1].axis",
+        p,
+    )
+
+
+def test_models_info_discrete_symmetry_must_be_rigid(tmp_path):
+    p = tmp_path / "models_info.json"
+    p.write_text(json.dumps({"2": {"diameter": 100, "symmetries_discrete": [[2] * 16]}}))
+    with pytest.raises(KnowledgeError) as e:
+        read_models_info(p)
+    assert (e.value.code, e.value.key) == ("not-a-rigid-transform", "2.symmetries_discrete[0]")
+    p.write_text(json.dumps({"٣": {"diameter": 100}}))
+    with pytest.raises(KnowledgeError) as e:
+        read_models_info(p)
+    assert e.value.key == "٣.obj_id"
+
+
+@pytest.mark.parametrize(
+    "key, value, code",
+    [
+        ("fx", 1e308, "focal-out-of-range"),
+        ("cx", 1e300, "principal-point-out-of-range"),
+        ("depth_scale", 1e300, "bad-depth-scale"),
+        ("depth_scale", 0.0, "bad-depth-scale"),
+        ("width", 1e300, "bad-image-size"),
+    ],
+)
+def test_camera_json_absurd_numbers_refused(tmp_path, key, value, code):
+    p = tmp_path / "camera.json"
+    cam = {"fx": 500, "fy": 500, "cx": 320, "cy": 240, "width": 640, "height": 480}
+    p.write_text(json.dumps(cam | {key: value}))
+    with pytest.raises(KnowledgeError) as e:
+        read_camera_json(p)
+    assert e.value.code == code and e.value.path == p and key in str(e.value.key)
+
+
+@settings(max_examples=300, deadline=None)
+@given(
+    st.lists(
+        st.tuples(st.integers(0, 60), st.integers(0, 60)).map(sorted),
+        min_size=1,
+        max_size=6,
+    ),
+    st.integers(0, 70),
+)
+def test_fuzzed_scene_ranges_match_their_expansion(pairs, probe):
+    text = ",".join(f"{lo}-{hi}" if lo != hi else f"{lo}" for lo, hi in pairs)
+    sel = parse_scenes(text)
+    ids = {i for lo, hi in pairs for i in range(lo, hi + 1)}
+    assert sel is not None and sel.count() == len(ids)
+    assert (probe in sel) == (probe in ids)
+    found = set(range(0, 70, 3))
+    missing = sorted(ids - found)
+    assert sel.first_missing(found) == (missing[0] if missing else None)
+
+
+@settings(max_examples=300, deadline=None)
+@given(st.text(max_size=30))
+def test_fuzzed_scenes_text_is_a_selection_or_a_usage_error(text):
+    try:
+        sel = parse_scenes(text)
+    except UsageError as e:
+        assert e.key == "--scenes"
+        return
+    assert sel is None or all(0 <= lo <= hi for lo, hi in sel.ranges)
