@@ -5,7 +5,12 @@ fresh subprocess, reporting CPU seconds and peak resident memory of that
 process.  The reference line is the same process reading a 1 KiB valid file,
 so the figures say what the hostile input costs on top of the interpreter.
 
-    python benchmarks/hostile_inputs.py [--json]
+Bags, BOP datasets and stereo calibrations (:mod:`benchmarks.hostile_sensor_cases`)
+are opened as recognition opens them: every frame of a bag decoded, every
+scene of a dataset opened; their outcome says how many frames loaded and how
+many were reported, or the refusal's code.
+
+    python benchmarks/hostile_inputs.py [--json] [--cases PREFIX ...]
 """
 
 from __future__ import annotations
@@ -23,8 +28,11 @@ _CHILD = r"""
 import resource, sys, time
 from pathlib import Path
 from kbtool.errors import KbError
-case, path = sys.argv[1], Path(sys.argv[2])
-if case.startswith("calibration"):
+case, path, kind = sys.argv[1], Path(sys.argv[2]), sys.argv[3]
+if kind:
+    from benchmarks.hostile_sensor_cases import read_case
+    read = lambda p: read_case(kind, p)
+elif case.startswith("calibration"):
     from kbtool.sensors.calibration import read_calibration as read
 elif case.startswith("scene_camera"):
     from kbtool.sensors.bop import read_scene_camera as read
@@ -37,8 +45,8 @@ else:
     from kbtool.sensors.bop import read_results as read
 t = time.process_time()
 try:
-    read(path)
-    outcome = "ok"
+    got = read(path)
+    outcome = got if isinstance(got, str) else "ok"
 except KbError as e:
     outcome = e.code
 print(outcome, time.process_time() - t, resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024)
@@ -46,6 +54,7 @@ print(outcome, time.process_time() - t, resource.getrusage(resource.RUSAGE_SELF)
 
 
 def _write_cases(folder: Path) -> dict[str, Path]:
+    """The reader cases of the first hardening round: files at or over their caps."""
     from kbtool.io.limits import DEFAULT_LIMITS as L
 
     cases: dict[str, Path] = {}
@@ -103,15 +112,32 @@ def _write_cases(folder: Path) -> dict[str, Path]:
     return cases
 
 
+def _size(path: Path) -> int:
+    """Bytes of a file, or of every file under a folder."""
+    if path.is_dir():
+        return sum(p.stat().st_size for p in path.rglob("*") if p.is_file())
+    return path.stat().st_size
+
+
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--json", action="store_true", help="print JSON instead of a table")
+    parser.add_argument(
+        "--cases", nargs="*", default=None, help="run only cases whose name starts with these"
+    )
     args = parser.parse_args(argv)
     rows = []
     with tempfile.TemporaryDirectory() as tmp:
-        for name, path in _write_cases(Path(tmp)).items():
+        from benchmarks.hostile_sensor_cases import write_cases
+
+        cases = {name: ("", path) for name, path in _write_cases(Path(tmp)).items()}
+        (Path(tmp) / "sensors").mkdir()
+        cases |= write_cases(Path(tmp) / "sensors")
+        for name, (kind, path) in cases.items():
+            if args.cases and name != "results_small" and not name.startswith(tuple(args.cases)):
+                continue
             out = subprocess.run(
-                [sys.executable, "-c", _CHILD, name, str(path)],
+                [sys.executable, "-c", _CHILD, name, str(path), kind],
                 capture_output=True,
                 text=True,
                 cwd=REPO,
@@ -121,7 +147,7 @@ def main(argv: list[str] | None = None) -> int:
                 rows.append({"case": name, "outcome": "CRASH " + out.stderr[-200:]})
                 continue
             outcome, cpu, rss = out.stdout.split()
-            size = path.stat().st_size
+            size = _size(path)
             rows.append(
                 {
                     "case": name,
@@ -138,13 +164,13 @@ def main(argv: list[str] | None = None) -> int:
     if args.json:
         print(json.dumps(rows, indent=1))
     else:
-        print(f"{'case':<30}{'MiB':>9}{'outcome':>22}{'cpu [s]':>9}{'rss [MB]':>10}{'+ref':>7}")
+        print(f"{'case':<34}{'MiB':>9}{'outcome':>34}{'cpu [s]':>9}{'rss [MB]':>10}{'+ref':>7}")
         for r in rows:
             if "cpu_s" not in r:
-                print(f"{r['case']:<30} {r['outcome']}")
+                print(f"{r['case']:<34} {r['outcome']}")
                 continue
             print(
-                f"{r['case']:<30}{r['bytes'] / 2**20:>9.1f}{r['outcome']:>22}{r['cpu_s']:>9.2f}"
+                f"{r['case']:<34}{r['bytes'] / 2**20:>9.1f}{r['outcome']:>34}{r['cpu_s']:>9.2f}"
                 f"{r['peak_rss_mb']:>10}{r['rss_over_reference_mb']:>7}"
             )
         print("(one subprocess per case; the machine may be loaded: CPU seconds, not wall time)")

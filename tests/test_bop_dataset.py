@@ -280,3 +280,44 @@ def test_fuzzed_scenes_text_is_a_selection_or_a_usage_error(text):
         assert e.key == "--scenes"
         return
     assert sel is None or all(0 <= lo <= hi for lo, hi in sel.ranges)
+
+
+_number = st.floats(allow_nan=False, allow_infinity=False) | st.sampled_from([0, 1, -1, 1e-320])
+
+
+@settings(
+    max_examples=200, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture]
+)
+@given(
+    n_disc=st.integers(0, 400),
+    n_cont=st.integers(0, 20),
+    axis=st.lists(_number, min_size=3, max_size=3),
+    offset=st.lists(_number, min_size=3, max_size=3),
+)
+def test_fuzzed_symmetries_give_a_bounded_set_or_a_located_refusal(
+    tmp_path, n_disc, n_cont, axis, offset
+):
+    from kbtool.evaluation.bop_recall import symmetry_transforms
+    from kbtool.sensors.bop_models_info import MAX_SYMMETRY_TRANSFORMS
+
+    p = tmp_path / "models_info.json"
+    rot = [1, 0, 0, 0, 0, -1, 0, 0, 0, 0, -1, 0, 0, 0, 0, 1]
+    cont = [{"axis": axis, "offset": offset}] * n_cont
+    p.write_text(
+        json.dumps(
+            {
+                "4": {
+                    "diameter": 50,
+                    "symmetries_discrete": [rot] * n_disc,
+                    "symmetries_continuous": cont,
+                }
+            }
+        )
+    )
+    try:
+        info = read_models_info(p)[4]
+    except KnowledgeError as e:
+        assert e.path == p and e.key.startswith("4.") and e.code
+        return
+    syms = symmetry_transforms(info.symmetries_discrete, info.symmetries_continuous)
+    assert len(syms) <= MAX_SYMMETRY_TRANSFORMS and np.all(np.isfinite(syms))

@@ -223,3 +223,58 @@ def test_record_length_lie_loses_only_that_message(tmp_path, kind, value):
         assert s.unreadable and s.unreadable[0].code == "bad-record"
     else:  # the reader returned the message, and its deserialisation failed
         assert isinstance(frames[1], FrameError)
+
+
+class _Compressed:
+    """A CompressedImage-like message."""
+
+    def __init__(self, data: bytes, fmt: str = "png"):
+        self.format = fmt
+        self.data = np.frombuffer(data, dtype=np.uint8)
+
+
+@settings(max_examples=300, deadline=None)
+@given(
+    w=st.integers(0, 2**32 - 1),
+    h=st.integers(0, 2**32 - 1),
+    cut=st.integers(0, 200),
+    depth=st.booleans(),
+)
+def test_fuzzed_compressed_headers_give_an_image_within_the_cap_or_a_located_error(
+    w, h, cut, depth
+):
+    from kbtool.sensors.ros_images import decode_color, decode_depth
+
+    data = png_header_claiming(w, h)
+    data = data[: len(data) - cut] if cut < len(data) else data
+    try:
+        img = (decode_depth if depth else decode_color)(_Compressed(data), LEFT, 10_000)
+    except KbError as e:
+        assert e.key == LEFT and e.code
+        return
+    assert img.shape[0] * img.shape[1] <= 10_000
+
+
+@settings(max_examples=500, deadline=None)
+@given(
+    st.lists(
+        st.floats(allow_nan=True, allow_infinity=True) | st.sampled_from([0.0, 1.0, 1e-310, 1e300]),
+        min_size=7,
+        max_size=7,
+    )
+)
+def test_fuzzed_transforms_give_a_rigid_transform_or_a_located_refusal(v):
+    from types import SimpleNamespace as NS
+
+    from kbtool.sensors.tf_tree import transform_from_msg
+
+    tr = NS(translation=NS(x=v[0], y=v[1], z=v[2]), rotation=NS(x=v[3], y=v[4], z=v[5], w=v[6]))
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        try:
+            T = transform_from_msg(tr, "/tf", "cam")
+        except KbError as e:
+            assert (e.key, e.code) == ("/tf", "bad-transform")
+            return
+    assert np.all(np.isfinite(T)) and np.abs(T[:3, 3]).max() <= 1e6
+    np.testing.assert_allclose(T[:3, :3] @ T[:3, :3].T, np.eye(3), atol=1e-9)

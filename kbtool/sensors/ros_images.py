@@ -59,6 +59,7 @@ def compressed_size(data: np.ndarray, topic: str) -> tuple[int, int]:
     """
     from PIL import Image
 
+    Image.MAX_IMAGE_PIXELS = None  # kbtool applies its own cap (as for folder images)
     try:
         with Image.open(io.BytesIO(data.tobytes())) as im:
             w, h = im.size
