@@ -179,8 +179,9 @@ def test_stereo_baseline_of_camera_info_topics_follows_the_shared_policy(tmp_pat
     at=st.integers(0, 200),
     value=st.binary(min_size=1, max_size=8),
     topic=st.sampled_from([LEFT, DEPTH, "/tf", "/stereo/left/camera_info"]),
+    kind=st.sampled_from(list(KINDS)),
 )
-def test_fuzzed_messages_give_frames_or_located_errors(tmp_path_factory, k, at, value, topic):
+def test_fuzzed_messages_give_frames_or_located_errors(tmp_path_factory, k, at, value, topic, kind):
     """Bytes of one message overwritten: every frame is a Frame or a located FrameError."""
     base = tmp_path_factory.mktemp("fuzz")
 
@@ -190,7 +191,7 @@ def test_fuzzed_messages_give_frames_or_located_errors(tmp_path_factory, k, at, 
         i = min(at, len(raw) - 1)
         return raw[:i] + value + raw[i + len(value) :]
 
-    p = write_sample_bag(base / "f.bag", SAMPLE, ros1=True, stereo=False, mutate=damage)
+    p = _bag(base, kind, stereo=False, mutate=damage)
     try:
         frames = _load_all(open_bag(p))
     except KbError:
@@ -278,3 +279,46 @@ def test_fuzzed_transforms_give_a_rigid_transform_or_a_located_refusal(v):
             return
     assert np.all(np.isfinite(T)) and np.abs(T[:3, 3]).max() <= 1e6
     np.testing.assert_allclose(T[:3, :3] @ T[:3, :3].T, np.eye(3), atol=1e-9)
+
+
+@pytest.fixture(scope="module")
+def clean_bags(tmp_path_factory):
+    d = tmp_path_factory.mktemp("clean")
+    return {
+        "ros1": write_sample_bag(d / "c.bag", SAMPLE, ros1=True, frames=2, stereo=False),
+        "mcap": write_sample_bag(d / "c_mcap", SAMPLE, ros1=False, storage="mcap", frames=2),
+    }
+
+
+@settings(
+    max_examples=40,
+    deadline=None,
+    suppress_health_check=[HealthCheck.function_scoped_fixture, HealthCheck.too_slow],
+)
+@given(
+    kind=st.sampled_from(["ros1", "mcap"]),
+    edits=st.lists(st.tuples(st.floats(0, 1), st.binary(min_size=1, max_size=8)), max_size=4),
+)
+def test_fuzzed_bag_files_give_frames_or_located_errors(clean_bags, tmp_path_factory, kind, edits):
+    """Bytes anywhere in the bag file overwritten (records, lengths, chunks, indexes)."""
+    import shutil
+
+    src = clean_bags[kind]
+    dst = tmp_path_factory.mktemp("edit") / src.name
+    if src.is_dir():
+        shutil.copytree(src, dst)
+        f = next(dst.glob("*.mcap"))
+    else:
+        shutil.copy(src, dst)
+        f = dst
+    b = bytearray(f.read_bytes())
+    for where, value in edits:
+        i = int(where * (len(b) - len(value)))
+        b[i : i + len(value)] = value
+    f.write_bytes(bytes(b))
+    try:
+        s = open_bag(dst)
+        frames = _load_all(s)
+    except KbError:
+        return
+    assert all(isinstance(f.error, KbError) for f in frames if isinstance(f, FrameError))

@@ -335,6 +335,9 @@ def open_bag(
     camera = PinholeCamera.from_calibration(left)
     if index.unreadable:
         log.warning("%d record(s) of the bag could not be read", len(index.unreadable))
+    refused = sum(len(r.rows) + (r.static is not None) for r in index.tf.refused.values())
+    if refused:
+        log.warning("%d transform(s) of /tf or /tf_static refused", refused)
     return BagSet(
         root,
         entries,
