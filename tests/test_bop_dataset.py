@@ -321,3 +321,22 @@ def test_fuzzed_symmetries_give_a_bounded_set_or_a_located_refusal(
         return
     syms = symmetry_transforms(info.symmetries_discrete, info.symmetries_continuous)
     assert len(syms) <= MAX_SYMMETRY_TRANSFORMS and np.all(np.isfinite(syms))
+
+
+def test_scene_principal_point_far_outside_the_image_is_reported_for_its_frame(dataset):
+    from kbtool.sensors.image_sets import FrameError
+
+    p = dataset / "test" / "000049" / "scene_camera.json"
+    cams = json.loads(p.read_text())
+    cams["1"]["cam_K"] = [500, 0, 1e6, 0, 500, 240, 0, 0, 1]
+    p.write_text(json.dumps(cams))
+    s49 = open_bop_dataset(dataset, scenes=[49]).scene_sets[49]
+    frames = list(s49)
+    assert not isinstance(frames[0], FrameError)
+    bad = frames[1]
+    assert isinstance(bad, FrameError)
+    assert (bad.error.code, bad.error.key, bad.error.path) == (
+        "principal-point-out-of-range",
+        "1.cam_K",
+        p,
+    )

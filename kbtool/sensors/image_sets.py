@@ -25,6 +25,7 @@ from kbtool.errors import InputFileError, KbError, KnowledgeError
 from kbtool.io.limits import DEFAULT_LIMITS, Limits
 from kbtool.sensors.bop import CameraInfo, GtPose, read_scene_camera, read_scene_gt
 from kbtool.sensors.calibration import CameraCalibration
+from kbtool.sensors.calibration_checks import Where, check_principal_point
 from kbtool.sensors.calibration_files import read_camera_calibration as read_calibration
 from kbtool.sensors.camera import PinholeCamera
 from kbtool.sensors.images import IMAGE_SUFFIXES, image_size, read_color, read_depth
@@ -157,11 +158,18 @@ class ImageSet:
         return [e.im_id for e in self.entries]
 
     def camera_of(self, im_id: int) -> PinholeCamera:
-        """The colour camera of one frame."""
+        """The colour camera of one frame.
+
+        Raises:
+            KnowledgeError: its ``cam_K`` puts the principal point far outside
+                the image (``principal-point-out-of-range``).
+        """
         if self.camera is not None:
             return self.camera
         info = self.cameras[im_id]
         w, h = self._size(im_id)
+        where = Where(self.root / "scene_camera.json", f"{im_id}.cam_K")
+        check_principal_point(info.K, w, h, where)  # the image size is known only now
         return PinholeCamera(info.K, w, h)
 
     def _size(self, im_id: int) -> tuple[int, int]:
