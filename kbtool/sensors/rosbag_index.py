@@ -211,12 +211,6 @@ def _nearest(stamps: np.ndarray, t: float, tol: float) -> int | None:
     return best if abs(stamps[best] - t) <= tol else None
 
 
-def _bad_near(bad: list[tuple[int, KbError]], t: int, tol: float) -> KbError | None:
-    """The error of a damaged message within ``tol`` [s] of bag time ``t`` [ns], if any."""
-    near = [(abs(tb - t), e) for tb, e in bad if abs(tb - t) <= tol * 1e9]
-    return min(near, key=lambda x: x[0])[1] if near else None
-
-
 def join_frames(
     index: BagIndex, topics: BagTopics, tolerance: float, span: tuple[Any, ...], t0: float
 ) -> tuple[list[BagEntry], int]:
@@ -248,11 +242,15 @@ def join_frames(
     others = {}
     for name in ("right", "depth"):
         topic = getattr(topics, name)
-        rows = sorted(index.stamps.get(topic, []) if topic else [])
+        if topic is None:
+            continue
+        rows = sorted(index.stamps.get(topic, []))
+        bad = sorted(index.bad.get(topic, []), key=lambda x: x[0])
         others[name] = (
             np.array([s for s, _ in rows]),
             [t for _, t in rows],
-            index.bad.get(topic or "", []),
+            np.array([tb for tb, _ in bad], dtype=np.int64),
+            [e for _, e in bad],
         )
     entries, skipped = [], 0
     for im_id, (stamp, t, error) in enumerate(colors):
@@ -263,18 +261,19 @@ def join_frames(
             entries.append(BagEntry(im_id, stamp, t, error=error))
             continue
         parts: dict[str, int | None] = {"right": None, "depth": None}
-        for name, (ss, ts, bad) in others.items():
-            if getattr(topics, name) is None:
-                continue
+        missing = False
+        for name, (ss, ts, bad_times, bad_errors) in others.items():
             k = _nearest(ss, stamp, tolerance)
-            if k is None:
-                error = error or _bad_near(bad, t, tolerance)
-                parts[name] = -1
-            else:
+            if k is not None:
                 parts[name] = ts[k]
+                continue
+            missing = True
+            # a damaged message near it in bag time [ns] was probably its partner
+            kb = _nearest(bad_times, t, tolerance * 1e9)
+            error = error or (None if kb is None else bad_errors[kb])
         if error is not None:
             entries.append(BagEntry(im_id, stamp, t, error=error))
-        elif -1 in parts.values():
+        elif missing:
             skipped += 1
         else:
             entries.append(BagEntry(im_id, stamp, t, parts["right"], parts["depth"]))
