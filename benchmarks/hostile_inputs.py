@@ -164,13 +164,13 @@ def main(argv: list[str] | None = None) -> int:
     if args.json:
         print(json.dumps(rows, indent=1))
     else:
-        print(f"{'case':<34}{'MiB':>9}{'outcome':>34}{'cpu [s]':>9}{'rss [MB]':>10}{'+ref':>7}")
+        print(f"{'case':<34}{'MiB':>9}{'outcome':>38}{'cpu [s]':>9}{'rss [MB]':>10}{'+ref':>7}")
         for r in rows:
             if "cpu_s" not in r:
                 print(f"{r['case']:<34} {r['outcome']}")
                 continue
             print(
-                f"{r['case']:<34}{r['bytes'] / 2**20:>9.1f}{r['outcome']:>34}{r['cpu_s']:>9.2f}"
+                f"{r['case']:<34}{r['bytes'] / 2**20:>9.1f}{r['outcome']:>38}{r['cpu_s']:>9.2f}"
                 f"{r['peak_rss_mb']:>10}{r['rss_over_reference_mb']:>7}"
             )
         print("(one subprocess per case; the machine may be loaded: CPU seconds, not wall time)")
