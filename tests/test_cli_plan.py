@@ -3,6 +3,9 @@
 from __future__ import annotations
 
 import json
+import os
+
+import pytest
 
 from typer.testing import CliRunner
 
@@ -148,3 +151,76 @@ def test_bad_place_and_bring_are_usage_errors():
         assert message in r.stderr and "Traceback" not in r.output
     r = runner.invoke(app, ["plan", "cup"])
     assert r.exit_code == 2 and "give OBJECT and MOTION (or --place)" in r.stderr
+
+
+def _plan_out(out, *extra):
+    return runner.invoke(app, ["plan", "tea_bottle", "pour", "--out", str(out), *extra])
+
+
+def test_plan_out_on_a_disk_that_fills_at_the_snapshots_leaves_nothing(tmp_path, monkeypatch):
+    import errno
+
+    import kbtool.reports.snapshots as snapshots
+
+    def full_disk(path, img, *a, **k):
+        path.parent.mkdir(parents=True, exist_ok=True)
+        path.write_bytes(b"\x89PNG half")  # half a picture, then the disk is full
+        raise OSError(errno.ENOSPC, "No space left on device", str(path))
+
+    monkeypatch.setattr(snapshots, "write_color", full_disk)
+    out = tmp_path / "plan"
+    r = _plan_out(out)
+    assert r.exit_code == 1, r.output
+    assert "write-failed" in r.stderr or "cannot write" in r.stderr
+    assert str(out) in r.stderr and "No space left" in r.stderr
+    assert "Traceback" not in r.output and "internal error" not in r.output
+    assert not out.exists() and list(tmp_path.iterdir()) == []  # no hidden folder either
+
+
+def test_plan_out_into_an_existing_folder_keeps_it_as_it_was_on_a_full_disk(tmp_path, monkeypatch):
+    import errno
+
+    import kbtool.planning.plan_output as plan_output
+
+    def full_disk(path, text, **k):
+        raise OSError(errno.ENOSPC, "No space left on device")
+
+    monkeypatch.setattr(plan_output, "write_text_atomic", full_disk)
+    out = tmp_path / "plan"
+    out.mkdir()
+    (out / "mine.txt").write_text("keep")
+    r = _plan_out(out, "--no-pictures")
+    assert r.exit_code == 1 and str(out) in r.stderr and "internal error" not in r.output
+    assert [p.name for p in out.iterdir()] == ["mine.txt"]
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["plan"]
+
+
+@pytest.mark.parametrize("code", ["EROFS", "ENOSPC"])
+def test_plan_out_on_a_read_only_or_full_disk_is_write_failed(tmp_path, monkeypatch, code):
+    import errno
+
+    import kbtool.io.staged_output as staged_output
+
+    def refused(path):
+        raise OSError(getattr(errno, code), os.strerror(getattr(errno, code)))
+
+    monkeypatch.setattr(staged_output, "make_temp_dir", refused)
+    r = _plan_out(tmp_path / "plan", "--no-pictures")
+    assert r.exit_code == 1, r.output
+    assert str(tmp_path / "plan") in r.stderr and "internal error" not in r.output
+    assert list(tmp_path.iterdir()) == []
+
+
+def test_plan_out_in_a_read_only_folder_is_write_failed(tmp_path):
+    parent = tmp_path / "ro"
+    parent.mkdir()
+    os.chmod(parent, 0o555)
+    try:
+        if os.access(parent, os.W_OK):
+            pytest.skip("running as root: folder modes are not enforced")
+        r = _plan_out(parent / "plan", "--no-pictures")
+        assert r.exit_code == 1, r.output
+        assert str(parent / "plan") in r.stderr and "internal error" not in r.output
+        assert list(parent.iterdir()) == []
+    finally:
+        os.chmod(parent, 0o755)

@@ -45,6 +45,15 @@ def write_error(e: OSError, out: Path) -> WriteError:
     )
 
 
+def _os_error(exc: BaseException | None) -> OSError | None:
+    """The OS error behind ``exc``: itself, or the cause of a WriteError met inside the stage."""
+    if isinstance(exc, OSError):
+        return exc
+    if isinstance(exc, WriteError) and isinstance(exc.__cause__, OSError):
+        return exc.__cause__  # it names a file in the hidden folder: name ``out`` instead
+    return None
+
+
 class StagedOutput:
     """A destination written through a temporary folder (use as a context manager).
 
@@ -99,8 +108,9 @@ class StagedOutput:
                 self.commit()
         finally:
             self.close()
-        if isinstance(exc, OSError):
-            raise write_error(exc, self.out) from exc
+        os_error = _os_error(exc)
+        if os_error is not None:
+            raise write_error(os_error, self.out) from exc
 
     def path(self, relative: str | Path) -> Path:
         """Where to write ``relative`` (a path inside the destination) for now."""

@@ -20,6 +20,7 @@ from typing import Any
 import numpy as np
 
 from kbtool.errors import KbError
+from kbtool.io.staged_output import StagedOutput
 from kbtool.knowledge.knowledge_base import KnowledgeBase
 from kbtool.knowledge.world_state import record
 from kbtool.planning import planner
@@ -217,8 +218,34 @@ def write_plan_files(
     pictures: bool = True,
     progress: Callable[[int, int], None] | None = None,
 ) -> list[Path]:
-    """Write plan.json, trajectory.csv and (with ``pictures``) snapshots and scenes into ``out``."""
-    files = write_plan(rm, result, out, rate)
+    """Write plan.json, trajectory.csv and (with ``pictures``) snapshots and scenes into ``out``.
+
+    Everything is written into a hidden folder beside ``out`` and moved into
+    place at the end: a full or read-only disk, an error or SIGTERM leaves
+    ``out`` as it was (never a plan.json without its pictures).
+
+    Returns:
+        The files written (their final paths in ``out``).
+
+    Raises:
+        WriteError: ``out`` cannot be written (``write-failed``, naming ``out``).
+    """
+    with StagedOutput(out) as stage:
+        files = write_plan_into(kb, rm, result, stage.tmp, rate, pictures, progress)
+    return [out / f.relative_to(stage.tmp) for f in files]
+
+
+def write_plan_into(
+    kb: KnowledgeBase,
+    rm: RobotModel,
+    result: Plan,
+    folder: Path,
+    rate: float = DEFAULT_RATE,
+    pictures: bool = True,
+    progress: Callable[[int, int], None] | None = None,
+) -> list[Path]:
+    """Write a plan's files straight into ``folder`` (a staging folder: see :func:`write_plan_files`)."""
+    files = write_plan(rm, result, folder, rate)
     if pictures:
-        files += write_pictures(kb, rm, result, out, progress=progress)
+        files += write_pictures(kb, rm, result, folder, progress=progress)
     return files

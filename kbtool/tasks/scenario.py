@@ -10,13 +10,14 @@ from pathlib import Path
 from pydantic import ValidationError
 
 from kbtool.errors import KbError, UsageError
+from kbtool.io.staged_output import StagedOutput
 from kbtool.io.yaml_source import located_error, read_yaml
 from kbtool.knowledge.knowledge_base import KnowledgeBase
 from kbtool.knowledge.schema.scenario import Scenario
 from kbtool.knowledge.world_poses import WorldPoses
 from kbtool.planning.plan_types import Plan
 from kbtool.planning.robot_model import RobotModel
-from kbtool.tasks.plan import DEFAULT_RATE, PlanRequest, plan, write_plan_files
+from kbtool.tasks.plan import DEFAULT_RATE, PlanRequest, plan, write_plan_into
 
 log = logging.getLogger(__name__)
 
@@ -134,10 +135,18 @@ def write_scenario_files(
     rate: float = DEFAULT_RATE,
     pictures: bool = True,
 ) -> list[Path]:
-    """Write each planned step into its own folder ``out/NN_<step>`` (as ``plan`` writes one)."""
+    """Write each planned step into its own folder ``out/NN_<step>`` (as ``plan`` writes one).
+
+    All steps go through one hidden folder moved into place at the end, so a
+    full or read-only disk leaves ``out`` as it was.
+
+    Raises:
+        WriteError: ``out`` cannot be written (``write-failed``, naming ``out``).
+    """
     files: list[Path] = []
-    for i, step in enumerate(report.steps):
-        if step.plan is not None:
-            folder = out / f"{i + 1:02d}_{step.name}"
-            files += write_plan_files(kb, rm, step.plan, folder, rate, pictures)
-    return files
+    with StagedOutput(out) as stage:
+        for i, step in enumerate(report.steps):
+            if step.plan is not None:
+                folder = stage.tmp / f"{i + 1:02d}_{step.name}"
+                files += write_plan_into(kb, rm, step.plan, folder, rate, pictures)
+    return [out / f.relative_to(stage.tmp) for f in files]
