@@ -72,3 +72,90 @@ def test_unwritable_cache_still_builds(tmp_path, monkeypatch):
     model_cache.enable_cache()
     f = _distance_field(trimesh.creation.box([0.05, 0.05, 0.05]), 0.02)
     assert f.dist.size > 0
+
+
+def _entry_with(cache, mesh, **changes):
+    """Rewrite the mesh's distance-field entry with ``changes`` (checksum recomputed or not)."""
+    (entry,) = cache.glob("distance_field-*.npz")
+    with np.load(entry) as z:
+        arrays = {n: z[n] for n in z.files}
+    fix_checksum = changes.pop("fix_checksum", True)
+    arrays.update(changes)
+    if fix_checksum:
+        body = {n: a for n, a in arrays.items() if n != model_cache.CHECKSUM}
+        arrays[model_cache.CHECKSUM] = model_cache.checksum(entry.stem, body)
+    np.savez(entry, **arrays)
+    return entry
+
+
+@pytest.mark.parametrize(
+    "damage",
+    [
+        "wrong_shape",
+        "step_zero",
+        "step_negative",
+        "all_nan",
+        "wrong_dtype",
+        "bad_checksum",
+        "no_checksum",
+    ],
+)
+def test_model_cache_validates_every_entry_and_rebuilds_a_bad_one(cache, damage, caplog):
+    mesh = trimesh.creation.box([0.05, 0.06, 0.07])
+    good = _distance_field(mesh, 0.02)
+    d = good.dist
+    changes = {
+        "wrong_shape": {"dist": d.reshape(-1)[: d.size // 2].reshape(-1, 1, 1)},
+        "step_zero": {"step": np.asarray(0.0)},
+        "step_negative": {"step": np.asarray(-0.002)},
+        "all_nan": {"dist": np.full_like(d, np.nan)},
+        "wrong_dtype": {"dist": d.astype(np.float64)},
+        "bad_checksum": {"dist": d + np.float32(0.001), "fix_checksum": False},
+        "no_checksum": {},
+    }[damage]
+    entry = _entry_with(cache, mesh, **changes)
+    if damage == "no_checksum":
+        with np.load(entry) as z:
+            np.savez(entry, **{n: z[n] for n in z.files if n != model_cache.CHECKSUM})
+    again = _distance_field(mesh, 0.02)
+    np.testing.assert_array_equal(again.dist, good.dist)
+    assert again.step == good.step
+    assert "ignoring the cache entry" in caplog.text
+    with np.load(entry) as z:  # rebuilt and rewritten whole
+        np.testing.assert_array_equal(z["dist"], good.dist)
+
+
+def test_model_cache_edge_entry_with_the_wrong_shape_is_rebuilt(cache, caplog):
+    mesh = trimesh.creation.box([0.05, 0.06, 0.07])
+    segs, normals = _edges(mesh, 0.5)
+    (entry,) = cache.glob("edges-*.npz")
+    bad = {"segments": segs[:, :3].copy(), "normals": normals}
+    np.savez(entry, **bad, **{model_cache.CHECKSUM: model_cache.checksum(entry.stem, bad)})
+    segs2, _ = _edges(mesh, 0.5)
+    np.testing.assert_array_equal(segs2, segs)
+    assert "not (S, 6)" in caplog.text
+
+
+def test_model_cache_fifo_at_the_entry_path_never_blocks(cache, caplog):
+    import os
+    import threading
+
+    mesh = trimesh.creation.box([0.05, 0.06, 0.07])
+    key = model_cache.cache_key("distance_field", mesh, {"margin": 0.02})
+    cache.mkdir(parents=True)
+    os.mkfifo(cache / f"{key}.npz")
+    done = []
+    t = threading.Thread(target=lambda: done.append(_distance_field(mesh, 0.02)), daemon=True)
+    t.start()
+    t.join(20)
+    assert done, "reading a FIFO cache entry blocked"
+    assert "FIFO" in caplog.text
+    assert (cache / f"{key}.npz").is_file()  # replaced by a real entry
+
+
+def test_model_cache_folder_at_the_entry_path_is_ignored(cache, caplog):
+    mesh = trimesh.creation.box([0.05, 0.06, 0.07])
+    key = model_cache.cache_key("distance_field", mesh, {"margin": 0.02})
+    (cache / f"{key}.npz").mkdir(parents=True)
+    f = _distance_field(mesh, 0.02)
+    assert f.dist.size > 0 and "a folder" in caplog.text

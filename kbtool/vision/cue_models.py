@@ -102,9 +102,28 @@ def _distance_field(mesh, margin: float) -> DistanceField:
         return {"origin": f.origin, "step": np.asarray(f.step), "dist": f.dist, "normal": f.normal}
 
     t = cached(
-        "distance_field", mesh, {"margin": margin}, ("origin", "step", "dist", "normal"), build
+        "distance_field",
+        mesh,
+        {"margin": margin},
+        ("origin", "step", "dist", "normal"),
+        build,
+        check=distance_field_problem,
     )
     return DistanceField(t["origin"], float(t["step"]), t["dist"], t["normal"])
+
+
+def distance_field_problem(t: dict[str, np.ndarray]) -> str | None:
+    """What makes cached distance-field arrays unusable, or None (see DistanceField's shapes)."""
+    origin, step, dist, normal = t["origin"], t["step"], t["dist"], t["normal"]
+    if origin.shape != (3,) or step.shape != ():
+        return f"origin has shape {origin.shape} and step {step.shape}, not (3,) and ()"
+    if not float(step) > 0:
+        return f"step is {float(step)}, not > 0"
+    if dist.dtype != np.float32 or normal.dtype != np.float32:
+        return f"dist and normal are {dist.dtype} and {normal.dtype}, not float32"
+    if dist.ndim != 3 or min(dist.shape) < 2 or normal.shape != dist.shape + (3,):
+        return f"dist {dist.shape} and normal {normal.shape} are not an (X, Y, Z) grid and (X, Y, Z, 3)"
+    return None
 
 
 def _edges(mesh, feature_angle: float) -> tuple[np.ndarray, np.ndarray]:
@@ -114,8 +133,23 @@ def _edges(mesh, feature_angle: float) -> tuple[np.ndarray, np.ndarray]:
         segs, normals = auto_edges_with_normals(mesh, feature_angle)
         return {"segments": segs, "normals": normals}
 
-    t = cached("edges", mesh, {"feature_angle": feature_angle}, ("segments", "normals"), build)
+    t = cached(
+        "edges",
+        mesh,
+        {"feature_angle": feature_angle},
+        ("segments", "normals"),
+        build,
+        check=edges_problem,
+    )
     return t["segments"], t["normals"]
+
+
+def edges_problem(t: dict[str, np.ndarray]) -> str | None:
+    """What makes cached edge arrays unusable, or None: (S, 6) segments, (S, 2, 3) normals."""
+    segs, normals = t["segments"], t["normals"]
+    if segs.ndim != 2 or segs.shape[1:] != (6,) or normals.shape != (len(segs), 2, 3):
+        return f"segments {segs.shape} and normals {normals.shape} are not (S, 6) and (S, 2, 3)"
+    return None
 
 
 def build_models(

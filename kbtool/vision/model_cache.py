@@ -4,8 +4,13 @@ Entries live under ``$XDG_CACHE_HOME/kbtool/models`` (``~/.cache/kbtool/models``
 without it), one ``.npz`` per table, named by a SHA-256 of the table kind, the
 mesh (vertices and faces, bit for bit), the build settings and
 :data:`CACHE_VERSION`.  Writes are atomic (temporary file, then rename), so a
-crash never leaves a half-written entry; an entry that cannot be read (truncated,
-not an npz, keys missing) is ignored, logged and rebuilt.  A table read back is
+crash never leaves a half-written entry.  Nothing read is trusted: an entry is
+opened without blocking and only as a regular file of bounded size (a FIFO or a
+folder at its path is refused, never waited on), read without pickles, and
+checked — every array present with a plain dtype (no objects), every float
+finite, a SHA-256 checksum of the entry's name and arrays, and the table's own
+shape rules (``check``: a distance field's grid and ``step > 0``, ...).  An
+entry that fails any check is logged, ignored and rebuilt.  A table read back is
 bit-identical to a freshly built one.  :func:`disable_cache` (``--no-cache``)
 makes every table be built afresh and nothing be written.
 """
@@ -23,13 +28,26 @@ from typing import Any
 
 import numpy as np
 
-from kbtool.errors import WriteError
+from kbtool.errors import InputFileError, WriteError
 from kbtool.io.atomic_write import write_bytes_atomic
+from kbtool.io.bounded_read import open_regular
 
 log = logging.getLogger(__name__)
 
-#: Bump when a cached table's construction changes.
-CACHE_VERSION = 1
+#: Bump when a cached table's construction or the entry format changes (2: checksums).
+CACHE_VERSION = 2
+
+#: An entry larger than this is not read [bytes] (the largest tables are ~40 MB).
+MAX_ENTRY_BYTES = 128 * 1024 * 1024
+
+#: The array holding an entry's checksum.
+CHECKSUM = "__sha256__"
+
+#: A table's own rules: the arrays -> a problem, or None when they are fine.
+Check = Callable[[dict[str, np.ndarray]], str | None]
+
+#: dtype kinds an entry may hold: bool, signed and unsigned integers, floats.
+_PLAIN_KINDS = "biuf"
 
 _enabled = True
 
@@ -64,16 +82,53 @@ def cache_key(kind: str, mesh: Any, settings: dict[str, Any]) -> str:
     return f"{kind}-{h.hexdigest()[:40]}"
 
 
-def _read(path: Path, names: tuple[str, ...]) -> dict[str, np.ndarray] | None:
+def checksum(key: str, arrays: dict[str, np.ndarray]) -> np.ndarray:
+    """(32,) uint8 SHA-256 of an entry's name and its arrays (names, dtypes, shapes, bytes)."""
+    h = hashlib.sha256(key.encode())
+    for name in sorted(arrays):
+        a = np.ascontiguousarray(arrays[name])
+        h.update(f"{name}:{a.dtype.str}:{a.shape}:".encode())
+        h.update(a.tobytes())
+    return np.frombuffer(h.digest(), dtype=np.uint8)
+
+
+def entry_problem(
+    key: str, arrays: dict[str, np.ndarray], stored: np.ndarray, check: Check | None
+) -> str | None:
+    """What is wrong with an entry's arrays, or None (see the module docstring)."""
+    for name, a in arrays.items():
+        if a.dtype.kind not in _PLAIN_KINDS:
+            return f"'{name}' has dtype {a.dtype}, not a plain number type"
+        if a.dtype.kind == "f" and not np.isfinite(a).all():
+            return f"'{name}' holds NaN or infinite values"
+    if stored.dtype != np.uint8 or stored.shape != (32,):
+        return "the checksum is malformed"
+    if not np.array_equal(stored, checksum(key, arrays)):
+        return "the checksum does not match its content"
+    return check(arrays) if check is not None else None
+
+
+def _read(
+    path: Path, key: str, names: tuple[str, ...], check: Check | None
+) -> dict[str, np.ndarray] | None:
     try:
-        with np.load(path, allow_pickle=False) as z:
-            out = {n: z[n] for n in names}
-    except FileNotFoundError:
+        with open_regular(path, max_bytes=MAX_ENTRY_BYTES, what="cache entry") as fh:
+            data = fh.read(MAX_ENTRY_BYTES + 1)
+    except InputFileError as e:
+        if e.code != "missing-file":  # a FIFO, a folder, too large, no permission
+            log.warning("ignoring the cache entry %s (%s); rebuilding it", path, e.problem)
         return None
-    except Exception as e:  # truncated, not an npz, missing keys: rebuild
-        log.warning("ignoring the unreadable cache entry %s (%s); rebuilding it", path, e)
+    try:
+        with np.load(io.BytesIO(data), allow_pickle=False) as z:
+            arrays = {n: z[n] for n in names}
+            stored = z[CHECKSUM]
+        problem = entry_problem(key, arrays, stored, check)
+    except Exception as e:  # truncated, not an npz, keys missing, pickled objects
+        problem = f"unreadable: {e}"
+    if problem is not None:
+        log.warning("ignoring the cache entry %s (%s); rebuilding it", path, problem)
         return None
-    return out
+    return arrays
 
 
 def cached(
@@ -82,6 +137,7 @@ def cached(
     settings: dict[str, Any],
     names: tuple[str, ...],
     build: Callable[[], dict[str, np.ndarray]],
+    check: Check | None = None,
 ) -> dict[str, np.ndarray]:
     """The arrays ``names`` of a table, from the cache or from ``build()`` (then cached).
 
@@ -91,17 +147,20 @@ def cached(
         settings: every build setting that changes the table (JSON-serialisable).
         names: the arrays the table consists of.
         build: builds the table.
+        check: the table's own rules for an entry read back (shapes, ranges):
+            returns a problem, or None; an entry with a problem is rebuilt.
     """
     if not _enabled:
         return build()
-    path = cache_dir() / f"{cache_key(kind, mesh, settings)}.npz"
-    hit = _read(path, names)
+    key = cache_key(kind, mesh, settings)
+    path = cache_dir() / f"{key}.npz"
+    hit = _read(path, key, names, check)
     if hit is not None:
         return hit
     table = build()
     buf = io.BytesIO()
     arrays: dict[str, Any] = {n: np.asarray(table[n]) for n in names}
-    np.savez(buf, **arrays)
+    np.savez(buf, **arrays, **{CHECKSUM: checksum(key, arrays)})
 
     try:
         write_bytes_atomic(path, buf.getvalue())

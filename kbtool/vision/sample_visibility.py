@@ -159,7 +159,14 @@ class SampleVisibility:
                 np.ascontiguousarray(samples, np.float64).tobytes()
             ).hexdigest(),
         }
-        t = cached("sample_visibility", mesh, settings, ("table",), build)
+        want = (*dirs.shape[:2], len(samples))
+
+        def check(t: dict[str, np.ndarray]) -> str | None:
+            if t["table"].dtype != bool or t["table"].shape != want:
+                return f"table is {t['table'].dtype} {t['table'].shape}, not bool {want}"
+            return None
+
+        t = cached("sample_visibility", mesh, settings, ("table",), build, check=check)
         return cls(np.asarray(t["table"], dtype=bool), samples.mean(axis=0))
 
     def lookup(self, T_cam_obj: np.ndarray) -> np.ndarray:
