@@ -103,3 +103,49 @@ def test_checked_disparity_is_more_often_right_on_a_real_pair():
     assert n > 0.3 * raw_n  # most of a textured scene survives
     assert bad < 0.95 * raw_bad, (bad, raw_bad)
     assert np.all(checked[checked > 0] == raw[checked > 0])  # kept pixels are unchanged
+
+
+@pytest.mark.parametrize("shape", [(3, 3), (1, 100000), (100000, 1), (5, 60)])
+def test_tiny_stereo_pair_with_dense_depth_is_an_empty_result_not_an_opencv_assert(shape, caplog):
+    from kbtool.vision.dense_stereo import DenseStereoParams, dense_disparity
+
+    rng = np.random.default_rng(0)
+    left = rng.integers(0, 255, shape, dtype=np.uint8)
+    d = dense_disparity(left, left.copy(), 64, DenseStereoParams())
+    assert d.shape == shape and d.dtype == np.float32 and not d.any()
+    assert "too small for dense matching" in caplog.text
+
+
+def _calibration(w, h, tx):
+    def mat(rows, cols, data):
+        return f"  rows: {rows}\n  cols: {cols}\n  data: {data}\n"
+
+    return (
+        f"image_width: {w}\nimage_height: {h}\ncamera_matrix:\n"
+        + mat(3, 3, [450.0, 0, w / 2, 0, 450.0, h / 2, 0, 0, 1])
+        + "distortion_model: plumb_bob\ndistortion_coefficients:\n"
+        + mat(1, 5, [0.0] * 5)
+        + "rectification_matrix:\n"
+        + mat(3, 3, [1.0, 0, 0, 0, 1, 0, 0, 0, 1])
+        + "projection_matrix:\n"
+        + mat(3, 4, [450.0, 0, w / 2, tx, 0, 450.0, h / 2, 0, 0, 0, 1, 0])
+    )
+
+
+@pytest.mark.parametrize("shape", [(3, 3), (1, 100000)])
+def test_tiny_stereo_images_through_recognize_dense_end_cleanly(tmp_path, shape):
+    from PIL import Image
+    from typer.testing import CliRunner
+
+    from kbtool.cli.app import app
+
+    h, w = shape
+    rng = np.random.default_rng(1)
+    for side, tx in (("left", 0.0), ("right", -31.5)):
+        (tmp_path / f"{side}.yaml").write_text(_calibration(w, h, tx))
+        (tmp_path / side).mkdir()
+        img = rng.integers(0, 255, (h, w, 3), dtype=np.uint8)
+        Image.fromarray(img).save(tmp_path / side / "000000.png")
+    r = CliRunner().invoke(app, ["recognize", str(tmp_path), "--stereo-depth", "dense"])
+    assert r.exit_code in (0, 1), r.output
+    assert "internal error" not in r.output and "Traceback" not in r.output

@@ -29,11 +29,14 @@ wrong disparity; objects nearer than ``f b / numDisparities`` get none.
 
 from __future__ import annotations
 
+import logging
 from dataclasses import dataclass
 
 import numpy as np
 
 from kbtool.sensors.image_sets import Frame
+
+log = logging.getLogger(__name__)
 
 
 @dataclass(frozen=True)
@@ -160,6 +163,17 @@ def lr_consistent_reference(
     return out
 
 
+def too_small_to_match(shape: tuple[int, ...], n_disp: int, block: int) -> bool:
+    """Whether an (H, W) rectified pair leaves no pixel SGBM can match.
+
+    SGBM needs a whole matching window in height and, beyond the disparity
+    range, more than half a window in width (it asserts otherwise); the
+    texture check needs a 3 x 3 neighbourhood.
+    """
+    H, W = shape[:2]
+    return H < max(block, 3) or W - n_disp <= block // 2 or W < 3
+
+
 def _sgbm(left: np.ndarray, right: np.ndarray, n_disp: int, params: DenseStereoParams):
     import cv2
 
@@ -190,8 +204,19 @@ def dense_disparity(
         params: settings.
 
     Returns:
-        (H, W) float32 disparity [px], 0 where unknown or rejected.
+        (H, W) float32 disparity [px], 0 where unknown or rejected: all 0 for
+        a pair too small to match (:func:`too_small_to_match`).
     """
+    if too_small_to_match(left.shape, n_disp, params.block):
+        log.warning(
+            "the %dx%d stereo pair is too small for dense matching (%d disparities, a %d px "
+            "window); no dense depth",
+            left.shape[1],
+            left.shape[0],
+            n_disp,
+            params.block,
+        )
+        return np.zeros(left.shape, np.float32)
     d = _sgbm(left, right, n_disp, params)
     keep = d > 0.5
     if params.lr_tolerance >= 0:
