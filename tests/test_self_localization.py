@@ -170,3 +170,27 @@ def test_the_filter_scores_an_even_share_of_the_points():
     # the shape cue's mean squared distance is estimated alike
     assert np.mean(few[:, 2] ** 2) == pytest.approx(np.mean(pts[:, 2] ** 2), rel=0.1)
     assert len(filter_points(pts[:500], 2000)) == 500  # fewer than the cap: all of them
+
+
+@pytest.mark.parametrize("km", [1.0, 100.0])
+def test_camera_kilometres_from_the_knowledge_is_not_confident_not_an_internal_error(tmp_path, km):
+    """A map/UTM-like camera pose: the box is far off; no landmark in view, the frame survives."""
+    kb = _kb(tmp_path, (0.5, 0.4, 0.4))
+    for eye, target in (
+        ([km * 1000, 0.0, 1.0], [km * 1000 + 1.0, 0.0, 0.5]),  # looking away from it
+        ([-km * 1000, 0.0, 1.0], [0.0, 0.0, 0.3]),  # looking at it, far under a pixel
+    ):
+        loc, obj = _localize(kb, _frame(kb, eye, target), (0.0,) * 6)
+        assert not loc.recognized and not obj.recognized
+        assert "not in view" in obj.reason
+
+
+def test_edge_model_without_pieces_projects_to_nothing():
+    from kbtool.sensors.camera import PinholeCamera
+    from kbtool.vision.edge_cue import EdgeModel, project_pieces
+
+    model = EdgeModel.from_segments(np.array([[0, 0, 0, 1e-5, 0, 0]]), None, 1.0)
+    cam = PinholeCamera(np.array([[300.0, 0, 159.5], [0, 300.0, 119.5], [0, 0, 1]]), 320, 240)
+    T = np.tile(np.eye(4), (5, 1, 1))
+    p0, p1, use = project_pieces(model, T, cam)
+    assert p0.shape == p1.shape == (5, 0, 2) and use.shape == (5, 0)

@@ -350,7 +350,10 @@ class Recognizer:
             rec.confidence.max_second_ratio,
         )
         obj = self._result(name, ctx, est, cues, check, t0, known)
-        if corr.observability.reasons:
+        unseen = out_of_view(ctx, known, self.models[name].radius)
+        if unseen:  # no landmark in view: the filter's spreads say nothing more
+            obj.recognized, obj.reason = False, unseen
+        elif corr.observability.reasons:
             obj.recognized = False
             obj.reason = "; ".join([r for r in [obj.reason] if r] + corr.observability.reasons)
         obj.T_cam_object = np.linalg.inv(corr.T_world_cam) @ known
@@ -360,6 +363,33 @@ class Recognizer:
             name, obj.recognized, obj.reason, corr, ctx.T_world_cam, frame, T_base_cam
         )
         return obj, loc
+
+
+def out_of_view(ctx: FrameContext, T_world_object: np.ndarray, radius: float) -> str | None:
+    """Why an object at ``T_world_object`` is not in the camera's view, or None.
+
+    Not in view: its centre is behind the camera or outside the image, or it
+    would be under 2 px across (a camera kilometres away, a map/UTM frame).
+
+    Args:
+        ctx: the frame (camera and its pose).
+        T_world_object: (4, 4) the object's pose [m].
+        radius: the object's bounding radius [m].
+    """
+    p = (ctx.T_cam_world @ T_world_object)[:3, 3]
+    dist = float(np.linalg.norm(p))
+    cam = ctx.camera
+    if p[2] < -radius:
+        return f"the landmark is not in view (behind the camera, {dist:.1f} m away)"
+    if p[2] <= max(radius, 1e-6):
+        return None  # beside the camera: only the images can tell
+    u, v = cam.K[0, 0] * p[0] / p[2] + cam.K[0, 2], cam.K[1, 1] * p[1] / p[2] + cam.K[1, 2]
+    r_px = radius * cam.K[0, 0] / p[2]  # the bounding sphere's image, about
+    if u + r_px < 0 or u - r_px > cam.width or v + r_px < 0 or v - r_px > cam.height:
+        return f"the landmark is not in view (outside the image, {dist:.1f} m away)"
+    if 2 * r_px < 2.0:
+        return f"the landmark is not in view (under 2 px across at {dist:.1f} m)"
+    return None
 
 
 __all__ = [
