@@ -107,3 +107,14 @@ def test_arbitrary_json_is_refused_cleanly(tmp_path, info, cam):
             fn(path)
         except KbError:
             pass
+
+
+@pytest.mark.parametrize("scale", [0, -1, "0.1", None, True])
+def test_bad_depth_scale_in_camera_json_names_camera_json_and_the_key(dataset, scale):
+    cam = json.loads((dataset / "camera.json").read_text())
+    cam["depth_scale"] = scale
+    (dataset / "camera.json").write_text(json.dumps(cam))
+    with pytest.raises(KnowledgeError) as e:
+        open_bop_dataset(dataset, "test")
+    assert e.value.path == dataset / "camera.json" and e.value.key == "depth_scale"
+    assert "scene_camera" not in e.value.format()

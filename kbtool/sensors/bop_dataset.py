@@ -70,7 +70,17 @@ def read_camera_json(path: Path) -> dict[str, Any]:
     fx, fy, cx, cy = (float(data[k]) for k in keys)
     out: dict[str, Any] = {"cam_K": [fx, 0.0, cx, 0.0, fy, cy, 0.0, 0.0, 1.0]}
     if "depth_scale" in data:
-        out["depth_scale"] = float(data["depth_scale"])
+        # checked here: refused later, the error would name scene_camera.json, which lacks it
+        v = data["depth_scale"]
+        if not isinstance(v, int | float) or isinstance(v, bool) or not np.isfinite(v) or v <= 0:
+            raise KnowledgeError(
+                f"'depth_scale' must be a positive finite number, got {str(v)[:40]}",
+                path=path,
+                key="depth_scale",
+                expected="> 0 (millimetres per depth unit, e.g. 0.1 or 1.0)",
+                hint=_HINT,
+            )
+        out["depth_scale"] = float(v)
     out["width"], out["height"] = int(data["width"]), int(data["height"])
     return out
 
