@@ -6,7 +6,6 @@ import json
 import os
 
 import pytest
-
 from typer.testing import CliRunner
 
 from kbtool.cli.app import app

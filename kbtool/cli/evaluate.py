@@ -7,9 +7,9 @@ from typing import Annotated
 
 import typer
 
-from kbtool.cli.numbers import finite_option
 from kbtool.cli.options import DEFAULT_KB, given_or_default
 from kbtool.cli.output import Format, echo_json, handle_errors, shown_path
+from kbtool.cli.ranges import bounds
 
 
 def _fmt(v: float | None, scale: float = 1.0, digits: int = 2) -> str:
@@ -26,16 +26,12 @@ def evaluate_command(
         Path,
         typer.Option("--kb", help="Knowledge the set was made from (default relative to here)."),
     ] = DEFAULT_KB,
-    te: Annotated[
-        float, typer.Option(callback=finite_option, help="Translation threshold [m].")
-    ] = 0.02,
-    re: Annotated[
-        float, typer.Option(callback=finite_option, help="Rotation threshold [deg].")
-    ] = 10.0,
+    te: Annotated[float, typer.Option(**bounds("--te"), help="Translation threshold [m].")] = 0.02,
+    re: Annotated[float, typer.Option(**bounds("--re"), help="Rotation threshold [deg].")] = 10.0,
     add_threshold: Annotated[
         float,
         typer.Option(
-            "--add", callback=finite_option, help="ADD(-S) threshold, fraction of the diameter."
+            "--add", **bounds("--add"), help="ADD(-S) threshold, fraction of the diameter."
         ),
     ] = 0.10,
     objects: Annotated[str | None, typer.Option(help="Comma-separated objects to score.")] = None,

@@ -23,12 +23,21 @@ NAME_PATTERN = re.compile(r"^[A-Za-z_][A-Za-z0-9_\-]{0,63}$")
 
 CUES = ("shape", "color", "edges")
 
+#: The largest ``--sigma`` (a cue's scale: [m] for shape, [px] for edges).
+MAX_SIGMA = 1000.0
 
-def parse_floats(text: str, n: int, option: str) -> tuple[float, ...]:
-    """``"1,2,3"`` -> (1.0, 2.0, 3.0), every value finite.
+
+#: The largest magnitude of a number in a list option unless it says otherwise
+#: (1000 km as a position [m], far beyond any room).
+MAX_MAGNITUDE = 1e6
+
+
+def parse_floats(text: str, n: int, option: str, limit: float = MAX_MAGNITUDE) -> tuple[float, ...]:
+    """``"1,2,3"`` -> (1.0, 2.0, 3.0), every value finite and within ``±limit``.
 
     Raises:
-        UsageError: not ``n`` comma-separated finite numbers (key ``option``).
+        UsageError: not ``n`` comma-separated finite numbers (key ``option``),
+            or one of them beyond ``±limit``.
     """
     parts = text.split(",")
     if len(parts) != n:
@@ -38,18 +47,26 @@ def parse_floats(text: str, n: int, option: str) -> tuple[float, ...]:
             code="bad-option",
             hint=f"e.g. {option} " + ",".join(["1"] * n),
         )
-    return tuple(
+    values = tuple(
         parse_number(p, what=f"{option} value", key=option, error=UsageError) for p in parts
     )
+    if any(abs(v) > limit for v in values):
+        raise UsageError(
+            f"{option} values must lie within ±{limit:g}, got '{text[:80]}'",
+            key=option,
+            code="out-of-range",
+            expected=f"|value| <= {limit:g}",
+        )
+    return values
 
 
-def parse_vec3(text: str, option: str) -> tuple[float, float, float]:
-    """``"1,2,3"`` -> (1.0, 2.0, 3.0), every value finite.
+def parse_vec3(text: str, option: str, limit: float = MAX_MAGNITUDE) -> tuple[float, float, float]:
+    """``"1,2,3"`` -> (1.0, 2.0, 3.0), every value finite and within ``±limit``.
 
     Raises:
         UsageError: not three comma-separated finite numbers (key ``option``).
     """
-    x, y, z = parse_floats(text, 3, option)
+    x, y, z = parse_floats(text, 3, option, limit)
     return x, y, z
 
 
@@ -122,9 +139,11 @@ def parse_sigmas(items: list[str] | None) -> dict[str, float]:
                 hint=f"cues: {', '.join(CUES)}",
             )
         v = parse_number(value, what=f"--sigma {cue}", key="--sigma", error=UsageError)
-        if v <= 0:
+        if not 0 < v <= MAX_SIGMA:
             raise UsageError(
-                f"--sigma {cue} must be positive, got {v:g}", key="--sigma", code="bad-option"
+                f"--sigma {cue} must be positive and at most {MAX_SIGMA:g}, got {v:g}",
+                key="--sigma",
+                code="bad-option",
             )
         out[cue] = v
     return out
@@ -157,6 +176,7 @@ def finite_option(value: float | None) -> float | None:
 __all__ = [
     "check_name",
     "finite_option",
+    "MAX_MAGNITUDE",
     "parse_bins",
     "parse_floats",
     "parse_pose",

@@ -11,6 +11,7 @@ from kbtool.cli.numbers import parse_floats
 from kbtool.cli.options import DEFAULT_KB, DEFAULT_ROBOT, KbOption, RobotOption, given_or_default
 from kbtool.cli.output import Format, echo_json, handle_errors, shown_path
 from kbtool.cli.progress import progress_bar
+from kbtool.cli.ranges import bounds
 from kbtool.errors import UsageError
 from kbtool.tasks.plan_request import DEFAULT_COM_MARGIN, DEFAULT_RATE, PlanRequest
 
@@ -88,11 +89,13 @@ def plan_command(
         bool, typer.Option(help="With --with-vision: write the recognised pose to the world state.")
     ] = False,
     rate: Annotated[
-        float, typer.Option(min=1.0, max=1000.0, help="Trajectory rate [Hz].")
+        float, typer.Option(**bounds("--rate"), help="Trajectory rate [Hz].")
     ] = DEFAULT_RATE,
     com_margin: Annotated[
         float,
-        typer.Option(min=0.0, max=0.5, help="Required CoM margin inside the support polygon [m]."),
+        typer.Option(
+            **bounds("--com-margin"), help="Required CoM margin inside the support polygon [m]."
+        ),
     ] = DEFAULT_COM_MARGIN,
     out: Annotated[
         Path | None,

@@ -9,10 +9,11 @@ from typing import TYPE_CHECKING, Annotated, cast
 
 import typer
 
-from kbtool.cli.numbers import parse_sigmas
+from kbtool.cli.numbers import parse_floats, parse_sigmas
 from kbtool.cli.options import DEFAULT_KB, KbOption, given_or_default
 from kbtool.cli.output import Format, echo_json, handle_errors, shown_path
 from kbtool.cli.progress import progress_bar
+from kbtool.cli.ranges import bounds
 from kbtool.errors import UsageError
 
 if TYPE_CHECKING:
@@ -64,8 +65,8 @@ def recognize_command(
     sigma: Annotated[
         list[str] | None, typer.Option(help="CUE=VALUE: override a cue's sigma.")
     ] = None,
-    particles: Annotated[int | None, typer.Option(min=10, max=100000)] = None,
-    iterations: Annotated[int | None, typer.Option(min=1, max=1000)] = None,
+    particles: Annotated[int | None, typer.Option(**bounds("--particles"))] = None,
+    iterations: Annotated[int | None, typer.Option(**bounds("--iterations"))] = None,
     init: Annotated[
         str,
         typer.Option(
@@ -104,7 +105,7 @@ def recognize_command(
             "set's camera poses made this wrong (the report gives the correction and the error)."
         ),
     ] = None,
-    seed: Annotated[int, typer.Option()] = 0,
+    seed: Annotated[int, typer.Option(**bounds("--seed"))] = 0,
     update: Annotated[bool, typer.Option(help="Write confident poses to the world state.")] = False,
     out: Annotated[
         Path | None, typer.Option("--out", "-o", help="Folder for results, overlays and plots.")
@@ -129,14 +130,19 @@ def recognize_command(
         str | None, typer.Option(help="Bag: the right camera's CameraInfo topic.")
     ] = None,
     sync_tolerance: Annotated[
-        float, typer.Option(min=0.0, help="Bag: largest stamp difference joined (s).")
+        float,
+        typer.Option(
+            **bounds("--sync-tolerance"), help="Bag: largest stamp difference joined (s)."
+        ),
     ] = 0.01,
-    every: Annotated[int, typer.Option(min=1, help="Bag: every N-th frame.")] = 1,
+    every: Annotated[int, typer.Option(**bounds("--every"), help="Bag: every N-th frame.")] = 1,
     start: Annotated[
-        float | None, typer.Option(help="Bag: from this time (s after the first message).")
+        float | None,
+        typer.Option(**bounds("--start"), help="Bag: from this time (s after the first message)."),
     ] = None,
     end: Annotated[
-        float | None, typer.Option(help="Bag: up to this time (s after the first message).")
+        float | None,
+        typer.Option(**bounds("--end"), help="Bag: up to this time (s after the first message)."),
     ] = None,
     world_frame: Annotated[str, typer.Option(help="Bag: the TF frame of the world.")] = "world",
     split: Annotated[str | None, typer.Option(help="BOP dataset: the split (test).")] = None,
@@ -144,16 +150,19 @@ def recognize_command(
         str | None, typer.Option(help="BOP dataset: scene ids, e.g. 48,49 or 48-50.")
     ] = None,
     workers: Annotated[
-        int | None, typer.Option(min=1, help="Run on a local Dask cluster of N processes.")
+        int | None,
+        typer.Option(**bounds("--workers"), help="Run on a local Dask cluster of N processes."),
     ] = None,
     scheduler: Annotated[
         str | None, typer.Option(help="Run on the Dask cluster at tcp://HOST:PORT.")
     ] = None,
     min_disparity: Annotated[
-        int | None, typer.Option(min=0, help="Smallest stereo disparity searched (px).")
+        int | None,
+        typer.Option(**bounds("--min-disparity"), help="Smallest stereo disparity searched (px)."),
     ] = None,
     max_disparity: Annotated[
-        int | None, typer.Option(min=1, help="Largest stereo disparity searched (px).")
+        int | None,
+        typer.Option(**bounds("--max-disparity"), help="Largest stereo disparity searched (px)."),
     ] = None,
     no_cache: Annotated[
         bool, typer.Option("--no-cache", help="Rebuild distance fields and edge tables.")
@@ -208,14 +217,13 @@ def recognize_command(
         localize = default_landmarks(kb)
     prior_error: tuple[float, ...] = (0.0, 0.0, 0.0)
     if camera_prior_offset is not None:
-        try:
-            vals = [float(v) for v in camera_prior_offset.split(",")]
-        except ValueError:
-            vals = []
-        if len(vals) != 6 or not all(math.isfinite(v) for v in vals):
+        # metres then degrees: a prior over 10 m or 360 deg off is no prior
+        vals = list(parse_floats(camera_prior_offset, 6, "--camera-prior-offset", limit=360.0))
+        if any(abs(v) > 10.0 for v in vals[:3]):
             raise UsageError(
-                f"--camera-prior-offset takes six numbers, got '{camera_prior_offset}'",
+                f"--camera-prior-offset moves the camera at most 10 m, got '{camera_prior_offset}'",
                 key="--camera-prior-offset",
+                code="out-of-range",
                 hint="dx,dy,dz in metres then droll,dpitch,dyaw in degrees",
             )
         prior_error = (*vals[:3], *(math.radians(v) for v in vals[3:]))

@@ -9,6 +9,7 @@ import typer
 
 from kbtool.cli.numbers import parse_floats
 from kbtool.cli.output import Format, echo_json, handle_errors
+from kbtool.cli.ranges import bounds
 
 
 @handle_errors
@@ -16,17 +17,21 @@ def recognize_scan_command(
     scan: Annotated[Path, typer.Argument(help="Range scan: a PLY point cloud (faces ignored).")],
     model: Annotated[Path, typer.Option(help="Model mesh (.ply, .stl, .obj, .glb, .dae).")],
     scale: Annotated[
-        float, typer.Option(help="Scan units to metres (0.001 for millimetres).")
+        float,
+        typer.Option(**bounds("--scale"), help="Scan units to metres (0.001 for millimetres)."),
     ] = 1.0,
     model_scale: Annotated[
-        float | None, typer.Option(help="Model units to metres (default: --scale).")
+        float | None,
+        typer.Option(**bounds("--model-scale"), help="Model units to metres (default: --scale)."),
     ] = None,
     near: Annotated[
         str | None,
         typer.Option(help="x,y,z [m]: roughly where the model is, scan frame (default: anywhere)."),
     ] = None,
-    spread: Annotated[float, typer.Option(help="How far --near may be off [m].")] = 0.05,
-    seed: Annotated[int, typer.Option(help="Seed of the search.")] = 0,
+    spread: Annotated[
+        float, typer.Option(**bounds("--spread"), help="How far --near may be off [m].")
+    ] = 0.05,
+    seed: Annotated[int, typer.Option(**bounds("--seed"), help="Seed of the search.")] = 0,
     fmt: Annotated[
         Format, typer.Option("--format", "-f", help="text for people, json for scripts.")
     ] = Format.text,

@@ -7,10 +7,11 @@ from typing import TYPE_CHECKING, Annotated, cast
 
 import typer
 
-from kbtool.cli.numbers import finite_option, parse_pose, parse_vec3
+from kbtool.cli.numbers import parse_pose, parse_vec3
 from kbtool.cli.options import DEFAULT_KB, DEFAULT_ROBOT, KbOption, RobotOption, given_or_default
 from kbtool.cli.output import Format, echo_json, handle_errors, shown_path
 from kbtool.cli.progress import progress_bar
+from kbtool.cli.ranges import bounds
 
 if TYPE_CHECKING:
     import numpy as np
@@ -26,8 +27,8 @@ def render_command(
     layout: Annotated[
         str, typer.Option(help="stereo (with depth), rgbd (BOP scene) or mono.")
     ] = "stereo",
-    frames: Annotated[int, typer.Option(min=1, max=10000)] = 10,
-    seed: Annotated[int, typer.Option(help="Seed of every random choice.")] = 0,
+    frames: Annotated[int, typer.Option(**bounds("--frames"))] = 10,
+    seed: Annotated[int, typer.Option(**bounds("--seed"), help="Seed of every random choice.")] = 0,
     spot: Annotated[
         str | None, typer.Option(help="Where the robot stands (spot or instance/spot).")
     ] = None,
@@ -38,7 +39,7 @@ def render_command(
         bool, typer.Option(help="Place movable objects at random on their surfaces.")
     ] = False,
     distractors: Annotated[
-        int, typer.Option(min=0, max=50, help="Random extra objects per frame.")
+        int, typer.Option(**bounds("--distractors"), help="Random extra objects per frame.")
     ] = 0,
     hide: Annotated[
         str | None, typer.Option(help="Comma-separated instances to leave out.")
@@ -49,27 +50,23 @@ def render_command(
     light_dir: Annotated[
         str, typer.Option(help="x,y,z towards the light (world).")
     ] = "-0.4,0.3,1.0",
-    light_intensity: Annotated[float, typer.Option(min=0.0, callback=finite_option)] = 0.85,
-    ambient: Annotated[float, typer.Option(min=0.0, callback=finite_option)] = 0.35,
+    light_intensity: Annotated[float, typer.Option(**bounds("--light-intensity"))] = 0.85,
+    ambient: Annotated[float, typer.Option(**bounds("--ambient"))] = 0.35,
     light_color: Annotated[
         str, typer.Option(help="r,g,b tint of the light, e.g. 1,0.8,0.55 for warm.")
     ] = "1,1,1",
     shadows: Annotated[bool, typer.Option(help="Cast shadows.")] = True,
     noise: Annotated[
-        float, typer.Option(min=0.0, callback=finite_option, help="Pixel noise std [8-bit levels].")
+        float, typer.Option(**bounds("--noise"), help="Pixel noise std [8-bit levels].")
     ] = 2.0,
-    blur: Annotated[
-        float, typer.Option(min=0.0, callback=finite_option, help="Gaussian blur std [px].")
-    ] = 0.6,
-    brightness: Annotated[
-        float, typer.Option(min=0.0, callback=finite_option, help="Sensor gain.")
-    ] = 1.0,
+    blur: Annotated[float, typer.Option(**bounds("--blur"), help="Gaussian blur std [px].")] = 0.6,
+    brightness: Annotated[float, typer.Option(**bounds("--brightness"), help="Sensor gain.")] = 1.0,
     depth_noise: Annotated[
-        float, typer.Option(min=0.0, callback=finite_option, help="Depth noise std [m].")
+        float, typer.Option(**bounds("--depth-noise"), help="Depth noise std [m].")
     ] = 0.0,
     texture: Annotated[
         float,
-        typer.Option(min=0.0, max=1.0, callback=finite_option, help="Surface texture amplitude."),
+        typer.Option(**bounds("--texture"), help="Surface texture amplitude."),
     ] = 0.35,
     histogram_colors: Annotated[
         bool, typer.Option(help="Draw surface colours from each object's histogram.")
@@ -111,7 +108,7 @@ def render_command(
             parse_vec3(light_dir, "--light-dir"),
             light_intensity,
             ambient,
-            parse_vec3(light_color, "--light-color"),
+            parse_vec3(light_color, "--light-color", limit=10.0),
             shadows,
         ),
         sensor=Sensor(noise, blur, brightness, depth_noise),

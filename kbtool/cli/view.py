@@ -8,6 +8,7 @@ from typing import Annotated
 import typer
 
 from kbtool.cli.output import Format, echo_json, handle_errors, shown_path
+from kbtool.cli.ranges import bounds
 
 
 @handle_errors
@@ -30,7 +31,7 @@ def view_command(
         typer.Option("--robot", help="The plan's robot profile (default robots/<robot>.yaml)."),
     ] = None,
     host: Annotated[str, typer.Option(help="Interface to listen on.")] = "127.0.0.1",
-    port: Annotated[int, typer.Option(min=0, max=65535, help="Port (0: any free one).")] = 8080,
+    port: Annotated[int, typer.Option(**bounds("--port"), help="Port (0: any free one).")] = 8080,
     export: Annotated[
         Path | None,
         typer.Option(help="Write one self-contained HTML page (no server, no network) instead."),

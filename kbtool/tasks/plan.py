@@ -244,7 +244,7 @@ def write_plan_into(
     pictures: bool = True,
     progress: Callable[[int, int], None] | None = None,
 ) -> list[Path]:
-    """Write a plan's files straight into ``folder`` (a staging folder: see :func:`write_plan_files`)."""
+    """Write a plan's files straight into ``folder`` (a staging folder, see write_plan_files)."""
     files = write_plan(rm, result, folder, rate)
     if pictures:
         files += write_pictures(kb, rm, result, folder, progress=progress)

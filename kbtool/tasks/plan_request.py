@@ -11,6 +11,7 @@ from pathlib import Path
 from typing import TYPE_CHECKING, Literal
 
 from kbtool.errors import UsageError
+from kbtool.io.seed import check_seed
 
 if TYPE_CHECKING:
     from kbtool.knowledge.schema.scenario import Placement
@@ -58,6 +59,7 @@ class PlanRequest:
     target: str | None = None
 
     def __post_init__(self) -> None:
+        check_seed(self.seed)
         if self.motion is None and self.place is None:
             raise UsageError(
                 f"nothing to plan for '{self.instance}': give a motion, a place, or both",

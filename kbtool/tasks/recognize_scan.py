@@ -17,6 +17,7 @@ import numpy as np
 
 from kbtool.errors import UsageError
 from kbtool.io.limits import DEFAULT_LIMITS, Limits
+from kbtool.io.seed import check_seed
 from kbtool.knowledge.mesh_files import load_mesh_file
 from kbtool.sensors.point_cloud import read_point_cloud
 from kbtool.vision.cloud_recognition import CloudModel, CloudOptions, recognize_cloud
@@ -45,6 +46,9 @@ class ScanRequest:
     spread: float = 0.05
     seed: int = 0
     options: CloudOptions = field(default_factory=CloudOptions)
+
+    def __post_init__(self) -> None:
+        check_seed(self.seed)
 
 
 @dataclass

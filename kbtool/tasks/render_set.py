@@ -13,6 +13,7 @@ from typing import Literal, get_args
 import numpy as np
 
 from kbtool.errors import UsageError
+from kbtool.io.seed import check_seed
 from kbtool.io.staged_output import write_error
 from kbtool.knowledge.knowledge_base import KnowledgeBase
 from kbtool.knowledge.render_scene import build_scene
@@ -78,6 +79,7 @@ class RenderOptions:
     texture: Texture = field(default_factory=Texture)
 
     def __post_init__(self) -> None:
+        check_seed(self.seed)
         for key, value, allowed in (
             ("layout", self.layout, get_args(Layout)),
             ("image_format", self.image_format, get_args(ImageFormat)),

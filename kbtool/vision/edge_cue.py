@@ -169,7 +169,11 @@ def project_pieces(
     """
     n = T_cam_obj.shape[0]
     if model.pieces.shape[0] == 0:
-        return np.zeros((n, 0, 2), np.float32), np.zeros((n, 0, 2), np.float32), np.zeros((n, 0), bool)
+        return (
+            np.zeros((n, 0, 2), np.float32),
+            np.zeros((n, 0, 2), np.float32),
+            np.zeros((n, 0), bool),
+        )
     # single precision: sub-pixel accuracy is ample and it halves the memory traffic
     R = T_cam_obj[:, :3, :3].astype(np.float32)
     t = T_cam_obj[:, :3, 3].astype(np.float32)

@@ -8,6 +8,7 @@ from typing import Literal, get_args
 import numpy as np
 
 from kbtool.errors import UsageError
+from kbtool.io.seed import check_seed
 from kbtool.knowledge.robot_files import LoadedRobot
 from kbtool.sensors.camera import PinholeCamera
 from kbtool.vision.cue_models import CueOverrides
@@ -72,6 +73,7 @@ class RecognitionOptions:
     disparity: tuple[int | None, int | None] = (None, None)
 
     def __post_init__(self) -> None:
+        check_seed(self.seed)
         if self.init not in INIT_MODES:
             raise UsageError(
                 f"init must be {', '.join(INIT_MODES)}, not '{self.init}'",
