@@ -245,3 +245,42 @@ def test_issue12_item9_odd_roi_bins_and_condition_are_located(kitchen_copy, tmp_
     assert err["key"] == key and err["code"] and err["hint"] is not None
     assert "Traceback" not in r.output and "kbtool: error:" in r.stderr
     assert tree_digest(kitchen_copy) == before
+
+
+def _sample_with_clutter_in_front_of(tmp_path, instance="cup"):
+    """The sample set with something unknown 30 % nearer over half of the object's pixels."""
+    import shutil
+
+    import numpy as np
+    from PIL import Image
+
+    copy = tmp_path / "cluttered"
+    shutil.copytree(SAMPLE, copy)
+    gt = json.loads((copy / "scene_gt.json").read_text())
+    for im, poses in gt.items():
+        k = next(i for i, g in enumerate(poses) if g.get("instance") == instance)
+        mask = np.asarray(Image.open(copy / "mask_visib" / f"{int(im):06d}_{k:06d}.png")) > 0
+        rows = np.flatnonzero(mask.any(axis=1))
+        mask[rows[len(rows) // 2] :] = False  # the upper half of the object
+        path = copy / "depth" / f"{int(im):06d}.png"
+        depth = np.asarray(Image.open(path)).astype(np.float64)
+        depth[mask] *= 0.7
+        Image.fromarray(depth.astype(np.uint16)).save(path)
+    return copy
+
+
+def test_learn_histogram_pose_from_warns_when_unknown_clutter_is_in_the_mask(
+    kitchen_copy, tmp_path
+):
+    def learn(images):
+        r = runner.invoke(
+            app,
+            ["learn-histogram", "cup", "--kb", str(kitchen_copy), "--pose-from", str(images)]
+            + ["--condition", "spotlight", "--format", "json"],
+        )
+        assert r.exit_code == 0, r.output
+        return json.loads(r.stdout)["warnings"]
+
+    assert not any("does not fit" in w for w in learn(SAMPLE))
+    warnings = [w for w in learn(_sample_with_clutter_in_front_of(tmp_path)) if "does not fit" in w]
+    assert len(warnings) == 1 and "10 of 10 training images" in warnings[0]

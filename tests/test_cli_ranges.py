@@ -9,7 +9,7 @@ import typer
 from typer.testing import CliRunner
 
 from kbtool.cli.app import app
-from kbtool.cli.ranges import RANGES, bounds
+from kbtool.cli.ranges import RANGES, bounds, float_range
 from kbtool.errors import UsageError
 from kbtool.io.seed import MAX_SEED, check_seed
 
@@ -35,9 +35,11 @@ def test_every_numeric_cli_option_is_bounded_by_the_ranges_table():
     for command, p, kind in NUMERIC:
         option = p.opts[0]
         assert option in RANGES, f"{command} {option} has no range in kbtool.cli.ranges"
-        assert (p.min, p.max) == RANGES[option], f"{command} {option} does not use bounds()"
-        if kind is float:
-            assert p.callback is not None, f"{command} {option} lets NaN through"
+        if kind is float:  # finite, then in range, in one callback
+            got = getattr(p.callback, "bounds", None)
+            assert got == RANGES[option], f"{command} {option} does not use bounds()"
+        else:
+            assert (p.min, p.max) == RANGES[option], f"{command} {option} does not use bounds()"
     used = {p.opts[0] for _, p, _ in NUMERIC}
     assert used == set(RANGES), f"ranges for no option: {set(RANGES) - used}"
 
@@ -48,8 +50,10 @@ def test_every_range_is_sane_and_holds_its_default():
         assert math.isfinite(lo) and math.isfinite(hi) and lo < hi
         if p.default is not None:
             assert lo <= p.default <= hi, f"{command} {p.opts[0]} default {p.default}"
-    assert bounds("--scale")["callback"].__name__ == "finite_option"
+    assert bounds("--scale")["callback"].bounds == RANGES["--scale"]
     assert "callback" not in bounds("--seed")
+    with pytest.raises(typer.BadParameter, match="finite"):
+        float_range(0.0, 1.0)(float("nan"))
 
 
 def _args(command: str) -> list[str]:

@@ -40,3 +40,22 @@ def test_resolve_object(kitchen_kb):
     assert resolve_object(kitchen_kb, "cup") == "cup"
     with pytest.raises(LookupKbError, match="unknown object"):
         resolve_object(kitchen_kb, "plate")
+
+
+def test_depth_misfit_counts_measured_pixels_off_the_model():
+    import numpy as np
+
+    from kbtool.vision.histogram_learning import depth_misfit
+
+    mask = np.zeros((4, 4), bool)
+    mask[:2] = True  # 8 pixels
+    model = np.where(mask, 1.0, 0.0)
+    depth = model.copy()
+    assert depth_misfit(mask, model, depth) == 0.0
+    assert depth_misfit(mask, model, None) == 0.0
+    depth[0, :2] = 0.8  # clutter 20 cm in front
+    depth[0, 2] = 1.02  # within 3 %: fits
+    depth[1, :2] = 0.0  # no measurement: left out
+    assert depth_misfit(mask, model, depth) == pytest.approx(2 / 6)
+    depth[1, 2] = np.nan
+    assert depth_misfit(mask, model, depth) == pytest.approx(2 / 5)

@@ -10,7 +10,10 @@ command has both bounds and that they are this table's.
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from typing import Any
+
+import typer
 
 from kbtool.cli.numbers import finite_option
 from kbtool.io.seed import MAX_SEED
@@ -54,17 +57,35 @@ RANGES: dict[str, tuple[float, float]] = {
 }
 
 
+def float_range(lo: float, hi: float) -> Callable[[float | None], float | None]:
+    """A typer callback: a float option must be finite and within [lo, hi] (exit 2 otherwise).
+
+    Used instead of typer's ``min``/``max`` for floats, whose check runs first
+    and calls NaN "not less than or equal to" the maximum.  The callback's
+    ``bounds`` attribute holds ``(lo, hi)``.
+    """
+
+    def check(value: float | None) -> float | None:
+        finite_option(value)
+        if value is not None and not lo <= value <= hi:
+            raise typer.BadParameter(f"must be from {lo:g} to {hi:g}, got {value:g}")
+        return value
+
+    check.bounds = (lo, hi)  # type: ignore[attr-defined]
+    return check
+
+
 def bounds(option: str) -> dict[str, Any]:
     """``typer.Option`` keyword arguments bounding ``option`` by :data:`RANGES`.
 
-    Float options also get :func:`~kbtool.cli.numbers.finite_option` (click's
-    range check lets NaN through).
+    Int options get typer's ``min`` and ``max``; float options a
+    :func:`float_range` callback (finite, then in range), and the range in
+    their help text's metavar.
     """
     lo, hi = RANGES[option]
-    kw: dict[str, Any] = {"min": lo, "max": hi}
     if isinstance(lo, float) or isinstance(hi, float):
-        kw["callback"] = finite_option
-    return kw
+        return {"callback": float_range(lo, hi), "metavar": f"FLOAT[{lo:g}..{hi:g}]"}
+    return {"min": lo, "max": hi}
 
 
-__all__ = ["RANGES", "bounds"]
+__all__ = ["RANGES", "bounds", "float_range"]

@@ -218,12 +218,16 @@ def recognize_command(
     prior_error: tuple[float, ...] = (0.0, 0.0, 0.0)
     if camera_prior_offset is not None:
         # metres then degrees: a prior over 10 m or 360 deg off is no prior
-        vals = list(parse_floats(camera_prior_offset, 6, "--camera-prior-offset", limit=360.0))
-        if any(abs(v) > 10.0 for v in vals[:3]):
+        try:
+            vals = list(parse_floats(camera_prior_offset, 6, "--camera-prior-offset", 360.0))
+        except UsageError:
+            vals = []
+        if len(vals) != 6 or any(abs(v) > 10.0 for v in vals[:3]):
             raise UsageError(
-                f"--camera-prior-offset moves the camera at most 10 m, got '{camera_prior_offset}'",
+                "--camera-prior-offset takes six numbers (at most 10 m, then at most 360 deg), "
+                f"got '{camera_prior_offset[:80]}'",
                 key="--camera-prior-offset",
-                code="out-of-range",
+                code="bad-option",
                 hint="dx,dy,dz in metres then droll,dpitch,dyaw in degrees",
             )
         prior_error = (*vals[:3], *(math.radians(v) for v in vals[3:]))

@@ -95,11 +95,30 @@ def learn_from(
     instance = resolve_object(kb, name)
     samples, region = collect_samples(kb, instance, source)
     report = learn_histogram(kb, instance, samples, condition, region, bins)
+    report.warnings.extend(misfit_warnings(samples))
     if plot is not None:
         cue = kb.instance(instance).knowledge.visual.color
         title = f"{report.object} / {report.condition}"
         histogram_plot(plot, report.learned, title, samples, cue)
     return report
+
+
+#: A sample whose mask has more than this share of depth misfits is warned about.
+MISFIT_WARNING = 0.05
+
+
+def misfit_warnings(samples: list[Sample]) -> list[str]:
+    """Warnings for samples whose mask includes pixels whose depth does not fit the object."""
+    bad = [s for s in samples if s.misfit > MISFIT_WARNING]
+    if not bad:
+        return []
+    worst = max(bad, key=lambda s: s.misfit)
+    return [
+        f"{len(bad)} of {len(samples)} training images have more than {MISFIT_WARNING:.0%} of "
+        f"the object's pixels at a depth that does not fit it (worst {worst.misfit:.0%}, "
+        f"{Path(worst.name).name}): unknown clutter in front of the object, or a wrong pose, "
+        "is being learned as the object's colour; check those images, or learn from --mask"
+    ]
 
 
 @dataclass

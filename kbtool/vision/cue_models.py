@@ -13,6 +13,7 @@ from kbtool.knowledge.histogram_io import condition_values
 from kbtool.knowledge.knowledge_base import KnowledgeBase
 from kbtool.knowledge.schema.visual import ColorCue, EdgeCue, ShapeCue
 from kbtool.vision.color_cue import SILHOUETTE_SAMPLES, ColorModel
+from kbtool.vision.even_samples import even_surface_samples
 from kbtool.vision.model_cache import cached
 from kbtool.vision.sample_visibility import SampleVisibility, samples_for_state
 from kbtool.vision.shape_cue import DistanceField
@@ -122,7 +123,7 @@ def distance_field_problem(t: dict[str, np.ndarray]) -> str | None:
     if dist.dtype != np.float32 or normal.dtype != np.float32:
         return f"dist and normal are {dist.dtype} and {normal.dtype}, not float32"
     if dist.ndim != 3 or min(dist.shape) < 2 or normal.shape != dist.shape + (3,):
-        return f"dist {dist.shape} and normal {normal.shape} are not an (X, Y, Z) grid and (X, Y, Z, 3)"
+        return f"dist {dist.shape} and normal {normal.shape} are not (X, Y, Z) and (X, Y, Z, 3)"
     return None
 
 
@@ -207,10 +208,8 @@ def build_models(
     radius = float(np.max(np.linalg.norm(np.asarray(mesh.vertices), axis=1)))
     samples, sample_normals = np.zeros((0, 3)), np.zeros((0, 3))
     if shape is not None or (color is not None and color.window == "silhouette"):
-        import trimesh
-
         # evenly spread (blue-noise) samples: a seeded draw, the same every run
-        samples, face = trimesh.sample.sample_surface_even(mesh, SILHOUETTE_SAMPLES, seed=0)
+        samples, face = even_surface_samples(mesh, SILHOUETTE_SAMPLES, seed=0)
         sample_normals = np.asarray(mesh.face_normals)[face]
         # a state without yaw scores only the parts that look the same at every heading
         samples, sample_normals = samples_for_state(

@@ -33,6 +33,7 @@ import numpy as np
 
 from kbtool.errors import MissingExtraError, UsageError
 from kbtool.geometry.transforms import matrix_to_quat, rotation_angle
+from kbtool.vision.even_samples import even_surface_samples
 from kbtool.vision.particle_filter import Particles, StateSpace, diffuse
 
 #: Fewest points a cloud needs (after thinning) for FPFH + RANSAC to mean anything.
@@ -299,10 +300,8 @@ def particles_around(
 
 def surface_points(mesh: Any, n: int = 5000) -> np.ndarray:
     """(n', 3) evenly spread samples of a trimesh mesh's surface, its frame [m] (seeded)."""
-    import trimesh
-
-    pts, _ = trimesh.sample.sample_surface_even(mesh, n, seed=0)
-    return np.asarray(pts, dtype=np.float64)
+    pts, _ = even_surface_samples(mesh, n, seed=0)
+    return pts
 
 
 def global_particles(

@@ -30,11 +30,15 @@ class Sample:
         bgr: (H, W, 3) uint8 image.
         mask: (H, W) bool object pixels.
         name: where it came from (file name), for messages and provenance.
+        misfit: share of the mask's pixels with a measured depth that does not
+            fit the object's model there (unknown clutter in front of it, or a
+            wrong pose); 0 without a depth image.
     """
 
     bgr: np.ndarray
     mask: np.ndarray
     name: str = ""
+    misfit: float = 0.0
 
 
 @dataclass
@@ -183,6 +187,34 @@ def samples_from_roi(
     return out
 
 
+#: Depth disagreement under which a pixel fits the model: max(this [m], share of the depth).
+MISFIT_TOLERANCE = (0.02, 0.03)
+
+
+def depth_misfit(mask: np.ndarray, d_model: np.ndarray, depth: np.ndarray | None) -> float:
+    """Share of the mask's pixels whose measured depth does not fit the model's.
+
+    A pixel fits when its measured depth is within ``max(2 cm, 3 %)`` of the
+    model's rendered depth; pixels without a measurement (0, NaN) are left out.
+
+    Args:
+        mask: (H, W) bool the object's pixels.
+        d_model: (H, W) the model's depth [m] (0: not on the model).
+        depth: (H, W) measured depth [m] (0: none), or None.
+
+    Returns:
+        The share in [0, 1] (0 without depth or without measured pixels).
+    """
+    if depth is None or depth.shape != mask.shape:
+        return 0.0
+    measured = mask & np.isfinite(depth) & (depth > 0)
+    n = int(measured.sum())
+    if n == 0:
+        return 0.0
+    tol = np.maximum(MISFIT_TOLERANCE[0], MISFIT_TOLERANCE[1] * d_model[measured])
+    return float(np.mean(np.abs(depth[measured] - d_model[measured]) > tol))
+
+
 def samples_from_set(image_set: ImageSet, kb: KnowledgeBase, instance: str) -> list[Sample]:
     """Samples from an image set, the object's pixels found by projecting its model.
 
@@ -234,7 +266,8 @@ def samples_from_set(image_set: ImageSet, kb: KnowledgeBase, instance: str) -> l
             d_all = depth_map(build_scene(kb, others), frame.camera, T_wc)
             mask &= ~((d_all > 0) & (d_all < d_obj - 1e-3))
         if mask.any():
-            out.append(Sample(frame.bgr, mask, str(frame.path)))
+            misfit = depth_misfit(mask, d_obj, frame.depth)
+            out.append(Sample(frame.bgr, mask, str(frame.path), misfit))
     if not out:
         raise UsageError(
             f"no frame of '{image_set.root}' shows '{instance}' at a known pose",
