@@ -115,6 +115,7 @@ class SegmentMap:
         _, labels = cv2.distanceTransformWithLabels(
             src, cv2.DIST_L2, 5, labelType=cv2.DIST_LABEL_PIXEL
         )
+        labels = np.asarray(labels, dtype=np.intp)
         zero = ids > 0
         lut = np.zeros(int(labels.max()) + 1, dtype=np.int32)
         lut[labels[zero]] = ids[zero] - 1

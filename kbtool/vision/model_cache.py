@@ -160,7 +160,7 @@ def cached(
     table = build()
     buf = io.BytesIO()
     arrays: dict[str, Any] = {n: np.asarray(table[n]) for n in names}
-    np.savez(buf, **arrays, **{CHECKSUM: checksum(key, arrays)})
+    np.savez(buf, **{**arrays, CHECKSUM: checksum(key, arrays)})
 
     try:
         write_bytes_atomic(path, buf.getvalue())
