@@ -138,3 +138,13 @@ def test_seed_is_checked_whole_in_the_library_too():
         for bad in (-1, 2**32):
             with pytest.raises(UsageError):
                 make(bad)
+
+
+def test_the_user_docs_list_every_range():
+    from pathlib import Path
+
+    page = (
+        Path(__file__).parents[1] / "docs" / "howto" / "numbers-seeds-and-outputs.md"
+    ).read_text()
+    for option in RANGES:
+        assert f"`{option}`" in page, option

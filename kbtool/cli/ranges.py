@@ -34,7 +34,7 @@ RANGES: dict[str, tuple[float, float]] = {
     # recognize-scan
     "--scale": (1e-6, 1e3),  # scan units -> metres: micrometres to kilometres
     "--model-scale": (1e-6, 1e3),
-    "--spread": (0.0, 10.0),  # [m]
+    "--spread": (0.001, 10.0),  # [m]
     # render
     "--frames": (1, 10_000),
     "--distractors": (0, 50),
