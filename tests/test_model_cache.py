@@ -159,3 +159,37 @@ def test_model_cache_folder_at_the_entry_path_is_ignored(cache, caplog):
     (cache / f"{key}.npz").mkdir(parents=True)
     f = _distance_field(mesh, 0.02)
     assert f.dist.size > 0 and "a folder" in caplog.text
+
+
+_FUZZ_MESH = trimesh.creation.box([0.05, 0.06, 0.07])
+
+
+def _fuzz_arrays():
+    from hypothesis import strategies as st
+    from hypothesis.extra import numpy as hnp
+
+    dtypes = st.sampled_from([np.float32, np.float64, np.int32, np.uint8, np.bool_])
+    array = hnp.arrays(dtypes, hnp.array_shapes(min_dims=0, max_dims=4, max_side=4))
+    names = st.sampled_from(["origin", "step", "dist", "normal", model_cache.CHECKSUM, "other"])
+    return st.dictionaries(names, array, max_size=6)
+
+
+def test_model_cache_reader_fuzzed_entries_are_rebuilt_or_used_never_a_crash(cache):
+    from hypothesis import HealthCheck, given, settings
+    from hypothesis import strategies as st
+
+    good = _distance_field(_FUZZ_MESH, 0.02)
+    (entry,) = cache.glob("distance_field-*.npz")
+
+    @settings(max_examples=25, deadline=None, suppress_health_check=list(HealthCheck))
+    @given(st.one_of(st.binary(max_size=2000), _fuzz_arrays()))
+    def check(content):
+        if isinstance(content, bytes):
+            entry.write_bytes(content)
+        else:
+            np.savez(entry, **content)
+        again = _distance_field(_FUZZ_MESH, 0.02)
+        np.testing.assert_array_equal(again.dist, good.dist)
+        assert again.step == good.step
+
+    check()

@@ -68,3 +68,18 @@ def test_cli_bad_near_is_a_usage_error(files):
 def test_a_missing_scan_is_a_located_error(tmp_path):
     result = runner.invoke(app, ["recognize-scan", str(tmp_path / "no.ply"), "--model", "m.stl"])
     assert result.exit_code == 1 and "no.ply" in result.stderr
+
+
+def test_recognize_scan_scale_that_overflows_or_inflates_is_a_usage_error():
+    import numpy as np
+
+    from kbtool.errors import UsageError
+    from kbtool.tasks.recognize_scan import check_scaled
+
+    box = np.array([[0.0, 0, 0], [0.1, 0.1, 0.1]])
+    check_scaled(box, box, 1.0)
+    with np.errstate(over="ignore"):
+        for scan, model in ((box * 1e308 * 1e3, box), (box, box * 1e308 * 1e3), (box, box * 1e4)):
+            with pytest.raises(UsageError) as e:
+                check_scaled(scan, model, 1e308)
+            assert e.value.code == "bad-scale"

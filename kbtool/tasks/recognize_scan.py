@@ -90,6 +90,36 @@ class ScanReport:
         }
 
 
+#: The largest model recognize-scan looks for, scaled [m] (a room-sized object at most).
+MAX_MODEL_SIZE = 100.0
+
+
+def check_scaled(scan: np.ndarray, vertices: np.ndarray, model_scale: float) -> None:
+    """Refuse a scan or model that its scale turned into infinities or an absurd size.
+
+    Args:
+        scan: (N, 3) scan points, scaled [m].
+        vertices: (V, 3) model vertices, scaled [m].
+        model_scale: the model's scale (for the message).
+
+    Raises:
+        UsageError: non-finite coordinates (``--scale`` or ``--model-scale``
+            overflowed), or a model larger than :data:`MAX_MODEL_SIZE`.
+    """
+    if not np.isfinite(scan).all():
+        raise UsageError(
+            "--scale turns the scan's coordinates into infinities", key="--scale", code="bad-scale"
+        )
+    size = float(np.ptp(vertices, axis=0).max()) if len(vertices) else 0.0
+    if not np.isfinite(size) or size > MAX_MODEL_SIZE:
+        raise UsageError(
+            f"the model scaled by {model_scale:g} is {size:.3g} m across (> {MAX_MODEL_SIZE:g} m)",
+            key="--model-scale",
+            code="bad-scale",
+            hint="0.001 for a model in millimetres, 1 for metres",
+        )
+
+
 def recognize_scan(request: ScanRequest, limits: Limits = DEFAULT_LIMITS) -> ScanReport:
     """Read the scan and the model and find the model's pose.
 
@@ -108,6 +138,7 @@ def recognize_scan(request: ScanRequest, limits: Limits = DEFAULT_LIMITS) -> Sca
     if not (np.isfinite(model_scale) and model_scale > 0):
         raise UsageError(f"model scale must be positive, not {model_scale}", key="--model-scale")
     mesh.apply_scale(model_scale)
+    check_scaled(scan, np.asarray(mesh.vertices), model_scale)
     origin = np.asarray(mesh.vertices).mean(axis=0)
     mesh.apply_translation(-origin)  # search about the model's middle ...
     to_file = np.eye(4)
