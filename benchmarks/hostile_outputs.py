@@ -178,6 +178,22 @@ CASES = {
 }
 
 
+def _print_table(rows: list[dict]) -> None:
+    columns = (("outcome", 28), ("clean", 7), ("cpu_s", 9), ("peak_rss_mb", 10))
+    labels = {"cpu_s": "cpu [s]", "peak_rss_mb": "rss [MB]"}
+    head = "".join(f"{labels.get(c, c):>{w}}" for c, w in columns)
+    print(f"{'case':<36}{head}{'+ref':>7}")
+    for r in rows:
+        cells = [r.get(c, "") for c, _ in columns]
+        cells[1] = "yes" if r.get("clean") else "NO"
+        if "cpu_s" not in r:
+            print(f"{r['case']:<36} {r['outcome']}")
+        else:
+            body = "".join(f"{v:>{w}}" for v, (_, w) in zip(cells, columns, strict=True))
+            print(f"{r['case']:<36}{body}{r['rss_over_reference_mb']:>7}")
+    print("(one subprocess per case; CPU seconds of the case's work, not wall time)")
+
+
 def main(argv: list[str] | None = None) -> int:
     import tempfile
 
@@ -205,31 +221,18 @@ def main(argv: list[str] | None = None) -> int:
             continue
         outcome, cpu, rss = out.stdout.split()[-3:]
         rows.append(
-            {
-                "case": name,
-                "outcome": outcome,
-                "clean": outcome in CASES[name],
-                "cpu_s": round(float(cpu), 2),
-                "peak_rss_mb": round(float(rss)),
-            }
+            {"case": name, "outcome": outcome, "clean": outcome in CASES[name]}
+            | {"cpu_s": float(cpu), "peak_rss_mb": round(float(rss))}
         )
-    ref = next(r for r in rows if r["case"] == "reference")
-    for r in rows:
-        if "cpu_s" in r:
-            r["rss_over_reference_mb"] = r["peak_rss_mb"] - ref["peak_rss_mb"]
+    base = next(r["peak_rss_mb"] for r in rows if r["case"] == "reference")
+    measured = [r for r in rows if "cpu_s" in r]
+    for r in measured:
+        r["cpu_s"] = round(r["cpu_s"], 2)
+        r["rss_over_reference_mb"] = r["peak_rss_mb"] - base
     if args.json:
         print(json.dumps(rows, indent=1))
     else:
-        print(f"{'case':<36}{'outcome':>28}{'clean':>7}{'cpu [s]':>9}{'rss [MB]':>10}{'+ref':>7}")
-        for r in rows:
-            if "cpu_s" not in r:
-                print(f"{r['case']:<36} {r['outcome']}")
-                continue
-            print(
-                f"{r['case']:<36}{r['outcome']:>28}{'yes' if r['clean'] else 'NO':>7}"
-                f"{r['cpu_s']:>9.2f}{r['peak_rss_mb']:>10}{r['rss_over_reference_mb']:>7}"
-            )
-        print("(one subprocess per case; CPU seconds of the case's work, not wall time)")
+        _print_table(rows)
     bad = [
         r
         for r in rows
