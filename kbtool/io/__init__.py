@@ -10,6 +10,7 @@
 - :mod:`~kbtool.io.yaml_source`: YAML with source locations, duplicate keys and caps.
 - :mod:`~kbtool.io.strict_model`: the strict pydantic base model and finite floats.
 - :mod:`~kbtool.io.limits`: the caps (and the knowledge checks' tolerances).
+- :mod:`~kbtool.io.seed`: seeds checked whole (0 .. 2**32 - 1), never masked.
 
 Nothing here knows robots, objects or images; every other package may import
 it.  It imports nothing from kbtool but :mod:`kbtool.errors`, and this package
