@@ -56,3 +56,15 @@ def test_dask_two_workers_equal_serial_byte_for_byte(kitchen_kb, tmp_path, frame
         outs[name] = out
     for f in ("results.json", "results_bop.csv"):
         assert (outs["dask"] / f).read_bytes() == (outs["serial"] / f).read_bytes()
+
+
+def test_frame_seed_uses_the_seed_whole_and_refuses_one_out_of_range():
+    import pytest
+
+    from kbtool.errors import UsageError
+
+    assert frame_seed(0, 48, 3) == [0, 48, 3]  # the same entropy as before for seeds < 2**32
+    assert frame_seed(2**32 - 1, None, 0) == [2**32 - 1, 0xFFFFFFFF, 0]
+    for bad in (-1, 2**32):
+        with pytest.raises(UsageError):
+            frame_seed(bad, 48, 3)

@@ -28,6 +28,7 @@ import numpy as np
 
 from kbtool.errors import KbError, UsageError
 from kbtool.io.atomic_write import write_bytes_atomic
+from kbtool.io.seed import check_seed
 from kbtool.knowledge.knowledge_base import load_knowledge
 from kbtool.reports.overlays import overlay
 from kbtool.reports.plots import likelihood_plot
@@ -44,11 +45,18 @@ _RECOGNIZERS: dict[str, Any] = {}
 
 
 def frame_seed(seed: int, scene_id: int | None, im_id: int | None) -> list[int]:
-    """The seed of one frame (or, with ``im_id=None``, one sequence): SeedSequence entropy."""
-    parts = [int(seed), -1 if scene_id is None else int(scene_id)]
+    """The seed of one frame (or, with ``im_id=None``, one sequence): SeedSequence entropy.
+
+    The seed is used whole (it is checked to be 0 .. 2**32 - 1 where it is
+    given, see :mod:`kbtool.io.seed`); ``scene_id=None`` is the word 0xFFFFFFFF.
+
+    Raises:
+        UsageError: ``seed`` out of range.
+    """
+    ids = [-1 if scene_id is None else int(scene_id)]
     if im_id is not None:
-        parts.append(int(im_id))
-    return [p & 0xFFFFFFFF for p in parts]
+        ids.append(int(im_id))
+    return [check_seed(seed), *(p & 0xFFFFFFFF for p in ids)]
 
 
 @dataclass(frozen=True)
