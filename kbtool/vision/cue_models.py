@@ -13,6 +13,7 @@ from kbtool.knowledge.histogram_io import condition_values
 from kbtool.knowledge.knowledge_base import KnowledgeBase
 from kbtool.knowledge.schema.visual import ColorCue, EdgeCue, ShapeCue
 from kbtool.vision.color_cue import SILHOUETTE_SAMPLES, ColorModel
+from kbtool.vision.even_samples import even_surface_samples
 from kbtool.vision.model_cache import cached
 from kbtool.vision.sample_visibility import SampleVisibility, samples_for_state
 from kbtool.vision.shape_cue import DistanceField
@@ -102,9 +103,28 @@ def _distance_field(mesh, margin: float) -> DistanceField:
         return {"origin": f.origin, "step": np.asarray(f.step), "dist": f.dist, "normal": f.normal}
 
     t = cached(
-        "distance_field", mesh, {"margin": margin}, ("origin", "step", "dist", "normal"), build
+        "distance_field",
+        mesh,
+        {"margin": margin},
+        ("origin", "step", "dist", "normal"),
+        build,
+        check=distance_field_problem,
     )
     return DistanceField(t["origin"], float(t["step"]), t["dist"], t["normal"])
+
+
+def distance_field_problem(t: dict[str, np.ndarray]) -> str | None:
+    """What makes cached distance-field arrays unusable, or None (see DistanceField's shapes)."""
+    origin, step, dist, normal = t["origin"], t["step"], t["dist"], t["normal"]
+    if origin.shape != (3,) or step.shape != ():
+        return f"origin has shape {origin.shape} and step {step.shape}, not (3,) and ()"
+    if not float(step) > 0:
+        return f"step is {float(step)}, not > 0"
+    if dist.dtype != np.float32 or normal.dtype != np.float32:
+        return f"dist and normal are {dist.dtype} and {normal.dtype}, not float32"
+    if dist.ndim != 3 or min(dist.shape) < 2 or normal.shape != dist.shape + (3,):
+        return f"dist {dist.shape} and normal {normal.shape} are not (X, Y, Z) and (X, Y, Z, 3)"
+    return None
 
 
 def _edges(mesh, feature_angle: float) -> tuple[np.ndarray, np.ndarray]:
@@ -114,8 +134,23 @@ def _edges(mesh, feature_angle: float) -> tuple[np.ndarray, np.ndarray]:
         segs, normals = auto_edges_with_normals(mesh, feature_angle)
         return {"segments": segs, "normals": normals}
 
-    t = cached("edges", mesh, {"feature_angle": feature_angle}, ("segments", "normals"), build)
+    t = cached(
+        "edges",
+        mesh,
+        {"feature_angle": feature_angle},
+        ("segments", "normals"),
+        build,
+        check=edges_problem,
+    )
     return t["segments"], t["normals"]
+
+
+def edges_problem(t: dict[str, np.ndarray]) -> str | None:
+    """What makes cached edge arrays unusable, or None: (S, 6) segments, (S, 2, 3) normals."""
+    segs, normals = t["segments"], t["normals"]
+    if segs.ndim != 2 or segs.shape[1:] != (6,) or normals.shape != (len(segs), 2, 3):
+        return f"segments {segs.shape} and normals {normals.shape} are not (S, 6) and (S, 2, 3)"
+    return None
 
 
 def build_models(
@@ -173,10 +208,8 @@ def build_models(
     radius = float(np.max(np.linalg.norm(np.asarray(mesh.vertices), axis=1)))
     samples, sample_normals = np.zeros((0, 3)), np.zeros((0, 3))
     if shape is not None or (color is not None and color.window == "silhouette"):
-        import trimesh
-
         # evenly spread (blue-noise) samples: a seeded draw, the same every run
-        samples, face = trimesh.sample.sample_surface_even(mesh, SILHOUETTE_SAMPLES, seed=0)
+        samples, face = even_surface_samples(mesh, SILHOUETTE_SAMPLES, seed=0)
         sample_normals = np.asarray(mesh.face_normals)[face]
         # a state without yaw scores only the parts that look the same at every heading
         samples, sample_normals = samples_for_state(
