@@ -73,3 +73,31 @@ def test_issue12_item9_odd_condition_names_are_refused_before_any_write(kitchen_
             )
         assert e.value.code == "bad-name" and e.value.path == cup
     assert sorted(p.name for p in kitchen_copy.rglob("*")) == before
+
+
+def test_lock_refuses_symlinked_object_lock(kitchen_copy, tmp_path):
+    """objects/.cup.yaml.lock linking outside the root: refused, nothing created there."""
+    import numpy as np
+    import pytest
+
+    from kbtool.errors import WriteError
+    from kbtool.knowledge.histogram_store import store_condition
+    from kbtool.knowledge.schema.state import Provenance
+    from kbtool.knowledge.schema.visual import HistogramLayout
+
+    cup = kitchen_copy / "objects" / "cup.yaml"
+    before = cup.read_bytes()
+    (kitchen_copy / "objects" / ".cup.yaml.lock").symlink_to(tmp_path / "planted")
+    with pytest.raises(WriteError) as e:
+        store_condition(
+            cup,
+            "evening",
+            HistogramLayout(),
+            np.ones(HistogramLayout().size()) / HistogramLayout().size(),
+            Provenance(date="2026-01-01T00:00:00Z"),
+            0.9,
+            kitchen_copy,
+            lock_root=kitchen_copy,
+        )
+    assert e.value.code == "lock-symlink" and e.value.path.name == ".cup.yaml.lock"
+    assert not (tmp_path / "planted").exists() and cup.read_bytes() == before

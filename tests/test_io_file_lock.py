@@ -63,3 +63,52 @@ def test_unwritable_folder_is_a_write_error(tmp_path):
         assert e.value.code == "lock-failed"
     finally:
         ro.chmod(0o700)
+
+
+def test_lock_refuses_symlinked_lock_file_outside_root(tmp_path):
+    # a knowledge folder (a git checkout can hold links) whose lock file links outside
+    # the root made `recognize --update` create the file wherever it pointed
+    root, outside = tmp_path / "kb", tmp_path / "outside"
+    (root / "state").mkdir(parents=True)
+    outside.mkdir()
+    lock = lock_path(root / "state" / "world_state.yaml")
+    lock.symlink_to(outside / "nologin")
+    with pytest.raises(WriteError) as e:
+        with file_lock(root / "state" / "world_state.yaml", root=root):
+            pass
+    assert e.value.code == "lock-symlink" and e.value.path == lock.absolute()
+    assert "symbolic link" in str(e.value) and not (outside / "nologin").exists()
+    # without a root (the target's own folder) the link is refused just the same
+    with pytest.raises(WriteError, match="symbolic link"):
+        with file_lock(root / "state" / "world_state.yaml"):
+            pass
+    assert list(outside.iterdir()) == []
+
+
+def test_lock_refuses_a_folder_that_leaves_the_root(tmp_path):
+    from kbtool.errors import PathEscapeError
+
+    root, outside = tmp_path / "kb", tmp_path / "outside"
+    root.mkdir()
+    outside.mkdir()
+    (root / "objects").symlink_to(outside, target_is_directory=True)
+    with pytest.raises(PathEscapeError) as e:
+        with file_lock(root / "objects" / "cup.yaml", root=root):
+            pass
+    assert e.value.path is not None and list(outside.iterdir()) == []
+
+
+def test_lock_creates_missing_folders_inside_the_root(tmp_path):
+    root = tmp_path / "kb"
+    root.mkdir()
+    with file_lock(root / "state" / "deep" / "w.yaml", root=root) as lock:
+        assert lock.is_file() and not lock.is_symlink()
+
+
+def test_lock_refuses_a_fifo_as_lock_file(tmp_path):
+    import os
+
+    os.mkfifo(lock_path(tmp_path / "w.yaml"))
+    with pytest.raises(WriteError, match="not a regular file"):
+        with file_lock(tmp_path / "w.yaml", root=tmp_path, timeout=0.1):
+            pass

@@ -128,3 +128,31 @@ def test_record_turns_recognition_results_into_stamped_entries(tmp_path):
     assert entry.std == pytest.approx([0.002, 0.003, 0.01])
     assert again.robot.base.xyz == pytest.approx([0.1, 0.0, 0.6])
     assert record(path, "kitchen").instances.keys() == {"cup"}  # nothing new: kept
+
+
+def test_lock_refuses_symlinked_world_state_lock(kitchen_copy, tmp_path):
+    """`recognize --update` with state/.world_state.yaml.lock linking outside the root."""
+    from types import SimpleNamespace
+
+    import numpy as np
+
+    from kbtool.geometry.transforms import make_transform
+    from kbtool.knowledge.knowledge_base import load_knowledge
+    from kbtool.tasks.recognize_set import _update_world_state
+
+    kb = load_knowledge(kitchen_copy)
+    assert kb.world_state_path is not None and kb.write_root == kitchen_copy
+    kb.world_state_path.parent.mkdir(exist_ok=True)
+    lock = kb.world_state_path.parent / f".{kb.world_state_path.name}.lock"
+    lock.symlink_to(tmp_path / "nologin")
+    cup = SimpleNamespace(
+        instance="cup",
+        recognized=True,
+        T_world_object=make_transform(None, [0.9, 0.6, 0.9]),
+        std=np.full(6, 0.01),
+        top_weight=0.1,
+    )
+    with pytest.raises(WriteError) as e:
+        _update_world_state(kb, [SimpleNamespace(objects=[cup], localization=[])])
+    assert e.value.code == "lock-symlink" and str(lock.name) in str(e.value)
+    assert not (tmp_path / "nologin").exists() and not kb.world_state_path.exists()

@@ -6,14 +6,22 @@ instead of overwriting it.  The lock file ``.<name>.lock`` sits next to the
 target and is left in place (removing it would race with a waiting process);
 the kernel releases the lock when the holder exits, even on SIGKILL.
 
+The lock file is opened inside a root folder (the knowledge root, or the
+target's own folder): every folder from the root down is opened with
+``O_NOFOLLOW`` relative to the one above (``openat``), and the lock file itself
+with ``O_NOFOLLOW``, so a symbolic link planted as the lock file (or swapped in
+for a folder) is refused and no file is ever created outside the root.
+
 The lock is re-entrant within one process (``flock`` locks held through two
 descriptors of one process would otherwise deadlock each other).
 """
 
 from __future__ import annotations
 
+import errno
 import fcntl
 import os
+import stat
 import threading
 import time
 from collections.abc import Iterator
@@ -21,6 +29,7 @@ from contextlib import contextmanager
 from pathlib import Path
 
 from kbtool.errors import WriteError
+from kbtool.io.confine import confine
 
 #: Seconds :func:`file_lock` waits for another process by default.
 DEFAULT_TIMEOUT = 60.0
@@ -34,21 +43,100 @@ def lock_path(target: Path) -> Path:
     return target.parent / f".{target.name}.lock"
 
 
+_DIR_FLAGS = os.O_RDONLY | os.O_DIRECTORY | os.O_CLOEXEC
+_LOCK_FLAGS = os.O_RDWR | os.O_CREAT | os.O_NOFOLLOW | os.O_NONBLOCK | os.O_CLOEXEC
+
+
+def _lock_error(lock: Path, e: OSError, name: str = "") -> WriteError:
+    if e.errno == errno.ELOOP:
+        what = f"the lock file '{lock.name}'" if name in ("", lock.name) else f"folder '{name}'"
+        return WriteError(
+            f"{what} is a symbolic link; kbtool does not follow it for its lock file",
+            path=lock,
+            code="lock-symlink",
+            hint="remove the link: kbtool creates its lock files itself",
+        )
+    return WriteError(
+        f"cannot create the lock file '{lock.name}': {e.strerror}",
+        path=lock,
+        code="lock-failed",
+        hint="check that the folder is writable",
+    )
+
+
+def open_lock_file(lock: Path, root: Path) -> int:
+    """Open (create) the lock file ``lock`` inside ``root`` without following any link.
+
+    The folders from ``root`` down to the lock's are opened one by one with
+    ``O_NOFOLLOW`` (created when missing), then the lock file itself, so
+    nothing is created or opened outside ``root``.
+
+    Args:
+        lock: the lock file's path.
+        root: the folder it must stay in (it must exist).
+
+    Returns:
+        A read-write descriptor of the lock file (close-on-exec).
+
+    Raises:
+        PathEscapeError: the lock's folder resolves outside ``root``.
+        WriteError: the lock file is a symbolic link (``lock-symlink``), not a
+            regular file, or cannot be created (``lock-failed``).
+    """
+    real_root = Path(os.path.realpath(root))
+    parts = confine(lock.parent, root, what="lock folder").relative_to(real_root).parts
+    try:
+        fd = os.open(real_root, _DIR_FLAGS)
+    except OSError as e:
+        raise _lock_error(lock, e) from e
+    name = ""
+    try:
+        for name in parts:
+            try:
+                os.mkdir(name, 0o777, dir_fd=fd)
+            except FileExistsError:
+                pass
+            sub = os.open(name, _DIR_FLAGS | os.O_NOFOLLOW, dir_fd=fd)
+            os.close(fd)
+            fd = sub
+        name = lock.name
+        lock_fd = os.open(name, _LOCK_FLAGS, 0o666, dir_fd=fd)
+    except OSError as e:
+        raise _lock_error(lock, e, name) from e
+    finally:
+        os.close(fd)
+    if not stat.S_ISREG(os.fstat(lock_fd).st_mode):
+        os.close(lock_fd)
+        raise WriteError(
+            f"the lock file '{lock.name}' is not a regular file",
+            path=lock,
+            code="lock-failed",
+            hint="remove it: kbtool creates its lock files itself",
+        )
+    return lock_fd
+
+
 @contextmanager
-def file_lock(target: Path, *, timeout: float = DEFAULT_TIMEOUT) -> Iterator[Path]:
+def file_lock(
+    target: Path, *, root: Path | None = None, timeout: float = DEFAULT_TIMEOUT
+) -> Iterator[Path]:
     """Hold an exclusive lock on ``target`` for the duration of the block.
 
     Args:
         target: the file to be read, merged and written (it need not exist;
             its folder is created).
+        root: the folder the lock file must stay in, e.g. the knowledge root
+            (None: the target's own folder, created if missing).
         timeout: seconds to wait for another holder before giving up.
 
     Yields:
         The lock file's path.
 
     Raises:
-        WriteError: the lock file cannot be created (``lock-failed``) or
-            another process held the lock for ``timeout`` seconds (``locked``).
+        PathEscapeError: the target's folder resolves outside ``root``.
+        WriteError: the lock file is a symbolic link (``lock-symlink``), cannot
+            be created (``lock-failed``), or another process held the lock for
+            ``timeout`` seconds (``locked``).
     """
     lock = lock_path(Path(target)).absolute()
     with _guard:
@@ -61,16 +149,12 @@ def file_lock(target: Path, *, timeout: float = DEFAULT_TIMEOUT) -> Iterator[Pat
         finally:
             _release(lock)
         return
-    try:
-        lock.parent.mkdir(parents=True, exist_ok=True)
-        fd = os.open(lock, os.O_RDWR | os.O_CREAT | getattr(os, "O_CLOEXEC", 0), 0o666)
-    except OSError as e:
-        raise WriteError(
-            f"cannot create the lock file '{lock.name}': {e.strerror}",
-            path=lock,
-            code="lock-failed",
-            hint="check that the folder is writable",
-        ) from e
+    if root is None:
+        try:
+            lock.parent.mkdir(parents=True, exist_ok=True)
+        except OSError as e:
+            raise _lock_error(lock, e) from e
+    fd = open_lock_file(lock, lock.parent if root is None else Path(root))
     deadline = time.monotonic() + timeout
     while True:
         try:
@@ -105,4 +189,4 @@ def _release(lock: Path) -> None:
     os.close(fd)
 
 
-__all__ = ["DEFAULT_TIMEOUT", "file_lock", "lock_path"]
+__all__ = ["DEFAULT_TIMEOUT", "file_lock", "lock_path", "open_lock_file"]

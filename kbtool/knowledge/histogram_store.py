@@ -81,6 +81,8 @@ def store_condition(
     provenance: Provenance,
     separability: float | None,
     root: Path,
+    *,
+    lock_root: Path | None = None,
 ) -> StoredCondition:
     """Write a learned histogram and reference it from the object file.
 
@@ -92,8 +94,12 @@ def store_condition(
         provenance: where it came from.
         separability: object-vs-background Bhattacharyya distance.
         root: the knowledge root (for the schema modeline).
+        lock_root: the folder the lock file must stay in (the knowledge root,
+            :attr:`~kbtool.knowledge.knowledge_base.KnowledgeBase.write_root`;
+            None: the object file's folder).
 
     Raises:
+        PathEscapeError: the object file's folder resolves outside ``lock_root``.
         UsageError: the condition is not a plain name (``bad-name``), is written
             inline, or the object's colour cue
             is in flow style (it cannot be edited without rewriting it).
@@ -108,7 +114,7 @@ def store_condition(
             code="bad-name",
             hint="use 1-64 letters, digits, '_' or '-', starting with a letter or '_'",
         )
-    with file_lock(object_path):  # read, edit and write the object file as one step
+    with file_lock(object_path, root=lock_root):  # read, edit and write the object file as one step
         return _store_condition(
             object_path, condition, layout, values, provenance, separability, root
         )

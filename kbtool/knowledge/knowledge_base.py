@@ -98,6 +98,15 @@ class KnowledgeBase:
         )
 
     @property
+    def write_root(self) -> Path | None:
+        """The folder kbtool's lock files for this knowledge must stay in.
+
+        The root, or None when files outside it were accepted (``allow_outside``):
+        then each lock stays in its own file's folder.
+        """
+        return None if self.allow_outside else self.root
+
+    @property
     def poses(self) -> WorldPoses:
         """Every instance's world pose, as one immutable value."""
         return WorldPoses({n: e.T_world_object for n, e in self.instances.items()})

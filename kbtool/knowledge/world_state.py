@@ -65,6 +65,8 @@ def update_world_state(
     environment: str,
     instances: Mapping[str, InstanceState] | None = None,
     robot: RobotState | None = None,
+    *,
+    root: Path | None = None,
 ) -> WorldState:
     """Merge new poses into the world state file and write it atomically.
 
@@ -78,6 +80,8 @@ def update_world_state(
         environment: the environment's name.
         instances: instance name -> new state.
         robot: the robot's new base pose, if it was localised.
+        root: the folder the lock file must stay in (the knowledge root; None:
+            the file's own folder).
 
     Returns:
         The state written.
@@ -87,7 +91,7 @@ def update_world_state(
         WriteError: the file cannot be written, or another process kept it
             locked (it is left untouched).
     """
-    with file_lock(path):
+    with file_lock(path, root=root):
         state = read_world_state(path) or WorldState(kind="world_state", environment=environment)
         merged = dict(state.instances)
         merged.update(instances or {})
@@ -124,6 +128,7 @@ def record(
     T_world_base: np.ndarray | None = None,
     *,
     source: str = "recognize",
+    root: Path | None = None,
 ) -> WorldState:
     """Record recognised poses (and the localised robot base) in the world state, stamped now.
 
@@ -136,6 +141,7 @@ def record(
         objects: instance name -> what recognition found.
         T_world_base: (4, 4) the robot base pose [m], if it was localised.
         source: who found the poses.
+        root: the folder the lock file must stay in (the knowledge root).
 
     Raises:
         KnowledgeError: the existing file is invalid (it is left untouched).
@@ -157,4 +163,4 @@ def record(
         if T_world_base is None
         else RobotState(base=Pose.from_matrix(T_world_base), source=source, stamp=stamp)
     )
-    return update_world_state(path, environment, instances, robot)
+    return update_world_state(path, environment, instances, robot, root=root)

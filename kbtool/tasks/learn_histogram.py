@@ -200,7 +200,14 @@ def learn_histogram(
     stamp = _dt.datetime.now(_dt.UTC).replace(microsecond=0).isoformat().replace("+00:00", "Z")
     prov = Provenance(date=stamp, images=images, region=region)
     stored = store_condition(
-        entry.path, condition, layout, learned.values, prov, round(learned.separability, 4), kb.root
+        entry.path,
+        condition,
+        layout,
+        learned.values,
+        prov,
+        round(learned.separability, 4),
+        kb.root,
+        lock_root=kb.write_root,
     )
     warnings = []
     if learned.separability < SEPARABILITY_WARNING:

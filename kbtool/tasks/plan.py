@@ -138,7 +138,12 @@ def recognise_before_planning(
     movable = [n for n in names if kb.instance(n).mobility == "movable"]  # fixed: no state
     if update and movable:
         assert kb.world_state_path is not None
-        record(kb.world_state_path, kb.environment.name, {n: by_name[n] for n in movable})
+        record(
+            kb.world_state_path,
+            kb.environment.name,
+            {n: by_name[n] for n in movable},
+            root=kb.write_root,
+        )
     return found
 
 

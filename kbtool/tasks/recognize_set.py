@@ -184,5 +184,5 @@ def _update_world_state(kb: KnowledgeBase, frames: list[FrameResult]) -> list[st
     if not latest and base is None:
         return []
     assert kb.world_state_path is not None
-    record(kb.world_state_path, kb.environment.name, latest, base)
+    record(kb.world_state_path, kb.environment.name, latest, base, root=kb.write_root)
     return sorted(latest) + (["robot"] if base is not None else [])
