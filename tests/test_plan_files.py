@@ -110,3 +110,27 @@ def test_any_text_is_a_trajectory_or_a_located_error(tmp_path, text):
         assert e.path == p and e.line is not None
     else:
         assert np.all(np.isfinite(q)) and np.all(np.diff(t) >= 0) and q.shape[1] == 7 + len(names)
+
+
+@pytest.mark.parametrize(
+    "robot", ["../../../../tmp/evil", "/etc/evil", "a/b", "..", "kb\\humanoid", "", "x" * 65]
+)
+def test_viewer_refuses_plan_robot_that_is_a_path(plan_copy, tmp_path, robot):
+    """plan.json's robot is joined into robots/<robot>.yaml: only a plain name is accepted."""
+    from typer.testing import CliRunner
+
+    from kbtool.cli.app import app
+
+    evil = tmp_path / "evil.yaml"
+    evil.write_text("name: evil\n")
+    data = json.loads((plan_copy / "plan.json").read_text())
+    data["robot"] = robot
+    (plan_copy / "plan.json").write_text(json.dumps(data, indent=1))
+    with pytest.raises(InputFileError) as e:
+        read_plan(plan_copy)
+    assert e.value.key == "robot" and e.value.line is not None
+    assert "not a plain profile name" in str(e.value)
+    page = tmp_path / "p.html"
+    r = CliRunner().invoke(app, ["view", "--plan", str(plan_copy), "--export", str(page)])
+    assert r.exit_code == 1 and f"plan.json:{e.value.line}:" in r.stderr, r.output
+    assert "Traceback" not in r.output and not page.exists()

@@ -130,3 +130,107 @@ def test_bad_particle_dumps(tmp_path):
 def test_frame_camera_fov():
     cam = FrameCamera(np.eye(4), np.diag([500.0, 500.0, 1.0]), 640, 480)
     assert cam.fov == pytest.approx(2 * np.arctan(240 / 500))
+
+
+def _declaring_dump(path, shape, body=b"\0" * 4096):
+    """An .npz whose positions header declares ``shape`` float64 but holds only ``body``."""
+    import io
+    import zipfile
+
+    head = io.BytesIO()
+    np.lib.format.write_array_header_1_0(
+        head, {"descr": "<f8", "fortran_order": False, "shape": shape}
+    )
+    with zipfile.ZipFile(path, "w", zipfile.ZIP_DEFLATED) as z:
+        z.writestr("cup/positions.npy", head.getvalue() + body)
+        w = io.BytesIO()
+        np.lib.format.write_array(w, np.ones(3))
+        z.writestr("cup/weights.npy", w.getvalue())
+
+
+def test_viewer_refuses_oversized_particle_dump(tmp_path):
+    """A small dump declaring (1e8, 3) float64 positions (2.4 GB) is refused from its header."""
+    import time
+    import tracemalloc
+
+    from kbtool.errors import FileTooLargeError
+    from kbtool.viewer.recognition_scene import MAX_PARTICLE_DUMP_ARRAY_BYTES
+
+    p = tmp_path / "000000.npz"
+    _declaring_dump(p, (100_000_000, 3))
+    tracemalloc.start()
+    t0 = time.perf_counter()
+    with pytest.raises(FileTooLargeError) as e:
+        read_particle_dump(p)
+    peak = tracemalloc.get_traced_memory()[1]
+    tracemalloc.stop()
+    assert time.perf_counter() - t0 < 2 and peak < 20_000_000
+    assert e.value.key == "cup/positions" and e.value.path == p
+    assert f"at most {MAX_PARTICLE_DUMP_ARRAY_BYTES / 1e6:.3g} MB" in str(e.value)
+    assert "(100000000, 3)" in str(e.value)
+
+
+def test_a_dump_shorter_than_its_header_is_located(tmp_path):
+    p = tmp_path / "d.npz"
+    _declaring_dump(p, (3, 3), body=b"\0" * 16)
+    with pytest.raises(InputFileError, match="cannot read the particle dump") as e:
+        read_particle_dump(p)
+    assert e.value.path == p
+
+
+def test_a_dump_of_strings_is_located(tmp_path):
+    p = tmp_path / "d.npz"
+    np.savez(p, **{"cup/positions": np.array([["a", "b", "c"]]), "cup/weights": np.ones(1)})
+    with pytest.raises(InputFileError, match="not real numbers") as e:
+        read_particle_dump(p)
+    assert e.value.key == "cup/positions"
+
+
+@pytest.fixture(scope="module")
+def good_dump_bytes():
+    import io
+
+    buf = io.BytesIO()
+    np.savez_compressed(
+        buf,
+        **{
+            "cup/positions": np.zeros((20, 3)),
+            "cup/weights": np.full(20, 0.05),
+            "feature_points": np.ones((4, 3)),
+        },
+    )
+    return buf.getvalue()
+
+
+def test_fuzz_particle_dump_reader(good_dump_bytes, tmp_path_factory):
+    """Mutated dumps: a result or a located InputFileError, never anything else."""
+    from hypothesis import HealthCheck, given, settings
+    from hypothesis import strategies as st
+
+    folder = tmp_path_factory.mktemp("fuzz")
+
+    @settings(max_examples=300, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+    @given(
+        st.lists(
+            st.tuples(st.integers(0, len(good_dump_bytes) - 1), st.integers(0, 255)),
+            max_size=8,
+        ),
+        st.integers(0, len(good_dump_bytes)),
+    )
+    def check(flips, cut):
+        data = bytearray(good_dump_bytes[:cut] if cut > 20 else good_dump_bytes)
+        for i, b in flips:
+            if i < len(data):
+                data[i] = b
+        p = folder / "d.npz"
+        p.write_bytes(bytes(data))
+        try:
+            particles, pts = read_particle_dump(p)
+        except InputFileError as e:
+            assert e.path == p
+            return
+        for pos, w in particles.values():
+            assert pos.ndim == 2 and pos.shape[1] == 3 and np.isfinite(pos).all()
+            assert w.shape == (len(pos),)
+
+    check()

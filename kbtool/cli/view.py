@@ -60,7 +60,10 @@ def view_command(
     def ready(url: str) -> None:
         typer.echo(f"kbtool view: open {url} (Ctrl-C to stop)")
 
-    result = run_view(request, ready=ready if fmt is Format.text else None)
+    def warn(text: str) -> None:
+        typer.echo(f"kbtool: warning: {text}", err=True)
+
+    result = run_view(request, ready=ready if fmt is Format.text else None, warn=warn)
     if fmt is Format.json:
         echo_json(result.model_dump(mode="json"))
     elif result.exported is not None:

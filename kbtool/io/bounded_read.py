@@ -187,7 +187,13 @@ def read_bytes_bounded(
     """
     with open_regular(path, max_bytes=max_bytes, follow_symlinks=follow_symlinks, what=what) as fh:
         try:
-            data = fh.read(max_bytes + 1)
+            # ask for the file's size (+1 to see growth), not the cap: read(n)
+            # allocates n bytes up front, 256 MB for a 14 MB file under a 256 MB cap
+            limit = max_bytes + 1
+            first = min(os.fstat(fh.fileno()).st_size + 1, limit)
+            data = fh.read(first)
+            if len(data) == first < limit:  # it grew while read: the rest, up to the cap
+                data += fh.read(limit - first)
         except OSError as e:
             raise os_error(e, path, what) from e
     if len(data) > max_bytes:

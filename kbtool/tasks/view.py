@@ -19,6 +19,7 @@ from kbtool.knowledge.robot_loading import load_robot
 from kbtool.planning.robot_model import load_robot_model
 from kbtool.sensors.image_sets import FrameError, open_image_set
 from kbtool.viewer.environment_scene import environment_primitives
+from kbtool.viewer.listen_address import check_listen_address
 from kbtool.viewer.plan_files import read_plan
 from kbtool.viewer.plan_scene import plan_scene
 from kbtool.viewer.primitives import ViewerScene
@@ -61,6 +62,7 @@ class ViewResult(BaseModel):
         frames: recognition frames shown.
         exported: the page written, or None.
         url: the server's address, or None.
+        warnings: what the user should know (a bind other machines can reach).
     """
 
     model_config = ConfigDict(extra="forbid")
@@ -70,6 +72,7 @@ class ViewResult(BaseModel):
     frames: int
     exported: Path | None = None
     url: str | None = None
+    warnings: list[str] = Field(default_factory=list)
 
 
 def _robot_profile(request: ViewRequest, robot_name: str) -> Path:
@@ -136,19 +139,33 @@ def run_view(
     *,
     ready: Callable[[str], None] | None = None,
     stop: threading.Event | None = None,
+    warn: Callable[[str], None] | None = None,
 ) -> ViewResult:
     """Build the scene, then write the page (``export``) or serve until ``stop`` is set.
+
+    The listening address is checked first (before the scene is built), so a
+    bad ``--host`` or ``--port`` fails within a second.
 
     Args:
         request: what to show.
         ready: called with the URL once the server listens.
         stop: set it to stop serving (None: until KeyboardInterrupt).
+        warn: called with each warning before serving (a non-loopback bind).
+
+    Raises:
+        UsageError: an empty or foreign ``host``, a port in use or privileged
+            (checked before anything is read).
     """
+    address = (
+        None if request.export is not None else check_listen_address(request.host, request.port)
+    )
+    warnings = [address.warning] if address is not None and address.warning else []
     scene = build_view_scene(request)
     result = ViewResult(
         primitives=len(scene.primitives),
         samples=0 if scene.times is None else len(scene.times),
         frames=len(scene.frames),
+        warnings=warnings,
     )
     if request.export is not None:
         export_html(scene, request.export)
@@ -161,6 +178,10 @@ def run_view(
         if ready is not None:
             ready(url)
 
-    serve(scene, request.host, request.port, stop=stop, ready=_ready)
+    assert address is not None
+    for w in warnings:
+        if warn is not None:
+            warn(w)
+    serve(scene, address.host, request.port, stop=stop, ready=_ready, loopback=address.loopback)
     result.url = urls[0] if urls else None
     return result

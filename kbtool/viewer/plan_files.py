@@ -2,7 +2,9 @@
 
 Every problem is a located :class:`~kbtool.errors.InputFileError` (file, line,
 column of the offending cell); non-finite numbers are refused.  Files are read
-with a size cap.
+with a size cap.  The plan's ``robot`` must be a plain profile name (it names
+``robots/<robot>.yaml``): a plan folder from someone else cannot make the viewer
+load a YAML file from anywhere else.
 """
 
 from __future__ import annotations
@@ -13,9 +15,11 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
+from pydantic import TypeAdapter, ValidationError
 
 from kbtool.errors import InputFileError
 from kbtool.io.bounded_read import read_text_bounded
+from kbtool.knowledge.schema.base import Name
 
 #: Largest plan.json / trajectory.csv kbtool reads [bytes].
 MAX_PLAN_BYTES = 64_000_000
@@ -80,10 +84,40 @@ def _matrix(value: object, path: Path, key: str) -> np.ndarray:
     return T
 
 
-def read_plan_json(path: Path) -> dict:
-    """The plan.json data, checked for the fields the viewer uses."""
+_NAME = TypeAdapter(Name)
+
+
+def _check_robot_name(data: dict, text: str, path: Path) -> None:
+    """``robot`` must be a profile name: letters, digits, '_' and '-' (no '/', no '..')."""
+    robot = data["robot"]
     try:
-        data = json.loads(_read_text(path), parse_constant=_no_constant)
+        _NAME.validate_python(robot)
+    except ValidationError as e:
+        at = text.find('"robot"')
+        line = text.count("\n", 0, at) + 1 if at >= 0 else None
+        column = at - (text.rfind("\n", 0, at) + 1) + 1 if at >= 0 else None
+        raise InputFileError(
+            f"robot '{robot[:60]}' is not a plain profile name",
+            path=path,
+            line=line,
+            column=column,
+            key="robot",
+            expected="1-64 letters, digits, '_' or '-', starting with a letter or '_'",
+            hint="kbtool plan writes its robot profile's name here (robots/<robot>.yaml); "
+            "this plan was edited or not written by kbtool plan",
+        ) from e
+
+
+def read_plan_json(path: Path) -> dict:
+    """The plan.json data, checked for the fields the viewer uses.
+
+    Raises:
+        InputFileError: not JSON, not a plan, a field missing or of the wrong
+            type, or a ``robot`` that is not a plain profile name (located).
+    """
+    text = _read_text(path)
+    try:
+        data = json.loads(text, parse_constant=_no_constant)
     except json.JSONDecodeError as e:
         raise InputFileError(f"not JSON: {e.msg}", path=path, line=e.lineno, column=e.colno) from e
     except ValueError as e:
@@ -95,6 +129,7 @@ def read_plan_json(path: Path) -> dict:
     for k in ("robot", "instance", "motion", "hand"):
         if not isinstance(data.get(k), str):
             raise InputFileError("missing or not a string", path=path, key=k)
+    _check_robot_name(data, text, path)
     if not isinstance(data.get("keyframes"), list):
         raise InputFileError("missing or not a list", path=path, key="keyframes")
     return data

@@ -9,7 +9,6 @@ those files; world frame [m].
 
 from __future__ import annotations
 
-import io
 import math
 from dataclasses import dataclass, field, replace
 from pathlib import Path
@@ -21,12 +20,17 @@ from kbtool.errors import InputFileError
 from kbtool.io.bounded_read import read_bytes_bounded
 from kbtool.io.json_file import read_json
 from kbtool.io.limits import DEFAULT_LIMITS
+from kbtool.io.npz_file import read_npz_bounded
 from kbtool.knowledge.knowledge_base import KnowledgeBase
 from kbtool.viewer.environment_scene import srgb, transform_points
 from kbtool.viewer.primitives import Frustum, Label, Mesh, Points, ViewerScene
 
 #: Largest results.json / particle dump kbtool reads [bytes].
 MAX_RESULTS_BYTES = 256_000_000
+
+#: Most the arrays of one particle dump may take once decompressed, read from
+#: their ``.npy`` headers before decompressing [bytes] (2.7 million 3D points).
+MAX_PARTICLE_DUMP_ARRAY_BYTES = 64_000_000
 
 #: Widest camera image shown in a frustum [px] (larger ones are subsampled).
 MAX_IMAGE_WIDTH = 320
@@ -87,30 +91,37 @@ def _finite(value: Any, shape: tuple[int, ...], path: Path, key: str) -> np.ndar
     return a
 
 
+def _real(a: np.ndarray | None, path: Path, key: str) -> np.ndarray | None:
+    if a is not None and a.dtype.kind not in "biuf":
+        raise InputFileError(
+            f"'{key}' holds {a.dtype} values, not real numbers", path=path, key=key
+        )
+    return a
+
+
 def read_particle_dump(path: Path) -> tuple[dict[str, tuple[np.ndarray, np.ndarray]], Any]:
     """``(instance -> (positions, weights), feature_points or None)`` from a dump.
 
     Raises:
+        FileTooLargeError: the arrays would take over
+            :data:`MAX_PARTICLE_DUMP_ARRAY_BYTES` (from the headers, before decompressing).
         InputFileError: unreadable, or arrays of the wrong shape or not finite.
     """
     data = read_bytes_bounded(path, MAX_RESULTS_BYTES, what="particle dump")
-    try:
-        with np.load(io.BytesIO(data), allow_pickle=False) as z:
-            arrays = {k: np.asarray(z[k]) for k in z.files}
-    except (OSError, ValueError, EOFError) as e:
-        raise InputFileError(f"cannot read the particle dump: {e}", path=path) from e
+    arrays = read_npz_bounded(data, path, MAX_PARTICLE_DUMP_ARRAY_BYTES, what="particle dump")
     out = {}
     for key, pos in arrays.items():
         if not key.endswith("/positions"):
             continue
         name = key[: -len("/positions")]
-        w = arrays.get(f"{name}/weights")
+        _real(pos, path, key)
+        w = _real(arrays.get(f"{name}/weights"), path, f"{name}/weights")
         if w is None or pos.ndim != 2 or pos.shape[1] != 3 or w.shape != (len(pos),):
             raise InputFileError("positions and weights do not match", path=path, key=name)
         if not (np.all(np.isfinite(pos)) and np.all(np.isfinite(w))):
             raise InputFileError("non-finite particles", path=path, key=name)
         out[name] = (pos.astype(float), w.astype(float))
-    pts = arrays.get("feature_points")
+    pts = _real(arrays.get("feature_points"), path, "feature_points")
     if pts is not None:
         if pts.ndim != 2 or pts.shape[1] != 3:
             raise InputFileError("feature_points is not (P, 3)", path=path, key="feature_points")

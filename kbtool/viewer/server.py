@@ -6,6 +6,10 @@ key-posture and frame selectors and runs until stopped; :func:`export_html`
 records the same scene (the trajectory played once) into one self-contained
 HTML file with viser's embedded client, which loads from ``file://`` and makes
 no network request.  viser is imported lazily (it starts no server on import).
+
+Every server is started behind :mod:`~kbtool.viewer.origin_guard` (requests
+and WebSocket handshakes with a foreign ``Origin`` or ``Host`` get HTTP 403);
+a viser whose start could not be guarded is stopped and refused.
 """
 
 from __future__ import annotations
@@ -21,8 +25,10 @@ from typing import Any
 
 import numpy as np
 
-from kbtool.errors import MissingExtraError
+from kbtool.errors import KbError, MissingExtraError, UsageError
 from kbtool.io.atomic_write import write_text_atomic
+from kbtool.viewer.listen_address import url_host
+from kbtool.viewer.origin_guard import guard_connections, server_names
 from kbtool.viewer.primitives import (
     Arrows,
     Frustum,
@@ -62,10 +68,39 @@ def _viser() -> Any:
     return viser
 
 
-def _new_server(host: str, port: int) -> Any:
+def _new_server(host: str, port: int, *, loopback: bool = True) -> Any:
+    """A viser server on ``host``:``port`` behind the Origin/Host guard.
+
+    Args:
+        host: interface to bind (checked beforehand, see
+            :func:`~kbtool.viewer.listen_address.check_listen_address`).
+        port: port (0: any free one).
+        loopback: whether ``host`` is loopback only (else the machine's host
+            name is accepted in ``Host`` too).
+
+    Raises:
+        UsageError: the port was taken between the check and the bind.
+        KbError: this viser could not be guarded (the server is stopped).
+    """
     viser = _viser()
-    with _quiet():
-        return viser.ViserServer(host=host, port=port, verbose=False)
+    with guard_connections(server_names(host, loopback)) as guard, _quiet():
+        server = viser.ViserServer(host=host, port=port, verbose=False)
+    if guard.serve_calls == 0:
+        _stop(server)
+        raise KbError(
+            f"kbtool view cannot check the Origin of connections with viser {viser.__version__}",
+            code="viewer-unguarded",
+            hint="install the viser version kbtool supports: pip install 'kbtool[viewer]'",
+        )
+    if port and server.get_port() != port:
+        _stop(server)
+        raise UsageError(
+            f"port {port} on {host} is in use",
+            key="--port",
+            code="bad-listen-address",
+            hint="pass another --port (--port 0 picks a free one)",
+        )
+    return server
 
 
 def _stop(server: Any) -> None:
@@ -226,12 +261,15 @@ def configure_view(server: Any, scene: ViewerScene) -> None:
     server.scene.add_grid("/floor", width=6.0, height=6.0, cell_size=0.25, section_size=1.0)
 
 
-def start_server(scene: ViewerScene, host: str = "127.0.0.1", port: int = 8080) -> Any:
+def start_server(
+    scene: ViewerScene, host: str = "127.0.0.1", port: int = 8080, *, loopback: bool = True
+) -> Any:
     """Start a viser server showing ``scene`` with its controls; returns ``(server, nodes)``.
 
-    ``port=0`` picks a free port (``server.get_port()`` tells which).
+    ``port=0`` picks a free port (``server.get_port()`` tells which).  ``loopback``
+    says whether ``host`` is loopback only (see :func:`_new_server`).
     """
-    server = _new_server(host, port)
+    server = _new_server(host, port, loopback=loopback)
     configure_view(server, scene)
     nodes = SceneNodes(server, scene)
     _add_controls(server, scene, nodes)
@@ -296,6 +334,8 @@ def serve(
     port: int = 8080,
     stop: threading.Event | None = None,
     ready: Any = None,
+    *,
+    loopback: bool = True,
 ) -> None:
     """Serve ``scene`` until ``stop`` is set (or KeyboardInterrupt).
 
@@ -305,9 +345,10 @@ def serve(
         port: port (0: any free one).
         stop: set it to stop the server.
         ready: called with the bound URL once the server listens.
+        loopback: whether ``host`` is loopback only.
     """
-    server, nodes = start_server(scene, host, port)
-    url = f"http://{host}:{server.get_port()}"
+    server, nodes = start_server(scene, host, port, loopback=loopback)
+    url = f"http://{url_host(host)}:{server.get_port()}"
     log.info("kbtool view at %s", url)
     if ready is not None:
         ready(url)
