@@ -71,7 +71,8 @@ def main(argv: list[str] | None = None) -> int:
     from kbtool.knowledge.knowledge_base import load_knowledge
     from kbtool.sensors.image_sets import open_image_set
     from kbtool.tasks import dask_cluster
-    from kbtool.tasks.recognize_batch import RecognitionJob, plan_chunks, run_dask, run_serial
+    from kbtool.tasks.recognize_batch import RecognitionJob, plan_chunks, run_serial
+    from kbtool.tasks.recognize_dask import run_dask
     from kbtool.vision.recognition import RecognitionOptions
 
     if args.untuned:
@@ -117,7 +118,8 @@ def main(argv: list[str] | None = None) -> int:
                 with Client(cluster) as c:
                     before = c.run(usage)
                 t = time.perf_counter()
-                got = frames_json(run_dask(wjob, chunks, scheduler=cluster.scheduler_address))
+                with Client(cluster) as c:  # the cluster's own credentials (mutual TLS)
+                    got = frames_json(run_dask(wjob, chunks, client=c))
                 times.append(time.perf_counter() - t)
                 with Client(cluster) as c:
                     after = c.run(usage)

@@ -1,4 +1,4 @@
-"""Options several commands share: the knowledge folder and the robot profile.
+"""Options several commands share: the knowledge folder, the robot profile, scale-out.
 
 The defaults name the repository's bundled kitchen and humanoid, relative to
 the current folder: they work when kbtool runs from a checkout of its
@@ -25,6 +25,22 @@ KbOption = Annotated[
 RobotOption = Annotated[
     Path,
     typer.Option("--robot", help="Robot profile (the default is relative to the current folder)."),
+]
+
+WorkersOption = Annotated[
+    int | None,
+    typer.Option(
+        min=1,
+        help="Run on a secured local Dask cluster of N processes "
+        "(at most 4 per core of this machine).",
+    ),
+]
+SchedulerOption = Annotated[
+    str | None,
+    typer.Option(
+        help="Run on the Dask cluster at tcp://HOST:PORT (or tls://HOST:PORT with "
+        "distributed's TLS settings)."
+    ),
 ]
 
 

@@ -10,7 +10,13 @@ from typing import TYPE_CHECKING, Annotated, cast
 import typer
 
 from kbtool.cli.numbers import parse_sigmas
-from kbtool.cli.options import DEFAULT_KB, KbOption, given_or_default
+from kbtool.cli.options import (
+    DEFAULT_KB,
+    KbOption,
+    SchedulerOption,
+    WorkersOption,
+    given_or_default,
+)
 from kbtool.cli.output import Format, echo_json, handle_errors, shown_path
 from kbtool.cli.progress import progress_bar
 from kbtool.errors import UsageError
@@ -143,12 +149,8 @@ def recognize_command(
     scenes: Annotated[
         str | None, typer.Option(help="BOP dataset: scene ids, e.g. 48,49 or 48-50.")
     ] = None,
-    workers: Annotated[
-        int | None, typer.Option(min=1, help="Run on a local Dask cluster of N processes.")
-    ] = None,
-    scheduler: Annotated[
-        str | None, typer.Option(help="Run on the Dask cluster at tcp://HOST:PORT.")
-    ] = None,
+    workers: WorkersOption = None,
+    scheduler: SchedulerOption = None,
     min_disparity: Annotated[
         int | None, typer.Option(min=0, help="Smallest stereo disparity searched (px).")
     ] = None,
@@ -169,12 +171,14 @@ def recognize_command(
     """
     from kbtool.knowledge.knowledge_base import load_knowledge
     from kbtool.knowledge.robot_loading import load_robot
+    from kbtool.tasks.dask_options import check_scale_out
     from kbtool.tasks.open_input import open_input
     from kbtool.tasks.recognize_set import default_landmarks, recognize_set
     from kbtool.vision.cue_models import CueOverrides
     from kbtool.vision.features import FeatureParams
     from kbtool.vision.recognition import RecognitionOptions
 
+    check_scale_out(workers, scheduler)  # before anything is read
     if frames not in ("auto", "independent", "sequence"):
         raise UsageError(
             f"--frames must be auto, independent or sequence, not '{frames}'", key="--frames"

@@ -11,7 +11,8 @@ gives the same numbers, and results are put back in chunk order.
 On a cluster every worker process builds the knowledge base and recogniser once
 (cached by the job's token) and reads frames from the set itself, so workers
 need kbtool installed and read access to the knowledge and the images (and
-write access to the output folder for overlays).
+write access to the output folder for overlays); the Dask side is in
+:mod:`kbtool.tasks.recognize_dask`.
 """
 
 from __future__ import annotations
@@ -33,7 +34,6 @@ from kbtool.reports.overlays import overlay
 from kbtool.reports.plots import likelihood_plot
 from kbtool.sensors.image_sets import FrameError
 from kbtool.sensors.images import write_color
-from kbtool.tasks.dask_cluster import client_for
 from kbtool.vision.recognition import Recognizer
 from kbtool.vision.results import particle_arrays
 
@@ -124,8 +124,18 @@ def _light(result: Any, job: RecognitionJob, scene_id: int | None) -> Any:
     )
 
 
-def run_chunk(job: RecognitionJob, chunk: Chunk, kb: Any = None) -> list[Any]:
-    """Recognise one chunk; returns FrameResults (light) and FrameErrors in frame order."""
+def run_chunk(
+    job: RecognitionJob, chunk: Chunk, kb: Any = None, stop: Callable[[], bool] | None = None
+) -> list[Any]:
+    """Recognise one chunk; returns FrameResults (light) and FrameErrors in frame order.
+
+    Args:
+        job: what every chunk shares.
+        chunk: the frames.
+        kb: the knowledge base (None: load ``job.kb_root``, once per process).
+        stop: asked before every frame; True ends the chunk there (a cancelled run:
+            nothing more is written).
+    """
     rec = _recognizer(job, kb)
     seed = rec.options.seed
     if chunk.mode == "sequence":
@@ -140,6 +150,8 @@ def run_chunk(job: RecognitionJob, chunk: Chunk, kb: Any = None) -> list[Any]:
         iter(frames) if frames is not None else (_load(chunk.image_set, e) for e in chunk.entries)
     )
     for item in items:
+        if stop is not None and stop():
+            break
         if isinstance(item, FrameError):
             out.append(item)
             continue
@@ -210,68 +222,3 @@ def run_serial(
         if progress is not None:
             progress(done, total)
     return out
-
-
-def _prepare(job: RecognitionJob) -> None:
-    """Import kbtool and build the job's recogniser in this worker (before any task)."""
-    _recognizer(job)
-
-
-def _run_remote(
-    job: RecognitionJob, image_set: Any, entries: tuple, mode: str, scene_id: int | None
-) -> list[Any]:
-    """A worker's task: one chunk of a set the worker already holds."""
-    return run_chunk(job, Chunk(image_set, entries, mode, scene_id))
-
-
-def run_dask(
-    job: RecognitionJob,
-    chunks: list[Chunk],
-    *,
-    workers: int | None = None,
-    scheduler: str | None = None,
-    progress: Callable[[int, int], None] | None = None,
-) -> list[Any]:
-    """Run the chunks as Dask tasks, results in chunk order.
-
-    The cluster is a new local one of ``workers`` processes (one thread each,
-    loopback only) or the one at ``scheduler``.
-
-    Raises:
-        MissingExtraError: dask[distributed] is not installed.
-        UsageError: the scheduler cannot be reached.
-    """
-    total = sum(len(c.entries) for c in chunks)
-    with client_for(workers, scheduler) as client:
-        # every worker loads the knowledge and builds its models once, all at the same
-        # time, rather than inside its first task (a worker that got no task in one run
-        # would otherwise pay for it in the next)
-        client.run(_prepare, job)
-        # the job and each set go to every worker once, not with every task
-        job_f = client.scatter(job, broadcast=True, hash=False)
-        sets = {id(c.image_set): c.image_set for c in chunks}
-        set_f = {k: client.scatter(s, broadcast=True, hash=False) for k, s in sets.items()}
-        futures = [
-            client.submit(
-                _run_remote,
-                job_f,
-                set_f[id(c.image_set)],
-                c.entries,
-                c.mode,
-                c.scene_id,
-                pure=False,
-            )
-            for c in chunks
-        ]
-        index = {f.key: k for k, f in enumerate(futures)}
-        results: list[list[Any] | None] = [None] * len(chunks)
-        from distributed import as_completed
-
-        done = 0
-        for fut in as_completed(futures):
-            k = index[fut.key]
-            results[k] = fut.result()
-            done += len(chunks[k].entries)
-            if progress is not None:
-                progress(done, total)
-    return [r for chunk in results for r in (chunk or [])]

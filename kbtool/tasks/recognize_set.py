@@ -8,6 +8,7 @@ from dataclasses import dataclass, field, replace
 from pathlib import Path
 
 from kbtool.errors import UsageError
+from kbtool.io.absolute_paths import absolute_paths
 from kbtool.io.atomic_write import write_text_atomic
 from kbtool.io.json_file import dumps_json
 from kbtool.io.staged_output import StagedOutput, write_error
@@ -15,13 +16,9 @@ from kbtool.knowledge.knowledge_base import KnowledgeBase
 from kbtool.knowledge.world_state import record
 from kbtool.sensors.bop import write_bop_csv
 from kbtool.sensors.image_sets import FrameError, ImageSet
-from kbtool.tasks.recognize_batch import (
-    RecognitionJob,
-    _recognizer,
-    plan_chunks,
-    run_dask,
-    run_serial,
-)
+from kbtool.tasks.dask_options import check_scale_out
+from kbtool.tasks.recognize_batch import RecognitionJob, _recognizer, plan_chunks, run_serial
+from kbtool.tasks.recognize_dask import run_dask
 from kbtool.vision.recognition import FrameResult, RecognitionOptions, Recognizer
 from kbtool.vision.recognition_types import ObjectResult
 from kbtool.vision.results import estimates, frame_json
@@ -116,9 +113,12 @@ def recognize_set(
         The report; unreadable frames are in ``errors`` and the others still processed.
 
     Raises:
+        UsageError: a bad ``workers`` count or ``scheduler`` address (before
+            anything is read or written).
         WriteError: ``out`` cannot be written (read-only, full disk); nothing
             was written into it.
     """
+    check_scale_out(workers, scheduler)
     report = SetReport()
     sets = list(image_set.scenes()) if hasattr(image_set, "scenes") else [(None, image_set)]
     mode = frames or options.frames or image_set.default_frames
@@ -130,6 +130,9 @@ def recognize_set(
     dest = stage.open() if stage is not None else None
     try:
         job = RecognitionJob(kb.root, options, dest, overlays, timings, dump_particles)
+        # workers run in other folders: every path they get is absolute; the serial
+        # run gets the same paths, so both write the same files and report the same errors
+        job, chunks = absolute_paths((job, chunks))
         if workers is None and scheduler is None:
             _recognizer(job, kb)  # raises here on unknown instances, before any frame
             items = run_serial(job, chunks, kb, progress)
