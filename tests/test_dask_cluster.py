@@ -40,10 +40,60 @@ def _worker_settings() -> tuple:
     )
 
 
+@pytest.fixture(scope="module")
+def local_client():
+    """One secured local cluster of one worker for this module's tests."""
+    with client_for(1, None) as client:
+        yield client
+
+
 @pytest.mark.slow
-def test_local_workers_run_without_malloc_trim_or_profiler():
+def test_local_workers_run_without_malloc_trim_or_profiler(local_client):
     # distributed's MALLOC_TRIM_THRESHOLD_ made every large array a page-faulting mmap
     # (0.48 s system time per sample frame) and its profiler took ~10 % more user time
-    with client_for(1, None) as client:
-        got = client.run(_worker_settings)
+    got = local_client.run(_worker_settings)
     assert list(got.values()) == [(None, False, "1", 1)]
+
+
+def _plant(marker: str) -> None:
+    with open(marker, "w") as f:
+        f.write("ran code in a kbtool worker")
+
+
+async def _handshake(address: str, security) -> str:
+    from distributed.comm import connect
+
+    kwargs = security.get_connection_args("client") if security is not None else {}
+    try:
+        comm = await connect(address, timeout=3, **kwargs)
+    except Exception as e:  # refused: no credentials, or credentials of another CA
+        return type(e).__name__
+    await comm.close()
+    return "connected"
+
+
+@pytest.mark.slow
+def test_local_cluster_refuses_unauthenticated_client(local_client, tmp_path):
+    """Another local process connecting to kbtool's scheduler or worker cannot run code."""
+    import asyncio
+
+    from distributed import Client, Security
+
+    marker = tmp_path / "marker"
+    scheduler = local_client.scheduler.address
+    (worker,) = local_client.scheduler_info()["workers"]
+    assert scheduler.startswith("tls://127.0.0.1:") and worker.startswith("tls://127.0.0.1:")
+    intruders = (None, Security.temporary())
+    for address in (scheduler, worker):
+        plain = "tcp://" + address.split("://", 1)[1]
+        for addr, security in ((address, intruders[0]), (plain, None), (address, intruders[1])):
+            assert asyncio.run(_handshake(addr, security)) != "connected", (addr, security)
+        # the cluster's own credentials do connect: the refusals are about credentials
+        assert asyncio.run(_handshake(address, local_client.security)) == "connected"
+    for security in intruders:
+        with pytest.raises(Exception):  # noqa: B017  (whatever distributed raises)
+            with Client(scheduler, timeout=3, security=security) as intruder:
+                intruder.run(_plant, str(marker))
+    assert not marker.exists()
+    local_client.run(_plant, str(marker))  # kbtool's own client still runs code there
+    assert marker.exists()

@@ -1,4 +1,4 @@
-"""kbtool.tasks.dask_options: --workers and --scheduler refused as usage errors naming the option."""
+"""kbtool.tasks.dask_options: bad --workers and --scheduler are usage errors naming the option."""
 
 from __future__ import annotations
 
