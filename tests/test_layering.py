@@ -65,6 +65,7 @@ HEAVY = frozenset(
         "scipy",
         "trimesh",
         "viser",
+        "websockets",
         "yourdfpy",
     }
 )

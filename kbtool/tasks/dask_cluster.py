@@ -25,6 +25,7 @@ does not spend, so local workers turn them off (:data:`WORKER_CONFIG`):
 
 from __future__ import annotations
 
+import importlib.util
 import logging
 import os
 import signal
@@ -57,14 +58,16 @@ def local_cluster(workers: int) -> Any:
     """
     check_workers(workers)
     try:
-        import cryptography  # noqa: F401  (Security.temporary() makes the credentials with it)
         import dask
         from distributed import LocalCluster, Security
     except ImportError as e:
         raise MissingExtraError(
-            f"scale-out needs dask[distributed] and cryptography ({e})",
-            hint="pip install 'kbtool[dask]'",
+            f"scale-out needs dask[distributed] ({e})", hint="pip install 'kbtool[dask]'"
         ) from e
+    if importlib.util.find_spec("cryptography") is None:  # Security.temporary() needs it
+        raise MissingExtraError(
+            "a secured local cluster needs cryptography", hint="pip install 'kbtool[dask]'"
+        )
     with dask.config.set(WORKER_CONFIG):  # read by the nannies as they spawn workers
         return LocalCluster(
             n_workers=workers,

@@ -25,6 +25,8 @@ Two failures end a run cleanly instead of with an internal error:
 
 from __future__ import annotations
 
+import asyncio
+import concurrent.futures
 import threading
 import time
 from collections.abc import Callable
@@ -82,9 +84,6 @@ def _running(token: str) -> int:
 
 
 def _lost_errors() -> tuple[type[BaseException], ...]:
-    import asyncio
-    import concurrent.futures
-
     from distributed.client import FutureCancelledError
     from distributed.comm.core import CommClosedError
     from distributed.scheduler import KilledWorker
