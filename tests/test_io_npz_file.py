@@ -30,7 +30,7 @@ def test_arrays_within_the_cap_are_read_exactly():
     a = np.random.default_rng(0).normal(size=(50, 3))
     got = read_npz_bounded(_npz(a=a, w=np.ones(50)), P, 50 * 4 * 8)
     np.testing.assert_array_equal(got["a"], a)
-    with pytest.raises(FileTooLargeError, match="at most 0.0016 MB") as e:
+    with pytest.raises(FileTooLargeError, match="at most 1,599 bytes") as e:
         read_npz_bounded(_npz(a=a, w=np.ones(50)), P, 50 * 4 * 8 - 1)
     assert e.value.key == "a"
 

@@ -166,7 +166,8 @@ def test_viewer_refuses_oversized_particle_dump(tmp_path):
     tracemalloc.stop()
     assert time.perf_counter() - t0 < 2 and peak < 20_000_000
     assert e.value.key == "cup/positions" and e.value.path == p
-    assert f"at most {MAX_PARTICLE_DUMP_ARRAY_BYTES / 1e6:.3g} MB" in str(e.value)
+    assert f"at most {MAX_PARTICLE_DUMP_ARRAY_BYTES / 1e6:,.0f} MB" in str(e.value)
+    assert "2,400 MB" in str(e.value)
     assert "(100000000, 3)" in str(e.value)
 
 

@@ -46,6 +46,10 @@ _BROKEN = (
 )
 
 
+def _size(n: int) -> str:
+    return f"{n / 1e6:,.0f} MB" if n >= 1_000_000 else f"{n:,} bytes"
+
+
 def _header(fp: object) -> tuple[tuple[int, ...], np.dtype]:
     fmt = np.lib.format
     version = fmt.read_magic(fp)  # type: ignore[arg-type]
@@ -128,8 +132,8 @@ def read_npz_bounded(
         big = max(headers, key=lambda k: math.prod(headers[k][0]) * headers[k][1].itemsize)
         shape, dtype = headers[big]
         raise FileTooLargeError(
-            f"{what} '{path.name}' declares {total / 1e6:.3g} MB of arrays "
-            f"('{big}' is {shape} {dtype}); at most {max_bytes / 1e6:.3g} MB are read",
+            f"{what} '{path.name}' declares {_size(total)} of arrays "
+            f"('{big}' is {shape} {dtype}); at most {_size(max_bytes)} are read",
             path=path,
             key=big,
             hint="it was not written by kbtool, or with far more particles than it can show",
