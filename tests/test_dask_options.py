@@ -92,3 +92,20 @@ def test_cli_refuses_bad_scale_out_before_reading_anything(args, option, tmp_pat
     assert r.exit_code == 2, r.output
     assert option in r.stderr and "Traceback" not in r.output and "internal" not in r.stderr
     assert not out.exists() and time.monotonic() - t0 < 5.0
+
+
+def test_fuzz_any_scheduler_text_is_an_address_or_a_usage_error():
+    from hypothesis import given, settings
+    from hypothesis import strategies as st
+
+    @settings(max_examples=300, deadline=None)
+    @given(st.one_of(st.text(max_size=40), st.text(max_size=30).map(lambda t: "tcp://" + t)))
+    def check(text):
+        try:
+            got = check_scheduler(text)
+        except UsageError as e:
+            assert e.key == "--scheduler"
+            return
+        assert got.startswith(("tcp://", "tls://", "ucx://"))
+
+    check()

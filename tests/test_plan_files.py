@@ -134,3 +134,22 @@ def test_viewer_refuses_plan_robot_that_is_a_path(plan_copy, tmp_path, robot):
     r = CliRunner().invoke(app, ["view", "--plan", str(plan_copy), "--export", str(page)])
     assert r.exit_code == 1 and f"plan.json:{e.value.line}:" in r.stderr, r.output
     assert "Traceback" not in r.output and not page.exists()
+
+
+@settings(
+    max_examples=300, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture]
+)
+@given(st.text(max_size=80))
+def test_any_robot_name_is_a_plain_name_or_a_located_error(tmp_path, robot):
+    import re
+
+    from kbtool.viewer.plan_files import read_plan_json
+
+    p = tmp_path / "plan.json"
+    data = {"tool": "kbtool plan", "robot": robot, "instance": "cup", "motion": "m", "hand": "left"}
+    p.write_text(json.dumps(data | {"keyframes": []}))
+    plain = re.fullmatch(r"[A-Za-z_][A-Za-z0-9_\-]{0,63}", robot) is not None
+    try:
+        assert read_plan_json(p)["robot"] == robot and plain
+    except InputFileError as e:
+        assert not plain and e.key == "robot" and e.line == 1

@@ -13,6 +13,7 @@ from kbtool.viewer.origin_guard import request_refusal, server_names
 from kbtool.viewer.primitives import Label, ViewerScene
 
 LOOP = frozenset({"127.0.0.1"})
+LOCAL_NAMES = {"localhost", "127.0.0.1", "[::1]"}
 
 
 @pytest.mark.parametrize(
@@ -115,3 +116,20 @@ def test_viewer_refuses_foreign_host_http(live_port):
     assert _handshake(port, "evil.example", None, websocket=False).startswith(b"HTTP/1.1 403")
     page = _handshake(port, f"127.0.0.1:{port}", None, websocket=False)
     assert page.startswith(b"HTTP/1.1 200")
+
+
+def test_fuzz_any_headers_are_accepted_or_refused_never_an_error():
+    from hypothesis import given, settings
+    from hypothesis import strategies as st
+
+    header = st.text(max_size=60)
+
+    @settings(max_examples=500, deadline=None)
+    @given(st.lists(header, max_size=3), st.lists(header, max_size=3), st.integers(1, 65535))
+    def check(hosts, origins, port):
+        why = request_refusal(hosts, origins, LOOP, "127.0.0.1", port)
+        if why is None:  # what passes names this viewer exactly
+            host = hosts[0].strip().lower() if len(hosts) == 1 else ""
+            assert host.endswith(f":{port}") or (port == 80 and host in LOCAL_NAMES)
+
+    check()
