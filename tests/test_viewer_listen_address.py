@@ -62,11 +62,16 @@ def test_view_warns_before_serving_on_every_interface():
     stop = threading.Event()
 
     def ready(url: str) -> None:
+        import urllib.request
+
         urls.append(url)
+        with urllib.request.urlopen(url, timeout=10) as resp:  # the printed URL works
+            assert resp.status == 200
         stop.set()
 
     r = run_view(ViewRequest(host="0.0.0.0", port=0), ready=ready, stop=stop, warn=warned.append)
     assert urls and warned and "no password" in warned[0] and r.warnings == warned
+    assert urls[0].startswith("http://127.0.0.1:")  # a URL the Host check accepts
 
 
 def test_cli_view_refuses_empty_host_as_usage_error():

@@ -348,7 +348,9 @@ def serve(
         loopback: whether ``host`` is loopback only.
     """
     server, nodes = start_server(scene, host, port, loopback=loopback)
-    url = f"http://{url_host(host)}:{server.get_port()}"
+    # a wildcard bind is opened through loopback (the Host check accepts that name)
+    shown = {"0.0.0.0": "127.0.0.1", "::": "::1"}.get(host, host)
+    url = f"http://{url_host(shown)}:{server.get_port()}"
     log.info("kbtool view at %s", url)
     if ready is not None:
         ready(url)
