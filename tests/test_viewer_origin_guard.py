@@ -88,13 +88,14 @@ def _handshake(port: int, host: str, origin: str | None, websocket: bool = True)
 
 @pytest.fixture(scope="module")
 def live_port():
-    from kbtool.viewer.server import _stop, start_server
+    from kbtool.viewer.server import start_server
+    from kbtool.viewer.viser_server import stop_server
 
     scene = ViewerScene()
     scene.add(Label("/secret_instance/label", "secret_instance", (0.0, 0.0, 0.0)))
     server, _ = start_server(scene, "127.0.0.1", 0)
     yield server.get_port()
-    _stop(server)
+    stop_server(server)
 
 
 def test_viewer_refuses_foreign_origin_websocket(live_port):

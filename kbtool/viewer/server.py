@@ -7,28 +7,22 @@ records the same scene (the trajectory played once) into one self-contained
 HTML file with viser's embedded client, which loads from ``file://`` and makes
 no network request.  viser is imported lazily (it starts no server on import).
 
-Every server is started behind :mod:`~kbtool.viewer.origin_guard` (requests
-and WebSocket handshakes with a foreign ``Origin`` or ``Host`` get HTTP 403);
-a viser whose start could not be guarded is stopped and refused.
+Servers are started by :mod:`~kbtool.viewer.viser_server`, behind the
+Origin/Host guard of :mod:`~kbtool.viewer.origin_guard`.
 """
 
 from __future__ import annotations
 
-import contextlib
-import io
 import logging
 import threading
-from collections.abc import Iterator
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
-from kbtool.errors import KbError, MissingExtraError, UsageError
 from kbtool.io.atomic_write import write_text_atomic
 from kbtool.viewer.listen_address import url_host
-from kbtool.viewer.origin_guard import guard_connections, server_names
 from kbtool.viewer.primitives import (
     Arrows,
     Frustum,
@@ -39,6 +33,7 @@ from kbtool.viewer.primitives import (
     Segments,
     ViewerScene,
 )
+from kbtool.viewer.viser_server import new_server, stop_server, viser_module
 
 log = logging.getLogger(__name__)
 
@@ -46,70 +41,8 @@ log = logging.getLogger(__name__)
 PLAYBACK_FPS = 20.0
 
 
-@contextlib.contextmanager
-def _quiet() -> Iterator[None]:
-    """Viser prints its address table and status lines; send them to the log instead."""
-    buf = io.StringIO()
-    with contextlib.redirect_stdout(buf):
-        yield
-    if buf.getvalue().strip():
-        log.debug("viser: %s", buf.getvalue().strip())
-
-
-def _viser() -> Any:
-    """The viser module, or a MissingExtraError naming the ``viewer`` extra."""
-    try:
-        import viser
-        import viser.transforms
-    except ImportError as e:
-        raise MissingExtraError(
-            f"kbtool view needs viser ({e})", hint="pip install 'kbtool[viewer]'"
-        ) from e
-    return viser
-
-
-def _new_server(host: str, port: int, *, loopback: bool = True) -> Any:
-    """A viser server on ``host``:``port`` behind the Origin/Host guard.
-
-    Args:
-        host: interface to bind (checked beforehand, see
-            :func:`~kbtool.viewer.listen_address.check_listen_address`).
-        port: port (0: any free one).
-        loopback: whether ``host`` is loopback only (else the machine's host
-            name is accepted in ``Host`` too).
-
-    Raises:
-        UsageError: the port was taken between the check and the bind.
-        KbError: this viser could not be guarded (the server is stopped).
-    """
-    viser = _viser()
-    with guard_connections(server_names(host, loopback)) as guard, _quiet():
-        server = viser.ViserServer(host=host, port=port, verbose=False)
-    if guard.serve_calls == 0:
-        _stop(server)
-        raise KbError(
-            f"kbtool view cannot check the Origin of connections with viser {viser.__version__}",
-            code="viewer-unguarded",
-            hint="install the viser version kbtool supports: pip install 'kbtool[viewer]'",
-        )
-    if port and server.get_port() != port:
-        _stop(server)
-        raise UsageError(
-            f"port {port} on {host} is in use",
-            key="--port",
-            code="bad-listen-address",
-            hint="pass another --port (--port 0 picks a free one)",
-        )
-    return server
-
-
-def _stop(server: Any) -> None:
-    with _quiet():
-        server.stop()
-
-
 def _wxyz(R: np.ndarray) -> np.ndarray:
-    return np.asarray(_viser().transforms.SO3.from_matrix(np.asarray(R, dtype=float)).wxyz)
+    return np.asarray(viser_module().transforms.SO3.from_matrix(np.asarray(R, dtype=float)).wxyz)
 
 
 def _rgb(c: tuple[int, int, int]) -> tuple[int, int, int]:
@@ -267,9 +200,9 @@ def start_server(
     """Start a viser server showing ``scene`` with its controls; returns ``(server, nodes)``.
 
     ``port=0`` picks a free port (``server.get_port()`` tells which).  ``loopback``
-    says whether ``host`` is loopback only (see :func:`_new_server`).
+    says whether ``host`` is loopback only (see :func:`~kbtool.viewer.viser_server.new_server`).
     """
-    server = _new_server(host, port, loopback=loopback)
+    server = new_server(host, port, loopback=loopback)
     configure_view(server, scene)
     nodes = SceneNodes(server, scene)
     _add_controls(server, scene, nodes)
@@ -361,7 +294,7 @@ def serve(
     except KeyboardInterrupt:
         pass
     finally:
-        _stop(server)
+        stop_server(server)
 
 
 def export_html(scene: ViewerScene, path: Path | None = None) -> str:
@@ -377,7 +310,7 @@ def export_html(scene: ViewerScene, path: Path | None = None) -> str:
     Returns:
         The HTML text.
     """
-    server = _new_server("127.0.0.1", 0)
+    server = new_server("127.0.0.1", 0)
     try:
         configure_view(server, scene)
         nodes = SceneNodes(server, scene)
@@ -397,7 +330,7 @@ def export_html(scene: ViewerScene, path: Path | None = None) -> str:
                 rec.insert_sleep(1.0)
         html = str(rec.as_html())
     finally:
-        _stop(server)
+        stop_server(server)
     if path is not None:
         write_text_atomic(path, html)
     return html
