@@ -6,23 +6,23 @@ key-posture and frame selectors and runs until stopped; :func:`export_html`
 records the same scene (the trajectory played once) into one self-contained
 HTML file with viser's embedded client, which loads from ``file://`` and makes
 no network request.  viser is imported lazily (it starts no server on import).
+
+Servers are started by :mod:`~kbtool.viewer.viser_server`, behind the
+Origin/Host guard of :mod:`~kbtool.viewer.origin_guard`.
 """
 
 from __future__ import annotations
 
-import contextlib
-import io
 import logging
 import threading
-from collections.abc import Iterator
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
-from kbtool.errors import MissingExtraError
 from kbtool.io.atomic_write import write_text_atomic
+from kbtool.viewer.listen_address import url_host
 from kbtool.viewer.primitives import (
     Arrows,
     Frustum,
@@ -33,6 +33,7 @@ from kbtool.viewer.primitives import (
     Segments,
     ViewerScene,
 )
+from kbtool.viewer.viser_server import new_server, stop_server, viser_module
 
 log = logging.getLogger(__name__)
 
@@ -40,41 +41,8 @@ log = logging.getLogger(__name__)
 PLAYBACK_FPS = 20.0
 
 
-@contextlib.contextmanager
-def _quiet() -> Iterator[None]:
-    """Viser prints its address table and status lines; send them to the log instead."""
-    buf = io.StringIO()
-    with contextlib.redirect_stdout(buf):
-        yield
-    if buf.getvalue().strip():
-        log.debug("viser: %s", buf.getvalue().strip())
-
-
-def _viser() -> Any:
-    """The viser module, or a MissingExtraError naming the ``viewer`` extra."""
-    try:
-        import viser
-        import viser.transforms
-    except ImportError as e:
-        raise MissingExtraError(
-            f"kbtool view needs viser ({e})", hint="pip install 'kbtool[viewer]'"
-        ) from e
-    return viser
-
-
-def _new_server(host: str, port: int) -> Any:
-    viser = _viser()
-    with _quiet():
-        return viser.ViserServer(host=host, port=port, verbose=False)
-
-
-def _stop(server: Any) -> None:
-    with _quiet():
-        server.stop()
-
-
 def _wxyz(R: np.ndarray) -> np.ndarray:
-    return np.asarray(_viser().transforms.SO3.from_matrix(np.asarray(R, dtype=float)).wxyz)
+    return np.asarray(viser_module().transforms.SO3.from_matrix(np.asarray(R, dtype=float)).wxyz)
 
 
 def _rgb(c: tuple[int, int, int]) -> tuple[int, int, int]:
@@ -226,12 +194,15 @@ def configure_view(server: Any, scene: ViewerScene) -> None:
     server.scene.add_grid("/floor", width=6.0, height=6.0, cell_size=0.25, section_size=1.0)
 
 
-def start_server(scene: ViewerScene, host: str = "127.0.0.1", port: int = 8080) -> Any:
+def start_server(
+    scene: ViewerScene, host: str = "127.0.0.1", port: int = 8080, *, loopback: bool = True
+) -> Any:
     """Start a viser server showing ``scene`` with its controls; returns ``(server, nodes)``.
 
-    ``port=0`` picks a free port (``server.get_port()`` tells which).
+    ``port=0`` picks a free port (``server.get_port()`` tells which).  ``loopback``
+    says whether ``host`` is loopback only (see :func:`~kbtool.viewer.viser_server.new_server`).
     """
-    server = _new_server(host, port)
+    server = new_server(host, port, loopback=loopback)
     configure_view(server, scene)
     nodes = SceneNodes(server, scene)
     _add_controls(server, scene, nodes)
@@ -296,6 +267,8 @@ def serve(
     port: int = 8080,
     stop: threading.Event | None = None,
     ready: Any = None,
+    *,
+    loopback: bool = True,
 ) -> None:
     """Serve ``scene`` until ``stop`` is set (or KeyboardInterrupt).
 
@@ -305,9 +278,12 @@ def serve(
         port: port (0: any free one).
         stop: set it to stop the server.
         ready: called with the bound URL once the server listens.
+        loopback: whether ``host`` is loopback only.
     """
-    server, nodes = start_server(scene, host, port)
-    url = f"http://{host}:{server.get_port()}"
+    server, nodes = start_server(scene, host, port, loopback=loopback)
+    # a wildcard bind is opened through loopback (the Host check accepts that name)
+    shown = {"0.0.0.0": "127.0.0.1", "::": "::1"}.get(host, host)
+    url = f"http://{url_host(shown)}:{server.get_port()}"
     log.info("kbtool view at %s", url)
     if ready is not None:
         ready(url)
@@ -318,7 +294,7 @@ def serve(
     except KeyboardInterrupt:
         pass
     finally:
-        _stop(server)
+        stop_server(server)
 
 
 def export_html(scene: ViewerScene, path: Path | None = None) -> str:
@@ -334,7 +310,7 @@ def export_html(scene: ViewerScene, path: Path | None = None) -> str:
     Returns:
         The HTML text.
     """
-    server = _new_server("127.0.0.1", 0)
+    server = new_server("127.0.0.1", 0)
     try:
         configure_view(server, scene)
         nodes = SceneNodes(server, scene)
@@ -354,7 +330,7 @@ def export_html(scene: ViewerScene, path: Path | None = None) -> str:
                 rec.insert_sleep(1.0)
         html = str(rec.as_html())
     finally:
-        _stop(server)
+        stop_server(server)
     if path is not None:
         write_text_atomic(path, html)
     return html
