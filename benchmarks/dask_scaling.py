@@ -81,7 +81,7 @@ def main(argv: list[str] | None = None) -> int:
     s = open_image_set(REPO / "examples" / "kitchen_sample")
     s.entries = s.entries[: args.frames]
     opts = RecognitionOptions(objects=args.objects.split(","), seed=0)
-    job = RecognitionJob(kb.root, opts, None, False, False)
+    job = RecognitionJob(kb, opts, None, False, False)
     chunks = plan_chunks([(None, s)], "independent")
     n = sum(len(c.entries) for c in chunks)
 
@@ -91,7 +91,7 @@ def main(argv: list[str] | None = None) -> int:
         return json.dumps([frame_json(r) for r in items])
 
     t, u = time.perf_counter(), usage()
-    ref = frames_json(run_serial(job, chunks, kb))
+    ref = frames_json(run_serial(job, chunks))
     serial = time.perf_counter() - t
     out: dict = {
         "frames": n,
@@ -111,7 +111,7 @@ def main(argv: list[str] | None = None) -> int:
                         dask.config.get("distributed.worker.profile.enabled"),
                     )
                 )
-            wjob = RecognitionJob(kb.root, opts, None, False, False)
+            wjob = RecognitionJob(kb, opts, None, False, False)
             times = []
             for _ in range(2):
                 with Client(cluster) as c:

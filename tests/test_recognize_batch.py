@@ -56,3 +56,21 @@ def test_dask_two_workers_equal_serial_byte_for_byte(kitchen_kb, tmp_path, frame
         outs[name] = out
     for f in ("results.json", "results_bop.csv"):
         assert (outs["dask"] / f).read_bytes() == (outs["serial"] / f).read_bytes()
+
+
+@pytest.mark.slow
+def test_dask_worker_recognises_with_the_modified_kb_it_was_given(kitchen_kb, tmp_path):
+    # the knowledge base goes to the worker as a value: a prior moved 25 cm in memory
+    # must change the worker's result exactly as it changes the serial one
+    s = open_image_set(SAMPLE)
+    s.entries = s.entries[:1]
+    T = kitchen_kb.instance("cup").T_world_object.copy()
+    T[0, 3] += 0.25
+    moved = kitchen_kb.with_pose("cup", T)
+    opts = RecognitionOptions(objects=["cup"], particles=60, iterations=2, seed=3)
+    serial = recognize_set(moved, s, opts, frames="independent", timings=False)
+    dask = recognize_set(moved, s, opts, frames="independent", timings=False, workers=1)
+    original = recognize_set(kitchen_kb, s, opts, frames="independent", timings=False)
+    got, want = dask.frames[0].objects[0], serial.frames[0].objects[0]
+    assert (got.T_world_object == want.T_world_object).all()
+    assert not (original.frames[0].objects[0].T_world_object == want.T_world_object).all()

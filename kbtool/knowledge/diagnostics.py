@@ -7,6 +7,10 @@ from enum import StrEnum
 from pathlib import Path
 from typing import Any
 
+#: Diagnostic codes that explain others (a wrong unit breaks every check after it):
+#: :meth:`Report.sorted` puts them first.
+CAUSE_CODES = ("implausible-size", "implausible-distance", "angle-not-radians")
+
 
 class Severity(StrEnum):
     """How bad a diagnostic is: errors make ``validate`` exit 1, warnings do not."""
@@ -114,8 +118,11 @@ class Report:
         return 0
 
     def sorted(self) -> list[Diagnostic]:
-        """Diagnostics ordered by file, line and column."""
-        return sorted(self.diagnostics, key=lambda d: (str(d.path), d.line, d.column, d.code))
+        """Diagnostics ordered by file, line and column; likely causes (a wrong unit) first."""
+        return sorted(
+            self.diagnostics,
+            key=lambda d: (d.code not in CAUSE_CODES, str(d.path), d.line, d.column, d.code),
+        )
 
     def to_dict(self) -> dict[str, Any]:
         """JSON-ready view."""

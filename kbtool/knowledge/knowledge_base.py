@@ -14,12 +14,13 @@ import dataclasses
 from collections.abc import Mapping
 from dataclasses import dataclass
 from pathlib import Path
-from types import MappingProxyType
 
 import numpy as np
 
 from kbtool.errors import KnowledgeError, UsageError
+from kbtool.io.frozen import FrozenDict
 from kbtool.io.limits import DEFAULT_LIMITS, Limits
+from kbtool.knowledge.histogram_io import object_histograms
 from kbtool.knowledge.names import lookup_named
 from kbtool.knowledge.object_geometry import build_object_geometry
 from kbtool.knowledge.paths import resolve_reference
@@ -27,6 +28,7 @@ from kbtool.knowledge.scene import world_poses
 from kbtool.knowledge.schema import Environment, Instance, ObjectKnowledge, WorldState
 from kbtool.knowledge.schema.base import SupportSurface
 from kbtool.knowledge.shapes import ObjectGeometry
+from kbtool.knowledge.texture_io import object_texture
 from kbtool.knowledge.validate import run_checks
 from kbtool.knowledge.world_poses import WorldPoses, frozen_pose
 from kbtool.knowledge.world_state import read_world_state
@@ -44,6 +46,10 @@ class InstanceEntry:
         mobility: movable or fixed (the instance's override, else the object's).
         T_world_object: (4, 4) read-only pose in the world [m].
         from_world_state: whether the pose came from the world state.
+        histograms: colour condition name -> (B,) read-only normalised histogram,
+            read at load time.
+        texture: the object's texture image, (H, W, 3) read-only BGR uint8, read
+            at load time (None: none).
     """
 
     name: str
@@ -53,6 +59,22 @@ class InstanceEntry:
     mobility: str
     T_world_object: np.ndarray
     from_world_state: bool = False
+    histograms: Mapping[str, np.ndarray] = dataclasses.field(default_factory=FrozenDict)
+    texture: np.ndarray | None = dataclasses.field(default=None, repr=False)
+
+    def histogram(self, condition: str) -> np.ndarray:
+        """The (B,) normalised histogram of one colour condition.
+
+        Raises:
+            LookupKbError: the object has no such condition.
+        """
+        return lookup_named(
+            self.histograms,
+            condition,
+            f"'{self.knowledge.name}' has no colour condition '{condition}'",
+            path=self.path,
+            key="visual.color.conditions",
+        )
 
 
 @dataclass(frozen=True, eq=False)
@@ -117,7 +139,7 @@ class KnowledgeBase:
         for name, T in poses.items():
             entry = self.instance(name)
             entries[name] = dataclasses.replace(entry, T_world_object=frozen_pose(T, name))
-        return dataclasses.replace(self, instances=MappingProxyType(entries))
+        return dataclasses.replace(self, instances=FrozenDict(entries))
 
     def geometry(self, name: str, configuration: dict[str, float] | None = None) -> ObjectGeometry:
         """The geometry of an instance in its object frame, at a joint configuration.
@@ -185,7 +207,7 @@ class KnowledgeBase:
 
 
 def load_knowledge(
-    path: Path, *, allow_outside: bool = False, limits: Limits = DEFAULT_LIMITS
+    path: Path | str, *, allow_outside: bool = False, limits: Limits = DEFAULT_LIMITS
 ) -> KnowledgeBase:
     """Validate and load a knowledge base.
 
@@ -201,6 +223,7 @@ def load_knowledge(
         UsageError: no environment, or several, under ``path``.
         KnowledgeError: the knowledge has errors; ``diagnostics`` lists them all.
     """
+    path = Path(path)
     ctx = run_checks(path, allow_outside=allow_outside, limits=limits)
     envs = [(p, m) for p, m in ctx.models.items() if isinstance(m, Environment)]
     if ctx.report.errors:
@@ -222,19 +245,82 @@ def load_knowledge(
     assert isinstance(env, Environment)
     root = ctx.root
     ws_path = resolve_reference(env.world_state, env_path, root, allow_outside=allow_outside)
-    state = read_world_state(ws_path)
-    objects: dict[str, tuple[Path, ObjectKnowledge]] = {}
+    objects: dict[str, ObjectKnowledge] = {}
     for inst in env.instances:
-        opath = resolve_reference(inst.object, env_path, root, allow_outside=allow_outside)
-        model = ctx.models[opath]
+        model = ctx.models[
+            resolve_reference(inst.object, env_path, root, allow_outside=allow_outside)
+        ]
         assert isinstance(model, ObjectKnowledge)
-        objects[inst.name] = (opath, model)
+        objects[inst.object] = model
     # validation already built each object at its default configuration: reuse it
     built = {p: g for (kind, p), g in ctx.cache.items() if kind == "geometry" and g is not None}
     del ctx
+    return knowledge_from_models(
+        env,
+        objects,
+        root=root,
+        path=env_path,
+        world_state=read_world_state(ws_path),
+        allow_outside=allow_outside,
+        limits=limits,
+        _built=built,
+    )
+
+
+def knowledge_from_models(
+    environment: Environment,
+    objects: Mapping[str, ObjectKnowledge],
+    *,
+    root: Path | str,
+    path: Path | str | None = None,
+    world_state: WorldState | None = None,
+    allow_outside: bool = False,
+    limits: Limits = DEFAULT_LIMITS,
+    _built: Mapping[Path, ObjectGeometry] | None = None,
+) -> KnowledgeBase:
+    """A knowledge base from models held in memory (built or changed in code).
+
+    The models are already valid as models (pydantic checked them); the
+    cross-file checks of ``kbtool validate`` are not run here.  Mesh, URDF,
+    histogram and texture files they name are read now, inside ``root``.
+
+    Args:
+        environment: the environment.
+        objects: each instance's ``object`` reference, as written -> its knowledge.
+        root: the knowledge root (file references resolve inside it).
+        path: where the environment file is (default: ``root/environment.yaml``);
+            references are relative to it.
+        world_state: poses overriding the environment's (None: none).
+        allow_outside: accept files outside ``root``.
+        limits: size caps.
+
+    Returns:
+        The frozen knowledge base.
+
+    Raises:
+        UsageError: an instance's object is missing from ``objects``.
+        KbError: a file the models name is missing, escapes ``root`` or is unreadable.
+    """
+    root = Path(root).resolve()
+    env_path = Path(path).resolve() if path is not None else root / "environment.yaml"
+    ws_path = resolve_reference(
+        environment.world_state, env_path, root, allow_outside=allow_outside
+    )
+    located: dict[str, tuple[Path, ObjectKnowledge]] = {}
+    for inst in environment.instances:
+        if inst.object not in objects:
+            raise UsageError(
+                f"instance '{inst.name}' places '{inst.object}', which is not among the objects",
+                path=env_path,
+                key="instances",
+                hint=f"pass objects={{'{inst.object}': ObjectKnowledge(...)}}",
+            )
+        opath = resolve_reference(inst.object, env_path, root, allow_outside=allow_outside)
+        located[inst.name] = (opath, objects[inst.object])
+    built = _built or {}
     geoms: dict[str, ObjectGeometry] = {}
-    for inst in env.instances:
-        opath, model = objects[inst.name]
+    for inst in environment.instances:
+        opath, model = located[inst.name]
         if not inst.configuration and opath in built:
             geoms[inst.name] = built[opath]
             continue
@@ -247,12 +333,21 @@ def load_knowledge(
             configuration=dict(inst.configuration) or None,
         )
     overrides = {}
-    if state is not None:
-        overrides = {n: s.pose.matrix() for n, s in state.instances.items()}
-    poses = world_poses(env, lambda n: geoms[n].link_poses if n in geoms else None, overrides)
+    if world_state is not None:
+        overrides = {n: s.pose.matrix() for n, s in world_state.instances.items()}
+    poses = world_poses(
+        environment, lambda n: geoms[n].link_poses if n in geoms else None, overrides
+    )
+    appearance: dict[Path, tuple[FrozenDict, np.ndarray | None]] = {}
+    for opath, model in located.values():
+        if opath not in appearance:
+            appearance[opath] = (
+                object_histograms(model, opath, root, allow_outside=allow_outside, limits=limits),
+                object_texture(model, opath, root, allow_outside=allow_outside, limits=limits),
+            )
     entries = {}
-    for inst in env.instances:
-        opath, model = objects[inst.name]
+    for inst in environment.instances:
+        opath, model = located[inst.name]
         entries[inst.name] = InstanceEntry(
             name=inst.name,
             instance=inst,
@@ -261,15 +356,17 @@ def load_knowledge(
             mobility=inst.mobility or model.mobility,
             T_world_object=frozen_pose(poses[inst.name], inst.name),
             from_world_state=inst.name in overrides,
+            histograms=appearance[opath][0],
+            texture=appearance[opath][1],
         )
     return KnowledgeBase(
         root=root,
         path=env_path,
-        environment=env,
-        instances=MappingProxyType(entries),
-        world_state=state,
+        environment=environment,
+        instances=FrozenDict(entries),
+        world_state=world_state,
         world_state_path=ws_path,
-        geometries=MappingProxyType(geoms),
+        geometries=FrozenDict(geoms),
         allow_outside=allow_outside,
         limits=limits,
     )

@@ -8,10 +8,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from kbtool.knowledge.histogram_io import condition_values
 from kbtool.knowledge.knowledge_base import KnowledgeBase
 from kbtool.scene.renderables import Renderable, RenderScene, floor_renderable, merge
-from kbtool.sensors.images import read_color
 
 
 def build_scene(
@@ -44,12 +42,11 @@ def build_scene(
         hist = None
         cue = k.visual.color
         if histogram_colors and cue.conditions:
-            values = condition_values(entry.path, cue.conditions[0])
+            values = entry.histogram(cue.conditions[0].name)
             hist = ((cue.bins.h, cue.bins.s, cue.bins.v), values)
         image = None
-        if k.appearance.texture is not None:
-            bgr = read_color((entry.path.parent / k.appearance.texture).resolve(), 50_000_000)
-            image = np.power(bgr[..., ::-1].astype(np.float64) / 255.0, 2.2)
+        if entry.texture is not None:
+            image = np.power(entry.texture[..., ::-1].astype(np.float64) / 255.0, 2.2)
         color = np.asarray(k.appearance.color, dtype=float)
         size = (k.appearance.texture_size[0], k.appearance.texture_size[1])
         items.append(Renderable(name, mesh, color, T, k.bop_id or 0, hist, image, size))

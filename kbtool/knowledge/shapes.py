@@ -7,7 +7,7 @@ geometry where a link has no collision) at the instance's joint configuration.
 
 from __future__ import annotations
 
-from collections.abc import Callable
+from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -16,6 +16,7 @@ import numpy as np
 import trimesh
 
 from kbtool.errors import KnowledgeError
+from kbtool.io.frozen import FrozenDict, read_only
 from kbtool.io.limits import DEFAULT_LIMITS, Limits
 from kbtool.knowledge.mesh_files import load_mesh_file
 from kbtool.knowledge.schema.shape import (
@@ -32,19 +33,68 @@ from kbtool.scene.renderables import concatenate
 CYLINDER_SECTIONS = 48
 
 
-@dataclass
+class FrozenMesh(trimesh.Trimesh):
+    """A triangle mesh that belongs to a loaded knowledge base: read-only.
+
+    Its vertex and face arrays refuse in-place writes and ``apply_transform``
+    (hence ``apply_scale``, ``apply_translation``) raises; ``copy()`` gives an
+    ordinary, changeable :class:`trimesh.Trimesh`.
+    """
+
+    def apply_transform(self, matrix: Any) -> Any:  # noqa: D102
+        raise TypeError(
+            "this mesh belongs to a loaded knowledge base and is read-only; "
+            "transform a copy: mesh.copy().apply_transform(T)"
+        )
+
+    def __reduce__(self) -> Any:
+        return (freeze_mesh, (self.copy(),))
+
+
+def freeze_mesh(mesh: trimesh.Trimesh) -> FrozenMesh:
+    """A read-only copy of ``mesh`` (vertices, faces and visual kept, nothing reprocessed)."""
+    if isinstance(mesh, FrozenMesh):
+        return mesh
+    out = FrozenMesh(
+        vertices=np.array(mesh.vertices, dtype=np.float64),
+        faces=np.array(mesh.faces, dtype=np.int64),
+        visual=mesh.visual.copy() if mesh.visual is not None else None,
+        process=False,
+        validate=False,
+    )
+    read_only(out.vertices)
+    read_only(out.faces)
+    return out
+
+
+@dataclass(frozen=True, eq=False)
 class ObjectGeometry:
-    """The geometry of one object at one configuration.
+    """The geometry of one object at one configuration; immutable.
+
+    Its meshes are :class:`FrozenMesh` copies and its poses read-only arrays,
+    so geometry shared by a knowledge base cannot be moved in place.
 
     Attributes:
-        links: link name -> mesh in that link's frame [m].
-        link_poses: link name -> (4, 4) ``T_object_link``.
+        links: link name -> mesh in that link's frame [m] (read-only mapping).
+        link_poses: link name -> (4, 4) read-only ``T_object_link``.
         mesh: every link's mesh merged, in the object frame [m].
     """
 
-    links: dict[str, trimesh.Trimesh] = field(default_factory=dict)
-    link_poses: dict[str, np.ndarray] = field(default_factory=dict)
+    links: Mapping[str, trimesh.Trimesh] = field(default_factory=FrozenDict)
+    link_poses: Mapping[str, np.ndarray] = field(default_factory=FrozenDict)
     mesh: trimesh.Trimesh = field(default_factory=trimesh.Trimesh)
+
+    def __post_init__(self) -> None:
+        frozen = {n: freeze_mesh(m) for n, m in self.links.items()}
+        object.__setattr__(self, "links", FrozenDict(frozen))
+        object.__setattr__(
+            self,
+            "link_poses",
+            FrozenDict(
+                {n: read_only(np.array(T, dtype=np.float64)) for n, T in self.link_poses.items()}
+            ),
+        )
+        object.__setattr__(self, "mesh", freeze_mesh(self.mesh))
 
     def bounds(self) -> np.ndarray:
         """(2, 3) axis-aligned bounds in the object frame [m]."""
@@ -133,20 +183,13 @@ def assemble(links: dict[str, trimesh.Trimesh], poses: dict[str, np.ndarray]) ->
             m = mesh.copy()
             m.apply_transform(poses[name])
             placed.append(m)
-    return ObjectGeometry(links=links, link_poses=_read_only(poses), mesh=concatenate(placed))
-
-
-def _read_only(poses: dict[str, np.ndarray]) -> dict[str, np.ndarray]:
-    for T in poses.values():
-        T.flags.writeable = False
-    return poses
+    return ObjectGeometry(links=links, link_poses=poses, mesh=concatenate(placed))
 
 
 def single_link(mesh: trimesh.Trimesh) -> ObjectGeometry:
     """The geometry of a one-link object (primitive or mesh): its link is ``base``."""
-    return ObjectGeometry(
-        links={"base": mesh}, link_poses=_read_only({"base": np.eye(4)}), mesh=mesh
-    )
+    frozen = freeze_mesh(mesh)
+    return ObjectGeometry(links={"base": frozen}, link_poses={"base": np.eye(4)}, mesh=frozen)
 
 
 def urdf_geometry(

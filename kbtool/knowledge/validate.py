@@ -11,6 +11,7 @@ from kbtool.knowledge.checks.environment import check_environment
 from kbtool.knowledge.checks.objects import check_object
 from kbtool.knowledge.checks.robot import check_calibration, check_robot
 from kbtool.knowledge.checks.scenario import check_scenario
+from kbtool.knowledge.checks.units import check_bop_ids
 from kbtool.knowledge.context import Context
 from kbtool.knowledge.diagnostics import Report
 from kbtool.knowledge.paths import find_root
@@ -123,6 +124,12 @@ def run_checks(
     # scenarios last: their checks look the environment's objects up
     for f in sorted(files, key=lambda p: "scenarios" in p.parts):
         check_file(ctx, f)
+    objects = {}
+    for p, m in ctx.models.items():
+        doc = ctx.read(p) if isinstance(m, ObjectKnowledge) else None
+        if doc is not None:
+            objects[p] = (doc, m)
+    check_bop_ids(ctx, objects)
     return ctx
 
 

@@ -10,11 +10,11 @@ overwriting a pose in place.
 from __future__ import annotations
 
 from collections.abc import Iterator, Mapping
-from types import MappingProxyType
 
 import numpy as np
 
 from kbtool.errors import UsageError
+from kbtool.io.frozen import FrozenDict
 
 
 def frozen_pose(T: np.ndarray, name: str = "") -> np.ndarray:
@@ -40,7 +40,7 @@ class WorldPoses(Mapping[str, np.ndarray]):
     __slots__ = ("_poses",)
 
     def __init__(self, poses: Mapping[str, np.ndarray] | None = None) -> None:
-        self._poses = MappingProxyType({n: frozen_pose(T, n) for n, T in (poses or {}).items()})
+        self._poses = FrozenDict({n: frozen_pose(T, n) for n, T in (poses or {}).items()})
 
     def __getitem__(self, name: str) -> np.ndarray:
         return self._poses[name]
@@ -56,6 +56,9 @@ class WorldPoses(Mapping[str, np.ndarray]):
             object.__setattr__(self, name, value)
             return
         raise AttributeError("WorldPoses is immutable; use with_pose()")
+
+    def __reduce__(self) -> tuple[object, ...]:
+        return (WorldPoses, (dict(self._poses),))
 
     def with_pose(self, name: str, T: np.ndarray) -> WorldPoses:
         """A copy with ``name`` at ``T`` (4, 4) [m]."""

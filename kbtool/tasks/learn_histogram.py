@@ -9,7 +9,6 @@ from pathlib import Path
 
 from kbtool.errors import LookupKbError, UsageError
 from kbtool.io.limits import DEFAULT_LIMITS, Limits
-from kbtool.knowledge.histogram_io import condition_values
 from kbtool.knowledge.histogram_store import store_condition
 from kbtool.knowledge.knowledge_base import KnowledgeBase
 from kbtool.knowledge.names import unknown_name_hint
@@ -189,7 +188,7 @@ def learn_histogram(
     if layout.bins == cue.bins:
         for c in cue.conditions:
             if c.name != condition:
-                ref = condition_values(entry.path, c)
+                ref = entry.histogram(c.name)
                 distances[c.name] = float(bhattacharyya(ref[None], learned.values[None])[0])
     images = []
     for s, px in zip(samples, learned.pixels, strict=True):

@@ -8,10 +8,13 @@ carried over inside it).  A chunk's results depend only on the chunk, so running
 the chunks one after another here or as Dask tasks on any number of workers
 gives the same numbers, and results are put back in chunk order.
 
-On a cluster every worker process builds the knowledge base and recogniser once
-(cached by the job's token) and reads frames from the set itself, so workers
-need kbtool installed and read access to the knowledge and the images (and
-write access to the output folder for overlays).
+On a cluster the job carries the knowledge base itself (a frozen value: its
+geometry, histograms and textures were read when it was loaded), so a changed
+knowledge base (``kb.with_pose(...)``) recognises there exactly as here.  Every
+worker process builds the recogniser once (cached by the job's token) and reads
+frames from the set itself, so workers need kbtool installed and read access to
+the images (and write access to the output folder for overlays), not to the
+knowledge files.
 """
 
 from __future__ import annotations
@@ -28,7 +31,7 @@ import numpy as np
 
 from kbtool.errors import KbError, UsageError
 from kbtool.io.atomic_write import write_bytes_atomic
-from kbtool.knowledge.knowledge_base import load_knowledge
+from kbtool.knowledge.knowledge_base import KnowledgeBase
 from kbtool.reports.overlays import overlay
 from kbtool.reports.plots import likelihood_plot
 from kbtool.sensors.image_sets import FrameError
@@ -56,7 +59,7 @@ class RecognitionJob:
     """What every chunk of a batch shares.
 
     Attributes:
-        kb_root: the knowledge folder (loaded once per worker process).
+        kb: the knowledge base (sent to each worker once, as a value).
         options: recognition options.
         out: folder for overlays and plots (None: none).
         overlays: write the overlay and likelihood PNGs.
@@ -65,7 +68,7 @@ class RecognitionJob:
         token: identifies the job in the workers' recogniser cache.
     """
 
-    kb_root: Path
+    kb: KnowledgeBase
     options: Any
     out: Path | None = None
     overlays: bool = True
@@ -101,11 +104,11 @@ def plan_chunks(sets: Sequence[tuple[int | None, Any]], mode: str) -> list[Chunk
     return [c for c in out if c.entries]
 
 
-def _recognizer(job: RecognitionJob, kb: Any = None) -> Any:
+def _recognizer(job: RecognitionJob) -> Any:
     rec = _RECOGNIZERS.get(job.token)
     if rec is None:
         _RECOGNIZERS.clear()  # one job per process at a time
-        rec = Recognizer(kb if kb is not None else load_knowledge(job.kb_root), job.options)
+        rec = Recognizer(job.kb, job.options)
         _RECOGNIZERS[job.token] = rec
     return rec
 
@@ -124,9 +127,9 @@ def _light(result: Any, job: RecognitionJob, scene_id: int | None) -> Any:
     )
 
 
-def run_chunk(job: RecognitionJob, chunk: Chunk, kb: Any = None) -> list[Any]:
+def run_chunk(job: RecognitionJob, chunk: Chunk) -> list[Any]:
     """Recognise one chunk; returns FrameResults (light) and FrameErrors in frame order."""
-    rec = _recognizer(job, kb)
+    rec = _recognizer(job)
     seed = rec.options.seed
     if chunk.mode == "sequence":
         rec.reset(seed if chunk.scene_id is None else frame_seed(seed, chunk.scene_id, None))
@@ -198,14 +201,13 @@ def _particle_dump(out: Path, result: Any) -> None:
 def run_serial(
     job: RecognitionJob,
     chunks: list[Chunk],
-    kb: Any = None,
     progress: Callable[[int, int], None] | None = None,
 ) -> list[Any]:
     """Run the chunks here, one after another."""
     total = sum(len(c.entries) for c in chunks)
     done, out = 0, []
     for c in chunks:
-        out.extend(run_chunk(job, c, kb))
+        out.extend(run_chunk(job, c))
         done += len(c.entries)
         if progress is not None:
             progress(done, total)

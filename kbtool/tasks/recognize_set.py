@@ -129,10 +129,10 @@ def recognize_set(
     stage = StagedOutput(out) if out is not None else None
     dest = stage.open() if stage is not None else None
     try:
-        job = RecognitionJob(kb.root, options, dest, overlays, timings, dump_particles)
+        job = RecognitionJob(kb, options, dest, overlays, timings, dump_particles)
         if workers is None and scheduler is None:
-            _recognizer(job, kb)  # raises here on unknown instances, before any frame
-            items = run_serial(job, chunks, kb, progress)
+            _recognizer(job)  # raises here on unknown instances, before any frame
+            items = run_serial(job, chunks, progress)
         else:
             Recognizer(kb, options)  # the same checks before anything is sent out
             items = run_dask(job, chunks, workers=workers, scheduler=scheduler, progress=progress)

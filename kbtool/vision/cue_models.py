@@ -9,7 +9,6 @@ import numpy as np
 
 from kbtool.errors import KnowledgeError
 from kbtool.knowledge.edges import auto_edges_with_normals
-from kbtool.knowledge.histogram_io import condition_values
 from kbtool.knowledge.knowledge_base import KnowledgeBase
 from kbtool.knowledge.schema.visual import ColorCue, EdgeCue, ShapeCue
 from kbtool.vision.color_cue import SILHOUETTE_SAMPLES, ColorModel
@@ -151,7 +150,7 @@ def build_models(
     field_ = _distance_field(mesh, shape.gate + 0.01) if shape is not None else None
     cmodel = None
     if color is not None:
-        refs = np.stack([condition_values(entry.path, c) for c in color.conditions])
+        refs = np.stack([entry.histogram(c.name) for c in color.conditions])
         cmodel = ColorModel(color, refs, [c.name for c in color.conditions], color.sigma)
     segs, normals = None, None
     if edges is not None:

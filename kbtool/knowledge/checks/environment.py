@@ -11,6 +11,7 @@ from kbtool.io.yaml_source import SourceDoc
 from kbtool.knowledge.checks.common import check_known, check_unique_names
 from kbtool.knowledge.checks.footprint import footprint_contains, footprint_of
 from kbtool.knowledge.checks.objects import check_object, link_names
+from kbtool.knowledge.checks.units import check_units, size_problem
 from kbtool.knowledge.context import Context
 from kbtool.knowledge.scene import find_parent_cycles, world_poses
 from kbtool.knowledge.schema.environment import Environment
@@ -23,6 +24,7 @@ def check_environment(ctx: Context, doc: SourceDoc, env: Environment) -> None:
     """Check an environment and every object file it places."""
     check_unique_names(ctx, doc, ("spots",), env.spots, "spot")
     check_unique_names(ctx, doc, ("instances",), env.instances, "instance")
+    check_units(ctx, doc, env)
     objects: dict[str, ObjectKnowledge] = {}
     geoms: dict[str, ObjectGeometry] = {}
     links: dict[str, set[str] | None] = {}
@@ -200,11 +202,14 @@ def _check_spots(
             depth = footprint_contains(hull, xy)
             if depth > ctx.tol.spot_footprint_margin:
                 assert isinstance(where, SourceDoc)
+                scale = size_problem(objects[inst_name], geoms[inst_name])
                 ctx.add(
                     "spot-in-footprint",
                     where,
                     loc,
                     f"spot '{name}' at ({xy[0]:.3f}, {xy[1]:.3f}) is {depth:.3f} m inside "
                     f"the footprint of '{inst_name}'",
-                    "the robot cannot stand there; move the spot in front of the object",
+                    "the robot cannot stand there; move the spot in front of the object"
+                    if scale is None
+                    else f"first fix the scale of '{inst_name}': {scale[0]} ({scale[1]})",
                 )

@@ -17,6 +17,7 @@ from kbtool.knowledge.checks.common import (
     check_unique_names,
 )
 from kbtool.knowledge.checks.footprint import footprint_contains, footprint_of
+from kbtool.knowledge.checks.units import check_size, check_units, size_problem
 from kbtool.knowledge.checks.visual_cues import check_color, check_edges
 from kbtool.knowledge.context import Context
 from kbtool.knowledge.object_geometry import build_object_geometry, urdf_mesh_files
@@ -203,7 +204,9 @@ def check_object(ctx: Context, doc: SourceDoc, obj: ObjectKnowledge) -> ObjectGe
     check_color(ctx, doc, obj)
     if obj.appearance.texture is not None:
         ctx.reference(doc, ("appearance", "texture"), obj.appearance.texture, "texture image")
+    check_units(ctx, doc, obj)
     if geom is not None:
+        check_size(ctx, doc, obj, geom)
         check_edges(ctx, doc, obj, geom)
         _check_own_spots(ctx, doc, obj, geom)
     if not obj.visual.occluder_only and not (
@@ -328,6 +331,7 @@ def _check_own_spots(
     ctx: Context, doc: SourceDoc, obj: ObjectKnowledge, geom: ObjectGeometry
 ) -> None:
     hull = footprint_of(geom.mesh.vertices)
+    scale = size_problem(obj, geom)
     for i, spot in enumerate(obj.spots):
         depth = footprint_contains(hull, np.asarray(spot.xy))
         if depth > ctx.tol.spot_footprint_margin:
@@ -336,5 +340,7 @@ def _check_own_spots(
                 doc,
                 ("spots", i, "xy"),
                 f"spot '{spot.name}' is {depth:.3f} m inside the object's own footprint",
-                "the robot cannot stand there; move the spot out of the object",
+                "the robot cannot stand there; move the spot out of the object"
+                if scale is None
+                else f"first fix the object's scale: {scale[0]} ({scale[1]})",
             )
