@@ -96,6 +96,36 @@ def test_paper_demo_plans_every_step(kitchen_kb, humanoid, tmp_path):
     assert np.allclose(cup[:3, 3], top[:3, 3] + [-0.10, 0.30, 0])
     # the knowledge base passed in is a value: the run did not move its cup
     assert not np.allclose(kb.instance("cup").T_world_object, cup)
+    check_step_worlds(kb, rm, report, tmp_path / "files")
+
+
+def check_step_worlds(kb, rm, report, out):
+    """Each step records (and its files draw) the world it was planned in, not the load-time one."""
+    import json
+
+    from kbtool.tasks.scenario import write_scenario_files
+    from kbtool.viewer.plan_files import read_plan
+
+    worlds = {s.name: s.world for s in report.steps}
+    pour, carry = worlds["pour_tea"], worlds["carry_cup_to_sink"]
+    assert pour.sources["cup"] == pour.sources["tea_bottle"] == "vision"
+    assert pour.sources["kettle"] == "knowledge"
+    carried = next(s for s in report.steps if s.name == "carry_cup_to_sink").plan
+    wash = worlds["wash_cup"]
+    assert wash.sources["cup"] == "earlier_step"  # at the sink, where step 2 left it
+    np.testing.assert_allclose(wash.poses["cup"], carried.keys[-1].T_world_object, atol=1e-9)
+    assert not np.allclose(wash.poses["cup"], kb.instance("cup").T_world_object)
+    assert worlds["close_water"].configurations["water_outlet"]["lever_joint"] == pytest.approx(0.5)
+    write_scenario_files(kb, rm, report, out, pictures=False)
+    folder = out / "04_wash_cup"
+    data = json.loads((folder / "plan.json").read_text())
+    np.testing.assert_allclose(
+        data["world"]["instances"]["cup"]["T_world_object"], wash.poses["cup"]
+    )
+    read = read_plan(folder).world
+    assert read is not None and read.sources == wash.sources
+    np.testing.assert_allclose(read.poses["cup"], wash.poses["cup"])
+    assert carry.sources["cup"] == "earlier_step"  # where the pour step saw it
 
 
 def test_scenario_names_are_checked_by_validate(kitchen_copy):

@@ -21,7 +21,7 @@ def _refuse(self: object, *args: object, **kwargs: object) -> NoReturn:
     )
 
 
-class FrozenList(list):  # type: ignore[type-arg]
+class FrozenList(list[Any]):
     """A list that refuses changes (``append``, item assignment, ``+=`` ...)."""
 
     __setitem__ = __delitem__ = __iadd__ = __imul__ = _refuse
@@ -40,7 +40,7 @@ class FrozenList(list):  # type: ignore[type-arg]
         return self
 
 
-class FrozenDict(dict):  # type: ignore[type-arg]
+class FrozenDict(dict[Any, Any]):
     """A dict that refuses changes (item assignment, ``update``, ``pop`` ...)."""
 
     __setitem__ = __delitem__ = __ior__ = _refuse

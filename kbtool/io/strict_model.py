@@ -9,6 +9,7 @@ and other on-disk formats build on these; nothing here knows a file kind.
 
 from __future__ import annotations
 
+from collections.abc import Mapping
 from typing import Annotated, Any
 
 from pydantic import BaseModel, ConfigDict, Field, model_validator
@@ -26,13 +27,17 @@ class StrictModel(BaseModel):
     @model_validator(mode="after")
     def _deep_freeze(self) -> StrictModel:
         # pydantic freezes the attributes; their lists and dicts are frozen here
-        for name, value in self.__dict__.items():
-            if isinstance(value, list | dict) and not isinstance(value, FrozenList | FrozenDict):
-                self.__dict__[name] = deep_freeze(value)
+        _freeze_fields(self)
         return self
 
-    def model_copy(self, *, update: dict[str, Any] | None = None, deep: bool = False) -> Any:
+    def model_copy(self, *, update: Mapping[str, Any] | None = None, deep: bool = False) -> Any:
         """A copy with ``update`` applied (unvalidated, as in pydantic), frozen too."""
         out = super().model_copy(update=update, deep=deep)
-        out._deep_freeze()
+        _freeze_fields(out)
         return out
+
+
+def _freeze_fields(model: BaseModel) -> None:
+    for name, value in model.__dict__.items():
+        if isinstance(value, list | dict) and not isinstance(value, FrozenList | FrozenDict):
+            model.__dict__[name] = deep_freeze(value)

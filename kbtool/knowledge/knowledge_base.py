@@ -141,6 +141,28 @@ class KnowledgeBase:
             entries[name] = dataclasses.replace(entry, T_world_object=frozen_pose(T, name))
         return dataclasses.replace(self, instances=FrozenDict(entries))
 
+    def with_configuration(self, name: str, configuration: Mapping[str, float]) -> KnowledgeBase:
+        """A new knowledge base with instance ``name``'s joints at ``configuration`` [rad or m].
+
+        The joints named are set over the instance's own configuration and its
+        geometry is rebuilt there (what :meth:`geometry` then returns by default).
+
+        Raises:
+            LookupKbError: no such instance.
+            KbError: the geometry at that configuration cannot be built.
+        """
+        entry = self.instance(name)
+        cfg = {**entry.instance.configuration, **configuration}
+        inst = entry.instance.model_copy(update={"configuration": cfg})
+        geom = self.geometry(name, dict(configuration))
+        entries = dict(self.instances)
+        entries[name] = dataclasses.replace(entry, instance=inst)
+        geoms = dict(self.geometries)
+        geoms[name] = geom
+        return dataclasses.replace(
+            self, instances=FrozenDict(entries), geometries=FrozenDict(geoms)
+        )
+
     def geometry(self, name: str, configuration: dict[str, float] | None = None) -> ObjectGeometry:
         """The geometry of an instance in its object frame, at a joint configuration.
 

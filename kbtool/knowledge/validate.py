@@ -127,7 +127,7 @@ def run_checks(
     objects = {}
     for p, m in ctx.models.items():
         doc = ctx.read(p) if isinstance(m, ObjectKnowledge) else None
-        if doc is not None:
+        if doc is not None and isinstance(m, ObjectKnowledge):
             objects[p] = (doc, m)
     check_bop_ids(ctx, objects)
     return ctx

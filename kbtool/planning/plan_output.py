@@ -148,9 +148,17 @@ def plan_json(rm: RobotModel, plan: Plan, rate: float) -> dict[str, Any]:
     }
 
 
-def write_plan(rm: RobotModel, plan: Plan, out: Path, rate: float) -> list[Path]:
-    """Write ``plan.json`` and ``trajectory.csv`` into ``out`` (atomically); returns them."""
+def write_plan(
+    rm: RobotModel, plan: Plan, out: Path, rate: float, world: dict[str, Any] | None = None
+) -> list[Path]:
+    """Write ``plan.json`` and ``trajectory.csv`` into ``out`` (atomically); returns them.
+
+    ``world`` (a :meth:`~kbtool.planning.plan_world.PlanWorld.to_json`) is stored
+    under the key ``world``: the poses and joints the plan was made with.
+    """
     data = plan_json(rm, plan, rate)
+    if world is not None:
+        data["world"] = world
     js = out / "plan.json"
     write_text_atomic(js, dumps_json(data, indent=1, path=js))
     header = [

@@ -27,6 +27,7 @@ from kbtool.planning.ik import IkSettings
 from kbtool.planning.motion_targets import resolve_target
 from kbtool.planning.plan_output import write_plan
 from kbtool.planning.plan_types import Plan
+from kbtool.planning.plan_world import PlanWorld
 from kbtool.planning.robot_model import RobotModel
 from kbtool.planning.transport import destination
 from kbtool.reports.snapshots import write_pictures
@@ -80,12 +81,14 @@ class PlanResult:
         recognised: where vision found the manipulated object, or None.
         files: the files written.
         seen: every recognised instance (the object, the target, the held one).
+        world: every instance's pose and joints the plan used (recognised ones applied).
     """
 
     plan: Plan
     recognised: Recognised | None = None
     files: list[Path] = field(default_factory=list)
     seen: dict[str, Recognised] = field(default_factory=dict)
+    world: PlanWorld | None = None
 
 
 def recognise_before_planning(
@@ -152,6 +155,7 @@ def plan(
     pictures: bool = True,
     progress: Callable[[int, int], None] | None = None,
     articulation: Mapping[str, Mapping[str, float]] | None = None,
+    moved: Sequence[str] = (),
 ) -> PlanResult:
     """Plan a request: recognise the objects first when it names images, then plan, then write.
 
@@ -165,6 +169,7 @@ def plan(
         progress: called with (snapshots written, snapshots total).
         articulation: instance -> its joint values now, for articulated objects a
             previous step moved (default: their configurations).
+        moved: instances a previous step moved (recorded as such in the plan's world).
 
     Raises:
         LowConfidenceError: with images, the object, the target or the held
@@ -204,8 +209,9 @@ def plan(
         articulation=articulation,
         rate=rate,
     )
-    files = write_plan_files(kb, rm, result, out, rate, pictures, progress) if out else []
-    return PlanResult(result, seen.get(request.instance), files, seen)
+    world = PlanWorld.of(kb, articulation=articulation, vision=seen, moved=moved)
+    files = write_plan_files(kb, rm, result, out, rate, pictures, progress, world) if out else []
+    return PlanResult(result, seen.get(request.instance), files, seen, world)
 
 
 def write_plan_files(
@@ -216,9 +222,16 @@ def write_plan_files(
     rate: float = DEFAULT_RATE,
     pictures: bool = True,
     progress: Callable[[int, int], None] | None = None,
+    world: PlanWorld | None = None,
 ) -> list[Path]:
-    """Write plan.json, trajectory.csv and (with ``pictures``) snapshots and scenes into ``out``."""
-    files = write_plan(rm, result, out, rate)
+    """Write plan.json, trajectory.csv and (with ``pictures``) snapshots and scenes into ``out``.
+
+    With ``world`` (the poses and joints the plan used), plan.json records it and
+    the pictures draw it, whatever ``kb`` holds.
+    """
+    files = write_plan(rm, result, out, rate, world.to_json() if world is not None else None)
+    if world is not None:
+        kb = world.apply(kb)
     if pictures:
         files += write_pictures(kb, rm, result, out, progress=progress)
     return files

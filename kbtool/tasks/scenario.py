@@ -15,6 +15,7 @@ from kbtool.knowledge.knowledge_base import KnowledgeBase
 from kbtool.knowledge.schema.scenario import Scenario
 from kbtool.knowledge.world_poses import WorldPoses
 from kbtool.planning.plan_types import Plan
+from kbtool.planning.plan_world import PlanWorld
 from kbtool.planning.robot_model import RobotModel
 from kbtool.tasks.plan import DEFAULT_RATE, PlanRequest, plan, write_plan_files
 
@@ -28,6 +29,7 @@ class StepResult:
     name: str
     plan: Plan | None = None
     error: KbError | None = None
+    world: PlanWorld | None = None
 
 
 @dataclass
@@ -92,6 +94,7 @@ def run_scenario(
         )
     report = ScenarioReport(scenario.name)
     joints: dict[str, dict[str, float]] = {}  # articulated objects' joints, as the steps leave them
+    moved: set[str] = set()  # instances earlier steps moved
     for i, step in enumerate(scenario.steps):
         try:
             request = PlanRequest(
@@ -105,19 +108,21 @@ def run_scenario(
                 images=images if step.with_vision else None,
                 target=step.target,
             )
-            done = plan(kb, rm, request, rate=rate, articulation=joints)
+            done = plan(kb, rm, request, rate=rate, articulation=joints, moved=sorted(moved))
             p = done.plan
             for name, seen in done.seen.items():  # the object, its target, the held one
                 kb = kb.with_pose(name, seen.T_world_object)
+                moved.add(name)  # later steps start from what this step saw
         except KbError as e:
             report.steps.append(StepResult(step.name, error=e))
             log.info("step %s failed: %s", step.name, e.format())
             break
-        report.steps.append(StepResult(step.name, plan=p))
+        report.steps.append(StepResult(step.name, plan=p, world=done.world))
         log.info("step %s planned: %d key postures", step.name, len(p.keys))
         last = p.keys[-1].T_world_object
         if last is not None and kb.instance(step.object).mobility == "movable":
             kb = kb.with_pose(step.object, last)  # the object stays where the motion left it
+            moved.add(step.object)
         if p.object_joints:
             joints[step.object] = dict(p.object_joints)  # and its joints where they were left
         if progress is not None:
@@ -134,10 +139,14 @@ def write_scenario_files(
     rate: float = DEFAULT_RATE,
     pictures: bool = True,
 ) -> list[Path]:
-    """Write each planned step into its own folder ``out/NN_<step>`` (as ``plan`` writes one)."""
+    """Write each planned step into its own folder ``out/NN_<step>`` (as ``plan`` writes one).
+
+    Each step's files record and draw that step's world (where earlier steps
+    left the objects), not ``kb``'s.
+    """
     files: list[Path] = []
     for i, step in enumerate(report.steps):
         if step.plan is not None:
             folder = out / f"{i + 1:02d}_{step.name}"
-            files += write_plan_files(kb, rm, step.plan, folder, rate, pictures)
+            files += write_plan_files(kb, rm, step.plan, folder, rate, pictures, world=step.world)
     return files

@@ -116,6 +116,8 @@ def build_view_scene(request: ViewRequest) -> ViewerScene:
     plan = None
     if request.plan is not None:
         plan = read_plan(request.plan)
+        if plan.world is not None:  # draw the world the plan was made in
+            kb = plan.world.apply(kb)
         if plan.instance in kb.instances:
             carried = frozenset({plan.instance})
     scene.add(*environment_primitives(kb, skip_meshes=carried))

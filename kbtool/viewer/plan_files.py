@@ -16,6 +16,7 @@ import numpy as np
 
 from kbtool.errors import InputFileError
 from kbtool.io.bounded_read import read_text_bounded
+from kbtool.planning.plan_world import SOURCES, PlanWorld, world_from_json
 
 #: Largest plan.json / trajectory.csv kbtool reads [bytes].
 MAX_PLAN_BYTES = 64_000_000
@@ -53,6 +54,8 @@ class PlanFiles:
         keys: key postures, in time order.
         times: (T,) [s], increasing.
         q: (T, 7 + J) full configurations: base xyz [m], quaternion xyzw, joints [rad].
+        world: the poses and joints the plan was made with (None: an older plan
+            that did not record them; the knowledge's are drawn then).
     """
 
     folder: Path
@@ -64,6 +67,7 @@ class PlanFiles:
     keys: list[KeyInfo] = field(default_factory=list)
     times: np.ndarray = field(default_factory=lambda: np.zeros(0))
     q: np.ndarray = field(default_factory=lambda: np.zeros((0, 7)))
+    world: PlanWorld | None = None
 
 
 def _read_text(path: Path) -> str:
@@ -182,6 +186,46 @@ def read_plan(folder: Path) -> PlanFiles:
                 k["label"], float(t), None if T is None else _matrix(T, js, f"{key}.T_world_object")
             )
         )
+    world = _world(data["world"], js) if "world" in data else None
     return PlanFiles(
-        folder, data["robot"], data["instance"], data["motion"], data["hand"], names, keys, times, q
+        folder,
+        data["robot"],
+        data["instance"],
+        data["motion"],
+        data["hand"],
+        names,
+        keys,
+        times,
+        q,
+        world,
     )
+
+
+def _world(value: object, path: Path) -> PlanWorld:
+    """The plan's ``world``, every field checked (located by key)."""
+    items = value.get("instances") if isinstance(value, dict) else None
+    if not isinstance(items, dict):
+        raise InputFileError("missing or not a mapping", path=path, key="world.instances")
+    checked: dict[str, dict] = {}
+    for name, item in items.items():
+        key = f"world.instances.{name}"
+        if not isinstance(item, dict):
+            raise InputFileError("not a mapping", path=path, key=key)
+        T = _matrix(item.get("T_world_object"), path, f"{key}.T_world_object")
+        source = item.get("source")
+        if source not in SOURCES:
+            raise InputFileError(
+                f"unknown source {source!r}",
+                path=path,
+                key=f"{key}.source",
+                expected="|".join(SOURCES),
+            )
+        cfg = item.get("configuration", {})
+        if not isinstance(cfg, dict) or not all(
+            isinstance(v, int | float) and math.isfinite(v) for v in cfg.values()
+        ):
+            raise InputFileError(
+                "not a mapping of joints to finite numbers", path=path, key=f"{key}.configuration"
+            )
+        checked[name] = {"T_world_object": T, "source": source, "configuration": cfg}
+    return world_from_json({"instances": checked})
