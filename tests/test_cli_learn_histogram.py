@@ -245,3 +245,47 @@ def test_issue12_item9_odd_roi_bins_and_condition_are_located(kitchen_copy, tmp_
     assert err["key"] == key and err["code"] and err["hint"] is not None
     assert "Traceback" not in r.output and "kbtool: error:" in r.stderr
     assert tree_digest(kitchen_copy) == before
+
+
+def test_learning_switches_on_a_colour_cue_that_was_off_and_says_so(kitchen_copy, tmp_path):
+    from kbtool.knowledge.validate import validate
+
+    obj = kitchen_copy / "objects" / "tea_bottle.yaml"
+    text = obj.read_text()
+    assert "  color:\n    enabled: true\n" in text
+    obj.write_text(text.replace("  color:\n    enabled: true\n", "  color:\n    enabled: false\n"))
+    img = np.zeros((60, 80, 3), np.uint8)
+    img[10:40, 20:50] = (30, 30, 200)
+    write_color(tmp_path / "a.png", img)
+    mask = np.zeros((60, 80), bool)
+    mask[10:40, 20:50] = True
+    write_mask(tmp_path / "a_mask.png", mask)
+    args = ["learn-histogram", "tea_bottle", "--kb", str(kitchen_copy), str(tmp_path / "a.png")]
+    r = runner.invoke(app, [*args, "--mask", str(tmp_path / "a_mask.png"), "--condition", "lab"])
+    assert r.exit_code == 0, r.output
+    assert "switched on the colour cue of 'tea_bottle'" in r.output
+    after = obj.read_text()
+    assert "  color:\n    enabled: true\n" in after and "{name: lab, file:" in after
+    assert after.count("\n") == text.count("\n") + 1  # one line more, the rest as it was
+    assert validate(kitchen_copy).exit_code() == 0
+    # learning again under the same cue (now on) says nothing about switching
+    r = runner.invoke(app, [*args, "--mask", str(tmp_path / "a_mask.png"), "--condition", "lab"])
+    assert r.exit_code == 0 and "switched on" not in r.output
+
+
+def test_a_colour_cue_awaiting_its_first_histogram_is_a_warning(kitchen_copy):
+    from kbtool.knowledge.knowledge_base import load_knowledge
+    from kbtool.knowledge.validate import validate
+    from kbtool.vision.cue_models import build_models
+
+    obj = kitchen_copy / "objects" / "cup.yaml"
+    text = obj.read_text()
+    start = text.index("    conditions:\n")
+    end = text.index("  # A plain cylinder")
+    obj.write_text(text[:start] + text[end:])
+    report = validate(kitchen_copy)
+    waiting = [d for d in report.diagnostics if d.code == "no-histogram"]
+    assert report.exit_code() == 0 and len(waiting) == 1
+    assert "awaits its first histogram" in waiting[0].problem
+    models = build_models(load_knowledge(kitchen_copy), "cup")  # loads; colour left out
+    assert models.color is None and models.shape is not None

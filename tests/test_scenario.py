@@ -125,7 +125,7 @@ def check_step_worlds(kb, rm, report, out):
     read = read_plan(folder).world
     assert read is not None and read.sources == wash.sources
     np.testing.assert_allclose(read.poses["cup"], wash.poses["cup"])
-    assert carry.sources["cup"] == "earlier_step"  # where the pour step saw it
+    assert carry.sources["cup"] == "vision"  # the carry step looks again
 
 
 def test_scenario_names_are_checked_by_validate(kitchen_copy):

@@ -62,6 +62,7 @@ def learn_histogram_command(
         "condition": report.condition,
         "sidecar": str(report.sidecar),
         "object_edited": report.object_edited,
+        "cue_enabled": report.cue_enabled,
         "samples": report.samples,
         "pixels": report.learned.pixels,
         "separability": report.learned.separability,
@@ -81,5 +82,10 @@ def learn_histogram_command(
     )
     for name, d in report.distances.items():
         typer.echo(f"distance to condition '{name}': {d:.3f}")
+    if report.cue_enabled:
+        typer.echo(
+            f"switched on the colour cue of '{report.object}' (visual.color.enabled: true); "
+            "recognition uses it from now on"
+        )
     if plot is not None:
         typer.echo(f"wrote {shown_path(plot)}")

@@ -37,11 +37,14 @@ class StoredCondition:
 
     Attributes:
         sidecar: the histogram file.
-        object_edited: whether the object file gained a line.
+        object_edited: whether the object file was edited (a condition line, or
+            the cue switched on).
+        cue_enabled: whether the colour cue was off and is now switched on.
     """
 
     sidecar: Path
     object_edited: bool
+    cue_enabled: bool = False
 
 
 def histogram_text(hist: HistogramFile, schema: str | None = None) -> str:
@@ -149,16 +152,20 @@ def _store_condition(
             key="visual.color.conditions",
             hint="remove its values (kbtool then writes a sidecar) or use another name",
         )
+    # a histogram learned for a cue that is off switches it on (said in the report):
+    # the user learns colour to use it
+    text = doc.text if cue.enabled else _enable_cue(doc, object_path)
     if condition in existing:
         sidecar = (object_path.parent / str(existing[condition].file)).resolve()
         rel = str(existing[condition].file)
-        new_text = None
+        new_text = None if cue.enabled else text
     else:
         sidecar = object_path.parent.parent / "histograms" / f"{obj.name}.{condition}.yaml"
         if not sidecar.parent.is_dir():
             sidecar = object_path.parent / f"{obj.name}.{condition}.yaml"
         rel = os.path.relpath(sidecar, object_path.parent)
-        new_text = _insert_condition(doc, object_path, condition, rel)
+        new_text = _insert_condition(doc, object_path, condition, rel, text)
+    if new_text is not None:
         try:
             ObjectKnowledge.model_validate(yaml.safe_load(new_text))
         except (ValidationError, yaml.YAMLError) as e:
@@ -181,11 +188,29 @@ def _store_condition(
     write_text_atomic(sidecar, histogram_text(hist, _schema_path(sidecar, root)))
     if new_text is not None:
         write_text_atomic(object_path, new_text)
-    return StoredCondition(sidecar, new_text is not None)
+    return StoredCondition(sidecar, new_text is not None, not cue.enabled)
 
 
-def _insert_condition(doc, path: Path, condition: str, rel: str) -> str:
+def _enable_cue(doc, path: Path) -> str:
+    """The object text with ``visual.color.enabled`` set to true (a same-line edit)."""
+    key = ("visual", "color", "enabled")
+    if key not in doc.values or ("visual", "color") in doc.flow:
+        raise UsageError(
+            "the object's colour cue is off and cannot be switched on by an edit",
+            path=path,
+            key="visual.color.enabled",
+            hint="write 'enabled: true' under visual.color (as a block mapping) and learn again",
+        )
+    start, end = doc.values[key], doc.ends[key]
     lines = doc.text.splitlines(keepends=True)
+    line = lines[start.line - 1]
+    lines[start.line - 1] = line[: start.column - 1] + "true" + line[end.column - 1 :]
+    return "".join(lines)
+
+
+def _insert_condition(doc, path: Path, condition: str, rel: str, text: str) -> str:
+    """``text`` (the object's, on the same lines as ``doc``) with the condition added."""
+    lines = text.splitlines(keepends=True)
     entry = f"{{name: {condition}, file: {rel}}}"
     conds = ("visual", "color", "conditions")
     color = ("visual", "color")

@@ -115,6 +115,7 @@ class LearnReport:
         distances: other condition -> Bhattacharyya distance to the new one.
         warnings: human-readable warnings (poor separability).
         samples: how many sample images were learned from.
+        cue_enabled: the object's colour cue was off and is now switched on.
     """
 
     instance: str
@@ -126,6 +127,7 @@ class LearnReport:
     distances: dict[str, float] = field(default_factory=dict)
     warnings: list[str] = field(default_factory=list)
     samples: int = 0
+    cue_enabled: bool = False
 
 
 def resolve_object(kb: KnowledgeBase, name: str) -> str:
@@ -218,4 +220,5 @@ def learn_histogram(
         distances,
         warnings,
         len(samples),
+        stored.cue_enabled,
     )

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import logging
 from dataclasses import dataclass
 from dataclasses import field as dc_field
 
@@ -15,6 +16,8 @@ from kbtool.vision.color_cue import SILHOUETTE_SAMPLES, ColorModel
 from kbtool.vision.model_cache import cached
 from kbtool.vision.sample_visibility import SampleVisibility, samples_for_state
 from kbtool.vision.shape_cue import DistanceField
+
+log = logging.getLogger(__name__)
 
 CUES = ("shape", "color", "edges")
 
@@ -133,19 +136,19 @@ def build_models(
     shape = _apply(vis.shape, "shape", ov)
     color = _apply(vis.color, "color", ov)
     edges = _apply(vis.edges, "edges", ov)
-    if color is not None and not color.conditions:
-        raise KnowledgeError(
-            f"'{entry.knowledge.name}' has the colour cue on but no histogram",
-            path=entry.path,
-            key="visual.color.conditions",
-            hint=f"run kbtool learn-histogram {entry.knowledge.name} ...",
-        )
+    awaiting = color is not None and not color.conditions
+    if awaiting:  # validate warned: the cue awaits its first histogram
+        log.warning("'%s': the colour cue has no histogram yet; left out", entry.knowledge.name)
+        color = None
     if shape is None and color is None and edges is None:
         raise KnowledgeError(
-            f"'{entry.knowledge.name}' has no usable visual cue",
+            f"'{entry.knowledge.name}' has no usable visual cue"
+            + (" (its colour cue has no histogram yet)" if awaiting else ""),
             path=entry.path,
             key="visual",
-            hint="enable shape, color or edges in its knowledge, or with --cues",
+            hint=f"run kbtool learn-histogram {entry.knowledge.name} ..."
+            if awaiting
+            else "enable shape, color or edges in its knowledge, or with --cues",
         )
     field_ = _distance_field(mesh, shape.gate + 0.01) if shape is not None else None
     cmodel = None

@@ -19,11 +19,13 @@ def check_color(ctx: Context, doc: SourceDoc, obj: ObjectKnowledge) -> None:
     cue = obj.visual.color
     base = ("visual", "color", "conditions")
     if cue.enabled and not cue.conditions:
-        ctx.add(
+        # a new object's colour cue awaits its first histogram: recognition leaves
+        # it out until then, so the object can be rendered and photographed first
+        ctx.warn(
             "no-histogram",
             doc,
             ("visual", "color"),
-            "the colour cue is enabled but has no histogram",
+            "the colour cue awaits its first histogram: recognition leaves it out until then",
             f"run kbtool learn-histogram {obj.name} ..., or set enabled: false",
         )
     for i, cond in enumerate(cue.conditions):
