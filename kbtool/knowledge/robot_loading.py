@@ -15,7 +15,7 @@ from kbtool.knowledge.schema.robot import RobotProfile
 from kbtool.knowledge.validate import run_checks
 
 
-def load_robot(path: Path, allow_outside: bool = False) -> LoadedRobot:
+def load_robot(path: Path | str, allow_outside: bool = False) -> LoadedRobot:
     """Validate and load a robot profile.
 
     Raises:

@@ -101,7 +101,7 @@ def check_file(ctx: Context, path: Path) -> None:
 
 
 def run_checks(
-    path: Path,
+    path: Path | str,
     *,
     root: Path | None = None,
     allow_outside: bool = False,
@@ -113,6 +113,7 @@ def run_checks(
     Raises:
         UsageError: ``path`` does not exist or holds no YAML file.
     """
+    path = Path(path)
     ctx = make_context(path, root=root, allow_outside=allow_outside, limits=limits, tol=tol)
     files = discover(path)
     if not files:
@@ -134,7 +135,7 @@ def run_checks(
 
 
 def validate(
-    path: Path,
+    path: Path | str,
     *,
     root: Path | None = None,
     allow_outside: bool = False,

@@ -1,4 +1,8 @@
-"""What one plan is asked for: :class:`PlanGoal` (see :func:`kbtool.planning.planner.plan`)."""
+"""What one plan is asked for, resolved: :class:`PlanGoal` (see ``planner.plan``).
+
+A :class:`~kbtool.planning.plan_request.PlanRequest` is what users write; the
+planner resolves it (placements to world poses, the object's joints) into this.
+"""
 
 from __future__ import annotations
 

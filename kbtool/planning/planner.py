@@ -45,18 +45,56 @@ from kbtool.planning.phases import (
 )
 from kbtool.planning.plan_builder import PlanBuilder, choose_spot
 from kbtool.planning.plan_goal import PlanGoal
+from kbtool.planning.plan_request import PlanRequest
 from kbtool.planning.plan_types import KeyPosture, Plan
 from kbtool.planning.robot_model import RobotModel
 from kbtool.planning.stance import Stance, stance_at, stand_configuration
 from kbtool.planning.timing import retimed
 from kbtool.planning.trajectory import RATE, dense_trajectory
-from kbtool.planning.transport import Destination
+from kbtool.planning.transport import Destination, destination
 
 #: Segments are slowed so no joint exceeds this fraction of its velocity limit.
 RETIME_SPEED = 0.9
 
 #: The approach is chosen this far above the hand's hanging grasp frame, as a shoulder [m].
 SHOULDER_RISE = 0.3
+
+
+def plan_request(
+    kb: KnowledgeBase,
+    rm: RobotModel,
+    request: PlanRequest,
+    *,
+    timing: PhaseTiming | None = None,
+    articulation: Mapping[str, Mapping[str, float]] | None = None,
+    rate: float = RATE,
+) -> Plan:
+    """Plan a :class:`~kbtool.planning.plan_request.PlanRequest` on the poses ``kb`` holds.
+
+    Recognition (``request.images``) is not done here: the caller recognises
+    first and passes the knowledge base with the recognised poses (see
+    :func:`kbtool.tasks.plan.plan`).  The request's placements are resolved in
+    ``kb`` and its CoM margin goes into the IK settings.
+
+    Raises:
+        see :func:`plan`.
+    """
+    return plan(
+        kb,
+        rm,
+        request.instance,
+        request.motion,
+        spot=request.spot,
+        hand=request.hand,
+        settings=IkSettings(com_margin=request.com_margin),
+        hold=request.hold,
+        bring=destination(kb, request.bring) if request.bring else None,
+        place=destination(kb, request.place) if request.place else None,
+        timing=timing,
+        target=request.target,
+        articulation=articulation,
+        rate=rate,
+    )
 
 
 def plan(
@@ -321,5 +359,6 @@ __all__ = [
     "find_motion",
     "grip",
     "plan",
+    "plan_request",
     "stand_configuration",
 ]

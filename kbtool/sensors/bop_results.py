@@ -256,12 +256,13 @@ def read_kbtool_results(path: Path, limits: Limits = DEFAULT_LIMITS) -> list[Est
     ]
 
 
-def read_results(path: Path, limits: Limits = DEFAULT_LIMITS) -> list[Estimate]:
+def read_results(path: Path | str, limits: Limits = DEFAULT_LIMITS) -> list[Estimate]:
     """Read estimates from a BOP CSV (``.csv``) or kbtool JSON (anything else).
 
     Raises:
         InputFileError: see :func:`read_bop_csv` and :func:`read_kbtool_results`.
     """
+    path = Path(path)
     if path.suffix.lower() == ".csv":
         return read_bop_csv(path, limits)
     return read_kbtool_results(path, limits)

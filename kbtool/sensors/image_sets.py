@@ -61,6 +61,7 @@ class Frame:
         gt: ground-truth poses in this image.
         path: the colour image file.
         stamp: the capture time [s] (ROS header stamp), when the set records it.
+        has_color: False for a depth-only frame (``bgr`` is a placeholder).
     """
 
     im_id: int
@@ -73,6 +74,7 @@ class Frame:
     gt: list[GtPose] = field(default_factory=list)
     path: Path | None = None
     stamp: float | None = None
+    has_color: bool = True
 
 
 @dataclass(frozen=True)
@@ -228,7 +230,7 @@ def detect_layout(root: Path) -> Layout:
 
 
 def open_image_set(
-    path: Path, limits: Limits = DEFAULT_LIMITS, camera_defaults: dict | None = None
+    path: Path | str, limits: Limits = DEFAULT_LIMITS, camera_defaults: dict | None = None
 ) -> ImageSet:
     """Open an image set without decoding any image.
 

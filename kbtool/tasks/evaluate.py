@@ -14,11 +14,11 @@ from kbtool.sensors.image_sets import open_image_set
 
 def evaluate(
     kb: KnowledgeBase,
-    results: Path,
-    ground_truth: Path,
+    results: Path | str,
+    ground_truth: Path | str,
     thresholds: Thresholds | None = None,
     objects: list[str] | None = None,
-    bop_csv: Path | None = None,
+    bop_csv: Path | str | None = None,
 ) -> EvaluationReport:
     """Score the estimates in ``results`` against the ground truth of an image set.
 
@@ -34,6 +34,7 @@ def evaluate(
         UsageError: the set has no ground truth.
         InputFileError: unreadable results.
     """
+    bop_csv = Path(bop_csv) if bop_csv is not None else None
     estimates = read_results(results)
     image_set = open_image_set(ground_truth)
     if image_set.gt is None:

@@ -13,7 +13,7 @@ from __future__ import annotations
 
 import logging
 from collections.abc import Callable, Mapping, Sequence
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import Any
 
@@ -23,17 +23,16 @@ from kbtool.errors import KbError
 from kbtool.knowledge.knowledge_base import KnowledgeBase
 from kbtool.knowledge.world_state import record
 from kbtool.planning import planner
-from kbtool.planning.ik import IkSettings
 from kbtool.planning.motion_targets import resolve_target
 from kbtool.planning.plan_output import write_plan
+from kbtool.planning.plan_request import DEFAULT_RATE, PlanRequest
 from kbtool.planning.plan_types import Plan
 from kbtool.planning.plan_world import PlanWorld
 from kbtool.planning.robot_model import RobotModel
-from kbtool.planning.transport import destination
 from kbtool.reports.snapshots import write_pictures
-from kbtool.sensors.image_sets import Frame, open_image_set
-from kbtool.tasks.plan_request import DEFAULT_RATE, PlanRequest
-from kbtool.vision.recognition import RecognitionOptions, Recognizer
+from kbtool.sensors.image_sets import open_image_set
+from kbtool.tasks.recognize_set import recognize_set
+from kbtool.vision.recognition import RecognitionOptions
 
 log = logging.getLogger(__name__)
 
@@ -94,7 +93,7 @@ class PlanResult:
 def recognise_before_planning(
     kb: KnowledgeBase,
     instance: str,
-    images: Path,
+    images: Path | str,
     *,
     update: bool = False,
     seed: int = 0,
@@ -102,7 +101,10 @@ def recognise_before_planning(
 ) -> dict[str, Recognised]:
     """Recognise ``instance`` (and the instances in ``also``) in every frame of a set.
 
-    The last readable frame decides.  ``kb`` is not changed (it is immutable):
+    The frames are recognised as ``kbtool recognize`` recognises them (one frame
+    policy, :func:`~kbtool.tasks.recognize_set.frame_policy`: folder sets are
+    independent shots, bags sequences), so both agree on the same images.  The
+    last readable frame decides.  ``kb`` is not changed (it is immutable):
     the caller plans on ``kb.with_pose(name, found[name].T_world_object)``.  With
     ``update``, the movable instances' poses are written to the world state.
 
@@ -114,11 +116,8 @@ def recognise_before_planning(
     """
     names = list(dict.fromkeys([instance, *also]))
     image_set = open_image_set(images)
-    rec = Recognizer(kb, RecognitionOptions(objects=names, seed=seed))
-    last = None
-    for frame in image_set:
-        if isinstance(frame, Frame):
-            last = (frame.im_id, rec.process(frame).objects)
+    report = recognize_set(kb, image_set, RecognitionOptions(objects=names, seed=seed))
+    last = (report.frames[-1].im_id, report.frames[-1].objects) if report.frames else None
     if last is None:
         raise LowConfidenceError(
             f"no readable frame in '{images}'", instance=instance, reason="no image", path=images
@@ -150,7 +149,7 @@ def plan(
     rm: RobotModel,
     request: PlanRequest,
     *,
-    out: Path | None = None,
+    out: Path | str | None = None,
     rate: float = DEFAULT_RATE,
     pictures: bool = True,
     progress: Callable[[int, int], None] | None = None,
@@ -177,6 +176,7 @@ def plan(
         PlanningError: a key posture cannot be reached.
         LookupKbError: unknown instance, motion, handle or spot.
     """
+    out = Path(out) if out is not None else None
     target = request.target
     if request.motion is not None:  # the default target is recognised too
         motion = planner.find_motion(kb.instance(request.instance), request.motion)
@@ -194,20 +194,8 @@ def plan(
         )
         for name, where in seen.items():
             kb = kb.with_pose(name, where.T_world_object)  # a new value each
-    result = planner.plan(
-        kb,
-        rm,
-        request.instance,
-        request.motion,
-        spot=request.spot,
-        hand=request.hand,
-        settings=IkSettings(com_margin=request.com_margin),
-        hold=request.hold,
-        bring=destination(kb, request.bring) if request.bring else None,
-        place=destination(kb, request.place) if request.place else None,
-        target=target,
-        articulation=articulation,
-        rate=rate,
+    result = planner.plan_request(
+        kb, rm, replace(request, target=target), articulation=articulation, rate=rate
     )
     world = PlanWorld.of(kb, articulation=articulation, vision=seen, moved=moved)
     files = write_plan_files(kb, rm, result, out, rate, pictures, progress, world) if out else []

@@ -78,12 +78,25 @@ def default_landmarks(kb: KnowledgeBase) -> list[str]:
     return names
 
 
+def frame_policy(
+    options: RecognitionOptions, image_set: ImageSet, frames: str | None = None
+) -> str:
+    """How the frames of a set relate: ``independent`` shots or a ``sequence``.
+
+    The one rule every recognition over frames follows (``recognize``, ``plan
+    --with-vision``, scenarios): ``frames`` if given, else ``options.frames``,
+    else the set's layout's default (bags are sequences; folder sets and BOP
+    datasets independent shots).
+    """
+    return frames or options.frames or image_set.default_frames
+
+
 def recognize_set(
     kb: KnowledgeBase,
     image_set: ImageSet,
     options: RecognitionOptions,
     *,
-    out: Path | None = None,
+    out: Path | str | None = None,
     overlays: bool = True,
     update: bool = False,
     progress: Callable[[int, int], None] | None = None,
@@ -119,9 +132,10 @@ def recognize_set(
         WriteError: ``out`` cannot be written (read-only, full disk); nothing
             was written into it.
     """
+    out = Path(out) if out is not None else None
     report = SetReport()
     sets = list(image_set.scenes()) if hasattr(image_set, "scenes") else [(None, image_set)]
-    mode = frames or options.frames or image_set.default_frames
+    mode = frame_policy(options, image_set, frames)
     options = replace(options, frames=mode)
     chunks = plan_chunks(sets, mode)
     # every output goes to a hidden folder first: a full or read-only disk, an

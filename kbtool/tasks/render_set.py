@@ -122,7 +122,7 @@ def render_image_set(
     kb: KnowledgeBase,
     robot: LoadedRobot,
     options: RenderOptions,
-    out: Path,
+    out: Path | str,
     *,
     overwrite: bool = False,
     progress: Callable[[int, int], None] | None = None,
@@ -141,6 +141,7 @@ def render_image_set(
         UsageError: bad options (unknown instances, stereo with one camera, ...).
         WriteError: the set cannot be written (nothing is left behind).
     """
+    out = Path(out)
     t_start = time.perf_counter()
     rng = np.random.default_rng(options.seed)
     for name in list(options.hide) + list(options.look_at or []) + list(options.poses):

@@ -51,12 +51,13 @@ class ScenarioReport:
         return all(s.plan is not None for s in self.steps)
 
 
-def read_scenario(path: Path) -> Scenario:
+def read_scenario(path: Path | str) -> Scenario:
     """Read and check a scenario file.
 
     Raises:
         KnowledgeError: the file is not a valid scenario (with line and key).
     """
+    path = Path(path)
     doc = read_yaml(path)
     try:
         return Scenario.model_validate(doc.data)
@@ -68,7 +69,7 @@ def run_scenario(
     kb: KnowledgeBase,
     rm: RobotModel,
     scenario: Scenario,
-    images: Path | None = None,
+    images: Path | str | None = None,
     progress: Callable[[int, int], None] | None = None,
     rate: float = DEFAULT_RATE,
 ) -> ScenarioReport:
@@ -92,22 +93,13 @@ def run_scenario(
             "the scenario has steps with_vision but no --images were given",
             hint="pass --images SET",
         )
+    images = Path(images) if images is not None else None
     report = ScenarioReport(scenario.name)
     joints: dict[str, dict[str, float]] = {}  # articulated objects' joints, as the steps leave them
     moved: set[str] = set()  # instances earlier steps moved
     for i, step in enumerate(scenario.steps):
         try:
-            request = PlanRequest(
-                step.object,
-                step.motion,
-                spot=step.spot,
-                hand=step.hand,
-                hold=step.hold,
-                bring=step.bring,
-                place=step.place,
-                images=images if step.with_vision else None,
-                target=step.target,
-            )
+            request = PlanRequest.from_step(step, images)
             done = plan(kb, rm, request, rate=rate, articulation=joints, moved=sorted(moved))
             p = done.plan
             for name, seen in done.seen.items():  # the object, its target, the held one
@@ -135,7 +127,7 @@ def write_scenario_files(
     kb: KnowledgeBase,
     rm: RobotModel,
     report: ScenarioReport,
-    out: Path,
+    out: Path | str,
     rate: float = DEFAULT_RATE,
     pictures: bool = True,
 ) -> list[Path]:
@@ -144,6 +136,7 @@ def write_scenario_files(
     Each step's files record and draw that step's world (where earlier steps
     left the objects), not ``kb``'s.
     """
+    out = Path(out)
     files: list[Path] = []
     for i, step in enumerate(report.steps):
         if step.plan is not None:
