@@ -131,6 +131,13 @@ def recognize_command(
     sync_tolerance: Annotated[
         float, typer.Option(min=0.0, help="Bag: largest stamp difference joined (s).")
     ] = 0.01,
+    frames_select: Annotated[
+        str | None,
+        typer.Option(help="Frames to use: image ids and ranges, e.g. 0,3-5 (any input)."),
+    ] = None,
+    first: Annotated[
+        int | None, typer.Option(min=1, max=10**9, help="Use only the first N frames (any input).")
+    ] = None,
     every: Annotated[int, typer.Option(min=1, help="Bag: every N-th frame.")] = 1,
     start: Annotated[
         float | None, typer.Option(help="Bag: from this time (s after the first message).")
@@ -199,6 +206,8 @@ def recognize_command(
             world_frame,
             split,
             scenes,
+            frames_select,
+            first,
         ),
     )
     localize: list[str] = []
@@ -287,9 +296,12 @@ def _input_options(
     world_frame: str,
     split: str | None,
     scenes: str | None,
+    frames_select: str | None = None,
+    first: int | None = None,
 ):
     """The bag and BOP options, noting which were set (they fit only their input)."""
     from kbtool.sensors.bop_dataset import parse_scenes
+    from kbtool.sensors.frame_selection import parse_selection
     from kbtool.sensors.rosbag import BagOptions
     from kbtool.sensors.rosbag_topics import BagTopics
     from kbtool.tasks.open_input import InputOptions
@@ -320,7 +332,14 @@ def _input_options(
         if v is not None
     ] + (["--every"] if every != 1 else [])
     bop_set = [n for n, v in (("--split", split), ("--scenes", scenes)) if v is not None]
-    return InputOptions(bag, split or "test", parse_scenes(scenes), tuple(bag_set), tuple(bop_set))
+    return InputOptions(
+        bag,
+        split or "test",
+        parse_scenes(scenes),
+        tuple(bag_set),
+        tuple(bop_set),
+        parse_selection(frames_select, first),
+    )
 
 
 def _summary(report: SetReport) -> None:

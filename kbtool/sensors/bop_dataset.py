@@ -189,6 +189,10 @@ def parse_scenes(text: str | None) -> list[int] | None:
         for part in text.split(","):
             lo, sep, hi = part.strip().partition("-")
             ids = range(int(lo), int(hi) + 1) if sep else [int(lo)]
+            if len(ids) > 100_000 or len(out) > 100_000:  # never expand a huge range
+                raise UsageError(
+                    "--scenes names more than 100,000 scenes", hint="give the scenes you have"
+                )
             out.extend(ids)
     except ValueError:
         raise UsageError(f"--scenes takes ids like 48,49 or 48-50, not '{text}'") from None

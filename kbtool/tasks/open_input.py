@@ -20,6 +20,7 @@ from typing import Any
 from kbtool.errors import UsageError
 from kbtool.io.limits import DEFAULT_LIMITS, Limits
 from kbtool.sensors.bop_dataset import is_bop_dataset, open_bop_dataset
+from kbtool.sensors.frame_selection import FrameSelection
 from kbtool.sensors.image_sets import open_image_set
 from kbtool.sensors.rosbag import BagOptions, is_bag, open_bag
 
@@ -34,6 +35,7 @@ class InputOptions:
         scenes: BOP scene ids (None: all).
         bag_only: names of bag options the user set (refused for other inputs).
         bop_only: names of BOP options the user set (refused for other inputs).
+        selection: which frames to keep (every input kind; None: all).
     """
 
     bag: Any = None
@@ -41,6 +43,7 @@ class InputOptions:
     scenes: list[int] | None = None
     bag_only: tuple[str, ...] = field(default_factory=tuple)
     bop_only: tuple[str, ...] = field(default_factory=tuple)
+    selection: FrameSelection | None = None
 
 
 def open_input(path: Path, options: InputOptions, limits: Limits = DEFAULT_LIMITS) -> Any:
@@ -50,17 +53,21 @@ def open_input(path: Path, options: InputOptions, limits: Limits = DEFAULT_LIMIT
         UsageError: an option that this kind of input does not take.
         InputFileError, KnowledgeError: as the reader raises them.
     """
+    selection = options.selection or FrameSelection()
     if is_bag(path):
         _refuse(options.bop_only, "a ROS bag")
-        return open_bag(path, options.bag or BagOptions(), limits)
+        return selection.apply(open_bag(path, options.bag or BagOptions(), limits))
     _refuse(options.bag_only, "a folder")
     if is_bop_dataset(path):
-        return open_bop_dataset(path, options.split, options.scenes, limits)
+        return selection.apply(open_bop_dataset(path, options.split, options.scenes, limits))
     _refuse(options.bop_only, "an image set (not a BOP dataset root)")
-
-    return open_image_set(path, limits)
+    return selection.apply(open_image_set(path, limits))
 
 
 def _refuse(names: tuple[str, ...], what: str) -> None:
     if names:
-        raise UsageError(f"{names[0]} does not apply to {what}", key=names[0])
+        raise UsageError(
+            f"{names[0]} does not apply to {what}",
+            key=names[0],
+            hint="pick frames of any input with --frames-select 0,3-5 or --first N",
+        )
