@@ -142,7 +142,7 @@ def plan_command(
         com_margin=com_margin,
         target=target,
     )
-    with progress_bar("planning, then snapshots", 1) as bar:
+    with progress_bar("planning", 1) as bar:
         done = plan(kb, rm, request, out=out, rate=rate, pictures=pictures, progress=bar)
     result, files = done.plan, done.files
     for name, seen in done.seen.items():

@@ -1,33 +1,85 @@
-"""A rich progress bar for long jobs, shown on stderr only when it is a terminal."""
+"""Progress of long jobs on stderr: a live rich bar on a terminal, one line per step otherwise.
+
+Tasks report progress through a callback ``(done, total[, phase])`` and never
+print; :func:`progress_bar` turns those calls into output.  On a terminal the
+bar redraws itself ten times a second (a spinner and the elapsed time), so no
+phase looks stalled however long one step takes; the ``phase`` replaces the
+bar's description (``planning key postures``, ``snapshots``).  When stderr is
+not a terminal (a pipe, a log file, CI) every call that moves the count or
+changes the phase prints one plain line, e.g.
+``kbtool: recognising: 3/10 (12.4 s)``: one line per frame.
+"""
 
 from __future__ import annotations
 
 import sys
+import time
 from collections.abc import Callable, Iterator
 from contextlib import contextmanager
+from typing import IO
 
 from rich.console import Console
-from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeRemainingColumn
+from rich.progress import (
+    BarColumn,
+    MofNCompleteColumn,
+    Progress,
+    SpinnerColumn,
+    TextColumn,
+    TimeElapsedColumn,
+)
+
+#: What a task calls: ``(steps done, steps total[, the phase now])``.
+ProgressCallback = Callable[..., None]
 
 
 @contextmanager
-def progress_bar(description: str, total: int) -> Iterator[Callable[[int, int], None]]:
-    """Yield a ``(done, total)`` callback that advances a progress bar."""
-    console = Console(stderr=True)
-    if not sys.stderr.isatty():
-        yield lambda done, total: None
+def progress_bar(
+    description: str, total: int, stream: IO[str] | None = None, terminal: bool | None = None
+) -> Iterator[ProgressCallback]:
+    """Yield a progress callback drawing on ``stream`` (default stderr).
+
+    Args:
+        description: what the job does (shown until a phase replaces it).
+        total: its steps.
+        stream: where to draw (tests pass their own).
+        terminal: force the terminal (bar) or plain (line) form (default: ``stream.isatty()``).
+    """
+    out = stream if stream is not None else sys.stderr
+    tty = out.isatty() if terminal is None else terminal
+    if not tty:
+        yield _lines(description, out)
         return
+    console = Console(file=out, force_terminal=True)
     with Progress(
+        SpinnerColumn(),
         TextColumn("[bold]{task.description}"),
         BarColumn(),
         MofNCompleteColumn(),
-        TimeRemainingColumn(),
+        TimeElapsedColumn(),
         console=console,
         transient=True,
+        refresh_per_second=10,
     ) as bar:
         task = bar.add_task(description, total=total)
 
-        def update(done: int, total_: int) -> None:
-            bar.update(task, completed=done, total=total_)
+        def update(done: int, total_: int, phase: str | None = None) -> None:
+            bar.update(task, completed=done, total=total_, description=phase or description)
 
         yield update
+
+
+def _lines(description: str, out: IO[str]) -> ProgressCallback:
+    t0 = time.perf_counter()
+    last: list[tuple[int, int, str] | None] = [None]
+
+    def update(done: int, total: int, phase: str | None = None) -> None:
+        key = (done, total, phase or description)
+        if key == last[0]:
+            return
+        last[0] = key
+        out.write(
+            f"kbtool: {phase or description}: {done}/{total} ({time.perf_counter() - t0:.1f} s)\n"
+        )
+        out.flush()
+
+    return update

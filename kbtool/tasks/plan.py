@@ -98,6 +98,7 @@ def recognise_before_planning(
     update: bool = False,
     seed: int = 0,
     also: Sequence[str] = (),
+    progress: Callable[[int, int], None] | None = None,
 ) -> dict[str, Recognised]:
     """Recognise ``instance`` (and the instances in ``also``) in every frame of a set.
 
@@ -116,7 +117,10 @@ def recognise_before_planning(
     """
     names = list(dict.fromkeys([instance, *also]))
     image_set = open_image_set(images)
-    report = recognize_set(kb, image_set, RecognitionOptions(objects=names, seed=seed))
+    log.info("recognising %s in %d frames of %s", ", ".join(names), len(image_set), images)
+    report = recognize_set(
+        kb, image_set, RecognitionOptions(objects=names, seed=seed), progress=progress
+    )
     last = (report.frames[-1].im_id, report.frames[-1].objects) if report.frames else None
     if last is None:
         raise LowConfidenceError(
@@ -152,7 +156,7 @@ def plan(
     out: Path | str | None = None,
     rate: float = DEFAULT_RATE,
     pictures: bool = True,
-    progress: Callable[[int, int], None] | None = None,
+    progress: PhaseProgress | None = None,
     articulation: Mapping[str, Mapping[str, float]] | None = None,
     moved: Sequence[str] = (),
 ) -> PlanResult:
@@ -165,7 +169,9 @@ def plan(
         out: folder for plan.json and trajectory.csv (None: no files).
         rate: rate of the plan's dense trajectory and of the files [Hz].
         pictures: with ``out``: PNG snapshots and GLB scenes of the key postures.
-        progress: called with (snapshots written, snapshots total).
+        progress: called with (steps done, steps total, phase) as each phase
+            moves: ``recognising frames`` (per frame), ``planning key postures``,
+            ``writing files``, ``snapshots`` (per key posture).
         articulation: instance -> its joint values now, for articulated objects a
             previous step moved (default: their configurations).
         moved: instances a previous step moved (recorded as such in the plan's world).
@@ -191,15 +197,38 @@ def plan(
             update=request.update,
             seed=request.seed,
             also=also,
+            progress=_phase(progress, "recognising frames"),
         )
         for name, where in seen.items():
             kb = kb.with_pose(name, where.T_world_object)  # a new value each
+    log.info("planning %s %s", request.instance, request.motion or "(carry)")
+    if progress is not None:
+        progress(0, 1, "planning key postures")
     result = planner.plan_request(
         kb, rm, replace(request, target=target), articulation=articulation, rate=rate
     )
+    log.info("planned %d key postures", len(result.keys))
+    if progress is not None:
+        progress(1, 1, "planning key postures")
     world = PlanWorld.of(kb, articulation=articulation, vision=seen, moved=moved)
     files = write_plan_files(kb, rm, result, out, rate, pictures, progress, world) if out else []
     return PlanResult(result, seen.get(request.instance), files, seen, world)
+
+
+#: A progress callback that also names the phase: ``(done, total, phase)``.
+PhaseProgress = Callable[[int, int, str], None]
+
+
+def _phase(progress: PhaseProgress | None, phase: str) -> Callable[[int, int], None] | None:
+    """A ``(done, total)`` callback reporting into ``progress`` under ``phase``."""
+    if progress is None:
+        return None
+    report = progress
+
+    def update(done: int, total: int) -> None:
+        report(done, total, phase)
+
+    return update
 
 
 def write_plan_files(
@@ -209,7 +238,7 @@ def write_plan_files(
     out: Path,
     rate: float = DEFAULT_RATE,
     pictures: bool = True,
-    progress: Callable[[int, int], None] | None = None,
+    progress: PhaseProgress | None = None,
     world: PlanWorld | None = None,
 ) -> list[Path]:
     """Write plan.json, trajectory.csv and (with ``pictures``) snapshots and scenes into ``out``.
@@ -217,9 +246,13 @@ def write_plan_files(
     With ``world`` (the poses and joints the plan used), plan.json records it and
     the pictures draw it, whatever ``kb`` holds.
     """
+    log.info("writing plan.json and trajectory.csv to %s", out)
+    if progress is not None:
+        progress(0, 1, "writing files")
     files = write_plan(rm, result, out, rate, world.to_json() if world is not None else None)
     if world is not None:
         kb = world.apply(kb)
     if pictures:
-        files += write_pictures(kb, rm, result, out, progress=progress)
+        log.info("rendering %d snapshots", len(result.keys))
+        files += write_pictures(kb, rm, result, out, progress=_phase(progress, "snapshots"))
     return files

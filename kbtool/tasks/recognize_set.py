@@ -138,6 +138,12 @@ def recognize_set(
     mode = frame_policy(options, image_set, frames)
     options = replace(options, frames=mode)
     chunks = plan_chunks(sets, mode)
+    log.info(
+        "recognising %s in %d frames (%s)",
+        ", ".join(options.objects or ["every movable object"]),
+        sum(len(c.entries) for c in chunks),
+        mode,
+    )
     # every output goes to a hidden folder first: a full or read-only disk, an
     # error or SIGTERM leaves --out as it was
     stage = StagedOutput(out) if out is not None else None
