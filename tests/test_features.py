@@ -6,8 +6,6 @@ import numpy as np
 
 from kbtool.sensors.image_sets import open_image_set
 from kbtool.vision.features import (
-    FeatureParams,
-    detect_corners,
     extract_features,
     line_segments,
     split_contour,
@@ -41,15 +39,6 @@ def test_line_segments_of_a_rectangle():
     lengths = np.hypot(segs[:, 2] - segs[:, 0], segs[:, 3] - segs[:, 1])
     assert 4 <= len(segs) <= 8
     assert lengths.max() > 180
-
-
-def test_corners_are_spread_over_the_image():
-    rng = np.random.default_rng(0)
-    img = np.zeros((240, 320), np.uint8)
-    img[:, :160] = (rng.random((240, 160)) * 255).astype(np.uint8)  # strong texture on the left
-    img[:, 160:] = (rng.random((240, 160)) * 40 + 100).astype(np.uint8)  # weak on the right
-    c = detect_corners(img, FeatureParams(max_corners=400, cell_px=40))
-    assert (c[:, 0] >= 160).sum() > 0.3 * len(c)
 
 
 def test_stereo_points_agree_with_the_depth_image():

@@ -6,7 +6,6 @@ import functools
 import json
 import math
 import os
-import sys
 from collections.abc import Callable
 from enum import StrEnum
 from pathlib import Path
@@ -120,8 +119,3 @@ def shown_path(path: Path) -> str:
         return str(path.resolve().relative_to(Path.cwd().resolve()))
     except ValueError:
         return str(path)
-
-
-def is_tty() -> bool:
-    """Whether stdout is a terminal (for colour and progress bars)."""
-    return sys.stdout.isatty()

@@ -204,7 +204,7 @@ def dense_trajectory(
             us = [i / n for i in range(n)]
             if steps is not None:  # a stepped walk: its samples, checked when solved
                 seg = [steps.at(rm.full, a.t + u * (b.t - a.t)) for u in us]
-            elif walking:  # a base transfer: rigid, checked by transport.check_walk
+            elif walking:  # a base transfer: rigid, checked by transport.check_walk_samples
                 seg = [pin.interpolate(rm.full, a.q, b.q, u) for u in us]
             else:
                 seg = _segment(checks, a, b, us, feet_a, (t0, duration), worst, last)

@@ -25,7 +25,6 @@ from kbtool.knowledge.knowledge_base import KnowledgeBase
 from kbtool.knowledge.schema.scenario import Placement
 from kbtool.planning.collision import CollisionChecker
 from kbtool.planning.feasibility import PlanningError
-from kbtool.planning.robot_model import RobotModel
 
 #: How high a carried object is lifted off its surface before it is moved [m].
 LIFT = 0.05
@@ -35,9 +34,6 @@ WALK_SPEED = 0.3
 
 #: Turning speed of the base transfer [rad/s].
 TURN_SPEED = 0.5
-
-#: The walk is checked for collisions at least every this far [m].
-WALK_CHECK_STEP = 0.05
 
 #: Before walking the robot steps this far back from the spot, and it walks to
 #: the same distance in front of the next spot before stepping in [m].
@@ -138,45 +134,6 @@ def moved_configuration(q: np.ndarray, M: np.ndarray) -> np.ndarray:
     return out
 
 
-def check_walk(
-    rm: RobotModel,
-    checker: CollisionChecker,
-    q_start: np.ndarray,
-    q_end: np.ndarray,
-    label: str,
-    carried: tuple | None = None,
-) -> float:
-    """Check a rigid base transfer between two full configurations for collisions.
-
-    Args:
-        rm: the robot model.
-        checker: the collision checker.
-        q_start: (nq_full,) the posture leaving the first spot.
-        q_end: (nq_full,) the same posture arriving at the second.
-        label: the walk's key-posture label, for messages.
-        carried: ``(name, mesh, T_world_obj)`` of an object carried along (its
-            pose at ``q_start``), checked too; or None.
-
-    Returns:
-        The smallest clearance along the walk [m].
-
-    Raises:
-        PlanningError: reason ``collision``: the walk passes through an obstacle.
-    """
-    import pinocchio as pin
-
-    dist = float(np.linalg.norm(q_end[:2] - q_start[:2]))
-    n = max(2, int(np.ceil(dist / WALK_CHECK_STEP)))
-    base0_inv = np.linalg.inv(pin.XYZQUATToSE3(q_start[:7]).homogeneous)
-    qs = [pin.interpolate(rm.full, q_start, q_end, i / n) for i in range(1, n)]
-    objs = None
-    if carried is not None:
-        objs = [pin.XYZQUATToSE3(q[:7]).homogeneous @ base0_inv @ carried[2] for q in qs]
-    return check_walk_samples(
-        checker, qs, label, carried[:2] if carried else None, objs, q_start[:2]
-    )
-
-
 def check_walk_samples(
     checker: CollisionChecker,
     qs: list[np.ndarray] | np.ndarray,
@@ -230,7 +187,6 @@ __all__ = [
     "STEP_BACK",
     "Destination",
     "backed_off",
-    "check_walk",
     "check_walk_samples",
     "destination",
     "lifted",

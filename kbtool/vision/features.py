@@ -43,7 +43,6 @@ class FeatureParams:
         max_corners: most KLT corners per frame (spread over the grid cells).
         corner_quality: Shi-Tomasi quality level (fraction of the cell's best corner).
         corner_distance: minimum distance between corners [px].
-        cell_px: size of the buckets corners are spread over [px].
         stereo: stereo matching settings.
         canny_low: Canny's lower hysteresis threshold.
         canny_high: Canny's upper threshold.
@@ -61,7 +60,6 @@ class FeatureParams:
     max_corners: int = 900
     corner_quality: float = 0.05
     corner_distance: int = 4
-    cell_px: int = 40
     stereo: StereoParams = field(default_factory=StereoParams)
     canny_low: int = 40
     canny_high: int = 120
@@ -158,42 +156,6 @@ def line_segments(edges: np.ndarray, eps: float, min_len: float) -> np.ndarray:
     key = np.round(np.where((s[:, :1] <= s[:, 2:3]), s, s[:, [2, 3, 0, 1]]) / 2.0)
     _, idx = np.unique(key, axis=0, return_index=True)
     return s[np.sort(idx)]
-
-
-def detect_corners(gray: np.ndarray, params: FeatureParams) -> np.ndarray:
-    """Shi-Tomasi (KLT) corners, spread over the image by buckets.
-
-    The minimum-eigenvalue response (``cv2.cornerMinEigenVal``, as in
-    ``goodFeaturesToTrack``) is thinned by non-maximum suppression over
-    ``corner_distance``; then each cell of a ``cell_px`` grid keeps its strongest
-    corners, at least ``corner_quality`` of that cell's best.  Bucketing keeps a
-    strongly textured background from taking every corner away from the objects.
-
-    Returns:
-        (K, 2) float64 corner pixels, strongest first within each cell.
-    """
-    import cv2
-
-    eig = cv2.cornerMinEigenVal(gray, 5, ksize=3)
-    k = 2 * params.corner_distance + 1
-    peaks = (eig >= cv2.dilate(eig, np.ones((k, k), np.uint8))) & (eig > 1e-4)
-    ys, xs = np.nonzero(peaks)
-    if len(xs) == 0:
-        return np.zeros((0, 2))
-    e = eig[ys, xs]
-    cols = max(1, gray.shape[1] // params.cell_px)
-    rows = max(1, gray.shape[0] // params.cell_px)
-    cell = np.minimum(ys * rows // gray.shape[0], rows - 1) * cols + np.minimum(
-        xs * cols // gray.shape[1], cols - 1
-    )
-    order = np.lexsort((-e, cell))
-    cell, e, xs, ys = cell[order], e[order], xs[order], ys[order]
-    first = np.searchsorted(cell, cell, side="left")
-    rank = np.arange(len(cell)) - first
-    cell_best = e[first]
-    per_cell = max(1, params.max_corners // (rows * cols))
-    keep = (rank < per_cell) & (e >= params.corner_quality * cell_best)
-    return np.stack([xs[keep], ys[keep]], axis=1).astype(np.float64)
 
 
 def _stereo_points(
