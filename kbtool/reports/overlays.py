@@ -7,6 +7,7 @@ from typing import Any
 import numpy as np
 
 from kbtool.knowledge.edges import auto_edges
+from kbtool.reports.legend import draw_legend, place_labels
 from kbtool.sensors.image_sets import Frame
 from kbtool.vision.cue_models import ObjectModels
 from kbtool.vision.histogram_learning import back_projection
@@ -37,6 +38,9 @@ def overlay(
     T_cw = ctx.T_cam_world
     img = frame.bgr.copy()
     palette = [(0, 220, 0), (255, 160, 0), (0, 200, 255), (255, 0, 255)]
+    boxes: list[tuple[int, int, int, int]] = []
+    labels: list[tuple[str, tuple[int, int, int]]] = []
+    legend: list[tuple[tuple[int, int, int], str]] = []
     for k, o in enumerate(result.objects):
         colour = palette[k % len(palette)] if o.recognized else (0, 0, 255)
         p = result.particles.get(o.instance)
@@ -62,6 +66,12 @@ def overlay(
         b = segs[:, 3:] @ T[:3, :3].T + T[:3, 3]
         ua, za, _ = cam.project(a)
         ub, zb, _ = cam.project(b)
+        front = np.concatenate([ua[za > 0], ub[zb > 0]])
+        if len(front):
+            lo, hi = np.rint(front.min(axis=0)).astype(int), np.rint(front.max(axis=0)).astype(int)
+            boxes.append((int(lo[0]), int(lo[1]), int(hi[0]), int(hi[1])))
+            labels.append((o.instance, colour))
+        legend.append((colour, f"{o.instance}: {'found' if o.recognized else 'low confidence'}"))
         for pa, pb, ok in zip(ua, ub, (za > 0) & (zb > 0), strict=True):
             if ok:
                 cv2.line(
@@ -72,19 +82,10 @@ def overlay(
                     2,
                     cv2.LINE_AA,
                 )
-        uv, z, vis = cam.project_from(T_cw, o.T_world_object[:3, 3][None])
-        if vis[0]:
-            label = f"{o.instance} {'ok' if o.recognized else 'low confidence'}"
-            cv2.putText(
-                img,
-                label,
-                tuple(np.rint(uv[0]).astype(int) + [5, -5]),
-                cv2.FONT_HERSHEY_SIMPLEX,
-                0.5,
-                colour,
-                1,
-                cv2.LINE_AA,
-            )
+    _labels(img, boxes, labels)
+    if result.particles:
+        legend.append(((255, 80, 0), "particles: bar height = weight"))
+    draw_legend(img, legend)
     edges = cv2.cvtColor(ctx.features.edges, cv2.COLOR_GRAY2BGR) // 2
     for s in np.rint(ctx.features.segments).astype(int):
         cv2.line(edges, (s[0], s[1]), (s[2], s[3]), (0, 0, 255), 1)
@@ -101,13 +102,36 @@ def overlay(
     for (u, v), z in zip(ctx.features.corners, ctx.features.points[:, 2], strict=True):
         c = int(np.clip(255 * (1.5 - z) / 1.2, 0, 255))
         cv2.circle(pts, (int(round(u)), int(round(v))), 2, (0, c, 255 - c), -1)
+    draw_legend(edges, [((128, 128, 128), "Canny edges"), ((0, 0, 255), "straight segments")])
+    draw_legend(sim_img, [((255, 255, 255), "bright: the objects' colours")])
+    draw_legend(pts, [((0, 255, 0), "feature point 0.3 m away"), ((0, 0, 255), "1.5 m or more")])
     for panel, title in (
         (img, "estimate and particles"),
         (edges, "Canny and straight edges"),
         (sim_img, "colour similarity"),
-        (pts, "3D feature points (near=green)"),
+        (pts, "3D feature points"),
     ):
         cv2.putText(
             panel, title, (8, 20), cv2.FONT_HERSHEY_SIMPLEX, 0.55, (255, 255, 255), 1, cv2.LINE_AA
         )
     return np.vstack([np.hstack([img, edges]), np.hstack([sim_img, pts])])
+
+
+def _labels(
+    img: np.ndarray,
+    boxes: list[tuple[int, int, int, int]],
+    labels: list[tuple[str, tuple[int, int, int]]],
+) -> None:
+    """Each object's name beside its outline, clear of the objects and of each other."""
+    import cv2
+
+    sizes = []
+    for text, _ in labels:
+        (w, h), base = cv2.getTextSize(text, cv2.FONT_HERSHEY_SIMPLEX, 0.5, 1)
+        sizes.append((w + 4, h + base + 4))
+    for (text, colour), (x0, _y0, _, y1) in zip(
+        labels, place_labels(boxes, sizes, img.shape[1], img.shape[0]), strict=True
+    ):
+        cv2.putText(
+            img, text, (x0 + 2, y1 - 4), cv2.FONT_HERSHEY_SIMPLEX, 0.5, colour, 1, cv2.LINE_AA
+        )

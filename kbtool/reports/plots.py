@@ -45,12 +45,13 @@ def likelihood_plot(
             sc = ax.scatter(
                 p.positions[:, 0], p.positions[:, 1], c=lik, s=6, cmap="viridis", vmin=0, vmax=1
             )
-            ax.plot(*o.T_world_object[:2, 3], "r+", ms=12)
+            ax.plot(*o.T_world_object[:2, 3], "r+", ms=12, label="estimate")
+            ax.legend(loc="upper right", fontsize=7, framealpha=0.7)
             ax.set_title(f"{o.instance}: {cue} likelihood")
             ax.set_xlabel("world x [m]")
             ax.set_ylabel("world y [m]")
             ax.set_aspect("equal")
-            fig.colorbar(sc, ax=ax, shrink=0.8)
+            fig.colorbar(sc, ax=ax, shrink=0.8, label="particle likelihood (1: best)")
     fig.tight_layout()
     path.parent.mkdir(parents=True, exist_ok=True)
     fig.savefig(path, dpi=80)

@@ -65,8 +65,11 @@ def _scene(
     return build_scene(kb, poses, extra)
 
 
-def snapshot_camera(rm: RobotModel, q_full: np.ndarray) -> tuple[PinholeCamera, np.ndarray]:
-    """An observer's camera three quarters in front of the robot, looking at its chest."""
+def snapshot_camera(rm: RobotModel | None, q_full: np.ndarray) -> tuple[PinholeCamera, np.ndarray]:
+    """An observer's camera three quarters in front of the robot, looking at its chest (wide).
+
+    ``rm`` is not used (the view depends on the base pose only).
+    """
     base = q_full[:3]
     yaw = 2 * np.arctan2(q_full[5], q_full[6])
     fwd = np.array([np.cos(yaw), np.sin(yaw), 0.0])
@@ -77,6 +80,50 @@ def snapshot_camera(rm: RobotModel, q_full: np.ndarray) -> tuple[PinholeCamera, 
     return PinholeCamera(K, 640, 480), look_at(eye, target)
 
 
+def framing_camera(
+    points: np.ndarray, q_full: np.ndarray, margin: float = 0.08
+) -> tuple[PinholeCamera, np.ndarray]:
+    """A close-up camera that frames ``points`` (the hands and the objects they handle).
+
+    It looks from the same side as :func:`snapshot_camera` (three quarters in
+    front of the robot, from above) at the points' centre, as close as keeps
+    every point, plus ``margin``, in view.
+
+    Args:
+        points: (N, 3) world points to frame [m].
+        q_full: (nq_full,) the robot's configuration (its heading sets the side).
+        margin: room around the points [m].
+
+    Returns:
+        The camera and its (4, 4) ``T_world_cam``.
+    """
+    camera, _ = snapshot_camera(rm=None, q_full=q_full)
+    pts = np.asarray(points, dtype=np.float64).reshape(-1, 3)
+    centre = pts.mean(axis=0)
+    radius = float(np.max(np.linalg.norm(pts - centre, axis=1))) + margin
+    yaw = 2 * np.arctan2(q_full[5], q_full[6])
+    fwd = np.array([np.cos(yaw), np.sin(yaw), 0.0])
+    side = np.array([-np.sin(yaw), np.cos(yaw), 0.0])
+    view = 0.8 * fwd - 1.1 * side + np.array([0.0, 0.0, 0.7])  # eye direction from the centre
+    view /= np.linalg.norm(view)
+    half_fov = np.arctan2(min(camera.width, camera.height) / 2, camera.K[0, 0])
+    distance = max(radius / np.sin(half_fov), 0.35)
+    return camera, look_at(centre + distance * view, centre)
+
+
+def focus_points(kb: KnowledgeBase, plan: Plan, key: KeyPosture) -> np.ndarray:
+    """(N, 3) what a key posture's close-up shows: the hands' targets and the objects [m]."""
+    pts = [T[:3, 3] for T in key.targets.values()]
+    if key.T_world_object is not None:
+        pts.append(key.T_world_object[:3, 3])
+    for name in (plan.target, plan.held):
+        if name is not None and name in kb.instances:
+            pts.append(kb.instance(name).T_world_object[:3, 3])
+    if not pts:
+        pts.append(kb.instance(plan.instance).T_world_object[:3, 3])
+    return np.asarray(pts)
+
+
 def write_pictures(
     kb: KnowledgeBase,
     rm: RobotModel,
@@ -85,8 +132,11 @@ def write_pictures(
     labels: list[str] | None = None,
     progress: Callable[[int, int], None] | None = None,
 ) -> list[Path]:
-    """Write ``snapshots/<label>.png`` and ``scenes/<label>.glb`` for the key postures.
+    """Write the key postures' snapshots and ``scenes/<label>.glb``.
 
+    Each key posture gets ``snapshots/<label>.png``, a close-up framed on the
+    hands and the objects they handle (:func:`framing_camera`), and
+    ``snapshots/<label>_wide.png``, the whole robot from a steady viewpoint.
     ``progress`` is called with (key postures done, key postures total).
     """
     meshes = robot_meshes(rm)
@@ -100,29 +150,43 @@ def write_pictures(
             continue
         robot = placed_robot(rm, meshes, key.q)
         scene = _scene(kb, plan, key, robot)
-        camera, T = snapshot_camera(rm, view_from)
-        view = render_view(
-            scene, camera, T, Lighting(), Sensor(noise=0.0, blur=0.0), Texture(amplitude=0.15), rng
-        )
-        import cv2
-
-        img = view.bgr.copy()
-        cv2.putText(
-            img,
-            f"{plan.robot}: {plan.motion} / {key.label}  t={key.t:.1f}s",
-            (10, 24),
-            cv2.FONT_HERSHEY_SIMPLEX,
-            0.6,
-            (20, 20, 20),
-            2,
-            cv2.LINE_AA,
-        )
         safe = key.label.replace(":", "_").replace("[", "_").replace("]", "")
-        png = out / "snapshots" / f"{safe}.png"
-        write_color(png, img)
+        views = {
+            f"{safe}.png": framing_camera(focus_points(kb, plan, key), key.q),
+            f"{safe}_wide.png": snapshot_camera(rm, view_from),
+        }
+        for name, (camera, T) in views.items():
+            view = render_view(
+                scene,
+                camera,
+                T,
+                Lighting(),
+                Sensor(noise=0.0, blur=0.0),
+                Texture(amplitude=0.15),
+                rng,
+            )
+            png = out / "snapshots" / name
+            write_color(png, _titled(view.bgr.copy(), plan, key))
+            written.append(png)
         glb = out / "scenes" / f"{safe}.glb"
         write_glb(glb, scene)
-        written += [png, glb]
+        written.append(glb)
         if progress is not None:
             progress(done, len(plan.keys))
     return written
+
+
+def _titled(img: np.ndarray, plan: Plan, key: KeyPosture) -> np.ndarray:
+    import cv2
+
+    cv2.putText(
+        img,
+        f"{plan.robot}: {plan.motion} / {key.label}  t={key.t:.1f}s",
+        (10, 24),
+        cv2.FONT_HERSHEY_SIMPLEX,
+        0.6,
+        (20, 20, 20),
+        2,
+        cv2.LINE_AA,
+    )
+    return img
