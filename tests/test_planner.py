@@ -177,8 +177,11 @@ def test_a_stance_against_the_counter_is_refused(humanoid):
 
     from .conftest import KITCHEN
 
-    kb = load_knowledge(KITCHEN)
-    kb.environment.spots.append(Spot(name="pressed", xy=[0.72, 0.8], yaw=0.0))
+    import dataclasses
+
+    kb = load_knowledge(KITCHEN)  # a value: the extra spot makes a new one
+    spots = [*kb.environment.spots, Spot(name="pressed", xy=[0.72, 0.8], yaw=0.0)]
+    kb = dataclasses.replace(kb, environment=kb.environment.model_copy(update={"spots": spots}))
     with pytest.raises(PlanningError) as e:
         plan(kb, load_robot_model(humanoid), "tea_bottle", "pour", spot="pressed")
     assert e.value.keyframe == "stand" and e.value.reason == "collision"
