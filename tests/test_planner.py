@@ -172,12 +172,12 @@ def test_talos_holds_the_cup_by_its_rim_while_pouring(kitchen_kb):
 
 
 def test_a_stance_against_the_counter_is_refused(humanoid):
+    import dataclasses
+
     from kbtool.knowledge.knowledge_base import load_knowledge
     from kbtool.knowledge.schema.base import Spot
 
     from .conftest import KITCHEN
-
-    import dataclasses
 
     kb = load_knowledge(KITCHEN)  # a value: the extra spot makes a new one
     spots = [*kb.environment.spots, Spot(name="pressed", xy=[0.72, 0.8], yaw=0.0)]

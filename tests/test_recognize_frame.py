@@ -88,3 +88,16 @@ def test_paths_may_be_str_everywhere():
     assert kbtool.read_scenario(kitchen + "/scenarios/paper_demo.yaml").steps
     assert kbtool.load_robot(str(REPO / "robots" / "kbhumanoid.yaml")).profile.name
     assert kbtool.PlanRequest("cup", "wash", images=str(SAMPLE)).images == SAMPLE
+
+
+def test_the_frames_howto_runs_as_written(monkeypatch, capsys):
+    page = (REPO / "docs" / "howto" / "frames.md").read_text()
+    blocks = re.findall(r"^```python\n(.*?)^```$", page, flags=re.M | re.S)
+    assert len(blocks) == 2
+    monkeypatch.chdir(REPO)
+    scope: dict = {}
+    for block in blocks:
+        exec(block, scope)
+    assert capsys.readouterr().out.startswith("True ")
+    assert scope["kb2"].environment.name == "my_kitchen"
+    assert scope["opened"].instance("water_outlet").instance.configuration["lever_joint"] == 0.5
