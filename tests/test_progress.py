@@ -6,6 +6,7 @@ import io
 import re
 import time
 
+import pytest
 from typer.testing import CliRunner
 
 from kbtool.cli.app import app
@@ -53,3 +54,14 @@ def test_piped_recognition_prints_a_line_per_frame_and_verbose_logs_phases():
     frames = [x for x in r.stderr.splitlines() if x.startswith("kbtool: recognising: ")]
     assert [x.split(" (")[0] for x in frames] == [f"kbtool: recognising: {i}/3" for i in (1, 2, 3)]
     assert "kbtool.tasks.recognize_set: recognising cup in 3 frames (independent)" in r.stderr
+
+
+@pytest.mark.slow
+def test_piped_planning_prints_each_key_posture_and_phase(tmp_path):
+    r = CliRunner().invoke(app, ["plan", "cup", "wash", "--out", str(tmp_path), "--no-pictures"])
+    assert r.exit_code == 0, r.output
+    lines = [x.split(" (")[0] for x in r.stderr.splitlines() if x.startswith("kbtool: ")]
+    keys = [x for x in lines if x.startswith("kbtool: planning key postures: ") and "?" in x]
+    assert len(keys) >= 5 and keys[0].endswith(": 1/?")  # one line per key posture solved
+    assert keys[0] == "kbtool: planning key postures: reach:pregrasp: 1/?"
+    assert "kbtool: writing files: 0/1" in lines

@@ -63,7 +63,8 @@ def progress_bar(
         task = bar.add_task(description, total=total)
 
         def update(done: int, total_: int, phase: str | None = None) -> None:
-            bar.update(task, completed=done, total=total_, description=phase or description)
+            # total 0: not known yet (the bar pulses)
+            bar.update(task, completed=done, total=total_ or None, description=phase or description)
 
         yield update
 
@@ -77,8 +78,9 @@ def _lines(description: str, out: IO[str]) -> ProgressCallback:
         if key == last[0]:
             return
         last[0] = key
+        of = total if total > 0 else "?"  # 0: the total is not known yet
         out.write(
-            f"kbtool: {phase or description}: {done}/{total} ({time.perf_counter() - t0:.1f} s)\n"
+            f"kbtool: {phase or description}: {done}/{of} ({time.perf_counter() - t0:.1f} s)\n"
         )
         out.flush()
 

@@ -10,7 +10,7 @@ walks between spots by making a new :class:`~kbtool.planning.stance.Stance`.
 
 from __future__ import annotations
 
-from collections.abc import Iterable
+from collections.abc import Callable, Iterable
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -87,6 +87,7 @@ class PlanBuilder:
         T_obj: (4, 4) where the manipulated object is now, world frame.
         resting: (4, 4) poses where it rests on a surface (touching it is fine).
         timing: phase durations.
+        on_key: called with each key posture once it is solved (progress), or None.
     """
 
     solver: KeySolver
@@ -97,12 +98,15 @@ class PlanBuilder:
     T_obj: np.ndarray
     resting: list[np.ndarray] = field(default_factory=list)
     timing: PhaseTiming = field(default_factory=PhaseTiming)
+    on_key: Callable[[KeyPosture], None] | None = None
 
     def run(self, targets: Iterable[KeyTarget]) -> None:
         """Solve each target from the last posture, in order, and append it to the plan."""
         for target in targets:
             key, self.q = self.solver.solve_key(target, self.q, self.stance)
             self.plan.keys.append(key)
+            if self.on_key is not None:
+                self.on_key(key)
             self.t = target.t
             if target.T_obj is not None:
                 self.T_obj = target.T_obj

@@ -20,7 +20,7 @@ the retry policy.
 
 from __future__ import annotations
 
-from collections.abc import Mapping
+from collections.abc import Callable, Mapping
 from dataclasses import dataclass, replace
 
 import numpy as np
@@ -68,6 +68,7 @@ def plan_request(
     timing: PhaseTiming | None = None,
     articulation: Mapping[str, Mapping[str, float]] | None = None,
     rate: float = RATE,
+    on_key: Callable[[KeyPosture], None] | None = None,
 ) -> Plan:
     """Plan a :class:`~kbtool.planning.plan_request.PlanRequest` on the poses ``kb`` holds.
 
@@ -94,6 +95,7 @@ def plan_request(
         target=request.target,
         articulation=articulation,
         rate=rate,
+        on_key=on_key,
     )
 
 
@@ -112,6 +114,7 @@ def plan(
     target: str | None = None,
     articulation: Mapping[str, Mapping[str, float]] | None = None,
     rate: float = RATE,
+    on_key: Callable[[KeyPosture], None] | None = None,
 ) -> Plan:
     """Plan stand, reach, grasp, [carry,] manipulate, [put down,] release and retreat.
 
@@ -138,6 +141,7 @@ def plan(
             a previous motion moved (default: their configurations).
         rate: samples per second of the plan's dense trajectory [Hz]
             (:mod:`kbtool.planning.trajectory`).
+        on_key: called with each key posture as it is solved (progress).
 
     Raises:
         LookupKbError: unknown instance, motion, handle or spot.
@@ -182,7 +186,9 @@ def plan(
     for name in names:  # the handles in the knowledge's order: the first that works
         for held_name in held:
             try:
-                return _plan_once(kb, rm, goal, (name, held_name), _Tools(checker, st, tm, rate))
+                return _plan_once(
+                    kb, rm, goal, (name, held_name), _Tools(checker, st, tm, rate, on_key)
+                )
             except PlanningError as e:
                 failures.append((name if held_name is None else f"{name} + {held_name}", e))
     first = failures[0][1]
@@ -216,6 +222,7 @@ class _Tools:
     settings: IkSettings
     timing: PhaseTiming
     rate: float
+    on_key: Callable[[KeyPosture], None] | None = None
 
 
 def _handle(entry: InstanceEntry, name: str) -> Handle:
@@ -286,7 +293,9 @@ def _plan_once(
         else None,
     )
     result.keys.append(_stand_key(rm, tools, stance, T_obj0))
-    b = PlanBuilder(solver, result, stance, stance.q.copy(), 0.0, T_obj0, [T_obj0], tools.timing)
+    b = PlanBuilder(
+        solver, result, stance, stance.q.copy(), 0.0, T_obj0, [T_obj0], tools.timing, tools.on_key
+    )
     hands = TaskHands(use, g.free_axis, other)
     held_grip: Grip | None = None
     if goal.hold is not None and handles[1] is not None and other is not None:

@@ -204,8 +204,16 @@ def plan(
     log.info("planning %s %s", request.instance, request.motion or "(carry)")
     if progress is not None:
         progress(0, 1, "planning key postures")
+    solved: list[str] = []
+
+    def on_key(key: Any) -> None:  # the number of key postures is known only at the end
+        solved.append(key.label)
+        if progress is not None:
+            progress(len(solved), 0, f"planning key postures: {key.label}")
+        log.info("key posture %d solved: %s", len(solved), key.label)
+
     result = planner.plan_request(
-        kb, rm, replace(request, target=target), articulation=articulation, rate=rate
+        kb, rm, replace(request, target=target), articulation=articulation, rate=rate, on_key=on_key
     )
     log.info("planned %d key postures", len(result.keys))
     if progress is not None:
