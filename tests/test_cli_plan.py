@@ -89,7 +89,8 @@ def test_snapshots_and_glb(tmp_path):
     assert r.exit_code == 0, r.output
     pngs = sorted((tmp_path / "snapshots").glob("*.png"))
     glbs = sorted((tmp_path / "scenes").glob("*.glb"))
-    assert len(pngs) == len(glbs) == 14
+    assert len(glbs) == 14 and len(pngs) == 28  # a close-up and a wide view per key posture
+    assert len([p for p in pngs if p.stem.endswith("_wide")]) == 14
     scene = trimesh.load(glbs[5])
     assert len(scene.geometry) > 20  # the environment and the robot's links
 

@@ -120,6 +120,7 @@ def test_talos_profile_against_example_robot_data():
 
 
 def test_posture_weights(tmp_path):
+    import dataclasses
     import shutil
 
     from kbtool.knowledge.robot_loading import load_robot
@@ -127,8 +128,12 @@ def test_posture_weights(tmp_path):
     from kbtool.planning.robot_model import load_robot_model
 
     rm = load_robot_model(load_robot(ROBOTS / "kbhumanoid.yaml"))
-    rm.robot.profile.posture_weights.update({"*_knee": 4.0, "l_*": 2.0})
-    cost = posture_costs(rm, 1e-3)
+    profile = rm.robot.profile  # frozen: the changed weights make a new profile
+    weights = {**profile.posture_weights, "*_knee": 4.0, "l_*": 2.0}
+    robot = dataclasses.replace(
+        rm.robot, profile=profile.model_copy(update={"posture_weights": weights})
+    )
+    cost = posture_costs(dataclasses.replace(rm, robot=robot), 1e-3)
     by_name = {
         rm.model.names[j]: cost[rm.model.joints[j].idx_v - 6] for j in range(2, rm.model.njoints)
     }

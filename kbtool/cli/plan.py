@@ -10,7 +10,7 @@ import typer
 from kbtool.cli.numbers import parse_floats
 from kbtool.cli.options import DEFAULT_KB, DEFAULT_ROBOT, KbOption, RobotOption, given_or_default
 from kbtool.cli.output import Format, echo_json, handle_errors, shown_path
-from kbtool.cli.progress import progress_bar
+from kbtool.cli.progress import loading_knowledge, progress_bar
 from kbtool.errors import UsageError
 from kbtool.tasks.plan_request import DEFAULT_COM_MARGIN, DEFAULT_RATE, PlanRequest
 
@@ -113,13 +113,12 @@ def plan_command(
     (the message names it and the reason: out of reach, joint limit, balance or
     collision, including self-collision), 2 usage.
     """
-    from kbtool.knowledge.knowledge_base import load_knowledge
     from kbtool.knowledge.robot_loading import load_robot
     from kbtool.planning.plan_output import plan_json, trajectory_samples, velocity_ratio
     from kbtool.planning.robot_model import load_robot_model
     from kbtool.tasks.plan import plan
 
-    kb = load_knowledge(given_or_default(kb_path, DEFAULT_KB, "--kb"))
+    kb = loading_knowledge(given_or_default(kb_path, DEFAULT_KB, "--kb"))
     rm = load_robot_model(load_robot(given_or_default(robot_path, DEFAULT_ROBOT, "--robot")))
     if scenario is not None:
         _run_scenario(kb, rm, scenario, images, out, rate, pictures, fmt)

@@ -16,7 +16,8 @@ import sys
 import time
 from collections.abc import Callable, Iterator
 from contextlib import contextmanager
-from typing import IO
+from pathlib import Path
+from typing import IO, Any
 
 from rich.console import Console
 from rich.progress import (
@@ -85,3 +86,14 @@ def _lines(description: str, out: IO[str]) -> ProgressCallback:
         out.flush()
 
     return update
+
+
+def loading_knowledge(path: Path) -> Any:
+    """Load the knowledge at ``path`` with a spinner (a line when piped): it takes seconds."""
+    from kbtool.knowledge.knowledge_base import load_knowledge
+
+    with progress_bar("loading the knowledge", 1) as bar:
+        bar(0, 1)
+        kb = load_knowledge(path)
+        bar(1, 1)
+    return kb

@@ -12,7 +12,7 @@ import typer
 from kbtool.cli.numbers import parse_sigmas
 from kbtool.cli.options import DEFAULT_KB, KbOption, given_or_default
 from kbtool.cli.output import Format, echo_json, handle_errors, shown_path
-from kbtool.cli.progress import progress_bar
+from kbtool.cli.progress import loading_knowledge, progress_bar
 from kbtool.errors import UsageError
 
 if TYPE_CHECKING:
@@ -174,7 +174,6 @@ def recognize_command(
     Exit codes: 0 all frames read, 1 some frames unreadable (the others are
     still processed), 2 usage.
     """
-    from kbtool.knowledge.knowledge_base import load_knowledge
     from kbtool.knowledge.robot_loading import load_robot
     from kbtool.tasks.open_input import open_input
     from kbtool.tasks.recognize_set import default_landmarks, recognize_set
@@ -190,7 +189,7 @@ def recognize_command(
         raise UsageError(
             f"--stereo-depth must be sparse or dense, not '{stereo_depth}'", key="--stereo-depth"
         )
-    kb = load_knowledge(given_or_default(kb_path, DEFAULT_KB, "--kb"))
+    kb = loading_knowledge(given_or_default(kb_path, DEFAULT_KB, "--kb"))
     image_set = open_input(
         images,
         _input_options(

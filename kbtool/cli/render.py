@@ -10,7 +10,7 @@ import typer
 from kbtool.cli.numbers import finite_option, parse_pose, parse_vec3
 from kbtool.cli.options import DEFAULT_KB, DEFAULT_ROBOT, KbOption, RobotOption, given_or_default
 from kbtool.cli.output import Format, echo_json, handle_errors, shown_path
-from kbtool.cli.progress import progress_bar
+from kbtool.cli.progress import loading_knowledge, progress_bar
 
 if TYPE_CHECKING:
     import numpy as np
@@ -86,7 +86,6 @@ def render_command(
     every frame jitters the head a little. The set is written as a whole or not at all.
     """
     from kbtool.geometry.transforms import make_transform, rpy_to_matrix
-    from kbtool.knowledge.knowledge_base import load_knowledge
     from kbtool.knowledge.robot_loading import load_robot
     from kbtool.scene.shading import Lighting, Sensor, Texture
     from kbtool.tasks.render_set import RenderOptions, render_image_set
@@ -117,7 +116,7 @@ def render_command(
         sensor=Sensor(noise, blur, brightness, depth_noise),
         texture=Texture(amplitude=texture),
     )
-    kb = load_knowledge(given_or_default(kb_path, DEFAULT_KB, "--kb"))
+    kb = loading_knowledge(given_or_default(kb_path, DEFAULT_KB, "--kb"))
     robot = load_robot(given_or_default(robot_path, DEFAULT_ROBOT, "--robot"))
     with progress_bar("rendering", frames) as update:
         report = render_image_set(kb, robot, options, out, overwrite=overwrite, progress=update)

@@ -11,6 +11,7 @@ is a new value: :meth:`KnowledgeBase.with_pose` (or :meth:`with_poses` with a
 from __future__ import annotations
 
 import dataclasses
+import logging
 from collections.abc import Mapping
 from dataclasses import dataclass
 from pathlib import Path
@@ -32,6 +33,8 @@ from kbtool.knowledge.texture_io import object_texture
 from kbtool.knowledge.validate import run_checks
 from kbtool.knowledge.world_poses import WorldPoses, frozen_pose
 from kbtool.knowledge.world_state import read_world_state
+
+log = logging.getLogger(__name__)
 
 
 @dataclass(frozen=True, eq=False)
@@ -246,6 +249,7 @@ def load_knowledge(
         KnowledgeError: the knowledge has errors; ``diagnostics`` lists them all.
     """
     path = Path(path)
+    log.info("validating and loading the knowledge under %s", path)
     ctx = run_checks(path, allow_outside=allow_outside, limits=limits)
     envs = [(p, m) for p, m in ctx.models.items() if isinstance(m, Environment)]
     if ctx.report.errors:

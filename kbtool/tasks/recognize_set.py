@@ -148,6 +148,8 @@ def recognize_set(
     # error or SIGTERM leaves --out as it was
     stage = StagedOutput(out) if out is not None else None
     dest = stage.open() if stage is not None else None
+    if progress is not None:  # shown while the cue models are built
+        progress(0, sum(len(c.entries) for c in chunks))
     try:
         job = RecognitionJob(kb, options, dest, overlays, timings, dump_particles)
         if workers is None and scheduler is None:

@@ -131,6 +131,7 @@ def build_models(
     """
     ov = overrides or CueOverrides()
     entry = kb.instance(instance)
+    log.info("building the cue models of %s", instance)
     vis = entry.knowledge.visual
     mesh = kb.geometry(instance).mesh
     shape = _apply(vis.shape, "shape", ov)
