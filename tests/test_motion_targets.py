@@ -137,11 +137,27 @@ def test_a_motion_past_the_joint_limit_is_refused_and_flagged_by_validate(kitche
     with pytest.raises(KnowledgeError, match="joint-limit"):
         load_knowledge(kitchen_copy)
     # the planner refuses it too, should such a motion reach it
+    from kbtool.knowledge.knowledge_base import knowledge_from_models
+
     from .conftest import KITCHEN
 
-    kb = load_knowledge(KITCHEN)
-    close = find_motion(kb.instance("water_outlet"), "close")
-    close.keyframes[1].joints["lever_joint"] = -0.5
+    kb = load_knowledge(KITCHEN)  # a frozen value: the bad motion goes into a new one
+    outlet = kb.instance("water_outlet").knowledge
+    assert outlet.manipulate is not None
+    motions = []
+    for m in outlet.manipulate.motions:
+        if m.name == "close":
+            keys = list(m.keyframes)
+            keys[1] = keys[1].model_copy(update={"joints": {**keys[1].joints, "lever_joint": -0.5}})
+            m = m.model_copy(update={"keyframes": keys})
+        motions.append(m)
+    bad = outlet.model_copy(
+        update={"manipulate": outlet.manipulate.model_copy(update={"motions": motions})}
+    )
+    objects = {i.object: kb.instance(i.name).knowledge for i in kb.environment.instances}
+    objects[kb.instance("water_outlet").instance.object] = bad
+    kb = knowledge_from_models(kb.environment, objects, root=KITCHEN, path=kb.path)
+    assert find_motion(kb.instance("water_outlet"), "close").keyframes[1].joints["lever_joint"] < 0
     with pytest.raises(PlanningError) as e:
         plan(kb, load_robot_model(humanoid), "water_outlet", "close")
     assert e.value.reason == "joint limit" and e.value.keyframe == "manipulate[1]"
