@@ -36,7 +36,8 @@ def condition_values(
     Args:
         object_path: the object file (sidecar paths are relative to it).
         condition: the condition.
-        root: the knowledge root the sidecar must stay in (None: the object's folder).
+        root: the knowledge root the sidecar must stay in (None: not checked, as
+            for a file the caller has already confined).
         allow_outside: lift that rule.
         limits: size caps of the sidecar read.
 
@@ -51,8 +52,10 @@ def condition_values(
         values = np.asarray(condition.values, dtype=np.float64)
     else:
         assert condition.file is not None
-        base = root if root is not None else object_path.parent
-        path = resolve_reference(condition.file, object_path, base, allow_outside=allow_outside)
+        if root is None:
+            path = (object_path.parent / condition.file).resolve()
+        else:
+            path = resolve_reference(condition.file, object_path, root, allow_outside=allow_outside)
         doc = read_yaml(path, limits)
         try:
             values = np.asarray(HistogramFile.model_validate(doc.data).values, dtype=np.float64)
