@@ -86,3 +86,18 @@ def test_constructor_from_in_memory_models(kitchen_kb):
     )
     with pytest.raises(Exception, match="not among the objects"):
         knowledge_from_models(env, {}, root=KITCHEN)
+
+
+def test_in_memory_models_read_their_files_inside_the_root(kitchen_kb):
+    from kbtool.errors import PathEscapeError
+
+    env = kitchen_kb.environment
+    objects = {i.object: kitchen_kb.instance(i.name).knowledge for i in env.instances}
+    cup = objects["objects/cup.yaml"]
+    cond = cup.visual.color.conditions[0].model_copy(update={"file": "../../../../etc/passwd"})
+    color = cup.visual.color.model_copy(update={"conditions": [cond]})
+    objects["objects/cup.yaml"] = cup.model_copy(
+        update={"visual": cup.visual.model_copy(update={"color": color})}
+    )
+    with pytest.raises(PathEscapeError):
+        knowledge_from_models(env, objects, root=KITCHEN, path=kitchen_kb.path)
