@@ -26,6 +26,7 @@ RANGES: dict[str, tuple[float, float]] = {
     "--seed": (0, MAX_SEED),
     "--sync-tolerance": (0.0, 10.0),  # [s]
     "--every": (1, 1_000_000),
+    "--first": (1, 1_000_000_000),
     "--start": (0.0, 1e7),  # [s] after the bag's first message (about 4 months)
     "--end": (0.0, 1e7),  # [s]
     "--workers": (1, 256),

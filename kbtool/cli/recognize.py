@@ -18,7 +18,7 @@ from kbtool.cli.options import (
     given_or_default,
 )
 from kbtool.cli.output import Format, echo_json, handle_errors, shown_path
-from kbtool.cli.progress import progress_bar
+from kbtool.cli.progress import loading_knowledge, progress_bar
 from kbtool.cli.ranges import bounds
 from kbtool.errors import UsageError
 
@@ -141,6 +141,14 @@ def recognize_command(
             **bounds("--sync-tolerance"), help="Bag: largest stamp difference joined (s)."
         ),
     ] = 0.01,
+    frames_select: Annotated[
+        str | None,
+        typer.Option(help="Frames to use: image ids and ranges, e.g. 0,3-5 (any input)."),
+    ] = None,
+    first: Annotated[
+        int | None,
+        typer.Option(**bounds("--first"), help="Use only the first N frames (any input)."),
+    ] = None,
     every: Annotated[int, typer.Option(**bounds("--every"), help="Bag: every N-th frame.")] = 1,
     start: Annotated[
         float | None,
@@ -177,7 +185,6 @@ def recognize_command(
     Exit codes: 0 all frames read, 1 some frames unreadable (the others are
     still processed), 2 usage.
     """
-    from kbtool.knowledge.knowledge_base import load_knowledge
     from kbtool.knowledge.robot_loading import load_robot
     from kbtool.tasks.dask_options import check_scale_out
     from kbtool.tasks.open_input import open_input
@@ -195,7 +202,7 @@ def recognize_command(
         raise UsageError(
             f"--stereo-depth must be sparse or dense, not '{stereo_depth}'", key="--stereo-depth"
         )
-    kb = load_knowledge(given_or_default(kb_path, DEFAULT_KB, "--kb"))
+    kb = loading_knowledge(given_or_default(kb_path, DEFAULT_KB, "--kb"))
     image_set = open_input(
         images,
         _input_options(
@@ -211,6 +218,8 @@ def recognize_command(
             world_frame,
             split,
             scenes,
+            frames_select,
+            first,
         ),
     )
     localize: list[str] = []
@@ -302,9 +311,12 @@ def _input_options(
     world_frame: str,
     split: str | None,
     scenes: str | None,
+    frames_select: str | None = None,
+    first: int | None = None,
 ):
     """The bag and BOP options, noting which were set (they fit only their input)."""
     from kbtool.sensors.bop_dataset import parse_scenes
+    from kbtool.sensors.frame_selection import parse_selection
     from kbtool.sensors.rosbag import BagOptions
     from kbtool.sensors.rosbag_topics import BagTopics
     from kbtool.tasks.open_input import InputOptions
@@ -335,7 +347,14 @@ def _input_options(
         if v is not None
     ] + (["--every"] if every != 1 else [])
     bop_set = [n for n, v in (("--split", split), ("--scenes", scenes)) if v is not None]
-    return InputOptions(bag, split or "test", parse_scenes(scenes), tuple(bag_set), tuple(bop_set))
+    return InputOptions(
+        bag,
+        split or "test",
+        parse_scenes(scenes),
+        tuple(bag_set),
+        tuple(bop_set),
+        parse_selection(frames_select, first),
+    )
 
 
 def _summary(report: SetReport) -> None:

@@ -20,7 +20,7 @@ the retry policy.
 
 from __future__ import annotations
 
-from collections.abc import Mapping
+from collections.abc import Callable, Mapping
 from dataclasses import dataclass, replace
 
 import numpy as np
@@ -45,18 +45,58 @@ from kbtool.planning.phases import (
 )
 from kbtool.planning.plan_builder import PlanBuilder, choose_spot
 from kbtool.planning.plan_goal import PlanGoal
+from kbtool.planning.plan_request import PlanRequest
 from kbtool.planning.plan_types import KeyPosture, Plan
 from kbtool.planning.robot_model import RobotModel
 from kbtool.planning.stance import Stance, stance_at, stand_configuration
 from kbtool.planning.timing import retimed
 from kbtool.planning.trajectory import RATE, dense_trajectory
-from kbtool.planning.transport import Destination
+from kbtool.planning.transport import Destination, destination
 
 #: Segments are slowed so no joint exceeds this fraction of its velocity limit.
 RETIME_SPEED = 0.9
 
 #: The approach is chosen this far above the hand's hanging grasp frame, as a shoulder [m].
 SHOULDER_RISE = 0.3
+
+
+def plan_request(
+    kb: KnowledgeBase,
+    rm: RobotModel,
+    request: PlanRequest,
+    *,
+    timing: PhaseTiming | None = None,
+    articulation: Mapping[str, Mapping[str, float]] | None = None,
+    rate: float = RATE,
+    on_key: Callable[[KeyPosture], None] | None = None,
+) -> Plan:
+    """Plan a :class:`~kbtool.planning.plan_request.PlanRequest` on the poses ``kb`` holds.
+
+    Recognition (``request.images``) is not done here: the caller recognises
+    first and passes the knowledge base with the recognised poses (see
+    :func:`kbtool.tasks.plan.plan`).  The request's placements are resolved in
+    ``kb`` and its CoM margin goes into the IK settings.
+
+    Raises:
+        see :func:`plan`.
+    """
+    return plan(
+        kb,
+        rm,
+        request.instance,
+        request.motion,
+        spot=request.spot,
+        hand=request.hand,
+        settings=IkSettings(com_margin=request.com_margin),
+        hold=request.hold,
+        bring=destination(kb, request.bring) if request.bring else None,
+        place=destination(kb, request.place) if request.place else None,
+        timing=timing,
+        target=request.target,
+        articulation=articulation,
+        rate=rate,
+        on_key=on_key,
+    )
 
 
 def plan(
@@ -74,6 +114,7 @@ def plan(
     target: str | None = None,
     articulation: Mapping[str, Mapping[str, float]] | None = None,
     rate: float = RATE,
+    on_key: Callable[[KeyPosture], None] | None = None,
 ) -> Plan:
     """Plan stand, reach, grasp, [carry,] manipulate, [put down,] release and retreat.
 
@@ -100,6 +141,7 @@ def plan(
             a previous motion moved (default: their configurations).
         rate: samples per second of the plan's dense trajectory [Hz]
             (:mod:`kbtool.planning.trajectory`).
+        on_key: called with each key posture as it is solved (progress).
 
     Raises:
         LookupKbError: unknown instance, motion, handle or spot.
@@ -144,7 +186,9 @@ def plan(
     for name in names:  # the handles in the knowledge's order: the first that works
         for held_name in held:
             try:
-                return _plan_once(kb, rm, goal, (name, held_name), _Tools(checker, st, tm, rate))
+                return _plan_once(
+                    kb, rm, goal, (name, held_name), _Tools(checker, st, tm, rate, on_key)
+                )
             except PlanningError as e:
                 failures.append((name if held_name is None else f"{name} + {held_name}", e))
     first = failures[0][1]
@@ -178,6 +222,7 @@ class _Tools:
     settings: IkSettings
     timing: PhaseTiming
     rate: float
+    on_key: Callable[[KeyPosture], None] | None = None
 
 
 def _handle(entry: InstanceEntry, name: str) -> Handle:
@@ -248,7 +293,9 @@ def _plan_once(
         else None,
     )
     result.keys.append(_stand_key(rm, tools, stance, T_obj0))
-    b = PlanBuilder(solver, result, stance, stance.q.copy(), 0.0, T_obj0, [T_obj0], tools.timing)
+    b = PlanBuilder(
+        solver, result, stance, stance.q.copy(), 0.0, T_obj0, [T_obj0], tools.timing, tools.on_key
+    )
     hands = TaskHands(use, g.free_axis, other)
     held_grip: Grip | None = None
     if goal.hold is not None and handles[1] is not None and other is not None:
@@ -321,5 +368,6 @@ __all__ = [
     "find_motion",
     "grip",
     "plan",
+    "plan_request",
     "stand_configuration",
 ]

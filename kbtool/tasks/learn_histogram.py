@@ -9,7 +9,6 @@ from pathlib import Path
 
 from kbtool.errors import LookupKbError, UsageError
 from kbtool.io.limits import DEFAULT_LIMITS, Limits
-from kbtool.knowledge.histogram_io import condition_values
 from kbtool.knowledge.histogram_store import store_condition
 from kbtool.knowledge.knowledge_base import KnowledgeBase
 from kbtool.knowledge.names import unknown_name_hint
@@ -135,6 +134,7 @@ class LearnReport:
         distances: other condition -> Bhattacharyya distance to the new one.
         warnings: human-readable warnings (poor separability).
         samples: how many sample images were learned from.
+        cue_enabled: the object's colour cue was off and is now switched on.
     """
 
     instance: str
@@ -146,6 +146,7 @@ class LearnReport:
     distances: dict[str, float] = field(default_factory=dict)
     warnings: list[str] = field(default_factory=list)
     samples: int = 0
+    cue_enabled: bool = False
 
 
 def resolve_object(kb: KnowledgeBase, name: str) -> str:
@@ -208,7 +209,7 @@ def learn_histogram(
     if layout.bins == cue.bins:
         for c in cue.conditions:
             if c.name != condition:
-                ref = condition_values(entry.path, c)
+                ref = entry.histogram(c.name)
                 distances[c.name] = float(bhattacharyya(ref[None], learned.values[None])[0])
     images = []
     for s, px in zip(samples, learned.pixels, strict=True):
@@ -245,4 +246,5 @@ def learn_histogram(
         distances,
         warnings,
         len(samples),
+        stored.cue_enabled,
     )

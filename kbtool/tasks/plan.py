@@ -13,7 +13,7 @@ from __future__ import annotations
 
 import logging
 from collections.abc import Callable, Mapping, Sequence
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import Any
 
@@ -24,16 +24,16 @@ from kbtool.io.staged_output import StagedOutput
 from kbtool.knowledge.knowledge_base import KnowledgeBase
 from kbtool.knowledge.world_state import record
 from kbtool.planning import planner
-from kbtool.planning.ik import IkSettings
 from kbtool.planning.motion_targets import resolve_target
 from kbtool.planning.plan_output import write_plan
+from kbtool.planning.plan_request import DEFAULT_RATE, PlanRequest
 from kbtool.planning.plan_types import Plan
+from kbtool.planning.plan_world import PlanWorld
 from kbtool.planning.robot_model import RobotModel
-from kbtool.planning.transport import destination
 from kbtool.reports.snapshots import write_pictures
-from kbtool.sensors.image_sets import Frame, open_image_set
-from kbtool.tasks.plan_request import DEFAULT_RATE, PlanRequest
-from kbtool.vision.recognition import RecognitionOptions, Recognizer
+from kbtool.sensors.image_sets import open_image_set
+from kbtool.tasks.recognize_set import recognize_set
+from kbtool.vision.recognition import RecognitionOptions
 
 log = logging.getLogger(__name__)
 
@@ -81,26 +81,32 @@ class PlanResult:
         recognised: where vision found the manipulated object, or None.
         files: the files written.
         seen: every recognised instance (the object, the target, the held one).
+        world: every instance's pose and joints the plan used (recognised ones applied).
     """
 
     plan: Plan
     recognised: Recognised | None = None
     files: list[Path] = field(default_factory=list)
     seen: dict[str, Recognised] = field(default_factory=dict)
+    world: PlanWorld | None = None
 
 
 def recognise_before_planning(
     kb: KnowledgeBase,
     instance: str,
-    images: Path,
+    images: Path | str,
     *,
     update: bool = False,
     seed: int = 0,
     also: Sequence[str] = (),
+    progress: Callable[[int, int], None] | None = None,
 ) -> dict[str, Recognised]:
     """Recognise ``instance`` (and the instances in ``also``) in every frame of a set.
 
-    The last readable frame decides.  ``kb`` is not changed (it is immutable):
+    The frames are recognised as ``kbtool recognize`` recognises them (one frame
+    policy, :func:`~kbtool.tasks.recognize_set.frame_policy`: folder sets are
+    independent shots, bags sequences), so both agree on the same images.  The
+    last readable frame decides.  ``kb`` is not changed (it is immutable):
     the caller plans on ``kb.with_pose(name, found[name].T_world_object)``.  With
     ``update``, the movable instances' poses are written to the world state.
 
@@ -112,11 +118,11 @@ def recognise_before_planning(
     """
     names = list(dict.fromkeys([instance, *also]))
     image_set = open_image_set(images)
-    rec = Recognizer(kb, RecognitionOptions(objects=names, seed=seed))
-    last = None
-    for frame in image_set:
-        if isinstance(frame, Frame):
-            last = (frame.im_id, rec.process(frame).objects)
+    log.info("recognising %s in %d frames of %s", ", ".join(names), len(image_set), images)
+    report = recognize_set(
+        kb, image_set, RecognitionOptions(objects=names, seed=seed), progress=progress
+    )
+    last = (report.frames[-1].im_id, report.frames[-1].objects) if report.frames else None
     if last is None:
         raise LowConfidenceError(
             f"no readable frame in '{images}'", instance=instance, reason="no image", path=images
@@ -153,11 +159,12 @@ def plan(
     rm: RobotModel,
     request: PlanRequest,
     *,
-    out: Path | None = None,
+    out: Path | str | None = None,
     rate: float = DEFAULT_RATE,
     pictures: bool = True,
-    progress: Callable[[int, int], None] | None = None,
+    progress: PhaseProgress | None = None,
     articulation: Mapping[str, Mapping[str, float]] | None = None,
+    moved: Sequence[str] = (),
 ) -> PlanResult:
     """Plan a request: recognise the objects first when it names images, then plan, then write.
 
@@ -168,9 +175,12 @@ def plan(
         out: folder for plan.json and trajectory.csv (None: no files).
         rate: rate of the plan's dense trajectory and of the files [Hz].
         pictures: with ``out``: PNG snapshots and GLB scenes of the key postures.
-        progress: called with (snapshots written, snapshots total).
+        progress: called with (steps done, steps total, phase) as each phase
+            moves: ``recognising frames`` (per frame), ``planning key postures``,
+            ``writing files``, ``snapshots`` (per key posture).
         articulation: instance -> its joint values now, for articulated objects a
             previous step moved (default: their configurations).
+        moved: instances a previous step moved (recorded as such in the plan's world).
 
     Raises:
         LowConfidenceError: with images, the object, the target or the held
@@ -178,6 +188,7 @@ def plan(
         PlanningError: a key posture cannot be reached.
         LookupKbError: unknown instance, motion, handle or spot.
     """
+    out = Path(out) if out is not None else None
     target = request.target
     if request.motion is not None:  # the default target is recognised too
         motion = planner.find_motion(kb.instance(request.instance), request.motion)
@@ -192,26 +203,46 @@ def plan(
             update=request.update,
             seed=request.seed,
             also=also,
+            progress=_phase(progress, "recognising frames"),
         )
         for name, where in seen.items():
             kb = kb.with_pose(name, where.T_world_object)  # a new value each
-    result = planner.plan(
-        kb,
-        rm,
-        request.instance,
-        request.motion,
-        spot=request.spot,
-        hand=request.hand,
-        settings=IkSettings(com_margin=request.com_margin),
-        hold=request.hold,
-        bring=destination(kb, request.bring) if request.bring else None,
-        place=destination(kb, request.place) if request.place else None,
-        target=target,
-        articulation=articulation,
-        rate=rate,
+    log.info("planning %s %s", request.instance, request.motion or "(carry)")
+    if progress is not None:
+        progress(0, 1, "planning key postures")
+    solved: list[str] = []
+
+    def on_key(key: Any) -> None:  # the number of key postures is known only at the end
+        solved.append(key.label)
+        if progress is not None:
+            progress(len(solved), 0, f"planning key postures: {key.label}")
+        log.info("key posture %d solved: %s", len(solved), key.label)
+
+    result = planner.plan_request(
+        kb, rm, replace(request, target=target), articulation=articulation, rate=rate, on_key=on_key
     )
-    files = write_plan_files(kb, rm, result, out, rate, pictures, progress) if out else []
-    return PlanResult(result, seen.get(request.instance), files, seen)
+    log.info("planned %d key postures", len(result.keys))
+    if progress is not None:
+        progress(1, 1, "planning key postures")
+    world = PlanWorld.of(kb, articulation=articulation, vision=seen, moved=moved)
+    files = write_plan_files(kb, rm, result, out, rate, pictures, progress, world) if out else []
+    return PlanResult(result, seen.get(request.instance), files, seen, world)
+
+
+#: A progress callback that also names the phase: ``(done, total, phase)``.
+PhaseProgress = Callable[[int, int, str], None]
+
+
+def _phase(progress: PhaseProgress | None, phase: str) -> Callable[[int, int], None] | None:
+    """A ``(done, total)`` callback reporting into ``progress`` under ``phase``."""
+    if progress is None:
+        return None
+    report = progress
+
+    def update(done: int, total: int) -> None:
+        report(done, total, phase)
+
+    return update
 
 
 def write_plan_files(
@@ -221,13 +252,16 @@ def write_plan_files(
     out: Path,
     rate: float = DEFAULT_RATE,
     pictures: bool = True,
-    progress: Callable[[int, int], None] | None = None,
+    progress: PhaseProgress | None = None,
+    world: PlanWorld | None = None,
 ) -> list[Path]:
     """Write plan.json, trajectory.csv and (with ``pictures``) snapshots and scenes into ``out``.
 
     Everything is written into a hidden folder beside ``out`` and moved into
     place at the end: a full or read-only disk, an error or SIGTERM leaves
-    ``out`` as it was (never a plan.json without its pictures).
+    ``out`` as it was (never a plan.json without its pictures). With ``world``
+    (the poses and joints the plan used), plan.json records it and the pictures
+    draw it, whatever ``kb`` holds.
 
     Returns:
         The files written (their final paths in ``out``).
@@ -236,7 +270,7 @@ def write_plan_files(
         WriteError: ``out`` cannot be written (``write-failed``, naming ``out``).
     """
     with StagedOutput(out) as stage:
-        files = write_plan_into(kb, rm, result, stage.tmp, rate, pictures, progress)
+        files = write_plan_into(kb, rm, result, stage.tmp, rate, pictures, progress, world)
     return [out / f.relative_to(stage.tmp) for f in files]
 
 
@@ -247,10 +281,17 @@ def write_plan_into(
     folder: Path,
     rate: float = DEFAULT_RATE,
     pictures: bool = True,
-    progress: Callable[[int, int], None] | None = None,
+    progress: PhaseProgress | None = None,
+    world: PlanWorld | None = None,
 ) -> list[Path]:
     """Write a plan's files straight into ``folder`` (a staging folder, see write_plan_files)."""
-    files = write_plan(rm, result, folder, rate)
+    log.info("writing plan.json and trajectory.csv to %s", folder)
+    if progress is not None:
+        progress(0, 1, "writing files")
+    files = write_plan(rm, result, folder, rate, world.to_json() if world is not None else None)
+    if world is not None:
+        kb = world.apply(kb)
     if pictures:
-        files += write_pictures(kb, rm, result, folder, progress=progress)
+        log.info("rendering %d snapshots", len(result.keys))
+        files += write_pictures(kb, rm, result, folder, progress=_phase(progress, "snapshots"))
     return files

@@ -75,12 +75,25 @@ def default_landmarks(kb: KnowledgeBase) -> list[str]:
     return names
 
 
+def frame_policy(
+    options: RecognitionOptions, image_set: ImageSet, frames: str | None = None
+) -> str:
+    """How the frames of a set relate: ``independent`` shots or a ``sequence``.
+
+    The one rule every recognition over frames follows (``recognize``, ``plan
+    --with-vision``, scenarios): ``frames`` if given, else ``options.frames``,
+    else the set's layout's default (bags are sequences; folder sets and BOP
+    datasets independent shots).
+    """
+    return frames or options.frames or image_set.default_frames
+
+
 def recognize_set(
     kb: KnowledgeBase,
     image_set: ImageSet,
     options: RecognitionOptions,
     *,
-    out: Path | None = None,
+    out: Path | str | None = None,
     overlays: bool = True,
     update: bool = False,
     progress: Callable[[int, int], None] | None = None,
@@ -119,23 +132,33 @@ def recognize_set(
             was written into it.
     """
     check_scale_out(workers, scheduler)
+    out = Path(out) if out is not None else None
     report = SetReport()
     sets = list(image_set.scenes()) if hasattr(image_set, "scenes") else [(None, image_set)]
-    mode = frames or options.frames or image_set.default_frames
+    mode = frame_policy(options, image_set, frames)
     options = replace(options, frames=mode)
     chunks = plan_chunks(sets, mode)
+    log.info(
+        "recognising %s in %d frames (%s)",
+        ", ".join(options.objects or ["every movable object"]),
+        sum(len(c.entries) for c in chunks),
+        mode,
+    )
     # every output goes to a hidden folder first: a full or read-only disk, an
     # error or SIGTERM leaves --out as it was
     stage = StagedOutput(out) if out is not None else None
     dest = stage.open() if stage is not None else None
+    if progress is not None:  # shown while the cue models are built
+        progress(0, sum(len(c.entries) for c in chunks))
     try:
-        job = RecognitionJob(kb.root, options, dest, overlays, timings, dump_particles)
         # workers run in other folders: every path they get is absolute; the serial
         # run gets the same paths, so both write the same files and report the same errors
-        job, chunks = absolute_paths((job, chunks))
+        # (the knowledge base travels as a loaded value: its own paths are left as they are)
+        options, dest, chunks = absolute_paths((options, dest, chunks))
+        job = RecognitionJob(kb, options, dest, overlays, timings, dump_particles)
         if workers is None and scheduler is None:
-            _recognizer(job, kb)  # raises here on unknown instances, before any frame
-            items = run_serial(job, chunks, kb, progress)
+            _recognizer(job)  # raises here on unknown instances, before any frame
+            items = run_serial(job, chunks, progress)
         else:
             Recognizer(kb, options)  # the same checks before anything is sent out
             items = run_dask(job, chunks, workers=workers, scheduler=scheduler, progress=progress)

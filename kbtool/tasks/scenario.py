@@ -16,6 +16,7 @@ from kbtool.knowledge.knowledge_base import KnowledgeBase
 from kbtool.knowledge.schema.scenario import Scenario
 from kbtool.knowledge.world_poses import WorldPoses
 from kbtool.planning.plan_types import Plan
+from kbtool.planning.plan_world import PlanWorld
 from kbtool.planning.robot_model import RobotModel
 from kbtool.tasks.plan import DEFAULT_RATE, PlanRequest, plan, write_plan_into
 
@@ -29,6 +30,7 @@ class StepResult:
     name: str
     plan: Plan | None = None
     error: KbError | None = None
+    world: PlanWorld | None = None
 
 
 @dataclass
@@ -50,12 +52,13 @@ class ScenarioReport:
         return all(s.plan is not None for s in self.steps)
 
 
-def read_scenario(path: Path) -> Scenario:
+def read_scenario(path: Path | str) -> Scenario:
     """Read and check a scenario file.
 
     Raises:
         KnowledgeError: the file is not a valid scenario (with line and key).
     """
+    path = Path(path)
     doc = read_yaml(path)
     try:
         return Scenario.model_validate(doc.data)
@@ -67,7 +70,7 @@ def run_scenario(
     kb: KnowledgeBase,
     rm: RobotModel,
     scenario: Scenario,
-    images: Path | None = None,
+    images: Path | str | None = None,
     progress: Callable[[int, int], None] | None = None,
     rate: float = DEFAULT_RATE,
 ) -> ScenarioReport:
@@ -91,34 +94,28 @@ def run_scenario(
             "the scenario has steps with_vision but no --images were given",
             hint="pass --images SET",
         )
+    images = Path(images) if images is not None else None
     report = ScenarioReport(scenario.name)
     joints: dict[str, dict[str, float]] = {}  # articulated objects' joints, as the steps leave them
+    moved: set[str] = set()  # instances earlier steps moved
     for i, step in enumerate(scenario.steps):
         try:
-            request = PlanRequest(
-                step.object,
-                step.motion,
-                spot=step.spot,
-                hand=step.hand,
-                hold=step.hold,
-                bring=step.bring,
-                place=step.place,
-                images=images if step.with_vision else None,
-                target=step.target,
-            )
-            done = plan(kb, rm, request, rate=rate, articulation=joints)
+            request = PlanRequest.from_step(step, images)
+            done = plan(kb, rm, request, rate=rate, articulation=joints, moved=sorted(moved))
             p = done.plan
             for name, seen in done.seen.items():  # the object, its target, the held one
                 kb = kb.with_pose(name, seen.T_world_object)
+                moved.add(name)  # later steps start from what this step saw
         except KbError as e:
             report.steps.append(StepResult(step.name, error=e))
             log.info("step %s failed: %s", step.name, e.format())
             break
-        report.steps.append(StepResult(step.name, plan=p))
+        report.steps.append(StepResult(step.name, plan=p, world=done.world))
         log.info("step %s planned: %d key postures", step.name, len(p.keys))
         last = p.keys[-1].T_world_object
         if last is not None and kb.instance(step.object).mobility == "movable":
             kb = kb.with_pose(step.object, last)  # the object stays where the motion left it
+            moved.add(step.object)
         if p.object_joints:
             joints[step.object] = dict(p.object_joints)  # and its joints where they were left
         if progress is not None:
@@ -131,22 +128,27 @@ def write_scenario_files(
     kb: KnowledgeBase,
     rm: RobotModel,
     report: ScenarioReport,
-    out: Path,
+    out: Path | str,
     rate: float = DEFAULT_RATE,
     pictures: bool = True,
 ) -> list[Path]:
     """Write each planned step into its own folder ``out/NN_<step>`` (as ``plan`` writes one).
 
     All steps go through one hidden folder moved into place at the end, so a
-    full or read-only disk leaves ``out`` as it was.
+    full or read-only disk leaves ``out`` as it was. Each step's files record
+    and draw that step's world (where earlier steps left the objects), not
+    ``kb``'s.
 
     Raises:
         WriteError: ``out`` cannot be written (``write-failed``, naming ``out``).
     """
+    out = Path(out)
     files: list[Path] = []
     with StagedOutput(out) as stage:
         for i, step in enumerate(report.steps):
             if step.plan is not None:
                 folder = stage.tmp / f"{i + 1:02d}_{step.name}"
-                files += write_plan_into(kb, rm, step.plan, folder, rate, pictures)
+                files += write_plan_into(
+                    kb, rm, step.plan, folder, rate, pictures, world=step.world
+                )
     return [out / f.relative_to(stage.tmp) for f in files]
