@@ -6,6 +6,8 @@ import shutil
 import subprocess
 import sys
 
+import pytest
+
 from .conftest import REPO
 
 
@@ -21,6 +23,7 @@ def test_ruff_is_installed():
     assert version.returncode == 0, "install the test extra: pip install -e '.[test]'"
 
 
+@pytest.mark.pinned  # each ruff release has its own rules and style: constraints/ci.txt's decides
 def test_ruff_check_and_format():
     check = _ruff("check", "kbtool", "robots", "knowledge", "benchmarks", "tests")
     assert check.returncode == 0, check.stdout + check.stderr

@@ -24,6 +24,7 @@ BUNDLED = sorted(
 )
 
 
+@pytest.mark.pinned  # another pydantic writes the same schema with other details
 def test_committed_schemas_are_not_stale():
     stale = stale_schemas(SCHEMAS)
     assert not stale, f"stale schemas {stale}; run: kbtool schema --out schemas"
