@@ -4,25 +4,72 @@ repo_url: https://github.com/kbtool/kbtool
 docs_dir: docs
 site_dir: site
 strict: true
+validation:
+  anchors: warn
+  unrecognized_links: warn
 theme:
   name: mkdocs
+exclude_docs: |
+  hooks/
+  *.py
+hooks:
+  - docs/hooks/reference.py
+markdown_extensions:
+  - attr_list
+  - tables
+  - toc:
+      permalink: true
 nav:
   - Home: index.md
-  - Library use: library.md
-  - API reference:
-      - kbtool (public API): api/kbtool.md
-      - tasks: api/tasks.md
-      - knowledge: api/knowledge.md
-      - sensors: api/sensors.md
-      - scene: api/scene.md
-      - vision: api/vision.md
-      - planning: api/planning.md
-      - render: api/render.md
-      - evaluation: api/evaluation.md
-      - reports: api/reports.md
-      - viewer: api/viewer.md
-      - geometry: api/geometry.md
-      - io and errors: api/io.md
+  - Tutorials:
+      - A first walk through the kitchen: tutorial/index.md
+      - Your own object: tutorial/own-object.md
+  - How-to guides:
+      - Overview: howto/index.md
+      - "Inputs: image folders": howto/image-folders.md
+      - "Inputs: ROS bags": howto/ros-bags.md
+      - "Inputs: BOP datasets": howto/bop.md
+      - "Inputs: calibrations": howto/calibrations.md
+      - "Inputs: range scans and the global start": howto/range-scans.md
+      - Recognise objects: howto/recognize.md
+      - Learn colour histograms: howto/histograms.md
+      - Render test sets: howto/render.md
+      - Plan whole-body motions: howto/planning.md
+      - Simulate a plan: howto/simulate.md
+      - Planning with physics: howto/planning-physics.md
+      - "Robots: add a humanoid": howto/add-humanoid.md
+      - "Robots: hands and the grasp frame": howto/hands.md
+      - Scale out on Dask: howto/dask.md
+      - The 3D viewer: howto/viewer.md
+      - Library use: howto/library.md
+  - Reference:
+      - Command line: reference/cli.md
+      - Knowledge format: reference/knowledge-format.md
+      - File formats: reference/formats.md
+      - Diagnostics of validate: reference/validate.md
+      - Safety of inputs: reference/input-safety.md
+      - API:
+          - kbtool (public API): api/kbtool.md
+          - tasks: api/tasks.md
+          - knowledge: api/knowledge.md
+          - sensors: api/sensors.md
+          - scene: api/scene.md
+          - vision: api/vision.md
+          - planning: api/planning.md
+          - render: api/render.md
+          - evaluation: api/evaluation.md
+          - reports: api/reports.md
+          - viewer: api/viewer.md
+          - geometry: api/geometry.md
+          - io and errors: api/io.md
+  - Explanation:
+      - The paper's method: explanation/method.md
+      - kbtool's additions: explanation/additions.md
+      - Every trajectory sample a posture: explanation/trajectory.md
+      - Where kbtool is not reliable: explanation/reliability.md
+      - How the code is organised: explanation/architecture.md
+  - Benchmarks: benchmarks.md
+  - Development: development.md
 plugins:
   - search
   - mkdocstrings:

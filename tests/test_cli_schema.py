@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import pytest
 from typer.testing import CliRunner
 
 from kbtool.cli.app import app
@@ -11,6 +12,7 @@ from .conftest import REPO
 runner = CliRunner()
 
 
+@pytest.mark.pinned  # another pydantic writes the same schema with other details
 def test_check_passes_on_committed_schemas():
     result = runner.invoke(app, ["schema", "--check", "--out", str(REPO / "schemas")])
     assert result.exit_code == 0, result.output

@@ -1,4 +1,4 @@
-"""kbtool.io.limits: the caps, and the README's "Safety of inputs" section that states them."""
+"""kbtool.io.limits: the caps, and the "Safety of inputs" page that states them."""
 
 from __future__ import annotations
 
@@ -13,9 +13,7 @@ from .conftest import REPO
 
 
 def _section() -> str:
-    text = (REPO / "README.md").read_text()
-    start = text.index("## Safety of inputs")
-    return text[start : text.index("\n## ", start + 5)]
+    return (REPO / "docs" / "reference" / "input-safety.md").read_text()
 
 
 def _mib(n: int) -> str:

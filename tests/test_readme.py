@@ -1,4 +1,5 @@
-"""The README's examples run as written: the library script, and the quick start (`kbtool`)."""
+"""The documented examples run as written: the library script (docs/howto/library.md) and the
+README's quick start (`kbtool`)."""
 
 from __future__ import annotations
 
@@ -13,12 +14,13 @@ import pytest
 from .conftest import REPO
 
 README = (REPO / "README.md").read_text()
+LIBRARY = (REPO / "docs" / "howto" / "library.md").read_text()
 
 
-def _section(title: str) -> str:
-    start = README.index(f"## {title}\n")
-    end = README.find("\n## ", start + 1)
-    return README[start : end if end >= 0 else None]
+def _section(title: str, text: str = README) -> str:
+    start = text.index(f"## {title}\n")
+    end = text.find("\n## ", start + 1)
+    return text[start : end if end >= 0 else None]
 
 
 def _blocks(text: str, lang: str) -> list[str]:
@@ -26,7 +28,7 @@ def _blocks(text: str, lang: str) -> list[str]:
 
 
 def test_the_library_script_is_about_fifteen_lines_through_the_facade():
-    script = _blocks(_section("Library use"), "python")[0]
+    script = _blocks(LIBRARY, "python")[0]
     code = [ln for ln in script.splitlines() if ln.strip()]
     assert len(code) <= 16
     assert "import kbtool\n" in script and "from kbtool." not in script
@@ -34,7 +36,7 @@ def test_the_library_script_is_about_fifteen_lines_through_the_facade():
 
 @pytest.mark.slow
 def test_the_library_script_recognises_the_cup_and_plans_the_pour(tmp_path):
-    script = _blocks(_section("Library use"), "python")[0]
+    script = _blocks(LIBRARY, "python")[0]
     path = tmp_path / "library_use.py"
     path.write_text(script)
     r = subprocess.run(

@@ -171,7 +171,11 @@ class PinholeCamera:
                 xy = cv2.fisheye.undistortPoints(pix, self.K, self.D[:4]).reshape(-1, 2)
             else:
                 crit = (cv2.TERM_CRITERIA_COUNT | cv2.TERM_CRITERIA_EPS, 50, 1e-12)
-                xy = cv2.undistortPoints(pix, self.K, self.D, None, None, None, crit).reshape(-1, 2)
+                if hasattr(cv2, "undistortPointsIter"):  # OpenCV 4: the variant with criteria
+                    xy = cv2.undistortPointsIter(pix, self.K, self.D, None, None, crit)
+                else:  # OpenCV 5 took the criteria into undistortPoints
+                    xy = cv2.undistortPoints(pix, self.K, self.D, None, None, None, crit)
+                xy = xy.reshape(-1, 2)
         else:
             Kinv = np.linalg.inv(self.K)
             xy = np.stack(
