@@ -46,17 +46,25 @@ def test_command(readme: str) -> str:
     return command.strip().split(" && ")[-1]
 
 
-def timed(command: str, cwd: Path, env: dict[str, str]) -> dict[str, float | str]:
-    """Run one shell command; its wall time and its processes' CPU time [s]."""
+def timed(
+    command: str, cwd: Path, env: dict[str, str], log: Path | None = None
+) -> dict[str, object]:
+    """Run one shell command; its wall time and its processes' CPU time [s].
+
+    Its output goes to ``log`` when given; its last line is kept (pytest's summary).
+    """
     before = resource.getrusage(resource.RUSAGE_CHILDREN)
     t0 = time.perf_counter()
     r = subprocess.run(command, shell=True, cwd=cwd, env=env, capture_output=True, text=True)
     wall = time.perf_counter() - t0
+    if log is not None:
+        log.write_text(r.stdout + r.stderr)
     after = resource.getrusage(resource.RUSAGE_CHILDREN)
     cpu = (after.ru_utime - before.ru_utime) + (after.ru_stime - before.ru_stime)
     if r.returncode != 0:
         sys.exit(f"{command!r} failed ({r.returncode}):\n{r.stdout[-2000:]}\n{r.stderr[-2000:]}")
-    return {"command": command, "wall_s": round(wall, 1), "cpu_s": round(cpu, 1)}
+    tail = r.stdout.strip().splitlines()[-1:]  # pytest's summary line, for the test command
+    return {"command": command, "wall_s": round(wall, 1), "cpu_s": round(cpu, 1), "last": tail}
 
 
 def main() -> None:
@@ -77,7 +85,9 @@ def main() -> None:
         "cpu_s": round(sum(float(s["cpu_s"]) for s in steps), 1),
     }
     if args.with_tests:
-        out["test_command"] = timed(test_command(readme), REPO, dict(os.environ))
+        log = Path(tempfile.gettempdir()) / "readme_timings_pytest.txt"
+        out["test_command"] = timed(test_command(readme), REPO, dict(os.environ), log)
+        out["test_output"] = str(log)
     out["load_after"] = os.getloadavg()
     print(json.dumps(out, indent=2))
 
