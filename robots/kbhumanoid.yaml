@@ -6,23 +6,29 @@
 # planner must leave alone.  Adding another humanoid takes only a file like this.
 kind: robot
 name: kbhumanoid
-description: HRP-2-class humanoid, 1.41 m, 60 kg, 32 joints (30 + 2 grippers), primitive geometry.
+description: HRP-2-class humanoid, 1.41 m, 60 kg, 34 joints (30 + 2 parallel-jaw grippers of 2), primitive geometry.
 urdf: kbhumanoid/kbhumanoid.urdf
 base_link: base_link
 head_frame: head_link
 
 hands:
-  # The grasp frame sits 10 cm below the wrist between the fingers: its x axis
-  # points out of the palm (the approach direction), its z axis along the
-  # object axis the fingers close around.  Handles are matched against it.
+  # A parallel-jaw gripper: two 9 cm fingers below the palm slide apart along
+  # y, 2 * (q + 5 mm) apart (2 mm to 11 cm).  The grasp frame sits between the
+  # fingers, 4.5 cm below the palm (6.5 cm below the wrist): its x axis points out of the palm (the
+  # approach direction), its z axis along the object axis the fingers close
+  # around, its y axis the closing direction.  Handles are matched against it;
+  # the planner moves it further out for objects wider than 9 cm and closes
+  # the fingers only until they touch.
   - name: left
     frame: l_hand_link
-    grasp_offset: {xyz: [0.0, 0.0, -0.06], rpy: [0.0, 1.5707963267948966, 0.0]}
-    gripper: {joint: l_gripper, open: 0.6, closed: 0.05}
+    grasp_offset: {xyz: [0.0, 0.0, -0.065], rpy: [0.0, 1.5707963267948966, 0.0]}
+    gripper: {joint: l_gripper, open: 0.05, closed: -0.004}
+    contacts: [l_finger_link, l_finger2_link]
   - name: right
     frame: r_hand_link
-    grasp_offset: {xyz: [0.0, 0.0, -0.06], rpy: [0.0, 1.5707963267948966, 0.0]}
-    gripper: {joint: r_gripper, open: 0.6, closed: 0.05}
+    grasp_offset: {xyz: [0.0, 0.0, -0.065], rpy: [0.0, 1.5707963267948966, 0.0]}
+    gripper: {joint: r_gripper, open: 0.05, closed: -0.004}
+    contacts: [r_finger_link, r_finger2_link]
 
 feet:
   # Sole frames lie on the sole, +z up; the rectangle is the support area.
@@ -51,8 +57,9 @@ reference_posture:
     r_shoulder_pitch: 0.17
     r_shoulder_roll: -0.25
     r_elbow: -0.52
-    l_gripper: 0.6
-    r_gripper: 0.6
+    l_gripper: 0.05
+    r_gripper: 0.05
 
-# The grippers are opened and closed by the planner's grasp phase, never by IK.
-locked_joints: [l_gripper, r_gripper]
+# The grippers (and their mimic fingers) are opened and closed by the
+# planner's grasp phase, never by IK.
+locked_joints: ["?_gripper", "?_gripper_mimic"]

@@ -295,7 +295,12 @@ def check_plan_contacts(
             inst = body_name.split("/")[0]
             for b in all_bodies:
                 if b.name.split("/")[0] != inst:
-                    report.note(report.pairs, (body_name, b.name), _depth(body.shape, body.T, b.shape, b.T), t)
+                    report.note(
+                        report.pairs,
+                        (body_name, b.name),
+                        _depth(body.shape, body.T, b.shape, b.T),
+                        t,
+                    )
             for i, o in enumerate(robot.objects):
                 if i in robot.hands[hand]:
                     continue

@@ -129,6 +129,7 @@ def plan_json(rm: RobotModel, plan: Plan, rate: float) -> dict[str, Any]:
         "held_handle": plan.held_handle,
         "target": plan.target,
         "object_joints": plan.object_joints,
+        "grasps": plan.grasps,
         "joint_names": plan.joint_names,
         "keyframes": keys,
         "footsteps": footsteps_json(plan),

@@ -108,6 +108,8 @@ class Plan:
         trajectory: the whole-body trajectory between the key postures, every
             sample solved with the feet held (a
             :class:`~kbtool.planning.trajectory.Trajectory`), or None before it is made.
+        grasps: hand -> its grasp fitted to the handle's geometry
+            (:meth:`~kbtool.planning.hand_fit.GraspFit.as_json`).
     """
 
     robot: str
@@ -128,6 +130,7 @@ class Plan:
     trajectory: Trajectory | None = None
     footsteps: list[PlannedStep] = field(default_factory=list)
     dense: list[DenseSegment] = field(default_factory=list)
+    grasps: dict[str, dict] = field(default_factory=dict)
 
     def retime(self, new_times: np.ndarray) -> None:
         """Give the key postures new times (K,) [s]; walks and footsteps stretch with them."""

@@ -34,6 +34,7 @@ from kbtool.planning.collision import CollisionChecker
 from kbtool.planning.collision_hints import profile_fix_hint
 from kbtool.planning.feasibility import PlanningError, check_balance
 from kbtool.planning.grip import Grip, grip, reached_angle, turned_grip
+from kbtool.planning.hand_fit import GraspFit, fit_grasp
 from kbtool.planning.hold import Hold, grasp_and_hold
 from kbtool.planning.ik import HandTarget, IkSettings, grasp_frames, solve
 from kbtool.planning.key_solver import CarriedObject, KeySolver
@@ -217,6 +218,68 @@ def _plan_once(
     g = grip(kb, goal.instance, handle, T_obj0, frames[use][:3, 3] + up, goal.joints)
     hand_names = [h.name for h in rm.robot.profile.hands]
     other = next((n for n in hand_names if n != use), None)
+    geom = kb.geometry(goal.instance, dict(goal.joints) if goal.joints else None)
+    link_mesh = geom.links[handle.link].copy().apply_transform(geom.link_poses[handle.link])
+    fits = {
+        use: fit_grasp(
+            rm, use, geom.mesh, T_obj0, g.T_grasp, f"{goal.instance} '{handle.name}'", link_mesh
+        )
+    }
+    held_grip0: Grip | None = None
+    if goal.hold is not None and handles[1] is not None and other is not None:
+        h_entry = kb.instance(goal.hold)
+        held_grip0 = grip(
+            kb,
+            goal.hold,
+            _handle(h_entry, handles[1]),
+            h_entry.T_world_object,
+            frames[other][:3, 3] + up,
+        )
+        fits[other] = fit_grasp(
+            rm,
+            other,
+            kb.geometry(goal.hold).mesh,
+            h_entry.T_world_object,
+            held_grip0.T_grasp,
+            f"{goal.hold} '{handles[1]}'",
+        )
+    with rm.grasp_shift({hand: fit.shift for hand, fit in fits.items()}):
+        return _plan_fitted(
+            kb, rm, goal, tools, _Setup(spot_name, bare, frames, handle, use, g, held_grip0, fits)
+        )
+
+
+@dataclass(frozen=True)
+class _Setup:
+    """What :func:`_plan_once` chose before the grasps are fitted."""
+
+    spot_name: str
+    bare: Stance
+    frames: dict[str, np.ndarray]
+    handle: Handle
+    use: str
+    g: Grip
+    held_grip: Grip | None
+    fits: dict[str, GraspFit]
+
+
+def _plan_fitted(
+    kb: KnowledgeBase, rm: RobotModel, goal: PlanGoal, tools: _Tools, su: _Setup
+) -> Plan:
+    """:func:`_plan_once` with the grasps fitted and the grasp frames shifted to them."""
+    spot_name, bare, frames, handle, use, g = (
+        su.spot_name,
+        su.bare,
+        su.frames,
+        su.handle,
+        su.use,
+        su.g,
+    )
+    entry = kb.instance(goal.instance)
+    T_obj0 = entry.T_world_object
+    up = np.array([0.0, 0.0, SHOULDER_RISE])
+    hand_names = [h.name for h in rm.robot.profile.hands]
+    other = next((n for n in hand_names if n != use), None)
     idle = (
         ()
         if goal.hold
@@ -236,13 +299,22 @@ def _plan_once(
         handle=handle.name,
         target=goal.target,
         object_joints=dict(goal.joints),
+        grasps={hand: fit.as_json() for hand, fit in su.fits.items()},
     )
     solver = KeySolver(
         rm,
         tools.checker,
         tools.settings,
         f"'{goal.motion}'" if goal.motion else f"the carry of '{goal.instance}'",
-        {h.name: h.gripper for h in rm.robot.profile.hands if h.gripper is not None},
+        {
+            h.name: h.gripper.model_copy(
+                update={"closed": su.fits[h.name].close, "open": su.fits[h.name].open}
+            )
+            if h.name in su.fits
+            else h.gripper
+            for h in rm.robot.profile.hands
+            if h.gripper is not None
+        },
         CarriedObject(goal.instance, kb.geometry(goal.instance).mesh)
         if entry.mobility == "movable"
         else None,
@@ -251,15 +323,8 @@ def _plan_once(
     b = PlanBuilder(solver, result, stance, stance.q.copy(), 0.0, T_obj0, [T_obj0], tools.timing)
     hands = TaskHands(use, g.free_axis, other)
     held_grip: Grip | None = None
-    if goal.hold is not None and handles[1] is not None and other is not None:
-        h_entry = kb.instance(goal.hold)
-        held_grip = grip(
-            kb,
-            goal.hold,
-            _handle(h_entry, handles[1]),
-            h_entry.T_world_object,
-            frames[other][:3, 3] + up,
-        )
+    if su.held_grip is not None and other is not None:
+        held_grip = su.held_grip
         held_target = HandTarget(other, held_grip.T_grasp, held_grip.free_axis)
         result.held_free_axis, result.held_handle = held_grip.free_axis, held_grip.handle.name
         hanging = HandTarget(use, frames[use], soft=True)

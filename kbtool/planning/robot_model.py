@@ -8,6 +8,8 @@ be mapped back to the full model for output.
 from __future__ import annotations
 
 import fnmatch
+from collections.abc import Iterator, Mapping
+from contextlib import contextmanager
 from dataclasses import dataclass, field
 from functools import cached_property
 from typing import Any
@@ -38,6 +40,8 @@ class RobotModel:
     q_ref_full: np.ndarray
     q_ref: np.ndarray
     locked: dict[str, float] = field(default_factory=dict)
+    mimics: dict[str, list[tuple[str, float, float]]] = field(default_factory=dict)
+    """joint -> the joints that mimic it: ``(name, multiplier, offset)`` (the URDF's ``<mimic>``)."""
 
     @cached_property
     def collision_model(self) -> Any:
@@ -65,13 +69,44 @@ class RobotModel:
     def full_configuration(
         self, q: np.ndarray, overrides: dict[str, float] | None = None
     ) -> np.ndarray:
-        """The full configuration of a reduced one (locked joints at their values)."""
+        """The full configuration of a reduced one (locked joints at their values).
+
+        An overridden joint's mimic joints follow it (``multiplier * value + offset``).
+        """
         qf = self.q_ref_full.copy()
         qf[self.reduced_index] = q
         for name, value in (overrides or {}).items():
             jf = self.full.getJointId(name)
             qf[self.full.joints[jf].idx_q] = value
+            for follower, k, b in self.mimics.get(name, []):
+                jm = self.full.getJointId(follower)
+                qf[self.full.joints[jm].idx_q] = k * value + b
         return qf
+
+    @contextmanager
+    def grasp_shift(self, shifts: Mapping[str, np.ndarray]) -> Iterator[None]:
+        """Move hands' grasp frames by (3,) shifts in their own axes [m] while inside.
+
+        A grasp fitted to a handle (:mod:`kbtool.planning.hand_fit`) holds the
+        object off the profile's grasp frame; inside this context the IK, the
+        grasp frames and the trajectory all use the fitted frames.
+        """
+        import pinocchio as pin
+
+        saved = {}
+        for hand, shift in shifts.items():
+            fid = self.model.getFrameId(grasp_frame(hand))
+            saved[fid] = self.model.frames[fid].placement.copy()
+            frame = self.model.frames[fid]
+            frame.placement = saved[fid] * pin.SE3(np.eye(3), np.asarray(shift, dtype=float))
+            self.model.frames[fid] = frame
+        try:
+            yield
+        finally:
+            for fid, placement in saved.items():
+                frame = self.model.frames[fid]
+                frame.placement = placement
+                self.model.frames[fid] = frame
 
     def joint_names(self) -> list[str]:
         """Names of the reduced model's actuated joints, in configuration order."""
@@ -118,6 +153,12 @@ def load_robot_model(robot: LoadedRobot) -> RobotModel:
         j = full.getJointId(name)
         if full.joints[j].nq == 1:
             q[full.joints[j].idx_q] = value
+    mimics = _mimics(robot, full)
+    for name, followers in mimics.items():  # mimic joints follow, unless the posture sets them
+        primary = float(q[full.joints[full.getJointId(name)].idx_q])
+        for follower, k, b in followers:
+            if follower not in robot.reference_joints():
+                q[full.joints[full.getJointId(follower)].idx_q] = k * primary + b
     _apply_velocity_limits(full, robot)
     locked_ids = []
     locked = {}
@@ -154,4 +195,16 @@ def load_robot_model(robot: LoadedRobot) -> RobotModel:
             ],
         ]
     )
-    return RobotModel(robot, full, model, q, q_red, locked)
+    return RobotModel(robot, full, model, q, q_red, locked, mimics)
+
+
+def _mimics(robot: LoadedRobot, full: Any) -> dict[str, list[tuple[str, float, float]]]:
+    """Joint -> its mimic joints ``(name, multiplier, offset)`` that are in the model."""
+    from kbtool.knowledge.urdf import parse_urdf
+
+    out: dict[str, list[tuple[str, float, float]]] = {}
+    for j in parse_urdf(robot.files.urdf).joints.values():
+        if j.mimic is not None and full.existJointName(j.name) and j.type != "fixed":
+            name, k, b = j.mimic
+            out.setdefault(name, []).append((j.name, float(k), float(b)))
+    return out

@@ -4,8 +4,8 @@ Run from the repository root:  python robots/kbhumanoid/generate_urdf.py
 A test regenerates the URDF and fails if the committed file is stale.
 
 The robot: 1.45 m, about 58 kg, floating base at the waist; 6-DoF legs, a 2-DoF
-chest, a 2-DoF neck, 7-DoF arms and one gripper joint per hand (32 joints,
-30 without the grippers).  Frames follow REP-103 (x forward, y left, z up);
+chest, a 2-DoF neck, 7-DoF arms and a parallel-jaw gripper per hand (one
+prismatic joint and its mimic: 34 joints, 30 without the grippers).  Frames follow REP-103 (x forward, y left, z up);
 the head carries a stereo pair of optical frames (z forward, x right, y down)
 7 cm apart.  Geometry is primitives only; inertias are those of the boxes.
 """
@@ -25,6 +25,8 @@ SHOULDER = (0.0, 0.21, 0.32)  # chest_pitch_link -> shoulder [m]
 UPPER_ARM = 0.25
 FOREARM = 0.25
 HAND = 0.08  # wrist -> hand link origin
+FINGER = (0.02, 0.012, 0.09)  # a gripper finger: across (x), thick (y), long (z) [m]
+JAW_GAP = 0.005  # a finger's inner face from the hand's mid-plane at q = 0 [m]
 
 
 def box_inertia(m: float, sx: float, sy: float, sz: float) -> str:
@@ -235,21 +237,30 @@ def arm(side: str, sign: int) -> str:
         out.append(link(child, mass, box, center))
         parent = child
     out.append(joint(f"{p}_hand_fixed", parent, f"{p}_hand_link", (0, 0, -HAND)))
-    out.append(link(f"{p}_hand_link", 0.6, (0.04, 0.09, 0.07), (0, 0, -0.005)))
-    out.append(
-        joint(
-            f"{p}_gripper",
+    # a parallel-jaw gripper: the palm, and two fingers that slide apart along y,
+    # the second mimicking the first, so the jaws are 2 * (q + JAW_GAP) apart
+    out.append(link(f"{p}_hand_link", 0.6, (0.04, 0.12, 0.03), (0, 0, -0.005)))
+    for finger, axis, extra in (
+        ("finger", (0, 1, 0), ""),
+        ("finger2", (0, -1, 0), f'<mimic joint="{p}_gripper" multiplier="1" offset="0"/>'),
+    ):
+        name = f"{p}_gripper" if finger == "finger" else f"{p}_gripper_mimic"
+        j = joint(
+            name,
             f"{p}_hand_link",
-            f"{p}_finger_link",
-            (0.0, 0.0, -0.04),
-            (1, 0, 0),
-            0.0,
-            0.7,
+            f"{p}_{finger}_link",
+            (0.0, 0.0, -0.02),
+            axis,
+            -0.004,
+            0.05,
             10,
-            3.0,
+            0.2,
+            jtype="prismatic",
         )
-    )
-    out.append(link(f"{p}_finger_link", 0.1, (0.02, 0.02, 0.06), (0, 0, -0.03)))
+        out.append(j.replace("</joint>", f"{extra}</joint>"))
+        side = axis[1]
+        centre = (0.0, side * (JAW_GAP + FINGER[1] / 2), -FINGER[2] / 2)
+        out.append(link(f"{p}_{finger}_link", 0.1, FINGER, centre))
     return "".join(out)
 
 

@@ -37,16 +37,28 @@ class Gripper(StrictModel):
 
 
 class HandProfile(StrictModel):
-    """A hand: its URDF frame and the offset from it to the grasp frame.
+    """A hand: its URDF frame, the offset from it to the grasp frame, and its gripper.
 
     The grasp frame is what handles are matched against: at a grasp it
-    coincides with the handle frame.
+    coincides with the handle frame.  Its x axis is the approach (out of the
+    palm, between the fingers), its z axis the axis the fingers close round,
+    its y axis the closing direction.  The planner fits each grasp to the
+    handle's geometry: it moves the grasp frame along x (and y) until the open
+    hand clears the object, and closes the gripper only until the ``contacts``
+    touch it.  A hand without a gripper cannot grasp.
     """
 
     name: Literal["left", "right"]
     frame: str = Field(description="URDF link or frame of the hand.")
     grasp_offset: Pose = Field(default_factory=identity_pose, description="Grasp frame in `frame`.")
     gripper: Gripper | None = None
+    contacts: list[str] = Field(
+        default_factory=list,
+        description=(
+            "Links that may touch a grasped object (finger pads): names or shell-style "
+            "patterns; default: the links the gripper joint (and its mimic joints) move."
+        ),
+    )
 
 
 class FootProfile(StrictModel):

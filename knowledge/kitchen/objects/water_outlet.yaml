@@ -16,10 +16,12 @@ appearance:
   color: [0.80, 0.80, 0.85]
 
 handles:
-  # Pinch the lever's grip from the front; the hand's z axis along the lever's y.
+  # Pinch the lever's grip from the front, across its 2 cm width: the fingers
+  # close along the lever's y, the palm lies flat (a palm closing on the 1.2 cm
+  # thickness would stand up and hit the spout 4.4 cm below).
   - name: lever_grip
     link: lever
-    pose: {xyz: [-0.10, 0.0, 0.006], rpy: [1.5707963267948966, 0.0, 0.0]}
+    pose: {xyz: [-0.10, 0.0, 0.006]}
     hand: right
     constraint: {type: rigid}
     approach: {direction: [1.0, 0.0, 0.0], pregrasp: 0.06, retreat: 0.06}
