@@ -12,21 +12,22 @@ base_link: base_link
 head_frame: head_link
 
 hands:
-  # A parallel-jaw gripper: two 9 cm fingers below the palm slide apart along
-  # y, 2 * (q + 5 mm) apart (2 mm to 11 cm).  The grasp frame sits between the
-  # fingers, 4.5 cm below the palm (6.5 cm below the wrist): its x axis points out of the palm (the
-  # approach direction), its z axis along the object axis the fingers close
-  # around, its y axis the closing direction.  Handles are matched against it;
-  # the planner moves it further out for objects wider than 9 cm and closes
-  # the fingers only until they touch.
+  # A parallel-jaw gripper: two 8 cm fingers below the 8 cm palm slide apart
+  # along y, 2 * (q + 5 mm) apart (2 mm to 11 cm).  The grasp frame sits
+  # between the fingers, 4.2 cm below the palm (6.2 cm below the hand frame):
+  # its x axis points out of the palm (the approach direction), its z axis
+  # along the object axis the fingers close around, its y axis the closing
+  # direction.  Handles are matched against it; the planner moves it further
+  # out for objects wider than 8 cm and closes the fingers only until they
+  # touch (plan.json's "grasps").
   - name: left
     frame: l_hand_link
-    grasp_offset: {xyz: [0.0, 0.0, -0.065], rpy: [0.0, 1.5707963267948966, 0.0]}
+    grasp_offset: {xyz: [0.0, 0.0, -0.062], rpy: [0.0, 1.5707963267948966, 0.0]}
     gripper: {joint: l_gripper, open: 0.05, closed: -0.004}
     contacts: [l_finger_link, l_finger2_link]
   - name: right
     frame: r_hand_link
-    grasp_offset: {xyz: [0.0, 0.0, -0.065], rpy: [0.0, 1.5707963267948966, 0.0]}
+    grasp_offset: {xyz: [0.0, 0.0, -0.062], rpy: [0.0, 1.5707963267948966, 0.0]}
     gripper: {joint: r_gripper, open: 0.05, closed: -0.004}
     contacts: [r_finger_link, r_finger2_link]
 
@@ -63,3 +64,7 @@ reference_posture:
 # The grippers (and their mimic fingers) are opened and closed by the
 # planner's grasp phase, never by IK.
 locked_joints: ["?_gripper", "?_gripper_mimic"]
+
+# Stiffer shoulder rolls: pouring, the bottle's hand passes close to the cup's
+# fingers and the left upper arm to the chest.
+posture_weights: {"?_shoulder_roll": 3.0}

@@ -134,8 +134,19 @@ def _bvh(mesh):
     return bvh
 
 
+def hand_geometries(rm: RobotModel, hand: str) -> set[int]:
+    """Indices of the collision geometries of a hand: every link from its frame's joint down."""
+    full, geom = rm.full, rm.collision_model.geom
+    h = next(h for h in rm.robot.profile.hands if h.name == hand)
+    sub = set(full.subtrees[full.frames[full.getFrameId(h.frame)].parentJoint])
+    return {i for i, o in enumerate(geom.geometryObjects) if o.parentJoint in sub}
+
+
 class CollisionChecker:
-    """Distances from robot configurations to the fixed objects of a knowledge base.
+    """Distances from robot configurations to the objects of a knowledge base.
+
+    Every solid instance is an obstacle where it stands (fixed and movable
+    alike), articulated ones at their joints now, except those ignored.
 
     Args:
         rm: the robot model.
@@ -143,6 +154,11 @@ class CollisionChecker:
         ignore: instances not to treat as obstacles.
         configurations: instance -> joint values of articulated obstacles now
             (default: their configurations).
+        attached: instance -> the hand that holds it: an obstacle to every robot
+            part but that hand's (the hand's grasp is fitted to it,
+            :mod:`kbtool.planning.hand_fit`).
+        skip_links: instance -> its links that are no obstacle (the lever a
+            hand moves); the instance's other links are.
     """
 
     def __init__(
@@ -151,8 +167,11 @@ class CollisionChecker:
         kb: KnowledgeBase,
         ignore: set[str] | None = None,
         configurations: Mapping[str, Mapping[str, float]] | None = None,
+        attached: Mapping[str, str] | None = None,
+        skip_links: Mapping[str, set[str]] | None = None,
     ) -> None:
         import coal
+        import trimesh
 
         self.rm = rm
         robot = rm.collision_model
@@ -161,13 +180,30 @@ class CollisionChecker:
         self.data = rm.full.createData()
         self.gdata = self.geom.createData()
         self.obstacles = []
+        #: per obstacle: the robot geometries it is not checked against
+        self.exempt: list[set[int]] = []
         for name, entry in kb.instances.items():
-            if entry.mobility != "fixed" or name in (ignore or set()):
+            if not entry.knowledge.solid or name in (ignore or set()):
                 continue
             cfg = (configurations or {}).get(name)
-            mesh = kb.geometry(name, dict(cfg) if cfg else None).mesh.copy()
+            geometry = kb.geometry(name, dict(cfg) if cfg else None)
+            mesh = geometry.mesh.copy()
+            skip = (skip_links or {}).get(name, set())
+            if skip:
+                parts = [
+                    m.copy().apply_transform(geometry.link_poses[link])
+                    for link, m in geometry.links.items()
+                    if link not in skip and len(m.faces)
+                ]
+                if not parts:
+                    continue
+                mesh = trimesh.util.concatenate(parts)
+            if len(mesh.faces) == 0:
+                continue
             mesh.apply_transform(entry.T_world_object)
             self.obstacles.append((name, _bvh(mesh), mesh))
+            holder = (attached or {}).get(name)
+            self.exempt.append(hand_geometries(rm, holder) if holder else set())
         self._coal = coal
         self._carried: dict[str, Any] = {}  # instance name -> BVH of its mesh
         #: (G, 3) centres and half extents of the robot shapes' boxes, own frames [m]
@@ -246,9 +282,12 @@ class CollisionChecker:
         h = np.einsum("nij,nj->ni", np.abs(R), self.box_halves)
         best = Clearance(np.inf, "", "")
         names = self.geom.geometryObjects
-        for name, bvh, mesh in self.obstacles:
+        for k, (name, bvh, mesh) in enumerate(self.obstacles):
+            exempt = self.exempt[k]
             lo, hi = mesh.bounds
             boxed = np.all((centres >= lo) & (centres <= hi), axis=1)
+            if exempt:
+                boxed[list(exempt)] = False
             if mesh.is_watertight and boxed.any():  # a part's centre inside the volume
                 idx = np.flatnonzero(boxed)
                 inside = mesh.contains(centres[idx])
@@ -260,6 +299,8 @@ class CollisionChecker:
             for i in np.argsort(gaps, kind="stable"):
                 if 0 < best.distance <= gaps[i]:  # boxes that touch are always measured
                     break
+                if int(i) in exempt:
+                    continue
                 d = self._part_distance(int(i), bvh)
                 if d < best.distance:
                     best = Clearance(float(d), names[int(i)].name, name)
@@ -284,9 +325,11 @@ class CollisionChecker:
             return touching
         best = Clearance(np.inf, "", "")
         centres = np.array([self.gdata.oMg[i].translation for i in range(self.geom.ngeoms)])
-        for name, bvh, mesh in self.obstacles:
+        for k, (name, bvh, mesh) in enumerate(self.obstacles):
             inside = mesh.contains(centres) if mesh.is_watertight else np.zeros(len(centres), bool)
             for i, obj in enumerate(self.geom.geometryObjects):
+                if i in self.exempt[k]:
+                    continue
                 if inside[i]:
                     return Clearance(-1.0, obj.name, name)
                 d = self._part_distance(i, bvh)

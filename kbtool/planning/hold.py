@@ -130,9 +130,9 @@ def _hold_once(b: PlanBuilder, hold: Hold, hands: TaskHands, g: Grip) -> Grip:
     pre, reach, close = grasp_keys(
         timing, b.t, hands, g.T_grasp, g.approach, g.handle.approach.pregrasp, hold.T_obj0
     )
-    # before the hand touches the object it may still turn about the handle's axis
-    b.run([_free(pre, hold.axis)])
-    b.run([reach, close])
+    # the open hand comes in straight, turned as it will hold: turning about the
+    # handle's axis on the way in would sweep the fingers through the object
+    b.run([pre, reach, close])
     T_obj_handle = np.linalg.inv(hold.T_obj0) @ g.T_grasp
     if goal.bring is not None:
         b.carry_to(kb, hands, T_obj_handle, goal.bring, "bring", put_down=False)
@@ -180,13 +180,13 @@ def _release(
     )
     resting = rests(b.T_obj, b.resting)
     let_go, back_off = release_keys(b.timing, b.t, hands, last, back, a.retreat, b.T_obj, resting)
-    # the open hand may turn about the handle's axis again as it backs off
-    b.run([let_go, _free(back_off, axis)])
+    # and backs off straight, as it let go (turning, the fingers would sweep through it)
+    b.run([let_go, back_off])
     if held is None or hands.other is None:
         return
     h_back = moved_along(held.T_grasp, -held.approach, held.handle.approach.retreat)
     retreat = b.plan.keys[-1].targets[hands.use]
-    back_target = HandTarget(hands.other, h_back, held.free_axis)
+    back_target = HandTarget(hands.other, h_back)
     b.run(hold_release_keys(b.timing, b.t, hands, retreat, back_target, b.T_obj, resting))
 
 

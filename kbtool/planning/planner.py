@@ -145,7 +145,8 @@ def plan(
     for name in names:  # the handles in the knowledge's order: the first that works
         for held_name in held:
             try:
-                return _plan_once(kb, rm, goal, (name, held_name), _Tools(checker, st, tm, rate))
+                tools = _Tools(checker, st, tm, rate, articulation)
+                return _plan_once(kb, rm, goal, (name, held_name), tools)
             except PlanningError as e:
                 failures.append((name if held_name is None else f"{name} + {held_name}", e))
     first = failures[0][1]
@@ -179,6 +180,7 @@ class _Tools:
     settings: IkSettings
     timing: PhaseTiming
     rate: float
+    configurations: Mapping[str, Mapping[str, float]] | None = None
 
 
 def _handle(entry: InstanceEntry, name: str) -> Handle:
@@ -243,6 +245,19 @@ def _plan_once(
             held_grip0.T_grasp,
             f"{goal.hold} '{handles[1]}'",
         )
+    # every object is an obstacle: the held one to all but the hand that holds it,
+    # an articulated one but for the link the hand moves (the movable object the
+    # hand carries is checked as it moves, and its grasp is fitted to it)
+    movable = entry.mobility == "movable"
+    checker = CollisionChecker(
+        rm,
+        kb,
+        {goal.instance} if movable else set(),
+        tools.configurations,
+        attached={goal.hold: other} if goal.hold is not None and other is not None else {},
+        skip_links={} if movable else {goal.instance: {handle.link}},
+    )
+    tools = replace(tools, checker=checker)
     with rm.grasp_shift({hand: fit.shift for hand, fit in fits.items()}):
         return _plan_fitted(
             kb, rm, goal, tools, _Setup(spot_name, bare, frames, handle, use, g, held_grip0, fits)

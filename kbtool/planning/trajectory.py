@@ -363,7 +363,7 @@ def _track(
                 residual=0.0,
                 hint="lower the required CoM margin, or add a key frame between them",
             )
-        found = checks.barrier.closest_pairs(q, limit=1)
+        found = checks.barrier.closest_pairs(q, limit=1, q_full=q_full)  # grippers as they are
         clear = float(found[0][0]) if found else np.inf
         if clear <= 0:  # the hulls touch: the exact meshes decide
             exact = checker.clearance(q_full)

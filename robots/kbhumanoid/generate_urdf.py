@@ -25,7 +25,7 @@ SHOULDER = (0.0, 0.21, 0.32)  # chest_pitch_link -> shoulder [m]
 UPPER_ARM = 0.25
 FOREARM = 0.25
 HAND = 0.08  # wrist -> hand link origin
-FINGER = (0.02, 0.012, 0.09)  # a gripper finger: across (x), thick (y), long (z) [m]
+FINGER = (0.02, 0.01, 0.08)  # a gripper finger: across (x), thick (y), long (z) [m]
 JAW_GAP = 0.005  # a finger's inner face from the hand's mid-plane at q = 0 [m]
 
 
@@ -239,7 +239,7 @@ def arm(side: str, sign: int) -> str:
     out.append(joint(f"{p}_hand_fixed", parent, f"{p}_hand_link", (0, 0, -HAND)))
     # a parallel-jaw gripper: the palm, and two fingers that slide apart along y,
     # the second mimicking the first, so the jaws are 2 * (q + JAW_GAP) apart
-    out.append(link(f"{p}_hand_link", 0.6, (0.04, 0.12, 0.03), (0, 0, -0.005)))
+    out.append(link(f"{p}_hand_link", 0.6, (0.04, 0.08, 0.03), (0, 0, -0.005)))
     for finger, axis, extra in (
         ("finger", (0, 1, 0), ""),
         ("finger2", (0, -1, 0), f'<mimic joint="{p}_gripper" multiplier="1" offset="0"/>'),

@@ -156,21 +156,21 @@
   </link>
   <joint name="l_hand_fixed" type="fixed"><parent link="l_wrist_roll_link"/><child link="l_hand_link"/><origin xyz="0 0 -0.08" rpy="0 0 0"/></joint>
   <link name="l_hand_link">
-    <inertial><origin xyz="0 0 -0.005" rpy="0 0 0"/><mass value="0.6"/><inertia ixx="0.000765" ixy="0" ixz="0" iyy="0.000125" iyz="0" izz="0.0008"/></inertial>
-    <visual><origin xyz="0 0 -0.005" rpy="0 0 0"/><geometry><box size="0.04 0.12 0.03"/></geometry><material name="grey"/></visual>
-    <collision><origin xyz="0 0 -0.005" rpy="0 0 0"/><geometry><box size="0.04 0.12 0.03"/></geometry></collision>
+    <inertial><origin xyz="0 0 -0.005" rpy="0 0 0"/><mass value="0.6"/><inertia ixx="0.000365" ixy="0" ixz="0" iyy="0.000125" iyz="0" izz="0.0004"/></inertial>
+    <visual><origin xyz="0 0 -0.005" rpy="0 0 0"/><geometry><box size="0.04 0.08 0.03"/></geometry><material name="grey"/></visual>
+    <collision><origin xyz="0 0 -0.005" rpy="0 0 0"/><geometry><box size="0.04 0.08 0.03"/></geometry></collision>
   </link>
   <joint name="l_gripper" type="prismatic"><parent link="l_hand_link"/><child link="l_finger_link"/><origin xyz="0 0 -0.02" rpy="0 0 0"/><axis xyz="0 1 0"/><limit lower="-0.004" upper="0.05" effort="10" velocity="0.2"/></joint>
   <link name="l_finger_link">
-    <inertial><origin xyz="0 0.011 -0.045" rpy="0 0 0"/><mass value="0.1"/><inertia ixx="6.87e-05" ixy="0" ixz="0" iyy="7.08333e-05" iyz="0" izz="4.53333e-06"/></inertial>
-    <visual><origin xyz="0 0.011 -0.045" rpy="0 0 0"/><geometry><box size="0.02 0.012 0.09"/></geometry><material name="grey"/></visual>
-    <collision><origin xyz="0 0.011 -0.045" rpy="0 0 0"/><geometry><box size="0.02 0.012 0.09"/></geometry></collision>
+    <inertial><origin xyz="0 0.01 -0.04" rpy="0 0 0"/><mass value="0.1"/><inertia ixx="5.41667e-05" ixy="0" ixz="0" iyy="5.66667e-05" iyz="0" izz="4.16667e-06"/></inertial>
+    <visual><origin xyz="0 0.01 -0.04" rpy="0 0 0"/><geometry><box size="0.02 0.01 0.08"/></geometry><material name="grey"/></visual>
+    <collision><origin xyz="0 0.01 -0.04" rpy="0 0 0"/><geometry><box size="0.02 0.01 0.08"/></geometry></collision>
   </link>
   <joint name="l_gripper_mimic" type="prismatic"><parent link="l_hand_link"/><child link="l_finger2_link"/><origin xyz="0 0 -0.02" rpy="0 0 0"/><axis xyz="0 -1 0"/><limit lower="-0.004" upper="0.05" effort="10" velocity="0.2"/><mimic joint="l_gripper" multiplier="1" offset="0"/></joint>
   <link name="l_finger2_link">
-    <inertial><origin xyz="0 -0.011 -0.045" rpy="0 0 0"/><mass value="0.1"/><inertia ixx="6.87e-05" ixy="0" ixz="0" iyy="7.08333e-05" iyz="0" izz="4.53333e-06"/></inertial>
-    <visual><origin xyz="0 -0.011 -0.045" rpy="0 0 0"/><geometry><box size="0.02 0.012 0.09"/></geometry><material name="grey"/></visual>
-    <collision><origin xyz="0 -0.011 -0.045" rpy="0 0 0"/><geometry><box size="0.02 0.012 0.09"/></geometry></collision>
+    <inertial><origin xyz="0 -0.01 -0.04" rpy="0 0 0"/><mass value="0.1"/><inertia ixx="5.41667e-05" ixy="0" ixz="0" iyy="5.66667e-05" iyz="0" izz="4.16667e-06"/></inertial>
+    <visual><origin xyz="0 -0.01 -0.04" rpy="0 0 0"/><geometry><box size="0.02 0.01 0.08"/></geometry><material name="grey"/></visual>
+    <collision><origin xyz="0 -0.01 -0.04" rpy="0 0 0"/><geometry><box size="0.02 0.01 0.08"/></geometry></collision>
   </link>
   <joint name="r_shoulder_pitch" type="revolute"><parent link="chest_pitch_link"/><child link="r_shoulder_pitch_link"/><origin xyz="0 -0.21 0.32" rpy="0 0 0"/><axis xyz="0 1 0"/><limit lower="-3.1" upper="1" effort="80" velocity="5"/></joint>
   <link name="r_shoulder_pitch_link">
@@ -216,20 +216,20 @@
   </link>
   <joint name="r_hand_fixed" type="fixed"><parent link="r_wrist_roll_link"/><child link="r_hand_link"/><origin xyz="0 0 -0.08" rpy="0 0 0"/></joint>
   <link name="r_hand_link">
-    <inertial><origin xyz="0 0 -0.005" rpy="0 0 0"/><mass value="0.6"/><inertia ixx="0.000765" ixy="0" ixz="0" iyy="0.000125" iyz="0" izz="0.0008"/></inertial>
-    <visual><origin xyz="0 0 -0.005" rpy="0 0 0"/><geometry><box size="0.04 0.12 0.03"/></geometry><material name="grey"/></visual>
-    <collision><origin xyz="0 0 -0.005" rpy="0 0 0"/><geometry><box size="0.04 0.12 0.03"/></geometry></collision>
+    <inertial><origin xyz="0 0 -0.005" rpy="0 0 0"/><mass value="0.6"/><inertia ixx="0.000365" ixy="0" ixz="0" iyy="0.000125" iyz="0" izz="0.0004"/></inertial>
+    <visual><origin xyz="0 0 -0.005" rpy="0 0 0"/><geometry><box size="0.04 0.08 0.03"/></geometry><material name="grey"/></visual>
+    <collision><origin xyz="0 0 -0.005" rpy="0 0 0"/><geometry><box size="0.04 0.08 0.03"/></geometry></collision>
   </link>
   <joint name="r_gripper" type="prismatic"><parent link="r_hand_link"/><child link="r_finger_link"/><origin xyz="0 0 -0.02" rpy="0 0 0"/><axis xyz="0 1 0"/><limit lower="-0.004" upper="0.05" effort="10" velocity="0.2"/></joint>
   <link name="r_finger_link">
-    <inertial><origin xyz="0 0.011 -0.045" rpy="0 0 0"/><mass value="0.1"/><inertia ixx="6.87e-05" ixy="0" ixz="0" iyy="7.08333e-05" iyz="0" izz="4.53333e-06"/></inertial>
-    <visual><origin xyz="0 0.011 -0.045" rpy="0 0 0"/><geometry><box size="0.02 0.012 0.09"/></geometry><material name="grey"/></visual>
-    <collision><origin xyz="0 0.011 -0.045" rpy="0 0 0"/><geometry><box size="0.02 0.012 0.09"/></geometry></collision>
+    <inertial><origin xyz="0 0.01 -0.04" rpy="0 0 0"/><mass value="0.1"/><inertia ixx="5.41667e-05" ixy="0" ixz="0" iyy="5.66667e-05" iyz="0" izz="4.16667e-06"/></inertial>
+    <visual><origin xyz="0 0.01 -0.04" rpy="0 0 0"/><geometry><box size="0.02 0.01 0.08"/></geometry><material name="grey"/></visual>
+    <collision><origin xyz="0 0.01 -0.04" rpy="0 0 0"/><geometry><box size="0.02 0.01 0.08"/></geometry></collision>
   </link>
   <joint name="r_gripper_mimic" type="prismatic"><parent link="r_hand_link"/><child link="r_finger2_link"/><origin xyz="0 0 -0.02" rpy="0 0 0"/><axis xyz="0 -1 0"/><limit lower="-0.004" upper="0.05" effort="10" velocity="0.2"/><mimic joint="r_gripper" multiplier="1" offset="0"/></joint>
   <link name="r_finger2_link">
-    <inertial><origin xyz="0 -0.011 -0.045" rpy="0 0 0"/><mass value="0.1"/><inertia ixx="6.87e-05" ixy="0" ixz="0" iyy="7.08333e-05" iyz="0" izz="4.53333e-06"/></inertial>
-    <visual><origin xyz="0 -0.011 -0.045" rpy="0 0 0"/><geometry><box size="0.02 0.012 0.09"/></geometry><material name="grey"/></visual>
-    <collision><origin xyz="0 -0.011 -0.045" rpy="0 0 0"/><geometry><box size="0.02 0.012 0.09"/></geometry></collision>
+    <inertial><origin xyz="0 -0.01 -0.04" rpy="0 0 0"/><mass value="0.1"/><inertia ixx="5.41667e-05" ixy="0" ixz="0" iyy="5.66667e-05" iyz="0" izz="4.16667e-06"/></inertial>
+    <visual><origin xyz="0 -0.01 -0.04" rpy="0 0 0"/><geometry><box size="0.02 0.01 0.08"/></geometry><material name="grey"/></visual>
+    <collision><origin xyz="0 -0.01 -0.04" rpy="0 0 0"/><geometry><box size="0.02 0.01 0.08"/></geometry></collision>
   </link>
 </robot>

@@ -220,6 +220,13 @@ class ObjectKnowledge(StrictModel):
     description: str = ""
     bop_id: int | None = Field(default=None, ge=1, description="BOP obj_id of this object.")
     mobility: Mobility = Field(description="Default for instances: movable or fixed.")
+    solid: bool = Field(
+        default=True,
+        description=(
+            "Whether the object is an obstacle to the planner; false for what a hand or "
+            "object may pass through (a stream of water)."
+        ),
+    )
     shape: Shape
     appearance: Appearance = Field(default_factory=Appearance)
     handles: list[Handle] = Field(default_factory=list)

@@ -79,9 +79,11 @@ class CollisionBarrier(Barrier):
         self._shapes = []
         for obj in geom.geometryObjects:
             shape = obj.geometry
-            if hasattr(shape, "buildConvexRepresentation"):
+            if hasattr(shape, "buildConvexHull"):
                 if shape.convex is None:  # built once per robot model's geometry
-                    shape.buildConvexRepresentation(False)
+                    # the true hull (qhull): buildConvexRepresentation keeps the mesh's
+                    # own triangles, whose support function misses non-convex parts
+                    shape.buildConvexHull(False, "Qt")
                 shape = shape.convex
             self._shapes.append(shape)
         self._pairs = np.asarray(checker.self_pairs, dtype=int).reshape(-1, 2)
@@ -89,6 +91,7 @@ class CollisionBarrier(Barrier):
             (bvh, (mesh.bounds[0] + mesh.bounds[1]) / 2, (mesh.bounds[1] - mesh.bounds[0]) / 2)
             for _, bvh, mesh in checker.obstacles
         ]
+        self._exempt = [np.asarray(sorted(e), dtype=int) for e in checker.exempt]
         self._cache: tuple[np.ndarray, np.ndarray, np.ndarray] | None = None
         self.watched = 0  #: pairs whose exact distance the last evaluation computed
         super().__init__(dim=MAX_PAIRS, gain=gain)
@@ -102,7 +105,7 @@ class CollisionBarrier(Barrier):
         return centres, halves
 
     def closest_pairs(
-        self, q: np.ndarray, limit: int | None = None
+        self, q: np.ndarray, limit: int | None = None, q_full: np.ndarray | None = None
     ) -> list[tuple[float, int, int | None, object, object]]:
         """The watched pairs at the reduced configuration ``q``, closest first.
 
@@ -110,7 +113,9 @@ class CollisionBarrier(Barrier):
         measuring stops once ``limit`` pairs are measured and the next pair's
         boxes are farther apart than the ``limit``-th closest distance so far
         (a box gap is a lower bound of the distance): the first ``limit``
-        entries are the same as without it, the rest are left out.
+        entries are the same as without it, the rest are left out.  ``q_full``
+        (nq_full,), when given, is the full configuration of ``q`` with the
+        locked joints (grippers) where they are, not at their reference values.
 
         Returns:
             ``(distance [m], shape a, shape b or None for an obstacle, p_a, p_b)``
@@ -119,7 +124,8 @@ class CollisionBarrier(Barrier):
         import coal
 
         pin, rm, geom, gdata = self._pin, self.rm, self.checker.geom, self._gdata
-        pin.forwardKinematics(rm.full, self._fdata, rm.full_configuration(q))
+        qf = rm.full_configuration(q) if q_full is None else q_full
+        pin.forwardKinematics(rm.full, self._fdata, qf)
         pin.updateGeometryPlacements(rm.full, self._fdata, geom, gdata)
         c, h = self._world_boxes()
         request = coal.DistanceRequest()
@@ -146,6 +152,8 @@ class CollisionBarrier(Barrier):
         for k, (_, oc, oh) in enumerate(self._obstacles):
             g = box_gaps(c, h, oc[None], oh[None])
             near = np.flatnonzero(g < WATCH_DISTANCE)
+            if len(self._exempt[k]):  # the hand that holds it
+                near = near[~np.isin(near, self._exempt[k])]
             gaps.append(g[near])
             firsts.append(near)
             seconds.append(np.full(len(near), -1 - k))
@@ -237,8 +245,10 @@ def pair_distances(checker: CollisionChecker, q_full: np.ndarray) -> list[float]
         out.append(
             coal.distance(g[a].geometry, tf(a), g[b].geometry, tf(b), coal.DistanceRequest(), res)
         )
-    for _, bvh, _ in checker.obstacles:
+    for k, (_, bvh, _) in enumerate(checker.obstacles):
         for i, obj in enumerate(geom.geometryObjects):
+            if i in checker.exempt[k]:
+                continue
             res = coal.DistanceResult()
             out.append(
                 coal.distance(

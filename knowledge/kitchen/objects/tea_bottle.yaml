@@ -17,9 +17,11 @@ appearance:
   color: [0.15, 0.55, 0.20]
 
 handles:
+  # Held round its upper body, 13 cm up: held lower, pouring brings its
+  # fingers against those of the hand holding the cup.
   - name: body
     link: base
-    pose: {xyz: [0.0, 0.0, 0.08]}
+    pose: {xyz: [0.0, 0.0, 0.13]}
     hand: either
     constraint: {type: free_axis, axis: [0.0, 0.0, 1.0]}
     approach: {direction: [1.0, 0.0, 0.0], pregrasp: 0.10, retreat: 0.08}
@@ -50,10 +52,11 @@ manipulate:
         # upright, 12 cm back from the opening's centre and 14 cm above it:
         # its base clears the container's rim and the surface under it
         - {t: 1.0, frame: target, pose: {xyz: [0.12, 0.0, 0.14]}}
-        - {t: 2.0, frame: target, pose: {xyz: [0.03, 0.0, 0.09], rpy: [0.0, -0.6, 0.0]}}
-        # the mouth 6 cm over the opening's centre, tilted 1.2 rad
-        - {t: 3.0, frame: target, pose: {xyz: [0.0, 0.0, 0.06], rpy: [0.0, -1.2, 0.0]}}
-        - {t: 4.5, frame: target, pose: {xyz: [0.0, 0.0, 0.06], rpy: [0.0, -1.2, 0.0]}}
+        - {t: 2.0, frame: target, pose: {xyz: [0.03, 0.0, 0.11], rpy: [0.0, -0.6, 0.0]}}
+        # the mouth 8 cm over the opening's centre, tilted 1.2 rad (6 cm brought
+        # the hand holding the bottle against the fingers holding the cup)
+        - {t: 3.0, frame: target, pose: {xyz: [0.0, 0.0, 0.08], rpy: [0.0, -1.2, 0.0]}}
+        - {t: 4.5, frame: target, pose: {xyz: [0.0, 0.0, 0.08], rpy: [0.0, -1.2, 0.0]}}
         - {t: 5.5, frame: target, pose: {xyz: [0.12, 0.0, 0.14]}}
 
 visual:

@@ -7,6 +7,8 @@ name: water_flow
 description: The stream of water below the spout.
 bop_id: 7
 mobility: movable
+# Water: the cup and the hand go into it, so the planner does not avoid it.
+solid: false
 
 shape:
   type: cylinder
