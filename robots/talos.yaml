@@ -5,24 +5,30 @@
 # Nothing in kbtool's code knows about Talos: this profile is all it takes.
 kind: robot
 name: talos
-description: PAL Robotics Talos (1.75 m, 32 actuated joints in talos_reduced), via example-robot-data.
+description: PAL Robotics Talos (1.75 m, 32 actuated joints and 2 x 6 mimic finger joints, talos_full_v2), via example-robot-data.
 example_robot_data:
   name: talos
-  urdf: talos_data/robots/talos_reduced.urdf
+  urdf: talos_data/robots/talos_full_v2.urdf
   srdf: talos_data/srdf/talos.srdf
 base_link: base_link
 head_frame: head_2_link
 
 hands:
-  # Talos's gripper base link: its -z axis points out of the palm.
+  # Talos's gripper base link: its -z axis points out of the palm.  The full
+  # model (talos_full_v2) is used because its finger joints mimic the gripper
+  # joint (talos_reduced has them fixed open, so its gripper cannot close):
+  # 0 is open (fingertips 9 cm apart), -1.0 closed.  The fingertips and the
+  # inner phalanges are what may touch a grasped object.
   - name: left
     frame: gripper_left_base_link
     grasp_offset: {xyz: [0.0, 0.0, -0.12], rpy: [0.0, 1.5707963267948966, 0.0]}
-    gripper: {joint: gripper_left_joint, open: -0.6, closed: 0.0}
+    gripper: {joint: gripper_left_joint, open: 0.0, closed: -1.0}
+    contacts: ["gripper_left_fingertip_*", "gripper_left_inner_*"]
   - name: right
     frame: gripper_right_base_link
     grasp_offset: {xyz: [0.0, 0.0, -0.12], rpy: [0.0, 1.5707963267948966, 0.0]}
-    gripper: {joint: gripper_right_joint, open: -0.6, closed: 0.0}
+    gripper: {joint: gripper_right_joint, open: 0.0, closed: -1.0}
+    contacts: ["gripper_right_fingertip_*", "gripper_right_inner_*"]
 
 feet:
   - {name: left, frame: left_sole_link, size: [0.20, 0.12]}
@@ -46,4 +52,5 @@ reference_posture:
 # legs keeps them from swinging together while the upper body reaches.
 posture_weights: {"leg_*": 3.0}
 
-locked_joints: [gripper_left_joint, gripper_right_joint]
+# The grippers and the finger joints that mimic them: the grasp phase moves them, never IK.
+locked_joints: ["gripper_*"]

@@ -58,7 +58,8 @@ class RobotFiles:
     def resolve_uri(self, uri: str) -> Path:
         """Map a ``package://`` or relative mesh URI of the URDF to a file path."""
         if uri.startswith("package://"):
-            pkg, _, rest = uri[len("package://") :].partition("/")
+            # package:///pkg/... (an empty host, as some URDFs write it) names pkg too
+            pkg, _, rest = uri[len("package://") :].lstrip("/").partition("/")
             base = self.packages.get(pkg)
             if base is None:
                 raise InputFileError(f"unknown ROS package '{pkg}' in '{uri}'", path=self.urdf)

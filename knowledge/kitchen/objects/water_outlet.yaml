@@ -25,6 +25,14 @@ handles:
     hand: right
     constraint: {type: rigid}
     approach: {direction: [1.0, 0.0, 0.0], pregrasp: 0.06, retreat: 0.06}
+  # From above, across the same 2 cm: for a hand whose palm, pinching from the
+  # front, would reach down to the spout (Talos's is 10 cm tall).
+  - name: lever_top
+    link: lever
+    pose: {xyz: [-0.10, 0.0, 0.006], rpy: [0.0, 1.5707963267948966, 0.0]}
+    hand: right
+    constraint: {type: rigid}
+    approach: {direction: [1.0, 0.0, 0.0], pregrasp: 0.06, retreat: 0.06}
 
 # The manipulate frame is the lever pivot.  Both motions drive the lever's
 # own joint (URDF range [0, 0.7] rad): "open" lifts it to 0.5 rad, "close"
@@ -35,14 +43,14 @@ manipulate:
   motions:
     - name: open
       description: Lift the lever to open the water.
-      handles: [lever_grip]
+      handles: [lever_grip, lever_top]
       keyframes:
         - {t: 0.0}
         - {t: 1.0, joints: {lever_joint: 0.25}}
         - {t: 2.0, joints: {lever_joint: 0.5}}
     - name: close
       description: Push the lever back down.
-      handles: [lever_grip]
+      handles: [lever_grip, lever_top]
       keyframes:
         - {t: 0.0}
         - {t: 1.5, joints: {lever_joint: 0.0}}
