@@ -134,6 +134,16 @@ def _bvh(mesh):
     return bvh
 
 
+def _merged(parts: list) -> tuple[np.ndarray, np.ndarray]:
+    """(V, 3) vertices and (F, 3) faces of meshes put together."""
+    verts, faces, n = [], [], 0
+    for m in parts:
+        verts.append(np.asarray(m.vertices))
+        faces.append(np.asarray(m.faces) + n)
+        n += len(m.vertices)
+    return np.vstack(verts), np.vstack(faces)
+
+
 def hand_geometries(rm: RobotModel, hand: str) -> set[int]:
     """Indices of the collision geometries of a hand: every link from its frame's joint down."""
     full, geom = rm.full, rm.collision_model.geom
@@ -159,6 +169,8 @@ class CollisionChecker:
             :mod:`kbtool.planning.hand_fit`).
         skip_links: instance -> its links that are no obstacle (the lever a
             hand moves); the instance's other links are.
+        margins: instance -> how far it may be from its believed pose [m] (the
+            perception margin): a carried object's clearance is reported less it.
     """
 
     def __init__(
@@ -169,6 +181,7 @@ class CollisionChecker:
         configurations: Mapping[str, Mapping[str, float]] | None = None,
         attached: Mapping[str, str] | None = None,
         skip_links: Mapping[str, set[str]] | None = None,
+        margins: Mapping[str, float] | None = None,
     ) -> None:
         import coal
         import trimesh
@@ -197,13 +210,14 @@ class CollisionChecker:
                 ]
                 if not parts:
                     continue
-                mesh = trimesh.util.concatenate(parts)
+                mesh = trimesh.Trimesh(*_merged(parts))
             if len(mesh.faces) == 0:
                 continue
             mesh.apply_transform(entry.T_world_object)
             self.obstacles.append((name, _bvh(mesh), mesh))
             holder = (attached or {}).get(name)
             self.exempt.append(hand_geometries(rm, holder) if holder else set())
+        self.margins = dict(margins or {})
         self._coal = coal
         self._carried: dict[str, Any] = {}  # instance name -> BVH of its mesh
         #: (G, 3) centres and half extents of the robot shapes' boxes, own frames [m]
@@ -218,8 +232,9 @@ class CollisionChecker:
             T_world_obj: (4, 4) its pose.
 
         Returns:
-            The clearance; ``robot_part`` is the object's name, and the distance
-            is -1 when the object's centre is inside an obstacle.
+            The clearance less the object's perception margin; ``robot_part`` is
+            the object's name, and the distance is -1 when the object's centre
+            is inside an obstacle.
         """
         coal = self._coal
         if name not in self._carried:
@@ -235,6 +250,8 @@ class CollisionChecker:
             d = coal.distance(bvh, pose, o_bvh, coal.Transform3s(), coal.DistanceRequest(), res)
             if d < best.distance:
                 best = Clearance(float(d), name, obstacle)
+        if np.isfinite(best.distance):
+            best = Clearance(best.distance - self.margins.get(name, 0.0), name, best.obstacle)
         return best
 
     def _place(self, q_full: np.ndarray) -> None:

@@ -162,6 +162,7 @@ def fit_grasp(
     T_world_handle: np.ndarray,
     what: str,
     handle_mesh: trimesh.Trimesh | None = None,
+    margin: float = 0.0,
 ) -> GraspFit:
     """Fit a hand's grasp to a handle (see the module doc).
 
@@ -174,6 +175,9 @@ def fit_grasp(
         what: the object and handle, for messages (``"cup 'body'"``).
         handle_mesh: the handle's link mesh, object frame (default: ``mesh``): what
             the fingers close on; the whole ``mesh`` is what the hand must clear.
+        margin: how far the object may be from where it is believed [m] (the
+            perception margin): the open hand clears it, and the open fingers
+            the handle, by this much more.
 
     Raises:
         PlanningError: reason ``grasp``: the hand has no gripper, or no shift
@@ -221,7 +225,7 @@ def fit_grasp(
         return min(d for d, _ in distances(value, shift, True).values())
 
     def bisect(lo: float, hi: float, shift: np.ndarray, gap: float) -> float:
-        """The gripper value between lo (pads farther than gap) and hi (not) where they reach gap."""
+        """The gripper value between lo (pads beyond gap) and hi (not) where they reach gap."""
         for _ in range(30):
             mid = 0.5 * (lo + hi)
             if pads_clear(mid, shift) > gap:
@@ -245,13 +249,10 @@ def fit_grasp(
             if pads_clear(g.open, shift) <= TOUCH:
                 continue  # the handle is not between the open fingers
             close = bisect(g.open, g.closed, shift, TOUCH)
-            # open only as wide as needed: the pads PRESHAPE off the object
-            pre = (
-                bisect(g.open, close, shift, PRESHAPE)
-                if pads_clear(g.open, shift) > PRESHAPE
-                else g.open
-            )
-            if min(d for d, _ in distances(pre, shift).values()) < OPEN_CLEARANCE:
+            # open only as wide as needed: the pads PRESHAPE (and the margin) off it
+            wide = PRESHAPE + margin
+            pre = bisect(g.open, close, shift, wide) if pads_clear(g.open, shift) > wide else g.open
+            if min(d for d, _ in distances(pre, shift).values()) < OPEN_CLEARANCE + margin:
                 reasons.append("the open hand does not clear it")
                 continue
             at = distances(close, shift)
@@ -262,7 +263,7 @@ def fit_grasp(
             if not ({-1, 1} <= side):
                 reasons.append("the fingers touch it from one side only")
                 continue
-            if clearance < OPEN_CLEARANCE:
+            if clearance < OPEN_CLEARANCE + margin:
                 reasons.append("closing, the palm or wrist touches it")
                 continue
             links = tuple(sorted({h.links[i] for i in touching}))

@@ -130,6 +130,7 @@ def plan_json(rm: RobotModel, plan: Plan, rate: float) -> dict[str, Any]:
         "target": plan.target,
         "object_joints": plan.object_joints,
         "grasps": plan.grasps,
+        "perception_margin_m": plan.perception_margins,
         "joint_names": plan.joint_names,
         "keyframes": keys,
         "footsteps": footsteps_json(plan),

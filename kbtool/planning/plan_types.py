@@ -110,6 +110,8 @@ class Plan:
             :class:`~kbtool.planning.trajectory.Trajectory`), or None before it is made.
         grasps: hand -> its grasp fitted to the handle's geometry
             (:meth:`~kbtool.planning.hand_fit.GraspFit.as_json`).
+        perception_margins: instance -> the clearance added for its recognised
+            pose's uncertainty [m] (empty without vision).
     """
 
     robot: str
@@ -131,6 +133,7 @@ class Plan:
     footsteps: list[PlannedStep] = field(default_factory=list)
     dense: list[DenseSegment] = field(default_factory=list)
     grasps: dict[str, dict] = field(default_factory=dict)
+    perception_margins: dict[str, float] = field(default_factory=dict)
 
     def retime(self, new_times: np.ndarray) -> None:
         """Give the key postures new times (K,) [s]; walks and footsteps stretch with them."""

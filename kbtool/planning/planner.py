@@ -21,7 +21,7 @@ the retry policy.
 from __future__ import annotations
 
 from collections.abc import Mapping
-from dataclasses import dataclass, replace
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 
@@ -56,6 +56,9 @@ from kbtool.planning.transport import Destination
 #: Segments are slowed so no joint exceeds this fraction of its velocity limit.
 RETIME_SPEED = 0.9
 
+#: A recognised object's perception margin is this many position stds.
+PERCEPTION_SIGMAS = 3.0
+
 #: The approach is chosen this far above the hand's hanging grasp frame, as a shoulder [m].
 SHOULDER_RISE = 0.3
 
@@ -75,6 +78,7 @@ def plan(
     target: str | None = None,
     articulation: Mapping[str, Mapping[str, float]] | None = None,
     rate: float = RATE,
+    uncertainty: Mapping[str, float] | None = None,
 ) -> Plan:
     """Plan stand, reach, grasp, [carry,] manipulate, [put down,] release and retreat.
 
@@ -101,6 +105,10 @@ def plan(
             a previous motion moved (default: their configurations).
         rate: samples per second of the plan's dense trajectory [Hz]
             (:mod:`kbtool.planning.trajectory`).
+        uncertainty: instance -> the position std of its recognised pose [m]
+            (the particle filter's spread).  The hands open and clear it, and a
+            carried object clears everything, by :data:`PERCEPTION_SIGMAS` times
+            it more (its perception margin, in ``plan.perception_margins``).
 
     Raises:
         LookupKbError: unknown instance, motion, handle or spot.
@@ -145,7 +153,8 @@ def plan(
     for name in names:  # the handles in the knowledge's order: the first that works
         for held_name in held:
             try:
-                tools = _Tools(checker, st, tm, rate, articulation)
+                margins = {n: PERCEPTION_SIGMAS * s for n, s in (uncertainty or {}).items()}
+                tools = _Tools(checker, st, tm, rate, articulation, margins)
                 return _plan_once(kb, rm, goal, (name, held_name), tools)
             except PlanningError as e:
                 failures.append((name if held_name is None else f"{name} + {held_name}", e))
@@ -181,6 +190,7 @@ class _Tools:
     timing: PhaseTiming
     rate: float
     configurations: Mapping[str, Mapping[str, float]] | None = None
+    margins: Mapping[str, float] = field(default_factory=dict)
 
 
 def _handle(entry: InstanceEntry, name: str) -> Handle:
@@ -222,11 +232,9 @@ def _plan_once(
     other = next((n for n in hand_names if n != use), None)
     geom = kb.geometry(goal.instance, dict(goal.joints) if goal.joints else None)
     link_mesh = geom.links[handle.link].copy().apply_transform(geom.link_poses[handle.link])
-    fits = {
-        use: fit_grasp(
-            rm, use, geom.mesh, T_obj0, g.T_grasp, f"{goal.instance} '{handle.name}'", link_mesh
-        )
-    }
+    margin = tools.margins.get(goal.instance, 0.0)
+    what = f"{goal.instance} '{handle.name}'"
+    fits = {use: fit_grasp(rm, use, geom.mesh, T_obj0, g.T_grasp, what, link_mesh, margin)}
     held_grip0: Grip | None = None
     if goal.hold is not None and handles[1] is not None and other is not None:
         h_entry = kb.instance(goal.hold)
@@ -244,6 +252,7 @@ def _plan_once(
             h_entry.T_world_object,
             held_grip0.T_grasp,
             f"{goal.hold} '{handles[1]}'",
+            margin=tools.margins.get(goal.hold, 0.0),
         )
     # every object is an obstacle: the held one to all but the hand that holds it,
     # an articulated one but for the link the hand moves (the movable object the
@@ -256,6 +265,7 @@ def _plan_once(
         tools.configurations,
         attached={goal.hold: other} if goal.hold is not None and other is not None else {},
         skip_links={} if movable else {goal.instance: {handle.link}},
+        margins=tools.margins,
     )
     tools = replace(tools, checker=checker)
     with rm.grasp_shift({hand: fit.shift for hand, fit in fits.items()}):
@@ -315,6 +325,7 @@ def _plan_fitted(
         target=goal.target,
         object_joints=dict(goal.joints),
         grasps={hand: fit.as_json() for hand, fit in su.fits.items()},
+        perception_margins=dict(tools.margins),
     )
     solver = KeySolver(
         rm,

@@ -41,7 +41,7 @@ class RobotModel:
     q_ref: np.ndarray
     locked: dict[str, float] = field(default_factory=dict)
     mimics: dict[str, list[tuple[str, float, float]]] = field(default_factory=dict)
-    """joint -> the joints that mimic it: ``(name, multiplier, offset)`` (the URDF's ``<mimic>``)."""
+    """Joint -> the joints that mimic it, ``(name, multiplier, offset)`` (URDF ``<mimic>``)."""
 
     @cached_property
     def collision_model(self) -> Any:

@@ -59,11 +59,14 @@ class Recognised:
         prior: (4, 4) the object's pose before recognition [m].
         T_world_object: (4, 4) the pose recognition found [m].
         frame: the image id that decided.
+        std_position: the largest position std of the recognised pose [m]
+            (the particle filter's spread).
     """
 
     prior: np.ndarray
     T_world_object: np.ndarray
     frame: int
+    std_position: float = 0.0
 
     @property
     def moved(self) -> float:
@@ -133,7 +136,10 @@ def recognise_before_planning(
     found = {}
     for name in names:
         prior = kb.instance(name).T_world_object
-        found[name] = Recognised(prior, by_name[name].T_world_object, im_id)
+        std = np.asarray(by_name[name].std, dtype=float)
+        n_pos = 2 if len(std) in (2, 3) else 3  # xy, xy_yaw: 2 positions; else 3
+        spread = float(np.max(std[:n_pos])) if len(std) else 0.0
+        found[name] = Recognised(prior, by_name[name].T_world_object, im_id, spread)
         log.info("recognised %s in frame %d, %.3f m from its prior", name, im_id, found[name].moved)
     movable = [n for n in names if kb.instance(n).mobility == "movable"]  # fixed: no state
     if update and movable:
@@ -203,6 +209,7 @@ def plan(
         target=target,
         articulation=articulation,
         rate=rate,
+        uncertainty={n: r.std_position for n, r in seen.items()},
     )
     files = write_plan_files(kb, rm, result, out, rate, pictures, progress) if out else []
     return PlanResult(result, seen.get(request.instance), files, seen)

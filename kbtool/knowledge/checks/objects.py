@@ -322,6 +322,36 @@ def _check_handles(
                 f"handle '{h.name}' is {outside:.3f} m outside the object's bounds",
                 "handle poses are in the link frame [m]; check units and the link",
             )
+            continue
+        gap = _off_surface(geom, h.link, p)
+        if gap > HANDLE_SURFACE:
+            ctx.warn(
+                "handle-off-surface",
+                doc,
+                ("handles", i, "pose"),
+                f"handle '{h.name}' is {gap * 1000:.0f} mm from its link's surface "
+                f"(at most {HANDLE_SURFACE * 1000:.0f} mm): a hand there grasps air",
+                "put the handle on the part the fingers close round (inside the "
+                "object or on its surface), or add that part to the shape",
+            )
+
+
+#: A handle farther than this outside its link's surface grasps nothing [m].
+HANDLE_SURFACE = 0.01
+
+
+def _off_surface(geom: ObjectGeometry, link: str, p: np.ndarray) -> float:
+    """How far the point ``p`` (3,, object frame) lies outside ``link``'s mesh [m] (0 inside)."""
+    import trimesh
+
+    mesh = geom.links.get(link)
+    if mesh is None or len(mesh.faces) == 0:
+        return 0.0
+    local = np.linalg.inv(geom.link_poses[link]) @ np.append(p, 1.0)
+    point = local[None, :3]
+    if mesh.is_watertight and bool(mesh.contains(point)[0]):
+        return 0.0
+    return float(trimesh.proximity.closest_point(mesh, point)[1][0])
 
 
 def _check_own_spots(

@@ -5,7 +5,8 @@ A test rebuilds each mesh and compares it with the committed file.
 
 - kitchen_counter.stl: a cabinet with a sink basin cut into its top.
 - tea_bottle.obj: a plastic tea bottle, a surface of revolution.
-- kettle.ply: a kettle body, a surface of revolution.
+- kettle.ply: a kettle body, a surface of revolution, with a bail handle over
+  its lid: two posts and a bar along y, 26 cm up (the knowledge's handle).
 
 All meshes are in metres, object frame on the floor (or the surface the object
 rests on), +z up, and watertight so that the shape cue has a volume.
@@ -72,6 +73,22 @@ def counter_with_basin() -> trimesh.Trimesh:
     )
 
 
+def kettle() -> trimesh.Trimesh:
+    """The kettle body with its handle: two 1 cm posts on the lid and a 1.2 cm bar on them.
+
+    The parts touch without overlapping, so the mesh stays watertight part by part.
+    """
+    parts = [revolved(KETTLE_PROFILE)]
+    for y in (-0.02, 0.02):
+        post = trimesh.creation.box(extents=[0.01, 0.01, 0.054])
+        post.apply_translation([0.0, y, 0.227])
+        parts.append(post)
+    bar = trimesh.creation.box(extents=[0.012, 0.06, 0.012])
+    bar.apply_translation([0.0, 0.0, 0.26])
+    parts.append(bar)
+    return trimesh.util.concatenate(parts)
+
+
 def revolved(profile: list[tuple[float, float]], sections: int = 32) -> trimesh.Trimesh:
     """A closed surface of revolution about +z from a (radius, z) profile."""
     return trimesh.creation.revolve(np.asarray(profile, dtype=np.float64), sections=sections)
@@ -80,7 +97,7 @@ def revolved(profile: list[tuple[float, float]], sections: int = 32) -> trimesh.
 MESHES = {
     "kitchen_counter.stl": counter_with_basin,
     "tea_bottle.obj": lambda: revolved(BOTTLE_PROFILE),
-    "kettle.ply": lambda: revolved(KETTLE_PROFILE),
+    "kettle.ply": kettle,
 }
 
 

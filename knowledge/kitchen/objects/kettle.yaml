@@ -16,11 +16,13 @@ appearance:
   color: [0.78, 0.78, 0.80]
 
 handles:
-  # The handle arches over the lid; grasp it from above, fingers round the bar
-  # along y.  A rotation of up to 20 degrees about the bar is accepted.
+  # The handle arches over the lid (the mesh's bar along y, 26 cm up, on two
+  # posts 4 cm apart); grasp it from above (x down), the fingers closing round
+  # the bar (z along y) from its front and back.  A rotation of up to 20
+  # degrees about the bar is accepted.
   - name: top
     link: base
-    pose: {xyz: [0.0, 0.0, 0.26], rpy: [1.5707963267948966, 0.0, 1.5707963267948966]}
+    pose: {xyz: [0.0, 0.0, 0.26], rpy: [-1.5707963267948966, 1.5707963267948966, 0.0]}
     hand: either
     constraint: {type: angle_range, axis: [0.0, 0.0, 1.0], min: -0.35, max: 0.35}
     approach: {direction: [1.0, 0.0, 0.0], pregrasp: 0.08, retreat: 0.08}
