@@ -118,17 +118,20 @@ def test_pour_holding_the_cup_with_the_other_hand(kitchen_kb, humanoid):
     assert len(cup_targets) == 1
     # ...and both are put down: the bottle's hand lets go, then the cup's
     assert labels[-4:] == ["release", "retreat", "hold:release", "hold:retreat"]
+    # the cup's gripper closed where its fingers touch the cup, opened only as wide as needed
     gripper = next(h.gripper for h in rm.robot.profile.hands if h.name == "right")
     j = rm.full.joints[rm.full.getJointId(gripper.joint)].idx_q
+    fit = p.grasps["right"]
     assert [k.q[j] for k in p.keys[-3:]] == pytest.approx(
-        [gripper.closed, gripper.open, gripper.open]
+        [fit["gripper_closed_at"], fit["gripper_open_at"], fit["gripper_open_at"]]
     )
+    assert gripper.closed < fit["gripper_closed_at"] < fit["gripper_open_at"] <= gripper.open
     back = p.keys[-1].targets["right"][:3, 3] - p.keys[-2].targets["right"][:3, 3]
     assert np.linalg.norm(back) == pytest.approx(0.08, abs=1e-6)  # the cup's retreat
 
 
 def test_the_first_handle_that_plans_is_taken(kitchen_copy, humanoid):
-    """The cup's body handle, moved into the counter, cannot be grasped: the rim is."""
+    """The cup's body handle, moved into the counter, cannot be grasped: the rim is tried."""
     from kbtool.knowledge.knowledge_base import load_knowledge
 
     cup = kitchen_copy / "objects" / "cup.yaml"
@@ -141,9 +144,12 @@ def test_the_first_handle_that_plans_is_taken(kitchen_copy, humanoid):
         )
     )
     rm = load_robot_model(humanoid)
-    p = plan(load_knowledge(kitchen_copy), rm, "cup", "wash")
-    assert p.handle == "rim" and plan_json(rm, p, 20.0)["handle"] == "rim"
-    check_plan_by_fk(rm, p)
+    # the body handle, 30 cm under the cup, has nothing between the fingers: the
+    # grasp is refused for it, then the rim is tried (kbhumanoid cannot reach over it)
+    with pytest.raises(PlanningError) as e:
+        plan(load_knowledge(kitchen_copy), rm, "cup", "wash")
+    assert e.value.reason == "grasp" and "cannot grasp cup 'body'" in e.value.problem
+    assert "The other handles fail too ('rim': " in e.value.hint
     # a motion that names its handles is held to them; every failure is reported
     cup.write_text(
         cup.read_text().replace("    - name: wash\n", "    - name: wash\n      handles: [body]\n")

@@ -30,7 +30,7 @@ def test_kitchen_outlet():
 def test_humanoid_urdf_indexes_every_joint():
     info = parse_urdf(ROBOTS / "kbhumanoid" / "kbhumanoid.urdf")
     movable = [j for j in info.joints.values() if j.type != "fixed"]
-    assert len(movable) == 32
+    assert len(movable) == 34  # 30, and two grippers of a joint and its mimic
     assert info.root_link == "base_link"
     assert {"l_sole", "r_sole", "left_camera_optical_frame"} <= info.frames()
 

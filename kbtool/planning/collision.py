@@ -244,6 +244,8 @@ class CollisionChecker:
         centre = T_world_obj[:3, :3] @ mesh.centroid + T_world_obj[:3, 3]
         best = Clearance(np.inf, name, "")
         for obstacle, o_bvh, o_mesh in self.obstacles:
+            if obstacle == name:  # not against itself where it stood
+                continue
             if o_mesh.is_watertight and o_mesh.contains(centre[None])[0]:
                 return Clearance(-1.0, name, obstacle)
             res = coal.DistanceResult()

@@ -52,6 +52,9 @@ PRESHAPE = 0.01
 #: The fingers on the far side may stop this far off when one side touches [m].
 OTHER_SIDE = 0.0025
 
+#: The fingers touch the object at most this far along the approach from the handle [m].
+ON_HANDLE = 0.01
+
 #: Steps of the search for the shift [m]: along the approach, and sideways.
 DEPTH_STEP, DEPTH_MAX = 0.002, 0.10
 SIDE_STEP, SIDE_MAX = 0.002, 0.02
@@ -247,7 +250,8 @@ def fit_grasp(
                 reasons.append("the fingers close without touching it (too thin for the gripper)")
                 continue
             if pads_clear(g.open, shift) <= TOUCH:
-                continue  # the handle is not between the open fingers
+                reasons.append("it is wider than the open gripper where the fingers are")
+                continue
             close = bisect(g.open, g.closed, shift, TOUCH)
             # open only as wide as needed: the pads PRESHAPE (and the margin) off it
             wide = PRESHAPE + margin
@@ -260,6 +264,10 @@ def fit_grasp(
             touching = [i for i in h.pads if at[i][0] <= OTHER_SIDE]
             side = {int(np.sign(at[i][1][1] - shift[1])) for i in touching}
             clearance = min((at[i][0] for i in h.idx if i not in h.pads), default=np.inf)
+            near_x = np.mean([at[i][1][0] for i in touching]) if touching else np.inf
+            if abs(near_x - shift[0]) > ON_HANDLE:
+                reasons.append("the fingers reach only its edge, not round the handle")
+                continue
             if not ({-1, 1} <= side):
                 reasons.append("the fingers touch it from one side only")
                 continue

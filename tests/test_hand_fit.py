@@ -1,0 +1,107 @@
+"""kbtool.planning.hand_fit: grasps fitted to the handle's geometry (kbhumanoid's parallel jaw)."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+import trimesh
+
+from kbtool.planning.feasibility import PlanningError
+from kbtool.planning.hand_fit import OPEN_CLEARANCE, PRESHAPE, TOUCH, fit_grasp
+from kbtool.planning.robot_model import load_robot_model
+
+# kbhumanoid's jaws are 2 * (q + 5 mm) apart; its palm is 42 mm behind the grasp frame
+JAW_GAP, PALM = 0.005, 0.042
+
+
+@pytest.fixture(scope="module")
+def rm(humanoid):
+    return load_robot_model(humanoid)
+
+
+def _cylinder(radius: float, length: float = 0.1) -> trimesh.Trimesh:
+    """A cylinder along z centred on the handle frame (x: the approach, z: its axis)."""
+    return trimesh.creation.cylinder(radius=radius, height=length, sections=64)
+
+
+def _fit(rm, mesh, margin=0.0):
+    return fit_grasp(rm, "right", mesh, np.eye(4), np.eye(4), "a cylinder", margin=margin)
+
+
+def test_the_fingers_close_on_the_object_s_own_width(rm):
+    fit = _fit(rm, _cylinder(0.04))
+    # the 4 cm radius is 2 mm from the 42 mm palm: at most one 2 mm step back
+    assert 0.0 <= fit.shift[0] <= 0.002 and fit.shift[1] == 0.0
+    # the jaws stop where they touch the 8 cm cylinder (64 facets: within 0.1 mm)
+    assert 2 * (fit.close + JAW_GAP) == pytest.approx(0.08, abs=2 * TOUCH + 2e-4)
+    # and open only PRESHAPE wider on each side before the grasp
+    assert 2 * (fit.open + JAW_GAP) == pytest.approx(0.08 + 2 * PRESHAPE, abs=2e-3)
+    assert set(fit.contacts) == {"r_finger_link", "r_finger2_link"}
+    assert fit.clearance >= OPEN_CLEARANCE
+
+
+def test_a_wide_object_moves_the_palm_back(rm):
+    fit = _fit(rm, _cylinder(0.05))  # 10 cm wide: its near side 8 mm past the palm
+    assert fit.shift[1] == 0.0
+    assert (
+        0.05 - PALM + OPEN_CLEARANCE - 2e-3 <= fit.shift[0] <= 0.05 - PALM + OPEN_CLEARANCE + 2e-3
+    )
+    assert 2 * (fit.close + JAW_GAP) == pytest.approx(0.10, abs=1.5e-3)
+
+
+def test_the_perception_margin_opens_the_hand_wider(rm):
+    plain, wary = _fit(rm, _cylinder(0.03)), _fit(rm, _cylinder(0.03), margin=0.004)
+    assert wary.open - plain.open == pytest.approx(0.004, abs=5e-4)
+    assert wary.close == pytest.approx(plain.close, abs=1e-4)
+
+
+def test_what_the_gripper_cannot_hold_is_refused(rm):
+    with pytest.raises(PlanningError) as e:
+        _fit(rm, _cylinder(0.07))  # 14 cm: wider than the open jaws
+    assert e.value.reason == "grasp" and "cannot grasp a cylinder" in e.value.problem
+    assert "wider than the open gripper" in e.value.problem
+    with pytest.raises(PlanningError) as e:
+        _fit(rm, _cylinder(0.0003))  # a 0.6 mm wire: the jaws close 2 mm apart
+    assert "too thin" in e.value.problem
+
+
+def test_a_hand_without_a_gripper_refuses_to_grasp(humanoid):
+    profile = humanoid.profile.model_copy(
+        update={"hands": [h.model_copy(update={"gripper": None}) for h in humanoid.profile.hands]}
+    )
+    from dataclasses import replace
+
+    rm = load_robot_model(replace(humanoid, profile=profile))
+    with pytest.raises(PlanningError) as e:
+        _fit(rm, _cylinder(0.04))
+    assert e.value.reason == "grasp" and "has no gripper" in e.value.problem
+    assert "gripper" in e.value.hint
+
+
+def test_the_closing_matches_a_plain_scan(rm):
+    """The bisection against the slow way: every 0.1 mm of the gripper, the first touch."""
+    import coal
+
+    from kbtool.planning.hand_fit import _bvh, _Hand
+
+    mesh = _cylinder(0.035)
+    fit = _fit(rm, mesh)
+    hand = _Hand(rm, next(h for h in rm.robot.profile.hands if h.name == "right"))
+    shapes = rm.collision_model.geom.geometryObjects
+    bvh = _bvh(mesh)
+    for q in np.arange(0.05, -0.004, -1e-4):
+        placed = hand.placed(float(q))
+        d = min(
+            coal.distance(
+                shapes[i].geometry,
+                placed[i],
+                bvh,
+                coal.Transform3s(),
+                coal.DistanceRequest(),
+                coal.DistanceResult(),
+            )
+            for i in hand.pads
+        )
+        if d <= TOUCH:
+            break
+    assert fit.close == pytest.approx(q, abs=1.5e-4)
