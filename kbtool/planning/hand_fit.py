@@ -202,6 +202,11 @@ def fit_grasp(
     h = _Hand(rm, profile)
     geom = rm.collision_model.geom
     shapes = {i: geom.geometryObjects[i].geometry for i in h.idx}
+    centres = {}  # each shape's box centre in its own frame
+    for i, shape in shapes.items():
+        shape.computeLocalAABB()
+        box = shape.aabb_local
+        centres[i] = (np.asarray(box.min_) + np.asarray(box.max_)) / 2
     bvh = _bvh(mesh)
     grasped = _bvh(handle_mesh) if handle_mesh is not None else bvh
     T_h_obj = np.linalg.inv(T_world_handle) @ T_world_obj
@@ -216,11 +221,19 @@ def fit_grasp(
         T[:3, 3] += shift
         pose = coal.Transform3s(T[:3, :3], T[:3, 3])
         out = {}
+        target = handle_mesh if pads_only and handle_mesh is not None else mesh
+        inv = np.linalg.inv(T)
         for i, tf in h.placed(value).items():
             if pads_only and i not in h.pads:
                 continue
             res = coal.DistanceResult()
             d = coal.distance(shapes[i], tf, grasped if pads_only else bvh, pose, request, res)
+            if d > 0:  # a BVH is a surface: a shape wholly inside it is inside
+                c = tf.getRotation() @ centres[i] + tf.getTranslation()
+                c_obj = inv[:3, :3] @ c + inv[:3, 3]
+                lo, hi = target.bounds
+                if np.all(c_obj >= lo) and np.all(c_obj <= hi) and target.contains([c_obj])[0]:
+                    d = -1.0
             out[i] = (float(d), np.asarray(res.getNearestPoint1()))
         return out
 
