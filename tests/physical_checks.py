@@ -17,7 +17,8 @@ penetration over the trajectory and when.  The moving parts are every hand
 link (the links from the hand frame's joint down) and every grasped body; the
 obstacles are every solid object, and for a grasped body also the robot's
 links outside the holding hand.  Only the hand's declared contact links
-(``hands[].contacts``) may touch the body it grasps; their depth is reported
+(``hands[].contacts``) may touch the body it grasps, from when its gripper
+starts to close (``reach:grasp``, ``hold:grasp``); their depth is reported
 apart.
 """
 
@@ -227,6 +228,21 @@ def _bodies(kb, poses, joints, not_solid) -> dict[str, list[_Body]]:
     return out
 
 
+def _centred(robot, kb, data, hand, body, T_hand) -> np.ndarray:
+    """The body's pose once closing jaws have pushed its handle onto the grasp frame's y."""
+    h = next(h for h in robot.robot.profile.hands if h.name == hand)
+    inst, link = body.name.split("/")
+    key = "handle" if inst == data["instance"] else "held_handle"
+    handle = next(x for x in kb.instance(inst).knowledge.handles if x.name == data[key])
+    shift = np.asarray(data.get("grasps", {}).get(hand, {}).get("shift_m", [0.0, 0.0, 0.0]))
+    T_tcp = T_hand @ h.grasp_offset.matrix()
+    T_tcp[:3, 3] += T_tcp[:3, :3] @ shift
+    p = (np.linalg.inv(T_tcp) @ body.T @ handle.pose.matrix())[:3, 3]
+    out = body.T.copy()
+    out[:3, 3] -= T_tcp[:3, 1] * (p[1] - 0.0)
+    return out
+
+
 def check_plan_contacts(
     robot: RobotShapes,
     kb,
@@ -235,6 +251,7 @@ def check_plan_contacts(
     joints: dict[str, dict[str, float]] | None = None,
     not_solid: frozenset[str] = frozenset(),
     every: int = 1,
+    centre: bool = False,
 ) -> tuple[ContactReport, dict[str, np.ndarray]]:
     """Check every ``every``-th trajectory sample of a written plan.
 
@@ -246,6 +263,10 @@ def check_plan_contacts(
         joints: articulated instance -> its joints now.
         not_solid: instances nothing can hit (a water stream).
         every: check every n-th sample (1: all).
+        centre: when the gripper closes, the object slides along the closing
+            direction until it sits between the jaws as the plan meant (a real
+            parallel gripper pushes it so); use where the objects' true poses
+            differ from what the planner believed (vision).
 
     Returns:
         The report, and instance -> (4, 4) where each grasped object was left.
@@ -255,9 +276,17 @@ def check_plan_contacts(
     keys = {k["label"]: k["t"] for k in data["keyframes"]}
     bodies = _bodies(kb, poses or {}, joints or {}, not_solid)
     grasps = []  # (hand, instance, handle, t_grasp, t_release)
-    for inst, handle, close, release, hand in (
-        (data["instance"], data["handle"], "grasp", "release", data["hand"]),
-        (data.get("held"), data.get("held_handle"), "hold:close", "hold:release", None),
+    closing = {}  # body -> (hand, when its gripper starts to close on it)
+    for inst, handle, reach, close, release, hand in (
+        (data["instance"], data["handle"], "reach:grasp", "grasp", "release", data["hand"]),
+        (
+            data.get("held"),
+            data.get("held_handle"),
+            "hold:grasp",
+            "hold:close",
+            "hold:release",
+            None,
+        ),
     ):
         if inst is None or close not in keys:
             continue
@@ -265,6 +294,7 @@ def check_plan_contacts(
             hand = next(h.name for h in robot.robot.profile.hands if h.name != data["hand"])
         link = next(h.link for h in kb.instance(inst).knowledge.handles if h.name == handle)
         grasps.append((hand, f"{inst}/{link}", keys[close], keys.get(release, np.inf)))
+        closing[f"{inst}/{link}"] = (hand, keys.get(reach, keys[close]))
     report = ContactReport()
     times = data["trajectory"]["times"]
     for s, (t, row) in enumerate(zip(times, data["trajectory"]["q"], strict=True)):
@@ -277,6 +307,8 @@ def check_plan_contacts(
             T_hand = robot.hand_pose(hand)
             if t0 - 1e-9 <= t <= t1 + 1e-9:
                 if body.in_hand is None:
+                    if centre:  # the closing jaws push it between them
+                        body.T = _centred(robot, kb, data, hand, body, T_hand)
                     body.in_hand = np.linalg.inv(T_hand) @ body.T
                 body.T = T_hand @ body.in_hand
                 held[body_name] = hand
@@ -288,7 +320,9 @@ def check_plan_contacts(
                 part = robot.objects[i].name
                 for b in all_bodies:
                     depth = _depth(robot.shapes[i], Tg[i], b.shape, b.T)
-                    allowed = held.get(b.name) == hand and i in robot.pads[hand]
+                    pushing = b.name in closing and closing[b.name][0] == hand
+                    pushing = pushing and closing[b.name][1] - 1e-9 <= t
+                    allowed = (held.get(b.name) == hand or pushing) and i in robot.pads[hand]
                     report.note(report.pads if allowed else report.pairs, (part, b.name), depth, t)
         for body_name, hand in held.items():
             body = next(b for b in all_bodies if b.name == body_name)

@@ -56,8 +56,10 @@ from kbtool.planning.transport import Destination
 #: Segments are slowed so no joint exceeds this fraction of its velocity limit.
 RETIME_SPEED = 0.9
 
-#: A recognised object's perception margin is this many position stds.
-PERCEPTION_SIGMAS = 3.0
+#: A recognised object's perception margin is this many position stds (the filter's
+#: spread of 4-7 mm covers the kitchen sample's 1.5-5.4 mm errors; 3 would not let the
+#: hands open round the bottle).
+PERCEPTION_SIGMAS = 1.0
 
 #: The approach is chosen this far above the hand's hanging grasp frame, as a shoulder [m].
 SHOULDER_RISE = 0.3
