@@ -24,6 +24,7 @@ apart.
 
 from __future__ import annotations
 
+import fnmatch
 import json
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -165,11 +166,14 @@ class RobotShapes:
             j = self.model.frames[self.model.getFrameId(hand.frame)].parentJoint
             sub = set(self.model.subtrees[j])
             self.hands[hand.name] = {i for i, o in enumerate(objs) if o.parentJoint in sub}
-            pads = set(getattr(hand, "contacts", None) or [])
+            pads = list(getattr(hand, "contacts", None) or [])
             self.pads[hand.name] = {
                 i
                 for i in self.hands[hand.name]
-                if self.model.frames[objs[i].parentFrame].name in pads
+                if any(
+                    fnmatch.fnmatchcase(self.model.frames[objs[i].parentFrame].name, p)
+                    for p in pads
+                )
             }
 
     def configuration(self, names: list[str], q_file: np.ndarray) -> np.ndarray:
