@@ -11,7 +11,9 @@ def test_a_handle_above_its_object_is_reported(kitchen_copy):
     assert "pose: {xyz: [0.0, 0.0, 0.26]," in text
     assert not [d for d in validate(kitchen_copy).diagnostics if d.code == "handle-off-surface"]
     # 4.6 cm over the bar (the kettle's old knowledge grasped air 6 cm over its mesh)
-    kettle.write_text(text.replace("pose: {xyz: [0.0, 0.0, 0.26],", "pose: {xyz: [0.0, 0.0, 0.32],"))
+    kettle.write_text(
+        text.replace("pose: {xyz: [0.0, 0.0, 0.26],", "pose: {xyz: [0.0, 0.0, 0.32],")
+    )
     found = [d for d in validate(kitchen_copy).diagnostics if d.code == "handle-off-surface"]
     assert len(found) == 1 and found[0].path.name == "kettle.yaml"
     assert "handle 'top' is 54 mm from its link's surface" in found[0].problem

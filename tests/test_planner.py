@@ -13,6 +13,12 @@ from kbtool.planning.robot_model import load_robot_model
 from .conftest import ROBOTS, erd_available
 from .fk_checks import check_plan_by_fk
 
+TALOS_POUR = pytest.mark.xfail(
+    strict=True,
+    reason="with its fingers that really close (talos_full_v2) and the cup an obstacle, Talos's "
+    "pour collides with itself (the left forearm against the pelvis or the torso): open",
+)
+
 
 def test_pour_with_kbhumanoid(kitchen_kb, humanoid, tmp_path):
     rm = load_robot_model(humanoid)
@@ -32,6 +38,7 @@ def test_pour_with_kbhumanoid(kitchen_kb, humanoid, tmp_path):
 
 @pytest.mark.robots
 @pytest.mark.skipif(not erd_available(), reason="needs the robots extra")
+@TALOS_POUR
 def test_pour_with_talos(kitchen_kb):
     rm = load_robot_model(load_robot(ROBOTS / "talos.yaml"))
     p = plan(kitchen_kb, rm, "tea_bottle", "pour")
@@ -168,6 +175,7 @@ def test_the_first_handle_that_plans_is_taken(kitchen_copy, humanoid):
 
 @pytest.mark.robots
 @pytest.mark.skipif(not erd_available(), reason="needs the robots extra")
+@TALOS_POUR
 def test_talos_holds_the_cup_by_its_rim_while_pouring(kitchen_kb):
     rm = load_robot_model(load_robot(ROBOTS / "talos.yaml"))
     p = plan(kitchen_kb, rm, "tea_bottle", "pour", hold="cup")

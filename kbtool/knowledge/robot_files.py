@@ -90,7 +90,16 @@ def robot_files(
             )
             if not own_srdf.is_file():
                 raise InputFileError(f"SRDF '{profile.srdf}' does not exist", path=own_srdf)
-        return RobotFiles(urdf=urdf, srdf=own_srdf, packages={})
+        packages: dict[str, Path] = {}
+        for entry in profile.package_dirs:
+            folder = resolve_reference(entry, profile_path, root, allow_outside=allow_outside)
+            if not folder.is_dir():
+                raise InputFileError(f"package folder '{entry}' does not exist", path=folder)
+            for sub in sorted(folder.iterdir()):
+                if sub.is_dir():
+                    packages.setdefault(sub.name, sub)
+            packages.setdefault(folder.name, folder)
+        return RobotFiles(urdf=urdf, srdf=own_srdf, packages=packages)
     erd = profile.example_robot_data
     assert erd is not None
     base = example_robot_data_root()

@@ -19,7 +19,9 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
+from kbtool.errors import KbError, KnowledgeError
 from kbtool.knowledge.knowledge_base import KnowledgeBase
+from kbtool.knowledge.robot_files import RobotFiles
 
 if TYPE_CHECKING:  # robot_model builds its collision model here; only the type comes back
     from kbtool.planning.robot_model import RobotModel
@@ -85,12 +87,16 @@ def robot_collision_model(rm: RobotModel) -> RobotCollisionModel:
     """
     import pinocchio as pin
 
-    geom = pin.buildGeomFromUrdf(
-        rm.full,
-        str(rm.robot.files.urdf),
-        pin.COLLISION,
-        package_dirs=[str(p.parent) for p in rm.robot.files.packages.values()],
-    )
+    files = rm.robot.files
+    try:  # mesh paths made absolute first: pinocchio finds neither relative nor unknown packages
+        geom = pin.buildGeomFromUrdfString(rm.full, urdf_with_absolute_meshes(files), pin.COLLISION)
+    except (RuntimeError, ValueError) as e:
+        raise KnowledgeError(
+            f"pinocchio cannot read the URDF's collision geometry: {e}",
+            path=files.urdf,
+            hint="check the mesh paths with kbtool validate; give package_dirs in the robot "
+            "profile for package:// meshes",
+        ) from e
     model = rm.full
     geom.addAllCollisionPairs()
     gdata = geom.createData()
@@ -108,6 +114,22 @@ def robot_collision_model(rm: RobotModel) -> RobotCollisionModel:
     for a, b in keep:
         geom.addCollisionPair(pin.CollisionPair(a, b))
     return RobotCollisionModel(geom, keep)
+
+
+def urdf_with_absolute_meshes(files: RobotFiles) -> str:
+    """The URDF's text with every ``<mesh filename>`` (relative or ``package://``) made absolute."""
+    import re
+
+    text = files.urdf.read_text(encoding="utf-8")
+
+    def absolute(m: re.Match[str]) -> str:
+        try:
+            path = files.resolve_uri(m.group(2))
+        except KbError:
+            return m.group(0)  # left as written: pinocchio reports it
+        return f"{m.group(1)}{path.resolve()}{m.group(3)}"
+
+    return re.sub(r'(<mesh\b[^>]*?\bfilename=")([^"]+)(")', absolute, text)
 
 
 def local_boxes(geom: Any) -> tuple[np.ndarray, np.ndarray]:

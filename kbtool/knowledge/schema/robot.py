@@ -149,6 +149,14 @@ class RobotProfile(StrictModel):
     srdf: RelPath | None = Field(
         default=None, description="The SRDF of an own URDF, relative to this file."
     )
+    package_dirs: list[RelPath] = Field(
+        default_factory=list,
+        description=(
+            "Where the own URDF's package:// meshes are, relative to this file: folders "
+            "holding ROS packages (each subfolder a package, as ROS_PACKAGE_PATH), or a "
+            "package folder itself (its name is the package's)."
+        ),
+    )
     example_robot_data: ExampleRobotDataModel | None = None
     base_link: str = Field(description="The floating base link (root of the URDF tree).")
     hands: list[HandProfile] = Field(min_length=1)
