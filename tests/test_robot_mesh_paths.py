@@ -47,3 +47,17 @@ def test_an_unknown_package_is_a_clear_error_not_a_crash(tmp_path):
     with pytest.raises(KbError) as e:
         _robot(tmp_path, "package://nowhere/meshes/palm.stl")
     assert "unknown ROS package 'nowhere'" in e.value.format()
+
+
+def test_an_mjcf_robot_is_refused_with_the_conversion_route(tmp_path):
+    shutil.copytree(ROBOTS / "kbhumanoid" / "cameras", tmp_path / "cameras")
+    (tmp_path / "robot.xml").write_text(
+        '<mujoco model="h"><worldbody><body name="b"><geom size="0.1"/></body></worldbody></mujoco>'
+    )
+    profile = (ROBOTS / "kbhumanoid.yaml").read_text()
+    profile = profile.replace("urdf: kbhumanoid/kbhumanoid.urdf", "urdf: robot.xml")
+    (tmp_path / "robot.yaml").write_text(profile.replace("kbhumanoid/cameras", "cameras"))
+    with pytest.raises(KbError) as e:
+        load_robot(tmp_path / "robot.yaml", allow_outside=True)
+    assert "MJCF (MuJoCo) model, not a URDF" in e.value.format()
+    assert "convert it to a URDF" in e.value.format()

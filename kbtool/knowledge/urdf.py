@@ -86,6 +86,15 @@ def parse_urdf(path: Path, limits: Limits = DEFAULT_LIMITS) -> UrdfInfo:
         UnsafeInputError: the file declares entities or an external DTD.
     """
     root, data = read_xml(path, limits, "URDF")
+    if root.tag == "mujoco":
+        raise InputFileError(
+            "this is an MJCF (MuJoCo) model, not a URDF: kbtool plans with URDF robots",
+            path=path,
+            line=root.sourceline,
+            code="mjcf-robot",
+            hint="convert it to a URDF (e.g. load it with pinocchio.buildModelFromMJCF to check "
+            "it, then export a URDF with a converter such as mjcf2urdf) and name that in `urdf`",
+        )
     if root.tag != "robot":
         raise InputFileError(
             f"root element is <{root.tag}>, not <robot>",
