@@ -58,7 +58,8 @@ class RobotFiles:
     def resolve_uri(self, uri: str) -> Path:
         """Map a ``package://`` or relative mesh URI of the URDF to a file path."""
         if uri.startswith("package://"):
-            pkg, _, rest = uri[len("package://") :].partition("/")
+            # package:///pkg/... (an empty host, as some URDFs write it) names pkg too
+            pkg, _, rest = uri[len("package://") :].lstrip("/").partition("/")
             base = self.packages.get(pkg)
             if base is None:
                 raise InputFileError(f"unknown ROS package '{pkg}' in '{uri}'", path=self.urdf)
@@ -89,7 +90,16 @@ def robot_files(
             )
             if not own_srdf.is_file():
                 raise InputFileError(f"SRDF '{profile.srdf}' does not exist", path=own_srdf)
-        return RobotFiles(urdf=urdf, srdf=own_srdf, packages={})
+        packages: dict[str, Path] = {}
+        for entry in profile.package_dirs:
+            folder = resolve_reference(entry, profile_path, root, allow_outside=allow_outside)
+            if not folder.is_dir():
+                raise InputFileError(f"package folder '{entry}' does not exist", path=folder)
+            for sub in sorted(folder.iterdir()):
+                if sub.is_dir():
+                    packages.setdefault(sub.name, sub)
+            packages.setdefault(folder.name, folder)
+        return RobotFiles(urdf=urdf, srdf=own_srdf, packages=packages)
     erd = profile.example_robot_data
     assert erd is not None
     base = example_robot_data_root()

@@ -19,7 +19,9 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
+from kbtool.errors import KbError, KnowledgeError
 from kbtool.knowledge.knowledge_base import KnowledgeBase
+from kbtool.knowledge.robot_files import RobotFiles
 
 if TYPE_CHECKING:  # robot_model builds its collision model here; only the type comes back
     from kbtool.planning.robot_model import RobotModel
@@ -85,12 +87,16 @@ def robot_collision_model(rm: RobotModel) -> RobotCollisionModel:
     """
     import pinocchio as pin
 
-    geom = pin.buildGeomFromUrdf(
-        rm.full,
-        str(rm.robot.files.urdf),
-        pin.COLLISION,
-        package_dirs=[str(p.parent) for p in rm.robot.files.packages.values()],
-    )
+    files = rm.robot.files
+    try:  # mesh paths made absolute first: pinocchio finds neither relative nor unknown packages
+        geom = pin.buildGeomFromUrdfString(rm.full, urdf_with_absolute_meshes(files), pin.COLLISION)
+    except (RuntimeError, ValueError) as e:
+        raise KnowledgeError(
+            f"pinocchio cannot read the URDF's collision geometry: {e}",
+            path=files.urdf,
+            hint="check the mesh paths with kbtool validate; give package_dirs in the robot "
+            "profile for package:// meshes",
+        ) from e
     model = rm.full
     geom.addAllCollisionPairs()
     gdata = geom.createData()
@@ -108,6 +114,22 @@ def robot_collision_model(rm: RobotModel) -> RobotCollisionModel:
     for a, b in keep:
         geom.addCollisionPair(pin.CollisionPair(a, b))
     return RobotCollisionModel(geom, keep)
+
+
+def urdf_with_absolute_meshes(files: RobotFiles) -> str:
+    """The URDF's text with every ``<mesh filename>`` (relative or ``package://``) made absolute."""
+    import re
+
+    text = files.urdf.read_text(encoding="utf-8")
+
+    def absolute(m: re.Match[str]) -> str:
+        try:
+            path = files.resolve_uri(m.group(2))
+        except KbError:
+            return m.group(0)  # left as written: pinocchio reports it
+        return f"{m.group(1)}{path.resolve()}{m.group(3)}"
+
+    return re.sub(r'(<mesh\b[^>]*?\bfilename=")([^"]+)(")', absolute, text)
 
 
 def local_boxes(geom: Any) -> tuple[np.ndarray, np.ndarray]:
@@ -134,8 +156,29 @@ def _bvh(mesh):
     return bvh
 
 
+def _merged(parts: list) -> tuple[np.ndarray, np.ndarray]:
+    """(V, 3) vertices and (F, 3) faces of meshes put together."""
+    verts, faces, n = [], [], 0
+    for m in parts:
+        verts.append(np.asarray(m.vertices))
+        faces.append(np.asarray(m.faces) + n)
+        n += len(m.vertices)
+    return np.vstack(verts), np.vstack(faces)
+
+
+def hand_geometries(rm: RobotModel, hand: str) -> set[int]:
+    """Indices of the collision geometries of a hand: every link from its frame's joint down."""
+    full, geom = rm.full, rm.collision_model.geom
+    h = next(h for h in rm.robot.profile.hands if h.name == hand)
+    sub = set(full.subtrees[full.frames[full.getFrameId(h.frame)].parentJoint])
+    return {i for i, o in enumerate(geom.geometryObjects) if o.parentJoint in sub}
+
+
 class CollisionChecker:
-    """Distances from robot configurations to the fixed objects of a knowledge base.
+    """Distances from robot configurations to the objects of a knowledge base.
+
+    Every solid instance is an obstacle where it stands (fixed and movable
+    alike), articulated ones at their joints now, except those ignored.
 
     Args:
         rm: the robot model.
@@ -143,6 +186,13 @@ class CollisionChecker:
         ignore: instances not to treat as obstacles.
         configurations: instance -> joint values of articulated obstacles now
             (default: their configurations).
+        attached: instance -> the hand that holds it: an obstacle to every robot
+            part but that hand's (the hand's grasp is fitted to it,
+            :mod:`kbtool.planning.hand_fit`).
+        skip_links: instance -> its links that are no obstacle (the lever a
+            hand moves); the instance's other links are.
+        margins: instance -> how far it may be from its believed pose [m] (the
+            perception margin): a carried object's clearance is reported less it.
     """
 
     def __init__(
@@ -151,8 +201,12 @@ class CollisionChecker:
         kb: KnowledgeBase,
         ignore: set[str] | None = None,
         configurations: Mapping[str, Mapping[str, float]] | None = None,
+        attached: Mapping[str, str] | None = None,
+        skip_links: Mapping[str, set[str]] | None = None,
+        margins: Mapping[str, float] | None = None,
     ) -> None:
         import coal
+        import trimesh
 
         self.rm = rm
         robot = rm.collision_model
@@ -161,13 +215,31 @@ class CollisionChecker:
         self.data = rm.full.createData()
         self.gdata = self.geom.createData()
         self.obstacles = []
+        #: per obstacle: the robot geometries it is not checked against
+        self.exempt: list[set[int]] = []
         for name, entry in kb.instances.items():
-            if entry.mobility != "fixed" or name in (ignore or set()):
+            if not entry.knowledge.solid or name in (ignore or set()):
                 continue
             cfg = (configurations or {}).get(name)
-            mesh = kb.geometry(name, dict(cfg) if cfg else None).mesh.copy()
+            geometry = kb.geometry(name, dict(cfg) if cfg else None)
+            mesh = geometry.mesh.copy()
+            skip = (skip_links or {}).get(name, set())
+            if skip:
+                parts = [
+                    m.copy().apply_transform(geometry.link_poses[link])
+                    for link, m in geometry.links.items()
+                    if link not in skip and len(m.faces)
+                ]
+                if not parts:
+                    continue
+                mesh = trimesh.Trimesh(*_merged(parts))
+            if len(mesh.faces) == 0:
+                continue
             mesh.apply_transform(entry.T_world_object)
             self.obstacles.append((name, _bvh(mesh), mesh))
+            holder = (attached or {}).get(name)
+            self.exempt.append(hand_geometries(rm, holder) if holder else set())
+        self.margins = dict(margins or {})
         self._coal = coal
         self._carried: dict[str, Any] = {}  # instance name -> BVH of its mesh
         #: (G, 3) centres and half extents of the robot shapes' boxes, own frames [m]
@@ -182,8 +254,9 @@ class CollisionChecker:
             T_world_obj: (4, 4) its pose.
 
         Returns:
-            The clearance; ``robot_part`` is the object's name, and the distance
-            is -1 when the object's centre is inside an obstacle.
+            The clearance less the object's perception margin; ``robot_part`` is
+            the object's name, and the distance is -1 when the object's centre
+            is inside an obstacle.
         """
         coal = self._coal
         if name not in self._carried:
@@ -193,12 +266,16 @@ class CollisionChecker:
         centre = T_world_obj[:3, :3] @ mesh.centroid + T_world_obj[:3, 3]
         best = Clearance(np.inf, name, "")
         for obstacle, o_bvh, o_mesh in self.obstacles:
+            if obstacle == name:  # not against itself where it stood
+                continue
             if o_mesh.is_watertight and o_mesh.contains(centre[None])[0]:
                 return Clearance(-1.0, name, obstacle)
             res = coal.DistanceResult()
             d = coal.distance(bvh, pose, o_bvh, coal.Transform3s(), coal.DistanceRequest(), res)
             if d < best.distance:
                 best = Clearance(float(d), name, obstacle)
+        if np.isfinite(best.distance):
+            best = Clearance(best.distance - self.margins.get(name, 0.0), name, best.obstacle)
         return best
 
     def _place(self, q_full: np.ndarray) -> None:
@@ -246,9 +323,12 @@ class CollisionChecker:
         h = np.einsum("nij,nj->ni", np.abs(R), self.box_halves)
         best = Clearance(np.inf, "", "")
         names = self.geom.geometryObjects
-        for name, bvh, mesh in self.obstacles:
+        for k, (name, bvh, mesh) in enumerate(self.obstacles):
+            exempt = self.exempt[k]
             lo, hi = mesh.bounds
             boxed = np.all((centres >= lo) & (centres <= hi), axis=1)
+            if exempt:
+                boxed[list(exempt)] = False
             if mesh.is_watertight and boxed.any():  # a part's centre inside the volume
                 idx = np.flatnonzero(boxed)
                 inside = mesh.contains(centres[idx])
@@ -260,6 +340,8 @@ class CollisionChecker:
             for i in np.argsort(gaps, kind="stable"):
                 if 0 < best.distance <= gaps[i]:  # boxes that touch are always measured
                     break
+                if int(i) in exempt:
+                    continue
                 d = self._part_distance(int(i), bvh)
                 if d < best.distance:
                     best = Clearance(float(d), names[int(i)].name, name)
@@ -284,9 +366,11 @@ class CollisionChecker:
             return touching
         best = Clearance(np.inf, "", "")
         centres = np.array([self.gdata.oMg[i].translation for i in range(self.geom.ngeoms)])
-        for name, bvh, mesh in self.obstacles:
+        for k, (name, bvh, mesh) in enumerate(self.obstacles):
             inside = mesh.contains(centres) if mesh.is_watertight else np.zeros(len(centres), bool)
             for i, obj in enumerate(self.geom.geometryObjects):
+                if i in self.exempt[k]:
+                    continue
                 if inside[i]:
                     return Clearance(-1.0, obj.name, name)
                 d = self._part_distance(i, bvh)

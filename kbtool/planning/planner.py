@@ -21,7 +21,7 @@ the retry policy.
 from __future__ import annotations
 
 from collections.abc import Callable, Mapping
-from dataclasses import dataclass, replace
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 
@@ -34,6 +34,7 @@ from kbtool.planning.collision import CollisionChecker
 from kbtool.planning.collision_hints import profile_fix_hint
 from kbtool.planning.feasibility import PlanningError, check_balance
 from kbtool.planning.grip import Grip, grip, reached_angle, turned_grip
+from kbtool.planning.hand_fit import GraspFit, fit_grasp
 from kbtool.planning.hold import Hold, grasp_and_hold
 from kbtool.planning.ik import HandTarget, IkSettings, grasp_frames, solve
 from kbtool.planning.key_solver import CarriedObject, KeySolver
@@ -56,6 +57,11 @@ from kbtool.planning.transport import Destination, destination
 #: Segments are slowed so no joint exceeds this fraction of its velocity limit.
 RETIME_SPEED = 0.9
 
+#: A recognised object's perception margin is this many position stds (the filter's
+#: spread of 4-7 mm covers the kitchen sample's 1.5-5.4 mm errors; 3 would not let the
+#: hands open round the bottle).
+PERCEPTION_SIGMAS = 1.0
+
 #: The approach is chosen this far above the hand's hanging grasp frame, as a shoulder [m].
 SHOULDER_RISE = 0.3
 
@@ -68,6 +74,7 @@ def plan_request(
     timing: PhaseTiming | None = None,
     articulation: Mapping[str, Mapping[str, float]] | None = None,
     rate: float = RATE,
+    uncertainty: Mapping[str, float] | None = None,
     on_key: Callable[[KeyPosture], None] | None = None,
 ) -> Plan:
     """Plan a :class:`~kbtool.planning.plan_request.PlanRequest` on the poses ``kb`` holds.
@@ -95,6 +102,7 @@ def plan_request(
         target=request.target,
         articulation=articulation,
         rate=rate,
+        uncertainty=uncertainty,
         on_key=on_key,
     )
 
@@ -114,6 +122,7 @@ def plan(
     target: str | None = None,
     articulation: Mapping[str, Mapping[str, float]] | None = None,
     rate: float = RATE,
+    uncertainty: Mapping[str, float] | None = None,
     on_key: Callable[[KeyPosture], None] | None = None,
 ) -> Plan:
     """Plan stand, reach, grasp, [carry,] manipulate, [put down,] release and retreat.
@@ -141,6 +150,10 @@ def plan(
             a previous motion moved (default: their configurations).
         rate: samples per second of the plan's dense trajectory [Hz]
             (:mod:`kbtool.planning.trajectory`).
+        uncertainty: instance -> the position std of its recognised pose [m]
+            (the particle filter's spread).  The hands open and clear it, and a
+            carried object clears everything, by :data:`PERCEPTION_SIGMAS` times
+            it more (its perception margin, in ``plan.perception_margins``).
         on_key: called with each key posture as it is solved (progress).
 
     Raises:
@@ -186,9 +199,9 @@ def plan(
     for name in names:  # the handles in the knowledge's order: the first that works
         for held_name in held:
             try:
-                return _plan_once(
-                    kb, rm, goal, (name, held_name), _Tools(checker, st, tm, rate, on_key)
-                )
+                margins = {n: PERCEPTION_SIGMAS * s for n, s in (uncertainty or {}).items()}
+                tools = _Tools(checker, st, tm, rate, articulation, margins, on_key)
+                return _plan_once(kb, rm, goal, (name, held_name), tools)
             except PlanningError as e:
                 failures.append((name if held_name is None else f"{name} + {held_name}", e))
     first = failures[0][1]
@@ -222,6 +235,8 @@ class _Tools:
     settings: IkSettings
     timing: PhaseTiming
     rate: float
+    configurations: Mapping[str, Mapping[str, float]] | None = None
+    margins: Mapping[str, float] = field(default_factory=dict)
     on_key: Callable[[KeyPosture], None] | None = None
 
 
@@ -262,6 +277,81 @@ def _plan_once(
     g = grip(kb, goal.instance, handle, T_obj0, frames[use][:3, 3] + up, goal.joints)
     hand_names = [h.name for h in rm.robot.profile.hands]
     other = next((n for n in hand_names if n != use), None)
+    geom = kb.geometry(goal.instance, dict(goal.joints) if goal.joints else None)
+    link_mesh = geom.links[handle.link].copy().apply_transform(geom.link_poses[handle.link])
+    margin = tools.margins.get(goal.instance, 0.0)
+    what = f"{goal.instance} '{handle.name}'"
+    fits = {use: fit_grasp(rm, use, geom.mesh, T_obj0, g.T_grasp, what, link_mesh, margin)}
+    held_grip0: Grip | None = None
+    if goal.hold is not None and handles[1] is not None and other is not None:
+        h_entry = kb.instance(goal.hold)
+        held_grip0 = grip(
+            kb,
+            goal.hold,
+            _handle(h_entry, handles[1]),
+            h_entry.T_world_object,
+            frames[other][:3, 3] + up,
+        )
+        fits[other] = fit_grasp(
+            rm,
+            other,
+            kb.geometry(goal.hold).mesh,
+            h_entry.T_world_object,
+            held_grip0.T_grasp,
+            f"{goal.hold} '{handles[1]}'",
+            margin=tools.margins.get(goal.hold, 0.0),
+        )
+    # every object is an obstacle: the held one to all but the hand that holds it,
+    # an articulated one but for the link the hand moves (the movable object the
+    # hand carries is checked as it moves, and its grasp is fitted to it)
+    movable = entry.mobility == "movable"
+    checker = CollisionChecker(
+        rm,
+        kb,
+        {goal.instance} if movable else set(),
+        tools.configurations,
+        attached={goal.hold: other} if goal.hold is not None and other is not None else {},
+        skip_links={} if movable else {goal.instance: {handle.link}},
+        margins=tools.margins,
+    )
+    tools = replace(tools, checker=checker)
+    with rm.grasp_shift({hand: fit.shift for hand, fit in fits.items()}):
+        return _plan_fitted(
+            kb, rm, goal, tools, _Setup(spot_name, bare, frames, handle, use, g, held_grip0, fits)
+        )
+
+
+@dataclass(frozen=True)
+class _Setup:
+    """What :func:`_plan_once` chose before the grasps are fitted."""
+
+    spot_name: str
+    bare: Stance
+    frames: dict[str, np.ndarray]
+    handle: Handle
+    use: str
+    g: Grip
+    held_grip: Grip | None
+    fits: dict[str, GraspFit]
+
+
+def _plan_fitted(
+    kb: KnowledgeBase, rm: RobotModel, goal: PlanGoal, tools: _Tools, su: _Setup
+) -> Plan:
+    """:func:`_plan_once` with the grasps fitted and the grasp frames shifted to them."""
+    spot_name, bare, frames, handle, use, g = (
+        su.spot_name,
+        su.bare,
+        su.frames,
+        su.handle,
+        su.use,
+        su.g,
+    )
+    entry = kb.instance(goal.instance)
+    T_obj0 = entry.T_world_object
+    up = np.array([0.0, 0.0, SHOULDER_RISE])
+    hand_names = [h.name for h in rm.robot.profile.hands]
+    other = next((n for n in hand_names if n != use), None)
     idle = (
         ()
         if goal.hold
@@ -281,13 +371,23 @@ def _plan_once(
         handle=handle.name,
         target=goal.target,
         object_joints=dict(goal.joints),
+        grasps={hand: fit.as_json() for hand, fit in su.fits.items()},
+        perception_margins=dict(tools.margins),
     )
     solver = KeySolver(
         rm,
         tools.checker,
         tools.settings,
         f"'{goal.motion}'" if goal.motion else f"the carry of '{goal.instance}'",
-        {h.name: h.gripper for h in rm.robot.profile.hands if h.gripper is not None},
+        {
+            h.name: h.gripper.model_copy(
+                update={"closed": su.fits[h.name].close, "open": su.fits[h.name].open}
+            )
+            if h.name in su.fits
+            else h.gripper
+            for h in rm.robot.profile.hands
+            if h.gripper is not None
+        },
         CarriedObject(goal.instance, kb.geometry(goal.instance).mesh)
         if entry.mobility == "movable"
         else None,
@@ -298,15 +398,8 @@ def _plan_once(
     )
     hands = TaskHands(use, g.free_axis, other)
     held_grip: Grip | None = None
-    if goal.hold is not None and handles[1] is not None and other is not None:
-        h_entry = kb.instance(goal.hold)
-        held_grip = grip(
-            kb,
-            goal.hold,
-            _handle(h_entry, handles[1]),
-            h_entry.T_world_object,
-            frames[other][:3, 3] + up,
-        )
+    if su.held_grip is not None and other is not None:
+        held_grip = su.held_grip
         held_target = HandTarget(other, held_grip.T_grasp, held_grip.free_axis)
         result.held_free_axis, result.held_handle = held_grip.free_axis, held_grip.handle.name
         hanging = HandTarget(use, frames[use], soft=True)

@@ -16,10 +16,20 @@ appearance:
   color: [0.80, 0.80, 0.85]
 
 handles:
-  # Pinch the lever's grip from the front; the hand's z axis along the lever's y.
+  # Pinch the lever's grip from the front, across its 2 cm width: the fingers
+  # close along the lever's y, the palm lies flat (a palm closing on the 1.2 cm
+  # thickness would stand up and hit the spout 4.4 cm below).
   - name: lever_grip
     link: lever
-    pose: {xyz: [-0.10, 0.0, 0.006], rpy: [1.5707963267948966, 0.0, 0.0]}
+    pose: {xyz: [-0.10, 0.0, 0.006]}
+    hand: right
+    constraint: {type: rigid}
+    approach: {direction: [1.0, 0.0, 0.0], pregrasp: 0.06, retreat: 0.06}
+  # From above, across the same 2 cm: for a hand whose palm, pinching from the
+  # front, would reach down to the spout (Talos's is 10 cm tall).
+  - name: lever_top
+    link: lever
+    pose: {xyz: [-0.10, 0.0, 0.006], rpy: [0.0, 1.5707963267948966, 0.0]}
     hand: right
     constraint: {type: rigid}
     approach: {direction: [1.0, 0.0, 0.0], pregrasp: 0.06, retreat: 0.06}
@@ -33,14 +43,14 @@ manipulate:
   motions:
     - name: open
       description: Lift the lever to open the water.
-      handles: [lever_grip]
+      handles: [lever_grip, lever_top]
       keyframes:
         - {t: 0.0}
         - {t: 1.0, joints: {lever_joint: 0.25}}
         - {t: 2.0, joints: {lever_joint: 0.5}}
     - name: close
       description: Push the lever back down.
-      handles: [lever_grip]
+      handles: [lever_grip, lever_top]
       keyframes:
         - {t: 0.0}
         - {t: 1.5, joints: {lever_joint: 0.0}}
