@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import math
 from pathlib import Path
 from typing import TYPE_CHECKING, Annotated, cast
 
@@ -175,6 +176,14 @@ def plan_command(
         typer.echo(f"{k.label:<18}{k.t:>7.1f}{pe:>15.2f}{re:>8.2f}{k.com_margin * 100:>17.1f}")
     ratio = velocity_ratio(rm, *trajectory_samples(rm, result, rate))
     typer.echo(f"fastest joint along the trajectory: {ratio:.0%} of its velocity limit")
+    tr = result.trajectory
+    if tr is not None and math.isfinite(tr.zmp_margin):
+        typer.echo(
+            f"largest joint acceleration: {tr.peak_acceleration:.2f} rad/s², "
+            f"{tr.peak_acceleration_ratio:.0%} of its limit; "
+            f"ZMP at least {tr.zmp_margin * 100:.1f} cm inside the feet "
+            f"({tr.zmp_required * 100:.1f} cm required)"
+        )
     if out is not None:
         typer.echo(
             f"wrote {len(files)} files to {shown_path(out)} (plan.json, trajectory.csv"

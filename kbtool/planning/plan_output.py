@@ -11,6 +11,7 @@ from kbtool.io.atomic_write import write_text_atomic
 from kbtool.io.json_file import dumps_json
 from kbtool.planning.plan_types import Plan
 from kbtool.planning.robot_model import RobotModel
+from kbtool.planning.trajectory import Trajectory
 
 
 def trajectory_samples(rm: RobotModel, plan: Plan, rate: float) -> tuple[np.ndarray, np.ndarray]:
@@ -85,6 +86,27 @@ def velocity_ratio(rm: RobotModel, times: np.ndarray, qs: np.ndarray) -> float:
     return worst
 
 
+def _finite_or_none(v: float) -> float | None:
+    return float(v) if np.isfinite(v) else None
+
+
+def dynamics_json(tr: Trajectory | None) -> dict[str, float | None]:
+    """The trajectory's dynamic figures (:mod:`kbtool.planning.retiming`); None when not retimed.
+
+    ``min_zmp_margin_m``: the cart-table ZMP's smallest distance inside the support
+    polygon [m]; ``zmp_margin_required_m``: what it was held to [m];
+    ``max_acceleration``: the largest joint acceleration [rad/s^2] (or [m/s^2]);
+    ``max_acceleration_ratio``: the largest over its joint's limit (<= 1 is within).
+    """
+    nan = float("nan")
+    return {
+        "min_zmp_margin_m": _finite_or_none(tr.zmp_margin if tr else nan),
+        "zmp_margin_required_m": _finite_or_none(tr.zmp_required if tr else nan),
+        "max_acceleration": _finite_or_none(tr.peak_acceleration if tr else nan),
+        "max_acceleration_ratio": _finite_or_none(tr.peak_acceleration_ratio if tr else nan),
+    }
+
+
 def within_limits(rm: RobotModel, q: np.ndarray, tol: float = 1e-6) -> bool:
     """Whether every joint of a full configuration is within its limits."""
     lo, hi = rm.full.lowerPositionLimit[7:], rm.full.upperPositionLimit[7:]
@@ -142,6 +164,7 @@ def plan_json(rm: RobotModel, plan: Plan, rate: float) -> dict[str, Any]:
             "max_foot_error_m": tr.foot_error if tr is not None else None,
             "min_com_margin_m": tr.com_margin if tr is not None else None,
             "max_velocity_ratio": velocity_ratio(rm, times, qs),
+            **dynamics_json(tr),
             "times": [float(t) for t in times],
             "q": [[float(v) for v in q] for q in qs],
         },

@@ -144,6 +144,23 @@ class Plan:
         for key, t in zip(self.keys, new, strict=True):
             key.t = float(t)
 
+    def remap_times(self, old: np.ndarray, new: np.ndarray) -> None:
+        """Move every time of the plan along a monotone map, ``old`` (S,) -> ``new`` (S,) [s].
+
+        Key postures, walks' samples and footsteps get ``np.interp`` of their
+        times (the dynamic retiming's map of the trajectory's samples).
+        """
+
+        def remap(t: np.ndarray | float) -> np.ndarray:
+            return np.interp(t, old, new)
+
+        for seg in self.dense:
+            seg.times = remap(seg.times)
+        for st in self.footsteps:
+            st.t_lift, st.t_land = float(remap(st.t_lift)), float(remap(st.t_land))
+        for key in self.keys:
+            key.t = float(remap(key.t))
+
     def dense_between(self, t0: float, t1: float) -> DenseSegment | None:
         """The walk's solved samples that span the key times ``t0`` to ``t1`` [s], if any."""
         for seg in self.dense:

@@ -46,6 +46,7 @@ from kbtool.planning.phases import (
 from kbtool.planning.plan_builder import PlanBuilder, choose_spot
 from kbtool.planning.plan_goal import PlanGoal
 from kbtool.planning.plan_types import KeyPosture, Plan
+from kbtool.planning.retiming import retime_plan
 from kbtool.planning.robot_model import RobotModel
 from kbtool.planning.stance import Stance, stance_at, stand_configuration
 from kbtool.planning.timing import retimed
@@ -286,6 +287,7 @@ def _plan_once(
     result.trajectory = dense_trajectory(  # and stretched where its samples are too fast
         rm, result, tools.checker, tools.settings, tools.rate, solver.carried, RETIME_SPEED
     )
+    retime_plan(rm, result, RETIME_SPEED)  # then timed for the ZMP and the accelerations
     return result
 
 

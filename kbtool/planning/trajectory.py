@@ -85,6 +85,13 @@ class Trajectory:
         com_margin: smallest CoM margin inside the support polygon over the samples [m].
         clearance: smallest clearance found over the samples [m] (hulls; inf when nothing
             came within the watch distance).
+        zmp_margin: smallest distance of the cart-table ZMP inside the support
+            polygon over the samples [m] (NaN before the dynamic retiming,
+            :mod:`kbtool.planning.retiming`).
+        zmp_required: the margin the retiming held the ZMP to [m] (NaN before it).
+        peak_acceleration: largest joint acceleration over the samples
+            [rad/s^2] or [m/s^2] (NaN before the retiming).
+        peak_acceleration_ratio: that over the joint's acceleration limit.
     """
 
     times: np.ndarray
@@ -93,6 +100,10 @@ class Trajectory:
     foot_error: float
     com_margin: float
     clearance: float
+    zmp_margin: float = float("nan")
+    zmp_required: float = float("nan")
+    peak_acceleration: float = float("nan")
+    peak_acceleration_ratio: float = float("nan")
 
 
 def reduced_configuration(rm: RobotModel, q_full: np.ndarray) -> np.ndarray:

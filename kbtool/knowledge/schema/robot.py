@@ -16,6 +16,11 @@ from kbtool.knowledge.schema.base import (
     identity_pose,
 )
 
+#: A joint's acceleration limit when the profile gives none [rad/s^2] or [m/s^2]:
+#: URDFs carry no acceleration limits; this is well within what humanoid arm and
+#: leg drives reach (HRP-2's, Talos's), and manipulation needs far less.
+DEFAULT_ACCELERATION_LIMIT = 10.0
+
 
 class ExampleRobotDataModel(StrictModel):
     """A model shipped by the ``example-robot-data`` package (the ``robots`` extra).
@@ -160,6 +165,21 @@ class RobotProfile(StrictModel):
             "gives velocity='0'. A joint matched by several patterns takes the last one's."
         ),
     )
+    acceleration_limit: Annotated[float, Field(gt=0.0, le=1000.0)] = Field(
+        default=DEFAULT_ACCELERATION_LIMIT,
+        description=(
+            "Every joint's acceleration limit [rad/s^2] or [m/s^2] unless "
+            "`acceleration_limits` names it; the trajectory is retimed within it."
+        ),
+    )
+    acceleration_limits: dict[str, Annotated[float, Field(gt=0.0, le=1000.0)]] = Field(
+        default_factory=dict,
+        description=(
+            "Joint acceleration limits [rad/s^2] or [m/s^2] over `acceleration_limit`: "
+            "shell-style joint-name pattern -> limit, e.g. {'leg_*': 6.0}. A joint "
+            "matched by several patterns takes the last one's."
+        ),
+    )
     locked_joints: list[str] = Field(
         default_factory=list,
         description=(
@@ -184,6 +204,7 @@ class RobotProfile(StrictModel):
 
 
 __all__ = [
+    "DEFAULT_ACCELERATION_LIMIT",
     "CameraProfile",
     "ExampleRobotDataModel",
     "FootProfile",

@@ -1,0 +1,249 @@
+"""Dynamic retiming: the trajectory's samples given times a humanoid can follow.
+
+The samples (every one solved and checked, see :mod:`kbtool.planning.trajectory`)
+stay as they are; only their times change.  The path through them is a cubic
+spline of the joints (and of the CoM) over their planned times, and TOPP-RA
+(``toppra``) finds the fastest time law along it with the motion at rest at
+both ends and, at every sample:
+
+- every joint within ``speed`` times its velocity limit;
+- every joint's acceleration within ``acceleration`` times its limit (the
+  profile's ``acceleration_limit`` and ``acceleration_limits``);
+- the cart-table ZMP at least :data:`~kbtool.planning.zmp.ZMP_MARGIN` (plus
+  :data:`PLAN_MARGIN`) inside the support polygon of the soles on the floor.
+
+What a controller playing the samples sees is their finite differences, not the
+spline: those are measured (:func:`~kbtool.planning.zmp.dynamics_figures`) and a
+sample still beyond a limit gets a tighter bound in the next round
+(:data:`ROUNDS`).  A sample whose CoM alone is closer than the margin to the
+polygon's edge keeps its static margin as the bound (no timing can do better;
+the planner's CoM margin keeps this from happening).
+"""
+
+from __future__ import annotations
+
+import fnmatch
+from collections.abc import Sequence
+from dataclasses import dataclass, replace
+
+import numpy as np
+
+from kbtool.planning.feasibility import PlanningError
+from kbtool.planning.plan_types import Plan, PlannedStep
+from kbtool.planning.robot_model import RobotModel
+from kbtool.planning.zmp import (
+    ZMP_MARGIN,
+    DynamicsFigures,
+    SampleSupport,
+    dynamics_figures,
+    polygon_margins,
+    sample_support,
+    tangent_steps,
+)
+
+#: The ZMP is planned this much farther inside than :data:`ZMP_MARGIN` requires [m]:
+#: the samples' finite differences are not the spline's derivatives.
+PLAN_MARGIN = 0.002
+
+#: Fraction of the acceleration limits the retiming plans for.
+ACCELERATION = 0.9
+
+#: A sample this little beyond a bound (a fraction of it) is within: the files
+#: round times to 0.1 ms and joints to 1e-6.
+ACCEPT = 5e-3
+
+#: Rounds of TOPP-RA, each tightening the bounds where the samples went beyond.
+ROUNDS = 6
+
+
+@dataclass(frozen=True)
+class Retimed:
+    """The samples' new times and their dynamic figures.
+
+    Attributes:
+        times: (T,) new sample times [s], from the first sample's time.
+        figures: the ZMP, acceleration and velocity figures at those times.
+        zmp_required: the margin the ZMP was held to [m].
+    """
+
+    times: np.ndarray
+    figures: DynamicsFigures
+    zmp_required: float
+
+
+def retime_plan(rm: RobotModel, plan: Plan, speed: float = 0.9) -> None:
+    """Retime a plan's dense trajectory (:func:`retime_dynamics`), its keys and steps with it.
+
+    Raises:
+        PlanningError: reason ``dynamics`` (see :func:`retime_dynamics`).
+    """
+    tr = plan.trajectory
+    assert tr is not None, "the dense trajectory is made first"
+    done = retime_dynamics(rm, tr.times, tr.q, plan.footsteps, speed)
+    plan.remap_times(tr.times, done.times)
+    fig = done.figures
+    plan.trajectory = replace(
+        tr,
+        times=done.times,
+        zmp_margin=fig.zmp_margin,
+        zmp_required=done.zmp_required,
+        peak_acceleration=fig.peak_acceleration,
+        peak_acceleration_ratio=fig.peak_acceleration_ratio,
+    )
+
+
+def acceleration_limits(rm: RobotModel) -> np.ndarray:
+    """(nv_full - 6,) each actuated joint's acceleration limit from the profile.
+
+    ``acceleration_limit`` for every joint, then the patterns of
+    ``acceleration_limits`` (the last matching one wins) [rad/s^2] or [m/s^2].
+    """
+    profile = rm.robot.profile
+    out = np.full(rm.full.nv - 6, float(profile.acceleration_limit))
+    for j in range(2, rm.full.njoints):
+        for pattern, value in profile.acceleration_limits.items():
+            if fnmatch.fnmatchcase(rm.full.names[j], pattern):
+                iv = rm.full.joints[j].idx_v - 6
+                out[iv : iv + rm.full.joints[j].nv] = value
+    return out
+
+
+def retime_dynamics(
+    rm: RobotModel,
+    times: np.ndarray,
+    qs: np.ndarray,
+    footsteps: Sequence[PlannedStep] = (),
+    speed: float = 0.9,
+    acceleration: float = ACCELERATION,
+) -> Retimed:
+    """New times for the samples so the motion is dynamically feasible (see the module doc).
+
+    Args:
+        rm: the robot model.
+        times: (T,) planned sample times [s], increasing.
+        qs: (T, nq_full) the samples.
+        footsteps: the plan's footsteps at the planned times (a foot is off
+            the floor between its lift and landing).
+        speed: fraction of the velocity limits.
+        acceleration: fraction of the acceleration limits.
+
+    Raises:
+        PlanningError: reason ``dynamics``: TOPP-RA finds no time law (a path
+            that no timing makes feasible).
+    """
+    times = np.asarray(times, dtype=float)
+    ss = times - times[0]
+    support = sample_support(rm, times, qs, footsteps)
+    steps = tangent_steps(rm, qs)[:, 6:]
+    h = np.diff(ss)[:, None]
+    dq, d2q = steps / h, second_derivatives(ss, steps)
+    dc = np.diff(support.com, axis=0) / h
+    d2c = second_derivatives(ss, np.diff(support.com, axis=0))
+    vmax = np.maximum(rm.full.velocityLimit[6:], 1e-9)
+    amax = acceleration_limits(rm)
+    static = polygon_margins(support.planes, support.com[:, :2])
+    want = ZMP_MARGIN + PLAN_MARGIN
+    margins = np.minimum(want, static - 1e-4)  # the CoM's own margin where it is less
+    v_scale = np.full(len(ss), speed)
+    a_scale = np.full(len(ss), acceleration)
+    best: tuple[float, np.ndarray, DynamicsFigures] | None = None
+    for _ in range(ROUNDS):
+        vlim = vmax[None, :] * v_scale[:, None]
+        new_times = times[0] + _toppra(
+            ss, (dq, d2q, dc, d2c), support, margins, vlim, amax * a_scale[:, None]
+        )
+        fig = dynamics_figures(rm, new_times, qs, support, amax)
+        excess = _excess(fig, margins - PLAN_MARGIN, speed)
+        score = float(np.max(excess))
+        if best is None or score < best[0]:
+            best = (score, new_times, fig)
+        if score <= 1.0 + ACCEPT:
+            break
+        over = excess > 1.0
+        spread = over | np.roll(over, 1) | np.roll(over, -1)  # the neighbours share the sample
+        a_scale[spread] /= np.maximum(excess[spread], 1.05) ** 1.0
+        v_scale[spread] /= np.sqrt(np.maximum(excess[spread], 1.05))
+        margins[over] = np.minimum(margins[over] + 0.002, np.maximum(static[over] - 1e-4, 0.0))
+    assert best is not None
+    return Retimed(best[1], best[2], float(np.min(margins - PLAN_MARGIN)))
+
+
+def second_derivatives(ss: np.ndarray, steps: np.ndarray) -> np.ndarray:
+    """(T, D) second derivatives along the grid ``ss`` (T,) of the samples' ``steps`` (T-1, D).
+
+    Finite differences, as the samples' finite-difference accelerations see
+    them: at a kink it is the change of slope over the two intervals around it.
+    At rest before the first sample and after the last.
+    """
+    h = np.diff(ss)
+    zero = np.zeros((1, steps.shape[1]))
+    ext = np.vstack([zero, steps / h[:, None], zero])
+    h_ext = np.concatenate([[h[0]], h, [h[-1]]])
+    return (ext[1:] - ext[:-1]) / ((h_ext[1:] + h_ext[:-1]) / 2)[:, None]
+
+
+def _excess(fig: DynamicsFigures, required: np.ndarray, speed: float) -> np.ndarray:
+    """(T,) how far beyond its bounds each sample is (<= 1 within)."""
+    zmp = (fig.static_margins - fig.zmp_margins) / np.maximum(
+        fig.static_margins - required, 1e-4
+    )  # the ZMP's pull toward the edge over what the margin allows
+    zmp = np.where(fig.zmp_margins >= required - 1e-6, 0.0, np.maximum(zmp, 1.0 + 1e-3))
+    v = np.concatenate([fig.velocity_ratios, [0.0]]) / speed
+    v = np.maximum(v, np.concatenate([[0.0], fig.velocity_ratios]) / speed)
+    return np.maximum.reduce([zmp, fig.acceleration_ratios, v])
+
+
+def _toppra(
+    ss: np.ndarray,
+    derivatives: tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray],
+    support: SampleSupport,
+    margins: np.ndarray,
+    vmax: np.ndarray,
+    amax: np.ndarray,
+) -> np.ndarray:
+    """(T,) times from 0 of the fastest time law along the grid ``ss`` (T,).
+
+    ``derivatives``: the joints' slopes (T-1, n) and second derivatives (T, n),
+    the CoM's (T-1, 3) and (T, 3); ``vmax``, ``amax``: (T, n) limits at each
+    sample; ``margins``: (T,) the ZMP's [m].
+    """
+    import toppra
+    import toppra.algorithm
+
+    from kbtool.planning.path_constraints import (
+        GridConstraint,
+        acceleration_rows,
+        speed_bound,
+        zmp_rows,
+    )
+
+    toppra.setup_logging("CRITICAL")
+    dq, d2q, dc, d2c = derivatives
+    path = toppra.SplineInterpolator(ss, np.zeros((len(ss), 1)))  # only its interval is used
+    speed = GridConstraint(ss, None, speed_bound(dq, vmax))
+    accel = GridConstraint(ss, acceleration_rows(dq, d2q, amax))
+    zmp = GridConstraint(ss, zmp_rows(support.com, dc, d2c, support.floor, support.planes, margins))
+    algo = toppra.algorithm.TOPPRA([speed, accel, zmp], path, gridpoints=ss)
+    _, sd, _ = algo.compute_parameterization(0.0, 0.0)
+    if sd is None or np.any(~np.isfinite(sd)):
+        raise PlanningError(
+            "no timing of the trajectory keeps its ZMP inside the feet and its joints "
+            "within their speed and acceleration limits",
+            keyframe="trajectory",
+            reason="dynamics",
+            residual=0.0,
+            hint="raise the profile's acceleration limits, or the required CoM margin",
+        )
+    sd = np.maximum(sd, 0.0)
+    dt = 2 * np.diff(ss) / np.maximum(sd[1:] + sd[:-1], 1e-9)
+    return np.concatenate([[0.0], np.cumsum(dt)])
+
+
+__all__ = [
+    "ACCELERATION",
+    "PLAN_MARGIN",
+    "Retimed",
+    "acceleration_limits",
+    "retime_dynamics",
+    "retime_plan",
+]

@@ -1,0 +1,180 @@
+"""The zero-moment point of a sampled trajectory, and its joint accelerations.
+
+The ZMP is the cart-table model's: with the centre of mass ``c`` [m] and its
+acceleration ``ddc`` [m/s^2], ``p = c_xy - (c_z - z_floor) / (g + ddc_z) ddc_xy``
+(the angular momentum about the CoM neglected).  It must stay inside the
+support polygon of the soles on the floor, by a margin.  Accelerations of the
+samples are central finite differences on their (uneven) times, the motion at
+rest before the first sample and after the last, which is what a controller
+playing ``trajectory.csv`` sees.
+
+This module measures; :mod:`kbtool.planning.retiming` times the samples so the
+figures hold.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass
+
+import numpy as np
+
+from kbtool.planning.plan_types import PlannedStep
+from kbtool.planning.robot_model import RobotModel
+from kbtool.planning.support_polygon import foot_corners, support_polygon
+
+#: Gravity [m/s^2].
+GRAVITY = 9.81
+
+#: The ZMP is kept at least this far inside the support polygon at every sample [m].
+ZMP_MARGIN = 0.01
+
+
+@dataclass(frozen=True)
+class SampleSupport:
+    """What holds the robot up at each sample.
+
+    Attributes:
+        planes: per sample, (F, 3) half-planes ``a x + b y + c <= 0`` (unit
+            normals) of the support polygon of the soles on the floor.
+        floor: (T,) the floor's height under the soles on the floor [m].
+        com: (T, 3) the CoM in the world [m].
+    """
+
+    planes: list[np.ndarray]
+    floor: np.ndarray
+    com: np.ndarray
+
+
+@dataclass(frozen=True)
+class DynamicsFigures:
+    """A trajectory's dynamic figures.
+
+    Attributes:
+        zmp_margin: smallest distance of the ZMP inside the support polygon [m].
+        zmp_margins: (T,) that distance at each sample [m].
+        static_margins: (T,) the CoM's own distance inside it [m].
+        zmp_offsets: (T,) how far the ZMP is from the CoM's floor projection [m].
+        peak_acceleration: largest |joint acceleration| [rad/s^2] or [m/s^2].
+        acceleration_ratios: (T,) each sample's largest |acceleration| / limit.
+        velocity_ratios: (T-1,) each interval's largest |dq| / (limit * dt).
+    """
+
+    zmp_margin: float
+    zmp_margins: np.ndarray
+    static_margins: np.ndarray
+    zmp_offsets: np.ndarray
+    peak_acceleration: float
+    acceleration_ratios: np.ndarray
+    velocity_ratios: np.ndarray
+
+    @property
+    def peak_acceleration_ratio(self) -> float:
+        """Largest joint acceleration as a fraction of its limit (<= 1 is within)."""
+        return float(np.max(self.acceleration_ratios, initial=0.0))
+
+
+def finite_accelerations(times: np.ndarray, dx: np.ndarray) -> np.ndarray:
+    """(T, D) accelerations at the samples from their differences ``dx`` (T-1, D).
+
+    Central differences on uneven ``times`` (T,) [s], at rest before the first
+    sample and after the last.
+    """
+    h = np.diff(np.asarray(times, dtype=float))
+    v = dx / h[:, None]
+    zero = np.zeros((1, dx.shape[1]))
+    v_ext = np.vstack([zero, v, zero])
+    h_ext = np.concatenate([[h[0]], h, [h[-1]]])
+    return (v_ext[1:] - v_ext[:-1]) / ((h_ext[1:] + h_ext[:-1]) / 2)[:, None]
+
+
+def tangent_steps(rm: RobotModel, qs: np.ndarray) -> np.ndarray:
+    """(T-1, nv_full) the tangent differences between consecutive full configurations."""
+    import pinocchio as pin
+
+    return np.array([pin.difference(rm.full, a, b) for a, b in zip(qs, qs[1:], strict=False)])
+
+
+def sample_support(
+    rm: RobotModel, times: np.ndarray, qs: np.ndarray, footsteps: Sequence[PlannedStep] = ()
+) -> SampleSupport:
+    """The CoM and the support polygon at each sample (T,) of full configurations (T, nq).
+
+    A foot between its step's lift and landing times is off the floor; the
+    others' sole rectangles (by FK) make the polygon.
+    """
+    import pinocchio as pin
+
+    model, data = rm.full, rm.full.createData()
+    feet = rm.robot.profile.feet
+    fids = [model.getFrameId(f.frame) for f in feet]
+    planes, floor, com = [], [], []
+    for t, q in zip(times, qs, strict=True):
+        pin.framesForwardKinematics(model, data, q)
+        com.append(pin.centerOfMass(model, data, q).copy())
+        up = {s.foot for s in footsteps if s.t_lift < t < s.t_land}
+        down = [i for i, f in enumerate(feet) if f.name not in up] or list(range(len(feet)))
+        corners = [
+            foot_corners(data.oMf[fids[i]].homogeneous, (f.size[0], f.size[1]), f.offset.matrix())
+            for i, f in ((i, feet[i]) for i in down)
+        ]
+        planes.append(support_polygon(np.concatenate(corners)))
+        floor.append(min(float(data.oMf[fids[i]].translation[2]) for i in down))
+    return SampleSupport(planes, np.asarray(floor), np.asarray(com))
+
+
+def polygon_margins(planes: Sequence[np.ndarray], points: np.ndarray) -> np.ndarray:
+    """(T,) distance of each point (T, 2) inside its sample's polygon (half-planes) [m]."""
+    return np.array(
+        [-np.max(P[:, :2] @ p[:2] + P[:, 2]) for P, p in zip(planes, points, strict=True)]
+    )
+
+
+def dynamics_figures(
+    rm: RobotModel,
+    times: np.ndarray,
+    qs: np.ndarray,
+    support: SampleSupport,
+    acceleration_limits: np.ndarray,
+) -> DynamicsFigures:
+    """The ZMP, joint acceleration and velocity figures of samples (T,) at ``times`` [s].
+
+    Args:
+        rm: the robot model.
+        times: (T,) increasing sample times [s].
+        qs: (T, nq_full) full configurations.
+        support: the samples' support (:func:`sample_support`).
+        acceleration_limits: (nv_full - 6,) joint acceleration limits.
+    """
+    dq = tangent_steps(rm, qs)[:, 6:]
+    h = np.diff(times)
+    vmax = np.maximum(rm.full.velocityLimit[6:], 1e-9)
+    velocity_ratios = np.max(np.abs(dq) / (vmax * h[:, None]), axis=1)
+    acc = finite_accelerations(times, dq)
+    ddc = finite_accelerations(times, np.diff(support.com, axis=0))
+    z = support.com[:, 2] - support.floor
+    zmp = support.com[:, :2] - (z / (GRAVITY + ddc[:, 2]))[:, None] * ddc[:, :2]
+    margins = polygon_margins(support.planes, zmp)
+    static = polygon_margins(support.planes, support.com[:, :2])
+    return DynamicsFigures(
+        float(np.min(margins)),
+        margins,
+        static,
+        np.linalg.norm(zmp - support.com[:, :2], axis=1),
+        float(np.max(np.abs(acc), initial=0.0)),
+        np.max(np.abs(acc) / acceleration_limits, axis=1),
+        velocity_ratios,
+    )
+
+
+__all__ = [
+    "GRAVITY",
+    "ZMP_MARGIN",
+    "DynamicsFigures",
+    "SampleSupport",
+    "dynamics_figures",
+    "finite_accelerations",
+    "polygon_margins",
+    "sample_support",
+    "tangent_steps",
+]
