@@ -1,4 +1,7 @@
-"""TOPP-RA constraints of a sampled path: joint speed, joint acceleration and the ZMP.
+"""TOPP-RA on a sampled path: its constraints (joint speed, joint acceleration, the ZMP).
+
+The one module that imports ``toppra`` (only planning imports it, through
+:mod:`kbtool.planning.retiming`).
 
 Each is a canonical linear constraint of toppra at the path's grid points
 ``s_i``: with ``u = sdd`` and ``x = sd^2``, ``F_i (a_i u + b_i x + c_i) <= g_i``
@@ -20,6 +23,8 @@ from __future__ import annotations
 from typing import Any
 
 import numpy as np
+import toppra
+import toppra.algorithm
 from toppra.constraint import DiscretizationType, LinearConstraint
 
 from kbtool.planning.zmp import GRAVITY
@@ -154,4 +159,24 @@ def zmp_rows(
     return fwd, bwd, d2c_ds2, F, g
 
 
-__all__ = ["GridConstraint", "acceleration_rows", "sides", "speed_bound", "zmp_rows"]
+def fastest_time_law(ss: np.ndarray, constraints: list[GridConstraint]) -> np.ndarray | None:
+    """(T,) path speeds ``sd`` at the grid points ``ss`` (T,), at rest at both ends.
+
+    TOPP-RA's fastest time law under ``constraints``; None when there is none.
+    """
+    path = toppra.SplineInterpolator(ss, np.zeros((len(ss), 1)))  # only its interval is used
+    algo = toppra.algorithm.TOPPRA(constraints, path, gridpoints=ss)
+    _, sd, _ = algo.compute_parameterization(0.0, 0.0)
+    if sd is None or not np.all(np.isfinite(sd)):
+        return None
+    return np.asarray(sd)
+
+
+__all__ = [
+    "GridConstraint",
+    "acceleration_rows",
+    "fastest_time_law",
+    "sides",
+    "speed_bound",
+    "zmp_rows",
+]

@@ -132,23 +132,41 @@ class PlanBuilder:
                     hint="put the held object down first (a step of its own), or place "
                     "within reach of the spot",
                 )
-            a, b = kb.spot(self.stance.spot), kb.spot(target_spot)
-            # step back from the furniture, turn, walk straight, step in: footsteps
-            back_a, back_b = backed_off(a), backed_off(b)
-            saved = self.snapshot()
-            try:  # facing the way
-                self._walk_legs(hands, T_obj_handle, label, a, walk_legs(a, b, back_a, back_b))
-            except PlanningError as e:
-                if e.reason != "collision":
-                    raise
-                self.restore(saved)  # turning touches something: walk sideways
-                sideways = walk_legs(a, b, back_a, back_b, face_the_way=False)
-                self._walk_legs(hands, T_obj_handle, label, a, sideways)
-            self.stance = Stance(target_spot, self.stance.q, self.stance.feet, self.stance.idle)
+            self.walk_to(kb, hands, T_obj_handle, label, target_spot)
         T = dest.T_world_object
         if put_down:
             self.resting.append(T)  # set down on its surface: touching it is fine
         self.run(arrival_keys(self.timing, self.t, hands, T_obj_handle, T, label, put_down))
+
+    def walk_to(
+        self,
+        kb: KnowledgeBase,
+        hands: TaskHands,
+        T_obj_handle: np.ndarray,
+        label: str,
+        target_spot: str,
+    ) -> None:
+        """Walk from the stance's spot to ``target_spot`` in footsteps (the hand's object with it).
+
+        Step back from the furniture, turn, walk straight, step in; where
+        turning touches something, sideways.  ``T_obj_handle`` (4, 4) is the
+        handle in the object's frame (identity when nothing is carried).
+
+        Raises:
+            PlanningError: the walk fails its checks.
+        """
+        a, b = kb.spot(self.stance.spot), kb.spot(target_spot)
+        back_a, back_b = backed_off(a), backed_off(b)
+        saved = self.snapshot()
+        try:  # facing the way
+            self._walk_legs(hands, T_obj_handle, label, a, walk_legs(a, b, back_a, back_b))
+        except PlanningError as e:
+            if e.reason != "collision":
+                raise
+            self.restore(saved)  # turning touches something: walk sideways
+            sideways = walk_legs(a, b, back_a, back_b, face_the_way=False)
+            self._walk_legs(hands, T_obj_handle, label, a, sideways)
+        self.stance = Stance(target_spot, self.stance.q, self.stance.feet, self.stance.idle)
 
     def _walk_legs(
         self,

@@ -9,6 +9,7 @@ import numpy as np
 
 from kbtool.io.atomic_write import write_text_atomic
 from kbtool.io.json_file import dumps_json
+from kbtool.planning.joined_trajectory import trajectory_csv
 from kbtool.planning.plan_types import Plan
 from kbtool.planning.robot_model import RobotModel
 from kbtool.planning.trajectory import Trajectory
@@ -176,20 +177,7 @@ def write_plan(rm: RobotModel, plan: Plan, out: Path, rate: float) -> list[Path]
     data = plan_json(rm, plan, rate)
     js = out / "plan.json"
     write_text_atomic(js, dumps_json(data, indent=1, path=js))
-    header = [
-        "time",
-        "base_x",
-        "base_y",
-        "base_z",
-        "base_qx",
-        "base_qy",
-        "base_qz",
-        "base_qw",
-        *plan.joint_names,
-    ]
-    rows = [",".join(header)]
-    for t, q in zip(data["trajectory"]["times"], data["trajectory"]["q"], strict=True):
-        rows.append(",".join([f"{t:.4f}", *(f"{v:.6f}" for v in q)]))
     csv = out / "trajectory.csv"
-    write_text_atomic(csv, "\n".join(rows) + "\n")
+    times, qs = data["trajectory"]["times"], data["trajectory"]["q"]
+    write_text_atomic(csv, trajectory_csv(plan.joint_names, times, qs))
     return [js, csv]

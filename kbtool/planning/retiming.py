@@ -29,6 +29,13 @@ from dataclasses import dataclass, replace
 import numpy as np
 
 from kbtool.planning.feasibility import PlanningError
+from kbtool.planning.path_constraints import (
+    GridConstraint,
+    acceleration_rows,
+    fastest_time_law,
+    speed_bound,
+    zmp_rows,
+)
 from kbtool.planning.plan_types import Plan, PlannedStep
 from kbtool.planning.robot_model import RobotModel
 from kbtool.planning.zmp import (
@@ -36,6 +43,7 @@ from kbtool.planning.zmp import (
     DynamicsFigures,
     SampleSupport,
     dynamics_figures,
+    finite_accelerations,
     polygon_margins,
     sample_support,
     tangent_steps,
@@ -52,8 +60,12 @@ ACCELERATION = 0.9
 #: round times to 0.1 ms and joints to 1e-6.
 ACCEPT = 5e-3
 
+#: The ZMP is accepted this much beyond its margin [m]: the files' rounding of the
+#: times moves the finite-difference accelerations by up to 0.4 %.
+ROUNDING = 2e-4
+
 #: Rounds of TOPP-RA, each tightening the bounds where the samples went beyond.
-ROUNDS = 6
+ROUNDS = 10
 
 
 @dataclass(frozen=True)
@@ -136,14 +148,15 @@ def retime_dynamics(
     support = sample_support(rm, times, qs, footsteps)
     steps = tangent_steps(rm, qs)[:, 6:]
     h = np.diff(ss)[:, None]
-    dq, d2q = steps / h, second_derivatives(ss, steps)
+    dq, d2q = steps / h, finite_accelerations(ss, steps)
     dc = np.diff(support.com, axis=0) / h
-    d2c = second_derivatives(ss, np.diff(support.com, axis=0))
+    d2c = finite_accelerations(ss, np.diff(support.com, axis=0))
     vmax = np.maximum(rm.full.velocityLimit[6:], 1e-9)
     amax = acceleration_limits(rm)
     static = polygon_margins(support.planes, support.com[:, :2])
     want = ZMP_MARGIN + PLAN_MARGIN
-    margins = np.minimum(want, static - 1e-4)  # the CoM's own margin where it is less
+    required = np.minimum(ZMP_MARGIN, static - 1e-4)  # the CoM's own margin where it is less
+    margins = np.minimum(want, static - 1e-4)  # what is planned for
     v_scale = np.full(len(ss), speed)
     a_scale = np.full(len(ss), acceleration)
     best: tuple[float, np.ndarray, DynamicsFigures] | None = None
@@ -153,7 +166,7 @@ def retime_dynamics(
             ss, (dq, d2q, dc, d2c), support, margins, vlim, amax * a_scale[:, None]
         )
         fig = dynamics_figures(rm, new_times, qs, support, amax)
-        excess = _excess(fig, margins - PLAN_MARGIN, speed)
+        excess = _excess(fig, required, speed)
         score = float(np.max(excess))
         if best is None or score < best[0]:
             best = (score, new_times, fig)
@@ -163,23 +176,10 @@ def retime_dynamics(
         spread = over | np.roll(over, 1) | np.roll(over, -1)  # the neighbours share the sample
         a_scale[spread] /= np.maximum(excess[spread], 1.05) ** 1.0
         v_scale[spread] /= np.sqrt(np.maximum(excess[spread], 1.05))
-        margins[over] = np.minimum(margins[over] + 0.002, np.maximum(static[over] - 1e-4, 0.0))
+        short = np.maximum(required + ROUNDING - fig.zmp_margins, 0.0) + 5e-4  # what it lacked
+        margins[over] = np.minimum(margins[over] + short[over], static[over] - 1e-4)
     assert best is not None
-    return Retimed(best[1], best[2], float(np.min(margins - PLAN_MARGIN)))
-
-
-def second_derivatives(ss: np.ndarray, steps: np.ndarray) -> np.ndarray:
-    """(T, D) second derivatives along the grid ``ss`` (T,) of the samples' ``steps`` (T-1, D).
-
-    Finite differences, as the samples' finite-difference accelerations see
-    them: at a kink it is the change of slope over the two intervals around it.
-    At rest before the first sample and after the last.
-    """
-    h = np.diff(ss)
-    zero = np.zeros((1, steps.shape[1]))
-    ext = np.vstack([zero, steps / h[:, None], zero])
-    h_ext = np.concatenate([[h[0]], h, [h[-1]]])
-    return (ext[1:] - ext[:-1]) / ((h_ext[1:] + h_ext[:-1]) / 2)[:, None]
+    return Retimed(best[1], best[2], float(np.min(required)))
 
 
 def _excess(fig: DynamicsFigures, required: np.ndarray, speed: float) -> np.ndarray:
@@ -187,7 +187,8 @@ def _excess(fig: DynamicsFigures, required: np.ndarray, speed: float) -> np.ndar
     zmp = (fig.static_margins - fig.zmp_margins) / np.maximum(
         fig.static_margins - required, 1e-4
     )  # the ZMP's pull toward the edge over what the margin allows
-    zmp = np.where(fig.zmp_margins >= required - 1e-6, 0.0, np.maximum(zmp, 1.0 + 1e-3))
+    short = fig.zmp_margins < required + ROUNDING
+    zmp = np.where(short, np.maximum(zmp, 1.0 + 2 * ACCEPT), 0.0)
     v = np.concatenate([fig.velocity_ratios, [0.0]]) / speed
     v = np.maximum(v, np.concatenate([[0.0], fig.velocity_ratios]) / speed)
     return np.maximum.reduce([zmp, fig.acceleration_ratios, v])
@@ -207,24 +208,17 @@ def _toppra(
     the CoM's (T-1, 3) and (T, 3); ``vmax``, ``amax``: (T, n) limits at each
     sample; ``margins``: (T,) the ZMP's [m].
     """
-    import toppra
-    import toppra.algorithm
-
-    from kbtool.planning.path_constraints import (
-        GridConstraint,
-        acceleration_rows,
-        speed_bound,
-        zmp_rows,
-    )
-
-    toppra.setup_logging("CRITICAL")
     dq, d2q, dc, d2c = derivatives
-    path = toppra.SplineInterpolator(ss, np.zeros((len(ss), 1)))  # only its interval is used
-    speed = GridConstraint(ss, None, speed_bound(dq, vmax))
-    accel = GridConstraint(ss, acceleration_rows(dq, d2q, amax))
-    zmp = GridConstraint(ss, zmp_rows(support.com, dc, d2c, support.floor, support.planes, margins))
-    algo = toppra.algorithm.TOPPRA([speed, accel, zmp], path, gridpoints=ss)
-    _, sd, _ = algo.compute_parameterization(0.0, 0.0)
+    sd = fastest_time_law(
+        ss,
+        [
+            GridConstraint(ss, None, speed_bound(dq, vmax)),
+            GridConstraint(ss, acceleration_rows(dq, d2q, amax)),
+            GridConstraint(
+                ss, zmp_rows(support.com, dc, d2c, support.floor, support.planes, margins)
+            ),
+        ],
+    )
     if sd is None or np.any(~np.isfinite(sd)):
         raise PlanningError(
             "no timing of the trajectory keeps its ZMP inside the feet and its joints "

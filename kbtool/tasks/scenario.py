@@ -14,8 +14,10 @@ from kbtool.io.yaml_source import located_error, read_yaml
 from kbtool.knowledge.knowledge_base import KnowledgeBase
 from kbtool.knowledge.schema.scenario import Scenario
 from kbtool.knowledge.world_poses import WorldPoses
+from kbtool.planning.joined_trajectory import JoinedTrajectory, join_plans, write_joined
 from kbtool.planning.plan_types import Plan
 from kbtool.planning.robot_model import RobotModel
+from kbtool.planning.transition import plan_transition
 from kbtool.tasks.plan import DEFAULT_RATE, PlanRequest, plan, write_plan_files
 
 log = logging.getLogger(__name__)
@@ -23,11 +25,18 @@ log = logging.getLogger(__name__)
 
 @dataclass
 class StepResult:
-    """One step's outcome: its plan, or the error that stopped it."""
+    """One step's outcome: its plan, or the error that stopped it.
+
+    Attributes:
+        transition: the planned motion into this step from where the step
+            before it ended (:mod:`kbtool.planning.transition`); None for the
+            first step.
+    """
 
     name: str
     plan: Plan | None = None
     error: KbError | None = None
+    transition: Plan | None = None
 
 
 @dataclass
@@ -47,6 +56,17 @@ class ScenarioReport:
     def ok(self) -> bool:
         """Whether every step was planned."""
         return all(s.plan is not None for s in self.steps)
+
+    def joined(self) -> JoinedTrajectory:
+        """The planned steps and the transitions between them as one motion."""
+        parts: list[tuple[str, Plan]] = []
+        for s in self.steps:
+            if s.plan is None:
+                break
+            if s.transition is not None:
+                parts.append((f"transition to {s.name}", s.transition))
+            parts.append((s.name, s.plan))
+        return join_plans(parts)
 
 
 def read_scenario(path: Path) -> Scenario:
@@ -72,7 +92,9 @@ def run_scenario(
 ) -> ScenarioReport:
     """Plan every step; each starts from the object poses and joints the previous steps left.
 
-    A step that fails is recorded and the scenario stops there.  Each plan's
+    Each step after the first is joined to the one before by a planned
+    transition (:func:`~kbtool.planning.transition.plan_transition`).  A step
+    (or its transition) that fails is recorded and the scenario stops there.  Each plan's
     dense trajectory is sampled at ``rate`` [Hz].
 
     Raises:
@@ -92,7 +114,10 @@ def run_scenario(
         )
     report = ScenarioReport(scenario.name)
     joints: dict[str, dict[str, float]] = {}  # articulated objects' joints, as the steps leave them
+    before: Plan | None = None
     for i, step in enumerate(scenario.steps):
+        kb_before, joints_before = kb, {k: dict(v) for k, v in joints.items()}
+        transition = None
         try:
             request = PlanRequest(
                 step.object,
@@ -109,11 +134,16 @@ def run_scenario(
             p = done.plan
             for name, seen in done.seen.items():  # the object, its target, the held one
                 kb = kb.with_pose(name, seen.T_world_object)
+            if before is not None:  # from where the step before ended, objects as it left them
+                transition = plan_transition(
+                    kb_before, rm, (before, p), rate=rate, articulation=joints_before
+                )
         except KbError as e:
             report.steps.append(StepResult(step.name, error=e))
             log.info("step %s failed: %s", step.name, e.format())
             break
-        report.steps.append(StepResult(step.name, plan=p))
+        report.steps.append(StepResult(step.name, plan=p, transition=transition))
+        before = p
         log.info("step %s planned: %d key postures", step.name, len(p.keys))
         last = p.keys[-1].T_world_object
         if last is not None and kb.instance(step.object).mobility == "movable":
@@ -134,10 +164,17 @@ def write_scenario_files(
     rate: float = DEFAULT_RATE,
     pictures: bool = True,
 ) -> list[Path]:
-    """Write each planned step into its own folder ``out/NN_<step>`` (as ``plan`` writes one)."""
+    """Write each planned step into its own folder ``out/NN_<step>`` (as ``plan`` writes one).
+
+    The whole motion, the steps joined by their transitions, goes to
+    ``out/trajectory.csv`` with its spans and figures in ``out/scenario.json``.
+    """
     files: list[Path] = []
     for i, step in enumerate(report.steps):
         if step.plan is not None:
             folder = out / f"{i + 1:02d}_{step.name}"
             files += write_plan_files(kb, rm, step.plan, folder, rate, pictures)
+    if report.steps and report.steps[0].plan is not None:
+        names = report.steps[0].plan.joint_names
+        files += write_joined(rm, report.joined(), names, out, "scenario")
     return files
