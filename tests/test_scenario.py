@@ -12,6 +12,7 @@ from kbtool.planning.robot_model import load_robot_model
 from kbtool.tasks.scenario import read_scenario, run_scenario
 
 from .conftest import KITCHEN, ROBOTS, SAMPLE, erd_available
+from .dynamics_checks import RobotDynamics, assert_executable, check_plan_folder
 from .fk_checks import check_plan_by_fk, read_trajectory_csv, sole_drift
 from .walk_checks import check_walks_by_fk
 
@@ -38,6 +39,7 @@ def check_demo_physics(kb0, rm, report, tmp_path):
 
     from .test_motion_targets import check_pour_into_cup
 
+    robot = RobotDynamics(rm.robot.path)
     steps = {s.name: s.plan for s in report.steps}
     pour = steps["pour_tea"]
     assert pour.target == "cup" and pour.held == "cup"
@@ -60,6 +62,39 @@ def check_demo_physics(kb0, rm, report, tmp_path):
         assert velocity_ratio(rm, times, qs) <= 0.9 * 1.01, step.name
         if step.plan.footsteps:  # a walk: its support soles and CoM, by FK
             check_walks_by_fk(rm, folder)
+        # ZMP 1 cm inside the soles, accelerations within limits (pinocchio alone)
+        assert_executable(check_plan_folder(robot, folder))
+    check_joined_scenario(rm, report, tmp_path / "whole", robot)
+
+
+def check_joined_scenario(rm, report, out, robot):
+    """The scenario's whole motion, the steps and their transitions, as one trajectory file:
+    each transition starts where its step before ends and ends where its step starts, and the
+    whole is continuous and dynamically feasible by the independent checker."""
+    import json
+
+    from kbtool.planning.joined_trajectory import write_joined
+
+    from .dynamics_checks import check_dynamics, read_csv
+
+    names = report.steps[0].plan.joint_names
+    out.mkdir()
+    write_joined(rm, report.joined(), names, out, "scenario")
+    for before, after in zip(report.steps, report.steps[1:], strict=False):
+        tr = after.transition.trajectory
+        np.testing.assert_allclose(tr.q[0], before.plan.keys[-1].q, atol=1e-9)
+        np.testing.assert_allclose(tr.q[-1], after.plan.keys[0].q, atol=1e-9)
+        assert tr.clearance > 0 and tr.com_margin >= 0.015 - 2e-3, after.name
+    times, qs, _ = read_csv(out / "trajectory.csv")
+    data = json.loads((out / "scenario.json").read_text())
+    assert [s["plan"] for s in data["spans"]][:3] == [
+        report.steps[0].name,
+        f"transition to {report.steps[1].name}",
+        report.steps[1].name,
+    ]
+    figures = check_dynamics(robot, times, qs, data["footsteps"])
+    assert_executable(figures)  # continuous: no joint beyond its speed limit between samples
+    assert data["min_zmp_margin_m"] == pytest.approx(figures.zmp_margin, abs=5e-4)
 
 
 def test_paper_demo_plans_every_step(kitchen_kb, humanoid, tmp_path):

@@ -14,6 +14,7 @@ from kbtool.planning.robot_model import load_robot_model
 from kbtool.planning.trajectory import interpolate_pose, reduced_configuration
 
 from .conftest import ROBOTS, erd_available
+from .dynamics_checks import RobotDynamics, assert_executable, check_plan_folder
 from .fk_checks import read_trajectory_csv, sole_drift
 
 PLANS = [  # the bundled plans: the README's and the scenario's single motions
@@ -38,6 +39,14 @@ def _check_soles(rm, p, tmp_path):
     # and within the planner's speed, 0.9 of the velocity limits (kbhumanoid's reach to
     # the water outlet ran at 2.1x: a hand the collision barrier held back caught up)
     assert data["max_velocity_ratio"] <= 0.9 + 1e-6, data["max_velocity_ratio"]
+    # dynamically feasible by the independent checker (pinocchio on the files alone):
+    # the ZMP 1 cm inside the soles, joint accelerations within the profile's limits
+    figures = check_plan_folder(RobotDynamics(rm.robot.path), tmp_path)
+    assert_executable(figures)
+    assert data["min_zmp_margin_m"] == pytest.approx(figures.zmp_margin, abs=5e-4)
+    assert data["max_acceleration_ratio"] == pytest.approx(
+        figures.peak_acceleration_ratio, rel=0.02
+    )
     return standing
 
 
