@@ -165,7 +165,7 @@ def retime_dynamics(
         new_times = times[0] + _toppra(
             ss, (dq, d2q, dc, d2c), support, margins, vlim, amax * a_scale[:, None]
         )
-        fig = dynamics_figures(rm, new_times, qs, support, amax)
+        fig = dynamics_figures(rm, new_times, qs, support, amax, steps)
         excess = _excess(fig, required, speed)
         score = float(np.max(excess))
         if best is None or score < best[0]:

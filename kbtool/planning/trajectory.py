@@ -136,21 +136,6 @@ class _Checks:
     speed: float | None = None
 
 
-def _slides(rm: RobotModel, qs: list[np.ndarray], feet: list[np.ndarray]) -> bool:
-    """Whether a sole at any full configuration of ``qs`` is off ``feet`` (4, 4 each).
-
-    Off means farther than :data:`SAMPLE_FOOT_LIMIT` [m].
-    """
-    for q in qs:
-        now = foot_poses(rm, reduced_configuration(rm, q))
-        if any(
-            np.linalg.norm(A[:3, 3] - B[:3, 3]) > SAMPLE_FOOT_LIMIT
-            for A, B in zip(now, feet, strict=True)
-        ):
-            return True
-    return False
-
-
 class _SoleSlide(Exception):
     """A sample's soles stayed farther than :data:`SAMPLE_FOOT_LIMIT` from their poses."""
 
@@ -281,7 +266,7 @@ def _segment(
             failure = failure or e
             continue
         last.attempt = i
-        if _slides(checks.rm, out, feet):  # a later attempt may hold the soles
+        if found.foot > SAMPLE_FOOT_LIMIT:  # a sole slid: a later attempt may hold it
             for j in range(i + 1, len(attempts)):
                 better = _Worst()
                 try:

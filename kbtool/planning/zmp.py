@@ -136,6 +136,7 @@ def dynamics_figures(
     qs: np.ndarray,
     support: SampleSupport,
     acceleration_limits: np.ndarray,
+    steps: np.ndarray | None = None,
 ) -> DynamicsFigures:
     """The ZMP, joint acceleration and velocity figures of samples (T,) at ``times`` [s].
 
@@ -145,8 +146,10 @@ def dynamics_figures(
         qs: (T, nq_full) full configurations.
         support: the samples' support (:func:`sample_support`).
         acceleration_limits: (nv_full - 6,) joint acceleration limits.
+        steps: (T-1, nv_full - 6) the joints' changes between the samples, when
+            known (:func:`tangent_steps` without the free flyer).
     """
-    dq = tangent_steps(rm, qs)[:, 6:]
+    dq = tangent_steps(rm, qs)[:, 6:] if steps is None else steps
     h = np.diff(times)
     vmax = np.maximum(rm.full.velocityLimit[6:], 1e-9)
     velocity_ratios = np.max(np.abs(dq) / (vmax * h[:, None]), axis=1)
