@@ -73,7 +73,9 @@ def test_short_rows_time_going_back_and_wrong_header(plan_copy):
 def test_plan_json_problems(plan_copy):
     js = plan_copy / "plan.json"
     data = json.loads(js.read_text())
-    js.write_text(json.dumps(data).replace('"t": 2.0', '"t": NaN', 1))
+    t = json.dumps({"t": data["keyframes"][2]["t"]})[1:-1]  # a key posture's time, as written
+    assert t in json.dumps(data)
+    js.write_text(json.dumps(data).replace(t, '"t": NaN', 1))
     with pytest.raises(InputFileError, match="finite"):
         read_plan(plan_copy)
     js.write_text('{\n  "tool": ')
