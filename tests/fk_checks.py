@@ -141,9 +141,13 @@ def hold_drift(rm, data, hand=None, start="grasp", end="release"):
     fdata = rm.full.createData()
     offset = h.grasp_offset.matrix()
     keys = data["keyframes"]
-    t0 = next(k["t"] for k in keys if k["label"] == start)
-    t1 = next(k["t"] for k in keys if k["label"] == end)
-    posed = [(k["t"], np.asarray(k["T_world_object"])) for k in keys if "T_world_object" in k]
+    # the object's key-frame motion is interpolated in the planned time, the path's
+    # parameter (the dynamic retiming moves the samples' times along it, not linearly)
+    tkey = "t_planned" if "t_planned" in keys[0] else "t"
+    samples = data["trajectory"].get("planned_times") or data["trajectory"]["times"]
+    t0 = next(k[tkey] for k in keys if k["label"] == start)
+    t1 = next(k[tkey] for k in keys if k["label"] == end)
+    posed = [(k[tkey], np.asarray(k["T_world_object"])) for k in keys if "T_world_object" in k]
     key_t = np.array([t for t, _ in posed])
 
     def object_at(t):
@@ -156,7 +160,7 @@ def hold_drift(rm, data, hand=None, start="grasp", end="release"):
         return out
 
     ref, pos, rot = None, 0.0, 0.0
-    for t, q in zip(data["trajectory"]["times"], data["trajectory"]["q"], strict=True):
+    for t, q in zip(samples, data["trajectory"]["q"], strict=True):
         if not t0 - 1e-9 <= t <= t1 + 1e-9:
             continue
         pin.framesForwardKinematics(rm.full, fdata, np.asarray(q))

@@ -231,7 +231,12 @@ def _run_scenario(
     pictures: bool,
     fmt: Format,
 ) -> None:
-    from kbtool.tasks.scenario import read_scenario, run_scenario, write_scenario_files
+    from kbtool.tasks.scenario import (
+        read_scenario,
+        run_scenario,
+        scenario_figures,
+        write_scenario_files,
+    )
 
     sc = read_scenario(path)
     with progress_bar("planning steps", len(sc.steps)) as bar:
@@ -247,13 +252,21 @@ def _run_scenario(
         }
         for step in report.steps
     ]
+    whole = scenario_figures(rm, report)
     if fmt is Format.json:
-        echo_json({"scenario": report.scenario, "ok": report.ok, "steps": rows})
+        echo_json({"scenario": report.scenario, "ok": report.ok, "steps": rows, "motion": whole})
     else:
         planned = sum(1 for r in rows if r["ok"])
         typer.echo(f"scenario {report.scenario}: {planned} of {len(sc.steps)} steps planned")
         for r in rows:
             status = f"{r['key_postures']} key postures" if r["ok"] else f"failed: {r['error']}"
             typer.echo(f"  {r['step']:<20} {status}")
+        if whole is not None:
+            typer.echo(
+                f"the steps joined by transitions: {whole['duration_s']:.1f} s, fastest joint "
+                f"{whole['max_velocity_ratio']:.0%} of its velocity limit, largest acceleration "
+                f"{whole['max_acceleration_ratio']:.0%} of its limit, ZMP at least "
+                f"{whole['min_zmp_margin_m'] * 100:.1f} cm inside the feet"
+            )
     if not report.ok:
         raise typer.Exit(1)

@@ -137,6 +137,8 @@ def plan_json(rm: RobotModel, plan: Plan, rate: float) -> dict[str, Any]:
                 },
             }
         )
+        if tr is not None and tr.planned_times is not None:  # the key's time on the path
+            keys[-1]["t_planned"] = float(np.interp(k.t, tr.times, tr.planned_times))
         if k.T_world_object is not None:  # where the manipulated object is (the viewer moves it)
             keys[-1]["T_world_object"] = [[float(v) for v in row] for row in k.T_world_object]
     return {
@@ -166,6 +168,11 @@ def plan_json(rm: RobotModel, plan: Plan, rate: float) -> dict[str, Any]:
             "min_com_margin_m": tr.com_margin if tr is not None else None,
             "max_velocity_ratio": velocity_ratio(rm, times, qs),
             **dynamics_json(tr),
+            "planned_times": (
+                [float(t) for t in tr.planned_times]
+                if tr is not None and tr.planned_times is not None
+                else None
+            ),
             "times": [float(t) for t in times],
             "q": [[float(v) for v in q] for q in qs],
         },

@@ -133,15 +133,10 @@ class Plan:
         """Give the key postures new times (K,) [s]; walks and footsteps stretch with them."""
         old = np.array([k.t for k in self.keys])
         new = np.asarray(new_times, dtype=float)
-
-        def remap(t: np.ndarray | float) -> np.ndarray:
-            return np.interp(t, old, new)
-
-        for seg in self.dense:
-            seg.times = remap(seg.times)
-        for st in self.footsteps:
-            st.t_lift, st.t_land = float(remap(st.t_lift)), float(remap(st.t_land))
-        for key, t in zip(self.keys, new, strict=True):
+        if new.shape != old.shape:
+            raise ValueError(f"{len(new)} times for {len(old)} key postures")
+        self.remap_times(old, new)
+        for key, t in zip(self.keys, new, strict=True):  # two keys at one time may part
             key.t = float(t)
 
     def remap_times(self, old: np.ndarray, new: np.ndarray) -> None:

@@ -101,6 +101,7 @@ def retime_plan(rm: RobotModel, plan: Plan, speed: float = 0.9) -> None:
         zmp_required=done.zmp_required,
         peak_acceleration=fig.peak_acceleration,
         peak_acceleration_ratio=fig.peak_acceleration_ratio,
+        planned_times=tr.times,
     )
 
 
@@ -144,7 +145,8 @@ def retime_dynamics(
             that no timing makes feasible).
     """
     times = np.asarray(times, dtype=float)
-    ss = times - times[0]
+    # the planned times, as the path's parameter (two samples at one time: 1 µs apart)
+    ss = np.concatenate([[0.0], np.cumsum(np.maximum(np.diff(times), 1e-6))])
     support = sample_support(rm, times, qs, footsteps)
     steps = tangent_steps(rm, qs)[:, 6:]
     h = np.diff(ss)[:, None]

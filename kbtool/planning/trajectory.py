@@ -92,6 +92,9 @@ class Trajectory:
         peak_acceleration: largest joint acceleration over the samples
             [rad/s^2] or [m/s^2] (NaN before the retiming).
         peak_acceleration_ratio: that over the joint's acceleration limit.
+        planned_times: (T,) the samples' times before the dynamic retiming [s]
+            (the path's parameter: the planner interpolates the manipulated
+            object's key poses in it), or None before the retiming.
     """
 
     times: np.ndarray
@@ -104,6 +107,7 @@ class Trajectory:
     zmp_required: float = float("nan")
     peak_acceleration: float = float("nan")
     peak_acceleration_ratio: float = float("nan")
+    planned_times: np.ndarray | None = None
 
 
 def reduced_configuration(rm: RobotModel, q_full: np.ndarray) -> np.ndarray:

@@ -6,6 +6,7 @@ import logging
 from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import Any
 
 from pydantic import ValidationError
 
@@ -14,7 +15,12 @@ from kbtool.io.yaml_source import located_error, read_yaml
 from kbtool.knowledge.knowledge_base import KnowledgeBase
 from kbtool.knowledge.schema.scenario import Scenario
 from kbtool.knowledge.world_poses import WorldPoses
-from kbtool.planning.joined_trajectory import JoinedTrajectory, join_plans, write_joined
+from kbtool.planning.joined_trajectory import (
+    JoinedTrajectory,
+    join_plans,
+    joined_json,
+    write_joined,
+)
 from kbtool.planning.plan_types import Plan
 from kbtool.planning.robot_model import RobotModel
 from kbtool.planning.transition import plan_transition
@@ -154,6 +160,13 @@ def run_scenario(
             progress(i + 1, len(scenario.steps))
     report.poses = kb.poses
     return report
+
+
+def scenario_figures(rm: RobotModel, report: ScenarioReport) -> dict[str, Any] | None:
+    """The whole motion's spans and figures (``scenario.json``'s), None with no step planned."""
+    if not report.steps or report.steps[0].plan is None:
+        return None
+    return joined_json(rm, report.joined())
 
 
 def write_scenario_files(
