@@ -18,6 +18,11 @@ def test_plan_pour_writes_json_and_csv(tmp_path):
     data = json.loads((tmp_path / "plan.json").read_text())
     assert data["hand"] == "left" and len(data["keyframes"]) == 14  # lift, bring, return added
     assert (tmp_path / "trajectory.csv").read_text().startswith("time,base_x")
+    # the dynamic figures, in the summary as in plan.json
+    tr = data["trajectory"]
+    assert tr["min_zmp_margin_m"] >= 0.01 and tr["max_acceleration_ratio"] <= 1.005
+    assert f"ZMP at least {tr['min_zmp_margin_m'] * 100:.1f} cm inside the feet" in r.stdout
+    assert f"{tr['max_acceleration']:.2f} rad/s²" in r.stdout
 
 
 def test_unreachable_exits_1_with_the_reason():
@@ -28,7 +33,9 @@ def test_unreachable_exits_1_with_the_reason():
 
 def test_json_format():
     r = runner.invoke(app, ["plan", "tea_bottle", "pour", "--format", "json"])
-    assert r.exit_code == 0 and json.loads(r.stdout)["spot"] == "bar_counter/front"
+    data = json.loads(r.stdout)
+    assert r.exit_code == 0 and data["spot"] == "bar_counter/front"
+    assert "q" not in data["trajectory"] and data["trajectory"]["min_zmp_margin_m"] >= 0.01
 
 
 def test_with_vision_recovers_a_wrong_prior(kitchen_copy, tmp_path):

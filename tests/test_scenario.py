@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import json
+
 import numpy as np
 import pytest
 from typer.testing import CliRunner
@@ -198,6 +200,11 @@ def test_cli_scenario(tmp_path):
     )
     assert r.exit_code == 0, r.output
     assert (tmp_path / "01_pour_tea" / "plan.json").is_file()
+    motion = json.loads(r.stdout)["motion"]  # the steps joined, as in scenario.json
+    assert motion["spans"][1]["plan"] == "transition to carry_cup_to_sink"
+    saved = json.loads((tmp_path / "scenario.json").read_text())
+    assert motion == {k: v for k, v in saved.items() if k != "footsteps"}
+    assert motion["min_zmp_margin_m"] >= 0.01 and motion["max_velocity_ratio"] <= 0.9 * 1.01
     r = CliRunner().invoke(app, ["plan"])
     assert r.exit_code == 2 and "OBJECT and MOTION (or --place), or --scenario" in r.stderr
 

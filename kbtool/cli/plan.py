@@ -154,7 +154,8 @@ def plan_command(
         )
     if fmt is Format.json:
         data = plan_json(rm, result, rate)
-        data.pop("trajectory")
+        samples = ("times", "q", "planned_times")  # the figures stay, the samples are in the files
+        data["trajectory"] = {k: v for k, v in data["trajectory"].items() if k not in samples}
         echo_json(data)
         return
     where = (
