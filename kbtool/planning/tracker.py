@@ -28,6 +28,7 @@ import numpy as np
 from kbtool.planning.barriers.collision_barrier import CollisionBarrier
 from kbtool.planning.barriers.support_polygon_barrier import SupportPolygonBarrier
 from kbtool.planning.ik import IkSettings, posture_costs
+from kbtool.planning.linearised_barrier import LinearisedBarrier
 from kbtool.planning.robot_model import RobotModel, grasp_frame
 from kbtool.planning.sample_budget import SampleBudget
 from kbtool.planning.support_polygon import com_margin, foot_corners, support_polygon
@@ -156,7 +157,10 @@ class Tracker:
         self.posture.set_target(guide)
         for name, T in targets.items():
             self.hands[name].set_target(pin.SE3(T[:3, :3], T[:3, 3]))
-        barriers = [self.com_barrier] + ([collision] if collision is not None else [])
+        barriers: list[Any] = [self.com_barrier]
+        if collision is not None:  # measured once, at the sample's start (see the class)
+            self._at(q)
+            barriers.append(LinearisedBarrier(collision, self.config, self.rm.model))
         limits = self.limits
         if budget is not None:
             self.budget.set(q, budget)
