@@ -42,7 +42,7 @@ def test_a_small_step_is_first_order_and_a_large_one_measures_again(setup):
     rng = np.random.default_rng(2)
     v = np.zeros(rm.model.nv)
     v[6:] = rng.uniform(-1, 1, rm.model.nv - 6)
-    for size in (1e-3, 5e-3):  # within REMEASURE: the linear model, close to the truth
+    for size in (1e-3, 3e-3):  # within REMEASURE: the linear model, close to the truth
         q = pin.integrate(rm.model, config.q, v * size)
         moved = pink.Configuration(rm.model, rm.model.createData(), q)
         h_lin, h_true = lin.compute_barrier(moved), barrier.compute_barrier(moved)

@@ -17,7 +17,7 @@ from pink.barriers import Barrier
 
 #: The barrier is measured again when a step's configuration is this far from where it
 #: was last measured (largest tangent coordinate) [rad] or [m].
-REMEASURE = 0.01
+REMEASURE = 0.005
 
 
 class LinearisedBarrier(Barrier):
@@ -26,7 +26,8 @@ class LinearisedBarrier(Barrier):
     The collision barrier's distances ``h0`` and Jacobian ``J0`` where it was
     last measured, ``q0``; at an IK step's configuration ``q`` its value is
     ``h0 + J0 (q - q0)`` (in the tangent space).  A step farther than
-    :data:`REMEASURE` from ``q0`` measures it again there.  So the barrier's
+    :data:`REMEASURE` from ``q0`` measures it again there (at 0.01 rad Talos's
+    fingertip grazed the kitchen counter reaching for the lever).  So the barrier's
     geometry (the costliest part of a step) is measured about once per sample
     instead of once per step; every sample is still checked on the exact
     geometry after its steps.
