@@ -87,15 +87,8 @@ def learn_histograms(kb_dir: Path, seed: int, n_train: int) -> dict[str, float]:
             samples = [Sample(f[1], f[4][name], f"train-{light}-{i}") for i, f in enumerate(frames)]
             learned = learn(samples, layout)
             prov = Provenance(date="2026-01-01T00:00:00Z", region="mask (MuJoCo segmentation)")
-            store_condition(
-                kb_dir / "objects" / f"{name}.yaml",
-                light,
-                layout,
-                learned.values,
-                prov,
-                round(learned.separability, 4),
-                kb_dir,
-            )
+            store_condition(kb_dir / "objects" / f"{name}.yaml", light, layout, learned.values,
+                            prov, round(learned.separability, 4), kb_dir)
             sep[f"{name}.{light}"] = round(float(learned.separability), 3)
     return sep
 
@@ -122,15 +115,10 @@ def write_sets(frames, root: Path) -> dict[str, Path]:
             for name, oid in OBJ_IDS.items():
                 T = T_cw @ scene.poses[name]
                 gt.append(GtPose(oid, T[:3, :3], T[:3, 3], name))
-            w.frame(
-                im_id,
-                lbgr,
-                rbgr if layout == "stereo" else None,
-                depth if layout == "rgbd" else None,
-                CameraInfo(K, DEPTH_SCALE if layout == "rgbd" else None, T_cw),
-                gt,
-                [(masks[n], masks[n]) for n in OBJ_IDS],
-            )
+            w.frame(im_id, lbgr, rbgr if layout == "stereo" else None,
+                    depth if layout == "rgbd" else None,
+                    CameraInfo(K, DEPTH_SCALE if layout == "rgbd" else None, T_cw), gt,
+                    [(masks[n], masks[n]) for n in OBJ_IDS])
         sets[layout] = w.finish({"renderer": "mujoco", "layout": layout})
     return sets
 
@@ -194,72 +182,48 @@ def evaluate_localization(kb_dir: Path, set_dir: Path, seed: int) -> dict:
             continue
         d = rng.normal(size=3)
         a = rng.normal(size=3)
-        error = (
-            *(d / np.linalg.norm(d) * rng.uniform(0.03, 0.05)),
-            *(a / np.linalg.norm(a) * np.radians(rng.uniform(2.0, 3.0))),
-        )
-        rec = Recognizer(
-            kb,
-            RecognitionOptions(
-                objects=[],
-                localize=["table"],
-                seed=int(rng.integers(1 << 30)),
-                camera_prior_error=error,
-            ),
-        )
+        error = (*(d / np.linalg.norm(d) * rng.uniform(0.03, 0.05)),
+                 *(a / np.linalg.norm(a) * np.radians(rng.uniform(2.0, 3.0))))
+        rec = Recognizer(kb, RecognitionOptions(objects=[], localize=["table"],
+                                                seed=int(rng.integers(1 << 30)),
+                                                camera_prior_error=error))
         r = rec.process(f)
         loc, obj = r.localization[0], r.objects[0]
-        rows.append(
-            {
-                "im_id": f.im_id,
-                "error_m": round(float(loc.error_position), 4),
-                "error_deg": round(float(np.degrees(loc.error_rotation)), 3),
-                "prior_m": round(float(np.linalg.norm(error[:3])), 4),
-                "prior_deg": round(float(np.degrees(np.linalg.norm(error[3:]))), 2),
-                "confident": bool(loc.recognized),
-                "reason": obj.reason,
-            }
-        )
+        rows.append({"im_id": f.im_id, "error_m": round(float(loc.error_position), 4),
+                     "error_deg": round(float(np.degrees(loc.error_rotation)), 3),
+                     "prior_m": round(float(np.linalg.norm(error[:3])), 4),
+                     "prior_deg": round(float(np.degrees(np.linalg.norm(error[3:]))), 2),
+                     "confident": bool(loc.recognized), "reason": obj.reason})
         print(f"{set_dir.parent.name} frame {f.im_id}: {rows[-1]}", file=sys.stderr, flush=True)
     pos = np.array([r["error_m"] for r in rows])
     rot = np.array([r["error_deg"] for r in rows])
     ok = np.array([r["confident"] for r in rows])
     bad = (pos > 0.02) | (rot > 1.0)
-    return {
-        "frames": len(rows),
-        "median_error_m": round(float(np.median(pos)), 4),
-        "median_error_deg": round(float(np.median(rot)), 3),
-        "worst_error_m": round(float(pos.max()), 4),
-        "worst_error_deg": round(float(rot.max()), 2),
-        "worst_confident_error_m": round(float(pos[ok].max()), 4) if ok.any() else None,
-        "worst_confident_error_deg": round(float(rot[ok].max()), 2) if ok.any() else None,
-        "confident": int(ok.sum()),
-        "not_confident": int((~ok).sum()),
-        "confident_but_off": int(np.sum(ok & bad)),
-        "off_flagged": int(np.sum(~ok & bad)),
-        "cpu_seconds_per_frame": round((time.process_time() - cpu0) / max(len(rows), 1), 2),
-        "wall_seconds_per_frame": round((time.perf_counter() - wall0) / max(len(rows), 1), 2),
-        "rows": rows,
-    }
+    return {"frames": len(rows), "median_error_m": round(float(np.median(pos)), 4),
+            "median_error_deg": round(float(np.median(rot)), 3),
+            "worst_error_m": round(float(pos.max()), 4),
+            "worst_error_deg": round(float(rot.max()), 2),
+            "worst_confident_error_m": round(float(pos[ok].max()), 4) if ok.any() else None,
+            "worst_confident_error_deg": round(float(rot[ok].max()), 2) if ok.any() else None,
+            "confident": int(ok.sum()), "not_confident": int((~ok).sum()),
+            "confident_but_off": int(np.sum(ok & bad)), "off_flagged": int(np.sum(~ok & bad)),
+            "cpu_seconds_per_frame": round((time.process_time() - cpu0) / max(len(rows), 1), 2),
+            "wall_seconds_per_frame": round((time.perf_counter() - wall0) / max(len(rows), 1), 2),
+            "rows": rows}
 
 
 def _copy_knowledge(root: Path) -> Path:
     """The benchmark's knowledge copied under ``root`` (without any world state)."""
     kb_dir = root / "knowledge"
-    shutil.copytree(
-        HERE / "independent" / "knowledge", kb_dir, ignore=shutil.ignore_patterns("state")
-    )
+    shutil.copytree(HERE / "independent" / "knowledge", kb_dir,
+                    ignore=shutil.ignore_patterns("state"))
     return kb_dir
 
 
 def localize_only(args: argparse.Namespace) -> dict:
     """Render RGB-D sets under both lights (no histograms, no object recognition); localise."""
-    result: dict = {
-        "experiment": "independent_scenes/localize",
-        "frames": args.frames,
-        "seed": args.seed,
-        "renderer": "mujoco " + __import__("mujoco").__version__,
-    }
+    result: dict = {"experiment": "independent_scenes/localize", "frames": args.frames,
+                    "seed": args.seed, "renderer": "mujoco " + __import__("mujoco").__version__}
     with tempfile.TemporaryDirectory() as tmp:
         root = Path(tmp)
         kb_dir = _copy_knowledge(root)
@@ -280,63 +244,33 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--train", type=int, default=6, help="training frames per light")
     parser.add_argument("--seed", type=int, default=2026)
     parser.add_argument("--keep", type=Path, default=None, help="copy the sets and knowledge here")
-    parser.add_argument(
-        "--reuse",
-        type=Path,
-        default=None,
-        help="recognise the sets and knowledge kept by an earlier --keep",
-    )
+    parser.add_argument("--reuse", type=Path, default=None,
+                        help="recognise the sets and knowledge kept by an earlier --keep")
     parser.add_argument("--layouts", default="rgbd,stereo", help="with --reuse: which sets")
-    parser.add_argument(
-        "--localize",
-        action="store_true",
-        help="only self-localisation against the table (RGB-D sets; renders "
-        "without learning histograms unless --reuse)",
-    )
+    parser.add_argument("--localize", action="store_true",
+                        help="only self-localisation against the table (RGB-D sets; renders "
+                        "without learning histograms unless --reuse)")
     args = parser.parse_args(argv)
     if args.reuse is not None and args.localize:
-        figures = {
-            light: evaluate_localization(
-                args.reuse / "knowledge", args.reuse / light / "rgbd", args.seed
-            )
-            for light in ms.LIGHTS
-        }
-        print(
-            json.dumps(
-                {
-                    "experiment": "independent_scenes/localize",
-                    "reused": str(args.reuse),
-                    "figures": figures,
-                },
-                indent=1,
-            )
-        )
+        figures = {light: evaluate_localization(args.reuse / "knowledge",
+                                                args.reuse / light / "rgbd", args.seed)
+                   for light in ms.LIGHTS}
+        print(json.dumps({"experiment": "independent_scenes/localize", "reused": str(args.reuse),
+                          "figures": figures}, indent=1))
         return 0
     if args.localize:
         print(json.dumps(localize_only(args), indent=1))
         return 0
     if args.reuse is not None:
-        figures = {
-            f"{layout}/{light}": evaluate_set(
-                args.reuse / "knowledge", args.reuse / light / layout, args.seed, {}
-            )
-            for light in ms.LIGHTS
-            for layout in args.layouts.split(",")
-        }
-        print(
-            json.dumps(
-                {"experiment": "independent_scenes", "reused": str(args.reuse), "figures": figures},
-                indent=1,
-            )
-        )
+        figures = {f"{layout}/{light}": evaluate_set(args.reuse / "knowledge",
+                                                     args.reuse / light / layout, args.seed, {})
+                   for light in ms.LIGHTS for layout in args.layouts.split(",")}
+        print(json.dumps({"experiment": "independent_scenes", "reused": str(args.reuse),
+                          "figures": figures}, indent=1))
         return 0
     t0 = time.perf_counter()
-    result: dict = {
-        "experiment": "independent_scenes",
-        "frames": args.frames,
-        "seed": args.seed,
-        "renderer": "mujoco " + __import__("mujoco").__version__,
-    }
+    result: dict = {"experiment": "independent_scenes", "frames": args.frames,
+                    "seed": args.seed, "renderer": "mujoco " + __import__("mujoco").__version__}
     with tempfile.TemporaryDirectory() as tmp:
         tmp = Path(tmp)
         kb_dir = _copy_knowledge(tmp)

@@ -30,28 +30,20 @@ def visible_enough(set_dir: Path, min_fraction: float = 0.75) -> dict[int, set[s
     """Per image, the instances seen whole enough to count (BOP's visib_fract)."""
     info = json.loads((set_dir / "scene_gt_info.json").read_text())
     gt = json.loads((set_dir / "scene_gt.json").read_text())
-    return {
-        int(k): {
-            g["instance"]
-            for g, i in zip(gt[k], rows, strict=True)
-            if i["visib_fract"] >= min_fraction
-        }
-        for k, rows in info.items()
-    }
+    return {int(k): {g["instance"] for g, i in zip(gt[k], rows, strict=True)
+                     if i["visib_fract"] >= min_fraction} for k, rows in info.items()}
 
 
-def success_rate(
-    kb_dir: Path, set_dir: Path, objects: list[str], cues: dict[str, bool], seed: int = 0
-) -> dict[str, float]:
+def success_rate(kb_dir: Path, set_dir: Path, objects: list[str], cues: dict[str, bool],
+                 seed: int = 0) -> dict[str, float]:
     from kbtool.knowledge.knowledge_base import load_knowledge
     from kbtool.sensors.image_sets import Frame, open_image_set
     from kbtool.vision.cue_models import CueOverrides
     from kbtool.vision.recognition import RecognitionOptions, Recognizer
 
     kb = load_knowledge(kb_dir)
-    rec = Recognizer(
-        kb, RecognitionOptions(objects=objects, seed=seed, overrides=CueOverrides(enabled=cues))
-    )
+    rec = Recognizer(kb, RecognitionOptions(objects=objects, seed=seed,
+                                            overrides=CueOverrides(enabled=cues)))
     ok = {o: 0 for o in objects}
     n = {o: 0 for o in objects}
     seen = visible_enough(set_dir)
@@ -88,38 +80,22 @@ def main(argv: list[str] | None = None) -> int:
         kb = load_knowledge(REPO / "knowledge" / "kitchen")
         robot = load_robot(REPO / "robots" / "kbhumanoid.yaml")
         dim = Lighting(intensity=0.4, ambient=0.18, color=(1.0, 0.78, 0.5))
-        set_dir = render_image_set(
-            kb,
-            robot,
-            RenderOptions(
-                frames=args.frames,
-                seed=args.seed,
-                randomize=True,
-                lighting=dim,
-                look_at=["cup", "tea_bottle"],
-                target_jitter=0.02,
-            ),
-            tmp / "dim",
-        ).out
+        set_dir = render_image_set(kb, robot, RenderOptions(
+            frames=args.frames, seed=args.seed, randomize=True, lighting=dim,
+            look_at=["cup", "tea_bottle"], target_jitter=0.02), tmp / "dim").out
         if args.keep is not None:
             shutil.copytree(set_dir, args.keep, dirs_exist_ok=True)
         normal_only = tmp / "kitchen_normal_only"
-        shutil.copytree(
-            REPO / "knowledge" / "kitchen", normal_only, ignore=shutil.ignore_patterns("state")
-        )
+        shutil.copytree(REPO / "knowledge" / "kitchen", normal_only,
+                        ignore=shutil.ignore_patterns("state"))
         for name in ("cup", "tea_bottle"):
             p = normal_only / "objects" / f"{name}.yaml"
             p.write_text(re.sub(r"\n\s*- \{name: dim_warm[^\n]*", "", p.read_text()))
         both = success_rate(REPO / "knowledge" / "kitchen", set_dir, ["cup", "tea_bottle"], cues)
         only = success_rate(normal_only, set_dir, ["cup", "tea_bottle"], cues)
-    result = {
-        "experiment": "lighting_conditions",
-        "frames": args.frames,
-        "cues": args.cues,
-        "success_both_conditions": both,
-        "success_normal_only": only,
-        "seconds": round(time.perf_counter() - t0, 1),
-    }
+    result = {"experiment": "lighting_conditions", "frames": args.frames, "cues": args.cues,
+              "success_both_conditions": both, "success_normal_only": only,
+              "seconds": round(time.perf_counter() - t0, 1)}
     print(json.dumps(result, indent=2))
     return 0
 

@@ -62,16 +62,11 @@ def main(argv: list[str] | None = None) -> int:
     RayMeshIntersector(scene.mesh).intersects_first(origins, rays)
     ref = (time.perf_counter() - t0) * 16
     best = min(times)
-    result = {
-        "benchmark": "render_frame",
-        "image": "640x480 RGB-D",
-        "frame_s": round(best, 4),
-        "frame_median_s": round(float(np.median(times)), 4),
-        "reference_numpy_raycast_only_s (1/16 of the rays, x16)": round(ref, 4),
-        "ratio_vs_reference": round(best / ref, 3),
-        "target_s": args.target,
-        "pass": best < args.target,
-    }
+    result = {"benchmark": "render_frame", "image": "640x480 RGB-D",
+              "frame_s": round(best, 4), "frame_median_s": round(float(np.median(times)), 4),
+              "reference_numpy_raycast_only_s (1/16 of the rays, x16)": round(ref, 4),
+              "ratio_vs_reference": round(best / ref, 3), "target_s": args.target,
+              "pass": best < args.target}
     print(json.dumps(result, indent=2))
     return 0 if result["pass"] else 1
 

@@ -41,26 +41,22 @@ def perturb_set(src: Path, dst: Path, kind: str, rng: np.random.Generator) -> No
         h, w = imgs[0].shape[:2]
         if kind == "occlusion":
             cup = [k for k, g in enumerate(gt[str(im_id)]) if g.get("instance") == "cup"]
-            mask = (
-                read_mask(src / "mask_visib" / f"{im_id:06d}_{cup[0]:06d}.png", 10**8)
-                if cup
-                else np.zeros((h, w), bool)
-            )
+            mask = read_mask(src / "mask_visib" / f"{im_id:06d}_{cup[0]:06d}.png", 10**8) \
+                if cup else np.zeros((h, w), bool)
             ph, pw = int(h * np.sqrt(0.2)), int(w * np.sqrt(0.2))
             for _ in range(200):
                 y, x = rng.integers(0, h - ph), rng.integers(0, w - pw)
-                covered = mask[y : y + ph, x : x + pw].sum()
+                covered = mask[y:y + ph, x:x + pw].sum()
                 if not mask.any() or covered <= 0.5 * mask.sum():
                     break
             for im in imgs:
-                im[y : y + ph, x : x + pw] = 128
+                im[y:y + ph, x:x + pw] = 128
         elif kind.startswith("brightness"):
             gain = float(kind.split("_")[1])
             imgs = [np.clip(im.astype(np.float32) * gain, 0, 255).astype(np.uint8) for im in imgs]
         elif kind == "noise":
-            imgs = [
-                np.clip(im + rng.normal(0, 8, im.shape), 0, 255).astype(np.uint8) for im in imgs
-            ]
+            imgs = [np.clip(im + rng.normal(0, 8, im.shape), 0, 255).astype(np.uint8)
+                    for im in imgs]
         write_color(left, imgs[0])
         write_color(right, imgs[1])
 
@@ -82,35 +78,21 @@ def main(argv: list[str] | None = None) -> int:
     rows = {}
     with tempfile.TemporaryDirectory() as tmp:
         tmp = Path(tmp)
-        clean = render_image_set(
-            kb,
-            robot,
-            RenderOptions(
-                frames=args.frames,
-                seed=args.seed,
-                randomize=True,
-                look_at=["cup", "tea_bottle"],
-                target_jitter=0.02,
-            ),
-            tmp / "clean",
-        ).out
+        clean = render_image_set(kb, robot, RenderOptions(
+            frames=args.frames, seed=args.seed, randomize=True, look_at=["cup", "tea_bottle"],
+            target_jitter=0.02), tmp / "clean").out
         cues = {"shape": True, "color": True, "edges": False}
         rows["clean"] = success_rate(kb_dir, clean, ["cup"], cues)["cup"]
         for kind in ("occlusion", "brightness_0.7", "brightness_1.3", "noise"):
             perturb_set(clean, tmp / kind, kind, rng)
             rows[kind] = success_rate(kb_dir, tmp / kind, ["cup"], cues)["cup"]
     base = rows["clean"]
-    table = {
-        k: {"success": v, "vs_clean": round(v / base, 3) if base else None} for k, v in rows.items()
-    }
-    result = {
-        "experiment": "robustness",
-        "object": "cup",
-        "frames": args.frames,
-        "table": table,
-        "seconds": round(time.perf_counter() - t0, 1),
-        "pass": all(v["vs_clean"] is not None and v["vs_clean"] >= 0.9 for v in table.values()),
-    }
+    table = {k: {"success": v, "vs_clean": round(v / base, 3) if base else None}
+             for k, v in rows.items()}
+    result = {"experiment": "robustness", "object": "cup", "frames": args.frames,
+              "table": table, "seconds": round(time.perf_counter() - t0, 1),
+              "pass": all(v["vs_clean"] is not None and v["vs_clean"] >= 0.9
+                          for v in table.values())}
     print(json.dumps(result, indent=2))
     return 0 if result["pass"] else 1
 

@@ -50,29 +50,17 @@ def main(argv: list[str] | None = None) -> int:
     pos, rot, prior_pos, confident, reasons = [], [], [], [], []
     edges_only = CueOverrides(enabled={"shape": False, "color": False, "edges": True})
     with tempfile.TemporaryDirectory() as tmp:
-        set_dir = render_image_set(
-            kb,
-            robot,
-            RenderOptions(
-                frames=args.frames, seed=args.seed, spot=args.spot, look_at=["kitchen_counter"]
-            ),
-            Path(tmp) / "selfloc",
-        ).out
+        set_dir = render_image_set(kb, robot, RenderOptions(
+            frames=args.frames, seed=args.seed, spot=args.spot,
+            look_at=["kitchen_counter"]), Path(tmp) / "selfloc").out
         for f in open_image_set(set_dir):
             if not isinstance(f, Frame):
                 continue
             dx, dy = rng.uniform(-args.max_offset, args.max_offset, 2)
             dyaw = np.radians(rng.uniform(-args.max_yaw, args.max_yaw))
-            rec = Recognizer(
-                kb,
-                RecognitionOptions(
-                    objects=[],
-                    localize=["kitchen_counter"],
-                    overrides=edges_only,
-                    seed=int(rng.integers(1 << 30)),
-                    camera_prior_error=(dx, dy, dyaw),
-                ),
-            )
+            rec = Recognizer(kb, RecognitionOptions(
+                objects=[], localize=["kitchen_counter"], overrides=edges_only,
+                seed=int(rng.integers(1 << 30)), camera_prior_error=(dx, dy, dyaw)))
             loc = rec.process(f).localization[0]
             pos.append(loc.error_position)
             rot.append(np.degrees(loc.error_rotation))
@@ -81,9 +69,7 @@ def main(argv: list[str] | None = None) -> int:
             reasons.append(loc.reason)
     med_p, med_r = float(np.median(pos)), float(np.median(rot))
     result = {
-        "experiment": "self_localization",
-        "spot": args.spot,
-        "frames": len(pos),
+        "experiment": "self_localization", "spot": args.spot, "frames": len(pos),
         "cues": ["edges"],
         "prior_error_median_m": round(float(np.median(prior_pos)), 4),
         "position_error_median_m": round(med_p, 4),
@@ -92,11 +78,9 @@ def main(argv: list[str] | None = None) -> int:
         "rotation_error_max_deg": round(float(np.max(rot)), 2),
         "confident": int(np.sum(confident)),
         "worst_confident_error_m": (
-            round(float(np.max(np.array(pos)[confident])), 4) if any(confident) else None
-        ),
+            round(float(np.max(np.array(pos)[confident])), 4) if any(confident) else None),
         "worst_confident_error_deg": (
-            round(float(np.max(np.array(rot)[confident])), 2) if any(confident) else None
-        ),
+            round(float(np.max(np.array(rot)[confident])), 2) if any(confident) else None),
         "reasons": sorted({r for r in reasons if r}),
         "seconds": round(time.perf_counter() - t0, 1),
         "pass": med_p <= 0.02 and med_r <= 2.0,

@@ -71,11 +71,8 @@ def make_knowledge(folder: Path, n: int) -> Path:
             OBJECT.format(i=i, bop=i + 1, r=0.03 + 0.00001 * i, values=values)
         )
         x, y = 10.0 * (i % 25), 10.0 * (i // 25)
-        lines += [
-            f"  - name: item_{i}",
-            f"    object: objects/item_{i}.yaml",
-            f"    pose: {{xyz: [{x:.1f}, {y:.1f}, 0.0]}}",
-        ]
+        lines += [f"  - name: item_{i}", f"    object: objects/item_{i}.yaml",
+                  f"    pose: {{xyz: [{x:.1f}, {y:.1f}, 0.0]}}"]
     (kb / "environment.yaml").write_text("\n".join(lines) + "\n")
     return kb
 

@@ -132,7 +132,9 @@ def _look_at(eye: np.ndarray, target: np.ndarray) -> np.ndarray:
 def draw_scene(rng: np.random.Generator) -> Scene:
     """Random object poses (12 cm apart at least) and a random camera looking at them."""
     while True:
-        xy = np.column_stack([rng.uniform(-0.25, 0.25, 3), rng.uniform(-0.2, 0.2, 3)])
+        xy = np.column_stack(
+            [rng.uniform(-0.25, 0.25, 3), rng.uniform(-0.2, 0.2, 3)]
+        )
         d = np.linalg.norm(xy[:, None] - xy[None], axis=-1)[np.triu_indices(3, 1)]
         if d.min() > 0.12:
             break
