@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import math
 from pathlib import Path
 from typing import TYPE_CHECKING, Annotated, cast
 
@@ -155,7 +156,8 @@ def plan_command(
         )
     if fmt is Format.json:
         data = plan_json(rm, result, rate)
-        data.pop("trajectory")
+        samples = ("times", "q", "planned_times")  # the figures stay, the samples are in the files
+        data["trajectory"] = {k: v for k, v in data["trajectory"].items() if k not in samples}
         echo_json(data)
         return
     where = (
@@ -177,6 +179,14 @@ def plan_command(
         typer.echo(f"{k.label:<18}{k.t:>7.1f}{pe:>15.2f}{re:>8.2f}{k.com_margin * 100:>17.1f}")
     ratio = velocity_ratio(rm, *trajectory_samples(rm, result, rate))
     typer.echo(f"fastest joint along the trajectory: {ratio:.0%} of its velocity limit")
+    tr = result.trajectory
+    if tr is not None and math.isfinite(tr.zmp_margin):
+        typer.echo(
+            f"largest joint acceleration: {tr.peak_acceleration:.2f} rad/s², "
+            f"{tr.peak_acceleration_ratio:.0%} of its limit; "
+            f"ZMP at least {tr.zmp_margin * 100:.1f} cm inside the feet "
+            f"({tr.zmp_required * 100:.1f} cm required)"
+        )
     if out is not None:
         typer.echo(
             f"wrote {len(files)} files to {shown_path(out)} (plan.json, trajectory.csv"
@@ -224,7 +234,12 @@ def _run_scenario(
     pictures: bool,
     fmt: Format,
 ) -> None:
-    from kbtool.tasks.scenario import read_scenario, run_scenario, write_scenario_files
+    from kbtool.tasks.scenario import (
+        read_scenario,
+        run_scenario,
+        scenario_figures,
+        write_scenario_files,
+    )
 
     sc = read_scenario(path)
     with progress_bar("planning steps", len(sc.steps)) as bar:
@@ -240,13 +255,21 @@ def _run_scenario(
         }
         for step in report.steps
     ]
+    whole = scenario_figures(rm, report)
     if fmt is Format.json:
-        echo_json({"scenario": report.scenario, "ok": report.ok, "steps": rows})
+        echo_json({"scenario": report.scenario, "ok": report.ok, "steps": rows, "motion": whole})
     else:
         planned = sum(1 for r in rows if r["ok"])
         typer.echo(f"scenario {report.scenario}: {planned} of {len(sc.steps)} steps planned")
         for r in rows:
             status = f"{r['key_postures']} key postures" if r["ok"] else f"failed: {r['error']}"
             typer.echo(f"  {r['step']:<20} {status}")
+        if whole is not None:
+            typer.echo(
+                f"the steps joined by transitions: {whole['duration_s']:.1f} s, fastest joint "
+                f"{whole['max_velocity_ratio']:.0%} of its velocity limit, largest acceleration "
+                f"{whole['max_acceleration_ratio']:.0%} of its limit, ZMP at least "
+                f"{whole['min_zmp_margin_m'] * 100:.1f} cm inside the feet"
+            )
     if not report.ok:
         raise typer.Exit(1)

@@ -9,8 +9,10 @@ import numpy as np
 
 from kbtool.io.atomic_write import write_text_atomic
 from kbtool.io.json_file import dumps_json
+from kbtool.planning.joined_trajectory import trajectory_csv
 from kbtool.planning.plan_types import Plan
 from kbtool.planning.robot_model import RobotModel
+from kbtool.planning.trajectory import Trajectory
 
 
 def trajectory_samples(rm: RobotModel, plan: Plan, rate: float) -> tuple[np.ndarray, np.ndarray]:
@@ -85,6 +87,27 @@ def velocity_ratio(rm: RobotModel, times: np.ndarray, qs: np.ndarray) -> float:
     return worst
 
 
+def _finite_or_none(v: float) -> float | None:
+    return float(v) if np.isfinite(v) else None
+
+
+def dynamics_json(tr: Trajectory | None) -> dict[str, float | None]:
+    """The trajectory's dynamic figures (:mod:`kbtool.planning.retiming`); None when not retimed.
+
+    ``min_zmp_margin_m``: the cart-table ZMP's smallest distance inside the support
+    polygon [m]; ``zmp_margin_required_m``: what it was held to [m];
+    ``max_acceleration``: the largest joint acceleration [rad/s^2] (or [m/s^2]);
+    ``max_acceleration_ratio``: the largest over its joint's limit (<= 1 is within).
+    """
+    nan = float("nan")
+    return {
+        "min_zmp_margin_m": _finite_or_none(tr.zmp_margin if tr else nan),
+        "zmp_margin_required_m": _finite_or_none(tr.zmp_required if tr else nan),
+        "max_acceleration": _finite_or_none(tr.peak_acceleration if tr else nan),
+        "max_acceleration_ratio": _finite_or_none(tr.peak_acceleration_ratio if tr else nan),
+    }
+
+
 def within_limits(rm: RobotModel, q: np.ndarray, tol: float = 1e-6) -> bool:
     """Whether every joint of a full configuration is within its limits."""
     lo, hi = rm.full.lowerPositionLimit[7:], rm.full.upperPositionLimit[7:]
@@ -114,6 +137,8 @@ def plan_json(rm: RobotModel, plan: Plan, rate: float) -> dict[str, Any]:
                 },
             }
         )
+        if tr is not None and tr.planned_times is not None:  # the key's time on the path
+            keys[-1]["t_planned"] = float(np.interp(k.t, tr.times, tr.planned_times))
         if k.T_world_object is not None:  # where the manipulated object is (the viewer moves it)
             keys[-1]["T_world_object"] = [[float(v) for v in row] for row in k.T_world_object]
     return {
@@ -144,6 +169,12 @@ def plan_json(rm: RobotModel, plan: Plan, rate: float) -> dict[str, Any]:
             "max_foot_error_m": tr.foot_error if tr is not None else None,
             "min_com_margin_m": tr.com_margin if tr is not None else None,
             "max_velocity_ratio": velocity_ratio(rm, times, qs),
+            **dynamics_json(tr),
+            "planned_times": (
+                [float(t) for t in tr.planned_times]
+                if tr is not None and tr.planned_times is not None
+                else None
+            ),
             "times": [float(t) for t in times],
             "q": [[float(v) for v in q] for q in qs],
         },
@@ -163,20 +194,7 @@ def write_plan(
         data["world"] = world
     js = out / "plan.json"
     write_text_atomic(js, dumps_json(data, indent=1, path=js))
-    header = [
-        "time",
-        "base_x",
-        "base_y",
-        "base_z",
-        "base_qx",
-        "base_qy",
-        "base_qz",
-        "base_qw",
-        *plan.joint_names,
-    ]
-    rows = [",".join(header)]
-    for t, q in zip(data["trajectory"]["times"], data["trajectory"]["q"], strict=True):
-        rows.append(",".join([f"{t:.4f}", *(f"{v:.6f}" for v in q)]))
     csv = out / "trajectory.csv"
-    write_text_atomic(csv, "\n".join(rows) + "\n")
+    times, qs = data["trajectory"]["times"], data["trajectory"]["q"]
+    write_text_atomic(csv, trajectory_csv(plan.joint_names, times, qs))
     return [js, csv]

@@ -139,6 +139,18 @@ class Plan:
         """Give the key postures new times (K,) [s]; walks and footsteps stretch with them."""
         old = np.array([k.t for k in self.keys])
         new = np.asarray(new_times, dtype=float)
+        if new.shape != old.shape:
+            raise ValueError(f"{len(new)} times for {len(old)} key postures")
+        self.remap_times(old, new)
+        for key, t in zip(self.keys, new, strict=True):  # two keys at one time may part
+            key.t = float(t)
+
+    def remap_times(self, old: np.ndarray, new: np.ndarray) -> None:
+        """Move every time of the plan along a monotone map, ``old`` (S,) -> ``new`` (S,) [s].
+
+        Key postures, walks' samples and footsteps get ``np.interp`` of their
+        times (the dynamic retiming's map of the trajectory's samples).
+        """
 
         def remap(t: np.ndarray | float) -> np.ndarray:
             return np.interp(t, old, new)
@@ -147,8 +159,8 @@ class Plan:
             seg.times = remap(seg.times)
         for st in self.footsteps:
             st.t_lift, st.t_land = float(remap(st.t_lift)), float(remap(st.t_land))
-        for key, t in zip(self.keys, new, strict=True):
-            key.t = float(t)
+        for key in self.keys:
+            key.t = float(remap(key.t))
 
     def dense_between(self, t0: float, t1: float) -> DenseSegment | None:
         """The walk's solved samples that span the key times ``t0`` to ``t1`` [s], if any."""

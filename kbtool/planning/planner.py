@@ -48,6 +48,7 @@ from kbtool.planning.plan_builder import PlanBuilder, choose_spot
 from kbtool.planning.plan_goal import PlanGoal
 from kbtool.planning.plan_request import PlanRequest
 from kbtool.planning.plan_types import KeyPosture, Plan
+from kbtool.planning.retiming import retime_plan
 from kbtool.planning.robot_model import RobotModel
 from kbtool.planning.stance import Stance, stance_at, stand_configuration
 from kbtool.planning.timing import retimed
@@ -426,6 +427,7 @@ def _plan_fitted(
     result.trajectory = dense_trajectory(  # and stretched where its samples are too fast
         rm, result, tools.checker, tools.settings, tools.rate, solver.carried, RETIME_SPEED
     )
+    retime_plan(rm, result, RETIME_SPEED)  # then timed for the ZMP and the accelerations
     return result
 
 

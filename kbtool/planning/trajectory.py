@@ -85,6 +85,16 @@ class Trajectory:
         com_margin: smallest CoM margin inside the support polygon over the samples [m].
         clearance: smallest clearance found over the samples [m] (hulls; inf when nothing
             came within the watch distance).
+        zmp_margin: smallest distance of the cart-table ZMP inside the support
+            polygon over the samples [m] (NaN before the dynamic retiming,
+            :mod:`kbtool.planning.retiming`).
+        zmp_required: the margin the retiming held the ZMP to [m] (NaN before it).
+        peak_acceleration: largest joint acceleration over the samples
+            [rad/s^2] or [m/s^2] (NaN before the retiming).
+        peak_acceleration_ratio: that over the joint's acceleration limit.
+        planned_times: (T,) the samples' times before the dynamic retiming [s]
+            (the path's parameter: the planner interpolates the manipulated
+            object's key poses in it), or None before the retiming.
     """
 
     times: np.ndarray
@@ -93,6 +103,11 @@ class Trajectory:
     foot_error: float
     com_margin: float
     clearance: float
+    zmp_margin: float = float("nan")
+    zmp_required: float = float("nan")
+    peak_acceleration: float = float("nan")
+    peak_acceleration_ratio: float = float("nan")
+    planned_times: np.ndarray | None = None
 
 
 def reduced_configuration(rm: RobotModel, q_full: np.ndarray) -> np.ndarray:
@@ -123,21 +138,6 @@ class _Checks:
     #: limits over its period (:class:`~kbtool.planning.sample_budget.SampleBudget`);
     #: None: only the IK steps' own limits
     speed: float | None = None
-
-
-def _slides(rm: RobotModel, qs: list[np.ndarray], feet: list[np.ndarray]) -> bool:
-    """Whether a sole at any full configuration of ``qs`` is off ``feet`` (4, 4 each).
-
-    Off means farther than :data:`SAMPLE_FOOT_LIMIT` [m].
-    """
-    for q in qs:
-        now = foot_poses(rm, reduced_configuration(rm, q))
-        if any(
-            np.linalg.norm(A[:3, 3] - B[:3, 3]) > SAMPLE_FOOT_LIMIT
-            for A, B in zip(now, feet, strict=True)
-        ):
-            return True
-    return False
 
 
 class _SoleSlide(Exception):
@@ -270,7 +270,7 @@ def _segment(
             failure = failure or e
             continue
         last.attempt = i
-        if _slides(checks.rm, out, feet):  # a later attempt may hold the soles
+        if found.foot > SAMPLE_FOOT_LIMIT:  # a sole slid: a later attempt may hold it
             for j in range(i + 1, len(attempts)):
                 better = _Worst()
                 try:
