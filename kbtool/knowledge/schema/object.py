@@ -212,6 +212,12 @@ class Appearance(StrictModel):
     )
 
 
+#: Density that gives an object's mass from its mesh volume when ``mass`` is not given [kg/m^3].
+DEFAULT_DENSITY = 500.0
+#: Sliding friction coefficient of an object's surface when ``friction`` is not given.
+DEFAULT_FRICTION = 0.8
+
+
 class ObjectKnowledge(StrictModel):
     """Everything kbtool knows about one kind of object."""
 
@@ -222,6 +228,26 @@ class ObjectKnowledge(StrictModel):
     mobility: Mobility = Field(description="Default for instances: movable or fixed.")
     shape: Shape
     appearance: Appearance = Field(default_factory=Appearance)
+    mass: Annotated[float, Field(gt=0.0, le=10000.0, allow_inf_nan=False)] | None = Field(
+        default=None,
+        description=(
+            "Mass [kg] for physics simulation; default: the shape's volume times "
+            f"{DEFAULT_DENSITY:g} kg/m^3 (inertia from the shape at uniform density)."
+        ),
+    )
+    friction: Annotated[float, Field(gt=0.0, le=5.0, allow_inf_nan=False)] | None = Field(
+        default=None,
+        description=(
+            f"Sliding friction coefficient of the surface; default {DEFAULT_FRICTION:g}."
+        ),
+    )
+    solid: bool = Field(
+        default=True,
+        description=(
+            "Whether hands and objects touch it; false for matter such as a water stream "
+            "(seen and drawn, never touched, not simulated as a body)."
+        ),
+    )
     handles: list[Handle] = Field(default_factory=list)
     frames: list[NamedFrame] = Field(
         default_factory=list, description="Named frames (attention points), e.g. a cup's mouth."
@@ -241,6 +267,8 @@ __all__ = [
     "AngleRangeGrasp",
     "Appearance",
     "Approach",
+    "DEFAULT_DENSITY",
+    "DEFAULT_FRICTION",
     "FreeAxisGrasp",
     "GraspConstraint",
     "Hand",

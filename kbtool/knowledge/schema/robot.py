@@ -127,6 +127,47 @@ class Walking(StrictModel):
     )
 
 
+#: Default servo stiffness per newton-metre of a joint's URDF effort limit [1/rad]: kp = 20 * effort.
+DEFAULT_KP_PER_EFFORT = 20.0
+#: Default servo damping time [s]: kd = 0.05 * kp.
+DEFAULT_KD_TIME = 0.05
+#: Default rotor inertia reflected to each joint [kg m^2] (URDFs rarely give it).
+DEFAULT_ARMATURE = 0.05
+
+
+class ServoGain(StrictModel):
+    """One joint servo's PD gains (torque = kp * error - kd * velocity)."""
+
+    kp: Annotated[float, Field(gt=0.0, le=1e6)] = Field(description="[N m/rad] or [N/m].")
+    kd: Annotated[float, Field(ge=0.0, le=1e5)] = Field(description="[N m s/rad] or [N s/m].")
+
+
+class Servo(StrictModel):
+    """How the joints track a trajectory in simulation: position servos at the physics rate.
+
+    A joint without gains here gets ``kp = kp_per_effort * effort`` (its URDF
+    effort limit) and ``kd = kd_time * kp``; a servo never gives more than the
+    URDF's effort.
+    """
+
+    kp_per_effort: Annotated[float, Field(gt=0.0, le=1000.0)] = Field(
+        default=DEFAULT_KP_PER_EFFORT, description="Stiffness per N m of effort limit [1/rad]."
+    )
+    kd_time: Annotated[float, Field(ge=0.0, le=10.0)] = Field(
+        default=DEFAULT_KD_TIME, description="Damping as a multiple of the stiffness [s]."
+    )
+    armature: Annotated[float, Field(ge=0.0, le=100.0)] = Field(
+        default=DEFAULT_ARMATURE, description="Rotor inertia added to every joint [kg m^2]."
+    )
+    gains: dict[str, ServoGain] = Field(
+        default_factory=dict,
+        description=(
+            "Gains of some joints: shell-style joint-name pattern -> {kp, kd}; a joint "
+            "matched by several patterns takes the last one's."
+        ),
+    )
+
+
 class RobotProfile(StrictModel):
     """A humanoid robot as kbtool uses it for recognition and planning."""
 
@@ -168,6 +209,7 @@ class RobotProfile(StrictModel):
         ),
     )
     walking: Walking = Field(default_factory=Walking)
+    servo: Servo = Field(default_factory=Servo, description="Joint servos in simulation.")
 
     @model_validator(mode="after")
     def _one_model(self) -> RobotProfile:
@@ -191,5 +233,7 @@ __all__ = [
     "HandProfile",
     "Posture",
     "RobotProfile",
+    "Servo",
+    "ServoGain",
     "Walking",
 ]

@@ -20,6 +20,11 @@ shape:
 appearance:
   color: [0.75, 0.12, 0.10]
 
+# For physics simulation: an empty ceramic cup (the solid cylinder above would
+# weigh 0.25 kg at the default density); its glaze grips like the default.
+mass: 0.20
+friction: 0.8
+
 handles:
   # Grasp the body from any side, high up (3 cm under the rim) so that a hand
   # with a deep palm (Talos's reaches 5.7 cm below its grasp point) clears the

@@ -16,6 +16,10 @@ shape:
 appearance:
   color: [0.15, 0.55, 0.20]
 
+# For physics simulation: a full 500 ml PET bottle; PET is slipperier than glaze.
+mass: 0.53
+friction: 0.6
+
 handles:
   - name: body
     link: base

@@ -7,6 +7,8 @@ name: water_flow
 description: The stream of water below the spout.
 bop_id: 7
 mobility: movable
+# Water: seen and drawn, but hands and cups pass through it (no body in simulation).
+solid: false
 
 shape:
   type: cylinder

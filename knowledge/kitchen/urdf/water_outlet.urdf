@@ -34,11 +34,14 @@
   </joint>
   <link name="spout_tip"/>
 
-  <!-- The lever pivots about y on top of the column; its grip points forward (-x). -->
+  <!-- The lever pivots about y on top of the column; its grip points forward (-x).
+       Its cartridge's viscous damping and dry friction (as physics simulation uses them)
+       hold it where the hand leaves it. -->
   <joint name="lever_joint" type="revolute">
     <parent link="column"/><child link="lever"/><origin xyz="0 0 0.25"/>
     <axis xyz="0 1 0"/>
     <limit lower="0.0" upper="0.7" effort="5" velocity="2"/>
+    <dynamics damping="0.05" friction="0.05"/>
   </joint>
   <link name="lever">
     <visual><origin xyz="-0.06 0 0.006"/><geometry><box size="0.12 0.02 0.012"/></geometry><material name="chrome"/></visual>
