@@ -15,6 +15,10 @@ shape:
 appearance:
   color: [0.78, 0.78, 0.80]
 
+# For physics simulation: an empty steel kettle (its closed mesh at the default
+# density would weigh 2.1 kg).
+mass: 0.9
+
 handles:
   # The handle arches over the lid; grasp it from above, fingers round the bar
   # along y.  A rotation of up to 20 degrees about the bar is accepted.
