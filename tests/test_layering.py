@@ -1,7 +1,7 @@
 """Package layering: every import inside kbtool points down the stack, never up or sideways.
 
 errors, io -> geometry -> sensors -> scene -> knowledge -> {vision, planning,
-render, evaluation} -> {reports, viewer} -> tasks -> cli.  Imports are read
+render, evaluation, simulation} -> {reports, viewer} -> tasks -> cli.  Imports are read
 with ``ast`` from every module, function-local and ``TYPE_CHECKING`` imports
 included, so a cycle cannot hide inside a function.  Outside ``kbtool.cli``
 (which keeps ``kbtool --help`` fast) a function may import lazily only a heavy
@@ -35,6 +35,7 @@ LEVELS: dict[str, int] = {
     "planning": 6,
     "render": 6,
     "evaluation": 6,
+    "simulation": 6,
     "reports": 7,
     "viewer": 7,
     "tasks": 8,

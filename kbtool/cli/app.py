@@ -14,6 +14,7 @@ from kbtool.cli.recognize import recognize_command
 from kbtool.cli.recognize_scan import recognize_scan_command
 from kbtool.cli.render import render_command
 from kbtool.cli.schema import schema_command
+from kbtool.cli.simulate import simulate_command
 from kbtool.cli.validate import validate_command
 from kbtool.cli.view import view_command
 
@@ -62,6 +63,7 @@ app.command("evaluate")(evaluate_command)
 app.command("learn-histogram")(learn_histogram_command)
 app.command("plan")(plan_command)
 app.command("view")(view_command)
+app.command("simulate")(simulate_command)
 
 
 def main() -> None:

@@ -1,0 +1,408 @@
+"""``simulate``: plans executed in MuJoCo physics, from plan folders or a scenario, measured.
+
+:func:`simulate` builds one simulation of the knowledge's scene and the robot,
+then runs the steps one after the other from the state the previous step left
+(nothing is reset between steps).  Steps come from plan folders (``kbtool plan
+--out``) or from a scenario, planned here step by step; with ``with_vision``
+each step marked ``with_vision`` first renders the robot's cameras in the
+simulation, writes them as an image set and plans through the same
+recognition ``kbtool plan --images`` uses (the camera pose is the simulated
+one).  Every step is judged by :func:`kbtool.simulation.verdict.judge_step`.
+"""
+
+from __future__ import annotations
+
+import tempfile
+import time
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from kbtool.errors import InputFileError, KbError, UsageError
+from kbtool.io.atomic_write import write_text_atomic
+from kbtool.io.json_file import dumps_json
+from kbtool.knowledge.knowledge_base import KnowledgeBase, load_knowledge
+from kbtool.knowledge.robot_files import LoadedRobot
+from kbtool.knowledge.robot_loading import load_robot
+from kbtool.knowledge.schema.scenario import ScenarioStep
+from kbtool.planning.robot_model import RobotModel, load_robot_model
+from kbtool.render.set_writer import SetWriter
+from kbtool.sensors.bop import CameraInfo
+from kbtool.sensors.calibration import read_calibration
+from kbtool.simulation.pictures import Pictures
+from kbtool.simulation.sim_model import Simulation, build_simulation
+from kbtool.simulation.simulator import StepRecord, simulate_step
+from kbtool.simulation.step_plan import StepPlan, step_plan
+from kbtool.simulation.verdict import Check, judge_step
+from kbtool.simulation.video import VideoWriter
+from kbtool.tasks.plan import PlanRequest, plan
+from kbtool.tasks.scenario import read_scenario
+from kbtool.viewer.plan_files import read_plan, read_plan_json
+
+
+@dataclass
+class SimulateRequest:
+    """What to simulate.
+
+    Attributes:
+        robot: the robot profile.
+        kb: the knowledge folder.
+        plans: a plan folder, or a folder of step folders (``plan --scenario --out``).
+        scenario: a scenario file, planned step by step here (instead of ``plans``).
+        with_vision: recognise through the simulated cameras before each with_vision step.
+        out: folder for simulation.json, videos, camera images and the plans made.
+        video: write a video per step (needs ``out``).
+        seed: recognition seed.
+    """
+
+    robot: Path
+    kb: Path
+    plans: Path | None = None
+    scenario: Path | None = None
+    with_vision: bool = False
+    out: Path | None = None
+    video: bool = True
+    seed: int = 0
+
+
+@dataclass
+class StepOutcome:
+    """One step: its checks, or why it could not be simulated.
+
+    Attributes:
+        name: the step.
+        checks: every measure's check (empty if not simulated).
+        record: what the simulation measured.
+        error: why the step was not simulated (planning failed, the robot fell before).
+        recognised: instance -> how far vision put it from its simulated pose [m].
+        video: the step's video file.
+        plan_dir: the plan that was simulated.
+    """
+
+    name: str
+    checks: list[Check] = field(default_factory=list)
+    record: StepRecord | None = None
+    error: str | None = None
+    recognised: dict[str, float] = field(default_factory=dict)
+    video: Path | None = None
+    plan_dir: Path | None = None
+
+    @property
+    def ok(self) -> bool:
+        """Whether the step ran and every check held."""
+        return self.error is None and bool(self.checks) and all(c.ok for c in self.checks)
+
+    @property
+    def reasons(self) -> list[str]:
+        """Why the step failed: the error, or each failed check's reason."""
+        if self.error is not None:
+            return [self.error]
+        return [f"{c.name}: {c.reason}" for c in self.checks if not c.ok]
+
+
+@dataclass
+class SimulationReport:
+    """Every step's outcome, and the cost.
+
+    Attributes:
+        robot: the robot's name.
+        steps: in order.
+        simulated_seconds: simulated time [s].
+        physics_seconds: wall time of the physics and measures [s].
+        files: the files written.
+    """
+
+    robot: str
+    steps: list[StepOutcome] = field(default_factory=list)
+    simulated_seconds: float = 0.0
+    physics_seconds: float = 0.0
+    files: list[Path] = field(default_factory=list)
+
+    @property
+    def ok(self) -> bool:
+        """Whether every step succeeded."""
+        return bool(self.steps) and all(s.ok for s in self.steps)
+
+
+def plan_folders(path: Path) -> list[Path]:
+    """The plan folders under ``path``: itself, or its sub-folders with a plan.json, sorted.
+
+    Raises:
+        InputFileError: no plan.json there.
+    """
+    if (path / "plan.json").is_file():
+        return [path]
+    found = sorted(p for p in path.iterdir() if (p / "plan.json").is_file()) if path.is_dir() else []
+    if not found:
+        raise InputFileError(
+            "no plan.json here or in its sub-folders",
+            path=path,
+            hint="give the --out folder of kbtool plan (or of kbtool plan --scenario)",
+        )
+    return found
+
+
+def _opening(kb: KnowledgeBase, target: str) -> float:
+    """Radius of a container's opening [m]: half its narrower horizontal extent."""
+    lo, hi = kb.geometry(target).bounds()
+    return float(0.5 * min(hi[0] - lo[0], hi[1] - lo[1]))
+
+
+def _step(sim: Simulation, kb: KnowledgeBase, name: str, folder: Path) -> StepPlan:
+    files = read_plan(folder)
+    data = read_plan_json(folder / "plan.json")
+    free = {n for n, b in sim.scene.items() if b.kind == "free"}
+    frame = None
+    target = data.get("target")
+    if data.get("motion") == "pour" and isinstance(target, str):
+        k = kb.instance(files.instance).knowledge
+        motion = next((mo for mo in (k.manipulate.motions if k.manipulate else []) if mo.name == "pour"), None)
+        frame = motion.target.frame if motion is not None and motion.target is not None else None
+    starts = {n: sim.instance_pose(n) for n in free}
+    return step_plan(name, data, files.joint_names, files.times, files.q, free, starts, frame)
+
+
+def _camera_set(sim: Simulation, pictures: Pictures, robot: LoadedRobot, out: Path) -> Path:
+    """Render the robot's cameras now and write them as an image set in ``out``."""
+    cams = robot.profile.cameras
+    if not cams:
+        raise UsageError(
+            f"robot '{robot.profile.name}' has no cameras for --with-vision", path=robot.path
+        )
+    cals = [read_calibration(robot.calibration_path(c.name)) for c in cams[:2]]
+    images = [pictures.camera(c.name, cal.width, cal.height) for c, cal in zip(cams, cals, strict=False)]
+    layout = "stereo" if len(cams) >= 2 else "rgbd"
+    writer = SetWriter(out, layout, overwrite=True)
+    try:
+        writer.calibrations(cals[0], cals[1] if layout == "stereo" else None)
+        left = images[0]
+        info = CameraInfo(
+            np.asarray(cals[0].K), 0.1 if layout == "rgbd" else None, np.linalg.inv(left.T_world_cam)
+        )
+        writer.frame(
+            1,
+            left.bgr,
+            images[1].bgr if layout == "stereo" else None,
+            left.depth if layout == "rgbd" else None,
+            info,
+            [],
+            [],
+        )
+        return writer.finish({"tool": "kbtool simulate", "robot": robot.profile.name})
+    except BaseException:
+        writer.abort()
+        raise
+
+
+def _run(
+    sim: Simulation,
+    kb: KnowledgeBase,
+    step: StepPlan,
+    outcome: StepOutcome,
+    pictures: Pictures | None,
+    stem: Path | None,
+    first: bool,
+) -> None:
+    if first:
+        sim.set_configuration(step.joint_names, step.q[0])
+    writer = VideoWriter(stem, 10.0) if pictures is not None and stem is not None else None
+
+    def frame(s: Simulation, t: float) -> None:
+        assert pictures is not None and writer is not None
+        writer.add(pictures.overview())
+
+    rec = simulate_step(sim, step, kb, on_frame=frame if writer is not None else None)
+    outcome.record = rec
+    opening = _opening(kb, step.pour.target) if step.pour is not None else 0.0
+    outcome.checks = judge_step(rec, step, opening)
+    if writer is not None:
+        outcome.video = writer.close()
+
+
+def _planned_step(
+    kb: KnowledgeBase, rm: RobotModel, step: ScenarioStep, images: Path | None,
+    joints: dict[str, dict[str, float]], folder: Path, seed: int,
+) -> tuple[KnowledgeBase, Any]:
+    request = PlanRequest(
+        step.object, step.motion, spot=step.spot, hand=step.hand, hold=step.hold,
+        bring=step.bring, place=step.place, images=images, target=step.target, seed=seed,
+    )
+    done = plan(kb, rm, request, out=folder, pictures=False, articulation=joints)
+    for name, seen in done.seen.items():
+        kb = kb.with_pose(name, seen.T_world_object)
+    return kb, done
+
+
+def simulate(
+    request: SimulateRequest, progress: Callable[[int, int], None] | None = None
+) -> SimulationReport:
+    """Simulate plan folders or a scenario's steps, one after the other, and judge each.
+
+    Raises:
+        UsageError: neither or both of plans and scenario; --with-vision without
+            a scenario; a scenario for another environment.
+        MissingExtraError: MuJoCo is not installed.
+        InputFileError: a plan folder is unreadable.
+    """
+    if (request.plans is None) == (request.scenario is None):
+        raise UsageError("give a PLAN_DIR or --scenario FILE (one of them)")
+    if request.with_vision and request.scenario is None:
+        raise UsageError(
+            "--with-vision plans from what the cameras see: it needs --scenario",
+            hint="kbtool simulate --scenario FILE --with-vision",
+        )
+    kb = load_knowledge(request.kb)
+    robot = load_robot(request.robot)
+    report = SimulationReport(robot.profile.name)
+    out = request.out
+    with tempfile.TemporaryDirectory(prefix="kbtool-sim-") as tmp:
+        sim = build_simulation(kb, robot, Path(tmp))
+        wanted = request.with_vision or (out is not None and request.video)
+        pictures = Pictures(sim) if wanted else None
+        try:
+            if request.plans is not None:
+                folders = plan_folders(request.plans)
+                for i, folder in enumerate(folders):
+                    outcome = StepOutcome(folder.name, plan_dir=folder)
+                    report.steps.append(outcome)
+                    if any(s.record is not None and s.record.fell for s in report.steps[:-1]):
+                        outcome.error = "not simulated: the robot fell in a step before"
+                        continue
+                    step = _step(sim, kb, folder.name, folder)
+                    stem = out / folder.name / "simulation" if out and request.video else None
+                    _run(sim, kb, step, outcome, pictures if stem else None, stem, i == 0)
+                    if progress:
+                        progress(i + 1, len(folders))
+            else:
+                assert request.scenario is not None
+                _scenario(sim, kb, robot, request, report, pictures, Path(tmp), progress)
+        finally:
+            if pictures is not None:
+                pictures.close()
+    for s in report.steps:
+        if s.record is not None:
+            report.simulated_seconds += s.record.t_end
+            report.physics_seconds += s.record.wall_seconds
+    if out is not None:
+        js = out / "simulation.json"
+        out.mkdir(parents=True, exist_ok=True)
+        write_text_atomic(js, dumps_json(simulation_json(report), indent=1, path=js))
+        report.files.append(js)
+        report.files += [s.video for s in report.steps if s.video is not None]
+    return report
+
+
+def _scenario(
+    sim: Simulation, kb: KnowledgeBase, robot: LoadedRobot, request: SimulateRequest,
+    report: SimulationReport, pictures: Pictures | None, tmp: Path,
+    progress: Callable[[int, int], None] | None,
+) -> None:
+    assert request.scenario is not None
+    sc = read_scenario(request.scenario)
+    if sc.environment != kb.environment.name:
+        raise UsageError(
+            f"scenario '{sc.name}' is for environment '{sc.environment}', not "
+            f"'{kb.environment.name}'",
+            hint="give the knowledge the scenario was written for (--kb)",
+        )
+    rm = load_robot_model(robot)
+    joints: dict[str, dict[str, float]] = {}
+    base = request.out if request.out is not None else tmp
+    for i, st in enumerate(sc.steps):
+        name = f"{i + 1:02d}_{st.name}"
+        outcome = StepOutcome(st.name, plan_dir=base / name)
+        report.steps.append(outcome)
+        if i and any(s.record is not None and s.record.fell for s in report.steps[:-1]):
+            outcome.error = "not simulated: the robot fell in a step before"
+            continue
+        images = None
+        if request.with_vision and st.with_vision:
+            assert pictures is not None
+            images = _camera_set(sim, pictures, robot, base / name / "camera")
+        try:
+            kb_seen, done = _planned_step(kb, rm, st, images, joints, base / name, request.seed)
+        except KbError as e:
+            outcome.error = f"not planned: {e.format()}"
+            continue
+        for n, seen in done.seen.items():
+            if n in sim.scene and sim.scene[n].body is not None:
+                outcome.recognised[n] = float(
+                    np.linalg.norm(seen.T_world_object[:3, 3] - sim.instance_pose(n)[:3, 3])
+                )
+        step = _step(sim, kb_seen, st.name, base / name)
+        stem = base / name / "simulation" if request.out is not None and request.video else None
+        _run(sim, kb_seen, step, outcome, pictures if stem else None, stem, i == 0)
+        p = done.plan
+        kb = kb_seen
+        last = p.keys[-1].T_world_object
+        if last is not None and kb.instance(st.object).mobility == "movable":
+            kb = kb.with_pose(st.object, last)  # the planner believes its plan, as the robot does
+        if p.object_joints:
+            joints[st.object] = dict(p.object_joints)
+        if progress:
+            progress(i + 1, len(sc.steps))
+
+
+def _check_json(c: Check) -> dict[str, Any]:
+    def num(v: float) -> float | None:
+        return float(v) if np.isfinite(v) else None
+
+    return {"name": c.name, "ok": bool(c.ok), "value": num(c.value), "limit": num(c.limit), "unit": c.unit, "reason": c.reason}
+
+
+def simulation_json(report: SimulationReport) -> dict[str, Any]:
+    """The report as JSON-ready data: per step its checks and its samples."""
+    steps = []
+    for s in report.steps:
+        rec = s.record
+        samples = []
+        for x in rec.samples if rec else []:
+            samples.append(
+                {
+                    "t": x.t,
+                    "base_tilt_deg": float(np.degrees(x.base_tilt)),
+                    "planned_tilt_deg": float(np.degrees(x.planned_tilt)),
+                    "base_error_m": x.base_error,
+                    "com_margin_m": x.com_margin if np.isfinite(x.com_margin) else None,
+                    "foot_slip_m": x.foot_slip,
+                    "penetration_m": x.penetration,
+                    "penetration_bodies": list(x.penetration_bodies),
+                    "torque_ratio": x.torque_ratio,
+                    "torque_joint": x.torque_joint,
+                    "tracking_error": x.tracking_error,
+                    "held": {k: {"shift_m": a, "turn_deg": float(np.degrees(b))} for k, (a, b) in x.held.items()},
+                    "moved": {k: {"shift_m": a, "turn_deg": float(np.degrees(b))} for k, (a, b) in x.moved.items()},
+                    "joints": x.joints,
+                    "pour": None if x.pour is None else {"off_axis_m": x.pour[0], "height_m": x.pour[1], "tilt_deg": float(np.degrees(x.pour[2]))},
+                }
+            )
+        steps.append(
+            {
+                "step": s.name,
+                "ok": bool(s.ok),
+                "error": s.error,
+                "reasons": s.reasons,
+                "plan": str(s.plan_dir) if s.plan_dir else None,
+                "video": str(s.video) if s.video else None,
+                "recognised_error_m": s.recognised,
+                "fell": bool(rec.fell) if rec else None,
+                "grasps": rec.grasps if rec else {},
+                "simulated_s": rec.t_end if rec else 0.0,
+                "wall_s": rec.wall_seconds if rec else 0.0,
+                "checks": [_check_json(c) for c in s.checks],
+                "final_poses": {k: [[float(v) for v in row] for row in T] for k, T in (rec.end.items() if rec else [])},
+                "samples": samples,
+            }
+        )
+    return {
+        "tool": "kbtool simulate",
+        "robot": report.robot,
+        "ok": bool(report.ok),
+        "steps_ok": int(sum(s.ok for s in report.steps)),
+        "steps": steps,
+        "simulated_s": report.simulated_seconds,
+        "physics_wall_s": report.physics_seconds,
+    }
