@@ -14,6 +14,7 @@ not mapped: MuJoCo needs texture coordinates the knowledge does not carry).
 
 from __future__ import annotations
 
+import hashlib
 from collections.abc import Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -88,6 +89,10 @@ def _primitive(body: Any, shape: BoxShape | CylinderShape | SphereShape, **kw: A
         geom.size = [shape.radius, 0.0, 0.0]
 
 
+#: Convex parts already computed in this process: mesh digest -> parts.
+_PARTS: dict[str, list[tuple[np.ndarray, np.ndarray]]] = {}
+
+
 def convex_parts(mesh: Any, fixed: bool) -> list[tuple[np.ndarray, np.ndarray]]:
     """(vertices (V, 3), faces (F, 3)) of the convex pieces MuJoCo collides with.
 
@@ -99,6 +104,11 @@ def convex_parts(mesh: Any, fixed: bool) -> list[tuple[np.ndarray, np.ndarray]]:
     hull = mesh.convex_hull
     if not fixed or not mesh.is_volume or mesh.volume >= CONVEX_FILL * hull.volume:
         return [(np.asarray(mesh.vertices), np.asarray(mesh.faces))]
+    key = hashlib.sha1(
+        np.ascontiguousarray(mesh.vertices).tobytes() + np.ascontiguousarray(mesh.faces).tobytes()
+    ).hexdigest()
+    if key in _PARTS:
+        return _PARTS[key]
     parts = trimesh.decomposition.convex_decomposition(mesh, maxConvexHulls=MAX_PARTS)
     if isinstance(parts, dict):
         parts = [parts]
@@ -107,6 +117,7 @@ def convex_parts(mesh: Any, fixed: bool) -> list[tuple[np.ndarray, np.ndarray]]:
         v = np.asarray(p["vertices"], dtype=float)
         if len(v) >= 4 and np.linalg.matrix_rank(v - v.mean(axis=0), tol=1e-6) == 3:
             out.append((v, np.asarray(p["faces"])))  # flat slivers have no hull
+    _PARTS[key] = out
     return out
 
 
@@ -174,8 +185,12 @@ def add_scene(spec: Any, kb: KnowledgeBase, workdir: Path) -> dict[str, SceneBod
     floor.type = mujoco.mjtGeom.mjGEOM_PLANE
     floor.size = [20.0, 20.0, 0.1]
     floor.friction = [FLOOR_FRICTION, 0.005, 0.0001]
-    light = spec.worldbody.add_light(pos=[0.5, 0.0, 3.0], dir=[0.0, 0.0, -1.0])
-    light.castshadow = False
+    for xy in ([0.5, 1.0], [0.5, -1.0]):  # above the two counters
+        light = spec.worldbody.add_light(pos=[*xy, 3.0], dir=[0.0, 0.0, -1.0])
+        light.castshadow = False
+        light.diffuse = [0.5, 0.5, 0.5]
+    spec.visual.headlight.ambient = [0.35, 0.35, 0.35]
+    spec.visual.headlight.diffuse = [0.4, 0.4, 0.4]
     out: dict[str, SceneBody] = {}
     for name, entry in kb.instances.items():
         shape = entry.knowledge.shape

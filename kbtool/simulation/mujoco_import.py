@@ -1,7 +1,13 @@
-"""Importing MuJoCo on first use, with the extra to install when it is missing."""
+"""Importing MuJoCo on first use, with the extra to install when it is missing.
+
+Offscreen rendering needs an OpenGL platform: without a display (no
+``DISPLAY``) and with ``MUJOCO_GL`` unset, EGL is chosen before MuJoCo is first
+imported (``MUJOCO_GL=osmesa`` selects Mesa's software renderer instead).
+"""
 
 from __future__ import annotations
 
+import os
 from types import ModuleType
 
 from kbtool.errors import MissingExtraError
@@ -13,6 +19,8 @@ def import_mujoco() -> ModuleType:
     Raises:
         MissingExtraError: MuJoCo is not installed (the hint names the ``sim`` extra).
     """
+    if "MUJOCO_GL" not in os.environ and not os.environ.get("DISPLAY"):
+        os.environ["MUJOCO_GL"] = "egl"
     try:
         import mujoco
     except ImportError as e:

@@ -15,6 +15,7 @@ from typing import Any
 
 import numpy as np
 
+from kbtool.errors import KbError
 from kbtool.simulation.mjcf_robot import COLLISION_GROUP, R_OPTICAL_MJCAM
 from kbtool.simulation.mujoco_import import import_mujoco
 from kbtool.simulation.sim_model import Simulation
@@ -53,26 +54,36 @@ class Pictures:
     def _renderer(self, width: int, height: int) -> Any:
         mujoco = import_mujoco()
         if (width, height) not in self._renderers:
-            self._renderers[(width, height)] = mujoco.Renderer(self.sim.model, height, width)
+            try:
+                self._renderers[(width, height)] = mujoco.Renderer(self.sim.model, height, width)
+            except Exception as e:  # mujoco.FatalError, or GL library errors
+                raise KbError(
+                    f"cannot render offscreen: {e}",
+                    code="no-gl",
+                    hint="set MUJOCO_GL=egl (libegl1) or MUJOCO_GL=osmesa (libosmesa6), "
+                    "or run with --no-video",
+                ) from e
         return self._renderers[(width, height)]
 
     def overview(self) -> np.ndarray:
-        """(H, W, 3) uint8 RGB: the hands seen from the robot's front-left, 1.7 m away."""
+        """(H, W, 3) uint8 RGB: the hands seen over the robot's left shoulder, 1.5 m away."""
         sim = self.sim
         hands = [sim.data.xpos[sim.body_id(h.frame)] for h in sim.robot.profile.hands]
         base = sim.base_pose()
         yaw = float(np.degrees(np.arctan2(base[1, 0], base[0, 0])))
         self.free.lookat[:] = np.mean(hands, axis=0)
-        self.free.distance = 1.7
-        self.free.azimuth = yaw + 215.0  # in front of the robot, to its left, looking back
-        self.free.elevation = -25.0
+        self.free.distance = 1.5
+        self.free.azimuth = yaw - 50.0  # behind the robot's left shoulder, looking forward-right
+        self.free.elevation = -35.0
         r = self._renderer(*self.size)
         r.update_scene(sim.data, camera=self.free, scene_option=self.option)
         return np.asarray(r.render())
 
     def camera(self, name: str, width: int, height: int) -> CameraImage:
         """One of the robot's cameras (profile name), at the calibration's size."""
+        mujoco = import_mujoco()
         sim = self.sim
+        mujoco.mj_forward(sim.model, sim.data)  # camera poses of the current state
         cam = sim.model.camera(sim.cameras[name]).id
         r = self._renderer(width, height)
         r.update_scene(sim.data, camera=cam, scene_option=self.option)

@@ -235,11 +235,11 @@ def _joints(rec: StepRecord, step: StepPlan) -> list[Check]:
 
 def _pour(rec: StepRecord, step: StepPlan, opening: float) -> list[Check]:
     pour = step.pour
-    if pour is None:
+    if pour is None or rec.t_end < pour.t0:  # no pour planned, or the simulation ended before it
         return []
     window = [x.pour for x in rec.samples if x.pour is not None]
     if not window:
-        return [Check("pour", False, np.inf, opening, "cm", "the simulation never reached the pour")]
+        return [Check("pour", False, np.inf, opening, "cm", "no sample in the pouring window")]
     off = max(p[0] for p in window)
     low = min(p[1] for p in window)
     tilt = min(p[2] for p in window)

@@ -32,6 +32,7 @@ from kbtool.planning.robot_model import RobotModel, load_robot_model
 from kbtool.render.set_writer import SetWriter
 from kbtool.sensors.bop import CameraInfo
 from kbtool.sensors.calibration import read_calibration
+from kbtool.simulation.look import look_at
 from kbtool.simulation.pictures import Pictures
 from kbtool.simulation.sim_model import Simulation, build_simulation
 from kbtool.simulation.simulator import StepRecord, simulate_step
@@ -204,10 +205,7 @@ def _run(
     outcome: StepOutcome,
     pictures: Pictures | None,
     stem: Path | None,
-    first: bool,
 ) -> None:
-    if first:
-        sim.set_configuration(step.joint_names, step.q[0])
     writer = VideoWriter(stem, 10.0) if pictures is not None and stem is not None else None
 
     def frame(s: Simulation, t: float) -> None:
@@ -272,8 +270,10 @@ def simulate(
                         outcome.error = "not simulated: the robot fell in a step before"
                         continue
                     step = _step(sim, kb, folder.name, folder)
+                    if i == 0:  # the robot stands where the first plan starts
+                        sim.set_configuration(step.joint_names, step.q[0])
                     stem = out / folder.name / "simulation" if out and request.video else None
-                    _run(sim, kb, step, outcome, pictures if stem else None, stem, i == 0)
+                    _run(sim, kb, step, outcome, pictures if stem else None, stem)
                     if progress:
                         progress(i + 1, len(folders))
             else:
@@ -311,6 +311,7 @@ def _scenario(
     rm = load_robot_model(robot)
     joints: dict[str, dict[str, float]] = {}
     base = request.out if request.out is not None else tmp
+    started = False  # whether the robot is in the simulation yet
     for i, st in enumerate(sc.steps):
         name = f"{i + 1:02d}_{st.name}"
         outcome = StepOutcome(st.name, plan_dir=base / name)
@@ -318,12 +319,19 @@ def _scenario(
         if i and any(s.record is not None and s.record.fell for s in report.steps[:-1]):
             outcome.error = "not simulated: the robot fell in a step before"
             continue
-        images = None
-        if request.with_vision and st.with_vision:
-            assert pictures is not None
-            images = _camera_set(sim, pictures, robot, base / name / "camera")
         try:
-            kb_seen, done = _planned_step(kb, rm, st, images, joints, base / name, request.seed)
+            if not started:  # the robot stands where the first plan starts, then looks
+                kb_seen, done = _planned_step(kb, rm, st, None, joints, base / name, request.seed)
+                first = _step(sim, kb_seen, st.name, base / name)
+                sim.set_configuration(first.joint_names, first.q[0])
+            if request.with_vision and st.with_vision:
+                assert pictures is not None
+                look = [st.object, *(n for n in (st.target, st.hold) if n)]
+                look_at(sim, np.mean([kb.instance(n).T_world_object[:3, 3] for n in look], axis=0))
+                images = _camera_set(sim, pictures, robot, base / name / "camera")
+                kb_seen, done = _planned_step(kb, rm, st, images, joints, base / name, request.seed)
+            elif started:
+                kb_seen, done = _planned_step(kb, rm, st, None, joints, base / name, request.seed)
         except KbError as e:
             outcome.error = f"not planned: {e.format()}"
             continue
@@ -334,7 +342,8 @@ def _scenario(
                 )
         step = _step(sim, kb_seen, st.name, base / name)
         stem = base / name / "simulation" if request.out is not None and request.video else None
-        _run(sim, kb_seen, step, outcome, pictures if stem else None, stem, i == 0)
+        _run(sim, kb_seen, step, outcome, pictures if stem else None, stem)
+        started = True
         p = done.plan
         kb = kb_seen
         last = p.keys[-1].T_world_object

@@ -1,0 +1,172 @@
+"""kbtool.tasks.simulate: plans run in MuJoCo physics, and the faults they must show.
+
+Every plan here is a real kbhumanoid plan, cut to a few seconds and, for the
+failure modes, changed in its trajectory.csv: a hand 2 cm deeper in the cup,
+a hand that opens while it carries the cup, ankles that tip the robot over.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from kbtool.errors import UsageError
+from kbtool.knowledge.knowledge_base import load_knowledge
+from kbtool.knowledge.robot_loading import load_robot
+from kbtool.knowledge.schema.scenario import Placement
+from kbtool.planning.robot_model import load_robot_model
+from kbtool.tasks.plan import PlanRequest, plan
+from kbtool.tasks.simulate import SimulateRequest, simulate
+
+from .conftest import KITCHEN, ROBOTS
+
+os.environ.setdefault("MUJOCO_GL", "egl")  # before MuJoCo is imported
+pytest.importorskip("mujoco")
+pytestmark = pytest.mark.slow
+
+ROBOT = ROBOTS / "kbhumanoid.yaml"
+
+
+@pytest.fixture(scope="module")
+def plans(tmp_path_factory) -> dict[str, Path]:
+    """Two real plans: pick the cup up and put it down nearby; the pour (for standing)."""
+    kb = load_knowledge(KITCHEN)
+    rm = load_robot_model(load_robot(ROBOT))
+    root = tmp_path_factory.mktemp("plans")
+    place = Placement(surface="bar_counter/top", xy=[-0.15, -0.05])
+    plan(kb, rm, PlanRequest("cup", None, place=place), out=root / "place", pictures=False)
+    plan(kb, rm, PlanRequest("tea_bottle", "pour", hold="cup"), out=root / "pour", pictures=False)
+    return {"place": root / "place", "pour": root / "pour"}
+
+
+def cut(src: Path, dst: Path, t_end: float, change=None) -> Path:
+    """A copy of a plan up to ``t_end`` [s], its trajectory changed by ``change(header, t, q)``."""
+    dst.mkdir(parents=True)
+    lines = (src / "trajectory.csv").read_text().splitlines()
+    header = lines[0].split(",")
+    rows = np.array([[float(v) for v in line.split(",")] for line in lines[1:]])
+    rows = rows[rows[:, 0] <= t_end + 1e-9]
+    if change is not None:
+        change(header, rows[:, 0], rows[:, 1:])
+    text = [",".join(header)] + [",".join(f"{v:.6f}" for v in r) for r in rows]
+    (dst / "trajectory.csv").write_text("\n".join(text) + "\n")
+    data = json.loads((src / "plan.json").read_text())
+    data["keyframes"] = [k for k in data["keyframes"] if k["t"] <= t_end + 1e-9]
+    (dst / "plan.json").write_text(json.dumps(data))
+    return dst
+
+
+def run(folder: Path, out: Path | None = None):
+    return simulate(SimulateRequest(robot=ROBOT, kb=KITCHEN, plans=folder, out=out))
+
+
+def failed(report) -> dict[str, str]:
+    return {c.name: c.reason for c in report.steps[0].checks if not c.ok}
+
+
+def test_standing_still_the_robot_stays_up_on_its_own_feet(plans, tmp_path):
+    def still(header, t, q):
+        q[:] = q[0]
+
+    folder = cut(plans["pour"], tmp_path / "stand", 2.0, still)
+    folder_json = json.loads((folder / "plan.json").read_text())
+    assert [k["label"] for k in folder_json["keyframes"]][0] == "stand"
+    report = run(folder, tmp_path / "out")
+    step = report.steps[0]
+    assert step.ok, step.reasons
+    rec = step.record
+    assert not rec.fell and rec.t_end >= 2.0
+    assert len(rec.samples) >= 40  # 20 Hz over 2.5 s
+    assert max(s.base_tilt for s in rec.samples) < np.radians(2.0)
+    assert min(s.com_margin for s in rec.samples) > 0.03
+    data = json.loads((tmp_path / "out" / "simulation.json").read_text())
+    assert data["steps_ok"] == 1 and data["steps"][0]["samples"][0]["t"] == 0.0
+    assert {c["name"] for c in data["steps"][0]["checks"]} >= {
+        "upright",
+        "com_over_support",
+        "foot_slip",
+        "penetration",
+        "joint_torques",
+    }
+    assert step.video is not None and step.video.stat().st_size > 1000
+
+
+def hand_moved(folder: Path, distance: float):
+    """A trajectory change: the right hand ``distance`` [m] further along its final approach."""
+    import pinocchio as pin
+
+    rm = load_robot_model(load_robot(ROBOT))
+    model, data = rm.full, rm.full.createData()
+    hand = model.getFrameId("r_hand_link")
+    arm = [model.getJointId(n) for n in model.names if n.startswith(("r_shoulder", "r_elbow"))]
+    cols = [model.joints[j].idx_v for j in arm]
+    keys = {k["label"]: k["t"] for k in json.loads((folder / "plan.json").read_text())["keyframes"]}
+
+    def position(q):
+        pin.framesForwardKinematics(model, data, q)
+        return data.oMf[hand].translation.copy()
+
+    def change(header, t, q):
+        i0 = int(np.searchsorted(t, keys["reach:pregrasp"]))
+        i1 = int(np.searchsorted(t, keys["reach:grasp"]))
+        approach = position(q[i1]) - position(q[i0])
+        approach /= np.linalg.norm(approach)
+        for i in range(i0, len(t)):
+            goal = position(q[i]) + distance * min(1.0, (i - i0) / max(i1 - i0, 1)) * approach
+            for _ in range(3):
+                pin.computeJointJacobians(model, data, q[i])
+                J = pin.getFrameJacobian(model, data, hand, pin.LOCAL_WORLD_ALIGNED)[:3, cols]
+                dq = np.linalg.pinv(J) @ (goal - position(q[i]))
+                for c, d in zip(cols, dq, strict=True):
+                    q[i, c + 1] += d  # q has one more entry (the quaternion) than v
+
+    return change
+
+
+def test_a_hand_2_cm_too_deep_pushes_the_cup(plans, tmp_path):
+    report = run(cut(plans["place"], tmp_path / "deep", 3.0, hand_moved(plans["place"], 0.02)))
+    bad = failed(report)
+    assert not report.ok
+    pushed = "cup_still_before_grasp" in bad and "right hand" in bad["cup_still_before_grasp"]
+    inside = "penetration" in bad and "cup" in bad["penetration"]
+    assert pushed or inside, bad
+
+
+def test_a_hand_that_opens_drops_the_cup(plans, tmp_path):
+    # Today's kbhumanoid grasp pushes the cup away before it closes (the hand is planned
+    # inside it), so the cup is not held with or without this change; once grasps are
+    # contact-true this is the drop alone.
+    def let_go(header, t, q):
+        q[t >= 3.2, header.index("r_gripper") - 1] = 0.6  # open, while lifting it
+
+    report = run(cut(plans["place"], tmp_path / "drop", 4.5, let_go))
+    bad = failed(report)
+    assert "cup_held" in bad and "right hand" in bad["cup_held"], bad
+    held = [s.held["cup"][0] for s in report.steps[0].record.samples if "cup" in s.held]
+    assert max(held) > 0.02  # it did not follow the hand
+
+
+def test_a_plan_whose_com_leaves_the_feet_falls(plans, tmp_path):
+    def lean(header, t, q):
+        ramp = np.clip(t / 1.5, 0.0, 1.0) * 0.6
+        for name in ("l_ankle_pitch", "r_ankle_pitch"):
+            q[:, header.index(name) - 1] += ramp
+
+    report = run(cut(plans["pour"], tmp_path / "lean", 2.0, lean))
+    bad = failed(report)
+    assert "com_over_support" in bad and "upright" in bad, bad
+    assert report.steps[0].record.fell
+
+
+def test_vision_needs_a_scenario(plans):
+    with pytest.raises(UsageError, match="needs --scenario"):
+        simulate(SimulateRequest(robot=ROBOT, kb=KITCHEN, plans=plans["pour"], with_vision=True))
+
+
+def test_plans_or_a_scenario_not_both(plans):
+    with pytest.raises(UsageError, match="one of them"):
+        simulate(SimulateRequest(robot=ROBOT, kb=KITCHEN))
