@@ -100,7 +100,7 @@ class Simulation:
 def _add_welds(spec: Any, robot: LoadedRobot, scene: dict[str, SceneBody]) -> list[tuple[str, str]]:
     """An inactive weld between each fingerless hand and each free object; their keys."""
     mujoco = import_mujoco()
-    keys = []
+    keys: list[tuple[str, str]] = []
     for hand in robot.profile.hands:
         if hand.gripper is not None:
             continue  # fingers close by contact
@@ -147,9 +147,7 @@ def build_simulation(kb: KnowledgeBase, robot: LoadedRobot, workdir: Path) -> Si
     qadr = np.array([model.joint(n).qposadr[0] for n in names], dtype=int)
     dadr = np.array([model.joint(n).dofadr[0] for n in names], dtype=int)
     root = model.body(robot.profile.base_link).id
-    bodies = frozenset(
-        b for b in range(model.nbody) if b == root or _descends(model, b, root)
-    )
+    bodies = frozenset(b for b in range(model.nbody) if b == root or _descends(model, b, root))
     for frame in [*(f.frame for f in robot.profile.feet), *(h.frame for h in robot.profile.hands)]:
         if mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, frame) < 0:
             raise KnowledgeError(f"frame '{frame}' is not a link of the URDF", path=robot.path)

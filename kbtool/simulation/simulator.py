@@ -99,14 +99,12 @@ class _Tracker:
     def __init__(self, sim: Simulation, step: StepPlan, kb: KnowledgeBase) -> None:
         self.sim, self.step = sim, step
         m = sim.model
-        self.soles = {
-            f.name: int(m.body(f.frame).id) for f in sim.robot.profile.feet
-        }
-        self.foot_bodies = {
-            name: {b, int(m.body_parentid[b])} for name, b in self.soles.items()
-        }
+        self.soles = {f.name: int(m.body(f.frame).id) for f in sim.robot.profile.feet}
+        self.foot_bodies = {name: {b, int(m.body_parentid[b])} for name, b in self.soles.items()}
         self.anchor: dict[str, np.ndarray] = {}
-        self.hands = {h.name: int(m.body(h.frame).id) for h in sim.robot.profile.hands}
+        self.hands: dict[str, int] = {
+            h.name: int(m.body(h.frame).id) for h in sim.robot.profile.hands
+        }
         self.free = [n for n, b in sim.scene.items() if b.kind == "free"]
         self.start = {n: sim.instance_pose(n) for n in self.free}
         self.reference: dict[str, np.ndarray] = {}

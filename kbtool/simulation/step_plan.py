@@ -120,7 +120,7 @@ def step_plan(
 
     Args:
         name: the step's name.
-        data: the plan's ``plan.json`` data (as :func:`kbtool.viewer.plan_files.read_plan_json` checks it).
+        data: the plan's ``plan.json`` data (as the viewer's plan reader checks it).
         joint_names: the trajectory's joint columns.
         times: (T,) [s].
         q: (T, 7 + J) configurations.

@@ -109,7 +109,11 @@ def _upright(rec: StepRecord) -> list[Check]:
 def _penetration(rec: StepRecord) -> Check:
     worst = max(rec.samples, key=lambda x: x.penetration, default=None)
     depth = worst.penetration if worst else 0.0
-    where = f" ({worst.penetration_bodies[0]} in {worst.penetration_bodies[1]} at t = {worst.t:.2f} s)" if worst and depth > 0 else ""
+    where = (
+        f" ({worst.penetration_bodies[0]} in {worst.penetration_bodies[1]} at t = {worst.t:.2f} s)"
+        if worst and depth > 0
+        else ""
+    )
     return Check(
         "penetration",
         depth <= MAX_PENETRATION,
@@ -140,7 +144,9 @@ def _torques(rec: StepRecord) -> Check:
 def _grasps(rec: StepRecord, step: StepPlan) -> list[Check]:
     out = []
     for g in step.grasps:
-        before = [x.moved[g.instance] for x in rec.samples if g.instance in x.moved and x.t < g.t_close]
+        before = [
+            x.moved[g.instance] for x in rec.samples if g.instance in x.moved and x.t < g.t_close
+        ]
         if before:
             shift = max(d for d, _ in before)
             turn = max(a for _, a in before)

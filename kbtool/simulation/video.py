@@ -38,11 +38,27 @@ class VideoWriter:
         if self.ffmpeg:
             if self._proc is None:
                 h, w = rgb.shape[:2]
-                self._proc = subprocess.Popen(  # noqa: S603 - fixed argument list
+                self._proc = subprocess.Popen(
                     [
-                        self.ffmpeg, "-loglevel", "error", "-y", "-f", "rawvideo",
-                        "-pix_fmt", "rgb24", "-s", f"{w}x{h}", "-r", f"{self.fps:g}", "-i", "-",
-                        "-pix_fmt", "yuv420p", "-vcodec", "libx264", str(self.path),
+                        self.ffmpeg,
+                        "-loglevel",
+                        "error",
+                        "-y",
+                        "-f",
+                        "rawvideo",
+                        "-pix_fmt",
+                        "rgb24",
+                        "-s",
+                        f"{w}x{h}",
+                        "-r",
+                        f"{self.fps:g}",
+                        "-i",
+                        "-",
+                        "-pix_fmt",
+                        "yuv420p",
+                        "-vcodec",
+                        "libx264",
+                        str(self.path),
                     ],
                     stdin=subprocess.PIPE,
                 )

@@ -13,7 +13,6 @@ one).  Every step is judged by :func:`kbtool.simulation.verdict.judge_step`.
 from __future__ import annotations
 
 import tempfile
-import time
 from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -34,6 +33,7 @@ from kbtool.sensors.bop import CameraInfo
 from kbtool.sensors.calibration import read_calibration
 from kbtool.simulation.look import look_at
 from kbtool.simulation.pictures import Pictures
+from kbtool.simulation.record_json import check_json, sample_json
 from kbtool.simulation.sim_model import Simulation, build_simulation
 from kbtool.simulation.simulator import StepRecord, simulate_step
 from kbtool.simulation.step_plan import StepPlan, step_plan
@@ -136,7 +136,9 @@ def plan_folders(path: Path) -> list[Path]:
     """
     if (path / "plan.json").is_file():
         return [path]
-    found = sorted(p for p in path.iterdir() if (p / "plan.json").is_file()) if path.is_dir() else []
+    found = (
+        sorted(p for p in path.iterdir() if (p / "plan.json").is_file()) if path.is_dir() else []
+    )
     if not found:
         raise InputFileError(
             "no plan.json here or in its sub-folders",
@@ -160,7 +162,9 @@ def _step(sim: Simulation, kb: KnowledgeBase, name: str, folder: Path) -> StepPl
     target = data.get("target")
     if data.get("motion") == "pour" and isinstance(target, str):
         k = kb.instance(files.instance).knowledge
-        motion = next((mo for mo in (k.manipulate.motions if k.manipulate else []) if mo.name == "pour"), None)
+        motion = next(
+            (mo for mo in (k.manipulate.motions if k.manipulate else []) if mo.name == "pour"), None
+        )
         frame = motion.target.frame if motion is not None and motion.target is not None else None
     starts = {n: sim.instance_pose(n) for n in free}
     return step_plan(name, data, files.joint_names, files.times, files.q, free, starts, frame)
@@ -174,14 +178,18 @@ def _camera_set(sim: Simulation, pictures: Pictures, robot: LoadedRobot, out: Pa
             f"robot '{robot.profile.name}' has no cameras for --with-vision", path=robot.path
         )
     cals = [read_calibration(robot.calibration_path(c.name)) for c in cams[:2]]
-    images = [pictures.camera(c.name, cal.width, cal.height) for c, cal in zip(cams, cals, strict=False)]
+    images = [
+        pictures.camera(c.name, cal.width, cal.height) for c, cal in zip(cams, cals, strict=False)
+    ]
     layout = "stereo" if len(cams) >= 2 else "rgbd"
     writer = SetWriter(out, layout, overwrite=True)
     try:
         writer.calibrations(cals[0], cals[1] if layout == "stereo" else None)
         left = images[0]
         info = CameraInfo(
-            np.asarray(cals[0].K), 0.1 if layout == "rgbd" else None, np.linalg.inv(left.T_world_cam)
+            np.asarray(cals[0].K),
+            0.1 if layout == "rgbd" else None,
+            np.linalg.inv(left.T_world_cam),
         )
         writer.frame(
             1,
@@ -221,12 +229,25 @@ def _run(
 
 
 def _planned_step(
-    kb: KnowledgeBase, rm: RobotModel, step: ScenarioStep, images: Path | None,
-    joints: dict[str, dict[str, float]], folder: Path, seed: int,
+    kb: KnowledgeBase,
+    rm: RobotModel,
+    step: ScenarioStep,
+    images: Path | None,
+    joints: dict[str, dict[str, float]],
+    folder: Path,
+    seed: int,
 ) -> tuple[KnowledgeBase, Any]:
     request = PlanRequest(
-        step.object, step.motion, spot=step.spot, hand=step.hand, hold=step.hold,
-        bring=step.bring, place=step.place, images=images, target=step.target, seed=seed,
+        step.object,
+        step.motion,
+        spot=step.spot,
+        hand=step.hand,
+        hold=step.hold,
+        bring=step.bring,
+        place=step.place,
+        images=images,
+        target=step.target,
+        seed=seed,
     )
     done = plan(kb, rm, request, out=folder, pictures=False, articulation=joints)
     for name, seen in done.seen.items():
@@ -296,8 +317,13 @@ def simulate(
 
 
 def _scenario(
-    sim: Simulation, kb: KnowledgeBase, robot: LoadedRobot, request: SimulateRequest,
-    report: SimulationReport, pictures: Pictures | None, tmp: Path,
+    sim: Simulation,
+    kb: KnowledgeBase,
+    robot: LoadedRobot,
+    request: SimulateRequest,
+    report: SimulationReport,
+    pictures: Pictures | None,
+    tmp: Path,
     progress: Callable[[int, int], None] | None,
 ) -> None:
     assert request.scenario is not None
@@ -355,39 +381,12 @@ def _scenario(
             progress(i + 1, len(sc.steps))
 
 
-def _check_json(c: Check) -> dict[str, Any]:
-    def num(v: float) -> float | None:
-        return float(v) if np.isfinite(v) else None
-
-    return {"name": c.name, "ok": bool(c.ok), "value": num(c.value), "limit": num(c.limit), "unit": c.unit, "reason": c.reason}
-
-
 def simulation_json(report: SimulationReport) -> dict[str, Any]:
     """The report as JSON-ready data: per step its checks and its samples."""
     steps = []
     for s in report.steps:
         rec = s.record
-        samples = []
-        for x in rec.samples if rec else []:
-            samples.append(
-                {
-                    "t": x.t,
-                    "base_tilt_deg": float(np.degrees(x.base_tilt)),
-                    "planned_tilt_deg": float(np.degrees(x.planned_tilt)),
-                    "base_error_m": x.base_error,
-                    "com_margin_m": x.com_margin if np.isfinite(x.com_margin) else None,
-                    "foot_slip_m": x.foot_slip,
-                    "penetration_m": x.penetration,
-                    "penetration_bodies": list(x.penetration_bodies),
-                    "torque_ratio": x.torque_ratio,
-                    "torque_joint": x.torque_joint,
-                    "tracking_error": x.tracking_error,
-                    "held": {k: {"shift_m": a, "turn_deg": float(np.degrees(b))} for k, (a, b) in x.held.items()},
-                    "moved": {k: {"shift_m": a, "turn_deg": float(np.degrees(b))} for k, (a, b) in x.moved.items()},
-                    "joints": x.joints,
-                    "pour": None if x.pour is None else {"off_axis_m": x.pour[0], "height_m": x.pour[1], "tilt_deg": float(np.degrees(x.pour[2]))},
-                }
-            )
+        samples = [sample_json(x) for x in rec.samples] if rec else []
         steps.append(
             {
                 "step": s.name,
@@ -401,8 +400,11 @@ def simulation_json(report: SimulationReport) -> dict[str, Any]:
                 "grasps": rec.grasps if rec else {},
                 "simulated_s": rec.t_end if rec else 0.0,
                 "wall_s": rec.wall_seconds if rec else 0.0,
-                "checks": [_check_json(c) for c in s.checks],
-                "final_poses": {k: [[float(v) for v in row] for row in T] for k, T in (rec.end.items() if rec else [])},
+                "checks": [check_json(c) for c in s.checks],
+                "final_poses": {
+                    k: [[float(v) for v in row] for row in T]
+                    for k, T in (rec.end.items() if rec else [])
+                },
                 "samples": samples,
             }
         )

@@ -237,9 +237,7 @@ class ObjectKnowledge(StrictModel):
     )
     friction: Annotated[float, Field(gt=0.0, le=5.0, allow_inf_nan=False)] | None = Field(
         default=None,
-        description=(
-            f"Sliding friction coefficient of the surface; default {DEFAULT_FRICTION:g}."
-        ),
+        description=(f"Sliding friction coefficient of the surface; default {DEFAULT_FRICTION:g}."),
     )
     solid: bool = Field(
         default=True,

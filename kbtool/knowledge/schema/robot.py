@@ -127,7 +127,7 @@ class Walking(StrictModel):
     )
 
 
-#: Default servo stiffness per newton-metre of a joint's URDF effort limit [1/rad]: kp = 20 * effort.
+#: Default servo stiffness per N m of a joint's URDF effort limit [1/rad]: kp = 20 * effort.
 DEFAULT_KP_PER_EFFORT = 20.0
 #: Default servo damping time [s]: kd = 0.05 * kp.
 DEFAULT_KD_TIME = 0.05
