@@ -67,6 +67,14 @@ def _rgba(entry: InstanceEntry) -> list[float]:
     return [*(float(c) for c in entry.knowledge.appearance.color), 1.0]
 
 
+def _material(spec: Any, name: str, rgba: list[float]) -> None:
+    """A matt material of the object's colour (plastic and ceramic, not polished metal)."""
+    mat = spec.add_material(name=f"mat/{name}")
+    mat.rgba = rgba
+    mat.specular = 0.1
+    mat.shininess = 0.1
+
+
 def _add_mesh(spec: Any, name: str, vertices: np.ndarray, faces: np.ndarray) -> str:
     mesh = spec.add_mesh(name=name)
     mesh.uservert = [float(v) for v in np.asarray(vertices, dtype=float).reshape(-1)]
@@ -131,7 +139,9 @@ def _mesh_geoms(spec: Any, body: Any, name: str, mesh: Any, fixed: bool, **kw: A
         if len(parts) > 1:
             geom.group = COLLISION_GROUP
     if len(parts) > 1:  # the exact mesh for pictures
-        geom = body.add_geom(contype=0, conaffinity=0, group=VISUAL_GROUP, rgba=kw["rgba"])
+        geom = body.add_geom(
+            contype=0, conaffinity=0, group=VISUAL_GROUP, rgba=kw["rgba"], material=kw["material"]
+        )
         geom.type = mujoco.mjtGeom.mjGEOM_MESH
         geom.meshname = _add_mesh(spec, f"{name}/visual", mesh.vertices, mesh.faces)
 
@@ -159,8 +169,10 @@ def _urdf_object(spec: Any, kb: KnowledgeBase, entry: InstanceEntry, workdir: Pa
     xml, _ = urdf_for_mujoco(path, lambda uri: path.parent / uri, workdir)
     child = mujoco.MjSpec.from_string(xml)
     friction = entry.knowledge.friction or DEFAULT_FRICTION
+    _material(child, entry.name, _rgba(entry))
     for geom in child.geoms:
         geom.rgba = _rgba(entry)
+        geom.material = f"mat/{entry.name}"
         geom.friction = [friction, 0.005, 0.0001]
         if not (geom.contype or geom.conaffinity):
             geom.group = VISUAL_GROUP
@@ -185,12 +197,15 @@ def add_scene(spec: Any, kb: KnowledgeBase, workdir: Path) -> dict[str, SceneBod
     floor.type = mujoco.mjtGeom.mjGEOM_PLANE
     floor.size = [20.0, 20.0, 0.1]
     floor.friction = [FLOOR_FRICTION, 0.005, 0.0001]
-    for xy in ([0.5, 1.0], [0.5, -1.0]):  # above the two counters
-        light = spec.worldbody.add_light(pos=[*xy, 3.0], dir=[0.0, 0.0, -1.0])
+    for xy in ([0.5, 1.0], [0.5, -1.0]):  # white room light above the two counters
+        light = spec.worldbody.add_light(pos=[*xy, 2.6], dir=[0.1, 0.0, -1.0])
         light.castshadow = False
-        light.diffuse = [0.5, 0.5, 0.5]
-    spec.visual.headlight.ambient = [0.35, 0.35, 0.35]
-    spec.visual.headlight.diffuse = [0.4, 0.4, 0.4]
+        light.diffuse = [0.6, 0.6, 0.6]
+        light.ambient = [0.15, 0.15, 0.15]
+        light.specular = [0.1, 0.1, 0.1]
+    spec.visual.headlight.ambient = [0.2, 0.2, 0.2]
+    spec.visual.headlight.diffuse = [0.25, 0.25, 0.25]
+    spec.visual.headlight.specular = [0.0, 0.0, 0.0]
     out: dict[str, SceneBody] = {}
     for name, entry in kb.instances.items():
         shape = entry.knowledge.shape
@@ -198,12 +213,17 @@ def add_scene(spec: Any, kb: KnowledgeBase, workdir: Path) -> dict[str, SceneBod
             out[name] = _urdf_object(spec, kb, entry, workdir)
             continue
         rgba = _rgba(entry)
+        _material(spec, name, rgba)
         friction = entry.knowledge.friction or DEFAULT_FRICTION
         solid = entry.knowledge.solid
         movable = entry.mobility == "movable" and solid
         body = spec.worldbody.add_body(name=f"obj/{name}")
         _pose(body, entry.T_world_object)
-        kw: dict[str, Any] = {"rgba": rgba, "friction": [friction, 0.005, 0.0001]}
+        kw: dict[str, Any] = {
+            "rgba": rgba,
+            "material": f"mat/{name}",
+            "friction": [friction, 0.005, 0.0001],
+        }
         if not solid:
             kw.update(contype=0, conaffinity=0, group=VISUAL_GROUP)
         mass = 0.0
