@@ -21,6 +21,8 @@ def import_mujoco() -> ModuleType:
     """
     if "MUJOCO_GL" not in os.environ and not os.environ.get("DISPLAY"):
         os.environ["MUJOCO_GL"] = "egl"
+    if os.environ.get("MUJOCO_GL") == "osmesa":
+        os.environ.setdefault("PYOPENGL_PLATFORM", "osmesa")  # PyOpenGL must agree
     try:
         import mujoco
     except ImportError as e:
