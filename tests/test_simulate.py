@@ -21,6 +21,7 @@ from kbtool.knowledge.schema.scenario import Placement
 from kbtool.planning.robot_model import load_robot_model
 from kbtool.tasks.plan import PlanRequest, plan
 from kbtool.tasks.simulate import SimulateRequest, simulate
+from kbtool.viewer.plan_files import read_plan
 
 from .conftest import KITCHEN, ROBOTS
 
@@ -93,6 +94,9 @@ def test_standing_still_the_robot_stays_up_on_its_own_feet(plans, tmp_path):
         "joint_torques",
     }
     assert step.video is not None and step.video.stat().st_size > 1000
+    replay = read_plan(step.replay)  # kbtool view --plan replays what the simulation did
+    assert len(replay.times) == len(rec.samples)
+    assert np.allclose(replay.q[0, :3], rec.q[0][:3], atol=1e-6)
 
 
 def hand_moved(folder: Path, distance: float):

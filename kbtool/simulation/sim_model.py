@@ -92,6 +92,16 @@ class Simulation:
                 self.data.ctrl[i] = value
         mujoco.mj_forward(self.model, self.data)
 
+    def configuration(self, names: list[str]) -> np.ndarray:
+        """(7 + J,) the robot's configuration now, planner order (joints named ``names``)."""
+        adr = int(self.model.joint(FREE_JOINT).qposadr[0])
+        w, x, y, z = self.data.qpos[adr + 3 : adr + 7]
+        index = {s.joint: i for i, s in enumerate(self.servos)}
+        joints = [
+            float(self.data.qpos[self.joint_qpos[index[n]]]) if n in index else 0.0 for n in names
+        ]
+        return np.array([*self.data.qpos[adr : adr + 3], x, y, z, w, *joints])
+
     def base_pose(self) -> np.ndarray:
         """(4, 4) the robot's base in the world [m]."""
         return self.body_pose(self.body_id(self.robot.profile.base_link))

@@ -57,6 +57,8 @@ class StepRecord:
         start: instance -> (4, 4) its pose when the step started.
         end: instance -> (4, 4) its pose when the step ended.
         end_joints: instance -> joint values at the end.
+        q: (S, 7 + J) the robot's configuration at each sample (the plan's joint order).
+        poses: instance -> (S, 4, 4) each free object's pose at each sample.
     """
 
     name: str
@@ -68,6 +70,8 @@ class StepRecord:
     start: dict[str, np.ndarray] = field(default_factory=dict)
     end: dict[str, np.ndarray] = field(default_factory=dict)
     end_joints: dict[str, dict[str, float]] = field(default_factory=dict)
+    q: list[np.ndarray] = field(default_factory=list)
+    poses: dict[str, list[np.ndarray]] = field(default_factory=dict)
 
 
 def _targets(sim: Simulation, step: StepPlan, t: np.ndarray) -> np.ndarray:
@@ -234,6 +238,9 @@ def simulate_step(
         if k % every == 0 or k == n - 1:
             error = float(np.max(np.abs(targets[k] - d.qpos[sim.joint_qpos])))
             record.samples.append(tracker.sample(t, error))
+            record.q.append(sim.configuration(step.joint_names))
+            for name in tracker.free:
+                record.poses.setdefault(name, []).append(sim.instance_pose(name))
             base = sim.base_pose()
             if z0 - base[2, 3] > FALL_DROP or np.arccos(np.clip(base[2, 2], -1, 1)) > FALL_TILT:
                 record.fell = True

@@ -34,6 +34,7 @@ from kbtool.sensors.calibration import read_calibration
 from kbtool.simulation.look import look_at
 from kbtool.simulation.pictures import Pictures
 from kbtool.simulation.record_json import check_json, sample_json
+from kbtool.simulation.replay import write_replay
 from kbtool.simulation.sim_model import Simulation, build_simulation
 from kbtool.simulation.simulator import StepRecord, simulate_step
 from kbtool.simulation.step_plan import StepPlan, step_plan
@@ -81,6 +82,7 @@ class StepOutcome:
         recognised: instance -> how far vision put it from its simulated pose [m].
         video: the step's video file.
         plan_dir: the plan that was simulated.
+        replay: the simulated motion as a plan folder (``kbtool view --plan``).
     """
 
     name: str
@@ -90,6 +92,7 @@ class StepOutcome:
     recognised: dict[str, float] = field(default_factory=dict)
     video: Path | None = None
     plan_dir: Path | None = None
+    replay: Path | None = None
 
     @property
     def ok(self) -> bool:
@@ -213,6 +216,7 @@ def _run(
     outcome: StepOutcome,
     pictures: Pictures | None,
     stem: Path | None,
+    replay: Path | None = None,
 ) -> None:
     writer = VideoWriter(stem, 10.0) if pictures is not None and stem is not None else None
 
@@ -226,6 +230,10 @@ def _run(
     outcome.checks = judge_step(rec, step, opening)
     if writer is not None:
         outcome.video = writer.close()
+    if replay is not None and outcome.plan_dir is not None and rec.samples:
+        data = read_plan_json(outcome.plan_dir / "plan.json")
+        outcome.replay = replay
+        write_replay(data, step.joint_names, rec, replay)
 
 
 def _planned_step(
@@ -294,7 +302,8 @@ def simulate(
                     if i == 0:  # the robot stands where the first plan starts
                         sim.set_configuration(step.joint_names, step.q[0])
                     stem = out / folder.name / "simulation" if out and request.video else None
-                    _run(sim, kb, step, outcome, pictures if stem else None, stem)
+                    replay = out / folder.name / "replay" if out else None
+                    _run(sim, kb, step, outcome, pictures if stem else None, stem, replay)
                     if progress:
                         progress(i + 1, len(folders))
             else:
@@ -368,7 +377,8 @@ def _scenario(
                 )
         step = _step(sim, kb_seen, st.name, base / name)
         stem = base / name / "simulation" if request.out is not None and request.video else None
-        _run(sim, kb_seen, step, outcome, pictures if stem else None, stem)
+        replay = base / name / "replay" if request.out is not None else None
+        _run(sim, kb_seen, step, outcome, pictures if stem else None, stem, replay)
         started = True
         p = done.plan
         kb = kb_seen
@@ -395,6 +405,7 @@ def simulation_json(report: SimulationReport) -> dict[str, Any]:
                 "reasons": s.reasons,
                 "plan": str(s.plan_dir) if s.plan_dir else None,
                 "video": str(s.video) if s.video else None,
+                "replay": str(s.replay) if s.replay else None,
                 "recognised_error_m": s.recognised,
                 "fell": bool(rec.fell) if rec else None,
                 "grasps": rec.grasps if rec else {},
