@@ -28,6 +28,9 @@ TIMESTEP = 0.001
 #: Contact softness: MuJoCo's solref (time constant [s], damping ratio) and solimp.
 SOLREF = (0.005, 1.0)
 SOLIMP = (0.95, 0.99, 0.001, 0.5, 2.0)
+#: Time the robot stands in its first posture before the first step, unmeasured [s]
+#: (placed exactly on the floor, the contacts take a moment to carry it).
+SETTLE_START = 0.5
 
 
 @dataclass
@@ -91,6 +94,12 @@ class Simulation:
                 self.data.qvel[self.joint_dof[i]] = 0.0
                 self.data.ctrl[i] = value
         mujoco.mj_forward(self.model, self.data)
+
+    def settle(self, duration: float = SETTLE_START) -> None:
+        """Let the robot land on its feet holding its posture, ``duration`` [s] of physics."""
+        mujoco = import_mujoco()
+        for _ in range(int(duration / self.model.opt.timestep)):
+            mujoco.mj_step(self.model, self.data)
 
     def configuration(self, names: list[str]) -> np.ndarray:
         """(7 + J,) the robot's configuration now, planner order (joints named ``names``)."""

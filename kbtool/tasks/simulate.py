@@ -301,6 +301,7 @@ def simulate(
                     step = _step(sim, kb, folder.name, folder)
                     if i == 0:  # the robot stands where the first plan starts
                         sim.set_configuration(step.joint_names, step.q[0])
+                        sim.settle()
                     stem = out / folder.name / "simulation" if out and request.video else None
                     replay = out / folder.name / "replay" if out else None
                     _run(sim, kb, step, outcome, pictures if stem else None, stem, replay)
@@ -359,6 +360,7 @@ def _scenario(
                 kb_seen, done = _planned_step(kb, rm, st, None, joints, base / name, request.seed)
                 first = _step(sim, kb_seen, st.name, base / name)
                 sim.set_configuration(first.joint_names, first.q[0])
+                sim.settle()
             if request.with_vision and st.with_vision:
                 assert pictures is not None
                 look = [st.object, *(n for n in (st.target, st.hold) if n)]
