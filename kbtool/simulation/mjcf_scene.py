@@ -8,8 +8,10 @@ an articulated object (a URDF shape) keeps its joints, limits, damping and dry
 friction.  Primitives stay primitives (exact contacts); a non-convex mesh of a
 fixed object is split into convex parts (V-HACD) because MuJoCo collides with a
 mesh's convex hull; a non-solid object (``solid: false``, a water stream) is
-drawn, never touched.  Colours come from the objects' appearance (textures are
-not mapped: MuJoCo needs texture coordinates the knowledge does not carry).
+drawn, never touched.  Colours come from the objects' appearance, with the
+surface grain kbtool's own renderer gives them (value noise, 35 % of the albedo,
+12 mm cells) as a cube texture, under that renderer's light (ambient 0.35, a
+directional 0.85); image textures of the knowledge are not mapped.
 """
 
 from __future__ import annotations
@@ -26,6 +28,7 @@ from kbtool.knowledge.knowledge_base import InstanceEntry, KnowledgeBase
 from kbtool.knowledge.object_geometry import shape_file
 from kbtool.knowledge.schema.object import DEFAULT_DENSITY, DEFAULT_FRICTION
 from kbtool.knowledge.schema.shape import BoxShape, CylinderShape, SphereShape, UrdfShape
+from kbtool.scene.shading import value_noise
 from kbtool.simulation.mjcf_robot import COLLISION_GROUP, quat_wxyz, urdf_for_mujoco
 from kbtool.simulation.mujoco_import import import_mujoco
 
@@ -67,12 +70,51 @@ def _rgba(entry: InstanceEntry) -> list[float]:
     return [*(float(c) for c in entry.knowledge.appearance.color), 1.0]
 
 
-def _material(spec: Any, name: str, rgba: list[float]) -> None:
-    """A matt material of the object's colour (plastic and ceramic, not polished metal)."""
+#: Texels along one face of an object's cube texture.
+GRAIN_TEXELS = 128
+#: The surface grain: relative albedo variation and its cell size [m] (as kbtool's renderer).
+GRAIN_AMPLITUDE, GRAIN_CELL = 0.35, 0.012
+
+
+def _grain(color: np.ndarray, extent: float, seed: int) -> bytes:
+    """(6 faces of W x W) linear RGB texels: ``color`` with smooth value-noise grain."""
+    w = GRAIN_TEXELS
+    u = (np.arange(w) + 0.5) / w * extent
+    uu, vv = np.meshgrid(u, u)
+    faces = []
+    for f in range(6):
+        pts = np.stack([uu.ravel(), vv.ravel(), np.full(w * w, 0.37 * f)], axis=1)
+        n = 0.65 * value_noise(pts, GRAIN_CELL, seed + f) + 0.35 * value_noise(
+            pts, GRAIN_CELL / 3.0, seed + 11 * f
+        )
+        lin = np.clip(color[None, :] * (1.0 + GRAIN_AMPLITUDE * n)[:, None], 0.0, 1.0)
+        faces.append(np.power(lin, 1 / 2.2))  # texture data are sRGB, as image files
+    return (np.clip(np.concatenate(faces) * 255.0, 0, 255)).astype(np.uint8).tobytes()
+
+
+def _material(spec: Any, name: str, rgba: list[float], extent: float = 0.0, seed: int = 0) -> None:
+    """A matt material of the object's colour (plastic and ceramic, not polished metal).
+
+    With an ``extent`` [m] (the object's size), the colour is a cube texture with
+    the grain kbtool's own renderer gives surfaces.
+    """
+    mujoco = import_mujoco()
     mat = spec.add_material(name=f"mat/{name}")
-    mat.rgba = rgba
     mat.specular = 0.1
     mat.shininess = 0.1
+    if extent <= 0.0:
+        mat.rgba = rgba
+        return
+    tex = spec.add_texture(name=f"tex/{name}")
+    tex.type = mujoco.mjtTexture.mjTEXTURE_CUBE
+    tex.width, tex.height = GRAIN_TEXELS, 6 * GRAIN_TEXELS  # the six faces one above the other
+    tex.nchannel = 3
+    tex.colorspace = mujoco.mjtColorSpace.mjCOLORSPACE_LINEAR
+    tex.data = _grain(np.asarray(rgba[:3]), extent, seed)
+    mat.rgba = [1.0, 1.0, 1.0, 1.0]
+    textures = [""] * int(mujoco.mjtTextureRole.mjNTEXROLE)
+    textures[int(mujoco.mjtTextureRole.mjTEXROLE_RGB)] = tex.name
+    mat.textures = textures
 
 
 def _add_mesh(spec: Any, name: str, vertices: np.ndarray, faces: np.ndarray) -> str:
@@ -197,14 +239,16 @@ def add_scene(spec: Any, kb: KnowledgeBase, workdir: Path) -> dict[str, SceneBod
     floor.type = mujoco.mjtGeom.mjGEOM_PLANE
     floor.size = [20.0, 20.0, 0.1]
     floor.friction = [FLOOR_FRICTION, 0.005, 0.0001]
-    for xy in ([0.5, 1.0], [0.5, -1.0]):  # white room light above the two counters
-        light = spec.worldbody.add_light(pos=[*xy, 2.6], dir=[0.1, 0.0, -1.0])
-        light.castshadow = False
-        light.diffuse = [0.6, 0.6, 0.6]
-        light.ambient = [0.15, 0.15, 0.15]
-        light.specular = [0.1, 0.1, 0.1]
-    spec.visual.headlight.ambient = [0.2, 0.2, 0.2]
-    spec.visual.headlight.diffuse = [0.25, 0.25, 0.25]
+    # The light of kbtool's own renderer: ambient 0.35 and a directional 0.85 from above
+    # the robot's front-left (its --light-dir), in linear RGB; the camera encodes gamma.
+    light = spec.worldbody.add_light(pos=[0.0, 0.0, 3.0], dir=[0.4, -0.3, -1.0])
+    light.type = mujoco.mjtLightType.mjLIGHT_DIRECTIONAL
+    light.castshadow = False
+    light.diffuse = [0.85, 0.85, 0.85]
+    light.ambient = [0.35, 0.35, 0.35]
+    light.specular = [0.05, 0.05, 0.05]
+    spec.visual.headlight.ambient = [0.0, 0.0, 0.0]
+    spec.visual.headlight.diffuse = [0.0, 0.0, 0.0]
     spec.visual.headlight.specular = [0.0, 0.0, 0.0]
     out: dict[str, SceneBody] = {}
     for name, entry in kb.instances.items():
@@ -213,7 +257,8 @@ def add_scene(spec: Any, kb: KnowledgeBase, workdir: Path) -> dict[str, SceneBod
             out[name] = _urdf_object(spec, kb, entry, workdir)
             continue
         rgba = _rgba(entry)
-        _material(spec, name, rgba)
+        lo, hi = kb.geometry(name).bounds()
+        _material(spec, name, rgba, float(np.max(hi - lo)), seed=len(spec.textures))
         friction = entry.knowledge.friction or DEFAULT_FRICTION
         solid = entry.knowledge.solid
         movable = entry.mobility == "movable" and solid

@@ -20,6 +20,15 @@ from kbtool.simulation.mjcf_robot import COLLISION_GROUP, R_OPTICAL_MJCAM
 from kbtool.simulation.mujoco_import import import_mujoco
 from kbtool.simulation.sim_model import Simulation
 
+#: The camera's encoding gamma: MuJoCo shades linear colours, a camera writes sRGB-like values.
+GAMMA = 2.2
+
+
+def srgb(linear: np.ndarray) -> np.ndarray:
+    """(H, W, 3) uint8 gamma-encoded image from MuJoCo's (H, W, 3) uint8 linear render."""
+    lut = np.clip(np.rint(255.0 * (np.arange(256) / 255.0) ** (1.0 / GAMMA)), 0, 255)
+    return lut.astype(np.uint8)[linear]
+
 
 @dataclass(frozen=True)
 class CameraImage:
@@ -77,7 +86,7 @@ class Pictures:
         self.free.elevation = -35.0
         r = self._renderer(*self.size)
         r.update_scene(sim.data, camera=self.free, scene_option=self.option)
-        return np.asarray(r.render())
+        return srgb(np.asarray(r.render()))
 
     def camera(self, name: str, width: int, height: int) -> CameraImage:
         """One of the robot's cameras (profile name), at the calibration's size."""
@@ -87,7 +96,7 @@ class Pictures:
         cam = sim.model.camera(sim.cameras[name]).id
         r = self._renderer(width, height)
         r.update_scene(sim.data, camera=cam, scene_option=self.option)
-        rgb = np.asarray(r.render())
+        rgb = srgb(np.asarray(r.render()))
         r.enable_depth_rendering()
         r.update_scene(sim.data, camera=cam, scene_option=self.option)
         depth = np.asarray(r.render(), dtype=np.float32)
