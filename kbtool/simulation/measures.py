@@ -28,7 +28,8 @@ class Sample:
         foot_slip: largest horizontal slide of a foot since it touched down [m].
         penetration: deepest contact penetration [m] (0: none).
         penetration_bodies: the two bodies of that contact.
-        torque_ratio: largest servo torque needed over its joint's effort limit.
+        torque_ratio: largest servo torque needed over its joint's effort limit (the
+            grippers' joints left out: closed on an object they squeeze at their cap).
         torque_joint: the joint of ``torque_ratio``.
         tracking_error: largest joint error against the plan [rad] or [m].
         held: instance -> (position drift [m], rotation drift [rad]) of its pose

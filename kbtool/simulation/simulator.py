@@ -106,6 +106,8 @@ class _Tracker:
         self.soles = {f.name: int(m.body(f.frame).id) for f in sim.robot.profile.feet}
         self.foot_bodies = {name: {b, int(m.body_parentid[b])} for name, b in self.soles.items()}
         self.anchor: dict[str, np.ndarray] = {}
+        closing = {h.gripper.joint for h in sim.robot.profile.hands if h.gripper is not None}
+        self.grippers = [i for i, v in enumerate(sim.servos) if v.joint in closing]
         self.hands: dict[str, int] = {
             h.name: int(m.body(h.frame).id) for h in sim.robot.profile.hands
         }
@@ -148,6 +150,7 @@ class _Tracker:
                 self.anchor.pop(name, None)
         s.penetration, s.penetration_bodies = deepest_contact(sim)
         ratio = np.abs(servo_torques(sim)) / np.array([v.effort for v in sim.servos])
+        ratio[self.grippers] = 0.0  # a gripper squeezes at its cap: that is its grasp force
         k = int(np.argmax(ratio))
         s.torque_ratio, s.torque_joint = float(ratio[k]), sim.servos[k].joint
         s.tracking_error = ctrl_error
