@@ -174,3 +174,27 @@ def test_vision_needs_a_scenario(plans):
 def test_plans_or_a_scenario_not_both(plans):
     with pytest.raises(UsageError, match="one of them"):
         simulate(SimulateRequest(robot=ROBOT, kb=KITCHEN))
+
+
+def test_the_robots_own_cameras_see_the_cup_where_it_is(plans, tmp_path):
+    from kbtool.simulation.look import look_at
+    from kbtool.simulation.pictures import Pictures
+    from kbtool.simulation.sim_model import build_simulation
+    from kbtool.tasks.plan import recognise_before_planning
+    from kbtool.tasks.simulate import camera_set
+
+    kb, robot = load_knowledge(KITCHEN), load_robot(ROBOT)
+    sim = build_simulation(kb, robot, tmp_path)
+    files = read_plan(plans["pour"])
+    sim.set_configuration(files.joint_names, files.q[0])
+    sim.settle()
+    look_at(sim, kb.instance("cup").T_world_object[:3, 3])
+    pictures = Pictures(sim)
+    try:
+        images = camera_set(sim, pictures, robot, tmp_path / "camera")
+    finally:
+        pictures.close()
+    assert (images / "left" / "000001.png").is_file() and (images / "right.yaml").is_file()
+    seen = recognise_before_planning(kb, "cup", images)["cup"]
+    error = np.linalg.norm(seen.T_world_object[:3, 3] - sim.instance_pose("cup")[:3, 3])
+    assert error < 0.02

@@ -5,7 +5,7 @@ the profile's ``head_frame`` (a neck's yaw and pitch); :func:`look_at` solves
 their angles so the first camera's optical axis points at a world point (a few
 Gauss-Newton steps on MuJoCo's kinematics, in a scratch copy of the state) and
 then drives the head there with its servos in simulated time, the rest of the
-body holding still.
+body holding still; :func:`turn_head` turns it back after the pictures.
 """
 
 from __future__ import annotations
@@ -83,10 +83,13 @@ def solve_head(sim: Simulation, target: np.ndarray) -> dict[int, float]:
     return {i: float(scratch.qpos[a]) for i, a in zip(joints, adr, strict=True)}
 
 
-def look_at(sim: Simulation, target: np.ndarray, duration: float = 1.0) -> None:
-    """Turn the head to look at ``target`` (3,) world [m] over ``duration`` [s] of physics."""
+def turn_head(sim: Simulation, goal: dict[int, float], duration: float = 1.0) -> dict[int, float]:
+    """Drive the head servos to ``goal`` (servo index -> angle) over ``duration`` [s] of physics.
+
+    Returns:
+        Where they were before (to turn back with).
+    """
     mujoco = import_mujoco()
-    goal = solve_head(sim, target)
     start = {i: float(sim.data.ctrl[i]) for i in goal}
     n = max(1, int(duration / sim.model.opt.timestep))
     for k in range(n):
@@ -94,3 +97,13 @@ def look_at(sim: Simulation, target: np.ndarray, duration: float = 1.0) -> None:
         for i, q in goal.items():
             sim.data.ctrl[i] = start[i] + u * (q - start[i])
         mujoco.mj_step(sim.model, sim.data)
+    return start
+
+
+def look_at(sim: Simulation, target: np.ndarray, duration: float = 1.0) -> dict[int, float]:
+    """Turn the head to look at ``target`` (3,) world [m] over ``duration`` [s] of physics.
+
+    Returns:
+        The head servos' targets before, for :func:`turn_head` to turn it back.
+    """
+    return turn_head(sim, solve_head(sim, target), duration)

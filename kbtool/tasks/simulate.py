@@ -31,7 +31,7 @@ from kbtool.planning.robot_model import RobotModel, load_robot_model
 from kbtool.render.set_writer import SetWriter
 from kbtool.sensors.bop import CameraInfo
 from kbtool.sensors.calibration import read_calibration
-from kbtool.simulation.look import look_at
+from kbtool.simulation.look import look_at, turn_head
 from kbtool.simulation.pictures import Pictures
 from kbtool.simulation.record_json import check_json, sample_json
 from kbtool.simulation.replay import write_replay
@@ -173,7 +173,7 @@ def _step(sim: Simulation, kb: KnowledgeBase, name: str, folder: Path) -> StepPl
     return step_plan(name, data, files.joint_names, files.times, files.q, free, starts, frame)
 
 
-def _camera_set(sim: Simulation, pictures: Pictures, robot: LoadedRobot, out: Path) -> Path:
+def camera_set(sim: Simulation, pictures: Pictures, robot: LoadedRobot, out: Path) -> Path:
     """Render the robot's cameras now and write them as an image set in ``out``."""
     cams = robot.profile.cameras
     if not cams:
@@ -364,8 +364,11 @@ def _scenario(
             if request.with_vision and st.with_vision:
                 assert pictures is not None
                 look = [st.object, *(n for n in (st.target, st.hold) if n)]
-                look_at(sim, np.mean([kb.instance(n).T_world_object[:3, 3] for n in look], axis=0))
-                images = _camera_set(sim, pictures, robot, base / name / "camera")
+                before = look_at(
+                    sim, np.mean([kb.instance(n).T_world_object[:3, 3] for n in look], axis=0)
+                )
+                images = camera_set(sim, pictures, robot, base / name / "camera")
+                turn_head(sim, before)  # and back, before the plan
                 kb_seen, done = _planned_step(kb, rm, st, images, joints, base / name, request.seed)
             elif started:
                 kb_seen, done = _planned_step(kb, rm, st, None, joints, base / name, request.seed)
