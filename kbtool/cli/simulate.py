@@ -54,7 +54,8 @@ def simulate_command(
     succeeded, 1 a step failed (the reasons are printed), 2 usage, 3 MuJoCo
     missing (pip install 'kbtool[sim]').
     """
-    from kbtool.tasks.simulate import SimulateRequest, simulate, simulation_json
+    from kbtool.tasks.simulate import simulate
+    from kbtool.tasks.simulation_report import SimulateRequest, simulation_json
 
     request = SimulateRequest(
         robot=given_or_default(robot_path, DEFAULT_ROBOT, "--robot"),
