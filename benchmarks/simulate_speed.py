@@ -21,11 +21,11 @@ from pathlib import Path
 
 os.environ.setdefault("MUJOCO_GL", "egl")
 
-from kbtool.knowledge.knowledge_base import load_knowledge  # noqa: E402
-from kbtool.knowledge.robot_loading import load_robot  # noqa: E402
-from kbtool.planning.robot_model import load_robot_model  # noqa: E402
-from kbtool.tasks.scenario import read_scenario, run_scenario, write_scenario_files  # noqa: E402
-from kbtool.tasks.simulate import SimulateRequest, simulate  # noqa: E402
+from kbtool.knowledge.knowledge_base import load_knowledge
+from kbtool.knowledge.robot_loading import load_robot
+from kbtool.planning.robot_model import load_robot_model
+from kbtool.tasks.scenario import read_scenario, run_scenario, write_scenario_files
+from kbtool.tasks.simulate import SimulateRequest, simulate
 
 REPO = Path(__file__).resolve().parents[1]
 
