@@ -83,7 +83,8 @@ def test_standing_still_the_robot_stays_up_on_its_own_feet(plans, tmp_path):
     assert not rec.fell and rec.t_end >= 2.0
     assert len(rec.samples) >= 40  # 20 Hz over 2.5 s
     assert max(s.base_tilt for s in rec.samples) < np.radians(2.0)
-    assert min(s.com_margin for s in rec.samples) > 0.03
+    planned = folder_json["keyframes"][0]["checks"]["com_margin_m"]  # the planner's support
+    assert min(s.com_margin for s in rec.samples) == pytest.approx(planned, abs=0.01)
     data = json.loads((tmp_path / "out" / "simulation.json").read_text())
     assert data["steps_ok"] == 1 and data["steps"][0]["samples"][0]["t"] == 0.0
     assert {c["name"] for c in data["steps"][0]["checks"]} >= {

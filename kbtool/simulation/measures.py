@@ -101,6 +101,44 @@ def floor_contacts(sim: Simulation) -> tuple[np.ndarray, set[int]]:
     return (np.asarray(pts) if pts else np.zeros((0, 2))), bodies
 
 
+#: A collision vertex this close to the floor is part of a foot's footprint [m].
+FOOTPRINT_HEIGHT = 0.003
+
+
+def collision_vertices(sim: Simulation, bodies: set[int]) -> dict[int, np.ndarray]:
+    """Geom id -> (V, 3) vertices (geom frame) of the bodies' box and mesh collision geoms."""
+    m = sim.model
+    mujoco_box, mujoco_mesh = 6, 7  # mjGEOM_BOX, mjGEOM_MESH
+    out = {}
+    for g in range(m.ngeom):
+        if int(m.geom_bodyid[g]) not in bodies or not (m.geom_contype[g] or m.geom_conaffinity[g]):
+            continue
+        if m.geom_type[g] == mujoco_box:
+            signs = np.array([[x, y, z] for x in (-1, 1) for y in (-1, 1) for z in (-1, 1)])
+            out[g] = signs * m.geom_size[g]
+        elif m.geom_type[g] == mujoco_mesh:
+            mesh = int(m.geom_dataid[g])
+            a, n = int(m.mesh_vertadr[mesh]), int(m.mesh_vertnum[mesh])
+            out[g] = np.asarray(m.mesh_vert[a : a + n], dtype=float)
+    return out
+
+
+def footprint(sim: Simulation, vertices: dict[int, np.ndarray], bodies: set[int]) -> np.ndarray:
+    """(N, 2) xy of the collision vertices of ``bodies`` within a few mm of the floor [m].
+
+    MuJoCo reports a few contact points per convex pair (the deepest ones), so
+    their hull can be a sliver of a flat sole; the sole's own vertices on the
+    floor give the whole support polygon.
+    """
+    m, d = sim.model, sim.data
+    pts = []
+    for g, v in vertices.items():
+        if int(m.geom_bodyid[g]) in bodies:
+            w = v @ d.geom_xmat[g].reshape(3, 3).T + d.geom_xpos[g]
+            pts.append(w[w[:, 2] < FOOTPRINT_HEIGHT, :2])
+    return np.concatenate(pts) if pts else np.zeros((0, 2))
+
+
 def deepest_contact(sim: Simulation) -> tuple[float, tuple[str, str]]:
     """The deepest penetration among all contacts [m] and its two bodies' names."""
     m, d = sim.model, sim.data

@@ -22,8 +22,10 @@ import numpy as np
 from kbtool.knowledge.knowledge_base import KnowledgeBase
 from kbtool.simulation.measures import (
     Sample,
+    collision_vertices,
     deepest_contact,
     floor_contacts,
+    footprint,
     hull_margin,
     pose_change,
     quat_xyzw_tilt,
@@ -106,6 +108,7 @@ class _Tracker:
         self.soles = {f.name: int(m.body(f.frame).id) for f in sim.robot.profile.feet}
         self.foot_bodies = {name: {b, int(m.body_parentid[b])} for name, b in self.soles.items()}
         self.anchor: dict[str, np.ndarray] = {}
+        self.foot_vertices = collision_vertices(sim, set().union(*self.foot_bodies.values()))
         closing = {h.gripper.joint for h in sim.robot.profile.hands if h.gripper is not None}
         self.grippers = [i for i, v in enumerate(sim.servos) if v.joint in closing]
         self.hands: dict[str, int] = {
@@ -139,6 +142,7 @@ class _Tracker:
         planned = np.array([np.interp(t, step.times, step.q[:, k]) for k in range(3)])
         s.base_error = float(np.linalg.norm(base[:3, 3] - planned))
         pts, bodies = floor_contacts(sim)
+        pts = np.concatenate([pts, footprint(sim, self.foot_vertices, bodies)])
         com = sim.data.subtree_com[sim.body_id(sim.robot.profile.base_link)]
         s.com_margin = hull_margin(pts, com[:2])
         for name, sole in self.soles.items():
