@@ -15,6 +15,10 @@ shape:
 appearance:
   color: [0.78, 0.78, 0.80]
 
+# For physics simulation: an empty steel kettle (its closed mesh at the default
+# density would weigh 2.1 kg).
+mass: 0.9
+
 handles:
   # The handle arches over the lid (the mesh's bar along y, 26 cm up, on two
   # posts 4 cm apart); grasp it from above (x down), the fingers closing round
