@@ -24,6 +24,7 @@ import numpy as np
 import trimesh
 
 from kbtool.errors import UsageError
+from kbtool.knowledge.schema.visual import Symmetry
 from kbtool.vision.global_start import (
     GlobalStartParams,
     Hypothesis,
@@ -32,9 +33,16 @@ from kbtool.vision.global_start import (
     particles_around,
     polish,
     score_poses,
-    surface_points,
+    surface_points_and_normals,
+    turned_apart,
 )
-from kbtool.vision.particle_filter import Estimate, FilterSettings, StateSpace, run_filter
+from kbtool.vision.particle_filter import (
+    Estimate,
+    FilterSettings,
+    Particles,
+    StateSpace,
+    run_filter,
+)
 from kbtool.vision.shape_cue import SUPPORT, DistanceField, shape_log_likelihood
 
 
@@ -65,6 +73,10 @@ class CloudOptions:
         polish: refine the filter's estimate by a last point-to-plane ICP (the
             paper's mean-squared-distance cue resolves a pose to about ``sigma``;
             ICP to a fraction of it).
+        symmetry: the model's rotational symmetry (None: none).  A hypothesis
+            turned from the estimate only about a symmetry axis is the same
+            pose, not a rival; one turned otherwise is a rival even at the same
+            position (an ambiguous object is reported as such).
     """
 
     start: GlobalStartParams = field(default_factory=GlobalStartParams)
@@ -82,6 +94,7 @@ class CloudOptions:
     max_second_ratio: float = 0.8
     viewpoint: tuple[float, float, float] = (0.0, 0.0, 0.0)
     polish: bool = True
+    symmetry: Symmetry | None = None
 
 
 @dataclass
@@ -91,6 +104,7 @@ class CloudModel:
     Attributes:
         mesh: the model's mesh, model frame [m].
         points: (M, 3) surface samples for the global start and the fitness [m].
+        normals: (M, 3) their outward unit normals.
         field: its distance field for the shape cue.
         radius: bounding-sphere radius about the model origin [m].
     """
@@ -99,13 +113,15 @@ class CloudModel:
     points: np.ndarray
     field: DistanceField
     radius: float
+    normals: np.ndarray | None = None
 
     @classmethod
     def build(cls, mesh: trimesh.Trimesh, gate: float, samples: int = 20_000) -> CloudModel:
         """Sample the surface and tabulate the distance field (once per model)."""
         radius = float(np.max(np.linalg.norm(np.asarray(mesh.vertices), axis=1)))
         field_ = DistanceField.build(mesh, gate + 0.01)
-        return cls(mesh, surface_points(mesh, samples), field_, radius)
+        pts, normals = surface_points_and_normals(mesh, samples)
+        return cls(mesh, pts, field_, radius, normals)
 
 
 @dataclass
@@ -121,6 +137,7 @@ class CloudResult:
         mode_mass: weight within the mode radius of the best particle.
         hypotheses: the global start's hypotheses.
         estimate: the filter's estimate (before the polish).
+        particles: the filter's particles after its last measurement, scene frame.
     """
 
     T_scene_model: np.ndarray
@@ -131,6 +148,7 @@ class CloudResult:
     mode_mass: float
     hypotheses: list[Hypothesis]
     estimate: Estimate
+    particles: Particles
 
 
 def _thin(points: np.ndarray, voxel: float) -> np.ndarray:
@@ -140,9 +158,11 @@ def _thin(points: np.ndarray, voxel: float) -> np.ndarray:
     return points[np.sort(first)]
 
 
-def _rival(T: np.ndarray, hyps: list[Hypothesis], p: GlobalStartParams) -> Hypothesis | None:
+def _rival(
+    T: np.ndarray, hyps: list[Hypothesis], p: GlobalStartParams, symmetry: Symmetry | None
+) -> Hypothesis | None:
     """The best hypothesis that is not the estimate (farther or more turned than distinct)."""
-    away = [h for h in hyps if distinct(T, [h], p)]
+    away = [h for h in hyps if distinct(T, [h], p, symmetry)]
     return max(away, key=lambda h: h.fitness, default=None)
 
 
@@ -174,12 +194,12 @@ def recognize_cloud(
     if prior_position is not None:
         reach = model.radius + position_spread + options.gate
         pts = pts[np.linalg.norm(pts - np.asarray(prior_position), axis=1) < reach]
-    hyps = global_hypotheses(model.points, pts, options.start, rng)
+    view = np.asarray(options.viewpoint, dtype=np.float64)
+    hyps = global_hypotheses(model.points, pts, options.start, rng, model.normals, view)
     p = particles_around(
         hyps, np.eye(4), options.particles, options.pos_sigma, options.rot_sigma, rng
     )
     scored = _thin(pts, options.score_voxel)
-    view = np.asarray(options.viewpoint, dtype=np.float64)
 
     def loglik(T: np.ndarray) -> np.ndarray:
         ll, _ = shape_log_likelihood(
@@ -212,18 +232,27 @@ def recognize_cloud(
         reasons.append(f"only {est.mode_mass:.2f} of the weight near the best particle")
     if fitness < options.min_fitness:
         reasons.append(f"the scan explains {fitness:.2f} of the model (< {options.min_fitness})")
-    rival = _rival(T, hyps, options.start)
+    rival = _rival(T, hyps, options.start, options.symmetry)
     if rival is not None:
         tol = options.start.match_distance * options.start.voxel
         own = float(score_poses(T[None], thin_model, pts, tol)[0])
         if rival.fitness > options.max_second_ratio * own:
-            where = np.round(rival.T_scene_model[:3, 3], 3).tolist()
-            reasons.append(
-                f"a second hypothesis at {where} explains {rival.fitness:.2f} of the model "
-                f"against the estimate's {own:.2f} (> {options.max_second_ratio} of it)"
-            )
+            reasons.append(_rival_reason(T, rival, own, options))
     return CloudResult(
-        T, not reasons, "; ".join(reasons), fitness, est.std, est.mode_mass, hyps, est
+        T, not reasons, "; ".join(reasons), fitness, est.std, est.mode_mass, hyps, est, p
+    )
+
+
+def _rival_reason(T: np.ndarray, rival: Hypothesis, own: float, options: CloudOptions) -> str:
+    """Why a rival hypothesis makes the estimate ambiguous: where it is and how it is turned."""
+    R = rival.T_scene_model
+    where = np.round(R[:3, 3], 3).tolist()
+    away = float(np.linalg.norm(R[:3, 3] - T[:3, 3]))
+    turned = np.degrees(turned_apart(T[:3, :3], R[:3, :3], options.symmetry))
+    return (
+        f"a second hypothesis at {where} ({away * 100:.1f} cm away, turned {turned:.0f} deg) "
+        f"explains {rival.fitness:.2f} of the model against the estimate's {own:.2f} "
+        f"(> {options.max_second_ratio} of it)"
     )
 
 

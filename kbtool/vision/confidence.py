@@ -235,3 +235,34 @@ def confidence_reasons(
             if value > 0 and (mine <= 0 or value / mine > 1.0 / conf.max_second_ratio):
                 reasons.append(f"the {cue} cue prefers the hypothesis at {where}")
     return reasons
+
+
+def tracking_lost(
+    second: SecondMode | None, best_log_likelihood: float, max_second_ratio: float, adopted: bool
+) -> str | None:
+    """Why a carried posterior is lost (None: the fresh evidence agrees with it).
+
+    In a sequence the filter starts from the previous frame's particles; its
+    rivals are sought among a fresh start's hypotheses.  The carried
+    posterior is lost when such a fresh hypothesis beat it (``adopted``: it
+    became the estimate) or scores more than ``max_second_ratio`` of it: the
+    frame is then searched afresh, as an independent frame.
+
+    Args:
+        second: the best fresh hypothesis away from the estimate, if any.
+        best_log_likelihood: the estimate's summed log-likelihood.
+        max_second_ratio: the knowledge's limit.
+        adopted: a fresh hypothesis replaced the carried estimate.
+    """
+    if adopted:
+        return "tracking lost: a fresh hypothesis explains the frame better than the carried pose"
+    if second is None:
+        return None
+    ratio = float(np.exp(min(second.log_likelihood - best_log_likelihood, 50.0)))
+    if ratio <= max_second_ratio:
+        return None
+    where = np.round(second.T_world_object[:3, 3], 3).tolist()
+    return (
+        f"tracking lost: a fresh hypothesis at {where} scores {ratio:.2f} of the carried "
+        f"pose (> {max_second_ratio}); searched afresh"
+    )

@@ -32,7 +32,8 @@ from typing import Any
 import numpy as np
 
 from kbtool.errors import MissingExtraError, UsageError
-from kbtool.geometry.transforms import matrix_to_quat, rotation_angle
+from kbtool.geometry.transforms import axis_rotation, matrix_to_quat, rotation_angle
+from kbtool.knowledge.schema.visual import Symmetry
 from kbtool.vision.particle_filter import Particles, StateSpace, diffuse
 
 #: Fewest points a cloud needs (after thinning) for FPFH + RANSAC to mean anything.
@@ -108,13 +109,28 @@ def load_open3d() -> Any:
 
 
 def _prepare(
-    o3d: Any, points: np.ndarray, p: GlobalStartParams, what: str, features: bool = True
+    o3d: Any,
+    points: np.ndarray,
+    p: GlobalStartParams,
+    what: str,
+    features: bool = True,
+    normals: np.ndarray | None = None,
+    viewpoint: np.ndarray | None = None,
 ) -> tuple[Any, Any]:
-    """Thin, fit normals and describe one cloud: (point cloud, FPFH features or None)."""
+    """Thin, fit normals and describe one cloud: (point cloud, FPFH features or None).
+
+    FPFH descriptors depend on the normals' sign, so both clouds' normals must
+    point out of the surface: the model's follow its mesh's (``normals``), the
+    scene's are turned towards the sensor (``viewpoint``).  Left to Open3D,
+    the sign follows the cloud's coordinate axes, and the same scan in another
+    frame would give other descriptors.
+    """
     pts = np.asarray(points, dtype=np.float64)
     if pts.ndim != 2 or pts.shape[1] != 3 or not np.isfinite(pts).all():
         raise UsageError(f"the {what} must be finite (N, 3) points", key=what)
     cloud = o3d.geometry.PointCloud(o3d.utility.Vector3dVector(pts))
+    if normals is not None:
+        cloud.normals = o3d.utility.Vector3dVector(np.asarray(normals, dtype=np.float64))
     cloud = cloud.voxel_down_sample(p.voxel)
     if len(cloud.points) < MIN_POINTS:
         raise UsageError(
@@ -124,7 +140,10 @@ def _prepare(
             hint="a smaller voxel, or a cloud that sees more of the object",
         )
     search = o3d.geometry.KDTreeSearchParamHybrid
+    # with normals already there, Open3D keeps the new ones on their side
     cloud.estimate_normals(search(radius=p.normal_radius * p.voxel, max_nn=30))
+    if viewpoint is not None:
+        cloud.orient_normals_towards_camera_location(np.asarray(viewpoint, dtype=np.float64))
     if not features:
         return cloud, None
     fpfh = o3d.pipelines.registration.compute_fpfh_feature(
@@ -133,11 +152,38 @@ def _prepare(
     return cloud, fpfh
 
 
-def distinct(T: np.ndarray, kept: list[Hypothesis], p: GlobalStartParams) -> bool:
-    """Whether pose ``T`` (4, 4) lies farther or is turned more than ``distinct_*`` from all."""
+def turned_apart(R_a: np.ndarray, R_b: np.ndarray, symmetry: Symmetry | None = None) -> float:
+    """The angle [rad] between two orientations (3, 3) that the shape can tell apart.
+
+    Without symmetry: the angle of ``R_a^T R_b``.  With ``continuous`` symmetry
+    about the model axis ``a``: the angle between the two poses' axes
+    ``R_a a`` and ``R_b a`` (a turn about the axis changes nothing).  With
+    ``discrete`` symmetry of order ``k``: the least angle of
+    ``R_a^T R_b Rot(a, 2 pi j / k)`` over ``j``.
+    """
+    R = np.asarray(R_a).T @ np.asarray(R_b)
+    if symmetry is None or symmetry.type == "none":
+        return float(rotation_angle(R))
+    axis = np.asarray(symmetry.axis, dtype=np.float64)
+    if symmetry.type == "continuous":
+        return float(np.arccos(np.clip(axis @ (R @ axis), -1.0, 1.0)))
+    turns = [axis_rotation(axis, 2 * np.pi * j / symmetry.order) for j in range(symmetry.order)]
+    return float(min(rotation_angle(R @ S) for S in turns))
+
+
+def distinct(
+    T: np.ndarray, kept: list[Hypothesis], p: GlobalStartParams, symmetry: Symmetry | None = None
+) -> bool:
+    """Whether pose ``T`` (4, 4) lies farther or is turned more than ``distinct_*`` from all.
+
+    A turn the shape's ``symmetry`` does not show (:func:`turned_apart`) does
+    not make two poses distinct: they are one pose of a symmetric object.
+    Positions are compared at the symmetry axis' ``offset`` point.
+    """
+    at = np.append(symmetry.offset, 1.0) if symmetry is not None else np.array([0, 0, 0, 1.0])
     for h in kept:
-        dt = np.linalg.norm(T[:3, 3] - h.T_scene_model[:3, 3])
-        dr = float(rotation_angle(T[:3, :3].T @ h.T_scene_model[:3, :3]))
+        dt = np.linalg.norm((T @ at)[:3] - (h.T_scene_model @ at)[:3])
+        dr = turned_apart(T[:3, :3], h.T_scene_model[:3, :3], symmetry)
         if dt < p.distinct_position and dr < p.distinct_rotation:
             return False
     return True
@@ -148,6 +194,8 @@ def global_hypotheses(
     scene_points: np.ndarray,
     params: GlobalStartParams,
     rng: np.random.Generator,
+    model_normals: np.ndarray | None = None,
+    viewpoint: np.ndarray | None = None,
 ) -> list[Hypothesis]:
     """Pose hypotheses of a model in a scene, best first.
 
@@ -157,6 +205,10 @@ def global_hypotheses(
         scene_points: (S, 3) measured points, scene frame [m].
         params: search settings.
         rng: randomness (seeds Open3D's RANSAC, one seed per run).
+        model_normals: (M, 3) outward unit normals at ``model_points`` (None:
+            Open3D's, whose sign depends on the model frame).
+        viewpoint: (3,) where the sensor stood, scene frame [m]: the scene's
+            normals are turned towards it (None: Open3D's sign).
 
     Returns:
         Up to ``params.hypotheses`` distinct hypotheses, sorted by fitness.
@@ -167,8 +219,8 @@ def global_hypotheses(
     """
     o3d = load_open3d()
     reg = o3d.pipelines.registration
-    src, f_src = _prepare(o3d, model_points, params, "model cloud")
-    dst, f_dst = _prepare(o3d, scene_points, params, "scene cloud")
+    src, f_src = _prepare(o3d, model_points, params, "model cloud", normals=model_normals)
+    dst, f_dst = _prepare(o3d, scene_points, params, "scene cloud", viewpoint=viewpoint)
     dist = params.match_distance * params.voxel
     found: list[Hypothesis] = []
     for _ in range(params.runs):
@@ -299,10 +351,16 @@ def particles_around(
 
 def surface_points(mesh: Any, n: int = 5000) -> np.ndarray:
     """(n', 3) evenly spread samples of a trimesh mesh's surface, its frame [m] (seeded)."""
+    return surface_points_and_normals(mesh, n)[0]
+
+
+def surface_points_and_normals(mesh: Any, n: int = 5000) -> tuple[np.ndarray, np.ndarray]:
+    """(n', 3) evenly spread surface samples [m] and (n', 3) their faces' outward normals."""
     import trimesh
 
-    pts, _ = trimesh.sample.sample_surface_even(mesh, n, seed=0)
-    return np.asarray(pts, dtype=np.float64)
+    pts, faces = trimesh.sample.sample_surface_even(mesh, n, seed=0)
+    normals = np.asarray(mesh.face_normals, dtype=np.float64)[faces]
+    return np.asarray(pts, dtype=np.float64), normals
 
 
 def global_particles(
@@ -346,6 +404,8 @@ __all__ = [
     "global_particles",
     "load_open3d",
     "surface_points",
+    "surface_points_and_normals",
+    "turned_apart",
     "Hypothesis",
     "global_hypotheses",
     "particles_around",

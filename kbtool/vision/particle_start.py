@@ -19,6 +19,8 @@ import numpy as np
 
 from kbtool.errors import UsageError
 from kbtool.knowledge.knowledge_base import KnowledgeBase
+from kbtool.vision.cue_models import ObjectModels
+from kbtool.vision.frame_context import FrameContext
 from kbtool.vision.particle_filter import (
     FilterSettings,
     Particles,
@@ -26,7 +28,7 @@ from kbtool.vision.particle_filter import (
     init_gaussian,
     init_uniform,
 )
-from kbtool.vision.recognition_types import RecognitionOptions
+from kbtool.vision.recognition_types import EXPLAINED, RecognitionOptions
 
 
 def support_plane(kb: KnowledgeBase, instance: str) -> tuple[np.ndarray, np.ndarray | None]:
@@ -128,4 +130,39 @@ def initial_particles(
     return init_gaussian(prior, space, n, rec.spread.position, rec.spread.rotation, rng)
 
 
-__all__ = ["filter_settings", "initial_particles", "state_space", "support_plane"]
+def nearby_points(
+    kb: KnowledgeBase, instance: str, models: ObjectModels, ctx: FrameContext, fixed: bool
+) -> np.ndarray:
+    """(P, 3) the frame's measured points that can lie on the instance, world frame [m].
+
+    Points farther from the support surface's centre (or the prior, without a
+    surface) than the surface's half diagonal (0.3 m without one) plus the
+    object's radius and the shape cue's gate are dropped; for a movable object
+    on a surface, so are the points at or below the surface (it explains its
+    own points; a stereo table top is noisy enough to escape the occlusion
+    map's test).  All points when the object has no shape cue.
+    """
+    space, size = state_space(kb, instance, fixed)
+    prior = kb.instance(instance).T_world_object
+    pts = ctx.points_world()
+    if len(pts) and models.shape is not None:
+        centre = space.plane[:3, 3] if size is not None else prior[:3, 3]
+        reach = (
+            (float(np.linalg.norm(size)) / 2 if size is not None else 0.3)
+            + models.radius
+            + models.shape.gate
+        )
+        pts = pts[np.linalg.norm(pts - centre, axis=1) < reach]
+        if size is not None and not fixed:
+            height = (pts - space.plane[:3, 3]) @ space.plane[:3, 2]
+            pts = pts[height > EXPLAINED]
+    return pts
+
+
+__all__ = [
+    "filter_settings",
+    "initial_particles",
+    "nearby_points",
+    "state_space",
+    "support_plane",
+]

@@ -25,20 +25,26 @@ from kbtool.scene.raycast import depth_map
 from kbtool.scene.renderables import RenderScene
 from kbtool.sensors.camera import PinholeCamera
 from kbtool.sensors.image_sets import Frame
+from kbtool.vision.cloud_recognition import CloudModel, CloudOptions
 from kbtool.vision.confidence import (
     SecondMode,
     adopt,
     confidence_reasons,
     second_mode,
     separation,
+    tracking_lost,
 )
 from kbtool.vision.cue_models import ObjectModels, build_models
 from kbtool.vision.disparity_range import with_disparity_range
 from kbtool.vision.features import extract_features, voxel_downsample
 from kbtool.vision.frame_context import FrameContext, cue_log_likelihoods
-from kbtool.vision.global_start import GlobalStartParams, global_particles, surface_points
 from kbtool.vision.particle_filter import Estimate, Particles, run_filter
-from kbtool.vision.particle_start import filter_settings, initial_particles, state_space
+from kbtool.vision.particle_start import (
+    filter_settings,
+    initial_particles,
+    nearby_points,
+    state_space,
+)
 from kbtool.vision.recognition_types import (
     EXPLAINED,
     FrameResult,
@@ -53,6 +59,7 @@ from kbtool.vision.self_localization import (
     offset_camera,
     with_depth_edges,
 )
+from kbtool.vision.six_dof_start import recognize_global, wants_global
 
 
 @dataclass
@@ -65,6 +72,8 @@ class Check:
         second_cues: cue -> likelihood there.
         points: (P, 3) the measured points the object was scored on, world frame [m].
         log_likelihood: (N, 4, 4) poses -> (N,) the summed cue log-likelihoods used.
+        adopted: the second-mode search found a better hypothesis than the
+            filter's, which became the estimate.
     """
 
     best_log_likelihood: float
@@ -72,6 +81,7 @@ class Check:
     second_cues: dict[str, float] | None
     points: np.ndarray
     log_likelihood: Callable[[np.ndarray], np.ndarray]
+    adopted: bool = False
 
 
 class Recognizer:
@@ -125,22 +135,38 @@ class Recognizer:
                     hint="use --init auto, prior or uniform, or give the object state: 6dof",
                 )
         self.particles: dict[str, Particles] = {}
-        self._model_points: dict[str, np.ndarray] = {}
+        self._cloud_models: dict[str, CloudModel] = {}
         self._occluder_scene: tuple[dict[str, np.ndarray], RenderScene] | None = None
 
     # -- helpers -------------------------------------------------------------------
 
-    def _global_init(self, name: str, ctx: FrameContext, pts: np.ndarray) -> Particles:
-        """Particles around global hypotheses from the frame's dense depth points."""
-        if name not in self._model_points:
-            self._model_points[name] = surface_points(self.kb.geometry(name).mesh)
-        rec = self.kb.instance(name).knowledge.recognition
-        n = self.options.particles or rec.particles
-        pos, rot = min(rec.spread.position / 2, 0.01), min(rec.spread.rotation / 2, 0.1)
-        params = GlobalStartParams(voxel=max(self.options.features.voxel, 0.003))
-        model = self._model_points[name]
-        dense = ctx.features.dense
-        return global_particles(model, pts, n, pos, rot, params, self.rng, dense=dense)
+    def _wants_global(self, name: str, ctx: FrameContext) -> bool:
+        return wants_global(self.kb, name, self.options, self.models[name], ctx)
+
+    def _recognize_global(self, name: str, ctx: FrameContext, why: str = "") -> ObjectResult:
+        """The global 6-DoF start (the ``recognize-scan`` pipeline on the frame's depth)."""
+        space, size = state_space(self.kb, name, False)
+        pts = nearby_points(self.kb, name, self.models[name], ctx, False)
+        if name not in self._cloud_models:
+            mesh = self.kb.geometry(name).mesh
+            self._cloud_models[name] = CloudModel.build(mesh, CloudOptions().gate)
+        prior = self.options.priors.get(name, self.kb.instance(name).T_world_object)
+        obj, cr = recognize_global(
+            self.kb,
+            name,
+            self.models[name],
+            self._cloud_models[name],
+            ctx,
+            pts,
+            prior,
+            self.options.features.voxel,
+            self.rng,
+        )
+        self.particles[name] = cr.particles
+        if why:  # a re-search after a tracking loss: not confirmed yet
+            obj.recognized = False
+            obj.reason = "; ".join(r for r in (why, obj.reason) if r)
+        return obj
 
     def _camera_pose(self, frame: Frame) -> np.ndarray:
         if frame.T_world_cam is not None:
@@ -220,49 +246,36 @@ class Recognizer:
         return result
 
     def _run(
-        self, name: str, ctx: FrameContext, fixed: bool
+        self, name: str, ctx: FrameContext, fixed: bool, carried: Particles | None = None
     ) -> tuple[Particles, Estimate, dict[str, float], Check]:
         space, size = state_space(self.kb, name, fixed)
         models = self.models[name]
         prior = self.kb.instance(name).T_world_object
         depth = float(np.linalg.norm(prior[:3, 3] - ctx.T_world_cam[:3, 3]))
-        pts = ctx.points_world()
-        if len(pts) and models.shape is not None:
-            # only points that can be near the object matter
-            centre = space.plane[:3, 3] if size is not None else prior[:3, 3]
-            reach = (
-                (float(np.linalg.norm(size)) / 2 if size is not None else 0.3)
-                + models.radius
-                + models.shape.gate
-            )
-            pts = pts[np.linalg.norm(pts - centre, axis=1) < reach]
-            if size is not None and not fixed:
-                # the support surface explains its own points: an object resting on
-                # it shows none at or below it (a stereo table top is noisy enough
-                # to escape the occlusion map's EXPLAINED test)
-                height = (pts - space.plane[:3, 3]) @ space.plane[:3, 2]
-                pts = pts[height > EXPLAINED]
-
+        pts = nearby_points(self.kb, name, self.models[name], ctx, fixed)
         scored = filter_points(pts) if fixed else pts  # the localiser refines on all
 
         def loglik(T: np.ndarray) -> np.ndarray:
             lls = cue_log_likelihoods(T, models, ctx, depth, scored)
             return np.sum(list(lls.values()), axis=0)
 
-        p = self.particles.get(name) if self.options.frames != "independent" else None
         settings = filter_settings(self.kb, name, self.options.iterations)
-        if p is None and self.options.init == "global" and not fixed:
-            p = self._global_init(name, ctx, pts)
-        elif p is None:
-            p = initial_particles(self.kb, name, space, size, self.options, self.rng)
+        fresh = initial_particles(self.kb, name, space, size, self.options, self.rng)
+        if carried is None:
+            p = fresh
         else:  # carry over, re-spread a little and re-inject fresh particles
-            p = p.copy()
+            p = carried.copy()
             p.log_weights[:] = 0.0
-            fresh = initial_particles(self.kb, name, space, size, self.options, self.rng)
             k = max(1, p.n // 10)
             idx = self.rng.choice(p.n, k, replace=False)
             p.positions[idx], p.quats[idx] = fresh.positions[idx], fresh.quats[idx]
         p, est = run_filter(p, space, loglik, settings, self.rng)
+        if carried is not None:
+            # the rivals are sought among a fresh start's hypotheses, as in an
+            # independent frame: the carried particles crowd round the carried mode
+            # and would leave the second-mode check nothing else to find
+            est.initial_positions, est.initial_quats = fresh.positions, fresh.quats
+            est.initial_log_likelihood = loglik(fresh.matrices())
 
         def cues_at(T: np.ndarray) -> dict[str, float]:
             lls = cue_log_likelihoods(T[None], models, ctx, depth, scored)
@@ -275,14 +288,15 @@ class Recognizer:
         planar = space.kind in ("xy", "xy_yaw") and models.footprint_radius > 0
         sep = separation(models.footprint_radius if planar else models.radius)
         other: SecondMode | None = second_mode(est, space, loglik, settings, sep, self.rng)
-        if other is not None and other.log_likelihood > best_ll:
+        adopted = other is not None and other.log_likelihood > best_ll
+        if other is not None and adopted:
             # the main filter settled on a lesser mode: the other one is the estimate
             # (its rivals still sought over the main filter's first measurement)
             p, est, best_ll = other.particles, adopt(other, est), other.log_likelihood
             best_T = p.matrices()[est.best]
             other = second_mode(est, space, loglik, settings, sep, self.rng)
         self.particles[name] = p
-        check = Check(best_ll, other, None, pts, loglik)
+        check = Check(best_ll, other, None, pts, loglik, adopted)
         if other is not None:
             check.second_cues = cues_at(other.particles.matrices()[other.estimate.best])
         return p, est, cues_at(best_T), check
@@ -322,8 +336,29 @@ class Recognizer:
 
     def _recognize(self, name: str, ctx: FrameContext, fixed: bool) -> ObjectResult:
         t0 = time.perf_counter()
+        carried = self.particles.get(name) if self.options.frames != "independent" else None
+        if carried is None and not fixed and self._wants_global(name, ctx):
+            return self._recognize_global(name, ctx)
+        _, est, cues, check = self._run(name, ctx, fixed, carried)
+        obj = self._result(name, ctx, est, cues, check, t0, est.T_world_object)
+        if carried is None or fixed:
+            return obj
+        conf = self.kb.instance(name).knowledge.recognition.confidence
+        lost = tracking_lost(
+            check.second, check.best_log_likelihood, conf.max_second_ratio, check.adopted
+        )
+        if lost is None:
+            return obj
+        # the fresh evidence disagrees with the carried posterior: search afresh,
+        # as for an independent frame, and say so
+        self.particles.pop(name, None)
+        if self._wants_global(name, ctx):
+            return self._recognize_global(name, ctx, why=lost)
         _, est, cues, check = self._run(name, ctx, fixed)
-        return self._result(name, ctx, est, cues, check, t0, est.T_world_object)
+        obj = self._result(name, ctx, est, cues, check, t0, est.T_world_object)
+        obj.recognized = False  # this frame's answer has not been confirmed by the next
+        obj.reason = "; ".join(r for r in (lost, obj.reason) if r)
+        return obj
 
     def _localize(
         self, name: str, ctx: FrameContext, frame: Frame
