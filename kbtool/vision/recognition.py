@@ -59,7 +59,7 @@ from kbtool.vision.self_localization import (
     offset_camera,
     with_depth_edges,
 )
-from kbtool.vision.six_dof_start import recognize_global, wants_global
+from kbtool.vision.six_dof_start import depth_points_world, recognize_global, wants_global
 
 
 @dataclass
@@ -145,8 +145,8 @@ class Recognizer:
 
     def _recognize_global(self, name: str, ctx: FrameContext, why: str = "") -> ObjectResult:
         """The global 6-DoF start (the ``recognize-scan`` pipeline on the frame's depth)."""
-        space, size = state_space(self.kb, name, False)
-        pts = nearby_points(self.kb, name, self.models[name], ctx, False)
+        stride = self.options.features.depth_stride or 1
+        pts = depth_points_world(ctx, stride)
         if name not in self._cloud_models:
             mesh = self.kb.geometry(name).mesh
             self._cloud_models[name] = CloudModel.build(mesh, CloudOptions().gate)

@@ -29,9 +29,10 @@ from kbtool.knowledge.knowledge_base import KnowledgeBase
 from kbtool.vision.cloud_recognition import CloudModel, CloudOptions, CloudResult, recognize_cloud
 from kbtool.vision.confidence import confidence_reasons
 from kbtool.vision.cue_models import ObjectModels
+from kbtool.vision.features import dense_depth_points, voxel_downsample
 from kbtool.vision.frame_context import FrameContext, cue_log_likelihoods
 from kbtool.vision.global_start import GlobalStartParams
-from kbtool.vision.recognition_types import ObjectResult, RecognitionOptions
+from kbtool.vision.recognition_types import EXPLAINED, ObjectResult, RecognitionOptions
 
 #: Rotation [rad] within which the filter's local search still pulls a particle
 #: onto the right pose (the shape cue's basin of attraction, about 17 degrees).
@@ -101,6 +102,24 @@ def wants_global(
     return prior_too_wide(rec.spread.position, rec.spread.rotation, n, models.shape.gate)
 
 
+def depth_points_world(ctx: FrameContext, stride: int) -> np.ndarray:
+    """(P, 3) the frame's depth image as points, world frame [m], not thinned.
+
+    Every ``stride``-th pixel with a depth (at least every 4th), less the
+    points that known objects explain (their ray-cast depth within
+    ``EXPLAINED``): the scan the global start searches, as dense as
+    ``recognize-scan``'s (the filter's cues use the voxel-thinned points).
+    """
+    depth = ctx.features.depth
+    assert depth is not None
+    pts, uv = dense_depth_points(depth, ctx.camera.pixel_rays(), max(1, min(stride, 4)))
+    occ = ctx.occluder_depth
+    if occ is not None and len(pts):
+        known = occ[uv[:, 1].astype(int), uv[:, 0].astype(int)]
+        pts = pts[~((known > 0) & (np.abs(pts[:, 2] - known) < EXPLAINED))]
+    return pts @ ctx.T_world_cam[:3, :3].T + ctx.T_world_cam[:3, 3]
+
+
 def cloud_options(kb: KnowledgeBase, name: str, ctx: FrameContext, voxel: float) -> CloudOptions:
     """The scan pipeline's settings for one object in one frame.
 
@@ -140,9 +159,10 @@ def recognize_global(
         models: its cue models (for the image cues reported at the answer).
         cloud_model: its model for the scan pipeline (:meth:`CloudModel.build`).
         ctx: the frame.
-        points: (P, 3) the frame's depth points near the object, world frame [m].
+        points: (P, 3) the frame's depth points, world frame [m], not thinned
+            (:func:`depth_points_world`; the prior's position bounds them).
         prior: (4, 4) the prior world pose (its position bounds the search).
-        voxel: the frame's point spacing [m].
+        voxel: the cues' point spacing [m] (``FeatureParams.voxel``).
         rng: randomness.
 
     Returns:
@@ -159,7 +179,9 @@ def recognize_global(
     cr = recognize_cloud(cloud_model, points, prior[:3, 3], rec.spread.position, opts, rng)
     T = cr.T_scene_model
     depth = float(np.linalg.norm(T[:3, 3] - ctx.T_world_cam[:3, 3]))
-    lls = cue_log_likelihoods(T[None], models, ctx, depth, points)
+    near = points[np.linalg.norm(points - T[:3, 3], axis=1) < cloud_model.radius + opts.gate]
+    thin = near[voxel_downsample(near, voxel)] if voxel > 0 and len(near) else near
+    lls = cue_log_likelihoods(T[None], models, ctx, depth, thin)
     cues = {k: float(np.exp(v[0])) for k, v in lls.items()}
     reasons = [r for r in cr.reason.split("; ") if r]
     flagged = {r.split(" ")[0] for r in reasons}  # the scan pipeline already said it
@@ -189,6 +211,7 @@ def recognize_global(
 __all__ = [
     "ROTATION_REACH",
     "cloud_options",
+    "depth_points_world",
     "prior_too_wide",
     "recognize_global",
     "wants_global",
