@@ -186,7 +186,9 @@ def main(argv: list[str] | None = None) -> int:
                 prior[:3, 3] = T_true[:3, 3] + args.offset * direction
                 kb = load_knowledge(kb_dir)
                 update_world_state(
-                    kb.world_state_path, "scan", {"dino": InstanceState(pose=Pose.from_matrix(prior))}
+                    kb.world_state_path,
+                    "scan",
+                    {"dino": InstanceState(pose=Pose.from_matrix(prior))},
                 )
                 t, c = time.perf_counter(), time.process_time()
                 kb = load_knowledge(kb_dir)

@@ -19,6 +19,7 @@ OPTIONS = CloudOptions(
     particles=150,
     iterations=6,
     viewpoint=(0.0, 0.0, 10.0),  # the synthetic scene is sampled all round: any side counts
+    oriented=False,  # ... and its normals cannot all face one viewpoint
 )
 
 

@@ -184,3 +184,56 @@ def test_the_same_seed_gives_the_same_hypotheses():
     assert len(a) == len(b)
     for x, y in zip(a, b, strict=True):
         np.testing.assert_allclose(x.T_scene_model, y.T_scene_model, atol=1e-9)
+
+
+# -- frame independence, symmetry-aware distinctness --------------------------------------
+
+
+def test_the_same_scene_in_another_frame_gives_the_same_pose():
+    """FPFH depends on the normals' sign: oriented normals make the answer frame-free."""
+    pytest.importorskip("open3d")
+    from kbtool.vision.global_start import surface_points_and_normals
+
+    mesh = l_shape()
+    pts, normals = surface_points_and_normals(mesh)
+    T_turn = make_transform(rpy_to_matrix([np.pi, 0.0, 0.4]), [0.0, 0.0, 0.0])
+    params = GlobalStartParams(voxel=0.004, runs=2, iterations=10_000)
+    found = []
+    for T_new_old in (np.eye(4), T_turn):
+        cloud = scene(mesh) @ T_new_old[:3, :3].T + T_new_old[:3, 3]
+        hyps = global_hypotheses(
+            pts, cloud, params, np.random.default_rng(3), normals, T_new_old[:3, 3]
+        )
+        found.append(np.linalg.inv(T_new_old) @ hyps[0].T_scene_model)
+    for T in found:
+        dt, dr = _errors(T)
+        assert dt < 0.005 and dr < 5.0
+
+
+def test_a_turn_about_the_symmetry_axis_is_no_turn():
+    from kbtool.geometry.transforms import axis_rotation
+    from kbtool.knowledge.schema.visual import Symmetry
+    from kbtool.vision.global_start import turned_apart
+
+    R = rpy_to_matrix([0.3, -0.2, 1.0])
+    about_z = R @ axis_rotation([0, 0, 1], 2.0)
+    assert turned_apart(R, about_z) == pytest.approx(2.0, abs=1e-9)
+    assert turned_apart(R, about_z, Symmetry(type="continuous")) == pytest.approx(0.0, abs=1e-6)
+    tilted = R @ axis_rotation([1, 0, 0], 0.5)
+    assert turned_apart(R, tilted, Symmetry(type="continuous")) == pytest.approx(0.5, abs=1e-6)
+    square = Symmetry(type="discrete", order=4)
+    assert turned_apart(R, R @ axis_rotation([0, 0, 1], np.pi / 2), square) < 1e-6
+    assert turned_apart(R, R @ axis_rotation([0, 0, 1], 0.3), square) == pytest.approx(0.3)
+
+
+def test_a_symmetric_copy_is_not_a_distinct_hypothesis():
+    from kbtool.geometry.transforms import axis_rotation
+    from kbtool.knowledge.schema.visual import Symmetry
+    from kbtool.vision.global_start import distinct
+
+    T = make_transform(rpy_to_matrix([0.2, 0.1, 0.0]), [0.1, 0.0, 0.5])
+    flipped = T.copy()
+    flipped[:3, :3] = T[:3, :3] @ axis_rotation([0, 0, 1], np.pi)
+    kept = [Hypothesis(flipped, 0.4, 0.001)]
+    assert distinct(T, kept, GlobalStartParams())  # same place, turned: another pose
+    assert not distinct(T, kept, GlobalStartParams(), Symmetry(type="continuous"))

@@ -73,6 +73,11 @@ class CloudOptions:
         polish: refine the filter's estimate by a last point-to-plane ICP (the
             paper's mean-squared-distance cue resolves a pose to about ``sigma``;
             ICP to a fraction of it).
+        oriented: the scan is seen from ``viewpoint`` (a range scan, a depth
+            image): the global start turns the scan's normals towards it and
+            takes the model's from its mesh, so that the FPFH descriptors do not
+            depend on the scan's frame.  False for clouds sampled all round
+            (merged scans, synthetic tests): Open3D's normals then.
         symmetry: the model's rotational symmetry (None: none).  A hypothesis
             turned from the estimate only about a symmetry axis is the same
             pose, not a rival; one turned otherwise is a rival even at the same
@@ -94,6 +99,7 @@ class CloudOptions:
     max_second_ratio: float = 0.8
     viewpoint: tuple[float, float, float] = (0.0, 0.0, 0.0)
     polish: bool = True
+    oriented: bool = True
     symmetry: Symmetry | None = None
 
 
@@ -195,7 +201,10 @@ def recognize_cloud(
         reach = model.radius + position_spread + options.gate
         pts = pts[np.linalg.norm(pts - np.asarray(prior_position), axis=1) < reach]
     view = np.asarray(options.viewpoint, dtype=np.float64)
-    hyps = global_hypotheses(model.points, pts, options.start, rng, model.normals, view)
+    if options.oriented:
+        hyps = global_hypotheses(model.points, pts, options.start, rng, model.normals, view)
+    else:
+        hyps = global_hypotheses(model.points, pts, options.start, rng)
     p = particles_around(
         hyps, np.eye(4), options.particles, options.pos_sigma, options.rot_sigma, rng
     )
