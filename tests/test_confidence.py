@@ -155,3 +155,20 @@ def test_an_adopted_second_mode_still_finds_the_estimate_it_replaced():
     np.testing.assert_array_equal(adopted.initial_positions, whole.initial_positions)
     rival = second_mode(adopted, space, ll, settings, 0.05, rng)
     assert rival is not None and np.linalg.norm(rival.T_world_object[:2, 3] - b) < 0.01
+
+
+def test_tracking_is_lost_when_the_fresh_search_lies_elsewhere():
+    from kbtool.geometry.transforms import axis_rotation, make_transform
+    from kbtool.knowledge.schema.visual import Symmetry
+    from kbtool.vision.confidence import tracking_lost
+
+    T = make_transform(np.eye(3), [0.9, 0.7, 0.9])
+    near = make_transform(np.eye(3), [0.905, 0.7, 0.9])
+    far = make_transform(np.eye(3), [0.9, 0.55, 0.9])
+    turned = make_transform(axis_rotation([0, 0, 1], 1.0), [0.9, 0.7, 0.9])
+    assert tracking_lost(T, near, "xy_yaw", None, 0.03, 0.3) is None
+    assert "15.0 cm" in tracking_lost(T, far, "xy", None, 0.03, 0.3)
+    assert "57 deg" in tracking_lost(T, turned, "xy_yaw", None, 0.03, 0.3)
+    assert tracking_lost(T, turned, "xy", None, 0.03, 0.3) is None  # xy: no rotation state
+    # a turn about a continuous symmetry axis is no turn at all
+    assert tracking_lost(T, turned, "6dof", Symmetry(type="continuous"), 0.03, 0.3) is None

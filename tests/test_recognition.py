@@ -129,3 +129,79 @@ def test_footprint_radius_is_the_reach_from_the_vertical_axis(kitchen_kb):
     v = np.asarray(kitchen_kb.geometry("cup").mesh.vertices)
     assert m.footprint_radius == pytest.approx(float(np.max(np.hypot(v[:, 0], v[:, 1]))))
     assert 0 < m.footprint_radius < m.radius  # the bounding sphere also counts the height
+
+
+def test_a_wrong_carried_posterior_is_not_made_confident(kitchen_kb, frames):
+    """Sequences: a posterior carried over onto a wrong pose is re-checked against the frame.
+
+    The cup's particles are set, as if carried from an earlier frame, tightly
+    round a pose 15 cm from the cup on the counter.  The fresh evidence (a
+    fresh start's hypotheses) finds the cup; the frame is then not marked
+    recognised on the carried pose: either the tracking loss is reported and
+    the frame searched afresh, or the estimate is the cup itself.
+    """
+    from kbtool.geometry.transforms import matrix_to_quat
+    from kbtool.vision.particle_filter import Particles
+
+    f = frames[1]
+    gt = next(f.T_world_cam @ g.T_m2c for g in f.gt if g.instance == "cup")
+    wrong = gt[:3, 3] + [0.0, -0.15, 0.0]
+    rec = Recognizer(kitchen_kb, RecognitionOptions(objects=["cup"], seed=4, frames="sequence"))
+    rng = np.random.default_rng(0)
+    n = kitchen_kb.instance("cup").knowledge.recognition.particles
+    q = np.repeat(matrix_to_quat(gt[:3, :3])[None], n, axis=0)
+    rec.particles["cup"] = Particles(wrong + rng.normal(0, 0.002, (n, 3)), q, np.zeros(n))
+    o = rec.process(f).objects[0]
+    off = float(np.linalg.norm(o.T_world_object[:2, 3] - gt[:2, 3]))
+    assert not (o.recognized and off > 0.03), (off, o.reason)
+    assert "tracking lost" in o.reason or off < 0.02, (off, o.reason)
+    # the carried particles are gone: the next frame starts from the fresh search
+    assert np.linalg.norm(rec.particles["cup"].positions.mean(axis=0) - wrong) > 0.05
+
+
+def test_a_carried_filter_stuck_on_a_wrong_pose_is_caught(kitchen_kb, frames, monkeypatch):
+    """The tracking-loss detector: a carried answer that a fresh search contradicts.
+
+    The carried search is made to answer a confident wrong pose 15 cm off (as a
+    filter stuck on a wrong mode would, e.g. under a wrong camera prior); the
+    fresh search of the same frame finds the cup, so the frame keeps the fresh
+    answer, says the tracking was lost and is not marked recognised.
+    """
+    f = frames[1]
+    gt = next(f.T_world_cam @ g.T_m2c for g in f.gt if g.instance == "cup")
+    wrong = gt.copy()
+    wrong[1, 3] -= 0.15
+    original = Recognizer._search
+
+    def stuck(self, name, ctx, fixed, carried):
+        obj = original(self, name, ctx, fixed, carried)
+        if carried is not None:
+            obj.T_world_object, obj.recognized, obj.reason = wrong, True, ""
+        return obj
+
+    monkeypatch.setattr(Recognizer, "_search", stuck)
+    rec = Recognizer(kitchen_kb, RecognitionOptions(objects=["cup"], seed=4, frames="sequence"))
+    first = rec.process(f).objects[0]  # nothing carried yet: an ordinary search
+    assert first.recognized, first.reason
+    o = rec.process(f).objects[0]
+    assert not o.recognized and "tracking lost" in o.reason, o.reason
+    assert np.linalg.norm(o.T_world_object[:2, 3] - gt[:2, 3]) < 0.02
+
+
+def test_carry_over_is_never_surer_than_the_fresh_evidence(kitchen_kb, frames, monkeypatch):
+    """A carried answer that agrees with a fresh search that is not confident is not confident."""
+    original = Recognizer._search
+
+    def doubtful(self, name, ctx, fixed, carried):
+        obj = original(self, name, ctx, fixed, carried)
+        if carried is None and name in self.particles and self._seen:
+            obj.recognized, obj.reason = False, "made doubtful"
+        return obj
+
+    monkeypatch.setattr(Recognizer, "_search", doubtful)
+    rec = Recognizer(kitchen_kb, RecognitionOptions(objects=["cup"], seed=4, frames="sequence"))
+    rec._seen = False
+    rec.process(frames[1])
+    rec._seen = True
+    o = rec.process(frames[1]).objects[0]
+    assert not o.recognized and "fresh search: made doubtful" in o.reason, o.reason

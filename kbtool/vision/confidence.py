@@ -35,7 +35,7 @@ from dataclasses import dataclass, replace
 
 import numpy as np
 
-from kbtool.knowledge.schema.visual import Confidence
+from kbtool.knowledge.schema.visual import Confidence, Symmetry
 from kbtool.vision.particle_filter import (
     Estimate,
     FilterSettings,
@@ -238,31 +238,36 @@ def confidence_reasons(
 
 
 def tracking_lost(
-    second: SecondMode | None, best_log_likelihood: float, max_second_ratio: float, adopted: bool
+    T_carried: np.ndarray,
+    T_fresh: np.ndarray,
+    kind: str,
+    symmetry: Symmetry | None,
+    position_radius: float,
+    rotation_radius: float,
 ) -> str | None:
-    """Why a carried posterior is lost (None: the fresh evidence agrees with it).
+    """Why a carried posterior is lost (None: a fresh search agrees with it).
 
-    In a sequence the filter starts from the previous frame's particles; its
-    rivals are sought among a fresh start's hypotheses.  The carried
-    posterior is lost when such a fresh hypothesis beat it (``adopted``: it
-    became the estimate) or scores more than ``max_second_ratio`` of it: the
-    frame is then searched afresh, as an independent frame.
+    In a sequence the filter starts from the previous frame's particles; each
+    frame is also searched afresh, as an independent frame.  The carried
+    posterior is lost when the two estimates lie more than
+    ``position_radius`` apart, or (``xy_yaw`` and ``6dof``) are turned more
+    than ``rotation_radius`` apart in a way the shape's symmetry does not hide.
 
     Args:
-        second: the best fresh hypothesis away from the estimate, if any.
-        best_log_likelihood: the estimate's summed log-likelihood.
-        max_second_ratio: the knowledge's limit.
-        adopted: a fresh hypothesis replaced the carried estimate.
+        T_carried: (4, 4) the carried filter's estimate, world frame [m].
+        T_fresh: (4, 4) the fresh search's estimate [m].
+        kind: the state space (``xy``, ``xy_yaw``, ``6dof``).
+        symmetry: the object's symmetry (None: none).
+        position_radius: [m].
+        rotation_radius: [rad].
     """
-    if adopted:
-        return "tracking lost: a fresh hypothesis explains the frame better than the carried pose"
-    if second is None:
+    from kbtool.vision.global_start import turned_apart
+
+    away = float(np.linalg.norm(T_carried[:3, 3] - T_fresh[:3, 3]))
+    turned = 0.0 if kind == "xy" else turned_apart(T_carried[:3, :3], T_fresh[:3, :3], symmetry)
+    if away <= position_radius and turned <= rotation_radius:
         return None
-    ratio = float(np.exp(min(second.log_likelihood - best_log_likelihood, 50.0)))
-    if ratio <= max_second_ratio:
-        return None
-    where = np.round(second.T_world_object[:3, 3], 3).tolist()
     return (
-        f"tracking lost: a fresh hypothesis at {where} scores {ratio:.2f} of the carried "
-        f"pose (> {max_second_ratio}); searched afresh"
+        f"tracking lost: the carried pose is {away * 100:.1f} cm and {np.degrees(turned):.0f} deg "
+        "from a fresh search's; the fresh search is kept (not confirmed yet)"
     )

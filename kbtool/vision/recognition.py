@@ -72,8 +72,6 @@ class Check:
         second_cues: cue -> likelihood there.
         points: (P, 3) the measured points the object was scored on, world frame [m].
         log_likelihood: (N, 4, 4) poses -> (N,) the summed cue log-likelihoods used.
-        adopted: the second-mode search found a better hypothesis than the
-            filter's, which became the estimate.
     """
 
     best_log_likelihood: float
@@ -81,7 +79,6 @@ class Check:
     second_cues: dict[str, float] | None
     points: np.ndarray
     log_likelihood: Callable[[np.ndarray], np.ndarray]
-    adopted: bool = False
 
 
 class Recognizer:
@@ -140,10 +137,14 @@ class Recognizer:
 
     # -- helpers -------------------------------------------------------------------
 
+    def _carried(self, name: str) -> Particles | None:
+        """The particles carried over from the last frame (None: independent frames, or none)."""
+        return self.particles.get(name) if self.options.frames != "independent" else None
+
     def _wants_global(self, name: str, ctx: FrameContext) -> bool:
         return wants_global(self.kb, name, self.options, self.models[name], ctx)
 
-    def _recognize_global(self, name: str, ctx: FrameContext, why: str = "") -> ObjectResult:
+    def _recognize_global(self, name: str, ctx: FrameContext) -> ObjectResult:
         """The global 6-DoF start (the ``recognize-scan`` pipeline on the frame's depth)."""
         stride = self.options.features.depth_stride or 1
         pts = depth_points_world(ctx, stride)
@@ -163,9 +164,6 @@ class Recognizer:
             self.rng,
         )
         self.particles[name] = cr.particles
-        if why:  # a re-search after a tracking loss: not confirmed yet
-            obj.recognized = False
-            obj.reason = "; ".join(r for r in (why, obj.reason) if r)
         return obj
 
     def _camera_pose(self, frame: Frame) -> np.ndarray:
@@ -288,15 +286,14 @@ class Recognizer:
         planar = space.kind in ("xy", "xy_yaw") and models.footprint_radius > 0
         sep = separation(models.footprint_radius if planar else models.radius)
         other: SecondMode | None = second_mode(est, space, loglik, settings, sep, self.rng)
-        adopted = other is not None and other.log_likelihood > best_ll
-        if other is not None and adopted:
+        if other is not None and other.log_likelihood > best_ll:
             # the main filter settled on a lesser mode: the other one is the estimate
             # (its rivals still sought over the main filter's first measurement)
             p, est, best_ll = other.particles, adopt(other, est), other.log_likelihood
             best_T = p.matrices()[est.best]
             other = second_mode(est, space, loglik, settings, sep, self.rng)
         self.particles[name] = p
-        check = Check(best_ll, other, None, pts, loglik, adopted)
+        check = Check(best_ll, other, None, pts, loglik)
         if other is not None:
             check.second_cues = cues_at(other.particles.matrices()[other.estimate.best])
         return p, est, cues_at(best_T), check
@@ -335,37 +332,49 @@ class Recognizer:
         )
 
     def _recognize(self, name: str, ctx: FrameContext, fixed: bool) -> ObjectResult:
+        """One target in one frame; a carried posterior is checked against a fresh search."""
+        carried = self._carried(name)
+        if carried is None or fixed:
+            return self._search(name, ctx, fixed, None)
+        obj = self._search(name, ctx, fixed, carried)
+        kept = self.particles[name]
+        # the fresh evidence: the same frame searched as an independent frame
+        self.particles.pop(name)
+        fresh = self._search(name, ctx, fixed, None)
+        rec = self.kb.instance(name).knowledge.recognition
+        lost = tracking_lost(
+            obj.T_world_object,
+            fresh.T_world_object,
+            rec.state,
+            None if rec.symmetry.type == "none" else rec.symmetry,
+            max(3 * rec.confidence.max_std_position, 0.02),
+            max(3 * rec.confidence.max_std_rotation, 0.3),
+        )
+        if lost is not None:  # keep the fresh search's particles and answer
+            fresh.recognized = False
+            fresh.reason = "; ".join(r for r in (lost, fresh.reason) if r)
+            return fresh
+        self.particles[name] = kept
+        if not fresh.recognized:  # carry-over never makes a frame surer than its evidence
+            obj.recognized = False
+            obj.reason = "; ".join(r for r in (obj.reason, f"fresh search: {fresh.reason}") if r)
+        return obj
+
+    def _search(
+        self, name: str, ctx: FrameContext, fixed: bool, carried: Particles | None
+    ) -> ObjectResult:
         t0 = time.perf_counter()
-        carried = self.particles.get(name) if self.options.frames != "independent" else None
         if carried is None and not fixed and self._wants_global(name, ctx):
             return self._recognize_global(name, ctx)
         _, est, cues, check = self._run(name, ctx, fixed, carried)
-        obj = self._result(name, ctx, est, cues, check, t0, est.T_world_object)
-        if carried is None or fixed:
-            return obj
-        conf = self.kb.instance(name).knowledge.recognition.confidence
-        lost = tracking_lost(
-            check.second, check.best_log_likelihood, conf.max_second_ratio, check.adopted
-        )
-        if lost is None:
-            return obj
-        # the fresh evidence disagrees with the carried posterior: search afresh,
-        # as for an independent frame, and say so
-        self.particles.pop(name, None)
-        if self._wants_global(name, ctx):
-            return self._recognize_global(name, ctx, why=lost)
-        _, est, cues, check = self._run(name, ctx, fixed)
-        obj = self._result(name, ctx, est, cues, check, t0, est.T_world_object)
-        obj.recognized = False  # this frame's answer has not been confirmed by the next
-        obj.reason = "; ".join(r for r in (lost, obj.reason) if r)
-        return obj
+        return self._result(name, ctx, est, cues, check, t0, est.T_world_object)
 
     def _localize(
         self, name: str, ctx: FrameContext, frame: Frame
     ) -> tuple[ObjectResult, Localization]:
         t0 = time.perf_counter()
         ctx = with_depth_edges(ctx, self.options.features)  # outlines that need no light
-        _, est, cues, check = self._run(name, ctx, fixed=True)
+        _, est, cues, check = self._run(name, ctx, True, self._carried(name))
         entry = self.kb.instance(name)
         known, rec = entry.T_world_object, entry.knowledge.recognition
         starts = [est.T_world_object]
