@@ -36,6 +36,7 @@ from dataclasses import dataclass, replace
 import numpy as np
 
 from kbtool.knowledge.schema.visual import Confidence, Symmetry
+from kbtool.vision.global_start import turned_apart
 from kbtool.vision.particle_filter import (
     Estimate,
     FilterSettings,
@@ -261,8 +262,6 @@ def tracking_lost(
         position_radius: [m].
         rotation_radius: [rad].
     """
-    from kbtool.vision.global_start import turned_apart
-
     away = float(np.linalg.norm(T_carried[:3, 3] - T_fresh[:3, 3]))
     turned = 0.0 if kind == "xy" else turned_apart(T_carried[:3, :3], T_fresh[:3, :3], symmetry)
     if away <= position_radius and turned <= rotation_radius:
