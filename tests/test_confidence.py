@@ -172,3 +172,13 @@ def test_tracking_is_lost_when_the_fresh_search_lies_elsewhere():
     assert tracking_lost(T, turned, "xy", None, 0.03, 0.3) is None  # xy: no rotation state
     # a turn about a continuous symmetry axis is no turn at all
     assert tracking_lost(T, turned, "6dof", Symmetry(type="continuous"), 0.03, 0.3) is None
+
+
+def test_the_second_mode_reason_gives_each_cues_ratio():
+    from kbtool.vision.confidence import cue_ratios
+
+    assert cue_ratios({"shape": 0.5, "color": 0.2}, {"shape": 0.55, "color": 0.2}) == (
+        "; per cue: shape 1.10, color 1.00"
+    )
+    assert cue_ratios({"shape": 0.0}, {"shape": 0.3}) == "; per cue: shape inf"
+    assert cue_ratios({"shape": 0.5}, None) == ""

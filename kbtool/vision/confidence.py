@@ -183,6 +183,22 @@ def adopt(other: SecondMode, est: Estimate) -> Estimate:
     return e
 
 
+def cue_ratios(cues: dict[str, float], other: dict[str, float] | None) -> str:
+    """``'; per cue: shape 1.10, color 0.95'``: each cue's likelihood there over here.
+
+    A ratio near 1 is a cue that does not separate the two hypotheses (colour
+    in dim light, the shape of two cups); the reason shows which cues did.
+    Empty when there are no cue values for the other hypothesis.
+    """
+    if not other:
+        return ""
+    parts = []
+    for cue, there in other.items():
+        here = cues.get(cue, 0.0)
+        parts.append(f"{cue} {there / here:.2f}" if here > 0 else f"{cue} inf")
+    return "; per cue: " + ", ".join(parts)
+
+
 def confidence_reasons(
     est: Estimate,
     n_position: int,
@@ -225,7 +241,7 @@ def confidence_reasons(
         if ratio > conf.max_second_ratio:
             reasons.append(
                 f"a second hypothesis at {where} scores {ratio:.2f} of the estimate "
-                f"(> {conf.max_second_ratio})"
+                f"(> {conf.max_second_ratio}{cue_ratios(cues, second_cues)})"
             )
         # a rival far below the threshold overall (under its square: 1 % by default;
         # e.g. a spot whose colour shares nothing with the object) is no contender,
