@@ -123,10 +123,15 @@ def write_sets(frames, root: Path) -> dict[str, Path]:
     return sets
 
 
-def evaluate_set(kb_dir: Path, set_dir: Path, seed: int, options: dict) -> dict:
+def evaluate_set(
+    kb_dir: Path, set_dir: Path, seed: int, options: dict, sequence: bool = False
+) -> dict:
     """Recognise the mug and the bottle in every frame of a set; the figures.
 
     Stereo sets use dense SGBM depth (as ``kbtool recognize --stereo-depth dense``).
+    ``sequence``: the particles carry over from frame to frame (``--frames
+    sequence``) although the scenes are independent: every frame is a tracking
+    loss, the hardest case for carry-over's honesty.
     """
     from kbtool.knowledge.knowledge_base import load_knowledge
     from kbtool.sensors.image_sets import Frame, open_image_set
@@ -141,7 +146,8 @@ def evaluate_set(kb_dir: Path, set_dir: Path, seed: int, options: dict) -> dict:
     for f in open_image_set(set_dir):
         if not isinstance(f, Frame):
             continue
-        rec.particles.clear()  # independent frames
+        if not sequence:
+            rec.particles.clear()  # independent frames
         gt = {g.instance: f.T_world_cam @ g.T_m2c for g in f.gt}
         result = rec.process(f)
         seconds.append(result.seconds)
@@ -247,6 +253,8 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--reuse", type=Path, default=None,
                         help="recognise the sets and knowledge kept by an earlier --keep")
     parser.add_argument("--layouts", default="rgbd,stereo", help="with --reuse: which sets")
+    parser.add_argument("--sequence", action="store_true",
+                        help="with --reuse: carry particles over from frame to frame")
     parser.add_argument("--localize", action="store_true",
                         help="only self-localisation against the table (RGB-D sets; renders "
                         "without learning histograms unless --reuse)")
@@ -263,7 +271,8 @@ def main(argv: list[str] | None = None) -> int:
         return 0
     if args.reuse is not None:
         figures = {f"{layout}/{light}": evaluate_set(args.reuse / "knowledge",
-                                                     args.reuse / light / layout, args.seed, {})
+                                                     args.reuse / light / layout, args.seed, {},
+                                                     args.sequence)
                    for light in ms.LIGHTS for layout in args.layouts.split(",")}
         print(json.dumps({"experiment": "independent_scenes", "reused": str(args.reuse),
                           "figures": figures}, indent=1))
