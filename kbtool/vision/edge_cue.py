@@ -112,9 +112,10 @@ class SegmentMap:
         for k, s in enumerate(np.rint(segments).astype(int)):
             cv2.line(ids, (int(s[0]), int(s[1])), (int(s[2]), int(s[3])), k + 1, 1)
         src = np.where(ids > 0, 0, 255).astype(np.uint8)
-        _, labels = cv2.distanceTransformWithLabels(
+        _, raw = cv2.distanceTransformWithLabels(
             src, cv2.DIST_L2, 5, labelType=cv2.DIST_LABEL_PIXEL
         )
+        labels = np.asarray(raw, dtype=np.int64)
         zero = ids > 0
         lut = np.zeros(int(labels.max()) + 1, dtype=np.int32)
         lut[labels[zero]] = ids[zero] - 1
