@@ -20,7 +20,11 @@ model's diameter, recognised or not and why, CPU seconds of the whole call
 (knowledge loading and model preparation included; the one-off Open3D
 import excluded).
 
-    python benchmarks/scan_as_rgbd.py [--seeds 10] [--init auto global prior]
+    python benchmarks/scan_as_rgbd.py [--seeds 10] [--init auto global prior] [--keep DIR]
+
+``--keep DIR`` keeps the set (``DIR/set``) and the knowledge (``DIR/kb``, its
+world state holding the last seed's prior) for ``kbtool recognize DIR/set --kb
+DIR/kb --objects dino``.
 """
 
 from __future__ import annotations
@@ -147,6 +151,9 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--seeds", type=int, default=10)
     parser.add_argument("--offset", type=float, default=0.05, help="prior position error [m]")
     parser.add_argument("--init", nargs="+", default=["auto"], help="--init modes to run")
+    parser.add_argument(
+        "--keep", type=Path, default=None, help="copy the set and knowledge (last prior) here"
+    )
     args = parser.parse_args(argv)
     from kbtool import RecognitionOptions, load_knowledge, open_image_set, recognize_set
     from kbtool.knowledge.schema import Pose
@@ -222,6 +229,10 @@ def main(argv: list[str] | None = None) -> int:
                 "cpu_s_max": round(float(max(r["cpu_s"] for r in rows)), 2),
                 "per_seed": rows,
             }
+        if args.keep is not None:
+            import shutil
+
+            shutil.copytree(tmp_path, args.keep, dirs_exist_ok=True)
     print(json.dumps(out, indent=2))
     return 0
 
