@@ -35,10 +35,12 @@ class RecognitionOptions:
         particles: particle count override.
         iterations: iteration cap override.
         init: ``auto`` (world-state pose with a spread, else uniform on the support
-            surface), ``uniform``, ``prior``, or ``global`` (``6dof`` objects in
-            frames with dense depth only: hypotheses from Open3D's FPFH + RANSAC over
-            the depth points, see :mod:`kbtool.vision.global_start`; needs the
-            ``global`` extra).  Self-localisation always starts from the camera prior.
+            surface; a ``6dof`` object whose prior is wider than the filter can
+            cover, in a frame with dense depth, gets the global start),
+            ``uniform``, ``prior``, or ``global`` (``6dof`` objects in frames with
+            dense depth only: ``recognize-scan``'s pipeline on the depth points,
+            see :mod:`kbtool.vision.six_dof_start`; needs the ``global`` extra).
+            Self-localisation always starts from the camera prior.
         priors: instance -> (4, 4) prior world pose overriding the knowledge's.
         seed: seed of the filter.
         features: feature extraction settings.
