@@ -7,8 +7,11 @@ well-kept library instead: Open3D's FPFH descriptors and feature-matching
 RANSAC (``registration_ransac_based_on_feature_matching``), run a few times
 with different seeds, each answer polished by a short point-to-plane ICP.
 The distinct best answers become the hypotheses the filter starts around
-(:func:`particles_around`; ``kbtool recognize --init global``), and the
-filter refines and judges them with its own cues.
+(:func:`particles_around`), and the filter refines and judges them
+(:func:`kbtool.vision.cloud_recognition.recognize_cloud`, used by both
+``kbtool recognize-scan`` and ``kbtool recognize``'s global start).  The
+normals' sign, on which FPFH depends, is fixed by the model's mesh and by the
+sensor's viewpoint, so that the answer does not depend on the cloud's frame.
 
 What it does not do: recognise an object the model does not describe, or
 pick between two copies of an object (it returns both as hypotheses).  Not

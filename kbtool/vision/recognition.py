@@ -3,7 +3,10 @@
 For every frame: features are extracted once; known objects (fixed ones, and
 movable ones not being searched for) are ray cast into an occlusion depth map;
 then one particle filter per object runs measure / resample / update until it
-converges.  Particles carry over from frame to frame.  A fixed object
+converges (a ``6dof`` object with a prior too wide for the filter is found
+by the global start instead, :mod:`kbtool.vision.six_dof_start`).  Particles
+carry over from frame to frame; a carried frame is also searched afresh and
+the two answers compared (a tracking loss when they disagree).  A fixed object
 localises the camera instead: the filter estimates where the object *appears*
 to be, and the difference from where the knowledge says it is corrects the
 camera's (and the robot's) pose.
