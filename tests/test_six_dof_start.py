@@ -90,3 +90,28 @@ def test_init_global_without_dense_depth_is_refused(kitchen_copy):
     with pytest.raises(UsageError, match="dense depth") as e:
         wants_global(kb, "kettle", opts, build_models(kb, "kettle"), _Ctx(False))
     assert e.value.key == "--init"
+
+
+def test_depth_points_are_the_depth_image_less_what_known_objects_explain():
+    from kbtool.geometry.transforms import make_transform
+    from kbtool.sensors.camera import PinholeCamera
+    from kbtool.vision.features import FrameFeatures
+    from kbtool.vision.frame_context import FrameContext
+    from kbtool.vision.six_dof_start import depth_points_world
+
+    w, h = 16, 12
+    cam = PinholeCamera(np.array([[20.0, 0, w / 2], [0, 20.0, h / 2], [0, 0, 1]]), w, h)
+    depth = np.full((h, w), 0.5, dtype=np.float32)
+    depth[:, : w // 2] = 0.0  # no depth on the left half
+    occ = np.zeros((h, w))
+    occ[: h // 2, w // 2 :] = 0.5  # a known object explains the top right quarter
+    z = np.zeros((0, 3))
+    feats = FrameFeatures(
+        z, np.zeros((0, 2)), np.zeros((h, w, 3)), np.zeros((h, w)), z, dense=True, depth=depth
+    )
+    T = make_transform(np.eye(3), [1.0, 2.0, 3.0])
+    pts = depth_points_world(FrameContext(feats, cam, T, occ), 1)
+    assert len(pts) == (h // 2) * (w // 2)  # the bottom right quarter only
+    np.testing.assert_allclose(pts[:, 2], 3.5)
+    # the points are not thinned: every pixel at stride 1, every second at stride 2
+    assert len(depth_points_world(FrameContext(feats, cam, T, None), 2)) == (h // 2) * (w // 4)
