@@ -35,7 +35,8 @@ from dataclasses import dataclass, replace
 
 import numpy as np
 
-from kbtool.knowledge.schema.visual import Confidence
+from kbtool.knowledge.schema.visual import Confidence, Symmetry
+from kbtool.vision.global_start import turned_apart
 from kbtool.vision.particle_filter import (
     Estimate,
     FilterSettings,
@@ -182,6 +183,22 @@ def adopt(other: SecondMode, est: Estimate) -> Estimate:
     return e
 
 
+def cue_ratios(cues: dict[str, float], other: dict[str, float] | None) -> str:
+    """``'; per cue: shape 1.10, color 0.95'``: each cue's likelihood there over here.
+
+    A ratio near 1 is a cue that does not separate the two hypotheses (colour
+    in dim light, the shape of two cups); the reason shows which cues did.
+    Empty when there are no cue values for the other hypothesis.
+    """
+    if not other:
+        return ""
+    parts = []
+    for cue, there in other.items():
+        here = cues.get(cue, 0.0)
+        parts.append(f"{cue} {there / here:.2f}" if here > 0 else f"{cue} inf")
+    return "; per cue: " + ", ".join(parts)
+
+
 def confidence_reasons(
     est: Estimate,
     n_position: int,
@@ -224,7 +241,7 @@ def confidence_reasons(
         if ratio > conf.max_second_ratio:
             reasons.append(
                 f"a second hypothesis at {where} scores {ratio:.2f} of the estimate "
-                f"(> {conf.max_second_ratio})"
+                f"(> {conf.max_second_ratio}{cue_ratios(cues, second_cues)})"
             )
         # a rival far below the threshold overall (under its square: 1 % by default;
         # e.g. a spot whose colour shares nothing with the object) is no contender,
@@ -235,3 +252,37 @@ def confidence_reasons(
             if value > 0 and (mine <= 0 or value / mine > 1.0 / conf.max_second_ratio):
                 reasons.append(f"the {cue} cue prefers the hypothesis at {where}")
     return reasons
+
+
+def tracking_lost(
+    T_carried: np.ndarray,
+    T_fresh: np.ndarray,
+    kind: str,
+    symmetry: Symmetry | None,
+    position_radius: float,
+    rotation_radius: float,
+) -> str | None:
+    """Why a carried posterior is lost (None: a fresh search agrees with it).
+
+    In a sequence the filter starts from the previous frame's particles; each
+    frame is also searched afresh, as an independent frame.  The carried
+    posterior is lost when the two estimates lie more than
+    ``position_radius`` apart, or (``xy_yaw`` and ``6dof``) are turned more
+    than ``rotation_radius`` apart in a way the shape's symmetry does not hide.
+
+    Args:
+        T_carried: (4, 4) the carried filter's estimate, world frame [m].
+        T_fresh: (4, 4) the fresh search's estimate [m].
+        kind: the state space (``xy``, ``xy_yaw``, ``6dof``).
+        symmetry: the object's symmetry (None: none).
+        position_radius: [m].
+        rotation_radius: [rad].
+    """
+    away = float(np.linalg.norm(T_carried[:3, 3] - T_fresh[:3, 3]))
+    turned = 0.0 if kind == "xy" else turned_apart(T_carried[:3, :3], T_fresh[:3, :3], symmetry)
+    if away <= position_radius and turned <= rotation_radius:
+        return None
+    return (
+        f"tracking lost: the carried pose is {away * 100:.1f} cm and {np.degrees(turned):.0f} deg "
+        "from a fresh search's; the fresh search is kept (not confirmed yet)"
+    )

@@ -3,7 +3,10 @@
 For every frame: features are extracted once; known objects (fixed ones, and
 movable ones not being searched for) are ray cast into an occlusion depth map;
 then one particle filter per object runs measure / resample / update until it
-converges.  Particles carry over from frame to frame.  A fixed object
+converges (a ``6dof`` object with a prior too wide for the filter is found
+by the global start instead, :mod:`kbtool.vision.six_dof_start`).  Particles
+carry over from frame to frame; a carried frame is also searched afresh and
+the two answers compared (a tracking loss when they disagree).  A fixed object
 localises the camera instead: the filter estimates where the object *appears*
 to be, and the difference from where the knowledge says it is corrects the
 camera's (and the robot's) pose.
@@ -25,20 +28,26 @@ from kbtool.scene.raycast import depth_map
 from kbtool.scene.renderables import RenderScene
 from kbtool.sensors.camera import PinholeCamera
 from kbtool.sensors.image_sets import Frame
+from kbtool.vision.cloud_recognition import CloudModel, CloudOptions
 from kbtool.vision.confidence import (
     SecondMode,
     adopt,
     confidence_reasons,
     second_mode,
     separation,
+    tracking_lost,
 )
 from kbtool.vision.cue_models import ObjectModels, build_models
 from kbtool.vision.disparity_range import with_disparity_range
 from kbtool.vision.features import extract_features, voxel_downsample
 from kbtool.vision.frame_context import FrameContext, cue_log_likelihoods
-from kbtool.vision.global_start import GlobalStartParams, global_particles, surface_points
 from kbtool.vision.particle_filter import Estimate, Particles, run_filter
-from kbtool.vision.particle_start import filter_settings, initial_particles, state_space
+from kbtool.vision.particle_start import (
+    filter_settings,
+    initial_particles,
+    nearby_points,
+    state_space,
+)
 from kbtool.vision.recognition_types import (
     EXPLAINED,
     FrameResult,
@@ -53,6 +62,7 @@ from kbtool.vision.self_localization import (
     offset_camera,
     with_depth_edges,
 )
+from kbtool.vision.six_dof_start import depth_points_world, recognize_global, wants_global
 
 
 @dataclass
@@ -125,22 +135,39 @@ class Recognizer:
                     hint="use --init auto, prior or uniform, or give the object state: 6dof",
                 )
         self.particles: dict[str, Particles] = {}
-        self._model_points: dict[str, np.ndarray] = {}
+        self._cloud_models: dict[str, CloudModel] = {}
         self._occluder_scene: tuple[dict[str, np.ndarray], RenderScene] | None = None
 
     # -- helpers -------------------------------------------------------------------
 
-    def _global_init(self, name: str, ctx: FrameContext, pts: np.ndarray) -> Particles:
-        """Particles around global hypotheses from the frame's dense depth points."""
-        if name not in self._model_points:
-            self._model_points[name] = surface_points(self.kb.geometry(name).mesh)
-        rec = self.kb.instance(name).knowledge.recognition
-        n = self.options.particles or rec.particles
-        pos, rot = min(rec.spread.position / 2, 0.01), min(rec.spread.rotation / 2, 0.1)
-        params = GlobalStartParams(voxel=max(self.options.features.voxel, 0.003))
-        model = self._model_points[name]
-        dense = ctx.features.dense
-        return global_particles(model, pts, n, pos, rot, params, self.rng, dense=dense)
+    def _carried(self, name: str) -> Particles | None:
+        """The particles carried over from the last frame (None: independent frames, or none)."""
+        return self.particles.get(name) if self.options.frames != "independent" else None
+
+    def _wants_global(self, name: str, ctx: FrameContext) -> bool:
+        return wants_global(self.kb, name, self.options, self.models[name], ctx)
+
+    def _recognize_global(self, name: str, ctx: FrameContext) -> ObjectResult:
+        """The global 6-DoF start (the ``recognize-scan`` pipeline on the frame's depth)."""
+        stride = self.options.features.depth_stride or 1
+        pts = depth_points_world(ctx, stride)
+        if name not in self._cloud_models:
+            mesh = self.kb.geometry(name).mesh
+            self._cloud_models[name] = CloudModel.build(mesh, CloudOptions().gate)
+        prior = self.options.priors.get(name, self.kb.instance(name).T_world_object)
+        obj, cr = recognize_global(
+            self.kb,
+            name,
+            self.models[name],
+            self._cloud_models[name],
+            ctx,
+            pts,
+            prior,
+            self.options.features.voxel,
+            self.rng,
+        )
+        self.particles[name] = cr.particles
+        return obj
 
     def _camera_pose(self, frame: Frame) -> np.ndarray:
         if frame.T_world_cam is not None:
@@ -220,49 +247,36 @@ class Recognizer:
         return result
 
     def _run(
-        self, name: str, ctx: FrameContext, fixed: bool
+        self, name: str, ctx: FrameContext, fixed: bool, carried: Particles | None = None
     ) -> tuple[Particles, Estimate, dict[str, float], Check]:
         space, size = state_space(self.kb, name, fixed)
         models = self.models[name]
         prior = self.kb.instance(name).T_world_object
         depth = float(np.linalg.norm(prior[:3, 3] - ctx.T_world_cam[:3, 3]))
-        pts = ctx.points_world()
-        if len(pts) and models.shape is not None:
-            # only points that can be near the object matter
-            centre = space.plane[:3, 3] if size is not None else prior[:3, 3]
-            reach = (
-                (float(np.linalg.norm(size)) / 2 if size is not None else 0.3)
-                + models.radius
-                + models.shape.gate
-            )
-            pts = pts[np.linalg.norm(pts - centre, axis=1) < reach]
-            if size is not None and not fixed:
-                # the support surface explains its own points: an object resting on
-                # it shows none at or below it (a stereo table top is noisy enough
-                # to escape the occlusion map's EXPLAINED test)
-                height = (pts - space.plane[:3, 3]) @ space.plane[:3, 2]
-                pts = pts[height > EXPLAINED]
-
+        pts = nearby_points(self.kb, name, self.models[name], ctx, fixed)
         scored = filter_points(pts) if fixed else pts  # the localiser refines on all
 
         def loglik(T: np.ndarray) -> np.ndarray:
             lls = cue_log_likelihoods(T, models, ctx, depth, scored)
             return np.sum(list(lls.values()), axis=0)
 
-        p = self.particles.get(name) if self.options.frames != "independent" else None
         settings = filter_settings(self.kb, name, self.options.iterations)
-        if p is None and self.options.init == "global" and not fixed:
-            p = self._global_init(name, ctx, pts)
-        elif p is None:
-            p = initial_particles(self.kb, name, space, size, self.options, self.rng)
+        fresh = initial_particles(self.kb, name, space, size, self.options, self.rng)
+        if carried is None:
+            p = fresh
         else:  # carry over, re-spread a little and re-inject fresh particles
-            p = p.copy()
+            p = carried.copy()
             p.log_weights[:] = 0.0
-            fresh = initial_particles(self.kb, name, space, size, self.options, self.rng)
             k = max(1, p.n // 10)
             idx = self.rng.choice(p.n, k, replace=False)
             p.positions[idx], p.quats[idx] = fresh.positions[idx], fresh.quats[idx]
         p, est = run_filter(p, space, loglik, settings, self.rng)
+        if carried is not None:
+            # the rivals are sought among a fresh start's hypotheses, as in an
+            # independent frame: the carried particles crowd round the carried mode
+            # and would leave the second-mode check nothing else to find
+            est.initial_positions, est.initial_quats = fresh.positions, fresh.quats
+            est.initial_log_likelihood = loglik(fresh.matrices())
 
         def cues_at(T: np.ndarray) -> dict[str, float]:
             lls = cue_log_likelihoods(T[None], models, ctx, depth, scored)
@@ -321,8 +335,41 @@ class Recognizer:
         )
 
     def _recognize(self, name: str, ctx: FrameContext, fixed: bool) -> ObjectResult:
+        """One target in one frame; a carried posterior is checked against a fresh search."""
+        carried = self._carried(name)
+        if carried is None or fixed:
+            return self._search(name, ctx, fixed, None)
+        obj = self._search(name, ctx, fixed, carried)
+        kept = self.particles[name]
+        # the fresh evidence: the same frame searched as an independent frame
+        self.particles.pop(name)
+        fresh = self._search(name, ctx, fixed, None)
+        rec = self.kb.instance(name).knowledge.recognition
+        lost = tracking_lost(
+            obj.T_world_object,
+            fresh.T_world_object,
+            rec.state,
+            None if rec.symmetry.type == "none" else rec.symmetry,
+            max(3 * rec.confidence.max_std_position, 0.02),
+            max(3 * rec.confidence.max_std_rotation, 0.3),
+        )
+        if lost is not None:  # keep the fresh search's particles and answer
+            fresh.recognized = False
+            fresh.reason = "; ".join(r for r in (lost, fresh.reason) if r)
+            return fresh
+        self.particles[name] = kept
+        if not fresh.recognized:  # carry-over never makes a frame surer than its evidence
+            obj.recognized = False
+            obj.reason = "; ".join(r for r in (obj.reason, f"fresh search: {fresh.reason}") if r)
+        return obj
+
+    def _search(
+        self, name: str, ctx: FrameContext, fixed: bool, carried: Particles | None
+    ) -> ObjectResult:
         t0 = time.perf_counter()
-        _, est, cues, check = self._run(name, ctx, fixed)
+        if carried is None and not fixed and self._wants_global(name, ctx):
+            return self._recognize_global(name, ctx)
+        _, est, cues, check = self._run(name, ctx, fixed, carried)
         return self._result(name, ctx, est, cues, check, t0, est.T_world_object)
 
     def _localize(
@@ -330,7 +377,7 @@ class Recognizer:
     ) -> tuple[ObjectResult, Localization]:
         t0 = time.perf_counter()
         ctx = with_depth_edges(ctx, self.options.features)  # outlines that need no light
-        _, est, cues, check = self._run(name, ctx, fixed=True)
+        _, est, cues, check = self._run(name, ctx, True, self._carried(name))
         entry = self.kb.instance(name)
         known, rec = entry.T_world_object, entry.knowledge.recognition
         starts = [est.T_world_object]
