@@ -19,7 +19,12 @@ recognised while more than 2 cm off (confident but wrong).  With
 ``--localize``, the camera prior is also moved 3-5 cm and 2-3 degrees and the
 table's edges correct it; the worst errors and the frames flagged are reported.
 
+``--prior`` sets how far off (``--prior 0.05 0.05 3 3``: 5 cm and 3 degrees), and
+``--detail`` gives the table what the knowledge does not model (an undercut top
+slab over an apron, legs, a groove, a wall behind it, floor tiles).
+
     MUJOCO_GL=egl python benchmarks/independent_scenes.py [--frames 30] [--localize]
+        [--detail] [--prior MIN_M MAX_M MIN_DEG MAX_DEG]
 """
 
 from __future__ import annotations
@@ -52,10 +57,13 @@ def _in_view(scene: ms.Scene, name: str, margin: float = 30) -> bool:
     return margin < u < ms.W - margin and margin < v < ms.H - margin
 
 
-def render_frames(light: str, n: int, seed: int):
-    """n accepted scenes under a light: (scene, left, right, depth, masks) each."""
+def render_frames(light: str, n: int, seed: int, detail: bool = False):
+    """n accepted scenes under a light: (scene, left, right, depth, masks) each.
+
+    ``detail``: the table with unmodelled detail (:func:`mujoco_scenes.table_xml`).
+    """
     rng = np.random.default_rng(seed)
-    r = ms.Renderer(light)
+    r = ms.Renderer(light, detail)
     out = []
     try:
         while len(out) < n:
@@ -167,8 +175,14 @@ def evaluate_set(kb_dir: Path, set_dir: Path, seed: int, options: dict) -> dict:
     return out
 
 
-def evaluate_localization(kb_dir: Path, set_dir: Path, seed: int) -> dict:
-    """Self-localisation against the table from a camera prior 3-5 cm and 2-3 deg off."""
+def evaluate_localization(kb_dir: Path, set_dir: Path, seed: int,
+                          prior: tuple[float, float, float, float] = (0.03, 0.05, 2.0, 3.0)
+                          ) -> dict:
+    """Self-localisation against the table from a wrong camera prior.
+
+    ``prior``: the camera prior is moved ``prior[0]``-``prior[1]`` [m] in a random
+    direction and turned ``prior[2]``-``prior[3]`` [deg] about a random axis.
+    """
     from kbtool.knowledge.knowledge_base import load_knowledge
     from kbtool.sensors.image_sets import Frame, open_image_set
     from kbtool.vision.recognition import RecognitionOptions, Recognizer
@@ -182,8 +196,8 @@ def evaluate_localization(kb_dir: Path, set_dir: Path, seed: int) -> dict:
             continue
         d = rng.normal(size=3)
         a = rng.normal(size=3)
-        error = (*(d / np.linalg.norm(d) * rng.uniform(0.03, 0.05)),
-                 *(a / np.linalg.norm(a) * np.radians(rng.uniform(2.0, 3.0))))
+        error = (*(d / np.linalg.norm(d) * rng.uniform(prior[0], prior[1])),
+                 *(a / np.linalg.norm(a) * np.radians(rng.uniform(prior[2], prior[3]))))
         rec = Recognizer(kb, RecognitionOptions(objects=[], localize=["table"],
                                                 seed=int(rng.integers(1 << 30)),
                                                 camera_prior_error=error))
@@ -223,15 +237,15 @@ def _copy_knowledge(root: Path) -> Path:
 def localize_only(args: argparse.Namespace) -> dict:
     """Render RGB-D sets under both lights (no histograms, no object recognition); localise."""
     result: dict = {"experiment": "independent_scenes/localize", "frames": args.frames,
-                    "seed": args.seed, "renderer": "mujoco " + __import__("mujoco").__version__}
+                    "seed": args.seed, "detail": args.detail, "prior": args.prior, "renderer": "mujoco " + __import__("mujoco").__version__}
     with tempfile.TemporaryDirectory() as tmp:
         root = Path(tmp)
         kb_dir = _copy_knowledge(root)
         figures = {}
         for k, light in enumerate(ms.LIGHTS):
-            frames = render_frames(light, args.frames, args.seed + 1000 * k)
+            frames = render_frames(light, args.frames, args.seed + 1000 * k, args.detail)
             sets = write_sets(frames, root / light)
-            figures[light] = evaluate_localization(kb_dir, sets["rgbd"], args.seed)
+            figures[light] = evaluate_localization(kb_dir, sets["rgbd"], args.seed, args.prior)
         result["figures"] = figures
         if args.keep is not None:
             shutil.copytree(root, args.keep, dirs_exist_ok=True)
@@ -250,10 +264,17 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--localize", action="store_true",
                         help="only self-localisation against the table (RGB-D sets; renders "
                         "without learning histograms unless --reuse)")
+    parser.add_argument("--detail", action="store_true",
+                        help="with --localize: the table with unmodelled detail (an undercut top "
+                        "slab, legs, a groove, a wall, floor tiles)")
+    parser.add_argument("--prior", type=float, nargs=4, default=(0.03, 0.05, 2.0, 3.0),
+                        metavar=("MIN_M", "MAX_M", "MIN_DEG", "MAX_DEG"),
+                        help="with --localize: how far the camera prior is off")
     args = parser.parse_args(argv)
     if args.reuse is not None and args.localize:
         figures = {light: evaluate_localization(args.reuse / "knowledge",
-                                                args.reuse / light / "rgbd", args.seed)
+                                                args.reuse / light / "rgbd", args.seed,
+                                                args.prior)
                    for light in ms.LIGHTS}
         print(json.dumps({"experiment": "independent_scenes/localize", "reused": str(args.reuse),
                           "figures": figures}, indent=1))

@@ -40,10 +40,64 @@ LIGHTS = {
 }
 
 
-def scene_xml(light: str) -> str:
-    """The MuJoCo model: floor, textured table, mug, bottle and box as mocap bodies."""
-    li = LIGHTS[light]
+#: The unmodelled table of ``detail`` scenes: its top slab's thickness, the apron's inset
+#: under it, the legs' half width, the groove's half width and depth [m].
+SLAB, INSET, LEG, GROOVE = 0.04, 0.06, 0.025, (0.004, 0.012)
+
+
+def table_xml(detail: bool) -> str:
+    """The table's geoms: the modelled box, or a table the knowledge models only in outline.
+
+    With ``detail`` the top slab keeps the modelled outline and height, but the
+    rest is what the knowledge does not model: the slab overhangs an apron
+    ``INSET`` in from its edge (an undercut, its lower edge a second outline),
+    four legs, a groove across the top, a wall behind the table and floor tiles
+    with dark joints.  These are the unmodelled edges and planes self-localisation
+    must not lock onto.
+    """
     hx, hy = TABLE_HALF
+    if not detail:
+        return (f'<geom name="table" type="box" size="{hx} {hy} {TABLE_TOP / 2}" '
+                f'pos="0 0 {TABLE_TOP / 2}" material="table"/>')
+    gw, gd = GROOVE
+    top = TABLE_TOP - SLAB / 2
+    # the top slab in two halves with a groove between them (at x = 0.1), over a filler
+    xa, xb = -hx, 0.1 - gw
+    xc, xd = 0.1 + gw, hx
+    geoms = [
+        f'<geom name="table" type="box" size="{(xb - xa) / 2} {hy} {SLAB / 2}" '
+        f'pos="{(xa + xb) / 2} 0 {top}" material="table"/>',
+        f'<geom type="box" size="{(xd - xc) / 2} {hy} {SLAB / 2}" '
+        f'pos="{(xc + xd) / 2} 0 {top}" material="table"/>',
+        f'<geom type="box" size="{gw} {hy} {(SLAB - gd) / 2}" '
+        f'pos="0.1 0 {TABLE_TOP - SLAB + (SLAB - gd) / 2}" rgba="0.2 0.15 0.1 1"/>',
+        f'<geom type="box" size="{hx - INSET} {hy - INSET} 0.04" '
+        f'pos="0 0 {TABLE_TOP - SLAB - 0.04}" rgba="0.45 0.34 0.22 1"/>',
+    ]
+    for sx in (-1, 1):
+        for sy in (-1, 1):
+            geoms.append(
+                f'<geom type="box" size="{LEG} {LEG} {(TABLE_TOP - SLAB) / 2}" '
+                f'pos="{sx * (hx - INSET)} {sy * (hy - INSET)} {(TABLE_TOP - SLAB) / 2}" '
+                'rgba="0.3 0.22 0.15 1"/>'
+            )
+    geoms.append('<geom type="box" size="0.02 2.0 1.2" pos="1.1 0 1.2" rgba="0.8 0.8 0.75 1"/>')
+    for k in range(-8, 9):  # tile joints: dark lines on the floor, 0.3 m apart
+        geoms.append(f'<geom type="box" size="0.004 4 0.0005" pos="{0.3 * k} 0 0.0005" '
+                     'rgba="0.15 0.15 0.15 1" contype="0" conaffinity="0"/>')
+        geoms.append(f'<geom type="box" size="4 0.004 0.0005" pos="0 {0.3 * k} 0.0005" '
+                     'rgba="0.15 0.15 0.15 1" contype="0" conaffinity="0"/>')
+    return "\n    ".join(geoms)
+
+
+def scene_xml(light: str, detail: bool = False) -> str:
+    """The MuJoCo model: floor, textured table, mug, bottle and box as mocap bodies.
+
+    Args:
+        light: a key of ``LIGHTS``.
+        detail: the table with unmodelled detail (:func:`table_xml`).
+    """
+    li = LIGHTS[light]
     bx, by, bz = (s / 2 for s in BOX_SIZE)
     return f"""
 <mujoco model="kbtool_independent">
@@ -67,8 +121,7 @@ def scene_xml(light: str) -> str:
            diffuse="{li["diffuse"]}" ambient="{li["ambient"]}" specular="0.1 0.1 0.1"
            castshadow="true"/>
     <geom type="plane" size="4 4 0.1" material="floor"/>
-    <geom name="table" type="box" size="{hx} {hy} {TABLE_TOP / 2}" pos="0 0 {TABLE_TOP / 2}"
-          material="table"/>
+    {table_xml(detail)}
     <body name="mug" mocap="true">
       <geom name="mug" type="mesh" mesh="mug" rgba="{MUG_RGBA}" contype="0" conaffinity="0"/>
     </body>
@@ -153,11 +206,11 @@ def draw_scene(rng: np.random.Generator) -> Scene:
 class Renderer:
     """MuJoCo renderer of the benchmark scene under one light."""
 
-    def __init__(self, light: str) -> None:
+    def __init__(self, light: str, detail: bool = False) -> None:
         import mujoco
 
         self.mj = mujoco
-        self.model = mujoco.MjModel.from_xml_string(scene_xml(light))
+        self.model = mujoco.MjModel.from_xml_string(scene_xml(light, detail))
         self.data = mujoco.MjData(self.model)
         self.r = mujoco.Renderer(self.model, H, W)
         self.opt = mujoco.MjvOption()
