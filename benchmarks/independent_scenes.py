@@ -237,7 +237,8 @@ def _copy_knowledge(root: Path) -> Path:
 def localize_only(args: argparse.Namespace) -> dict:
     """Render RGB-D sets under both lights (no histograms, no object recognition); localise."""
     result: dict = {"experiment": "independent_scenes/localize", "frames": args.frames,
-                    "seed": args.seed, "detail": args.detail, "prior": args.prior, "renderer": "mujoco " + __import__("mujoco").__version__}
+                    "seed": args.seed, "detail": args.detail, "prior": args.prior,
+                    "renderer": "mujoco " + __import__("mujoco").__version__}
     with tempfile.TemporaryDirectory() as tmp:
         root = Path(tmp)
         kb_dir = _copy_knowledge(root)

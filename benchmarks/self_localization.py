@@ -11,7 +11,14 @@ prior's, so the correction is visible, and how many frames were confident
 the counter's front edge: a slide along it must be flagged).  The issue's target: median at most
 2 cm and 2 deg.
 
+``--layout rgbd --cues all --prior-6dof 0.05 3`` rehearses the harder case: an
+RGB-D frame, the counter's own cues (depth too), and a camera prior 5 cm off in
+a random 3-D direction and turned 3 deg about a random axis (height, roll and
+pitch wrong too, which the counter's ``xy_yaw`` search cannot move; the depth
+image's planes must fix them).
+
     python benchmarks/self_localization.py [--frames 8] [--seed 7]
+        [--layout stereo|rgbd] [--cues edges|all] [--prior-6dof METRES DEGREES]
 """
 
 from __future__ import annotations
@@ -35,6 +42,13 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--spot", default="home", help="where the robot looks from")
     parser.add_argument("--max-offset", type=float, default=0.06, help="[m] per axis")
     parser.add_argument("--max-yaw", type=float, default=3.0, help="[deg]")
+    parser.add_argument("--layout", default="stereo", choices=["stereo", "rgbd"])
+    parser.add_argument("--cues", default="edges", choices=["edges", "all"],
+                        help="edges only, or the counter's own cues")
+    parser.add_argument("--prior-6dof", type=float, nargs=2, default=None,
+                        metavar=("METRES", "DEGREES"),
+                        help="a 6-DoF prior error of these sizes in random directions "
+                        "(instead of --max-offset / --max-yaw)")
     args = parser.parse_args(argv)
     from kbtool.knowledge.knowledge_base import load_knowledge
     from kbtool.knowledge.robot_loading import load_robot
@@ -48,29 +62,37 @@ def main(argv: list[str] | None = None) -> int:
     robot = load_robot(REPO / "robots" / "kbhumanoid.yaml")
     rng = np.random.default_rng(args.seed)
     pos, rot, prior_pos, confident, reasons = [], [], [], [], []
-    edges_only = CueOverrides(enabled={"shape": False, "color": False, "edges": True})
+    overrides = (CueOverrides(enabled={"shape": False, "color": False, "edges": True})
+                 if args.cues == "edges" else CueOverrides())
     with tempfile.TemporaryDirectory() as tmp:
         set_dir = render_image_set(kb, robot, RenderOptions(
-            frames=args.frames, seed=args.seed, spot=args.spot,
+            layout=args.layout, frames=args.frames, seed=args.seed, spot=args.spot,
             look_at=["kitchen_counter"]), Path(tmp) / "selfloc").out
         for f in open_image_set(set_dir):
             if not isinstance(f, Frame):
                 continue
-            dx, dy = rng.uniform(-args.max_offset, args.max_offset, 2)
-            dyaw = np.radians(rng.uniform(-args.max_yaw, args.max_yaw))
+            error: tuple[float, ...]
+            if args.prior_6dof is None:
+                dx, dy = rng.uniform(-args.max_offset, args.max_offset, 2)
+                dyaw = np.radians(rng.uniform(-args.max_yaw, args.max_yaw))
+                error = (dx, dy, dyaw)
+            else:
+                d, a = rng.normal(size=3), rng.normal(size=3)
+                error = (*(d / np.linalg.norm(d) * args.prior_6dof[0]),
+                         *(a / np.linalg.norm(a) * np.radians(args.prior_6dof[1])))
             rec = Recognizer(kb, RecognitionOptions(
-                objects=[], localize=["kitchen_counter"], overrides=edges_only,
-                seed=int(rng.integers(1 << 30)), camera_prior_error=(dx, dy, dyaw)))
+                objects=[], localize=["kitchen_counter"], overrides=overrides,
+                seed=int(rng.integers(1 << 30)), camera_prior_error=error))
             loc = rec.process(f).localization[0]
             pos.append(loc.error_position)
             rot.append(np.degrees(loc.error_rotation))
-            prior_pos.append(float(np.hypot(dx, dy)))
+            prior_pos.append(float(np.linalg.norm(error[:3] if len(error) == 6 else error[:2])))
             confident.append(loc.recognized)
             reasons.append(loc.reason)
     med_p, med_r = float(np.median(pos)), float(np.median(rot))
     result = {
         "experiment": "self_localization", "spot": args.spot, "frames": len(pos),
-        "cues": ["edges"],
+        "layout": args.layout, "cues": args.cues, "prior_6dof": args.prior_6dof,
         "prior_error_median_m": round(float(np.median(prior_pos)), 4),
         "position_error_median_m": round(med_p, 4),
         "rotation_error_median_deg": round(med_r, 2),

@@ -56,3 +56,20 @@ def test_uniform_start_without_a_surface_is_refused(kitchen_kb):
     opts = RecognitionOptions(objects=["cup"], init="uniform")
     with pytest.raises(UsageError, match="support surface"):
         initial_particles(kitchen_kb, "cup", space, None, opts, np.random.default_rng(0))
+
+
+def test_a_camera_left_uncertain_widens_a_start_from_the_prior(kitchen_kb):
+    """Self-localisation that could not correct: the object's search spreads by its spread."""
+    space, size = state_space(kitchen_kb, "cup", fixed=False)
+    opts = RecognitionOptions(objects=["cup"], init="prior", particles=4000)
+    rec = kitchen_kb.instance("cup").knowledge.recognition
+    prior = kitchen_kb.instance("cup").T_world_object[:3, 3]
+
+    def spread(widen):
+        p = initial_particles(kitchen_kb, "cup", space, size, opts, np.random.default_rng(2), widen)
+        return float(np.std(p.positions[:, 0] - prior[0]))
+
+    narrow, wide = spread((0.0, 0.0)), spread((0.05, 0.05))
+    # in quadrature: sqrt(s^2 + 0.05^2) / s, sampled
+    expected = np.hypot(rec.spread.position, 0.05) / rec.spread.position
+    assert wide / narrow == pytest.approx(expected, rel=0.1)

@@ -31,7 +31,7 @@ lie within the model face's outline.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 import trimesh
@@ -61,16 +61,31 @@ class Plane:
         normal: (3,) unit normal (a measured plane's faces its camera).
         offset: ``d`` [m].
         support: how many points lie on it (a model plane: its area [m^2]).
+        points: (K, 3) where it is: a measured plane's inlier centroid (K = 1), a
+            model face's corners [m] (empty: unbounded).
     """
 
     normal: np.ndarray
     offset: float
     support: float
+    points: np.ndarray = field(default_factory=lambda: np.zeros((0, 3)))
+
+    def contains(self, p: np.ndarray, margin: float) -> bool:
+        """Whether point p (3,) projects into this face's bounding rectangle grown by margin [m]."""
+        if len(self.points) == 0:
+            return True
+        u = np.cross(self.normal, [1.0, 0.0, 0.0] if abs(self.normal[0]) < 0.9 else [0, 1.0, 0])
+        u /= np.linalg.norm(u)
+        v = np.cross(self.normal, u)
+        B = np.stack([u, v])
+        c = self.points @ B.T
+        q = B @ p
+        return bool(np.all(q >= c.min(axis=0) - margin) and np.all(q <= c.max(axis=0) + margin))
 
 
 def plane_inlier_counts(points: np.ndarray, normals: np.ndarray, offsets: np.ndarray,
                         threshold: float) -> np.ndarray:
-    """(H,) how many of the points (P, 3) lie within ``threshold`` [m] of each plane (H, 3), (H,)."""
+    """(H,) how many points (P, 3) lie within ``threshold`` [m] of each plane (H, 3), (H,)."""
     dist = np.abs(normals @ points.T - offsets[:, None])
     return np.count_nonzero(dist < threshold, axis=1)
 
@@ -134,7 +149,7 @@ def fit_planes(points: np.ndarray, rng: np.random.Generator, eye: np.ndarray | N
             break
         if eye is not None and float(nb @ eye) - db < 0:
             nb, db = -nb, -db
-        planes.append(Plane(nb, db, float(on.sum())))
+        planes.append(Plane(nb, db, float(on.sum()), pts[on].mean(axis=0)[None]))
         pts = pts[~on]
     return planes
 
@@ -150,11 +165,13 @@ def model_planes(mesh: trimesh.Trimesh, T_world_obj: np.ndarray,
     """
     R, t = T_world_obj[:3, :3], T_world_obj[:3, 3]
     out = []
-    for area, n, o in zip(mesh.facets_area, mesh.facets_normal, mesh.facets_origin,
-                          strict=True):
+    V = np.asarray(mesh.vertices)
+    for faces, area, n, o in zip(mesh.facets, mesh.facets_area, mesh.facets_normal,
+                                 mesh.facets_origin, strict=True):
         if area >= min_area:
             nw, ow = R @ n, R @ o + t
-            out.append(Plane(nw, float(nw @ ow), float(area)))
+            corners = V[np.unique(mesh.faces[faces])] @ R.T + t
+            out.append(Plane(nw, float(nw @ ow), float(area), corners))
     return out
 
 
@@ -190,8 +207,11 @@ def match_planes(measured: list[Plane], model: list[Plane], eye: np.ndarray,
     """Each measured plane with the model plane it can be, given the camera prior.
 
     A model plane facing away from the camera cannot be seen.  Of those within
-    ``MATCH_SPREADS`` prior spreads in angle and offset, the closest in offset;
+    ``MATCH_SPREADS`` prior spreads in angle and offset whose outline holds the
+    measured plane's centroid (within the same reach), the closest in offset;
     each model plane is matched once (to its best-supported measured plane).
+    Two table tops 5 cm apart in height are told apart by where they are, not
+    by which height is nearer a prior 3 cm off.
     """
     pairs: list[tuple[Plane, Plane]] = []
     used: set[int] = set()
@@ -202,8 +222,9 @@ def match_planes(measured: list[Plane], model: list[Plane], eye: np.ndarray,
                 continue
             angle = float(np.arccos(np.clip(m.normal @ q.normal, -1.0, 1.0)))
             dd = abs(float(q.normal @ eye) - q.offset - (float(m.normal @ eye) - m.offset))
-            if angle <= MATCH_SPREADS * prior_std[1] and dd <= MATCH_SPREADS * prior_std[0]:
-                if dd < best_d:
+            reach = MATCH_SPREADS * prior_std[0]
+            if angle <= MATCH_SPREADS * prior_std[1] and dd <= reach:
+                if dd < best_d and (not len(m.points) or q.contains(m.points[0], reach)):
                     best, best_d = k, dd
         if best >= 0:
             used.add(best)

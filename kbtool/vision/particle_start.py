@@ -89,6 +89,7 @@ def initial_particles(
     size: np.ndarray | None,
     options: RecognitionOptions,
     rng: np.random.Generator,
+    widen: tuple[float, float] = (0.0, 0.0),
 ) -> Particles:
     """The first particles of an instance's filter.
 
@@ -96,6 +97,12 @@ def initial_particles(
     world state, a ``--prior`` or when there is no support surface, else
     uniformly over the surface; a fixed (localising) object always starts from
     the camera prior.
+
+    ``widen`` is the camera's own remaining spread (position [m], rotation
+    [rad]) when self-localisation could not correct it: a start from the prior
+    is then spread over the knowledge's spread and the camera's together
+    (added in quadrature), since an object placed from a camera that far off
+    appears that far off.  A uniform start covers the surface already.
 
     Raises:
         UsageError: ``uniform`` for an instance without a support surface.
@@ -125,7 +132,9 @@ def initial_particles(
             q = rng.normal(size=(n, 4))
             p.quats = q / np.linalg.norm(q, axis=1, keepdims=True)
         return p
-    return init_gaussian(prior, space, n, rec.spread.position, rec.spread.rotation, rng)
+    pos = float(np.hypot(rec.spread.position, widen[0]))
+    rot = float(np.hypot(rec.spread.rotation, widen[1]))
+    return init_gaussian(prior, space, n, pos, rot, rng)
 
 
 __all__ = ["filter_settings", "initial_particles", "state_space", "support_plane"]

@@ -33,6 +33,7 @@ from kbtool.vision.confidence import (
     separation,
 )
 from kbtool.vision.cue_models import ObjectModels, build_models
+from kbtool.vision.depth_planes import Plane
 from kbtool.vision.disparity_range import with_disparity_range
 from kbtool.vision.features import extract_features, voxel_downsample
 from kbtool.vision.frame_context import FrameContext, cue_log_likelihoods
@@ -52,7 +53,12 @@ from kbtool.vision.self_localization import (
     localize_camera,
     offset_camera,
     with_depth_edges,
+    with_plane_correction,
 )
+
+
+#: At most this many measured points are searched for planes (an even share).
+PLANE_POINTS = 20_000
 
 
 @dataclass
@@ -127,6 +133,20 @@ class Recognizer:
         self.particles: dict[str, Particles] = {}
         self._model_points: dict[str, np.ndarray] = {}
         self._occluder_scene: tuple[dict[str, np.ndarray], RenderScene] | None = None
+        self._planes: list[Plane] | None = None
+        # (position [m], rotation [rad]): the camera's spread a failed localisation leaves
+        self._camera_spread = (0.0, 0.0)
+
+    def _fixed_planes(self) -> list[Plane]:
+        """Every fixed instance's large flat faces, world frame (matched jointly)."""
+        if self._planes is None:
+            from kbtool.vision.depth_planes import fixed_planes
+
+            fixed = [n for n, e in self.kb.instances.items() if e.mobility == "fixed"]
+            self._planes = fixed_planes(
+                [(self.kb.geometry(n).mesh, self.kb.instance(n).T_world_object) for n in fixed]
+            )
+        return self._planes
 
     # -- helpers -------------------------------------------------------------------
 
@@ -182,9 +202,14 @@ class Recognizer:
         T_world_cam = self._camera_pose(frame)
         if self.options.localize and any(self.options.camera_prior_error):
             T_world_cam = offset_camera(T_world_cam, self.options.camera_prior_error)
-        use_points = any(m.shape is not None for m in self.models.values())
+        # self-localisation fits planes to the measured points, with or without a shape cue
+        use_points = bool(self.options.localize) or any(
+            m.shape is not None for m in self.models.values()
+        )
         features = extract_features(frame, self.options.features, use_points=use_points)
         feature_seconds = time.perf_counter() - t_frame
+        # every point, those on other known objects too: their planes are matched jointly
+        plane_points = filter_points(features.points, PLANE_POINTS)
         searched = set(self.targets) | set(self.options.localize)
         occ = self._occluders(searched, frame.camera, T_world_cam)
         if occ is not None and len(features.points):
@@ -205,13 +230,18 @@ class Recognizer:
         result = FrameResult(
             frame.im_id, feature_seconds=feature_seconds, context=ctx, stamp=frame.stamp
         )
+        self._camera_spread = (0.0, 0.0)
         for name in self.options.localize:
-            obj, loc = self._localize(name, ctx, frame)
+            obj, loc, T_planes = self._localize(name, ctx, frame, plane_points)
             result.objects.append(obj)
             result.localization.append(loc)
-            if loc.recognized:
-                ctx = FrameContext(features, frame.camera, loc.T_world_cam, occ)
-                result.context = ctx
+            # not confident: the objects are searched from the camera the depth's
+            # planes imply (its height and tilt), over the spread the camera keeps
+            T = loc.T_world_cam if loc.recognized else T_planes
+            if not loc.recognized:
+                self._camera_spread = (float(np.max(loc.std[:3])), float(np.max(loc.std[3:])))
+            ctx = FrameContext(features, frame.camera, T, occ)
+            result.context = ctx
         for name in self.targets:
             result.objects.append(self._recognize(name, ctx, fixed=False))
         result.particles = {k: v.copy() for k, v in self.particles.items()}
@@ -254,7 +284,8 @@ class Recognizer:
         if p is None and self.options.init == "global" and not fixed:
             p = self._global_init(name, ctx, pts)
         elif p is None:
-            p = initial_particles(self.kb, name, space, size, self.options, self.rng)
+            widen = (0.0, 0.0) if fixed else self._camera_spread
+            p = initial_particles(self.kb, name, space, size, self.options, self.rng, widen)
         else:  # carry over, re-spread a little and re-inject fresh particles
             p = p.copy()
             p.log_weights[:] = 0.0
@@ -326,13 +357,18 @@ class Recognizer:
         return self._result(name, ctx, est, cues, check, t0, est.T_world_object)
 
     def _localize(
-        self, name: str, ctx: FrameContext, frame: Frame
-    ) -> tuple[ObjectResult, Localization]:
+        self, name: str, ctx: FrameContext, frame: Frame, plane_points: np.ndarray
+    ) -> tuple[ObjectResult, Localization, np.ndarray]:
         t0 = time.perf_counter()
         ctx = with_depth_edges(ctx, self.options.features)  # outlines that need no light
-        _, est, cues, check = self._run(name, ctx, fixed=True)
         entry = self.kb.instance(name)
         known, rec = entry.T_world_object, entry.knowledge.recognition
+        T_prior = ctx.T_world_cam
+        spread = (rec.spread.position, rec.spread.rotation)
+        ctx, _ = with_plane_correction(
+            ctx, plane_points, self._fixed_planes(), spread, self.rng
+        )
+        _, est, cues, check = self._run(name, ctx, fixed=True)
         starts = [est.T_world_object]
         if check.second is not None:
             starts.append(check.second.T_world_object)
@@ -345,7 +381,7 @@ class Recognizer:
             check.points,
             check.log_likelihood,
             state_space(self.kb, name, fixed=True)[0].kind,
-            (rec.spread.position, rec.spread.rotation),
+            spread,
             (rec.confidence.max_std_position, rec.confidence.max_std_rotation),
             rec.confidence.max_second_ratio,
         )
@@ -356,10 +392,8 @@ class Recognizer:
         obj.T_cam_object = np.linalg.inv(corr.T_world_cam) @ known
         robot = self.options.robot
         T_base_cam = None if robot is None else next(iter(head_camera_offsets(robot).values()))
-        loc = localization(
-            name, obj.recognized, obj.reason, corr, ctx.T_world_cam, frame, T_base_cam
-        )
-        return obj, loc
+        loc = localization(name, obj.recognized, obj.reason, corr, T_prior, frame, T_base_cam)
+        return obj, loc, ctx.T_world_cam
 
 
 __all__ = [

@@ -31,6 +31,14 @@ The edges matched include the depth image's outlines
 (:func:`with_depth_edges`): in dim light the grey image may show none of
 the fixed object's edges while its depth still does.
 
+Before any of this, the measured points' dominant planes are matched to the
+fixed objects' flat faces (:func:`with_plane_correction`,
+:mod:`kbtool.vision.depth_planes`): a table or counter top fixes the
+camera's height, roll and pitch whatever unmodelled edges surround it, and
+the search (even an ``xy_yaw`` one, which cannot move those three) starts
+from the corrected camera.  When the edges then cannot fix the rest, the
+objects are still searched from the plane-corrected camera.
+
 Not reliable when every hypothesis settled on the same wrong alignment that
 is locally well constrained (an edge matched to its neighbour): the
 information is computed where the refinement ended, so it vouches for that
@@ -51,6 +59,7 @@ from kbtool.geometry.transforms import make_transform, rotation_angle, rpy_to_ma
 from kbtool.sensors.image_sets import Frame
 from kbtool.vision.cue_models import ObjectModels
 from kbtool.vision.depth_edges import depth_edge_segments
+from kbtool.vision.depth_planes import Plane, PlaneCorrection, fit_planes, match_planes
 from kbtool.vision.features import FeatureParams
 from kbtool.vision.frame_context import FrameContext
 from kbtool.vision.pose_information import Observability, apparent_twist, observability
@@ -133,6 +142,49 @@ def with_depth_edges(ctx: FrameContext, params: FeatureParams) -> FrameContext:
         return ctx
     features = replace(f, segments=np.concatenate([f.segments.reshape(-1, 4), extra]))
     return FrameContext(features, ctx.camera, ctx.T_world_cam, ctx.occluder_depth)
+
+
+def with_plane_correction(
+    ctx: FrameContext,
+    points_cam: np.ndarray,
+    model: list[Plane],
+    prior_std: tuple[float, float],
+    rng: np.random.Generator,
+) -> tuple[FrameContext, PlaneCorrection]:
+    """The frame scored from the camera its measured planes imply (height, roll, pitch).
+
+    The dominant planes among the frame's points (world frame, under the camera
+    prior) are matched to the fixed objects' flat faces within the prior's reach,
+    and the camera moved by the smallest correction that lays them on those
+    faces (:func:`kbtool.vision.depth_planes.plane_correction`).  A correction
+    beyond the prior's bound (three spreads in position or rotation) is refused:
+    the match was to the wrong plane.
+
+    Args:
+        ctx: the frame, scored with the camera prior.
+        points_cam: (P, 3) measured points, camera frame [m] (those on known objects too).
+        model: the fixed objects' flat faces, world frame.
+        prior_std: the camera prior's (position [m], rotation [rad]) standard deviation.
+        rng: the generator of the plane search.
+
+    Returns:
+        The frame from the corrected camera (the frame itself when nothing matched)
+        and the correction (the identity then).
+    """
+    from kbtool.vision.depth_planes import plane_correction
+
+    none = PlaneCorrection(np.eye(4), [], np.zeros((0, 3)))
+    if len(points_cam) == 0 or not model:
+        return ctx, none
+    pts = points_cam @ ctx.T_world_cam[:3, :3].T + ctx.T_world_cam[:3, 3]
+    eye = ctx.T_world_cam[:3, 3]
+    pairs = match_planes(fit_planes(pts, rng, eye=eye), model, eye, prior_std)
+    corr = plane_correction(pairs, eye)
+    moved = float(np.linalg.norm(corr.D[:3, :3] @ eye + corr.D[:3, 3] - eye))
+    if not pairs or moved > 3 * prior_std[0] or rotation_angle(corr.D[:3, :3]) > 3 * prior_std[1]:
+        return ctx, none
+    T = corr.D @ ctx.T_world_cam
+    return FrameContext(ctx.features, ctx.camera, T, ctx.occluder_depth), corr
 
 
 @dataclass
