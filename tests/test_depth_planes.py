@@ -22,12 +22,13 @@ EYE = np.array([-0.8, 0.1, 1.3])
 
 def _table_scene(rng: np.random.Generator, n: int = 4000) -> np.ndarray:
     """Points on a table top (z = TOP), a floor (z = 0) and a wall (x = 1.1), with clutter."""
-    top = np.column_stack([rng.uniform(-0.5, 0.5, n), rng.uniform(-0.35, 0.35, n),
-                           np.full(n, TOP)])
-    floor = np.column_stack([rng.uniform(-1.5, -0.6, n // 3), rng.uniform(-1, 1, n // 3),
-                             np.zeros(n // 3)])
-    wall = np.column_stack([np.full(n // 4, 1.1), rng.uniform(-1, 1, n // 4),
-                            rng.uniform(0.8, 2.0, n // 4)])
+    top = np.column_stack([rng.uniform(-0.5, 0.5, n), rng.uniform(-0.35, 0.35, n), np.full(n, TOP)])
+    floor = np.column_stack(
+        [rng.uniform(-1.5, -0.6, n // 3), rng.uniform(-1, 1, n // 3), np.zeros(n // 3)]
+    )
+    wall = np.column_stack(
+        [np.full(n // 4, 1.1), rng.uniform(-1, 1, n // 4), rng.uniform(0.8, 2.0, n // 4)]
+    )
     clutter = rng.uniform([-0.3, -0.3, TOP], [0.3, 0.3, TOP + 0.2], (n // 5, 3))
     pts = np.concatenate([top, floor, wall, clutter])
     return pts + rng.normal(0, 0.002, pts.shape)
@@ -39,8 +40,9 @@ def test_inlier_counts_match_the_plain_loop():
     n = rng.normal(size=(7, 3))
     n /= np.linalg.norm(n, axis=1, keepdims=True)
     d = rng.normal(size=7) * 0.3
-    np.testing.assert_array_equal(plane_inlier_counts(pts, n, d, 0.2),
-                                  plane_inlier_counts_reference(pts, n, d, 0.2))
+    np.testing.assert_array_equal(
+        plane_inlier_counts(pts, n, d, 0.2), plane_inlier_counts_reference(pts, n, d, 0.2)
+    )
 
 
 def test_the_table_top_is_the_largest_plane_and_faces_the_camera():
@@ -111,9 +113,14 @@ def test_two_plane_families_fix_the_rotation_and_no_match_changes_nothing():
     R = rpy_to_matrix([0.02, 0.01, 0.03])
     top, side = Plane(np.array([0, 0, 1.0]), 0.5, 1000), Plane(np.array([-1.0, 0, 0]), -0.4, 900)
     # measured planes: the model planes seen by a camera turned by R about its centre
-    measured = [Plane(R.T @ p.normal, float(R.T @ p.normal @ eye) - (float(p.normal @ eye)
-                                                                       - p.offset), p.support)
-                for p in (top, side)]
+    measured = [
+        Plane(
+            R.T @ p.normal,
+            float(R.T @ p.normal @ eye) - (float(p.normal @ eye) - p.offset),
+            p.support,
+        )
+        for p in (top, side)
+    ]
     corr = plane_correction(list(zip(measured, [top, side], strict=True)), eye)
     assert rotation_angle(corr.D[:3, :3].T @ R) < 1e-9
     assert np.allclose(plane_correction([], eye).D, np.eye(4))

@@ -83,15 +83,17 @@ class Plane:
         return bool(np.all(q >= c.min(axis=0) - margin) and np.all(q <= c.max(axis=0) + margin))
 
 
-def plane_inlier_counts(points: np.ndarray, normals: np.ndarray, offsets: np.ndarray,
-                        threshold: float) -> np.ndarray:
+def plane_inlier_counts(
+    points: np.ndarray, normals: np.ndarray, offsets: np.ndarray, threshold: float
+) -> np.ndarray:
     """(H,) how many points (P, 3) lie within ``threshold`` [m] of each plane (H, 3), (H,)."""
     dist = np.abs(normals @ points.T - offsets[:, None])
     return np.count_nonzero(dist < threshold, axis=1)
 
 
-def plane_inlier_counts_reference(points: np.ndarray, normals: np.ndarray,
-                                  offsets: np.ndarray, threshold: float) -> np.ndarray:
+def plane_inlier_counts_reference(
+    points: np.ndarray, normals: np.ndarray, offsets: np.ndarray, threshold: float
+) -> np.ndarray:
     """The plain way: each plane, each point, one at a time."""
     out = np.zeros(len(normals), dtype=int)
     for h in range(len(normals)):
@@ -109,8 +111,13 @@ def _polish(points: np.ndarray) -> tuple[np.ndarray, float]:
     return n, float(n @ centre)
 
 
-def fit_planes(points: np.ndarray, rng: np.random.Generator, eye: np.ndarray | None = None,
-               max_planes: int = 3, threshold: float = THRESHOLD) -> list[Plane]:
+def fit_planes(
+    points: np.ndarray,
+    rng: np.random.Generator,
+    eye: np.ndarray | None = None,
+    max_planes: int = 3,
+    threshold: float = THRESHOLD,
+) -> list[Plane]:
     """The dominant planes among measured points, largest first.
 
     Args:
@@ -154,8 +161,9 @@ def fit_planes(points: np.ndarray, rng: np.random.Generator, eye: np.ndarray | N
     return planes
 
 
-def model_planes(mesh: trimesh.Trimesh, T_world_obj: np.ndarray,
-                 min_area: float = MIN_AREA) -> list[Plane]:
+def model_planes(
+    mesh: trimesh.Trimesh, T_world_obj: np.ndarray, min_area: float = MIN_AREA
+) -> list[Plane]:
     """The large flat faces of an object's mesh, world frame (support = area [m^2]).
 
     Args:
@@ -166,8 +174,9 @@ def model_planes(mesh: trimesh.Trimesh, T_world_obj: np.ndarray,
     R, t = T_world_obj[:3, :3], T_world_obj[:3, 3]
     out = []
     V = np.asarray(mesh.vertices)
-    for faces, area, n, o in zip(mesh.facets, mesh.facets_area, mesh.facets_normal,
-                                 mesh.facets_origin, strict=True):
+    for faces, area, n, o in zip(
+        mesh.facets, mesh.facets_area, mesh.facets_normal, mesh.facets_origin, strict=True
+    ):
         if area >= min_area:
             nw, ow = R @ n, R @ o + t
             corners = V[np.unique(mesh.faces[faces])] @ R.T + t
@@ -202,8 +211,9 @@ def _rotation_between(a: np.ndarray, b: np.ndarray) -> np.ndarray:
     return np.eye(3) + s * Kx + (1 - c) * Kx @ Kx
 
 
-def match_planes(measured: list[Plane], model: list[Plane], eye: np.ndarray,
-                 prior_std: tuple[float, float]) -> list[tuple[Plane, Plane]]:
+def match_planes(
+    measured: list[Plane], model: list[Plane], eye: np.ndarray, prior_std: tuple[float, float]
+) -> list[tuple[Plane, Plane]]:
     """Each measured plane with the model plane it can be, given the camera prior.
 
     A model plane facing away from the camera cannot be seen.  Of those within

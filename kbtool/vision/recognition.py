@@ -56,7 +56,6 @@ from kbtool.vision.self_localization import (
     with_plane_correction,
 )
 
-
 #: At most this many measured points are searched for planes (an even share).
 PLANE_POINTS = 20_000
 
@@ -365,9 +364,7 @@ class Recognizer:
         known, rec = entry.T_world_object, entry.knowledge.recognition
         T_prior = ctx.T_world_cam
         spread = (rec.spread.position, rec.spread.rotation)
-        ctx, _ = with_plane_correction(
-            ctx, plane_points, self._fixed_planes(), spread, self.rng
-        )
+        ctx, _ = with_plane_correction(ctx, plane_points, self._fixed_planes(), spread, self.rng)
         _, est, cues, check = self._run(name, ctx, fixed=True)
         starts = [est.T_world_object]
         if check.second is not None:
