@@ -78,3 +78,20 @@ def test_a_square_outline_gives_segments_along_its_four_sides():
         assert np.any(along_x & (np.abs(s[:, 1] - row) <= 1.5) & (np.abs(d[:, 0]) > 30))
     for col in (20, 59):
         assert np.any(along_y & (np.abs(s[:, 0] - col) <= 1.5) & (np.abs(d[:, 1]) > 20))
+
+
+def test_depth_consistency_matches_the_plain_loop_and_rejects_a_far_edge():
+    from kbtool.vision.depth_edges import depth_consistent, depth_consistent_reference
+
+    rng = np.random.default_rng(8)
+    depth = np.full((40, 50), 2.5)  # a wall 2.5 m away...
+    depth[:, :20] = 1.0  # ...beside a table edge 1 m away
+    depth[rng.random(depth.shape) < 0.2] = 0.0  # dropouts
+    depth[30:, 40:] = 0.0  # a hole: no evidence either way
+    uv = np.column_stack([rng.uniform(-3, 53, 60), rng.uniform(-3, 43, 60)])
+    uv[:3] = [[10, 10], [35, 10], [45, 35]]  # on the table, on the wall, in the hole
+    z = np.full(60, 1.0)  # every model edge expected at the table's depth
+    tol = np.full(60, 0.05)
+    fast = depth_consistent(depth, uv, z, tol, 3)
+    np.testing.assert_array_equal(fast, depth_consistent_reference(depth, uv, z, tol, 3))
+    assert fast[0] and not fast[1] and fast[2]

@@ -115,3 +115,29 @@ def test_steps_stay_within_one_prior_spread_and_the_gate_narrows_once_settled():
     assert gates[:3] == [30.0, 30.0, 30.0]  # still far off: the first width holds
     assert all(g0 >= g1 for g0, g1 in zip(gates[:-1], gates[1:], strict=True))
     assert gates[-1] == 6.0
+
+
+def _tukey_weights_reference(r: np.ndarray, n_depth: int, floor: float) -> np.ndarray:
+    """Tukey's biweight one residual at a time, each kind on its own MAD scale."""
+    from kbtool.vision.pose_refinement import MIN_SCALE, TUKEY
+
+    w = np.zeros(len(r))
+    for lo, hi in ((0, n_depth), (n_depth, len(r))):
+        part = list(r[lo:hi])
+        if not part:
+            continue
+        med = sorted(part)[len(part) // 2] if len(part) % 2 else float(np.median(part))
+        mad = float(np.median([abs(x - med) for x in part]))
+        scale = min(max(1.4826 * mad, max(floor, MIN_SCALE)), 1.0)
+        for i in range(lo, hi):
+            u = r[i] / (TUKEY * scale)
+            w[i] = (1 - u * u) ** 2 if abs(u) < 1 else 0.0
+    return w
+
+
+def test_tukey_weights_match_the_plain_loop():
+    rng = np.random.default_rng(12)
+    for floor in (0.0, 0.3, 1.0):
+        r = np.concatenate([rng.normal(0, 0.4, 50), rng.normal(0, 3, 5), rng.normal(0, 0.2, 31)])
+        m = Rows(np.zeros((len(r), 6)), r, 55)
+        np.testing.assert_allclose(m.weights(floor), _tukey_weights_reference(r, 55, floor))

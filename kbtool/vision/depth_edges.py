@@ -24,6 +24,13 @@ fattened borders of block-matched stereo): the contour then sits a few
 pixels off the true outline, within the edge cue's tolerance.
 :func:`depth_boundaries_reference` is the pixel-by-pixel loop it is tested
 against.
+
+:func:`depth_consistent` is the other use of the depth image for edges: a
+model edge matched to an image segment must have, somewhere near it, a
+measured depth close to its own.  A groove, a tile joint on the floor behind
+a table, a picture on the wall show straight edges where no modelled edge
+is, and a start a few centimetres off matches them; their depth (the floor's,
+the wall's) gives them away.
 """
 
 from __future__ import annotations
@@ -105,3 +112,49 @@ def depth_edge_segments(
     """
     mask = depth_boundaries(depth, rel_jump, depth_noise)
     return line_segments(mask.astype(np.uint8) * 255, split_px, min_line_px)
+
+
+def depth_consistent(
+    depth: np.ndarray, uv: np.ndarray, z: np.ndarray, tol: np.ndarray, radius: int
+) -> np.ndarray:
+    """(M,) bool: some measured depth within ``tol`` of ``z`` near each pixel.
+
+    A point with no measured depth anywhere in its window counts as consistent
+    (a hole is no evidence against it).
+
+    Args:
+        depth: (H, W) depth image [m] (0: no measurement).
+        uv: (M, 2) pixel positions ``[x, y]`` [px].
+        z: (M,) the depths expected there [m].
+        tol: (M,) the largest difference accepted [m].
+        radius: the window's half width [px] (sampled every other pixel).
+    """
+    H, W = depth.shape
+    off = np.arange(-radius, radius + 1, 2)
+    dx, dy = np.meshgrid(off, off)
+    x = np.clip(np.rint(uv[:, 0])[:, None].astype(int) + dx.ravel(), 0, W - 1)
+    y = np.clip(np.rint(uv[:, 1])[:, None].astype(int) + dy.ravel(), 0, H - 1)
+    d = depth[y, x]
+    seen = d > 0
+    close = seen & (np.abs(d - z[:, None]) < tol[:, None])
+    return close.any(axis=1) | ~seen.any(axis=1)
+
+
+def depth_consistent_reference(
+    depth: np.ndarray, uv: np.ndarray, z: np.ndarray, tol: np.ndarray, radius: int
+) -> np.ndarray:
+    """The plain way: each point's window, pixel by pixel."""
+    H, W = depth.shape
+    out = np.zeros(len(uv), dtype=bool)
+    for i in range(len(uv)):
+        cx, cy = int(np.rint(uv[i, 0])), int(np.rint(uv[i, 1]))
+        any_seen = False
+        for oy in range(-radius, radius + 1, 2):
+            for ox in range(-radius, radius + 1, 2):
+                xx, yy = min(max(cx + ox, 0), W - 1), min(max(cy + oy, 0), H - 1)
+                d = float(depth[yy, xx])
+                if d > 0:
+                    any_seen = True
+                    out[i] |= abs(d - float(z[i])) < float(tol[i])
+        out[i] |= not any_seen
+    return out

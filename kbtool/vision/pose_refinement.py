@@ -10,7 +10,10 @@ the measurements are associated afresh each iteration:
 - **edges**: end points of the visible model edge pieces whose nearest image
   segment runs along them (``|cos| >= MATCH_ALIGNMENT``) within the gate;
   residual the end point's distance from the segment's line [px], scale the
-  edge cue's ``sigma``.  The gate starts at the cue's ``max_dist`` and halves
+  edge cue's ``sigma``.  With a depth image, a match also needs a measured
+  depth near the piece within ``DEPTH_TOLERANCE`` (plus the gate's reach) of
+  the piece's own: straight edges of unmodelled things behind or in front
+  (floor tiles, a wall, a shelf) are not matched.  The gate starts at the cue's ``max_dist`` and halves
   down to ``sigma``, so a start a few centimetres off still finds its edges
   and the end is not pulled by neighbours.
 
@@ -38,12 +41,17 @@ import numpy as np
 import trimesh
 
 from kbtool.vision.cue_models import ObjectModels
+from kbtool.vision.depth_edges import depth_consistent
 from kbtool.vision.edge_cue import _point_segment_distance, project_pieces
 from kbtool.vision.frame_context import FrameContext
 from kbtool.vision.pose_information import depth_rows, edge_rows, twist_matrix
 
 #: A matched edge piece: |cos| of the angle between it and its segment at least this.
 MATCH_ALIGNMENT = 0.95
+
+#: A matched edge's depth must lie within this [m] (plus the gate's reach at its
+#: depth) of a measured depth near it (:func:`kbtool.vision.depth_edges.depth_consistent`).
+DEPTH_TOLERANCE = 0.03
 
 #: Tukey's biweight constant (95 % efficiency for Gaussian residuals), and the
 #: smallest robust scale, as fractions of the cue's sigma.
@@ -148,6 +156,15 @@ def edge_matches(
         _point_segment_distance(p1, a, b) < gate_px
     )
     ok = use & (idx >= 0) & near & (cos >= MATCH_ALIGNMENT)
+    depth = ctx.features.depth
+    if depth is not None and ok.any():
+        # the edge must be where the depth says something of its own depth is: a
+        # floor tile's joint behind a table top, a wall's edges, are not its edges
+        z = 0.5 * (pieces.pieces[ok, 0] + pieces.pieces[ok, 1]) @ T_cam_obj[:3, :3].T
+        z = z[:, 2] + T_cam_obj[2, 3]
+        tol = DEPTH_TOLERANCE + z * gate_px / ctx.camera.K[0, 0]
+        radius = int(np.ceil(gate_px))
+        ok[np.flatnonzero(ok)] = depth_consistent(depth, mid[ok], z, tol, radius)
     if not ok.any():
         return none
     m = np.stack([-u[ok, 1], u[ok, 0]], axis=1) / length[ok, None]
