@@ -13,9 +13,10 @@ the measurements are associated afresh each iteration:
   edge cue's ``sigma``.  With a depth image, a match also needs a measured
   depth near the piece within ``DEPTH_TOLERANCE`` (plus the gate's reach) of
   the piece's own: straight edges of unmodelled things behind or in front
-  (floor tiles, a wall, a shelf) are not matched.  The gate starts at the cue's ``max_dist`` and halves
-  down to ``sigma``, so a start a few centimetres off still finds its edges
-  and the end is not pulled by neighbours.
+  (floor tiles, a wall, a shelf) are not matched.  The gate starts at the
+  cue's ``max_dist`` and halves down to ``sigma``, so a start a few
+  centimetres off still finds its edges and the end is not pulled by
+  neighbours.
 
 The gate and the robust scale's floor narrow only once the pose has settled
 at their width (a step under ``LEVEL_TOLERANCE``, or ``LEVEL_ITERATIONS``
