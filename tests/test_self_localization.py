@@ -170,3 +170,48 @@ def test_the_filter_scores_an_even_share_of_the_points():
     # the shape cue's mean squared distance is estimated alike
     assert np.mean(few[:, 2] ** 2) == pytest.approx(np.mean(pts[:, 2] ** 2), rel=0.1)
     assert len(filter_points(pts[:500], 2000)) == 500  # fewer than the cap: all of them
+
+
+def _plane_ctx(T_world_cam):
+    from kbtool.sensors.camera import PinholeCamera
+    from kbtool.vision.features import FrameFeatures
+    from kbtool.vision.frame_context import FrameContext
+
+    cam = PinholeCamera(np.array([[300.0, 0, 159.5], [0, 300.0, 119.5], [0, 0, 1]]), 320, 240)
+    f = FrameFeatures(
+        np.zeros((0, 3)),
+        np.zeros((0, 2)),
+        np.zeros((1, 1, 3), np.uint8),
+        np.zeros((1, 1), np.uint8),
+        np.zeros((0, 4)),
+    )
+    return FrameContext(f, cam, T_world_cam)
+
+
+def test_the_depth_plane_corrects_height_and_tilt_and_a_far_match_is_refused():
+    import trimesh
+
+    from kbtool.vision.depth_planes import model_planes
+    from kbtool.vision.self_localization import with_plane_correction
+
+    rng = np.random.default_rng(6)
+    T_true = make_transform(rpy_to_matrix([-2.3, 0.0, -1.6]), [-0.9, 0.0, 1.4])
+    xy = rng.uniform([-0.5, -0.35], [0.5, 0.35], (3000, 2))
+    top = np.column_stack([xy, np.full(3000, 0.75)])  # the table top, world
+    pts_cam = (top - T_true[:3, 3]) @ T_true[:3, :3]
+    model = model_planes(
+        trimesh.creation.box((1.0, 0.7, 0.75)), make_transform(np.eye(3), [0, 0, 0.375])
+    )
+    # the prior: 4 cm too high and tilted 2 deg
+    T_prior = offset_camera(T_true, (0.01, 0.0, 0.04, np.radians(2.0), 0.0, 0.0))
+    ctx, corr = with_plane_correction(_plane_ctx(T_prior), pts_cam, model, (0.05, 0.05), rng)
+    assert len(corr.matches) == 1
+    T = ctx.T_world_cam
+    assert abs(T[2, 3] - T_true[2, 3]) < 0.002  # the height is measured
+    # roll and pitch too: the camera's optical axis tilts as the true one does
+    assert np.degrees(np.arccos(T[:3, 2] @ T_true[:3, 2])) < 0.2
+    assert abs(T[0, 3] - T_prior[0, 3]) < 0.01  # the slide across the top stays the prior's
+    # a prior so far off (20 cm) that the match would move it beyond three spreads
+    far = offset_camera(T_true, (0.0, 0.0, 0.2, 0.0, 0.0, 0.0))
+    ctx2, corr2 = with_plane_correction(_plane_ctx(far), pts_cam, model, (0.05, 0.05), rng)
+    assert not corr2.matches and np.allclose(ctx2.T_world_cam, far)
