@@ -33,7 +33,7 @@ from kbtool.vision.confidence import (
     separation,
 )
 from kbtool.vision.cue_models import ObjectModels, build_models
-from kbtool.vision.depth_planes import Plane
+from kbtool.vision.depth_planes import Plane, fixed_planes
 from kbtool.vision.disparity_range import with_disparity_range
 from kbtool.vision.features import extract_features, voxel_downsample
 from kbtool.vision.frame_context import FrameContext, cue_log_likelihoods
@@ -139,8 +139,6 @@ class Recognizer:
     def _fixed_planes(self) -> list[Plane]:
         """Every fixed instance's large flat faces, world frame (matched jointly)."""
         if self._planes is None:
-            from kbtool.vision.depth_planes import fixed_planes
-
             fixed = [n for n, e in self.kb.instances.items() if e.mobility == "fixed"]
             self._planes = fixed_planes(
                 [(self.kb.geometry(n).mesh, self.kb.instance(n).T_world_object) for n in fixed]

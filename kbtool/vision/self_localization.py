@@ -59,7 +59,13 @@ from kbtool.geometry.transforms import make_transform, rotation_angle, rpy_to_ma
 from kbtool.sensors.image_sets import Frame
 from kbtool.vision.cue_models import ObjectModels
 from kbtool.vision.depth_edges import depth_edge_segments
-from kbtool.vision.depth_planes import Plane, PlaneCorrection, fit_planes, match_planes
+from kbtool.vision.depth_planes import (
+    Plane,
+    PlaneCorrection,
+    fit_planes,
+    match_planes,
+    plane_correction,
+)
 from kbtool.vision.features import FeatureParams
 from kbtool.vision.frame_context import FrameContext
 from kbtool.vision.pose_information import Observability, apparent_twist, observability
@@ -171,8 +177,6 @@ def with_plane_correction(
         The frame from the corrected camera (the frame itself when nothing matched)
         and the correction (the identity then).
     """
-    from kbtool.vision.depth_planes import plane_correction
-
     none = PlaneCorrection(np.eye(4), [], np.zeros((0, 3)))
     if len(points_cam) == 0 or not model:
         return ctx, none
