@@ -20,7 +20,9 @@ recognised while more than 2 cm off (confident but wrong).  With
 table's edges correct it; the worst errors and the frames flagged are reported.
 
 ``--prior`` sets how far off (``--prior 0.05 0.05 3 3``: 5 cm and 3 degrees), and
-``--detail`` gives the table what the knowledge does not model (an undercut top
+``--objects-after`` (with ``--localize --reuse``) recognises the mug and the
+bottle with the true camera and after localising the wrong prior, so the two
+can be compared; ``--detail`` gives the table what the knowledge does not model (an undercut top
 slab over an apron, legs, a groove, a wall behind it, floor tiles).
 
     MUJOCO_GL=egl python benchmarks/independent_scenes.py [--frames 30] [--localize]
@@ -226,6 +228,50 @@ def evaluate_localization(kb_dir: Path, set_dir: Path, seed: int,
             "rows": rows}
 
 
+def evaluate_objects_after_localization(kb_dir: Path, set_dir: Path, seed: int,
+                                        prior: tuple[float, float, float, float]) -> dict:
+    """The mug and bottle with the true camera, and after localising a wrong prior.
+
+    Per frame: once with the set's camera pose; once with the camera prior moved
+    as in :func:`evaluate_localization` (same draws) and ``--localize table``
+    before the objects.  Figures: each object's rate within 2 cm (world xy) and
+    the number marked recognised while 2 cm off, both ways.
+    """
+    from kbtool.knowledge.knowledge_base import load_knowledge
+    from kbtool.sensors.image_sets import Frame, open_image_set
+    from kbtool.vision.recognition import RecognitionOptions, Recognizer
+
+    kb = load_knowledge(kb_dir)
+    rng = np.random.default_rng(seed)
+    rows: dict[str, list] = {f"{n}/{w}": [] for n in OBJ_IDS for w in ("true", "localized")}
+    for f in open_image_set(set_dir):
+        if not isinstance(f, Frame):
+            continue
+        d, a = rng.normal(size=3), rng.normal(size=3)
+        error = (*(d / np.linalg.norm(d) * rng.uniform(prior[0], prior[1])),
+                 *(a / np.linalg.norm(a) * np.radians(rng.uniform(prior[2], prior[3]))))
+        obj_seed = int(rng.integers(1 << 30))
+        gt = {g.instance: f.T_world_cam @ g.T_m2c for g in f.gt}
+        for way, opts in (("true", {}),
+                          ("localized", {"localize": ["table"], "camera_prior_error": error})):
+            rec = Recognizer(kb, RecognitionOptions(objects=list(OBJ_IDS), seed=obj_seed, **opts))
+            for o in rec.process(f).objects:
+                if o.instance in OBJ_IDS:
+                    err = float(np.linalg.norm(o.T_world_object[:2, 3] - gt[o.instance][:2, 3]))
+                    rows[f"{o.instance}/{way}"].append((err, o.recognized))
+        print(f"{set_dir.parent.name} frame {f.im_id}: "
+              f"{ {k: v[-1] for k, v in rows.items()} }", file=sys.stderr, flush=True)
+    out = {}
+    for k, r in rows.items():
+        err = np.array([e for e, _ in r])
+        ok = np.array([c for _, c in r])
+        out[k] = {"within_2cm": round(float(np.mean(err < 0.02)), 3),
+                  "recognized_within_2cm": round(float(np.mean(ok & (err < 0.02))), 3),
+                  "confident_but_wrong": int(np.sum(ok & (err >= 0.02))),
+                  "median_error_m": round(float(np.median(err)), 4)}
+    return out
+
+
 def _copy_knowledge(root: Path) -> Path:
     """The benchmark's knowledge copied under ``root`` (without any world state)."""
     kb_dir = root / "knowledge"
@@ -271,7 +317,18 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--prior", type=float, nargs=4, default=(0.03, 0.05, 2.0, 3.0),
                         metavar=("MIN_M", "MAX_M", "MIN_DEG", "MAX_DEG"),
                         help="with --localize: how far the camera prior is off")
+    parser.add_argument("--objects-after", action="store_true",
+                        help="with --localize --reuse: also the mug and bottle, with the true "
+                        "camera and after localising the wrong prior")
     args = parser.parse_args(argv)
+    if args.reuse is not None and args.localize and args.objects_after:
+        figures = {light: evaluate_objects_after_localization(
+            args.reuse / "knowledge", args.reuse / light / "rgbd", args.seed, args.prior)
+            for light in ms.LIGHTS}
+        print(json.dumps({"experiment": "independent_scenes/objects_after_localize",
+                          "reused": str(args.reuse), "prior": args.prior,
+                          "figures": figures}, indent=1))
+        return 0
     if args.reuse is not None and args.localize:
         figures = {light: evaluate_localization(args.reuse / "knowledge",
                                                 args.reuse / light / "rgbd", args.seed,
