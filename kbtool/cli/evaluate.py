@@ -7,8 +7,16 @@ from typing import Annotated
 
 import typer
 
-from kbtool.cli.options import DEFAULT_KB, given_or_default
+from kbtool.cli.options import (
+    DEFAULT_KB,
+    EveryOption,
+    FirstOption,
+    FramesSelectOption,
+    frame_selection,
+    given_or_default,
+)
 from kbtool.cli.output import Format, echo_json, handle_errors, shown_path
+from kbtool.cli.progress import loading_knowledge, working
 from kbtool.cli.ranges import bounds
 
 
@@ -43,6 +51,9 @@ def evaluate_command(
     scenes: Annotated[
         str | None, typer.Option(help="BOP dataset: scene ids, e.g. 48,49 (default: all).")
     ] = None,
+    frames_select: FramesSelectOption = None,
+    every: EveryOption = 1,
+    first: FirstOption = None,
 ) -> None:
     """Translation and rotation errors (symmetry-aware), ADD(-S) and success rates.
 
@@ -50,33 +61,37 @@ def evaluate_command(
     MSSD and MSPD recalls (AR_MSSD, AR_MSPD) beside.
     """
     from kbtool.evaluation.evaluate import Thresholds
-    from kbtool.knowledge.knowledge_base import load_knowledge
     from kbtool.sensors.bop_dataset import is_bop_dataset
     from kbtool.tasks.evaluate import evaluate
 
-    kb = load_knowledge(given_or_default(kb_path, DEFAULT_KB, "--kb"))
+    selection = frame_selection(frames_select, every, first)
+    kb = loading_knowledge(given_or_default(kb_path, DEFAULT_KB, "--kb"))
     if is_bop_dataset(ground_truth):
         from kbtool.tasks.evaluate_dataset import evaluate_bop_dataset
 
-        dreport = evaluate_bop_dataset(
+        with working("scoring the estimates"):
+            dreport = evaluate_bop_dataset(
+                kb,
+                results,
+                ground_truth,
+                split,
+                scenes,
+                Thresholds(te, re, add_threshold),
+                objects.split(",") if objects else None,
+                frames=selection,
+            )
+        _dataset_table(dreport, fmt)
+        return
+    with working("scoring the estimates"):
+        report = evaluate(
             kb,
             results,
             ground_truth,
-            split,
-            scenes,
             Thresholds(te, re, add_threshold),
             objects.split(",") if objects else None,
+            bop_csv,
+            frames=selection,
         )
-        _dataset_table(dreport, fmt)
-        return
-    report = evaluate(
-        kb,
-        results,
-        ground_truth,
-        Thresholds(te, re, add_threshold),
-        objects.split(",") if objects else None,
-        bop_csv,
-    )
     if fmt is Format.json:
         echo_json(report.to_dict())
         return

@@ -8,8 +8,18 @@ from typing import Annotated
 import typer
 
 from kbtool.cli.numbers import check_name, parse_bins, parse_roi
-from kbtool.cli.options import DEFAULT_KB, KbOption, given_or_default
+from kbtool.cli.options import (
+    DEFAULT_KB,
+    EveryOption,
+    FirstOption,
+    FramesSelectOption,
+    KbOption,
+    frame_selection,
+    given_or_default,
+    selection_needs,
+)
 from kbtool.cli.output import Format, echo_json, handle_errors, shown_path
+from kbtool.cli.progress import loading_knowledge, progress_bar
 
 # kbtool.tasks.learn_histogram.DEFAULT_CONDITION, repeated so that `kbtool --help` stays light.
 DEFAULT_CONDITION = "normal"
@@ -40,21 +50,26 @@ def learn_histogram_command(
         Path | None, typer.Option(help="Save a PNG of the histogram and back-projections.")
     ] = None,
     fmt: Annotated[Format, typer.Option("--format", "-f")] = Format.text,
+    frames_select: FramesSelectOption = None,
+    every: EveryOption = 1,
+    first: FirstOption = None,
 ) -> None:
     """Learn an object's HSV histogram from sample images and store it under a condition.
 
     The histogram goes to a sidecar file next to the object's knowledge; the
     object file only gains one line, so its comments survive. Writes are atomic.
     """
-    from kbtool.knowledge.knowledge_base import load_knowledge
     from kbtool.tasks.learn_histogram import SampleSource, learn_from
 
     check_name(condition, "--condition")
     bin_counts = parse_bins(bins) if bins is not None else None
     roi_box = parse_roi(roi) if roi is not None else None
-    source = SampleSource(tuple(images or ()), tuple(mask or ()), roi_box, pose_from)
-    kb = load_knowledge(given_or_default(kb_path, DEFAULT_KB, "--kb"))
-    report = learn_from(kb, object_name, source, condition, bin_counts, plot)
+    selection = frame_selection(frames_select, every, first)
+    selection_needs(selection, pose_from, "--pose-from")
+    source = SampleSource(tuple(images or ()), tuple(mask or ()), roi_box, pose_from, selection)
+    kb = loading_knowledge(given_or_default(kb_path, DEFAULT_KB, "--kb"))
+    with progress_bar("learning the histogram", 1) as bar:
+        report = learn_from(kb, object_name, source, condition, bin_counts, plot, progress=bar)
     for w in report.warnings:
         typer.echo(f"kbtool: warning: {w}", err=True)
     data = {

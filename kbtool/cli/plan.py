@@ -8,7 +8,18 @@ from typing import TYPE_CHECKING, Annotated, cast
 import typer
 
 from kbtool.cli.numbers import parse_floats
-from kbtool.cli.options import DEFAULT_KB, DEFAULT_ROBOT, KbOption, RobotOption, given_or_default
+from kbtool.cli.options import (
+    DEFAULT_KB,
+    DEFAULT_ROBOT,
+    EveryOption,
+    FirstOption,
+    FramesSelectOption,
+    KbOption,
+    RobotOption,
+    frame_selection,
+    given_or_default,
+    selection_needs,
+)
 from kbtool.cli.output import Format, echo_json, handle_errors, shown_path
 from kbtool.cli.progress import loading_knowledge, progress_bar
 from kbtool.cli.ranges import bounds
@@ -19,6 +30,7 @@ if TYPE_CHECKING:
     from kbtool.knowledge.knowledge_base import KnowledgeBase
     from kbtool.knowledge.schema.scenario import Placement
     from kbtool.planning.robot_model import RobotModel
+    from kbtool.sensors.frame_selection import FrameSelection
     from kbtool.tasks.plan_request import Hand
 
 
@@ -109,6 +121,9 @@ def plan_command(
         bool, typer.Option(help="With --out: PNG snapshots and GLB scenes of the key postures.")
     ] = True,
     fmt: Annotated[Format, typer.Option("--format", "-f")] = Format.text,
+    frames_select: FramesSelectOption = None,
+    every: EveryOption = 1,
+    first: FirstOption = None,
 ) -> None:
     """Plan stand, reach, grasp, carry, manipulate, put down and retreat: whole-body key postures.
 
@@ -121,10 +136,15 @@ def plan_command(
     from kbtool.planning.robot_model import load_robot_model
     from kbtool.tasks.plan import plan
 
+    selection = frame_selection(frames_select, every, first)
+    if scenario is not None:
+        selection_needs(selection, images, "--images")
+    else:
+        selection_needs(selection, with_vision, "--with-vision")
     kb = loading_knowledge(given_or_default(kb_path, DEFAULT_KB, "--kb"))
     rm = load_robot_model(load_robot(given_or_default(robot_path, DEFAULT_ROBOT, "--robot")))
     if scenario is not None:
-        _run_scenario(kb, rm, scenario, images, out, rate, pictures, fmt)
+        _run_scenario(kb, rm, scenario, images, out, rate, pictures, fmt, selection)
         return
     if object_name is None or (motion is None and place is None):
         raise UsageError(
@@ -145,7 +165,9 @@ def plan_command(
         target=target,
     )
     with progress_bar("planning", 1) as bar:
-        done = plan(kb, rm, request, out=out, rate=rate, pictures=pictures, progress=bar)
+        done = plan(
+            kb, rm, request, out=out, rate=rate, pictures=pictures, progress=bar, frames=selection
+        )
     result, files = done.plan, done.files
     for name, seen in done.seen.items():
         typer.echo(
@@ -223,12 +245,13 @@ def _run_scenario(
     rate: float,
     pictures: bool,
     fmt: Format,
+    selection: FrameSelection,
 ) -> None:
     from kbtool.tasks.scenario import read_scenario, run_scenario, write_scenario_files
 
     sc = read_scenario(path)
     with progress_bar("planning steps", len(sc.steps)) as bar:
-        report = run_scenario(kb, rm, sc, images, progress=bar, rate=rate)
+        report = run_scenario(kb, rm, sc, images, progress=bar, rate=rate, frames=selection)
     if out is not None:
         write_scenario_files(kb, rm, report, out, rate, pictures)
     rows = [

@@ -7,15 +7,17 @@ phase looks stalled however long one step takes; the ``phase`` replaces the
 bar's description (``planning key postures``, ``snapshots``).  When stderr is
 not a terminal (a pipe, a log file, CI) every call that moves the count or
 changes the phase prints one plain line, e.g.
-``kbtool: recognising: 3/10 (12.4 s)``: one line per frame.
+``kbtool: recognising: 3/10 (12.4 s)``: one line per frame.  With ``-v``
+every new phase is also logged (``kbtool: kbtool.cli.progress: phase: ...``).
 """
 
 from __future__ import annotations
 
+import logging
 import sys
 import time
 from collections.abc import Callable, Iterator
-from contextlib import contextmanager
+from contextlib import ExitStack, contextmanager
 from pathlib import Path
 from typing import IO, Any
 
@@ -32,6 +34,8 @@ from rich.progress import (
 #: What a task calls: ``(steps done, steps total[, the phase now])``.
 ProgressCallback = Callable[..., None]
 
+log = logging.getLogger(__name__)
+
 
 @contextmanager
 def progress_bar(
@@ -47,8 +51,9 @@ def progress_bar(
     """
     out = stream if stream is not None else sys.stderr
     tty = out.isatty() if terminal is None else terminal
+    log.info("phase: %s", description)
     if not tty:
-        yield _lines(description, out)
+        yield _logged(description, _lines(description, out))
         return
     console = Console(file=out, force_terminal=True)
     with Progress(
@@ -66,6 +71,52 @@ def progress_bar(
         def update(done: int, total_: int, phase: str | None = None) -> None:
             # total 0: not known yet (the bar pulses)
             bar.update(task, completed=done, total=total_ or None, description=phase or description)
+
+        yield _logged(description, update)
+
+
+def _logged(description: str, update: ProgressCallback) -> ProgressCallback:
+    """``update``, also logging each new phase (seen with ``-v``)."""
+    last = [description]
+
+    def logged(done: int, total: int, phase: str | None = None) -> None:
+        if phase is not None and phase != last[0]:
+            last[0] = phase
+            log.info("phase: %s", phase)
+        update(done, total, phase)
+
+    return logged
+
+
+@contextmanager
+def working(description: str) -> Iterator[None]:
+    """A spinner (a line when piped) around one step of unknown length."""
+    with progress_bar(description, 1) as bar:
+        bar(0, 1)
+        yield
+        bar(1, 1)
+
+
+@contextmanager
+def progress_until(
+    description: str, last: str, stream: IO[str] | None = None, terminal: bool | None = None
+) -> Iterator[ProgressCallback]:
+    """Like :func:`progress_bar`, but the bar goes away when a call names the phase ``last``.
+
+    For jobs that go on without steps once ready (a server): the bar shows the
+    building, not the serving.
+    """
+    with ExitStack() as stack:
+        bar = stack.enter_context(progress_bar(description, 1, stream, terminal))
+
+        closed = [False]
+
+        def update(done: int, total: int, phase: str | None = None) -> None:
+            if phase == last:
+                closed[0] = True
+                stack.close()
+            elif not closed[0]:
+                bar(done, total, phase)
 
         yield update
 
@@ -92,8 +143,5 @@ def loading_knowledge(path: Path) -> Any:
     """Load the knowledge at ``path`` with a spinner (a line when piped): it takes seconds."""
     from kbtool.knowledge.knowledge_base import load_knowledge
 
-    with progress_bar("loading the knowledge", 1) as bar:
-        bar(0, 1)
-        kb = load_knowledge(path)
-        bar(1, 1)
-    return kb
+    with working("loading the knowledge"):
+        return load_knowledge(path)

@@ -12,9 +12,13 @@ import typer
 from kbtool.cli.numbers import parse_floats, parse_sigmas
 from kbtool.cli.options import (
     DEFAULT_KB,
+    EveryOption,
+    FirstOption,
+    FramesSelectOption,
     KbOption,
     SchedulerOption,
     WorkersOption,
+    frame_selection,
     given_or_default,
 )
 from kbtool.cli.output import Format, echo_json, handle_errors, shown_path
@@ -23,6 +27,7 @@ from kbtool.cli.ranges import bounds
 from kbtool.errors import UsageError
 
 if TYPE_CHECKING:
+    from kbtool.sensors.frame_selection import FrameSelection
     from kbtool.tasks.recognize_set import SetReport
     from kbtool.vision.recognition_types import InitMode, ObjectResult
 
@@ -141,15 +146,9 @@ def recognize_command(
             **bounds("--sync-tolerance"), help="Bag: largest stamp difference joined (s)."
         ),
     ] = 0.01,
-    frames_select: Annotated[
-        str | None,
-        typer.Option(help="Frames to use: image ids and ranges, e.g. 0,3-5 (any input)."),
-    ] = None,
-    first: Annotated[
-        int | None,
-        typer.Option(**bounds("--first"), help="Use only the first N frames (any input)."),
-    ] = None,
-    every: Annotated[int, typer.Option(**bounds("--every"), help="Bag: every N-th frame.")] = 1,
+    frames_select: FramesSelectOption = None,
+    first: FirstOption = None,
+    every: EveryOption = 1,
     start: Annotated[
         float | None,
         typer.Option(**bounds("--start"), help="Bag: from this time (s after the first message)."),
@@ -202,6 +201,7 @@ def recognize_command(
         raise UsageError(
             f"--stereo-depth must be sparse or dense, not '{stereo_depth}'", key="--stereo-depth"
         )
+    selection = frame_selection(frames_select, every, first)  # before anything is read
     kb = loading_knowledge(given_or_default(kb_path, DEFAULT_KB, "--kb"))
     image_set = open_input(
         images,
@@ -212,14 +212,12 @@ def recognize_command(
             camera_info,
             right_camera_info,
             sync_tolerance,
-            every,
             start,
             end,
             world_frame,
             split,
             scenes,
-            frames_select,
-            first,
+            selection,
         ),
     )
     localize: list[str] = []
@@ -305,18 +303,15 @@ def _input_options(
     camera_info: str | None,
     right_camera_info: str | None,
     sync_tolerance: float,
-    every: int,
     start: float | None,
     end: float | None,
     world_frame: str,
     split: str | None,
     scenes: str | None,
-    frames_select: str | None = None,
-    first: int | None = None,
+    selection: FrameSelection,
 ):
     """The bag and BOP options, noting which were set (they fit only their input)."""
     from kbtool.sensors.bop_dataset import parse_scenes
-    from kbtool.sensors.frame_selection import parse_selection
     from kbtool.sensors.rosbag import BagOptions
     from kbtool.sensors.rosbag_topics import BagTopics
     from kbtool.tasks.open_input import InputOptions
@@ -327,7 +322,6 @@ def _input_options(
     bag = BagOptions(
         BagTopics(left, right, depth, camera_info, right_camera_info),
         tolerance=sync_tolerance,
-        every=every,
         start=start,
         end=end,
         world_frame=world_frame,
@@ -345,7 +339,7 @@ def _input_options(
             ("end", end),
         )
         if v is not None
-    ] + (["--every"] if every != 1 else [])
+    ]
     bop_set = [n for n, v in (("--split", split), ("--scenes", scenes)) if v is not None]
     return InputOptions(
         bag,
@@ -353,7 +347,7 @@ def _input_options(
         parse_scenes(scenes),
         tuple(bag_set),
         tuple(bop_set),
-        parse_selection(frames_select, first),
+        selection,
     )
 
 

@@ -9,6 +9,7 @@ import typer
 
 from kbtool.cli.numbers import parse_floats
 from kbtool.cli.output import Format, echo_json, handle_errors
+from kbtool.cli.progress import progress_bar
 from kbtool.cli.ranges import bounds
 
 
@@ -46,7 +47,8 @@ def recognize_scan_command(
 
     xyz = None if near is None else parse_floats(near, 3, "--near")
     request = ScanRequest(scan, model, scale, model_scale, xyz, spread, seed)
-    report = recognize_scan(request)
+    with progress_bar("recognising the scan", 3) as bar:
+        report = recognize_scan(request, progress=bar)
     if fmt is Format.json:
         echo_json(report.to_dict())
     else:

@@ -7,7 +7,9 @@ from typing import Annotated
 
 import typer
 
+from kbtool.cli.options import EveryOption, FirstOption, FramesSelectOption, frame_selection
 from kbtool.cli.output import Format, echo_json, handle_errors, shown_path
+from kbtool.cli.progress import progress_until
 from kbtool.cli.ranges import bounds
 
 
@@ -37,6 +39,9 @@ def view_command(
         typer.Option(help="Write one self-contained HTML page (no server, no network) instead."),
     ] = None,
     fmt: Annotated[Format, typer.Option("--format", "-f")] = Format.text,
+    frames_select: FramesSelectOption = None,
+    every: EveryOption = 1,
+    first: FirstOption = None,
 ) -> None:
     """Show the knowledge, a plan and recognition results in a 3D web viewer.
 
@@ -47,6 +52,7 @@ def view_command(
     """
     from kbtool.tasks.view import ViewRequest, run_view
 
+    selection = frame_selection(frames_select, every, first)
     request = ViewRequest(
         kb=kb_path,
         plan=plan,
@@ -64,7 +70,14 @@ def view_command(
     def warn(text: str) -> None:
         typer.echo(f"kbtool: warning: {text}", err=True)
 
-    result = run_view(request, ready=ready if fmt is Format.text else None, warn=warn)
+    with progress_until("building the scene", "ready") as bar:  # the bar ends before serving
+        result = run_view(
+            request,
+            ready=ready if fmt is Format.text else None,
+            warn=warn,
+            frames=selection,
+            progress=bar,
+        )
     if fmt is Format.json:
         echo_json(result.model_dump(mode="json"))
     elif result.exported is not None:

@@ -9,6 +9,7 @@ from kbtool.evaluation import evaluate as scoring
 from kbtool.evaluation.evaluate import EvaluationReport, Thresholds
 from kbtool.knowledge.knowledge_base import KnowledgeBase
 from kbtool.sensors.bop import read_results, write_bop_csv
+from kbtool.sensors.frame_selection import FrameSelection
 from kbtool.sensors.image_sets import open_image_set
 
 
@@ -19,6 +20,7 @@ def evaluate(
     thresholds: Thresholds | None = None,
     objects: list[str] | None = None,
     bop_csv: Path | str | None = None,
+    frames: FrameSelection | None = None,
 ) -> EvaluationReport:
     """Score the estimates in ``results`` against the ground truth of an image set.
 
@@ -29,6 +31,7 @@ def evaluate(
         thresholds: when an estimate counts as correct (default: :class:`Thresholds`).
         objects: objects to score (default: all).
         bop_csv: also write the estimates here as a BOP results CSV.
+        frames: the images to score (None: all); estimates of others are left out.
 
     Raises:
         UsageError: the set has no ground truth.
@@ -37,6 +40,10 @@ def evaluate(
     bop_csv = Path(bop_csv) if bop_csv is not None else None
     estimates = read_results(results)
     image_set = open_image_set(ground_truth)
+    if frames is not None and not frames.everything:
+        image_set = frames.apply(image_set)  # its ground truth too
+        kept = set(image_set.im_ids)
+        estimates = [e for e in estimates if e.im_id in kept]
     if image_set.gt is None:
         raise UsageError(
             f"image set '{ground_truth}' has no scene_gt.json",

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import datetime as _dt
 import hashlib
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -15,7 +16,9 @@ from kbtool.knowledge.names import unknown_name_hint
 from kbtool.knowledge.schema.state import Provenance, SourceImage
 from kbtool.knowledge.schema.visual import HistogramBins, HistogramLayout
 from kbtool.reports.plots import histogram_plot
+from kbtool.sensors.frame_selection import FrameSelection
 from kbtool.sensors.image_sets import open_image_set
+from kbtool.tasks.counted_frames import counted
 from kbtool.vision.color_cue import bhattacharyya
 from kbtool.vision.histogram_learning import (
     LearnedHistogram,
@@ -43,12 +46,14 @@ class SampleSource:
         roi: ``(x, y, w, h)`` rectangle of the object in every image [px].
         pose_from: an image set; the object's model is projected at its
             ground-truth (or world-state) pose.
+        frames: which frames of ``pose_from`` to learn from (None: all).
     """
 
     images: tuple[Path, ...] = ()
     masks: tuple[Path, ...] = ()
     roi: tuple[int, int, int, int] | None = None
     pose_from: Path | None = None
+    frames: FrameSelection | None = None
 
     def __post_init__(self) -> None:
         given = sum((bool(self.masks), self.roi is not None, self.pose_from is not None))
@@ -62,12 +67,21 @@ class SampleSource:
 
 
 def collect_samples(
-    kb: KnowledgeBase, instance: str, source: SampleSource, limits: Limits = DEFAULT_LIMITS
+    kb: KnowledgeBase,
+    instance: str,
+    source: SampleSource,
+    limits: Limits = DEFAULT_LIMITS,
+    progress: Callable[[int, int], None] | None = None,
 ) -> tuple[list[Sample], str]:
-    """The samples of a source, and how their pixels were chosen (for the provenance)."""
+    """The samples of a source, and how their pixels were chosen (for the provenance).
+
+    ``progress`` is called with (frames read, frames) as each frame of
+    ``pose_from`` is read.
+    """
     cap = limits.max_image_pixels
     if source.pose_from is not None:
-        samples = samples_from_set(open_image_set(source.pose_from), kb, instance)
+        image_set = (source.frames or FrameSelection()).apply(open_image_set(source.pose_from))
+        samples = samples_from_set(counted(image_set, progress), kb, instance)
         return samples, f"pose-from {source.pose_from}"
     if source.masks:
         return samples_from_masks(list(source.images), list(source.masks), cap), "mask"
@@ -83,8 +97,12 @@ def learn_from(
     condition: str = DEFAULT_CONDITION,
     bins: tuple[int, int, int] | None = None,
     plot: Path | None = None,
+    progress: Callable[..., None] | None = None,
 ) -> LearnReport:
     """Collect the samples of a source, learn and store the histogram, optionally plot it.
+
+    ``progress`` is called with (steps done, steps total, phase): ``reading
+    frames`` (per frame of ``pose_from``), ``learning``, ``plotting``.
 
     Raises:
         LookupKbError: unknown object.
@@ -92,10 +110,19 @@ def learn_from(
         UsageError: bins that disagree with the object's other conditions.
     """
     instance = resolve_object(kb, name)
-    samples, region = collect_samples(kb, instance, source)
+
+    def frames(done: int, total: int) -> None:
+        if progress is not None:
+            progress(done, total, "reading frames")
+
+    samples, region = collect_samples(kb, instance, source, progress=frames)
+    if progress is not None:
+        progress(0, 1, "learning")
     report = learn_histogram(kb, instance, samples, condition, region, bins)
     report.warnings.extend(misfit_warnings(samples))
     if plot is not None:
+        if progress is not None:
+            progress(0, 1, "plotting")
         cue = kb.instance(instance).knowledge.visual.color
         title = f"{report.object} / {report.condition}"
         histogram_plot(plot, report.learned, title, samples, cue)

@@ -31,6 +31,7 @@ from kbtool.planning.plan_types import Plan
 from kbtool.planning.plan_world import PlanWorld
 from kbtool.planning.robot_model import RobotModel
 from kbtool.reports.snapshots import write_pictures
+from kbtool.sensors.frame_selection import FrameSelection
 from kbtool.sensors.image_sets import open_image_set
 from kbtool.tasks.recognize_set import recognize_set
 from kbtool.vision.recognition import RecognitionOptions
@@ -100,15 +101,17 @@ def recognise_before_planning(
     seed: int = 0,
     also: Sequence[str] = (),
     progress: Callable[[int, int], None] | None = None,
+    frames: FrameSelection | None = None,
 ) -> dict[str, Recognised]:
     """Recognise ``instance`` (and the instances in ``also``) in every frame of a set.
 
     The frames are recognised as ``kbtool recognize`` recognises them (one frame
     policy, :func:`~kbtool.tasks.recognize_set.frame_policy`: folder sets are
     independent shots, bags sequences), so both agree on the same images.  The
-    last readable frame decides.  ``kb`` is not changed (it is immutable):
-    the caller plans on ``kb.with_pose(name, found[name].T_world_object)``.  With
-    ``update``, the movable instances' poses are written to the world state.
+    last readable frame decides; ``frames`` picks the frames used (None: all).
+    ``kb`` is not changed (it is immutable): the caller plans on
+    ``kb.with_pose(name, found[name].T_world_object)``.  With ``update``, the
+    movable instances' poses are written to the world state.
 
     Returns:
         instance -> where it was found, ``instance`` first.
@@ -117,7 +120,7 @@ def recognise_before_planning(
         LowConfidenceError: no readable frame, or one of them was not recognised confidently.
     """
     names = list(dict.fromkeys([instance, *also]))
-    image_set = open_image_set(images)
+    image_set = (frames or FrameSelection()).apply(open_image_set(images))
     log.info("recognising %s in %d frames of %s", ", ".join(names), len(image_set), images)
     report = recognize_set(
         kb, image_set, RecognitionOptions(objects=names, seed=seed), progress=progress
@@ -165,6 +168,7 @@ def plan(
     progress: PhaseProgress | None = None,
     articulation: Mapping[str, Mapping[str, float]] | None = None,
     moved: Sequence[str] = (),
+    frames: FrameSelection | None = None,
 ) -> PlanResult:
     """Plan a request: recognise the objects first when it names images, then plan, then write.
 
@@ -181,6 +185,7 @@ def plan(
         articulation: instance -> its joint values now, for articulated objects a
             previous step moved (default: their configurations).
         moved: instances a previous step moved (recorded as such in the plan's world).
+        frames: with images: which frames to recognise in (None: all).
 
     Raises:
         LowConfidenceError: with images, the object, the target or the held
@@ -204,6 +209,7 @@ def plan(
             seed=request.seed,
             also=also,
             progress=_phase(progress, "recognising frames"),
+            frames=frames,
         )
         for name, where in seen.items():
             kb = kb.with_pose(name, where.T_world_object)  # a new value each

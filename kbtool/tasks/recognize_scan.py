@@ -9,6 +9,7 @@ in the model file's own frame.  It writes nothing; the CLI prints the report.
 from __future__ import annotations
 
 import time
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -120,8 +121,15 @@ def check_scaled(scan: np.ndarray, vertices: np.ndarray, model_scale: float) -> 
         )
 
 
-def recognize_scan(request: ScanRequest, limits: Limits = DEFAULT_LIMITS) -> ScanReport:
+def recognize_scan(
+    request: ScanRequest,
+    limits: Limits = DEFAULT_LIMITS,
+    progress: Callable[[int, int, str], None] | None = None,
+) -> ScanReport:
     """Read the scan and the model and find the model's pose.
+
+    ``progress`` is called with ``(step, 3, phase)`` as each phase starts:
+    ``reading the scan and the model``, ``building the model``, ``searching``.
 
     Raises:
         InputFileError, FileTooLargeError: an unreadable scan or model.
@@ -132,6 +140,12 @@ def recognize_scan(request: ScanRequest, limits: Limits = DEFAULT_LIMITS) -> Sca
         raise UsageError(f"spread must be >= 0, not {request.spread}", key="--spread")
     if request.near is not None and (len(request.near) != 3 or not np.isfinite(request.near).all()):
         raise UsageError("--near must be three finite numbers", key="--near")
+
+    def phase(step: int, name: str) -> None:
+        if progress is not None:
+            progress(step, 3, name)
+
+    phase(0, "reading the scan and the model")
     scan = read_point_cloud(request.scan, request.scale, limits).points
     mesh = load_mesh_file(request.model, limits)
     model_scale = request.scale if request.model_scale is None else request.model_scale
@@ -143,13 +157,16 @@ def recognize_scan(request: ScanRequest, limits: Limits = DEFAULT_LIMITS) -> Sca
     mesh.apply_translation(-origin)  # search about the model's middle ...
     to_file = np.eye(4)
     to_file[:3, 3] = -origin  # ... and report in the file's frame
+    phase(1, "building the model")
     model = CloudModel.build(mesh, request.options.gate)
+    phase(2, "searching")
     near = None if request.near is None else np.asarray(request.near, dtype=np.float64)
     t, c = time.perf_counter(), time.process_time()
     r = recognize_cloud(
         model, scan, near, request.spread, request.options, np.random.default_rng(request.seed)
     )
     wall, cpu = time.perf_counter() - t, time.process_time() - c
+    phase(3, "searching")
     return ScanReport(
         r.T_scene_model @ to_file,
         r.recognized,

@@ -18,6 +18,7 @@ from kbtool.knowledge.world_poses import WorldPoses
 from kbtool.planning.plan_types import Plan
 from kbtool.planning.plan_world import PlanWorld
 from kbtool.planning.robot_model import RobotModel
+from kbtool.sensors.frame_selection import FrameSelection
 from kbtool.tasks.plan import DEFAULT_RATE, PlanRequest, plan, write_plan_into
 
 log = logging.getLogger(__name__)
@@ -73,11 +74,13 @@ def run_scenario(
     images: Path | str | None = None,
     progress: Callable[[int, int], None] | None = None,
     rate: float = DEFAULT_RATE,
+    frames: FrameSelection | None = None,
 ) -> ScenarioReport:
     """Plan every step; each starts from the object poses and joints the previous steps left.
 
     A step that fails is recorded and the scenario stops there.  Each plan's
-    dense trajectory is sampled at ``rate`` [Hz].
+    dense trajectory is sampled at ``rate`` [Hz]; steps with vision recognise
+    in the ``frames`` of ``images`` (None: all).
 
     Raises:
         UsageError: the scenario is for another environment, or a step needs
@@ -101,7 +104,15 @@ def run_scenario(
     for i, step in enumerate(scenario.steps):
         try:
             request = PlanRequest.from_step(step, images)
-            done = plan(kb, rm, request, rate=rate, articulation=joints, moved=sorted(moved))
+            done = plan(
+                kb,
+                rm,
+                request,
+                rate=rate,
+                articulation=joints,
+                moved=sorted(moved),
+                frames=frames,
+            )
             p = done.plan
             for name, seen in done.seen.items():  # the object, its target, the held one
                 kb = kb.with_pose(name, seen.T_world_object)

@@ -17,6 +17,7 @@ from kbtool.errors import UsageError
 from kbtool.knowledge.knowledge_base import load_knowledge
 from kbtool.knowledge.robot_loading import load_robot
 from kbtool.planning.robot_model import load_robot_model
+from kbtool.sensors.frame_selection import FrameSelection
 from kbtool.sensors.image_sets import FrameError, open_image_set
 from kbtool.viewer.environment_scene import environment_primitives
 from kbtool.viewer.listen_address import check_listen_address
@@ -25,6 +26,9 @@ from kbtool.viewer.plan_scene import plan_scene
 from kbtool.viewer.primitives import ViewerScene
 from kbtool.viewer.recognition_scene import FrameCamera, read_results_folder, recognition_scene
 from kbtool.viewer.server import export_html, serve
+
+#: ``(steps done, steps total, the phase now)``.
+PhaseCallback = Callable[[int, int, str], None]
 
 
 class ViewRequest(BaseModel):
@@ -105,32 +109,71 @@ def _images(
     return out
 
 
-def build_view_scene(request: ViewRequest) -> ViewerScene:
+def build_view_scene(
+    request: ViewRequest,
+    frames: FrameSelection | None = None,
+    progress: PhaseCallback | None = None,
+) -> ViewerScene:
     """The viewer scene of a request.
+
+    Args:
+        request: what to show.
+        frames: which recognition frames of ``results`` to show (None: all).
+        progress: called with ``(0, 1, phase)`` as each phase starts (``loading the
+            knowledge``, ``reading the plan``, ``drawing the environment``,
+            ``drawing the plan``, ``drawing recognition results``).
 
     Raises:
         KnowledgeError: the knowledge is invalid.
         InputFileError: a plan or results file is missing or malformed (located).
-        UsageError: no robot profile for the plan.
+        UsageError: no robot profile for the plan, frames selected without
+            results, or a selection that keeps none of their frames.
     """
+
+    def phase(name: str) -> None:
+        if progress is not None:
+            progress(0, 1, name)
+
+    selection = frames or FrameSelection()
+    if request.results is None and not selection.everything:
+        raise UsageError(
+            "--frames-select, --every and --first choose frames of --results, which is not given",
+            key="--frames-select",
+            hint="add --results FOLDER, or leave the frame options out",
+        )
+    phase("loading the knowledge")
     kb = load_knowledge(request.kb)
     scene = ViewerScene()
     carried: frozenset[str] = frozenset()
     plan = None
     if request.plan is not None:
+        phase("reading the plan")
         plan = read_plan(request.plan)
         if plan.world is not None:  # draw the world the plan was made in
             kb = plan.world.apply(kb)
         if plan.instance in kb.instances:
             carried = frozenset({plan.instance})
+    phase("drawing the environment")
     scene.add(*environment_primitives(kb, skip_meshes=carried))
     if plan is not None:
+        phase("drawing the plan")
         rm = load_robot_model(load_robot(_robot_profile(request, plan.robot)))
         plan_scene(kb, rm, plan, scene)
     if request.results is not None:
-        frames = read_results_folder(request.results)
-        images = _images(request, {f.im_id for f in frames}) if request.images else None
-        recognition_scene(kb, frames, scene, images)
+        phase("drawing recognition results")
+        shown = read_results_folder(request.results)
+        if not selection.everything:
+            kept = selection.picker()(shown)
+            if not kept:
+                ids = sorted(f.im_id for f in shown)
+                raise UsageError(
+                    "no frame of the results matches the frame selection",
+                    key="--frames-select",
+                    hint=f"the results hold image ids {ids[:20]}",
+                )
+            shown = kept
+        images = _images(request, {f.im_id for f in shown}) if request.images else None
+        recognition_scene(kb, shown, scene, images)
     elif request.images is not None:
         raise UsageError("--images needs --results", key="--images")
     return scene
@@ -142,6 +185,8 @@ def run_view(
     ready: Callable[[str], None] | None = None,
     stop: threading.Event | None = None,
     warn: Callable[[str], None] | None = None,
+    frames: FrameSelection | None = None,
+    progress: PhaseCallback | None = None,
 ) -> ViewResult:
     """Build the scene, then write the page (``export``) or serve until ``stop`` is set.
 
@@ -153,6 +198,9 @@ def run_view(
         ready: called with the URL once the server listens.
         stop: set it to stop serving (None: until KeyboardInterrupt).
         warn: called with each warning before serving (a non-loopback bind).
+        frames: which recognition frames to show (None: all).
+        progress: called with ``(done, total, phase)`` while the scene is built
+            and written; ``(1, 1, "ready")`` once it is.
 
     Raises:
         UsageError: an empty or foreign ``host``, a port in use or privileged
@@ -162,7 +210,7 @@ def run_view(
         None if request.export is not None else check_listen_address(request.host, request.port)
     )
     warnings = [address.warning] if address is not None and address.warning else []
-    scene = build_view_scene(request)
+    scene = build_view_scene(request, frames, progress)
     result = ViewResult(
         primitives=len(scene.primitives),
         samples=0 if scene.times is None else len(scene.times),
@@ -170,9 +218,15 @@ def run_view(
         warnings=warnings,
     )
     if request.export is not None:
+        if progress is not None:
+            progress(0, 1, "writing the page")
         export_html(scene, request.export)
         result.exported = request.export
+        if progress is not None:
+            progress(1, 1, "ready")
         return result
+    if progress is not None:
+        progress(1, 1, "ready")
     urls: list[str] = []
 
     def _ready(url: str) -> None:
