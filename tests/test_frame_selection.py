@@ -89,11 +89,47 @@ def test_a_bag(tmp_path):
     assert s.im_ids == [0, 2]
     frames = list(s)
     assert [f.im_id for f in frames] == [0, 2]
+    s = open_input(bag, InputOptions(selection=parse_selection(None, every=2)))
+    assert s.im_ids == [0, 2]  # --every is the same selection for a bag
 
 
-def test_every_on_a_folder_points_at_frames_select():
-    r = CliRunner().invoke(app, ["recognize", str(SAMPLE), "--every", "2"])
-    assert r.exit_code == 2 and "--frames-select" in r.output
+def test_every_thins_the_selected_frames_of_a_folder():
+    def ids(text, every, first=None):
+        return open_input(
+            SAMPLE, InputOptions(selection=parse_selection(text, first, every))
+        ).im_ids
+
+    assert ids(None, 3) == [0, 3, 6, 9]
+    assert ids("1-6", 2) == [1, 3, 5]  # every 2nd of the selected, from the first selected
+    assert ids("1-6", 2, first=2) == [1, 3]  # then the first N
+    assert ids("2,7-9", 2) == [2, 8]
+    with pytest.raises(UsageError, match="at least 1") as e:
+        parse_selection(None, None, 0)
+    assert e.value.key == "--every"
+
+
+def test_every_counts_across_the_scenes_of_a_bop_dataset(tmp_path):
+    root = make_bop_dataset(tmp_path / "bop", SAMPLE)  # scene 48: images 0-2, scene 49: 0-1
+    ds = open_input(root, InputOptions(selection=parse_selection(None, every=2)))
+    assert [(sid, [e.im_id for e in s.entries]) for sid, s in ds.scenes()] == [
+        (48, [0, 2]),
+        (49, [1]),
+    ]
+
+
+def test_a_selection_narrows_the_ground_truth_too():
+    s = open_input(SAMPLE, InputOptions(selection=parse_selection("2-3")))
+    assert sorted(s.gt) == [2, 3]
+
+
+def test_every_on_a_folder_in_the_cli():
+    r = CliRunner().invoke(
+        app,
+        ["recognize", str(SAMPLE), "--objects", "cup", "--particles", "40", "--iterations", "1"]
+        + ["--frames-select", "1-5", "--every", "2", "--format", "json"],
+    )
+    assert r.exit_code == 0, r.output
+    assert [f["im_id"] for f in json.loads(r.stdout)["frames"]] == [1, 3, 5]
 
 
 def test_the_cli_recognises_only_the_selected_frames():

@@ -10,9 +10,9 @@ import pytest
 from typer.testing import CliRunner
 
 from kbtool.cli.app import app
-from kbtool.cli.progress import progress_bar
+from kbtool.cli.progress import progress_bar, progress_until, working
 
-from .conftest import SAMPLE
+from .conftest import KITCHEN, SAMPLE
 
 
 def test_plain_output_is_one_line_per_step_and_phase():
@@ -52,7 +52,8 @@ def test_piped_recognition_prints_a_line_per_frame_and_verbose_logs_phases():
     )
     assert r.exit_code == 0, r.output
     frames = [x for x in r.stderr.splitlines() if x.startswith("kbtool: recognising: ")]
-    assert [x.split(" (")[0] for x in frames] == [f"kbtool: recognising: {i}/3" for i in (1, 2, 3)]
+    # 0/3 while the cue models are built, then one line per frame
+    assert [x.split(" (")[0] for x in frames] == [f"kbtool: recognising: {i}/3" for i in range(4)]
     assert "kbtool.tasks.recognize_set: recognising cup in 3 frames (independent)" in r.stderr
 
 
@@ -65,3 +66,53 @@ def test_piped_planning_prints_each_key_posture_and_phase(tmp_path):
     assert len(keys) >= 5 and keys[0].endswith(": 1/?")  # one line per key posture solved
     assert keys[0] == "kbtool: planning key postures: reach:pregrasp: 1/?"
     assert "kbtool: writing files: 0/1" in lines
+
+
+def test_the_bar_of_a_server_ends_once_it_is_ready():
+    out = io.StringIO()
+    with progress_until("building the scene", "ready", stream=out, terminal=False) as update:
+        update(0, 1, "loading the knowledge")
+        update(1, 1, "ready")
+        update(1, 1, "serving")  # after ready: nothing more is drawn
+    assert [x.split(" (")[0] for x in out.getvalue().splitlines()] == [
+        "kbtool: loading the knowledge: 0/1"
+    ]
+
+
+def test_a_step_of_unknown_length_prints_its_start_and_end():
+    out = io.StringIO()
+    with progress_bar("x", 1, stream=out, terminal=False):
+        pass
+    assert out.getvalue() == ""  # no call: no line
+    r = CliRunner().invoke(
+        app, ["evaluate", "missing.json", "-g", str(SAMPLE), "--kb", str(KITCHEN)]
+    )
+    assert r.exit_code == 1
+    assert "kbtool: loading the knowledge: 1/1" in r.stderr  # the spinner's piped form
+    with working("one long step"):
+        time.sleep(0)
+
+
+def test_verbose_logs_every_phase(caplog):
+    out = io.StringIO()
+    with caplog.at_level("INFO", logger="kbtool.cli.progress"):
+        with progress_bar("learning the histogram", 1, stream=out, terminal=False) as update:
+            update(0, 3, "reading frames")
+            update(1, 3, "reading frames")  # the same phase: logged once
+            update(0, 1, "learning")
+    assert [r.getMessage() for r in caplog.records] == [
+        "phase: learning the histogram",
+        "phase: reading frames",
+        "phase: learning",
+    ]
+
+
+def test_verbose_learn_histogram_logs_its_phases(kitchen_copy):
+    r = CliRunner().invoke(
+        app,
+        ["-v", "learn-histogram", "cup", "--kb", str(kitchen_copy), "--pose-from", str(SAMPLE)]
+        + ["--first", "1"],
+    )
+    assert r.exit_code == 0, r.output
+    for phase in ("loading the knowledge", "reading frames", "learning"):
+        assert f"kbtool: kbtool.cli.progress: phase: {phase}" in r.stderr

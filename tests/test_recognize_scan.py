@@ -55,6 +55,13 @@ def test_cli_prints_json_and_exits_by_the_verdict(files):
     result = runner.invoke(app, args)
     data = json.loads(result.stdout)
     assert result.exit_code == (0 if data["recognized"] else 1)
+    phases = [x.split(" (")[0] for x in result.stderr.splitlines() if x.startswith("kbtool: ")]
+    assert phases == [
+        "kbtool: reading the scan and the model: 0/3",
+        "kbtool: building the model: 1/3",
+        "kbtool: searching: 2/3",
+        "kbtool: searching: 3/3",
+    ]  # piped: one line per phase, none silent
     assert np.linalg.norm(np.asarray(data["T_scan_model"])[:3, 3] - T_file[:3, 3]) < 0.005
 
 
