@@ -60,6 +60,7 @@ def _args(command: str) -> list[str]:
     """Enough arguments for the command to reach option parsing."""
     return {
         "evaluate": ["evaluate", "results.json", "set"],
+        "learn-histogram": ["learn-histogram", "cup", "--pose-from", "set"],
         "recognize-scan": ["recognize-scan", "scan.ply", "--model", "m.ply"],
         "recognize": ["recognize", "set"],
         "render": ["render", "--out", "out"],

@@ -98,7 +98,7 @@ def test_cli_bop_dataset_scenes_and_evaluation(tmp_path):
         ],
     )
     assert r.exit_code == 0, r.output
-    data = json.loads(r.output)
+    data = json.loads(r.stdout)
     assert set(data["per_scene"]) == {"48", "49"}
     assert 0.0 <= data["total"]["bop"]["AR_MSSD"] <= 1.0
     assert data["per_scene"]["48"]["overall"]["n_gt"] == 3
