@@ -69,5 +69,5 @@ def _refuse(names: tuple[str, ...], what: str) -> None:
         raise UsageError(
             f"{names[0]} does not apply to {what}",
             key=names[0],
-            hint="pick frames of any input with --frames-select 0,3-5 or --first N",
+            hint="pick frames of any input with --frames-select 0,3-5, --every N or --first N",
         )
