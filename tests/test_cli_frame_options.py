@@ -135,6 +135,7 @@ def test_view_shows_the_selected_frames_and_reports_its_phases(tmp_path):
     assert json.loads(r.stdout)["frames"] == 3
     phases = [x.split(":")[1].strip() for x in r.stderr.splitlines() if x.startswith("kbtool: ")]
     assert phases == [
+        "building the scene",
         "loading the knowledge",
         "drawing the environment",
         "drawing recognition results",

@@ -116,3 +116,17 @@ def test_verbose_learn_histogram_logs_its_phases(kitchen_copy):
     assert r.exit_code == 0, r.output
     for phase in ("loading the knowledge", "reading frames", "learning"):
         assert f"kbtool: kbtool.cli.progress: phase: {phase}" in r.stderr
+
+
+def test_each_run_in_a_process_logs_to_its_own_stderr_only(tmp_path):
+    import logging
+
+    def ours():
+        return [h for h in logging.getLogger("kbtool").handlers if getattr(h, "kbtool_cli", False)]
+
+    missing = str(tmp_path / "none")
+    for _ in range(2):
+        CliRunner().invoke(app, ["-v", "validate", missing])
+    assert len(ours()) == 1  # not one per run, each on a closed stream
+    r = CliRunner().invoke(app, ["validate", missing])
+    assert not ours() and "Logging error" not in r.stderr

@@ -44,11 +44,17 @@ def _main(
     ),
 ) -> None:
     """Robot world knowledge written once, used everywhere."""
+    logger = logging.getLogger("kbtool")
+    # one invocation's handler only: a second run in the same process (tests,
+    # scripts calling the app) must not log to the first one's closed stderr
+    for old in [h for h in logger.handlers if getattr(h, "kbtool_cli", False)]:
+        logger.removeHandler(old)
+    logger.setLevel(logging.NOTSET)
     if verbose:
         level = logging.INFO if verbose == 1 else logging.DEBUG
         handler = logging.StreamHandler()  # stderr
         handler.setFormatter(logging.Formatter("kbtool: %(name)s: %(message)s"))
-        logger = logging.getLogger("kbtool")
+        handler.kbtool_cli = True  # type: ignore[attr-defined]
         logger.addHandler(handler)
         logger.setLevel(level)
 

@@ -60,12 +60,12 @@ def evaluate_command(
     Against a BOP dataset root: per scene and in total, with the BOP Challenge's
     MSSD and MSPD recalls (AR_MSSD, AR_MSPD) beside.
     """
-    from kbtool.evaluation.evaluate import Thresholds
+    selection = frame_selection(frames_select, every, first)
+    kb = loading_knowledge(given_or_default(kb_path, DEFAULT_KB, "--kb"))  # shows a spinner
+    from kbtool.evaluation.evaluate import Thresholds  # light once kb is loaded
     from kbtool.sensors.bop_dataset import is_bop_dataset
     from kbtool.tasks.evaluate import evaluate
 
-    selection = frame_selection(frames_select, every, first)
-    kb = loading_knowledge(given_or_default(kb_path, DEFAULT_KB, "--kb"))
     if is_bop_dataset(ground_truth):
         from kbtool.tasks.evaluate_dataset import evaluate_bop_dataset
 

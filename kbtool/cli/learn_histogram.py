@@ -59,15 +59,15 @@ def learn_histogram_command(
     The histogram goes to a sidecar file next to the object's knowledge; the
     object file only gains one line, so its comments survive. Writes are atomic.
     """
-    from kbtool.tasks.learn_histogram import SampleSource, learn_from
-
     check_name(condition, "--condition")
     bin_counts = parse_bins(bins) if bins is not None else None
     roi_box = parse_roi(roi) if roi is not None else None
     selection = frame_selection(frames_select, every, first)
     selection_needs(selection, pose_from, "--pose-from")
+    kb = loading_knowledge(given_or_default(kb_path, DEFAULT_KB, "--kb"))  # shows a spinner
+    from kbtool.tasks.learn_histogram import SampleSource, learn_from  # light once kb is loaded
+
     source = SampleSource(tuple(images or ()), tuple(mask or ()), roi_box, pose_from, selection)
-    kb = loading_knowledge(given_or_default(kb_path, DEFAULT_KB, "--kb"))
     with progress_bar("learning the histogram", 1) as bar:
         report = learn_from(kb, object_name, source, condition, bin_counts, plot, progress=bar)
     for w in report.warnings:

@@ -21,7 +21,7 @@ from kbtool.cli.options import (
     selection_needs,
 )
 from kbtool.cli.output import Format, echo_json, handle_errors, shown_path
-from kbtool.cli.progress import loading_knowledge, progress_bar
+from kbtool.cli.progress import loading_knowledge, progress_bar, working
 from kbtool.cli.ranges import bounds
 from kbtool.errors import UsageError
 from kbtool.tasks.plan_request import DEFAULT_COM_MARGIN, DEFAULT_RATE, PlanRequest
@@ -131,18 +131,19 @@ def plan_command(
     (the message names it and the reason: out of reach, joint limit, balance or
     collision, including self-collision), 2 usage.
     """
-    from kbtool.knowledge.robot_loading import load_robot
-    from kbtool.planning.plan_output import plan_json, trajectory_samples, velocity_ratio
-    from kbtool.planning.robot_model import load_robot_model
-    from kbtool.tasks.plan import plan
-
     selection = frame_selection(frames_select, every, first)
     if scenario is not None:
         selection_needs(selection, images, "--images")
     else:
         selection_needs(selection, with_vision, "--with-vision")
     kb = loading_knowledge(given_or_default(kb_path, DEFAULT_KB, "--kb"))
-    rm = load_robot_model(load_robot(given_or_default(robot_path, DEFAULT_ROBOT, "--robot")))
+    with working("loading the robot"):  # the planner's imports and the model take seconds
+        from kbtool.knowledge.robot_loading import load_robot
+        from kbtool.planning.plan_output import plan_json, trajectory_samples, velocity_ratio
+        from kbtool.planning.robot_model import load_robot_model
+        from kbtool.tasks.plan import plan
+
+        rm = load_robot_model(load_robot(given_or_default(robot_path, DEFAULT_ROBOT, "--robot")))
     if scenario is not None:
         _run_scenario(kb, rm, scenario, images, out, rate, pictures, fmt, selection)
         return

@@ -141,7 +141,7 @@ def _lines(description: str, out: IO[str]) -> ProgressCallback:
 
 def loading_knowledge(path: Path) -> Any:
     """Load the knowledge at ``path`` with a spinner (a line when piped): it takes seconds."""
-    from kbtool.knowledge.knowledge_base import load_knowledge
+    with working("loading the knowledge"):  # its imports (trimesh, scipy) take seconds too
+        from kbtool.knowledge.knowledge_base import load_knowledge
 
-    with working("loading the knowledge"):
         return load_knowledge(path)

@@ -184,13 +184,7 @@ def recognize_command(
     Exit codes: 0 all frames read, 1 some frames unreadable (the others are
     still processed), 2 usage.
     """
-    from kbtool.knowledge.robot_loading import load_robot
     from kbtool.tasks.dask_options import check_scale_out
-    from kbtool.tasks.open_input import open_input
-    from kbtool.tasks.recognize_set import default_landmarks, recognize_set
-    from kbtool.vision.cue_models import CueOverrides
-    from kbtool.vision.features import FeatureParams
-    from kbtool.vision.recognition import RecognitionOptions
 
     check_scale_out(workers, scheduler)  # before anything is read
     if frames not in ("auto", "independent", "sequence"):
@@ -202,7 +196,14 @@ def recognize_command(
             f"--stereo-depth must be sparse or dense, not '{stereo_depth}'", key="--stereo-depth"
         )
     selection = frame_selection(frames_select, every, first)  # before anything is read
-    kb = loading_knowledge(given_or_default(kb_path, DEFAULT_KB, "--kb"))
+    kb = loading_knowledge(given_or_default(kb_path, DEFAULT_KB, "--kb"))  # shows a spinner
+    from kbtool.knowledge.robot_loading import load_robot  # these are light once kb is loaded
+    from kbtool.tasks.open_input import open_input
+    from kbtool.tasks.recognize_set import default_landmarks, recognize_set
+    from kbtool.vision.cue_models import CueOverrides
+    from kbtool.vision.features import FeatureParams
+    from kbtool.vision.recognition import RecognitionOptions
+
     image_set = open_input(
         images,
         _input_options(

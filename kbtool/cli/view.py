@@ -50,27 +50,28 @@ def view_command(
 
     Exit codes: 0 done (Ctrl-C stops the server), 1 bad input, 2 usage.
     """
-    from kbtool.tasks.view import ViewRequest, run_view
-
     selection = frame_selection(frames_select, every, first)
-    request = ViewRequest(
-        kb=kb_path,
-        plan=plan,
-        results=results,
-        images=images,
-        robot=robot_path,
-        host=host,
-        port=port,
-        export=export,
-    )
-
-    def ready(url: str) -> None:
-        typer.echo(f"kbtool view: open {url} (Ctrl-C to stop)")
-
-    def warn(text: str) -> None:
-        typer.echo(f"kbtool: warning: {text}", err=True)
-
     with progress_until("building the scene", "ready") as bar:  # the bar ends before serving
+        bar(0, 1)  # the viewer's imports take seconds
+        from kbtool.tasks.view import ViewRequest, run_view
+
+        request = ViewRequest(
+            kb=kb_path,
+            plan=plan,
+            results=results,
+            images=images,
+            robot=robot_path,
+            host=host,
+            port=port,
+            export=export,
+        )
+
+        def ready(url: str) -> None:
+            typer.echo(f"kbtool view: open {url} (Ctrl-C to stop)")
+
+        def warn(text: str) -> None:
+            typer.echo(f"kbtool: warning: {text}", err=True)
+
         result = run_view(
             request,
             ready=ready if fmt is Format.text else None,
