@@ -56,8 +56,13 @@ def test_objects_stand_on_the_counter_top_apart_and_in_sight() -> None:
 
 
 def test_in_sight_rejects_clutter_in_front_of_a_target() -> None:
-    xy = {"cup": (0.9, 0.6), "tea_bottle": (0.9, 0.9), "red_mug": (0.85, 0.62),
-          "red_can": (1.2, 0.3), "red_bowl": (1.2, 1.1)}
+    xy = {
+        "cup": (0.9, 0.6),
+        "tea_bottle": (0.9, 0.9),
+        "red_mug": (0.85, 0.62),
+        "red_can": (1.2, 0.3),
+        "red_bowl": (1.2, 1.1),
+    }
     assert not layout._targets_in_sight(xy)
     xy["red_mug"] = (1.0, 0.62)  # behind the cup: seen past
     assert layout._targets_in_sight(xy)
@@ -136,7 +141,6 @@ def test_kinect_drops_glass_grazing_and_out_of_range() -> None:
     assert 0.5 < (out[40:80, 60:100] == 0).mean() < 0.7
 
 
-
 def test_incidence_cosine_of_a_tilted_plane() -> None:
     K = layout.intrinsics(160, 120)
     v, u = np.mgrid[0:120, 0:160].astype(float)
@@ -168,12 +172,25 @@ def test_write_sets_round_trips_through_kbtool_readers(tmp_path) -> None:
     for T in scene.cameras:
         labels = np.zeros((48, 64), np.uint8)
         labels[10:20, 10:20] = 1
-        frames.append({"left": rng.integers(0, 255, (48, 64, 3), dtype=np.uint8),
-                       "right": rng.integers(0, 255, (48, 64, 3), dtype=np.uint8),
-                       "depth": rng.uniform(0.6, 2.0, (48, 64)).astype(np.float32),
-                       "labels": labels, "T_world_cam": T})
-    sets = bop_writer.write_sets(tmp_path, frames, K, layout.BASELINE, scene.poses,
-                                 layout.TARGETS, scene.prior_offset, {"test": True})
+        frames.append(
+            {
+                "left": rng.integers(0, 255, (48, 64, 3), dtype=np.uint8),
+                "right": rng.integers(0, 255, (48, 64, 3), dtype=np.uint8),
+                "depth": rng.uniform(0.6, 2.0, (48, 64)).astype(np.float32),
+                "labels": labels,
+                "T_world_cam": T,
+            }
+        )
+    sets = bop_writer.write_sets(
+        tmp_path,
+        frames,
+        K,
+        layout.BASELINE,
+        scene.poses,
+        layout.TARGETS,
+        scene.prior_offset,
+        {"test": True},
+    )
     for name, d in sets.items():
         got = [f for f in open_image_set(d) if isinstance(f, Frame)]
         assert len(got) == 2

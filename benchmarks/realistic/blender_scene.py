@@ -36,8 +36,15 @@ def srgb(c: list[float]) -> tuple[float, float, float, float]:
     return (*(v / 12.92 if v <= 0.04045 else ((v + 0.055) / 1.055) ** 2.4 for v in c), 1.0)
 
 
-def material(name: str, color: list[float], rough: float = 0.5, metal: float = 0.0,
-             coat: float = 0.0, glass: float = 0.0, texture: str | None = None):
+def material(
+    name: str,
+    color: list[float],
+    rough: float = 0.5,
+    metal: float = 0.0,
+    coat: float = 0.0,
+    glass: float = 0.0,
+    texture: str | None = None,
+):
     """A Principled BSDF material; ``texture``: 'wood', 'tiles' (in the object's xy plane)
     or 'wall_tiles' (in its yz plane) drives the base colour."""
     m = bpy.data.materials.new(name)
@@ -86,7 +93,9 @@ def material(name: str, color: list[float], rough: float = 0.5, metal: float = 0
 
 def box(name: str, lo: list[float], hi: list[float], mat) -> bpy.types.Object:
     """An axis-aligned box from corner ``lo`` to ``hi`` [m]."""
-    bpy.ops.mesh.primitive_cube_add(size=1.0, location=[(a + b) / 2 for a, b in zip(lo, hi, strict=True)])
+    bpy.ops.mesh.primitive_cube_add(
+        size=1.0, location=[(a + b) / 2 for a, b in zip(lo, hi, strict=True)]
+    )
     ob = bpy.context.active_object
     ob.name = name
     ob.scale = [b - a for a, b in zip(lo, hi, strict=True)]
@@ -98,11 +107,18 @@ def box(name: str, lo: list[float], hi: list[float], mat) -> bpy.types.Object:
 def cylinder(name: str, r: float, z0: float, z1: float, mat, fill: str = "NGON", r2=None):
     """A vertical cylinder (or frustum with top radius ``r2``) from z0 to z1 [m] at the origin."""
     if r2 is None:
-        bpy.ops.mesh.primitive_cylinder_add(vertices=64, radius=r, depth=z1 - z0,
-                                            location=(0, 0, (z0 + z1) / 2), end_fill_type=fill)
+        bpy.ops.mesh.primitive_cylinder_add(
+            vertices=64, radius=r, depth=z1 - z0, location=(0, 0, (z0 + z1) / 2), end_fill_type=fill
+        )
     else:
-        bpy.ops.mesh.primitive_cone_add(vertices=64, radius1=r, radius2=r2, depth=z1 - z0,
-                                        location=(0, 0, (z0 + z1) / 2), end_fill_type=fill)
+        bpy.ops.mesh.primitive_cone_add(
+            vertices=64,
+            radius1=r,
+            radius2=r2,
+            depth=z1 - z0,
+            location=(0, 0, (z0 + z1) / 2),
+            end_fill_type=fill,
+        )
     ob = bpy.context.active_object
     ob.name = name
     ob.data.materials.append(mat)
@@ -150,19 +166,43 @@ def build(spec: dict) -> None:
     tiles = material("tiles", [0.78, 0.78, 0.74], rough=0.25, texture="wall_tiles")
     floor = material("floor", [0.45, 0.42, 0.40], rough=0.5, texture="tiles")
     # counter top overhanging the modelled box at the front and both sides
-    slab = box("counter_top", [cx - dx / 2 - o, cy - dy / 2 - o, top - t], [cx + dx / 2, cy + dy / 2 + o, top], wood)
+    slab = box(
+        "counter_top",
+        [cx - dx / 2 - o, cy - dy / 2 - o, top - t],
+        [cx + dx / 2, cy + dy / 2 + o, top],
+        wood,
+    )
     for k, gy in enumerate((cy - 0.25, cy + 0.25)):  # two grooves, 5 mm wide, 3 mm deep
-        cutter = box(f"groove{k}", [cx - dx / 2 - o - 0.01, gy - 0.0025, top - 0.003],
-                     [cx + dx / 2 + 0.01, gy + 0.0025, top + 0.01], dark)
+        cutter = box(
+            f"groove{k}",
+            [cx - dx / 2 - o - 0.01, gy - 0.0025, top - 0.003],
+            [cx + dx / 2 + 0.01, gy + 0.0025, top + 0.01],
+            dark,
+        )
         mod = slab.modifiers.new(f"groove{k}", "BOOLEAN")
         mod.operation, mod.object = "DIFFERENCE", cutter
         cutter.hide_render = True
         cutter.hide_viewport = True
-    box("edge_band", [cx - dx / 2 - o - 0.004, cy - dy / 2 - o, top - t - 0.012],
-        [cx - dx / 2 - o, cy + dy / 2 + o, top - t + 0.02], dark)
-    box("cabinet", [cx - dx / 2 + 0.03, cy - dy / 2 + 0.03, 0.14], [cx + dx / 2, cy + dy / 2 - 0.03, top - t], body)
-    for k, (lx, ly) in enumerate([(cx - dx / 2 + 0.06, cy - dy / 2 + 0.06), (cx - dx / 2 + 0.06, cy + dy / 2 - 0.06),
-                                  (cx + dx / 2 - 0.04, cy - dy / 2 + 0.06), (cx + dx / 2 - 0.04, cy + dy / 2 - 0.06)]):
+    box(
+        "edge_band",
+        [cx - dx / 2 - o - 0.004, cy - dy / 2 - o, top - t - 0.012],
+        [cx - dx / 2 - o, cy + dy / 2 + o, top - t + 0.02],
+        dark,
+    )
+    box(
+        "cabinet",
+        [cx - dx / 2 + 0.03, cy - dy / 2 + 0.03, 0.14],
+        [cx + dx / 2, cy + dy / 2 - 0.03, top - t],
+        body,
+    )
+    for k, (lx, ly) in enumerate(
+        [
+            (cx - dx / 2 + 0.06, cy - dy / 2 + 0.06),
+            (cx - dx / 2 + 0.06, cy + dy / 2 - 0.06),
+            (cx + dx / 2 - 0.04, cy - dy / 2 + 0.06),
+            (cx + dx / 2 - 0.04, cy + dy / 2 - 0.06),
+        ]
+    ):
         leg = cylinder(f"leg{k}", 0.018, 0.0, 0.14, metal)
         leg.location = (lx, ly, 0.07)
     box("floor", [-2.0, -2.5, -0.01], [3.0, 3.5, 0.0], floor)
@@ -181,11 +221,22 @@ def build(spec: dict) -> None:
     lid.parent = bottle
     place(bottle, spec["poses"]["tea_bottle"])
     # unknown clutter: the cup's colour and silhouette, a can, a bowl
-    mug = import_obj(MUG_MESH, "red_mug", material("mug_glaze", [0.72, 0.13, 0.11], rough=0.12, coat=0.8))
+    mug = import_obj(
+        MUG_MESH, "red_mug", material("mug_glaze", [0.72, 0.13, 0.11], rough=0.12, coat=0.8)
+    )
     place(mug, spec["poses"]["red_mug"])
-    can = cylinder("red_can", 0.033, 0.0, 0.122, material("can", [0.78, 0.10, 0.12], rough=0.25, metal=0.9))
+    can = cylinder(
+        "red_can", 0.033, 0.0, 0.122, material("can", [0.78, 0.10, 0.12], rough=0.25, metal=0.9)
+    )
     place(can, spec["poses"]["red_can"])
-    bowl = open_vessel("red_bowl", 0.045, 0.07, 0.06, 0.005, material("bowl", [0.74, 0.14, 0.10], rough=0.15, coat=0.6))
+    bowl = open_vessel(
+        "red_bowl",
+        0.045,
+        0.07,
+        0.06,
+        0.005,
+        material("bowl", [0.74, 0.14, 0.10], rough=0.15, coat=0.6),
+    )
     place(bowl, spec["poses"]["red_bowl"])
     # one soft key light (a 60 cm area light) and the world's ambient light
     li = spec["light"]
@@ -259,7 +310,9 @@ def ray_cast_frame(spec: dict, T_world_cam: np.ndarray) -> tuple[np.ndarray, np.
     for v in range(H):
         for u in range(W):
             d = R @ np.array([(u - K[0, 2]) / K[0, 0], (v - K[1, 2]) / K[1, 1], 1.0])
-            hit, loc, _n, _i, ob, _m = sc.ray_cast(dg, origin, Vector((d / np.linalg.norm(d)).tolist()))
+            hit, loc, _n, _i, ob, _m = sc.ray_cast(
+                dg, origin, Vector((d / np.linalg.norm(d)).tolist())
+            )
             if not hit:
                 continue
             depth[v, u] = float(np.dot(np.array(loc) - T_world_cam[:3, 3], R[:, 2]))

@@ -37,14 +37,22 @@ def scene_camera_entry(K: np.ndarray, T_world_cam: np.ndarray, depth: bool) -> d
     return entry
 
 
-def scene_gt_entries(T_world_cam: np.ndarray, poses: dict[str, np.ndarray], ids: dict[str, int]) -> list:
+def scene_gt_entries(
+    T_world_cam: np.ndarray, poses: dict[str, np.ndarray], ids: dict[str, int]
+) -> list:
     """``scene_gt.json`` entries of one image: the objects in ``ids`` (instance -> obj_id)."""
     T_cw = np.linalg.inv(T_world_cam)
     out = []
     for name, oid in ids.items():
         T = T_cw @ poses[name]
-        out.append({"cam_R_m2c": T[:3, :3].reshape(-1).tolist(),
-                    "cam_t_m2c": (T[:3, 3] * 1000.0).tolist(), "obj_id": oid, "instance": name})
+        out.append(
+            {
+                "cam_R_m2c": T[:3, :3].reshape(-1).tolist(),
+                "cam_t_m2c": (T[:3, 3] * 1000.0).tolist(),
+                "obj_id": oid,
+                "instance": name,
+            }
+        )
     return out
 
 
@@ -73,15 +81,24 @@ def calibration_yaml(name: str, K: np.ndarray, width: int, height: int, tx: floa
         vals = ", ".join(repr(float(v)) for v in np.asarray(data).reshape(-1))
         return f"  rows: {rows}\n  cols: {cols}\n  data: [{vals}]\n"
 
-    return (f"image_width: {width}\nimage_height: {height}\ncamera_name: {name}\n"
-            f"camera_matrix:\n{mat(3, 3, K)}distortion_model: plumb_bob\n"
-            f"distortion_coefficients:\n{mat(1, 5, np.zeros(5))}"
-            f"rectification_matrix:\n{mat(3, 3, np.eye(3))}projection_matrix:\n{mat(3, 4, P)}")
+    return (
+        f"image_width: {width}\nimage_height: {height}\ncamera_name: {name}\n"
+        f"camera_matrix:\n{mat(3, 3, K)}distortion_model: plumb_bob\n"
+        f"distortion_coefficients:\n{mat(1, 5, np.zeros(5))}"
+        f"rectification_matrix:\n{mat(3, 3, np.eye(3))}projection_matrix:\n{mat(3, 4, P)}"
+    )
 
 
-def write_sets(root: Path, frames: list[dict], K: np.ndarray, baseline: float,
-               poses: dict[str, np.ndarray], ids: dict[str, int], offset: np.ndarray,
-               info: dict) -> dict[str, Path]:
+def write_sets(
+    root: Path,
+    frames: list[dict],
+    K: np.ndarray,
+    baseline: float,
+    poses: dict[str, np.ndarray],
+    ids: dict[str, int],
+    offset: np.ndarray,
+    info: dict,
+) -> dict[str, Path]:
     """Write the ``rgbd`` and ``stereo`` sets of one sequence under ``root``.
 
     ``frames``: per image a dict with ``left``, ``right`` (H, W, 3) uint8 BGR,
@@ -114,8 +131,9 @@ def write_sets(root: Path, frames: list[dict], K: np.ndarray, baseline: float,
             priors[str(i)] = scene_camera_entry(K, offset_pose(f["T_world_cam"], offset), False)
         (d / "scene_camera.json").write_text(json.dumps(cams, indent=1))
         (d / "scene_gt.json").write_text(json.dumps(gts, indent=1))
-        (d / "camera_prior.json").write_text(json.dumps(
-            {"offset_m_deg": [float(v) for v in offset], "cameras": priors}, indent=1))
+        (d / "camera_prior.json").write_text(
+            json.dumps({"offset_m_deg": [float(v) for v in offset], "cameras": priors}, indent=1)
+        )
         if layout == "stereo":
             (d / "left.yaml").write_text(calibration_yaml("left", K, W, H, 0.0))
             (d / "right.yaml").write_text(calibration_yaml("right", K, W, H, -K[0, 0] * baseline))

@@ -51,8 +51,14 @@ def render(spec: dict, out: Path, python: str) -> None:
     subprocess.run(cmd, check=True, stdout=subprocess.DEVNULL)
 
 
-def post_process(raw: Path, geometry: Path, frames: int, K: np.ndarray,
-                 cameras: np.ndarray, rng: np.random.Generator) -> list[dict]:
+def post_process(
+    raw: Path,
+    geometry: Path,
+    frames: int,
+    K: np.ndarray,
+    cameras: np.ndarray,
+    rng: np.random.Generator,
+) -> list[dict]:
     """Rendered images + exact geometry -> sensor frames (noisy depth, read noise)."""
     import cv2
 
@@ -67,36 +73,83 @@ def post_process(raw: Path, geometry: Path, frames: int, K: np.ndarray,
                 raise FileNotFoundError(raw / f"{i:06d}_{side}.png")
             images.append(np.clip(im + rng.normal(0.0, 2.0, im.shape), 0, 255).astype(np.uint8))
         labels = g["labels"]
-        out.append({"left": images[0], "right": images[1],
-                    "depth": depth_noise.kinect_depth(g["depth"], labels, K, rng, noise),
-                    "labels": np.where(labels == 3, 2, labels), "T_world_cam": cameras[i]})
+        out.append(
+            {
+                "left": images[0],
+                "right": images[1],
+                "depth": depth_noise.kinect_depth(g["depth"], labels, K, rng, noise),
+                "labels": np.where(labels == 3, 2, labels),
+                "T_world_cam": cameras[i],
+            }
+        )
     return out
 
 
-def generate(out: Path, seed: int, frames: int, train_frames: int, width: int, height: int,
-             samples: int, python: str) -> dict:
+def generate(
+    out: Path,
+    seed: int,
+    frames: int,
+    train_frames: int,
+    width: int,
+    height: int,
+    samples: int,
+    python: str,
+) -> dict:
     """Render and write every split and light; returns a summary."""
     t0 = time.perf_counter()
-    summary: dict = {"seed": seed, "frames": frames, "train_frames": train_frames,
-                     "width": width, "height": height, "samples": samples, "sets": {}}
+    summary: dict = {
+        "seed": seed,
+        "frames": frames,
+        "train_frames": train_frames,
+        "width": width,
+        "height": height,
+        "samples": samples,
+        "sets": {},
+    }
     K = layout.intrinsics(width, height)
     for split, offset in SPLITS.items():
         n = frames if split == "test" else train_frames
         rng = np.random.default_rng(seed + offset)
         scene = layout.draw_scene(rng, n)
         (out / split).mkdir(parents=True, exist_ok=True)
-        (out / split / "scene.json").write_text(json.dumps(
-            {"poses": {k: v.tolist() for k, v in scene.poses.items()},
-             "cameras": scene.cameras.tolist(), "prior_offset": scene.prior_offset.tolist()}))
+        (out / split / "scene.json").write_text(
+            json.dumps(
+                {
+                    "poses": {k: v.tolist() for k, v in scene.poses.items()},
+                    "cameras": scene.cameras.tolist(),
+                    "prior_offset": scene.prior_offset.tolist(),
+                }
+            )
+        )
         for light in layout.LIGHTS:
             raw = out / split / "raw" / light
             render(layout.scene_spec(scene, light, width, height, samples), raw, python)
-            sensor = post_process(raw, out / split / "raw" / "geometry", n, K, scene.cameras,
-                                  np.random.default_rng(seed + offset + 1))
-            info = {"generator": "benchmarks/realistic/generate.py", "renderer": "blender cycles",
-                    "seed": seed, "split": split, "light": light, "samples": samples}
-            sets = bop_writer.write_sets(out / split / light, sensor, K, layout.BASELINE,
-                                         scene.poses, layout.TARGETS, scene.prior_offset, info)
+            sensor = post_process(
+                raw,
+                out / split / "raw" / "geometry",
+                n,
+                K,
+                scene.cameras,
+                np.random.default_rng(seed + offset + 1),
+            )
+            info = {
+                "generator": "benchmarks/realistic/generate.py",
+                "renderer": "blender cycles",
+                "seed": seed,
+                "split": split,
+                "light": light,
+                "samples": samples,
+            }
+            sets = bop_writer.write_sets(
+                out / split / light,
+                sensor,
+                K,
+                layout.BASELINE,
+                scene.poses,
+                layout.TARGETS,
+                scene.prior_offset,
+                info,
+            )
             summary["sets"][f"{split}/{light}"] = {k: str(v) for k, v in sets.items()}
     summary["seconds"] = round(time.perf_counter() - t0, 1)
     (out / "summary.json").write_text(json.dumps(summary, indent=1))
@@ -112,11 +165,15 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--width", type=int, default=320)
     p.add_argument("--height", type=int, default=240)
     p.add_argument("--samples", type=int, default=24, help="Cycles samples per pixel (denoised)")
-    p.add_argument("--bpy-python", default=os.environ.get("KBTOOL_BPY_PYTHON", sys.executable),
-                   help="a Python that can import bpy")
+    p.add_argument(
+        "--bpy-python",
+        default=os.environ.get("KBTOOL_BPY_PYTHON", sys.executable),
+        help="a Python that can import bpy",
+    )
     a = p.parse_args(argv)
-    s = generate(a.out, a.seed, a.frames, a.train_frames, a.width, a.height, a.samples,
-                 a.bpy_python)
+    s = generate(
+        a.out, a.seed, a.frames, a.train_frames, a.width, a.height, a.samples, a.bpy_python
+    )
     print(json.dumps(s, indent=1))
     return 0
 

@@ -113,7 +113,7 @@ def place_objects(rng: np.random.Generator, min_gap: float = 0.02) -> dict[str, 
     whole); clutter may stand anywhere on it, also behind them.
     """
     cx, cy = COUNTER_XY
-    hx, hy = COUNTER_SIZE[0] / 2, COUNTER_SIZE[1] / 2
+    hx = COUNTER_SIZE[0] / 2
     names = [*TARGETS, *CLUTTER]
     while True:
         xy = {}
@@ -131,9 +131,7 @@ def place_objects(rng: np.random.Generator, min_gap: float = 0.02) -> dict[str, 
     return {n: yaw_pose(x, y, COUNTER_TOP, rng.uniform(-np.pi, np.pi)) for n, (x, y) in xy.items()}
 
 
-def camera_sequence(
-    rng: np.random.Generator, target: np.ndarray, frames: int
-) -> np.ndarray:
+def camera_sequence(rng: np.random.Generator, target: np.ndarray, frames: int) -> np.ndarray:
     """(F, 4, 4) left-camera poses of a head moving smoothly in front of the counter.
 
     The head starts 0.5-0.6 m in front of the counter's front face at 1.30-1.45 m,
@@ -146,7 +144,9 @@ def camera_sequence(
     s = np.linspace(0.0, 1.0, frames)
     out = np.empty((frames, 4, 4))
     for k, t in enumerate(s):
-        eye = np.array([x0 + 0.04 * np.sin(np.pi * t), y0 + 0.25 * t, z0 + 0.03 * np.sin(2 * np.pi * t)])
+        eye = np.array(
+            [x0 + 0.04 * np.sin(np.pi * t), y0 + 0.25 * t, z0 + 0.03 * np.sin(2 * np.pi * t)]
+        )
         out[k] = look_at(eye, target + rng.normal(0.0, 0.01, 3))
     return out
 
@@ -176,8 +176,12 @@ def scene_spec(scene: Scene, light: str, width: int, height: int, samples: int) 
         "K": K.tolist(),
         "baseline": BASELINE,
         "light": {"name": light, **LIGHTS[light]},
-        "counter": {"xy": list(COUNTER_XY), "size": list(COUNTER_SIZE), "overhang": OVERHANG,
-                    "top_thickness": TOP_THICKNESS},
+        "counter": {
+            "xy": list(COUNTER_XY),
+            "size": list(COUNTER_SIZE),
+            "overhang": OVERHANG,
+            "top_thickness": TOP_THICKNESS,
+        },
         "poses": {n: T.tolist() for n, T in scene.poses.items()},
         "cameras": scene.cameras.tolist(),
     }

@@ -55,8 +55,17 @@ def learn_histograms(kb: Path, train: Path) -> dict:
             args = [str(p) for p in images]
             for p in images:
                 args += ["--mask", str(d / "mask_visib" / f"{p.stem}_{k:06d}.png")]
-            r = kbtool("learn-histogram", name, *args, "--condition", condition,
-                       "--kb", str(kb), "-f", "json")
+            r = kbtool(
+                "learn-histogram",
+                name,
+                *args,
+                "--condition",
+                condition,
+                "--kb",
+                str(kb),
+                "-f",
+                "json",
+            )
             if r.returncode != 0:
                 raise RuntimeError(f"learn-histogram {name} {light}: {r.stderr[-2000:]}")
             out[f"{name}.{condition}"] = json.loads(r.stdout).get("separability")
@@ -65,8 +74,18 @@ def learn_histograms(kb: Path, train: Path) -> dict:
 
 def recognize(kb: Path, set_dir: Path, extra: list[str]) -> dict:
     """``kbtool recognize`` on one set (JSON output)."""
-    r = kbtool("recognize", str(set_dir), "--kb", str(kb), "--objects", ",".join(TARGETS),
-               "-f", "json", "--no-pictures", *extra)
+    r = kbtool(
+        "recognize",
+        str(set_dir),
+        "--kb",
+        str(kb),
+        "--objects",
+        ",".join(TARGETS),
+        "-f",
+        "json",
+        "--no-pictures",
+        *extra,
+    )
     if r.returncode not in (0, 1):
         raise RuntimeError(f"recognize {set_dir}: {r.stderr[-2000:]}")
     return json.loads(r.stdout)
@@ -79,7 +98,9 @@ def object_figures(result: dict, poses: dict[str, np.ndarray]) -> dict:
         err, ok = [], []
         for f in result["frames"]:
             o = next(o for o in f["objects"] if o["instance"] == name)
-            err.append(float(np.linalg.norm(np.array(o["T_world_object"])[:3, 3] - poses[name][:3, 3])))
+            err.append(
+                float(np.linalg.norm(np.array(o["T_world_object"])[:3, 3] - poses[name][:3, 3]))
+            )
             ok.append(bool(o["recognized"]))
         e, c = np.array(err), np.array(ok)
         out[name] = {
@@ -119,11 +140,22 @@ def run(data: Path, seed: int) -> dict:
     test = data / "test"
     scene = json.loads((test / "scene.json").read_text())
     poses = {k: np.array(v) for k, v in scene["poses"].items()}
-    offset = json.loads((test / "normal" / "rgbd" / "camera_prior.json").read_text())["offset_m_deg"]
-    prior = ["--self-localize", "--localize-with", "bar_counter",
-             "--camera-prior-offset", ",".join(f"{v:.6f}" for v in offset)]
-    figures: dict = {"data": str(data), "seed": seed, "camera_prior_offset_m_deg": offset,
-                     "summary": json.loads((data / "summary.json").read_text())}
+    offset = json.loads((test / "normal" / "rgbd" / "camera_prior.json").read_text())[
+        "offset_m_deg"
+    ]
+    prior = [
+        "--self-localize",
+        "--localize-with",
+        "bar_counter",
+        "--camera-prior-offset",
+        ",".join(f"{v:.6f}" for v in offset),
+    ]
+    figures: dict = {
+        "data": str(data),
+        "seed": seed,
+        "camera_prior_offset_m_deg": offset,
+        "summary": json.loads((data / "summary.json").read_text()),
+    }
     with tempfile.TemporaryDirectory() as tmp:
         kb = Path(tmp) / "kitchen"
         shutil.copytree(REPO / "knowledge" / "kitchen", kb, ignore=shutil.ignore_patterns("state"))
@@ -136,11 +168,16 @@ def run(data: Path, seed: int) -> dict:
                 columns[f"{layout}/{light}"] = object_figures(res, poses)
             res = recognize(kb, test / light / "rgbd", seed_args + prior)
             columns[f"self_localization/{light}"] = {
-                "camera": localization_figures(res), **object_figures(res, poses)}
-        res = recognize(kb, test / "normal" / "rgbd",
-                        ["--seed", str(seed), "--frames", "sequence", *prior])
+                "camera": localization_figures(res),
+                **object_figures(res, poses),
+            }
+        res = recognize(
+            kb, test / "normal" / "rgbd", ["--seed", str(seed), "--frames", "sequence", *prior]
+        )
         columns["self_localization_sequence/normal"] = {
-            "camera": localization_figures(res), **object_figures(res, poses)}
+            "camera": localization_figures(res),
+            **object_figures(res, poses),
+        }
         figures["columns"] = columns
     figures["seconds"] = round(time.perf_counter() - t0, 1)
     return figures
