@@ -66,7 +66,8 @@ def _red_centroid(img: np.ndarray) -> np.ndarray:
 def _check_cup(driver, img, centre, eye, target) -> np.ndarray:
     from PIL import Image
 
-    Image.fromarray(img).save(Path(os.environ.get("KBTOOL_SHOT_DIR", "/tmp")) / "kbtool_cup.png")
+    if shots := os.environ.get("KBTOOL_SHOT_DIR"):  # a debugging aid: no fixed path in /tmp,
+        Image.fromarray(img).save(Path(shots) / "kbtool_cup.png")  # which another user may own
     expected = project(centre[None], eye, target, ViewerScene().fov, canvas_rect(driver))[0]
     got = _red_centroid(img)
     rect = canvas_rect(driver)
