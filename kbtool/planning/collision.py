@@ -88,15 +88,22 @@ def robot_collision_model(rm: RobotModel) -> RobotCollisionModel:
     import pinocchio as pin
 
     files = rm.robot.files
+    xml = urdf_with_absolute_meshes(files)
     try:  # mesh paths made absolute first: pinocchio finds neither relative nor unknown packages
-        geom = pin.buildGeomFromUrdfString(rm.full, urdf_with_absolute_meshes(files), pin.COLLISION)
+        geom = pin.buildGeomFromUrdfString(rm.full, xml, pin.COLLISION)
+        visual = pin.buildGeomFromUrdfString(rm.full, xml, pin.VISUAL)
     except (RuntimeError, ValueError) as e:
         raise KnowledgeError(
-            f"pinocchio cannot read the URDF's collision geometry: {e}",
+            f"pinocchio cannot read the URDF's geometry: {e}",
             path=files.urdf,
             hint="check the mesh paths with kbtool validate; give package_dirs in the robot "
             "profile for package:// meshes",
         ) from e
+    # a link with only visual geometry is checked with its visual mesh (validate warns)
+    with_collision = {o.parentFrame for o in geom.geometryObjects}
+    for obj in visual.geometryObjects:
+        if obj.parentFrame not in with_collision:
+            geom.addGeometryObject(obj)
     model = rm.full
     geom.addAllCollisionPairs()
     gdata = geom.createData()

@@ -13,6 +13,7 @@ from kbtool.knowledge.checks.robot_urdf import (
     check_meshes,
     check_reference_posture,
     check_velocity_limits,
+    check_visual_only_links,
 )
 from kbtool.knowledge.context import Context
 from kbtool.knowledge.names import unknown_name_hint
@@ -120,6 +121,7 @@ def check_robot(ctx: Context, doc: SourceDoc, profile: RobotProfile) -> None:
             _check_srdf_state(ctx, doc, files.srdf, state)
     check_velocity_limits(ctx, doc, profile, info)
     check_meshes(ctx, info, files)
+    check_visual_only_links(ctx, info)
     if len(ctx.report.errors) == errors_before:  # the names are right: check the posture
         robot = LoadedRobot(profile, doc.path, files)
         check_reference_posture(

@@ -80,6 +80,21 @@ def check_velocity_limits(
         )
 
 
+def check_visual_only_links(ctx: Context, info: UrdfInfo) -> None:
+    """Warn of links with visual geometry but no collision geometry (planned with the visual)."""
+    for link in info._element.findall("link"):
+        if link.find("visual") is not None and link.find("collision") is None:
+            ctx.warn(
+                "visual-only-link",
+                info.path,
+                (),
+                f"link {link.get('name')} has visual geometry but no collision geometry: the "
+                "planner checks it with its visual mesh",
+                "add a <collision> (a simpler shape or the same mesh) to the link",
+                line=link.sourceline,
+            )
+
+
 def check_meshes(ctx: Context, info: UrdfInfo, files: RobotFiles) -> None:
     """Every mesh the URDF names must exist and be in a format kbtool reads."""
     for ref in info.meshes:
