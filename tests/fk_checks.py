@@ -9,8 +9,8 @@ from kbtool.planning.plan_output import within_limits
 
 
 def check_plan_by_fk(rm, p):
-    """Every key posture: each hand with a target within 1 mm and 1 deg of it (free
-    axes exempt), the CoM at least 1 cm inside the support polygon, every joint
+    """Every key posture: each hand's fitted grasp frame with a target within 1 mm and
+    1 deg of it (free axes exempt), the CoM at least 1 cm inside the support polygon, every joint
     within its limits and a positive clearance."""
     import pinocchio as pin
 
@@ -25,6 +25,8 @@ def check_plan_by_fk(rm, p):
         for name, target in k.targets.items():
             h = hands[name]
             T = data.oMf[rm.full.getFrameId(h.frame)].homogeneous @ h.grasp_offset.matrix()
+            # the grasp fitted to the handle holds it off the profile's grasp frame
+            T[:3, 3] += T[:3, :3] @ np.asarray(p.grasps.get(name, {}).get("shift_m", [0, 0, 0]))
             axis = axes[name] if name == p.hand else p.held_free_axis
             pos, rot = grasp_error(T, target, axis)
             assert pos < 1e-3 and np.degrees(rot) < 1.0, (k.label, name, pos, np.degrees(rot))
