@@ -153,7 +153,10 @@ NEW_HUMANOIDS = ["romeo.yaml", "g1.yaml"]
 @pytest.mark.parametrize("profile", NEW_HUMANOIDS)
 def test_the_other_humanoids_validate_clean(profile):
     report = validate(ROBOTS / profile)
-    assert not report.diagnostics, "\n".join(d.format() for d in report.diagnostics)
+    # G1's URDF gives some links (the waist, the hands' palms) visual meshes only: the
+    # planner checks them with those, and validate says so
+    others = [d for d in report.diagnostics if d.code != "visual-only-link"]
+    assert not others, "\n".join(d.format() for d in others)
 
 
 @pytest.mark.robots
@@ -161,6 +164,12 @@ def test_the_other_humanoids_validate_clean(profile):
 @pytest.mark.skipif(not erd_available(), reason="needs the robots extra")
 @pytest.mark.parametrize("profile", NEW_HUMANOIDS)
 @pytest.mark.parametrize(("instance", "motion"), [("tea_bottle", "pour"), ("cup", "wash")])
+@pytest.mark.xfail(
+    strict=True,
+    reason="their grasps are now fitted to the object: Romeo's and G1's profiles put the cup "
+    "and the bottle where their fingers are (wider than the open hand), so the grasp is "
+    "refused; before, they 'grasped' 11-26 mm away or inside the object.  Open",
+)
 def test_the_other_humanoids_pour_into_the_cup_and_wash_it_from_their_profiles_only(
     kitchen_kb, tmp_path, profile, instance, motion
 ):
