@@ -193,7 +193,8 @@ def _excess(fig: DynamicsFigures, required: np.ndarray, speed: float) -> np.ndar
     zmp = np.where(short, np.maximum(zmp, 1.0 + 2 * ACCEPT), 0.0)
     v = np.concatenate([fig.velocity_ratios, [0.0]]) / speed
     v = np.maximum(v, np.concatenate([[0.0], fig.velocity_ratios]) / speed)
-    return np.maximum.reduce([zmp, fig.acceleration_ratios, v])
+    # accepted within 1 + ACCEPT: the limits themselves are kept, not ACCEPT beyond them
+    return np.maximum.reduce([zmp, fig.acceleration_ratios * (1 + ACCEPT), v * (1 + ACCEPT)])
 
 
 def _toppra(
