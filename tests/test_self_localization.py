@@ -128,6 +128,15 @@ def test_a_slide_along_one_long_edge_is_flagged(tmp_path):
     assert "slide" in obj.reason and "[0.0, 1.0, 0.0]" in obj.reason.replace("-0.0", "0.0")
     assert loc.std[1] > 0.02  # y: the prior's spread remains
     assert loc.std[0] < 0.01 and loc.std[2] < 0.01  # x and z are measured
+    # the objects searched after it start from a prior widened by what the camera keeps
+    from kbtool.vision.recognition import RecognitionOptions, Recognizer
+
+    rec = Recognizer(
+        kb, RecognitionOptions(objects=[], localize=["block"], seed=1, camera_prior_error=error)
+    )
+    rec.process(frame)
+    assert rec._camera_spread[0] == pytest.approx(float(np.max(loc.std[:3])))
+    assert rec._camera_spread[0] > 0.02
     # the camera stays at its prior along the bar instead of wandering off
     T_prior = offset_camera(frame.T_world_cam, error)
     assert abs(loc.T_world_cam[1, 3] - T_prior[1, 3]) < 0.01
