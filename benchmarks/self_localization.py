@@ -19,6 +19,7 @@ image's planes must fix them).
 
     python benchmarks/self_localization.py [--frames 8] [--seed 7]
         [--layout stereo|rgbd] [--cues edges|all] [--prior-6dof METRES DEGREES]
+        [--stereo-depth sparse|dense]
 """
 
 from __future__ import annotations
@@ -49,12 +50,14 @@ def main(argv: list[str] | None = None) -> int:
                         metavar=("METRES", "DEGREES"),
                         help="a 6-DoF prior error of these sizes in random directions "
                         "(instead of --max-offset / --max-yaw)")
+    parser.add_argument("--stereo-depth", default="sparse", choices=["sparse", "dense"])
     args = parser.parse_args(argv)
     from kbtool.knowledge.knowledge_base import load_knowledge
     from kbtool.knowledge.robot_loading import load_robot
     from kbtool.sensors.image_sets import Frame, open_image_set
     from kbtool.tasks.render_set import RenderOptions, render_image_set
     from kbtool.vision.cue_models import CueOverrides
+    from kbtool.vision.features import FeatureParams
     from kbtool.vision.recognition import RecognitionOptions, Recognizer
 
     t0 = time.perf_counter()
@@ -82,7 +85,8 @@ def main(argv: list[str] | None = None) -> int:
                          *(a / np.linalg.norm(a) * np.radians(args.prior_6dof[1])))
             rec = Recognizer(kb, RecognitionOptions(
                 objects=[], localize=["kitchen_counter"], overrides=overrides,
-                seed=int(rng.integers(1 << 30)), camera_prior_error=error))
+                seed=int(rng.integers(1 << 30)), camera_prior_error=error,
+                features=FeatureParams(stereo_dense=args.stereo_depth == "dense")))
             loc = rec.process(f).localization[0]
             pos.append(loc.error_position)
             rot.append(np.degrees(loc.error_rotation))
