@@ -134,8 +134,8 @@ def localization_figures(result: dict) -> dict:
     }
 
 
-def run(data: Path, seed: int) -> dict:
-    """Learn, recognise every column, return the figures."""
+def run(data: Path, seed: int, raw: Path | None = None) -> dict:
+    """Learn, recognise every column, return the figures (and keep kbtool's JSON in ``raw``)."""
     t0 = time.perf_counter()
     test = data / "test"
     scene = json.loads((test / "scene.json").read_text())
@@ -161,17 +161,20 @@ def run(data: Path, seed: int) -> dict:
         shutil.copytree(REPO / "knowledge" / "kitchen", kb, ignore=shutil.ignore_patterns("state"))
         figures["separability"] = learn_histograms(kb, data / "train")
         seed_args = ["--seed", str(seed), "--frames", "independent"]
-        columns = {}
+        columns: dict = {}
+        results: dict = {}
         for light in CONDITIONS:
             for layout in ("rgbd", "stereo"):
-                res = recognize(kb, test / light / layout, seed_args)
+                res = results[f"{layout}/{light}"] = recognize(kb, test / light / layout, seed_args)
                 columns[f"{layout}/{light}"] = object_figures(res, poses)
-            res = recognize(kb, test / light / "rgbd", seed_args + prior)
+            res = results[f"self_localization/{light}"] = recognize(
+                kb, test / light / "rgbd", seed_args + prior
+            )
             columns[f"self_localization/{light}"] = {
                 "camera": localization_figures(res),
                 **object_figures(res, poses),
             }
-        res = recognize(
+        res = results["self_localization_sequence/normal"] = recognize(
             kb, test / "normal" / "rgbd", ["--seed", str(seed), "--frames", "sequence", *prior]
         )
         columns["self_localization_sequence/normal"] = {
@@ -179,6 +182,10 @@ def run(data: Path, seed: int) -> dict:
             **object_figures(res, poses),
         }
         figures["columns"] = columns
+        if raw is not None:
+            raw.mkdir(parents=True, exist_ok=True)
+            for name, result in results.items():
+                (raw / f"{name.replace('/', '_')}.json").write_text(json.dumps(result, indent=1))
     figures["seconds"] = round(time.perf_counter() - t0, 1)
     return figures
 
@@ -188,8 +195,9 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--data", type=Path, default=Path("out/realistic"))
     p.add_argument("--out", type=Path, default=None, help="write the figures here (JSON)")
     p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--raw", type=Path, default=None, help="keep kbtool's JSON results here")
     a = p.parse_args(argv)
-    figures = run(a.data, a.seed)
+    figures = run(a.data, a.seed, a.raw)
     text = json.dumps(figures, indent=1)
     if a.out is not None:
         a.out.write_text(text)
