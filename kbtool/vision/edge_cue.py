@@ -164,8 +164,17 @@ def project_pieces(
         occluder_depth: (H, W) depth of known occluders [m] (0 = none), or None.
 
     Returns:
-        p0, p1: (N, Q, 2) projected end points [px]; use: (N, Q) bool visible pieces.
+        p0, p1: (N, Q, 2) projected end points [px]; use: (N, Q) bool visible pieces
+        (Q = 0 when the model has no pieces: its edges are shorter than a
+        piece, e.g. seen from kilometres away).
     """
+    n = T_cam_obj.shape[0]
+    if model.pieces.shape[0] == 0:
+        return (
+            np.zeros((n, 0, 2), np.float32),
+            np.zeros((n, 0, 2), np.float32),
+            np.zeros((n, 0), bool),
+        )
     # single precision: sub-pixel accuracy is ample and it halves the memory traffic
     R = T_cam_obj[:, :3, :3].astype(np.float32)
     t = T_cam_obj[:, :3, 3].astype(np.float32)
