@@ -66,6 +66,7 @@ def _args(command: str) -> list[str]:
         "render": ["render", "--out", "out"],
         "plan": ["plan", "tea_bottle", "pour"],
         "view": ["view"],
+        "simulate": ["simulate", "plan_dir"],
     }[command]
 
 
@@ -111,7 +112,7 @@ def test_absurd_numbers_in_render_list_options_are_usage_errors(tmp_path, option
 
 
 @pytest.mark.parametrize("seed", ["-1", str(2**32), str(2**64), "-9999999999999999999999"])
-@pytest.mark.parametrize("command", ["recognize", "render", "recognize-scan"])
+@pytest.mark.parametrize("command", ["recognize", "render", "recognize-scan", "simulate"])
 def test_seed_out_of_range_is_refused_by_every_seeded_command(command, seed):
     r = runner.invoke(app, [*_args(command), "--seed", seed])
     assert r.exit_code == 2, r.output

@@ -10,6 +10,7 @@ import typer
 from kbtool.cli.options import DEFAULT_KB, DEFAULT_ROBOT, KbOption, RobotOption, given_or_default
 from kbtool.cli.output import Format, echo_json, handle_errors, shown_path
 from kbtool.cli.progress import progress_bar
+from kbtool.cli.ranges import bounds
 
 
 @handle_errors
@@ -41,7 +42,7 @@ def simulate_command(
         ),
     ] = None,
     video: Annotated[bool, typer.Option(help="With --out: a video of each step.")] = True,
-    seed: Annotated[int, typer.Option(help="Recognition seed.")] = 0,
+    seed: Annotated[int, typer.Option(**bounds("--seed"), help="Recognition seed.")] = 0,
     fmt: Annotated[Format, typer.Option("--format", "-f")] = Format.text,
 ) -> None:
     """Run plans in MuJoCo physics with the robot on its own feet, and measure every step.
