@@ -31,16 +31,22 @@ nav:
       - "Inputs: BOP datasets": howto/bop.md
       - "Inputs: calibrations": howto/calibrations.md
       - "Inputs: range scans and the global start": howto/range-scans.md
+      - "Inputs: choosing frames, in-memory frames": howto/frames.md
       - Recognise objects: howto/recognize.md
       - Learn colour histograms: howto/histograms.md
       - Render test sets: howto/render.md
       - Plan whole-body motions: howto/planning.md
       - Simulate a plan: howto/simulate.md
-      - Planning with physics: howto/planning-physics.md
+      - "Planning with physics: hands, contacts, obstacles": howto/planning-physics.md
+      - "Planning with physics: retiming, ZMP, joined steps": howto/planning-dynamics.md
       - "Robots: add a humanoid": howto/add-humanoid.md
       - "Robots: hands and the grasp frame": howto/hands.md
       - Scale out on Dask: howto/dask.md
       - The 3D viewer: howto/viewer.md
+      - "Security: the viewer and Dask": howto/security.md
+      - "Hostile input: bags, BOP datasets, calibrations": howto/input-safety.md
+      - "Numbers, seeds and outputs": howto/numbers-seeds-and-outputs.md
+      - A realistic benchmark of your own (Blender Cycles): howto/realistic-benchmark.md
       - Library use: howto/library.md
   - Reference:
       - Command line: reference/cli.md
@@ -67,6 +73,9 @@ nav:
       - kbtool's additions: explanation/additions.md
       - Every trajectory sample a posture: explanation/trajectory.md
       - Where kbtool is not reliable: explanation/reliability.md
+      - Unknown clutter: explanation/unknown-clutter.md
+      - Self-localisation in partly modelled scenes: explanation/self-localization.md
+      - 6-DoF recognition and sequences: explanation/six-dof-and-sequences.md
       - How the code is organised: explanation/architecture.md
   - Benchmarks: benchmarks.md
   - Development: development.md
