@@ -87,6 +87,9 @@ def check_joined_scenario(rm, report, out, robot):
         np.testing.assert_allclose(tr.q[0], before.plan.keys[-1].q, atol=1e-9)
         np.testing.assert_allclose(tr.q[-1], after.plan.keys[0].q, atol=1e-9)
         assert tr.clearance > 0 and tr.com_margin >= 0.015 - 2e-3, after.name
+        # no interval stalls (toppra's solver once slowed the sample before a rest end
+        # that was a jump to nothing: one transition took 29 minutes)
+        assert np.max(np.diff(tr.times)) < 10.0 and tr.times[-1] - tr.times[0] < 60, after.name
     times, qs, _ = read_csv(out / "trajectory.csv")
     data = json.loads((out / "scenario.json").read_text())
     assert [s["plan"] for s in data["spans"]][:3] == [

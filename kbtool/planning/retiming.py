@@ -232,7 +232,17 @@ def _toppra(
             hint="raise the profile's acceleration limits, or the required CoM margin",
         )
     sd = np.maximum(sd, 0.0)
-    dt = 2 * np.diff(ss) / np.maximum(sd[1:] + sd[:-1], 1e-9)
+    h = np.diff(ss)
+    dt = 2 * h / np.maximum(sd[1:] + sd[:-1], 1e-9)
+    # toppra's solver can slow the sample next to a rest end to nothing when that
+    # end's interval is a jump (one transition took 29 minutes): the first and last
+    # intervals take at most 3 times a rest-to-rest move of their joints at their
+    # limits and of the CoM at 0.05 m/s^2 (well within what the ZMP margin allows)
+    joints = np.sqrt(np.max(np.abs(dq) * h[:, None] / amax[1:], axis=1))
+    com = np.sqrt(np.linalg.norm(dc, axis=1) * h / 0.05)
+    cap = np.maximum(6 * np.maximum(joints, com), h)
+    for i in (0, len(dt) - 1):
+        dt[i] = min(dt[i], cap[i])
     return np.concatenate([[0.0], np.cumsum(dt)])
 
 
