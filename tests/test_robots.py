@@ -50,7 +50,7 @@ def humanoid():
 
 def test_humanoid_is_hrp2_class(humanoid):
     pin, model, _ = humanoid
-    assert model.nv - 6 == 32  # 30 DoF + 2 grippers
+    assert model.nv - 6 == 34  # 30 DoF + 2 grippers of a joint and its mimic
     mass = sum(inertia.mass for inertia in model.inertias)
     assert 50 < mass < 70
     for i in range(1, model.njoints):
@@ -90,22 +90,25 @@ def test_stereo_cameras_7cm_apart_and_optical(humanoid):
 
 def test_bundled_profiles_validate():
     report = validate(ROBOTS)
-    assert report.diagnostics == [] or (
-        not erd_available() and {d.code for d in report.diagnostics} == {"missing-extra"}
-    )
+    # example-robot-data's Talos and G1 give a few links visual meshes only (warned of)
+    found = [d for d in report.diagnostics if d.code != "visual-only-link"]
+    assert found == [] or (not erd_available() and {d.code for d in found} == {"missing-extra"})
 
 
 @pytest.mark.robots
 @pytest.mark.skipif(not erd_available(), reason="needs the robots extra (example-robot-data)")
 def test_talos_profile_against_example_robot_data():
     report = validate(ROBOTS / "talos.yaml", root=ROBOTS)
-    assert report.diagnostics == [], [d.format() for d in report.diagnostics]
+    # talos_full_v2's imu_link has a visual mesh only (warned of)
+    assert [d.code for d in report.diagnostics] in ([], ["visual-only-link"]), [
+        d.format() for d in report.diagnostics
+    ]
     from kbtool.knowledge.robot_files import robot_files
     from kbtool.knowledge.srdf import srdf_group_states
 
     profile = RobotProfile.model_validate(read_yaml(ROBOTS / "talos.yaml").data)
     files = robot_files(profile, ROBOTS / "talos.yaml", ROBOTS)
-    assert files.urdf.name == "talos_reduced.urdf"
+    assert files.urdf.name == "talos_full_v2.urdf"  # its fingers mimic the gripper joint
     states = srdf_group_states(files.srdf)
     assert states["half_sitting"]["leg_left_4_joint"] == [0.859395]
     import pinocchio as pin
@@ -117,6 +120,13 @@ def test_talos_profile_against_example_robot_data():
         "package://example-robot-data/robots/talos_data/meshes/torso/torso_2.STL"
     )
     assert mesh.is_file()
+    # talos_full_v2 writes package:///example-robot-data/... (an empty host): the same file
+    assert (
+        files.resolve_uri(
+            "package:///example-robot-data/robots/talos_data/meshes/torso/torso_2.STL"
+        )
+        == mesh
+    )
 
 
 def test_posture_weights(tmp_path):
@@ -138,11 +148,13 @@ def test_posture_weights(tmp_path):
     # a pattern that matches no joint is an error at its line
     shutil.copytree(ROBOTS / "kbhumanoid", tmp_path / "kbhumanoid")
     text = (ROBOTS / "kbhumanoid.yaml").read_text()
-    (tmp_path / "kbhumanoid.yaml").write_text(text + 'posture_weights: {"leg_*": 3.0}\n')
+    line = 'posture_weights: {"?_shoulder_roll": 3.0}'
+    assert line in text
+    (tmp_path / "kbhumanoid.yaml").write_text(text.replace(line, 'posture_weights: {"leg_*": 3.0}'))
     report = validate(tmp_path / "kbhumanoid.yaml", root=tmp_path)
     [d] = report.diagnostics
     assert d.code == "unknown-joint" and "'leg_*' matches no joint" in d.problem
-    assert d.line == text.count("\n") + 1
+    assert d.line == text[: text.index(line)].count("\n") + 1
 
 
 NEW_HUMANOIDS = ["romeo.yaml", "g1.yaml"]

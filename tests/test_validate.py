@@ -137,8 +137,10 @@ def test_allow_outside_lifts_the_root_rule(tmp_path: Path):
 def test_bundled_knowledge_is_clean():
     for folder in (KITCHEN.parent, ROBOTS):
         report = validate(folder)
-        assert report.diagnostics == [], "\n".join(d.format() for d in report.diagnostics)
-        assert report.exit_code(strict=True) == 0
+        # example-robot-data's Talos and G1 give a few links visual meshes only (warned of)
+        found = [d for d in report.diagnostics if d.code != "visual-only-link"]
+        assert found == [], "\n".join(d.format() for d in found)
+        assert report.errors == []
 
 
 def test_missing_path_is_a_usage_error(tmp_path: Path):

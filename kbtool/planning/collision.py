@@ -13,6 +13,7 @@ are in contact by design, e.g. a hip inside the pelvis).
 
 from __future__ import annotations
 
+import re
 from collections.abc import Mapping
 from dataclasses import dataclass
 from typing import TYPE_CHECKING, Any
@@ -125,8 +126,6 @@ def robot_collision_model(rm: RobotModel) -> RobotCollisionModel:
 
 def urdf_with_absolute_meshes(files: RobotFiles) -> str:
     """The URDF's text with every ``<mesh filename>`` (relative or ``package://``) made absolute."""
-    import re
-
     text = files.urdf.read_text(encoding="utf-8")
 
     def absolute(m: re.Match[str]) -> str:

@@ -18,6 +18,7 @@ import numpy as np
 
 from kbtool.errors import KnowledgeError
 from kbtool.knowledge.robot_files import LoadedRobot, expand_patterns
+from kbtool.knowledge.urdf import parse_urdf
 from kbtool.planning.collision import robot_collision_model
 
 
@@ -200,8 +201,6 @@ def load_robot_model(robot: LoadedRobot) -> RobotModel:
 
 def _mimics(robot: LoadedRobot, full: Any) -> dict[str, list[tuple[str, float, float]]]:
     """Joint -> its mimic joints ``(name, multiplier, offset)`` that are in the model."""
-    from kbtool.knowledge.urdf import parse_urdf
-
     out: dict[str, list[tuple[str, float, float]]] = {}
     for j in parse_urdf(robot.files.urdf).joints.values():
         if j.mimic is not None and full.existJointName(j.name) and j.type != "fixed":
