@@ -351,3 +351,46 @@ def check_plan_contacts(
             if b.in_hand is not None and kb.instance(inst).mobility == "movable":
                 left[inst] = b.T @ np.linalg.inv(b.T_obj_link)
     return report, left
+
+
+def main(argv: list[str] | None = None) -> int:
+    """``python -m tests.physical_checks ROBOT.yaml [--truth render_info.json] PLAN_DIR...``.
+
+    Checks the plans in order (a scenario's steps: each starts where the last left
+    the objects) against knowledge/kitchen and prints each plan's deepest penetrations.
+    """
+    import sys
+
+    from kbtool.knowledge.knowledge_base import load_knowledge
+    from kbtool.knowledge.robot_loading import load_robot
+
+    args = list(sys.argv[1:] if argv is None else argv)
+    robot = RobotShapes(load_robot(Path(args.pop(0))))
+    kb = load_knowledge(Path("knowledge/kitchen"))
+    poses: dict[str, np.ndarray] = {}
+    joints: dict[str, dict[str, float]] = {}
+    truth = bool(args) and args[0] == "--truth"
+    if truth:
+        info = json.loads(Path(args[1]).read_text())
+        poses = {n: np.asarray(T) for n, T in info["options"]["poses"].items()}
+        args = args[2:]
+    for folder in args:
+        plan_json = Path(folder) / "plan.json"
+        report, left = check_plan_contacts(
+            robot, kb, plan_json, poses, joints, frozenset({"water_flow"}), centre=truth
+        )
+        data = json.loads(plan_json.read_text())
+        if data["object_joints"]:
+            joints[data["instance"]] = data["object_joints"]
+        poses.update(left)
+        depth, pair, t = report.worst()
+        pad = max((d.depth for d in report.pads.values()), default=-np.inf)
+        print(
+            f"{folder}: deepest {depth * 1000:.1f} mm {pair} at t = {t:.2f} s; "
+            f"pads {pad * 1000:.1f} mm"
+        )
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
