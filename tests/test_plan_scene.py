@@ -160,14 +160,15 @@ def test_sample_indices():
 
 @pytest.mark.robots
 @pytest.mark.skipif(not erd_available(), reason="needs the robots extra")
-def test_talos_from_its_real_meshes_carries_the_bottle(kitchen_kb, tmp_path):
-    """Talos (example-robot-data's URDF and STL meshes, not made by kbtool) pours the tea."""
+def test_talos_from_its_real_meshes_carries_the_cup(kitchen_kb, tmp_path):
+    """Talos (example-robot-data's URDF and STL meshes, not made by kbtool) carries the cup
+    (its pour collides with itself since its fingers close for real: tests/test_planner.py)."""
     from typer.testing import CliRunner
 
     from kbtool.cli.app import app
     from kbtool.knowledge.robot_loading import load_robot
 
-    args = ["plan", "tea_bottle", "pour", "--robot", str(ROBOTS / "talos.yaml")]
+    args = ["plan", "cup", "wash", "--robot", str(ROBOTS / "talos.yaml")]
     r = CliRunner().invoke(app, [*args, "--out", str(tmp_path), "--no-pictures"])
     assert r.exit_code == 0, r.output
     rm = load_robot_model(load_robot(ROBOTS / "talos.yaml"))
@@ -176,7 +177,7 @@ def test_talos_from_its_real_meshes_carries_the_bottle(kitchen_kb, tmp_path):
     plan_scene(kitchen_kb, rm, plan, scene)
     links = [p for p in scene.primitives if p.name.startswith("/robot/")]
     assert sum(len(p.vertices) for p in links) > 10_000  # the real meshes, not boxes
-    bottle = scene.find("/plan/carried/tea_bottle")
+    bottle = scene.find("/plan/carried/cup")
     for k in plan.keys:
         got = scene.pose_at(bottle, k.t)[:3, 3]
         assert np.linalg.norm(got - k.T_world_object[:3, 3]) < 0.002, k.label
