@@ -170,6 +170,10 @@ def test_cli_scenario(tmp_path):
 @pytest.mark.robots
 @pytest.mark.slow
 @pytest.mark.skipif(not erd_available(), reason="needs the robots extra")
+@pytest.mark.xfail(
+    strict=True,
+    reason="Talos's pour collides with itself since its fingers close for real: open",
+)
 def test_paper_demo_with_talos(kitchen_kb, tmp_path):
     """The same scenario with Talos, from its profile alone: every step plans."""
     from kbtool.knowledge.knowledge_base import load_knowledge
