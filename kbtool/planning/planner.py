@@ -26,10 +26,8 @@ from dataclasses import dataclass, field, replace
 import numpy as np
 
 from kbtool.errors import LookupKbError, UsageError
-from kbtool.geometry.transforms import make_transform, rpy_to_matrix
-from kbtool.knowledge.knowledge_base import InstanceEntry, KnowledgeBase
-from kbtool.knowledge.names import lookup_named
-from kbtool.knowledge.schema.object import Handle, Motion
+from kbtool.knowledge.knowledge_base import KnowledgeBase
+from kbtool.knowledge.schema.object import Handle
 from kbtool.planning.collision import CollisionChecker
 from kbtool.planning.collision_hints import profile_fix_hint
 from kbtool.planning.feasibility import PlanningError, check_balance
@@ -38,6 +36,7 @@ from kbtool.planning.hand_fit import GraspFit, fit_grasp
 from kbtool.planning.hold import Hold, grasp_and_hold
 from kbtool.planning.ik import HandTarget, IkSettings, grasp_frames, solve
 from kbtool.planning.key_solver import CarriedObject, KeySolver
+from kbtool.planning.motion_choice import find_motion, handle_of, task_hand
 from kbtool.planning.motion_targets import resolve_target
 from kbtool.planning.phases import (
     PhaseTiming,
@@ -212,22 +211,6 @@ def plan(
     raise first
 
 
-def find_motion(entry: InstanceEntry, name: str) -> Motion:
-    """The motion ``name`` of an instance's object.
-
-    Raises:
-        LookupKbError: the object has no such motion (the hint names the closest).
-    """
-    k = entry.knowledge
-    return lookup_named(
-        {m.name: m for m in (k.manipulate.motions if k.manipulate else [])},
-        name,
-        f"'{k.name}' has no motion '{name}'",
-        path=entry.path,
-        key="manipulate.motions",
-    )
-
-
 @dataclass(frozen=True)
 class _Tools:
     """What every attempt of one plan shares."""
@@ -239,24 +222,6 @@ class _Tools:
     configurations: Mapping[str, Mapping[str, float]] | None = None
     margins: Mapping[str, float] = field(default_factory=dict)
     on_key: Callable[[KeyPosture], None] | None = None
-
-
-def _handle(entry: InstanceEntry, name: str) -> Handle:
-    return {h.name: h for h in entry.knowledge.handles}[name]
-
-
-def _task_hand(
-    rm: RobotModel, goal: PlanGoal, handle: Handle, stance: Stance, T_obj: np.ndarray
-) -> str:
-    """The hand given, else the handle's, else the one on the object's side of the robot."""
-    if goal.hand is not None:
-        return goal.hand
-    if handle.hand != "either":
-        return handle.hand
-    yaw = 2 * np.arctan2(stance.q[5], stance.q[6])
-    T_base = make_transform(rpy_to_matrix(np.array([0.0, 0.0, float(yaw)])), stance.q[:3])
-    local = np.linalg.inv(T_base) @ T_obj
-    return "left" if local[1, 3] > 0 else "right"
 
 
 def _plan_once(
@@ -272,8 +237,8 @@ def _plan_once(
     spot_name = goal.spot or choose_spot(kb, T_obj0)
     bare = stance_at(rm, spot_name, kb.spot(spot_name))
     frames = grasp_frames(rm, bare.q)
-    handle = _handle(entry, handles[0])
-    use = _task_hand(rm, goal, handle, bare, T_obj0)
+    handle = handle_of(entry, handles[0])
+    use = task_hand(rm, goal, handle, bare, T_obj0)
     up = np.array([0.0, 0.0, SHOULDER_RISE])
     g = grip(kb, goal.instance, handle, T_obj0, frames[use][:3, 3] + up, goal.joints)
     hand_names = [h.name for h in rm.robot.profile.hands]
@@ -289,7 +254,7 @@ def _plan_once(
         held_grip0 = grip(
             kb,
             goal.hold,
-            _handle(h_entry, handles[1]),
+            handle_of(h_entry, handles[1]),
             h_entry.T_world_object,
             frames[other][:3, 3] + up,
         )

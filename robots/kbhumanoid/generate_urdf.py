@@ -3,11 +3,11 @@
 Run from the repository root:  python robots/kbhumanoid/generate_urdf.py
 A test regenerates the URDF and fails if the committed file is stale.
 
-The robot: 1.45 m, about 58 kg, floating base at the waist; 6-DoF legs, a 2-DoF
-chest, a 2-DoF neck, 7-DoF arms and a parallel-jaw gripper per hand (one
-prismatic joint and its mimic: 34 joints, 30 without the grippers).  Frames follow REP-103 (x forward, y left, z up);
-the head carries a stereo pair of optical frames (z forward, x right, y down)
-7 cm apart.  Geometry is primitives only; inertias are those of the boxes.
+The robot: 1.45 m, about 58 kg, floating base at the waist; 6-DoF legs, a 2-DoF chest, a
+2-DoF neck, 7-DoF arms and a parallel-jaw gripper per hand (one prismatic joint and its
+mimic: 34 joints, 30 without the grippers). Frames follow REP-103 (x forward, y left, z
+up); the head carries a stereo pair of optical frames (z forward, x right, y down) 7 cm
+apart. Geometry is primitives only; inertias are those of the boxes.
 """
 
 from __future__ import annotations
