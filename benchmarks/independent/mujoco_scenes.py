@@ -57,8 +57,10 @@ def table_xml(detail: bool) -> str:
     """
     hx, hy = TABLE_HALF
     if not detail:
-        return (f'<geom name="table" type="box" size="{hx} {hy} {TABLE_TOP / 2}" '
-                f'pos="0 0 {TABLE_TOP / 2}" material="table"/>')
+        return (
+            f'<geom name="table" type="box" size="{hx} {hy} {TABLE_TOP / 2}" '
+            f'pos="0 0 {TABLE_TOP / 2}" material="table"/>'
+        )
     gw, gd = GROOVE
     top = TABLE_TOP - SLAB / 2
     # the top slab in two halves with a groove between them (at x = 0.1), over a filler
@@ -83,10 +85,14 @@ def table_xml(detail: bool) -> str:
             )
     geoms.append('<geom type="box" size="0.02 2.0 1.2" pos="1.1 0 1.2" rgba="0.8 0.8 0.75 1"/>')
     for k in range(-8, 9):  # tile joints: dark lines on the floor, 0.3 m apart
-        geoms.append(f'<geom type="box" size="0.004 4 0.0005" pos="{0.3 * k} 0 0.0005" '
-                     'rgba="0.15 0.15 0.15 1" contype="0" conaffinity="0"/>')
-        geoms.append(f'<geom type="box" size="4 0.004 0.0005" pos="0 {0.3 * k} 0.0005" '
-                     'rgba="0.15 0.15 0.15 1" contype="0" conaffinity="0"/>')
+        geoms.append(
+            f'<geom type="box" size="0.004 4 0.0005" pos="{0.3 * k} 0 0.0005" '
+            'rgba="0.15 0.15 0.15 1" contype="0" conaffinity="0"/>'
+        )
+        geoms.append(
+            f'<geom type="box" size="4 0.004 0.0005" pos="0 {0.3 * k} 0.0005" '
+            'rgba="0.15 0.15 0.15 1" contype="0" conaffinity="0"/>'
+        )
     return "\n    ".join(geoms)
 
 
