@@ -77,8 +77,10 @@ def test_the_sinks_counter_is_split_into_convex_parts(sim):
 def test_the_robot_stands_free_with_capped_servos_and_no_weld(sim):
     m = sim.model
     assert m.joint(FREE_JOINT).type == mujoco.mjtJoint.mjJNT_FREE
-    assert m.neq == 0  # both hands have fingers: no weld grasp
-    assert m.nu == len(sim.servos) == 32
+    # both hands have fingers: no weld grasp (a URDF mimic joint is a joint equality)
+    welds = [i for i in range(m.neq) if m.eq_type[i] == mujoco.mjtEq.mjEQ_WELD]
+    assert welds == []
+    assert m.nu == len(sim.servos) == 34  # 30 DoF, 2 grippers and their 2 mimic fingers
     knee = next(i for i, s in enumerate(sim.servos) if s.joint == "l_knee")
     assert m.actuator_forcerange[knee] == pytest.approx([-300.0, 300.0])
     assert sim.servos[knee].kp == pytest.approx(20.0 * 300.0)
