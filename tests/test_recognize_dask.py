@@ -106,9 +106,9 @@ def test_dask_abort_waits_until_no_task_runs(kitchen_kb, tmp_path):
     from kbtool.tasks.recognize_dask import _running, run_dask
 
     s = open_image_set(_small_set(tmp_path / "set", 3))
-    job = RecognitionJob(KITCHEN, OPTS, tmp_path / "stage", True, False)
     (tmp_path / "stage").mkdir()
-    job, chunks = absolute_paths((job, plan_chunks([(None, s)], "sequence")))
+    dest, chunks = absolute_paths((tmp_path / "stage", plan_chunks([(None, s)], "sequence")))
+    job = RecognitionJob(kitchen_kb, OPTS, dest, True, False)  # the knowledge as a value
 
     def progress(done: int, total: int) -> None:
         raise KeyboardInterrupt

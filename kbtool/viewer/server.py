@@ -320,10 +320,12 @@ def export_html(scene: ViewerScene, path: Path | None = None) -> str:
         if times is not None and len(times) > 1:
             dt = (float(times[-1]) - float(times[0])) / max(len(times) - 1, 1)
             period = (float(times[-1]) - float(times[0]) + dt) / n_frames
-            for t in times:
+            # retimed plans are sampled unevenly: each sample is held until the next one
+            steps = [*np.diff(np.asarray(times, dtype=np.float64)).tolist(), dt]
+            for t, step in zip(times, steps, strict=True):
                 frame = int((float(t) - float(times[0])) // period) if scene.frames else None
                 nodes.show(float(t), None if frame is None else min(frame, n_frames - 1))
-                rec.insert_sleep(dt)
+                rec.insert_sleep(float(step))
         elif len(scene.frames) > 1:
             for k in range(len(scene.frames)):
                 nodes.show(nodes.t, k)
