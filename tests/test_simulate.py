@@ -61,6 +61,12 @@ def cut(src: Path, dst: Path, t_end: float, change=None) -> Path:
     return dst
 
 
+def key_time(folder: Path, label: str) -> float:
+    """When the plan in ``folder`` passes its keyframe ``label`` [s] (plans' timing changes)."""
+    keys = json.loads((folder / "plan.json").read_text())["keyframes"]
+    return float(next(k["t"] for k in keys if k["label"] == label))
+
+
 def run(folder: Path, out: Path | None = None):
     return simulate(SimulateRequest(robot=ROBOT, kb=KITCHEN, plans=folder, out=out))
 
@@ -133,7 +139,8 @@ def hand_moved(folder: Path, distance: float):
 
 
 def test_a_hand_2_cm_too_deep_pushes_the_cup(plans, tmp_path):
-    report = run(cut(plans["place"], tmp_path / "deep", 3.0, hand_moved(plans["place"], 0.02)))
+    end = key_time(plans["place"], "grasp")  # the approach and the fingers closing
+    report = run(cut(plans["place"], tmp_path / "deep", end, hand_moved(plans["place"], 0.02)))
     bad = failed(report)
     assert not report.ok
     pushed = "cup_still_before_grasp" in bad and "right hand" in bad["cup_still_before_grasp"]
@@ -145,10 +152,20 @@ def test_a_hand_that_opens_drops_the_cup(plans, tmp_path):
     # Today's kbhumanoid grasp pushes the cup away before it closes (the hand is planned
     # inside it), so the cup is not held with or without this change; once grasps are
     # contact-true this is the drop alone.
-    def let_go(header, t, q):
-        q[t >= 3.2, header.index("r_gripper") - 1] = 0.6  # open, while lifting it
+    rm = load_robot_model(load_robot(ROBOT))
+    gripper = next(h.gripper for h in rm.robot.profile.hands if h.name == "right")
+    assert gripper is not None
+    mimics = rm.mimics.get(gripper.joint, [])
+    fingers = {gripper.joint: gripper.open} | {n: k * gripper.open + b for n, k, b in mimics}
+    grasp, lift = key_time(plans["place"], "grasp"), key_time(plans["place"], "place:lift")
 
-    report = run(cut(plans["place"], tmp_path / "drop", 4.5, let_go))
+    def let_go(header, t, q):
+        for name, value in fingers.items():  # open (the mimic finger with it), while lifting
+            q[t >= 0.5 * (grasp + lift), header.index(name) - 1] = value
+
+    report = run(
+        cut(plans["place"], tmp_path / "drop", key_time(plans["place"], "place:above"), let_go)
+    )
     bad = failed(report)
     assert "cup_held" in bad and "right hand" in bad["cup_held"], bad
     held = [s.held["cup"][0] for s in report.steps[0].record.samples if "cup" in s.held]
