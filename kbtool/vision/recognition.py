@@ -9,39 +9,39 @@ carry over from frame to frame; a carried frame is also searched afresh and
 the two answers compared (a tracking loss when they disagree).  A fixed object
 localises the camera instead: the filter estimates where the object *appears*
 to be, and the difference from where the knowledge says it is corrects the
-camera's (and the robot's) pose.
+camera's (and the robot's) pose (:mod:`kbtool.vision.camera_localization`).
+Each object's result is judged by :mod:`kbtool.vision.object_verdict`.
 """
 
 from __future__ import annotations
 
 import time
-from collections.abc import Callable
-from dataclasses import dataclass
 
 import numpy as np
 
 from kbtool.errors import UsageError
 from kbtool.knowledge.knowledge_base import KnowledgeBase
 from kbtool.knowledge.render_scene import build_scene
-from kbtool.knowledge.viewpoints import base_pose, head_camera_offsets
 from kbtool.scene.raycast import depth_map
 from kbtool.scene.renderables import RenderScene
 from kbtool.sensors.camera import PinholeCamera
 from kbtool.sensors.image_sets import Frame
-from kbtool.vision.cloud_recognition import CloudModel, CloudOptions
-from kbtool.vision.confidence import (
-    SecondMode,
-    adopt,
-    confidence_reasons,
-    second_mode,
-    separation,
-    tracking_lost,
+from kbtool.vision.camera_localization import (
+    camera_prior,
+    camera_spread,
+    correct_camera,
+    head_camera,
+    landmark_planes,
+    landmark_verdict,
 )
+from kbtool.vision.cloud_recognition import CloudModel, CloudOptions
+from kbtool.vision.confidence import SecondMode, adopt, second_mode, separation, tracking_lost
 from kbtool.vision.cue_models import ObjectModels, build_models
-from kbtool.vision.depth_planes import Plane, fixed_planes
+from kbtool.vision.depth_planes import Plane
 from kbtool.vision.disparity_range import with_disparity_range
 from kbtool.vision.features import extract_features, voxel_downsample
 from kbtool.vision.frame_context import FrameContext, cue_log_likelihoods
+from kbtool.vision.object_verdict import Check, object_result
 from kbtool.vision.particle_filter import Estimate, Particles, run_filter
 from kbtool.vision.particle_start import (
     filter_settings,
@@ -59,7 +59,6 @@ from kbtool.vision.recognition_types import (
 from kbtool.vision.self_localization import (
     filter_points,
     localization,
-    localize_camera,
     offset_camera,
     with_depth_edges,
     with_plane_correction,
@@ -68,25 +67,6 @@ from kbtool.vision.six_dof_start import depth_points_world, recognize_global, wa
 
 #: At most this many measured points are searched for planes (an even share).
 PLANE_POINTS = 20_000
-
-
-@dataclass
-class Check:
-    """What the confidence checks need beyond the estimate.
-
-    Attributes:
-        best_log_likelihood: summed log-likelihood of the estimate's best particle.
-        second: the best hypothesis away from the estimate, if any.
-        second_cues: cue -> likelihood there.
-        points: (P, 3) the measured points the object was scored on, world frame [m].
-        log_likelihood: (N, 4, 4) poses -> (N,) the summed cue log-likelihoods used.
-    """
-
-    best_log_likelihood: float
-    second: SecondMode | None
-    second_cues: dict[str, float] | None
-    points: np.ndarray
-    log_likelihood: Callable[[np.ndarray], np.ndarray]
 
 
 class Recognizer:
@@ -149,10 +129,7 @@ class Recognizer:
     def _fixed_planes(self) -> list[Plane]:
         """Every fixed instance's large flat faces, world frame (matched jointly)."""
         if self._planes is None:
-            fixed = [n for n, e in self.kb.instances.items() if e.mobility == "fixed"]
-            self._planes = fixed_planes(
-                [(self.kb.geometry(n).mesh, self.kb.instance(n).T_world_object) for n in fixed]
-            )
+            self._planes = landmark_planes(self.kb)
         return self._planes
 
     # -- helpers -------------------------------------------------------------------
@@ -162,6 +139,7 @@ class Recognizer:
         return self.particles.get(name) if self.options.frames != "independent" else None
 
     def _wants_global(self, name: str, ctx: FrameContext) -> bool:
+        """Whether ``name`` is found by the global 6-DoF start in this frame."""
         return wants_global(self.kb, name, self.options, self.models[name], ctx)
 
     def _recognize_global(self, name: str, ctx: FrameContext) -> ObjectResult:
@@ -186,25 +164,10 @@ class Recognizer:
         self.particles[name] = cr.particles
         return obj
 
-    def _camera_pose(self, frame: Frame) -> np.ndarray:
-        if frame.T_world_cam is not None:
-            return frame.T_world_cam
-        robot, spot = self.options.robot, self.options.spot
-        if robot is None and spot is None:
-            return np.eye(4)  # no pose and no robot: the camera frame is the world frame
-        if robot is None or spot is None:
-            raise UsageError(
-                f"frame {frame.im_id} has no camera pose: --robot and --spot go together",
-                hint="pass both, or neither (then the camera frame is the world frame)",
-            )
-
-        T_base_cam = next(iter(head_camera_offsets(robot).values()))
-        return base_pose(self.kb.spot(spot), robot.base_height()) @ T_base_cam
-
     def _occluders(
         self, exclude: set[str], camera: PinholeCamera, T_world_cam: np.ndarray
     ) -> np.ndarray | None:
-
+        """(H, W) depth [m] of the known objects not in ``exclude`` (None: there are none)."""
         known = {n: e.T_world_object for n, e in self.kb.instances.items() if n not in exclude}
         if not known:
             return None
@@ -223,7 +186,7 @@ class Recognizer:
     def process(self, frame: Frame) -> FrameResult:
         """Recognise the targets (and localise) in one frame."""
         t_frame = time.perf_counter()
-        T_world_cam = self._camera_pose(frame)
+        T_world_cam = camera_prior(frame, self.kb, self.options.robot, self.options.spot)
         if self.options.localize and any(self.options.camera_prior_error):
             T_world_cam = offset_camera(T_world_cam, self.options.camera_prior_error)
         # self-localisation fits planes to the measured points, with or without a shape cue
@@ -263,7 +226,7 @@ class Recognizer:
             # planes imply (its height and tilt), over the spread the camera keeps
             T = loc.T_world_cam if loc.recognized else T_planes
             if not loc.recognized:
-                self._camera_spread = (float(np.max(loc.std[:3])), float(np.max(loc.std[3:])))
+                self._camera_spread = camera_spread(loc)
             ctx = FrameContext(features, frame.camera, T, occ)
             result.context = ctx
         for name in self.targets:
@@ -276,6 +239,7 @@ class Recognizer:
     def _run(
         self, name: str, ctx: FrameContext, fixed: bool, carried: Particles | None = None
     ) -> tuple[Particles, Estimate, dict[str, float], Check]:
+        """Run one object's filter (and its second-mode search); keeps its particles."""
         space, size = state_space(self.kb, name, fixed)
         models = self.models[name]
         prior = self.kb.instance(name).T_world_object
@@ -329,39 +293,6 @@ class Recognizer:
             check.second_cues = cues_at(other.particles.matrices()[other.estimate.best])
         return p, est, cues_at(best_T), check
 
-    def _result(
-        self,
-        name: str,
-        ctx: FrameContext,
-        est,
-        cues: dict,
-        check: Check,
-        t0: float,
-        T_world: np.ndarray,
-    ) -> ObjectResult:
-        entry = self.kb.instance(name)
-        conf = entry.knowledge.recognition.confidence
-        n_pos = 2 if len(est.std) in (2, 3) else 3  # xy, xy_yaw: 2 positions; 6dof: 3
-        reasons = confidence_reasons(
-            est, n_pos, cues, conf, check.second, check.second_cues, check.best_log_likelihood
-        )
-        score = float(np.prod(list(cues.values()))) if cues else 0.0
-        return ObjectResult(
-            name,
-            entry.knowledge.name,
-            entry.knowledge.bop_id,
-            not reasons,
-            "; ".join(reasons),
-            T_world,
-            ctx.T_cam_world @ T_world,
-            est.std,
-            est.top_weight,
-            score,
-            cues,
-            est.iterations,
-            time.perf_counter() - t0,
-        )
-
     def _recognize(self, name: str, ctx: FrameContext, fixed: bool) -> ObjectResult:
         """One target in one frame; a carried posterior is checked against a fresh search."""
         carried = self._carried(name)
@@ -394,15 +325,24 @@ class Recognizer:
     def _search(
         self, name: str, ctx: FrameContext, fixed: bool, carried: Particles | None
     ) -> ObjectResult:
+        """One search for one object: the global start, or the particle filter."""
         t0 = time.perf_counter()
         if carried is None and not fixed and self._wants_global(name, ctx):
             return self._recognize_global(name, ctx)
         _, est, cues, check = self._run(name, ctx, fixed, carried)
-        return self._result(name, ctx, est, cues, check, t0, est.T_world_object)
+        return object_result(
+            name, self.kb.instance(name).knowledge, ctx, est, cues, check, t0, est.T_world_object
+        )
 
     def _localize(
         self, name: str, ctx: FrameContext, frame: Frame, plane_points: np.ndarray
     ) -> tuple[ObjectResult, Localization, np.ndarray]:
+        """Localise the camera against fixed ``name`` (:mod:`kbtool.vision.camera_localization`).
+
+        Returns:
+            The landmark's result, the localisation, and the (4, 4) plane-corrected
+            camera prior ``T_world_cam`` [m] the filter scored with.
+        """
         t0 = time.perf_counter()
         ctx = with_depth_edges(ctx, self.options.features)  # outlines that need no light
         entry = self.kb.instance(name)
@@ -414,58 +354,14 @@ class Recognizer:
         starts = [est.T_world_object]
         if check.second is not None:
             starts.append(check.second.T_world_object)
-        corr = localize_camera(
-            self.models[name],
-            self.kb.geometry(name).mesh,
-            ctx,
-            known,
-            starts,
-            check.points,
-            check.log_likelihood,
-            state_space(self.kb, name, fixed=True)[0].kind,
-            spread,
-            (rec.confidence.max_std_position, rec.confidence.max_std_rotation),
-            rec.confidence.max_second_ratio,
+        corr = correct_camera(
+            self.kb, name, self.models[name], ctx, starts, check.points, check.log_likelihood
         )
-        obj = self._result(name, ctx, est, cues, check, t0, known)
-        unseen = out_of_view(ctx, known, self.models[name].radius)
-        if unseen:  # no landmark in view: the filter's spreads say nothing more
-            obj.recognized, obj.reason = False, unseen
-        elif corr.observability.reasons:
-            obj.recognized = False
-            obj.reason = "; ".join([r for r in [obj.reason] if r] + corr.observability.reasons)
-        obj.T_cam_object = np.linalg.inv(corr.T_world_cam) @ known
-        robot = self.options.robot
-        T_base_cam = None if robot is None else next(iter(head_camera_offsets(robot).values()))
+        obj = object_result(name, entry.knowledge, ctx, est, cues, check, t0, known)
+        obj = landmark_verdict(obj, corr, ctx, self.models[name].radius)
+        T_base_cam = head_camera(self.options.robot)
         loc = localization(name, obj.recognized, obj.reason, corr, T_prior, frame, T_base_cam)
         return obj, loc, ctx.T_world_cam
-
-
-def out_of_view(ctx: FrameContext, T_world_object: np.ndarray, radius: float) -> str | None:
-    """Why an object at ``T_world_object`` is not in the camera's view, or None.
-
-    Not in view: its centre is behind the camera or outside the image, or it
-    would be under 2 px across (a camera kilometres away, a map/UTM frame).
-
-    Args:
-        ctx: the frame (camera and its pose).
-        T_world_object: (4, 4) the object's pose [m].
-        radius: the object's bounding radius [m].
-    """
-    p = (ctx.T_cam_world @ T_world_object)[:3, 3]
-    dist = float(np.linalg.norm(p))
-    cam = ctx.camera
-    if p[2] < -radius:
-        return f"the landmark is not in view (behind the camera, {dist:.1f} m away)"
-    if p[2] <= max(radius, 1e-6):
-        return None  # beside the camera: only the images can tell
-    u, v = cam.K[0, 0] * p[0] / p[2] + cam.K[0, 2], cam.K[1, 1] * p[1] / p[2] + cam.K[1, 2]
-    r_px = radius * cam.K[0, 0] / p[2]  # the bounding sphere's image, about
-    if u + r_px < 0 or u - r_px > cam.width or v + r_px < 0 or v - r_px > cam.height:
-        return f"the landmark is not in view (outside the image, {dist:.1f} m away)"
-    if 2 * r_px < 2.0:
-        return f"the landmark is not in view (under 2 px across at {dist:.1f} m)"
-    return None
 
 
 __all__ = [

@@ -32,6 +32,7 @@ from kbtool.vision.cue_models import ObjectModels
 from kbtool.vision.features import dense_depth_points, voxel_downsample
 from kbtool.vision.frame_context import FrameContext, cue_log_likelihoods
 from kbtool.vision.global_start import GlobalStartParams
+from kbtool.vision.object_verdict import result_record
 from kbtool.vision.recognition_types import EXPLAINED, ObjectResult, RecognitionOptions
 
 #: Rotation [rad] within which the filter's local search still pulls a particle
@@ -189,22 +190,7 @@ def recognize_global(
     for r in confidence_reasons(est, 3, cues, rec.confidence):
         if r.split(" ")[0] not in flagged:
             reasons.append(r)
-    score = float(np.prod(list(cues.values()))) if cues else 0.0
-    result = ObjectResult(
-        name,
-        entry.knowledge.name,
-        entry.knowledge.bop_id,
-        not reasons,
-        "; ".join(reasons),
-        T,
-        ctx.T_cam_world @ T,
-        est.std,
-        est.top_weight,
-        score,
-        cues,
-        est.iterations,
-        time.perf_counter() - t0,
-    )
+    result = result_record(name, entry.knowledge, ctx, est, cues, reasons, t0, T)
     return result, cr
 
 

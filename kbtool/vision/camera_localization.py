@@ -1,0 +1,191 @@
+"""The recogniser's self-localisation step: camera prior, landmark planes and verdict.
+
+:class:`kbtool.vision.recognition.Recognizer` localises the camera against a
+fixed instance (a landmark) before it searches the targets.  This module holds
+the pieces of that step that need no particle filter:
+
+* :func:`camera_prior`: the camera pose a frame is scored with (its own pose,
+  or the robot's head camera standing at a spot);
+* :func:`landmark_planes`: every fixed instance's large flat faces, which the
+  measured planes are matched to;
+* :func:`correct_camera`: the camera correction from the filter's hypotheses
+  (:func:`kbtool.vision.self_localization.localize_camera` with the
+  landmark's knowledge);
+* :func:`landmark_verdict`: whether the correction is confident (the landmark
+  in view, every direction observed);
+* :func:`camera_spread`: the spread a failed localisation leaves the camera,
+  by which the targets' priors are widened.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+
+import numpy as np
+
+from kbtool.errors import UsageError
+from kbtool.knowledge.knowledge_base import KnowledgeBase
+from kbtool.knowledge.robot_files import LoadedRobot
+from kbtool.knowledge.viewpoints import base_pose, head_camera_offsets
+from kbtool.sensors.image_sets import Frame
+from kbtool.vision.cue_models import ObjectModels
+from kbtool.vision.depth_planes import Plane, fixed_planes
+from kbtool.vision.frame_context import FrameContext
+from kbtool.vision.particle_start import state_space
+from kbtool.vision.recognition_types import Localization, ObjectResult
+from kbtool.vision.self_localization import Correction, localize_camera
+
+
+def camera_prior(
+    frame: Frame, kb: KnowledgeBase, robot: LoadedRobot | None, spot: str | None
+) -> np.ndarray:
+    """The (4, 4) camera pose ``T_world_cam`` [m] a frame is scored with.
+
+    The frame's own pose when it has one; else the robot's first head camera
+    with the robot standing at ``spot``; else (no robot, no spot) the identity:
+    the camera frame is the world frame.
+
+    Args:
+        frame: the frame.
+        kb: the knowledge base (for the spot).
+        robot: the robot profile, or None.
+        spot: the spot's name, or None.
+
+    Raises:
+        UsageError: a frame without a pose and only one of ``robot``, ``spot``.
+    """
+    if frame.T_world_cam is not None:
+        return frame.T_world_cam
+    if robot is None and spot is None:
+        return np.eye(4)  # no pose and no robot: the camera frame is the world frame
+    if robot is None or spot is None:
+        raise UsageError(
+            f"frame {frame.im_id} has no camera pose: --robot and --spot go together",
+            hint="pass both, or neither (then the camera frame is the world frame)",
+        )
+    T_base_cam = next(iter(head_camera_offsets(robot).values()))
+    return base_pose(kb.spot(spot), robot.base_height()) @ T_base_cam
+
+
+def landmark_planes(kb: KnowledgeBase) -> list[Plane]:
+    """Every fixed instance's large flat faces, world frame (matched jointly)."""
+    fixed = [n for n, e in kb.instances.items() if e.mobility == "fixed"]
+    return fixed_planes([(kb.geometry(n).mesh, kb.instance(n).T_world_object) for n in fixed])
+
+
+def correct_camera(
+    kb: KnowledgeBase,
+    name: str,
+    models: ObjectModels,
+    ctx: FrameContext,
+    starts: list[np.ndarray],
+    points_world: np.ndarray,
+    log_likelihood: Callable[[np.ndarray], np.ndarray],
+) -> Correction:
+    """The camera correction a fixed instance's apparent pose implies.
+
+    Args:
+        kb: the knowledge base (the instance's pose, mesh and confidence limits).
+        name: the fixed instance localised against.
+        models: its cue models.
+        ctx: the frame, scored with the (plane-corrected) camera prior.
+        starts: (4, 4) poses where the object appears [m]: the filter's
+            estimate, then its second mode if any.
+        points_world: (P, 3) the measured points it was scored on, world frame [m].
+        log_likelihood: (N, 4, 4) poses -> (N,) summed cue log-likelihoods.
+    """
+    entry = kb.instance(name)
+    rec = entry.knowledge.recognition
+    return localize_camera(
+        models,
+        kb.geometry(name).mesh,
+        ctx,
+        entry.T_world_object,
+        starts,
+        points_world,
+        log_likelihood,
+        state_space(kb, name, fixed=True)[0].kind,
+        (rec.spread.position, rec.spread.rotation),
+        (rec.confidence.max_std_position, rec.confidence.max_std_rotation),
+        rec.confidence.max_second_ratio,
+    )
+
+
+def landmark_verdict(
+    obj: ObjectResult, corr: Correction, ctx: FrameContext, radius: float
+) -> ObjectResult:
+    """The landmark's result once the camera is corrected (``obj`` is updated in place).
+
+    Not confident when the landmark is out of view (the filter's spreads then
+    say nothing), or when the correction leaves a direction unobserved.  Its
+    camera-frame pose is taken from the corrected camera.
+
+    Args:
+        obj: the landmark's result from the filter; its ``T_world_object`` is
+            the known (fixed) pose [m].
+        corr: the camera correction.
+        ctx: the frame the filter scored.
+        radius: the landmark's bounding radius [m].
+    """
+    known = obj.T_world_object
+    unseen = out_of_view(ctx, known, radius)
+    if unseen:  # no landmark in view: the filter's spreads say nothing more
+        obj.recognized, obj.reason = False, unseen
+    elif corr.observability.reasons:
+        obj.recognized = False
+        obj.reason = "; ".join([r for r in [obj.reason] if r] + corr.observability.reasons)
+    obj.T_cam_object = np.linalg.inv(corr.T_world_cam) @ known
+    return obj
+
+
+def head_camera(robot: LoadedRobot | None) -> np.ndarray | None:
+    """The (4, 4) robot base -> head camera ``T_base_cam`` [m], or None without a robot."""
+    return None if robot is None else next(iter(head_camera_offsets(robot).values()))
+
+
+def camera_spread(loc: Localization) -> tuple[float, float]:
+    """The camera's spread a localisation leaves: (position [m], rotation [rad]).
+
+    Zero when it is confident; else its largest position and rotation std.
+    """
+    if loc.recognized:
+        return (0.0, 0.0)
+    return (float(np.max(loc.std[:3])), float(np.max(loc.std[3:])))
+
+
+def out_of_view(ctx: FrameContext, T_world_object: np.ndarray, radius: float) -> str | None:
+    """Why an object at ``T_world_object`` is not in the camera's view, or None.
+
+    Not in view: its centre is behind the camera or outside the image, or it
+    would be under 2 px across (a camera kilometres away, a map/UTM frame).
+
+    Args:
+        ctx: the frame (camera and its pose).
+        T_world_object: (4, 4) the object's pose [m].
+        radius: the object's bounding radius [m].
+    """
+    p = (ctx.T_cam_world @ T_world_object)[:3, 3]
+    dist = float(np.linalg.norm(p))
+    cam = ctx.camera
+    if p[2] < -radius:
+        return f"the landmark is not in view (behind the camera, {dist:.1f} m away)"
+    if p[2] <= max(radius, 1e-6):
+        return None  # beside the camera: only the images can tell
+    u, v = cam.K[0, 0] * p[0] / p[2] + cam.K[0, 2], cam.K[1, 1] * p[1] / p[2] + cam.K[1, 2]
+    r_px = radius * cam.K[0, 0] / p[2]  # the bounding sphere's image, about
+    if u + r_px < 0 or u - r_px > cam.width or v + r_px < 0 or v - r_px > cam.height:
+        return f"the landmark is not in view (outside the image, {dist:.1f} m away)"
+    if 2 * r_px < 2.0:
+        return f"the landmark is not in view (under 2 px across at {dist:.1f} m)"
+    return None
+
+
+__all__ = [
+    "camera_prior",
+    "camera_spread",
+    "correct_camera",
+    "head_camera",
+    "landmark_planes",
+    "landmark_verdict",
+    "out_of_view",
+]

@@ -1,0 +1,116 @@
+"""One object's result from its filter estimate: the confidence verdict and the record.
+
+:class:`kbtool.vision.recognition.Recognizer` runs the particle filter and the
+second-mode search; :func:`object_result` turns what they found (a
+:class:`Check` beside the estimate and its cue likelihoods) into an
+:class:`~kbtool.vision.recognition_types.ObjectResult` judged by the
+knowledge's confidence thresholds (:func:`kbtool.vision.confidence.confidence_reasons`).
+"""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Callable
+from dataclasses import dataclass
+
+import numpy as np
+
+from kbtool.knowledge.schema import ObjectKnowledge
+from kbtool.vision.confidence import SecondMode, confidence_reasons
+from kbtool.vision.frame_context import FrameContext
+from kbtool.vision.particle_filter import Estimate
+from kbtool.vision.recognition_types import ObjectResult
+
+
+@dataclass
+class Check:
+    """What the confidence checks need beyond the estimate.
+
+    Attributes:
+        best_log_likelihood: summed log-likelihood of the estimate's best particle.
+        second: the best hypothesis away from the estimate, if any.
+        second_cues: cue -> likelihood there.
+        points: (P, 3) the measured points the object was scored on, world frame [m].
+        log_likelihood: (N, 4, 4) poses -> (N,) the summed cue log-likelihoods used.
+    """
+
+    best_log_likelihood: float
+    second: SecondMode | None
+    second_cues: dict[str, float] | None
+    points: np.ndarray
+    log_likelihood: Callable[[np.ndarray], np.ndarray]
+
+
+def object_result(
+    name: str,
+    knowledge: ObjectKnowledge,
+    ctx: FrameContext,
+    est: Estimate,
+    cues: dict[str, float],
+    check: Check,
+    t0: float,
+    T_world: np.ndarray,
+) -> ObjectResult:
+    """The result of one object in one frame, judged by its knowledge's thresholds.
+
+    Args:
+        name: the instance.
+        knowledge: its object's knowledge (name, BOP id, confidence thresholds).
+        ctx: the frame (its camera pose gives ``T_cam_object``).
+        est: the filter's estimate; ``len(est.std)`` of 2 or 3 is a planar
+            state (two positions), else 6-DoF (three).
+        cues: cue -> likelihood at the best particle.
+        check: the second mode and best log-likelihood beside the estimate.
+        t0: ``time.perf_counter()`` when the object's search began [s].
+        T_world: (4, 4) the pose reported, world frame [m] (the estimate, or a
+            fixed landmark's known pose).
+    """
+    conf = knowledge.recognition.confidence
+    n_pos = 2 if len(est.std) in (2, 3) else 3  # xy, xy_yaw: 2 positions; 6dof: 3
+    reasons = confidence_reasons(
+        est, n_pos, cues, conf, check.second, check.second_cues, check.best_log_likelihood
+    )
+    return result_record(name, knowledge, ctx, est, cues, reasons, t0, T_world)
+
+
+def result_record(
+    name: str,
+    knowledge: ObjectKnowledge,
+    ctx: FrameContext,
+    est: Estimate,
+    cues: dict[str, float],
+    reasons: list[str],
+    t0: float,
+    T_world: np.ndarray,
+) -> ObjectResult:
+    """The :class:`ObjectResult` of an estimate already judged (``reasons`` empty: confident).
+
+    Args:
+        name: the instance.
+        knowledge: its object's knowledge (name and BOP id).
+        ctx: the frame (its camera pose gives ``T_cam_object``).
+        est: the estimate (spread, top weight, iterations).
+        cues: cue -> likelihood at the best particle; their product is the score.
+        reasons: why the result is not confident.
+        t0: ``time.perf_counter()`` when the object's search began [s].
+        T_world: (4, 4) the pose reported, world frame [m].
+    """
+    score = float(np.prod(list(cues.values()))) if cues else 0.0
+    return ObjectResult(
+        name,
+        knowledge.name,
+        knowledge.bop_id,
+        not reasons,
+        "; ".join(reasons),
+        T_world,
+        ctx.T_cam_world @ T_world,
+        est.std,
+        est.top_weight,
+        score,
+        cues,
+        est.iterations,
+        time.perf_counter() - t0,
+    )
+
+
+__all__ = ["Check", "object_result", "result_record"]

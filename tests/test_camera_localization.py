@@ -1,0 +1,115 @@
+"""kbtool.vision.camera_localization: camera prior, landmark planes, verdict and spread."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from kbtool.errors import UsageError
+from kbtool.geometry.transforms import make_transform, rpy_to_matrix
+from kbtool.knowledge.viewpoints import look_at
+from kbtool.sensors.camera import PinholeCamera
+from kbtool.sensors.image_sets import Frame
+from kbtool.vision.camera_localization import (
+    camera_prior,
+    camera_spread,
+    head_camera,
+    landmark_planes,
+    landmark_verdict,
+    out_of_view,
+)
+from kbtool.vision.pose_information import Observability
+from kbtool.vision.recognition_types import Localization, ObjectResult
+from kbtool.vision.self_localization import Correction
+from tests.test_self_localization import _kb
+from tests.test_self_localization import _plane_ctx as _ctx
+
+CAM = PinholeCamera(np.array([[300.0, 0, 159.5], [0, 300.0, 119.5], [0, 0, 1]]), 320, 240)
+
+
+def _frame(T_world_cam: np.ndarray | None) -> Frame:
+    return Frame(3, np.zeros((240, 320, 3), np.uint8), CAM, T_world_cam=T_world_cam)
+
+
+def _object(T_world: np.ndarray, recognized: bool = True, reason: str = "") -> ObjectResult:
+    return ObjectResult(
+        "block",
+        "block",
+        None,
+        recognized,
+        reason,
+        T_world,
+        T_world,
+        np.zeros(6),
+        0.5,
+        1.0,
+        {},
+        1,
+        0,
+    )
+
+
+def _correction(T_world_cam: np.ndarray, reasons: list[str]) -> Correction:
+    z3 = np.zeros(3)
+    obs = Observability(np.zeros((6, 6)), np.zeros(6), z3, 0.0, z3, 0.0, reasons)
+    return Correction(T_world_cam, np.eye(4), np.zeros(6), obs, 1)
+
+
+def test_camera_prior_is_the_frames_pose_or_the_world_frame(tmp_path):
+    kb = _kb(tmp_path, (0.5, 0.4, 0.4))
+    T = look_at(np.array([-0.7, -0.45, 1.05]), np.zeros(3))
+    np.testing.assert_array_equal(camera_prior(_frame(T), kb, None, "home"), T)
+    np.testing.assert_array_equal(camera_prior(_frame(None), kb, None, None), np.eye(4))
+    with pytest.raises(UsageError, match="--robot and --spot go together"):
+        camera_prior(_frame(None), kb, None, "home")
+    assert head_camera(None) is None
+
+
+def test_a_fixed_boxs_planes_are_its_six_faces_in_the_world(tmp_path):
+    kb = _kb(tmp_path, (0.5, 0.4, 0.4))  # fixed, on the floor at the origin
+    planes = landmark_planes(kb)
+    faces = sorted((tuple(np.round(p.normal, 6) + 0.0), round(p.offset + 0.0, 6)) for p in planes)
+    expected = [
+        ((-1.0, 0.0, 0.0), 0.25),
+        ((0.0, -1.0, 0.0), 0.2),
+        ((0.0, 0.0, -1.0), 0.0),
+        ((0.0, 0.0, 1.0), 0.4),
+        ((0.0, 1.0, 0.0), 0.2),
+        ((1.0, 0.0, 0.0), 0.25),
+    ]
+    assert faces == expected
+    top = next(p for p in planes if p.normal[2] > 0.5)
+    assert top.support == pytest.approx(0.5 * 0.4)
+
+
+def test_out_of_view_behind_outside_tiny_and_in_view():
+    T_cam = np.eye(4)  # looking along +z
+    ctx = _ctx(T_cam)
+    at = lambda xyz: make_transform(np.eye(3), xyz)  # noqa: E731
+    assert out_of_view(ctx, at([0.0, 0.0, 1.0]), 0.1) is None
+    assert "behind the camera" in out_of_view(ctx, at([0.0, 0.0, -1.0]), 0.1)
+    assert "outside the image" in out_of_view(ctx, at([5.0, 0.0, 1.0]), 0.1)
+    assert "under 2 px" in out_of_view(ctx, at([0.0, 0.0, 5000.0]), 0.1)
+    assert out_of_view(ctx, at([0.3, 0.0, 0.05]), 0.1) is None  # beside: the images tell
+
+
+def test_the_landmark_verdict_keeps_confidence_only_when_seen_and_observed():
+    T_world_cam = look_at(np.array([-1.0, 0.0, 1.0]), np.zeros(3))
+    known = make_transform(rpy_to_matrix([0.0, 0.0, 0.3]), [0.0, 0.0, 0.2])
+    moved = make_transform(np.eye(3), [0.01, 0.0, 0.0]) @ T_world_cam
+    ok = landmark_verdict(_object(known), _correction(moved, []), _ctx(T_world_cam), 0.3)
+    assert ok.recognized and ok.reason == ""
+    np.testing.assert_allclose(ok.T_cam_object, np.linalg.inv(moved) @ known, atol=1e-12)
+    slide = landmark_verdict(
+        _object(known, True, "spread"), _correction(moved, ["a slide"]), _ctx(T_world_cam), 0.3
+    )
+    assert not slide.recognized and slide.reason == "spread; a slide"
+    away = look_at(np.array([-1.0, 0.0, 1.0]), np.array([-3.0, 0.0, 1.0]))  # facing away
+    unseen = landmark_verdict(_object(known), _correction(away, ["a slide"]), _ctx(away), 0.3)
+    assert not unseen.recognized and "not in view" in unseen.reason
+
+
+def test_camera_spread_is_zero_when_confident_else_the_largest_std():
+    std = np.array([0.01, 0.04, 0.02, 0.003, 0.001, 0.002])
+    assert camera_spread(Localization("block", True, np.eye(4), std=std)) == (0.0, 0.0)
+    assert camera_spread(Localization("block", False, np.eye(4), std=std)) == (0.04, 0.003)

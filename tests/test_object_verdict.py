@@ -1,0 +1,58 @@
+"""kbtool.vision.object_verdict: one object's result judged from its filter estimate."""
+
+from __future__ import annotations
+
+import time
+
+import numpy as np
+import pytest
+
+from kbtool.geometry.transforms import make_transform, rpy_to_matrix
+from kbtool.knowledge.viewpoints import look_at
+from kbtool.vision.object_verdict import Check, object_result
+from kbtool.vision.particle_filter import Estimate
+from tests.test_camera_localization import _ctx
+from tests.test_self_localization import _kb
+
+
+def _check() -> Check:
+    return Check(0.0, None, None, np.zeros((0, 3)), lambda T: np.zeros(len(T)))
+
+
+@pytest.fixture
+def block(tmp_path):
+    """The block's knowledge: max_std_position 0.02 m, max_std_rotation 0.05 rad."""
+    return _kb(tmp_path, (0.5, 0.4, 0.4)).instance("block").knowledge
+
+
+def test_a_tight_estimate_is_recognised_with_its_camera_frame_pose(block):
+    T_world_cam = look_at(np.array([-1.0, 0.2, 1.0]), np.zeros(3))
+    T = make_transform(rpy_to_matrix([0.0, 0.1, 0.3]), [0.1, -0.1, 0.2])
+    est = Estimate(T, np.full(6, 0.005), 0.3, 0, 7)
+    cues = {"shape": 0.5, "edges": 0.4}
+    t0 = time.perf_counter()
+    r = object_result("block", block, _ctx(T_world_cam), est, cues, _check(), t0, T)
+    assert r.recognized and r.reason == ""
+    assert (r.instance, r.object, r.obj_id) == ("block", block.name, block.bop_id)
+    assert r.score == pytest.approx(0.2) and r.likelihoods == cues
+    assert r.iterations == 7 and r.top_weight == 0.3
+    assert 0.0 <= r.seconds <= time.perf_counter() - t0
+    np.testing.assert_allclose(r.T_cam_object, np.linalg.inv(T_world_cam) @ T, atol=1e-12)
+
+
+def test_planar_states_have_two_positions_six_dof_three(block):
+    """The same third std is a yaw (under 0.05 rad) for xy_yaw, a height (over 2 cm) for 6dof."""
+    ctx, cues = _ctx(np.eye(4)), {"shape": 0.9}
+    planar = Estimate(np.eye(4), np.array([0.01, 0.01, 0.04]), 0.3, 0, 5)
+    assert object_result("block", block, ctx, planar, cues, _check(), 0.0, np.eye(4)).recognized
+    six = Estimate(np.eye(4), np.array([0.01, 0.01, 0.04, 0.0, 0.0, 0.2]), 0.3, 0, 5)
+    r = object_result("block", block, ctx, six, cues, _check(), 0.0, np.eye(4))
+    assert not r.recognized
+    assert r.reason == "position std 0.040 m > 0.02 m; rotation std 0.200 rad > 0.05 rad"
+
+
+def test_no_cue_scores_zero_and_a_scattered_posterior_is_not_recognised(block):
+    est = Estimate(np.eye(4), np.zeros(6), 1.0, 0, 1, mode_mass=0.3)
+    r = object_result("block", block, _ctx(np.eye(4)), est, {}, _check(), 0.0, np.eye(4))
+    assert r.score == 0.0 and not r.recognized
+    assert r.reason == "only 0.30 of the weight near the best particle (< 0.5)"
