@@ -62,6 +62,7 @@ nav:
           - scene: api/scene.md
           - vision: api/vision.md
           - planning: api/planning.md
+          - simulation: api/simulation.md
           - render: api/render.md
           - evaluation: api/evaluation.md
           - reports: api/reports.md
