@@ -39,6 +39,10 @@ FREE_AXIS_COST = 1e-3
 #: little off; this keeps every key posture far inside the 1 mm the plan promises.
 FOOT_TOLERANCE = 1e-4
 
+#: ... and until every sole is turned less than this from how it is held [rad]: the
+#: position alone lets a sole pivot about its frame's origin unchecked.
+FOOT_ROTATION_TOLERANCE = 1e-4
+
 
 @dataclass(frozen=True)
 class HandTarget:
@@ -205,7 +209,7 @@ def solve(
         )
     planes = support_polygon(np.concatenate(corners))
     held_feet = [
-        (model.getFrameId(f.frame), np.array(t.transform_target_to_world.translation))
+        (model.getFrameId(f.frame), t.transform_target_to_world.copy())
         for f, t in zip(profile.feet, foot_tasks, strict=True)
     ]
     hand_tasks = []
@@ -233,8 +237,12 @@ def solve(
     result = IkResult(q, False)
     for it in range(1, st.max_iterations + 1):
         errs = _errors(rm, q, targets, edata)
-        if _foot_error(edata, held_feet) <= FOOT_TOLERANCE and all(
-            p <= st.position_tolerance and r <= st.rotation_tolerance for p, r in errs.values()
+        if (
+            _foot_error(edata, held_feet) <= FOOT_TOLERANCE
+            and _foot_turn(edata, held_feet) <= FOOT_ROTATION_TOLERANCE
+            and all(
+                p <= st.position_tolerance and r <= st.rotation_tolerance for p, r in errs.values()
+            )
         ):
             result.converged = True
             result.iterations = it - 1
@@ -271,9 +279,22 @@ def solve(
     return result
 
 
-def _foot_error(data: Any, held: list[tuple[int, np.ndarray]]) -> float:
+def _foot_error(data: Any, held: list[tuple[int, Any]]) -> float:
     """Largest distance [m] of a foot frame (placed in ``data``) from where it is held."""
-    return max((float(np.linalg.norm(data.oMf[f].translation - p)) for f, p in held), default=0.0)
+    return max(
+        (float(np.linalg.norm(data.oMf[f].translation - T.translation)) for f, T in held),
+        default=0.0,
+    )
+
+
+def _foot_turn(data: Any, held: list[tuple[int, Any]]) -> float:
+    """Largest angle [rad] of a foot frame (placed in ``data``) from how it is held."""
+    import pinocchio as pin
+
+    return max(
+        (float(np.linalg.norm(pin.log3(T.rotation.T @ data.oMf[f].rotation))) for f, T in held),
+        default=0.0,
+    )
 
 
 def _errors(
