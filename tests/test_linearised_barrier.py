@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from kbtool.planning.barriers.collision_barrier import CollisionBarrier
+from kbtool.planning.barriers.collision_barrier import MAX_PAIRS, MIN_DISTANCE, CollisionBarrier
 from kbtool.planning.collision import CollisionChecker
 from kbtool.planning.linearised_barrier import REMEASURE, LinearisedBarrier
 from kbtool.planning.planner import plan
@@ -42,12 +42,20 @@ def test_a_small_step_is_first_order_and_a_large_one_measures_again(setup):
     rng = np.random.default_rng(2)
     v = np.zeros(rm.model.nv)
     v[6:] = rng.uniform(-1, 1, rm.model.nv - 6)
+    # the barrier's slots are its pairs closest first: the gripper's two fingers are
+    # within 0.1 mm of the bottle's hull and swap places within 0.3 mrad, so each
+    # linearised slot is compared with the true distance of the pair it was measured on
+    slots = [(ia, ib) for _, ia, ib, _, _ in barrier.closest_pairs(config.q, MAX_PAIRS)]
+    slots = slots[:MAX_PAIRS]
+    assert slots
     for size in (1e-3, 3e-3):  # within REMEASURE: the linear model, close to the truth
         q = pin.integrate(rm.model, config.q, v * size)
         moved = pink.Configuration(rm.model, rm.model.createData(), q)
-        h_lin, h_true = lin.compute_barrier(moved), barrier.compute_barrier(moved)
-        watched = h_true < 1.0  # the padded slots are 1
-        assert np.max(np.abs(h_lin - h_true)[watched]) < 0.2 * size + 1e-6, size
+        h_lin = lin.compute_barrier(moved)
+        true = {(ia, ib): d - MIN_DISTANCE for d, ia, ib, _, _ in barrier.closest_pairs(q)}
+        errors = np.array([abs(h_lin[k] - true[pair]) for k, pair in enumerate(slots)])
+        assert np.max(errors) < 0.2 * size + 1e-6, size
+        np.testing.assert_array_equal(h_lin[len(slots) :], 1.0)  # the padded slots
     far = pink.Configuration(
         rm.model, rm.model.createData(), pin.integrate(rm.model, config.q, v * 3 * REMEASURE)
     )
