@@ -193,7 +193,8 @@ def test_no_walk_while_holding_in_place(kitchen_kb, humanoid):
     strict=True,
     reason="since its grasps are fitted to the objects (talos_full_v2, every object an "
     "obstacle), Talos's pregrasp of the cup at bar_counter/front puts its left shin "
-    "(leg_left_3_link) on the bar counter and its 'rim' grasp loses balance: open",
+    "(leg_left_3_link) on the bar counter; with collision avoidance the right hand stops "
+    "some 50 cm short (balance), and the 'rim' grasp loses balance too: open",
 )
 def test_talos_carries_the_cup_to_the_sink(kitchen_kb):
     from kbtool.knowledge.robot_loading import load_robot
