@@ -15,6 +15,7 @@ from kbtool.sensors.frame_selection import parse_selection
 
 from .conftest import KITCHEN, SAMPLE
 from .test_cli_evaluate import _results
+from .test_cli_ranges import _int_bounds
 
 runner = CliRunner()
 
@@ -37,8 +38,8 @@ def test_every_reader_has_the_same_three_options():
         for name, p in got.items():
             assert p.help == reference[name].help, (command, name)
             assert p.default == reference[name].default, (command, name)
-        assert (got["--every"].min, got["--every"].max) == RANGES["--every"]
-        assert (got["--first"].min, got["--first"].max) == RANGES["--first"]
+        assert _int_bounds(got["--every"]) == RANGES["--every"]
+        assert _int_bounds(got["--first"]) == RANGES["--first"]
     # commands that read no frames do not take them
     for command in ("validate", "render", "schema", "recognize-scan"):
         assert not _params(command), command

@@ -18,16 +18,38 @@ from .conftest import SAMPLE
 runner = CliRunner()
 
 
+def _kind(p):
+    """int or float for a numeric option (from its click type: any typer version), else None."""
+    import click
+
+    annotation = getattr(getattr(p, "type_descriptor", None), "annotation", None)
+    if annotation is not None:  # typer >= 0.2x keeps the annotation
+        return annotation if annotation in (int, float) else None
+    t = getattr(p, "type", None)  # older typer: a click parameter type
+    if isinstance(t, click.types.IntParamType):  # IntRange too
+        return int
+    if isinstance(t, click.types.FloatParamType):
+        return float
+    return None
+
+
 def _numeric_options():
     group = typer.main.get_command(app)
     for name, command in sorted(group.commands.items()):
         for p in command.params:
-            kind = getattr(getattr(p, "type_descriptor", None), "annotation", None)
+            kind = _kind(p)
             if kind in (int, float) and not getattr(p, "count", False):
                 yield name, p, kind
 
 
 NUMERIC = list(_numeric_options())
+
+
+def _int_bounds(p):
+    """An int option's (min, max): on the option (typer >= 0.17) or its click IntRange type."""
+    if hasattr(p, "min"):
+        return (p.min, p.max)
+    return (getattr(p.type, "min", None), getattr(p.type, "max", None))
 
 
 def test_every_numeric_cli_option_is_bounded_by_the_ranges_table():
@@ -39,7 +61,7 @@ def test_every_numeric_cli_option_is_bounded_by_the_ranges_table():
             got = getattr(p.callback, "bounds", None)
             assert got == RANGES[option], f"{command} {option} does not use bounds()"
         else:
-            assert (p.min, p.max) == RANGES[option], f"{command} {option} does not use bounds()"
+            assert _int_bounds(p) == RANGES[option], f"{command} {option} does not use bounds()"
     used = {p.opts[0] for _, p, _ in NUMERIC}
     assert used == set(RANGES), f"ranges for no option: {set(RANGES) - used}"
 

@@ -145,7 +145,9 @@ def test_damaged_image_message_reported_other_frames_processed(tmp_path, kind, t
     bad = frames[1]
     assert isinstance(bad, FrameError)
     assert (bad.error.key, bad.error.code, bad.error.path) == (topic, "bad-message", p)
-    assert "4294967295" in bad.error.problem
+    # the detail (the lying length, 4294967295) is the bag reader's words, which differ
+    # between rosbags versions: kbtool's part is the located, per-frame refusal
+    assert "cannot be read" in bad.error.problem
     assert not isinstance(frames[0], FrameError) and not isinstance(frames[2], FrameError)
 
 

@@ -84,9 +84,13 @@ def _running(token: str) -> int:
 
 
 def _lost_errors() -> tuple[type[BaseException], ...]:
-    from distributed.client import FutureCancelledError
     from distributed.comm.core import CommClosedError
     from distributed.scheduler import KilledWorker
+
+    try:  # distributed >= 2024.8; before, a cancelled future raised CancelledError itself
+        from distributed.client import FutureCancelledError
+    except ImportError:
+        FutureCancelledError = concurrent.futures.CancelledError
 
     return (
         FutureCancelledError,

@@ -19,8 +19,8 @@ import numpy as np
 
 log = logging.getLogger(__name__)
 
-#: The logger trimesh's sampler writes to.
-TRIMESH_SAMPLE_LOGGER = "trimesh.sample"
+#: The loggers trimesh's sampler writes to (``trimesh`` itself before trimesh 4.5).
+TRIMESH_SAMPLE_LOGGERS = ("trimesh.sample", "trimesh")
 
 
 class _Catch(logging.Filter):
@@ -49,18 +49,24 @@ def even_surface_samples(mesh: Any, count: int, seed: int = 0) -> tuple[np.ndarr
     import trimesh
 
     catch = _Catch()
-    logger = logging.getLogger(TRIMESH_SAMPLE_LOGGER)
-    logger.addFilter(catch)
+    loggers = [logging.getLogger(name) for name in TRIMESH_SAMPLE_LOGGERS]
+    for logger in loggers:
+        logger.addFilter(catch)
     try:
         points, face = trimesh.sample.sample_surface_even(mesh, count, seed=seed)
     finally:
-        logger.removeFilter(catch)
-    for record in catch.records:
+        for logger in loggers:
+            logger.removeFilter(catch)
+    got = len(points)
+    if got < count:  # said here, whether or not this trimesh version logs it itself
         log.info(
-            "surface sampling: %s (trimesh keeps samples apart, so a small or thin mesh gets "
-            "fewer than asked; the cues use those)",
-            record.getMessage(),
+            "surface sampling: only got %d/%d samples (trimesh keeps samples apart, so a "
+            "small or thin mesh gets fewer than asked; the cues use those)",
+            got,
+            count,
         )
+    for record in catch.records:
+        log.debug("trimesh: %s", record.getMessage())
     return np.asarray(points, dtype=np.float64), np.asarray(face)
 
 
