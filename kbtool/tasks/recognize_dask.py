@@ -84,16 +84,16 @@ def _running(token: str) -> int:
 
 
 def _lost_errors() -> tuple[type[BaseException], ...]:
+    import distributed.client
     from distributed.comm.core import CommClosedError
     from distributed.scheduler import KilledWorker
 
-    try:  # distributed >= 2024.8; before, a cancelled future raised CancelledError itself
-        from distributed.client import FutureCancelledError
-    except ImportError:
-        FutureCancelledError = concurrent.futures.CancelledError
-
+    # distributed >= 2024.8 raises FutureCancelledError; before, CancelledError (listed below)
+    cancelled: type[BaseException] = getattr(
+        distributed.client, "FutureCancelledError", concurrent.futures.CancelledError
+    )
     return (
-        FutureCancelledError,
+        cancelled,
         KilledWorker,
         CommClosedError,
         asyncio.CancelledError,
