@@ -72,6 +72,24 @@ async def _handshake(address: str, security) -> str:
     return "connected"
 
 
+def _within(attempt, seconds: float = 30.0) -> str:
+    """``attempt()``'s result, ``"raised"``, or ``"hung"`` after ``seconds`` (a daemon thread)."""
+    import threading
+
+    out = ["hung"]
+
+    def run() -> None:
+        try:
+            out[0] = attempt()
+        except Exception:  # whatever the library raises on a refused connection
+            out[0] = "raised"
+
+    t = threading.Thread(target=run, daemon=True)
+    t.start()
+    t.join(seconds)
+    return out[0]
+
+
 @pytest.mark.slow
 def test_local_cluster_refuses_unauthenticated_client(local_client, tmp_path):
     """Another local process connecting to kbtool's scheduler or worker cannot run code."""
@@ -87,13 +105,20 @@ def test_local_cluster_refuses_unauthenticated_client(local_client, tmp_path):
     for address in (scheduler, worker):
         plain = "tcp://" + address.split("://", 1)[1]
         for addr, security in ((address, intruders[0]), (plain, None), (address, intruders[1])):
-            assert asyncio.run(_handshake(addr, security)) != "connected", (addr, security)
+            got = _within(lambda a=addr, s=security: asyncio.run(_handshake(a, s)))
+            assert got != "connected", (addr, security)
         # the cluster's own credentials do connect: the refusals are about credentials
         assert asyncio.run(_handshake(address, local_client.security)) == "connected"
+
+    def intrude(security) -> str:
+        with Client(scheduler, timeout=3, security=security) as intruder:
+            intruder.run(_plant, str(marker))
+        return "ran"
+
     for security in intruders:
-        with pytest.raises(Exception):  # noqa: B017  (whatever distributed raises)
-            with Client(scheduler, timeout=3, security=security) as intruder:
-                intruder.run(_plant, str(marker))
+        # refused with whatever distributed raises, or (older distributed) left hanging
+        # in its connection retries: either way the intruder never gets in
+        assert _within(lambda s=security: intrude(s)) != "ran"
     assert not marker.exists()
     local_client.run(_plant, str(marker))  # kbtool's own client still runs code there
     assert marker.exists()
