@@ -41,7 +41,10 @@ def test_the_tutorial_runs_as_written(tmp_path):
     bin_dir.mkdir()
     (bin_dir / "kbtool").write_text(f'#!/bin/sh\nexec "{sys.executable}" -m kbtool "$@"\n')
     (bin_dir / "kbtool").chmod(0o755)
-    (bin_dir / "python").symlink_to(sys.executable)
+    # a wrapper, not a symlink: a venv's python found through a link elsewhere does not
+    # see its venv (pyvenv.cfg is looked up beside the path it was started by)
+    (bin_dir / "python").write_text(f'#!/bin/sh\nexec "{sys.executable}" "$@"\n')
+    (bin_dir / "python").chmod(0o755)
     env = dict(os.environ)
     env["PATH"] = f"{bin_dir}{os.pathsep}{env.get('PATH', '')}"
     env["PYTHONPATH"] = f"{REPO}{os.pathsep}{env.get('PYTHONPATH', '')}"

@@ -281,14 +281,21 @@ def test_frustum_shows_the_frame_image_and_the_frame_slider_switches(
         assert _ncc(crop(img)[:, :half], want[:, :half]) > 0.4
         assert _ncc(crop(img)[:, :half], want[:, ::-1][:, :half]) < 0.2  # not mirrored
         assert _ncc(crop(img)[:, 10 : half + 10], want[:, :half]) < 0.2  # aligned to pixels
-        slider = driver.find_elements(By.CSS_SELECTOR, "[role='slider']")[0]
-        slider.click()
-        slider.send_keys(Keys.END)  # frame 1: frame 0's frustum and image are hidden
         # wait for what is asserted: a picture caught mid-redraw can sit between the two
-        # thresholds (frame 1's own image, from a nearby camera, correlates a little)
-        after = wait_for(
-            driver, lambda im: _ncc(crop(im)[:, :half], want[:, :half]) < 0.2, timeout=60
-        )
+        # thresholds (frame 1's own image, from a nearby camera, correlates a little); a
+        # click that lands while the page is busy may not focus the slider: try again
+        for attempt in range(3):
+            slider = driver.find_elements(By.CSS_SELECTOR, "[role='slider']")[0]
+            slider.click()
+            slider.send_keys(Keys.END)  # frame 1: frame 0's frustum and image are hidden
+            try:
+                after = wait_for(
+                    driver, lambda im: _ncc(crop(im)[:, :half], want[:, :half]) < 0.2, timeout=30
+                )
+                break
+            except AssertionError:
+                if attempt == 2:
+                    raise
         assert _ncc(crop(after)[:, :half], want[:, :half]) < 0.2
     finally:
         server.stop()
