@@ -82,13 +82,14 @@ def test_the_closing_matches_a_plain_scan(rm):
     """The bisection against the slow way: every 0.1 mm of the gripper, the first touch."""
     import coal
 
-    from kbtool.planning.hand_fit import _bvh, _Hand
+    from kbtool.planning.collision import mesh_bvh
+    from kbtool.planning.hand_fit import _Hand
 
     mesh = _cylinder(0.035)
     fit = _fit(rm, mesh)
     hand = _Hand(rm, next(h for h in rm.robot.profile.hands if h.name == "right"))
     shapes = rm.collision_model.geom.geometryObjects
-    bvh = _bvh(mesh)
+    bvh = mesh_bvh(mesh)
     for q in np.arange(0.05, -0.004, -1e-4):
         placed = hand.placed(float(q))
         d = min(

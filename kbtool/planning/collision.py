@@ -150,8 +150,8 @@ def local_boxes(geom: Any) -> tuple[np.ndarray, np.ndarray]:
     return np.asarray(centres), np.asarray(halves)
 
 
-def _bvh(mesh):
-    """A coal BVH of a trimesh mesh, in the mesh's own frame."""
+def mesh_bvh(mesh: Any) -> Any:
+    """A coal BVH of a trimesh mesh (its exact triangles), in the mesh's own frame."""
     import coal
 
     bvh = coal.BVHModelOBBRSS()
@@ -242,7 +242,7 @@ class CollisionChecker:
             if len(mesh.faces) == 0:
                 continue
             mesh.apply_transform(entry.T_world_object)
-            self.obstacles.append((name, _bvh(mesh), mesh))
+            self.obstacles.append((name, mesh_bvh(mesh), mesh))
             holder = (attached or {}).get(name)
             self.exempt.append(hand_geometries(rm, holder) if holder else set())
         self.margins = dict(margins or {})
@@ -266,7 +266,7 @@ class CollisionChecker:
         """
         coal = self._coal
         if name not in self._carried:
-            self._carried[name] = _bvh(mesh)
+            self._carried[name] = mesh_bvh(mesh)
         bvh = self._carried[name]
         pose = coal.Transform3s(T_world_obj[:3, :3], T_world_obj[:3, 3])
         centre = T_world_obj[:3, :3] @ mesh.centroid + T_world_obj[:3, 3]

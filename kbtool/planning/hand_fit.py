@@ -32,6 +32,7 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
+from kbtool.planning.collision import mesh_bvh
 from kbtool.planning.feasibility import PlanningError
 
 if TYPE_CHECKING:
@@ -146,17 +147,6 @@ class _Hand:
         return out
 
 
-def _bvh(mesh: trimesh.Trimesh) -> Any:
-    import coal
-
-    bvh = coal.BVHModelOBBRSS()
-    bvh.beginModel(len(mesh.faces), len(mesh.vertices))
-    for t in np.asarray(mesh.triangles):
-        bvh.addTriangle(t[0], t[1], t[2])
-    bvh.endModel()
-    return bvh
-
-
 def fit_grasp(
     rm: RobotModel,
     hand: str,
@@ -207,8 +197,8 @@ def fit_grasp(
         shape.computeLocalAABB()
         box = shape.aabb_local
         centres[i] = (np.asarray(box.min_) + np.asarray(box.max_)) / 2
-    bvh = _bvh(mesh)
-    grasped = _bvh(handle_mesh) if handle_mesh is not None else bvh
+    bvh = mesh_bvh(mesh)
+    grasped = mesh_bvh(handle_mesh) if handle_mesh is not None else bvh
     T_h_obj = np.linalg.inv(T_world_handle) @ T_world_obj
     request = coal.DistanceRequest()
     g = profile.gripper

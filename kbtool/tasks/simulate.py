@@ -14,6 +14,7 @@ from __future__ import annotations
 
 import tempfile
 from collections.abc import Callable
+from dataclasses import replace
 from pathlib import Path
 from typing import Any
 
@@ -163,18 +164,8 @@ def _planned_step(
     folder: Path,
     seed: int,
 ) -> tuple[KnowledgeBase, Any]:
-    request = PlanRequest(
-        step.object,
-        step.motion,
-        spot=step.spot,
-        hand=step.hand,
-        hold=step.hold,
-        bring=step.bring,
-        place=step.place,
-        images=images,
-        target=step.target,
-        seed=seed,
-    )
+    # the step's request, with the images the robot's own cameras just took
+    request = replace(PlanRequest.from_step(step), images=images, seed=seed)
     done = plan(kb, rm, request, out=folder, pictures=False, articulation=joints)
     for name, seen in done.seen.items():
         kb = kb.with_pose(name, seen.T_world_object)
