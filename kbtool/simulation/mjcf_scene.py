@@ -8,10 +8,9 @@ an articulated object (a URDF shape) keeps its joints, limits, damping and dry
 friction.  Primitives stay primitives (exact contacts); a non-convex mesh of a
 fixed object is split into convex parts (V-HACD) because MuJoCo collides with a
 mesh's convex hull; a non-solid object (``solid: false``, a water stream) is
-drawn, never touched.  Colours come from the objects' appearance, with the
-surface grain kbtool's own renderer gives them (value noise, 35 % of the albedo,
-12 mm cells) as a cube texture, under that renderer's light (ambient 0.35, a
-directional 0.85); image textures of the knowledge are not mapped.
+drawn, never touched.  Colours and texture images come from the objects'
+appearance as kbtool's own renderer shows them (:mod:`~kbtool.simulation.mjcf_appearance`),
+under that renderer's light (ambient 0.35, a directional 0.85).
 """
 
 from __future__ import annotations
@@ -28,7 +27,7 @@ from kbtool.knowledge.knowledge_base import InstanceEntry, KnowledgeBase
 from kbtool.knowledge.object_geometry import shape_file
 from kbtool.knowledge.schema.object import DEFAULT_DENSITY, DEFAULT_FRICTION
 from kbtool.knowledge.schema.shape import BoxShape, CylinderShape, SphereShape, UrdfShape
-from kbtool.scene.shading import value_noise
+from kbtool.simulation.mjcf_appearance import add_material, add_textured_mesh
 from kbtool.simulation.mjcf_robot import COLLISION_GROUP, quat_wxyz, urdf_for_mujoco
 from kbtool.simulation.mujoco_import import import_mujoco
 
@@ -68,53 +67,6 @@ def _pose(body_or_frame: Any, T: np.ndarray) -> None:
 
 def _rgba(entry: InstanceEntry) -> list[float]:
     return [*(float(c) for c in entry.knowledge.appearance.color), 1.0]
-
-
-#: Texels along one face of an object's cube texture.
-GRAIN_TEXELS = 128
-#: The surface grain: relative albedo variation and its cell size [m] (as kbtool's renderer).
-GRAIN_AMPLITUDE, GRAIN_CELL = 0.35, 0.012
-
-
-def _grain(color: np.ndarray, extent: float, seed: int) -> bytes:
-    """(6 faces of W x W) linear RGB texels: ``color`` with smooth value-noise grain."""
-    w = GRAIN_TEXELS
-    u = (np.arange(w) + 0.5) / w * extent
-    uu, vv = np.meshgrid(u, u)
-    faces = []
-    for f in range(6):
-        pts = np.stack([uu.ravel(), vv.ravel(), np.full(w * w, 0.37 * f)], axis=1)
-        n = 0.65 * value_noise(pts, GRAIN_CELL, seed + f) + 0.35 * value_noise(
-            pts, GRAIN_CELL / 3.0, seed + 11 * f
-        )
-        lin = np.clip(color[None, :] * (1.0 + GRAIN_AMPLITUDE * n)[:, None], 0.0, 1.0)
-        faces.append(np.power(lin, 1 / 2.2))  # texture data are sRGB, as image files
-    return (np.clip(np.concatenate(faces) * 255.0, 0, 255)).astype(np.uint8).tobytes()
-
-
-def _material(spec: Any, name: str, rgba: list[float], extent: float = 0.0, seed: int = 0) -> None:
-    """A matt material of the object's colour (plastic and ceramic, not polished metal).
-
-    With an ``extent`` [m] (the object's size), the colour is a cube texture with
-    the grain kbtool's own renderer gives surfaces.
-    """
-    mujoco = import_mujoco()
-    mat = spec.add_material(name=f"mat/{name}")
-    mat.specular = 0.1
-    mat.shininess = 0.1
-    if extent <= 0.0:
-        mat.rgba = rgba
-        return
-    tex = spec.add_texture(name=f"tex/{name}")
-    tex.type = mujoco.mjtTexture.mjTEXTURE_CUBE
-    tex.width, tex.height = GRAIN_TEXELS, 6 * GRAIN_TEXELS  # the six faces one above the other
-    tex.nchannel = 3
-    tex.colorspace = mujoco.mjtColorSpace.mjCOLORSPACE_LINEAR
-    tex.data = _grain(np.asarray(rgba[:3]), extent, seed)
-    mat.rgba = [1.0, 1.0, 1.0, 1.0]
-    textures = [""] * int(mujoco.mjtTextureRole.mjNTEXROLE)
-    textures[int(mujoco.mjtTextureRole.mjTEXROLE_RGB)] = tex.name
-    mat.textures = textures
 
 
 def _add_mesh(spec: Any, name: str, vertices: np.ndarray, faces: np.ndarray) -> str:
@@ -171,7 +123,10 @@ def convex_parts(mesh: Any, fixed: bool) -> list[tuple[np.ndarray, np.ndarray]]:
     return out
 
 
-def _mesh_geoms(spec: Any, body: Any, name: str, mesh: Any, fixed: bool, **kw: Any) -> None:
+def _mesh_geoms(
+    spec: Any, body: Any, name: str, mesh: Any, fixed: bool, drawn: bool = True, **kw: Any
+) -> None:
+    """The mesh's convex parts as geoms, and its exact mesh for pictures if ``drawn``."""
     mujoco = import_mujoco()
     parts = convex_parts(mesh, fixed)
     for i, (v, f) in enumerate(parts):
@@ -180,7 +135,7 @@ def _mesh_geoms(spec: Any, body: Any, name: str, mesh: Any, fixed: bool, **kw: A
         geom.meshname = _add_mesh(spec, f"{name}/collision{i}", v, f)
         if len(parts) > 1:
             geom.group = COLLISION_GROUP
-    if len(parts) > 1:  # the exact mesh for pictures
+    if drawn and len(parts) > 1:  # the exact mesh for pictures
         geom = body.add_geom(
             contype=0, conaffinity=0, group=VISUAL_GROUP, rgba=kw["rgba"], material=kw["material"]
         )
@@ -211,9 +166,9 @@ def _urdf_object(spec: Any, kb: KnowledgeBase, entry: InstanceEntry, workdir: Pa
     xml, _ = urdf_for_mujoco(path, lambda uri: path.parent / uri, workdir)
     child = mujoco.MjSpec.from_string(xml)
     friction = entry.knowledge.friction or DEFAULT_FRICTION
-    _material(child, entry.name, _rgba(entry))
+    rgba = add_material(child, entry.name, _rgba(entry))
     for geom in child.geoms:
-        geom.rgba = _rgba(entry)
+        geom.rgba = rgba
         geom.material = f"mat/{entry.name}"
         geom.friction = [friction, 0.005, 0.0001]
         if not (geom.contype or geom.conaffinity):
@@ -256,9 +211,11 @@ def add_scene(spec: Any, kb: KnowledgeBase, workdir: Path) -> dict[str, SceneBod
         if isinstance(shape, UrdfShape):
             out[name] = _urdf_object(spec, kb, entry, workdir)
             continue
-        rgba = _rgba(entry)
         lo, hi = kb.geometry(name).bounds()
-        _material(spec, name, rgba, float(np.max(hi - lo)), seed=len(spec.textures))
+        image = entry.texture
+        rgba = add_material(
+            spec, name, _rgba(entry), float(np.max(hi - lo)), len(spec.textures), image
+        )
         friction = entry.knowledge.friction or DEFAULT_FRICTION
         solid = entry.knowledge.solid
         movable = entry.mobility == "movable" and solid
@@ -271,6 +228,13 @@ def add_scene(spec: Any, kb: KnowledgeBase, workdir: Path) -> dict[str, SceneBod
         }
         if not solid:
             kw.update(contype=0, conaffinity=0, group=VISUAL_GROUP)
+        if image is not None:  # the image on a visual copy of the mesh; the rest is not drawn
+            size = (
+                entry.knowledge.appearance.texture_size[0],
+                entry.knowledge.appearance.texture_size[1],
+            )
+            add_textured_mesh(spec, body, name, kb.geometry(name).mesh, size, VISUAL_GROUP)
+            kw["group"] = COLLISION_GROUP
         mass = 0.0
         if movable:
             body.add_freejoint()
@@ -287,7 +251,8 @@ def add_scene(spec: Any, kb: KnowledgeBase, workdir: Path) -> dict[str, SceneBod
         if isinstance(shape, BoxShape | CylinderShape | SphereShape):
             _primitive(body, shape, **kw)
         else:
-            _mesh_geoms(spec, body, f"obj/{name}", kb.geometry(name).mesh, not movable, **kw)
+            mesh = kb.geometry(name).mesh
+            _mesh_geoms(spec, body, f"obj/{name}", mesh, not movable, image is None, **kw)
         kind = "free" if movable else ("fixed" if solid else "visual")
         out[name] = SceneBody(name, body.name if solid else None, kind, mass=mass)
     return out
