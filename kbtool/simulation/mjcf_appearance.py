@@ -88,7 +88,8 @@ def triplanar_uv(
     corners = v[f]  # (F, 3, 3)
     a = np.take_along_axis(corners, axes[:, None, :1], axis=2)[..., 0]  # (F, 3)
     b = np.take_along_axis(corners, axes[:, None, 1:], axis=2)[..., 0]
-    uv = np.stack([a / size[0], b / size[1]], axis=-1).reshape(-1, 2)
+    # MuJoCo puts the image's first row at v = 0; kbtool's renderer puts it at the high end
+    uv = np.stack([a / size[0], 1.0 - b / size[1]], axis=-1).reshape(-1, 2)
     return uv, np.arange(3 * len(f)).reshape(-1, 3)
 
 
