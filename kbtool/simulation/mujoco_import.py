@@ -1,16 +1,34 @@
 """Importing MuJoCo on first use, with the extra to install when it is missing.
 
-Offscreen rendering needs an OpenGL platform: without a display (no
-``DISPLAY``) and with ``MUJOCO_GL`` unset, EGL is chosen before MuJoCo is first
-imported (``MUJOCO_GL=osmesa`` selects Mesa's software renderer instead).
+Before MuJoCo is first imported, its OpenGL platform is chosen
+(:func:`kbtool.simulation.gl_backend.choose_gl`): ``MUJOCO_GL`` when it is set
+(with ``PYOPENGL_PLATFORM`` made to agree), MuJoCo's default with a
+``DISPLAY``, else EGL, or OSMesa where EGL cannot render (logged as a warning
+that says why).
 """
 
 from __future__ import annotations
 
+import logging
 import os
+import sys
 from types import ModuleType
 
 from kbtool.errors import MissingExtraError
+from kbtool.simulation.gl_backend import choose_gl
+
+log = logging.getLogger(__name__)
+
+
+def _choose_platform() -> None:
+    """Set MUJOCO_GL and PYOPENGL_PLATFORM for the MuJoCo import to come."""
+    choice = choose_gl(os.environ, opengl_imported="OpenGL" in sys.modules)
+    if choice.mujoco_gl is not None:
+        os.environ["MUJOCO_GL"] = choice.mujoco_gl
+    if choice.pyopengl_platform is not None:
+        os.environ["PYOPENGL_PLATFORM"] = choice.pyopengl_platform
+    if choice.note:
+        log.warning("offscreen rendering with %s: %s", choice.mujoco_gl, choice.note)
 
 
 def import_mujoco() -> ModuleType:
@@ -18,11 +36,10 @@ def import_mujoco() -> ModuleType:
 
     Raises:
         MissingExtraError: MuJoCo is not installed (the hint names the ``sim`` extra).
+        KbError: ``MUJOCO_GL`` disagrees with an already imported PyOpenGL (code ``no-gl``).
     """
-    if "MUJOCO_GL" not in os.environ and not os.environ.get("DISPLAY"):
-        os.environ["MUJOCO_GL"] = "egl"
-    if os.environ.get("MUJOCO_GL") == "osmesa":
-        os.environ.setdefault("PYOPENGL_PLATFORM", "osmesa")  # PyOpenGL must agree
+    if "mujoco" not in sys.modules:
+        _choose_platform()
     try:
         import mujoco
     except ImportError as e:

@@ -1,7 +1,7 @@
 """Pictures of the simulation: a viewpoint that shows the hands, and the robot's own cameras.
 
-:class:`Pictures` renders offscreen with MuJoCo (set ``MUJOCO_GL=egl`` or
-``osmesa`` on a machine without a display): :meth:`Pictures.overview` looks at
+:class:`Pictures` renders offscreen with MuJoCo (EGL or OSMesa on a machine without a display,
+:mod:`~kbtool.simulation.gl_backend`): :meth:`Pictures.overview` looks at
 the point between the hands from the robot's front-left, :meth:`Pictures.camera`
 renders one of the robot's cameras with its calibration's size and field of
 view, with depth, and gives the camera's optical pose.  Collision geometry
@@ -10,12 +10,14 @@ view, with depth, and gives the camera's optical pose.  Collision geometry
 
 from __future__ import annotations
 
+import os
 from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
 
 from kbtool.errors import KbError
+from kbtool.simulation.gl_backend import render_hint
 from kbtool.simulation.mjcf_robot import COLLISION_GROUP, R_OPTICAL_MJCAM
 from kbtool.simulation.mujoco_import import import_mujoco
 from kbtool.simulation.sim_model import Simulation
@@ -67,10 +69,7 @@ class Pictures:
                 self._renderers[(width, height)] = mujoco.Renderer(self.sim.model, height, width)
             except Exception as e:  # mujoco.FatalError, or GL library errors
                 raise KbError(
-                    f"cannot render offscreen: {e}",
-                    code="no-gl",
-                    hint="set MUJOCO_GL=egl (libegl1) or MUJOCO_GL=osmesa (libosmesa6), "
-                    "or run with --no-video",
+                    f"cannot render offscreen: {e}", code="no-gl", hint=render_hint(os.environ)
                 ) from e
         return self._renderers[(width, height)]
 
