@@ -107,3 +107,41 @@ def test_a_fingerless_hand_gets_a_declared_weld(tmp_path):
     s = build_simulation(load_knowledge(KITCHEN), load_robot(tmp_path / "r.yaml"), tmp_path)
     assert ("right", "cup") in s.welds and ("left", "cup") not in s.welds
     assert not s.data.eq_active[s.welds[("right", "cup")]]
+
+
+def test_the_rendered_cameras_agree_with_the_calibration_given_to_recognition(sim):
+    # every depth pixel is where a ray cast through K^-1 (u, v, 1) from the optical
+    # frame hits first (REP-103 axes, fovy from fy, cx, cy at the centre); the right
+    # camera sits at the baseline the calibration's P gives
+    from kbtool.sensors.calibration import read_calibration
+    from kbtool.simulation.pictures import Pictures
+
+    cal = read_calibration(sim.robot.calibration_path("left"))
+    right = read_calibration(sim.robot.calibration_path("right"))
+    mujoco.mj_forward(sim.model, sim.data)
+    pictures = Pictures(sim)
+    try:
+        left_image = pictures.camera("left", cal.width, cal.height)
+        right_image = pictures.camera("right", right.width, right.height)
+    finally:
+        pictures.close()
+    K = np.asarray(cal.K)
+    rng = np.random.default_rng(2)
+    uv = np.stack([rng.integers(0, cal.width, 60), rng.integers(0, cal.height, 60)], axis=1)
+    T = left_image.T_world_cam
+    groups = np.array([1, 1, 1, 0, 1, 1], dtype=np.uint8)  # what pictures show
+    head = int(sim.model.body(sim.robot.profile.head_frame).id)  # the cameras sit inside it
+    checked = 0
+    for u, v in uv:
+        ray = T[:3, :3] @ np.linalg.solve(K, [u, v, 1.0])  # pixel centres at integers (OpenCV)
+        gid = np.zeros(1, dtype=np.int32)
+        t = mujoco.mj_ray(sim.model, sim.data, T[:3, 3], ray, groups, 1, head, gid)
+        depth = float(left_image.depth[v, u])
+        if t < 0 or depth > 20.0:
+            continue
+        checked += 1
+        assert depth == pytest.approx(t, abs=0.01, rel=0.01)  # ray's z component is 1
+    assert checked > 30
+    T_left_right = np.linalg.inv(T) @ right_image.T_world_cam
+    np.testing.assert_allclose(T_left_right[:3, :3], np.eye(3), atol=1e-6)
+    np.testing.assert_allclose(T_left_right[:3, 3], [right.baseline, 0.0, 0.0], atol=1e-6)

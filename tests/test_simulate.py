@@ -194,7 +194,9 @@ def test_plans_or_a_scenario_not_both(plans):
         simulate(SimulateRequest(robot=ROBOT, kb=KITCHEN))
 
 
-def test_the_robots_own_cameras_see_the_cup_where_it_is(plans, tmp_path):
+def test_the_robots_own_cameras_see_the_cup_and_the_bottle_where_they_are(plans, tmp_path):
+    # the bottle's colour cue used to refuse it in MuJoCo's renders (its colour was
+    # multiplied into its texture twice, a saturation bin off its learned histogram)
     from kbtool.simulation.look import look_at
     from kbtool.simulation.pictures import Pictures
     from kbtool.simulation.sim_model import build_simulation
@@ -206,13 +208,15 @@ def test_the_robots_own_cameras_see_the_cup_where_it_is(plans, tmp_path):
     files = read_plan(plans["pour"])
     sim.set_configuration(files.joint_names, files.q[0])
     sim.settle()
-    look_at(sim, kb.instance("cup").T_world_object[:3, 3])
+    names = ("cup", "tea_bottle")
+    look_at(sim, np.mean([kb.instance(n).T_world_object[:3, 3] for n in names], axis=0))
     pictures = Pictures(sim)
     try:
         images = camera_set(sim, pictures, robot, tmp_path / "camera")
     finally:
         pictures.close()
     assert (images / "left" / "000001.png").is_file() and (images / "right.yaml").is_file()
-    seen = recognise_before_planning(kb, "cup", images)["cup"]
-    error = np.linalg.norm(seen.T_world_object[:3, 3] - sim.instance_pose("cup")[:3, 3])
-    assert error < 0.02
+    seen = recognise_before_planning(kb, "cup", images, also=["tea_bottle"])
+    for name in names:
+        error = np.linalg.norm(seen[name].T_world_object[:3, 3] - sim.instance_pose(name)[:3, 3])
+        assert error < 0.02, name
