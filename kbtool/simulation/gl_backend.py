@@ -119,7 +119,7 @@ def choose_gl(
     given = environ.get("PYOPENGL_PLATFORM", "").strip().lower()
     order = [given] if given in OFFSCREEN else []
     order += [p for p in OFFSCREEN if p not in order]
-    reasons = []
+    reasons: list[str] = []
     for platform in order:
         reason = probe(platform)
         if reason is None:

@@ -76,6 +76,13 @@ def _opening(kb: KnowledgeBase, target: str) -> float:
     return float(0.5 * min(hi[0] - lo[0], hi[1] - lo[1]))
 
 
+def _centre(kb: KnowledgeBase, name: str) -> np.ndarray:
+    """(3,) world centre [m] of an instance's bounding box (what its cameras look at)."""
+    lo, hi = kb.geometry(name).bounds()
+    T = kb.instance(name).T_world_object
+    return np.asarray(T[:3, :3] @ (0.5 * (lo + hi)) + T[:3, 3])
+
+
 def _step(sim: Simulation, kb: KnowledgeBase, name: str, folder: Path) -> StepPlan:
     files = read_plan(folder)
     data = read_plan_json(folder / "plan.json")
@@ -273,9 +280,7 @@ def _scenario(
             if request.with_vision and st.with_vision:
                 assert pictures is not None
                 look = [st.object, *(n for n in (st.target, st.hold) if n)]
-                before = look_at(
-                    sim, np.mean([kb.instance(n).T_world_object[:3, 3] for n in look], axis=0)
-                )
+                before = look_at(sim, np.mean([_centre(kb, n) for n in look], axis=0))
                 images = camera_set(sim, pictures, robot, base / name / "camera")
                 turn_head(sim, before)  # and back, before the plan
                 kb_seen, done = _planned_step(kb, rm, st, images, joints, base / name, request.seed)
