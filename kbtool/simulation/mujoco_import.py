@@ -9,6 +9,7 @@ that says why).
 
 from __future__ import annotations
 
+import importlib.util
 import logging
 import os
 import sys
@@ -38,7 +39,7 @@ def import_mujoco() -> ModuleType:
         MissingExtraError: MuJoCo is not installed (the hint names the ``sim`` extra).
         KbError: ``MUJOCO_GL`` disagrees with an already imported PyOpenGL (code ``no-gl``).
     """
-    if "mujoco" not in sys.modules:
+    if "mujoco" not in sys.modules and importlib.util.find_spec("mujoco") is not None:
         _choose_platform()
     try:
         import mujoco
