@@ -16,6 +16,12 @@ where ``p_a, p_b`` are the pair's nearest points, ``n_k`` the unit vector from
 for an obstacle).  Unused slots hold ``h = 1`` with a zero Jacobian.  The final
 check of every key posture (:class:`~kbtool.planning.collision.CollisionChecker`)
 is unchanged; :func:`pair_distances` is the plain all-pairs reference.
+
+With a limit on the pairs wanted, a pair's box gap is raised to the bound its
+last measured distance gives (:class:`~kbtool.planning.pair_bounds.MeasuredPairs`:
+it cannot have come closer than its shapes moved), so consecutive IK steps and
+samples measure the few pairs that may be closest instead of every pair whose
+boxes are nearer than them; the closest pairs found are the same.
 """
 
 from __future__ import annotations
@@ -26,6 +32,7 @@ import numpy as np
 from pink.barriers import Barrier
 
 from kbtool.planning.collision import CollisionChecker
+from kbtool.planning.pair_bounds import MeasuredPairs
 from kbtool.planning.robot_model import RobotModel
 
 #: Pairs whose bounding boxes are farther apart than this are not watched [m].
@@ -93,16 +100,20 @@ class CollisionBarrier(Barrier):
         ]
         self._exempt = [np.asarray(sorted(e), dtype=int) for e in checker.exempt]
         self._cache: tuple[np.ndarray, np.ndarray, np.ndarray] | None = None
+        self.seen = MeasuredPairs(
+            len(self._pairs) + len(self._obstacles) * len(self._shapes),
+            np.linalg.norm(self._box_h, axis=1),
+        )
         self.watched = 0  #: pairs whose exact distance the last evaluation computed
         super().__init__(dim=MAX_PAIRS, gain=gain)
 
-    def _world_boxes(self) -> tuple[np.ndarray, np.ndarray]:
-        gdata, n = self._gdata, len(self._box_c)
-        R = np.array([gdata.oMg[i].rotation for i in range(n)])
-        t = np.array([gdata.oMg[i].translation for i in range(n)])
-        centres = np.einsum("nij,nj->ni", R, self._box_c) + t
+    def _world_boxes(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """The shapes' world boxes: (G, 3) centres, (G, 3) half extents, (G, 3, 3) rotations."""
+        H = np.array([M.homogeneous for M in self._gdata.oMg])  # (G, 4, 4), one pass
+        R = H[:, :3, :3]
+        centres = np.einsum("nij,nj->ni", R, self._box_c) + H[:, :3, 3]
         halves = np.einsum("nij,nj->ni", np.abs(R), self._box_h)
-        return centres, halves
+        return centres, halves, R
 
     def closest_pairs(
         self, q: np.ndarray, limit: int | None = None, q_full: np.ndarray | None = None
@@ -127,28 +138,32 @@ class CollisionBarrier(Barrier):
         qf = rm.full_configuration(q) if q_full is None else q_full
         pin.forwardKinematics(rm.full, self._fdata, qf)
         pin.updateGeometryPlacements(rm.full, self._fdata, geom, gdata)
-        c, h = self._world_boxes()
+        c, h, R = self._world_boxes()
+        oMg = gdata.oMg
         request = coal.DistanceRequest()
         found: list[tuple[float, int, int | None, object, object]] = []
         tfs: dict[int, object] = {}
 
         def tf(i: int) -> object:
             if i not in tfs:
-                M = gdata.oMg[i]
+                M = oMg[i]
                 tfs[i] = coal.Transform3s(M.rotation, M.translation)
             return tfs[i]
 
-        # candidates (gap, shape a, shape b, or -1 - obstacle index), nearest boxes first
+        # candidates (gap, shape a, shape b, or -1 - obstacle index), nearest first
         gaps: list[np.ndarray] = []
         firsts: list[np.ndarray] = []
         seconds: list[np.ndarray] = []
-        if len(self._pairs):
+        ids: list[np.ndarray] = []  # each candidate's slot in self.seen
+        n_pairs, n_shapes = len(self._pairs), len(self._shapes)
+        if n_pairs:
             a, b = self._pairs[:, 0], self._pairs[:, 1]
             g = box_gaps(c[a], h[a], c[b], h[b])
-            close = g < WATCH_DISTANCE
+            close = np.flatnonzero(g < WATCH_DISTANCE)
             gaps.append(g[close])
             firsts.append(a[close])
             seconds.append(b[close])
+            ids.append(close)
         for k, (_, oc, oh) in enumerate(self._obstacles):
             g = box_gaps(c, h, oc[None], oh[None])
             near = np.flatnonzero(g < WATCH_DISTANCE)
@@ -157,9 +172,13 @@ class CollisionBarrier(Barrier):
             gaps.append(g[near])
             firsts.append(near)
             seconds.append(np.full(len(near), -1 - k))
+            ids.append(n_pairs + k * n_shapes + near)
         gap = np.concatenate(gaps) if gaps else np.zeros(0)
         first = np.concatenate(firsts) if firsts else np.zeros(0, dtype=int)
         second = np.concatenate(seconds) if seconds else np.zeros(0, dtype=int)
+        slot = np.concatenate(ids) if ids else np.zeros(0, dtype=int)
+        if limit is not None:  # tighter lower bounds: a pair moves little between calls
+            gap = np.maximum(gap, self.seen.bounds(slot, first, second, c, R))
         best: list[float] = []  # the measured distances, sorted
         identity = coal.Transform3s()
         for j in np.argsort(gap, kind="stable"):
@@ -173,6 +192,7 @@ class CollisionBarrier(Barrier):
             else:
                 bvh = self._obstacles[-1 - ib][0]
                 d = coal.distance(self._shapes[ia], tf(ia), bvh, identity, request, res)
+            self.seen.record(int(slot[j]), float(d), ia, ib, c, R)
             found.append(
                 (d, ia, ib if ib >= 0 else None, res.getNearestPoint1(), res.getNearestPoint2())
             )
