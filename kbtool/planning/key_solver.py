@@ -95,7 +95,9 @@ class KeySolver:
         (Talos's cup wash turned ``arm_right_3`` by 4.5 rad between two key
         postures 4 cm apart), which no trajectory joins without a jump of the
         arm and the object in it, so the hold tries its next grasp angle
-        instead.  The first error stands when every retry fails too.
+        instead.  A retry that would repeat an attempt already made (same start,
+        same barrier) is skipped: the solve is deterministic.  The first error
+        stands when every retry fails too.
 
         Args:
             target: what the posture must reach.
@@ -119,7 +121,11 @@ class KeySolver:
             carrying = target.T_obj is not None and not target.resting
             if e.reason == "joint limit" and not carrying:  # stuck on the way from the last
                 retries += [(stance.q, False), (stance.q, True)]
+            tried = [(q0, False)]
             for start, avoid in retries:
+                if any(a == avoid and np.array_equal(s, start) for s, a in tried):
+                    continue  # the same solve again (the stance's posture was the start)
+                tried.append((start, avoid))
                 try:
                     return self._attempt(target, start, stance, avoid, object_clearance)
                 except PlanningError:
