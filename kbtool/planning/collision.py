@@ -16,6 +16,7 @@ from __future__ import annotations
 import re
 from collections.abc import Mapping
 from dataclasses import dataclass
+from itertools import product
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
@@ -262,7 +263,8 @@ class CollisionChecker:
         Returns:
             The clearance less the object's perception margin; ``robot_part`` is
             the object's name, and the distance is -1 when the object's centre
-            is inside an obstacle.
+            is inside an obstacle (the first such obstacle).  Obstacles are
+            measured nearest bounding boxes first, as in :meth:`clearance`.
         """
         coal = self._coal
         if name not in self._carried:
@@ -270,12 +272,28 @@ class CollisionChecker:
         bvh = self._carried[name]
         pose = coal.Transform3s(T_world_obj[:3, :3], T_world_obj[:3, 3])
         centre = T_world_obj[:3, :3] @ mesh.centroid + T_world_obj[:3, 3]
-        best = Clearance(np.inf, name, "")
-        for obstacle, o_bvh, o_mesh in self.obstacles:
+        corners = np.array(list(product(*np.asarray(mesh.bounds).T)))  # (8, 3), object frame
+        corners = corners @ T_world_obj[:3, :3].T + T_world_obj[:3, 3]
+        lo_obj, hi_obj = corners.min(axis=0), corners.max(axis=0)
+        gaps = []
+        for k, (obstacle, _, o_mesh) in enumerate(self.obstacles):
             if obstacle == name:  # not against itself where it stood
                 continue
-            if o_mesh.is_watertight and o_mesh.contains(centre[None])[0]:
+            lo, hi = o_mesh.bounds
+            if (
+                o_mesh.is_watertight
+                and np.all((centre >= lo) & (centre <= hi))  # outside its box: not inside
+                and o_mesh.contains(centre[None])[0]
+            ):
                 return Clearance(-1.0, name, obstacle)
+            gaps.append(
+                (float(np.linalg.norm(np.maximum(np.maximum(lo - hi_obj, lo_obj - hi), 0))), k)
+            )
+        best = Clearance(np.inf, name, "")
+        for gap, k in sorted(gaps):
+            if 0 < best.distance <= gap:  # boxes that touch are always measured
+                break
+            obstacle, o_bvh, _ = self.obstacles[k]
             res = coal.DistanceResult()
             d = coal.distance(bvh, pose, o_bvh, coal.Transform3s(), coal.DistanceRequest(), res)
             if d < best.distance:
