@@ -39,6 +39,7 @@ nav:
       - Simulate a plan: howto/simulate.md
       - "Planning with physics: hands, contacts, obstacles": howto/planning-physics.md
       - "Planning with physics: retiming, ZMP, joined steps": howto/planning-dynamics.md
+      - "Planning speed: where the time goes": howto/planning-speed.md
       - "Robots: add a humanoid": howto/add-humanoid.md
       - "Robots: hands and the grasp frame": howto/hands.md
       - Scale out on Dask: howto/dask.md
