@@ -147,7 +147,14 @@ def main(argv: list[str] | None = None) -> int:
         return r
 
     key_solver_mod.solve, planner_mod.dense_trajectory = timed, timed_dense
-    plan(kb, rm, "tea_bottle", "pour", target="cup")  # warm-up
+    from kbtool.planning.feasibility import PlanningError
+
+    try:
+        plan(kb, rm, "tea_bottle", "pour", target="cup")  # warm-up
+    except PlanningError as e:  # nothing to time: say why, as the JSON the figures go in
+        failed = {"benchmark": "planning_speed", "robot": rm.robot.profile.name, "error": str(e)}
+        print(json.dumps({**failed, "pass": False}, indent=2))
+        return 1
     solve_times.clear()
     dense_times.clear()
     plan_times, plan_cpu = [], []
