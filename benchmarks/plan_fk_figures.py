@@ -43,6 +43,7 @@ def main(argv: list[str] | None = None) -> int:
     from kbtool.knowledge.robot_loading import load_robot
     from kbtool.planning.feasibility import PlanningError
     from kbtool.planning.plan_output import plan_json, write_plan
+    from kbtool.planning.plan_request import PlanRequest
     from kbtool.planning.planner import plan
     from kbtool.planning.robot_model import load_robot_model
     from tests.fk_checks import hold_drift, pour_geometry, read_trajectory_csv, sole_drift
@@ -56,7 +57,7 @@ def main(argv: list[str] | None = None) -> int:
     rows = []
     for instance, motion, kw in PLANS:
         try:
-            p = plan(kb, rm, instance, motion, **kw)
+            p = plan(kb, rm, PlanRequest(instance=instance, motion=motion, **kw))
         except PlanningError as e:
             rows.append({"plan": f"{instance} {motion} {kw}", "error": f"{e.keyframe}: {e.reason}"})
             continue

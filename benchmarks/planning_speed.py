@@ -125,6 +125,7 @@ def main(argv: list[str] | None = None) -> int:
     from kbtool.knowledge.knowledge_base import load_knowledge
     from kbtool.knowledge.robot_loading import load_robot
     from kbtool.planning.plan_output import interpolate
+    from kbtool.planning.plan_request import PlanRequest
     from kbtool.planning.planner import plan
     from kbtool.planning.robot_model import grasp_frame, load_robot_model
 
@@ -147,13 +148,13 @@ def main(argv: list[str] | None = None) -> int:
         return r
 
     key_solver_mod.solve, planner_mod.dense_trajectory = timed, timed_dense
-    plan(kb, rm, "tea_bottle", "pour", target="cup")  # warm-up
+    plan(kb, rm, PlanRequest(instance="tea_bottle", motion="pour", target="cup"))  # warm-up
     solve_times.clear()
     dense_times.clear()
     plan_times, plan_cpu = [], []
     for _ in range(args.repeat):
         t0, c0 = time.perf_counter(), time.process_time()
-        p = plan(kb, rm, "tea_bottle", "pour", target="cup")
+        p = plan(kb, rm, PlanRequest(instance="tea_bottle", motion="pour", target="cup"))
         plan_times.append(time.perf_counter() - t0)
         plan_cpu.append(time.process_time() - c0)
     key_solver_mod.solve, planner_mod.dense_trajectory = real_solve, real_dense

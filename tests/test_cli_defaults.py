@@ -27,6 +27,8 @@ def _cli_defaults(command) -> dict[str, object]:
 
 
 def _defaults(cls) -> dict[str, object]:
+    if hasattr(cls, "model_fields"):  # a pydantic model
+        return {n: f.default for n, f in cls.model_fields.items() if not f.is_required()}
     out = {}
     for f in dataclasses.fields(cls):
         if f.default is not dataclasses.MISSING:
@@ -87,7 +89,7 @@ def test_recognize_and_evaluate_and_learn_defaults():
         (lambda: RecognitionOptions(init="prio"), "init"),  # type: ignore[arg-type]
         (lambda: RenderOptions(layout="holo"), "layout"),  # type: ignore[arg-type]
         (lambda: RenderOptions(image_format="gif"), "image_format"),  # type: ignore[arg-type]
-        (lambda: PlanRequest("cup", "wash", hand="middle"), "hand"),  # type: ignore[arg-type]
+        (lambda: PlanRequest(instance="cup", motion="wash", hand="middle"), "hand"),  # type: ignore[arg-type]
     ],
 )
 def test_a_typo_in_a_choice_is_a_usage_error(make, key):

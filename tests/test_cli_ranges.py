@@ -156,7 +156,7 @@ def test_seed_is_checked_whole_in_the_library_too():
         lambda s: RecognitionOptions(seed=s),
         lambda s: RenderOptions(seed=s),
         lambda s: ScanRequest("s.ply", "m.ply", seed=s),
-        lambda s: PlanRequest("cup", "pour", seed=s),
+        lambda s: PlanRequest(instance="cup", motion="pour", seed=s),
     ):
         make(2**32 - 1)
         for bad in (-1, 2**32):

@@ -8,6 +8,7 @@ from kbtool.knowledge.robot_loading import load_robot
 from kbtool.planning.barriers.collision_barrier import MIN_DISTANCE
 from kbtool.planning.collision import SELF_SKIP_HOPS, CollisionChecker, _hops
 from kbtool.planning.ik import IkSettings
+from kbtool.planning.plan_request import PlanRequest
 from kbtool.planning.robot_model import load_robot_model
 
 from .conftest import ROBOTS, erd_available
@@ -98,14 +99,13 @@ def test_tipping_the_cup_towards_the_chest(kitchen_copy, humanoid):
         plan(
             load_knowledge(kitchen_copy),
             rm,
-            "cup",
-            "wash",
+            PlanRequest(instance="cup", motion="wash"),
             settings=IkSettings(avoid_collisions=False),
         )
     # without the barrier the trajectory to the pre-grasp already grazes the counter
     assert e.value.reason == "collision"
     # solved again with the collision barrier, the arm finds a way round the chest
-    p = plan(load_knowledge(kitchen_copy), rm, "cup", "wash")
+    p = plan(load_knowledge(kitchen_copy), rm, PlanRequest(instance="cup", motion="wash"))
     tip = next(k for k in p.keys if k.label == "manipulate[3]")
     assert tip.clearance >= MIN_DISTANCE - 1e-3 and max(tip.position_error.values()) < 1e-3
 
@@ -141,7 +141,11 @@ def test_a_motion_that_drags_the_cup_through_the_counter_is_refused(kitchen_copy
         )
     )
     with pytest.raises(PlanningError) as e:
-        plan(load_knowledge(kitchen_copy), load_robot_model(humanoid), "cup", "wash")
+        plan(
+            load_knowledge(kitchen_copy),
+            load_robot_model(humanoid),
+            PlanRequest(instance="cup", motion="wash"),
+        )
     assert e.value.reason == "collision" and e.value.keyframe == "manipulate[1]"
     assert (
         "the carried cup is inside bar_counter" in e.value.problem

@@ -14,6 +14,7 @@ from kbtool.planning.feasibility import (
     check_balance,
 )
 from kbtool.planning.ik import IkSettings
+from kbtool.planning.plan_request import PlanRequest
 from kbtool.planning.planner import plan
 from kbtool.planning.robot_model import load_robot_model
 
@@ -57,7 +58,7 @@ def test_beyond_arm(rm):
 
 def test_stance_that_cannot_keep_the_required_margin_is_off_balance(kitchen_kb, rm):
     with pytest.raises(PlanningError) as e:
-        plan(kitchen_kb, rm, "tea_bottle", "pour", settings=IkSettings(com_margin=0.2))
+        plan(kitchen_kb, rm, PlanRequest(instance="tea_bottle", motion="pour", com_margin=0.2))
     assert e.value.keyframe == "stand" and e.value.reason == "balance"
     assert "20.0 cm required" in e.value.problem
 
@@ -66,7 +67,7 @@ def test_reach_stopped_by_the_com_barrier_is_balance(kitchen_kb, rm):
     """The stance keeps 10.63 cm; reaching forward needs the CoM to move towards the toes
     (with 0.1 mm to spare it cannot)."""
     with pytest.raises(PlanningError) as e:
-        plan(kitchen_kb, rm, "tea_bottle", "pour", settings=IkSettings(com_margin=0.1062))
+        plan(kitchen_kb, rm, PlanRequest(instance="tea_bottle", motion="pour", com_margin=0.1062))
     # (the bottle held 13 cm up, the reach itself keeps the margin; the pour's first
     # key frame, further forward, does not)
     assert e.value.keyframe.startswith(("reach", "manipulate[0]")) and e.value.reason == "balance"

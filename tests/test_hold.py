@@ -7,6 +7,7 @@ import pytest
 
 from kbtool.knowledge.robot_loading import load_robot
 from kbtool.planning.plan_output import plan_json
+from kbtool.planning.plan_request import PlanRequest
 from kbtool.planning.planner import plan
 from kbtool.planning.robot_model import load_robot_model
 
@@ -28,7 +29,7 @@ TALOS_POUR = pytest.mark.xfail(
 
 
 def _check_rigid(kb, rm, instance, motion, kw):
-    p = plan(kb, rm, instance, motion, **kw)
+    p = plan(kb, rm, PlanRequest(instance=instance, motion=motion, **kw))
     assert p.free_axis is not None  # the handle leaves the angle free
     data = plan_json(rm, p, 20.0)
     pos, rot = hold_drift(rm, data)
@@ -75,7 +76,7 @@ def test_hold_drift_sees_a_turning_hand(kitchen_kb, humanoid):
     from kbtool.geometry.transforms import axis_rotation
 
     rm = load_robot_model(humanoid)
-    data = plan_json(rm, plan(kitchen_kb, rm, "cup", "wash"), 20.0)
+    data = plan_json(rm, plan(kitchen_kb, rm, PlanRequest(instance="cup", motion="wash")), 20.0)
     keys = data["keyframes"]
     i0 = next(i for i, k in enumerate(keys) if k["label"] == "grasp")
     i1 = next(i for i, k in enumerate(keys) if k["label"] == "release")

@@ -8,6 +8,7 @@ import pytest
 from kbtool.planning.barriers.collision_barrier import MAX_PAIRS, MIN_DISTANCE, CollisionBarrier
 from kbtool.planning.collision import CollisionChecker
 from kbtool.planning.linearised_barrier import REMEASURE, LinearisedBarrier
+from kbtool.planning.plan_request import PlanRequest
 from kbtool.planning.planner import plan
 from kbtool.planning.robot_model import load_robot_model
 from kbtool.planning.trajectory import reduced_configuration
@@ -19,7 +20,7 @@ def setup(kitchen_kb, humanoid):
 
     rm = load_robot_model(humanoid)
     barrier = CollisionBarrier(rm, CollisionChecker(rm, kitchen_kb, set()))
-    p = plan(kitchen_kb, rm, "tea_bottle", "pour", target="cup")
+    p = plan(kitchen_kb, rm, PlanRequest(instance="tea_bottle", motion="pour", target="cup"))
     near = next(k for k in p.keys if k.label == "reach:pregrasp")  # the hand by the bottle
     q = reduced_configuration(rm, near.q)
     return rm, barrier, pink.Configuration(rm.model, rm.model.createData(), q.copy())

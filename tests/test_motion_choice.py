@@ -5,6 +5,7 @@ from kbtool.errors import LookupKbError
 from kbtool.knowledge.knowledge_base import load_knowledge
 from kbtool.planning.motion_choice import find_motion, handle_of, task_hand
 from kbtool.planning.plan_goal import PlanGoal
+from kbtool.planning.plan_request import PlanRequest
 from kbtool.planning.stance import Stance
 
 
@@ -41,13 +42,11 @@ def test_task_hand_is_the_given_then_the_handles_then_the_objects_side(kb):
     object.__setattr__(st, "q", q)
     T = np.eye(4)
     T[0, 3] = 0.5
-    goal = PlanGoal.__new__(PlanGoal)
-    object.__setattr__(goal, "hand", None)
+    goal = PlanGoal(PlanRequest(instance="tea_bottle", motion="pour"))
     assert task_hand(None, goal, handle, st, T) == "right"
     T[0, 3] = -0.5
     assert task_hand(None, goal, handle, st, T) == "left"
-    object.__setattr__(goal, "hand", "right")
-    assert task_hand(None, goal, handle, st, T) == "right"
+    right = PlanGoal(PlanRequest(instance="tea_bottle", motion="pour", hand="right"))
+    assert task_hand(None, right, handle, st, T) == "right"
     left = handle.model_copy(update={"hand": "left"})
-    object.__setattr__(goal, "hand", None)
     assert task_hand(None, goal, left, st, T) == "left"

@@ -10,6 +10,7 @@ from kbtool.knowledge.robot_loading import load_robot
 from kbtool.planning.feasibility import PlanningError
 from kbtool.planning.motion_targets import resolve_target, target_frame
 from kbtool.planning.plan_output import plan_json
+from kbtool.planning.plan_request import PlanRequest
 from kbtool.planning.planner import find_motion, plan
 from kbtool.planning.robot_model import load_robot_model
 
@@ -41,7 +42,7 @@ def check_pour_into_cup(kb, rm, p, T_bottle0=None, T_cup=None):
 
 def test_kbhumanoid_pours_into_the_cup(kitchen_kb, humanoid):
     rm = load_robot_model(humanoid)
-    p = plan(kitchen_kb, rm, "tea_bottle", "pour", target="cup")
+    p = plan(kitchen_kb, rm, PlanRequest(instance="tea_bottle", motion="pour", target="cup"))
     assert p.target == "cup"
     labels = [k.label for k in p.keys]
     assert labels[4] == "bring:lift" and labels[-4:] == [
@@ -80,7 +81,9 @@ def test_the_target_frame_faces_the_object(kitchen_kb):
 
 def test_pour_into_the_held_cup(kitchen_kb, humanoid):
     rm = load_robot_model(humanoid)
-    p = plan(kitchen_kb, rm, "tea_bottle", "pour", target="cup", hold="cup")
+    p = plan(
+        kitchen_kb, rm, PlanRequest(instance="tea_bottle", motion="pour", target="cup", hold="cup")
+    )
     check_plan_by_fk(rm, p)
     check_pour_into_cup(kitchen_kb, rm, p)
 
@@ -94,18 +97,21 @@ def test_pour_into_the_held_cup(kitchen_kb, humanoid):
 )
 def test_talos_pours_into_the_cup(kitchen_kb):
     rm = load_robot_model(load_robot(ROBOTS / "talos.yaml"))
-    p = plan(kitchen_kb, rm, "tea_bottle", "pour", target="cup")
+    p = plan(kitchen_kb, rm, PlanRequest(instance="tea_bottle", motion="pour", target="cup"))
     check_plan_by_fk(rm, p)
     check_pour_into_cup(kitchen_kb, rm, p)
 
 
 def test_close_grasps_the_lever_where_open_left_it(kitchen_kb, humanoid):
     rm = load_robot_model(humanoid)
-    opened = plan(kitchen_kb, rm, "water_outlet", "open")
+    opened = plan(kitchen_kb, rm, PlanRequest(instance="water_outlet", motion="open"))
     assert opened.object_joints == {"lever_joint": pytest.approx(0.5)}
     lever_open = next(k for k in opened.keys if k.label == "manipulate[2]").targets["right"]
     closed = plan(
-        kitchen_kb, rm, "water_outlet", "close", articulation={"water_outlet": opened.object_joints}
+        kitchen_kb,
+        rm,
+        PlanRequest(instance="water_outlet", motion="close"),
+        articulation={"water_outlet": opened.object_joints},
     )
     assert closed.object_joints == {"lever_joint": pytest.approx(0.0)}
     at_grasp = next(k for k in closed.keys if k.label == "grasp").targets["right"]
@@ -164,6 +170,6 @@ def test_a_motion_past_the_joint_limit_is_refused_and_flagged_by_validate(kitche
     kb = knowledge_from_models(kb.environment, objects, root=KITCHEN, path=kb.path)
     assert find_motion(kb.instance("water_outlet"), "close").keyframes[1].joints["lever_joint"] < 0
     with pytest.raises(PlanningError) as e:
-        plan(kb, load_robot_model(humanoid), "water_outlet", "close")
+        plan(kb, load_robot_model(humanoid), PlanRequest(instance="water_outlet", motion="close"))
     assert e.value.reason == "joint limit" and e.value.keyframe == "manipulate[1]"
     assert "outside its limits [0.0, 0.7]" in e.value.problem

@@ -13,9 +13,10 @@ import json
 import numpy as np
 import pytest
 
+from kbtool.knowledge.schema.scenario import Placement
 from kbtool.planning.plan_output import write_plan
+from kbtool.planning.plan_request import PlanRequest
 from kbtool.planning.robot_model import load_robot_model
-from kbtool.planning.transport import Destination
 
 from .conftest import KITCHEN, ROBOTS, SAMPLE, erd_available
 from .physical_checks import RobotShapes, check_plan_contacts
@@ -53,9 +54,8 @@ def test_kbhumanoid_plans_touch_nothing(kitchen_kb, humanoid, tmp_path, instance
 
     rm = load_robot_model(humanoid)
     if "place" in kw:
-        top, _ = kitchen_kb.support(kw["place"])
-        kw = {"place": Destination(T_world_object=top @ _xy(-0.1, -0.25))}
-    p = plan(kitchen_kb, rm, instance, motion, **kw)
+        kw = {"place": Placement(surface=kw["place"], xy=[-0.1, -0.25])}
+    p = plan(kitchen_kb, rm, PlanRequest(instance=instance, motion=motion, **kw))
     _assert_clean(_checked(RobotShapes(humanoid), kitchen_kb, p, tmp_path))
 
 
@@ -70,7 +70,7 @@ def test_the_checker_sees_a_hand_in_the_cup(kitchen_kb, humanoid, tmp_path):
     from kbtool.planning.planner import plan
 
     rm = load_robot_model(humanoid)
-    p = plan(kitchen_kb, rm, "cup", "wash")
+    p = plan(kitchen_kb, rm, PlanRequest(instance="cup", motion="wash"))
     write_plan(rm, p, tmp_path, 20.0)
     T = kitchen_kb.instance("cup").T_world_object @ _xy(0.0, 0.02)
     report, _ = check_plan_contacts(
@@ -115,5 +115,5 @@ def test_talos_wash_touches_nothing(kitchen_kb, tmp_path):
     from kbtool.planning.planner import plan
 
     robot = load_robot(ROBOTS / "talos.yaml")
-    p = plan(kitchen_kb, load_robot_model(robot), "cup", "wash")
+    p = plan(kitchen_kb, load_robot_model(robot), PlanRequest(instance="cup", motion="wash"))
     _assert_clean(_checked(RobotShapes(robot), kitchen_kb, p, tmp_path))

@@ -9,9 +9,10 @@ import pytest
 from kbtool.knowledge.schema.scenario import Placement
 from kbtool.planning.plan_builder import walk_legs
 from kbtool.planning.plan_output import write_plan
+from kbtool.planning.plan_request import PlanRequest
 from kbtool.planning.planner import plan
 from kbtool.planning.robot_model import load_robot_model
-from kbtool.planning.transport import backed_off, destination
+from kbtool.planning.transport import backed_off
 
 from .walk_checks import check_walks_by_fk
 
@@ -36,13 +37,10 @@ def test_carrying_the_cup_to_the_sink_walks_in_footsteps(kitchen_kb, humanoid, t
     """The paper demo's carry_cup_to_sink: footsteps alternate within the profile's limits,
     and trajectory.csv keeps each support sole within 1 mm and the CoM over the support."""
     rm = load_robot_model(humanoid)
-    dest = destination(
-        kitchen_kb,
-        Placement(
-            surface="kitchen_counter/top", xy=[-0.10, 0.30], spot="kitchen_counter/sink_front"
-        ),
+    dest = Placement(
+        surface="kitchen_counter/top", xy=[-0.10, 0.30], spot="kitchen_counter/sink_front"
     )
-    p = plan(kitchen_kb, rm, "cup", None, place=dest)
+    p = plan(kitchen_kb, rm, PlanRequest(instance="cup", place=dest))
     assert p.end_spot == "kitchen_counter/sink_front"
     write_plan(rm, p, tmp_path, 20.0)
     data = json.loads((tmp_path / "plan.json").read_text())

@@ -84,7 +84,11 @@ def test_viewer_and_plan_json_draw_the_poses_the_plan_used(kitchen_kb, humanoid,
     T = _moved(kitchen_kb, "tea_bottle", 0.078)  # as recognition would move it
     kb = kitchen_kb.with_pose("tea_bottle", T)
     done = plan(
-        kb, load_robot_model(humanoid), PlanRequest("cup", "wash"), out=tmp_path, pictures=False
+        kb,
+        load_robot_model(humanoid),
+        PlanRequest(instance="cup", motion="wash"),
+        out=tmp_path,
+        pictures=False,
     )
     data = json.loads((tmp_path / "plan.json").read_text())
     np.testing.assert_allclose(data["world"]["instances"]["tea_bottle"]["T_world_object"], T)

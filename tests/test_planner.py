@@ -7,6 +7,7 @@ import pytest
 
 from kbtool.knowledge.robot_loading import load_robot
 from kbtool.planning.plan_output import interpolate, plan_json, write_plan
+from kbtool.planning.plan_request import PlanRequest
 from kbtool.planning.planner import PlanningError, plan
 from kbtool.planning.robot_model import load_robot_model
 
@@ -22,7 +23,7 @@ TALOS_POUR = pytest.mark.xfail(
 
 def test_pour_with_kbhumanoid(kitchen_kb, humanoid, tmp_path):
     rm = load_robot_model(humanoid)
-    p = plan(kitchen_kb, rm, "tea_bottle", "pour")
+    p = plan(kitchen_kb, rm, PlanRequest(instance="tea_bottle", motion="pour"))
     assert p.hand == "left" and p.spot == "bar_counter/front"
     assert [k.label for k in p.keys][:4] == ["stand", "reach:pregrasp", "reach:grasp", "grasp"]
     assert len([k for k in p.keys if k.label.startswith("manipulate")]) == 5
@@ -41,7 +42,7 @@ def test_pour_with_kbhumanoid(kitchen_kb, humanoid, tmp_path):
 @TALOS_POUR
 def test_pour_with_talos(kitchen_kb):
     rm = load_robot_model(load_robot(ROBOTS / "talos.yaml"))
-    p = plan(kitchen_kb, rm, "tea_bottle", "pour")
+    p = plan(kitchen_kb, rm, PlanRequest(instance="tea_bottle", motion="pour"))
     check_plan_by_fk(rm, p)
     # Talos' arm joints are slower than the motion's nominal times: the plan is slowed
     assert plan_json(rm, p, 20.0)["trajectory"]["max_velocity_ratio"] <= 0.9 + 1e-9
@@ -61,7 +62,11 @@ def test_target_2m_away_is_out_of_reach(kitchen_copy, humanoid):
     )
     kb = load_knowledge(kitchen_copy)
     with pytest.raises(PlanningError) as e:
-        plan(kb, load_robot_model(humanoid), "tea_bottle", "pour", spot="far")
+        plan(
+            kb,
+            load_robot_model(humanoid),
+            PlanRequest(instance="tea_bottle", motion="pour", spot="far"),
+        )
     err = e.value
     assert err.keyframe == "reach:pregrasp" and err.reason == "out of reach"
     assert err.residual > 0.5 and "cm" in err.problem  # the bottle is 2.1 m from the spot
@@ -73,7 +78,7 @@ def test_a_target_beyond_the_leaning_body_is_out_of_reach(kitchen_kb, humanoid):
     is reach (move closer), not balance."""
     rm = load_robot_model(humanoid)
     with pytest.raises(PlanningError) as e:
-        plan(kitchen_kb, rm, "tea_bottle", "pour", spot="home")
+        plan(kitchen_kb, rm, PlanRequest(instance="tea_bottle", motion="pour", spot="home"))
     err = e.value
     assert err.keyframe == "reach:pregrasp" and err.reason == "out of reach"
     assert err.residual > 0.05 and "cm" in err.problem and "closer" in err.hint
@@ -83,7 +88,11 @@ def test_unknown_motion(kitchen_kb, humanoid):
     from kbtool.errors import LookupKbError
 
     with pytest.raises(LookupKbError, match="no motion 'juggle'"):
-        plan(kitchen_kb, load_robot_model(humanoid), "tea_bottle", "juggle")
+        plan(
+            kitchen_kb,
+            load_robot_model(humanoid),
+            PlanRequest(instance="tea_bottle", motion="juggle"),
+        )
 
 
 def test_motion_through_the_counter_collides(kitchen_copy, humanoid):
@@ -100,19 +109,21 @@ def test_motion_through_the_counter_collides(kitchen_copy, humanoid):
     )
     kb = load_knowledge(kitchen_copy)
     with pytest.raises(PlanningError) as e:
-        plan(kb, load_robot_model(humanoid), "cup", "plunge")
+        plan(kb, load_robot_model(humanoid), PlanRequest(instance="cup", motion="plunge"))
     assert e.value.reason == "collision" and e.value.keyframe == "manipulate[1]"
     assert "bar_counter" in e.value.problem
 
 
 def test_every_key_posture_is_clear(kitchen_kb, humanoid):
-    p = plan(kitchen_kb, load_robot_model(humanoid), "tea_bottle", "pour")
+    p = plan(
+        kitchen_kb, load_robot_model(humanoid), PlanRequest(instance="tea_bottle", motion="pour")
+    )
     assert all(k.clearance > 0 for k in p.keys)
 
 
 def test_pour_holding_the_cup_with_the_other_hand(kitchen_kb, humanoid):
     rm = load_robot_model(humanoid)
-    p = plan(kitchen_kb, rm, "tea_bottle", "pour", hold="cup")
+    p = plan(kitchen_kb, rm, PlanRequest(instance="tea_bottle", motion="pour", hold="cup"))
     labels = [k.label for k in p.keys]
     assert labels[1:4] == ["hold:pregrasp", "hold:grasp", "hold:close"]
     both = [k for k in p.keys if set(k.position_error) == {"left", "right"}]
@@ -154,7 +165,7 @@ def test_the_first_handle_that_plans_is_taken(kitchen_copy, humanoid):
     # the body handle, 30 cm under the cup, has nothing between the fingers: the
     # grasp is refused for it, then the rim is tried (kbhumanoid cannot reach over it)
     with pytest.raises(PlanningError) as e:
-        plan(load_knowledge(kitchen_copy), rm, "cup", "wash")
+        plan(load_knowledge(kitchen_copy), rm, PlanRequest(instance="cup", motion="wash"))
     assert e.value.reason == "grasp" and "cannot grasp cup 'body'" in e.value.problem
     assert "The other handles fail too ('rim': " in e.value.hint
     # a motion that names its handles is held to them; every failure is reported
@@ -162,14 +173,14 @@ def test_the_first_handle_that_plans_is_taken(kitchen_copy, humanoid):
         cup.read_text().replace("    - name: wash\n", "    - name: wash\n      handles: [body]\n")
     )
     with pytest.raises(PlanningError) as e:
-        plan(load_knowledge(kitchen_copy), rm, "cup", "wash")
+        plan(load_knowledge(kitchen_copy), rm, PlanRequest(instance="cup", motion="wash"))
     assert "other handles" not in (e.value.hint or "")
     rimless = cup.read_text().replace(
         "pose: {xyz: [0.0, 0.0, 0.10], rpy:", "pose: {xyz: [0.0, 0.0, -0.25], rpy:"
     )
     cup.write_text(rimless.replace("      handles: [body]\n", ""))
     with pytest.raises(PlanningError) as e:
-        plan(load_knowledge(kitchen_copy), rm, "cup", "wash")
+        plan(load_knowledge(kitchen_copy), rm, PlanRequest(instance="cup", motion="wash"))
     assert "The other handles fail too ('rim': " in e.value.hint
 
 
@@ -178,7 +189,7 @@ def test_the_first_handle_that_plans_is_taken(kitchen_copy, humanoid):
 @TALOS_POUR
 def test_talos_holds_the_cup_by_its_rim_while_pouring(kitchen_kb):
     rm = load_robot_model(load_robot(ROBOTS / "talos.yaml"))
-    p = plan(kitchen_kb, rm, "tea_bottle", "pour", hold="cup")
+    p = plan(kitchen_kb, rm, PlanRequest(instance="tea_bottle", motion="pour", hold="cup"))
     check_plan_by_fk(rm, p)
     for k in p.keys[4:]:  # both hands on their targets once the cup is held
         assert max(k.position_error.values()) < 1e-3, k.label
@@ -197,7 +208,11 @@ def test_a_stance_against_the_counter_is_refused(humanoid):
     spots = [*kb.environment.spots, Spot(name="pressed", xy=[0.72, 0.8], yaw=0.0)]
     kb = dataclasses.replace(kb, environment=kb.environment.model_copy(update={"spots": spots}))
     with pytest.raises(PlanningError) as e:
-        plan(kb, load_robot_model(humanoid), "tea_bottle", "pour", spot="pressed")
+        plan(
+            kb,
+            load_robot_model(humanoid),
+            PlanRequest(instance="tea_bottle", motion="pour", spot="pressed"),
+        )
     assert e.value.keyframe == "stand" and e.value.reason == "collision"
     assert "reference posture at 'pressed' touches" in e.value.problem
     assert "bar_counter" in e.value.problem

@@ -87,7 +87,7 @@ def test_paths_may_be_str_everywhere():
     assert len(kbtool.open_image_set(str(SAMPLE))) > 0
     assert kbtool.read_scenario(kitchen + "/scenarios/paper_demo.yaml").steps
     assert kbtool.load_robot(str(REPO / "robots" / "kbhumanoid.yaml")).profile.name
-    assert kbtool.PlanRequest("cup", "wash", images=str(SAMPLE)).images == SAMPLE
+    assert kbtool.PlanRequest(instance="cup", motion="wash", images=str(SAMPLE)).images == SAMPLE
 
 
 def test_the_frames_howto_runs_as_written(monkeypatch, capsys):

@@ -13,6 +13,7 @@ from kbtool.io.yaml_source import read_yaml
 from kbtool.knowledge.knowledge_base import load_knowledge  # noqa: F401  (import check)
 from kbtool.knowledge.schema import RobotProfile
 from kbtool.knowledge.validate import validate
+from kbtool.planning.plan_request import PlanRequest
 
 from .conftest import ROBOTS, erd_available
 
@@ -198,7 +199,11 @@ def test_the_other_humanoids_pour_into_the_cup_and_wash_it_from_their_profiles_o
     from .fk_checks import check_plan_by_fk, read_trajectory_csv, sole_drift
 
     rm = load_robot_model(load_robot(ROBOTS / profile))
-    p = plan(kitchen_kb, rm, instance, motion, target="cup" if motion == "pour" else None)
+    p = plan(
+        kitchen_kb,
+        rm,
+        PlanRequest(instance=instance, motion=motion, target="cup" if motion == "pour" else None),
+    )
     check_plan_by_fk(rm, p)
     if motion == "pour":  # into the cup: its mouth over the cup's opening, by FK
         from .test_motion_targets import check_pour_into_cup

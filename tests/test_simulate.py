@@ -39,8 +39,14 @@ def plans(tmp_path_factory) -> dict[str, Path]:
     rm = load_robot_model(load_robot(ROBOT))
     root = tmp_path_factory.mktemp("plans")
     place = Placement(surface="bar_counter/top", xy=[-0.15, -0.05])
-    plan(kb, rm, PlanRequest("cup", None, place=place), out=root / "place", pictures=False)
-    plan(kb, rm, PlanRequest("tea_bottle", "pour", hold="cup"), out=root / "pour", pictures=False)
+    plan(kb, rm, PlanRequest(instance="cup", place=place), out=root / "place", pictures=False)
+    plan(
+        kb,
+        rm,
+        PlanRequest(instance="tea_bottle", motion="pour", hold="cup"),
+        out=root / "pour",
+        pictures=False,
+    )
     return {"place": root / "place", "pour": root / "pour"}
 
 

@@ -39,9 +39,15 @@ def test_moving_the_cup_10_cm_in_the_images_moves_the_pour(humanoid, tmp_path):
         tmp_path / "shifted",
     ).out
     rm = load_robot_model(humanoid)
-    here = plan(load_knowledge(KITCHEN), rm, PlanRequest("tea_bottle", "pour", images=SAMPLE))
+    here = plan(
+        load_knowledge(KITCHEN),
+        rm,
+        PlanRequest(instance="tea_bottle", motion="pour", images=SAMPLE),
+    )
     there = plan(
-        load_knowledge(KITCHEN), rm, PlanRequest("tea_bottle", "pour", images=out, target="cup")
+        load_knowledge(KITCHEN),
+        rm,
+        PlanRequest(instance="tea_bottle", motion="pour", images=out, target="cup"),
     )
     assert set(here.seen) == set(there.seen) == {"tea_bottle", "cup"}  # the default target too
     seen = there.seen["cup"].T_world_object[:3, 3]
@@ -66,6 +72,6 @@ def test_an_unseen_target_refuses_the_pour(kitchen_kb, humanoid, tmp_path):
         plan(
             load_knowledge(KITCHEN),
             load_robot_model(humanoid),
-            PlanRequest("tea_bottle", "pour", images=out, target="cup"),
+            PlanRequest(instance="tea_bottle", motion="pour", images=out, target="cup"),
         )
     assert e.value.instance == "cup" and "was not recognised confidently" in e.value.problem

@@ -6,6 +6,7 @@ import numpy as np
 import pytest
 
 from kbtool.planning.plan_output import interpolate, velocity_ratio
+from kbtool.planning.plan_request import PlanRequest
 from kbtool.planning.planner import RETIME_SPEED, plan
 from kbtool.planning.robot_model import load_robot_model
 from kbtool.planning.timing import retimed, retimed_reference, segment_durations
@@ -51,6 +52,6 @@ def test_a_too_fast_segment_is_stretched_to_the_limit(rm):
 
 
 def test_planned_trajectory_stays_within_velocity_limits(kitchen_kb, rm):
-    p = plan(kitchen_kb, rm, "tea_bottle", "pour")
+    p = plan(kitchen_kb, rm, PlanRequest(instance="tea_bottle", motion="pour"))
     assert velocity_ratio(rm, *interpolate(rm, p, 50.0)) <= RETIME_SPEED + 1e-9
     assert all(a.t < b.t for a, b in zip(p.keys, p.keys[1:], strict=False))

@@ -9,6 +9,7 @@ import pytest
 
 from kbtool.knowledge.robot_loading import load_robot
 from kbtool.planning.plan_output import interpolate, write_plan
+from kbtool.planning.plan_request import PlanRequest
 from kbtool.planning.planner import plan
 from kbtool.planning.robot_model import load_robot_model
 from kbtool.planning.trajectory import interpolate_pose, reduced_configuration
@@ -65,14 +66,14 @@ def test_soles_hold_at_every_sample_kbhumanoid(
     kitchen_kb, humanoid, tmp_path, instance, motion, kw
 ):
     rm = load_robot_model(humanoid)
-    p = plan(kitchen_kb, rm, instance, motion, **kw)
+    p = plan(kitchen_kb, rm, PlanRequest(instance=instance, motion=motion, **kw))
     _check_soles(rm, p, tmp_path)
 
 
 def test_joint_interpolation_would_slide_the_feet(kitchen_kb, humanoid, tmp_path):
     """The reference the dense trajectory replaces: joints interpolated, soles not held."""
     rm = load_robot_model(humanoid)
-    p = plan(kitchen_kb, rm, "tea_bottle", "pour")
+    p = plan(kitchen_kb, rm, PlanRequest(instance="tea_bottle", motion="pour"))
     dense = _check_soles(rm, p, tmp_path)
     times, qs = interpolate(rm, p, 20.0)
     loose, _ = sole_drift(rm, times, qs, [k.t for k in p.keys])
@@ -88,7 +89,7 @@ def test_joint_interpolation_would_slide_the_feet(kitchen_kb, humanoid, tmp_path
 )
 def test_soles_hold_at_every_sample_talos(kitchen_kb, tmp_path, instance, motion, kw):
     rm = load_robot_model(load_robot(ROBOTS / "talos.yaml"))
-    p = plan(kitchen_kb, rm, instance, motion, **kw)
+    p = plan(kitchen_kb, rm, PlanRequest(instance=instance, motion=motion, **kw))
     _check_soles(rm, p, tmp_path)
 
 

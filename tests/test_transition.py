@@ -5,6 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
+from kbtool.planning.plan_request import PlanRequest
 from kbtool.planning.planner import plan
 from kbtool.planning.robot_model import load_robot_model
 from kbtool.planning.transition import plan_transition
@@ -16,8 +17,8 @@ from .dynamics_checks import RobotDynamics, assert_executable, check_dynamics
 def test_a_transition_walks_between_spots_and_is_feasible(kitchen_kb, humanoid):
     """From the pour's retreat at the bar counter to the lever's stand at the sink."""
     rm = load_robot_model(humanoid)
-    pour = plan(kitchen_kb, rm, "tea_bottle", "pour", target="cup")
-    lever = plan(kitchen_kb, rm, "water_outlet", "open")
+    pour = plan(kitchen_kb, rm, PlanRequest(instance="tea_bottle", motion="pour", target="cup"))
+    lever = plan(kitchen_kb, rm, PlanRequest(instance="water_outlet", motion="open"))
     assert pour.end_spot != lever.spot
     t = plan_transition(kitchen_kb, rm, (pour, lever))
     tr = t.trajectory
@@ -38,10 +39,13 @@ def test_a_transition_walks_between_spots_and_is_feasible(kitchen_kb, humanoid):
 def test_a_transition_on_the_spot_only_stands(kitchen_kb, humanoid):
     """Opening the lever, then closing it: same spot, no steps, one standing motion."""
     rm = load_robot_model(humanoid)
-    opened = plan(kitchen_kb, rm, "water_outlet", "open")
+    opened = plan(kitchen_kb, rm, PlanRequest(instance="water_outlet", motion="open"))
     kb = kitchen_kb
     closing = plan(
-        kb, rm, "water_outlet", "close", articulation={"water_outlet": opened.object_joints}
+        kb,
+        rm,
+        PlanRequest(instance="water_outlet", motion="close"),
+        articulation={"water_outlet": opened.object_joints},
     )
     t = plan_transition(
         kb, rm, (opened, closing), articulation={"water_outlet": opened.object_joints}

@@ -9,6 +9,7 @@ from kbtool.errors import LookupKbError, UsageError
 from kbtool.knowledge.schema.scenario import Placement
 from kbtool.planning.feasibility import PlanningError
 from kbtool.planning.plan_output import interpolate
+from kbtool.planning.plan_request import PlanRequest
 from kbtool.planning.planner import plan
 from kbtool.planning.robot_model import load_robot_model
 from kbtool.planning.transport import (
@@ -81,7 +82,7 @@ def test_walk_moves_the_whole_posture_rigidly(kitchen_kb, humanoid):
 def test_carry_the_cup_to_the_sink(kitchen_kb, humanoid):
     rm = load_robot_model(humanoid)
     dest = destination(kitchen_kb, TOP)
-    p = plan(kitchen_kb, rm, "cup", None, place=dest)
+    p = plan(kitchen_kb, rm, PlanRequest(instance="cup", place=TOP))
     labels = [k.label for k in p.keys]
     assert labels == [
         "stand",
@@ -132,15 +133,14 @@ def test_bring_then_wash_then_put_back(kitchen_kb, humanoid):
     kb = load_knowledge(kitchen_kb.root)
     rm = load_robot_model(humanoid)
     kb = kb.with_pose("cup", destination(kb, TOP).T_world_object)
-    under = destination(kb, Placement(relative_to="water_flow", pose=Pose(xyz=[0, 0, -0.2])))
+    below = Placement(relative_to="water_flow", pose=Pose(xyz=[0, 0, -0.2]))
+    under = destination(kb, below)
     p = plan(
         kb,
         rm,
-        "cup",
-        "wash",
-        spot="kitchen_counter/sink_front",
-        bring=under,
-        place=destination(kb, TOP),
+        PlanRequest(
+            instance="cup", motion="wash", spot="kitchen_counter/sink_front", bring=below, place=TOP
+        ),
     )
     labels = [k.label for k in p.keys]
     assert labels[4:7] == ["bring:lift", "bring", "manipulate[0]"]
@@ -166,9 +166,9 @@ def test_walk_through_the_counter_is_a_collision(kitchen_copy, humanoid):
         )
     )
     kb = load_knowledge(kitchen_copy)
-    dest = destination(kb, Placement(surface="bar_counter/top", xy=[0.15, 0.0], spot="behind"))
+    dest = Placement(surface="bar_counter/top", xy=[0.15, 0.0], spot="behind")
     with pytest.raises(PlanningError) as e:
-        plan(kb, load_robot_model(humanoid), "cup", None, place=dest)
+        plan(kb, load_robot_model(humanoid), PlanRequest(instance="cup", place=dest))
     assert e.value.reason == "collision" and e.value.keyframe == "place:walk"  # after the turn
     assert "bar_counter" in e.value.problem and "m along the" in e.value.problem
 
@@ -178,13 +178,10 @@ def test_no_walk_while_holding_in_place(kitchen_kb, humanoid):
         plan(
             kitchen_kb,
             load_robot_model(humanoid),
-            "tea_bottle",
-            None,
-            hold="cup",
-            place=destination(kitchen_kb, TOP),
+            PlanRequest(instance="tea_bottle", hold="cup", place=TOP),
         )
     with pytest.raises(UsageError, match="nothing to plan"):
-        plan(kitchen_kb, load_robot_model(humanoid), "cup", None)
+        PlanRequest(instance="cup")
 
 
 @pytest.mark.robots
@@ -200,6 +197,6 @@ def test_talos_carries_the_cup_to_the_sink(kitchen_kb):
     from kbtool.knowledge.robot_loading import load_robot
 
     rm = load_robot_model(load_robot(ROBOTS / "talos.yaml"))
-    p = plan(kitchen_kb, rm, "cup", None, place=destination(kitchen_kb, TOP))
+    p = plan(kitchen_kb, rm, PlanRequest(instance="cup", place=TOP))
     assert p.end_spot == "kitchen_counter/sink_front"
     check_plan_by_fk(rm, p)

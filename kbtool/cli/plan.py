@@ -25,14 +25,14 @@ from kbtool.cli.output import Format, echo_json, handle_errors, shown_path
 from kbtool.cli.progress import loading_knowledge, progress_bar, working
 from kbtool.cli.ranges import bounds
 from kbtool.errors import UsageError
-from kbtool.tasks.plan_request import DEFAULT_COM_MARGIN, DEFAULT_RATE, PlanRequest
+from kbtool.planning.plan_defaults import DEFAULT_COM_MARGIN, DEFAULT_RATE
 
 if TYPE_CHECKING:
     from kbtool.knowledge.knowledge_base import KnowledgeBase
     from kbtool.knowledge.schema.scenario import Placement
+    from kbtool.planning.plan_defaults import Hand
     from kbtool.planning.robot_model import RobotModel
     from kbtool.sensors.frame_selection import FrameSelection
-    from kbtool.tasks.plan_request import Hand
 
 
 @handle_errors
@@ -143,6 +143,7 @@ def plan_command(
         from kbtool.planning.plan_output import plan_json, trajectory_samples, velocity_ratio
         from kbtool.planning.robot_model import load_robot_model
         from kbtool.tasks.plan import plan
+        from kbtool.tasks.plan_request import PlanRequest
 
         rm = load_robot_model(load_robot(given_or_default(robot_path, DEFAULT_ROBOT, "--robot")))
     if scenario is not None:
@@ -154,8 +155,8 @@ def plan_command(
             hint="e.g. kbtool plan tea_bottle pour",
         )
     request = PlanRequest(
-        object_name,
-        motion,
+        instance=object_name,
+        motion=motion,
         spot=spot,
         hand=cast("Hand | None", hand),  # PlanRequest checks it
         hold=hold,

@@ -6,15 +6,19 @@ Pure functions on the knowledge and the stance; the planner
 
 from __future__ import annotations
 
+from typing import TYPE_CHECKING
+
 import numpy as np
 
 from kbtool.geometry.transforms import make_transform, rpy_to_matrix
 from kbtool.knowledge.knowledge_base import InstanceEntry
 from kbtool.knowledge.names import lookup_named
 from kbtool.knowledge.schema.object import Handle, Motion
-from kbtool.planning.plan_goal import PlanGoal
 from kbtool.planning.robot_model import RobotModel
 from kbtool.planning.stance import Stance
+
+if TYPE_CHECKING:  # the goal is built from find_motion's lookups (plan_goal imports this)
+    from kbtool.planning.plan_goal import PlanGoal
 
 __all__ = ["find_motion", "handle_of", "task_hand"]
 

@@ -25,7 +25,7 @@ from dataclasses import dataclass, field, replace
 
 import numpy as np
 
-from kbtool.errors import LookupKbError, UsageError
+from kbtool.errors import LookupKbError
 from kbtool.knowledge.knowledge_base import KnowledgeBase
 from kbtool.knowledge.schema.object import Handle
 from kbtool.planning.collision import CollisionChecker
@@ -37,14 +37,13 @@ from kbtool.planning.hold import Hold, grasp_and_hold
 from kbtool.planning.ik import HandTarget, IkSettings, grasp_frames, solve
 from kbtool.planning.key_solver import CarriedObject, KeySolver
 from kbtool.planning.motion_choice import find_motion, handle_of, task_hand
-from kbtool.planning.motion_targets import resolve_target
 from kbtool.planning.phases import (
     PhaseTiming,
     TaskHands,
     hold_keys,
 )
 from kbtool.planning.plan_builder import PlanBuilder, choose_spot
-from kbtool.planning.plan_goal import PlanGoal
+from kbtool.planning.plan_goal import PlanGoal, resolve_goal
 from kbtool.planning.plan_request import PlanRequest
 from kbtool.planning.plan_types import KeyPosture, Plan
 from kbtool.planning.retiming import retime_plan
@@ -52,7 +51,6 @@ from kbtool.planning.robot_model import RobotModel
 from kbtool.planning.stance import Stance, stance_at, stand_configuration
 from kbtool.planning.timing import retimed
 from kbtool.planning.trajectory import RATE, dense_trajectory
-from kbtool.planning.transport import Destination, destination
 
 #: Segments are slowed so no joint exceeds this fraction of its velocity limit.
 RETIME_SPEED = 0.9
@@ -66,119 +64,67 @@ PERCEPTION_SIGMAS = 1.0
 SHOULDER_RISE = 0.3
 
 
-def plan_request(
+def plan(
     kb: KnowledgeBase,
     rm: RobotModel,
     request: PlanRequest,
     *,
-    timing: PhaseTiming | None = None,
     articulation: Mapping[str, Mapping[str, float]] | None = None,
-    rate: float = RATE,
     uncertainty: Mapping[str, float] | None = None,
+    rate: float = RATE,
     on_key: Callable[[KeyPosture], None] | None = None,
-) -> Plan:
-    """Plan a :class:`~kbtool.planning.plan_request.PlanRequest` on the poses ``kb`` holds.
-
-    Recognition (``request.images``) is not done here: the caller recognises
-    first and passes the knowledge base with the recognised poses (see
-    :func:`kbtool.tasks.plan.plan`).  The request's placements are resolved in
-    ``kb`` and its CoM margin goes into the IK settings.
-
-    Raises:
-        see :func:`plan`.
-    """
-    return plan(
-        kb,
-        rm,
-        request.instance,
-        request.motion,
-        spot=request.spot,
-        hand=request.hand,
-        settings=IkSettings(com_margin=request.com_margin),
-        hold=request.hold,
-        bring=destination(kb, request.bring) if request.bring else None,
-        place=destination(kb, request.place) if request.place else None,
-        timing=timing,
-        target=request.target,
-        articulation=articulation,
-        rate=rate,
-        uncertainty=uncertainty,
-        on_key=on_key,
-    )
-
-
-def plan(
-    kb: KnowledgeBase,
-    rm: RobotModel,
-    instance: str,
-    motion: str | None,
-    spot: str | None = None,
-    hand: str | None = None,
     settings: IkSettings | None = None,
-    hold: str | None = None,
-    bring: Destination | None = None,
-    place: Destination | None = None,
     timing: PhaseTiming | None = None,
-    target: str | None = None,
-    articulation: Mapping[str, Mapping[str, float]] | None = None,
-    rate: float = RATE,
-    uncertainty: Mapping[str, float] | None = None,
-    on_key: Callable[[KeyPosture], None] | None = None,
 ) -> Plan:
     """Plan stand, reach, grasp, [carry,] manipulate, [put down,] release and retreat.
+
+    What to plan is ``request`` (:class:`~kbtool.planning.plan_request.PlanRequest`),
+    on the poses ``kb`` holds; the keywords are the world the plan starts in and
+    how it is computed.  Recognition (``request.images``) is not done here: the
+    caller recognises first and passes the knowledge base with the recognised
+    poses (see :func:`kbtool.tasks.plan.plan`).  The request is resolved into a
+    :class:`~kbtool.planning.plan_goal.PlanGoal` (:func:`resolve_goal`).
+
+    With ``request.hold`` the other hand grasps that instance where it stands,
+    keeps it there for the whole plan and lets go of it at the end.  With
+    ``request.bring`` the motion's key frames are relative to where the object
+    is brought.  With a target (``request.target``, or the motion's default) the
+    object is lifted and carried to it, the key frames in its frame are
+    followed, and the object is put back where it was (unless
+    ``request.place`` says otherwise).
 
     Args:
         kb: the knowledge base (object poses as they are now).
         rm: the robot model.
-        instance: the instance to manipulate.
-        motion: one of its motions, or None to just carry it to ``place``.
-        spot: where to stand first (default: the nearest spot facing the object).
-        hand: ``left`` or ``right`` (default: the handle's, or the nearer).
-        settings: IK settings.
-        hold: an instance the other hand grasps where it stands, keeps there
-            for the whole plan and lets go of at the end (the paper's cup held
-            while pouring, then both put down).
-        bring: carry the object here before the motion (its key frames are
-            relative to this pose).
-        place: put the object down here after the motion.
-        timing: phase durations (default :class:`~kbtool.planning.phases.PhaseTiming`).
-        target: the instance a target motion acts on (a pour's container; default:
-            the nearest instance with the motion's target role).  The object is
-            lifted and carried to it, the key frames in its frame are followed,
-            and the object is put back where it was (unless ``place`` says otherwise).
+        request: what to plan.
         articulation: instance -> its joint values now, for articulated objects
             a previous motion moved (default: their configurations).
-        rate: samples per second of the plan's dense trajectory [Hz]
-            (:mod:`kbtool.planning.trajectory`).
         uncertainty: instance -> the position std of its recognised pose [m]
             (the particle filter's spread).  The hands open and clear it, and a
             carried object clears everything, by :data:`PERCEPTION_SIGMAS` times
             it more (its perception margin, in ``plan.perception_margins``).
+        rate: samples per second of the plan's dense trajectory [Hz]
+            (:mod:`kbtool.planning.trajectory`).
         on_key: called with each key posture as it is solved (progress).
+        settings: IK solver settings; their ``com_margin`` is the request's.
+        timing: phase durations [s] (default :class:`~kbtool.planning.phases.PhaseTiming`).
 
     Raises:
         LookupKbError: unknown instance, motion, handle or spot.
-        UsageError: no motion and nowhere to put the object, a walk while
-            the other hand holds something in place, or a target for a motion
-            without one (or none for a motion that needs one).
+        UsageError: a walk while the other hand holds something in place, or
+            a target for a motion without one (or none for a motion that needs one).
         PlanningError: a key posture cannot be reached, or a trajectory sample
             between two is refused; names it and the reason.
     """
-    entry = kb.instance(instance)
+    goal = resolve_goal(kb, request, articulation)
+    entry = kb.instance(goal.instance)
     k = entry.knowledge
     names = [h.name for h in k.handles]
-    joints = dict(entry.instance.configuration)
-    joints.update((articulation or {}).get(instance, {}))
-    if motion is not None:
-        m = find_motion(entry, motion)
-        names = m.handles or names
-        target = resolve_target(kb, instance, m, target)
-    elif target is not None:
-        raise UsageError("a target goes with a motion", hint="give the motion, e.g. pour")
-    elif place is None:
-        raise UsageError("nothing to plan: give a motion, or a place to carry the object to")
+    if goal.motion is not None:
+        names = find_motion(entry, goal.motion).handles or names
     if not names:
         raise LookupKbError(f"'{k.name}' has no handle to hold", path=entry.path, key="handles")
+    hold = goal.hold
     held: list[str | None] = [None]
     if hold is not None:
         h_entry = kb.instance(hold)
@@ -191,10 +137,10 @@ def plan(
                 path=rm.robot.path,
                 key="hands",
             )
-    goal = PlanGoal(instance, motion, spot, hand, hold, bring, place, target, joints)
-    ignore = {instance} | ({hold} if hold else set())
+    ignore = {goal.instance} | ({hold} if hold else set())
     checker = CollisionChecker(rm, kb, ignore, articulation)
-    st, tm = settings or IkSettings(), timing or PhaseTiming()
+    st = replace(settings or IkSettings(), com_margin=request.com_margin)
+    tm = timing or PhaseTiming()
     failures: list[tuple[str, PlanningError]] = []
     for name in names:  # the handles in the knowledge's order: the first that works
         for held_name in held:
@@ -423,11 +369,9 @@ __all__ = [
     "Grip",
     "KeyPosture",
     "Plan",
-    "PlanGoal",
     "PlanningError",
     "find_motion",
     "grip",
     "plan",
-    "plan_request",
     "stand_configuration",
 ]

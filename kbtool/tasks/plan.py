@@ -13,7 +13,7 @@ from __future__ import annotations
 
 import logging
 from collections.abc import Callable, Mapping, Sequence
-from dataclasses import dataclass, field, replace
+from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
@@ -25,8 +25,9 @@ from kbtool.knowledge.knowledge_base import KnowledgeBase
 from kbtool.knowledge.world_state import record
 from kbtool.planning import planner
 from kbtool.planning.motion_targets import resolve_target
+from kbtool.planning.plan_defaults import DEFAULT_RATE
 from kbtool.planning.plan_output import write_plan
-from kbtool.planning.plan_request import DEFAULT_RATE, PlanRequest
+from kbtool.planning.plan_request import PlanRequest
 from kbtool.planning.plan_types import Plan
 from kbtool.planning.plan_world import PlanWorld
 from kbtool.planning.robot_model import RobotModel
@@ -230,10 +231,10 @@ def plan(
             progress(len(solved), 0, f"planning key postures: {key.label}")
         log.info("key posture %d solved: %s", len(solved), key.label)
 
-    result = planner.plan_request(
+    result = planner.plan(
         kb,
         rm,
-        replace(request, target=target),
+        request.model_copy(update={"target": target}),  # recognised as resolved here
         articulation=articulation,
         rate=rate,
         uncertainty={n: r.std_position for n, r in seen.items()},

@@ -14,7 +14,6 @@ from __future__ import annotations
 
 import tempfile
 from collections.abc import Callable
-from dataclasses import replace
 from pathlib import Path
 from typing import Any
 
@@ -165,7 +164,7 @@ def _planned_step(
     seed: int,
 ) -> tuple[KnowledgeBase, Any]:
     # the step's request, with the images the robot's own cameras just took
-    request = replace(PlanRequest.from_step(step), images=images, seed=seed)
+    request = PlanRequest.from_step(step, images, seed=seed)
     done = plan(kb, rm, request, out=folder, pictures=False, articulation=joints)
     for name, seen in done.seen.items():
         kb = kb.with_pose(name, seen.T_world_object)
