@@ -3,12 +3,14 @@
 from __future__ import annotations
 
 import json
+import subprocess
+import sys
 
 from typer.testing import CliRunner
 
 from kbtool.cli.app import app
 
-from .conftest import KITCHEN, ROBOTS
+from .conftest import KITCHEN, REPO, ROBOTS
 
 runner = CliRunner()
 BASE = ["render", "--kb", str(KITCHEN), "--robot", str(ROBOTS / "kbhumanoid.yaml")]
@@ -59,3 +61,35 @@ def test_unknown_instance_exits_1(tmp_path):
     r = runner.invoke(app, [*BASE, "--out", str(tmp_path / "x"), "--look-at", "cupp"])
     assert r.exit_code == 1 and "no instance 'cupp'" in r.stderr
     assert "did you mean 'cup'" in r.stderr
+
+
+#: Runs ``kbtool render`` and reports on stderr, in order with kbtool's own lines,
+#: when the renderer's heavy modules are first imported.
+_SPY = """
+import sys
+
+class Spy:
+    def find_spec(self, name, path=None, target=None):
+        if name in ("numpy", "trimesh", "kbtool.tasks.render_set"):
+            sys.stderr.write(f"IMPORT {name}\\n")
+            sys.stderr.flush()
+        return None
+
+sys.meta_path.insert(0, Spy())
+from kbtool.cli.app import main
+
+sys.argv = ["kbtool", *sys.argv[1:]]
+main()
+"""
+
+
+def test_render_says_what_it_does_before_its_slow_imports(tmp_path):
+    """Piped, the first line comes before numpy, trimesh and the renderer are imported."""
+    args = ["render", "--out", str(tmp_path / "set"), "--kb", str(tmp_path / "none")]
+    r = subprocess.run(
+        [sys.executable, "-c", _SPY, *args], capture_output=True, text=True, cwd=REPO
+    )
+    lines = r.stderr.splitlines()
+    assert r.returncode == 2, r.stderr  # the missing knowledge, after the imports
+    first = next(i for i, ln in enumerate(lines) if ln.startswith("IMPORT"))
+    assert first > 0 and lines[0].startswith("kbtool: loading the renderer: 0/1"), lines

@@ -10,7 +10,7 @@ import typer
 from kbtool.cli.numbers import parse_pose, parse_vec3
 from kbtool.cli.options import DEFAULT_KB, DEFAULT_ROBOT, KbOption, RobotOption, given_or_default
 from kbtool.cli.output import Format, echo_json, handle_errors, shown_path
-from kbtool.cli.progress import loading_knowledge, progress_bar
+from kbtool.cli.progress import loading_knowledge, progress_bar, working
 from kbtool.cli.ranges import bounds
 
 if TYPE_CHECKING:
@@ -82,10 +82,11 @@ def render_command(
     The robot stands at a spot and looks at the target with its head cameras;
     every frame jitters the head a little. The set is written as a whole or not at all.
     """
-    from kbtool.geometry.transforms import make_transform, rpy_to_matrix
-    from kbtool.knowledge.robot_loading import load_robot
-    from kbtool.scene.shading import Lighting, Sensor, Texture
-    from kbtool.tasks.render_set import RenderOptions, render_image_set
+    with working("loading the renderer"):  # numpy, trimesh and the renderer take seconds
+        from kbtool.geometry.transforms import make_transform, rpy_to_matrix
+        from kbtool.knowledge.robot_loading import load_robot
+        from kbtool.scene.shading import Lighting, Sensor, Texture
+        from kbtool.tasks.render_set import RenderOptions, render_image_set
 
     poses: dict[str, np.ndarray] = {}
     for p in pose or []:
@@ -116,6 +117,7 @@ def render_command(
     kb = loading_knowledge(given_or_default(kb_path, DEFAULT_KB, "--kb"))
     robot = load_robot(given_or_default(robot_path, DEFAULT_ROBOT, "--robot"))
     with progress_bar("rendering", frames) as update:
+        update(0, frames)  # piped: a line now, not only when the first frame is done
         report = render_image_set(kb, robot, options, out, overwrite=overwrite, progress=update)
     if fmt is Format.json:
         echo_json(
