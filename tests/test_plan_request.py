@@ -134,6 +134,16 @@ def test_any_input_is_a_request_or_a_usage_error(data):
         assert math.isfinite(r.com_margin) and 0 <= r.com_margin <= 0.5
 
 
+def test_the_cli_bounds_the_com_margin_as_the_request_does():
+    from kbtool.cli.ranges import RANGES
+    from kbtool.planning.plan_defaults import MAX_COM_MARGIN
+
+    assert RANGES["--com-margin"] == (0.0, MAX_COM_MARGIN)
+    field = PlanRequest.model_fields["com_margin"]
+    bounds = {type(m).__name__: m for m in field.metadata}
+    assert (bounds["Ge"].ge, bounds["Le"].le) == (0.0, MAX_COM_MARGIN)
+
+
 def test_a_scenario_step_is_a_constructor_of_the_request():
     step = ScenarioStep(
         name="pour_tea", object="tea_bottle", motion="pour", target="cup", hold="cup"
@@ -154,7 +164,7 @@ def test_no_public_planning_function_takes_the_request_loose():
         positional = [n for n, p in params.items() if p.kind is not p.KEYWORD_ONLY]
         assert positional == ["kb", "rm", "request"], fn
         assert not fields & set(params), (fn, fields & set(params))
-        assert len(params) - 3 <= 7, fn  # a handful of context keywords
+        assert len(params) - 3 <= 7, fn  # a handful of context keywords (6 and 7 now)
     assert not hasattr(planner, "plan_request")  # the old second entry point is gone
     assert "PlanGoal" not in planner.__all__  # internal: resolved from a request
 

@@ -234,7 +234,7 @@ def plan(
     result = planner.plan(
         kb,
         rm,
-        request.model_copy(update={"target": target}),  # recognised as resolved here
+        request.updated(target=target),  # the default target, recognised above too
         articulation=articulation,
         rate=rate,
         uncertainty={n: r.std_position for n, r in seen.items()},
