@@ -169,6 +169,23 @@ def test_no_public_planning_function_takes_the_request_loose():
     assert "PlanGoal" not in planner.__all__  # internal: resolved from a request
 
 
+def test_the_com_margin_is_asked_for_once(kitchen_kb, humanoid):
+    from kbtool.planning import planner
+    from kbtool.planning.ik import IkSettings
+    from kbtool.planning.robot_model import load_robot_model
+
+    request = PlanRequest(instance="cup", motion="wash", com_margin=0.02)
+    with pytest.raises(UsageError) as e:
+        planner.plan(
+            kitchen_kb, load_robot_model(humanoid), request, settings=IkSettings(com_margin=0.1)
+        )
+    assert e.value.key == "settings.com_margin"
+    with pytest.raises(UsageError):
+        planner.plan(
+            kitchen_kb, load_robot_model(humanoid), request, settings=IkSettings(com_margin=0.03)
+        )
+
+
 def _capture(monkeypatch, module):
     """Record the request ``module.plan`` is called with, then plan it for real."""
     seen = []

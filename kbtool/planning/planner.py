@@ -25,7 +25,7 @@ from dataclasses import dataclass, field, replace
 
 import numpy as np
 
-from kbtool.errors import LookupKbError
+from kbtool.errors import LookupKbError, UsageError
 from kbtool.knowledge.knowledge_base import KnowledgeBase
 from kbtool.knowledge.schema.object import Handle
 from kbtool.planning.collision import CollisionChecker
@@ -106,13 +106,15 @@ def plan(
         rate: samples per second of the plan's dense trajectory [Hz]
             (:mod:`kbtool.planning.trajectory`).
         on_key: called with each key posture as it is solved (progress).
-        settings: IK solver settings; their ``com_margin`` is the request's.
+        settings: IK solver settings; their ``com_margin`` is the request's
+            (another one is a usage error).
         timing: phase durations [s] (default :class:`~kbtool.planning.phases.PhaseTiming`).
 
     Raises:
         LookupKbError: unknown instance, motion, handle or spot.
-        UsageError: a walk while the other hand holds something in place, or
-            a target for a motion without one (or none for a motion that needs one).
+        UsageError: a walk while the other hand holds something in place, a
+            target for a motion without one (or none for a motion that needs one),
+            or ``settings`` with a CoM margin other than the request's.
         PlanningError: a key posture cannot be reached, or a trajectory sample
             between two is refused; names it and the reason.
     """
@@ -139,6 +141,15 @@ def plan(
             )
     ignore = {goal.instance} | ({hold} if hold else set())
     checker = CollisionChecker(rm, kb, ignore, articulation)
+    if settings is not None and settings.com_margin not in (
+        IkSettings.com_margin,
+        request.com_margin,
+    ):
+        raise UsageError(
+            "the CoM margin is the request's: give it as PlanRequest(com_margin=...)",
+            key="settings.com_margin",
+            hint=f"the request asks for {request.com_margin} m",
+        )
     st = replace(settings or IkSettings(), com_margin=request.com_margin)
     tm = timing or PhaseTiming()
     failures: list[tuple[str, PlanningError]] = []
