@@ -167,7 +167,7 @@ def _usage_error(e: ValidationError) -> UsageError:
         key=key,
         expected=expected,
         hint="see PlanRequest's fields"
-        + ("" if default is PydanticUndefined else f" (default {default!r})"),
+        + ("" if default in (PydanticUndefined, None) else f" (default {default!r})"),
     )
 
 
