@@ -125,6 +125,7 @@ def main(argv: list[str] | None = None) -> int:
     from kbtool.knowledge.knowledge_base import load_knowledge
     from kbtool.knowledge.robot_loading import load_robot
     from kbtool.planning.plan_output import interpolate
+    from kbtool.planning.plan_request import PlanRequest
     from kbtool.planning.planner import plan
     from kbtool.planning.robot_model import grasp_frame, load_robot_model
 
@@ -149,8 +150,8 @@ def main(argv: list[str] | None = None) -> int:
     key_solver_mod.solve, planner_mod.dense_trajectory = timed, timed_dense
     from kbtool.planning.feasibility import PlanningError
 
-    try:
-        plan(kb, rm, "tea_bottle", "pour", target="cup")  # warm-up
+    try:  # warm-up
+        plan(kb, rm, PlanRequest(instance="tea_bottle", motion="pour", target="cup"))
     except PlanningError as e:  # nothing to time: say why, as the JSON the figures go in
         failed = {"benchmark": "planning_speed", "robot": rm.robot.profile.name, "error": str(e)}
         print(json.dumps({**failed, "pass": False}, indent=2))
@@ -160,7 +161,7 @@ def main(argv: list[str] | None = None) -> int:
     plan_times, plan_cpu = [], []
     for _ in range(args.repeat):
         t0, c0 = time.perf_counter(), time.process_time()
-        p = plan(kb, rm, "tea_bottle", "pour", target="cup")
+        p = plan(kb, rm, PlanRequest(instance="tea_bottle", motion="pour", target="cup"))
         plan_times.append(time.perf_counter() - t0)
         plan_cpu.append(time.process_time() - c0)
     key_solver_mod.solve, planner_mod.dense_trajectory = real_solve, real_dense
