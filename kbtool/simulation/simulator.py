@@ -77,7 +77,14 @@ class StepRecord:
 
 
 def _targets(sim: Simulation, step: StepPlan, t: np.ndarray) -> np.ndarray:
-    """(len(t), nu) each servo's target at the times ``t`` [s]: the plan's joint, interpolated."""
+    """(len(t), nu) each servo's target at the times ``t`` [s]: the plan's joint, interpolated.
+
+    Where the plan holds a gripper closed on an object (at the value where its
+    fingers touch it), the gripper and its mimic fingers are commanded on to
+    the profile's ``closed`` value instead, as a gripper controller closes:
+    the fingers stop on the object and the servo squeezes it, with a force
+    capped at the URDF effort (see :func:`squeeze_targets`).
+    """
     col = {n: i for i, n in enumerate(step.joint_names)}
     out = np.empty((len(t), len(sim.servos)))
     for i, s in enumerate(sim.servos):
@@ -85,7 +92,47 @@ def _targets(sim: Simulation, step: StepPlan, t: np.ndarray) -> np.ndarray:
             out[:, i] = np.interp(t, step.times, step.q[:, 7 + col[s.joint]])
         else:  # a joint the plan does not drive holds where it is
             out[:, i] = sim.data.qpos[sim.joint_qpos[i]]
+    squeeze_targets(sim, step, t, out)
     return out
+
+
+#: A gripper is closed on its object while the plan keeps it this close to the
+#: touching value, as a fraction of its open-closed range.
+CLOSED_TOLERANCE = 0.01
+
+
+def squeeze_targets(sim: Simulation, step: StepPlan, t: np.ndarray, targets: np.ndarray) -> None:
+    """Command grippers closed on an object past the touch, in place in ``targets`` (len(t), nu).
+
+    The plan closes a gripper only until its fingers touch the object
+    (``closed_at`` of the grasp fit); tracking that value exactly would hold
+    the object with no force at all.  While the plan keeps the gripper there
+    (within :data:`CLOSED_TOLERANCE` of its range), its servo and those of its
+    mimic fingers (equality constraints of the URDF's ``<mimic>``) aim at the
+    profile's fully ``closed`` value: the fingers stop on the object and press
+    it with ``kp`` times the remaining distance, at most the URDF effort.
+    """
+    m = sim.model
+    servo = {s.joint: i for i, s in enumerate(sim.servos)}
+    col = {n: i for i, n in enumerate(step.joint_names)}
+    hands = {h.name: h.gripper for h in sim.robot.profile.hands if h.gripper is not None}
+    for g in step.grasps:
+        gripper = hands.get(g.hand)
+        if gripper is None or g.closed_at is None or gripper.joint not in col:
+            continue
+        planned = np.interp(t, step.times, step.q[:, 7 + col[gripper.joint]])
+        tol = CLOSED_TOLERANCE * abs(gripper.open - gripper.closed)
+        closing = np.sign(gripper.closed - gripper.open)
+        held = (planned - g.closed_at) * closing >= -tol
+        followers = [(gripper.joint, 0.0, 1.0)]
+        leader = int(m.joint(gripper.joint).id)
+        for e in range(m.neq):
+            if m.eq_type[e] == 2 and int(m.eq_obj2id[e]) == leader:  # mjEQ_JOINT, the mimic
+                c0, c1 = (float(v) for v in m.eq_data[e, :2])
+                followers.append((m.joint(int(m.eq_obj1id[e])).name, c0, c1))
+        for name, c0, c1 in followers:
+            if name in servo:
+                targets[held, servo[name]] = c0 + c1 * gripper.closed
 
 
 def _frame_offset(kb: KnowledgeBase, instance: str, frame: str | None) -> np.ndarray:

@@ -26,12 +26,15 @@ class Grasp:
         instance: the object held.
         t_close: when the fingers are closed on it [s] (plan time).
         t_open: when they open again [s].
+        closed_at: the gripper joint's value when its fingers touch the object
+            (plan.json's ``grasps``) [m] or [rad]; None if the plan does not say.
     """
 
     hand: str
     instance: str
     t_close: float
     t_open: float
+    closed_at: float | None = None
 
 
 @dataclass(frozen=True)
@@ -141,12 +144,20 @@ def step_plan(
     end = float(times[-1])
     grasps = []
     instance, hand = str(data["instance"]), str(data["hand"])
+    fits = data.get("grasps") or {}
+
+    def closed_at(h: str) -> float | None:
+        value = fits.get(h, {}).get("gripper_closed_at") if isinstance(fits, dict) else None
+        return float(value) if isinstance(value, int | float) else None
+
     if "grasp" in at:
-        grasps.append(Grasp(hand, instance, at["grasp"], at.get("release", end)))
+        grasps.append(Grasp(hand, instance, at["grasp"], at.get("release", end), closed_at(hand)))
     held = data.get("held")
     if isinstance(held, str) and "hold:close" in at:
         other = "left" if hand == "right" else "right"
-        grasps.append(Grasp(other, held, at["hold:close"], at.get("hold:release", end)))
+        grasps.append(
+            Grasp(other, held, at["hold:close"], at.get("hold:release", end), closed_at(other))
+        )
     placed: dict[str, np.ndarray] = {}
     last = next((T for _, _, T in reversed(keys) if T is not None), None)
     if instance in movable and last is not None:
