@@ -27,6 +27,7 @@ from kbtool.knowledge.knowledge_base import KnowledgeBase, load_knowledge
 from kbtool.knowledge.robot_files import LoadedRobot
 from kbtool.knowledge.robot_loading import load_robot
 from kbtool.knowledge.schema.scenario import ScenarioStep
+from kbtool.planning.plan_types import Plan
 from kbtool.planning.robot_model import RobotModel, load_robot_model
 from kbtool.render.set_writer import SetWriter
 from kbtool.sensors.bop import CameraInfo
@@ -146,13 +147,54 @@ def _run(
     rec = simulate_step(sim, step, kb, on_frame=frame if writer is not None else None)
     outcome.record = rec
     opening = _opening(kb, step.pour.target) if step.pour is not None else 0.0
-    outcome.checks = judge_step(rec, step, opening)
+    outcome.checks = [*outcome.checks, *judge_step(rec, step, opening)]
     if writer is not None:
         outcome.video = writer.close()
     if replay is not None and outcome.plan_dir is not None and rec.samples:
         data = read_plan_json(outcome.plan_dir / "plan.json")
         outcome.replay = replay
         write_replay(data, step.joint_names, rec, replay)
+
+
+def _transition(
+    sim: Simulation,
+    kb: KnowledgeBase,
+    rm: RobotModel,
+    ends: tuple[Plan, Plan],
+    joints: dict[str, dict[str, float]],
+    outcome: StepOutcome,
+) -> bool:
+    """Simulate the planned motion from where one step's plan ends to where the next starts.
+
+    Each step's plan starts at its own stand posture; the robot is where the
+    step before left it, so a scenario joins them as ``kbtool plan --scenario``
+    does, with :func:`~kbtool.planning.transition.plan_transition`, and the
+    servos track that first (never a jump to the next plan's start).  The
+    transition's checks are the step's too, named ``transition_*``.
+
+    Returns:
+        Whether the step can follow (the transition was planned and the robot did not fall).
+    """
+    from kbtool.planning.transition import plan_transition
+
+    try:
+        p = plan_transition(kb, rm, ends, articulation=joints)
+    except KbError as e:
+        outcome.error = f"no transition planned into the step: {e.format()}"
+        return False
+    tr = p.trajectory
+    assert tr is not None
+    times = np.asarray(tr.times, float) - float(tr.times[0])
+    step = StepPlan(
+        f"transition to {outcome.name}", times, np.asarray(tr.q), p.joint_names, p.hand, "", ""
+    )
+    rec = simulate_step(sim, step, kb)
+    outcome.transition = rec
+    outcome.checks = [
+        replace(c, name=f"transition_{c.name}", reason=f"before the step: {c.reason}")
+        for c in judge_step(rec, step)
+    ]
+    return not rec.fell
 
 
 def _planned_step(
@@ -223,9 +265,10 @@ def simulate(
             if pictures is not None:
                 pictures.close()
     for s in report.steps:
-        if s.record is not None:
-            report.simulated_seconds += s.record.t_end
-            report.physics_seconds += s.record.wall_seconds
+        for rec in (s.transition, s.record):
+            if rec is not None:
+                report.simulated_seconds += rec.t_end
+                report.physics_seconds += rec.wall_seconds
     if out is not None:
         js = out / "simulation.json"
         out.mkdir(parents=True, exist_ok=True)
@@ -257,11 +300,15 @@ def _scenario(
     joints: dict[str, dict[str, float]] = {}
     base = request.out if request.out is not None else tmp
     started = False  # whether the robot is in the simulation yet
+    before: Plan | None = None  # the plan the step before simulated
     for i, st in enumerate(sc.steps):
+        kb_before, joints_before = kb, {k: dict(v) for k, v in joints.items()}
         name = f"{i + 1:02d}_{st.name}"
         outcome = StepOutcome(st.name, plan_dir=base / name)
         report.steps.append(outcome)
-        if i and any(s.record is not None and s.record.fell for s in report.steps[:-1]):
+        if i and any(
+            r is not None and r.fell for s in report.steps[:-1] for r in (s.record, s.transition)
+        ):
             outcome.error = "not simulated: the robot fell in a step before"
             continue
         try:
@@ -292,9 +339,13 @@ def _scenario(
         step = _step(sim, kb_seen, st.name, base / name)
         stem = base / name / "simulation" if request.out is not None and request.video else None
         replay = base / name / "replay" if request.out is not None else None
+        if before is not None and not _transition(
+            sim, kb_before, rm, (before, done.plan), joints_before, outcome
+        ):
+            continue
         _run(sim, kb_seen, step, outcome, pictures if stem else None, stem, replay)
         started = True
-        p = done.plan
+        p = before = done.plan
         kb = kb_seen
         last = p.keys[-1].T_world_object
         if last is not None and kb.instance(st.object).mobility == "movable":

@@ -53,6 +53,8 @@ class StepOutcome:
         video: the step's video file.
         plan_dir: the plan that was simulated.
         replay: the simulated motion as a plan folder (``kbtool view --plan``).
+        transition: what the simulation measured of the planned transition into
+            the step (a scenario's steps after the first), or None.
     """
 
     name: str
@@ -63,6 +65,7 @@ class StepOutcome:
     video: Path | None = None
     plan_dir: Path | None = None
     replay: Path | None = None
+    transition: StepRecord | None = None
 
     @property
     def ok(self) -> bool:
