@@ -148,10 +148,29 @@ def test_a_hand_2_cm_too_deep_pushes_the_cup(plans, tmp_path):
     assert pushed or inside, bad
 
 
+def test_the_parallel_jaw_grasp_holds_the_cup_through_the_lift(plans, tmp_path):
+    # the plan closes the fingers until they touch the cup; the simulation squeezes on
+    # (the servo aims at the gripper's closed value) and friction alone lifts the cup
+    grasp, above = key_time(plans["place"], "grasp"), key_time(plans["place"], "place:above")
+    report = run(cut(plans["place"], tmp_path / "lift", above))
+    step = report.steps[0]
+    checks = {c.name: c for c in step.checks}
+    assert checks["cup_held"].ok and checks["cup_still_before_grasp"].ok, step.reasons
+    assert step.record is not None and step.record.grasps == {"right": "fingers"}
+    held = [s.held["cup"] for s in step.record.samples if "cup" in s.held]
+    assert held and max(d for d, _ in held) < 0.01 and max(a for _, a in held) < np.radians(5)
+    lift = step.record.end["cup"][2, 3] - step.record.start["cup"][2, 3]
+    assert lift > 0.02  # it went up with the hand, not left on the counter
+    # the squeeze: the mimic finger presses at a force below its URDF effort (10 N)
+    squeezing = [
+        s.torque_ratio
+        for s in step.record.samples
+        if s.t > grasp + 0.3 and s.torque_joint.endswith("mimic")
+    ]
+    assert squeezing and all(0.3 < r <= 1.0 for r in squeezing)
+
+
 def test_a_hand_that_opens_drops_the_cup(plans, tmp_path):
-    # Today's kbhumanoid grasp pushes the cup away before it closes (the hand is planned
-    # inside it), so the cup is not held with or without this change; once grasps are
-    # contact-true this is the drop alone.
     rm = load_robot_model(load_robot(ROBOT))
     gripper = next(h.gripper for h in rm.robot.profile.hands if h.name == "right")
     assert gripper is not None
