@@ -20,6 +20,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from kbtool.knowledge.knowledge_base import KnowledgeBase
+from kbtool.knowledge.schema.robot import Gripper
 from kbtool.simulation.measures import (
     Sample,
     collision_vertices,
@@ -101,6 +102,22 @@ def _targets(sim: Simulation, step: StepPlan, t: np.ndarray) -> np.ndarray:
 CLOSED_TOLERANCE = 0.01
 
 
+def finger_joints(sim: Simulation, gripper: str) -> list[tuple[str, float, float]]:
+    """A gripper joint and its mimic fingers: (joint, offset, multiplier) of each.
+
+    MuJoCo reads a URDF ``<mimic>`` as a joint equality ``q = offset + multiplier
+    * q_gripper``; the gripper itself is (``gripper``, 0, 1).
+    """
+    m = sim.model
+    out = [(gripper, 0.0, 1.0)]
+    leader = int(m.joint(gripper).id)
+    for e in range(m.neq):
+        if m.eq_type[e] == 2 and int(m.eq_obj2id[e]) == leader:  # mjEQ_JOINT
+            c0, c1 = (float(v) for v in m.eq_data[e, :2])
+            out.append((m.joint(int(m.eq_obj1id[e])).name, c0, c1))
+    return out
+
+
 def squeeze_targets(sim: Simulation, step: StepPlan, t: np.ndarray, targets: np.ndarray) -> None:
     """Command grippers closed on an object past the touch, in place in ``targets`` (len(t), nu).
 
@@ -112,10 +129,11 @@ def squeeze_targets(sim: Simulation, step: StepPlan, t: np.ndarray, targets: np.
     profile's fully ``closed`` value: the fingers stop on the object and press
     it with ``kp`` times the remaining distance, at most the URDF effort.
     """
-    m = sim.model
     servo = {s.joint: i for i, s in enumerate(sim.servos)}
     col = {n: i for i, n in enumerate(step.joint_names)}
-    hands = {h.name: h.gripper for h in sim.robot.profile.hands if h.gripper is not None}
+    hands: dict[str, Gripper] = {
+        h.name: h.gripper for h in sim.robot.profile.hands if h.gripper is not None
+    }
     for g in step.grasps:
         gripper = hands.get(g.hand)
         if gripper is None or g.closed_at is None or gripper.joint not in col:
@@ -124,13 +142,7 @@ def squeeze_targets(sim: Simulation, step: StepPlan, t: np.ndarray, targets: np.
         tol = CLOSED_TOLERANCE * abs(gripper.open - gripper.closed)
         closing = np.sign(gripper.closed - gripper.open)
         held = (planned - g.closed_at) * closing >= -tol
-        followers = [(gripper.joint, 0.0, 1.0)]
-        leader = int(m.joint(gripper.joint).id)
-        for e in range(m.neq):
-            if m.eq_type[e] == 2 and int(m.eq_obj2id[e]) == leader:  # mjEQ_JOINT, the mimic
-                c0, c1 = (float(v) for v in m.eq_data[e, :2])
-                followers.append((m.joint(int(m.eq_obj1id[e])).name, c0, c1))
-        for name, c0, c1 in followers:
+        for name, c0, c1 in finger_joints(sim, gripper.joint):
             if name in servo:
                 targets[held, servo[name]] = c0 + c1 * gripper.closed
 
@@ -156,7 +168,12 @@ class _Tracker:
         self.foot_bodies = {name: {b, int(m.body_parentid[b])} for name, b in self.soles.items()}
         self.anchor: dict[str, np.ndarray] = {}
         self.foot_vertices = collision_vertices(sim, set().union(*self.foot_bodies.values()))
-        closing = {h.gripper.joint for h in sim.robot.profile.hands if h.gripper is not None}
+        closing = {
+            name
+            for h in sim.robot.profile.hands
+            if h.gripper is not None
+            for name, _, _ in finger_joints(sim, h.gripper.joint)
+        }
         self.grippers = [i for i, v in enumerate(sim.servos) if v.joint in closing]
         self.hands: dict[str, int] = {
             h.name: int(m.body(h.frame).id) for h in sim.robot.profile.hands

@@ -300,7 +300,7 @@ def _scenario(
     joints: dict[str, dict[str, float]] = {}
     base = request.out if request.out is not None else tmp
     started = False  # whether the robot is in the simulation yet
-    before: Plan | None = None  # the plan the step before simulated
+    previous: Plan | None = None  # the plan the step before simulated
     for i, st in enumerate(sc.steps):
         kb_before, joints_before = kb, {k: dict(v) for k, v in joints.items()}
         name = f"{i + 1:02d}_{st.name}"
@@ -339,13 +339,13 @@ def _scenario(
         step = _step(sim, kb_seen, st.name, base / name)
         stem = base / name / "simulation" if request.out is not None and request.video else None
         replay = base / name / "replay" if request.out is not None else None
-        if before is not None and not _transition(
-            sim, kb_before, rm, (before, done.plan), joints_before, outcome
+        if previous is not None and not _transition(
+            sim, kb_before, rm, (previous, done.plan), joints_before, outcome
         ):
             continue
         _run(sim, kb_seen, step, outcome, pictures if stem else None, stem, replay)
         started = True
-        p = before = done.plan
+        p = previous = done.plan
         kb = kb_seen
         last = p.keys[-1].T_world_object
         if last is not None and kb.instance(st.object).mobility == "movable":
