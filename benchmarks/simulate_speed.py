@@ -51,6 +51,7 @@ def main() -> None:
         runs = [
             simulate(SimulateRequest(robot=args.robot, kb=args.kb, plans=folder))
             for folder in sorted(Path(tmp).iterdir())
+            if (folder / "plan.json").is_file()  # the step folders, not scenario.json
         ]
         total = time.perf_counter() - t0
     simulated = sum(r.simulated_seconds for r in runs)
@@ -60,6 +61,7 @@ def main() -> None:
         "cores": os.cpu_count(),
         "steps_planned": sum(s.plan is not None for s in report.steps),
         "steps_ok": sum(r.steps[0].ok for r in runs),
+        "steps": {r.steps[0].name: r.steps[0].reasons or "ok" for r in runs},
         "simulated_s": round(simulated, 2),
         "physics_wall_s": round(physics, 2),
         "ratio_to_real_time": round(physics / max(simulated, 1e-9), 3),

@@ -144,6 +144,8 @@ def _torques(rec: StepRecord) -> Check:
 def _grasps(rec: StepRecord, step: StepPlan) -> list[Check]:
     out = []
     for g in step.grasps:
+        if g.instance not in rec.start:
+            continue  # not a free body (the lever): its joint target judges the grasp
         before = [
             x.moved[g.instance] for x in rec.samples if g.instance in x.moved and x.t < g.t_close
         ]
