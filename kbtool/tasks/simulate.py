@@ -29,6 +29,7 @@ from kbtool.knowledge.robot_loading import load_robot
 from kbtool.knowledge.schema.scenario import ScenarioStep
 from kbtool.planning.plan_types import Plan
 from kbtool.planning.robot_model import RobotModel, load_robot_model
+from kbtool.planning.transition import plan_transition
 from kbtool.render.set_writer import SetWriter
 from kbtool.sensors.bop import CameraInfo
 from kbtool.sensors.calibration import read_calibration
@@ -175,8 +176,6 @@ def _transition(
     Returns:
         Whether the step can follow (the transition was planned and the robot did not fall).
     """
-    from kbtool.planning.transition import plan_transition
-
     try:
         p = plan_transition(kb, rm, ends, articulation=joints)
     except KbError as e:
