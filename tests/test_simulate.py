@@ -10,6 +10,7 @@ from __future__ import annotations
 import json
 import os
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 import pytest
@@ -33,15 +34,25 @@ ROBOT = ROBOTS / "kbhumanoid.yaml"
 
 
 @pytest.fixture(scope="module")
-def plans(tmp_path_factory) -> dict[str, Path]:
-    """Two real plans: pick the cup up and put it down nearby; the pour (for standing)."""
+def plans(tmp_path_factory) -> dict[str, Any]:
+    """Two real plans: pick the cup up and put it down nearby; the pour (for standing).
+
+    ``place`` and ``pour`` are their folders, ``place_done`` and ``pour_done`` what
+    ``plan`` returned.
+    """
     kb = load_knowledge(KITCHEN)
     rm = load_robot_model(load_robot(ROBOT))
     root = tmp_path_factory.mktemp("plans")
     place = Placement(surface="bar_counter/top", xy=[-0.15, -0.05])
-    plan(kb, rm, PlanRequest("cup", None, place=place), out=root / "place", pictures=False)
-    plan(kb, rm, PlanRequest("tea_bottle", "pour", hold="cup"), out=root / "pour", pictures=False)
-    return {"place": root / "place", "pour": root / "pour"}
+    placed = plan(kb, rm, PlanRequest("cup", None, place=place), out=root / "place", pictures=False)
+    pour = PlanRequest("tea_bottle", "pour", hold="cup")
+    poured = plan(kb, rm, pour, out=root / "pour", pictures=False)
+    return {
+        "place": root / "place",
+        "pour": root / "pour",
+        "place_done": placed,
+        "pour_done": poured,
+    }
 
 
 def cut(src: Path, dst: Path, t_end: float, change=None) -> Path:
@@ -195,6 +206,35 @@ def test_a_plan_whose_com_leaves_the_feet_falls(plans, tmp_path):
     bad = failed(report)
     assert "com_over_support" in bad and "upright" in bad, bad
     assert report.steps[0].record.fell
+
+
+def test_a_scenario_step_starts_with_the_planned_transition_from_where_the_last_ended(
+    plans, tmp_path
+):
+    from kbtool.simulation.sim_model import build_simulation
+    from kbtool.tasks.simulate import _transition
+    from kbtool.tasks.simulation_report import StepOutcome
+
+    kb, robot = load_knowledge(KITCHEN), load_robot(ROBOT)
+    rm = load_robot_model(robot)
+    sim = build_simulation(kb, robot, tmp_path)
+    # the pour puts the bottle and the cup back where they stood: the place plan's world
+    poured, placed = plans["pour_done"].plan, plans["place_done"].plan
+    sim.set_configuration(poured.joint_names, poured.trajectory.q[-1])
+    sim.settle()
+    outcome = StepOutcome("place")
+    ok = _transition(sim, kb, rm, (poured, placed), {}, outcome)
+    assert ok, outcome.reasons
+    rec = outcome.transition
+    assert rec is not None and not rec.fell and rec.t_end > 1.0
+    names = {c.name for c in outcome.checks}
+    assert names >= {"transition_upright", "transition_com_over_support", "transition_penetration"}
+    assert all(c.name.startswith("transition_") for c in outcome.checks)
+    start = placed.trajectory.q[0]  # pinocchio's order, the plan's joint_names
+    q = sim.configuration(placed.joint_names)
+    arms = [i for i, n in enumerate(placed.joint_names) if "shoulder" in n or "elbow" in n]
+    # the robot ends where the next plan starts, so its servos never jump there
+    assert np.max(np.abs(q[7:][arms] - start[7:][arms])) < 0.05
 
 
 def test_vision_needs_a_scenario(plans):
