@@ -10,6 +10,7 @@ from __future__ import annotations
 import json
 import os
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 import pytest
@@ -33,21 +34,27 @@ ROBOT = ROBOTS / "kbhumanoid.yaml"
 
 
 @pytest.fixture(scope="module")
-def plans(tmp_path_factory) -> dict[str, Path]:
-    """Two real plans: pick the cup up and put it down nearby; the pour (for standing)."""
+def plans(tmp_path_factory) -> dict[str, Any]:
+    """Two real plans: pick the cup up and put it down nearby; the pour (for standing).
+
+    ``place`` and ``pour`` are their folders, ``place_done`` and ``pour_done`` what
+    ``plan`` returned.
+    """
     kb = load_knowledge(KITCHEN)
     rm = load_robot_model(load_robot(ROBOT))
     root = tmp_path_factory.mktemp("plans")
     place = Placement(surface="bar_counter/top", xy=[-0.15, -0.05])
-    plan(kb, rm, PlanRequest(instance="cup", place=place), out=root / "place", pictures=False)
-    plan(
-        kb,
-        rm,
-        PlanRequest(instance="tea_bottle", motion="pour", hold="cup"),
-        out=root / "pour",
-        pictures=False,
+    placed = plan(
+        kb, rm, PlanRequest(instance="cup", place=place), out=root / "place", pictures=False
     )
-    return {"place": root / "place", "pour": root / "pour"}
+    pour = PlanRequest(instance="tea_bottle", motion="pour", hold="cup")
+    poured = plan(kb, rm, pour, out=root / "pour", pictures=False)
+    return {
+        "place": root / "place",
+        "pour": root / "pour",
+        "place_done": placed,
+        "pour_done": poured,
+    }
 
 
 def cut(src: Path, dst: Path, t_end: float, change=None) -> Path:
@@ -154,10 +161,23 @@ def test_a_hand_2_cm_too_deep_pushes_the_cup(plans, tmp_path):
     assert pushed or inside, bad
 
 
+def test_the_parallel_jaw_grasp_holds_the_cup_through_the_lift(plans, tmp_path):
+    # the plan closes the fingers until they touch the cup; the simulation squeezes on
+    # (the servo aims at the gripper's closed value) and friction alone lifts the cup
+    above = key_time(plans["place"], "place:above")
+    report = run(cut(plans["place"], tmp_path / "lift", above))
+    step = report.steps[0]
+    checks = {c.name: c for c in step.checks}
+    assert checks["cup_held"].ok and checks["cup_still_before_grasp"].ok, step.reasons
+    assert step.record is not None and step.record.grasps == {"right": "fingers"}
+    held = [s.held["cup"] for s in step.record.samples if "cup" in s.held]
+    assert held and max(d for d, _ in held) < 0.01 and max(a for _, a in held) < np.radians(5)
+    lift = step.record.end["cup"][2, 3] - step.record.start["cup"][2, 3]
+    assert lift > 0.02  # it went up with the hand, not left on the counter
+    assert checks["joint_torques"].ok and checks["penetration"].ok  # pads squeeze, not sink
+
+
 def test_a_hand_that_opens_drops_the_cup(plans, tmp_path):
-    # Today's kbhumanoid grasp pushes the cup away before it closes (the hand is planned
-    # inside it), so the cup is not held with or without this change; once grasps are
-    # contact-true this is the drop alone.
     rm = load_robot_model(load_robot(ROBOT))
     gripper = next(h.gripper for h in rm.robot.profile.hands if h.name == "right")
     assert gripper is not None
@@ -188,6 +208,35 @@ def test_a_plan_whose_com_leaves_the_feet_falls(plans, tmp_path):
     bad = failed(report)
     assert "com_over_support" in bad and "upright" in bad, bad
     assert report.steps[0].record.fell
+
+
+def test_a_scenario_step_starts_with_the_planned_transition_from_where_the_last_ended(
+    plans, tmp_path
+):
+    from kbtool.simulation.sim_model import build_simulation
+    from kbtool.tasks.simulate import _transition
+    from kbtool.tasks.simulation_report import StepOutcome
+
+    kb, robot = load_knowledge(KITCHEN), load_robot(ROBOT)
+    rm = load_robot_model(robot)
+    sim = build_simulation(kb, robot, tmp_path)
+    # the pour puts the bottle and the cup back where they stood: the place plan's world
+    poured, placed = plans["pour_done"].plan, plans["place_done"].plan
+    sim.set_configuration(poured.joint_names, poured.trajectory.q[-1])
+    sim.settle()
+    outcome = StepOutcome("place")
+    ok = _transition(sim, kb, rm, (poured, placed), {}, outcome)
+    assert ok, outcome.reasons
+    rec = outcome.transition
+    assert rec is not None and not rec.fell and rec.t_end > 1.0
+    names = {c.name for c in outcome.checks}
+    assert names >= {"transition_upright", "transition_com_over_support", "transition_penetration"}
+    assert all(c.name.startswith("transition_") for c in outcome.checks)
+    start = placed.trajectory.q[0]  # pinocchio's order, the plan's joint_names
+    q = sim.configuration(placed.joint_names)
+    arms = [i for i, n in enumerate(placed.joint_names) if "shoulder" in n or "elbow" in n]
+    # the robot ends where the next plan starts, so its servos never jump there
+    assert np.max(np.abs(q[7:][arms] - start[7:][arms])) < 0.05
 
 
 def test_vision_needs_a_scenario(plans):
