@@ -19,12 +19,26 @@ hands:
   # finger's base joint stands for the gripper; the other finger joints are locked.
   - name: left
     frame: left_hand_palm_link
-    grasp_offset: {xyz: [0.07, -0.03, 0.0], rpy: [0.0, 0.0, 0.0]}
-    gripper: {joint: left_hand_middle_0_joint, open: 0.0, closed: -0.8}
+    grasp_offset: {xyz: [0.0584, -0.0271, 0.0], rpy: [-3.1416, -0.0046, -0.9144]}
+    gripper:
+      joint: left_hand_middle_0_joint
+      open: 0.0
+      closed: -1.2
+      follow: {left_hand_middle_1_joint: [0.0, -1.2], left_hand_index_0_joint: [0.0, -1.2],
+               left_hand_index_1_joint: [0.0, -1.2], left_hand_thumb_1_joint: [0.0, 0.8],
+               left_hand_thumb_2_joint: [0.0, 1.2]}
+    contacts: ["left_hand_index_*", "left_hand_middle_*", "left_hand_thumb_[12]_link"]
   - name: right
     frame: right_hand_palm_link
-    grasp_offset: {xyz: [0.07, 0.03, 0.0], rpy: [0.0, 0.0, 0.0]}
-    gripper: {joint: right_hand_middle_0_joint, open: 0.0, closed: 0.8}
+    grasp_offset: {xyz: [0.0585, 0.0272, 0.0001], rpy: [0.0, 0.0085, 0.9144]}
+    gripper:
+      joint: right_hand_middle_0_joint
+      open: 0.0
+      closed: 1.2
+      follow: {right_hand_middle_1_joint: [0.0, 1.2], right_hand_index_0_joint: [0.0, 1.2],
+               right_hand_index_1_joint: [0.0, 1.2], right_hand_thumb_1_joint: [0.0, -0.8],
+               right_hand_thumb_2_joint: [0.0, -1.2]}
+    contacts: ["right_hand_index_*", "right_hand_middle_*", "right_hand_thumb_[12]_link"]
 feet:
   # The ankle-roll links are 3.5 cm above the sole (the URDF's contact spheres
   # at z = -0.03, radius 5 mm, x from -0.05 to 0.12, y +-0.03).

@@ -18,10 +18,14 @@ hands:
   # frames already, so no grasp_offset.
   - name: left
     frame: l_gripper
-    gripper: {joint: LHand, open: 0.0, closed: 0.8}
+    grasp_offset: {xyz: [0.0025, 0.0041, -0.0064], rpy: [-0.1015, 0.4992, 1.1528]}
+    gripper: {joint: LHand, open: 1.0, closed: 0.0}
+    contacts: ["LFinger*", "LThumb*"]
   - name: right
     frame: r_gripper
-    gripper: {joint: RHand, open: 0.0, closed: 0.8}
+    grasp_offset: {xyz: [0.0026, 0.0042, 0.0064], rpy: [0.1014, -0.4994, 1.1526]}
+    gripper: {joint: RHand, open: 1.0, closed: 0.0}
+    contacts: ["RFinger*", "RThumb*"]
 feet:
   # l_sole/r_sole lie on the soles (+z up).
   - {name: left, frame: l_sole, size: [0.20, 0.10]}

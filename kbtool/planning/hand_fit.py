@@ -27,11 +27,13 @@ and closes the gripper to :attr:`GraspFit.close`.
 from __future__ import annotations
 
 import fnmatch
+from collections import Counter
 from dataclasses import dataclass
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
+from kbtool.knowledge.schema.object import DEFAULT_FRICTION
 from kbtool.planning.collision import mesh_bvh
 from kbtool.planning.feasibility import PlanningError
 
@@ -55,6 +57,12 @@ OTHER_SIDE = 0.0025
 
 #: The fingers touch the object at most this far along the approach from the handle [m].
 ON_HANDLE = 0.01
+
+#: Friction coefficient of a grasp when the object gives none (the knowledge's
+#: default): fingers touching further from the handle than :data:`ON_HANDLE` still
+#: hold when every contact's normal is within the friction cone (``atan(friction)``)
+#: of the closing axis.
+FRICTION = DEFAULT_FRICTION
 
 #: Steps of the search for the shift [m]: along the approach, and sideways.
 DEPTH_STEP, DEPTH_MAX = 0.002, 0.10
@@ -156,6 +164,7 @@ def fit_grasp(
     what: str,
     handle_mesh: trimesh.Trimesh | None = None,
     margin: float = 0.0,
+    friction: float | None = None,
 ) -> GraspFit:
     """Fit a hand's grasp to a handle (see the module doc).
 
@@ -171,6 +180,10 @@ def fit_grasp(
         margin: how far the object may be from where it is believed [m] (the
             perception margin): the open hand clears it, and the open fingers
             the handle, by this much more.
+        friction: the object's friction coefficient: a squeeze along the
+            closing axis holds where the contact normals are within
+            ``atan(friction)`` of it (a hand that wraps rather than pinches
+            touches a wide object off its handle); default :data:`FRICTION`.
 
     Raises:
         PlanningError: reason ``grasp``: the hand has no gripper, or no shift
@@ -205,8 +218,11 @@ def fit_grasp(
 
     def distances(
         value: float, shift: np.ndarray, pads_only: bool = False
-    ) -> dict[int, tuple[float, np.ndarray]]:
-        """Hand shape -> (distance [m], nearest point on it); pads to the handle's link."""
+    ) -> dict[int, tuple[float, np.ndarray, np.ndarray]]:
+        """Hand shape -> (distance [m], nearest point on it, the object's outward normal there).
+
+        Pads (``pads_only``) are measured to the handle's link.
+        """
         T = T_h_obj.copy()
         T[:3, 3] += shift
         pose = coal.Transform3s(T[:3, :3], T[:3, 3])
@@ -224,11 +240,11 @@ def fit_grasp(
                 lo, hi = target.bounds
                 if np.all(c_obj >= lo) and np.all(c_obj <= hi) and target.contains([c_obj])[0]:
                     d = -1.0
-            out[i] = (float(d), np.asarray(res.getNearestPoint1()))
+            out[i] = (float(d), np.asarray(res.getNearestPoint1()), np.asarray(res.getNearestPoint2()))
         return out
 
     def pads_clear(value: float, shift: np.ndarray) -> float:
-        return min(d for d, _ in distances(value, shift, True).values())
+        return min(v[0] for v in distances(value, shift, True).values())
 
     def bisect(lo: float, hi: float, shift: np.ndarray, gap: float) -> float:
         """The gripper value between lo (pads beyond gap) and hi (not) where they reach gap."""
@@ -259,7 +275,7 @@ def fit_grasp(
             # open only as wide as needed: the pads PRESHAPE (and the margin) off it
             wide = PRESHAPE + margin
             pre = bisect(g.open, close, shift, wide) if pads_clear(g.open, shift) > wide else g.open
-            if min(d for d, _ in distances(pre, shift).values()) < OPEN_CLEARANCE + margin:
+            if min(v[0] for v in distances(pre, shift).values()) < OPEN_CLEARANCE + margin:
                 reasons.append("the open hand does not clear it")
                 continue
             at = distances(close, shift)
@@ -268,7 +284,11 @@ def fit_grasp(
             side = {int(np.sign(at[i][1][1] - shift[1])) for i in touching}
             clearance = min((at[i][0] for i in h.idx if i not in h.pads), default=np.inf)
             near_x = np.mean([at[i][1][0] for i in touching]) if touching else np.inf
-            if abs(near_x - shift[0]) > ON_HANDLE:
+            if abs(near_x - shift[0]) > ON_HANDLE and not _in_cone(
+                _normals(handle_mesh if handle_mesh is not None else mesh, T_h_obj, shift,
+                         [at[i][2] for i in touching]),
+                FRICTION if friction is None else friction,
+            ):  # fmt: skip
                 reasons.append("the fingers reach only its edge, not round the handle")
                 continue
             if not ({-1, 1} <= side):
@@ -281,7 +301,7 @@ def fit_grasp(
             return GraspFit(hand, shift, float(close), float(pre), links, float(clearance))
     raise PlanningError(
         f"the {hand} hand of {rm.robot.profile.name} cannot grasp {what}: "
-        + (reasons[0] if reasons else "the handle is never between the open fingers"),
+        + _why(reasons),
         keyframe="grasp",
         reason="grasp",
         residual=0.0,
@@ -289,6 +309,42 @@ def fit_grasp(
         key="hands",
         hint="check the hand's gripper range and contacts in the robot profile, or grasp "
         "another handle",
+    )
+
+
+def _normals(
+    mesh: trimesh.Trimesh, T_h_obj: np.ndarray, shift: np.ndarray, points: list[np.ndarray]
+) -> list[np.ndarray]:
+    """(3,) the mesh's outward face normals nearest to grasp-frame points, in the grasp frame."""
+    if not points:
+        return []
+    T = T_h_obj.copy()
+    T[:3, 3] += shift
+    inv = np.linalg.inv(T)
+    local = np.asarray(points) @ inv[:3, :3].T + inv[:3, 3]
+    _, _, faces = mesh.nearest.on_surface(local)
+    return list(np.asarray(mesh.face_normals)[faces] @ T[:3, :3].T)
+
+
+def _in_cone(normals: list[np.ndarray], friction: float) -> bool:
+    """Whether every contact normal ((3,), grasp frame) is within the friction cone of the y axis."""
+    if not normals:
+        return False
+    cos_cone = 1.0 / np.sqrt(1.0 + friction**2)
+    for n in normals:
+        norm = float(np.linalg.norm(n))
+        if norm < 1e-9 or abs(float(n[1])) / norm < cos_cone:
+            return False
+    return True
+
+
+def _why(reasons: list[str]) -> str:
+    """The failures of every shift tried, the most frequent first, with their counts."""
+    if not reasons:
+        return "the handle is never between the open fingers"
+    counts = Counter(reasons)
+    return "; ".join(
+        f"{why} ({n} of {len(reasons)} positions tried)" for why, n in counts.most_common()
     )
 
 

@@ -247,7 +247,11 @@ def _plan_once(
     link_mesh = geom.links[handle.link].copy().apply_transform(geom.link_poses[handle.link])
     margin = tools.margins.get(goal.instance, 0.0)
     what = f"{goal.instance} '{handle.name}'"
-    fits = {use: fit_grasp(rm, use, geom.mesh, T_obj0, g.T_grasp, what, link_mesh, margin)}
+    fits = {
+        use: fit_grasp(
+            rm, use, geom.mesh, T_obj0, g.T_grasp, what, link_mesh, margin, entry.knowledge.friction
+        )
+    }
     held_grip0: Grip | None = None
     if goal.hold is not None and handles[1] is not None and other is not None:
         h_entry = kb.instance(goal.hold)
@@ -266,6 +270,7 @@ def _plan_once(
             held_grip0.T_grasp,
             f"{goal.hold} '{handles[1]}'",
             margin=tools.margins.get(goal.hold, 0.0),
+            friction=h_entry.knowledge.friction,
         )
     # every object is an obstacle: the held one to all but the hand that holds it,
     # an articulated one but for the link the hand moves (the movable object the

@@ -200,10 +200,21 @@ def load_robot_model(robot: LoadedRobot) -> RobotModel:
 
 
 def _mimics(robot: LoadedRobot, full: Any) -> dict[str, list[tuple[str, float, float]]]:
-    """Joint -> its mimic joints ``(name, multiplier, offset)`` that are in the model."""
+    """Joint -> its mimic joints ``(name, multiplier, offset)`` that are in the model.
+
+    The URDF's ``<mimic>`` joints, and a gripper's ``follow`` joints (linear
+    from their open to their closed value as the gripper joint moves).
+    """
     out: dict[str, list[tuple[str, float, float]]] = {}
     for j in parse_urdf(robot.files.urdf).joints.values():
         if j.mimic is not None and full.existJointName(j.name) and j.type != "fixed":
             name, k, b = j.mimic
             out.setdefault(name, []).append((j.name, float(k), float(b)))
+    for hand in robot.profile.hands:
+        g = hand.gripper
+        if g is None or g.closed == g.open:
+            continue
+        for follower, (lo, hi) in g.follow.items():
+            k = (hi - lo) / (g.closed - g.open)
+            out.setdefault(g.joint, []).append((follower, k, lo - k * g.open))
     return out

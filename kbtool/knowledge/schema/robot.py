@@ -34,11 +34,23 @@ class ExampleRobotDataModel(StrictModel):
 
 
 class Gripper(StrictModel):
-    """The joint that closes the hand and its open and closed positions."""
+    """The joint that closes the hand, its open and closed positions, and the joints that follow.
+
+    URDF ``<mimic>`` joints follow the gripper joint by themselves; a hand whose
+    fingers are separate joints (no mimic) lists them in ``follow``: each moves
+    linearly from its open to its closed value as the gripper joint does.
+    """
 
     joint: str
     open: Finite
     closed: Finite
+    follow: dict[str, tuple[Finite, Finite]] = Field(
+        default_factory=dict,
+        description=(
+            "Finger joints that close with the gripper joint: joint -> [open, closed] "
+            "[rad] or [m] (for fingers without a URDF <mimic>)."
+        ),
+    )
 
 
 class HandProfile(StrictModel):
