@@ -59,6 +59,13 @@ class HandPads:
     sides: dict[str, int]
     axis: np.ndarray
 
+    def swapped(self) -> bool:
+        """Whether the sides move apart when closing (the gripper's open and closed swapped)."""
+        a, b = self.side_points(-1), self.side_points(1)
+        if not len(a) or not len(b):
+            return False
+        return bool(np.dot(a.mean(axis=0), self.axis) > np.dot(b.mean(axis=0), self.axis))
+
     def side_points(self, side: int) -> np.ndarray:
         """(K, 3) the points of the pads on one side (-1 or +1)."""
         pts = [p for name, p in self.pads.items() if self.sides[name] == side]
@@ -270,6 +277,11 @@ def grasp_frame_problem(pads: HandPads, T_hand_grasp: np.ndarray) -> str | None:
     sides' pads on either side of its origin along y, and the pads must reach
     at least as far out along its x axis as its origin.
     """
+    if pads.swapped():
+        return (
+            "its pads move apart as the gripper goes from open to closed: its open and closed "
+            "values look swapped"
+        )
     inv = np.linalg.inv(T_hand_grasp)
     y_in_hand = T_hand_grasp[:3, 1]
     where = {}

@@ -9,6 +9,7 @@ from kbtool.errors import KbError, MissingExtraError
 from kbtool.io.yaml_source import SourceDoc
 from kbtool.knowledge.checks.common import check_known, check_unique_names
 from kbtool.knowledge.checks.objects import load_urdf
+from kbtool.knowledge.checks.robot_hands import check_grasp_frames
 from kbtool.knowledge.checks.robot_urdf import (
     check_meshes,
     check_reference_posture,
@@ -83,6 +84,16 @@ def check_robot(ctx: Context, doc: SourceDoc, profile: RobotProfile) -> None:
                 "joint",
                 "unknown-joint",
             )
+            for name in hand.gripper.follow:
+                check_known(
+                    ctx,
+                    doc,
+                    ("hands", i, "gripper", "follow", name),
+                    name,
+                    movable,
+                    "joint",
+                    "unknown-joint",
+                )
     for i, name in enumerate(profile.locked_joints):
         if not any(c in name for c in "*?["):
             check_known(ctx, doc, ("locked_joints", i), name, movable, "joint", "unknown-joint")
@@ -127,6 +138,7 @@ def check_robot(ctx: Context, doc: SourceDoc, profile: RobotProfile) -> None:
         check_reference_posture(
             ctx, doc, profile, info, robot.reference_joints(), robot.given_base_height()
         )
+        check_grasp_frames(ctx, doc, profile, info, files, robot.reference_joints())
 
 
 def _check_srdf_state(ctx: Context, doc: SourceDoc, srdf: Path, state: str) -> None:
