@@ -212,7 +212,9 @@ def hand_pads(
     opened = {name: p for name, p in opened.items() if len(p)}
     if not opened:
         return None
-    moves = {name: placed(name, g.closed).mean(axis=0) - p.mean(axis=0) for name, p in opened.items()}
+    moves = {
+        name: placed(name, g.closed).mean(axis=0) - p.mean(axis=0) for name, p in opened.items()
+    }
     moving = [d for d in moves.values() if np.linalg.norm(d) > STILL]
     if moving:
         D = np.asarray(moving)
@@ -234,6 +236,17 @@ def hand_pads(
     return HandPads(hand.name, opened, palm, sides, axis)
 
 
+def _approach(pads: HandPads) -> np.ndarray | None:
+    """(3,) unit: out of the palm towards the pads, across the closing axis (hand frame)."""
+    pts = [p for p in pads.pads.values()]
+    centre = np.concatenate(pts).mean(axis=0)
+    palm_centre = pads.palm.mean(axis=0) if len(pads.palm) else np.zeros(3)
+    x = centre - palm_centre
+    x -= np.dot(x, pads.axis) * pads.axis
+    n = float(np.linalg.norm(x))
+    return x / n if n > 1e-9 else None
+
+
 def derived_grasp_offset(pads: HandPads) -> np.ndarray | None:
     """(4, 4) the grasp frame between the pads in the hand frame (see the module doc).
 
@@ -245,13 +258,9 @@ def derived_grasp_offset(pads: HandPads) -> np.ndarray | None:
     y = pads.axis
     inner_a, inner_b = float((a_pts @ y).max()), float((b_pts @ y).min())
     all_pts = np.concatenate([a_pts, b_pts])
-    centre = all_pts.mean(axis=0)
-    palm_centre = pads.palm.mean(axis=0) if len(pads.palm) else np.zeros(3)
-    x = centre - palm_centre
-    x -= np.dot(x, y) * y
-    if np.linalg.norm(x) < 1e-9:
+    x = _approach(pads)
+    if x is None:
         return None
-    x /= np.linalg.norm(x)
     z = np.cross(x, y)
     R = np.column_stack([x, y, z])
     zs = all_pts @ z
@@ -260,9 +269,16 @@ def derived_grasp_offset(pads: HandPads) -> np.ndarray | None:
     # along the approach: the palm's face between the pads, else the pads' inner ends
     lo, hi = sorted((inner_a, inner_b))
     palm = pads.palm
-    facing = palm[
-        ((palm @ y) >= lo) & ((palm @ y) <= hi) & ((palm @ z) >= zs.min()) & ((palm @ z) <= zs.max())
-    ] if len(palm) else palm
+    facing = (
+        palm[
+            ((palm @ y) >= lo)
+            & ((palm @ y) <= hi)
+            & ((palm @ z) >= zs.min())
+            & ((palm @ z) <= zs.max())
+        ]
+        if len(palm)
+        else palm
+    )
     origin_x = float((facing @ x).max()) if len(facing) else float((all_pts @ x).min())
     T = np.eye(4)
     T[:3, :3] = R
@@ -273,9 +289,10 @@ def derived_grasp_offset(pads: HandPads) -> np.ndarray | None:
 def grasp_frame_problem(pads: HandPads, T_hand_grasp: np.ndarray) -> str | None:
     """Why a declared grasp frame is not between the pads, or None when it is.
 
-    The grasp frame's y axis must be the closing axis (within 30 deg), the two
-    sides' pads on either side of its origin along y, and the pads must reach
-    at least as far out along its x axis as its origin.
+    The grasp frame's y axis must be the closing axis (within 30 deg), its x
+    axis out of the palm towards the pads (within 60 deg), the two sides' pads
+    on either side of its origin along y, and the pads must reach at least as
+    far out along its x axis as its origin.
     """
     if pads.swapped():
         return (
@@ -298,7 +315,18 @@ def grasp_frame_problem(pads: HandPads, T_hand_grasp: np.ndarray) -> str | None:
         f"x = {reach * 1000:+.0f} mm in the grasp frame"
     )
     if angle > 30.0:
-        return f"the grasp frame's y axis is {angle:.0f} deg from the fingers' closing axis ({text})"
+        return (
+            f"the grasp frame's y axis is {angle:.0f} deg from the fingers' closing axis ({text})"
+        )
+    x = _approach(pads)
+    off = (
+        0.0 if x is None else float(np.degrees(np.arccos(np.clip(T_hand_grasp[:3, 0] @ x, -1, 1))))
+    )
+    if off > 60.0:
+        return (
+            f"the grasp frame's x axis is {off:.0f} deg from the direction out of the palm "
+            f"towards the pads ({text})"
+        )
     if ya * yb > 0:
         return f"the grasp frame's origin is not between the fingers ({text})"
     if reach < 0:

@@ -240,7 +240,11 @@ def fit_grasp(
                 lo, hi = target.bounds
                 if np.all(c_obj >= lo) and np.all(c_obj <= hi) and target.contains([c_obj])[0]:
                     d = -1.0
-            out[i] = (float(d), np.asarray(res.getNearestPoint1()), np.asarray(res.getNearestPoint2()))
+            out[i] = (
+                float(d),
+                np.asarray(res.getNearestPoint1()),
+                np.asarray(res.getNearestPoint2()),
+            )
         return out
 
     def pads_clear(value: float, shift: np.ndarray) -> float:
@@ -300,15 +304,15 @@ def fit_grasp(
             links = tuple(sorted({h.links[i] for i in touching}))
             return GraspFit(hand, shift, float(close), float(pre), links, float(clearance))
     raise PlanningError(
-        f"the {hand} hand of {rm.robot.profile.name} cannot grasp {what}: "
-        + _why(reasons),
+        f"the {hand} hand of {rm.robot.profile.name} cannot grasp {what}: " + _why(reasons),
         keyframe="grasp",
         reason="grasp",
         residual=0.0,
         path=rm.robot.path,
         key="hands",
-        hint="check the hand's gripper range and contacts in the robot profile, or grasp "
-        "another handle",
+        hint=f"run kbtool validate {rm.robot.path}: it shows where the finger pads are "
+        "against the grasp frame (grasp-frame); check the hand's gripper range and contacts, "
+        "or grasp another handle",
     )
 
 

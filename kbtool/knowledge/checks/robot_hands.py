@@ -83,7 +83,9 @@ def check_grasp_frames(
         ctx.add(
             "grasp-frame",
             doc,
-            ("hands", i, "grasp_offset") if "grasp_offset" in hand.model_fields_set else ("hands", i),
+            ("hands", i, "grasp_offset")
+            if "grasp_offset" in hand.model_fields_set
+            else ("hands", i),
             f"hand '{hand.name}': {problem}",
             hint,
         )
