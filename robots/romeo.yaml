@@ -43,7 +43,8 @@ reference_posture:
 # Stiffer shoulders: reaching the cup at the bar counter, the elbow otherwise
 # drops onto it (the collision hint named the shoulder joints).
 posture_weights: {"?Shoulder*": 3.0}
-# The URDF gives the hands and fingers velocity="0"; the grasp moves the hands.
-velocity_limits: {"?Hand": 1.0}
+# The URDF gives the hands and fingers velocity="0"; the grasp moves the hands
+# and the fingers and thumbs that mimic them.
+velocity_limits: {"?Hand": 1.0, "?Finger*": 1.0, "?Thumb*": 1.0}
 # Fingers and thumbs follow the hand joints (mimic) and the planner leaves them alone.
 locked_joints: [LHand, RHand, "?Finger*", "?Thumb*"]

@@ -65,10 +65,17 @@ def check_velocity_limits(
             )
     locked = set(expand_patterns(profile.locked_joints, limits))
     grippers = {h.gripper.joint for h in profile.hands if h.gripper is not None}
+    # the joints that move with a gripper (URDF mimics, the profile's follow) are timed too
+    grippers |= {j.name for j in info.joints.values() if j.mimic and j.mimic[0] in grippers}
+    grippers |= {n for h in profile.hands if h.gripper is not None for n in h.gripper.follow}
     for name, v in limits.items():
         if v > 0 or (name in locked and name not in grippers):
             continue
-        role = "a gripper joint, which the grasp moves" if name in grippers else "moved by the IK"
+        role = (
+            "a gripper joint (or one that follows it), which the grasp moves"
+            if name in grippers
+            else "moved by the IK"
+        )
         ctx.add(
             "velocity-limit",
             doc,
