@@ -187,3 +187,35 @@ def assert_executable(figures: DynamicsFigures, margin: float = 0.01, tol: float
     assert figures.zmp_margin >= margin, figures
     assert figures.peak_acceleration_ratio <= 1 + tol, figures
     assert figures.velocity_ratio <= 1 + tol, figures
+
+
+def main(argv: list[str] | None = None) -> int:
+    """``python -m tests.dynamics_checks PROFILE PLAN_DIR...``: print each plan's figures.
+
+    Exit 1 when a plan misses the targets of :func:`assert_executable`.
+    """
+    import sys
+
+    args = list(sys.argv[1:] if argv is None else argv)
+    if len(args) < 2:
+        print("usage: python -m tests.dynamics_checks PROFILE PLAN_DIR...", file=sys.stderr)
+        return 2
+    robot, failed = RobotDynamics(Path(args[0])), 0
+    for folder in map(Path, args[1:]):
+        f = check_plan_folder(robot, folder)
+        try:
+            assert_executable(f)
+            verdict = "ok"
+        except AssertionError:
+            verdict, failed = "FAILS", failed + 1
+        print(
+            f"{folder}: {verdict}: ZMP >= {f.zmp_margin * 100:.2f} cm inside the soles "
+            f"(worst at t = {f.zmp_worst_t:.2f} s), peak acceleration {f.peak_acceleration:.2f} "
+            f"= {f.peak_acceleration_ratio:.3f} of its limit, sample-to-sample "
+            f"{f.velocity_ratio:.3f} of the velocity limit, {f.samples} samples"
+        )
+    return 1 if failed else 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
