@@ -176,16 +176,25 @@ def test_the_other_humanoids_validate_clean(profile):
     assert not others, "\n".join(d.format() for d in others)
 
 
+_POUR_FAILS = pytest.mark.xfail(
+    strict=True,
+    reason="the grasps fit now (the grasp frames between the pads), but Romeo cannot reach the "
+    "bottle from the bar counter's spot within the CoM margin (reach:pregrasp, balance, 3 cm "
+    "short) and G1's shoulder touches its torso tilting the bottle (manipulate[1]).  Open",
+)
+
+
 @pytest.mark.robots
 @pytest.mark.slow
 @pytest.mark.skipif(not erd_available(), reason="needs the robots extra")
-@pytest.mark.parametrize("profile", NEW_HUMANOIDS)
-@pytest.mark.parametrize(("instance", "motion"), [("tea_bottle", "pour"), ("cup", "wash")])
-@pytest.mark.xfail(
-    strict=True,
-    reason="their grasps are now fitted to the object: Romeo's and G1's profiles put the cup "
-    "and the bottle where their fingers are (wider than the open hand), so the grasp is "
-    "refused; before, they 'grasped' 11-26 mm away or inside the object.  Open",
+@pytest.mark.parametrize(
+    ("profile", "instance", "motion"),
+    [
+        pytest.param("romeo.yaml", "tea_bottle", "pour", marks=_POUR_FAILS),
+        pytest.param("g1.yaml", "tea_bottle", "pour", marks=_POUR_FAILS),
+        ("romeo.yaml", "cup", "wash"),
+        ("g1.yaml", "cup", "wash"),
+    ],
 )
 def test_the_other_humanoids_pour_into_the_cup_and_wash_it_from_their_profiles_only(
     kitchen_kb, tmp_path, profile, instance, motion
@@ -213,3 +222,18 @@ def test_the_other_humanoids_pour_into_the_cup_and_wash_it_from_their_profiles_o
     times, qs, _ = read_trajectory_csv(tmp_path / "trajectory.csv")
     standing, height = sole_drift(rm, times, qs, [k.t for k in p.keys])
     assert standing < 1e-3 and height < 1e-3, (standing, height)
+    # and the independent checkers: no hand or held object 1 mm into anything, the
+    # fingers on what they hold; ZMP, accelerations and continuity
+    from .dynamics_checks import RobotDynamics, assert_executable, check_plan_folder
+    from .physical_checks import RobotShapes, check_plan_contacts
+
+    report, _ = check_plan_contacts(
+        RobotShapes(rm.robot),
+        kitchen_kb,
+        tmp_path / "plan.json",
+        not_solid=frozenset({"water_flow"}),
+    )
+    depth, pair, t = report.worst()
+    assert depth <= 1e-3, f"{pair} {depth * 1000:.1f} mm deep at t = {t:.2f} s"
+    assert report.pads and max(d.depth for d in report.pads.values()) <= 1e-3
+    assert_executable(check_plan_folder(RobotDynamics(rm.robot.path), tmp_path))

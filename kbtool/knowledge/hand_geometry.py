@@ -27,6 +27,7 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
+from kbtool.errors import KbError
 from kbtool.knowledge.robot_files import expand_patterns
 
 if TYPE_CHECKING:
@@ -154,7 +155,7 @@ def _link_points(robot: Any, link: str, files: RobotFiles) -> list[np.ndarray]:
         elif g.mesh is not None:
             try:
                 m = load_mesh_file(files.resolve_uri(g.mesh.filename))
-            except Exception:  # noqa: BLE001 - a missing mesh is check_meshes' error
+            except (KbError, ValueError):  # a missing or unreadable mesh: check_meshes reports it
                 continue
             if g.mesh.scale is not None:
                 m.apply_scale(np.broadcast_to(np.asarray(g.mesh.scale, dtype=float), (3,)))

@@ -331,7 +331,7 @@ def _normals(
 
 
 def _in_cone(normals: list[np.ndarray], friction: float) -> bool:
-    """Whether every contact normal ((3,), grasp frame) is within the friction cone of the y axis."""
+    """Whether every contact normal ((3,), grasp frame) is in the friction cone of the y axis."""
     if not normals:
         return False
     cos_cone = 1.0 / np.sqrt(1.0 + friction**2)
