@@ -13,10 +13,12 @@ example_robot_data:
 base_link: pelvis
 head_frame: torso_link
 hands:
-  # The palm links have +x along the fingers; the middle and index fingers
-  # close round +z towards the palm side (-y on the left hand, +y on the
-  # right): the grasp frame sits 7 cm out and 3 cm to that side.  The middle
-  # finger's base joint stands for the gripper; the other finger joints are locked.
+  # The palm links have +x along the fingers; the index and middle fingers
+  # curl towards the thumb.  The finger joints have no mimic: the middle
+  # finger's base joint stands for the gripper and the others follow it
+  # (gripper.follow); the grasp_offset is the one `kbtool validate` derives
+  # from the pads (its grasp-frame check): between the thumb and the fingers,
+  # +x out of the palm, +y along the closing (diagonal to the palm).
   - name: left
     frame: left_hand_palm_link
     grasp_offset: {xyz: [0.0584, -0.0271, 0.0], rpy: [-3.1416, -0.0046, -0.9144]}

@@ -13,9 +13,11 @@ example_robot_data:
 base_link: base_link
 head_frame: HeadRollLink
 hands:
-  # The URDF's l_gripper/r_gripper frames sit between the fingers with +x out
-  # of the palm and +z along the axis the fingers close round: they are grasp
-  # frames already, so no grasp_offset.
+  # LHand/RHand close the three fingers and the thumb (the others mimic it):
+  # 0 is a fist, 1 open.  l_gripper/r_gripper lie inside the palm with +x along
+  # the fingers; the grasp_offset is the one `kbtool validate` derives from the
+  # pads (its grasp-frame check): between the thumb and the fingers, +x out of
+  # the palm, +y along the closing.
   - name: left
     frame: l_gripper
     grasp_offset: {xyz: [0.0025, 0.0041, -0.0064], rpy: [-0.1015, 0.4992, 1.1528]}
