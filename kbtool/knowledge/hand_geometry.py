@@ -28,7 +28,9 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from kbtool.errors import KbError
+from kbtool.knowledge.mesh_files import load_mesh_file
 from kbtool.knowledge.robot_files import expand_patterns
+from kbtool.knowledge.schema.base import Pose
 
 if TYPE_CHECKING:
     from kbtool.knowledge.robot_files import RobotFiles
@@ -137,8 +139,6 @@ def gripper_joints(hand: HandProfile, info: UrdfInfo, value: float) -> dict[str,
 def _link_points(robot: Any, link: str, files: RobotFiles) -> list[np.ndarray]:
     """(N, 3) point sets of a link's collision geometry (visual when it has none), link frame."""
     import trimesh
-
-    from kbtool.knowledge.mesh_files import load_mesh_file
 
     entry = next((k for k in robot.links if k.name == link), None)
     if entry is None:
@@ -337,8 +337,6 @@ def grasp_frame_problem(pads: HandPads, T_hand_grasp: np.ndarray) -> str | None:
 
 def offset_yaml(T: np.ndarray) -> str:
     """A pose as a profile's ``{xyz: [...], rpy: [...]}`` (rpy: fixed-axis roll, pitch, yaw)."""
-    from kbtool.knowledge.schema.base import Pose
-
     pose = Pose.from_matrix(T)
     rpy = pose.rpy or [0.0, 0.0, 0.0]
     xyz = ", ".join(f"{v:.4f}" for v in pose.xyz)

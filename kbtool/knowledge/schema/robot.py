@@ -13,6 +13,7 @@ from kbtool.knowledge.schema.base import (
     PositiveVec2,
     RelPath,
     StrictModel,
+    Vec2,
     identity_pose,
 )
 
@@ -44,7 +45,7 @@ class Gripper(StrictModel):
     joint: str
     open: Finite
     closed: Finite
-    follow: dict[str, tuple[Finite, Finite]] = Field(
+    follow: dict[str, Vec2] = Field(
         default_factory=dict,
         description=(
             "Finger joints that close with the gripper joint: joint -> [open, closed] "
