@@ -90,8 +90,9 @@ def test_stereo_cameras_7cm_apart_and_optical(humanoid):
 
 def test_bundled_profiles_validate():
     report = validate(ROBOTS)
-    # example-robot-data's Talos and G1 give a few links visual meshes only (warned of)
-    found = [d for d in report.diagnostics if d.code != "visual-only-link"]
+    # example-robot-data's Talos and G1 give a few links visual meshes only, and iCub's
+    # hands have no gripper (both warned of)
+    found = [d for d in report.diagnostics if d.code not in ("visual-only-link", "no-gripper")]
     assert found == [] or (not erd_available() and {d.code for d in found} == {"missing-extra"})
 
 
@@ -237,3 +238,21 @@ def test_the_other_humanoids_pour_into_the_cup_and_wash_it_from_their_profiles_o
     assert depth <= 1e-3, f"{pair} {depth * 1000:.1f} mm deep at t = {t:.2f} s"
     assert report.pads and max(d.depth for d in report.pads.values()) <= 1e-3
     assert_executable(check_plan_folder(RobotDynamics(rm.robot.path), tmp_path))
+
+
+@pytest.mark.robots
+@pytest.mark.skipif(not erd_available(), reason="needs the robots extra")
+def test_a_humanoid_with_rigid_hands_refuses_to_grasp(kitchen_kb):
+    """iCub's URDF has no finger joints: validate warns, and the planner says why it cannot."""
+    from kbtool.knowledge.robot_loading import load_robot
+    from kbtool.planning.feasibility import PlanningError
+    from kbtool.planning.planner import plan
+    from kbtool.planning.robot_model import load_robot_model
+
+    report = validate(ROBOTS / "icub.yaml")
+    assert report.ok and {d.code for d in report.diagnostics} <= {"no-gripper", "visual-only-link"}
+    assert sum(d.code == "no-gripper" for d in report.diagnostics) == 2
+    rm = load_robot_model(load_robot(ROBOTS / "icub.yaml"))
+    with pytest.raises(PlanningError) as e:
+        plan(kitchen_kb, rm, "cup", "wash")
+    assert e.value.reason == "grasp" and "the right hand of icub has no gripper" in e.value.problem
