@@ -36,13 +36,9 @@ def check_grasp_frames(
 ) -> None:
     """Each hand's grasp frame must lie between its pads, with +y along their closing.
 
-    Args:
-        ctx: the validation context.
-        doc: the profile.
-        profile: its model.
-        info: the URDF.
-        files: the robot's files (mesh URIs).
-        joints: the reference posture's joint positions.
+    ``files`` resolves the URDF's mesh URIs; ``joints`` is the reference posture
+    (the arm's pose does not change where the pads are in the hand frame).
+    Problems go to ``ctx`` at the hand's entry in ``doc``.
     """
     for i, hand in enumerate(profile.hands):
         if hand.gripper is None:
