@@ -137,8 +137,10 @@ def test_allow_outside_lifts_the_root_rule(tmp_path: Path):
 def test_bundled_knowledge_is_clean():
     for folder in (KITCHEN.parent, ROBOTS):
         report = validate(folder)
-        # example-robot-data's Talos and G1 give a few links visual meshes only (warned of)
+        # example-robot-data's Talos and G1 give a few links visual meshes only, and
+        # iCub's hands no gripper (warned of)
         found = [d for d in report.diagnostics if d.code != "visual-only-link"]
+        found = [d for d in found if not (d.code == "no-gripper" and d.path.name == "icub.yaml")]
         assert found == [], "\n".join(d.format() for d in found)
         assert report.errors == []
 
