@@ -13,15 +13,21 @@ example_robot_data:
 base_link: base_link
 head_frame: HeadRollLink
 hands:
-  # The URDF's l_gripper/r_gripper frames sit between the fingers with +x out
-  # of the palm and +z along the axis the fingers close round: they are grasp
-  # frames already, so no grasp_offset.
+  # LHand/RHand close the three fingers and the thumb (the others mimic it):
+  # 0 is a fist, 1 open.  l_gripper/r_gripper lie inside the palm with +x along
+  # the fingers; the grasp_offset is the one `kbtool validate` derives from the
+  # pads (its grasp-frame check): between the thumb and the fingers, +x out of
+  # the palm, +y along the closing.
   - name: left
     frame: l_gripper
-    gripper: {joint: LHand, open: 0.0, closed: 0.8}
+    grasp_offset: {xyz: [0.0025, 0.0041, -0.0064], rpy: [-0.1015, 0.4992, 1.1528]}
+    gripper: {joint: LHand, open: 1.0, closed: 0.0}
+    contacts: ["LFinger*", "LThumb*"]
   - name: right
     frame: r_gripper
-    gripper: {joint: RHand, open: 0.0, closed: 0.8}
+    grasp_offset: {xyz: [0.0026, 0.0042, 0.0064], rpy: [0.1014, -0.4994, 1.1526]}
+    gripper: {joint: RHand, open: 1.0, closed: 0.0}
+    contacts: ["RFinger*", "RThumb*"]
 feet:
   # l_sole/r_sole lie on the soles (+z up).
   - {name: left, frame: l_sole, size: [0.20, 0.10]}
@@ -39,7 +45,8 @@ reference_posture:
 # Stiffer shoulders: reaching the cup at the bar counter, the elbow otherwise
 # drops onto it (the collision hint named the shoulder joints).
 posture_weights: {"?Shoulder*": 3.0}
-# The URDF gives the hands and fingers velocity="0"; the grasp moves the hands.
-velocity_limits: {"?Hand": 1.0}
+# The URDF gives the hands and fingers velocity="0"; the grasp moves the hands
+# and the fingers and thumbs that mimic them.
+velocity_limits: {"?Hand": 1.0, "?Finger*": 1.0, "?Thumb*": 1.0}
 # Fingers and thumbs follow the hand joints (mimic) and the planner leaves them alone.
 locked_joints: [LHand, RHand, "?Finger*", "?Thumb*"]

@@ -91,8 +91,9 @@ def test_stereo_cameras_7cm_apart_and_optical(humanoid):
 
 def test_bundled_profiles_validate():
     report = validate(ROBOTS)
-    # example-robot-data's Talos and G1 give a few links visual meshes only (warned of)
-    found = [d for d in report.diagnostics if d.code != "visual-only-link"]
+    # example-robot-data's Talos and G1 give a few links visual meshes only, and iCub's
+    # hands have no gripper (both warned of)
+    found = [d for d in report.diagnostics if d.code not in ("visual-only-link", "no-gripper")]
     assert found == [] or (not erd_available() and {d.code for d in found} == {"missing-extra"})
 
 
@@ -177,16 +178,25 @@ def test_the_other_humanoids_validate_clean(profile):
     assert not others, "\n".join(d.format() for d in others)
 
 
+_POUR_FAILS = pytest.mark.xfail(
+    strict=True,
+    reason="the grasps fit now (the grasp frames between the pads), but Romeo cannot reach the "
+    "bottle from the bar counter's spot within the CoM margin (reach:pregrasp, balance, 3 cm "
+    "short) and G1's shoulder touches its torso tilting the bottle (manipulate[1]).  Open",
+)
+
+
 @pytest.mark.robots
 @pytest.mark.slow
 @pytest.mark.skipif(not erd_available(), reason="needs the robots extra")
-@pytest.mark.parametrize("profile", NEW_HUMANOIDS)
-@pytest.mark.parametrize(("instance", "motion"), [("tea_bottle", "pour"), ("cup", "wash")])
-@pytest.mark.xfail(
-    strict=True,
-    reason="their grasps are now fitted to the object: Romeo's and G1's profiles put the cup "
-    "and the bottle where their fingers are (wider than the open hand), so the grasp is "
-    "refused; before, they 'grasped' 11-26 mm away or inside the object.  Open",
+@pytest.mark.parametrize(
+    ("profile", "instance", "motion"),
+    [
+        pytest.param("romeo.yaml", "tea_bottle", "pour", marks=_POUR_FAILS),
+        pytest.param("g1.yaml", "tea_bottle", "pour", marks=_POUR_FAILS),
+        ("romeo.yaml", "cup", "wash"),
+        ("g1.yaml", "cup", "wash"),
+    ],
 )
 def test_the_other_humanoids_pour_into_the_cup_and_wash_it_from_their_profiles_only(
     kitchen_kb, tmp_path, profile, instance, motion
@@ -218,3 +228,36 @@ def test_the_other_humanoids_pour_into_the_cup_and_wash_it_from_their_profiles_o
     times, qs, _ = read_trajectory_csv(tmp_path / "trajectory.csv")
     standing, height = sole_drift(rm, times, qs, [k.t for k in p.keys])
     assert standing < 1e-3 and height < 1e-3, (standing, height)
+    # and the independent checkers: no hand or held object 1 mm into anything, the
+    # fingers on what they hold; ZMP, accelerations and continuity
+    from .dynamics_checks import RobotDynamics, assert_executable, check_plan_folder
+    from .physical_checks import RobotShapes, check_plan_contacts
+
+    report, _ = check_plan_contacts(
+        RobotShapes(rm.robot),
+        kitchen_kb,
+        tmp_path / "plan.json",
+        not_solid=frozenset({"water_flow"}),
+    )
+    depth, pair, t = report.worst()
+    assert depth <= 1e-3, f"{pair} {depth * 1000:.1f} mm deep at t = {t:.2f} s"
+    assert report.pads and max(d.depth for d in report.pads.values()) <= 1e-3
+    assert_executable(check_plan_folder(RobotDynamics(rm.robot.path), tmp_path))
+
+
+@pytest.mark.robots
+@pytest.mark.skipif(not erd_available(), reason="needs the robots extra")
+def test_a_humanoid_with_rigid_hands_refuses_to_grasp(kitchen_kb):
+    """iCub's URDF has no finger joints: validate warns, and the planner says why it cannot."""
+    from kbtool.knowledge.robot_loading import load_robot
+    from kbtool.planning.feasibility import PlanningError
+    from kbtool.planning.planner import plan
+    from kbtool.planning.robot_model import load_robot_model
+
+    report = validate(ROBOTS / "icub.yaml")
+    assert report.ok and {d.code for d in report.diagnostics} <= {"no-gripper", "visual-only-link"}
+    assert sum(d.code == "no-gripper" for d in report.diagnostics) == 2
+    rm = load_robot_model(load_robot(ROBOTS / "icub.yaml"))
+    with pytest.raises(PlanningError) as e:
+        plan(kitchen_kb, rm, "cup", "wash")
+    assert e.value.reason == "grasp" and "the right hand of icub has no gripper" in e.value.problem
