@@ -259,5 +259,5 @@ def test_a_humanoid_with_rigid_hands_refuses_to_grasp(kitchen_kb):
     assert sum(d.code == "no-gripper" for d in report.diagnostics) == 2
     rm = load_robot_model(load_robot(ROBOTS / "icub.yaml"))
     with pytest.raises(PlanningError) as e:
-        plan(kitchen_kb, rm, "cup", "wash")
+        plan(kitchen_kb, rm, PlanRequest(instance="cup", motion="wash"))
     assert e.value.reason == "grasp" and "the right hand of icub has no gripper" in e.value.problem
