@@ -13,23 +13,29 @@ the pieces of that step that need no particle filter:
   landmark's knowledge);
 * :func:`landmark_verdict`: whether the correction is confident (the landmark
   in view, every direction observed);
+* :func:`plane_check`: whether the edges' camera agrees with the depth
+  planes' along the directions the planes fix (a counter whose top overhangs
+  the modelled box, or whose front is recessed, fits both, each at another
+  camera: the knowledge does not describe the scene well enough to trust either);
 * :func:`camera_spread`: the spread a failed localisation leaves the camera,
-  by which the targets' priors are widened.
+  by which the targets' priors are widened and their confidence judged.
 """
 
 from __future__ import annotations
 
 from collections.abc import Callable
+from dataclasses import replace
 
 import numpy as np
 
 from kbtool.errors import UsageError
+from kbtool.geometry.transforms import rotation_angle
 from kbtool.knowledge.knowledge_base import KnowledgeBase
 from kbtool.knowledge.robot_files import LoadedRobot
 from kbtool.knowledge.viewpoints import base_pose, head_camera_offsets
 from kbtool.sensors.image_sets import Frame
 from kbtool.vision.cue_models import ObjectModels
-from kbtool.vision.depth_planes import Plane, fixed_planes
+from kbtool.vision.depth_planes import Plane, PlaneCorrection, fixed_planes
 from kbtool.vision.frame_context import FrameContext
 from kbtool.vision.particle_start import state_space
 from kbtool.vision.recognition_types import Localization, ObjectResult
@@ -138,6 +144,72 @@ def landmark_verdict(
     return obj
 
 
+def plane_check(
+    corr: Correction, T_planes: np.ndarray, planes: PlaneCorrection, limits: tuple[float, float]
+) -> Correction:
+    """The correction held to the depth planes, not confident where the two disagree.
+
+    The planes (:func:`kbtool.vision.self_localization.with_plane_correction`)
+    fix the camera along their normals (a counter top: the height; its front:
+    the distance) and, with two plane families, its whole rotation: thousands of
+    depth points on large faces, the strongest constraint a depth frame gives.
+    The edge and depth refinement starts from there and may move the camera
+    along those directions again.  The corrected camera keeps the planes'
+    position along their normals (and their rotation, with two families) and
+    the refinement's along the rest.  When the refinement had moved it along
+    a plane's normal by more than the confident ``limits``, the knowledge's
+    faces and edges do not both describe the scene (a top that overhangs the
+    modelled box, a recessed front): the correction is not confident, and the
+    camera keeps at least that disagreement as its spread (the objects are
+    judged with it).
+
+    Args:
+        corr: the refined correction.
+        T_planes: (4, 4) the plane-corrected camera ``T_world_cam`` [m].
+        planes: the plane correction (its ``fixed`` world directions).
+        limits: (position [m], rotation [rad]) the most a confident camera may be off.
+
+    Returns:
+        ``corr`` itself when no plane matched, else a copy whose ``T_world_cam``
+        is held to the planes (its ``T_seen`` and ``twist`` stay the refinement's),
+        with the reason added and its spread widened when the two disagree.
+    """
+    if len(planes.fixed) == 0:
+        return corr
+    T = corr.T_world_cam.copy()
+    dc = T[:3, 3] - T_planes[:3, 3]
+    _, sv, vt = np.linalg.svd(planes.fixed, full_matrices=False)
+    Q = vt[sv > 0.2 * sv[0]]  # orthonormal: the directions the planes fix
+    along = np.abs(Q @ dc)
+    k = int(np.argmax(along))
+    dp = float(along[k])
+    T[:3, 3] -= Q.T @ (Q @ dc)
+    dr = 0.0
+    if len(Q) >= 2:  # two plane families: the whole rotation
+        dr = float(rotation_angle(T[:3, :3].T @ T_planes[:3, :3]))
+        T[:3, :3] = T_planes[:3, :3]
+    reasons = []
+    if dp > limits[0]:
+        n = np.round(Q[k] * np.sign(Q[k][np.argmax(np.abs(Q[k]))]), 2).tolist()
+        reasons.append(
+            f"the edges put the camera {dp * 100:.1f} cm from where the depth's planes put it "
+            f"along {n} (> {limits[0]} m): the knowledge's edges and faces do not both "
+            "fit the scene"
+        )
+    if dr > limits[1]:
+        reasons.append(
+            f"the edges turn the camera {np.degrees(dr):.1f} deg from the depth planes' "
+            f"(> {np.degrees(limits[1]):.1f} deg)"
+        )
+    obs = corr.observability
+    if reasons:
+        std = obs.std.copy()
+        std[:3] = np.maximum(std[:3], dp)
+        std[3:] = np.maximum(std[3:], dr)
+        obs = replace(obs, std=std, reasons=[*obs.reasons, *reasons])
+    return replace(corr, T_world_cam=T, observability=obs)
+
+
 def head_camera(robot: LoadedRobot | None) -> np.ndarray | None:
     """The (4, 4) robot base -> head camera ``T_base_cam`` [m], or None without a robot."""
     return None if robot is None else next(iter(head_camera_offsets(robot).values()))
@@ -188,4 +260,5 @@ __all__ = [
     "landmark_planes",
     "landmark_verdict",
     "out_of_view",
+    "plane_check",
 ]

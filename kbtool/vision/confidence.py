@@ -254,6 +254,39 @@ def confidence_reasons(
     return reasons
 
 
+def camera_doubt(
+    std_position: float,
+    camera_spread: tuple[float, float],
+    distance: float,
+    max_std_position: float,
+) -> str | None:
+    """Why an object's world position is not confident given the camera's own spread (None: it is).
+
+    An object is measured from the camera: its world position is no surer than
+    the camera's.  When self-localisation could not pin the camera down, the
+    camera keeps a spread ``(s_p, s_r)``, and an object at ``distance`` is
+    off by up to ``s_p`` plus ``distance * s_r`` with it, however tight its own
+    posterior round the camera's view.  The two add in quadrature,
+    ``sqrt(std^2 + s_p^2 + (distance s_r)^2)``, against the knowledge's
+    ``max_std_position``.
+
+    Args:
+        std_position: the object's largest posterior position std [m].
+        camera_spread: the camera's (position [m], rotation [rad]) spread.
+        distance: the object's distance from the camera [m].
+        max_std_position: the knowledge's confident limit [m].
+    """
+    cam = float(np.hypot(camera_spread[0], distance * camera_spread[1]))
+    total = float(np.hypot(std_position, cam))
+    if total <= max_std_position:
+        return None
+    return (
+        f"the camera itself is uncertain by {cam * 100:.1f} cm at the object (its "
+        f"self-localisation is not confident): position std {total:.3f} m with it "
+        f"> {max_std_position} m"
+    )
+
+
 def tracking_lost(
     T_carried: np.ndarray,
     T_fresh: np.ndarray,

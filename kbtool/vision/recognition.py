@@ -33,9 +33,17 @@ from kbtool.vision.camera_localization import (
     head_camera,
     landmark_planes,
     landmark_verdict,
+    plane_check,
 )
 from kbtool.vision.cloud_recognition import CloudModel, CloudOptions
-from kbtool.vision.confidence import SecondMode, adopt, second_mode, separation, tracking_lost
+from kbtool.vision.confidence import (
+    SecondMode,
+    adopt,
+    camera_doubt,
+    second_mode,
+    separation,
+    tracking_lost,
+)
 from kbtool.vision.cue_models import ObjectModels, build_models
 from kbtool.vision.depth_planes import Plane
 from kbtool.vision.disparity_range import with_disparity_range
@@ -57,6 +65,7 @@ from kbtool.vision.recognition_types import (
     RecognitionOptions,
 )
 from kbtool.vision.self_localization import (
+    confident_limits,
     filter_points,
     localization,
     offset_camera,
@@ -328,11 +337,28 @@ class Recognizer:
         """One search for one object: the global start, or the particle filter."""
         t0 = time.perf_counter()
         if carried is None and not fixed and self._wants_global(name, ctx):
-            return self._recognize_global(name, ctx)
+            return self._doubted(self._recognize_global(name, ctx), ctx)
         _, est, cues, check = self._run(name, ctx, fixed, carried)
-        return object_result(
+        obj = object_result(
             name, self.kb.instance(name).knowledge, ctx, est, cues, check, t0, est.T_world_object
         )
+        return obj if fixed else self._doubted(obj, ctx)
+
+    def _doubted(self, obj: ObjectResult, ctx: FrameContext) -> ObjectResult:
+        """``obj`` judged with the camera's own spread too (:func:`.confidence.camera_doubt`)."""
+        if not any(self._camera_spread):
+            return obj
+        conf = self.kb.instance(obj.instance).knowledge.recognition.confidence
+        std = np.asarray(obj.std)
+        n_pos = 2 if len(std) in (2, 3) else 3  # xy, xy_yaw: 2 positions; 6dof: 3
+        distance = float(np.linalg.norm(obj.T_world_object[:3, 3] - ctx.T_world_cam[:3, 3]))
+        why = camera_doubt(
+            float(np.max(std[:n_pos])), self._camera_spread, distance, conf.max_std_position
+        )
+        if why is not None:
+            obj.recognized = False
+            obj.reason = "; ".join(r for r in (obj.reason, why) if r)
+        return obj
 
     def _localize(
         self, name: str, ctx: FrameContext, frame: Frame, plane_points: np.ndarray
@@ -349,7 +375,9 @@ class Recognizer:
         known, rec = entry.T_world_object, entry.knowledge.recognition
         T_prior = ctx.T_world_cam
         spread = (rec.spread.position, rec.spread.rotation)
-        ctx, _ = with_plane_correction(ctx, plane_points, self._fixed_planes(), spread, self.rng)
+        ctx, planes = with_plane_correction(
+            ctx, plane_points, self._fixed_planes(), spread, self.rng
+        )
         _, est, cues, check = self._run(name, ctx, True, self._carried(name))
         starts = [est.T_world_object]
         if check.second is not None:
@@ -357,6 +385,10 @@ class Recognizer:
         corr = correct_camera(
             self.kb, name, self.models[name], ctx, starts, check.points, check.log_likelihood
         )
+        limits = confident_limits(
+            (rec.confidence.max_std_position, rec.confidence.max_std_rotation), spread
+        )
+        corr = plane_check(corr, ctx.T_world_cam, planes, limits)
         obj = object_result(name, entry.knowledge, ctx, est, cues, check, t0, known)
         obj = landmark_verdict(obj, corr, ctx, self.models[name].radius)
         T_base_cam = head_camera(self.options.robot)

@@ -211,6 +211,20 @@ class Correction:
     hypotheses: int
 
 
+def confident_limits(
+    max_std: tuple[float, float], prior_std: tuple[float, float]
+) -> tuple[float, float]:
+    """The most (position [m], rotation [rad]) spread a confident camera correction may keep.
+
+    The knowledge's ``max_std_*``, and at most ``MAX_PRIOR_SHARE`` of the prior's
+    spread (a direction the measurements hardly shrank is not pinned down).
+    """
+    return (
+        min(max_std[0], MAX_PRIOR_SHARE * prior_std[0]),
+        min(max_std[1], MAX_PRIOR_SHARE * prior_std[1]),
+    )
+
+
 #: A correction outside this share of the prior's mass is not confident (chi-square gate).
 PRIOR_GATE = 0.99
 
@@ -274,10 +288,7 @@ def localize_camera(
         hyps.append((score, T, m))
     k = int(np.argmax([h[0] for h in hyps]))
     _, T, m = hyps[k]
-    limits = (
-        min(max_std[0], MAX_PRIOR_SHARE * prior_std[0]),
-        min(max_std[1], MAX_PRIOR_SHARE * prior_std[1]),
-    )
+    limits = confident_limits(max_std, prior_std)
     obs = observability(m.information()[np.ix_(axes, axes)], axes, prior_std, limits)
     cams = [T_known @ np.linalg.inv(h[1]) @ ctx.T_world_cam for h in hyps]
     obs.reasons += competing_alignments(
