@@ -85,11 +85,13 @@ def learn_histograms(kb_dir: Path, seed: int, n_train: int) -> dict[str, float]:
     """Learn each object's histogram per light from training frames; its separability."""
     from kbtool.knowledge.histogram_store import store_condition
     from kbtool.knowledge.schema.state import Provenance
-    from kbtool.knowledge.schema.visual import HistogramBins, HistogramLayout
+    from kbtool.knowledge.schema.visual import Achromatic, HistogramBins, HistogramLayout
     from kbtool.vision.histogram_learning import Sample, learn
 
-    layout = HistogramLayout(bins=HistogramBins(h=16, s=4, v=1))
-    layout.achromatic.s_min, layout.achromatic.v_min = 40, 20
+    # the knowledge models are frozen: the layout is built whole
+    layout = HistogramLayout(
+        bins=HistogramBins(h=16, s=4, v=1), achromatic=Achromatic(s_min=40, v_min=20)
+    )
     sep = {}
     for k, light in enumerate(ms.LIGHTS):
         frames = render_frames(light, n_train, seed + 100 * k)

@@ -105,8 +105,10 @@ def recognize_command(
     stereo_depth: Annotated[
         str,
         typer.Option(
-            help="sparse (corners matched by correlation, the paper's) or dense (OpenCV "
-            "StereoSGBM depth, scored with the dense-depth coverage term) for stereo sets."
+            help="sparse (corners matched by correlation, the paper's), dense (OpenCV "
+            "StereoSGBM depth, scored with the dense-depth coverage term) or auto (sparse, "
+            "and dense for an object whose estimate has too few sparse points under it) "
+            "for stereo sets."
         ),
     ] = "sparse",
     camera_prior_offset: Annotated[
@@ -191,9 +193,10 @@ def recognize_command(
         raise UsageError(
             f"--frames must be auto, independent or sequence, not '{frames}'", key="--frames"
         )
-    if stereo_depth not in ("sparse", "dense"):
+    if stereo_depth not in ("auto", "sparse", "dense"):
         raise UsageError(
-            f"--stereo-depth must be sparse or dense, not '{stereo_depth}'", key="--stereo-depth"
+            f"--stereo-depth must be auto, sparse or dense, not '{stereo_depth}'",
+            key="--stereo-depth",
         )
     selection = frame_selection(frames_select, every, first)  # before anything is read
     kb = loading_knowledge(given_or_default(kb_path, DEFAULT_KB, "--kb"))  # shows a spinner
@@ -258,7 +261,9 @@ def recognize_command(
         robot=robot,
         spot=spot,
         camera_prior_error=prior_error,
-        features=FeatureParams(stereo_dense=stereo_depth == "dense"),
+        features=FeatureParams(
+            stereo_dense=stereo_depth == "dense", stereo_dense_fallback=stereo_depth == "auto"
+        ),
         disparity=(min_disparity, max_disparity),
     )
     if no_cache:

@@ -51,8 +51,10 @@ from kbtool.vision.poses import pose_matrices
 SECOND_PARTICLES = 200
 SECOND_ITERATIONS = 6
 
-#: Hypotheses the second-mode search refines.
-SECOND_SEEDS = 3
+#: Hypotheses the second-mode search refines.  Three missed a look-alike when two
+#: unknown objects of the target's colour scored higher on the first measurement
+#: (a red bowl and a red can beside a red mug and the red cup).
+SECOND_SEEDS = 5
 
 
 @dataclass
@@ -199,6 +201,82 @@ def cue_ratios(cues: dict[str, float], other: dict[str, float] | None) -> str:
     return "; per cue: " + ", ".join(parts)
 
 
+def rival_reasons(
+    cues: dict[str, float],
+    conf: Confidence,
+    second: SecondMode,
+    second_cues: dict[str, float] | None,
+    best_log_likelihood: float,
+) -> list[str]:
+    """Why a second hypothesis makes the result not confident (empty: it does not).
+
+    The rival's likelihood ratio to the estimate, ``r``, is weighed together
+    with whether the rival would pass as the object *on its own*: its best
+    particle's likelihood (the product of its cue likelihoods) at least the
+    knowledge's ``min_top_weight``.  With ``m = max_second_ratio``:
+
+    - ``r > m`` and it passes on its own: two hypotheses fit nearly as well;
+    - ``r > m`` but it fails on its own and at least one cue still separates
+      (finds it under ``m`` of the estimate: the shape of a bowl against a
+      cup's, when dim light leaves their colours alike): that cue rules it out,
+      and the result may be confident;
+    - ``m^2 <= r <= m`` and it passes on its own (only when the knowledge sets a
+      ``min_top_weight``): two places each look like the object, one a little
+      better.  The cue likelihoods treat every point and pixel as independent,
+      so a ratio of a few percent is what an object that differs from its model
+      (an open cup modelled as a closed cylinder) loses against a look-alike
+      that happens to fit the model better; the frame does not tell them apart;
+    - ``m^2 <= r <= m`` and no single cue separates them (every cue finds the
+      rival over ``m`` of the estimate): the gap is the sum of small doubts,
+      none of which tells the two apart;
+    - a rival that passes on its own and is a contender (``r >= m^2``) also
+      makes the result not confident when any single cue finds it more than
+      ``1 / m`` times likelier than the estimate.
+
+    Args:
+        cues: cue -> likelihood at the estimate's best particle.
+        conf: the object's confidence knowledge.
+        second: the second hypothesis.
+        second_cues: cue -> likelihood there (None: not known, it passes on its own).
+        best_log_likelihood: summed log-likelihood of the estimate's best particle.
+    """
+    m = conf.max_second_ratio
+    ratio = float(np.exp(min(second.log_likelihood - best_log_likelihood, 50.0)))
+    where = np.round(second.T_world_object[:3, 3], 3).tolist()
+    rival_score = float(np.prod(list(second_cues.values()))) if second_cues else 1.0
+    alone = rival_score >= conf.min_top_weight
+    # a cue that still separates: it finds the rival under m of the estimate
+    separates = [
+        c for c, v in (second_cues or {}).items() if cues.get(c, 0.0) > 0 and v / cues[c] < m
+    ]
+    per_cue = cue_ratios(cues, second_cues)
+    reasons = []
+    if ratio > m and (alone or not separates):
+        reasons.append(
+            f"a second hypothesis at {where} scores {ratio:.2f} of the estimate (> {m}{per_cue})"
+        )
+    elif m * m <= ratio <= m and alone and conf.min_top_weight > 0:
+        reasons.append(
+            f"a second hypothesis at {where} would pass as the object on its own "
+            f"(likelihood {rival_score:.1e} >= {conf.min_top_weight}) and scores {ratio:.3f} "
+            f"of the estimate (>= {m * m:.2g}{per_cue}): two places look like the object"
+        )
+    elif m * m <= ratio <= m and second_cues and not separates:
+        reasons.append(
+            f"no cue tells the estimate from a second hypothesis at {where} (each finds it "
+            f"over {m} of the estimate; together {ratio:.3f}{per_cue})"
+        )
+    # a rival far below the threshold overall (under its square: 1 % by default;
+    # e.g. a spot whose colour shares nothing with the object) is no contender,
+    # even where one cue alone likes it
+    contender = ratio >= m * m and alone
+    for cue, value in (second_cues or {}).items() if contender else ():
+        mine = cues.get(cue, 0.0)
+        if value > 0 and (mine <= 0 or value / mine > 1.0 / m):
+            reasons.append(f"the {cue} cue prefers the hypothesis at {where}")
+    return reasons
+
+
 def confidence_reasons(
     est: Estimate,
     n_position: int,
@@ -236,21 +314,7 @@ def confidence_reasons(
             f"(< {conf.min_mode_mass})"
         )
     if second is not None and best_log_likelihood is not None:
-        ratio = float(np.exp(min(second.log_likelihood - best_log_likelihood, 50.0)))
-        where = np.round(second.T_world_object[:3, 3], 3).tolist()
-        if ratio > conf.max_second_ratio:
-            reasons.append(
-                f"a second hypothesis at {where} scores {ratio:.2f} of the estimate "
-                f"(> {conf.max_second_ratio}{cue_ratios(cues, second_cues)})"
-            )
-        # a rival far below the threshold overall (under its square: 1 % by default;
-        # e.g. a spot whose colour shares nothing with the object) is no contender,
-        # even where one cue alone likes it
-        contender = ratio >= conf.max_second_ratio**2
-        for cue, value in (second_cues or {}).items() if contender else ():
-            mine = cues.get(cue, 0.0)
-            if value > 0 and (mine <= 0 or value / mine > 1.0 / conf.max_second_ratio):
-                reasons.append(f"the {cue} cue prefers the hypothesis at {where}")
+        reasons += rival_reasons(cues, conf, second, second_cues, best_log_likelihood)
     return reasons
 
 

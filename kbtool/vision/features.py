@@ -54,6 +54,9 @@ class FeatureParams:
         voxel: dense depth points are thinned to one per cube of this size [m]
             (0: no thinning).
         stereo_dense: stereo pairs give a dense SGBM depth image (default: sparse corners).
+        stereo_dense_fallback: with sparse corners, an object whose estimate has too
+            few points under it is searched again on dense SGBM depth
+            (:mod:`kbtool.vision.depth_evidence`).
         dense_stereo: the dense matcher's settings (:mod:`kbtool.vision.dense_stereo`).
     """
 
@@ -68,6 +71,7 @@ class FeatureParams:
     depth_stride: int = 4
     voxel: float = 0.005
     stereo_dense: bool = False
+    stereo_dense_fallback: bool = False
     dense_stereo: DenseStereoParams = field(default_factory=DenseStereoParams)
 
 

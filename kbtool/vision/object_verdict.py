@@ -16,7 +16,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from kbtool.knowledge.schema import ObjectKnowledge
-from kbtool.vision.confidence import SecondMode, confidence_reasons
+from kbtool.vision.confidence import SecondMode, camera_doubt, confidence_reasons
 from kbtool.vision.frame_context import FrameContext
 from kbtool.vision.particle_filter import Estimate
 from kbtool.vision.recognition_types import ObjectResult
@@ -113,4 +113,36 @@ def result_record(
     )
 
 
-__all__ = ["Check", "object_result", "result_record"]
+def with_camera(
+    obj: ObjectResult,
+    max_std_position: float,
+    camera_spread: tuple[float, float],
+    T_world_cam: np.ndarray,
+) -> ObjectResult:
+    """``obj`` judged with the camera's own spread too (updated in place).
+
+    Not confident when the object's position std and the camera's spread at
+    its distance, together, exceed ``max_std_position``
+    (:func:`kbtool.vision.confidence.camera_doubt`).
+
+    Args:
+        obj: the object's result; ``std`` of 2 or 3 is a planar state (two
+            positions), else 6-DoF (three).
+        max_std_position: the knowledge's confident limit [m].
+        camera_spread: the camera's (position [m], rotation [rad]) spread
+            (zeros: the camera is known).
+        T_world_cam: (4, 4) the camera the object was scored from [m].
+    """
+    if not any(camera_spread):
+        return obj
+    std = np.asarray(obj.std)
+    n_pos = 2 if len(std) in (2, 3) else 3
+    distance = float(np.linalg.norm(obj.T_world_object[:3, 3] - T_world_cam[:3, 3]))
+    why = camera_doubt(float(np.max(std[:n_pos])), camera_spread, distance, max_std_position)
+    if why is not None:
+        obj.recognized = False
+        obj.reason = "; ".join(r for r in (obj.reason, why) if r)
+    return obj
+
+
+__all__ = ["Check", "object_result", "result_record", "with_camera"]

@@ -16,6 +16,7 @@ Each object's result is judged by :mod:`kbtool.vision.object_verdict`.
 from __future__ import annotations
 
 import time
+from dataclasses import replace
 
 import numpy as np
 
@@ -39,17 +40,22 @@ from kbtool.vision.cloud_recognition import CloudModel, CloudOptions
 from kbtool.vision.confidence import (
     SecondMode,
     adopt,
-    camera_doubt,
     second_mode,
     separation,
     tracking_lost,
 )
 from kbtool.vision.cue_models import ObjectModels, build_models
+from kbtool.vision.depth_evidence import (
+    depth_support,
+    missing_depth,
+    scoring_features,
+    wants_dense,
+)
 from kbtool.vision.depth_planes import Plane
 from kbtool.vision.disparity_range import with_disparity_range
-from kbtool.vision.features import extract_features, voxel_downsample
+from kbtool.vision.features import extract_features
 from kbtool.vision.frame_context import FrameContext, cue_log_likelihoods
-from kbtool.vision.object_verdict import Check, object_result
+from kbtool.vision.object_verdict import Check, object_result, with_camera
 from kbtool.vision.particle_filter import Estimate, Particles, run_filter
 from kbtool.vision.particle_start import (
     filter_settings,
@@ -58,7 +64,6 @@ from kbtool.vision.particle_start import (
     state_space,
 )
 from kbtool.vision.recognition_types import (
-    EXPLAINED,
     FrameResult,
     Localization,
     ObjectResult,
@@ -208,20 +213,8 @@ class Recognizer:
         plane_points = filter_points(features.points, PLANE_POINTS)
         searched = set(self.targets) | set(self.options.localize)
         occ = self._occluders(searched, frame.camera, T_world_cam)
-        if occ is not None and len(features.points):
-            # points on known objects are explained already: they are not the targets'
-            uv = np.rint(features.corners).astype(int)
-            uv[:, 0] = np.clip(uv[:, 0], 0, frame.camera.width - 1)
-            uv[:, 1] = np.clip(uv[:, 1], 0, frame.camera.height - 1)
-            known = occ[uv[:, 1], uv[:, 0]]
-            explained = (known > 0) & (np.abs(features.points[:, 2] - known) < EXPLAINED)
-            features.points, features.corners = (
-                features.points[~explained],
-                features.corners[~explained],
-            )
-        if features.dense and len(features.points):
-            keep = voxel_downsample(features.points, self.options.features.voxel)
-            features.points, features.corners = features.points[keep], features.corners[keep]
+        voxel = self.options.features.voxel
+        features = scoring_features(features, occ, frame.camera, voxel)
         ctx = FrameContext(features, frame.camera, T_world_cam, occ)
         result = FrameResult(
             frame.im_id, feature_seconds=feature_seconds, context=ctx, stamp=frame.stamp
@@ -238,12 +231,53 @@ class Recognizer:
                 self._camera_spread = camera_spread(loc)
             ctx = FrameContext(features, frame.camera, T, occ)
             result.context = ctx
+        dense: list[FrameContext] = []  # dense stereo depth, made when first wanted
         for name in self.targets:
-            result.objects.append(self._recognize(name, ctx, fixed=False))
+            result.objects.append(self._with_depth(name, ctx, frame, dense))
         result.particles = {k: v.copy() for k, v in self.particles.items()}
         result.T_world_cam, result.camera = ctx.T_world_cam, frame.camera
         result.seconds = time.perf_counter() - t_frame
         return result
+
+    def _with_depth(
+        self, name: str, ctx: FrameContext, frame: Frame, dense: list[FrameContext]
+    ) -> ObjectResult:
+        """One target, searched again on dense stereo depth when sparse leaves too few points.
+
+        An estimate without depth under it even then is not confident
+        (:mod:`kbtool.vision.depth_evidence`).  ``dense`` holds the frame's
+        dense-depth context once made (shared by the targets).
+        """
+        carried = self.particles.get(name)
+        obj = self._recognize(name, ctx, fixed=False)
+        models = self.models[name]
+        if models.shape is None:
+            return obj
+
+        def support(c: FrameContext, o: ObjectResult) -> int:
+            pts = nearby_points(self.kb, name, models, c, False)
+            return depth_support(o.T_world_object, models, c, pts)
+
+        count = support(ctx, obj)
+        params = self.options.features
+        if wants_dense(frame, ctx.features, params, count):
+            if not dense:
+                f = extract_features(frame, replace(params, stereo_dense=True))
+                f = scoring_features(f, ctx.occluder_depth, frame.camera, params.voxel)
+                dense.append(FrameContext(f, frame.camera, ctx.T_world_cam, ctx.occluder_depth))
+            sparse_count = count
+            self.particles.pop(name, None)  # the dense search starts as the sparse one did
+            if carried is not None:
+                self.particles[name] = carried
+            obj = self._recognize(name, dense[0], fixed=False)
+            count = support(dense[0], obj)
+            note = f"dense stereo depth ({sparse_count} sparse points under the sparse estimate)"
+            obj.reason = "; ".join(r for r in (obj.reason, note) if r) if not obj.recognized else ""
+        why = missing_depth(count)
+        if why is not None:
+            obj.recognized = False
+            obj.reason = "; ".join(r for r in (obj.reason, why) if r)
+        return obj
 
     def _run(
         self, name: str, ctx: FrameContext, fixed: bool, carried: Particles | None = None
@@ -345,20 +379,9 @@ class Recognizer:
         return obj if fixed else self._doubted(obj, ctx)
 
     def _doubted(self, obj: ObjectResult, ctx: FrameContext) -> ObjectResult:
-        """``obj`` judged with the camera's own spread too (:func:`.confidence.camera_doubt`)."""
-        if not any(self._camera_spread):
-            return obj
+        """``obj`` judged with the camera's own spread too (:func:`.object_verdict.with_camera`)."""
         conf = self.kb.instance(obj.instance).knowledge.recognition.confidence
-        std = np.asarray(obj.std)
-        n_pos = 2 if len(std) in (2, 3) else 3  # xy, xy_yaw: 2 positions; 6dof: 3
-        distance = float(np.linalg.norm(obj.T_world_object[:3, 3] - ctx.T_world_cam[:3, 3]))
-        why = camera_doubt(
-            float(np.max(std[:n_pos])), self._camera_spread, distance, conf.max_std_position
-        )
-        if why is not None:
-            obj.recognized = False
-            obj.reason = "; ".join(r for r in (obj.reason, why) if r)
-        return obj
+        return with_camera(obj, conf.max_std_position, self._camera_spread, ctx.T_world_cam)
 
     def _localize(
         self, name: str, ctx: FrameContext, frame: Frame, plane_points: np.ndarray
