@@ -371,6 +371,11 @@ def main(argv: list[str] | None = None) -> int:
     )
     parser.add_argument("--layouts", default="rgbd,stereo", help="with --reuse: which sets")
     parser.add_argument(
+        "--sequence",
+        action="store_true",
+        help="with --reuse: particles carry over from frame to frame (--frames sequence)",
+    )
+    parser.add_argument(
         "--localize",
         action="store_true",
         help="only self-localisation against the table (RGB-D sets; renders "

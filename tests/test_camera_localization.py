@@ -113,3 +113,50 @@ def test_camera_spread_is_zero_when_confident_else_the_largest_std():
     std = np.array([0.01, 0.04, 0.02, 0.003, 0.001, 0.002])
     assert camera_spread(Localization("block", True, np.eye(4), std=std)) == (0.0, 0.0)
     assert camera_spread(Localization("block", False, np.eye(4), std=std)) == (0.04, 0.003)
+
+
+def _planes(normals: list[list[float]]):
+    from kbtool.vision.depth_planes import PlaneCorrection
+
+    return PlaneCorrection(np.eye(4), [], np.array(normals, dtype=float))
+
+
+def _observed_correction(T_world_cam: np.ndarray) -> Correction:
+    z3 = np.zeros(3)
+    std = np.full(6, 0.004)
+    obs = Observability(np.zeros((6, 6)), std, z3, 0.0, z3, 0.0, [])
+    return Correction(T_world_cam, np.eye(4), np.zeros(6), obs, 1)
+
+
+def test_the_camera_is_held_to_the_planes_along_their_normals():
+    from kbtool.vision.camera_localization import plane_check
+
+    T_planes = look_at(np.array([-0.6, 0.1, 1.4]), np.array([0.3, 0.1, 0.9]))
+    # the refinement slid 5 mm along the counter's front (y, free) and 8 mm up (the top's normal)
+    T_edges = make_transform(np.eye(3), [0.0, 0.005, 0.008]) @ T_planes
+    out = plane_check(_observed_correction(T_edges), T_planes, _planes([[0, 0, 1]]), (0.02, 0.05))
+    np.testing.assert_allclose(out.T_world_cam[:3, 3], T_planes[:3, 3] + [0, 0.005, 0], atol=1e-12)
+    np.testing.assert_allclose(out.T_world_cam[:3, :3], T_edges[:3, :3], atol=1e-12)
+    assert out.observability.reasons == [] and out.observability.std[0] == 0.004
+    # no plane matched: the correction itself
+    same = _observed_correction(T_edges)
+    assert plane_check(same, T_planes, _planes(np.zeros((0, 3)).tolist()), (0.02, 0.05)) is same
+
+
+def test_edges_that_disagree_with_the_planes_leave_the_camera_not_confident():
+    from kbtool.vision.camera_localization import plane_check
+
+    T_planes = look_at(np.array([-0.6, 0.1, 1.4]), np.array([0.3, 0.1, 0.9]))
+    turn = make_transform(rpy_to_matrix([0.0, 0.0, 0.08]), np.zeros(3))
+    T_edges = make_transform(np.eye(3), [0.07, 0.0, 0.0]) @ T_planes
+    T_edges[:3, :3] = turn[:3, :3] @ T_edges[:3, :3]  # and 4.6 deg of yaw
+    planes = _planes([[0, 0, 1], [-1, 0, 0]])  # the top and the front: two families
+    out = plane_check(_observed_correction(T_edges), T_planes, planes, (0.02, 0.05))
+    np.testing.assert_allclose(out.T_world_cam, T_planes, atol=1e-12)  # x, z and the rotation
+    reasons = out.observability.reasons
+    assert len(reasons) == 2
+    assert reasons[0].startswith("the edges put the camera 7.0 cm from where the depth's planes")
+    assert "along [1.0, 0.0, 0.0]" in reasons[0]
+    assert reasons[1].startswith("the edges turn the camera 4.6 deg")
+    np.testing.assert_allclose(out.observability.std[:3], 0.07)
+    np.testing.assert_allclose(out.observability.std[3:], 0.08, atol=1e-12)

@@ -182,3 +182,63 @@ def test_the_second_mode_reason_gives_each_cues_ratio():
     )
     assert cue_ratios({"shape": 0.0}, {"shape": 0.3}) == "; per cue: shape inf"
     assert cue_ratios({"shape": 0.5}, None) == ""
+
+
+def test_the_cameras_spread_adds_to_the_objects_at_its_distance():
+    from kbtool.vision.confidence import camera_doubt
+
+    assert camera_doubt(0.005, (0.0, 0.0), 0.8, 0.015) is None
+    # 1 cm of camera position and 10 mrad at 0.8 m: 1.28 cm, with 5 mm of its own 1.37 cm
+    assert camera_doubt(0.005, (0.01, 0.01), 0.8, 0.015) is None
+    why = camera_doubt(0.005, (0.03, 0.0), 0.8, 0.015)
+    assert why is not None and why.startswith("the camera itself is uncertain by 3.0 cm")
+    assert "position std 0.030 m with it > 0.015 m" in why
+    # a turn alone, at a distance
+    assert "uncertain by 2.4 cm" in camera_doubt(0.0, (0.0, 0.02), 1.2, 0.015)
+
+
+def _rival(ll: float):
+    from kbtool.vision.confidence import SecondMode
+
+    T = np.eye(4)
+    T[:3, 3] = [0.3, 0.1, 0.9]
+    return SecondMode(T, ll, None, None)  # type: ignore[arg-type]
+
+
+def test_a_look_alike_a_few_percent_behind_is_not_dismissed():
+    from kbtool.vision.confidence import rival_reasons
+
+    conf = Confidence(min_top_weight=1e-4)
+    cues = {"shape": 0.5, "color": 0.6}  # the estimate: log 0.3 = -1.20
+    best = float(np.log(0.3))
+    # 3 % of the estimate overall, and it would pass the height test on its own
+    look_alike = {"shape": 0.05, "color": 0.18}
+    r = rival_reasons(cues, conf, _rival(best + np.log(0.03)), look_alike, best)
+    assert len(r) == 1 and "would pass as the object on its own (likelihood 9.0e-03" in r[0]
+    # the same ratio without a height test in the knowledge, but no cue separates them
+    r = rival_reasons(cues, Confidence(), _rival(best + np.log(0.03)), look_alike, best)
+    assert len(r) == 1 and r[0].startswith("no cue tells the estimate from a second hypothesis")
+    # one cue separates and there is no height test: confident (the old rule)
+    separated = {"shape": 0.01, "color": 0.9}
+    assert rival_reasons(cues, Confidence(), _rival(best + np.log(0.03)), separated, best) == []
+    # under max_second_ratio**2 (1 %): no contender however it looks alone
+    assert rival_reasons(cues, conf, _rival(best + np.log(0.005)), look_alike, best) == []
+
+
+def test_a_close_rival_that_one_cue_rules_out_and_fails_alone_is_dismissed():
+    """Dim light: colours alike, the shape of a bowl is not a cup's."""
+    from kbtool.vision.confidence import rival_reasons
+
+    conf = Confidence(min_top_weight=1e-3)
+    cues = {"shape": 0.02, "color": 0.1}  # the estimate: 2e-3, passes
+    bowl = {"shape": 0.0015, "color": 0.4}  # 6e-4: fails alone; shape 0.075 of the estimate
+    best = float(np.log(2e-3))
+    assert rival_reasons(cues, conf, _rival(float(np.log(6e-4))), bowl, best) == []
+    # the same ratio, but no cue rules it out: flagged
+    alike = {"shape": 0.012, "color": 0.05}
+    r = rival_reasons(cues, conf, _rival(float(np.log(6e-4))), alike, best)
+    assert len(r) == 1 and "scores 0.30 of the estimate (> 0.1; per cue: shape 0.60" in r[0]
+    # a rival that passes alone is flagged whatever one cue says
+    low = Confidence(min_top_weight=1e-4)
+    r = rival_reasons(cues, low, _rival(float(np.log(6e-4))), bowl, best)
+    assert r[0].startswith("a second hypothesis at [0.3, 0.1, 0.9] scores 0.30")

@@ -56,3 +56,25 @@ def test_no_cue_scores_zero_and_a_scattered_posterior_is_not_recognised(block):
     r = object_result("block", block, _ctx(np.eye(4)), est, {}, _check(), 0.0, np.eye(4))
     assert r.score == 0.0 and not r.recognized
     assert r.reason == "only 0.30 of the weight near the best particle (< 0.5)"
+
+
+def test_an_object_is_no_surer_than_the_camera_it_was_seen_from(block):
+    from kbtool.vision.object_verdict import with_camera
+
+    T_world_cam = look_at(np.array([-1.0, 0.0, 1.0]), np.zeros(3))
+    T = make_transform(np.eye(3), [0.0, 0.0, 0.0])  # 1.41 m from the camera
+    ctx, cues = _ctx(T_world_cam), {"shape": 0.9}
+
+    def result():
+        est = Estimate(T, np.array([0.004, 0.003]), 0.3, 0, 5)
+        return object_result("block", block, ctx, est, cues, _check(), 0.0, T)
+
+    # a known camera, or one off by 5 mm and 5 mrad (0.9 cm at 1.41 m): still confident
+    assert with_camera(result(), 0.02, (0.0, 0.0), T_world_cam).recognized
+    assert with_camera(result(), 0.02, (0.005, 0.005), T_world_cam).recognized
+    r = with_camera(result(), 0.02, (0.03, 0.0), T_world_cam)
+    assert not r.recognized and r.reason.startswith("the camera itself is uncertain by 3.0 cm")
+    six = Estimate(T, np.array([0.004, 0.003, 0.019, 0.0, 0.0, 0.0]), 0.3, 0, 5)
+    r6 = object_result("block", block, ctx, six, cues, _check(), 0.0, T)
+    assert r6.recognized  # its own 1.9 cm height std passes; with 1 cm of camera it does not
+    assert not with_camera(r6, 0.02, (0.01, 0.0), T_world_cam).recognized

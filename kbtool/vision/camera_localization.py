@@ -190,7 +190,7 @@ def plane_check(
         T[:3, :3] = T_planes[:3, :3]
     reasons = []
     if dp > limits[0]:
-        n = np.round(Q[k] * np.sign(Q[k][np.argmax(np.abs(Q[k]))]), 2).tolist()
+        n = (np.round(Q[k] * np.sign(Q[k][np.argmax(np.abs(Q[k]))]), 2) + 0.0).tolist()
         reasons.append(
             f"the edges put the camera {dp * 100:.1f} cm from where the depth's planes put it "
             f"along {n} (> {limits[0]} m): the knowledge's edges and faces do not both "
