@@ -33,6 +33,7 @@ nav:
       - "Inputs: range scans and the global start": howto/range-scans.md
       - "Inputs: choosing frames, in-memory frames": howto/frames.md
       - Recognise objects: howto/recognize.md
+      - "Recognise objects: why a result is not confident": howto/confidence.md
       - Learn colour histograms: howto/histograms.md
       - Render test sets: howto/render.md
       - Plan whole-body motions: howto/planning.md

@@ -215,12 +215,12 @@ def test_a_look_alike_a_few_percent_behind_is_not_dismissed():
     look_alike = {"shape": 0.05, "color": 0.18}
     r = rival_reasons(cues, conf, _rival(best + np.log(0.03)), look_alike, best)
     assert len(r) == 1 and "would pass as the object on its own (likelihood 9.0e-03" in r[0]
-    # the same ratio without a height test in the knowledge, but no cue separates them
-    r = rival_reasons(cues, Confidence(), _rival(best + np.log(0.03)), look_alike, best)
-    assert len(r) == 1 and r[0].startswith("no cue tells the estimate from a second hypothesis")
-    # one cue separates and there is no height test: confident (the old rule)
-    separated = {"shape": 0.01, "color": 0.9}
-    assert rival_reasons(cues, Confidence(), _rival(best + np.log(0.03)), separated, best) == []
+    assert "no cue separates them" in r[0]
+    # one cue separates them: confident
+    separated = {"shape": 0.02, "color": 0.9}
+    assert rival_reasons(cues, conf, _rival(best + np.log(0.03)), separated, best) == []
+    # the same ratio without a height test in the knowledge: confident (the old rule)
+    assert rival_reasons(cues, Confidence(), _rival(best + np.log(0.03)), look_alike, best) == []
     # under max_second_ratio**2 (1 %): no contender however it looks alone
     assert rival_reasons(cues, conf, _rival(best + np.log(0.005)), look_alike, best) == []
 

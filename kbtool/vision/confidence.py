@@ -13,13 +13,18 @@ some cue.  kbtool adds (``recognition.confidence`` in the knowledge):
   each refined by a short filter of their own (:func:`second_mode`); the best
   of them is the second mode.  If it ends up better than the estimate, it becomes
   the estimate (the main filter had settled on a lesser mode).  The result is
-  not confident when the other hypothesis' likelihood is more than
-  ``max_second_ratio`` of the estimate's;
-- **cue agreement**: nor when any single cue finds the other hypothesis more
-  than ``1 / max_second_ratio`` times likelier than the estimate, as long as
-  the other hypothesis is a contender overall (at least ``max_second_ratio**2``
-  of the estimate: a spot of another colour altogether may suit the shape
-  cue's few sparse points better than the object does);
+  not confident when the other hypothesis is a rival (:func:`rival_reasons`):
+  more than ``max_second_ratio`` of the estimate's likelihood, unless it fails
+  the object's height test on its own and a cue still separates it; or within
+  ``max_second_ratio`` and its square while it would pass as the object on its
+  own and no cue separates the two (a look-alike);
+- **cue agreement**: nor when any single cue finds a contender (over
+  ``max_second_ratio**2`` of the estimate, passing on its own) more than
+  ``1 / max_second_ratio`` times likelier than the estimate (a spot of another
+  colour altogether may suit the shape cue's few sparse points better than the
+  object does, but it is no contender);
+- **the camera's doubt**: an object seen from a camera that self-localisation
+  could not pin down is no surer than that camera (:func:`camera_doubt`);
 - the spread and height checks of before.
 
 Not reliable when the first measurement never sampled the competing object
@@ -220,15 +225,13 @@ def rival_reasons(
       (finds it under ``m`` of the estimate: the shape of a bowl against a
       cup's, when dim light leaves their colours alike): that cue rules it out,
       and the result may be confident;
-    - ``m^2 <= r <= m`` and it passes on its own (only when the knowledge sets a
-      ``min_top_weight``): two places each look like the object, one a little
-      better.  The cue likelihoods treat every point and pixel as independent,
+    - ``m^2 <= r <= m``, it passes on its own (only when the knowledge sets a
+      ``min_top_weight``) and no single cue separates it (each finds it over
+      ``m`` of the estimate): two places each look like the object, one a
+      little better.  The cue likelihoods treat every point and pixel as independent,
       so a ratio of a few percent is what an object that differs from its model
       (an open cup modelled as a closed cylinder) loses against a look-alike
       that happens to fit the model better; the frame does not tell them apart;
-    - ``m^2 <= r <= m`` and no single cue separates them (every cue finds the
-      rival over ``m`` of the estimate): the gap is the sum of small doubts,
-      none of which tells the two apart;
     - a rival that passes on its own and is a contender (``r >= m^2``) also
       makes the result not confident when any single cue finds it more than
       ``1 / m`` times likelier than the estimate.
@@ -255,16 +258,12 @@ def rival_reasons(
         reasons.append(
             f"a second hypothesis at {where} scores {ratio:.2f} of the estimate (> {m}{per_cue})"
         )
-    elif m * m <= ratio <= m and alone and conf.min_top_weight > 0:
+    elif m * m <= ratio <= m and alone and not separates and conf.min_top_weight > 0:
         reasons.append(
             f"a second hypothesis at {where} would pass as the object on its own "
             f"(likelihood {rival_score:.1e} >= {conf.min_top_weight}) and scores {ratio:.3f} "
-            f"of the estimate (>= {m * m:.2g}{per_cue}): two places look like the object"
-        )
-    elif m * m <= ratio <= m and second_cues and not separates:
-        reasons.append(
-            f"no cue tells the estimate from a second hypothesis at {where} (each finds it "
-            f"over {m} of the estimate; together {ratio:.3f}{per_cue})"
+            f"of the estimate (>= {m * m:.2g}), and no cue separates them (each finds it "
+            f"over {m} of the estimate{per_cue}): two places look like the object"
         )
     # a rival far below the threshold overall (under its square: 1 % by default;
     # e.g. a spot whose colour shares nothing with the object) is no contender,

@@ -12,9 +12,11 @@ colour alone decides.  This module holds what the recogniser needs to notice it:
 * :func:`wants_dense`: too few sparse stereo points under an estimate
   (``MIN_SPARSE_POINTS``): the recogniser searches the object again on dense
   (SGBM) stereo depth;
-* :func:`missing_depth`: too few points under the estimate even then
-  (``MIN_DEPTH_POINTS``): the shape cue has no evidence, which is missing
-  evidence, not a licence for colour alone: the result is not confident.
+* :func:`missing_depth`: too few points of *dense* depth under the estimate
+  (``MIN_DEPTH_POINTS``: a hole in an RGB-D or SGBM depth image): the shape cue
+  has no evidence, which is missing evidence, not a licence for colour alone:
+  the result is not confident.  Sparse corners are missing on any untextured
+  surface, so the recogniser does not apply it to them.
 
 Not reliable where the depth under an object is wrong rather than missing
 (a reflection measured behind a glossy surface): the points are counted, not

@@ -260,6 +260,7 @@ class Recognizer:
 
         count = support(ctx, obj)
         params = self.options.features
+        on_dense = ctx.features.dense
         if wants_dense(frame, ctx.features, params, count):
             if not dense:
                 f = extract_features(frame, replace(params, stereo_dense=True))
@@ -270,10 +271,12 @@ class Recognizer:
             if carried is not None:
                 self.particles[name] = carried
             obj = self._recognize(name, dense[0], fixed=False)
-            count = support(dense[0], obj)
+            count, on_dense = support(dense[0], obj), True
             note = f"dense stereo depth ({sparse_count} sparse points under the sparse estimate)"
             obj.reason = "; ".join(r for r in (obj.reason, note) if r) if not obj.recognized else ""
-        why = missing_depth(count)
+        # dense depth covers every surface: a hole under the estimate is missing
+        # evidence (sparse corners are missing on any untextured surface)
+        why = missing_depth(count) if on_dense else None
         if why is not None:
             obj.recognized = False
             obj.reason = "; ".join(r for r in (obj.reason, why) if r)
