@@ -13,13 +13,18 @@ some cue.  kbtool adds (``recognition.confidence`` in the knowledge):
   each refined by a short filter of their own (:func:`second_mode`); the best
   of them is the second mode.  If it ends up better than the estimate, it becomes
   the estimate (the main filter had settled on a lesser mode).  The result is
-  not confident when the other hypothesis' likelihood is more than
-  ``max_second_ratio`` of the estimate's;
-- **cue agreement**: nor when any single cue finds the other hypothesis more
-  than ``1 / max_second_ratio`` times likelier than the estimate, as long as
-  the other hypothesis is a contender overall (at least ``max_second_ratio**2``
-  of the estimate: a spot of another colour altogether may suit the shape
-  cue's few sparse points better than the object does);
+  not confident when the other hypothesis is a rival (:func:`rival_reasons`):
+  more than ``max_second_ratio`` of the estimate's likelihood, unless it fails
+  the object's height test on its own and a cue still separates it; or within
+  ``max_second_ratio`` and its square while it would pass as the object on its
+  own and no cue separates the two (a look-alike);
+- **cue agreement**: nor when any single cue finds a contender (over
+  ``max_second_ratio**2`` of the estimate, passing on its own) more than
+  ``1 / max_second_ratio`` times likelier than the estimate (a spot of another
+  colour altogether may suit the shape cue's few sparse points better than the
+  object does, but it is no contender);
+- **the camera's doubt**: an object seen from a camera that self-localisation
+  could not pin down is no surer than that camera (:func:`camera_doubt`);
 - the spread and height checks of before.
 
 Not reliable when the first measurement never sampled the competing object
@@ -51,8 +56,10 @@ from kbtool.vision.poses import pose_matrices
 SECOND_PARTICLES = 200
 SECOND_ITERATIONS = 6
 
-#: Hypotheses the second-mode search refines.
-SECOND_SEEDS = 3
+#: Hypotheses the second-mode search refines.  Three missed a look-alike when two
+#: unknown objects of the target's colour scored higher on the first measurement
+#: (a red bowl and a red can beside a red mug and the red cup).
+SECOND_SEEDS = 5
 
 
 @dataclass
@@ -199,6 +206,76 @@ def cue_ratios(cues: dict[str, float], other: dict[str, float] | None) -> str:
     return "; per cue: " + ", ".join(parts)
 
 
+def rival_reasons(
+    cues: dict[str, float],
+    conf: Confidence,
+    second: SecondMode,
+    second_cues: dict[str, float] | None,
+    best_log_likelihood: float,
+) -> list[str]:
+    """Why a second hypothesis makes the result not confident (empty: it does not).
+
+    The rival's likelihood ratio to the estimate, ``r``, is weighed together
+    with whether the rival would pass as the object *on its own*: its best
+    particle's likelihood (the product of its cue likelihoods) at least the
+    knowledge's ``min_top_weight``.  With ``m = max_second_ratio``:
+
+    - ``r > m`` and it passes on its own: two hypotheses fit nearly as well;
+    - ``r > m`` but it fails on its own and at least one cue still separates
+      (finds it under ``m`` of the estimate: the shape of a bowl against a
+      cup's, when dim light leaves their colours alike): that cue rules it out,
+      and the result may be confident;
+    - ``m^2 <= r <= m``, it passes on its own (only when the knowledge sets a
+      ``min_top_weight``) and no single cue separates it (each finds it over
+      ``m`` of the estimate): two places each look like the object, one a
+      little better.  The cue likelihoods treat every point and pixel as independent,
+      so a ratio of a few percent is what an object that differs from its model
+      (an open cup modelled as a closed cylinder) loses against a look-alike
+      that happens to fit the model better; the frame does not tell them apart;
+    - a rival that passes on its own and is a contender (``r >= m^2``) also
+      makes the result not confident when any single cue finds it more than
+      ``1 / m`` times likelier than the estimate.
+
+    Args:
+        cues: cue -> likelihood at the estimate's best particle.
+        conf: the object's confidence knowledge.
+        second: the second hypothesis.
+        second_cues: cue -> likelihood there (None: not known, it passes on its own).
+        best_log_likelihood: summed log-likelihood of the estimate's best particle.
+    """
+    m = conf.max_second_ratio
+    ratio = float(np.exp(min(second.log_likelihood - best_log_likelihood, 50.0)))
+    where = np.round(second.T_world_object[:3, 3], 3).tolist()
+    rival_score = float(np.prod(list(second_cues.values()))) if second_cues else 1.0
+    alone = rival_score >= conf.min_top_weight
+    # a cue that still separates: it finds the rival under m of the estimate
+    separates = [
+        c for c, v in (second_cues or {}).items() if cues.get(c, 0.0) > 0 and v / cues[c] < m
+    ]
+    per_cue = cue_ratios(cues, second_cues)
+    reasons = []
+    if ratio > m and (alone or not separates):
+        reasons.append(
+            f"a second hypothesis at {where} scores {ratio:.2f} of the estimate (> {m}{per_cue})"
+        )
+    elif m * m <= ratio <= m and alone and not separates and conf.min_top_weight > 0:
+        reasons.append(
+            f"a second hypothesis at {where} would pass as the object on its own "
+            f"(likelihood {rival_score:.1e} >= {conf.min_top_weight}) and scores {ratio:.3f} "
+            f"of the estimate (>= {m * m:.2g}), and no cue separates them (each finds it "
+            f"over {m} of the estimate{per_cue}): two places look like the object"
+        )
+    # a rival far below the threshold overall (under its square: 1 % by default;
+    # e.g. a spot whose colour shares nothing with the object) is no contender,
+    # even where one cue alone likes it
+    contender = ratio >= m * m and alone
+    for cue, value in (second_cues or {}).items() if contender else ():
+        mine = cues.get(cue, 0.0)
+        if value > 0 and (mine <= 0 or value / mine > 1.0 / m):
+            reasons.append(f"the {cue} cue prefers the hypothesis at {where}")
+    return reasons
+
+
 def confidence_reasons(
     est: Estimate,
     n_position: int,
@@ -236,22 +313,41 @@ def confidence_reasons(
             f"(< {conf.min_mode_mass})"
         )
     if second is not None and best_log_likelihood is not None:
-        ratio = float(np.exp(min(second.log_likelihood - best_log_likelihood, 50.0)))
-        where = np.round(second.T_world_object[:3, 3], 3).tolist()
-        if ratio > conf.max_second_ratio:
-            reasons.append(
-                f"a second hypothesis at {where} scores {ratio:.2f} of the estimate "
-                f"(> {conf.max_second_ratio}{cue_ratios(cues, second_cues)})"
-            )
-        # a rival far below the threshold overall (under its square: 1 % by default;
-        # e.g. a spot whose colour shares nothing with the object) is no contender,
-        # even where one cue alone likes it
-        contender = ratio >= conf.max_second_ratio**2
-        for cue, value in (second_cues or {}).items() if contender else ():
-            mine = cues.get(cue, 0.0)
-            if value > 0 and (mine <= 0 or value / mine > 1.0 / conf.max_second_ratio):
-                reasons.append(f"the {cue} cue prefers the hypothesis at {where}")
+        reasons += rival_reasons(cues, conf, second, second_cues, best_log_likelihood)
     return reasons
+
+
+def camera_doubt(
+    std_position: float,
+    camera_spread: tuple[float, float],
+    distance: float,
+    max_std_position: float,
+) -> str | None:
+    """Why an object's world position is not confident given the camera's own spread (None: it is).
+
+    An object is measured from the camera: its world position is no surer than
+    the camera's.  When self-localisation could not pin the camera down, the
+    camera keeps a spread ``(s_p, s_r)``, and an object at ``distance`` is
+    off by up to ``s_p`` plus ``distance * s_r`` with it, however tight its own
+    posterior round the camera's view.  The two add in quadrature,
+    ``sqrt(std^2 + s_p^2 + (distance s_r)^2)``, against the knowledge's
+    ``max_std_position``.
+
+    Args:
+        std_position: the object's largest posterior position std [m].
+        camera_spread: the camera's (position [m], rotation [rad]) spread.
+        distance: the object's distance from the camera [m].
+        max_std_position: the knowledge's confident limit [m].
+    """
+    cam = float(np.hypot(camera_spread[0], distance * camera_spread[1]))
+    total = float(np.hypot(std_position, cam))
+    if total <= max_std_position:
+        return None
+    return (
+        f"the camera itself is uncertain by {cam * 100:.1f} cm at the object (its "
+        f"self-localisation is not confident): position std {total:.3f} m with it "
+        f"> {max_std_position} m"
+    )
 
 
 def tracking_lost(
