@@ -54,3 +54,14 @@ posture_weights: {"leg_*": 3.0}
 
 # The grippers and the finger joints that mimic them: the grasp phase moves them, never IK.
 locked_joints: ["gripper_*"]
+
+# In simulation (measured holding Talos's postures still in `kbtool simulate`):
+# - its foot collision mesh is crowned by 2 mm underneath, so on a flat floor
+#   it stands on its three lowest vertices, a 11 x 5 cm triangle inside the
+#   20 x 12 cm sole: a flat box sole fitted to the mesh's bottom carries it as
+#   the real, flat sole does;
+# - at the default stiffness (20 x effort) a hip carrying the torso bent 36 deg
+#   sags 0.02 rad and the robot tips over a 3.5 cm CoM margin; at 200 x effort
+#   it sags 0.003 rad, as a stiff position-controlled joint does.
+simulation: {soles: box}
+servo: {kp_per_effort: 200.0}

@@ -24,6 +24,7 @@ from kbtool.errors import InputFileError, KnowledgeError
 from kbtool.knowledge.robot_files import LoadedRobot, expand_patterns
 from kbtool.knowledge.schema.robot import Servo
 from kbtool.sensors.calibration import read_calibration
+from kbtool.simulation.mjcf_soles import add_box_soles
 from kbtool.simulation.mujoco_import import import_mujoco
 
 #: Name of the base's free joint in the MuJoCo model.
@@ -230,37 +231,82 @@ def robot_spec(robot: LoadedRobot, workdir: Path) -> RobotSpec:
         act.forcelimited = mujoco.mjtLimited.mjLIMITED_TRUE
         act.forcerange = [-s.effort, s.effort]
         act.ctrllimited = mujoco.mjtLimited.mjLIMITED_FALSE
+    add_box_soles(spec, robot, COLLISION_GROUP)
     for a, b in resting_self_contacts(robot, spec):
         spec.add_exclude(bodyname1=a, bodyname2=b)
     return RobotSpec(spec, servos, add_cameras(spec, robot))
 
 
+#: Robot parts this few moving joints apart never count as colliding (a spherical wrist's
+#: links, whatever fixed links lie between them), as in the planner's collision checker.
+SELF_SKIP_JOINTS = 2
+#: Robot parts closer than this in the reference posture never count as colliding [m]
+#: (in contact by construction, e.g. a hip inside the pelvis), as in the planner's checker.
+RESTING_GAP = 0.005
+
+
+def _moving_body(model: Any, body: int) -> int:
+    """The body itself if it has a joint, else its nearest ancestor that has one (0: the world)."""
+    while body > 0 and int(model.body_jntnum[body]) == 0:
+        body = int(model.body_parentid[body])
+    return body
+
+
+def joint_hops(model: Any, a: int, b: int) -> int:
+    """Number of moving joints between bodies ``a`` and ``b`` along the kinematic tree.
+
+    Bodies fixed to each other (URDF fixed joints) are 0 apart.
+    """
+    up: dict[int, int] = {}
+    j, n = _moving_body(model, a), 0
+    while True:
+        up[j] = n
+        if j == 0:
+            break
+        j, n = _moving_body(model, int(model.body_parentid[j])), n + 1
+    j, n = _moving_body(model, b), 0
+    while j not in up:
+        j, n = _moving_body(model, int(model.body_parentid[j])), n + 1
+    return up[j] + n
+
+
 def resting_self_contacts(robot: LoadedRobot, spec: Any) -> list[tuple[str, str]]:
     """Pairs of the robot's bodies that never count as colliding with each other.
 
-    Those already in contact in the reference posture (their collision shapes
-    overlap by construction: a hip box inside the pelvis box) and those two
-    joints apart (a spherical wrist's first and last link), as an SRDF's
-    disabled pairs say for planners; MuJoCo itself skips parent and child.
-    Every other pair of links collides.
+    As the planner's self-collision check leaves them out (an SRDF's disabled
+    pairs say the same for planners): those at most :data:`SELF_SKIP_JOINTS`
+    moving joints apart (a spherical wrist's first and last link, and the fixed
+    links on them), and those closer than :data:`RESTING_GAP` in the reference
+    posture (their collision shapes overlap by construction: a hip box inside
+    the pelvis box).  Every other pair of the robot's colliding bodies collides.
     """
     mujoco = import_mujoco()
-    model = spec.copy().compile()
+    try:
+        model = spec.copy().compile()
+    except ValueError as e:
+        raise KnowledgeError(f"MuJoCo cannot read the URDF: {e}", path=robot.files.urdf) from e
     data = mujoco.MjData(model)
     data.qpos[2] = robot.base_height()
     for name, value in robot.reference_joints().items():
         j = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_JOINT, name)
         if j >= 0:
             data.qpos[model.jnt_qposadr[j]] = value
+    model.geom_margin[:] = RESTING_GAP  # report every pair this close as a contact
     mujoco.mj_forward(model, data)
+    colliding = sorted(
+        {int(model.geom_bodyid[g]) for g in range(model.ngeom) if model.geom_contype[g]}
+        | {int(model.geom_bodyid[g]) for g in range(model.ngeom) if model.geom_conaffinity[g]}
+    )
+    robot_bodies = [b for b in colliding if b > 0]
     pairs = set()
-    for b in range(1, model.nbody):
-        parent = int(model.body_parentid[b])
-        grand = int(model.body_parentid[parent])
-        if grand > 0:
-            a, c = model.body(b).name, model.body(grand).name
-            pairs.add((min(a, c), max(a, c)))
+    for i, a in enumerate(robot_bodies):
+        for b in robot_bodies[i + 1 :]:
+            if joint_hops(model, a, b) <= SELF_SKIP_JOINTS:
+                na, nb = model.body(a).name, model.body(b).name
+                pairs.add((min(na, nb), max(na, nb)))
     for c in data.contact[: data.ncon]:
-        a, b = (model.body(model.geom_bodyid[g]).name for g in (c.geom1, c.geom2))
-        pairs.add((min(a, b), max(a, b)))
+        a, b = (int(model.geom_bodyid[g]) for g in (c.geom1, c.geom2))
+        if a > 0 and b > 0:
+            na, nb = model.body(a).name, model.body(b).name
+            pairs.add((min(na, nb), max(na, nb)))
     return sorted(pairs)

@@ -185,6 +185,39 @@ class Servo(StrictModel):
     )
 
 
+#: Default height of the sole band: collision vertices this close to a foot's lowest one
+#: are its sole [m].
+DEFAULT_SOLE_BAND = 0.003
+#: Default thickness of a box sole [m].
+DEFAULT_SOLE_THICKNESS = 0.01
+
+
+class SimulationProfile(StrictModel):
+    """How the robot's body is built in simulation beyond its URDF (servos: ``servo``).
+
+    ``soles: box`` gives each foot a flat box sole for the floor: the bounding
+    rectangle, in the sole frame, of the foot's collision vertices within
+    ``sole_band`` of its lowest one, ``sole_thickness`` thick, its bottom face
+    on the sole plane (z = 0 of the sole frame).  The foot's URDF collision
+    shapes then touch everything but the floor.  A collision mesh whose sole is
+    not flat (a crown of a millimetre or two, common in low-polygon collision
+    meshes) otherwise stands on its few lowest vertices, a support much smaller
+    than the real sole.  ``urdf`` (the default) keeps the URDF's shapes.
+    """
+
+    soles: Literal["urdf", "box"] = Field(
+        default="urdf",
+        description="Foot-floor contact: the URDF's collision shapes, or a flat box sole.",
+    )
+    sole_band: Annotated[float, Field(gt=0.0, le=0.1)] = Field(
+        default=DEFAULT_SOLE_BAND,
+        description="With soles: box, collision vertices this close to the lowest are the sole [m].",
+    )
+    sole_thickness: Annotated[float, Field(gt=0.0, le=0.1)] = Field(
+        default=DEFAULT_SOLE_THICKNESS, description="With soles: box, the box's thickness [m]."
+    )
+
+
 class RobotProfile(StrictModel):
     """A humanoid robot as kbtool uses it for recognition and planning."""
 
@@ -250,6 +283,9 @@ class RobotProfile(StrictModel):
     )
     walking: Walking = Field(default_factory=Walking)
     servo: Servo = Field(default_factory=Servo, description="Joint servos in simulation.")
+    simulation: SimulationProfile = Field(
+        default_factory=SimulationProfile, description="The body in simulation: its soles."
+    )
 
     @model_validator(mode="after")
     def _one_model(self) -> RobotProfile:
