@@ -31,6 +31,9 @@ from kbtool.simulation.mujoco_import import import_mujoco
 FREE_JOINT = "floating_base"
 #: Effort assumed for a joint whose URDF gives none (or 0) [N m] or [N].
 UNKNOWN_EFFORT = 100.0
+#: Least mass [kg] and principal inertia [kg m^2] of a body: URDFs leave frames and even a
+#: floating base massless, which MuJoCo refuses for a moving body (``boundmass``, ``boundinertia``).
+MIN_MASS, MIN_INERTIA = 1e-3, 1e-6
 #: Mesh formats MuJoCo reads itself.
 MUJOCO_MESHES = frozenset({".stl", ".obj", ".msh"})
 #: Geom group of collision geometry (hidden in pictures).
@@ -136,6 +139,8 @@ def urdf_for_mujoco(
         fusestatic="false",
         strippath="false",
         balanceinertia="true",
+        boundmass=str(MIN_MASS),
+        boundinertia=str(MIN_INERTIA),
     )
     efforts: dict[str, float] = {}
     for joint in root.iter("joint"):
