@@ -37,6 +37,7 @@ nav:
       - Render test sets: howto/render.md
       - Plan whole-body motions: howto/planning.md
       - Simulate a plan: howto/simulate.md
+      - Simulate a real robot: howto/simulate-real-robots.md
       - "Planning with physics: hands, contacts, obstacles": howto/planning-physics.md
       - "Planning with physics: retiming, ZMP, joined steps": howto/planning-dynamics.md
       - "Robots: add a humanoid": howto/add-humanoid.md

@@ -46,7 +46,9 @@ def stand(robot_file, tmp_path, seconds: float = 3.0) -> dict[str, float]:
     sim = build_simulation(load_knowledge(KITCHEN), robot, tmp_path)
     names = [s.joint for s in sim.servos]
     ref = robot.reference_joints()
-    q = np.array([0.0, 0.0, robot.base_height(), 0.0, 0.0, 0.0, 1.0, *(ref.get(n, 0.0) for n in names)])
+    q = np.array(
+        [0.0, 0.0, robot.base_height(), 0.0, 0.0, 0.0, 1.0, *(ref.get(n, 0.0) for n in names)]
+    )
     sim.set_configuration(names, q)
     z0 = sim.base_pose()[2, 3]
     tilt, margin = 0.0, np.inf
@@ -55,7 +57,9 @@ def stand(robot_file, tmp_path, seconds: float = 3.0) -> dict[str, float]:
         base = sim.base_pose()
         tilt = max(tilt, float(np.arccos(np.clip(base[2, 2], -1.0, 1.0))))
         pts, _ = floor_contacts(sim)
-        margin = min(margin, hull_margin(pts, sim.data.subtree_com[sim.body_id(robot.profile.base_link)][:2]))
+        margin = min(
+            margin, hull_margin(pts, sim.data.subtree_com[sim.body_id(robot.profile.base_link)][:2])
+        )
     error = np.abs(sim.data.ctrl - sim.data.qpos[sim.joint_qpos])
     return {
         "tilt": tilt,

@@ -76,14 +76,17 @@ def test_a_box_foot_gets_its_own_bottom_face_as_sole(tmp_path):
 
     robot = load_robot(ROBOTS / "kbhumanoid.yaml")  # 22 x 13 cm foot boxes, 2 cm ahead of l_sole
     profile = robot.profile.model_copy(update={"simulation": SimulationProfile(soles="box")})
-    sim = build_simulation(load_knowledge(KITCHEN), dataclasses.replace(robot, profile=profile), tmp_path)
+    sim = build_simulation(
+        load_knowledge(KITCHEN), dataclasses.replace(robot, profile=profile), tmp_path
+    )
     m = sim.model
     for foot in robot.profile.feet:
         g = m.geom(f"sole/{foot.name}")
         assert 2 * g.size[:2] == pytest.approx([0.22, 0.13])
         assert g.pos == pytest.approx([0.02, 0.0, g.size[2]])
         foot_link = m.body(foot.frame).parentid[0]
-        excluded = {(int(a), int(b)) for a, b in zip(m.exclude_signature >> 16, m.exclude_signature & 0xFFFF)}
+        sig = m.exclude_signature  # body1 << 16 | body2
+        excluded = {(int(s >> 16), int(s & 0xFFFF)) for s in sig}
         assert (0, foot_link) in excluded or (foot_link, 0) in excluded  # its box skips the floor
 
 

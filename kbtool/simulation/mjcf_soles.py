@@ -74,7 +74,7 @@ def geom_points(model: Any, data: Any, geom: int) -> np.ndarray:
 
 
 def sole_rectangle(points: np.ndarray, band: float) -> tuple[np.ndarray, np.ndarray]:
-    """Centre (2,) and size (2,) of the xy bounding rectangle of the points within ``band`` of the lowest.
+    """Centre (2,) and size (2,) of the xy bounds of the points within ``band`` of the lowest.
 
     Args:
         points: (N, 3) a foot's collision points in its sole frame [m], N >= 1.
@@ -92,7 +92,8 @@ def _sole_box(model: Any, data: Any, robot: LoadedRobot, foot: FootProfile) -> S
     geoms = [
         g
         for g in range(model.ngeom)
-        if int(model.geom_bodyid[g]) in chain and (model.geom_contype[g] or model.geom_conaffinity[g])
+        if int(model.geom_bodyid[g]) in chain
+        and (model.geom_contype[g] or model.geom_conaffinity[g])
     ]
     if not geoms:
         raise KnowledgeError(
@@ -115,12 +116,14 @@ def _sole_box(model: Any, data: Any, robot: LoadedRobot, foot: FootProfile) -> S
             key="simulation.sole_band",
             hint="raise sole_band, or use soles: urdf",
         )
-    names = tuple(model.body(b).name for b in chain if any(model.geom_bodyid[g] == b for g in geoms))
+    names = tuple(
+        model.body(b).name for b in chain if any(model.geom_bodyid[g] == b for g in geoms)
+    )
     return SoleBox(foot.name, centre, size, settings.sole_thickness, names)
 
 
 def add_box_soles(spec: Any, robot: LoadedRobot, group: int) -> list[SoleBox]:
-    """Give each of the profile's feet a box sole in ``spec``; the feet's URDF shapes skip the floor.
+    """Give each profile foot a box sole in ``spec``; the feet's URDF shapes skip the floor.
 
     The box is a collision geom of the foot frame's body, in geom ``group``
     (the other collision shapes' group).  Nothing is changed when the

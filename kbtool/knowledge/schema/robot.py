@@ -211,7 +211,7 @@ class SimulationProfile(StrictModel):
     )
     sole_band: Annotated[float, Field(gt=0.0, le=0.1)] = Field(
         default=DEFAULT_SOLE_BAND,
-        description="With soles: box, collision vertices this close to the lowest are the sole [m].",
+        description="With soles: box, collision vertices this close to the lowest are sole [m].",
     )
     sole_thickness: Annotated[float, Field(gt=0.0, le=0.1)] = Field(
         default=DEFAULT_SOLE_THICKNESS, description="With soles: box, the box's thickness [m]."
