@@ -76,44 +76,16 @@ class StepRecord:
     poses: dict[str, list[np.ndarray]] = field(default_factory=dict)
 
 
-def servo_targets(sim: Simulation, step: StepPlan, t: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Each servo's target and its lead at the times ``t`` [s], (len(t), nu) each.
-
-    The target is the plan's joint value, interpolated with a cubic spline
-    (continuous velocity and acceleration, at rest at both ends): a
-    piecewise-linear target kicks the servos at every sample, and the whole
-    robot with them, with accelerations that put the ZMP outside the feet;
-    after the plan it holds the last value.  A joint the plan does not drive
-    holds where it is.
-
-    The lead is how far ahead of the target the servo is set [rad] or [m].  A
-    MuJoCo position servo damps the joint's velocity, ``kp (q* - q) - kd dq``,
-    so tracking a moving target it lags ``kd / kp`` seconds behind; set
-    ``kd / kp`` times the plan's velocity ahead it damps the velocity error
-    instead, ``kp (q* - q) + kd (dq* - dq)``, as a PD servo with velocity
-    feed-forward does.  At rest the lead is 0.
-    """
-    from scipy.interpolate import CubicSpline
-
+def _targets(sim: Simulation, step: StepPlan, t: np.ndarray) -> np.ndarray:
+    """(len(t), nu) each servo's target at the times ``t`` [s]: the plan's joint, interpolated."""
     col = {n: i for i, n in enumerate(step.joint_names)}
-    targets = np.empty((len(t), len(sim.servos)))
-    lead = np.zeros((len(t), len(sim.servos)))
-    driven = [(i, 7 + col[s.joint]) for i, s in enumerate(sim.servos) if s.joint in col]
+    out = np.empty((len(t), len(sim.servos)))
     for i, s in enumerate(sim.servos):
-        if s.joint not in col:
-            targets[:, i] = sim.data.qpos[sim.joint_qpos[i]]
-    if not driven:
-        return targets, lead
-    servo, column = (np.array(v, dtype=int) for v in zip(*driven, strict=True))
-    if len(step.times) < 2:
-        targets[:, servo] = step.q[0, column]
-        return targets, lead
-    curve = CubicSpline(step.times, step.q[:, column], axis=0, bc_type="clamped")
-    inside = (t >= step.times[0]) & (t <= step.times[-1])
-    targets[:, servo] = curve(np.clip(t, step.times[0], step.times[-1]))
-    ratio = np.array([sim.servos[i].kd / sim.servos[i].kp for i in servo])
-    lead[:, servo] = np.where(inside[:, None], curve.derivative()(t), 0.0) * ratio
-    return targets, lead
+        if s.joint in col:
+            out[:, i] = np.interp(t, step.times, step.q[:, 7 + col[s.joint]])
+        else:  # a joint the plan does not drive holds where it is
+            out[:, i] = sim.data.qpos[sim.joint_qpos[i]]
+    return out
 
 
 def _frame_offset(kb: KnowledgeBase, instance: str, frame: str | None) -> np.ndarray:
@@ -255,7 +227,7 @@ def simulate_step(
     t0 = float(step.times[0])
     n = int(np.ceil((step.duration + SETTLE) / dt))
     times = t0 + dt * np.arange(n)
-    targets, lead = servo_targets(sim, step, times)
+    targets = _targets(sim, step, times)
     every = max(1, round(1.0 / (sample_rate * dt)))
     frame_every = max(1, round(1.0 / (frame_rate * dt)))
     tracker = _Tracker(sim, step, kb)
@@ -268,7 +240,7 @@ def simulate_step(
         t = float(times[k])
         if sim.welds:
             _switch_welds(sim, step, t, record)
-        d.ctrl[:] = targets[k] + lead[k]
+        d.ctrl[:] = targets[k]
         mujoco.mj_step(m, d)
         if k % every == 0 or k == n - 1:
             error = float(np.max(np.abs(targets[k] - d.qpos[sim.joint_qpos])))
