@@ -12,6 +12,7 @@ from hypothesis import strategies as st
 os.environ.setdefault("MUJOCO_GL", "egl")
 mujoco = pytest.importorskip("mujoco")
 
+from kbtool.errors import KnowledgeError  # noqa: E402
 from kbtool.knowledge.knowledge_base import load_knowledge  # noqa: E402
 from kbtool.knowledge.robot_loading import load_robot  # noqa: E402
 from kbtool.knowledge.schema.robot import SimulationProfile  # noqa: E402
@@ -103,3 +104,19 @@ def test_talos_box_soles_are_its_mesh_soles_bounds(tmp_path):
         # the mesh's sole is 20.4 x 12.4 cm; the planner's rectangle is 20 x 12 cm
         assert 2 * g.size[:2] == pytest.approx(foot.size, abs=0.01)
         assert g.pos[2] == pytest.approx(g.size[2])  # bottom face on the sole plane
+
+
+def test_a_foot_frame_with_its_own_shapes_cannot_carry_a_box_sole(tmp_path):
+    import dataclasses
+
+    robot = load_robot(ROBOTS / "kbhumanoid.yaml")
+    feet = [f.model_copy(update={"frame": "l_foot_link"}) for f in robot.profile.feet[:1]]
+    feet += robot.profile.feet[1:]
+    profile = robot.profile.model_copy(
+        update={"feet": feet, "simulation": SimulationProfile(soles="box")}
+    )
+    with pytest.raises(KnowledgeError, match="collision shapes of its own") as e:
+        build_simulation(
+            load_knowledge(KITCHEN), dataclasses.replace(robot, profile=profile), tmp_path
+        )
+    assert e.value.key == "simulation.soles" and "sole link" in e.value.hint

@@ -102,6 +102,15 @@ def _sole_box(model: Any, data: Any, robot: LoadedRobot, foot: FootProfile) -> S
             key="simulation.soles",
             hint="give the foot's link a <collision> in the URDF, or use soles: urdf",
         )
+    if any(int(model.geom_bodyid[g]) == body for g in geoms):
+        raise KnowledgeError(
+            f"foot '{foot.name}': its frame '{foot.frame}' has collision shapes of its own, "
+            "which a box sole on it cannot keep off the floor",
+            path=robot.path,
+            key="simulation.soles",
+            hint="give the foot a frame fixed to its link without shapes (a sole link), "
+            "or use soles: urdf",
+        )
     T_world_sole = np.eye(4)
     T_world_sole[:3, :3] = data.xmat[body].reshape(3, 3)
     T_world_sole[:3, 3] = data.xpos[body]
@@ -130,7 +139,8 @@ def add_box_soles(spec: Any, robot: LoadedRobot, group: int) -> list[SoleBox]:
     profile's ``simulation.soles`` is ``urdf``.
 
     Raises:
-        KnowledgeError: a foot has no collision geometry (or only a line of it).
+        KnowledgeError: a foot has no collision geometry (or only a line of it), or
+            its frame's own link has collision shapes.
     """
     if robot.profile.simulation.soles != "box":
         return []
