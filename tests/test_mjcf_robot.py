@@ -61,11 +61,12 @@ def stand(robot_file, tmp_path, seconds: float = 3.0) -> dict[str, float]:
             margin, hull_margin(pts, sim.data.subtree_com[sim.body_id(robot.profile.base_link)][:2])
         )
     error = np.abs(sim.data.ctrl - sim.data.qpos[sim.joint_qpos])
+    legs = [i for i, s in enumerate(sim.servos) if s.joint.startswith(("leg_", "torso_"))]
     return {
         "tilt": tilt,
         "drop": z0 - sim.base_pose()[2, 3],
         "margin": margin,
-        "error": float(error.max()),
+        "leg_error": float(error[legs].max()) if legs else 0.0,
         "t": float(sim.data.time),
     }
 
@@ -85,8 +86,8 @@ def test_real_robots_stand_in_their_reference_posture(name, tmp_path):
     got = stand(ROBOTS / f"{name}.yaml", tmp_path)
     assert got["t"] >= 2.99 and got["tilt"] < np.radians(1.0) and abs(got["drop"]) < 0.01
     assert got["margin"] > 0.02  # the CoM well inside the feet's floor contacts
-    if name == "talos":  # stiff servos: the posture hardly sags
-        assert got["error"] < 0.005
+    if name == "talos":  # stiff leg and torso servos: the posture hardly sags
+        assert got["leg_error"] < 0.005
 
 
 @pytest.mark.robots
@@ -108,3 +109,24 @@ def test_talos_wrist_sensor_link_never_pushes_its_forearm(tmp_path):
     # two moving joints apart, with a fixed link between: the planner does not check them either
     assert ("arm_right_5_link", "wrist_right_ft_link") in pairs
     assert ("arm_right_4_link", "wrist_right_ft_link") not in pairs
+
+
+def test_some_joints_get_their_own_stiffness_per_effort():
+    from kbtool.knowledge.schema.robot import Servo, ServoGain
+    from kbtool.simulation.mjcf_robot import servo_gains
+
+    servo = Servo(
+        kp_per_effort_of={"leg_*": 200.0, "leg_*_4": 100.0},
+        gains={"leg_l_4": ServoGain(kp=5.0, kd=0.5)},
+    )
+    got = {
+        s.joint: s
+        for s in servo_gains(
+            servo, {"leg_l_3": 100.0, "leg_r_4": 300.0, "leg_l_4": 300.0, "arm": 10.0}
+        )
+    }
+    assert got["leg_l_3"].kp == pytest.approx(200.0 * 100.0)
+    assert got["leg_r_4"].kp == pytest.approx(100.0 * 300.0)  # the last matching pattern
+    assert got["leg_r_4"].kd == pytest.approx(servo.kd_time * 100.0 * 300.0)
+    assert (got["leg_l_4"].kp, got["leg_l_4"].kd) == (5.0, 0.5)  # gains win
+    assert got["arm"].kp == pytest.approx(servo.kp_per_effort * 10.0)
