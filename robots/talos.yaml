@@ -62,8 +62,6 @@ locked_joints: ["gripper_*"]
 #   the real, flat sole does;
 # - at the default stiffness (20 x effort) a hip carrying the torso bent 36 deg
 #   sags 0.02 rad and the robot tips over a 3.5 cm CoM margin; at 200 x effort
-#   it sags 0.003 rad, as a stiff position-controlled joint does.  The arms and
-#   the head keep the default: their sag hardly moves the CoM, and a hand that
-#   holds a lever on its pivot must give way to it within its effort.
+#   it sags 0.003 rad, as a stiff position-controlled joint does.
 simulation: {soles: box}
-servo: {kp_per_effort_of: {"leg_*": 200.0, "torso_*": 200.0}}
+servo: {kp_per_effort: 200.0}

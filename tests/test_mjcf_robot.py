@@ -109,24 +109,3 @@ def test_talos_wrist_sensor_link_never_pushes_its_forearm(tmp_path):
     # two moving joints apart, with a fixed link between: the planner does not check them either
     assert ("arm_right_5_link", "wrist_right_ft_link") in pairs
     assert ("arm_right_4_link", "wrist_right_ft_link") not in pairs
-
-
-def test_some_joints_get_their_own_stiffness_per_effort():
-    from kbtool.knowledge.schema.robot import Servo, ServoGain
-    from kbtool.simulation.mjcf_robot import servo_gains
-
-    servo = Servo(
-        kp_per_effort_of={"leg_*": 200.0, "leg_*_4": 100.0},
-        gains={"leg_l_4": ServoGain(kp=5.0, kd=0.5)},
-    )
-    got = {
-        s.joint: s
-        for s in servo_gains(
-            servo, {"leg_l_3": 100.0, "leg_r_4": 300.0, "leg_l_4": 300.0, "arm": 10.0}
-        )
-    }
-    assert got["leg_l_3"].kp == pytest.approx(200.0 * 100.0)
-    assert got["leg_r_4"].kp == pytest.approx(100.0 * 300.0)  # the last matching pattern
-    assert got["leg_r_4"].kd == pytest.approx(servo.kd_time * 100.0 * 300.0)
-    assert (got["leg_l_4"].kp, got["leg_l_4"].kd) == (5.0, 0.5)  # gains win
-    assert got["arm"].kp == pytest.approx(servo.kp_per_effort * 10.0)

@@ -62,9 +62,6 @@ class JointServo:
 def servo_gains(servo: Servo, efforts: dict[str, float]) -> list[JointServo]:
     """Each joint's servo: the profile's gains where a pattern matches, else from its effort.
 
-    Without gains, ``kp`` is the joint's ``kp_per_effort_of`` factor (else
-    ``kp_per_effort``) times its effort.
-
     Args:
         servo: the profile's servo settings.
         efforts: joint name -> URDF effort limit (<= 0: unknown), in model order.
@@ -72,11 +69,7 @@ def servo_gains(servo: Servo, efforts: dict[str, float]) -> list[JointServo]:
     out = []
     for name, effort in efforts.items():
         cap = effort if effort > 0 else UNKNOWN_EFFORT
-        factor = servo.kp_per_effort
-        for pattern, value in servo.kp_per_effort_of.items():
-            if expand_patterns([pattern], [name]):
-                factor = value
-        kp = factor * cap
+        kp = servo.kp_per_effort * cap
         kd = servo.kd_time * kp
         for pattern, gain in servo.gains.items():
             if expand_patterns([pattern], [name]):

@@ -163,20 +163,12 @@ class Servo(StrictModel):
     """How the joints track a trajectory in simulation: position servos at the physics rate.
 
     A joint without gains here gets ``kp = kp_per_effort * effort`` (its URDF
-    effort limit; ``kp_per_effort_of`` gives the factor of some joints) and
-    ``kd = kd_time * kp``; a servo never gives more than the URDF's effort.
+    effort limit) and ``kd = kd_time * kp``; a servo never gives more than the
+    URDF's effort.
     """
 
     kp_per_effort: Annotated[float, Field(gt=0.0, le=1000.0)] = Field(
         default=DEFAULT_KP_PER_EFFORT, description="Stiffness per N m of effort limit [1/rad]."
-    )
-    kp_per_effort_of: dict[str, Annotated[float, Field(gt=0.0, le=1000.0)]] = Field(
-        default_factory=dict,
-        description=(
-            "Stiffness per N m of effort of some joints [1/rad]: shell-style joint-name "
-            "pattern -> factor, e.g. {'leg_*': 200.0}; a joint matched by several "
-            "patterns takes the last one's."
-        ),
     )
     kd_time: Annotated[float, Field(ge=0.0, le=10.0)] = Field(
         default=DEFAULT_KD_TIME, description="Damping as a multiple of the stiffness [s]."
