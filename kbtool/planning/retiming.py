@@ -56,6 +56,11 @@ PLAN_MARGIN = 0.002
 #: Fraction of the acceleration limits the retiming plans for.
 ACCELERATION = 0.9
 
+#: The largest fraction of an acceleration limit a retimed sample is accepted at: a
+#: strict margin below the limit, so the files' rounding of the times (0.1 ms) and
+#: the central differences across a join of two plans cannot take it past 1.
+ACCELERATION_KEPT = 0.99
+
 #: A sample this little beyond a bound (a fraction of it) is within: the files
 #: round times to 0.1 ms and joints to 1e-6.
 ACCEPT = 5e-3
@@ -193,8 +198,10 @@ def _excess(fig: DynamicsFigures, required: np.ndarray, speed: float) -> np.ndar
     zmp = np.where(short, np.maximum(zmp, 1.0 + 2 * ACCEPT), 0.0)
     v = np.concatenate([fig.velocity_ratios, [0.0]]) / speed
     v = np.maximum(v, np.concatenate([[0.0], fig.velocity_ratios]) / speed)
-    # accepted within 1 + ACCEPT: the limits themselves are kept, not ACCEPT beyond them
-    return np.maximum.reduce([zmp, fig.acceleration_ratios * (1 + ACCEPT), v * (1 + ACCEPT)])
+    # accepted within 1 + ACCEPT: the limits themselves are kept, not ACCEPT beyond them,
+    # and the accelerations at most ACCELERATION_KEPT of theirs
+    acc = fig.acceleration_ratios * (1 + ACCEPT) / ACCELERATION_KEPT
+    return np.maximum.reduce([zmp, acc, v * (1 + ACCEPT)])
 
 
 def _toppra(
