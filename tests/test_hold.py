@@ -20,13 +20,6 @@ HELD = [  # free-axis grasps whose hand used to turn about the axis while holdin
 ]
 
 
-TALOS_POUR = pytest.mark.xfail(
-    strict=True,
-    reason="with its fingers that really close (talos_full_v2) and the cup an obstacle, Talos's "
-    "pour collides with itself (the left forearm against the pelvis or the torso): open",
-)
-
-
 def _check_rigid(kb, rm, instance, motion, kw):
     p = plan(kb, rm, instance, motion, **kw)
     assert p.free_axis is not None  # the handle leaves the angle free
@@ -50,7 +43,6 @@ def test_the_object_is_rigid_in_the_hand_kbhumanoid(kitchen_kb, humanoid, instan
 
 @pytest.mark.robots
 @pytest.mark.skipif(not erd_available(), reason="needs the robots extra")
-@TALOS_POUR
 def test_the_object_is_rigid_in_the_hand_talos_pour(kitchen_kb):
     rm = load_robot_model(load_robot(ROBOTS / "talos.yaml"))
     _check_rigid(kitchen_kb, rm, "tea_bottle", "pour", {"target": "cup"})

@@ -87,11 +87,6 @@ def test_pour_into_the_held_cup(kitchen_kb, humanoid):
 
 @pytest.mark.robots
 @pytest.mark.skipif(not erd_available(), reason="needs the robots extra")
-@pytest.mark.xfail(
-    strict=True,
-    reason="with its fingers that really close (talos_full_v2) and the cup an obstacle, Talos's "
-    "pour collides with itself (the left forearm against the torso): open",
-)
 def test_talos_pours_into_the_cup(kitchen_kb):
     rm = load_robot_model(load_robot(ROBOTS / "talos.yaml"))
     p = plan(kitchen_kb, rm, "tea_bottle", "pour", target="cup")

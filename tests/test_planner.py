@@ -13,10 +13,11 @@ from kbtool.planning.robot_model import load_robot_model
 from .conftest import ROBOTS, erd_available
 from .fk_checks import check_plan_by_fk
 
-TALOS_POUR = pytest.mark.xfail(
+TALOS_POUR_HOLDING = pytest.mark.xfail(
     strict=True,
-    reason="with its fingers that really close (talos_full_v2) and the cup an obstacle, Talos's "
-    "pour collides with itself (the left forearm against the pelvis or the torso): open",
+    reason="Talos's pour while its right hand holds the cup: the grippers meet over the cup "
+    "(the left one, holding the bottle, touches the right one) or a knee touches the other "
+    "(leg_left_3_link, leg_right_3_link) as it leans, from both bar-counter spots: open",
 )
 
 
@@ -38,10 +39,12 @@ def test_pour_with_kbhumanoid(kitchen_kb, humanoid, tmp_path):
 
 @pytest.mark.robots
 @pytest.mark.skipif(not erd_available(), reason="needs the robots extra")
-@TALOS_POUR
 def test_pour_with_talos(kitchen_kb):
+    """From the bar counter's front its left forearm folds into its torso over the
+    cup: the planner tries the next spot facing the bottle, a step back."""
     rm = load_robot_model(load_robot(ROBOTS / "talos.yaml"))
     p = plan(kitchen_kb, rm, "tea_bottle", "pour")
+    assert p.spot == "bar_counter/back"
     check_plan_by_fk(rm, p)
     # Talos' arm joints are slower than the motion's nominal times: the plan is slowed
     assert plan_json(rm, p, 20.0)["trajectory"]["max_velocity_ratio"] <= 0.9 + 1e-9
@@ -175,7 +178,7 @@ def test_the_first_handle_that_plans_is_taken(kitchen_copy, humanoid):
 
 @pytest.mark.robots
 @pytest.mark.skipif(not erd_available(), reason="needs the robots extra")
-@TALOS_POUR
+@TALOS_POUR_HOLDING
 def test_talos_holds_the_cup_by_its_rim_while_pouring(kitchen_kb):
     rm = load_robot_model(load_robot(ROBOTS / "talos.yaml"))
     p = plan(kitchen_kb, rm, "tea_bottle", "pour", hold="cup")

@@ -83,7 +83,7 @@ def test_joint_interpolation_would_slide_the_feet(kitchen_kb, humanoid, tmp_path
 @pytest.mark.skipif(not erd_available(), reason="needs the robots extra")
 @pytest.mark.parametrize(
     ("instance", "motion", "kw"),
-    [p if p[0] == "cup" else pytest.param(*p, marks=TALOS_OPEN) for p in PLANS],
+    [p if p[0] == "cup" or p == PLANS[0] else pytest.param(*p, marks=TALOS_OPEN) for p in PLANS],
     ids=[f"{i}-{m}-{len(k)}" for i, m, k in PLANS],
 )
 def test_soles_hold_at_every_sample_talos(kitchen_kb, tmp_path, instance, motion, kw):

@@ -28,6 +28,7 @@ import numpy as np
 from kbtool.errors import LookupKbError, UsageError
 from kbtool.knowledge.knowledge_base import KnowledgeBase
 from kbtool.knowledge.schema.object import Handle
+from kbtool.knowledge.spots import facing_spots
 from kbtool.planning.collision import CollisionChecker
 from kbtool.planning.collision_hints import profile_fix_hint
 from kbtool.planning.feasibility import PlanningError, check_balance
@@ -61,6 +62,11 @@ RETIME_SPEED = 0.9
 #: spread of 4-7 mm covers the kitchen sample's 1.5-5.4 mm errors; 3 would not let the
 #: hands open round the bottle).
 PERCEPTION_SIGMAS = 1.0
+
+#: Without a given spot, the plan is tried from this many spots facing the object,
+#: nearest first: a long-armed robot folds its arm in front of its body where it
+#: stands a step back from a counter (Talos's pour, 30 and 37 cm from the bar counter).
+SPOT_TRIES = 2
 
 #: The approach is chosen this far above the hand's hanging grasp frame, as a shoulder [m].
 SHOULDER_RISE = 0.3
@@ -132,7 +138,7 @@ def plan(
         rm: the robot model.
         instance: the instance to manipulate.
         motion: one of its motions, or None to just carry it to ``place``.
-        spot: where to stand first (default: the nearest spot facing the object).
+        spot: where to stand first (default: the nearest spot facing the object, or\n            the next nearest where no handle plans from it, see :data:`SPOT_TRIES`).
         hand: ``left`` or ``right`` (default: the handle's, or the nearer).
         settings: IK settings.
         hold: an instance the other hand grasps where it stands, keeps there
@@ -196,14 +202,17 @@ def plan(
     checker = CollisionChecker(rm, kb, ignore, articulation)
     st, tm = settings or IkSettings(), timing or PhaseTiming()
     failures: list[tuple[str, PlanningError]] = []
-    for name in names:  # the handles in the knowledge's order: the first that works
-        for held_name in held:
-            try:
-                margins = {n: PERCEPTION_SIGMAS * s for n, s in (uncertainty or {}).items()}
-                tools = _Tools(checker, st, tm, rate, articulation, margins, on_key)
-                return _plan_once(kb, rm, goal, (name, held_name), tools)
-            except PlanningError as e:
-                failures.append((name if held_name is None else f"{name} + {held_name}", e))
+    margins = {n: PERCEPTION_SIGMAS * s for n, s in (uncertainty or {}).items()}
+    tools = _Tools(checker, st, tm, rate, articulation, margins, on_key)
+    spots = [spot] if spot is not None else facing_spots(kb, entry.T_world_object[:3, 3])
+    for at in spots[:SPOT_TRIES]:  # the nearest spot first, then the next facing the object
+        for name in names:  # the handles in the knowledge's order: the first that works
+            for held_name in held:
+                try:
+                    return _plan_once(kb, rm, replace(goal, spot=at), (name, held_name), tools)
+                except PlanningError as e:
+                    what = name if held_name is None else f"{name} + {held_name}"
+                    failures.append((what if at == spots[0] else f"{what} at {at}", e))
     first = failures[0][1]
     if len(failures) > 1:
         others = "; ".join(f"'{n}': {e.reason} at {e.keyframe}" for n, e in failures[1:])

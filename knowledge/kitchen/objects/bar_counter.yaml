@@ -26,6 +26,9 @@ supports:
 spots:
   # 30 cm in front of the counter, facing it.
   - {name: front, xy: [-0.55, 0.0], yaw: 0.0}
+  # A step farther back, 37 cm from it: room for a long arm to fold in front of
+  # the body over the counter (the planner tries it when nothing plans from front).
+  - {name: back, xy: [-0.62, 0.0], yaw: 0.0}
 
 visual:
   shape: {enabled: false}
