@@ -156,6 +156,7 @@ def fit_grasp(
     what: str,
     handle_mesh: trimesh.Trimesh | None = None,
     margin: float = 0.0,
+    beside: trimesh.Trimesh | None = None,
 ) -> GraspFit:
     """Fit a hand's grasp to a handle (see the module doc).
 
@@ -171,6 +172,9 @@ def fit_grasp(
         margin: how far the object may be from where it is believed [m] (the
             perception margin): the open hand clears it, and the open fingers
             the handle, by this much more.
+        beside: the object's links other than the handle's, object frame, or
+            None: the closed fingers, which touch only the handle, clear them
+            too (a lever's fingertips over the spout under it).
 
     Raises:
         PlanningError: reason ``grasp``: the hand has no gripper, or no shift
@@ -199,6 +203,7 @@ def fit_grasp(
         centres[i] = (np.asarray(box.min_) + np.asarray(box.max_)) / 2
     bvh = mesh_bvh(mesh)
     grasped = mesh_bvh(handle_mesh) if handle_mesh is not None else bvh
+    rest = mesh_bvh(beside) if beside is not None and len(beside.faces) else None
     T_h_obj = np.linalg.inv(T_world_handle) @ T_world_obj
     request = coal.DistanceRequest()
     g = profile.gripper
@@ -226,6 +231,19 @@ def fit_grasp(
                     d = -1.0
             out[i] = (float(d), np.asarray(res.getNearestPoint1()))
         return out
+
+    def beside_clear(value: float, shift: np.ndarray) -> float:
+        """The pads' distance to the links beside the handle [m] (inf without them)."""
+        if rest is None:
+            return float("inf")
+        T = T_h_obj.copy()
+        T[:3, 3] += shift
+        pose = coal.Transform3s(T[:3, :3], T[:3, 3])
+        placed = h.placed(value)
+        return min(
+            coal.distance(shapes[i], placed[i], rest, pose, request, coal.DistanceResult())
+            for i in h.pads
+        )
 
     def pads_clear(value: float, shift: np.ndarray) -> float:
         return min(d for d, _ in distances(value, shift, True).values())
@@ -276,6 +294,9 @@ def fit_grasp(
                 continue
             if clearance < OPEN_CLEARANCE + margin:
                 reasons.append("closing, the palm or wrist touches it")
+                continue
+            if beside_clear(close, shift) < OPEN_CLEARANCE + margin:
+                reasons.append("closed, the fingers touch it beside the handle")
                 continue
             links = tuple(sorted({h.links[i] for i in touching}))
             return GraspFit(hand, shift, float(close), float(pre), links, float(clearance))

@@ -22,6 +22,7 @@ from __future__ import annotations
 
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field, replace
+from typing import TYPE_CHECKING
 
 import numpy as np
 
@@ -54,6 +55,9 @@ from kbtool.planning.stance import Stance, stance_at, stand_configuration
 from kbtool.planning.timing import retimed
 from kbtool.planning.trajectory import RATE, dense_trajectory
 from kbtool.planning.transport import Destination, destination
+
+if TYPE_CHECKING:
+    import trimesh
 
 #: Segments are slowed so no joint exceeds this fraction of its velocity limit.
 RETIME_SPEED = 0.9
@@ -254,9 +258,26 @@ def _plan_once(
     other = next((n for n in hand_names if n != use), None)
     geom = kb.geometry(goal.instance, dict(goal.joints) if goal.joints else None)
     link_mesh = geom.links[handle.link].copy().apply_transform(geom.link_poses[handle.link])
+    beside = [  # the object's other links: the closed fingers clear them
+        m.copy().apply_transform(geom.link_poses[n])
+        for n, m in geom.links.items()
+        if n != handle.link and len(m.faces)
+    ]
     margin = tools.margins.get(goal.instance, 0.0)
     what = f"{goal.instance} '{handle.name}'"
-    fits = {use: fit_grasp(rm, use, geom.mesh, T_obj0, g.T_grasp, what, link_mesh, margin)}
+    fits = {
+        use: fit_grasp(
+            rm,
+            use,
+            geom.mesh,
+            T_obj0,
+            g.T_grasp,
+            what,
+            link_mesh,
+            margin,
+            _concatenated(beside),
+        )
+    }
     held_grip0: Grip | None = None
     if goal.hold is not None and handles[1] is not None and other is not None:
         h_entry = kb.instance(goal.hold)
@@ -294,6 +315,13 @@ def _plan_once(
         return _plan_fitted(
             kb, rm, goal, tools, _Setup(spot_name, bare, frames, handle, use, g, held_grip0, fits)
         )
+
+
+def _concatenated(meshes: list[trimesh.Trimesh]) -> trimesh.Trimesh | None:
+    """The meshes as one, or None for none."""
+    import trimesh
+
+    return trimesh.util.concatenate(meshes) if meshes else None
 
 
 @dataclass(frozen=True)

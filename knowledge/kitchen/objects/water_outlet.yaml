@@ -33,6 +33,17 @@ handles:
     hand: right
     constraint: {type: rigid}
     approach: {direction: [1.0, 0.0, 0.0], pregrasp: 0.06, retreat: 0.06}
+  # From the front and above, the hand pitched 40 degrees down, across the same
+  # 2 cm: the palm stays above the spout and the fingertips short of it, and the
+  # wrist is 9 cm nearer the robot than from straight above (Talos reaches it
+  # from the sink's front; from above its hand stops 27 cm short).  Backing off
+  # 4 cm is enough to clear the open lever.
+  - name: lever_slant
+    link: lever
+    pose: {xyz: [-0.10, 0.0, 0.006], rpy: [0.0, 0.6981317007977318, 0.0]}
+    hand: right
+    constraint: {type: rigid}
+    approach: {direction: [1.0, 0.0, 0.0], pregrasp: 0.06, retreat: 0.04}
 
 # The manipulate frame is the lever pivot.  Both motions drive the lever's
 # own joint (URDF range [0, 0.7] rad): "open" lifts it to 0.5 rad, "close"
@@ -43,14 +54,14 @@ manipulate:
   motions:
     - name: open
       description: Lift the lever to open the water.
-      handles: [lever_grip, lever_top]
+      handles: [lever_grip, lever_top, lever_slant]
       keyframes:
         - {t: 0.0}
         - {t: 1.0, joints: {lever_joint: 0.25}}
         - {t: 2.0, joints: {lever_joint: 0.5}}
     - name: close
       description: Push the lever back down.
-      handles: [lever_grip, lever_top]
+      handles: [lever_grip, lever_top, lever_slant]
       keyframes:
         - {t: 0.0}
         - {t: 1.5, joints: {lever_joint: 0.0}}
