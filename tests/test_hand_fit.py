@@ -106,3 +106,17 @@ def test_the_closing_matches_a_plain_scan(rm):
         if d <= TOUCH:
             break
     assert fit.close == pytest.approx(q, abs=1.5e-4)
+
+
+def test_the_closed_fingers_clear_what_is_beside_the_handle(rm):
+    """A lever's fingertips over the spout under it: the closed fingers may touch only the
+    handle's link.  A sleeve round a 2 cm rod, 3 mm thick, is clear of the pre-shaped
+    fingers (1 cm off the rod) but where they close they would be inside it."""
+    rod = _cylinder(0.01)
+    sleeve = trimesh.creation.annulus(r_min=0.0101, r_max=0.013, height=0.1, sections=64)
+    whole = trimesh.util.concatenate([rod, sleeve])
+    plain = fit_grasp(rm, "right", whole, np.eye(4), np.eye(4), "a rod", rod)
+    assert plain.close < plain.open  # the sleeve unseen, the fingers close on the rod
+    with pytest.raises(PlanningError) as e:
+        fit_grasp(rm, "right", whole, np.eye(4), np.eye(4), "a rod", rod, beside=sleeve)
+    assert "the fingers touch it beside the handle" in e.value.problem

@@ -204,3 +204,22 @@ def test_a_stance_against_the_counter_is_refused(humanoid):
     assert e.value.keyframe == "stand" and e.value.reason == "collision"
     assert "reference posture at 'pressed' touches" in e.value.problem
     assert "bar_counter" in e.value.problem
+
+
+def test_without_a_spot_the_next_one_facing_the_object_is_tried(humanoid):
+    """The nearest spot, pressed against the counter, is refused at 'stand': the plan
+    comes from the next spot facing the bottle.  Given as --spot, it is not replaced."""
+    import dataclasses
+
+    from kbtool.knowledge.knowledge_base import load_knowledge
+    from kbtool.knowledge.schema.base import Spot
+
+    from .conftest import KITCHEN
+
+    kb = load_knowledge(KITCHEN)
+    spots = [*kb.environment.spots, Spot(name="pressed", xy=[0.72, 0.8], yaw=0.0)]
+    kb = dataclasses.replace(kb, environment=kb.environment.model_copy(update={"spots": spots}))
+    rm = load_robot_model(humanoid)
+    p = plan(kb, rm, "tea_bottle", "pour")
+    assert p.spot == "bar_counter/front"
+    check_plan_by_fk(rm, p)

@@ -191,10 +191,12 @@ def test_no_walk_while_holding_in_place(kitchen_kb, humanoid):
 @pytest.mark.skipif(not erd_available(), reason="needs the robots extra")
 @pytest.mark.xfail(
     strict=True,
-    reason="since its grasps are fitted to the objects (talos_full_v2, every object an "
-    "obstacle), Talos's pregrasp of the cup at bar_counter/front puts its left shin "
-    "(leg_left_3_link) on the bar counter; with collision avoidance the right hand stops "
-    "some 50 cm short (balance), and the 'rim' grasp loses balance too: open",
+    reason="Talos's pregrasp of the cup from bar_counter/front puts its left thigh "
+    "(leg_left_3_link) on the bar counter, and avoiding it the right hand stops 46-56 cm "
+    "short (balance); from bar_counter/back every key posture is solved (the legs kept off "
+    "the kitchen counter by the barrier) but the reach from standing passes a sample whose "
+    "CoM is 1.2 cm inside the soles (1.5 cm required); the 'rim' grasp stops 6-24 cm "
+    "short (balance, joint limits): open",
 )
 def test_talos_carries_the_cup_to_the_sink(kitchen_kb):
     from kbtool.knowledge.robot_loading import load_robot

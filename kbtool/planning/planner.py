@@ -205,7 +205,7 @@ def plan(
     ignore = {instance} | ({hold} if hold else set())
     checker = CollisionChecker(rm, kb, ignore, articulation)
     st, tm = settings or IkSettings(), timing or PhaseTiming()
-    failures: list[tuple[str, PlanningError]] = []
+    failures: list[tuple[str, str, PlanningError]] = []
     margins = {n: PERCEPTION_SIGMAS * s for n, s in (uncertainty or {}).items()}
     tools = _Tools(checker, st, tm, rate, articulation, margins, on_key)
     spots = [spot] if spot is not None else facing_spots(kb, entry.T_world_object[:3, 3])
@@ -216,12 +216,23 @@ def plan(
                     return _plan_once(kb, rm, replace(goal, spot=at), (name, held_name), tools)
                 except PlanningError as e:
                     what = name if held_name is None else f"{name} + {held_name}"
-                    failures.append((what if at == spots[0] else f"{what} at {at}", e))
-    first = failures[0][1]
-    if len(failures) > 1:
-        others = "; ".join(f"'{n}': {e.reason} at {e.keyframe}" for n, e in failures[1:])
-        first.hint = f"{first.hint}. The other handles fail too ({others})"
+                    failures.append((at, what, e))
+    first = failures[0][2]
+    first.hint = first.hint + "".join(
+        _failed_elsewhere(failures, at, i == 0) for i, at in enumerate(spots[:SPOT_TRIES])
+    )
     raise first
+
+
+def _failed_elsewhere(failures: list[tuple[str, str, PlanningError]], at: str, first: bool) -> str:
+    """What the hint adds for the attempts from spot ``at`` (the first one's first left out)."""
+    here = [(n, e) for s, n, e in failures if s == at][1 if first else 0 :]
+    if not here:
+        return ""
+    listed = "; ".join(f"'{n}': {e.reason} at {e.keyframe}" for n, e in here)
+    return (
+        f". The other handles fail too ({listed})" if first else f". From {at} too ({listed})"
+    )
 
 
 @dataclass(frozen=True)
