@@ -36,6 +36,7 @@ nav:
       - Learn colour histograms: howto/histograms.md
       - Render test sets: howto/render.md
       - Plan whole-body motions: howto/planning.md
+      - "Planning: where the robot stands": howto/spots.md
       - Simulate a plan: howto/simulate.md
       - "Planning with physics: hands, contacts, obstacles": howto/planning-physics.md
       - "Planning with physics: retiming, ZMP, joined steps": howto/planning-dynamics.md

@@ -39,6 +39,7 @@ if TYPE_CHECKING:
     import trimesh
 
     from kbtool.knowledge.schema.robot import HandProfile
+    from kbtool.knowledge.shapes import ObjectGeometry
     from kbtool.planning.robot_model import RobotModel
 
 #: The open hand clears the object by this much at the grasp; other links stay this clear [m].
@@ -145,6 +146,18 @@ class _Hand:
             out[i] = coal.Transform3s(T[:3, :3], T[:3, 3])
         self._cache[key] = out
         return out
+
+
+def links_beside(geom: ObjectGeometry, link: str) -> trimesh.Trimesh | None:
+    """An object's links other than ``link`` as one mesh, object frame (None: it has none)."""
+    import trimesh
+
+    meshes = [
+        m.copy().apply_transform(geom.link_poses[n])
+        for n, m in geom.links.items()
+        if n != link and len(m.faces)
+    ]
+    return trimesh.util.concatenate(meshes) if meshes else None
 
 
 def fit_grasp(
@@ -313,4 +326,4 @@ def fit_grasp(
     )
 
 
-__all__ = ["DEPTH_STEP", "OPEN_CLEARANCE", "TOUCH", "GraspFit", "fit_grasp"]
+__all__ = ["DEPTH_STEP", "OPEN_CLEARANCE", "TOUCH", "GraspFit", "fit_grasp", "links_beside"]

@@ -22,7 +22,6 @@ from __future__ import annotations
 
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field, replace
-from typing import TYPE_CHECKING
 
 import numpy as np
 
@@ -34,7 +33,7 @@ from kbtool.planning.collision import CollisionChecker
 from kbtool.planning.collision_hints import profile_fix_hint
 from kbtool.planning.feasibility import PlanningError, check_balance
 from kbtool.planning.grip import Grip, grip, reached_angle, turned_grip
-from kbtool.planning.hand_fit import GraspFit, fit_grasp
+from kbtool.planning.hand_fit import GraspFit, fit_grasp, links_beside
 from kbtool.planning.hold import Hold, grasp_and_hold
 from kbtool.planning.ik import HandTarget, IkSettings, grasp_frames, solve
 from kbtool.planning.key_solver import CarriedObject, KeySolver
@@ -55,9 +54,6 @@ from kbtool.planning.stance import Stance, stance_at, stand_configuration
 from kbtool.planning.timing import retimed
 from kbtool.planning.trajectory import RATE, dense_trajectory
 from kbtool.planning.transport import Destination, destination
-
-if TYPE_CHECKING:
-    import trimesh
 
 #: Segments are slowed so no joint exceeds this fraction of its velocity limit.
 RETIME_SPEED = 0.9
@@ -142,7 +138,8 @@ def plan(
         rm: the robot model.
         instance: the instance to manipulate.
         motion: one of its motions, or None to just carry it to ``place``.
-        spot: where to stand first (default: the nearest spot facing the object, or\n            the next nearest where no handle plans from it, see :data:`SPOT_TRIES`).
+        spot: where to stand first (default: the nearest spot facing the object, or
+            the next nearest where no handle plans from it, see :data:`SPOT_TRIES`).
         hand: ``left`` or ``right`` (default: the handle's, or the nearer).
         settings: IK settings.
         hold: an instance the other hand grasps where it stands, keeps there
@@ -230,9 +227,7 @@ def _failed_elsewhere(failures: list[tuple[str, str, PlanningError]], at: str, f
     if not here:
         return ""
     listed = "; ".join(f"'{n}': {e.reason} at {e.keyframe}" for n, e in here)
-    return (
-        f". The other handles fail too ({listed})" if first else f". From {at} too ({listed})"
-    )
+    return f". The other handles fail too ({listed})" if first else f". From {at} too ({listed})"
 
 
 @dataclass(frozen=True)
@@ -269,26 +264,10 @@ def _plan_once(
     other = next((n for n in hand_names if n != use), None)
     geom = kb.geometry(goal.instance, dict(goal.joints) if goal.joints else None)
     link_mesh = geom.links[handle.link].copy().apply_transform(geom.link_poses[handle.link])
-    beside = [  # the object's other links: the closed fingers clear them
-        m.copy().apply_transform(geom.link_poses[n])
-        for n, m in geom.links.items()
-        if n != handle.link and len(m.faces)
-    ]
     margin = tools.margins.get(goal.instance, 0.0)
     what = f"{goal.instance} '{handle.name}'"
-    fits = {
-        use: fit_grasp(
-            rm,
-            use,
-            geom.mesh,
-            T_obj0,
-            g.T_grasp,
-            what,
-            link_mesh,
-            margin,
-            _concatenated(beside),
-        )
-    }
+    beside = links_beside(geom, handle.link)
+    fits = {use: fit_grasp(rm, use, geom.mesh, T_obj0, g.T_grasp, what, link_mesh, margin, beside)}
     held_grip0: Grip | None = None
     if goal.hold is not None and handles[1] is not None and other is not None:
         h_entry = kb.instance(goal.hold)
@@ -326,13 +305,6 @@ def _plan_once(
         return _plan_fitted(
             kb, rm, goal, tools, _Setup(spot_name, bare, frames, handle, use, g, held_grip0, fits)
         )
-
-
-def _concatenated(meshes: list[trimesh.Trimesh]) -> trimesh.Trimesh | None:
-    """The meshes as one, or None for none."""
-    import trimesh
-
-    return trimesh.util.concatenate(meshes) if meshes else None
 
 
 @dataclass(frozen=True)
