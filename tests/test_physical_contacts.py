@@ -107,13 +107,29 @@ def test_kbhumanoid_paper_demo_touches_nothing(humanoid, tmp_path):
             joints[step.plan.instance] = dict(step.plan.object_joints)
 
 
+TALOS_PLANS = [  # every bundled motion Talos plans, and the carry to the sink
+    ("cup", "wash", {}),
+    ("tea_bottle", "pour", {}),
+    ("water_outlet", "open", {}),
+    ("water_outlet", "close", {}),
+    ("cup", None, {"place": "kitchen_counter/top"}),
+]
+
+
 @pytest.mark.slow
 @pytest.mark.robots
 @pytest.mark.skipif(not erd_available(), reason="needs the robots extra")
-def test_talos_wash_touches_nothing(kitchen_kb, tmp_path):
+@pytest.mark.parametrize(
+    ("instance", "motion", "kw"), TALOS_PLANS, ids=[f"{i}-{m}" for i, m, _ in TALOS_PLANS]
+)
+def test_talos_plans_touch_nothing(kitchen_kb, tmp_path, instance, motion, kw):
     from kbtool.knowledge.robot_loading import load_robot
     from kbtool.planning.planner import plan
 
     robot = load_robot(ROBOTS / "talos.yaml")
-    p = plan(kitchen_kb, load_robot_model(robot), "cup", "wash")
+    if "place" in kw:  # beside the sink, from its front (the scenario's carry)
+        top, _ = kitchen_kb.support(kw["place"])
+        dest = Destination(T_world_object=top @ _xy(-0.1, 0.3), spot="kitchen_counter/sink_front")
+        kw = {"place": dest}
+    p = plan(kitchen_kb, load_robot_model(robot), instance, motion, **kw)
     _assert_clean(_checked(RobotShapes(robot), kitchen_kb, p, tmp_path))

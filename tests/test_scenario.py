@@ -247,7 +247,10 @@ def test_cli_scenario(tmp_path):
 @pytest.mark.skipif(not erd_available(), reason="needs the robots extra")
 @pytest.mark.xfail(
     strict=True,
-    reason="Talos's pour collides with itself since its fingers close for real: open",
+    reason="Talos's first step, the pour while its right hand holds the cup, fails from both "
+    "bar-counter spots (the grippers meet over the cup, a knee touches the other as it leans, "
+    "or the left hand stops 2 cm short: balance), and its carry of the cup from the bar "
+    "counter fails too (test_transport); its lever steps and the wash plan alone: open",
 )
 def test_paper_demo_with_talos(kitchen_kb, tmp_path):
     """The same scenario with Talos, from its profile alone: every step plans."""

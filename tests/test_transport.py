@@ -189,19 +189,18 @@ def test_no_walk_while_holding_in_place(kitchen_kb, humanoid):
 
 @pytest.mark.robots
 @pytest.mark.skipif(not erd_available(), reason="needs the robots extra")
-@pytest.mark.xfail(
-    strict=True,
-    reason="Talos's pregrasp of the cup from bar_counter/front puts its left thigh "
-    "(leg_left_3_link) on the bar counter, and avoiding it the right hand stops 46-56 cm "
-    "short (balance); from bar_counter/back every key posture is solved (the legs kept off "
-    "the kitchen counter by the barrier) but the reach from standing passes a sample whose "
-    "CoM is 1.2 cm inside the soles (1.5 cm required); the 'rim' grasp stops 6-24 cm "
-    "short (balance, joint limits): open",
-)
-def test_talos_carries_the_cup_to_the_sink(kitchen_kb):
+def test_talos_carries_the_cup_to_the_sink(kitchen_kb, tmp_path):
+    """Reaching level for the cup, as high as its hips, Talos's thigh meets the bar
+    counter: it takes the cup by its body from the front and above."""
     from kbtool.knowledge.robot_loading import load_robot
 
     rm = load_robot_model(load_robot(ROBOTS / "talos.yaml"))
     p = plan(kitchen_kb, rm, "cup", None, place=destination(kitchen_kb, TOP))
-    assert p.end_spot == "kitchen_counter/sink_front"
+    assert p.end_spot == "kitchen_counter/sink_front" and p.handle == "body_above"
     check_plan_by_fk(rm, p)
+    from kbtool.planning.plan_output import write_plan
+
+    from .dynamics_checks import RobotDynamics, assert_executable, check_plan_folder
+
+    write_plan(rm, p, tmp_path, 20.0)  # and dynamically feasible, by pinocchio alone
+    assert_executable(check_plan_folder(RobotDynamics(rm.robot.path), tmp_path))

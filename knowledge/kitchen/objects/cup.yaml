@@ -45,6 +45,17 @@ handles:
     hand: either
     constraint: {type: free_axis, axis: [1.0, 0.0, 0.0]}
     approach: {direction: [1.0, 0.0, 0.0], pregrasp: 0.10, retreat: 0.08}
+  # Or the body from the front and above, the hand pitched 40 degrees down
+  # (the fingers still close across the cup's 8 cm): for a tall robot whose
+  # hand, coming level at a counter as high as its hips, would bring its thigh
+  # to the counter (Talos).  The handle frame is pitched, so the cup's axis,
+  # about which the grasp may turn, is tilted in it.
+  - name: body_above
+    link: base
+    pose: {xyz: [0.0, 0.0, 0.07], rpy: [0.0, 0.6981317007977318, 0.0]}
+    hand: either
+    constraint: {type: free_axis, axis: [-0.6427876096865393, 0.0, 0.766044443118978]}
+    approach: {direction: [1.0, 0.0, 0.0], pregrasp: 0.10, retreat: 0.08}
 
 # Named frames: the opening a pour aims at (rim centre, +z up out of the cup).
 # As a container the cup can be a pour's target (tea_bottle pour).
