@@ -147,11 +147,11 @@ def test_the_first_handle_that_plans_is_taken(kitchen_copy, humanoid):
     cup = kitchen_copy / "objects" / "cup.yaml"
     text = cup.read_text()
     assert "    pose: {xyz: [0.0, 0.0, 0.07]}\n    hand: either" in text
-    cup.write_text(
+    cup.write_text(  # both body grasps, level and from above
         text.replace(
             "    pose: {xyz: [0.0, 0.0, 0.07]}\n    hand: either",
             "    pose: {xyz: [0.0, 0.0, -0.3]}\n    hand: either",
-        )
+        ).replace("pose: {xyz: [0.0, 0.0, 0.07], rpy:", "pose: {xyz: [0.0, 0.0, -0.3], rpy:")
     )
     rm = load_robot_model(humanoid)
     # the body handle, 30 cm under the cup, has nothing between the fingers: the
