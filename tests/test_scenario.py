@@ -248,9 +248,9 @@ def test_cli_scenario(tmp_path):
 @pytest.mark.xfail(
     strict=True,
     reason="Talos's first step, the pour while its right hand holds the cup, fails from both "
-    "bar-counter spots (the grippers meet over the cup, a knee touches the other as it leans, "
-    "or the left hand stops 2 cm short: balance), and its carry of the cup from the bar "
-    "counter fails too (test_transport); its lever steps and the wash plan alone: open",
+    "bar-counter spots with each of the cup's grasps (forearm on the pelvis, the grippers "
+    "or forearms meeting over the cup, or balance; see test_planner); the carry and the "
+    "lever motions plan on their own (test_transport, test_trajectory): open",
 )
 def test_paper_demo_with_talos(kitchen_kb, tmp_path):
     """The same scenario with Talos, from its profile alone: every step plans."""
