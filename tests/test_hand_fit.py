@@ -120,3 +120,14 @@ def test_the_closed_fingers_clear_what_is_beside_the_handle(rm):
     with pytest.raises(PlanningError) as e:
         fit_grasp(rm, "right", whole, np.eye(4), np.eye(4), "a rod", rod, beside=sleeve)
     assert "the fingers touch it beside the handle" in e.value.problem
+
+
+def test_the_links_beside_a_handle(kitchen_kb):
+    from kbtool.planning.hand_fit import links_beside
+
+    assert links_beside(kitchen_kb.geometry("cup"), "base") is None  # one link, the handle's
+    outlet = kitchen_kb.geometry("water_outlet")
+    beside = links_beside(outlet, "lever")
+    assert beside is not None
+    assert len(beside.faces) == len(outlet.mesh.faces) - len(outlet.links["lever"].faces)
+    assert beside.bounds[1][2] < outlet.mesh.bounds[1][2]  # the lever, on top, left out

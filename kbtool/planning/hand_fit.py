@@ -28,7 +28,7 @@ from __future__ import annotations
 
 import fnmatch
 from dataclasses import dataclass
-from typing import TYPE_CHECKING, Any
+from typing import TYPE_CHECKING, Any, cast
 
 import numpy as np
 
@@ -157,7 +157,7 @@ def links_beside(geom: ObjectGeometry, link: str) -> trimesh.Trimesh | None:
         for n, m in geom.links.items()
         if n != link and len(m.faces)
     ]
-    return trimesh.util.concatenate(meshes) if meshes else None
+    return cast("trimesh.Trimesh", trimesh.util.concatenate(meshes)) if meshes else None
 
 
 def fit_grasp(
