@@ -49,6 +49,19 @@ def test_free_axis_is_exempt(rm):
     np.testing.assert_allclose(g[:3, 2], T[:3, 2], atol=0.02)  # the axis is matched ...
 
 
+def test_a_free_axis_askew_in_the_grasp_frame_is_held(rm):
+    """The IK frees only an axis of the grasp frame: a free axis 40 deg off z (a grasp
+    pitched off the object's axis) is held at the target's angle, not freed about z."""
+    from kbtool.geometry.transforms import rotation_angle
+
+    T = make_transform(rpy_to_matrix([0, 0, 0.8]), [0.32, -0.12, 0.92])
+    a = np.radians(40.0)
+    r = solve(rm, rm.q_ref, [HandTarget("right", T, np.array([-np.sin(a), 0.0, np.cos(a)]))])
+    assert r.converged
+    g = grasp_frames(rm, r.q)["right"]
+    assert np.degrees(rotation_angle(T[:3, :3].T @ g[:3, :3])) < 1.0  # the whole rotation
+
+
 def test_unreachable_target_does_not_converge(rm):
     r = solve(rm, rm.q_ref, [HandTarget("right", make_transform(None, [2.0, -0.2, 1.0]))])
     assert not r.converged and r.position_errors["right"] > 0.5

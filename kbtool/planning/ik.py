@@ -34,6 +34,9 @@ from kbtool.planning.support_polygon import (
 #: Orientation cost about a free grasp axis: small, not zero, so the QP stays well posed.
 FREE_AXIS_COST = 1e-3
 
+#: A free axis this close to an axis of the grasp frame (cosine) is freed; others are held.
+FREE_AXIS_ALIGNED = float(np.cos(np.radians(1.0)))
+
 #: A solve goes on until every sole is this close to where it is held [m]: the
 #: feet are linearised equality constraints, so a large last step leaves them a
 #: little off; this keeps every key posture far inside the 1 mm the plan promises.
@@ -216,7 +219,12 @@ def solve(
     for tgt in targets:
         cost = np.ones(3)
         if tgt.free_axis is not None:  # the axis is in the grasp frame's own coordinates
-            cost[int(np.argmax(np.abs(np.asarray(tgt.free_axis, dtype=float))))] = FREE_AXIS_COST
+            axis = np.abs(np.asarray(tgt.free_axis, dtype=float))
+            k = int(np.argmax(axis))
+            # the task's costs are per axis of the grasp frame: an axis askew in it (a
+            # grasp pitched off the object's axis) is not freed, the target's angle is held
+            if axis[k] >= FREE_AXIS_ALIGNED * np.linalg.norm(axis):
+                cost[k] = FREE_AXIS_COST
         if tgt.soft:
             task = FrameTask(grasp_frame(tgt.hand), position_cost=0.05, orientation_cost=0.0)
         else:
