@@ -16,11 +16,11 @@ from .fk_checks import check_plan_by_fk
 TALOS_POUR_HOLDING = pytest.mark.xfail(
     strict=True,
     reason="Talos's pour while its right hand holds the cup fails from both bar-counter "
-    "spots with each of the cup's grasps: from front, by the body its idle left forearm "
-    "touches its pelvis (base_link) as the right hand reaches the cup, by the rim the "
-    "grippers meet over the cup as the bottle tilts (manipulate[1]), from above the right "
-    "hand stops short (balance); from back the grippers or the forearms meet at "
-    "manipulate[0] or [1], and the grasp from above stops at a joint limit: open",
+    "spots with each of the cup's grasps (body, rim, body from above) and every bottle grasp "
+    "angle tried: mostly its two grippers meet over the cup as the bottle comes to it or "
+    "tilts (manipulate[0], [1]); else its thighs touch (leg_left_3_link, leg_right_3_link) as "
+    "it leans, or, holding the cup by the body from the front, its idle left forearm touches "
+    "its pelvis (base_link): open",
 )
 
 

@@ -248,8 +248,8 @@ def test_cli_scenario(tmp_path):
 @pytest.mark.xfail(
     strict=True,
     reason="Talos's first step, the pour while its right hand holds the cup, fails from both "
-    "bar-counter spots with each of the cup's grasps (forearm on the pelvis, the grippers "
-    "or forearms meeting over the cup, or balance; see test_planner); the carry and the "
+    "bar-counter spots with each of the cup's grasps (mostly the grippers meeting over the "
+    "cup, see test_planner); the carry and the "
     "lever motions plan on their own (test_transport, test_trajectory): open",
 )
 def test_paper_demo_with_talos(kitchen_kb, tmp_path):
