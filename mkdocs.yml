@@ -37,6 +37,7 @@ nav:
       - Learn colour histograms: howto/histograms.md
       - Render test sets: howto/render.md
       - Plan whole-body motions: howto/planning.md
+      - "Planning: where the robot stands": howto/spots.md
       - Simulate a plan: howto/simulate.md
       - Simulate a real robot: howto/simulate-real-robots.md
       - "Planning with physics: hands, contacts, obstacles": howto/planning-physics.md

@@ -14,10 +14,14 @@ from kbtool.planning.robot_model import load_robot_model
 from .conftest import ROBOTS, erd_available
 from .fk_checks import check_plan_by_fk
 
-TALOS_POUR = pytest.mark.xfail(
+TALOS_POUR_HOLDING = pytest.mark.xfail(
     strict=True,
-    reason="with its fingers that really close (talos_full_v2) and the cup an obstacle, Talos's "
-    "pour collides with itself (the left forearm against the pelvis or the torso): open",
+    reason="Talos's pour while its right hand holds the cup fails from both bar-counter "
+    "spots with each of the cup's grasps (body, rim, body from above) and every bottle grasp "
+    "angle tried: mostly its two grippers meet over the cup as the bottle comes to it or "
+    "tilts (manipulate[0], [1]); else its thighs touch (leg_left_3_link, leg_right_3_link) as "
+    "it leans, or, holding the cup by the body from the front, its idle left forearm touches "
+    "its pelvis (base_link): open",
 )
 
 
@@ -39,10 +43,12 @@ def test_pour_with_kbhumanoid(kitchen_kb, humanoid, tmp_path):
 
 @pytest.mark.robots
 @pytest.mark.skipif(not erd_available(), reason="needs the robots extra")
-@TALOS_POUR
 def test_pour_with_talos(kitchen_kb):
+    """From the bar counter's front its left forearm folds into its torso over the
+    cup: the planner tries the next spot facing the bottle, a step back."""
     rm = load_robot_model(load_robot(ROBOTS / "talos.yaml"))
     p = plan(kitchen_kb, rm, PlanRequest(instance="tea_bottle", motion="pour"))
+    assert p.spot == "bar_counter/back"
     check_plan_by_fk(rm, p)
     # Talos' arm joints are slower than the motion's nominal times: the plan is slowed
     assert plan_json(rm, p, 20.0)["trajectory"]["max_velocity_ratio"] <= 0.9 + 1e-9
@@ -155,11 +161,11 @@ def test_the_first_handle_that_plans_is_taken(kitchen_copy, humanoid):
     cup = kitchen_copy / "objects" / "cup.yaml"
     text = cup.read_text()
     assert "    pose: {xyz: [0.0, 0.0, 0.07]}\n    hand: either" in text
-    cup.write_text(
+    cup.write_text(  # both body grasps, level and from above
         text.replace(
             "    pose: {xyz: [0.0, 0.0, 0.07]}\n    hand: either",
             "    pose: {xyz: [0.0, 0.0, -0.3]}\n    hand: either",
-        )
+        ).replace("pose: {xyz: [0.0, 0.0, 0.07], rpy:", "pose: {xyz: [0.0, 0.0, -0.3], rpy:")
     )
     rm = load_robot_model(humanoid)
     # the body handle, 30 cm under the cup, has nothing between the fingers: the
@@ -186,7 +192,7 @@ def test_the_first_handle_that_plans_is_taken(kitchen_copy, humanoid):
 
 @pytest.mark.robots
 @pytest.mark.skipif(not erd_available(), reason="needs the robots extra")
-@TALOS_POUR
+@TALOS_POUR_HOLDING
 def test_talos_holds_the_cup_by_its_rim_while_pouring(kitchen_kb):
     rm = load_robot_model(load_robot(ROBOTS / "talos.yaml"))
     p = plan(kitchen_kb, rm, PlanRequest(instance="tea_bottle", motion="pour", hold="cup"))
@@ -216,3 +222,22 @@ def test_a_stance_against_the_counter_is_refused(humanoid):
     assert e.value.keyframe == "stand" and e.value.reason == "collision"
     assert "reference posture at 'pressed' touches" in e.value.problem
     assert "bar_counter" in e.value.problem
+
+
+def test_without_a_spot_the_next_one_facing_the_object_is_tried(humanoid):
+    """The nearest spot, pressed against the counter, is refused at 'stand': the plan
+    comes from the next spot facing the bottle.  Given as --spot, it is not replaced."""
+    import dataclasses
+
+    from kbtool.knowledge.knowledge_base import load_knowledge
+    from kbtool.knowledge.schema.base import Spot
+
+    from .conftest import KITCHEN
+
+    kb = load_knowledge(KITCHEN)
+    spots = [*kb.environment.spots, Spot(name="pressed", xy=[0.72, 0.8], yaw=0.0)]
+    kb = dataclasses.replace(kb, environment=kb.environment.model_copy(update={"spots": spots}))
+    rm = load_robot_model(humanoid)
+    p = plan(kb, rm, PlanRequest(instance="tea_bottle", motion="pour"))
+    assert p.spot == "bar_counter/front"
+    check_plan_by_fk(rm, p)

@@ -247,7 +247,10 @@ def test_cli_scenario(tmp_path):
 @pytest.mark.skipif(not erd_available(), reason="needs the robots extra")
 @pytest.mark.xfail(
     strict=True,
-    reason="Talos's pour collides with itself since its fingers close for real: open",
+    reason="Talos's first step, the pour while its right hand holds the cup, fails from both "
+    "bar-counter spots with each of the cup's grasps (mostly the grippers meeting over the "
+    "cup, see test_planner); the carry and the "
+    "lever motions plan on their own (test_transport, test_trajectory): open",
 )
 def test_paper_demo_with_talos(kitchen_kb, tmp_path):
     """The same scenario with Talos, from its profile alone: every step plans."""

@@ -17,14 +17,7 @@ from kbtool.planning.trajectory import interpolate_pose, reduced_configuration
 from .conftest import ROBOTS, erd_available
 from .dynamics_checks import RobotDynamics, assert_executable, check_plan_folder
 from .fk_checks import read_trajectory_csv, sole_drift
-
-#: Talos's pour and lever plans since its grasps are fitted to the objects (its fingers
-#: close for real on talos_full_v2, every object is an obstacle): open failures.
-TALOS_OPEN = pytest.mark.xfail(
-    strict=True,
-    reason="Talos's pour collides with itself (forearm and torso) and its palm cannot clear "
-    "the spout under the lever (the top grasp is off balance): open",
-)
+from .test_planner import TALOS_POUR_HOLDING
 
 PLANS = [  # the bundled plans: the README's and the scenario's single motions
     ("tea_bottle", "pour", {}),
@@ -84,7 +77,7 @@ def test_joint_interpolation_would_slide_the_feet(kitchen_kb, humanoid, tmp_path
 @pytest.mark.skipif(not erd_available(), reason="needs the robots extra")
 @pytest.mark.parametrize(
     ("instance", "motion", "kw"),
-    [p if p[0] == "cup" else pytest.param(*p, marks=TALOS_OPEN) for p in PLANS],
+    [pytest.param(*p, marks=TALOS_POUR_HOLDING) if p[2].get("hold") else p for p in PLANS],
     ids=[f"{i}-{m}-{len(k)}" for i, m, k in PLANS],
 )
 def test_soles_hold_at_every_sample_talos(kitchen_kb, tmp_path, instance, motion, kw):

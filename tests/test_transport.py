@@ -186,17 +186,18 @@ def test_no_walk_while_holding_in_place(kitchen_kb, humanoid):
 
 @pytest.mark.robots
 @pytest.mark.skipif(not erd_available(), reason="needs the robots extra")
-@pytest.mark.xfail(
-    strict=True,
-    reason="since its grasps are fitted to the objects (talos_full_v2, every object an "
-    "obstacle), Talos's pregrasp of the cup at bar_counter/front puts its left shin "
-    "(leg_left_3_link) on the bar counter; with collision avoidance the right hand stops "
-    "some 50 cm short (balance), and the 'rim' grasp loses balance too: open",
-)
-def test_talos_carries_the_cup_to_the_sink(kitchen_kb):
+def test_talos_carries_the_cup_to_the_sink(kitchen_kb, tmp_path):
+    """Reaching level for the cup, as high as its hips, Talos's thigh meets the bar
+    counter: it takes the cup by its body from the front and above."""
     from kbtool.knowledge.robot_loading import load_robot
 
     rm = load_robot_model(load_robot(ROBOTS / "talos.yaml"))
     p = plan(kitchen_kb, rm, PlanRequest(instance="cup", place=TOP))
-    assert p.end_spot == "kitchen_counter/sink_front"
+    assert p.end_spot == "kitchen_counter/sink_front" and p.handle == "body_above"
     check_plan_by_fk(rm, p)
+    from kbtool.planning.plan_output import write_plan
+
+    from .dynamics_checks import RobotDynamics, assert_executable, check_plan_folder
+
+    write_plan(rm, p, tmp_path, 20.0)  # and dynamically feasible, by pinocchio alone
+    assert_executable(check_plan_folder(RobotDynamics(rm.robot.path), tmp_path))

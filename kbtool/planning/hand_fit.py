@@ -29,7 +29,7 @@ from __future__ import annotations
 import fnmatch
 from collections import Counter
 from dataclasses import dataclass
-from typing import TYPE_CHECKING, Any
+from typing import TYPE_CHECKING, Any, cast
 
 import numpy as np
 
@@ -41,6 +41,7 @@ if TYPE_CHECKING:
     import trimesh
 
     from kbtool.knowledge.schema.robot import HandProfile
+    from kbtool.knowledge.shapes import ObjectGeometry
     from kbtool.planning.robot_model import RobotModel
 
 #: The open hand clears the object by this much at the grasp; other links stay this clear [m].
@@ -155,6 +156,18 @@ class _Hand:
         return out
 
 
+def links_beside(geom: ObjectGeometry, link: str) -> trimesh.Trimesh | None:
+    """An object's links other than ``link`` as one mesh, object frame (None: it has none)."""
+    import trimesh
+
+    meshes = [
+        m.copy().apply_transform(geom.link_poses[n])
+        for n, m in geom.links.items()
+        if n != link and len(m.faces)
+    ]
+    return cast("trimesh.Trimesh", trimesh.util.concatenate(meshes)) if meshes else None
+
+
 def fit_grasp(
     rm: RobotModel,
     hand: str,
@@ -165,6 +178,7 @@ def fit_grasp(
     handle_mesh: trimesh.Trimesh | None = None,
     margin: float = 0.0,
     friction: float | None = None,
+    beside: trimesh.Trimesh | None = None,
 ) -> GraspFit:
     """Fit a hand's grasp to a handle (see the module doc).
 
@@ -184,6 +198,9 @@ def fit_grasp(
             closing axis holds where the contact normals are within
             ``atan(friction)`` of it (a hand that wraps rather than pinches
             touches a wide object off its handle); default :data:`FRICTION`.
+        beside: the object's links other than the handle's, object frame, or
+            None: the closed fingers, which touch only the handle, clear them
+            too (a lever's fingertips over the spout under it).
 
     Raises:
         PlanningError: reason ``grasp``: the hand has no gripper, or no shift
@@ -212,6 +229,7 @@ def fit_grasp(
         centres[i] = (np.asarray(box.min_) + np.asarray(box.max_)) / 2
     bvh = mesh_bvh(mesh)
     grasped = mesh_bvh(handle_mesh) if handle_mesh is not None else bvh
+    rest = mesh_bvh(beside) if beside is not None and len(beside.faces) else None
     T_h_obj = np.linalg.inv(T_world_handle) @ T_world_obj
     request = coal.DistanceRequest()
     g = profile.gripper
@@ -246,6 +264,19 @@ def fit_grasp(
                 np.asarray(res.getNearestPoint2()),
             )
         return out
+
+    def beside_clear(value: float, shift: np.ndarray) -> float:
+        """The pads' distance to the links beside the handle [m] (inf without them)."""
+        if rest is None:
+            return float("inf")
+        T = T_h_obj.copy()
+        T[:3, 3] += shift
+        pose = coal.Transform3s(T[:3, :3], T[:3, 3])
+        placed = h.placed(value)
+        return min(
+            coal.distance(shapes[i], placed[i], rest, pose, request, coal.DistanceResult())
+            for i in h.pads
+        )
 
     def pads_clear(value: float, shift: np.ndarray) -> float:
         return min(v[0] for v in distances(value, shift, True).values())
@@ -301,6 +332,9 @@ def fit_grasp(
             if clearance < OPEN_CLEARANCE + margin:
                 reasons.append("closing, the palm or wrist touches it")
                 continue
+            if beside_clear(close, shift) < OPEN_CLEARANCE + margin:
+                reasons.append("closed, the fingers touch it beside the handle")
+                continue
             links = tuple(sorted({h.links[i] for i in touching}))
             return GraspFit(hand, shift, float(close), float(pre), links, float(clearance))
     raise PlanningError(
@@ -352,4 +386,4 @@ def _why(reasons: list[str]) -> str:
     )
 
 
-__all__ = ["DEPTH_STEP", "OPEN_CLEARANCE", "TOUCH", "GraspFit", "fit_grasp"]
+__all__ = ["DEPTH_STEP", "OPEN_CLEARANCE", "TOUCH", "GraspFit", "fit_grasp", "links_beside"]

@@ -28,11 +28,12 @@ import numpy as np
 from kbtool.errors import LookupKbError, UsageError
 from kbtool.knowledge.knowledge_base import KnowledgeBase
 from kbtool.knowledge.schema.object import Handle
+from kbtool.knowledge.spots import facing_spots
 from kbtool.planning.collision import CollisionChecker
 from kbtool.planning.collision_hints import profile_fix_hint
 from kbtool.planning.feasibility import PlanningError, check_balance
 from kbtool.planning.grip import Grip, grip, reached_angle, turned_grip
-from kbtool.planning.hand_fit import GraspFit, fit_grasp
+from kbtool.planning.hand_fit import GraspFit, fit_grasp, links_beside
 from kbtool.planning.hold import Hold, grasp_and_hold
 from kbtool.planning.ik import HandTarget, IkSettings, grasp_frames, solve
 from kbtool.planning.key_solver import CarriedObject, KeySolver
@@ -59,6 +60,11 @@ RETIME_SPEED = 0.9
 #: spread of 4-7 mm covers the kitchen sample's 1.5-5.4 mm errors; 3 would not let the
 #: hands open round the bottle).
 PERCEPTION_SIGMAS = 1.0
+
+#: Without a given spot, the plan is tried from this many spots facing the object,
+#: nearest first: a long-armed robot folds its arm in front of its body where it
+#: stands a step back from a counter (Talos's pour, 30 and 37 cm from the bar counter).
+SPOT_TRIES = 2
 
 #: The approach is chosen this far above the hand's hanging grasp frame, as a shoulder [m].
 SHOULDER_RISE = 0.3
@@ -96,7 +102,9 @@ def plan(
     Args:
         kb: the knowledge base (object poses as they are now).
         rm: the robot model.
-        request: what to plan.
+        request: what to plan (without a ``spot``, the nearest spot facing the
+            object is tried first, then the next nearest where no handle plans from
+            it, see :data:`SPOT_TRIES`).
         articulation: instance -> its joint values now, for articulated objects
             a previous motion moved (default: their configurations).
         uncertainty: instance -> the position std of its recognised pose [m]
@@ -152,20 +160,33 @@ def plan(
         )
     st = replace(settings or IkSettings(), com_margin=request.com_margin)
     tm = timing or PhaseTiming()
-    failures: list[tuple[str, PlanningError]] = []
-    for name in names:  # the handles in the knowledge's order: the first that works
-        for held_name in held:
-            try:
-                margins = {n: PERCEPTION_SIGMAS * s for n, s in (uncertainty or {}).items()}
-                tools = _Tools(checker, st, tm, rate, articulation, margins, on_key)
-                return _plan_once(kb, rm, goal, (name, held_name), tools)
-            except PlanningError as e:
-                failures.append((name if held_name is None else f"{name} + {held_name}", e))
-    first = failures[0][1]
-    if len(failures) > 1:
-        others = "; ".join(f"'{n}': {e.reason} at {e.keyframe}" for n, e in failures[1:])
-        first.hint = f"{first.hint}. The other handles fail too ({others})"
+    failures: list[tuple[str, str, PlanningError]] = []
+    margins = {n: PERCEPTION_SIGMAS * s for n, s in (uncertainty or {}).items()}
+    tools = _Tools(checker, st, tm, rate, articulation, margins, on_key)
+    spots = [goal.spot] if goal.spot is not None else facing_spots(kb, entry.T_world_object[:3, 3])
+    for at in spots[:SPOT_TRIES]:  # the nearest spot first, then the next facing the object
+        at_goal = replace(goal, request=goal.request.updated(spot=at))
+        for name in names:  # the handles in the knowledge's order: the first that works
+            for held_name in held:
+                try:
+                    return _plan_once(kb, rm, at_goal, (name, held_name), tools)
+                except PlanningError as e:
+                    what = name if held_name is None else f"{name} + {held_name}"
+                    failures.append((at, what, e))
+    first = failures[0][2]
+    first.hint = first.hint + "".join(
+        _failed_elsewhere(failures, at, i == 0) for i, at in enumerate(spots[:SPOT_TRIES])
+    )
     raise first
+
+
+def _failed_elsewhere(failures: list[tuple[str, str, PlanningError]], at: str, first: bool) -> str:
+    """What the hint adds for the attempts from spot ``at`` (the first one's first left out)."""
+    here = [(n, e) for s, n, e in failures if s == at][1 if first else 0 :]
+    if not here:
+        return ""
+    listed = "; ".join(f"'{n}': {e.reason} at {e.keyframe}" for n, e in here)
+    return f". The other handles fail too ({listed})" if first else f". From {at} too ({listed})"
 
 
 @dataclass(frozen=True)
@@ -204,9 +225,19 @@ def _plan_once(
     link_mesh = geom.links[handle.link].copy().apply_transform(geom.link_poses[handle.link])
     margin = tools.margins.get(goal.instance, 0.0)
     what = f"{goal.instance} '{handle.name}'"
+    beside = links_beside(geom, handle.link)
     fits = {
         use: fit_grasp(
-            rm, use, geom.mesh, T_obj0, g.T_grasp, what, link_mesh, margin, entry.knowledge.friction
+            rm,
+            use,
+            geom.mesh,
+            T_obj0,
+            g.T_grasp,
+            what,
+            link_mesh,
+            margin,
+            friction=entry.knowledge.friction,
+            beside=beside,
         )
     }
     held_grip0: Grip | None = None
