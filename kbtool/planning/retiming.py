@@ -28,6 +28,7 @@ from dataclasses import dataclass, replace
 
 import numpy as np
 
+from kbtool.planning.dense_rows import RowDynamics, dense_rows, row_dynamics
 from kbtool.planning.feasibility import PlanningError
 from kbtool.planning.path_constraints import (
     GridConstraint,
@@ -94,14 +95,16 @@ def retime_plan(rm: RobotModel, plan: Plan, speed: float = 0.9) -> None:
     done = retime_dynamics(rm, tr.times, tr.q, plan.footsteps, speed)
     plan.remap_times(tr.times, done.times)
     fig = done.figures
+    rows = dense_rows(done.times, tr.q)  # what a controller plays: see dense_rows
     plan.trajectory = replace(
         tr,
-        times=done.times,
+        times=rows.times,
+        q=rows.q,
         zmp_margin=fig.zmp_margin,
         zmp_required=done.zmp_required,
         peak_acceleration=fig.peak_acceleration,
         peak_acceleration_ratio=fig.peak_acceleration_ratio,
-        planned_times=tr.times,
+        planned_times=np.interp(rows.times, done.times, tr.times),
     )
 
 
@@ -161,13 +164,17 @@ def retime_dynamics(
     margins = np.minimum(want, static - 1e-4)  # what is planned for
     v_scale = np.full(len(ss), speed)
     a_scale = np.full(len(ss), acceleration)
+    joints = np.vstack([np.zeros((1, steps.shape[1])), np.cumsum(steps, axis=0)])
     best: tuple[float, np.ndarray, DynamicsFigures] | None = None
     for _ in range(ROUNDS):
         vlim = vmax[None, :] * v_scale[:, None]
         new_times = times[0] + _toppra(
             ss, (dq, d2q, dc, d2c), support, margins, vlim, amax * a_scale[:, None]
         )
-        fig = dynamics_figures(rm, new_times, qs, support, amax, steps)
+        fig = _played(
+            dynamics_figures(rm, new_times, qs, support, amax, steps),
+            row_dynamics(new_times, support, joints, (vmax, amax)),
+        )
         excess = _excess(fig, required, speed)
         score = float(np.max(excess))
         if best is None or score < best[0]:
@@ -182,6 +189,22 @@ def retime_dynamics(
         margins[over] = np.minimum(margins[over] + short[over], static[over] - 1e-4)
     assert best is not None
     return Retimed(best[1], best[2], float(np.min(required)))
+
+
+def _played(fig: DynamicsFigures, rows: RowDynamics) -> DynamicsFigures:
+    """The samples' figures with the ZMP and accelerations of the dense rows played between them.
+
+    The velocities are the larger of the two (the rows' spline may overshoot
+    the samples' mean speed).
+    """
+    return replace(
+        fig,
+        zmp_margin=float(np.min(rows.zmp_margins)),
+        zmp_margins=rows.zmp_margins,
+        peak_acceleration=rows.peak_acceleration,
+        acceleration_ratios=rows.acceleration_ratios,
+        velocity_ratios=np.maximum(fig.velocity_ratios, rows.velocity_ratios),
+    )
 
 
 def _excess(fig: DynamicsFigures, required: np.ndarray, speed: float) -> np.ndarray:

@@ -39,9 +39,10 @@ from kbtool.planning.collision import CollisionChecker
 from kbtool.planning.feasibility import BALANCE_BAND, PlanningError
 from kbtool.planning.ik import IkSettings, grasp_frames
 from kbtool.planning.key_solver import CarriedObject
-from kbtool.planning.plan_types import KeyPosture, Plan
+from kbtool.planning.plan_types import DenseSegment, KeyPosture, Plan
 from kbtool.planning.robot_model import RobotModel
 from kbtool.planning.stance import foot_poses
+from kbtool.planning.swept_check import first_swept_contact
 from kbtool.planning.timing import retimed, segment_durations
 from kbtool.planning.tracker import Tracker
 
@@ -60,6 +61,10 @@ DETOURS = (0.08, 0.16)
 
 #: Two key postures stand on the same feet when their soles are this close [m].
 SAME_FEET = 1e-3
+
+#: A segment whose motion between two samples touches is solved again, with the
+#: collision barrier on, then with twice the samples: at most this many times in all.
+REFINE_ROUNDS = 3
 
 #: A segment is stretched for speed to at most this many times its planned
 #: duration: a joint that jumps between two samples (the IK path switching
@@ -181,8 +186,6 @@ def dense_trajectory(
         PlanningError: reason ``collision`` (with the first colliding time) or
             ``balance``: a sample between two key postures is refused.
     """
-    import pinocchio as pin
-
     checks = _Checks(rm, settings, checker, CollisionBarrier(rm, checker), carried)
     worst = _Worst()
     times: list[float] = []
@@ -199,32 +202,30 @@ def dense_trajectory(
         )
         steps = plan.dense_between(a.t, b.t) if walking else None
         last = _Solved()  # a stretched segment starts from the one solved before
-        for stretch in range(STRETCH_ROUNDS):  # stretched until no joint is too fast
-            n = max(1, int(np.ceil(duration * rate)))
-            us = [i / n for i in range(n)]
-            if steps is not None:  # a stepped walk: its samples, checked when solved
-                seg = [steps.at(rm.full, a.t + u * (b.t - a.t)) for u in us]
-            elif walking:  # a base transfer: rigid, checked by transport.check_walk_samples
-                seg = [pin.interpolate(rm.full, a.q, b.q, u) for u in us]
+        density, start = 1, duration
+        for refine in range(REFINE_ROUNDS):  # denser where the motion between samples touches
+            clock = (t0, start, rate * density, speed)
+            duration, seg, us = _stretched(
+                checks, (a, b, feet_a), clock, steps, walking, (worst, last)
+            )
+            contact = None if walking else first_swept_contact(checker, [*seg, b.q])
+            if contact is None:
+                break
+            if refine == REFINE_ROUNDS - 1:
+                k, u, part, obstacle = contact
+                t = t0 + (k + u) / len(us) * duration
+                raise PlanningError(
+                    f"the trajectory {a.label} -> {b.label} collides at t = {t:.2f} s between "
+                    f"two samples: {part} touches {obstacle}",
+                    keyframe=f"{a.label} -> {b.label}",
+                    reason="collision",
+                    residual=0.0,
+                    hint="choose another spot, or add a key frame that goes round the obstacle",
+                )
+            if last.attempt == 0 and checks.settings.avoid_collisions:
+                last.attempt = 1  # first with the collision barrier on, then denser
             else:
-                seg = _segment(checks, a, b, us, feet_a, (t0, duration), worst, last)
-            per_sample = n / max(duration, 1e-9)  # samples per second
-            ratio = float(segment_durations(rm, np.asarray([*seg, b.q]), speed).max()) * per_sample
-            if ratio <= 1.0 + 1e-6 or walking:
-                break
-            capped = duration >= MAX_STRETCH * (b.t - a.t) - 1e-9
-            if capped or stretch == STRETCH_ROUNDS - 1:
-                # a jump stretching does not smooth (a hand the collision barrier held
-                # back catching up once free): solved again with each sample's joints
-                # held to the speed, so the catching up spreads over samples
-                with suppress(PlanningError):  # when that collides the plain solve stands
-                    slow = replace(checks, speed=speed)
-                    held = _segment(slow, a, b, us, feet_a, (t0, duration), worst, last)
-                    fast = segment_durations(rm, np.asarray([*held, b.q]), speed).max()
-                    if fast * per_sample < ratio:
-                        seg, ratio = held, fast * per_sample
-                break
-            duration = min(duration * ratio * 1.02, MAX_STRETCH * (b.t - a.t))
+                density *= 2
         seg_times = np.array([t0 + u * duration for u in us] + [t0 + duration])
         if not walking:  # what is left (mostly the last sample to the next key posture,
             # the tracked end off its redundancy) is given the time it needs at the speed:
@@ -238,6 +239,56 @@ def dense_trajectory(
     qs.append(plan.keys[-1].q)
     plan.retime(np.asarray(new_times))  # the walks' samples and footsteps move with the keys
     return Trajectory(np.asarray(times), np.asarray(qs), rate, worst.foot, worst.com, worst.clear)
+
+
+def _stretched(
+    checks: _Checks,
+    ends: tuple[KeyPosture, KeyPosture, list[np.ndarray]],
+    clock: tuple[float, float, float, float],
+    steps: DenseSegment | None,
+    walking: bool,
+    found: tuple[_Worst, _Solved],
+) -> tuple[float, list[np.ndarray], list[float]]:
+    """One segment's samples at ``rate``, stretched until no joint is too fast.
+
+    ``ends`` are its key postures and the stance's feet; ``clock`` its start time,
+    planned duration [s], rate [Hz] and the
+    fraction of the velocity limits.  Returns its duration [s], its samples
+    (the last key posture left out) and their fractions of the way.
+    """
+    import pinocchio as pin
+
+    rm = checks.rm
+    a, b, feet_a = ends
+    t0, duration, rate, speed = clock
+    worst, last = found
+    for stretch in range(STRETCH_ROUNDS):  # stretched until no joint is too fast
+        n = max(1, int(np.ceil(duration * rate)))
+        us = [i / n for i in range(n)]
+        if steps is not None:  # a stepped walk: its samples, checked when solved
+            seg = [steps.at(rm.full, a.t + u * (b.t - a.t)) for u in us]
+        elif walking:  # a base transfer: rigid, checked by transport.check_walk_samples
+            seg = [pin.interpolate(rm.full, a.q, b.q, u) for u in us]
+        else:
+            seg = _segment(checks, a, b, us, feet_a, (t0, duration), worst, last)
+        per_sample = n / max(duration, 1e-9)  # samples per second
+        ratio = float(segment_durations(rm, np.asarray([*seg, b.q]), speed).max()) * per_sample
+        if ratio <= 1.0 + 1e-6 or walking:
+            break
+        capped = duration >= MAX_STRETCH * (b.t - a.t) - 1e-9
+        if capped or stretch == STRETCH_ROUNDS - 1:
+            # a jump stretching does not smooth (a hand the collision barrier held
+            # back catching up once free): solved again with each sample's joints
+            # held to the speed, so the catching up spreads over samples
+            with suppress(PlanningError):  # when that collides the plain solve stands
+                slow = replace(checks, speed=speed)
+                held = _segment(slow, a, b, us, feet_a, (t0, duration), worst, last)
+                fast = segment_durations(rm, np.asarray([*held, b.q]), speed).max()
+                if fast * per_sample < ratio:
+                    seg, ratio = held, fast * per_sample
+            break
+        duration = min(duration * ratio * 1.02, MAX_STRETCH * (b.t - a.t))
+    return duration, seg, us
 
 
 def _segment(

@@ -1,0 +1,180 @@
+"""The rows a controller plays: the retimed samples resampled densely and smoothly.
+
+A simulator (or a robot's servos) plays ``trajectory.csv`` by interpolating its
+rows linearly in time.  With rows 0.2 s apart the velocity is constant between
+rows and jumps at each one: the CoM's acceleration is concentrated at the rows,
+and the centre of pressure swings much farther than finite differences on the
+rows predict.  So the retimed samples are resampled at :data:`ROW_RATE`: every
+sample stays a row, and the rows between them lie on a cubic spline in time
+through the samples (C2, at rest at both ends), so linear interpolation of the
+rows is the spline's motion within a few millimetres and the CoM's acceleration
+on the rows is the spline's.
+
+The ZMP of the dense rows (:func:`row_zmp_margins`) is the cart-table model's
+on the spline of the samples' CoM (the CoM of the spline of the joints to
+second order), against the support polygon of the samples on each side of the
+row (the smaller margin of the two).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+from kbtool.planning.zmp import GRAVITY, SampleSupport, polygon_margins
+
+#: Rows per second of the written trajectory [Hz].
+ROW_RATE = 100.0
+
+#: A uniform row this close to a sample is left out (the sample is the row) [s].
+MIN_GAP = 2e-3
+
+
+@dataclass(frozen=True)
+class DenseRows:
+    """The dense rows of a retimed trajectory.
+
+    Attributes:
+        times: (R,) row times [s], the samples' times among them.
+        q: (R, nq_full) full configurations (free flyer first, quaternion unit).
+        sample_index: (T,) the row of each sample.
+        interval: (R,) the sample interval each row lies in (its first sample's index).
+    """
+
+    times: np.ndarray
+    q: np.ndarray
+    sample_index: np.ndarray
+    interval: np.ndarray
+
+
+def row_times(times: np.ndarray, rate: float = ROW_RATE) -> tuple[np.ndarray, np.ndarray]:
+    """(R,) the row times and (T,) each sample's row, for samples at ``times`` (T,) [s]."""
+    times = np.asarray(times, dtype=float)
+    grid = np.arange(times[0], times[-1], 1.0 / rate)
+    near = np.abs(grid[:, None] - times[None, :]).min(axis=1) < MIN_GAP
+    rows = np.union1d(times, grid[~near])
+    return rows, np.searchsorted(rows, times)
+
+
+def _spline(times: np.ndarray, x: np.ndarray) -> Any:
+    """C2 cubic spline of ``x`` (T, D) over ``times`` (T,), at rest at both ends."""
+    from scipy.interpolate import CubicSpline
+
+    return CubicSpline(times, x, bc_type="clamped", axis=0)
+
+
+def dense_rows(times: np.ndarray, qs: np.ndarray, rate: float = ROW_RATE) -> DenseRows:
+    """The rows at ``rate`` [Hz] of samples ``qs`` (T, nq_full) at ``times`` (T,) [s].
+
+    Joints and the base position are splined; the base quaternion is splined
+    (signs made continuous) and normalised.  Every sample is a row, exactly.
+    """
+    times = np.asarray(times, dtype=float)
+    qs = np.asarray(qs, dtype=float)
+    rows, index = row_times(times, rate)
+    x = qs.copy()
+    quat = x[:, 3:7]
+    for i in range(1, len(quat)):  # the shorter way round
+        if float(quat[i] @ quat[i - 1]) < 0:
+            quat[i] = -quat[i]
+    q = _spline(times, x)(rows)
+    q[:, 3:7] /= np.linalg.norm(q[:, 3:7], axis=1, keepdims=True)
+    q[index] = qs  # the samples themselves, not their round trip through the spline
+    interval = np.clip(np.searchsorted(times, rows, side="right") - 1, 0, len(times) - 2)
+    return DenseRows(rows, q, index, interval)
+
+
+def row_zmp_margins(
+    times: np.ndarray, support: SampleSupport, rate: float = ROW_RATE
+) -> tuple[np.ndarray, np.ndarray]:
+    """(R,) the ZMP's margin inside the support at each dense row [m], and (R,) its interval.
+
+    ``times`` (T,) are the samples' times [s]; the CoM is the spline of the
+    samples' CoMs (``support.com``), its acceleration the spline's.
+    """
+    times = np.asarray(times, dtype=float)
+    rows, _ = row_times(times, rate)
+    spline = _spline(times, support.com)
+    com, ddc = spline(rows), spline(rows, 2)
+    interval = np.clip(np.searchsorted(times, rows, side="right") - 1, 0, len(times) - 2)
+    zmp = (
+        com[:, :2]
+        - ((com[:, 2] - support.floor[interval]) / (GRAVITY + ddc[:, 2]))[:, None] * ddc[:, :2]
+    )
+    before = polygon_margins([support.planes[i] for i in interval], zmp)
+    after = polygon_margins([support.planes[i + 1] for i in interval], zmp)
+    return np.minimum(before, after), interval
+
+
+def near_samples(values: np.ndarray, interval: np.ndarray, count: int) -> np.ndarray:
+    """(count,) the smallest row value (R,) next to each sample (the intervals on both sides)."""
+    out = np.full(count, np.inf)
+    np.minimum.at(out, interval, values)
+    np.minimum.at(out, interval + 1, values)
+    return out
+
+
+@dataclass(frozen=True)
+class RowDynamics:
+    """The dynamic figures of the dense rows, gathered per sample.
+
+    Attributes:
+        zmp_margins: (T,) the smallest ZMP margin of the rows next to each sample [m].
+        acceleration_ratios: (T,) the largest |joint acceleration| / limit of those rows.
+        velocity_ratios: (T-1,) the largest |joint velocity| / limit of each interval's rows.
+        peak_acceleration: the largest |joint acceleration| over the rows [rad/s^2].
+    """
+
+    zmp_margins: np.ndarray
+    acceleration_ratios: np.ndarray
+    velocity_ratios: np.ndarray
+    peak_acceleration: float
+
+
+def row_dynamics(
+    times: np.ndarray,
+    support: SampleSupport,
+    joints: np.ndarray,
+    limits: tuple[np.ndarray, np.ndarray],
+    rate: float = ROW_RATE,
+) -> RowDynamics:
+    """The ZMP, acceleration and velocity figures of the dense rows of samples at ``times`` (T,).
+
+    Args:
+        times: (T,) the samples' times [s].
+        support: the samples' CoM and support polygons.
+        joints: (T, J) the joints at the samples (cumulative tangent steps) [rad].
+        limits: (J,) velocity and (J,) acceleration limits.
+        rate: rows per second [Hz].
+    """
+    times = np.asarray(times, dtype=float)
+    count = len(times)
+    zmp, interval = row_zmp_margins(times, support, rate)
+    rows, _ = row_times(times, rate)
+    spline = _spline(times, joints)
+    acc = np.abs(spline(rows, 2))
+    ratio = np.max(acc / limits[1][None, :], axis=1)
+    vel = np.max(np.abs(spline(rows, 1)) / limits[0][None, :], axis=1)
+    v_out = np.zeros(count - 1)
+    np.maximum.at(v_out, interval, vel)
+    return RowDynamics(
+        near_samples(zmp, interval, count),
+        -near_samples(-ratio, interval, count),
+        v_out,
+        float(np.max(acc, initial=0.0)),
+    )
+
+
+__all__ = [
+    "MIN_GAP",
+    "ROW_RATE",
+    "DenseRows",
+    "RowDynamics",
+    "dense_rows",
+    "near_samples",
+    "row_dynamics",
+    "row_times",
+    "row_zmp_margins",
+]
