@@ -22,6 +22,10 @@ import numpy as np
 
 from kbtool.planning.collision import CollisionChecker
 
+#: Where the motion between two samples touches: (sample k, fraction u of the
+#: way to k + 1, clearance there [m], robot part, obstacle).
+Contact = tuple[int, float, float, str, str]
+
 #: No shape moves farther than this between two checked sub-samples [m].
 STEP = 5e-3
 
@@ -66,9 +70,7 @@ def sweeps(checker: CollisionChecker, qs: Sequence[np.ndarray]) -> np.ndarray:
     return out
 
 
-def first_swept_contact(
-    checker: CollisionChecker, qs: Sequence[np.ndarray]
-) -> tuple[int, float, str, str] | None:
+def first_swept_contact(checker: CollisionChecker, qs: Sequence[np.ndarray]) -> Contact | None:
     """The first pair of consecutive samples whose straight motion touches an obstacle.
 
     Args:
@@ -76,8 +78,10 @@ def first_swept_contact(
         qs: (T, nq_full) the samples, each clear by itself.
 
     Returns:
-        ``(k, u, robot part, obstacle)``: the motion from sample ``k`` to
-        ``k + 1`` touches at the fraction ``u`` of the way; None when all are clear.
+        ``(k, u, distance [m], robot part, obstacle)``: the motion from sample
+        ``k`` to ``k + 1`` touches at the fraction ``u`` of the way (its
+        clearance there, <= 0; -1 for a part inside a closed obstacle); None
+        when all are clear.
     """
     import pinocchio as pin
 
@@ -98,8 +102,16 @@ def first_swept_contact(
             u = j / m
             c = checker.clearance(pin.interpolate(checker.rm.full, qs[k], qs[k + 1], u))
             if c.distance <= 0:
-                return k, u, c.robot_part, c.obstacle
+                return k, u, c.distance, c.robot_part, c.obstacle
     return None
 
 
-__all__ = ["NEGLIGIBLE", "STEP", "first_swept_contact", "placements", "shape_radii", "sweeps"]
+__all__ = [
+    "NEGLIGIBLE",
+    "Contact",
+    "STEP",
+    "first_swept_contact",
+    "placements",
+    "shape_radii",
+    "sweeps",
+]

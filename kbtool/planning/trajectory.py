@@ -29,6 +29,8 @@ trajectory takes its samples.
 
 from __future__ import annotations
 
+import logging
+from collections.abc import Callable
 from contextlib import suppress
 from dataclasses import dataclass, replace
 
@@ -42,9 +44,11 @@ from kbtool.planning.key_solver import CarriedObject
 from kbtool.planning.plan_types import DenseSegment, KeyPosture, Plan
 from kbtool.planning.robot_model import RobotModel
 from kbtool.planning.stance import foot_poses
-from kbtool.planning.swept_check import first_swept_contact
+from kbtool.planning.swept_check import Contact, first_swept_contact
 from kbtool.planning.timing import retimed, segment_durations
 from kbtool.planning.tracker import Tracker
+
+log = logging.getLogger(__name__)
 
 #: Default trajectory rate [Hz].
 RATE = 20.0
@@ -202,30 +206,19 @@ def dense_trajectory(
         )
         steps = plan.dense_between(a.t, b.t) if walking else None
         last = _Solved()  # a stretched segment starts from the one solved before
-        density, start = 1, duration
-        for refine in range(REFINE_ROUNDS):  # denser where the motion between samples touches
-            clock = (t0, start, rate * density, speed)
-            duration, seg, us = _stretched(
-                checks, (a, b, feet_a), clock, steps, walking, (worst, last)
+        solved = _refined(checks, (a, b, feet_a), (t0, duration, rate, speed), steps, walking)
+        duration, seg, us, contact = solved(worst, last)
+        if contact is not None:  # no solve cleared it: the first stands, its contact
+            k, u, distance, part, obstacle = contact  # reported as its clearance
+            log.warning(
+                "the trajectory %s -> %s touches between two samples at t = %.2f s: %s and %s",
+                a.label,
+                b.label,
+                t0 + (k + u) / len(us) * duration,
+                part,
+                obstacle,
             )
-            contact = None if walking else first_swept_contact(checker, [*seg, b.q])
-            if contact is None:
-                break
-            if refine == REFINE_ROUNDS - 1:
-                k, u, part, obstacle = contact
-                t = t0 + (k + u) / len(us) * duration
-                raise PlanningError(
-                    f"the trajectory {a.label} -> {b.label} collides at t = {t:.2f} s between "
-                    f"two samples: {part} touches {obstacle}",
-                    keyframe=f"{a.label} -> {b.label}",
-                    reason="collision",
-                    residual=0.0,
-                    hint="choose another spot, or add a key frame that goes round the obstacle",
-                )
-            if last.attempt == 0 and checks.settings.avoid_collisions:
-                last.attempt = 1  # first with the collision barrier on, then denser
-            else:
-                density *= 2
+            worst.clear = min(worst.clear, distance)
         seg_times = np.array([t0 + u * duration for u in us] + [t0 + duration])
         if not walking:  # what is left (mostly the last sample to the next key posture,
             # the tracked end off its redundancy) is given the time it needs at the speed:
@@ -239,6 +232,45 @@ def dense_trajectory(
     qs.append(plan.keys[-1].q)
     plan.retime(np.asarray(new_times))  # the walks' samples and footsteps move with the keys
     return Trajectory(np.asarray(times), np.asarray(qs), rate, worst.foot, worst.com, worst.clear)
+
+
+def _refined(
+    checks: _Checks,
+    ends: tuple[KeyPosture, KeyPosture, list[np.ndarray]],
+    clock: tuple[float, float, float, float],
+    steps: DenseSegment | None,
+    walking: bool,
+) -> Callable[[_Worst, _Solved], tuple[float, list[np.ndarray], list[float], Contact | None]]:
+    """A segment solved until the straight motion between its samples is clear.
+
+    The solve (:func:`_stretched`) is repeated with the collision barrier on,
+    then with twice the samples (:data:`REFINE_ROUNDS` solves in all).  When
+    none is clear the first solve is kept (more samples only move a jump of the
+    tracked path, not smooth it) with its first contact.
+    """
+    t0, start, rate, speed = clock
+
+    def run(
+        worst: _Worst, last: _Solved
+    ) -> tuple[float, list[np.ndarray], list[float], Contact | None]:
+        density = 1
+        first: tuple[float, list[np.ndarray], list[float], Contact | None] | None = None
+        for _ in range(REFINE_ROUNDS):
+            duration, seg, us = _stretched(
+                checks, ends, (t0, start, rate * density, speed), steps, walking, (worst, last)
+            )
+            contact = None if walking else first_swept_contact(checks.checker, [*seg, ends[1].q])
+            if contact is None:
+                return duration, seg, us, None
+            first = first or (duration, seg, us, contact)
+            if last.attempt == 0 and checks.settings.avoid_collisions:
+                last.attempt = 1  # first with the collision barrier on, then denser
+            else:
+                density *= 2
+        assert first is not None
+        return first
+
+    return run
 
 
 def _stretched(
