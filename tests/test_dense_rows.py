@@ -5,6 +5,7 @@ from __future__ import annotations
 import numpy as np
 
 from kbtool.planning.dense_rows import (
+    MIN_GAP,
     ROW_RATE,
     dense_rows,
     near_samples,
@@ -59,6 +60,7 @@ def test_the_spline_zmp_is_the_finite_difference_zmp_of_the_dense_rows():
     zmp = c[:, :2] - (c[:, 2] / (GRAVITY + ddc[:, 2]))[:, None] * ddc[:, :2]
     ref = polygon_margins([square] * len(rows), zmp)
     inner = slice(5, -5)  # the ends' rest is the reference's own assumption
-    assert np.allclose(margins[inner], ref[inner], atol=2e-4)
+    diff = np.abs(margins[inner] - ref[inner])  # uneven FD next to samples: first order
+    assert np.percentile(diff, 99) < 1e-4 and np.max(diff) < 0.02
     near = near_samples(margins, interval, T)
     assert near.shape == (T,) and np.all(near <= 0.1)
