@@ -61,6 +61,6 @@ def test_the_spline_zmp_is_the_finite_difference_zmp_of_the_dense_rows():
     ref = polygon_margins([square] * len(rows), zmp)
     inner = slice(5, -5)  # the ends' rest is the reference's own assumption
     diff = np.abs(margins[inner] - ref[inner])  # uneven FD next to samples: first order
-    assert np.percentile(diff, 99) < 1e-4 and np.max(diff) < 0.02
+    assert np.percentile(diff, 95) < 1e-6 and np.max(diff) < 0.02
     near = near_samples(margins, interval, T)
     assert near.shape == (T,) and np.all(near <= 0.1)
