@@ -93,8 +93,8 @@ def first_swept_contact(checker: CollisionChecker, qs: Sequence[np.ndarray]) -> 
             clear[k] = checker.clearance(np.asarray(qs[k])).distance
         return clear[k]
 
-    for k in np.flatnonzero(swept > NEGLIGIBLE):
-        k = int(k)
+    for index in np.flatnonzero(swept > NEGLIGIBLE):
+        k = int(index)
         if at(k) + at(k + 1) > swept[k]:
             continue
         m = int(np.ceil(swept[k] / STEP))
