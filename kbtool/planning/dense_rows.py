@@ -13,7 +13,9 @@ on the rows is the spline's.
 The ZMP of the dense rows (:func:`row_zmp_margins`) is the cart-table model's
 on the spline of the samples' CoM (the CoM of the spline of the joints to
 second order), against the support polygon of the samples on each side of the
-row (the smaller margin of the two).
+row (the smaller margin of the two).  Between two samples that hold a foot
+still, the spline of the joints would move its sole by a millimetre or two:
+:func:`hold_feet` puts it back with a few Gauss-Newton steps of that leg.
 """
 
 from __future__ import annotations
@@ -23,6 +25,7 @@ from typing import Any
 
 import numpy as np
 
+from kbtool.planning.robot_model import RobotModel
 from kbtool.planning.zmp import GRAVITY, SampleSupport, polygon_margins
 
 #: Rows per second of the written trajectory [Hz].
@@ -173,8 +176,66 @@ __all__ = [
     "DenseRows",
     "RowDynamics",
     "dense_rows",
+    "hold_feet",
     "near_samples",
     "row_dynamics",
     "row_times",
     "row_zmp_margins",
 ]
+
+
+#: A foot that moves less than this between two samples stands still between them [m].
+STILL = 1e-4
+
+
+def hold_feet(rm: RobotModel, rows: DenseRows, iterations: int = 3) -> DenseRows:
+    """The rows with every standing foot put back where the samples hold it.
+
+    The spline of the joints between two samples moves a sole that stands
+    still at both by up to a millimetre or two; a few Gauss-Newton steps of
+    that leg's joints (from the base to the foot) put it back on the samples'
+    pose.  Samples are left as they are.
+
+    Args:
+        rm: the robot model (the profile's feet).
+        rows: the dense rows (:func:`dense_rows`).
+        iterations: Gauss-Newton steps per row and foot.
+    """
+    import pinocchio as pin
+
+    model, data = rm.full, rm.full.createData()
+    fids = [model.getFrameId(f.frame) for f in rm.robot.profile.feet]
+    legs = []  # per foot: its leg's (q index, v index) pairs
+    for fid in fids:
+        chain = [j for j in model.supports[model.frames[fid].parentJoint] if j > 1]
+        legs.append(
+            [
+                (model.joints[j].idx_q, model.joints[j].idx_v)
+                for j in chain
+                if model.joints[j].nq == 1
+            ]
+        )
+    q = rows.q.copy()
+    samples = q[rows.sample_index]
+    poses = []
+    for qs in samples:
+        pin.framesForwardKinematics(model, data, qs)
+        poses.append([data.oMf[fid].copy() for fid in fids])
+    is_sample = np.zeros(len(q), dtype=bool)
+    is_sample[rows.sample_index] = True
+    for r in np.flatnonzero(~is_sample):
+        i = int(rows.interval[r])
+        for f, fid in enumerate(fids):
+            A, B = poses[i][f], poses[i + 1][f]
+            if np.linalg.norm(pin.log6(A.actInv(B)).vector) > STILL:
+                continue  # a swing foot
+            iq, iv = (np.array(ix) for ix in zip(*legs[f], strict=True))
+            for _ in range(iterations):
+                pin.computeJointJacobians(model, data, q[r])
+                pin.updateFramePlacements(model, data)
+                err = pin.log6(A.actInv(data.oMf[fid])).vector
+                if np.linalg.norm(err) < 1e-7:
+                    break
+                J = pin.getFrameJacobian(model, data, fid, pin.ReferenceFrame.LOCAL)[:, iv]
+                q[r, iq] -= np.linalg.lstsq(J, err, rcond=None)[0]
+    return DenseRows(rows.times, q, rows.sample_index, rows.interval)

@@ -28,7 +28,7 @@ from dataclasses import dataclass, replace
 
 import numpy as np
 
-from kbtool.planning.dense_rows import RowDynamics, dense_rows, row_dynamics
+from kbtool.planning.dense_rows import RowDynamics, dense_rows, hold_feet, row_dynamics
 from kbtool.planning.feasibility import PlanningError
 from kbtool.planning.path_constraints import (
     GridConstraint,
@@ -95,7 +95,7 @@ def retime_plan(rm: RobotModel, plan: Plan, speed: float = 0.9) -> None:
     done = retime_dynamics(rm, tr.times, tr.q, plan.footsteps, speed)
     plan.remap_times(tr.times, done.times)
     fig = done.figures
-    rows = dense_rows(done.times, tr.q)  # what a controller plays: see dense_rows
+    rows = hold_feet(rm, dense_rows(done.times, tr.q))  # what a controller plays
     plan.trajectory = replace(
         tr,
         times=rows.times,
