@@ -24,13 +24,17 @@ def _samples(rng, T=9, J=3):
     return times, q
 
 
-def test_every_sample_is_a_row_and_rows_are_dense():
+def test_the_rows_are_an_even_grid_through_the_samples():
     rng = np.random.default_rng(0)
     times, q = _samples(rng)
     rows = dense_rows(times, q)
-    assert np.allclose(rows.times[rows.sample_index], times)
-    assert np.array_equal(rows.q[rows.sample_index], q)
-    assert np.max(np.diff(rows.times)) <= 1 / ROW_RATE + MIN_GAP + 1e-9
+    assert rows.times[0] == times[0] and rows.times[-1] == times[-1]
+    assert np.array_equal(rows.q[[0, -1]], q[[0, -1]])
+    h = np.diff(rows.times)
+    assert np.allclose(h[:-1], 1 / ROW_RATE) and MIN_GAP <= h[-1] <= 1 / ROW_RATE + MIN_GAP
+    inside = np.abs(rows.times[:, None] - times[None, 1:-1]) < 1e-12  # a grid row on a sample
+    r, k = np.nonzero(inside)
+    assert np.allclose(rows.q[r], q[1:-1][k])  # the spline passes through the samples
     assert np.allclose(np.linalg.norm(rows.q[:, 3:7], axis=1), 1.0)
     assert np.all((rows.interval >= 0) & (rows.interval < len(times) - 1))
 
@@ -52,7 +56,7 @@ def test_the_spline_zmp_is_the_finite_difference_zmp_of_the_dense_rows():
     square = np.array([[1.0, 0, -0.1], [-1.0, 0, -0.1], [0, 1.0, -0.1], [0, -1.0, -0.1]])
     support = SampleSupport([square] * T, np.zeros(T), com)
     margins, interval = row_zmp_margins(times, support, rate=2000.0)
-    rows, _ = row_times(times, 2000.0)
+    rows = row_times(times, 2000.0)
     from scipy.interpolate import CubicSpline
 
     c = CubicSpline(times, com, bc_type="clamped", axis=0)(rows)  # the reference: rows' FD

@@ -20,7 +20,7 @@ still, the spline of the joints would move its sole by a millimetre or two:
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from typing import Any
 
 import numpy as np
@@ -31,7 +31,7 @@ from kbtool.planning.zmp import GRAVITY, SampleSupport, polygon_margins
 #: Rows per second of the written trajectory [Hz].
 ROW_RATE = 100.0
 
-#: A uniform row this close to a sample is left out (the sample is the row) [s].
+#: A grid row this close to the last sample is left out (the sample is the row) [s].
 MIN_GAP = 2e-3
 
 
@@ -40,25 +40,32 @@ class DenseRows:
     """The dense rows of a retimed trajectory.
 
     Attributes:
-        times: (R,) row times [s], the samples' times among them.
+        times: (R,) row times [s], ``1 / rate`` apart from the first sample's,
+            the last the last sample's.
         q: (R, nq_full) full configurations (free flyer first, quaternion unit).
-        sample_index: (T,) the row of each sample.
+        sample_times: (T,) the samples' times [s].
+        samples: (T, nq_full) the samples.
         interval: (R,) the sample interval each row lies in (its first sample's index).
     """
 
     times: np.ndarray
     q: np.ndarray
-    sample_index: np.ndarray
+    sample_times: np.ndarray
+    samples: np.ndarray
     interval: np.ndarray
 
 
-def row_times(times: np.ndarray, rate: float = ROW_RATE) -> tuple[np.ndarray, np.ndarray]:
-    """(R,) the row times and (T,) each sample's row, for samples at ``times`` (T,) [s]."""
+def row_times(times: np.ndarray, rate: float = ROW_RATE) -> np.ndarray:
+    """(R,) the row times for samples at ``times`` (T,) [s]: an even grid, then the last."""
     times = np.asarray(times, dtype=float)
-    grid = np.arange(times[0], times[-1], 1.0 / rate)
-    near = np.abs(grid[:, None] - times[None, :]).min(axis=1) < MIN_GAP
-    rows = np.union1d(times, grid[~near])
-    return rows, np.searchsorted(rows, times)
+    grid = times[0] + np.arange(int(np.floor((times[-1] - times[0]) * rate)) + 1) / rate
+    grid = grid[grid < times[-1] - MIN_GAP]
+    return np.concatenate([grid, times[-1:]])
+
+
+def _intervals(times: np.ndarray, rows: np.ndarray) -> np.ndarray:
+    """(R,) the sample interval of each row (its first sample's index)."""
+    return np.clip(np.searchsorted(times, rows, side="right") - 1, 0, len(times) - 2)
 
 
 def _spline(times: np.ndarray, x: np.ndarray) -> Any:
@@ -72,11 +79,12 @@ def dense_rows(times: np.ndarray, qs: np.ndarray, rate: float = ROW_RATE) -> Den
     """The rows at ``rate`` [Hz] of samples ``qs`` (T, nq_full) at ``times`` (T,) [s].
 
     Joints and the base position are splined; the base quaternion is splined
-    (signs made continuous) and normalised.  Every sample is a row, exactly.
+    (signs made continuous) and normalised.  The first and last rows are the
+    first and last samples, exactly.
     """
     times = np.asarray(times, dtype=float)
     qs = np.asarray(qs, dtype=float)
-    rows, index = row_times(times, rate)
+    rows = row_times(times, rate)
     x = qs.copy()
     quat = x[:, 3:7]
     for i in range(1, len(quat)):  # the shorter way round
@@ -84,9 +92,8 @@ def dense_rows(times: np.ndarray, qs: np.ndarray, rate: float = ROW_RATE) -> Den
             quat[i] = -quat[i]
     q = _spline(times, x)(rows)
     q[:, 3:7] /= np.linalg.norm(q[:, 3:7], axis=1, keepdims=True)
-    q[index] = qs  # the samples themselves, not their round trip through the spline
-    interval = np.clip(np.searchsorted(times, rows, side="right") - 1, 0, len(times) - 2)
-    return DenseRows(rows, q, index, interval)
+    q[0], q[-1] = qs[0], qs[-1]  # the ends themselves, not their round trip
+    return DenseRows(rows, q, times, qs, _intervals(times, rows))
 
 
 def row_zmp_margins(
@@ -98,10 +105,10 @@ def row_zmp_margins(
     samples' CoMs (``support.com``), its acceleration the spline's.
     """
     times = np.asarray(times, dtype=float)
-    rows, _ = row_times(times, rate)
+    rows = row_times(times, rate)
     spline = _spline(times, support.com)
     com, ddc = spline(rows), spline(rows, 2)
-    interval = np.clip(np.searchsorted(times, rows, side="right") - 1, 0, len(times) - 2)
+    interval = _intervals(times, rows)
     zmp = (
         com[:, :2]
         - ((com[:, 2] - support.floor[interval]) / (GRAVITY + ddc[:, 2]))[:, None] * ddc[:, :2]
@@ -155,7 +162,7 @@ def row_dynamics(
     times = np.asarray(times, dtype=float)
     count = len(times)
     zmp, interval = row_zmp_margins(times, support, rate)
-    rows, _ = row_times(times, rate)
+    rows = row_times(times, rate)
     spline = _spline(times, joints)
     acc = np.abs(spline(rows, 2))
     ratio = np.max(acc / limits[1][None, :], axis=1)
@@ -184,8 +191,9 @@ __all__ = [
 ]
 
 
-#: A foot that moves less than this between two samples stands still between them [m].
-STILL = 1e-4
+#: A foot that moves less than this between two samples stands still between them [m]
+#: (its samples hold it within half a millimetre).
+STILL = 1e-3
 
 
 def hold_feet(rm: RobotModel, rows: DenseRows, iterations: int = 3) -> DenseRows:
@@ -194,7 +202,7 @@ def hold_feet(rm: RobotModel, rows: DenseRows, iterations: int = 3) -> DenseRows
     The spline of the joints between two samples moves a sole that stands
     still at both by up to a millimetre or two; a few Gauss-Newton steps of
     that leg's joints (from the base to the foot) put it back on the samples'
-    pose.  Samples are left as they are.
+    pose (interpolated between them).  The first and last rows are left as they are.
 
     Args:
         rm: the robot model (the profile's feet).
@@ -216,19 +224,19 @@ def hold_feet(rm: RobotModel, rows: DenseRows, iterations: int = 3) -> DenseRows
             ]
         )
     q = rows.q.copy()
-    samples = q[rows.sample_index]
+    samples, samples_t = rows.samples, rows.sample_times
     poses = []
     for qs in samples:
         pin.framesForwardKinematics(model, data, qs)
         poses.append([data.oMf[fid].copy() for fid in fids])
-    is_sample = np.zeros(len(q), dtype=bool)
-    is_sample[rows.sample_index] = True
-    for r in np.flatnonzero(~is_sample):
+    for r in range(1, len(q) - 1):
         i = int(rows.interval[r])
         for f, fid in enumerate(fids):
             A, B = poses[i][f], poses[i + 1][f]
             if np.linalg.norm(pin.log6(A.actInv(B)).vector) > STILL:
                 continue  # a swing foot
+            u = (rows.times[r] - samples_t[i]) / (samples_t[i + 1] - samples_t[i])
+            A = pin.SE3.Interpolate(A, B, u)  # continuous from one sample to the next
             iq, iv = (np.array(ix) for ix in zip(*legs[f], strict=True))
             for _ in range(iterations):
                 pin.computeJointJacobians(model, data, q[r])
@@ -238,4 +246,4 @@ def hold_feet(rm: RobotModel, rows: DenseRows, iterations: int = 3) -> DenseRows
                     break
                 J = pin.getFrameJacobian(model, data, fid, pin.ReferenceFrame.LOCAL)[:, iv]
                 q[r, iq] -= np.linalg.lstsq(J, err, rcond=None)[0]
-    return DenseRows(rows.times, q, rows.sample_index, rows.interval)
+    return replace(rows, q=q)
