@@ -37,6 +37,7 @@ from dataclasses import dataclass, replace
 import numpy as np
 
 from kbtool.planning.barriers.collision_barrier import CollisionBarrier
+from kbtool.planning.bridge import bridged
 from kbtool.planning.collision import CollisionChecker
 from kbtool.planning.feasibility import BALANCE_BAND, PlanningError
 from kbtool.planning.ik import IkSettings, grasp_frames
@@ -65,10 +66,6 @@ DETOURS = (0.08, 0.16)
 
 #: Two key postures stand on the same feet when their soles are this close [m].
 SAME_FEET = 1e-3
-
-#: A segment whose motion between two samples touches is solved again, with the
-#: collision barrier on, then with twice the samples: at most this many times in all.
-REFINE_ROUNDS = 3
 
 #: A segment is stretched for speed to at most this many times its planned
 #: duration: a joint that jumps between two samples (the IK path switching
@@ -243,32 +240,29 @@ def _refined(
 ) -> Callable[[_Worst, _Solved], tuple[float, list[np.ndarray], list[float], Contact | None]]:
     """A segment solved until the straight motion between its samples is clear.
 
-    The solve (:func:`_stretched`) is repeated with the collision barrier on,
-    then with twice the samples (:data:`REFINE_ROUNDS` solves in all).  When
-    none is clear the first solve is kept (more samples only move a jump of the
-    tracked path, not smooth it) with its first contact.
+    Where it touches, the segment is solved again with the collision barrier
+    on; where that still touches, samples are bridged in
+    (:func:`~kbtool.planning.bridge.bridged`).  What is still left is returned
+    with its first contact.
     """
-    t0, start, rate, speed = clock
 
     def run(
         worst: _Worst, last: _Solved
     ) -> tuple[float, list[np.ndarray], list[float], Contact | None]:
-        density = 1
-        first: tuple[float, list[np.ndarray], list[float], Contact | None] | None = None
-        for _ in range(REFINE_ROUNDS):
-            duration, seg, us = _stretched(
-                checks, ends, (t0, start, rate * density, speed), steps, walking, (worst, last)
-            )
-            contact = None if walking else first_swept_contact(checks.checker, [*seg, ends[1].q])
-            if contact is None:
-                return duration, seg, us, None
-            first = first or (duration, seg, us, contact)
-            if last.attempt == 0 and checks.settings.avoid_collisions:
-                last.attempt = 1  # first with the collision barrier on, then denser
-            else:
-                density *= 2
-        assert first is not None
-        return first
+        duration, seg, us = _stretched(checks, ends, clock, steps, walking, (worst, last))
+        if walking:
+            return duration, seg, us, None
+        q_end = ends[1].q
+        if first_swept_contact(checks.checker, [*seg, q_end]) is None:
+            return duration, seg, us, None
+        if last.attempt == 0 and checks.settings.avoid_collisions:
+            last.attempt = 1  # the collision barrier on
+            duration, seg, us = _stretched(checks, ends, clock, steps, walking, (worst, last))
+        barrier = checks.barrier if checks.settings.avoid_collisions else None
+        seg, us, contact = bridged(
+            checks.rm, checks.settings, barrier, ends[2], (seg, us, q_end), checks.checker
+        )
+        return duration, seg, us, contact
 
     return run
 
