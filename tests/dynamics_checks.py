@@ -19,8 +19,8 @@ those of the motion it plays: the rows are first resampled linearly at
 ``played_rate`` (100 Hz; the base quaternion normalised).  Between two rows the
 velocity is then constant and it changes at the rows within one 10 ms step, so
 rows far apart with a change of velocity show the acceleration (and the ZMP
-swing) that a stiff servo following them makes; rows already at 100 Hz are
-their own resampling.
+swing) that a stiff servo following them makes; rows no farther apart than
+10 ms (+ 2 ms) are their own resampling.
 """
 
 from __future__ import annotations
@@ -170,7 +170,8 @@ def check_dynamics(
     ``played_rate``: the rows are resampled linearly at this rate [Hz] first
     (None: the rows themselves).
     """
-    if played_rate is not None:
+    dense = float(np.max(np.diff(times))) <= 1.0 / (played_rate or 1.0) + 2e-3 + 1e-9
+    if played_rate is not None and not dense:  # rows at the rate are their own resampling
         times, qs = played(np.asarray(times, dtype=float), np.asarray(qs, dtype=float), played_rate)
     dq = robot.tangent(qs)
     h = np.diff(times)

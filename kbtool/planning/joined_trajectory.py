@@ -84,7 +84,7 @@ def joined_json(rm: RobotModel, joined: JoinedTrajectory) -> dict[str, Any]:
     smallest distance inside the soles' polygon [m]; ``max_acceleration`` [rad/s^2]
     and ``max_acceleration_ratio`` (over the joint's limit).
     """
-    support = sample_support(rm, joined.times, joined.q, joined.footsteps)
+    support = sample_support(rm, joined.times, joined.q, joined.footsteps, 0.0)
     fig = dynamics_figures(rm, joined.times, joined.q, support, acceleration_limits(rm))
     return {
         "spans": [{"plan": n, "t_start": a, "t_end": b} for n, a, b in joined.spans],
@@ -105,7 +105,8 @@ def trajectory_csv(joint_names: Sequence[str], times: Any, qs: Any) -> str:
     header = ["time", "base_x", "base_y", "base_z", "base_qx", "base_qy", "base_qz", "base_qw"]
     rows = [",".join([*header, *joint_names])]
     for t, q in zip(times, qs, strict=True):
-        rows.append(",".join([f"{t:.4f}", *(f"{v:.6f}" for v in q)]))
+        # 1e-8 rad: at 100 Hz rows a 1e-6 rounding moved the ZMP by finite differences ~0.5 mm
+        rows.append(",".join([f"{t:.4f}", *(f"{v:.8f}" for v in q)]))
     return "\n".join(rows) + "\n"
 
 

@@ -94,8 +94,14 @@ def retime_plan(rm: RobotModel, plan: Plan, speed: float = 0.9) -> None:
     assert tr is not None, "the dense trajectory is made first"
     done = retime_dynamics(rm, tr.times, tr.q, plan.footsteps, speed)
     plan.remap_times(tr.times, done.times)
-    fig = done.figures
     rows = hold_feet(rm, dense_rows(done.times, tr.q))  # what a controller plays
+    fig = dynamics_figures(  # measured on the rows, as a checker of the files does
+        rm,
+        rows.times,
+        rows.q,
+        sample_support(rm, rows.times, rows.q, plan.footsteps, 0.0),
+        acceleration_limits(rm),
+    )
     plan.trajectory = replace(
         tr,
         times=rows.times,

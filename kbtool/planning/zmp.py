@@ -103,14 +103,19 @@ def tangent_steps(rm: RobotModel, qs: np.ndarray) -> np.ndarray:
 
 
 def sample_support(
-    rm: RobotModel, times: np.ndarray, qs: np.ndarray, footsteps: Sequence[PlannedStep] = ()
+    rm: RobotModel,
+    times: np.ndarray,
+    qs: np.ndarray,
+    footsteps: Sequence[PlannedStep] = (),
+    unloaded: float = UNLOADED,
 ) -> SampleSupport:
     """The CoM and the support polygon at each sample (T,) of full configurations (T, nq).
 
     A foot between its step's lift and landing times is off the floor, and
     so is it for the CoM's rest before the lift (:data:`UNLOADED`): the ZMP is
-    over the stance sole before the other foot leaves the floor.  The others'
-    sole rectangles (by FK) make the polygon.
+    over the stance sole before the other foot leaves the floor (``unloaded``:
+    that fraction; 0 measures the feet as they are).  The others' sole
+    rectangles (by FK) make the polygon.
     """
     import pinocchio as pin
 
