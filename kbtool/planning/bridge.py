@@ -78,7 +78,7 @@ def bridged(
     feet: list[np.ndarray],
     samples: tuple[list[np.ndarray], list[float], np.ndarray],
     checker: CollisionChecker,
-) -> tuple[list[np.ndarray], list[float], Contact | None]:
+) -> tuple[list[np.ndarray], list[float], float, Contact | None]:
     """A segment's samples with bridges where the straight motion between two touches.
 
     Args:
@@ -91,10 +91,16 @@ def bridged(
             last key posture.
         checker: checks the motions between samples.
 
+    Each bridged step is given the time of the interval it splits, so the
+    segment gets longer (TOPP-RA's grid stays even; it fails on steps of a few
+    milliseconds between tracked samples).
+
     Returns:
-        The samples, their fractions, and the first contact still left (None: clear).
+        The samples, their fractions of the way, the segment's new duration
+        over its old, and the first contact still left (None: clear).
     """
     seg, us, q_end = list(samples[0]), list(samples[1]), samples[2]
+    end = 1.0
     contact = first_swept_contact(checker, [*seg, q_end])
     for _ in range(ROUNDS):
         if contact is None:
@@ -103,11 +109,17 @@ def bridged(
         qs = [*seg, q_end]
         count = min(MOST, max(2, int(np.ceil(float(sweeps(checker, qs[k : k + 2])[0]) / STEP))))
         new = bridge(rm, settings, barrier, feet, (qs[k], qs[k + 1]), count)
-        u0, u1 = us[k], us[k + 1] if k + 1 < len(us) else 1.0
+        u0, u1 = us[k], us[k + 1] if k + 1 < len(us) else end
+        h = u1 - u0  # each bridged step gets the interval's time: TOPP-RA's grid stays even
         seg[k + 1 : k + 1] = new
-        us[k + 1 : k + 1] = [u0 + (u1 - u0) * j / count for j in range(1, count)]
+        us = [
+            *us[: k + 1],
+            *(u0 + h * j for j in range(1, count)),
+            *(u + h * (count - 1) for u in us[k + 1 :]),
+        ]
+        end += h * (count - 1)
         contact = first_swept_contact(checker, [*seg, q_end])
-    return seg, us, contact
+    return seg, [u / end for u in us], end, contact
 
 
 __all__ = ["MOST", "ROUNDS", "bridge", "bridged"]

@@ -84,7 +84,7 @@ def joined_json(rm: RobotModel, joined: JoinedTrajectory) -> dict[str, Any]:
     smallest distance inside the soles' polygon [m]; ``max_acceleration`` [rad/s^2]
     and ``max_acceleration_ratio`` (over the joint's limit).
     """
-    support = sample_support(rm, joined.times, joined.q, joined.footsteps, 0.0)
+    support = sample_support(rm, joined.times, joined.q, joined.footsteps)
     fig = dynamics_figures(rm, joined.times, joined.q, support, acceleration_limits(rm))
     return {
         "spans": [{"plan": n, "t_start": a, "t_end": b} for n, a, b in joined.spans],

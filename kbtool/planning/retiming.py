@@ -99,7 +99,7 @@ def retime_plan(rm: RobotModel, plan: Plan, speed: float = 0.9) -> None:
         rm,
         rows.times,
         rows.q,
-        sample_support(rm, rows.times, rows.q, plan.footsteps, 0.0),
+        sample_support(rm, rows.times, rows.q, plan.footsteps),
         acceleration_limits(rm),
     )
     plan.trajectory = replace(
@@ -174,9 +174,14 @@ def retime_dynamics(
     best: tuple[float, np.ndarray, DynamicsFigures] | None = None
     for _ in range(ROUNDS):
         vlim = vmax[None, :] * v_scale[:, None]
-        new_times = times[0] + _toppra(
-            ss, (dq, d2q, dc, d2c), support, margins, vlim, amax * a_scale[:, None]
-        )
+        try:
+            new_times = times[0] + _toppra(
+                ss, (dq, d2q, dc, d2c), support, margins, vlim, amax * a_scale[:, None]
+            )
+        except PlanningError:
+            if best is None:
+                raise
+            break  # the bounds tightened past what TOPP-RA solves: the best round stands
         fig = _played(
             dynamics_figures(rm, new_times, qs, support, amax, steps),
             row_dynamics(new_times, support, joints, (vmax, amax)),

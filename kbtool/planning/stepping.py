@@ -4,8 +4,7 @@ Each step of :func:`~kbtool.planning.footsteps.plan_footsteps` has three
 phases (fractions of the profile's ``walking.step_time``):
 
 - *shift* (double support): the centre of mass moves over the stance foot's
-  sole centre, and rests there for :data:`DWELL` of the step before the other
-  foot lifts (so it does not still move at lift-off);
+  sole centre;
 - *swing* (single support): the other foot lifts by ``walking.step_height``,
   moves to its landing pose and sets down, the CoM held over the stance foot;
 - *settle*: both feet down, the CoM still over the stance foot.
@@ -35,10 +34,6 @@ from kbtool.planning.support_polygon import com_margin, foot_corners, support_po
 
 #: Phase fractions of one step: shift the CoM, swing the foot, settle.
 SHIFT, SWING = 0.35, 0.5
-
-#: Of the shift phase, the last this fraction of a step the CoM rests over the
-#: stance foot (both feet still down) before the swing foot lifts.
-DWELL = 0.1
 
 #: In single support the CoM waits this far inside the stance sole's inner edge [m].
 SWAY_MARGIN = 0.03
@@ -257,12 +252,10 @@ def walk_steps(
                 on_floor = {**stance_feet, foot: T_land}
             stance_i = next(iter(stance_feet))
             goal = _over_stance(rm, stance_i, where[stance_i], where[foot])
-            com_target = com_from + _smooth(u / (SHIFT - DWELL)) * (goal - com_from)
-            settling = u >= SHIFT - DWELL  # resting over the stance foot, or on one foot
+            com_target = com_from + _smooth(u / SHIFT) * (goal - com_from)
         else:
             goal = np.mean([_sole_centre(rm, j, T) for j, T in on_floor.items()], axis=0)
             com_target = com_from + _smooth(u) * (goal - com_from)
-            settling = False
         centre = _interp_pose(c_from, c_to, _smooth(u))
         M = floor_transform(centre) @ T_start_inv
         com.set_target(np.array([com_target[0], com_target[1], com_z]))
@@ -288,10 +281,7 @@ def walk_steps(
             config.update(q)
             c_now = pin.centerOfMass(model, config.data, q)[:2]
             foot_err = max(float(np.linalg.norm(c.compute_error(config))) for c in constraints)
-            # resting, the CoM is brought onto its target (up to MAX_ITERATIONS)
-            com_ok = np.linalg.norm(c_now - com_target) < COM_TOLERANCE or (
-                it >= ITERATIONS and not settling
-            )
+            com_ok = np.linalg.norm(c_now - com_target) < COM_TOLERANCE or it >= ITERATIONS
             if com_ok and foot_err < FOOT_TOLERANCE:
                 break
         worst_foot = max(worst_foot, foot_err)

@@ -259,10 +259,10 @@ def _refined(
             last.attempt = 1  # the collision barrier on
             duration, seg, us = _stretched(checks, ends, clock, steps, walking, (worst, last))
         barrier = checks.barrier if checks.settings.avoid_collisions else None
-        seg, us, contact = bridged(
+        seg, us, longer, contact = bridged(
             checks.rm, checks.settings, barrier, ends[2], (seg, us, q_end), checks.checker
         )
-        return duration, seg, us, contact
+        return duration * longer, seg, us, contact
 
     return run
 

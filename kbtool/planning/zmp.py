@@ -21,14 +21,7 @@ import numpy as np
 
 from kbtool.planning.plan_types import PlannedStep
 from kbtool.planning.robot_model import RobotModel
-from kbtool.planning.stepping import DWELL, SWING
 from kbtool.planning.support_polygon import foot_corners, support_polygon
-
-#: Before a foot lifts, the ZMP is held on the stance sole alone for this fraction
-#: of the swing's duration: the CoM's rest over the stance foot
-#: (:data:`~kbtool.planning.stepping.DWELL` of the step's time; the swing is
-#: :data:`~kbtool.planning.stepping.SWING` of it).
-UNLOADED = DWELL / SWING
 
 #: Gravity [m/s^2].
 GRAVITY = 9.81
@@ -103,19 +96,12 @@ def tangent_steps(rm: RobotModel, qs: np.ndarray) -> np.ndarray:
 
 
 def sample_support(
-    rm: RobotModel,
-    times: np.ndarray,
-    qs: np.ndarray,
-    footsteps: Sequence[PlannedStep] = (),
-    unloaded: float = UNLOADED,
+    rm: RobotModel, times: np.ndarray, qs: np.ndarray, footsteps: Sequence[PlannedStep] = ()
 ) -> SampleSupport:
     """The CoM and the support polygon at each sample (T,) of full configurations (T, nq).
 
-    A foot between its step's lift and landing times is off the floor, and
-    so is it for the CoM's rest before the lift (:data:`UNLOADED`): the ZMP is
-    over the stance sole before the other foot leaves the floor (``unloaded``:
-    that fraction; 0 measures the feet as they are).  The others' sole
-    rectangles (by FK) make the polygon.
+    A foot between its step's lift and landing times is off the floor; the
+    others' sole rectangles (by FK) make the polygon.
     """
     import pinocchio as pin
 
@@ -126,9 +112,7 @@ def sample_support(
     for t, q in zip(times, qs, strict=True):
         pin.framesForwardKinematics(model, data, q)
         com.append(pin.centerOfMass(model, data, q).copy())
-        up = {
-            s.foot for s in footsteps if s.t_lift - UNLOADED * (s.t_land - s.t_lift) < t < s.t_land
-        }
+        up = {s.foot for s in footsteps if s.t_lift < t < s.t_land}
         down = [i for i, f in enumerate(feet) if f.name not in up] or list(range(len(feet)))
         corners = [
             foot_corners(data.oMf[fids[i]].homogeneous, (f.size[0], f.size[1]), f.offset.matrix())
@@ -188,7 +172,6 @@ def dynamics_figures(
 
 __all__ = [
     "GRAVITY",
-    "UNLOADED",
     "ZMP_MARGIN",
     "DynamicsFigures",
     "SampleSupport",
