@@ -30,7 +30,6 @@ trajectory takes its samples.
 from __future__ import annotations
 
 import logging
-from collections.abc import Callable
 from contextlib import suppress
 from dataclasses import dataclass, replace
 
@@ -203,8 +202,8 @@ def dense_trajectory(
         )
         steps = plan.dense_between(a.t, b.t) if walking else None
         last = _Solved()  # a stretched segment starts from the one solved before
-        solved = _refined(checks, (a, b, feet_a), (t0, duration, rate, speed), steps, walking)
-        duration, seg, us, contact = solved(worst, last)
+        ends, clock = (a, b, feet_a), (t0, duration, rate, speed)
+        duration, seg, us, contact = _refined(checks, ends, clock, steps, walking, (worst, last))
         if contact is not None:  # no solve cleared it: the first stands, its contact
             k, u, distance, part, obstacle = contact  # reported as its clearance
             log.warning(
@@ -237,34 +236,27 @@ def _refined(
     clock: tuple[float, float, float, float],
     steps: DenseSegment | None,
     walking: bool,
-) -> Callable[[_Worst, _Solved], tuple[float, list[np.ndarray], list[float], Contact | None]]:
+    found: tuple[_Worst, _Solved],
+) -> tuple[float, list[np.ndarray], list[float], Contact | None]:
     """A segment solved until the straight motion between its samples is clear.
 
     Where it touches, the segment is solved again with the collision barrier
     on; where that still touches, samples are bridged in
-    (:func:`~kbtool.planning.bridge.bridged`).  What is still left is returned
-    with its first contact.
+    (:func:`~kbtool.planning.bridge.bridged`).  Returns the duration [s], the
+    samples, their fractions of the way and the first contact still left.
     """
-
-    def run(
-        worst: _Worst, last: _Solved
-    ) -> tuple[float, list[np.ndarray], list[float], Contact | None]:
-        duration, seg, us = _stretched(checks, ends, clock, steps, walking, (worst, last))
-        if walking:
-            return duration, seg, us, None
-        q_end = ends[1].q
-        if first_swept_contact(checks.checker, [*seg, q_end]) is None:
-            return duration, seg, us, None
-        if last.attempt == 0 and checks.settings.avoid_collisions:
-            last.attempt = 1  # the collision barrier on
-            duration, seg, us = _stretched(checks, ends, clock, steps, walking, (worst, last))
-        barrier = checks.barrier if checks.settings.avoid_collisions else None
-        seg, us, longer, contact = bridged(
-            checks.rm, checks.settings, barrier, ends[2], (seg, us, q_end), checks.checker
-        )
-        return duration * longer, seg, us, contact
-
-    return run
+    duration, seg, us = _stretched(checks, ends, clock, steps, walking, found)
+    if walking or first_swept_contact(checks.checker, [*seg, ends[1].q]) is None:
+        return duration, seg, us, None
+    last = found[1]
+    if last.attempt == 0 and checks.settings.avoid_collisions:
+        last.attempt = 1  # the collision barrier on
+        duration, seg, us = _stretched(checks, ends, clock, steps, walking, found)
+    barrier = checks.barrier if checks.settings.avoid_collisions else None
+    seg, us, longer, contact = bridged(
+        checks.rm, checks.settings, barrier, ends[2], (seg, us, ends[1].q), checks.checker
+    )
+    return duration * longer, seg, us, contact
 
 
 def _stretched(
