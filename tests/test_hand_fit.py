@@ -106,3 +106,48 @@ def test_the_closing_matches_a_plain_scan(rm):
         if d <= TOUCH:
             break
     assert fit.close == pytest.approx(q, abs=1.5e-4)
+
+
+def test_a_free_grasp_that_does_not_fit_where_it_faces_is_turned_about_its_axis(
+    rm, kitchen_kb, monkeypatch
+):
+    """The bottle's 32 facets: whether the pads meet a corner or a flat decides a tight fit."""
+    from kbtool.planning import hand_fit
+    from kbtool.planning.grip import grip, twist_angle
+
+    entry = kitchen_kb.instance("tea_bottle")
+    body = next(h for h in entry.knowledge.handles if h.name == "body")
+    T0 = entry.T_world_object
+    g = grip(kitchen_kb, "tea_bottle", body, T0, T0[:3, 3] + np.array([-0.4, 0.0, 0.2]))
+    tried = []
+
+    def fits_past_5_deg(rm, hand, mesh, T_obj, T_grasp, what, *args):
+        turn = twist_angle(g.T_grasp[:3, :3].T @ T_grasp[:3, :3], g.free_axis)
+        tried.append(turn)
+        if abs(turn) < np.radians(5.0):
+            raise PlanningError(
+                f"cannot grasp {what}", keyframe="grasp", reason="grasp", residual=0.0
+            )
+        return fit_grasp(rm, hand, mesh, T_obj, T_grasp, what, *args)
+
+    monkeypatch.setattr(hand_fit, "fit_grasp", fits_past_5_deg)
+    mesh = kitchen_kb.geometry("tea_bottle").mesh
+    fit, turned = hand_fit.fit_free_grasp(rm, "left", mesh, T0, g, "the bottle")
+    # tried where it faces, then 3 deg either way, then 6 deg: the first that fits
+    np.testing.assert_allclose(np.degrees(tried), [0.0, 3.0, -3.0, 6.0], atol=1e-6)
+    assert turned.free_axis is not None and fit.hand == "left"
+    np.testing.assert_allclose(turned.T_grasp[:3, 3], g.T_grasp[:3, 3])
+    np.testing.assert_allclose(
+        turned.T_grasp[:3, :3].T @ turned.approach, g.T_grasp[:3, :3].T @ g.approach, atol=1e-12
+    )
+
+    # a grip that fits nowhere keeps the error of the untouched one
+    def fits_nowhere(*args):
+        tried.append(len(tried))
+        raise PlanningError(f"try {len(tried)}", keyframe="grasp", reason="grasp", residual=0.0)
+
+    monkeypatch.setattr(hand_fit, "fit_grasp", fits_nowhere)
+    tried.clear()
+    with pytest.raises(PlanningError, match="try 1$"):
+        hand_fit.fit_free_grasp(rm, "left", mesh, T0, g, "the bottle")
+    assert len(tried) == 1 + len(hand_fit.FREE_TURNS)

@@ -92,10 +92,21 @@ def turned_grip(g: Grip, angle: float) -> Grip:
     """
     if g.free_axis is None:
         return g
+    return replace(spun_grip(g, angle), free_axis=None)
+
+
+def spun_grip(g: Grip, angle: float) -> Grip:
+    """``g`` turned by ``angle`` [rad] about its free axis, still free about it.
+
+    The grasp frame's position is unchanged; the approach turns with it.  A grip
+    without a free axis is returned unchanged.
+    """
+    if g.free_axis is None:
+        return g
     R = g.T_grasp[:3, :3]
-    R_held = R @ axis_rotation(g.free_axis, angle)
-    T = make_transform(R_held, g.T_grasp[:3, 3])
-    return replace(g, T_grasp=T, free_axis=None, approach=R_held @ R.T @ g.approach)
+    R_turned = R @ axis_rotation(g.free_axis, angle)
+    T = make_transform(R_turned, g.T_grasp[:3, 3])
+    return replace(g, T_grasp=T, approach=R_turned @ R.T @ g.approach)
 
 
 #: Angles about a free axis tried by :func:`hold_angles` are at least this far apart [rad].
@@ -143,4 +154,12 @@ def reached_angle(g: Grip, T_reached: np.ndarray) -> float:
     return twist_angle(g.T_grasp[:3, :3].T @ T_reached[:3, :3], g.free_axis)
 
 
-__all__ = ["Grip", "grip", "hold_angles", "reached_angle", "turned_grip", "twist_angle"]
+__all__ = [
+    "Grip",
+    "grip",
+    "hold_angles",
+    "reached_angle",
+    "spun_grip",
+    "turned_grip",
+    "twist_angle",
+]

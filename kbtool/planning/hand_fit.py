@@ -41,6 +41,7 @@ if TYPE_CHECKING:
     import trimesh
 
     from kbtool.knowledge.schema.robot import HandProfile
+    from kbtool.planning.grip import Grip
     from kbtool.planning.robot_model import RobotModel
 
 #: The open hand clears the object by this much at the grasp; other links stay this clear [m].
@@ -316,6 +317,52 @@ def fit_grasp(
     )
 
 
+#: Turns [rad] about a free grasp axis tried, in order, when the grasp does not fit
+#: where it faces: a round handle's mesh is faceted (the bottle's 32 sides are
+#: 11.25 deg apart), and whether the pads meet a corner or a flat (0.2 mm apart on
+#: the bottle) decides a fit within :data:`TOUCH`; half a facet either way covers it.
+FREE_TURNS = tuple(np.radians([3.0, -3.0, 6.0, -6.0, 9.0, -9.0]))
+
+
+def fit_free_grasp(
+    rm: RobotModel,
+    hand: str,
+    mesh: trimesh.Trimesh,
+    T_world_obj: np.ndarray,
+    g: Grip,
+    what: str,
+    handle_mesh: trimesh.Trimesh | None = None,
+    margin: float = 0.0,
+    friction: float | None = None,
+) -> tuple[GraspFit, Grip]:
+    """:func:`fit_grasp` at ``g``'s grasp target, or turned about its free axis if need be.
+
+    A grip free about an axis may be held at any angle about it; when it does
+    not fit where :func:`~kbtool.planning.grip.grip` faced it, it is fitted
+    turned by each of :data:`FREE_TURNS` in turn, and the grip returned is the
+    one that fits (still free about the axis).  The arguments are
+    :func:`fit_grasp`'s, with the grip in place of its target.
+
+    Raises:
+        PlanningError: as :func:`fit_grasp`, the error of the untouched grip.
+    """
+    from kbtool.planning.grip import spun_grip
+
+    args = (handle_mesh, margin, friction)
+    try:
+        return fit_grasp(rm, hand, mesh, T_world_obj, g.T_grasp, what, *args), g
+    except PlanningError as first:
+        if g.free_axis is None:
+            raise
+        for angle in FREE_TURNS:
+            turned = spun_grip(g, angle)
+            try:
+                return fit_grasp(rm, hand, mesh, T_world_obj, turned.T_grasp, what, *args), turned
+            except PlanningError:
+                continue
+        raise first from None
+
+
 def _normals(
     mesh: trimesh.Trimesh, T_h_obj: np.ndarray, shift: np.ndarray, points: list[np.ndarray]
 ) -> list[np.ndarray]:
@@ -352,4 +399,12 @@ def _why(reasons: list[str]) -> str:
     )
 
 
-__all__ = ["DEPTH_STEP", "OPEN_CLEARANCE", "TOUCH", "GraspFit", "fit_grasp"]
+__all__ = [
+    "DEPTH_STEP",
+    "FREE_TURNS",
+    "OPEN_CLEARANCE",
+    "TOUCH",
+    "GraspFit",
+    "fit_free_grasp",
+    "fit_grasp",
+]

@@ -32,7 +32,7 @@ from kbtool.planning.collision import CollisionChecker
 from kbtool.planning.collision_hints import profile_fix_hint
 from kbtool.planning.feasibility import PlanningError, check_balance
 from kbtool.planning.grip import Grip, grip, reached_angle, turned_grip
-from kbtool.planning.hand_fit import GraspFit, fit_grasp
+from kbtool.planning.hand_fit import GraspFit, fit_free_grasp
 from kbtool.planning.hold import Hold, grasp_and_hold
 from kbtool.planning.ik import HandTarget, IkSettings, grasp_frames, solve
 from kbtool.planning.key_solver import CarriedObject, KeySolver
@@ -204,11 +204,10 @@ def _plan_once(
     link_mesh = geom.links[handle.link].copy().apply_transform(geom.link_poses[handle.link])
     margin = tools.margins.get(goal.instance, 0.0)
     what = f"{goal.instance} '{handle.name}'"
-    fits = {
-        use: fit_grasp(
-            rm, use, geom.mesh, T_obj0, g.T_grasp, what, link_mesh, margin, entry.knowledge.friction
-        )
-    }
+    fit, g = fit_free_grasp(
+        rm, use, geom.mesh, T_obj0, g, what, link_mesh, margin, entry.knowledge.friction
+    )
+    fits = {use: fit}
     held_grip0: Grip | None = None
     if goal.hold is not None and handles[1] is not None and other is not None:
         h_entry = kb.instance(goal.hold)
@@ -219,12 +218,12 @@ def _plan_once(
             h_entry.T_world_object,
             frames[other][:3, 3] + up,
         )
-        fits[other] = fit_grasp(
+        fits[other], held_grip0 = fit_free_grasp(
             rm,
             other,
             kb.geometry(goal.hold).mesh,
             h_entry.T_world_object,
-            held_grip0.T_grasp,
+            held_grip0,
             f"{goal.hold} '{handles[1]}'",
             margin=tools.margins.get(goal.hold, 0.0),
             friction=h_entry.knowledge.friction,
