@@ -29,9 +29,12 @@ hands:
     gripper: {joint: RHand, open: 1.0, closed: 0.0}
     contacts: ["RFinger*", "RThumb*"]
 feet:
-  # l_sole/r_sole lie on the soles (+z up).
-  - {name: left, frame: l_sole, size: [0.20, 0.10]}
-  - {name: right, frame: r_sole, size: [0.20, 0.10]}
+  # l_sole/r_sole lie on the soles (+z up), under the ankles: the flat of the
+  # sole (the ankle link's collision mesh within 6 mm of the floor) runs from
+  # 7.3 cm behind the frame to 12.1 cm in front of it, 5.5 cm inwards and 7.0 cm
+  # outwards.
+  - {name: left, frame: l_sole, size: [0.19, 0.12], offset: {xyz: [0.024, 0.007, 0.0]}}
+  - {name: right, frame: r_sole, size: [0.19, 0.12], offset: {xyz: [0.024, -0.007, 0.0]}}
 cameras:
   # CameraLeft_frame is x forward, z up (body convention): turned to its optical frame.
   # Romeo's own calibration is not in example-robot-data; kbhumanoid's stands in.
