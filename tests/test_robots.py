@@ -180,9 +180,9 @@ def test_the_other_humanoids_validate_clean(profile):
 
 _POUR_FAILS = pytest.mark.xfail(
     strict=True,
-    reason="the grasps fit now (the grasp frames between the pads), but Romeo cannot reach the "
-    "bottle from the bar counter's spot within the CoM margin (reach:pregrasp, balance, 3 cm "
-    "short) and G1's shoulder touches its torso tilting the bottle (manipulate[1]).  Open",
+    reason="Romeo's hand now reaches the bottle's pregrasp (its soles as measured), but its "
+    "torso then goes into the bar counter (reach:pregrasp, collision); G1's shoulder touches "
+    "its torso tilting the bottle (manipulate[1]).  Open",
 )
 
 
