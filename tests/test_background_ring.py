@@ -65,3 +65,80 @@ def test_ring_penalises_a_window_inside_a_bigger_object_of_its_colour():
     inner, outer = ring_boxes(u, v, np.zeros(u.shape, bool), np.ones(2), 500.0, 0.016)
     assert np.all(inner == 0) and np.all(outer == 0)
     assert np.all(ring_log_likelihood(inner, outer, np.zeros(2, int), model, integral) == 0)
+
+
+def test_depth_aware_ring_matches_reference():
+    from kbtool.vision.background_ring import (
+        ring_at_depth_log_likelihood,
+        ring_histograms_at_depth,
+        ring_log_likelihood_reference,
+    )
+
+    rng = np.random.default_rng(5)
+    _, bins, model = ring_case(rng)
+    mask = np.ones(bins.shape, bool)
+    mask[:30, 100:] = False
+    depth = rng.uniform(0.6, 1.2, bins.shape)
+    depth[rng.random(bins.shape) < 0.2] = 0.0  # dropouts
+    n = 60
+    x0, y0 = rng.integers(-10, 140, n), rng.integers(-10, 100, n)
+    inner = np.c_[x0, y0, x0 + rng.integers(4, 50, n), y0 + rng.integers(4, 50, n)]
+    inner = ((inner // 2) * 2).astype(float)
+    m = 2 * rng.integers(1, 8, n)[:, None]
+    outer = inner + np.c_[-m, -m, m, m]
+    cond = rng.integers(0, 2, n)
+    z_far = rng.uniform(0.6, 1.1, n)
+    used = model.used_bins
+    whole = np.bincount(bins[::2, ::2][mask[::2, ::2]], minlength=model.layout.size())
+    share = whole[used] / mask[::2, ::2].sum()
+    # small chunks: several gathers of particles with different box sizes
+    counts, totals = ring_histograms_at_depth(
+        inner, outer, z_far, bins, depth, used, 0.01, 0.003, mask, 2, chunk_cells=5000
+    )
+    fast = ring_at_depth_log_likelihood(counts, totals, cond, model, used, share, 2, 10)
+    ref = ring_log_likelihood_reference(
+        inner, outer, cond, model, bins, mask, 2, 10, depth, z_far, 0.01, 0.003
+    )
+    np.testing.assert_allclose(fast, ref, rtol=1e-6, atol=1e-9)
+    assert np.any(fast < 0)
+    # with every pixel far behind every particle, no ring pixel counts and nothing is added
+    counts, totals = ring_histograms_at_depth(
+        inner, outer, z_far, bins, np.full(bins.shape, 5.0), used, 0.01, 0.0, mask
+    )
+    assert np.all(totals == 0)
+
+
+def test_an_object_of_its_colour_behind_the_target_costs_it_nothing_with_depth():
+    """A red can standing behind the true cup: its pixels in the ring are background."""
+    from kbtool.vision.background_ring import (
+        ring_at_depth_log_likelihood,
+        ring_boxes,
+        ring_histograms_at_depth,
+        ring_log_likelihood,
+    )
+
+    cue = ColorCue(bins={"h": 8, "s": 2, "v": 2}, achromatic={"enabled": False})
+    hsv = np.zeros((120, 160, 3), np.uint8)
+    hsv[..., 0], hsv[..., 1], hsv[..., 2] = 100, 200, 200
+    hsv[30:70, 10:50, 0] = 0  # a red can, bigger in the image, behind the cup
+    hsv[40:60, 20:40, 0] = 0  # the red cup in front of it
+    bins = bin_image(hsv, cue)
+    model = ColorModel(cue, histogram(bins[40:60, 20:40], cue.size())[None], ["red"], 0.2)
+    integral = IntegralHistogram.build(bins, model.used_bins, stride=2)
+    us, vs = np.meshgrid(np.arange(20, 40, 2), np.arange(40, 60, 2))
+    u, v = us.ravel()[None], vs.ravel()[None]
+    inner, outer = ring_boxes(u, v, np.ones(u.shape, bool), np.array([1.0]), 500.0, 0.016)
+    cond = np.zeros(1, int)
+    colour_only = ring_log_likelihood(inner, outer, cond, model, integral)
+    assert colour_only[0] < -5.0  # without depth the can costs the true cup
+    used = model.used_bins
+    share = integral.counts(np.array([[0.0, 0.0, 160.0, 120.0]]))[0][0] / (80 * 60)
+    for can_depth, costs in ((1.0, True), (1.3, False)):  # beside the cup, and 30 cm behind
+        depth = np.full(bins.shape, 2.0)  # the wall
+        depth[30:70, 10:50] = can_depth
+        depth[40:60, 20:40] = 0.98
+        counts, totals = ring_histograms_at_depth(
+            inner, outer, np.array([1.02]), bins, depth, used, 0.01, 0.0
+        )
+        ll = ring_at_depth_log_likelihood(counts, totals, cond, model, used, share)
+        assert (ll[0] < -5.0) == costs

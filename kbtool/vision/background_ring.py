@@ -111,10 +111,22 @@ def ring_log_likelihood_reference(
     mask: np.ndarray | None = None,
     stride: int = 2,
     min_pixels: int = 30,
+    depth: np.ndarray | None = None,
+    z_far: np.ndarray | None = None,
+    sigma: float = 0.01,
+    depth_noise: float = 0.0,
 ) -> np.ndarray:
-    """The same with explicit pixel masks, one particle at a time (same pixel grid)."""
+    """The same with explicit pixel masks, one particle at a time (same pixel grid).
+
+    With ``depth`` (H, W) [m] and ``z_far`` (N,) [m], a ring pixel clearly
+    behind particle ``i``'s farthest visible sample (``depth > z_far[i] +``
+    :func:`behind_tolerance`) is left out of its ring: the slow, obvious
+    version of :func:`ring_histograms_at_depth` with
+    :func:`ring_at_depth_log_likelihood`.
+    """
     sub = bin_img[::stride, ::stride]
     valid = np.ones(sub.shape, bool) if mask is None else mask[::stride, ::stride]
+    d = None if depth is None else np.asarray(depth[::stride, ::stride], np.float64)
     H, W = sub.shape
     n_bins = model.layout.size()
 
@@ -132,9 +144,154 @@ def ring_log_likelihood_reference(
     out = np.zeros(len(inner))
     for i in range(len(inner)):
         ring = box_mask(outer[i]) & ~box_mask(inner[i])
+        if d is not None and z_far is not None:
+            for y, x in zip(*np.nonzero(ring), strict=True):
+                if d[y, x] > 0 and d[y, x] > z_far[i] + behind_tolerance(
+                    d[y, x], sigma, depth_noise
+                ):
+                    ring[y, x] = False
         if (ring & valid).sum() * stride * stride < min_pixels:
             continue
         c = int(condition[i])
         excess = coefficient(ring, c) - coefficient(np.ones((H, W), bool), c)
         out[i] = -max(excess, 0.0) / (2 * model.sigma**2)
     return out
+
+
+#: A ring pixel is behind the object when its measured depth exceeds the
+#: object's farthest visible surface point by this many depth standard deviations.
+BEHIND_SIGMAS = 3.0
+
+
+def behind_tolerance(depth: np.ndarray, sigma: float, depth_noise: float) -> np.ndarray:
+    """How far behind the object a measured depth must lie to be clearly behind it [m].
+
+    ``BEHIND_SIGMAS * sqrt(sigma^2 + (k d^2)^2)``: the shape cue's distance
+    scale ``sigma`` (how far a measured surface may stray from the model) and
+    the camera's depth noise ``k d^2`` (stereo's disparity noise; 0 for a depth
+    camera, whose error ``sigma`` covers), added in quadrature.
+
+    Args:
+        depth: (...) measured depths [m].
+        sigma: the shape cue's distance scale [m].
+        depth_noise: ``k`` of the depth error ``k d^2`` [1/m].
+    """
+    d = np.asarray(depth, dtype=np.float64)
+    return BEHIND_SIGMAS * np.sqrt(sigma * sigma + (depth_noise * d * d) ** 2)
+
+
+def ring_histograms_at_depth(
+    inner: np.ndarray,
+    outer: np.ndarray,
+    z_far: np.ndarray,
+    bin_img: np.ndarray,
+    depth: np.ndarray,
+    used_bins: np.ndarray,
+    sigma: float,
+    depth_noise: float,
+    mask: np.ndarray | None = None,
+    stride: int = 2,
+    chunk_cells: int = 1_000_000,
+) -> tuple[np.ndarray, np.ndarray]:
+    """Counts of the ring pixels that are not clearly behind the object, every particle at once.
+
+    A ring pixel whose measured depth lies clearly behind the object's
+    farthest visible surface point (:func:`behind_tolerance`) sees what stands
+    behind the object: it is evidence of the object's boundary whatever its
+    colour, and is left out.  Pixels without depth (0) and pixels at or in
+    front of the object count as without depth.  The pixel grid and box
+    rounding are :class:`~kbtool.vision.color_cue.IntegralHistogram`'s.
+
+    Args:
+        inner: (N, 4) window boxes ``[x0, y0, x1, y1)`` [px].
+        outer: (N, 4) the same widened by the ring [px].
+        z_far: (N,) depth of each particle's farthest visible sample [m].
+        bin_img: (H, W) histogram bin of every pixel.
+        depth: (H, W) measured depth [m] (0 = none), aligned with ``bin_img``.
+        used_bins: (K,) the bins counted.
+        sigma: the shape cue's distance scale [m].
+        depth_noise: ``k`` of the depth error ``k d^2`` [1/m].
+        mask: (H, W) pixels that may count (None: all).
+        stride: grid spacing [px].
+        chunk_cells: at most this many grid cells gathered at once (memory bound).
+
+    Returns:
+        (N, K) counts of ``used_bins`` and (N,) counts of all usable ring pixels.
+    """
+    sub = bin_img[::stride, ::stride]
+    d = np.asarray(depth[::stride, ::stride], dtype=np.float64)
+    ok = np.ones(sub.shape, bool) if mask is None else mask[::stride, ::stride].copy()
+    H, W = sub.shape
+    lookup = np.full(int(max(sub.max(initial=0), np.max(used_bins, initial=0))) + 2, -1)
+    lookup[np.asarray(used_bins)] = np.arange(len(used_bins))
+    k_of = lookup[np.where(sub >= 0, sub, len(lookup) - 1)]  # (H, W) used-bin index or -1
+    tol = behind_tolerance(d, sigma, depth_noise)
+
+    def grid(b: np.ndarray) -> np.ndarray:
+        g = np.rint(np.asarray(b, dtype=np.float64) / stride).astype(np.int64)
+        g[:, [0, 2]] = np.clip(g[:, [0, 2]], 0, W)
+        g[:, [1, 3]] = np.clip(g[:, [1, 3]], 0, H)
+        return g
+
+    gi, go = grid(inner), grid(outer)
+    n, n_k = len(inner), len(used_bins)
+    counts, totals = np.zeros((n, n_k)), np.zeros(n)
+    hm = int(max(np.max(go[:, 3] - go[:, 1], initial=0), 1))
+    wm = int(max(np.max(go[:, 2] - go[:, 0], initial=0), 1))
+    step = max(1, chunk_cells // (hm * wm))
+    for s in range(0, n, step):
+        o, i_ = go[s : s + step], gi[s : s + step]
+        ys = o[:, 1, None] + np.arange(hm)  # (n, hm)
+        xs = o[:, 0, None] + np.arange(wm)  # (n, wm)
+        in_outer = (ys < o[:, 3, None])[:, :, None] & (xs < o[:, 2, None])[:, None, :]
+        in_y = (ys >= i_[:, 1, None]) & (ys < i_[:, 3, None])
+        in_x = (xs >= i_[:, 0, None]) & (xs < i_[:, 2, None])
+        ring = in_outer & ~(in_y[:, :, None] & in_x[:, None, :])
+        yc, xc = np.minimum(ys, H - 1)[:, :, None], np.minimum(xs, W - 1)[:, None, :]
+        dd = d[yc, xc]
+        behind = (dd > 0) & (dd > z_far[s : s + step, None, None] + tol[yc, xc])
+        use = ring & ok[yc, xc] & ~behind  # (n, hm, wm)
+        totals[s : s + step] = use.sum(axis=(1, 2))
+        kk = k_of[yc, xc]
+        sel = use & (kk >= 0)
+        p = np.nonzero(sel)[0]
+        flat = np.bincount(p * n_k + kk[sel], minlength=len(o) * n_k)
+        counts[s : s + step] = flat.reshape(len(o), n_k)
+    return counts, totals
+
+
+def ring_at_depth_log_likelihood(
+    counts: np.ndarray,
+    totals: np.ndarray,
+    condition: np.ndarray,
+    model: ColorModel,
+    used_bins: np.ndarray,
+    image_share: np.ndarray,
+    stride: int = 2,
+    min_pixels: int = 30,
+) -> np.ndarray:
+    """The ring's term from the depth-aware counts (:func:`ring_histograms_at_depth`).
+
+    The same ``-max(0, BC_ring - BC_image) / (2 sigma^2)`` as
+    :func:`ring_log_likelihood`, over the ring pixels not clearly behind the object.
+
+    Args:
+        counts: (N, K) ring counts of ``used_bins``.
+        totals: (N,) usable ring pixels.
+        condition: (N,) index of the condition each window matched best.
+        model: the object's colour model.
+        used_bins: (K,) the bins counted.
+        image_share: (K,) each used bin's share of the whole image's usable pixels.
+        stride: grid spacing [px] (``totals`` are grid cells).
+        min_pixels: rings with fewer usable pixels add nothing.
+
+    Returns:
+        (N,) log-likelihood terms (<= 0).
+    """
+    refs = model.references[:, used_bins]  # (C, K)
+    ring = counts / np.maximum(totals, 1)[:, None]
+    bc = np.sqrt(ring[:, None, :] * refs[None]).sum(axis=2)  # (N, C)
+    bc_image = np.sqrt(image_share[None] * refs).sum(axis=1)  # (C,)
+    excess = bc[np.arange(len(bc)), condition] - bc_image[condition]
+    ll = -np.maximum(excess, 0.0) / (2 * model.sigma**2)
+    return np.where(totals * stride * stride >= min_pixels, ll, 0.0)

@@ -13,7 +13,8 @@ some cue.  kbtool adds (``recognition.confidence`` in the knowledge):
   each refined by a short filter of their own (:func:`second_mode`); the best
   of them is the second mode.  If it ends up better than the estimate, it becomes
   the estimate (the main filter had settled on a lesser mode).  The result is
-  not confident when the other hypothesis is a rival (:func:`rival_reasons`):
+  not confident when the other hypothesis is a rival (:func:`rival_reasons`)
+  that no cue rules out (finds under that cue's ``rule_out_ratio``):
   more than ``max_second_ratio`` of the estimate's likelihood, unless it fails
   the object's height test on its own and a cue still separates it; or within
   ``max_second_ratio`` and its square while it would pass as the object on its
@@ -60,6 +61,10 @@ SECOND_ITERATIONS = 6
 #: unknown objects of the target's colour scored higher on the first measurement
 #: (a red bowl and a red can beside a red mug and the red cup).
 SECOND_SEEDS = 5
+
+#: A cue's default ``rule_out_ratio``: a rival it finds 20 times less likely than
+#: the estimate is ruled out ("strong" evidence on Kass and Raftery's scale).
+RULE_OUT_RATIO = 0.05
 
 
 @dataclass
@@ -206,19 +211,51 @@ def cue_ratios(cues: dict[str, float], other: dict[str, float] | None) -> str:
     return "; per cue: " + ", ".join(parts)
 
 
+def ruling_cues(
+    cues: dict[str, float],
+    second_cues: dict[str, float] | None,
+    rule_out: dict[str, float] | None = None,
+) -> list[str]:
+    """The cues that rule a second hypothesis out: each finds it under its ``rule_out_ratio``.
+
+    A cue's likelihood ratio of the rival to the estimate is the evidence that
+    cue alone gives for the rival being the object.  Under the cue's
+    ``rule_out_ratio`` (the knowledge's cue parameter, by default 0.05: odds of
+    20 to 1 against, "strong" evidence on Kass and Raftery's scale of Bayes
+    factors) that cue has ruled the rival out, whatever the others say: a place
+    whose colour the object's histogram finds 50 times less likely is not the
+    object, however well a few sparse points there fit its shape.
+
+    Args:
+        cues: cue -> likelihood at the estimate's best particle.
+        second_cues: cue -> likelihood at the rival (None: not known).
+        rule_out: cue -> its ``rule_out_ratio`` (a cue not named: ``RULE_OUT_RATIO``).
+    """
+    rule_out = rule_out or {}
+    return [
+        c
+        for c, v in (second_cues or {}).items()
+        if cues.get(c, 0.0) > 0 and v / cues[c] < rule_out.get(c, RULE_OUT_RATIO)
+    ]
+
+
 def rival_reasons(
     cues: dict[str, float],
     conf: Confidence,
     second: SecondMode,
     second_cues: dict[str, float] | None,
     best_log_likelihood: float,
+    rule_out: dict[str, float] | None = None,
 ) -> list[str]:
     """Why a second hypothesis makes the result not confident (empty: it does not).
 
     The rival's likelihood ratio to the estimate, ``r``, is weighed together
     with whether the rival would pass as the object *on its own*: its best
     particle's likelihood (the product of its cue likelihoods) at least the
-    knowledge's ``min_top_weight``.  With ``m = max_second_ratio``:
+    knowledge's ``min_top_weight``.  A rival that some cue rules out
+    (:func:`ruling_cues`: that cue finds it under its ``rule_out_ratio`` of the
+    estimate) is separated and withholds nothing.  Otherwise, with
+    ``m = max_second_ratio``:
 
     - ``r > m`` and it passes on its own: two hypotheses fit nearly as well;
     - ``r > m`` but it fails on its own and at least one cue still separates
@@ -242,7 +279,10 @@ def rival_reasons(
         second: the second hypothesis.
         second_cues: cue -> likelihood there (None: not known, it passes on its own).
         best_log_likelihood: summed log-likelihood of the estimate's best particle.
+        rule_out: cue -> its ``rule_out_ratio`` (default ``RULE_OUT_RATIO`` for each).
     """
+    if ruling_cues(cues, second_cues, rule_out):
+        return []
     m = conf.max_second_ratio
     ratio = float(np.exp(min(second.log_likelihood - best_log_likelihood, 50.0)))
     where = np.round(second.T_world_object[:3, 3], 3).tolist()
@@ -256,7 +296,8 @@ def rival_reasons(
     reasons = []
     if ratio > m and (alone or not separates):
         reasons.append(
-            f"a second hypothesis at {where} scores {ratio:.2f} of the estimate (> {m}{per_cue})"
+            f"a second hypothesis at {where} scores {ratio:.2f} of the estimate (> {m}{per_cue}; "
+            "no cue rules it out)"
         )
     elif m * m <= ratio <= m and alone and not separates and conf.min_top_weight > 0:
         reasons.append(
@@ -284,6 +325,7 @@ def confidence_reasons(
     second: SecondMode | None = None,
     second_cues: dict[str, float] | None = None,
     best_log_likelihood: float | None = None,
+    rule_out: dict[str, float] | None = None,
 ) -> list[str]:
     """Why a result is not confident (empty: it is).
 
@@ -295,6 +337,7 @@ def confidence_reasons(
         second: the second-mode search's result, if any.
         second_cues: cue -> likelihood at the second hypothesis.
         best_log_likelihood: summed log-likelihood of the estimate's best particle.
+        rule_out: cue -> the cue's ``rule_out_ratio`` (:func:`ruling_cues`).
     """
     reasons = []
     std = est.std
@@ -313,7 +356,7 @@ def confidence_reasons(
             f"(< {conf.min_mode_mass})"
         )
     if second is not None and best_log_likelihood is not None:
-        reasons += rival_reasons(cues, conf, second, second_cues, best_log_likelihood)
+        reasons += rival_reasons(cues, conf, second, second_cues, best_log_likelihood, rule_out)
     return reasons
 
 

@@ -6,8 +6,15 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from kbtool.knowledge.schema.visual import ShapeCue
 from kbtool.sensors.camera import PinholeCamera
-from kbtool.vision.background_ring import RING_WIDTH, ring_boxes, ring_log_likelihood
+from kbtool.vision.background_ring import (
+    RING_WIDTH,
+    ring_at_depth_log_likelihood,
+    ring_boxes,
+    ring_histograms_at_depth,
+    ring_log_likelihood,
+)
 from kbtool.vision.color_cue import (
     IntegralHistogram,
     bin_image,
@@ -87,14 +94,17 @@ class FrameContext:
         bins = self.bin_image(models)
         key = models.instance
         if key not in self._integrals:
-            mask = None
-            if self.occluder_depth is not None and near_depth is not None:
-                d = self.occluder_depth
-                mask = ~((d > 0) & (d < near_depth - 0.05))
             self._integrals[key] = IntegralHistogram.build(
-                bins, models.color_model.used_bins, 2, mask
+                bins, models.color_model.used_bins, 2, self.color_mask(near_depth)
             )
         return self._integrals[key]
+
+    def color_mask(self, near_depth: float | None) -> np.ndarray | None:
+        """(H, W) pixels the colour cue counts: none on a known object nearer than near_depth."""
+        if self.occluder_depth is None or near_depth is None:
+            return None
+        d = self.occluder_depth
+        return ~((d > 0) & (d < near_depth - 0.05))
 
     def pieces(self, models: ObjectModels, depth: float) -> EdgeModel:
         """The object's edges cut into pieces about ``sample_px`` long at ``depth``."""
@@ -106,6 +116,61 @@ class FrameContext:
                 models.segments, models.segment_normals, length
             )
         return self._pieces[key]
+
+
+def ring_term(
+    inner: np.ndarray,
+    outer: np.ndarray,
+    z_far: np.ndarray,
+    condition: np.ndarray,
+    models: ObjectModels,
+    ctx: FrameContext,
+    prior_depth: float,
+) -> np.ndarray:
+    """The background ring's colour term of every particle (:mod:`~kbtool.vision.background_ring`).
+
+    With a depth image, ring pixels clearly behind the object are left out
+    (they show its boundary whatever their colour); without one, the
+    integral-histogram ring of colour alone.
+
+    Args:
+        inner: (N, 4) window boxes [px].
+        outer: (N, 4) the boxes widened by the ring [px].
+        z_far: (N,) depth of each particle's farthest visible sample [m] (-inf: none).
+        condition: (N,) the colour condition each window matched best.
+        models: the object's cue models.
+        ctx: the frame.
+        prior_depth: typical distance of the object from the camera [m].
+
+    Returns:
+        (N,) log-likelihood terms (<= 0).
+    """
+    assert models.color_model is not None
+    near = prior_depth - models.radius
+    integral = ctx.integral(models, near)
+    depth = ctx.features.depth
+    if depth is None:
+        return ring_log_likelihood(inner, outer, condition, models.color_model, integral)
+    used = models.color_model.used_bins
+    H, W = integral.valid.shape[0] - 1, integral.valid.shape[1] - 1
+    whole, n_whole = integral.counts(np.array([[0.0, 0.0, W * 2.0, H * 2.0]]))
+    sigma = models.shape.sigma if models.shape is not None else ShapeCue().sigma
+    counts, totals = ring_histograms_at_depth(
+        inner,
+        outer,
+        z_far,
+        ctx.bin_image(models),
+        depth,
+        used,
+        sigma,
+        ctx.features.depth_noise,
+        ctx.color_mask(near),
+        integral.stride,
+    )
+    share = whole[0] / max(int(n_whole[0]), 1)
+    return ring_at_depth_log_likelihood(
+        counts, totals, condition, models.color_model, used, share, integral.stride
+    )
 
 
 def cue_log_likelihoods(
@@ -174,7 +239,7 @@ def cue_log_likelihoods(
         )
         out["color"], condition = silhouette_log_likelihood(sil, models.color_model)
         if RING_WIDTH > 0:  # the scene round the window must not look like the object
-            u, v, _, ok = project_samples(
+            u, v, z, ok = project_samples(
                 T_cam_obj,
                 models.surface_samples,
                 models.surface_normals,
@@ -184,9 +249,14 @@ def cue_log_likelihoods(
             if visible is not None:
                 ok &= visible
             inner, outer = ring_boxes(u, v, ok, T_cam_obj[:, 2, 3], ctx.camera.K[0, 0], RING_WIDTH)
-            integral = ctx.integral(models, prior_depth - models.radius)
-            out["color"] = out["color"] + ring_log_likelihood(
-                inner, outer, condition, models.color_model, integral
+            out["color"] = out["color"] + ring_term(
+                inner,
+                outer,
+                np.where(ok, z, -np.inf).max(axis=1),
+                condition,
+                models,
+                ctx,
+                prior_depth,
             )
     elif models.color is not None:
         corners = (

@@ -67,8 +67,14 @@ def object_result(
     """
     conf = knowledge.recognition.confidence
     n_pos = 2 if len(est.std) in (2, 3) else 3  # xy, xy_yaw: 2 positions; 6dof: 3
+    visual = knowledge.visual
+    rule_out = {
+        "shape": visual.shape.rule_out_ratio,
+        "color": visual.color.rule_out_ratio,
+        "edges": visual.edges.rule_out_ratio,
+    }
     reasons = confidence_reasons(
-        est, n_pos, cues, conf, check.second, check.second_cues, check.best_log_likelihood
+        est, n_pos, cues, conf, check.second, check.second_cues, check.best_log_likelihood, rule_out
     )
     return result_record(name, knowledge, ctx, est, cues, reasons, t0, T_world)
 

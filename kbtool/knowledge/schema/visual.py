@@ -29,6 +29,13 @@ class ShapeCue(StrictModel):
 
     enabled: bool = True
     sigma: Positive = Field(default=0.01, description="Distance scale of the likelihood [m].")
+    rule_out_ratio: Positive = Field(
+        default=0.05,
+        le=1.0,
+        description="A second hypothesis this cue finds under this fraction of the estimate's "
+        "likelihood (a likelihood ratio of 20 by default: 'strong' evidence on Kass and "
+        "Raftery's scale) is ruled out by this cue: it does not withhold confidence.",
+    )
     gate: Positive = Field(
         default=0.03,
         description="Points farther than this from every visible face are ignored [m].",
@@ -116,6 +123,13 @@ class ColorCue(HistogramLayout):
 
     enabled: bool = True
     sigma: Positive = Field(default=0.15, description="Scale of the Bhattacharyya distance.")
+    rule_out_ratio: Positive = Field(
+        default=0.05,
+        le=1.0,
+        description="A second hypothesis this cue finds under this fraction of the estimate's "
+        "likelihood (a likelihood ratio of 20 by default: 'strong' evidence on Kass and "
+        "Raftery's scale) is ruled out by this cue: it does not withhold confidence.",
+    )
     box_scale: Positive = Field(
         default=0.7,
         le=1.0,
@@ -149,6 +163,13 @@ class EdgeCue(StrictModel):
 
     enabled: bool = True
     sigma: Positive = Field(default=6.0, description="Scale of the edge distance [px].")
+    rule_out_ratio: Positive = Field(
+        default=0.05,
+        le=1.0,
+        description="A second hypothesis this cue finds under this fraction of the estimate's "
+        "likelihood (a likelihood ratio of 20 by default: 'strong' evidence on Kass and "
+        "Raftery's scale) is ruled out by this cue: it does not withhold confidence.",
+    )
     segments: Literal["auto"] | list[Segment] = "auto"
     feature_angle: Positive = Field(
         default=0.52, le=3.1416, description="Minimum dihedral angle of an auto edge [rad]."
