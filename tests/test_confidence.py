@@ -56,19 +56,36 @@ def test_a_far_weaker_second_mode_leaves_the_result_confident():
 def test_a_cue_that_prefers_the_other_hypothesis_is_named():
     est, other, best, *_ = _run(gap=3.0)  # the other scores e^-3 = 0.05 of the estimate
     assert other is not None
+    # the shape cue finds the rival 0.1 of the estimate: not enough to rule it out
     reasons = confidence_reasons(
         est,
         2,
         {"shape": 0.9, "color": 0.01},
         Confidence(),
         other,
-        {"shape": 0.001, "color": 0.5},
+        {"shape": 0.09, "color": 0.5},
         best,
     )
     assert reasons == [
         "the color cue prefers the hypothesis at "
         f"{np.round(other.T_world_object[:3, 3], 3).tolist()}"
     ]
+
+
+def test_a_rival_one_cue_rules_out_is_separated():
+    """A cue that finds the rival under its rule_out_ratio of the estimate separates it."""
+    est, other, best, *_ = _run(gap=1.0)  # the other scores e^-1 = 0.37 of the estimate
+    assert other is not None
+    cues, rival = {"shape": 0.05, "color": 0.5}, {"shape": 0.8, "color": 0.01}
+    conf = Confidence(min_top_weight=1e-4)  # the rival would pass as the object on its own
+    # the shape cue prefers the rival 16 times, but its colour is 50 times less likely
+    assert confidence_reasons(est, 2, cues, conf, other, rival, best) == []
+    # a cue whose rule_out_ratio is stricter than 0.02 no longer rules it out
+    reasons = confidence_reasons(
+        est, 2, cues, conf, other, rival, best, {"shape": 0.05, "color": 0.01}
+    )
+    assert any("scores 0.37 of the estimate" in r for r in reasons)
+    assert any("the shape cue prefers" in r for r in reasons)
 
 
 def test_a_hopeless_rival_does_not_veto_through_one_cue():
