@@ -78,3 +78,27 @@ def test_an_object_is_no_surer_than_the_camera_it_was_seen_from(block):
     r6 = object_result("block", block, ctx, six, cues, _check(), 0.0, T)
     assert r6.recognized  # its own 1.9 cm height std passes; with 1 cm of camera it does not
     assert not with_camera(r6, 0.02, (0.01, 0.0), T_world_cam).recognized
+
+
+def test_the_knowledge_cue_rule_out_ratio_decides_whether_a_rival_is_separated(block):
+    """A rival the edges find 30 times less likely: ruled out at 0.05, not at 0.01."""
+    from kbtool.vision.confidence import SecondMode
+
+    T = np.eye(4)
+    est = Estimate(T, np.full(6, 0.005), 0.3, 0, 7)
+    cues, rival = {"shape": 0.1, "edges": 0.6}, {"shape": 0.9, "edges": 0.02}
+    best = float(np.sum(np.log(list(cues.values()))))
+    other = SecondMode(
+        make_transform(np.eye(3), [0.3, 0.0, 0.0]),
+        float(np.sum(np.log(list(rival.values())))),
+        None,  # the search itself is not needed by the verdict
+        None,  # the search itself is not needed by the verdict
+    )
+    check = Check(best, other, rival, np.zeros((0, 3)), lambda T: np.zeros(len(T)))
+    ctx = _ctx(look_at(np.array([-1.0, 0.2, 1.0]), np.zeros(3)))
+    assert object_result("block", block, ctx, est, cues, check, 0.0, T).recognized
+    edges = block.visual.edges.model_copy(update={"rule_out_ratio": 0.01})
+    visual = block.visual.model_copy(update={"edges": edges})
+    strict = block.model_copy(update={"visual": visual})
+    r = object_result("block", strict, ctx, est, cues, check, 0.0, T)
+    assert not r.recognized and "scores 0.30 of the estimate" in r.reason
