@@ -142,3 +142,51 @@ def test_an_object_of_its_colour_behind_the_target_costs_it_nothing_with_depth()
         )
         ll = ring_at_depth_log_likelihood(counts, totals, cond, model, used, share)
         assert (ll[0] < -5.0) == costs
+
+
+def surface_at_depth_reference(u, v, z, ok, depth, sigma, depth_noise):
+    """One particle and one sample at a time."""
+    from kbtool.vision.background_ring import MIN_SURFACE_SHARE, behind_tolerance
+
+    H, W = depth.shape
+    out = []
+    for i in range(len(u)):
+        n_has = n_agree = 0
+        for j in range(u.shape[1]):
+            if not ok[i, j]:
+                continue
+            d = float(depth[min(max(v[i, j], 0), H - 1), min(max(u[i, j], 0), W - 1)])
+            if d <= 0:
+                continue
+            n_has += 1
+            n_agree += abs(d - z[i, j]) <= behind_tolerance(d, sigma, depth_noise)
+        out.append(n_has > 0 and n_agree >= MIN_SURFACE_SHARE * n_has)
+    return np.array(out)
+
+
+def test_surface_at_depth_matches_reference():
+    from kbtool.vision.background_ring import surface_at_depth
+
+    rng = np.random.default_rng(11)
+    depth = rng.uniform(0.7, 0.9, (60, 80))
+    depth[rng.random(depth.shape) < 0.3] = 0.0
+    n, s = 40, 25
+    u, v = rng.integers(-5, 85, (n, s)), rng.integers(-5, 65, (n, s))
+    z = rng.uniform(0.7, 0.9, (n, 1)) + rng.normal(0, 0.02, (n, s))
+    ok = rng.random((n, s)) < 0.8
+    ok[0] = False  # no usable sample: no surface
+    fast = surface_at_depth(u, v, z, ok, depth, 0.01, 0.004)
+    np.testing.assert_array_equal(fast, surface_at_depth_reference(u, v, z, ok, depth, 0.01, 0.004))
+    assert not fast[0] and fast.any() and not fast.all()
+
+
+def test_a_hypothesis_floating_in_front_of_its_colour_keeps_the_colour_ring():
+    """Its window sees a red object 20 cm behind it: no surface at its depth, no boundary."""
+    from kbtool.vision.background_ring import surface_at_depth
+
+    depth = np.full((60, 80), 1.0)  # the real red object's surface at 1 m
+    us, vs = np.meshgrid(np.arange(30, 50, 2), np.arange(20, 40, 2))
+    u, v = us.ravel()[None].repeat(2, 0), vs.ravel()[None].repeat(2, 0)
+    z = np.stack([np.full(u.shape[1], 1.005), np.full(u.shape[1], 0.8)])  # on it; 20 cm in front
+    ok = np.ones(u.shape, bool)
+    np.testing.assert_array_equal(surface_at_depth(u, v, z, ok, depth, 0.01, 0.0), [True, False])

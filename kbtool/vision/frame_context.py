@@ -14,6 +14,7 @@ from kbtool.vision.background_ring import (
     ring_boxes,
     ring_histograms_at_depth,
     ring_log_likelihood,
+    surface_at_depth,
 )
 from kbtool.vision.color_cue import (
     IntegralHistogram,
@@ -136,7 +137,8 @@ def ring_term(
     Args:
         inner: (N, 4) window boxes [px].
         outer: (N, 4) the boxes widened by the ring [px].
-        z_far: (N,) depth of each particle's farthest visible sample [m] (-inf: none).
+        z_far: (N,) depth of each particle's farthest visible sample [m] (-inf: none;
+            inf: its surface is not at its depth, so nothing lies behind it).
         condition: (N,) the colour condition each window matched best.
         models: the object's cue models.
         ctx: the frame.
@@ -249,14 +251,15 @@ def cue_log_likelihoods(
             if visible is not None:
                 ok &= visible
             inner, outer = ring_boxes(u, v, ok, T_cam_obj[:, 2, 3], ctx.camera.K[0, 0], RING_WIDTH)
+            z_far = np.where(ok, z, -np.inf).max(axis=1)
+            if ctx.features.depth is not None:  # no surface at its depth: no boundary either
+                sigma = models.shape.sigma if models.shape is not None else ShapeCue().sigma
+                at_depth = surface_at_depth(
+                    u, v, z, ok, ctx.features.depth, sigma, ctx.features.depth_noise
+                )
+                z_far = np.where(at_depth, z_far, np.inf)
             out["color"] = out["color"] + ring_term(
-                inner,
-                outer,
-                np.where(ok, z, -np.inf).max(axis=1),
-                condition,
-                models,
-                ctx,
-                prior_depth,
+                inner, outer, z_far, condition, models, ctx, prior_depth
             )
     elif models.color is not None:
         corners = (
