@@ -101,11 +101,13 @@ def test_depth_aware_ring_matches_reference():
     )
     np.testing.assert_allclose(fast, ref, rtol=1e-6, atol=1e-9)
     assert np.any(fast < 0)
-    # with every pixel far behind every particle, no ring pixel counts and nothing is added
+    # with every pixel far behind every particle, the whole ring is background
     counts, totals = ring_histograms_at_depth(
         inner, outer, z_far, bins, np.full(bins.shape, 5.0), used, 0.01, 0.0, mask
     )
-    assert np.all(totals == 0)
+    assert np.all(counts == 0) and np.any(totals > 0)
+    ll = ring_at_depth_log_likelihood(counts, totals, cond, model, used, share, 2, 10)
+    assert np.all(ll == 0)
 
 
 def test_an_object_of_its_colour_behind_the_target_costs_it_nothing_with_depth():

@@ -120,7 +120,7 @@ def ring_log_likelihood_reference(
 
     With ``depth`` (H, W) [m] and ``z_far`` (N,) [m], a ring pixel clearly
     behind particle ``i``'s farthest visible sample (``depth > z_far[i] +``
-    :func:`behind_tolerance`) is left out of its ring: the slow, obvious
+    :func:`behind_tolerance`) counts as background in its ring: the slow, obvious
     version of :func:`ring_histograms_at_depth` with
     :func:`ring_at_depth_log_likelihood`.
     """
@@ -136,24 +136,24 @@ def ring_log_likelihood_reference(
         m[np.clip(y0, 0, H) : np.clip(y1, 0, H), np.clip(x0, 0, W) : np.clip(x1, 0, W)] = True
         return m
 
-    def coefficient(sel: np.ndarray, c: int) -> float:
-        h = np.bincount(sub[sel & valid], minlength=n_bins)[:n_bins].astype(np.float64)
-        h /= max(h.sum(), 1.0)
+    def coefficient(sel: np.ndarray, c: int, behind: np.ndarray | None = None) -> float:
+        keep = sel & valid if behind is None else sel & valid & ~behind
+        h = np.bincount(sub[keep], minlength=n_bins)[:n_bins].astype(np.float64)
+        h /= max(float((sel & valid).sum()), 1.0)  # a pixel behind: background, in no bin
         return float(np.sum(np.sqrt(h * model.references[c])))
 
     out = np.zeros(len(inner))
     for i in range(len(inner)):
         ring = box_mask(outer[i]) & ~box_mask(inner[i])
+        behind = np.zeros((H, W), bool)
         if d is not None and z_far is not None:
             for y, x in zip(*np.nonzero(ring), strict=True):
-                if d[y, x] > 0 and d[y, x] > z_far[i] + behind_tolerance(
-                    d[y, x], sigma, depth_noise
-                ):
-                    ring[y, x] = False
+                far = z_far[i] + behind_tolerance(d[y, x], sigma, depth_noise)
+                behind[y, x] = d[y, x] > 0 and d[y, x] > far
         if (ring & valid).sum() * stride * stride < min_pixels:
             continue
         c = int(condition[i])
-        excess = coefficient(ring, c) - coefficient(np.ones((H, W), bool), c)
+        excess = coefficient(ring, c, behind) - coefficient(np.ones((H, W), bool), c)
         out[i] = -max(excess, 0.0) / (2 * model.sigma**2)
     return out
 
@@ -244,8 +244,9 @@ def ring_histograms_at_depth(
     A ring pixel whose measured depth lies clearly behind the object's
     farthest visible surface point (:func:`behind_tolerance`) sees what stands
     behind the object: it is evidence of the object's boundary whatever its
-    colour, and is left out.  Pixels without depth (0) and pixels at or in
-    front of the object count as without depth.  The pixel grid and box
+    colour, so it counts as background (in the ring's pixel total, in none of
+    the object's bins).  Pixels without depth (0) and pixels at or in front of
+    the object count by their colour, as without depth.  The pixel grid and box
     rounding are :class:`~kbtool.vision.color_cue.IntegralHistogram`'s.
 
     Args:
@@ -262,7 +263,8 @@ def ring_histograms_at_depth(
         chunk_cells: at most this many grid cells gathered at once (memory bound).
 
     Returns:
-        (N, K) counts of ``used_bins`` and (N,) counts of all usable ring pixels.
+        (N, K) counts of ``used_bins`` among the pixels not behind, and (N,)
+        counts of all usable ring pixels (behind or not).
     """
     sub = bin_img[::stride, ::stride]
     d = np.asarray(depth[::stride, ::stride], dtype=np.float64)
@@ -296,8 +298,9 @@ def ring_histograms_at_depth(
         yc, xc = np.minimum(ys, H - 1)[:, :, None], np.minimum(xs, W - 1)[:, None, :]
         dd = d[yc, xc]
         behind = (dd > 0) & (dd > z_far[s : s + step, None, None] + tol[yc, xc])
-        use = ring & ok[yc, xc] & ~behind  # (n, hm, wm)
-        totals[s : s + step] = use.sum(axis=(1, 2))
+        usable = ring & ok[yc, xc]  # (n, hm, wm)
+        totals[s : s + step] = usable.sum(axis=(1, 2))
+        use = usable & ~behind
         kk = k_of[yc, xc]
         sel = use & (kk >= 0)
         p = np.nonzero(sel)[0]
