@@ -180,52 +180,6 @@ def behind_tolerance(depth: np.ndarray, sigma: float, depth_noise: float) -> np.
     return BEHIND_SIGMAS * np.sqrt(sigma * sigma + (depth_noise * d * d) ** 2)
 
 
-#: Least share of a window's samples with depth whose measured depth must agree
-#: with the hypothesis's surface before pixels behind it count as its boundary.
-MIN_SURFACE_SHARE = 0.5
-
-
-def surface_at_depth(
-    u: np.ndarray,
-    v: np.ndarray,
-    z: np.ndarray,
-    ok: np.ndarray,
-    depth: np.ndarray,
-    sigma: float,
-    depth_noise: float,
-) -> np.ndarray:
-    """Whether the measured depth shows each hypothesis's surface where it says.
-
-    A pixel behind the object is evidence of the object's boundary only across
-    a depth discontinuity: the object's surface measured at its depth inside
-    the window, the scene farther away outside.  A hypothesis floating in front
-    of a real object of its colour sees that object's colour in its window and
-    the object behind it in its ring; with no surface at its own depth, its ring
-    must count as colour alone.  A particle passes when at least
-    ``MIN_SURFACE_SHARE`` of its usable samples that have a measured depth lie
-    within :func:`behind_tolerance` of the sample's depth.
-
-    Args:
-        u: (N, S) sample columns [px].
-        v: (N, S) sample rows [px].
-        z: (N, S) sample depths along the optical axis [m].
-        ok: (N, S) usable samples (facing, in the image, not hidden).
-        depth: (H, W) measured depth [m] (0 = none).
-        sigma: the shape cue's distance scale [m].
-        depth_noise: ``k`` of the depth error ``k d^2`` [1/m].
-
-    Returns:
-        (N,) bool.
-    """
-    H, W = depth.shape
-    uc, vc = np.clip(u, 0, W - 1), np.clip(v, 0, H - 1)
-    d = np.where(ok, depth[vc, uc], 0.0).astype(np.float64)
-    has = ok & (d > 0)
-    agree = has & (np.abs(d - z) <= behind_tolerance(d, sigma, depth_noise))
-    n_has = has.sum(axis=1)
-    return (n_has > 0) & (agree.sum(axis=1) >= MIN_SURFACE_SHARE * n_has)
-
-
 def ring_histograms_at_depth(
     inner: np.ndarray,
     outer: np.ndarray,

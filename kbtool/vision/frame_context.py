@@ -14,7 +14,6 @@ from kbtool.vision.background_ring import (
     ring_boxes,
     ring_histograms_at_depth,
     ring_log_likelihood,
-    surface_at_depth,
 )
 from kbtool.vision.color_cue import (
     IntegralHistogram,
@@ -130,15 +129,18 @@ def ring_term(
 ) -> np.ndarray:
     """The background ring's colour term of every particle (:mod:`~kbtool.vision.background_ring`).
 
-    With a depth image, ring pixels clearly behind the object are left out
-    (they show its boundary whatever their colour); without one, the
-    integral-histogram ring of colour alone.
+    With a depth image, ring pixels clearly behind the object count as
+    background (they show its boundary whatever their colour); without one,
+    the integral-histogram ring of colour alone.  A hypothesis floating in front
+    of a real object of its colour sees that object's colour in its window and
+    the object behind it in its ring, so its ring costs it nothing; the dense
+    depth's coverage term of the shape cue, on whenever there is a depth image,
+    is what rules it out.
 
     Args:
         inner: (N, 4) window boxes [px].
         outer: (N, 4) the boxes widened by the ring [px].
-        z_far: (N,) depth of each particle's farthest visible sample [m] (-inf: none;
-            inf: its surface is not at its depth, so nothing lies behind it).
+        z_far: (N,) depth of each particle's farthest visible sample [m] (-inf: none).
         condition: (N,) the colour condition each window matched best.
         models: the object's cue models.
         ctx: the frame.
@@ -252,12 +254,6 @@ def cue_log_likelihoods(
                 ok &= visible
             inner, outer = ring_boxes(u, v, ok, T_cam_obj[:, 2, 3], ctx.camera.K[0, 0], RING_WIDTH)
             z_far = np.where(ok, z, -np.inf).max(axis=1)
-            if ctx.features.depth is not None:  # no surface at its depth: no boundary either
-                sigma = models.shape.sigma if models.shape is not None else ShapeCue().sigma
-                at_depth = surface_at_depth(
-                    u, v, z, ok, ctx.features.depth, sigma, ctx.features.depth_noise
-                )
-                z_far = np.where(at_depth, z_far, np.inf)
             out["color"] = out["color"] + ring_term(
                 inner, outer, z_far, condition, models, ctx, prior_depth
             )
