@@ -232,8 +232,12 @@ def test_a_look_alike_a_few_percent_behind_is_not_dismissed():
     look_alike = {"shape": 0.05, "color": 0.18}
     r = rival_reasons(cues, conf, _rival(best + np.log(0.03)), look_alike, best)
     assert len(r) == 1 and "would pass as the object on its own (likelihood 9.0e-03" in r[0]
-    assert "no cue separates them" in r[0]
-    # one cue separates them: confident
+    assert "no cue rules it out" in r[0]
+    # a cue that finds it 0.08 of the estimate favours the estimate, but does not rule
+    # the look-alike out (over its rule_out_ratio of 0.05)
+    favoured = {"shape": 0.04, "color": 0.225}
+    assert len(rival_reasons(cues, conf, _rival(best + np.log(0.03)), favoured, best)) == 1
+    # one cue rules it out: confident
     separated = {"shape": 0.02, "color": 0.9}
     assert rival_reasons(cues, conf, _rival(best + np.log(0.03)), separated, best) == []
     # the same ratio without a height test in the knowledge: confident (the old rule)

@@ -18,7 +18,7 @@ some cue.  kbtool adds (``recognition.confidence`` in the knowledge):
   more than ``max_second_ratio`` of the estimate's likelihood, unless it fails
   the object's height test on its own and a cue still separates it; or within
   ``max_second_ratio`` and its square while it would pass as the object on its
-  own and no cue separates the two (a look-alike);
+  own (a look-alike);
 - **cue agreement**: nor when any single cue finds a contender (over
   ``max_second_ratio**2`` of the estimate, passing on its own) more than
   ``1 / max_second_ratio`` times likelier than the estimate (a spot of another
@@ -263,10 +263,11 @@ def rival_reasons(
       cup's, when dim light leaves their colours alike): that cue rules it out,
       and the result may be confident;
     - ``m^2 <= r <= m``, it passes on its own (only when the knowledge sets a
-      ``min_top_weight``) and no single cue separates it (each finds it over
-      ``m`` of the estimate): two places each look like the object, one a
-      little better.  The cue likelihoods treat every point and pixel as independent,
-      so a ratio of a few percent is what an object that differs from its model
+      ``min_top_weight``) and no cue rules it out (a cue that finds it under ``m``
+      but over its ``rule_out_ratio`` favours the estimate without separating
+      the two): two places each look like the object, one a little better.
+      The cue likelihoods treat every point and pixel as independent, so a
+      ratio of a few percent is what an object that differs from its model
       (an open cup modelled as a closed cylinder) loses against a look-alike
       that happens to fit the model better; the frame does not tell them apart;
     - a rival that passes on its own and is a contender (``r >= m^2``) also
@@ -299,12 +300,15 @@ def rival_reasons(
             f"a second hypothesis at {where} scores {ratio:.2f} of the estimate (> {m}{per_cue}; "
             "no cue rules it out)"
         )
-    elif m * m <= ratio <= m and alone and not separates and conf.min_top_weight > 0:
+    elif m * m <= ratio <= m and alone and conf.min_top_weight > 0:
+        # already no cue rules it out (above): a cue that merely favours the estimate
+        # (under m, over its rule_out_ratio) does not tell a look-alike apart
         reasons.append(
             f"a second hypothesis at {where} would pass as the object on its own "
             f"(likelihood {rival_score:.1e} >= {conf.min_top_weight}) and scores {ratio:.3f} "
-            f"of the estimate (>= {m * m:.2g}), and no cue separates them (each finds it "
-            f"over {m} of the estimate{per_cue}): two places look like the object"
+            f"of the estimate (>= {m * m:.2g}), and no cue rules it out (none finds it "
+            f"under its rule_out_ratio of the estimate{per_cue}): two places look like "
+            "the object"
         )
     # a rival far below the threshold overall (under its square: 1 % by default;
     # e.g. a spot whose colour shares nothing with the object) is no contender,
