@@ -30,7 +30,6 @@ nav:
       - "Inputs: ROS bags": howto/ros-bags.md
       - "Inputs: BOP datasets": howto/bop.md
       - "Inputs: calibrations": howto/calibrations.md
-      - "Trajectory rows between samples": howto/trajectory-rows.md
       - "Inputs: range scans and the global start": howto/range-scans.md
       - "Inputs: choosing frames, in-memory frames": howto/frames.md
       - Recognise objects: howto/recognize.md

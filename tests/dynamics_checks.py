@@ -13,14 +13,6 @@ differences:
   ``t_lift`` and ``t_land`` in ``plan.json`` is off the floor);
 - continuity: no joint moves farther between two samples than its velocity limit
   times their interval.
-
-A controller plays the rows by linear interpolation in time, so the figures are
-those of the motion it plays: the rows are first resampled linearly at
-``played_rate`` (100 Hz; the base quaternion normalised).  Between two rows the
-velocity is then constant and it changes at the rows within one 10 ms step, so
-rows far apart with a change of velocity show the acceleration (and the ZMP
-swing) that a stiff servo following them makes; rows no farther apart than
-10 ms (+ 2 ms) are their own resampling.
 """
 
 from __future__ import annotations
@@ -143,36 +135,14 @@ def support_margin(points_xy: np.ndarray, p: np.ndarray) -> float:
     return float(-np.max(eq[:, :2] @ p + eq[:, 2]))
 
 
-def played(times: np.ndarray, qs: np.ndarray, rate: float) -> tuple[np.ndarray, np.ndarray]:
-    """The rows ``qs`` (T, nq) at ``times`` (T,) resampled linearly at ``rate`` [Hz].
-
-    The grid is ``times[0] + k / rate`` and the last row's time; the rows of the
-    grid that are rows already are those rows.
-    """
-    n = int(np.floor((times[-1] - times[0]) * rate + 1e-9))
-    grid = times[0] + np.arange(n + 1) / rate
-    grid = np.concatenate([grid[grid < times[-1] - 1e-4], times[-1:]])
-    out = np.column_stack([np.interp(grid, times, qs[:, i]) for i in range(qs.shape[1])])
-    out[:, 3:7] /= np.linalg.norm(out[:, 3:7], axis=1, keepdims=True)
-    return grid, out
-
-
 def check_dynamics(
     robot: RobotDynamics,
     times: np.ndarray,
     qs: np.ndarray,
     footsteps: list[dict] | None = None,
     contact_height: float = 2e-3,
-    played_rate: float | None = 100.0,
 ) -> DynamicsFigures:
-    """The figures of one trajectory (see the module doc); asserts nothing itself.
-
-    ``played_rate``: the rows are resampled linearly at this rate [Hz] first
-    (None: the rows themselves).
-    """
-    dense = float(np.max(np.diff(times))) <= 1.0 / (played_rate or 1.0) + 2e-3 + 1e-9
-    if played_rate is not None and not dense:  # rows at the rate are their own resampling
-        times, qs = played(np.asarray(times, dtype=float), np.asarray(qs, dtype=float), played_rate)
+    """The figures of one trajectory (see the module doc); asserts nothing itself."""
     dq = robot.tangent(qs)
     h = np.diff(times)
     assert np.all(h > 0), "sample times must increase"

@@ -20,13 +20,6 @@ links outside the holding hand.  Only the hand's declared contact links
 (``hands[].contacts``) may touch the body it grasps, from when its gripper
 starts to close (``reach:grasp``, ``hold:grasp``); their depth is reported
 apart.
-
-A controller plays the rows by linear interpolation in time, so the checker
-checks the motion between rows too: each pair of rows is sub-sampled linearly
-(joints and base position; the base quaternion normalised) so that no point of
-a robot shape moves farther than :data:`STEP` from one checked configuration to
-the next (a shape's motion bounded by its origin's plus its rotation times its
-radius).
 """
 
 from __future__ import annotations
@@ -39,7 +32,6 @@ from pathlib import Path
 import numpy as np
 
 SAMPLE_POINTS = 300  # surface samples per shape, besides its vertices
-STEP = 5e-3  # between two rows, the motion is checked so no robot point moves farther [m]
 
 
 @dataclass
@@ -206,32 +198,6 @@ class RobotShapes:
             out.append(self.data.oMi[o.parentJoint].homogeneous @ o.placement.homogeneous)
         return out
 
-    def between(self, names: list[str], rows: np.ndarray, times: np.ndarray):
-        """``(t, q)`` at every row and between them, no shape moving farther than STEP.
-
-        ``rows`` (T, 7 + J) the plan's rows (base xyz quat, joints), ``times`` (T,) [s].
-        """
-        radii = [float(np.max(np.linalg.norm(sh.points, axis=1))) for sh in self.shapes]
-        radii_a = np.asarray(radii)
-        prev = None
-        for k, (t, row) in enumerate(zip(times, rows, strict=True)):
-            placed = np.asarray(self.place(self.configuration(names, row)))
-            if prev is not None:
-                Pa, Pb = prev, placed
-                cos = (np.einsum("nij,nij->n", Pa[:, :3, :3], Pb[:, :3, :3]) - 1) / 2
-                move = np.linalg.norm(Pb[:, :3, 3] - Pa[:, :3, 3], axis=1)
-                move += np.arccos(np.clip(cos, -1, 1)) * radii_a
-                m = int(np.ceil(float(np.max(move)) / STEP))
-                for j in range(1, m):
-                    u = j / m
-                    r = (1 - u) * rows[k - 1] + u * row
-                    qa, qb = rows[k - 1][3:7], row[3:7]
-                    quat = (1 - u) * qa + u * (qb if qa @ qb >= 0 else -qb)
-                    r[3:7] = quat / np.linalg.norm(quat)
-                    yield (1 - u) * times[k - 1] + u * t, self.configuration(names, r)
-            prev = placed
-            yield float(t), self.configuration(names, row)
-
     def hand_pose(self, hand: str) -> np.ndarray:
         """(4, 4) the hand frame's world pose at the last :meth:`place`."""
         h = next(h for h in self.robot.profile.hands if h.name == hand)
@@ -290,7 +256,6 @@ def check_plan_contacts(
     not_solid: frozenset[str] = frozenset(),
     every: int = 1,
     centre: bool = False,
-    between: bool = True,
 ) -> tuple[ContactReport, dict[str, np.ndarray]]:
     """Check every ``every``-th trajectory sample of a written plan.
 
@@ -306,8 +271,6 @@ def check_plan_contacts(
             direction until it sits between the jaws as the plan meant (a real
             parallel gripper pushes it so); use where the objects' true poses
             differ from what the planner believed (vision).
-        between: also check the motion between rows (see the module doc;
-            ``every`` is then ignored).
 
     Returns:
         The report, and instance -> (4, 4) where each grasped object was left.
@@ -337,18 +300,11 @@ def check_plan_contacts(
         grasps.append((hand, f"{inst}/{link}", keys[close], keys.get(release, np.inf)))
         closing[f"{inst}/{link}"] = (hand, keys.get(reach, keys[close]))
     report = ContactReport()
-    times = np.asarray(data["trajectory"]["times"], dtype=float)
-    rows = np.asarray(data["trajectory"]["q"], dtype=float)
-    if between:
-        configurations = robot.between(names, rows, times)
-    else:
-        configurations = (
-            (float(t), robot.configuration(names, row))
-            for s, (t, row) in enumerate(zip(times, rows, strict=True))
-            if s % every == 0 or s == len(times) - 1
-        )
-    for t, q in configurations:
-        Tg = robot.place(q)
+    times = data["trajectory"]["times"]
+    for s, (t, row) in enumerate(zip(times, data["trajectory"]["q"], strict=True)):
+        if s % every and s != len(times) - 1:
+            continue
+        Tg = robot.place(robot.configuration(names, np.asarray(row)))
         held: dict[str, str] = {}  # body -> hand
         for hand, body_name, t0, t1 in grasps:
             body = next(b for bs in bodies.values() for b in bs if b.name == body_name)

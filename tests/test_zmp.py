@@ -91,7 +91,6 @@ def test_zmp_moves_against_the_com_acceleration(rm):
     z = support.com[:, 2] - support.floor
     expected = z / (GRAVITY + ddc[:, 2]) * np.linalg.norm(ddc[:, :2], axis=1)
     np.testing.assert_allclose(fig.zmp_offsets, expected, atol=1e-12)
-    # the same samples, not resampled as a controller plays them: the same definition
-    independent = check_dynamics(RobotDynamics(rm.robot.path), times, qs, played_rate=None)
+    independent = check_dynamics(RobotDynamics(rm.robot.path), times, qs)
     assert independent.zmp_margin == pytest.approx(fig.zmp_margin, abs=1e-9)
     assert independent.peak_acceleration == pytest.approx(fig.peak_acceleration, rel=1e-9)

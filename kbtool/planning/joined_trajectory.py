@@ -105,8 +105,7 @@ def trajectory_csv(joint_names: Sequence[str], times: Any, qs: Any) -> str:
     header = ["time", "base_x", "base_y", "base_z", "base_qx", "base_qy", "base_qz", "base_qw"]
     rows = [",".join([*header, *joint_names])]
     for t, q in zip(times, qs, strict=True):
-        # 1e-8 rad: at 100 Hz rows a 1e-6 rounding moved the ZMP by finite differences ~0.5 mm
-        rows.append(",".join([f"{t:.4f}", *(f"{v:.8f}" for v in q)]))
+        rows.append(",".join([f"{t:.4f}", *(f"{v:.6f}" for v in q)]))
     return "\n".join(rows) + "\n"
 
 

@@ -28,7 +28,6 @@ from dataclasses import dataclass, replace
 
 import numpy as np
 
-from kbtool.planning.dense_rows import RowDynamics, dense_rows, hold_feet, row_dynamics
 from kbtool.planning.feasibility import PlanningError
 from kbtool.planning.path_constraints import (
     GridConstraint,
@@ -99,23 +98,15 @@ def retime_plan(rm: RobotModel, plan: Plan, speed: float = 0.9) -> None:
     assert tr is not None, "the dense trajectory is made first"
     done = retime_dynamics(rm, tr.times, tr.q, plan.footsteps, speed)
     plan.remap_times(tr.times, done.times)
-    rows = hold_feet(rm, dense_rows(done.times, tr.q))  # what a controller plays
-    fig = dynamics_figures(  # measured on the rows, as a checker of the files does
-        rm,
-        rows.times,
-        rows.q,
-        sample_support(rm, rows.times, rows.q, plan.footsteps),
-        acceleration_limits(rm),
-    )
+    fig = done.figures
     plan.trajectory = replace(
         tr,
-        times=rows.times,
-        q=rows.q,
+        times=done.times,
         zmp_margin=fig.zmp_margin,
         zmp_required=done.zmp_required,
         peak_acceleration=fig.peak_acceleration,
         peak_acceleration_ratio=fig.peak_acceleration_ratio,
-        planned_times=np.interp(rows.times, done.times, tr.times),
+        planned_times=tr.times,
     )
 
 
@@ -175,22 +166,13 @@ def retime_dynamics(
     margins = np.minimum(want, static - 1e-4)  # what is planned for
     v_scale = np.full(len(ss), speed)
     a_scale = np.full(len(ss), acceleration)
-    joints = np.vstack([np.zeros((1, steps.shape[1])), np.cumsum(steps, axis=0)])
     best: tuple[float, np.ndarray, DynamicsFigures] | None = None
     for _ in range(ROUNDS):
         vlim = vmax[None, :] * v_scale[:, None]
-        try:
-            new_times = times[0] + _toppra(
-                ss, (dq, d2q, dc, d2c), support, margins, vlim, amax * a_scale[:, None]
-            )
-        except PlanningError:
-            if best is None:
-                raise
-            break  # the bounds tightened past what TOPP-RA solves: the best round stands
-        fig = _played(
-            dynamics_figures(rm, new_times, qs, support, amax, steps),
-            row_dynamics(new_times, support, joints, (vmax, amax)),
+        new_times = times[0] + _toppra(
+            ss, (dq, d2q, dc, d2c), support, margins, vlim, amax * a_scale[:, None]
         )
+        fig = dynamics_figures(rm, new_times, qs, support, amax, steps)
         excess = _excess(fig, required, speed)
         score = float(np.max(excess))
         if best is None or score < best[0]:
@@ -205,22 +187,6 @@ def retime_dynamics(
         margins[over] = np.minimum(margins[over] + short[over], static[over] - 1e-4)
     assert best is not None
     return Retimed(best[1], best[2], float(np.min(required)))
-
-
-def _played(fig: DynamicsFigures, rows: RowDynamics) -> DynamicsFigures:
-    """The samples' figures with the ZMP and accelerations of the dense rows played between them.
-
-    The velocities are the larger of the two (the rows' spline may overshoot
-    the samples' mean speed).
-    """
-    return replace(
-        fig,
-        zmp_margin=float(np.min(rows.zmp_margins)),
-        zmp_margins=rows.zmp_margins,
-        peak_acceleration=rows.peak_acceleration,
-        acceleration_ratios=rows.acceleration_ratios,
-        velocity_ratios=np.maximum(fig.velocity_ratios, rows.velocity_ratios),
-    )
 
 
 def _excess(fig: DynamicsFigures, required: np.ndarray, speed: float) -> np.ndarray:

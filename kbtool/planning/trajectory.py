@@ -29,26 +29,21 @@ trajectory takes its samples.
 
 from __future__ import annotations
 
-import logging
 from contextlib import suppress
 from dataclasses import dataclass, replace
 
 import numpy as np
 
 from kbtool.planning.barriers.collision_barrier import CollisionBarrier
-from kbtool.planning.bridge import bridged
 from kbtool.planning.collision import CollisionChecker
 from kbtool.planning.feasibility import BALANCE_BAND, PlanningError
 from kbtool.planning.ik import IkSettings, grasp_frames
 from kbtool.planning.key_solver import CarriedObject
-from kbtool.planning.plan_types import DenseSegment, KeyPosture, Plan
+from kbtool.planning.plan_types import KeyPosture, Plan
 from kbtool.planning.robot_model import RobotModel
 from kbtool.planning.stance import foot_poses
-from kbtool.planning.swept_check import Contact, first_swept_contact
 from kbtool.planning.timing import retimed, segment_durations
 from kbtool.planning.tracker import Tracker
-
-log = logging.getLogger(__name__)
 
 #: Default trajectory rate [Hz].
 RATE = 20.0
@@ -186,6 +181,8 @@ def dense_trajectory(
         PlanningError: reason ``collision`` (with the first colliding time) or
             ``balance``: a sample between two key postures is refused.
     """
+    import pinocchio as pin
+
     checks = _Checks(rm, settings, checker, CollisionBarrier(rm, checker), carried)
     worst = _Worst()
     times: list[float] = []
@@ -202,19 +199,32 @@ def dense_trajectory(
         )
         steps = plan.dense_between(a.t, b.t) if walking else None
         last = _Solved()  # a stretched segment starts from the one solved before
-        ends, clock = (a, b, feet_a), (t0, duration, rate, speed)
-        duration, seg, us, contact = _refined(checks, ends, clock, steps, walking, (worst, last))
-        if contact is not None:  # no solve cleared it: the first stands, its contact
-            k, u, distance, part, obstacle = contact  # reported as its clearance
-            log.warning(
-                "the trajectory %s -> %s touches between two samples at t = %.2f s: %s and %s",
-                a.label,
-                b.label,
-                t0 + (k + u) / len(us) * duration,
-                part,
-                obstacle,
-            )
-            worst.clear = min(worst.clear, distance)
+        for stretch in range(STRETCH_ROUNDS):  # stretched until no joint is too fast
+            n = max(1, int(np.ceil(duration * rate)))
+            us = [i / n for i in range(n)]
+            if steps is not None:  # a stepped walk: its samples, checked when solved
+                seg = [steps.at(rm.full, a.t + u * (b.t - a.t)) for u in us]
+            elif walking:  # a base transfer: rigid, checked by transport.check_walk_samples
+                seg = [pin.interpolate(rm.full, a.q, b.q, u) for u in us]
+            else:
+                seg = _segment(checks, a, b, us, feet_a, (t0, duration), worst, last)
+            per_sample = n / max(duration, 1e-9)  # samples per second
+            ratio = float(segment_durations(rm, np.asarray([*seg, b.q]), speed).max()) * per_sample
+            if ratio <= 1.0 + 1e-6 or walking:
+                break
+            capped = duration >= MAX_STRETCH * (b.t - a.t) - 1e-9
+            if capped or stretch == STRETCH_ROUNDS - 1:
+                # a jump stretching does not smooth (a hand the collision barrier held
+                # back catching up once free): solved again with each sample's joints
+                # held to the speed, so the catching up spreads over samples
+                with suppress(PlanningError):  # when that collides the plain solve stands
+                    slow = replace(checks, speed=speed)
+                    held = _segment(slow, a, b, us, feet_a, (t0, duration), worst, last)
+                    fast = segment_durations(rm, np.asarray([*held, b.q]), speed).max()
+                    if fast * per_sample < ratio:
+                        seg, ratio = held, fast * per_sample
+                break
+            duration = min(duration * ratio * 1.02, MAX_STRETCH * (b.t - a.t))
         seg_times = np.array([t0 + u * duration for u in us] + [t0 + duration])
         if not walking:  # what is left (mostly the last sample to the next key posture,
             # the tracked end off its redundancy) is given the time it needs at the speed:
@@ -228,85 +238,6 @@ def dense_trajectory(
     qs.append(plan.keys[-1].q)
     plan.retime(np.asarray(new_times))  # the walks' samples and footsteps move with the keys
     return Trajectory(np.asarray(times), np.asarray(qs), rate, worst.foot, worst.com, worst.clear)
-
-
-def _refined(
-    checks: _Checks,
-    ends: tuple[KeyPosture, KeyPosture, list[np.ndarray]],
-    clock: tuple[float, float, float, float],
-    steps: DenseSegment | None,
-    walking: bool,
-    found: tuple[_Worst, _Solved],
-) -> tuple[float, list[np.ndarray], list[float], Contact | None]:
-    """A segment solved until the straight motion between its samples is clear.
-
-    Where it touches, the segment is solved again with the collision barrier
-    on; where that still touches, samples are bridged in
-    (:func:`~kbtool.planning.bridge.bridged`).  Returns the duration [s], the
-    samples, their fractions of the way and the first contact still left.
-    """
-    duration, seg, us = _stretched(checks, ends, clock, steps, walking, found)
-    if walking or first_swept_contact(checks.checker, [*seg, ends[1].q]) is None:
-        return duration, seg, us, None
-    last = found[1]
-    if last.attempt == 0 and checks.settings.avoid_collisions:
-        last.attempt = 1  # the collision barrier on
-        duration, seg, us = _stretched(checks, ends, clock, steps, walking, found)
-    barrier = checks.barrier if checks.settings.avoid_collisions else None
-    seg, us, longer, contact = bridged(
-        checks.rm, checks.settings, barrier, ends[2], (seg, us, ends[1].q), checks.checker
-    )
-    return duration * longer, seg, us, contact
-
-
-def _stretched(
-    checks: _Checks,
-    ends: tuple[KeyPosture, KeyPosture, list[np.ndarray]],
-    clock: tuple[float, float, float, float],
-    steps: DenseSegment | None,
-    walking: bool,
-    found: tuple[_Worst, _Solved],
-) -> tuple[float, list[np.ndarray], list[float]]:
-    """One segment's samples at ``rate``, stretched until no joint is too fast.
-
-    ``ends`` are its key postures and the stance's feet; ``clock`` its start time,
-    planned duration [s], rate [Hz] and the
-    fraction of the velocity limits.  Returns its duration [s], its samples
-    (the last key posture left out) and their fractions of the way.
-    """
-    import pinocchio as pin
-
-    rm = checks.rm
-    a, b, feet_a = ends
-    t0, duration, rate, speed = clock
-    worst, last = found
-    for stretch in range(STRETCH_ROUNDS):  # stretched until no joint is too fast
-        n = max(1, int(np.ceil(duration * rate)))
-        us = [i / n for i in range(n)]
-        if steps is not None:  # a stepped walk: its samples, checked when solved
-            seg = [steps.at(rm.full, a.t + u * (b.t - a.t)) for u in us]
-        elif walking:  # a base transfer: rigid, checked by transport.check_walk_samples
-            seg = [pin.interpolate(rm.full, a.q, b.q, u) for u in us]
-        else:
-            seg = _segment(checks, a, b, us, feet_a, (t0, duration), worst, last)
-        per_sample = n / max(duration, 1e-9)  # samples per second
-        ratio = float(segment_durations(rm, np.asarray([*seg, b.q]), speed).max()) * per_sample
-        if ratio <= 1.0 + 1e-6 or walking:
-            break
-        capped = duration >= MAX_STRETCH * (b.t - a.t) - 1e-9
-        if capped or stretch == STRETCH_ROUNDS - 1:
-            # a jump stretching does not smooth (a hand the collision barrier held
-            # back catching up once free): solved again with each sample's joints
-            # held to the speed, so the catching up spreads over samples
-            with suppress(PlanningError):  # when that collides the plain solve stands
-                slow = replace(checks, speed=speed)
-                held = _segment(slow, a, b, us, feet_a, (t0, duration), worst, last)
-                fast = segment_durations(rm, np.asarray([*held, b.q]), speed).max()
-                if fast * per_sample < ratio:
-                    seg, ratio = held, fast * per_sample
-            break
-        duration = min(duration * ratio * 1.02, MAX_STRETCH * (b.t - a.t))
-    return duration, seg, us
 
 
 def _segment(
