@@ -48,8 +48,8 @@ class Gripper(StrictModel):
     follow: dict[str, Vec2] = Field(
         default_factory=dict,
         description=(
-            "Finger joints that close with the gripper joint: joint -> [open, closed] "
-            "[rad] or [m] (for fingers without a URDF <mimic>)."
+            "Finger joints that close with the gripper joint: joint -> its open and "
+            "closed values, in rad or m (for fingers without a URDF <mimic>)."
         ),
     )
 
