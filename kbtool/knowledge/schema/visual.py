@@ -24,18 +24,23 @@ from kbtool.knowledge.schema.base import (
 )
 
 
-class ShapeCue(StrictModel):
-    """3D feature points scored by their distance to the model's visible faces."""
-
-    enabled: bool = True
-    sigma: Positive = Field(default=0.01, description="Distance scale of the likelihood [m].")
-    rule_out_ratio: Positive = Field(
+def _rule_out_ratio() -> Any:
+    """The ``rule_out_ratio`` field every cue has (the same default and meaning)."""
+    return Field(
         default=0.05,
         le=1.0,
         description="A second hypothesis this cue finds under this fraction of the estimate's "
         "likelihood (a likelihood ratio of 20 by default: 'strong' evidence on Kass and "
         "Raftery's scale) is ruled out by this cue: it does not withhold confidence.",
     )
+
+
+class ShapeCue(StrictModel):
+    """3D feature points scored by their distance to the model's visible faces."""
+
+    enabled: bool = True
+    sigma: Positive = Field(default=0.01, description="Distance scale of the likelihood [m].")
+    rule_out_ratio: Positive = _rule_out_ratio()
     gate: Positive = Field(
         default=0.03,
         description="Points farther than this from every visible face are ignored [m].",
@@ -123,13 +128,7 @@ class ColorCue(HistogramLayout):
 
     enabled: bool = True
     sigma: Positive = Field(default=0.15, description="Scale of the Bhattacharyya distance.")
-    rule_out_ratio: Positive = Field(
-        default=0.05,
-        le=1.0,
-        description="A second hypothesis this cue finds under this fraction of the estimate's "
-        "likelihood (a likelihood ratio of 20 by default: 'strong' evidence on Kass and "
-        "Raftery's scale) is ruled out by this cue: it does not withhold confidence.",
-    )
+    rule_out_ratio: Positive = _rule_out_ratio()
     box_scale: Positive = Field(
         default=0.7,
         le=1.0,
@@ -163,13 +162,7 @@ class EdgeCue(StrictModel):
 
     enabled: bool = True
     sigma: Positive = Field(default=6.0, description="Scale of the edge distance [px].")
-    rule_out_ratio: Positive = Field(
-        default=0.05,
-        le=1.0,
-        description="A second hypothesis this cue finds under this fraction of the estimate's "
-        "likelihood (a likelihood ratio of 20 by default: 'strong' evidence on Kass and "
-        "Raftery's scale) is ruled out by this cue: it does not withhold confidence.",
-    )
+    rule_out_ratio: Positive = _rule_out_ratio()
     segments: Literal["auto"] | list[Segment] = "auto"
     feature_angle: Positive = Field(
         default=0.52, le=3.1416, description="Minimum dihedral angle of an auto edge [rad]."
