@@ -36,13 +36,13 @@ import numpy as np
 from kbtool.knowledge.schema.object import DEFAULT_FRICTION
 from kbtool.planning.collision import mesh_bvh
 from kbtool.planning.feasibility import PlanningError
+from kbtool.planning.grip import Grip, spun_grip
 
 if TYPE_CHECKING:
     import trimesh
 
     from kbtool.knowledge.schema.robot import HandProfile
     from kbtool.knowledge.shapes import ObjectGeometry
-    from kbtool.planning.grip import Grip
     from kbtool.planning.robot_model import RobotModel
 
 #: The open hand clears the object by this much at the grasp; other links stay this clear [m].
@@ -381,8 +381,6 @@ def fit_free_grasp(
     Raises:
         PlanningError: as :func:`fit_grasp`, the error of the untouched grip.
     """
-    from kbtool.planning.grip import spun_grip
-
     args = (handle_mesh, margin, friction, beside)
     try:
         return fit_grasp(rm, hand, mesh, T_world_obj, g.T_grasp, what, *args), g
