@@ -132,20 +132,26 @@ def _calibration(w, h, tx):
     )
 
 
+def write_noise_stereo_set(folder, h, w):
+    """A one-frame stereo folder of random images (h, w) with a 7 cm-baseline calibration."""
+    from PIL import Image
+
+    rng = np.random.default_rng(1)
+    for side, tx in (("left", 0.0), ("right", -31.5)):
+        (folder / f"{side}.yaml").write_text(_calibration(w, h, tx))
+        (folder / side).mkdir()
+        img = rng.integers(0, 255, (h, w, 3), dtype=np.uint8)
+        Image.fromarray(img).save(folder / side / "000000.png")
+
+
 @pytest.mark.parametrize("shape", [(3, 3), (1, 100000)])
 def test_tiny_stereo_images_through_recognize_dense_end_cleanly(tmp_path, shape):
-    from PIL import Image
     from typer.testing import CliRunner
 
     from kbtool.cli.app import app
 
     h, w = shape
-    rng = np.random.default_rng(1)
-    for side, tx in (("left", 0.0), ("right", -31.5)):
-        (tmp_path / f"{side}.yaml").write_text(_calibration(w, h, tx))
-        (tmp_path / side).mkdir()
-        img = rng.integers(0, 255, (h, w, 3), dtype=np.uint8)
-        Image.fromarray(img).save(tmp_path / side / "000000.png")
+    write_noise_stereo_set(tmp_path, h, w)
     r = CliRunner().invoke(app, ["recognize", str(tmp_path), "--stereo-depth", "dense"])
     assert r.exit_code in (0, 1), r.output
     assert "internal error" not in r.output and "Traceback" not in r.output

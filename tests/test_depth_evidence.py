@@ -116,19 +116,13 @@ def test_an_estimate_without_depth_under_it_has_a_missing_shape_cue(count):
 
 
 def test_recognize_takes_stereo_depth_auto_and_names_the_choices(tmp_path):
-    from PIL import Image
     from typer.testing import CliRunner
 
     from kbtool.cli.app import app
-    from tests.test_dense_stereo import _calibration
+    from tests.test_dense_stereo import write_noise_stereo_set
 
     h, w = 24, 32
-    rng = np.random.default_rng(1)
-    for side, tx in (("left", 0.0), ("right", -31.5)):
-        (tmp_path / f"{side}.yaml").write_text(_calibration(w, h, tx))
-        (tmp_path / side).mkdir()
-        img = rng.integers(0, 255, (h, w, 3), dtype=np.uint8)
-        Image.fromarray(img).save(tmp_path / side / "000000.png")
+    write_noise_stereo_set(tmp_path, h, w)
     r = CliRunner().invoke(app, ["recognize", str(tmp_path), "--stereo-depth", "auto"])
     assert r.exit_code in (0, 1), r.output
     assert "internal error" not in r.output and "Traceback" not in r.output
