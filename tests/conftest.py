@@ -35,6 +35,17 @@ def kitchen_copy(tmp_path: Path) -> Path:
     return dst
 
 
+def texture_the_counter(kb_dir: Path) -> None:
+    """Give a kitchen copy's bar counter the texture ``../tiles.png``, 20 cm a tile (unwritten)."""
+    obj = kb_dir / "objects" / "bar_counter.yaml"
+    obj.write_text(
+        obj.read_text().replace(
+            "  color: [0.55, 0.38, 0.22]",
+            "  color: [0.55, 0.38, 0.22]\n  texture: ../tiles.png\n  texture_size: [0.2, 0.2]",
+        )
+    )
+
+
 def erd_available() -> bool:
     """Whether the `robots` extra (example-robot-data) is installed."""
     from kbtool.errors import MissingExtraError

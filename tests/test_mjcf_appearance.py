@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import os
-import shutil
 
 import numpy as np
 import pytest
@@ -24,7 +23,7 @@ from kbtool.simulation.mjcf_robot import COLLISION_GROUP, quat_wxyz  # noqa: E40
 from kbtool.simulation.mjcf_scene import add_scene  # noqa: E402
 from kbtool.simulation.pictures import srgb  # noqa: E402
 
-from .conftest import KITCHEN  # noqa: E402
+from .conftest import texture_the_counter  # noqa: E402
 
 #: Ambient light only: every lit texel is shaded by this gain.
 AMBIENT = 0.6
@@ -130,17 +129,10 @@ def test_a_texture_image_is_drawn_upright_and_unmirrored():
     assert left[1] > 100 and right[1] < 60
 
 
-def test_the_knowledges_texture_image_is_mapped_in_the_scene(tmp_path):
+def test_the_knowledges_texture_image_is_mapped_in_the_scene(tmp_path, kitchen_copy):
     # the bar counter given a blue tile image (as kbtool render shows it): its top is blue
-    kb_dir = tmp_path / "kitchen"
-    shutil.copytree(KITCHEN, kb_dir, ignore=shutil.ignore_patterns("state"))
-    obj = kb_dir / "objects" / "bar_counter.yaml"
-    obj.write_text(
-        obj.read_text().replace(
-            "  color: [0.55, 0.38, 0.22]",
-            "  color: [0.55, 0.38, 0.22]\n  texture: ../tiles.png\n  texture_size: [0.2, 0.2]",
-        )
-    )
+    kb_dir = kitchen_copy
+    texture_the_counter(kb_dir)
     tiles = np.zeros((32, 32, 3), np.uint8)
     tiles[..., 0] = 230  # blue in BGR
     write_color(kb_dir / "tiles.png", tiles)

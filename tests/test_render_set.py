@@ -99,24 +99,16 @@ def test_defaults(kitchen_kb):
     assert nearest_spot(kitchen_kb, target) == "bar_counter/front"
 
 
-def test_texture_image_is_projected(tmp_path, humanoid):
-    import shutil
+def test_texture_image_is_projected(tmp_path, kitchen_copy, humanoid):
 
     from kbtool.knowledge.knowledge_base import load_knowledge
     from kbtool.knowledge.validate import validate
     from kbtool.sensors.images import read_color, write_color
 
-    from .conftest import KITCHEN
+    from .conftest import texture_the_counter
 
-    kb_dir = tmp_path / "kitchen"
-    shutil.copytree(KITCHEN, kb_dir, ignore=shutil.ignore_patterns("state"))
-    obj = kb_dir / "objects" / "bar_counter.yaml"
-    obj.write_text(
-        obj.read_text().replace(
-            "  color: [0.55, 0.38, 0.22]",
-            "  color: [0.55, 0.38, 0.22]\n  texture: ../tiles.png\n  texture_size: [0.2, 0.2]",
-        )
-    )
+    kb_dir = kitchen_copy
+    texture_the_counter(kb_dir)
     report = validate(kb_dir)
     assert [d.code for d in report.errors] == ["missing-file"]
     tiles = np.zeros((64, 64, 3), np.uint8)
