@@ -142,6 +142,44 @@ def wait_for(driver: Any, ok: Callable[[np.ndarray], bool], timeout: float = 60.
     return img
 
 
+def slider_value(driver: Any, index: int = 0) -> float:
+    """The ``aria-valuenow`` of the page's ``index``-th slider."""
+    from selenium.webdriver.common.by import By
+
+    slider = driver.find_elements(By.CSS_SELECTOR, "[role='slider']")[index]
+    return float(slider.get_attribute("aria-valuenow"))
+
+
+def press_slider(
+    driver: Any,
+    keys: Callable[[float], str],
+    done: Callable[[float], bool],
+    index: int = 0,
+    timeout: float = 90.0,
+) -> float:
+    """Press keys on the ``index``-th slider until ``done(value)``; returns the value.
+
+    A click or a key that lands while the page is busy (software WebGL on a loaded
+    machine) can be lost, so the slider is focused by script and the keys
+    ``keys(value)`` for the value it has now are sent again until it moves as asked.
+    """
+    from selenium.webdriver.common.by import By
+
+    deadline = time.monotonic() + timeout
+    while True:
+        value = slider_value(driver, index)
+        if done(value):
+            return value
+        if time.monotonic() > deadline:
+            raise AssertionError(f"the slider did not move (it stays at {value})")
+        slider = driver.find_elements(By.CSS_SELECTOR, "[role='slider']")[index]
+        driver.execute_script("arguments[0].focus();", slider)
+        slider.send_keys(keys(value))
+        settle = time.monotonic() + 5.0
+        while time.monotonic() < settle and not done(slider_value(driver, index)):
+            time.sleep(0.1)
+
+
 def requested_urls(driver: Any) -> list[str]:
     """Every URL the page requested since the last call (Chrome's performance log)."""
     out = []

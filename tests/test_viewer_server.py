@@ -23,6 +23,7 @@ from kbtool.viewer.server import export_html, start_server
 from tests.browser import (
     canvas_rect,
     open_page,
+    press_slider,
     project,
     red_mask,
     requested_urls,
@@ -191,26 +192,23 @@ def test_time_slider_moves_the_robot(driver, cup_wash_plan):
         from selenium.webdriver.common.keys import Keys
 
         slider = driver.find_elements(By.CSS_SELECTOR, "[role='slider']")[0]
-        slider.click()
-        slider.send_keys(Keys.END)
+        t_min = float(slider.get_attribute("aria-valuemin"))
         t_max = float(slider.get_attribute("aria-valuemax"))
-        deadline = time.monotonic() + 60
-        while float(slider.get_attribute("aria-valuenow")) != t_max:
-            assert time.monotonic() < deadline, "the slider did not move"
-            time.sleep(0.1)
+        press_slider(driver, lambda v: Keys.END, lambda v: v == t_max)
         after = wait_for(driver, lambda im: _changed(before, im) > 0.01)
         time.sleep(0.5)
         after = screenshot(driver)
         assert _changed(before, after) > 0.01  # the robot (and the cup) moved
         # back to the start: the first picture again
-        slider.send_keys(Keys.HOME)
+        press_slider(driver, lambda v: Keys.HOME, lambda v: v == t_min)
         back = wait_for(driver, lambda im: _changed(before, im) < 0.01, timeout=60)
         assert _changed(before, back) < 0.01
-        slider.send_keys(Keys.ARROW_RIGHT * 100)  # 100 steps of 0.05 s: manipulate[2], mid-wash
-        deadline = time.monotonic() + 60
-        while float(slider.get_attribute("aria-valuenow")) < 4.99:
-            assert time.monotonic() < deadline, "the slider did not step"
-            time.sleep(0.1)
+        # steps of 0.05 s to 5 s: manipulate[2], mid-wash (a lost key press is made up)
+        press_slider(
+            driver,
+            lambda v: Keys.ARROW_RIGHT * max(1, round((5.0 - v) / 0.05)),
+            lambda v: v >= 4.99,
+        )
         wait_for(driver, lambda im: _changed(before, im) > 0.01, timeout=60)
         time.sleep(1.0)
         final = screenshot(driver)
@@ -282,20 +280,12 @@ def test_frustum_shows_the_frame_image_and_the_frame_slider_switches(
         assert _ncc(crop(img)[:, :half], want[:, ::-1][:, :half]) < 0.2  # not mirrored
         assert _ncc(crop(img)[:, 10 : half + 10], want[:, :half]) < 0.2  # aligned to pixels
         # wait for what is asserted: a picture caught mid-redraw can sit between the two
-        # thresholds (frame 1's own image, from a nearby camera, correlates a little); a
-        # click that lands while the page is busy may not focus the slider: try again
-        for attempt in range(3):
-            slider = driver.find_elements(By.CSS_SELECTOR, "[role='slider']")[0]
-            slider.click()
-            slider.send_keys(Keys.END)  # frame 1: frame 0's frustum and image are hidden
-            try:
-                after = wait_for(
-                    driver, lambda im: _ncc(crop(im)[:, :half], want[:, :half]) < 0.2, timeout=30
-                )
-                break
-            except AssertionError:
-                if attempt == 2:
-                    raise
+        # thresholds (frame 1's own image, from a nearby camera, correlates a little)
+        slider = driver.find_elements(By.CSS_SELECTOR, "[role='slider']")[0]
+        last = float(slider.get_attribute("aria-valuemax"))
+        press_slider(driver, lambda v: Keys.END, lambda v: v == last)  # frame 1
+        # frame 0's frustum and image are hidden
+        after = wait_for(driver, lambda im: _ncc(crop(im)[:, :half], want[:, :half]) < 0.2)
         assert _ncc(crop(after)[:, :half], want[:, :half]) < 0.2
     finally:
         server.stop()
