@@ -27,6 +27,7 @@ import sys
 import tempfile
 import time
 from pathlib import Path
+from typing import Any
 
 REPO = Path(__file__).resolve().parents[1]
 
@@ -46,12 +47,11 @@ def test_command(readme: str) -> str:
     return command.strip().split(" && ")[-1]
 
 
-def timed(
-    command: str, cwd: Path, env: dict[str, str], log: Path | None = None
-) -> dict[str, object]:
+def timed(command: str, cwd: Path, env: dict[str, str], log: Path | None = None) -> dict[str, Any]:
     """Run one shell command; its wall time and its processes' CPU time [s].
 
-    Its output goes to ``log`` when given; its last line is kept (pytest's summary).
+    Its output goes to ``log`` when given; its last line is kept (pytest's summary), and
+    its exit code, so that a failing run is still reported with its timings.
     """
     before = resource.getrusage(resource.RUSAGE_CHILDREN)
     t0 = time.perf_counter()
@@ -61,10 +61,12 @@ def timed(
         log.write_text(r.stdout + r.stderr)
     after = resource.getrusage(resource.RUSAGE_CHILDREN)
     cpu = (after.ru_utime - before.ru_utime) + (after.ru_stime - before.ru_stime)
-    if r.returncode != 0:
-        sys.exit(f"{command!r} failed ({r.returncode}):\n{r.stdout[-2000:]}\n{r.stderr[-2000:]}")
     tail = r.stdout.strip().splitlines()[-1:]  # pytest's summary line, for the test command
-    return {"command": command, "wall_s": round(wall, 1), "cpu_s": round(cpu, 1), "last": tail}
+    out: dict[str, Any] = {"command": command, "returncode": r.returncode}
+    out |= {"wall_s": round(wall, 1), "cpu_s": round(cpu, 1), "last": tail}
+    if r.returncode != 0 and log is None:
+        out["output_tail"] = (r.stdout[-2000:] + r.stderr[-2000:]).strip()
+    return out
 
 
 def main() -> None:
@@ -86,10 +88,15 @@ def main() -> None:
     }
     if args.with_tests:
         log = Path(tempfile.gettempdir()) / "readme_timings_pytest.txt"
-        out["test_command"] = timed(test_command(readme), REPO, dict(os.environ), log)
+        tests = timed(test_command(readme), REPO, dict(os.environ), log)
+        out["test_command"] = tests
         out["test_output"] = str(log)
     out["load_after"] = os.getloadavg()
     print(json.dumps(out, indent=2))
+    runs = [*steps, *([tests] if args.with_tests else [])]
+    failed = [str(r["command"]) for r in runs if r["returncode"] != 0]
+    if failed:
+        sys.exit(f"{len(failed)} command(s) failed: " + "; ".join(failed))
 
 
 if __name__ == "__main__":
