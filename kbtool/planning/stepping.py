@@ -1,16 +1,24 @@
 """Walking by steps: a footstep sequence turned into a quasi-static whole-body trajectory.
 
-Each step of :func:`~kbtool.planning.footsteps.plan_footsteps` has three
-phases (fractions of the profile's ``walking.step_time``):
+Each step of :func:`~kbtool.planning.footsteps.plan_footsteps` has four
+phases:
 
-- *shift* (double support): the centre of mass moves over the stance foot's
-  sole centre;
-- *swing* (single support): the other foot lifts by ``walking.step_height``,
-  moves to its landing pose and sets down, the CoM held over the stance foot;
-- *settle*: both feet down, the CoM still over the stance foot.
+- *shift* (double support): the centre of mass moves over the stance foot,
+  on a quintic (zero velocity and acceleration at both ends), taking at least
+  :data:`SHIFT` of the profile's ``walking.step_time`` and long enough that
+  the cart-table ZMP leaves the CoM by at most :data:`SHIFT_ZMP_OFFSET`
+  (:func:`shift_duration`);
+- *dwell* (double support, :data:`DWELL` [s]): the CoM rests over the stance
+  foot, so the weight is on it (the ZMP under the CoM) before the other foot lifts;
+- *swing* (single support, :data:`SWING` of ``step_time``): the other foot
+  lifts by ``walking.step_height``, moves to its landing pose and sets down,
+  the CoM held over the stance foot;
+- *settle* (:data:`SETTLE` of ``step_time``): both feet down, the CoM still
+  over the stance foot.
 
-After the last step the CoM returns between the feet.  The motion is slow
-enough to be quasi-static (the CoM's floor projection is the ZMP).  Every
+After the last step the CoM returns between the feet, as a shift.  The CoM is
+at rest whenever a foot lifts or lands, so the ZMP is then under it, inside
+the stance sole.  Every
 sample is solved by whole-body IK with pink from the previous one: the feet
 on the floor are hard equality constraints at their poses (so a support sole
 never slides), the swing foot a hard constraint along its path, the CoM a
@@ -22,7 +30,7 @@ object rides along.
 from __future__ import annotations
 
 from dataclasses import dataclass, field
-from typing import Any
+from typing import Any, NamedTuple
 
 import numpy as np
 
@@ -32,11 +40,22 @@ from kbtool.planning.ik import IkSettings
 from kbtool.planning.robot_model import RobotModel
 from kbtool.planning.support_polygon import com_margin, foot_corners, support_polygon
 
-#: Phase fractions of one step: shift the CoM, swing the foot, settle.
-SHIFT, SWING = 0.35, 0.5
+#: Phase fractions of ``walking.step_time``: the least CoM shift, the swing, the settle.
+SHIFT, SWING, SETTLE = 0.35, 0.5, 0.15
 
-#: In single support the CoM waits this far inside the stance sole's inner edge [m].
-SWAY_MARGIN = 0.03
+#: The CoM rests over the stance foot this long before the other foot lifts [s].
+DWELL = 0.15
+
+#: A CoM shift is slow enough that its cart-table ZMP stays this close to the CoM [m].
+SHIFT_ZMP_OFFSET = 0.025
+
+#: Peak acceleration of a quintic shift over distance ``d`` in time ``T``: this times d / T^2.
+QUINTIC_PEAK = 10.0 / np.sqrt(3.0)
+
+#: In single support the CoM waits at most this far from the stance sole's centre
+#: towards the other foot [m]: it stays well inside the sole, whose inner edge a
+#: leg sagging under the body's weight would otherwise bring it over.
+SWAY_INSET = 0.01
 
 #: Trajectory sample spacing of a walk [s].
 SAMPLE_DT = 0.04
@@ -58,6 +77,16 @@ FOOT_TOLERANCE = 1e-5
 
 #: The CoM's floor projection is aimed this close to its target per sample [m].
 COM_TOLERANCE = 1e-3
+
+
+class _PhaseTimes(NamedTuple):
+    """One step's phase boundaries from the walk's start [s]: start, shift end, lift, land, end."""
+
+    t0: float
+    t_shift: float
+    t_lift: float
+    t_land: float
+    t1: float
 
 
 @dataclass(frozen=True)
@@ -109,6 +138,23 @@ def _smooth(u: float) -> float:
     return u * u * (3.0 - 2.0 * u)
 
 
+def _quintic(u: float) -> float:
+    """0 -> 1 with zero velocity and acceleration at both ends, for ``u`` in [0, 1]."""
+    u = min(max(u, 0.0), 1.0)
+    return u * u * u * (10.0 + u * (-15.0 + 6.0 * u))
+
+
+def shift_duration(distance: float, height: float, least: float) -> float:
+    """How long a quintic CoM shift over ``distance`` [m] takes at least [s].
+
+    Its peak acceleration is :data:`QUINTIC_PEAK` ``distance / T^2``; the
+    cart-table ZMP is then ``height / g`` times that from the CoM (``height``
+    [m] over the floor), kept within :data:`SHIFT_ZMP_OFFSET`.  Never under ``least``.
+    """
+    need = np.sqrt(QUINTIC_PEAK * abs(distance) * height / (9.81 * SHIFT_ZMP_OFFSET))
+    return float(max(least, need))
+
+
 def _sole_centre(rm: RobotModel, foot: int, T_foot: np.ndarray) -> np.ndarray:
     return (T_foot @ rm.robot.profile.feet[foot].offset.matrix())[:2, 3]
 
@@ -116,16 +162,17 @@ def _sole_centre(rm: RobotModel, foot: int, T_foot: np.ndarray) -> np.ndarray:
 def _over_stance(
     rm: RobotModel, stance: int, T_stance: np.ndarray, T_other: np.ndarray
 ) -> np.ndarray:
-    """(2,) where the CoM waits in single support: over the stance sole, on its inner side.
+    """(2,) where the CoM waits in single support: over the stance sole's centre.
 
-    It stays :data:`SWAY_MARGIN` inside the sole's inner edge (towards the other
-    foot), so the body sways no further than it must; a narrow sole gets its centre.
+    It is :data:`SWAY_INSET` from the centre towards the other foot (a narrow
+    sole, at most a third of its half width), so the body sways no further
+    than it must while the CoM stays well inside the sole.
     """
     centre = _sole_centre(rm, stance, T_stance)
     inward = T_other[:2, 3] - T_stance[:2, 3]
     side = T_stance[:2, 1] * np.sign(inward @ T_stance[:2, 1])  # the sole's y axis, inwards
     half_width = rm.robot.profile.feet[stance].size[1] / 2
-    return centre + side * max(0.0, half_width - SWAY_MARGIN)
+    return centre + side * min(SWAY_INSET, half_width / 3)
 
 
 def _polygon(rm: RobotModel, feet: dict[int, np.ndarray]) -> np.ndarray:
@@ -206,45 +253,57 @@ def walk_steps(
     com_z = float(pin.centerOfMass(model, config.data, q0)[2])
     com_xy = np.array(pin.centerOfMass(model, config.data, q0)[:2])
     timings: list[StepTiming] = []
-    # per phase: t0, t1, moving foot, its lift-off and landing poses, the body centre from, to
-    plan: list[tuple[float, float, int | None, Any, Any, Pose2, Pose2]] = []
+    # per phase: its times, moving foot, its lift-off and landing poses, the body centre from, to
+    plan: list[tuple[_PhaseTimes, int | None, Any, Any, Pose2, Pose2]] = []
     cs = [start] + [s.centre for s in steps]  # the centre each step lands on
     t = 0.0
+    goal_from = com_xy
+    height = com_z - float(np.mean([T[2, 3] for T in feet0]))  # the CoM over the floor
     for k, step in enumerate(steps):
         mid_from, mid_to = _mean_pose(cs[max(k - 1, 0)], cs[k]), _mean_pose(cs[k], cs[k + 1])
-        plan.append(
-            (t, t + wk.step_time, step.foot, where[step.foot], step.T_world_foot, mid_from, mid_to)
+        stance_i = next(j for j in range(len(where)) if j != step.foot)
+        goal = _over_stance(rm, stance_i, where[stance_i], where[step.foot])
+        t_shift = t + shift_duration(
+            float(np.linalg.norm(goal - goal_from)), height, SHIFT * wk.step_time
         )
-        timings.append(
-            StepTiming(step, t + SHIFT * wk.step_time, t + (SHIFT + SWING) * wk.step_time)
-        )
+        t_lift = t_shift + DWELL
+        t_land = t_lift + SWING * wk.step_time
+        times_k = _PhaseTimes(t, t_shift, t_lift, t_land, t_land + SETTLE * wk.step_time)
+        plan.append((times_k, step.foot, where[step.foot], step.T_world_foot, mid_from, mid_to))
+        timings.append(StepTiming(step, t_lift, t_land))
         where[step.foot] = step.T_world_foot
-        t += wk.step_time
-    plan.append((t, t + SHIFT * wk.step_time, None, None, None, end, end))  # CoM back between feet
-    t_total = t + SHIFT * wk.step_time
+        goal_from = goal
+        t = times_k.t1
+    final = np.mean([_sole_centre(rm, j, T) for j, T in enumerate(where)], axis=0)
+    t_back = t + shift_duration(
+        float(np.linalg.norm(final - goal_from)), height, SHIFT * wk.step_time
+    )
+    back = _PhaseTimes(t, t_back, t_back, t_back, t_back)
+    plan.append((back, None, None, None, end, end))  # CoM back between feet
+    t_total = t_back
 
     where = [np.array(T) for T in feet0]
     times, qs, support, margins = [], [], [], []
     worst_foot = 0.0
     q = q0.copy()
     com_from = com_target = com_xy
-    breaks = sorted({0.0, t_total, *(b for tm in timings for b in (tm.t_lift, tm.t_land))})
-    breaks += [p[0] for p in plan if p[0] not in breaks]
+    breaks = sorted({b for ph in plan for b in ph[0]})
     seg = 0
-    for ts in _sample_times(sorted(breaks)):
-        while seg < len(plan) - 1 and ts > plan[seg][1] + 1e-9:
-            t0, t1, foot, _, T_land, *_ = plan[seg]
+    for ts in _sample_times(breaks):
+        while seg < len(plan) - 1 and ts > plan[seg][0].t1 + 1e-9:
+            _, foot, _, T_land, *_ = plan[seg]
             if foot is not None and T_land is not None:
                 where[foot] = T_land
             com_from = com_target
             seg += 1
-        t0, t1, foot, T_lift, T_land, c_from, c_to = plan[seg]
-        u = (ts - t0) / (t1 - t0)
+        ph, foot, T_lift, T_land, c_from, c_to = plan[seg]
+        u = (ts - ph.t0) / max(ph.t1 - ph.t0, 1e-9)
+        u_shift = (ts - ph.t0) / max(ph.t_shift - ph.t0, 1e-9)
         stance_feet = {j: where[j] for j in range(len(where)) if j != foot}
         swing_T = None
         on_floor = dict(enumerate(where))
         if foot is not None and T_lift is not None and T_land is not None:
-            us = (u - SHIFT) / SWING
+            us = (ts - ph.t_lift) / (ph.t_land - ph.t_lift)
             if 0.0 < us < 1.0:
                 swing_T = _swing_pose(T_lift, T_land, us, wk.step_height)
                 on_floor = stance_feet
@@ -252,10 +311,9 @@ def walk_steps(
                 on_floor = {**stance_feet, foot: T_land}
             stance_i = next(iter(stance_feet))
             goal = _over_stance(rm, stance_i, where[stance_i], where[foot])
-            com_target = com_from + _smooth(u / SHIFT) * (goal - com_from)
         else:
             goal = np.mean([_sole_centre(rm, j, T) for j, T in on_floor.items()], axis=0)
-            com_target = com_from + _smooth(u) * (goal - com_from)
+        com_target = com_from + _quintic(u_shift) * (goal - com_from)
         centre = _interp_pose(c_from, c_to, _smooth(u))
         M = floor_transform(centre) @ T_start_inv
         com.set_target(np.array([com_target[0], com_target[1], com_z]))

@@ -7,6 +7,7 @@ from typing import Any
 import numpy as np
 
 from kbtool.simulation.measures import Sample
+from kbtool.simulation.stabiliser import StabiliserStats
 from kbtool.simulation.verdict import Check
 
 
@@ -55,4 +56,14 @@ def sample_json(x: Sample) -> dict[str, Any]:
         "moved": _drift(x.moved),
         "joints": x.joints,
         "pour": pour,
+        "stabiliser_zmp_shift_m": x.zmp_shift,
+    }
+
+
+def stabiliser_json(x: StabiliserStats) -> dict[str, Any]:
+    """What the balance stabiliser did over a step."""
+    return {
+        "enabled": x.enabled,
+        "peak_zmp_shift_m": x.peak_zmp_shift,
+        "peak_target_offset_rad": x.peak_target_offset,
     }

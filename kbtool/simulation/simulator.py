@@ -34,6 +34,7 @@ from kbtool.simulation.measures import (
 )
 from kbtool.simulation.mujoco_import import import_mujoco
 from kbtool.simulation.sim_model import Simulation
+from kbtool.simulation.stabiliser import Stabiliser, StabiliserStats
 from kbtool.simulation.step_plan import StepPlan
 
 #: Time the servos hold the last planned posture after the plan ends [s].
@@ -62,6 +63,7 @@ class StepRecord:
         end_joints: instance -> joint values at the end.
         q: (S, 7 + J) the robot's configuration at each sample (the plan's joint order).
         poses: instance -> (S, 4, 4) each free object's pose at each sample.
+        stabiliser: what the balance stabiliser did.
     """
 
     name: str
@@ -75,6 +77,7 @@ class StepRecord:
     end_joints: dict[str, dict[str, float]] = field(default_factory=dict)
     q: list[np.ndarray] = field(default_factory=list)
     poses: dict[str, list[np.ndarray]] = field(default_factory=dict)
+    stabiliser: StabiliserStats = field(default_factory=StabiliserStats)
 
 
 def _targets(sim: Simulation, step: StepPlan, t: np.ndarray) -> np.ndarray:
@@ -300,15 +303,23 @@ def simulate_step(
         record.grasps.setdefault(g.hand, "fingers")
     z0 = sim.base_pose()[2, 3]
     wall = time.perf_counter()
+    settings = sim.robot.profile.servo.stabiliser
+    stabiliser = Stabiliser(sim, step.joint_names, step.times, step.q, settings)
+    record.stabiliser = stabiliser.stats
+    balance_every = max(1, round(1.0 / (settings.rate * dt)))
     for k in range(n):
         t = float(times[k])
         if sim.welds:
             _switch_welds(sim, step, t, record)
-        d.ctrl[:] = targets[k]
+        if k % balance_every == 0:
+            stabiliser.update(t)
+        d.ctrl[:] = targets[k] + stabiliser.offsets
         mujoco.mj_step(m, d)
         if k % every == 0 or k == n - 1:
             error = float(np.max(np.abs(targets[k] - d.qpos[sim.joint_qpos])))
-            record.samples.append(tracker.sample(t, error))
+            sample = tracker.sample(t, error)
+            sample.zmp_shift = stabiliser.shift
+            record.samples.append(sample)
             record.q.append(sim.configuration(step.joint_names))
             for name in tracker.free:
                 record.poses.setdefault(name, []).append(sim.instance_pose(name))

@@ -10,7 +10,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-from kbtool.simulation.record_json import check_json, sample_json
+from kbtool.simulation.record_json import check_json, sample_json, stabiliser_json
 from kbtool.simulation.simulator import StepRecord
 from kbtool.simulation.verdict import Check
 
@@ -124,6 +124,7 @@ def simulation_json(report: SimulationReport) -> dict[str, Any]:
                 "grasps": rec.grasps if rec else {},
                 "simulated_s": rec.t_end if rec else 0.0,
                 "wall_s": rec.wall_seconds if rec else 0.0,
+                "stabiliser": stabiliser_json(rec.stabiliser) if rec else None,
                 "checks": [check_json(c) for c in s.checks],
                 "final_poses": {
                     k: [[float(v) for v in row] for row in T]

@@ -172,6 +172,40 @@ class ServoGain(StrictModel):
     kd: Annotated[float, Field(ge=0.0, le=1e5)] = Field(description="[N m s/rad] or [N s/m].")
 
 
+#: Default DCM feedback gain of the simulated balance stabiliser [1/s].
+DEFAULT_DCM_GAIN = 3.0
+#: Default largest ZMP shift the stabiliser asks of the ankles [m].
+DEFAULT_MAX_ZMP_SHIFT = 0.04
+#: Default update rate of the stabiliser [Hz].
+DEFAULT_STABILISER_RATE = 200.0
+
+
+class Stabiliser(StrictModel):
+    """The balance stabiliser of the simulated robot: DCM feedback through ankle torques.
+
+    As on a real humanoid, the joint servos do not play the plan open loop: at
+    ``rate`` the stabiliser compares the divergent component of motion (DCM,
+    ``xi = c + dc / omega`` of the centre of mass ``c``, ``omega = sqrt(g / c_z)``)
+    with the plan's, both relative to the feet on the floor, and asks for the
+    zero-moment point to move by ``(1 + dcm_gain / omega)`` times the error (at
+    most ``max_zmp_shift``).  Each foot on the floor gets that ZMP shift as an
+    ankle torque (its measured floor force times the shift), added to its two
+    ankle joints' servo targets as torque / stiffness.  ``enabled: false`` plays
+    the plan open loop.
+    """
+
+    enabled: bool = Field(default=False, description="Whether the stabiliser runs.")
+    dcm_gain: Annotated[float, Field(ge=0.0, le=100.0)] = Field(
+        default=DEFAULT_DCM_GAIN, description="Convergence rate of the DCM error [1/s]."
+    )
+    max_zmp_shift: Annotated[float, Field(ge=0.0, le=0.5)] = Field(
+        default=DEFAULT_MAX_ZMP_SHIFT, description="Largest ZMP shift it asks for [m]."
+    )
+    rate: Annotated[float, Field(gt=0.0, le=1000.0)] = Field(
+        default=DEFAULT_STABILISER_RATE, description="Update rate [Hz]."
+    )
+
+
 class Servo(StrictModel):
     """How the joints track a trajectory in simulation: position servos at the physics rate.
 
@@ -195,6 +229,10 @@ class Servo(StrictModel):
             "Gains of some joints: shell-style joint-name pattern -> {kp, kd}; a joint "
             "matched by several patterns takes the last one's."
         ),
+    )
+    stabiliser: Stabiliser = Field(
+        default_factory=Stabiliser,
+        description="Balance feedback added to the leg servos' targets (DCM through the ankles).",
     )
 
 
@@ -325,5 +363,6 @@ __all__ = [
     "RobotProfile",
     "Servo",
     "ServoGain",
+    "Stabiliser",
     "Walking",
 ]
