@@ -80,8 +80,35 @@ class StepRecord:
     stabiliser: StabiliserStats = field(default_factory=StabiliserStats)
 
 
+def smooth_track(times: np.ndarray, values: np.ndarray, t: np.ndarray) -> np.ndarray:
+    """(len(t), D) samples ``values`` (T, D) at ``times`` (T,) [s], interpolated at ``t`` [s].
+
+    A shape-preserving cubic (PCHIP): it passes through every sample, never
+    overshoots between two (a monotone stretch stays monotone, a hold stays a
+    hold) and its velocity is continuous, as a trajectory controller
+    interpolates.  Straight lines between the samples would change every
+    joint's velocity in a jump at each sample, kicking the body with
+    accelerations, and so ZMP excursions, that the planner's check (central
+    differences at the samples) never sees.  Outside ``times`` it holds the
+    first or last sample.  Repeated times keep their last sample.
+    """
+    from scipy.interpolate import PchipInterpolator
+
+    times = np.asarray(times, dtype=float)
+    keep = np.append(np.diff(times) > 1e-12, True)
+    times, values = times[keep], np.asarray(values, dtype=float)[keep]
+    if len(times) < 2:
+        return np.repeat(values[:1], len(t), axis=0)
+    out = PchipInterpolator(times, values, axis=0, extrapolate=False)(np.asarray(t, dtype=float))
+    out[t <= times[0]] = values[0]
+    out[t >= times[-1]] = values[-1]
+    return np.asarray(out)
+
+
 def _targets(sim: Simulation, step: StepPlan, t: np.ndarray) -> np.ndarray:
     """(len(t), nu) each servo's target at the times ``t`` [s]: the plan's joint, interpolated.
+
+    The plan's samples are joined by :func:`smooth_track`.
 
     Where the plan holds a gripper closed on an object (at the value where its
     fingers touch it), the gripper and its mimic fingers are commanded on to
@@ -91,10 +118,11 @@ def _targets(sim: Simulation, step: StepPlan, t: np.ndarray) -> np.ndarray:
     """
     col = {n: i for i, n in enumerate(step.joint_names)}
     out = np.empty((len(t), len(sim.servos)))
+    driven = [i for i, s in enumerate(sim.servos) if s.joint in col]
+    cols = [7 + col[sim.servos[i].joint] for i in driven]
+    out[:, driven] = smooth_track(step.times, step.q[:, cols], t)
     for i, s in enumerate(sim.servos):
-        if s.joint in col:
-            out[:, i] = np.interp(t, step.times, step.q[:, 7 + col[s.joint]])
-        else:  # a joint the plan does not drive holds where it is
+        if s.joint not in col:  # a joint the plan does not drive holds where it is
             out[:, i] = sim.data.qpos[sim.joint_qpos[i]]
     squeeze_targets(sim, step, t, out)
     return out

@@ -39,6 +39,8 @@ GRAVITY = 9.81
 MIN_FOOT_FORCE = 1.0
 #: Lowest CoM height over the soles the pendulum model is used with [m].
 MIN_HEIGHT = 0.1
+#: Damping of the least-squares step that places a swing foot [m^2].
+PLACEMENT_DAMPING = 1e-4
 #: MuJoCo's hinge joint type (``mjJNT_HINGE``).
 HINGE = 3
 
@@ -58,8 +60,13 @@ class StabiliserStats:
     peak_target_offset: float = 0.0
 
 
-def _planned_states(sim: Simulation, names: list[str], qs: np.ndarray) -> np.ndarray:
-    """(S, 3 + 3F) the planned CoM and each foot's sole position at each configuration (S, 7 + J)."""
+def _planned_states(
+    sim: Simulation, names: list[str], qs: np.ndarray
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The plan's CoM (S, 3), soles (S, F, 3) and sole rotations (S, F, 3, 3), world frame.
+
+    Of each configuration (S, 7 + J) (planner order), by forward kinematics [m].
+    """
     mujoco = import_mujoco()
     m = sim.model
     d = mujoco.MjData(m)
@@ -68,7 +75,9 @@ def _planned_states(sim: Simulation, names: list[str], qs: np.ndarray) -> np.nda
     cols = [(sim.joint_qpos[index[n]], 7 + k) for k, n in enumerate(names) if n in index]
     root = sim.body_id(sim.robot.profile.base_link)
     soles = [sim.body_id(f.frame) for f in sim.robot.profile.feet]
-    out = np.empty((len(qs), 3 + 3 * len(soles)))
+    com = np.empty((len(qs), 3))
+    pos = np.empty((len(qs), len(soles), 3))
+    rot = np.empty((len(qs), len(soles), 3, 3))
     for i, q in enumerate(qs):
         d.qpos[adr : adr + 3] = q[:3]
         d.qpos[adr + 3 : adr + 7] = [q[6], q[3], q[4], q[5]]  # xyzw -> wxyz
@@ -76,9 +85,10 @@ def _planned_states(sim: Simulation, names: list[str], qs: np.ndarray) -> np.nda
             d.qpos[a] = q[c]
         mujoco.mj_kinematics(m, d)
         mujoco.mj_comPos(m, d)
-        out[i, :3] = d.subtree_com[root]
-        out[i, 3:] = d.xpos[soles].reshape(-1)
-    return out
+        com[i] = d.subtree_com[root]
+        pos[i] = d.xpos[soles]
+        rot[i] = d.xmat[soles].reshape(-1, 3, 3)
+    return com, pos, rot
 
 
 def ankle_joints(sim: Simulation, sole: int) -> list[int]:
@@ -92,6 +102,21 @@ def ankle_joints(sim: Simulation, sole: int) -> list[int]:
             name = m.joint(j).name
             if int(m.jnt_type[j]) == HINGE and name in servo and len(out) < 2:
                 out.append(servo[name])
+        body = int(m.body_parentid[body])
+    return out
+
+
+def leg_joints(sim: Simulation, sole: int) -> list[int]:
+    """Actuator indices of the joints between the base and a sole body, sole first."""
+    m = sim.model
+    servo = {s.joint: i for i, s in enumerate(sim.servos)}
+    root = sim.body_id(sim.robot.profile.base_link)
+    out: list[int] = []
+    body = sole
+    while body > 0 and body != root:
+        for j in range(int(m.body_jntadr[body]), int(m.body_jntadr[body] + m.body_jntnum[body])):
+            if m.joint(j).name in servo:
+                out.append(servo[m.joint(j).name])
         body = int(m.body_parentid[body])
     return out
 
@@ -125,9 +150,7 @@ class Stabiliser:
         feet = sim.robot.profile.feet
         self.soles = [sim.body_id(f.frame) for f in feet]
         self.root = sim.body_id(sim.robot.profile.base_link)
-        states = _planned_states(sim, names, qs)
-        self.plan_com = states[:, :3]
-        self.plan_soles = states[:, 3:].reshape(len(qs), len(feet), 3)
+        self.plan_com, self.plan_soles, self.plan_sole_rot = _planned_states(sim, names, qs)
         if len(self.times) > 1:
             self.plan_dcom = np.gradient(self.plan_com, self.times, axis=0)
         else:
@@ -139,21 +162,55 @@ class Stabiliser:
             if mb in moving:
                 self.foot_of_body[b] = moving.index(mb)
         self.ankles = [ankle_joints(sim, s) for s in self.soles]
+        self.legs = [leg_joints(sim, s) for s in self.soles]
         self.kp = np.array([s.kp for s in sim.servos])
+        self.placement = np.zeros(len(sim.servos))  # the swing legs' offsets [rad] or [m]
+        self.dt = 1.0 / settings.rate
 
-    def _plan_at(self, t: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """The plan's CoM (3,), CoM velocity (3,) and soles (F, 3) at time ``t`` [s]."""
+    def _plan_at(self, t: float) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        """The plan at time ``t`` [s]: CoM (3,), its velocity (3,), soles (F, 3) and (F, 3, 3)."""
         ts = self.times
-        if len(ts) == 1 or t <= ts[0]:
-            return self.plan_com[0], self.plan_dcom[0] * 0.0, self.plan_soles[0]
-        if t >= ts[-1]:
-            return self.plan_com[-1], self.plan_dcom[-1] * 0.0, self.plan_soles[-1]
+        if len(ts) == 1 or t <= ts[0] or t >= ts[-1]:
+            k = 0 if len(ts) == 1 or t <= ts[0] else -1
+            rest = np.zeros(3)
+            return self.plan_com[k], rest, self.plan_soles[k], self.plan_sole_rot[k]
         k = int(np.searchsorted(ts, t)) - 1
         u = (t - ts[k]) / (ts[k + 1] - ts[k])
         com = (1 - u) * self.plan_com[k] + u * self.plan_com[k + 1]
         dcom = (self.plan_com[k + 1] - self.plan_com[k]) / (ts[k + 1] - ts[k])
         soles = (1 - u) * self.plan_soles[k] + u * self.plan_soles[k + 1]
-        return com, dcom, soles
+        rot = self.plan_sole_rot[k] if u < 0.5 else self.plan_sole_rot[k + 1]
+        return com, dcom, soles, rot
+
+    def _place_feet(self, down: np.ndarray, soles: np.ndarray, rot: np.ndarray) -> None:
+        """Steer each foot in the air to its planned world pose; relax once both are down.
+
+        A foot off the floor gets leg-joint offsets that move it by ``gain * dt``
+        of its pose error (damped least squares on its leg's Jacobian), so it
+        lands where the plan puts it in the world; with every foot down the
+        offsets fade with the time constant ``relax_time``.
+        """
+        mujoco = import_mujoco()
+        m, d = self.sim.model, self.sim.data
+        st = self.settings
+        if down.all():
+            self.placement *= np.exp(-self.dt / st.relax_time)
+            return
+        step = min(1.0, st.foot_placement_gain * self.dt)
+        jacp, jacr = np.zeros((3, m.nv)), np.zeros((3, m.nv))
+        for foot in np.flatnonzero(~down):
+            body = self.soles[foot]
+            R = d.xmat[body].reshape(3, 3)
+            rv = np.zeros(3)
+            q = np.zeros(4)
+            mujoco.mju_mat2Quat(q, np.ascontiguousarray(rot[foot] @ R.T).reshape(9))
+            mujoco.mju_quat2Vel(rv, q, 1.0)
+            error = np.concatenate([soles[foot] - d.xpos[body], rv])
+            mujoco.mj_jacBody(m, d, jacp, jacr, body)
+            cols = [int(m.jnt_dofadr[m.actuator_trnid[a, 0]]) for a in self.legs[foot]]
+            J = np.vstack([jacp[:, cols], jacr[:, cols]])
+            dq = J.T @ np.linalg.solve(J @ J.T + PLACEMENT_DAMPING * np.eye(6), error)
+            self.placement[self.legs[foot]] += step * dq
 
     def foot_forces(self) -> np.ndarray:
         """(F,) the floor's vertical force on each foot [N] (a foot's force sensor)."""
@@ -179,13 +236,16 @@ class Stabiliser:
         m, d = self.sim.model, self.sim.data
         forces = self.foot_forces()
         down = forces > MIN_FOOT_FORCE
-        self.offsets[:] = 0.0
+        p_com, p_dcom, p_soles, p_rot = self._plan_at(t)
+        self._place_feet(down, p_soles, p_rot)
+        self.offsets[:] = self.placement
+        peak = float(np.max(np.abs(self.offsets), initial=0.0))
+        self.stats.peak_target_offset = max(self.stats.peak_target_offset, peak)
         self.shift = 0.0
-        if not down.any():
+        if not down.any() or self.settings.dcm_gain <= 0.0:
             return self.offsets
         mujoco.mj_subtreeVel(m, d)
         com, dcom = d.subtree_com[self.root], d.subtree_linvel[self.root]
-        p_com, p_dcom, p_soles = self._plan_at(t)
         soles = d.xpos[self.soles]
         drift = np.mean((soles - p_soles)[down], axis=0)  # where the feet are, against the plan
         height = max(float(com[2] - np.mean(soles[down, 2])), MIN_HEIGHT)
@@ -200,10 +260,8 @@ class Stabiliser:
             moment = np.array([shift[1], -shift[0], 0.0]) * forces[foot]
             for a in self.ankles[foot]:
                 axis = d.xaxis[self.sim.model.actuator_trnid[a, 0]]
-                self.offsets[a] = -float(axis @ moment) / self.kp[a]
+                self.offsets[a] += -float(axis @ moment) / self.kp[a]
         self.stats.peak_zmp_shift = max(self.stats.peak_zmp_shift, self.shift)
-        peak = float(np.max(np.abs(self.offsets)))
-        self.stats.peak_target_offset = max(self.stats.peak_target_offset, peak)
         return self.offsets
 
 

@@ -173,7 +173,11 @@ class ServoGain(StrictModel):
 
 
 #: Default DCM feedback gain of the simulated balance stabiliser [1/s].
-DEFAULT_DCM_GAIN = 3.0
+DEFAULT_DCM_GAIN = 0.0
+#: Default rate a swing foot is steered to its planned world pose at [1/s].
+DEFAULT_FOOT_PLACEMENT_GAIN = 20.0
+#: Default time constant of the foot placement offsets' fading [s].
+DEFAULT_RELAX_TIME = 0.2
 #: Default largest ZMP shift the stabiliser asks of the ankles [m].
 DEFAULT_MAX_ZMP_SHIFT = 0.04
 #: Default update rate of the stabiliser [Hz].
@@ -194,9 +198,18 @@ class Stabiliser(StrictModel):
     the plan open loop.
     """
 
-    enabled: bool = Field(default=False, description="Whether the stabiliser runs.")
+    enabled: bool = Field(default=True, description="Whether the stabiliser runs.")
+    foot_placement_gain: Annotated[float, Field(ge=0.0, le=1000.0)] = Field(
+        default=DEFAULT_FOOT_PLACEMENT_GAIN,
+        description="How fast a swing foot is steered to its planned world pose [1/s].",
+    )
+    relax_time: Annotated[float, Field(gt=0.0, le=10.0)] = Field(
+        default=DEFAULT_RELAX_TIME,
+        description="Time constant the foot placement offsets fade with, all feet down [s].",
+    )
     dcm_gain: Annotated[float, Field(ge=0.0, le=100.0)] = Field(
-        default=DEFAULT_DCM_GAIN, description="Convergence rate of the DCM error [1/s]."
+        default=DEFAULT_DCM_GAIN,
+        description="Convergence rate of the DCM error through the ankles [1/s] (0: off).",
     )
     max_zmp_shift: Annotated[float, Field(ge=0.0, le=0.5)] = Field(
         default=DEFAULT_MAX_ZMP_SHIFT, description="Largest ZMP shift it asks for [m]."
