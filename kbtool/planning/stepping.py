@@ -189,11 +189,12 @@ def _swing_pose(T_a: np.ndarray, T_b: np.ndarray, u: float, height: float) -> np
     """The swing foot between lift-off ``T_a`` and landing ``T_b`` (4, 4) at phase ``u``."""
     import pinocchio as pin
 
-    s = _smooth((u - 0.2) / 0.6)  # lift straight up first, set straight down last
+    s = _smooth((u - 0.25) / 0.5)  # lift straight up first, set straight down last
     M = pin.SE3(T_a[:3, :3], T_a[:3, 3]).inverse() * pin.SE3(T_b[:3, :3], T_b[:3, 3])
     T = T_a @ pin.exp6(s * pin.log6(M)).homogeneous
     T = T.copy()
-    T[2, 3] += height * np.sin(np.pi * min(max(u, 0.0), 1.0))
+    # sin^2: the foot leaves and touches the floor at rest (a sine lands at pi h / T_swing)
+    T[2, 3] += height * np.sin(np.pi * min(max(u, 0.0), 1.0)) ** 2
     return T
 
 
