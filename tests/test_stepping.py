@@ -88,3 +88,50 @@ def test_the_walk_keeps_to_the_joint_velocity_limits():
 def test_talos_steps_back_with_fixed_soles_and_the_com_over_the_support():
     rm, feet0, walk = _walk("talos.yaml", (-0.25, 0.0, 0.0))
     _check_by_fk(rm, feet0, walk)
+
+
+def test_the_weight_is_on_the_stance_foot_and_at_rest_before_a_foot_lifts():
+    """By FK: over the dwell before each lift the CoM stands still over the stance sole,
+    well inside it, and each swing foot leaves and touches the floor at rest."""
+    import pinocchio as pin
+
+    from kbtool.planning.stepping import DWELL
+
+    rm, _, walk = _walk("kbhumanoid.yaml", (-0.25, 0.0, 0.0))
+    model, data = rm.model, rm.model.createData()
+    prof = rm.robot.profile.feet
+    fids = [model.getFrameId(f.frame) for f in prof]
+
+    def state(t: float):
+        i = int(np.argmin(np.abs(walk.times - t)))
+        pin.framesForwardKinematics(model, data, walk.qs[i])
+        com = pin.centerOfMass(model, data, walk.qs[i])
+        return com.copy(), [data.oMf[f].homogeneous.copy() for f in fids]
+
+    for st in walk.steps:
+        stance = next(i for i in range(len(prof)) if i != st.step.foot)
+        (c0, _), (c1, feet) = state(st.t_lift - DWELL + 1e-6), state(st.t_lift)
+        assert np.linalg.norm(c1[:2] - c0[:2]) < 2e-3  # at rest through the dwell
+        corners = foot_corners(feet[stance], tuple(prof[stance].size), prof[stance].offset.matrix())
+        assert com_margin(support_polygon(corners), c1[:2]) > 0.04  # well inside the sole
+        for t in (st.t_lift, st.t_land):
+            i = int(np.argmin(np.abs(walk.times - t)))
+            z = []
+            for q in walk.qs[i - 1 : i + 2]:
+                pin.framesForwardKinematics(model, data, q)
+                z.append(data.oMf[fids[st.step.foot]].translation[2])
+            dt = walk.times[i + 1] - walk.times[i - 1]
+            assert abs(z[2] - z[0]) / dt < 0.05  # [m/s]: the sine it replaced landed at 0.15
+
+
+def test_a_quintic_shift_of_shift_duration_keeps_its_zmp_within_the_offset():
+    from kbtool.planning.stepping import SHIFT_ZMP_OFFSET, shift_duration
+
+    d, h = 0.09, 0.69
+    T = shift_duration(d, h, least=0.1)
+    t = np.linspace(0.0, T, 20001)
+    u = t / T
+    c = d * u**3 * (10 - 15 * u + 6 * u**2)
+    acc = np.gradient(np.gradient(c, t), t)
+    assert np.max(np.abs(h / 9.81 * acc[5:-5])) == pytest.approx(SHIFT_ZMP_OFFSET, rel=1e-3)
+    assert shift_duration(0.001, h, least=0.5) == 0.5
