@@ -40,6 +40,7 @@ nav:
       - "Planning: where the robot stands": howto/spots.md
       - Simulate a plan: howto/simulate.md
       - Simulate a real robot: howto/simulate-real-robots.md
+      - Walking and balance in simulation: howto/simulate-balance.md
       - "Planning with physics: hands, contacts, obstacles": howto/planning-physics.md
       - "Planning with physics: retiming, ZMP, joined steps": howto/planning-dynamics.md
       - "Planning speed: where the time goes": howto/planning-speed.md

@@ -107,7 +107,6 @@ def test_standing_still_the_robot_stays_up_on_its_own_feet(plans, tmp_path):
     data = json.loads((tmp_path / "out" / "simulation.json").read_text())
     assert data["steps_ok"] == 1 and data["steps"][0]["samples"][0]["t"] == 0.0
     assert data["steps"][0]["stabiliser"]["enabled"] is True  # the robot's declared control
-    assert "stabiliser_zmp_shift_m" in data["steps"][0]["samples"][0]
     assert {c["name"] for c in data["steps"][0]["checks"]} >= {
         "upright",
         "com_over_support",

@@ -57,7 +57,7 @@ def test_a_foot_in_the_air_is_steered_to_its_planned_world_pose():
     planned = q.copy()
     for name, d in (("l_hip_pitch", -0.05), ("l_knee", 0.08), ("l_hip_roll", 0.03)):
         planned[7 + names.index(name)] += d
-    settings = StabiliserSettings(foot_placement_gain=100.0, dcm_gain=0.0)
+    settings = StabiliserSettings(foot_placement_gain=100.0)
     st = Stabiliser(sim, names, np.array([0.0]), planned[None], settings)
     sole = sim.body_id("l_sole")
     p_soles = st.plan_soles[0]
@@ -65,24 +65,29 @@ def test_a_foot_in_the_air_is_steered_to_its_planned_world_pose():
     assert start > 0.01
     down = np.array([False, True])
     for _ in range(40):
-        _, _, soles, rot = st._plan_at(0.0)
-        st._place_feet(down, soles, rot)
-        sim.data.qpos[sim.joint_qpos] = q[7:] + st.placement
+        soles, rot = st.plan_at(0.0)
+        st.place_feet(down, soles, rot)
+        sim.data.qpos[sim.joint_qpos] = q[7:] + st.offsets
         mujoco.mj_kinematics(sim.model, sim.data)
     assert np.linalg.norm(sim.data.xpos[sole] - p_soles[0]) < 0.05 * start
-    assert np.allclose(st.placement[[names.index("r_knee")]], 0.0)  # the stance leg is left
-    peak = np.max(np.abs(st.placement))
-    st._place_feet(np.array([True, True]), soles, rot)
-    assert np.max(np.abs(st.placement)) < peak  # both feet down: the offsets fade
+    assert np.allclose(st.offsets[[names.index("r_knee")]], 0.0)  # the stance leg is left
+    peak = np.max(np.abs(st.offsets))
+    st.place_feet(np.array([True, True]), soles, rot)
+    assert np.max(np.abs(st.offsets)) < peak  # both feet down: the offsets fade
 
 
-def test_ankle_joints_are_the_two_hinges_above_the_sole():
+def test_leg_joints_run_from_the_sole_to_the_base():
     from kbtool.simulation.sim_model import build_simulation
-    from kbtool.simulation.stabiliser import ankle_joints, leg_joints
+    from kbtool.simulation.stabiliser import leg_joints
 
     robot = load_robot(ROBOTS / "kbhumanoid.yaml")
     sim = build_simulation(load_knowledge(KITCHEN), robot, Path(tempfile.mkdtemp()))
-    joints = [sim.servos[a].joint for a in ankle_joints(sim, sim.body_id("r_sole"))]
-    assert joints == ["r_ankle_roll", "r_ankle_pitch"]
     leg = [sim.servos[a].joint for a in leg_joints(sim, sim.body_id("r_sole"))]
-    assert leg[:2] == joints and leg[-1] == "r_hip_yaw" and len(leg) == 6
+    assert leg == [
+        "r_ankle_roll",
+        "r_ankle_pitch",
+        "r_knee",
+        "r_hip_pitch",
+        "r_hip_roll",
+        "r_hip_yaw",
+    ]

@@ -281,7 +281,6 @@ def walk_steps(
     )
     back = _PhaseTimes(t, t_back, t_back, t_back, t_back)
     plan.append((back, None, None, None, end, end))  # CoM back between feet
-    t_total = t_back
 
     where = [np.array(T) for T in feet0]
     times, qs, support, margins = [], [], [], []

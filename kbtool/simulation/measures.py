@@ -38,7 +38,6 @@ class Sample:
         joints: instance -> its joints' values [rad] or [m].
         pour: (horizontal distance of the mouth from the opening's axis [m],
             height of the mouth over the opening [m], tilt [rad]), during a pour.
-        zmp_shift: the ZMP shift the balance stabiliser asked of the ankles [m].
     """
 
     t: float
@@ -56,7 +55,6 @@ class Sample:
     moved: dict[str, tuple[float, float]] = field(default_factory=dict)
     joints: dict[str, dict[str, float]] = field(default_factory=dict)
     pour: tuple[float, float, float] | None = None
-    zmp_shift: float = 0.0
 
 
 def quat_xyzw_tilt(q: np.ndarray) -> float:

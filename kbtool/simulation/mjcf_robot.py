@@ -237,9 +237,37 @@ def robot_spec(robot: LoadedRobot, workdir: Path) -> RobotSpec:
         act.forcerange = [-s.effort, s.effort]
         act.ctrllimited = mujoco.mjtLimited.mjLIMITED_FALSE
     add_box_soles(spec, robot, COLLISION_GROUP)
+    add_finger_pads(spec, robot)
     for a, b in resting_self_contacts(robot, spec):
         spec.add_exclude(bodyname1=a, bodyname2=b)
     return RobotSpec(spec, servos, add_cameras(spec, robot))
+
+
+#: MuJoCo contact dimension of finger contacts: normal, two sliding and one torsional
+#: friction direction (a pad's contact patch resists twisting; a point contact does not).
+PAD_CONDIM = 4
+#: Torsional friction of a finger pad [m]: the patch radius (about 1 cm) times 2/3 for a
+#: uniform pressure, times the sliding friction of the object (MuJoCo takes the larger).
+PAD_TORSION = 0.0067
+
+
+def add_finger_pads(spec: Any, robot: LoadedRobot) -> None:
+    """Give the collision geoms of each hand's ``contacts`` links a pad's torsional friction.
+
+    A parallel-jaw grasp holds a bottle tilted for a pour against the
+    moment of its weight about the closing axis; two point contacts resist
+    that only by their sliding friction's lever along the finger, and the
+    bottle turns in the fingers.  Real finger pads touch over a patch, which
+    MuJoCo models as torsional friction (``condim`` 4).
+    """
+    links = {name for h in robot.profile.hands for name in h.contacts}
+    for body in spec.bodies:
+        if body.name not in links:
+            continue
+        for geom in body.geoms:
+            if geom.contype or geom.conaffinity:
+                geom.condim = PAD_CONDIM
+                geom.friction = [geom.friction[0], PAD_TORSION, geom.friction[2]]
 
 
 #: Robot parts this few moving joints apart never count as colliding (a spherical wrist's

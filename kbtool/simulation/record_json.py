@@ -56,14 +56,12 @@ def sample_json(x: Sample) -> dict[str, Any]:
         "moved": _drift(x.moved),
         "joints": x.joints,
         "pour": pour,
-        "stabiliser_zmp_shift_m": x.zmp_shift,
     }
 
 
 def stabiliser_json(x: StabiliserStats) -> dict[str, Any]:
-    """What the balance stabiliser did over a step."""
+    """What the stabiliser did over a step: on or off, its largest servo target offset."""
     return {
         "enabled": x.enabled,
-        "peak_zmp_shift_m": x.peak_zmp_shift,
         "peak_target_offset_rad": x.peak_target_offset,
     }

@@ -63,7 +63,7 @@ class StepRecord:
         end_joints: instance -> joint values at the end.
         q: (S, 7 + J) the robot's configuration at each sample (the plan's joint order).
         poses: instance -> (S, 4, 4) each free object's pose at each sample.
-        stabiliser: what the balance stabiliser did.
+        stabiliser: what the stabiliser did (swing-foot placement).
     """
 
     name: str
@@ -345,9 +345,7 @@ def simulate_step(
         mujoco.mj_step(m, d)
         if k % every == 0 or k == n - 1:
             error = float(np.max(np.abs(targets[k] - d.qpos[sim.joint_qpos])))
-            sample = tracker.sample(t, error)
-            sample.zmp_shift = stabiliser.shift
-            record.samples.append(sample)
+            record.samples.append(tracker.sample(t, error))
             record.q.append(sim.configuration(step.joint_names))
             for name in tracker.free:
                 record.poses.setdefault(name, []).append(sim.instance_pose(name))

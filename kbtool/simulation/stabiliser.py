@@ -1,25 +1,27 @@
-"""The simulated robot's balance stabiliser: DCM feedback through ankle torques.
+"""The simulated robot's stabiliser: each swing foot steered to where the plan puts it.
 
-A real humanoid never plays its walking pattern open loop: a stabiliser
-measures where the body is going and moves the zero-moment point (ZMP) under
-the feet to correct it.  :class:`Stabiliser` does that in the simulation, as
-the profile's ``servo.stabiliser`` declares it (see
+A real humanoid does not play its footsteps open loop: its joints are
+compliant, the stance leg gives a little under the body's weight, and a
+swing foot set down by joint angles alone lands a few millimetres (and a
+fraction of a degree) away from its footstep.  Over a walk of some twenty
+steps those errors add up to decimetres, and the robot arrives beside the
+spot it planned for.  Walking controllers correct the landing from the robot's
+estimated pose.  :class:`Stabiliser` does that in the simulation, as the
+profile's ``servo.stabiliser`` declares it (see
 :class:`~kbtool.knowledge.schema.robot.Stabiliser`):
 
-- the divergent component of motion (DCM) ``xi = c + dc / omega`` of the
-  robot's centre of mass ``c`` [m] (``omega = sqrt(g / h)``, ``h`` the CoM's
-  height over the soles), measured, against the plan's (its CoM by forward
-  kinematics of ``trajectory.csv``), both relative to the feet on the floor;
-- the ZMP shift ``dp = (1 + dcm_gain / omega) (xi - xi_plan)``, at most
-  ``max_zmp_shift`` [m]: with it the DCM error decays at ``dcm_gain`` [1/s]
-  (linear inverted pendulum: ``d xi / dt = omega (xi - p)``);
-- each foot on the floor, pressed with the floor force ``f_z`` [N], gets the
-  ground moment ``dp x (0, 0, f_z)`` about its ankle, which its two ankle
-  joints (the first two hinges above the sole) make with the torques
-  ``-axis . moment`` [N m], added to their servos' targets as torque / ``kp``.
+- a foot is *down* while the floor pushes it with more than
+  :data:`MIN_FOOT_FORCE` (a foot force sensor);
+- a foot off the floor is steered to its planned world pose (the plan's sole
+  by forward kinematics of ``trajectory.csv``): each update adds
+  ``foot_placement_gain / rate`` of its pose error, through damped least
+  squares on its leg's Jacobian, to the offsets of its leg joints' servo targets;
+- with every foot down, the offsets fade with the time constant ``relax_time``,
+  so the body settles back into the plan's posture over the feet.
 
-It changes servo targets only, never forces the bodies, and reads only what a
-robot's sensors give (joint positions, base state, foot force sensors).
+It changes servo targets only, never forces a body, and reads what a robot's
+sensors and state estimate give (joint positions, the base pose, foot forces);
+the simulation's state estimate is exact.
 """
 
 from __future__ import annotations
@@ -29,20 +31,14 @@ from dataclasses import dataclass
 import numpy as np
 
 from kbtool.knowledge.schema.robot import Stabiliser as StabiliserSettings
-from kbtool.simulation.mjcf_robot import FREE_JOINT, _moving_body
+from kbtool.simulation.mjcf_robot import FREE_JOINT
 from kbtool.simulation.mujoco_import import import_mujoco
 from kbtool.simulation.sim_model import Simulation
 
-#: Gravity [m/s^2].
-GRAVITY = 9.81
-#: A foot carries weight when the floor pushes it with more than this [N].
+#: A foot is down when the floor pushes it with more than this [N].
 MIN_FOOT_FORCE = 1.0
-#: Lowest CoM height over the soles the pendulum model is used with [m].
-MIN_HEIGHT = 0.1
-#: Damping of the least-squares step that places a swing foot [m^2].
+#: Damping of the least-squares step that steers a swing foot [m^2].
 PLACEMENT_DAMPING = 1e-4
-#: MuJoCo's hinge joint type (``mjJNT_HINGE``).
-HINGE = 3
 
 
 @dataclass
@@ -51,21 +47,20 @@ class StabiliserStats:
 
     Attributes:
         enabled: whether it ran.
-        peak_zmp_shift: largest ZMP shift it asked for [m].
-        peak_target_offset: largest offset it added to an ankle servo target [rad].
+        peak_target_offset: largest offset it added to a servo target [rad] or [m].
     """
 
     enabled: bool = False
-    peak_zmp_shift: float = 0.0
     peak_target_offset: float = 0.0
 
 
-def _planned_states(
+def planned_soles(
     sim: Simulation, names: list[str], qs: np.ndarray
-) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """The plan's CoM (S, 3), soles (S, F, 3) and sole rotations (S, F, 3, 3), world frame.
+) -> tuple[np.ndarray, np.ndarray]:
+    """The plan's soles, world frame: positions (S, F, 3) [m] and rotations (S, F, 3, 3).
 
-    Of each configuration (S, 7 + J) (planner order), by forward kinematics [m].
+    Of each configuration (S, 7 + J) (planner order: base xyz, quaternion xyzw,
+    the joints ``names``), by forward kinematics in a scratch copy of the state.
     """
     mujoco = import_mujoco()
     m = sim.model
@@ -73,9 +68,7 @@ def _planned_states(
     adr = int(m.joint(FREE_JOINT).qposadr[0])
     index = {s.joint: i for i, s in enumerate(sim.servos)}
     cols = [(sim.joint_qpos[index[n]], 7 + k) for k, n in enumerate(names) if n in index]
-    root = sim.body_id(sim.robot.profile.base_link)
     soles = [sim.body_id(f.frame) for f in sim.robot.profile.feet]
-    com = np.empty((len(qs), 3))
     pos = np.empty((len(qs), len(soles), 3))
     rot = np.empty((len(qs), len(soles), 3, 3))
     for i, q in enumerate(qs):
@@ -84,26 +77,9 @@ def _planned_states(
         for a, c in cols:
             d.qpos[a] = q[c]
         mujoco.mj_kinematics(m, d)
-        mujoco.mj_comPos(m, d)
-        com[i] = d.subtree_com[root]
         pos[i] = d.xpos[soles]
         rot[i] = d.xmat[soles].reshape(-1, 3, 3)
-    return com, pos, rot
-
-
-def ankle_joints(sim: Simulation, sole: int) -> list[int]:
-    """Actuator indices of the first two hinge joints above a sole body (its ankle)."""
-    m = sim.model
-    servo = {s.joint: i for i, s in enumerate(sim.servos)}
-    out: list[int] = []
-    body = sole
-    while body > 0 and len(out) < 2:
-        for j in range(int(m.body_jntadr[body]), int(m.body_jntadr[body] + m.body_jntnum[body])):
-            name = m.joint(j).name
-            if int(m.jnt_type[j]) == HINGE and name in servo and len(out) < 2:
-                out.append(servo[name])
-        body = int(m.body_parentid[body])
-    return out
+    return pos, rot
 
 
 def leg_joints(sim: Simulation, sole: int) -> list[int]:
@@ -121,8 +97,26 @@ def leg_joints(sim: Simulation, sole: int) -> list[int]:
     return out
 
 
+def _foot_of_body(sim: Simulation, soles: list[int]) -> np.ndarray:
+    """(nbody,) the foot index each body belongs to (rigidly with its sole), else -1."""
+    m = sim.model
+
+    def moving(body: int) -> int:  # the body, or its nearest ancestor with a joint
+        while body > 0 and int(m.body_jntnum[body]) == 0:
+            body = int(m.body_parentid[body])
+        return body
+
+    feet = [moving(b) for b in soles]
+    out = np.full(m.nbody, -1, dtype=int)
+    for b in range(m.nbody):
+        mb = moving(b)
+        if mb in feet:
+            out[b] = feet.index(mb)
+    return out
+
+
 class Stabiliser:
-    """DCM feedback for one planned step (see the module doc).
+    """Swing-foot placement for one planned step (see the module doc).
 
     Args:
         sim: the simulation.
@@ -143,77 +137,27 @@ class Stabiliser:
         self.sim, self.settings, self.times = sim, settings, np.asarray(times, dtype=float)
         self.stats = StabiliserStats(enabled=settings.enabled)
         self.offsets = np.zeros(len(sim.servos))
-        self.shift = 0.0
         if not settings.enabled:
             return
-        m = sim.model
-        feet = sim.robot.profile.feet
-        self.soles = [sim.body_id(f.frame) for f in feet]
-        self.root = sim.body_id(sim.robot.profile.base_link)
-        self.plan_com, self.plan_soles, self.plan_sole_rot = _planned_states(sim, names, qs)
-        if len(self.times) > 1:
-            self.plan_dcom = np.gradient(self.plan_com, self.times, axis=0)
-        else:
-            self.plan_dcom = np.zeros_like(self.plan_com)
-        moving = [_moving_body(m, b) for b in self.soles]
-        self.foot_of_body = np.full(m.nbody, -1, dtype=int)
-        for b in range(m.nbody):
-            mb = _moving_body(m, b)
-            if mb in moving:
-                self.foot_of_body[b] = moving.index(mb)
-        self.ankles = [ankle_joints(sim, s) for s in self.soles]
+        self.soles = [sim.body_id(f.frame) for f in sim.robot.profile.feet]
+        self.plan_soles, self.plan_sole_rot = planned_soles(sim, names, qs)
+        self.foot_of_body = _foot_of_body(sim, self.soles)
         self.legs = [leg_joints(sim, s) for s in self.soles]
-        self.kp = np.array([s.kp for s in sim.servos])
-        self.placement = np.zeros(len(sim.servos))  # the swing legs' offsets [rad] or [m]
         self.dt = 1.0 / settings.rate
 
-    def _plan_at(self, t: float) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
-        """The plan at time ``t`` [s]: CoM (3,), its velocity (3,), soles (F, 3) and (F, 3, 3)."""
+    def plan_at(self, t: float) -> tuple[np.ndarray, np.ndarray]:
+        """The plan's soles at time ``t`` [s]: positions (F, 3) [m] and rotations (F, 3, 3)."""
         ts = self.times
         if len(ts) == 1 or t <= ts[0] or t >= ts[-1]:
             k = 0 if len(ts) == 1 or t <= ts[0] else -1
-            rest = np.zeros(3)
-            return self.plan_com[k], rest, self.plan_soles[k], self.plan_sole_rot[k]
+            return self.plan_soles[k], self.plan_sole_rot[k]
         k = int(np.searchsorted(ts, t)) - 1
         u = (t - ts[k]) / (ts[k + 1] - ts[k])
-        com = (1 - u) * self.plan_com[k] + u * self.plan_com[k + 1]
-        dcom = (self.plan_com[k + 1] - self.plan_com[k]) / (ts[k + 1] - ts[k])
         soles = (1 - u) * self.plan_soles[k] + u * self.plan_soles[k + 1]
-        rot = self.plan_sole_rot[k] if u < 0.5 else self.plan_sole_rot[k + 1]
-        return com, dcom, soles, rot
-
-    def _place_feet(self, down: np.ndarray, soles: np.ndarray, rot: np.ndarray) -> None:
-        """Steer each foot in the air to its planned world pose; relax once both are down.
-
-        A foot off the floor gets leg-joint offsets that move it by ``gain * dt``
-        of its pose error (damped least squares on its leg's Jacobian), so it
-        lands where the plan puts it in the world; with every foot down the
-        offsets fade with the time constant ``relax_time``.
-        """
-        mujoco = import_mujoco()
-        m, d = self.sim.model, self.sim.data
-        st = self.settings
-        if down.all():
-            self.placement *= np.exp(-self.dt / st.relax_time)
-            return
-        step = min(1.0, st.foot_placement_gain * self.dt)
-        jacp, jacr = np.zeros((3, m.nv)), np.zeros((3, m.nv))
-        for foot in np.flatnonzero(~down):
-            body = self.soles[foot]
-            R = d.xmat[body].reshape(3, 3)
-            rv = np.zeros(3)
-            q = np.zeros(4)
-            mujoco.mju_mat2Quat(q, np.ascontiguousarray(rot[foot] @ R.T).reshape(9))
-            mujoco.mju_quat2Vel(rv, q, 1.0)
-            error = np.concatenate([soles[foot] - d.xpos[body], rv])
-            mujoco.mj_jacBody(m, d, jacp, jacr, body)
-            cols = [int(m.jnt_dofadr[m.actuator_trnid[a, 0]]) for a in self.legs[foot]]
-            J = np.vstack([jacp[:, cols], jacr[:, cols]])
-            dq = J.T @ np.linalg.solve(J @ J.T + PLACEMENT_DAMPING * np.eye(6), error)
-            self.placement[self.legs[foot]] += step * dq
+        return soles, self.plan_sole_rot[k] if u < 0.5 else self.plan_sole_rot[k + 1]
 
     def foot_forces(self) -> np.ndarray:
-        """(F,) the floor's vertical force on each foot [N] (a foot's force sensor)."""
+        """(F,) the floor's force on each foot [N] (a foot's force sensor)."""
         mujoco = import_mujoco()
         m, d = self.sim.model, self.sim.data
         out = np.zeros(len(self.soles))
@@ -222,47 +166,47 @@ class Stabiliser:
             c = d.contact[i]
             b1, b2 = int(m.geom_bodyid[c.geom1]), int(m.geom_bodyid[c.geom2])
             foot = self.foot_of_body[b1] if b2 == 0 else self.foot_of_body[b2] if b1 == 0 else -1
-            if foot < 0:
-                continue
-            mujoco.mj_contactForce(m, d, i, f6)
-            out[foot] += abs(float(c.frame.reshape(3, 3)[:, 2] @ f6[:3]))
+            if foot >= 0:
+                mujoco.mj_contactForce(m, d, i, f6)
+                out[foot] += abs(float(f6[0]))  # the normal force
         return out
+
+    def place_feet(self, down: np.ndarray, soles: np.ndarray, rot: np.ndarray) -> None:
+        """Steer each foot off the floor to its planned pose; with all ``down`` (F,), relax.
+
+        Args:
+            down: (F,) which feet are on the floor.
+            soles: (F, 3) the planned sole positions [m], world frame.
+            rot: (F, 3, 3) the planned sole rotations.
+        """
+        mujoco = import_mujoco()
+        m, d = self.sim.model, self.sim.data
+        st = self.settings
+        if down.all():
+            self.offsets *= np.exp(-self.dt / st.relax_time)
+            return
+        step = min(1.0, st.foot_placement_gain * self.dt)
+        jacp, jacr = np.zeros((3, m.nv)), np.zeros((3, m.nv))
+        for foot in np.flatnonzero(~down):
+            body = self.soles[foot]
+            R = d.xmat[body].reshape(3, 3)
+            quat, turn = np.zeros(4), np.zeros(3)
+            mujoco.mju_mat2Quat(quat, np.ascontiguousarray(rot[foot] @ R.T).reshape(9))
+            mujoco.mju_quat2Vel(turn, quat, 1.0)
+            error = np.concatenate([soles[foot] - d.xpos[body], turn])  # world frame
+            mujoco.mj_jacBody(m, d, jacp, jacr, body)
+            cols = [int(m.jnt_dofadr[m.actuator_trnid[a, 0]]) for a in self.legs[foot]]
+            J = np.vstack([jacp[:, cols], jacr[:, cols]])
+            dq = J.T @ np.linalg.solve(J @ J.T + PLACEMENT_DAMPING * np.eye(6), error)
+            self.offsets[self.legs[foot]] += step * dq
 
     def update(self, t: float) -> np.ndarray:
         """(nu,) the servo target offsets now, at plan time ``t`` [s] [rad] or [m]."""
-        if not self.settings.enabled:
-            return self.offsets
-        mujoco = import_mujoco()
-        m, d = self.sim.model, self.sim.data
-        forces = self.foot_forces()
-        down = forces > MIN_FOOT_FORCE
-        p_com, p_dcom, p_soles, p_rot = self._plan_at(t)
-        self._place_feet(down, p_soles, p_rot)
-        self.offsets[:] = self.placement
-        peak = float(np.max(np.abs(self.offsets), initial=0.0))
-        self.stats.peak_target_offset = max(self.stats.peak_target_offset, peak)
-        self.shift = 0.0
-        if not down.any() or self.settings.dcm_gain <= 0.0:
-            return self.offsets
-        mujoco.mj_subtreeVel(m, d)
-        com, dcom = d.subtree_com[self.root], d.subtree_linvel[self.root]
-        soles = d.xpos[self.soles]
-        drift = np.mean((soles - p_soles)[down], axis=0)  # where the feet are, against the plan
-        height = max(float(com[2] - np.mean(soles[down, 2])), MIN_HEIGHT)
-        omega = np.sqrt(GRAVITY / height)
-        error = (com[:2] - drift[:2] + dcom[:2] / omega) - (p_com[:2] + p_dcom[:2] / omega)
-        shift = (1.0 + self.settings.dcm_gain / omega) * error
-        norm = float(np.linalg.norm(shift))
-        if norm > self.settings.max_zmp_shift:
-            shift *= self.settings.max_zmp_shift / norm
-        self.shift = min(norm, self.settings.max_zmp_shift)
-        for foot in np.flatnonzero(down):
-            moment = np.array([shift[1], -shift[0], 0.0]) * forces[foot]
-            for a in self.ankles[foot]:
-                axis = d.xaxis[self.sim.model.actuator_trnid[a, 0]]
-                self.offsets[a] += -float(axis @ moment) / self.kp[a]
-        self.stats.peak_zmp_shift = max(self.stats.peak_zmp_shift, self.shift)
+        if self.settings.enabled:
+            self.place_feet(self.foot_forces() > MIN_FOOT_FORCE, *self.plan_at(t))
+            peak = float(np.max(np.abs(self.offsets), initial=0.0))
+            self.stats.peak_target_offset = max(self.stats.peak_target_offset, peak)
         return self.offsets
 
 
-__all__ = ["Stabiliser", "StabiliserStats", "ankle_joints"]
+__all__ = ["MIN_FOOT_FORCE", "Stabiliser", "StabiliserStats", "leg_joints", "planned_soles"]

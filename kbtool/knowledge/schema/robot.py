@@ -172,30 +172,25 @@ class ServoGain(StrictModel):
     kd: Annotated[float, Field(ge=0.0, le=1e5)] = Field(description="[N m s/rad] or [N s/m].")
 
 
-#: Default DCM feedback gain of the simulated balance stabiliser [1/s].
-DEFAULT_DCM_GAIN = 0.0
 #: Default rate a swing foot is steered to its planned world pose at [1/s].
 DEFAULT_FOOT_PLACEMENT_GAIN = 20.0
 #: Default time constant of the foot placement offsets' fading [s].
 DEFAULT_RELAX_TIME = 0.2
-#: Default largest ZMP shift the stabiliser asks of the ankles [m].
-DEFAULT_MAX_ZMP_SHIFT = 0.04
 #: Default update rate of the stabiliser [Hz].
 DEFAULT_STABILISER_RATE = 200.0
 
 
 class Stabiliser(StrictModel):
-    """The balance stabiliser of the simulated robot: DCM feedback through ankle torques.
+    """The simulated robot's stabiliser: each swing foot steered to its planned world pose.
 
-    As on a real humanoid, the joint servos do not play the plan open loop: at
-    ``rate`` the stabiliser compares the divergent component of motion (DCM,
-    ``xi = c + dc / omega`` of the centre of mass ``c``, ``omega = sqrt(g / c_z)``)
-    with the plan's, both relative to the feet on the floor, and asks for the
-    zero-moment point to move by ``(1 + dcm_gain / omega)`` times the error (at
-    most ``max_zmp_shift``).  Each foot on the floor gets that ZMP shift as an
-    ankle torque (its measured floor force times the shift), added to its two
-    ankle joints' servo targets as torque / stiffness.  ``enabled: false`` plays
-    the plan open loop.
+    Joint servos alone land a swing foot a few millimetres from its footstep
+    (the stance leg gives under the body's weight); over a walk the robot
+    drifts by decimetres.  At ``rate``, a foot off the floor (its floor force
+    under 1 N) gets offsets on its leg joints' servo targets that move it by
+    ``foot_placement_gain / rate`` of its pose error against the plan's (world
+    frame, damped least squares on the leg's Jacobian); once every foot is
+    down, the offsets fade with the time constant ``relax_time``.
+    ``enabled: false`` plays the plan open loop.
     """
 
     enabled: bool = Field(default=True, description="Whether the stabiliser runs.")
@@ -205,14 +200,7 @@ class Stabiliser(StrictModel):
     )
     relax_time: Annotated[float, Field(gt=0.0, le=10.0)] = Field(
         default=DEFAULT_RELAX_TIME,
-        description="Time constant the foot placement offsets fade with, all feet down [s].",
-    )
-    dcm_gain: Annotated[float, Field(ge=0.0, le=100.0)] = Field(
-        default=DEFAULT_DCM_GAIN,
-        description="Convergence rate of the DCM error through the ankles [1/s] (0: off).",
-    )
-    max_zmp_shift: Annotated[float, Field(ge=0.0, le=0.5)] = Field(
-        default=DEFAULT_MAX_ZMP_SHIFT, description="Largest ZMP shift it asks for [m]."
+        description="Time constant the offsets fade with once every foot is down [s].",
     )
     rate: Annotated[float, Field(gt=0.0, le=1000.0)] = Field(
         default=DEFAULT_STABILISER_RATE, description="Update rate [Hz]."
@@ -245,7 +233,7 @@ class Servo(StrictModel):
     )
     stabiliser: Stabiliser = Field(
         default_factory=Stabiliser,
-        description="Balance feedback added to the leg servos' targets (DCM through the ankles).",
+        description="Swing-foot placement added to the leg servos' targets.",
     )
 
 
