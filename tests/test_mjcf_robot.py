@@ -109,3 +109,19 @@ def test_talos_wrist_sensor_link_never_pushes_its_forearm(tmp_path):
     # two moving joints apart, with a fixed link between: the planner does not check them either
     assert ("arm_right_5_link", "wrist_right_ft_link") in pairs
     assert ("arm_right_4_link", "wrist_right_ft_link") not in pairs
+
+
+def test_finger_pads_resist_twisting_and_other_links_keep_point_friction(tmp_path):
+    from kbtool.simulation.mjcf_robot import PAD_CONDIM, PAD_TORSION
+
+    robot = load_robot(ROBOTS / "kbhumanoid.yaml")
+    m = build_simulation(load_knowledge(KITCHEN), robot, tmp_path).model
+    pads = {n for h in robot.profile.hands for n in h.contacts}
+    colliding = [g for g in range(m.ngeom) if m.geom_contype[g] or m.geom_conaffinity[g]]
+    by_body = {m.body(int(m.geom_bodyid[g])).name: g for g in colliding}
+    assert pads <= set(by_body)
+    for name, g in by_body.items():
+        if name in pads:
+            assert m.geom_condim[g] == PAD_CONDIM and m.geom_friction[g][1] == PAD_TORSION
+        elif name.startswith(("l_", "r_", "base")):
+            assert m.geom_condim[g] == 3, name
