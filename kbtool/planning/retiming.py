@@ -10,7 +10,10 @@ both ends and, at every sample:
 - every joint's acceleration within ``acceleration`` times its limit (the
   profile's ``acceleration_limit`` and ``acceleration_limits``);
 - the cart-table ZMP at least :data:`~kbtool.planning.zmp.ZMP_MARGIN` (plus
-  :data:`PLAN_MARGIN`) inside the support polygon of the soles on the floor.
+  :data:`PLAN_MARGIN`) inside the support polygon of the soles on the floor;
+- the same for the ZMP with the body's centroidal angular momentum
+  (:func:`~kbtool.planning.zmp.angular_momentum_terms`): a trunk that pitches
+  fast moves the ZMP by centimetres the cart-table model does not see.
 
 What a controller playing the samples sees is their finite differences, not the
 spline: those are measured (:func:`~kbtool.planning.zmp.dynamics_figures`) and a
@@ -42,6 +45,8 @@ from kbtool.planning.zmp import (
     ZMP_MARGIN,
     DynamicsFigures,
     SampleSupport,
+    angular_momentum_terms,
+    centroidal_turns,
     dynamics_figures,
     finite_accelerations,
     polygon_margins,
@@ -158,6 +163,7 @@ def retime_dynamics(
     dq, d2q = steps / h, finite_accelerations(ss, steps)
     dc = np.diff(support.com, axis=0) / h
     d2c = finite_accelerations(ss, np.diff(support.com, axis=0))
+    spin = angular_momentum_terms(ss, *centroidal_turns(rm, qs), support)
     vmax = np.maximum(rm.full.velocityLimit[6:], 1e-9)
     amax = acceleration_limits(rm)
     static = polygon_margins(support.planes, support.com[:, :2])
@@ -170,7 +176,7 @@ def retime_dynamics(
     for _ in range(ROUNDS):
         vlim = vmax[None, :] * v_scale[:, None]
         new_times = times[0] + _toppra(
-            ss, (dq, d2q, dc, d2c), support, margins, vlim, amax * a_scale[:, None]
+            ss, (dq, d2q, dc, d2c), support, margins, vlim, amax * a_scale[:, None], spin
         )
         fig = dynamics_figures(rm, new_times, qs, support, amax, steps)
         excess = _excess(fig, required, speed)
@@ -211,24 +217,27 @@ def _toppra(
     margins: np.ndarray,
     vmax: np.ndarray,
     amax: np.ndarray,
+    spin: tuple[np.ndarray, np.ndarray] | None = None,
 ) -> np.ndarray:
     """(T,) times from 0 of the fastest time law along the grid ``ss`` (T,).
 
     ``derivatives``: the joints' slopes (T-1, n) and second derivatives (T, n),
     the CoM's (T-1, 3) and (T, 3); ``vmax``, ``amax``: (T, n) limits at each
-    sample; ``margins``: (T,) the ZMP's [m].
+    sample; ``margins``: (T,) the ZMP's [m]; ``spin``: the angular momentum's
+    terms (:func:`~kbtool.planning.zmp.angular_momentum_terms`), a second ZMP bound.
     """
     dq, d2q, dc, d2c = derivatives
-    sd = fastest_time_law(
-        ss,
-        [
-            GridConstraint(ss, None, speed_bound(dq, vmax)),
-            GridConstraint(ss, acceleration_rows(dq, d2q, amax)),
-            GridConstraint(
-                ss, zmp_rows(support.com, dc, d2c, support.floor, support.planes, margins)
-            ),
-        ],
-    )
+    constraints = [
+        GridConstraint(ss, None, speed_bound(dq, vmax)),
+        GridConstraint(ss, acceleration_rows(dq, d2q, amax)),
+        GridConstraint(ss, zmp_rows(support.com, dc, d2c, support.floor, support.planes, margins)),
+    ]
+    if spin is not None:
+        rows = zmp_rows(
+            support.com, dc + spin[0], d2c + spin[1], support.floor, support.planes, margins
+        )
+        constraints.append(GridConstraint(ss, rows))
+    sd = fastest_time_law(ss, constraints)
     if sd is None or np.any(~np.isfinite(sd)):
         raise PlanningError(
             "no timing of the trajectory keeps its ZMP inside the feet and its joints "

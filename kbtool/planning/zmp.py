@@ -52,7 +52,8 @@ class DynamicsFigures:
 
     Attributes:
         zmp_margin: smallest distance of the ZMP inside the support polygon [m].
-        zmp_margins: (T,) that distance at each sample [m].
+        zmp_margins: (T,) that distance at each sample [m]: the smaller of the
+            cart-table ZMP's and the ZMP's with the centroidal angular momentum.
         static_margins: (T,) the CoM's own distance inside it [m].
         zmp_offsets: (T,) how far the ZMP is from the CoM's floor projection [m].
         peak_acceleration: largest |joint acceleration| [rad/s^2] or [m/s^2].
@@ -123,6 +124,61 @@ def sample_support(
     return SampleSupport(planes, np.asarray(floor), np.asarray(com))
 
 
+def centroidal_turns(rm: RobotModel, qs: np.ndarray) -> tuple[np.ndarray, float]:
+    """(T-1, 3) the centroidal angular momentum times each interval's duration, and the mass.
+
+    Per interval between full configurations (T, nq), ``A(q_i) dq_i`` with
+    ``A`` the angular rows of the centroidal momentum map at its first sample
+    and ``dq_i`` the tangent step [kg m^2]; divided by the interval's duration
+    it is the angular momentum about the CoM [kg m^2/s].  Also the total mass [kg].
+    """
+    import pinocchio as pin
+
+    model, data = rm.full, rm.full.createData()
+    steps = tangent_steps(rm, qs)
+    turns = np.array(
+        [
+            pin.computeCentroidalMap(model, data, q)[3:6] @ dq
+            for q, dq in zip(qs[:-1], steps, strict=True)
+        ]
+    )
+    return turns.reshape(len(steps), 3), float(pin.computeTotalMass(model))
+
+
+def _spin_axes(x: np.ndarray) -> np.ndarray:
+    """(N, 3) an angular quantity (x, y, z) as the ZMP's horizontal shift direction (y, -x, 0)."""
+    return np.stack([x[:, 1], -x[:, 0], np.zeros(len(x))], axis=1)
+
+
+def angular_momentum_terms(
+    ss: np.ndarray, turns: np.ndarray, mass: float, support: SampleSupport
+) -> tuple[np.ndarray, np.ndarray]:
+    """What the centroidal angular momentum adds to the CoM's path derivatives for the ZMP.
+
+    With the angular momentum ``L`` about the CoM, the ZMP is
+    ``p_x = c_x - (z ddc_x + dL_y / m) / g`` and ``p_y = c_y - (z ddc_y - dL_x / m) / g``:
+    the cart-table formula with the CoM's acceleration plus ``(dL_y, -dL_x) / (m z)``.
+    A trunk that pitches forward fast pushes the ZMP back by ``dL_y / (m g)``,
+    centimetres for a reach, which the cart-table model alone does not see.
+    Along the path ``s``, ``L = A(q) q'(s) ds/dt``, differenced as the CoM is.
+
+    Args:
+        ss: (T,) the path parameter of the samples.
+        turns: (T-1, 3) :func:`centroidal_turns` over the samples.
+        mass: the robot's mass [kg].
+        support: the samples' support (its CoM and floor).
+
+    Returns:
+        (T-1, 3) and (T, 3): the terms to add to the CoM's slope per interval and
+        to its second derivative at the samples [m per unit path].
+    """
+    z = support.com[:, 2] - support.floor
+    h = np.diff(ss)
+    slopes = _spin_axes(turns / h[:, None]) / (mass * 0.5 * (z[1:] + z[:-1]))[:, None]
+    second = _spin_axes(finite_accelerations(ss, turns)) / (mass * z)[:, None]
+    return slopes, second
+
+
 def polygon_margins(planes: Sequence[np.ndarray], points: np.ndarray) -> np.ndarray:
     """(T,) distance of each point (T, 2) inside its sample's polygon (half-planes) [m]."""
     return np.array(
@@ -157,7 +213,14 @@ def dynamics_figures(
     ddc = finite_accelerations(times, np.diff(support.com, axis=0))
     z = support.com[:, 2] - support.floor
     zmp = support.com[:, :2] - (z / (GRAVITY + ddc[:, 2]))[:, None] * ddc[:, :2]
-    margins = polygon_margins(support.planes, zmp)
+    turns, mass = centroidal_turns(rm, qs)
+    spin = (
+        _spin_axes(finite_accelerations(times, turns))[:, :2]
+        / (mass * (GRAVITY + ddc[:, 2]))[:, None]
+    )
+    margins = np.minimum(  # the cart-table ZMP's, and the one with the angular momentum
+        polygon_margins(support.planes, zmp), polygon_margins(support.planes, zmp - spin)
+    )
     static = polygon_margins(support.planes, support.com[:, :2])
     return DynamicsFigures(
         float(np.min(margins)),
@@ -172,6 +235,8 @@ def dynamics_figures(
 
 __all__ = [
     "GRAVITY",
+    "angular_momentum_terms",
+    "centroidal_turns",
     "ZMP_MARGIN",
     "DynamicsFigures",
     "SampleSupport",
