@@ -91,6 +91,34 @@ def test_zmp_moves_against_the_com_acceleration(rm):
     z = support.com[:, 2] - support.floor
     expected = z / (GRAVITY + ddc[:, 2]) * np.linalg.norm(ddc[:, :2], axis=1)
     np.testing.assert_allclose(fig.zmp_offsets, expected, atol=1e-12)
-    independent = check_dynamics(RobotDynamics(rm.robot.path), times, qs)
-    assert independent.zmp_margin == pytest.approx(fig.zmp_margin, abs=1e-9)
+    independent = check_dynamics(RobotDynamics(rm.robot.path), times, qs)  # cart-table only
+    cart = support.com[:, :2] - (z / (GRAVITY + ddc[:, 2]))[:, None] * ddc[:, :2]
+    cart_margin = float(np.min(polygon_margins(support.planes, cart)))
+    assert independent.zmp_margin == pytest.approx(cart_margin, abs=1e-9)
+    assert fig.zmp_margin <= cart_margin + 1e-12  # the angular momentum's ZMP counts too
     assert independent.peak_acceleration == pytest.approx(fig.peak_acceleration, rel=1e-9)
+
+
+def test_centroidal_turns_match_pinocchios_angular_momentum(rm):
+    """Reference: pinocchio's centroidal momentum at each interval's first sample, with the
+    interval's mean velocity; the arm swing's angular momentum moves the ZMP."""
+    import pinocchio as pin
+
+    from kbtool.planning.zmp import centroidal_turns
+
+    times, qs = _arm_swing(rm, amplitude=1.2, duration=1.0)
+    turns, mass = centroidal_turns(rm, qs)
+    data = rm.full.createData()
+    for i in range(len(times) - 1):
+        h = times[i + 1] - times[i]
+        v = pin.difference(rm.full, qs[i], qs[i + 1]) / h
+        L = pin.computeCentroidalMomentum(rm.full, data, qs[i], v).angular
+        np.testing.assert_allclose(turns[i] / h, L, atol=1e-9)
+    assert mass == pytest.approx(pin.computeTotalMass(rm.full))
+    assert np.max(np.abs(turns)) > 1e-3
+    support = sample_support(rm, times, qs)
+    fig = dynamics_figures(rm, times, qs, support, np.full(rm.full.nv - 6, 10.0))
+    ddc = finite_accelerations(times, np.diff(support.com, axis=0))
+    z = support.com[:, 2] - support.floor
+    cart = support.com[:, :2] - (z / (GRAVITY + ddc[:, 2]))[:, None] * ddc[:, :2]
+    assert np.any(fig.zmp_margins < polygon_margins(support.planes, cart) - 1e-4)

@@ -1,9 +1,11 @@
 """The zero-moment point of a sampled trajectory, and its joint accelerations.
 
 The ZMP is the cart-table model's: with the centre of mass ``c`` [m] and its
-acceleration ``ddc`` [m/s^2], ``p = c_xy - (c_z - z_floor) / (g + ddc_z) ddc_xy``
-(the angular momentum about the CoM neglected).  It must stay inside the
-support polygon of the soles on the floor, by a margin.  Accelerations of the
+acceleration ``ddc`` [m/s^2], ``p = c_xy - (c_z - z_floor) / (g + ddc_z) ddc_xy``;
+and, as a second figure, the same with the rate of the centroidal angular
+momentum ``L`` [kg m^2/s], ``p - (dL_y, -dL_x) / (m (g + ddc_z))`` (a trunk that
+pitches fast moves it by centimetres).  Both must stay inside the support
+polygon of the soles on the floor, by a margin.  Accelerations of the
 samples are central finite differences on their (uneven) times, the motion at
 rest before the first sample and after the last, which is what a controller
 playing ``trajectory.csv`` sees.
