@@ -95,7 +95,7 @@ def test_zmp_moves_against_the_com_acceleration(rm):
     cart = support.com[:, :2] - (z / (GRAVITY + ddc[:, 2]))[:, None] * ddc[:, :2]
     cart_margin = float(np.min(polygon_margins(support.planes, cart)))
     assert independent.zmp_margin == pytest.approx(cart_margin, abs=1e-9)
-    assert fig.zmp_margin <= cart_margin + 1e-12  # the angular momentum's ZMP counts too
+    assert independent.zmp_margin == pytest.approx(fig.zmp_margin, abs=1e-9)
     assert independent.peak_acceleration == pytest.approx(fig.peak_acceleration, rel=1e-9)
 
 
@@ -121,4 +121,5 @@ def test_centroidal_turns_match_pinocchios_angular_momentum(rm):
     ddc = finite_accelerations(times, np.diff(support.com, axis=0))
     z = support.com[:, 2] - support.floor
     cart = support.com[:, :2] - (z / (GRAVITY + ddc[:, 2]))[:, None] * ddc[:, :2]
-    assert np.any(fig.zmp_margins < polygon_margins(support.planes, cart) - 1e-4)
+    np.testing.assert_allclose(fig.zmp_margins, polygon_margins(support.planes, cart))
+    assert np.any(fig.spin_zmp_margins < fig.zmp_margins - 1e-4)

@@ -189,7 +189,8 @@ def retime_dynamics(
         spread = over | np.roll(over, 1) | np.roll(over, -1)  # the neighbours share the sample
         a_scale[spread] /= np.maximum(excess[spread], 1.05) ** 1.0
         v_scale[spread] /= np.sqrt(np.maximum(excess[spread], 1.05))
-        short = np.maximum(required + ROUNDING - fig.zmp_margins, 0.0) + 5e-4  # what it lacked
+        worst = np.minimum(fig.zmp_margins, fig.spin_zmp_margins)
+        short = np.maximum(required + ROUNDING - worst, 0.0) + 5e-4  # what it lacked
         margins[over] = np.minimum(margins[over] + short[over], static[over] - 1e-4)
     assert best is not None
     return Retimed(best[1], best[2], float(np.min(required)))
@@ -197,10 +198,11 @@ def retime_dynamics(
 
 def _excess(fig: DynamicsFigures, required: np.ndarray, speed: float) -> np.ndarray:
     """(T,) how far beyond its bounds each sample is (<= 1 within)."""
-    zmp = (fig.static_margins - fig.zmp_margins) / np.maximum(
+    worst = np.minimum(fig.zmp_margins, fig.spin_zmp_margins)  # both ZMPs count
+    zmp = (fig.static_margins - worst) / np.maximum(
         fig.static_margins - required, 1e-4
     )  # the ZMP's pull toward the edge over what the margin allows
-    short = fig.zmp_margins < required + ROUNDING
+    short = worst < required + ROUNDING
     zmp = np.where(short, np.maximum(zmp, 1.0 + 2 * ACCEPT), 0.0)
     v = np.concatenate([fig.velocity_ratios, [0.0]]) / speed
     v = np.maximum(v, np.concatenate([[0.0], fig.velocity_ratios]) / speed)

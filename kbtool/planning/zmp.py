@@ -54,8 +54,8 @@ class DynamicsFigures:
 
     Attributes:
         zmp_margin: smallest distance of the ZMP inside the support polygon [m].
-        zmp_margins: (T,) that distance at each sample [m]: the smaller of the
-            cart-table ZMP's and the ZMP's with the centroidal angular momentum.
+        zmp_margins: (T,) that distance at each sample [m] (cart-table).
+        spin_zmp_margins: (T,) the same for the ZMP with the centroidal angular momentum [m].
         static_margins: (T,) the CoM's own distance inside it [m].
         zmp_offsets: (T,) how far the ZMP is from the CoM's floor projection [m].
         peak_acceleration: largest |joint acceleration| [rad/s^2] or [m/s^2].
@@ -65,6 +65,7 @@ class DynamicsFigures:
 
     zmp_margin: float
     zmp_margins: np.ndarray
+    spin_zmp_margins: np.ndarray
     static_margins: np.ndarray
     zmp_offsets: np.ndarray
     peak_acceleration: float
@@ -220,13 +221,12 @@ def dynamics_figures(
         _spin_axes(finite_accelerations(times, turns))[:, :2]
         / (mass * (GRAVITY + ddc[:, 2]))[:, None]
     )
-    margins = np.minimum(  # the cart-table ZMP's, and the one with the angular momentum
-        polygon_margins(support.planes, zmp), polygon_margins(support.planes, zmp - spin)
-    )
+    margins = polygon_margins(support.planes, zmp)
     static = polygon_margins(support.planes, support.com[:, :2])
     return DynamicsFigures(
         float(np.min(margins)),
         margins,
+        polygon_margins(support.planes, zmp - spin),
         static,
         np.linalg.norm(zmp - support.com[:, :2], axis=1),
         float(np.max(np.abs(acc), initial=0.0)),
