@@ -1,9 +1,11 @@
 """The zero-moment point of a sampled trajectory, and its joint accelerations.
 
 The ZMP is the cart-table model's: with the centre of mass ``c`` [m] and its
-acceleration ``ddc`` [m/s^2], ``p = c_xy - (c_z - z_floor) / (g + ddc_z) ddc_xy``
-(the angular momentum about the CoM neglected).  It must stay inside the
-support polygon of the soles on the floor, by a margin.  Accelerations of the
+acceleration ``ddc`` [m/s^2], ``p = c_xy - (c_z - z_floor) / (g + ddc_z) ddc_xy``;
+and, as a second figure, the same with the rate of the centroidal angular
+momentum ``L`` [kg m^2/s], ``p - (dL_y, -dL_x) / (m (g + ddc_z))`` (a trunk that
+pitches fast moves it by centimetres).  Both must stay inside the support
+polygon of the soles on the floor, by a margin.  Accelerations of the
 samples are central finite differences on their (uneven) times, the motion at
 rest before the first sample and after the last, which is what a controller
 playing ``trajectory.csv`` sees.
@@ -52,7 +54,8 @@ class DynamicsFigures:
 
     Attributes:
         zmp_margin: smallest distance of the ZMP inside the support polygon [m].
-        zmp_margins: (T,) that distance at each sample [m].
+        zmp_margins: (T,) that distance at each sample [m] (cart-table).
+        spin_zmp_margins: (T,) the same for the ZMP with the centroidal angular momentum [m].
         static_margins: (T,) the CoM's own distance inside it [m].
         zmp_offsets: (T,) how far the ZMP is from the CoM's floor projection [m].
         peak_acceleration: largest |joint acceleration| [rad/s^2] or [m/s^2].
@@ -62,6 +65,7 @@ class DynamicsFigures:
 
     zmp_margin: float
     zmp_margins: np.ndarray
+    spin_zmp_margins: np.ndarray
     static_margins: np.ndarray
     zmp_offsets: np.ndarray
     peak_acceleration: float
@@ -123,6 +127,61 @@ def sample_support(
     return SampleSupport(planes, np.asarray(floor), np.asarray(com))
 
 
+def centroidal_turns(rm: RobotModel, qs: np.ndarray) -> tuple[np.ndarray, float]:
+    """(T-1, 3) the centroidal angular momentum times each interval's duration, and the mass.
+
+    Per interval between full configurations (T, nq), ``A(q_i) dq_i`` with
+    ``A`` the angular rows of the centroidal momentum map at its first sample
+    and ``dq_i`` the tangent step [kg m^2]; divided by the interval's duration
+    it is the angular momentum about the CoM [kg m^2/s].  Also the total mass [kg].
+    """
+    import pinocchio as pin
+
+    model, data = rm.full, rm.full.createData()
+    steps = tangent_steps(rm, qs)
+    turns = np.array(
+        [
+            pin.computeCentroidalMap(model, data, q)[3:6] @ dq
+            for q, dq in zip(qs[:-1], steps, strict=True)
+        ]
+    )
+    return turns.reshape(len(steps), 3), float(pin.computeTotalMass(model))
+
+
+def _spin_axes(x: np.ndarray) -> np.ndarray:
+    """(N, 3) an angular quantity (x, y, z) as the ZMP's horizontal shift direction (y, -x, 0)."""
+    return np.stack([x[:, 1], -x[:, 0], np.zeros(len(x))], axis=1)
+
+
+def angular_momentum_terms(
+    ss: np.ndarray, turns: np.ndarray, mass: float, support: SampleSupport
+) -> tuple[np.ndarray, np.ndarray]:
+    """What the centroidal angular momentum adds to the CoM's path derivatives for the ZMP.
+
+    With the angular momentum ``L`` about the CoM, the ZMP is
+    ``p_x = c_x - (z ddc_x + dL_y / m) / g`` and ``p_y = c_y - (z ddc_y - dL_x / m) / g``:
+    the cart-table formula with the CoM's acceleration plus ``(dL_y, -dL_x) / (m z)``.
+    A trunk that pitches forward fast pushes the ZMP back by ``dL_y / (m g)``,
+    centimetres for a reach, which the cart-table model alone does not see.
+    Along the path ``s``, ``L = A(q) q'(s) ds/dt``, differenced as the CoM is.
+
+    Args:
+        ss: (T,) the path parameter of the samples.
+        turns: (T-1, 3) :func:`centroidal_turns` over the samples.
+        mass: the robot's mass [kg].
+        support: the samples' support (its CoM and floor).
+
+    Returns:
+        (T-1, 3) and (T, 3): the terms to add to the CoM's slope per interval and
+        to its second derivative at the samples [m per unit path].
+    """
+    z = support.com[:, 2] - support.floor
+    h = np.diff(ss)
+    slopes = _spin_axes(turns / h[:, None]) / (mass * 0.5 * (z[1:] + z[:-1]))[:, None]
+    second = _spin_axes(finite_accelerations(ss, turns)) / (mass * z)[:, None]
+    return slopes, second
+
+
 def polygon_margins(planes: Sequence[np.ndarray], points: np.ndarray) -> np.ndarray:
     """(T,) distance of each point (T, 2) inside its sample's polygon (half-planes) [m]."""
     return np.array(
@@ -157,11 +216,17 @@ def dynamics_figures(
     ddc = finite_accelerations(times, np.diff(support.com, axis=0))
     z = support.com[:, 2] - support.floor
     zmp = support.com[:, :2] - (z / (GRAVITY + ddc[:, 2]))[:, None] * ddc[:, :2]
+    turns, mass = centroidal_turns(rm, qs)
+    spin = (
+        _spin_axes(finite_accelerations(times, turns))[:, :2]
+        / (mass * (GRAVITY + ddc[:, 2]))[:, None]
+    )
     margins = polygon_margins(support.planes, zmp)
     static = polygon_margins(support.planes, support.com[:, :2])
     return DynamicsFigures(
         float(np.min(margins)),
         margins,
+        polygon_margins(support.planes, zmp - spin),
         static,
         np.linalg.norm(zmp - support.com[:, :2], axis=1),
         float(np.max(np.abs(acc), initial=0.0)),
@@ -172,6 +237,8 @@ def dynamics_figures(
 
 __all__ = [
     "GRAVITY",
+    "angular_momentum_terms",
+    "centroidal_turns",
     "ZMP_MARGIN",
     "DynamicsFigures",
     "SampleSupport",

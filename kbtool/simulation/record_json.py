@@ -7,6 +7,7 @@ from typing import Any
 import numpy as np
 
 from kbtool.simulation.measures import Sample
+from kbtool.simulation.stabiliser import StabiliserStats
 from kbtool.simulation.verdict import Check
 
 
@@ -55,4 +56,12 @@ def sample_json(x: Sample) -> dict[str, Any]:
         "moved": _drift(x.moved),
         "joints": x.joints,
         "pour": pour,
+    }
+
+
+def stabiliser_json(x: StabiliserStats) -> dict[str, Any]:
+    """What the stabiliser did over a step: on or off, its largest servo target offset."""
+    return {
+        "enabled": x.enabled,
+        "peak_target_offset_rad": x.peak_target_offset,
     }

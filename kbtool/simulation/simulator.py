@@ -34,6 +34,7 @@ from kbtool.simulation.measures import (
 )
 from kbtool.simulation.mujoco_import import import_mujoco
 from kbtool.simulation.sim_model import Simulation
+from kbtool.simulation.stabiliser import Stabiliser, StabiliserStats
 from kbtool.simulation.step_plan import StepPlan
 
 #: Time the servos hold the last planned posture after the plan ends [s].
@@ -62,6 +63,7 @@ class StepRecord:
         end_joints: instance -> joint values at the end.
         q: (S, 7 + J) the robot's configuration at each sample (the plan's joint order).
         poses: instance -> (S, 4, 4) each free object's pose at each sample.
+        stabiliser: what the stabiliser did (swing-foot placement).
     """
 
     name: str
@@ -75,10 +77,38 @@ class StepRecord:
     end_joints: dict[str, dict[str, float]] = field(default_factory=dict)
     q: list[np.ndarray] = field(default_factory=list)
     poses: dict[str, list[np.ndarray]] = field(default_factory=dict)
+    stabiliser: StabiliserStats = field(default_factory=StabiliserStats)
+
+
+def smooth_track(times: np.ndarray, values: np.ndarray, t: np.ndarray) -> np.ndarray:
+    """(len(t), D) samples ``values`` (T, D) at ``times`` (T,) [s], interpolated at ``t`` [s].
+
+    A shape-preserving cubic (PCHIP): it passes through every sample, never
+    overshoots between two (a monotone stretch stays monotone, a hold stays a
+    hold) and its velocity is continuous, as a trajectory controller
+    interpolates.  Straight lines between the samples would change every
+    joint's velocity in a jump at each sample, kicking the body with
+    accelerations, and so ZMP excursions, that the planner's check (central
+    differences at the samples) never sees.  Outside ``times`` it holds the
+    first or last sample.  Repeated times keep their last sample.
+    """
+    from scipy.interpolate import PchipInterpolator
+
+    times = np.asarray(times, dtype=float)
+    keep = np.append(np.diff(times) > 1e-12, True)
+    times, values = times[keep], np.asarray(values, dtype=float)[keep]
+    if len(times) < 2:
+        return np.repeat(values[:1], len(t), axis=0)
+    out = PchipInterpolator(times, values, axis=0, extrapolate=False)(np.asarray(t, dtype=float))
+    out[t <= times[0]] = values[0]
+    out[t >= times[-1]] = values[-1]
+    return np.asarray(out)
 
 
 def _targets(sim: Simulation, step: StepPlan, t: np.ndarray) -> np.ndarray:
     """(len(t), nu) each servo's target at the times ``t`` [s]: the plan's joint, interpolated.
+
+    The plan's samples are joined by :func:`smooth_track`.
 
     Where the plan holds a gripper closed on an object (at the value where its
     fingers touch it), the gripper and its mimic fingers are commanded on to
@@ -88,10 +118,11 @@ def _targets(sim: Simulation, step: StepPlan, t: np.ndarray) -> np.ndarray:
     """
     col = {n: i for i, n in enumerate(step.joint_names)}
     out = np.empty((len(t), len(sim.servos)))
+    driven = [i for i, s in enumerate(sim.servos) if s.joint in col]
+    cols = [7 + col[sim.servos[i].joint] for i in driven]
+    out[:, driven] = smooth_track(step.times, step.q[:, cols], t)
     for i, s in enumerate(sim.servos):
-        if s.joint in col:
-            out[:, i] = np.interp(t, step.times, step.q[:, 7 + col[s.joint]])
-        else:  # a joint the plan does not drive holds where it is
+        if s.joint not in col:  # a joint the plan does not drive holds where it is
             out[:, i] = sim.data.qpos[sim.joint_qpos[i]]
     squeeze_targets(sim, step, t, out)
     return out
@@ -300,11 +331,17 @@ def simulate_step(
         record.grasps.setdefault(g.hand, "fingers")
     z0 = sim.base_pose()[2, 3]
     wall = time.perf_counter()
+    settings = sim.robot.profile.servo.stabiliser
+    stabiliser = Stabiliser(sim, step.joint_names, step.times, step.q, settings)
+    record.stabiliser = stabiliser.stats
+    balance_every = max(1, round(1.0 / (settings.rate * dt)))
     for k in range(n):
         t = float(times[k])
         if sim.welds:
             _switch_welds(sim, step, t, record)
-        d.ctrl[:] = targets[k]
+        if k % balance_every == 0:
+            stabiliser.update(t)
+        d.ctrl[:] = targets[k] + stabiliser.offsets
         mujoco.mj_step(m, d)
         if k % every == 0 or k == n - 1:
             error = float(np.max(np.abs(targets[k] - d.qpos[sim.joint_qpos])))

@@ -172,6 +172,41 @@ class ServoGain(StrictModel):
     kd: Annotated[float, Field(ge=0.0, le=1e5)] = Field(description="[N m s/rad] or [N s/m].")
 
 
+#: Default rate a swing foot is steered to its planned world pose at [1/s].
+DEFAULT_FOOT_PLACEMENT_GAIN = 20.0
+#: Default time constant of the foot placement offsets' fading [s].
+DEFAULT_RELAX_TIME = 0.2
+#: Default update rate of the stabiliser [Hz].
+DEFAULT_STABILISER_RATE = 200.0
+
+
+class Stabiliser(StrictModel):
+    """The simulated robot's stabiliser: each swing foot steered to its planned world pose.
+
+    Joint servos alone land a swing foot a few millimetres from its footstep
+    (the stance leg gives under the body's weight); over a walk the robot
+    drifts by decimetres.  At ``rate``, a foot off the floor (its floor force
+    under 1 N) gets offsets on its leg joints' servo targets that move it by
+    ``foot_placement_gain / rate`` of its pose error against the plan's (world
+    frame, damped least squares on the leg's Jacobian); once every foot is
+    down, the offsets fade with the time constant ``relax_time``.
+    ``enabled: false`` plays the plan open loop.
+    """
+
+    enabled: bool = Field(default=True, description="Whether the stabiliser runs.")
+    foot_placement_gain: Annotated[float, Field(ge=0.0, le=1000.0)] = Field(
+        default=DEFAULT_FOOT_PLACEMENT_GAIN,
+        description="How fast a swing foot is steered to its planned world pose [1/s].",
+    )
+    relax_time: Annotated[float, Field(gt=0.0, le=10.0)] = Field(
+        default=DEFAULT_RELAX_TIME,
+        description="Time constant the offsets fade with once every foot is down [s].",
+    )
+    rate: Annotated[float, Field(gt=0.0, le=1000.0)] = Field(
+        default=DEFAULT_STABILISER_RATE, description="Update rate [Hz]."
+    )
+
+
 class Servo(StrictModel):
     """How the joints track a trajectory in simulation: position servos at the physics rate.
 
@@ -195,6 +230,10 @@ class Servo(StrictModel):
             "Gains of some joints: shell-style joint-name pattern -> {kp, kd}; a joint "
             "matched by several patterns takes the last one's."
         ),
+    )
+    stabiliser: Stabiliser = Field(
+        default_factory=Stabiliser,
+        description="Swing-foot placement added to the leg servos' targets.",
     )
 
 
@@ -325,5 +364,6 @@ __all__ = [
     "RobotProfile",
     "Servo",
     "ServoGain",
+    "Stabiliser",
     "Walking",
 ]
