@@ -105,7 +105,7 @@ def box(name: str, lo: list[float], hi: list[float], mat) -> bpy.types.Object:
 
 
 def cylinder(name: str, r: float, z0: float, z1: float, mat, fill: str = "NGON", r2=None):
-    """A vertical cylinder (or frustum with top radius ``r2``) from z0 to z1 [m] at the origin."""
+    """A vertical cylinder (or frustum with top radius ``r2``) from z0 to z1 [m] above its origin."""
     if r2 is None:
         bpy.ops.mesh.primitive_cylinder_add(
             vertices=64, radius=r, depth=z1 - z0, location=(0, 0, (z0 + z1) / 2), end_fill_type=fill
@@ -120,6 +120,9 @@ def cylinder(name: str, r: float, z0: float, z1: float, mat, fill: str = "NGON",
             end_fill_type=fill,
         )
     ob = bpy.context.active_object
+    # the origin at z = 0 of the given span (not at the primitive's centre), so
+    # that placing the object at a pose on a surface stands it on the surface
+    bpy.ops.object.transform_apply(location=True, rotation=False, scale=False)
     ob.name = name
     ob.data.materials.append(mat)
     bpy.ops.object.shade_smooth()
@@ -204,7 +207,7 @@ def build(spec: dict) -> None:
         ]
     ):
         leg = cylinder(f"leg{k}", 0.018, 0.0, 0.14, metal)
-        leg.location = (lx, ly, 0.07)
+        leg.location = (lx, ly, 0.0)
     box("floor", [-2.0, -2.5, -0.01], [3.0, 3.5, 0.0], floor)
     box("back_wall", [cx + dx / 2 + 0.25, -2.5, 0.0], [cx + dx / 2 + 0.27, 3.5, 2.6], tiles)
     # the targets

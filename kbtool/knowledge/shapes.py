@@ -107,6 +107,8 @@ def primitive_mesh(shape: BoxShape | CylinderShape | SphereShape) -> trimesh.Tri
     """A primitive as a triangle mesh in the object frame (``origin`` applied)."""
     if isinstance(shape, BoxShape):
         mesh = trimesh.creation.box(extents=shape.size)
+    elif isinstance(shape, CylinderShape) and shape.wall is not None:
+        mesh = open_cylinder(shape.radius, shape.length, shape.wall, shape.bottom_thickness)
     elif isinstance(shape, CylinderShape):
         mesh = trimesh.creation.cylinder(
             radius=shape.radius, height=shape.length, sections=CYLINDER_SECTIONS
@@ -114,6 +116,36 @@ def primitive_mesh(shape: BoxShape | CylinderShape | SphereShape) -> trimesh.Tri
     else:
         mesh = trimesh.creation.icosphere(subdivisions=3, radius=shape.radius)
     mesh.apply_transform(shape.origin.matrix())
+    return mesh
+
+
+def open_cylinder(
+    radius: float, length: float, wall: float, bottom: float, sections: int = CYLINDER_SECTIONS
+) -> trimesh.Trimesh:
+    """An open vessel (a cup) as a closed, outward-facing solid, centred on the origin.
+
+    Its axis is z; it is open at ``+length / 2``: the outer side, the rim (a
+    ring ``wall`` wide), the inner side and the inner bottom ``bottom`` above
+    the outer bottom.  The solid is the vessel's material, so it is watertight
+    (its volume is the material's) and its inner faces point into the opening.
+
+    Args:
+        radius: outer radius [m].
+        length: height [m].
+        wall: side wall thickness [m], ``0 < wall < radius``.
+        bottom: bottom thickness [m], ``0 < bottom < length``.
+        sections: sides of the triangulation.
+    """
+    h = length / 2.0
+    inner = radius - wall
+    # the profile (radius, z) from the axis at the outer bottom round to the
+    # axis at the inner bottom, revolved about z
+    profile = np.array(
+        [[0.0, -h], [radius, -h], [radius, h], [inner, h], [inner, bottom - h], [0.0, bottom - h]]
+    )
+    mesh = trimesh.creation.revolve(profile, sections=sections)
+    if mesh.volume < 0:  # the profile's winding decides which way the faces point
+        mesh.invert()
     return mesh
 
 

@@ -249,6 +249,15 @@ def add_scene(spec: Any, kb: KnowledgeBase, workdir: Path) -> dict[str, SceneBod
             ]
             body.explicitinertial = True
         if isinstance(shape, BoxShape | CylinderShape | SphereShape):
+            hollow = isinstance(shape, CylinderShape) and shape.wall is not None
+            if hollow and image is None:  # an open vessel: drawn open, felt as its hull
+                geom = body.add_geom(
+                    contype=0, conaffinity=0, group=VISUAL_GROUP, rgba=rgba, material=kw["material"]
+                )
+                geom.type = mujoco.mjtGeom.mjGEOM_MESH
+                mesh = kb.geometry(name).mesh
+                geom.meshname = _add_mesh(spec, f"obj/{name}/visual", mesh.vertices, mesh.faces)
+                kw["group"] = COLLISION_GROUP
             _primitive(body, shape, **kw)
         else:
             mesh = kb.geometry(name).mesh

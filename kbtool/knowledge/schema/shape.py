@@ -12,7 +12,7 @@ from __future__ import annotations
 
 from typing import Annotated, Literal
 
-from pydantic import Field
+from pydantic import Field, model_validator
 
 from kbtool.knowledge.schema.base import (
     Finite,
@@ -36,12 +36,50 @@ class BoxShape(StrictModel):
 
 
 class CylinderShape(StrictModel):
-    """A cylinder along its local z axis, centred on ``origin``."""
+    """A cylinder along its local z axis, centred on ``origin``; solid, or an open vessel.
+
+    With ``wall`` it is a cup or a glass: open at its +z end, its side a wall
+    ``wall`` thick and its bottom ``bottom`` thick, so a camera looking into
+    the opening sees the inner wall and the inner bottom, not a lid.
+    """
 
     type: Literal["cylinder"]
     radius: Positive = Field(description="[m]")
     length: Positive = Field(description="Height along the local z axis [m].")
     origin: Pose = Field(default_factory=identity_pose)
+    wall: Positive | None = Field(
+        default=None,
+        description="An open vessel's wall thickness [m]: the cylinder is open at its +z end "
+        "and hollow down to its bottom. Unset: a solid cylinder.",
+    )
+    bottom: Positive | None = Field(
+        default=None,
+        description="An open vessel's bottom thickness [m] (unset: the wall's); needs wall.",
+    )
+
+    @model_validator(mode="after")
+    def _vessel_fits(self) -> CylinderShape:
+        if self.wall is None:
+            if self.bottom is not None:
+                raise ValueError("bottom is only for an open vessel; give its wall thickness too")
+            return self
+        if self.wall >= self.radius:
+            raise ValueError(
+                f"wall ({self.wall}) must be thinner than the radius ({self.radius}); "
+                "leave wall out for a solid cylinder"
+            )
+        if self.bottom_thickness >= self.length:
+            raise ValueError(
+                f"bottom ({self.bottom_thickness}) must be thinner than the length ({self.length})"
+            )
+        return self
+
+    @property
+    def bottom_thickness(self) -> float:
+        """An open vessel's bottom thickness [m] (``bottom``, else ``wall``; 0 for a solid one)."""
+        if self.wall is None:
+            return 0.0
+        return float(self.bottom if self.bottom is not None else self.wall)
 
 
 class SphereShape(StrictModel):

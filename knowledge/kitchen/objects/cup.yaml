@@ -1,27 +1,30 @@
 # yaml-language-server: $schema=../../../schemas/object.schema.json
 #
-# The cup of the paper's experiments (Okada et al. 2007, Fig. 5): modelled as a
-# plain cylinder, recognised on the counter top in the xy plane from 3D
-# feature points plus its colour histogram.
+# The cup of the paper's experiments (Okada et al. 2007, Fig. 5): modelled as an
+# open cylinder (a cup: a 4 mm wall and a 6 mm bottom), recognised on the
+# counter top in the xy plane from 3D feature points plus its colour histogram.
 kind: object
 name: cup
-description: A red cup, 8 cm across and 10 cm tall.
+description: A red cup, 8 cm across and 10 cm tall, open at the top.
 bop_id: 1
 mobility: movable
 
 # The object frame sits on the surface the cup rests on, at the centre of its
-# base, +z up; so the cylinder's centre is half its height above it.
+# base, +z up; so the cylinder's centre is half its height above it.  It is
+# open at the top: a camera above the rim sees the inner wall and the inner
+# bottom, which the shape cue then expects, not a lid.
 shape:
   type: cylinder
   radius: 0.04
   length: 0.10
+  wall: 0.004
+  bottom: 0.006
   origin: {xyz: [0.0, 0.0, 0.05]}
 
 appearance:
   color: [0.75, 0.12, 0.10]
 
-# For physics simulation: an empty ceramic cup (the solid cylinder above would
-# weigh 0.25 kg at the default density); its glaze grips like the default.
+# For physics simulation: an empty ceramic cup; its glaze grips like the default.
 mass: 0.20
 friction: 0.8
 
