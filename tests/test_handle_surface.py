@@ -21,5 +21,17 @@ def test_a_handle_above_its_object_is_reported(kitchen_copy):
 
 
 def test_handles_inside_their_objects_are_fine(kitchen_copy):
-    # the cup's body handle lies on its axis, inside the solid cylinder
+    # the cup is open: its body handle lies on its axis, in the hollow its wall closes
+    # round, and its rim handle in the middle of the opening
+    assert "wall: 0.004" in (kitchen_copy / "objects" / "cup.yaml").read_text()
     assert not [d for d in validate(kitchen_copy).diagnostics if d.code.startswith("handle")]
+
+
+def test_a_handle_above_an_open_cup_is_reported(kitchen_copy):
+    cup = kitchen_copy / "objects" / "cup.yaml"
+    text = cup.read_text()
+    old = "pose: {xyz: [0.0, 0.0, 0.10], rpy: [0.0, 1.5707963267948966, 0.0]}"
+    assert old in text
+    cup.write_text(text.replace(old, old.replace("0.10]", "0.13]")))
+    found = [d for d in validate(kitchen_copy).diagnostics if d.code == "handle-off-surface"]
+    assert len(found) == 1 and "handle 'rim' is 30 mm from its link's surface" in found[0].problem

@@ -197,3 +197,59 @@ def test_depth_coverage_matches_one_sample_at_a_time():
         np.testing.assert_allclose(fast[1], slow[1], rtol=0, atol=1e-12)
         np.testing.assert_allclose(fast[0], slow[0], rtol=1e-12)
     assert np.any(fast[1] > 0) and np.any(fast[1] == 0)
+
+
+def _look_at(cam: np.ndarray, target: np.ndarray) -> np.ndarray:
+    """(4, 4) T_world_cam of a camera at ``cam`` looking at ``target`` (x right, y down, z ahead)."""
+    z = (target - cam) / np.linalg.norm(target - cam)
+    x = np.cross(z, [0.0, 0.0, 1.0])
+    x /= np.linalg.norm(x)
+    T = np.eye(4)
+    T[:3, :3] = np.c_[x, np.cross(z, x), z]
+    T[:3, 3] = cam
+    return T
+
+
+def test_an_open_cup_is_explained_by_its_open_model_not_by_a_lid():
+    """A camera above the rim sees into a cup: the inner wall and the inner bottom.
+    The open model (with its self-occlusion table) covers that depth at the true
+    pose, and prefers it to poses beside it; a closed cylinder expects a lid there."""
+    from kbtool.knowledge.shapes import open_cylinder
+    from kbtool.vision.sample_visibility import SampleVisibility
+
+    cup = open_cylinder(0.04, 0.1, 0.004, 0.006)
+    cup.apply_translation([0, 0, 0.05])
+    lid = trimesh.creation.cylinder(radius=0.04, height=0.1, sections=48)
+    lid.apply_translation([0, 0, 0.05])
+    K = np.array([[300.0, 0, 80], [0, 300, 60], [0, 0, 1]])
+    T_world_cam = _look_at(np.array([-0.35, 0.0, 0.45]), np.array([0.0, 0.0, 0.05]))
+    v, u = np.mgrid[0:120, 0:160]
+    rays_cam = np.stack([(u - 80) / 300.0, (v - 60) / 300.0, np.ones_like(u, float)], -1)
+    rays = rays_cam.reshape(-1, 3) @ T_world_cam[:3, :3].T
+    origin = np.broadcast_to(T_world_cam[:3, 3], rays.shape)
+    hit, idx, _ = cup.ray.intersects_location(origin, rays, multiple_hits=False)
+    depth = np.zeros(120 * 160)
+    depth[idx] = (hit - T_world_cam[:3, 3]) @ T_world_cam[:3, 2]
+    depth = depth.reshape(120, 160)
+    inside = np.hypot(hit[:, 0], hit[:, 1]) < 0.038  # the inner wall and bottom
+    assert inside.sum() > 100  # the camera does see into the cup
+    T = np.repeat(np.eye(4)[None], 3, axis=0)
+    T[1, 0, 3], T[2, 1, 3] = 0.03, 0.03  # 3 cm off, along the view and across it
+    T_cam_obj = np.linalg.inv(T_world_cam)[None] @ T
+    frac, ll_pts, counts = {}, {}, {}
+    for name, mesh in (("open", cup), ("closed", lid)):
+        pts, face = trimesh.sample.sample_surface_even(mesh, 400, seed=0)
+        pts, nrm = np.asarray(pts), mesh.face_normals[face]
+        vis = SampleVisibility.build(mesh, pts)
+        visible = None if vis is None else vis.lookup(T_cam_obj)
+        _, frac[name] = coverage_log_likelihood(
+            T_cam_obj, pts, nrm, K, depth, None, 0.006, visible=visible
+        )
+        field = DistanceField.build(mesh, 0.04)
+        ll_pts[name], counts[name] = shape_log_likelihood(
+            T, hit, T_world_cam[:3, 3], field, 0.006, 0.03, support=0.0
+        )
+    assert frac["open"][0] > 0.9 and frac["open"][0] > frac["open"][1:].max() + 0.3
+    assert frac["closed"][0] < frac["open"][0] - 0.2  # its lid hides the inside it measures
+    # every measured point (the inside ones too) lies on a visible face of the open model
+    assert counts["open"][0] >= 0.98 * len(hit) and counts["closed"][0] < len(hit) - inside.sum() / 2

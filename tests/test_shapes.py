@@ -12,6 +12,7 @@ from kbtool.knowledge.schema.shape import BoxShape, CylinderShape, MeshShape, Sp
 from kbtool.knowledge.shapes import (
     load_mesh_file,
     mesh_shape,
+    open_cylinder,
     primitive_mesh,
     urdf_geometry,
 )
@@ -30,6 +31,43 @@ def test_primitives_are_placed_by_origin():
     np.testing.assert_allclose(box.extents, [1, 2, 3])
     sph = primitive_mesh(SphereShape(type="sphere", radius=0.5))
     assert abs(sph.volume - 4 / 3 * np.pi * 0.125) < 0.01
+
+
+def test_open_cylinder_is_the_vessel_material():
+    R, L, wall, bottom = 0.04, 0.1, 0.004, 0.006
+    cup = open_cylinder(R, L, wall, bottom, sections=96)
+    assert cup.is_watertight and cup.is_winding_consistent
+    # a 96-gon's area is 0.07 % short of the circle's
+    material = np.pi * (R**2 * L - (R - wall) ** 2 * (L - bottom))
+    assert cup.volume == pytest.approx(material, rel=2e-3)
+    np.testing.assert_allclose(cup.bounds, [[-R, -R, -L / 2], [R, R, L / 2]], atol=1e-12)
+    # the inside faces point into the opening: the inner bottom up, the inner wall at the axis
+    c, n = cup.triangles_center, cup.face_normals
+    r = np.hypot(c[:, 0], c[:, 1])
+    floor = np.isclose(c[:, 2], bottom - L / 2) & (r < R - wall)
+    assert floor.any() and np.allclose(n[floor], [0, 0, 1])
+    inner = (r < R - wall + 1e-4) & (r > R - 2 * wall) & (np.abs(c[:, 2]) < L / 2 - bottom)
+    assert inner.any() and np.all(np.einsum("ij,ij->i", n[inner, :2], c[inner, :2]) < 0)
+    # a ray down the axis meets the inner bottom, not a lid
+    hit, _, _ = cup.ray.intersects_location([[0, 0, 1.0]], [[0, 0, -1.0]])
+    assert hit[:, 2].max() == pytest.approx(bottom - L / 2)
+
+
+def test_open_cylinder_shape_is_placed_and_checked():
+    shape = CylinderShape(
+        type="cylinder", radius=0.04, length=0.1, wall=0.004, origin={"xyz": [0, 0, 0.05]}
+    )
+    assert shape.bottom_thickness == 0.004  # the wall's, unless given
+    cup = primitive_mesh(shape)
+    np.testing.assert_allclose(cup.bounds, [[-0.04, -0.04, 0.0], [0.04, 0.04, 0.1]], atol=1e-9)
+    assert cup.is_watertight
+    base = {"type": "cylinder", "radius": 0.04, "length": 0.1}
+    with pytest.raises(ValueError, match="thinner than the radius"):
+        CylinderShape(**base, wall=0.04)
+    with pytest.raises(ValueError, match="thinner than the length"):
+        CylinderShape(**base, wall=0.004, bottom=0.1)
+    with pytest.raises(ValueError, match="only for an open vessel"):
+        CylinderShape(**base, bottom=0.01)
 
 
 def test_mesh_scale_and_origin(tmp_path):

@@ -344,7 +344,12 @@ HANDLE_SURFACE = 0.01
 
 
 def _off_surface(geom: ObjectGeometry, link: str, p: np.ndarray) -> float:
-    """How far the point ``p`` (3,, object frame) lies outside ``link``'s mesh [m] (0 inside)."""
+    """How far the point ``p`` (3,, object frame) lies outside ``link``'s mesh [m] (0 inside).
+
+    A point in a hollow the part's outside closes round (a cup's axis, inside
+    its wall, or the middle of its rim) counts as in or on the part: the
+    distance is to its convex hull, which fingers closing round the outside feel.
+    """
     import trimesh
 
     mesh = geom.links.get(link)
@@ -354,7 +359,13 @@ def _off_surface(geom: ObjectGeometry, link: str, p: np.ndarray) -> float:
     point = local[None, :3]
     if mesh.is_watertight and bool(mesh.contains(point)[0]):
         return 0.0
-    return float(trimesh.proximity.closest_point(mesh, point)[1][0])
+    gap = float(trimesh.proximity.closest_point(mesh, point)[1][0])
+    if len(mesh.vertices) < 4:
+        return gap
+    hull = mesh.convex_hull
+    if bool(hull.contains(point)[0]):
+        return 0.0
+    return min(gap, float(trimesh.proximity.closest_point(hull, point)[1][0]))
 
 
 def _check_own_spots(
