@@ -48,7 +48,10 @@ def test_without_a_mass_the_density_gives_it(tmp_path):
     object.__setattr__(entry, "knowledge", data)  # the entry is frozen; this copy is the test's
     mass, com, inertia = object_mass(kb, "cup")
     assert mass == pytest.approx(DEFAULT_DENSITY * mesh.volume)
-    assert com[2] == pytest.approx(0.05, abs=1e-3)
+    # the open cup's material: the outer cylinder less its hollow (wall 4 mm, bottom 6 mm)
+    R, L, r, b = 0.04, 0.10, 0.036, 0.006
+    outer, hollow = R * R * L, r * r * (L - b)
+    assert com[2] == pytest.approx((outer * L / 2 - hollow * (b + L) / 2) / (outer - hollow), abs=1e-3)
     assert np.all(np.linalg.eigvalsh(inertia) > 0)
 
 
