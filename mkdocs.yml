@@ -35,6 +35,7 @@ nav:
       - Recognise objects: howto/recognize.md
       - "Recognise objects: why a result is not confident": howto/confidence.md
       - Learn colour histograms: howto/histograms.md
+      - "Knowledge: open vessels (cups, glasses, bowls)": howto/open-vessels.md
       - Render test sets: howto/render.md
       - Plan whole-body motions: howto/planning.md
       - "Planning: where the robot stands": howto/spots.md
