@@ -51,7 +51,8 @@ def test_without_a_mass_the_density_gives_it(tmp_path):
     # the open cup's material: the outer cylinder less its hollow (wall 4 mm, bottom 6 mm)
     R, L, r, b = 0.04, 0.10, 0.036, 0.006
     outer, hollow = R * R * L, r * r * (L - b)
-    assert com[2] == pytest.approx((outer * L / 2 - hollow * (b + L) / 2) / (outer - hollow), abs=1e-3)
+    want = (outer * L / 2 - hollow * (b + L) / 2) / (outer - hollow)
+    assert com[2] == pytest.approx(want, abs=1e-3)
     assert np.all(np.linalg.eigvalsh(inertia) > 0)
 
 

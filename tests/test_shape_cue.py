@@ -200,7 +200,7 @@ def test_depth_coverage_matches_one_sample_at_a_time():
 
 
 def _look_at(cam: np.ndarray, target: np.ndarray) -> np.ndarray:
-    """(4, 4) T_world_cam of a camera at ``cam`` looking at ``target`` (x right, y down, z ahead)."""
+    """(4, 4) T_world_cam of a camera at ``cam`` looking at ``target`` (x right, y down)."""
     z = (target - cam) / np.linalg.norm(target - cam)
     x = np.cross(z, [0.0, 0.0, 1.0])
     x /= np.linalg.norm(x)
@@ -252,4 +252,5 @@ def test_an_open_cup_is_explained_by_its_open_model_not_by_a_lid():
     assert frac["open"][0] > 0.9 and frac["open"][0] > frac["open"][1:].max() + 0.3
     assert frac["closed"][0] < frac["open"][0] - 0.2  # its lid hides the inside it measures
     # every measured point (the inside ones too) lies on a visible face of the open model
-    assert counts["open"][0] >= 0.98 * len(hit) and counts["closed"][0] < len(hit) - inside.sum() / 2
+    assert counts["open"][0] >= 0.98 * len(hit)
+    assert counts["closed"][0] < len(hit) - inside.sum() / 2

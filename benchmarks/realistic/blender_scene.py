@@ -105,7 +105,7 @@ def box(name: str, lo: list[float], hi: list[float], mat) -> bpy.types.Object:
 
 
 def cylinder(name: str, r: float, z0: float, z1: float, mat, fill: str = "NGON", r2=None):
-    """A vertical cylinder (or frustum with top radius ``r2``) from z0 to z1 [m] above its origin."""
+    """A vertical cylinder (or frustum, top radius ``r2``) from z0 to z1 [m] above its origin."""
     if r2 is None:
         bpy.ops.mesh.primitive_cylinder_add(
             vertices=64, radius=r, depth=z1 - z0, location=(0, 0, (z0 + z1) / 2), end_fill_type=fill
