@@ -43,12 +43,19 @@ def grip(
     T_world_obj: np.ndarray,
     shoulder: np.ndarray,
     joints: Mapping[str, float] | None = None,
+    far_from: np.ndarray | None = None,
 ) -> Grip:
     """The grasp target of ``handle`` on an instance at ``T_world_obj`` (4, 4).
 
     A grasp free about an axis (or within a range) is turned so the approach
-    points away from the ``shoulder`` (3,, world frame).  An articulated
-    object's links are placed at ``joints`` (default: its configuration).
+    points away from the ``shoulder`` (3,, world frame).  With ``far_from``
+    (3,, world frame: where the other hand brings an object to this one, as a
+    bottle to the cup held for a pour) the hand takes the object's far side
+    from that point instead: the approach points most towards it among the
+    angles whose approach still points away from the shoulder (within 90
+    degrees, seen from above), so the object, not the hand, faces what comes.
+    An articulated object's links are placed at ``joints`` (default: its
+    configuration).
     """
     geom = kb.geometry(instance, dict(joints) if joints else None)
     T = T_world_obj @ geom.link_poses[handle.link] @ handle.pose.matrix()
@@ -57,17 +64,24 @@ def grip(
     if c.type == "rigid":
         return Grip(handle, T, None, T[:3, :3] @ approach)
     axis = np.asarray(c.axis, dtype=float)
-    want = T[:3, 3] - shoulder
-    best, best_cos = T, -np.inf
+    best, best_score = T, (-np.inf, -np.inf)
     lo, hi = (-np.pi, np.pi) if c.type == "free_axis" else (c.min, c.max)
     for theta in np.linspace(lo, hi, 73):
         R = T[:3, :3] @ axis_rotation(axis, theta)
         d = R @ approach
-        cos = d[:2] @ want[:2] / max(np.linalg.norm(d[:2]) * np.linalg.norm(want[:2]), 1e-9)
-        if cos > best_cos:
-            best, best_cos = make_transform(R, T[:3, 3]), cos
+        away = _cos_xy(d, T[:3, 3] - shoulder)
+        score = (away, away)
+        if far_from is not None:  # first away from the shoulder at all, then far side
+            score = (float(away >= 0.0), _cos_xy(d, np.asarray(far_from) - T[:3, 3]))
+        if score > best_score:
+            best, best_score = make_transform(R, T[:3, 3]), score
     free = axis if c.type == "free_axis" else None
     return Grip(handle, best, free, best[:3, :3] @ approach)
+
+
+def _cos_xy(a: np.ndarray, b: np.ndarray) -> float:
+    """The cosine of the angle between two (3,) vectors seen from above (0 for a vertical one)."""
+    return float(a[:2] @ b[:2] / max(np.linalg.norm(a[:2]) * np.linalg.norm(b[:2]), 1e-9))
 
 
 def twist_angle(R: np.ndarray, axis: np.ndarray) -> float:

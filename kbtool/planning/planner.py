@@ -247,6 +247,7 @@ def _plan_once(
             handle_of(h_entry, handles[1]),
             h_entry.T_world_object,
             frames[other][:3, 3] + up,
+            far_from=g.T_grasp[:3, 3],  # the hand on the side away from what the other brings
         )
         fits[other], held_grip0 = fit_free_grasp(
             rm,
