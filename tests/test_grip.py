@@ -20,6 +20,30 @@ def test_a_free_axis_grip_approaches_from_the_shoulder_side(kitchen_kb):
         np.testing.assert_allclose(g.free_axis, [0, 0, 1])
 
 
+def test_a_held_object_is_gripped_on_its_far_side_from_what_comes(kitchen_kb):
+    """The cup held for a pour: the hand on the side away from the bottle, not between."""
+    entry = kitchen_kb.instance("cup")
+    body = next(h for h in entry.knowledge.handles if h.name == "body")
+    T = entry.T_world_object
+    shoulder = T[:3, 3] + [-0.4, -0.1, 0.3]  # the right shoulder, in front and to the right
+    for side in ([0.0, 0.2, 0.0], [0.1, 0.2, 0.0], [0.3, -0.1, 0.0]):
+        bottle = T[:3, 3] + side
+        g = grip(kitchen_kb, "cup", body, T, shoulder, far_from=bottle)
+        toward = bottle - g.T_grasp[:3, 3]
+        cos = g.approach[:2] @ toward[:2] / np.linalg.norm(toward[:2])
+        away = g.approach[:2] @ (g.T_grasp[:3, 3] - shoulder)[:2]
+        assert away >= 0.0 and cos > 0.99  # from the robot's side, towards the bottle
+    # behind the robot's side of the cup: as near the far side as the robot's side allows
+    g = grip(kitchen_kb, "cup", body, T, shoulder, far_from=T[:3, 3] + [-0.3, -0.075, 0.0])
+    away = g.approach[:2] @ (g.T_grasp[:3, 3] - shoulder)[:2]
+    assert 0.0 <= away < 0.1 * np.linalg.norm(g.T_grasp[:2, 3] - shoulder[:2])
+    # the bottle beside it: approached from the side, where it was approached from the front
+    bottle = T[:3, 3] + [0.0, 0.2, 0.0]
+    plain = grip(kitchen_kb, "cup", body, T, shoulder)
+    far = grip(kitchen_kb, "cup", body, T, shoulder, far_from=bottle)
+    assert plain.approach[0] > 0.9 and far.approach[1] > 0.99
+
+
 def test_a_rigid_grip_is_the_handle_frame(kitchen_kb):
     entry = kitchen_kb.instance("water_outlet")
     lever = entry.knowledge.handles[0]
