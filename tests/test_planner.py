@@ -14,17 +14,6 @@ from kbtool.planning.robot_model import load_robot_model
 from .conftest import ROBOTS, erd_available
 from .fk_checks import check_plan_by_fk
 
-TALOS_POUR_HOLDING = pytest.mark.xfail(
-    strict=True,
-    reason="Talos's pour while its right hand holds the cup fails from both bar-counter "
-    "spots with each of the cup's grasps (body, rim, body from above) and every bottle grasp "
-    "angle tried: mostly its two grippers meet over the cup as the bottle comes to it or "
-    "tilts (manipulate[0], [1]); else its thighs touch (leg_left_3_link, leg_right_3_link) as "
-    "it leans, or, holding the cup by the body from the front, its idle left forearm touches "
-    "its pelvis (base_link): open",
-)
-
-
 def test_pour_with_kbhumanoid(kitchen_kb, humanoid, tmp_path):
     rm = load_robot_model(humanoid)
     p = plan(kitchen_kb, rm, PlanRequest(instance="tea_bottle", motion="pour"))
@@ -192,14 +181,39 @@ def test_the_first_handle_that_plans_is_taken(kitchen_copy, humanoid):
 
 @pytest.mark.robots
 @pytest.mark.skipif(not erd_available(), reason="needs the robots extra")
-@TALOS_POUR_HOLDING
-def test_talos_holds_the_cup_by_its_rim_while_pouring(kitchen_kb):
+def test_talos_holds_the_cup_away_from_the_bottle_while_pouring(kitchen_kb, tmp_path):
+    """Its right hand takes the cup from the side away from the bottle (held between the two
+    grippers, as before, they met over the cup as the bottle came to it and tilted); the
+    independent checkers then find no hand or object 1 mm into anything, and the plan
+    dynamically feasible."""
+    import pinocchio as pin
+
+    from .dynamics_checks import RobotDynamics, assert_executable, check_plan_folder
+    from .physical_checks import RobotShapes, check_plan_contacts
+
     rm = load_robot_model(load_robot(ROBOTS / "talos.yaml"))
     p = plan(kitchen_kb, rm, PlanRequest(instance="tea_bottle", motion="pour", hold="cup"))
     check_plan_by_fk(rm, p)
+    assert p.hand == "left" and p.held == "cup"
     for k in p.keys[4:]:  # both hands on their targets once the cup is held
         assert max(k.position_error.values()) < 1e-3, k.label
     assert all(k.clearance > 0 for k in p.keys)
+    # the right hand came to the cup from its right, the bottle from its left
+    close = next(k for k in p.keys if k.label == "hold:close")
+    cup = kitchen_kb.instance("cup").T_world_object[:3, 3]
+    bottle = kitchen_kb.instance("tea_bottle").T_world_object[:3, 3]
+    data = rm.full.createData()
+    pin.framesForwardKinematics(rm.full, data, close.q)
+    hand = data.oMf[rm.full.getFrameId("gripper_right_base_link")].translation
+    assert hand[1] < cup[1] - 0.05 and cup[1] < bottle[1], (hand, cup, bottle)
+    write_plan(rm, p, tmp_path, 20.0)
+    report, _ = check_plan_contacts(RobotShapes(rm.robot), kitchen_kb, tmp_path / "plan.json")
+    depth, pair, t = report.worst()
+    assert depth <= 1e-3, f"{pair} {depth * 1000:.1f} mm deep at t = {t:.2f} s"
+    assert report.pads and max(d.depth for d in report.pads.values()) <= 1e-3
+    figures = check_plan_folder(RobotDynamics(rm.robot.path), tmp_path)
+    assert_executable(figures)
+    assert figures.zmp_margin >= 0.01 and figures.peak_acceleration_ratio <= 1.0
 
 
 def test_a_stance_against_the_counter_is_refused(humanoid):

@@ -17,7 +17,6 @@ from kbtool.planning.trajectory import interpolate_pose, reduced_configuration
 from .conftest import ROBOTS, erd_available
 from .dynamics_checks import RobotDynamics, assert_executable, check_plan_folder
 from .fk_checks import read_trajectory_csv, sole_drift
-from .test_planner import TALOS_POUR_HOLDING
 
 PLANS = [  # the bundled plans: the README's and the scenario's single motions
     ("tea_bottle", "pour", {}),
@@ -77,7 +76,7 @@ def test_joint_interpolation_would_slide_the_feet(kitchen_kb, humanoid, tmp_path
 @pytest.mark.skipif(not erd_available(), reason="needs the robots extra")
 @pytest.mark.parametrize(
     ("instance", "motion", "kw"),
-    [pytest.param(*p, marks=TALOS_POUR_HOLDING) if p[2].get("hold") else p for p in PLANS],
+    PLANS,
     ids=[f"{i}-{m}-{len(k)}" for i, m, k in PLANS],
 )
 def test_soles_hold_at_every_sample_talos(kitchen_kb, tmp_path, instance, motion, kw):
