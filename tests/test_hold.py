@@ -51,14 +51,12 @@ def test_the_object_is_rigid_in_the_hand_talos_pour(kitchen_kb):
 
 @pytest.mark.robots
 @pytest.mark.skipif(not erd_available(), reason="needs the robots extra")
-@pytest.mark.xfail(
-    strict=True,
-    reason="on talos_full_v2 the cup drifts 1.6 mm in the hand while washed (1 mm allowed): open",
-)
 def test_the_cup_is_rigid_in_talos_hand_while_washed(kitchen_kb):
     """Its arm at four joint limits, a key posture used to be solved afresh from the
     reference posture on another branch: a 3 rad jump of arm_right_3 and _5 (31x the speed
-    limit) and the cup 4.6 mm off in the hand.  Now the hold tries another grasp angle."""
+    limit) and the cup 4.6 mm off in the hand.  Now the hold tries another grasp angle; and
+    with the trajectory's samples tracked to the key postures' tolerances (they stopped at
+    1 mm and 1 deg) the cup moves 0.65 mm in the hand, where it moved 1.6 mm."""
     rm = load_robot_model(load_robot(ROBOTS / "talos.yaml"))
     _check_rigid(kitchen_kb, rm, "cup", "wash", {})
 

@@ -36,9 +36,13 @@ from kbtool.planning.support_polygon import com_margin, foot_corners, support_po
 #: Most IK steps per trajectory sample.
 STEPS_PER_SAMPLE = 8
 
-#: A sample's hands are close enough to their interpolated poses within these [m], [rad].
-SAMPLE_POSITION_TOLERANCE = 1e-3
-SAMPLE_ROTATION_TOLERANCE = np.radians(1.0)
+#: A sample's hands are close enough to their interpolated poses within these [m], [rad]:
+#: the key postures' own tolerances (:class:`~kbtool.planning.ik.IkSettings`).  An object
+#: held in a hand moves with the hand's error, and what it may move in the hand over a
+#: hold (1 mm) is two such errors: at 1 mm and 1 deg Talos's wash moved the cup 1.6 mm in
+#: its hand, and its pour pressed the cup it held still 1.3 mm into the counter.
+SAMPLE_POSITION_TOLERANCE = 5e-4
+SAMPLE_ROTATION_TOLERANCE = np.radians(0.5)
 
 #: Weight of the posture task pulling each sample towards the joint-space
 #: interpolation of its key postures (so a segment ends where the next starts).
