@@ -38,6 +38,7 @@ nav:
       - Render test sets: howto/render.md
       - Plan whole-body motions: howto/planning.md
       - "Planning: where the robot stands": howto/spots.md
+      - "Planning: holding one object while the other hand works": howto/planning-holding.md
       - Simulate a plan: howto/simulate.md
       - Simulate a real robot: howto/simulate-real-robots.md
       - "Planning with physics: hands, contacts, obstacles": howto/planning-physics.md

@@ -247,10 +247,14 @@ def test_cli_scenario(tmp_path):
 @pytest.mark.skipif(not erd_available(), reason="needs the robots extra")
 @pytest.mark.xfail(
     strict=True,
-    reason="Talos's first step, the pour while its right hand holds the cup, fails from both "
-    "bar-counter spots with each of the cup's grasps (mostly the grippers meeting over the "
-    "cup, see test_planner); the carry and the "
-    "lever motions plan on their own (test_transport, test_trajectory): open",
+    reason="Talos's first step, the pour while its right hand holds the cup, plans on the "
+    "knowledge's poses (test_planner) but not where the sample images show the cup, 14 cm to "
+    "the robot's right and 31 cm from the bottle: from both bar-counter spots the left hand, "
+    "crossing over to pour, touches the right arm (arm_left_5_link, arm_right_5_link) or stops "
+    "9-18 cm short at a joint limit or the balance margin; holding the cup by its rim the "
+    "grippers meet over the opening; from the cup's right side (body_above) the right hand "
+    "stops 2 cm short at the balance margin (hold:pregrasp); the carry and the lever motions "
+    "plan on their own (test_transport, test_trajectory): open",
 )
 def test_paper_demo_with_talos(kitchen_kb, tmp_path):
     """The same scenario with Talos, from its profile alone: every step plans."""
