@@ -14,6 +14,7 @@ from kbtool.planning.robot_model import load_robot_model
 from .conftest import ROBOTS, erd_available
 from .fk_checks import check_plan_by_fk
 
+
 def test_pour_with_kbhumanoid(kitchen_kb, humanoid, tmp_path):
     rm = load_robot_model(humanoid)
     p = plan(kitchen_kb, rm, PlanRequest(instance="tea_bottle", motion="pour"))
