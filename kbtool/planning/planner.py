@@ -358,7 +358,9 @@ def _plan_fitted(
     held_grip: Grip | None = None
     if su.held_grip is not None and other is not None:
         held_grip = su.held_grip
-        held_target = HandTarget(other, held_grip.T_grasp, held_grip.free_axis)
+        # the open hand comes in straight, turned as it will hold (turning about the
+        # handle's axis on the way in, the fingers swept through the cup: 21 mm)
+        held_target = HandTarget(other, held_grip.T_grasp)
         result.held_free_axis, result.held_handle = held_grip.free_axis, held_grip.handle.name
         hanging = HandTarget(use, frames[use], soft=True)
         *reach, close = hold_keys(
