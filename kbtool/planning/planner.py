@@ -167,17 +167,27 @@ def plan(
     for at in spots[:SPOT_TRIES]:  # the nearest spot first, then the next facing the object
         at_goal = replace(goal, request=goal.request.updated(spot=at))
         for name in names:  # the handles in the knowledge's order: the first that works
-            for held_name in held:
+            for held_name, far in _held_grips(held):
                 try:
-                    return _plan_once(kb, rm, at_goal, (name, held_name), tools)
+                    return _plan_once(kb, rm, at_goal, (name, held_name), tools, far)
                 except PlanningError as e:
                     what = name if held_name is None else f"{name} + {held_name}"
-                    failures.append((at, what, e))
+                    failures.append((at, what + (" (far side)" if far else ""), e))
     first = failures[0][2]
     first.hint = first.hint + "".join(
         _failed_elsewhere(failures, at, i == 0) for i, at in enumerate(spots[:SPOT_TRIES])
     )
     raise first
+
+
+def _held_grips(held: list[str | None]) -> list[tuple[str | None, bool]]:
+    """(held handle, taken on its far side) in the order tried, for each handle of ``held``.
+
+    A held object is first taken from the robot's side, as one grasp alone; when
+    that fails, on its far side from what the task hand brings (:func:`grip`'s
+    ``far_from``): there the two hands no longer meet over it.
+    """
+    return [(h, far) for h in held for far in ((False,) if h is None else (False, True))]
 
 
 def _failed_elsewhere(failures: list[tuple[str, str, PlanningError]], at: str, first: bool) -> str:
@@ -208,8 +218,13 @@ def _plan_once(
     goal: PlanGoal,
     handles: tuple[str, str | None],
     tools: _Tools,
+    far_side: bool = False,
 ) -> Plan:
-    """:func:`plan` with the object's (and the held object's) handle chosen."""
+    """:func:`plan` with the object's (and the held object's) handle chosen.
+
+    With ``far_side`` the held object is taken on its far side from the task
+    object (see :func:`_held_grips`).
+    """
     entry = kb.instance(goal.instance)
     T_obj0 = entry.T_world_object
     spot_name = goal.spot or choose_spot(kb, T_obj0)
@@ -247,7 +262,7 @@ def _plan_once(
             handle_of(h_entry, handles[1]),
             h_entry.T_world_object,
             frames[other][:3, 3] + up,
-            far_from=g.T_grasp[:3, 3],  # the hand on the side away from what the other brings
+            far_from=g.T_grasp[:3, 3] if far_side else None,
         )
         fits[other], held_grip0 = fit_free_grasp(
             rm,
@@ -358,9 +373,7 @@ def _plan_fitted(
     held_grip: Grip | None = None
     if su.held_grip is not None and other is not None:
         held_grip = su.held_grip
-        # the open hand comes in straight, turned as it will hold (turning about the
-        # handle's axis on the way in, the fingers swept through the cup: 21 mm)
-        held_target = HandTarget(other, held_grip.T_grasp)
+        held_target = HandTarget(other, held_grip.T_grasp, held_grip.free_axis)
         result.held_free_axis, result.held_handle = held_grip.free_axis, held_grip.handle.name
         hanging = HandTarget(use, frames[use], soft=True)
         *reach, close = hold_keys(
