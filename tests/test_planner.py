@@ -256,3 +256,15 @@ def test_without_a_spot_the_next_one_facing_the_object_is_tried(humanoid):
     p = plan(kb, rm, PlanRequest(instance="tea_bottle", motion="pour"))
     assert p.spot == "bar_counter/front"
     check_plan_by_fk(rm, p)
+
+
+def test_a_held_object_is_taken_on_its_far_side_only_after_the_robot_side():
+    from kbtool.planning.planner import _held_grips
+
+    assert _held_grips([None]) == [(None, False)]  # nothing held: one attempt per handle
+    assert _held_grips(["body", "rim"]) == [
+        ("body", False),
+        ("body", True),
+        ("rim", False),
+        ("rim", True),
+    ]
