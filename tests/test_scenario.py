@@ -254,7 +254,9 @@ def test_cli_scenario(tmp_path):
     "9-18 cm short at a joint limit or the balance margin; holding the cup by its rim the "
     "grippers meet over the opening; from the cup's right side (body_above) the right hand "
     "stops 2 cm short at the balance margin (hold:pregrasp); the carry and the lever motions "
-    "plan on their own (test_transport, test_trajectory): open",
+    "plan on their own (test_transport, test_trajectory); on the knowledge's poses (no "
+    "vision) the scenario plans 3 of 5 steps, and the wash after the lever is opened is "
+    "off balance between stand and reach:pregrasp (CoM 2.3 cm outside the soles): open",
 )
 def test_paper_demo_with_talos(kitchen_kb, tmp_path):
     """The same scenario with Talos, from its profile alone: every step plans."""
