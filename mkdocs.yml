@@ -38,6 +38,7 @@ nav:
       - Render test sets: howto/render.md
       - Plan whole-body motions: howto/planning.md
       - "Planning: where the robot stands": howto/spots.md
+      - "Planning: carrying an object to another spot": howto/carrying.md
       - Simulate a plan: howto/simulate.md
       - Simulate a real robot: howto/simulate-real-robots.md
       - "Planning with physics: hands, contacts, obstacles": howto/planning-physics.md

@@ -7,7 +7,7 @@ import json
 import pytest
 
 from kbtool.knowledge.schema.scenario import Placement
-from kbtool.planning.plan_builder import walk_legs
+from kbtool.planning.plan_builder import TUCK_KEEP, tucked, walk_legs
 from kbtool.planning.plan_output import write_plan
 from kbtool.planning.plan_request import PlanRequest
 from kbtool.planning.planner import plan
@@ -30,6 +30,21 @@ def test_a_long_walk_faces_the_way_and_a_short_one_does_not():
         "walk",
         "step_in",
     ]
+
+
+def test_a_tucked_object_moves_level_towards_the_base_and_never_past_it():
+    import numpy as np
+
+    from kbtool.geometry.transforms import make_transform, rpy_to_matrix
+
+    T = make_transform(rpy_to_matrix(np.array([0.1, 0.2, 0.3])), np.array([1.0, 0.5, 0.9]))
+    base = np.array([0.5, 0.5])
+    near = tucked(T, base, 0.1)
+    np.testing.assert_allclose(near[:3, :3], T[:3, :3])  # turned as it was
+    np.testing.assert_allclose(near[:3, 3], [0.9, 0.5, 0.9])  # 10 cm nearer, as high
+    # never nearer to the base's axis than TUCK_KEEP, however far it is asked to go
+    np.testing.assert_allclose(tucked(T, base, 5.0)[:3, 3], [0.5 + TUCK_KEEP, 0.5, 0.9])
+    np.testing.assert_allclose(tucked(near, near[:2, 3], 0.1), near)  # already there
 
 
 @pytest.mark.slow

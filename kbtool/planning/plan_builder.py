@@ -32,6 +32,7 @@ from kbtool.planning.transport import (
     check_walk_samples,
     walk_transform,
 )
+from kbtool.planning.zmp import ZMP_MARGIN
 
 
 def walk_legs(
@@ -72,6 +73,28 @@ SOLE_TOLERANCE = 5e-4
 
 #: Walks longer than this are walked facing the way, not sideways [m].
 STEP_ASIDE = 0.3
+
+#: Before a walk that cannot keep the soles, the carried object is drawn in towards the
+#: base by these horizontal distances, one after the other [m].
+TUCK_DISTANCES = (0.1, 0.2)
+
+#: A tucked object stays at least this far from the base's vertical axis [m].
+TUCK_KEEP = 0.15
+
+
+def tucked(T_obj: np.ndarray, base_xy: np.ndarray, distance: float) -> np.ndarray:
+    """(4, 4) the object pose ``T_obj`` moved ``distance`` [m] horizontally towards ``base_xy``.
+
+    It is moved no nearer than :data:`TUCK_KEEP` to the base's vertical axis
+    (``base_xy`` (2,) [m], world frame); its orientation and height are kept.
+    """
+    towards = np.asarray(base_xy, dtype=float) - T_obj[:2, 3]
+    gap = float(np.linalg.norm(towards))
+    step = min(distance, max(gap - TUCK_KEEP, 0.0))
+    T = T_obj.copy()
+    if gap > 0.0:
+        T[:2, 3] += towards / gap * step
+    return T
 
 
 @dataclass
@@ -136,7 +159,7 @@ class PlanBuilder:
                     hint="put the held object down first (a step of its own), or place "
                     "within reach of the spot",
                 )
-            self.walk_to(kb, hands, T_obj_handle, label, target_spot)
+            self._walk_tucked(kb, hands, T_obj_handle, label, target_spot)
         T = dest.T_world_object
         if put_down:
             self.resting.append(T)  # set down on its surface: touching it is fine
@@ -171,6 +194,48 @@ class PlanBuilder:
             sideways = walk_legs(a, b, back_a, back_b, face_the_way=False)
             self._walk_legs(hands, T_obj_handle, label, a, sideways)
         self.stance = Stance(target_spot, self.stance.q, self.stance.feet, self.stance.idle)
+
+    def _walk_tucked(
+        self,
+        kb: KnowledgeBase,
+        hands: TaskHands,
+        T_obj_handle: np.ndarray,
+        label: str,
+        target_spot: str,
+    ) -> None:
+        """Walk to ``target_spot`` with the object as lifted, else drawn in towards the body.
+
+        An object held out at arm's length moves the CoM so far forward that the
+        legs reach their limits while the CoM sways over one foot (a foot strays:
+        ``balance``).  Then the object is first drawn in horizontally towards the
+        base by each of :data:`TUCK_DISTANCES` in turn (a checked key posture,
+        ``label:tuck``) and the walk is tried again from there.
+
+        Raises:
+            PlanningError: the first walk's error, when no tucked walk works either.
+        """
+        saved = self.snapshot()
+        try:
+            self.walk_to(kb, hands, T_obj_handle, label, target_spot)
+            return
+        except PlanningError as e:
+            if e.reason != "balance":
+                raise
+            first = e
+        for distance in TUCK_DISTANCES:
+            self.restore(saved)
+            T = tucked(self.T_obj, self.q[:2], distance)
+            key = hands.key(
+                f"{label}:tuck", self.t + self.timing.lift, T @ T_obj_handle, True, T, False
+            )
+            try:
+                self.run([key])
+                self.walk_to(kb, hands, T_obj_handle, label, target_spot)
+                return
+            except PlanningError:
+                continue
+        self.restore(saved)
+        raise first
 
     def _walk_legs(
         self,
@@ -232,6 +297,18 @@ class PlanBuilder:
                 residual=walk.sole_error,
                 hint="shorten the steps (walking.step_length, step_width, step_turn in the "
                 "robot profile) or carry the object closer to the body",
+            )
+        worst = int(np.argmin(walk.com_margins))
+        if walk.com_margins[worst] < ZMP_MARGIN:
+            raise PlanningError(
+                f"the walk {label} cannot keep the centre of mass over its feet: at "
+                f"{walk.times[worst]:.2f} s into it, it is {walk.com_margins[worst] * 100:.1f} cm "
+                f"inside the support polygon ({ZMP_MARGIN * 100:.0f} cm required)",
+                keyframe=label,
+                reason="balance",
+                residual=float(ZMP_MARGIN - walk.com_margins[worst]),
+                hint="carry the object closer to the body, or give the profile's feet "
+                "their real sole size (feet[].size)",
             )
         q_prev = self.plan.keys[-1].q
         qs = np.array([_keep_locked(rm, q, q_prev) for q in walk.qs])
