@@ -8,7 +8,7 @@ import pytest
 from kbtool.knowledge.robot_loading import load_robot
 from kbtool.planning.robot_model import load_robot_model
 from kbtool.planning.stance import stand_configuration
-from kbtool.planning.stepping import walk_steps
+from kbtool.planning.stepping import walk_steps, with_legs_of
 from kbtool.planning.support_polygon import com_margin, foot_corners, support_polygon
 
 from .conftest import ROBOTS, erd_available
@@ -88,3 +88,19 @@ def test_the_walk_keeps_to_the_joint_velocity_limits():
 def test_talos_steps_back_with_fixed_soles_and_the_com_over_the_support():
     rm, feet0, walk = _walk("talos.yaml", (-0.25, 0.0, 0.0))
     _check_by_fk(rm, feet0, walk)
+
+
+def test_with_legs_of_takes_the_base_and_the_legs_and_keeps_the_rest(humanoid):
+    rm = load_robot_model(humanoid)
+    rng = np.random.default_rng(3)
+    q = stand_configuration(rm, (0.3, -0.2, 0.5))
+    q[7:] += rng.uniform(-0.1, 0.1, len(q) - 7)
+    q_legs = stand_configuration(rm, (0.0, 0.0, 0.0))
+    out = with_legs_of(rm, q, q_legs)
+    np.testing.assert_array_equal(out[:7], q_legs[:7])
+    for j in range(2, rm.model.njoints):  # by name, not by the function's own chain walk
+        i, name = rm.model.joints[j].idx_q, rm.model.names[j]
+        leg = any(part in name for part in ("hip", "knee", "ankle"))
+        expected = q_legs[i] if leg else q[i]
+        assert out[i] == expected, name
+    assert any(out[i] != q_legs[i] for i in range(7, len(q)))  # the arms stayed

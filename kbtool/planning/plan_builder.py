@@ -25,7 +25,7 @@ from kbtool.planning.phases import KeyTarget, PhaseTiming, TaskHands, arrival_ke
 from kbtool.planning.plan_types import DenseSegment, KeyPosture, Plan, PlannedStep
 from kbtool.planning.robot_model import RobotModel
 from kbtool.planning.stance import Stance
-from kbtool.planning.stepping import walk_steps
+from kbtool.planning.stepping import walk_steps, with_legs_of
 from kbtool.planning.transport import (
     Destination,
     backed_off,
@@ -123,10 +123,15 @@ class PlanBuilder:
     timing: PhaseTiming = field(default_factory=PhaseTiming)
     on_key: Callable[[KeyPosture], None] | None = None
 
-    def run(self, targets: Iterable[KeyTarget]) -> None:
-        """Solve each target from the last posture, in order, and append it to the plan."""
+    def run(self, targets: Iterable[KeyTarget], seed: np.ndarray | None = None) -> None:
+        """Solve each target from the last posture, in order, and append it to the plan.
+
+        ``seed`` (nq,) is where the first target's IK starts instead (default: the last posture).
+        """
         for target in targets:
-            key, self.q = self.solver.solve_key(target, self.q, self.stance)
+            start = self.q if seed is None else seed
+            seed = None
+            key, self.q = self.solver.solve_key(target, start, self.stance)
             self.plan.keys.append(key)
             if self.on_key is not None:
                 self.on_key(key)
@@ -209,7 +214,8 @@ class PlanBuilder:
         legs reach their limits while the CoM sways over one foot (a foot strays:
         ``balance``).  Then the object is first drawn in horizontally towards the
         base by each of :data:`TUCK_DISTANCES` in turn (a checked key posture,
-        ``label:tuck``) and the walk is tried again from there.
+        ``label:tuck``, its IK started with the legs of the stance's posture, as
+        the reach may have left them at their limits) and the walk is tried again.
 
         Raises:
             PlanningError: the first walk's error, when no tucked walk works either.
@@ -228,8 +234,8 @@ class PlanBuilder:
             key = hands.key(
                 f"{label}:tuck", self.t + self.timing.lift, T @ T_obj_handle, True, T, False
             )
-            try:
-                self.run([key])
+            try:  # the legs solved afresh from the stance's: the reach may have left them at limits
+                self.run([key], seed=with_legs_of(self.solver.rm, self.q, self.stance.q))
                 self.walk_to(kb, hands, T_obj_handle, label, target_spot)
                 return
             except PlanningError:

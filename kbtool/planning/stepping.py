@@ -336,6 +336,19 @@ def _leg_joints(rm: RobotModel) -> set[int]:
     return legs
 
 
+def with_legs_of(rm: RobotModel, q: np.ndarray, q_legs: np.ndarray) -> np.ndarray:
+    """(nq,) ``q`` with the base and the legs as in ``q_legs`` (both (nq,) reduced configurations).
+
+    The arms, the head and the hands keep ``q``'s joint values.
+    """
+    out = np.array(q, dtype=float)
+    out[:7] = q_legs[:7]  # the free flyer
+    for j in _leg_joints(rm):
+        joint = rm.model.joints[j]
+        out[joint.idx_q : joint.idx_q + joint.nq] = q_legs[joint.idx_q : joint.idx_q + joint.nq]
+    return out
+
+
 def _legs_model(rm: RobotModel, q0: np.ndarray, legs: set[int]) -> tuple[Any, Any, Any]:
     """The model a walk moves: the free flyer and the legs, the rest locked as at ``q0``.
 
