@@ -68,3 +68,54 @@ def test_carrying_the_cup_to_the_sink_walks_in_footsteps(kitchen_kb, humanoid, t
     figures = check_walks_by_fk(rm, tmp_path)
     assert figures["single_support_samples"] > 0
     assert data["trajectory"]["max_velocity_ratio"] <= 0.9 + 1e-6
+
+
+def _carry_with_walks(kitchen_kb, humanoid, monkeypatch, short_of_balance):
+    """Plan kbhumanoid's carry to the sink with the first ``short_of_balance`` walks' CoM
+    margins lowered by 5 cm (as a robot whose CoM leaves its feet); the plan's key labels."""
+    import dataclasses
+
+    import kbtool.planning.plan_builder as builder
+
+    calls = []
+
+    def walk(*args, **kwargs):
+        w = builder_walk(*args, **kwargs)
+        calls.append(w)
+        if len(calls) <= short_of_balance:
+            return dataclasses.replace(w, com_margins=w.com_margins - 0.05)
+        return w
+
+    builder_walk = builder.walk_steps
+    monkeypatch.setattr(builder, "walk_steps", walk)
+    dest = Placement(
+        surface="kitchen_counter/top", xy=[-0.10, 0.30], spot="kitchen_counter/sink_front"
+    )
+    request = PlanRequest(instance="cup", place=dest, spot="bar_counter/front")
+    return plan(kitchen_kb, load_robot_model(humanoid), request)
+
+
+@pytest.mark.slow
+def test_a_walk_that_loses_balance_is_retried_with_the_object_drawn_in(
+    kitchen_kb, humanoid, monkeypatch
+):
+    import numpy as np
+
+    p = _carry_with_walks(kitchen_kb, humanoid, monkeypatch, short_of_balance=1)
+    labels = [k.label for k in p.keys]
+    i = labels.index("place:lift")
+    assert labels[i + 1 : i + 3] == ["place:tuck", "place:step_back"]
+    lifted, tuck = p.keys[i], p.keys[i + 1]
+    base = lifted.q[:2]
+    gap = [np.linalg.norm(k.T_world_object[:2, 3] - base) for k in (lifted, tuck)]
+    assert gap[1] < gap[0] - 0.05  # drawn in towards the pelvis
+    assert tuck.T_world_object[2, 3] == pytest.approx(lifted.T_world_object[2, 3], abs=2e-3)
+
+
+@pytest.mark.slow
+def test_a_walk_whose_com_leaves_the_feet_is_refused(kitchen_kb, humanoid, monkeypatch):
+    from kbtool.planning.feasibility import PlanningError
+
+    with pytest.raises(PlanningError, match="cannot keep the centre of mass over its feet") as e:
+        _carry_with_walks(kitchen_kb, humanoid, monkeypatch, short_of_balance=1000)
+    assert e.value.reason == "balance" and e.value.keyframe == "place:step_back"
