@@ -40,6 +40,7 @@ nav:
       - Plan whole-body motions: howto/planning.md
       - "Planning: where the robot stands": howto/spots.md
       - "Planning: holding one object while the other hand works": howto/planning-holding.md
+      - "Planning: carrying an object to another spot": howto/carrying.md
       - Simulate a plan: howto/simulate.md
       - Simulate a real robot: howto/simulate-real-robots.md
       - Walking and balance in simulation: howto/simulate-balance.md
