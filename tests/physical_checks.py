@@ -256,6 +256,7 @@ def check_plan_contacts(
     not_solid: frozenset[str] = frozenset(),
     every: int = 1,
     centre: bool = False,
+    trajectory: tuple[np.ndarray, np.ndarray] | None = None,
 ) -> tuple[ContactReport, dict[str, np.ndarray]]:
     """Check every ``every``-th trajectory sample of a written plan.
 
@@ -271,6 +272,8 @@ def check_plan_contacts(
             direction until it sits between the jaws as the plan meant (a real
             parallel gripper pushes it so); use where the objects' true poses
             differ from what the planner believed (vision).
+        trajectory: ``(times (T,), rows (T, 7 + J))`` to check instead of the
+            plan's own (its rows as a controller plays them: ``tests.between_checks``).
 
     Returns:
         The report, and instance -> (4, 4) where each grasped object was left.
@@ -300,8 +303,8 @@ def check_plan_contacts(
         grasps.append((hand, f"{inst}/{link}", keys[close], keys.get(release, np.inf)))
         closing[f"{inst}/{link}"] = (hand, keys.get(reach, keys[close]))
     report = ContactReport()
-    times = data["trajectory"]["times"]
-    for s, (t, row) in enumerate(zip(times, data["trajectory"]["q"], strict=True)):
+    times, rows = trajectory or (data["trajectory"]["times"], data["trajectory"]["q"])
+    for s, (t, row) in enumerate(zip(times, rows, strict=True)):
         if s % every and s != len(times) - 1:
             continue
         Tg = robot.place(robot.configuration(names, np.asarray(row)))

@@ -66,7 +66,11 @@ def _xy(x: float, y: float) -> np.ndarray:
 
 
 def test_the_checker_sees_a_hand_in_the_cup(kitchen_kb, humanoid, tmp_path):
-    """The checker itself: a plan whose cup stands 2 cm off where the hand closes is deep."""
+    """The checker itself: a plan whose cup stands 2 cm off where the hand closes is deep.
+
+    The cup is open with a 4 mm wall: a finger 2 cm into where the cup stands goes through
+    the wall into the hollow, so the depth is bounded by the wall, not the 2 cm; any depth
+    over the 1 mm allowed fails the plan."""
     from kbtool.planning.planner import plan
 
     rm = load_robot_model(humanoid)
@@ -77,7 +81,7 @@ def test_the_checker_sees_a_hand_in_the_cup(kitchen_kb, humanoid, tmp_path):
         RobotShapes(humanoid), kitchen_kb, tmp_path / "plan.json", {"cup": T}, not_solid=NOT_SOLID
     )
     depth, pair, _ = report.worst()
-    assert depth > 0.01 or max(d.depth for d in report.pads.values()) > 0.01, pair
+    assert max(depth, *(d.depth for d in report.pads.values())) > 0.003, pair
 
 
 @pytest.mark.slow
