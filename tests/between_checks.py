@@ -29,7 +29,7 @@ from pathlib import Path
 import numpy as np
 
 from .dynamics_checks import DynamicsFigures, RobotDynamics, check_dynamics, read_csv
-from .physical_checks import ContactReport, RobotShapes, check_plan_contacts
+from .physical_checks import ContactReport, RobotShapes, check_plan_contacts, truth_poses
 
 #: The rate the rows are played at [Hz].
 PLAYED_RATE = 100.0
@@ -138,13 +138,9 @@ def main(argv: list[str] | None = None) -> int:
     args = args[1:] if linear else args
     shapes, dyn = RobotShapes(load_robot(profile)), RobotDynamics(profile)
     kb = load_knowledge(Path("knowledge/kitchen"))
-    poses: dict[str, np.ndarray] = {}
     joints: dict[str, dict[str, float]] = {}
     truth = bool(args) and args[0] == "--truth"
-    if truth:
-        info = json.loads(Path(args[1]).read_text())
-        poses = {n: np.asarray(T) for n, T in info["options"]["poses"].items()}
-        args = args[2:]
+    poses, args = truth_poses(args)
     failed = 0
     for folder in map(Path, args):
         report, left = played_contacts(

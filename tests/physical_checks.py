@@ -356,6 +356,18 @@ def check_plan_contacts(
     return report, left
 
 
+def truth_poses(args: list[str]) -> tuple[dict[str, np.ndarray], list[str]]:
+    """``args`` that may start ``--truth render_info.json``: (the objects' true poses, the rest).
+
+    The poses are where an image set's renderer put the objects (empty without
+    ``--truth``: the knowledge's poses).
+    """
+    if not args or args[0] != "--truth":
+        return {}, args
+    info = json.loads(Path(args[1]).read_text())
+    return {n: np.asarray(T) for n, T in info["options"]["poses"].items()}, args[2:]
+
+
 def main(argv: list[str] | None = None) -> int:
     """``python -m tests.physical_checks ROBOT.yaml [--truth render_info.json] PLAN_DIR...``.
 
@@ -370,13 +382,9 @@ def main(argv: list[str] | None = None) -> int:
     args = list(sys.argv[1:] if argv is None else argv)
     robot = RobotShapes(load_robot(Path(args.pop(0))))
     kb = load_knowledge(Path("knowledge/kitchen"))
-    poses: dict[str, np.ndarray] = {}
     joints: dict[str, dict[str, float]] = {}
     truth = bool(args) and args[0] == "--truth"
-    if truth:
-        info = json.loads(Path(args[1]).read_text())
-        poses = {n: np.asarray(T) for n, T in info["options"]["poses"].items()}
-        args = args[2:]
+    poses, args = truth_poses(args)
     for folder in args:
         plan_json = Path(folder) / "plan.json"
         report, left = check_plan_contacts(
