@@ -8,7 +8,7 @@ import pytest
 from kbtool.knowledge.robot_loading import load_robot
 from kbtool.planning.robot_model import load_robot_model
 from kbtool.planning.stance import stand_configuration
-from kbtool.planning.stepping import walk_steps, with_legs_of
+from kbtool.planning.stepping import walk_steps
 from kbtool.planning.support_polygon import com_margin, foot_corners, support_polygon
 
 from .conftest import ROBOTS, erd_available
@@ -135,19 +135,3 @@ def test_a_quintic_shift_of_shift_duration_keeps_its_zmp_within_the_offset():
     acc = np.gradient(np.gradient(c, t), t)
     assert np.max(np.abs(h / 9.81 * acc[5:-5])) == pytest.approx(SHIFT_ZMP_OFFSET, rel=1e-3)
     assert shift_duration(0.001, h, least=0.5) == 0.5
-
-
-def test_with_legs_of_takes_the_base_and_the_legs_and_keeps_the_rest(humanoid):
-    rm = load_robot_model(humanoid)
-    rng = np.random.default_rng(3)
-    q = stand_configuration(rm, (0.3, -0.2, 0.5))
-    q[7:] += rng.uniform(-0.1, 0.1, len(q) - 7)
-    q_legs = stand_configuration(rm, (0.0, 0.0, 0.0))
-    out = with_legs_of(rm, q, q_legs)
-    np.testing.assert_array_equal(out[:7], q_legs[:7])
-    for j in range(2, rm.model.njoints):  # by name, not by the function's own chain walk
-        i, name = rm.model.joints[j].idx_q, rm.model.names[j]
-        leg = any(part in name for part in ("hip", "knee", "ankle"))
-        expected = q_legs[i] if leg else q[i]
-        assert out[i] == expected, name
-    assert any(out[i] != q_legs[i] for i in range(7, len(q)))  # the arms stayed

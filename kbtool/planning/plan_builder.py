@@ -21,11 +21,12 @@ from kbtool.knowledge.spots import nearest_spot
 from kbtool.planning.feasibility import PlanningError
 from kbtool.planning.ik import grasp_frames
 from kbtool.planning.key_solver import KeySolver
+from kbtool.planning.leg_model import with_legs_of
 from kbtool.planning.phases import KeyTarget, PhaseTiming, TaskHands, arrival_keys, lift_key
 from kbtool.planning.plan_types import DenseSegment, KeyPosture, Plan, PlannedStep
 from kbtool.planning.robot_model import RobotModel
 from kbtool.planning.stance import Stance
-from kbtool.planning.stepping import walk_steps, with_legs_of
+from kbtool.planning.stepping import walk_steps
 from kbtool.planning.transport import (
     Destination,
     backed_off,

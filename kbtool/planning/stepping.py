@@ -37,6 +37,7 @@ import numpy as np
 from kbtool.knowledge.schema.robot import Walking
 from kbtool.planning.footsteps import Footstep, Pose2, floor_transform, plan_footsteps
 from kbtool.planning.ik import IkSettings
+from kbtool.planning.leg_model import leg_joints, legs_model
 from kbtool.planning.robot_model import RobotModel
 from kbtool.planning.support_polygon import com_margin, foot_corners, support_polygon
 
@@ -236,8 +237,8 @@ def walk_steps(
     steps = plan_footsteps(start, end, list(feet0), sides, wk)
     T_start_inv = np.linalg.inv(floor_transform(start))
 
-    legs = _leg_joints(rm)
-    wm, to_walk, from_walk = _legs_model(rm, q0, legs)  # the upper body rides on the base
+    legs = leg_joints(rm)
+    wm, to_walk, from_walk = legs_model(rm, q0, legs)  # the upper body rides on the base
     qw = to_walk(q0)
     config = pink.Configuration(wm, wm.createData(), qw.copy())
     base = FrameTask(prof.base_link, position_cost=0.0, orientation_cost=10.0)
@@ -380,63 +381,6 @@ def _slowed(rm: RobotModel, times: np.ndarray, qs: np.ndarray, speed: float = SP
         for t0, t1, a, b in zip(times, times[1:], qs, qs[1:], strict=False)
     ]
     return np.concatenate([[float(times[0])], float(times[0]) + np.cumsum(dts)])
-
-
-def _leg_joints(rm: RobotModel) -> set[int]:
-    """Joint ids of the reduced model between the base and a foot."""
-    model = rm.model
-    legs: set[int] = set()
-    for f in rm.robot.profile.feet:
-        j = model.frames[model.getFrameId(f.frame)].parentJoint
-        while j > 1:
-            legs.add(j)
-            j = model.parents[j]
-    return legs
-
-
-def with_legs_of(rm: RobotModel, q: np.ndarray, q_legs: np.ndarray) -> np.ndarray:
-    """(nq,) ``q`` with the base and the legs as in ``q_legs`` (both (nq,) reduced configurations).
-
-    The arms, the head and the hands keep ``q``'s joint values.
-    """
-    out = np.array(q, dtype=float)
-    out[:7] = q_legs[:7]  # the free flyer
-    for j in _leg_joints(rm):
-        joint = rm.model.joints[j]
-        out[joint.idx_q : joint.idx_q + joint.nq] = q_legs[joint.idx_q : joint.idx_q + joint.nq]
-    return out
-
-
-def _legs_model(rm: RobotModel, q0: np.ndarray, legs: set[int]) -> tuple[Any, Any, Any]:
-    """The model a walk moves: the free flyer and the legs, the rest locked as at ``q0``.
-
-    Returns:
-        The pinocchio model, and maps from a configuration of ``rm.model`` (nq,)
-        to one of it and back.
-    """
-    import pinocchio as pin
-
-    model = rm.model
-    upper = [j for j in range(2, model.njoints) if j not in legs]
-    wm = pin.buildReducedModel(model, upper, q0) if upper else model
-    pairs = []  # (index in wm's q, index in model's q, size)
-    for j in range(1, wm.njoints):
-        jm = model.getJointId(wm.names[j])
-        pairs.append((wm.joints[j].idx_q, model.joints[jm].idx_q, wm.joints[j].nq))
-
-    def to_walk(q: np.ndarray) -> np.ndarray:
-        out = pin.neutral(wm)
-        for a, b, n in pairs:
-            out[a : a + n] = q[b : b + n]
-        return out
-
-    def from_walk(qw: np.ndarray) -> np.ndarray:
-        out = q0.copy()
-        for a, b, n in pairs:
-            out[b : b + n] = qw[a : a + n]
-        return out
-
-    return wm, to_walk, from_walk
 
 
 def _mean_pose(a: Pose2, b: Pose2) -> Pose2:
