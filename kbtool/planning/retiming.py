@@ -163,7 +163,8 @@ def retime_dynamics(
     dq, d2q = steps / h, finite_accelerations(ss, steps)
     dc = np.diff(support.com, axis=0) / h
     d2c = finite_accelerations(ss, np.diff(support.com, axis=0))
-    spin = angular_momentum_terms(ss, *centroidal_turns(rm, qs), support)
+    turns = centroidal_turns(rm, qs)  # the path's: the same whatever its timing
+    spin = angular_momentum_terms(ss, *turns, support)
     vmax = np.maximum(rm.full.velocityLimit[6:], 1e-9)
     amax = acceleration_limits(rm)
     static = polygon_margins(support.planes, support.com[:, :2])
@@ -178,7 +179,7 @@ def retime_dynamics(
         new_times = times[0] + _toppra(
             ss, (dq, d2q, dc, d2c), support, margins, vlim, amax * a_scale[:, None], spin
         )
-        fig = dynamics_figures(rm, new_times, qs, support, amax, steps)
+        fig = dynamics_figures(rm, new_times, qs, support, amax, steps, turns)
         excess = _excess(fig, required, speed)
         score = float(np.max(excess))
         if best is None or score < best[0]:
@@ -219,7 +220,7 @@ def _toppra(
     margins: np.ndarray,
     vmax: np.ndarray,
     amax: np.ndarray,
-    spin: tuple[np.ndarray, np.ndarray] | None = None,
+    spin: tuple[np.ndarray, np.ndarray],
 ) -> np.ndarray:
     """(T,) times from 0 of the fastest time law along the grid ``ss`` (T,).
 
@@ -229,17 +230,18 @@ def _toppra(
     terms (:func:`~kbtool.planning.zmp.angular_momentum_terms`), a second ZMP bound.
     """
     dq, d2q, dc, d2c = derivatives
-    constraints = [
-        GridConstraint(ss, None, speed_bound(dq, vmax)),
-        GridConstraint(ss, acceleration_rows(dq, d2q, amax)),
-        GridConstraint(ss, zmp_rows(support.com, dc, d2c, support.floor, support.planes, margins)),
-    ]
-    if spin is not None:
-        rows = zmp_rows(
-            support.com, dc + spin[0], d2c + spin[1], support.floor, support.planes, margins
-        )
-        constraints.append(GridConstraint(ss, rows))
-    sd = fastest_time_law(ss, constraints)
+    planes, floor = support.planes, support.floor
+    sd = fastest_time_law(
+        ss,
+        [
+            GridConstraint(ss, None, speed_bound(dq, vmax)),
+            GridConstraint(ss, acceleration_rows(dq, d2q, amax)),
+            GridConstraint(ss, zmp_rows(support.com, dc, d2c, floor, planes, margins)),
+            GridConstraint(
+                ss, zmp_rows(support.com, dc + spin[0], d2c + spin[1], floor, planes, margins)
+            ),
+        ],
+    )
     if sd is None or np.any(~np.isfinite(sd)):
         raise PlanningError(
             "no timing of the trajectory keeps its ZMP inside the feet and its joints "

@@ -196,6 +196,7 @@ def dynamics_figures(
     support: SampleSupport,
     acceleration_limits: np.ndarray,
     steps: np.ndarray | None = None,
+    turns: tuple[np.ndarray, float] | None = None,
 ) -> DynamicsFigures:
     """The ZMP, joint acceleration and velocity figures of samples (T,) at ``times`` [s].
 
@@ -207,6 +208,8 @@ def dynamics_figures(
         acceleration_limits: (nv_full - 6,) joint acceleration limits.
         steps: (T-1, nv_full - 6) the joints' changes between the samples, when
             known (:func:`tangent_steps` without the free flyer).
+        turns: :func:`centroidal_turns` of ``qs``, when known (a retiming that
+            only changes ``times`` computes it once).
     """
     dq = tangent_steps(rm, qs)[:, 6:] if steps is None else steps
     h = np.diff(times)
@@ -216,9 +219,9 @@ def dynamics_figures(
     ddc = finite_accelerations(times, np.diff(support.com, axis=0))
     z = support.com[:, 2] - support.floor
     zmp = support.com[:, :2] - (z / (GRAVITY + ddc[:, 2]))[:, None] * ddc[:, :2]
-    turns, mass = centroidal_turns(rm, qs)
+    turn, mass = centroidal_turns(rm, qs) if turns is None else turns
     spin = (
-        _spin_axes(finite_accelerations(times, turns))[:, :2]
+        _spin_axes(finite_accelerations(times, turn))[:, :2]
         / (mass * (GRAVITY + ddc[:, 2]))[:, None]
     )
     margins = polygon_margins(support.planes, zmp)
