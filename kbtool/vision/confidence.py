@@ -42,6 +42,7 @@ from dataclasses import dataclass, replace
 import numpy as np
 
 from kbtool.knowledge.schema.visual import Confidence, Symmetry
+from kbtool.vision.cue_contrast import CueContrast, contrast_text, separated
 from kbtool.vision.global_start import turned_apart
 from kbtool.vision.particle_filter import (
     Estimate,
@@ -246,6 +247,7 @@ def rival_reasons(
     second_cues: dict[str, float] | None,
     best_log_likelihood: float,
     rule_out: dict[str, float] | None = None,
+    contrasts: dict[str, CueContrast] | None = None,
 ) -> list[str]:
     """Why a second hypothesis makes the result not confident (empty: it does not).
 
@@ -270,6 +272,11 @@ def rival_reasons(
       ratio of a few percent is what an object that differs from its model
       (an open cup modelled as a closed cylinder) loses against a look-alike
       that happens to fit the model better; the frame does not tell them apart;
+    - neither of the two above when the cues' contrasts (measured against
+      each cue's own noise, :mod:`kbtool.vision.cue_contrast`) separate the
+      rival: some cue finds it worse by more than its noise, none better and
+      none lacks evidence.  A look-alike in colour that is clearly another
+      shape is another object; one equal within noise in every cue is not;
     - a rival that passes on its own and is a contender (``r >= m^2``) also
       makes the result not confident when any single cue finds it more than
       ``1 / m`` times likelier than the estimate.
@@ -281,6 +288,8 @@ def rival_reasons(
         second_cues: cue -> likelihood there (None: not known, it passes on its own).
         best_log_likelihood: summed log-likelihood of the estimate's best particle.
         rule_out: cue -> its ``rule_out_ratio`` (default ``RULE_OUT_RATIO`` for each).
+        contrasts: cue -> the rival against the estimate with the cue's noise
+            (None: not measured; only the ratios speak).
     """
     if ruling_cues(cues, second_cues, rule_out):
         return []
@@ -294,8 +303,13 @@ def rival_reasons(
         c for c, v in (second_cues or {}).items() if cues.get(c, 0.0) > 0 and v / cues[c] < m
     ]
     per_cue = cue_ratios(cues, second_cues)
+    if contrasts:
+        per_cue += f"; against each cue's noise: {contrast_text(contrasts)}"
+    apart = bool(contrasts) and separated(contrasts or {})
     reasons = []
-    if ratio > m and (alone or not separates):
+    if apart:
+        pass  # some cue sees another object, none sees this one: no look-alike
+    elif ratio > m and (alone or not separates):
         reasons.append(
             f"a second hypothesis at {where} scores {ratio:.2f} of the estimate (> {m}{per_cue}; "
             "no cue rules it out)"
@@ -330,6 +344,7 @@ def confidence_reasons(
     second_cues: dict[str, float] | None = None,
     best_log_likelihood: float | None = None,
     rule_out: dict[str, float] | None = None,
+    contrasts: dict[str, CueContrast] | None = None,
 ) -> list[str]:
     """Why a result is not confident (empty: it is).
 
@@ -342,6 +357,8 @@ def confidence_reasons(
         second_cues: cue -> likelihood at the second hypothesis.
         best_log_likelihood: summed log-likelihood of the estimate's best particle.
         rule_out: cue -> the cue's ``rule_out_ratio`` (:func:`ruling_cues`).
+        contrasts: cue -> the second hypothesis against the estimate with the
+            cue's noise (:func:`rival_reasons`).
     """
     reasons = []
     std = est.std
@@ -360,7 +377,9 @@ def confidence_reasons(
             f"(< {conf.min_mode_mass})"
         )
     if second is not None and best_log_likelihood is not None:
-        reasons += rival_reasons(cues, conf, second, second_cues, best_log_likelihood, rule_out)
+        reasons += rival_reasons(
+            cues, conf, second, second_cues, best_log_likelihood, rule_out, contrasts
+        )
     return reasons
 
 

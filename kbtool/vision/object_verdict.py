@@ -17,6 +17,7 @@ import numpy as np
 
 from kbtool.knowledge.schema import ObjectKnowledge
 from kbtool.vision.confidence import SecondMode, camera_doubt, confidence_reasons
+from kbtool.vision.cue_contrast import CueContrast
 from kbtool.vision.frame_context import FrameContext
 from kbtool.vision.particle_filter import Estimate
 from kbtool.vision.recognition_types import ObjectResult
@@ -32,6 +33,8 @@ class Check:
         second_cues: cue -> likelihood there.
         points: (P, 3) the measured points the object was scored on, world frame [m].
         log_likelihood: (N, 4, 4) poses -> (N,) the summed cue log-likelihoods used.
+        contrasts: cue -> the second hypothesis against the estimate, with the
+            cue's noise (:mod:`kbtool.vision.cue_contrast`; None: not measured).
     """
 
     best_log_likelihood: float
@@ -39,6 +42,7 @@ class Check:
     second_cues: dict[str, float] | None
     points: np.ndarray
     log_likelihood: Callable[[np.ndarray], np.ndarray]
+    contrasts: dict[str, CueContrast] | None = None
 
 
 def object_result(
@@ -74,7 +78,15 @@ def object_result(
         "edges": visual.edges.rule_out_ratio,
     }
     reasons = confidence_reasons(
-        est, n_pos, cues, conf, check.second, check.second_cues, check.best_log_likelihood, rule_out
+        est,
+        n_pos,
+        cues,
+        conf,
+        check.second,
+        check.second_cues,
+        check.best_log_likelihood,
+        rule_out,
+        check.contrasts,
     )
     return result_record(name, knowledge, ctx, est, cues, reasons, t0, T_world)
 

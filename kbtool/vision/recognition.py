@@ -44,6 +44,7 @@ from kbtool.vision.confidence import (
     separation,
     tracking_lost,
 )
+from kbtool.vision.cue_contrast import cue_contrasts, frame_scorer
 from kbtool.vision.cue_models import ObjectModels, build_models
 from kbtool.vision.depth_evidence import (
     depth_support,
@@ -77,10 +78,15 @@ from kbtool.vision.self_localization import (
     with_depth_edges,
     with_plane_correction,
 )
+from kbtool.vision.shape_cue import MIN_POINTS
 from kbtool.vision.six_dof_start import depth_points_world, recognize_global, wants_global
 
 #: At most this many measured points are searched for planes (an even share).
 PLANE_POINTS = 20_000
+
+#: Seed of the per-cue contrasts' bootstrap (its own stream: measuring a rival's
+#: contrast leaves the filters' draws, and so every estimate, as they were).
+CONTRAST_SEED = 20
 
 
 class Recognizer:
@@ -336,7 +342,17 @@ class Recognizer:
         self.particles[name] = p
         check = Check(best_ll, other, None, pts, loglik)
         if other is not None:
-            check.second_cues = cues_at(other.particles.matrices()[other.estimate.best])
+            T_other = other.particles.matrices()[other.estimate.best]
+            check.second_cues = cues_at(T_other)
+            check.contrasts = cue_contrasts(
+                best_T,
+                T_other,
+                frame_scorer(models, ctx, depth, scored),
+                len(scored),
+                len(models.surface_samples),
+                np.random.default_rng(CONTRAST_SEED),  # apart from the filter's stream
+                MIN_POINTS,
+            )
         return p, est, cues_at(best_T), check
 
     def _recognize(self, name: str, ctx: FrameContext, fixed: bool) -> ObjectResult:
