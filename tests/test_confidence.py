@@ -263,3 +263,20 @@ def test_a_close_rival_that_one_cue_rules_out_and_fails_alone_is_dismissed():
     low = Confidence(min_top_weight=1e-4)
     r = rival_reasons(cues, low, _rival(float(np.log(6e-4))), bowl, best)
     assert r[0].startswith("a second hypothesis at [0.3, 0.1, 0.9] scores 0.30")
+
+
+def test_a_rival_far_out_in_the_priors_tail_is_discounted():
+    """After a start round a prior, a mode 3 spreads out is that much less probable."""
+    from kbtool.vision.confidence import rival_reasons
+
+    conf = Confidence(min_top_weight=1e-4)
+    cues = {"shape": 0.9, "color": 0.6}
+    best = float(np.log(0.54))
+    mug = {"shape": 0.45, "color": 0.6}  # half as likely, passes on its own
+    rival = _rival(best + np.log(0.5))
+    assert rival_reasons(cues, conf, rival, mug, best)  # no prior: not confident
+    # 0.5 x exp(-4.5) = 0.006 < max_second_ratio**2: no contender
+    assert rival_reasons(cues, conf, rival, mug, best, log_prior_ratio=-4.5) == []
+    # a prior that favours the rival only adds to the doubt
+    r = rival_reasons(cues, conf, rival, mug, best, log_prior_ratio=1.0)
+    assert "scores 1.36 of the estimate" in r[0] and "the prior 2.7 of the estimate's" in r[0]

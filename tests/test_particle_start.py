@@ -9,6 +9,8 @@ from kbtool.errors import UsageError
 from kbtool.vision.particle_start import (
     filter_settings,
     initial_particles,
+    prior_log_ratio,
+    start_mode,
     state_space,
     support_plane,
 )
@@ -73,3 +75,25 @@ def test_a_camera_left_uncertain_widens_a_start_from_the_prior(kitchen_kb):
     # in quadrature: sqrt(s^2 + 0.05^2) / s, sampled
     expected = np.hypot(rec.spread.position, 0.05) / rec.spread.position
     assert wide / narrow == pytest.approx(expected, rel=0.1)
+
+
+def test_the_start_mode_follows_the_options_and_the_world_state(kitchen_kb):
+    _, size = state_space(kitchen_kb, "cup", fixed=False)
+    auto = RecognitionOptions(objects=["cup"])
+    # a pose from the environment, not the world state, on a surface: uniform
+    assert start_mode(kitchen_kb, "cup", size, auto) == "uniform"
+    assert start_mode(kitchen_kb, "cup", None, auto) == "prior"  # no surface
+    given = RecognitionOptions(objects=["cup"], priors={"cup": np.eye(4)})
+    assert start_mode(kitchen_kb, "cup", size, given) == "prior"
+    assert start_mode(kitchen_kb, "bar_counter", size, auto) == "prior"  # fixed
+
+
+def test_the_prior_ratio_is_the_gaussians_density_ratio():
+    T_prior, T_est, T_rival = np.eye(4), np.eye(4), np.eye(4)
+    T_est[:3, 3] = [0.03, 0.0, 0.9]
+    T_rival[:3, 3] = [0.0, 0.3, 0.5]  # z does not count in a planar state
+    # (0.3^2 - 0.03^2) / (2 0.1^2) = 4.455
+    assert prior_log_ratio(T_rival, T_est, T_prior, 0.1, 2) == pytest.approx(-4.455)
+    assert prior_log_ratio(T_est, T_rival, T_prior, 0.1, 2) == pytest.approx(4.455)
+    # 6-DoF: the height counts too
+    assert prior_log_ratio(T_rival, T_est, T_prior, 0.1, 3) == pytest.approx(-(0.34 - 0.8109) / 0.02)

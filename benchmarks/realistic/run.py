@@ -95,13 +95,14 @@ def object_figures(result: dict, poses: dict[str, np.ndarray]) -> dict:
     """Per target: within 2 cm, recognised and right, confident but wrong."""
     out = {}
     for name in TARGETS:
-        err, ok = [], []
+        err, ok, why = [], [], []
         for f in result["frames"]:
             o = next(o for o in f["objects"] if o["instance"] == name)
             err.append(
                 float(np.linalg.norm(np.array(o["T_world_object"])[:3, 3] - poses[name][:3, 3]))
             )
             ok.append(bool(o["recognized"]))
+            why.append(withheld_because(o["reason"]) if not o["recognized"] else None)
         e, c = np.array(err), np.array(ok)
         out[name] = {
             "frames": len(e),
@@ -110,8 +111,27 @@ def object_figures(result: dict, poses: dict[str, np.ndarray]) -> dict:
             "confident_but_wrong": int(np.sum(c & (e >= 0.02))),
             "median_error_m": round(float(np.median(e)), 4),
             "worst_confident_error_m": round(float(e[c].max()), 4) if c.any() else None,
+            "confident_over_3cm": int(np.sum(c & (e > 0.03))),
+            "withheld_because": {k: why.count(k) for k in sorted({w for w in why if w})},
         }
     return out
+
+
+def withheld_because(reason: str) -> str:
+    """The main reason class of a withheld result (from kbtool's ``reason`` text).
+
+    ``rival, every cue within noise``, ``rival, shape missing``, ``rival`` (a
+    rival some cue prefers, or without per-cue contrasts), or ``other`` (spread,
+    height, camera, depth).
+    """
+    if "second hypothesis" not in reason:
+        return "other"
+    per_cue = reason.split("against each cue's noise:", 1)[-1]
+    if "missing (no depth" in per_cue:
+        return "rival, shape missing"
+    if "(within noise)" in per_cue and "(prefers the rival)" not in per_cue:
+        return "rival, every cue within noise"
+    return "rival"
 
 
 def localization_figures(result: dict) -> dict:

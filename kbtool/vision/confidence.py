@@ -248,10 +248,13 @@ def rival_reasons(
     best_log_likelihood: float,
     rule_out: dict[str, float] | None = None,
     contrasts: dict[str, CueContrast] | None = None,
+    log_prior_ratio: float = 0.0,
 ) -> list[str]:
     """Why a second hypothesis makes the result not confident (empty: it does not).
 
-    The rival's likelihood ratio to the estimate, ``r``, is weighed together
+    The rival's posterior ratio to the estimate, ``r`` (its likelihood ratio
+    times the position prior's ratio when the filter started round a prior;
+    the likelihood ratio alone after a uniform start), is weighed together
     with whether the rival would pass as the object *on its own*: its best
     particle's likelihood (the product of its cue likelihoods) at least the
     knowledge's ``min_top_weight``.  A rival that some cue rules out
@@ -290,11 +293,13 @@ def rival_reasons(
         rule_out: cue -> its ``rule_out_ratio`` (default ``RULE_OUT_RATIO`` for each).
         contrasts: cue -> the rival against the estimate with the cue's noise
             (None: not measured; only the ratios speak).
+        log_prior_ratio: log of the position prior at the rival over that at the
+            estimate (0: no prior, a uniform start).
     """
     if ruling_cues(cues, second_cues, rule_out):
         return []
     m = conf.max_second_ratio
-    ratio = float(np.exp(min(second.log_likelihood - best_log_likelihood, 50.0)))
+    ratio = float(np.exp(min(second.log_likelihood - best_log_likelihood + log_prior_ratio, 50.0)))
     where = np.round(second.T_world_object[:3, 3], 3).tolist()
     rival_score = float(np.prod(list(second_cues.values()))) if second_cues else 1.0
     alone = rival_score >= conf.min_top_weight
@@ -305,6 +310,8 @@ def rival_reasons(
     per_cue = cue_ratios(cues, second_cues)
     if contrasts:
         per_cue += f"; against each cue's noise: {contrast_text(contrasts)}"
+    if log_prior_ratio:
+        per_cue += f"; the prior {float(np.exp(max(log_prior_ratio, -50.0))):.2g} of the estimate's"
     apart = bool(contrasts) and separated(contrasts or {})
     reasons = []
     if apart:
@@ -345,6 +352,7 @@ def confidence_reasons(
     best_log_likelihood: float | None = None,
     rule_out: dict[str, float] | None = None,
     contrasts: dict[str, CueContrast] | None = None,
+    log_prior_ratio: float = 0.0,
 ) -> list[str]:
     """Why a result is not confident (empty: it is).
 
@@ -359,6 +367,7 @@ def confidence_reasons(
         rule_out: cue -> the cue's ``rule_out_ratio`` (:func:`ruling_cues`).
         contrasts: cue -> the second hypothesis against the estimate with the
             cue's noise (:func:`rival_reasons`).
+        log_prior_ratio: log of the position prior there over at the estimate.
     """
     reasons = []
     std = est.std
@@ -378,7 +387,14 @@ def confidence_reasons(
         )
     if second is not None and best_log_likelihood is not None:
         reasons += rival_reasons(
-            cues, conf, second, second_cues, best_log_likelihood, rule_out, contrasts
+            cues,
+            conf,
+            second,
+            second_cues,
+            best_log_likelihood,
+            rule_out,
+            contrasts,
+            log_prior_ratio,
         )
     return reasons
 

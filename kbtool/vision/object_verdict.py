@@ -35,6 +35,8 @@ class Check:
         log_likelihood: (N, 4, 4) poses -> (N,) the summed cue log-likelihoods used.
         contrasts: cue -> the second hypothesis against the estimate, with the
             cue's noise (:mod:`kbtool.vision.cue_contrast`; None: not measured).
+        log_prior_ratio: log of the position prior at the second hypothesis over
+            that at the estimate (0: a uniform start, no prior).
     """
 
     best_log_likelihood: float
@@ -43,6 +45,7 @@ class Check:
     points: np.ndarray
     log_likelihood: Callable[[np.ndarray], np.ndarray]
     contrasts: dict[str, CueContrast] | None = None
+    log_prior_ratio: float = 0.0
 
 
 def object_result(
@@ -87,6 +90,7 @@ def object_result(
         check.best_log_likelihood,
         rule_out,
         check.contrasts,
+        check.log_prior_ratio,
     )
     return result_record(name, knowledge, ctx, est, cues, reasons, t0, T_world)
 

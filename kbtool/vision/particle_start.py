@@ -10,7 +10,9 @@ generator, used by :class:`~kbtool.vision.recognition.Recognizer`:
 - :func:`filter_settings`: the knowledge's spreads and confidence limits as
   :class:`~kbtool.vision.particle_filter.FilterSettings`;
 - :func:`initial_particles`: around the prior (Gaussian with the knowledge's
-  spread), or uniform over the support surface (× SO(3) for ``6dof``).
+  spread), or uniform over the support surface (× SO(3) for ``6dof``);
+  :func:`start_mode` says which, and :func:`prior_log_ratio` weighs a second
+  mode by the Gaussian prior when the filter started from it.
 """
 
 from __future__ import annotations
@@ -84,6 +86,50 @@ def state_space(
     return StateSpace(rec.state, plane), size
 
 
+def start_mode(
+    kb: KnowledgeBase, instance: str, size: np.ndarray | None, options: RecognitionOptions
+) -> str:
+    """How an instance's filter starts: ``prior`` (Gaussian round it), ``uniform`` or ``global``.
+
+    ``auto`` starts from the prior when the pose comes from the world state, a
+    ``--prior`` or when there is no support surface, else uniformly over the
+    surface; a fixed (localising) object always starts from the camera prior.
+    """
+    entry = kb.instance(instance)
+    mode = str(options.init)
+    if mode == "auto":
+        mode = (
+            "prior"
+            if (entry.from_world_state or size is None or instance in options.priors)
+            else "uniform"
+        )
+    if entry.mobility == "fixed":  # localisation: around the camera prior
+        mode = "prior"
+    return mode
+
+
+def prior_log_ratio(
+    T_rival: np.ndarray, T_estimate: np.ndarray, T_prior: np.ndarray, spread: float, dims: int
+) -> float:
+    """The log ratio of the Gaussian position prior at the rival to that at the estimate.
+
+    A filter started round the prior (:func:`initial_particles`, ``prior``) holds
+    a posterior of likelihood x prior; a second mode far out in the prior's tail
+    is that much less probable than its likelihood alone says.
+
+    Args:
+        T_rival: (4, 4) the rival's pose, world frame [m].
+        T_estimate: (4, 4) the estimate's pose [m].
+        T_prior: (4, 4) the prior pose [m].
+        spread: the prior's position standard deviation [m] (> 0).
+        dims: position axes the state moves in (2 for ``xy`` and ``xy_yaw``, 3 for ``6dof``).
+    """
+    c = T_prior[:dims, 3]
+    d_r = float(np.sum((T_rival[:dims, 3] - c) ** 2))
+    d_e = float(np.sum((T_estimate[:dims, 3] - c) ** 2))
+    return -(d_r - d_e) / (2.0 * spread * spread)
+
+
 def initial_particles(
     kb: KnowledgeBase,
     instance: str,
@@ -113,15 +159,7 @@ def initial_particles(
     rec = entry.knowledge.recognition
     n = options.particles or rec.particles
     prior = options.priors.get(instance, entry.T_world_object)
-    mode = options.init
-    if mode == "auto":
-        mode = (
-            "prior"
-            if (entry.from_world_state or size is None or instance in options.priors)
-            else "uniform"
-        )
-    if entry.mobility == "fixed":  # localisation: around the camera prior
-        mode = "prior"
+    mode = start_mode(kb, instance, size, options)
     if mode == "uniform" and size is None:
         raise UsageError(
             f"--init uniform needs a support surface for '{instance}'",
@@ -172,6 +210,8 @@ __all__ = [
     "filter_settings",
     "initial_particles",
     "nearby_points",
+    "prior_log_ratio",
+    "start_mode",
     "state_space",
     "support_plane",
 ]

@@ -62,6 +62,8 @@ from kbtool.vision.particle_start import (
     filter_settings,
     initial_particles,
     nearby_points,
+    prior_log_ratio,
+    start_mode,
     state_space,
 )
 from kbtool.vision.recognition_types import (
@@ -353,6 +355,13 @@ class Recognizer:
                 np.random.default_rng(CONTRAST_SEED),  # apart from the filter's stream
                 MIN_POINTS,
             )
+            if not fixed and start_mode(self.kb, name, size, self.options) != "uniform":
+                # the filter started round the prior: its posterior is likelihood x prior
+                rec = self.kb.instance(name).knowledge.recognition
+                spread = float(np.hypot(rec.spread.position, widen[0]))
+                T_prior = self.options.priors.get(name, self.kb.instance(name).T_world_object)
+                dims = 3 if space.kind == "6dof" else 2
+                check.log_prior_ratio = prior_log_ratio(T_other, best_T, T_prior, spread, dims)
         return p, est, cues_at(best_T), check
 
     def _recognize(self, name: str, ctx: FrameContext, fixed: bool) -> ObjectResult:
