@@ -19,7 +19,7 @@ def _mean_scorer(shape_offset: float, color_offset: float, n_pts: int, rng: np.r
     a_pts, b_pts = rng.normal(0.0, 1.0, n_pts), rng.normal(-shape_offset, 1.0, n_pts)
     a_smp, b_smp = rng.normal(0.0, 1.0, 400), rng.normal(-color_offset, 1.0, 400)
 
-    def score(T, pi, si):
+    def score(T, pi, si, counted):
         shape = np.array([a_pts[pi].mean(), b_pts[pi].mean()])
         color = np.array([a_smp[si].mean(), b_smp[si].mean()])
         return {"shape": shape, "color": color}, np.array([len(pi), len(pi)])
@@ -73,7 +73,7 @@ def test_a_cue_that_prefers_the_rival_or_has_no_evidence_blocks_separation():
 def test_the_shape_cue_without_gated_points_is_missing():
     rng = np.random.default_rng(1)
 
-    def score(T, pi, si):
+    def score(T, pi, si, counted):
         return {"shape": np.array([0.0, -3.0]), "color": np.array([0.0, 0.0])}, np.array([40, 2])
 
     c = cue_contrasts(np.eye(4), np.eye(4), score, 50, 50, rng, min_points=5, draws=10)

@@ -55,10 +55,11 @@ DRAWS = 30
 #: Standard errors a cue's log-ratio must pass to separate (or prefer) a rival.
 Z = 3.0
 
-#: (2, 4, 4) poses, point indices, sample indices -> cue -> (2,) log-likelihoods,
-#: and the (2,) gated point count of the shape cue (None: no shape cue).
+#: (2, 4, 4) poses, point indices, sample indices, whether to count -> cue -> (2,)
+#: log-likelihoods, and the (2,) gated point count of the shape cue (None: no
+#: shape cue, or not asked for).
 Scorer = Callable[
-    [np.ndarray, np.ndarray, np.ndarray], tuple[dict[str, np.ndarray], np.ndarray | None]
+    [np.ndarray, np.ndarray, np.ndarray, bool], tuple[dict[str, np.ndarray], np.ndarray | None]
 ]
 
 
@@ -113,13 +114,13 @@ def cue_contrasts(
         cue -> its contrast.
     """
     T = np.stack([T_estimate, T_rival])
-    lls, count = score(T, np.arange(n_points), np.arange(n_samples))
+    lls, count = score(T, np.arange(n_points), np.arange(n_samples), True)
     d = {c: float(v[1] - v[0]) for c, v in lls.items()}
     boot: dict[str, list[float]] = {c: [] for c in lls}
     for _ in range(draws):
         pi = rng.integers(0, n_points, n_points) if n_points else np.arange(0)
         si = rng.integers(0, n_samples, n_samples) if n_samples else np.arange(0)
-        b, _ = score(T, pi, si)
+        b, _ = score(T, pi, si, False)
         for c, v in b.items():
             boot[c].append(float(v[1] - v[0]))
     out = {}
@@ -151,7 +152,7 @@ def frame_scorer(
     vis = models.visibility
 
     def score(
-        T: np.ndarray, point_idx: np.ndarray, sample_idx: np.ndarray
+        T: np.ndarray, point_idx: np.ndarray, sample_idx: np.ndarray, counted: bool
     ) -> tuple[dict[str, np.ndarray], np.ndarray | None]:
         m = replace(
             models,
@@ -162,7 +163,7 @@ def frame_scorer(
         pts = points_world[point_idx]
         lls = cue_log_likelihoods(T, m, ctx, prior_depth, pts)
         count = None
-        if models.shape is not None and models.field is not None:
+        if counted and models.shape is not None and models.field is not None:
             _, count = shape_log_likelihood(
                 T,
                 pts,
