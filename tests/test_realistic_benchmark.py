@@ -227,3 +227,32 @@ def test_blender_camera_pose_flips_to_blender_axes() -> None:
     M = np.array(blender_scene.blender_pose(T))
     np.testing.assert_allclose(-M[:3, 2], [1.0, 0.0, 0.0], atol=1e-9)  # looks along -z
     np.testing.assert_allclose(M[:3, 1], [0.0, 0.0, 1.0], atol=1e-9)  # y up
+
+
+def test_the_figures_say_why_a_frame_was_withheld():
+    from benchmarks.realistic.run import object_figures, withheld_because
+
+    noise = "a second hypothesis at [1.1, 0.5, 0.9] scores 0.46 of the estimate (> 0.1; per cue"
+    within = f"{noise}; against each cue's noise: shape -0.36 +- 0.16 (within noise))"
+    missing = f"{noise}; against each cue's noise: shape missing (no depth under one hypothesis)"
+    liked = f"{noise}; against each cue's noise: color +0.87 +- 0.28 (prefers the rival)"
+    assert withheld_because(within) == "rival, every cue within noise"
+    assert withheld_because(missing) == "rival, shape missing"
+    assert withheld_because(liked) == "rival"
+    assert withheld_because("position std 0.028 m > 0.015 m") == "other"
+    T = np.eye(4)
+    result = {
+        "frames": [
+            {
+                "objects": [
+                    {"instance": n, "T_world_object": T.tolist(), "recognized": r, "reason": why}
+                    for n in ("cup", "tea_bottle")
+                ]
+            }
+            for r, why in ((True, ""), (False, within), (False, within))
+        ]
+    }
+    fig = object_figures(result, {"cup": T, "tea_bottle": T})
+    assert fig["cup"]["withheld_because"] == {"rival, every cue within noise": 2}
+    assert fig["cup"]["recognized_and_right_pct"] == pytest.approx(33.3)
+    assert fig["cup"]["confident_over_3cm"] == 0
