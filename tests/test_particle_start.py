@@ -96,4 +96,6 @@ def test_the_prior_ratio_is_the_gaussians_density_ratio():
     assert prior_log_ratio(T_rival, T_est, T_prior, 0.1, 2) == pytest.approx(-4.455)
     assert prior_log_ratio(T_est, T_rival, T_prior, 0.1, 2) == pytest.approx(4.455)
     # 6-DoF: the height counts too
-    assert prior_log_ratio(T_rival, T_est, T_prior, 0.1, 3) == pytest.approx(-(0.34 - 0.8109) / 0.02)
+    assert prior_log_ratio(T_rival, T_est, T_prior, 0.1, 3) == pytest.approx(
+        -(0.34 - 0.8109) / 0.02
+    )
