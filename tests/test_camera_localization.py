@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from kbtool.errors import UsageError
-from kbtool.geometry.transforms import make_transform, rpy_to_matrix
+from kbtool.geometry.transforms import make_transform, rotation_angle, rpy_to_matrix
 from kbtool.knowledge.viewpoints import look_at
 from kbtool.sensors.camera import PinholeCamera
 from kbtool.sensors.image_sets import Frame
@@ -143,7 +143,8 @@ def test_the_camera_is_held_to_the_planes_along_their_normals():
     assert plane_check(same, T_planes, _planes(np.zeros((0, 3)).tolist()), (0.02, 0.05)) is same
 
 
-def test_edges_that_disagree_with_the_planes_leave_the_camera_not_confident():
+def test_edges_that_disagree_with_the_planes_leave_the_camera_halfway_not_confident():
+    """Two tight answers 7 cm apart: at most one fits, so halfway, with half the gap as spread."""
     from kbtool.vision.camera_localization import plane_check
 
     T_planes = look_at(np.array([-0.6, 0.1, 1.4]), np.array([0.3, 0.1, 0.9]))
@@ -152,11 +153,37 @@ def test_edges_that_disagree_with_the_planes_leave_the_camera_not_confident():
     T_edges[:3, :3] = turn[:3, :3] @ T_edges[:3, :3]  # and 4.6 deg of yaw
     planes = _planes([[0, 0, 1], [-1, 0, 0]])  # the top and the front: two families
     out = plane_check(_observed_correction(T_edges), T_planes, planes, (0.02, 0.05))
-    np.testing.assert_allclose(out.T_world_cam, T_planes, atol=1e-12)  # x, z and the rotation
+    # x (the front's normal, 7 cm apart): halfway; z (the top's, agreeing): the planes'
+    np.testing.assert_allclose(out.T_world_cam[:3, 3], T_planes[:3, 3] + [0.035, 0, 0], atol=1e-12)
+    half = rpy_to_matrix([0.0, 0.0, 0.04]) @ T_planes[:3, :3]  # the halfway yaw
+    np.testing.assert_allclose(out.T_world_cam[:3, :3], half, atol=1e-12)
     reasons = out.observability.reasons
     assert len(reasons) == 2
     assert reasons[0].startswith("the edges put the camera 7.0 cm from where the depth's planes")
-    assert "along [1.0, 0.0, 0.0]" in reasons[0]
+    assert "along [1.0, 0.0, 0.0]" in reasons[0] and "halfway" in reasons[0]
     assert reasons[1].startswith("the edges turn the camera 4.6 deg")
-    np.testing.assert_allclose(out.observability.std[:3], 0.07)
-    np.testing.assert_allclose(out.observability.std[3:], 0.08, atol=1e-12)
+    np.testing.assert_allclose(out.observability.std[:3], 0.035)
+    np.testing.assert_allclose(out.observability.std[3:], 0.04, atol=1e-12)
+
+
+def test_halfway_is_never_farther_than_half_the_gap_from_either_answer():
+    """Whichever of the planes' and the edges' camera is right, halfway is half the gap off."""
+    from kbtool.vision.camera_localization import plane_check
+
+    rng = np.random.default_rng(3)
+    T_planes = look_at(np.array([-0.6, 0.1, 1.4]), np.array([0.3, 0.1, 0.9]))
+    planes = _planes([[0, 0, 1], [-1, 0, 0]])
+    for _ in range(20):
+        d = rng.uniform(-0.1, 0.1, 3)
+        T_edges = make_transform(rpy_to_matrix(rng.uniform(-0.1, 0.1, 3)), d) @ T_planes
+        out = plane_check(_observed_correction(T_edges), T_planes, planes, (0.02, 0.05))
+        p = out.T_world_cam[:3, 3]
+        gap = np.abs(T_edges[:3, 3] - T_planes[:3, 3])[[0, 2]]  # the fixed directions
+        for ref in (T_planes, T_edges):
+            off = np.abs(p - ref[:3, 3])[[0, 2]]
+            assert np.all((off <= 0.5 * gap + 1e-12) | (gap <= 0.02))
+        assert abs(p[1] - T_edges[1, 3]) < 1e-12  # y: no plane fixes it, the refinement's
+        dr = rotation_angle(T_edges[:3, :3].T @ T_planes[:3, :3])
+        for ref in (T_planes, T_edges):
+            turn = rotation_angle(out.T_world_cam[:3, :3].T @ ref[:3, :3])
+            assert turn <= 0.5 * dr + 1e-9 or dr <= 0.05

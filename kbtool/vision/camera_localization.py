@@ -16,7 +16,11 @@ the pieces of that step that need no particle filter:
 * :func:`plane_check`: whether the edges' camera agrees with the depth
   planes' along the directions the planes fix (a counter whose top overhangs
   the modelled box, or whose front is recessed, fits both, each at another
-  camera: the knowledge does not describe the scene well enough to trust either);
+  camera: the knowledge does not describe the scene well enough to trust
+  either, and the camera is taken halfway, not confident);
+* :func:`objects_camera`: the camera the objects are searched from when the
+  localisation is not confident (the planes', moved halfway where they and the
+  edges disagree);
 * :func:`camera_spread`: the spread a failed localisation leaves the camera,
   by which the targets' priors are widened and their confidence judged.
 """
@@ -147,21 +151,29 @@ def landmark_verdict(
 def plane_check(
     corr: Correction, T_planes: np.ndarray, planes: PlaneCorrection, limits: tuple[float, float]
 ) -> Correction:
-    """The correction held to the depth planes, not confident where the two disagree.
+    """The correction held to the depth planes, halfway where the two disagree.
 
     The planes (:func:`kbtool.vision.self_localization.with_plane_correction`)
     fix the camera along their normals (a counter top: the height; its front:
     the distance) and, with two plane families, its whole rotation: thousands of
     depth points on large faces, the strongest constraint a depth frame gives.
     The edge and depth refinement starts from there and may move the camera
-    along those directions again.  The corrected camera keeps the planes'
-    position along their normals (and their rotation, with two families) and
-    the refinement's along the rest.  When the refinement had moved it along
-    a plane's normal by more than the confident ``limits``, the knowledge's
-    faces and edges do not both describe the scene (a top that overhangs the
-    modelled box, a recessed front): the correction is not confident, and the
-    camera keeps at least that disagreement as its spread (the objects are
-    judged with it).
+    along those directions again.  Along each direction the planes fix, the
+    corrected camera keeps the planes' position when the refinement agrees
+    with it within the confident ``limits`` (and their rotation, with two
+    families).
+
+    Where the refinement moved it farther than that, the knowledge's faces and
+    edges do not both describe the scene (a top that overhangs the modelled
+    box puts its edge in front of the box's; a recessed front puts the front
+    plane behind it).  Each answer is then tight and they are mutually
+    inconsistent: at most one of them describes the scene, and the frame
+    does not say which.  The camera takes the midpoint of the two along that
+    direction (and the halfway rotation), the answer whose error is smallest
+    whichever of the two is right (at most half their gap; less when the
+    truth lies between them), and keeps half the gap as its spread, the
+    standard deviation of the two answers taken as equally likely.  The
+    correction is not confident, and the objects are judged with that spread.
 
     Args:
         corr: the refined correction.
@@ -178,36 +190,74 @@ def plane_check(
         return corr
     T = corr.T_world_cam.copy()
     dc = T[:3, 3] - T_planes[:3, 3]
-    _, sv, vt = np.linalg.svd(planes.fixed, full_matrices=False)
-    Q = vt[sv > 0.2 * sv[0]]  # orthonormal: the directions the planes fix
-    along = np.abs(Q @ dc)
-    k = int(np.argmax(along))
-    dp = float(along[k])
-    T[:3, 3] -= Q.T @ (Q @ dc)
+    Q = fixed_directions(planes)
+    along = Q @ dc
+    apart = np.abs(along) > limits[0]
+    # agreeing directions: the planes' position; disagreeing ones: halfway
+    T[:3, 3] -= Q.T @ (np.where(apart, 0.5, 1.0) * along)
+    k = int(np.argmax(np.abs(along)))
+    dp = float(abs(along[k]))
     dr = 0.0
     if len(Q) >= 2:  # two plane families: the whole rotation
-        dr = float(rotation_angle(T[:3, :3].T @ T_planes[:3, :3]))
-        T[:3, :3] = T_planes[:3, :3]
+        R_rel = T_planes[:3, :3].T @ T[:3, :3]  # the refinement's turn from the planes'
+        dr = float(rotation_angle(R_rel))
+        half = 0.5 if dr > limits[1] else 0.0
+        T[:3, :3] = T_planes[:3, :3] @ _rotation_power(R_rel, half)
     reasons = []
     if dp > limits[0]:
         n = (np.round(Q[k] * np.sign(Q[k][np.argmax(np.abs(Q[k]))]), 2) + 0.0).tolist()
         reasons.append(
             f"the edges put the camera {dp * 100:.1f} cm from where the depth's planes put it "
             f"along {n} (> {limits[0]} m): the knowledge's edges and faces do not both "
-            "fit the scene"
+            "fit the scene (the camera is taken halfway)"
         )
     if dr > limits[1]:
         reasons.append(
             f"the edges turn the camera {np.degrees(dr):.1f} deg from the depth planes' "
-            f"(> {np.degrees(limits[1]):.1f} deg)"
+            f"(> {np.degrees(limits[1]):.1f} deg; the camera is turned halfway)"
         )
     obs = corr.observability
     if reasons:
         std = obs.std.copy()
-        std[:3] = np.maximum(std[:3], dp)
-        std[3:] = np.maximum(std[3:], dr)
+        std[:3] = np.maximum(std[:3], 0.5 * dp if dp > limits[0] else 0.0)
+        std[3:] = np.maximum(std[3:], 0.5 * dr if dr > limits[1] else 0.0)
         obs = replace(obs, std=std, reasons=[*obs.reasons, *reasons])
     return replace(corr, T_world_cam=T, observability=obs)
+
+
+def fixed_directions(planes: PlaneCorrection) -> np.ndarray:
+    """(K, 3) orthonormal world directions along which the matched planes fix the camera."""
+    if len(planes.fixed) == 0:
+        return np.zeros((0, 3))
+    _, sv, vt = np.linalg.svd(planes.fixed, full_matrices=False)
+    return vt[sv > 0.2 * sv[0]]
+
+
+def objects_camera(
+    T_localized: np.ndarray, T_planes: np.ndarray, planes: PlaneCorrection
+) -> np.ndarray:
+    """The (4, 4) camera ``T_world_cam`` [m] to search objects from after a doubtful localisation.
+
+    The plane-corrected camera ``T_planes``, taking the localisation's
+    ``T_localized`` (:func:`plane_check`'s) only along what the planes fix: its
+    position along their normals, and its rotation with two plane families.
+    Along those directions :func:`plane_check` kept the planes' value or went
+    halfway to the edges'; along the rest a doubtful localisation may have slid,
+    and the planes' camera (the prior there) is kept.
+    """
+    Q = fixed_directions(planes)
+    T = T_planes.copy()
+    T[:3, 3] += Q.T @ (Q @ (T_localized[:3, 3] - T_planes[:3, 3]))
+    if len(Q) >= 2:
+        T[:3, :3] = T_localized[:3, :3]
+    return T
+
+
+def _rotation_power(R: np.ndarray, t: float) -> np.ndarray:
+    """(3, 3) the rotation ``R`` (3, 3) scaled to the share ``t`` of its angle (same axis)."""
+    from scipy.spatial.transform import Rotation
+
+    return Rotation.from_rotvec(t * Rotation.from_matrix(R).as_rotvec()).as_matrix()
 
 
 def head_camera(robot: LoadedRobot | None) -> np.ndarray | None:
@@ -258,7 +308,9 @@ __all__ = [
     "correct_camera",
     "head_camera",
     "landmark_planes",
+    "fixed_directions",
     "landmark_verdict",
+    "objects_camera",
     "out_of_view",
     "plane_check",
 ]

@@ -34,6 +34,7 @@ from kbtool.vision.camera_localization import (
     head_camera,
     landmark_planes,
     landmark_verdict,
+    objects_camera,
     plane_check,
 )
 from kbtool.vision.cloud_recognition import CloudModel, CloudOptions
@@ -221,12 +222,13 @@ class Recognizer:
         )
         self._camera_spread = (0.0, 0.0)
         for name in self.options.localize:
-            obj, loc, T_planes = self._localize(name, ctx, frame, plane_points)
+            obj, loc, T_objects = self._localize(name, ctx, frame, plane_points)
             result.objects.append(obj)
             result.localization.append(loc)
             # not confident: the objects are searched from the camera the depth's
-            # planes imply (its height and tilt), over the spread the camera keeps
-            T = loc.T_world_cam if loc.recognized else T_planes
+            # planes imply (its height and tilt; halfway to the edges' where the two
+            # disagree), over the spread the camera keeps
+            T = loc.T_world_cam if loc.recognized else T_objects
             if not loc.recognized:
                 self._camera_spread = camera_spread(loc)
             ctx = FrameContext(features, frame.camera, T, occ)
@@ -392,8 +394,9 @@ class Recognizer:
         """Localise the camera against fixed ``name`` (:mod:`kbtool.vision.camera_localization`).
 
         Returns:
-            The landmark's result, the localisation, and the (4, 4) plane-corrected
-            camera prior ``T_world_cam`` [m] the filter scored with.
+            The landmark's result, the localisation, and the (4, 4) camera
+            ``T_world_cam`` [m] the objects are searched from when it is not
+            confident (:func:`.camera_localization.objects_camera`).
         """
         t0 = time.perf_counter()
         ctx = with_depth_edges(ctx, self.options.features)  # outlines that need no light
@@ -415,11 +418,12 @@ class Recognizer:
             (rec.confidence.max_std_position, rec.confidence.max_std_rotation), spread
         )
         corr = plane_check(corr, ctx.T_world_cam, planes, limits)
+        T_objects = objects_camera(corr.T_world_cam, ctx.T_world_cam, planes)
         obj = object_result(name, entry.knowledge, ctx, est, cues, check, t0, known)
         obj = landmark_verdict(obj, corr, ctx, self.models[name].radius)
         T_base_cam = head_camera(self.options.robot)
         loc = localization(name, obj.recognized, obj.reason, corr, T_prior, frame, T_base_cam)
-        return obj, loc, ctx.T_world_cam
+        return obj, loc, T_objects
 
 
 __all__ = [
