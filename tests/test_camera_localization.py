@@ -187,3 +187,26 @@ def test_halfway_is_never_farther_than_half_the_gap_from_either_answer():
         for ref in (T_planes, T_edges):
             turn = rotation_angle(out.T_world_cam[:3, :3].T @ ref[:3, :3])
             assert turn <= 0.5 * dr + 1e-9 or dr <= 0.05
+
+
+def test_objects_are_searched_from_the_planes_camera_moved_only_along_what_they_fix():
+    from kbtool.vision.camera_localization import objects_camera, plane_check
+
+    T_planes = look_at(np.array([-0.6, 0.1, 1.4]), np.array([0.3, 0.1, 0.9]))
+    T_edges = make_transform(np.eye(3), [0.07, 0.04, 0.0]) @ T_planes
+    T_edges[:3, :3] = rpy_to_matrix([0.0, 0.0, 0.02]) @ T_edges[:3, :3]  # turned about its centre
+    # one plane family (the front, x): the halfway x; y (a slide) and the turn: the planes'
+    front = _planes([[-1, 0, 0]])
+    held = plane_check(_observed_correction(T_edges), T_planes, front, (0.02, 0.05))
+    T = objects_camera(held.T_world_cam, T_planes, front)
+    np.testing.assert_allclose(T[:3, 3], T_planes[:3, 3] + [0.035, 0.0, 0.0], atol=1e-12)
+    np.testing.assert_allclose(T[:3, :3], T_planes[:3, :3], atol=1e-12)
+    # two families: the rotation the check kept too (here the planes', within 3 deg)
+    both = _planes([[0, 0, 1], [-1, 0, 0]])
+    held = plane_check(_observed_correction(T_edges), T_planes, both, (0.02, 0.05))
+    T = objects_camera(held.T_world_cam, T_planes, both)
+    np.testing.assert_allclose(T[:3, :3], held.T_world_cam[:3, :3], atol=1e-12)
+    np.testing.assert_allclose(T[1, 3], T_planes[1, 3], atol=1e-12)
+    # no plane: the planes' (the prior's) camera itself
+    none = _planes(np.zeros((0, 3)).tolist())
+    np.testing.assert_allclose(objects_camera(T_edges, T_planes, none), T_planes)

@@ -134,8 +134,12 @@ def localization_figures(result: dict) -> dict:
     }
 
 
-def run(data: Path, seed: int, raw: Path | None = None) -> dict:
-    """Learn, recognise every column, return the figures (and keep kbtool's JSON in ``raw``)."""
+def run(data: Path, seed: int, raw: Path | None = None, only_localization: bool = False) -> dict:
+    """Learn, recognise every column, return the figures (and keep kbtool's JSON in ``raw``).
+
+    With ``only_localization``, only the self-localisation columns (the others
+    do not localise, so a change to self-localisation leaves them as they were).
+    """
     t0 = time.perf_counter()
     test = data / "test"
     scene = json.loads((test / "scene.json").read_text())
@@ -164,7 +168,7 @@ def run(data: Path, seed: int, raw: Path | None = None) -> dict:
         columns: dict = {}
         results: dict = {}
         for light in CONDITIONS:
-            for layout in ("rgbd", "stereo"):
+            for layout in () if only_localization else ("rgbd", "stereo"):
                 res = results[f"{layout}/{light}"] = recognize(kb, test / light / layout, seed_args)
                 columns[f"{layout}/{light}"] = object_figures(res, poses)
             res = results[f"self_localization/{light}"] = recognize(
@@ -196,8 +200,13 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--out", type=Path, default=None, help="write the figures here (JSON)")
     p.add_argument("--seed", type=int, default=0)
     p.add_argument("--raw", type=Path, default=None, help="keep kbtool's JSON results here")
+    p.add_argument(
+        "--only-self-localization",
+        action="store_true",
+        help="only the self-localisation columns (normal, dim and the sequence)",
+    )
     a = p.parse_args(argv)
-    figures = run(a.data, a.seed, a.raw)
+    figures = run(a.data, a.seed, a.raw, a.only_self_localization)
     text = json.dumps(figures, indent=1)
     if a.out is not None:
         a.out.write_text(text)
