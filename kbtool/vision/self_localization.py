@@ -37,7 +37,9 @@ fixed objects' flat faces (:func:`with_plane_correction`,
 camera's height, roll and pitch whatever unmodelled edges surround it, and
 the search (even an ``xy_yaw`` one, which cannot move those three) starts
 from the corrected camera.  When the edges then cannot fix the rest, the
-objects are still searched from the plane-corrected camera.
+objects are still searched from the plane-corrected camera (taken halfway to
+the edges' where the two disagree:
+:func:`kbtool.vision.camera_localization.plane_check`).
 
 Not reliable when every hypothesis settled on the same wrong alignment that
 is locally well constrained (an edge matched to its neighbour): the
