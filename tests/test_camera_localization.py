@@ -210,3 +210,27 @@ def test_objects_are_searched_from_the_planes_camera_moved_only_along_what_they_
     # no plane: the planes' (the prior's) camera itself
     none = _planes(np.zeros((0, 3)).tolist())
     np.testing.assert_allclose(objects_camera(T_edges, T_planes, none), T_planes)
+
+
+def test_planes_that_give_an_interval_keep_its_middle_or_the_middle_of_all_answers():
+    from kbtool.vision.camera_localization import plane_check
+
+    T_planes = look_at(np.array([-0.6, 0.1, 1.4]), np.array([0.3, 0.1, 0.9]))
+    both = _planes([[0, 0, 1], [-1, 0, 0]])
+    both.reach = [(np.array([-1.0, 0.0, 0.0]), 0.07)]  # the top reaches 7 cm past the front
+    # the edges inside the planes' interval (3 cm forward): the interval's middle
+    T_in = make_transform(np.eye(3), [0.03, 0.0, 0.0]) @ T_planes
+    out = plane_check(_observed_correction(T_in), T_planes, both, (0.02, 0.05))
+    np.testing.assert_allclose(out.T_world_cam[:3, 3], T_planes[:3, 3], atol=1e-12)
+    reasons = out.observability.reasons
+    assert (
+        len(reasons) == 1
+        and "reaches 7.0 cm past another's plane along [1.0, 0.0, 0.0]" in (reasons[0])
+    )
+    np.testing.assert_allclose(out.observability.std[:3], 0.035)
+    # the edges 9.5 cm back, outside it: the middle of [-9.5, +3.5] cm, with its half width
+    T_out = make_transform(np.eye(3), [-0.095, 0.0, 0.0]) @ T_planes
+    out = plane_check(_observed_correction(T_out), T_planes, both, (0.02, 0.05))
+    np.testing.assert_allclose(out.T_world_cam[:3, 3], T_planes[:3, 3] + [-0.03, 0, 0], atol=1e-12)
+    assert len(out.observability.reasons) == 2
+    np.testing.assert_allclose(out.observability.std[:3], 0.065)

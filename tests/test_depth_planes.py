@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import numpy as np
+import pytest
 import trimesh
 
 from kbtool.geometry.transforms import make_transform, rotation_angle, rpy_to_matrix
@@ -125,3 +126,80 @@ def test_two_plane_families_fix_the_rotation_and_no_match_changes_nothing():
     assert rotation_angle(corr.D[:3, :3].T @ R) < 1e-9
     assert np.allclose(plane_correction([], eye).D, np.eye(4))
     assert match_planes(measured, [Plane(np.array([0, 0, 1.0]), 0.0, 1.0)], eye, (0.05, 0.05)) == []
+
+
+def _counter_planes(overhang: float, recess: float, clutter: int = 0):
+    """Measured top and front planes of a counter (front face x = -0.25 modelled), matched."""
+    from kbtool.vision.depth_planes import EXTENT_POINTS
+
+    rng = np.random.default_rng(8)
+    n = 3000
+    top = np.column_stack(
+        [rng.uniform(-0.25 - overhang, 0.25, n), rng.uniform(-0.5, 0.5, n), np.full(n, 0.9)]
+    )
+    front = np.column_stack(
+        [np.full(n, -0.25 + recess), rng.uniform(-0.47, 0.47, n), rng.uniform(0.1, 0.87, n)]
+    )
+    # a slice of an object standing on the top, in the front's plane
+    junk = np.column_stack(
+        [
+            np.full(clutter, -0.25 + recess),
+            rng.uniform(-0.1, 0.1, clutter),
+            rng.uniform(0.9, 1.0, clutter),
+        ]
+    )
+    front = np.concatenate([front, junk])
+    eye = np.array([-0.8, 0.0, 1.35])
+    measured = [
+        Plane(np.array([0, 0, 1.0]), 0.9, n, top.mean(0)[None], top[:: n // EXTENT_POINTS + 1]),
+        Plane(np.array([-1.0, 0, 0]), 0.25 - recess, len(front), front.mean(0)[None], front),
+    ]
+    model = model_planes(
+        trimesh.creation.box((0.5, 1.0, 0.9)), make_transform(np.eye(3), [0, 0, 0.45])
+    )
+    pairs = match_planes(measured, model, eye, (0.05, 0.05))
+    assert len(pairs) == 2
+    return pairs, eye
+
+
+def _plane_reach_reference(pairs):
+    """One pair and one point at a time: the share past, and the quantile by sorting."""
+    from kbtool.vision.depth_planes import REACH_QUANTILE, REACH_SHARE, REACH_TOLERANCE
+
+    gaps = {}
+    for i, (mi, qi) in enumerate(pairs):
+        for j, (mj, qj) in enumerate(pairs):
+            if i == j or abs(float(qi.normal @ qj.normal)) > 0.5 or len(mi.inliers) == 0:
+                continue
+            if any(float(c @ qj.normal) - qj.offset > 1e-6 for c in qi.points):
+                continue
+            past = sorted(float(p @ mj.normal) - mj.offset for p in mi.inliers)
+            if sum(d > REACH_TOLERANCE for d in past) >= REACH_SHARE * len(past):
+                gaps[j] = max(gaps.get(j, 0.0), float(np.quantile(past, REACH_QUANTILE)))
+    return gaps
+
+
+def test_a_top_reaching_past_a_recessed_front_is_found_and_laid_halfway():
+    from kbtool.vision.depth_planes import plane_reach
+
+    pairs, eye = _counter_planes(overhang=0.04, recess=0.03)
+    gaps = plane_reach(pairs)
+    front = next(j for j, (_, q) in enumerate(pairs) if q.normal[0] < -0.9)
+    # the reach is a high quantile of the top's points past the front: a little under
+    # the 7 cm (overhang 4 cm + recess 3 cm), never over
+    assert list(gaps) == [front] and 0.062 < gaps[front] <= 0.0705
+    assert gaps == pytest.approx(_plane_reach_reference(pairs))
+    corr = plane_correction(pairs, eye)
+    # the front plane (3 cm behind the model's) is laid out by half the 7 cm reach: the
+    # points move 0.2 cm along x (without the reach: 3 cm, the recess's pull)
+    assert abs(corr.D[0, 3] - (0.5 * gaps[front] - 0.03)) < 1e-9 and abs(corr.D[2, 3]) < 1e-9
+    assert abs(corr.D[0, 3]) < 0.0025
+    assert len(corr.reach) == 1 and corr.reach[0][0][0] < -0.9
+
+
+def test_a_flush_front_or_clutter_on_the_top_reaches_past_nothing():
+    from kbtool.vision.depth_planes import plane_reach
+
+    for pairs in (_counter_planes(0.0, 0.0)[0], _counter_planes(0.0, 0.0, clutter=120)[0]):
+        assert plane_reach(pairs) == {} == _plane_reach_reference(pairs)
+        assert plane_correction(pairs, np.array([-0.8, 0.0, 1.35])).reach == []

@@ -11,6 +11,7 @@ and the result may not be confident.
 
 from __future__ import annotations
 
+import re
 from pathlib import Path
 
 import numpy as np
@@ -79,7 +80,12 @@ def test_an_overhang_over_a_recess_pulls_the_camera_onto_neither(tmp_path):
     error = (-0.049, -0.003, -0.011, np.radians(0.29), np.radians(0.38), np.radians(-2.96))
     loc, obj = _localize(model, frame, error)
     assert not loc.recognized
-    assert "do not both fit the scene (the camera is taken halfway)" in obj.reason
+    # the depth alone shows it: the top reaches 7 cm past the front's plane
+    gap = re.search(
+        r"reaches ([0-9.]+) cm past another's plane along \[1.0, 0.0, 0.0\]", obj.reason
+    )
+    assert gap is not None and abs(float(gap.group(1)) - 100 * (OVERHANG + RECESS)) < 0.5
+    assert "an overhang or a recess it does not model" in obj.reason
     # along the counter's normal (x): halfway between the recess and the overhang,
     # so within half their gap of either, and nearer the truth than the recess
     dx = float(loc.T_world_cam[0, 3] - frame.T_world_cam[0, 3])

@@ -163,6 +163,15 @@ def plane_check(
     with it within the confident ``limits`` (and their rotation, with two
     families).
 
+    When the planes themselves contradict the knowledge (a matched face reaching
+    past another's plane: ``planes.reach``, :func:`.depth_planes.plane_reach`),
+    they give an interval along that face's normal, and the plane correction
+    already put the camera at its middle: it stays there while the edges lie
+    within the interval, the correction is not confident, and the camera keeps
+    half the interval as its spread.  Where the edges lie outside the interval
+    (or beyond the limits, with no interval), the camera takes the middle of
+    all the answers, as follows.
+
     Where the refinement moved it farther than that, the knowledge's faces and
     edges do not both describe the scene (a top that overhangs the modelled
     box puts its edge in front of the box's; a recessed front puts the front
@@ -189,13 +198,19 @@ def plane_check(
     if len(planes.fixed) == 0:
         return corr
     T = corr.T_world_cam.copy()
-    dc = T[:3, 3] - T_planes[:3, 3]
     Q = fixed_directions(planes)
-    along = Q @ dc
-    apart = np.abs(along) > limits[0]
-    # agreeing directions: the planes' position; disagreeing ones: halfway
-    T[:3, 3] -= Q.T @ (np.where(apart, 0.5, 1.0) * along)
-    k = int(np.argmax(np.abs(along)))
+    along = Q @ (T[:3, 3] - T_planes[:3, 3])  # the refinement's camera, from the planes'
+    # the planes' own interval along each direction (a face reaching past another's plane)
+    slack = np.zeros(len(Q))
+    for n, gap in planes.reach:
+        slack = np.maximum(slack, 0.5 * gap * np.abs(Q @ n))
+    # agreeing: the planes' position; else the middle of all the answers (halfway)
+    doubt = (slack > 0) | (np.abs(along) > limits[0])
+    lo, hi = np.minimum(-slack, along), np.maximum(slack, along)
+    target = np.where(doubt, 0.5 * (lo + hi), 0.0)
+    T[:3, 3] += Q.T @ (target - along)
+    outside = np.abs(along) - slack
+    k = int(np.argmax(outside))
     dp = float(abs(along[k]))
     dr = 0.0
     if len(Q) >= 2:  # two plane families: the whole rotation
@@ -203,13 +218,17 @@ def plane_check(
         dr = float(rotation_angle(R_rel))
         half = 0.5 if dr > limits[1] else 0.0
         T[:3, :3] = T_planes[:3, :3] @ _rotation_power(R_rel, half)
-    reasons = []
-    if dp > limits[0]:
-        n = (np.round(Q[k] * np.sign(Q[k][np.argmax(np.abs(Q[k]))]), 2) + 0.0).tolist()
+    reasons = [
+        f"the depth's planes do not fit the knowledge's faces: one reaches {gap * 100:.1f} cm "
+        f"past another's plane along {_rounded(n)} (an overhang or a recess it does not "
+        "model; the camera is put halfway)"
+        for n, gap in planes.reach
+    ]
+    if outside[k] > limits[0]:
         reasons.append(
             f"the edges put the camera {dp * 100:.1f} cm from where the depth's planes put it "
-            f"along {n} (> {limits[0]} m): the knowledge's edges and faces do not both "
-            "fit the scene (the camera is taken halfway)"
+            f"along {_rounded(Q[k])} (> {limits[0]} m): the knowledge's edges and faces do "
+            "not both fit the scene (the camera is taken halfway)"
         )
     if dr > limits[1]:
         reasons.append(
@@ -219,10 +238,15 @@ def plane_check(
     obs = corr.observability
     if reasons:
         std = obs.std.copy()
-        std[:3] = np.maximum(std[:3], 0.5 * dp if dp > limits[0] else 0.0)
+        std[:3] = np.maximum(std[:3], float(np.max(np.where(doubt, 0.5 * (hi - lo), 0.0))))
         std[3:] = np.maximum(std[3:], 0.5 * dr if dr > limits[1] else 0.0)
         obs = replace(obs, std=std, reasons=[*obs.reasons, *reasons])
     return replace(corr, T_world_cam=T, observability=obs)
+
+
+def _rounded(n: np.ndarray) -> list[float]:
+    """A unit direction (3,) for a reason: sign-fixed (largest part positive), 2 decimals."""
+    return (np.round(n * np.sign(n[np.argmax(np.abs(n))]), 2) + 0.0).tolist()
 
 
 def fixed_directions(planes: PlaneCorrection) -> np.ndarray:

@@ -22,11 +22,17 @@ overhangs and clutter the knowledge does not model.  This module
    directions no plane fixes (the slide in a table top's plane, the turn about
    its normal) the prior is kept: the edges must fix those.
 
+4. checks the matched planes against each other (:func:`plane_reach`): a
+   measured top whose points reach past the measured front's plane is
+   impossible for the modelled box (an overhang, or a recessed front); along
+   that front's normal the planes then give an interval, and the camera is
+   put at its middle.
+
 Not reliable when an unmodelled plane lies within the prior's reach of a
 modelled one and outnumbers it (a tray covering most of a table top, a
-shelf board just above a counter): the match then takes its height.  Points
-are matched by plane only, not by extent: a measured plane is not checked to
-lie within the model face's outline.
+shelf board just above a counter): the match then takes its height.  A
+measured plane is matched by its centroid lying in the model face's outline,
+not by its whole extent.
 """
 
 from __future__ import annotations
@@ -52,6 +58,17 @@ MIN_AREA = 0.02
 #: position spreads of the camera prior.
 MATCH_SPREADS = 3.0
 
+#: A measured plane keeps at most this many of its inliers (an even share), for its extent.
+EXTENT_POINTS = 1000
+
+#: A matched face contradicts the model when at least ``REACH_SHARE`` of its inliers
+#: lie farther than ``REACH_TOLERANCE`` [m] past another matched face's plane (a
+#: slice of clutter standing on a top is a few per cent of a front's inliers); its
+#: reach is then their ``REACH_QUANTILE`` (:func:`plane_reach`).
+REACH_TOLERANCE = 0.02
+REACH_SHARE = 0.1
+REACH_QUANTILE = 0.99
+
 
 @dataclass(frozen=True)
 class Plane:
@@ -63,12 +80,15 @@ class Plane:
         support: how many points lie on it (a model plane: its area [m^2]).
         points: (K, 3) where it is: a measured plane's inlier centroid (K = 1), a
             model face's corners [m] (empty: unbounded).
+        inliers: (L, 3) an even share of a measured plane's inliers, its extent [m]
+            (empty for a model plane).
     """
 
     normal: np.ndarray
     offset: float
     support: float
     points: np.ndarray = field(default_factory=lambda: np.zeros((0, 3)))
+    inliers: np.ndarray = field(default_factory=lambda: np.zeros((0, 3)))
 
     def contains(self, p: np.ndarray, margin: float) -> bool:
         """Whether point p (3,) projects into this face's bounding rectangle grown by margin [m]."""
@@ -156,7 +176,9 @@ def fit_planes(
             break
         if eye is not None and float(nb @ eye) - db < 0:
             nb, db = -nb, -db
-        planes.append(Plane(nb, db, float(on.sum()), pts[on].mean(axis=0)[None]))
+        inl = pts[on]
+        share = inl[:: max(1, -(-len(inl) // EXTENT_POINTS))]
+        planes.append(Plane(nb, db, float(on.sum()), inl.mean(axis=0)[None], share))
         pts = pts[~on]
     return planes
 
@@ -193,11 +215,16 @@ class PlaneCorrection:
         matches: (measured, model) plane pairs used.
         fixed: (K, 3) unit world directions along which the planes fix the
             camera's position (their normals; K = 0 when nothing matched).
+        reach: (unit world direction (3,), gap [m]) for each matched face whose
+            measured plane another matched face reaches past (:func:`plane_reach`):
+            along it the planes give an interval that wide, and the camera is put
+            at its middle.
     """
 
     D: np.ndarray
     matches: list[tuple[Plane, Plane]]
     fixed: np.ndarray
+    reach: list[tuple[np.ndarray, float]] = field(default_factory=list)
 
 
 def _rotation_between(a: np.ndarray, b: np.ndarray) -> np.ndarray:
@@ -264,12 +291,50 @@ def plane_correction(pairs: list[tuple[Plane, Plane]], eye: np.ndarray) -> Plane
         R = U @ np.diag([1.0, 1.0, np.linalg.det(U @ Vt)]) @ Vt
     else:
         R = _rotation_between(a[0], b[0])
+    # a measured plane another matched face reaches past stands for an interval:
+    # it is laid at the interval's middle (half the reach out from the plane)
+    gaps = plane_reach(pairs)
+    out = np.array([0.5 * gaps.get(j, 0.0) for j in range(len(pairs))])
     # n_q . (R (p - eye) + eye + t) = d_q with n_q . R (p - eye) = d_m - n_m . eye
     rhs = np.array([q.offset - m.offset + m.normal @ eye - q.normal @ eye for m, q in pairs])
-    t, *_ = np.linalg.lstsq(b, rhs, rcond=None)  # the smallest move: the rest stays the prior's
+    t, *_ = np.linalg.lstsq(b, rhs - out, rcond=None)  # the smallest move: the rest the prior's
     D[:3, :3] = R
     D[:3, 3] = eye - R @ eye + t
-    return PlaneCorrection(D, pairs, b)
+    reach = [(pairs[j][1].normal.copy(), g) for j, g in gaps.items()]
+    return PlaneCorrection(D, pairs, b, reach)
+
+
+def plane_reach(pairs: list[tuple[Plane, Plane]]) -> dict[int, float]:
+    """How far [m] each matched face's measured plane is reached past by another's inliers.
+
+    In the model, face ``i`` lies behind face ``j``'s plane (a box's top behind
+    its front's plane, meeting it at their shared edge).  When at least
+    ``REACH_SHARE`` of the inliers of the measured plane matched to ``i`` lie
+    more than ``REACH_TOLERANCE`` in front of the measured plane matched to
+    ``j``, the two contradict the model: a top that overhangs the front, or a front recessed
+    under the top.  Plane ``j`` alone would put the camera at the recess; the
+    top's edge, at the overhang; the modelled face could be anywhere between.
+
+    Args:
+        pairs: (measured, model) planes, both world frame under the camera prior
+            (measured normals face the camera, model normals point out).
+
+    Returns:
+        {j: the largest reach past measured plane ``j``} for every ``j`` reached past.
+    """
+    gaps: dict[int, float] = {}
+    for i, (mi, qi) in enumerate(pairs):
+        if len(mi.inliers) == 0 or len(qi.points) == 0:
+            continue
+        for j, (mj, qj) in enumerate(pairs):
+            if i == j or abs(float(qi.normal @ qj.normal)) > 0.5:
+                continue
+            if float(np.max(qi.points @ qj.normal - qj.offset)) > 1e-6:
+                continue  # the model's face i is not behind j's plane: nothing to contradict
+            past = mi.inliers @ mj.normal - mj.offset
+            if float(np.mean(past > REACH_TOLERANCE)) >= REACH_SHARE:
+                gaps[j] = max(gaps.get(j, 0.0), float(np.quantile(past, REACH_QUANTILE)))
+    return gaps
 
 
 def fixed_planes(kb_meshes: list[tuple[trimesh.Trimesh, np.ndarray]]) -> list[Plane]:
@@ -291,4 +356,5 @@ __all__ = [
     "plane_correction",
     "plane_inlier_counts",
     "plane_inlier_counts_reference",
+    "plane_reach",
 ]
