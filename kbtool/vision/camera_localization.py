@@ -163,25 +163,24 @@ def plane_check(
     with it within the confident ``limits`` (and their rotation, with two
     families).
 
-    When the planes themselves contradict the knowledge (a matched face reaching
-    past another's plane: ``planes.reach``, :func:`.depth_planes.plane_reach`),
-    they give an interval along that face's normal, and the plane correction
-    already put the camera at its middle: it stays there while the edges lie
-    within the interval, the correction is not confident, and the camera keeps
-    half the interval as its spread.  Where the edges lie outside the interval
-    (or beyond the limits, with no interval), the camera takes the middle of
-    all the answers, as follows.
+    Where the refinement moved it farther than the limits, the knowledge's
+    faces and edges do not both describe the scene (a top that overhangs the
+    modelled box puts its edge in front of the box's; a recessed front puts
+    the front plane behind it).  Each answer is then tight and they are
+    mutually inconsistent: at most one of them describes the scene, and the
+    frame does not say which.  The camera takes the midpoint of the two along
+    that direction (and the halfway rotation), the answer whose error is
+    smallest whichever of the two is right (at most half their gap; less when
+    the truth lies between them), and keeps half the gap as its spread, the
+    standard deviation of the two answers taken as equally likely.
 
-    Where the refinement moved it farther than that, the knowledge's faces and
-    edges do not both describe the scene (a top that overhangs the modelled
-    box puts its edge in front of the box's; a recessed front puts the front
-    plane behind it).  Each answer is then tight and they are mutually
-    inconsistent: at most one of them describes the scene, and the frame
-    does not say which.  The camera takes the midpoint of the two along that
-    direction (and the halfway rotation), the answer whose error is smallest
-    whichever of the two is right (at most half their gap; less when the
-    truth lies between them), and keeps half the gap as its spread, the
-    standard deviation of the two answers taken as equally likely.  The
+    When the planes themselves contradict the knowledge (a matched face
+    reaching past another's plane: ``planes.reach``,
+    :func:`.depth_planes.plane_reach`), they are an interval along that face's
+    normal, and the plane correction already put the camera at its middle.
+    The camera stays there while the edges lie within the interval, and
+    otherwise takes the middle of all the answers (the interval and the
+    edges'), keeping half their extent as its spread.  Either way the
     correction is not confident, and the objects are judged with that spread.
 
     Args:
