@@ -16,7 +16,11 @@ the pieces of that step that need no particle filter:
 * :func:`plane_check`: whether the edges' camera agrees with the depth
   planes' along the directions the planes fix (a counter whose top overhangs
   the modelled box, or whose front is recessed, fits both, each at another
-  camera: the knowledge does not describe the scene well enough to trust either);
+  camera: the knowledge does not describe the scene well enough to trust
+  either, and the camera is taken halfway, not confident);
+* :func:`objects_camera`: the camera the objects are searched from when the
+  localisation is not confident (the planes', moved halfway where they and the
+  edges disagree);
 * :func:`camera_spread`: the spread a failed localisation leaves the camera,
   by which the targets' priors are widened and their confidence judged.
 """
@@ -147,21 +151,37 @@ def landmark_verdict(
 def plane_check(
     corr: Correction, T_planes: np.ndarray, planes: PlaneCorrection, limits: tuple[float, float]
 ) -> Correction:
-    """The correction held to the depth planes, not confident where the two disagree.
+    """The correction held to the depth planes, halfway where the two disagree.
 
     The planes (:func:`kbtool.vision.self_localization.with_plane_correction`)
     fix the camera along their normals (a counter top: the height; its front:
     the distance) and, with two plane families, its whole rotation: thousands of
     depth points on large faces, the strongest constraint a depth frame gives.
     The edge and depth refinement starts from there and may move the camera
-    along those directions again.  The corrected camera keeps the planes'
-    position along their normals (and their rotation, with two families) and
-    the refinement's along the rest.  When the refinement had moved it along
-    a plane's normal by more than the confident ``limits``, the knowledge's
+    along those directions again.  Along each direction the planes fix, the
+    corrected camera keeps the planes' position when the refinement agrees
+    with it within the confident ``limits`` (and their rotation, with two
+    families).
+
+    Where the refinement moved it farther than the limits, the knowledge's
     faces and edges do not both describe the scene (a top that overhangs the
-    modelled box, a recessed front): the correction is not confident, and the
-    camera keeps at least that disagreement as its spread (the objects are
-    judged with it).
+    modelled box puts its edge in front of the box's; a recessed front puts
+    the front plane behind it).  Each answer is then tight and they are
+    mutually inconsistent: at most one of them describes the scene, and the
+    frame does not say which.  The camera takes the midpoint of the two along
+    that direction (and the halfway rotation), the answer whose error is
+    smallest whichever of the two is right (at most half their gap; less when
+    the truth lies between them), and keeps half the gap as its spread, the
+    standard deviation of the two answers taken as equally likely.
+
+    When the planes themselves contradict the knowledge (a matched face
+    reaching past another's plane: ``planes.reach``,
+    :func:`.depth_planes.plane_reach`), they are an interval along that face's
+    normal, and the plane correction already put the camera at its middle.
+    The camera stays there while the edges lie within the interval, and
+    otherwise takes the middle of all the answers (the interval and the
+    edges'), keeping half their extent as its spread.  Either way the
+    correction is not confident, and the objects are judged with that spread.
 
     Args:
         corr: the refined correction.
@@ -177,37 +197,90 @@ def plane_check(
     if len(planes.fixed) == 0:
         return corr
     T = corr.T_world_cam.copy()
-    dc = T[:3, 3] - T_planes[:3, 3]
-    _, sv, vt = np.linalg.svd(planes.fixed, full_matrices=False)
-    Q = vt[sv > 0.2 * sv[0]]  # orthonormal: the directions the planes fix
-    along = np.abs(Q @ dc)
-    k = int(np.argmax(along))
-    dp = float(along[k])
-    T[:3, 3] -= Q.T @ (Q @ dc)
+    Q = fixed_directions(planes)
+    along = Q @ (T[:3, 3] - T_planes[:3, 3])  # the refinement's camera, from the planes'
+    # the planes' own interval along each direction (a face reaching past another's plane)
+    slack = np.zeros(len(Q))
+    for n, gap in planes.reach:
+        slack = np.maximum(slack, 0.5 * gap * np.abs(Q @ n))
+    # agreeing: the planes' position; else the middle of all the answers (halfway)
+    doubt = (slack > 0) | (np.abs(along) > limits[0])
+    lo, hi = np.minimum(-slack, along), np.maximum(slack, along)
+    target = np.where(doubt, 0.5 * (lo + hi), 0.0)
+    T[:3, 3] += Q.T @ (target - along)
+    outside = np.abs(along) - slack
+    k = int(np.argmax(outside))
+    dp = float(abs(along[k]))
     dr = 0.0
     if len(Q) >= 2:  # two plane families: the whole rotation
-        dr = float(rotation_angle(T[:3, :3].T @ T_planes[:3, :3]))
-        T[:3, :3] = T_planes[:3, :3]
-    reasons = []
-    if dp > limits[0]:
-        n = (np.round(Q[k] * np.sign(Q[k][np.argmax(np.abs(Q[k]))]), 2) + 0.0).tolist()
+        R_rel = T_planes[:3, :3].T @ T[:3, :3]  # the refinement's turn from the planes'
+        dr = float(rotation_angle(R_rel))
+        half = 0.5 if dr > limits[1] else 0.0
+        T[:3, :3] = T_planes[:3, :3] @ _rotation_power(R_rel, half)
+    reasons = [
+        f"the depth's planes do not fit the knowledge's faces: one reaches {gap * 100:.1f} cm "
+        f"past another's plane along {_rounded(n)} (an overhang or a recess it does not "
+        "model; the camera is put halfway)"
+        for n, gap in planes.reach
+    ]
+    if outside[k] > limits[0]:
         reasons.append(
             f"the edges put the camera {dp * 100:.1f} cm from where the depth's planes put it "
-            f"along {n} (> {limits[0]} m): the knowledge's edges and faces do not both "
-            "fit the scene"
+            f"along {_rounded(Q[k])} (> {limits[0]} m): the knowledge's edges and faces do "
+            "not both fit the scene (the camera is taken halfway)"
         )
     if dr > limits[1]:
         reasons.append(
             f"the edges turn the camera {np.degrees(dr):.1f} deg from the depth planes' "
-            f"(> {np.degrees(limits[1]):.1f} deg)"
+            f"(> {np.degrees(limits[1]):.1f} deg; the camera is turned halfway)"
         )
     obs = corr.observability
     if reasons:
         std = obs.std.copy()
-        std[:3] = np.maximum(std[:3], dp)
-        std[3:] = np.maximum(std[3:], dr)
+        std[:3] = np.maximum(std[:3], float(np.max(np.where(doubt, 0.5 * (hi - lo), 0.0))))
+        std[3:] = np.maximum(std[3:], 0.5 * dr if dr > limits[1] else 0.0)
         obs = replace(obs, std=std, reasons=[*obs.reasons, *reasons])
     return replace(corr, T_world_cam=T, observability=obs)
+
+
+def _rounded(n: np.ndarray) -> list[float]:
+    """A unit direction (3,) for a reason: sign-fixed (largest part positive), 2 decimals."""
+    return (np.round(n * np.sign(n[np.argmax(np.abs(n))]), 2) + 0.0).tolist()
+
+
+def fixed_directions(planes: PlaneCorrection) -> np.ndarray:
+    """(K, 3) orthonormal world directions along which the matched planes fix the camera."""
+    if len(planes.fixed) == 0:
+        return np.zeros((0, 3))
+    _, sv, vt = np.linalg.svd(planes.fixed, full_matrices=False)
+    return vt[sv > 0.2 * sv[0]]
+
+
+def objects_camera(
+    T_localized: np.ndarray, T_planes: np.ndarray, planes: PlaneCorrection
+) -> np.ndarray:
+    """The (4, 4) camera ``T_world_cam`` [m] to search objects from after a doubtful localisation.
+
+    The plane-corrected camera ``T_planes``, taking the localisation's
+    ``T_localized`` (:func:`plane_check`'s) only along what the planes fix: its
+    position along their normals, and its rotation with two plane families.
+    Along those directions :func:`plane_check` kept the planes' value or went
+    halfway to the edges'; along the rest a doubtful localisation may have slid,
+    and the planes' camera (the prior there) is kept.
+    """
+    Q = fixed_directions(planes)
+    T = T_planes.copy()
+    T[:3, 3] += Q.T @ (Q @ (T_localized[:3, 3] - T_planes[:3, 3]))
+    if len(Q) >= 2:
+        T[:3, :3] = T_localized[:3, :3]
+    return T
+
+
+def _rotation_power(R: np.ndarray, t: float) -> np.ndarray:
+    """(3, 3) the rotation ``R`` (3, 3) scaled to the share ``t`` of its angle (same axis)."""
+    from scipy.spatial.transform import Rotation
+
+    return Rotation.from_rotvec(t * Rotation.from_matrix(R).as_rotvec()).as_matrix()
 
 
 def head_camera(robot: LoadedRobot | None) -> np.ndarray | None:
@@ -256,9 +329,11 @@ __all__ = [
     "camera_prior",
     "camera_spread",
     "correct_camera",
+    "fixed_directions",
     "head_camera",
     "landmark_planes",
     "landmark_verdict",
+    "objects_camera",
     "out_of_view",
     "plane_check",
 ]
