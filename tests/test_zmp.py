@@ -123,3 +123,23 @@ def test_centroidal_turns_match_pinocchios_angular_momentum(rm):
     cart = support.com[:, :2] - (z / (GRAVITY + ddc[:, 2]))[:, None] * ddc[:, :2]
     np.testing.assert_allclose(fig.zmp_margins, polygon_margins(support.planes, cart))
     assert np.any(fig.spin_zmp_margins < fig.zmp_margins - 1e-4)
+
+
+def test_the_floor_is_the_soles_height_where_the_foot_frames_sit_above_them(rm):
+    """A profile whose foot frames are the ankles (G1's) has its soles an offset below them:
+    the cart-table height is the CoM's above the soles, as the independent checker takes it."""
+    from dataclasses import replace
+
+    times, qs = _arm_swing(rm, n=3, amplitude=0.0)
+    flat = sample_support(rm, times, qs)
+    feet = [
+        f.model_copy(
+            update={"offset": f.offset.model_copy(update={"xyz": [*f.offset.xyz[:2], -0.035]})}
+        )
+        for f in rm.robot.profile.feet
+    ]
+    ankles = replace(
+        rm, robot=replace(rm.robot, profile=rm.robot.profile.model_copy(update={"feet": feet}))
+    )
+    raised = sample_support(ankles, times, qs)
+    np.testing.assert_allclose(raised.floor, flat.floor - 0.035, atol=1e-12)

@@ -199,8 +199,17 @@ class KnowledgeBase:
     def spot(self, name: str) -> tuple[float, float, float]:
         """A spot's floor pose ``(x [m], y [m], yaw [rad])`` in the world.
 
-        ``name`` is an environment spot, or ``instance/spot`` for an object's own.
+        ``name`` is an environment spot, or ``instance/spot`` for an object's own;
+        ``spot+D`` is that spot stepped ``D`` [m] forward along its heading (a
+        robot whose body allows it standing nearer, see
+        :func:`kbtool.knowledge.spots.stepped_in`).
         """
+        if "+" in name:
+            from kbtool.knowledge.spots import split_stepped
+
+            base, d = split_stepped(name)
+            x, y, yaw = self.spot(base)
+            return x + d * float(np.cos(yaw)), y + d * float(np.sin(yaw)), yaw
         if "/" in name:
             inst_name, spot_name = name.split("/", 1)
             entry = self.instance(inst_name)

@@ -49,7 +49,7 @@ from kbtool.planning.plan_request import PlanRequest
 from kbtool.planning.plan_types import KeyPosture, Plan
 from kbtool.planning.retiming import retime_plan
 from kbtool.planning.robot_model import RobotModel
-from kbtool.planning.stance import Stance, stance_at, stand_configuration
+from kbtool.planning.stance import Stance, spots_to_try, stance_at, stand_configuration
 from kbtool.planning.timing import retimed
 from kbtool.planning.trajectory import RATE, dense_trajectory
 
@@ -164,7 +164,11 @@ def plan(
     margins = {n: PERCEPTION_SIGMAS * s for n, s in (uncertainty or {}).items()}
     tools = _Tools(checker, st, tm, rate, articulation, margins, on_key)
     spots = [goal.spot] if goal.spot is not None else facing_spots(kb, entry.T_world_object[:3, 3])
-    for at in spots[:SPOT_TRIES]:  # the nearest spot first, then the next facing the object
+    tried: list[str] = []
+    # the nearest spot first, then the next facing the object, then (no spot given)
+    # the nearest stepped in as far as the robot's body allows: a short reach
+    for at in spots_to_try(rm, kb, checker, spots[:SPOT_TRIES], goal.spot is None):
+        tried.append(at)
         at_goal = replace(goal, request=goal.request.updated(spot=at))
         for name in names:  # the handles in the knowledge's order: the first that works
             for held_name, far in _held_grips(held):
@@ -175,7 +179,7 @@ def plan(
                     failures.append((at, what + (" (far side)" if far else ""), e))
     first = failures[0][2]
     first.hint = first.hint + "".join(
-        _failed_elsewhere(failures, at, i == 0) for i, at in enumerate(spots[:SPOT_TRIES])
+        _failed_elsewhere(failures, at, i == 0) for i, at in enumerate(tried)
     )
     raise first
 

@@ -9,10 +9,14 @@ rewrites one.  It holds no solver and no plan.
 
 from __future__ import annotations
 
+from collections.abc import Iterator
 from dataclasses import dataclass
 
 import numpy as np
 
+from kbtool.knowledge.knowledge_base import KnowledgeBase
+from kbtool.knowledge.spots import stepped_in
+from kbtool.planning.collision import CollisionChecker
 from kbtool.planning.ik import HandTarget, grasp_frames
 from kbtool.planning.robot_model import RobotModel
 from kbtool.planning.transport import moved_configuration
@@ -95,4 +99,56 @@ def stance_at(
     return Stance(name, q, tuple(foot_poses(rm, q)), idle)
 
 
-__all__ = ["Stance", "foot_poses", "stance_at", "stand_configuration"]
+#: A robot stepping in from a spot keeps its reference posture this far from everything [m].
+STEP_IN_KEEP = 0.05
+
+#: Nearer than this, stepping in is not worth a try [m].
+STEP_IN_LEAST = 0.02
+
+
+def step_in(rm: RobotModel, kb: KnowledgeBase, checker: CollisionChecker, name: str) -> str | None:
+    """Spot ``name`` stepped forward until the reference posture is :data:`STEP_IN_KEEP` clear.
+
+    A knowledge spot is where a robot of kbhumanoid's build stands; one whose
+    body (hips, torso) reaches less far forward than its reach needs can stand
+    nearer the furniture.  A rigid move of ``d`` [m] brings no part more than
+    ``d`` nearer anything, so stepping in by the clearance less the keep never
+    touches (three rounds, as the clearance grows where the nearest part is not
+    ahead of the robot).
+
+    Returns:
+        the stepped spot's name (:func:`~kbtool.knowledge.spots.stepped_in`), or
+        None when the robot cannot come :data:`STEP_IN_LEAST` nearer.
+    """
+    ahead = 0.0
+    for _ in range(3):
+        q = stand_configuration(rm, kb.spot(stepped_in(name, ahead)))
+        clear = checker.clearance(rm.full_configuration(q))
+        if clear.self_collision or clear.distance - STEP_IN_KEEP < 1e-3:
+            break
+        ahead += clear.distance - STEP_IN_KEEP
+    return stepped_in(name, ahead) if ahead >= STEP_IN_LEAST else None
+
+
+def spots_to_try(
+    rm: RobotModel, kb: KnowledgeBase, checker: CollisionChecker, spots: list[str], more: bool
+) -> Iterator[str]:
+    """``spots``, then (with ``more``) the first one stepped in (:func:`step_in`), if it can be.
+
+    The stepped-in spot is measured only when the others have been tried.
+    """
+    yield from spots
+    nearer = step_in(rm, kb, checker, spots[0]) if more and spots else None
+    if nearer is not None:
+        yield nearer
+
+
+__all__ = [
+    "STEP_IN_KEEP",
+    "Stance",
+    "foot_poses",
+    "spots_to_try",
+    "stance_at",
+    "stand_configuration",
+    "step_in",
+]

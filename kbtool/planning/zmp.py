@@ -105,7 +105,8 @@ def sample_support(
     """The CoM and the support polygon at each sample (T,) of full configurations (T, nq).
 
     A foot between its step's lift and landing times is off the floor; the
-    others' sole rectangles (by FK) make the polygon.
+    others' sole rectangles (by FK) make the polygon, and the lowest of their
+    centres (the frame moved by the profile's sole ``offset``) is the floor.
     """
     import pinocchio as pin
 
@@ -123,7 +124,12 @@ def sample_support(
             for i, f in ((i, feet[i]) for i in down)
         ]
         planes.append(support_polygon(np.concatenate(corners)))
-        floor.append(min(float(data.oMf[fids[i]].translation[2]) for i in down))
+        # the soles' height, not the foot frames' (a frame may sit above its sole: offset)
+        floor.append(
+            min(
+                float((data.oMf[fids[i]].homogeneous @ feet[i].offset.matrix())[2, 3]) for i in down
+            )
+        )
     return SampleSupport(planes, np.asarray(floor), np.asarray(com))
 
 
