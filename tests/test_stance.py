@@ -25,3 +25,22 @@ def test_the_stance_is_read_only_and_a_walk_makes_a_new_one(humanoid):
     for A, B in zip(t.feet, foot_poses(rm, t.q), strict=True):
         np.testing.assert_allclose(A, B, atol=1e-9)
     np.testing.assert_allclose(t.idle[0].T_world_grasp, M @ s.idle[0].T_world_grasp)
+
+
+def test_stepping_in_keeps_the_reference_posture_clear_of_the_furniture(humanoid, kitchen_kb):
+    from kbtool.planning.collision import CollisionChecker
+    from kbtool.planning.stance import STEP_IN_KEEP, stand_configuration, step_in
+
+    rm = load_robot_model(humanoid)
+    checker = CollisionChecker(rm, kitchen_kb, {"cup", "tea_bottle"})
+    before = checker.clearance(
+        rm.full_configuration(stand_configuration(rm, kitchen_kb.spot("bar_counter/back")))
+    )
+    nearer = step_in(rm, kitchen_kb, checker, "bar_counter/back")
+    assert nearer is not None and nearer.startswith("bar_counter/back+")
+    after = checker.clearance(
+        rm.full_configuration(stand_configuration(rm, kitchen_kb.spot(nearer)))
+    )
+    assert STEP_IN_KEEP - 1e-3 <= after.distance < before.distance
+    x0, _, _ = kitchen_kb.spot("bar_counter/back")
+    assert kitchen_kb.spot(nearer)[0] > x0  # forward, towards the counter
