@@ -14,7 +14,7 @@ from dataclasses import dataclass, replace
 
 import numpy as np
 
-from kbtool.geometry.transforms import axis_rotation, make_transform
+from kbtool.geometry.transforms import axis_rotation, make_transform, matrix_to_quat
 from kbtool.knowledge.knowledge_base import KnowledgeBase
 from kbtool.knowledge.schema.object import Handle
 
@@ -77,6 +77,42 @@ def grip(
             best, best_score = make_transform(R, T[:3, 3]), score
     free = axis if c.type == "free_axis" else None
     return Grip(handle, best, free, best[:3, :3] @ approach)
+
+
+def turned_over(handle: Handle) -> Handle | None:
+    """``handle`` with the hand rolled half a turn about the approach: the free axis reversed.
+
+    A hand round a free axis (a bottle's body) may hold it either way up: thumb
+    up or thumb down.  The knowledge gives one; the other is the handle frame
+    turned by pi about the approach direction, which keeps the approach and
+    reverses the free axis.  The retreat direction turns with it.  Only a
+    ``free_axis`` handle whose approach is square to its axis is turned (else the
+    turn would tilt the axis, not reverse it); the hand's fit to the object is
+    checked as for any grasp (:mod:`kbtool.planning.hand_fit`).
+
+    Returns:
+        the turned handle, or None when it cannot be turned.
+    """
+    c = handle.constraint
+    if c.type != "free_axis":
+        return None
+    a = np.asarray(handle.approach.direction, dtype=float)
+    if abs(float(a @ np.asarray(c.axis, dtype=float))) > 1e-6:
+        return None
+    R_flip = axis_rotation(a, np.pi)
+    T = handle.pose.matrix() @ make_transform(R_flip)
+    pose = handle.pose.model_copy(
+        update={
+            "xyz": [float(v) for v in T[:3, 3]],
+            "rpy": None,
+            "quat": [float(v) for v in matrix_to_quat(T[:3, :3])],
+        }
+    )
+    r = handle.approach.retreat_direction
+    approach = handle.approach.model_copy(
+        update={"retreat_direction": None if r is None else [float(v) for v in R_flip.T @ r]}
+    )
+    return handle.model_copy(update={"pose": pose, "approach": approach})
 
 
 def _cos_xy(a: np.ndarray, b: np.ndarray) -> float:
@@ -175,5 +211,6 @@ __all__ = [
     "reached_angle",
     "spun_grip",
     "turned_grip",
+    "turned_over",
     "twist_angle",
 ]

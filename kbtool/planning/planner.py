@@ -32,17 +32,13 @@ from kbtool.knowledge.spots import facing_spots
 from kbtool.planning.collision import CollisionChecker
 from kbtool.planning.collision_hints import profile_fix_hint
 from kbtool.planning.feasibility import PlanningError, check_balance
-from kbtool.planning.grip import Grip, grip, reached_angle, turned_grip
+from kbtool.planning.grip import Grip, grip, reached_angle, turned_grip, turned_over
 from kbtool.planning.hand_fit import GraspFit, fit_free_grasp, links_beside
 from kbtool.planning.hold import Hold, grasp_and_hold
 from kbtool.planning.ik import HandTarget, IkSettings, grasp_frames, solve
 from kbtool.planning.key_solver import CarriedObject, KeySolver
 from kbtool.planning.motion_choice import find_motion, handle_of, task_hand
-from kbtool.planning.phases import (
-    PhaseTiming,
-    TaskHands,
-    hold_keys,
-)
+from kbtool.planning.phases import PhaseTiming, TaskHands, hold_keys
 from kbtool.planning.plan_builder import PlanBuilder, choose_spot
 from kbtool.planning.plan_goal import PlanGoal, resolve_goal
 from kbtool.planning.plan_request import PlanRequest
@@ -166,20 +162,27 @@ def plan(
     spots = [goal.spot] if goal.spot is not None else facing_spots(kb, entry.T_world_object[:3, 3])
     tried: list[str] = []
     # the nearest spot first, then the next facing the object, then (no spot given)
-    # the nearest stepped in as far as the robot's body allows: a short reach
-    for at in spots_to_try(rm, kb, checker, spots[:SPOT_TRIES], goal.spot is None):
-        tried.append(at)
-        at_goal = replace(goal, request=goal.request.updated(spot=at))
-        for name in names:  # the handles in the knowledge's order: the first that works
-            for held_name, far in _held_grips(held):
-                try:
-                    return _plan_once(kb, rm, at_goal, (name, held_name), tools, far)
-                except PlanningError as e:
-                    what = name if held_name is None else f"{name} + {held_name}"
-                    failures.append((at, what + (" (far side)" if far else ""), e))
+    # the nearest stepped in as far as the robot's body allows: a short reach; and
+    # all of it again with the hand turned over on a free axis (thumb down)
+    for turned in (False, True):
+        for at in spots_to_try(rm, kb, checker, spots[:SPOT_TRIES], goal.spot is None):
+            tried.append(at)
+            at_goal = replace(goal, request=goal.request.updated(spot=at))
+            for name in names:  # the handles in the knowledge's order: the first that works
+                if turned and turned_over(handle_of(entry, name)) is None:
+                    continue
+                for held_name, far in _held_grips(held):
+                    try:
+                        return _plan_once(kb, rm, at_goal, (name, held_name), tools, far, turned)
+                    except PlanningError as e:
+                        what = name if held_name is None else f"{name} + {held_name}"
+                        what += (" (far side)" if far else "") + (
+                            " (turned over)" if turned else ""
+                        )
+                        failures.append((at, what, e))
     first = failures[0][2]
     first.hint = first.hint + "".join(
-        _failed_elsewhere(failures, at, i == 0) for i, at in enumerate(tried)
+        _failed_elsewhere(failures, at, i == 0) for i, at in enumerate(dict.fromkeys(tried))
     )
     raise first
 
@@ -223,11 +226,13 @@ def _plan_once(
     handles: tuple[str, str | None],
     tools: _Tools,
     far_side: bool = False,
+    turned: bool = False,
 ) -> Plan:
     """:func:`plan` with the object's (and the held object's) handle chosen.
 
     With ``far_side`` the held object is taken on its far side from the task
-    object (see :func:`_held_grips`).
+    object (see :func:`_held_grips`); with ``turned`` the task hand holds its
+    handle turned over (:func:`~kbtool.planning.grip.turned_over`).
     """
     entry = kb.instance(goal.instance)
     T_obj0 = entry.T_world_object
@@ -235,6 +240,7 @@ def _plan_once(
     bare = stance_at(rm, spot_name, kb.spot(spot_name))
     frames = grasp_frames(rm, bare.q)
     handle = handle_of(entry, handles[0])
+    handle = (turned_over(handle) or handle) if turned else handle
     use = task_hand(rm, goal, handle, bare, T_obj0)
     up = np.array([0.0, 0.0, SHOULDER_RISE])
     g = grip(kb, goal.instance, handle, T_obj0, frames[use][:3, 3] + up, goal.joints)
