@@ -107,3 +107,34 @@ def test_hold_angles_keep_the_approach_away_from_the_shoulder(kitchen_kb):
     assert abs(abs(ranked[0]) - np.pi / 4) < np.radians(5.1)
     gaps = [abs(np.angle(np.exp(1j * (a - b)))) for a in ranked for b in ranked if a != b]
     assert min(gaps) >= ANGLE_STEP - 1e-9
+
+
+def test_a_free_axis_handle_turned_over_keeps_its_approach_and_reverses_its_axis(kitchen_kb):
+    from kbtool.planning.grip import turned_over
+
+    body = next(h for h in kitchen_kb.instance("tea_bottle").knowledge.handles if h.name == "body")
+    turned = turned_over(body)
+    assert turned is not None and turned.name == body.name
+    T0, T1 = body.pose.matrix(), turned.pose.matrix()
+    np.testing.assert_allclose(T1[:3, 3], T0[:3, 3], atol=1e-12)  # the same place
+    a = np.asarray(body.approach.direction)
+    axis = np.asarray(body.constraint.axis)
+    np.testing.assert_allclose(T1[:3, :3] @ a, T0[:3, :3] @ a, atol=1e-9)  # the same approach
+    np.testing.assert_allclose(T1[:3, :3] @ axis, -(T0[:3, :3] @ axis), atol=1e-9)  # reversed
+    again = turned_over(turned)
+    assert again is not None
+    np.testing.assert_allclose(again.pose.matrix(), T0, atol=1e-9)  # twice is the handle again
+
+
+def test_only_a_free_axis_square_to_its_approach_is_turned_over(kitchen_kb):
+    from kbtool.planning.grip import turned_over
+
+    outlet = kitchen_kb.instance("water_outlet").knowledge.handles
+    for h in outlet:
+        if h.constraint.type != "free_axis":
+            assert turned_over(h) is None
+    body = next(h for h in kitchen_kb.instance("tea_bottle").knowledge.handles if h.name == "body")
+    slanted = body.model_copy(
+        update={"approach": body.approach.model_copy(update={"direction": [0.6, 0.0, 0.8]})}
+    )
+    assert turned_over(slanted) is None
