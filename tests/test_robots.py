@@ -180,9 +180,11 @@ def test_the_other_humanoids_validate_clean(profile):
 
 _POUR_FAILS = pytest.mark.xfail(
     strict=True,
-    reason="Romeo's hand now reaches the bottle's pregrasp (its soles as measured), but its "
-    "torso then goes into the bar counter (reach:pregrasp, collision); G1's shoulder touches "
-    "its torso tilting the bottle (manipulate[1]).  Open",
+    reason="Romeo: held the knowledge's way up, its whole-body IK reaches the bottle's "
+    "pregrasp by folding at the hips (HipPitch at its -1.71 rad limit) and its torso goes "
+    "into the bar counter (reach:pregrasp, collision), also stepped in 3.3 cm; turned over "
+    "(thumb down) it stops 1-15 cm short on balance at manipulate[0], or its body touches "
+    "the right elbow.  Open",
 )
 
 
@@ -193,7 +195,7 @@ _POUR_FAILS = pytest.mark.xfail(
     ("profile", "instance", "motion"),
     [
         pytest.param("romeo.yaml", "tea_bottle", "pour", marks=_POUR_FAILS),
-        pytest.param("g1.yaml", "tea_bottle", "pour", marks=_POUR_FAILS),
+        ("g1.yaml", "tea_bottle", "pour"),  # thumb down: the handle turned over
         ("romeo.yaml", "cup", "wash"),
         ("g1.yaml", "cup", "wash"),
     ],

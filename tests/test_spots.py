@@ -27,7 +27,7 @@ def test_no_spot_faces_a_target_behind_them_all(kitchen_kb):
 
 
 def test_a_stepped_in_spot_is_the_spot_moved_along_its_heading(kitchen_kb):
-    from kbtool.knowledge.spots import split_stepped, stepped_in
+    from kbtool.knowledge.spot_names import split_stepped, stepped_in
 
     name = stepped_in("bar_counter/front", 0.08)
     assert split_stepped(name) == ("bar_counter/front", 0.08)

@@ -29,6 +29,7 @@ from kbtool.knowledge.scene import world_poses
 from kbtool.knowledge.schema import Environment, Instance, ObjectKnowledge, WorldState
 from kbtool.knowledge.schema.base import SupportSurface
 from kbtool.knowledge.shapes import ObjectGeometry
+from kbtool.knowledge.spot_names import split_stepped
 from kbtool.knowledge.texture_io import object_texture
 from kbtool.knowledge.validate import run_checks
 from kbtool.knowledge.world_poses import WorldPoses, frozen_pose
@@ -202,11 +203,9 @@ class KnowledgeBase:
         ``name`` is an environment spot, or ``instance/spot`` for an object's own;
         ``spot+D`` is that spot stepped ``D`` [m] forward along its heading (a
         robot whose body allows it standing nearer, see
-        :func:`kbtool.knowledge.spots.stepped_in`).
+        :func:`kbtool.knowledge.spot_names.stepped_in`).
         """
         if "+" in name:
-            from kbtool.knowledge.spots import split_stepped
-
             base, d = split_stepped(name)
             x, y, yaw = self.spot(base)
             return x + d * float(np.cos(yaw)), y + d * float(np.sin(yaw)), yaw

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from kbtool.errors import LookupKbError, UsageError
+from kbtool.errors import LookupKbError
 from kbtool.knowledge.knowledge_base import KnowledgeBase
 
 
@@ -30,35 +30,6 @@ def facing_spots(kb: KnowledgeBase, target: np.ndarray) -> list[str]:
             hint="add a spot in front of it, or pass --spot",
         )
     return [name for _, name in sorted(found, key=lambda f: f[0])]
-
-
-def stepped_in(name: str, distance: float) -> str:
-    """The name of spot ``name`` stepped ``distance`` [m] forward along its heading.
-
-    :meth:`~kbtool.knowledge.knowledge_base.KnowledgeBase.spot` reads it back;
-    names cannot hold ``+`` (the schema's ``Name``), so it is unambiguous.
-    """
-    return f"{name}+{distance:.3f}"
-
-
-def split_stepped(name: str) -> tuple[str, float]:
-    """``(spot, distance [m])`` of a name made by :func:`stepped_in` (``spot+D``).
-
-    Raises:
-        UsageError: ``D`` is not a finite number.
-    """
-    base, _, ahead = name.rpartition("+")
-    try:
-        d = float(ahead)
-    except ValueError as e:
-        raise UsageError(
-            f"spot '{name}': '{ahead}' is not a distance [m]",
-            key="spot",
-            expected="SPOT or SPOT+METRES",
-        ) from e
-    if not np.isfinite(d):
-        raise UsageError(f"spot '{name}': the distance is not finite", key="spot")
-    return base, d
 
 
 def nearest_spot(kb: KnowledgeBase, target: np.ndarray) -> str:

@@ -39,6 +39,7 @@ from kbtool.planning.ik import HandTarget, IkSettings, grasp_frames, solve
 from kbtool.planning.key_solver import CarriedObject, KeySolver
 from kbtool.planning.motion_choice import find_motion, handle_of, task_hand
 from kbtool.planning.phases import PhaseTiming, TaskHands, hold_keys
+from kbtool.planning.plan_attempts import TURNED, failed_elsewhere
 from kbtool.planning.plan_builder import PlanBuilder, choose_spot
 from kbtool.planning.plan_goal import PlanGoal, resolve_goal
 from kbtool.planning.plan_request import PlanRequest
@@ -176,13 +177,11 @@ def plan(
                         return _plan_once(kb, rm, at_goal, (name, held_name), tools, far, turned)
                     except PlanningError as e:
                         what = name if held_name is None else f"{name} + {held_name}"
-                        what += (" (far side)" if far else "") + (
-                            " (turned over)" if turned else ""
-                        )
+                        what += (" (far side)" if far else "") + (TURNED if turned else "")
                         failures.append((at, what, e))
     first = failures[0][2]
     first.hint = first.hint + "".join(
-        _failed_elsewhere(failures, at, i == 0) for i, at in enumerate(dict.fromkeys(tried))
+        failed_elsewhere(failures, at, i == 0) for i, at in enumerate(dict.fromkeys(tried))
     )
     raise first
 
@@ -195,15 +194,6 @@ def _held_grips(held: list[str | None]) -> list[tuple[str | None, bool]]:
     ``far_from``): there the two hands no longer meet over it.
     """
     return [(h, far) for h in held for far in ((False,) if h is None else (False, True))]
-
-
-def _failed_elsewhere(failures: list[tuple[str, str, PlanningError]], at: str, first: bool) -> str:
-    """What the hint adds for the attempts from spot ``at`` (the first one's first left out)."""
-    here = [(n, e) for s, n, e in failures if s == at][1 if first else 0 :]
-    if not here:
-        return ""
-    listed = "; ".join(f"'{n}': {e.reason} at {e.keyframe}" for n, e in here)
-    return f". The other handles fail too ({listed})" if first else f". From {at} too ({listed})"
 
 
 @dataclass(frozen=True)

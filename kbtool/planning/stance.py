@@ -15,7 +15,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from kbtool.knowledge.knowledge_base import KnowledgeBase
-from kbtool.knowledge.spots import stepped_in
+from kbtool.knowledge.spot_names import stepped_in
 from kbtool.planning.collision import CollisionChecker
 from kbtool.planning.ik import HandTarget, grasp_frames
 from kbtool.planning.robot_model import RobotModel
@@ -117,7 +117,7 @@ def step_in(rm: RobotModel, kb: KnowledgeBase, checker: CollisionChecker, name: 
     ahead of the robot).
 
     Returns:
-        the stepped spot's name (:func:`~kbtool.knowledge.spots.stepped_in`), or
+        the stepped spot's name (:func:`~kbtool.knowledge.spot_names.stepped_in`), or
         None when the robot cannot come :data:`STEP_IN_LEAST` nearer.
     """
     ahead = 0.0
