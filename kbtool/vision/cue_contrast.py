@@ -46,7 +46,7 @@ import numpy as np
 
 from kbtool.vision.cue_models import ObjectModels
 from kbtool.vision.frame_context import FrameContext, cue_log_likelihoods
-from kbtool.vision.shape_cue import shape_log_likelihood
+from kbtool.vision.shape_cue import MIN_POINTS, shape_log_likelihood
 
 #: Bootstrap draws per contrast (the standard error's own relative error is
 #: about ``1 / sqrt(2 DRAWS)``: 13 % at 30).
@@ -54,6 +54,10 @@ DRAWS = 30
 
 #: Standard errors a cue's log-ratio must pass to separate (or prefer) a rival.
 Z = 3.0
+
+#: Seed of the frame's contrasts' bootstrap (its own stream: measuring a rival's
+#: contrast leaves the filters' draws, and so every estimate, as they were).
+CONTRAST_SEED = 20
 
 #: (2, 4, 4) poses, point indices, sample indices, whether to count -> cue -> (2,)
 #: log-likelihoods, and the (2,) gated point count of the shape cue (None: no
@@ -178,6 +182,39 @@ def frame_scorer(
     return score
 
 
+def rival_contrasts(
+    models: ObjectModels,
+    ctx: FrameContext,
+    depth: float,
+    points: np.ndarray,
+    T_estimate: np.ndarray,
+    T_rival: np.ndarray,
+) -> dict[str, CueContrast]:
+    """:func:`cue_contrasts` of a rival in one frame, on the cues' own evidence.
+
+    The bootstrap draws from its own generator (:data:`CONTRAST_SEED`), and the
+    shape cue counts as evidence from :data:`~kbtool.vision.shape_cue.MIN_POINTS`
+    gated points.
+
+    Args:
+        models: the object's cue models.
+        ctx: the frame's features and camera.
+        depth: the object's distance from the camera [m].
+        points: (P, 3) the measured points the cues use, world frame [m].
+        T_estimate: (4, 4) the estimate's pose, world frame [m].
+        T_rival: (4, 4) the rival's pose [m].
+    """
+    return cue_contrasts(
+        T_estimate,
+        T_rival,
+        frame_scorer(models, ctx, depth, points),
+        len(points),
+        len(models.surface_samples),
+        np.random.default_rng(CONTRAST_SEED),
+        MIN_POINTS,
+    )
+
+
 def separated(contrasts: dict[str, CueContrast], z: float = Z) -> bool:
     """Whether some cue separates the rival, none prefers it and none is missing.
 
@@ -205,12 +242,13 @@ def contrast_text(contrasts: dict[str, CueContrast], z: float = Z) -> str:
 
 
 __all__ = [
-    "DRAWS",
-    "Z",
     "CueContrast",
+    "DRAWS",
     "Scorer",
+    "Z",
     "contrast_text",
     "cue_contrasts",
     "frame_scorer",
+    "rival_contrasts",
     "separated",
 ]

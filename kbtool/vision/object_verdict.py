@@ -16,9 +16,10 @@ from dataclasses import dataclass
 import numpy as np
 
 from kbtool.knowledge.schema import ObjectKnowledge
-from kbtool.vision.confidence import SecondMode, camera_doubt, confidence_reasons
+from kbtool.vision.confidence import SecondMode, confidence_reasons
 from kbtool.vision.cue_contrast import CueContrast
 from kbtool.vision.frame_context import FrameContext
+from kbtool.vision.frame_doubts import camera_doubt
 from kbtool.vision.particle_filter import Estimate
 from kbtool.vision.recognition_types import ObjectResult
 
@@ -145,7 +146,7 @@ def with_camera(
 
     Not confident when the object's position std and the camera's spread at
     its distance, together, exceed ``max_std_position``
-    (:func:`kbtool.vision.confidence.camera_doubt`).
+    (:func:`kbtool.vision.frame_doubts.camera_doubt`).
 
     Args:
         obj: the object's result; ``std`` of 2 or 3 is a planar state (two

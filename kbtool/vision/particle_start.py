@@ -130,6 +130,42 @@ def prior_log_ratio(
     return -(d_r - d_e) / (2.0 * spread * spread)
 
 
+def rival_log_prior(
+    kb: KnowledgeBase,
+    instance: str,
+    size: np.ndarray | None,
+    options: RecognitionOptions,
+    kind: str,
+    widen: tuple[float, float],
+    T_rival: np.ndarray,
+    T_estimate: np.ndarray,
+) -> float:
+    """:func:`prior_log_ratio` of a second mode; 0 (no prior to weigh by) when started uniformly.
+
+    Only a filter started round a prior (:func:`start_mode` not ``uniform``)
+    holds likelihood x prior; its prior is the one :func:`initial_particles`
+    drew from: the knowledge's (or ``options.priors``') pose, with the
+    knowledge's position spread and ``widen``'s position share [m] added in
+    quadrature.
+
+    Args:
+        kb: the knowledge base.
+        instance: the object's instance name.
+        size: (3,) the object's size [m] (None: unknown).
+        options: the recognition options.
+        kind: the state space (``xy``, ``xy_yaw``, ``6dof``).
+        widen: (position [m], rotation [rad]) the prior was widened by.
+        T_rival: (4, 4) the rival's pose, world frame [m].
+        T_estimate: (4, 4) the estimate's pose [m].
+    """
+    if start_mode(kb, instance, size, options) == "uniform":
+        return 0.0
+    entry = kb.instance(instance)
+    spread = float(np.hypot(entry.knowledge.recognition.spread.position, widen[0]))
+    T_prior = options.priors.get(instance, entry.T_world_object)
+    return prior_log_ratio(T_rival, T_estimate, T_prior, spread, 3 if kind == "6dof" else 2)
+
+
 def initial_particles(
     kb: KnowledgeBase,
     instance: str,
@@ -211,6 +247,7 @@ __all__ = [
     "initial_particles",
     "nearby_points",
     "prior_log_ratio",
+    "rival_log_prior",
     "start_mode",
     "state_space",
     "support_plane",

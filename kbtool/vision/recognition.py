@@ -43,9 +43,8 @@ from kbtool.vision.confidence import (
     adopt,
     second_mode,
     separation,
-    tracking_lost,
 )
-from kbtool.vision.cue_contrast import cue_contrasts, frame_scorer
+from kbtool.vision.cue_contrast import rival_contrasts
 from kbtool.vision.cue_models import ObjectModels, build_models
 from kbtool.vision.depth_evidence import (
     depth_support,
@@ -57,14 +56,14 @@ from kbtool.vision.depth_planes import Plane
 from kbtool.vision.disparity_range import with_disparity_range
 from kbtool.vision.features import extract_features
 from kbtool.vision.frame_context import FrameContext, cue_log_likelihoods
+from kbtool.vision.frame_doubts import tracking_lost
 from kbtool.vision.object_verdict import Check, object_result, with_camera
 from kbtool.vision.particle_filter import Estimate, Particles, run_filter
 from kbtool.vision.particle_start import (
     filter_settings,
     initial_particles,
     nearby_points,
-    prior_log_ratio,
-    start_mode,
+    rival_log_prior,
     state_space,
 )
 from kbtool.vision.recognition_types import (
@@ -81,15 +80,10 @@ from kbtool.vision.self_localization import (
     with_depth_edges,
     with_plane_correction,
 )
-from kbtool.vision.shape_cue import MIN_POINTS
 from kbtool.vision.six_dof_start import depth_points_world, recognize_global, wants_global
 
 #: At most this many measured points are searched for planes (an even share).
 PLANE_POINTS = 20_000
-
-#: Seed of the per-cue contrasts' bootstrap (its own stream: measuring a rival's
-#: contrast leaves the filters' draws, and so every estimate, as they were).
-CONTRAST_SEED = 20
 
 
 class Recognizer:
@@ -348,22 +342,11 @@ class Recognizer:
         if other is not None:
             T_other = other.particles.matrices()[other.estimate.best]
             check.second_cues = cues_at(T_other)
-            check.contrasts = cue_contrasts(
-                best_T,
-                T_other,
-                frame_scorer(models, ctx, depth, scored),
-                len(scored),
-                len(models.surface_samples),
-                np.random.default_rng(CONTRAST_SEED),  # apart from the filter's stream
-                MIN_POINTS,
-            )
-            if not fixed and start_mode(self.kb, name, size, self.options) != "uniform":
-                # the filter started round the prior: its posterior is likelihood x prior
-                rec = self.kb.instance(name).knowledge.recognition
-                spread = float(np.hypot(rec.spread.position, widen[0]))
-                T_prior = self.options.priors.get(name, self.kb.instance(name).T_world_object)
-                dims = 3 if space.kind == "6dof" else 2
-                check.log_prior_ratio = prior_log_ratio(T_other, best_T, T_prior, spread, dims)
+            check.contrasts = rival_contrasts(models, ctx, depth, scored, best_T, T_other)
+            if not fixed:  # started round a prior: its posterior is likelihood x prior
+                check.log_prior_ratio = rival_log_prior(
+                    self.kb, name, size, self.options, space.kind, widen, T_other, best_T
+                )
         return p, est, cues_at(best_T), check
 
     def _recognize(self, name: str, ctx: FrameContext, fixed: bool) -> ObjectResult:
