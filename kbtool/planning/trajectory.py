@@ -58,6 +58,24 @@ SAMPLE_FOOT_LIMIT = 5e-4
 #: with the moving hands raised by this much half-way, a detour over the obstacle [m].
 DETOURS = (0.08, 0.16)
 
+#: When every straight-line attempt of a segment collides or goes off balance, it
+#: is tracked again on other paths of the hands, each a (collision barrier on,
+#: height [m], path) attempt: ``joints``, the forward kinematics of the joint-space
+#: interpolation of its key postures (a straight line between two reachable hand
+#: poses may pass a wrist or elbow limit that the arm can only go round, and the
+#: hands held back there drag the body off balance); ``lift``, each moving hand
+#: rising to the higher end's height (plus the height) in the first half and going
+#: across in the second, as a hand hanging below a counter's edge comes up before it
+#: reaches over the top.
+OTHER_PATHS = (
+    (False, 0.0, "joints"),
+    (True, 0.0, "joints"),
+    (True, 0.08, "joints"),
+    (True, 0.16, "joints"),
+    (True, 0.08, "lift"),
+    (True, 0.16, "lift"),
+)
+
 #: Two key postures stand on the same feet when their soles are this close [m].
 SAME_FEET = 1e-3
 
@@ -257,15 +275,16 @@ def _segment(
     the attempts before the one that worked are not made again.  It is updated.
     """
     failure: PlanningError | None = None
-    attempts = [(False, 0.0)]
+    attempts = [(False, 0.0, "line")]
     if checks.settings.avoid_collisions:
-        attempts += [(True, 0.0)] + [(True, h) for h in DETOURS]
+        attempts += [(True, 0.0, "line")] + [(True, h, "line") for h in DETOURS]
+    attempts += list(OTHER_PATHS[: None if checks.settings.avoid_collisions else 1])
     for i in range(last.attempt, len(attempts)):
         found = _Worst()
         try:
             out = _track(checks, a, b, us, feet, clock, found, attempts[i], strict=False)
         except PlanningError as e:
-            if e.reason != "collision":
+            if e.reason not in ("collision", "balance"):
                 raise
             failure = failure or e
             continue
@@ -295,10 +314,13 @@ def _track(
     feet: list[np.ndarray],
     clock: tuple[float, float],
     worst: _Worst,
-    how: tuple[bool, float],
+    how: tuple[bool, float, str],
     strict: bool = True,
 ) -> list[np.ndarray]:
-    """One attempt at a segment: ``how`` is (collision barrier on, detour height [m]).
+    """One attempt at a segment.
+
+    ``how`` is (collision barrier on, detour height [m], the hands' path: ``line``,
+    or one of :data:`OTHER_PATHS`').
 
     Raises:
         _SoleSlide: ``strict`` and a sample's soles stay off by more than
@@ -308,7 +330,7 @@ def _track(
     import pinocchio as pin
 
     rm, settings, checker, carried = checks.rm, checks.settings, checks.checker, checks.carried
-    avoid, rise = how
+    avoid, rise, path = how
     tracker = Tracker(rm, settings, feet)
     qa, qb = reduced_configuration(rm, a.q), reduced_configuration(rm, b.q)
     Fa, Fb = grasp_frames(rm, qa), grasp_frames(rm, qb)
@@ -335,17 +357,23 @@ def _track(
     label = f"{a.label} -> {b.label}"
     found_worst = _Worst()
     for u in us[1:]:
-        targets = {h: interpolate_pose(Fa[h], Fb[h], u) for h in Fa}
+        q_lin = pin.interpolate(rm.full, a.q, b.q, u)
+        if path != "line":  # where the joint-space interpolation puts the hands
+            targets = grasp_frames(rm, reduced_configuration(rm, q_lin))
+        else:
+            targets = {h: interpolate_pose(Fa[h], Fb[h], u) for h in Fa}
+        if path == "lift":
+            for h, T in targets.items():
+                T[:3, 3] = _lifted(Fa[h][:3, 3], Fb[h][:3, 3], u, rise)
         if in_hand is not None and holder is not None:  # the object's key-frame motion
             assert a.T_world_object is not None and b.T_world_object is not None
             T_obj_u = interpolate_pose(a.T_world_object, b.T_world_object, u)
             X = interpolate_pose(in_hand[0], in_hand[1], u)  # constant for a rigid grasp
             targets[holder] = T_obj_u @ np.linalg.inv(X)
-        if rise > 0:  # a detour: the moving hands pass higher in the middle
+        if rise > 0 and path != "lift":  # a detour: the moving hands pass higher in the middle
             for h, T in targets.items():
                 if np.linalg.norm(Fa[h][:3, 3] - Fb[h][:3, 3]) > SAME_FEET:
                     T[2, 3] += rise * 4 * u * (1 - u)
-        q_lin = pin.interpolate(rm.full, a.q, b.q, u)
         q = tracker.follow(
             q, targets, q_lin[tracker.index], checks.barrier if avoid else None, budget
         )
@@ -405,6 +433,23 @@ def _track(
     worst.com = min(worst.com, found_worst.com)
     worst.clear = min(worst.clear, found_worst.clear)
     return out
+
+
+def _lifted(a: np.ndarray, b: np.ndarray, u: float, rise: float) -> np.ndarray:
+    """(3,) a point ``u`` in [0, 1] along the ``lift`` path from ``a`` to ``b`` [m].
+
+    Up (or level) to ``rise`` above the higher end in the first half, across to
+    over ``b`` and down onto it in the second, each leg eased (smoothstep).
+    """
+    if np.linalg.norm(b - a) <= SAME_FEET:
+        return a.copy()
+    top = max(a[2], b[2]) + rise
+    ease = lambda s: s * s * (3 - 2 * s)  # noqa: E731
+    if u <= 0.5:
+        s = ease(2 * u)
+        return np.array([a[0], a[1], a[2] + s * (top - a[2])])
+    s = ease(2 * u - 1)
+    return np.array([a[0] + s * (b[0] - a[0]), a[1] + s * (b[1] - a[1]), top + s * (b[2] - top)])
 
 
 __all__ = ["RATE", "Trajectory", "dense_trajectory", "interpolate_pose", "reduced_configuration"]
