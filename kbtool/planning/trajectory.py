@@ -19,8 +19,9 @@ Every sample is checked for collisions: robot against itself and the fixed
 objects (the watched pairs of the collision barrier, on convex hulls, and the
 exact meshes when a hull touches), and the carried object while it moves.  A
 segment that collides is tracked again with the collision barrier, then
-with the moving hands detouring higher (:data:`DETOURS`); if it still collides
-the first colliding time is reported.
+with the moving hands detouring higher (:data:`DETOURS`), then on other
+paths of the hands (:mod:`kbtool.planning.hand_paths`), as is one that goes off
+balance; if every attempt fails the first failure is reported.
 
 A walk between spots (the feet move) is a stepped walk, solved and checked
 sample by sample when it was planned (:mod:`kbtool.planning.stepping`); the
@@ -37,6 +38,7 @@ import numpy as np
 from kbtool.planning.barriers.collision_barrier import CollisionBarrier
 from kbtool.planning.collision import CollisionChecker
 from kbtool.planning.feasibility import BALANCE_BAND, PlanningError
+from kbtool.planning.hand_paths import OTHER_PATHS, hand_targets, interpolate_pose
 from kbtool.planning.ik import IkSettings, grasp_frames
 from kbtool.planning.key_solver import CarriedObject
 from kbtool.planning.plan_types import KeyPosture, Plan
@@ -57,24 +59,6 @@ SAMPLE_FOOT_LIMIT = 5e-4
 #: A segment that still collides with the collision barrier on is tried again
 #: with the moving hands raised by this much half-way, a detour over the obstacle [m].
 DETOURS = (0.08, 0.16)
-
-#: When every straight-line attempt of a segment collides or goes off balance, it
-#: is tracked again on other paths of the hands, each a (collision barrier on,
-#: height [m], path) attempt: ``joints``, the forward kinematics of the joint-space
-#: interpolation of its key postures (a straight line between two reachable hand
-#: poses may pass a wrist or elbow limit that the arm can only go round, and the
-#: hands held back there drag the body off balance); ``lift``, each moving hand
-#: rising to the higher end's height (plus the height) in the first half and going
-#: across in the second, as a hand hanging below a counter's edge comes up before it
-#: reaches over the top.
-OTHER_PATHS = (
-    (False, 0.0, "joints"),
-    (True, 0.0, "joints"),
-    (True, 0.08, "joints"),
-    (True, 0.16, "joints"),
-    (True, 0.08, "lift"),
-    (True, 0.16, "lift"),
-)
 
 #: Two key postures stand on the same feet when their soles are this close [m].
 SAME_FEET = 1e-3
@@ -131,16 +115,6 @@ class Trajectory:
 def reduced_configuration(rm: RobotModel, q_full: np.ndarray) -> np.ndarray:
     """(nq,) the reduced configuration of a full one (the locked joints dropped)."""
     return np.asarray(q_full)[rm.reduced_index]
-
-
-def interpolate_pose(A: np.ndarray, B: np.ndarray, u: float) -> np.ndarray:
-    """(4, 4) the pose ``u`` in [0, 1] of the way from ``A`` to ``B`` (straight line, slerp)."""
-    import pinocchio as pin
-
-    out = np.eye(4)
-    out[:3, 3] = (1 - u) * A[:3, 3] + u * B[:3, 3]
-    out[:3, :3] = A[:3, :3] @ pin.exp3(u * pin.log3(A[:3, :3].T @ B[:3, :3]))
-    return out
 
 
 @dataclass(frozen=True)
@@ -320,7 +294,7 @@ def _track(
     """One attempt at a segment.
 
     ``how`` is (collision barrier on, detour height [m], the hands' path: ``line``,
-    or one of :data:`OTHER_PATHS`').
+    or another of :mod:`kbtool.planning.hand_paths`).
 
     Raises:
         _SoleSlide: ``strict`` and a sample's soles stay off by more than
@@ -358,13 +332,7 @@ def _track(
     found_worst = _Worst()
     for u in us[1:]:
         q_lin = pin.interpolate(rm.full, a.q, b.q, u)
-        if path != "line":  # where the joint-space interpolation puts the hands
-            targets = grasp_frames(rm, reduced_configuration(rm, q_lin))
-        else:
-            targets = {h: interpolate_pose(Fa[h], Fb[h], u) for h in Fa}
-        if path == "lift":
-            for h, T in targets.items():
-                T[:3, 3] = _lifted(Fa[h][:3, 3], Fb[h][:3, 3], u, rise)
+        targets = hand_targets(rm, (Fa, Fb), q_lin[tracker.index], u, path, rise)
         if in_hand is not None and holder is not None:  # the object's key-frame motion
             assert a.T_world_object is not None and b.T_world_object is not None
             T_obj_u = interpolate_pose(a.T_world_object, b.T_world_object, u)
@@ -433,23 +401,6 @@ def _track(
     worst.com = min(worst.com, found_worst.com)
     worst.clear = min(worst.clear, found_worst.clear)
     return out
-
-
-def _lifted(a: np.ndarray, b: np.ndarray, u: float, rise: float) -> np.ndarray:
-    """(3,) a point ``u`` in [0, 1] along the ``lift`` path from ``a`` to ``b`` [m].
-
-    Up (or level) to ``rise`` above the higher end in the first half, across to
-    over ``b`` and down onto it in the second, each leg eased (smoothstep).
-    """
-    if np.linalg.norm(b - a) <= SAME_FEET:
-        return a.copy()
-    top = max(a[2], b[2]) + rise
-    ease = lambda s: s * s * (3 - 2 * s)  # noqa: E731
-    if u <= 0.5:
-        s = ease(2 * u)
-        return np.array([a[0], a[1], a[2] + s * (top - a[2])])
-    s = ease(2 * u - 1)
-    return np.array([a[0] + s * (b[0] - a[0]), a[1] + s * (b[1] - a[1]), top + s * (b[2] - top)])
 
 
 __all__ = ["RATE", "Trajectory", "dense_trajectory", "interpolate_pose", "reduced_configuration"]
