@@ -250,13 +250,13 @@ def test_cli_scenario(tmp_path):
     reason="Talos's first step, the pour while its right hand holds the cup, plans on the "
     "knowledge's poses (test_planner) but not where the sample images show the cup, 14 cm to "
     "the robot's right and 31 cm from the bottle: from both bar-counter spots the left hand, "
-    "crossing over to pour, touches the right arm (arm_left_5_link, arm_right_5_link) or stops "
-    "9-18 cm short at a joint limit or the balance margin; holding the cup by its rim the "
-    "grippers meet over the opening; from the cup's right side (body_above) the right hand "
-    "stops 2 cm short at the balance margin (hold:pregrasp); the carry and the lever motions "
-    "plan on their own (test_transport, test_trajectory); on the knowledge's poses (no "
-    "vision) the scenario plans 3 of 5 steps, and the wash after the lever is opened is "
-    "off balance between stand and reach:pregrasp (CoM 2.3 cm outside the soles): open",
+    "bringing the bottle over the cup, stops 6 cm short at the balance margin (manipulate[0]) "
+    "or touches the counter or the right arm, and with the hands swapped (--hand right) the "
+    "right hand stops 1.1 cm short of the bottle at a joint limit; on the knowledge's poses "
+    "(no vision) the scenario plans 4 of 5 steps (each passing the physical and dynamics "
+    "checkers): the lever's close, from the raised lever, collides at manipulate[1] "
+    "(arm_right_7_link touches the water outlet; with the barrier it stops 1.8 cm short at a "
+    "joint limit): open",
 )
 def test_paper_demo_with_talos(kitchen_kb, tmp_path):
     """The same scenario with Talos, from its profile alone: every step plans."""
@@ -275,3 +275,32 @@ def test_paper_demo_with_talos(kitchen_kb, tmp_path):
     top, _ = kb.support("kitchen_counter/top")
     assert report.poses is not None
     assert np.allclose(report.poses["cup"][:3, 3], top[:3, 3] + [-0.10, 0.30, 0])
+
+
+@pytest.mark.robots
+@pytest.mark.slow
+@pytest.mark.skipif(not erd_available(), reason="needs the robots extra")
+def test_talos_washes_the_cup_it_carried_to_the_sink(kitchen_kb, tmp_path):
+    """Without vision, Talos carries the cup to the sink, opens the water and washes the cup.
+
+    The wash's reach starts with the hand hanging below the counter's edge and ends over
+    the top: on straight lines the wrist meets its limit, and the body, straining after the
+    hand, went off balance; the hands' other paths (:mod:`kbtool.planning.hand_paths`)
+    get it there.  The wash is checked by FK and by the independent dynamics checker.
+    """
+    from kbtool.knowledge.robot_loading import load_robot
+    from kbtool.planning.plan_output import write_plan
+
+    rm = load_robot_model(load_robot(ROBOTS / "talos.yaml"))
+    demo = read_scenario(DEMO)
+    steps = [s.model_copy(update={"with_vision": False}) for s in demo.steps[1:4]]
+    report = run_scenario(kitchen_kb, rm, demo.model_copy(update={"steps": steps}))
+    assert report.ok, [s.error for s in report.steps]
+    wash = report.steps[-1]
+    assert wash.name == "wash_cup" and wash.plan is not None
+    folder = tmp_path / "wash"
+    write_plan(rm, wash.plan, folder, 20.0)
+    times, qs, _ = read_trajectory_csv(folder / "trajectory.csv")
+    standing, height = sole_drift(rm, times, qs, [k.t for k in wash.plan.keys])
+    assert standing <= 1e-3 and height <= 1e-3
+    assert_executable(check_plan_folder(RobotDynamics(rm.robot.path), folder))
