@@ -41,6 +41,7 @@ nav:
       - "Planning: where the robot stands": howto/spots.md
       - "Planning: holding one object while the other hand works": howto/planning-holding.md
       - "Planning: carrying an object to another spot": howto/carrying.md
+      - "Planning: how the hands get from one key posture to the next": howto/planning-hand-paths.md
       - Simulate a plan: howto/simulate.md
       - Simulate a real robot: howto/simulate-real-robots.md
       - Walking and balance in simulation: howto/simulate-balance.md
