@@ -21,6 +21,7 @@ the retry policy.
 from __future__ import annotations
 
 from collections.abc import Callable, Mapping
+from contextlib import suppress
 from dataclasses import dataclass, field, replace
 
 import numpy as np
@@ -44,6 +45,7 @@ from kbtool.planning.phases import (
     hold_keys,
 )
 from kbtool.planning.plan_builder import PlanBuilder, choose_spot
+from kbtool.planning.plan_failures import failed_elsewhere
 from kbtool.planning.plan_goal import PlanGoal, resolve_goal
 from kbtool.planning.plan_request import PlanRequest
 from kbtool.planning.plan_types import KeyPosture, Plan
@@ -51,7 +53,7 @@ from kbtool.planning.retiming import retime_plan
 from kbtool.planning.robot_model import RobotModel
 from kbtool.planning.stance import Stance, stance_at, stand_configuration
 from kbtool.planning.timing import retimed
-from kbtool.planning.trajectory import RATE, dense_trajectory
+from kbtool.planning.trajectory import BETWEEN, RATE, dense_trajectory
 
 #: Segments are slowed so no joint exceeds this fraction of its velocity limit.
 RETIME_SPEED = 0.9
@@ -104,7 +106,9 @@ def plan(
         rm: the robot model.
         request: what to plan (without a ``spot``, the nearest spot facing the
             object is tried first, then the next nearest where no handle plans from
-            it, see :data:`SPOT_TRIES`).
+            it, see :data:`SPOT_TRIES`).  When nothing plans, the attempts that failed
+            only between two key postures are made again, the hands on their other
+            paths (:mod:`kbtool.planning.hand_paths`).
         articulation: instance -> its joint values now, for articulated objects
             a previous motion moved (default: their configurations).
         uncertainty: instance -> the position std of its recognised pose [m]
@@ -164,6 +168,7 @@ def plan(
     margins = {n: PERCEPTION_SIGMAS * s for n, s in (uncertainty or {}).items()}
     tools = _Tools(checker, st, tm, rate, articulation, margins, on_key)
     spots = [goal.spot] if goal.spot is not None else facing_spots(kb, entry.T_world_object[:3, 3])
+    between: list[tuple[PlanGoal, tuple[str, str | None], bool]] = []
     for at in spots[:SPOT_TRIES]:  # the nearest spot first, then the next facing the object
         at_goal = replace(goal, request=goal.request.updated(spot=at))
         for name in names:  # the handles in the knowledge's order: the first that works
@@ -173,9 +178,15 @@ def plan(
                 except PlanningError as e:
                     what = name if held_name is None else f"{name} + {held_name}"
                     failures.append((at, what + (" (far side)" if far else ""), e))
+                    if BETWEEN in (e.keyframe or ""):  # its key postures held, not the path
+                        between.append((at_goal, (name, held_name), far))
+    wider = replace(tools, other_paths=True)  # those again, the hands on other paths
+    for at_goal, chosen, far in between:
+        with suppress(PlanningError):
+            return _plan_once(kb, rm, at_goal, chosen, wider, far)
     first = failures[0][2]
     first.hint = first.hint + "".join(
-        _failed_elsewhere(failures, at, i == 0) for i, at in enumerate(spots[:SPOT_TRIES])
+        failed_elsewhere(failures, at, i == 0) for i, at in enumerate(spots[:SPOT_TRIES])
     )
     raise first
 
@@ -190,15 +201,6 @@ def _held_grips(held: list[str | None]) -> list[tuple[str | None, bool]]:
     return [(h, far) for h in held for far in ((False,) if h is None else (False, True))]
 
 
-def _failed_elsewhere(failures: list[tuple[str, str, PlanningError]], at: str, first: bool) -> str:
-    """What the hint adds for the attempts from spot ``at`` (the first one's first left out)."""
-    here = [(n, e) for s, n, e in failures if s == at][1 if first else 0 :]
-    if not here:
-        return ""
-    listed = "; ".join(f"'{n}': {e.reason} at {e.keyframe}" for n, e in here)
-    return f". The other handles fail too ({listed})" if first else f". From {at} too ({listed})"
-
-
 @dataclass(frozen=True)
 class _Tools:
     """What every attempt of one plan shares."""
@@ -210,6 +212,8 @@ class _Tools:
     configurations: Mapping[str, Mapping[str, float]] | None = None
     margins: Mapping[str, float] = field(default_factory=dict)
     on_key: Callable[[KeyPosture], None] | None = None
+    #: the dense trajectory tries the hands' other paths (:mod:`kbtool.planning.hand_paths`)
+    other_paths: bool = False
 
 
 def _plan_once(
@@ -397,7 +401,14 @@ def _plan_fitted(
     # slowed where a joint would pass its velocity limit (walks and footsteps with the keys)
     result.retime(retimed(rm, keys_t, keys_q, speed=RETIME_SPEED))
     result.trajectory = dense_trajectory(  # and stretched where its samples are too fast
-        rm, result, tools.checker, tools.settings, tools.rate, solver.carried, RETIME_SPEED
+        rm,
+        result,
+        tools.checker,
+        tools.settings,
+        tools.rate,
+        solver.carried,
+        RETIME_SPEED,
+        other_paths=tools.other_paths,
     )
     retime_plan(rm, result, RETIME_SPEED)  # then timed for the ZMP and the accelerations
     return result

@@ -19,9 +19,10 @@ Every sample is checked for collisions: robot against itself and the fixed
 objects (the watched pairs of the collision barrier, on convex hulls, and the
 exact meshes when a hull touches), and the carried object while it moves.  A
 segment that collides is tracked again with the collision barrier, then
-with the moving hands detouring higher (:data:`DETOURS`), then on other
-paths of the hands (:mod:`kbtool.planning.hand_paths`), as is one that goes off
-balance; if every attempt fails the first failure is reported.
+with the moving hands detouring higher (:data:`DETOURS`), and when asked
+(``other_paths``) on other paths of the hands (:mod:`kbtool.planning.hand_paths`),
+as is then one that goes off balance; if every attempt fails the first failure
+is reported.
 
 A walk between spots (the feet move) is a stepped walk, solved and checked
 sample by sample when it was planned (:mod:`kbtool.planning.stepping`); the
@@ -59,6 +60,10 @@ SAMPLE_FOOT_LIMIT = 5e-4
 #: A segment that still collides with the collision barrier on is tried again
 #: with the moving hands raised by this much half-way, a detour over the obstacle [m].
 DETOURS = (0.08, 0.16)
+
+#: What joins the two key postures' labels in the name of the segment between them,
+#: as a failure between them names it (``stand -> reach:pregrasp``).
+BETWEEN = " -> "
 
 #: Two key postures stand on the same feet when their soles are this close [m].
 SAME_FEET = 1e-3
@@ -130,6 +135,9 @@ class _Checks:
     #: limits over its period (:class:`~kbtool.planning.sample_budget.SampleBudget`);
     #: None: only the IK steps' own limits
     speed: float | None = None
+    #: after the straight lines, the hands' other paths are tried (and a segment off
+    #: balance is tried again), :mod:`kbtool.planning.hand_paths`
+    other_paths: bool = False
 
 
 class _SoleSlide(Exception):
@@ -160,8 +168,13 @@ def dense_trajectory(
     rate: float = RATE,
     carried: CarriedObject | None = None,
     speed: float = 1.0,
+    other_paths: bool = False,
 ) -> Trajectory:
     """The plan's trajectory at ``rate`` [Hz], every sample solved and checked.
+
+    With ``other_paths`` a standing segment whose straight-line hand paths all
+    collide or go off balance is tracked again on the hands' other paths
+    (:mod:`kbtool.planning.hand_paths`); without, such a segment fails.
 
     A segment whose samples would move a joint faster than ``speed`` times its
     velocity limit is stretched (and solved again, the last time with each
@@ -175,7 +188,8 @@ def dense_trajectory(
     """
     import pinocchio as pin
 
-    checks = _Checks(rm, settings, checker, CollisionBarrier(rm, checker), carried)
+    barrier = CollisionBarrier(rm, checker)
+    checks = _Checks(rm, settings, checker, barrier, carried, other_paths=other_paths)
     worst = _Worst()
     times: list[float] = []
     qs: list[np.ndarray] = []
@@ -252,13 +266,14 @@ def _segment(
     attempts = [(False, 0.0, "line")]
     if checks.settings.avoid_collisions:
         attempts += [(True, 0.0, "line")] + [(True, h, "line") for h in DETOURS]
-    attempts += list(OTHER_PATHS[: None if checks.settings.avoid_collisions else 1])
+    if checks.other_paths:
+        attempts += list(OTHER_PATHS[: None if checks.settings.avoid_collisions else 1])
     for i in range(last.attempt, len(attempts)):
         found = _Worst()
         try:
             out = _track(checks, a, b, us, feet, clock, found, attempts[i], strict=False)
         except PlanningError as e:
-            if e.reason not in ("collision", "balance"):
+            if e.reason != "collision" and not (checks.other_paths and e.reason == "balance"):
                 raise
             failure = failure or e
             continue
@@ -328,7 +343,7 @@ def _track(
         budget[6:] = rm.model.velocityLimit[6:] * checks.speed * clock[1] / len(us)
     out = [a.q]
     q = qa
-    label = f"{a.label} -> {b.label}"
+    label = f"{a.label}{BETWEEN}{b.label}"
     found_worst = _Worst()
     for u in us[1:]:
         q_lin = pin.interpolate(rm.full, a.q, b.q, u)
@@ -403,4 +418,11 @@ def _track(
     return out
 
 
-__all__ = ["RATE", "Trajectory", "dense_trajectory", "interpolate_pose", "reduced_configuration"]
+__all__ = [
+    "BETWEEN",
+    "RATE",
+    "Trajectory",
+    "dense_trajectory",
+    "interpolate_pose",
+    "reduced_configuration",
+]
