@@ -3,8 +3,9 @@
 A standing segment of a dense trajectory (:mod:`kbtool.planning.trajectory`)
 is first tracked with each hand on the straight line between where forward
 kinematics puts it in the two key postures (position linearly, orientation
-along the shortest rotation).  When that collides or goes off balance, other
-paths are tried (:data:`OTHER_PATHS`):
+along the shortest rotation).  When nothing plans that way, the planner makes
+again the attempts that failed between two key postures, and there a segment
+that collides or goes off balance tries other paths (:data:`OTHER_PATHS`):
 
 - ``joints``: each moving hand where the joint-space interpolation of the two
   key postures puts it.  A straight line between two reachable hand poses may
