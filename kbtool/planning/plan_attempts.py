@@ -36,4 +36,14 @@ def failed_elsewhere(failures: list[tuple[str, str, PlanningError]], at: str, fi
     )
 
 
-__all__ = ["TURNED", "failed_elsewhere"]
+def held_grips(held: list[str | None]) -> list[tuple[str | None, bool]]:
+    """(held handle, taken on its far side) in the order tried, for each handle of ``held``.
+
+    A held object is first taken from the robot's side, as one grasp alone; when
+    that fails, on its far side from what the task hand brings (:func:`~kbtool.planning.grip.grip`'s
+    ``far_from``): there the two hands no longer meet over it.
+    """
+    return [(h, far) for h in held for far in ((False,) if h is None else (False, True))]
+
+
+__all__ = ["TURNED", "failed_elsewhere", "held_grips"]

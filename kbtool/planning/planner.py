@@ -21,6 +21,7 @@ the retry policy.
 from __future__ import annotations
 
 from collections.abc import Callable, Mapping
+from contextlib import suppress
 from dataclasses import dataclass, field, replace
 
 import numpy as np
@@ -39,7 +40,7 @@ from kbtool.planning.ik import HandTarget, IkSettings, grasp_frames, solve
 from kbtool.planning.key_solver import CarriedObject, KeySolver
 from kbtool.planning.motion_choice import find_motion, handle_of, task_hand
 from kbtool.planning.phases import PhaseTiming, TaskHands, hold_keys
-from kbtool.planning.plan_attempts import TURNED, failed_elsewhere
+from kbtool.planning.plan_attempts import TURNED, failed_elsewhere, held_grips
 from kbtool.planning.plan_builder import PlanBuilder, choose_spot
 from kbtool.planning.plan_goal import PlanGoal, resolve_goal
 from kbtool.planning.plan_request import PlanRequest
@@ -48,7 +49,7 @@ from kbtool.planning.retiming import retime_plan
 from kbtool.planning.robot_model import RobotModel
 from kbtool.planning.stance import Stance, spots_to_try, stance_at, stand_configuration
 from kbtool.planning.timing import retimed
-from kbtool.planning.trajectory import RATE, dense_trajectory
+from kbtool.planning.trajectory import BETWEEN, RATE, dense_trajectory
 
 #: Segments are slowed so no joint exceeds this fraction of its velocity limit.
 RETIME_SPEED = 0.9
@@ -101,7 +102,9 @@ def plan(
         rm: the robot model.
         request: what to plan (without a ``spot``, the nearest spot facing the
             object is tried first, then the next nearest where no handle plans from
-            it, see :data:`SPOT_TRIES`).
+            it, see :data:`SPOT_TRIES`).  When nothing plans, the attempts that failed
+            only between two key postures are made again, the hands on their other
+            paths (:mod:`kbtool.planning.hand_paths`).
         articulation: instance -> its joint values now, for articulated objects
             a previous motion moved (default: their configurations).
         uncertainty: instance -> the position std of its recognised pose [m]
@@ -162,6 +165,7 @@ def plan(
     tools = _Tools(checker, st, tm, rate, articulation, margins, on_key)
     spots = [goal.spot] if goal.spot is not None else facing_spots(kb, entry.T_world_object[:3, 3])
     tried: list[str] = []
+    between: list[tuple[PlanGoal, tuple[str, str | None], bool, bool]] = []
     # the nearest spot first, then the next facing the object, then (no spot given)
     # the nearest stepped in as far as the robot's body allows: a short reach; and
     # all of it again with the hand turned over on a free axis (thumb down)
@@ -172,28 +176,24 @@ def plan(
             for name in names:  # the handles in the knowledge's order: the first that works
                 if turned and turned_over(handle_of(entry, name)) is None:
                     continue
-                for held_name, far in _held_grips(held):
+                for held_name, far in held_grips(held):
                     try:
                         return _plan_once(kb, rm, at_goal, (name, held_name), tools, far, turned)
                     except PlanningError as e:
                         what = name if held_name is None else f"{name} + {held_name}"
                         what += (" (far side)" if far else "") + (TURNED if turned else "")
                         failures.append((at, what, e))
+                        if BETWEEN in (e.keyframe or ""):  # its key postures held, not the path
+                            between.append((at_goal, (name, held_name), far, turned))
+    wider = replace(tools, other_paths=True)  # those again, the hands on other paths
+    for at_goal, chosen, far, turned in between:
+        with suppress(PlanningError):
+            return _plan_once(kb, rm, at_goal, chosen, wider, far, turned)
     first = failures[0][2]
     first.hint = first.hint + "".join(
         failed_elsewhere(failures, at, i == 0) for i, at in enumerate(dict.fromkeys(tried))
     )
     raise first
-
-
-def _held_grips(held: list[str | None]) -> list[tuple[str | None, bool]]:
-    """(held handle, taken on its far side) in the order tried, for each handle of ``held``.
-
-    A held object is first taken from the robot's side, as one grasp alone; when
-    that fails, on its far side from what the task hand brings (:func:`grip`'s
-    ``far_from``): there the two hands no longer meet over it.
-    """
-    return [(h, far) for h in held for far in ((False,) if h is None else (False, True))]
 
 
 @dataclass(frozen=True)
@@ -207,6 +207,8 @@ class _Tools:
     configurations: Mapping[str, Mapping[str, float]] | None = None
     margins: Mapping[str, float] = field(default_factory=dict)
     on_key: Callable[[KeyPosture], None] | None = None
+    #: the dense trajectory tries the hands' other paths (:mod:`kbtool.planning.hand_paths`)
+    other_paths: bool = False
 
 
 def _plan_once(
@@ -221,8 +223,8 @@ def _plan_once(
     """:func:`plan` with the object's (and the held object's) handle chosen.
 
     With ``far_side`` the held object is taken on its far side from the task
-    object (see :func:`_held_grips`); with ``turned`` the task hand holds its
-    handle turned over (:func:`~kbtool.planning.grip.turned_over`).
+    object (see :func:`~kbtool.planning.plan_attempts.held_grips`); with
+    ``turned`` the task hand holds its handle turned over (:func:`~kbtool.planning.grip.turned_over`).
     """
     entry = kb.instance(goal.instance)
     T_obj0 = entry.T_world_object
@@ -397,7 +399,14 @@ def _plan_fitted(
     # slowed where a joint would pass its velocity limit (walks and footsteps with the keys)
     result.retime(retimed(rm, keys_t, keys_q, speed=RETIME_SPEED))
     result.trajectory = dense_trajectory(  # and stretched where its samples are too fast
-        rm, result, tools.checker, tools.settings, tools.rate, solver.carried, RETIME_SPEED
+        rm,
+        result,
+        tools.checker,
+        tools.settings,
+        tools.rate,
+        solver.carried,
+        RETIME_SPEED,
+        other_paths=tools.other_paths,
     )
     retime_plan(rm, result, RETIME_SPEED)  # then timed for the ZMP and the accelerations
     return result

@@ -19,8 +19,10 @@ Every sample is checked for collisions: robot against itself and the fixed
 objects (the watched pairs of the collision barrier, on convex hulls, and the
 exact meshes when a hull touches), and the carried object while it moves.  A
 segment that collides is tracked again with the collision barrier, then
-with the moving hands detouring higher (:data:`DETOURS`); if it still collides
-the first colliding time is reported.
+with the moving hands detouring higher (:data:`DETOURS`), and when asked
+(``other_paths``) on other paths of the hands (:mod:`kbtool.planning.hand_paths`),
+as is then one that goes off balance; if every attempt fails the first failure
+is reported.
 
 A walk between spots (the feet move) is a stepped walk, solved and checked
 sample by sample when it was planned (:mod:`kbtool.planning.stepping`); the
@@ -37,6 +39,7 @@ import numpy as np
 from kbtool.planning.barriers.collision_barrier import CollisionBarrier
 from kbtool.planning.collision import CollisionChecker
 from kbtool.planning.feasibility import BALANCE_BAND, PlanningError
+from kbtool.planning.hand_paths import OTHER_PATHS, hand_targets, interpolate_pose
 from kbtool.planning.ik import IkSettings, grasp_frames
 from kbtool.planning.key_solver import CarriedObject
 from kbtool.planning.plan_types import KeyPosture, Plan
@@ -57,6 +60,10 @@ SAMPLE_FOOT_LIMIT = 5e-4
 #: A segment that still collides with the collision barrier on is tried again
 #: with the moving hands raised by this much half-way, a detour over the obstacle [m].
 DETOURS = (0.08, 0.16)
+
+#: What joins the two key postures' labels in the name of the segment between them,
+#: as a failure between them names it (``stand -> reach:pregrasp``).
+BETWEEN = " -> "
 
 #: Two key postures stand on the same feet when their soles are this close [m].
 SAME_FEET = 1e-3
@@ -115,16 +122,6 @@ def reduced_configuration(rm: RobotModel, q_full: np.ndarray) -> np.ndarray:
     return np.asarray(q_full)[rm.reduced_index]
 
 
-def interpolate_pose(A: np.ndarray, B: np.ndarray, u: float) -> np.ndarray:
-    """(4, 4) the pose ``u`` in [0, 1] of the way from ``A`` to ``B`` (straight line, slerp)."""
-    import pinocchio as pin
-
-    out = np.eye(4)
-    out[:3, 3] = (1 - u) * A[:3, 3] + u * B[:3, 3]
-    out[:3, :3] = A[:3, :3] @ pin.exp3(u * pin.log3(A[:3, :3].T @ B[:3, :3]))
-    return out
-
-
 @dataclass(frozen=True)
 class _Checks:
     """What every segment of one trajectory is solved and checked with."""
@@ -138,6 +135,9 @@ class _Checks:
     #: limits over its period (:class:`~kbtool.planning.sample_budget.SampleBudget`);
     #: None: only the IK steps' own limits
     speed: float | None = None
+    #: after the straight lines, the hands' other paths are tried (and a segment off
+    #: balance is tried again), :mod:`kbtool.planning.hand_paths`
+    other_paths: bool = False
 
 
 class _SoleSlide(Exception):
@@ -168,8 +168,13 @@ def dense_trajectory(
     rate: float = RATE,
     carried: CarriedObject | None = None,
     speed: float = 1.0,
+    other_paths: bool = False,
 ) -> Trajectory:
     """The plan's trajectory at ``rate`` [Hz], every sample solved and checked.
+
+    With ``other_paths`` a standing segment whose straight-line hand paths all
+    collide or go off balance is tracked again on the hands' other paths
+    (:mod:`kbtool.planning.hand_paths`); without, such a segment fails.
 
     A segment whose samples would move a joint faster than ``speed`` times its
     velocity limit is stretched (and solved again, the last time with each
@@ -183,7 +188,8 @@ def dense_trajectory(
     """
     import pinocchio as pin
 
-    checks = _Checks(rm, settings, checker, CollisionBarrier(rm, checker), carried)
+    barrier = CollisionBarrier(rm, checker)
+    checks = _Checks(rm, settings, checker, barrier, carried, other_paths=other_paths)
     worst = _Worst()
     times: list[float] = []
     qs: list[np.ndarray] = []
@@ -257,15 +263,17 @@ def _segment(
     the attempts before the one that worked are not made again.  It is updated.
     """
     failure: PlanningError | None = None
-    attempts = [(False, 0.0)]
+    attempts = [(False, 0.0, "line")]
     if checks.settings.avoid_collisions:
-        attempts += [(True, 0.0)] + [(True, h) for h in DETOURS]
+        attempts += [(True, 0.0, "line")] + [(True, h, "line") for h in DETOURS]
+    if checks.other_paths:
+        attempts += list(OTHER_PATHS[: None if checks.settings.avoid_collisions else 1])
     for i in range(last.attempt, len(attempts)):
         found = _Worst()
         try:
             out = _track(checks, a, b, us, feet, clock, found, attempts[i], strict=False)
         except PlanningError as e:
-            if e.reason != "collision":
+            if e.reason != "collision" and not (checks.other_paths and e.reason == "balance"):
                 raise
             failure = failure or e
             continue
@@ -295,10 +303,13 @@ def _track(
     feet: list[np.ndarray],
     clock: tuple[float, float],
     worst: _Worst,
-    how: tuple[bool, float],
+    how: tuple[bool, float, str],
     strict: bool = True,
 ) -> list[np.ndarray]:
-    """One attempt at a segment: ``how`` is (collision barrier on, detour height [m]).
+    """One attempt at a segment.
+
+    ``how`` is (collision barrier on, detour height [m], the hands' path: ``line``,
+    or another of :mod:`kbtool.planning.hand_paths`).
 
     Raises:
         _SoleSlide: ``strict`` and a sample's soles stay off by more than
@@ -308,7 +319,7 @@ def _track(
     import pinocchio as pin
 
     rm, settings, checker, carried = checks.rm, checks.settings, checks.checker, checks.carried
-    avoid, rise = how
+    avoid, rise, path = how
     tracker = Tracker(rm, settings, feet)
     qa, qb = reduced_configuration(rm, a.q), reduced_configuration(rm, b.q)
     Fa, Fb = grasp_frames(rm, qa), grasp_frames(rm, qb)
@@ -332,20 +343,20 @@ def _track(
         budget[6:] = rm.model.velocityLimit[6:] * checks.speed * clock[1] / len(us)
     out = [a.q]
     q = qa
-    label = f"{a.label} -> {b.label}"
+    label = f"{a.label}{BETWEEN}{b.label}"
     found_worst = _Worst()
     for u in us[1:]:
-        targets = {h: interpolate_pose(Fa[h], Fb[h], u) for h in Fa}
+        q_lin = pin.interpolate(rm.full, a.q, b.q, u)
+        targets = hand_targets(rm, (Fa, Fb), q_lin[tracker.index], u, path, rise)
         if in_hand is not None and holder is not None:  # the object's key-frame motion
             assert a.T_world_object is not None and b.T_world_object is not None
             T_obj_u = interpolate_pose(a.T_world_object, b.T_world_object, u)
             X = interpolate_pose(in_hand[0], in_hand[1], u)  # constant for a rigid grasp
             targets[holder] = T_obj_u @ np.linalg.inv(X)
-        if rise > 0:  # a detour: the moving hands pass higher in the middle
+        if rise > 0 and path != "lift":  # a detour: the moving hands pass higher in the middle
             for h, T in targets.items():
                 if np.linalg.norm(Fa[h][:3, 3] - Fb[h][:3, 3]) > SAME_FEET:
                     T[2, 3] += rise * 4 * u * (1 - u)
-        q_lin = pin.interpolate(rm.full, a.q, b.q, u)
         q = tracker.follow(
             q, targets, q_lin[tracker.index], checks.barrier if avoid else None, budget
         )
@@ -407,4 +418,11 @@ def _track(
     return out
 
 
-__all__ = ["RATE", "Trajectory", "dense_trajectory", "interpolate_pose", "reduced_configuration"]
+__all__ = [
+    "BETWEEN",
+    "RATE",
+    "Trajectory",
+    "dense_trajectory",
+    "interpolate_pose",
+    "reduced_configuration",
+]
