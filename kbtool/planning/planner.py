@@ -224,7 +224,8 @@ def _plan_once(
 
     With ``far_side`` the held object is taken on its far side from the task
     object (see :func:`~kbtool.planning.plan_attempts.held_grips`); with
-    ``turned`` the task hand holds its handle turned over (:func:`~kbtool.planning.grip.turned_over`).
+    ``turned`` the task hand holds its handle turned over
+    (:func:`~kbtool.planning.grip.turned_over`).
     """
     entry = kb.instance(goal.instance)
     T_obj0 = entry.T_world_object
