@@ -91,13 +91,17 @@ def _finite_or_none(v: float) -> float | None:
     return float(v) if np.isfinite(v) else None
 
 
-def dynamics_json(tr: Trajectory | None) -> dict[str, float | None]:
+def dynamics_json(tr: Trajectory | None) -> dict[str, Any]:
     """The trajectory's dynamic figures (:mod:`kbtool.planning.retiming`); None when not retimed.
 
     ``min_zmp_margin_m``: the cart-table ZMP's smallest distance inside the support
     polygon [m]; ``zmp_margin_required_m``: what it was held to [m];
     ``max_acceleration``: the largest joint acceleration [rad/s^2] (or [m/s^2]);
-    ``max_acceleration_ratio``: the largest over its joint's limit (<= 1 is within).
+    ``max_acceleration_ratio``: the largest over its joint's limit (<= 1 is within);
+    ``played``: the same as the rows are played (by a shape-preserving cubic at
+    100 Hz, as ``kbtool simulate`` plays them): ``min_zmp_margin_m``,
+    ``max_acceleration_ratio`` and ``deepest_contact_m`` (the planner's
+    collision model between the rows; 0 when nothing touches).
     """
     nan = float("nan")
     return {
@@ -105,6 +109,11 @@ def dynamics_json(tr: Trajectory | None) -> dict[str, float | None]:
         "zmp_margin_required_m": _finite_or_none(tr.zmp_required if tr else nan),
         "max_acceleration": _finite_or_none(tr.peak_acceleration if tr else nan),
         "max_acceleration_ratio": _finite_or_none(tr.peak_acceleration_ratio if tr else nan),
+        "played": {
+            "min_zmp_margin_m": _finite_or_none(tr.played_zmp_margin if tr else nan),
+            "max_acceleration_ratio": _finite_or_none(tr.played_acceleration_ratio if tr else nan),
+            "deepest_contact_m": _finite_or_none(tr.played_depth if tr else nan),
+        },
     }
 
 

@@ -40,6 +40,7 @@ from kbtool.planning.path_constraints import (
     zmp_rows,
 )
 from kbtool.planning.plan_types import Plan, PlannedStep
+from kbtool.planning.played_rows import play_rows, played_figures, row_excess
 from kbtool.planning.robot_model import RobotModel
 from kbtool.planning.zmp import (
     ZMP_MARGIN,
@@ -86,11 +87,14 @@ class Retimed:
         times: (T,) new sample times [s], from the first sample's time.
         figures: the ZMP, acceleration and velocity figures at those times.
         zmp_required: the margin the ZMP was held to [m].
+        played: the same figures of the rows as played
+            (:mod:`kbtool.planning.played_rows`), at its instants.
     """
 
     times: np.ndarray
     figures: DynamicsFigures
     zmp_required: float
+    played: DynamicsFigures
 
 
 def retime_plan(rm: RobotModel, plan: Plan, speed: float = 0.9) -> None:
@@ -112,6 +116,8 @@ def retime_plan(rm: RobotModel, plan: Plan, speed: float = 0.9) -> None:
         peak_acceleration=fig.peak_acceleration,
         peak_acceleration_ratio=fig.peak_acceleration_ratio,
         planned_times=tr.times,
+        played_zmp_margin=done.played.zmp_margin,
+        played_acceleration_ratio=done.played.peak_acceleration_ratio,
     )
 
 
@@ -173,17 +179,22 @@ def retime_dynamics(
     margins = np.minimum(want, static - 1e-4)  # what is planned for
     v_scale = np.full(len(ss), speed)
     a_scale = np.full(len(ss), acceleration)
-    best: tuple[float, np.ndarray, DynamicsFigures] | None = None
+    cap = np.ones(len(ss))  # the path speed's own bound at each sample (played figures)
+    best: tuple[float, np.ndarray, DynamicsFigures, DynamicsFigures] | None = None
     for _ in range(ROUNDS):
         vlim = vmax[None, :] * v_scale[:, None]
-        new_times = times[0] + _toppra(
-            ss, (dq, d2q, dc, d2c), support, margins, vlim, amax * a_scale[:, None], spin
+        new_times, sd = _toppra(
+            ss, (dq, d2q, dc, d2c), support, margins, vlim, amax * a_scale[:, None], spin, cap
         )
+        new_times = times[0] + new_times
         fig = dynamics_figures(rm, new_times, qs, support, amax, steps, turns)
         excess = _excess(fig, required, speed)
-        score = float(np.max(excess))
+        played = play_rows(new_times, qs)
+        pfig = played_figures(rm, played, (new_times, times), footsteps, amax)
+        p_excess = row_excess(played, _played_excess(pfig), len(ss))
+        score = max(float(np.max(excess)), float(np.max(p_excess)))
         if best is None or score < best[0]:
-            best = (score, new_times, fig)
+            best = (score, new_times, fig, pfig)
         if score <= 1.0 + ACCEPT:
             break
         over = excess > 1.0
@@ -193,8 +204,35 @@ def retime_dynamics(
         worst = np.minimum(fig.zmp_margins, fig.spin_zmp_margins)
         short = np.maximum(required + ROUNDING - worst, 0.0) + 5e-4  # what it lacked
         margins[over] = np.minimum(margins[over] + short[over], static[over] - 1e-4)
+        # what is played scales with the path speed squared (slowed by s: the
+        # accelerations and the ZMP's pull by 1 / s^2): the rows it depends on are slowed
+        slow = p_excess > 1.0
+        cap[slow] = np.minimum(
+            cap[slow], sd[slow] / np.sqrt(np.maximum(p_excess[slow], 1.05) * 1.05)
+        )
     assert best is not None
-    return Retimed(best[1], best[2], float(np.min(required)))
+    return Retimed(best[1], best[2], float(np.min(required)), best[3])
+
+
+def _played_excess(fig: DynamicsFigures) -> np.ndarray:
+    """(P,) how far beyond its bounds each played instant is (<= 1 within).
+
+    The ZMP is held to :data:`~kbtool.planning.zmp.ZMP_MARGIN` (or the CoM's
+    own margin where that is less), the accelerations to their limits and the
+    velocities to theirs; the ZMP's excess is its pull toward the edge over
+    what the margin allows (it scales with the path speed squared).
+    """
+    need = np.minimum(ZMP_MARGIN + ROUNDING, fig.static_margins - 1e-4)
+    pull = fig.static_margins - fig.zmp_margins
+    zmp = np.where(
+        fig.zmp_margins < need,
+        np.maximum(pull / np.maximum(fig.static_margins - need, 1e-4), 1.0 + 2 * ACCEPT),
+        0.0,
+    )
+    acc = fig.acceleration_ratios * (1 + ACCEPT) / ACCELERATION_KEPT
+    v = np.concatenate([fig.velocity_ratios, [0.0]])
+    v = np.maximum(v, np.concatenate([[0.0], fig.velocity_ratios])) * (1 + ACCEPT)
+    return np.maximum.reduce([zmp, acc, v])
 
 
 def _excess(fig: DynamicsFigures, required: np.ndarray, speed: float) -> np.ndarray:
@@ -221,20 +259,24 @@ def _toppra(
     vmax: np.ndarray,
     amax: np.ndarray,
     spin: tuple[np.ndarray, np.ndarray],
-) -> np.ndarray:
-    """(T,) times from 0 of the fastest time law along the grid ``ss`` (T,).
+    cap: np.ndarray,
+) -> tuple[np.ndarray, np.ndarray]:
+    """(T,) times from 0 of the fastest time law along the grid ``ss`` (T,), and its (T,) speeds.
 
     ``derivatives``: the joints' slopes (T-1, n) and second derivatives (T, n),
     the CoM's (T-1, 3) and (T, 3); ``vmax``, ``amax``: (T, n) limits at each
     sample; ``margins``: (T,) the ZMP's [m]; ``spin``: the angular momentum's
-    terms (:func:`~kbtool.planning.zmp.angular_momentum_terms`), a second ZMP bound.
+    terms (:func:`~kbtool.planning.zmp.angular_momentum_terms`), a second ZMP bound;
+    ``cap``: (T,) each sample's largest path speed ``ds/dt`` (1: as planned).
     """
     dq, d2q, dc, d2c = derivatives
     planes, floor = support.planes, support.floor
     sd = fastest_time_law(
         ss,
         [
-            GridConstraint(ss, None, speed_bound(dq, vmax)),
+            GridConstraint(
+                ss, None, speed_bound(dq, vmax) * np.stack([np.ones_like(cap), cap**2], 1)
+            ),
             GridConstraint(ss, acceleration_rows(dq, d2q, amax)),
             GridConstraint(ss, zmp_rows(support.com, dc, d2c, floor, planes, margins)),
             GridConstraint(
@@ -263,7 +305,7 @@ def _toppra(
     cap = np.maximum(6 * np.maximum(joints, com), h)
     for i in (0, len(dt) - 1):
         dt[i] = min(dt[i], cap[i])
-    return np.concatenate([[0.0], np.cumsum(dt)])
+    return np.concatenate([[0.0], np.cumsum(dt)]), sd
 
 
 __all__ = [

@@ -95,6 +95,13 @@ class Trajectory:
         planned_times: (T,) the samples' times before the dynamic retiming [s]
             (the path's parameter: the planner interpolates the manipulated
             object's key poses in it), or None before the retiming.
+        played_zmp_margin: the smallest cart-table ZMP margin of the rows as
+            played (:mod:`kbtool.planning.played_rows`, at 100 Hz) [m] (NaN
+            before the retiming).
+        played_acceleration_ratio: the largest joint acceleration as played over
+            its limit (NaN before the retiming).
+        played_depth: the deepest contact of the rows as played between them,
+            by the planner's collision model [m] (0: none; NaN: not checked).
     """
 
     times: np.ndarray
@@ -108,6 +115,9 @@ class Trajectory:
     peak_acceleration: float = float("nan")
     peak_acceleration_ratio: float = float("nan")
     planned_times: np.ndarray | None = None
+    played_zmp_margin: float = float("nan")
+    played_acceleration_ratio: float = float("nan")
+    played_depth: float = float("nan")
 
 
 def reduced_configuration(rm: RobotModel, q_full: np.ndarray) -> np.ndarray:

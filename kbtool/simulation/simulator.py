@@ -19,6 +19,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from kbtool.geometry.interpolation import smooth_track
 from kbtool.knowledge.knowledge_base import KnowledgeBase
 from kbtool.knowledge.schema.robot import Gripper
 from kbtool.simulation.measures import (
@@ -78,31 +79,6 @@ class StepRecord:
     q: list[np.ndarray] = field(default_factory=list)
     poses: dict[str, list[np.ndarray]] = field(default_factory=dict)
     stabiliser: StabiliserStats = field(default_factory=StabiliserStats)
-
-
-def smooth_track(times: np.ndarray, values: np.ndarray, t: np.ndarray) -> np.ndarray:
-    """(len(t), D) samples ``values`` (T, D) at ``times`` (T,) [s], interpolated at ``t`` [s].
-
-    A shape-preserving cubic (PCHIP): it passes through every sample, never
-    overshoots between two (a monotone stretch stays monotone, a hold stays a
-    hold) and its velocity is continuous, as a trajectory controller
-    interpolates.  Straight lines between the samples would change every
-    joint's velocity in a jump at each sample, kicking the body with
-    accelerations, and so ZMP excursions, that the planner's check (central
-    differences at the samples) never sees.  Outside ``times`` it holds the
-    first or last sample.  Repeated times keep their last sample.
-    """
-    from scipy.interpolate import PchipInterpolator
-
-    times = np.asarray(times, dtype=float)
-    keep = np.append(np.diff(times) > 1e-12, True)
-    times, values = times[keep], np.asarray(values, dtype=float)[keep]
-    if len(times) < 2:
-        return np.repeat(values[:1], len(t), axis=0)
-    out = PchipInterpolator(times, values, axis=0, extrapolate=False)(np.asarray(t, dtype=float))
-    out[t <= times[0]] = values[0]
-    out[t >= times[-1]] = values[-1]
-    return np.asarray(out)
 
 
 def _targets(sim: Simulation, step: StepPlan, t: np.ndarray) -> np.ndarray:
