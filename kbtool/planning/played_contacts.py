@@ -1,0 +1,200 @@
+"""Contacts of the rows as played, and solved samples bridged in where they touch.
+
+Between two rows a controller plays a cubic in time
+(:func:`~kbtool.planning.played_rows.play_rows`), not the rows' own path: where
+two rows are far apart (an interval the retiming gave time because the IK
+moved a joint far in one sample) that cubic can swing a finger through the
+furniture although both rows are clear.  :func:`played_touches` checks the
+played configurations between the rows with the planner's own collision model
+(the watched pairs on hulls, the exact meshes where a hull touches), the robot
+against itself and every obstacle (a held object included, as an obstacle to
+the hands that do not hold it).  :func:`repair_played_contacts` solves samples
+inside each touching interval (the hands on the straight line between the two
+rows' poses, the feet held, the collision barrier on: each checked as the
+trajectory's samples are) and retimes, for at most :data:`PASSES` passes.
+What still touches is reported (``Trajectory.played_depth``), never hidden.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, replace
+
+import numpy as np
+
+from kbtool.planning.barriers.collision_barrier import CollisionBarrier
+from kbtool.planning.collision import CollisionChecker
+from kbtool.planning.feasibility import BALANCE_BAND
+from kbtool.planning.ik import IkSettings, grasp_frames
+from kbtool.planning.plan_types import Plan
+from kbtool.planning.played_rows import PLAYED_RATE, play_rows
+from kbtool.planning.retiming import retime_plan
+from kbtool.planning.robot_model import RobotModel
+from kbtool.planning.stance import foot_poses
+from kbtool.planning.tracker import Tracker
+from kbtool.planning.trajectory import (
+    SAME_FEET,
+    SAMPLE_FOOT_LIMIT,
+    interpolate_pose,
+    reduced_configuration,
+)
+
+#: Rounds of bridging and retiming at most.
+PASSES = 3
+
+#: A touching interval is split into this many by solved samples.
+PARTS = 4
+
+
+@dataclass(frozen=True)
+class PlayedTouch:
+    """The deepest touch played inside one interval of rows.
+
+    Attributes:
+        interval: the interval's first row.
+        t: the played instant [s].
+        depth: how deep [m] (> 0: inside).
+        robot_part: the robot's collision geometry.
+        obstacle: the instance or other robot part touched.
+    """
+
+    interval: int
+    t: float
+    depth: float
+    robot_part: str
+    obstacle: str
+
+
+def played_touches(
+    rm: RobotModel,
+    checker: CollisionChecker,
+    barrier: CollisionBarrier,
+    times: np.ndarray,
+    qs: np.ndarray,
+    rate: float = PLAYED_RATE,
+) -> list[PlayedTouch]:
+    """The deepest touch of each interval whose played configurations touch, by interval.
+
+    Args:
+        rm: the robot model.
+        checker: the plan's collision checker.
+        barrier: its watched pairs (:class:`CollisionBarrier` of ``checker``).
+        times: (T,) the rows' (timed) times [s].
+        qs: (T, nq_full) the rows.
+        rate: the rate the rows are played at [Hz].
+    """
+    played = play_rows(times, qs, rate)
+    worst: dict[int, PlayedTouch] = {}
+    for t, q in zip(played.times, played.q, strict=True):
+        i = int(np.searchsorted(times, t, side="right")) - 1
+        if i >= len(times) - 1 or t - times[i] < 1e-6:
+            continue  # a row: checked when it was solved
+        found = barrier.closest_pairs(reduced_configuration(rm, q), limit=1, q_full=q)
+        if not found or float(found[0][0]) > 0:
+            continue
+        exact = checker.clearance(q)
+        if exact.distance > 0:
+            continue
+        if i not in worst or -exact.distance > worst[i].depth:
+            worst[i] = PlayedTouch(i, float(t), -exact.distance, exact.robot_part, exact.obstacle)
+    return [worst[i] for i in sorted(worst)]
+
+
+def bridge_samples(
+    rm: RobotModel,
+    checker: CollisionChecker,
+    barrier: CollisionBarrier,
+    settings: IkSettings,
+    qa: np.ndarray,
+    qb: np.ndarray,
+    parts: int = PARTS,
+) -> list[np.ndarray] | None:
+    """(parts - 1) solved samples between two standing rows ``qa``, ``qb`` (nq_full,), or None.
+
+    The hands go on the straight line (and the shortest rotation) between their
+    poses at the two rows, the soles stay at ``qa``'s, the locked joints move
+    linearly; each sample is checked for balance, soles and contacts.  None:
+    the rows stand on different feet, or a sample is refused.
+    """
+    import pinocchio as pin
+
+    ra, rb = reduced_configuration(rm, qa), reduced_configuration(rm, qb)
+    feet = foot_poses(rm, ra)
+    for A, B in zip(feet, foot_poses(rm, rb), strict=True):
+        if np.linalg.norm(A[:3, 3] - B[:3, 3]) > SAME_FEET:
+            return None  # a step: its samples are the walk's
+    Fa, Fb = grasp_frames(rm, ra), grasp_frames(rm, rb)
+    tracker = Tracker(rm, settings, feet)
+    q, out = ra, []
+    for k in range(1, parts):
+        u = k / parts
+        targets = {h: interpolate_pose(Fa[h], Fb[h], u) for h in Fa}
+        q_lin = pin.interpolate(rm.full, qa, qb, u)
+        q = tracker.follow(q, targets, q_lin[tracker.index], barrier)
+        q_full = q_lin.copy()
+        q_full[tracker.index] = q
+        if tracker.margin(q) < settings.com_margin - BALANCE_BAND:
+            return None
+        _, feet_now = tracker.frames(q)
+        if any(
+            np.linalg.norm(A[:3, 3] - B[:3, 3]) > SAMPLE_FOOT_LIMIT
+            for A, B in zip(feet_now, feet, strict=True)
+        ):
+            return None
+        found = barrier.closest_pairs(q, limit=1, q_full=q_full)
+        if found and float(found[0][0]) <= 0 and checker.clearance(q_full).distance <= 0:
+            return None
+        out.append(q_full)
+    return out
+
+
+def repair_played_contacts(
+    rm: RobotModel,
+    plan: Plan,
+    checker: CollisionChecker,
+    settings: IkSettings,
+    speed: float,
+) -> list[PlayedTouch]:
+    """Bridge and retime a retimed plan's touching intervals; the touches that remain.
+
+    Sets the trajectory's ``played_depth`` (0 when nothing touches as played).
+    """
+    barrier = CollisionBarrier(rm, checker)
+    touches: list[PlayedTouch] = []
+    for rnd in range(PASSES + 1):
+        tr = plan.trajectory
+        assert tr is not None and tr.planned_times is not None, "the plan is retimed first"
+        touches = played_touches(rm, checker, barrier, tr.times, tr.q)
+        if not touches or rnd == PASSES:
+            break
+        planned, qs = list(tr.planned_times), list(tr.q)
+        bridged = False
+        for touch in reversed(touches):  # from the end: the indices before stay
+            i = touch.interval
+            found = bridge_samples(rm, checker, barrier, settings, qs[i], qs[i + 1])
+            if found is None:
+                continue
+            ts = np.linspace(planned[i], planned[i + 1], len(found) + 2)[1:-1]
+            planned[i + 1 : i + 1] = list(ts)
+            qs[i + 1 : i + 1] = found
+            bridged = True
+        if not bridged:
+            break
+        plan.remap_times(tr.times, tr.planned_times)  # the keys back on the planned clock
+        plan.trajectory = replace(
+            tr, times=np.asarray(planned), q=np.asarray(qs), planned_times=None
+        )
+        retime_plan(rm, plan, speed)
+    tr = plan.trajectory
+    assert tr is not None
+    plan.trajectory = replace(tr, played_depth=max((t.depth for t in touches), default=0.0))
+    return touches
+
+
+__all__ = [
+    "PARTS",
+    "PASSES",
+    "PlayedTouch",
+    "bridge_samples",
+    "played_touches",
+    "repair_played_contacts",
+]
