@@ -47,7 +47,7 @@ from kbtool.planning.plan_builder import PlanBuilder, choose_spot
 from kbtool.planning.plan_goal import PlanGoal, resolve_goal
 from kbtool.planning.plan_request import PlanRequest
 from kbtool.planning.plan_types import KeyPosture, Plan
-from kbtool.planning.played_contacts import repair_played_contacts
+from kbtool.planning.played_contacts import held_spans, repair_played_contacts
 from kbtool.planning.retiming import retime_plan
 from kbtool.planning.robot_model import RobotModel
 from kbtool.planning.stance import Stance, stance_at, stand_configuration
@@ -402,7 +402,16 @@ def _plan_fitted(
     )
     retime_plan(rm, result, RETIME_SPEED)  # then timed for the ZMP and the accelerations
     # and where the rows as played touch between them, solved samples are bridged in
-    repair_played_contacts(rm, result, tools.checker, tools.settings, RETIME_SPEED)
+    held = (
+        (
+            CarriedObject(goal.hold, kb.geometry(goal.hold).mesh),
+            kb.instances[goal.hold].T_world_object,
+        )
+        if goal.hold
+        else None
+    )
+    spans = held_spans(rm, result, solver.carried, held)
+    repair_played_contacts(rm, result, tools.checker, tools.settings, RETIME_SPEED, spans)
     return result
 
 

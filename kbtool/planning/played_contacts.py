@@ -17,7 +17,9 @@ What still touches is reported (``Trajectory.played_depth``), never hidden.
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from dataclasses import dataclass, replace
+from typing import Any
 
 import numpy as np
 
@@ -25,6 +27,7 @@ from kbtool.planning.barriers.collision_barrier import CollisionBarrier
 from kbtool.planning.collision import CollisionChecker
 from kbtool.planning.feasibility import BALANCE_BAND
 from kbtool.planning.ik import IkSettings, grasp_frames
+from kbtool.planning.key_solver import CarriedObject
 from kbtool.planning.plan_types import Plan
 from kbtool.planning.played_rows import PLAYED_RATE, play_rows
 from kbtool.planning.retiming import retime_plan
@@ -43,6 +46,72 @@ PASSES = 3
 
 #: A touching interval is split into this many by solved samples.
 PARTS = 4
+
+#: A held object counts as touching when it is played this deep in anything [m]: it
+#: stands on its support when taken (depth 0), and its hand is tracked to 0.5 mm.
+HELD_TOUCH = 5e-4
+
+
+@dataclass(frozen=True)
+class HeldSpan:
+    """An object rigid in a hand between two key postures.
+
+    Attributes:
+        name: its instance name.
+        mesh: its mesh in its object frame [m].
+        hand: the hand that holds it.
+        keys: the first and last key postures' indices in the plan (their times
+            are the span's, whatever the timing).
+        X_hand_object: (4, 4) the object in the hand's grasp frame.
+    """
+
+    name: str
+    mesh: Any
+    hand: str
+    keys: tuple[int, int]
+    X_hand_object: np.ndarray
+
+
+def held_spans(
+    rm: RobotModel,
+    plan: Plan,
+    carried: CarriedObject | None,
+    held: tuple[CarriedObject, np.ndarray] | None = None,
+) -> list[HeldSpan]:
+    """Where objects move with a hand: the carried one, and the one the other hand holds.
+
+    Args:
+        rm: the robot model.
+        plan: the plan (its key postures).
+        carried: the manipulated object, when it is movable: rigid in the hand
+            that has a target in every interval of key postures it moves over.
+        held: the object the other hand holds and its (4, 4) pose in the world:
+            in that hand from ``hold:close`` to ``hold:release``.
+    """
+    out: list[HeldSpan] = []
+    keys = plan.keys
+    for i, (a, b) in enumerate(zip(keys, keys[1:], strict=False)):
+        if carried is None or a.T_world_object is None or b.T_world_object is None:
+            continue
+        holder = next(iter(b.targets), None)
+        if holder is None or np.allclose(a.T_world_object, b.T_world_object, atol=1e-9):
+            continue
+        F = grasp_frames(rm, reduced_configuration(rm, a.q))[holder]
+        out.append(
+            HeldSpan(
+                carried.name, carried.mesh, holder, (i, i + 1), np.linalg.inv(F) @ a.T_world_object
+            )
+        )
+    labels = [k.label for k in keys]
+    if held is not None and "hold:close" in labels and "hold:release" in labels:
+        i0, i1 = labels.index("hold:close"), labels.index("hold:release")
+        hand = next(iter(keys[i0].targets), None)
+        if hand is not None:
+            F = grasp_frames(rm, reduced_configuration(rm, keys[i0].q))[hand]
+            out.append(
+                HeldSpan(held[0].name, held[0].mesh, hand, (i0, i1), np.linalg.inv(F) @ held[1])
+            )
+    return out
 
 
 @dataclass(frozen=True)
@@ -70,6 +139,7 @@ def played_touches(
     barrier: CollisionBarrier,
     times: np.ndarray,
     qs: np.ndarray,
+    spans: Sequence[tuple[HeldSpan, float, float]] = (),
     rate: float = PLAYED_RATE,
 ) -> list[PlayedTouch]:
     """The deepest touch of each interval whose played configurations touch, by interval.
@@ -80,6 +150,9 @@ def played_touches(
         barrier: its watched pairs (:class:`CollisionBarrier` of ``checker``).
         times: (T,) the rows' (timed) times [s].
         qs: (T, nq_full) the rows.
+        spans: the held objects and their spans' start and end times [s]: each
+            played where its hand puts it, touching when deeper than
+            :data:`HELD_TOUCH`.
         rate: the rate the rows are played at [Hz].
     """
     played = play_rows(times, qs, rate)
@@ -88,14 +161,24 @@ def played_touches(
         i = int(np.searchsorted(times, t, side="right")) - 1
         if i >= len(times) - 1 or t - times[i] < 1e-6:
             continue  # a row: checked when it was solved
-        found = barrier.closest_pairs(reduced_configuration(rm, q), limit=1, q_full=q)
-        if not found or float(found[0][0]) > 0:
-            continue
-        exact = checker.clearance(q)
-        if exact.distance > 0:
-            continue
-        if i not in worst or -exact.distance > worst[i].depth:
-            worst[i] = PlayedTouch(i, float(t), -exact.distance, exact.robot_part, exact.obstacle)
+        reduced = reduced_configuration(rm, q)
+        found = barrier.closest_pairs(reduced, limit=1, q_full=q)
+        touches = []
+        if found and float(found[0][0]) <= 0:
+            exact = checker.clearance(q)
+            if exact.distance <= 0:
+                touches.append(exact)
+        now = [s for s, t0, t1 in spans if t0 <= t <= t1]
+        frames = grasp_frames(rm, reduced) if now else {}
+        for span in now:
+            got = checker.object_clearance(
+                span.name, span.mesh, frames[span.hand] @ span.X_hand_object
+            )
+            if got.distance < -HELD_TOUCH:
+                touches.append(got)
+        for c in touches:
+            if i not in worst or -c.distance > worst[i].depth:
+                worst[i] = PlayedTouch(i, float(t), -c.distance, c.robot_part, c.obstacle)
     return [worst[i] for i in sorted(worst)]
 
 
@@ -153,9 +236,11 @@ def repair_played_contacts(
     checker: CollisionChecker,
     settings: IkSettings,
     speed: float,
+    spans: Sequence[HeldSpan] = (),
 ) -> list[PlayedTouch]:
     """Bridge and retime a retimed plan's touching intervals; the touches that remain.
 
+    ``spans``: the held objects (:func:`held_spans`), checked as played too.
     Sets the trajectory's ``played_depth`` (0 when nothing touches as played).
     """
     barrier = CollisionBarrier(rm, checker)
@@ -163,7 +248,8 @@ def repair_played_contacts(
     for rnd in range(PASSES + 1):
         tr = plan.trajectory
         assert tr is not None and tr.planned_times is not None, "the plan is retimed first"
-        touches = played_touches(rm, checker, barrier, tr.times, tr.q)
+        timed = [(s, plan.keys[s.keys[0]].t, plan.keys[s.keys[1]].t) for s in spans]
+        touches = played_touches(rm, checker, barrier, tr.times, tr.q, timed)
         if not touches or rnd == PASSES:
             break
         planned, qs = list(tr.planned_times), list(tr.q)
@@ -193,8 +279,11 @@ def repair_played_contacts(
 __all__ = [
     "PARTS",
     "PASSES",
+    "HELD_TOUCH",
+    "HeldSpan",
     "PlayedTouch",
     "bridge_samples",
+    "held_spans",
     "played_touches",
     "repair_played_contacts",
 ]
