@@ -237,13 +237,15 @@ def repair_played_contacts(
     settings: IkSettings,
     speed: float,
     spans: Sequence[HeldSpan] = (),
+    barrier: CollisionBarrier | None = None,
 ) -> list[PlayedTouch]:
     """Bridge and retime a retimed plan's touching intervals; the touches that remain.
 
-    ``spans``: the held objects (:func:`held_spans`), checked as played too.
+    ``spans``: the held objects (:func:`held_spans`), checked as played too;
+    ``barrier``: the checker's watched pairs (made from ``checker`` when None).
     Sets the trajectory's ``played_depth`` (0 when nothing touches as played).
     """
-    barrier = CollisionBarrier(rm, checker)
+    barrier = CollisionBarrier(rm, checker) if barrier is None else barrier
     touches: list[PlayedTouch] = []
     for rnd in range(PASSES + 1):
         tr = plan.trajectory
