@@ -46,6 +46,7 @@ nav:
       - Walking and balance in simulation: howto/simulate-balance.md
       - "Planning with physics: hands, contacts, obstacles": howto/planning-physics.md
       - "Planning with physics: retiming, ZMP, joined steps": howto/planning-dynamics.md
+      - "Planning: the motion between the rows, as played": howto/planning-played.md
       - "Planning speed: where the time goes": howto/planning-speed.md
       - "Robots: add a humanoid": howto/add-humanoid.md
       - "Robots: hands and the grasp frame": howto/hands.md

@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 from kbtool.planning import played_contacts
-from kbtool.planning.collision import Clearance
+from kbtool.planning.collision import Clearance, local_boxes
 from kbtool.planning.plan_types import KeyPosture, Plan
 from kbtool.planning.played_contacts import played_touches, repair_played_contacts
 from kbtool.planning.retiming import retime_plan
@@ -23,17 +23,20 @@ def rm(humanoid):
 
 class _Band:
     """A synthetic obstacle: the configuration touches while the left shoulder's pitch is
-    in a band and the left elbow is not raised over it (depth: how far into the band)."""
+    in a band and the left elbow is not raised over it (depth: how far into the band, on a
+    0.1 m lever).  Its shapes, for the bound of how far the robot moves, are the robot's."""
 
     def __init__(self, rm):
         self.a = rm.full.joints[rm.full.getJointId("l_shoulder_pitch")].idx_q
         self.b = rm.full.joints[rm.full.getJointId("l_elbow")].idx_q
         self.q0 = rm.q_ref_full.copy()
+        self.geom = rm.collision_model.geom
+        self.box_centres, self.box_halves = local_boxes(self.geom)
 
     def distance(self, q_full):
         into = 0.05 - abs(q_full[self.a] - self.q0[self.a] + 0.25)  # band around -0.25 rad
         raised = q_full[self.b] - self.q0[self.b] - 0.1
-        return max(-into, raised) if into > 0 else -into
+        return 0.1 * (max(-into, raised) if into > 0 else -into)
 
     def closest_pairs(self, q, limit=None, q_full=None):
         return [(self.distance(q_full), 0, None, None, None)]
@@ -57,7 +60,7 @@ def test_a_touch_between_rows_is_found_where_the_rows_are_clear(rm):
     touches = played_touches(rm, band, band, times, qs)
     assert [t.interval for t in touches] == [1]
     (t,) = touches
-    assert 1.0 < t.t < 2.0 and t.depth == pytest.approx(0.05, abs=0.01)
+    assert 1.0 < t.t < 2.0 and t.depth == pytest.approx(0.005, abs=0.001)
     assert (t.robot_part, t.obstacle) == ("l_finger", "shelf")
 
 
@@ -98,4 +101,4 @@ def test_a_touch_that_cannot_be_bridged_is_reported(rm, monkeypatch):
     retime_plan(rm, plan)
     left = repair_played_contacts(rm, plan, band, None, 0.9, (), band)
     assert len(left) == 1 and plan.trajectory.played_depth == pytest.approx(left[0].depth)
-    assert plan.trajectory.played_depth > 0.01
+    assert plan.trajectory.played_depth > 0.001

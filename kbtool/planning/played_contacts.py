@@ -24,10 +24,11 @@ from typing import Any
 import numpy as np
 
 from kbtool.planning.barriers.collision_barrier import CollisionBarrier
-from kbtool.planning.collision import CollisionChecker
+from kbtool.planning.collision import Clearance, CollisionChecker
 from kbtool.planning.feasibility import BALANCE_BAND
 from kbtool.planning.ik import IkSettings, grasp_frames
 from kbtool.planning.key_solver import CarriedObject
+from kbtool.planning.motion_bound import displacement_bound, joint_reaches
 from kbtool.planning.plan_types import Plan
 from kbtool.planning.played_rows import PLAYED_RATE, play_rows
 from kbtool.planning.retiming import retime_plan
@@ -133,6 +134,26 @@ class PlayedTouch:
     obstacle: str
 
 
+def held_depth(checker: CollisionChecker, span: HeldSpan, T_world_object: np.ndarray) -> float:
+    """How deep a held object's vertices are in the obstacles [m] (0: none inside).
+
+    Signed distances of its mesh's vertices, at its pose ``T_world_object``
+    (4, 4), into each obstacle (other than itself) whose box they reach.
+    """
+    import trimesh
+
+    pts = _placed(span, T_world_object)
+    depth = 0.0
+    for name, _, mesh in checker.obstacles:
+        if name == span.name:
+            continue
+        lo, hi = mesh.bounds
+        near = pts[np.all((pts >= lo - 1e-9) & (pts <= hi + 1e-9), axis=1)]
+        if len(near):
+            depth = max(depth, float(np.max(trimesh.proximity.signed_distance(mesh, near))))
+    return depth
+
+
 def played_touches(
     rm: RobotModel,
     checker: CollisionChecker,
@@ -156,30 +177,78 @@ def played_touches(
         rate: the rate the rows are played at [Hz].
     """
     played = play_rows(times, qs, rate)
+    reaches = joint_reaches(rm, checker.geom, checker.box_centres, checker.box_halves)
+    rows: dict[int, _Row] = {}
     worst: dict[int, PlayedTouch] = {}
     for t, q in zip(played.times, played.q, strict=True):
         i = int(np.searchsorted(times, t, side="right")) - 1
         if i >= len(times) - 1 or t - times[i] < 1e-6:
             continue  # a row: checked when it was solved
+        k = i if t - times[i] <= times[i + 1] - t else i + 1  # the nearer row
+        if k not in rows:
+            rows[k] = _Row.of(rm, barrier, qs[k])
+        row, touches = rows[k], []
         reduced = reduced_configuration(rm, q)
-        found = barrier.closest_pairs(reduced, limit=1, q_full=q)
-        touches = []
-        if found and float(found[0][0]) <= 0:
-            exact = checker.clearance(q)
-            if exact.distance <= 0:
-                touches.append(exact)
+        if row.clear <= displacement_bound(rm, reaches, qs[k], q):  # it may touch
+            found = barrier.closest_pairs(reduced, limit=1, q_full=q)
+            if found and float(found[0][0]) <= 0:
+                exact = checker.clearance(q)
+                if exact.distance <= 0:
+                    touches.append(exact)
         now = [s for s, t0, t1 in spans if t0 <= t <= t1]
         frames = grasp_frames(rm, reduced) if now else {}
         for span in now:
-            got = checker.object_clearance(
-                span.name, span.mesh, frames[span.hand] @ span.X_hand_object
-            )
-            if got.distance < -HELD_TOUCH:
-                touches.append(got)
+            T = frames[span.hand] @ span.X_hand_object
+            at_row = row.held(rm, checker, span)
+            moved = float(np.max(np.linalg.norm(_placed(span, T) - at_row.points, axis=1)))
+            if at_row.clear > moved or at_row.depth + moved <= HELD_TOUCH:
+                continue  # it cannot reach anything, or no deeper than allowed
+            got = checker.object_clearance(span.name, span.mesh, T)
+            if got.distance <= 0:  # touching: how deep its vertices are in the obstacle
+                depth = held_depth(checker, span, T)
+                if depth > HELD_TOUCH:
+                    touches.append(Clearance(-depth, span.name, got.obstacle))
         for c in touches:
             if i not in worst or -c.distance > worst[i].depth:
                 worst[i] = PlayedTouch(i, float(t), -c.distance, c.robot_part, c.obstacle)
     return [worst[i] for i in sorted(worst)]
+
+
+def _placed(span: HeldSpan, T_world_object: np.ndarray) -> np.ndarray:
+    """(V, 3) the held object's vertices at its pose (4, 4) [m]."""
+    return np.asarray(span.mesh.vertices) @ T_world_object[:3, :3].T + T_world_object[:3, 3]
+
+
+@dataclass(frozen=True)
+class _HeldAtRow:
+    """A held object at a row: its vertices, its clearance and depth there [m]."""
+
+    points: np.ndarray
+    clear: float
+    depth: float
+
+
+@dataclass
+class _Row:
+    """What a row's played neighbours are bounded by: its hull clearance [m], its held objects."""
+
+    q: np.ndarray
+    clear: float
+    objects: dict[str, _HeldAtRow]
+
+    @classmethod
+    def of(cls, rm: RobotModel, barrier: CollisionBarrier, q: np.ndarray) -> _Row:
+        found = barrier.closest_pairs(reduced_configuration(rm, q), limit=1, q_full=q)
+        return cls(q, float(found[0][0]) if found else np.inf, {})
+
+    def held(self, rm: RobotModel, checker: CollisionChecker, span: HeldSpan) -> _HeldAtRow:
+        """The span's object at this row (measured once)."""
+        if span.name not in self.objects:
+            T = grasp_frames(rm, reduced_configuration(rm, self.q))[span.hand] @ span.X_hand_object
+            clear = checker.object_clearance(span.name, span.mesh, T).distance
+            depth = held_depth(checker, span, T) if clear <= 0 else 0.0
+            self.objects[span.name] = _HeldAtRow(_placed(span, T), clear, depth)
+        return self.objects[span.name]
 
 
 def bridge_samples(
@@ -285,6 +354,7 @@ __all__ = [
     "HeldSpan",
     "PlayedTouch",
     "bridge_samples",
+    "held_depth",
     "held_spans",
     "played_touches",
     "repair_played_contacts",
