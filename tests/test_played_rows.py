@@ -81,3 +81,22 @@ def test_the_played_check_finds_what_the_rows_miss_and_the_retiming_repairs_it(r
     assert_executable(after)
     assert done.played.zmp_margin == pytest.approx(after.zmp_margin, abs=2e-3)
     assert done.played.peak_acceleration_ratio <= 1.0
+
+
+def test_the_rows_support_gives_the_same_figures_as_the_instants_own(rm):
+    """The fast path (each instant on its nearer row's polygon, a foot lifted between two
+    rows included) against the plain one (every instant's own polygon)."""
+    from kbtool.planning.plan_types import PlannedStep
+
+    times, qs = _sparse_swing(rm, n=9)
+    steps = [PlannedStep("walk", "left", np.eye(4), 0.6, 1.1)]  # lifted between rows
+    amax = acceleration_limits(rm)
+    p = play_rows(times, qs)
+    rows = sample_support(rm, times, qs, steps)
+    fast = played_figures(rm, p, (times, times), steps, amax, rows)
+    plain = played_figures(rm, p, (times, times), steps, amax)
+    np.testing.assert_allclose(fast.zmp_margins, plain.zmp_margins, atol=1e-9)
+    np.testing.assert_allclose(fast.static_margins, plain.static_margins, atol=1e-9)
+    lifted = (p.times > 0.6) & (p.times < 0.625)  # nearer to a row on both feet
+    assert lifted.any()
+    assert np.all(fast.static_margins[lifted] < fast.static_margins[p.times < 0.6].min())

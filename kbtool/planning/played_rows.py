@@ -21,7 +21,7 @@ import numpy as np
 from kbtool.geometry.interpolation import played_times, smooth_track
 from kbtool.planning.plan_types import PlannedStep
 from kbtool.planning.robot_model import RobotModel
-from kbtool.planning.zmp import DynamicsFigures, dynamics_figures, sample_support
+from kbtool.planning.zmp import DynamicsFigures, SampleSupport, dynamics_figures, sample_support
 
 #: The rate the rows are looked at between them [Hz] (a controller's cycle is faster;
 #: the figures are finite differences at this step).
@@ -73,6 +73,7 @@ def played_figures(
     clock: tuple[np.ndarray, np.ndarray],
     footsteps: Sequence[PlannedStep],
     acceleration_limits: np.ndarray,
+    rows: SampleSupport | None = None,
 ) -> DynamicsFigures:
     """The ZMP, acceleration and velocity figures of the played instants.
 
@@ -84,10 +85,53 @@ def played_figures(
         footsteps: the plan's footsteps (a foot is off the floor between its
             lift and landing).
         acceleration_limits: (nv_full - 6,) joint acceleration limits.
+        rows: the rows' own support (:func:`~kbtool.planning.zmp.sample_support`
+            at their planned times), when known: an instant on the same feet as
+            its nearer row stands on that row's polygon (the soles on the floor
+            are held still between two rows), and only its CoM is computed.
     """
     planned = np.interp(played.times, clock[0], clock[1])
-    support = sample_support(rm, planned, played.q, footsteps)
+    if rows is None:
+        support = sample_support(rm, planned, played.q, footsteps)
+    else:
+        support = _support_from_rows(rm, played, clock, planned, footsteps, rows)
     return dynamics_figures(rm, played.times, played.q, support, acceleration_limits)
+
+
+def _support_from_rows(
+    rm: RobotModel,
+    played: PlayedRows,
+    clock: tuple[np.ndarray, np.ndarray],
+    planned: np.ndarray,
+    footsteps: Sequence[PlannedStep],
+    rows: SampleSupport,
+) -> SampleSupport:
+    """The played instants' support, from the rows where it can be.
+
+    Their own CoM, and the nearer row's polygon where the same feet are down
+    (else their own, by :func:`~kbtool.planning.zmp.sample_support`).
+    """
+    import pinocchio as pin
+
+    def up(t: float) -> frozenset[str]:
+        return frozenset(s.foot for s in footsteps if s.t_lift < t < s.t_land)
+
+    times = clock[0]
+    data = rm.full.createData()
+    planes, floor, com = [], [], []
+    for t, tp, q in zip(played.times, planned, played.q, strict=True):
+        i = int(np.clip(np.searchsorted(times, t), 1, len(times) - 1))
+        k = i if times[i] - t <= t - times[i - 1] else i - 1
+        if up(float(tp)) == up(float(clock[1][k])):
+            planes.append(rows.planes[k])
+            floor.append(float(rows.floor[k]))
+            com.append(pin.centerOfMass(rm.full, data, q).copy())
+        else:
+            own = sample_support(rm, np.array([tp]), q[None], footsteps)
+            planes.append(own.planes[0])
+            floor.append(float(own.floor[0]))
+            com.append(own.com[0])
+    return SampleSupport(planes, np.asarray(floor), np.asarray(com))
 
 
 def row_excess(played: PlayedRows, excess: np.ndarray, rows: int) -> np.ndarray:

@@ -190,7 +190,7 @@ def retime_dynamics(
         fig = dynamics_figures(rm, new_times, qs, support, amax, steps, turns)
         excess = _excess(fig, required, speed)
         played = play_rows(new_times, qs)
-        pfig = played_figures(rm, played, (new_times, times), footsteps, amax)
+        pfig = played_figures(rm, played, (new_times, times), footsteps, amax, support)
         p_excess = row_excess(played, _played_excess(pfig), len(ss))
         score = max(float(np.max(excess)), float(np.max(p_excess)))
         if best is None or score < best[0]:
