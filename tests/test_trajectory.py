@@ -14,6 +14,7 @@ from kbtool.planning.planner import plan
 from kbtool.planning.robot_model import load_robot_model
 from kbtool.planning.trajectory import interpolate_pose, reduced_configuration
 
+from .between_checks import played_dynamics
 from .conftest import ROBOTS, erd_available
 from .dynamics_checks import RobotDynamics, assert_executable, check_plan_folder
 from .fk_checks import read_trajectory_csv, sole_drift
@@ -47,6 +48,13 @@ def _check_soles(rm, p, tmp_path):
     assert data["min_zmp_margin_m"] == pytest.approx(figures.zmp_margin, abs=5e-4)
     assert data["max_acceleration_ratio"] == pytest.approx(
         figures.peak_acceleration_ratio, rel=0.02
+    )
+    # and as played between the rows (PCHIP at 100 Hz, as kbtool simulate plays them)
+    played = played_dynamics(RobotDynamics(rm.robot.path), tmp_path)
+    assert_executable(played)
+    assert data["played"]["min_zmp_margin_m"] == pytest.approx(played.zmp_margin, abs=1e-3)
+    assert data["played"]["max_acceleration_ratio"] == pytest.approx(
+        played.peak_acceleration_ratio, rel=0.02
     )
     return standing
 

@@ -140,7 +140,12 @@ def plan_command(
     kb = loading_knowledge(given_or_default(kb_path, DEFAULT_KB, "--kb"))
     with working("loading the robot"):  # the planner's imports and the model take seconds
         from kbtool.knowledge.robot_loading import load_robot
-        from kbtool.planning.plan_output import plan_json, trajectory_samples, velocity_ratio
+        from kbtool.planning.plan_output import (
+            plan_json,
+            played_misses,
+            trajectory_samples,
+            velocity_ratio,
+        )
         from kbtool.planning.robot_model import load_robot_model
         from kbtool.tasks.plan import plan
         from kbtool.tasks.plan_request import PlanRequest
@@ -211,6 +216,14 @@ def plan_command(
             f"ZMP at least {tr.zmp_margin * 100:.1f} cm inside the feet "
             f"({tr.zmp_required * 100:.1f} cm required)"
         )
+    if tr is not None and math.isfinite(tr.played_zmp_margin):
+        typer.echo(
+            f"as played (PCHIP at 100 Hz): ZMP at least {tr.played_zmp_margin * 100:.1f} cm "
+            f"inside the feet, largest acceleration {tr.played_acceleration_ratio:.0%} of its "
+            f"limit, deepest contact {tr.played_depth * 1000:.1f} mm"
+        )
+        for miss in played_misses(tr):
+            typer.echo(f"NOT EXECUTABLE as played: {miss}")
     if out is not None:
         typer.echo(
             f"wrote {len(files)} files to {shown_path(out)} (plan.json, trajectory.csv"

@@ -91,6 +91,32 @@ def _finite_or_none(v: float) -> float | None:
     return float(v) if np.isfinite(v) else None
 
 
+#: A played contact deeper than this makes a plan not executable [m].
+PLAYED_DEPTH_LIMIT = 1e-3
+
+
+def played_misses(tr: Trajectory | None) -> list[str]:
+    """What the rows as played miss, in words (empty: executable as played, or not retimed).
+
+    The ZMP at least the margin the retiming held it to (1 cm, or the CoM's own
+    where that is less) inside the soles, every joint within its acceleration
+    limit, nothing deeper than :data:`PLAYED_DEPTH_LIMIT` in anything.
+    """
+    if tr is None or not np.isfinite(tr.played_zmp_margin):
+        return []
+    out = []
+    if tr.played_zmp_margin < tr.zmp_required - 2e-4:
+        out.append(
+            f"the ZMP comes {tr.played_zmp_margin * 100:.2f} cm inside the soles "
+            f"({tr.zmp_required * 100:.1f} cm required)"
+        )
+    if tr.played_acceleration_ratio > 1.0 + 5e-3:
+        out.append(f"a joint accelerates at {tr.played_acceleration_ratio:.2f} of its limit")
+    if np.isfinite(tr.played_depth) and tr.played_depth > PLAYED_DEPTH_LIMIT:
+        out.append(f"a contact {tr.played_depth * 1000:.1f} mm deep between rows")
+    return out
+
+
 def dynamics_json(tr: Trajectory | None) -> dict[str, Any]:
     """The trajectory's dynamic figures (:mod:`kbtool.planning.retiming`); None when not retimed.
 
@@ -101,7 +127,8 @@ def dynamics_json(tr: Trajectory | None) -> dict[str, Any]:
     ``played``: the same as the rows are played (by a shape-preserving cubic at
     100 Hz, as ``kbtool simulate`` plays them): ``min_zmp_margin_m``,
     ``max_acceleration_ratio`` and ``deepest_contact_m`` (the planner's
-    collision model between the rows; 0 when nothing touches).
+    collision model between the rows; 0 when nothing touches), ``executable``
+    and ``misses`` (:func:`played_misses`).
     """
     nan = float("nan")
     return {
@@ -113,6 +140,8 @@ def dynamics_json(tr: Trajectory | None) -> dict[str, Any]:
             "min_zmp_margin_m": _finite_or_none(tr.played_zmp_margin if tr else nan),
             "max_acceleration_ratio": _finite_or_none(tr.played_acceleration_ratio if tr else nan),
             "deepest_contact_m": _finite_or_none(tr.played_depth if tr else nan),
+            "executable": not played_misses(tr) if tr else None,
+            "misses": played_misses(tr),
         },
     }
 
