@@ -114,6 +114,8 @@ def played_misses(tr: Trajectory | None) -> list[str]:
         out.append(f"a joint accelerates at {tr.played_acceleration_ratio:.2f} of its limit")
     if np.isfinite(tr.played_depth) and tr.played_depth > PLAYED_DEPTH_LIMIT:
         out.append(f"a contact {tr.played_depth * 1000:.1f} mm deep between rows")
+    if np.isfinite(tr.played_sole_drift) and tr.played_sole_drift > PLAYED_DEPTH_LIMIT:
+        out.append(f"a standing sole slides {tr.played_sole_drift * 1000:.1f} mm between rows")
     return out
 
 
@@ -127,7 +129,8 @@ def dynamics_json(tr: Trajectory | None) -> dict[str, Any]:
     ``played``: the same as the rows are played (by a shape-preserving cubic at
     100 Hz, as ``kbtool simulate`` plays them): ``min_zmp_margin_m``,
     ``max_acceleration_ratio`` and ``deepest_contact_m`` (the planner's
-    collision model between the rows; 0 when nothing touches), ``executable``
+    collision model between the rows; 0 when nothing touches), ``sole_drift_m``
+    (a standing sole's largest slide between rows where over 1 mm; 0: none), ``executable``
     and ``misses`` (:func:`played_misses`).
     """
     nan = float("nan")
@@ -140,6 +143,7 @@ def dynamics_json(tr: Trajectory | None) -> dict[str, Any]:
             "min_zmp_margin_m": _finite_or_none(tr.played_zmp_margin if tr else nan),
             "max_acceleration_ratio": _finite_or_none(tr.played_acceleration_ratio if tr else nan),
             "deepest_contact_m": _finite_or_none(tr.played_depth if tr else nan),
+            "sole_drift_m": _finite_or_none(tr.played_sole_drift if tr else nan),
             "executable": not played_misses(tr) if tr else None,
             "misses": played_misses(tr),
         },

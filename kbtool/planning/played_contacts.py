@@ -29,11 +29,12 @@ from kbtool.planning.feasibility import BALANCE_BAND
 from kbtool.planning.ik import IkSettings, grasp_frames
 from kbtool.planning.key_solver import CarriedObject
 from kbtool.planning.motion_bound import displacement_bound, joint_reaches
-from kbtool.planning.plan_types import Plan
+from kbtool.planning.plan_types import Plan, PlannedStep
 from kbtool.planning.played_rows import PLAYED_RATE, play_rows
 from kbtool.planning.retiming import retime_plan
 from kbtool.planning.robot_model import RobotModel
 from kbtool.planning.stance import foot_poses
+from kbtool.planning.support_polygon import foot_corners
 from kbtool.planning.tracker import Tracker
 from kbtool.planning.trajectory import (
     SAME_FEET,
@@ -47,6 +48,13 @@ PASSES = 3
 
 #: A touching interval is split into this many by solved samples.
 PARTS = 4
+
+#: A standing sole that moves this far between rows as played counts as a touch: the
+#: interval is bridged like one that touches (the rows hold the soles to 0.5 mm) [m].
+SOLE_DRIFT = 1e-3
+
+#: What a sole that slid is reported as touching (:attr:`PlayedTouch.obstacle`).
+SOLE = "floor (the sole slid)"
 
 #: A held object counts as touching when it is played this deep in anything [m]: it
 #: stands on its support when taken (depth 0), and its hand is tracked to 0.5 mm.
@@ -161,6 +169,7 @@ def played_touches(
     times: np.ndarray,
     qs: np.ndarray,
     spans: Sequence[tuple[HeldSpan, float, float]] = (),
+    footsteps: Sequence[PlannedStep] = (),
     rate: float = PLAYED_RATE,
 ) -> list[PlayedTouch]:
     """The deepest touch of each interval whose played configurations touch, by interval.
@@ -174,6 +183,9 @@ def played_touches(
         spans: the held objects and their spans' start and end times [s]: each
             played where its hand puts it, touching when deeper than
             :data:`HELD_TOUCH`.
+        footsteps: the plan's footsteps at ``times``: a foot not in a step is
+            standing, and its sole moving more than :data:`SOLE_DRIFT` from the
+            nearer row's is a touch of :data:`SOLE`.
         rate: the rate the rows are played at [Hz].
     """
     played = play_rows(times, qs, rate)
@@ -189,6 +201,10 @@ def played_touches(
             rows[k] = _Row.of(rm, barrier, qs[k])
         row, touches = rows[k], []
         reduced = reduced_configuration(rm, q)
+        up = {s.foot for s in footsteps if s.t_lift < t < s.t_land}
+        for name, drift in row.sole_drifts(rm, reduced, up):
+            if drift > SOLE_DRIFT:
+                touches.append(Clearance(-drift, name, SOLE))
         if row.clear <= displacement_bound(rm, reaches, qs[k], q):  # it may touch
             found = barrier.closest_pairs(reduced, limit=1, q_full=q)
             if found and float(found[0][0]) <= 0:
@@ -214,6 +230,14 @@ def played_touches(
     return [worst[i] for i in sorted(worst)]
 
 
+def _soles(rm: RobotModel, reduced: np.ndarray) -> list[np.ndarray]:
+    """(4, 3) each foot's sole corners in the world at a reduced configuration [m]."""
+    return [
+        foot_corners(T, (f.size[0], f.size[1]), f.offset.matrix())
+        for T, f in zip(foot_poses(rm, reduced), rm.robot.profile.feet, strict=True)
+    ]
+
+
 def _placed(span: HeldSpan, T_world_object: np.ndarray) -> np.ndarray:
     """(V, 3) the held object's vertices at its pose (4, 4) [m]."""
     return np.asarray(span.mesh.vertices) @ T_world_object[:3, :3].T + T_world_object[:3, 3]
@@ -235,11 +259,24 @@ class _Row:
     q: np.ndarray
     clear: float
     objects: dict[str, _HeldAtRow]
+    soles: list[np.ndarray]
 
     @classmethod
     def of(cls, rm: RobotModel, barrier: CollisionBarrier, q: np.ndarray) -> _Row:
-        found = barrier.closest_pairs(reduced_configuration(rm, q), limit=1, q_full=q)
-        return cls(q, float(found[0][0]) if found else np.inf, {})
+        reduced = reduced_configuration(rm, q)
+        found = barrier.closest_pairs(reduced, limit=1, q_full=q)
+        return cls(q, float(found[0][0]) if found else np.inf, {}, _soles(rm, reduced))
+
+    def sole_drifts(
+        self, rm: RobotModel, reduced: np.ndarray, up: set[str]
+    ) -> list[tuple[str, float]]:
+        """(foot, how far its sole's corners are from this row's [m]) of the standing feet."""
+        now = _soles(rm, reduced)
+        return [
+            (f.name, float(np.max(np.linalg.norm(a - b, axis=1))))
+            for f, a, b in zip(rm.robot.profile.feet, now, self.soles, strict=True)
+            if f.name not in up
+        ]
 
     def held(self, rm: RobotModel, checker: CollisionChecker, span: HeldSpan) -> _HeldAtRow:
         """The span's object at this row (measured once)."""
@@ -312,7 +349,8 @@ def repair_played_contacts(
 
     ``spans``: the held objects (:func:`held_spans`), checked as played too;
     ``barrier``: the checker's watched pairs (made from ``checker`` when None).
-    Sets the trajectory's ``played_depth`` (0 when nothing touches as played).
+    Sets the trajectory's ``played_depth`` (0 when nothing touches as played) and
+    ``played_sole_drift`` (0 when no standing sole slides more than :data:`SOLE_DRIFT`).
     """
     barrier = CollisionBarrier(rm, checker) if barrier is None else barrier
     touches: list[PlayedTouch] = []
@@ -320,7 +358,7 @@ def repair_played_contacts(
         tr = plan.trajectory
         assert tr is not None and tr.planned_times is not None, "the plan is retimed first"
         timed = [(s, plan.keys[s.keys[0]].t, plan.keys[s.keys[1]].t) for s in spans]
-        touches = played_touches(rm, checker, barrier, tr.times, tr.q, timed)
+        touches = played_touches(rm, checker, barrier, tr.times, tr.q, timed, plan.footsteps)
         if not touches or rnd == PASSES:
             break
         planned, qs = list(tr.planned_times), list(tr.q)
@@ -343,7 +381,11 @@ def repair_played_contacts(
         retime_plan(rm, plan, speed)
     tr = plan.trajectory
     assert tr is not None
-    plan.trajectory = replace(tr, played_depth=max((t.depth for t in touches), default=0.0))
+    plan.trajectory = replace(
+        tr,
+        played_depth=max((t.depth for t in touches if t.obstacle != SOLE), default=0.0),
+        played_sole_drift=max((t.depth for t in touches if t.obstacle == SOLE), default=0.0),
+    )
     return touches
 
 
@@ -351,6 +393,8 @@ __all__ = [
     "PARTS",
     "PASSES",
     "HELD_TOUCH",
+    "SOLE",
+    "SOLE_DRIFT",
     "HeldSpan",
     "PlayedTouch",
     "bridge_samples",

@@ -302,9 +302,9 @@ def _toppra(
     # limits and of the CoM at 0.05 m/s^2 (well within what the ZMP margin allows)
     joints = np.sqrt(np.max(np.abs(dq) * h[:, None] / amax[1:], axis=1))
     com = np.sqrt(np.linalg.norm(dc, axis=1) * h / 0.05)
-    cap = np.maximum(6 * np.maximum(joints, com), h)
-    for i in (0, len(dt) - 1):
-        dt[i] = min(dt[i], cap[i])
+    end = np.maximum(6 * np.maximum(joints, com), h)
+    for i in (0, len(dt) - 1):  # as much longer as the played figures slowed its ends
+        dt[i] = min(dt[i], end[i] / max(min(cap[i], cap[i + 1]), 1e-6))
     return np.concatenate([[0.0], np.cumsum(dt)]), sd
 
 

@@ -102,6 +102,8 @@ class Trajectory:
             its limit (NaN before the retiming).
         played_depth: the deepest contact of the rows as played between them,
             by the planner's collision model [m] (0: none; NaN: not checked).
+        played_sole_drift: how far a standing sole moves between rows as played,
+            where more than 1 mm [m] (0: none; NaN: not checked).
     """
 
     times: np.ndarray
@@ -118,6 +120,7 @@ class Trajectory:
     played_zmp_margin: float = float("nan")
     played_acceleration_ratio: float = float("nan")
     played_depth: float = float("nan")
+    played_sole_drift: float = float("nan")
 
 
 def reduced_configuration(rm: RobotModel, q_full: np.ndarray) -> np.ndarray:

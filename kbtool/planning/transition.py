@@ -10,7 +10,8 @@ into the next plan's first posture.  Its samples are solved and checked as a
 plan's are (:func:`~kbtool.planning.trajectory.dense_trajectory`: feet held,
 CoM margin, collisions of the robot with itself and every object where the
 previous steps left them) and retimed for the ZMP and the accelerations
-(:func:`~kbtool.planning.retiming.retime_plan`).
+(:func:`~kbtool.planning.retiming.retime_plan`), and checked between the rows as
+they are played (:func:`~kbtool.planning.played_contacts.repair_played_contacts`).
 """
 
 from __future__ import annotations
@@ -27,6 +28,7 @@ from kbtool.planning.key_solver import KeySolver
 from kbtool.planning.phases import PhaseTiming, TaskHands
 from kbtool.planning.plan_builder import PlanBuilder
 from kbtool.planning.plan_types import KeyPosture, Plan
+from kbtool.planning.played_contacts import repair_played_contacts
 from kbtool.planning.retiming import retime_plan
 from kbtool.planning.robot_model import RobotModel
 from kbtool.planning.stance import stance_at
@@ -100,6 +102,7 @@ def plan_transition(
     p.retime(retimed(rm, keys_t, keys_q, speed=SPEED))
     p.trajectory = dense_trajectory(rm, p, checker, st, rate, None, SPEED)
     retime_plan(rm, p, SPEED)
+    repair_played_contacts(rm, p, checker, st, SPEED)  # and clear as played between rows
     return p
 
 
