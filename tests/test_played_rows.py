@@ -13,6 +13,7 @@ from kbtool.planning.zmp import dynamics_figures, sample_support
 
 from .between_checks import played
 from .dynamics_checks import RobotDynamics, assert_executable, check_dynamics
+from .test_zmp import _arm_swing
 
 
 @pytest.fixture(scope="module")
@@ -20,14 +21,9 @@ def rm(humanoid):
     return load_robot_model(humanoid)
 
 
-def _sparse_swing(rm, n=5, duration=2.0, amplitude=0.6):
-    """Both shoulders swung forward and back, sampled by only ``n`` rows."""
-    times = np.linspace(0.0, duration, n)
-    qs = np.repeat(rm.q_ref_full[None], n, axis=0)
-    for name in ("l_shoulder_pitch", "r_shoulder_pitch"):
-        i = rm.full.joints[rm.full.getJointId(name)].idx_q
-        qs[:, i] += -amplitude * np.sin(np.pi * times / duration) ** 2
-    return times, qs
+def _sparse_swing(rm, n=5):
+    """Both shoulders swung forward and back in 2 s, sampled by only ``n`` rows."""
+    return _arm_swing(rm, n=n, duration=2.0, amplitude=0.6)
 
 
 def test_play_rows_matches_the_independent_player(rm):

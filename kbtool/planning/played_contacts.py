@@ -56,6 +56,11 @@ SOLE_DRIFT = 1e-3
 #: What a sole that slid is reported as touching (:attr:`PlayedTouch.obstacle`).
 SOLE = "floor (the sole slid)"
 
+#: A bridge is kept only if none of its steps moves a joint more than this fraction of
+#: the interval's largest change: else the solved samples did not divide the motion,
+#: and retiming the jump that is left stretches it (and its drift between rows) further.
+EVEN = 0.75
+
 #: A held object counts as touching when it is played this deep in anything [m]: it
 #: stands on its support when taken (depth 0), and its hand is tracked to 0.5 mm.
 HELD_TOUCH = 5e-4
@@ -302,7 +307,8 @@ def bridge_samples(
     The hands go on the straight line (and the shortest rotation) between their
     poses at the two rows, the soles stay at ``qa``'s, the locked joints move
     linearly; each sample is checked for balance, soles and contacts.  None:
-    the rows stand on different feet, or a sample is refused.
+    the rows stand on different feet, a sample is refused, or the samples do
+    not divide the motion (:data:`EVEN`).
     """
     import pinocchio as pin
 
@@ -333,6 +339,13 @@ def bridge_samples(
         if found and float(found[0][0]) <= 0 and checker.clearance(q_full).distance <= 0:
             return None
         out.append(q_full)
+    path = [qa, *out, qb]
+    steps = [
+        float(np.max(np.abs(pin.difference(rm.full, a, b)[6:])))
+        for a, b in zip(path, path[1:], strict=False)
+    ]
+    if max(steps) > EVEN * float(np.max(np.abs(pin.difference(rm.full, qa, qb)[6:]))):
+        return None  # the IK did not divide the motion (a jump stays a jump): no better
     return out
 
 

@@ -75,6 +75,10 @@ ACCEPT = 5e-3
 #: times moves the finite-difference accelerations by up to 0.4 %.
 ROUNDING = 2e-4
 
+#: The first and last intervals are made at most this many times longer than their
+#: rest-to-rest cap where the played figures ask for them slower.
+END_STRETCH = 2.0
+
 #: Rounds of TOPP-RA, each tightening the bounds where the samples went beyond.
 ROUNDS = 10
 
@@ -303,8 +307,10 @@ def _toppra(
     joints = np.sqrt(np.max(np.abs(dq) * h[:, None] / amax[1:], axis=1))
     com = np.sqrt(np.linalg.norm(dc, axis=1) * h / 0.05)
     end = np.maximum(6 * np.maximum(joints, com), h)
-    for i in (0, len(dt) - 1):  # as much longer as the played figures slowed its ends
-        dt[i] = min(dt[i], end[i] / max(min(cap[i], cap[i + 1]), 1e-6))
+    for i in (0, len(dt) - 1):  # longer where the played figures slowed its ends, at most
+        # END_STRETCH times (PCHIP leaves a row at rest with the slope of its neighbours:
+        # slowing the end interval only scales that start by 1 / s)
+        dt[i] = min(dt[i], end[i] * min(1.0 / max(min(cap[i], cap[i + 1]), 1e-6), END_STRETCH))
     return np.concatenate([[0.0], np.cumsum(dt)]), sd
 
 
