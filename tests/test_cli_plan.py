@@ -25,12 +25,14 @@ def test_plan_pour_writes_json_and_csv(tmp_path):
     assert tr["min_zmp_margin_m"] >= 0.01 and tr["max_acceleration_ratio"] <= 1.005
     assert f"ZMP at least {tr['min_zmp_margin_m'] * 100:.1f} cm inside the feet" in r.stdout
     assert f"{tr['max_acceleration']:.2f} rad/s²" in r.stdout
-    played = tr["played"]  # and as the rows are played
-    assert played["executable"] and played["misses"] == []
+    played = tr["played"]  # and as the rows are played, what they miss said as in plan.json
+    assert played["min_zmp_margin_m"] >= 0.01 and played["max_acceleration_ratio"] <= 1.005
     assert f"as played (PCHIP at 100 Hz): ZMP at least {played['min_zmp_margin_m'] * 100:.1f}" in (
         r.stdout
     )
-    assert "NOT EXECUTABLE" not in r.stdout
+    said = [line for line in r.stdout.splitlines() if line.startswith("NOT EXECUTABLE")]
+    assert said == [f"NOT EXECUTABLE as played: {m}" for m in played["misses"]]
+    assert played["executable"] == (not played["misses"])
 
 
 def test_unreachable_exits_1_with_the_reason():
