@@ -49,8 +49,8 @@ PASSES = 3
 #: A touching interval is split into this many by solved samples.
 PARTS = 4
 
-#: A standing sole that moves this far between rows as played counts as a touch: the
-#: interval is bridged like one that touches (the rows hold the soles to 0.5 mm) [m].
+#: A standing sole that moves this far between rows as played is reported (the rows
+#: hold the soles to 0.5 mm) [m].
 SOLE_DRIFT = 1e-3
 
 #: What a sole that slid is reported as touching (:attr:`PlayedTouch.obstacle`).
@@ -190,7 +190,7 @@ def played_touches(
             :data:`HELD_TOUCH`.
         footsteps: the plan's footsteps at ``times``: a foot not in a step is
             standing, and its sole moving more than :data:`SOLE_DRIFT` from the
-            nearer row's is a touch of :data:`SOLE`.
+            nearer row's is a touch of :data:`SOLE` (reported, not bridged).
         rate: the rate the rows are played at [Hz].
     """
     played = play_rows(times, qs, rate)
@@ -306,7 +306,9 @@ def bridge_samples(
 
     The hands go on the straight line (and the shortest rotation) between their
     poses at the two rows, the soles stay at ``qa``'s, the locked joints move
-    linearly; each sample is checked for balance, soles and contacts.  None:
+    linearly; each sample is checked for balance, soles, hands (within
+    :data:`~kbtool.planning.trajectory.SAMPLE_FOOT_LIMIT` of their line) and
+    contacts.  None:
     the rows stand on different feet, a sample is refused, or the samples do
     not divide the motion (:data:`EVEN`).
     """
@@ -329,10 +331,16 @@ def bridge_samples(
         q_full[tracker.index] = q
         if tracker.margin(q) < settings.com_margin - BALANCE_BAND:
             return None
-        _, feet_now = tracker.frames(q)
-        if any(
-            np.linalg.norm(A[:3, 3] - B[:3, 3]) > SAMPLE_FOOT_LIMIT
-            for A, B in zip(feet_now, feet, strict=True)
+        hands_now, feet_now = tracker.frames(q)
+        if (
+            any(
+                np.linalg.norm(A[:3, 3] - B[:3, 3]) > SAMPLE_FOOT_LIMIT
+                for A, B in zip(feet_now, feet, strict=True)
+            )
+            or any(  # the hands (and what they hold) on their line, to the samples' tolerance
+                np.linalg.norm(hands_now[h][:3, 3] - T[:3, 3]) > SAMPLE_FOOT_LIMIT
+                for h, T in targets.items()
+            )
         ):
             return None
         found = barrier.closest_pairs(q, limit=1, q_full=q_full)
@@ -363,7 +371,8 @@ def repair_played_contacts(
     ``spans``: the held objects (:func:`held_spans`), checked as played too;
     ``barrier``: the checker's watched pairs (made from ``checker`` when None).
     Sets the trajectory's ``played_depth`` (0 when nothing touches as played) and
-    ``played_sole_drift`` (0 when no standing sole slides more than :data:`SOLE_DRIFT`).
+    ``played_sole_drift`` (0 when no standing sole slides more than :data:`SOLE_DRIFT`;
+    a slide is reported, not bridged).
     """
     barrier = CollisionBarrier(rm, checker) if barrier is None else barrier
     touches: list[PlayedTouch] = []
@@ -377,6 +386,8 @@ def repair_played_contacts(
         planned, qs = list(tr.planned_times), list(tr.q)
         bridged = False
         for touch in reversed(touches):  # from the end: the indices before stay
+            if touch.obstacle == SOLE:  # reported only: bridged, the slide moved elsewhere
+                continue  # (Talos's wash: 2.1 mm became 3.7, and its cup drifted in the hand)
             i = touch.interval
             found = bridge_samples(rm, checker, barrier, settings, qs[i], qs[i + 1])
             if found is None:
