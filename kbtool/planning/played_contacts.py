@@ -306,9 +306,7 @@ def bridge_samples(
 
     The hands go on the straight line (and the shortest rotation) between their
     poses at the two rows, the soles stay at ``qa``'s, the locked joints move
-    linearly; each sample is checked for balance, soles, hands (within
-    :data:`~kbtool.planning.trajectory.SAMPLE_FOOT_LIMIT` of their line) and
-    contacts.  None:
+    linearly; each sample is checked for balance, soles and contacts.  None:
     the rows stand on different feet, a sample is refused, or the samples do
     not divide the motion (:data:`EVEN`).
     """
