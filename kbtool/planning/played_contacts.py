@@ -329,16 +329,10 @@ def bridge_samples(
         q_full[tracker.index] = q
         if tracker.margin(q) < settings.com_margin - BALANCE_BAND:
             return None
-        hands_now, feet_now = tracker.frames(q)
-        if (
-            any(
-                np.linalg.norm(A[:3, 3] - B[:3, 3]) > SAMPLE_FOOT_LIMIT
-                for A, B in zip(feet_now, feet, strict=True)
-            )
-            or any(  # the hands (and what they hold) on their line, to the samples' tolerance
-                np.linalg.norm(hands_now[h][:3, 3] - T[:3, 3]) > SAMPLE_FOOT_LIMIT
-                for h, T in targets.items()
-            )
+        _, feet_now = tracker.frames(q)
+        if any(
+            np.linalg.norm(A[:3, 3] - B[:3, 3]) > SAMPLE_FOOT_LIMIT
+            for A, B in zip(feet_now, feet, strict=True)
         ):
             return None
         found = barrier.closest_pairs(q, limit=1, q_full=q_full)
