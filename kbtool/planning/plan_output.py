@@ -110,6 +110,8 @@ def played_misses(tr: Trajectory | None) -> list[str]:
             f"the ZMP comes {tr.played_zmp_margin * 100:.2f} cm inside the soles "
             f"({tr.zmp_required * 100:.1f} cm required)"
         )
+    if tr.peak_acceleration_ratio > 1.0 + 5e-3:  # the retiming's best round, at the rows
+        out.append(f"a joint accelerates at {tr.peak_acceleration_ratio:.2f} of its limit at a row")
     if tr.played_acceleration_ratio > 1.0 + 5e-3:
         out.append(f"a joint accelerates at {tr.played_acceleration_ratio:.2f} of its limit")
     if np.isfinite(tr.played_depth) and tr.played_depth > PLAYED_DEPTH_LIMIT:
