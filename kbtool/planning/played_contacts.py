@@ -49,6 +49,10 @@ PASSES = 3
 #: A touching interval is split into this many by solved samples.
 PARTS = 4
 
+#: A bridged part lasts at least this long in the planned time [s]: ``trajectory.csv``
+#: writes times to 0.1 ms, which moves a 5 ms interval's accelerations by ~20 %.
+MIN_PART = 0.01
+
 #: A standing sole that moves this far between rows as played is reported (the rows
 #: hold the soles to 0.5 mm) [m].
 SOLE_DRIFT = 1e-3
@@ -381,6 +385,8 @@ def repair_played_contacts(
             if touch.obstacle == SOLE:  # reported only: bridged, the slide moved elsewhere
                 continue  # (Talos's wash: 2.1 mm became 3.7, and its cup drifted in the hand)
             i = touch.interval
+            if planned[i + 1] - planned[i] < PARTS * MIN_PART:
+                continue  # parts this short: the files' 0.1 ms times would bend their accelerations
             found = bridge_samples(rm, checker, barrier, settings, qs[i], qs[i + 1])
             if found is None:
                 continue

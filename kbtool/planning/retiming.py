@@ -77,7 +77,7 @@ ROUNDING = 2e-4
 
 #: The first and last intervals are made at most this many times longer than their
 #: rest-to-rest cap where the played figures ask for them slower.
-END_STRETCH = 2.0
+END_STRETCH = 1.0
 
 #: Rounds of TOPP-RA, each tightening the bounds where the samples went beyond.
 ROUNDS = 10
