@@ -91,13 +91,49 @@ def _finite_or_none(v: float) -> float | None:
     return float(v) if np.isfinite(v) else None
 
 
-def dynamics_json(tr: Trajectory | None) -> dict[str, float | None]:
+#: A played contact deeper than this makes a plan not executable [m].
+PLAYED_DEPTH_LIMIT = 1e-3
+
+
+def played_misses(tr: Trajectory | None) -> list[str]:
+    """What the rows as played miss, in words (empty: executable as played, or not retimed).
+
+    The ZMP at least the margin the retiming held it to (1 cm, or the CoM's own
+    where that is less) inside the soles, every joint within its acceleration
+    limit, nothing deeper than :data:`PLAYED_DEPTH_LIMIT` in anything.
+    """
+    if tr is None or not np.isfinite(tr.played_zmp_margin):
+        return []
+    out = []
+    if tr.played_zmp_margin < tr.zmp_required - 2e-4:
+        out.append(
+            f"the ZMP comes {tr.played_zmp_margin * 100:.2f} cm inside the soles "
+            f"({tr.zmp_required * 100:.1f} cm required)"
+        )
+    if tr.peak_acceleration_ratio > 1.0 + 5e-3:  # the retiming's best round, at the rows
+        out.append(f"a joint accelerates at {tr.peak_acceleration_ratio:.2f} of its limit at a row")
+    if tr.played_acceleration_ratio > 1.0 + 5e-3:
+        out.append(f"a joint accelerates at {tr.played_acceleration_ratio:.2f} of its limit")
+    if np.isfinite(tr.played_depth) and tr.played_depth > PLAYED_DEPTH_LIMIT:
+        out.append(f"a contact {tr.played_depth * 1000:.1f} mm deep between rows")
+    if np.isfinite(tr.played_sole_drift) and tr.played_sole_drift > PLAYED_DEPTH_LIMIT:
+        out.append(f"a standing sole slides {tr.played_sole_drift * 1000:.1f} mm between rows")
+    return out
+
+
+def dynamics_json(tr: Trajectory | None) -> dict[str, Any]:
     """The trajectory's dynamic figures (:mod:`kbtool.planning.retiming`); None when not retimed.
 
     ``min_zmp_margin_m``: the cart-table ZMP's smallest distance inside the support
     polygon [m]; ``zmp_margin_required_m``: what it was held to [m];
     ``max_acceleration``: the largest joint acceleration [rad/s^2] (or [m/s^2]);
-    ``max_acceleration_ratio``: the largest over its joint's limit (<= 1 is within).
+    ``max_acceleration_ratio``: the largest over its joint's limit (<= 1 is within);
+    ``played``: the same as the rows are played (by a shape-preserving cubic at
+    100 Hz, as ``kbtool simulate`` plays them): ``min_zmp_margin_m``,
+    ``max_acceleration_ratio`` and ``deepest_contact_m`` (the planner's
+    collision model between the rows; 0 when nothing touches), ``sole_drift_m``
+    (a standing sole's largest slide between rows where over 1 mm; 0: none), ``executable``
+    and ``misses`` (:func:`played_misses`).
     """
     nan = float("nan")
     return {
@@ -105,6 +141,14 @@ def dynamics_json(tr: Trajectory | None) -> dict[str, float | None]:
         "zmp_margin_required_m": _finite_or_none(tr.zmp_required if tr else nan),
         "max_acceleration": _finite_or_none(tr.peak_acceleration if tr else nan),
         "max_acceleration_ratio": _finite_or_none(tr.peak_acceleration_ratio if tr else nan),
+        "played": {
+            "min_zmp_margin_m": _finite_or_none(tr.played_zmp_margin if tr else nan),
+            "max_acceleration_ratio": _finite_or_none(tr.played_acceleration_ratio if tr else nan),
+            "deepest_contact_m": _finite_or_none(tr.played_depth if tr else nan),
+            "sole_drift_m": _finite_or_none(tr.played_sole_drift if tr else nan),
+            "executable": not played_misses(tr) if tr else None,
+            "misses": played_misses(tr),
+        },
     }
 
 
