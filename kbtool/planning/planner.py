@@ -31,12 +31,11 @@ from kbtool.knowledge.knowledge_base import KnowledgeBase
 from kbtool.knowledge.schema.object import Handle
 from kbtool.knowledge.spots import facing_spots
 from kbtool.planning.collision import CollisionChecker
-from kbtool.planning.collision_hints import profile_fix_hint
-from kbtool.planning.feasibility import PlanningError, check_balance
+from kbtool.planning.feasibility import PlanningError
 from kbtool.planning.grip import Grip, grip, reached_angle, turned_grip, turned_over
 from kbtool.planning.hand_fit import GraspFit, fit_free_grasp, links_beside
 from kbtool.planning.hold import Hold, grasp_and_hold
-from kbtool.planning.ik import HandTarget, IkSettings, grasp_frames, solve
+from kbtool.planning.ik import HandTarget, IkSettings, grasp_frames
 from kbtool.planning.key_solver import CarriedObject, KeySolver
 from kbtool.planning.motion_choice import find_motion, handle_of, task_hand
 from kbtool.planning.phases import PhaseTiming, TaskHands, hold_keys
@@ -48,7 +47,13 @@ from kbtool.planning.plan_types import KeyPosture, Plan
 from kbtool.planning.played_contacts import held_spans, repair_played_contacts
 from kbtool.planning.retiming import retime_plan
 from kbtool.planning.robot_model import RobotModel
-from kbtool.planning.stance import Stance, spots_to_try, stance_at, stand_configuration
+from kbtool.planning.stance import (
+    Stance,
+    spots_to_try,
+    stance_at,
+    stand_configuration,
+    stand_key,
+)
 from kbtool.planning.timing import retimed
 from kbtool.planning.trajectory import BETWEEN, RATE, dense_trajectory
 
@@ -369,7 +374,7 @@ def _plan_fitted(
         if entry.mobility == "movable"
         else None,
     )
-    result.keys.append(_stand_key(rm, tools, stance, T_obj0))
+    result.keys.append(stand_key(rm, tools.checker, tools.settings, stance, T_obj0))
     b = PlanBuilder(
         solver, result, stance, stance.q.copy(), 0.0, T_obj0, [T_obj0], tools.timing, tools.on_key
     )
@@ -423,29 +428,6 @@ def _plan_fitted(
     spans = held_spans(rm, result, solver.carried, held)
     repair_played_contacts(rm, result, tools.checker, tools.settings, RETIME_SPEED, spans)
     return result
-
-
-def _stand_key(rm: RobotModel, tools: _Tools, stance: Stance, T_obj: np.ndarray) -> KeyPosture:
-    """The first key posture: the reference posture at the spot, checked.
-
-    Raises:
-        PlanningError: it is off balance, or it touches the furniture.
-    """
-    stood = solve(rm, stance.q, [], tools.settings)  # no target: just the stance's checks
-    check_balance("stand", stood.com_margin, tools.settings)
-    q_stand = rm.full_configuration(stance.q)
-    clear = tools.checker.clearance(q_stand)
-    if clear.distance <= 0:
-        raise PlanningError(
-            f"the robot's reference posture at '{stance.spot}' touches: {clear.robot_part} "
-            f"and {clear.obstacle}",
-            keyframe="stand",
-            reason="collision",
-            residual=0.0,
-            hint="choose a spot farther from the furniture (--spot), "
-            + profile_fix_hint(rm, clear.robot_part, clear.self_collision, clear.obstacle),
-        )
-    return KeyPosture("stand", 0.0, q_stand, {}, {}, {}, stood.com_margin, clear.distance, T_obj)
 
 
 __all__ = [

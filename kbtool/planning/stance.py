@@ -17,7 +17,10 @@ import numpy as np
 from kbtool.knowledge.knowledge_base import KnowledgeBase
 from kbtool.knowledge.spot_names import stepped_in
 from kbtool.planning.collision import CollisionChecker
-from kbtool.planning.ik import HandTarget, grasp_frames
+from kbtool.planning.collision_hints import profile_fix_hint
+from kbtool.planning.feasibility import PlanningError, check_balance
+from kbtool.planning.ik import HandTarget, IkSettings, grasp_frames, solve
+from kbtool.planning.plan_types import KeyPosture
 from kbtool.planning.robot_model import RobotModel
 from kbtool.planning.transport import moved_configuration
 
@@ -143,6 +146,37 @@ def spots_to_try(
         yield nearer
 
 
+def stand_key(
+    rm: RobotModel,
+    checker: CollisionChecker,
+    settings: IkSettings,
+    stance: Stance,
+    T_obj: np.ndarray,
+) -> KeyPosture:
+    """The first key posture: the reference posture at the spot, checked.
+
+    ``T_obj`` is the (4, 4) object pose in the world [m] the posture starts with.
+
+    Raises:
+        PlanningError: it is off balance, or it touches the furniture.
+    """
+    stood = solve(rm, stance.q, [], settings)  # no target: just the stance's checks
+    check_balance("stand", stood.com_margin, settings)
+    q_stand = rm.full_configuration(stance.q)
+    clear = checker.clearance(q_stand)
+    if clear.distance <= 0:
+        raise PlanningError(
+            f"the robot's reference posture at '{stance.spot}' touches: {clear.robot_part} "
+            f"and {clear.obstacle}",
+            keyframe="stand",
+            reason="collision",
+            residual=0.0,
+            hint="choose a spot farther from the furniture (--spot), "
+            + profile_fix_hint(rm, clear.robot_part, clear.self_collision, clear.obstacle),
+        )
+    return KeyPosture("stand", 0.0, q_stand, {}, {}, {}, stood.com_margin, clear.distance, T_obj)
+
+
 __all__ = [
     "STEP_IN_KEEP",
     "Stance",
@@ -150,5 +184,6 @@ __all__ = [
     "spots_to_try",
     "stance_at",
     "stand_configuration",
+    "stand_key",
     "step_in",
 ]
