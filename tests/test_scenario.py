@@ -238,6 +238,10 @@ def test_cli_scenario(tmp_path):
     saved = json.loads((tmp_path / "scenario.json").read_text())
     assert motion == {k: v for k, v in saved.items() if k != "footsteps"}
     assert motion["min_zmp_margin_m"] >= 0.01 and motion["max_velocity_ratio"] <= 0.9 * 1.01
+    # what a step's rows miss as played is said per step, as in its plan.json
+    for i, step in enumerate(json.loads(r.stdout)["steps"], 1):
+        data = json.loads((tmp_path / f"{i:02d}_{step['step']}" / "plan.json").read_text())
+        assert step["not_executable_as_played"] == data["trajectory"]["played"]["misses"]
     r = CliRunner().invoke(app, ["plan"])
     assert r.exit_code == 2 and "OBJECT and MOTION (or --place), or --scenario" in r.stderr
 

@@ -272,6 +272,7 @@ def _run_scenario(
     fmt: Format,
     selection: FrameSelection,
 ) -> None:
+    from kbtool.planning.plan_output import played_misses
     from kbtool.tasks.scenario import (
         read_scenario,
         run_scenario,
@@ -290,6 +291,7 @@ def _run_scenario(
             "ok": step.plan is not None,
             "key_postures": len(step.plan.keys) if step.plan else 0,
             "error": step.error.format() if step.error else None,
+            "not_executable_as_played": played_misses(step.plan.trajectory if step.plan else None),
         }
         for step in report.steps
     ]
@@ -299,9 +301,11 @@ def _run_scenario(
     else:
         planned = sum(1 for r in rows if r["ok"])
         typer.echo(f"scenario {report.scenario}: {planned} of {len(sc.steps)} steps planned")
-        for r in rows:
+        for r, step in zip(rows, report.steps, strict=True):
             status = f"{r['key_postures']} key postures" if r["ok"] else f"failed: {r['error']}"
             typer.echo(f"  {r['step']:<20} {status}")
+            for miss in played_misses(step.plan.trajectory if step.plan else None):
+                typer.echo(f"  {'':<20} NOT EXECUTABLE as played: {miss}")
         if whole is not None:
             typer.echo(
                 f"the steps joined by transitions: {whole['duration_s']:.1f} s, fastest joint "
