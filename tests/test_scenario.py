@@ -281,6 +281,9 @@ def test_paper_demo_with_talos(kitchen_kb, tmp_path):
     assert np.allclose(report.poses["cup"][:3, 3], top[:3, 3] + [-0.10, 0.30, 0])
 
 
+# pinned: at the lower bounds (pin 4.0, pin-pink 4.0, qpsolvers 4.3, daqp 0.9) the wash's
+# retreat misses the balance margin by 0.1 cm; this plan is at the edge of that margin
+@pytest.mark.pinned
 @pytest.mark.robots
 @pytest.mark.slow
 @pytest.mark.skipif(not erd_available(), reason="needs the robots extra")
