@@ -175,8 +175,10 @@ def plan(
     # the nearest spot first, then the next facing the object, then (no spot given)
     # the nearest stepped in as far as the robot's body allows: a short reach; and
     # all of it again with the hand turned over on a free axis (thumb down)
+    order = spots_to_try(rm, kb, checker, spots[:SPOT_TRIES], goal.spot is None)
     for turned in (False, True):
-        for at in spots_to_try(rm, kb, checker, spots[:SPOT_TRIES], goal.spot is None):
+        # turned over, the spots of the first pass again (the stepped-in one not re-measured)
+        for at in list(dict.fromkeys(tried)) if turned else order:
             tried.append(at)
             at_goal = replace(goal, request=goal.request.updated(spot=at))
             for name in names:  # the handles in the knowledge's order: the first that works
